@@ -1,0 +1,2 @@
+//! Placeholder: the FK + Jacobian + DLS benchmark against `k` is being written (issue 2).
+fn main() {}

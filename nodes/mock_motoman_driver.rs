@@ -1,0 +1,5 @@
+//! Placeholder until its issue lands: exits non-zero so nothing mistakes it for the real node.
+fn main() {
+    eprintln!("mock_motoman_driver: not built yet in this checkout");
+    std::process::exit(2);
+}

@@ -1,0 +1,274 @@
+//! The paper's "data file": one path point a line, `x y z [roll pitch yaw] dt`.
+//!
+//! Positions in metres in the planning frame, angles in radians (fixed-axis roll-pitch-yaw),
+//! `dt` in seconds: the time of the move from this point to the next (the first line is the
+//! start, its `dt` the time of the first move; the last line's `dt` is the planner's last step).
+//! `#` starts a comment; blank lines are allowed. Every line has the same number of fields.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::Vector3;
+use thiserror::Error;
+
+/// One point of a planned path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathPoint {
+    /// End-effector position p_e (m).
+    pub position_m: Vector3<f64>,
+    /// Optional orientation as fixed-axis roll, pitch, yaw (rad).
+    pub rpy_rad: Option<Vector3<f64>>,
+    /// Δt: time of the move from this point to the next (s), > 0.
+    pub dt_s: f64,
+}
+
+/// A data-file error: which file, which line (1-based), which field, what is wrong.
+#[derive(Debug, Error)]
+pub enum DataFileError {
+    #[error("{file}: cannot read: {message}")]
+    Io { file: String, message: String },
+    #[error("{file}:{line}: field `{field}`: {message}")]
+    Field {
+        file: String,
+        line: usize,
+        field: &'static str,
+        message: String,
+    },
+    #[error("{file}:{line}: {message}")]
+    Line {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    #[error("{file}: no path points (only comments or blank lines)")]
+    Empty { file: String },
+}
+
+const FIELDS_4: [&str; 4] = ["x", "y", "z", "dt"];
+const FIELDS_7: [&str; 7] = ["x", "y", "z", "roll", "pitch", "yaw", "dt"];
+
+/// Parses data-file text; `file` names the source in errors.
+pub fn parse(text: &str, file: &str) -> Result<Vec<PathPoint>, DataFileError> {
+    let mut points = Vec::new();
+    let mut width: Option<(usize, usize)> = None; // (field count, line it was set on)
+    for (index, raw) in text.lines().enumerate() {
+        let line = index + 1;
+        let content = raw.split('#').next().unwrap_or("").trim();
+        if content.is_empty() {
+            continue;
+        }
+        let tokens: Vec<&str> = content.split_whitespace().collect();
+        let names: &[&str] = match tokens.len() {
+            4 => &FIELDS_4,
+            7 => &FIELDS_7,
+            n => {
+                return Err(DataFileError::Line {
+                    file: file.to_string(),
+                    line,
+                    message: format!(
+                        "expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found {n}"
+                    ),
+                })
+            }
+        };
+        match width {
+            Some((w, first)) if w != tokens.len() => {
+                return Err(DataFileError::Line {
+                    file: file.to_string(),
+                    line,
+                    message: format!(
+                        "{} fields, but line {first} has {w}: every line must have the same fields",
+                        tokens.len()
+                    ),
+                })
+            }
+            None => width = Some((tokens.len(), line)),
+            _ => {}
+        }
+        let mut values = [0.0f64; 7];
+        for (k, (token, name)) in tokens.iter().zip(names.iter()).enumerate() {
+            let field_error = |message: String| DataFileError::Field {
+                file: file.to_string(),
+                line,
+                field: name,
+                message,
+            };
+            let value: f64 = token
+                .parse()
+                .map_err(|_| field_error(format!("`{token}` is not a number")))?;
+            if !value.is_finite() {
+                return Err(field_error(format!("`{token}` is not a finite number")));
+            }
+            values[k] = value;
+        }
+        let dt_s = values[tokens.len() - 1];
+        if dt_s <= 0.0 {
+            return Err(DataFileError::Field {
+                file: file.to_string(),
+                line,
+                field: "dt",
+                message: format!("{dt_s} s: the time of a move must be > 0"),
+            });
+        }
+        points.push(PathPoint {
+            position_m: Vector3::new(values[0], values[1], values[2]),
+            rpy_rad: (tokens.len() == 7).then(|| Vector3::new(values[3], values[4], values[5])),
+            dt_s,
+        });
+    }
+    if points.is_empty() {
+        return Err(DataFileError::Empty {
+            file: file.to_string(),
+        });
+    }
+    Ok(points)
+}
+
+/// Reads and parses a data file.
+pub fn read(path: impl AsRef<Path>) -> Result<Vec<PathPoint>, DataFileError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| DataFileError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    parse(&text, &file)
+}
+
+/// Formats points as data-file text, with `header` lines written as `#` comments.
+pub fn format(points: &[PathPoint], header: &[String]) -> String {
+    let mut out = String::new();
+    for line in header {
+        let _ = writeln!(out, "# {line}");
+    }
+    for p in points {
+        let v = &p.position_m;
+        match &p.rpy_rad {
+            Some(r) => {
+                let _ = writeln!(
+                    out,
+                    "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9} {:.9}",
+                    v.x, v.y, v.z, r.x, r.y, r.z, p.dt_s
+                );
+            }
+            None => {
+                let _ = writeln!(out, "{:.9} {:.9} {:.9} {:.9}", v.x, v.y, v.z, p.dt_s);
+            }
+        }
+    }
+    out
+}
+
+/// Writes a data file atomically (temporary file, then rename): a reader never sees half a file.
+pub fn write(path: impl AsRef<Path>, points: &[PathPoint], header: &[String]) -> std::io::Result<()> {
+    let path = path.as_ref();
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "path".into());
+    let tmp = path.with_file_name(format!(".{file_name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, format(points, header))?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_points_comments_and_blank_lines() {
+        let text = "# planned\n0.1 0.2 0.3 0.05\n\n0.2 0.2 0.3 0.1 # end\n";
+        let points = parse(text, "p.txt").unwrap();
+        assert_eq!(points.len(), 2);
+        assert_eq!(points[1].position_m, Vector3::new(0.2, 0.2, 0.3));
+        assert_eq!(points[1].dt_s, 0.1);
+        assert!(points[0].rpy_rad.is_none());
+    }
+
+    #[test]
+    fn parses_optional_orientation() {
+        let points = parse("0 0 0 3.14 0 0 0.5\n", "p.txt").unwrap();
+        assert_eq!(points[0].rpy_rad, Some(Vector3::new(3.14, 0.0, 0.0)));
+        assert_eq!(points[0].dt_s, 0.5);
+    }
+
+    fn error_of(text: &str) -> String {
+        parse(text, "path.txt").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn short_line_names_line() {
+        assert_eq!(
+            error_of("0 0 0 1\n0 0 1\n"),
+            "path.txt:2: expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found 3"
+        );
+    }
+
+    #[test]
+    fn bad_number_names_line_and_field() {
+        assert_eq!(
+            error_of("0 0 0 1\n0 zero 0 1\n"),
+            "path.txt:2: field `y`: `zero` is not a number"
+        );
+    }
+
+    #[test]
+    fn nan_and_infinity_are_rejected() {
+        assert_eq!(
+            error_of("0 0 NaN 1\n"),
+            "path.txt:1: field `z`: `NaN` is not a finite number"
+        );
+        assert!(error_of("0 0 0 inf\n").contains("field `dt`"));
+    }
+
+    #[test]
+    fn zero_and_negative_dt_are_rejected() {
+        assert_eq!(
+            error_of("# c\n0 0 0 0\n"),
+            "path.txt:2: field `dt`: 0 s: the time of a move must be > 0"
+        );
+        assert!(error_of("0 0 0 -0.1\n").starts_with("path.txt:1: field `dt`"));
+    }
+
+    #[test]
+    fn mixed_widths_are_rejected() {
+        assert!(error_of("0 0 0 1\n0 0 0 0 0 0 1\n").starts_with("path.txt:2: 7 fields, but line 1 has 4"));
+    }
+
+    #[test]
+    fn empty_file_is_an_error() {
+        assert_eq!(error_of("# nothing\n\n"), "path.txt: no path points (only comments or blank lines)");
+    }
+
+    #[test]
+    fn format_round_trips() {
+        let points = vec![
+            PathPoint { position_m: Vector3::new(0.207, 0.1, 0.015), rpy_rad: None, dt_s: 0.11 },
+            PathPoint { position_m: Vector3::new(0.2, 0.09, 0.01), rpy_rad: None, dt_s: 0.12 },
+        ];
+        let text = format(&points, &["modified APF".to_string()]);
+        assert!(text.starts_with("# modified APF\n"));
+        assert_eq!(parse(&text, "t").unwrap(), points);
+    }
+
+    #[test]
+    fn write_is_atomic_and_readable() {
+        let dir = std::env::temp_dir().join(format!("motomini_dik_df_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.txt");
+        let points = vec![PathPoint { position_m: Vector3::new(1.0, 2.0, 3.0), rpy_rad: None, dt_s: 0.5 }];
+        write(&path, &points, &[]).unwrap();
+        assert_eq!(read(&path).unwrap(), points);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+        assert!(leftovers.is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn missing_file_names_it() {
+        let e = read("/nonexistent/p.txt").unwrap_err().to_string();
+        assert!(e.starts_with("/nonexistent/p.txt: cannot read"), "{e}");
+    }
+}

@@ -1,0 +1,415 @@
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3, Translation3, Unit, Vector3};
+
+use super::{Jacobian, JointVector, KinematicsError, Pose, DOF};
+
+/// The controller's robot frame: the frame the paper's coordinates are given in.
+pub const DEFAULT_BASE_FRAME: &str = "base";
+/// The tool flange frame.
+pub const DEFAULT_TIP_FRAME: &str = "tool0";
+/// The project's MotoMINI URDF (`urdf/motomini.urdf`), bundled for tests, benches and tools.
+pub const MOTOMINI_URDF: &str = include_str!("../../urdf/motomini.urdf");
+
+/// Position and velocity limits of one joint, from the URDF `<limit>` element.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointLimit {
+    pub lower_rad: f64,
+    pub upper_rad: f64,
+    pub velocity_rad_s: f64,
+}
+
+impl JointLimit {
+    /// True when `q_rad` is inside `[lower_rad, upper_rad]`.
+    pub fn contains(&self, q_rad: f64) -> bool {
+        q_rad >= self.lower_rad && q_rad <= self.upper_rad
+    }
+}
+
+/// One revolute joint, with the fixed transforms before it folded into its origin.
+#[derive(Clone, Debug)]
+struct Revolute {
+    name: String,
+    /// Rotation of the joint frame in its parent frame (fixed joints before it folded in).
+    origin_rotation: Matrix3<f64>,
+    /// True when `origin_rotation` is the identity: its product is skipped on the hot path.
+    origin_rotation_is_identity: bool,
+    /// Origin of the joint frame in its parent frame (m).
+    origin_translation: Vector3<f64>,
+    /// Unit rotation axis in the joint frame.
+    axis: Unit<Vector3<f64>>,
+    limit: JointLimit,
+}
+
+/// A 6-DOF serial chain read from a URDF, from a base frame to a tip frame.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    base_frame: String,
+    tip_frame: String,
+    /// Transform from the base frame to the parent frame of the first joint.
+    base_to_first: Pose,
+    joints: [Revolute; DOF],
+    /// Transform from the child frame of the last joint to the tip frame.
+    last_to_tip: Pose,
+    limits: [JointLimit; DOF],
+}
+
+fn pose_from_urdf(origin: &urdf_rs::Pose) -> Pose {
+    let rotation = Rotation3::from_euler_angles(origin.rpy[0], origin.rpy[1], origin.rpy[2]);
+    Pose::from_parts(
+        Translation3::new(origin.xyz[0], origin.xyz[1], origin.xyz[2]),
+        rotation,
+    )
+}
+
+fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
+    match joint_type {
+        urdf_rs::JointType::Revolute => "revolute",
+        urdf_rs::JointType::Continuous => "continuous",
+        urdf_rs::JointType::Prismatic => "prismatic",
+        urdf_rs::JointType::Fixed => "fixed",
+        urdf_rs::JointType::Floating => "floating",
+        urdf_rs::JointType::Planar => "planar",
+        urdf_rs::JointType::Spherical => "spherical",
+    }
+}
+
+impl Chain {
+    /// The bundled MotoMINI URDF from `base` to `tool0`.
+    pub fn motomini() -> Result<Chain, KinematicsError> {
+        Chain::from_urdf_str(
+            MOTOMINI_URDF,
+            "urdf/motomini.urdf",
+            DEFAULT_BASE_FRAME,
+            DEFAULT_TIP_FRAME,
+        )
+    }
+
+    /// Reads a chain from a URDF file between `base_frame` and `tip_frame`.
+    pub fn from_urdf_file(
+        path: impl AsRef<Path>,
+        base_frame: &str,
+        tip_frame: &str,
+    ) -> Result<Chain, KinematicsError> {
+        let path = path.as_ref();
+        let source_name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Read {
+            source_name: source_name.clone(),
+            message: e.to_string(),
+        })?;
+        Chain::from_urdf_str(&text, &source_name, base_frame, tip_frame)
+    }
+
+    /// Reads a chain from URDF text; `source_name` names it in errors (a path, or `robot_description`).
+    pub fn from_urdf_str(
+        urdf_xml: &str,
+        source_name: &str,
+        base_frame: &str,
+        tip_frame: &str,
+    ) -> Result<Chain, KinematicsError> {
+        let robot = urdf_rs::read_from_string(urdf_xml).map_err(|e| KinematicsError::Read {
+            source_name: source_name.to_string(),
+            message: e.to_string(),
+        })?;
+        Chain::from_robot(&robot, source_name, base_frame, tip_frame)
+    }
+
+    /// Builds a chain from a parsed URDF model.
+    pub fn from_robot(
+        robot: &urdf_rs::Robot,
+        source_name: &str,
+        base_frame: &str,
+        tip_frame: &str,
+    ) -> Result<Chain, KinematicsError> {
+        let src = || source_name.to_string();
+        for frame in [base_frame, tip_frame] {
+            if !robot.links.iter().any(|l| l.name == frame) {
+                return Err(KinematicsError::UnknownFrame {
+                    source_name: src(),
+                    frame: frame.to_string(),
+                    links: robot
+                        .links
+                        .iter()
+                        .map(|l| l.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            }
+        }
+        // The joint whose child is each link: the tree, walked upwards.
+        let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .map(|j| (j.child.link.as_str(), j))
+            .collect();
+        let ancestors = |start: &str| -> Vec<&urdf_rs::Joint> {
+            let mut path = Vec::new();
+            let mut link = start;
+            while let Some(joint) = parent_joint.get(link) {
+                if path.len() > robot.joints.len() {
+                    break; // a cycle: not a tree
+                }
+                path.push(*joint);
+                link = joint.parent.link.as_str();
+            }
+            path
+        };
+        let up_from_base = ancestors(base_frame);
+        let up_from_tip = ancestors(tip_frame);
+        let root_of = |path: &[&urdf_rs::Joint], start: &str| -> String {
+            path.last()
+                .map(|j| j.parent.link.clone())
+                .unwrap_or_else(|| start.to_string())
+        };
+        if root_of(&up_from_base, base_frame) != root_of(&up_from_tip, tip_frame) {
+            return Err(KinematicsError::NoPath {
+                source_name: src(),
+                base: base_frame.to_string(),
+                tip: tip_frame.to_string(),
+            });
+        }
+        // Drop the common part above the lowest common ancestor.
+        let mut up = up_from_base.clone();
+        let mut down = up_from_tip.clone();
+        while let (Some(a), Some(b)) = (up.last(), down.last()) {
+            if a.name == b.name {
+                up.pop();
+                down.pop();
+            } else {
+                break;
+            }
+        }
+        down.reverse();
+
+        // Upwards from the base frame: fixed joints only, inverted.
+        let mut prefix = Pose::identity();
+        for joint in &up {
+            if !matches!(joint.joint_type, urdf_rs::JointType::Fixed) {
+                return Err(KinematicsError::MovingJointAboveBase {
+                    source_name: src(),
+                    joint: joint.name.clone(),
+                    kind: joint_kind(&joint.joint_type).to_string(),
+                    base: base_frame.to_string(),
+                });
+            }
+            prefix *= pose_from_urdf(&joint.origin).inverse();
+        }
+
+        // Downwards to the tip: revolute joints collected, fixed ones folded in.
+        let mut revolutes: Vec<Revolute> = Vec::with_capacity(DOF);
+        let mut base_to_first = Pose::identity();
+        let mut pending = prefix; // fixed transform not yet assigned to a joint
+        for joint in &down {
+            match joint.joint_type {
+                urdf_rs::JointType::Fixed => pending *= pose_from_urdf(&joint.origin),
+                urdf_rs::JointType::Revolute => {
+                    let origin = if revolutes.is_empty() {
+                        base_to_first = pending;
+                        pose_from_urdf(&joint.origin)
+                    } else {
+                        pending * pose_from_urdf(&joint.origin)
+                    };
+                    pending = Pose::identity();
+                    revolutes.push(Self::revolute(joint, origin, source_name)?);
+                }
+                ref other => {
+                    return Err(KinematicsError::UnsupportedJoint {
+                        source_name: src(),
+                        joint: joint.name.clone(),
+                        kind: joint_kind(other).to_string(),
+                    })
+                }
+            }
+        }
+        let count = revolutes.len();
+        let joints: [Revolute; DOF] =
+            revolutes
+                .try_into()
+                .map_err(|r: Vec<Revolute>| KinematicsError::WrongJointCount {
+                    source_name: src(),
+                    base: base_frame.to_string(),
+                    tip: tip_frame.to_string(),
+                    found: count,
+                    names: r
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })?;
+        let limits = std::array::from_fn(|i| joints[i].limit.clone());
+        Ok(Chain {
+            base_frame: base_frame.to_string(),
+            tip_frame: tip_frame.to_string(),
+            base_to_first,
+            joints,
+            last_to_tip: pending,
+            limits,
+        })
+    }
+
+    fn revolute(
+        joint: &urdf_rs::Joint,
+        origin: Pose,
+        source_name: &str,
+    ) -> Result<Revolute, KinematicsError> {
+        let bad = |field: &'static str, message: String| KinematicsError::BadJoint {
+            source_name: source_name.to_string(),
+            joint: joint.name.clone(),
+            field,
+            message,
+        };
+        let axis = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
+        if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
+            return Err(bad("axis", format!("{:?} is not a usable direction", axis.as_slice())));
+        }
+        let l = &joint.limit;
+        if !(l.lower.is_finite() && l.upper.is_finite()) || l.lower >= l.upper {
+            return Err(bad(
+                "limit lower/upper",
+                format!("[{}, {}] is not a finite interval with lower < upper", l.lower, l.upper),
+            ));
+        }
+        if !(l.velocity.is_finite() && l.velocity > 0.0) {
+            return Err(bad(
+                "limit velocity",
+                format!("{} is not a positive finite speed (rad/s)", l.velocity),
+            ));
+        }
+        let origin_rotation = *origin.rotation.matrix();
+        Ok(Revolute {
+            name: joint.name.clone(),
+            origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max()
+                < 1e-15,
+            origin_rotation,
+            origin_translation: origin.translation.vector,
+            axis: Unit::new_normalize(axis),
+            limit: JointLimit {
+                lower_rad: l.lower,
+                upper_rad: l.upper,
+                velocity_rad_s: l.velocity,
+            },
+        })
+    }
+
+    /// Name of the base frame poses are expressed in.
+    pub fn base_frame(&self) -> &str {
+        &self.base_frame
+    }
+
+    /// Name of the tip frame.
+    pub fn tip_frame(&self) -> &str {
+        &self.tip_frame
+    }
+
+    /// Joint names in chain order (the order of every [`JointVector`]).
+    pub fn joint_names(&self) -> [&str; DOF] {
+        std::array::from_fn(|i| self.joints[i].name.as_str())
+    }
+
+    /// Position and velocity limits of each joint, in chain order.
+    pub fn limits(&self) -> &[JointLimit; DOF] {
+        &self.limits
+    }
+
+    /// Velocity limit of each joint (rad/s).
+    pub fn velocity_limits_rad_s(&self) -> JointVector {
+        JointVector::from_fn(|i, _| self.limits[i].velocity_rad_s)
+    }
+
+    /// True when every joint of `q_rad` is inside its position limits.
+    pub fn within_limits(&self, q_rad: &JointVector) -> bool {
+        q_rad
+            .iter()
+            .zip(self.limits.iter())
+            .all(|(q, l)| l.contains(*q))
+    }
+
+    /// Walks the chain: calls `visit(i, rotation, position)` with the world rotation and origin
+    /// of joint `i`'s frame after its rotation, and returns the tip pose.
+    #[inline(always)]
+    fn walk(
+        &self,
+        q_rad: &JointVector,
+        mut visit: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>),
+    ) -> Pose {
+        let mut rotation = *self.base_to_first.rotation.matrix();
+        let mut position = self.base_to_first.translation.vector;
+        for (i, joint) in self.joints.iter().enumerate() {
+            position += rotation * joint.origin_translation;
+            if !joint.origin_rotation_is_identity {
+                rotation *= joint.origin_rotation;
+            }
+            rotation *= axis_rotation(&joint.axis, q_rad[i]);
+            visit(i, &rotation, &position);
+        }
+        let tip_position = position + rotation * self.last_to_tip.translation.vector;
+        let tip_rotation = rotation * self.last_to_tip.rotation.matrix();
+        Pose::from_parts(
+            Translation3::from(tip_position),
+            Rotation3::from_matrix_unchecked(tip_rotation),
+        )
+    }
+
+    /// Forward kinematics: pose of the tip frame in the base frame at joint positions `q_rad`.
+    pub fn forward(&self, q_rad: &JointVector) -> Pose {
+        self.walk(q_rad, |_, _, _| {})
+    }
+
+    /// Pose of every joint frame (after its rotation) in the base frame, in chain order.
+    pub fn joint_frames(&self, q_rad: &JointVector) -> [Pose; DOF] {
+        let mut frames = [Pose::identity(); DOF];
+        self.walk(q_rad, |i, r, p| {
+            frames[i] = Pose::from_parts(
+                Translation3::from(*p),
+                Rotation3::from_matrix_unchecked(*r),
+            );
+        });
+        frames
+    }
+
+    /// Forward kinematics and the geometric Jacobian of the tip origin, in one pass.
+    ///
+    /// Column i: `[z_i x (p_tip - p_i); z_i]` with `z_i` the world axis of joint i and `p_i`
+    /// its origin (linear rows first, as in the paper's eq. 14).
+    pub fn forward_and_jacobian(&self, q_rad: &JointVector) -> (Pose, Jacobian) {
+        let mut axes = [Vector3::zeros(); DOF];
+        let mut origins = [Vector3::zeros(); DOF];
+        let tip = self.walk(q_rad, |i, r, p| {
+            axes[i] = r * self.joints[i].axis.as_ref();
+            origins[i] = *p;
+        });
+        let tip_position = tip.translation.vector;
+        let mut jacobian = Jacobian::zeros();
+        for i in 0..DOF {
+            let linear = axes[i].cross(&(tip_position - origins[i]));
+            jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
+            jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&axes[i]);
+        }
+        (tip, jacobian)
+    }
+
+    /// The geometric Jacobian (see [`Chain::forward_and_jacobian`]).
+    pub fn jacobian(&self, q_rad: &JointVector) -> Jacobian {
+        self.forward_and_jacobian(q_rad).1
+    }
+}
+
+/// Rotation by `angle_rad` about the unit `axis` (Rodrigues' formula).
+#[inline(always)]
+fn axis_rotation(axis: &Unit<Vector3<f64>>, angle_rad: f64) -> Matrix3<f64> {
+    let (s, c) = angle_rad.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Matrix3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
+}
