@@ -7,3 +7,5 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod reference;
+pub mod dik;

@@ -1,0 +1,26 @@
+//! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop differential inverse
+//! kinematics with a damped least-squares Jacobian inverse, as plain library code.
+//!
+//! - [`law`]: task error, task velocity and presets (eqs. 19, 21, 22, 23);
+//! - [`singularity`]: smallest singular value, variable damping, halt rule;
+//! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
+//! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
+//! - [`stream`]: the MotoROS point-streaming rules on the sending side;
+//! - [`status`]: MoveIt Servo-like status codes;
+//! - [`tracker`]: the per-cycle loop combining them;
+//! - [`sim`]: a delayed plant for closed-loop tests and benches.
+
+pub mod latency;
+pub mod law;
+pub mod limits;
+pub mod sim;
+pub mod singularity;
+pub mod status;
+pub mod stream;
+pub mod tracker;
+
+pub use law::{Gains, Preset};
+pub use limits::JointLimiter;
+pub use singularity::SingularityRule;
+pub use status::StatusCode;
+pub use tracker::{Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerError};

@@ -1,0 +1,57 @@
+//! Status codes of the tracking loop, MoveIt Servo style (`moveit_servo::StatusCode` for 0-6),
+//! extended with the phases and stop reasons of this node. The numbers are the constants of
+//! `motomini_dik/TrackingStatus`.
+
+/// What limits or stops the loop this cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(i8)]
+pub enum StatusCode {
+    NoWarning = 0,
+    DecelerateForApproachingSingularity = 1,
+    HaltForSingularity = 2,
+    JointBound = 5,
+    VelocityLimit = 7,
+    Waiting = 10,
+    ApproachingStart = 11,
+    HoldingGoal = 12,
+    Done = 13,
+    StoppedStaleState = 20,
+    StoppedRobotError = 21,
+    StoppedEStop = 22,
+    StoppedDrivesOff = 23,
+    StoppedShutdown = 24,
+    StoppedFault = 25,
+}
+
+impl StatusCode {
+    /// The message constant.
+    pub fn code(self) -> i8 {
+        self as i8
+    }
+
+    /// True for the codes that mean streaming has been stopped.
+    pub fn is_stop(self) -> bool {
+        self.code() >= 20
+    }
+
+    /// Short name for logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            StatusCode::NoWarning => "NO_WARNING",
+            StatusCode::DecelerateForApproachingSingularity => "DECELERATE_FOR_APPROACHING_SINGULARITY",
+            StatusCode::HaltForSingularity => "HALT_FOR_SINGULARITY",
+            StatusCode::JointBound => "JOINT_BOUND",
+            StatusCode::VelocityLimit => "VELOCITY_LIMIT",
+            StatusCode::Waiting => "WAITING",
+            StatusCode::ApproachingStart => "APPROACHING_START",
+            StatusCode::HoldingGoal => "HOLDING_GOAL",
+            StatusCode::Done => "DONE",
+            StatusCode::StoppedStaleState => "STOPPED_STALE_STATE",
+            StatusCode::StoppedRobotError => "STOPPED_ROBOT_ERROR",
+            StatusCode::StoppedEStop => "STOPPED_E_STOP",
+            StatusCode::StoppedDrivesOff => "STOPPED_DRIVES_OFF",
+            StatusCode::StoppedShutdown => "STOPPED_SHUTDOWN",
+            StatusCode::StoppedFault => "STOPPED_FAULT",
+        }
+    }
+}

@@ -1,0 +1,414 @@
+//! The tracking loop of Smooth Trajectory Generation, without ROS: one call per control period.
+//!
+//! Phases: `Approach` (the reference clock waits while the arm closes on the reference's
+//! position at the paused time, at most `max_correction` fast), `Track` (the clock runs),
+//! `Hold` (the reference ended: hold the goal until the arm settles within the goal tolerance
+//! for `settle_s`), `Done`.
+//!
+//! Every [`Tracker::step`]:
+//! 1. delay d in use: the online estimate (`auto`), 0 (`off`) or a fixed value;
+//! 2. predicted state `q_pred` (Smith predictor, see [`super::latency`]);
+//! 3. reference at the time the previous command acts, `τ = t_prev_cmd + d - clock_start`
+//!    (lookahead d on the reference): `p_d(τ), v_d(τ)`, and the held orientation `R_d`;
+//! 4. task error `e = [p_d - p(q_pred); e_o(R_d, R(q_pred))]`, task velocity `f v_d + K e`;
+//! 5. σ_min of `J(q_pred)`, damping from the singularity rule, `q_dot = J* v` (eq. 19, 23);
+//!    halt if σ < halt and the step lowers σ;
+//! 6. joint limits on the commanded position ([`super::limits`]); `q_cmd += q_dot Δt` (eq. 21).
+//!
+//! The commanded position is integrated on itself (eq. 21 on `q_cmd`), and the feedback enters
+//! only through `e` on the predicted state: a plant offset is integrated away, and a wrong
+//! delay estimate gives a bounded transient rather than a drift.
+
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+use super::latency::{DelayEstimator, EstimatorConfig};
+use super::law::{task_error, task_velocity, Gains};
+use super::limits::{ActiveLimit, JointLimiter};
+use super::singularity::{smallest_singular_value, SingularityRule};
+use super::status::StatusCode;
+use crate::dls::damped_least_squares;
+use crate::kinematics::{Chain, JointVector};
+use crate::reference::Reference;
+
+/// How the command-to-motion delay is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LatencyMode {
+    /// Estimated online; `prior_s` until the first estimate.
+    Auto { prior_s: f64 },
+    /// No compensation: the loop runs on the measured state and the reference "now" (the paper).
+    Off,
+    /// A fixed delay (s).
+    Fixed(f64),
+}
+
+impl LatencyMode {
+    /// `auto`, `off`, or a number of seconds in [0, 1].
+    pub fn parse(text: &str, prior_s: f64) -> Result<LatencyMode, String> {
+        match text.trim() {
+            "auto" => Ok(LatencyMode::Auto { prior_s }),
+            "off" => Ok(LatencyMode::Off),
+            other => match other.parse::<f64>() {
+                Ok(v) if (0.0..=1.0).contains(&v) => Ok(LatencyMode::Fixed(v)),
+                _ => Err(format!("`{other}`: expected `auto`, `off` or a delay in seconds in [0, 1]")),
+            },
+        }
+    }
+}
+
+/// Everything the loop needs besides the chain and the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerConfig {
+    pub gains: Gains,
+    pub singularity: SingularityRule,
+    /// Cap on the feedback part K e: (m/s, rad/s).
+    pub max_correction: (f64, f64),
+    pub latency: LatencyMode,
+    pub estimator: EstimatorConfig,
+    /// Re-estimate the delay every this many cycles.
+    pub estimate_every: usize,
+    /// The reference clock starts when the arm is this close to the start (m, rad).
+    pub start_tolerance: (f64, f64),
+    /// Goal reached: within (m, rad) ...
+    pub goal_tolerance: (f64, f64),
+    /// ... for this long (s).
+    pub settle_s: f64,
+    /// Fault if the goal is not settled this long after the planned arrival (s).
+    pub goal_timeout_s: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            gains: super::law::Preset::Fast.gains(),
+            singularity: SingularityRule::default(),
+            max_correction: (0.1, 0.5),
+            latency: LatencyMode::Auto { prior_s: 0.2 },
+            estimator: EstimatorConfig::default(),
+            estimate_every: 4,
+            start_tolerance: (0.001, 0.01),
+            goal_tolerance: (0.0002, 0.002),
+            settle_s: 0.5,
+            goal_timeout_s: 10.0,
+        }
+    }
+}
+
+/// Phase of the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Idle,
+    Approach,
+    Track,
+    Hold,
+    Done,
+}
+
+/// One cycle's command and diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cycle {
+    /// Commanded joint positions (rad) and velocities (rad/s).
+    pub q_rad: JointVector,
+    pub qdot_rad_s: JointVector,
+    pub status: StatusCode,
+    /// Joint that set the velocity scale, if any.
+    pub limiting_joint: Option<usize>,
+    pub velocity_scale: f64,
+    pub min_singular_value: f64,
+    pub damping: f64,
+    /// Delay in use (s).
+    pub latency_s: f64,
+    /// Reference time this command aims at (s, from the path start).
+    pub reference_time_s: f64,
+}
+
+/// The actual arm against the reference at the measurement's time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measured {
+    pub stamp_s: f64,
+    /// Reference time of the measurement (s from the path start), None before the clock starts.
+    pub reference_time_s: Option<f64>,
+    pub desired_position_m: Vector3<f64>,
+    pub actual_position_m: Vector3<f64>,
+    /// Task error `[p_d - p; e_o]` (m; rad).
+    pub error: Vector6<f64>,
+    /// Distance to the goal (m).
+    pub goal_distance_m: f64,
+}
+
+/// Why the tracker cannot run.
+#[derive(Debug, PartialEq)]
+pub enum TrackerError {
+    Config(String),
+    NoMeasurement,
+    Fault(String),
+}
+
+impl std::fmt::Display for TrackerError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrackerError::Config(m) => write!(f, "bad configuration: {m}"),
+            TrackerError::NoMeasurement => write!(f, "no joint state received yet"),
+            TrackerError::Fault(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+/// The loop's state.
+pub struct Tracker {
+    chain: Chain,
+    reference: Reference,
+    rotation_desired: Matrix3<f64>,
+    limiter: JointLimiter,
+    config: TrackerConfig,
+    estimator: DelayEstimator,
+    q_cmd: JointVector,
+    last_cmd_s: f64,
+    measurement: Option<(f64, JointVector)>,
+    phase: Phase,
+    clock_start_s: Option<f64>,
+    paused_reference_s: f64,
+    settled_since_s: Option<f64>,
+    cycles: usize,
+}
+
+impl Tracker {
+    pub fn new(chain: Chain, reference: Reference, rotation_desired: Matrix3<f64>, limiter: JointLimiter, config: TrackerConfig) -> Result<Tracker, TrackerError> {
+        config.gains.validate().map_err(|e| TrackerError::Config(e.to_string()))?;
+        config.singularity.validate().map_err(TrackerError::Config)?;
+        config.estimator.validate().map_err(TrackerError::Config)?;
+        if let LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) = config.latency {
+            if !(0.0..=config.estimator.max_delay_s.max(1.0)).contains(&prior_s) {
+                return Err(TrackerError::Config(format!("latency {prior_s} s out of range")));
+            }
+        }
+        let positive = [config.max_correction.0, config.max_correction.1, config.start_tolerance.0, config.start_tolerance.1, config.goal_tolerance.0, config.goal_tolerance.1, config.goal_timeout_s];
+        if !positive.iter().all(|v| v.is_finite() && *v > 0.0) || !(config.settle_s >= 0.0) || config.estimate_every == 0 {
+            return Err(TrackerError::Config("tolerances, caps and timeouts must be > 0".into()));
+        }
+        let estimator = DelayEstimator::new(config.estimator);
+        Ok(Tracker {
+            chain,
+            reference,
+            rotation_desired,
+            limiter,
+            config,
+            estimator,
+            q_cmd: JointVector::zeros(),
+            last_cmd_s: 0.0,
+            measurement: None,
+            phase: Phase::Idle,
+            clock_start_s: None,
+            paused_reference_s: 0.0,
+            settled_since_s: None,
+            cycles: 0,
+        })
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Wall time at which the reference clock read 0, if it started.
+    pub fn clock_start_s(&self) -> Option<f64> {
+        self.clock_start_s
+    }
+
+    /// The online estimate (s), whatever the mode.
+    pub fn latency_estimate_s(&self) -> Option<f64> {
+        self.estimator.estimate_s()
+    }
+
+    /// Delay in use (s).
+    pub fn latency_s(&self) -> f64 {
+        match self.config.latency {
+            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or(prior_s),
+            LatencyMode::Off => 0.0,
+            LatencyMode::Fixed(d) => d,
+        }
+    }
+
+    /// Feeds a joint measurement (stamp on the same clock as `step`'s `now_s`).
+    pub fn on_measurement(&mut self, stamp_s: f64, q_rad: &JointVector) {
+        self.measurement = Some((stamp_s, *q_rad));
+        self.estimator.record_measurement(stamp_s, q_rad);
+    }
+
+    /// Opens a stream at the measured position: returns the start point (to send with zero
+    /// velocity). After a stop, the run resumes: approach, then the clock continues.
+    pub fn begin(&mut self, now_s: f64) -> Result<JointVector, TrackerError> {
+        let (_, q) = self.measurement.ok_or(TrackerError::NoMeasurement)?;
+        if !self.chain.within_limits(&q) {
+            return Err(TrackerError::Fault(format!("the arm is outside its joint limits at {:?}", q.as_slice())));
+        }
+        self.q_cmd = q;
+        self.last_cmd_s = now_s;
+        self.estimator.reset_histories();
+        self.estimator.record_command(now_s, &q);
+        self.settled_since_s = None;
+        if self.phase != Phase::Done {
+            self.phase = Phase::Approach;
+        }
+        self.clock_start_s = None;
+        Ok(q)
+    }
+
+    /// The stream was stopped (by the node): remember where the reference clock was.
+    pub fn pause(&mut self, now_s: f64) {
+        if let Some(start) = self.clock_start_s {
+            self.paused_reference_s = (now_s + self.latency_s() - start).clamp(0.0, self.reference.duration_s());
+        }
+        self.clock_start_s = None;
+        if self.phase != Phase::Done {
+            self.phase = Phase::Idle;
+        }
+    }
+
+    /// The actual arm against the reference, from the latest measurement.
+    pub fn measured(&self) -> Option<Measured> {
+        let (stamp_s, q) = self.measurement?;
+        let pose = self.chain.forward(&q);
+        let reference_time_s = self.clock_start_s.map(|s| stamp_s - s);
+        let desired = match reference_time_s {
+            Some(t) => self.reference.sample_at(t).0,
+            None => self.reference.sample_at(self.paused_reference_s).0,
+        };
+        let error = task_error(&desired, &self.rotation_desired, &pose);
+        Some(Measured {
+            stamp_s,
+            reference_time_s,
+            desired_position_m: desired,
+            actual_position_m: pose.translation.vector,
+            error,
+            goal_distance_m: (self.reference.goal_m() - pose.translation.vector).norm(),
+        })
+    }
+
+    /// One control period: `now_s` the wall time, `dt_s` the time between this point and the
+    /// previous one (the stream's `time_from_start` step). Call after [`Tracker::begin`].
+    pub fn step(&mut self, now_s: f64, dt_s: f64) -> Result<Cycle, TrackerError> {
+        let (t_meas, q_meas) = self.measurement.ok_or(TrackerError::NoMeasurement)?;
+        self.cycles += 1;
+        if self.cycles % self.config.estimate_every == 0 {
+            self.estimator.update();
+        }
+        let d = self.latency_s();
+        let q_pred = self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d);
+
+        // Reference at the time the previous command acts.
+        let (tau, p_d, v_d) = match (self.phase, self.clock_start_s) {
+            (Phase::Track | Phase::Hold, Some(start)) => {
+                let tau = self.last_cmd_s + d - start;
+                let (p, v) = self.reference.sample_at(tau);
+                (tau, p, v)
+            }
+            _ => (self.paused_reference_s, self.reference.sample_at(self.paused_reference_s).0, Vector3::zeros()),
+        };
+        let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
+        let error = task_error(&p_d, &self.rotation_desired, &pose);
+        let v_desired = Vector6::new(v_d.x, v_d.y, v_d.z, 0.0, 0.0, 0.0);
+        let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
+
+        let sigma = smallest_singular_value(&jacobian);
+        let damping = self.config.singularity.damping(sigma, self.config.gains.damping);
+        let mut qdot = damped_least_squares(&jacobian, damping, &twist).map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
+        let mut status = StatusCode::NoWarning;
+        if sigma < self.config.singularity.warn {
+            status = StatusCode::DecelerateForApproachingSingularity;
+            if sigma < self.config.singularity.halt {
+                let sigma_next = smallest_singular_value(&self.chain.jacobian(&(q_pred + qdot * dt_s)));
+                if sigma_next < sigma {
+                    qdot = JointVector::zeros();
+                    status = StatusCode::HaltForSingularity;
+                }
+            }
+        }
+        let limited = self.limiter.limit(&self.q_cmd, &qdot, dt_s);
+        let mut limiting_joint = None;
+        match limited.active {
+            ActiveLimit::Position(i) if limited.scale < 1.0 => {
+                status = StatusCode::JointBound;
+                limiting_joint = Some(i);
+            }
+            ActiveLimit::Velocity(i) if limited.scale < 1.0 => {
+                if status != StatusCode::HaltForSingularity {
+                    status = StatusCode::VelocityLimit;
+                }
+                limiting_joint = Some(i);
+            }
+            _ => {}
+        }
+        self.q_cmd += limited.qdot_rad_s * dt_s;
+        self.last_cmd_s = now_s;
+        self.estimator.record_command(now_s, &self.q_cmd);
+
+        // Phase changes, on the measured arm.
+        let measured = self.measured().expect("a measurement exists");
+        match self.phase {
+            Phase::Approach => {
+                let ep = error.fixed_rows::<3>(0).norm().max(measured.error.fixed_rows::<3>(0).norm());
+                let eo = error.fixed_rows::<3>(3).norm().max(measured.error.fixed_rows::<3>(3).norm());
+                if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
+                    // The next command aims at the paused reference time.
+                    self.clock_start_s = Some(now_s + d - self.paused_reference_s);
+                    self.phase = Phase::Track;
+                }
+            }
+            Phase::Track => {
+                if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s()) {
+                    self.phase = Phase::Hold;
+                }
+            }
+            Phase::Hold => {
+                let ep = (self.reference.goal_m() - measured.actual_position_m).norm();
+                let eo = measured.error.fixed_rows::<3>(3).norm();
+                if ep < self.config.goal_tolerance.0 && eo < self.config.goal_tolerance.1 {
+                    let since = *self.settled_since_s.get_or_insert(t_meas);
+                    if t_meas - since >= self.config.settle_s {
+                        self.phase = Phase::Done;
+                    }
+                } else {
+                    self.settled_since_s = None;
+                }
+                let late = measured.reference_time_s.unwrap_or(0.0) - self.reference.duration_s();
+                if self.phase != Phase::Done && late > self.config.goal_timeout_s {
+                    return Err(TrackerError::Fault(format!(
+                        "goal not reached {:.1} s after the planned arrival: {:.2} mm, {:.4} rad away (tolerance {} mm, {} rad)",
+                        late,
+                        ep * 1e3,
+                        eo,
+                        self.config.goal_tolerance.0 * 1e3,
+                        self.config.goal_tolerance.1
+                    )));
+                }
+            }
+            Phase::Idle | Phase::Done => {}
+        }
+        if status == StatusCode::NoWarning {
+            status = match self.phase {
+                Phase::Approach => StatusCode::ApproachingStart,
+                Phase::Hold => StatusCode::HoldingGoal,
+                Phase::Done => StatusCode::Done,
+                _ => StatusCode::NoWarning,
+            };
+        }
+        Ok(Cycle {
+            q_rad: self.q_cmd,
+            qdot_rad_s: limited.qdot_rad_s,
+            status,
+            limiting_joint,
+            velocity_scale: limited.scale,
+            min_singular_value: sigma,
+            damping,
+            latency_s: d,
+            reference_time_s: tau,
+        })
+    }
+}
