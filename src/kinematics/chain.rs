@@ -325,6 +325,21 @@ impl Chain {
             .all(|(q, l)| l.contains(*q))
     }
 
+    /// A sphere (centre in the base frame, m; radius, m) that contains every reachable tip
+    /// position: centred on the first joint's origin (which no joint moves), with radius the
+    /// sum of the lengths of every offset after it (triangle inequality). Used by
+    /// [`super::ik`] to call a target unreachable before iterating.
+    pub fn reach_bound(&self) -> (Vector3<f64>, f64) {
+        let centre = self.base_to_first.translation.vector
+            + self.base_to_first.rotation * self.joints[0].origin_translation;
+        let radius = self.joints[1..]
+            .iter()
+            .map(|j| j.origin_translation.norm())
+            .sum::<f64>()
+            + self.last_to_tip.translation.vector.norm();
+        (centre, radius)
+    }
+
     /// Walks the chain: calls `visit(i, rotation, position)` with the world rotation and origin
     /// of joint `i`'s frame after its rotation, and returns the tip pose.
     #[inline(always)]

@@ -6,12 +6,23 @@
 //!
 //! The hot path ([`Chain::forward`], [`Chain::jacobian`], [`Chain::forward_and_jacobian`])
 //! uses fixed-size nalgebra types only and never allocates.
+//!
+//! Also here: [`orientation_error`] (the rotation-vector orientation error of the DIK law,
+//! `e = [p_d - p; orientation_error(R_d, R)]`), the tool-down orientation
+//! ([`tool_down_rotation`], [`tool_down_pose`]) and numeric inverse kinematics ([`ik`]).
 
 mod chain;
 mod error;
+mod ik;
+mod orientation;
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 pub use error::KinematicsError;
+pub use ik::{ik, IkError, IkOptions, IkSolution};
+pub use orientation::{
+    orientation_error, rotation_vector, tool_down_pose, tool_down_pose_with_yaw, tool_down_rotation,
+    AsRotationMatrix,
+};
 
 use nalgebra::{IsometryMatrix3, Matrix6, Vector6};
 
