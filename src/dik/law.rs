@@ -79,7 +79,7 @@ impl Gains {
 #[inline]
 pub fn task_error(position_desired_m: &Vector3<f64>, rotation_desired: &Matrix3<f64>, pose: &Pose) -> Vector6<f64> {
     let ep = position_desired_m - pose.translation.vector;
-    let eo = orientation_error(rotation_desired, pose.rotation.matrix());
+    let eo = crate::kinematics::orientation_error(rotation_desired, &pose.rotation);
     Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z)
 }
 
@@ -96,11 +96,6 @@ pub fn task_velocity(gains: &Gains, velocity_desired: &Vector6<f64>, error: &Vec
     } else {
         feedback
     }
-}
-
-// TEMPORARY until kinematics::orientation_error lands on main (branch kin): same contract.
-fn orientation_error(desired: &Matrix3<f64>, actual: &Matrix3<f64>) -> Vector3<f64> {
-    nalgebra::Rotation3::from_matrix_unchecked(desired * actual.transpose()).scaled_axis()
 }
 
 fn cap_norm(v: &mut Vector6<f64>, start: usize, max: f64) {

@@ -1,0 +1,103 @@
+//! Shared helpers of the DIK integration tests: a paper-like test path and a simulated run.
+#![allow(dead_code)]
+
+use motomini_dik::datafile::PathPoint;
+use motomini_dik::dik::sim::DelayedPlant;
+use motomini_dik::dik::stream::PointClock;
+use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, Tracker, TrackerConfig};
+use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector};
+use motomini_dik::reference::Reference;
+use nalgebra::Vector3;
+
+/// The paper's start and goal (section V.A) joined by a curve bulging sideways, 133 points,
+/// 14.2 s in total with uneven Δt (like the adaptive step of the modified APF).
+pub fn paper_like_path() -> Vec<PathPoint> {
+    let start = Vector3::new(0.207, 0.1, 0.015);
+    let goal = Vector3::new(0.096, -0.201, -0.14);
+    let side = Vector3::new(0.04, 0.0, 0.01);
+    let n = 133;
+    let weights: Vec<f64> = (0..n - 1).map(|i| 1.0 + 0.4 * (i as f64 * 0.3).sin()).collect();
+    let total: f64 = weights.iter().sum();
+    (0..n)
+        .map(|i| {
+            let s = i as f64 / (n - 1) as f64;
+            let position_m = start + (goal - start) * s + side * (std::f64::consts::PI * s).sin();
+            let dt_s = if i + 1 < n { 14.2 * weights[i] / total } else { 0.1 };
+            PathPoint { position_m, rpy_rad: None, dt_s }
+        })
+        .collect()
+}
+
+pub struct RunResult {
+    pub max_error_during_motion_m: f64,
+    pub final_error_m: f64,
+    /// Reference time at which the true arm first came within 0.5 mm of the goal, minus T.
+    pub arrival_delay_s: Option<f64>,
+    pub latency_estimate_s: Option<f64>,
+    pub done: bool,
+    pub max_velocity_ratio: f64,
+}
+
+/// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
+pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
+    let chain = Chain::motomini().unwrap();
+    let reference = Reference::from_path(&paper_like_path(), 0.025).unwrap();
+    let goal = reference.goal_m();
+    let duration = reference.duration_s();
+    let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
+    let vmax = chain.velocity_limits_rad_s();
+    let mut tracker = Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
+    let mut plant = DelayedPlant::new(q0, plant_delay_s);
+    plant.noise_rad = noise_rad;
+    let mut clock = PointClock::new(0.05, 0.5).unwrap();
+    let period = 0.025;
+    let mut t = 0.0;
+    tracker.on_measurement(t, &plant.measure());
+    let q_start = tracker.begin(t).unwrap();
+    plant.command(t, clock.start(t), &q_start);
+    let mut result = RunResult { max_error_during_motion_m: 0.0, final_error_m: f64::NAN, arrival_delay_s: None, latency_estimate_s: None, done: false, max_velocity_ratio: 0.0 };
+    let mut k = 0u64;
+    while t < max_s {
+        k += 1;
+        t = k as f64 * period;
+        plant.advance(t);
+        // joint_states stamped 3 ms before the loop wakes (another clock phase).
+        let stamp = t - 0.003;
+        tracker.on_measurement(stamp, &plant.measure());
+        let (tfs, dt) = clock.next(t).unwrap();
+        let cycle = tracker.step(t, dt).unwrap();
+        plant.command(t, tfs, &cycle.q_rad);
+        for i in 0..6 {
+            result.max_velocity_ratio = result.max_velocity_ratio.max(cycle.qdot_rad_s[i].abs() / vmax[i]);
+        }
+        let true_pos = chain.forward(&plant.q_rad()).translation.vector;
+        if let Some(start) = tracker.clock_start_s() {
+            let tau = stamp - start;
+            if tau >= 0.0 && tau <= duration {
+                let (p_d, _) = tracker.reference().sample_at(tau);
+                result.max_error_during_motion_m = result.max_error_during_motion_m.max((p_d - true_pos).norm());
+            }
+            if result.arrival_delay_s.is_none() && (goal - true_pos).norm() < 0.0005 && tau > 0.5 * duration {
+                result.arrival_delay_s = Some(tau - duration);
+            }
+        }
+        if tracker.phase() == Phase::Done {
+            result.done = true;
+            break;
+        }
+    }
+    result.final_error_m = (goal - chain.forward(&plant.q_rad()).translation.vector).norm();
+    result.latency_estimate_s = tracker.latency_estimate_s();
+    result
+}
+
+/// Joint positions with the tool down at the path's start.
+pub fn q_at_path_start() -> JointVector {
+    let chain = Chain::motomini().unwrap();
+    let start = paper_like_path()[0].position_m;
+    ik(&chain, &tool_down_pose(&start), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad
+}
+
+pub fn auto_config() -> TrackerConfig {
+    TrackerConfig { latency: LatencyMode::Auto { prior_s: 0.2 }, ..TrackerConfig::default() }
+}

@@ -1,0 +1,52 @@
+//! Closed-loop simulation of the tracking loop against a delayed plant (no ROS): the accuracy
+//! goals of issue 5 on a paper-like path, and what the latency compensation buys.
+
+mod common;
+
+use common::*;
+use motomini_dik::dik::{LatencyMode, TrackerConfig};
+use motomini_dik::kinematics::JointVector;
+
+#[test]
+fn tracks_the_path_with_a_200ms_delay_from_the_path_start() {
+    // 150 ms plant delay + 50 ms stream lead = 200 ms command-to-motion.
+    let r = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
+    println!("max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    assert!(r.done, "the run ends by itself");
+    assert!(r.max_error_during_motion_m < 0.005, "max error {} m", r.max_error_during_motion_m);
+    assert!(r.final_error_m < 0.0005, "final error {} m", r.final_error_m);
+    let arrival = r.arrival_delay_s.expect("arrives");
+    assert!(arrival.abs() < 0.5, "arrival {arrival} s from the planned time");
+    let est = r.latency_estimate_s.expect("an estimate");
+    assert!((est - 0.2).abs() < 0.015, "estimate {est} s for 0.2 s");
+    assert!(r.max_velocity_ratio <= 0.9 + 1e-9);
+}
+
+#[test]
+fn approaches_a_far_start_then_tracks() {
+    let r = simulate(auto_config(), JointVector::zeros(), 0.2, 2e-5, 60.0);
+    println!("max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    assert!(r.done);
+    assert!(r.max_error_during_motion_m < 0.005);
+    assert!(r.final_error_m < 0.0005);
+    assert!(r.arrival_delay_s.unwrap().abs() < 0.5);
+    assert!((r.latency_estimate_s.unwrap() - 0.25).abs() < 0.015);
+}
+
+#[test]
+fn without_compensation_the_arm_lags_the_plan() {
+    let on = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
+    let off = simulate(TrackerConfig { latency: LatencyMode::Off, ..TrackerConfig::default() }, q_at_path_start(), 0.15, 0.0, 40.0);
+    println!("on {:.3} mm, off {:.3} mm", on.max_error_during_motion_m * 1e3, off.max_error_during_motion_m * 1e3);
+    assert!(off.max_error_during_motion_m > 2.0 * on.max_error_during_motion_m);
+}
+
+#[test]
+fn the_papers_law_without_feedforward_lags_more() {
+    let mut cfg = auto_config();
+    cfg.gains.feedforward = false;
+    let paper = simulate(cfg, q_at_path_start(), 0.15, 0.0, 40.0);
+    let ours = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
+    println!("eq. 23 as printed {:.3} mm, with feedforward {:.3} mm", paper.max_error_during_motion_m * 1e3, ours.max_error_during_motion_m * 1e3);
+    assert!(paper.max_error_during_motion_m > 2.0 * ours.max_error_during_motion_m);
+}
