@@ -1,5 +1,838 @@
-//! Placeholder until its issue lands: exits non-zero so nothing mistakes it for the real node.
+//! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop DIK tracking of the
+//! latched `reference`, streamed to MotoROS (or the mock) one point a message on
+//! `joint_command` every `~period`; or, in `~mode: position`, the paper's traditional route
+//! (Fig. 13): one `joint_path_command` per data-file point, each awaited.
+//!
+//! The control law, limits, latency estimate and streaming rules are library code
+//! (`motomini_dik::dik`); this node reads parameters, moves messages and enforces safety:
+//! stale `joint_states`/`robot_status`, `in_error`, `e_stopped` or drives off stop streaming at
+//! once (the empty `joint_command`), the reason is logged and published on `~status`, and the
+//! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`).
+//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits.
+//!
+//! Every parameter is documented in config/smooth_trajectory_generation.yaml.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use motomini_dik::dik::latency::EstimatorConfig;
+use motomini_dik::dik::stream::PointClock;
+use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Phase, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
+use motomini_dik::reference::{Reference, ReferenceSample};
+use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rosrust_msg::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3};
+use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, RobotStatus};
+use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, TrackingError, TrackingStatus};
+use rosrust_msg::sensor_msgs::JointState;
+use rosrust_msg::std_msgs::Header;
+use rosrust_msg::std_srvs::{Trigger, TriggerReq};
+use rosrust_msg::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+
+// ---------------------------------------------------------------- parameters
+
+fn param_raw(name: &str) -> Result<Option<rosrust::Parameter>, String> {
+    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
+    Ok(if p.exists().unwrap_or(false) { Some(p) } else { None })
+}
+
+fn param_f64(name: &str, default: f64) -> Result<f64, String> {
+    match param_raw(name)? {
+        None => Ok(default),
+        Some(p) => match p.get::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(v) => Err(format!("parameter {name}: {v} is not finite")),
+            Err(_) => p.get::<i32>().map(f64::from).map_err(|e| format!("parameter {name}: expected a number: {e}")),
+        },
+    }
+}
+
+fn param_bool(name: &str, default: bool) -> Result<bool, String> {
+    match param_raw(name)? {
+        None => Ok(default),
+        Some(p) => p.get::<bool>().map_err(|e| format!("parameter {name}: expected true or false: {e}")),
+    }
+}
+
+fn param_string(name: &str, default: &str) -> Result<String, String> {
+    match param_raw(name)? {
+        None => Ok(default.to_string()),
+        Some(p) => match p.get::<String>() {
+            Ok(s) => Ok(s),
+            // `latency_compensation: 0.2` arrives as a number.
+            Err(_) => p.get::<f64>().map(|v| v.to_string()).map_err(|e| format!("parameter {name}: expected a string: {e}")),
+        },
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Streaming,
+    Position,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum OnFault {
+    Exit,
+    Wait,
+}
+
+struct Params {
+    mode: Mode,
+    period_s: f64,
+    tracker: TrackerConfig,
+    velocity_fraction: f64,
+    margin_rad: f64,
+    brake_accel_rad_s2: f64,
+    stream_lead_s: f64,
+    stream_max_gap_s: f64,
+    stale_state_s: f64,
+    on_fault: OnFault,
+    exit_when_done: bool,
+    startup_timeout_s: f64,
+    arrival_tolerance_m: f64,
+    robot_description: String,
+    base_frame: String,
+    tip_frame: String,
+    position_tolerance_rad: f64,
+    position_timeout_s: f64,
+}
+
+fn read_params() -> Result<Params, String> {
+    let mode = match param_string("~mode", "streaming")?.as_str() {
+        "streaming" => Mode::Streaming,
+        "position" => Mode::Position,
+        other => return Err(format!("parameter ~mode: `{other}`: expected `streaming` or `position`")),
+    };
+    let preset_name = param_string("~preset", "fast")?;
+    let base = match preset_name.as_str() {
+        "custom" => Gains { gain: f64::NAN, damping: f64::NAN, feedforward: true },
+        name => Preset::from_name(name).map_err(|e| format!("parameter ~preset: {e}"))?.gains(),
+    };
+    let gains = Gains {
+        gain: param_f64("~gain", base.gain)?,
+        damping: param_f64("~damping", base.damping)?,
+        feedforward: param_bool("~feedforward", true)?,
+    };
+    gains.validate().map_err(|e| format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)"))?;
+    let prior_s = param_f64("~latency_prior_s", 0.2)?;
+    let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s).map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
+    let estimator = EstimatorConfig {
+        max_delay_s: param_f64("~latency_max_s", 0.6)?,
+        window_s: param_f64("~latency_window_s", 2.0)?,
+        ..EstimatorConfig::default()
+    };
+    estimator.validate().map_err(|e| format!("parameters ~latency_max_s/~latency_window_s: {e}"))?;
+    let singularity = SingularityRule {
+        warn: param_f64("~singularity_warn", 0.02)?,
+        halt: param_f64("~singularity_halt", 0.004)?,
+        max_extra_damping: param_f64("~singularity_max_extra_damping", 0.08)?,
+    };
+    singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
+    let period_s = param_f64("~period", 0.025)?;
+    if !(0.004..=0.2).contains(&period_s) {
+        return Err(format!("parameter ~period: {period_s} s must be in [0.004, 0.2]"));
+    }
+    let on_fault = match param_string("~on_fault", "exit")?.as_str() {
+        "exit" => OnFault::Exit,
+        "wait" => OnFault::Wait,
+        other => return Err(format!("parameter ~on_fault: `{other}`: expected `exit` or `wait`")),
+    };
+    let positive = |name: &str, default: f64| -> Result<f64, String> {
+        let v = param_f64(name, default)?;
+        if v > 0.0 { Ok(v) } else { Err(format!("parameter {name}: {v} must be > 0")) }
+    };
+    let tracker = TrackerConfig {
+        gains,
+        singularity,
+        max_correction: (positive("~max_correction_speed_m_s", 0.1)?, positive("~max_correction_rate_rad_s", 0.5)?),
+        latency,
+        estimator,
+        estimate_every: 4,
+        start_tolerance: (positive("~start_tolerance_m", 0.001)?, positive("~start_tolerance_rad", 0.01)?),
+        goal_tolerance: (positive("~goal_tolerance_m", 0.0002)?, positive("~goal_tolerance_rad", 0.002)?),
+        settle_s: param_f64("~settle_time_s", 0.5)?,
+        goal_timeout_s: positive("~goal_timeout_s", 10.0)?,
+    };
+    Ok(Params {
+        mode,
+        period_s,
+        tracker,
+        velocity_fraction: param_f64("~velocity_limit_fraction", 0.9)?,
+        margin_rad: param_f64("~joint_limit_margin_rad", 0.01)?,
+        brake_accel_rad_s2: param_f64("~brake_accel_rad_s2", 10.0)?,
+        stream_lead_s: param_f64("~stream_lead_s", 0.05)?,
+        stream_max_gap_s: param_f64("~stream_max_gap_s", 0.5)?,
+        stale_state_s: positive("~stale_state_timeout_s", 0.2)?,
+        on_fault,
+        exit_when_done: param_bool("~exit_when_done", false)?,
+        startup_timeout_s: positive("~startup_timeout_s", 60.0)?,
+        arrival_tolerance_m: positive("~arrival_tolerance_m", 0.0005)?,
+        robot_description: param_string("~robot_description_param", "robot_description")?,
+        base_frame: param_string("~base_frame", "base")?,
+        tip_frame: param_string("~tip_frame", "tool0")?,
+        position_tolerance_rad: positive("~position_mode_tolerance_rad", 0.001)?,
+        position_timeout_s: positive("~position_mode_timeout_s", 20.0)?,
+    })
+}
+
+// ---------------------------------------------------------------- shared state from callbacks
+
+#[derive(Clone, Copy)]
+struct JointSample {
+    stamp_s: f64,
+    received_s: f64,
+    q: JointVector,
+}
+
+#[derive(Clone, Copy)]
+struct StatusSample {
+    received_s: f64,
+    e_stopped: bool,
+    drives_powered: bool,
+    motion_possible: bool,
+    in_error: bool,
+    in_motion: bool,
+    error_code: i32,
+}
+
+#[derive(Default)]
+struct Shared {
+    joint: Option<JointSample>,
+    status: Option<StatusSample>,
+    reference: Option<ReferenceMsg>,
+    joint_names_error: Option<String>,
+}
+
+fn now_s() -> f64 {
+    rosrust::now().seconds()
+}
+
+/// Why the arm must stop now, if it must.
+fn safety_check(shared: &Shared, now: f64, stale_s: f64) -> Option<(StatusCode, String)> {
+    if let Some(e) = &shared.joint_names_error {
+        return Some((StatusCode::StoppedFault, e.clone()));
+    }
+    match shared.joint {
+        None => return Some((StatusCode::StoppedStaleState, "no joint_states received".into())),
+        Some(j) if now - j.received_s > stale_s => {
+            return Some((StatusCode::StoppedStaleState, format!("joint_states is stale: last one {:.3} s ago (~stale_state_timeout_s {stale_s} s)", now - j.received_s)))
+        }
+        _ => {}
+    }
+    let status_stale_s = stale_s.max(0.5);
+    match shared.status {
+        None => Some((StatusCode::StoppedStaleState, "no robot_status received".into())),
+        Some(s) if now - s.received_s > status_stale_s => Some((StatusCode::StoppedStaleState, format!("robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)", now - s.received_s))),
+        Some(s) if s.e_stopped => Some((StatusCode::StoppedEStop, "robot_status: e_stopped (emergency stop pressed)".into())),
+        Some(s) if s.in_error => Some((StatusCode::StoppedRobotError, format!("robot_status: in_error, alarm code {}", s.error_code))),
+        Some(s) if !s.drives_powered => Some((StatusCode::StoppedDrivesOff, "robot_status: drives_powered is false (servos off)".into())),
+        _ => None,
+    }
+}
+
+// ---------------------------------------------------------------- messages out
+
+struct Outputs {
+    command: rosrust::Publisher<JointTrajectory>,
+    status: rosrust::Publisher<TrackingStatus>,
+    error: rosrust::Publisher<TrackingError>,
+    desired: rosrust::Publisher<PoseStamped>,
+    actual: rosrust::Publisher<PoseStamped>,
+    joint_names: Vec<String>,
+    frame_id: String,
+}
+
+impl Outputs {
+    fn point(&self, q: &JointVector, qdot: &JointVector, time_from_start_s: f64) {
+        let msg = JointTrajectory {
+            header: Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() },
+            joint_names: self.joint_names.clone(),
+            points: vec![JointTrajectoryPoint {
+                positions: q.iter().copied().collect(),
+                velocities: qdot.iter().copied().collect(),
+                accelerations: vec![],
+                effort: vec![],
+                time_from_start: rosrust::Duration::from_nanos((time_from_start_s * 1e9).round() as i64),
+            }],
+        };
+        let _ = self.command.send(msg);
+    }
+
+    /// The empty message: MotoROS stops streaming at once.
+    fn stop_stream(&self) {
+        let msg = JointTrajectory { header: Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() }, joint_names: self.joint_names.clone(), points: vec![] };
+        let _ = self.command.send(msg);
+    }
+
+    fn header(&self, stamp_s: f64) -> Header {
+        Header { seq: 0, stamp: rosrust::Time::from_nanos((stamp_s * 1e9) as i64), frame_id: self.frame_id.clone() }
+    }
+
+    fn pose(&self, stamp_s: f64, position: &Vector3<f64>, rotation: &Matrix3<f64>) -> PoseStamped {
+        let q = UnitQuaternion::from_matrix(rotation);
+        PoseStamped {
+            header: self.header(stamp_s),
+            pose: PoseMsg { position: Point { x: position.x, y: position.y, z: position.z }, orientation: QuaternionMsg { x: q.i, y: q.j, z: q.k, w: q.w } },
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn status(&self, code: StatusCode, message: String, scale: f64, sigma: f64, damping: f64, latency_used: f64, latency_est: Option<f64>, joint: Option<usize>) {
+        let _ = self.status.send(TrackingStatus {
+            header: self.header(now_s()),
+            code: code.code(),
+            message,
+            velocity_scale: scale,
+            min_singular_value: sigma,
+            damping,
+            latency_used_s: latency_used,
+            latency_estimate_s: latency_est.unwrap_or(-1.0),
+            limiting_joint: joint.map(|j| j as i8).unwrap_or(-1),
+        });
+    }
+
+    fn stopped(&self, code: StatusCode, message: &str, tracker: Option<&Tracker>) {
+        let (used, est) = tracker.map(|t| (t.latency_s(), t.latency_estimate_s())).unwrap_or((0.0, None));
+        self.status(code, message.to_string(), 0.0, f64::NAN, f64::NAN, used, est, None);
+    }
+}
+
+// ---------------------------------------------------------------- run statistics
+
+/// Accuracy and loop timing of one run, logged at the end.
+struct Stats {
+    max_error_during_motion_m: f64,
+    arrival_s: Option<f64>,
+    compute_s: Vec<f64>,
+    period_s: Vec<f64>,
+}
+
+impl Stats {
+    fn new() -> Stats {
+        Stats { max_error_during_motion_m: 0.0, arrival_s: None, compute_s: Vec::with_capacity(100_000), period_s: Vec::with_capacity(100_000) }
+    }
+
+    fn push_timing(&mut self, compute_s: f64, period_s: Option<f64>) {
+        if self.compute_s.len() < self.compute_s.capacity() {
+            self.compute_s.push(compute_s);
+            if let Some(p) = period_s {
+                self.period_s.push(p);
+            }
+        }
+    }
+
+    fn quantile(v: &[f64], q: f64) -> f64 {
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        let mut s = v.to_vec();
+        s.sort_by(|a, b| a.total_cmp(b));
+        s[((s.len() - 1) as f64 * q).round() as usize]
+    }
+
+    fn timing_summary(&self, nominal_s: f64) -> String {
+        let jitter: Vec<f64> = self.period_s.iter().map(|p| (p - nominal_s).abs()).collect();
+        format!(
+            "loop compute per cycle: median {:.1} us, p99 {:.1} us, max {:.1} us over {} cycles; period {:.2} ms nominal {:.2} ms, jitter |period - nominal| median {:.3} ms, p99 {:.3} ms",
+            Self::quantile(&self.compute_s, 0.5) * 1e6,
+            Self::quantile(&self.compute_s, 0.99) * 1e6,
+            Self::quantile(&self.compute_s, 1.0) * 1e6,
+            self.compute_s.len(),
+            Self::quantile(&self.period_s, 0.5) * 1e3,
+            nominal_s * 1e3,
+            Self::quantile(&jitter, 0.5) * 1e3,
+            Self::quantile(&jitter, 0.99) * 1e3,
+        )
+    }
+}
+
+// ---------------------------------------------------------------- the node
+
+/// Calls the driver's stop_motion (position mode: a whole trajectory may be executing).
+fn stop_motion() {
+    match rosrust::client::<rosrust_msg::industrial_msgs::StopMotion>("stop_motion") {
+        Ok(c) => {
+            if let Err(e) = c.req(&rosrust_msg::industrial_msgs::StopMotionReq {}) {
+                rosrust::ros_err!("stop_motion call failed: {e}");
+            }
+        }
+        Err(e) => {
+            rosrust::ros_err!("stop_motion unavailable: {e}");
+        }
+    }
+}
+
+static SIGNALLED: AtomicBool = AtomicBool::new(false);
+
+enum Exit {
+    Done,
+    Fault(String),
+    Signal,
+}
+
+struct Node {
+    params: Params,
+    shared: Arc<Mutex<Shared>>,
+    out: Outputs,
+    chain: Chain,
+    joint_names: Vec<String>,
+    /// Orientation to hold R_d (base frame).
+    rd: Matrix3<f64>,
+}
+
+fn wait_until<F: FnMut(&Shared) -> bool>(shared: &Arc<Mutex<Shared>>, timeout_s: f64, mut ready: F) -> bool {
+    let start = Instant::now();
+    while rosrust::is_ok() && !SIGNALLED.load(Ordering::SeqCst) {
+        if ready(&shared.lock().unwrap()) {
+            return true;
+        }
+        if start.elapsed().as_secs_f64() > timeout_s {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    false
+}
+
+fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
+    let samples = msg
+        .points
+        .iter()
+        .map(|p| ReferenceSample {
+            time_s: p.time_from_start_s,
+            position_m: Vector3::new(p.position.x, p.position.y, p.position.z),
+            velocity_m_s: Vector3::new(p.velocity.x, p.velocity.y, p.velocity.z),
+        })
+        .collect();
+    Reference::from_samples(msg.period_s, msg.duration_s, samples).map_err(|e| format!("reference from {}: {e}", msg.path_file))
+}
+
+impl Node {
+    fn enable(&self) -> Result<(), String> {
+        rosrust::wait_for_service("robot_enable", Some(Duration::from_secs_f64(self.params.startup_timeout_s))).map_err(|e| format!("service robot_enable not available: {e}"))?;
+        let client = rosrust::client::<Trigger>("robot_enable").map_err(|e| format!("robot_enable: {e}"))?;
+        let res = client.req(&TriggerReq {}).map_err(|e| format!("robot_enable call failed: {e}"))?.map_err(|e| format!("robot_enable failed: {e}"))?;
+        if !res.success {
+            return Err(format!("robot_enable refused: {}", res.message));
+        }
+        rosrust::ros_info!("robot_enable: {}", res.message);
+        let ok = wait_until(&self.shared, 10.0, |s| s.status.is_some_and(|st| st.motion_possible && st.drives_powered));
+        if !ok {
+            let st = self.shared.lock().unwrap().status;
+            return Err(match st {
+                Some(s) => format!("motion not possible after robot_enable (drives_powered {}, e_stopped {}, in_error {} code {})", s.drives_powered, s.e_stopped, s.in_error, s.error_code),
+                None => "no robot_status".into(),
+            });
+        }
+        Ok(())
+    }
+
+    fn desired_rotation(&self, msg: &ReferenceMsg) -> Matrix3<f64> {
+        if msg.hold_current_orientation {
+            let q = self.shared.lock().unwrap().joint.map(|j| j.q).unwrap_or_else(JointVector::zeros);
+            return *self.chain.forward(&q).rotation.matrix();
+        }
+        let o = &msg.orientation;
+        *UnitQuaternion::from_quaternion(Quaternion::new(o.w, o.x, o.y, o.z)).to_rotation_matrix().matrix()
+    }
+
+    /// Stops the arm (empty message), logs and publishes why.
+    fn halt(&self, code: StatusCode, why: &str, tracker: Option<&Tracker>) {
+        self.out.stop_stream();
+        rosrust::ros_err!("stopping the arm: {why}");
+        self.out.stopped(code, why, tracker);
+    }
+
+    fn run_streaming(&self, tracker: &mut Tracker) -> Exit {
+        let p = &self.params;
+        let mut clock = match PointClock::new(p.stream_lead_s, p.stream_max_gap_s) {
+            Ok(c) => c,
+            Err(e) => return Exit::Fault(format!("parameters ~stream_lead_s/~stream_max_gap_s: {e}")),
+        };
+        let mut stats = Stats::new();
+        let mut last_stamp = f64::NEG_INFINITY;
+        let mut last_wake: Option<Instant> = None;
+        let mut fault_active: Option<StatusCode> = None;
+        let mut last_enable_try = Instant::now() - Duration::from_secs(10);
+        let rate = rosrust::rate(1.0 / p.period_s);
+        let goal = tracker.reference().goal_m();
+        let duration = tracker.reference().duration_s();
+        loop {
+            let wake = Instant::now();
+            let period = last_wake.map(|w| wake.duration_since(w).as_secs_f64());
+            last_wake = Some(wake);
+            if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
+                self.halt(StatusCode::StoppedShutdown, "shutdown requested (SIGINT/SIGTERM)", Some(tracker));
+                rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
+                return Exit::Signal;
+            }
+            let now = now_s();
+            let (check, joint) = {
+                let s = self.shared.lock().unwrap();
+                (safety_check(&s, now, p.stale_state_s), s.joint)
+            };
+            if let Some((code, why)) = check {
+                if fault_active != Some(code) {
+                    if clock.is_streaming() {
+                        clock.stop();
+                        tracker.pause(now);
+                    }
+                    self.halt(code, &why, Some(tracker));
+                    fault_active = Some(code);
+                    if p.on_fault == OnFault::Exit {
+                        rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
+                        return Exit::Fault(why);
+                    }
+                    rosrust::ros_warn!("~on_fault: wait: waiting for the robot to recover");
+                } else {
+                    self.out.stopped(code, &why, Some(tracker));
+                }
+                // Recovery: once no alarm and no e-stop, re-enable (servos on) every 2 s.
+                let status = self.shared.lock().unwrap().status;
+                if let Some(st) = status {
+                    if matches!(code, StatusCode::StoppedDrivesOff | StatusCode::StoppedRobotError) && !st.e_stopped && last_enable_try.elapsed().as_secs_f64() > 2.0 {
+                        last_enable_try = Instant::now();
+                        if let Err(e) = self.enable() {
+                            rosrust::ros_warn!("recovery: {e}");
+                        }
+                    }
+                }
+                rate.sleep();
+                continue;
+            }
+            if let Some(code) = fault_active.take() {
+                rosrust::ros_info!("recovered from {}: restarting the stream at the current position", code.name());
+            }
+            let joint = joint.expect("checked by safety_check");
+            if joint.stamp_s > last_stamp {
+                tracker.on_measurement(joint.stamp_s, &joint.q);
+                last_stamp = joint.stamp_s;
+            }
+            if tracker.phase() == Phase::Done {
+                self.out.stopped(StatusCode::Done, "goal reached", Some(tracker));
+                rate.sleep();
+                continue;
+            }
+            if clock.is_stale(now) {
+                rosrust::ros_warn!("no point sent for {:.2} s (> ~stream_max_gap_s): ending the stream and restarting at the current position", p.stream_max_gap_s);
+                self.out.stop_stream();
+                clock.stop();
+                tracker.pause(now);
+            }
+            let compute_start = Instant::now();
+            if !clock.is_streaming() {
+                match tracker.begin(now) {
+                    Ok(q0) => {
+                        let t0 = clock.start(now);
+                        self.out.point(&q0, &JointVector::zeros(), t0);
+                        rosrust::ros_info!("stream started at the current position {:?} (zero velocity)", q0.as_slice());
+                    }
+                    Err(e) => {
+                        let why = format!("cannot start: {e}");
+                        self.halt(StatusCode::StoppedFault, &why, Some(tracker));
+                        return Exit::Fault(why);
+                    }
+                }
+                rate.sleep();
+                continue;
+            }
+            let (tfs, dt) = clock.next(now).expect("streaming");
+            let cycle = match tracker.step(now, dt) {
+                Ok(c) => c,
+                Err(e) => {
+                    clock.stop();
+                    let why = e.to_string();
+                    self.halt(StatusCode::StoppedFault, &why, Some(tracker));
+                    rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
+                    return Exit::Fault(why);
+                }
+            };
+            self.out.point(&cycle.q_rad, &cycle.qdot_rad_s, tfs);
+            stats.push_timing(compute_start.elapsed().as_secs_f64(), period);
+
+            // Diagnostics: the measured arm against the reference.
+            let m = tracker.measured().expect("measured");
+            let rd = self.rd;
+            let message = match cycle.limiting_joint {
+                Some(j) => format!("{} (joint {})", cycle.status.name(), self.joint_names[j]),
+                None => cycle.status.name().to_string(),
+            };
+            self.out.status(cycle.status, message, cycle.velocity_scale, cycle.min_singular_value, cycle.damping, cycle.latency_s, tracker.latency_estimate_s(), cycle.limiting_joint);
+            let _ = self.out.error.send(TrackingError {
+                header: self.out.header(m.stamp_s),
+                position_m: RosVector3 { x: m.error[0], y: m.error[1], z: m.error[2] },
+                position_norm_m: m.error.fixed_rows::<3>(0).norm(),
+                orientation_rad: RosVector3 { x: m.error[3], y: m.error[4], z: m.error[5] },
+                orientation_norm_rad: m.error.fixed_rows::<3>(3).norm(),
+                reference_time_s: m.reference_time_s.unwrap_or(-1.0),
+            });
+            let _ = self.out.desired.send(self.out.pose(m.stamp_s, &m.desired_position_m, &rd));
+            let actual = self.chain.forward(&joint.q);
+            let _ = self.out.actual.send(self.out.pose(m.stamp_s, &m.actual_position_m, actual.rotation.matrix()));
+            if let Some(tau) = m.reference_time_s {
+                if (0.0..=duration).contains(&tau) {
+                    stats.max_error_during_motion_m = stats.max_error_during_motion_m.max(m.error.fixed_rows::<3>(0).norm());
+                }
+                if stats.arrival_s.is_none() && tau > 0.0 && (goal - m.actual_position_m).norm() < p.arrival_tolerance_m && (tau > 0.5 * duration || duration == 0.0) {
+                    stats.arrival_s = Some(tau);
+                }
+            }
+            if tracker.phase() == Phase::Done {
+                self.out.stop_stream();
+                clock.stop();
+                let final_m = (goal - m.actual_position_m).norm();
+                rosrust::ros_info!(
+                    "goal reached: max position error during motion {:.3} mm, final error {:.4} mm, arrival (within {} mm) at {} of planned {:.3} s, latency estimate {}",
+                    stats.max_error_during_motion_m * 1e3,
+                    final_m * 1e3,
+                    p.arrival_tolerance_m * 1e3,
+                    stats.arrival_s.map(|a| format!("{a:.3} s ({:+.3} s)", a - duration)).unwrap_or_else(|| "-".into()),
+                    duration,
+                    tracker.latency_estimate_s().map(|d| format!("{d:.3} s")).unwrap_or_else(|| "none".into())
+                );
+                rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
+                self.out.stopped(StatusCode::Done, "goal reached", Some(tracker));
+                if p.exit_when_done {
+                    return Exit::Done;
+                }
+            }
+            rate.sleep();
+        }
+    }
+
+    /// The paper's traditional route (Fig. 13): each data-file point as its own
+    /// joint_path_command (current position -> IK of the point, zero velocities), awaited.
+    fn run_position(&self, msg: &ReferenceMsg) -> Exit {
+        let p = &self.params;
+        let rd = self.rd;
+        let client = match rosrust::wait_for_service("joint_path_command", Some(Duration::from_secs(10))).and_then(|_| rosrust::client::<CmdJointTrajectory>("joint_path_command")) {
+            Ok(c) => c,
+            Err(e) => return Exit::Fault(format!("service joint_path_command not available: {e}")),
+        };
+        let limiter_v = self.chain.velocity_limits_rad_s() * p.velocity_fraction;
+        let start = Instant::now();
+        let mut seed = match self.shared.lock().unwrap().joint {
+            Some(j) => j.q,
+            None => return Exit::Fault("no joint_states".into()),
+        };
+        for (i, point) in msg.path_points.iter().enumerate() {
+            let target = Pose::from_parts(Translation3::new(point.x, point.y, point.z), nalgebra::Rotation3::from_matrix_unchecked(rd));
+            let q_goal = match ik(&self.chain, &target, &seed, &IkOptions::default()) {
+                Ok(s) => {
+                    seed = s.q_rad;
+                    s.q_rad
+                }
+                Err(e) => return Exit::Fault(format!("path point {i} ({:.4}, {:.4}, {:.4}): IK failed: {e}", point.x, point.y, point.z)),
+            };
+            let q_now = match self.shared.lock().unwrap().joint {
+                Some(j) => j.q,
+                None => return Exit::Fault("no joint_states".into()),
+            };
+            // Duration: the planned Δt, or longer if a joint would exceed its velocity limit
+            // (factor 2 for the zero-velocity ends of the firmware's cubic).
+            let planned = if i > 0 { msg.path_times_s[i] - msg.path_times_s[i - 1] } else { 0.1 };
+            let needed = (0..DOF).map(|j| 2.0 * (q_goal[j] - q_now[j]).abs() / limiter_v[j]).fold(0.0, f64::max);
+            let duration = planned.max(needed).max(0.05);
+            let traj = JointTrajectory {
+                header: Header::default(),
+                joint_names: self.joint_names.clone(),
+                points: vec![
+                    JointTrajectoryPoint { positions: q_now.iter().copied().collect(), velocities: vec![0.0; DOF], accelerations: vec![], effort: vec![], time_from_start: rosrust::Duration::from_nanos(0) },
+                    JointTrajectoryPoint { positions: q_goal.iter().copied().collect(), velocities: vec![0.0; DOF], accelerations: vec![], effort: vec![], time_from_start: rosrust::Duration::from_nanos((duration * 1e9) as i64) },
+                ],
+            };
+            match client.req(&CmdJointTrajectoryReq { trajectory: traj }) {
+                Ok(Ok(res)) if res.code.val == 1 => {}
+                Ok(Ok(res)) => return Exit::Fault(format!("joint_path_command refused point {i} (code {})", res.code.val)),
+                Ok(Err(e)) => return Exit::Fault(format!("joint_path_command point {i}: {e}")),
+                Err(e) => return Exit::Fault(format!("joint_path_command point {i}: {e}")),
+            }
+            // Await: the arm at the point and no longer in motion.
+            let t0 = Instant::now();
+            loop {
+                if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
+                    stop_motion();
+                    self.out.stopped(StatusCode::StoppedShutdown, "shutdown requested", None);
+                    return Exit::Signal;
+                }
+                let now = now_s();
+                let (check, joint, status) = {
+                    let s = self.shared.lock().unwrap();
+                    (safety_check(&s, now, p.stale_state_s), s.joint, s.status)
+                };
+                if let Some((code, why)) = check {
+                    stop_motion();
+                    self.out.stopped(code, &why, None);
+                    return Exit::Fault(why);
+                }
+                let j = joint.expect("checked");
+                let pose = self.chain.forward(&j.q);
+                let _ = self.out.actual.send(self.out.pose(j.stamp_s, &pose.translation.vector, pose.rotation.matrix()));
+                let _ = self.out.desired.send(self.out.pose(j.stamp_s, &Vector3::new(point.x, point.y, point.z), &rd));
+                if (j.q - q_goal).amax() < p.position_tolerance_rad && !status.is_some_and(|s| s.in_motion) {
+                    break;
+                }
+                if t0.elapsed().as_secs_f64() > p.position_timeout_s + duration {
+                    return Exit::Fault(format!("path point {i} not reached within {:.1} s", p.position_timeout_s + duration));
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        let total = start.elapsed().as_secs_f64();
+        let planned = msg.path_times_s.last().copied().unwrap_or(0.0);
+        rosrust::ros_info!("position mode: {} points in {:.2} s (planned {:.2} s, {:.2} s per point)", msg.path_points.len(), total, planned, total / msg.path_points.len().max(1) as f64);
+        self.out.stopped(StatusCode::Done, "goal reached (position mode)", None);
+        Exit::Done
+    }
+}
+
+impl std::ops::Deref for Node {
+    type Target = Params;
+    fn deref(&self) -> &Params {
+        &self.params
+    }
+}
+
+fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), String> {
+    let params = read_params()?;
+    let chain = match rosrust::param(&params.robot_description).and_then(|p| p.get::<String>().ok()) {
+        Some(xml) => {
+            rosrust::ros_info!("kinematics from parameter {} ({} -> {})", params.robot_description, params.base_frame, params.tip_frame);
+            Chain::from_urdf_str(&xml, &params.robot_description, &params.base_frame, &params.tip_frame).map_err(|e| format!("parameter {}: {e}", params.robot_description))?
+        }
+        None => {
+            rosrust::ros_warn!("parameter {} not set: using the bundled MotoMINI URDF", params.robot_description);
+            Chain::motomini().map_err(|e| e.to_string())?
+        }
+    };
+    let joint_names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
+    let shared = Arc::new(Mutex::new(Shared::default()));
+
+    let mut subs = Vec::new();
+    {
+        let shared = shared.clone();
+        let names = joint_names.clone();
+        subs.push(
+            rosrust::subscribe("joint_states", 10, move |msg: JointState| {
+                let received_s = now_s();
+                let mut q = JointVector::zeros();
+                for (i, name) in names.iter().enumerate() {
+                    match msg.name.iter().position(|n| n == name) {
+                        Some(k) if k < msg.position.len() => q[i] = msg.position[k],
+                        _ => {
+                            shared.lock().unwrap().joint_names_error = Some(format!("joint_states lacks joint {name} (has {:?})", msg.name));
+                            return;
+                        }
+                    }
+                }
+                let stamp = msg.header.stamp.seconds();
+                let stamp_s = if stamp > 0.0 { stamp } else { received_s };
+                let mut s = shared.lock().unwrap();
+                s.joint_names_error = None;
+                s.joint = Some(JointSample { stamp_s, received_s, q });
+            })
+            .map_err(|e| format!("subscribe joint_states: {e}"))?,
+        );
+    }
+    {
+        let shared = shared.clone();
+        subs.push(
+            rosrust::subscribe("robot_status", 10, move |msg: RobotStatus| {
+                let sample = StatusSample {
+                    received_s: now_s(),
+                    e_stopped: msg.e_stopped.val == 1,
+                    drives_powered: msg.drives_powered.val == 1,
+                    motion_possible: msg.motion_possible.val == 1,
+                    in_error: msg.in_error.val == 1,
+                    in_motion: msg.in_motion.val == 1,
+                    error_code: msg.error_code,
+                };
+                shared.lock().unwrap().status = Some(sample);
+            })
+            .map_err(|e| format!("subscribe robot_status: {e}"))?,
+        );
+    }
+    {
+        let shared = shared.clone();
+        subs.push(
+            rosrust::subscribe("reference", 1, move |msg: ReferenceMsg| {
+                shared.lock().unwrap().reference = Some(msg);
+            })
+            .map_err(|e| format!("subscribe reference: {e}"))?,
+        );
+    }
+    let out = Outputs {
+        command: rosrust::publish("joint_command", 1).map_err(|e| format!("advertise joint_command: {e}"))?,
+        status: rosrust::publish("~status", 10).map_err(|e| format!("advertise ~status: {e}"))?,
+        error: rosrust::publish("~tracking_error", 10).map_err(|e| format!("advertise ~tracking_error: {e}"))?,
+        desired: rosrust::publish("~desired_pose", 10).map_err(|e| format!("advertise ~desired_pose: {e}"))?,
+        actual: rosrust::publish("~actual_pose", 10).map_err(|e| format!("advertise ~actual_pose: {e}"))?,
+        joint_names: joint_names.clone(),
+        frame_id: params.base_frame.clone(),
+    };
+    Ok((Node { params, shared: shared.clone(), out, chain, joint_names, rd: Matrix3::identity() }, shared, subs))
+}
+
+fn run() -> Result<Exit, String> {
+    let (mut node, shared, _subs) = setup()?;
+    let p = &node.params;
+    rosrust::ros_info!("waiting for reference, joint_states and robot_status (up to {} s)", p.startup_timeout_s);
+    if !wait_until(&shared, p.startup_timeout_s, |s| s.reference.is_some() && s.joint.is_some() && s.status.is_some()) {
+        if SIGNALLED.load(Ordering::SeqCst) {
+            return Ok(Exit::Signal);
+        }
+        let s = shared.lock().unwrap();
+        let missing: Vec<&str> = [("reference", s.reference.is_none()), ("joint_states", s.joint.is_none()), ("robot_status", s.status.is_none())].iter().filter(|(_, m)| *m).map(|(n, _)| *n).collect();
+        return Err(format!("nothing received on {} within ~startup_timeout_s {} s", missing.join(", "), p.startup_timeout_s));
+    }
+    let msg = shared.lock().unwrap().reference.clone().expect("waited");
+    let reference = reference_from_msg(&msg)?;
+    node.rd = node.desired_rotation(&msg);
+    node.enable()?;
+    if node.params.mode == Mode::Position {
+        return Ok(node.run_position(&msg));
+    }
+    let limiter = JointLimiter::new(&node.chain, node.velocity_fraction, node.margin_rad, node.brake_accel_rad_s2).map_err(|e| format!("parameters ~velocity_limit_fraction/~joint_limit_margin_rad/~brake_accel_rad_s2: {e}"))?;
+    let mut tracker = Tracker::new(node.chain.clone(), reference, node.rd, limiter, node.params.tracker.clone()).map_err(|e| e.to_string())?;
+    rosrust::ros_info!(
+        "tracking {} ({} samples, planned {:.3} s): K {} k {} feedforward {} latency {:?}",
+        msg.path_file,
+        msg.points.len(),
+        msg.duration_s,
+        node.params.tracker.gains.gain,
+        node.params.tracker.gains.damping,
+        node.params.tracker.gains.feedforward,
+        node.params.tracker.latency
+    );
+    Ok(node.run_streaming(&mut tracker))
+}
+
 fn main() {
-    eprintln!("smooth_trajectory_generation: not built yet in this checkout");
-    std::process::exit(2);
+    // Our own SIGINT/SIGTERM handler: the loop must stop the arm before the node goes away.
+    if let Err(e) = rosrust::try_init_with_options("smooth_trajectory_generation", false) {
+        eprintln!("smooth_trajectory_generation: cannot reach the ROS master: {e}");
+        std::process::exit(1);
+    }
+    if let Err(e) = ctrlc::set_handler(|| SIGNALLED.store(true, Ordering::SeqCst)) {
+        eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
+        std::process::exit(1);
+    }
+    let code = match run() {
+        Ok(Exit::Done) => 0,
+        Ok(Exit::Signal) => 0,
+        Ok(Exit::Fault(why)) => {
+            rosrust::ros_err!("smooth_trajectory_generation: exiting after a fault: {why}");
+            1
+        }
+        Err(e) => {
+            rosrust::ros_err!("smooth_trajectory_generation: {e}");
+            eprintln!("smooth_trajectory_generation: {e}");
+            1
+        }
+    };
+    // Let the last messages (empty command, status, rosout) leave before the process ends.
+    std::thread::sleep(Duration::from_millis(300));
+    std::process::exit(code);
 }

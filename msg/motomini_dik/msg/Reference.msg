@@ -5,4 +5,7 @@ string path_file                       # data file the reference was made from
 float64 period_s                       # spacing of the samples (s), the control period
 float64 duration_s                     # planned time from the first sample to the goal (s)
 geometry_msgs/Quaternion orientation   # tool orientation R_d to hold over the whole path (base frame)
+bool hold_current_orientation          # true: ignore `orientation`, hold the tool orientation the arm has when tracking starts
 ReferencePoint[] points                # samples at t = 0, period_s, 2 period_s, ...; the last one is the goal with zero velocity
+geometry_msgs/Point[] path_points     # the data file's points p_e (m), for the position-level route (one joint_path_command each)
+float64[] path_times_s                 # planned time of each data-file point from the start (s)

@@ -26,5 +26,6 @@ string message                 # human-readable reason, names the joint or the v
 float64 velocity_scale         # factor applied to the joint velocity vector this cycle (1 = none)
 float64 min_singular_value     # smallest singular value of the 6x6 Jacobian at the predicted state
 float64 damping                # DLS damping k used this cycle (grows near a singularity)
-float64 latency_estimate_s     # command-to-motion delay in use (s)
+float64 latency_used_s         # command-to-motion delay the loop compensates this cycle (s)
+float64 latency_estimate_s     # online estimate of that delay (s), -1 before the first estimate
 int8 limiting_joint            # index (0-5) of the joint that set velocity_scale, -1 if none
