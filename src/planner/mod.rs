@@ -1,0 +1,17 @@
+//! Artificial Potential Field path planning for the end-effector (paper §III).
+//!
+//! - [`scene`]: the YAML scene (start, goal, spheres, parameters) with strict validation.
+//! - [`field`]: the potentials and forces, eqs. (1)-(11).
+//! - [`apf`]: the iteration (12) with a constant or adaptive (13) step, stall escape,
+//!   collision checks, and the point-by-point [`Trace`].
+//! - [`metrics`]: oscillation measures of a trace.
+//! - [`random`]: seeded random scenes for the benchmark.
+
+pub mod apf;
+pub mod field;
+pub mod metrics;
+pub mod random;
+pub mod scene;
+
+pub use apf::{plan, plan_into, Method, Outcome, PlanOptions, PlanSummary, Trace};
+pub use scene::{ArmParams, ModifiedParams, Scene, SceneError, Sphere, TraditionalParams};

@@ -1,0 +1,383 @@
+//! The planning scene: start, goal, spherical obstacles and the parameters of both planners,
+//! read from a YAML file (`config/paper_scene.yaml`) with strict validation.
+//!
+//! Every key is checked: unknown or misspelled keys, wrong types, non-finite numbers and
+//! impossible values are errors that name the key (`obstacles[1].radius`, `modified.beta[2]`).
+//! A key left out takes the default documented on its field, except `start`, `goal` and
+//! `obstacles`, which are required.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+use thiserror::Error;
+
+/// A spherical obstacle: the smallest sphere enclosing the object (paper §III.B).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Centre p_obs in the planning frame (m).
+    pub center_m: Vector3<f64>,
+    /// r_obs (m), > 0.
+    pub radius_m: f64,
+}
+
+/// Parameters of the traditional (Khatib) planner: eqs. (1), (3), (6), (8), (9), (12).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TraditionalParams {
+    /// Size d0 of the repulsive region (m), eq. (6). Default 0.01 (paper §V.B).
+    pub d0: f64,
+    /// End-effector thickness r_thick (m), eq. (9). Default 0.0005.
+    pub r_thick: f64,
+    /// Attractive gain k_att (1/s), eq. (1). Default 0.07.
+    pub k_att: f64,
+    /// Repulsive gain k_rep, eq. (6). Default 1e-7.
+    pub k_rep: f64,
+    /// Constant step λ (s), eq. (12). Default 0.05.
+    pub lambda: f64,
+}
+
+impl Default for TraditionalParams {
+    fn default() -> Self {
+        TraditionalParams { d0: 0.01, r_thick: 0.0005, k_att: 0.07, k_rep: 1e-7, lambda: 0.05 }
+    }
+}
+
+/// Parameters of the modified planner: eqs. (2), (3), (7)-(11), adaptive step (13).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModifiedParams {
+    /// Width d0 of the Gaussian repulsive field (m), eq. (7). Default 0.01.
+    pub d0: f64,
+    /// End-effector thickness r_thick (m), eq. (9). Default 0.005.
+    pub r_thick: f64,
+    /// Attractive gain k_att, eq. (2). Default 0.08.
+    pub k_att: f64,
+    /// Repulsive gain k_rep, eq. (7). Default 1e-3.
+    pub k_rep: f64,
+    /// Exponent α of the attractive field (1/m), eq. (2). Default 0.55.
+    pub alpha: f64,
+    /// Safety shell d1 (m): no step takes the end-effector's surface distance (eq. 9) below
+    /// d1; a step that would is slid along the shell instead. Default 0.005.
+    pub d1: f64,
+    /// β1 (s), β2 (s/m), β3 (s/m) of eq. (13): λ = β1 + β2 d(p, goal) + β3 d(p, nearest obstacle).
+    /// Default [0.02, 0.0, 2.0] (README "Planning (APF)" explains the choice).
+    pub beta: [f64; 3],
+}
+
+impl Default for ModifiedParams {
+    fn default() -> Self {
+        ModifiedParams {
+            d0: 0.01,
+            r_thick: 0.005,
+            k_att: 0.08,
+            k_rep: 1e-3,
+            alpha: 0.55,
+            d1: 0.005,
+            beta: DEFAULT_BETA,
+        }
+    }
+}
+
+/// Default β1..β3 of eq. (13).
+pub const DEFAULT_BETA: [f64; 3] = [0.02, 0.0, 2.0];
+
+/// Radii of the arm's capsules for the whole-arm clearance check (m).
+///
+/// Capsules run between the joint-frame origins of the URDF chain: shoulder (joint 1 to
+/// joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the wrist centre, joint 4)
+/// and wrist + tool (wrist centre to the tool tip `tool0`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArmParams {
+    /// Capsule radii [shoulder, upper_arm, forearm, wrist_tool] (m). Default
+    /// [0.035, 0.025, 0.02, 0.005] (URDF visuals; the tool's radius is the modified r_thick).
+    pub link_radii: [f64; 4],
+    /// Tool orientation along the path as fixed-axis roll, pitch, yaw (rad) in the planning
+    /// frame. Default [π, 0, 0]: the tool's z axis points straight down.
+    pub tool_rpy: [f64; 3],
+}
+
+impl Default for ArmParams {
+    fn default() -> Self {
+        ArmParams { link_radii: [0.035, 0.025, 0.02, 0.005], tool_rpy: [std::f64::consts::PI, 0.0, 0.0] }
+    }
+}
+
+/// A validated planning scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Planning frame (the URDF frame the coordinates are in). Default `base`.
+    pub frame: String,
+    /// Start position of the end-effector (m).
+    pub start_m: Vector3<f64>,
+    /// Goal position of the end-effector (m).
+    pub goal_m: Vector3<f64>,
+    pub obstacles: Vec<Sphere>,
+    /// The planners stop when d(p, goal) <= goal_tolerance (m). Default 0.000585 m: the
+    /// tolerance at which the traditional attraction, a contraction by (1 - λ k_att) per step,
+    /// needs the paper's 1829 iterations at λ = 0.05 (Table II).
+    pub goal_tolerance_m: f64,
+    /// Iteration limit of either planner. Default 5000.
+    pub max_iterations: usize,
+    pub traditional: TraditionalParams,
+    pub modified: ModifiedParams,
+    pub arm: ArmParams,
+}
+
+/// Default goal tolerance (m); see [`Scene::goal_tolerance_m`].
+pub const DEFAULT_GOAL_TOLERANCE_M: f64 = 0.000585;
+/// Default iteration limit.
+pub const DEFAULT_MAX_ITERATIONS: usize = 5000;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    center: [f64; 3],
+    radius: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    #[serde(default = "default_frame")]
+    frame: String,
+    start: [f64; 3],
+    goal: [f64; 3],
+    obstacles: Vec<RawObstacle>,
+    #[serde(default = "default_goal_tolerance")]
+    goal_tolerance: f64,
+    #[serde(default = "default_max_iterations")]
+    max_iterations: usize,
+    #[serde(default)]
+    traditional: TraditionalParams,
+    #[serde(default)]
+    modified: ModifiedParams,
+    #[serde(default)]
+    arm: ArmParams,
+}
+
+fn default_frame() -> String {
+    "base".into()
+}
+fn default_goal_tolerance() -> f64 {
+    DEFAULT_GOAL_TOLERANCE_M
+}
+fn default_max_iterations() -> usize {
+    DEFAULT_MAX_ITERATIONS
+}
+
+/// A scene-file error. `key` is the YAML path of the offending value.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read: {message}")]
+    Io { file: String, message: String },
+    #[error("{file}: {message}")]
+    Syntax { file: String, message: String },
+    #[error("{file}: key `{key}`: {message}")]
+    Invalid { file: String, key: String, message: String },
+}
+
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid { file: self.file.to_string(), key: key.into(), message: message.into() }
+    }
+    fn finite(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("{v} is not a finite number")))
+        }
+    }
+    fn positive(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+        self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("{v} must be > 0")))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+        self.finite(key, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("{v} must be >= 0")))
+        }
+    }
+    fn vector(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, SceneError> {
+        for (i, x) in v.iter().enumerate() {
+            self.finite(&format!("{key}[{i}]"), *x)?;
+        }
+        Ok(Vector3::from(v))
+    }
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn read(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::Io { file: file.clone(), message: e.to_string() })?;
+        Scene::parse(&text, &file)
+    }
+
+    /// Parses and validates scene YAML; `file` names the source in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let raw: RawScene = serde_yaml::from_str(text)
+            .map_err(|e| SceneError::Syntax { file: file.to_string(), message: e.to_string() })?;
+        let c = Checker { file };
+        if raw.frame.trim().is_empty() {
+            return Err(c.err("frame", "must name a URDF frame"));
+        }
+        let start_m = c.vector("start", raw.start)?;
+        let goal_m = c.vector("goal", raw.goal)?;
+        let mut obstacles = Vec::with_capacity(raw.obstacles.len());
+        for (i, o) in raw.obstacles.iter().enumerate() {
+            let center_m = c.vector(&format!("obstacles[{i}].center"), o.center)?;
+            let radius_m = c.positive(&format!("obstacles[{i}].radius"), o.radius)?;
+            obstacles.push(Sphere { center_m, radius_m });
+        }
+        let goal_tolerance_m = c.positive("goal_tolerance", raw.goal_tolerance)?;
+        if raw.max_iterations == 0 {
+            return Err(c.err("max_iterations", "must be >= 1"));
+        }
+        let t = &raw.traditional;
+        c.positive("traditional.d0", t.d0)?;
+        c.non_negative("traditional.r_thick", t.r_thick)?;
+        c.positive("traditional.k_att", t.k_att)?;
+        c.non_negative("traditional.k_rep", t.k_rep)?;
+        c.positive("traditional.lambda", t.lambda)?;
+        if t.lambda * t.k_att >= 1.0 {
+            return Err(c.err(
+                "traditional.lambda",
+                format!("λ k_att = {} must be < 1 (eq. 12 would overshoot the goal)", t.lambda * t.k_att),
+            ));
+        }
+        let m = &raw.modified;
+        c.positive("modified.d0", m.d0)?;
+        c.non_negative("modified.r_thick", m.r_thick)?;
+        c.positive("modified.k_att", m.k_att)?;
+        c.non_negative("modified.k_rep", m.k_rep)?;
+        c.finite("modified.alpha", m.alpha)?;
+        c.non_negative("modified.d1", m.d1)?;
+        for (i, b) in m.beta.iter().enumerate() {
+            c.non_negative(&format!("modified.beta[{i}]"), *b)?;
+        }
+        if m.beta.iter().all(|b| *b == 0.0) {
+            return Err(c.err("modified.beta", "at least one β must be > 0 (λ would be 0)"));
+        }
+        for (i, r) in raw.arm.link_radii.iter().enumerate() {
+            c.non_negative(&format!("arm.link_radii[{i}]"), *r)?;
+        }
+        for (i, a) in raw.arm.tool_rpy.iter().enumerate() {
+            c.finite(&format!("arm.tool_rpy[{i}]"), *a)?;
+        }
+        // Start and goal must be outside every obstacle, with the larger end-effector thickness.
+        let r_thick = t.r_thick.max(m.r_thick);
+        for (i, o) in obstacles.iter().enumerate() {
+            for (key, p) in [("start", &start_m), ("goal", &goal_m)] {
+                let d = (p - o.center_m).norm() - o.radius_m - r_thick;
+                if d <= 0.0 {
+                    return Err(c.err(
+                        key,
+                        format!(
+                            "is inside obstacles[{i}] (surface distance {:.4} m with r_thick {r_thick} m)",
+                            d
+                        ),
+                    ));
+                }
+            }
+        }
+        if (goal_m - start_m).norm() <= goal_tolerance_m {
+            return Err(c.err("goal", "is within goal_tolerance of start: nothing to plan"));
+        }
+        Ok(Scene {
+            frame: raw.frame,
+            start_m,
+            goal_m,
+            obstacles,
+            goal_tolerance_m,
+            max_iterations: raw.max_iterations,
+            traditional: raw.traditional,
+            modified: raw.modified,
+            arm: raw.arm,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0.0, 0.0], radius: 0.02}]\n";
+
+    fn err(text: &str) -> String {
+        Scene::parse(text, "s.yaml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn minimal_scene_takes_documented_defaults() {
+        let s = Scene::parse(MINIMAL, "s.yaml").unwrap();
+        assert_eq!(s.frame, "base");
+        assert_eq!(s.goal_tolerance_m, DEFAULT_GOAL_TOLERANCE_M);
+        assert_eq!(s.max_iterations, DEFAULT_MAX_ITERATIONS);
+        assert_eq!(s.traditional, TraditionalParams::default());
+        assert_eq!(s.modified, ModifiedParams::default());
+        assert_eq!(s.obstacles.len(), 1);
+    }
+
+    #[test]
+    fn required_keys_are_required() {
+        assert!(err("goal: [0,0,0]\nobstacles: []\n").contains("missing field `start`"));
+        assert!(err("start: [0,0,0]\nobstacles: []\n").contains("missing field `goal`"));
+        assert!(err("start: [0,0,0]\ngoal: [1,0,0]\n").contains("missing field `obstacles`"));
+    }
+
+    #[test]
+    fn unknown_and_misspelled_keys_are_errors() {
+        let e = err(&format!("{MINIMAL}goal_tolerence: 0.001\n"));
+        assert!(e.contains("unknown field `goal_tolerence`"), "{e}");
+        let e = err(&format!("{MINIMAL}modified: {{katt: 0.1}}\n"));
+        assert!(e.contains("modified") && e.contains("unknown field `katt`"), "{e}");
+        let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: 0.02, colour: red}]\n");
+        assert!(e.contains("obstacles[0]") && e.contains("unknown field `colour`"), "{e}");
+    }
+
+    #[test]
+    fn wrong_types_name_the_key() {
+        let e = err(&format!("{MINIMAL}traditional: {{lambda: fast}}\n"));
+        assert!(e.contains("traditional.lambda"), "{e}");
+        let e = err("start: [0.2, 0.1]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n");
+        assert!(e.contains("start"), "{e}");
+    }
+
+    #[test]
+    fn non_finite_and_impossible_values_name_the_key() {
+        assert_eq!(
+            err(&format!("{MINIMAL}goal_tolerance: .nan\n")),
+            "s.yaml: key `goal_tolerance`: NaN is not a finite number"
+        );
+        let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n");
+        assert_eq!(e, "s.yaml: key `obstacles[0].radius`: -0.02 must be > 0");
+        let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, .inf]\nobstacles: []\n");
+        assert!(e.contains("key `goal[2]`"), "{e}");
+        let e = err(&format!("{MINIMAL}modified: {{beta: [0.1, -1, 0]}}\n"));
+        assert!(e.contains("key `modified.beta[1]`"), "{e}");
+        let e = err(&format!("{MINIMAL}traditional: {{lambda: 20}}\n"));
+        assert!(e.contains("key `traditional.lambda`"), "{e}");
+    }
+
+    #[test]
+    fn start_or_goal_inside_an_obstacle_is_an_error() {
+        let e = err("start: [0.15, 0.0, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0.0, 0.01], radius: 0.02}]\n");
+        assert!(e.starts_with("s.yaml: key `start`: is inside obstacles[0]"), "{e}");
+        let e = err("start: [0.3, 0.0, 0.0]\ngoal: [0.15, 0.0, 0.0]\nobstacles: [{center: [0.15, 0.0, 0.01], radius: 0.02}]\n");
+        assert!(e.starts_with("s.yaml: key `goal`: is inside obstacles[0]"), "{e}");
+    }
+}
