@@ -6,7 +6,9 @@
 //! Prints a summary (iterations, path length, clearance to every obstacle, total time, planning
 //! wall time). Exit status: 0 goal reached without collision (file written); 2 bad arguments or
 //! scene; 3 local minimum; 4 end-effector collision; 5 iteration limit; 6 an arm link
-//! collides or a path point has no IK solution; 1 the output could not be written. On any
+//! collides or a path point has no IK solution (unless `--allow-arm-collision`, which writes
+//! the path anyway with a warning in the summary and in the file's header); 1 the output could
+//! not be written. On any
 //! non-zero status nothing is written at PATH (the data file is written atomically, last).
 
 use std::path::PathBuf;
@@ -16,7 +18,7 @@ use std::time::Instant;
 use motomini_dik::datafile;
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, Trace};
 
-const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--no-arm-check]";
+const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--allow-arm-collision]";
 
 struct Args {
     scene: PathBuf,
@@ -24,7 +26,7 @@ struct Args {
     lambda_s: Option<f64>,
     out: PathBuf,
     svg: Option<PathBuf>,
-    arm_check: bool,
+    allow_arm_collision: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -33,7 +35,7 @@ fn parse_args() -> Result<Args, String> {
     let mut lambda_s = None;
     let mut out = None;
     let mut svg = None;
-    let mut arm_check = true;
+    let mut allow_arm_collision = false;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
@@ -56,14 +58,14 @@ fn parse_args() -> Result<Args, String> {
                 }
                 lambda_s = Some(l);
             }
-            "--no-arm-check" => arm_check = false,
+            "--allow-arm-collision" => allow_arm_collision = true,
             "-h" | "--help" => return Err(String::new()),
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
     let scene = scene.ok_or("--scene FILE is required")?;
     let out = out.ok_or("--out PATH is required")?;
-    Ok(Args { scene, method, lambda_s, out, svg, arm_check })
+    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision })
 }
 
 fn main() -> ExitCode {
@@ -147,32 +149,44 @@ fn main() -> ExitCode {
         return ExitCode::from(code);
     }
 
-    if args.arm_check {
-        match arm::check_path(&scene, &trace.positions_m) {
-            Ok(report) => {
-                println!(
-                    "  arm clearance:  {:.2} mm (link `{}` to obstacles[{}], capsules, IK along the path)",
-                    report.min_clearance_m * 1e3,
+    let arm_line = match arm::check_path(&scene, &trace.positions_m) {
+        Ok(report) => {
+            let line = format!(
+                "arm clearance {:.2} mm (link `{}` to obstacles[{}] at point {}; capsules, IK along the path, max joint step {:.3} rad)",
+                report.min_clearance_m * 1e3,
+                arm::LINK_NAMES[report.link],
+                report.obstacle,
+                report.point,
+                report.max_joint_step_rad
+            );
+            println!("  arm:            {line}");
+            if report.min_clearance_m < 0.0 {
+                let reason = format!(
+                    "arm link `{}` collides with obstacles[{}] at point {} (clearance {:.2} mm)",
                     arm::LINK_NAMES[report.link],
-                    report.obstacle
+                    report.obstacle,
+                    report.point,
+                    report.min_clearance_m * 1e3
                 );
-                if report.min_clearance_m < 0.0 {
-                    eprintln!(
-                        "apf_plan: not writing {}: arm link `{}` collides with obstacles[{}] at point {}",
-                        args.out.display(),
-                        arm::LINK_NAMES[report.link],
-                        report.obstacle,
-                        report.point
-                    );
+                if !args.allow_arm_collision {
+                    eprintln!("apf_plan: not writing {}: {reason}", args.out.display());
                     return ExitCode::from(6);
                 }
+                eprintln!("apf_plan: WARNING: {reason}; writing anyway (--allow-arm-collision)");
+                format!("WARNING: {reason}; written with --allow-arm-collision")
+            } else {
+                line
             }
-            Err(e) => {
+        }
+        Err(e) => {
+            if !args.allow_arm_collision {
                 eprintln!("apf_plan: not writing {}: {e}", args.out.display());
                 return ExitCode::from(6);
             }
+            eprintln!("apf_plan: WARNING: arm check failed: {e}; writing anyway (--allow-arm-collision)");
+            format!("WARNING: arm check failed: {e}")
         }
-    }
+    };
 
     let points = trace.path_points();
     let header = vec![
@@ -182,6 +196,7 @@ fn main() -> ExitCode {
             "{} iterations, path length {:.4} m, total time {:.2} s, min clearance {:.4} m",
             summary.iterations, summary.path_length_m, summary.total_time_s, trace.min_clearance_all_m()
         ),
+        arm_line,
     ];
     if let Err(e) = datafile::write(&args.out, &points, &header) {
         eprintln!("apf_plan: cannot write {}: {e}", args.out.display());

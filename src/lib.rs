@@ -8,3 +8,4 @@ pub mod datafile;
 pub mod dls;
 pub mod kinematics;
 pub mod planner;
+pub mod plot;

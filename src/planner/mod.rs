@@ -4,10 +4,12 @@
 //! - [`field`]: the potentials and forces, eqs. (1)-(11).
 //! - [`apf`]: the iteration (12) with a constant or adaptive (13) step, stall escape,
 //!   collision checks, and the point-by-point [`Trace`].
+//! - [`arm`]: whole-arm clearance (capsules from the URDF frames, IK along the path).
 //! - [`metrics`]: oscillation measures of a trace.
 //! - [`random`]: seeded random scenes for the benchmark.
 
 pub mod apf;
+pub mod arm;
 pub mod field;
 pub mod metrics;
 pub mod random;

@@ -1,0 +1,147 @@
+//! SVG figures of a plan, like the paper's Figs. 10-12, written without any plotting crate.
+//!
+//! - `NAME_path.svg`: the path among the spheres, orthographic 3-D view (Fig. 10a).
+//! - `NAME_position.svg`: x, y, z of the end-effector per iteration (Fig. 10b).
+//! - `NAME_forces.svg`: |F_att|, |F_rep|, |F_all| per iteration (Fig. 11).
+//! - `NAME_distance.svg`: distance (eq. 9) to each obstacle surface per iteration (Fig. 12).
+
+mod chart;
+
+pub use chart::{Chart, Series};
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+
+use crate::planner::{Method, Scene, Trace};
+
+const COLORS: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
+
+/// Writes the four figures of `trace` into `dir` (created if missing); returns their paths.
+pub fn write_figures(dir: &Path, scene: &Scene, method: Method, trace: &Trace) -> std::io::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let name = method.name();
+    let iterations: Vec<f64> = (0..trace.positions_m.len()).map(|i| i as f64).collect();
+    let mut files = Vec::new();
+    let mut save = |file: String, svg: String| -> std::io::Result<()> {
+        let path = dir.join(file);
+        std::fs::write(&path, svg)?;
+        files.push(path);
+        Ok(())
+    };
+
+    save(format!("{name}_path.svg"), path_view(scene, trace, &format!("{name} APF: path (Fig. 10a)")))?;
+
+    let mut chart = Chart::new(&format!("{name} APF: end-effector position (Fig. 10b)"), "iteration", "position (m)");
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let ys: Vec<f64> = trace.positions_m.iter().map(|p| p[k]).collect();
+        chart.add(Series::new(axis, COLORS[k], &iterations, &ys));
+    }
+    save(format!("{name}_position.svg"), chart.render())?;
+
+    let mut chart = Chart::new(&format!("{name} APF: forces (Fig. 11)"), "iteration", "force magnitude (m/s)");
+    for (k, (label, forces)) in [("|F_att|", &trace.f_att), ("|F_rep|", &trace.f_rep), ("|F_all|", &trace.f_total)]
+        .into_iter()
+        .enumerate()
+    {
+        let ys: Vec<f64> = forces.iter().map(|f| f.norm()).collect();
+        chart.add(Series::new(label, COLORS[k], &iterations, &ys));
+    }
+    save(format!("{name}_forces.svg"), chart.render())?;
+
+    let mut chart = Chart::new(
+        &format!("{name} APF: distance to obstacle surfaces (Fig. 12)"),
+        "iteration",
+        "distance, eq. 9 (mm)",
+    );
+    for j in 0..trace.n_obstacles {
+        let ys: Vec<f64> = trace.distance_series(j).map(|d| d * 1e3).collect();
+        chart.add(Series::new(&format!("obstacle {j}"), COLORS[j % COLORS.len()], &iterations, &ys));
+    }
+    chart.hline(0.0, "#000000");
+    save(format!("{name}_distance.svg"), chart.render())?;
+    Ok(files)
+}
+
+/// Orthographic 3-D view (azimuth -37.5°, elevation 30°, MATLAB's default) of the path,
+/// start, goal and spheres (a sphere's outline is a circle of its radius in this view).
+pub fn path_view(scene: &Scene, trace: &Trace, title: &str) -> String {
+    let (az, el) = ((-37.5f64).to_radians(), 30f64.to_radians());
+    // Screen axes: right = (cos az, sin az, 0), up = (-sin el sin az, sin el cos az, cos el).
+    let right = Vector3::new(az.cos(), az.sin(), 0.0);
+    let up = Vector3::new(-el.sin() * az.sin(), el.sin() * az.cos(), el.cos());
+    let view = Vector3::new(-el.cos() * az.sin(), el.cos() * az.cos(), -el.sin()); // into the screen
+    let project = |p: &Vector3<f64>| (p.dot(&right), p.dot(&up));
+    let mut lo = (f64::INFINITY, f64::INFINITY);
+    let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut grow = |x: f64, y: f64, r: f64| {
+        lo = (lo.0.min(x - r), lo.1.min(y - r));
+        hi = (hi.0.max(x + r), hi.1.max(y + r));
+    };
+    for p in trace.positions_m.iter().chain([&scene.start_m, &scene.goal_m]) {
+        let (x, y) = project(p);
+        grow(x, y, 0.0);
+    }
+    for s in &scene.obstacles {
+        let (x, y) = project(&s.center_m);
+        grow(x, y, s.radius_m);
+    }
+    let (w, h, m) = (640.0, 560.0, 50.0);
+    let scale = ((w - 2.0 * m) / (hi.0 - lo.0)).min((h - 2.0 * m) / (hi.1 - lo.1));
+    let sx = |x: f64| m + (x - lo.0) * scale;
+    let sy = |y: f64| h - m - (y - lo.1) * scale;
+    let mut svg = chart::header(w, h, title);
+    // Spheres, far ones first.
+    let mut order: Vec<usize> = (0..scene.obstacles.len()).collect();
+    order.sort_by(|a, b| {
+        let da = scene.obstacles[*a].center_m.dot(&view);
+        let db = scene.obstacles[*b].center_m.dot(&view);
+        db.partial_cmp(&da).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for j in order {
+        let s = &scene.obstacles[j];
+        let (x, y) = project(&s.center_m);
+        svg += &format!(
+            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"#d62728\" fill-opacity=\"0.25\" stroke=\"#d62728\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"12\" text-anchor=\"middle\">obstacle {j}</text>\n",
+            sx(x), sy(y), s.radius_m * scale, sx(x), sy(y) + 4.0
+        );
+    }
+    let pts: Vec<String> = trace
+        .positions_m
+        .iter()
+        .map(|p| {
+            let (x, y) = project(p);
+            format!("{:.2},{:.2}", sx(x), sy(y))
+        })
+        .collect();
+    svg += &format!("<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"{}\"/>\n", pts.join(" "));
+    for p in &trace.positions_m {
+        let (x, y) = project(p);
+        svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"1.2\" fill=\"#1f77b4\"/>\n", sx(x), sy(y));
+    }
+    for (label, p, color) in [("start", &scene.start_m, "#2ca02c"), ("goal", &scene.goal_m, "#000000")] {
+        let (x, y) = project(p);
+        svg += &format!(
+            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"5\" fill=\"{color}\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"13\">{label} [{:.3}, {:.3}, {:.3}]</text>\n",
+            sx(x), sy(y), sx(x) + 8.0, sy(y) - 6.0, p.x, p.y, p.z
+        );
+    }
+    // Axis triad (5 cm) in the lower left corner.
+    let origin = (m + 10.0, h - m + 20.0);
+    for (label, axis, color) in [("x", Vector3::x(), "#d62728"), ("y", Vector3::y(), "#2ca02c"), ("z", Vector3::z(), "#1f77b4")] {
+        let (x, y) = project(&(axis * 0.05));
+        let (ex, ey) = (origin.0 + x * scale, origin.1 - y * scale);
+        svg += &format!(
+            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.2}\" y=\"{:.2}\" font-size=\"12\">{label}</text>\n",
+            origin.0, origin.1, ex, ey, ex + 3.0, ey
+        );
+    }
+    svg += &format!(
+        "<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\">axes 5 cm; view az -37.5°, el 30°; frame {}</text>\n",
+        origin.0 + 60.0,
+        origin.1 + 5.0,
+        scene.frame
+    );
+    svg += "</svg>\n";
+    svg
+}
