@@ -7,5 +7,7 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod planner;
+pub mod plot;
 pub mod reference;
 pub mod dik;
