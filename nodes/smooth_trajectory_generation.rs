@@ -146,6 +146,13 @@ fn read_params() -> Result<Params, String> {
     let tracker = TrackerConfig {
         gains,
         singularity,
+        dls_refinement: {
+            let n = param_f64("~dls_refinement", 2.0)?;
+            if !(n >= 0.0 && n <= 5.0 && n.fract() == 0.0) {
+                return Err(format!("parameter ~dls_refinement: {n} must be an integer in [0, 5]"));
+            }
+            n as usize
+        },
         max_correction: (positive("~max_correction_speed_m_s", 0.1)?, positive("~max_correction_rate_rad_s", 0.5)?),
         latency,
         estimator,

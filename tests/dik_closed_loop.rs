@@ -50,3 +50,20 @@ fn the_papers_law_without_feedforward_lags_more() {
     println!("eq. 23 as printed {:.3} mm, with feedforward {:.3} mm", paper.max_error_during_motion_m * 1e3, ours.max_error_during_motion_m * 1e3);
     assert!(paper.max_error_during_motion_m > 2.0 * ours.max_error_during_motion_m);
 }
+
+/// The planner's modified-APF path on the paper scene, against a plant like the mock's
+/// defaults (0.18 s transport latency, 20 ms servo lag) plus the 50 ms stream lead.
+#[test]
+fn tracks_the_papers_modified_path_like_on_the_mock() {
+    let path = paper_path();
+    let r = simulate_path(&path, auto_config(), q_at(&path[0].position_m), 0.18, 0.02, 0.0, 60.0);
+    println!("paper path: max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    assert!(r.done);
+    // Issue 5's goals are 5 mm, 0.5 mm and 0.5 s; the simulation must do clearly better.
+    assert!(r.max_error_during_motion_m < 0.002, "max error {} m", r.max_error_during_motion_m);
+    assert!(r.final_error_m < 0.0002, "final error {} m", r.final_error_m);
+    assert!(r.arrival_delay_s.unwrap().abs() < 0.1, "arrival {:?}", r.arrival_delay_s);
+    // The estimate lands between the pure delay (0.23 s) and delay + servo lag (0.25 s).
+    let est = r.latency_estimate_s.unwrap();
+    assert!((0.225..0.255).contains(&est), "estimate {est}");
+}

@@ -114,6 +114,9 @@ impl History {
     }
 }
 
+/// Number of first informative windows whose estimate replaces the previous one unsmoothed.
+pub const FAST_UPDATES: usize = 5;
+
 /// Settings of the delay estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorConfig {
@@ -131,7 +134,7 @@ pub struct EstimatorConfig {
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
-        EstimatorConfig { max_delay_s: 0.6, step_s: 0.005, window_s: 2.0, min_motion_rad: 0.02, smoothing: 0.3 }
+        EstimatorConfig { max_delay_s: 0.6, step_s: 0.005, window_s: 2.0, min_motion_rad: 0.005, smoothing: 0.3 }
     }
 }
 
@@ -192,17 +195,16 @@ impl DelayEstimator {
     }
 
     /// Mean squared mismatch of measurements against commands delayed by `delay_s`, over the
-    /// measurements in `[t_end - window, t_end]` whose delayed time has command coverage.
-    fn cost(&self, delay_s: f64, t_end: f64, first_cmd_s: f64) -> Option<f64> {
+    /// measurements in `[t_end - window, t_end]`. Before the first command of the stream the
+    /// command is its start point (the arm's position when the stream began): every candidate
+    /// delay is scored on the same measurements.
+    fn cost(&self, delay_s: f64, t_end: f64) -> Option<f64> {
         let mut sum = 0.0;
         let mut n = 0usize;
         for i in (0..self.measurements.len()).rev() {
             let (t, q) = self.measurements.get(i);
             if t < t_end - self.config.window_s {
                 break;
-            }
-            if t - delay_s < first_cmd_s {
-                continue;
             }
             let c = self.commands.at(t - delay_s)?;
             sum += (q - c).norm_squared();
@@ -214,7 +216,6 @@ impl DelayEstimator {
     /// Re-estimates from the present histories; returns the (smoothed) estimate.
     pub fn update(&mut self) -> Option<f64> {
         let (t_end, _) = self.measurements.latest()?;
-        let (first_cmd_s, _) = self.commands.get(0.min(self.commands.len().saturating_sub(1)));
         if self.commands.len() < 2 {
             return self.estimate_s;
         }
@@ -232,11 +233,26 @@ impl DelayEstimator {
         if (hi - lo).max() < self.config.min_motion_rad {
             return self.estimate_s;
         }
+        // The arm must have moved too: before it responds, every delay longer than the time
+        // since the commands started moving fits equally well.
+        let mut lo = JointVector::repeat(f64::INFINITY);
+        let mut hi = JointVector::repeat(f64::NEG_INFINITY);
+        for i in (0..self.measurements.len()).rev() {
+            let (t, q) = self.measurements.get(i);
+            if t < t_end - self.config.window_s {
+                break;
+            }
+            lo = lo.inf(&q);
+            hi = hi.sup(&q);
+        }
+        if (hi - lo).max() < self.config.min_motion_rad {
+            return self.estimate_s;
+        }
         let steps = (self.config.max_delay_s / self.config.step_s).round() as usize;
         let mut best = (f64::INFINITY, 0usize);
         let mut costs = [f64::INFINITY; 1001];
         for (k, cost_slot) in costs.iter_mut().enumerate().take(steps + 1) {
-            if let Some(c) = self.cost(k as f64 * self.config.step_s, t_end, first_cmd_s) {
+            if let Some(c) = self.cost(k as f64 * self.config.step_s, t_end) {
                 *cost_slot = c;
                 if c < best.0 {
                     best = (c, k);
@@ -256,9 +272,12 @@ impl DelayEstimator {
             }
         }
         self.updates += 1;
+        // The first estimates are taken as they are (the prior is only a guess); later ones are
+        // smoothed.
+        let weight = if self.updates <= FAST_UPDATES { 1.0 } else { self.config.smoothing };
         self.estimate_s = Some(match self.estimate_s {
             None => d,
-            Some(old) => old + self.config.smoothing * (d - old),
+            Some(old) => old + weight * (d - old),
         });
         self.estimate_s
     }

@@ -8,8 +8,12 @@
 //! Every [`Tracker::step`]:
 //! 1. delay d in use: the online estimate (`auto`), 0 (`off`) or a fixed value;
 //! 2. predicted state `q_pred` (Smith predictor, see [`super::latency`]);
-//! 3. reference at the time the previous command acts, `τ = t_prev_cmd + d - clock_start`
-//!    (lookahead d on the reference): `p_d(τ), v_d(τ)`, and the held orientation `R_d`;
+//! 3. reference on the command timeline, `τ = t_prev_cmd - origin` (`origin`: wall time at
+//!    which the first tracking command, aimed at reference time 0, was sent): `p_d(τ), v_d(τ)`,
+//!    and the held orientation `R_d`. The arm executes a command d later, so a measurement
+//!    stamped t belongs to reference time `t - origin - d`: the commands run d ahead of the arm
+//!    (the lookahead), and the reference clock, as the arm lives it, starts when the arm starts.
+//!    A change of the estimate d relabels the measurements; it never makes the commands jump;
 //! 4. task error `e = [p_d - p(q_pred); e_o(R_d, R(q_pred))]`, task velocity `f v_d + K e`;
 //! 5. σ_min of `J(q_pred)`, damping from the singularity rule, `q_dot = J* v` (eq. 19, 23);
 //!    halt if σ < halt and the step lowers σ;
@@ -22,11 +26,10 @@
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 use super::latency::{DelayEstimator, EstimatorConfig};
-use super::law::{task_error, task_velocity, Gains};
+use super::law::{dls_refined, task_error, task_velocity, Gains};
 use super::limits::{ActiveLimit, JointLimiter};
 use super::singularity::{smallest_singular_value, SingularityRule};
 use super::status::StatusCode;
-use crate::dls::damped_least_squares;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
@@ -60,6 +63,8 @@ impl LatencyMode {
 pub struct TrackerConfig {
     pub gains: Gains,
     pub singularity: SingularityRule,
+    /// Iterative-refinement steps of the DLS solve away from singularities (see `law::dls_refined`).
+    pub dls_refinement: usize,
     /// Cap on the feedback part K e: (m/s, rad/s).
     pub max_correction: (f64, f64),
     pub latency: LatencyMode,
@@ -81,6 +86,7 @@ impl Default for TrackerConfig {
         TrackerConfig {
             gains: super::law::Preset::Fast.gains(),
             singularity: SingularityRule::default(),
+            dls_refinement: 2,
             max_correction: (0.1, 0.5),
             latency: LatencyMode::Auto { prior_s: 0.2 },
             estimator: EstimatorConfig::default(),
@@ -165,9 +171,11 @@ pub struct Tracker {
     last_cmd_s: f64,
     measurement: Option<(f64, JointVector)>,
     phase: Phase,
-    clock_start_s: Option<f64>,
+    /// Wall time of reference time 0 on the command timeline.
+    origin_s: Option<f64>,
     paused_reference_s: f64,
     settled_since_s: Option<f64>,
+    approach_since_s: f64,
     cycles: usize,
 }
 
@@ -197,9 +205,10 @@ impl Tracker {
             last_cmd_s: 0.0,
             measurement: None,
             phase: Phase::Idle,
-            clock_start_s: None,
+            origin_s: None,
             paused_reference_s: 0.0,
             settled_since_s: None,
+            approach_since_s: 0.0,
             cycles: 0,
         })
     }
@@ -217,8 +226,9 @@ impl Tracker {
     }
 
     /// Wall time at which the reference clock read 0, if it started.
+    /// (As the arm lives it: the command timeline's origin plus the delay in use.)
     pub fn clock_start_s(&self) -> Option<f64> {
-        self.clock_start_s
+        self.origin_s.map(|o| o + self.latency_s())
     }
 
     /// The online estimate (s), whatever the mode.
@@ -229,7 +239,12 @@ impl Tracker {
     /// Delay in use (s).
     pub fn latency_s(&self) -> f64 {
         match self.config.latency {
-            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or(prior_s),
+            // Before the first estimate the arm has not responded yet: the delay is at least the
+            // time since the first tracking command.
+            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match self.origin_s {
+                Some(origin) => prior_s.max(self.last_cmd_s - origin),
+                None => prior_s,
+            }),
             LatencyMode::Off => 0.0,
             LatencyMode::Fixed(d) => d,
         }
@@ -253,19 +268,21 @@ impl Tracker {
         self.estimator.reset_histories();
         self.estimator.record_command(now_s, &q);
         self.settled_since_s = None;
+        self.approach_since_s = now_s;
         if self.phase != Phase::Done {
             self.phase = Phase::Approach;
         }
-        self.clock_start_s = None;
+        self.origin_s = None;
         Ok(q)
     }
 
     /// The stream was stopped (by the node): remember where the reference clock was.
     pub fn pause(&mut self, now_s: f64) {
-        if let Some(start) = self.clock_start_s {
-            self.paused_reference_s = (now_s + self.latency_s() - start).clamp(0.0, self.reference.duration_s());
+        if let Some(start) = self.clock_start_s() {
+            // Where the arm is on the reference (its queued commands are dropped by the stop).
+            self.paused_reference_s = (now_s - start).clamp(0.0, self.reference.duration_s());
         }
-        self.clock_start_s = None;
+        self.origin_s = None;
         if self.phase != Phase::Done {
             self.phase = Phase::Idle;
         }
@@ -275,7 +292,7 @@ impl Tracker {
     pub fn measured(&self) -> Option<Measured> {
         let (stamp_s, q) = self.measurement?;
         let pose = self.chain.forward(&q);
-        let reference_time_s = self.clock_start_s.map(|s| stamp_s - s);
+        let reference_time_s = self.clock_start_s().map(|s| stamp_s - s);
         let desired = match reference_time_s {
             Some(t) => self.reference.sample_at(t).0,
             None => self.reference.sample_at(self.paused_reference_s).0,
@@ -300,12 +317,19 @@ impl Tracker {
             self.estimator.update();
         }
         let d = self.latency_s();
-        let q_pred = self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d);
+        // Auto mode before the arm has responded: the delay is unknown, so the measurement
+        // cannot be matched to a command; the arm started at rest on the first command, and the
+        // best prediction is the command itself.
+        let q_pred = if matches!(self.config.latency, LatencyMode::Auto { .. }) && self.estimator.estimate_s().is_none() {
+            self.q_cmd
+        } else {
+            self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d)
+        };
 
         // Reference at the time the previous command acts.
-        let (tau, p_d, v_d) = match (self.phase, self.clock_start_s) {
-            (Phase::Track | Phase::Hold, Some(start)) => {
-                let tau = self.last_cmd_s + d - start;
+        let (tau, p_d, v_d) = match (self.phase, self.origin_s) {
+            (Phase::Track | Phase::Hold, Some(origin)) => {
+                let tau = self.last_cmd_s - origin;
                 let (p, v) = self.reference.sample_at(tau);
                 (tau, p, v)
             }
@@ -318,7 +342,8 @@ impl Tracker {
 
         let sigma = smallest_singular_value(&jacobian);
         let damping = self.config.singularity.damping(sigma, self.config.gains.damping);
-        let mut qdot = damped_least_squares(&jacobian, damping, &twist).map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
+        let refinement = self.config.dls_refinement;
+        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement).map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
         let mut status = StatusCode::NoWarning;
         if sigma < self.config.singularity.warn {
             status = StatusCode::DecelerateForApproachingSingularity;
@@ -357,8 +382,17 @@ impl Tracker {
                 let eo = error.fixed_rows::<3>(3).norm().max(measured.error.fixed_rows::<3>(3).norm());
                 if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
                     // The next command aims at the paused reference time.
-                    self.clock_start_s = Some(now_s + d - self.paused_reference_s);
+                    self.origin_s = Some(now_s - self.paused_reference_s);
                     self.phase = Phase::Track;
+                } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
+                    return Err(TrackerError::Fault(format!(
+                        "the arm did not reach the path's start within {} s: {:.2} mm, {:.4} rad away (tolerance {} mm, {} rad)",
+                        self.config.goal_timeout_s,
+                        measured.error.fixed_rows::<3>(0).norm() * 1e3,
+                        measured.error.fixed_rows::<3>(3).norm(),
+                        self.config.start_tolerance.0 * 1e3,
+                        self.config.start_tolerance.1
+                    )));
                 }
             }
             Phase::Track => {

@@ -30,6 +30,8 @@ pub fn paper_like_path() -> Vec<PathPoint> {
 
 pub struct RunResult {
     pub max_error_during_motion_m: f64,
+    /// Reference time of that maximum (s).
+    pub max_error_at_s: f64,
     pub final_error_m: f64,
     /// Reference time at which the true arm first came within 0.5 mm of the goal, minus T.
     pub arrival_delay_s: Option<f64>,
@@ -40,8 +42,18 @@ pub struct RunResult {
 
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
 pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
+    simulate_path(&paper_like_path(), config, q0, plant_delay_s, 0.0, noise_rad, max_s)
+}
+
+/// The project's modified-APF path on the paper scene (config/paper_path_modified.txt).
+pub fn paper_path() -> Vec<PathPoint> {
+    motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap()
+}
+
+/// Like [`simulate`] on any path, with a first-order servo lag in the plant.
+pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
     let chain = Chain::motomini().unwrap();
-    let reference = Reference::from_path(&paper_like_path(), 0.025).unwrap();
+    let reference = Reference::from_path(path, 0.025).unwrap();
     let goal = reference.goal_m();
     let duration = reference.duration_s();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
@@ -49,13 +61,14 @@ pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, nois
     let mut tracker = Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
     let mut plant = DelayedPlant::new(q0, plant_delay_s);
     plant.noise_rad = noise_rad;
+    plant.servo_lag_s = servo_lag_s;
     let mut clock = PointClock::new(0.05, 0.5).unwrap();
     let period = 0.025;
     let mut t = 0.0;
     tracker.on_measurement(t, &plant.measure());
     let q_start = tracker.begin(t).unwrap();
     plant.command(t, clock.start(t), &q_start);
-    let mut result = RunResult { max_error_during_motion_m: 0.0, final_error_m: f64::NAN, arrival_delay_s: None, latency_estimate_s: None, done: false, max_velocity_ratio: 0.0 };
+    let mut result = RunResult { max_error_during_motion_m: 0.0, max_error_at_s: 0.0, final_error_m: f64::NAN, arrival_delay_s: None, latency_estimate_s: None, done: false, max_velocity_ratio: 0.0 };
     let mut k = 0u64;
     while t < max_s {
         k += 1;
@@ -67,6 +80,10 @@ pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, nois
         let (tfs, dt) = clock.next(t).unwrap();
         let cycle = tracker.step(t, dt).unwrap();
         plant.command(t, tfs, &cycle.q_rad);
+        if std::env::var("DIK_TRACE").is_ok() && k % 2 == 0 {
+            let m = tracker.measured().unwrap();
+            println!("t {t:.3} tau {:.3} status {:?} d {:.3} tau_m {:?} err {:.3} mm", cycle.reference_time_s, cycle.status, cycle.latency_s, m.reference_time_s, m.error.fixed_rows::<3>(0).norm() * 1e3);
+        }
         for i in 0..6 {
             result.max_velocity_ratio = result.max_velocity_ratio.max(cycle.qdot_rad_s[i].abs() / vmax[i]);
         }
@@ -75,7 +92,11 @@ pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, nois
             let tau = stamp - start;
             if tau >= 0.0 && tau <= duration {
                 let (p_d, _) = tracker.reference().sample_at(tau);
-                result.max_error_during_motion_m = result.max_error_during_motion_m.max((p_d - true_pos).norm());
+                let e = (p_d - true_pos).norm();
+                if e > result.max_error_during_motion_m {
+                    result.max_error_during_motion_m = e;
+                    result.max_error_at_s = tau;
+                }
             }
             if result.arrival_delay_s.is_none() && (goal - true_pos).norm() < 0.0005 && tau > 0.5 * duration {
                 result.arrival_delay_s = Some(tau - duration);
@@ -93,8 +114,13 @@ pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, nois
 
 /// Joint positions with the tool down at the path's start.
 pub fn q_at_path_start() -> JointVector {
+    q_at(&paper_like_path()[0].position_m)
+}
+
+/// Joint positions with the tool down at `start`.
+pub fn q_at(start: &Vector3<f64>) -> JointVector {
     let chain = Chain::motomini().unwrap();
-    let start = paper_like_path()[0].position_m;
+    let start = *start;
     ik(&chain, &tool_down_pose(&start), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad
 }
 
