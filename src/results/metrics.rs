@@ -1,0 +1,172 @@
+//! Tracking metrics of one run, as the paper reports them (section V.C, Figs. 13-15).
+//!
+//! Both trajectories share one time origin: t = 0 is the start of the planned motion (the
+//! reference clock), so `planned.at(t)` is where the tool should be at time t and
+//! `actual.at(t)` is where it was (forward kinematics of the joint states).
+
+use nalgebra::Vector3;
+
+use super::series::Trajectory;
+
+/// The paper's convergence threshold: "reaching below 0.25cm" (section V.C).
+pub const CONVERGENCE_THRESHOLD_M: f64 = 0.0025;
+
+/// |p_d(t) - p(t)| at every actual sample time t (s, m): after the plan's end the desired
+/// position is the goal, so the error becomes the distance to the goal.
+pub fn error_series(planned: &Trajectory, actual: &Trajectory) -> Vec<(f64, f64)> {
+    actual
+        .times_s()
+        .iter()
+        .zip(actual.positions_m())
+        .map(|(&t, p)| (t, (planned.at(t) - p).norm()))
+        .collect()
+}
+
+/// Earliest time from which every later error sample is below `threshold` (the start of the
+/// final run of samples under it), among samples at t >= `from_s`. None when the last sample
+/// is not below it or there is no sample.
+pub fn time_below_from(errors: &[(f64, f64)], threshold: f64, from_s: f64) -> Option<f64> {
+    let mut since = None;
+    for &(t, e) in errors.iter().filter(|(t, _)| *t >= from_s) {
+        if e < threshold {
+            since.get_or_insert(t);
+        } else {
+            since = None;
+        }
+    }
+    since
+}
+
+/// The numbers of one tracking run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackingMetrics {
+    /// Planned time from the first point to the goal (s).
+    pub planned_duration_s: f64,
+    /// Largest |p_d(t) - p(t)| while the plan moves, t in [0, planned_duration] (m).
+    pub max_error_in_motion_m: f64,
+    /// Time of that largest error (s).
+    pub max_error_time_s: f64,
+    /// Distance from the goal at the last sample (m).
+    pub final_error_m: f64,
+    /// Time from which the tracking error stays below the threshold to the end (s); 0 when it
+    /// never exceeded it; None when it never settled below it.
+    pub convergence_time_s: Option<f64>,
+    /// Execution time: from which time the tool stays within the threshold of the goal (s);
+    /// None when it never got there.
+    pub arrival_time_s: Option<f64>,
+    /// The threshold used for both (m).
+    pub threshold_m: f64,
+}
+
+impl TrackingMetrics {
+    /// Computes the metrics with the paper's 0.25 cm threshold.
+    pub fn compute(planned: &Trajectory, actual: &Trajectory) -> Self {
+        Self::compute_with(planned, actual, CONVERGENCE_THRESHOLD_M)
+    }
+
+    /// Computes the metrics with a threshold of `threshold_m` metres.
+    pub fn compute_with(planned: &Trajectory, actual: &Trajectory, threshold_m: f64) -> Self {
+        let t_start = planned.start_s();
+        let t_end = planned.end_s();
+        let errors = error_series(planned, actual);
+        let (mut max_e, mut max_t) = (0.0, t_start);
+        for &(t, e) in errors.iter().filter(|(t, _)| *t >= t_start && *t <= t_end) {
+            if e > max_e {
+                (max_e, max_t) = (e, t);
+            }
+        }
+        let goal = planned.last();
+        let to_goal: Vec<(f64, f64)> = actual
+            .times_s()
+            .iter()
+            .zip(actual.positions_m())
+            .map(|(&t, p)| (t, (goal - p).norm()))
+            .collect();
+        Self {
+            planned_duration_s: t_end - t_start,
+            max_error_in_motion_m: max_e,
+            max_error_time_s: max_t,
+            final_error_m: (goal - actual.last()).norm(),
+            convergence_time_s: time_below_from(&errors, threshold_m, t_start)
+                .map(|t| t - t_start),
+            arrival_time_s: time_below_from(&to_goal, threshold_m, t_start).map(|t| t - t_start),
+            threshold_m,
+        }
+    }
+}
+
+/// Per-axis planned minus actual position at every actual sample (for the x/y/z figures).
+pub fn error_components(planned: &Trajectory, actual: &Trajectory) -> Vec<(f64, Vector3<f64>)> {
+    actual
+        .times_s()
+        .iter()
+        .zip(actual.positions_m())
+        .map(|(&t, p)| (t, planned.at(t) - p))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Straight line along x at 0.02 m/s for 10 s, sampled at 40 Hz.
+    fn plan() -> Trajectory {
+        let t: Vec<f64> = (0..=400).map(|k| k as f64 * 0.025).collect();
+        let p = t.iter().map(|&t| Vector3::new(0.02 * t, 0.0, 0.0)).collect();
+        Trajectory::new(t, p).unwrap()
+    }
+
+    /// The plan followed `delay_s` late, until `end_s`.
+    fn late(plan: &Trajectory, delay_s: f64, end_s: f64) -> Trajectory {
+        let t: Vec<f64> = (0..).map(|k| k as f64 * 0.02).take_while(|&t| t <= end_s).collect();
+        let p = t.iter().map(|&t| plan.at(t - delay_s)).collect();
+        Trajectory::new(t, p).unwrap()
+    }
+
+    #[test]
+    fn a_late_copy_has_speed_times_delay_of_error_and_arrives_that_late() {
+        let plan = plan();
+        let actual = late(&plan, 0.5, 14.0);
+        let m = TrackingMetrics::compute(&plan, &actual);
+        assert!((m.planned_duration_s - 10.0).abs() < 1e-12);
+        // 0.02 m/s x 0.5 s = 1 cm behind while moving.
+        assert!((m.max_error_in_motion_m - 0.01).abs() < 1e-9, "{m:?}");
+        assert!(m.final_error_m < 1e-12);
+        // Within 2.5 mm of the goal from 10.5 - 0.125 = 10.375 s on (sampled every 20 ms).
+        let arrival = m.arrival_time_s.unwrap();
+        assert!((arrival - 10.375).abs() <= 0.02 + 1e-9, "{arrival}");
+        // The error is above 2.5 mm from t = 0.125 s to the same point, below afterwards.
+        assert!((m.convergence_time_s.unwrap() - arrival).abs() < 1e-9);
+    }
+
+    #[test]
+    fn perfect_tracking_converged_from_the_start() {
+        let plan = plan();
+        let actual = late(&plan, 0.0, 12.0);
+        let m = TrackingMetrics::compute(&plan, &actual);
+        assert!(m.max_error_in_motion_m < 1e-12);
+        assert_eq!(m.convergence_time_s, Some(0.0));
+        // 2.5 mm before the goal: 9.875 s.
+        assert!((m.arrival_time_s.unwrap() - 9.88).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_that_stops_short_never_converges() {
+        let plan = plan();
+        let actual = late(&plan, 3.0, 11.0); // ends 2 s before the late copy reaches the goal
+        let m = TrackingMetrics::compute(&plan, &actual);
+        assert_eq!(m.arrival_time_s, None);
+        assert_eq!(m.convergence_time_s, None);
+        assert!((m.final_error_m - 0.04).abs() < 1e-9);
+        assert!((m.max_error_in_motion_m - 0.06).abs() < 1e-9);
+    }
+
+    #[test]
+    fn time_below_takes_the_final_run_only() {
+        let e = [(0.0, 1.0), (1.0, 0.1), (2.0, 1.0), (3.0, 0.1), (4.0, 0.05)];
+        assert_eq!(time_below_from(&e, 0.5, 0.0), Some(3.0));
+        assert_eq!(time_below_from(&e[..3], 0.5, 0.0), None);
+        assert_eq!(time_below_from(&e, 0.5, 3.5), Some(4.0));
+        assert_eq!(time_below_from(&[], 0.5, 0.0), None);
+    }
+}

@@ -1,0 +1,25 @@
+//! # Results: the paper's comparison (section V) computed from time series
+//!
+//! Plain library code, no ROS: the bench (`scripts/bench`, `bench_report`) and the unit tests
+//! feed it sampled series, from a rosbag or from synthetic data alike.
+//!
+//! - [`series`]: a sampled end-effector position trajectory, interpolation, path length.
+//! - [`metrics`]: tracking error during motion, final error, time to converge below a
+//!   threshold (the paper's 0.25 cm), arrival (execution) time vs planned.
+//! - [`delay`]: the paper's tracking delay: timestamps at corresponding positions during
+//!   constant-velocity phases of the plan.
+//! - [`table`]: the table against the paper's numbers (Table II and section V.C), as Markdown
+//!   and CSV.
+//! - [`plots`]: SVG figures like the paper's Figs. 10-15.
+//! - [`bag`]: reads a run's series out of a rosbag (`record:=true`).
+
+pub mod bag;
+pub mod delay;
+pub mod metrics;
+pub mod plots;
+pub mod series;
+pub mod table;
+
+pub use delay::{tracking_delay, DelayOptions, DelayStats};
+pub use metrics::{TrackingMetrics, CONVERGENCE_THRESHOLD_M};
+pub use series::Trajectory;
