@@ -7,4 +7,6 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod planner;
+pub mod plot;
 pub mod results;
