@@ -10,13 +10,16 @@
 //!   constant-velocity phases of the plan.
 //! - [`table`]: the table against the paper's numbers (Table II and section V.C), as Markdown
 //!   and CSV.
-//! - [`plots`]: SVG figures like the paper's Figs. 10-15.
-//! - [`bag`]: reads a run's series out of a rosbag (`record:=true`).
+//! - [`figures`]: SVG figures like the paper's Figs. 13-15 and the latency sweep (the planner's
+//!   Figs. 10-12 are [`crate::plot`]'s, written by `apf_plan --svg`).
+//! - [`bag`]: reads a run's series out of a rosbag (`record:=true`); [`rosmsg`] decodes its
+//!   messages from the definitions the bag stores.
 
 pub mod bag;
+pub mod rosmsg;
 pub mod delay;
 pub mod metrics;
-pub mod plots;
+pub mod figures;
 pub mod series;
 pub mod table;
 
