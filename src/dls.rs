@@ -21,6 +21,9 @@ pub enum DlsError {
 /// `twist` is the task-space velocity `[v (m/s); ω (rad/s)]`, `damping` is k. With k > 0 the
 /// matrix is symmetric positive definite at every configuration, so the step is bounded near
 /// singularities: `|q_dot| <= |v| / (2k)`. No heap allocation.
+///
+/// Solved with a Cholesky factorisation of the lower triangle of `J J^T + k^2 I`, written
+/// out for the fixed 6x6 size (the hot path of every control cycle).
 pub fn damped_least_squares(
     jacobian: &Jacobian,
     damping: f64,
@@ -29,10 +32,68 @@ pub fn damped_least_squares(
     if !(damping.is_finite() && damping >= 0.0) {
         return Err(DlsError::BadDamping(damping));
     }
-    if !jacobian.iter().chain(twist.iter()).all(|v| v.is_finite()) {
-        return Err(DlsError::NonFinite);
+    const N: usize = 6;
+    // Rows of J are the columns of J^T: contiguous in nalgebra's column-major storage.
+    let jt: Matrix6<f64> = jacobian.transpose();
+    let row = |r: usize| -> [f64; N] { std::array::from_fn(|c| jt[(c, r)]) };
+    let rows: [[f64; N]; N] = std::array::from_fn(row);
+    let dot = |a: &[f64; N], b: &[f64; N]| -> f64 {
+        (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+    };
+    let k2 = damping * damping;
+    // Cholesky L L^T = J J^T + k^2 I, lower triangle, with 1 / L_jj kept.
+    let mut l = [[0.0f64; N]; N];
+    let mut inv_diag = [0.0f64; N];
+    for j in 0..N {
+        let mut d = dot(&rows[j], &rows[j]) + k2;
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0) {
+            // NaN lands here too.
+            return Err(classify(jacobian, twist));
+        }
+        let ljj = d.sqrt();
+        inv_diag[j] = 1.0 / ljj;
+        l[j][j] = ljj;
+        for i in (j + 1)..N {
+            let mut a = dot(&rows[i], &rows[j]);
+            for k in 0..j {
+                a -= l[i][k] * l[j][k];
+            }
+            l[i][j] = a * inv_diag[j];
+        }
     }
-    let jjt = jacobian * jacobian.transpose() + Matrix6::identity() * (damping * damping);
-    let cholesky = jjt.cholesky().ok_or(DlsError::Singular)?;
-    Ok(jacobian.transpose() * cholesky.solve(twist))
+    // L y = v, then L^T x = y.
+    let mut x = [0.0f64; N];
+    for i in 0..N {
+        let mut a = twist[i];
+        for k in 0..i {
+            a -= l[i][k] * x[k];
+        }
+        x[i] = a * inv_diag[i];
+    }
+    for i in (0..N).rev() {
+        let mut a = x[i];
+        for k in (i + 1)..N {
+            a -= l[k][i] * x[k];
+        }
+        x[i] = a * inv_diag[i];
+    }
+    // q_dot = J^T x.
+    let q_dot = jt * Vector6::from(x);
+    if !q_dot.iter().all(|v| v.is_finite()) {
+        return Err(classify(jacobian, twist));
+    }
+    Ok(q_dot)
+}
+
+/// Why the solve failed: non-finite input, or a matrix that is not positive definite.
+#[cold]
+fn classify(jacobian: &Jacobian, twist: &Vector6<f64>) -> DlsError {
+    if jacobian.iter().chain(twist.iter()).all(|v| v.is_finite()) {
+        DlsError::Singular
+    } else {
+        DlsError::NonFinite
+    }
 }

@@ -39,6 +39,9 @@ struct Revolute {
     origin_translation: Vector3<f64>,
     /// Unit rotation axis in the joint frame.
     axis: Unit<Vector3<f64>>,
+    /// `Some((k, sign))` when the axis is `sign * e_k` (a coordinate axis, as in every
+    /// industrial URDF): the hot path then turns two columns instead of multiplying matrices.
+    coordinate_axis: Option<(usize, f64)>,
     limit: JointLimit,
 }
 
@@ -261,13 +264,19 @@ impl Chain {
         };
         let axis = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
         if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-            return Err(bad("axis", format!("{:?} is not a usable direction", axis.as_slice())));
+            return Err(bad(
+                "axis",
+                format!("{:?} is not a usable direction", axis.as_slice()),
+            ));
         }
         let l = &joint.limit;
         if !(l.lower.is_finite() && l.upper.is_finite()) || l.lower >= l.upper {
             return Err(bad(
                 "limit lower/upper",
-                format!("[{}, {}] is not a finite interval with lower < upper", l.lower, l.upper),
+                format!(
+                    "[{}, {}] is not a finite interval with lower < upper",
+                    l.lower, l.upper
+                ),
             ));
         }
         if !(l.velocity.is_finite() && l.velocity > 0.0) {
@@ -277,7 +286,13 @@ impl Chain {
             ));
         }
         let origin_rotation = *origin.rotation.matrix();
+        let unit = axis.normalize();
+        let coordinate_axis = (0..3).find_map(|k| {
+            let others_zero = (0..3).filter(|&j| j != k).all(|j| unit[j].abs() < 1e-12);
+            (others_zero && (unit[k].abs() - 1.0).abs() < 1e-12).then(|| (k, unit[k].signum()))
+        });
         Ok(Revolute {
+            coordinate_axis,
             name: joint.name.clone(),
             origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max()
                 < 1e-15,
@@ -340,44 +355,74 @@ impl Chain {
         (centre, radius)
     }
 
-    /// Walks the chain: calls `visit(i, rotation, position)` with the world rotation and origin
-    /// of joint `i`'s frame after its rotation, and returns the tip pose.
+    /// Walks the chain: calls `visit(i, rotation_columns, origin, world_axis)` with the world
+    /// rotation (as its three columns) and origin of joint `i`'s frame after its rotation and
+    /// the joint's world axis, and returns the tip pose.
     #[inline(always)]
     fn walk(
         &self,
         q_rad: &JointVector,
-        mut visit: impl FnMut(usize, &Matrix3<f64>, &Vector3<f64>),
+        mut visit: impl FnMut(usize, &[Vector3<f64>; 3], &Vector3<f64>, &Vector3<f64>),
     ) -> Pose {
-        let mut rotation = *self.base_to_first.rotation.matrix();
+        // All sines and cosines first: no library call in the middle of the chain product,
+        // so its state stays in registers.
+        let sin_cos: [(f64, f64); DOF] = std::array::from_fn(|i| q_rad[i].sin_cos());
+        let mut r = columns(self.base_to_first.rotation.matrix());
         let mut position = self.base_to_first.translation.vector;
         for (i, joint) in self.joints.iter().enumerate() {
-            position += rotation * joint.origin_translation;
+            position += rotate(&r, &joint.origin_translation);
             if !joint.origin_rotation_is_identity {
-                rotation *= joint.origin_rotation;
+                r = multiply(&r, &joint.origin_rotation);
             }
-            rotation *= axis_rotation(&joint.axis, q_rad[i]);
-            visit(i, &rotation, &position);
+            let (s, c) = sin_cos[i];
+            let world_axis = match joint.coordinate_axis {
+                Some((k, sign)) => {
+                    // R * Rot(sign * e_k, q): the two columns after k (cyclic) turn by
+                    // sign * q; constant indices keep the columns in registers.
+                    let s = sign * s;
+                    let [r0, r1, r2] = r;
+                    match k {
+                        0 => {
+                            r = [r0, r1 * c + r2 * s, r2 * c - r1 * s];
+                            r0 * sign
+                        }
+                        1 => {
+                            r = [r0 * c - r2 * s, r1, r2 * c + r0 * s];
+                            r1 * sign
+                        }
+                        _ => {
+                            r = [r0 * c + r1 * s, r1 * c - r0 * s, r2];
+                            r2 * sign
+                        }
+                    }
+                }
+                None => {
+                    r = multiply(&r, &axis_rotation(&joint.axis, s, c));
+                    rotate(&r, joint.axis.as_ref())
+                }
+            };
+            visit(i, &r, &position, &world_axis);
         }
-        let tip_position = position + rotation * self.last_to_tip.translation.vector;
-        let tip_rotation = rotation * self.last_to_tip.rotation.matrix();
+        let tip_position = position + rotate(&r, &self.last_to_tip.translation.vector);
+        let tip_rotation = multiply(&r, self.last_to_tip.rotation.matrix());
         Pose::from_parts(
             Translation3::from(tip_position),
-            Rotation3::from_matrix_unchecked(tip_rotation),
+            Rotation3::from_matrix_unchecked(Matrix3::from_columns(&tip_rotation)),
         )
     }
 
     /// Forward kinematics: pose of the tip frame in the base frame at joint positions `q_rad`.
     pub fn forward(&self, q_rad: &JointVector) -> Pose {
-        self.walk(q_rad, |_, _, _| {})
+        self.walk(q_rad, |_, _, _, _| {})
     }
 
     /// Pose of every joint frame (after its rotation) in the base frame, in chain order.
     pub fn joint_frames(&self, q_rad: &JointVector) -> [Pose; DOF] {
         let mut frames = [Pose::identity(); DOF];
-        self.walk(q_rad, |i, r, p| {
+        self.walk(q_rad, |i, r, p, _| {
             frames[i] = Pose::from_parts(
                 Translation3::from(*p),
-                Rotation3::from_matrix_unchecked(*r),
+                Rotation3::from_matrix_unchecked(Matrix3::from_columns(r)),
             );
         });
         frames
@@ -390,16 +435,28 @@ impl Chain {
     pub fn forward_and_jacobian(&self, q_rad: &JointVector) -> (Pose, Jacobian) {
         let mut axes = [Vector3::zeros(); DOF];
         let mut origins = [Vector3::zeros(); DOF];
-        let tip = self.walk(q_rad, |i, r, p| {
-            axes[i] = r * self.joints[i].axis.as_ref();
+        let tip = self.walk(q_rad, |i, _, p, axis| {
+            axes[i] = *axis;
             origins[i] = *p;
         });
         let tip_position = tip.translation.vector;
         let mut jacobian = Jacobian::zeros();
-        for i in 0..DOF {
-            let linear = axes[i].cross(&(tip_position - origins[i]));
-            jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
-            jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&axes[i]);
+        // Column-major storage: column i is the 6 values [linear; angular] of joint i.
+        for ((column, z), p) in jacobian
+            .as_mut_slice()
+            .chunks_exact_mut(6)
+            .zip(axes.iter())
+            .zip(origins.iter())
+        {
+            let d = tip_position - p;
+            column.copy_from_slice(&[
+                z.y * d.z - z.z * d.y,
+                z.z * d.x - z.x * d.z,
+                z.x * d.y - z.y * d.x,
+                z.x,
+                z.y,
+                z.z,
+            ]);
         }
         (tip, jacobian)
     }
@@ -410,10 +467,36 @@ impl Chain {
     }
 }
 
-/// Rotation by `angle_rad` about the unit `axis` (Rodrigues' formula).
+/// The three columns of `m`.
 #[inline(always)]
-fn axis_rotation(axis: &Unit<Vector3<f64>>, angle_rad: f64) -> Matrix3<f64> {
-    let (s, c) = angle_rad.sin_cos();
+fn columns(m: &Matrix3<f64>) -> [Vector3<f64>; 3] {
+    [
+        m.column(0).into_owned(),
+        m.column(1).into_owned(),
+        m.column(2).into_owned(),
+    ]
+}
+
+/// `R v` with `R` given by its columns.
+#[inline(always)]
+fn rotate(r: &[Vector3<f64>; 3], v: &Vector3<f64>) -> Vector3<f64> {
+    r[0] * v.x + r[1] * v.y + r[2] * v.z
+}
+
+/// Columns of `R M` with `R` given by its columns.
+#[inline(always)]
+fn multiply(r: &[Vector3<f64>; 3], m: &Matrix3<f64>) -> [Vector3<f64>; 3] {
+    let column = |j: usize| Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)]);
+    [
+        rotate(r, &column(0)),
+        rotate(r, &column(1)),
+        rotate(r, &column(2)),
+    ]
+}
+
+/// Rotation by the angle of sine `s` and cosine `c` about the unit `axis` (Rodrigues).
+#[inline(always)]
+fn axis_rotation(axis: &Unit<Vector3<f64>>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(

@@ -4,7 +4,10 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum KinematicsError {
     #[error("{source_name}: cannot read the URDF: {message}")]
-    Read { source_name: String, message: String },
+    Read {
+        source_name: String,
+        message: String,
+    },
 
     #[error("{source_name}: frame `{frame}` is not a link of the URDF (links: {links})")]
     UnknownFrame {
@@ -13,7 +16,9 @@ pub enum KinematicsError {
         links: String,
     },
 
-    #[error("{source_name}: no chain of joints connects `{base}` to `{tip}` (is a joint missing?)")]
+    #[error(
+        "{source_name}: no chain of joints connects `{base}` to `{tip}` (is a joint missing?)"
+    )]
     NoPath {
         source_name: String,
         base: String,

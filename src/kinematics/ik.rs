@@ -68,7 +68,10 @@ pub struct IkSolution {
 #[derive(Debug, Error, PartialEq)]
 pub enum IkError {
     #[error("IK option `{field}`: {message}")]
-    BadOption { field: &'static str, message: String },
+    BadOption {
+        field: &'static str,
+        message: String,
+    },
 
     #[error("IK {what} has a non-finite value")]
     NonFinite { what: &'static str },
@@ -117,7 +120,10 @@ fn check_options(o: &IkOptions) -> Result<(), IkError> {
         return bad("position_tolerance_m", "must be a finite length > 0 (m)");
     }
     if !(o.orientation_tolerance_rad.is_finite() && o.orientation_tolerance_rad > 0.0) {
-        return bad("orientation_tolerance_rad", "must be a finite angle > 0 (rad)");
+        return bad(
+            "orientation_tolerance_rad",
+            "must be a finite angle > 0 (rad)",
+        );
     }
     if !(o.damping.is_finite() && o.damping > 0.0) {
         return bad("damping", "must be finite and > 0");
@@ -138,10 +144,7 @@ fn task_error(target: &Pose, pose: &Pose) -> Vector6<f64> {
 
 #[inline]
 fn norms(e: &Vector6<f64>) -> (f64, f64) {
-    (
-        e.fixed_rows::<3>(0).norm(),
-        e.fixed_rows::<3>(3).norm(),
-    )
+    (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm())
 }
 
 #[inline]
@@ -179,7 +182,12 @@ struct Attempt {
     converged: bool,
 }
 
-fn solve_from(chain: &Chain, target: &Pose, seed: &JointVector, o: &IkOptions) -> Result<Attempt, IkError> {
+fn solve_from(
+    chain: &Chain,
+    target: &Pose,
+    seed: &JointVector,
+    o: &IkOptions,
+) -> Result<Attempt, IkError> {
     let mut q = *seed;
     clamp_to_limits(chain, &mut q);
     let limits = chain.limits();
@@ -194,7 +202,12 @@ fn solve_from(chain: &Chain, target: &Pose, seed: &JointVector, o: &IkOptions) -
     };
     for iteration in 0..o.max_iterations {
         if converged(&error) {
-            return Ok(Attempt { q, error, iterations: iteration, converged: true });
+            return Ok(Attempt {
+                q,
+                error,
+                iterations: iteration,
+                converged: true,
+            });
         }
         // Joints held at a limit that the unconstrained step would push further out are left
         // out of the solve (column zeroed), so the others make up for them.
@@ -230,12 +243,22 @@ fn solve_from(chain: &Chain, target: &Pose, seed: &JointVector, o: &IkOptions) -
             damping *= 10.0;
             if damping > max_damping {
                 // No step of any length reduces the error: a local minimum (often at a limit).
-                return Ok(Attempt { q, error, iterations: iteration + 1, converged: false });
+                return Ok(Attempt {
+                    q,
+                    error,
+                    iterations: iteration + 1,
+                    converged: false,
+                });
             }
         }
     }
     let done = converged(&error);
-    Ok(Attempt { q, error, iterations: o.max_iterations, converged: done })
+    Ok(Attempt {
+        q,
+        error,
+        iterations: o.max_iterations,
+        converged: done,
+    })
 }
 
 /// Inverse kinematics: joint positions (rad, chain order, inside the joint limits) that put
@@ -248,7 +271,12 @@ fn solve_from(chain: &Chain, target: &Pose, seed: &JointVector, o: &IkOptions) -
 /// Errors: bad options or non-finite input; [`IkError::Unreachable`] when the target position
 /// is beyond the arm's reach ([`Chain::reach_bound`]); [`IkError::NotConverged`] with the best
 /// residuals and configuration found otherwise.
-pub fn ik(chain: &Chain, target: &Pose, seed: &JointVector, options: &IkOptions) -> Result<IkSolution, IkError> {
+pub fn ik(
+    chain: &Chain,
+    target: &Pose,
+    seed: &JointVector,
+    options: &IkOptions,
+) -> Result<IkSolution, IkError> {
     check_options(options)?;
     if !seed.iter().all(|v| v.is_finite()) {
         return Err(IkError::NonFinite { what: "seed" });
@@ -256,7 +284,9 @@ pub fn ik(chain: &Chain, target: &Pose, seed: &JointVector, options: &IkOptions)
     if !(target.translation.vector.iter().all(|v| v.is_finite())
         && target.rotation.matrix().iter().all(|v| v.is_finite()))
     {
-        return Err(IkError::NonFinite { what: "target pose" });
+        return Err(IkError::NonFinite {
+            what: "target pose",
+        });
     }
     let (centre, reach) = chain.reach_bound();
     let distance = (target.translation.vector - centre).norm();
@@ -271,7 +301,11 @@ pub fn ik(chain: &Chain, target: &Pose, seed: &JointVector, options: &IkOptions)
     let mut iterations = 0;
     let mut best: Option<Attempt> = None;
     for start in 0..=options.restarts {
-        let start_q = if start == 0 { *seed } else { restart_seed(chain, start) };
+        let start_q = if start == 0 {
+            *seed
+        } else {
+            restart_seed(chain, start)
+        };
         let attempt = solve_from(chain, target, &start_q, options)?;
         iterations += attempt.iterations;
         if attempt.converged {
@@ -284,7 +318,9 @@ pub fn ik(chain: &Chain, target: &Pose, seed: &JointVector, options: &IkOptions)
                 restart: start,
             });
         }
-        if best.as_ref().map_or(true, |b| attempt.error.norm_squared() < b.error.norm_squared()) {
+        if best.as_ref().map_or(true, |b| {
+            attempt.error.norm_squared() < b.error.norm_squared()
+        }) {
             best = Some(attempt);
         }
     }

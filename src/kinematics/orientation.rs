@@ -56,7 +56,12 @@ where
 /// Rotation vector (axis * angle, angle in [0, pi]) of the rotation matrix `r`.
 pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     // Skew part: sin(angle) * axis.
-    let s = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let s = 0.5
+        * Vector3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        );
     let sin_angle = s.norm();
     let cos_angle = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
     let angle = sin_angle.atan2(cos_angle);
@@ -130,7 +135,10 @@ mod tests {
         assert!(e.norm() <= PI + 1e-12, "angle {} > pi", e.norm());
         let back = Rotation3::new(e) * actual;
         let diff = (back.matrix() - desired.matrix()).abs().max();
-        assert!(diff < tol, "e = {e:?}: exp(e) R_a differs from R_d by {diff}");
+        assert!(
+            diff < tol,
+            "e = {e:?}: exp(e) R_a differs from R_d by {diff}"
+        );
     }
 
     #[test]
@@ -143,7 +151,19 @@ mod tests {
 
     #[test]
     fn known_rotation_is_its_rotation_vector() {
-        for angle in [1e-12, 1e-8, 1e-5, 1e-3, 0.3, 1.0, PI / 2.0, 2.0, 3.0, PI - 1e-3, PI - 1e-7] {
+        for angle in [
+            1e-12,
+            1e-8,
+            1e-5,
+            1e-3,
+            0.3,
+            1.0,
+            PI / 2.0,
+            2.0,
+            3.0,
+            PI - 1e-3,
+            PI - 1e-7,
+        ] {
             let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
             let desired = Rotation3::new(axis * angle);
             let e = orientation_error(&desired, &Rotation3::identity());
@@ -187,7 +207,11 @@ mod tests {
             let angle = PI - [0.0, 1e-15, 1e-10, 1e-6, 1e-3][k % 5];
             let desired = Rotation3::new(axis * angle) * actual;
             let e = orientation_error(&desired, &actual);
-            assert!((e.norm() - angle).abs() < 1e-7, "angle {} vs {angle}", e.norm());
+            assert!(
+                (e.norm() - angle).abs() < 1e-7,
+                "angle {} vs {angle}",
+                e.norm()
+            );
             // Axis equal up to sign (sign is free at exactly pi).
             assert!(e.normalize().dot(&axis).abs() > 1.0 - 1e-9);
             assert_recovers(&desired, &actual, 1e-7);
@@ -209,7 +233,11 @@ mod tests {
             let angle = 10f64.powf(rng.gen_range(-12.0..-2.0));
             let desired = Rotation3::new(axis * angle) * actual;
             let e = orientation_error(&desired, &actual);
-            assert!((e - axis * angle).norm() < 1e-14 + 1e-9 * angle, "{e:?} vs {:?}", axis * angle);
+            assert!(
+                (e - axis * angle).norm() < 1e-14 + 1e-9 * angle,
+                "{e:?} vs {:?}",
+                axis * angle
+            );
         }
     }
 
@@ -220,8 +248,10 @@ mod tests {
         let a = random_rotation(&mut rng);
         let from_rotation = orientation_error(&d, &a);
         let from_matrix = orientation_error(d.matrix(), a.matrix());
-        let from_quaternion =
-            orientation_error(&UnitQuaternion::from_rotation_matrix(&d), &UnitQuaternion::from_rotation_matrix(&a));
+        let from_quaternion = orientation_error(
+            &UnitQuaternion::from_rotation_matrix(&d),
+            &UnitQuaternion::from_rotation_matrix(&a),
+        );
         assert_eq!(from_rotation, from_matrix);
         assert!((from_rotation - from_quaternion).norm() < 1e-12);
     }
