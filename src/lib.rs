@@ -10,3 +10,4 @@ pub mod kinematics;
 pub mod planner;
 pub mod plot;
 pub mod results;
+pub mod viz;

@@ -8,6 +8,8 @@
 //! - `motomini_dik/TrackingError`: the node's reference clock: a message stamped s with
 //!   `reference_time_s` r >= 0 puts the plan's t = 0 at s - r.
 //! - `motomini_dik/TrackingStatus`: the node's status codes and latency estimate.
+//! - `geometry_msgs/PoseStamped` on a topic named `.../desired_pose`: in position mode (no
+//!   reference clock) the first one, sent when the first point is commanded, is t = 0.
 
 use std::collections::HashMap;
 use std::fmt;
@@ -84,6 +86,17 @@ pub fn read_messages(path: &Path, wanted: impl Fn(&str) -> bool) -> Result<Vec<B
     Ok(out)
 }
 
+/// What a run's t = 0 is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimeOrigin {
+    /// The node's reference clock (streaming: `TrackingError.reference_time_s`).
+    ReferenceClock,
+    /// The first desired pose (position mode: the first point commanded).
+    FirstDesiredPose,
+    /// No clock in the bag: the first joint state.
+    FirstJointState,
+}
+
 /// A status sample of the trajectory node.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StatusSample {
@@ -105,8 +118,8 @@ pub struct BagRun {
     pub status: Vec<StatusSample>,
     /// Epoch time (s) of t = 0.
     pub t0_epoch_s: f64,
-    /// Whether t = 0 comes from the node's reference clock (else: the first joint state).
-    pub t0_from_reference_clock: bool,
+    /// Where t = 0 comes from.
+    pub t0_source: TimeOrigin,
     /// Topics found (name -> type).
     pub topics: Vec<(String, String)>,
 }
@@ -120,6 +133,7 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
     let fail = |reason: String| BagError { file: path.to_path_buf(), reason };
     let msgs = read_messages(path, |ty| {
         ty == "sensor_msgs/JointState"
+            || ty == "geometry_msgs/PoseStamped"
             || ["Reference", "TrackingError", "TrackingStatus"].iter().any(|s| type_is(ty, s) && ty.starts_with("motomini_dik/"))
     })?;
     let mut topics: Vec<(String, String)> = Vec::new();
@@ -160,7 +174,15 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         })
         .collect();
     let clock = errors.iter().find(|(_, r, _)| *r >= 0.0).map(|(s, r, _)| s - r);
-    let t0 = clock.unwrap_or(states[0].0);
+    let first_desired = msgs
+        .iter()
+        .filter(|m| m.type_name == "geometry_msgs/PoseStamped" && m.topic.ends_with("desired_pose"))
+        .find_map(|m| m.value.f64_at("header.stamp").filter(|s| *s > 0.0));
+    let (t0, t0_source) = match (clock, first_desired) {
+        (Some(t), _) => (t, TimeOrigin::ReferenceClock),
+        (None, Some(t)) => (t, TimeOrigin::FirstDesiredPose),
+        (None, None) => (states[0].0, TimeOrigin::FirstJointState),
+    };
     let actual = Trajectory::new(states.iter().map(|s| s.0 - t0).collect(), states.iter().map(|s| s.1).collect())
         .map_err(|e| fail(format!("joint states: {e}")))?;
     let planned = match msgs.iter().find(|m| type_is(&m.type_name, "Reference")) {
@@ -201,7 +223,7 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         reported_error: errors.iter().map(|(s, _, e)| (s - t0, *e)).collect(),
         status,
         t0_epoch_s: t0,
-        t0_from_reference_clock: clock.is_some(),
+        t0_source,
         topics,
     })
 }
@@ -222,7 +244,7 @@ mod tests {
     fn reads_the_synthetic_run() {
         let chain = Chain::motomini().unwrap();
         let run = read_run(&fixture(), &chain).unwrap();
-        assert!(run.t0_from_reference_clock);
+        assert_eq!(run.t0_source, TimeOrigin::ReferenceClock);
         assert!((run.t0_epoch_s - 100.5).abs() < 1e-6, "{}", run.t0_epoch_s);
         assert_eq!(run.actual.len(), 120);
         assert!((run.actual.start_s() + 0.5).abs() < 1e-6);

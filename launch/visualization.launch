@@ -1,0 +1,22 @@
+<!-- RViz view of a run: the robot model (robot_description and TF from the including launch's
+     robot_state_publisher), the scene's obstacles as spheres, the planned path and the actual
+     tool path as lines (scene_visualizer, latched visualization_marker_array in the scene's frame).
+     Included by motomini_mock.launch / motomini_real.launch with rviz:=true; alone:
+       roslaunch motomini_dik visualization.launch path_file:=FILE
+     Args: scene (scene YAML: obstacles and frame), path_file (planned data file, "" = none),
+     rviz (false: markers only, e.g. for a headless recording), rviz_config. -->
+<launch>
+  <arg name="scene" default="$(find motomini_dik)/config/paper_scene.yaml"/>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt"/>
+  <arg name="rviz" default="true"/>
+  <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz"/>
+
+  <node pkg="motomini_dik" type="scene_visualizer" name="scene_visualizer" output="screen">
+    <param name="scene" value="$(arg scene)"/>
+    <param name="path_file" value="$(arg path_file)"/>
+    <param name="rate" value="5.0"/>
+    <param name="min_step" value="0.001"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)" output="log"/>
+</launch>

@@ -1,0 +1,270 @@
+//! `bench_report`: the paper comparison (Table II, section V.C) from planner data files and
+//! the rosbags of tracking runs; `scripts/bench` runs everything and then calls it, and a user
+//! can call it on any bag recorded with `record:=true` (the real arm included).
+//!
+//! ```text
+//! bench_report --out DIR [--scene FILE] [--path FILE]
+//!              [--plan LAMBDA|modified FILE LABEL]...
+//!              [--run slow|fast|position|default|other BAG LABEL]...
+//!              [--sweep LATENCY_S COMPENSATION BAG]...
+//! ```
+//! - `--plan`: a planner run's data file; LAMBDA for the traditional planner, `modified` for
+//!   the modified one (the paper's Table II column it is compared with). Needs `--scene` for
+//!   the clearance to the obstacles.
+//! - `--run`: a tracking run's bag and which of the paper's experiments it is compared with.
+//! - `--sweep`: a run of the latency sweep (the mock's latency, the compensation setting).
+//! - `--path`: the planned data file, for bags without the `reference` message.
+//!
+//! Writes DIR/results.md (the table, the sweep table, the figures), DIR/results.csv,
+//! DIR/sweep.csv, DIR/tracking_LABEL.svg per run, DIR/latency_sweep.svg; prints the tables.
+//! Exit 0 when every input was read; 2 bad arguments; 1 an input could not be read or an
+//! output written (the message names the file).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use motomini_dik::datafile;
+use motomini_dik::kinematics::Chain;
+use motomini_dik::planner::Scene;
+use motomini_dik::results::bag::{self, TimeOrigin};
+use motomini_dik::results::figures::{self, SweepPoint};
+use motomini_dik::results::table::{self, Experiment, Row};
+use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};
+
+const USAGE: &str = "usage: bench_report --out DIR [--scene FILE] [--path FILE] [--plan LAMBDA|modified FILE LABEL]... [--run slow|fast|position|default|other BAG LABEL]... [--sweep LATENCY_S COMPENSATION BAG]...";
+
+struct Plan {
+    lambda: Option<f64>,
+    file: PathBuf,
+    label: String,
+}
+
+struct Run {
+    experiment: Experiment,
+    bag: PathBuf,
+    label: String,
+}
+
+struct Sweep {
+    latency_s: f64,
+    compensation: String,
+    bag: PathBuf,
+}
+
+struct Args {
+    out: PathBuf,
+    scene: Option<PathBuf>,
+    path: Option<PathBuf>,
+    plans: Vec<Plan>,
+    runs: Vec<Run>,
+    sweeps: Vec<Sweep>,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args { out: PathBuf::new(), scene: None, path: None, plans: vec![], runs: vec![], sweeps: vec![] };
+    let mut out = None;
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = |what: &str| it.next().ok_or_else(|| format!("{flag}: missing {what}"));
+        match flag.as_str() {
+            "--out" => out = Some(PathBuf::from(value("DIR")?)),
+            "--scene" => a.scene = Some(PathBuf::from(value("FILE")?)),
+            "--path" => a.path = Some(PathBuf::from(value("FILE")?)),
+            "--plan" => {
+                let kind = value("LAMBDA|modified")?;
+                let lambda = match kind.as_str() {
+                    "modified" => None,
+                    l => Some(l.parse::<f64>().ok().filter(|l| l.is_finite() && *l > 0.0).ok_or_else(|| {
+                        format!("--plan: `{l}` is neither `modified` nor a λ > 0")
+                    })?),
+                };
+                a.plans.push(Plan { lambda, file: PathBuf::from(value("FILE")?), label: value("LABEL")? });
+            }
+            "--run" => {
+                let experiment = match value("EXPERIMENT")?.as_str() {
+                    "slow" => Experiment::Slow,
+                    "fast" => Experiment::Fast,
+                    "position" => Experiment::Position,
+                    "default" | "other" => Experiment::Other,
+                    e => return Err(format!("--run: `{e}` is not slow, fast, position, default or other")),
+                };
+                a.runs.push(Run { experiment, bag: PathBuf::from(value("BAG")?), label: value("LABEL")? });
+            }
+            "--sweep" => {
+                let l = value("LATENCY_S")?;
+                let latency_s = l
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|l| l.is_finite() && *l >= 0.0)
+                    .ok_or_else(|| format!("--sweep: latency `{l}` is not a number >= 0"))?;
+                a.sweeps.push(Sweep { latency_s, compensation: value("COMPENSATION")?, bag: PathBuf::from(value("BAG")?) });
+            }
+            "-h" | "--help" => return Err(String::new()),
+            other => return Err(format!("unknown argument `{other}`")),
+        }
+    }
+    a.out = out.ok_or("--out DIR is required")?;
+    if !a.plans.is_empty() && a.scene.is_none() {
+        return Err("--plan needs --scene (clearance to the obstacles)".into());
+    }
+    Ok(a)
+}
+
+/// File-name-safe form of a label.
+fn slug(label: &str) -> String {
+    let mut s: String = label
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '.' { c.to_ascii_lowercase() } else { '_' })
+        .collect();
+    while s.contains("__") {
+        s = s.replace("__", "_");
+    }
+    s.trim_matches('_').to_string()
+}
+
+/// One analysed tracking bag.
+struct Analysis {
+    metrics: TrackingMetrics,
+    delay: Option<motomini_dik::results::DelayStats>,
+    latency_estimate_s: Option<f64>,
+    figure: String,
+}
+
+fn analyse(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&Trajectory>) -> Result<Analysis, String> {
+    let run = bag::read_run(bag_file, chain).map_err(|e| e.to_string())?;
+    let planned = match (&run.planned, fallback_plan) {
+        (Some(p), _) => p.clone(),
+        (None, Some(p)) => p.clone(),
+        (None, None) => return Err(format!("{}: no reference message in the bag; pass --path FILE", bag_file.display())),
+    };
+    if run.t0_source == TimeOrigin::FirstJointState {
+        eprintln!("bench_report: {}: no reference clock and no desired pose: t = 0 is the first joint state", bag_file.display());
+    }
+    let metrics = TrackingMetrics::compute(&planned, &run.actual);
+    let delay = tracking_delay(&planned, &run.actual, &DelayOptions::default());
+    let latency_estimate_s = run.status.iter().rev().map(|s| s.latency_estimate_s).find(|l| l.is_finite());
+    let figure = figures::tracking_figure(&format!("{label}: planned vs actual (t = 0: start of the planned motion)"), &planned, &run.actual);
+    Ok(Analysis { metrics, delay, latency_estimate_s, figure })
+}
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+fn run(a: Args) -> Result<(), String> {
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: cannot create: {e}", a.out.display()))?;
+    let chain = Chain::motomini().map_err(|e| e.to_string())?;
+    let scene = match &a.scene {
+        Some(f) => Some(Scene::read(f).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let fallback = match &a.path {
+        Some(f) => {
+            let pts = datafile::read(f).map_err(|e| e.to_string())?;
+            Some(Trajectory::from_path_points(&pts).map_err(|e| format!("{}: {e}", f.display()))?)
+        }
+        None => None,
+    };
+
+    let mut rows: Vec<Row> = Vec::new();
+    for p in &a.plans {
+        let pts = datafile::read(&p.file).map_err(|e| e.to_string())?;
+        let tr = Trajectory::from_path_points(&pts).map_err(|e| format!("{}: {e}", p.file.display()))?;
+        let scene = scene.as_ref().expect("checked in parse_args");
+        let clearance = tr
+            .positions_m()
+            .iter()
+            .flat_map(|q| scene.obstacles.iter().map(move |s| (q - s.center_m).norm() - s.radius_m))
+            .fold(f64::INFINITY, f64::min);
+        rows.push(table::plan_row(&p.label, p.lambda, pts.len().saturating_sub(1), tr.path_length_m(), tr.end_s(), clearance));
+    }
+    let mut figure_links = Vec::new();
+    for r in &a.runs {
+        let an = analyse(&r.bag, &r.label, &chain, fallback.as_ref())?;
+        let file = format!("tracking_{}.svg", slug(&r.label));
+        write(&a.out.join(&file), &an.figure)?;
+        figure_links.push((r.label.clone(), file));
+        rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
+    }
+
+    let mut md = String::new();
+    let _ = writeln!(md, "{}", table::markdown(&rows));
+    let mut sweep_points = Vec::new();
+    let mut sweep_csv = String::from("latency_s,compensation,latency_estimate_s,mean_delay_s,min_delay_s,max_delay_s,max_error_in_motion_m,final_error_m,execution_time_s\n");
+    if !a.sweeps.is_empty() {
+        let _ = writeln!(md, "Latency sweep (the mock's command-to-motion latency; the node is not told it):\n");
+        let _ = writeln!(md, "| Mock latency (s) | Compensation | Node's latency estimate (s) | Mean delay (s) [min, max] | Max error in motion (cm) | Final error (cm) | Execution time (s) |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        for s in &a.sweeps {
+            let an = analyse(&s.bag, &format!("latency {} s, compensation {}", s.latency_s, s.compensation), &chain, fallback.as_ref())?;
+            let m = &an.metrics;
+            let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
+            let delay = an.delay.map(|d| format!("{:.3} [{:.3}, {:.3}]", d.mean_s, d.min_s, d.max_s)).unwrap_or_else(|| "not matched".into());
+            let _ = writeln!(
+                md,
+                "| {:.2} | {} | {} | {} | {:.3} | {:.3} | {} (planned {:.2}) |",
+                s.latency_s,
+                s.compensation,
+                opt(an.latency_estimate_s, &|v| format!("{v:.3}")),
+                delay,
+                m.max_error_in_motion_m * 100.0,
+                m.final_error_m * 100.0,
+                opt(m.arrival_time_s, &|v| format!("{v:.2}")),
+                m.planned_duration_s
+            );
+            let num = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+            let _ = writeln!(
+                sweep_csv,
+                "{},{},{},{},{},{},{},{},{}",
+                s.latency_s,
+                s.compensation,
+                num(an.latency_estimate_s),
+                num(an.delay.map(|d| d.mean_s)),
+                num(an.delay.map(|d| d.min_s)),
+                num(an.delay.map(|d| d.max_s)),
+                m.max_error_in_motion_m,
+                m.final_error_m,
+                num(m.arrival_time_s)
+            );
+            sweep_points.push(SweepPoint {
+                latency_s: s.latency_s,
+                compensation: s.compensation.clone(),
+                mean_delay_s: an.delay.map(|d| d.mean_s),
+                max_error_m: m.max_error_in_motion_m,
+            });
+        }
+        md.push('\n');
+        write(&a.out.join("latency_sweep.svg"), &figures::latency_figure("Latency sweep: tracking delay and error vs the mock's latency", &sweep_points))?;
+        write(&a.out.join("sweep.csv"), &sweep_csv)?;
+        figure_links.push(("latency sweep".into(), "latency_sweep.svg".into()));
+    }
+    print!("{md}");
+    for (label, file) in &figure_links {
+        let _ = writeln!(md, "![{label}]({file})\n");
+    }
+    write(&a.out.join("results.md"), &md)?;
+    write(&a.out.join("results.csv"), &table::csv(&rows))?;
+    println!("bench_report: wrote {}/results.md, results.csv and {} figures", a.out.display(), figure_links.len());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            if !e.is_empty() {
+                eprintln!("bench_report: {e}");
+            }
+            eprintln!("{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("bench_report: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

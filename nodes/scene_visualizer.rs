@@ -1,0 +1,121 @@
+//! `scene_visualizer`: what RViz shows of a run (launch/visualization.launch, `rviz:=true`).
+//!
+//! Publishes latched on `visualization_marker_array` (visualization_msgs/MarkerArray), in the
+//! planning frame: the scene's obstacles as spheres, start and goal, the planned path as a line
+//! (from the data file) and the actual tool path as a line (forward kinematics of
+//! `joint_states`, `tool0` in `base`), republished at `~rate` while the arm moves.
+//!
+//! Parameters:
+//! - `~scene` (required): the scene YAML (config/paper_scene.yaml); its `frame` is the
+//!   markers' frame.
+//! - `~path_file` (optional): the data file of the planned path.
+//! - `~rate` (Hz, default 5): how often the actual path is republished when it changed.
+//! - `~min_step` (m, default 0.001): spacing of the actual path's points.
+//!
+//! A missing or bad file or parameter: the error names it and the node exits with status 1.
+
+use std::sync::{Arc, Mutex};
+
+use motomini_dik::datafile;
+use motomini_dik::kinematics::{Chain, JointVector};
+use motomini_dik::planner::Scene;
+use motomini_dik::viz::{self, PathTrace};
+use rosrust_msg::sensor_msgs::JointState;
+use rosrust_msg::visualization_msgs::MarkerArray;
+
+fn param<T: serde::de::DeserializeOwned>(name: &str) -> Result<Option<T>, String> {
+    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
+    if !p.exists().unwrap_or(false) {
+        return Ok(None);
+    }
+    p.get::<T>().map(Some).map_err(|e| format!("parameter {name}: wrong type: {e}"))
+}
+
+fn run() -> Result<(), String> {
+    let scene_file: String = param("~scene")?.ok_or("parameter ~scene: required (the scene YAML)")?;
+    let scene = Scene::read(&scene_file).map_err(|e| e.to_string())?;
+    let planned: Vec<_> = match param::<String>("~path_file")? {
+        Some(f) if !f.is_empty() => datafile::read(&f).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect(),
+        _ => Vec::new(),
+    };
+    let rate_hz: f64 = param("~rate")?.unwrap_or(5.0);
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 100.0) {
+        return Err(format!("parameter ~rate: {rate_hz} Hz must be in (0, 100]"));
+    }
+    let min_step_m: f64 = param("~min_step")?.unwrap_or(0.001);
+    if !(min_step_m.is_finite() && min_step_m > 0.0) {
+        return Err(format!("parameter ~min_step: {min_step_m} m must be > 0"));
+    }
+    let chain = Chain::motomini().map_err(|e| e.to_string())?;
+    let names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
+    let frame = scene.frame.clone();
+
+    let mut publisher = rosrust::publish::<MarkerArray>("visualization_marker_array", 2)
+        .map_err(|e| format!("cannot advertise visualization_marker_array: {e}"))?;
+    publisher.set_latching(true);
+
+    let trace = Arc::new(Mutex::new((PathTrace::new(min_step_m, 5000), false)));
+    let trace_cb = Arc::clone(&trace);
+    let warned = Arc::new(Mutex::new(false));
+    let _sub = rosrust::subscribe("joint_states", 10, move |msg: JointState| {
+        let mut q = JointVector::zeros();
+        for (i, n) in names.iter().enumerate() {
+            match msg.name.iter().position(|m| m == n).and_then(|j| msg.position.get(j)) {
+                Some(v) => q[i] = *v,
+                None => {
+                    let mut w = warned.lock().expect("warned lock");
+                    if !*w {
+                        rosrust::ros_warn!("joint_states without joint `{n}`: not drawn");
+                        *w = true;
+                    }
+                    return;
+                }
+            }
+        }
+        let p = chain.forward(&q).translation.vector;
+        let mut t = trace_cb.lock().expect("trace lock");
+        t.0.push(p);
+        t.1 = true;
+    })
+    .map_err(|e| format!("cannot subscribe joint_states: {e}"))?;
+
+    let send = |publisher: &mut rosrust::Publisher<MarkerArray>, actual: &[_]| {
+        let mut array = viz::marker_array(&scene, &frame, &planned, actual);
+        let stamp = rosrust::now();
+        for m in &mut array.markers {
+            m.header.stamp = stamp;
+        }
+        if let Err(e) = publisher.send(array) {
+            rosrust::ros_warn!("cannot publish markers: {e}");
+        }
+    };
+    send(&mut publisher, &[]);
+    rosrust::ros_info!(
+        "scene {scene_file}: {} obstacles, planned path of {} points, in frame {frame}; latched on visualization_marker_array",
+        scene.obstacles.len(),
+        planned.len()
+    );
+    let rate = rosrust::rate(rate_hz);
+    while rosrust::is_ok() {
+        let actual = {
+            let mut t = trace.lock().expect("trace lock");
+            let changed = std::mem::replace(&mut t.1, false);
+            changed.then(|| t.0.points())
+        };
+        if let Some(points) = actual {
+            send(&mut publisher, &points);
+        }
+        rate.sleep();
+    }
+    Ok(())
+}
+
+fn main() {
+    rosrust::init("scene_visualizer");
+    if let Err(e) = run() {
+        rosrust::ros_err!("scene_visualizer: {e}");
+        eprintln!("scene_visualizer: {e}");
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        std::process::exit(1);
+    }
+}
