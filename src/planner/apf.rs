@@ -17,7 +17,8 @@
 //! [`STALL_PROGRESS`] (relative) within the last [`STALL_WINDOW`] iterations: the point is
 //! trapped where attraction and repulsion cancel (an obstacle on the line to the goal) or it
 //! is chattering around such a point. The traditional planner stops there with
-//! [`Outcome::LocalMinimum`]. The modified planner **escapes** by following the surface of the
+//! [`Outcome::LocalMinimum`]. The modified planner drops the stalled iterations from the path
+//! (it rewinds to the point of last progress) and **escapes** from there by following the surface of the
 //! blocking obstacle (the nearest one): the step is `λ |F_att| t` with `t` the tangent of the
 //! obstacle's sphere nearest to the goal direction (for a head-on stall, the tangent with the
 //! most room from the other obstacles), carried along the sphere from step to step (a great
@@ -115,7 +116,7 @@ impl std::fmt::Display for Outcome {
 /// Point `i` is `positions[i]`; `positions[0]` is the start. Per point: the forces acting
 /// there and its distances (eq. 9) to every obstacle. Per step `i` (from point `i` to `i+1`):
 /// its λ, its clearance to every obstacle (minimum of eq. 9 over the segment) and whether it
-/// was an escape step. The buffers are reused by [`plan_into`] (no allocation once warm).
+/// which rule drove it ([`StepKind`]). The buffers are reused by [`plan_into`] (no allocation once warm).
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub n_obstacles: usize,
@@ -134,8 +135,19 @@ pub struct Trace {
     pub lambda_s: Vec<f64>,
     /// Minimum eq. (9) distance over the segment of step i to obstacle j, `[i * n_obstacles + j]`.
     pub step_clearance_m: Vec<f64>,
-    /// True when step i was an escape step.
-    pub escaping: Vec<bool>,
+    /// What drove step i.
+    pub step_kind: Vec<StepKind>,
+}
+
+/// What drove a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepKind {
+    /// The field: `λ F_all` (eq. 12), shell-limited for the modified planner.
+    Field,
+    /// Goal capture (modified): `λ F_att` on a free straight line near the goal.
+    Capture,
+    /// Local-minimum escape along an obstacle's surface.
+    Escape,
 }
 
 impl Trace {
@@ -149,7 +161,21 @@ impl Trace {
         self.distances_m.clear();
         self.lambda_s.clear();
         self.step_clearance_m.clear();
-        self.escaping.clear();
+        self.step_kind.clear();
+    }
+
+    /// Keeps points 0..k and steps 0..k (step k-1 led to point k, which is dropped).
+    fn truncate_to(&mut self, k: usize) {
+        let n = self.n_obstacles;
+        self.positions_m.truncate(k);
+        self.f_att.truncate(k);
+        self.f_rep.truncate(k);
+        self.f_total.truncate(k);
+        self.goal_distance_m.truncate(k);
+        self.distances_m.truncate(k * n);
+        self.lambda_s.truncate(k);
+        self.step_clearance_m.truncate(k * n);
+        self.step_kind.truncate(k);
     }
 
     /// Number of steps (iterations) taken.
@@ -206,7 +232,7 @@ impl Trace {
 
     /// Number of escape steps.
     pub fn escape_steps(&self) -> usize {
-        self.escaping.iter().filter(|e| **e).count()
+        self.step_kind.iter().filter(|k| **k == StepKind::Escape).count()
     }
 }
 
@@ -324,7 +350,11 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
         Fields { f_att, f_rep, d_goal: (p - goal).norm(), nearest, d_nearest }
     };
 
-    for iteration in 0..=scene.max_iterations {
+    // Work bound: the iterations kept plus those dropped when rewinding stalls.
+    let max_work = scene.max_iterations + MAX_ESCAPES * (STALL_WINDOW + 1) + 1;
+    let mut pending_escape = false;
+    for _ in 0..max_work {
+        let iteration = trace.iterations(); // index of the current point p
         let f = fields(&p, trace);
         let f_all = f.f_att + f.f_rep; // eq. (11)
         trace.positions_m.push(p);
@@ -336,38 +366,48 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             outcome = Outcome::Reached;
             break;
         }
-        if iteration == scene.max_iterations {
+        if iteration >= scene.max_iterations {
             break;
         }
 
-        // Stall detection on the best goal distance.
-        if f.d_goal < best * (1.0 - STALL_PROGRESS) {
-            best = f.d_goal;
-            best_at = iteration;
-        }
-        let stalled = escape.is_none() && iteration - best_at >= STALL_WINDOW;
-        if stalled {
-            if !escape_enabled || escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
-                outcome = Outcome::LocalMinimum { iteration, position_m: p };
-                break;
-            }
+        if pending_escape {
+            pending_escape = false;
             escapes += 1;
             let sphere = &scene.obstacles[f.nearest];
             let normal = (p - sphere.center_m).normalize();
+            let incoming = if iteration > 0 { p - trace.positions_m[iteration - 1] } else { Vector3::zeros() };
             escape = Some(Escape {
                 obstacle: f.nearest,
-                tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick),
+                tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick, &incoming),
                 steps: 0,
                 hit_goal_distance_m: f.d_goal,
             });
+        } else if escape.is_none() {
+            // Stall detection on the best goal distance.
+            if f.d_goal < best * (1.0 - STALL_PROGRESS) {
+                best = f.d_goal;
+                best_at = iteration;
+            }
+            if iteration - best_at >= STALL_WINDOW {
+                if !escape_enabled || escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
+                    outcome = Outcome::LocalMinimum { iteration, position_m: p };
+                    break;
+                }
+                // Drop the stalled iterations (the point only crept or chattered there) and
+                // start the escape from the point of last progress.
+                p = trace.positions_m[best_at];
+                trace.truncate_to(best_at);
+                pending_escape = true;
+                continue;
+            }
         }
 
-        let (step, lambda, escaping) = match method {
+        let (step, lambda, kind) = match method {
             Method::Traditional => match &mut escape {
-                None => (lambda_const * f_all, lambda_const, false),
+                None => (lambda_const * f_all, lambda_const, StepKind::Field),
                 Some(e) => {
                     let dir = carried_tangent(scene, e, f.nearest, &p);
-                    (lambda_const * f.f_att.norm() * dir, lambda_const, true)
+                    (lambda_const * f.f_att.norm() * dir, lambda_const, StepKind::Escape)
                 }
             },
             Method::Modified => {
@@ -408,7 +448,12 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                         }
                     }
                 }
-                (step, lambda, escape.is_some())
+                let kind = match (&escape, capture) {
+                    (Some(_), _) => StepKind::Escape,
+                    (None, true) => StepKind::Capture,
+                    (None, false) => StepKind::Field,
+                };
+                (step, lambda, kind)
             }
         };
 
@@ -428,7 +473,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             break;
         }
         trace.lambda_s.push(lambda);
-        trace.escaping.push(escaping);
+        trace.step_kind.push(kind);
         p = next;
 
         if let Some(e) = &mut escape {
@@ -441,9 +486,9 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             if line_of_sight || progressed {
                 escape = None;
                 best = (p - goal).norm();
-                best_at = iteration + 1;
+                best_at = trace.iterations();
             } else if e.steps >= MAX_ESCAPE_STEPS {
-                outcome = Outcome::LocalMinimum { iteration: iteration + 1, position_m: p };
+                outcome = Outcome::LocalMinimum { iteration: trace.iterations(), position_m: p };
                 // Record the final point for the trace's consistency.
                 let f = fields(&p, trace);
                 trace.positions_m.push(p);
@@ -471,8 +516,15 @@ fn summary(method: Method, outcome: Outcome, trace: &Trace, escapes: usize) -> P
 
 /// The escape direction at the start of an escape: the goal direction's tangential part on
 /// the blocking sphere; for a head-on stall (no tangential part), the tangent with the most
-/// room from the other obstacles.
-fn escape_tangent(scene: &Scene, p: &Vector3<f64>, normal: &Vector3<f64>, blocking: usize, r_thick: f64) -> Vector3<f64> {
+/// room from the other obstacles that does not turn back against the `incoming` step.
+fn escape_tangent(
+    scene: &Scene,
+    p: &Vector3<f64>,
+    normal: &Vector3<f64>,
+    blocking: usize,
+    r_thick: f64,
+    incoming: &Vector3<f64>,
+) -> Vector3<f64> {
     let to_goal = (scene.goal_m - p).normalize();
     let tangential = to_goal - to_goal.dot(normal) * normal;
     if tangential.norm() > 0.2 {
@@ -496,8 +548,9 @@ fn escape_tangent(scene: &Scene, p: &Vector3<f64>, normal: &Vector3<f64>, blocki
             .filter(|(j, _)| *j != blocking)
             .map(|(_, s)| field::surface_distance(&q, s, r_thick).0)
             .fold(f64::INFINITY, f64::min);
-        // Prefer room; among equal room (no other obstacle near), prefer going up (+z).
-        let score = room.min(1.0) + 1e-3 * t.z;
+        // Prefer room; never turn back (no zig-zag); among equal room prefer going up (+z).
+        let back = if t.dot(incoming) < 0.0 { 1.0 } else { 0.0 };
+        let score = room.min(1.0) - back + 1e-3 * t.z;
         if score > best.0 {
             best = (score, t);
         }

@@ -6,41 +6,61 @@ use super::apf::Trace;
 /// Band (m) of eq.-(9) distance inside which [`distance_oscillations`] looks: the region where
 /// an obstacle's field acts (3 d0 for the paper's d0 = 0.01 m).
 pub const OSCILLATION_BAND_M: f64 = 0.03;
-/// Changes of the distance below this (m) are ignored as flat (numerical noise, sliding on the
-/// d1 shell).
-pub const OSCILLATION_EPSILON_M: f64 = 1e-6;
+/// Prominence (m) a distance extremum needs to count: the distance must move this far back
+/// from its last extremum (hysteresis), so sub-0.1 mm ripples of sliding along the d1 shell
+/// are not counted while the traditional planner's millimetre bounces are.
+pub const OSCILLATION_PROMINENCE_M: f64 = 1e-4;
 
-/// Oscillation of the distance to obstacle `j`: the number of sign changes of the distance's
-/// step-to-step derivative Δd while the distance is inside `band_m`.
+/// Oscillation of the distance to obstacle `j`: the number of extrema (sign changes of the
+/// distance's derivative) with a prominence of at least [`OSCILLATION_PROMINENCE_M`], counted
+/// while the distance is inside `band_m`.
 ///
 /// Passing an obstacle smoothly (approach, closest point, leave) gives at most 1; every
 /// bounce in and out of the repulsive region adds 2.
 pub fn distance_oscillations(trace: &Trace, j: usize, band_m: f64) -> usize {
     let mut changes = 0;
-    let mut last_sign = 0i8;
-    let mut prev: Option<f64> = None;
+    // Direction of the current run (+1 rising, -1 falling, 0 unknown) and its extreme value.
+    let mut direction = 0i8;
+    let mut extreme = f64::NAN;
     for d in trace.distance_series(j) {
-        if let Some(p) = prev {
-            if d < band_m || p < band_m {
-                let delta = d - p;
-                let sign = if delta > OSCILLATION_EPSILON_M {
-                    1
-                } else if delta < -OSCILLATION_EPSILON_M {
-                    -1
-                } else {
-                    0
-                };
-                if sign != 0 {
-                    if last_sign != 0 && sign != last_sign {
-                        changes += 1;
-                    }
-                    last_sign = sign;
+        if d >= band_m {
+            direction = 0;
+            extreme = f64::NAN;
+            continue;
+        }
+        if extreme.is_nan() {
+            extreme = d;
+            continue;
+        }
+        match direction {
+            0 => {
+                if d > extreme + OSCILLATION_PROMINENCE_M {
+                    direction = 1;
+                    extreme = d;
+                } else if d < extreme - OSCILLATION_PROMINENCE_M {
+                    direction = -1;
+                    extreme = d;
                 }
-            } else {
-                last_sign = 0;
+            }
+            1 => {
+                if d > extreme {
+                    extreme = d;
+                } else if d < extreme - OSCILLATION_PROMINENCE_M {
+                    changes += 1;
+                    direction = -1;
+                    extreme = d;
+                }
+            }
+            _ => {
+                if d < extreme {
+                    extreme = d;
+                } else if d > extreme + OSCILLATION_PROMINENCE_M {
+                    changes += 1;
+                    direction = 1;
+                    extreme = d;
+                }
             }
         }
-        prev = Some(d);
     }
     changes
 }
@@ -74,8 +94,14 @@ mod tests {
         let smooth = trace_with(&[0.05, 0.02, 0.01, 0.008, 0.009, 0.02, 0.05]);
         assert_eq!(distance_oscillations(&smooth, 0, 0.03), 1);
         let bouncing = trace_with(&[0.05, 0.02, 0.005, 0.02, 0.006, 0.025, 0.007, 0.05]);
-        assert_eq!(distance_oscillations(&bouncing, 0, 0.03), 5);
-        assert_eq!(excess_oscillations(&bouncing, 0.03), 4);
+        assert_eq!(distance_oscillations(&bouncing, 0, 0.03), 4);
+        assert_eq!(excess_oscillations(&bouncing, 0.03), 3);
+    }
+
+    #[test]
+    fn ripples_below_the_prominence_do_not_count() {
+        let ripple = trace_with(&[0.02, 0.01, 0.00502, 0.00498, 0.00503, 0.00499, 0.00501, 0.01, 0.02]);
+        assert_eq!(distance_oscillations(&ripple, 0, 0.03), 1);
     }
 
     #[test]

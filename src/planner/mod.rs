@@ -15,5 +15,5 @@ pub mod metrics;
 pub mod random;
 pub mod scene;
 
-pub use apf::{plan, plan_into, Method, Outcome, PlanOptions, PlanSummary, Trace};
+pub use apf::{plan, plan_into, Method, Outcome, PlanOptions, PlanSummary, StepKind, Trace};
 pub use scene::{ArmParams, ModifiedParams, Scene, SceneError, Sphere, TraditionalParams};

@@ -2,8 +2,10 @@
 //! the MotoMINI's reach.
 //!
 //! Start and goal are drawn in the `base` frame in a cylindrical shell the arm reaches with its
-//! tool pointing down: distance from the base axis 0.12 to 0.26 m, azimuth ±90° (in front of
-//! the robot), height -0.14 to 0.06 m, at least 0.1 m apart. Each sphere has a radius of
+//! tool pointing down: distance from the base axis 0.16 to 0.28 m, azimuth ±90° (in front of
+//! the robot), height -0.12 to 0.08 m, at least 0.1 m apart (tool-down IK finds every point of
+//! this shell; it fails below about 0.14 m from the axis at heights -0.12 to 0 m, and below
+//! -0.18 m; `tests/planner_random.rs` checks all 1000 scenes' start and goal). Each sphere has a radius of
 //! 0.01 to 0.035 m and a centre on the start-goal segment (at 15 % to 85 % of it) moved
 //! sideways by up to 1.2 radii, so about half of them sit on the straight line (the
 //! traditional planner's local minima). Start and goal keep at least 0.02 m (2 d0) of
@@ -44,9 +46,9 @@ impl SplitMix64 {
 }
 
 fn reachable_point(rng: &mut SplitMix64) -> Vector3<f64> {
-    let rho = rng.range(0.12, 0.26);
+    let rho = rng.range(0.16, 0.28);
     let phi = rng.range(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
-    let z = rng.range(-0.14, 0.06);
+    let z = rng.range(-0.12, 0.08);
     Vector3::new(rho * phi.cos(), rho * phi.sin(), z)
 }
 
@@ -113,7 +115,7 @@ mod tests {
             assert!((s.goal_m - s.start_m).norm() >= 0.1);
             for p in [s.start_m, s.goal_m] {
                 let rho = p.xy().norm();
-                assert!((0.12..0.26).contains(&rho) && (-0.14..0.06).contains(&p.z) && p.x >= -1e-12);
+                assert!((0.16..0.28).contains(&rho) && (-0.12..0.08).contains(&p.z) && p.x >= -1e-12);
                 for o in &s.obstacles {
                     assert!((p - o.center_m).norm() - o.radius_m - 0.005 >= ENDPOINT_CLEARANCE_M - 1e-12);
                 }

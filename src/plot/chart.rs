@@ -28,6 +28,7 @@ pub struct Chart {
     y_label: String,
     series: Vec<Series>,
     hlines: Vec<(f64, String)>,
+    y_range: Option<(f64, f64)>,
 }
 
 pub(crate) fn header(w: f64, h: f64, title: &str) -> String {
@@ -52,7 +53,7 @@ fn tick_step(span: f64, target: f64) -> f64 {
 
 impl Chart {
     pub fn new(title: &str, x_label: &str, y_label: &str) -> Chart {
-        Chart { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), series: Vec::new(), hlines: Vec::new() }
+        Chart { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), series: Vec::new(), hlines: Vec::new(), y_range: None }
     }
 
     pub fn add(&mut self, series: Series) {
@@ -62,6 +63,11 @@ impl Chart {
     /// A horizontal reference line at `y`.
     pub fn hline(&mut self, y: f64, color: &str) {
         self.hlines.push((y, color.into()));
+    }
+
+    /// Fixes the y range (values outside are clipped), e.g. to zoom on the region near 0.
+    pub fn y_range(&mut self, lo: f64, hi: f64) {
+        self.y_range = Some((lo, hi));
     }
 
     /// The chart as an SVG document.
@@ -90,13 +96,14 @@ impl Chart {
             y1 = y0 + 1.0;
         }
         let pad = 0.05 * (y1 - y0);
-        let (y0, y1) = (y0 - pad, y1 + pad);
+        let (y0, y1) = self.y_range.unwrap_or((y0 - pad, y1 + pad));
         let pw = w - left - right;
         let ph = h - top - bottom;
         let sx = |x: f64| left + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| top + ph - (y - y0) / (y1 - y0) * ph;
         let mut svg = header(w, h, &self.title);
         let _ = writeln!(svg, "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>");
+        let _ = writeln!(svg, "<clipPath id=\"plot\"><rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\"/></clipPath>");
         let xs = tick_step(x1 - x0, 8.0);
         let mut t = (x0 / xs).ceil() * xs;
         while t <= x1 + 1e-12 {
@@ -122,7 +129,7 @@ impl Chart {
         }
         for (k, s) in self.series.iter().enumerate() {
             let pts: Vec<String> = s.points.iter().map(|(x, y)| format!("{:.2},{:.2}", sx(*x), sy(*y))).collect();
-            let _ = writeln!(svg, "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>", s.color, pts.join(" "));
+            let _ = writeln!(svg, "<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>", s.color, pts.join(" "));
             let ly = top + 10.0 + 18.0 * k as f64;
             let _ = writeln!(
                 svg,

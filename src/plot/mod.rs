@@ -59,6 +59,12 @@ pub fn write_figures(dir: &Path, scene: &Scene, method: Method, trace: &Trace) -
         chart.add(Series::new(&format!("obstacle {j}"), COLORS[j % COLORS.len()], &iterations, &ys));
     }
     chart.hline(0.0, "#000000");
+    // Zoom on the repulsive region (as Fig. 12): 0 to 6 d0.
+    let d0_mm = match method {
+        Method::Traditional => scene.traditional.d0,
+        Method::Modified => scene.modified.d0,
+    } * 1e3;
+    chart.y_range(-0.5 * d0_mm, 6.0 * d0_mm);
     save(format!("{name}_distance.svg"), chart.render())?;
     Ok(files)
 }
