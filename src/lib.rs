@@ -9,3 +9,4 @@ pub mod dls;
 pub mod kinematics;
 pub mod planner;
 pub mod plot;
+pub mod results;
