@@ -11,3 +11,5 @@ pub mod planner;
 pub mod plot;
 pub mod reference;
 pub mod dik;
+pub mod results;
+pub mod viz;
