@@ -7,3 +7,4 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod motoros;

@@ -1,0 +1,392 @@
+//! The simulated arm behind the firmware: a buffer of motion segments, the interpolator that
+//! turns them into one commanded position per interpolation period (cubic Hermite from
+//! position, velocity and time), the transport latency from command to motion, a first-order
+//! servo lag, the joint position and velocity limits of the URDF, and optional measurement noise.
+//!
+//! Time is simulated: [`Plant::advance_to`] steps the interpolator in fixed periods up to the
+//! time the caller passes; nothing reads a wall clock.
+
+use std::collections::VecDeque;
+
+use crate::kinematics::{JointLimit, JointVector, DOF};
+
+use super::hermite::hermite;
+use super::noise::GaussianNoise;
+
+/// A joint moving faster than this (rad/s) counts as in motion.
+pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-3;
+
+/// The plant's parameters (defaults and their reasons in [`PlantConfig::default`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantConfig {
+    /// Interpolation period of the firmware (s).
+    pub interpolation_period_s: f64,
+    /// Time from a point's arrival at the driver to the start of its motion (s).
+    pub transport_latency_s: f64,
+    /// Time constant of the first-order servo lag between commanded and actual position (s); 0: none.
+    pub servo_time_constant_s: f64,
+    /// Standard deviation of the noise added to measured positions (rad); 0: none.
+    pub position_noise_rad: f64,
+    /// Standard deviation of the noise added to measured velocities (rad/s); 0: none.
+    pub velocity_noise_rad_s: f64,
+    /// Seed of the noise generator (same seed, same noise).
+    pub noise_seed: u64,
+}
+
+impl Default for PlantConfig {
+    /// - `interpolation_period_s` 0.004: the YRC1000micro's interpolation clock (4 ms).
+    /// - `transport_latency_s` 0.18: real controllers show ~150-250 ms from a streamed command to
+    ///   motion (motoman issues #219, #252); 0.18 s plus the servo lag's 0.02 s gives 0.20 s, the
+    ///   middle of that range.
+    /// - `servo_time_constant_s` 0.02: a position loop gain of 50 1/s, typical of small Yaskawa
+    ///   Sigma servo axes; it rounds velocity steps at segment joints as the real axes do.
+    /// - noise 0: the real encoders resolve ~1e-5 rad, far below anything a test checks; turn it
+    ///   on to test a node's robustness.
+    fn default() -> PlantConfig {
+        PlantConfig {
+            interpolation_period_s: 0.004,
+            transport_latency_s: 0.18,
+            servo_time_constant_s: 0.02,
+            position_noise_rad: 0.0,
+            velocity_noise_rad_s: 0.0,
+            noise_seed: 1,
+        }
+    }
+}
+
+impl PlantConfig {
+    /// Checks every field; Err names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks = [
+            ("interpolation_period_s", self.interpolation_period_s, self.interpolation_period_s > 0.0 && self.interpolation_period_s <= 0.1),
+            ("transport_latency_s", self.transport_latency_s, self.transport_latency_s >= 0.0 && self.transport_latency_s <= 10.0),
+            ("servo_time_constant_s", self.servo_time_constant_s, self.servo_time_constant_s >= 0.0 && self.servo_time_constant_s <= 1.0),
+            ("position_noise_rad", self.position_noise_rad, self.position_noise_rad >= 0.0 && self.position_noise_rad <= 0.1),
+            ("velocity_noise_rad_s", self.velocity_noise_rad_s, self.velocity_noise_rad_s >= 0.0 && self.velocity_noise_rad_s <= 1.0),
+        ];
+        for (name, value, ok) in checks {
+            if !ok || !value.is_finite() {
+                return Err(format!("{name} = {value} is out of range"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Segment {
+    q0: JointVector,
+    qd0: JointVector,
+    q1: JointVector,
+    qd1: JointVector,
+    duration_s: f64,
+    /// The segment may not start before this time (arrival + latency, or + start overhead).
+    earliest_start_s: f64,
+}
+
+#[derive(Clone, Debug)]
+struct Active {
+    segment: Segment,
+    start_s: f64,
+}
+
+/// The simulated arm.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    config: PlantConfig,
+    limits: [JointLimit; DOF],
+    t_s: f64,
+    cmd_q: JointVector,
+    cmd_qd: JointVector,
+    q: JointVector,
+    qd: JointVector,
+    qdd: JointVector,
+    queue: VecDeque<Segment>,
+    active: Option<Active>,
+    tail_q: JointVector,
+    tail_qd: JointVector,
+    free_since_s: f64,
+    noise: GaussianNoise,
+}
+
+impl Plant {
+    /// An arm at rest at `q0` (must be within `limits`) at time `t0_s`.
+    pub fn new(config: PlantConfig, limits: [JointLimit; DOF], q0: JointVector, t0_s: f64) -> Plant {
+        let noise = GaussianNoise::new(config.noise_seed);
+        Plant {
+            config,
+            limits,
+            t_s: t0_s,
+            cmd_q: q0,
+            cmd_qd: JointVector::zeros(),
+            q: q0,
+            qd: JointVector::zeros(),
+            qdd: JointVector::zeros(),
+            queue: VecDeque::new(),
+            active: None,
+            tail_q: q0,
+            tail_qd: JointVector::zeros(),
+            free_since_s: t0_s,
+            noise,
+        }
+    }
+
+    pub fn config(&self) -> &PlantConfig {
+        &self.config
+    }
+    /// Simulated time of the last interpolation step (s).
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+    /// Actual joint position (rad), noise-free: what the firmware itself compares against.
+    pub fn q(&self) -> JointVector {
+        self.q
+    }
+    /// Actual joint velocity (rad/s).
+    pub fn qd(&self) -> JointVector {
+        self.qd
+    }
+    /// Actual joint acceleration (rad/s²).
+    pub fn qdd(&self) -> JointVector {
+        self.qdd
+    }
+    /// The interpolator's output (rad).
+    pub fn commanded_q(&self) -> JointVector {
+        self.cmd_q
+    }
+
+    /// Measured position and velocity: actual plus the configured noise.
+    pub fn measure(&mut self) -> (JointVector, JointVector) {
+        let (sq, sv) = (self.config.position_noise_rad, self.config.velocity_noise_rad_s);
+        let mut q = self.q;
+        let mut qd = self.qd;
+        if sq > 0.0 {
+            q.iter_mut().for_each(|x| *x += self.noise.sample(sq));
+        }
+        if sv > 0.0 {
+            qd.iter_mut().for_each(|x| *x += self.noise.sample(sv));
+        }
+        (q, qd)
+    }
+
+    /// Segments held by the firmware (queued plus the one running).
+    pub fn buffered(&self) -> usize {
+        self.queue.len() + usize::from(self.active.is_some())
+    }
+
+    /// True while segments are queued or running.
+    pub fn is_busy(&self) -> bool {
+        self.buffered() > 0
+    }
+
+    /// True while busy or while any joint still moves faster than [`MOTION_THRESHOLD_RAD_S`].
+    pub fn in_motion(&self) -> bool {
+        self.is_busy() || self.qd.amax() > MOTION_THRESHOLD_RAD_S
+    }
+
+    /// Start a new motion from where the interpolator stands (after [`Plant::stop`] or at rest).
+    pub fn begin_motion(&mut self) {
+        self.stop();
+    }
+
+    /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0),
+    /// not starting before `earliest_start_s`. `q1` is clamped to the joint limits.
+    pub fn push(&mut self, q1: JointVector, qd1: JointVector, duration_s: f64, earliest_start_s: f64) {
+        let q1 = self.clamp_position(q1);
+        self.queue.push_back(Segment {
+            q0: self.tail_q,
+            qd0: self.tail_qd,
+            q1,
+            qd1,
+            duration_s: duration_s.max(self.config.interpolation_period_s),
+            earliest_start_s,
+        });
+        self.tail_q = q1;
+        self.tail_qd = qd1;
+    }
+
+    /// Stop at once: drop every segment, hold the interpolator where it is (the servo lag then
+    /// brings the axes to rest).
+    pub fn stop(&mut self) {
+        self.queue.clear();
+        self.active = None;
+        self.cmd_qd = JointVector::zeros();
+        self.tail_q = self.cmd_q;
+        self.tail_qd = JointVector::zeros();
+        self.free_since_s = self.t_s;
+    }
+
+    /// Step the interpolator and servos in interpolation periods up to `now_s`.
+    pub fn advance_to(&mut self, now_s: f64) {
+        let dt = self.config.interpolation_period_s;
+        while self.t_s + dt <= now_s + 1e-9 {
+            self.tick(self.t_s + dt, dt);
+        }
+    }
+
+    fn clamp_position(&self, mut q: JointVector) -> JointVector {
+        for (x, l) in q.iter_mut().zip(&self.limits) {
+            *x = x.clamp(l.lower_rad, l.upper_rad);
+        }
+        q
+    }
+
+    fn interpolate(&mut self, t: f64) {
+        loop {
+            if self.active.is_none() {
+                match self.queue.front() {
+                    Some(s) if s.earliest_start_s <= t => {
+                        let segment = self.queue.pop_front().expect("front exists");
+                        let start_s = self.free_since_s.max(segment.earliest_start_s);
+                        self.active = Some(Active { segment, start_s });
+                    }
+                    _ => {
+                        self.cmd_qd = JointVector::zeros();
+                        return;
+                    }
+                }
+            }
+            let a = self.active.as_ref().expect("active set above");
+            let tau = t - a.start_s;
+            let s = &a.segment;
+            if tau >= s.duration_s {
+                self.cmd_q = s.q1;
+                self.cmd_qd = s.qd1;
+                self.free_since_s = a.start_s + s.duration_s;
+                self.active = None;
+                continue;
+            }
+            let (q, qd) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
+            self.cmd_q = self.clamp_position(q);
+            self.cmd_qd = qd;
+            return;
+        }
+    }
+
+    fn tick(&mut self, t: f64, dt: f64) {
+        self.interpolate(t);
+        if self.active.is_none() && self.queue.is_empty() {
+            // The firmware produces no more increments: the command stands still.
+            self.cmd_qd = JointVector::zeros();
+        }
+        let tau = self.config.servo_time_constant_s;
+        let alpha = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
+        let mut step = (self.cmd_q - self.q) * alpha;
+        for (x, l) in step.iter_mut().zip(&self.limits) {
+            let max = l.velocity_rad_s * dt;
+            *x = x.clamp(-max, max);
+        }
+        let q = self.clamp_position(self.q + step);
+        let qd = (q - self.q) / dt;
+        self.qdd = (qd - self.qd) / dt;
+        self.qd = qd;
+        self.q = q;
+        self.t_s = t;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Chain;
+
+    fn plant(config: PlantConfig) -> Plant {
+        Plant::new(config, Chain::motomini().unwrap().limits().clone(), JointVector::zeros(), 0.0)
+    }
+
+    fn no_lag() -> PlantConfig {
+        PlantConfig { servo_time_constant_s: 0.0, ..PlantConfig::default() }
+    }
+
+    #[test]
+    fn defaults_validate_and_bad_values_are_named() {
+        assert!(PlantConfig::default().validate().is_ok());
+        let bad = PlantConfig { transport_latency_s: -0.1, ..PlantConfig::default() };
+        assert!(bad.validate().unwrap_err().contains("transport_latency_s"));
+    }
+
+    #[test]
+    fn motion_starts_after_the_latency_and_reaches_the_point_on_time() {
+        let mut p = plant(no_lag());
+        p.begin_motion();
+        p.push(JointVector::repeat(0.1), JointVector::zeros(), 0.5, 0.18);
+        p.advance_to(0.176);
+        assert_eq!(p.q(), JointVector::zeros(), "moved before the latency");
+        p.advance_to(0.2);
+        assert!(p.q()[0] > 0.0);
+        p.advance_to(0.68);
+        assert!((p.q()[0] - 0.1).abs() < 1e-9);
+        p.advance_to(1.0);
+        assert!(!p.in_motion());
+    }
+
+    #[test]
+    fn servo_lag_is_first_order() {
+        let tau = 0.02;
+        let mut p = plant(PlantConfig { servo_time_constant_s: tau, transport_latency_s: 0.0, ..PlantConfig::default() });
+        p.begin_motion();
+        // A step of the command (segment of one period), then measure the lag.
+        p.push(JointVector::repeat(0.01), JointVector::zeros(), 0.004, 0.0);
+        // The command steps in the first period; after one time constant of ticks (the first
+        // included) a first-order lag has covered 1 - 1/e of the step.
+        p.advance_to(tau);
+        let covered = p.q()[0] / 0.01;
+        assert!((covered - (1.0 - (-1.0f64).exp())).abs() < 0.01, "covered {covered}");
+    }
+
+    #[test]
+    fn consecutive_segments_wait_for_each_other_and_hold_when_starved() {
+        let mut p = plant(no_lag());
+        p.begin_motion();
+        p.push(JointVector::repeat(0.1), JointVector::zeros(), 0.2, 0.0);
+        p.advance_to(0.5); // done at 0.2, holds
+        assert!((p.q()[2] - 0.1).abs() < 1e-12);
+        assert!(!p.is_busy());
+        p.push(JointVector::repeat(0.2), JointVector::zeros(), 0.2, 0.5);
+        p.advance_to(0.6);
+        assert!(p.q()[2] > 0.1 && p.q()[2] < 0.2);
+        p.advance_to(0.72);
+        assert!((p.q()[2] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn velocity_and_position_limits_hold() {
+        let chain = Chain::motomini().unwrap();
+        let mut p = plant(no_lag());
+        p.begin_motion();
+        // 2 rad in 0.1 s on every axis is far above every max speed; beyond L's upper limit too.
+        p.push(JointVector::repeat(2.0), JointVector::zeros(), 0.1, 0.0);
+        let mut max_qd = JointVector::zeros();
+        for k in 1..500 {
+            p.advance_to(k as f64 * 0.004);
+            max_qd = max_qd.sup(&p.qd().abs());
+            assert!(chain.within_limits(&p.q()));
+        }
+        for j in 0..DOF {
+            assert!(max_qd[j] <= chain.limits()[j].velocity_rad_s + 1e-9, "joint {j}: {}", max_qd[j]);
+        }
+        assert!((p.q()[1] - chain.limits()[1].upper_rad).abs() < 1e-9);
+    }
+
+    #[test]
+    fn stop_holds_the_command_and_the_axes_come_to_rest() {
+        let mut p = plant(PlantConfig::default());
+        p.begin_motion();
+        p.push(JointVector::repeat(0.5), JointVector::zeros(), 1.0, 0.0);
+        p.advance_to(0.5);
+        let held = p.commanded_q();
+        p.stop();
+        p.advance_to(1.5);
+        assert_eq!(p.commanded_q(), held);
+        assert!((p.q() - held).amax() < 1e-9);
+        assert!(!p.in_motion());
+    }
+
+    #[test]
+    fn noise_is_added_to_measurements_only() {
+        let mut p = plant(PlantConfig { position_noise_rad: 1e-3, ..PlantConfig::default() });
+        let (q, _) = p.measure();
+        assert!(q.amax() > 0.0);
+        assert_eq!(p.q(), JointVector::zeros());
+    }
+}
