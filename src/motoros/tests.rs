@@ -350,7 +350,7 @@ fn path_command_is_validated_and_executed_after_the_start_overhead() {
     goal[1] += 0.2;
     let traj = path(&[(q0(), zero(), 0.0), (goal, zero(), 1.0)]);
     assert!(c.joint_path_command(0.0, &traj).is_accepted());
-    c.advance_to(0.59);
+    c.advance_to(0.54);
     assert_eq!(c.plant().q(), q0(), "moved before the start overhead");
     c.advance_to(1.8);
     assert!((c.plant().q() - goal).amax() < 1e-6);
@@ -521,8 +521,55 @@ fn awaited_point_by_point_path_commands_reproduce_fig_13() {
         gaps.push(now - sent);
     }
     let total = now;
-    assert!((90.0..=110.0).contains(&total), "total {total} s for 14.2 s of motion");
+    let (lo, hi) = gaps.iter().fold((f64::MAX, 0.0f64), |(lo, hi), g| (lo.min(*g), hi.max(*g)));
+    println!("Fig. 13 replay: {n} awaited trajectories, {total:.1} s in all, {lo:.3}-{hi:.3} s per point");
+    assert!((95.0..=105.0).contains(&total), "total {total} s for 14.2 s of motion");
     for (k, g) in gaps.iter().enumerate() {
         assert!((0.6..=1.0).contains(g), "point {k}: {g} s");
+    }
+}
+
+/// The default `~initial_positions` (library constant and config/mock_driver.yaml) put tool0 at
+/// the paper's start (0.207, 0.1, 0.015) m in `base`, tool pointing straight down, in limits.
+#[test]
+fn paper_start_pose_is_the_default_initial_position() {
+    use crate::kinematics::{orientation_error, tool_down_rotation};
+    let chain = Chain::motomini().unwrap();
+    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../config/mock_driver.yaml")).unwrap();
+    let from_yaml: Vec<f64> = serde_yaml::from_value(yaml["initial_positions"].clone()).unwrap();
+    assert_eq!(from_yaml.as_slice(), &super::PAPER_START_Q_RAD[..], "yaml and library default differ");
+    let q = paper_start_q();
+    assert!(chain.within_limits(&q));
+    let pose = chain.forward(&q);
+    let p = pose.translation.vector;
+    assert!((p - nalgebra::Vector3::new(0.207, 0.1, 0.015)).norm() < 1e-9, "tool0 at {p:?}");
+    let z = pose.rotation.matrix().column(2).into_owned();
+    assert!((z - nalgebra::Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9, "tool z axis {z:?}");
+    assert!(orientation_error(&tool_down_rotation(), &pose.rotation).norm() < 1e-9);
+}
+
+/// config/mock_driver.yaml documents the built-in defaults: they must agree.
+#[test]
+fn config_file_holds_the_built_in_defaults() {
+    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../config/mock_driver.yaml")).unwrap();
+    let f = |k: &str| y[k].as_f64().unwrap_or_else(|| panic!("{k} missing or not a number"));
+    let c = config();
+    assert_eq!(f("state_period"), 0.025);
+    assert_eq!(f("interpolation_period_s"), c.plant.interpolation_period_s);
+    assert_eq!(f("transport_latency_s"), c.plant.transport_latency_s);
+    assert_eq!(f("servo_time_constant_s"), c.plant.servo_time_constant_s);
+    assert_eq!(f("path_start_overhead_s"), c.path_start_overhead_s);
+    assert_eq!(f("position_noise_rad"), c.plant.position_noise_rad);
+    assert_eq!(f("velocity_noise_rad_s"), c.plant.velocity_noise_rad_s);
+    assert_eq!(f("firmware_queue_size") as usize, c.firmware_queue_size);
+    assert_eq!(f("stream_queue_size") as usize, c.stream_queue_size);
+    assert_eq!(f("stream_timeout_s"), c.stream_timeout_s);
+    assert_eq!(f("path_start_tolerance_rad"), c.path_start_tolerance_rad);
+    assert_eq!(f("max_state_age_s"), c.max_state_age_s);
+    assert_eq!(y["auto_mode"].as_bool(), Some(c.auto_mode));
+    let tol: Vec<f64> = serde_yaml::from_value(y["stream_start_tolerance_rad"].clone()).unwrap();
+    for j in 0..6 {
+        let rel = (tol[j] - c.stream_start_tolerance_rad[j]).abs() / c.stream_start_tolerance_rad[j];
+        assert!(rel < 1e-4, "stream_start_tolerance_rad[{j}]: file {} vs {}", tol[j], c.stream_start_tolerance_rad[j]);
     }
 }

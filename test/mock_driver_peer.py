@@ -1,0 +1,464 @@
+#!/usr/bin/env python3
+"""rostest peer of mock_motoman_driver, in rospy with genpy-generated MotoROS classes.
+
+Connecting at all proves the md5sums on the wire (rospy refuses topics and services whose md5
+differs). Then every MotoROS rule: a bad command and the status it must produce, a good
+streamed sequence accepted and followed, enable/disable/stop_motion, the streaming timeout,
+joint_path_command (topic and service), and the fault injection services.
+"""
+import os
+import sys
+import math
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import motoros_msgs  # noqa: E402,F401  (generates industrial_msgs, control_msgs, motoman_msgs)
+
+import rospy  # noqa: E402
+import rostest  # noqa: E402
+from control_msgs.msg import FollowJointTrajectoryFeedback  # noqa: E402
+from industrial_msgs.msg import RobotStatus, TriState  # noqa: E402
+from industrial_msgs.srv import CmdJointTrajectory, StopMotion  # noqa: E402
+from motoman_msgs.srv import ReadSingleIO, WriteSingleIO  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
+
+PKG = "motomini_dik"
+MD5 = {  # the shared interface facts' table
+    "industrial_msgs/RobotStatus": "b733cb45a38101840b75c4c0d6093d19",
+    "control_msgs/FollowJointTrajectoryFeedback": "10817c60c2486ef6b33e97dcd87f4474",
+    "industrial_msgs/CmdJointTrajectory": "94fdf82abbbb1071bc31be1a2aea4fcd",
+    "industrial_msgs/StopMotion": "50b1f38f75f5677e5692f3b3e7e1ea48",
+    "motoman_msgs/ReadSingleIO": "46cc8843a2b05da36149122d04a523ad",
+    "motoman_msgs/WriteSingleIO": "615ffdbac96f4fdce6e76dce79d5f3b5",
+    "sensor_msgs/JointState": "3066dcd76a6cfaef579bd0f34173e9fd",
+    "trajectory_msgs/JointTrajectory": "65b4f94a94d1ed67169da35a02f33d3f",
+    "std_srvs/Trigger": "937c9679a518e3a18d831e57125ea522",
+}
+DRIVER = "/mock_motoman_driver"
+
+
+class Peer(object):
+    """Latest state and every command result, collected by callbacks."""
+
+    def __init__(self):
+        self.lock = threading.Condition()
+        self.joint_states = None
+        self.joint_state_times = []
+        self.feedback = None
+        self.status = None
+        self.results = []
+        rospy.Subscriber("joint_states", JointState, self._js)
+        rospy.Subscriber("feedback_states", FollowJointTrajectoryFeedback, self._fb)
+        rospy.Subscriber("robot_status", RobotStatus, self._st)
+        rospy.Subscriber(DRIVER + "/command_result", String, self._res)
+        self.stream = rospy.Publisher("joint_command", JointTrajectory, queue_size=1000)
+        self.path_topic = rospy.Publisher("joint_path_command", JointTrajectory, queue_size=10)
+        for name in ("robot_enable", "robot_disable", "stop_motion", "joint_path_command",
+                     "read_single_io", "write_single_io", DRIVER + "/set_estop",
+                     DRIVER + "/inject_alarm", DRIVER + "/inject_stale_state",
+                     DRIVER + "/set_drop_commands"):
+            rospy.wait_for_service(name, timeout=60)
+        self.enable = rospy.ServiceProxy("robot_enable", Trigger)
+        self.disable = rospy.ServiceProxy("robot_disable", Trigger)
+        self.stop_motion = rospy.ServiceProxy("stop_motion", StopMotion)
+        self.path_srv = rospy.ServiceProxy("joint_path_command", CmdJointTrajectory)
+        self.read_io = rospy.ServiceProxy("read_single_io", ReadSingleIO)
+        self.write_io = rospy.ServiceProxy("write_single_io", WriteSingleIO)
+        self.set_estop = rospy.ServiceProxy(DRIVER + "/set_estop", SetBool)
+        self.inject_alarm = rospy.ServiceProxy(DRIVER + "/inject_alarm", Trigger)
+        self.inject_stale = rospy.ServiceProxy(DRIVER + "/inject_stale_state", Trigger)
+        self.set_drop = rospy.ServiceProxy(DRIVER + "/set_drop_commands", SetBool)
+        deadline = time.time() + 60
+        while time.time() < deadline and (self.stream.get_num_connections() == 0
+                                          or self.path_topic.get_num_connections() == 0
+                                          or self.status is None or self.joint_states is None):
+            time.sleep(0.05)
+
+    def _js(self, m):
+        with self.lock:
+            self.joint_states = m
+            self.joint_state_times.append(time.time())
+            self.lock.notify_all()
+
+    def _fb(self, m):
+        with self.lock:
+            self.feedback = m
+
+    def _st(self, m):
+        with self.lock:
+            self.status = m
+            self.lock.notify_all()
+
+    def _res(self, m):
+        with self.lock:
+            self.results.append(m.data)
+            self.lock.notify_all()
+
+    def q(self):
+        with self.lock:
+            return list(self.joint_states.position)
+
+    def wait_for(self, predicate, timeout=3.0):
+        """Waits until predicate() (called under the lock) is true; returns it."""
+        deadline = time.time() + timeout
+        with self.lock:
+            while not predicate():
+                left = deadline - time.time()
+                if left <= 0:
+                    return predicate()
+                self.lock.wait(left)
+            return True
+
+    def fresh_status(self):
+        """The first robot_status received after this call."""
+        with self.lock:
+            old = self.status
+        self.wait_for(lambda: self.status is not old, 1.0)
+        return self.status
+
+    def call_path(self, traj, timeout=2.0):
+        """Calls the joint_path_command service; returns (return code, command result)."""
+        with self.lock:
+            n = len(self.results)
+        code = self.path_srv(traj).code.val
+        self.wait_for(lambda: len(self.results) > n, timeout)
+        with self.lock:
+            return code, (self.results[n] if len(self.results) > n else None)
+
+    def send(self, publisher, traj, timeout=2.0):
+        """Publishes traj and returns the command result it produced."""
+        with self.lock:
+            n = len(self.results)
+        publisher.publish(traj)
+        self.wait_for(lambda: len(self.results) > n, timeout)
+        with self.lock:
+            return self.results[n] if len(self.results) > n else None
+
+
+def point(q, qd, t):
+    return JointTrajectoryPoint(positions=list(q), velocities=list(qd), time_from_start=rospy.Duration(t))
+
+
+def traj(names, points):
+    return JointTrajectory(joint_names=list(names), points=points)
+
+
+def moved(q, j, delta):
+    q = list(q)
+    q[j] += delta
+    return q
+
+
+ZERO = [0.0] * 6
+
+
+class MockDriverTest(unittest.TestCase):
+    peer = None
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("mock_driver_peer", anonymous=True)
+        cls.peer = Peer()
+        cls.names = rospy.get_param("controller_joint_names")
+
+    def setUp(self):
+        p = self.peer
+        p.set_drop(False)
+        p.set_estop(False)
+        self.assertTrue(p.enable().success)
+        p.stop_motion()
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE
+                                   and p.status.in_error.val == TriState.FALSE, 3.0))
+        time.sleep(0.1)
+
+    # -- helpers ------------------------------------------------------------------------------
+    def start(self):
+        """Starts streaming at the current position; returns (q, result)."""
+        q = self.peer.q()
+        r = self.peer.send(self.peer.stream, traj(self.names, [point(q, ZERO, 0.0)]))
+        return q, r
+
+    def assert_error(self, code):
+        p = self.peer
+        ok = p.wait_for(lambda: p.status.in_error.val == TriState.TRUE and p.status.error_code == code, 1.0)
+        self.assertTrue(ok, "robot_status: in_error %d, error_code %d (want %d)"
+                        % (p.status.in_error.val, p.status.error_code, code))
+        self.assertEqual(p.status.motion_possible.val, TriState.FALSE)
+
+    # -- wire ---------------------------------------------------------------------------------
+    def test_md5sums_on_the_wire(self):
+        for cls in (RobotStatus, FollowJointTrajectoryFeedback, CmdJointTrajectory, StopMotion,
+                    ReadSingleIO, WriteSingleIO, JointState, JointTrajectory, Trigger):
+            self.assertEqual(cls._md5sum, MD5[cls._type], cls._type)
+        # The subscriptions delivered messages and the proxies answered: md5s matched on the wire.
+        p = self.peer
+        self.assertIsNotNone(p.status)
+        self.assertIsNotNone(p.feedback)
+        self.assertTrue(p.stop_motion().code.val == 1)
+        self.assertGreater(p.stream.get_num_connections(), 0)
+
+    def test_state_topics_content(self):
+        p = self.peer
+        js, fb, st = p.joint_states, p.feedback, p.status
+        self.assertEqual(list(js.name), self.names)
+        self.assertEqual((len(js.position), len(js.velocity), len(js.effort)), (6, 6, 0))
+        self.assertEqual(list(fb.joint_names), self.names)
+        self.assertEqual(len(fb.actual.positions), 6)
+        self.assertEqual(len(fb.actual.velocities), 6)
+        self.assertEqual(len(fb.actual.accelerations), 6)
+        self.assertEqual(len(fb.desired.positions) + len(fb.error.positions), 0)
+        self.assertEqual(st.mode.val, 2)
+        self.assertEqual(st.drives_powered.val, TriState.TRUE)
+        self.assertEqual(st.e_stopped.val, TriState.FALSE)
+
+    def test_io_relay(self):
+        p = self.peer
+        self.assertTrue(p.write_io(27010, 1).success)
+        r = p.read_io(27010)
+        self.assertTrue(r.success)
+        self.assertEqual(r.value, 1)
+
+    # -- enable / disable / stop ----------------------------------------------------------------
+    def test_disable_then_enable(self):
+        p = self.peer
+        self.assertTrue(p.disable().success)
+        self.assertTrue(p.wait_for(lambda: p.status.drives_powered.val == TriState.FALSE, 1.0))
+        q, r = self.start()
+        self.assertTrue(r.startswith("joint_command: REJECTED") and "robot_enable" in r, r)
+        self.assertTrue(p.enable().success)
+        self.assertTrue(p.wait_for(lambda: p.status.drives_powered.val == TriState.TRUE
+                                   and p.status.motion_possible.val == TriState.TRUE, 1.0))
+        q, r = self.start()
+        self.assertIn("ACCEPTED", r)
+
+    def test_stop_motion_halts_streamed_motion(self):
+        p = self.peer
+        q, r = self.start()
+        self.assertIn("ACCEPTED", r)
+        p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.4), ZERO, 2.0)]))
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.TRUE, 1.5))
+        time.sleep(0.3)
+        self.assertEqual(p.stop_motion().code.val, 1)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 1.0))
+        here = p.q()
+        self.assertLess(here[0], q[0] + 0.3, "kept moving after stop_motion")
+        self.assertEqual(p.fresh_status().drives_powered.val, TriState.TRUE)
+        # Stopped means IDLE: the next point must again be a start point.
+        r = p.send(p.stream, traj(self.names, [point(here, [0.1] + ZERO[1:], 3.0)]))
+        self.assertIn("Starting joint point must contain zero velocity", r)
+
+    # -- point streaming ----------------------------------------------------------------------
+    def test_good_streamed_sequence_is_followed(self):
+        p = self.peer
+        q0, r = self.start()
+        self.assertIn("ACCEPTED", r)
+        period, duration, amplitude = 0.02, 1.0, 0.1
+        t0 = time.time()
+        first_motion = [None]
+        n = int(duration / period)
+        for k in range(1, n + 1):
+            t = k * period
+            s = t / duration
+            # Smooth rest-to-rest move of joint 1 (cycloid): position and velocity.
+            qk = moved(q0, 0, amplitude * (s - math.sin(2 * math.pi * s) / (2 * math.pi)))
+            vk = [amplitude / duration * (1 - math.cos(2 * math.pi * s))] + ZERO[1:]
+            while time.time() < t0 + t:
+                if first_motion[0] is None and p.q()[0] > q0[0] + 1e-6:
+                    first_motion[0] = time.time()
+                time.sleep(0.001)
+            r = p.send(p.stream, traj(self.names, [point(qk, vk, t)]))
+            self.assertIsNotNone(r)
+            self.assertIn("ACCEPTED", r)
+        self.assertTrue(p.wait_for(lambda: abs(p.joint_states.position[0] - (q0[0] + amplitude)) < 1e-5, 2.0),
+                        "did not reach the end point: %s" % p.q())
+        self.assertEqual(p.fresh_status().in_error.val, TriState.FALSE)
+        if first_motion[0] is None:
+            first_motion[0] = time.time()
+        # First moving point was sent at t0 + period.
+        latency = first_motion[0] - (t0 + period)
+        print("measured command-to-motion latency: %.3f s" % latency)
+        self.assertGreater(latency, 0.15)
+        self.assertLess(latency, 0.35)
+
+    def test_rule_start_must_have_zero_velocity(self):
+        p = self.peer
+        r = p.send(p.stream, traj(self.names, [point(p.q(), [0.0, 0.01, 0, 0, 0, 0], 0.0)]))
+        self.assertEqual(r, "joint_command: REJECTED: Starting joint point must contain zero velocity")
+        self.assertEqual(p.fresh_status().in_error.val, TriState.FALSE)
+
+    def test_rule_start_mismatch_3011(self):
+        p = self.peer
+        r = p.send(p.stream, traj(self.names, [point(moved(p.q(), 2, 1e-3), ZERO, 0.0)]))
+        self.assertIn("REJECTED 3011: Trajectory start position doesn't match current robot position", r)
+        self.assert_error(3011)
+        # In error until robot_enable resets it.
+        q, r = self.start()
+        self.assertIn("REJECTED", r)
+        self.assertTrue(p.enable().success)
+        self.assertTrue(p.wait_for(lambda: p.status.in_error.val == TriState.FALSE and p.status.error_code == 0))
+
+    def test_rule_missing_velocities_3015(self):
+        p = self.peer
+        q, r = self.start()
+        bad = traj(self.names, [JointTrajectoryPoint(positions=q, time_from_start=rospy.Duration(0.1))])
+        self.assertIn("REJECTED 3015", p.send(p.stream, bad))
+        self.assert_error(3015)
+
+    def test_rule_velocity_limit_3013(self):
+        p = self.peer
+        q, r = self.start()
+        r = p.send(p.stream, traj(self.names, [point(q, [0, 0, 7.4, 0, 0, 0], 0.1)]))
+        self.assertIn("REJECTED 3013", r)
+        self.assert_error(3013)
+
+    def test_rule_time_limit_3016(self):
+        p = self.peer
+        q, r = self.start()
+        self.assertIn("REJECTED 3016", p.send(p.stream, traj(self.names, [point(q, ZERO, 14400.0)])))
+        self.assert_error(3016)
+
+    def test_rule_time_must_increase(self):
+        p = self.peer
+        q, r = self.start()
+        self.assertIn("ACCEPTED", p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.01), ZERO, 0.5)])))
+        r = p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.02), ZERO, 0.5)]))
+        self.assertTrue(r.startswith("joint_command: STOPPED") and "not greater" in r, r)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 2.0))
+        self.assertEqual(p.status.in_error.val, TriState.FALSE)
+
+    def test_rule_exactly_one_point(self):
+        p = self.peer
+        q = p.q()
+        r = p.send(p.stream, traj(self.names, [point(q, ZERO, 0.0), point(q, ZERO, 1.0)]))
+        self.assertIn("exactly one point", r)
+
+    def test_rule_empty_message_stops(self):
+        p = self.peer
+        q, r = self.start()
+        p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.3), ZERO, 1.5)]))
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.TRUE, 1.5))
+        r = p.send(p.stream, traj(self.names, []))
+        self.assertIn("ACCEPTED: empty joint_command: point streaming stopped", r)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 1.0))
+        self.assertLess(p.q()[0], q[0] + 0.25)
+
+    def test_rule_queue_overflow(self):
+        p = self.peer
+        q, r = self.start()
+        with p.lock:
+            n = len(p.results)
+        # 0.1 s points sent as fast as possible: the firmware buffers 200, the driver 20 more.
+        for k in range(1, 261):
+            p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-4 * k), ZERO, 0.1 * k)]))
+        self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 5.0),
+                        "no overflow among %d results" % (len(p.results) - n))
+        with p.lock:
+            stopped_at = next(i for i, x in enumerate(p.results[n:]) if "max allowed elements" in x)
+        self.assertGreaterEqual(stopped_at, 220)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 2.0))
+
+    def test_streaming_timeout(self):
+        p = self.peer
+        q, r = self.start()
+        self.assertIn("ACCEPTED", p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.005), ZERO, 0.2)])))
+        time.sleep(2.5)  # within 3.0 s: still streaming
+        self.assertIn("ACCEPTED", p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.01), ZERO, 0.4)])))
+        time.sleep(3.3)  # now back to IDLE: a moving point is refused as a start
+        r = p.send(p.stream, traj(self.names, [point(moved(q, 0, 0.015), [0.01] + ZERO[1:], 0.6)]))
+        self.assertIn("Starting joint point must contain zero velocity", r)
+        q, r = self.start()
+        self.assertIn("ACCEPTED: point streaming started", r)
+
+    # -- joint_path_command ---------------------------------------------------------------------
+    def test_path_service_rules_and_motion(self):
+        p = self.peer
+        q = p.q()
+        goal = moved(q, 1, 0.05)
+        bad_start = traj(self.names, [point(goal, ZERO, 0.0), point(q, ZERO, 1.0)])
+        code, r = p.call_path(bad_start)
+        self.assertEqual(code, -1)
+        self.assertIn("Trajectory doesn't start at current position.", r)
+        no_vel = traj(self.names, [point(q, ZERO, 0.0), JointTrajectoryPoint(positions=goal, time_from_start=rospy.Duration(1.0))])
+        code, r = p.call_path(no_vel)
+        self.assertEqual(code, -1)
+        self.assertIn("Missing velocity data for trajectory pt 1", r)
+        fast = traj(self.names, [point(q, ZERO, 0.0), point(goal, [0, 6.0, 0, 0, 0, 0], 1.0)])
+        code, r = p.call_path(fast)
+        self.assertEqual(code, -1)
+        self.assertIn("Max velocity exceeded", r)
+        good = traj(self.names, [point(q, ZERO, 0.0), point(goal, ZERO, 0.5)])
+        t0 = time.time()
+        self.assertEqual(p.call_path(good)[0], 1)
+        self.assertTrue(p.wait_for(lambda: p.joint_states.position[1] > q[1] + 1e-6, 2.0))
+        overhead = time.time() - t0
+        print("measured joint_path_command start delay: %.3f s" % overhead)
+        self.assertGreater(overhead, 0.5)
+        self.assertTrue(p.wait_for(lambda: abs(p.joint_states.position[1] - goal[1]) < 1e-5, 2.0))
+
+    def test_path_topic_and_no_splicing(self):
+        p = self.peer
+        q = p.q()
+        goal = moved(q, 0, -0.2)
+        r = p.send(p.path_topic, traj(self.names, [point(q, ZERO, 0.0), point(goal, ZERO, 2.0)]))
+        self.assertIn("ACCEPTED: trajectory of 2 points started", r)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.TRUE, 1.5))
+        here = p.q()
+        code, r = p.call_path(traj(self.names, [point(here, ZERO, 0.0), point(q, ZERO, 1.0)]))
+        self.assertEqual(code, -1)
+        self.assertIn("Trajectory splicing not yet implemented, stopping current motion.", r)
+        self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 1.0))
+        self.assertGreater(p.q()[0], goal[0] + 0.05, "splicing did not stop the motion")
+
+    # -- faults -------------------------------------------------------------------------------
+    def test_fault_estop(self):
+        p = self.peer
+        self.assertTrue(p.set_estop(True).success)
+        self.assertTrue(p.wait_for(lambda: p.status.e_stopped.val == TriState.TRUE
+                                   and p.status.drives_powered.val == TriState.FALSE, 1.0))
+        r = p.enable()
+        self.assertFalse(r.success)
+        self.assertIn("E-stop", r.message)
+        q, r = self.start()
+        self.assertIn("REJECTED: E-stop", r)
+        p.set_estop(False)
+        self.assertTrue(p.enable().success)
+        self.assertTrue(p.wait_for(lambda: p.status.motion_possible.val == TriState.TRUE, 1.0))
+
+    def test_fault_alarm(self):
+        p = self.peer
+        rospy.set_param(DRIVER + "/fault/inject_alarm_code", 4321)
+        self.assertTrue(p.inject_alarm().success)
+        self.assert_error(4321)
+        self.assertEqual(p.status.drives_powered.val, TriState.FALSE)
+        r = p.enable()
+        self.assertTrue(r.success and "4321" in r.message, r.message)
+        self.assertTrue(p.wait_for(lambda: p.status.in_error.val == TriState.FALSE, 1.0))
+
+    def test_fault_stale_state(self):
+        p = self.peer
+        rospy.set_param(DRIVER + "/fault/stale_duration_s", 1.0)
+        t0 = time.time()
+        self.assertTrue(p.inject_stale().success)
+        time.sleep(1.4)
+        with p.lock:
+            times = [t for t in p.joint_state_times if t > t0 - 0.1]
+        gaps = [b - a for a, b in zip(times, times[1:])]
+        self.assertTrue(gaps and max(gaps) > 0.9, "largest joint_states gap %s" % (max(gaps) if gaps else None))
+
+    def test_fault_dropped_commands(self):
+        p = self.peer
+        p.set_drop(True)
+        q, r = self.start()
+        self.assertIn("DROPPED", r)
+        p.set_drop(False)
+        q, r = self.start()
+        self.assertIn("ACCEPTED", r)
+
+
+if __name__ == "__main__":
+    rostest.rosrun(PKG, "mock_driver_peer", MockDriverTest, sys.argv)
