@@ -11,3 +11,4 @@ pub mod motoros;
 pub mod planner;
 pub mod plot;
 pub mod results;
+pub mod viz;
