@@ -109,12 +109,11 @@ fn run() -> Result<(), String> {
     publisher.set_latching(true);
     publisher.send(msg).map_err(|e| format!("cannot publish reference: {e}"))?;
     rosrust::ros_info!(
-        "reference from {path_file}: {} path points, {} samples every {} s, planned time {:.3} s; latched on {}",
+        "reference from {path_file}: {} path points, {} samples every {} s, planned time {:.3} s; latched on reference",
         points.len(),
         reference.samples().len(),
         period_s,
         reference.duration_s(),
-        rosrust::name() + "/../reference"
     );
     rosrust::spin();
     Ok(())
@@ -124,7 +123,8 @@ fn main() {
     rosrust::init("path_planning_input");
     if let Err(e) = run() {
         rosrust::ros_err!("path_planning_input: {e}");
-        eprintln!("path_planning_input: {e}");
+        // Also on stdout: with output="log" roslaunch keeps it in the node's log file.
+        println!("ERROR path_planning_input: {e}");
         // Give rosout a moment to carry the message before the process ends.
         std::thread::sleep(std::time::Duration::from_millis(300));
         std::process::exit(1);

@@ -161,6 +161,8 @@ fn read_params() -> Result<Params, String> {
         goal_tolerance: (positive("~goal_tolerance_m", 0.0002)?, positive("~goal_tolerance_rad", 0.002)?),
         settle_s: param_f64("~settle_time_s", 0.5)?,
         goal_timeout_s: positive("~goal_timeout_s", 10.0)?,
+        max_deviation_rad: positive("~max_deviation_rad", 0.05)?,
+        deviation_cycles: 10,
     };
     Ok(Params {
         mode,

@@ -67,3 +67,44 @@ fn tracks_the_papers_modified_path_like_on_the_mock() {
     let est = r.latency_estimate_s.unwrap();
     assert!((0.225..0.255).contains(&est), "estimate {est}");
 }
+
+/// A driver that stops executing the stream mid-path (the arm halts, commands continue): the
+/// watchdog faults within half a second instead of streaming into the void.
+#[test]
+fn a_driver_that_stops_executing_is_detected() {
+    use motomini_dik::dik::sim::DelayedPlant;
+    use motomini_dik::dik::stream::PointClock;
+    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
+    use motomini_dik::kinematics::{tool_down_rotation, Chain};
+    use motomini_dik::reference::Reference;
+    let chain = Chain::motomini().unwrap();
+    let path = paper_path();
+    let reference = Reference::from_path(&path, 0.025).unwrap();
+    let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
+    let mut tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, auto_config()).unwrap();
+    let mut plant = DelayedPlant::new(q_at(&path[0].position_m), 0.2);
+    let mut clock = PointClock::new(0.05, 0.5).unwrap();
+    tracker.on_measurement(0.0, &plant.measure());
+    plant.command(0.0, clock.start(0.0), &tracker.begin(0.0).unwrap());
+    let stop_at = 3.0;
+    for k in 1..400 {
+        let t = k as f64 * 0.025;
+        plant.advance(t);
+        tracker.on_measurement(t, &plant.measure());
+        let (tfs, dt) = clock.next(t).unwrap();
+        match tracker.step(t, dt) {
+            Ok(c) => {
+                if t < stop_at {
+                    plant.command(t, tfs, &c.q_rad);
+                }
+            }
+            Err(TrackerError::Fault(m)) => {
+                assert!(t > stop_at && t < stop_at + 1.0, "fault at {t} s: {m}");
+                assert!(m.contains("does not follow"), "{m}");
+                return;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("no fault");
+}

@@ -79,6 +79,10 @@ pub struct TrackerConfig {
     pub settle_s: f64,
     /// Fault if the goal is not settled this long after the planned arrival (s).
     pub goal_timeout_s: f64,
+    /// Fault if the arm is this far (rad, any joint) from what it was commanded d ago for
+    /// `deviation_cycles` cycles in a row: the driver is not executing the stream.
+    pub max_deviation_rad: f64,
+    pub deviation_cycles: usize,
 }
 
 impl Default for TrackerConfig {
@@ -95,6 +99,8 @@ impl Default for TrackerConfig {
             goal_tolerance: (0.0002, 0.002),
             settle_s: 0.5,
             goal_timeout_s: 10.0,
+            max_deviation_rad: 0.05,
+            deviation_cycles: 10,
         }
     }
 }
@@ -176,6 +182,7 @@ pub struct Tracker {
     paused_reference_s: f64,
     settled_since_s: Option<f64>,
     approach_since_s: f64,
+    deviating_cycles: usize,
     cycles: usize,
 }
 
@@ -190,7 +197,7 @@ impl Tracker {
             }
         }
         let positive = [config.max_correction.0, config.max_correction.1, config.start_tolerance.0, config.start_tolerance.1, config.goal_tolerance.0, config.goal_tolerance.1, config.goal_timeout_s];
-        if !positive.iter().all(|v| v.is_finite() && *v > 0.0) || !(config.settle_s >= 0.0) || config.estimate_every == 0 {
+        if !positive.iter().all(|v| v.is_finite() && *v > 0.0) || !(config.settle_s >= 0.0) || config.estimate_every == 0 || !(config.max_deviation_rad > 0.0) || config.deviation_cycles == 0 {
             return Err(TrackerError::Config("tolerances, caps and timeouts must be > 0".into()));
         }
         let estimator = DelayEstimator::new(config.estimator);
@@ -209,6 +216,7 @@ impl Tracker {
             paused_reference_s: 0.0,
             settled_since_s: None,
             approach_since_s: 0.0,
+            deviating_cycles: 0,
             cycles: 0,
         })
     }
@@ -269,6 +277,7 @@ impl Tracker {
         self.estimator.record_command(now_s, &q);
         self.settled_since_s = None;
         self.approach_since_s = now_s;
+        self.deviating_cycles = 0;
         if self.phase != Phase::Done {
             self.phase = Phase::Approach;
         }
@@ -326,7 +335,25 @@ impl Tracker {
             self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d)
         };
 
-        // Reference at the time the previous command acts.
+        // Watchdog: the arm against what it was commanded one delay ago (the estimate, whatever
+        // the mode; nothing before the first one).
+        if let Some(d_est) = self.estimator.estimate_s() {
+            let commanded = self.estimator.commands().at(t_meas - d_est).unwrap_or(q_meas);
+            let deviation = (q_meas - commanded).amax();
+            if deviation > self.config.max_deviation_rad {
+                self.deviating_cycles += 1;
+                if self.deviating_cycles >= self.config.deviation_cycles {
+                    return Err(TrackerError::Fault(format!(
+                        "the arm does not follow the commands: {deviation:.3} rad from the position commanded {d_est:.3} s before, for {} cycles (limit {} rad): is the driver executing the stream?",
+                        self.deviating_cycles, self.config.max_deviation_rad
+                    )));
+                }
+            } else {
+                self.deviating_cycles = 0;
+            }
+        }
+
+        // Reference on the command timeline.
         let (tau, p_d, v_d) = match (self.phase, self.origin_s) {
             (Phase::Track | Phase::Hold, Some(origin)) => {
                 let tau = self.last_cmd_s - origin;

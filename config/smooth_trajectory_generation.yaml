@@ -1,0 +1,120 @@
+# Parameters of smooth_trajectory_generation (private: loaded into ~ by the launch files).
+# Every value here is also the node's built-in default. A bad value stops the node at start
+# with an error naming the parameter. The launch args mode, preset, gain, damping, feedforward,
+# latency_compensation and exit_when_done override the values below.
+
+# --- route -------------------------------------------------------------------------------------
+# streaming: closed-loop DIK, one point a message on joint_command every `period` (default).
+# position:  the paper's traditional route (Fig. 13): each data-file point, through IK, sent as
+#            its own joint_path_command (start at the current position, zero velocities) and
+#            awaited until the arm is there and stopped. For the comparison only.
+mode: streaming
+
+# Control period (s), in [0.004, 0.2]: 25 ms = 40 Hz, the MotoROS state rate.
+period: 0.025
+
+# --- control law (paper eqs. 19, 21, 23) ---------------------------------------------------------
+# slow: K = 2.0, k = 0.05 (paper Fig. 14); fast: K = 3.25, k = 0.05 (Fig. 15);
+# custom: set both gain and damping.
+preset: fast
+# gain (K, 1/s) and damping (k of eq. 19) override the preset when set:
+# gain: 3.25
+# damping: 0.05
+# true: q_dot = J* (v_d + K e) (reference velocity fed forward); false: the paper's eq. 23 as
+# printed, q_dot = J* K e.
+feedforward: true
+# Iterative-refinement steps of the DLS solve (0 = plain eq. 19): each removes most of the
+# damping's bias on the commanded speed (76 % -> 94 % -> 99 % of it at a typical MotoMINI pose
+# with k = 0.05); |q_dot| <= (steps + 1) |v| / 2k stays bounded. Integer in [0, 5].
+dls_refinement: 2
+# Cap on the feedback part K e: linear (m/s) and angular (rad/s). A far start or a large
+# disturbance is closed at this speed at most.
+max_correction_speed_m_s: 0.1
+max_correction_rate_rad_s: 0.5
+
+# --- limits ------------------------------------------------------------------------------------
+# Joint velocity limit used: this fraction of the URDF's, in (0, 1]. The whole joint velocity
+# vector is scaled down (direction kept) when a joint would exceed it; status VELOCITY_LIMIT.
+velocity_limit_fraction: 0.9
+# Joints brake before their URDF position limits at this deceleration (rad/s^2) and stop this
+# far (rad) inside them; status JOINT_BOUND. Margin must be below half of every joint's range.
+brake_accel_rad_s2: 10.0
+joint_limit_margin_rad: 0.01
+# Singularities, on the smallest singular value sigma of the 6x6 Jacobian:
+#   sigma < singularity_warn: damping k^2 = k0^2 + (1 - (sigma/warn)^2) max_extra^2 (grows
+#     smoothly, the motion slows); status DECELERATE_FOR_APPROACHING_SINGULARITY;
+#   sigma < singularity_halt and the step would lower sigma: joint velocity zero; status
+#     HALT_FOR_SINGULARITY (moving away from the singularity is always allowed).
+# MotoMINI: sigma is about 0.09 in open poses, 0 at B = pi/2 (wrist) or U = pi/2 (elbow stretched).
+singularity_warn: 0.02
+singularity_halt: 0.004
+singularity_max_extra_damping: 0.08
+
+# --- latency -----------------------------------------------------------------------------------
+# auto: estimate the command-to-motion delay online from the node's own commands and the joint
+# feedback, and compensate it (Smith predictor + the reference clock of the arm); off: no
+# compensation (the paper's loop on the measured state); or a fixed delay in seconds, e.g. 0.2.
+latency_compensation: auto
+# Delay assumed in auto mode until the arm has moved enough for the first estimate (s). It only
+# labels the first measurements: the commands do not depend on it.
+latency_prior_s: 0.2
+# Largest delay the estimator considers (s), and the window of measurements it fits (s).
+latency_max_s: 0.6
+latency_window_s: 2.0
+
+# --- streaming (MotoROS point streaming rules) --------------------------------------------------
+# Every point after the first is timed this far ahead of the wall clock (s): the controller
+# always holds about this much motion, so loop jitter never starves its interpolator.
+# Must be below 0.5 s (the driver's 20-point queue).
+stream_lead_s: 0.05
+# If no point could be sent for this long (s, < 3.0, the driver's idle timeout), the stream is
+# ended (empty message) and restarted with a zero-velocity point at the current position.
+stream_max_gap_s: 0.5
+
+# --- start and goal ----------------------------------------------------------------------------
+# The reference clock starts when the arm is this close to the path's start (m, rad); before
+# that it approaches the start (status APPROACHING_START).
+start_tolerance_m: 0.001
+start_tolerance_rad: 0.01
+# Goal reached when within these (m, rad) for settle_time_s (s); then streaming ends (status DONE).
+goal_tolerance_m: 0.0002
+goal_tolerance_rad: 0.002
+settle_time_s: 0.5
+# Fault (stop, exit 1 or wait) if the start is not reached, or the goal not settled, this long
+# (s) after the approach began / the planned arrival.
+goal_timeout_s: 10.0
+# Arrival time reported in the final log: the first time the arm is within this of the goal (m).
+arrival_tolerance_m: 0.0005
+# When the goal is reached: true ends the node (status 0), so launches of tests and benches end
+# by themselves; false keeps it running (status DONE), not streaming.
+exit_when_done: false
+
+# --- safety ------------------------------------------------------------------------------------
+# Watchdog: a fault (stop, then exit or wait) when a joint is more than this (rad) from the
+# position commanded one estimated delay earlier for 10 cycles in a row (0.25 s): the driver
+# has stopped executing the stream (e.g. it refused a point) or the arm is blocked.
+max_deviation_rad: 0.05
+# joint_states older than this (s) -> stop streaming at once (robot_status: older than
+# max(this, 0.5 s)). MotoROS publishes every 25 ms.
+stale_state_timeout_s: 0.2
+# On stale state, in_error (alarm), e_stopped or drives off, streaming stops at once (the empty
+# joint_command) and the reason is logged and published on ~status; then
+#   exit: the node exits with status 1;
+#   wait: it waits; once there is no alarm and no e-stop it calls robot_enable (every 2 s) and
+#         restarts with a zero-velocity point at the current position, resuming the path.
+on_fault: exit
+# Time to wait for reference, joint_states and robot_status, and for robot_enable (s).
+startup_timeout_s: 60.0
+
+# --- kinematics --------------------------------------------------------------------------------
+# Parameter holding the URDF (the launch files load urdf/motomini.urdf there); if it is not set,
+# the bundled MotoMINI URDF is used (a warning says so).
+robot_description_param: robot_description
+base_frame: base
+tip_frame: tool0
+
+# --- position mode -----------------------------------------------------------------------------
+# A point counts as reached when every joint is within this (rad) and the robot is not in motion.
+position_mode_tolerance_rad: 0.001
+# A point not reached this long (s) after its planned duration is a fault.
+position_mode_timeout_s: 20.0

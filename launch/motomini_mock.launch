@@ -1,0 +1,55 @@
+<!-- The whole pipeline on the bench, no robot needed (paper Fig. 1):
+       data file -> path_planning_input -> smooth_trajectory_generation -> mock Motoman driver
+     plus robot_state_publisher on urdf/motomini.urdf (TF for rviz).
+     Run:  roslaunch motomini_dik motomini_mock.launch [exit_when_done:=true] [preset:=slow] ...
+     Parameters: config/path_planning_input.yaml, config/smooth_trajectory_generation.yaml
+     (documented there) and config/mock_driver.yaml (the mock). An empty arg keeps the file's value.
+     Nodes are required: when the trajectory node ends (exit_when_done, a fault) the launch ends. -->
+<launch>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="data file to track"/>
+  <arg name="mode" default="streaming" doc="streaming (closed-loop DIK) or position (one joint_path_command per point)"/>
+  <arg name="preset" default="fast" doc="slow (K 2.0, k 0.05), fast (K 3.25, k 0.05) or custom"/>
+  <arg name="gain" default="" doc="K (1/s), overrides the preset"/>
+  <arg name="damping" default="" doc="k of eq. 19, overrides the preset"/>
+  <arg name="feedforward" default="" doc="true: v_d + K e; false: the paper's eq. 23 (K e only)"/>
+  <arg name="latency_compensation" default="" doc="auto, off, or a delay in seconds"/>
+  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw]"/>
+  <arg name="on_fault" default="" doc="exit or wait"/>
+  <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
+  <arg name="latency" default="" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
+  <arg name="noise" default="" doc="mock only: joint position noise (rad, sd)"/>
+  <arg name="initial_positions" default="" doc="mock only: start joint positions (rad)"/>
+  <arg name="record" default="false" doc="rosbag the run (launch/record.launch)"/>
+  <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag"/>
+  <arg name="output" default="screen"/>
+  <arg name="required" default="true" doc="end the launch when a tracking node ends (tests set false)"/>
+
+  <param name="robot_description" textfile="$(find motomini_dik)/urdf/motomini.urdf"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher" output="log"/>
+
+  <include file="$(find motomini_dik)/launch/mock_driver.launch">
+    <arg name="transport_latency_s" value="$(arg latency)"/>
+    <arg name="position_noise_rad" value="$(arg noise)"/>
+    <arg name="initial_positions" value="$(arg initial_positions)"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
+
+  <include file="$(find motomini_dik)/launch/tracking.launch">
+    <arg name="path_file" value="$(arg path_file)"/>
+    <arg name="mode" value="$(arg mode)"/>
+    <arg name="preset" value="$(arg preset)"/>
+    <arg name="gain" value="$(arg gain)"/>
+    <arg name="damping" value="$(arg damping)"/>
+    <arg name="feedforward" value="$(arg feedforward)"/>
+    <arg name="latency_compensation" value="$(arg latency_compensation)"/>
+    <arg name="orientation" value="$(arg orientation)"/>
+    <arg name="on_fault" value="$(arg on_fault)"/>
+    <arg name="exit_when_done" value="$(arg exit_when_done)"/>
+    <arg name="output" value="$(arg output)"/>
+    <arg name="required" value="$(arg required)"/>
+  </include>
+
+  <include if="$(arg record)" file="$(find motomini_dik)/launch/record.launch">
+    <arg name="bag" value="$(arg bag)"/>
+  </include>
+</launch>
