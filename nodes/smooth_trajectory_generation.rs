@@ -465,6 +465,12 @@ impl Node {
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
         let mut last_enable_try = Instant::now() - Duration::from_secs(10);
+        // A message published before the driver's subscription is connected is lost, and a lost
+        // start point makes the next one an invalid start: wait for the connection first.
+        if !wait_until(&self.shared, p.startup_timeout_s, |_| self.out.command.subscriber_count() > 0) {
+            return Exit::Fault(format!("nobody subscribes joint_command within {} s: is the driver running?", p.startup_timeout_s));
+        }
+        std::thread::sleep(Duration::from_millis(100));
         let rate = rosrust::rate(1.0 / p.period_s);
         let goal = tracker.reference().goal_m();
         let duration = tracker.reference().duration_s();

@@ -184,9 +184,12 @@ class E2E(unittest.TestCase):
         goal = (ref.points[-1].position.x, ref.points[-1].position.y, ref.points[-1].position.z)
         desired = dict(self.rec.desired)
         actual = self.rec.snapshot("actual")
-        errors = [dist(p, desired[ns]) for _, ns, p in actual if ns in desired]
+        pairs = [(t, dist(p, desired[ns])) for t, ns, p in actual if ns in desired]
+        errors = [e for _, e in pairs]
         self.assertGreater(len(errors), 100, "desired/actual pose pairs")
         onset = next(t for t, _, p in actual if dist(p, start) > 0.0005)
+        worst = max(pairs, key=lambda x: x[1])
+        sys.stderr.write("\nworst error %.3f mm at %.3f s after motion onset; median %.3f mm\n" % (worst[1] * 1e3, worst[0] - onset, sorted(errors)[len(errors) // 2] * 1e3))
         arrival = next(t for t, _, p in actual if t > onset and dist(p, goal) < 0.0005)
         final = dist(actual[-1][2], goal)
         return max(errors), final, (arrival - onset) - ref.duration_s, ref.duration_s

@@ -108,3 +108,37 @@ fn a_driver_that_stops_executing_is_detected() {
     }
     panic!("no fault");
 }
+
+/// A driver that never executes anything (the start point lost, say): the watchdog faults
+/// although no delay estimate can ever form.
+#[test]
+fn an_arm_that_never_responds_is_detected() {
+    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
+    use motomini_dik::dik::stream::PointClock;
+    use motomini_dik::kinematics::{tool_down_rotation, Chain};
+    use motomini_dik::reference::Reference;
+    let chain = Chain::motomini().unwrap();
+    let path = paper_path();
+    let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
+    let mut tracker = Tracker::new(chain, Reference::from_path(&path, 0.025).unwrap(), *tool_down_rotation().matrix(), limiter, auto_config()).unwrap();
+    let q0 = q_at(&path[0].position_m);
+    let mut clock = PointClock::new(0.05, 0.5).unwrap();
+    tracker.on_measurement(0.0, &q0);
+    tracker.begin(0.0).unwrap();
+    clock.start(0.0);
+    for k in 1..400 {
+        let t = k as f64 * 0.025;
+        tracker.on_measurement(t, &q0);
+        let (_, dt) = clock.next(t).unwrap();
+        match tracker.step(t, dt) {
+            Ok(_) => {}
+            Err(TrackerError::Fault(m)) => {
+                assert!(t < 3.0, "fault only at {t} s");
+                assert!(m.contains("does not follow"), "{m}");
+                return;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("no fault");
+}

@@ -134,7 +134,7 @@ pub struct EstimatorConfig {
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
-        EstimatorConfig { max_delay_s: 0.6, step_s: 0.005, window_s: 2.0, min_motion_rad: 0.005, smoothing: 0.3 }
+        EstimatorConfig { max_delay_s: 0.6, step_s: 0.005, window_s: 2.0, min_motion_rad: 0.02, smoothing: 0.3 }
     }
 }
 

@@ -33,6 +33,10 @@ use super::status::StatusCode;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
+/// A joint moved this far (rad) from where it was when the reference clock started: the arm has
+/// started to move (far above encoder noise, ~1e-5 rad; reached a few ms after motion onset).
+pub const ONSET_RAD: f64 = 1e-3;
+
 /// How the command-to-motion delay is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LatencyMode {
@@ -183,6 +187,10 @@ pub struct Tracker {
     settled_since_s: Option<f64>,
     approach_since_s: f64,
     deviating_cycles: usize,
+    /// Stamp of the first measurement after the clock started that shows the arm moving.
+    onset_s: Option<f64>,
+    /// Joint positions when the clock started.
+    q_at_origin: JointVector,
     cycles: usize,
 }
 
@@ -217,6 +225,8 @@ impl Tracker {
             settled_since_s: None,
             approach_since_s: 0.0,
             deviating_cycles: 0,
+            onset_s: None,
+            q_at_origin: JointVector::zeros(),
             cycles: 0,
         })
     }
@@ -249,9 +259,12 @@ impl Tracker {
         match self.config.latency {
             // Before the first estimate the arm has not responded yet: the delay is at least the
             // time since the first tracking command.
-            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match self.origin_s {
-                Some(origin) => prior_s.max(self.last_cmd_s - origin),
-                None => prior_s,
+            // time since the first tracking command, and once it has moved, exactly the time
+            // from that command to the first measurement that shows motion.
+            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match (self.origin_s, self.onset_s) {
+                (Some(origin), Some(onset)) => (onset - origin).max(0.0),
+                (Some(origin), None) => prior_s.max(self.last_cmd_s - origin),
+                (None, _) => prior_s,
             }),
             LatencyMode::Off => 0.0,
             LatencyMode::Fixed(d) => d,
@@ -335,22 +348,26 @@ impl Tracker {
             self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d)
         };
 
-        // Watchdog: the arm against what it was commanded one delay ago (the estimate, whatever
-        // the mode; nothing before the first one).
-        if let Some(d_est) = self.estimator.estimate_s() {
-            let commanded = self.estimator.commands().at(t_meas - d_est).unwrap_or(q_meas);
-            let deviation = (q_meas - commanded).amax();
-            if deviation > self.config.max_deviation_rad {
-                self.deviating_cycles += 1;
-                if self.deviating_cycles >= self.config.deviation_cycles {
-                    return Err(TrackerError::Fault(format!(
-                        "the arm does not follow the commands: {deviation:.3} rad from the position commanded {d_est:.3} s before, for {} cycles (limit {} rad): is the driver executing the stream?",
-                        self.deviating_cycles, self.config.max_deviation_rad
-                    )));
-                }
-            } else {
-                self.deviating_cycles = 0;
+        // Watchdog: the arm against what it was commanded one estimated delay ago; before the
+        // first estimate, an arm that has not moved at all while the commands of the largest
+        // delay considered already had. Either for `deviation_cycles` cycles in a row: fault.
+        let deviation = match self.estimator.estimate_s() {
+            Some(d_est) => self.estimator.commands().at(t_meas - d_est).map(|c| (q_meas - c).amax()).unwrap_or(0.0),
+            None => match (self.estimator.commands().get(0), self.estimator.commands().at(t_meas - self.config.estimator.max_delay_s)) {
+                ((_, q_start), Some(c_old)) if (q_meas - q_start).amax() < self.config.estimator.min_motion_rad => (c_old - q_start).amax(),
+                _ => 0.0,
+            },
+        };
+        if deviation > self.config.max_deviation_rad {
+            self.deviating_cycles += 1;
+            if self.deviating_cycles >= self.config.deviation_cycles {
+                return Err(TrackerError::Fault(format!(
+                    "the arm does not follow the commands: {deviation:.3} rad from where it was commanded to be, for {} cycles (limit {} rad): is the driver executing the stream?",
+                    self.deviating_cycles, self.config.max_deviation_rad
+                )));
             }
+        } else {
+            self.deviating_cycles = 0;
         }
 
         // Reference on the command timeline.
@@ -410,6 +427,8 @@ impl Tracker {
                 if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
                     // The next command aims at the paused reference time.
                     self.origin_s = Some(now_s - self.paused_reference_s);
+                    self.onset_s = None;
+                    self.q_at_origin = q_meas;
                     self.phase = Phase::Track;
                 } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
                     return Err(TrackerError::Fault(format!(
@@ -423,6 +442,9 @@ impl Tracker {
                 }
             }
             Phase::Track => {
+                if self.onset_s.is_none() && (q_meas - self.q_at_origin).amax() > ONSET_RAD {
+                    self.onset_s = Some(t_meas);
+                }
                 if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s()) {
                     self.phase = Phase::Hold;
                 }
