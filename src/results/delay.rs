@@ -212,3 +212,45 @@ mod tests {
         assert_eq!(tracking_delay(&plan, &still, &DelayOptions::default()), None);
     }
 }
+
+#[cfg(test)]
+mod paper_path_tests {
+    use super::*;
+    use crate::datafile;
+
+    /// The committed modified-APF path of the paper scene, as the plan.
+    fn paper_plan() -> Trajectory {
+        let pts = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap();
+        Trajectory::from_path_points(&pts).unwrap().resampled(0.025)
+    }
+
+    #[test]
+    fn the_paper_path_has_constant_velocity_phases() {
+        let plan = paper_plan();
+        let ks = constant_velocity_samples(&plan, &DelayOptions::default());
+        // At least a quarter of the motion qualifies, so the mean is over many samples.
+        assert!(ks.len() * 4 > plan.len(), "{} of {}", ks.len(), plan.len());
+    }
+
+    #[test]
+    fn a_lagging_arm_on_the_paper_path_gives_its_delay() {
+        // Dead time 0.2 s then a first-order lag of 0.05 s: the position lag on a constant
+        // velocity is 0.2 + 0.05 = 0.25 s.
+        let plan = paper_plan();
+        let dt = 0.004;
+        let (mut t, mut p) = (vec![], vec![]);
+        let mut x = plan.at(0.0);
+        let mut k = 0;
+        while (k as f64) * dt < plan.end_s() + 2.0 {
+            let tk = k as f64 * dt;
+            x += (plan.at(tk - 0.2) - x) * (dt / 0.05);
+            t.push(tk);
+            p.push(x);
+            k += 1;
+        }
+        let actual = Trajectory::new(t, p).unwrap();
+        let s = tracking_delay(&plan, &actual, &DelayOptions::default()).unwrap();
+        assert!((s.mean_s - 0.25).abs() < 0.02, "{s:?}");
+        assert!(s.samples * 10 >= s.candidates * 9, "{s:?}");
+    }
+}
