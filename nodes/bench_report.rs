@@ -16,7 +16,8 @@
 //! - `--path`: the planned data file, for bags without the `reference` message.
 //!
 //! Writes DIR/results.md (the table, the sweep table, the figures), DIR/results.csv,
-//! DIR/sweep.csv, DIR/tracking_LABEL.svg per run, DIR/latency_sweep.svg; prints the tables.
+//! DIR/sweep.csv, DIR/tracking_NAME.svg and .csv (NAME: the bag's file name) (the series: t, planned and actual x y z,
+//! error) per run, DIR/latency_sweep.svg; prints the tables.
 //! Exit 0 when every input was read; 2 bad arguments; 1 an input could not be read or an
 //! output written (the message names the file).
 
@@ -129,6 +130,8 @@ struct Analysis {
     delay: Option<motomini_dik::results::DelayStats>,
     latency_estimate_s: Option<f64>,
     figure: String,
+    /// The run's series: t, planned and actual x y z, |error| (CSV).
+    series_csv: String,
 }
 
 fn analyse(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&Trajectory>) -> Result<Analysis, String> {
@@ -144,8 +147,13 @@ fn analyse(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&T
     let metrics = TrackingMetrics::compute(&planned, &run.actual);
     let delay = tracking_delay(&planned, &run.actual, &DelayOptions::default());
     let latency_estimate_s = run.status.iter().rev().map(|s| s.latency_estimate_s).find(|l| l.is_finite());
-    let figure = figures::tracking_figure(&format!("{label}: planned vs actual (t = 0: start of the planned motion)"), &planned, &run.actual);
-    Ok(Analysis { metrics, delay, latency_estimate_s, figure })
+    let figure = figures::tracking_figure(label, &planned, &run.actual);
+    let mut series_csv = String::from("t_s,planned_x_m,planned_y_m,planned_z_m,actual_x_m,actual_y_m,actual_z_m,error_m\n");
+    for (&t, p) in run.actual.times_s().iter().zip(run.actual.positions_m()) {
+        let d = planned.at(t);
+        let _ = writeln!(series_csv, "{t:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}", d.x, d.y, d.z, p.x, p.y, p.z, (d - p).norm());
+    }
+    Ok(Analysis { metrics, delay, latency_estimate_s, figure, series_csv })
 }
 
 fn write(path: &Path, text: &str) -> Result<(), String> {
@@ -182,8 +190,11 @@ fn run(a: Args) -> Result<(), String> {
     let mut figure_links = Vec::new();
     for r in &a.runs {
         let an = analyse(&r.bag, &r.label, &chain, fallback.as_ref())?;
-        let file = format!("tracking_{}.svg", slug(&r.label));
+        let stem = r.bag.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = slug(if stem.is_empty() { &r.label } else { &stem });
+        let file = format!("tracking_{name}.svg");
         write(&a.out.join(&file), &an.figure)?;
+        write(&a.out.join(format!("tracking_{name}.csv")), &an.series_csv)?;
         figure_links.push((r.label.clone(), file));
         rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
     }
