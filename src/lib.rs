@@ -7,6 +7,7 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod motoros;
 pub mod planner;
 pub mod plot;
 pub mod results;
