@@ -10,5 +10,7 @@ pub mod kinematics;
 pub mod motoros;
 pub mod planner;
 pub mod plot;
+pub mod reference;
+pub mod dik;
 pub mod results;
 pub mod viz;
