@@ -16,8 +16,10 @@ pub const NS_ENDPOINTS: &str = "start_goal";
 pub const NS_PLANNED: &str = "planned_path";
 pub const NS_ACTUAL: &str = "actual_path";
 
-/// Line width of the paths (m).
-pub const PATH_WIDTH_M: f64 = 0.002;
+/// Line widths (m): the planned path is a wide translucent band, the actual tool path a thin
+/// line drawn inside it, so both stay visible where they overlap.
+pub const PLANNED_WIDTH_M: f64 = 0.004;
+pub const ACTUAL_WIDTH_M: f64 = 0.0015;
 
 fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
     ColorRGBA { r, g, b, a }
@@ -74,15 +76,15 @@ pub fn path_marker(frame: &str, ns: &str, points: &[Vector3<f64>], rgba: [f32; 4
     m
 }
 
-/// Planned path: light blue; actual tool path: orange.
-pub const PLANNED_RGBA: [f32; 4] = [0.3, 0.6, 1.0, 1.0];
+/// Planned path: light blue, translucent; actual tool path: orange.
+pub const PLANNED_RGBA: [f32; 4] = [0.3, 0.6, 1.0, 0.45];
 pub const ACTUAL_RGBA: [f32; 4] = [1.0, 0.5, 0.05, 1.0];
 
 /// The whole picture as one array.
 pub fn marker_array(scene: &Scene, frame: &str, planned: &[Vector3<f64>], actual: &[Vector3<f64>]) -> MarkerArray {
     let mut markers = scene_markers(scene, frame);
-    markers.push(path_marker(frame, NS_PLANNED, planned, PLANNED_RGBA, PATH_WIDTH_M));
-    markers.push(path_marker(frame, NS_ACTUAL, actual, ACTUAL_RGBA, PATH_WIDTH_M));
+    markers.push(path_marker(frame, NS_PLANNED, planned, PLANNED_RGBA, PLANNED_WIDTH_M));
+    markers.push(path_marker(frame, NS_ACTUAL, actual, ACTUAL_RGBA, ACTUAL_WIDTH_M));
     MarkerArray { markers }
 }
 
