@@ -17,7 +17,8 @@
 //!
 //! Writes DIR/results.md (the table, the sweep table, the figures), DIR/results.csv,
 //! DIR/sweep.csv, DIR/tracking_NAME.svg and .csv (NAME: the bag's file name) (the series: t, planned and actual x y z,
-//! error) per run, DIR/latency_sweep.svg; prints the tables.
+//! error) per run, DIR/latency_sweep.svg, DIR/paths.svg (plans and the default run's tool path in three
+//! projections); prints the tables.
 //! Exit 0 when every input was read; 2 bad arguments; 1 an input could not be read or an
 //! output written (the message names the file).
 
@@ -29,7 +30,7 @@ use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::Scene;
 use motomini_dik::results::bag::{self, TimeOrigin};
-use motomini_dik::results::figures::{self, SweepPoint};
+use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
 use motomini_dik::results::table::{self, Experiment, Row};
 use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};
 
@@ -130,6 +131,8 @@ struct Analysis {
     delay: Option<motomini_dik::results::DelayStats>,
     latency_estimate_s: Option<f64>,
     figure: String,
+    /// The actual tool path from t = 0 on.
+    actual_points: Vec<nalgebra::Vector3<f64>>,
     /// The run's series: t, planned and actual x y z, |error| (CSV).
     series_csv: String,
 }
@@ -153,7 +156,15 @@ fn analyse(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&T
         let d = planned.at(t);
         let _ = writeln!(series_csv, "{t:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}", d.x, d.y, d.z, p.x, p.y, p.z, (d - p).norm());
     }
-    Ok(Analysis { metrics, delay, latency_estimate_s, figure, series_csv })
+    let actual_points = run
+        .actual
+        .times_s()
+        .iter()
+        .zip(run.actual.positions_m())
+        .filter(|(t, _)| **t >= 0.0)
+        .map(|(_, p)| *p)
+        .collect();
+    Ok(Analysis { metrics, delay, latency_estimate_s, figure, actual_points, series_csv })
 }
 
 fn write(path: &Path, text: &str) -> Result<(), String> {
@@ -175,6 +186,9 @@ fn run(a: Args) -> Result<(), String> {
         None => None,
     };
 
+    let mut figure_links: Vec<(String, String)> = Vec::new();
+    const TRADITIONAL_COLORS: [&str; 4] = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
+    let mut paths: Vec<Path3> = Vec::new();
     let mut rows: Vec<Row> = Vec::new();
     for p in &a.plans {
         let pts = datafile::read(&p.file).map_err(|e| e.to_string())?;
@@ -186,8 +200,15 @@ fn run(a: Args) -> Result<(), String> {
             .flat_map(|q| scene.obstacles.iter().map(move |s| (q - s.center_m).norm() - s.radius_m))
             .fold(f64::INFINITY, f64::min);
         rows.push(table::plan_row(&p.label, p.lambda, pts.len().saturating_sub(1), tr.path_length_m(), tr.end_s(), clearance));
+        paths.push(Path3 {
+            label: format!("planned: {}", p.label),
+            points: tr.positions_m().to_vec(),
+            color: match p.lambda {
+                None => "#1f77b4".to_string(),
+                Some(_) => TRADITIONAL_COLORS[paths.len() % TRADITIONAL_COLORS.len()].to_string(),
+            },
+        });
     }
-    let mut figure_links = Vec::new();
     for r in &a.runs {
         let an = analyse(&r.bag, &r.label, &chain, fallback.as_ref())?;
         let stem = r.bag.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -197,6 +218,15 @@ fn run(a: Args) -> Result<(), String> {
         write(&a.out.join(format!("tracking_{name}.csv")), &an.series_csv)?;
         figure_links.push((r.label.clone(), file));
         rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
+        if r.experiment == Experiment::Other && !paths.iter().any(|p| p.label.starts_with("actual")) {
+            paths.push(Path3 { label: format!("actual tool path: {}", r.label), points: an.actual_points, color: "#d62728".into() });
+        }
+    }
+    if let (Some(scene), false) = (&scene, paths.is_empty()) {
+        let balls: Vec<Ball> = scene.obstacles.iter().map(|s| Ball { center_m: s.center_m, radius_m: s.radius_m }).collect();
+        let svg = figures::projections_figure("Paths among the obstacles (Fig. 10), three projections at one scale", &paths, &balls);
+        write(&a.out.join("paths.svg"), &svg)?;
+        figure_links.push(("paths".into(), "paths.svg".into()));
     }
 
     let mut md = String::new();

@@ -2,6 +2,8 @@
 //! drawn with the project's SVG chart ([`crate::plot::Chart`], also used by the planner's
 //! Figs. 10-12). Several charts of one figure are stacked into one SVG document.
 
+use nalgebra::Vector3;
+
 use crate::plot::{Chart, Series};
 
 use super::metrics::{error_series, CONVERGENCE_THRESHOLD_M};
@@ -37,7 +39,7 @@ pub fn stack(title: &str, docs: &[String]) -> String {
         y += h;
     }
     let width = if width > 0.0 { width } else { 720.0 };
-    let title = title.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let title = escape(title);
     format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{y}\" viewBox=\"0 0 {width} {y}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{:.1}\" y=\"24\" font-size=\"18\" font-weight=\"bold\" text-anchor=\"middle\">{title}</text>\n{body}</svg>\n",
         width / 2.0
@@ -111,10 +113,111 @@ pub fn latency_figure(title: &str, points: &[SweepPoint]) -> String {
     stack(title, &[delay.render(), error.render()])
 }
 
+/// A labelled 3-D path (m) for [`projections_figure`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path3 {
+    pub label: String,
+    pub points: Vec<Vector3<f64>>,
+    pub color: String,
+}
+
+/// A sphere obstacle (m) for [`projections_figure`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ball {
+    pub center_m: Vector3<f64>,
+    pub radius_m: f64,
+}
+
+/// The paths among the spheres in the three orthographic projections (x-y, x-z, y-z), side by
+/// side with one common scale, so distances and clearances read true (a sphere is a circle
+/// of its radius in every view). Start (circle) and goal (cross) of the first path marked.
+pub fn projections_figure(title: &str, paths: &[Path3], balls: &[Ball]) -> String {
+    let panel = 300.0;
+    let (margin_l, margin_t, gap, legend_h) = (55.0, 50.0, 60.0, 22.0);
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in paths.iter().flat_map(|p| &p.points) {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    for b in balls {
+        lo = lo.inf(&b.center_m.add_scalar(-b.radius_m));
+        hi = hi.sup(&b.center_m.add_scalar(b.radius_m));
+    }
+    if !lo.iter().all(|v| v.is_finite()) {
+        lo = Vector3::zeros();
+        hi = Vector3::repeat(1.0);
+    }
+    let span = (hi - lo).max().max(1e-6) * 1.08;
+    let mid = (lo + hi) / 2.0;
+    let scale = panel / span;
+    let width = margin_l + 3.0 * panel + 2.0 * gap + 20.0;
+    let height = margin_t + panel + 50.0 + legend_h * paths.len() as f64;
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{:.1}\" y=\"24\" font-size=\"16\" text-anchor=\"middle\">{}</text>\n",
+        width / 2.0,
+        escape(title)
+    );
+    let axes = ["x", "y", "z"];
+    for (k, (a, b)) in [(0usize, 1usize), (0, 2), (1, 2)].into_iter().enumerate() {
+        let x0 = margin_l + k as f64 * (panel + gap);
+        let sx = |v: f64| x0 + (v - (mid[a] - span / 2.0)) * scale;
+        let sy = |v: f64| margin_t + panel - (v - (mid[b] - span / 2.0)) * scale;
+        svg += &format!(
+            "<rect x=\"{x0}\" y=\"{margin_t}\" width=\"{panel}\" height=\"{panel}\" fill=\"none\" stroke=\"#444\"/>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 {:.1} {:.1})\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{}-{} projection</text>\n",
+            x0 + panel / 2.0, margin_t + panel + 36.0, axes[a],
+            x0 - 40.0, margin_t + panel / 2.0, x0 - 40.0, margin_t + panel / 2.0, axes[b],
+            x0 + panel / 2.0, margin_t - 8.0, axes[a], axes[b]
+        );
+        // Ticks every 5 cm.
+        for (axis, is_x) in [(a, true), (b, false)] {
+            let (vlo, vhi) = (mid[axis] - span / 2.0, mid[axis] + span / 2.0);
+            let mut t = (vlo / 0.05).ceil() * 0.05;
+            while t <= vhi {
+                let t_label = if t.abs() < 1e-9 { 0.0 } else { t };
+                if is_x {
+                    svg += &format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/><text x=\"{0:.1}\" y=\"{3}\" font-size=\"10\" text-anchor=\"middle\">{4:.2}</text>\n", sx(t), margin_t, margin_t + panel, margin_t + panel + 14.0, t_label);
+                } else {
+                    svg += &format!("<line x1=\"{0}\" y1=\"{1:.1}\" x2=\"{2}\" y2=\"{1:.1}\" stroke=\"#ddd\"/><text x=\"{3}\" y=\"{4:.1}\" font-size=\"10\" text-anchor=\"end\">{5:.2}</text>\n", x0, sy(t), x0 + panel, x0 - 4.0, sy(t) + 3.0, t_label);
+                }
+                t += 0.05;
+            }
+        }
+        for ball in balls {
+            svg += &format!(
+                "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"#d62728\" fill-opacity=\"0.2\" stroke=\"#d62728\"/>\n",
+                sx(ball.center_m[a]), sy(ball.center_m[b]), ball.radius_m * scale
+            );
+        }
+        for path in paths {
+            let pts: Vec<String> = path.points.iter().map(|p| format!("{:.2},{:.2}", sx(p[a]), sy(p[b]))).collect();
+            svg += &format!("<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n", path.color, pts.join(" "));
+        }
+        if let Some(first) = paths.first().filter(|p| !p.points.is_empty()) {
+            let (s, g) = (first.points[0], first.points[first.points.len() - 1]);
+            svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"4\" fill=\"#2ca02c\"/>\n", sx(s[a]), sy(s[b]));
+            let (gx, gy) = (sx(g[a]), sy(g[b]));
+            svg += &format!("<path d=\"M{:.1},{:.1} l8,8 m0,-8 l-8,8\" stroke=\"black\" stroke-width=\"2\"/>\n", gx - 4.0, gy - 4.0);
+        }
+    }
+    for (i, path) in paths.iter().enumerate() {
+        let y = margin_t + panel + 58.0 + legend_h * i as f64;
+        svg += &format!(
+            "<line x1=\"{margin_l}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"{}\" stroke-width=\"3\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"12\">{}</text>\n",
+            margin_l + 24.0, path.color, margin_l + 30.0, y + 4.0, escape(&path.label)
+        );
+    }
+    svg += "</svg>\n";
+    svg
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     fn line(delay: f64, n: usize) -> Trajectory {
         let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.1).collect();
@@ -143,6 +246,32 @@ mod tests {
         }
         // planned + actual per axis, error + threshold.
         assert_eq!(svg.matches("<polyline").count(), 8);
+    }
+
+    #[test]
+    fn projections_share_one_scale() {
+        let path = Path3 {
+            label: "a & b".into(),
+            points: vec![Vector3::new(0.2, 0.1, 0.0), Vector3::new(0.1, -0.2, -0.1)],
+            color: "#1f77b4".into(),
+        };
+        let ball = Ball { center_m: Vector3::new(0.15, 0.0, -0.05), radius_m: 0.03 };
+        let svg = projections_figure("paths", &[path], &[ball]);
+        assert!(svg.contains("a &amp; b") && svg.contains("x-y projection") && svg.contains("y-z projection"));
+        // One circle per view for the sphere, all of the same radius (common scale), plus the start.
+        let radii: Vec<&str> = svg
+            .match_indices("fill=\"#d62728\"")
+            .map(|(i, _)| {
+                let before = &svg[..i];
+                let r = before.rfind(" r=\"").unwrap() + 4;
+                &svg[r..r + before[r..].find('"').unwrap()]
+            })
+            .collect();
+        assert_eq!(radii.len(), 3);
+        assert!(radii.iter().all(|r| r == &radii[0]), "{radii:?}");
+        // Span: 0.3 m (y) * 1.08 over 300 px: r = 0.03 * 300 / 0.324 = 27.78 px.
+        assert_eq!(radii[0], "27.78");
+        assert_eq!(svg.matches("<polyline").count(), 3);
     }
 
     #[test]
