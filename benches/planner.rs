@@ -61,6 +61,7 @@ struct Column {
     local_minimum: usize,
     collision: usize,
     limit: usize,
+    arm: usize,
     iterations: Vec<f64>,
     length_m: Vec<f64>,
     detour: Vec<f64>,
@@ -80,6 +81,7 @@ fn run_column(name: &str, template: &Scene, method: Method, options: &PlanOption
         local_minimum: 0,
         collision: 0,
         limit: 0,
+        arm: 0,
         iterations: vec![],
         length_m: vec![],
         detour: vec![],
@@ -116,6 +118,7 @@ fn run_column(name: &str, template: &Scene, method: Method, options: &PlanOption
             Outcome::LocalMinimum { .. } => col.local_minimum += 1,
             Outcome::Collision { .. } => col.collision += 1,
             Outcome::IterationLimit => col.limit += 1,
+            Outcome::ArmCollision { .. } | Outcome::Unreachable { .. } => col.arm += 1,
         }
         col.escapes += s.escapes;
     }
@@ -141,6 +144,7 @@ fn random_table(template: &Scene) {
     };
     row("success", &|c| format!("{:.1} %", 100.0 * c.reached as f64 / SCENES as f64));
     row("local minimum / collision / iteration limit", &|c| format!("{} / {} / {}", c.local_minimum, c.collision, c.limit));
+    debug_assert!(columns.iter().all(|c| c.arm == 0));
     row("mean iterations (reached)", &|c| format!("{:.0}", mean(&c.iterations)));
     row("mean path length (reached, m)", &|c| format!("{:.4}", mean(&c.length_m)));
     row("mean path / straight line (reached)", &|c| format!("{:.3}", mean(&c.detour)));
@@ -197,28 +201,64 @@ fn beta_table(template: &Scene) {
 
 fn arm_table(template: &Scene) {
     let mut trace = Trace::default();
-    let (mut reached, mut clear, mut collide, mut no_ik) = (0, 0, 0, 0);
-    let mut time_ms = Vec::new();
+    let chain = arm::chain_for(template).unwrap();
+    let [roll, pitch, yaw] = template.arm.tool_rpy;
+    let rotation = nalgebra::Rotation3::from_euler_angles(roll, pitch, yaw);
+    // A scene is feasible for the whole arm when the arm clears every sphere at start and goal.
+    let arm_clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| {
+        let pose = motomini_dik::kinematics::Pose::from_parts(nalgebra::Translation3::from(*p), rotation);
+        match motomini_dik::kinematics::ik(&chain, &pose, &motomini_dik::kinematics::JointVector::zeros(), &Default::default()) {
+            Ok(s) => arm::link_clearance(&chain, &s.q_rad, &scene.obstacles, &scene.arm.link_radii).0 >= 0.0,
+            Err(_) => false,
+        }
+    };
+    struct Row {
+        clear: usize,
+        collide: usize,
+        no_ik: usize,
+        failed: usize,
+        time_us: Vec<f64>,
+    }
+    let mut rows = [
+        Row { clear: 0, collide: 0, no_ik: 0, failed: 0, time_us: vec![] },
+        Row { clear: 0, collide: 0, no_ik: 0, failed: 0, time_us: vec![] },
+    ];
+    let mut feasible = 0;
     for seed in 0..SCENES {
         let scene = random::random_scene(seed, template);
-        let s = plan_into(&scene, Method::Modified, &PlanOptions::default(), &mut trace);
-        if !s.outcome.reached() {
+        if !(arm_clear_at(&scene, &scene.start_m) && arm_clear_at(&scene, &scene.goal_m)) {
             continue;
         }
-        reached += 1;
-        let t0 = Instant::now();
-        match arm::check_path(&scene, &trace.positions_m) {
-            Ok(r) if r.min_clearance_m >= 0.0 => clear += 1,
-            Ok(_) => collide += 1,
-            Err(_) => no_ik += 1,
+        feasible += 1;
+        for (k, arm_aware) in [false, true].into_iter().enumerate() {
+            let options = PlanOptions { arm_aware, ..PlanOptions::default() };
+            let t0 = Instant::now();
+            let s = plan_into(&scene, Method::Modified, &options, &mut trace);
+            let check = s.outcome.reached().then(|| arm::check_path(&scene, &trace.positions_m));
+            rows[k].time_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            match check {
+                None => rows[k].failed += 1,
+                Some(Ok(r)) if r.min_clearance_m >= 0.0 => rows[k].clear += 1,
+                Some(Ok(_)) => rows[k].collide += 1,
+                Some(Err(_)) => rows[k].no_ik += 1,
+            }
         }
-        time_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
-    time_ms.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    println!("\n### Whole-arm check of the modified paths ({reached} reached random scenes, default `arm.link_radii`)\n");
-    println!("| whole arm clear | a link collides | a point without IK solution (tool down) | check time median (ms/path) |");
-    println!("|---|---|---|---|");
-    println!("| {clear} | {collide} | {no_ik} | {:.2} |", percentile(&time_ms, 0.5));
+    println!("\n### Whole arm: modified paths on the {feasible} random scenes whose start and goal poses clear the arm (default `arm.link_radii`)\n");
+    println!("| | whole arm clear (verified) | a link collides | a point without tool-down IK | planner gave up | plan + check time median (ms) |");
+    println!("|---|---|---|---|---|---|");
+    for (name, row) in ["modified (end-effector only, the paper's)", "modified `--arm-aware`"].iter().zip(rows.iter_mut()) {
+        row.time_us.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        println!(
+            "| {name} | {} ({:.1} %) | {} | {} | {} | {:.2} |",
+            row.clear,
+            100.0 * row.clear as f64 / feasible.max(1) as f64,
+            row.collide,
+            row.no_ik,
+            row.failed,
+            percentile(&row.time_us, 0.5) / 1e3
+        );
+    }
 }
 
 fn timings(c: &mut Criterion) {

@@ -18,7 +18,7 @@ use std::time::Instant;
 use motomini_dik::datafile;
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, Trace};
 
-const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--allow-arm-collision]";
+const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision]";
 
 struct Args {
     scene: PathBuf,
@@ -27,6 +27,7 @@ struct Args {
     out: PathBuf,
     svg: Option<PathBuf>,
     allow_arm_collision: bool,
+    arm_aware: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -36,6 +37,7 @@ fn parse_args() -> Result<Args, String> {
     let mut out = None;
     let mut svg = None;
     let mut allow_arm_collision = false;
+    let mut arm_aware = false;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
@@ -59,13 +61,14 @@ fn parse_args() -> Result<Args, String> {
                 lambda_s = Some(l);
             }
             "--allow-arm-collision" => allow_arm_collision = true,
+            "--arm-aware" => arm_aware = true,
             "-h" | "--help" => return Err(String::new()),
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
     let scene = scene.ok_or("--scene FILE is required")?;
     let out = out.ok_or("--out PATH is required")?;
-    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision })
+    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision, arm_aware })
 }
 
 fn main() -> ExitCode {
@@ -98,7 +101,8 @@ fn main() -> ExitCode {
 
     let mut trace = Trace::default();
     let started = Instant::now();
-    let summary = planner::plan_into(&scene, args.method, &PlanOptions::default(), &mut trace);
+    let options = PlanOptions { arm_aware: args.arm_aware, ..PlanOptions::default() };
+    let summary = planner::plan_into(&scene, args.method, &options, &mut trace);
     let wall = started.elapsed();
 
     println!("apf_plan: {} APF, scene {} (frame {})", args.method.name(), args.scene.display(), scene.frame);
@@ -143,6 +147,7 @@ fn main() -> ExitCode {
         Outcome::LocalMinimum { .. } => 3,
         Outcome::Collision { .. } => 4,
         Outcome::IterationLimit => 5,
+        Outcome::ArmCollision { .. } | Outcome::Unreachable { .. } => 6,
     };
     if code != 0 {
         eprintln!("apf_plan: not writing {}: {}", args.out.display(), summary.outcome);

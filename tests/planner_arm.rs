@@ -1,7 +1,7 @@
 //! Whole-arm clearance: capsules from the URDF joint frames, IK along the path.
 
 use motomini_dik::kinematics::{Chain, JointVector};
-use motomini_dik::planner::{arm, plan, Method, Scene, Sphere};
+use motomini_dik::planner::{arm, plan, plan_into, Method, Outcome, PlanOptions, Scene, Sphere};
 use nalgebra::Vector3;
 
 fn scene(text: &str) -> Scene {
@@ -65,4 +65,36 @@ fn unreachable_points_are_reported_with_their_index() {
     let points = [Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.6, 0.0, 0.0)];
     let e = arm::check_path(&s, &points).unwrap_err().to_string();
     assert!(e.starts_with("path point 1 at [0.6000, 0.0000, 0.0000] m has no IK solution"), "{e}");
+}
+
+#[test]
+fn arm_aware_planning_finds_a_path_the_whole_arm_clears() {
+    // The end-effector-only path is clear, but the forearm sweeps through the sphere.
+    let s = scene("start: [0.2152, 0.1064, -0.1144]\ngoal: [0.1061, 0.2017, -0.0191]\nobstacles: [{center: [0.1846, 0.1734, -0.0541], radius: 0.0299}]\n");
+    let (summary, trace) = plan(&s, Method::Modified);
+    assert!(summary.outcome.reached());
+    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    assert!(report.min_clearance_m < 0.0, "{}", report.min_clearance_m);
+
+    let mut trace = motomini_dik::planner::Trace::default();
+    let options = PlanOptions { arm_aware: true, ..PlanOptions::default() };
+    let summary = plan_into(&s, Method::Modified, &options, &mut trace);
+    assert!(summary.outcome.reached(), "{}", summary.outcome);
+    assert!(trace.min_clearance_all_m() > 0.0);
+    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    assert!(report.min_clearance_m > 0.0, "{}", report.min_clearance_m);
+}
+
+#[test]
+fn arm_aware_planning_stops_on_an_arm_collision_at_the_start() {
+    // A sphere on the forearm at the start pose: nothing to plan.
+    let s = scene("start: [0.207, 0.1, 0.015]\ngoal: [0.096, -0.201, -0.14]\nobstacles: [{center: [0.15, 0.07, 0.10], radius: 0.02}]\n");
+    let mut trace = motomini_dik::planner::Trace::default();
+    let options = PlanOptions { arm_aware: true, ..PlanOptions::default() };
+    let summary = plan_into(&s, Method::Modified, &options, &mut trace);
+    let Outcome::ArmCollision { iteration, link, obstacle, clearance_m } = summary.outcome else {
+        panic!("{}", summary.outcome)
+    };
+    assert_eq!((iteration, obstacle), (0, 0));
+    assert!(link <= 2 && clearance_m < 0.0);
 }

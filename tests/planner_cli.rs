@@ -133,3 +133,18 @@ fn bad_arguments_and_bad_scenes_exit_2_naming_the_problem() {
     assert!(text(&o).1.contains("/nonexistent.yaml: cannot read"));
     assert!(!out.exists());
 }
+
+#[test]
+fn arm_aware_flag_plans_around_the_arm_instead_of_refusing() {
+    let dir = tmp_dir("arm_aware");
+    let scene = write_scene(&dir, "start: [0.2152, 0.1064, -0.1144]\ngoal: [0.1061, 0.2017, -0.0191]\nobstacles: [{center: [0.1846, 0.1734, -0.0541], radius: 0.0299}]\n");
+    let out = dir.join("path.txt");
+    let o = run(&["--scene", &scene, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(6), "{}", text(&o).1);
+    assert!(!out.exists());
+    let o = run(&["--scene", &scene, "--out", out.to_str().unwrap(), "--arm-aware"]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(!stderr.contains("WARNING"));
+    assert!(datafile::read(&out).unwrap().len() > 10);
+}

@@ -28,6 +28,13 @@
 //! Bug2's leave condition); the normal field then takes over. At most [`MAX_ESCAPES`] escapes
 //! of at most [`MAX_ESCAPE_STEPS`] steps each; beyond that the outcome is a local minimum.
 //!
+//! With [`PlanOptions::arm_aware`] the arm's links are repelled too ([`super::arm::ArmField`]:
+//! IK at every iteration). A stall where the arm's push outweighs the end-effector's is an
+//! arm stall: the escape then slides along the arm's constraint (the attraction's part off the
+//! arm's push, straight up when they are opposed, turned off the push at every step) until the
+//! goal is [`ESCAPE_PROGRESS`] times closer than at the stall. Arm-aware planning also stops
+//! with [`Outcome::ArmCollision`] or [`Outcome::Unreachable`] (no IK solution).
+//!
 //! # Collisions
 //! Every step's segment is checked against every sphere: the minimum over the segment of
 //! eq. (9) (surface distance minus r_thick) is the clearance. A negative clearance stops the
@@ -84,6 +91,11 @@ pub enum Outcome {
     Collision { iteration: usize, obstacle: usize, clearance_m: f64 },
     /// `max_iterations` steps without reaching the goal.
     IterationLimit,
+    /// Arm-aware planning only: an arm link enters obstacle `obstacle` at point `iteration`.
+    ArmCollision { iteration: usize, link: usize, obstacle: usize, clearance_m: f64 },
+    /// Arm-aware planning only: no IK solution for point `iteration` (outside the workspace
+    /// for the tool orientation, or beyond the joint limits).
+    Unreachable { iteration: usize, position_m: Vector3<f64> },
 }
 
 impl Outcome {
@@ -107,6 +119,17 @@ impl std::fmt::Display for Outcome {
                 clearance_m
             ),
             Outcome::IterationLimit => write!(f, "iteration limit reached before the goal"),
+            Outcome::ArmCollision { iteration, link, obstacle, clearance_m } => write!(
+                f,
+                "arm collision: link `{}` enters obstacles[{obstacle}] at point {iteration} (clearance {:.4} m)",
+                super::arm::LINK_NAMES[*link],
+                clearance_m
+            ),
+            Outcome::Unreachable { iteration, position_m: p } => write!(
+                f,
+                "unreachable: no IK solution at point {iteration}, p = [{:.4}, {:.4}, {:.4}] m",
+                p.x, p.y, p.z
+            ),
         }
     }
 }
@@ -258,11 +281,14 @@ pub struct PlanOptions {
     /// Escape local minima (default: on for modified, and never for traditional, which is the
     /// paper's baseline; set `Some(true)` to give the traditional planner the same escape).
     pub escape: Option<bool>,
+    /// Modified planner only: also repel the arm's links from the spheres (IK at every
+    /// iteration, [`super::arm::ArmField`]); ~20x slower. Default off (the paper's planner).
+    pub arm_aware: bool,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { lambda_s: None, beta: None, escape: None }
+        PlanOptions { lambda_s: None, beta: None, escape: None, arm_aware: false }
     }
 }
 
@@ -299,7 +325,13 @@ struct Escape {
     steps: usize,
     /// d(p, goal) where the stall was detected.
     hit_goal_distance_m: f64,
+    /// Arm-aware stalls (the arm, not the end-effector, is blocked): (stall point, direction);
+    /// the direction starts as the attraction's part off the arm's push (straight up when they
+    /// are opposed) and is turned off the push at every step (it follows the arm's constraint).
+    arm: Option<(Vector3<f64>, Vector3<f64>)>,
 }
+
+
 
 /// Runs one plan, filling `trace` (cleared first). Allocation-free once `trace` is warm.
 pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &mut Trace) -> PlanSummary {
@@ -312,6 +344,18 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
     let lambda_const = options.lambda_s.unwrap_or(scene.traditional.lambda);
     let beta = options.beta.unwrap_or(scene.modified.beta);
     let escape_enabled = options.escape.unwrap_or(method == Method::Modified);
+    let mut arm_field = if options.arm_aware && method == Method::Modified {
+        match super::arm::ArmField::new(scene) {
+            Ok(a) => Some(a),
+            Err(_) => {
+                trace.positions_m.push(scene.start_m);
+                let outcome = Outcome::Unreachable { iteration: 0, position_m: scene.start_m };
+                return summary(method, outcome, trace, 0);
+            }
+        }
+    } else {
+        None
+    };
     let goal = scene.goal_m;
     let tol = scene.goal_tolerance_m;
 
@@ -355,7 +399,27 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
     let mut pending_escape = false;
     for _ in 0..max_work {
         let iteration = trace.iterations(); // index of the current point p
-        let f = fields(&p, trace);
+        let mut f = fields(&p, trace);
+        // Arm-aware: the links' repulsion joins the end-effector's.
+        let mut arm_clearance = f64::INFINITY;
+        let mut f_arm = Vector3::zeros();
+        if let Some(arm) = &mut arm_field {
+            if arm.follow(&p).is_err() {
+                outcome = Outcome::Unreachable { iteration, position_m: p };
+                trace.distances_m.truncate(iteration * n);
+                break;
+            }
+            let (c, link, obstacle, force) =
+                arm.repulsion(&scene.obstacles, &scene.arm.link_radii, scene.modified.k_rep, d0);
+            if c < 0.0 {
+                outcome = Outcome::ArmCollision { iteration, link, obstacle, clearance_m: c };
+                trace.distances_m.truncate(iteration * n);
+                break;
+            }
+            arm_clearance = c;
+            f_arm = force;
+            f.f_rep += force;
+        }
         let f_all = f.f_att + f.f_rep; // eq. (11)
         trace.positions_m.push(p);
         trace.f_att.push(f.f_att);
@@ -376,11 +440,22 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             let sphere = &scene.obstacles[f.nearest];
             let normal = (p - sphere.center_m).normalize();
             let incoming = if iteration > 0 { p - trace.positions_m[iteration - 1] } else { Vector3::zeros() };
+            // The arm is what is blocked when its repulsion dominates the end-effector's: slide
+            // along the arm's constraint (the attraction without its part against the arm's
+            // push), or straight up when they are opposed.
+            let ee_rep = f.f_rep - f_arm;
+            let arm = (f_arm.norm() > ee_rep.norm()).then(|| {
+                let push = f_arm.normalize();
+                let slide = f.f_att - f.f_att.dot(&push) * push;
+                let dir = if slide.norm() > 0.2 * f.f_att.norm() { slide.normalize() } else { Vector3::z() };
+                (p, dir)
+            });
             escape = Some(Escape {
                 obstacle: f.nearest,
                 tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick, &incoming),
                 steps: 0,
                 hit_goal_distance_m: f.d_goal,
+                arm,
             });
         } else if escape.is_none() {
             // Stall detection on the best goal distance.
@@ -413,6 +488,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             Method::Modified => {
                 // Eq. (13): λ = β1 + β2 d(p, goal) + β3 d(p, nearest obstacle).
                 let d_obs = if f.nearest == usize::MAX { 0.0 } else { f.d_nearest.max(0.0) };
+                let d_obs = d_obs.min(arm_clearance);
                 let mut lambda = beta[0] + beta[1] * f.d_goal + beta[2] * d_obs;
                 // Goal capture: near the goal with a free straight line to it, attraction only.
                 let capture = f.d_goal < GOAL_CAPTURE_D0 * d0
@@ -425,6 +501,17 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 let force = match &mut escape {
                     None if capture => f.f_att,
                     None => f_all,
+                    Some(Escape { arm: Some((_, dir)), .. }) => {
+                        // Follow the arm's constraint: turn the direction off the arm's push.
+                        if f_arm.norm() > 1e-9 {
+                            let push = f_arm.normalize();
+                            let along = *dir - dir.dot(&push).min(0.0) * push;
+                            if along.norm() > 1e-9 {
+                                *dir = along.normalize();
+                            }
+                        }
+                        f.f_att.norm() * *dir + f.f_rep
+                    }
                     Some(e) => {
                         let dir = carried_tangent(scene, e, f.nearest, &p);
                         f.f_att.norm() * dir
@@ -483,7 +570,11 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 .iter()
                 .all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + d0) > 0.0);
             let progressed = (p - goal).norm() < ESCAPE_PROGRESS * e.hit_goal_distance_m;
-            if line_of_sight || progressed {
+            let done = match e.arm {
+                Some(_) => progressed,
+                None => line_of_sight || progressed,
+            };
+            if done {
                 escape = None;
                 best = (p - goal).norm();
                 best_at = trace.iterations();

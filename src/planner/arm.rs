@@ -8,6 +8,9 @@
 //! origin). Radii come from the scene's `arm.link_radii`. The base column below joint 1 is
 //! fixed and not checked (obstacles sit above the table).
 //!
+//! [`ArmField`] turns the same capsule clearances (and the joint-limit margins) into
+//! repulsive forces on the end-effector for arm-aware planning (`PlanOptions::arm_aware`).
+//!
 //! IK: every path point with the scene's tool orientation (`arm.tool_rpy`, default tool down),
 //! seeded by the previous point's solution (the first from q = 0), so the joint path is
 //! continuous; [`ArmReport::max_joint_step_rad`] shows it. Path points are about a step
@@ -112,4 +115,141 @@ pub fn check_path(scene: &Scene, positions_m: &[Vector3<f64>]) -> Result<ArmRepo
         seed = q;
     }
     Ok(report)
+}
+
+/// Closest point to `c` on the segment a -> b.
+#[inline]
+fn closest_on_segment(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> Vector3<f64> {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    a + t * ab
+}
+
+/// Whole-arm repulsion for the modified planner (`PlanOptions::arm_aware`).
+///
+/// At every iteration the arm follows the end-effector point by IK (tool orientation fixed,
+/// seeded by the previous solution). For every capsule-sphere pair the clearance d_l (capsule
+/// surface to sphere surface) is turned into a force on the end-effector: the Gaussian
+/// profile of eq. (8) in d_l, along the direction g in which moving the end-effector (with
+/// the orientation held) increases d_l fastest. g comes from the chain: with n the unit normal
+/// at the capsule's closest point x and J_x the linear Jacobian of x (joints up to the
+/// capsule's link), ∂d_l/∂q = J_x^T n, and holding the tool orientation δq = J^{-1} [δp; 0],
+/// so ∂d_l/∂p is the linear part of J^{-T} J_x^T n (damped: `dls` with J^T).
+#[derive(Clone, Debug)]
+pub struct ArmField {
+    chain: Chain,
+    rotation: Rotation3<f64>,
+    options: IkOptions,
+    /// The current IK solution (rad).
+    pub q_rad: JointVector,
+}
+
+/// The arm's repulsion peaks at this multiple of the end-effector's (eq. 8 at d = d0).
+pub const ARM_GAIN: f64 = 1.5;
+/// Joint-limit margin (rad) at which the joint-limit repulsion peaks.
+pub const JOINT_MARGIN_RAD: f64 = 0.1;
+
+/// The Gaussian profile of eq. (8) normalised to peak 1 at `d = s`, held at 1 below `s` (a
+/// link or joint closer than `s` is pushed at full strength, never less).
+#[inline]
+fn plateau_gaussian(d: f64, s: f64) -> f64 {
+    if d <= s {
+        1.0
+    } else {
+        (d / s) * (0.5 - d * d / (2.0 * s * s)).exp()
+    }
+}
+
+/// Unit end-effector direction that increases a quantity with joint gradient `dq` fastest
+/// while the tool orientation is held: the linear part of J^{-T} dq (damped), normalised.
+fn task_direction(jacobian: &crate::kinematics::Jacobian, dq: &nalgebra::Vector6<f64>) -> Vector3<f64> {
+    match crate::dls::damped_least_squares(&jacobian.transpose(), 1e-3, dq) {
+        Ok(y) => {
+            let g = Vector3::new(y[0], y[1], y[2]);
+            let norm = g.norm();
+            if norm > 1e-9 {
+                g / norm
+            } else {
+                Vector3::zeros()
+            }
+        }
+        Err(_) => Vector3::zeros(),
+    }
+}
+
+/// Joints that move a point of capsule k: joints 0..=k for the shoulder, upper arm and
+/// forearm, every joint for the wrist + tool.
+const CAPSULE_JOINTS: [usize; 4] = [1, 2, 3, 6];
+
+impl ArmField {
+    /// The arm of `scene`, its IK solved at the start.
+    pub fn new(scene: &Scene) -> Result<ArmField, ArmError> {
+        let chain = chain_for(scene)?;
+        let [roll, pitch, yaw] = scene.arm.tool_rpy;
+        let rotation = Rotation3::from_euler_angles(roll, pitch, yaw);
+        let target = Pose::from_parts(Translation3::from(scene.start_m), rotation);
+        let q = ik(&chain, &target, &JointVector::zeros(), &IkOptions::default())
+            .map_err(|source| ArmError::Ik { point: 0, position_m: scene.start_m, source })?
+            .q_rad;
+        let options = IkOptions { max_iterations: 30, restarts: 0, ..IkOptions::default() };
+        Ok(ArmField { chain, rotation, options, q_rad: q })
+    }
+
+    /// Moves the arm to end-effector position `p` (IK from the current q). On failure q is kept.
+    pub fn follow(&mut self, p: &Vector3<f64>) -> Result<(), IkError> {
+        let target = Pose::from_parts(Translation3::from(*p), self.rotation);
+        let solution = ik(&self.chain, &target, &self.q_rad, &self.options)?;
+        self.q_rad = solution.q_rad;
+        Ok(())
+    }
+
+    /// (smallest capsule clearance (m), its link, its sphere, repulsive force on the
+    /// end-effector) at the current q, with the modified planner's `k_rep`, `d0`.
+    pub fn repulsion(&self, spheres: &[Sphere], radii_m: &[f64; 4], k_rep: f64, d0: f64) -> (f64, usize, usize, Vector3<f64>) {
+        let (_, jacobian) = self.chain.forward_and_jacobian(&self.q_rad);
+        let frames = self.chain.joint_frames(&self.q_rad);
+        let caps = capsules(&self.chain, &self.q_rad);
+        let mut force = Vector3::zeros();
+        let mut best = (f64::INFINITY, 0, 0);
+        // Peak of the end-effector's Gaussian repulsion (eq. 8 at d = d0), times ARM_GAIN.
+        let peak = ARM_GAIN * k_rep / d0 * (-0.5f64).exp();
+        for (link, (a, b)) in caps.iter().enumerate() {
+            for (j, sphere) in spheres.iter().enumerate() {
+                let x = closest_on_segment(a, b, &sphere.center_m);
+                let offset = x - sphere.center_m;
+                let dist = offset.norm();
+                let d = dist - sphere.radius_m - radii_m[link];
+                if d < best.0 {
+                    best = (d, link, j);
+                }
+                if d > 4.0 * d0 || dist == 0.0 {
+                    continue;
+                }
+                let n = offset / dist;
+                // ∂d/∂q_i = n · (z_i × (x - o_i)) for the joints that move x.
+                let mut dd_dq = nalgebra::Vector6::zeros();
+                for i in 0..CAPSULE_JOINTS[link] {
+                    let z = jacobian.fixed_view::<3, 1>(3, i).into_owned();
+                    let o = frames[i].translation.vector;
+                    dd_dq[i] = n.dot(&z.cross(&(x - o)));
+                }
+                let magnitude = peak * plateau_gaussian(d, d0);
+                force += magnitude * task_direction(&jacobian, &dd_dq);
+            }
+        }
+        // Joint limits: the tool-down workspace ends where a joint reaches its limit.
+        for (i, limit) in self.chain.limits().iter().enumerate() {
+            let q = self.q_rad[i];
+            for (margin, sign) in [(q - limit.lower_rad, 1.0), (limit.upper_rad - q, -1.0)] {
+                if margin > 4.0 * JOINT_MARGIN_RAD {
+                    continue;
+                }
+                let mut dm_dq = nalgebra::Vector6::zeros();
+                dm_dq[i] = sign;
+                force += peak * plateau_gaussian(margin, JOINT_MARGIN_RAD) * task_direction(&jacobian, &dm_dq);
+            }
+        }
+        (best.0, best.1, best.2, force)
+    }
 }
