@@ -75,7 +75,7 @@ pub fn read_messages(path: &Path, wanted: impl Fn(&str) -> bool) -> Result<Vec<B
                     out.push(BagMessage {
                         topic: topic.clone(),
                         type_name: ty.clone(),
-                        record_time_s: (m.time >> 32) as f64 + (m.time & 0xffff_ffff) as f64 * 1e-9,
+                        record_time_s: m.time as f64 * 1e-9, // rosbag gives nanoseconds
                         value,
                     });
                 }
@@ -157,11 +157,11 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
             };
             q[i] = *pos.get(j).ok_or_else(|| fail(format!("topic {}: fewer positions than names", m.topic)))?;
         }
-        if states.last().is_some_and(|(t, _)| stamp <= *t) {
-            continue; // a repeated stamp adds nothing
-        }
         states.push((stamp, chain.forward(&q).translation.vector));
     }
+    // By stamp; a repeated stamp adds nothing.
+    states.sort_by(|a, b| a.0.total_cmp(&b.0));
+    states.dedup_by(|b, a| b.0 <= a.0);
     if states.len() < 2 {
         return Err(fail(format!("fewer than 2 joint states (topics: {topics:?})")));
     }
@@ -263,6 +263,16 @@ mod tests {
         assert_eq!(run.status.last().map(|s| s.code), Some(13));
         assert_eq!(run.status[0].latency_estimate_s, 0.2);
         assert_eq!(run.topics.len(), 4);
+    }
+
+    #[test]
+    fn record_times_are_the_recorders_clock() {
+        // The script writes joint states 1 ms after their stamp, from epoch 100 s.
+        let msgs = read_messages(&fixture(), |t| t == "sensor_msgs/JointState").unwrap();
+        assert_eq!(msgs.len(), 120);
+        assert!((msgs[0].record_time_s - 100.001).abs() < 1e-6, "{}", msgs[0].record_time_s);
+        assert!((msgs[119].record_time_s - (100.001 + 119.0 * 0.025)).abs() < 1e-6);
+        assert!(msgs.windows(2).all(|w| w[1].record_time_s > w[0].record_time_s));
     }
 
     #[test]
