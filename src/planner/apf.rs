@@ -325,13 +325,11 @@ struct Escape {
     steps: usize,
     /// d(p, goal) where the stall was detected.
     hit_goal_distance_m: f64,
-    /// Arm-aware stalls (the arm, not the end-effector, is blocked): (stall point, direction);
-    /// the direction starts as the attraction's part off the arm's push (straight up when they
+    /// Arm-aware stalls (the arm, not the end-effector, is blocked): the escape direction. It
+    /// starts as the attraction's part off the arm's push (straight up when they
     /// are opposed) and is turned off the push at every step (it follows the arm's constraint).
-    arm: Option<(Vector3<f64>, Vector3<f64>)>,
+    arm: Option<Vector3<f64>>,
 }
-
-
 
 /// Runs one plan, filling `trace` (cleared first). Allocation-free once `trace` is warm.
 pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &mut Trace) -> PlanSummary {
@@ -447,8 +445,11 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             let arm = (f_arm.norm() > ee_rep.norm()).then(|| {
                 let push = f_arm.normalize();
                 let slide = f.f_att - f.f_att.dot(&push) * push;
-                let dir = if slide.norm() > 0.2 * f.f_att.norm() { slide.normalize() } else { Vector3::z() };
-                (p, dir)
+                if slide.norm() > 0.2 * f.f_att.norm() {
+                    slide.normalize()
+                } else {
+                    Vector3::z()
+                }
             });
             escape = Some(Escape {
                 obstacle: f.nearest,
@@ -501,7 +502,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 let force = match &mut escape {
                     None if capture => f.f_att,
                     None => f_all,
-                    Some(Escape { arm: Some((_, dir)), .. }) => {
+                    Some(Escape { arm: Some(dir), .. }) => {
                         // Follow the arm's constraint: turn the direction off the arm's push.
                         if f_arm.norm() > 1e-9 {
                             let push = f_arm.normalize();
