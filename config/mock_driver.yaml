@@ -36,10 +36,10 @@ servo_time_constant_s: 0.02
 
 # Time from a joint_path_command to the start of its motion (s). Fitted to the paper's Fig. 13:
 # 133 points sent one trajectory each and awaited took ~100 s for 14.2 s of motion, i.e.
-# (100 - 14.2) / 133 = 0.65 s lost per point, ~0.1 s of which is the awaiting node's
-# completion check (servo settling until in_motion clears, 40 Hz polling): 0.55 s replays
+# (100 - 14.2) / 133 = 0.65 s lost per point, ~0.15 s of which is the awaiting node's
+# completion check (servo settling until in_motion clears, 40 Hz polling): 0.5 s replays
 # Fig. 13 at ~0.75 s per point, ~100 s in all (cargo test ..._reproduce_fig_13).
-path_start_overhead_s: 0.55
+path_start_overhead_s: 0.5
 
 # Measurement noise added to the published positions (rad) and velocities (rad/s), standard
 # deviation. 0: the real encoders resolve ~1e-5 rad, below anything a node should care about.

@@ -23,6 +23,13 @@
   <arg name="drop_every_nth" default="" doc="fault: drop every n-th command (0: none)"/>
   <arg name="estop" default="" doc="fault: e-stop pressed at start"/>
   <arg name="alarm_code" default="" doc="fault: alarm raised at start (0: none)"/>
+  <arg name="interpolation_period_s" default="" doc="firmware interpolation period (s)"/>
+  <arg name="noise_seed" default="" doc="noise seed"/>
+  <arg name="stream_start_tolerance_rad" default="" doc="streaming start tolerance per axis (rad), a list of 6"/>
+  <arg name="path_start_tolerance_rad" default="" doc="joint_path_command start tolerance (rad)"/>
+  <arg name="max_state_age_s" default="" doc="joint_path_command: oldest current position accepted (s)"/>
+  <arg name="auto_mode" default="" doc="PLAY/remote (true) or TEACH (false)"/>
+  <arg name="urdf_file" default="" doc="URDF for the joint limits (empty: the package's)"/>
   <arg name="output" default="screen"/>
 
   <rosparam param="controller_joint_names" subst_value="true">$(arg controller_joint_names)</rosparam>
@@ -40,6 +47,13 @@
     <param if="$(eval firmware_queue_size != '')" name="firmware_queue_size" value="$(arg firmware_queue_size)"/>
     <param if="$(eval stream_queue_size != '')" name="stream_queue_size" value="$(arg stream_queue_size)"/>
     <param if="$(eval stream_timeout_s != '')" name="stream_timeout_s" value="$(arg stream_timeout_s)"/>
+    <param if="$(eval interpolation_period_s != '')" name="interpolation_period_s" value="$(arg interpolation_period_s)"/>
+    <param if="$(eval noise_seed != '')" name="noise_seed" value="$(arg noise_seed)"/>
+    <rosparam if="$(eval stream_start_tolerance_rad != '')" param="stream_start_tolerance_rad" subst_value="true">$(arg stream_start_tolerance_rad)</rosparam>
+    <param if="$(eval path_start_tolerance_rad != '')" name="path_start_tolerance_rad" value="$(arg path_start_tolerance_rad)"/>
+    <param if="$(eval max_state_age_s != '')" name="max_state_age_s" value="$(arg max_state_age_s)"/>
+    <param if="$(eval auto_mode != '')" name="auto_mode" value="$(arg auto_mode)"/>
+    <param if="$(eval urdf_file != '')" name="urdf_file" value="$(arg urdf_file)"/>
     <param if="$(eval drop_every_nth != '')" name="fault/drop_every_nth" value="$(arg drop_every_nth)"/>
     <param if="$(eval estop != '')" name="fault/estop" value="$(arg estop)"/>
     <param if="$(eval alarm_code != '')" name="fault/alarm_code" value="$(arg alarm_code)"/>

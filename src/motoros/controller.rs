@@ -68,10 +68,10 @@ pub struct DriverConfig {
 
 impl DriverConfig {
     /// The defaults for a MotoMINI from `chain` (limits from its URDF):
-    /// - `path_start_overhead_s` 0.55: fitted to the paper's Fig. 13, where 133 points sent one
+    /// - `path_start_overhead_s` 0.5: fitted to the paper's Fig. 13, where 133 points sent one
     ///   trajectory each and awaited took ~100 s for 14.2 s of motion: (100 - 14.2) / 133 =
     ///   0.65 s lost per point. The awaiting node's completion check (servo settling until
-    ///   in_motion clears, 40 Hz polling) takes ~0.1 s of it, so 0.55 s replays Fig. 13 at
+    ///   in_motion clears, 40 Hz polling) takes ~0.15 s of it, so 0.5 s replays Fig. 13 at
     ///   ~0.75 s per point, ~100 s in all (test `awaited_point_by_point_path_commands_reproduce_fig_13`).
     /// - the rest are MotoROS' own numbers (interface facts), see the field docs.
     pub fn motomini(chain: &Chain) -> DriverConfig {
@@ -87,7 +87,7 @@ impl DriverConfig {
             stream_queue_size: DEFAULT_QUEUE_SIZE,
             stream_timeout_s: DEFAULT_TIMEOUT_S,
             firmware_queue_size: 200,
-            path_start_overhead_s: 0.55,
+            path_start_overhead_s: 0.5,
             auto_mode: true,
         }
     }

@@ -14,7 +14,11 @@ use super::hermite::hermite;
 use super::noise::GaussianNoise;
 
 /// A joint moving faster than this (rad/s) counts as in motion.
-pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-3;
+pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-4;
+/// A joint farther than this from its commanded position (rad) is still settling: in motion.
+/// Well below the 30-pulse streaming start tolerance (>= 1.26e-5 rad), so a node that waits
+/// for in_motion to clear and then starts at the published position never gets 3011.
+pub const IN_POSITION_TOLERANCE_RAD: f64 = 1e-6;
 
 /// The plant's parameters (defaults and their reasons in [`PlantConfig::default`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -179,9 +183,12 @@ impl Plant {
         self.buffered() > 0
     }
 
-    /// True while busy or while any joint still moves faster than [`MOTION_THRESHOLD_RAD_S`].
+    /// True while busy, while any joint still moves faster than [`MOTION_THRESHOLD_RAD_S`], or
+    /// while any joint is farther than [`IN_POSITION_TOLERANCE_RAD`] from its command (settling).
     pub fn in_motion(&self) -> bool {
-        self.is_busy() || self.qd.amax() > MOTION_THRESHOLD_RAD_S
+        self.is_busy()
+            || self.qd.amax() > MOTION_THRESHOLD_RAD_S
+            || (self.cmd_q - self.q).amax() > IN_POSITION_TOLERANCE_RAD
     }
 
     /// Start a new motion from where the interpolator stands (after [`Plant::stop`] or at rest).

@@ -350,7 +350,7 @@ fn path_command_is_validated_and_executed_after_the_start_overhead() {
     goal[1] += 0.2;
     let traj = path(&[(q0(), zero(), 0.0), (goal, zero(), 1.0)]);
     assert!(c.joint_path_command(0.0, &traj).is_accepted());
-    c.advance_to(0.54);
+    c.advance_to(0.49);
     assert_eq!(c.plant().q(), q0(), "moved before the start overhead");
     c.advance_to(1.8);
     assert!((c.plant().q() - goal).amax() < 1e-6);
@@ -572,4 +572,26 @@ fn config_file_holds_the_built_in_defaults() {
         let rel = (tol[j] - c.stream_start_tolerance_rad[j]).abs() / c.stream_start_tolerance_rad[j];
         assert!(rel < 1e-4, "stream_start_tolerance_rad[{j}]: file {} vs {}", tol[j], c.stream_start_tolerance_rad[j]);
     }
+}
+
+/// A node that waits for in_motion to clear after a stop and starts streaming at the position it
+/// last read never gets 3011 from the servo still settling.
+#[test]
+fn start_after_in_motion_clears_is_accepted() {
+    let mut c = controller();
+    start(&mut c, 0.0);
+    let mut far = q0();
+    far[0] += 0.5;
+    c.joint_command(0.0, &one(&far, &zero(), 0.5));
+    c.advance_to(0.45); // full speed
+    c.stop_motion(0.45);
+    let mut now = 0.45;
+    let mut last_published = c.state(now).unwrap().q;
+    while c.status(now).in_motion {
+        last_published = c.state(now).unwrap().q;
+        now += 0.025;
+    }
+    // The status cleared at `now`; the position the node holds is at most one period old.
+    let r = c.joint_command(now, &one(&last_published, &zero(), 0.0));
+    assert!(r.is_accepted(), "{r}");
 }
