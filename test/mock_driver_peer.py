@@ -62,7 +62,7 @@ class Peer(object):
                      "read_single_io", "write_single_io", DRIVER + "/set_estop",
                      DRIVER + "/inject_alarm", DRIVER + "/inject_stale_state",
                      DRIVER + "/set_drop_commands"):
-            rospy.wait_for_service(name, timeout=60)
+            rospy.wait_for_service(name, timeout=300)  # the wrapper may be rebuilding the node
         self.enable = rospy.ServiceProxy("robot_enable", Trigger)
         self.disable = rospy.ServiceProxy("robot_disable", Trigger)
         self.stop_motion = rospy.ServiceProxy("stop_motion", StopMotion)
@@ -73,7 +73,7 @@ class Peer(object):
         self.inject_alarm = rospy.ServiceProxy(DRIVER + "/inject_alarm", Trigger)
         self.inject_stale = rospy.ServiceProxy(DRIVER + "/inject_stale_state", Trigger)
         self.set_drop = rospy.ServiceProxy(DRIVER + "/set_drop_commands", SetBool)
-        deadline = time.time() + 60
+        deadline = time.time() + 30
         while time.time() < deadline and (self.stream.get_num_connections() == 0
                                           or self.path_topic.get_num_connections() == 0
                                           or self.status is None or self.joint_states is None):
