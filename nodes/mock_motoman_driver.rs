@@ -241,7 +241,7 @@ fn run(settings: Settings) -> Result<(), String> {
     controller.set_drop_every_nth(settings.fault_drop_every_nth);
 
     let e = |what: &str, err: rosrust::error::Error| format!("cannot create {what}: {err}");
-    let mut results = rosrust::publish::<StringMsg>("~command_result", 100).map_err(|x| e("~command_result", x))?;
+    let mut results = rosrust::publish::<StringMsg>("~command_result", 5000).map_err(|x| e("~command_result", x))?;
     results.set_latching(true);
     let shared = Shared { controller: Arc::new(Mutex::new(controller)), clock: Instant::now(), results };
 

@@ -352,14 +352,17 @@ class MockDriverTest(unittest.TestCase):
         q, r = self.start()
         with p.lock:
             n = len(p.results)
-        # 0.1 s points sent as fast as possible: the firmware buffers 200, the driver 20 more.
-        for k in range(1, 261):
-            p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-4 * k), ZERO, 0.1 * k)]))
-        self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 5.0),
+        # 0.5 s points sent as fast as possible: the firmware buffers 200, the driver 20 more, the
+        # robot consumes 2 a second; the next point overflows.
+        for k in range(1, 301):
+            p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-5 * k), ZERO, 0.5 * k)]))
+        self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 30.0),
                         "no overflow among %d results" % (len(p.results) - n))
         with p.lock:
-            stopped_at = next(i for i, x in enumerate(p.results[n:]) if "max allowed elements" in x)
+            results = p.results[n:]
+        stopped_at = next(i for i, x in enumerate(results) if "max allowed elements" in x)
         self.assertGreaterEqual(stopped_at, 220)
+        self.assertTrue(all("ACCEPTED" in x for x in results[:stopped_at]))
         self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 2.0))
 
     def test_streaming_timeout(self):
