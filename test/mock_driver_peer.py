@@ -62,7 +62,7 @@ class Peer(object):
                      "read_single_io", "write_single_io", DRIVER + "/set_estop",
                      DRIVER + "/inject_alarm", DRIVER + "/inject_stale_state",
                      DRIVER + "/set_drop_commands"):
-            rospy.wait_for_service(name, timeout=60)
+            rospy.wait_for_service(name, timeout=300)  # the wrapper may be rebuilding the node
         self.enable = rospy.ServiceProxy("robot_enable", Trigger)
         self.disable = rospy.ServiceProxy("robot_disable", Trigger)
         self.stop_motion = rospy.ServiceProxy("stop_motion", StopMotion)
@@ -73,7 +73,7 @@ class Peer(object):
         self.inject_alarm = rospy.ServiceProxy(DRIVER + "/inject_alarm", Trigger)
         self.inject_stale = rospy.ServiceProxy(DRIVER + "/inject_stale_state", Trigger)
         self.set_drop = rospy.ServiceProxy(DRIVER + "/set_drop_commands", SetBool)
-        deadline = time.time() + 60
+        deadline = time.time() + 30
         while time.time() < deadline and (self.stream.get_num_connections() == 0
                                           or self.path_topic.get_num_connections() == 0
                                           or self.status is None or self.joint_states is None):
@@ -352,14 +352,17 @@ class MockDriverTest(unittest.TestCase):
         q, r = self.start()
         with p.lock:
             n = len(p.results)
-        # 0.1 s points sent as fast as possible: the firmware buffers 200, the driver 20 more.
-        for k in range(1, 261):
-            p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-4 * k), ZERO, 0.1 * k)]))
-        self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 5.0),
+        # 0.5 s points sent as fast as possible: the firmware buffers 200, the driver 20 more, the
+        # robot consumes 2 a second; the next point overflows.
+        for k in range(1, 301):
+            p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-5 * k), ZERO, 0.5 * k)]))
+        self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 30.0),
                         "no overflow among %d results" % (len(p.results) - n))
         with p.lock:
-            stopped_at = next(i for i, x in enumerate(p.results[n:]) if "max allowed elements" in x)
+            results = p.results[n:]
+        stopped_at = next(i for i, x in enumerate(results) if "max allowed elements" in x)
         self.assertGreaterEqual(stopped_at, 220)
+        self.assertTrue(all("ACCEPTED" in x for x in results[:stopped_at]))
         self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 2.0))
 
     def test_streaming_timeout(self):
