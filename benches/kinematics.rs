@@ -9,10 +9,11 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use motomini_dik::dls::damped_least_squares;
 use motomini_dik::kinematics::{
-    orientation_error, tool_down_pose, Chain, Jacobian, JointVector, Pose,
+    ik, orientation_error, tool_down_pose, Chain, IkOptions, Jacobian, JointVector, Pose,
 };
 use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::StdRng, Rng, SeedableRng};
@@ -58,7 +59,7 @@ fn k_step(arm: &k::SerialChain<f64>, target: &Pose, q: &JointVector) -> JointVec
     damped_least_squares(&jacobian, DAMPING, &twist).unwrap()
 }
 
-fn bench_step(c: &mut Criterion) {
+fn bench_step<M: Measurement>(c: &mut Criterion<M>, suffix: &str) {
     // Both in base_link, k's world frame, so the two compute the very same numbers.
     let ours = Chain::from_urdf_file(URDF_PATH, "base_link", "tool0").unwrap();
     let k_chain = k::Chain::<f64>::from_urdf_file(URDF_PATH).unwrap();
@@ -75,7 +76,7 @@ fn bench_step(c: &mut Criterion) {
         );
     }
 
-    let mut group = c.benchmark_group("fk_jacobian_dls_step");
+    let mut group = c.benchmark_group(format!("fk_jacobian_dls_step{suffix}"));
     let mut i = 0;
     group.bench_function("motomini_dik", |b| {
         b.iter(|| {
@@ -92,7 +93,7 @@ fn bench_step(c: &mut Criterion) {
     });
     group.finish();
 
-    let mut group = c.benchmark_group("fk_jacobian");
+    let mut group = c.benchmark_group(format!("fk_jacobian{suffix}"));
     let mut i = 0;
     group.bench_function("motomini_dik", |b| {
         b.iter(|| {
@@ -113,7 +114,7 @@ fn bench_step(c: &mut Criterion) {
 
 /// Where the step's time goes: each part alone, on the same configurations, plus the DLS
 /// solve written with nalgebra's generic Cholesky for comparison with ours.
-fn bench_parts(c: &mut Criterion) {
+fn bench_parts<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let ours = Chain::from_urdf_file(URDF_PATH, "base_link", "tool0").unwrap();
     let qs = configurations(&ours);
     let target = tool_down_pose(&Vector3::new(0.2, 0.05, 0.16));
@@ -162,5 +163,109 @@ fn bench_parts(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step, bench_parts);
-criterion_main!(benches);
+/// Numeric IK (not part of the control cycle; for start configurations and checks): targets
+/// are the poses of the benchmark configurations, seeded 0.1 rad away from the answer.
+fn bench_ik<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    let chain = Chain::motomini().unwrap();
+    let qs = configurations(&chain);
+    let targets: Vec<Pose> = qs.iter().map(|q| chain.forward(q)).collect();
+    let seeds: Vec<JointVector> = qs
+        .iter()
+        .enumerate()
+        .map(|(k, q)| {
+            q + JointVector::from_fn(|i, _| 0.1 * (((k * 7 + i * 3) % 5) as f64 - 2.0) / 2.0)
+        })
+        .collect();
+    let options = IkOptions::default();
+    let mut i = 0;
+    c.bench_function("ik/near_seed", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            ik(&chain, black_box(&targets[i]), &seeds[i], &options).map(|s| s.q_rad)
+        })
+    });
+}
+
+fn bench_step_wall_time(c: &mut Criterion) {
+    bench_step(c, "");
+}
+
+fn bench_step_cpu_time(c: &mut Criterion<ThreadCpuTime>) {
+    bench_step(c, "_cpu_time");
+}
+
+/// CPU time of the benchmark thread (`CLOCK_THREAD_CPUTIME_ID`, ns): on this shared 2-core
+/// machine other engineers' builds preempt the benchmark, which inflates wall-clock figures;
+/// thread CPU time counts only the time the step actually ran.
+struct ThreadCpuTime;
+
+fn thread_cpu_time_ns() -> u64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_time_ns()
+    }
+    fn end(&self, start: u64) -> u64 {
+        thread_cpu_time_ns() - start
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, value: &u64) -> f64 {
+        *value as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuNanoseconds
+    }
+}
+
+struct CpuNanoseconds;
+
+impl ValueFormatter for CpuNanoseconds {
+    fn scale_values(&self, typical_ns: f64, values: &mut [f64]) -> &'static str {
+        let (factor, unit) = if typical_ns < 1e3 {
+            (1.0, "ns (cpu)")
+        } else if typical_ns < 1e6 {
+            (1e-3, "µs (cpu)")
+        } else {
+            (1e-6, "ms (cpu)")
+        };
+        values.iter_mut().for_each(|v| *v *= factor);
+        unit
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _throughput: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        // Not used by these benchmarks: report per-iteration CPU time.
+        values.iter_mut().for_each(|v| *v = 1e9 / *v);
+        "iter/s (cpu)"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+criterion_group!(benches, bench_step_wall_time);
+criterion_group! {
+    name = cpu_time_benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = bench_step_cpu_time, bench_parts, bench_ik
+}
+criterion_main!(benches, cpu_time_benches);

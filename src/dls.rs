@@ -22,8 +22,8 @@ pub enum DlsError {
 /// matrix is symmetric positive definite at every configuration, so the step is bounded near
 /// singularities: `|q_dot| <= |v| / (2k)`. No heap allocation.
 ///
-/// Solved with a Cholesky factorisation of the lower triangle of `J J^T + k^2 I`, written
-/// out for the fixed 6x6 size (the hot path of every control cycle).
+/// Solved with an L D L^T (square-root-free Cholesky) factorisation of the lower triangle of
+/// `J J^T + k^2 I`, written out for the fixed 6x6 size (the hot path of every control cycle).
 pub fn damped_least_squares(
     jacobian: &Jacobian,
     damping: f64,
@@ -41,44 +41,45 @@ pub fn damped_least_squares(
         (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
     };
     let k2 = damping * damping;
-    // Cholesky L L^T = J J^T + k^2 I, lower triangle, with 1 / L_jj kept.
+    // L D L^T = J J^T + k^2 I (L unit lower triangular): no square roots on the critical
+    // path. `ld[i][k]` holds L_ik * D_k for the updates, `inv_d` holds 1 / D_j.
     let mut l = [[0.0f64; N]; N];
-    let mut inv_diag = [0.0f64; N];
+    let mut ld = [[0.0f64; N]; N];
+    let mut inv_d = [0.0f64; N];
     for j in 0..N {
         let mut d = dot(&rows[j], &rows[j]) + k2;
         for k in 0..j {
-            d -= l[j][k] * l[j][k];
+            d -= l[j][k] * ld[j][k];
         }
         if !(d > 0.0) {
             // NaN lands here too.
             return Err(classify(jacobian, twist));
         }
-        let ljj = d.sqrt();
-        inv_diag[j] = 1.0 / ljj;
-        l[j][j] = ljj;
+        inv_d[j] = 1.0 / d;
         for i in (j + 1)..N {
             let mut a = dot(&rows[i], &rows[j]);
             for k in 0..j {
-                a -= l[i][k] * l[j][k];
+                a -= ld[i][k] * l[j][k];
             }
-            l[i][j] = a * inv_diag[j];
+            ld[i][j] = a;
+            l[i][j] = a * inv_d[j];
         }
     }
-    // L y = v, then L^T x = y.
+    // L z = v, y = D^-1 z, then L^T x = y.
     let mut x = [0.0f64; N];
     for i in 0..N {
         let mut a = twist[i];
         for k in 0..i {
             a -= l[i][k] * x[k];
         }
-        x[i] = a * inv_diag[i];
+        x[i] = a;
     }
     for i in (0..N).rev() {
-        let mut a = x[i];
+        let mut a = x[i] * inv_d[i];
         for k in (i + 1)..N {
             a -= l[k][i] * x[k];
         }
-        x[i] = a * inv_diag[i];
+        x[i] = a;
     }
     // q_dot = J^T x.
     let q_dot = jt * Vector6::from(x);
