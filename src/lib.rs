@@ -7,5 +7,10 @@
 pub mod datafile;
 pub mod dls;
 pub mod kinematics;
+pub mod motoros;
 pub mod planner;
 pub mod plot;
+pub mod reference;
+pub mod dik;
+pub mod results;
+pub mod viz;

@@ -17,7 +17,8 @@
 //! [`STALL_PROGRESS`] (relative) within the last [`STALL_WINDOW`] iterations: the point is
 //! trapped where attraction and repulsion cancel (an obstacle on the line to the goal) or it
 //! is chattering around such a point. The traditional planner stops there with
-//! [`Outcome::LocalMinimum`]. The modified planner **escapes** by following the surface of the
+//! [`Outcome::LocalMinimum`]. The modified planner drops the stalled iterations from the path
+//! (it rewinds to the point of last progress) and **escapes** from there by following the surface of the
 //! blocking obstacle (the nearest one): the step is `λ |F_att| t` with `t` the tangent of the
 //! obstacle's sphere nearest to the goal direction (for a head-on stall, the tangent with the
 //! most room from the other obstacles), carried along the sphere from step to step (a great
@@ -26,6 +27,13 @@
 //! by `d0`, or p is [`ESCAPE_PROGRESS`] times closer to the goal than at the stall (as in
 //! Bug2's leave condition); the normal field then takes over. At most [`MAX_ESCAPES`] escapes
 //! of at most [`MAX_ESCAPE_STEPS`] steps each; beyond that the outcome is a local minimum.
+//!
+//! With [`PlanOptions::arm_aware`] the arm's links are repelled too ([`super::arm::ArmField`]:
+//! IK at every iteration). A stall where the arm's push outweighs the end-effector's is an
+//! arm stall: the escape then slides along the arm's constraint (the attraction's part off the
+//! arm's push, straight up when they are opposed, turned off the push at every step) until the
+//! goal is [`ESCAPE_PROGRESS`] times closer than at the stall. Arm-aware planning also stops
+//! with [`Outcome::ArmCollision`] or [`Outcome::Unreachable`] (no IK solution).
 //!
 //! # Collisions
 //! Every step's segment is checked against every sphere: the minimum over the segment of
@@ -83,6 +91,11 @@ pub enum Outcome {
     Collision { iteration: usize, obstacle: usize, clearance_m: f64 },
     /// `max_iterations` steps without reaching the goal.
     IterationLimit,
+    /// Arm-aware planning only: an arm link enters obstacle `obstacle` at point `iteration`.
+    ArmCollision { iteration: usize, link: usize, obstacle: usize, clearance_m: f64 },
+    /// Arm-aware planning only: no IK solution for point `iteration` (outside the workspace
+    /// for the tool orientation, or beyond the joint limits).
+    Unreachable { iteration: usize, position_m: Vector3<f64> },
 }
 
 impl Outcome {
@@ -106,6 +119,17 @@ impl std::fmt::Display for Outcome {
                 clearance_m
             ),
             Outcome::IterationLimit => write!(f, "iteration limit reached before the goal"),
+            Outcome::ArmCollision { iteration, link, obstacle, clearance_m } => write!(
+                f,
+                "arm collision: link `{}` enters obstacles[{obstacle}] at point {iteration} (clearance {:.4} m)",
+                super::arm::LINK_NAMES[*link],
+                clearance_m
+            ),
+            Outcome::Unreachable { iteration, position_m: p } => write!(
+                f,
+                "unreachable: no IK solution at point {iteration}, p = [{:.4}, {:.4}, {:.4}] m",
+                p.x, p.y, p.z
+            ),
         }
     }
 }
@@ -115,7 +139,7 @@ impl std::fmt::Display for Outcome {
 /// Point `i` is `positions[i]`; `positions[0]` is the start. Per point: the forces acting
 /// there and its distances (eq. 9) to every obstacle. Per step `i` (from point `i` to `i+1`):
 /// its λ, its clearance to every obstacle (minimum of eq. 9 over the segment) and whether it
-/// was an escape step. The buffers are reused by [`plan_into`] (no allocation once warm).
+/// which rule drove it ([`StepKind`]). The buffers are reused by [`plan_into`] (no allocation once warm).
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub n_obstacles: usize,
@@ -134,8 +158,19 @@ pub struct Trace {
     pub lambda_s: Vec<f64>,
     /// Minimum eq. (9) distance over the segment of step i to obstacle j, `[i * n_obstacles + j]`.
     pub step_clearance_m: Vec<f64>,
-    /// True when step i was an escape step.
-    pub escaping: Vec<bool>,
+    /// What drove step i.
+    pub step_kind: Vec<StepKind>,
+}
+
+/// What drove a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepKind {
+    /// The field: `λ F_all` (eq. 12), shell-limited for the modified planner.
+    Field,
+    /// Goal capture (modified): `λ F_att` on a free straight line near the goal.
+    Capture,
+    /// Local-minimum escape along an obstacle's surface.
+    Escape,
 }
 
 impl Trace {
@@ -149,7 +184,21 @@ impl Trace {
         self.distances_m.clear();
         self.lambda_s.clear();
         self.step_clearance_m.clear();
-        self.escaping.clear();
+        self.step_kind.clear();
+    }
+
+    /// Keeps points 0..k and steps 0..k (step k-1 led to point k, which is dropped).
+    fn truncate_to(&mut self, k: usize) {
+        let n = self.n_obstacles;
+        self.positions_m.truncate(k);
+        self.f_att.truncate(k);
+        self.f_rep.truncate(k);
+        self.f_total.truncate(k);
+        self.goal_distance_m.truncate(k);
+        self.distances_m.truncate(k * n);
+        self.lambda_s.truncate(k);
+        self.step_clearance_m.truncate(k * n);
+        self.step_kind.truncate(k);
     }
 
     /// Number of steps (iterations) taken.
@@ -206,7 +255,7 @@ impl Trace {
 
     /// Number of escape steps.
     pub fn escape_steps(&self) -> usize {
-        self.escaping.iter().filter(|e| **e).count()
+        self.step_kind.iter().filter(|k| **k == StepKind::Escape).count()
     }
 }
 
@@ -232,11 +281,14 @@ pub struct PlanOptions {
     /// Escape local minima (default: on for modified, and never for traditional, which is the
     /// paper's baseline; set `Some(true)` to give the traditional planner the same escape).
     pub escape: Option<bool>,
+    /// Modified planner only: also repel the arm's links from the spheres (IK at every
+    /// iteration, [`super::arm::ArmField`]); ~20x slower. Default off (the paper's planner).
+    pub arm_aware: bool,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { lambda_s: None, beta: None, escape: None }
+        PlanOptions { lambda_s: None, beta: None, escape: None, arm_aware: false }
     }
 }
 
@@ -273,7 +325,13 @@ struct Escape {
     steps: usize,
     /// d(p, goal) where the stall was detected.
     hit_goal_distance_m: f64,
+    /// Arm-aware stalls (the arm, not the end-effector, is blocked): (stall point, direction);
+    /// the direction starts as the attraction's part off the arm's push (straight up when they
+    /// are opposed) and is turned off the push at every step (it follows the arm's constraint).
+    arm: Option<(Vector3<f64>, Vector3<f64>)>,
 }
+
+
 
 /// Runs one plan, filling `trace` (cleared first). Allocation-free once `trace` is warm.
 pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &mut Trace) -> PlanSummary {
@@ -286,6 +344,18 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
     let lambda_const = options.lambda_s.unwrap_or(scene.traditional.lambda);
     let beta = options.beta.unwrap_or(scene.modified.beta);
     let escape_enabled = options.escape.unwrap_or(method == Method::Modified);
+    let mut arm_field = if options.arm_aware && method == Method::Modified {
+        match super::arm::ArmField::new(scene) {
+            Ok(a) => Some(a),
+            Err(_) => {
+                trace.positions_m.push(scene.start_m);
+                let outcome = Outcome::Unreachable { iteration: 0, position_m: scene.start_m };
+                return summary(method, outcome, trace, 0);
+            }
+        }
+    } else {
+        None
+    };
     let goal = scene.goal_m;
     let tol = scene.goal_tolerance_m;
 
@@ -324,8 +394,32 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
         Fields { f_att, f_rep, d_goal: (p - goal).norm(), nearest, d_nearest }
     };
 
-    for iteration in 0..=scene.max_iterations {
-        let f = fields(&p, trace);
+    // Work bound: the iterations kept plus those dropped when rewinding stalls.
+    let max_work = scene.max_iterations + MAX_ESCAPES * (STALL_WINDOW + 1) + 1;
+    let mut pending_escape = false;
+    for _ in 0..max_work {
+        let iteration = trace.iterations(); // index of the current point p
+        let mut f = fields(&p, trace);
+        // Arm-aware: the links' repulsion joins the end-effector's.
+        let mut arm_clearance = f64::INFINITY;
+        let mut f_arm = Vector3::zeros();
+        if let Some(arm) = &mut arm_field {
+            if arm.follow(&p).is_err() {
+                outcome = Outcome::Unreachable { iteration, position_m: p };
+                trace.distances_m.truncate(iteration * n);
+                break;
+            }
+            let (c, link, obstacle, force) =
+                arm.repulsion(&scene.obstacles, &scene.arm.link_radii, scene.modified.k_rep, d0);
+            if c < 0.0 {
+                outcome = Outcome::ArmCollision { iteration, link, obstacle, clearance_m: c };
+                trace.distances_m.truncate(iteration * n);
+                break;
+            }
+            arm_clearance = c;
+            f_arm = force;
+            f.f_rep += force;
+        }
         let f_all = f.f_att + f.f_rep; // eq. (11)
         trace.positions_m.push(p);
         trace.f_att.push(f.f_att);
@@ -336,43 +430,65 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             outcome = Outcome::Reached;
             break;
         }
-        if iteration == scene.max_iterations {
+        if iteration >= scene.max_iterations {
             break;
         }
 
-        // Stall detection on the best goal distance.
-        if f.d_goal < best * (1.0 - STALL_PROGRESS) {
-            best = f.d_goal;
-            best_at = iteration;
-        }
-        let stalled = escape.is_none() && iteration - best_at >= STALL_WINDOW;
-        if stalled {
-            if !escape_enabled || escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
-                outcome = Outcome::LocalMinimum { iteration, position_m: p };
-                break;
-            }
+        if pending_escape {
+            pending_escape = false;
             escapes += 1;
             let sphere = &scene.obstacles[f.nearest];
             let normal = (p - sphere.center_m).normalize();
+            let incoming = if iteration > 0 { p - trace.positions_m[iteration - 1] } else { Vector3::zeros() };
+            // The arm is what is blocked when its repulsion dominates the end-effector's: slide
+            // along the arm's constraint (the attraction without its part against the arm's
+            // push), or straight up when they are opposed.
+            let ee_rep = f.f_rep - f_arm;
+            let arm = (f_arm.norm() > ee_rep.norm()).then(|| {
+                let push = f_arm.normalize();
+                let slide = f.f_att - f.f_att.dot(&push) * push;
+                let dir = if slide.norm() > 0.2 * f.f_att.norm() { slide.normalize() } else { Vector3::z() };
+                (p, dir)
+            });
             escape = Some(Escape {
                 obstacle: f.nearest,
-                tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick),
+                tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick, &incoming),
                 steps: 0,
                 hit_goal_distance_m: f.d_goal,
+                arm,
             });
+        } else if escape.is_none() {
+            // Stall detection on the best goal distance.
+            if f.d_goal < best * (1.0 - STALL_PROGRESS) {
+                best = f.d_goal;
+                best_at = iteration;
+            }
+            if iteration - best_at >= STALL_WINDOW {
+                if !escape_enabled || escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
+                    outcome = Outcome::LocalMinimum { iteration, position_m: p };
+                    break;
+                }
+                // Drop the stalled iterations (the point only crept or chattered there) and
+                // start the escape from the point of last progress.
+                p = trace.positions_m[best_at];
+                trace.truncate_to(best_at);
+                pending_escape = true;
+                continue;
+            }
         }
 
-        let (step, lambda, escaping) = match method {
+        let (step, lambda, kind) = match method {
             Method::Traditional => match &mut escape {
-                None => (lambda_const * f_all, lambda_const, false),
+                None => (lambda_const * f_all, lambda_const, StepKind::Field),
                 Some(e) => {
                     let dir = carried_tangent(scene, e, f.nearest, &p);
-                    (lambda_const * f.f_att.norm() * dir, lambda_const, true)
+                    (lambda_const * f.f_att.norm() * dir, lambda_const, StepKind::Escape)
                 }
             },
             Method::Modified => {
                 // Eq. (13): λ = β1 + β2 d(p, goal) + β3 d(p, nearest obstacle).
                 let d_obs = if f.nearest == usize::MAX { 0.0 } else { f.d_nearest.max(0.0) };
+                let d_obs = d_obs.min(arm_clearance);
                 let mut lambda = beta[0] + beta[1] * f.d_goal + beta[2] * d_obs;
                 // Goal capture: near the goal with a free straight line to it, attraction only.
                 let capture = f.d_goal < GOAL_CAPTURE_D0 * d0
@@ -385,6 +501,17 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 let force = match &mut escape {
                     None if capture => f.f_att,
                     None => f_all,
+                    Some(Escape { arm: Some((_, dir)), .. }) => {
+                        // Follow the arm's constraint: turn the direction off the arm's push.
+                        if f_arm.norm() > 1e-9 {
+                            let push = f_arm.normalize();
+                            let along = *dir - dir.dot(&push).min(0.0) * push;
+                            if along.norm() > 1e-9 {
+                                *dir = along.normalize();
+                            }
+                        }
+                        f.f_att.norm() * *dir + f.f_rep
+                    }
                     Some(e) => {
                         let dir = carried_tangent(scene, e, f.nearest, &p);
                         f.f_att.norm() * dir
@@ -408,7 +535,12 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                         }
                     }
                 }
-                (step, lambda, escape.is_some())
+                let kind = match (&escape, capture) {
+                    (Some(_), _) => StepKind::Escape,
+                    (None, true) => StepKind::Capture,
+                    (None, false) => StepKind::Field,
+                };
+                (step, lambda, kind)
             }
         };
 
@@ -428,7 +560,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             break;
         }
         trace.lambda_s.push(lambda);
-        trace.escaping.push(escaping);
+        trace.step_kind.push(kind);
         p = next;
 
         if let Some(e) = &mut escape {
@@ -438,12 +570,16 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 .iter()
                 .all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + d0) > 0.0);
             let progressed = (p - goal).norm() < ESCAPE_PROGRESS * e.hit_goal_distance_m;
-            if line_of_sight || progressed {
+            let done = match e.arm {
+                Some(_) => progressed,
+                None => line_of_sight || progressed,
+            };
+            if done {
                 escape = None;
                 best = (p - goal).norm();
-                best_at = iteration + 1;
+                best_at = trace.iterations();
             } else if e.steps >= MAX_ESCAPE_STEPS {
-                outcome = Outcome::LocalMinimum { iteration: iteration + 1, position_m: p };
+                outcome = Outcome::LocalMinimum { iteration: trace.iterations(), position_m: p };
                 // Record the final point for the trace's consistency.
                 let f = fields(&p, trace);
                 trace.positions_m.push(p);
@@ -471,8 +607,15 @@ fn summary(method: Method, outcome: Outcome, trace: &Trace, escapes: usize) -> P
 
 /// The escape direction at the start of an escape: the goal direction's tangential part on
 /// the blocking sphere; for a head-on stall (no tangential part), the tangent with the most
-/// room from the other obstacles.
-fn escape_tangent(scene: &Scene, p: &Vector3<f64>, normal: &Vector3<f64>, blocking: usize, r_thick: f64) -> Vector3<f64> {
+/// room from the other obstacles that does not turn back against the `incoming` step.
+fn escape_tangent(
+    scene: &Scene,
+    p: &Vector3<f64>,
+    normal: &Vector3<f64>,
+    blocking: usize,
+    r_thick: f64,
+    incoming: &Vector3<f64>,
+) -> Vector3<f64> {
     let to_goal = (scene.goal_m - p).normalize();
     let tangential = to_goal - to_goal.dot(normal) * normal;
     if tangential.norm() > 0.2 {
@@ -496,8 +639,9 @@ fn escape_tangent(scene: &Scene, p: &Vector3<f64>, normal: &Vector3<f64>, blocki
             .filter(|(j, _)| *j != blocking)
             .map(|(_, s)| field::surface_distance(&q, s, r_thick).0)
             .fold(f64::INFINITY, f64::min);
-        // Prefer room; among equal room (no other obstacle near), prefer going up (+z).
-        let score = room.min(1.0) + 1e-3 * t.z;
+        // Prefer room; never turn back (no zig-zag); among equal room prefer going up (+z).
+        let back = if t.dot(incoming) < 0.0 { 1.0 } else { 0.0 };
+        let score = room.min(1.0) - back + 1e-3 * t.z;
         if score > best.0 {
             best = (score, t);
         }
