@@ -356,8 +356,13 @@ class MockDriverTest(unittest.TestCase):
         # robot consumes 2 a second; the next point overflows.
         for k in range(1, 301):
             p.stream.publish(traj(self.names, [point(moved(q, 0, 1e-5 * k), ZERO, 0.5 * k)]))
+            time.sleep(0.002)  # 500 points/s: 1000 times faster than they are consumed
         self.assertTrue(p.wait_for(lambda: any("max allowed elements" in x for x in p.results[n:]), 30.0),
                         "no overflow among %d results" % (len(p.results) - n))
+        # Let the rest of the burst arrive (each message gets a result) so none spills into the
+        # next test: after the stop they are IDLE-state start points (3011 far from the robot).
+        self.assertTrue(p.wait_for(lambda: len(p.results) - n >= 300, 30.0),
+                        "only %d of 300 results" % (len(p.results) - n))
         with p.lock:
             results = p.results[n:]
         stopped_at = next(i for i, x in enumerate(results) if "max allowed elements" in x)
