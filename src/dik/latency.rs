@@ -84,6 +84,43 @@ impl History {
         (self.len > 0).then(|| self.get(self.len - 1))
     }
 
+    /// Index of the last sample at or before `time_s` (0 if none is).
+    pub fn index_at_or_before(&self, time_s: f64) -> usize {
+        if self.len == 0 || time_s <= self.get(0).0 {
+            return 0;
+        }
+        let (mut lo, mut hi) = (0usize, self.len - 1);
+        if self.get(hi).0 <= time_s {
+            return hi;
+        }
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.get(mid).0 <= time_s {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    /// Like [`History::at`] for increasing times: `cursor` (from [`History::index_at_or_before`])
+    /// only moves forward, so a sweep over sorted times is linear.
+    pub fn at_from(&self, cursor: &mut usize, time_s: f64) -> Option<JointVector> {
+        if self.len == 0 {
+            return None;
+        }
+        while *cursor + 1 < self.len && self.get(*cursor + 1).0 <= time_s {
+            *cursor += 1;
+        }
+        let (ta, qa) = self.get(*cursor);
+        if time_s <= ta || *cursor + 1 >= self.len {
+            return Some(qa);
+        }
+        let (tb, qb) = self.get(*cursor + 1);
+        Some(qa + (qb - qa) * ((time_s - ta) / (tb - ta)))
+    }
+
     /// Position at `time_s`, linear between samples, clamped to the oldest / newest.
     pub fn at(&self, time_s: f64) -> Option<JointVector> {
         if self.len == 0 {
@@ -199,14 +236,13 @@ impl DelayEstimator {
     /// command is its start point (the arm's position when the stream began): every candidate
     /// delay is scored on the same measurements.
     fn cost(&self, delay_s: f64, t_end: f64) -> Option<f64> {
-        let mut sum = 0.0;
-        let mut n = 0usize;
-        for i in (0..self.measurements.len()).rev() {
+        // One sweep: measurements oldest to newest, the command cursor only moves forward.
+        let first = (0..self.measurements.len()).rev().take_while(|&i| self.measurements.get(i).0 >= t_end - self.config.window_s).last()?;
+        let mut cursor = self.commands.index_at_or_before(self.measurements.get(first).0 - delay_s);
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in first..self.measurements.len() {
             let (t, q) = self.measurements.get(i);
-            if t < t_end - self.config.window_s {
-                break;
-            }
-            let c = self.commands.at(t - delay_s)?;
+            let c = self.commands.at_from(&mut cursor, t - delay_s)?;
             sum += (q - c).norm_squared();
             n += 1;
         }
@@ -313,6 +349,12 @@ mod tests {
         let q = h.at(20.25).unwrap();
         assert!((q[0] - 202.5).abs() < 1e-9);
         assert_eq!(h.at(0.0).unwrap()[0], 50.0);
+        // The cursor sweep agrees with the binary search.
+        let mut cursor = h.index_at_or_before(10.0);
+        for k in 0..300 {
+            let t = 10.0 + k as f64 * 0.037;
+            assert_eq!(h.at_from(&mut cursor, t), h.at(t), "t {t}");
+        }
         h.push(1000.0, JointVector::zeros());
         h.push(999.0, JointVector::repeat(1.0)); // not after: replaces the newest
         assert_eq!(h.latest().unwrap(), (999.0, JointVector::repeat(1.0)));
