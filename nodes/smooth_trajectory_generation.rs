@@ -645,6 +645,9 @@ impl Node {
                 Some(j) => j.q,
                 None => return Exit::Fault("no joint_states".into()),
             };
+            if (q_goal - q_now).amax() < p.position_tolerance_rad {
+                continue; // already there (the path's first point, typically)
+            }
             // Duration: the planned Δt, or longer if a joint would exceed its velocity limit
             // (factor 2 for the zero-velocity ends of the firmware's cubic).
             let planned = if i > 0 { msg.path_times_s[i] - msg.path_times_s[i - 1] } else { 0.1 };
@@ -666,6 +669,7 @@ impl Node {
             }
             // Await: the arm at the point and no longer in motion.
             let t0 = Instant::now();
+            let sent_s = now_s();
             loop {
                 if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
                     stop_motion();
@@ -686,7 +690,10 @@ impl Node {
                 let pose = self.chain.forward(&j.q);
                 let _ = self.out.actual.send(self.out.pose(j.stamp_s, &pose.translation.vector, pose.rotation.matrix()));
                 let _ = self.out.desired.send(self.out.pose(j.stamp_s, &Vector3::new(point.x, point.y, point.z), &rd));
-                if (j.q - q_goal).amax() < p.position_tolerance_rad && !status.is_some_and(|s| s.in_motion) {
+                // Done: the trajectory's time has passed, and a robot_status received since
+                // then says the arm is at rest at the point (robot_status lags the motion start).
+                let settled_status = status.is_some_and(|s| !s.in_motion && s.received_s > sent_s + duration + 0.05);
+                if t0.elapsed().as_secs_f64() > duration && (j.q - q_goal).amax() < p.position_tolerance_rad && settled_status {
                     break;
                 }
                 if t0.elapsed().as_secs_f64() > p.position_timeout_s + duration {

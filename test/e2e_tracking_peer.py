@@ -55,6 +55,10 @@ def dist(a, b):
     return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
 
 
+def position_of(point):
+    return (point.x, point.y, point.z)
+
+
 def position(msg):
     p = msg.pose.position
     return (p.x, p.y, p.z)
@@ -295,6 +299,25 @@ class E2E(unittest.TestCase):
         max_err, final, _, _ = self.accuracy()
         sys.stderr.write("\nE2E restart: final error %.4f mm\n" % (final * 1e3))
         self.assertLess(final, 0.0005)
+
+    def run_position(self):
+        """The paper's traditional route (Fig. 13): every data-file point reached, one at a time."""
+        ref = wait_for(lambda: self.rec.reference, 30, "the reference")
+        self.wait_done(120)
+        actual = self.rec.snapshot("actual")
+        for i, p in enumerate(ref.path_points):
+            near = min(dist((p.x, p.y, p.z), a) for _, _, a in actual)
+            self.assertLess(near, 0.0005, "data-file point %d passed %.3f mm away" % (i, near * 1e3))
+        results = [r for _, r in self.rec.snapshot("results")]
+        paths = [r for r in results if r.startswith("joint_path_command") and "ACCEPTED" in r]
+        self.assertFalse([r for r in results if "ACCEPTED" not in r], "the driver refused commands")
+        self.assertEqual(len(paths), len(ref.path_points) - 1, "one joint_path_command per point after the start")
+        self.assertFalse(self.rec.snapshot("commands"), "nothing streamed in position mode")
+        onset = next(t for t, _, a in actual if dist(a, position_of(ref.path_points[0])) > 0.0005)
+        last = position_of(ref.path_points[-1])
+        arrival = next(t for t, _, a in actual if dist(a, last) < 0.0005)
+        per_point = (arrival - onset) / (len(ref.path_points) - 1)
+        sys.stderr.write("\nE2E position mode: %d points in %.2f s (planned %.2f s): %.2f s per point\n" % (len(ref.path_points), arrival - onset, ref.path_times_s[-1], per_point))
 
     def test_scenario(self):
         getattr(self, "run_" + self.scenario)()
