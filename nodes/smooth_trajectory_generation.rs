@@ -212,6 +212,29 @@ struct Shared {
     status: Option<StatusSample>,
     reference: Option<ReferenceMsg>,
     joint_names_error: Option<String>,
+    /// The last RECENT_LEN joint positions (for a low-noise start point).
+    recent: std::collections::VecDeque<JointVector>,
+}
+
+/// Joint states averaged for a stream's start point (1.6 s at 40 Hz).
+const RECENT_LEN: usize = 64;
+
+/// The start point of a stream: the mean of the newest joint states that lie within 5e-4 rad
+/// of the latest one (the arm at rest: the spread is encoder noise, not motion). With 64
+/// samples, position noise of sd 3e-5 rad still gives a start within MotoROS' 30 pulses
+/// (about 1.3e-5 rad on the MotoMINI) on every joint.
+fn start_position(shared: &Shared) -> Option<JointVector> {
+    let latest = shared.joint?.q;
+    let mut sum = JointVector::zeros();
+    let mut n = 0usize;
+    for q in shared.recent.iter().rev() {
+        if (q - latest).amax() > 5e-4 {
+            break;
+        }
+        sum += q;
+        n += 1;
+    }
+    Some(if n > 0 { sum / n as f64 } else { latest })
 }
 
 fn now_s() -> f64 {
@@ -465,6 +488,8 @@ impl Node {
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
         let mut last_enable_try = Instant::now() - Duration::from_secs(10);
+        // A full window of joint states for the averaged start point.
+        wait_until(&self.shared, 3.0, |s| s.recent.len() >= RECENT_LEN);
         // A message published before the driver's subscription is connected is lost, and a lost
         // start point makes the next one an invalid start: wait for the connection first.
         if !wait_until(&self.shared, p.startup_timeout_s, |_| self.out.command.subscriber_count() > 0) {
@@ -538,7 +563,8 @@ impl Node {
             }
             let compute_start = Instant::now();
             if !clock.is_streaming() {
-                match tracker.begin(now) {
+                let q_start = start_position(&self.shared.lock().unwrap()).expect("checked by safety_check");
+                match tracker.begin_at(now, &q_start) {
                     Ok(q0) => {
                         let t0 = clock.start(now);
                         self.out.point(&q0, &JointVector::zeros(), t0);
@@ -754,6 +780,10 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
                 let mut s = shared.lock().unwrap();
                 s.joint_names_error = None;
                 s.joint = Some(JointSample { stamp_s, received_s, q });
+                if s.recent.len() == RECENT_LEN {
+                    s.recent.pop_front();
+                }
+                s.recent.push_back(q);
             })
             .map_err(|e| format!("subscribe joint_states: {e}"))?,
         );

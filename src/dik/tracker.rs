@@ -281,6 +281,15 @@ impl Tracker {
     /// velocity). After a stop, the run resumes: approach, then the clock continues.
     pub fn begin(&mut self, now_s: f64) -> Result<JointVector, TrackerError> {
         let (_, q) = self.measurement.ok_or(TrackerError::NoMeasurement)?;
+        self.begin_at(now_s, &q)
+    }
+
+    /// Like [`Tracker::begin`] from a given start position `q` (rad): the node passes the mean
+    /// of the last joint states at rest, so measurement noise does not put the start point off
+    /// the arm's true position (MotoROS wants it within 30 encoder pulses).
+    pub fn begin_at(&mut self, now_s: f64, q: &JointVector) -> Result<JointVector, TrackerError> {
+        let q = *q;
+        self.measurement.ok_or(TrackerError::NoMeasurement)?;
         if !self.chain.within_limits(&q) {
             return Err(TrackerError::Fault(format!("the arm is outside its joint limits at {:?}", q.as_slice())));
         }
