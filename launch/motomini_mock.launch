@@ -19,6 +19,7 @@
   <arg name="latency" default="" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
   <arg name="noise" default="" doc="mock only: joint position noise (rad, sd)"/>
   <arg name="initial_positions" default="" doc="mock only: start joint positions (rad)"/>
+  <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
   <arg name="record" default="false" doc="rosbag the run (launch/record.launch)"/>
   <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag"/>
   <arg name="output" default="screen"/>
@@ -47,6 +48,10 @@
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="required" value="$(arg required)"/>
+  </include>
+
+  <include if="$(arg rviz)" file="$(find motomini_dik)/launch/visualization.launch">
+    <arg name="path_file" value="$(arg path_file)"/>
   </include>
 
   <include if="$(arg record)" file="$(find motomini_dik)/launch/record.launch">
