@@ -161,6 +161,8 @@ fn read_params() -> Result<Params, String> {
         goal_tolerance: (positive("~goal_tolerance_m", 0.0002)?, positive("~goal_tolerance_rad", 0.002)?),
         settle_s: param_f64("~settle_time_s", 0.5)?,
         goal_timeout_s: positive("~goal_timeout_s", 10.0)?,
+        max_deviation_rad: positive("~max_deviation_rad", 0.05)?,
+        deviation_cycles: 10,
     };
     Ok(Params {
         mode,
@@ -463,6 +465,12 @@ impl Node {
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
         let mut last_enable_try = Instant::now() - Duration::from_secs(10);
+        // A message published before the driver's subscription is connected is lost, and a lost
+        // start point makes the next one an invalid start: wait for the connection first.
+        if !wait_until(&self.shared, p.startup_timeout_s, |_| self.out.command.subscriber_count() > 0) {
+            return Exit::Fault(format!("nobody subscribes joint_command within {} s: is the driver running?", p.startup_timeout_s));
+        }
+        std::thread::sleep(Duration::from_millis(100));
         let rate = rosrust::rate(1.0 / p.period_s);
         let goal = tracker.reference().goal_m();
         let duration = tracker.reference().duration_s();
