@@ -19,6 +19,7 @@ The accuracy figures are printed (rostest --text shows them).
 """
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -177,7 +178,8 @@ class E2E(unittest.TestCase):
     def check_driver_accepted_everything(self):
         bad = [r for _, r in self.rec.snapshot("results") if "ACCEPTED" not in r]
         self.assertFalse(bad, "the driver refused commands: %s" % bad[:5])
-        self.assertFalse([r for _, r in self.rec.snapshot("results") if "3011" in r], "3011 raised")
+        # Error 3011 as a code, not the digits inside a time like 8.849973011 s.
+        self.assertFalse([r for _, r in self.rec.snapshot("results") if re.search(r"(?<![\d.])3011(?![\d.])", r)], "3011 raised")
 
     def wait_done(self, timeout):
         return wait_for(lambda: any(s.code == TrackingStatus.DONE for _, s in self.rec.snapshot("statuses")), timeout, "status DONE")
