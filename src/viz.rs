@@ -18,8 +18,8 @@ pub const NS_ACTUAL: &str = "actual_path";
 
 /// Line widths (m): the planned path is a wide translucent band, the actual tool path a thin
 /// line drawn inside it, so both stay visible where they overlap.
-pub const PLANNED_WIDTH_M: f64 = 0.004;
-pub const ACTUAL_WIDTH_M: f64 = 0.0015;
+pub const PLANNED_WIDTH_M: f64 = 0.008;
+pub const ACTUAL_WIDTH_M: f64 = 0.003;
 
 fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
     ColorRGBA { r, g, b, a }
@@ -77,7 +77,7 @@ pub fn path_marker(frame: &str, ns: &str, points: &[Vector3<f64>], rgba: [f32; 4
 }
 
 /// Planned path: light blue, translucent; actual tool path: orange.
-pub const PLANNED_RGBA: [f32; 4] = [0.3, 0.6, 1.0, 0.45];
+pub const PLANNED_RGBA: [f32; 4] = [0.3, 0.6, 1.0, 0.35];
 pub const ACTUAL_RGBA: [f32; 4] = [1.0, 0.5, 0.05, 1.0];
 
 /// The whole picture as one array.
