@@ -19,6 +19,7 @@
   <arg name="orientation" default=""/>
   <arg name="on_fault" default=""/>
   <arg name="exit_when_done" default="false"/>
+  <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
   <arg name="record" default="false"/>
   <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag"/>
   <arg name="output" default="screen"/>
@@ -44,6 +45,10 @@
     <arg name="on_fault" value="$(arg on_fault)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="output" value="$(arg output)"/>
+  </include>
+
+  <include if="$(arg rviz)" file="$(find motomini_dik)/launch/visualization.launch">
+    <arg name="path_file" value="$(arg path_file)"/>
   </include>
 
   <include if="$(arg record)" file="$(find motomini_dik)/launch/record.launch">
