@@ -100,8 +100,10 @@ stale_state_timeout_s: 0.2
 # On stale state, in_error (alarm), e_stopped or drives off, streaming stops at once (the empty
 # joint_command) and the reason is logged and published on ~status; then
 #   exit: the node exits with status 1;
-#   wait: it waits; once there is no alarm and no e-stop it calls robot_enable (every 2 s) and
-#         restarts with a zero-velocity point at the current position, resuming the path.
+#   wait: it waits until the state is fresh, no alarm, no e-stop and the servos on again (the
+#         node never re-enables them itself: the operator clears the cause and calls
+#         `rosservice call /robot_enable`), then restarts with a zero-velocity point at the
+#         current position and resumes the path from where the arm stopped.
 on_fault: exit
 # Time to wait for reference, joint_states and robot_status, and for robot_enable (s).
 startup_timeout_s: 60.0

@@ -7,7 +7,8 @@
 //! (`motomini_dik::dik`); this node reads parameters, moves messages and enforces safety:
 //! stale `joint_states`/`robot_status`, `in_error`, `e_stopped` or drives off stop streaming at
 //! once (the empty `joint_command`), the reason is logged and published on `~status`, and the
-//! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`).
+//! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`; the
+//! node never re-enables the servos itself).
 //! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits.
 //!
 //! Every parameter is documented in config/smooth_trajectory_generation.yaml.
@@ -487,7 +488,6 @@ impl Node {
         let mut last_stamp = f64::NEG_INFINITY;
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
-        let mut last_enable_try = Instant::now() - Duration::from_secs(10);
         // A full window of joint states for the averaged start point.
         wait_until(&self.shared, 3.0, |s| s.recent.len() >= RECENT_LEN);
         // A message published before the driver's subscription is connected is lost, and a lost
@@ -525,19 +525,11 @@ impl Node {
                         rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
                         return Exit::Fault(why);
                     }
-                    rosrust::ros_warn!("~on_fault: wait: waiting for the robot to recover");
+                    // The node never re-enables the servos itself: after an alarm or an e-stop an
+                    // operator clears it and calls robot_enable; stale state recovers by itself.
+                    rosrust::ros_warn!("~on_fault: wait: waiting until the robot is ready again (fresh state, no alarm, no e-stop, servos on: clear the cause, then `rosservice call /robot_enable`); the stream restarts at the current position");
                 } else {
                     self.out.stopped(code, &why, Some(tracker));
-                }
-                // Recovery: once no alarm and no e-stop, re-enable (servos on) every 2 s.
-                let status = self.shared.lock().unwrap().status;
-                if let Some(st) = status {
-                    if matches!(code, StatusCode::StoppedDrivesOff | StatusCode::StoppedRobotError) && !st.e_stopped && last_enable_try.elapsed().as_secs_f64() > 2.0 {
-                        last_enable_try = Instant::now();
-                        if let Err(e) = self.enable() {
-                            rosrust::ros_warn!("recovery: {e}");
-                        }
-                    }
                 }
                 rate.sleep();
                 continue;

@@ -302,6 +302,25 @@ class E2E(unittest.TestCase):
         sys.stderr.write("\nE2E restart: final error %.4f mm\n" % (final * 1e3))
         self.assertLess(final, 0.0005)
 
+    def run_alarm_wait(self):
+        """~on_fault: wait: an alarm stops the arm; the node does not re-enable by itself; after
+        the operator's robot_enable it restarts cleanly and reaches the goal."""
+        ref = wait_for(lambda: self.rec.reference, 30, "the reference")
+        start = position_of(ref.points[0].position)
+        wait_for(lambda: any(dist(p, start) > 0.02 for _, _, p in self.rec.snapshot("actual")), 60, "the arm 2 cm into the path")
+        t_fault = time.time()
+        rospy.ServiceProxy(MOCK + "/inject_alarm", Trigger)()
+        wait_for(lambda: any(t >= t_fault and s.code == TrackingStatus.STOPPED_ROBOT_ERROR for t, s in self.rec.snapshot("statuses")), 3, "STOPPED_ROBOT_ERROR")
+        time.sleep(3.0)
+        self.assertTrue(node_alive(NODE), "the node waits")
+        self.assertFalse([m for t, m in self.rec.snapshot("commands") if t > t_fault + 0.2 and m.points], "nothing streamed while in alarm")
+        self.assertTrue(rospy.ServiceProxy("/robot_enable", Trigger)().success)
+        self.wait_done(120)
+        self.assertEqual(self.check_stream_rules(), 2, "a second stream after the recovery")
+        _, final, _, _ = self.accuracy()
+        self.assertLess(final, 0.0005)
+        sys.stderr.write("\nE2E alarm_wait: resumed after robot_enable, final error %.4f mm\n" % (final * 1e3))
+
     def run_position(self):
         """The paper's traditional route (Fig. 13): every data-file point reached, one at a time."""
         ref = wait_for(lambda: self.rec.reference, 30, "the reference")
