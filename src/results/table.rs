@@ -215,7 +215,13 @@ pub fn tracking_row(
         paper: paper_tracking(experiment, quantity),
         missing,
     };
-    let mut delay_cell = cell(Quantity::MeanDelay, delay.map(|d| d.mean_s), "not matched");
+    // Position mode falls further behind with every awaited point: a mean delay over the few
+    // points matched near the start would mislead; its execution time tells it.
+    let (delay, missing) = match experiment {
+        Experiment::Position => (None, "grows per point"),
+        _ => (delay, "not matched"),
+    };
+    let mut delay_cell = cell(Quantity::MeanDelay, delay.map(|d| d.mean_s), missing);
     delay_cell.range = delay.map(|d| (d.min_s, d.max_s));
     Row {
         run: run.to_string(),
