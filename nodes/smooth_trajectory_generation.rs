@@ -19,6 +19,8 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::stream::PointClock;
+use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
+use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Phase, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
 use motomini_dik::reference::{Reference, ReferenceSample};
@@ -189,80 +191,15 @@ fn read_params() -> Result<Params, String> {
 
 // ---------------------------------------------------------------- shared state from callbacks
 
-#[derive(Clone, Copy)]
-struct JointSample {
-    stamp_s: f64,
-    received_s: f64,
-    q: JointVector,
-}
-
-#[derive(Clone, Copy)]
-struct StatusSample {
-    received_s: f64,
-    e_stopped: bool,
-    drives_powered: bool,
-    motion_possible: bool,
-    in_error: bool,
-    in_motion: bool,
-    error_code: i32,
-}
-
+/// What the callbacks fill: the driver's feedback (safety rules in the library) and the reference.
 #[derive(Default)]
 struct Shared {
-    joint: Option<JointSample>,
-    status: Option<StatusSample>,
+    feedback: DriverFeedback,
     reference: Option<ReferenceMsg>,
-    joint_names_error: Option<String>,
-    /// The last RECENT_LEN joint positions (for a low-noise start point).
-    recent: std::collections::VecDeque<JointVector>,
-}
-
-/// Joint states averaged for a stream's start point (1.6 s at 40 Hz).
-const RECENT_LEN: usize = 64;
-
-/// The start point of a stream: the mean of the newest joint states that lie within 5e-4 rad
-/// of the latest one (the arm at rest: the spread is encoder noise, not motion). With 64
-/// samples, position noise of sd 3e-5 rad still gives a start within MotoROS' 30 pulses
-/// (about 1.3e-5 rad on the MotoMINI) on every joint.
-fn start_position(shared: &Shared) -> Option<JointVector> {
-    let latest = shared.joint?.q;
-    let mut sum = JointVector::zeros();
-    let mut n = 0usize;
-    for q in shared.recent.iter().rev() {
-        if (q - latest).amax() > 5e-4 {
-            break;
-        }
-        sum += q;
-        n += 1;
-    }
-    Some(if n > 0 { sum / n as f64 } else { latest })
 }
 
 fn now_s() -> f64 {
     rosrust::now().seconds()
-}
-
-/// Why the arm must stop now, if it must.
-fn safety_check(shared: &Shared, now: f64, stale_s: f64) -> Option<(StatusCode, String)> {
-    if let Some(e) = &shared.joint_names_error {
-        return Some((StatusCode::StoppedFault, e.clone()));
-    }
-    match shared.joint {
-        None => return Some((StatusCode::StoppedStaleState, "no joint_states received".into())),
-        Some(j) if now - j.received_s > stale_s => {
-            return Some((StatusCode::StoppedStaleState, format!("joint_states is stale: last one {:.3} s ago (~stale_state_timeout_s {stale_s} s)", now - j.received_s)))
-        }
-        _ => {}
-    }
-    let status_stale_s = stale_s.max(0.5);
-    match shared.status {
-        None => Some((StatusCode::StoppedStaleState, "no robot_status received".into())),
-        Some(s) if now - s.received_s > status_stale_s => Some((StatusCode::StoppedStaleState, format!("robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)", now - s.received_s))),
-        Some(s) if s.e_stopped => Some((StatusCode::StoppedEStop, "robot_status: e_stopped (emergency stop pressed)".into())),
-        Some(s) if s.in_error => Some((StatusCode::StoppedRobotError, format!("robot_status: in_error, alarm code {}", s.error_code))),
-        Some(s) if !s.drives_powered => Some((StatusCode::StoppedDrivesOff, "robot_status: drives_powered is false (servos off)".into())),
-        _ => None,
-    }
 }
 
 // ---------------------------------------------------------------- messages out
@@ -335,51 +272,6 @@ impl Outputs {
 // ---------------------------------------------------------------- run statistics
 
 /// Accuracy and loop timing of one run, logged at the end.
-struct Stats {
-    max_error_during_motion_m: f64,
-    arrival_s: Option<f64>,
-    compute_s: Vec<f64>,
-    period_s: Vec<f64>,
-}
-
-impl Stats {
-    fn new() -> Stats {
-        Stats { max_error_during_motion_m: 0.0, arrival_s: None, compute_s: Vec::with_capacity(100_000), period_s: Vec::with_capacity(100_000) }
-    }
-
-    fn push_timing(&mut self, compute_s: f64, period_s: Option<f64>) {
-        if self.compute_s.len() < self.compute_s.capacity() {
-            self.compute_s.push(compute_s);
-            if let Some(p) = period_s {
-                self.period_s.push(p);
-            }
-        }
-    }
-
-    fn quantile(v: &[f64], q: f64) -> f64 {
-        if v.is_empty() {
-            return f64::NAN;
-        }
-        let mut s = v.to_vec();
-        s.sort_by(|a, b| a.total_cmp(b));
-        s[((s.len() - 1) as f64 * q).round() as usize]
-    }
-
-    fn timing_summary(&self, nominal_s: f64) -> String {
-        let jitter: Vec<f64> = self.period_s.iter().map(|p| (p - nominal_s).abs()).collect();
-        format!(
-            "loop compute per cycle: median {:.1} us, p99 {:.1} us, max {:.1} us over {} cycles; period {:.2} ms nominal {:.2} ms, jitter |period - nominal| median {:.3} ms, p99 {:.3} ms",
-            Self::quantile(&self.compute_s, 0.5) * 1e6,
-            Self::quantile(&self.compute_s, 0.99) * 1e6,
-            Self::quantile(&self.compute_s, 1.0) * 1e6,
-            self.compute_s.len(),
-            Self::quantile(&self.period_s, 0.5) * 1e3,
-            nominal_s * 1e3,
-            Self::quantile(&jitter, 0.5) * 1e3,
-            Self::quantile(&jitter, 0.99) * 1e3,
-        )
-    }
-}
 
 // ---------------------------------------------------------------- the node
 
@@ -451,9 +343,9 @@ impl Node {
             return Err(format!("robot_enable refused: {}", res.message));
         }
         rosrust::ros_info!("robot_enable: {}", res.message);
-        let ok = wait_until(&self.shared, 10.0, |s| s.status.is_some_and(|st| st.motion_possible && st.drives_powered));
+        let ok = wait_until(&self.shared, 10.0, |s| s.feedback.status.is_some_and(|st| st.motion_possible && st.drives_powered));
         if !ok {
-            let st = self.shared.lock().unwrap().status;
+            let st = self.shared.lock().unwrap().feedback.status;
             return Err(match st {
                 Some(s) => format!("motion not possible after robot_enable (drives_powered {}, e_stopped {}, in_error {} code {})", s.drives_powered, s.e_stopped, s.in_error, s.error_code),
                 None => "no robot_status".into(),
@@ -464,7 +356,7 @@ impl Node {
 
     fn desired_rotation(&self, msg: &ReferenceMsg) -> Matrix3<f64> {
         if msg.hold_current_orientation {
-            let q = self.shared.lock().unwrap().joint.map(|j| j.q).unwrap_or_else(JointVector::zeros);
+            let q = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).unwrap_or_else(JointVector::zeros);
             return *self.chain.forward(&q).rotation.matrix();
         }
         let o = &msg.orientation;
@@ -484,12 +376,12 @@ impl Node {
             Ok(c) => c,
             Err(e) => return Exit::Fault(format!("parameters ~stream_lead_s/~stream_max_gap_s: {e}")),
         };
-        let mut stats = Stats::new();
+        let mut stats = RunStats::default();
         let mut last_stamp = f64::NEG_INFINITY;
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
         // A full window of joint states for the averaged start point.
-        wait_until(&self.shared, 3.0, |s| s.recent.len() >= RECENT_LEN);
+        wait_until(&self.shared, 3.0, |s| s.feedback.recent_len() >= RECENT_LEN);
         // A message published before the driver's subscription is connected is lost, and a lost
         // start point makes the next one an invalid start: wait for the connection first.
         if !wait_until(&self.shared, p.startup_timeout_s, |_| self.out.command.subscriber_count() > 0) {
@@ -511,7 +403,7 @@ impl Node {
             let now = now_s();
             let (check, joint) = {
                 let s = self.shared.lock().unwrap();
-                (safety_check(&s, now, p.stale_state_s), s.joint)
+                (s.feedback.stop_reason(now, p.stale_state_s), s.feedback.joint)
             };
             if let Some((code, why)) = check {
                 if fault_active != Some(code) {
@@ -537,7 +429,7 @@ impl Node {
             if let Some(code) = fault_active.take() {
                 rosrust::ros_info!("recovered from {}: restarting the stream at the current position", code.name());
             }
-            let joint = joint.expect("checked by safety_check");
+            let joint = joint.expect("checked by stop_reason");
             if joint.stamp_s > last_stamp {
                 tracker.on_measurement(joint.stamp_s, &joint.q);
                 last_stamp = joint.stamp_s;
@@ -555,7 +447,7 @@ impl Node {
             }
             let compute_start = Instant::now();
             if !clock.is_streaming() {
-                let q_start = start_position(&self.shared.lock().unwrap()).expect("checked by safety_check");
+                let q_start = self.shared.lock().unwrap().feedback.start_position().expect("checked by stop_reason");
                 match tracker.begin_at(now, &q_start) {
                     Ok(q0) => {
                         let t0 = clock.start(now);
@@ -646,7 +538,7 @@ impl Node {
         };
         let limiter_v = self.chain.velocity_limits_rad_s() * p.velocity_fraction;
         let start = Instant::now();
-        let mut seed = match self.shared.lock().unwrap().joint {
+        let mut seed = match self.shared.lock().unwrap().feedback.joint {
             Some(j) => j.q,
             None => return Exit::Fault("no joint_states".into()),
         };
@@ -659,7 +551,7 @@ impl Node {
                 }
                 Err(e) => return Exit::Fault(format!("path point {i} ({:.4}, {:.4}, {:.4}): IK failed: {e}", point.x, point.y, point.z)),
             };
-            let q_now = match self.shared.lock().unwrap().joint {
+            let q_now = match self.shared.lock().unwrap().feedback.joint {
                 Some(j) => j.q,
                 None => return Exit::Fault("no joint_states".into()),
             };
@@ -697,7 +589,7 @@ impl Node {
                 let now = now_s();
                 let (check, joint, status) = {
                     let s = self.shared.lock().unwrap();
-                    (safety_check(&s, now, p.stale_state_s), s.joint, s.status)
+                    (s.feedback.stop_reason(now, p.stale_state_s), s.feedback.joint, s.feedback.status)
                 };
                 if let Some((code, why)) = check {
                     stop_motion();
@@ -762,7 +654,7 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
                     match msg.name.iter().position(|n| n == name) {
                         Some(k) if k < msg.position.len() => q[i] = msg.position[k],
                         _ => {
-                            shared.lock().unwrap().joint_names_error = Some(format!("joint_states lacks joint {name} (has {:?})", msg.name));
+                            shared.lock().unwrap().feedback.joint_names_error = Some(format!("joint_states lacks joint {name} (has {:?})", msg.name));
                             return;
                         }
                     }
@@ -770,12 +662,7 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
                 let stamp = msg.header.stamp.seconds();
                 let stamp_s = if stamp > 0.0 { stamp } else { received_s };
                 let mut s = shared.lock().unwrap();
-                s.joint_names_error = None;
-                s.joint = Some(JointSample { stamp_s, received_s, q });
-                if s.recent.len() == RECENT_LEN {
-                    s.recent.pop_front();
-                }
-                s.recent.push_back(q);
+                s.feedback.record_joints(JointSample { stamp_s, received_s, q });
             })
             .map_err(|e| format!("subscribe joint_states: {e}"))?,
         );
@@ -793,7 +680,7 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
                     in_motion: msg.in_motion.val == 1,
                     error_code: msg.error_code,
                 };
-                shared.lock().unwrap().status = Some(sample);
+                shared.lock().unwrap().feedback.status = Some(sample);
             })
             .map_err(|e| format!("subscribe robot_status: {e}"))?,
         );
@@ -823,12 +710,12 @@ fn run() -> Result<Exit, String> {
     let (mut node, shared, _subs) = setup()?;
     let p = &node.params;
     rosrust::ros_info!("waiting for reference, joint_states and robot_status (up to {} s)", p.startup_timeout_s);
-    if !wait_until(&shared, p.startup_timeout_s, |s| s.reference.is_some() && s.joint.is_some() && s.status.is_some()) {
+    if !wait_until(&shared, p.startup_timeout_s, |s| s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()) {
         if SIGNALLED.load(Ordering::SeqCst) {
             return Ok(Exit::Signal);
         }
         let s = shared.lock().unwrap();
-        let missing: Vec<&str> = [("reference", s.reference.is_none()), ("joint_states", s.joint.is_none()), ("robot_status", s.status.is_none())].iter().filter(|(_, m)| *m).map(|(n, _)| *n).collect();
+        let missing: Vec<&str> = [("reference", s.reference.is_none()), ("joint_states", s.feedback.joint.is_none()), ("robot_status", s.feedback.status.is_none())].iter().filter(|(_, m)| *m).map(|(n, _)| *n).collect();
         return Err(format!("nothing received on {} within ~startup_timeout_s {} s", missing.join(", "), p.startup_timeout_s));
     }
     let msg = shared.lock().unwrap().reference.clone().expect("waited");

@@ -8,6 +8,8 @@
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
 //! - [`status`]: MoveIt Servo-like status codes;
 //! - [`tracker`]: the per-cycle loop combining them;
+//! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
+//! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
 //! - [`sim`]: a delayed plant for closed-loop tests and benches.
 
 pub mod latency;
@@ -17,6 +19,8 @@ pub mod sim;
 pub mod singularity;
 pub mod status;
 pub mod stream;
+pub mod supervisor;
+pub mod timing;
 pub mod tracker;
 
 pub use law::{Gains, Preset};

@@ -1,0 +1,248 @@
+//! What the trajectory node last heard from the driver, and the rules that stop the arm.
+//!
+//! Plain data filled by the node's `joint_states` and `robot_status` callbacks; the node asks
+//! [`DriverFeedback::stop_reason`] every cycle and stops streaming (the empty `joint_command`)
+//! at once when it answers. No ROS types here, so the rules are unit-tested without a master.
+
+use crate::kinematics::JointVector;
+
+use super::status::StatusCode;
+
+/// Joint states averaged for a stream's start point (1.6 s at 40 Hz).
+pub const RECENT_LEN: usize = 64;
+
+/// One `joint_states` message, in chain order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSample {
+    /// Header stamp (s), or the receive time when the driver leaves it zero.
+    pub stamp_s: f64,
+    /// Time the node received it (s, ROS clock).
+    pub received_s: f64,
+    /// Joint positions (rad).
+    pub q: JointVector,
+}
+
+/// One `robot_status` message (industrial_msgs/RobotStatus, TriState TRUE read as true).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StatusSample {
+    pub received_s: f64,
+    pub e_stopped: bool,
+    pub drives_powered: bool,
+    pub motion_possible: bool,
+    pub in_error: bool,
+    pub in_motion: bool,
+    pub error_code: i32,
+}
+
+/// The driver's feedback as the node last received it.
+#[derive(Clone, Debug)]
+pub struct DriverFeedback {
+    pub joint: Option<JointSample>,
+    pub status: Option<StatusSample>,
+    /// Set when a `joint_states` message lacks one of the chain's joints.
+    pub joint_names_error: Option<String>,
+    /// Ring buffer of the last [`RECENT_LEN`] joint positions (no allocation per message).
+    recent: [JointVector; RECENT_LEN],
+    recent_len: usize,
+    recent_next: usize,
+}
+
+impl Default for DriverFeedback {
+    fn default() -> Self {
+        DriverFeedback {
+            joint: None,
+            status: None,
+            joint_names_error: None,
+            recent: [JointVector::zeros(); RECENT_LEN],
+            recent_len: 0,
+            recent_next: 0,
+        }
+    }
+}
+
+impl DriverFeedback {
+    /// Records a complete `joint_states` sample.
+    pub fn record_joints(&mut self, sample: JointSample) {
+        self.joint_names_error = None;
+        self.joint = Some(sample);
+        self.recent[self.recent_next] = sample.q;
+        self.recent_next = (self.recent_next + 1) % RECENT_LEN;
+        self.recent_len = (self.recent_len + 1).min(RECENT_LEN);
+    }
+
+    /// Number of joint samples kept for the start point (at most [`RECENT_LEN`]).
+    pub fn recent_len(&self) -> usize {
+        self.recent_len
+    }
+
+    /// The start point of a stream: the mean of the newest joint states that lie within
+    /// 5e-4 rad of the latest one (the arm at rest: the spread is encoder noise, not motion).
+    /// With 64 samples, position noise of sd 3e-5 rad still gives a start within MotoROS'
+    /// 30 pulses (about 1.3e-5 rad on the MotoMINI) on every joint.
+    pub fn start_position(&self) -> Option<JointVector> {
+        let latest = self.joint?.q;
+        let mut sum = JointVector::zeros();
+        let mut n = 0usize;
+        for k in 0..self.recent_len {
+            let q = &self.recent[(self.recent_next + RECENT_LEN - 1 - k) % RECENT_LEN];
+            if (q - latest).amax() > 5e-4 {
+                break;
+            }
+            sum += q;
+            n += 1;
+        }
+        Some(if n > 0 { sum / n as f64 } else { latest })
+    }
+
+    /// Why the arm must stop now, if it must: a joint name missing from `joint_states`,
+    /// `joint_states` older than `stale_s`, `robot_status` older than `max(stale_s, 0.5 s)`
+    /// (the driver publishes both every 25 ms), e-stop, an alarm (`in_error`) or drives off.
+    pub fn stop_reason(&self, now_s: f64, stale_s: f64) -> Option<(StatusCode, String)> {
+        if let Some(e) = &self.joint_names_error {
+            return Some((StatusCode::StoppedFault, e.clone()));
+        }
+        match self.joint {
+            None => return Some((StatusCode::StoppedStaleState, "no joint_states received".into())),
+            Some(j) if now_s - j.received_s > stale_s => {
+                return Some((
+                    StatusCode::StoppedStaleState,
+                    format!(
+                        "joint_states is stale: last one {:.3} s ago (~stale_state_timeout_s {stale_s} s)",
+                        now_s - j.received_s
+                    ),
+                ))
+            }
+            _ => {}
+        }
+        let status_stale_s = stale_s.max(0.5);
+        match self.status {
+            None => Some((StatusCode::StoppedStaleState, "no robot_status received".into())),
+            Some(s) if now_s - s.received_s > status_stale_s => Some((
+                StatusCode::StoppedStaleState,
+                format!(
+                    "robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)",
+                    now_s - s.received_s
+                ),
+            )),
+            Some(s) if s.e_stopped => Some((
+                StatusCode::StoppedEStop,
+                "robot_status: e_stopped (emergency stop pressed)".into(),
+            )),
+            Some(s) if s.in_error => Some((
+                StatusCode::StoppedRobotError,
+                format!("robot_status: in_error, alarm code {}", s.error_code),
+            )),
+            Some(s) if !s.drives_powered => Some((
+                StatusCode::StoppedDrivesOff,
+                "robot_status: drives_powered is false (servos off)".into(),
+            )),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn healthy(now: f64) -> DriverFeedback {
+        let mut f = DriverFeedback::default();
+        f.record_joints(JointSample { stamp_s: now, received_s: now, q: JointVector::zeros() });
+        f.status = Some(StatusSample {
+            received_s: now,
+            e_stopped: false,
+            drives_powered: true,
+            motion_possible: true,
+            in_error: false,
+            in_motion: false,
+            error_code: 0,
+        });
+        f
+    }
+
+    #[test]
+    fn healthy_feedback_does_not_stop() {
+        assert_eq!(healthy(10.0).stop_reason(10.1, 0.2), None);
+    }
+
+    #[test]
+    fn nothing_received_is_stale() {
+        let (code, message) = DriverFeedback::default().stop_reason(0.0, 0.2).unwrap();
+        assert_eq!(code, StatusCode::StoppedStaleState);
+        assert_eq!(message, "no joint_states received");
+    }
+
+    #[test]
+    fn old_joint_states_stop_with_their_age() {
+        let (code, message) = healthy(10.0).stop_reason(10.35, 0.2).unwrap();
+        assert_eq!(code, StatusCode::StoppedStaleState);
+        assert!(message.starts_with("joint_states is stale: last one 0.350 s ago"), "{message}");
+    }
+
+    #[test]
+    fn old_robot_status_stops_after_half_a_second() {
+        let mut f = healthy(10.0);
+        f.record_joints(JointSample { stamp_s: 10.6, received_s: 10.6, q: JointVector::zeros() });
+        assert_eq!(f.stop_reason(10.45, 0.2), None);
+        let (code, message) = f.stop_reason(10.6, 0.2).unwrap();
+        assert_eq!(code, StatusCode::StoppedStaleState);
+        assert!(message.starts_with("robot_status is stale"), "{message}");
+    }
+
+    #[test]
+    fn e_stop_alarm_and_drives_off_each_stop_with_their_reason() {
+        let mut f = healthy(1.0);
+        f.status.as_mut().unwrap().e_stopped = true;
+        assert_eq!(f.stop_reason(1.0, 0.2).unwrap().0, StatusCode::StoppedEStop);
+
+        let mut f = healthy(1.0);
+        f.status.as_mut().unwrap().in_error = true;
+        f.status.as_mut().unwrap().error_code = 3011;
+        let (code, message) = f.stop_reason(1.0, 0.2).unwrap();
+        assert_eq!(code, StatusCode::StoppedRobotError);
+        assert_eq!(message, "robot_status: in_error, alarm code 3011");
+
+        let mut f = healthy(1.0);
+        f.status.as_mut().unwrap().drives_powered = false;
+        assert_eq!(f.stop_reason(1.0, 0.2).unwrap().0, StatusCode::StoppedDrivesOff);
+    }
+
+    #[test]
+    fn a_missing_joint_name_is_a_fault_until_a_complete_message() {
+        let mut f = healthy(1.0);
+        f.joint_names_error = Some("joint_states lacks joint joint_6_t".into());
+        assert_eq!(f.stop_reason(1.0, 0.2).unwrap().0, StatusCode::StoppedFault);
+        f.record_joints(JointSample { stamp_s: 1.0, received_s: 1.0, q: JointVector::zeros() });
+        assert_eq!(f.stop_reason(1.0, 0.2), None);
+    }
+
+    #[test]
+    fn start_position_averages_the_samples_at_rest_only() {
+        let mut f = DriverFeedback::default();
+        assert_eq!(f.start_position(), None);
+        // The arm moving, then at rest with alternating noise of ±1e-5 rad.
+        for k in 0..10 {
+            let q = JointVector::repeat(0.1 * k as f64);
+            f.record_joints(JointSample { stamp_s: 0.0, received_s: 0.0, q });
+        }
+        let rest = JointVector::repeat(1.0);
+        for k in 0..20 {
+            let noise = if k % 2 == 0 { 1e-5 } else { -1e-5 };
+            f.record_joints(JointSample { stamp_s: 0.0, received_s: 0.0, q: rest.add_scalar(noise) });
+        }
+        let start = f.start_position().unwrap();
+        assert!((start - rest).amax() < 1e-12, "{start:?}");
+    }
+
+    #[test]
+    fn the_ring_keeps_the_newest_samples() {
+        let mut f = DriverFeedback::default();
+        for k in 0..(RECENT_LEN + 10) {
+            f.record_joints(JointSample { stamp_s: 0.0, received_s: 0.0, q: JointVector::repeat(k as f64 * 1e-6) });
+        }
+        assert_eq!(f.recent_len(), RECENT_LEN);
+        // Mean of the newest RECENT_LEN samples: k = 10 ..= RECENT_LEN + 9.
+        let mean_k = (10 + RECENT_LEN + 9) as f64 / 2.0;
+        assert!((f.start_position().unwrap()[0] - mean_k * 1e-6).abs() < 1e-12);
+    }
+}
