@@ -29,7 +29,7 @@ import xml.etree.ElementTree as ET
 from xmlrpc.client import ServerProxy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import dik_msgs  # noqa: F401  (generates motomini_dik.msg first)
+import motoros_msgs  # noqa: F401  (generates every msg/ package, motomini_dik included)
 
 import rosgraph
 import rosnode

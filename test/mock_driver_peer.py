@@ -14,7 +14,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import motoros_msgs  # noqa: E402,F401  (generates industrial_msgs, control_msgs, motoman_msgs)
+import motoros_msgs  # noqa: E402,F401  (generates every msg/ package)
 
 import rospy  # noqa: E402
 import rostest  # noqa: E402

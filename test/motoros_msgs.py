@@ -1,10 +1,12 @@
-"""Python message classes for the vendored MotoROS definitions (msg/), for rospy test peers.
+"""Python message classes for every package under msg/, for the rospy test peers.
 
-Debian ships no industrial_msgs, control_msgs or motoman_msgs for Python. This module runs
-genpy's own generator (the one catkin uses) on the package's msg/ definitions into a temporary
-folder and puts it first on sys.path, so `from industrial_msgs.msg import RobotStatus` works
-and the classes carry the md5sums genpy computes: a peer built from them proves on the wire
-that the Rust node's definitions match what roscpp/rospy nodes expect.
+Debian ships no industrial_msgs, control_msgs or motoman_msgs for Python, and there is no
+catkin build of this package's own motomini_dik messages. This module runs genpy's own
+generator (the one catkin uses) on every msg/<package>/{msg,srv} into a temporary folder and
+puts it first on sys.path, so `from industrial_msgs.msg import RobotStatus` and
+`from motomini_dik.msg import TrackingStatus` work, and the classes carry the md5sums genpy
+computes: a peer built from them proves on the wire that the Rust nodes' definitions match
+what roscpp/rospy nodes expect.
 
 Import it before any of those packages: `import motoros_msgs`.
 """
@@ -19,7 +21,7 @@ from genpy.generator import MsgGenerator, SrvGenerator
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MSG_ROOT = os.path.join(os.path.dirname(HERE), "msg")
-VENDORED = ("industrial_msgs", "control_msgs", "motoman_msgs")
+PACKAGES = sorted(p for p in os.listdir(MSG_ROOT) if os.path.isdir(os.path.join(MSG_ROOT, p)))
 
 
 def _search_path():
@@ -33,9 +35,9 @@ def _search_path():
 
 
 def generate(outdir):
-    """Generates Python modules for every vendored package under outdir/<pkg>/{msg,srv}."""
+    """Generates Python modules for every package of msg/ under outdir/<pkg>/{msg,srv}."""
     search_path = _search_path()
-    for pkg in VENDORED:
+    for pkg in PACKAGES:
         for kind, gen in (("msg", MsgGenerator()), ("srv", SrvGenerator())):
             src = os.path.join(MSG_ROOT, pkg, kind)
             if not os.path.isdir(src):
