@@ -123,31 +123,8 @@ impl History {
 
     /// Position at `time_s`, linear between samples, clamped to the oldest / newest.
     pub fn at(&self, time_s: f64) -> Option<JointVector> {
-        if self.len == 0 {
-            return None;
-        }
-        let (t0, q0) = self.get(0);
-        if time_s <= t0 {
-            return Some(q0);
-        }
-        let (tn, qn) = self.get(self.len - 1);
-        if time_s >= tn {
-            return Some(qn);
-        }
-        // Binary search for the last sample at or before time_s.
-        let (mut lo, mut hi) = (0usize, self.len - 1);
-        while hi - lo > 1 {
-            let mid = (lo + hi) / 2;
-            if self.get(mid).0 <= time_s {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let (ta, qa) = self.get(lo);
-        let (tb, qb) = self.get(hi);
-        let f = (time_s - ta) / (tb - ta);
-        Some(qa + (qb - qa) * f)
+        let mut cursor = self.index_at_or_before(time_s);
+        self.at_from(&mut cursor, time_s)
     }
 }
 
