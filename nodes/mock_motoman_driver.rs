@@ -6,6 +6,10 @@
 //! Parameters: `controller_joint_names`, `~state_period`, `~initial_positions` and the plant,
 //! rule and fault parameters documented in `config/mock_driver.yaml`.
 
+#[path = "common/params.rs"]
+mod params;
+use params::{param, param_f64};
+
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -24,26 +28,6 @@ use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::std_msgs::{Header, String as StringMsg};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 use rosrust_msg::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
-
-/// Reads one parameter; `None` when it is not set, Err (naming it) when it has the wrong type.
-fn param<T: for<'de> serde::Deserialize<'de>>(name: &str) -> Result<Option<T>, String> {
-    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
-    if !p.exists().unwrap_or(false) {
-        return Ok(None);
-    }
-    p.get::<T>().map(Some).map_err(|e| format!("parameter {name}: wrong type ({e})"))
-}
-
-/// A float parameter (integers accepted), or `default` when not set.
-fn param_f64(name: &str, default: f64) -> Result<f64, String> {
-    match param::<f64>(name) {
-        Ok(v) => Ok(v.unwrap_or(default)),
-        Err(_) => match param::<i32>(name) {
-            Ok(v) => Ok(v.map(f64::from).unwrap_or(default)),
-            Err(_) => Err(format!("parameter {name}: expected a number")),
-        },
-    }
-}
 
 fn param_vector(name: &str, default: JointVector) -> Result<JointVector, String> {
     let Some(raw) = param::<Vec<f64>>(name).or_else(|_| {

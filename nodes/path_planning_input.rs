@@ -8,6 +8,10 @@
 //! A bad file or parameter: the error names the file, line and field (or the parameter), and
 //! the node exits with status 1.
 
+#[path = "common/params.rs"]
+mod params;
+use params::{param_f64, param_string};
+
 use motomini_dik::datafile;
 use motomini_dik::kinematics::tool_down_rotation;
 use motomini_dik::reference::Reference;
@@ -20,22 +24,6 @@ enum Orientation {
     ToolDown,
     Current,
     Rpy([f64; 3]),
-}
-
-fn param_f64(name: &str, default: f64) -> Result<f64, String> {
-    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
-    if !p.exists().unwrap_or(false) {
-        return Ok(default);
-    }
-    p.get::<f64>().map_err(|e| format!("parameter {name}: expected a number: {e}"))
-}
-
-fn param_string(name: &str) -> Result<Option<String>, String> {
-    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
-    if !p.exists().unwrap_or(false) {
-        return Ok(None);
-    }
-    p.get::<String>().map(Some).map_err(|e| format!("parameter {name}: expected a string: {e}"))
 }
 
 fn orientation_param() -> Result<Orientation, String> {

@@ -14,6 +14,10 @@
 //!
 //! A missing or bad file or parameter: the error names it and the node exits with status 1.
 
+#[path = "common/params.rs"]
+mod params;
+use params::param;
+
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::datafile;
@@ -23,13 +27,6 @@ use motomini_dik::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 
-fn param<T: serde::de::DeserializeOwned>(name: &str) -> Result<Option<T>, String> {
-    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
-    if !p.exists().unwrap_or(false) {
-        return Ok(None);
-    }
-    p.get::<T>().map(Some).map_err(|e| format!("parameter {name}: wrong type: {e}"))
-}
 
 fn run() -> Result<(), String> {
     let scene_file: String = param("~scene")?.ok_or("parameter ~scene: required (the scene YAML)")?;

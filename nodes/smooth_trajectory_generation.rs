@@ -13,6 +13,10 @@
 //!
 //! Every parameter is documented in config/smooth_trajectory_generation.yaml.
 
+#[path = "common/params.rs"]
+mod params;
+use params::{param_bool, param_f64};
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -35,38 +39,8 @@ use rosrust_msg::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 
 // ---------------------------------------------------------------- parameters
 
-fn param_raw(name: &str) -> Result<Option<rosrust::Parameter>, String> {
-    let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
-    Ok(if p.exists().unwrap_or(false) { Some(p) } else { None })
-}
-
-fn param_f64(name: &str, default: f64) -> Result<f64, String> {
-    match param_raw(name)? {
-        None => Ok(default),
-        Some(p) => match p.get::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            Ok(v) => Err(format!("parameter {name}: {v} is not finite")),
-            Err(_) => p.get::<i32>().map(f64::from).map_err(|e| format!("parameter {name}: expected a number: {e}")),
-        },
-    }
-}
-
-fn param_bool(name: &str, default: bool) -> Result<bool, String> {
-    match param_raw(name)? {
-        None => Ok(default),
-        Some(p) => p.get::<bool>().map_err(|e| format!("parameter {name}: expected true or false: {e}")),
-    }
-}
-
 fn param_string(name: &str, default: &str) -> Result<String, String> {
-    match param_raw(name)? {
-        None => Ok(default.to_string()),
-        Some(p) => match p.get::<String>() {
-            Ok(s) => Ok(s),
-            // `latency_compensation: 0.2` arrives as a number.
-            Err(_) => p.get::<f64>().map(|v| v.to_string()).map_err(|e| format!("parameter {name}: expected a string: {e}")),
-        },
-    }
+    Ok(params::param_string(name)?.unwrap_or_else(|| default.to_string()))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
