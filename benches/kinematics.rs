@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use motomini_dik::dls::damped_least_squares;
+use motomini_dik::kinematics::dls::damped_least_squares;
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, Chain, IkOptions, Jacobian, JointVector, Pose,
 };

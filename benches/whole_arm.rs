@@ -16,7 +16,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
-use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
+use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel};
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmMethod, WholeArmOptions, WholeArmPlan};
 use motomini_dik::planner::{random, Scene};
 
@@ -62,12 +62,12 @@ fn paper_row(scene: &Scene, name: &str, options: &WholeArmOptions, runs: usize) 
     wall.sort_by(f64::total_cmp);
     let plan = last.expect("the paper scene plans");
     // The continuous re-check of the output path alone (an online guard's whole-path cost).
-    let model = ArmModel::for_scene(scene, options.base_column_radius_m).unwrap();
+    let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m).unwrap();
     let mut check = Vec::with_capacity(runs);
     for _ in 0..runs {
         let c0 = thread_cpu_time_ns();
         for w in plan.q_rad.windows(2) {
-            black_box(segment_clear(&model, &w[0], &w[1], &scene.obstacles, options.min_clearance_m).is_ok());
+            black_box(segment_clear(&model, &w[0], &w[1], &scene.obstacles, scene.arm.min_clearance_m).is_ok());
         }
         check.push((thread_cpu_time_ns() - c0) as f64 / 1e6);
     }
@@ -101,9 +101,9 @@ struct Random {
 
 fn random_table(template: &Scene, scenes: u64) -> Random {
     let options = WholeArmOptions::default();
-    let model = ArmModel::for_scene(template, DEFAULT_BASE_COLUMN_RADIUS_M).unwrap();
+    let model = ArmModel::for_scene(template, template.arm.base_column_radius_m).unwrap();
     let clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| match ik(model.chain(), &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()) {
-        Ok(s) => configuration_clearance(&model, &s.q_rad, &scene.obstacles).clearance_m >= options.min_clearance_m,
+        Ok(s) => configuration_clearance(&model, &s.q_rad, &scene.obstacles).clearance_m >= scene.arm.min_clearance_m + options.tracking_allowance_m,
         Err(_) => false,
     };
     let (mut feasible, mut planned, mut by_field) = (0usize, 0usize, 0usize);
@@ -127,7 +127,7 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
     }
     cpu.sort_by(f64::total_cmp);
     detour.sort_by(f64::total_cmp);
-    println!("\n### Whole arm: {scenes} random scenes, the {feasible} whose start and goal poses clear the arm by {} mm\n", options.min_clearance_m * 1e3);
+    println!("\n### Whole arm: {scenes} random scenes, the {feasible} whose start and goal poses clear the arm by {} mm (margin + tracking allowance)\n", (template.arm.min_clearance_m + options.tracking_allowance_m) * 1e3);
     println!("| planned, whole arm clear | by the field alone | then RRT-Connect | path / straight line (median, p90) | plan + check CPU time median (ms) | p99 (ms) |");
     println!("|---|---|---|---|---|---|");
     println!(
@@ -145,11 +145,13 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
-    println!("\n### Whole arm: paper scene (margin 5 mm, base column r = {DEFAULT_BASE_COLUMN_RADIUS_M} m), 101 runs each\n");
+    println!("\n### Whole arm: paper scene (margin {} mm, base column r = {} m), 101 runs each\n", scene.arm.min_clearance_m * 1e3, scene.arm.base_column_radius_m);
     println!("| tool | path (m) | certified clearance (mm) | max tilt (deg) | planner | field steps / RRT iterations / shortcuts | plan + check CPU median (ms) | p90 (ms) | wall median (ms) | re-check of the path (ms) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let down = paper_row(&scene, "down", &WholeArmOptions::default(), 101);
-    let tilted = paper_row(&scene, "tilt <= 30°", &WholeArmOptions { tool_tilt_max_deg: 30.0, ..WholeArmOptions::default() }, 101);
+    let mut tilt_scene = scene.clone();
+    tilt_scene.arm.tool_tilt_max_deg = 30.0;
+    let tilted = paper_row(&tilt_scene, "tilt <= 30°", &WholeArmOptions::default(), 101);
     let random = random_table(&scene, if quick { 200 } else { 1000 });
     println!(
         "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.60 m], tilt <= 30° {:.3} m [goal <= 0.50 m], plan + check median {:.2} ms [goal < 5 ms]; \

@@ -15,6 +15,19 @@
 //! `--allow-infeasible`, which writes it with a WARNING line in the file's header); 1 the
 //! output could not be written. On any non-zero status nothing is at PATH: the data file is
 //! written atomically, last, and a file already at PATH from an earlier run is removed.
+//!
+//! ```text
+//! apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]
+//! ```
+//! plans with the whole-arm planner (`motomini_dik::planner::whole_arm`): every link and the
+//! base column clear of every sphere by the scene's `arm.min_clearance_m`, certified
+//! continuously, the tool tilted by at most `arm.tool_tilt_max_deg` and turned about its axis
+//! when `arm.tool_yaw: free`; the rpy columns are written when the orientation varies. Exit
+//! status: 0 written; 2 bad arguments or scene (a start or goal pose where every IK solution
+//! puts a link inside the margin, an unreachable `arm.tool_rpy`, ...); 5 no path (the field
+//! stalled and RRT-Connect found no connection within its iterations); 6 the final continuous
+//! check failed; 7 and 1 as above. `--seed` picks the sampling planner's seed (default 1: the
+//! same scene gives the same path).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,9 +39,10 @@ use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
-use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, Trace};
+use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
+use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, ToolYaw, Trace};
 
-const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]";
+const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]\n       apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]";
 
 /// The reference period the trajectory node tracks at (s): path_planning_input's default.
 const REFERENCE_PERIOD_S: f64 = 0.025;
@@ -44,6 +58,8 @@ struct Args {
     allow_arm_collision: bool,
     allow_infeasible: bool,
     arm_aware: bool,
+    whole_arm: bool,
+    seed: Option<u64>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -55,6 +71,9 @@ fn parse_args() -> Result<Args, String> {
     let mut allow_arm_collision = false;
     let mut allow_infeasible = false;
     let mut arm_aware = false;
+    let mut whole_arm = false;
+    let mut method_given = false;
+    let mut seed = None;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
@@ -63,6 +82,7 @@ fn parse_args() -> Result<Args, String> {
             "--out" => out = Some(PathBuf::from(value("--out")?)),
             "--svg" => svg = Some(PathBuf::from(value("--svg")?)),
             "--method" => {
+                method_given = true;
                 method = match value("--method")?.as_str() {
                     "traditional" => Method::Traditional,
                     "modified" => Method::Modified,
@@ -80,13 +100,28 @@ fn parse_args() -> Result<Args, String> {
             "--allow-arm-collision" => allow_arm_collision = true,
             "--allow-infeasible" => allow_infeasible = true,
             "--arm-aware" => arm_aware = true,
+            "--whole-arm" => whole_arm = true,
+            "--seed" => {
+                let text = value("--seed")?;
+                seed = Some(text.parse().map_err(|_| format!("--seed: `{text}` is not a non-negative integer"))?);
+            }
             "-h" | "--help" => return Err(String::new()),
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
     let scene = scene.ok_or("--scene FILE is required")?;
     let out = out.ok_or("--out PATH is required")?;
-    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision, allow_infeasible, arm_aware })
+    if whole_arm {
+        // The end-effector planners' options mean nothing to the whole-arm planner.
+        for (given, flag) in [(method_given, "--method"), (lambda_s.is_some(), "--lambda"), (svg.is_some(), "--svg"), (arm_aware, "--arm-aware"), (allow_arm_collision, "--allow-arm-collision")] {
+            if given {
+                return Err(format!("{flag} is an option of the end-effector planners, not of --whole-arm (the whole-arm planner keeps every link clear: scene keys arm.*)"));
+            }
+        }
+    } else if seed.is_some() {
+        return Err("--seed is an option of --whole-arm (the end-effector planners are deterministic)".into());
+    }
+    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision, allow_infeasible, arm_aware, whole_arm, seed })
 }
 
 /// The `--out` given on the command line, even when the arguments are otherwise bad.
@@ -151,6 +186,9 @@ fn run(args: &Args) -> u8 {
             return 2;
         }
     };
+    if args.whole_arm {
+        return run_whole_arm(args, &scene);
+    }
     if let (Some(l), Method::Traditional) = (args.lambda_s, args.method) {
         if l * scene.traditional.k_att >= 1.0 {
             eprintln!("apf_plan: --lambda: λ k_att = {} must be < 1", l * scene.traditional.k_att);
@@ -256,22 +294,8 @@ fn run(args: &Args) -> u8 {
     };
 
     let points = trace.path_points();
-    let (feasibility_line, timing_line) = match feasibility(&scene, &points) {
-        Ok((line, timing)) => {
-            println!("  feasibility:    {}", line.trim_start_matches("feasibility: "));
-            if timing.starts_with("WARNING") {
-                eprintln!("apf_plan: {timing}");
-            }
-            (line, timing)
-        }
-        Err(e) => {
-            if !args.allow_infeasible {
-                eprintln!("apf_plan: not writing {}: the arm cannot follow the path: {e} (lines of the file as it would be written)", args.out.display());
-                return 7;
-            }
-            eprintln!("apf_plan: WARNING: the arm cannot follow the path: {e}; writing anyway (--allow-infeasible)");
-            (format!("WARNING: the arm cannot follow this path (the trajectory node will refuse it): {e}; written with --allow-infeasible"), "timing: not checked".to_string())
-        }
+    let Some((feasibility_line, timing_line)) = feasibility_lines(args, &scene, &points) else {
+        return 7;
     };
     let header = vec![
         format!("{} APF path, apf_plan --scene {} --method {}", args.method.name(), args.scene.display(), args.method.name()),
@@ -284,11 +308,115 @@ fn run(args: &Args) -> u8 {
         feasibility_line,
         timing_line,
     ];
+    write(args, &points, &header)
+}
+
+/// The feasibility pass's two header lines, printed; `None` (exit 7) when the arm cannot
+/// follow the path and `--allow-infeasible` is not given.
+fn feasibility_lines(args: &Args, scene: &Scene, points: &[datafile::PathPoint]) -> Option<(String, String)> {
+    match feasibility(scene, points) {
+        Ok((line, timing)) => {
+            println!("  feasibility:    {}", line.trim_start_matches("feasibility: "));
+            if timing.starts_with("WARNING") {
+                eprintln!("apf_plan: {timing}");
+            }
+            Some((line, timing))
+        }
+        Err(e) => {
+            if !args.allow_infeasible {
+                eprintln!("apf_plan: not writing {}: the arm cannot follow the path: {e} (lines of the file as it would be written)", args.out.display());
+                return None;
+            }
+            eprintln!("apf_plan: WARNING: the arm cannot follow the path: {e}; writing anyway (--allow-infeasible)");
+            Some((format!("WARNING: the arm cannot follow this path (the trajectory node will refuse it): {e}; written with --allow-infeasible"), "timing: not checked".to_string()))
+        }
+    }
+}
+
+/// Writes the data file with its header (exit status 0, or 1 when it cannot be written).
+fn write(args: &Args, points: &[datafile::PathPoint], header: &[String]) -> u8 {
     debug_assert_eq!(header.len(), HEADER_LINES);
-    if let Err(e) = datafile::write(&args.out, &points, &header) {
+    if let Err(e) = datafile::write(&args.out, points, header) {
         eprintln!("apf_plan: cannot write {}: {e}", args.out.display());
         return 1;
     }
     println!("  wrote:          {} ({} points)", args.out.display(), points.len());
     0
+}
+
+/// `--whole-arm`: the joint-space planner, every link clear (module doc).
+fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
+    let options = WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
+    let started = Instant::now();
+    let result = plan_whole_arm(scene, &options);
+    let wall = started.elapsed();
+    let a = &scene.arm;
+    let yaw = match a.tool_yaw {
+        ToolYaw::Fixed => "fixed",
+        ToolYaw::Free => "free",
+    };
+    println!("apf_plan: whole-arm planner, scene {} (frame {})", args.scene.display(), scene.frame);
+    println!(
+        "  constraints:    every link and the base column (r = {} m) >= {:.2} mm from every sphere (arm.min_clearance_m {:.2} mm + {:.2} mm tracking allowance); tool tilt <= {} deg from arm.tool_rpy, yaw {yaw}",
+        a.base_column_radius_m,
+        (a.min_clearance_m + options.tracking_allowance_m) * 1e3,
+        a.min_clearance_m * 1e3,
+        options.tracking_allowance_m * 1e3,
+        a.tool_tilt_max_deg
+    );
+    let plan = match result {
+        Ok(plan) => plan,
+        Err(e) => {
+            let code = match e {
+                WholeArmError::Option { .. } | WholeArmError::Scene { .. } | WholeArmError::Kinematics(_) => 2,
+                WholeArmError::NoPath { .. } => 5,
+                WholeArmError::Uncertified { .. } => 6,
+            };
+            eprintln!("apf_plan: not writing {}: {e}", args.out.display());
+            return code;
+        }
+    };
+    let st = &plan.stats;
+    let method = match st.method {
+        WholeArmMethod::Field => format!("joint-space modified field ({} steps)", st.field_iterations),
+        WholeArmMethod::RrtConnect => format!(
+            "the field {}; RRT-Connect {} iterations ({} nodes), {} of {} shortcuts kept",
+            st.field_outcome, st.rrt_iterations, st.rrt_nodes, st.shortcuts_accepted, st.shortcut_attempts
+        ),
+    };
+    let (worst, segment) = plan
+        .segment_clearance_m
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (*c, i))
+        .fold((f64::INFINITY, 0), |best, x| if x.0 < best.0 { x } else { best });
+    println!("  method:         {method}");
+    println!("  path length:    {:.4} m ({} samples)", plan.path_length_m(), plan.q_rad.len());
+    println!("  arm clearance:  {:.2} mm certified over the whole motion (smallest on segment {segment})", worst * 1e3);
+    println!("  tool tilt:      {:.2} deg at most; orientation {}", plan.max_tilt_rad.to_degrees(), if plan.orientation_varies() { "varies (rpy columns written)" } else { "constant (no rpy columns)" });
+    println!("  total time:     {:.2} s (Σ Δt)", plan.total_time_s());
+    println!("  planning time:  {:.2} ms (wall, plan + continuous check)", wall.as_secs_f64() * 1e3);
+    let points = plan.path_points();
+    let Some((feasibility_line, timing_line)) = feasibility_lines(args, scene, &points) else {
+        return 7;
+    };
+    let header = vec![
+        format!("whole-arm path, apf_plan --scene {} --whole-arm --seed {}", args.scene.display(), options.seed),
+        format!(
+            "frame {}; x y z (m){} dt (s); dt = time of the move to the next point (the last line repeats the one before)",
+            scene.frame,
+            if plan.orientation_varies() { " roll pitch yaw (rad, fixed axes)" } else { "" }
+        ),
+        format!("{method}; path length {:.4} m, total time {:.2} s", plan.path_length_m(), plan.total_time_s()),
+        format!(
+            "arm clearance {:.2} mm certified continuously (every link and the base column; arm.min_clearance_m {:.2} mm + {:.2} mm tracking allowance); tool tilt <= {:.2} deg",
+            worst * 1e3,
+            a.min_clearance_m * 1e3,
+            options.tracking_allowance_m * 1e3,
+            plan.max_tilt_rad.to_degrees()
+        ),
+        feasibility_line,
+        timing_line,
+    ];
+    write(args, &points, &header)
 }

@@ -5,7 +5,6 @@
 //! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
 
 pub mod datafile;
-pub mod dls;
 pub mod kinematics;
 pub mod motoros;
 pub mod planner;

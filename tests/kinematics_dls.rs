@@ -2,7 +2,7 @@
 //! stretched (joint_3_u at pi/2: upper arm and forearm in line) and wrist aligned
 //! (joint_5_b at pi/2: joint_6_t's axis on joint_4_r's).
 
-use motomini_dik::dls::{damped_least_squares, DlsError};
+use motomini_dik::kinematics::dls::{damped_least_squares, DlsError};
 use motomini_dik::kinematics::{Chain, Jacobian, JointVector};
 use nalgebra::{Matrix6, Vector6};
 use rand::{rngs::StdRng, Rng, SeedableRng};

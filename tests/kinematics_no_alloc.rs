@@ -3,7 +3,7 @@
 //! do not count) sees none during them.
 
 
-use motomini_dik::dls::damped_least_squares;
+use motomini_dik::kinematics::dls::damped_least_squares;
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, Chain, IkOptions, JointVector,
 };

@@ -148,3 +148,75 @@ fn arm_aware_flag_plans_around_the_arm_instead_of_refusing() {
     assert!(!stderr.contains("WARNING"));
     assert!(datafile::read(&out).unwrap().len() > 10);
 }
+
+#[test]
+fn whole_arm_plan_keeps_every_link_clear_and_writes_the_file() {
+    let dir = tmp_dir("whole_arm");
+    let out = dir.join("path.txt");
+    let o = run(&["--scene", &paper_scene(), "--whole-arm", "--out", out.to_str().unwrap()]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
+    for needle in ["whole-arm planner", "arm clearance:", "certified over the whole motion", "path length:", "feasibility:", "orientation constant (no rpy columns)"] {
+        assert!(stdout.contains(needle), "missing `{needle}` in\n{stdout}");
+    }
+    let file = std::fs::read_to_string(&out).unwrap();
+    assert!(file.starts_with("# whole-arm path, apf_plan --scene"), "{file}");
+    assert!(file.contains("arm clearance 8.00 mm certified continuously"), "{file}");
+    let points = datafile::read(&out).unwrap();
+    assert!(points.len() > 50 && points.iter().all(|p| p.rpy_rad.is_none()));
+    let length: f64 = points.windows(2).map(|w| (w[1].position_m - w[0].position_m).norm()).sum();
+    assert!(length <= 0.60, "tool-down whole-arm path {length} m");
+    let start = nalgebra::Vector3::new(0.207, 0.1, 0.015);
+    let goal = nalgebra::Vector3::new(0.096, -0.201, -0.14);
+    assert!((points[0].position_m - start).norm() < 1e-4 && (points.last().unwrap().position_m - goal).norm() < 1e-3);
+}
+
+#[test]
+fn whole_arm_with_a_tilt_writes_the_rpy_columns() {
+    let dir = tmp_dir("whole_arm_tilt");
+    let scene = std::fs::read_to_string(paper_scene()).unwrap() + "arm: {tool_tilt_max_deg: 30}\n";
+    let scene = write_scene(&dir, &scene);
+    let out = dir.join("path.txt");
+    let o = run(&["--scene", &scene, "--whole-arm", "--out", out.to_str().unwrap()]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains("varies (rpy columns written)"), "{stdout}");
+    let file = std::fs::read_to_string(&out).unwrap();
+    assert!(file.contains("x y z (m) roll pitch yaw (rad, fixed axes) dt (s)"), "{file}");
+    let points = datafile::read(&out).unwrap();
+    assert!(points.iter().all(|p| p.rpy_rad.is_some()));
+    let length: f64 = points.windows(2).map(|w| (w[1].position_m - w[0].position_m).norm()).sum();
+    assert!(length <= 0.50, "tilted whole-arm path {length} m");
+}
+
+#[test]
+fn whole_arm_bad_input_exits_2_naming_the_key_or_flag() {
+    let dir = tmp_dir("whole_arm_bad");
+    let out = dir.join("path.txt");
+    let cases: [(&str, &[&str], &str); 4] = [
+        ("arm: {tool_tilt_max_deg: 120}\n", &[], "key `arm.tool_tilt_max_deg`: 120 is out of range"),
+        ("arm: {tool_yaw: sideways}\n", &[], "tool_yaw"),
+        // The tool straight up at the start: beyond joint 5's range.
+        ("arm: {tool_rpy: [0, 0, 0]}\n", &[], "scene key `arm.tool_rpy`"),
+        ("", &["--method", "traditional"], "--method is an option of the end-effector planners, not of --whole-arm"),
+    ];
+    for (extra, flags, needle) in cases {
+        let scene = write_scene(&dir, &(std::fs::read_to_string(paper_scene()).unwrap() + extra));
+        let mut args = vec!["--scene", scene.as_str(), "--whole-arm", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let o = run(&args);
+        let (stdout, stderr) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra}{flags:?}: {stdout}\n{stderr}");
+        assert!(stderr.contains(needle), "{extra}{flags:?}: missing `{needle}` in {stderr}");
+        assert!(!out.exists());
+    }
+    // A start pose where every IK solution puts a link inside a sphere.
+    let scene = write_scene(&dir, "start: [0.207, 0.1, 0.015]\ngoal: [0.096, -0.201, -0.14]\nobstacles: [{center: [0.15, 0.07, 0.10], radius: 0.04}]\n");
+    let o = run(&["--scene", &scene, "--whole-arm", "--out", out.to_str().unwrap()]);
+    let (_, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("scene key `start`: the arm collides at the start pose in every IK solution"), "{stderr}");
+    let o = run(&["--scene", &paper_scene(), "--seed", "3", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("--seed is an option of --whole-arm"));
+}

@@ -11,7 +11,7 @@
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{ik, tool_down_pose, Chain, IkOptions, JointVector};
 use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
-use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan};
+use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, DEFAULT_TRACKING_ALLOWANCE_M};
 use motomini_dik::planner::{random, Scene, Sphere};
 use nalgebra::Vector3;
 
@@ -19,7 +19,9 @@ use nalgebra::Vector3;
 mod alloc;
 use alloc::allocations;
 
-const MARGIN_M: f64 = 0.005;
+/// The clearance the planned path keeps: the scene's `arm.min_clearance_m` (5 mm, where the
+/// online guard halts) plus the planner's tracking allowance.
+const MARGIN_M: f64 = 0.005 + DEFAULT_TRACKING_ALLOWANCE_M;
 /// Dense sampling step of the independent check (rad of the largest joint).
 const DENSE_STEP_RAD: f64 = 1e-4;
 /// `base_link`'s origin in `base` (the URDF's fixed joint `base_link-base`).
@@ -157,9 +159,9 @@ fn paper_scene_tool_down_keeps_the_whole_arm_clear_on_a_short_path() {
 
 #[test]
 fn paper_scene_with_a_30_degree_tilt_is_shorter_than_half_a_metre() {
-    let s = paper();
-    let options = WholeArmOptions { tool_tilt_max_deg: 30.0, ..WholeArmOptions::default() };
-    let plan = plan_whole_arm(&s, &options).unwrap();
+    let mut s = paper();
+    s.arm.tool_tilt_max_deg = 30.0;
+    let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
     check_plan(&s, &plan);
     let chain = Chain::motomini().unwrap();
     let (dense, below) = dense_check(&chain, &plan.q_rad, &s.obstacles, &radii(&s), MARGIN_M);
@@ -192,9 +194,10 @@ fn paper_scene_with_a_30_degree_tilt_is_shorter_than_half_a_metre() {
 
 #[test]
 fn paper_scene_with_the_yaw_free_plans_and_stays_clear() {
-    let s = paper();
-    let options = WholeArmOptions { tool_yaw_free: true, tool_tilt_max_deg: 10.0, ..WholeArmOptions::default() };
-    let plan = plan_whole_arm(&s, &options).unwrap();
+    let mut s = paper();
+    s.arm.tool_yaw = motomini_dik::planner::ToolYaw::Free;
+    s.arm.tool_tilt_max_deg = 10.0;
+    let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
     check_plan(&s, &plan);
     let chain = Chain::motomini().unwrap();
     let (_, below) = dense_check(&chain, &plan.q_rad, &s.obstacles, &radii(&s), MARGIN_M);
@@ -309,7 +312,7 @@ fn a_start_or_goal_pose_with_a_link_inside_a_sphere_is_an_error_naming_the_key()
     let mut near = s.clone();
     near.obstacles[0].radius_m = 0.02 + c.clearance_m - 0.002; // 2 mm from the link
     let e = plan_whole_arm(&near, &WholeArmOptions::default()).unwrap_err().to_string();
-    assert!(e.starts_with("scene key `start`") && e.contains("within the margin `min_clearance_m`"), "{e}");
+    assert!(e.starts_with("scene key `start`") && e.contains("within the margin 8.00 mm (`arm.min_clearance_m` plus the tracking allowance)"), "{e}");
 }
 
 #[test]
@@ -327,16 +330,31 @@ fn an_unreachable_tool_orientation_is_an_error_naming_arm_tool_rpy() {
 }
 
 #[test]
+fn arm_keys_out_of_range_are_scene_errors_naming_the_key() {
+    let base = "start: [0.207, 0.1, 0.015]\ngoal: [0.096, -0.201, -0.14]\nobstacles: []\n";
+    for (arm, key, what) in [
+        ("{tool_tilt_max_deg: -1}", "arm.tool_tilt_max_deg", "out of range"),
+        ("{tool_tilt_max_deg: 90.5}", "arm.tool_tilt_max_deg", "out of range"),
+        ("{tool_tilt_max_deg: .nan}", "arm.tool_tilt_max_deg", "not a finite number"),
+        ("{tool_tilt_max_deg: .inf}", "arm.tool_tilt_max_deg", "not a finite number"),
+        ("{min_clearance_m: -0.001}", "arm.min_clearance_m", "must be >= 0"),
+        ("{base_column_radius_m: .nan}", "arm.base_column_radius_m", "not a finite number"),
+    ] {
+        let e = Scene::parse(&format!("{base}arm: {arm}\n"), "s.yaml").unwrap_err().to_string();
+        assert!(e.starts_with(&format!("s.yaml: key `{key}`:")) && e.contains(what), "{arm}: {e}");
+    }
+    let e = Scene::parse(&format!("{base}arm: {{tool_yaw: loose}}\n"), "s.yaml").unwrap_err().to_string();
+    assert!(e.contains("tool_yaw") && e.contains("fixed") && e.contains("free"), "{e}");
+    let s = Scene::parse(&format!("{base}arm: {{tool_yaw: free, tool_tilt_max_deg: 30, min_clearance_m: 0.01}}\n"), "s.yaml").unwrap();
+    assert_eq!(s.arm.tool_yaw, motomini_dik::planner::ToolYaw::Free);
+    assert_eq!((s.arm.tool_tilt_max_deg, s.arm.min_clearance_m), (30.0, 0.01));
+}
+
+#[test]
 fn options_out_of_range_are_errors_naming_the_field() {
     let s = paper();
-    for tilt in [-1.0, 90.5, f64::NAN, f64::INFINITY] {
-        let e = plan_whole_arm(&s, &WholeArmOptions { tool_tilt_max_deg: tilt, ..WholeArmOptions::default() }).unwrap_err().to_string();
-        assert!(e.starts_with("whole-arm option `tool_tilt_max_deg`:") && e.contains("out of range"), "{e}");
-    }
-    let e = plan_whole_arm(&s, &WholeArmOptions { min_clearance_m: -0.001, ..WholeArmOptions::default() }).unwrap_err().to_string();
-    assert!(e.starts_with("whole-arm option `min_clearance_m`"), "{e}");
-    let e = plan_whole_arm(&s, &WholeArmOptions { base_column_radius_m: f64::NAN, ..WholeArmOptions::default() }).unwrap_err().to_string();
-    assert!(e.starts_with("whole-arm option `base_column_radius_m`"), "{e}");
+    let e = plan_whole_arm(&s, &WholeArmOptions { joint_step_max_rad: -0.1, ..WholeArmOptions::default() }).unwrap_err().to_string();
+    assert!(e.starts_with("whole-arm option `joint_step_max_rad`"), "{e}");
     let e = plan_whole_arm(&s, &WholeArmOptions { start_q_rad: Some(JointVector::zeros()), ..WholeArmOptions::default() }).unwrap_err().to_string();
     assert!(e.starts_with("whole-arm option `start_q_rad`: puts the tool"), "{e}");
 }

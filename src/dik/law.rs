@@ -4,13 +4,13 @@
 //! [`crate::kinematics::orientation_error`]), task velocity `v = f v_d + K e` with `f` the
 //! feedforward switch (the paper's eq. 23 is `f = 0`: `q_dot = J* K e`), joint velocity
 //! `q_dot = J*(q) v` with the damped least-squares inverse `J* = J^T (J J^T + k^2 I)^-1`
-//! (eq. 19, [`crate::dls::damped_least_squares`]), and the step `q_{k+1} = q_k + q_dot Δt`
+//! (eq. 19, [`crate::kinematics::damped_least_squares`]), and the step `q_{k+1} = q_k + q_dot Δt`
 //! (eqs. 20, 21). All fixed-size, no allocation.
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use thiserror::Error;
 
-use crate::dls::{damped_least_squares, DlsError};
+use crate::kinematics::{damped_least_squares, DlsError};
 use crate::kinematics::{Jacobian, JointVector, Pose};
 
 /// Gain K (1/s, the same on all six task axes), damping k, and the feedforward switch.

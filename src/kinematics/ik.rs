@@ -2,7 +2,7 @@
 //!
 //! Damped least-squares (Levenberg-Marquardt) iterations on the task error
 //! `e = [p_d - p; orientation_error(R_d, R)]` (m, rad; base frame), using
-//! [`Chain::forward_and_jacobian`] and [`crate::dls::damped_least_squares`] (paper eq. 19):
+//! [`Chain::forward_and_jacobian`] and [`super::dls::damped_least_squares`] (paper eq. 19):
 //! `q <- clamp(q + J^T (J J^T + k^2 I)^-1 e)`. Every iterate is projected into the joint
 //! limits, and a joint held at a limit by the projection is taken out of the next solve (its
 //! Jacobian column zeroed) so the other joints make up for it. A step that does not reduce
@@ -16,7 +16,7 @@ use nalgebra::{Vector3, Vector6};
 use thiserror::Error;
 
 use super::{orientation_error, Chain, JointVector, Pose, DOF};
-use crate::dls::{damped_least_squares, DlsError};
+use super::dls::{damped_least_squares, DlsError};
 
 /// Settings of [`ik`]. `IkOptions::default()` suits the MotoMINI.
 #[derive(Clone, Debug, PartialEq)]

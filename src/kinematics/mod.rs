@@ -12,11 +12,13 @@
 //! ([`tool_down_rotation`], [`tool_down_pose`]) and numeric inverse kinematics ([`ik`]).
 
 mod chain;
+pub mod dls;
 mod error;
 mod ik;
 mod orientation;
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
+pub use dls::{damped_least_squares, DlsError};
 pub use error::KinematicsError;
 pub use ik::{ik, IkError, IkOptions, IkSolution};
 pub use orientation::{

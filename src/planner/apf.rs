@@ -42,7 +42,7 @@
 
 use nalgebra::Vector3;
 
-use super::field;
+use super::field::{self, segment_clearance};
 use crate::datafile::PathPoint;
 use super::scene::{Scene, Sphere};
 
@@ -297,16 +297,6 @@ pub fn plan(scene: &Scene, method: Method) -> (PlanSummary, Trace) {
     let mut trace = Trace::default();
     let summary = plan_into(scene, method, &PlanOptions::default(), &mut trace);
     (summary, trace)
-}
-
-/// Minimum over the segment a -> b of the distance to the sphere's centre, minus its radius
-/// and `r_thick` (eq. 9 along the segment).
-#[inline]
-pub fn segment_clearance(a: &Vector3<f64>, b: &Vector3<f64>, sphere: &Sphere, r_thick_m: f64) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (a + t * ab - sphere.center_m).norm() - sphere.radius_m - r_thick_m
 }
 
 struct Fields {

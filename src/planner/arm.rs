@@ -19,7 +19,7 @@
 use nalgebra::{Rotation3, Translation3, Vector3};
 use thiserror::Error;
 
-use super::apf::segment_clearance;
+use super::field::segment_clearance;
 use super::scene::{Scene, Sphere};
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose, MOTOMINI_URDF};
 
@@ -164,7 +164,7 @@ fn plateau_gaussian(d: f64, s: f64) -> f64 {
 /// Unit end-effector direction that increases a quantity with joint gradient `dq` fastest
 /// while the tool orientation is held: the linear part of J^{-T} dq (damped), normalised.
 fn task_direction(jacobian: &crate::kinematics::Jacobian, dq: &nalgebra::Vector6<f64>) -> Vector3<f64> {
-    match crate::dls::damped_least_squares(&jacobian.transpose(), 1e-3, dq) {
+    match crate::kinematics::damped_least_squares(&jacobian.transpose(), 1e-3, dq) {
         Ok(y) => {
             let g = Vector3::new(y[0], y[1], y[2]);
             let norm = g.norm();

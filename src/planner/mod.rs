@@ -18,4 +18,4 @@ pub mod swept;
 pub mod whole_arm;
 
 pub use apf::{plan, plan_into, Method, Outcome, PlanOptions, PlanSummary, StepKind, Trace};
-pub use scene::{ArmParams, ModifiedParams, Scene, SceneError, Sphere, TraditionalParams};
+pub use scene::{ArmParams, ModifiedParams, Scene, SceneError, Sphere, ToolYaw, TraditionalParams};

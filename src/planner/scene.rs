@@ -87,25 +87,66 @@ impl Default for ModifiedParams {
 /// Default β1..β3 of eq. (13).
 pub const DEFAULT_BETA: [f64; 3] = [0.02, 0.0, 2.0];
 
-/// Radii of the arm's capsules for the whole-arm clearance check (m).
+/// Default clearance every link keeps from every sphere (m): `arm.min_clearance_m`.
+pub const DEFAULT_MIN_CLEARANCE_M: f64 = 0.005;
+
+/// Default radius of the base column (m), `arm.base_column_radius_m`: the `base_link`
+/// cylinder of `urdf/motomini.urdf` (radius 0.055 m, from the table up to joint 1).
+pub const DEFAULT_BASE_COLUMN_RADIUS_M: f64 = 0.055;
+
+/// Largest admissible `arm.tool_tilt_max_deg` (deg).
+pub const TOOL_TILT_MAX_DEG_LIMIT: f64 = 90.0;
+
+/// Whether the tool may turn about its own axis along a whole-arm path (`arm.tool_yaw`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ToolYaw {
+    /// The tool keeps the yaw of `arm.tool_rpy` (default).
+    #[default]
+    Fixed,
+    /// The tool may turn about its axis (its z axis) along the path.
+    Free,
+}
+
+/// The arm in the scene: capsule radii for the whole-arm clearance, the tool orientation and
+/// the whole-arm planner's constraints (`planner::whole_arm`, `apf_plan --whole-arm`).
 ///
 /// Capsules run between the joint-frame origins of the URDF chain: shoulder (joint 1 to
 /// joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the wrist centre, joint 4)
-/// and wrist + tool (wrist centre to the tool tip `tool0`).
+/// and wrist + tool (wrist centre to the tool tip `tool0`); the base column below them.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArmParams {
     /// Capsule radii [shoulder, upper_arm, forearm, wrist_tool] (m). Default
     /// [0.035, 0.025, 0.02, 0.005] (URDF visuals; the tool's radius is the modified r_thick).
     pub link_radii: [f64; 4],
+    /// Radius of the base column capsule (m), >= 0. Default [`DEFAULT_BASE_COLUMN_RADIUS_M`].
+    pub base_column_radius_m: f64,
     /// Tool orientation along the path as fixed-axis roll, pitch, yaw (rad) in the planning
     /// frame. Default [π, 0, 0]: the tool's z axis points straight down.
     pub tool_rpy: [f64; 3],
+    /// Clearance every link, the base column included, keeps from every sphere on a whole-arm
+    /// path (m), >= 0; the online guard of the trajectory node halts at it. Default
+    /// [`DEFAULT_MIN_CLEARANCE_M`] (5 mm).
+    pub min_clearance_m: f64,
+    /// Largest tilt of the tool axis from `tool_rpy` along a whole-arm path (deg), in
+    /// [0, [`TOOL_TILT_MAX_DEG_LIMIT`]]. Default 0: the orientation is fixed. Start and goal keep
+    /// `tool_rpy`.
+    pub tool_tilt_max_deg: f64,
+    /// `fixed` (default) or `free`: the tool may turn about its own axis along the path.
+    pub tool_yaw: ToolYaw,
 }
 
 impl Default for ArmParams {
     fn default() -> Self {
-        ArmParams { link_radii: [0.035, 0.025, 0.02, 0.005], tool_rpy: [std::f64::consts::PI, 0.0, 0.0] }
+        ArmParams {
+            link_radii: [0.035, 0.025, 0.02, 0.005],
+            base_column_radius_m: DEFAULT_BASE_COLUMN_RADIUS_M,
+            tool_rpy: [std::f64::consts::PI, 0.0, 0.0],
+            min_clearance_m: DEFAULT_MIN_CLEARANCE_M,
+            tool_tilt_max_deg: 0.0,
+            tool_yaw: ToolYaw::Fixed,
+        }
     }
 }
 
@@ -302,6 +343,17 @@ impl Scene {
         }
         for (i, a) in raw.arm.tool_rpy.iter().enumerate() {
             c.finite(&format!("arm.tool_rpy[{i}]"), *a)?;
+        }
+        c.non_negative("arm.base_column_radius_m", raw.arm.base_column_radius_m)?;
+        c.coordinate("arm.base_column_radius_m", raw.arm.base_column_radius_m)?;
+        c.non_negative("arm.min_clearance_m", raw.arm.min_clearance_m)?;
+        c.coordinate("arm.min_clearance_m", raw.arm.min_clearance_m)?;
+        let tilt = c.finite("arm.tool_tilt_max_deg", raw.arm.tool_tilt_max_deg)?;
+        if !(0.0..=TOOL_TILT_MAX_DEG_LIMIT).contains(&tilt) {
+            return Err(c.err(
+                "arm.tool_tilt_max_deg",
+                format!("{tilt} is out of range: the tilt of the tool axis must be within [0, {TOOL_TILT_MAX_DEG_LIMIT}] degrees"),
+            ));
         }
         // Start and goal must be outside every obstacle, with the larger end-effector thickness.
         let r_thick = t.r_thick.max(m.r_thick);

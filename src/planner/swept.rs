@@ -33,19 +33,13 @@
 use nalgebra::Vector3;
 use thiserror::Error;
 
-use super::apf::segment_clearance;
+use super::field::segment_clearance;
+pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::scene::{Scene, Sphere};
 use crate::kinematics::{Chain, JointVector, KinematicsError, DOF, MOTOMINI_URDF};
 
 /// Names of the capsules, in [`ArmModel::radii_m`] order.
 pub const LINK_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
-
-/// Default radius of the base column (m): the `base_link` cylinder of `urdf/motomini.urdf`
-/// (radius 0.055 m, from the table up to joint 1).
-pub const DEFAULT_BASE_COLUMN_RADIUS_M: f64 = 0.055;
-
-/// Default clearance every link keeps from every sphere (m).
-pub const DEFAULT_MIN_CLEARANCE_M: f64 = 0.005;
 
 /// Deepest bisection of a segment: 2^-24 of it. A segment whose clearance is still within the
 /// bound of the margin there is reported as an unresolved [`Collision`].

@@ -1,5 +1,5 @@
 //! Whole-arm planning (issue 11, item 1): a joint path on which every link, the base column
-//! included, stays at least `min_clearance_m` from every sphere, certified **continuously**
+//! included, stays at least the scene's `arm.min_clearance_m` from every sphere, certified **continuously**
 //! segment by segment ([`super::swept::segment_clear`]), and the end-effector path it gives
 //! (tool point and rpy per sample, with Δt) for the paper's data file.
 //!
@@ -45,28 +45,21 @@ use nalgebra::{Rotation3, Translation3, Vector3};
 use thiserror::Error;
 
 use super::random::SplitMix64;
-use super::scene::Scene;
-use super::swept::{
-    configuration_clearance, segment_clear, ArmModel, Clearance, Collision, DEFAULT_BASE_COLUMN_RADIUS_M,
-    DEFAULT_MIN_CLEARANCE_M, LINK_NAMES,
-};
+use super::scene::{Scene, ToolYaw};
+use super::swept::{configuration_clearance, segment_clear, ArmModel, Clearance, Collision, LINK_NAMES};
 use crate::datafile::PathPoint;
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose};
 
-/// Options of [`plan_whole_arm`] (the scene's `arm.*` keys for issue 11 will map onto the first three).
+/// Options of [`plan_whole_arm`]: how it searches. What the path must satisfy (the margin, the
+/// tool's tilt and yaw, the base column) are the scene's `arm.*` keys ([`super::ArmParams`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WholeArmOptions {
-    /// Clearance every link keeps from every sphere (m), >= 0. Default
-    /// [`DEFAULT_MIN_CLEARANCE_M`] (5 mm).
-    pub min_clearance_m: f64,
-    /// Largest tilt of the tool axis from the nominal orientation `arm.tool_rpy` along the path
-    /// (deg), in [0, 90]. Default 0: the orientation is fixed (tool down). Start and goal keep
-    /// the nominal orientation.
-    pub tool_tilt_max_deg: f64,
-    /// The tool may turn about its own axis along the path. Default false.
-    pub tool_yaw_free: bool,
-    /// Radius of the base column capsule (m), >= 0. Default [`DEFAULT_BASE_COLUMN_RADIUS_M`].
-    pub base_column_radius_m: f64,
+    /// Clearance planned beyond the scene's `arm.min_clearance_m` (m), >= 0: the tracked arm
+    /// deviates from the planned joint path by the tracking error (about 1 mm at the tool on
+    /// the mock), and the trajectory node's online guard halts at `arm.min_clearance_m`, so
+    /// the path keeps this much more. Start and goal poses need it too. Default
+    /// [`DEFAULT_TRACKING_ALLOWANCE_M`].
+    pub tracking_allowance_m: f64,
     /// The arm's configuration at the start (rad; e.g. the joint state the trajectory will
     /// start from); it must put the tool at `start` with an admissible orientation. Default
     /// `None`: the IK solutions of the start pose (the one from q = 0 first).
@@ -94,10 +87,7 @@ pub struct WholeArmOptions {
 impl Default for WholeArmOptions {
     fn default() -> Self {
         WholeArmOptions {
-            min_clearance_m: DEFAULT_MIN_CLEARANCE_M,
-            tool_tilt_max_deg: 0.0,
-            tool_yaw_free: false,
-            base_column_radius_m: DEFAULT_BASE_COLUMN_RADIUS_M,
+            tracking_allowance_m: DEFAULT_TRACKING_ALLOWANCE_M,
             start_q_rad: None,
             joint_step_max_rad: 0.1,
             line_step_m: 0.005,
@@ -111,8 +101,8 @@ impl Default for WholeArmOptions {
     }
 }
 
-/// Largest admissible `tool_tilt_max_deg`.
-pub const TOOL_TILT_MAX_DEG_LIMIT: f64 = 90.0;
+/// Default [`WholeArmOptions::tracking_allowance_m`] (m).
+pub const DEFAULT_TRACKING_ALLOWANCE_M: f64 = 0.003;
 /// Tolerance (m, rad) within which `start_q_rad` must put the tool on the start pose.
 pub const START_Q_TOLERANCE: f64 = 1e-4;
 /// The data file gets rpy columns when a sample's orientation differs from the nominal one by
@@ -236,7 +226,14 @@ impl Problem<'_> {
     /// The continuous check of the joint segment a -> b.
     #[inline]
     pub fn check(&self, a: &JointVector, b: &JointVector) -> Result<f64, Collision> {
-        segment_clear(&self.model, a, b, &self.scene.obstacles, self.options.min_clearance_m)
+        segment_clear(&self.model, a, b, &self.scene.obstacles, self.margin_m())
+    }
+
+    /// The clearance the path keeps (m): the scene's `arm.min_clearance_m` plus the tracking
+    /// allowance.
+    #[inline]
+    pub fn margin_m(&self) -> f64 {
+        self.scene.arm.min_clearance_m + self.options.tracking_allowance_m
     }
 
     pub fn clearance(&self, q: &JointVector) -> Clearance {
@@ -255,13 +252,6 @@ fn option_error(field: &'static str, message: impl Into<String>) -> WholeArmErro
 }
 
 fn check_options(o: &WholeArmOptions) -> Result<(), WholeArmError> {
-    let finite_non_negative = |field: &'static str, v: f64, unit: &str| {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            Err(option_error(field, format!("{v} must be a finite value >= 0 ({unit})")))
-        }
-    };
     let positive = |field: &'static str, v: f64, unit: &str| {
         if v.is_finite() && v > 0.0 {
             Ok(())
@@ -269,14 +259,9 @@ fn check_options(o: &WholeArmOptions) -> Result<(), WholeArmError> {
             Err(option_error(field, format!("{v} must be a finite value > 0 ({unit})")))
         }
     };
-    finite_non_negative("min_clearance_m", o.min_clearance_m, "m")?;
-    if !(o.tool_tilt_max_deg.is_finite() && (0.0..=TOOL_TILT_MAX_DEG_LIMIT).contains(&o.tool_tilt_max_deg)) {
-        return Err(option_error(
-            "tool_tilt_max_deg",
-            format!("{} is out of range: the tilt of the tool axis must be within [0, {TOOL_TILT_MAX_DEG_LIMIT}] degrees", o.tool_tilt_max_deg),
-        ));
+    if !(o.tracking_allowance_m.is_finite() && o.tracking_allowance_m >= 0.0) {
+        return Err(option_error("tracking_allowance_m", format!("{} must be a finite value >= 0 (m)", o.tracking_allowance_m)));
     }
-    finite_non_negative("base_column_radius_m", o.base_column_radius_m, "m")?;
     positive("joint_step_max_rad", o.joint_step_max_rad, "rad")?;
     positive("line_step_m", o.line_step_m, "m")?;
     positive("output_step_m", o.output_step_m, "m")?;
@@ -366,7 +351,7 @@ fn clear_solutions(found: Vec<(JointVector, Clearance)>, key: &'static str, marg
         let how = if best.clearance_m < 0.0 {
             format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
         } else {
-            format!("{:.2} mm from obstacles[{}], within the margin `min_clearance_m` {:.2} mm", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
+            format!("{:.2} mm from obstacles[{}], within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
         };
         return Err(WholeArmError::Scene {
             key,
@@ -379,7 +364,7 @@ fn clear_solutions(found: Vec<(JointVector, Clearance)>, key: &'static str, marg
 /// The start configuration(s): `start_q_rad` checked, or the clear IK solutions.
 fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmError> {
     let scene = problem.scene;
-    let margin = problem.options.min_clearance_m;
+    let margin = problem.margin_m();
     let Some(q) = problem.options.start_q_rad else {
         let found = pose_solutions(problem, &scene.start_m, "start", &[])?;
         return clear_solutions(found, "start", margin);
@@ -397,7 +382,7 @@ fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmE
         return Err(option_error("start_q_rad", format!("puts the tool {:.4} m from `start`", off)));
     }
     if !problem.constraint.admits(&pose.rotation, START_Q_TOLERANCE) {
-        return Err(option_error("start_q_rad", "the tool orientation there is not admissible (arm.tool_rpy, tool_tilt_max_deg, tool_yaw_free)"));
+        return Err(option_error("start_q_rad", "the tool orientation there is not admissible (arm.tool_rpy, arm.tool_tilt_max_deg, arm.tool_yaw)"));
     }
     let q = problem.constraint.project(chain, &q).unwrap_or(q);
     let c = problem.clearance(&q);
@@ -405,24 +390,24 @@ fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmE
 }
 
 /// Plans a whole-arm path for `scene` (start to goal, the end-effector objective of the
-/// modified planner, every link clear of every sphere by `min_clearance_m`).
+/// modified planner, every link clear of every sphere by the scene's `arm.min_clearance_m`).
 ///
-/// Errors name the field: an option (`tool_tilt_max_deg` out of range, ...), the scene key
+/// Errors name the field: an option (`joint_step_max_rad`, ...), the scene key
 /// `start` or `goal` (the arm collides there in every IK solution, or the point is out of
 /// reach), `arm.tool_rpy` (no IK solution with that orientation), or no path.
 pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeArmPlan, WholeArmError> {
     check_options(options)?;
-    let model = ArmModel::for_scene(scene, options.base_column_radius_m)?;
+    let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m)?;
     let [roll, pitch, yaw] = scene.arm.tool_rpy;
     let constraint = ToolConstraint {
         nominal: Rotation3::from_euler_angles(roll, pitch, yaw),
-        tilt_max_rad: options.tool_tilt_max_deg.to_radians(),
-        yaw_free: options.tool_yaw_free,
+        tilt_max_rad: scene.arm.tool_tilt_max_deg.to_radians(),
+        yaw_free: scene.arm.tool_yaw == ToolYaw::Free,
     };
     let problem = Problem { scene, model, constraint, options };
     let starts = start_configurations(&problem)?;
     let goal_found = pose_solutions(&problem, &scene.goal_m, "goal", &starts)?;
-    let goals = clear_solutions(goal_found, "goal", options.min_clearance_m)?;
+    let goals = clear_solutions(goal_found, "goal", problem.margin_m())?;
 
     let mut stats = WholeArmStats {
         method: WholeArmMethod::Field,

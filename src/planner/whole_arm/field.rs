@@ -3,7 +3,7 @@
 //! At configuration q, with tool point p and Jacobian J:
 //! - attraction on the tool point, eq. (3) (modified, from eq. 2): `F_att = -k_att α e^{α d} ∇d`;
 //! - repulsion, eq. (8) (modified, from eq. 7), on the point x of every capsule nearest to
-//!   every sphere, with d the capsule's clearance above the margin `min_clearance_m` (the
+//!   every sphere, with d the capsule's clearance above the margin (`arm.min_clearance_m` plus the tracking allowance; the
 //!   margin shell plays the sphere's surface of eq. 9) and ∇d the unit normal from the sphere;
 //! - joint torques `τ = J_pᵀ F_att + Σ J_xᵀ F_rep` (each force through its point's Jacobian);
 //! - the equivalent wrench at the tool `W = J^{-T} τ` (damped), whose force part is `F_att`
@@ -23,7 +23,7 @@
 use nalgebra::{Vector3, Vector6};
 
 use super::Problem;
-use crate::dls::damped_least_squares;
+use crate::kinematics::damped_least_squares;
 use crate::kinematics::JointVector;
 use crate::planner::apf::{GOAL_CAPTURE_D0, STALL_PROGRESS, STALL_WINDOW};
 use crate::planner::field::{modified_attraction, modified_repulsion};
@@ -69,7 +69,7 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
     let m = &scene.modified;
     let chain = problem.chain();
     let model = &problem.model;
-    let margin = problem.options.min_clearance_m;
+    let margin = problem.margin_m();
     let radii = *model.radii_m();
     let goal = scene.goal_m;
     let rho = model.tool_length_m().max(1e-3);

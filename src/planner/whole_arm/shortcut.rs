@@ -13,7 +13,7 @@ use nalgebra::{Vector3, Vector6};
 
 use super::constraint::{angle_between, clamp, tool_axis};
 use super::Problem;
-use crate::dls::damped_least_squares;
+use crate::kinematics::damped_least_squares;
 use crate::kinematics::{orientation_error, JointVector, Pose};
 use crate::planner::random::SplitMix64;
 

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix6, Vector6};
 use thiserror::Error;
 
-use crate::kinematics::{Jacobian, JointVector};
+use super::{Jacobian, JointVector};
 
 /// Why a damped least-squares step could not be computed.
 #[derive(Debug, Error, PartialEq)]
