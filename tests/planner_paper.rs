@@ -18,7 +18,7 @@ fn traditional(scene: &Scene, lambda: f64) -> (motomini_dik::planner::PlanSummar
 /// (1 - λ k_att) per step (eq. 12 with eq. 3), so 1829 steps at λ = 0.05 end within
 /// d0 (1 - 0.0035)^1829 = 0.584 mm; the scene's 0.585 mm is inside (q^1829 d0, q^1828 d0].
 #[test]
-fn goal_tolerance_is_the_one_that_gives_1829_free_space_steps() {
+fn calibrated_goal_tolerance_is_the_one_that_gives_1829_free_space_steps() {
     let scene = paper_scene();
     assert_eq!(scene.goal_tolerance_m, 0.000585);
     let d0 = (scene.goal_m - scene.start_m).norm();
@@ -36,7 +36,7 @@ fn goal_tolerance_is_the_one_that_gives_1829_free_space_steps() {
 }
 
 #[test]
-fn table_ii_traditional_iterations_within_10_percent() {
+fn table_ii_traditional_iterations_within_10_percent_at_the_calibrated_tolerance() {
     let scene = paper_scene();
     for (lambda, paper) in [(0.05, 1829usize), (0.1, 914), (0.2, 459)] {
         let (s, trace) = traditional(&scene, lambda);
@@ -151,4 +151,22 @@ fn committed_paper_path_is_the_current_planners_output() {
     for (a, b) in file.iter().zip(&fresh) {
         assert!((a.position_m - b.position_m).norm() < 1e-8 && (a.dt_s - b.dt_s).abs() < 1e-8);
     }
+}
+
+/// The same runs at an uncalibrated, round tolerance (1 mm): the counts beside Table II that
+/// do not lean on the calibration (README "Table II"). Each is the calibrated count less the
+/// steps of the contraction from 0.585 mm to 1 mm, ln(1 / 0.585) / -ln(1 - λ k_att).
+#[test]
+fn table_ii_traditional_iterations_at_a_round_1_mm_tolerance() {
+    let mut scene = paper_scene();
+    scene.goal_tolerance_m = 0.001;
+    for (lambda, calibrated) in [(0.05, 1912usize), (0.1, 955), (0.2, 476)] {
+        let (s, _) = traditional(&scene, lambda);
+        assert_eq!(s.outcome, Outcome::Reached, "λ = {lambda}");
+        let fewer = ((0.001f64 / 0.000585).ln() / -(1.0 - lambda * scene.traditional.k_att).ln()).round() as i64;
+        println!("λ = {lambda}: {} iterations at 1 mm ({calibrated} at 0.585 mm, {fewer} contraction steps between)", s.iterations);
+        assert!((calibrated as i64 - s.iterations as i64 - fewer).abs() <= 1, "λ = {lambda}: {} iterations at 1 mm", s.iterations);
+    }
+    let (m, _) = motomini_dik::planner::plan(&scene, Method::Modified);
+    println!("modified: {} iterations at 1 mm", m.iterations);
 }
