@@ -14,7 +14,7 @@
   <node pkg="motomini_dik" type="scene_visualizer" name="scene_visualizer" output="screen">
     <param name="scene" value="$(arg scene)"/>
     <param name="path_file" value="$(arg path_file)"/>
-    <param name="rate" value="5.0"/>
+    <param name="rate" value="5"/>  <!-- an integer: read as a number like every float parameter -->
     <param name="min_step" value="0.001"/>
   </node>
 

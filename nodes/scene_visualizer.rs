@@ -16,7 +16,7 @@
 
 #[path = "common/params.rs"]
 mod params;
-use params::param;
+use params::{param, param_f64};
 
 use std::sync::{Arc, Mutex};
 
@@ -35,11 +35,11 @@ fn run() -> Result<(), String> {
         Some(f) if !f.is_empty() => datafile::read(&f).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect(),
         _ => Vec::new(),
     };
-    let rate_hz: f64 = param("~rate")?.unwrap_or(5.0);
+    let rate_hz = param_f64("~rate", 5.0)?;
     if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 100.0) {
         return Err(format!("parameter ~rate: {rate_hz} Hz must be in (0, 100]"));
     }
-    let min_step_m: f64 = param("~min_step")?.unwrap_or(0.001);
+    let min_step_m = param_f64("~min_step", 0.001)?;
     if !(min_step_m.is_finite() && min_step_m > 0.0) {
         return Err(format!("parameter ~min_step: {min_step_m} m must be > 0"));
     }
