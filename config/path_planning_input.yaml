@@ -16,10 +16,13 @@ period: 0.025
 # Frame of the reference's positions and orientation (the controller's robot frame).
 frame_id: base
 
-# Tool orientation to hold over the whole path:
+# Tool orientation to hold over the whole path, for a data file WITHOUT roll/pitch/yaw columns:
 #   tool_down            the tool's z axis straight down, its x along +x of base (diag(1, -1, -1),
 #                        kinematics::tool_down_rotation, the paper's start and goal);
 #   current              the orientation the arm has when tracking starts;
 #   [roll, pitch, yaw]   fixed-axis angles (rad) in base.
-# The data file's roll/pitch/yaw columns, if any, are not used (a warning says so).
+# A data file WITH roll/pitch/yaw columns (e.g. a whole-arm plan whose tool tilts) is tracked
+# point by point as planned: the file's columns win (the plan's clearance holds only with
+# them). tool_down, the default, is then not used (the log says so); `current` or a list
+# conflicts with the columns and is an error naming this parameter and the file (exit 1).
 orientation: tool_down

@@ -17,7 +17,8 @@
 //!
 //! Writes DIR/results.md (the table, the sweep table, the figures), DIR/results.csv,
 //! DIR/sweep.csv, DIR/tracking_NAME.svg and .csv (NAME: the bag's file name) (the series: t, planned and actual x y z,
-//! error) per run, DIR/latency_sweep.svg, DIR/paths.svg (plans and the default run's tool path in three
+//! error; the figure also the orientation error |e_o| (rad) the trajectory node reported on
+//! `tracking_error`, whose maximum while the plan moves is a column of the table) per run, DIR/latency_sweep.svg, DIR/paths.svg (plans and the default run's tool path in three
 //! projections); prints the tables.
 //! Exit 0 when every input was read; 2 bad arguments; 1 an input could not be read or an
 //! output written (the message names the file). A damaged bag (truncated, or the `.bag.active`
@@ -165,10 +166,10 @@ fn analyse_bag(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Optio
     if run.t0_source == TimeOrigin::FirstJointState {
         eprintln!("bench_report: {}: no reference clock and no desired pose: t = 0 is the first joint state", bag_file.display());
     }
-    let metrics = TrackingMetrics::compute(&planned, &run.actual);
+    let metrics = TrackingMetrics::compute(&planned, &run.actual).with_orientation_errors(&planned, &run.reported_orientation_error);
     let delay = tracking_delay(&planned, &run.actual, &DelayOptions::default());
     let latency_estimate_s = run.status.iter().rev().map(|s| s.latency_estimate_s).find(|l| l.is_finite());
-    let figure = figures::tracking_figure(label, &planned, &run.actual);
+    let figure = figures::tracking_figure(label, &planned, &run.actual, &run.reported_orientation_error);
     let mut series_csv = String::from("t_s,planned_x_m,planned_y_m,planned_z_m,actual_x_m,actual_y_m,actual_z_m,error_m\n");
     for (&t, p) in run.actual.times_s().iter().zip(run.actual.positions_m()) {
         let d = planned.at(t);

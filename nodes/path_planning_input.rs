@@ -1,10 +1,20 @@
 //! Path Planning Input (paper Fig. 1): reads the data file, turns (p_e, Δt) into the timed
-//! reference (p_e, v_e) every `~period`, and publishes it once, latched, on `reference`
-//! (`motomini_dik/Reference`): the trajectory node, late joiners and `rosbag record` all get it.
+//! reference (p_e, v_e) every `~period` (and, with the file's roll/pitch/yaw columns, the timed
+//! orientation (R_d, ω_d): `motomini_dik::reference`), and publishes it once, latched, on
+//! `reference` (`motomini_dik/Reference`): the trajectory node, late joiners and
+//! `rosbag record` all get it.
 //!
 //! Parameters (config/path_planning_input.yaml documents each):
 //! `~path_file` (required), `~period` (0.025 s), `~frame_id` (`base`),
 //! `~orientation` (`tool_down` | `current` | [roll, pitch, yaw] rad).
+//!
+//! Orientation: a data file without roll/pitch/yaw columns holds `~orientation` over the whole
+//! path. A file with them is tracked as planned, point by point (`per_point_orientation`): the
+//! columns are part of the plan (a whole-arm plan's clearance to the obstacles holds only with
+//! them), so they win. `~orientation: tool_down` (the default, which the yaml sets) is then not
+//! used, and the log says so; `current` or a [roll, pitch, yaw] list conflicts with the
+//! columns and is an error naming the parameter and the file (exit 1, nothing published):
+//! unset it, or write the file without the columns to hold one orientation.
 //! A bad file or parameter: the error names the file, line and field (or the parameter), and
 //! the node exits with status 1.
 
@@ -14,7 +24,7 @@ use params::{param_f64, param_string};
 
 use motomini_dik::datafile;
 use motomini_dik::kinematics::tool_down_rotation;
-use motomini_dik::reference::Reference;
+use motomini_dik::reference::{path_rotations, Reference, ReferenceError};
 use nalgebra::{Rotation3, UnitQuaternion};
 use rosrust_msg::geometry_msgs::{Point, Quaternion, Vector3 as RosVector3};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, ReferencePoint};
@@ -56,33 +66,65 @@ fn run() -> Result<(), String> {
 
     let numbered = datafile::read_numbered(&path_file).map_err(|e| e.to_string())?;
     let points = &numbered.points;
-    if points.iter().any(|p| p.rpy_rad.is_some()) {
-        rosrust::ros_warn!("{path_file}: the roll/pitch/yaw columns are not used: the orientation held is ~orientation");
+    let reference = Reference::from_path(points, period_s).map_err(|e| match &e {
+        // A data file cannot mix widths (read_numbered refuses it); name the line anyway.
+        ReferenceError::MixedOrientation { index, .. } | ReferenceError::NonFiniteRpy { index } => format!("{path_file}:{}: {e}", numbered.lines[*index]),
+        _ => format!("{path_file}: {e}"),
+    })?;
+    let per_point = reference.has_orientation_track();
+    if per_point {
+        match orientation {
+            Orientation::ToolDown => {
+                rosrust::ros_info!("{path_file}: roll/pitch/yaw columns: the tool orientation is tracked point by point as planned (~orientation tool_down, the default, is not used)");
+            }
+            Orientation::Current => return Err(format!(
+                "parameter ~orientation: `current` conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
+            )),
+            Orientation::Rpy([r, p, y]) => return Err(format!(
+                "parameter ~orientation: [{r}, {p}, {y}] conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
+            )),
+        }
     }
-    let reference = Reference::from_path(points, period_s).map_err(|e| format!("{path_file}: {e}"))?;
 
     let rotation = match orientation {
         Orientation::ToolDown | Orientation::Current => tool_down_rotation(),
         Orientation::Rpy([r, p, y]) => Rotation3::from_euler_angles(r, p, y),
     };
-    let q = UnitQuaternion::from_rotation_matrix(&rotation);
+    let held = UnitQuaternion::from_rotation_matrix(&rotation);
+    let quaternion = |q: &UnitQuaternion<f64>| Quaternion { x: q.i, y: q.j, z: q.k, w: q.w };
+    let vector = |v: &nalgebra::Vector3<f64>| RosVector3 { x: v.x, y: v.y, z: v.z };
     let msg = ReferenceMsg {
         header: Header { seq: 0, stamp: rosrust::now(), frame_id },
         path_file: path_file.clone(),
         period_s,
         duration_s: reference.duration_s(),
-        orientation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+        orientation: quaternion(&held),
         hold_current_orientation: matches!(orientation, Orientation::Current),
+        per_point_orientation: per_point,
         points: reference
             .samples()
             .iter()
-            .map(|s| ReferencePoint {
-                time_from_start_s: s.time_s,
-                position: Point { x: s.position_m.x, y: s.position_m.y, z: s.position_m.z },
-                velocity: RosVector3 { x: s.velocity_m_s.x, y: s.velocity_m_s.y, z: s.velocity_m_s.z },
+            .enumerate()
+            .map(|(k, s)| {
+                // Without a track: the held orientation at rest (the message's documented filler).
+                let (q, w) = match reference.orientations().get(k) {
+                    Some(o) => (o.rotation, o.angular_velocity_rad_s),
+                    None => (held, nalgebra::Vector3::zeros()),
+                };
+                ReferencePoint {
+                    time_from_start_s: s.time_s,
+                    position: Point { x: s.position_m.x, y: s.position_m.y, z: s.position_m.z },
+                    velocity: vector(&s.velocity_m_s),
+                    orientation: quaternion(&q),
+                    angular_velocity: vector(&w),
+                }
             })
             .collect(),
         path_points: points.iter().map(|p| Point { x: p.position_m.x, y: p.position_m.y, z: p.position_m.z }).collect(),
+        path_orientations: match path_rotations(points).map_err(|e| format!("{path_file}: {e}"))? {
+            Some(rotations) => rotations.iter().map(quaternion).collect(),
+            None => Vec::new(),
+        },
         path_times_s: reference.path_times_s().to_vec(),
         // The trajectory node's feasibility pass names the data-file line of a refused sample.
         path_lines: numbered.lines.iter().map(|&l| l as u32).collect(),
@@ -92,11 +134,12 @@ fn run() -> Result<(), String> {
     publisher.set_latching(true);
     publisher.send(msg).map_err(|e| format!("cannot publish reference: {e}"))?;
     rosrust::ros_info!(
-        "reference from {path_file}: {} path points, {} samples every {} s, planned time {:.3} s; latched on reference",
+        "reference from {path_file}: {} path points, {} samples every {} s, planned time {:.3} s, {}; latched on reference",
         points.len(),
         reference.samples().len(),
         period_s,
         reference.duration_s(),
+        if per_point { format!("orientation tracked point by point (turns {:.3} rad in total)", reference.path_angle_rad()) } else { "one orientation held".to_string() },
     );
     rosrust::spin();
     Ok(())

@@ -17,8 +17,9 @@
 //!
 //! Before anything moves (every parameter is checked at start-up, before the node waits for
 //! the reference; then, before robot_enable, `motomini_dik::dik::feasibility::preflight`): the
-//! whole reference is checked for IK with the tool orientation inside the joint limits on a
-//! continuous joint path clear of singularities, and refused with the data-file line, the
+//! whole reference is checked for IK with the tool orientation (each sample's own when the data
+//! file has roll/pitch/yaw columns, `per_point_orientation`; else the held one) inside the joint
+//! limits on a continuous joint path clear of singularities, and refused with the data-file line, the
 //! sample's time and the joint (exit 1, nothing sent); a degenerate path (one point, or
 //! shorter than `~degenerate_path_m`) the arm is at ends at once as "already at the goal".
 //! Every phase has a timeout parameter (`~startup_timeout_s`, `~enable_timeout_s`,
@@ -44,7 +45,7 @@ use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
 use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Measured, Phase, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
-use motomini_dik::reference::{Reference, ReferenceSample};
+use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
 use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rosrust_msg::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, RobotStatus};
@@ -286,9 +287,10 @@ impl Outputs {
         });
     }
 
-    /// `~tracking_error`, `~desired_pose` (with R_d `rd`) and `~actual_pose` (with the arm's
-    /// rotation `actual_rotation`) of one measurement.
-    fn measured(&self, m: &Measured, rd: &Matrix3<f64>, actual_rotation: &Matrix3<f64>) {
+    /// `~tracking_error`, `~desired_pose` (with the measurement's R_d: the reference's R_d(t),
+    /// or the held one) and `~actual_pose` (with the arm's rotation `actual_rotation`) of one
+    /// measurement.
+    fn measured(&self, m: &Measured, actual_rotation: &Matrix3<f64>) {
         let _ = self.error.send(TrackingError {
             header: self.header(m.stamp_s),
             position_m: RosVector3 { x: m.error[0], y: m.error[1], z: m.error[2] },
@@ -297,7 +299,7 @@ impl Outputs {
             orientation_norm_rad: m.error.fixed_rows::<3>(3).norm(),
             reference_time_s: m.reference_time_s.unwrap_or(-1.0),
         });
-        let _ = self.desired.send(self.pose(m.stamp_s, &m.desired_position_m, rd));
+        let _ = self.desired.send(self.pose(m.stamp_s, &m.desired_position_m, &m.desired_rotation));
         let _ = self.actual.send(self.pose(m.stamp_s, &m.actual_position_m, actual_rotation));
     }
 
@@ -365,7 +367,8 @@ struct Node {
     out: Outputs,
     chain: Chain,
     joint_names: Vec<String>,
-    /// Orientation to hold R_d (base frame).
+    /// Orientation to hold R_d (base frame) when the reference has no orientation track (with
+    /// one: the track's first orientation, unused by the loop, which follows R_d(t)).
     rd: Matrix3<f64>,
     /// The joint limits of the loop (from the parameters, checked at start-up).
     limiter: JointLimiter,
@@ -385,6 +388,14 @@ fn wait_until<F: FnMut(&Shared) -> bool>(shared: &Arc<Mutex<Shared>>, timeout_s:
     false
 }
 
+/// A message quaternion as a unit quaternion (normalised; a zero or non-finite one is an error).
+fn unit_quaternion(o: &QuaternionMsg) -> Option<UnitQuaternion<f64>> {
+    let q = Quaternion::new(o.w, o.x, o.y, o.z);
+    let n = q.norm();
+    (n.is_finite() && n > 0.5).then(|| UnitQuaternion::from_quaternion(q))
+}
+
+/// The Reference (with its orientation track when `per_point_orientation`) from the message.
 fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
     let samples = msg
         .points
@@ -396,7 +407,24 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
         })
         .collect();
     let lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
-    let reference = Reference::from_samples(msg.period_s, msg.duration_s, samples).map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
+    let mut reference = Reference::from_samples(msg.period_s, msg.duration_s, samples).map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
+    if msg.per_point_orientation {
+        if msg.hold_current_orientation {
+            return Err(format!("reference from {}: per_point_orientation and hold_current_orientation are both set: one orientation rule only", msg.path_file));
+        }
+        let mut track = Vec::with_capacity(msg.points.len());
+        for (k, p) in msg.points.iter().enumerate() {
+            let rotation = unit_quaternion(&p.orientation).ok_or_else(|| format!("reference from {}: point {k}: orientation ({}, {}, {}, {}) is not a rotation (zero or not finite)", msg.path_file, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))?;
+            track.push(OrientationSample { rotation, angular_velocity_rad_s: Vector3::new(p.angular_velocity.x, p.angular_velocity.y, p.angular_velocity.z) });
+        }
+        reference = reference.with_orientations(track).map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
+        if !(msg.path_orientations.is_empty() || msg.path_orientations.len() == msg.path_points.len()) {
+            return Err(format!("reference from {}: {} path_orientations for {} path_points", msg.path_file, msg.path_orientations.len(), msg.path_points.len()));
+        }
+        if let Some(i) = msg.path_orientations.iter().position(|o| unit_quaternion(o).is_none()) {
+            return Err(format!("reference from {}: path point {i}: orientation is not a rotation (zero or not finite)", msg.path_file));
+        }
+    }
     if msg.path_times_s.is_empty() {
         return Ok(reference);
     }
@@ -504,7 +532,14 @@ impl Node {
         Ok(())
     }
 
+    /// The held R_d: the arm's (`hold_current_orientation`) or the message's `orientation`; with
+    /// `per_point_orientation`, the first point's (the loop follows the track, not this).
     fn desired_rotation(&self, msg: &ReferenceMsg) -> Matrix3<f64> {
+        if msg.per_point_orientation {
+            if let Some(q) = msg.points.first().and_then(|p| unit_quaternion(&p.orientation)) {
+                return *q.to_rotation_matrix().matrix();
+            }
+        }
         if msg.hold_current_orientation {
             let q = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).unwrap_or_else(JointVector::zeros);
             return *self.chain.forward(&q).rotation.matrix();
@@ -633,14 +668,13 @@ impl Node {
 
             // Diagnostics: the measured arm against the reference.
             let m = tracker.measured().expect("measured");
-            let rd = self.rd;
             let message = match cycle.limiting_joint {
                 Some(j) => format!("{} (joint {})", cycle.status.name(), self.joint_names[j]),
                 None => cycle.status.name().to_string(),
             };
             self.out.status(cycle.status, message, cycle.velocity_scale, cycle.min_singular_value, cycle.damping, cycle.latency_s, tracker.latency_estimate_s(), cycle.limiting_joint);
             let actual = self.chain.forward(&joint.q);
-            self.out.measured(&m, &rd, actual.rotation.matrix());
+            self.out.measured(&m, actual.rotation.matrix());
             record_measured(&mut stats, &m, &goal, duration, p.arrival_tolerance_m);
             if tracker.phase() == Phase::Done {
                 self.out.stop_stream();
@@ -679,6 +713,11 @@ impl Node {
             None => return Exit::Fault("no joint_states".into()),
         };
         for (i, point) in msg.path_points.iter().enumerate() {
+            // The point's own orientation (the data file's rpy) when the reference tracks them.
+            let rd = match msg.path_orientations.get(i).filter(|_| msg.per_point_orientation).and_then(unit_quaternion) {
+                Some(q) => *q.to_rotation_matrix().matrix(),
+                None => rd,
+            };
             let target = Pose::from_parts(Translation3::new(point.x, point.y, point.z), nalgebra::Rotation3::from_matrix_unchecked(rd));
             let q_goal = match ik(&self.chain, &target, &seed, &IkOptions::default()) {
                 Ok(s) => {
@@ -907,16 +946,18 @@ impl Node {
             let plan_t = plan_origin_s.map(|o| j.stamp_s - o);
             let pose = self.chain.forward(&j.q);
             let reference_time_s = plan_t.map(|t| ahead.reference_time_s(t)).filter(|t| *t >= 0.0);
-            let desired = reference.sample_at(reference_time_s.unwrap_or(0.0)).0;
+            let desired = reference.sample_at(reference_time_s.unwrap_or(0.0));
+            let desired_rotation = desired.rotation_or(&self.rd);
             let m = Measured {
                 stamp_s: j.stamp_s,
                 reference_time_s,
-                desired_position_m: desired,
+                desired_position_m: desired.position_m,
+                desired_rotation,
                 actual_position_m: pose.translation.vector,
-                error: task_error(&desired, &self.rd, &pose),
+                error: task_error(&desired.position_m, &desired_rotation, &pose),
                 goal_distance_m: (goal - pose.translation.vector).norm(),
             };
-            self.out.measured(&m, &self.rd, pose.rotation.matrix());
+            self.out.measured(&m, pose.rotation.matrix());
             record_measured(&mut stats, &m, &goal, duration, p.arrival_tolerance_m);
             self.publish_planned_status(&ahead, plan_t);
 
@@ -1085,6 +1126,9 @@ fn run() -> Result<Exit, String> {
     let msg = shared.lock().unwrap().reference.clone().expect("waited");
     let reference = reference_from_msg(&msg)?;
     node.rd = node.desired_rotation(&msg);
+    if reference.has_orientation_track() {
+        rosrust::ros_info!("{}: the tool orientation follows the reference point by point (the data file's roll/pitch/yaw, {:.3} rad of turn in total)", msg.path_file, reference.path_angle_rad());
+    }
     // Before anything moves: the whole reference checked; a degenerate path ends here.
     match node.preflight(&msg, &reference)? {
         Preflight::Go => {}

@@ -92,7 +92,7 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
                     file: file.to_string(),
                     line,
                     message: format!(
-                        "{} fields, but line {first} has {w}: every line must have the same fields",
+                        "{} fields, but line {first} has {w}: every line must have the same fields (roll, pitch, yaw on every line or on none)",
                         tokens.len()
                     ),
                 })
@@ -263,6 +263,11 @@ mod tests {
     #[test]
     fn mixed_widths_are_rejected() {
         assert!(error_of("0 0 0 1\n0 0 0 0 0 0 1\n").starts_with("path.txt:2: 7 fields, but line 1 has 4"));
+        // The first line that differs is named, whichever width comes first.
+        assert_eq!(
+            error_of("# rpy\n0 0 0 3.14159 0 0 1\n0.1 0 0 3.14159 0 0 1\n\n0.2 0 0 1\n"),
+            "path.txt:5: 4 fields, but line 2 has 7: every line must have the same fields (roll, pitch, yaw on every line or on none)"
+        );
     }
 
     #[test]

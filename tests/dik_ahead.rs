@@ -42,7 +42,7 @@ fn max_fk_errors(chain: &Chain, reference: &Reference, t: &AheadTrajectory) -> (
             if time < t.reference_start_s {
                 continue;
             }
-            let (pd, _) = reference.sample_at(t.reference_time_s(time));
+            let pd = reference.sample_at(t.reference_time_s(time)).position_m;
             let e = (chain.forward(&q).translation.vector - pd).norm();
             if i == 0 {
                 at_points = at_points.max(e);
@@ -51,7 +51,7 @@ fn max_fk_errors(chain: &Chain, reference: &Reference, t: &AheadTrajectory) -> (
         }
     }
     let last = t.samples.last().unwrap();
-    let (pd, _) = reference.sample_at(t.reference_time_s(last.time_s));
+    let pd = reference.sample_at(t.reference_time_s(last.time_s)).position_m;
     (at_points.max((chain.forward(&last.q_rad).translation.vector - pd).norm()), between)
 }
 

@@ -1,8 +1,9 @@
 //! Smooth Trajectory Generation computed ahead (`~mode: trajectory`): the whole joint
 //! trajectory of the reference, for one `joint_path_command`, instead of one point per cycle.
 //!
-//! The loop is the streaming loop itself ([`Tracker`]: task error eq. 22, task velocity
-//! `f v_d + K e` (eq. 23 with the feedforward switch), DLS inverse eq. 19 with the singularity
+//! The loop is the streaming loop itself ([`Tracker`]: task error eq. 22 against `p_d(t)` and
+//! `R_d(t)` (the reference's orientation track, or the held orientation), task velocity
+//! `f [v_d; ω_d] + K e` (eq. 23 with the feedforward switch), DLS inverse eq. 19 with the singularity
 //! rule, [`JointLimiter`] velocity fraction and joint-limit braking, step eq. 21), closed on an
 //! ideal plant: no latency, no servo lag, no noise, the arm at every commanded point at its
 //! time, i.e. the joint positions integrate the commanded velocity exactly,
@@ -34,7 +35,7 @@ use super::singularity::smallest_singular_value;
 use super::status::StatusCode;
 use super::tracker::{LatencyMode, Phase, Tracker, TrackerConfig};
 use crate::kinematics::{Chain, JointVector, DOF};
-use crate::reference::Reference;
+use crate::reference::{rotation_vector_of, Reference};
 
 /// One point of the joint trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,7 +118,8 @@ impl AheadTrajectory {
 
 /// The joint trajectory of `reference` from `q_start_rad`, one point every `period_s`, by the
 /// streaming loop's law and limits on an ideal plant (module doc). `rotation_desired` is the
-/// orientation R_d to hold; `config`'s latency setting is ignored (an ideal plant has none).
+/// orientation R_d to hold when `reference` has no orientation track (with one, the track's
+/// R_d(t) is followed); `config`'s latency setting is ignored (an ideal plant has none).
 /// Err names what stopped it: a bad argument, the tracker's fault (start outside the joint
 /// limits, start or goal not reached within `goal_timeout_s`), a failed DLS step.
 pub fn joint_trajectory(
@@ -206,7 +208,8 @@ pub fn joint_trajectory(
 }
 
 /// `reference` with the velocity of the sample before the goal set to its chord to the goal,
-/// `(p_goal - p_{n-2}) / period`: the slope [`Reference::sample_at`] interpolates there.
+/// `(p_goal - p_{n-2}) / period`: the slope [`Reference::sample_at`] interpolates there; with
+/// an orientation track, its angular velocity likewise, `log(R_goal R_{n-2}^T) / period`.
 ///
 /// The path ends at T, inside the last period (`t_{n-2} < T <= t_{n-1}`), but the sample at
 /// `t_{n-2}` carries the last segment's full velocity: the feedforward `v_d Δt` of that step
@@ -216,12 +219,20 @@ pub fn joint_trajectory(
 /// `Reference::from_path` gives that sample this velocity itself, this changes nothing.)
 fn with_consistent_end(reference: &Reference) -> Result<Reference, String> {
     let mut samples = reference.samples().to_vec();
+    let mut orientations = reference.orientations().to_vec();
     let n = samples.len();
     if n >= 2 {
         let chord = (samples[n - 1].position_m - samples[n - 2].position_m) / reference.period_s();
         samples[n - 2].velocity_m_s = chord;
     }
-    Reference::from_samples(reference.period_s(), reference.duration_s(), samples).map_err(|e| format!("reference: {e}"))
+    if orientations.len() >= 2 {
+        let m = orientations.len();
+        let turn = orientations[m - 1].rotation * orientations[m - 2].rotation.inverse();
+        orientations[m - 2].angular_velocity_rad_s = rotation_vector_of(&turn) / reference.period_s();
+    }
+    Reference::from_samples(reference.period_s(), reference.duration_s(), samples)
+        .and_then(|r| r.with_orientations(orientations))
+        .map_err(|e| format!("reference: {e}"))
 }
 
 #[cfg(test)]
@@ -256,7 +267,7 @@ mod tests {
         for (k, s) in t.samples.iter().enumerate() {
             assert!((s.time_s - k as f64 * 0.025).abs() < 1e-9);
             let p = chain.forward(&s.q_rad).translation.vector;
-            let (pd, _) = reference.sample_at(t.reference_time_s(s.time_s));
+            let pd = reference.sample_at(t.reference_time_s(s.time_s)).position_m;
             assert!((p - pd).norm() < 1e-3, "point {k}: {} mm off", (p - pd).norm() * 1e3);
         }
         let goal = (chain.forward(&t.samples.last().unwrap().q_rad).translation.vector - reference.goal_m()).norm();

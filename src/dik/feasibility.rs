@@ -1,11 +1,14 @@
 //! The feasibility pass: the whole reference checked before anything moves.
 //!
 //! Every sample of the reference (every 25 ms, not only the data-file points) must have an IK
-//! solution ([`crate::kinematics::ik`]) with the held tool orientation R_d, inside the joint
-//! limits less the loop's margin ([`JointLimiter::usable_range_rad`]), on ONE continuous joint
-//! path from the arm's configuration: sample k is solved from sample k-1's solution with no
-//! restart, and a solution more than [`FeasibilityOptions::max_joint_step_rad`] away from the
-//! previous one is not accepted as is: the step is halved (in task space) until every piece is
+//! solution ([`crate::kinematics::ik`]) with its desired tool orientation (the reference's
+//! orientation track R_d(t_k) when the data file has roll/pitch/yaw columns, else the held
+//! R_d), inside the joint limits less the loop's margin ([`JointLimiter::usable_range_rad`]),
+//! on ONE continuous joint path from the arm's configuration: sample k is solved from sample
+//! k-1's solution with no restart, and a solution more than
+//! [`FeasibilityOptions::max_joint_step_rad`] away from the previous one is not accepted as is:
+//! the step is halved (in task space: the position halfway, the orientation slerped halfway,
+//! as [`crate::reference`] interpolates them) until every piece is
 //! continuous, up to [`FeasibilityOptions::max_bisections`] times. A step that stays a jump at
 //! the finest split is a branch flip (elbow, wrist or shoulder changing side), which the
 //! closed-loop DIK cannot follow; a step whose target has no solution there is out of reach or
@@ -29,7 +32,7 @@ use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 use super::limits::JointLimiter;
 use super::singularity::smallest_singular_value;
-use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, Pose, DOF};
+use crate::kinematics::{ik, rotation_vector, Chain, IkError, IkOptions, JointVector, Pose, DOF};
 use crate::reference::{Reference, SampleSource};
 
 /// Settings of [`check`].
@@ -79,8 +82,11 @@ pub struct Infeasible {
     pub time_s: f64,
     /// Its data-file line (None if the reference has no path index).
     pub source: Option<SampleSource>,
-    /// The sample's desired tool position (m).
+    /// The sample's desired tool position (m) ...
     pub position_m: Vector3<f64>,
+    /// ... and orientation as fixed-axis roll, pitch, yaw (rad, base frame), when the
+    /// reference has an orientation track (None: the held orientation).
+    pub rpy_rad: Option<Vector3<f64>>,
     pub problem: Problem,
     /// Joint names of the chain, for the message.
     pub joint_names: [String; DOF],
@@ -109,7 +115,11 @@ impl std::fmt::Display for Infeasible {
             None => {}
         }
         let p = &self.position_m;
-        write!(f, "reference sample {} at t = {:.3} s, tool at [{:.4}, {:.4}, {:.4}] m: ", self.sample, self.time_s, p.x, p.y, p.z)?;
+        write!(f, "reference sample {} at t = {:.3} s, tool at [{:.4}, {:.4}, {:.4}] m", self.sample, self.time_s, p.x, p.y, p.z)?;
+        match &self.rpy_rad {
+            Some(a) => write!(f, ", orientation rpy [{:.4}, {:.4}, {:.4}] rad (the data file's): ", a.x, a.y, a.z)?,
+            None => write!(f, ": ")?,
+        }
         match &self.problem {
             Problem::OutOfReach { distance_m, reach_m } => write!(
                 f,
@@ -202,25 +212,27 @@ enum StepFailure {
 
 struct Solver<'a> {
     chain: &'a Chain,
-    rotation: Rotation3<f64>,
     lower: JointVector,
     upper: JointVector,
     options: &'a FeasibilityOptions,
     local: IkOptions,
 }
 
-impl Solver<'_> {
-    fn target(&self, p: &Vector3<f64>) -> Pose {
-        Pose::from_parts(Translation3::from(*p), self.rotation)
-    }
+/// The pose halfway from `a` to `b`: the position halfway, the orientation slerped halfway
+/// along the shortest rotation (`exp([log(R_b R_a^T) / 2]x) R_a`).
+fn midpoint(a: &Pose, b: &Pose) -> Pose {
+    let half = rotation_vector(&(b.rotation.matrix() * a.rotation.matrix().transpose())) * 0.5;
+    Pose::from_parts(Translation3::from((a.translation.vector + b.translation.vector) * 0.5), Rotation3::new(half) * a.rotation)
+}
 
+impl Solver<'_> {
     fn in_range(&self, q: &JointVector) -> bool {
         (0..DOF).all(|i| q[i] >= self.lower[i] - 1e-9 && q[i] <= self.upper[i] + 1e-9)
     }
 
     /// From `q_from` (a solution at `a`) continuously to `b`: the solution at `b`.
-    fn continue_to(&self, q_from: &JointVector, a: &Vector3<f64>, b: &Vector3<f64>, depth: usize) -> Result<JointVector, StepFailure> {
-        let failure = match ik(self.chain, &self.target(b), q_from, &self.local) {
+    fn continue_to(&self, q_from: &JointVector, a: &Pose, b: &Pose, depth: usize) -> Result<JointVector, StepFailure> {
+        let failure = match ik(self.chain, b, q_from, &self.local) {
             Ok(s) if (s.q_rad - q_from).amax() <= self.options.max_joint_step_rad => {
                 if !self.in_range(&s.q_rad) {
                     return Err(StepFailure::Margin { q: s.q_rad });
@@ -239,13 +251,13 @@ impl Solver<'_> {
         if depth >= self.options.max_bisections {
             return Err(failure);
         }
-        let mid = (a + b) * 0.5;
+        let mid = midpoint(a, b);
         let q_mid = self.continue_to(q_from, a, &mid, depth + 1)?;
         self.continue_to(&q_mid, &mid, b, depth + 1)
     }
 
     /// The problem behind a failed step.
-    fn diagnose(&self, failure: StepFailure, b: &Vector3<f64>, margin_rad: f64) -> Problem {
+    fn diagnose(&self, failure: StepFailure, b: &Pose, margin_rad: f64) -> Problem {
         let limits = self.chain.limits();
         let at_limit = |q: &JointVector| -> Option<(usize, bool)> {
             (0..DOF).find_map(|i| {
@@ -294,7 +306,7 @@ impl Solver<'_> {
                     return limit_problem(l);
                 }
                 // Not blocked by a limit on this configuration: is it reachable on another?
-                if let Ok(s) = ik(self.chain, &self.target(b), &from, &self.options.ik) {
+                if let Ok(s) = ik(self.chain, b, &from, &self.options.ik) {
                     let joint = (0..DOF).max_by(|&i, &j| (s.q_rad[i] - from[i]).abs().total_cmp(&(s.q_rad[j] - from[j]).abs())).unwrap_or(0);
                     return Problem::BranchFlip { joint, from_rad: from[joint], to_rad: s.q_rad[joint] };
                 }
@@ -304,14 +316,14 @@ impl Solver<'_> {
     }
 }
 
-/// Checks the whole `reference` with the held orientation `rotation_desired` (R_d, base frame)
-/// from the arm's joint positions `q_arm_rad` (the seed of the first sample), with the joint
-/// limits and velocity limits of `limiter` (the loop's). See the module doc.
+/// Checks the whole `reference` with its orientation track, or, without one, the held
+/// orientation `rotation_desired` (R_d, base frame), from the arm's joint positions
+/// `q_arm_rad` (the seed of the first sample), with the joint limits and velocity limits of
+/// `limiter` (the loop's). See the module doc.
 pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f64>, limiter: &JointLimiter, q_arm_rad: &JointVector, options: &FeasibilityOptions) -> Result<Feasibility, Infeasible> {
     let (lower, upper) = limiter.usable_range_rad();
     let solver = Solver {
         chain,
-        rotation: Rotation3::from_matrix_unchecked(*rotation_desired),
         lower,
         upper,
         options,
@@ -321,11 +333,24 @@ pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f6
     let samples = reference.samples();
     let period_s = reference.period_s();
     let vmax = limiter.velocity_limits_rad_s();
+    let held = Rotation3::from_matrix_unchecked(*rotation_desired);
+    // The desired pose of sample k: its position, and R_d(t_k) of the track or the held R_d.
+    let target = |k: usize| -> Pose {
+        let rotation = match reference.orientations().get(k) {
+            Some(o) => o.rotation.to_rotation_matrix(),
+            None => held,
+        };
+        Pose::from_parts(Translation3::from(samples[k].position_m), rotation)
+    };
     let refuse = |k: usize, problem: Problem| Infeasible {
         sample: k,
         time_s: samples[k].time_s,
         source: reference.source_of(samples[k].time_s),
         position_m: samples[k].position_m,
+        rpy_rad: reference.orientations().get(k).map(|o| {
+            let (r, p, y) = o.rotation.euler_angles();
+            Vector3::new(r, p, y)
+        }),
         problem,
         joint_names: joint_names.clone(),
     };
@@ -333,13 +358,13 @@ pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f6
     let mut q_path: Vec<JointVector> = Vec::with_capacity(samples.len());
     // First sample: from the arm's configuration, continuously if it is near (the arm at the
     // start), otherwise the solution nearest the seed (the approach moves it there).
-    let first = &samples[0].position_m;
-    let q0 = match solver.continue_to(q_arm_rad, &chain.forward(q_arm_rad).translation.vector, first, solver.options.max_bisections) {
+    let first = target(0);
+    let q0 = match solver.continue_to(q_arm_rad, &first, &first, solver.options.max_bisections) {
         Ok(q) => q,
-        Err(_) => match ik(chain, &solver.target(first), q_arm_rad, &options.ik) {
+        Err(_) => match ik(chain, &first, q_arm_rad, &options.ik) {
             Ok(s) if solver.in_range(&s.q_rad) => s.q_rad,
-            Ok(s) => return Err(refuse(0, solver.diagnose(StepFailure::Margin { q: s.q_rad }, first, limiter.margin_rad()))),
-            Err(error) => return Err(refuse(0, solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, first, limiter.margin_rad()))),
+            Ok(s) => return Err(refuse(0, solver.diagnose(StepFailure::Margin { q: s.q_rad }, &first, limiter.margin_rad()))),
+            Err(error) => return Err(refuse(0, solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, &first, limiter.margin_rad()))),
         },
     };
     q_path.push(q0);
@@ -356,17 +381,19 @@ pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f6
         planned_s: reference.duration_s(),
     };
     let mut det_prev = chain.jacobian(&q0).determinant();
+    let mut a = first;
     for k in 1..samples.len() {
-        let (a, b) = (&samples[k - 1].position_m, &samples[k].position_m);
+        let b = target(k);
         let q_prev = q_path[k - 1];
-        let q = solver.continue_to(&q_prev, a, b, 0).map_err(|f| refuse(k, solver.diagnose(f, b, limiter.margin_rad())))?;
+        let q = solver.continue_to(&q_prev, &a, &b, 0).map_err(|f| refuse(k, solver.diagnose(f, &b, limiter.margin_rad())))?;
         let det = chain.jacobian(&q).determinant();
         if options.singularity_halt > 0.0 && det * det_prev < 0.0 {
             // σ_min passed 0 between the samples: name the joints at the nearer one.
             let at = if det.abs() < det_prev.abs() { q } else { q_prev };
-            return Err(refuse(k, solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, b, limiter.margin_rad())));
+            return Err(refuse(k, solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, &b, limiter.margin_rad())));
         }
         det_prev = det;
+        a = b;
         let dq = q - q_prev;
         report.max_joint_step_rad = report.max_joint_step_rad.max(dq.amax());
         let (joint, ratio) = (0..DOF).map(|i| (i, dq[i].abs() / (vmax[i] * period_s))).fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
@@ -408,16 +435,19 @@ impl Preflight {
 }
 
 /// The checks before any motion, in the node's order: a degenerate path (shorter than
-/// `degenerate_path_m` in total) ends the run if the tool is within `degenerate_path_m` and
-/// `orientation_tolerance_rad` of its goal, and is refused otherwise; any other reference goes
-/// through [`check`] from the arm's joint positions `q_arm_rad`.
+/// `degenerate_path_m` in total and, with an orientation track, turning less than
+/// `orientation_tolerance_rad` in total: a turn in place is a motion) ends the run if the tool
+/// is within `degenerate_path_m` and `orientation_tolerance_rad` of its goal (the goal's
+/// orientation of the track, or the held `rotation_desired`), and is refused otherwise; any
+/// other reference goes through [`check`] from the arm's joint positions `q_arm_rad`.
 #[allow(clippy::too_many_arguments)]
 pub fn preflight(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f64>, limiter: &JointLimiter, q_arm_rad: &JointVector, degenerate_path_m: f64, orientation_tolerance_rad: f64, options: &FeasibilityOptions) -> Preflight {
     let path_length_m = reference.path_length_m();
-    if path_length_m < degenerate_path_m {
+    if path_length_m < degenerate_path_m && reference.path_angle_rad() < orientation_tolerance_rad {
         let pose = chain.forward(q_arm_rad);
         let distance_m = (reference.goal_m() - pose.translation.vector).norm();
-        let angle_rad = crate::kinematics::orientation_error(&Rotation3::from_matrix_unchecked(*rotation_desired), &pose.rotation).norm();
+        let goal_rotation = reference.goal_rotation().map(|q| q.to_rotation_matrix()).unwrap_or_else(|| Rotation3::from_matrix_unchecked(*rotation_desired));
+        let angle_rad = crate::kinematics::orientation_error(&goal_rotation, &pose.rotation).norm();
         return if distance_m < degenerate_path_m && angle_rad < orientation_tolerance_rad {
             Preflight::AlreadyAtGoal { path_length_m, distance_m }
         } else {

@@ -9,12 +9,15 @@
 //! 1. delay d in use: the online estimate (`auto`), 0 (`off`) or a fixed value;
 //! 2. predicted state `q_pred` (Smith predictor, see [`super::latency`]);
 //! 3. reference on the command timeline, `τ = t_prev_cmd - origin` (`origin`: wall time at
-//!    which the first tracking command, aimed at reference time 0, was sent): `p_d(τ), v_d(τ)`,
-//!    and the held orientation `R_d`. The arm executes a command d later, so a measurement
+//!    which the first tracking command, aimed at reference time 0, was sent): `p_d(τ), v_d(τ)`
+//!    and, when the reference has an orientation track (the data file's rpy columns,
+//!    [`crate::reference`]), `R_d(τ), ω_d(τ)`; without one, the held orientation `R_d` and
+//!    `ω_d = 0`. The arm executes a command d later, so a measurement
 //!    stamped t belongs to reference time `t - origin - d`: the commands run d ahead of the arm
 //!    (the lookahead), and the reference clock, as the arm lives it, starts when the arm starts.
 //!    A change of the estimate d relabels the measurements; it never makes the commands jump;
-//! 4. task error `e = [p_d - p(q_pred); e_o(R_d, R(q_pred))]`, task velocity `f v_d + K e`;
+//! 4. task error `e = [p_d - p(q_pred); e_o(R_d, R(q_pred))]` (eq. 22), task velocity
+//!    `f [v_d; ω_d] + K e` (eq. 23 with the feed-forward twist);
 //! 5. σ_min of `J(q_pred)`, damping from the singularity rule, `q_dot = J* v` (eq. 19, 23);
 //!    halt if σ < halt and the step lowers σ;
 //! 6. joint limits on the commanded position ([`super::limits`]); `q_cmd += q_dot Δt` (eq. 21).
@@ -31,7 +34,7 @@ use super::limits::{ActiveLimit, JointLimiter};
 use super::singularity::{smallest_singular_value, SingularityRule};
 use super::status::StatusCode;
 use crate::kinematics::{Chain, JointVector};
-use crate::reference::Reference;
+use crate::reference::{Desired, Reference};
 
 /// A joint moved this far (rad) from where it was when the reference clock started: the arm has
 /// started to move (far above encoder noise, ~1e-5 rad; reached a few ms after motion onset).
@@ -164,8 +167,10 @@ pub struct Measured {
     /// Reference time of the measurement (s from the path start), None before the clock starts.
     pub reference_time_s: Option<f64>,
     pub desired_position_m: Vector3<f64>,
+    /// Desired orientation R_d at that time (base frame): the reference's R_d(t), or the held one.
+    pub desired_rotation: Matrix3<f64>,
     pub actual_position_m: Vector3<f64>,
-    /// Task error `[p_d - p; e_o]` (m; rad).
+    /// Task error `[p_d - p; e_o(R_d, R)]` (m; rad).
     pub error: Vector6<f64>,
     /// Distance to the goal (m).
     pub goal_distance_m: f64,
@@ -193,6 +198,7 @@ impl std::fmt::Display for TrackerError {
 pub struct Tracker {
     chain: Chain,
     reference: Reference,
+    /// R_d held when the reference has no orientation track.
     rotation_desired: Matrix3<f64>,
     limiter: JointLimiter,
     config: TrackerConfig,
@@ -215,6 +221,8 @@ pub struct Tracker {
 }
 
 impl Tracker {
+    /// `rotation_desired`: the orientation R_d (base frame) held over the path when `reference`
+    /// has no orientation track; with one, the track's R_d(t) is used and this is not.
     pub fn new(chain: Chain, reference: Reference, rotation_desired: Matrix3<f64>, limiter: JointLimiter, config: TrackerConfig) -> Result<Tracker, TrackerError> {
         config.validate().map_err(TrackerError::Config)?;
         let estimator = DelayEstimator::new(config.estimator);
@@ -342,20 +350,27 @@ impl Tracker {
         }
     }
 
-    /// The actual arm against the reference, from the latest measurement.
+    /// What the reference asks for at reference time `t_s` (with the held R_d when it has no
+    /// orientation track): `(p_d, v_d, R_d, ω_d)`.
+    fn desired_at(&self, t_s: f64) -> (Desired, Matrix3<f64>) {
+        let d = self.reference.sample_at(t_s);
+        let r_d = d.rotation_or(&self.rotation_desired);
+        (d, r_d)
+    }
+
+    /// The actual arm against the reference, from the latest measurement: position and
+    /// orientation error against `p_d(t)`, `R_d(t)` at the measurement's reference time.
     pub fn measured(&self) -> Option<Measured> {
         let (stamp_s, q) = self.measurement?;
         let pose = self.chain.forward(&q);
         let reference_time_s = self.clock_start_s().map(|s| stamp_s - s);
-        let desired = match reference_time_s {
-            Some(t) => self.reference.sample_at(t).0,
-            None => self.reference.sample_at(self.paused_reference_s).0,
-        };
-        let error = task_error(&desired, &self.rotation_desired, &pose);
+        let (desired, r_d) = self.desired_at(reference_time_s.unwrap_or(self.paused_reference_s));
+        let error = task_error(&desired.position_m, &r_d, &pose);
         Some(Measured {
             stamp_s,
             reference_time_s,
-            desired_position_m: desired,
+            desired_position_m: desired.position_m,
+            desired_rotation: r_d,
             actual_position_m: pose.translation.vector,
             error,
             goal_distance_m: (self.reference.goal_m() - pose.translation.vector).norm(),
@@ -402,18 +417,23 @@ impl Tracker {
             self.deviating_cycles = 0;
         }
 
-        // Reference on the command timeline.
-        let (tau, p_d, v_d) = match (self.phase, self.origin_s) {
+        // Reference on the command timeline; at rest while the clock waits.
+        let (tau, desired, r_d) = match (self.phase, self.origin_s) {
             (Phase::Track | Phase::Hold, Some(origin)) => {
                 let tau = self.last_cmd_s - origin;
-                let (p, v) = self.reference.sample_at(tau);
-                (tau, p, v)
+                let (d, r_d) = self.desired_at(tau);
+                (tau, d, r_d)
             }
-            _ => (self.paused_reference_s, self.reference.sample_at(self.paused_reference_s).0, Vector3::zeros()),
+            _ => {
+                let (d, r_d) = self.desired_at(self.paused_reference_s);
+                (self.paused_reference_s, d.at_rest(), r_d)
+            }
         };
         let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
-        let error = task_error(&p_d, &self.rotation_desired, &pose);
-        let v_desired = Vector6::new(v_d.x, v_d.y, v_d.z, 0.0, 0.0, 0.0);
+        // Eq. 22 against R_d(τ); the feed-forward twist [v_d; ω_d] of eq. 23.
+        let error = task_error(&desired.position_m, &r_d, &pose);
+        let (v_d, w_d) = (desired.velocity_m_s, desired.angular_velocity_rad_s());
+        let v_desired = Vector6::new(v_d.x, v_d.y, v_d.z, w_d.x, w_d.y, w_d.z);
         let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
 
         let sigma = smallest_singular_value(&jacobian);

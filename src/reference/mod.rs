@@ -1,5 +1,6 @@
 //! Path Planning Input (paper Fig. 1, section IV): the data file's `(p_e, Δt)` path becomes a
-//! timed end-effector reference `(p_e, v_e)` sampled every control period.
+//! timed end-effector reference `(p_e, v_e)` sampled every control period; with the data file's
+//! roll/pitch/yaw columns, a timed orientation `(R_d, ω_d)` as well (the orientation track).
 //!
 //! The velocity of segment i is the paper's one-sided average velocity
 //! `v_i = (p_{i+1} - p_i) / Δt_i` (section IV, before eq. 14). The path is then split into
@@ -7,6 +8,20 @@
 //! `t_k = k period_s` lies on segment i (the one with `T_i <= t_k < T_i + Δt_i`,
 //! `T_i = Σ_{j<i} Δt_j`) at `p_i + v_i (t_k - T_i)` with velocity `v_i`. The last sample is the
 //! goal `p_{n-1}` with zero velocity, at the first `t_k >= T` (`T = Σ Δt_i`, the planned time).
+//!
+//! **Orientation track.** When every path point has roll, pitch, yaw (fixed axes, rad: `R_i =
+//! Rz(yaw) Ry(pitch) Rx(roll)`, nalgebra's `from_euler_angles`), the orientation follows the
+//! same rule on SO(3): the one-sided angular velocity of segment i is
+//! `ω_i = log(R_{i+1} R_i^T) / Δt_i` (rad/s, base frame; `log` the rotation vector of the
+//! shortest rotation, angle in [0, π]), and the sample at `t_k` on segment i has
+//! `R_d(t_k) = exp([ω_i (t_k - T_i)]x) R_i` with angular velocity `ω_i`: the slerp from R_i to
+//! R_{i+1} by the fraction `(t_k - T_i) / Δt_i` the position moves by. The goal sample is
+//! `R_{n-1}` with `ω = 0`. `[v_d; ω_d]` is the feed-forward twist of the law
+//! ([`crate::dik::law::task_velocity`], eq. 23 with feedforward) and `R_d` the desired
+//! orientation of its task error (eq. 22, [`crate::dik::law::task_error`]). Either every point
+//! has an orientation or none has ([`ReferenceError::MixedOrientation`]; a data file cannot mix
+//! them: [`crate::datafile`] refuses lines of different widths, naming the line). Without rpy
+//! there is no track, and the tracker holds one orientation (`~orientation`).
 //!
 //! The data file's `dt` on line i is the time of the move from point i to point i+1, so the
 //! last line's `dt` does not time any move and is not used.
@@ -16,10 +31,12 @@
 //! with [`Reference::with_source_lines`]; without them, line = point index + 1), so an error
 //! found on a sample (the feasibility pass, [`crate::dik::feasibility`]) names the line.
 //!
-//! [`Reference::sample_at`] gives `(p_d, v_d)` at any time (linear between samples), which the
-//! tracking loop uses for its lookahead on the reference (latency compensation).
+//! [`Reference::sample_at`] gives `(p_d, v_d)` and, with a track, `(R_d, ω_d)` at any time
+//! (between samples: position linear, orientation slerped, velocities of the earlier sample),
+//! which the tracking loop uses for its lookahead on the reference (latency compensation).
+//! It does not allocate.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use crate::datafile::PathPoint;
@@ -33,6 +50,76 @@ pub struct ReferenceSample {
     pub position_m: Vector3<f64>,
     /// Desired linear velocity v_d(t_k) (m/s).
     pub velocity_m_s: Vector3<f64>,
+}
+
+/// The desired orientation of one sample of a reference with an orientation track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrientationSample {
+    /// Desired tool orientation R_d(t_k), base frame.
+    pub rotation: UnitQuaternion<f64>,
+    /// Desired angular velocity ω_d(t_k) (rad/s, base frame): ω_i of the segment that holds
+    /// t_k, zero at the goal.
+    pub angular_velocity_rad_s: Vector3<f64>,
+}
+
+/// What the reference asks for at one time ([`Reference::sample_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Desired {
+    /// p_d(t) (m).
+    pub position_m: Vector3<f64>,
+    /// v_d(t) (m/s).
+    pub velocity_m_s: Vector3<f64>,
+    /// R_d(t), ω_d(t) of the orientation track; None without one (the caller holds its R_d).
+    pub orientation: Option<OrientationSample>,
+}
+
+impl Desired {
+    /// R_d(t) as a matrix: the track's, or `held` when the reference has no track.
+    #[inline]
+    pub fn rotation_or(&self, held: &Matrix3<f64>) -> Matrix3<f64> {
+        match &self.orientation {
+            Some(o) => *o.rotation.to_rotation_matrix().matrix(),
+            None => *held,
+        }
+    }
+
+    /// ω_d(t) (rad/s): the track's, or zero (a held orientation does not turn).
+    #[inline]
+    pub fn angular_velocity_rad_s(&self) -> Vector3<f64> {
+        self.orientation.map(|o| o.angular_velocity_rad_s).unwrap_or_else(Vector3::zeros)
+    }
+
+    /// The same at rest: zero linear and angular velocity (the start before the clock runs,
+    /// the goal after it).
+    #[inline]
+    pub fn at_rest(mut self) -> Desired {
+        self.velocity_m_s = Vector3::zeros();
+        if let Some(o) = &mut self.orientation {
+            o.angular_velocity_rad_s = Vector3::zeros();
+        }
+        self
+    }
+}
+
+/// Rotation vector (unit axis * angle, angle in [0, π], rad) of the rotation `q`: the shortest
+/// of the two rotations a quaternion pair ±q stands for (the `log` of the module doc). At
+/// exactly π either direction is correct. No allocation.
+#[inline]
+pub fn rotation_vector_of(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
+    let s = v.norm();
+    if s < 1e-12 {
+        // angle = 2 atan2(s, w) ≈ 2 s / w
+        return v * (2.0 / w);
+    }
+    v * (2.0 * s.atan2(w) / s)
+}
+
+/// `exp([t w]x) a`, t in [0, 1], with `w = log(b a^T)`: the slerp from `a` to `b` by `t` along
+/// the shortest rotation. No allocation.
+#[inline]
+pub fn slerp_shortest(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, t: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_scaled_axis(rotation_vector_of(&(b * a.inverse())) * t) * a
 }
 
 /// Where a reference sample comes from: the move from data-file point `from_point` to
@@ -75,6 +162,14 @@ pub enum ReferenceError {
     TooLong { duration_s: f64, period_s: f64, max: usize },
     #[error("path points: {times} times and {lines} line numbers, or times not increasing from 0")]
     BadPathIndex { times: usize, lines: usize },
+    #[error("path point {index}: {}, unlike path point 0: roll, pitch, yaw on every point or on none", if *has_rpy { "has roll, pitch, yaw" } else { "has no roll, pitch, yaw" })]
+    MixedOrientation { index: usize, has_rpy: bool },
+    #[error("path point {index}: roll, pitch, yaw are not finite")]
+    NonFiniteRpy { index: usize },
+    #[error("orientation track: {orientations} orientations for {samples} samples (one per sample)")]
+    BadOrientationTrack { samples: usize, orientations: usize },
+    #[error("sample {index}: orientation or angular velocity is not finite")]
+    NonFiniteOrientation { index: usize },
 }
 
 /// Upper bound on the number of samples (one hour at 25 ms): guards against a typo'd `dt`.
@@ -90,6 +185,8 @@ pub struct Reference {
     path_times_s: Vec<f64>,
     /// Data-file line of each point (1-based); same length as `path_times_s`.
     path_lines: Vec<usize>,
+    /// The orientation track, one per sample; empty: no track (one orientation is held).
+    orientations: Vec<OrientationSample>,
 }
 
 /// One-sided segment velocities `v_i = (p_{i+1} - p_i) / Δt_i` (m/s), one per move (n - 1).
@@ -97,6 +194,39 @@ pub fn segment_velocities(points: &[PathPoint]) -> Vec<Vector3<f64>> {
     points
         .windows(2)
         .map(|w| (w[1].position_m - w[0].position_m) / w[0].dt_s)
+        .collect()
+}
+
+/// The path points' orientations `R_i` (from their roll, pitch, yaw), or None when no point
+/// has one; an error when some have and others have not (the first point that differs from
+/// point 0), or an angle is not finite.
+pub fn path_rotations(points: &[PathPoint]) -> Result<Option<Vec<UnitQuaternion<f64>>>, ReferenceError> {
+    let Some(first) = points.first() else { return Ok(None) };
+    let has_rpy = first.rpy_rad.is_some();
+    if let Some(index) = points.iter().position(|p| p.rpy_rad.is_some() != has_rpy) {
+        return Err(ReferenceError::MixedOrientation { index, has_rpy: !has_rpy });
+    }
+    if !has_rpy {
+        return Ok(None);
+    }
+    let mut rotations = Vec::with_capacity(points.len());
+    for (index, p) in points.iter().enumerate() {
+        let rpy = p.rpy_rad.expect("checked above");
+        if !rpy.iter().all(|a| a.is_finite()) {
+            return Err(ReferenceError::NonFiniteRpy { index });
+        }
+        rotations.push(UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z));
+    }
+    Ok(Some(rotations))
+}
+
+/// One-sided segment angular velocities `ω_i = log(R_{i+1} R_i^T) / Δt_i` (rad/s, base frame),
+/// one per move (n - 1), for the path's orientations `rotations` (module doc).
+pub fn segment_angular_velocities(points: &[PathPoint], rotations: &[UnitQuaternion<f64>]) -> Vec<Vector3<f64>> {
+    points
+        .windows(2)
+        .zip(rotations.windows(2))
+        .map(|(p, r)| rotation_vector_of(&(r[1] * r[0].inverse())) / p[0].dt_s)
         .collect()
 }
 
@@ -117,6 +247,8 @@ impl Reference {
                 return Err(ReferenceError::BadDt { index, dt_s: p.dt_s });
             }
         }
+        let rotations = path_rotations(points)?;
+        let angular_velocities = rotations.as_ref().map(|r| segment_angular_velocities(points, r));
         let velocities = segment_velocities(points);
         let duration_s: f64 = points[..points.len() - 1].iter().map(|p| p.dt_s).sum();
         // Number of periods to reach (or pass) T; the small tolerance keeps T = k * period exact.
@@ -127,12 +259,16 @@ impl Reference {
         let last = last as usize;
         let goal = points[points.len() - 1].position_m;
         let mut samples = Vec::with_capacity(last + 1);
+        let mut orientations = Vec::with_capacity(if rotations.is_some() { last + 1 } else { 0 });
         let mut segment = 0usize;
         let mut segment_start_s = 0.0;
         for k in 0..=last {
             let time_s = k as f64 * period_s;
             if k == last || velocities.is_empty() {
                 samples.push(ReferenceSample { time_s, position_m: goal, velocity_m_s: Vector3::zeros() });
+                if let Some(r) = &rotations {
+                    orientations.push(OrientationSample { rotation: r[r.len() - 1], angular_velocity_rad_s: Vector3::zeros() });
+                }
                 continue;
             }
             while segment + 1 < velocities.len() && time_s >= segment_start_s + points[segment].dt_s {
@@ -146,6 +282,11 @@ impl Reference {
                 position_m: points[segment].position_m + v * along_s,
                 velocity_m_s: v,
             });
+            if let (Some(r), Some(w)) = (&rotations, &angular_velocities) {
+                // R_d = exp([ω_i (t_k - T_i)]x) R_i: the slerp by the position's fraction.
+                let omega = w[segment];
+                orientations.push(OrientationSample { rotation: UnitQuaternion::from_scaled_axis(omega * along_s) * r[segment], angular_velocity_rad_s: omega });
+            }
         }
         let mut path_times_s = Vec::with_capacity(points.len());
         let mut t = 0.0;
@@ -156,7 +297,7 @@ impl Reference {
             }
         }
         let path_lines = (1..=points.len()).collect();
-        Ok(Reference { period_s, duration_s, samples, path_times_s, path_lines })
+        Ok(Reference { period_s, duration_s, samples, path_times_s, path_lines, orientations })
     }
 
     /// The data-file line of each path point (`datafile::read_numbered`'s `lines`).
@@ -222,7 +363,43 @@ impl Reference {
                 return Err(ReferenceError::NotUniform { index, time_s: s.time_s, period_s });
             }
         }
-        Ok(Reference { period_s, duration_s, samples, path_times_s: Vec::new(), path_lines: Vec::new() })
+        Ok(Reference { period_s, duration_s, samples, path_times_s: Vec::new(), path_lines: Vec::new(), orientations: Vec::new() })
+    }
+
+    /// The orientation track of a reference made with [`Reference::from_samples`] (e.g. from
+    /// the ROS message): one [`OrientationSample`] per sample, finite. Empty: no track.
+    pub fn with_orientations(mut self, orientations: Vec<OrientationSample>) -> Result<Reference, ReferenceError> {
+        if !orientations.is_empty() && orientations.len() != self.samples.len() {
+            return Err(ReferenceError::BadOrientationTrack { samples: self.samples.len(), orientations: orientations.len() });
+        }
+        for (index, o) in orientations.iter().enumerate() {
+            if !(o.rotation.coords.iter().chain(o.angular_velocity_rad_s.iter()).all(|v| v.is_finite())) {
+                return Err(ReferenceError::NonFiniteOrientation { index });
+            }
+        }
+        self.orientations = orientations;
+        Ok(self)
+    }
+
+    /// True when every sample has its own desired orientation (the data file's rpy columns);
+    /// false: the tracker holds one orientation.
+    pub fn has_orientation_track(&self) -> bool {
+        !self.orientations.is_empty()
+    }
+
+    /// The orientation track, one per sample (empty without one).
+    pub fn orientations(&self) -> &[OrientationSample] {
+        &self.orientations
+    }
+
+    /// Desired orientation of the goal (the last sample's), if the reference has a track.
+    pub fn goal_rotation(&self) -> Option<UnitQuaternion<f64>> {
+        self.orientations.last().map(|o| o.rotation)
+    }
+
+    /// Total turn of the sampled orientation, Σ angle(R_{k+1} R_k^T) (rad): 0 without a track.
+    pub fn path_angle_rad(&self) -> f64 {
+        self.orientations.windows(2).fold(0.0, |angle, w| angle + rotation_vector_of(&(w[1].rotation * w[0].rotation.inverse())).norm())
     }
 
     /// Sample spacing (s).
@@ -255,28 +432,42 @@ impl Reference {
         self.samples[self.samples.len() - 1].position_m
     }
 
-    /// `(p_d, v_d)` at time `t_s`: position linear between the two samples around `t_s`,
-    /// velocity of the earlier one. Before 0: the start at rest; after the last sample: the goal
-    /// at rest. No allocation.
-    pub fn sample_at(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+    /// The sample `k` as a [`Desired`] (with its orientation, if the reference has a track).
+    pub fn desired_of_sample(&self, k: usize) -> Desired {
+        let s = &self.samples[k];
+        Desired { position_m: s.position_m, velocity_m_s: s.velocity_m_s, orientation: self.orientations.get(k).copied() }
+    }
+
+    /// `(p_d, v_d)` and, with a track, `(R_d, ω_d)` at time `t_s`: position linear between the
+    /// two samples around `t_s`, orientation slerped between them (the shortest rotation),
+    /// velocities of the earlier one. Before 0: the start at rest; after the last sample: the
+    /// goal at rest. No allocation.
+    pub fn sample_at(&self, t_s: f64) -> Desired {
         if !(t_s > 0.0) {
-            return (self.samples[0].position_m, if t_s == 0.0 { self.samples[0].velocity_m_s } else { Vector3::zeros() });
+            let start = self.desired_of_sample(0);
+            return if t_s == 0.0 { start } else { start.at_rest() };
         }
         let x = t_s / self.period_s;
-        let k = x.floor() as usize;
-        if k + 1 >= self.samples.len() {
-            return (self.goal_m(), Vector3::zeros());
+        let last = self.samples.len() - 1;
+        if !(x < last as f64) {
+            return self.desired_of_sample(last).at_rest();
         }
+        let k = x.floor() as usize; // < last
         let a = &self.samples[k];
         let b = &self.samples[k + 1];
         let f = x - k as f64;
-        (a.position_m + (b.position_m - a.position_m) * f, a.velocity_m_s)
+        let orientation = match (self.orientations.get(k), self.orientations.get(k + 1)) {
+            (Some(oa), Some(ob)) => Some(OrientationSample { rotation: slerp_shortest(&oa.rotation, &ob.rotation, f), angular_velocity_rad_s: oa.angular_velocity_rad_s }),
+            _ => None,
+        };
+        Desired { position_m: a.position_m + (b.position_m - a.position_m) * f, velocity_m_s: a.velocity_m_s, orientation }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
 
     fn pt(x: f64, y: f64, z: f64, dt_s: f64) -> PathPoint {
         PathPoint { position_m: Vector3::new(x, y, z), rpy_rad: None, dt_s }
@@ -334,7 +525,8 @@ mod tests {
         let r = Reference::from_path(&[pt(0.2, 0.0, 0.1, 1.0)], 0.025).unwrap();
         assert_eq!(r.samples().len(), 1);
         assert_eq!(r.duration_s(), 0.0);
-        assert_eq!(r.sample_at(3.0), (Vector3::new(0.2, 0.0, 0.1), Vector3::zeros()));
+        let d = r.sample_at(3.0);
+        assert_eq!((d.position_m, d.velocity_m_s, d.orientation), (Vector3::new(0.2, 0.0, 0.1), Vector3::zeros(), None));
     }
 
     #[test]
@@ -362,10 +554,10 @@ mod tests {
     fn sample_at_interpolates_and_clamps() {
         let path = [pt(0.0, 0.0, 0.0, 1.0), pt(1.0, 0.0, 0.0, 1.0)];
         let r = Reference::from_path(&path, 0.1).unwrap();
-        let (p, v) = r.sample_at(0.55);
-        assert!((p.x - 0.55).abs() < 1e-12 && (v.x - 1.0).abs() < 1e-12);
-        assert_eq!(r.sample_at(-1.0), (Vector3::zeros(), Vector3::zeros()));
-        assert_eq!(r.sample_at(5.0), (Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()));
+        let d = r.sample_at(0.55);
+        assert!((d.position_m.x - 0.55).abs() < 1e-12 && (d.velocity_m_s.x - 1.0).abs() < 1e-12);
+        assert_eq!(r.sample_at(-1.0), Desired { position_m: Vector3::zeros(), velocity_m_s: Vector3::zeros(), orientation: None });
+        assert_eq!(r.sample_at(5.0), Desired { position_m: Vector3::new(1.0, 0.0, 0.0), velocity_m_s: Vector3::zeros(), orientation: None });
     }
 
     #[test]
@@ -394,5 +586,150 @@ mod tests {
             Err(ReferenceError::NotUniform { index: 1, .. })
         ));
         assert!(Reference::from_samples(0.025, 0.025, vec![s(0.0), s(0.025)]).is_ok());
+    }
+
+    fn pt_rpy(x: f64, roll: f64, pitch: f64, yaw: f64, dt_s: f64) -> PathPoint {
+        PathPoint { position_m: Vector3::new(x, 0.0, 0.0), rpy_rad: Some(Vector3::new(roll, pitch, yaw)), dt_s }
+    }
+
+    fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
+        rotation_vector_of(&(b * a.inverse())).norm()
+    }
+
+    #[test]
+    fn a_path_without_rpy_has_no_orientation_track_and_is_unchanged() {
+        let path = [pt(0.0, 0.0, 0.0, 0.5), pt(0.1, 0.0, 0.0, 0.25), pt(0.1, 0.05, 0.0, 9.0)];
+        let r = Reference::from_path(&path, 0.025).unwrap();
+        assert!(!r.has_orientation_track());
+        assert!(r.orientations().is_empty());
+        assert_eq!(r.goal_rotation(), None);
+        assert_eq!(r.path_angle_rad(), 0.0);
+        let d = r.sample_at(0.3);
+        assert_eq!(d.orientation, None);
+        let held = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+        assert_eq!(d.rotation_or(&held), held);
+        assert_eq!(d.angular_velocity_rad_s(), Vector3::zeros());
+    }
+
+    #[test]
+    fn orientation_is_slerped_like_the_position_with_the_one_sided_angular_velocity() {
+        // Tool down (roll π), tilted 30° about y over the first move (1 s), yaw 90° over the
+        // second (0.5 s).
+        let tilt = 30f64.to_radians();
+        let path = [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, tilt, 0.0, 0.5), pt_rpy(0.1, PI, tilt, FRAC_PI_2, 0.1)];
+        let r = Reference::from_path(&path, 0.025).unwrap();
+        assert!(r.has_orientation_track());
+        assert_eq!(r.orientations().len(), r.samples().len());
+        let rot = |p: &PathPoint| {
+            let a = p.rpy_rad.unwrap();
+            UnitQuaternion::from_euler_angles(a.x, a.y, a.z)
+        };
+        let (r0, r1, r2) = (rot(&path[0]), rot(&path[1]), rot(&path[2]));
+        // Segment 0: ω_0 = log(R_1 R_0^T) / 1 s, 30° about the base's y (a fixed-axis pitch).
+        let w0 = rotation_vector_of(&(r1 * r0.inverse()));
+        assert!((w0.norm() - tilt).abs() < 1e-12 && (w0.normalize() - Vector3::y()).norm() < 1e-12, "{w0}");
+        // The midpoint of segment 0 (t = 0.5 s, sample 20): halfway in angle, equally far from both ends.
+        let mid = r.orientations()[20];
+        assert!((angle_between(&r0, &mid.rotation) - tilt / 2.0).abs() < 1e-12);
+        assert!((angle_between(&mid.rotation, &r1) - tilt / 2.0).abs() < 1e-12);
+        assert!((mid.rotation.angle_to(&r0.slerp(&r1, 0.5))) < 1e-12, "nalgebra's slerp agrees");
+        assert!((mid.angular_velocity_rad_s - w0).norm() < 1e-12);
+        // Segment 1 (from t = 1 s, sample 40): yaw 90° in 0.5 s, about the base's z.
+        let s = r.orientations()[40];
+        assert!(angle_between(&s.rotation, &r1) < 1e-12);
+        assert!((s.angular_velocity_rad_s - Vector3::z() * (FRAC_PI_2 / 0.5)).norm() < 1e-12, "{}", s.angular_velocity_rad_s);
+        // The goal: R_2 at rest.
+        let goal = r.orientations().last().unwrap();
+        assert!(angle_between(&goal.rotation, &r2) < 1e-12);
+        assert_eq!(goal.angular_velocity_rad_s, Vector3::zeros());
+        assert_eq!(r.goal_rotation(), Some(goal.rotation));
+        // Consecutive samples: R_{k+1} = exp([ω_k period]x) R_k, as p_{k+1} = p_k + v_k period.
+        for w in r.orientations()[..r.samples().len() - 1].windows(2) {
+            let predicted = UnitQuaternion::from_scaled_axis(w[0].angular_velocity_rad_s * 0.025) * w[0].rotation;
+            assert!(angle_between(&predicted, &w[1].rotation) < 1e-12);
+        }
+        assert!((r.path_angle_rad() - (tilt + FRAC_PI_2)).abs() < 1e-9, "{}", r.path_angle_rad());
+    }
+
+    #[test]
+    fn orientation_takes_the_shortest_rotation() {
+        // Yaw from 170° to -170°: 20° through 180°, not 340° back through 0.
+        let path = [pt_rpy(0.0, PI, 0.0, 170f64.to_radians(), 1.0), pt_rpy(0.1, PI, 0.0, -170f64.to_radians(), 0.1)];
+        let r = Reference::from_path(&path, 0.1).unwrap();
+        let w = r.orientations()[0].angular_velocity_rad_s;
+        assert!((w.norm() - 20f64.to_radians()).abs() < 1e-12, "{w}");
+        assert!(r.orientations().windows(2).all(|w| angle_between(&w[0].rotation, &w[1].rotation) < 2.1f64.to_radians()));
+    }
+
+    #[test]
+    fn sample_at_slerps_the_orientation_and_rests_at_both_ends() {
+        let tilt = 0.4;
+        let path = [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(1.0, PI, tilt, 0.0, 1.0)];
+        let r = Reference::from_path(&path, 0.1).unwrap();
+        let r0 = r.orientations()[0].rotation;
+        let d = r.sample_at(0.55);
+        let o = d.orientation.unwrap();
+        assert!((angle_between(&r0, &o.rotation) - 0.55 * tilt).abs() < 1e-12);
+        assert!((o.angular_velocity_rad_s - Vector3::y() * tilt).norm() < 1e-12);
+        assert!((d.angular_velocity_rad_s() - Vector3::y() * tilt).norm() < 1e-12);
+        // At 0 the start moving, before it at rest; after the end the goal at rest.
+        assert_eq!(r.sample_at(0.0).orientation, Some(r.orientations()[0]));
+        assert_eq!(r.sample_at(-1.0).angular_velocity_rad_s(), Vector3::zeros());
+        assert_eq!(r.sample_at(f64::INFINITY), r.sample_at(5.0));
+        let end = r.sample_at(5.0);
+        assert_eq!(end.orientation.unwrap().rotation, r.goal_rotation().unwrap());
+        assert_eq!(end.angular_velocity_rad_s(), Vector3::zeros());
+        // The matrix form is the quaternion's.
+        let m = d.rotation_or(&Matrix3::identity());
+        assert!((m - o.rotation.to_rotation_matrix().into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn mixed_rpy_is_an_error_naming_the_first_point_that_differs() {
+        let path = [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, 0.0, 0.0, 1.0), pt(0.2, 0.0, 0.0, 1.0)];
+        let e = Reference::from_path(&path, 0.025).unwrap_err();
+        assert_eq!(e, ReferenceError::MixedOrientation { index: 2, has_rpy: false });
+        assert_eq!(e.to_string(), "path point 2: has no roll, pitch, yaw, unlike path point 0: roll, pitch, yaw on every point or on none");
+        let path = [pt(0.0, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, 0.0, 0.0, 1.0)];
+        assert_eq!(Reference::from_path(&path, 0.025), Err(ReferenceError::MixedOrientation { index: 1, has_rpy: true }));
+        let path = [pt_rpy(0.0, PI, f64::NAN, 0.0, 1.0)];
+        assert_eq!(Reference::from_path(&path, 0.025), Err(ReferenceError::NonFiniteRpy { index: 0 }));
+        // In a data file the mix is a line of the other width: the data file's error names it.
+        let e = crate::datafile::parse("0 0 0 3.14159 0 0 1\n# c\n0.1 0 0 1\n", "p.txt").unwrap_err().to_string();
+        assert!(e.starts_with("p.txt:3: 4 fields, but line 1 has 7"), "{e}");
+    }
+
+    #[test]
+    fn the_orientation_track_survives_the_message_round_trip() {
+        let path = [pt_rpy(0.0, PI, 0.0, 0.0, 0.5), pt_rpy(0.1, PI, 0.3, 0.2, 0.1)];
+        let r = Reference::from_path(&path, 0.025).unwrap();
+        let m = Reference::from_samples(r.period_s(), r.duration_s(), r.samples().to_vec()).unwrap();
+        assert!(!m.has_orientation_track());
+        let m = m.with_orientations(r.orientations().to_vec()).unwrap();
+        assert_eq!(m.sample_at(0.31), r.sample_at(0.31));
+        let short = r.orientations()[..3].to_vec();
+        assert_eq!(
+            Reference::from_samples(r.period_s(), r.duration_s(), r.samples().to_vec()).unwrap().with_orientations(short),
+            Err(ReferenceError::BadOrientationTrack { samples: r.samples().len(), orientations: 3 })
+        );
+        let mut bad = r.orientations().to_vec();
+        bad[4].angular_velocity_rad_s.x = f64::INFINITY;
+        assert_eq!(
+            Reference::from_samples(r.period_s(), r.duration_s(), r.samples().to_vec()).unwrap().with_orientations(bad),
+            Err(ReferenceError::NonFiniteOrientation { index: 4 })
+        );
+    }
+
+    #[test]
+    fn rotation_vector_of_is_the_shortest_and_exact_near_zero() {
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 1e-9));
+        assert!((rotation_vector_of(&q) - Vector3::new(0.0, 0.0, 1e-9)).norm() < 1e-21);
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 0.1));
+        assert!((rotation_vector_of(&q) - Vector3::new(0.3, -0.2, 0.1)).norm() < 1e-12);
+        // -q is the same rotation.
+        let minus = UnitQuaternion::new_unchecked(-q.into_inner());
+        assert!((rotation_vector_of(&minus) - Vector3::new(0.3, -0.2, 0.1)).norm() < 1e-12);
+        let half_turn = UnitQuaternion::from_scaled_axis(Vector3::new(PI, 0.0, 0.0));
+        assert!((rotation_vector_of(&half_turn).norm() - PI).abs() < 1e-12);
     }
 }

@@ -6,7 +6,8 @@
 //!   forward kinematics (`tool0` in `base`), timed by the header stamp.
 //! - `motomini_dik/Reference`: the timed plan (positions every period, from t = 0).
 //! - `motomini_dik/TrackingError`: the node's reference clock: a message stamped s with
-//!   `reference_time_s` r >= 0 puts the plan's t = 0 at s - r.
+//!   `reference_time_s` r >= 0 puts the plan's t = 0 at s - r; and the errors it reports,
+//!   position and orientation (`orientation_norm_rad`, against the reference's R_d(t)).
 //! - `motomini_dik/TrackingStatus`: the node's status codes and latency estimate.
 //! - `geometry_msgs/PoseStamped` on a topic named `.../desired_pose`: in position mode (no
 //!   reference clock) the first one, sent when the first point is commanded, is t = 0.
@@ -334,6 +335,8 @@ pub struct BagRun {
     pub actual: Trajectory,
     /// |p_d - p| as the node reported it (t, m).
     pub reported_error: Vec<(f64, f64)>,
+    /// |e_o|, the orientation error against R_d(t), as the node reported it (t, rad).
+    pub reported_orientation_error: Vec<(f64, f64)>,
     pub status: Vec<StatusSample>,
     /// Epoch time (s) of t = 0.
     pub t0_epoch_s: f64,
@@ -387,14 +390,15 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         return Err(fail(format!("fewer than 2 joint states (topics: {topics:?})")));
     }
     // The reference clock.
-    let errors: Vec<(f64, f64, f64)> = msgs
+    // (stamp, reference time, |p_d - p|, |e_o| if the message has it)
+    let errors: Vec<(f64, f64, f64, Option<f64>)> = msgs
         .iter()
         .filter(|m| type_is(&m.type_name, "TrackingError"))
         .filter_map(|m| {
-            Some((m.value.f64_at("header.stamp")?, m.value.f64_at("reference_time_s")?, m.value.f64_at("position_norm_m")?))
+            Some((m.value.f64_at("header.stamp")?, m.value.f64_at("reference_time_s")?, m.value.f64_at("position_norm_m")?, m.value.f64_at("orientation_norm_rad")))
         })
         .collect();
-    let clock = errors.iter().find(|(_, r, _)| *r >= 0.0).map(|(s, r, _)| s - r);
+    let clock = errors.iter().find(|(_, r, _, _)| *r >= 0.0).map(|(s, r, _, _)| s - r);
     let first_desired = msgs
         .iter()
         .filter(|m| m.type_name == "geometry_msgs/PoseStamped" && m.topic.ends_with("desired_pose"))
@@ -441,7 +445,8 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
     Ok(BagRun {
         planned,
         actual,
-        reported_error: errors.iter().map(|(s, _, e)| (s - t0, *e)).collect(),
+        reported_error: errors.iter().map(|(s, _, e, _)| (s - t0, *e)).collect(),
+        reported_orientation_error: errors.iter().filter_map(|(s, _, _, o)| o.map(|o| (s - t0, o))).collect(),
         status,
         t0_epoch_s: t0,
         t0_source,
@@ -481,6 +486,10 @@ mod tests {
         assert_eq!(run.reported_error.len(), 120);
         assert!((run.reported_error[30].1 - 0.030).abs() < 1e-12);
         assert!((run.reported_error[30].0 - 0.25).abs() < 1e-6);
+        // The fixture's orientation errors: 0.0001 k rad (make_synthetic_run_bag.py).
+        assert_eq!(run.reported_orientation_error.len(), 120);
+        assert!((run.reported_orientation_error[30].1 - 0.003).abs() < 1e-12, "{:?}", run.reported_orientation_error[30]);
+        assert_eq!(run.reported_orientation_error[30].0, run.reported_error[30].0);
         assert_eq!(run.status.first().map(|s| s.code), Some(11));
         assert_eq!(run.status.last().map(|s| s.code), Some(13));
         assert_eq!(run.status[0].latency_estimate_s, 0.2);

@@ -47,9 +47,11 @@ pub fn stack(title: &str, docs: &[String]) -> String {
 }
 
 /// Planned vs actual x, y, z over time and the position error |p_d - p| (cm) with the
-/// paper's 0.25 cm line, like Figs. 13-15. Time 0 is the start of the planned motion; the
-/// actual samples before it (the approach to the start point) are left out.
-pub fn tracking_figure(title: &str, planned: &Trajectory, actual: &Trajectory) -> String {
+/// paper's 0.25 cm line, like Figs. 13-15, and below it the orientation error |e_o| (rad) the
+/// trajectory node reported (`orientation_error_rad`: t s, rad; no chart when empty). Time 0
+/// is the start of the planned motion; the samples before it (the approach to the start
+/// point) are left out.
+pub fn tracking_figure(title: &str, planned: &Trajectory, actual: &Trajectory, orientation_error_rad: &[(f64, f64)]) -> String {
     let t_end = actual.end_s().max(planned.end_s());
     let actual_t: Vec<f64> = actual.times_s().iter().copied().filter(|&t| t >= 0.0).collect();
     let actual_p: Vec<_> = actual_t.iter().map(|&t| actual.at(t)).collect();
@@ -75,6 +77,12 @@ pub fn tracking_figure(title: &str, planned: &Trajectory, actual: &Trajectory) -
     c.add(Series::new("|e|", ACTUAL, &ts, &es));
     c.add(Series::new("0.25 cm", "#000000", &[0.0, t_end], &[CONVERGENCE_THRESHOLD_M * 100.0; 2]));
     docs.push(c.render());
+    let (ts, es): (Vec<f64>, Vec<f64>) = orientation_error_rad.iter().filter(|(t, e)| *t >= 0.0 && e.is_finite()).copied().unzip();
+    if !ts.is_empty() {
+        let mut c = Chart::new("orientation error |e_o| (rotation vector of R_d R^T, as reported)", "time (s)", "error (rad)");
+        c.add(Series::new("|e_o|", ACTUAL, &ts, &es));
+        docs.push(c.render());
+    }
     stack(title, &docs)
 }
 
@@ -240,12 +248,19 @@ mod tests {
 
     #[test]
     fn tracking_figure_has_three_axes_and_the_error() {
-        let svg = tracking_figure("fast K = 3.25", &line(0.0, 50), &line(0.5, 80));
+        let svg = tracking_figure("fast K = 3.25", &line(0.0, 50), &line(0.5, 80), &[]);
         for text in ["fast K = 3.25", "x: planned vs actual", "y: planned vs actual", "z: planned vs actual", "position error", "0.25 cm"] {
             assert!(svg.contains(text), "missing {text}");
         }
         // planned + actual per axis, error + threshold.
         assert_eq!(svg.matches("<polyline").count(), 8);
+        assert!(!svg.contains("orientation error"));
+        // With the reported orientation error: one more chart under the position error.
+        let errors: Vec<(f64, f64)> = (-4..40).map(|k| (k as f64 * 0.025, 0.001 * k as f64)).collect();
+        let svg = tracking_figure("tilted", &line(0.0, 50), &line(0.5, 80), &errors);
+        assert!(svg.contains("orientation error |e_o|") && svg.contains("error (rad)"));
+        assert_eq!(svg.matches("<polyline").count(), 9);
+        assert!(svg.find("position error").unwrap() < svg.find("orientation error").unwrap());
     }
 
     #[test]

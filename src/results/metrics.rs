@@ -56,6 +56,10 @@ pub struct TrackingMetrics {
     pub arrival_time_s: Option<f64>,
     /// The threshold used for both (m).
     pub threshold_m: f64,
+    /// Largest orientation error |e_o| (rad) while the plan moves, as the trajectory node
+    /// reported it (`tracking_error.orientation_norm_rad`); None when not recorded
+    /// ([`TrackingMetrics::with_orientation_errors`]).
+    pub max_orientation_error_in_motion_rad: Option<f64>,
 }
 
 impl TrackingMetrics {
@@ -91,8 +95,21 @@ impl TrackingMetrics {
                 .map(|t| t - t_start),
             arrival_time_s: time_below_from(&to_goal, threshold_m, t_start).map(|t| t - t_start),
             threshold_m,
+            max_orientation_error_in_motion_rad: None,
         }
     }
+
+    /// With the largest of the orientation errors `errors` (t s, rad; same time origin) while
+    /// the plan moves, t in [start, end] of `planned`; None when none falls there.
+    pub fn with_orientation_errors(mut self, planned: &Trajectory, errors: &[(f64, f64)]) -> Self {
+        self.max_orientation_error_in_motion_rad = max_in(errors, planned.start_s(), planned.end_s());
+        self
+    }
+}
+
+/// The largest value of `series` (t, value) with t in [from_s, to_s]; None when there is none.
+pub fn max_in(series: &[(f64, f64)], from_s: f64, to_s: f64) -> Option<f64> {
+    series.iter().filter(|(t, v)| *t >= from_s && *t <= to_s && v.is_finite()).map(|(_, v)| *v).reduce(f64::max)
 }
 
 /// Per-axis planned minus actual position at every actual sample (for the x/y/z figures).
@@ -159,6 +176,17 @@ mod tests {
         assert_eq!(m.convergence_time_s, None);
         assert!((m.final_error_m - 0.04).abs() < 1e-9);
         assert!((m.max_error_in_motion_m - 0.06).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_orientation_error_maximum_is_taken_while_the_plan_moves() {
+        let plan = plan();
+        let m = TrackingMetrics::compute(&plan, &late(&plan, 0.0, 12.0));
+        assert_eq!(m.max_orientation_error_in_motion_rad, None);
+        let errors = [(-1.0, 0.5), (0.0, 0.001), (5.0, 0.004), (10.0, 0.002), (11.0, 0.3)];
+        let m = m.with_orientation_errors(&plan, &errors);
+        assert_eq!(m.max_orientation_error_in_motion_rad, Some(0.004));
+        assert_eq!(max_in(&errors, 20.0, 30.0), None);
     }
 
     #[test]

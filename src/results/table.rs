@@ -15,6 +15,7 @@ pub enum Quantity {
     PlannedTime,
     MinClearance,
     MaxErrorInMotion,
+    MaxOrientationErrorInMotion,
     FinalError,
     ConvergenceTime,
     MeanDelay,
@@ -23,12 +24,13 @@ pub enum Quantity {
 
 impl Quantity {
     /// All columns, in table order.
-    pub const ALL: [Quantity; 9] = [
+    pub const ALL: [Quantity; 10] = [
         Quantity::Iterations,
         Quantity::PathLength,
         Quantity::PlannedTime,
         Quantity::MinClearance,
         Quantity::MaxErrorInMotion,
+        Quantity::MaxOrientationErrorInMotion,
         Quantity::FinalError,
         Quantity::ConvergenceTime,
         Quantity::MeanDelay,
@@ -43,6 +45,7 @@ impl Quantity {
             Quantity::PlannedTime => "Planned time (s)",
             Quantity::MinClearance => "Min clearance (mm)",
             Quantity::MaxErrorInMotion => "Max error in motion (cm)",
+            Quantity::MaxOrientationErrorInMotion => "Max orientation error in motion (rad)",
             Quantity::FinalError => "Final error (cm)",
             Quantity::ConvergenceTime => "Error < 0.25 cm from (s)",
             Quantity::MeanDelay => "Mean delay (s) [min, max]",
@@ -58,6 +61,7 @@ impl Quantity {
             Quantity::PlannedTime => ("planned_time", "s"),
             Quantity::MinClearance => ("min_clearance", "m"),
             Quantity::MaxErrorInMotion => ("max_error_in_motion", "m"),
+            Quantity::MaxOrientationErrorInMotion => ("max_orientation_error_in_motion", "rad"),
             Quantity::FinalError => ("final_error", "m"),
             Quantity::ConvergenceTime => ("convergence_time", "s"),
             Quantity::MeanDelay => ("mean_delay", "s"),
@@ -75,6 +79,7 @@ impl Quantity {
             }
             Quantity::MinClearance => format!("{:.2}", si * 1e3),
             Quantity::MaxErrorInMotion | Quantity::FinalError => format!("{:.3}", si * 1e2),
+            Quantity::MaxOrientationErrorInMotion => format!("{si:.4}"),
             Quantity::MeanDelay => format!("{si:.3}"),
         }
     }
@@ -201,7 +206,8 @@ pub fn paper_tracking(e: Experiment, q: Quantity) -> Option<Paper> {
     }
 }
 
-/// A tracking run.
+/// A tracking run. The orientation error column is there when the run's bag recorded it
+/// ([`TrackingMetrics::max_orientation_error_in_motion_rad`]).
 pub fn tracking_row(
     run: &str,
     experiment: Experiment,
@@ -223,17 +229,20 @@ pub fn tracking_row(
     };
     let mut delay_cell = cell(Quantity::MeanDelay, delay.map(|d| d.mean_s), missing);
     delay_cell.range = delay.map(|d| (d.min_s, d.max_s));
-    Row {
-        run: run.to_string(),
-        cells: vec![
-            cell(Quantity::PlannedTime, Some(m.planned_duration_s), ""),
-            cell(Quantity::MaxErrorInMotion, Some(m.max_error_in_motion_m), ""),
-            cell(Quantity::FinalError, Some(m.final_error_m), ""),
-            cell(Quantity::ConvergenceTime, m.convergence_time_s, "never"),
-            delay_cell,
-            cell(Quantity::ExecutionTime, m.arrival_time_s, "not arrived"),
-        ],
+    let mut cells = vec![
+        cell(Quantity::PlannedTime, Some(m.planned_duration_s), ""),
+        cell(Quantity::MaxErrorInMotion, Some(m.max_error_in_motion_m), ""),
+    ];
+    if m.max_orientation_error_in_motion_rad.is_some() {
+        cells.push(cell(Quantity::MaxOrientationErrorInMotion, m.max_orientation_error_in_motion_rad, ""));
     }
+    cells.extend([
+        cell(Quantity::FinalError, Some(m.final_error_m), ""),
+        cell(Quantity::ConvergenceTime, m.convergence_time_s, "never"),
+        delay_cell,
+        cell(Quantity::ExecutionTime, m.arrival_time_s, "not arrived"),
+    ]);
+    Row { run: run.to_string(), cells }
 }
 
 fn cell_text(c: &Cell) -> String {
@@ -327,7 +336,20 @@ mod tests {
             convergence_time_s: None,
             arrival_time_s: Some(14.61),
             threshold_m: 0.0025,
+            max_orientation_error_in_motion_rad: None,
         }
+    }
+
+    #[test]
+    fn the_orientation_error_column_is_there_when_recorded() {
+        let m = TrackingMetrics { max_orientation_error_in_motion_rad: Some(0.0042), ..metrics() };
+        let rows = vec![tracking_row("tilted", Experiment::Other, &m, None), tracking_row("old bag", Experiment::Other, &metrics(), None)];
+        let md = markdown(&rows);
+        let lines: Vec<&str> = md.lines().collect();
+        assert!(lines[0].contains("| Max error in motion (cm) | Max orientation error in motion (rad) | Final error (cm) |"), "{md}");
+        assert!(lines[2].contains("| 1.230 | 0.0042 | 0.040 |"), "{md}");
+        assert!(lines[3].contains("| 1.230 |  | 0.040 |"), "{md}");
+        assert!(csv(&rows).lines().any(|l| l == "tilted,max_orientation_error_in_motion,rad,0.0042,,,"), "{}", csv(&rows));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 A known run, as record.launch would record it: joint_states at 40 Hz from epoch 100 s
 (q = Q0 + W (t - 100.5) for t >= 100.5, Q0 before), a latched Reference (3 points), the
 trajectory node's TrackingError with its reference clock started at epoch 100.5 s
-(reference_time_s = -1 before), TrackingStatus codes. The project's message types are
+(reference_time_s = -1 before) and orientation errors 0.0001 k rad, TrackingStatus codes. The project's message types are
 generated from the definitions below (genpy.dynamic), as a bag stores them.
 Run with Debian's python3: /usr/bin/python3 test/data/make_synthetic_run_bag.py
 """
@@ -73,6 +73,7 @@ with rosbag.Bag(out, "w") as bag:
         err = types["motomini_dik/TrackingError"]()
         err.header.stamp = Time.from_sec(t)
         err.position_norm_m = 0.001 * k
+        err.orientation_norm_rad = 0.0001 * k
         err.reference_time_s = t - T0 if t >= T0 else -1.0
         bag.write("/smooth_trajectory_generation/tracking_error", err, Time.from_sec(t + 0.002))
         st = types["motomini_dik/TrackingStatus"]()

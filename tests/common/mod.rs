@@ -5,9 +5,9 @@ use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::sim::DelayedPlant;
 use motomini_dik::dik::stream::PointClock;
 use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, Tracker, TrackerConfig};
-use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector};
+use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose};
 use motomini_dik::reference::Reference;
-use nalgebra::Vector3;
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 /// The paper's start and goal (section V.A) joined by a curve bulging sideways, 133 points,
 /// 14.2 s in total with uneven Δt (like the adaptive step of the modified APF).
@@ -38,6 +38,11 @@ pub struct RunResult {
     pub latency_estimate_s: Option<f64>,
     pub done: bool,
     pub max_velocity_ratio: f64,
+    /// Largest |e_o(R_d, R)| of the true arm while the reference moves (rad): against the
+    /// reference's R_d(t) when it has an orientation track, else the held tool-down R_d.
+    pub max_orientation_error_rad: f64,
+    /// Orientation error of the true arm against the goal's R_d at the end (rad).
+    pub final_orientation_error_rad: f64,
 }
 
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
@@ -68,7 +73,18 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
     tracker.on_measurement(t, &plant.measure());
     let q_start = tracker.begin(t).unwrap();
     plant.command(t, clock.start(t), &q_start);
-    let mut result = RunResult { max_error_during_motion_m: 0.0, max_error_at_s: 0.0, final_error_m: f64::NAN, arrival_delay_s: None, latency_estimate_s: None, done: false, max_velocity_ratio: 0.0 };
+    let mut result = RunResult {
+        max_error_during_motion_m: 0.0,
+        max_error_at_s: 0.0,
+        final_error_m: f64::NAN,
+        arrival_delay_s: None,
+        latency_estimate_s: None,
+        done: false,
+        max_velocity_ratio: 0.0,
+        max_orientation_error_rad: 0.0,
+        final_orientation_error_rad: f64::NAN,
+    };
+    let held = *tool_down_rotation().matrix();
     let mut k = 0u64;
     while t < max_s {
         k += 1;
@@ -87,16 +103,19 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
         for i in 0..6 {
             result.max_velocity_ratio = result.max_velocity_ratio.max(cycle.qdot_rad_s[i].abs() / vmax[i]);
         }
-        let true_pos = chain.forward(&plant.q_rad()).translation.vector;
+        let true_pose = chain.forward(&plant.q_rad());
+        let true_pos = true_pose.translation.vector;
         if let Some(start) = tracker.clock_start_s() {
             let tau = stamp - start;
             if tau >= 0.0 && tau <= duration {
-                let (p_d, _) = tracker.reference().sample_at(tau);
-                let e = (p_d - true_pos).norm();
+                let desired = tracker.reference().sample_at(tau);
+                let e = (desired.position_m - true_pos).norm();
                 if e > result.max_error_during_motion_m {
                     result.max_error_during_motion_m = e;
                     result.max_error_at_s = tau;
                 }
+                let eo = orientation_error(&desired.rotation_or(&held), &true_pose.rotation).norm();
+                result.max_orientation_error_rad = result.max_orientation_error_rad.max(eo);
             }
             if result.arrival_delay_s.is_none() && (goal - true_pos).norm() < 0.0005 && tau > 0.5 * duration {
                 result.arrival_delay_s = Some(tau - duration);
@@ -108,6 +127,8 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
         }
     }
     result.final_error_m = (goal - chain.forward(&plant.q_rad()).translation.vector).norm();
+    let goal_rotation = tracker.reference().sample_at(f64::INFINITY).rotation_or(&held);
+    result.final_orientation_error_rad = orientation_error(&goal_rotation, &chain.forward(&plant.q_rad()).rotation).norm();
     result.latency_estimate_s = tracker.latency_estimate_s();
     result
 }
@@ -122,6 +143,14 @@ pub fn q_at(start: &Vector3<f64>) -> JointVector {
     let chain = Chain::motomini().unwrap();
     let start = *start;
     ik(&chain, &tool_down_pose(&start), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad
+}
+
+/// Joint positions with the tool at `start` with orientation `rotation` (near the tool-down
+/// seed of [`q_at`]).
+pub fn q_at_pose(start: &Vector3<f64>, rotation: &UnitQuaternion<f64>) -> JointVector {
+    let chain = Chain::motomini().unwrap();
+    let pose = Pose::from_parts(Translation3::from(*start), rotation.to_rotation_matrix());
+    ik(&chain, &pose, &q_at(start), &IkOptions::default()).unwrap().q_rad
 }
 
 pub fn auto_config() -> TrackerConfig {
