@@ -8,6 +8,7 @@
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
+//! - [`guard`]: the online whole-arm clearance guard (slow near obstacles, halt before the margin);
 //! - [`status`]: MoveIt Servo-like status codes;
 //! - [`tracker`]: the per-cycle loop combining them;
 //! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
@@ -16,6 +17,7 @@
 
 pub mod ahead;
 pub mod feasibility;
+pub mod guard;
 pub mod latency;
 pub mod law;
 pub mod limits;

@@ -9,6 +9,11 @@ pub enum StatusCode {
     NoWarning = 0,
     DecelerateForApproachingSingularity = 1,
     HaltForSingularity = 2,
+    /// The whole-arm guard ([`super::guard`]) slows the approach to an obstacle, or lets the
+    /// arm move away from inside the margin.
+    DecelerateForCollision = 3,
+    /// The whole-arm guard holds the arm: the next step would come within the margin.
+    HaltForCollision = 4,
     JointBound = 5,
     VelocityLimit = 7,
     Waiting = 10,
@@ -41,6 +46,8 @@ impl StatusCode {
             StatusCode::NoWarning => "NO_WARNING",
             StatusCode::DecelerateForApproachingSingularity => "DECELERATE_FOR_APPROACHING_SINGULARITY",
             StatusCode::HaltForSingularity => "HALT_FOR_SINGULARITY",
+            StatusCode::DecelerateForCollision => "DECELERATE_FOR_COLLISION",
+            StatusCode::HaltForCollision => "HALT_FOR_COLLISION",
             StatusCode::JointBound => "JOINT_BOUND",
             StatusCode::VelocityLimit => "VELOCITY_LIMIT",
             StatusCode::Waiting => "WAITING",

@@ -1,0 +1,861 @@
+//! The online whole-arm clearance guard (issue 11, item 4): every cycle, between the last
+//! commanded joint vector `q_prev` and the tracker's next command `q_next`, decide what is
+//! sent so that no link, the base column included, ever comes within the margin of a sphere
+//! (the scene's obstacles plus a live set from the `obstacles` topic), MoveIt Servo style
+//! (slow down near obstacles, halt before a collision) but without stopping an arm that
+//! merely grazes along an obstacle at a constant clearance.
+//!
+//! Clearances and the certification of a motion are [`crate::planner::swept`]'s: five capsules
+//! against every sphere, and [`segment_clear`]'s certified lower bound over the joint-space
+//! segment (no sampling).
+//!
+//! # The rules ([`Guard::check`])
+//! With `c(q)` the arm's smallest clearance, `m` the margin ([`GuardConfig::margin_m`]),
+//! `d` the slow distance ([`GuardConfig::slow_distance_m`]), `T` the approach time
+//! ([`GuardConfig::approach_time_s`]), `Δt` the cycle period and `c_p = c(q_prev)`:
+//!
+//! 1. **Approach limit (slowing).** Only the *decrease* of the clearance over the cycle is
+//!    limited, to `D`:
+//!    - below the slow distance, `D = (c_p - f) (1 - e^(-Δt/T))`, with the floor
+//!      `f = m + APPROACH_RESERVE_M`: the approach speed is at most `(c_p - f) / T` (the brief's
+//!      `(c_p - m) / T`, discretised exactly), so the clearance can at most decay exponentially
+//!      towards the floor, never reach it;
+//!    - at or above the slow distance there is no limit down to it and the same rule below it:
+//!      `D = (c_p - d) + (d - f) (1 - e^(-Δt/T))` (a step that starts above the band cannot
+//!      jump deep into it; with `d = m` the slowing is off and a step may go down to the floor);
+//!    - below the floor `D = 0`.
+//!
+//!    If `c_p - c(q_next) <= D` the step is sent whole (moving away, or grazing at a constant
+//!    clearance, is never slowed). Otherwise the step is scaled by the largest `s` in [0, 1]
+//!    found (linear guess, then bisection on `[0, guess]`) with `c_p - c(q_prev + s Δq) <= D`:
+//!    the same factor for all joints, the direction kept. A scale below [`HALT_SCALE`] is a
+//!    halt ([`HaltReason::ApproachLimit`]). The limit is on the clearance at the commanded
+//!    points; the margin (rule 2) is on the whole motion between them.
+//! 2. **Halt (certification).** The possibly scaled segment `q_prev -> q_cmd` must be certified
+//!    by [`segment_clear`] at the margin. If it is not, the guard commands `q_prev` (zero
+//!    velocity) and reports the link, the obstacle and the clearance
+//!    ([`HaltReason::Collision`]). So the arm is never commanded within the margin.
+//! 3. **Already inside the margin** (`c_p < m`, e.g. a live sphere dropped onto the arm): only a
+//!    step that increases the clearance is sent: `c(q_next) > c_p`, and the segment certified
+//!    at `c_p - ESCAPE_TOLERANCE_M` (a bound cannot certify a motion at exactly its start's
+//!    clearance; the tolerance is what the whole motion may dip below the start while the
+//!    arm moves away). It is sent whole ([`GuardAction::Leaving`]); any other step holds
+//!    `q_prev` ([`HaltReason::InsideMargin`]).
+//!
+//! A non-finite `q_prev`, `q_next` or period holds `q_prev` ([`HaltReason::InvalidInput`]).
+//!
+//! The floor `m + APPROACH_RESERVE_M` keeps the slack the certification needs: a motion that
+//! starts exactly at the margin can never be certified clear of it (the bound grows from the
+//! start), so an arm driven by its own approach to within rounding of the margin could not be
+//! certified moving away either. The arm comes to rest at least the reserve (10 µm) above the
+//! margin; only a change of the obstacles can put it closer (then the rules still hold; an
+//! arm left within ~1e-10 m above the margin stays halted until the obstacle moves).
+//!
+//! # Obstacles
+//! The scene's spheres first, then the live set ([`Guard::set_live`], replaced wholesale and
+//! only when valid; [`LiveSet::apply`] turns MarkerArray messages, as plain [`MarkerInput`]s,
+//! into it). Obstacle indices ([`Clearance::obstacle`], [`Collision::obstacle`]) run over that
+//! list; [`Guard::obstacle_id`] names them ([`ObstacleId`]).
+//!
+//! # Cost
+//! [`Guard::check`] and [`Guard::check_path`] make no heap allocation (the obstacle list is
+//! allocated when it changes); a check is a few forward kinematics passes plus the
+//! certification (`benches/guard.rs`).
+
+use std::fmt;
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use thiserror::Error;
+
+use super::status::StatusCode;
+use crate::kinematics::{JointVector, KinematicsError};
+use crate::planner::scene::{Scene, Sphere, MAX_COORDINATE_M};
+use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES};
+
+/// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
+pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
+
+/// Default approach time constant (s): in the slow band the clearance above the floor can at
+/// most decay as `e^(-t/T)`, an approach speed of at most (c - floor) / T: 75 mm/s at 20 mm,
+/// 25 mm/s at 10 mm, 5 mm/s at 6 mm (margin 5 mm).
+pub const DEFAULT_APPROACH_TIME_S: f64 = 0.2;
+
+/// Reserve above the margin (m) that the approach limit keeps: its floor is margin + reserve.
+pub const APPROACH_RESERVE_M: f64 = 1e-5;
+
+/// How far below its start's clearance (m) a step from inside the margin may be certified
+/// (rule 3 of the module doc).
+pub const ESCAPE_TOLERANCE_M: f64 = 1e-4;
+
+/// A step scaled below this fraction is a halt ([`HaltReason::ApproachLimit`]).
+pub const HALT_SCALE: f64 = 1e-3;
+
+/// Largest live set (spheres): bounds the per-cycle cost (`benches/guard.rs` times it).
+pub const MAX_LIVE_SPHERES: usize = 64;
+
+/// Bisections of the scale when the linear guess does not hold (resolution 2^-12 of it).
+const SCALE_BISECTIONS: usize = 12;
+
+/// `visualization_msgs/Marker` constants the live set reads (the ROS side checks they match).
+pub const MARKER_SPHERE: i32 = 2;
+/// ADD and MODIFY (same value): add or replace the sphere (ns, id).
+pub const MARKER_ADD: i32 = 0;
+/// Remove the sphere (ns, id).
+pub const MARKER_DELETE: i32 = 2;
+/// Remove every live sphere.
+pub const MARKER_DELETEALL: i32 = 3;
+
+/// The guard's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuardConfig {
+    /// Clearance no link may come within (m), >= 0: the scene's `arm.min_clearance_m`. Default
+    /// [`DEFAULT_MIN_CLEARANCE_M`] (5 mm).
+    pub margin_m: f64,
+    /// Below this clearance (m) the approach is slowed, >= `margin_m` (equal: no slowing).
+    /// Default [`DEFAULT_SLOW_DISTANCE_M`] (20 mm).
+    pub slow_distance_m: f64,
+    /// Time constant of the approach limit (s), > 0. Default [`DEFAULT_APPROACH_TIME_S`].
+    pub approach_time_s: f64,
+}
+
+impl Default for GuardConfig {
+    fn default() -> Self {
+        GuardConfig { margin_m: DEFAULT_MIN_CLEARANCE_M, slow_distance_m: DEFAULT_SLOW_DISTANCE_M, approach_time_s: DEFAULT_APPROACH_TIME_S }
+    }
+}
+
+impl GuardConfig {
+    /// The defaults with the scene's margin (`arm.min_clearance_m`).
+    pub fn for_scene(scene: &Scene) -> GuardConfig {
+        GuardConfig { margin_m: scene.arm.min_clearance_m, ..GuardConfig::default() }
+    }
+
+    /// Every field finite and consistent; the error names the field.
+    pub fn validate(&self) -> Result<(), GuardError> {
+        let err = |field: &'static str, message: String| Err(GuardError::Config { field, message });
+        if !(self.margin_m.is_finite() && (0.0..=MAX_COORDINATE_M).contains(&self.margin_m)) {
+            return err("margin_m", format!("{} must be a finite clearance in [0, {MAX_COORDINATE_M}] m", self.margin_m));
+        }
+        if !self.slow_distance_m.is_finite() || self.slow_distance_m > MAX_COORDINATE_M {
+            return err("slow_distance_m", format!("{} must be a finite distance <= {MAX_COORDINATE_M} m", self.slow_distance_m));
+        }
+        if self.slow_distance_m < self.margin_m {
+            return err(
+                "slow_distance_m",
+                format!("{} m must be >= margin_m ({} m): the approach is slowed before the margin (equal turns the slowing off)", self.slow_distance_m, self.margin_m),
+            );
+        }
+        if !(self.approach_time_s.is_finite() && self.approach_time_s > 0.0) {
+            return err("approach_time_s", format!("{} must be a finite time > 0 (s)", self.approach_time_s));
+        }
+        Ok(())
+    }
+}
+
+/// Why a guard cannot be built or configured.
+#[derive(Debug, Error)]
+pub enum GuardError {
+    #[error("guard `{field}`: {message}")]
+    Config { field: &'static str, message: String },
+    #[error("guard obstacles[{index}]: {message}")]
+    Obstacle { index: usize, message: String },
+    #[error(transparent)]
+    Model(#[from] KinematicsError),
+}
+
+/// One live sphere and the marker it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveSphere {
+    /// The marker's namespace and id (the sphere's key).
+    pub ns: Arc<str>,
+    pub id: i32,
+    pub sphere: Sphere,
+}
+
+/// Which obstacle an index of [`Guard::spheres`] is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObstacleId {
+    /// The scene's `obstacles[i]`.
+    Scene(usize),
+    /// A live sphere, by its marker's key.
+    Live { ns: Arc<str>, id: i32 },
+}
+
+impl fmt::Display for ObstacleId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ObstacleId::Scene(i) => write!(f, "obstacles[{i}]"),
+            ObstacleId::Live { ns, id } => write!(f, "live sphere (ns \"{ns}\", id {id})"),
+        }
+    }
+}
+
+/// What the guard did this cycle.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GuardAction {
+    /// The step is sent whole.
+    Clear,
+    /// The approach limit scaled the step ([`GuardStep::scale`] < 1).
+    Slowed,
+    /// The arm is inside the margin and the step, sent whole, increases the clearance.
+    Leaving,
+    /// `q_prev` is commanded (zero velocity).
+    Halted(HaltReason),
+}
+
+/// Why the guard holds `q_prev`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum HaltReason {
+    /// The (possibly scaled) step is not certified at the margin (or, inside it, at the start's
+    /// clearance less [`ESCAPE_TOLERANCE_M`]).
+    Collision { collision: Collision, obstacle: ObstacleId },
+    /// The approach limit leaves less than [`HALT_SCALE`] of the step: the arm is at the floor
+    /// (margin + [`APPROACH_RESERVE_M`]) and the step approaches.
+    ApproachLimit,
+    /// `q_prev` is inside the margin and the step does not increase the clearance.
+    InsideMargin,
+    /// A non-finite input.
+    InvalidInput(InvalidInput),
+}
+
+/// Which input was not finite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InvalidInput {
+    QPrev(usize),
+    QNext(usize),
+    Period,
+}
+
+impl GuardAction {
+    /// The `TrackingStatus` code this action sets, `None` for [`GuardAction::Clear`] (the
+    /// tracker's own code stands): DECELERATE_FOR_COLLISION for slowed and leaving,
+    /// HALT_FOR_COLLISION for a halt.
+    pub fn status_code(&self) -> Option<StatusCode> {
+        match self {
+            GuardAction::Clear => None,
+            GuardAction::Slowed | GuardAction::Leaving => Some(StatusCode::DecelerateForCollision),
+            GuardAction::Halted(_) => Some(StatusCode::HaltForCollision),
+        }
+    }
+
+    pub fn is_halt(&self) -> bool {
+        matches!(self, GuardAction::Halted(_))
+    }
+}
+
+/// The guard's verdict for one cycle. Its `Display` is the status message text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuardStep {
+    /// What to send (rad): `q_prev + scale (q_next - q_prev)`, `q_prev` on a halt.
+    pub q_cmd: JointVector,
+    /// Fraction of the step sent, in [0, 1] (the velocity scale).
+    pub scale: f64,
+    /// The arm's smallest clearance at `q_cmd` (m); +∞ without obstacles.
+    pub clearance_m: f64,
+    /// Where it is: link ([`LINK_NAMES`]) and obstacle index ([`Guard::spheres`]) at `q_cmd`.
+    pub nearest: Clearance,
+    /// The obstacle of `nearest`; `None` without obstacles.
+    pub obstacle: Option<ObstacleId>,
+    /// The clearance at `q_prev` (m).
+    pub clearance_prev_m: f64,
+    /// Certified lower bound of the clearance over the commanded motion `q_prev -> q_cmd` (m);
+    /// on a halt the clearance at `q_prev`.
+    pub certified_m: f64,
+    /// The largest clearance decrease the approach limit allowed this cycle (m); +∞ when
+    /// there was no limit to compute (inside the margin, no obstacles, invalid input).
+    pub allowed_decrease_m: f64,
+    /// The margin (m).
+    pub margin_m: f64,
+    pub action: GuardAction,
+}
+
+impl GuardStep {
+    /// See [`GuardAction::status_code`].
+    pub fn status_code(&self) -> Option<StatusCode> {
+        self.action.status_code()
+    }
+}
+
+struct Nearest<'a>(&'a Clearance, &'a Option<ObstacleId>);
+
+impl fmt::Display for Nearest<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.1 {
+            Some(o) => write!(f, "link `{}` {:.2} mm from {o}", LINK_NAMES[self.0.link], self.0.clearance_m * 1e3),
+            None => write!(f, "no obstacles"),
+        }
+    }
+}
+
+impl fmt::Display for GuardStep {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let near = Nearest(&self.nearest, &self.obstacle);
+        let margin = self.margin_m * 1e3;
+        match &self.action {
+            GuardAction::Clear => write!(f, "whole arm clear: {near}"),
+            GuardAction::Slowed => write!(
+                f,
+                "approach slowed (scale {:.3}): {near}, the clearance may fall by at most {:.3} mm this cycle (margin {margin:.2} mm)",
+                self.scale,
+                self.allowed_decrease_m * 1e3
+            ),
+            GuardAction::Leaving => write!(f, "inside the margin ({margin:.2} mm), moving away: {near} (was {:.2} mm)", self.clearance_prev_m * 1e3),
+            GuardAction::Halted(HaltReason::Collision { collision: c, obstacle }) if c.margin_m < self.margin_m => write!(
+                f,
+                "halted inside the margin ({margin:.2} mm): moving away, link `{}` would come closer to {obstacle} than {:.2} mm at s = {:.3} of the step (clearance there {:.2} mm)",
+                LINK_NAMES[c.link],
+                c.margin_m * 1e3,
+                c.s,
+                c.clearance_m * 1e3
+            ),
+            GuardAction::Halted(HaltReason::Collision { collision: c, obstacle }) => {
+                let what = if c.unresolved { "cannot be certified clear of" } else { "would come within" };
+                write!(
+                    f,
+                    "halted for collision: link `{}` {what} {:.2} mm of {obstacle} at s = {:.3} of the step (clearance there {:.2} mm)",
+                    LINK_NAMES[c.link],
+                    c.margin_m * 1e3,
+                    c.s,
+                    c.clearance_m * 1e3
+                )
+            }
+            GuardAction::Halted(HaltReason::ApproachLimit) => {
+                write!(f, "halted at the margin ({margin:.2} mm): {near}, and the step approaches")
+            }
+            GuardAction::Halted(HaltReason::InsideMargin) => write!(
+                f,
+                "halted inside the margin ({margin:.2} mm): {near}; only a step that increases the clearance is allowed"
+            ),
+            GuardAction::Halted(HaltReason::InvalidInput(what)) => match what {
+                InvalidInput::QPrev(j) => write!(f, "halted: q_prev[{j}] is not finite"),
+                InvalidInput::QNext(j) => write!(f, "halted: the next command's joint {j} is not finite"),
+                InvalidInput::Period => write!(f, "halted: the cycle period is not a finite time > 0"),
+            },
+        }
+    }
+}
+
+/// The first segment of a path that is not certified ([`Guard::check_path`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathCollision {
+    /// The segment `path[segment] -> path[segment + 1]` (0 for a one-point path).
+    pub segment: usize,
+    pub collision: Collision,
+    pub obstacle: ObstacleId,
+}
+
+impl fmt::Display for PathCollision {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = &self.collision;
+        let what = if c.unresolved { "cannot be certified clear of" } else { "comes within" };
+        write!(
+            f,
+            "path segment {} (point {} to {}): link `{}` {what} {:.2} mm of {} at s = {:.3} (clearance there {:.2} mm)",
+            self.segment,
+            self.segment,
+            self.segment + 1,
+            LINK_NAMES[c.link],
+            c.margin_m * 1e3,
+            self.obstacle,
+            c.s,
+            c.clearance_m * 1e3
+        )
+    }
+}
+
+impl std::error::Error for PathCollision {}
+
+/// The online whole-arm clearance guard: an arm model, its obstacles and the rules.
+#[derive(Clone, Debug)]
+pub struct Guard {
+    model: ArmModel,
+    frame: String,
+    config: GuardConfig,
+    /// The scene's spheres, then the live ones.
+    spheres: Vec<Sphere>,
+    scene_count: usize,
+    live: Vec<LiveSphere>,
+}
+
+impl Guard {
+    /// A guard for `model` (built in planning frame `frame`) against the fixed spheres `scene_spheres`.
+    pub fn new(model: ArmModel, frame: &str, scene_spheres: &[Sphere], config: GuardConfig) -> Result<Guard, GuardError> {
+        config.validate()?;
+        for (index, s) in scene_spheres.iter().enumerate() {
+            if let Err((field, problem)) = check_sphere(s) {
+                return Err(GuardError::Obstacle { index, message: format!("{field} {problem}") });
+            }
+        }
+        Ok(Guard { model, frame: frame.to_string(), config, spheres: scene_spheres.to_vec(), scene_count: scene_spheres.len(), live: Vec::new() })
+    }
+
+    /// The guard of `scene`: its frame, capsule radii, base column and obstacles.
+    pub fn for_scene(scene: &Scene, config: GuardConfig) -> Result<Guard, GuardError> {
+        let model = ArmModel::new(&scene.frame, scene.arm.link_radii, scene.arm.base_column_radius_m)?;
+        Guard::new(model, &scene.frame, &scene.obstacles, config)
+    }
+
+    pub fn config(&self) -> &GuardConfig {
+        &self.config
+    }
+
+    pub fn model(&self) -> &ArmModel {
+        &self.model
+    }
+
+    /// The planning frame: the frame live markers must be in.
+    pub fn frame(&self) -> &str {
+        &self.frame
+    }
+
+    /// Every obstacle the guard checks: the scene's, then the live set.
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.spheres
+    }
+
+    pub fn scene_spheres(&self) -> &[Sphere] {
+        &self.spheres[..self.scene_count]
+    }
+
+    pub fn live(&self) -> &[LiveSphere] {
+        &self.live
+    }
+
+    /// Which obstacle index `i` of [`Guard::spheres`] is.
+    pub fn obstacle_id(&self, i: usize) -> ObstacleId {
+        if i < self.scene_count {
+            ObstacleId::Scene(i)
+        } else {
+            let l = &self.live[i - self.scene_count];
+            ObstacleId::Live { ns: Arc::clone(&l.ns), id: l.id }
+        }
+    }
+
+    /// Replaces the live set wholesale; an invalid sphere (named in the error) leaves it unchanged.
+    pub fn set_live(&mut self, live: Vec<LiveSphere>) -> Result<(), LiveSetError> {
+        if live.len() > MAX_LIVE_SPHERES {
+            return Err(LiveSetError::TooMany { count: live.len() });
+        }
+        for (index, l) in live.iter().enumerate() {
+            if let Err((field, problem)) = check_sphere(&l.sphere) {
+                return Err(LiveSetError::Sphere { index, ns: l.ns.to_string(), id: l.id, field, problem });
+            }
+        }
+        self.spheres.truncate(self.scene_count);
+        self.spheres.extend(live.iter().map(|l| l.sphere));
+        self.live = live;
+        Ok(())
+    }
+
+    /// Empties the live set.
+    pub fn clear_live(&mut self) {
+        self.spheres.truncate(self.scene_count);
+        self.live.clear();
+    }
+
+    /// Applies one MarkerArray message to the live set ([`LiveSet::apply`] in this guard's
+    /// frame); an invalid message leaves it unchanged.
+    pub fn apply_markers(&mut self, markers: &[MarkerInput<'_>]) -> Result<(), LiveSetError> {
+        let mut set = LiveSet { spheres: self.live.clone() };
+        set.apply(&self.frame, markers)?;
+        self.set_live(set.spheres)
+    }
+
+    /// The arm's smallest clearance at `q_rad` against every obstacle.
+    pub fn clearance(&self, q_rad: &JointVector) -> Clearance {
+        configuration_clearance(&self.model, q_rad, &self.spheres)
+    }
+
+    fn obstacle_of(&self, c: &Clearance) -> Option<ObstacleId> {
+        (!self.spheres.is_empty()).then(|| self.obstacle_id(c.obstacle))
+    }
+
+    /// The largest clearance decrease allowed this cycle from clearance `c_prev` (m).
+    fn allowed_decrease(&self, c_prev: f64, dt_s: f64) -> f64 {
+        let floor = self.config.margin_m + APPROACH_RESERVE_M;
+        let top = self.config.slow_distance_m.max(floor);
+        let k = -(-dt_s / self.config.approach_time_s).exp_m1();
+        if c_prev >= top {
+            (c_prev - top) + (top - floor) * k
+        } else if c_prev >= floor {
+            (c_prev - floor) * k
+        } else {
+            0.0
+        }
+    }
+
+    /// One cycle: from the last commanded `q_prev`, the tracker's next command `q_next` and
+    /// the cycle period `dt_s` (s), what to send and why (the module doc's rules). No heap allocation.
+    pub fn check(&self, q_prev: &JointVector, q_next: &JointVector, dt_s: f64) -> GuardStep {
+        let margin = self.config.margin_m;
+        let invalid = if let Some(j) = q_prev.iter().position(|v| !v.is_finite()) {
+            Some(InvalidInput::QPrev(j))
+        } else if let Some(j) = q_next.iter().position(|v| !v.is_finite()) {
+            Some(InvalidInput::QNext(j))
+        } else if !(dt_s.is_finite() && dt_s > 0.0) {
+            Some(InvalidInput::Period)
+        } else {
+            None
+        };
+        let prev = self.clearance(q_prev);
+        let c_prev = prev.clearance_m;
+        let hold = |reason: HaltReason, allowed: f64| GuardStep {
+            q_cmd: *q_prev,
+            scale: 0.0,
+            clearance_m: c_prev,
+            nearest: prev,
+            obstacle: self.obstacle_of(&prev),
+            clearance_prev_m: c_prev,
+            certified_m: c_prev,
+            allowed_decrease_m: allowed,
+            margin_m: margin,
+            action: GuardAction::Halted(reason),
+        };
+        if let Some(what) = invalid {
+            return hold(HaltReason::InvalidInput(what), f64::INFINITY);
+        }
+        if self.spheres.is_empty() {
+            return GuardStep {
+                q_cmd: *q_next,
+                scale: 1.0,
+                clearance_m: f64::INFINITY,
+                nearest: prev,
+                obstacle: None,
+                clearance_prev_m: f64::INFINITY,
+                certified_m: f64::INFINITY,
+                allowed_decrease_m: f64::INFINITY,
+                margin_m: margin,
+                action: GuardAction::Clear,
+            };
+        }
+        let next = self.clearance(q_next);
+        let collision_halt = |collision: Collision, allowed: f64| {
+            let obstacle = self.obstacle_id(collision.obstacle);
+            hold(HaltReason::Collision { collision, obstacle }, allowed)
+        };
+
+        if c_prev < margin {
+            // Rule 3: inside the margin, only a step that increases the clearance.
+            if next.clearance_m <= c_prev {
+                return hold(HaltReason::InsideMargin, f64::INFINITY);
+            }
+            return match segment_clear(&self.model, q_prev, q_next, &self.spheres, c_prev - ESCAPE_TOLERANCE_M) {
+                Err(collision) => collision_halt(collision, f64::INFINITY),
+                Ok(lb) => GuardStep {
+                    q_cmd: *q_next,
+                    scale: 1.0,
+                    clearance_m: next.clearance_m,
+                    nearest: next,
+                    obstacle: self.obstacle_of(&next),
+                    clearance_prev_m: c_prev,
+                    certified_m: lb,
+                    allowed_decrease_m: f64::INFINITY,
+                    margin_m: margin,
+                    action: GuardAction::Leaving,
+                },
+            };
+        }
+
+        // Rule 1: the approach limit.
+        let allowed = self.allowed_decrease(c_prev, dt_s);
+        let dq = q_next - q_prev;
+        let decrease = c_prev - next.clearance_m;
+        let (scale, q_cmd, at_cmd) = if decrease <= allowed {
+            (1.0, *q_next, next)
+        } else {
+            let holds = |s: f64| -> Option<Clearance> {
+                let c = self.clearance(&(q_prev + s * dq));
+                (c_prev - c.clearance_m <= allowed).then_some(c)
+            };
+            let guess = allowed / decrease;
+            let mut found = if guess >= HALT_SCALE { holds(guess).map(|c| (guess, c)) } else { None };
+            if found.is_none() && guess >= HALT_SCALE {
+                let (mut lo, mut hi) = (0.0, guess);
+                for _ in 0..SCALE_BISECTIONS {
+                    let mid = 0.5 * (lo + hi);
+                    match holds(mid) {
+                        Some(c) => {
+                            lo = mid;
+                            found = Some((mid, c));
+                        }
+                        None => hi = mid,
+                    }
+                }
+            }
+            match found {
+                Some((s, c)) if s >= HALT_SCALE => (s, q_prev + s * dq, c),
+                _ => return hold(HaltReason::ApproachLimit, allowed),
+            }
+        };
+        // Rule 2: certify the motion actually commanded.
+        match segment_clear(&self.model, q_prev, &q_cmd, &self.spheres, margin) {
+            Err(collision) => collision_halt(collision, allowed),
+            Ok(lb) => GuardStep {
+                q_cmd,
+                scale,
+                clearance_m: at_cmd.clearance_m,
+                nearest: at_cmd,
+                obstacle: self.obstacle_of(&at_cmd),
+                clearance_prev_m: c_prev,
+                certified_m: lb,
+                allowed_decrease_m: allowed,
+                margin_m: margin,
+                action: if scale < 1.0 { GuardAction::Slowed } else { GuardAction::Clear },
+            },
+        }
+    }
+
+    /// Checks a whole joint path before anything moves (trajectory mode's ahead path, the
+    /// feasibility pass's IK samples): every segment `path[i] -> path[i + 1]` certified at the
+    /// margin against the current obstacles. `Ok` is the smallest certified lower bound (m,
+    /// +∞ for an empty path or no obstacles); `Err` the first segment that is not certified. A
+    /// one-point path checks that configuration. No heap allocation.
+    #[allow(clippy::result_large_err)] // boxing the error would allocate on the failing path
+    pub fn check_path(&self, path: &[JointVector]) -> Result<f64, PathCollision> {
+        let margin = self.config.margin_m;
+        let fail = |segment: usize, collision: Collision| PathCollision { segment, obstacle: self.obstacle_id(collision.obstacle), collision };
+        match path {
+            [] => Ok(f64::INFINITY),
+            [q] => segment_clear(&self.model, q, q, &self.spheres, margin).map_err(|c| fail(0, c)),
+            _ => {
+                let mut lowest = f64::INFINITY;
+                for (i, w) in path.windows(2).enumerate() {
+                    let lb = segment_clear(&self.model, &w[0], &w[1], &self.spheres, margin).map_err(|c| fail(i, c))?;
+                    lowest = lowest.min(lb);
+                }
+                Ok(lowest)
+            }
+        }
+    }
+}
+
+/// The checks of a sphere: finite, within [`MAX_COORDINATE_M`], radius > 0. (field, problem).
+fn check_sphere(s: &Sphere) -> Result<(), (&'static str, String)> {
+    const AXES: [&str; 3] = ["center_m.x", "center_m.y", "center_m.z"];
+    for (k, field) in AXES.iter().enumerate() {
+        coordinate(s.center_m[k]).map_err(|p| (*field, p))?;
+    }
+    let r = s.radius_m;
+    if !r.is_finite() {
+        return Err(("radius_m", format!("is {r}")));
+    }
+    if r <= 0.0 || r > MAX_COORDINATE_M {
+        return Err(("radius_m", format!("is {r} m: must be in (0, {MAX_COORDINATE_M}] m")));
+    }
+    Ok(())
+}
+
+/// A finite coordinate within [`MAX_COORDINATE_M`], or the problem.
+fn coordinate(v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("is {v}"));
+    }
+    if v.abs() > MAX_COORDINATE_M {
+        return Err(format!("is {v:e} m: beyond {MAX_COORDINATE_M} m from the frame's origin (units are metres)"));
+    }
+    Ok(())
+}
+
+/// One `visualization_msgs/Marker` of an `obstacles` message, as the plain values the live
+/// set reads (`nodes/common/obstacles.rs` copies them from the message).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarkerInput<'a> {
+    /// `header.frame_id`.
+    pub frame_id: &'a str,
+    pub ns: &'a str,
+    pub id: i32,
+    /// `type`.
+    pub kind: i32,
+    pub action: i32,
+    /// `pose.position` (m).
+    pub position_m: [f64; 3],
+    /// `scale` (m): the sphere's diameter on every axis.
+    pub scale_m: [f64; 3],
+}
+
+/// Why a message (or a live set) is refused; the live set is left unchanged.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum LiveSetError {
+    #[error("markers[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
+    Marker { index: usize, ns: String, id: i32, field: &'static str, problem: String },
+    #[error("live[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
+    Sphere { index: usize, ns: String, id: i32, field: &'static str, problem: String },
+    #[error("the message would leave {count} live spheres: at most {MAX_LIVE_SPHERES}")]
+    TooMany { count: usize },
+}
+
+/// Relative tolerance of `scale.x = scale.y = scale.z` (a sphere's diameters).
+pub const SCALE_UNIFORM_TOLERANCE: f64 = 1e-6;
+
+/// The live spheres as the `obstacles` topic has left them (the subscriber's state): each
+/// message is applied marker by marker to a copy, which replaces the set only when every marker is valid.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveSet {
+    spheres: Vec<LiveSphere>,
+}
+
+impl LiveSet {
+    pub fn new() -> LiveSet {
+        LiveSet::default()
+    }
+
+    pub fn spheres(&self) -> &[LiveSphere] {
+        &self.spheres
+    }
+
+    pub fn into_spheres(self) -> Vec<LiveSphere> {
+        self.spheres
+    }
+
+    /// Applies one message in planning frame `frame`: ADD/MODIFY adds or replaces the sphere
+    /// (ns, id), DELETE removes it (an unknown key is ignored), DELETEALL clears the set, in
+    /// the message's order. An added marker must be a SPHERE in `frame` (a leading `/` is
+    /// ignored) with a finite position within [`MAX_COORDINATE_M`] and a uniform scale
+    /// x = y = z > 0 (its diameter: radius = max / 2); other fields (orientation, colour,
+    /// lifetime, frame_locked) are ignored: a sphere stays until it is deleted. Any invalid
+    /// marker, an unknown action or more than [`MAX_LIVE_SPHERES`] spheres refuse the whole
+    /// message (the error names the marker index, ns/id and field) and leave the set unchanged.
+    pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> Result<(), LiveSetError> {
+        let mut next = self.spheres.clone();
+        for (index, m) in markers.iter().enumerate() {
+            let err = |field: &'static str, problem: String| LiveSetError::Marker { index, ns: m.ns.to_string(), id: m.id, field, problem };
+            match m.action {
+                MARKER_ADD => {
+                    let sphere = marker_sphere(m, frame).map_err(|(field, problem)| err(field, problem))?;
+                    match next.iter_mut().find(|l| &*l.ns == m.ns && l.id == m.id) {
+                        Some(l) => l.sphere = sphere,
+                        None => next.push(LiveSphere { ns: Arc::from(m.ns), id: m.id, sphere }),
+                    }
+                }
+                MARKER_DELETE => next.retain(|l| !(&*l.ns == m.ns && l.id == m.id)),
+                MARKER_DELETEALL => next.clear(),
+                a => {
+                    return Err(err(
+                        "action",
+                        format!("is {a}: only ADD/MODIFY ({MARKER_ADD}), DELETE ({MARKER_DELETE}) and DELETEALL ({MARKER_DELETEALL}) are understood"),
+                    ))
+                }
+            }
+        }
+        if next.len() > MAX_LIVE_SPHERES {
+            return Err(LiveSetError::TooMany { count: next.len() });
+        }
+        self.spheres = next;
+        Ok(())
+    }
+}
+
+/// The sphere of an ADD marker, or (field, problem).
+fn marker_sphere(m: &MarkerInput<'_>, frame: &str) -> Result<Sphere, (&'static str, String)> {
+    let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
+    if marker_frame != frame {
+        return Err(("header.frame_id", format!("is `{}`, not the planning frame `{frame}` (markers are not transformed)", m.frame_id)));
+    }
+    if m.kind != MARKER_SPHERE {
+        return Err(("type", format!("is {}: only SPHERE ({MARKER_SPHERE}) markers are obstacles", m.kind)));
+    }
+    const POSITION: [&str; 3] = ["pose.position.x", "pose.position.y", "pose.position.z"];
+    for (k, field) in POSITION.iter().enumerate() {
+        coordinate(m.position_m[k]).map_err(|p| (*field, p))?;
+    }
+    const SCALE: [&str; 3] = ["scale.x", "scale.y", "scale.z"];
+    for (k, field) in SCALE.iter().enumerate() {
+        let v = m.scale_m[k];
+        if !v.is_finite() {
+            return Err((field, format!("is {v}")));
+        }
+        if v <= 0.0 {
+            return Err((field, format!("is {v} m: the sphere's diameter must be > 0")));
+        }
+        if v > 2.0 * MAX_COORDINATE_M {
+            return Err((field, format!("is {v:e} m: a diameter beyond {} m is not an obstacle of a tabletop arm", 2.0 * MAX_COORDINATE_M)));
+        }
+    }
+    let [x, y, z] = m.scale_m;
+    let d = x.max(y).max(z);
+    if d - x.min(y).min(z) > SCALE_UNIFORM_TOLERANCE * d {
+        return Err(("scale", format!("is not uniform (x {x}, y {y}, z {z}): a sphere needs x = y = z (its diameter)")));
+    }
+    Ok(Sphere { center_m: Vector3::from(m.position_m), radius_m: 0.5 * d })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn add<'a>(ns: &'a str, id: i32, p: [f64; 3], d: f64) -> MarkerInput<'a> {
+        MarkerInput { frame_id: "base", ns, id, kind: MARKER_SPHERE, action: MARKER_ADD, position_m: p, scale_m: [d; 3] }
+    }
+
+    #[test]
+    fn config_defaults_are_valid_and_errors_name_the_field() {
+        GuardConfig::default().validate().unwrap();
+        assert_eq!(GuardConfig::default().margin_m, DEFAULT_MIN_CLEARANCE_M);
+        let e = GuardConfig { approach_time_s: 0.0, ..GuardConfig::default() }.validate().unwrap_err().to_string();
+        assert!(e.starts_with("guard `approach_time_s`: 0"), "{e}");
+    }
+
+    #[test]
+    fn allowed_decrease_is_continuous_at_the_band_edge_and_zero_at_the_floor() {
+        let model = ArmModel::new("base", [0.035, 0.025, 0.02, 0.005], 0.055).unwrap();
+        let g = Guard::new(model, "base", &[], GuardConfig::default()).unwrap();
+        let below = g.allowed_decrease(DEFAULT_SLOW_DISTANCE_M - 1e-12, 0.025);
+        let above = g.allowed_decrease(DEFAULT_SLOW_DISTANCE_M + 1e-12, 0.025);
+        assert!((below - above).abs() < 1e-11, "{below} {above}");
+        assert_eq!(g.allowed_decrease(0.005 + APPROACH_RESERVE_M, 0.025), 0.0);
+        assert_eq!(g.allowed_decrease(0.005, 0.025), 0.0);
+        // Never more than the excess above the floor.
+        for c in [0.006, 0.01, 0.019] {
+            assert!(g.allowed_decrease(c, 1.0) < c - 0.005 - APPROACH_RESERVE_M);
+        }
+    }
+
+    #[test]
+    fn markers_add_replace_delete_and_clear() {
+        let mut set = LiveSet::new();
+        set.apply("base", &[add("a", 1, [0.1, 0.0, 0.2], 0.04), add("a", 2, [0.2, 0.0, 0.2], 0.02), add("b", 1, [0.0, 0.1, 0.2], 0.02)]).unwrap();
+        assert_eq!(set.spheres().len(), 3);
+        assert_eq!(set.spheres()[0].sphere.radius_m, 0.02);
+        // MODIFY (= ADD) replaces in place; DELETE removes by (ns, id) only.
+        let mut modify = add("a", 1, [0.1, 0.0, 0.3], 0.06);
+        modify.frame_id = "/base";
+        let delete = MarkerInput { action: MARKER_DELETE, kind: 0, frame_id: "", ..add("a", 2, [0.0; 3], 0.0) };
+        set.apply("base", &[modify, delete]).unwrap();
+        assert_eq!(set.spheres().len(), 2);
+        assert_eq!(set.spheres()[0].sphere, Sphere { center_m: Vector3::new(0.1, 0.0, 0.3), radius_m: 0.03 });
+        assert_eq!((&*set.spheres()[1].ns, set.spheres()[1].id), ("b", 1));
+        let clear = MarkerInput { action: MARKER_DELETEALL, ..delete };
+        set.apply("base", &[clear, add("c", 0, [0.0, 0.0, 0.3], 0.01)]).unwrap();
+        assert_eq!(set.spheres().len(), 1);
+        assert_eq!(&*set.spheres()[0].ns, "c");
+    }
+
+    #[test]
+    fn an_invalid_marker_refuses_the_whole_message() {
+        let mut set = LiveSet::new();
+        set.apply("base", &[add("live", 1, [0.1, 0.0, 0.2], 0.04)]).unwrap();
+        let before = set.clone();
+        let cases: Vec<(MarkerInput, &str)> = vec![
+            (add("live", 7, [0.1, 0.0, 0.2], f64::NAN), "markers[2] (ns \"live\", id 7): scale.x is NaN"),
+            (add("live", 7, [0.1, f64::INFINITY, 0.2], 0.02), "markers[2] (ns \"live\", id 7): pose.position.y is inf"),
+            (add("live", 7, [0.1, 0.0, -1e3], 0.02), "markers[2] (ns \"live\", id 7): pose.position.z is -1e3 m: beyond 10 m"),
+            (add("live", 7, [0.1, 0.0, 0.2], -0.02), "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: the sphere's diameter must be > 0"),
+            (add("live", 7, [0.1, 0.0, 0.2], 0.0), "scale.x is 0 m"),
+            (MarkerInput { scale_m: [0.02, 0.03, 0.02], ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): scale is not uniform"),
+            (MarkerInput { kind: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): type is 1: only SPHERE (2)"),
+            (MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`"),
+            (MarkerInput { frame_id: "", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "header.frame_id is ``"),
+            (MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): action is 1"),
+        ];
+        for (bad, expected) in cases {
+            let e = set.apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]).unwrap_err().to_string();
+            assert!(e.contains(expected), "{e} does not contain {expected}");
+            assert_eq!(set, before, "a refused message changed the set");
+        }
+        let many: Vec<MarkerInput> = (0..=MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
+        let e = set.apply("base", &many).unwrap_err();
+        assert_eq!(e, LiveSetError::TooMany { count: MAX_LIVE_SPHERES + 2 });
+        assert_eq!(set, before);
+    }
+}
