@@ -155,3 +155,17 @@ tip_frame: tool0
 position_mode_tolerance_rad: 0.001
 # A point not reached this long (s) after its planned duration is a fault.
 position_mode_timeout_s: 20.0
+
+# --- Online whole-arm clearance guard (dik::guard). Every streamed command is checked against
+# the spheres of `scene` and the live ones on the `obstacles` topic (visualization_msgs/MarkerArray
+# of SPHERE markers in frame base): below collision_slow_distance_m the approach is slowed
+# (the clearance decays at most as exp(-t / collision_approach_time_s) towards the margin, the
+# scene's arm.min_clearance_m, 5 mm by default), a step that would come within the margin is not
+# sent (HALT_FOR_COLLISION), and held longer than collision_halt_timeout_s the node stops
+# (STOPPED_COLLISION, exit 1). Trajectory and position mode check each trajectory before it is sent.
+scene: ""                        # scene YAML (its obstacles and arm.min_clearance_m); "": live spheres only
+on_path_collision: refuse        # refuse: a path the guard would halt on is refused before robot_enable; guard: start anyway
+collision_slow_distance_m: 0.02  # m, >= the margin
+collision_approach_time_s: 0.2   # s, > 0
+collision_halt_timeout_s: 5.0    # s, > 0
+

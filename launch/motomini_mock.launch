@@ -15,6 +15,8 @@
   <arg name="latency_compensation" default="" doc="auto, off, or a delay in seconds"/>
   <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw]"/>
   <arg name="on_fault" default="" doc="exit or wait"/>
+  <arg name="scene" default="" doc="scene YAML for the online clearance guard (empty: only live spheres from the obstacles topic). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
+  <arg name="on_path_collision" default="" doc="refuse or guard (tracking.launch)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
   <arg name="latency" default="" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
   <arg name="noise" default="" doc="mock only: joint position noise (rad, sd)"/>
@@ -45,6 +47,8 @@
     <arg name="latency_compensation" value="$(arg latency_compensation)"/>
     <arg name="orientation" value="$(arg orientation)"/>
     <arg name="on_fault" value="$(arg on_fault)"/>
+    <arg name="scene" value="$(arg scene)"/>
+    <arg name="on_path_collision" value="$(arg on_path_collision)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="required" value="$(arg required)"/>

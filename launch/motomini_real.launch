@@ -21,6 +21,8 @@
   <arg name="latency_compensation" default=""/>
   <arg name="orientation" default=""/>
   <arg name="on_fault" default=""/>
+  <arg name="scene" default="" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
+  <arg name="on_path_collision" default="" doc="refuse (default) or guard"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="required" default="true" doc="end the launch when a tracking node ends (tests set false)"/>
   <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
@@ -51,6 +53,8 @@
     <arg name="latency_compensation" value="$(arg latency_compensation)"/>
     <arg name="orientation" value="$(arg orientation)"/>
     <arg name="on_fault" value="$(arg on_fault)"/>
+    <arg name="scene" value="$(arg scene)"/>
+    <arg name="on_path_collision" value="$(arg on_path_collision)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="required" value="$(arg required)"/>
     <arg name="output" value="$(arg output)"/>

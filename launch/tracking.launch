@@ -11,6 +11,8 @@
   <arg name="latency_compensation" default=""/>
   <arg name="orientation" default=""/>
   <arg name="on_fault" default=""/>
+  <arg name="scene" default="" doc="scene YAML whose spheres the online clearance guard keeps the whole arm clear of (arm.min_clearance_m); empty: no static spheres (the `obstacles` topic still counts)"/>
+  <arg name="on_path_collision" default="" doc="refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt); empty: the yaml's"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="output" default="screen"/>
   <arg name="required" default="true" doc="end the launch when a node ends (tests set false to watch the exit)"/>
@@ -30,6 +32,8 @@
     <param if="$(eval feedforward != '')" name="feedforward" value="$(arg feedforward)"/>
     <param if="$(eval latency_compensation != '')" name="latency_compensation" type="str" value="$(arg latency_compensation)"/>
     <param if="$(eval on_fault != '')" name="on_fault" value="$(arg on_fault)"/>
+    <param if="$(eval scene != '')" name="scene" value="$(arg scene)"/>
+    <param if="$(eval on_path_collision != '')" name="on_path_collision" value="$(arg on_path_collision)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>
 </launch>

@@ -30,6 +30,8 @@
 #[path = "common/params.rs"]
 mod params;
 use params::{param_bool, param_f64};
+#[path = "common/obstacles.rs"]
+mod obstacles;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -37,6 +39,10 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
+use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSet, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
+use motomini_dik::dik::TrackerError;
+use motomini_dik::planner::swept::ArmModel;
+use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::law::task_error;
 use motomini_dik::dik::stream::PointClock;
@@ -96,6 +102,21 @@ struct Params {
     enable_timeout_s: f64,
     service_timeout_s: f64,
     degenerate_path_m: f64,
+    /// `~scene`: the spheres the clearance guard keeps the whole arm clear of (None: only the
+    /// live ones of the `obstacles` topic).
+    scene: Option<Scene>,
+    scene_file: String,
+    guard: GuardConfig,
+    on_path_collision: OnPathCollision,
+}
+
+/// `~on_path_collision`: what the preflight does with a path the guard would halt on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum OnPathCollision {
+    /// Refuse it before anything moves (default).
+    Refuse,
+    /// Start, and let the online guard halt the arm.
+    Guard,
 }
 
 fn read_params() -> Result<Params, String> {
@@ -163,6 +184,31 @@ fn read_params() -> Result<Params, String> {
         goal_timeout_s: positive("~goal_timeout_s", 10.0)?,
         max_deviation_rad: positive("~max_deviation_rad", 0.05)?,
         deviation_cycles: 10,
+        collision_halt_timeout_s: positive("~collision_halt_timeout_s", TrackerConfig::default().collision_halt_timeout_s)?,
+    };
+    // The clearance guard: the scene's spheres and margin (arm.min_clearance_m).
+    let scene_file = param_string("~scene", "")?;
+    let scene = if scene_file.is_empty() {
+        None
+    } else {
+        Some(Scene::read(&scene_file).map_err(|e| format!("parameter ~scene: {e}"))?)
+    };
+    let base_frame = param_string("~base_frame", "base")?;
+    if let Some(sc) = &scene {
+        if sc.frame != base_frame {
+            return Err(format!("parameter ~scene: {scene_file}: frame `{}` is not the trajectory node's ~base_frame `{base_frame}`", sc.frame));
+        }
+    }
+    let guard = GuardConfig {
+        margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
+        slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
+        approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
+    };
+    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s (or the scene's arm.min_clearance_m): {e}"))?;
+    let on_path_collision = match param_string("~on_path_collision", "refuse")?.as_str() {
+        "refuse" => OnPathCollision::Refuse,
+        "guard" => OnPathCollision::Guard,
+        other => return Err(format!("parameter ~on_path_collision: `{other}`: expected `refuse` or `guard`")),
     };
     // Every value is checked here, before the node waits for anything or touches the robot.
     if !(0.0..=estimator.max_delay_s.max(1.0)).contains(&prior_s) {
@@ -203,13 +249,17 @@ fn read_params() -> Result<Params, String> {
         startup_timeout_s: positive("~startup_timeout_s", 60.0)?,
         arrival_tolerance_m: positive("~arrival_tolerance_m", 0.0005)?,
         robot_description: param_string("~robot_description_param", "robot_description")?,
-        base_frame: param_string("~base_frame", "base")?,
+        base_frame,
         tip_frame: param_string("~tip_frame", "tool0")?,
         position_tolerance_rad: positive("~position_mode_tolerance_rad", 0.001)?,
         position_timeout_s: positive("~position_mode_timeout_s", 20.0)?,
         enable_timeout_s: positive("~enable_timeout_s", 10.0)?,
         service_timeout_s: positive("~service_timeout_s", 10.0)?,
         degenerate_path_m: positive("~degenerate_path_m", 0.001)?,
+        scene,
+        scene_file,
+        guard,
+        on_path_collision,
     })
 }
 
@@ -220,6 +270,9 @@ fn read_params() -> Result<Params, String> {
 struct Shared {
     feedback: DriverFeedback,
     reference: Option<ReferenceMsg>,
+    /// The live spheres of the `obstacles` topic (the last valid set) and a counter of changes.
+    live: LiveSet,
+    live_version: u64,
 }
 
 fn now_s() -> f64 {
@@ -274,6 +327,12 @@ impl Outputs {
 
     #[allow(clippy::too_many_arguments)]
     fn status(&self, code: StatusCode, message: String, scale: f64, sigma: f64, damping: f64, latency_used: f64, latency_est: Option<f64>, joint: Option<usize>) {
+        self.status_with_clearance(code, message, scale, sigma, damping, latency_used, latency_est, joint, f64::NAN);
+    }
+
+    /// `~status` with the guard's whole-arm clearance of the command (m).
+    #[allow(clippy::too_many_arguments)]
+    fn status_with_clearance(&self, code: StatusCode, message: String, scale: f64, sigma: f64, damping: f64, latency_used: f64, latency_est: Option<f64>, joint: Option<usize>, clearance_m: f64) {
         let _ = self.status.send(TrackingStatus {
             header: self.header(now_s()),
             code: code.code(),
@@ -284,6 +343,7 @@ impl Outputs {
             latency_used_s: latency_used,
             latency_estimate_s: latency_est.unwrap_or(-1.0),
             limiting_joint: joint.map(|j| j as i8).unwrap_or(-1),
+            clearance_m,
         });
     }
 
@@ -372,6 +432,8 @@ struct Node {
     rd: Matrix3<f64>,
     /// The joint limits of the loop (from the parameters, checked at start-up).
     limiter: JointLimiter,
+    /// The clearance guard with the scene's spheres (the live ones are added where it is used).
+    guard: Guard,
 }
 
 fn wait_until<F: FnMut(&Shared) -> bool>(shared: &Arc<Mutex<Shared>>, timeout_s: f64, mut ready: F) -> bool {
@@ -433,8 +495,8 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
 
 /// What the checks before any motion decided.
 enum Preflight {
-    /// Feasible: enable the servos and track.
-    Go,
+    /// Feasible: enable the servos and track. The IK joint path of every reference sample.
+    Go(Vec<JointVector>),
     /// A degenerate path (one point, or shorter than ~degenerate_path_m) the arm is already at.
     AlreadyAtGoal,
 }
@@ -462,7 +524,7 @@ impl Node {
                 if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
                     rosrust::ros_warn!("{}: {w}", msg.path_file);
                 }
-                Ok(Preflight::Go)
+                Ok(Preflight::Go(f.q_rad))
             }
             feasibility::Preflight::AlreadyAtGoal { path_length_m, distance_m } => {
                 rosrust::ros_info!(
@@ -492,6 +554,58 @@ impl Node {
                 let why = format!("{}:{}: refused before moving (robot_enable not called, nothing sent): {e}", msg.path_file, e.line().map(|l| l.to_string()).unwrap_or_else(|| "?".into()));
                 self.out.stopped(StatusCode::StoppedFault, &why, None);
                 Err(why)
+            }
+        }
+    }
+
+    /// The clearance guard with the spheres known now: the scene's and the live ones.
+    fn current_guard(&self) -> Guard {
+        let mut guard = self.guard.clone();
+        let live = self.shared.lock().unwrap().live.spheres().to_vec();
+        if let Err(e) = guard.set_live(live) {
+            rosrust::ros_err!("obstacles: {e}");
+        }
+        guard
+    }
+
+    /// Before robot_enable: the whole arm along the reference's IK joint path (`q_path`, one
+    /// configuration a sample) against every sphere known now, continuously between samples.
+    /// A path that would take a link within the margin is refused naming the data-file line,
+    /// the link and the sphere (`~on_path_collision: refuse`), or only warned about (`guard`:
+    /// the online guard will halt the arm there).
+    fn clearance_preflight(&self, msg: &ReferenceMsg, reference: &Reference, q_path: &[JointVector]) -> Result<(), String> {
+        let guard = self.current_guard();
+        if guard.spheres().is_empty() {
+            rosrust::ros_info!("clearance guard: no spheres (no ~scene, none on `obstacles` yet): it will check live ones as they come");
+            return Ok(());
+        }
+        let started = Instant::now();
+        match guard.check_path(q_path) {
+            Ok(lowest_m) => {
+                rosrust::ros_info!(
+                    "clearance: the whole arm stays {:.2} mm or more from the {} sphere(s) along the whole path (margin arm.min_clearance_m {:.1} mm, certified between samples; {:.1} ms)",
+                    lowest_m * 1e3,
+                    guard.spheres().len(),
+                    guard.config().margin_m * 1e3,
+                    started.elapsed().as_secs_f64() * 1e3
+                );
+                Ok(())
+            }
+            Err(c) => {
+                let t_s = (c.segment + 1) as f64 * reference.period_s();
+                let at = reference.source_of(t_s).map(|src| src.to_string()).unwrap_or_else(|| "line ?".into());
+                let what = format!("{}: {at}: the whole arm would come too close to a sphere: {c} (reference sample {} at t = {t_s:.3} s)", msg.path_file, c.segment + 1);
+                match self.on_path_collision {
+                    OnPathCollision::Refuse => {
+                        let why = format!("{what}: refused before moving (robot_enable not called, nothing sent; ~on_path_collision: guard would start and halt there)");
+                        self.out.stopped(StatusCode::StoppedCollision, &why, None);
+                        Err(why)
+                    }
+                    OnPathCollision::Guard => {
+                        rosrust::ros_warn!("{what}: starting anyway (~on_path_collision: guard): the clearance guard will halt the arm there");
+                        Ok(())
+                    }
+                }
             }
         }
     }
@@ -565,6 +679,7 @@ impl Node {
         let mut last_stamp = f64::NEG_INFINITY;
         let mut last_wake: Option<Instant> = None;
         let mut fault_active: Option<StatusCode> = None;
+        let mut last_code: Option<StatusCode> = None;
         // A full window of joint states for the averaged start point.
         wait_until(&self.shared, 3.0, |s| s.feedback.recent_len() >= RECENT_LEN);
         // A message published before the driver's subscription is connected is lost, and a lost
@@ -576,6 +691,7 @@ impl Node {
         let rate = rosrust::rate(1.0 / p.period_s);
         let goal = tracker.reference().goal_m();
         let duration = tracker.reference().duration_s();
+        let mut live_version = self.shared.lock().unwrap().live_version;
         loop {
             let wake = Instant::now();
             let period = last_wake.map(|w| wake.duration_since(w).as_secs_f64());
@@ -619,6 +735,25 @@ impl Node {
                 rosrust::ros_info!("recovered from {}: restarting the stream at the current position", code.name());
             }
             let joint = joint.expect("checked by stop_reason");
+            // A new valid set of live spheres (`obstacles`): the guard checks against it from now.
+            {
+                let s = self.shared.lock().unwrap();
+                if s.live_version != live_version {
+                    live_version = s.live_version;
+                    let live = s.live.spheres().to_vec();
+                    drop(s);
+                    if let Some(guard) = tracker.guard_mut() {
+                        match guard.set_live(live) {
+                            Ok(()) => {
+                                rosrust::ros_info!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len());
+                            }
+                            Err(e) => {
+                                rosrust::ros_err!("obstacles: {e} (the last valid set stays)");
+                            }
+                        }
+                    }
+                }
+            }
             if joint.stamp_s > last_stamp {
                 tracker.on_measurement(joint.stamp_s, &joint.q);
                 last_stamp = joint.stamp_s;
@@ -658,7 +793,8 @@ impl Node {
                 Err(e) => {
                     clock.stop();
                     let why = e.to_string();
-                    self.halt(StatusCode::StoppedFault, &why, Some(tracker));
+                    let code = if matches!(e, TrackerError::Collision(_)) { StatusCode::StoppedCollision } else { StatusCode::StoppedFault };
+                    self.halt(code, &why, Some(tracker));
                     rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
                     return Exit::Fault(why);
                 }
@@ -668,11 +804,16 @@ impl Node {
 
             // Diagnostics: the measured arm against the reference.
             let m = tracker.measured().expect("measured");
-            let message = match cycle.limiting_joint {
-                Some(j) => format!("{} (joint {})", cycle.status.name(), self.joint_names[j]),
-                None => cycle.status.name().to_string(),
+            let message = match (cycle.status, cycle.limiting_joint, tracker.guard_step()) {
+                (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => format!("{}: {g}", cycle.status.name()),
+                (_, Some(j), _) => format!("{} (joint {})", cycle.status.name(), self.joint_names[j]),
+                _ => cycle.status.name().to_string(),
             };
-            self.out.status(cycle.status, message, cycle.velocity_scale, cycle.min_singular_value, cycle.damping, cycle.latency_s, tracker.latency_estimate_s(), cycle.limiting_joint);
+            if cycle.status == StatusCode::HaltForCollision && last_code != Some(StatusCode::HaltForCollision) {
+                rosrust::ros_warn!("{message}");
+            }
+            last_code = Some(cycle.status);
+            self.out.status_with_clearance(cycle.status, message, cycle.velocity_scale, cycle.min_singular_value, cycle.damping, cycle.latency_s, tracker.latency_estimate_s(), cycle.limiting_joint, cycle.clearance_m);
             let actual = self.chain.forward(&joint.q);
             self.out.measured(&m, actual.rotation.matrix());
             record_measured(&mut stats, &m, &goal, duration, p.arrival_tolerance_m);
@@ -745,6 +886,13 @@ impl Node {
                 Some(q) if (q - q_measured).amax() < motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD => q,
                 _ => q_rest,
             };
+            // The joint-space move to the point against every sphere known now (the controller
+            // interpolates it in the joints).
+            if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {
+                let why = format!("position mode: the move to path point {i} ({:.4}, {:.4}, {:.4}) would take the arm too close to a sphere: {c}; not sent", point.x, point.y, point.z);
+                self.out.stopped(StatusCode::StoppedCollision, &why, None);
+                return Exit::Fault(why);
+            }
             // Duration: the planned Δt, or longer if a joint would exceed its velocity limit
             // (factor 2 for the zero-velocity ends of the firmware's cubic).
             let planned = if i > 0 { msg.path_times_s[i] - msg.path_times_s[i - 1] } else { 0.1 };
@@ -864,6 +1012,14 @@ impl Node {
             ahead.reference_start_s,
             ahead.max_velocity_fraction(&self.chain.velocity_limits_rad_s())
         );
+        // The whole trajectory against every sphere known now, before it is sent (the controller
+        // executes it as sent: live spheres that come later are not checked in this mode).
+        let q_points: Vec<JointVector> = ahead.samples.iter().map(|s| s.q_rad).collect();
+        if let Err(c) = self.current_guard().check_path(&q_points) {
+            let why = format!("trajectory mode: the computed trajectory would take the arm too close to a sphere at point {} (t = {:.3} s): {c}; nothing sent", c.segment + 1, (c.segment + 1) as f64 * p.period_s);
+            self.out.stopped(StatusCode::StoppedCollision, &why, None);
+            return Exit::Fault(why);
+        }
         let plan_onset_s = ahead.onset_s(ONSET_RAD);
         if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
             self.out.stopped(StatusCode::StoppedShutdown, "shutdown requested (SIGINT/SIGTERM)", None);
@@ -1091,6 +1247,24 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
         );
     }
     {
+        // Live spheres for the clearance guard: a message is applied whole or refused whole
+        // (logged naming the marker and the field); the last valid set stays.
+        let shared = shared.clone();
+        let frame = params.base_frame.clone();
+        subs.push(
+            rosrust::subscribe(obstacles::TOPIC, 10, move |msg: rosrust_msg::visualization_msgs::MarkerArray| {
+                let mut s = shared.lock().unwrap();
+                match obstacles::apply_to_set(&mut s.live, &frame, &msg) {
+                    Ok(()) => s.live_version += 1,
+                    Err(e) => {
+                        rosrust::ros_err!("obstacles: message refused, the last valid set stays: {e}");
+                    }
+                }
+            })
+            .map_err(|e| format!("subscribe {}: {e}", obstacles::TOPIC))?,
+        );
+    }
+    {
         let shared = shared.clone();
         subs.push(
             rosrust::subscribe("reference", 1, move |msg: ReferenceMsg| {
@@ -1108,7 +1282,24 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
         joint_names: joint_names.clone(),
         frame_id: params.base_frame.clone(),
     };
-    Ok((Node { params, shared: shared.clone(), out, chain, joint_names, rd: Matrix3::identity(), limiter }, shared, subs))
+    // The guard's arm: the scene's capsules, or the defaults (bundled URDF, frame ~base_frame).
+    let guard = match &params.scene {
+        Some(sc) => Guard::for_scene(sc, params.guard.clone()).map_err(|e| format!("parameter ~scene: {}: {e}", params.scene_file))?,
+        None => {
+            let a = ArmParams::default();
+            let model = ArmModel::new(&params.base_frame, a.link_radii, a.base_column_radius_m).map_err(|e| format!("clearance guard: arm model in ~base_frame {}: {e}", params.base_frame))?;
+            Guard::new(model, &params.base_frame, &[], params.guard.clone()).map_err(|e| format!("clearance guard: {e}"))?
+        }
+    };
+    match &params.scene {
+        Some(sc) => {
+            rosrust::ros_info!("clearance guard: {} sphere(s) of {} and live ones on `obstacles`; margin {:.1} mm, slowing from {:.1} mm", sc.obstacles.len(), params.scene_file, params.guard.margin_m * 1e3, params.guard.slow_distance_m * 1e3);
+        }
+        None => {
+            rosrust::ros_info!("clearance guard: no ~scene: live spheres on `obstacles` only; margin {:.1} mm", params.guard.margin_m * 1e3);
+        }
+    }
+    Ok((Node { params, shared: shared.clone(), out, chain, joint_names, rd: Matrix3::identity(), limiter, guard }, shared, subs))
 }
 
 fn run() -> Result<Exit, String> {
@@ -1130,10 +1321,11 @@ fn run() -> Result<Exit, String> {
         rosrust::ros_info!("{}: the tool orientation follows the reference point by point (the data file's roll/pitch/yaw, {:.3} rad of turn in total)", msg.path_file, reference.path_angle_rad());
     }
     // Before anything moves: the whole reference checked; a degenerate path ends here.
-    match node.preflight(&msg, &reference)? {
-        Preflight::Go => {}
+    let q_path = match node.preflight(&msg, &reference)? {
+        Preflight::Go(q_path) => q_path,
         Preflight::AlreadyAtGoal => return Ok(node.finish_at_goal()),
-    }
+    };
+    node.clearance_preflight(&msg, &reference, &q_path)?;
     node.enable()?;
     if node.params.mode == Mode::Position {
         return Ok(node.run_position(&msg));
@@ -1152,6 +1344,7 @@ fn run() -> Result<Exit, String> {
         return Ok(node.run_trajectory(&reference, &limiter));
     }
     let mut tracker = Tracker::new(node.chain.clone(), reference, node.rd, limiter, node.params.tracker.clone()).map_err(|e| e.to_string())?;
+    tracker.set_guard(node.current_guard());
     rosrust::ros_info!(
         "tracking {} ({} samples, planned {:.3} s): K {} k {} feedforward {} latency {:?}",
         msg.path_file,

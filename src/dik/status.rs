@@ -27,6 +27,9 @@ pub enum StatusCode {
     StoppedShutdown = 24,
     StoppedFault = 25,
     StoppedRefused = 26,
+    /// The whole-arm guard held the arm longer than `~collision_halt_timeout_s`, or the path
+    /// would take a link within the margin (preflight): streaming stopped.
+    StoppedCollision = 27,
 }
 
 impl StatusCode {
@@ -61,6 +64,7 @@ impl StatusCode {
             StatusCode::StoppedShutdown => "STOPPED_SHUTDOWN",
             StatusCode::StoppedFault => "STOPPED_FAULT",
             StatusCode::StoppedRefused => "STOPPED_REFUSED",
+            StatusCode::StoppedCollision => "STOPPED_COLLISION",
         }
     }
 }

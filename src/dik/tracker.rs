@@ -28,6 +28,7 @@
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 
+use super::guard::{Guard, GuardStep};
 use super::latency::{DelayEstimator, EstimatorConfig};
 use super::law::{dls_refined, task_error, task_velocity, Gains};
 use super::limits::{ActiveLimit, JointLimiter};
@@ -90,6 +91,9 @@ pub struct TrackerConfig {
     /// `deviation_cycles` cycles in a row: the driver is not executing the stream.
     pub max_deviation_rad: f64,
     pub deviation_cycles: usize,
+    /// With a clearance guard ([`Tracker::set_guard`]): stop (an error,
+    /// [`TrackerError::Collision`]) once it has held the arm this long (s).
+    pub collision_halt_timeout_s: f64,
 }
 
 impl Default for TrackerConfig {
@@ -108,6 +112,7 @@ impl Default for TrackerConfig {
             goal_timeout_s: 10.0,
             max_deviation_rad: 0.05,
             deviation_cycles: 10,
+            collision_halt_timeout_s: 5.0,
         }
     }
 }
@@ -124,7 +129,7 @@ impl TrackerConfig {
                 return Err(format!("latency {prior_s} s out of range [0, {}] s", self.estimator.max_delay_s.max(1.0)));
             }
         }
-        let positive = [self.max_correction.0, self.max_correction.1, self.start_tolerance.0, self.start_tolerance.1, self.goal_tolerance.0, self.goal_tolerance.1, self.goal_timeout_s];
+        let positive = [self.max_correction.0, self.max_correction.1, self.start_tolerance.0, self.start_tolerance.1, self.goal_tolerance.0, self.goal_tolerance.1, self.goal_timeout_s, self.collision_halt_timeout_s];
         if !positive.iter().all(|v| v.is_finite() && *v > 0.0) || !(self.settle_s >= 0.0 && self.settle_s.is_finite()) || self.estimate_every == 0 || !(self.max_deviation_rad > 0.0) || self.deviation_cycles == 0 {
             return Err("tolerances, caps and timeouts must be > 0 (settle time >= 0)".into());
         }
@@ -158,6 +163,8 @@ pub struct Cycle {
     pub latency_s: f64,
     /// Reference time this command aims at (s, from the path start).
     pub reference_time_s: f64,
+    /// Whole-arm clearance of the command (m) by the guard; NaN without one.
+    pub clearance_m: f64,
 }
 
 /// The actual arm against the reference at the measurement's time.
@@ -182,6 +189,8 @@ pub enum TrackerError {
     Config(String),
     NoMeasurement,
     Fault(String),
+    /// The clearance guard held the arm longer than `collision_halt_timeout_s`.
+    Collision(String),
 }
 
 impl std::fmt::Display for TrackerError {
@@ -189,7 +198,7 @@ impl std::fmt::Display for TrackerError {
         match self {
             TrackerError::Config(m) => write!(f, "bad configuration: {m}"),
             TrackerError::NoMeasurement => write!(f, "no joint state received yet"),
-            TrackerError::Fault(m) => write!(f, "{m}"),
+            TrackerError::Fault(m) | TrackerError::Collision(m) => write!(f, "{m}"),
         }
     }
 }
@@ -218,6 +227,11 @@ pub struct Tracker {
     /// Joint positions when the clock started.
     q_at_origin: JointVector,
     cycles: usize,
+    /// The whole-arm clearance guard every command passes, and its verdict on the last one.
+    guard: Option<Guard>,
+    guard_step: Option<GuardStep>,
+    /// When the guard started holding the arm.
+    halted_since_s: Option<f64>,
 }
 
 impl Tracker {
@@ -245,6 +259,9 @@ impl Tracker {
             onset_s: None,
             q_at_origin: JointVector::zeros(),
             cycles: 0,
+            guard: None,
+            guard_step: None,
+            halted_since_s: None,
         })
     }
 
@@ -339,6 +356,25 @@ impl Tracker {
     }
 
     /// The stream was stopped (by the node): remember where the reference clock was.
+    /// Every later command passes `guard` (the online whole-arm clearance guard,
+    /// [`super::guard`]): a step it slows is sent slowed and the reference clock slowed by the
+    /// same factor (the path is kept, its timing stretched, as MoveIt Servo scales the
+    /// velocity); a step it halts is not sent (the last command is repeated) and the clock
+    /// waits. Held longer than `collision_halt_timeout_s`: [`TrackerError::Collision`].
+    pub fn set_guard(&mut self, guard: Guard) {
+        self.guard = Some(guard);
+    }
+
+    /// The guard, e.g. to replace its live spheres.
+    pub fn guard_mut(&mut self) -> Option<&mut Guard> {
+        self.guard.as_mut()
+    }
+
+    /// The guard's verdict on the last command (None without a guard or before a step).
+    pub fn guard_step(&self) -> Option<&GuardStep> {
+        self.guard_step.as_ref()
+    }
+
     pub fn pause(&mut self, now_s: f64) {
         if let Some(start) = self.clock_start_s() {
             // Where the arm is on the reference (its queued commands are dropped by the stop).
@@ -466,7 +502,36 @@ impl Tracker {
             }
             _ => {}
         }
-        self.q_cmd += limited.qdot_rad_s * dt_s;
+        let mut q_next = self.q_cmd + limited.qdot_rad_s * dt_s;
+        let mut qdot_out = limited.qdot_rad_s;
+        let mut velocity_scale = limited.scale;
+        let mut clearance_m = f64::NAN;
+        if let Some(guard) = &self.guard {
+            let g = guard.check(&self.q_cmd, &q_next, dt_s);
+            if let Some(code) = g.status_code() {
+                status = code;
+                limiting_joint = None;
+            }
+            clearance_m = g.clearance_m;
+            velocity_scale *= g.scale;
+            q_next = g.q_cmd;
+            qdot_out = limited.qdot_rad_s * g.scale;
+            // The reference clock runs at the guard's pace: the path waits for the arm.
+            if let (Phase::Track | Phase::Hold, Some(origin)) = (self.phase, self.origin_s) {
+                self.origin_s = Some(origin + (1.0 - g.scale) * dt_s);
+            }
+            if g.action.is_halt() {
+                qdot_out = JointVector::zeros();
+                let since = *self.halted_since_s.get_or_insert(now_s);
+                if now_s - since > self.config.collision_halt_timeout_s {
+                    return Err(TrackerError::Collision(format!("held {:.1} s by the clearance guard (~collision_halt_timeout_s {} s): {g}", now_s - since, self.config.collision_halt_timeout_s)));
+                }
+            } else {
+                self.halted_since_s = None;
+            }
+            self.guard_step = Some(g);
+        }
+        self.q_cmd = q_next;
         self.last_cmd_s = now_s;
         self.estimator.record_command(now_s, &self.q_cmd);
 
@@ -541,14 +606,15 @@ impl Tracker {
         }
         Ok(Cycle {
             q_rad: self.q_cmd,
-            qdot_rad_s: limited.qdot_rad_s,
+            qdot_rad_s: qdot_out,
             status,
             limiting_joint,
-            velocity_scale: limited.scale,
+            velocity_scale,
             min_singular_value: sigma,
             damping,
             latency_s: d,
             reference_time_s: tau,
+            clearance_m,
         })
     }
 }

@@ -44,7 +44,7 @@ use nalgebra::Vector3;
 
 use super::field::{self, segment_clearance};
 use crate::datafile::PathPoint;
-use super::scene::{Scene, Sphere};
+use super::scene::Scene;
 
 /// Which fields and step rule to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

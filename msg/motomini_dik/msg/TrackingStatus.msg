@@ -4,8 +4,8 @@ int8 INVALID = -1
 int8 NO_WARNING = 0
 int8 DECELERATE_FOR_APPROACHING_SINGULARITY = 1   # smallest singular value below ~singularity_warn: damping grows, motion slows
 int8 HALT_FOR_SINGULARITY = 2                     # below ~singularity_halt and moving towards it: joint velocity zero
-int8 DECELERATE_FOR_COLLISION = 3                 # (not used: no collision checking in the loop)
-int8 HALT_FOR_COLLISION = 4                       # (not used)
+int8 DECELERATE_FOR_COLLISION = 3                 # the clearance guard slows the approach to a sphere (a link within 20 mm), or lets the arm leave the margin
+int8 HALT_FOR_COLLISION = 4                       # the clearance guard holds the arm: the next point would take a link within the margin (arm.min_clearance_m)
 int8 JOINT_BOUND = 5                              # a joint brakes before its position limit (whole vector scaled)
 int8 DECELERATE_FOR_LEAVING_SINGULARITY = 6       # (not used: leaving a singularity is never slowed)
 int8 VELOCITY_LIMIT = 7                           # joint velocity vector scaled down to the URDF velocity limits
@@ -20,6 +20,7 @@ int8 STOPPED_DRIVES_OFF = 23                      # robot_status drives_powered 
 int8 STOPPED_SHUTDOWN = 24                        # node shutting down (Ctrl-C): streaming stopped
 int8 STOPPED_FAULT = 25                           # any other reason the node stopped the arm (see message)
 int8 STOPPED_REFUSED = 26                         # the controller refused a streamed point (motion_refused, e.g. 3011): streaming stopped
+int8 STOPPED_COLLISION = 27                       # held by the clearance guard longer than ~collision_halt_timeout_s, or the path would breach the margin: stopped
 
 Header header
 int8 code
@@ -30,3 +31,4 @@ float64 damping                # DLS damping k used this cycle (grows near a sin
 float64 latency_used_s         # command-to-motion delay the loop compensates this cycle (s)
 float64 latency_estimate_s     # online estimate of that delay (s), -1 before the first estimate
 int8 limiting_joint            # index (0-5) of the joint that set velocity_scale, -1 if none
+float64 clearance_m            # smallest whole-arm clearance of this cycle's command to any sphere (m; the guard's, NaN without spheres or outside streaming)

@@ -1,0 +1,245 @@
+#!/usr/bin/env python3
+"""End-to-end peer of the online clearance guard (rostest, on the mock driver).
+
+`~scenario`:
+  into_obstacle  the data file drives the tool straight into a sphere of the scene (the node
+                 runs with ~on_path_collision: guard, so the preflight lets it start): the arm
+                 slows (DECELERATE_FOR_COLLISION), halts (HALT_FOR_COLLISION) before the margin,
+                 and after ~collision_halt_timeout_s the node stops the stream (STOPPED_COLLISION),
+                 logs an ERROR naming the link and the obstacle, and exits; the arm never passes
+                 the sphere.
+  live_sphere    the whole-arm path of the paper scene is tracked with the guard on; mid-run the
+                 peer first publishes an invalid sphere (NaN scale): the node refuses it with an
+                 ERROR naming the marker and the field and keeps going; then a valid sphere on
+                 the path ahead of the tool: the arm halts before it (HALT_FOR_COLLISION); the
+                 peer deletes it (DELETEALL): the arm resumes and reaches the goal, the node
+                 ends by itself.
+In both, every joint state is checked by an independent model (test/arm_clearance.py: its own
+URDF forward kinematics and capsules) against every sphere known at that time: the whole arm
+never comes within ~margin_m (the scene's arm.min_clearance_m) less 0.1 mm.
+Parameters: ~scenario, ~scene_file (the scene YAML given to the node), ~path_file.
+"""
+import math
+import os
+import sys
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import motoros_msgs  # noqa: F401  (generates every msg/ package, motomini_dik included)
+from arm_clearance import Arm
+
+import rosnode
+import rospy
+import rostest
+import yaml
+from geometry_msgs.msg import Point, Quaternion, Vector3
+from rosgraph_msgs.msg import Log
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from motomini_dik.msg import TrackingStatus
+
+NODE = "/smooth_trajectory_generation"
+# Numerical tolerance between the two models (m).
+MODEL_TOLERANCE_M = 1e-4
+
+
+def node_alive(name):
+    try:
+        return rosnode.rosnode_ping(name, max_count=1, verbose=False)
+    except Exception:
+        return False
+
+
+def wait_for(predicate, timeout, what):
+    end = time.time() + timeout
+    while time.time() < end and not rospy.is_shutdown():
+        v = predicate()
+        if v:
+            return v
+        time.sleep(0.02)
+    raise AssertionError("timed out after %.0f s waiting for %s" % (timeout, what))
+
+
+class Recorder:
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.joints = []
+        self.statuses = []
+        self.logs = []
+        rospy.Subscriber("/joint_states", JointState, self._joints, queue_size=1000)
+        rospy.Subscriber(NODE + "/status", TrackingStatus, self._status, queue_size=1000)
+        rospy.Subscriber("/rosout", Log, self._log, queue_size=1000)
+
+    def _joints(self, m):
+        with self.lock:
+            self.joints.append((time.time(), list(m.position), list(m.velocity)))
+
+    def _status(self, m):
+        with self.lock:
+            self.statuses.append((time.time(), m.code, m.message))
+
+    def _log(self, m):
+        with self.lock:
+            self.logs.append((time.time(), m.level, m.name, m.msg))
+
+    def get(self, name):
+        with self.lock:
+            return list(getattr(self, name))
+
+
+def read_scene(path):
+    with open(path) as f:
+        scene = yaml.safe_load(f)
+    spheres = [(list(o["center"]), float(o["radius"])) for o in scene.get("obstacles", [])]
+    arm = scene.get("arm", {}) or {}
+    margin = float(arm.get("min_clearance_m", 0.005))
+    return spheres, margin
+
+
+def read_path(path):
+    points = []
+    with open(path) as f:
+        for line in f:
+            line = line.split("#")[0].split()
+            if line:
+                v = [float(x) for x in line]
+                points.append((v[:3], v[-1]))
+    return points
+
+
+def sphere_marker(mid, centre, radius, frame="base", action=Marker.ADD):
+    m = Marker()
+    m.header = Header(frame_id=frame, stamp=rospy.Time.now())
+    m.ns = "live"
+    m.id = mid
+    m.type = Marker.SPHERE
+    m.action = action
+    m.pose.position = Point(*centre)
+    m.pose.orientation = Quaternion(0, 0, 0, 1)
+    m.scale = Vector3(2 * radius, 2 * radius, 2 * radius)
+    m.color = ColorRGBA(1.0, 0.3, 0.0, 0.8)
+    return m
+
+
+class Guard(unittest.TestCase):
+    def setUp(self):
+        self.rec = Recorder()
+        self.arm = Arm()
+        self.spheres, self.margin = read_scene(rospy.get_param("~scene_file"))
+        self.path = read_path(rospy.get_param("~path_file"))
+        self.obstacles = rospy.Publisher("/obstacles", MarkerArray, queue_size=10, latch=True)
+
+    def moving(self, since):
+        return [j for j in self.rec.get("joints") if j[0] >= since and max(abs(v) for v in j[2]) > 1e-3]
+
+    def min_clearance(self, samples, spheres):
+        worst = (float("inf"), "", -1, None)
+        for t, q, _ in samples:
+            c = self.arm.clearance(q, spheres)
+            if c[0] < worst[0]:
+                worst = (c[0], c[1], c[2], t)
+        return worst
+
+    def codes(self, since=0.0):
+        return [s[1] for s in self.rec.get("statuses") if s[0] >= since]
+
+    def errors(self, since=0.0):
+        return [l[3] for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
+
+    def test_guard(self):
+        scenario = rospy.get_param("~scenario")
+        wait_for(lambda: self.rec.get("joints"), 60, "joint_states")
+        # The independent model agrees with the scene's start: the first state is clear.
+        q0 = self.rec.get("joints")[0][1]
+        c0 = self.arm.clearance(q0, self.spheres)
+        print("start: clearance %.2f mm (link %s, obstacle %d)" % (c0[0] * 1e3, c0[1], c0[2]))
+        self.assertGreater(c0[0], self.margin)
+        getattr(self, "check_" + scenario)()
+
+    def check_into_obstacle(self):
+        t0 = time.time()
+        wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(), 60, "HALT_FOR_COLLISION")
+        t_halt = [s[0] for s in self.rec.get("statuses") if s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
+        print("halted: %s" % [s[2] for s in self.rec.get("statuses") if s[1] == TrackingStatus.HALT_FOR_COLLISION][0])
+        self.assertIn(TrackingStatus.DECELERATE_FOR_COLLISION, self.codes(), "slowed before the halt")
+        wait_for(lambda: TrackingStatus.STOPPED_COLLISION in self.codes(), 30, "STOPPED_COLLISION after the halt timeout")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        errors = self.errors()
+        self.assertTrue(any("collision" in e and "obstacles[0]" in e and "`" in e for e in errors), errors)
+        # At rest within 1 s of the halt (plant latency 0.18 s, servo lag 0.02 s).
+        late = [j for j in self.rec.get("joints") if j[0] > t_halt + 1.0]
+        self.assertTrue(late)
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in late), 1e-3, "the arm is at rest after the halt")
+        worst = self.min_clearance(self.rec.get("joints"), self.spheres)
+        print("min whole-arm clearance over the run (independent model): %.3f mm, link %s, obstacle %d (margin %.1f mm)"
+              % (worst[0] * 1e3, worst[1], worst[2], self.margin * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        # The tool never passed the sphere's centre (the path runs along -y through it).
+        centre_y = self.spheres[0][0][1]
+        self.assertGreater(min(self.arm.tool(j[1])[1] for j in self.rec.get("joints")), centre_y)
+
+    def check_live_sphere(self):
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        # 1. A sphere with a NaN size: refused by name, the motion goes on.
+        t_bad = time.time()
+        bad = sphere_marker(1, [0.15, 0.0, 0.05], float("nan"))
+        self.obstacles.publish(MarkerArray(markers=[bad]))
+        wait_for(lambda: any("markers[0]" in e and "NaN" in e for e in self.errors(t_bad)), 10, "the NaN marker refused by name")
+        time.sleep(0.3)
+        self.assertNotIn(TrackingStatus.HALT_FOR_COLLISION, self.codes(t_bad), "an invalid message must not change the set")
+        # 2. A valid sphere on the path, about 1.5 s ahead of the tool.
+        total = sum(dt for _, dt in self.path[:-1])
+        elapsed = time.time() - t_move + 1.5
+        acc, ahead = 0.0, self.path[-1][0]
+        for p, dt in self.path:
+            if acc >= elapsed:
+                ahead = p
+                break
+            acc += dt
+        self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
+        radius = 0.012
+        live = (list(ahead), radius)
+        t_live = time.time()
+        self.obstacles.publish(MarkerArray(markers=[sphere_marker(7, ahead, radius)]))
+        print("live sphere at %s r %.3f m, %.2f s into the motion" % (["%.3f" % v for v in ahead], radius, t_live - t_move))
+        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
+        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
+        print("halted: %s" % halt[2])
+        self.assertIn('live sphere (ns "live", id 7)', halt[2])
+        time.sleep(1.5)
+        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 1.0]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        # 3. The sphere removed: the arm resumes and reaches the goal; the node ends by itself.
+        t_clear = time.time()
+        gone = Marker()
+        gone.header = Header(frame_id="base", stamp=rospy.Time.now())
+        gone.action = Marker.DELETEALL
+        self.obstacles.publish(MarkerArray(markers=[gone]))
+        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        joints = self.rec.get("joints")
+        worst = self.min_clearance(joints, self.spheres)
+        with_live = self.min_clearance([j for j in joints if t_live + 0.1 <= j[0] <= t_clear], self.spheres + [live])
+        print("min whole-arm clearance (independent model): scene %.3f mm (link %s), with the live sphere %.3f mm (link %s); margin %.1f mm"
+              % (worst[0] * 1e3, worst[1], with_live[0] * 1e3, with_live[1], self.margin * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertGreaterEqual(with_live[0], self.margin - MODEL_TOLERANCE_M)
+        goal = self.path[-1][0]
+        final = self.arm.tool(joints[-1][1])
+        err = math.sqrt(sum((a - b) ** 2 for a, b in zip(final, goal)))
+        print("final tool error %.3f mm" % (err * 1e3))
+        self.assertLess(err, 0.5e-3)
+
+
+if __name__ == "__main__":
+    rospy.init_node("e2e_guard_peer")
+    rostest.rosrun("motomini_dik", "e2e_guard_peer", Guard, sys.argv)
