@@ -4,7 +4,8 @@
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::sim::DelayedPlant;
 use motomini_dik::dik::stream::PointClock;
-use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, Tracker, TrackerConfig};
+use motomini_dik::dik::guard::Guard;
+use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, StatusCode, Tracker, TrackerConfig, TrackerError};
 use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose};
 use motomini_dik::reference::Reference;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
@@ -43,6 +44,13 @@ pub struct RunResult {
     pub max_orientation_error_rad: f64,
     /// Orientation error of the true arm against the goal's R_d at the end (rad).
     pub final_orientation_error_rad: f64,
+    /// With a guard: the smallest whole-arm clearance of the true (simulated) arm over the run
+    /// (m, the guard's spheres; +∞ without a guard), cycles the guard slowed and held the
+    /// command, and the error that ended the run (a collision stop), if any.
+    pub min_clearance_m: f64,
+    pub slowed_cycles: usize,
+    pub halted_cycles: usize,
+    pub stopped: Option<TrackerError>,
 }
 
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
@@ -57,6 +65,14 @@ pub fn paper_path() -> Vec<PathPoint> {
 
 /// Like [`simulate`] on any path, with a first-order servo lag in the plant.
 pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
+    simulate_guarded(path, config, q0, plant_delay_s, servo_lag_s, noise_rad, max_s, None)
+}
+
+/// Like [`simulate_path`] with the whole-arm clearance guard on every command: the run ends
+/// at the goal, at `max_s`, or when the tracker stops (a collision stop is returned in
+/// `stopped`, anything else panics).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64, guard: Option<Guard>) -> RunResult {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(path, 0.025).unwrap();
     let goal = reference.goal_m();
@@ -64,6 +80,10 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let vmax = chain.velocity_limits_rad_s();
     let mut tracker = Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
+    let checker = guard.clone();
+    if let Some(g) = guard {
+        tracker.set_guard(g);
+    }
     let mut plant = DelayedPlant::new(q0, plant_delay_s);
     plant.noise_rad = noise_rad;
     plant.servo_lag_s = servo_lag_s;
@@ -83,6 +103,10 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
         max_velocity_ratio: 0.0,
         max_orientation_error_rad: 0.0,
         final_orientation_error_rad: f64::NAN,
+        min_clearance_m: f64::INFINITY,
+        slowed_cycles: 0,
+        halted_cycles: 0,
+        stopped: None,
     };
     let held = *tool_down_rotation().matrix();
     let mut k = 0u64;
@@ -94,8 +118,23 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
         let stamp = t - 0.003;
         tracker.on_measurement(stamp, &plant.measure());
         let (tfs, dt) = clock.next(t).unwrap();
-        let cycle = tracker.step(t, dt).unwrap();
+        let cycle = match tracker.step(t, dt) {
+            Ok(c) => c,
+            Err(e @ TrackerError::Collision(_)) => {
+                result.stopped = Some(e);
+                break;
+            }
+            Err(e) => panic!("tracker: {e}"),
+        };
         plant.command(t, tfs, &cycle.q_rad);
+        match cycle.status {
+            StatusCode::DecelerateForCollision => result.slowed_cycles += 1,
+            StatusCode::HaltForCollision => result.halted_cycles += 1,
+            _ => {}
+        }
+        if let Some(g) = &checker {
+            result.min_clearance_m = result.min_clearance_m.min(g.clearance(&plant.q_rad()).clearance_m);
+        }
         if std::env::var("DIK_TRACE").is_ok() && k % 2 == 0 {
             let m = tracker.measured().unwrap();
             println!("t {t:.3} tau {:.3} status {:?} d {:.3} tau_m {:?} err {:.3} mm", cycle.reference_time_s, cycle.status, cycle.latency_s, m.reference_time_s, m.error.fixed_rows::<3>(0).norm() * 1e3);
