@@ -1,7 +1,7 @@
 <!-- rosbag of a run: the reference, the commands, the joint states, the driver's status and the
      trajectory node's tracking error, status, desired and actual pose. Included by
      motomini_mock.launch / motomini_real.launch with record:=true; bench_report reads the bag:
-       bench_report (options out, run: see nodes/bench_report.rs) reads it
+       bench_report (options out, run: see src/bin/bench_report.rs) reads it
      Args: bag (output file; default $ROS_HOME/motomini_run.bag, i.e. .ros/ of the checkout).
      rosbag closes the bag when roslaunch ends (exit_when_done, Ctrl-C). -->
 <launch>

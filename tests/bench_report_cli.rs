@@ -66,6 +66,11 @@ fn bad_arguments_and_files_are_named() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("`quick` is not slow, fast, position, default or other"));
 
+    // --run takes three values: two are a usage error naming the flag.
+    let o = report(&["--out", "x", "--run", "fast", "a.bag"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--run"), "{}", String::from_utf8_lossy(&o.stderr));
+
     let out = out_dir("bad");
     let o = report(&["--out", out.to_str().unwrap(), "--run", "fast", "test/data/none.bag", "l"]);
     assert_eq!(o.status.code(), Some(1));

@@ -118,12 +118,13 @@ fn bad_arguments_and_bad_scenes_exit_2_naming_the_problem() {
     assert!(text(&o).1.contains("--out PATH is required"));
     let o = run(&["--scene", &paper_scene(), "--out", out.to_str().unwrap(), "--method", "fast"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).1.contains("--method: `fast`"));
+    assert!(text(&o).1.contains("invalid value 'fast' for '--method <METHOD>'"), "{}", text(&o).1);
     let o = run(&["--scene", &paper_scene(), "--out", out.to_str().unwrap(), "--lambda", "-1"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("-1 must be a finite number > 0"), "{}", text(&o).1);
     let o = run(&["--scene", &paper_scene(), "--out", out.to_str().unwrap(), "--bogus"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o).1.contains("unknown argument `--bogus`"));
+    assert!(text(&o).1.contains("unexpected argument '--bogus'"), "{}", text(&o).1);
     let scene = write_scene(&dir, "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n");
     let o = run(&["--scene", &scene, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));

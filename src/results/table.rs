@@ -13,7 +13,7 @@ pub enum Quantity {
     Iterations,
     PathLength,
     PlannedTime,
-    MinClearance,
+    MinSphereDistance,
     MaxErrorInMotion,
     MaxOrientationErrorInMotion,
     FinalError,
@@ -28,7 +28,7 @@ impl Quantity {
         Quantity::Iterations,
         Quantity::PathLength,
         Quantity::PlannedTime,
-        Quantity::MinClearance,
+        Quantity::MinSphereDistance,
         Quantity::MaxErrorInMotion,
         Quantity::MaxOrientationErrorInMotion,
         Quantity::FinalError,
@@ -43,7 +43,7 @@ impl Quantity {
             Quantity::Iterations => "Iterations",
             Quantity::PathLength => "Path length (m)",
             Quantity::PlannedTime => "Planned time (s)",
-            Quantity::MinClearance => "Min clearance (mm)",
+            Quantity::MinSphereDistance => "Min distance to a sphere surface (mm)",
             Quantity::MaxErrorInMotion => "Max error in motion (cm)",
             Quantity::MaxOrientationErrorInMotion => "Max orientation error in motion (rad)",
             Quantity::FinalError => "Final error (cm)",
@@ -59,7 +59,7 @@ impl Quantity {
             Quantity::Iterations => ("iterations", "1"),
             Quantity::PathLength => ("path_length", "m"),
             Quantity::PlannedTime => ("planned_time", "s"),
-            Quantity::MinClearance => ("min_clearance", "m"),
+            Quantity::MinSphereDistance => ("min_sphere_distance", "m"),
             Quantity::MaxErrorInMotion => ("max_error_in_motion", "m"),
             Quantity::MaxOrientationErrorInMotion => ("max_orientation_error_in_motion", "rad"),
             Quantity::FinalError => ("final_error", "m"),
@@ -77,7 +77,7 @@ impl Quantity {
             Quantity::PlannedTime | Quantity::ExecutionTime | Quantity::ConvergenceTime => {
                 format!("{si:.2}")
             }
-            Quantity::MinClearance => format!("{:.2}", si * 1e3),
+            Quantity::MinSphereDistance => format!("{:.2}", si * 1e3),
             Quantity::MaxErrorInMotion | Quantity::FinalError => format!("{:.3}", si * 1e2),
             Quantity::MaxOrientationErrorInMotion => format!("{si:.4}"),
             Quantity::MeanDelay => format!("{si:.3}"),
@@ -157,7 +157,7 @@ pub fn plan_row(
     iterations: usize,
     path_length_m: f64,
     planned_time_s: f64,
-    min_clearance_m: f64,
+    min_sphere_distance_m: f64,
 ) -> Row {
     let paper = paper_plan(lambda);
     let cell = |quantity, v: f64, p: Option<f64>| Cell {
@@ -173,7 +173,7 @@ pub fn plan_row(
             cell(Quantity::Iterations, iterations as f64, paper.map(|p| p.1)),
             cell(Quantity::PathLength, path_length_m, paper.map(|p| p.0)),
             cell(Quantity::PlannedTime, planned_time_s, paper.map(|p| p.2)),
-            cell(Quantity::MinClearance, min_clearance_m, None),
+            cell(Quantity::MinSphereDistance, min_sphere_distance_m, None),
         ],
     }
 }

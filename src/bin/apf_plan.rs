@@ -30,6 +30,8 @@
 //! same scene gives the same path).
 
 use std::path::PathBuf;
+
+use clap::{CommandFactory, Parser, ValueEnum};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -42,12 +44,66 @@ use nalgebra::Rotation3;
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, ToolYaw, Trace};
 
-const USAGE: &str = "usage: apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]\n       apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]";
-
 /// The reference period the trajectory node tracks at (s): path_planning_input's default.
 const REFERENCE_PERIOD_S: f64 = 0.025;
 /// Header lines of the data file written (the feasibility pass names lines of the file).
 const HEADER_LINES: usize = 6;
+
+/// Which end-effector planner.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum MethodArg {
+    Traditional,
+    Modified,
+}
+
+/// The command line (module doc: statuses and output).
+#[derive(Parser, Debug)]
+#[command(
+    name = "apf_plan",
+    about = "Plans a path with the APF planners (or the whole-arm planner) and writes the paper's data file",
+    override_usage = "apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]\n       apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]"
+)]
+struct Cli {
+    /// Scene YAML (start, goal, obstacles, planner and arm keys).
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
+    /// The data file to write.
+    #[arg(long, value_name = "PATH")]
+    out: Option<PathBuf>,
+    /// End-effector planner (default modified).
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// Constant step λ of the traditional planner (s), > 0.
+    #[arg(long, value_name = "L", value_parser = parse_lambda, allow_negative_numbers = true)]
+    lambda: Option<f64>,
+    /// Write the figures (Figs. 10-12) into DIR.
+    #[arg(long, value_name = "DIR")]
+    svg: Option<PathBuf>,
+    /// Keep the arm's links clear while planning (end-effector space heuristic).
+    #[arg(long)]
+    arm_aware: bool,
+    /// Write the path even when an arm link collides (exit 0, with a WARNING).
+    #[arg(long)]
+    allow_arm_collision: bool,
+    /// Write the path even when the arm cannot follow it (with a WARNING header line).
+    #[arg(long)]
+    allow_infeasible: bool,
+    /// Plan with the whole-arm planner (every link clear: scene keys arm.*).
+    #[arg(long)]
+    whole_arm: bool,
+    /// Seed of the whole-arm planner's sampling (default 1).
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
+}
+
+fn parse_lambda(text: &str) -> Result<f64, String> {
+    let l: f64 = text.parse().map_err(|_| format!("`{text}` is not a number"))?;
+    if l.is_finite() && l > 0.0 {
+        Ok(l)
+    } else {
+        Err(format!("{text} must be a finite number > 0"))
+    }
+}
 
 struct Args {
     scene: PathBuf,
@@ -62,66 +118,44 @@ struct Args {
     seed: Option<u64>,
 }
 
-fn parse_args() -> Result<Args, String> {
-    let mut scene = None;
-    let mut method = Method::Modified;
-    let mut lambda_s = None;
-    let mut out = None;
-    let mut svg = None;
-    let mut allow_arm_collision = false;
-    let mut allow_infeasible = false;
-    let mut arm_aware = false;
-    let mut whole_arm = false;
-    let mut method_given = false;
-    let mut seed = None;
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
-        match flag.as_str() {
-            "--scene" => scene = Some(PathBuf::from(value("--scene")?)),
-            "--out" => out = Some(PathBuf::from(value("--out")?)),
-            "--svg" => svg = Some(PathBuf::from(value("--svg")?)),
-            "--method" => {
-                method_given = true;
-                method = match value("--method")?.as_str() {
-                    "traditional" => Method::Traditional,
-                    "modified" => Method::Modified,
-                    other => return Err(format!("--method: `{other}` is not traditional or modified")),
-                }
-            }
-            "--lambda" => {
-                let text = value("--lambda")?;
-                let l: f64 = text.parse().map_err(|_| format!("--lambda: `{text}` is not a number"))?;
-                if !(l.is_finite() && l > 0.0) {
-                    return Err(format!("--lambda: {text} must be a finite number > 0"));
-                }
-                lambda_s = Some(l);
-            }
-            "--allow-arm-collision" => allow_arm_collision = true,
-            "--allow-infeasible" => allow_infeasible = true,
-            "--arm-aware" => arm_aware = true,
-            "--whole-arm" => whole_arm = true,
-            "--seed" => {
-                let text = value("--seed")?;
-                seed = Some(text.parse().map_err(|_| format!("--seed: `{text}` is not a non-negative integer"))?);
-            }
-            "-h" | "--help" => return Err(String::new()),
-            other => return Err(format!("unknown argument `{other}`")),
+/// The parsed and cross-checked arguments; `Err(None)` after --help.
+fn parse_args() -> Result<Args, Option<String>> {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
+            let _ = e.print();
+            return Err(None);
         }
-    }
-    let scene = scene.ok_or("--scene FILE is required")?;
-    let out = out.ok_or("--out PATH is required")?;
-    if whole_arm {
+        Err(e) => return Err(Some(e.render().to_string().trim_end().trim_start_matches("error: ").to_string())),
+    };
+    let scene = cli.scene.ok_or(Some("--scene FILE is required".to_string()))?;
+    let out = cli.out.ok_or(Some("--out PATH is required".to_string()))?;
+    if cli.whole_arm {
         // The end-effector planners' options mean nothing to the whole-arm planner.
-        for (given, flag) in [(method_given, "--method"), (lambda_s.is_some(), "--lambda"), (svg.is_some(), "--svg"), (arm_aware, "--arm-aware"), (allow_arm_collision, "--allow-arm-collision")] {
+        for (given, flag) in [(cli.method.is_some(), "--method"), (cli.lambda.is_some(), "--lambda"), (cli.svg.is_some(), "--svg"), (cli.arm_aware, "--arm-aware"), (cli.allow_arm_collision, "--allow-arm-collision")] {
             if given {
-                return Err(format!("{flag} is an option of the end-effector planners, not of --whole-arm (the whole-arm planner keeps every link clear: scene keys arm.*)"));
+                return Err(Some(format!("{flag} is an option of the end-effector planners, not of --whole-arm (the whole-arm planner keeps every link clear: scene keys arm.*)")));
             }
         }
-    } else if seed.is_some() {
-        return Err("--seed is an option of --whole-arm (the end-effector planners are deterministic)".into());
+    } else if cli.seed.is_some() {
+        return Err(Some("--seed is an option of --whole-arm (the end-effector planners are deterministic)".into()));
     }
-    Ok(Args { scene, method, lambda_s, out, svg, allow_arm_collision, allow_infeasible, arm_aware, whole_arm, seed })
+    let method = match cli.method {
+        Some(MethodArg::Traditional) => Method::Traditional,
+        Some(MethodArg::Modified) | None => Method::Modified,
+    };
+    Ok(Args {
+        scene,
+        method,
+        lambda_s: cli.lambda,
+        out,
+        svg: cli.svg,
+        allow_arm_collision: cli.allow_arm_collision,
+        allow_infeasible: cli.allow_infeasible,
+        arm_aware: cli.arm_aware,
+        whole_arm: cli.whole_arm,
+        seed: cli.seed,
+    })
 }
 
 /// The `--out` given on the command line, even when the arguments are otherwise bad.
@@ -133,11 +167,10 @@ fn out_argument() -> Option<PathBuf> {
 fn main() -> ExitCode {
     let code = match parse_args() {
         Ok(args) => run(&args),
-        Err(e) => {
-            if !e.is_empty() {
-                eprintln!("apf_plan: {e}");
-            }
-            eprintln!("{USAGE}");
+        Err(None) => return ExitCode::SUCCESS,
+        Err(Some(e)) => {
+            eprintln!("apf_plan: {e}");
+            eprintln!("{}", Cli::command().render_usage());
             2
         }
     };

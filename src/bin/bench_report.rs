@@ -30,6 +30,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::{ArgAction, CommandFactory, Parser};
+
 use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::Scene;
@@ -38,7 +40,6 @@ use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
 use motomini_dik::results::table::{self, Experiment, Row};
 use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};
 
-const USAGE: &str = "usage: bench_report --out DIR [--scene FILE] [--path FILE] [--plan LAMBDA|modified FILE LABEL]... [--run slow|fast|position|default|other BAG LABEL]... [--sweep LATENCY_S COMPENSATION BAG]...";
 
 struct Plan {
     lambda: Option<f64>,
@@ -67,52 +68,70 @@ struct Args {
     sweeps: Vec<Sweep>,
 }
 
-fn parse_args() -> Result<Args, String> {
-    let mut a = Args { out: PathBuf::new(), scene: None, path: None, plans: vec![], runs: vec![], sweeps: vec![] };
-    let mut out = None;
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = |what: &str| it.next().ok_or_else(|| format!("{flag}: missing {what}"));
-        match flag.as_str() {
-            "--out" => out = Some(PathBuf::from(value("DIR")?)),
-            "--scene" => a.scene = Some(PathBuf::from(value("FILE")?)),
-            "--path" => a.path = Some(PathBuf::from(value("FILE")?)),
-            "--plan" => {
-                let kind = value("LAMBDA|modified")?;
-                let lambda = match kind.as_str() {
-                    "modified" => None,
-                    l => Some(l.parse::<f64>().ok().filter(|l| l.is_finite() && *l > 0.0).ok_or_else(|| {
-                        format!("--plan: `{l}` is neither `modified` nor a λ > 0")
-                    })?),
-                };
-                a.plans.push(Plan { lambda, file: PathBuf::from(value("FILE")?), label: value("LABEL")? });
-            }
-            "--run" => {
-                let experiment = match value("EXPERIMENT")?.as_str() {
-                    "slow" => Experiment::Slow,
-                    "fast" => Experiment::Fast,
-                    "position" => Experiment::Position,
-                    "default" | "other" => Experiment::Other,
-                    e => return Err(format!("--run: `{e}` is not slow, fast, position, default or other")),
-                };
-                a.runs.push(Run { experiment, bag: PathBuf::from(value("BAG")?), label: value("LABEL")? });
-            }
-            "--sweep" => {
-                let l = value("LATENCY_S")?;
-                let latency_s = l
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|l| l.is_finite() && *l >= 0.0)
-                    .ok_or_else(|| format!("--sweep: latency `{l}` is not a number >= 0"))?;
-                a.sweeps.push(Sweep { latency_s, compensation: value("COMPENSATION")?, bag: PathBuf::from(value("BAG")?) });
-            }
-            "-h" | "--help" => return Err(String::new()),
-            other => return Err(format!("unknown argument `{other}`")),
+/// The command line (module doc).
+#[derive(Parser, Debug)]
+#[command(
+    name = "bench_report",
+    about = "The paper comparison from planner data files and tracking bags",
+    override_usage = "bench_report --out DIR [--scene FILE] [--path FILE] [--plan LAMBDA|modified FILE LABEL]... [--run slow|fast|position|default|other BAG LABEL]... [--sweep LATENCY_S COMPENSATION BAG]..."
+)]
+struct Cli {
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Scene YAML (the obstacles, for the plans' clearance).
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
+    /// Planned data file, for bags without the `reference` message.
+    #[arg(long, value_name = "FILE")]
+    path: Option<PathBuf>,
+    /// A planner run: LAMBDA (traditional) or `modified`, its data file, its label.
+    #[arg(long, num_args = 3, value_names = ["LAMBDA|modified", "FILE", "LABEL"], action = ArgAction::Append, allow_hyphen_values = true)]
+    plan: Vec<String>,
+    /// A tracking run: slow|fast|position|default|other, its bag, its label.
+    #[arg(long, num_args = 3, value_names = ["EXPERIMENT", "BAG", "LABEL"], action = ArgAction::Append, allow_hyphen_values = true)]
+    run: Vec<String>,
+    /// A run of the latency sweep: the mock's latency (s), the compensation setting, its bag.
+    #[arg(long, num_args = 3, value_names = ["LATENCY_S", "COMPENSATION", "BAG"], action = ArgAction::Append, allow_hyphen_values = true)]
+    sweep: Vec<String>,
+}
+
+/// The parsed and checked arguments; `Err(None)` after --help.
+fn parse_args() -> Result<Args, Option<String>> {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
+            let _ = e.print();
+            return Err(None);
         }
+        Err(e) => return Err(Some(e.render().to_string().trim_end().trim_start_matches("error: ").to_string())),
+    };
+    let mut a = Args { out: PathBuf::new(), scene: cli.scene, path: cli.path, plans: vec![], runs: vec![], sweeps: vec![] };
+    for v in cli.plan.chunks(3) {
+        let lambda = match v[0].as_str() {
+            "modified" => None,
+            l => Some(l.parse::<f64>().ok().filter(|l| l.is_finite() && *l > 0.0).ok_or_else(|| format!("--plan: `{l}` is neither `modified` nor a λ > 0"))?),
+        };
+        a.plans.push(Plan { lambda, file: PathBuf::from(&v[1]), label: v[2].clone() });
     }
-    a.out = out.ok_or("--out DIR is required")?;
+    for v in cli.run.chunks(3) {
+        let experiment = match v[0].as_str() {
+            "slow" => Experiment::Slow,
+            "fast" => Experiment::Fast,
+            "position" => Experiment::Position,
+            "default" | "other" => Experiment::Other,
+            e => return Err(Some(format!("--run: `{e}` is not slow, fast, position, default or other"))),
+        };
+        a.runs.push(Run { experiment, bag: PathBuf::from(&v[1]), label: v[2].clone() });
+    }
+    for v in cli.sweep.chunks(3) {
+        let l = &v[0];
+        let latency_s = l.parse::<f64>().ok().filter(|l| l.is_finite() && *l >= 0.0).ok_or_else(|| format!("--sweep: latency `{l}` is not a number >= 0"))?;
+        a.sweeps.push(Sweep { latency_s, compensation: v[1].clone(), bag: PathBuf::from(&v[2]) });
+    }
+    a.out = cli.out.ok_or_else(|| "--out DIR is required".to_string())?;
     if !a.plans.is_empty() && a.scene.is_none() {
-        return Err("--plan needs --scene (clearance to the obstacles)".into());
+        return Err(Some("--plan needs --scene (clearance to the obstacles)".into()));
     }
     Ok(a)
 }
@@ -312,11 +331,10 @@ fn run(a: Args) -> Result<(), String> {
 fn main() -> ExitCode {
     let args = match parse_args() {
         Ok(a) => a,
-        Err(e) => {
-            if !e.is_empty() {
-                eprintln!("bench_report: {e}");
-            }
-            eprintln!("{USAGE}");
+        Err(None) => return ExitCode::SUCCESS,
+        Err(Some(e)) => {
+            eprintln!("bench_report: {e}");
+            eprintln!("{}", Cli::command().render_usage());
             return ExitCode::from(2);
         }
     };
