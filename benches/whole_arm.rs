@@ -8,6 +8,11 @@
 //!   arm by the margin (tool down, IK from q = 0, base column included): success rate and
 //!   median / p99 plan time.
 //!
+//! - For every random scene the planner does not solve, an independent answer to "is there a
+//!   path at all?": a flood fill over tool-down positions on a 5 mm grid (IK from the
+//!   neighbour, clearance at the grid points by the margin + allowance): a scene it does not
+//!   connect either has no tool-down path through the free space at that resolution.
+//!
 //! Times are the benchmark thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`): this 2-core machine
 //! is shared, and other engineers' builds preempt the benchmark (wall-clock medians are
 //! printed beside them). `--quick` runs 200 random scenes.
@@ -94,9 +99,53 @@ fn paper_row(scene: &Scene, name: &str, options: &WholeArmOptions, runs: usize) 
 }
 
 struct Random {
+    /// Scenes whose start and goal the grid flood fill connects (planned ones included).
+    connected: usize,
     feasible: usize,
     planned: usize,
     median_ms: f64,
+}
+
+/// Grid step of the connectivity check (m).
+const GRID_M: f64 = 0.005;
+
+/// Flood fill from `start` over the tool-down configurations on a `GRID_M` grid (6-neighbours,
+/// IK seeded from the neighbour it was reached from, every grid point clear by `margin_m`):
+/// whether the goal's grid point is reached, and how many points were visited.
+fn grid_connected(model: &ArmModel, scene: &Scene, margin_m: f64) -> (bool, usize) {
+    use std::collections::{HashMap, VecDeque};
+    let chain = model.chain();
+    let cell = |p: &nalgebra::Vector3<f64>| [(p.x / GRID_M).round() as i64, (p.y / GRID_M).round() as i64, (p.z / GRID_M).round() as i64];
+    let point = |c: [i64; 3]| nalgebra::Vector3::new(c[0] as f64 * GRID_M, c[1] as f64 * GRID_M, c[2] as f64 * GRID_M);
+    let options = IkOptions { restarts: 0, max_iterations: 30, ..IkOptions::default() };
+    let solve = |p: &nalgebra::Vector3<f64>, seed: &JointVector| {
+        ik(chain, &tool_down_pose(p), seed, &options).ok().map(|s| s.q_rad).filter(|q| configuration_clearance(model, q, &scene.obstacles).clearance_m >= margin_m)
+    };
+    let (start, goal) = (cell(&scene.start_m), cell(&scene.goal_m));
+    let Some(q0) = ik(chain, &tool_down_pose(&point(start)), &JointVector::zeros(), &IkOptions::default()).ok().map(|s| s.q_rad) else {
+        return (false, 0);
+    };
+    let mut seen: HashMap<[i64; 3], bool> = HashMap::new();
+    let mut queue = VecDeque::from([(start, q0)]);
+    seen.insert(start, true);
+    while let Some((c, q)) = queue.pop_front() {
+        if c == goal {
+            return (true, seen.len());
+        }
+        for (axis, step) in [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)] {
+            let mut n = c;
+            n[axis] += step;
+            if seen.contains_key(&n) {
+                continue;
+            }
+            let free = solve(&point(n), &q);
+            seen.insert(n, free.is_some());
+            if let Some(qn) = free {
+                queue.push_back((n, qn));
+            }
+        }
+    }
+    (false, seen.len())
 }
 
 fn random_table(template: &Scene, scenes: u64) -> Random {
@@ -107,6 +156,7 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
         Err(_) => false,
     };
     let (mut feasible, mut planned, mut by_field) = (0usize, 0usize, 0usize);
+    let mut not_planned = Vec::new();
     let mut cpu = Vec::new();
     let mut detour = Vec::new();
     for seed in 0..scenes {
@@ -123,6 +173,8 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
                 by_field += 1;
             }
             detour.push(plan.path_length_m() / (scene.goal_m - scene.start_m).norm());
+        } else {
+            not_planned.push(seed);
         }
     }
     cpu.sort_by(f64::total_cmp);
@@ -139,7 +191,22 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
         percentile(&cpu, 0.5),
         percentile(&cpu, 0.99)
     );
-    Random { feasible, planned, median_ms: percentile(&cpu, 0.5) }
+    let margin = template.arm.min_clearance_m + options.tracking_allowance_m;
+    let mut disconnected = 0;
+    for seed in &not_planned {
+        let scene = random::random_scene(*seed, template);
+        let (connected, visited) = grid_connected(&model, &scene, margin);
+        println!("  not planned: seed {seed}: the {} mm grid flood fill {} ({visited} grid points visited)", GRID_M * 1e3, if connected { "connects start and goal: a planner miss" } else { "does not connect start and goal either" });
+        disconnected += usize::from(!connected);
+    }
+    let connected = feasible - disconnected;
+    println!(
+        "\nOf the {} not planned, {disconnected} have no tool-down path on the {} mm grid either: planned {planned} of the {connected} scenes the grid connects ({:.2} %).",
+        not_planned.len(),
+        GRID_M * 1e3,
+        100.0 * planned as f64 / connected.max(1) as f64
+    );
+    Random { feasible, planned, median_ms: percentile(&cpu, 0.5), connected }
 }
 
 fn main() {
@@ -155,12 +222,15 @@ fn main() {
     let random = random_table(&scene, if quick { 200 } else { 1000 });
     println!(
         "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.60 m], tilt <= 30° {:.3} m [goal <= 0.50 m], plan + check median {:.2} ms [goal < 5 ms]; \
-         random scenes {:.2} % of {} feasible planned with the whole arm clear [goal >= 99 %], median {:.2} ms",
+         random scenes {:.2} % of {} feasible planned with the whole arm clear [goal >= 99 %] ({:.2} % of the {} a {} mm grid connects), median {:.2} ms",
         down.length_m,
         tilted.length_m,
         down.median_ms,
         100.0 * random.planned as f64 / random.feasible.max(1) as f64,
         random.feasible,
+        100.0 * random.planned as f64 / random.connected.max(1) as f64,
+        random.connected,
+        GRID_M * 1e3,
         random.median_ms,
     );
 }

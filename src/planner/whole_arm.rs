@@ -202,7 +202,7 @@ pub enum WholeArmError {
     #[error("arm model: {0}")]
     Kinematics(#[from] KinematicsError),
     #[error(
-        "no whole-arm path found: the field {field} after {field_iterations} steps, and RRT-Connect \
+        "no whole-arm path found: the field {field} ({field_iterations} steps), and RRT-Connect \
          found no connection in {rrt_iterations} iterations ({rrt_nodes} nodes)"
     )]
     NoPath { field: FieldOutcome, field_iterations: usize, rrt_iterations: usize, rrt_nodes: usize },
