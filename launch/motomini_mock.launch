@@ -13,7 +13,7 @@
   <arg name="damping" default="" doc="k of eq. 19, overrides the preset"/>
   <arg name="feedforward" default="" doc="true: v_d + K e; false: the paper's eq. 23 (K e only)"/>
   <arg name="latency_compensation" default="" doc="auto, off, or a delay in seconds"/>
-  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw]"/>
+  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw], for data files without roll/pitch/yaw columns (a file with them is followed point by point; current or an explicit list is then an error)"/>
   <arg name="on_fault" default="" doc="exit or wait"/>
   <arg name="scene" default="" doc="scene YAML for the online clearance guard (empty: only live spheres from the obstacles topic). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
   <arg name="on_path_collision" default="" doc="refuse or guard (tracking.launch)"/>

@@ -19,7 +19,7 @@
   <arg name="damping" default=""/>
   <arg name="feedforward" default=""/>
   <arg name="latency_compensation" default=""/>
-  <arg name="orientation" default=""/>
+  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw] for data files without rpy columns (see motomini_mock.launch)"/>
   <arg name="on_fault" default=""/>
   <arg name="scene" default="" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
   <arg name="on_path_collision" default="" doc="refuse (default) or guard"/>

@@ -72,3 +72,60 @@ impl DelayedPlant {
         q
     }
 }
+
+/// The mock's arm ([`crate::motoros::Plant`]: 4 ms interpolation, cubic Hermite between the
+/// streamed (position, velocity, time) points, transport latency, first-order servo lag, the
+/// URDF's limits) fed as the emulated firmware feeds it ([`crate::motoros::firmware`]): every
+/// streamed point after the first becomes a segment from the previous point, lasting the
+/// difference of their times in whole milliseconds (MotoROS' `(int)(time * 1000)` in float32),
+/// starting no earlier than its arrival plus the transport latency. What the ROS mock and the
+/// TCP emulator execute, without the driver, the wire and ROS' timing; the closed-loop tests
+/// use it to predict their figures.
+#[derive(Clone, Debug)]
+pub struct StreamedPlant {
+    plant: crate::motoros::Plant,
+    /// Time of the last streamed point (ms, as the firmware keeps it), None before a stream.
+    last_time_ms: Option<i32>,
+}
+
+impl StreamedPlant {
+    /// An arm at rest at `q0_rad` at time 0, with the mock's `config` and the chain's `limits`.
+    pub fn new(config: crate::motoros::PlantConfig, limits: [crate::kinematics::JointLimit; crate::kinematics::DOF], q0_rad: JointVector) -> StreamedPlant {
+        StreamedPlant { plant: crate::motoros::Plant::new(config, limits, q0_rad, 0.0), last_time_ms: None }
+    }
+
+    /// A point arrives at wall time `now_s`: `time_from_start` 0 opens a stream (the start
+    /// point, no motion), any later one is a segment.
+    pub fn command(&mut self, now_s: f64, time_from_start_s: f64, q_rad: &JointVector, qdot_rad_s: &JointVector) {
+        self.plant.advance_to(now_s);
+        let time_ms = (time_from_start_s as f32 * 1000.0f32) as i32;
+        match self.last_time_ms {
+            Some(last) if time_from_start_s > 0.0 => {
+                if time_ms > last {
+                    let earliest_s = now_s + self.plant.config().transport_latency_s;
+                    self.plant.push(*q_rad, *qdot_rad_s, f64::from(time_ms - last) / 1000.0, earliest_s);
+                    self.last_time_ms = Some(time_ms);
+                }
+            }
+            _ => {
+                self.plant.begin_motion();
+                self.last_time_ms = Some(time_ms);
+            }
+        }
+    }
+
+    /// Advances the plant to `now_s`.
+    pub fn advance(&mut self, now_s: f64) {
+        self.plant.advance_to(now_s);
+    }
+
+    /// True joint positions.
+    pub fn q_rad(&self) -> JointVector {
+        self.plant.q()
+    }
+
+    /// Measured joint positions (the plant's noise, if configured).
+    pub fn measure(&mut self) -> JointVector {
+        self.plant.measure().0
+    }
+}
