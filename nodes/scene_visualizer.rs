@@ -21,7 +21,7 @@ use params::{param, param_f64};
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::datafile;
-use motomini_dik::kinematics::{Chain, JointVector};
+use motomini_dik::kinematics::{joint_vector_by_name, Chain};
 use motomini_dik::planner::Scene;
 use motomini_dik::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
@@ -55,20 +55,17 @@ fn run() -> Result<(), String> {
     let trace_cb = Arc::clone(&trace);
     let warned = Arc::new(Mutex::new(false));
     let _sub = rosrust::subscribe("joint_states", 10, move |msg: JointState| {
-        let mut q = JointVector::zeros();
-        for (i, n) in names.iter().enumerate() {
-            match msg.name.iter().position(|m| m == n).and_then(|j| msg.position.get(j)) {
-                Some(v) => q[i] = *v,
-                None => {
-                    let mut w = warned.lock().expect("warned lock");
-                    if !*w {
-                        rosrust::ros_warn!("joint_states without joint `{n}`: not drawn");
-                        *w = true;
-                    }
-                    return;
+        let q = match joint_vector_by_name(&names, &msg.name, &msg.position) {
+            Ok(q) => q,
+            Err(e) => {
+                let mut w = warned.lock().expect("warned lock");
+                if !*w {
+                    rosrust::ros_warn!("joint_states: {e}: not drawn");
+                    *w = true;
                 }
+                return;
             }
-        }
+        };
         let p = chain.forward(&q).translation.vector;
         let mut t = trace_cb.lock().expect("trace lock");
         t.0.push(p);

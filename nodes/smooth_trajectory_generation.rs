@@ -1194,16 +1194,13 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
         subs.push(
             rosrust::subscribe("joint_states", 10, move |msg: JointState| {
                 let received_s = now_s();
-                let mut q = JointVector::zeros();
-                for (i, name) in names.iter().enumerate() {
-                    match msg.name.iter().position(|n| n == name) {
-                        Some(k) if k < msg.position.len() => q[i] = msg.position[k],
-                        _ => {
-                            shared.lock().unwrap().feedback.joint_names_error = Some(format!("joint_states lacks joint {name} (has {:?})", msg.name));
-                            return;
-                        }
+                let q = match motomini_dik::kinematics::joint_vector_by_name(&names, &msg.name, &msg.position) {
+                    Ok(q) => q,
+                    Err(e) => {
+                        shared.lock().unwrap().feedback.joint_names_error = Some(format!("joint_states: {e}"));
+                        return;
                     }
-                }
+                };
                 let stamp = msg.header.stamp.seconds();
                 let stamp_s = if stamp > 0.0 { stamp } else { received_s };
                 let mut s = shared.lock().unwrap();

@@ -15,12 +15,14 @@ mod chain;
 pub mod dls;
 mod error;
 mod ik;
+mod joints;
 mod orientation;
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 pub use dls::{damped_least_squares, DlsError};
 pub use error::KinematicsError;
 pub use ik::{ik, IkError, IkOptions, IkSolution};
+pub use joints::joint_vector_by_name;
 pub use orientation::{
     orientation_error, rotation_vector, tool_down_pose, tool_down_pose_with_yaw,
     tool_down_rotation, AsRotationMatrix,
