@@ -196,8 +196,8 @@ fn feasibility(scene: &Scene, points: &[datafile::PathPoint]) -> Result<(String,
     let reference = Reference::from_path(points, REFERENCE_PERIOD_S).and_then(|r| r.with_source_lines(&lines)).map_err(|e| format!("reference: {e}"))?;
     let [r, p, y] = scene.arm.tool_rpy;
     let rd = *Rotation3::from_euler_angles(r, p, y).matrix();
-    // The trajectory node's defaults: 0.9 of the URDF velocities, 0.01 rad margin.
-    let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).map_err(|e| format!("joint limits: {e}"))?;
+    // The trajectory node's defaults (velocity fraction, joint-limit margin).
+    let limiter = JointLimiter::with_defaults(&chain).map_err(|e| format!("joint limits: {e}"))?;
     let started = Instant::now();
     let f = check(&chain, &reference, &rd, &limiter, &JointVector::zeros(), &FeasibilityOptions::default()).map_err(|e| e.to_string())?;
     let line = format!(

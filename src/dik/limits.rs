@@ -15,6 +15,13 @@
 
 use crate::kinematics::{Chain, JointVector, DOF};
 
+/// Default fraction of the URDF velocity limits the loop commands (`~velocity_limit_fraction`).
+pub const DEFAULT_VELOCITY_FRACTION: f64 = 0.9;
+/// Default distance kept from every joint's position limit (rad, `~joint_limit_margin_rad`).
+pub const DEFAULT_JOINT_LIMIT_MARGIN_RAD: f64 = 0.01;
+/// Default braking deceleration before a position limit (rad/s², `~brake_accel_rad_s2`).
+pub const DEFAULT_BRAKE_ACCEL_RAD_S2: f64 = 10.0;
+
 /// Which limit set the scale.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ActiveLimit {
@@ -46,6 +53,12 @@ pub struct Limited {
 }
 
 impl JointLimiter {
+    /// With the trajectory node's defaults ([`DEFAULT_VELOCITY_FRACTION`],
+    /// [`DEFAULT_JOINT_LIMIT_MARGIN_RAD`], [`DEFAULT_BRAKE_ACCEL_RAD_S2`]).
+    pub fn with_defaults(chain: &Chain) -> Result<JointLimiter, String> {
+        JointLimiter::new(chain, DEFAULT_VELOCITY_FRACTION, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_BRAKE_ACCEL_RAD_S2)
+    }
+
     /// From the chain's URDF limits. `velocity_fraction` in (0, 1], `margin_rad` >= 0 and smaller
     /// than half of every joint's range, `brake_accel_rad_s2` > 0.
     pub fn new(chain: &Chain, velocity_fraction: f64, margin_rad: f64, brake_accel_rad_s2: f64) -> Result<JointLimiter, String> {

@@ -18,6 +18,10 @@ pub const START_VELOCITY_TOLERANCE: f64 = 1e-5;
 pub const DRIVER_IDLE_TIMEOUT_S: f64 = 3.0;
 /// The driver's queue length (points).
 pub const DRIVER_QUEUE_LEN: usize = 20;
+/// Default lead of every point after the first (s, `~stream_lead_s`).
+pub const DEFAULT_STREAM_LEAD_S: f64 = 0.05;
+/// Default longest silence after which a stream is not continued (s, `~stream_max_gap_s`).
+pub const DEFAULT_STREAM_MAX_GAP_S: f64 = 0.5;
 
 /// Times the points of one stream.
 #[derive(Clone, Debug, PartialEq)]
