@@ -20,15 +20,21 @@
 //! file whose header agrees with its size (a repaired copy in the temp folder when needed), and
 //! any panic inside it is caught at this boundary ([`std::panic::catch_unwind`]) and becomes a
 //! [`BagError`] naming the file.
+//!
+//! Messages are decoded with [`rosrust::DynamicMsg`] from the definition each connection record
+//! stores (the type with its dependencies after `MSG: pkg/Type` separators), without generated
+//! types: `bench_report` reads a bag whatever version of the project's messages recorded it and
+//! finds fields by name ([`Fields`]).
 
 use std::collections::HashMap;
 use std::fmt;
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 use rosbag::{ChunkRecord, MessageRecord, RosBag};
+use rosrust::{DynamicMsg, MsgMessage, MsgValue};
 
-use super::rosmsg::{Schema, Value};
 use super::series::Trajectory;
 use crate::kinematics::{Chain, JointVector, DOF};
 
@@ -221,7 +227,88 @@ pub struct BagMessage {
     pub type_name: String,
     /// Time the recorder received it (s since the epoch).
     pub record_time_s: f64,
-    pub value: Value,
+    /// Field name -> value; read it with [`Fields`].
+    pub value: MsgMessage,
+}
+
+/// A number (any numeric or bool field) as f64; `time` and `duration` in seconds.
+fn number(v: &MsgValue) -> Option<f64> {
+    Some(match *v {
+        MsgValue::Bool(b) => b as u8 as f64,
+        MsgValue::I8(i) => i as f64,
+        MsgValue::I16(i) => i as f64,
+        MsgValue::I32(i) => i as f64,
+        MsgValue::I64(i) => i as f64,
+        MsgValue::U8(u) => u as f64,
+        MsgValue::U16(u) => u as f64,
+        MsgValue::U32(u) => u as f64,
+        MsgValue::U64(u) => u as f64,
+        MsgValue::F32(f) => f as f64,
+        MsgValue::F64(f) => f,
+        // sec + nsec * 1e-9 (not ros_message's `seconds()`, nsec / 1e9, which can differ in the
+        // last bit): the times the reports were made with.
+        MsgValue::Time(t) => t.sec as f64 + t.nsec as f64 * 1e-9,
+        MsgValue::Duration(d) => d.sec as f64 + d.nsec as f64 * 1e-9,
+        _ => return None,
+    })
+}
+
+/// Fields of a decoded message by path (`header.stamp`, `position.x`).
+pub trait Fields {
+    /// Field `path`; None if a name on the way is missing or not a message.
+    fn field(&self, path: &str) -> Option<&MsgValue>;
+
+    /// Field `path` as f64 (numbers and bools; `time` and `duration` in seconds).
+    fn f64_at(&self, path: &str) -> Option<f64> {
+        number(self.field(path)?)
+    }
+
+    /// Field `path`, an array of numbers, as f64s.
+    fn f64s_at(&self, path: &str) -> Option<Vec<f64>> {
+        self.field(path)?.as_slice()?.iter().map(number).collect()
+    }
+
+    /// Field `path`, an array of strings.
+    fn strs_at(&self, path: &str) -> Option<Vec<String>> {
+        self.field(path)?.as_slice()?.iter().map(|v| v.as_str().map(str::to_string)).collect()
+    }
+
+    /// Field `path`, an array (of messages: read each with [`Fields`]).
+    fn items_at(&self, path: &str) -> Option<&[MsgValue]> {
+        self.field(path)?.as_slice()
+    }
+}
+
+impl Fields for MsgMessage {
+    fn field(&self, path: &str) -> Option<&MsgValue> {
+        let (first, rest) = path.split_once('.').map_or((path, None), |(a, b)| (a, Some(b)));
+        let v = self.get(first)?;
+        match rest {
+            None => Some(v),
+            Some(rest) => v.field(rest),
+        }
+    }
+}
+
+impl Fields for MsgValue {
+    fn field(&self, path: &str) -> Option<&MsgValue> {
+        self.as_map()?.field(path)
+    }
+}
+
+/// The decoder of a connection's type, from the definition its connection record holds.
+fn decoder(type_name: &str, definition: &str) -> Result<DynamicMsg, String> {
+    DynamicMsg::new(type_name, definition).map_err(|e| e.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(": "))
+}
+
+/// Decodes one serialized message (a message data record's bytes); every byte must be used.
+fn decode(msg: &DynamicMsg, bytes: &[u8]) -> Result<MsgMessage, String> {
+    let mut r = Cursor::new(bytes);
+    let value = msg.decode(&mut r).map_err(|e| format!("{} bytes that do not fit the definition: {e}", bytes.len()))?;
+    match bytes.len() - r.position() as usize {
+        0 => Ok(value),
+        left => Err(format!("{left} bytes left after the message")),
+    }
 }
 
 /// Every message of the bag whose type satisfies `wanted`, decoded, in recording order.
@@ -260,7 +347,7 @@ pub fn read_messages_checked(path: &Path, wanted: impl Fn(&str) -> bool) -> Resu
 /// records that do not decode (the rest of their chunk skipped).
 fn decode_all(file: &Path, wanted: &dyn Fn(&str) -> bool) -> Result<(Vec<BagMessage>, usize), String> {
     let bag = RosBag::new(file).map_err(|e| format!("cannot open: {e}"))?;
-    let mut connections: HashMap<u32, (String, String, Option<Schema>)> = HashMap::new();
+    let mut connections: HashMap<u32, (String, String, Option<DynamicMsg>)> = HashMap::new();
     let mut out = Vec::new();
     let mut bad_records = 0;
     for record in bag.chunk_records() {
@@ -280,18 +367,18 @@ fn decode_all(file: &Path, wanted: &dyn Fn(&str) -> bool) -> Result<(Vec<BagMess
             };
             match msg {
                 MessageRecord::Connection(c) => {
-                    let schema = if wanted(c.tp) {
-                        Some(Schema::parse(c.tp, c.message_definition).map_err(|e| format!("topic {}: {e}", c.topic))?)
+                    let msg = if wanted(c.tp) {
+                        Some(decoder(c.tp, c.message_definition).map_err(|e| format!("topic {}: {e}", c.topic))?)
                     } else {
                         None
                     };
-                    connections.insert(c.id, (c.topic.to_string(), c.tp.to_string(), schema));
+                    connections.insert(c.id, (c.topic.to_string(), c.tp.to_string(), msg));
                 }
                 MessageRecord::MessageData(m) => {
-                    let Some((topic, ty, Some(schema))) = connections.get(&m.conn_id) else {
+                    let Some((topic, ty, Some(msg))) = connections.get(&m.conn_id) else {
                         continue;
                     };
-                    let value = schema.decode(m.data).map_err(|e| format!("topic {topic}: {e}"))?;
+                    let value = decode(msg, m.data).map_err(|e| format!("topic {topic}: {e}"))?;
                     out.push(BagMessage {
                         topic: topic.clone(),
                         type_name: ty.clone(),
@@ -504,6 +591,75 @@ mod tests {
         assert!((msgs[0].record_time_s - 100.001).abs() < 1e-6, "{}", msgs[0].record_time_s);
         assert!((msgs[119].record_time_s - (100.001 + 119.0 * 0.025)).abs() < 1e-6);
         assert!(msgs.windows(2).all(|w| w[1].record_time_s > w[0].record_time_s));
+    }
+
+    /// A definition as a bag stores it: a comment, constants (numeric and string, whose value
+    /// may hold a `#`), `Header`, an array of a nested message from another package, a fixed
+    /// array, time and duration.
+    const STAMPED: &str = "# a comment\nint8 MODE_A=1\nint8 MODE_B = -2  # comment\nstring S = a # b\nHeader header\ngeometry_msgs/Point[] points\nfloat64[3] gains\nstring name\nduration d\n\
+================================================================================\n\
+MSG: std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n\
+================================================================================\n\
+MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n";
+
+    fn encode_stamped() -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend(7u32.to_le_bytes());
+        b.extend(12u32.to_le_bytes());
+        b.extend(500_000_000u32.to_le_bytes());
+        b.extend(4u32.to_le_bytes());
+        b.extend(b"base");
+        b.extend(2u32.to_le_bytes());
+        for v in [0.1f64, 0.2, 0.3, 1.0, 2.0, 3.0] {
+            b.extend(v.to_le_bytes());
+        }
+        for v in [2.0f64, 3.25, 0.05] {
+            b.extend(v.to_le_bytes());
+        }
+        b.extend(3u32.to_le_bytes());
+        b.extend(b"abc");
+        b.extend((-1i32).to_le_bytes());
+        b.extend(500_000_000i32.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn decodes_nested_arrays_headers_and_skips_constants() {
+        let msg = decoder("pkg/Stamped", STAMPED).unwrap();
+        let v = decode(&msg, &encode_stamped()).unwrap();
+        assert_eq!(v.f64_at("header.seq"), Some(7.0));
+        assert_eq!(v.f64_at("header.stamp"), Some(12.5));
+        assert_eq!(v.field("header.frame_id"), Some(&MsgValue::String("base".into())));
+        let pts = v.items_at("points").unwrap();
+        assert_eq!(pts.len(), 2);
+        assert_eq!(pts[1].f64_at("y"), Some(2.0));
+        assert_eq!(v.f64s_at("gains"), Some(vec![2.0, 3.25, 0.05]));
+        assert_eq!(v.strs_at("name"), None);
+        assert_eq!(v.field("name").and_then(MsgValue::as_str), Some("abc"));
+        assert_eq!(v.f64_at("d"), Some(-0.5));
+        assert_eq!(v.field("nope"), None);
+        assert_eq!(v.field("name.x"), None);
+        assert_eq!(v.len(), 5, "constants are not fields: {:?}", v.keys().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn short_or_long_bytes_are_errors() {
+        let msg = decoder("pkg/Stamped", STAMPED).unwrap();
+        let b = encode_stamped();
+        let e = decode(&msg, &b[..b.len() - 1]).unwrap_err();
+        assert!(e.contains("do not fit the definition"), "{e}");
+        let mut long = b.clone();
+        long.push(0);
+        assert_eq!(decode(&msg, &long).unwrap_err(), "1 bytes left after the message");
+    }
+
+    #[test]
+    fn undefined_nested_type_is_an_error() {
+        let msg = decoder("pkg/T", "Missing m\n").unwrap();
+        let e = decode(&msg, &[]).unwrap_err();
+        assert!(e.contains("Missing message dependency: pkg/Missing"), "{e}");
+        let e = decoder("pkg/T", "float64 x y z\n").unwrap_err();
+        assert!(e.contains("Failed to parse message pkg/T"), "{e}");
     }
 
     #[test]

@@ -12,11 +12,10 @@
 //!   and CSV.
 //! - [`figures`]: SVG figures like the paper's Figs. 13-15 and the latency sweep (the planner's
 //!   Figs. 10-12 are [`crate::plot`]'s, written by `apf_plan --svg`).
-//! - [`bag`]: reads a run's series out of a rosbag (`record:=true`); [`rosmsg`] decodes its
-//!   messages from the definitions the bag stores.
+//! - [`bag`]: reads a run's series out of a rosbag (`record:=true`), its messages decoded with
+//!   `rosrust::DynamicMsg` from the definitions the bag stores.
 
 pub mod bag;
-pub mod rosmsg;
 pub mod delay;
 pub mod metrics;
 pub mod figures;
