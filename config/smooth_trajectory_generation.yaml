@@ -32,9 +32,13 @@ preset: fast
 # printed, q_dot = J* K e.
 feedforward: true
 # Iterative-refinement steps of the DLS solve (0 = plain eq. 19): each removes most of the
-# damping's bias on the commanded speed (76 % -> 94 % -> 99 % of it at a typical MotoMINI pose
-# with k = 0.05); |q_dot| <= (steps + 1) |v| / 2k stays bounded. Integer in [0, 5].
-dls_refinement: 2
+# damping's bias on the commanded speed. With k = 0.05, a direction of singular value sigma gets
+# 1 - (k^2 / (sigma^2 + k^2))^(steps + 1) of it: at a typical MotoMINI pose (sigma ~ 0.09)
+# 76 % -> 94 % -> 99 % with 0, 1, 2 steps; near the wrist singularity (B ~ pi/2, where the paper
+# path passes with sigma_min 0.011-0.05) 2 steps give only 60 % at sigma = 0.03 and the arm falls
+# 0.9 mm behind there; 4 give 79 % (0.43 mm). |q_dot| <= (steps + 1) |v| / 2k stays bounded
+# (and the joint velocity limit below applies). Integer in [0, 5].
+dls_refinement: 4
 # Cap on the feedback part K e: linear (m/s) and angular (rad/s). A far start or a large
 # disturbance is closed at this speed at most.
 max_correction_speed_m_s: 0.1

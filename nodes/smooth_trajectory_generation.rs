@@ -168,7 +168,7 @@ fn read_params() -> Result<Params, String> {
         gains,
         singularity,
         dls_refinement: {
-            let n = param_f64("~dls_refinement", 2.0)?;
+            let n = param_f64("~dls_refinement", TrackerConfig::default().dls_refinement as f64)?;
             if !(n >= 0.0 && n <= 5.0 && n.fract() == 0.0) {
                 return Err(format!("parameter ~dls_refinement: {n} must be an integer in [0, 5]"));
             }

@@ -51,21 +51,69 @@ fn the_papers_law_without_feedforward_lags_more() {
     assert!(paper.max_error_during_motion_m > 2.0 * ours.max_error_during_motion_m);
 }
 
-/// The planner's modified-APF path on the paper scene, against a plant like the mock's
-/// defaults (0.18 s transport latency, 20 ms servo lag) plus the 50 ms stream lead.
+/// The planner's modified-APF path on the paper scene, against the simple delayed plant at the
+/// mock's defaults (0.18 s transport latency, 20 ms servo lag) plus the 50 ms stream lead.
 #[test]
-fn tracks_the_papers_modified_path_like_on_the_mock() {
+fn tracks_the_papers_modified_path_on_the_delayed_plant() {
     let path = paper_path();
     let r = simulate_path(&path, auto_config(), q_at(&path[0].position_m), 0.18, 0.02, 0.0, 60.0);
     println!("paper path: max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
     assert!(r.done);
     // Issue 5's goals are 5 mm, 0.5 mm and 0.5 s; the simulation must do clearly better.
-    assert!(r.max_error_during_motion_m < 0.002, "max error {} m", r.max_error_during_motion_m);
+    assert!(r.max_error_during_motion_m < 0.001, "max error {} m", r.max_error_during_motion_m);
     assert!(r.final_error_m < 0.0002, "final error {} m", r.final_error_m);
-    assert!(r.arrival_delay_s.unwrap().abs() < 0.1, "arrival {:?}", r.arrival_delay_s);
+    assert!(r.arrival_delay_s.unwrap().abs() < 0.05, "arrival {:?}", r.arrival_delay_s);
     // The estimate lands between the pure delay (0.23 s) and delay + servo lag (0.25 s).
     let est = r.latency_estimate_s.unwrap();
     assert!((0.225..0.255).contains(&est), "estimate {est}");
+}
+
+/// Issue 11's goal on the paper path with the default configuration, on the mock's own plant
+/// and firmware timing (`SimPlant::Mock`: Hermite interpolation of the streamed points at 4 ms,
+/// the first segment starting at its arrival plus the transport latency, 20 ms servo lag,
+/// joint states on their own 40 Hz clock, loop jitter): max position error in motion below
+/// 1 mm at 0.18 s and 0.2 s transport latency, whatever the phase of the joint states against
+/// the loop, and also over the whole run as the rostest peer measures it (past the plan's end
+/// too); final error < 0.05 mm, arrival within 0.05 s of the plan, no joint above 0.9 of its
+/// speed limit, the delay estimate the mock's whole command-to-motion delay (transport + the
+/// 75 ms first segment (stream lead + one period) + ~18 ms of servo lag).
+///
+/// Before issue 11's fixes this plant gave 0.93 mm (0.18 s) in motion, and 1.0-1.5 mm over
+/// the run, as the ROS mock did: the arm fell behind near the wrist singularity at 7.2 s (the
+/// damping's bias with 2 refinement steps, σ_min 0.011-0.05), the first joint state that showed
+/// motion was labelled reference time 0 although the arm had moved up to 1.3 mm, and with loop
+/// jitter the last command before the goal carried the last segment's velocity past the goal
+/// (1.4 mm at 8.84 s).
+#[test]
+fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
+    let path = paper_path();
+    let q0 = q_at(&path[0].position_m);
+    for transport_s in [0.18, 0.2] {
+        for state_phase_s in [0.0, 0.005, 0.0125, 0.02] {
+            let plant = match SimPlant::mock(transport_s) {
+                SimPlant::Mock { servo_lag_s, loop_jitter_s, noise_rad, .. } => SimPlant::Mock { transport_latency_s: transport_s, servo_lag_s, state_phase_s, loop_jitter_s, noise_rad },
+                other => other,
+            };
+            let r = simulate_on(&path, auto_config(), q0, plant, 60.0, None);
+            let est = r.latency_estimate_s.expect("an estimate");
+            println!(
+                "mock plant, transport {transport_s} s, joint states at +{state_phase_s} s: max in motion {:.3} mm at {:.3} s, whole run {:.3} mm, final {:.4} mm, arrival {:+.4} s, estimate {est:.4} s",
+                r.max_error_during_motion_m * 1e3,
+                r.max_error_at_s,
+                r.max_error_whole_run_m * 1e3,
+                r.final_error_m * 1e3,
+                r.arrival_delay_s.unwrap_or(f64::NAN)
+            );
+            assert!(r.done, "the run ends by itself");
+            assert!(r.max_error_during_motion_m < 0.001, "max error in motion {} m", r.max_error_during_motion_m);
+            assert!(r.max_error_whole_run_m < 0.001, "max error over the run {} m", r.max_error_whole_run_m);
+            assert!(r.final_error_m < 0.00005, "final error {} m", r.final_error_m);
+            let arrival = r.arrival_delay_s.expect("arrives");
+            assert!(arrival.abs() < 0.05, "arrival {arrival} s from the plan");
+            assert!((transport_s + 0.075..transport_s + 0.075 + 0.025).contains(&est), "estimate {est} s");
+            assert!(r.max_velocity_ratio <= 0.9 + 1e-9);
+        }
+    }
 }
 
 /// A driver that stops executing the stream mid-path (the arm halts, commands continue): the

@@ -126,6 +126,29 @@ impl History {
         let mut cursor = self.index_at_or_before(time_s);
         self.at_from(&mut cursor, time_s)
     }
+
+    /// The time at which the samples from `since_s` on, joined linearly, pass closest to `q_rad`
+    /// (the projection of `q_rad` on the nearest segment, interpolated in time), or None with
+    /// fewer than two samples from there on or no segment of non-zero length. The tracker
+    /// times the arm's first motion with it: a measurement that shows the arm moved as far as
+    /// the commands had at time t belongs to the command of time t. O(samples), no allocation.
+    pub fn time_nearest(&self, since_s: f64, q_rad: &JointVector) -> Option<f64> {
+        let mut best: Option<(f64, f64)> = None;
+        for i in self.index_at_or_before(since_s)..self.len.saturating_sub(1) {
+            let ((ta, qa), (tb, qb)) = (self.get(i), self.get(i + 1));
+            let u = qb - qa;
+            let uu = u.norm_squared();
+            if uu == 0.0 {
+                continue;
+            }
+            let lambda = ((q_rad - qa).dot(&u) / uu).clamp(0.0, 1.0);
+            let distance = (q_rad - (qa + u * lambda)).norm();
+            if best.map_or(true, |(d, _)| distance < d) {
+                best = Some((distance, ta + (tb - ta) * lambda));
+            }
+        }
+        best.map(|(_, t)| t)
+    }
 }
 
 /// Number of first informative windows whose estimate replaces the previous one unsmoothed.
@@ -335,6 +358,24 @@ mod tests {
         h.push(1000.0, JointVector::zeros());
         h.push(999.0, JointVector::repeat(1.0)); // not after: replaces the newest
         assert_eq!(h.latest().unwrap(), (999.0, JointVector::repeat(1.0)));
+    }
+
+    #[test]
+    fn time_nearest_interpolates_along_the_samples_from_a_time_on() {
+        let mut h = History::default();
+        assert_eq!(h.time_nearest(0.0, &JointVector::zeros()), None);
+        // At rest until 1.0 s, then 0.1 rad/s on joint 0 (a sample every 25 ms).
+        for k in 0..80 {
+            let t = k as f64 * 0.025;
+            h.push(t, JointVector::repeat(0.0) + JointVector::x() * (0.1 * (t - 1.0)).max(0.0));
+        }
+        let q = JointVector::x() * 0.00123; // commanded at 1.0123 s
+        assert!((h.time_nearest(1.0, &q).unwrap() - 1.0123).abs() < 1e-9);
+        // Off the path (another joint), the nearest point's time.
+        let off = q + JointVector::y() * 1e-3;
+        assert!((h.time_nearest(1.0, &off).unwrap() - 1.0123).abs() < 1e-9);
+        // Before the motion: the rest segments have no length, the first moving one's start.
+        assert!((h.time_nearest(0.5, &JointVector::zeros()).unwrap() - 1.0).abs() < 1e-9);
     }
 
     /// Synthetic delayed data: commands at 40 Hz, measurements at 40 Hz on another clock phase,

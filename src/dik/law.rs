@@ -103,8 +103,10 @@ pub fn task_velocity(gains: &Gains, velocity_desired: &Vector6<f64>, error: &Vec
 /// `q_dot <- q_dot + J* (v - J q_dot)`. Each step shrinks the damping's bias on a direction of
 /// singular value σ by the factor `k^2 / (σ^2 + k^2)` (with k = 0.05 and σ = 0.09, a typical
 /// MotoMINI value, plain DLS delivers only 76 % of the commanded speed; one step 94 %, two
-/// 99 %), while `|q_dot| <= (refinement + 1) |v| / 2k` stays bounded. The loop refines only away
-/// from singularities (σ >= the singularity rule's `warn`), and uses plain DLS near them.
+/// 99 %), while `|q_dot| <= (refinement + 1) |v| / 2k` stays bounded. Where σ is close to k the
+/// bias remains large: at σ = 0.03 (near the MotoMINI's wrist singularity) two steps deliver
+/// 60 %, four 79 %. The loop refines with `TrackerConfig::dls_refinement` steps everywhere; near
+/// singularities the rule's growing damping bounds the step.
 pub fn dls_refined(jacobian: &Jacobian, damping: f64, twist: &Vector6<f64>, refinement: usize) -> Result<JointVector, DlsError> {
     let mut qdot = damped_least_squares(jacobian, damping, twist)?;
     for _ in 0..refinement {

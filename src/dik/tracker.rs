@@ -15,9 +15,13 @@
 //!    `ω_d = 0`. The arm executes a command d later, so a measurement
 //!    stamped t belongs to reference time `t - origin - d`: the commands run d ahead of the arm
 //!    (the lookahead), and the reference clock, as the arm lives it, starts when the arm starts.
-//!    A change of the estimate d relabels the measurements; it never makes the commands jump;
+//!    A change of the estimate d relabels the measurements; it never makes the commands jump.
+//!    Before the first estimate, the first measurement that shows the arm moving gives the
+//!    delay: its stamp less the time at which the commands had moved as far;
 //! 4. task error `e = [p_d - p(q_pred); e_o(R_d, R(q_pred))]` (eq. 22), task velocity
-//!    `f [v_d; ω_d] + K e` (eq. 23 with the feed-forward twist);
+//!    `f [v_d; ω_d] + K e` (eq. 23 with the feed-forward twist), `[v_d; ω_d]` the reference's
+//!    motion over the step from τ to τ + Δt (`(p_d(τ + Δt) - p_d(τ)) / Δt`, see
+//!    `feedforward_twist`), so that eq. 21 moves the command as the reference moves;
 //! 5. σ_min of `J(q_pred)`, damping from the singularity rule, `q_dot = J* v` (eq. 19, 23);
 //!    halt if σ < halt and the step lowers σ;
 //! 6. joint limits on the commanded position ([`super::limits`]); `q_cmd += q_dot Δt` (eq. 21).
@@ -35,7 +39,7 @@ use super::limits::{ActiveLimit, JointLimiter};
 use super::singularity::{smallest_singular_value, SingularityRule};
 use super::status::StatusCode;
 use crate::kinematics::{Chain, JointVector};
-use crate::reference::{Desired, Reference};
+use crate::reference::{rotation_vector_of, Desired, Reference};
 
 /// A joint moved this far (rad) from where it was when the reference clock started: the arm has
 /// started to move (far above encoder noise, ~1e-5 rad; reached a few ms after motion onset).
@@ -71,7 +75,11 @@ impl LatencyMode {
 pub struct TrackerConfig {
     pub gains: Gains,
     pub singularity: SingularityRule,
-    /// Iterative-refinement steps of the DLS solve away from singularities (see `law::dls_refined`).
+    /// Iterative-refinement steps of the DLS solve (see `law::dls_refined`). Default 4: near the
+    /// MotoMINI's wrist singularity (B ~ π/2), where the paper path passes with σ_min
+    /// 0.011-0.05, 2 steps deliver only ~60 % of the commanded speed along the weak direction
+    /// (σ = 0.03, k = 0.05) and the arm fell 0.9 mm behind there on the mock's plant; 4 steps
+    /// deliver ~79 % (0.43 mm), at the price of a looser bound `|q_dot| <= 5 |v| / 2k`.
     pub dls_refinement: usize,
     /// Cap on the feedback part K e: (m/s, rad/s).
     pub max_correction: (f64, f64),
@@ -101,7 +109,7 @@ impl Default for TrackerConfig {
         TrackerConfig {
             gains: super::law::Preset::Fast.gains(),
             singularity: SingularityRule::default(),
-            dls_refinement: 2,
+            dls_refinement: 4,
             max_correction: (0.1, 0.5),
             latency: LatencyMode::Auto { prior_s: 0.2 },
             estimator: EstimatorConfig::default(),
@@ -222,10 +230,12 @@ pub struct Tracker {
     settled_since_s: Option<f64>,
     approach_since_s: f64,
     deviating_cycles: usize,
-    /// Stamp of the first measurement after the clock started that shows the arm moving.
-    onset_s: Option<f64>,
-    /// Joint positions when the clock started.
+    /// Command-to-motion delay from the first measurement after the clock started that shows
+    /// the arm moving (s): its stamp less the time at which the commands had moved as far.
+    onset_delay_s: Option<f64>,
+    /// Joint positions and wall time when the clock started.
     q_at_origin: JointVector,
+    clock_started_s: f64,
     cycles: usize,
     /// The whole-arm clearance guard every command passes, and its verdict on the last one.
     guard: Option<Guard>,
@@ -256,8 +266,9 @@ impl Tracker {
             settled_since_s: None,
             approach_since_s: 0.0,
             deviating_cycles: 0,
-            onset_s: None,
+            onset_delay_s: None,
             q_at_origin: JointVector::zeros(),
+            clock_started_s: 0.0,
             cycles: 0,
             guard: None,
             guard_step: None,
@@ -305,12 +316,14 @@ impl Tracker {
     /// Delay in use (s).
     pub fn latency_s(&self) -> f64 {
         match self.config.latency {
-            // Before the first estimate the arm has not responded yet: the delay is at least the
-            // time since the first tracking command.
-            // time since the first tracking command, and once it has moved, exactly the time
-            // from that command to the first measurement that shows motion.
-            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match (self.origin_s, self.onset_s) {
-                (Some(origin), Some(onset)) => (onset - origin).max(0.0),
+            // Before the first estimate: while the arm has not responded yet, the delay is at
+            // least the time since the first tracking command; once it has moved, the delay of
+            // the first measurement that shows motion (its stamp less the time at which the
+            // commands had moved as far: the stamp less the first command's time would label
+            // that measurement reference time 0, although the arm is already up to a sample
+            // period of motion, ~1.3 mm on the paper path, past the start).
+            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match (self.origin_s, self.onset_delay_s) {
+                (Some(_), Some(onset_delay)) => onset_delay,
                 (Some(origin), None) => prior_s.max(self.last_cmd_s - origin),
                 (None, _) => prior_s,
             }),
@@ -394,6 +407,30 @@ impl Tracker {
         (d, r_d)
     }
 
+    /// The feed-forward twist `[v_d; ω_d]` of eq. 23 for the step from reference time `tau_s`
+    /// (`now`: the reference there) to `tau_s + dt_s`, the time the new command stands for: the
+    /// reference's own motion over the step, `v_d = (p_d(τ + Δt) - p_d(τ)) / Δt` and
+    /// `ω_d = log(R_d(τ + Δt) R_d(τ)^T) / Δt`. Eq. 21's step `q_cmd += q_dot Δt` then moves the
+    /// command exactly as the reference moves (to first order in J), also over a step that
+    /// straddles a change of the one-sided segment velocity (a data-file point, the goal): the
+    /// reference's velocity at τ alone would carry the command past the goal by up to
+    /// `|v_i| Δt` (1.1 mm at 44 mm/s, the paper path's last segment) when τ falls a little
+    /// before its last sample, as the loop's period jitter makes it do. Inside a segment both
+    /// are the segment's v_i (ω_i). No allocation.
+    fn feedforward_twist(&self, tau_s: f64, dt_s: f64, now: &Desired) -> Vector6<f64> {
+        if !(dt_s > 0.0) {
+            let (v, w) = (now.velocity_m_s, now.angular_velocity_rad_s());
+            return Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        }
+        let next = self.reference.sample_at(tau_s + dt_s);
+        let v = (next.position_m - now.position_m) / dt_s;
+        let w = match (&now.orientation, &next.orientation) {
+            (Some(a), Some(b)) => rotation_vector_of(&(b.rotation * a.rotation.inverse())) / dt_s,
+            _ => Vector3::zeros(),
+        };
+        Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+    }
+
     /// The actual arm against the reference, from the latest measurement: position and
     /// orientation error against `p_d(t)`, `R_d(t)` at the measurement's reference time.
     pub fn measured(&self) -> Option<Measured> {
@@ -454,22 +491,21 @@ impl Tracker {
         }
 
         // Reference on the command timeline; at rest while the clock waits.
-        let (tau, desired, r_d) = match (self.phase, self.origin_s) {
+        let (tau, desired, r_d, v_desired) = match (self.phase, self.origin_s) {
             (Phase::Track | Phase::Hold, Some(origin)) => {
                 let tau = self.last_cmd_s - origin;
                 let (d, r_d) = self.desired_at(tau);
-                (tau, d, r_d)
+                let v = self.feedforward_twist(tau, dt_s, &d);
+                (tau, d, r_d, v)
             }
             _ => {
                 let (d, r_d) = self.desired_at(self.paused_reference_s);
-                (self.paused_reference_s, d.at_rest(), r_d)
+                (self.paused_reference_s, d.at_rest(), r_d, Vector6::zeros())
             }
         };
         let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
-        // Eq. 22 against R_d(τ); the feed-forward twist [v_d; ω_d] of eq. 23.
+        // Eq. 22 against R_d(τ); the feed-forward twist of eq. 23 over this step.
         let error = task_error(&desired.position_m, &r_d, &pose);
-        let (v_d, w_d) = (desired.velocity_m_s, desired.angular_velocity_rad_s());
-        let v_desired = Vector6::new(v_d.x, v_d.y, v_d.z, w_d.x, w_d.y, w_d.z);
         let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
 
         let sigma = smallest_singular_value(&jacobian);
@@ -544,8 +580,9 @@ impl Tracker {
                 if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
                     // The next command aims at the paused reference time.
                     self.origin_s = Some(now_s - self.paused_reference_s);
-                    self.onset_s = None;
+                    self.onset_delay_s = None;
                     self.q_at_origin = q_meas;
+                    self.clock_started_s = now_s;
                     self.phase = Phase::Track;
                 } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
                     return Err(TrackerError::Fault(format!(
@@ -559,8 +596,11 @@ impl Tracker {
                 }
             }
             Phase::Track => {
-                if self.onset_s.is_none() && (q_meas - self.q_at_origin).amax() > ONSET_RAD {
-                    self.onset_s = Some(t_meas);
+                if self.onset_delay_s.is_none() && (q_meas - self.q_at_origin).amax() > ONSET_RAD {
+                    // The commands since the clock started (the approach's are not the path's).
+                    let since = self.clock_started_s;
+                    let matched_s = self.estimator.commands().time_nearest(since, &q_meas).unwrap_or(since);
+                    self.onset_delay_s = Some((t_meas - matched_s).max(0.0));
                 }
                 // The reference ended for the arm, or, if the arm never showed motion (a path
                 // shorter than the onset, e.g. one point: the clock of `auto` would wait for it

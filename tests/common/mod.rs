@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::sim::DelayedPlant;
+use motomini_dik::dik::sim::{DelayedPlant, StreamedPlant};
+use motomini_dik::motoros::PlantConfig;
 use motomini_dik::dik::stream::PointClock;
 use motomini_dik::dik::guard::Guard;
 use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, StatusCode, Tracker, TrackerConfig, TrackerError};
@@ -30,7 +31,11 @@ pub fn paper_like_path() -> Vec<PathPoint> {
 }
 
 pub struct RunResult {
+    /// Largest |p_d(t) - p(t)| while the reference moves, t in [0, T] on the tracker's clock.
     pub max_error_during_motion_m: f64,
+    /// Largest |p_d(t) - p(t)| over every measurement after the clock started, also past the
+    /// plan's end (the goal is then p_d): what the ROS rostest peer takes as its max.
+    pub max_error_whole_run_m: f64,
     /// Reference time of that maximum (s).
     pub max_error_at_s: f64,
     pub final_error_m: f64,
@@ -53,6 +58,65 @@ pub struct RunResult {
     pub stopped: Option<TrackerError>,
 }
 
+/// The simulated arm of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SimPlant {
+    /// [`DelayedPlant`]: each point reached `delay_s` after its due time (stream start +
+    /// time_from_start), linear between points, the servo lag stepped once a loop period;
+    /// measured at the loop's time, stamped 3 ms earlier; uniform noise (rad).
+    Delayed { delay_s: f64, servo_lag_s: f64, noise_rad: f64 },
+    /// [`StreamedPlant`]: the mock's plant with the firmware's timing (segments from the
+    /// streamed (q, q_dot, time) points, cubic Hermite at 4 ms, `transport_latency_s` from
+    /// arrival, first-order servo lag, the URDF's limits); joint states every 25 ms at
+    /// `state_phase_s` of the period, each read by the first loop cycle 0.5 ms or more after it
+    /// (once, like the node's stamp check); the loop wakes every 25 ms within ±`loop_jitter_s`
+    /// (deterministic); Gaussian noise sd `noise_rad`. The figures of the ROS mock and the TCP
+    /// emulator, without the driver and the wire.
+    Mock { transport_latency_s: f64, servo_lag_s: f64, state_phase_s: f64, loop_jitter_s: f64, noise_rad: f64 },
+}
+
+impl SimPlant {
+    /// The mock's defaults (0.18 s transport latency, 20 ms servo lag) at `transport_latency_s`,
+    /// joint states half a period off the loop, 0.5 ms of loop jitter (the node's p99 is
+    /// 0.4-0.8 ms on the live mock), no noise.
+    pub fn mock(transport_latency_s: f64) -> SimPlant {
+        SimPlant::Mock { transport_latency_s, servo_lag_s: PlantConfig::default().servo_time_constant_s, state_phase_s: 0.0125, loop_jitter_s: 0.0005, noise_rad: 0.0 }
+    }
+}
+
+/// Either plant behind one interface.
+enum Arm {
+    Delayed(Box<DelayedPlant>),
+    Mock(Box<StreamedPlant>),
+}
+
+impl Arm {
+    fn command(&mut self, now_s: f64, time_from_start_s: f64, q: &JointVector, qdot: &JointVector) {
+        match self {
+            Arm::Delayed(p) => p.command(now_s, time_from_start_s, q),
+            Arm::Mock(p) => p.command(now_s, time_from_start_s, q, qdot),
+        }
+    }
+    fn advance(&mut self, now_s: f64) {
+        match self {
+            Arm::Delayed(p) => p.advance(now_s),
+            Arm::Mock(p) => p.advance(now_s),
+        }
+    }
+    fn q_rad(&self) -> JointVector {
+        match self {
+            Arm::Delayed(p) => p.q_rad(),
+            Arm::Mock(p) => p.q_rad(),
+        }
+    }
+    fn measure(&mut self) -> JointVector {
+        match self {
+            Arm::Delayed(p) => p.measure(),
+            Arm::Mock(p) => p.measure(),
+        }
+    }
+}
+
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
 pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
     simulate_path(&paper_like_path(), config, q0, plant_delay_s, 0.0, noise_rad, max_s)
@@ -73,6 +137,11 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
 /// `stopped`, anything else panics).
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64, guard: Option<Guard>) -> RunResult {
+    simulate_on(path, config, q0, SimPlant::Delayed { delay_s: plant_delay_s, servo_lag_s, noise_rad }, max_s, guard)
+}
+
+/// The run of [`simulate_guarded`] on any [`SimPlant`].
+pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant: SimPlant, max_s: f64, guard: Option<Guard>) -> RunResult {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(path, 0.025).unwrap();
     let goal = reference.goal_m();
@@ -84,17 +153,31 @@ pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVect
     if let Some(g) = guard {
         tracker.set_guard(g);
     }
-    let mut plant = DelayedPlant::new(q0, plant_delay_s);
-    plant.noise_rad = noise_rad;
-    plant.servo_lag_s = servo_lag_s;
+    let (mut arm, state_phase_s, loop_jitter_s) = match plant {
+        SimPlant::Delayed { delay_s, servo_lag_s, noise_rad } => {
+            let mut p = DelayedPlant::new(q0, delay_s);
+            p.noise_rad = noise_rad;
+            p.servo_lag_s = servo_lag_s;
+            (Arm::Delayed(Box::new(p)), None, 0.0)
+        }
+        SimPlant::Mock { transport_latency_s, servo_lag_s, state_phase_s, loop_jitter_s, noise_rad } => {
+            let config = PlantConfig { transport_latency_s, servo_time_constant_s: servo_lag_s, position_noise_rad: noise_rad, ..PlantConfig::default() };
+            (Arm::Mock(Box::new(StreamedPlant::new(config, chain.limits().clone(), q0))), Some(state_phase_s), loop_jitter_s)
+        }
+    };
     let mut clock = PointClock::new(0.05, 0.5).unwrap();
     let period = 0.025;
     let mut t = 0.0;
-    tracker.on_measurement(t, &plant.measure());
+    tracker.on_measurement(t, &arm.measure());
     let q_start = tracker.begin(t).unwrap();
-    plant.command(t, clock.start(t), &q_start);
+    arm.command(t, clock.start(t), &q_start, &JointVector::zeros());
+    // Mock: the next joint state's time, and the latest one read (stamp, joint positions).
+    let mut next_state_s = state_phase_s.unwrap_or(0.0);
+    let mut state = (0.0, q0);
+    let mut jitter_state = 0.37f64;
     let mut result = RunResult {
         max_error_during_motion_m: 0.0,
+        max_error_whole_run_m: 0.0,
         max_error_at_s: 0.0,
         final_error_m: f64::NAN,
         arrival_delay_s: None,
@@ -112,11 +195,29 @@ pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVect
     let mut k = 0u64;
     while t < max_s {
         k += 1;
-        t = k as f64 * period;
-        plant.advance(t);
-        // joint_states stamped 3 ms before the loop wakes (another clock phase).
-        let stamp = t - 0.003;
-        tracker.on_measurement(stamp, &plant.measure());
+        // 0.3183 is the recurrence's increment, not 1/pi.
+        #[allow(clippy::approx_constant)]
+        {
+            jitter_state = (jitter_state * 7919.0 + 0.3183).fract();
+        }
+        t = k as f64 * period + (jitter_state - 0.5) * 2.0 * loop_jitter_s;
+        // The measurement the tracker sees this cycle: (stamp, joint positions).
+        let (stamp, q_measured) = if state_phase_s.is_some() {
+            while next_state_s <= t - 0.0005 {
+                arm.advance(next_state_s);
+                state = (next_state_s, arm.measure());
+                tracker.on_measurement(state.0, &state.1);
+                next_state_s += period;
+            }
+            arm.advance(t);
+            state
+        } else {
+            arm.advance(t);
+            // joint_states stamped 3 ms before the loop wakes (another clock phase).
+            let q = arm.measure();
+            tracker.on_measurement(t - 0.003, &q);
+            (t - 0.003, arm.q_rad())
+        };
         let (tfs, dt) = clock.next(t).unwrap();
         let cycle = match tracker.step(t, dt) {
             Ok(c) => c,
@@ -126,14 +227,14 @@ pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVect
             }
             Err(e) => panic!("tracker: {e}"),
         };
-        plant.command(t, tfs, &cycle.q_rad);
+        arm.command(t, tfs, &cycle.q_rad, &cycle.qdot_rad_s);
         match cycle.status {
             StatusCode::DecelerateForCollision => result.slowed_cycles += 1,
             StatusCode::HaltForCollision => result.halted_cycles += 1,
             _ => {}
         }
         if let Some(g) = &checker {
-            result.min_clearance_m = result.min_clearance_m.min(g.clearance(&plant.q_rad()).clearance_m);
+            result.min_clearance_m = result.min_clearance_m.min(g.clearance(&arm.q_rad()).clearance_m);
         }
         if std::env::var("DIK_TRACE").is_ok() && k % 2 == 0 {
             let m = tracker.measured().unwrap();
@@ -142,10 +243,17 @@ pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVect
         for i in 0..6 {
             result.max_velocity_ratio = result.max_velocity_ratio.max(cycle.qdot_rad_s[i].abs() / vmax[i]);
         }
-        let true_pose = chain.forward(&plant.q_rad());
+        // The arm against the reference at the measurement's time: with the delayed plant its
+        // true position at the loop's time; with the mock's, the joint state the tracker read
+        // (what the node publishes and the rostest peer measures).
+        let true_pose = chain.forward(&q_measured);
         let true_pos = true_pose.translation.vector;
         if let Some(start) = tracker.clock_start_s() {
             let tau = stamp - start;
+            if tau >= 0.0 {
+                let e = (tracker.reference().sample_at(tau).position_m - true_pos).norm();
+                result.max_error_whole_run_m = result.max_error_whole_run_m.max(e);
+            }
             if tau >= 0.0 && tau <= duration {
                 let desired = tracker.reference().sample_at(tau);
                 let e = (desired.position_m - true_pos).norm();
@@ -165,9 +273,9 @@ pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVect
             break;
         }
     }
-    result.final_error_m = (goal - chain.forward(&plant.q_rad()).translation.vector).norm();
+    result.final_error_m = (goal - chain.forward(&arm.q_rad()).translation.vector).norm();
     let goal_rotation = tracker.reference().sample_at(f64::INFINITY).rotation_or(&held);
-    result.final_orientation_error_rad = orientation_error(&goal_rotation, &chain.forward(&plant.q_rad()).rotation).norm();
+    result.final_orientation_error_rad = orientation_error(&goal_rotation, &chain.forward(&arm.q_rad()).rotation).norm();
     result.latency_estimate_s = tracker.latency_estimate_s();
     result
 }
