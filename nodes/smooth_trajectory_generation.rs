@@ -45,7 +45,8 @@ use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::law::task_error;
-use motomini_dik::dik::stream::PointClock;
+use motomini_dik::dik::limits::{DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION};
+use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
@@ -126,6 +127,9 @@ fn read_params() -> Result<Params, String> {
         "trajectory" => Mode::Trajectory,
         other => return Err(format!("parameter ~mode: `{other}`: expected `streaming`, `position` or `trajectory`")),
     };
+    // Every default is the library's (TrackerConfig::default(), dik::limits, dik::stream,
+    // dik::guard); config/smooth_trajectory_generation.yaml repeats them (tests/config_defaults.rs).
+    let d = TrackerConfig::default();
     let preset_name = param_string("~preset", "fast")?;
     let base = match preset_name.as_str() {
         "custom" => Gains { gain: f64::NAN, damping: f64::NAN, feedforward: true },
@@ -134,21 +138,25 @@ fn read_params() -> Result<Params, String> {
     let gains = Gains {
         gain: param_f64("~gain", base.gain)?,
         damping: param_f64("~damping", base.damping)?,
-        feedforward: param_bool("~feedforward", true)?,
+        feedforward: param_bool("~feedforward", d.gains.feedforward)?,
     };
     gains.validate().map_err(|e| format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)"))?;
-    let prior_s = param_f64("~latency_prior_s", 0.2)?;
+    let default_prior_s = match d.latency {
+        LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) => prior_s,
+        LatencyMode::Off => 0.0,
+    };
+    let prior_s = param_f64("~latency_prior_s", default_prior_s)?;
     let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s).map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
     let estimator = EstimatorConfig {
-        max_delay_s: param_f64("~latency_max_s", 0.6)?,
-        window_s: param_f64("~latency_window_s", 2.0)?,
+        max_delay_s: param_f64("~latency_max_s", d.estimator.max_delay_s)?,
+        window_s: param_f64("~latency_window_s", d.estimator.window_s)?,
         ..EstimatorConfig::default()
     };
     estimator.validate().map_err(|e| format!("parameters ~latency_max_s/~latency_window_s: {e}"))?;
     let singularity = SingularityRule {
-        warn: param_f64("~singularity_warn", 0.02)?,
-        halt: param_f64("~singularity_halt", 0.004)?,
-        max_extra_damping: param_f64("~singularity_max_extra_damping", 0.08)?,
+        warn: param_f64("~singularity_warn", d.singularity.warn)?,
+        halt: param_f64("~singularity_halt", d.singularity.halt)?,
+        max_extra_damping: param_f64("~singularity_max_extra_damping", d.singularity.max_extra_damping)?,
     };
     singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
     let period_s = param_f64("~period", 0.025)?;
@@ -168,23 +176,23 @@ fn read_params() -> Result<Params, String> {
         gains,
         singularity,
         dls_refinement: {
-            let n = param_f64("~dls_refinement", TrackerConfig::default().dls_refinement as f64)?;
+            let n = param_f64("~dls_refinement", d.dls_refinement as f64)?;
             if !(n >= 0.0 && n <= 5.0 && n.fract() == 0.0) {
                 return Err(format!("parameter ~dls_refinement: {n} must be an integer in [0, 5]"));
             }
             n as usize
         },
-        max_correction: (positive("~max_correction_speed_m_s", 0.1)?, positive("~max_correction_rate_rad_s", 0.5)?),
+        max_correction: (positive("~max_correction_speed_m_s", d.max_correction.0)?, positive("~max_correction_rate_rad_s", d.max_correction.1)?),
         latency,
         estimator,
-        estimate_every: 4,
-        start_tolerance: (positive("~start_tolerance_m", 0.001)?, positive("~start_tolerance_rad", 0.01)?),
-        goal_tolerance: (positive("~goal_tolerance_m", 0.0002)?, positive("~goal_tolerance_rad", 0.002)?),
-        settle_s: param_f64("~settle_time_s", 0.5)?,
-        goal_timeout_s: positive("~goal_timeout_s", 10.0)?,
-        max_deviation_rad: positive("~max_deviation_rad", 0.05)?,
-        deviation_cycles: 10,
-        collision_halt_timeout_s: positive("~collision_halt_timeout_s", TrackerConfig::default().collision_halt_timeout_s)?,
+        estimate_every: d.estimate_every,
+        start_tolerance: (positive("~start_tolerance_m", d.start_tolerance.0)?, positive("~start_tolerance_rad", d.start_tolerance.1)?),
+        goal_tolerance: (positive("~goal_tolerance_m", d.goal_tolerance.0)?, positive("~goal_tolerance_rad", d.goal_tolerance.1)?),
+        settle_s: param_f64("~settle_time_s", d.settle_s)?,
+        goal_timeout_s: positive("~goal_timeout_s", d.goal_timeout_s)?,
+        max_deviation_rad: positive("~max_deviation_rad", d.max_deviation_rad)?,
+        deviation_cycles: d.deviation_cycles,
+        collision_halt_timeout_s: positive("~collision_halt_timeout_s", d.collision_halt_timeout_s)?,
     };
     // The clearance guard: the scene's spheres and margin (arm.min_clearance_m).
     let scene_file = param_string("~scene", "")?;
@@ -215,23 +223,23 @@ fn read_params() -> Result<Params, String> {
         return Err(format!("parameter ~latency_prior_s: {prior_s} s must be in [0, {}] s", estimator.max_delay_s.max(1.0)));
     }
     tracker.validate().map_err(|e| format!("parameters ~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*: {e}"))?;
-    let velocity_fraction = param_f64("~velocity_limit_fraction", 0.9)?;
+    let velocity_fraction = param_f64("~velocity_limit_fraction", DEFAULT_VELOCITY_FRACTION)?;
     if !(velocity_fraction > 0.0 && velocity_fraction <= 1.0) {
         return Err(format!("parameter ~velocity_limit_fraction: {velocity_fraction} must be in (0, 1] (a fraction of the URDF's joint velocity limits)"));
     }
-    let brake_accel_rad_s2 = positive("~brake_accel_rad_s2", 10.0)?;
-    let margin_rad = param_f64("~joint_limit_margin_rad", 0.01)?;
+    let brake_accel_rad_s2 = positive("~brake_accel_rad_s2", DEFAULT_BRAKE_ACCEL_RAD_S2)?;
+    let margin_rad = param_f64("~joint_limit_margin_rad", DEFAULT_JOINT_LIMIT_MARGIN_RAD)?;
     if !(margin_rad >= 0.0) {
         return Err(format!("parameter ~joint_limit_margin_rad: {margin_rad} must be >= 0"));
     }
-    let stream_lead_s = param_f64("~stream_lead_s", 0.05)?;
-    let stream_max_gap_s = param_f64("~stream_max_gap_s", 0.5)?;
+    let stream_lead_s = param_f64("~stream_lead_s", DEFAULT_STREAM_LEAD_S)?;
+    let stream_max_gap_s = param_f64("~stream_max_gap_s", DEFAULT_STREAM_MAX_GAP_S)?;
     // The stream's own rules (the driver's queue and idle timeout); the message names the value.
     // (PointClock's messages start with the value's name: "stream_lead_s 5 must be ...".)
-    if let Err(e) = PointClock::new(stream_lead_s, 0.5) {
+    if let Err(e) = PointClock::new(stream_lead_s, DEFAULT_STREAM_MAX_GAP_S) {
         return Err(format!("parameter ~{}", e.replacen(' ', ": ", 1)));
     }
-    if let Err(e) = PointClock::new(0.05, stream_max_gap_s) {
+    if let Err(e) = PointClock::new(DEFAULT_STREAM_LEAD_S, stream_max_gap_s) {
         return Err(format!("parameter ~{}", e.replacen(' ', ": ", 1)));
     }
     Ok(Params {
