@@ -23,7 +23,7 @@ use std::sync::{Arc, Mutex};
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{joint_vector_by_name, Chain};
 use motomini_dik::planner::Scene;
-use motomini_dik::viz::{self, PathTrace};
+use motomini_dik_ros::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 

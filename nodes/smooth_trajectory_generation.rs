@@ -128,7 +128,7 @@ fn read_params() -> Result<Params, String> {
         other => return Err(format!("parameter ~mode: `{other}`: expected `streaming`, `position` or `trajectory`")),
     };
     // Every default is the library's (TrackerConfig::default(), dik::limits, dik::stream,
-    // dik::guard); config/smooth_trajectory_generation.yaml repeats them (tests/config_defaults.rs).
+    // dik::guard); config/smooth_trajectory_generation.yaml repeats them (core/tests/config_defaults.rs).
     let d = TrackerConfig::default();
     let preset_name = param_string("~preset", "fast")?;
     let base = match preset_name.as_str() {

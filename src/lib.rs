@@ -1,15 +1,11 @@
-//! # motomini_dik
+//! The ROS side of motomini_dik, on top of the ROS-free core (`core/`, crate `motomini_dik`):
+//! what needs ROS message types or ROS file formats and is shared by the nodes (`nodes/`) and
+//! the tools (`src/bin/`). The nodes' parameter readers and driver interface live in
+//! `nodes/common/`.
 //!
-//! The ROS-free core of the MotoMINI planning and tracking suite: kinematics from the URDF,
-//! the damped least-squares step, the paper's data file. The nodes in `nodes/` are thin
-//! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
+//! - [`viz`]: RViz markers of the scene and the paths (`visualization_msgs`).
+//! - [`bag`]: reading the rosbags of `record:=true` runs for `bench_report` (rosbag + rosrust's
+//!   `DynamicMsg`).
 
-pub mod datafile;
-pub mod kinematics;
-pub mod motoros;
-pub mod planner;
-pub mod plot;
-pub mod reference;
-pub mod dik;
-pub mod results;
+pub mod bag;
 pub mod viz;

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 URDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "urdf", "motomini.urdf")
 LINK_NAMES = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"]
-# The scene's defaults (src/planner/scene.rs ArmParams): column, shoulder, upper arm, forearm, wrist+tool.
+# The scene's defaults (core/src/planner/scene.rs ArmParams): column, shoulder, upper arm, forearm, wrist+tool.
 DEFAULT_RADII_M = [0.055, 0.035, 0.025, 0.02, 0.005]
 
 

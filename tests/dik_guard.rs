@@ -4,7 +4,7 @@
 //! nodes/common/obstacles.rs), config errors, the whole-path check, no allocation per check.
 //! Every commanded segment is re-checked independently at 50 sub-samples.
 
-#[path = "common/alloc.rs"]
+#[path = "../core/tests/common/alloc.rs"]
 mod alloc;
 #[path = "../nodes/common/obstacles.rs"]
 mod obstacles;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use motomini_dik::kinematics::Chain;
-use motomini_dik::results::bag::{read_run, scan};
+use motomini_dik_ros::bag::{read_run, scan};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

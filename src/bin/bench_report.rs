@@ -35,7 +35,7 @@ use clap::{ArgAction, CommandFactory, Parser};
 use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::Scene;
-use motomini_dik::results::bag::{self, TimeOrigin};
+use motomini_dik_ros::bag::{self, TimeOrigin};
 use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
 use motomini_dik::results::table::{self, Experiment, Row};
 use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};

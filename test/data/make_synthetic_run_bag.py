@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes test/data/synthetic_run.bag, the fixture of src/results/bag.rs's tests.
+"""Writes test/data/synthetic_run.bag, the fixture of src/bag.rs's tests.
 
 A known run, as record.launch would record it: joint_states at 40 Hz from epoch 100 s
 (q = Q0 + W (t - 100.5) for t >= 100.5, Q0 before), a latched Reference (3 points), the

@@ -220,7 +220,7 @@ mod paper_path_tests {
 
     /// The committed modified-APF path of the paper scene, as the plan.
     fn paper_plan() -> Trajectory {
-        let pts = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap();
+        let pts = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap();
         Trajectory::from_path_points(&pts).unwrap().resampled(0.025)
     }
 

@@ -8,7 +8,7 @@ use motomini_dik::kinematics::{
 use nalgebra::{Matrix3, Vector3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
-const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/motomini.urdf");
+const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini.urdf");
 
 fn random_q(chain: &Chain, rng: &mut StdRng) -> JointVector {
     JointVector::from_fn(|i, _| {

@@ -33,7 +33,7 @@ fn reference_of_text(text: &str, file: &str) -> Reference {
 fn the_paper_paths_pass_and_the_pass_is_fast() {
     let (chain, limiter, rd, q) = setup();
     for name in ["paper_path_modified.txt", "paper_path_traditional.txt"] {
-        let file = format!("{}/config/{name}", env!("CARGO_MANIFEST_DIR"));
+        let file = format!("{}/../config/{name}", env!("CARGO_MANIFEST_DIR"));
         let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
         let started = Instant::now();
         let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -57,7 +57,7 @@ fn the_paper_paths_pass_and_the_pass_is_fast() {
 #[test]
 fn an_out_of_reach_point_mid_path_is_refused_naming_line_time_and_joint() {
     let (chain, limiter, rd, q) = setup();
-    let file = format!("{}/config/paper_path_modified.txt", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{}/../config/paper_path_modified.txt", env!("CARGO_MANIFEST_DIR"));
     let mut lines: Vec<String> = std::fs::read_to_string(&file).unwrap().lines().map(String::from).collect();
     // Line 61 (1-based) of the file, a point mid-path.
     lines[60] = "0.6 0 0.1 0.08".into();
@@ -130,11 +130,11 @@ fn a_path_through_the_wrist_singularity_is_refused_as_one() {
 fn the_projects_test_data_files_pass() {
     let (chain, limiter, rd, q) = setup();
     for name in ["test/data/short_path.txt", "test/data/refuse_one_point.txt", "test/data/refuse_tiny_path.txt"] {
-        let file = format!("{}/{name}", env!("CARGO_MANIFEST_DIR"));
+        let file = format!("{}/../{name}", env!("CARGO_MANIFEST_DIR"));
         let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
         check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
-    let file = format!("{}/test/data/refuse_reach_path.txt", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{}/../test/data/refuse_reach_path.txt", env!("CARGO_MANIFEST_DIR"));
     let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
     assert_eq!(check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err().line(), Some(61));
 }

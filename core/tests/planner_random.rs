@@ -5,7 +5,7 @@ use motomini_dik::planner::{arm, random, Scene};
 
 #[test]
 fn every_benchmark_scene_starts_and_ends_inside_the_tool_down_workspace() {
-    let template = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
+    let template = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let chain = arm::chain_for(&template).unwrap();
     let mut failures = Vec::new();
     for seed in 0..1000 {

@@ -9,7 +9,7 @@ use motomini_dik::dik::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S}
 use motomini_dik::dik::{LatencyMode, Preset, TrackerConfig};
 
 fn yaml() -> serde_yaml::Mapping {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/smooth_trajectory_generation.yaml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/smooth_trajectory_generation.yaml")).unwrap();
     serde_yaml::from_str(&text).unwrap()
 }
 

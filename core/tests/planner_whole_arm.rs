@@ -28,7 +28,7 @@ const DENSE_STEP_RAD: f64 = 1e-4;
 const BASE_LINK_IN_BASE_M: [f64; 3] = [0.0, 0.0, -0.103];
 
 fn paper() -> Scene {
-    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap()
+    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
 }
 
 fn scene(text: &str) -> Scene {

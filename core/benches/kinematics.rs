@@ -18,7 +18,7 @@ use motomini_dik::kinematics::{
 use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
-const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/motomini.urdf");
+const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini.urdf");
 const DAMPING: f64 = 0.05;
 
 fn configurations(chain: &Chain) -> Vec<JointVector> {

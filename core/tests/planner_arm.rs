@@ -43,7 +43,7 @@ fn ik_pass_reaches_every_path_point_continuously() {
 fn paper_path_passes_under_the_second_sphere_and_the_forearm_would_hit_it() {
     // The paper keeps only the end-effector clear: its path dips under obstacle 1 while the
     // forearm comes down from above, through the sphere.
-    let s = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
+    let s = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let (_, trace) = plan(&s, Method::Modified);
     let report = arm::check_path(&s, &trace.positions_m).unwrap();
     assert!(report.min_clearance_m < 0.0);

@@ -10,7 +10,7 @@ pub const DEFAULT_BASE_FRAME: &str = "base";
 /// The tool flange frame.
 pub const DEFAULT_TIP_FRAME: &str = "tool0";
 /// The project's MotoMINI URDF (`urdf/motomini.urdf`), bundled for tests, benches and tools.
-pub const MOTOMINI_URDF: &str = include_str!("../../urdf/motomini.urdf");
+pub const MOTOMINI_URDF: &str = include_str!("../../../urdf/motomini.urdf");
 
 /// Position and velocity limits of one joint, from the URDF `<limit>` element.
 #[derive(Clone, Debug, PartialEq)]

@@ -17,7 +17,7 @@ use motomini_dik::planner::{arm, metrics, plan_into, random, Method, Outcome, Pl
 const SCENES: u64 = 1000;
 
 fn paper_scene() -> Scene {
-    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap()
+    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

@@ -55,7 +55,7 @@ fn live(spheres: &[Sphere]) -> Vec<LiveSphere> {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let (batches, per_batch) = if quick { (21, 200) } else { (101, 1000) };
-    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
+    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let base = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
     let chain = base.model().chain().clone();
     let ik_at = |p: &Vector3<f64>, seed: &JointVector| ik(&chain, &tool_down_pose(p), seed, &IkOptions::default()).unwrap().q_rad;

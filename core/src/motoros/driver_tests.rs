@@ -286,7 +286,7 @@ fn a_lost_link_ends_the_stream_and_reconnects() {
 fn paper_start_pose_is_the_default_initial_position() {
     use crate::kinematics::{orientation_error, tool_down_rotation};
     let chain = Chain::motomini().unwrap();
-    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../config/mock_driver.yaml")).unwrap();
+    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../config/mock_driver.yaml")).unwrap();
     let from_yaml: Vec<f64> = serde_yaml::from_value(yaml["initial_positions"].clone()).unwrap();
     assert_eq!(from_yaml.as_slice(), &crate::motoros::PAPER_START_Q_RAD[..], "yaml and library default differ");
     let q = paper_start_q();
@@ -301,7 +301,7 @@ fn paper_start_pose_is_the_default_initial_position() {
 /// they must agree.
 #[test]
 fn mock_config_file_holds_the_built_in_defaults() {
-    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../config/mock_driver.yaml")).unwrap();
+    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../config/mock_driver.yaml")).unwrap();
     let f = |k: &str| y[k].as_f64().unwrap_or_else(|| panic!("{k} missing or not a number"));
     let chain = Chain::motomini().unwrap();
     let fw = FirmwareConfig::motomini(&chain);

@@ -17,7 +17,7 @@ const DELAY_S: f64 = 0.18;
 const SERVO_LAG_S: f64 = 0.02;
 
 fn paper_scene() -> Scene {
-    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap()
+    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
 }
 
 fn guard(scene: &Scene) -> Guard {
@@ -33,7 +33,7 @@ fn start_q(path: &[PathPoint]) -> motomini_dik::kinematics::JointVector {
 
 #[test]
 fn the_committed_whole_arm_path_is_the_current_planners_output() {
-    let committed = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_whole_arm.txt")).unwrap();
+    let committed = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_whole_arm.txt")).unwrap();
     let plan = plan_whole_arm(&paper_scene(), &WholeArmOptions::default()).unwrap().path_points();
     assert_eq!(committed.len(), plan.len(), "re-run: apf_plan --scene config/paper_scene.yaml --whole-arm --out config/paper_path_whole_arm.txt");
     for (a, b) in committed.iter().zip(&plan) {
@@ -94,8 +94,8 @@ fn the_tilted_whole_arm_path_is_tracked_as_full_poses_and_the_arm_stays_clear() 
 
 #[test]
 fn a_path_into_a_sphere_halts_before_the_margin_and_stops_after_the_timeout() {
-    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/test/data/guard_scene.yaml")).unwrap();
-    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/test/data/guard_into_obstacle.txt")).unwrap();
+    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_scene.yaml")).unwrap();
+    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_into_obstacle.txt")).unwrap();
     let config = TrackerConfig { collision_halt_timeout_s: 2.0, ..auto_config() };
     let r = simulate_guarded(&path, config, start_q(&path), DELAY_S, SERVO_LAG_S, 0.0, 40.0, Some(guard(&scene)));
     println!(
@@ -116,8 +116,8 @@ fn a_path_into_a_sphere_halts_before_the_margin_and_stops_after_the_timeout() {
 #[test]
 fn without_a_guard_the_same_path_would_enter_the_sphere() {
     // The counterfactual of the test above: the guard is what keeps the arm out.
-    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/test/data/guard_scene.yaml")).unwrap();
-    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/test/data/guard_into_obstacle.txt")).unwrap();
+    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_scene.yaml")).unwrap();
+    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_into_obstacle.txt")).unwrap();
     let g = guard(&scene);
     let q: Vec<_> = path.iter().map(|p| q_at(&p.position_m)).collect();
     let inside = (0..=100).map(|k| k as f64 / 100.0).map(|s| g.clearance(&(q[0] + (q[1] - q[0]) * s)).clearance_m).fold(f64::INFINITY, f64::min);

@@ -32,7 +32,7 @@ use motomini_dik::reference::Reference;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
 
-const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/motomini.urdf");
+const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini.urdf");
 const MOCK_START: [f64; 6] = [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
 const START: [f64; 3] = [0.207, 0.1, 0.015];
 /// `base` is 0.103 m above `base_link` (URDF joint base_link-base).

@@ -35,8 +35,8 @@ use nalgebra::Vector3;
 use rosbag::{ChunkRecord, MessageRecord, RosBag};
 use rosrust::{DynamicMsg, MsgMessage, MsgValue};
 
-use super::series::Trajectory;
-use crate::kinematics::{Chain, JointVector, DOF};
+use motomini_dik::results::series::Trajectory;
+use motomini_dik::kinematics::{Chain, JointVector, DOF};
 
 /// A bag that cannot be read or does not hold a run.
 #[derive(Debug)]

@@ -22,7 +22,7 @@ use nalgebra::Vector6;
 
 fn tracker_and_plant() -> (Tracker, DelayedPlant, PointClock) {
     let chain = Chain::motomini().unwrap();
-    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap();
+    let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap();
     let q0 = ik(&chain, &tool_down_pose(&path[0].position_m), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad;
     let reference = Reference::from_path(&path, 0.025).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();

@@ -124,7 +124,7 @@ pub fn simulate(config: TrackerConfig, q0: JointVector, plant_delay_s: f64, nois
 
 /// The project's modified-APF path on the paper scene (config/paper_path_modified.txt).
 pub fn paper_path() -> Vec<PathPoint> {
-    motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap()
+    motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap()
 }
 
 /// Like [`simulate`] on any path, with a first-order servo lag in the plant.

@@ -4,7 +4,7 @@ use motomini_dik::datafile;
 use motomini_dik::planner::{metrics, plan, plan_into, Method, Outcome, PlanOptions, Scene, StepKind, Trace};
 
 fn paper_scene() -> Scene {
-    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap()
+    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
 }
 
 fn traditional(scene: &Scene, lambda: f64) -> (motomini_dik::planner::PlanSummary, Trace) {
@@ -145,7 +145,7 @@ fn data_file_dt_is_the_lambda_of_the_step_leaving_each_point() {
 fn committed_paper_path_is_the_current_planners_output() {
     let scene = paper_scene();
     let (_, trace) = plan(&scene, Method::Modified);
-    let file = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_path_modified.txt")).unwrap();
+    let file = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap();
     let fresh = trace.path_points();
     assert_eq!(file.len(), fresh.len(), "config/paper_path_modified.txt is stale: re-run apf_plan");
     for (a, b) in file.iter().zip(&fresh) {

@@ -211,7 +211,7 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
-    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
+    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     println!("\n### Whole arm: paper scene (margin {} mm, base column r = {} m), 101 runs each\n", scene.arm.min_clearance_m * 1e3, scene.arm.base_column_radius_m);
     println!("| tool | path (m) | certified clearance (mm) | max tilt (deg) | planner | field steps / RRT iterations / shortcuts | plan + check CPU median (ms) | p90 (ms) | wall median (ms) | re-check of the path (ms) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");

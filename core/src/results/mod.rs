@@ -15,7 +15,6 @@
 //! - [`bag`]: reads a run's series out of a rosbag (`record:=true`), its messages decoded with
 //!   `rosrust::DynamicMsg` from the definitions the bag stores.
 
-pub mod bag;
 pub mod delay;
 pub mod metrics;
 pub mod figures;

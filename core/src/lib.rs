@@ -1,0 +1,14 @@
+//! # motomini_dik
+//!
+//! The ROS-free core of the MotoMINI planning and tracking suite: kinematics from the URDF,
+//! the damped least-squares step, the paper's data file. The nodes in `nodes/` are thin
+//! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
+
+pub mod datafile;
+pub mod kinematics;
+pub mod motoros;
+pub mod planner;
+pub mod plot;
+pub mod reference;
+pub mod dik;
+pub mod results;
