@@ -3,9 +3,11 @@
 //! the tools (`src/bin/`). The nodes' parameter readers and driver interface live in
 //! `nodes/common/`.
 //!
+//! - [`cli`]: the tools' command-line rule (clap).
 //! - [`viz`]: RViz markers of the scene and the paths (`visualization_msgs`).
 //! - [`bag`]: reading the rosbags of `record:=true` runs for `bench_report` (rosbag + rosrust's
 //!   `DynamicMsg`).
 
 pub mod bag;
+pub mod cli;
 pub mod viz;

@@ -28,6 +28,7 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import motoros_msgs  # noqa: F401  (generates every msg/ package, motomini_dik included)
+from peer_common import node_alive, wait_for
 from arm_clearance import Arm
 
 import rosnode
@@ -45,23 +46,6 @@ from motomini_dik.msg import TrackingStatus
 NODE = "/smooth_trajectory_generation"
 # Numerical tolerance between the two models (m).
 MODEL_TOLERANCE_M = 1e-4
-
-
-def node_alive(name):
-    try:
-        return rosnode.rosnode_ping(name, max_count=1, verbose=False)
-    except Exception:
-        return False
-
-
-def wait_for(predicate, timeout, what):
-    end = time.time() + timeout
-    while time.time() < end and not rospy.is_shutdown():
-        v = predicate()
-        if v:
-            return v
-        time.sleep(0.02)
-    raise AssertionError("timed out after %.0f s waiting for %s" % (timeout, what))
 
 
 class Recorder:

@@ -55,6 +55,7 @@ from xmlrpc.client import ServerProxy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import motoros_msgs  # noqa: F401  (generates every msg/ package, motomini_dik included)
+from peer_common import node_alive, wait_for
 
 import rosgraph
 import rosnode
@@ -159,23 +160,6 @@ class Recorder:
     def snapshot(self, name):
         with self.lock:
             return list(getattr(self, name))
-
-
-def wait_for(predicate, timeout, what):
-    end = time.time() + timeout
-    while time.time() < end and not rospy.is_shutdown():
-        v = predicate()
-        if v:
-            return v
-        time.sleep(0.02)
-    raise AssertionError("timed out after %.0f s waiting for %s" % (timeout, what))
-
-
-def node_alive(name):
-    try:
-        return rosnode.rosnode_ping(name, max_count=1, verbose=False)
-    except Exception:
-        return False
 
 
 def emulator(command, wait_s=60.0):

@@ -18,6 +18,10 @@ use motomini_dik::kinematics::{
 use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::thread_cpu_time_ns;
+
 const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini.urdf");
 const DAMPING: f64 = 0.05;
 
@@ -199,16 +203,6 @@ fn bench_step_cpu_time(c: &mut Criterion<ThreadCpuTime>) {
 /// thread CPU time counts only the time the step actually ran.
 struct ThreadCpuTime;
 
-fn thread_cpu_time_ns() -> u64 {
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
-}
 
 impl Measurement for ThreadCpuTime {
     type Intermediate = u64;

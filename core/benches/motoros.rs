@@ -45,6 +45,10 @@ use motomini_dik::motoros::simple_message::{
 use motomini_dik::motoros::trajectory::{Trajectory, TrajectoryPoint};
 use motomini_dik::motoros::{MOTOMINI_JOINT_NAMES, PAPER_START_Q_RAD};
 
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::thread_cpu_time_ns;
+
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(1);
 const REPLY_TIMEOUT: Duration = Duration::from_secs(2);
 /// Time between trajectory points (s): one interpolation period.
@@ -400,13 +404,6 @@ fn tcp_driver(emu: &Emulator) -> DriverStream {
 // measuring
 
 /// CPU time of the calling thread (ns).
-fn thread_cpu_time_ns() -> u64 {
-    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
-}
 
 #[derive(Clone, Copy, Debug)]
 struct Stats {

@@ -25,13 +25,10 @@ use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmMo
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmMethod, WholeArmOptions, WholeArmPlan};
 use motomini_dik::planner::{random, Scene};
 
-fn thread_cpu_time_ns() -> u64 {
-    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
-}
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::thread_cpu_time_ns;
+
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {

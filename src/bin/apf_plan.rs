@@ -120,14 +120,7 @@ struct Args {
 
 /// The parsed and cross-checked arguments; `Err(None)` after --help.
 fn parse_args() -> Result<Args, Option<String>> {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
-            let _ = e.print();
-            return Err(None);
-        }
-        Err(e) => return Err(Some(e.render().to_string().trim_end().trim_start_matches("error: ").to_string())),
-    };
+    let cli: Cli = motomini_dik_ros::cli::parse()?;
     let scene = cli.scene.ok_or(Some("--scene FILE is required".to_string()))?;
     let out = cli.out.ok_or(Some("--out PATH is required".to_string()))?;
     if cli.whole_arm {

@@ -98,14 +98,7 @@ struct Cli {
 
 /// The parsed and checked arguments; `Err(None)` after --help.
 fn parse_args() -> Result<Args, Option<String>> {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
-            let _ = e.print();
-            return Err(None);
-        }
-        Err(e) => return Err(Some(e.render().to_string().trim_end().trim_start_matches("error: ").to_string())),
-    };
+    let cli: Cli = motomini_dik_ros::cli::parse()?;
     let mut a = Args { out: PathBuf::new(), scene: cli.scene, path: cli.path, plans: vec![], runs: vec![], sweeps: vec![] };
     for v in cli.plan.chunks(3) {
         let lambda = match v[0].as_str() {
