@@ -7,7 +7,9 @@
 //! which any motoman_driver executes in about the planned time.
 //!
 //! The control law, limits, latency estimate and streaming rules are library code
-//! (`motomini_dik::dik`); this node reads parameters, moves messages and enforces safety:
+//! (`motomini_dik::dik`), and so is the streaming session with its stop and restart rules
+//! (`motomini_dik::dik::session`, the node's driver behind `StreamIo`); this node reads
+//! parameters, moves messages and calls the session once a period. The safety rules:
 //! stale `joint_states`/`robot_status`, `in_error`, `e_stopped` or drives off stop streaming at
 //! once (the empty `joint_command`), the reason is logged and published on `~status`, and the
 //! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`; the
@@ -39,8 +41,8 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
-use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSet, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
-use motomini_dik::dik::TrackerError;
+use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
+use motomini_dik::dik::session::{Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession};
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::dik::latency::EstimatorConfig;
@@ -50,7 +52,7 @@ use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREA
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Measured, Phase, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
 use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
@@ -73,12 +75,6 @@ enum Mode {
     Streaming,
     Position,
     Trajectory,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum OnFault {
-    Exit,
-    Wait,
 }
 
 struct Params {
@@ -375,34 +371,76 @@ impl Outputs {
         let (used, est) = tracker.map(|t| (t.latency_s(), t.latency_estimate_s())).unwrap_or((0.0, None));
         self.status(code, message.to_string(), 0.0, f64::NAN, f64::NAN, used, est, None);
     }
-}
 
-// ---------------------------------------------------------------- run statistics
+    /// `~status` from the streaming session.
+    fn report(&self, r: &StatusReport) {
+        self.status_with_clearance(r.code, r.message.to_string(), r.velocity_scale, r.min_singular_value, r.damping, r.latency_used_s, r.latency_estimate_s, r.limiting_joint, r.clearance_m);
+    }
 
-/// Accuracy of one run from a measurement (streaming and trajectory modes alike): the largest
-/// position error while the reference moves, and the arrival: the first reference time past
-/// half the path at which the tool is within `arrival_tolerance_m` of the goal.
-fn record_measured(stats: &mut RunStats, m: &Measured, goal: &Vector3<f64>, duration_s: f64, arrival_tolerance_m: f64) {
-    if let Some(tau) = m.reference_time_s {
-        if (0.0..=duration_s).contains(&tau) {
-            stats.max_error_during_motion_m = stats.max_error_during_motion_m.max(m.error.fixed_rows::<3>(0).norm());
+    /// What a session cycle leaves to publish, in its order: the cycle's `~status`, the
+    /// measurement (`~tracking_error`, `~desired_pose`, `~actual_pose`), DONE at the goal.
+    fn diagnostics(&self, d: &Diagnostics) {
+        if let Some(r) = &d.status {
+            self.report(r);
         }
-        if stats.arrival_s.is_none() && tau > 0.0 && (goal - m.actual_position_m).norm() < arrival_tolerance_m && (tau > 0.5 * duration_s || duration_s == 0.0) {
-            stats.arrival_s = Some(tau);
+        if let Some((m, actual_rotation)) = &d.measured {
+            self.measured(m, actual_rotation);
+        }
+        if let Some(r) = &d.done {
+            self.report(r);
         }
     }
 }
 
-/// The accuracy figures of a finished run, for the final log line.
-fn accuracy_summary(stats: &RunStats, final_error_m: f64, arrival_tolerance_m: f64, duration_s: f64) -> String {
-    format!(
-        "max position error during motion {:.3} mm, final error {:.4} mm, arrival (within {} mm) at {} of planned {:.3} s",
-        stats.max_error_during_motion_m * 1e3,
-        final_error_m * 1e3,
-        arrival_tolerance_m * 1e3,
-        stats.arrival_s.map(|a| format!("{a:.3} s ({:+.3} s)", a - duration_s)).unwrap_or_else(|| "-".into()),
-        duration_s,
-    )
+/// The driver as the streaming session sees it: `joint_command`, the callbacks' feedback, the
+/// live obstacles of `obstacles`, rosout.
+struct NodeIo<'a> {
+    node: &'a Node,
+    /// The version of the live obstacle set the guard has.
+    live_version: u64,
+    /// The origin of the loop's own wall clock.
+    wall: Instant,
+}
+
+impl StreamIo for NodeIo<'_> {
+    fn send_point(&mut self, q_rad: &JointVector, qdot_rad_s: &JointVector, time_from_start_s: f64) {
+        self.node.out.point(q_rad, qdot_rad_s, time_from_start_s);
+    }
+
+    fn end_stream(&mut self) {
+        self.node.out.stop_stream();
+    }
+
+    fn feedback<R>(&mut self, f: impl FnOnce(&mut DriverFeedback) -> R) -> R {
+        f(&mut self.node.shared.lock().unwrap().feedback)
+    }
+
+    fn wall_s(&mut self) -> f64 {
+        self.wall.elapsed().as_secs_f64()
+    }
+
+    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
+        let s = self.node.shared.lock().unwrap();
+        if s.live_version == self.live_version {
+            return None;
+        }
+        self.live_version = s.live_version;
+        Some(s.live.spheres().to_vec())
+    }
+
+    fn log(&mut self, level: LogLevel, message: std::fmt::Arguments<'_>) {
+        match level {
+            LogLevel::Info => {
+                rosrust::ros_info!("{message}");
+            }
+            LogLevel::Warn => {
+                rosrust::ros_warn!("{message}");
+            }
+            LogLevel::Error => {
+                rosrust::ros_err!("{message}");
+            }
+        }
+    }
 }
 
 // ---------------------------------------------------------------- the node
@@ -670,24 +708,24 @@ impl Node {
         *UnitQuaternion::from_quaternion(Quaternion::new(o.w, o.x, o.y, o.z)).to_rotation_matrix().matrix()
     }
 
-    /// Stops the arm (empty message), logs and publishes why.
-    fn halt(&self, code: StatusCode, why: &str, tracker: Option<&Tracker>) {
-        self.out.stop_stream();
-        rosrust::ros_err!("stopping the arm: {why}");
-        self.out.stopped(code, why, tracker);
-    }
-
-    fn run_streaming(&self, tracker: &mut Tracker) -> Exit {
+    /// Streaming mode: the library's session (`dik::session`: stop rules, `~on_fault`, restarts,
+    /// the stream's clock, the tracker, the run's figures) called once a period; the node moves
+    /// its messages (`NodeIo`) and publishes what each cycle returns.
+    fn run_streaming(&self, tracker: Tracker) -> Exit {
         let p = &self.params;
-        let mut clock = match PointClock::new(p.stream_lead_s, p.stream_max_gap_s) {
-            Ok(c) => c,
+        let config = SessionConfig {
+            period_s: p.period_s,
+            stream_lead_s: p.stream_lead_s,
+            stream_max_gap_s: p.stream_max_gap_s,
+            stale_state_s: p.stale_state_s,
+            on_fault: p.on_fault,
+            exit_when_done: p.exit_when_done,
+            arrival_tolerance_m: p.arrival_tolerance_m,
+        };
+        let mut session = match StreamingSession::new(tracker, config) {
+            Ok(s) => s,
             Err(e) => return Exit::Fault(format!("parameters ~stream_lead_s/~stream_max_gap_s: {e}")),
         };
-        let mut stats = RunStats::default();
-        let mut last_stamp = f64::NEG_INFINITY;
-        let mut last_wake: Option<Instant> = None;
-        let mut fault_active: Option<StatusCode> = None;
-        let mut last_code: Option<StatusCode> = None;
         // A full window of joint states for the averaged start point.
         wait_until(&self.shared, 3.0, |s| s.feedback.recent_len() >= RECENT_LEN);
         // A message published before the driver's subscription is connected is lost, and a lost
@@ -697,147 +735,22 @@ impl Node {
         }
         std::thread::sleep(Duration::from_millis(100));
         let rate = rosrust::rate(1.0 / p.period_s);
-        let goal = tracker.reference().goal_m();
-        let duration = tracker.reference().duration_s();
-        let mut live_version = self.shared.lock().unwrap().live_version;
+        let mut io = NodeIo { node: self, live_version: self.shared.lock().unwrap().live_version, wall: Instant::now() };
         loop {
-            let wake = Instant::now();
-            let period = last_wake.map(|w| wake.duration_since(w).as_secs_f64());
-            last_wake = Some(wake);
             if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
-                self.halt(StatusCode::StoppedShutdown, "shutdown requested (SIGINT/SIGTERM)", Some(tracker));
-                rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
+                let stop = session.shutdown(&mut io);
+                self.out.report(&stop.status());
                 return Exit::Signal;
             }
-            let now = now_s();
-            let (check, joint) = {
-                let s = self.shared.lock().unwrap();
-                (s.feedback.stop_reason(now, p.stale_state_s), s.feedback.joint)
-            };
-            if let Some((code, why)) = check {
-                if fault_active != Some(code) {
-                    if clock.is_streaming() {
-                        clock.stop();
-                        tracker.pause(now);
-                    }
-                    self.halt(code, &why, Some(tracker));
-                    fault_active = Some(code);
-                    if p.on_fault == OnFault::Exit {
-                        rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
-                        return Exit::Fault(why);
-                    }
-                    // A refused point ended that stream; the next one starts at the current position.
-                    if self.shared.lock().unwrap().feedback.refused.is_some() {
-                        self.shared.lock().unwrap().feedback.refused = None;
-                    }
-                    // The node never re-enables the servos itself: after an alarm or an e-stop an
-                    // operator clears it and calls robot_enable; stale state recovers by itself.
-                    rosrust::ros_warn!("~on_fault: wait: waiting until the robot is ready again (fresh state, no alarm, no e-stop, servos on: clear the cause, then `rosservice call /robot_enable`); the stream restarts at the current position");
-                } else {
-                    self.out.stopped(code, &why, Some(tracker));
-                }
-                rate.sleep();
-                continue;
-            }
-            if let Some(code) = fault_active.take() {
-                rosrust::ros_info!("recovered from {}: restarting the stream at the current position", code.name());
-            }
-            let joint = joint.expect("checked by stop_reason");
-            // A new valid set of live spheres (`obstacles`): the guard checks against it from now.
-            {
-                let s = self.shared.lock().unwrap();
-                if s.live_version != live_version {
-                    live_version = s.live_version;
-                    let live = s.live.spheres().to_vec();
-                    drop(s);
-                    if let Some(guard) = tracker.guard_mut() {
-                        match guard.set_live(live) {
-                            Ok(()) => {
-                                rosrust::ros_info!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len());
-                            }
-                            Err(e) => {
-                                rosrust::ros_err!("obstacles: {e} (the last valid set stays)");
-                            }
-                        }
-                    }
-                }
-            }
-            if joint.stamp_s > last_stamp {
-                tracker.on_measurement(joint.stamp_s, &joint.q);
-                last_stamp = joint.stamp_s;
-            }
-            if tracker.phase() == Phase::Done {
-                self.out.stopped(StatusCode::Done, "goal reached", Some(tracker));
-                rate.sleep();
-                continue;
-            }
-            if clock.is_stale(now) {
-                rosrust::ros_warn!("no point sent for {:.2} s (> ~stream_max_gap_s): ending the stream and restarting at the current position", p.stream_max_gap_s);
-                self.out.stop_stream();
-                clock.stop();
-                tracker.pause(now);
-            }
-            let compute_start = Instant::now();
-            if !clock.is_streaming() {
-                let q_start = self.shared.lock().unwrap().feedback.start_position().expect("checked by stop_reason");
-                match tracker.begin_at(now, &q_start) {
-                    Ok(q0) => {
-                        let t0 = clock.start(now);
-                        self.out.point(&q0, &JointVector::zeros(), t0);
-                        rosrust::ros_info!("stream started at the current position {:?} (zero velocity)", q0.as_slice());
-                    }
-                    Err(e) => {
-                        let why = format!("cannot start: {e}");
-                        self.halt(StatusCode::StoppedFault, &why, Some(tracker));
-                        return Exit::Fault(why);
-                    }
-                }
-                rate.sleep();
-                continue;
-            }
-            let (tfs, dt) = clock.next(now).expect("streaming");
-            let cycle = match tracker.step(now, dt) {
-                Ok(c) => c,
-                Err(e) => {
-                    clock.stop();
-                    let why = e.to_string();
-                    let code = if matches!(e, TrackerError::Collision(_)) { StatusCode::StoppedCollision } else { StatusCode::StoppedFault };
-                    self.halt(code, &why, Some(tracker));
-                    rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
-                    return Exit::Fault(why);
-                }
-            };
-            self.out.point(&cycle.q_rad, &cycle.qdot_rad_s, tfs);
-            stats.push_timing(compute_start.elapsed().as_secs_f64(), period);
-
-            // Diagnostics: the measured arm against the reference.
-            let m = tracker.measured().expect("measured");
-            let message = match (cycle.status, cycle.limiting_joint, tracker.guard_step()) {
-                (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => format!("{}: {g}", cycle.status.name()),
-                (_, Some(j), _) => format!("{} (joint {})", cycle.status.name(), self.joint_names[j]),
-                _ => cycle.status.name().to_string(),
-            };
-            if cycle.status == StatusCode::HaltForCollision && last_code != Some(StatusCode::HaltForCollision) {
-                rosrust::ros_warn!("{message}");
-            }
-            last_code = Some(cycle.status);
-            self.out.status_with_clearance(cycle.status, message, cycle.velocity_scale, cycle.min_singular_value, cycle.damping, cycle.latency_s, tracker.latency_estimate_s(), cycle.limiting_joint, cycle.clearance_m);
-            let actual = self.chain.forward(&joint.q);
-            self.out.measured(&m, actual.rotation.matrix());
-            record_measured(&mut stats, &m, &goal, duration, p.arrival_tolerance_m);
-            if tracker.phase() == Phase::Done {
-                self.out.stop_stream();
-                clock.stop();
-                let final_m = (goal - m.actual_position_m).norm();
-                rosrust::ros_info!(
-                    "goal reached: {}, latency estimate {}",
-                    accuracy_summary(&stats, final_m, p.arrival_tolerance_m, duration),
-                    tracker.latency_estimate_s().map(|d| format!("{d:.3} s")).unwrap_or_else(|| "none".into())
-                );
-                rosrust::ros_info!("{}", stats.timing_summary(p.period_s));
-                self.out.stopped(StatusCode::Done, "goal reached", Some(tracker));
-                if p.exit_when_done {
+            match session.cycle(now_s(), &mut io) {
+                SessionStep::Continue(d) => self.out.diagnostics(&d),
+                SessionStep::Done(d) => {
+                    self.out.diagnostics(&d);
                     return Exit::Done;
+                }
+                SessionStep::Stopped(stop) => {
+                    self.out.report(&stop.status());
+                    return Exit::Fault(stop.why);
                 }
             }
             rate.sleep();
@@ -1122,14 +1035,14 @@ impl Node {
                 goal_distance_m: (goal - pose.translation.vector).norm(),
             };
             self.out.measured(&m, pose.rotation.matrix());
-            record_measured(&mut stats, &m, &goal, duration, p.arrival_tolerance_m);
+            stats.record_measured(&m, &goal, duration, p.arrival_tolerance_m);
             self.publish_planned_status(&ahead, plan_t);
 
             // Done: at the goal, and a robot_status received after the earliest possible end
             // says the arm no longer moves.
             let at_rest = status.is_some_and(|s| !s.in_motion && s.received_s > sent_s + planned_s);
             if m.goal_distance_m < goal_m && m.error.fixed_rows::<3>(3).norm() < goal_rad && at_rest {
-                rosrust::ros_info!("goal reached: {}", accuracy_summary(&stats, m.goal_distance_m, p.arrival_tolerance_m, duration));
+                rosrust::ros_info!("goal reached: {}", stats.accuracy_summary(m.goal_distance_m, p.arrival_tolerance_m, duration));
                 rosrust::ros_info!(
                     "trajectory mode: motion onset {} after the joint_path_command, done {:.3} s after it (trajectory {:.3} s)",
                     plan_origin_s.map(|o| format!("{:.3} s", o + plan_onset_s.unwrap_or(0.0) - sent_s)).unwrap_or_else(|| "-".into()),
@@ -1360,7 +1273,7 @@ fn run() -> Result<Exit, String> {
         node.params.tracker.gains.feedforward,
         node.params.tracker.latency
     );
-    Ok(node.run_streaming(&mut tracker))
+    Ok(node.run_streaming(tracker))
 }
 
 fn main() {

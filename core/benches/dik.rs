@@ -1,6 +1,8 @@
-//! The tracking loop's own cost per control cycle (Tracker::step: delay estimate every 4th
-//! cycle, Smith prediction, FK + Jacobian, sigma_min, refined DLS, limits), on the paper's
-//! modified-APF path against the simulated delayed plant, and its parts.
+//! The tracking loop's own cost per control cycle (the node's streaming session,
+//! `StreamingSession::cycle`: the stop rules, then Tracker::step: delay estimate every 4th
+//! cycle, Smith prediction, FK + Jacobian, sigma_min, refined DLS, limits; the point streamed
+//! and the run's figures recorded), on the paper's modified-APF path against the simulated
+//! driver with the delayed plant, and its parts.
 //!
 //! Run: `motomini_cargo bench --bench dik` (after `source scripts/env.sh`).
 //! The node's own measurement on the live mock (wall time per cycle, period jitter) is logged
@@ -12,44 +14,48 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use motomini_dik::datafile;
 use motomini_dik::dik::latency::{DelayEstimator, EstimatorConfig};
 use motomini_dik::dik::law::dls_refined;
-use motomini_dik::dik::sim::DelayedPlant;
+use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
+use motomini_dik::dik::sim::{DelayedPlant, SimDriver};
 use motomini_dik::dik::singularity::smallest_singular_value;
-use motomini_dik::dik::stream::PointClock;
-use motomini_dik::dik::{JointLimiter, Phase, Tracker, TrackerConfig};
+use motomini_dik::dik::{JointLimiter, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector};
 use motomini_dik::reference::Reference;
 use nalgebra::Vector6;
 
-fn tracker_and_plant() -> (Tracker, DelayedPlant, PointClock) {
+/// A session on the paper path with its first cycle done (the stream open at the arm's
+/// position), and the simulated driver.
+fn session_and_driver() -> (StreamingSession, SimDriver<DelayedPlant>) {
     let chain = Chain::motomini().unwrap();
     let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap();
     let q0 = ik(&chain, &tool_down_pose(&path[0].position_m), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad;
     let reference = Reference::from_path(&path, 0.025).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let mut tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, TrackerConfig::default()).unwrap();
+    let tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, TrackerConfig::default()).unwrap();
+    let mut session = StreamingSession::new(tracker, SessionConfig { exit_when_done: true, ..SessionConfig::default() }).unwrap();
     let mut plant = DelayedPlant::new(q0, 0.18);
     plant.servo_lag_s = 0.02;
-    let mut clock = PointClock::new(0.05, 0.5).unwrap();
-    tracker.on_measurement(0.0, &q0);
-    plant.command(0.0, clock.start(0.0), &tracker.begin(0.0).unwrap());
-    (tracker, plant, clock)
+    let mut driver = SimDriver::new(plant);
+    driver.keep_log = false;
+    driver.tick(0.0);
+    assert!(matches!(session.cycle(0.0, &mut driver), SessionStep::Continue(_)) && driver.is_streaming());
+    (session, driver)
 }
 
 fn bench(c: &mut Criterion) {
     // One whole cycle, on the move: the bench runs the path in a loop (restarting at the goal).
     c.bench_function("tracker_step_paper_path", |b| {
-        let (mut tracker, mut plant, mut clock) = tracker_and_plant();
+        let (mut session, mut driver) = session_and_driver();
         let mut t = 0.0;
         b.iter(|| {
             t += 0.025;
-            plant.advance(t);
-            tracker.on_measurement(t - 0.003, &plant.measure());
-            let (tfs, dt) = clock.next(t).unwrap();
-            let cycle = black_box(tracker.step(t, dt).unwrap());
-            plant.command(t, tfs, &cycle.q_rad);
-            if tracker.phase() == Phase::Done {
-                (tracker, plant, clock) = tracker_and_plant();
-                t = 0.0;
+            driver.tick(t);
+            match black_box(session.cycle(t, &mut driver)) {
+                SessionStep::Continue(_) => {}
+                SessionStep::Done(_) => {
+                    (session, driver) = session_and_driver();
+                    t = 0.0;
+                }
+                SessionStep::Stopped(stop) => panic!("{}", stop.why),
             }
         })
     });

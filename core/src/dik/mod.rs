@@ -12,8 +12,10 @@
 //! - [`status`]: MoveIt Servo-like status codes;
 //! - [`tracker`]: the per-cycle loop combining them;
 //! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
+//! - [`session`]: the streaming session of the node's streaming mode (stop rules, `on_fault`,
+//!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
-//! - [`sim`]: a delayed plant for closed-loop tests and benches.
+//! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
 pub mod feasibility;
@@ -21,6 +23,7 @@ pub mod guard;
 pub mod latency;
 pub mod law;
 pub mod limits;
+pub mod session;
 pub mod sim;
 pub mod singularity;
 pub mod status;
@@ -31,6 +34,7 @@ pub mod tracker;
 
 pub use law::{Gains, Preset};
 pub use limits::JointLimiter;
+pub use session::{OnFault, SessionConfig, SessionStep, StreamIo, StreamingSession};
 pub use singularity::SingularityRule;
 pub use status::StatusCode;
 pub use tracker::{Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerError};

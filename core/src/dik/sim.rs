@@ -1,8 +1,17 @@
-//! A simple delayed plant for closed-loop tests and benches without ROS: it executes streamed
-//! points like the controller's interpolator, `delay_s` late, optionally through a first-order
-//! servo lag, and reports joint positions with optional deterministic noise.
+//! Simulated arms and a simulated driver for closed-loop tests and benches without ROS:
+//! [`DelayedPlant`] executes streamed points like the controller's interpolator, `delay_s`
+//! late, optionally through a first-order servo lag, and reports joint positions with optional
+//! deterministic noise; [`StreamedPlant`] is the mock's arm with the firmware's timing;
+//! [`SimDriver`] puts either behind the streaming session's driver interface
+//! ([`super::session::StreamIo`]), with MotoROS' start rule and injectable faults.
+
+use std::fmt;
 
 use super::latency::History;
+use super::session::{LogLevel, StreamIo};
+use super::guard::LiveSphere;
+use super::stream::START_VELOCITY_TOLERANCE;
+use super::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
 use crate::kinematics::JointVector;
 
 /// The plant.
@@ -33,6 +42,14 @@ impl DelayedPlant {
             self.points.clear();
         }
         self.points.push(time_from_start_s, *q_rad);
+    }
+
+    /// The stream ended at `now_s` (the empty message, a refusal, an alarm): the arm stops
+    /// where it is, the points not yet executed are dropped.
+    pub fn stop(&mut self, now_s: f64) {
+        self.advance(now_s);
+        self.stream_start_s = None;
+        self.points.clear();
     }
 
     /// Advances the plant to `now_s`.
@@ -119,6 +136,14 @@ impl StreamedPlant {
         self.plant.advance_to(now_s);
     }
 
+    /// The stream ended at `now_s`: the firmware drops its segments, the arm comes to rest
+    /// through the servo lag.
+    pub fn stop(&mut self, now_s: f64) {
+        self.plant.advance_to(now_s);
+        self.plant.stop();
+        self.last_time_ms = None;
+    }
+
     /// True joint positions.
     pub fn q_rad(&self) -> JointVector {
         self.plant.q()
@@ -127,5 +152,290 @@ impl StreamedPlant {
     /// Measured joint positions (the plant's noise, if configured).
     pub fn measure(&mut self) -> JointVector {
         self.plant.measure().0
+    }
+}
+
+/// An arm the simulated driver streams to: [`DelayedPlant`] or [`StreamedPlant`].
+pub trait SimArm {
+    /// A point arrives at wall time `now_s`; `time_from_start` 0 opens a stream.
+    fn command(&mut self, now_s: f64, time_from_start_s: f64, q_rad: &JointVector, qdot_rad_s: &JointVector);
+    /// The stream ended at `now_s`: stop.
+    fn stop(&mut self, now_s: f64);
+    /// Advances the arm to `now_s`.
+    fn advance(&mut self, now_s: f64);
+    /// True joint positions.
+    fn q_rad(&self) -> JointVector;
+    /// Measured joint positions.
+    fn measure(&mut self) -> JointVector;
+}
+
+impl SimArm for DelayedPlant {
+    fn command(&mut self, now_s: f64, time_from_start_s: f64, q_rad: &JointVector, _qdot_rad_s: &JointVector) {
+        DelayedPlant::command(self, now_s, time_from_start_s, q_rad)
+    }
+    fn stop(&mut self, now_s: f64) {
+        DelayedPlant::stop(self, now_s)
+    }
+    fn advance(&mut self, now_s: f64) {
+        DelayedPlant::advance(self, now_s)
+    }
+    fn q_rad(&self) -> JointVector {
+        DelayedPlant::q_rad(self)
+    }
+    fn measure(&mut self) -> JointVector {
+        DelayedPlant::measure(self)
+    }
+}
+
+impl SimArm for StreamedPlant {
+    fn command(&mut self, now_s: f64, time_from_start_s: f64, q_rad: &JointVector, qdot_rad_s: &JointVector) {
+        StreamedPlant::command(self, now_s, time_from_start_s, q_rad, qdot_rad_s)
+    }
+    fn stop(&mut self, now_s: f64) {
+        StreamedPlant::stop(self, now_s)
+    }
+    fn advance(&mut self, now_s: f64) {
+        StreamedPlant::advance(self, now_s)
+    }
+    fn q_rad(&self) -> JointVector {
+        StreamedPlant::q_rad(self)
+    }
+    fn measure(&mut self) -> JointVector {
+        StreamedPlant::measure(self)
+    }
+}
+
+/// A stream's first point as the simulated driver received it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StreamStart {
+    /// Wall time (s).
+    pub time_s: f64,
+    pub q_rad: JointVector,
+    pub qdot_rad_s: JointVector,
+    /// The arm's true position then (rad).
+    pub arm_q_rad: JointVector,
+    /// Accepted (the start rule, the controller ready).
+    pub accepted: bool,
+}
+
+/// The text of MotoROS' 3011 refusal of a stream's first point.
+pub const REFUSED_3011: &str = "MotoROS refused joint_command point 0: INVALID (3) / 3011 DATA_START_POS: Trajectory start position doesn't match current robot position";
+
+/// The driver and controller the streaming session talks to, simulated: the points go to `arm`
+/// while a stream is open and the controller is ready (no alarm, no e-stop, servos on); the
+/// feedback is what the node's callbacks would fill, published by [`SimDriver::publish_state`]
+/// (or [`SimDriver::tick`]) unless the state is held silent (a stale-state fault). MotoROS'
+/// rules: a stream's first point must have |v| <= 1e-5 rad/s and, with
+/// `start_tolerance_rad`, lie that close to the arm (else 3011: refused, the stream not
+/// executed); a point while the controller is not ready is refused NOT_READY and stops the arm;
+/// the empty message stops the arm at once. The session's wall clock is `now_s`.
+pub struct SimDriver<A> {
+    pub arm: A,
+    /// What the node's callbacks would have filled.
+    pub feedback: DriverFeedback,
+    /// The current time (s): set by the caller before each cycle.
+    pub now_s: f64,
+    /// The controller's state as `robot_status` shows it (`received_s` set on publishing).
+    pub status: StatusSample,
+    /// Nothing is published before this time (s): stale `joint_states` and `robot_status`.
+    pub silent_until_s: f64,
+    /// MotoROS' start rule per joint (rad; `motoros::firmware::firmware_start_tolerance_rad`);
+    /// None: only the start velocity is checked.
+    pub start_tolerance_rad: Option<JointVector>,
+    /// Refuse the next point with this MOTION_REPLY (result, subcode), once.
+    pub refuse_next: Option<(i32, i32)>,
+    /// The live obstacle set the next [`StreamIo::take_live`] hands over.
+    pub live: Option<Vec<LiveSphere>>,
+    /// Points executed (start points included).
+    pub points: usize,
+    /// Every stream's first point.
+    pub starts: Vec<StreamStart>,
+    /// Times of the empty messages (s).
+    pub ends: Vec<f64>,
+    /// The session's log lines (kept unless `keep_log` is false; printed with `print_log`).
+    pub log: Vec<(LogLevel, String)>,
+    pub keep_log: bool,
+    pub print_log: bool,
+    streaming: bool,
+    sequence: usize,
+}
+
+impl<A: SimArm> SimDriver<A> {
+    /// A healthy controller (servos on, no alarm) with `arm`; nothing published yet.
+    pub fn new(arm: A) -> SimDriver<A> {
+        SimDriver {
+            arm,
+            feedback: DriverFeedback::default(),
+            now_s: 0.0,
+            status: StatusSample { received_s: 0.0, e_stopped: false, drives_powered: true, motion_possible: true, in_error: false, in_motion: false, error_code: 0 },
+            silent_until_s: f64::NEG_INFINITY,
+            start_tolerance_rad: None,
+            refuse_next: None,
+            live: None,
+            points: 0,
+            starts: Vec::new(),
+            ends: Vec::new(),
+            log: Vec::new(),
+            keep_log: true,
+            print_log: false,
+            streaming: false,
+            sequence: 0,
+        }
+    }
+
+    /// True while the controller executes points (no alarm, no e-stop, servos on).
+    pub fn ready(&self) -> bool {
+        !self.status.in_error && !self.status.e_stopped && self.status.drives_powered
+    }
+
+    /// True while a stream is open on the driver's side.
+    pub fn is_streaming(&self) -> bool {
+        self.streaming
+    }
+
+    /// Publishes `joint_states` (the arm's measurement, `stamp_s`) and `robot_status`, received
+    /// at `received_s`, unless silent.
+    pub fn publish_state(&mut self, stamp_s: f64, received_s: f64) {
+        let q = self.arm.measure();
+        if received_s < self.silent_until_s {
+            return;
+        }
+        self.feedback.record_joints(JointSample { stamp_s, received_s, q });
+        self.status.received_s = received_s;
+        self.status.motion_possible = self.ready();
+        self.feedback.status = Some(self.status);
+    }
+
+    /// One period of the driver at `now_s`: the clock set, the arm advanced, the state
+    /// published (stamped 3 ms before, as on another clock phase).
+    pub fn tick(&mut self, now_s: f64) {
+        self.now_s = now_s;
+        self.arm.advance(now_s);
+        self.publish_state(now_s - 0.003, now_s);
+    }
+
+    /// Stops the arm and drops the stream (the controller's side of an alarm or an e-stop).
+    fn drop_stream(&mut self) {
+        self.arm.stop(self.now_s);
+        self.streaming = false;
+    }
+
+    /// An alarm (`in_error`, `code`): the controller stops the arm.
+    pub fn inject_alarm(&mut self, code: i32) {
+        self.status.in_error = true;
+        self.status.error_code = code;
+        self.drop_stream();
+    }
+
+    /// The e-stop pressed (servos off) or released (servos stay off until robot_enable).
+    pub fn set_estop(&mut self, pressed: bool) {
+        self.status.e_stopped = pressed;
+        if pressed {
+            self.status.drives_powered = false;
+            self.drop_stream();
+        }
+    }
+
+    /// Servo power off (or on).
+    pub fn set_drives(&mut self, powered: bool) {
+        self.status.drives_powered = powered;
+        if !powered {
+            self.drop_stream();
+        }
+    }
+
+    /// The operator's robot_enable: clears the alarm and powers the servos (not under an e-stop).
+    pub fn robot_enable(&mut self) -> bool {
+        if self.status.e_stopped {
+            return false;
+        }
+        self.status.in_error = false;
+        self.status.error_code = 0;
+        self.status.drives_powered = true;
+        true
+    }
+
+    /// NOT_READY's subcode for the controller's state: alarm 5001, e-stop 5003, servos off 5006.
+    fn not_ready_subcode(&self) -> (i32, &'static str) {
+        if self.status.in_error {
+            (5001, "ALARM")
+        } else if self.status.e_stopped {
+            (5003, "E_STOP")
+        } else {
+            (5006, "SERVO_OFF")
+        }
+    }
+
+    fn refuse(&mut self, result: i32, subcode: i32, text: &str) {
+        self.feedback.refused = Some(refusal_stop(result, subcode, text));
+        self.drop_stream();
+    }
+}
+
+impl<A: SimArm> StreamIo for SimDriver<A> {
+    fn send_point(&mut self, q_rad: &JointVector, qdot_rad_s: &JointVector, time_from_start_s: f64) {
+        const INVALID: i32 = 3;
+        const NOT_READY: i32 = 5;
+        let now_s = self.now_s;
+        if time_from_start_s == 0.0 {
+            let arm_q_rad = self.arm.q_rad();
+            let at_rest = qdot_rad_s.amax() <= START_VELOCITY_TOLERANCE;
+            let at_arm = self.start_tolerance_rad.map_or(true, |tol| (0..q_rad.len()).all(|j| (q_rad[j] - arm_q_rad[j]).abs() <= tol[j]));
+            let accepted = at_rest && at_arm && self.ready();
+            self.starts.push(StreamStart { time_s: now_s, q_rad: *q_rad, qdot_rad_s: *qdot_rad_s, arm_q_rad, accepted });
+            self.sequence = 0;
+            if !self.ready() {
+                let (subcode, name) = self.not_ready_subcode();
+                self.refuse(NOT_READY, subcode, &format!("MotoROS refused joint_command point 0: NOT_READY (5) / {subcode} {name}"));
+                return;
+            }
+            if !accepted {
+                self.refuse(INVALID, 3011, REFUSED_3011);
+                return;
+            }
+            self.streaming = true;
+        } else if !self.streaming {
+            return; // the driver dropped the stream (refused): later points go nowhere
+        }
+        if let Some((result, subcode)) = self.refuse_next.take() {
+            let text = format!("MotoROS refused joint_command point {}: injected ({result}) / {subcode}", self.sequence);
+            self.refuse(result, subcode, &text);
+            return;
+        }
+        if !self.ready() {
+            let (subcode, name) = self.not_ready_subcode();
+            let text = format!("MotoROS refused joint_command point {}: NOT_READY (5) / {subcode} {name}", self.sequence);
+            self.refuse(NOT_READY, subcode, &text);
+            return;
+        }
+        self.arm.command(now_s, time_from_start_s, q_rad, qdot_rad_s);
+        self.points += 1;
+        self.sequence += 1;
+    }
+
+    fn end_stream(&mut self) {
+        self.ends.push(self.now_s);
+        self.drop_stream();
+    }
+
+    fn feedback<R>(&mut self, f: impl FnOnce(&mut DriverFeedback) -> R) -> R {
+        f(&mut self.feedback)
+    }
+
+    fn wall_s(&mut self) -> f64 {
+        self.now_s
+    }
+
+    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
+        self.live.take()
+    }
+
+    fn log(&mut self, level: LogLevel, message: fmt::Arguments<'_>) {
+        if self.print_log {
+            println!("[{level:?}] t {:.3}: {message}", self.now_s);
+        }
+        if self.keep_log {
+            self.log.push((level, message.to_string()));
+        }
     }
 }

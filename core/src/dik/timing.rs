@@ -1,6 +1,10 @@
 //! Figures of one tracking run: loop compute time per cycle, period jitter, the largest
 //! position error during motion and the arrival time, logged by the node at the end of a run.
 
+use nalgebra::Vector3;
+
+use super::tracker::Measured;
+
 /// Cycles whose timing is kept (about 40 minutes at 40 Hz); the buffers are reserved once, so
 /// recording a cycle never allocates.
 pub const TIMING_CAPACITY: usize = 100_000;
@@ -63,6 +67,32 @@ impl RunStats {
     pub fn jitter_median_p99_s(&self, nominal_s: f64) -> (f64, f64) {
         let jitter: Vec<f64> = self.period_s.iter().map(|p| (p - nominal_s).abs()).collect();
         (quantile(&jitter, 0.5), quantile(&jitter, 0.99))
+    }
+
+    /// Accuracy of one run from a measurement (streaming and trajectory modes alike): the largest
+    /// position error while the reference moves, and the arrival: the first reference time past
+    /// half the path at which the tool is within `arrival_tolerance_m` of the goal.
+    pub fn record_measured(&mut self, m: &Measured, goal: &Vector3<f64>, duration_s: f64, arrival_tolerance_m: f64) {
+        if let Some(tau) = m.reference_time_s {
+            if (0.0..=duration_s).contains(&tau) {
+                self.max_error_during_motion_m = self.max_error_during_motion_m.max(m.error.fixed_rows::<3>(0).norm());
+            }
+            if self.arrival_s.is_none() && tau > 0.0 && (goal - m.actual_position_m).norm() < arrival_tolerance_m && (tau > 0.5 * duration_s || duration_s == 0.0) {
+                self.arrival_s = Some(tau);
+            }
+        }
+    }
+
+    /// The accuracy figures of a finished run, for the final log line.
+    pub fn accuracy_summary(&self, final_error_m: f64, arrival_tolerance_m: f64, duration_s: f64) -> String {
+        format!(
+            "max position error during motion {:.3} mm, final error {:.4} mm, arrival (within {} mm) at {} of planned {:.3} s",
+            self.max_error_during_motion_m * 1e3,
+            final_error_m * 1e3,
+            arrival_tolerance_m * 1e3,
+            self.arrival_s.map(|a| format!("{a:.3} s ({:+.3} s)", a - duration_s)).unwrap_or_else(|| "-".into()),
+            duration_s,
+        )
     }
 
     /// One log line with the loop's own timing.

@@ -2,11 +2,11 @@
 #![allow(dead_code)]
 
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::sim::{DelayedPlant, StreamedPlant};
-use motomini_dik::motoros::PlantConfig;
-use motomini_dik::dik::stream::PointClock;
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::{JointLimiter, LatencyMode, Phase, StatusCode, Tracker, TrackerConfig, TrackerError};
+use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
+use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
+use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerConfig, TrackerError};
+use motomini_dik::motoros::PlantConfig;
 use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose};
 use motomini_dik::reference::Reference;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
@@ -85,16 +85,22 @@ impl SimPlant {
 }
 
 /// Either plant behind one interface.
-enum Arm {
+pub enum Arm {
     Delayed(Box<DelayedPlant>),
     Mock(Box<StreamedPlant>),
 }
 
-impl Arm {
+impl SimArm for Arm {
     fn command(&mut self, now_s: f64, time_from_start_s: f64, q: &JointVector, qdot: &JointVector) {
         match self {
             Arm::Delayed(p) => p.command(now_s, time_from_start_s, q),
             Arm::Mock(p) => p.command(now_s, time_from_start_s, q, qdot),
+        }
+    }
+    fn stop(&mut self, now_s: f64) {
+        match self {
+            Arm::Delayed(p) => p.stop(now_s),
+            Arm::Mock(p) => p.stop(now_s),
         }
     }
     fn advance(&mut self, now_s: f64) {
@@ -115,6 +121,12 @@ impl Arm {
             Arm::Mock(p) => p.measure(),
         }
     }
+}
+
+/// The session settings of the simulated runs: the node's defaults at 40 Hz, the run ending at
+/// the goal.
+pub fn sim_session_config() -> SessionConfig {
+    SessionConfig { period_s: 0.025, stream_lead_s: 0.05, stream_max_gap_s: 0.5, exit_when_done: true, ..SessionConfig::default() }
 }
 
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
@@ -153,7 +165,7 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
     if let Some(g) = guard {
         tracker.set_guard(g);
     }
-    let (mut arm, state_phase_s, loop_jitter_s) = match plant {
+    let (arm, state_phase_s, loop_jitter_s) = match plant {
         SimPlant::Delayed { delay_s, servo_lag_s, noise_rad } => {
             let mut p = DelayedPlant::new(q0, delay_s);
             p.noise_rad = noise_rad;
@@ -165,12 +177,19 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
             (Arm::Mock(Box::new(StreamedPlant::new(config, chain.limits().clone(), q0))), Some(state_phase_s), loop_jitter_s)
         }
     };
-    let mut clock = PointClock::new(0.05, 0.5).unwrap();
+    // The node's streaming session against the simulated driver: its first cycle opens the
+    // stream at the arm's measured position (a zero-velocity start point).
+    let mut session = StreamingSession::new(tracker, sim_session_config()).unwrap();
+    let mut driver = SimDriver::new(arm);
+    driver.print_log = std::env::var("DIK_TRACE").is_ok();
     let period = 0.025;
     let mut t = 0.0;
-    tracker.on_measurement(t, &arm.measure());
-    let q_start = tracker.begin(t).unwrap();
-    arm.command(t, clock.start(t), &q_start, &JointVector::zeros());
+    driver.now_s = t;
+    driver.publish_state(t, t);
+    match session.cycle(t, &mut driver) {
+        SessionStep::Continue(d) if d.cycle.is_none() && driver.is_streaming() => {}
+        other => panic!("the stream did not start: {other:?}"),
+    }
     // Mock: the next joint state's time, and the latest one read (stamp, joint positions).
     let mut next_state_s = state_phase_s.unwrap_or(0.0);
     let mut state = (0.0, q0);
@@ -201,40 +220,41 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
             jitter_state = (jitter_state * 7919.0 + 0.3183).fract();
         }
         t = k as f64 * period + (jitter_state - 0.5) * 2.0 * loop_jitter_s;
-        // The measurement the tracker sees this cycle: (stamp, joint positions).
+        driver.now_s = t;
+        // The measurement the session reads this cycle: (stamp, joint positions).
         let (stamp, q_measured) = if state_phase_s.is_some() {
             while next_state_s <= t - 0.0005 {
-                arm.advance(next_state_s);
-                state = (next_state_s, arm.measure());
-                tracker.on_measurement(state.0, &state.1);
+                driver.arm.advance(next_state_s);
+                driver.publish_state(next_state_s, next_state_s);
+                state = (next_state_s, driver.feedback.joint.expect("published").q);
                 next_state_s += period;
             }
-            arm.advance(t);
+            driver.arm.advance(t);
             state
         } else {
-            arm.advance(t);
+            driver.arm.advance(t);
             // joint_states stamped 3 ms before the loop wakes (another clock phase).
-            let q = arm.measure();
-            tracker.on_measurement(t - 0.003, &q);
-            (t - 0.003, arm.q_rad())
+            driver.publish_state(t - 0.003, t);
+            (t - 0.003, driver.arm.q_rad())
         };
-        let (tfs, dt) = clock.next(t).unwrap();
-        let cycle = match tracker.step(t, dt) {
-            Ok(c) => c,
-            Err(e @ TrackerError::Collision(_)) => {
-                result.stopped = Some(e);
+        let (cycle, done) = match session.cycle(t, &mut driver) {
+            SessionStep::Continue(d) => (d.cycle, false),
+            SessionStep::Done(d) => (d.cycle, true),
+            SessionStep::Stopped(stop) if stop.code == StatusCode::StoppedCollision => {
+                result.stopped = Some(TrackerError::Collision(stop.why));
                 break;
             }
-            Err(e) => panic!("tracker: {e}"),
+            SessionStep::Stopped(stop) => panic!("tracker: {}", stop.why),
         };
-        arm.command(t, tfs, &cycle.q_rad, &cycle.qdot_rad_s);
+        let cycle = cycle.unwrap_or_else(|| panic!("no point streamed at t {t:.3}"));
+        let tracker = session.tracker();
         match cycle.status {
             StatusCode::DecelerateForCollision => result.slowed_cycles += 1,
             StatusCode::HaltForCollision => result.halted_cycles += 1,
             _ => {}
         }
         if let Some(g) = &checker {
-            result.min_clearance_m = result.min_clearance_m.min(g.clearance(&arm.q_rad()).clearance_m);
+            result.min_clearance_m = result.min_clearance_m.min(g.clearance(&driver.arm.q_rad()).clearance_m);
         }
         if std::env::var("DIK_TRACE").is_ok() && k % 2 == 0 {
             let m = tracker.measured().unwrap();
@@ -268,14 +288,16 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
                 result.arrival_delay_s = Some(tau - duration);
             }
         }
-        if tracker.phase() == Phase::Done {
+        if done {
             result.done = true;
             break;
         }
     }
-    result.final_error_m = (goal - chain.forward(&arm.q_rad()).translation.vector).norm();
+    let tracker = session.tracker();
+    let q_end = driver.arm.q_rad();
+    result.final_error_m = (goal - chain.forward(&q_end).translation.vector).norm();
     let goal_rotation = tracker.reference().sample_at(f64::INFINITY).rotation_or(&held);
-    result.final_orientation_error_rad = orientation_error(&goal_rotation, &chain.forward(&arm.q_rad()).rotation).norm();
+    result.final_orientation_error_rad = orientation_error(&goal_rotation, &chain.forward(&q_end).rotation).norm();
     result.latency_estimate_s = tracker.latency_estimate_s();
     result
 }

@@ -1,0 +1,460 @@
+//! The streaming session: one DIK run streamed to MotoROS point by point, with the rules that
+//! stop, wait and restart it. What the trajectory node's streaming mode does every `~period`,
+//! as plain library code behind [`StreamIo`] (the driver as the session sees it), so the
+//! closed-loop tests and benches run the very same cycle against a simulated driver
+//! ([`super::sim::SimDriver`]).
+//!
+//! Every [`StreamingSession::cycle`]:
+//! 1. the stop rules ([`DriverFeedback::stop_reason`]: a refused point, stale `joint_states` or
+//!    `robot_status`, e-stop, alarm, drives off): a new fault ends the stream at once (the empty
+//!    message), pauses the tracker, logs `stopping the arm: <why>` and either ends the session
+//!    ([`OnFault::Exit`]: [`SessionStep::Stopped`]) or waits ([`OnFault::Wait`]: the fault's
+//!    status every cycle until the feedback is healthy again; the node never re-enables the
+//!    servos itself);
+//! 2. after a recovery, or a silence longer than the stream's `max_gap_s`
+//!    ([`PointClock::is_stale`]), a new stream at the current position: the mean of the joint
+//!    states at rest ([`DriverFeedback::start_position`]) as a zero-velocity first point;
+//! 3. new live obstacles ([`StreamIo::take_live`]) go to the tracker's guard;
+//! 4. a streaming cycle: the tracker's step timed by the [`PointClock`], the point sent, the
+//!    loop's timing and accuracy recorded ([`RunStats`]), and the diagnostics to publish
+//!    returned; at the goal the stream is ended and the run's figures logged.
+//!
+//! No allocation in a streaming cycle (fixed-size nalgebra types; status messages are
+//! [`StatusMessage`]s formatted by the caller); faults, starts and the end allocate their texts.
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::kinematics::JointVector;
+
+use super::guard::{GuardStep, LiveSphere};
+use super::status::StatusCode;
+use super::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
+use super::supervisor::DriverFeedback;
+use super::timing::RunStats;
+use super::tracker::{Cycle, Measured, Phase, Tracker, TrackerError};
+
+/// `~on_fault`: what a stop rule does to the session.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnFault {
+    /// The session ends ([`SessionStep::Stopped`]; the node exits with status 1).
+    Exit,
+    /// The session waits until the feedback is healthy again, then restarts the stream at the
+    /// current position.
+    Wait,
+}
+
+/// Severity of a session log line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogLevel {
+    Info,
+    Warn,
+    Error,
+}
+
+/// What the session needs from the driver (the node: `joint_command`, the callbacks' feedback,
+/// rosout; the tests: [`super::sim::SimDriver`]).
+pub trait StreamIo {
+    /// Sends one streamed point (`joint_command` with one point): positions (rad), velocities
+    /// (rad/s), `time_from_start` (s; 0 opens a stream).
+    fn send_point(&mut self, q_rad: &JointVector, qdot_rad_s: &JointVector, time_from_start_s: f64);
+    /// Ends the stream (the empty `joint_command`: MotoROS stops at once).
+    fn end_stream(&mut self);
+    /// Runs `f` on the driver's feedback as the callbacks last filled it (the latest joint
+    /// sample, the recent ones, `robot_status`, a refusal); the session may clear `refused`.
+    fn feedback<R>(&mut self, f: impl FnOnce(&mut DriverFeedback) -> R) -> R;
+    /// A monotonic wall clock (s) for the loop's own timing (compute time, period jitter).
+    fn wall_s(&mut self) -> f64;
+    /// The live obstacle set, when it changed since the last call (None: unchanged).
+    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
+        None
+    }
+    /// A log line of the session.
+    fn log(&mut self, level: LogLevel, message: fmt::Arguments<'_>);
+}
+
+/// The session's settings (the node's parameters of the same names).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionConfig {
+    /// Nominal loop period (s, `~period`), for the timing summary.
+    pub period_s: f64,
+    /// `~stream_lead_s`, `~stream_max_gap_s` ([`PointClock`]).
+    pub stream_lead_s: f64,
+    pub stream_max_gap_s: f64,
+    /// `~stale_state_timeout_s` ([`DriverFeedback::stop_reason`]).
+    pub stale_state_s: f64,
+    /// `~on_fault`.
+    pub on_fault: OnFault,
+    /// `~exit_when_done`: the goal ends the session ([`SessionStep::Done`]); else it holds,
+    /// reporting DONE every cycle.
+    pub exit_when_done: bool,
+    /// `~arrival_tolerance_m` ([`RunStats::record_measured`]).
+    pub arrival_tolerance_m: f64,
+}
+
+impl Default for SessionConfig {
+    fn default() -> Self {
+        SessionConfig {
+            period_s: 0.025,
+            stream_lead_s: DEFAULT_STREAM_LEAD_S,
+            stream_max_gap_s: DEFAULT_STREAM_MAX_GAP_S,
+            stale_state_s: 0.2,
+            on_fault: OnFault::Exit,
+            exit_when_done: false,
+            arrival_tolerance_m: 0.0005,
+        }
+    }
+}
+
+/// The text of a `~status` message, formatted by the caller (no allocation in the session).
+#[derive(Clone, Copy, Debug)]
+pub enum StatusMessage<'a> {
+    /// The code's name.
+    Name(StatusCode),
+    /// `NAME (joint <joint>)`: the joint that limits the velocity scale.
+    Joint(StatusCode, &'a str),
+    /// `NAME: <the guard's verdict>` (DECELERATE_FOR_COLLISION, HALT_FOR_COLLISION).
+    Guard(StatusCode, &'a GuardStep),
+    /// A given text (a stop's reason, "goal reached").
+    Text(&'a str),
+}
+
+impl fmt::Display for StatusMessage<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StatusMessage::Name(code) => f.write_str(code.name()),
+            StatusMessage::Joint(code, joint) => write!(f, "{} (joint {joint})", code.name()),
+            StatusMessage::Guard(code, g) => write!(f, "{}: {g}", code.name()),
+            StatusMessage::Text(text) => f.write_str(text),
+        }
+    }
+}
+
+/// One `~status` message (motomini_dik/TrackingStatus without its header).
+#[derive(Clone, Copy, Debug)]
+pub struct StatusReport<'a> {
+    pub code: StatusCode,
+    pub message: StatusMessage<'a>,
+    pub velocity_scale: f64,
+    pub min_singular_value: f64,
+    pub damping: f64,
+    /// Delay in use (s).
+    pub latency_used_s: f64,
+    /// The online estimate (s), if any.
+    pub latency_estimate_s: Option<f64>,
+    pub limiting_joint: Option<usize>,
+    /// The guard's whole-arm clearance of the command (m; NaN without one).
+    pub clearance_m: f64,
+}
+
+impl<'a> StatusReport<'a> {
+    /// The status of a stopped (or finished) stream: velocity scale 0, no singular value,
+    /// damping, joint or clearance.
+    pub fn stopped(code: StatusCode, message: StatusMessage<'a>, latency_used_s: f64, latency_estimate_s: Option<f64>) -> StatusReport<'a> {
+        StatusReport { code, message, velocity_scale: 0.0, min_singular_value: f64::NAN, damping: f64::NAN, latency_used_s, latency_estimate_s, limiting_joint: None, clearance_m: f64::NAN }
+    }
+}
+
+/// What one cycle leaves to publish, in this order: `status`, then `measured`, then `done`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Diagnostics<'a> {
+    /// `~status` of the cycle: the streamed step's, a held fault's, or DONE while the goal is
+    /// held; None on the cycle that opened a stream.
+    pub status: Option<StatusReport<'a>>,
+    /// The command streamed this cycle (None: no point but a start point, or none at all).
+    pub cycle: Option<Cycle>,
+    /// The arm against the reference (`~tracking_error`, `~desired_pose`) and the arm's
+    /// rotation for `~actual_pose`, on a streamed cycle.
+    pub measured: Option<(Measured, Matrix3<f64>)>,
+    /// DONE "goal reached", on the cycle that reached the goal (after the step's status).
+    pub done: Option<StatusReport<'a>>,
+}
+
+impl<'a> Diagnostics<'a> {
+    fn status(status: StatusReport<'a>) -> Diagnostics<'a> {
+        Diagnostics { status: Some(status), ..Diagnostics::default() }
+    }
+
+    /// The `~status` messages of the cycle, in order.
+    pub fn statuses(&self) -> impl Iterator<Item = &StatusReport<'a>> {
+        self.status.iter().chain(self.done.iter())
+    }
+}
+
+/// How the session ended after a stop (a fault, a collision, a shutdown).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stop {
+    pub code: StatusCode,
+    /// The reason, as logged (`stopping the arm: <why>`) and published.
+    pub why: String,
+    pub latency_used_s: f64,
+    pub latency_estimate_s: Option<f64>,
+}
+
+impl Stop {
+    /// The stop's `~status`.
+    pub fn status(&self) -> StatusReport<'_> {
+        StatusReport::stopped(self.code, StatusMessage::Text(&self.why), self.latency_used_s, self.latency_estimate_s)
+    }
+}
+
+/// What the caller does after a cycle.
+#[derive(Debug)]
+pub enum SessionStep<'a> {
+    /// Publish the diagnostics; call again next period.
+    Continue(Diagnostics<'a>),
+    /// The stream was stopped and the session is over (`~on_fault: exit`, a tracker fault, a
+    /// collision stop, a failed start): publish [`Stop::status`], exit with status 1.
+    Stopped(Stop),
+    /// The goal was reached with `exit_when_done`: publish the diagnostics, exit with status 0.
+    Done(Diagnostics<'a>),
+}
+
+/// The message and log of every `~on_fault: wait` stop.
+pub const WAIT_MESSAGE: &str = "~on_fault: wait: waiting until the robot is ready again (fresh state, no alarm, no e-stop, servos on: clear the cause, then `rosservice call /robot_enable`); the stream restarts at the current position";
+/// The reason of a shutdown ([`StreamingSession::shutdown`]).
+pub const SHUTDOWN_MESSAGE: &str = "shutdown requested (SIGINT/SIGTERM)";
+/// The message of DONE.
+pub const GOAL_REACHED: &str = "goal reached";
+
+/// One streaming run: the tracker, the stream's clock, the fault state and the run's figures.
+pub struct StreamingSession {
+    tracker: Tracker,
+    config: SessionConfig,
+    clock: PointClock,
+    stats: RunStats,
+    goal_m: Vector3<f64>,
+    duration_s: f64,
+    last_stamp_s: f64,
+    last_wake_s: Option<f64>,
+    fault_active: Option<StatusCode>,
+    last_code: Option<StatusCode>,
+    /// The reason of the fault held now (its status message).
+    why: String,
+}
+
+impl StreamingSession {
+    /// A session for `tracker` (configured, with its guard if any; no stream open). Refuses
+    /// stream settings [`PointClock::new`] refuses (its message).
+    pub fn new(tracker: Tracker, config: SessionConfig) -> Result<StreamingSession, String> {
+        let clock = PointClock::new(config.stream_lead_s, config.stream_max_gap_s)?;
+        let goal_m = tracker.reference().goal_m();
+        let duration_s = tracker.reference().duration_s();
+        Ok(StreamingSession {
+            tracker,
+            config,
+            clock,
+            stats: RunStats::default(),
+            goal_m,
+            duration_s,
+            last_stamp_s: f64::NEG_INFINITY,
+            last_wake_s: None,
+            fault_active: None,
+            last_code: None,
+            why: String::new(),
+        })
+    }
+
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
+    pub fn tracker_mut(&mut self) -> &mut Tracker {
+        &mut self.tracker
+    }
+
+    pub fn into_tracker(self) -> Tracker {
+        self.tracker
+    }
+
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    /// The run's figures so far.
+    pub fn stats(&self) -> &RunStats {
+        &self.stats
+    }
+
+    /// True while a stream is open.
+    pub fn is_streaming(&self) -> bool {
+        self.clock.is_streaming()
+    }
+
+    /// The fault held now (`~on_fault: wait`), if any.
+    pub fn fault(&self) -> Option<StatusCode> {
+        self.fault_active
+    }
+
+    /// The loop's timing line ([`RunStats::timing_summary`] at the nominal period).
+    pub fn timing_summary(&self) -> String {
+        self.stats.timing_summary(self.config.period_s)
+    }
+
+    fn stop(&self, code: StatusCode, why: String) -> Stop {
+        Stop { code, why, latency_used_s: self.tracker.latency_s(), latency_estimate_s: self.tracker.latency_estimate_s() }
+    }
+
+    fn stopped_status<'a>(&'a self, code: StatusCode, message: StatusMessage<'a>) -> StatusReport<'a> {
+        StatusReport::stopped(code, message, self.tracker.latency_s(), self.tracker.latency_estimate_s())
+    }
+
+    /// Stops the arm (the empty message) and logs why.
+    fn halt(io: &mut impl StreamIo, why: &str) {
+        io.end_stream();
+        io.log(LogLevel::Error, format_args!("stopping the arm: {why}"));
+    }
+
+    fn log_timing(&self, io: &mut impl StreamIo) {
+        io.log(LogLevel::Info, format_args!("{}", self.timing_summary()));
+    }
+
+    /// SIGINT/SIGTERM: stops the arm (the empty message), logs why and the loop's timing; the
+    /// caller publishes [`Stop::status`] (STOPPED_SHUTDOWN) and exits.
+    pub fn shutdown(&mut self, io: &mut impl StreamIo) -> Stop {
+        Self::halt(io, SHUTDOWN_MESSAGE);
+        self.log_timing(io);
+        self.stop(StatusCode::StoppedShutdown, SHUTDOWN_MESSAGE.to_string())
+    }
+
+    /// One period of the session at `now_s` (the clock of the feedback's stamps and receive
+    /// times, ROS time in the node). See the module's documentation.
+    pub fn cycle(&mut self, now_s: f64, io: &mut impl StreamIo) -> SessionStep<'_> {
+        let wake_s = io.wall_s();
+        let period_s = self.last_wake_s.map(|w| wake_s - w);
+        self.last_wake_s = Some(wake_s);
+        let stale_s = self.config.stale_state_s;
+        let (check, joint) = io.feedback(|f| (f.stop_reason(now_s, stale_s), f.joint));
+        if let Some((code, why)) = check {
+            if self.fault_active != Some(code) {
+                if self.clock.is_streaming() {
+                    self.clock.stop();
+                    self.tracker.pause(now_s);
+                }
+                Self::halt(io, &why);
+                self.fault_active = Some(code);
+                if self.config.on_fault == OnFault::Exit {
+                    self.log_timing(io);
+                    return SessionStep::Stopped(self.stop(code, why));
+                }
+                // A refused point ended that stream; the next one starts at the current position.
+                io.feedback(|f| f.refused = None);
+                // The node never re-enables the servos itself: after an alarm or an e-stop an
+                // operator clears it and calls robot_enable; stale state recovers by itself.
+                io.log(LogLevel::Warn, format_args!("{WAIT_MESSAGE}"));
+            }
+            self.why = why;
+            return SessionStep::Continue(Diagnostics::status(self.stopped_status(code, StatusMessage::Text(&self.why))));
+        }
+        if let Some(code) = self.fault_active.take() {
+            io.log(LogLevel::Info, format_args!("recovered from {}: restarting the stream at the current position", code.name()));
+        }
+        let joint = joint.expect("checked by stop_reason");
+        // A new valid set of live spheres: the guard checks against it from now.
+        if let Some(live) = io.take_live() {
+            if let Some(guard) = self.tracker.guard_mut() {
+                match guard.set_live(live) {
+                    Ok(()) => io.log(LogLevel::Info, format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len())),
+                    Err(e) => io.log(LogLevel::Error, format_args!("obstacles: {e} (the last valid set stays)")),
+                }
+            }
+        }
+        if joint.stamp_s > self.last_stamp_s {
+            self.tracker.on_measurement(joint.stamp_s, &joint.q);
+            self.last_stamp_s = joint.stamp_s;
+        }
+        if self.tracker.phase() == Phase::Done {
+            return SessionStep::Continue(Diagnostics::status(self.stopped_status(StatusCode::Done, StatusMessage::Text(GOAL_REACHED))));
+        }
+        if self.clock.is_stale(now_s) {
+            io.log(LogLevel::Warn, format_args!("no point sent for {:.2} s (> ~stream_max_gap_s): ending the stream and restarting at the current position", self.config.stream_max_gap_s));
+            io.end_stream();
+            self.clock.stop();
+            self.tracker.pause(now_s);
+        }
+        let compute_start_s = io.wall_s();
+        if !self.clock.is_streaming() {
+            let q_start = io.feedback(|f| f.start_position()).expect("checked by stop_reason");
+            match self.tracker.begin_at(now_s, &q_start) {
+                Ok(q0) => {
+                    let t0 = self.clock.start(now_s);
+                    io.send_point(&q0, &JointVector::zeros(), t0);
+                    io.log(LogLevel::Info, format_args!("stream started at the current position {:?} (zero velocity)", q0.as_slice()));
+                }
+                Err(e) => {
+                    let why = format!("cannot start: {e}");
+                    Self::halt(io, &why);
+                    return SessionStep::Stopped(self.stop(StatusCode::StoppedFault, why));
+                }
+            }
+            return SessionStep::Continue(Diagnostics::default());
+        }
+        let (time_from_start_s, dt_s) = self.clock.next(now_s).expect("streaming");
+        let cycle = match self.tracker.step(now_s, dt_s) {
+            Ok(c) => c,
+            Err(e) => {
+                self.clock.stop();
+                let code = if matches!(e, TrackerError::Collision(_)) { StatusCode::StoppedCollision } else { StatusCode::StoppedFault };
+                let why = e.to_string();
+                Self::halt(io, &why);
+                self.log_timing(io);
+                return SessionStep::Stopped(self.stop(code, why));
+            }
+        };
+        io.send_point(&cycle.q_rad, &cycle.qdot_rad_s, time_from_start_s);
+        self.stats.push_timing(io.wall_s() - compute_start_s, period_s);
+
+        // Diagnostics: the measured arm against the reference. (Shared borrows of the tracker
+        // from here on: the message's joint name, the guard's verdict.)
+        let tracker = &self.tracker;
+        let m = tracker.measured().expect("measured");
+        let message = match (cycle.status, cycle.limiting_joint, tracker.guard_step()) {
+            (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => StatusMessage::Guard(cycle.status, g),
+            (_, Some(j), _) => StatusMessage::Joint(cycle.status, tracker.chain().joint_names()[j]),
+            _ => StatusMessage::Name(cycle.status),
+        };
+        if cycle.status == StatusCode::HaltForCollision && self.last_code != Some(StatusCode::HaltForCollision) {
+            io.log(LogLevel::Warn, format_args!("{message}"));
+        }
+        self.last_code = Some(cycle.status);
+        let actual_rotation = *tracker.chain().forward(&joint.q).rotation.matrix();
+        self.stats.record_measured(&m, &self.goal_m, self.duration_s, self.config.arrival_tolerance_m);
+        let done = tracker.phase() == Phase::Done;
+        if done {
+            io.end_stream();
+            self.clock.stop();
+            let final_m = (self.goal_m - m.actual_position_m).norm();
+            io.log(
+                LogLevel::Info,
+                format_args!(
+                    "goal reached: {}, latency estimate {}",
+                    self.stats.accuracy_summary(final_m, self.config.arrival_tolerance_m, self.duration_s),
+                    tracker.latency_estimate_s().map(|d| format!("{d:.3} s")).unwrap_or_else(|| "none".into())
+                ),
+            );
+            io.log(LogLevel::Info, format_args!("{}", self.stats.timing_summary(self.config.period_s)));
+        }
+        let diagnostics = Diagnostics {
+            status: Some(StatusReport {
+                code: cycle.status,
+                message,
+                velocity_scale: cycle.velocity_scale,
+                min_singular_value: cycle.min_singular_value,
+                damping: cycle.damping,
+                latency_used_s: cycle.latency_s,
+                latency_estimate_s: tracker.latency_estimate_s(),
+                limiting_joint: cycle.limiting_joint,
+                clearance_m: cycle.clearance_m,
+            }),
+            cycle: Some(cycle),
+            measured: Some((m, actual_rotation)),
+            done: done.then(|| StatusReport::stopped(StatusCode::Done, StatusMessage::Text(GOAL_REACHED), tracker.latency_s(), tracker.latency_estimate_s())),
+        };
+        if done && self.config.exit_when_done {
+            SessionStep::Done(diagnostics)
+        } else {
+            SessionStep::Continue(diagnostics)
+        }
+    }
+}
