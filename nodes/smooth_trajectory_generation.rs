@@ -41,6 +41,7 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
+use motomini_dik::dik::position;
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
 use motomini_dik::dik::session::{Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession};
 use motomini_dik::planner::swept::ArmModel;
@@ -53,9 +54,9 @@ use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, R
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
 use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
-use motomini_dik::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
+use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
-use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use rosrust_msg::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, RobotStatus};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, TrackingError, TrackingStatus};
@@ -780,11 +781,10 @@ impl Node {
                 Some(q) => *q.to_rotation_matrix().matrix(),
                 None => rd,
             };
-            let target = Pose::from_parts(Translation3::new(point.x, point.y, point.z), nalgebra::Rotation3::from_matrix_unchecked(rd));
-            let q_goal = match ik(&self.chain, &target, &seed, &IkOptions::default()) {
-                Ok(s) => {
-                    seed = s.q_rad;
-                    s.q_rad
+            let q_goal = match position::point_configuration(&self.chain, &Vector3::new(point.x, point.y, point.z), &rd, &seed) {
+                Ok(q) => {
+                    seed = q;
+                    q
                 }
                 Err(e) => return Exit::Fault(format!("path point {i} ({:.4}, {:.4}, {:.4}): IK failed: {e}", point.x, point.y, point.z)),
             };
@@ -803,10 +803,7 @@ impl Node {
             // driver checks it against the feedback (1e-4 rad). After an awaited point the
             // command is that point, exactly as sent; the feedback only converges to it. At the
             // first point the arm is at rest: the mean of the resting feedback.
-            let q_now = match last_sent {
-                Some(q) if (q - q_measured).amax() < motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD => q,
-                _ => q_rest,
-            };
+            let q_now = position::move_start(last_sent, &q_measured, &q_rest);
             // The joint-space move to the point against every sphere known now (the controller
             // interpolates it in the joints).
             if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {
@@ -814,11 +811,9 @@ impl Node {
                 self.out.stopped(StatusCode::StoppedCollision, &why, None);
                 return Exit::Fault(why);
             }
-            // Duration: the planned Δt, or longer if a joint would exceed its velocity limit
-            // (factor 2 for the zero-velocity ends of the firmware's cubic).
-            let planned = if i > 0 { msg.path_times_s[i] - msg.path_times_s[i - 1] } else { 0.1 };
-            let needed = (0..DOF).map(|j| 2.0 * (q_goal[j] - q_now[j]).abs() / limiter_v[j]).fold(0.0, f64::max);
-            let duration = planned.max(needed).max(0.05);
+            // Duration: the planned Δt, or longer if a joint would exceed its velocity limit.
+            let planned = (i > 0).then(|| msg.path_times_s[i] - msg.path_times_s[i - 1]);
+            let duration = position::move_duration_s(planned, &q_now, &q_goal, &limiter_v);
             let traj = JointTrajectory {
                 header: Header::default(),
                 joint_names: self.joint_names.clone(),
@@ -858,8 +853,8 @@ impl Node {
                 let _ = self.out.desired.send(self.out.pose(j.stamp_s, &Vector3::new(point.x, point.y, point.z), &rd));
                 // Done: the trajectory's time has passed, and a robot_status received since
                 // then says the arm is at rest at the point (robot_status lags the motion start).
-                let settled_status = status.is_some_and(|s| !s.in_motion && s.received_s > sent_s + duration + 0.05);
-                if t0.elapsed().as_secs_f64() > duration && (j.q - q_goal).amax() < p.position_tolerance_rad && settled_status {
+                let at_rest_since = status.filter(|s| !s.in_motion).map(|s| s.received_s);
+                if position::move_settled(t0.elapsed().as_secs_f64(), duration, &j.q, &q_goal, p.position_tolerance_rad, sent_s, at_rest_since) {
                     break;
                 }
                 if t0.elapsed().as_secs_f64() > p.position_timeout_s + duration {

@@ -23,6 +23,7 @@ pub mod guard;
 pub mod latency;
 pub mod law;
 pub mod limits;
+pub mod position;
 pub mod session;
 pub mod sim;
 pub mod singularity;
