@@ -11,6 +11,10 @@
   degenerate  (motomini_mock.launch, a one-point or 0.1 mm data file, exit_when_done) the node
               ends by itself within seconds with status 0, says "already at the goal", sends
               nothing and never calls robot_enable;
+  clearance   (motomini_mock.launch with scene:=config/paper_scene.yaml and the paper's own path,
+              whose forearm passes too close to the spheres) the node refuses before
+              robot_enable, naming the data file's line, the link and the sphere; nothing is
+              sent, nothing moves;
   params      (several trajectory nodes alone, no driver, no reference; each with one bad
               parameter, `~nodes`: "name=needle,...") every node exits with status 1 at once
               (well before ~startup_timeout_s), its error naming the parameter (`needle`).
@@ -92,6 +96,21 @@ class Refuse(unittest.TestCase):
         self.assertIn("line 61", line)
         self.assertRegex(line, r"t = \d+\.\d{3} s", "the error names the sample's time")
         self.assertRegex(line, r"joints? `joint_\d_\w`", "the error names the joint")
+        time.sleep(1.0)
+        self.nothing_moved(t0)
+
+    def run_clearance(self):
+        t0 = time.time()
+        tp.wait_for(lambda: not tp.node_alive(NODE) and time.time() - t0 > 2.0, 90, "the trajectory node to exit")
+        status = exit_status(NODE, 15)
+        lines = tp.wait_for(lambda: rosout_lines(self.rec, NODE, "refused before moving") or logged_lines(NODE, "refused before moving"), 10, "the refusal in the node's log")
+        sys.stderr.write("\nE2E refuse clearance: exit status %s: %s\n" % (status, lines[0]))
+        if status is not None:
+            self.assertNotEqual(status, 0, "exit status")
+        line = lines[0]
+        self.assertRegex(line, r"paper_path_modified\.txt: line \d+", "the error names the file and line")
+        self.assertRegex(line, r"link `(base_column|shoulder|upper_arm|forearm|wrist_tool)`", "the error names the link")
+        self.assertRegex(line, r"obstacles\[\d\]", "the error names the sphere")
         time.sleep(1.0)
         self.nothing_moved(t0)
 
