@@ -615,6 +615,21 @@ impl Node {
         guard
     }
 
+    /// After a new valid set of live spheres (`obstacles`; `seen` the set's version last checked):
+    /// the joint path still to run (`rest()`, from where the arm is) against every sphere known
+    /// now; `Some(why)` when it would take a link within the margin. Allocates only on a change.
+    fn live_change_blocks(&self, seen: &mut u64, rest: impl FnOnce() -> Vec<JointVector>) -> Option<String> {
+        let version = self.shared.lock().unwrap().live_version;
+        if version == *seen {
+            return None;
+        }
+        *seen = version;
+        match self.current_guard().check_path(&rest()) {
+            Ok(_) => None,
+            Err(c) => Some(format!("a live sphere blocks the motion still to run: {c}")),
+        }
+    }
+
     /// Before robot_enable: the whole arm along the reference's IK joint path (`q_path`, one
     /// configuration a sample) against every sphere known now, continuously between samples.
     /// A path that would take a link within the margin is refused naming the data-file line,
@@ -831,6 +846,7 @@ impl Node {
             // Await: the arm at the point and no longer in motion.
             let t0 = Instant::now();
             let sent_s = now_s();
+            let mut live_version = self.shared.lock().unwrap().live_version;
             loop {
                 if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
                     stop_motion();
@@ -848,6 +864,12 @@ impl Node {
                     return Exit::Fault(why);
                 }
                 let j = joint.expect("checked");
+                if let Some(why) = self.live_change_blocks(&mut live_version, || vec![j.q, q_goal]) {
+                    stop_motion();
+                    let why = format!("position mode: the move to path point {i}: {why}: stop_motion called");
+                    self.out.stopped(StatusCode::StoppedCollision, &why, None);
+                    return Exit::Fault(why);
+                }
                 let pose = self.chain.forward(&j.q);
                 let _ = self.out.actual.send(self.out.pose(j.stamp_s, &pose.translation.vector, pose.rotation.matrix()));
                 let _ = self.out.desired.send(self.out.pose(j.stamp_s, &Vector3::new(point.x, point.y, point.z), &rd));
@@ -984,6 +1006,7 @@ impl Node {
         let mut last_stamp = f64::NEG_INFINITY;
         // ROS time of the trajectory's time 0 on the arm, from the onset.
         let mut plan_origin_s: Option<f64> = None;
+        let mut live_version = self.shared.lock().unwrap().live_version;
         loop {
             if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
                 stop_motion();
@@ -1011,6 +1034,16 @@ impl Node {
                 continue;
             }
             last_stamp = j.stamp_s;
+            // New live spheres: the rest of the trajectory, from where the arm is, against them;
+            // the controller executes what was sent, so a collision ahead stops the motion.
+            if let Some(why) = self.live_change_blocks(&mut live_version, || {
+                let k = plan_origin_s.map(|o| ((j.stamp_s - o) / p.period_s).floor().max(0.0) as usize).unwrap_or(0);
+                std::iter::once(j.q).chain(ahead.samples.iter().skip(k).map(|s| s.q_rad)).collect()
+            }) {
+                let why = format!("trajectory mode: {why}: stop_motion called");
+                self.halt_motion(StatusCode::StoppedCollision, &why);
+                return Exit::Fault(why);
+            }
             if plan_origin_s.is_none() && (j.q - q_start).amax() > ONSET_RAD {
                 plan_origin_s = Some(j.stamp_s - plan_onset_s.unwrap_or(0.0));
                 rosrust::ros_info!("motion onset {:.3} s after the joint_path_command was accepted", j.stamp_s - sent_s);

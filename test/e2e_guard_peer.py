@@ -14,7 +14,12 @@
                  the path ahead of the tool: the arm halts before it (HALT_FOR_COLLISION); the
                  peer deletes it (DELETEALL): the arm resumes and reaches the goal, the node
                  ends by itself.
-In both, every joint state is checked by an independent model (test/arm_clearance.py: its own
+  live_trajectory
+                 the same path in ~mode: trajectory (sent as one joint_path_command): the
+                 live sphere dropped on the path ahead makes the node call stop_motion and exit
+                 with an ERROR naming the sphere (STOPPED_COLLISION); the arm comes to rest
+                 short of it.
+In all, every joint state is checked by an independent model (test/arm_clearance.py: its own
 URDF forward kinematics and capsules) against every sphere known at that time: the whole arm
 never comes within ~margin_m (the scene's arm.min_clearance_m) less 0.1 mm.
 Parameters: ~scenario, ~scene_file (the scene YAML given to the node), ~path_file.
@@ -167,6 +172,42 @@ class Guard(unittest.TestCase):
         centre_y = self.spheres[0][0][1]
         self.assertGreater(min(self.arm.tool(j[1])[1] for j in self.rec.get("joints")), centre_y)
 
+    def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012):
+        """A live sphere on the path where the plan puts the tool `ahead_s` from now."""
+        total = sum(dt for _, dt in self.path[:-1])
+        elapsed = time.time() - t_move + ahead_s
+        acc, ahead = 0.0, self.path[-1][0]
+        for p, dt in self.path:
+            if acc >= elapsed:
+                ahead = p
+                break
+            acc += dt
+        self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
+        t_live = time.time()
+        self.obstacles.publish(MarkerArray(markers=[sphere_marker(7, ahead, radius)]))
+        print("live sphere at %s r %.3f m, %.2f s into the motion" % (["%.3f" % v for v in ahead], radius, t_live - t_move))
+        return (list(ahead), radius), t_live
+
+    def check_live_trajectory(self):
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        live, t_live = self.drop_sphere_ahead(t_move)
+        wait_for(lambda: any("a live sphere blocks the motion still to run" in e and 'live sphere (ns "live", id 7)' in e for e in self.errors(t_live)), 20, "the node to stop the trajectory for the live sphere")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        time.sleep(1.5)
+        joints = self.rec.get("joints")
+        late = [j for j in joints if j[0] > time.time() - 0.5]
+        self.assertTrue(late)
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in late), 1e-3, "the arm is at rest after stop_motion")
+        worst = self.min_clearance(joints, self.spheres)
+        with_live = self.min_clearance([j for j in joints if j[0] >= t_live + 0.1], self.spheres + [live])
+        print("min whole-arm clearance (independent model): scene %.3f mm, with the live sphere %.3f mm (link %s); margin %.1f mm"
+              % (worst[0] * 1e3, with_live[0] * 1e3, with_live[1], self.margin * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertGreaterEqual(with_live[0], self.margin - MODEL_TOLERANCE_M)
+
     def check_live_sphere(self):
         t0 = time.time()
         moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
@@ -180,20 +221,7 @@ class Guard(unittest.TestCase):
         time.sleep(0.3)
         self.assertNotIn(TrackingStatus.HALT_FOR_COLLISION, self.codes(t_bad), "an invalid message must not change the set")
         # 2. A valid sphere on the path, about 1.5 s ahead of the tool.
-        total = sum(dt for _, dt in self.path[:-1])
-        elapsed = time.time() - t_move + 1.5
-        acc, ahead = 0.0, self.path[-1][0]
-        for p, dt in self.path:
-            if acc >= elapsed:
-                ahead = p
-                break
-            acc += dt
-        self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
-        radius = 0.012
-        live = (list(ahead), radius)
-        t_live = time.time()
-        self.obstacles.publish(MarkerArray(markers=[sphere_marker(7, ahead, radius)]))
-        print("live sphere at %s r %.3f m, %.2f s into the motion" % (["%.3f" % v for v in ahead], radius, t_live - t_move))
+        live, t_live = self.drop_sphere_ahead(t_move)
         wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
         halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
         print("halted: %s" % halt[2])
