@@ -83,15 +83,20 @@ class Refuse(unittest.TestCase):
         self.assertGreater(len(joints), 10)
         self.assertLess(max(abs(a - b) for a, b in zip(joints[0][1], joints[-1][1])), 1e-6, "the arm did not move")
 
-    def run_reach(self):
+    def refusal(self, what):
+        """The node's exit and its "refused before moving" line: (start time, line); a known
+        exit status must be non-zero."""
         t0 = time.time()
         tp.wait_for(lambda: not tp.node_alive(NODE) and time.time() - t0 > 2.0, 90, "the trajectory node to exit")
         status = exit_status(NODE, 15)
         lines = tp.wait_for(lambda: rosout_lines(self.rec, NODE, "refused before moving") or logged_lines(NODE, "refused before moving"), 10, "the refusal in the node's log")
-        sys.stderr.write("\nE2E refuse reach: exit status %s: %s\n" % (status, lines[0]))
+        sys.stderr.write("\nE2E refuse %s: exit status %s: %s\n" % (what, status, lines[0]))
         if status is not None:
             self.assertNotEqual(status, 0, "exit status")
-        line = lines[0]
+        return t0, lines[0]
+
+    def run_reach(self):
+        t0, line = self.refusal("reach")
         self.assertIn("refuse_reach_path.txt:61:", line, "the error names the file and line")
         self.assertIn("line 61", line)
         self.assertRegex(line, r"t = \d+\.\d{3} s", "the error names the sample's time")
@@ -100,14 +105,7 @@ class Refuse(unittest.TestCase):
         self.nothing_moved(t0)
 
     def run_clearance(self):
-        t0 = time.time()
-        tp.wait_for(lambda: not tp.node_alive(NODE) and time.time() - t0 > 2.0, 90, "the trajectory node to exit")
-        status = exit_status(NODE, 15)
-        lines = tp.wait_for(lambda: rosout_lines(self.rec, NODE, "refused before moving") or logged_lines(NODE, "refused before moving"), 10, "the refusal in the node's log")
-        sys.stderr.write("\nE2E refuse clearance: exit status %s: %s\n" % (status, lines[0]))
-        if status is not None:
-            self.assertNotEqual(status, 0, "exit status")
-        line = lines[0]
+        t0, line = self.refusal("clearance")
         self.assertRegex(line, r"paper_path_modified\.txt: line \d+", "the error names the file and line")
         self.assertRegex(line, r"link `(base_column|shoulder|upper_arm|forearm|wrist_tool)`", "the error names the link")
         self.assertRegex(line, r"obstacles\[\d\]", "the error names the sphere")
