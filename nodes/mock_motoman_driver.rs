@@ -142,11 +142,14 @@ fn run(s: Settings) -> Result<(), String> {
         let fw = fw.clone();
         Box::new(move || Ok(Box::new(SimMotionLink::new(fw.clone(), Clock::Wall(t0))) as Box<dyn MotionLink>))
     };
-    let driver = Arc::new(Driver::new(s.driver.clone(), "in-process firmware", motion).map_err(|e| format!("parameter ~{e}"))?);
+    let driver =
+        Arc::new(Driver::new(s.driver.clone(), "in-process firmware", motion).map_err(|e| format!("parameter ~{e}"))?);
     let state = {
         let fw = fw.clone();
         let period = s.state_period_s;
-        Box::new(move || Ok(Box::new(SimStateSource::with_period(fw.clone(), Clock::Wall(t0), period)) as Box<dyn StateSource>))
+        Box::new(move || {
+            Ok(Box::new(SimStateSource::with_period(fw.clone(), Clock::Wall(t0), period)) as Box<dyn StateSource>)
+        })
     };
     let io = {
         let fw = fw.clone();

@@ -12,10 +12,10 @@
 //! `~state_timeout_s` (0.5), `~busy_retry_s` (0.005), `controller_joint_names`,
 //! `robot_description` / `~urdf_file` for the velocity and position limits.
 
-#[path = "common/params.rs"]
-mod params;
 #[path = "common/driver_node.rs"]
 mod driver_node;
+#[path = "common/params.rs"]
+mod params;
 
 use std::time::Duration;
 
@@ -106,7 +106,8 @@ fn run() -> Result<(), String> {
         let host = host.clone();
         Box::new(move || TcpMotionLink::connect(&host, mp, ct, rt).map(|l| Box::new(l) as Box<dyn MotionLink>))
     };
-    let driver = std::sync::Arc::new(Driver::new(s.config.clone(), peer(mp), motion).map_err(|e| format!("parameter ~{e}"))?);
+    let driver =
+        std::sync::Arc::new(Driver::new(s.config.clone(), peer(mp), motion).map_err(|e| format!("parameter ~{e}"))?);
     let state = {
         let host = host.clone();
         Box::new(move || TcpStateSource::connect(&host, sp, ct, st).map(|l| Box::new(l) as Box<dyn StateSource>))

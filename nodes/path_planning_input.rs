@@ -46,12 +46,16 @@ fn orientation_param() -> Result<Orientation, String> {
         return match s.as_str() {
             "tool_down" => Ok(Orientation::ToolDown),
             "current" => Ok(Orientation::Current),
-            other => Err(format!("parameter {name}: `{other}`: expected `tool_down`, `current` or [roll, pitch, yaw] (rad)")),
+            other => {
+                Err(format!("parameter {name}: `{other}`: expected `tool_down`, `current` or [roll, pitch, yaw] (rad)"))
+            }
         };
     }
     match p.get::<Vec<f64>>() {
         Ok(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Ok(Orientation::Rpy([v[0], v[1], v[2]])),
-        _ => Err(format!("parameter {name}: expected `tool_down`, `current` or a list of 3 angles [roll, pitch, yaw] (rad)")),
+        _ => Err(format!(
+            "parameter {name}: expected `tool_down`, `current` or a list of 3 angles [roll, pitch, yaw] (rad)"
+        )),
     }
 }
 
@@ -68,7 +72,9 @@ fn run() -> Result<(), String> {
     let points = &numbered.points;
     let reference = Reference::from_path(points, period_s).map_err(|e| match &e {
         // A data file cannot mix widths (read_numbered refuses it); name the line anyway.
-        ReferenceError::MixedOrientation { index, .. } | ReferenceError::NonFiniteRpy { index } => format!("{path_file}:{}: {e}", numbered.lines[*index]),
+        ReferenceError::MixedOrientation { index, .. } | ReferenceError::NonFiniteRpy { index } => {
+            format!("{path_file}:{}: {e}", numbered.lines[*index])
+        }
         _ => format!("{path_file}: {e}"),
     })?;
     let per_point = reference.has_orientation_track();
@@ -130,7 +136,8 @@ fn run() -> Result<(), String> {
         path_lines: numbered.lines.iter().map(|&l| l as u32).collect(),
     };
 
-    let mut publisher = rosrust::publish::<ReferenceMsg>("reference", 1).map_err(|e| format!("cannot advertise reference: {e}"))?;
+    let mut publisher =
+        rosrust::publish::<ReferenceMsg>("reference", 1).map_err(|e| format!("cannot advertise reference: {e}"))?;
     publisher.set_latching(true);
     publisher.send(msg).map_err(|e| format!("cannot publish reference: {e}"))?;
     rosrust::ros_info!(

@@ -27,12 +27,13 @@ use motomini_dik_ros::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 
-
 fn run() -> Result<(), String> {
     let scene_file: String = param("~scene")?.ok_or("parameter ~scene: required (the scene YAML)")?;
     let scene = Scene::read(&scene_file).map_err(|e| e.to_string())?;
     let planned: Vec<_> = match param::<String>("~path_file")? {
-        Some(f) if !f.is_empty() => datafile::read(&f).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect(),
+        Some(f) if !f.is_empty() => {
+            datafile::read(&f).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect()
+        }
         _ => Vec::new(),
     };
     let rate_hz = param_f64("~rate", 5.0)?;

@@ -41,23 +41,33 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
-use motomini_dik::dik::position;
-use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
-use motomini_dik::dik::session::{Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession};
-use motomini_dik::planner::swept::ArmModel;
-use motomini_dik::planner::{ArmParams, Scene};
+use motomini_dik::dik::guard::{
+    Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M,
+};
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::law::task_error;
-use motomini_dik::dik::limits::{DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION};
+use motomini_dik::dik::limits::{
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+};
+use motomini_dik::dik::position;
+use motomini_dik::dik::session::{
+    Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession,
+};
 use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::dik::{
+    Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
+};
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
+use motomini_dik::planner::swept::ArmModel;
+use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
-use rosrust_msg::geometry_msgs::{Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3};
+use rosrust_msg::geometry_msgs::{
+    Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3,
+};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, RobotStatus};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, TrackingError, TrackingStatus};
 use rosrust_msg::sensor_msgs::JointState;
@@ -137,13 +147,16 @@ fn read_params() -> Result<Params, String> {
         damping: param_f64("~damping", base.damping)?,
         feedforward: param_bool("~feedforward", d.gains.feedforward)?,
     };
-    gains.validate().map_err(|e| format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)"))?;
+    gains.validate().map_err(|e| {
+        format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)")
+    })?;
     let default_prior_s = match d.latency {
         LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) => prior_s,
         LatencyMode::Off => 0.0,
     };
     let prior_s = param_f64("~latency_prior_s", default_prior_s)?;
-    let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s).map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
+    let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s)
+        .map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
     let estimator = EstimatorConfig {
         max_delay_s: param_f64("~latency_max_s", d.estimator.max_delay_s)?,
         window_s: param_f64("~latency_window_s", d.estimator.window_s)?,
@@ -167,7 +180,11 @@ fn read_params() -> Result<Params, String> {
     };
     let positive = |name: &str, default: f64| -> Result<f64, String> {
         let v = param_f64(name, default)?;
-        if v > 0.0 { Ok(v) } else { Err(format!("parameter {name}: {v} must be > 0")) }
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("parameter {name}: {v} must be > 0"))
+        }
     };
     let tracker = TrackerConfig {
         gains,
@@ -179,12 +196,21 @@ fn read_params() -> Result<Params, String> {
             }
             n as usize
         },
-        max_correction: (positive("~max_correction_speed_m_s", d.max_correction.0)?, positive("~max_correction_rate_rad_s", d.max_correction.1)?),
+        max_correction: (
+            positive("~max_correction_speed_m_s", d.max_correction.0)?,
+            positive("~max_correction_rate_rad_s", d.max_correction.1)?,
+        ),
         latency,
         estimator,
         estimate_every: d.estimate_every,
-        start_tolerance: (positive("~start_tolerance_m", d.start_tolerance.0)?, positive("~start_tolerance_rad", d.start_tolerance.1)?),
-        goal_tolerance: (positive("~goal_tolerance_m", d.goal_tolerance.0)?, positive("~goal_tolerance_rad", d.goal_tolerance.1)?),
+        start_tolerance: (
+            positive("~start_tolerance_m", d.start_tolerance.0)?,
+            positive("~start_tolerance_rad", d.start_tolerance.1)?,
+        ),
+        goal_tolerance: (
+            positive("~goal_tolerance_m", d.goal_tolerance.0)?,
+            positive("~goal_tolerance_rad", d.goal_tolerance.1)?,
+        ),
         settle_s: param_f64("~settle_time_s", d.settle_s)?,
         goal_timeout_s: positive("~goal_timeout_s", d.goal_timeout_s)?,
         max_deviation_rad: positive("~max_deviation_rad", d.max_deviation_rad)?,
@@ -201,7 +227,10 @@ fn read_params() -> Result<Params, String> {
     let base_frame = param_string("~base_frame", "base")?;
     if let Some(sc) = &scene {
         if sc.frame != base_frame {
-            return Err(format!("parameter ~scene: {scene_file}: frame `{}` is not the trajectory node's ~base_frame `{base_frame}`", sc.frame));
+            return Err(format!(
+                "parameter ~scene: {scene_file}: frame `{}` is not the trajectory node's ~base_frame `{base_frame}`",
+                sc.frame
+            ));
         }
     }
     let guard = GuardConfig {
@@ -217,9 +246,14 @@ fn read_params() -> Result<Params, String> {
     };
     // Every value is checked here, before the node waits for anything or touches the robot.
     if !(0.0..=estimator.max_delay_s.max(1.0)).contains(&prior_s) {
-        return Err(format!("parameter ~latency_prior_s: {prior_s} s must be in [0, {}] s", estimator.max_delay_s.max(1.0)));
+        return Err(format!(
+            "parameter ~latency_prior_s: {prior_s} s must be in [0, {}] s",
+            estimator.max_delay_s.max(1.0)
+        ));
     }
-    tracker.validate().map_err(|e| format!("parameters ~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*: {e}"))?;
+    tracker.validate().map_err(|e| {
+        format!("parameters ~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*: {e}")
+    })?;
     let velocity_fraction = param_f64("~velocity_limit_fraction", DEFAULT_VELOCITY_FRACTION)?;
     if !(velocity_fraction > 0.0 && velocity_fraction <= 1.0) {
         return Err(format!("parameter ~velocity_limit_fraction: {velocity_fraction} must be in (0, 1] (a fraction of the URDF's joint velocity limits)"));
@@ -314,7 +348,11 @@ impl Outputs {
 
     /// The empty message: MotoROS stops streaming at once.
     fn stop_stream(&self) {
-        let msg = JointTrajectory { header: Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() }, joint_names: self.joint_names.clone(), points: vec![] };
+        let msg = JointTrajectory {
+            header: Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() },
+            joint_names: self.joint_names.clone(),
+            points: vec![],
+        };
         let _ = self.command.send(msg);
     }
 
@@ -326,18 +364,42 @@ impl Outputs {
         let q = UnitQuaternion::from_matrix(rotation);
         PoseStamped {
             header: self.header(stamp_s),
-            pose: PoseMsg { position: Point { x: position.x, y: position.y, z: position.z }, orientation: QuaternionMsg { x: q.i, y: q.j, z: q.k, w: q.w } },
+            pose: PoseMsg {
+                position: Point { x: position.x, y: position.y, z: position.z },
+                orientation: QuaternionMsg { x: q.i, y: q.j, z: q.k, w: q.w },
+            },
         }
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn status(&self, code: StatusCode, message: String, scale: f64, sigma: f64, damping: f64, latency_used: f64, latency_est: Option<f64>, joint: Option<usize>) {
+    fn status(
+        &self,
+        code: StatusCode,
+        message: String,
+        scale: f64,
+        sigma: f64,
+        damping: f64,
+        latency_used: f64,
+        latency_est: Option<f64>,
+        joint: Option<usize>,
+    ) {
         self.status_with_clearance(code, message, scale, sigma, damping, latency_used, latency_est, joint, f64::NAN);
     }
 
     /// `~status` with the guard's whole-arm clearance of the command (m).
     #[allow(clippy::too_many_arguments)]
-    fn status_with_clearance(&self, code: StatusCode, message: String, scale: f64, sigma: f64, damping: f64, latency_used: f64, latency_est: Option<f64>, joint: Option<usize>, clearance_m: f64) {
+    fn status_with_clearance(
+        &self,
+        code: StatusCode,
+        message: String,
+        scale: f64,
+        sigma: f64,
+        damping: f64,
+        latency_used: f64,
+        latency_est: Option<f64>,
+        joint: Option<usize>,
+        clearance_m: f64,
+    ) {
         let _ = self.status.send(TrackingStatus {
             header: self.header(now_s()),
             code: code.code(),
@@ -375,7 +437,17 @@ impl Outputs {
 
     /// `~status` from the streaming session.
     fn report(&self, r: &StatusReport) {
-        self.status_with_clearance(r.code, r.message.to_string(), r.velocity_scale, r.min_singular_value, r.damping, r.latency_used_s, r.latency_estimate_s, r.limiting_joint, r.clearance_m);
+        self.status_with_clearance(
+            r.code,
+            r.message.to_string(),
+            r.velocity_scale,
+            r.min_singular_value,
+            r.damping,
+            r.latency_used_s,
+            r.latency_estimate_s,
+            r.limiting_joint,
+            r.clearance_m,
+        );
     }
 
     /// What a session cycle leaves to publish, in its order: the cycle's `~status`, the
@@ -516,22 +588,39 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
         })
         .collect();
     let lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
-    let mut reference = Reference::from_samples(msg.period_s, msg.duration_s, samples).map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
+    let mut reference = Reference::from_samples(msg.period_s, msg.duration_s, samples)
+        .map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
     if msg.per_point_orientation {
         if msg.hold_current_orientation {
             return Err(format!("reference from {}: per_point_orientation and hold_current_orientation are both set: one orientation rule only", msg.path_file));
         }
         let mut track = Vec::with_capacity(msg.points.len());
         for (k, p) in msg.points.iter().enumerate() {
-            let rotation = unit_quaternion(&p.orientation).ok_or_else(|| format!("reference from {}: point {k}: orientation ({}, {}, {}, {}) is not a rotation (zero or not finite)", msg.path_file, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))?;
-            track.push(OrientationSample { rotation, angular_velocity_rad_s: Vector3::new(p.angular_velocity.x, p.angular_velocity.y, p.angular_velocity.z) });
+            let rotation = unit_quaternion(&p.orientation).ok_or_else(|| {
+                format!(
+                    "reference from {}: point {k}: orientation ({}, {}, {}, {}) is not a rotation (zero or not finite)",
+                    msg.path_file, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+                )
+            })?;
+            track.push(OrientationSample {
+                rotation,
+                angular_velocity_rad_s: Vector3::new(p.angular_velocity.x, p.angular_velocity.y, p.angular_velocity.z),
+            });
         }
         reference = reference.with_orientations(track).map_err(|e| format!("reference from {}: {e}", msg.path_file))?;
         if !(msg.path_orientations.is_empty() || msg.path_orientations.len() == msg.path_points.len()) {
-            return Err(format!("reference from {}: {} path_orientations for {} path_points", msg.path_file, msg.path_orientations.len(), msg.path_points.len()));
+            return Err(format!(
+                "reference from {}: {} path_orientations for {} path_points",
+                msg.path_file,
+                msg.path_orientations.len(),
+                msg.path_points.len()
+            ));
         }
         if let Some(i) = msg.path_orientations.iter().position(|o| unit_quaternion(o).is_none()) {
-            return Err(format!("reference from {}: path point {i}: orientation is not a rotation (zero or not finite)", msg.path_file));
+            return Err(format!(
+                "reference from {}: path point {i}: orientation is not a rotation (zero or not finite)",
+                msg.path_file
+            ));
         }
     }
     if msg.path_times_s.is_empty() {
@@ -559,7 +648,16 @@ impl Node {
         let q_arm = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).ok_or("no joint_states")?;
         let p = &self.params;
         let started = Instant::now();
-        match feasibility::preflight(&self.chain, reference, &self.rd, &self.limiter, &q_arm, p.degenerate_path_m, p.tracker.start_tolerance.1, &FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() }) {
+        match feasibility::preflight(
+            &self.chain,
+            reference,
+            &self.rd,
+            &self.limiter,
+            &q_arm,
+            p.degenerate_path_m,
+            p.tracker.start_tolerance.1,
+            &FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() },
+        ) {
             feasibility::Preflight::Go(f) => {
                 rosrust::ros_info!(
                     "feasibility: all {} reference samples of {} reachable with the tool orientation, inside the joint limits, on a continuous joint path clear of singularities (largest joint step {:.4} rad; checked in {:.1} ms)",
@@ -598,7 +696,11 @@ impl Node {
                 Err(why)
             }
             feasibility::Preflight::Refuse(e) => {
-                let why = format!("{}:{}: refused before moving (robot_enable not called, nothing sent): {e}", msg.path_file, e.line().map(|l| l.to_string()).unwrap_or_else(|| "?".into()));
+                let why = format!(
+                    "{}:{}: refused before moving (robot_enable not called, nothing sent): {e}",
+                    msg.path_file,
+                    e.line().map(|l| l.to_string()).unwrap_or_else(|| "?".into())
+                );
                 self.out.stopped(StatusCode::StoppedFault, &why, None);
                 Err(why)
             }
@@ -635,7 +737,12 @@ impl Node {
     /// A path that would take a link within the margin is refused naming the data-file line,
     /// the link and the sphere (`~on_path_collision: refuse`), or only warned about (`guard`:
     /// the online guard will halt the arm there).
-    fn clearance_preflight(&self, msg: &ReferenceMsg, reference: &Reference, q_path: &[JointVector]) -> Result<(), String> {
+    fn clearance_preflight(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        q_path: &[JointVector],
+    ) -> Result<(), String> {
         let guard = self.current_guard();
         if guard.spheres().is_empty() {
             rosrust::ros_info!("clearance guard: no spheres (no ~scene, none on `obstacles` yet): it will check live ones as they come");
@@ -690,14 +797,20 @@ impl Node {
     }
 
     fn enable(&self) -> Result<(), String> {
-        rosrust::wait_for_service("robot_enable", Some(Duration::from_secs_f64(self.params.startup_timeout_s))).map_err(|e| format!("service robot_enable not available: {e}"))?;
+        rosrust::wait_for_service("robot_enable", Some(Duration::from_secs_f64(self.params.startup_timeout_s)))
+            .map_err(|e| format!("service robot_enable not available: {e}"))?;
         let client = rosrust::client::<Trigger>("robot_enable").map_err(|e| format!("robot_enable: {e}"))?;
-        let res = client.req(&TriggerReq {}).map_err(|e| format!("robot_enable call failed: {e}"))?.map_err(|e| format!("robot_enable failed: {e}"))?;
+        let res = client
+            .req(&TriggerReq {})
+            .map_err(|e| format!("robot_enable call failed: {e}"))?
+            .map_err(|e| format!("robot_enable failed: {e}"))?;
         if !res.success {
             return Err(format!("robot_enable refused: {}", res.message));
         }
         rosrust::ros_info!("robot_enable: {}", res.message);
-        let ok = wait_until(&self.shared, self.params.enable_timeout_s, |s| s.feedback.status.is_some_and(|st| st.motion_possible && st.drives_powered));
+        let ok = wait_until(&self.shared, self.params.enable_timeout_s, |s| {
+            s.feedback.status.is_some_and(|st| st.motion_possible && st.drives_powered)
+        });
         if !ok {
             let st = self.shared.lock().unwrap().feedback.status;
             return Err(match st {
@@ -747,11 +860,15 @@ impl Node {
         // A message published before the driver's subscription is connected is lost, and a lost
         // start point makes the next one an invalid start: wait for the connection first.
         if !wait_until(&self.shared, p.startup_timeout_s, |_| self.out.command.subscriber_count() > 0) {
-            return Exit::Fault(format!("nobody subscribes joint_command within {} s: is the driver running?", p.startup_timeout_s));
+            return Exit::Fault(format!(
+                "nobody subscribes joint_command within {} s: is the driver running?",
+                p.startup_timeout_s
+            ));
         }
         std::thread::sleep(Duration::from_millis(100));
         let rate = rosrust::rate(1.0 / p.period_s);
-        let mut io = NodeIo { node: self, live_version: self.shared.lock().unwrap().live_version, wall: Instant::now() };
+        let mut io =
+            NodeIo { node: self, live_version: self.shared.lock().unwrap().live_version, wall: Instant::now() };
         loop {
             if SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok() {
                 let stop = session.shutdown(&mut io);
@@ -778,10 +895,18 @@ impl Node {
     fn run_position(&self, msg: &ReferenceMsg) -> Exit {
         let p = &self.params;
         let rd = self.rd;
-        let client = match rosrust::wait_for_service("joint_path_command", Some(Duration::from_secs_f64(p.service_timeout_s))).and_then(|_| rosrust::client::<CmdJointTrajectory>("joint_path_command")) {
-            Ok(c) => c,
-            Err(e) => return Exit::Fault(format!("service joint_path_command not available within ~service_timeout_s {} s: {e}", p.service_timeout_s)),
-        };
+        let client =
+            match rosrust::wait_for_service("joint_path_command", Some(Duration::from_secs_f64(p.service_timeout_s)))
+                .and_then(|_| rosrust::client::<CmdJointTrajectory>("joint_path_command"))
+            {
+                Ok(c) => c,
+                Err(e) => {
+                    return Exit::Fault(format!(
+                        "service joint_path_command not available within ~service_timeout_s {} s: {e}",
+                        p.service_timeout_s
+                    ))
+                }
+            };
         let limiter_v = self.chain.velocity_limits_rad_s() * p.velocity_fraction;
         let start = Instant::now();
         // The last point sent and reached: the controller's commanded position.
@@ -792,16 +917,27 @@ impl Node {
         };
         for (i, point) in msg.path_points.iter().enumerate() {
             // The point's own orientation (the data file's rpy) when the reference tracks them.
-            let rd = match msg.path_orientations.get(i).filter(|_| msg.per_point_orientation).and_then(unit_quaternion) {
+            let rd = match msg.path_orientations.get(i).filter(|_| msg.per_point_orientation).and_then(unit_quaternion)
+            {
                 Some(q) => *q.to_rotation_matrix().matrix(),
                 None => rd,
             };
-            let q_goal = match position::point_configuration(&self.chain, &Vector3::new(point.x, point.y, point.z), &rd, &seed) {
+            let q_goal = match position::point_configuration(
+                &self.chain,
+                &Vector3::new(point.x, point.y, point.z),
+                &rd,
+                &seed,
+            ) {
                 Ok(q) => {
                     seed = q;
                     q
                 }
-                Err(e) => return Exit::Fault(format!("path point {i} ({:.4}, {:.4}, {:.4}): IK failed: {e}", point.x, point.y, point.z)),
+                Err(e) => {
+                    return Exit::Fault(format!(
+                        "path point {i} ({:.4}, {:.4}, {:.4}): IK failed: {e}",
+                        point.x, point.y, point.z
+                    ))
+                }
             };
             let (q_measured, q_rest) = {
                 let s = self.shared.lock().unwrap();
@@ -833,13 +969,27 @@ impl Node {
                 header: Header::default(),
                 joint_names: self.joint_names.clone(),
                 points: vec![
-                    JointTrajectoryPoint { positions: q_now.iter().copied().collect(), velocities: vec![0.0; DOF], accelerations: vec![], effort: vec![], time_from_start: rosrust::Duration::from_nanos(0) },
-                    JointTrajectoryPoint { positions: q_goal.iter().copied().collect(), velocities: vec![0.0; DOF], accelerations: vec![], effort: vec![], time_from_start: rosrust::Duration::from_nanos((duration * 1e9) as i64) },
+                    JointTrajectoryPoint {
+                        positions: q_now.iter().copied().collect(),
+                        velocities: vec![0.0; DOF],
+                        accelerations: vec![],
+                        effort: vec![],
+                        time_from_start: rosrust::Duration::from_nanos(0),
+                    },
+                    JointTrajectoryPoint {
+                        positions: q_goal.iter().copied().collect(),
+                        velocities: vec![0.0; DOF],
+                        accelerations: vec![],
+                        effort: vec![],
+                        time_from_start: rosrust::Duration::from_nanos((duration * 1e9) as i64),
+                    },
                 ],
             };
             match client.req(&CmdJointTrajectoryReq { trajectory: traj }) {
                 Ok(Ok(res)) if res.code.val == 1 => last_sent = Some(q_goal),
-                Ok(Ok(res)) => return Exit::Fault(format!("joint_path_command refused point {i} (code {})", res.code.val)),
+                Ok(Ok(res)) => {
+                    return Exit::Fault(format!("joint_path_command refused point {i} (code {})", res.code.val))
+                }
                 Ok(Err(e)) => return Exit::Fault(format!("joint_path_command point {i}: {e}")),
                 Err(e) => return Exit::Fault(format!("joint_path_command point {i}: {e}")),
             }
@@ -871,23 +1021,41 @@ impl Node {
                     return Exit::Fault(why);
                 }
                 let pose = self.chain.forward(&j.q);
-                let _ = self.out.actual.send(self.out.pose(j.stamp_s, &pose.translation.vector, pose.rotation.matrix()));
+                let _ =
+                    self.out.actual.send(self.out.pose(j.stamp_s, &pose.translation.vector, pose.rotation.matrix()));
                 let _ = self.out.desired.send(self.out.pose(j.stamp_s, &Vector3::new(point.x, point.y, point.z), &rd));
                 // Done: the trajectory's time has passed, and a robot_status received since
                 // then says the arm is at rest at the point (robot_status lags the motion start).
                 let at_rest_since = status.filter(|s| !s.in_motion).map(|s| s.received_s);
-                if position::move_settled(t0.elapsed().as_secs_f64(), duration, &j.q, &q_goal, p.position_tolerance_rad, sent_s, at_rest_since) {
+                if position::move_settled(
+                    t0.elapsed().as_secs_f64(),
+                    duration,
+                    &j.q,
+                    &q_goal,
+                    p.position_tolerance_rad,
+                    sent_s,
+                    at_rest_since,
+                ) {
                     break;
                 }
                 if t0.elapsed().as_secs_f64() > p.position_timeout_s + duration {
-                    return Exit::Fault(format!("path point {i} not reached within {:.1} s", p.position_timeout_s + duration));
+                    return Exit::Fault(format!(
+                        "path point {i} not reached within {:.1} s",
+                        p.position_timeout_s + duration
+                    ));
                 }
                 std::thread::sleep(Duration::from_millis(5));
             }
         }
         let total = start.elapsed().as_secs_f64();
         let planned = msg.path_times_s.last().copied().unwrap_or(0.0);
-        rosrust::ros_info!("position mode: {} points in {:.2} s (planned {:.2} s, {:.2} s per point)", msg.path_points.len(), total, planned, total / msg.path_points.len().max(1) as f64);
+        rosrust::ros_info!(
+            "position mode: {} points in {:.2} s (planned {:.2} s, {:.2} s per point)",
+            msg.path_points.len(),
+            total,
+            planned,
+            total / msg.path_points.len().max(1) as f64
+        );
         self.out.stopped(StatusCode::Done, "goal reached (position mode)", None);
         Exit::Done
     }
@@ -911,12 +1079,22 @@ impl Node {
     /// which the plan crosses the same rule.
     fn run_trajectory(&self, reference: &Reference, limiter: &JointLimiter) -> Exit {
         let p = &self.params;
-        let client = match rosrust::wait_for_service("joint_path_command", Some(Duration::from_secs_f64(p.service_timeout_s))).and_then(|_| rosrust::client::<CmdJointTrajectory>("joint_path_command")) {
-            Ok(c) => c,
-            Err(e) => return Exit::Fault(format!("service joint_path_command not available within ~service_timeout_s {} s: {e}", p.service_timeout_s)),
-        };
+        let client =
+            match rosrust::wait_for_service("joint_path_command", Some(Duration::from_secs_f64(p.service_timeout_s)))
+                .and_then(|_| rosrust::client::<CmdJointTrajectory>("joint_path_command"))
+            {
+                Ok(c) => c,
+                Err(e) => {
+                    return Exit::Fault(format!(
+                        "service joint_path_command not available within ~service_timeout_s {} s: {e}",
+                        p.service_timeout_s
+                    ))
+                }
+            };
         if p.on_fault == OnFault::Wait {
-            rosrust::ros_warn!("~on_fault: wait does not apply to ~mode: trajectory: a fault stops the arm and the node exits");
+            rosrust::ros_warn!(
+                "~on_fault: wait does not apply to ~mode: trajectory: a fault stops the arm and the node exits"
+            );
         }
         // A full window of joint states for the averaged start point (as a stream's start).
         wait_until(&self.shared, 3.0, |s| s.feedback.recent_len() >= RECENT_LEN);
@@ -930,7 +1108,8 @@ impl Node {
         }
         let q_start = q_start.expect("checked by stop_reason");
         let compute_start = Instant::now();
-        let ahead = match joint_trajectory(&self.chain, reference, &self.rd, limiter, &p.tracker, &q_start, p.period_s) {
+        let ahead = match joint_trajectory(&self.chain, reference, &self.rd, limiter, &p.tracker, &q_start, p.period_s)
+        {
             Ok(t) => t,
             Err(e) => {
                 let why = format!("the trajectory computed ahead failed: {e}");
@@ -981,7 +1160,11 @@ impl Node {
         match client.req(&CmdJointTrajectoryReq { trajectory: traj }) {
             Ok(Ok(res)) if res.code.val == 1 => {}
             Ok(Ok(res)) => {
-                let why = format!("joint_path_command refused the trajectory of {} points (code {})", ahead.samples.len(), res.code.val);
+                let why = format!(
+                    "joint_path_command refused the trajectory of {} points (code {})",
+                    ahead.samples.len(),
+                    res.code.val
+                );
                 self.out.stopped(StatusCode::StoppedRefused, &why, None);
                 return Exit::Fault(why);
             }
@@ -1024,7 +1207,12 @@ impl Node {
                 return Exit::Fault(why);
             }
             if now - sent_s > timeout_s {
-                let why = format!("goal not reached {:.1} s after the joint_path_command ({:.3} s planned + ~goal_timeout_s {} s)", now - sent_s, planned_s, p.tracker.goal_timeout_s);
+                let why = format!(
+                    "goal not reached {:.1} s after the joint_path_command ({:.3} s planned + ~goal_timeout_s {} s)",
+                    now - sent_s,
+                    planned_s,
+                    p.tracker.goal_timeout_s
+                );
                 self.halt_motion(StatusCode::StoppedFault, &why);
                 return Exit::Fault(why);
             }
@@ -1046,7 +1234,10 @@ impl Node {
             }
             if plan_origin_s.is_none() && (j.q - q_start).amax() > ONSET_RAD {
                 plan_origin_s = Some(j.stamp_s - plan_onset_s.unwrap_or(0.0));
-                rosrust::ros_info!("motion onset {:.3} s after the joint_path_command was accepted", j.stamp_s - sent_s);
+                rosrust::ros_info!(
+                    "motion onset {:.3} s after the joint_path_command was accepted",
+                    j.stamp_s - sent_s
+                );
             }
             let plan_t = plan_origin_s.map(|o| j.stamp_s - o);
             let pose = self.chain.forward(&j.q);
@@ -1070,7 +1261,10 @@ impl Node {
             // says the arm no longer moves.
             let at_rest = status.is_some_and(|s| !s.in_motion && s.received_s > sent_s + planned_s);
             if m.goal_distance_m < goal_m && m.error.fixed_rows::<3>(3).norm() < goal_rad && at_rest {
-                rosrust::ros_info!("goal reached: {}", stats.accuracy_summary(m.goal_distance_m, p.arrival_tolerance_m, duration));
+                rosrust::ros_info!(
+                    "goal reached: {}",
+                    stats.accuracy_summary(m.goal_distance_m, p.arrival_tolerance_m, duration)
+                );
                 rosrust::ros_info!(
                     "trajectory mode: motion onset {} after the joint_path_command, done {:.3} s after it (trajectory {:.3} s)",
                     plan_origin_s.map(|o| format!("{:.3} s", o + plan_onset_s.unwrap_or(0.0) - sent_s)).unwrap_or_else(|| "-".into()),
@@ -1099,15 +1293,42 @@ impl Node {
     /// `plan_t` (None: the motion has not started).
     fn publish_planned_status(&self, ahead: &AheadTrajectory, plan_t: Option<f64>) {
         match plan_t {
-            None => self.out.status(StatusCode::Waiting, "joint_path_command accepted: waiting for the motion to start".into(), 1.0, f64::NAN, f64::NAN, 0.0, None, None),
-            Some(t) if t > ahead.duration_s() => self.out.status(StatusCode::HoldingGoal, "trajectory executed: waiting for the arm to settle".into(), 1.0, f64::NAN, f64::NAN, 0.0, None, None),
+            None => self.out.status(
+                StatusCode::Waiting,
+                "joint_path_command accepted: waiting for the motion to start".into(),
+                1.0,
+                f64::NAN,
+                f64::NAN,
+                0.0,
+                None,
+                None,
+            ),
+            Some(t) if t > ahead.duration_s() => self.out.status(
+                StatusCode::HoldingGoal,
+                "trajectory executed: waiting for the arm to settle".into(),
+                1.0,
+                f64::NAN,
+                f64::NAN,
+                0.0,
+                None,
+                None,
+            ),
             Some(t) => {
                 let s = ahead.sample_at(t);
                 let message = match s.limiting_joint {
                     Some(j) => format!("{} (joint {})", s.status.name(), self.joint_names[j]),
                     None => s.status.name().to_string(),
                 };
-                self.out.status(s.status, message, s.velocity_scale, s.min_singular_value, s.damping, 0.0, None, s.limiting_joint);
+                self.out.status(
+                    s.status,
+                    message,
+                    s.velocity_scale,
+                    s.min_singular_value,
+                    s.damping,
+                    0.0,
+                    None,
+                    s.limiting_joint,
+                );
             }
         }
     }
@@ -1126,13 +1347,19 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
     let (chain, from_param) = params::robot_chain(&params.robot_description, &params.base_frame, &params.tip_frame)
         .map_err(|e| format!("{e} (the parameter is named by ~robot_description_param)"))?;
     if from_param {
-        rosrust::ros_info!("kinematics from parameter {} ({} -> {})", params.robot_description, params.base_frame, params.tip_frame);
+        rosrust::ros_info!(
+            "kinematics from parameter {} ({} -> {})",
+            params.robot_description,
+            params.base_frame,
+            params.tip_frame
+        );
     } else {
         rosrust::ros_warn!("parameter {} not set: using the bundled MotoMINI URDF", params.robot_description);
     }
     // The loop's joint limits: the only parameter not checked by read_params is the margin
     // against the chain's joint ranges.
-    let limiter = JointLimiter::new(&chain, params.velocity_fraction, params.margin_rad, params.brake_accel_rad_s2).map_err(|e| format!("parameter ~joint_limit_margin_rad: {e}"))?;
+    let limiter = JointLimiter::new(&chain, params.velocity_fraction, params.margin_rad, params.brake_accel_rad_s2)
+        .map_err(|e| format!("parameter ~joint_limit_margin_rad: {e}"))?;
     let joint_names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
     let shared = Arc::new(Mutex::new(Shared::default()));
 
@@ -1187,7 +1414,8 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
                 }
                 let why = format!("MotoROS refused {} {}: {}", msg.request, msg.sequence, msg.text);
                 rosrust::ros_err!("{}", why);
-                shared.lock().unwrap().feedback.refused = Some(motomini_dik::dik::supervisor::refusal_stop(msg.result, msg.subcode, &why));
+                shared.lock().unwrap().feedback.refused =
+                    Some(motomini_dik::dik::supervisor::refusal_stop(msg.result, msg.subcode, &why));
             })
             .map_err(|e| format!("subscribe motion_refused: {e}"))?,
         );
@@ -1230,11 +1458,14 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
     };
     // The guard's arm: the scene's capsules, or the defaults (bundled URDF, frame ~base_frame).
     let guard = match &params.scene {
-        Some(sc) => Guard::for_scene(sc, params.guard.clone()).map_err(|e| format!("parameter ~scene: {}: {e}", params.scene_file))?,
+        Some(sc) => Guard::for_scene(sc, params.guard.clone())
+            .map_err(|e| format!("parameter ~scene: {}: {e}", params.scene_file))?,
         None => {
             let a = ArmParams::default();
-            let model = ArmModel::new(&params.base_frame, a.link_radii, a.base_column_radius_m).map_err(|e| format!("clearance guard: arm model in ~base_frame {}: {e}", params.base_frame))?;
-            Guard::new(model, &params.base_frame, &[], params.guard.clone()).map_err(|e| format!("clearance guard: {e}"))?
+            let model = ArmModel::new(&params.base_frame, a.link_radii, a.base_column_radius_m)
+                .map_err(|e| format!("clearance guard: arm model in ~base_frame {}: {e}", params.base_frame))?;
+            Guard::new(model, &params.base_frame, &[], params.guard.clone())
+                .map_err(|e| format!("clearance guard: {e}"))?
         }
     };
     match &params.scene {
@@ -1242,23 +1473,44 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
             rosrust::ros_info!("clearance guard: {} sphere(s) of {} and live ones on `obstacles`; margin {:.1} mm, slowing from {:.1} mm", sc.obstacles.len(), params.scene_file, params.guard.margin_m * 1e3, params.guard.slow_distance_m * 1e3);
         }
         None => {
-            rosrust::ros_info!("clearance guard: no ~scene: live spheres on `obstacles` only; margin {:.1} mm", params.guard.margin_m * 1e3);
+            rosrust::ros_info!(
+                "clearance guard: no ~scene: live spheres on `obstacles` only; margin {:.1} mm",
+                params.guard.margin_m * 1e3
+            );
         }
     }
-    Ok((Node { params, shared: shared.clone(), out, chain, joint_names, rd: Matrix3::identity(), limiter, guard }, shared, subs))
+    Ok((
+        Node { params, shared: shared.clone(), out, chain, joint_names, rd: Matrix3::identity(), limiter, guard },
+        shared,
+        subs,
+    ))
 }
 
 fn run() -> Result<Exit, String> {
     let (mut node, shared, _subs) = setup()?;
     let p = &node.params;
     rosrust::ros_info!("waiting for reference, joint_states and robot_status (up to {} s)", p.startup_timeout_s);
-    if !wait_until(&shared, p.startup_timeout_s, |s| s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()) {
+    if !wait_until(&shared, p.startup_timeout_s, |s| {
+        s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()
+    }) {
         if SIGNALLED.load(Ordering::SeqCst) {
             return Ok(Exit::Signal);
         }
         let s = shared.lock().unwrap();
-        let missing: Vec<&str> = [("reference", s.reference.is_none()), ("joint_states", s.feedback.joint.is_none()), ("robot_status", s.feedback.status.is_none())].iter().filter(|(_, m)| *m).map(|(n, _)| *n).collect();
-        return Err(format!("nothing received on {} within ~startup_timeout_s {} s", missing.join(", "), p.startup_timeout_s));
+        let missing: Vec<&str> = [
+            ("reference", s.reference.is_none()),
+            ("joint_states", s.feedback.joint.is_none()),
+            ("robot_status", s.feedback.status.is_none()),
+        ]
+        .iter()
+        .filter(|(_, m)| *m)
+        .map(|(n, _)| *n)
+        .collect();
+        return Err(format!(
+            "nothing received on {} within ~startup_timeout_s {} s",
+            missing.join(", "),
+            p.startup_timeout_s
+        ));
     }
     let msg = shared.lock().unwrap().reference.clone().expect("waited");
     let reference = reference_from_msg(&msg)?;
@@ -1289,7 +1541,8 @@ fn run() -> Result<Exit, String> {
         );
         return Ok(node.run_trajectory(&reference, &limiter));
     }
-    let mut tracker = Tracker::new(node.chain.clone(), reference, node.rd, limiter, node.params.tracker.clone()).map_err(|e| e.to_string())?;
+    let mut tracker = Tracker::new(node.chain.clone(), reference, node.rd, limiter, node.params.tracker.clone())
+        .map_err(|e| e.to_string())?;
     tracker.set_guard(node.current_guard());
     rosrust::ros_info!(
         "tracking {} ({} samples, planned {:.3} s): K {} k {} feedforward {} latency {:?}",

@@ -35,8 +35,8 @@ use nalgebra::Vector3;
 use rosbag::{ChunkRecord, MessageRecord, RosBag};
 use rosrust::{DynamicMsg, MsgMessage, MsgValue};
 
-use motomini_dik::results::series::Trajectory;
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
+use motomini_dik::results::series::Trajectory;
 
 /// A bag that cannot be read or does not hold a run.
 #[derive(Debug)]
@@ -117,7 +117,9 @@ impl BagLayout {
     /// The header agrees with the file: the chunk section ends at `index_pos` and nothing in
     /// it is cut.
     pub fn is_whole(&self, file_bytes: usize) -> bool {
-        self.index_pos as usize >= self.chunks_start && self.index_pos as usize <= file_bytes && self.whole_end == self.index_pos as usize
+        self.index_pos as usize >= self.chunks_start
+            && self.index_pos as usize <= file_bytes
+            && self.whole_end == self.index_pos as usize
     }
 }
 
@@ -152,7 +154,8 @@ pub fn scan(data: &[u8]) -> Result<BagLayout, String> {
     if !data.starts_with(VERSION_LINE) {
         return Err("not a rosbag 2.0 file (no `#ROSBAG V2.0` line)".into());
     }
-    let (fields, chunks_start) = record_at(data, VERSION_LINE.len()).ok_or("the bag header record is cut: nothing to read")?;
+    let (fields, chunks_start) =
+        record_at(data, VERSION_LINE.len()).ok_or("the bag header record is cut: nothing to read")?;
     if op_of(&fields) != Some(OP_BAG_HEADER) {
         return Err("the first record is not a bag header".into());
     }
@@ -164,7 +167,11 @@ pub fn scan(data: &[u8]) -> Result<BagLayout, String> {
     let mut pos = chunks_start;
     let mut chunks = 0;
     // Up to index_pos when the header is right, else as far as records are whole.
-    let limit = if index_pos as usize >= chunks_start && index_pos as usize <= data.len() { index_pos as usize } else { data.len() };
+    let limit = if index_pos as usize >= chunks_start && index_pos as usize <= data.len() {
+        index_pos as usize
+    } else {
+        data.len()
+    };
     while pos < limit {
         let Some((fields, end)) = record_at(data, pos) else { break };
         match op_of(&fields) {
@@ -204,7 +211,13 @@ fn openable(path: &Path) -> Result<(PathBuf, Option<RepairedCopy>, Option<BagDam
     } else {
         format!("the chunk section is cut at byte {} of {}", layout.whole_end, layout.index_pos)
     };
-    let damage = BagDamage { file_bytes: data.len() as u64, read_bytes: layout.whole_end as u64, chunks_read: layout.chunks, bad_records: 0, reason };
+    let damage = BagDamage {
+        file_bytes: data.len() as u64,
+        read_bytes: layout.whole_end as u64,
+        chunks_read: layout.chunks,
+        bad_records: 0,
+        reason,
+    };
     if layout.chunks == 0 {
         return Err(format!("{damage}: no whole chunk, no message to read"));
     }
@@ -216,7 +229,8 @@ fn openable(path: &Path) -> Result<(PathBuf, Option<RepairedCopy>, Option<BagDam
     ));
     let mut repaired = data[..layout.whole_end].to_vec();
     repaired[layout.index_pos_at..layout.index_pos_at + 8].copy_from_slice(&(layout.whole_end as u64).to_le_bytes());
-    std::fs::write(&copy, &repaired).map_err(|e| format!("{damage}; cannot write a repaired copy {}: {e}", copy.display()))?;
+    std::fs::write(&copy, &repaired)
+        .map_err(|e| format!("{damage}; cannot write a repaired copy {}: {e}", copy.display()))?;
     Ok((copy.clone(), Some(RepairedCopy(copy)), Some(damage)))
 }
 
@@ -320,7 +334,10 @@ pub fn read_messages(path: &Path, wanted: impl Fn(&str) -> bool) -> Result<Vec<B
 
 /// Like [`read_messages`], with the damage of a damaged bag. Never panics: a panic inside the
 /// `rosbag` crate is an error naming the file.
-pub fn read_messages_checked(path: &Path, wanted: impl Fn(&str) -> bool) -> Result<(Vec<BagMessage>, Option<BagDamage>), BagError> {
+pub fn read_messages_checked(
+    path: &Path,
+    wanted: impl Fn(&str) -> bool,
+) -> Result<(Vec<BagMessage>, Option<BagDamage>), BagError> {
     let fail = |reason: String| BagError { file: path.to_path_buf(), reason };
     let (file, _copy, damage) = openable(path).map_err(fail)?;
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode_all(&file, &wanted))) {
@@ -330,15 +347,27 @@ pub fn read_messages_checked(path: &Path, wanted: impl Fn(&str) -> bool) -> Resu
                 (None, 0) => None,
                 (None, n) => {
                     let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-                    Some(BagDamage { file_bytes: bytes, read_bytes: bytes, chunks_read: 0, bad_records: n, reason: "records inside chunks that do not decode".into() })
+                    Some(BagDamage {
+                        file_bytes: bytes,
+                        read_bytes: bytes,
+                        chunks_read: 0,
+                        bad_records: n,
+                        reason: "records inside chunks that do not decode".into(),
+                    })
                 }
             };
             Ok((msgs, damage))
         }
         Ok(Err(reason)) => Err(fail(reason)),
         Err(panic) => {
-            let what = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown".into());
-            Err(fail(format!("the rosbag reader failed on this file (a panic inside the rosbag crate: {what}): the bag is damaged")))
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown".into());
+            Err(fail(format!(
+                "the rosbag reader failed on this file (a panic inside the rosbag crate: {what}): the bag is damaged"
+            )))
         }
     }
 }
@@ -445,7 +474,9 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
     let (msgs, damage) = read_messages_checked(path, |ty| {
         ty == "sensor_msgs/JointState"
             || ty == "geometry_msgs/PoseStamped"
-            || ["Reference", "TrackingError", "TrackingStatus"].iter().any(|s| type_is(ty, s) && ty.starts_with("motomini_dik/"))
+            || ["Reference", "TrackingError", "TrackingStatus"]
+                .iter()
+                .any(|s| type_is(ty, s) && ty.starts_with("motomini_dik/"))
     })?;
     let mut topics: Vec<(String, String)> = Vec::new();
     for m in &msgs {
@@ -482,7 +513,12 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         .iter()
         .filter(|m| type_is(&m.type_name, "TrackingError"))
         .filter_map(|m| {
-            Some((m.value.f64_at("header.stamp")?, m.value.f64_at("reference_time_s")?, m.value.f64_at("position_norm_m")?, m.value.f64_at("orientation_norm_rad")))
+            Some((
+                m.value.f64_at("header.stamp")?,
+                m.value.f64_at("reference_time_s")?,
+                m.value.f64_at("position_norm_m")?,
+                m.value.f64_at("orientation_norm_rad"),
+            ))
         })
         .collect();
     let clock = errors.iter().find(|(_, r, _, _)| *r >= 0.0).map(|(s, r, _, _)| s - r);
@@ -510,7 +546,10 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
                     pt.f64_at("position.y"),
                     pt.f64_at("position.z"),
                 ) else {
-                    return Err(fail(format!("topic {}: a reference point lacks time_from_start_s or position", m.topic)));
+                    return Err(fail(format!(
+                        "topic {}: a reference point lacks time_from_start_s or position",
+                        m.topic
+                    )));
                 };
                 t.push(ts);
                 p.push(Vector3::new(x, y, z));
@@ -575,7 +614,11 @@ mod tests {
         assert!((run.reported_error[30].0 - 0.25).abs() < 1e-6);
         // The fixture's orientation errors: 0.0001 k rad (make_synthetic_run_bag.py).
         assert_eq!(run.reported_orientation_error.len(), 120);
-        assert!((run.reported_orientation_error[30].1 - 0.003).abs() < 1e-12, "{:?}", run.reported_orientation_error[30]);
+        assert!(
+            (run.reported_orientation_error[30].1 - 0.003).abs() < 1e-12,
+            "{:?}",
+            run.reported_orientation_error[30]
+        );
         assert_eq!(run.reported_orientation_error[30].0, run.reported_error[30].0);
         assert_eq!(run.status.first().map(|s| s.code), Some(11));
         assert_eq!(run.status.last().map(|s| s.code), Some(13));

@@ -53,7 +53,9 @@ pub fn scene_markers(scene: &Scene, frame: &str) -> Vec<Marker> {
         m.color = color(0.84, 0.15, 0.16, 0.55);
         out.push(m);
     }
-    for (id, p, c) in [(0, &scene.start_m, color(0.17, 0.63, 0.17, 1.0)), (1, &scene.goal_m, color(0.12, 0.47, 0.71, 1.0))] {
+    for (id, p, c) in
+        [(0, &scene.start_m, color(0.17, 0.63, 0.17, 1.0)), (1, &scene.goal_m, color(0.12, 0.47, 0.71, 1.0))]
+    {
         let mut m = base_marker(frame, NS_ENDPOINTS, id, Marker::SPHERE);
         m.pose.position = point(p);
         m.scale = RosVector3 { x: 0.01, y: 0.01, z: 0.01 };

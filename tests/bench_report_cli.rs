@@ -45,7 +45,15 @@ fn writes_the_table_csv_and_figures() {
     assert!(stdout.contains("| modified |") && stdout.contains("(paper 132)"), "{stdout}");
     assert!(stdout.contains("| synthetic fast |") && stdout.contains("(paper < 4.000)"), "{stdout}");
     assert!(stdout.contains("| 0.20 | auto | 0.200 |"), "{stdout}");
-    for f in ["results.md", "results.csv", "sweep.csv", "tracking_synthetic_run.svg", "tracking_synthetic_run.csv", "latency_sweep.svg", "paths.svg"] {
+    for f in [
+        "results.md",
+        "results.csv",
+        "sweep.csv",
+        "tracking_synthetic_run.svg",
+        "tracking_synthetic_run.csv",
+        "latency_sweep.svg",
+        "paths.svg",
+    ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
@@ -74,9 +82,22 @@ fn bad_arguments_and_files_are_named() {
     let out = out_dir("bad");
     let o = report(&["--out", out.to_str().unwrap(), "--run", "fast", "test/data/none.bag", "l"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("test/data/none.bag: cannot open"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("test/data/none.bag: cannot open"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 
-    let o = report(&["--out", out.to_str().unwrap(), "--scene", "config/paper_scene.yaml", "--plan", "0.05", "Cargo.toml", "l"]);
+    let o = report(&[
+        "--out",
+        out.to_str().unwrap(),
+        "--scene",
+        "config/paper_scene.yaml",
+        "--plan",
+        "0.05",
+        "Cargo.toml",
+        "l",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("Cargo.toml"), "{}", String::from_utf8_lossy(&o.stderr));
 }

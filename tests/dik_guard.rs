@@ -17,9 +17,11 @@ use motomini_dik::dik::guard::{
 };
 use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::JointVector;
-use motomini_dik::planner::swept::{configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
-use motomini_dik::planner::{Scene, Sphere};
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions};
+use motomini_dik::planner::swept::{
+    configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M,
+};
+use motomini_dik::planner::{Scene, Sphere};
 use nalgebra::Vector3;
 use rosrust_msg::geometry_msgs::{Point, Pose, Vector3 as RosVector3};
 use rosrust_msg::std_msgs::Header;
@@ -56,7 +58,10 @@ fn forearm_scene() -> (Sphere, JointVector) {
 
 /// The first configuration `q0 + t dir` (t in steps of 1 mrad) whose clearance is below `c`.
 fn near_config(g: &Guard, dir: JointVector, c: f64) -> JointVector {
-    (0..2000).map(|k| q0() + k as f64 * 1e-3 * dir).find(|q| g.clearance(q).clearance_m < c).expect("the motion approaches")
+    (0..2000)
+        .map(|k| q0() + k as f64 * 1e-3 * dir)
+        .find(|q| g.clearance(q).clearance_m < c)
+        .expect("the motion approaches")
 }
 
 /// The independent dense check of one commanded segment: 50 sub-samples at or above `floor`.
@@ -64,7 +69,12 @@ fn assert_dense_clear(g: &Guard, q_a: &JointVector, q_b: &JointVector, floor: f6
     for k in 0..=50 {
         let s = k as f64 / 50.0;
         let c = configuration_clearance(g.model(), &(q_a + s * (q_b - q_a)), g.spheres());
-        assert!(c.clearance_m >= floor, "{what}: clearance {:.6} mm < {:.6} mm at s = {s}", c.clearance_m * 1e3, floor * 1e3);
+        assert!(
+            c.clearance_m >= floor,
+            "{what}: clearance {:.6} mm < {:.6} mm at s = {s}",
+            c.clearance_m * 1e3,
+            floor * 1e3
+        );
     }
 }
 
@@ -105,15 +115,22 @@ fn a_straight_motion_into_a_sphere_halts_before_the_margin() {
     ] {
         let g = guard(&[sphere], config);
         let steps = drive(&g, q0(), step, 400);
-        let first_halt = steps.iter().position(|s| s.action.is_halt()).unwrap_or_else(|| panic!("{name}: never halted"));
+        let first_halt =
+            steps.iter().position(|s| s.action.is_halt()).unwrap_or_else(|| panic!("{name}: never halted"));
         let last = &steps[399];
         assert!(last.action.is_halt(), "{name}: {last}");
         assert_eq!(last.status_code(), Some(StatusCode::HaltForCollision));
         assert_eq!(last.action, GuardAction::Halted(HaltReason::ApproachLimit), "{name}");
         let text = last.to_string();
-        assert!(text.contains("halted at the margin (5.00 mm): link `forearm`") && text.contains("obstacles[0]"), "{text}");
+        assert!(
+            text.contains("halted at the margin (5.00 mm): link `forearm`") && text.contains("obstacles[0]"),
+            "{text}"
+        );
         // It stops just above the margin, at the approach floor, and stays there.
-        assert!(last.clearance_m >= MARGIN + APPROACH_RESERVE_M - 1e-12 && last.clearance_m < MARGIN + 1e-4, "{name}: {last}");
+        assert!(
+            last.clearance_m >= MARGIN + APPROACH_RESERVE_M - 1e-12 && last.clearance_m < MARGIN + 1e-4,
+            "{name}: {last}"
+        );
         assert!(steps[first_halt..].iter().all(|s| s.action.is_halt()), "{name}: moved again after halting");
         if name == "slowing off" {
             // Full speed until the last step, which lands on the floor.
@@ -131,7 +148,10 @@ fn a_step_through_a_sphere_between_clear_configurations_halts_naming_link_and_ob
     let (f0, f1) = m.state(&q0()).capsule(3);
     let sphere = Sphere { center_m: 0.5 * (f0 + f1) + Vector3::new(0.0, 0.0, 0.045), radius_m: 0.03 };
     let g = guard(&[sphere], GuardConfig::default());
-    assert!(g.clearance(&q_a).clearance_m > DEFAULT_SLOW_DISTANCE_M && g.clearance(&q_b).clearance_m > DEFAULT_SLOW_DISTANCE_M);
+    assert!(
+        g.clearance(&q_a).clearance_m > DEFAULT_SLOW_DISTANCE_M
+            && g.clearance(&q_b).clearance_m > DEFAULT_SLOW_DISTANCE_M
+    );
     let v = g.check(&q_a, &q_b, DT);
     assert_eq!(v.q_cmd, q_a);
     assert_eq!(v.scale, 0.0);
@@ -144,7 +164,10 @@ fn a_step_through_a_sphere_between_clear_configurations_halts_naming_link_and_ob
         other => panic!("{other:?}"),
     }
     let text = v.to_string();
-    assert!(text.starts_with("halted for collision: link `forearm` would come within 5.00 mm of obstacles[0] at s = "), "{text}");
+    assert!(
+        text.starts_with("halted for collision: link `forearm` would come within 5.00 mm of obstacles[0] at s = "),
+        "{text}"
+    );
 }
 
 /// A sphere on joint 1's axis above the arm, its radius set for a clearance of `c` at [`q0`]:
@@ -192,7 +215,12 @@ fn approach_in_the_slow_band_is_slowed_and_decays_without_crossing_the_margin_ov
         }
         // The clearance decays (the motion only approaches), never faster than the limit.
         assert!(s.clearance_m <= prev + 1e-12, "cycle {k}");
-        assert!(prev - s.clearance_m <= s.allowed_decrease_m + 1e-15, "cycle {k}: fell {} > {}", prev - s.clearance_m, s.allowed_decrease_m);
+        assert!(
+            prev - s.clearance_m <= s.allowed_decrease_m + 1e-15,
+            "cycle {k}: fell {} > {}",
+            prev - s.clearance_m,
+            s.allowed_decrease_m
+        );
         // At most exponentially towards the floor: never more than 1 - e^(-Δt/T) of the excess.
         let floor = MARGIN + APPROACH_RESERVE_M;
         assert!(s.clearance_m - floor >= (prev - floor) * (-DT / 0.2f64).exp() - 1e-15, "cycle {k}");
@@ -287,7 +315,15 @@ fn live_set_is_replaced_wholesale_and_cleared() {
     assert_eq!(g.clearance(&q).clearance_m, without);
     // Through the library's marker rules.
     let p = sphere.center_m;
-    let add = MarkerInput { frame_id: "base", ns: "live", id: 7, kind: MARKER_SPHERE, action: MARKER_ADD, position_m: [p.x, p.y, p.z], scale_m: [0.06; 3] };
+    let add = MarkerInput {
+        frame_id: "base",
+        ns: "live",
+        id: 7,
+        kind: MARKER_SPHERE,
+        action: MARKER_ADD,
+        position_m: [p.x, p.y, p.z],
+        scale_m: [0.06; 3],
+    };
     g.apply_markers(&[add]).unwrap();
     assert_eq!(g.live()[0].sphere, sphere);
     let v = g.check(&q, &(q + 0.4 * DT * dir), DT);
@@ -323,7 +359,13 @@ fn the_obstacles_topic_copy_applies_marker_arrays_and_refuses_bad_ones() {
     let good = g.spheres().to_vec();
     let mut bad = ros_marker("live", 7, Marker::ADD, [0.1, 0.0, 0.2], 0.02);
     bad.scale.x = f64::NAN;
-    let msg = MarkerArray { markers: vec![ros_marker("live", 3, Marker::ADD, [0.2, 0.0, 0.2], 0.02), ros_marker("live", 1, Marker::DELETE, [0.0; 3], 0.0), bad] };
+    let msg = MarkerArray {
+        markers: vec![
+            ros_marker("live", 3, Marker::ADD, [0.2, 0.0, 0.2], 0.02),
+            ros_marker("live", 1, Marker::DELETE, [0.0; 3], 0.0),
+            bad,
+        ],
+    };
     let e = obstacles::apply_to_guard(&mut g, &msg).unwrap_err();
     assert_eq!(e.to_string(), "markers[2] (ns \"live\", id 7): scale.x is NaN");
     assert_eq!(g.spheres(), &good[..], "the last good set stays");
@@ -333,13 +375,32 @@ fn the_obstacles_topic_copy_applies_marker_arrays_and_refuses_bad_ones() {
     assert!(matches!(e, LiveSetError::Marker { index: 0, field: "type", .. }), "{e}");
     // DELETE and DELETEALL, through the subscriber-side set.
     let mut set = motomini_dik::dik::guard::LiveSet::new();
-    obstacles::apply_to_set(&mut set, g.frame(), &MarkerArray { markers: vec![ros_marker("x", 1, Marker::ADD, [0.2, 0.0, 0.2], 0.02), ros_marker("x", 2, Marker::ADD, [0.2, 0.1, 0.2], 0.02)] }).unwrap();
-    obstacles::apply_to_set(&mut set, "base", &MarkerArray { markers: vec![ros_marker("x", 1, Marker::DELETE, [0.0; 3], 0.0)] }).unwrap();
+    obstacles::apply_to_set(
+        &mut set,
+        g.frame(),
+        &MarkerArray {
+            markers: vec![
+                ros_marker("x", 1, Marker::ADD, [0.2, 0.0, 0.2], 0.02),
+                ros_marker("x", 2, Marker::ADD, [0.2, 0.1, 0.2], 0.02),
+            ],
+        },
+    )
+    .unwrap();
+    obstacles::apply_to_set(
+        &mut set,
+        "base",
+        &MarkerArray { markers: vec![ros_marker("x", 1, Marker::DELETE, [0.0; 3], 0.0)] },
+    )
+    .unwrap();
     assert_eq!(set.spheres().len(), 1);
     assert_eq!(set.spheres()[0].id, 2);
     g.set_live(set.spheres().to_vec()).unwrap();
     assert_eq!(g.live().len(), 1);
-    obstacles::apply_to_guard(&mut g, &MarkerArray { markers: vec![ros_marker("", 0, Marker::DELETEALL, [0.0; 3], 0.0)] }).unwrap();
+    obstacles::apply_to_guard(
+        &mut g,
+        &MarkerArray { markers: vec![ros_marker("", 0, Marker::DELETEALL, [0.0; 3], 0.0)] },
+    )
+    .unwrap();
     assert!(g.live().is_empty());
     assert_eq!(obstacles::TOPIC, "obstacles");
 }
@@ -350,7 +411,10 @@ fn invalid_guard_config_names_the_field() {
         (GuardConfig { margin_m: f64::NAN, ..GuardConfig::default() }, "guard `margin_m`: NaN"),
         (GuardConfig { margin_m: -0.001, ..GuardConfig::default() }, "guard `margin_m`: -0.001"),
         (GuardConfig { slow_distance_m: f64::INFINITY, ..GuardConfig::default() }, "guard `slow_distance_m`: inf"),
-        (GuardConfig { slow_distance_m: 0.004, ..GuardConfig::default() }, "guard `slow_distance_m`: 0.004 m must be >= margin_m (0.005 m)"),
+        (
+            GuardConfig { slow_distance_m: 0.004, ..GuardConfig::default() },
+            "guard `slow_distance_m`: 0.004 m must be >= margin_m (0.005 m)",
+        ),
         (GuardConfig { approach_time_s: 0.0, ..GuardConfig::default() }, "guard `approach_time_s`: 0"),
         (GuardConfig { approach_time_s: -1.0, ..GuardConfig::default() }, "guard `approach_time_s`: -1"),
     ];
@@ -386,11 +450,18 @@ fn the_whole_path_check_reports_the_first_segment_within_the_margin() {
     let (f0, f1) = m.state(&q0()).capsule(3);
     let sphere = Sphere { center_m: 0.5 * (f0 + f1) + Vector3::new(0.0, 0.0, 0.045), radius_m: 0.03 };
     let g = guard(&[sphere], GuardConfig::default());
-    let path: Vec<JointVector> = (0..=20).map(|k| JointVector::new(-0.6 + 0.06 * k as f64, 0.3, -0.2, 0.0, -0.5, 0.0)).collect();
+    let path: Vec<JointVector> =
+        (0..=20).map(|k| JointVector::new(-0.6 + 0.06 * k as f64, 0.3, -0.2, 0.0, -0.5, 0.0)).collect();
     let e = g.check_path(&path).unwrap_err();
     // The first segment whose motion comes within the margin, found independently.
     let dense_first = (0..20)
-        .find(|&i| (0..=50).any(|k| configuration_clearance(&m, &(path[i] + k as f64 / 50.0 * (path[i + 1] - path[i])), &[sphere]).clearance_m < MARGIN))
+        .find(|&i| {
+            (0..=50).any(|k| {
+                configuration_clearance(&m, &(path[i] + k as f64 / 50.0 * (path[i + 1] - path[i])), &[sphere])
+                    .clearance_m
+                    < MARGIN
+            })
+        })
         .unwrap();
     assert_eq!(e.segment, dense_first, "{e}");
     assert_eq!((e.collision.link, &e.obstacle), (3, &ObstacleId::Scene(0)));
@@ -446,7 +517,12 @@ fn a_check_makes_no_heap_allocation() {
     let n = alloc::allocations() - before;
     assert_eq!(n, 0, "{n} allocations in 1000 checks and 400 path checks");
     assert!(actions.contains(&GuardAction::Slowed) && actions.contains(&GuardAction::Clear), "{actions:?}");
-    assert!(actions.iter().any(|a| matches!(a, GuardAction::Halted(HaltReason::Collision { obstacle: ObstacleId::Live { .. }, .. }))), "{actions:?}");
+    assert!(
+        actions
+            .iter()
+            .any(|a| matches!(a, GuardAction::Halted(HaltReason::Collision { obstacle: ObstacleId::Live { .. }, .. }))),
+        "{actions:?}"
+    );
 }
 
 #[test]
@@ -454,7 +530,9 @@ fn the_paper_scene_guard_clears_the_start_pose_and_slows_nothing_far_away() {
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap();
     let g = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
     assert_eq!((g.frame(), g.scene_spheres().len(), g.config().margin_m), ("base", 2, scene.arm.min_clearance_m));
-    let q = ik(g.model().chain(), &tool_down_pose(&scene.start_m), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad;
+    let q = ik(g.model().chain(), &tool_down_pose(&scene.start_m), &JointVector::zeros(), &IkOptions::default())
+        .unwrap()
+        .q_rad;
     let v = g.check(&q, &(q + JointVector::repeat(0.002)), DT);
     assert!(v.clearance_prev_m > MARGIN, "{v}");
     assert!(matches!(v.action, GuardAction::Clear | GuardAction::Slowed), "{v}");

@@ -19,7 +19,11 @@ fn vendored_messages_match_the_shared_table() {
         ("industrial_msgs/TriState", md5::<TriState>(), "deb03829f3c2d0f1b647fa38d7087952"),
         ("industrial_msgs/ServiceReturnCode", md5::<ServiceReturnCode>(), "85a4e241266be66b1e1426b03083a412"),
         ("industrial_msgs/RobotStatus", md5::<RobotStatus>(), "b733cb45a38101840b75c4c0d6093d19"),
-        ("control_msgs/FollowJointTrajectoryFeedback", md5::<FollowJointTrajectoryFeedback>(), "10817c60c2486ef6b33e97dcd87f4474"),
+        (
+            "control_msgs/FollowJointTrajectoryFeedback",
+            md5::<FollowJointTrajectoryFeedback>(),
+            "10817c60c2486ef6b33e97dcd87f4474",
+        ),
         ("motoman_msgs/DynamicJointsGroup", md5::<DynamicJointsGroup>(), "fb56acaba1b90a9d7640af3e785681ca"),
         ("motoman_msgs/DynamicJointPoint", md5::<DynamicJointPoint>(), "f91ca86c2821b55c8430ab0088bfe5df"),
         ("motoman_msgs/DynamicJointTrajectory", md5::<DynamicJointTrajectory>(), "81bfbf2d02070fdef3a528bd72b49257"),
@@ -78,18 +82,34 @@ fn type_names_are_the_ros_ones() {
 /// genpy's (test/motoros_msgs.py) and the constants against [`error_code`] / [`GoalState`].
 #[test]
 fn vendored_action_messages_have_the_upstream_md5sums() {
-use motomini_dik::motoros::trajectory_action::{error_code, GoalState};
+    use motomini_dik::motoros::trajectory_action::{error_code, GoalState};
     use rosrust::Message;
     use rosrust_msg::actionlib_msgs::GoalStatus as Gs;
     use rosrust_msg::control_msgs as cm;
     let md5 = [
         ("FollowJointTrajectoryAction", cm::FollowJointTrajectoryAction::md5sum(), "bc4f9b743838566551c0390c65f1a248"),
-        ("FollowJointTrajectoryActionGoal", cm::FollowJointTrajectoryActionGoal::md5sum(), "cff5c1d533bf2f82dd0138d57f4304bb"),
-        ("FollowJointTrajectoryActionResult", cm::FollowJointTrajectoryActionResult::md5sum(), "c4fb3b000dc9da4fd99699380efcc5d9"),
-        ("FollowJointTrajectoryActionFeedback", cm::FollowJointTrajectoryActionFeedback::md5sum(), "d8920dc4eae9fc107e00999cce4be641"),
+        (
+            "FollowJointTrajectoryActionGoal",
+            cm::FollowJointTrajectoryActionGoal::md5sum(),
+            "cff5c1d533bf2f82dd0138d57f4304bb",
+        ),
+        (
+            "FollowJointTrajectoryActionResult",
+            cm::FollowJointTrajectoryActionResult::md5sum(),
+            "c4fb3b000dc9da4fd99699380efcc5d9",
+        ),
+        (
+            "FollowJointTrajectoryActionFeedback",
+            cm::FollowJointTrajectoryActionFeedback::md5sum(),
+            "d8920dc4eae9fc107e00999cce4be641",
+        ),
         ("FollowJointTrajectoryGoal", cm::FollowJointTrajectoryGoal::md5sum(), "69636787b6ecbde4d61d711979bc7ecb"),
         ("FollowJointTrajectoryResult", cm::FollowJointTrajectoryResult::md5sum(), "493383b18409bfb604b4e26c676401d2"),
-        ("FollowJointTrajectoryFeedback", cm::FollowJointTrajectoryFeedback::md5sum(), "10817c60c2486ef6b33e97dcd87f4474"),
+        (
+            "FollowJointTrajectoryFeedback",
+            cm::FollowJointTrajectoryFeedback::md5sum(),
+            "10817c60c2486ef6b33e97dcd87f4474",
+        ),
         ("JointTolerance", cm::JointTolerance::md5sum(), "f544fe9c16cf04547e135dd6063ff5be"),
     ];
     for (name, rosrust, genpy) in md5 {
@@ -98,9 +118,22 @@ use motomini_dik::motoros::trajectory_action::{error_code, GoalState};
     }
     type R = cm::FollowJointTrajectoryResult;
     assert_eq!(
-        [R::SUCCESSFUL, R::INVALID_GOAL, R::INVALID_JOINTS, R::OLD_HEADER_TIMESTAMP, R::PATH_TOLERANCE_VIOLATED, R::GOAL_TOLERANCE_VIOLATED],
-        [error_code::SUCCESSFUL, error_code::INVALID_GOAL, error_code::INVALID_JOINTS, error_code::OLD_HEADER_TIMESTAMP,
-            error_code::PATH_TOLERANCE_VIOLATED, error_code::GOAL_TOLERANCE_VIOLATED]
+        [
+            R::SUCCESSFUL,
+            R::INVALID_GOAL,
+            R::INVALID_JOINTS,
+            R::OLD_HEADER_TIMESTAMP,
+            R::PATH_TOLERANCE_VIOLATED,
+            R::GOAL_TOLERANCE_VIOLATED
+        ],
+        [
+            error_code::SUCCESSFUL,
+            error_code::INVALID_GOAL,
+            error_code::INVALID_JOINTS,
+            error_code::OLD_HEADER_TIMESTAMP,
+            error_code::PATH_TOLERANCE_VIOLATED,
+            error_code::GOAL_TOLERANCE_VIOLATED
+        ]
     );
     assert_eq!(
         [Gs::PENDING, Gs::ACTIVE, Gs::PREEMPTED, Gs::SUCCEEDED, Gs::ABORTED, Gs::REJECTED, Gs::RECALLED],

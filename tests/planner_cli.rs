@@ -34,10 +34,26 @@ fn write_scene(dir: &Path, body: &str) -> String {
 fn modified_plan_writes_the_data_file_and_the_summary() {
     let dir = tmp_dir("ok");
     let out = dir.join("path.txt");
-    let o = run(&["--scene", &paper_scene(), "--out", out.to_str().unwrap(), "--allow-arm-collision", "--svg", dir.join("fig").to_str().unwrap()]);
+    let o = run(&[
+        "--scene",
+        &paper_scene(),
+        "--out",
+        out.to_str().unwrap(),
+        "--allow-arm-collision",
+        "--svg",
+        dir.join("fig").to_str().unwrap(),
+    ]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
-    for needle in ["iterations:     110", "path length:", "clearance obstacles[0]", "clearance obstacles[1]", "total time:", "planning time:", "arm:"] {
+    for needle in [
+        "iterations:     110",
+        "path length:",
+        "clearance obstacles[0]",
+        "clearance obstacles[1]",
+        "total time:",
+        "planning time:",
+        "arm:",
+    ] {
         assert!(stdout.contains(needle), "missing `{needle}` in\n{stdout}");
     }
     assert!(stderr.contains("WARNING: arm link `forearm` collides with obstacles[1]"), "{stderr}");
@@ -66,7 +82,17 @@ fn arm_collision_is_refused_without_the_flag_and_nothing_is_written() {
 fn traditional_with_lambda_reports_table_ii_time() {
     let dir = tmp_dir("trad");
     let out = dir.join("trad.txt");
-    let o = run(&["--scene", &paper_scene(), "--method", "traditional", "--lambda", "0.1", "--out", out.to_str().unwrap(), "--allow-arm-collision"]);
+    let o = run(&[
+        "--scene",
+        &paper_scene(),
+        "--method",
+        "traditional",
+        "--lambda",
+        "0.1",
+        "--out",
+        out.to_str().unwrap(),
+        "--allow-arm-collision",
+    ]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
     let points = datafile::read(&out).unwrap();
@@ -96,7 +122,8 @@ fn local_minimum_exits_3_with_the_reason_and_no_file() {
 #[test]
 fn collision_and_iteration_limit_have_their_own_exit_codes() {
     let dir = tmp_dir("codes");
-    let body = "start: [0.25, 0.0, 0.0]\ngoal: [0.10, 0.0, 0.0]\nobstacles: [{center: [0.175, 0.0, 0.0], radius: 0.03}]\n";
+    let body =
+        "start: [0.25, 0.0, 0.0]\ngoal: [0.10, 0.0, 0.0]\nobstacles: [{center: [0.175, 0.0, 0.0], radius: 0.03}]\n";
     let scene = write_scene(&dir, body);
     let out = dir.join("path.txt");
     let o = run(&["--scene", &scene, "--method", "traditional", "--lambda", "13", "--out", out.to_str().unwrap()]);
@@ -125,7 +152,10 @@ fn bad_arguments_and_bad_scenes_exit_2_naming_the_problem() {
     let o = run(&["--scene", &paper_scene(), "--out", out.to_str().unwrap(), "--bogus"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("unexpected argument '--bogus'"), "{}", text(&o).1);
-    let scene = write_scene(&dir, "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n");
+    let scene = write_scene(
+        &dir,
+        "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n",
+    );
     let o = run(&["--scene", &scene, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("key `obstacles[0].radius`"), "{}", text(&o).1);
@@ -157,7 +187,14 @@ fn whole_arm_plan_keeps_every_link_clear_and_writes_the_file() {
     let o = run(&["--scene", &paper_scene(), "--whole-arm", "--out", out.to_str().unwrap()]);
     let (stdout, stderr) = text(&o);
     assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
-    for needle in ["whole-arm planner", "arm clearance:", "certified over the whole motion", "path length:", "feasibility:", "orientation constant (no rpy columns)"] {
+    for needle in [
+        "whole-arm planner",
+        "arm clearance:",
+        "certified over the whole motion",
+        "path length:",
+        "feasibility:",
+        "orientation constant (no rpy columns)",
+    ] {
         assert!(stdout.contains(needle), "missing `{needle}` in\n{stdout}");
     }
     let file = std::fs::read_to_string(&out).unwrap();

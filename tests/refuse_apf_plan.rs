@@ -33,7 +33,8 @@ fn scene(dir: &Path, body: &str) -> String {
     p.display().to_string()
 }
 
-const FAR_GOAL: &str = "start: [0.207, 0.1, 0.015]\ngoal: [2, 2, 2]\nobstacles: [{center: [0.15, 0.0, 0.3], radius: 0.02}]\n";
+const FAR_GOAL: &str =
+    "start: [0.207, 0.1, 0.015]\ngoal: [2, 2, 2]\nobstacles: [{center: [0.15, 0.0, 0.3], radius: 0.02}]\n";
 
 #[test]
 fn a_goal_out_of_reach_is_refused_even_with_allow_arm_collision() {
@@ -52,19 +53,37 @@ fn a_goal_out_of_reach_is_refused_even_with_allow_arm_collision() {
 fn allow_infeasible_writes_the_path_with_a_warning_in_its_header() {
     let dir = tmp_dir("far_allowed");
     let out = dir.join("path.txt");
-    let o = run(&["--scene", &scene(&dir, FAR_GOAL), "--out", out.to_str().unwrap(), "--allow-arm-collision", "--allow-infeasible"]);
+    let o = run(&[
+        "--scene",
+        &scene(&dir, FAR_GOAL),
+        "--out",
+        out.to_str().unwrap(),
+        "--allow-arm-collision",
+        "--allow-infeasible",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).unwrap();
     let warning = text.lines().nth(4).unwrap();
-    assert!(warning.starts_with("# WARNING: the arm cannot follow this path (the trajectory node will refuse it): line 8"), "{text}");
+    assert!(
+        warning.starts_with("# WARNING: the arm cannot follow this path (the trajectory node will refuse it): line 8"),
+        "{text}"
+    );
     assert!(warning.ends_with("written with --allow-infeasible"), "{warning}");
     // Tracked anyway, the node's pass refuses it before robot_enable, at the same line.
     let n = datafile::read_numbered(&out).unwrap();
     let chain = Chain::motomini().unwrap();
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let q0 = JointVector::from_column_slice(&[0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963]);
-    let e = check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap_err();
+    let q0 = JointVector::from_column_slice(&[
+        0.4500297738086902,
+        0.4612176557953227,
+        -0.13579926600132586,
+        0.0,
+        0.5970169217966892,
+        -0.4500297738086963,
+    ]);
+    let e =
+        check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap_err();
     assert_eq!(e.line(), Some(8), "{e}");
     assert!(e.time_s < 1.0, "refused at {} s, not after the motion", e.time_s);
 }
@@ -85,7 +104,14 @@ fn a_written_path_passes_the_pass_the_node_runs_and_its_lines_are_the_files() {
     let chain = Chain::motomini().unwrap();
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let q0 = JointVector::from_column_slice(&[0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963]);
+    let q0 = JointVector::from_column_slice(&[
+        0.4500297738086902,
+        0.4612176557953227,
+        -0.13579926600132586,
+        0.0,
+        0.5970169217966892,
+        -0.4500297738086963,
+    ]);
     check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap();
 }
 
@@ -115,7 +141,10 @@ fn a_frame_not_of_the_arm_and_absurd_coordinates_are_scene_keys() {
     let dir = tmp_dir("keys");
     let out = dir.join("path.txt");
     let cases = [
-        ("frame: tool0\nstart: [0.207, 0.1, 0.015]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n", "key `frame`: `tool0` is not a frame of the arm"),
+        (
+            "frame: tool0\nstart: [0.207, 0.1, 0.015]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n",
+            "key `frame`: `tool0` is not a frame of the arm",
+        ),
         ("start: [1e300, 0, 0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n", "key `start[0]`: 1e300 m is beyond 10 m"),
         ("start: [.nan, 0, 0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n", "key `start[0]`: NaN is not a finite number"),
     ];

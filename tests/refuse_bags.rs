@@ -78,7 +78,11 @@ fn rechunked(n: usize) -> Vec<u8> {
                 let mut p = 0;
                 while p < data.len() {
                     let (ih, _, iend) = record(data, p);
-                    if op(ih) == 0x07 { connections.push(data[p..iend].to_vec()) } else { messages.push(data[p..iend].to_vec()) }
+                    if op(ih) == 0x07 {
+                        connections.push(data[p..iend].to_vec())
+                    } else {
+                        messages.push(data[p..iend].to_vec())
+                    }
                     p = iend;
                 }
             }
@@ -98,16 +102,30 @@ fn rechunked(n: usize) -> Vec<u8> {
     }
     let mut body = Vec::new();
     for c in &chunks {
-        let header = [field("op", &[0x05]), field("compression", b"none"), field("size", &(c.len() as u32).to_le_bytes())].concat();
+        let header =
+            [field("op", &[0x05]), field("compression", b"none"), field("size", &(c.len() as u32).to_le_bytes())]
+                .concat();
         write_record(&mut body, &header, c);
     }
     let mut out = b"#ROSBAG V2.0\n".to_vec();
     let header_len_guess = {
-        let h = [field("op", &[0x03]), field("index_pos", &0u64.to_le_bytes()), field("conn_count", &(connections.len() as u32).to_le_bytes()), field("chunk_count", &(chunks.len() as u32).to_le_bytes())].concat();
+        let h = [
+            field("op", &[0x03]),
+            field("index_pos", &0u64.to_le_bytes()),
+            field("conn_count", &(connections.len() as u32).to_le_bytes()),
+            field("chunk_count", &(chunks.len() as u32).to_le_bytes()),
+        ]
+        .concat();
         h.len()
     };
     let index_pos = (out.len() + 4 + header_len_guess + 4 + 16 + body.len()) as u64;
-    let header = [field("op", &[0x03]), field("index_pos", &index_pos.to_le_bytes()), field("conn_count", &(connections.len() as u32).to_le_bytes()), field("chunk_count", &(chunks.len() as u32).to_le_bytes())].concat();
+    let header = [
+        field("op", &[0x03]),
+        field("index_pos", &index_pos.to_le_bytes()),
+        field("conn_count", &(connections.len() as u32).to_le_bytes()),
+        field("chunk_count", &(chunks.len() as u32).to_le_bytes()),
+    ]
+    .concat();
     write_record(&mut out, &header, &[b' '; 16]);
     out.extend(body);
     assert_eq!(out.len() as u64, index_pos);
@@ -115,7 +133,10 @@ fn rechunked(n: usize) -> Vec<u8> {
 }
 
 fn bench_report(bag: &Path, out: &str) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bench_report")).args(["--out", tmp(out).to_str().unwrap(), "--run", "fast", bag.to_str().unwrap(), "h"]).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_bench_report"))
+        .args(["--out", tmp(out).to_str().unwrap(), "--run", "fast", bag.to_str().unwrap(), "h"])
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -146,7 +167,10 @@ fn a_truncated_bag_is_read_as_far_as_its_chunks_are_whole() {
     let o = bench_report(&path, "half_out");
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("WARNING") && stderr.contains("half.bag: damaged bag") && stderr.contains("skipped"), "{stderr}");
+    assert!(
+        stderr.contains("WARNING") && stderr.contains("half.bag: damaged bag") && stderr.contains("skipped"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -176,7 +200,10 @@ fn a_bag_cut_inside_its_only_chunk_is_an_error_naming_the_file_not_a_panic() {
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     let chain = Chain::motomini().unwrap();
     let e = read_run(&path, &chain).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}: damaged bag (truncated", path.display())) && e.contains("no whole chunk"), "{e}");
+    assert!(
+        e.starts_with(&format!("{}: damaged bag (truncated", path.display())) && e.contains("no whole chunk"),
+        "{e}"
+    );
     let o = bench_report(&path, "h_out");
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");

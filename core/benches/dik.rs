@@ -27,11 +27,20 @@ use nalgebra::Vector6;
 fn session_and_driver() -> (StreamingSession, SimDriver<DelayedPlant>) {
     let chain = Chain::motomini().unwrap();
     let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt")).unwrap();
-    let q0 = ik(&chain, &tool_down_pose(&path[0].position_m), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad;
+    let q0 = ik(
+        &chain,
+        &tool_down_pose(&path[0].position_m),
+        &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4),
+        &IkOptions::default(),
+    )
+    .unwrap()
+    .q_rad;
     let reference = Reference::from_path(&path, 0.025).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, TrackerConfig::default()).unwrap();
-    let mut session = StreamingSession::new(tracker, SessionConfig { exit_when_done: true, ..SessionConfig::default() }).unwrap();
+    let tracker =
+        Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, TrackerConfig::default()).unwrap();
+    let mut session =
+        StreamingSession::new(tracker, SessionConfig { exit_when_done: true, ..SessionConfig::default() }).unwrap();
     let mut plant = DelayedPlant::new(q0, 0.18);
     plant.servo_lag_s = 0.02;
     let mut driver = SimDriver::new(plant);

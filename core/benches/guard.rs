@@ -26,7 +26,6 @@ use nalgebra::Vector3;
 mod cpu_time;
 use cpu_time::thread_cpu_time_ns;
 
-
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
@@ -55,7 +54,9 @@ fn main() {
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let base = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
     let chain = base.model().chain().clone();
-    let ik_at = |p: &Vector3<f64>, seed: &JointVector| ik(&chain, &tool_down_pose(p), seed, &IkOptions::default()).unwrap().q_rad;
+    let ik_at = |p: &Vector3<f64>, seed: &JointVector| {
+        ik(&chain, &tool_down_pose(p), seed, &IkOptions::default()).unwrap().q_rad
+    };
     let q_start = ik_at(&scene.start_m, &JointVector::zeros());
     let q_goal = ik_at(&scene.goal_m, &q_start);
     // A 10 mrad step (largest joint) towards the goal's configuration: ~0.4 rad/s at 25 ms.
@@ -83,7 +84,10 @@ fn main() {
     let ring: Vec<Sphere> = (0..MAX_LIVE_SPHERES)
         .map(|i| {
             let a = i as f64 / MAX_LIVE_SPHERES as f64 * std::f64::consts::TAU;
-            Sphere { center_m: Vector3::new(0.45 * a.cos(), 0.45 * a.sin(), 0.05 + 0.1 * (3.0 * a).sin()), radius_m: 0.03 }
+            Sphere {
+                center_m: Vector3::new(0.45 * a.cos(), 0.45 * a.sin(), 0.05 + 0.1 * (3.0 * a).sin()),
+                radius_m: 0.03,
+            }
         })
         .collect();
     many.set_live(live(&ring)).unwrap();
@@ -115,8 +119,12 @@ fn main() {
             })
             .collect()
     };
-    let lift = (0..=30).map(|i| i as f64 * 0.005).find(|&h| base.check_path(&line(h)).is_ok()).expect("a lifted line clears");
-    for (name, path) in [("the straight line start -> goal".to_string(), line(0.0)), (format!("the line lifted {:.0} mm", lift * 1e3), line(lift))] {
+    let lift =
+        (0..=30).map(|i| i as f64 * 0.005).find(|&h| base.check_path(&line(h)).is_ok()).expect("a lifted line clears");
+    for (name, path) in [
+        ("the straight line start -> goal".to_string(), line(0.0)),
+        (format!("the line lifted {:.0} mm", lift * 1e3), line(lift)),
+    ] {
         let outcome = match base.check_path(&path) {
             Ok(lb) => format!("certified, {:.2} mm", lb * 1e3),
             Err(e) => format!("segment {} within the margin", e.segment),
@@ -126,5 +134,7 @@ fn main() {
         });
         println!("| whole-path check, 101 IK samples of {name} | {outcome} | | | {median:.2} | {p99:.2} |");
     }
-    println!("\nguard summary: one per-cycle check at most {worst_us:.1} µs (p99 of batch means) [goal well under 1000 µs]");
+    println!(
+        "\nguard summary: one per-cycle check at most {worst_us:.1} µs (p99 of batch means) [goal well under 1000 µs]"
+    );
 }

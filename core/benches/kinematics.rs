@@ -12,9 +12,7 @@ use std::hint::black_box;
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use motomini_dik::kinematics::dls::damped_least_squares;
-use motomini_dik::kinematics::{
-    ik, orientation_error, tool_down_pose, Chain, IkOptions, Jacobian, JointVector, Pose,
-};
+use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, Chain, IkOptions, Jacobian, JointVector, Pose};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
@@ -74,10 +72,7 @@ fn bench_step<M: Measurement>(c: &mut Criterion<M>, suffix: &str) {
     // Same answers, or the comparison means nothing.
     for q in &qs {
         let (a, b) = (ours_step(&ours, &target, q), k_step(&arm, &target, q));
-        assert!(
-            (a - b).norm() <= 1e-9 * (1.0 + a.norm()),
-            "ours {a:?} vs k {b:?} at {q:?}"
-        );
+        assert!((a - b).norm() <= 1e-9 * (1.0 + a.norm()), "ours {a:?} vs k {b:?} at {q:?}");
     }
 
     let mut group = c.benchmark_group(format!("fk_jacobian_dls_step{suffix}"));
@@ -176,9 +171,7 @@ fn bench_ik<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let seeds: Vec<JointVector> = qs
         .iter()
         .enumerate()
-        .map(|(k, q)| {
-            q + JointVector::from_fn(|i, _| 0.1 * (((k * 7 + i * 3) % 5) as f64 - 2.0) / 2.0)
-        })
+        .map(|(k, q)| q + JointVector::from_fn(|i, _| 0.1 * (((k * 7 + i * 3) % 5) as f64 - 2.0) / 2.0))
         .collect();
     let options = IkOptions::default();
     let mut i = 0;
@@ -202,7 +195,6 @@ fn bench_step_cpu_time(c: &mut Criterion<ThreadCpuTime>) {
 /// machine other engineers' builds preempt the benchmark, which inflates wall-clock figures;
 /// thread CPU time counts only the time the step actually ran.
 struct ThreadCpuTime;
-
 
 impl Measurement for ThreadCpuTime {
     type Intermediate = u64;
@@ -241,12 +233,7 @@ impl ValueFormatter for CpuNanoseconds {
         values.iter_mut().for_each(|v| *v *= factor);
         unit
     }
-    fn scale_throughputs(
-        &self,
-        _typical: f64,
-        _throughput: &Throughput,
-        values: &mut [f64],
-    ) -> &'static str {
+    fn scale_throughputs(&self, _typical: f64, _throughput: &Throughput, values: &mut [f64]) -> &'static str {
         // Not used by these benchmarks: report per-iteration CPU time.
         values.iter_mut().for_each(|v| *v = 1e9 / *v);
         "iter/s (cpu)"

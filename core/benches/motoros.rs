@@ -388,14 +388,16 @@ fn sim_driver() -> DriverStream {
     let clock = Clock::wall();
     let fw = firmware(&clock);
     let (f, c) = (fw.clone(), clock);
-    let connector: Connector = Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+    let connector: Connector =
+        Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
     DriverStream::new(connector, "in-process firmware", fw)
 }
 
 fn tcp_driver(emu: &Emulator) -> DriverStream {
     let port = emu.server.motion_addr().port();
     let connector: Connector = Box::new(move || {
-        TcpMotionLink::connect("127.0.0.1", port, CONNECT_TIMEOUT, REPLY_TIMEOUT).map(|l| Box::new(l) as Box<dyn MotionLink>)
+        TcpMotionLink::connect("127.0.0.1", port, CONNECT_TIMEOUT, REPLY_TIMEOUT)
+            .map(|l| Box::new(l) as Box<dyn MotionLink>)
     });
     DriverStream::new(connector, &format!("127.0.0.1:{port}"), emu.fw.clone())
 }
@@ -608,8 +610,9 @@ fn main() {
     ));
     // The whole TcpStateSource::recv path over loopback.
     let emu = Emulator::start();
-    let mut source = TcpStateSource::connect("127.0.0.1", emu.server.state_addr().port(), CONNECT_TIMEOUT, REPLY_TIMEOUT)
-        .expect("connects to the state port");
+    let mut source =
+        TcpStateSource::connect("127.0.0.1", emu.server.state_addr().port(), CONNECT_TIMEOUT, REPLY_TIMEOUT)
+            .expect("connects to the state port");
     for _ in 0..4 {
         source.recv().expect("state");
     }

@@ -33,10 +33,16 @@ fn table_ii(scene: &Scene) {
     println!("|---|---|---|---|---|");
     let mut trace = Trace::default();
     let mut rows: Vec<[String; 4]> = vec![Default::default(); 6];
-    let paper = [("1829", "0.3824", "91.5"), ("914", "0.4221", "91.4"), ("459", "0.5291", "91.8"), ("132", "0.383", "14.2")];
-    for (k, (method, lambda)) in [(Method::Traditional, Some(0.05)), (Method::Traditional, Some(0.1)), (Method::Traditional, Some(0.2)), (Method::Modified, None)]
-        .into_iter()
-        .enumerate()
+    let paper =
+        [("1829", "0.3824", "91.5"), ("914", "0.4221", "91.4"), ("459", "0.5291", "91.8"), ("132", "0.383", "14.2")];
+    for (k, (method, lambda)) in [
+        (Method::Traditional, Some(0.05)),
+        (Method::Traditional, Some(0.1)),
+        (Method::Traditional, Some(0.2)),
+        (Method::Modified, None),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let s = plan_into(scene, method, &PlanOptions { lambda_s: lambda, ..PlanOptions::default() }, &mut trace);
         assert!(s.outcome.reached());
@@ -47,9 +53,16 @@ fn table_ii(scene: &Scene) {
         rows[4][k] = format!("{}", metrics::excess_oscillations(&trace, metrics::OSCILLATION_BAND_M));
         rows[5][k] = format!("{}", metrics::direction_reversals(&trace));
     }
-    for (name, row) in ["iterations", "path length (m)", "time Σλ (s)", "min clearance, eq. 9 (mm)", "excess distance extrema", "direction reversals"]
-        .iter()
-        .zip(&rows)
+    for (name, row) in [
+        "iterations",
+        "path length (m)",
+        "time Σλ (s)",
+        "min clearance, eq. 9 (mm)",
+        "excess distance extrema",
+        "direction reversals",
+    ]
+    .iter()
+    .zip(&rows)
     {
         println!("| {name} | {} |", row.join(" | "));
     }
@@ -133,7 +146,12 @@ fn mean(v: &[f64]) -> f64 {
 fn random_table(template: &Scene) {
     let columns = [
         run_column("traditional λ=0.05", template, Method::Traditional, &PlanOptions::default()),
-        run_column("traditional λ=0.05 + escape", template, Method::Traditional, &PlanOptions { escape: Some(true), ..PlanOptions::default() }),
+        run_column(
+            "traditional λ=0.05 + escape",
+            template,
+            Method::Traditional,
+            &PlanOptions { escape: Some(true), ..PlanOptions::default() },
+        ),
         run_column("modified (default β)", template, Method::Modified, &PlanOptions::default()),
     ];
     println!("\n### {SCENES} seeded random scenes (seeds 0..{SCENES}, 1-6 spheres, `planner::random`)\n");
@@ -143,12 +161,15 @@ fn random_table(template: &Scene) {
         println!("| {name} | {} |", columns.iter().map(f).collect::<Vec<_>>().join(" | "));
     };
     row("success", &|c| format!("{:.1} %", 100.0 * c.reached as f64 / SCENES as f64));
-    row("local minimum / collision / iteration limit", &|c| format!("{} / {} / {}", c.local_minimum, c.collision, c.limit));
+    row("local minimum / collision / iteration limit", &|c| {
+        format!("{} / {} / {}", c.local_minimum, c.collision, c.limit)
+    });
     debug_assert!(columns.iter().all(|c| c.arm == 0));
     row("mean iterations (reached)", &|c| format!("{:.0}", mean(&c.iterations)));
     row("mean path length (reached, m)", &|c| format!("{:.4}", mean(&c.length_m)));
     row("mean path / straight line (reached)", &|c| format!("{:.3}", mean(&c.detour)));
-    let common: Vec<usize> = (0..SCENES as usize).filter(|&k| columns.iter().all(|c| c.per_seed_m[k].is_some())).collect();
+    let common: Vec<usize> =
+        (0..SCENES as usize).filter(|&k| columns.iter().all(|c| c.per_seed_m[k].is_some())).collect();
     row(&format!("mean path length on the {} scenes all reached (m)", common.len()), &|c| {
         format!("{:.4}", common.iter().map(|&k| c.per_seed_m[k].unwrap()).sum::<f64>() / common.len().max(1) as f64)
     });
@@ -165,7 +186,16 @@ fn beta_table(template: &Scene) {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let paper = paper_scene();
     let mut trace = Trace::default();
-    for beta in [[0.02, 0.0, 2.0], [0.05, 0.0, 0.0], [0.2, 0.0, 0.0], [0.0, 0.0, 2.0], [0.02, 0.0, 1.0], [0.02, 0.0, 4.0], [0.02, 0.2, 2.0], [0.02, 1.0, 2.0]] {
+    for beta in [
+        [0.02, 0.0, 2.0],
+        [0.05, 0.0, 0.0],
+        [0.2, 0.0, 0.0],
+        [0.0, 0.0, 2.0],
+        [0.02, 0.0, 1.0],
+        [0.02, 0.0, 4.0],
+        [0.02, 0.2, 2.0],
+        [0.02, 1.0, 2.0],
+    ] {
         let options = PlanOptions { beta: Some(beta), ..PlanOptions::default() };
         let s = plan_into(&paper, Method::Modified, &options, &mut trace);
         let largest = trace.positions_m.windows(2).map(|w| (w[1] - w[0]).norm()).fold(0.0, f64::max);
@@ -207,7 +237,12 @@ fn arm_table(template: &Scene) {
     // A scene is feasible for the whole arm when the arm clears every sphere at start and goal.
     let arm_clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| {
         let pose = motomini_dik::kinematics::Pose::from_parts(nalgebra::Translation3::from(*p), rotation);
-        match motomini_dik::kinematics::ik(&chain, &pose, &motomini_dik::kinematics::JointVector::zeros(), &Default::default()) {
+        match motomini_dik::kinematics::ik(
+            &chain,
+            &pose,
+            &motomini_dik::kinematics::JointVector::zeros(),
+            &Default::default(),
+        ) {
             Ok(s) => arm::link_clearance(&chain, &s.q_rad, &scene.obstacles, &scene.arm.link_radii).0 >= 0.0,
             Err(_) => false,
         }
@@ -247,7 +282,9 @@ fn arm_table(template: &Scene) {
     println!("\n### Whole arm: modified paths on the {feasible} random scenes whose start and goal poses clear the arm (default `arm.link_radii`)\n");
     println!("| | whole arm clear (verified) | a link collides | a point without tool-down IK | planner gave up | plan + check time median (ms) |");
     println!("|---|---|---|---|---|---|");
-    for (name, row) in ["modified (end-effector only, the paper's)", "modified `--arm-aware`"].iter().zip(rows.iter_mut()) {
+    for (name, row) in
+        ["modified (end-effector only, the paper's)", "modified `--arm-aware`"].iter().zip(rows.iter_mut())
+    {
         row.time_us.sort_by(|a, b| a.partial_cmp(b).unwrap());
         println!(
             "| {name} | {} ({:.1} %) | {} | {} | {} | {:.2} |",

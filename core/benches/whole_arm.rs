@@ -29,7 +29,6 @@ use motomini_dik::planner::{random, Scene};
 mod cpu_time;
 use cpu_time::thread_cpu_time_ns;
 
-
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -112,14 +111,21 @@ const GRID_M: f64 = 0.005;
 fn grid_connected(model: &ArmModel, scene: &Scene, margin_m: f64) -> (bool, usize) {
     use std::collections::{HashMap, VecDeque};
     let chain = model.chain();
-    let cell = |p: &nalgebra::Vector3<f64>| [(p.x / GRID_M).round() as i64, (p.y / GRID_M).round() as i64, (p.z / GRID_M).round() as i64];
+    let cell = |p: &nalgebra::Vector3<f64>| {
+        [(p.x / GRID_M).round() as i64, (p.y / GRID_M).round() as i64, (p.z / GRID_M).round() as i64]
+    };
     let point = |c: [i64; 3]| nalgebra::Vector3::new(c[0] as f64 * GRID_M, c[1] as f64 * GRID_M, c[2] as f64 * GRID_M);
     let options = IkOptions { restarts: 0, max_iterations: 30, ..IkOptions::default() };
     let solve = |p: &nalgebra::Vector3<f64>, seed: &JointVector| {
-        ik(chain, &tool_down_pose(p), seed, &options).ok().map(|s| s.q_rad).filter(|q| configuration_clearance(model, q, &scene.obstacles).clearance_m >= margin_m)
+        ik(chain, &tool_down_pose(p), seed, &options)
+            .ok()
+            .map(|s| s.q_rad)
+            .filter(|q| configuration_clearance(model, q, &scene.obstacles).clearance_m >= margin_m)
     };
     let (start, goal) = (cell(&scene.start_m), cell(&scene.goal_m));
-    let Some(q0) = ik(chain, &tool_down_pose(&point(start)), &JointVector::zeros(), &IkOptions::default()).ok().map(|s| s.q_rad) else {
+    let Some(q0) =
+        ik(chain, &tool_down_pose(&point(start)), &JointVector::zeros(), &IkOptions::default()).ok().map(|s| s.q_rad)
+    else {
         return (false, 0);
     };
     let mut seen: HashMap<[i64; 3], bool> = HashMap::new();
@@ -148,8 +154,16 @@ fn grid_connected(model: &ArmModel, scene: &Scene, margin_m: f64) -> (bool, usiz
 fn random_table(template: &Scene, scenes: u64) -> Random {
     let options = WholeArmOptions::default();
     let model = ArmModel::for_scene(template, template.arm.base_column_radius_m).unwrap();
-    let clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| match ik(model.chain(), &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()) {
-        Ok(s) => configuration_clearance(&model, &s.q_rad, &scene.obstacles).clearance_m >= scene.arm.min_clearance_m + options.tracking_allowance_m,
+    let clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| match ik(
+        model.chain(),
+        &tool_down_pose(p),
+        &JointVector::zeros(),
+        &IkOptions::default(),
+    ) {
+        Ok(s) => {
+            configuration_clearance(&model, &s.q_rad, &scene.obstacles).clearance_m
+                >= scene.arm.min_clearance_m + options.tracking_allowance_m
+        }
         Err(_) => false,
     };
     let (mut feasible, mut planned, mut by_field) = (0usize, 0usize, 0usize);
@@ -193,7 +207,15 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
     for seed in &not_planned {
         let scene = random::random_scene(*seed, template);
         let (connected, visited) = grid_connected(&model, &scene, margin);
-        println!("  not planned: seed {seed}: the {} mm grid flood fill {} ({visited} grid points visited)", GRID_M * 1e3, if connected { "connects start and goal: a planner miss" } else { "does not connect start and goal either" });
+        println!(
+            "  not planned: seed {seed}: the {} mm grid flood fill {} ({visited} grid points visited)",
+            GRID_M * 1e3,
+            if connected {
+                "connects start and goal: a planner miss"
+            } else {
+                "does not connect start and goal either"
+            }
+        );
         disconnected += usize::from(!connected);
     }
     let connected = feasible - disconnected;
@@ -209,7 +231,11 @@ fn random_table(template: &Scene, scenes: u64) -> Random {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
-    println!("\n### Whole arm: paper scene (margin {} mm, base column r = {} m), 101 runs each\n", scene.arm.min_clearance_m * 1e3, scene.arm.base_column_radius_m);
+    println!(
+        "\n### Whole arm: paper scene (margin {} mm, base column r = {} m), 101 runs each\n",
+        scene.arm.min_clearance_m * 1e3,
+        scene.arm.base_column_radius_m
+    );
     println!("| tool | path (m) | certified clearance (mm) | max tilt (deg) | planner | field steps / RRT iterations / shortcuts | plan + check CPU median (ms) | p90 (ms) | wall median (ms) | re-check of the path (ms) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let down = paper_row(&scene, "down", &WholeArmOptions::default(), 101);

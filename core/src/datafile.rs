@@ -28,18 +28,9 @@ pub enum DataFileError {
     #[error("{file}: cannot read: {message}")]
     Io { file: String, message: String },
     #[error("{file}:{line}: field `{field}`: {message}")]
-    Field {
-        file: String,
-        line: usize,
-        field: &'static str,
-        message: String,
-    },
+    Field { file: String, line: usize, field: &'static str, message: String },
     #[error("{file}:{line}: {message}")]
-    Line {
-        file: String,
-        line: usize,
-        message: String,
-    },
+    Line { file: String, line: usize, message: String },
     #[error("{file}: no path points (only comments or blank lines)")]
     Empty { file: String },
 }
@@ -80,9 +71,7 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
                 return Err(DataFileError::Line {
                     file: file.to_string(),
                     line,
-                    message: format!(
-                        "expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found {n}"
-                    ),
+                    message: format!("expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found {n}"),
                 })
             }
         };
@@ -102,15 +91,9 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
         }
         let mut values = [0.0f64; 7];
         for (k, (token, name)) in tokens.iter().zip(names.iter()).enumerate() {
-            let field_error = |message: String| DataFileError::Field {
-                file: file.to_string(),
-                line,
-                field: name,
-                message,
-            };
-            let value: f64 = token
-                .parse()
-                .map_err(|_| field_error(format!("`{token}` is not a number")))?;
+            let field_error =
+                |message: String| DataFileError::Field { file: file.to_string(), line, field: name, message };
+            let value: f64 = token.parse().map_err(|_| field_error(format!("`{token}` is not a number")))?;
             if !value.is_finite() {
                 return Err(field_error(format!("`{token}` is not a finite number")));
             }
@@ -133,9 +116,7 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
         lines.push(line);
     }
     if points.is_empty() {
-        return Err(DataFileError::Empty {
-            file: file.to_string(),
-        });
+        return Err(DataFileError::Empty { file: file.to_string() });
     }
     Ok(NumberedPath { points, lines })
 }
@@ -149,10 +130,8 @@ pub fn read(path: impl AsRef<Path>) -> Result<Vec<PathPoint>, DataFileError> {
 pub fn read_numbered(path: impl AsRef<Path>) -> Result<NumberedPath, DataFileError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| DataFileError::Io {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| DataFileError::Io { file: file.clone(), message: e.to_string() })?;
     parse_numbered(&text, &file)
 }
 
@@ -166,11 +145,8 @@ pub fn format(points: &[PathPoint], header: &[String]) -> String {
         let v = &p.position_m;
         match &p.rpy_rad {
             Some(r) => {
-                let _ = writeln!(
-                    out,
-                    "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9} {:.9}",
-                    v.x, v.y, v.z, r.x, r.y, r.z, p.dt_s
-                );
+                let _ =
+                    writeln!(out, "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9} {:.9}", v.x, v.y, v.z, r.x, r.y, r.z, p.dt_s);
             }
             None => {
                 let _ = writeln!(out, "{:.9} {:.9} {:.9} {:.9}", v.x, v.y, v.z, p.dt_s);
@@ -183,10 +159,7 @@ pub fn format(points: &[PathPoint], header: &[String]) -> String {
 /// Writes a data file atomically (temporary file, then rename): a reader never sees half a file.
 pub fn write(path: impl AsRef<Path>, points: &[PathPoint], header: &[String]) -> std::io::Result<()> {
     let path = path.as_ref();
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "path".into());
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "path".into());
     let tmp = path.with_file_name(format!(".{file_name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, format(points, header))?;
     std::fs::rename(&tmp, path).inspect_err(|_| {
@@ -236,27 +209,18 @@ mod tests {
 
     #[test]
     fn bad_number_names_line_and_field() {
-        assert_eq!(
-            error_of("0 0 0 1\n0 zero 0 1\n"),
-            "path.txt:2: field `y`: `zero` is not a number"
-        );
+        assert_eq!(error_of("0 0 0 1\n0 zero 0 1\n"), "path.txt:2: field `y`: `zero` is not a number");
     }
 
     #[test]
     fn nan_and_infinity_are_rejected() {
-        assert_eq!(
-            error_of("0 0 NaN 1\n"),
-            "path.txt:1: field `z`: `NaN` is not a finite number"
-        );
+        assert_eq!(error_of("0 0 NaN 1\n"), "path.txt:1: field `z`: `NaN` is not a finite number");
         assert!(error_of("0 0 0 inf\n").contains("field `dt`"));
     }
 
     #[test]
     fn zero_and_negative_dt_are_rejected() {
-        assert_eq!(
-            error_of("# c\n0 0 0 0\n"),
-            "path.txt:2: field `dt`: 0 s: the time of a move must be > 0"
-        );
+        assert_eq!(error_of("# c\n0 0 0 0\n"), "path.txt:2: field `dt`: 0 s: the time of a move must be > 0");
         assert!(error_of("0 0 0 -0.1\n").starts_with("path.txt:1: field `dt`"));
     }
 
@@ -294,7 +258,11 @@ mod tests {
         let points = vec![PathPoint { position_m: Vector3::new(1.0, 2.0, 3.0), rpy_rad: None, dt_s: 0.5 }];
         write(&path, &points, &[]).unwrap();
         assert_eq!(read(&path).unwrap(), points);
-        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+            .collect();
         assert!(leftovers.is_empty());
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -5,10 +5,10 @@
 //! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
 
 pub mod datafile;
+pub mod dik;
 pub mod kinematics;
 pub mod motoros;
 pub mod planner;
 pub mod plot;
 pub mod reference;
-pub mod dik;
 pub mod results;

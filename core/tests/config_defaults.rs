@@ -4,17 +4,23 @@
 //! A default changed in one place and not the other fails here.
 
 use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
-use motomini_dik::dik::limits::{DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION};
+use motomini_dik::dik::limits::{
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+};
 use motomini_dik::dik::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use motomini_dik::dik::{LatencyMode, Preset, TrackerConfig};
 
 fn yaml() -> serde_yaml::Mapping {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/smooth_trajectory_generation.yaml")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/smooth_trajectory_generation.yaml"))
+            .unwrap();
     serde_yaml::from_str(&text).unwrap()
 }
 
 fn number(y: &serde_yaml::Mapping, key: &str) -> f64 {
-    y.get(key).and_then(|v| v.as_f64()).unwrap_or_else(|| panic!("config/smooth_trajectory_generation.yaml: `{key}` missing or not a number"))
+    y.get(key)
+        .and_then(|v| v.as_f64())
+        .unwrap_or_else(|| panic!("config/smooth_trajectory_generation.yaml: `{key}` missing or not a number"))
 }
 
 #[test]
@@ -58,6 +64,10 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
         ("collision_approach_time_s", DEFAULT_APPROACH_TIME_S),
     ];
     for (key, library) in pairs {
-        assert_eq!(number(&y, key), library, "config/smooth_trajectory_generation.yaml `{key}` vs the library's default");
+        assert_eq!(
+            number(&y, key),
+            library,
+            "config/smooth_trajectory_generation.yaml `{key}` vs the library's default"
+        );
     }
 }

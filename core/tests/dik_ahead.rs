@@ -5,7 +5,6 @@
 
 mod common;
 
-
 use common::*;
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::tracker::ONSET_RAD;
@@ -25,7 +24,15 @@ fn paper(q0: &JointVector) -> (Chain, Reference, Result<AheadTrajectory, String>
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(&paper_path(), PERIOD_S).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let t = joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &TrackerConfig::default(), q0, PERIOD_S);
+    let t = joint_trajectory(
+        &chain,
+        &reference,
+        tool_down_rotation().matrix(),
+        &limiter,
+        &TrackerConfig::default(),
+        q0,
+        PERIOD_S,
+    );
     (chain, reference, t)
 }
 
@@ -90,7 +97,12 @@ fn the_paper_path_from_the_mocks_start() {
     // ... to rest at the goal, on the planned time.
     assert_eq!(last.qdot_rad_s, JointVector::zeros());
     assert!(goal_m < TrackerConfig::default().goal_tolerance.0, "last point {goal_m} m from the goal");
-    assert!((t.duration_s() - reference.duration_s()).abs() < 0.1, "duration {} s vs {} s", t.duration_s(), reference.duration_s());
+    assert!(
+        (t.duration_s() - reference.duration_s()).abs() < 0.1,
+        "duration {} s vs {} s",
+        t.duration_s(),
+        reference.duration_s()
+    );
     assert!(fk_points < 1e-3, "FK error at the points {} mm", fk_points * 1e3);
     assert!(fk_between < 1e-3, "FK error between the points {} mm", fk_between * 1e3);
     assert!(fraction <= 0.9 + 1e-9, "velocity {fraction} of the limit");
@@ -106,7 +118,12 @@ fn a_start_away_from_the_path_is_approached_first() {
     let (chain, reference, t) = paper(&q0);
     let t = t.unwrap();
     let vmax = chain.velocity_limits_rad_s();
-    println!("far start: clock starts at {:.3} s, duration {:.3} s, max velocity {:.4} of the limit", t.reference_start_s, t.duration_s(), t.max_velocity_fraction(&vmax));
+    println!(
+        "far start: clock starts at {:.3} s, duration {:.3} s, max velocity {:.4} of the limit",
+        t.reference_start_s,
+        t.duration_s(),
+        t.max_velocity_fraction(&vmax)
+    );
     assert!(t.reference_start_s > 0.2, "the approach takes time: {}", t.reference_start_s);
     assert!((t.duration_s() - t.reference_start_s - reference.duration_s()).abs() < 0.1);
     assert_eq!(t.samples[0].q_rad, q0);
@@ -125,7 +142,16 @@ fn an_unreachable_goal_is_an_error_not_a_trajectory() {
     let reference = Reference::from_path(&path, PERIOD_S).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let config = TrackerConfig { goal_timeout_s: 2.0, ..TrackerConfig::default() };
-    let e = joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &config, &paper_start_q(), PERIOD_S).unwrap_err();
+    let e = joint_trajectory(
+        &chain,
+        &reference,
+        tool_down_rotation().matrix(),
+        &limiter,
+        &config,
+        &paper_start_q(),
+        PERIOD_S,
+    )
+    .unwrap_err();
     println!("{e}");
     assert!(e.contains("goal not reached") || e.contains("goal tolerance"), "{e}");
 }
@@ -146,7 +172,8 @@ fn allocations_do_not_grow_with_the_steps() {
     let config = TrackerConfig::default();
     let setup = allocations() - before;
     let before = allocations();
-    let t = joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &config, &q0, PERIOD_S).unwrap();
+    let t =
+        joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &config, &q0, PERIOD_S).unwrap();
     let ahead = allocations() - before;
     println!("setup {setup} allocations; joint_trajectory {ahead} allocations for {} points", t.samples.len());
     assert!(t.samples.len() > 300);

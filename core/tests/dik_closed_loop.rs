@@ -11,7 +11,13 @@ use motomini_dik::kinematics::JointVector;
 fn tracks_the_path_with_a_200ms_delay_from_the_path_start() {
     // 150 ms plant delay + 50 ms stream lead = 200 ms command-to-motion.
     let r = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
-    println!("max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    println!(
+        "max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}",
+        r.max_error_during_motion_m * 1e3,
+        r.final_error_m * 1e3,
+        r.arrival_delay_s,
+        r.latency_estimate_s
+    );
     assert!(r.done, "the run ends by itself");
     assert!(r.max_error_during_motion_m < 0.005, "max error {} m", r.max_error_during_motion_m);
     assert!(r.final_error_m < 0.0005, "final error {} m", r.final_error_m);
@@ -25,7 +31,13 @@ fn tracks_the_path_with_a_200ms_delay_from_the_path_start() {
 #[test]
 fn approaches_a_far_start_then_tracks() {
     let r = simulate(auto_config(), JointVector::zeros(), 0.2, 2e-5, 60.0);
-    println!("max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    println!(
+        "max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}",
+        r.max_error_during_motion_m * 1e3,
+        r.final_error_m * 1e3,
+        r.arrival_delay_s,
+        r.latency_estimate_s
+    );
     assert!(r.done);
     assert!(r.max_error_during_motion_m < 0.005);
     assert!(r.final_error_m < 0.0005);
@@ -36,7 +48,13 @@ fn approaches_a_far_start_then_tracks() {
 #[test]
 fn without_compensation_the_arm_lags_the_plan() {
     let on = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
-    let off = simulate(TrackerConfig { latency: LatencyMode::Off, ..TrackerConfig::default() }, q_at_path_start(), 0.15, 0.0, 40.0);
+    let off = simulate(
+        TrackerConfig { latency: LatencyMode::Off, ..TrackerConfig::default() },
+        q_at_path_start(),
+        0.15,
+        0.0,
+        40.0,
+    );
     println!("on {:.3} mm, off {:.3} mm", on.max_error_during_motion_m * 1e3, off.max_error_during_motion_m * 1e3);
     assert!(off.max_error_during_motion_m > 2.0 * on.max_error_during_motion_m);
 }
@@ -47,7 +65,11 @@ fn the_papers_law_without_feedforward_lags_more() {
     cfg.gains.feedforward = false;
     let paper = simulate(cfg, q_at_path_start(), 0.15, 0.0, 40.0);
     let ours = simulate(auto_config(), q_at_path_start(), 0.15, 0.0, 40.0);
-    println!("eq. 23 as printed {:.3} mm, with feedforward {:.3} mm", paper.max_error_during_motion_m * 1e3, ours.max_error_during_motion_m * 1e3);
+    println!(
+        "eq. 23 as printed {:.3} mm, with feedforward {:.3} mm",
+        paper.max_error_during_motion_m * 1e3,
+        ours.max_error_during_motion_m * 1e3
+    );
     assert!(paper.max_error_during_motion_m > 2.0 * ours.max_error_during_motion_m);
 }
 
@@ -57,7 +79,13 @@ fn the_papers_law_without_feedforward_lags_more() {
 fn tracks_the_papers_modified_path_on_the_delayed_plant() {
     let path = paper_path();
     let r = simulate_path(&path, auto_config(), q_at(&path[0].position_m), 0.18, 0.02, 0.0, 60.0);
-    println!("paper path: max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}", r.max_error_during_motion_m * 1e3, r.final_error_m * 1e3, r.arrival_delay_s, r.latency_estimate_s);
+    println!(
+        "paper path: max {:.3} mm, final {:.4} mm, arrival {:?} s, latency {:?}",
+        r.max_error_during_motion_m * 1e3,
+        r.final_error_m * 1e3,
+        r.arrival_delay_s,
+        r.latency_estimate_s
+    );
     assert!(r.done);
     // Issue 5's goals are 5 mm, 0.5 mm and 0.5 s; the simulation must do clearly better.
     assert!(r.max_error_during_motion_m < 0.001, "max error {} m", r.max_error_during_motion_m);
@@ -91,7 +119,13 @@ fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
     for transport_s in [0.18, 0.2] {
         for state_phase_s in [0.0, 0.005, 0.0125, 0.02] {
             let plant = match SimPlant::mock(transport_s) {
-                SimPlant::Mock { servo_lag_s, loop_jitter_s, noise_rad, .. } => SimPlant::Mock { transport_latency_s: transport_s, servo_lag_s, state_phase_s, loop_jitter_s, noise_rad },
+                SimPlant::Mock { servo_lag_s, loop_jitter_s, noise_rad, .. } => SimPlant::Mock {
+                    transport_latency_s: transport_s,
+                    servo_lag_s,
+                    state_phase_s,
+                    loop_jitter_s,
+                    noise_rad,
+                },
                 other => other,
             };
             let r = simulate_on(&path, auto_config(), q0, plant, 60.0, None);
@@ -161,14 +195,21 @@ fn a_driver_that_stops_executing_is_detected() {
 /// although no delay estimate can ever form.
 #[test]
 fn an_arm_that_never_responds_is_detected() {
-    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
     use motomini_dik::dik::stream::PointClock;
+    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
     let chain = Chain::motomini().unwrap();
     let path = paper_path();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let mut tracker = Tracker::new(chain, Reference::from_path(&path, 0.025).unwrap(), *tool_down_rotation().matrix(), limiter, auto_config()).unwrap();
+    let mut tracker = Tracker::new(
+        chain,
+        Reference::from_path(&path, 0.025).unwrap(),
+        *tool_down_rotation().matrix(),
+        limiter,
+        auto_config(),
+    )
+    .unwrap();
     let q0 = q_at(&path[0].position_m);
     let mut clock = PointClock::new(0.05, 0.5).unwrap();
     tracker.on_measurement(0.0, &q0);

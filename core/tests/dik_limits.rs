@@ -18,15 +18,17 @@ fn joint(lower: f64, upper: f64) -> impl Strategy<Value = f64> + Clone {
 fn pose() -> impl Strategy<Value = JointVector> {
     let chain = Chain::motomini().unwrap();
     let l = chain.limits().clone();
-    let any = move || (
-        joint(l[0].lower_rad, l[0].upper_rad),
-        joint(l[1].lower_rad, l[1].upper_rad),
-        joint(l[2].lower_rad, l[2].upper_rad),
-        joint(l[3].lower_rad, l[3].upper_rad),
-        joint(l[4].lower_rad, l[4].upper_rad),
-        joint(l[5].lower_rad, l[5].upper_rad),
-    )
-        .prop_map(|(a, b, c, d, e, f)| JointVector::new(a, b, c, d, e, f));
+    let any = move || {
+        (
+            joint(l[0].lower_rad, l[0].upper_rad),
+            joint(l[1].lower_rad, l[1].upper_rad),
+            joint(l[2].lower_rad, l[2].upper_rad),
+            joint(l[3].lower_rad, l[3].upper_rad),
+            joint(l[4].lower_rad, l[4].upper_rad),
+            joint(l[5].lower_rad, l[5].upper_rad),
+        )
+            .prop_map(|(a, b, c, d, e, f)| JointVector::new(a, b, c, d, e, f))
+    };
     let any_ = any.clone();
     prop_oneof![
         3 => any(),

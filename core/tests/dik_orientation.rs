@@ -73,7 +73,12 @@ fn the_streaming_loop_tracks_a_turning_orientation_on_the_delayed_plant() {
     assert!(r.done, "the run ends by itself");
     assert!(r.max_orientation_error_rad < 0.01, "max orientation error {} rad", r.max_orientation_error_rad);
     assert!(r.max_error_during_motion_m < 0.002, "max position error {} m", r.max_error_during_motion_m);
-    assert!(r.final_error_m < 0.0002 && r.final_orientation_error_rad < 0.002, "final {} m, {} rad", r.final_error_m, r.final_orientation_error_rad);
+    assert!(
+        r.final_error_m < 0.0002 && r.final_orientation_error_rad < 0.002,
+        "final {} m, {} rad",
+        r.final_error_m,
+        r.final_orientation_error_rad
+    );
     // The path slows to a stop (smooth step), so the tool is within 0.5 mm of the goal before T.
     assert!(r.arrival_delay_s.unwrap().abs() < 0.5, "arrival {:?}", r.arrival_delay_s);
 
@@ -81,9 +86,18 @@ fn the_streaming_loop_tracks_a_turning_orientation_on_the_delayed_plant() {
     // position error of full-pose tracking is no worse.
     let held: Vec<PathPoint> = path.iter().map(|p| PathPoint { rpy_rad: None, ..p.clone() }).collect();
     let h = simulate_path(&held, auto_config(), q_at(&held[0].position_m), 0.18, 0.02, 0.0, 30.0);
-    println!("same positions, tool held down: max position error {:.3} mm, final {:.4} mm", h.max_error_during_motion_m * 1e3, h.final_error_m * 1e3);
+    println!(
+        "same positions, tool held down: max position error {:.3} mm, final {:.4} mm",
+        h.max_error_during_motion_m * 1e3,
+        h.final_error_m * 1e3
+    );
     assert!(h.done);
-    assert!(r.max_error_during_motion_m < 1.5 * h.max_error_during_motion_m.max(0.001), "{} m vs {} m held", r.max_error_during_motion_m, h.max_error_during_motion_m);
+    assert!(
+        r.max_error_during_motion_m < 1.5 * h.max_error_during_motion_m.max(0.001),
+        "{} m vs {} m held",
+        r.max_error_during_motion_m,
+        h.max_error_during_motion_m
+    );
 }
 
 #[test]
@@ -94,7 +108,12 @@ fn a_far_start_is_approached_in_orientation_too() {
         p.rpy_rad = p.rpy_rad.map(|a| a + Vector3::new(-0.3, 0.0, 0.0));
     }
     let r = simulate_path(&path, auto_config(), q_at(&path[0].position_m), 0.18, 0.02, 0.0, 40.0);
-    println!("far start: max position error {:.3} mm, max orientation error {:.5} rad, final {:.6} rad", r.max_error_during_motion_m * 1e3, r.max_orientation_error_rad, r.final_orientation_error_rad);
+    println!(
+        "far start: max position error {:.3} mm, max orientation error {:.5} rad, final {:.6} rad",
+        r.max_error_during_motion_m * 1e3,
+        r.max_orientation_error_rad,
+        r.final_orientation_error_rad
+    );
     assert!(r.done);
     assert!(r.max_orientation_error_rad < 0.01 && r.max_error_during_motion_m < 0.002);
 }
@@ -115,7 +134,12 @@ fn feasibility_checks_every_samples_orientation_and_names_the_line() {
     let r = Reference::from_path(&n.points, PERIOD_S).unwrap().with_source_lines(&n.lines).unwrap();
     let f = check(&chain, &r, &rd, &limiter, &q0, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     // Each solution has the sample's own orientation.
-    let worst = f.q_rad.iter().zip(r.orientations()).map(|(q, o)| orientation_error(&o.rotation, &chain.forward(q).rotation).norm()).fold(0.0, f64::max);
+    let worst = f
+        .q_rad
+        .iter()
+        .zip(r.orientations())
+        .map(|(q, o)| orientation_error(&o.rotation, &chain.forward(q).rotation).norm())
+        .fold(0.0, f64::max);
     assert!(worst < 1e-5, "IK orientation residual {worst} rad");
 
     // Line 6 of the file (point 5) asks for the tool pointing up: unreachable there.
@@ -134,7 +158,15 @@ fn feasibility_checks_every_samples_orientation_and_names_the_line() {
     assert!(e.rpy_rad.is_some());
     // The positions alone (tool held down) are fine: it is the orientation that is refused.
     let held: Vec<PathPoint> = bad.iter().map(|p| PathPoint { rpy_rad: None, ..p.clone() }).collect();
-    check(&chain, &Reference::from_path(&held, PERIOD_S).unwrap(), &rd, &limiter, &q_at(&held[0].position_m), &FeasibilityOptions::default()).unwrap();
+    check(
+        &chain,
+        &Reference::from_path(&held, PERIOD_S).unwrap(),
+        &rd,
+        &limiter,
+        &q_at(&held[0].position_m),
+        &FeasibilityOptions::default(),
+    )
+    .unwrap();
 }
 
 #[test]
@@ -142,7 +174,10 @@ fn a_turn_in_place_is_a_motion_not_a_degenerate_path() {
     let (chain, limiter) = setup();
     let rd = *tool_down_rotation().matrix();
     let p = Vector3::new(0.207, 0.1, 0.015);
-    let turn = [PathPoint { position_m: p, rpy_rad: Some(Vector3::new(PI, 0.0, 0.0)), dt_s: 2.0 }, PathPoint { position_m: p, rpy_rad: Some(Vector3::new(PI, 0.0, 0.5)), dt_s: 0.1 }];
+    let turn = [
+        PathPoint { position_m: p, rpy_rad: Some(Vector3::new(PI, 0.0, 0.0)), dt_s: 2.0 },
+        PathPoint { position_m: p, rpy_rad: Some(Vector3::new(PI, 0.0, 0.5)), dt_s: 0.1 },
+    ];
     let r = Reference::from_path(&turn, PERIOD_S).unwrap();
     assert_eq!(r.path_length_m(), 0.0);
     let q0 = q_at(&p);
@@ -158,7 +193,10 @@ fn a_turn_in_place_is_a_motion_not_a_degenerate_path() {
         other => panic!("{other:?}"),
     }
     let q_turned = q_at_pose(&p, &rotation(&one[0]));
-    assert!(matches!(preflight(&chain, &r, &rd, &limiter, &q_turned, 0.001, 0.01, &FeasibilityOptions::default()), Preflight::AlreadyAtGoal { .. }));
+    assert!(matches!(
+        preflight(&chain, &r, &rd, &limiter, &q_turned, 0.001, 0.01, &FeasibilityOptions::default()),
+        Preflight::AlreadyAtGoal { .. }
+    ));
 }
 
 #[test]
@@ -167,7 +205,16 @@ fn the_trajectory_computed_ahead_follows_the_orientation() {
     let path = tilting_path();
     let reference = Reference::from_path(&path, PERIOD_S).unwrap();
     let q0 = q_at_pose(&path[0].position_m, &rotation(&path[0]));
-    let t = joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &TrackerConfig::default(), &q0, PERIOD_S).unwrap();
+    let t = joint_trajectory(
+        &chain,
+        &reference,
+        tool_down_rotation().matrix(),
+        &limiter,
+        &TrackerConfig::default(),
+        &q0,
+        PERIOD_S,
+    )
+    .unwrap();
     let (mut max_p, mut max_o) = (0.0f64, 0.0f64);
     for s in &t.samples {
         let pose = chain.forward(&s.q_rad);
@@ -177,7 +224,14 @@ fn the_trajectory_computed_ahead_follows_the_orientation() {
     }
     let last = chain.forward(&t.samples.last().unwrap().q_rad);
     let goal_o = orientation_error(&reference.goal_rotation().unwrap(), &last.rotation).norm();
-    println!("ahead: {} points over {:.3} s, max {:.4} mm / {:.6} rad from the reference, goal {:.6} rad", t.samples.len(), t.duration_s(), max_p * 1e3, max_o, goal_o);
+    println!(
+        "ahead: {} points over {:.3} s, max {:.4} mm / {:.6} rad from the reference, goal {:.6} rad",
+        t.samples.len(),
+        t.duration_s(),
+        max_p * 1e3,
+        max_o,
+        goal_o
+    );
     assert!(max_p < 1e-3, "{max_p} m");
     assert!(max_o < 2e-3, "{max_o} rad");
     assert!(goal_o < TrackerConfig::default().goal_tolerance.1, "{goal_o} rad");

@@ -5,15 +5,17 @@
 //! stream gap, the guard's collision stop, live obstacles, the goal, a shutdown; and a
 //! streaming cycle makes no heap allocation. Before this, only the rostests reached these rules.
 
-mod common;
 #[path = "common/alloc.rs"]
 mod alloc;
+mod common;
 
 use alloc::allocations;
 use common::*;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere};
-use motomini_dik::dik::session::{LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE};
+use motomini_dik::dik::session::{
+    LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
+};
 use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use motomini_dik::dik::supervisor::RECENT_LEN;
 use motomini_dik::dik::{JointLimiter, StatusCode, Tracker, TrackerConfig};
@@ -105,7 +107,11 @@ impl Default for Setup {
 }
 
 fn on_fault(on_fault: OnFault, noise_rad: f64) -> Setup {
-    Setup { session: SessionConfig { on_fault, exit_when_done: true, ..SessionConfig::default() }, noise_rad, ..Setup::default() }
+    Setup {
+        session: SessionConfig { on_fault, exit_when_done: true, ..SessionConfig::default() },
+        noise_rad,
+        ..Setup::default()
+    }
 }
 
 fn rig(setup: Setup) -> Rig<DelayedPlant> {
@@ -121,7 +127,8 @@ fn rig_with<A: SimArm>(setup: Setup, arm: A) -> Rig<A> {
     let reference = Reference::from_path(&setup.path, PERIOD_S).unwrap();
     let goal_m = reference.goal_m();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let mut tracker = Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, setup.tracker).unwrap();
+    let mut tracker =
+        Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, setup.tracker).unwrap();
     if let Some(g) = setup.guard {
         tracker.set_guard(g);
     }
@@ -208,7 +215,11 @@ impl<A: SimArm> Rig<A> {
             assert!(s.accepted, "start {k} refused: {s:?}");
             assert_eq!(s.qdot_rad_s, JointVector::zeros(), "start {k}: not a zero-velocity point");
             for j in 0..6 {
-                assert!((s.q_rad[j] - s.arm_q_rad[j]).abs() <= tolerance[j], "start {k} joint {j}: {:.2e} rad from the arm", s.q_rad[j] - s.arm_q_rad[j]);
+                assert!(
+                    (s.q_rad[j] - s.arm_q_rad[j]).abs() <= tolerance[j],
+                    "start {k} joint {j}: {:.2e} rad from the arm",
+                    s.q_rad[j] - s.arm_q_rad[j]
+                );
             }
         }
     }
@@ -255,7 +266,10 @@ fn at_the_goal_without_exit_when_done_the_session_holds_done() {
     let (t_done, points) = (r.t, r.driver.points);
     // The goal's cycle: the step's status (DONE as the tracker names it), then DONE "goal reached".
     let n = r.statuses.len();
-    assert_eq!((r.statuses[n - 2].0, r.statuses[n - 2].1, r.statuses[n - 2].2.as_str()), (t_done, StatusCode::Done, "DONE"));
+    assert_eq!(
+        (r.statuses[n - 2].0, r.statuses[n - 2].1, r.statuses[n - 2].2.as_str()),
+        (t_done, StatusCode::Done, "DONE")
+    );
     assert_eq!((r.statuses[n - 1].0, r.statuses[n - 1].2.as_str()), (t_done, GOAL_REACHED));
     for _ in 0..20 {
         assert!(matches!(r.cycle(), Outcome::Continue));
@@ -274,12 +288,20 @@ fn stale_state_stops_at_once_with_the_empty_stream() {
     r.driver.silent_until_s = t_fault + 2.0;
     let stop = stopped(r.run_to_end(1.0));
     assert_eq!(stop.code, StatusCode::StoppedStaleState);
-    assert!(stop.why.starts_with("joint_states is stale: last one 0.2") && stop.why.ends_with(" s ago (~stale_state_timeout_s 0.2 s)"), "{}", stop.why);
+    assert!(
+        stop.why.starts_with("joint_states is stale: last one 0.2")
+            && stop.why.ends_with(" s ago (~stale_state_timeout_s 0.2 s)"),
+        "{}",
+        stop.why
+    );
     assert!(r.t - t_fault <= 0.2 + 2.0 * PERIOD_S, "stopped {:.3} s after the fault", r.t - t_fault);
     assert_eq!(r.driver.ends, vec![r.t], "the empty message at the stop");
     assert!(!r.driver.is_streaming());
     let status = stop.status();
-    assert_eq!((status.code, status.message.to_string(), status.velocity_scale), (StatusCode::StoppedStaleState, stop.why.clone(), 0.0));
+    assert_eq!(
+        (status.code, status.message.to_string(), status.velocity_scale),
+        (StatusCode::StoppedStaleState, stop.why.clone(), 0.0)
+    );
     assert_eq!(r.logged(LogLevel::Error, &format!("stopping the arm: {}", stop.why)), 1);
     assert_eq!(r.logged(LogLevel::Info, "loop compute per cycle: "), 1);
     // The arm at rest.
@@ -332,7 +354,10 @@ fn on_fault_wait_an_alarm_waits_then_restarts_at_the_current_position_and_reache
     // The operator's robot_enable: the stream restarts at the current position.
     assert!(r.driver.robot_enable());
     assert!(matches!(r.cycle(), Outcome::Continue));
-    assert_eq!(r.logged(LogLevel::Info, "recovered from STOPPED_ROBOT_ERROR: restarting the stream at the current position"), 1);
+    assert_eq!(
+        r.logged(LogLevel::Info, "recovered from STOPPED_ROBOT_ERROR: restarting the stream at the current position"),
+        1
+    );
     assert_eq!(r.driver.starts.len(), 2);
     assert_eq!(r.driver.starts[1].time_s, r.t);
     let outcome = r.run_to_end(60.0);
@@ -355,8 +380,17 @@ fn on_fault_wait_stale_state_longer_than_the_driver_timeout_restarts_and_reaches
     r.run_until(5.0, |r| r.driver.starts.len() == 2);
     assert!(r.t >= t_fault + 3.5 && r.t < t_fault + 3.5 + 2.0 * PERIOD_S, "restarted at {:.3} s", r.t - t_fault);
     let faulted: Vec<_> = r.statuses.iter().filter(|s| s.0 >= t_stop && s.0 < r.t).collect();
-    assert!(faulted.len() > 100 && faulted.iter().all(|s| s.1 == StatusCode::StoppedStaleState && s.2.starts_with("joint_states is stale: last one ")), "{faulted:?}");
-    assert_eq!(r.logged(LogLevel::Info, "recovered from STOPPED_STALE_STATE: restarting the stream at the current position"), 1);
+    assert!(
+        faulted.len() > 100
+            && faulted
+                .iter()
+                .all(|s| s.1 == StatusCode::StoppedStaleState && s.2.starts_with("joint_states is stale: last one ")),
+        "{faulted:?}"
+    );
+    assert_eq!(
+        r.logged(LogLevel::Info, "recovered from STOPPED_STALE_STATE: restarting the stream at the current position"),
+        1
+    );
     assert_eq!(r.logged(LogLevel::Warn, WAIT_MESSAGE), 1);
     let outcome = r.run_to_end(60.0);
     assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
@@ -389,7 +423,10 @@ fn a_start_point_off_the_arm_is_refused_3011_and_the_arm_never_moves() {
     let stop = stopped(r.run_to_end(1.0));
     assert_eq!(stop.code, StatusCode::StoppedRefused);
     assert_eq!(stop.why, REFUSED_3011);
-    assert!(stop.why.contains("3011") && stop.why.contains("Trajectory start position doesn't match current robot position"));
+    assert!(
+        stop.why.contains("3011")
+            && stop.why.contains("Trajectory start position doesn't match current robot position")
+    );
     assert_eq!(r.driver.starts.len(), 1);
     assert!(!r.driver.starts[0].accepted);
     assert_eq!(r.driver.points, 0);
@@ -405,7 +442,10 @@ fn on_fault_wait_a_refused_stream_restarts_at_once() {
     r.driver.refuse_next = Some((3, 3013));
     r.run_until(1.0, |r| r.session.fault().is_some());
     assert_eq!(r.statuses.last().unwrap().1, StatusCode::StoppedRefused);
-    assert!(r.driver.feedback.refused.is_none(), "the refusal is cleared: the next stream starts at the current position");
+    assert!(
+        r.driver.feedback.refused.is_none(),
+        "the refusal is cleared: the next stream starts at the current position"
+    );
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Info, "recovered from STOPPED_REFUSED"), 1);
     assert_eq!(r.driver.starts.len(), 2);
@@ -430,7 +470,13 @@ fn a_stream_gap_longer_than_max_gap_restarts_the_stream() {
         r.driver.tick(t);
     }
     assert!(matches!(r.cycle(), Outcome::Continue));
-    assert_eq!(r.logged(LogLevel::Warn, "no point sent for 0.50 s (> ~stream_max_gap_s): ending the stream and restarting at the current position"), 1);
+    assert_eq!(
+        r.logged(
+            LogLevel::Warn,
+            "no point sent for 0.50 s (> ~stream_max_gap_s): ending the stream and restarting at the current position"
+        ),
+        1
+    );
     assert!(r.driver.starts[0].accepted);
     assert_eq!(r.driver.ends, vec![r.t], "the old stream ended");
     assert_eq!(r.driver.starts.len(), 2, "and a new one started in the same cycle");
@@ -447,10 +493,20 @@ fn the_guard_halts_before_a_sphere_and_stops_with_stopped_collision() {
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_scene.yaml")).unwrap();
     let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_into_obstacle.txt")).unwrap();
     let guard = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
-    let mut r = rig(Setup { path, tracker: TrackerConfig { collision_halt_timeout_s: 2.0, ..auto_config() }, guard: Some(guard), ..Setup::default() });
+    let mut r = rig(Setup {
+        path,
+        tracker: TrackerConfig { collision_halt_timeout_s: 2.0, ..auto_config() },
+        guard: Some(guard),
+        ..Setup::default()
+    });
     let stop = stopped(r.run_to_end(40.0));
     assert_eq!(stop.code, StatusCode::StoppedCollision);
-    assert!(stop.why.starts_with("held 2.0 s by the clearance guard (~collision_halt_timeout_s 2 s): ") && stop.why.contains("obstacles[0]"), "{}", stop.why);
+    assert!(
+        stop.why.starts_with("held 2.0 s by the clearance guard (~collision_halt_timeout_s 2 s): ")
+            && stop.why.contains("obstacles[0]"),
+        "{}",
+        stop.why
+    );
     assert_eq!(r.driver.ends, vec![r.t]);
     let slowed: Vec<_> = r.statuses.iter().filter(|s| s.1 == StatusCode::DecelerateForCollision).collect();
     let halted: Vec<_> = r.statuses.iter().filter(|s| s.1 == StatusCode::HaltForCollision).collect();

@@ -35,7 +35,11 @@ fn start_q(path: &[PathPoint]) -> motomini_dik::kinematics::JointVector {
 fn the_committed_whole_arm_path_is_the_current_planners_output() {
     let committed = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_whole_arm.txt")).unwrap();
     let plan = plan_whole_arm(&paper_scene(), &WholeArmOptions::default()).unwrap().path_points();
-    assert_eq!(committed.len(), plan.len(), "re-run: apf_plan --scene config/paper_scene.yaml --whole-arm --out config/paper_path_whole_arm.txt");
+    assert_eq!(
+        committed.len(),
+        plan.len(),
+        "re-run: apf_plan --scene config/paper_scene.yaml --whole-arm --out config/paper_path_whole_arm.txt"
+    );
     for (a, b) in committed.iter().zip(&plan) {
         assert!((a.position_m - b.position_m).amax() < 1e-8 && (a.dt_s - b.dt_s).abs() < 1e-8, "{a:?} vs {b:?}");
     }
@@ -45,7 +49,8 @@ fn the_committed_whole_arm_path_is_the_current_planners_output() {
 fn the_tool_down_whole_arm_path_is_tracked_within_2_mm_and_the_arm_stays_clear() {
     let scene = paper_scene();
     let path = plan_whole_arm(&scene, &WholeArmOptions::default()).unwrap().path_points();
-    let r = simulate_guarded(&path, auto_config(), start_q(&path), DELAY_S, SERVO_LAG_S, 0.0, 40.0, Some(guard(&scene)));
+    let r =
+        simulate_guarded(&path, auto_config(), start_q(&path), DELAY_S, SERVO_LAG_S, 0.0, 40.0, Some(guard(&scene)));
     println!(
         "whole arm, tool down: max error {:.3} mm at {:.2} s, final {:.4} mm, arrival {:?} s, min true-arm clearance {:.2} mm, {} slowed / {} held cycles",
         r.max_error_during_motion_m * 1e3,
@@ -71,7 +76,8 @@ fn the_tilted_whole_arm_path_is_tracked_as_full_poses_and_the_arm_stays_clear() 
     let plan = plan_whole_arm(&scene, &WholeArmOptions::default()).unwrap();
     assert!(plan.orientation_varies());
     let path = plan.path_points();
-    let r = simulate_guarded(&path, auto_config(), start_q(&path), DELAY_S, SERVO_LAG_S, 0.0, 40.0, Some(guard(&scene)));
+    let r =
+        simulate_guarded(&path, auto_config(), start_q(&path), DELAY_S, SERVO_LAG_S, 0.0, 40.0, Some(guard(&scene)));
     println!(
         "whole arm, tilt <= 30 deg ({:.1} deg): max error {:.3} mm, orientation {:.4} rad, final {:.4} mm / {:.5} rad, arrival {:?} s, min true-arm clearance {:.2} mm, {} slowed / {} held cycles",
         plan.max_tilt_rad.to_degrees(),
@@ -107,7 +113,12 @@ fn a_path_into_a_sphere_halts_before_the_margin_and_stops_after_the_timeout() {
     );
     assert!(!r.done);
     let Some(TrackerError::Collision(why)) = &r.stopped else { panic!("no collision stop: {:?}", r.stopped) };
-    assert!(why.contains("held 2.0 s by the clearance guard") && why.contains("link `wrist_tool`") && why.contains("obstacles[0]"), "{why}");
+    assert!(
+        why.contains("held 2.0 s by the clearance guard")
+            && why.contains("link `wrist_tool`")
+            && why.contains("obstacles[0]"),
+        "{why}"
+    );
     assert!(r.slowed_cycles > 0 && r.halted_cycles > 0);
     assert!(r.min_clearance_m >= scene.arm.min_clearance_m, "{}", r.min_clearance_m);
     assert!(r.min_clearance_m < scene.arm.min_clearance_m + 0.001, "it came close: {}", r.min_clearance_m);
@@ -120,6 +131,9 @@ fn without_a_guard_the_same_path_would_enter_the_sphere() {
     let path = datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_into_obstacle.txt")).unwrap();
     let g = guard(&scene);
     let q: Vec<_> = path.iter().map(|p| q_at(&p.position_m)).collect();
-    let inside = (0..=100).map(|k| k as f64 / 100.0).map(|s| g.clearance(&(q[0] + (q[1] - q[0]) * s)).clearance_m).fold(f64::INFINITY, f64::min);
+    let inside = (0..=100)
+        .map(|k| k as f64 / 100.0)
+        .map(|s| g.clearance(&(q[0] + (q[1] - q[0]) * s)).clearance_m)
+        .fold(f64::INFINITY, f64::min);
     assert!(inside < 0.0, "{inside}");
 }

@@ -16,7 +16,8 @@ use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;
 use nalgebra::Matrix3;
 
-const MOCK_START: [f64; 6] = [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
+const MOCK_START: [f64; 6] =
+    [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
 
 fn setup() -> (Chain, JointLimiter, Matrix3<f64>, JointVector) {
     let chain = Chain::motomini().unwrap();
@@ -36,7 +37,8 @@ fn the_paper_paths_pass_and_the_pass_is_fast() {
         let file = format!("{}/../config/{name}", env!("CARGO_MANIFEST_DIR"));
         let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
         let started = Instant::now();
-        let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let elapsed = started.elapsed();
         println!(
             "feasibility {name}: {} samples ({:.2} s planned) in {:.2} ms; max joint step {:.4} rad; worst speed ratio {:.3} (joint {}); delay {:.3} s",
@@ -123,7 +125,15 @@ fn a_path_through_the_wrist_singularity_is_refused_as_one() {
     assert_eq!(e.line(), Some(2));
     assert!(e.to_string().contains("`joint_4_r`") && e.to_string().contains("`joint_6_t`"), "{e}");
     // With the singularity check off (~singularity_halt 0 is refused by the node) it is reachable.
-    check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions { singularity_halt: 0.0, ..FeasibilityOptions::default() }).unwrap();
+    check(
+        &chain,
+        &r,
+        &rd,
+        &limiter,
+        &q,
+        &FeasibilityOptions { singularity_halt: 0.0, ..FeasibilityOptions::default() },
+    )
+    .unwrap();
 }
 
 #[test]

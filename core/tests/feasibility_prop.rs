@@ -33,7 +33,8 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
 
 const URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini.urdf");
-const MOCK_START: [f64; 6] = [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
+const MOCK_START: [f64; 6] =
+    [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
 const START: [f64; 3] = [0.207, 0.1, 0.015];
 /// `base` is 0.103 m above `base_link` (URDF joint base_link-base).
 const BASE_IN_BASE_LINK_Z_M: f64 = 0.103;
@@ -65,7 +66,14 @@ impl Oracle {
             lower[i] = l.min + MARGIN_RAD + shift_rad;
             upper[i] = l.max - MARGIN_RAD - shift_rad;
         }
-        Oracle { arm, lower, upper, min_sigma: std::cell::Cell::new(f64::INFINITY), det_sign: std::cell::Cell::new(0.0), crossed: std::cell::Cell::new(false) }
+        Oracle {
+            arm,
+            lower,
+            upper,
+            min_sigma: std::cell::Cell::new(f64::INFINITY),
+            det_sign: std::cell::Cell::new(0.0),
+            crossed: std::cell::Cell::new(false),
+        }
     }
 
     fn clamp(&self, q: &mut [f64; 6]) {
@@ -128,7 +136,14 @@ impl Oracle {
 
     /// From `q` (a solution at `a`) to `b` in small, continuous moves: pieces whose joint change
     /// exceeds 0.25 rad are halved again (down to 1/1024 of a sample step).
-    fn follow(&self, q: &[f64; 6], a: &Vector3<f64>, b: &Vector3<f64>, r: &Rotation3<f64>, depth: u32) -> Option<[f64; 6]> {
+    fn follow(
+        &self,
+        q: &[f64; 6],
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        r: &Rotation3<f64>,
+        depth: u32,
+    ) -> Option<[f64; 6]> {
         if let Some(next) = self.solve(q, b, r) {
             if (0..6).all(|i| (next[i] - q[i]).abs() <= 0.25) {
                 return Some(next);
@@ -157,7 +172,8 @@ impl Oracle {
         let Some(mut q) = self.solve(q0, &(samples[0].position_m + up), &r) else { return false };
         for w in samples.windows(2) {
             for s in 1..=SWEEP_SPLIT {
-                let a = w[0].position_m + (w[1].position_m - w[0].position_m) * ((s - 1) as f64 / SWEEP_SPLIT as f64) + up;
+                let a =
+                    w[0].position_m + (w[1].position_m - w[0].position_m) * ((s - 1) as f64 / SWEEP_SPLIT as f64) + up;
                 let b = w[0].position_m + (w[1].position_m - w[0].position_m) * (s as f64 / SWEEP_SPLIT as f64) + up;
                 let Some(next) = self.follow(&q, &a, &b, &r, 0) else { return false };
                 q = next;

@@ -2,9 +2,7 @@
 //! differences of FK, FK and Jacobian against the `k` crate (openrr) as an independent oracle,
 //! and clear errors for bad URDFs.
 
-use motomini_dik::kinematics::{
-    rotation_vector, Chain, Jacobian, JointVector, KinematicsError, MOTOMINI_URDF,
-};
+use motomini_dik::kinematics::{rotation_vector, Chain, Jacobian, JointVector, KinematicsError, MOTOMINI_URDF};
 use nalgebra::{Matrix3, Vector3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
@@ -24,42 +22,19 @@ fn q_zero_pose_matches_motomini_md() {
     assert_eq!(chain.tip_frame(), "tool0");
     let pose = chain.forward(&JointVector::zeros());
     let p = pose.translation.vector;
-    assert!(
-        (p - Vector3::new(0.185, 0.0, 0.125)).norm() < 1e-12,
-        "tool0 at {p:?} in base"
-    );
+    assert!((p - Vector3::new(0.185, 0.0, 0.125)).norm() < 1e-12, "tool0 at {p:?} in base");
     let expected = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
-    assert!(
-        (pose.rotation.matrix() - expected).abs().max() < 1e-12,
-        "{}",
-        pose.rotation.matrix()
-    );
+    assert!((pose.rotation.matrix() - expected).abs().max() < 1e-12, "{}", pose.rotation.matrix());
 
     let from_base_link = Chain::from_urdf_file(URDF_PATH, "base_link", "tool0").unwrap();
-    let p = from_base_link
-        .forward(&JointVector::zeros())
-        .translation
-        .vector;
-    assert!(
-        (p - Vector3::new(0.185, 0.0, 0.228)).norm() < 1e-12,
-        "tool0 at {p:?} in base_link"
-    );
+    let p = from_base_link.forward(&JointVector::zeros()).translation.vector;
+    assert!((p - Vector3::new(0.185, 0.0, 0.228)).norm() < 1e-12, "tool0 at {p:?} in base_link");
 }
 
 #[test]
 fn joints_and_limits_match_motomini_md() {
     let chain = Chain::motomini().unwrap();
-    assert_eq!(
-        chain.joint_names(),
-        [
-            "joint_1_s",
-            "joint_2_l",
-            "joint_3_u",
-            "joint_4_r",
-            "joint_5_b",
-            "joint_6_t"
-        ]
-    );
+    assert_eq!(chain.joint_names(), ["joint_1_s", "joint_2_l", "joint_3_u", "joint_4_r", "joint_5_b", "joint_6_t"]);
     let table = [
         (-2.9670, 2.9670, 5.4977),
         (-1.4835, 1.5707, 5.4977),
@@ -69,10 +44,7 @@ fn joints_and_limits_match_motomini_md() {
         (-6.2831, 6.2831, 10.4719),
     ];
     for (limit, (lower, upper, velocity)) in chain.limits().iter().zip(table) {
-        assert_eq!(
-            (limit.lower_rad, limit.upper_rad, limit.velocity_rad_s),
-            (lower, upper, velocity)
-        );
+        assert_eq!((limit.lower_rad, limit.upper_rad, limit.velocity_rad_s), (lower, upper, velocity));
     }
     assert_eq!(chain.velocity_limits_rad_s()[2], 7.3304);
     assert!(chain.within_limits(&JointVector::zeros()));
@@ -111,8 +83,7 @@ fn finite_difference_jacobian(chain: &Chain, q: &JointVector, h: f64) -> Jacobia
         minus[i] -= h;
         let (tp, tm) = (chain.forward(&plus), chain.forward(&minus));
         let linear = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
-        let angular =
-            rotation_vector(&(tp.rotation.matrix() * tm.rotation.matrix().transpose())) / (2.0 * h);
+        let angular = rotation_vector(&(tp.rotation.matrix() * tm.rotation.matrix().transpose())) / (2.0 * h);
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&angular);
     }
@@ -127,12 +98,8 @@ fn jacobian_matches_finite_differences() {
         let q = random_q(&chain, &mut rng);
         let j = chain.jacobian(&q);
         let fd = finite_difference_jacobian(&chain, &q, 1e-6);
-        let linear = (j.fixed_view::<3, 6>(0, 0) - fd.fixed_view::<3, 6>(0, 0))
-            .abs()
-            .max();
-        let angular = (j.fixed_view::<3, 6>(3, 0) - fd.fixed_view::<3, 6>(3, 0))
-            .abs()
-            .max();
+        let linear = (j.fixed_view::<3, 6>(0, 0) - fd.fixed_view::<3, 6>(0, 0)).abs().max();
+        let angular = (j.fixed_view::<3, 6>(3, 0) - fd.fixed_view::<3, 6>(3, 0)).abs().max();
         assert!(linear < 1e-8, "q {q:?}: linear part off by {linear}");
         assert!(angular < 1e-8, "q {q:?}: angular part off by {angular}");
         // Same answer from the combined call.
@@ -145,10 +112,7 @@ fn jacobian_matches_finite_differences() {
 /// The `k` crate's serial chain to `tool0` (world frame: the URDF root `base_link`).
 fn k_arm() -> k::SerialChain<f64> {
     let chain = k::Chain::<f64>::from_urdf_file(URDF_PATH).unwrap();
-    let end = chain
-        .find("joint_6_t-tool0")
-        .expect("k: tool0 joint")
-        .clone();
+    let end = chain.find("joint_6_t-tool0").expect("k: tool0 joint").clone();
     let arm = k::SerialChain::from_end(&end);
     assert_eq!(arm.dof(), 6);
     arm
@@ -202,12 +166,7 @@ fn forward_and_jacobian_match_k_crate_in_base() {
     let arm = k_arm();
     let k_chain = k::Chain::<f64>::from_urdf_file(URDF_PATH).unwrap();
     k_chain.update_transforms();
-    let base_in_base_link = k_chain
-        .find("base_link-base")
-        .unwrap()
-        .world_transform()
-        .unwrap()
-        .to_homogeneous();
+    let base_in_base_link = k_chain.find("base_link-base").unwrap().world_transform().unwrap().to_homogeneous();
     let m_base = nalgebra::Matrix4::from_fn(|r, c| base_in_base_link[(r, c)]);
     let base_inverse = m_base.try_inverse().unwrap();
     let r_inverse = base_inverse.fixed_view::<3, 3>(0, 0).into_owned();
@@ -226,10 +185,7 @@ fn forward_and_jacobian_match_k_crate_in_base() {
             expected_j.fixed_view_mut::<3, 1>(3, c).copy_from(&ang);
         }
         let (pose, j) = ours.forward_and_jacobian(&q);
-        assert!(
-            (pose.to_homogeneous() - expected_t).abs().max() < 1e-12,
-            "q {q:?}"
-        );
+        assert!((pose.to_homogeneous() - expected_t).abs().max() < 1e-12, "q {q:?}");
         assert!((j - expected_j).abs().max() < 1e-12, "q {q:?}");
     }
 }
@@ -244,16 +200,10 @@ fn err_of(xml: &str, base: &str, tip: &str) -> (KinematicsError, String) {
 
 /// The bundled URDF with the `<joint name="NAME" ...>...</joint>` element cut out or replaced.
 fn replace_joint(name: &str, replacement: &str) -> String {
-    let start = MOTOMINI_URDF
-        .find(&format!("<joint name=\"{name}\""))
-        .unwrap_or_else(|| panic!("joint {name} in the URDF"));
+    let start =
+        MOTOMINI_URDF.find(&format!("<joint name=\"{name}\"")).unwrap_or_else(|| panic!("joint {name} in the URDF"));
     let end = start + MOTOMINI_URDF[start..].find("</joint>").unwrap() + "</joint>".len();
-    format!(
-        "{}{}{}",
-        &MOTOMINI_URDF[..start],
-        replacement,
-        &MOTOMINI_URDF[end..]
-    )
+    format!("{}{}{}", &MOTOMINI_URDF[..start], replacement, &MOTOMINI_URDF[end..])
 }
 
 #[test]
@@ -262,10 +212,7 @@ fn missing_joint_is_an_error_naming_both_frames() {
     let (err, message) = err_of(&xml, "base", "tool0");
     assert!(matches!(err, KinematicsError::NoPath { .. }), "{err:?}");
     assert!(message.starts_with("test.urdf: "), "{message}");
-    assert!(
-        message.contains("`base`") && message.contains("`tool0`"),
-        "{message}"
-    );
+    assert!(message.contains("`base`") && message.contains("`tool0`"), "{message}");
     assert!(message.contains("is a joint missing?"), "{message}");
 }
 
@@ -278,15 +225,9 @@ fn five_revolute_joints_is_an_error_listing_them() {
            <origin xyz="0.165 0 0" rpy="0 0 0"/></joint>"#,
     );
     let (err, message) = err_of(&xml, "base", "tool0");
-    assert!(
-        matches!(err, KinematicsError::WrongJointCount { found: 5, .. }),
-        "{err:?}"
-    );
+    assert!(matches!(err, KinematicsError::WrongJointCount { found: 5, .. }), "{err:?}");
     assert!(message.contains("has 5 revolute joints"), "{message}");
-    assert!(
-        message.contains("joint_1_s, joint_2_l, joint_3_u, joint_5_b, joint_6_t"),
-        "{message}"
-    );
+    assert!(message.contains("joint_1_s, joint_2_l, joint_3_u, joint_5_b, joint_6_t"), "{message}");
     assert!(message.contains("expected 6"), "{message}");
 }
 
@@ -302,18 +243,9 @@ fn prismatic_and_continuous_joints_are_errors() {
             ),
         );
         let (err, message) = err_of(&xml, "base", "tool0");
-        assert!(
-            matches!(err, KinematicsError::UnsupportedJoint { .. }),
-            "{kind}: {err:?}"
-        );
-        assert!(
-            message.starts_with("test.urdf: joint `joint_3_u` is of type "),
-            "{message}"
-        );
-        assert!(
-            message.contains(kind) && message.contains("revolute"),
-            "{message}"
-        );
+        assert!(matches!(err, KinematicsError::UnsupportedJoint { .. }), "{kind}: {err:?}");
+        assert!(message.starts_with("test.urdf: joint `joint_3_u` is of type "), "{message}");
+        assert!(message.contains(kind) && message.contains("revolute"), "{message}");
     }
 }
 
@@ -322,37 +254,19 @@ fn moving_joint_above_the_base_frame_is_an_error() {
     // Chain upside down (tool0 as base): joint_6_t would lie between the base frame and the
     // tree root, a reversed chain the core does not support.
     let (err, message) = err_of(MOTOMINI_URDF, "tool0", "base");
-    assert!(
-        matches!(err, KinematicsError::MovingJointAboveBase { .. }),
-        "{err:?}"
-    );
-    assert!(
-        message.contains("joint `joint_6_t` (revolute)") && message.contains("`tool0`"),
-        "{message}"
-    );
+    assert!(matches!(err, KinematicsError::MovingJointAboveBase { .. }), "{err:?}");
+    assert!(message.contains("joint `joint_6_t` (revolute)") && message.contains("`tool0`"), "{message}");
     // A base frame inside the arm leaves too few joints, and says so.
     let (err, message) = err_of(MOTOMINI_URDF, "link_2_l", "tool0");
-    assert!(
-        matches!(err, KinematicsError::WrongJointCount { found: 4, .. }),
-        "{err:?}"
-    );
-    assert!(
-        message.contains("`link_2_l` to `tool0` has 4 revolute joints"),
-        "{message}"
-    );
+    assert!(matches!(err, KinematicsError::WrongJointCount { found: 4, .. }), "{err:?}");
+    assert!(message.contains("`link_2_l` to `tool0` has 4 revolute joints"), "{message}");
 }
 
 #[test]
 fn unknown_frame_is_an_error_listing_the_links() {
     let (err, message) = err_of(MOTOMINI_URDF, "base", "tool_flange");
-    assert!(
-        matches!(err, KinematicsError::UnknownFrame { .. }),
-        "{err:?}"
-    );
-    assert!(
-        message.contains("frame `tool_flange` is not a link"),
-        "{message}"
-    );
+    assert!(matches!(err, KinematicsError::UnknownFrame { .. }), "{err:?}");
+    assert!(message.contains("frame `tool_flange` is not a link"), "{message}");
     assert!(message.contains("base_link, link_1_s"), "{message}");
     let (_, message) = err_of(MOTOMINI_URDF, "world", "tool0");
     assert!(message.contains("frame `world`"), "{message}");
@@ -368,16 +282,10 @@ fn revolute_joint_without_limits_is_an_error() {
     );
     let (err, message) = err_of(&xml, "base", "tool0");
     assert!(matches!(err, KinematicsError::BadJoint { .. }), "{err:?}");
-    assert!(
-        message.contains("joint `joint_5_b`: limit lower/upper"),
-        "{message}"
-    );
+    assert!(message.contains("joint `joint_5_b`: limit lower/upper"), "{message}");
     let xml = MOTOMINI_URDF.replace(r#"velocity="7.3304""#, r#"velocity="0""#);
     let (_, message) = err_of(&xml, "base", "tool0");
-    assert!(
-        message.contains("joint `joint_3_u`: limit velocity: 0 is not a positive"),
-        "{message}"
-    );
+    assert!(message.contains("joint `joint_3_u`: limit velocity: 0 is not a positive"), "{message}");
 }
 
 #[test]
@@ -385,22 +293,13 @@ fn broken_file_is_an_error_naming_the_source() {
     let truncated = &MOTOMINI_URDF[..MOTOMINI_URDF.len() / 2];
     let (err, message) = err_of(truncated, "base", "tool0");
     assert!(matches!(err, KinematicsError::Read { .. }), "{err:?}");
-    assert!(
-        message.starts_with("test.urdf: cannot read the URDF: "),
-        "{message}"
-    );
+    assert!(message.starts_with("test.urdf: cannot read the URDF: "), "{message}");
     let (_, message) = err_of("this is not xml", "base", "tool0");
-    assert!(
-        message.starts_with("test.urdf: cannot read the URDF"),
-        "{message}"
-    );
+    assert!(message.starts_with("test.urdf: cannot read the URDF"), "{message}");
 
     let err = Chain::from_urdf_file("/nonexistent/motomini.urdf", "base", "tool0").unwrap_err();
     let message = err.to_string();
-    assert!(
-        message.starts_with("/nonexistent/motomini.urdf: cannot read the URDF: "),
-        "{message}"
-    );
+    assert!(message.starts_with("/nonexistent/motomini.urdf: cannot read the URDF: "), "{message}");
 }
 
 #[test]
@@ -432,11 +331,7 @@ fn general_axes_rotated_origins_and_fixed_joints_inside_the_chain_match_k() {
   <joint name="joint_5_b" type="revolute">
     <parent link="link_4_extra"/>"#,
         );
-    assert!(
-        xml.contains("0.3 -0.9 0.1")
-            && xml.contains("0.2 0.2 1")
-            && xml.contains("link_4_extra\"/>")
-    );
+    assert!(xml.contains("0.3 -0.9 0.1") && xml.contains("0.2 0.2 1") && xml.contains("link_4_extra\"/>"));
     let path = std::env::temp_dir().join(format!("motomini_general_{}.urdf", std::process::id()));
     std::fs::write(&path, &xml).unwrap();
     let ours = Chain::from_urdf_file(&path, "base_link", "tool0").unwrap();
@@ -452,10 +347,7 @@ fn general_axes_rotated_origins_and_fixed_joints_inside_the_chain_match_k() {
         let t = pose.to_homogeneous();
         let t_k = nalgebra::Matrix4::from_fn(|r, c| t_k[r][c]);
         let j_k = Jacobian::from_fn(|r, c| j_k[r][c]);
-        assert!(
-            (t - t_k).abs().max() < 1e-12,
-            "FK at {q:?}: ours {t} k {t_k}"
-        );
+        assert!((t - t_k).abs().max() < 1e-12, "FK at {q:?}: ours {t} k {t_k}");
         assert!((j - j_k).abs().max() < 1e-12, "Jacobian at {q:?}");
         let fd = finite_difference_jacobian(&ours, &q, 1e-6);
         assert!((j - fd).abs().max() < 1e-8, "finite differences at {q:?}");

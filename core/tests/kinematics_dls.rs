@@ -41,19 +41,13 @@ fn stretched_arm_and_aligned_wrist_are_singular() {
     let s_wrist = sigma_min(&chain.jacobian(&wrist_aligned));
     let svd_both = chain.jacobian(&both).singular_values();
     println!("sigma_min: general {s_general:.3e}, stretched {s_stretched:.3e}, wrist aligned {s_wrist:.3e}, both {svd_both:?}");
-    assert!(
-        s_general > 1e-2,
-        "general configuration should be well conditioned: {s_general}"
-    );
+    assert!(s_general > 1e-2, "general configuration should be well conditioned: {s_general}");
     assert!(s_stretched < 1e-4, "stretched arm: sigma_min {s_stretched}");
     assert!(s_wrist < 1e-12, "aligned wrist: sigma_min {s_wrist}");
     // Both at once: rank 4 (two sigmas ~ 0).
     let mut sorted: Vec<f64> = svd_both.iter().copied().collect();
     sorted.sort_by(f64::total_cmp);
-    assert!(
-        sorted[0] < 1e-12 && sorted[1] < 1e-4 && sorted[2] > 1e-2,
-        "{sorted:?}"
-    );
+    assert!(sorted[0] < 1e-12 && sorted[1] < 1e-4 && sorted[2] > 1e-2, "{sorted:?}");
 }
 
 #[test]
@@ -84,11 +78,7 @@ fn damping_bounds_joint_velocity_near_singularity_where_pseudo_inverse_blows_up(
             let q_dot = damped_least_squares(&j, damping, v).unwrap();
             let bound = v.norm() / (2.0 * damping);
             assert!(q_dot.iter().all(|x| x.is_finite()));
-            assert!(
-                q_dot.norm() <= bound * (1.0 + 1e-9),
-                "|q_dot| {} > |v|/(2k) = {bound}",
-                q_dot.norm()
-            );
+            assert!(q_dot.norm() <= bound * (1.0 + 1e-9), "|q_dot| {} > |v|/(2k) = {bound}", q_dot.norm());
         }
         let v = twists.last().unwrap();
         let q_dot_pinv = pseudo_inverse_solve(&j, v);
@@ -99,10 +89,7 @@ fn damping_bounds_joint_velocity_near_singularity_where_pseudo_inverse_blows_up(
             q_dot_pinv.norm()
         );
     }
-    println!(
-        "undamped |q_dot|/|v| up to {worst_pinv_ratio:.3e}; damped bound 1/(2k) = {}",
-        1.0 / (2.0 * damping)
-    );
+    println!("undamped |q_dot|/|v| up to {worst_pinv_ratio:.3e}; damped bound 1/(2k) = {}", 1.0 / (2.0 * damping));
 }
 
 #[test]
@@ -118,16 +105,9 @@ fn damped_solution_is_eq_19() {
         let j = chain.jacobian(&q);
         let v = random_twist(&mut rng);
         let k = 0.01;
-        let direct = j.transpose()
-            * (j * j.transpose() + Matrix6::identity() * (k * k))
-                .try_inverse()
-                .unwrap()
-            * v;
+        let direct = j.transpose() * (j * j.transpose() + Matrix6::identity() * (k * k)).try_inverse().unwrap() * v;
         let ours = damped_least_squares(&j, k, &v).unwrap();
-        assert!(
-            (ours - direct).norm() < 1e-9 * (1.0 + direct.norm()),
-            "{ours:?} vs {direct:?}"
-        );
+        assert!((ours - direct).norm() < 1e-9 * (1.0 + direct.norm()), "{ours:?} vs {direct:?}");
         // Away from singularities, a small damping tracks v closely: J q_dot ~ v.
         if j.singular_values().min() > 0.05 {
             assert!((j * ours - v).norm() < 0.05 * v.norm());
@@ -140,27 +120,13 @@ fn dls_rejects_bad_input() {
     let chain = Chain::motomini().unwrap();
     let j = chain.jacobian(&JointVector::zeros());
     let v = Vector6::repeat(0.01);
-    assert_eq!(
-        damped_least_squares(&j, -0.1, &v),
-        Err(DlsError::BadDamping(-0.1))
-    );
-    assert!(matches!(
-        damped_least_squares(&j, f64::NAN, &v),
-        Err(DlsError::BadDamping(_))
-    ));
+    assert_eq!(damped_least_squares(&j, -0.1, &v), Err(DlsError::BadDamping(-0.1)));
+    assert!(matches!(damped_least_squares(&j, f64::NAN, &v), Err(DlsError::BadDamping(_))));
     let mut bad_v = v;
     bad_v[3] = f64::NAN;
-    assert_eq!(
-        damped_least_squares(&j, 0.1, &bad_v),
-        Err(DlsError::NonFinite)
-    );
+    assert_eq!(damped_least_squares(&j, 0.1, &bad_v), Err(DlsError::NonFinite));
     // Zero damping on an exactly singular Jacobian (a zero column pair) has no solution.
     let singular = Jacobian::zeros();
-    assert_eq!(
-        damped_least_squares(&singular, 0.0, &v),
-        Err(DlsError::Singular)
-    );
-    assert!(DlsError::Singular
-        .to_string()
-        .contains("not positive definite"));
+    assert_eq!(damped_least_squares(&singular, 0.0, &v), Err(DlsError::Singular));
+    assert!(DlsError::Singular.to_string().contains("not positive definite"));
 }

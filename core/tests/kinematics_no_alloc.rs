@@ -2,11 +2,8 @@
 //! allocation: a counting global allocator (per thread, so the test harness's own threads
 //! do not count) sees none during them.
 
-
 use motomini_dik::kinematics::dls::damped_least_squares;
-use motomini_dik::kinematics::{
-    ik, orientation_error, tool_down_pose, Chain, IkOptions, JointVector,
-};
+use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, Chain, IkOptions, JointVector};
 use nalgebra::{Vector3, Vector6};
 
 #[path = "common/alloc.rs"]
@@ -17,9 +14,8 @@ use alloc::allocations;
 fn step_and_ik_do_not_allocate() {
     let chain = Chain::motomini().unwrap();
     let target = tool_down_pose(&Vector3::new(0.2, 0.05, 0.05));
-    let qs: Vec<JointVector> = (0..1000)
-        .map(|k| JointVector::from_fn(|i, _| 0.5 * ((k * (i + 1)) as f64 * 0.37).sin()))
-        .collect();
+    let qs: Vec<JointVector> =
+        (0..1000).map(|k| JointVector::from_fn(|i, _| 0.5 * ((k * (i + 1)) as f64 * 0.37).sin())).collect();
     // The counter works: a Vec allocates.
     let before = allocations();
     let probe = std::hint::black_box(vec![1u8; 16]);
@@ -38,24 +34,11 @@ fn step_and_ik_do_not_allocate() {
     }
     let step_allocations = allocations() - before;
     std::hint::black_box(sum);
-    assert_eq!(
-        step_allocations, 0,
-        "FK + Jacobian + DLS allocated {step_allocations} times in 1000 steps"
-    );
+    assert_eq!(step_allocations, 0, "FK + Jacobian + DLS allocated {step_allocations} times in 1000 steps");
 
     let before = allocations();
-    let solution = ik(
-        &chain,
-        &target,
-        &JointVector::zeros(),
-        &IkOptions::default(),
-    )
-    .unwrap();
+    let solution = ik(&chain, &target, &JointVector::zeros(), &IkOptions::default()).unwrap();
     let ik_allocations = allocations() - before;
     assert!(solution.iterations > 1);
-    assert_eq!(
-        ik_allocations, 0,
-        "IK allocated {ik_allocations} times in {} iterations",
-        solution.iterations
-    );
+    assert_eq!(ik_allocations, 0, "IK allocated {ik_allocations} times in {} iterations", solution.iterations);
 }

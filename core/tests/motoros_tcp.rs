@@ -16,8 +16,8 @@ use motomini_dik::motoros::link::{LinkError, MotionLink, StateSource};
 use motomini_dik::motoros::server::{Server, ServerConfig};
 use motomini_dik::motoros::sim_link::Clock;
 use motomini_dik::motoros::simple_message::{
-    msg_type, valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo,
-    ReplyCode, ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
+    msg_type, valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo, ReplyCode,
+    ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
 };
 use motomini_dik::motoros::PAPER_START_Q_RAD;
 
@@ -40,7 +40,8 @@ fn rig_with_queue(queue_increments: usize) -> Rig {
     let clock = Clock::wall();
     let fw = Firmware::new(config, JointVector::from_row_slice(&PAPER_START_Q_RAD), clock.now_s()).expect("firmware");
     let fw = Arc::new(Mutex::new(fw));
-    let config = ServerConfig { motion_port: 0, state_port: 0, io_port: 0, control_port: Some(0), ..ServerConfig::default() };
+    let config =
+        ServerConfig { motion_port: 0, state_port: 0, io_port: 0, control_port: Some(0), ..ServerConfig::default() };
     let server = Server::start(fw.clone(), clock, &config).expect("server starts on loopback");
     Rig { server, fw }
 }
@@ -358,7 +359,10 @@ fn control_port_faults_show_as_not_ready_subcodes() {
 
     let status = control(ctl, "status");
     assert!(status.starts_with("ok servo=on estop=off hold=off remote=on"), "{status}");
-    assert!(status.contains("ready=yes") && status.contains("in_motion=no") && status.contains("q=[0.450030"), "{status}");
+    assert!(
+        status.contains("ready=yes") && status.contains("in_motion=no") && status.contains("q=[0.450030"),
+        "{status}"
+    );
 
     assert_eq!(control(ctl, "alarm 4100"), "ok alarm 4100");
     let r = ctrl(&mut link, Command::CHECK_MOTION_READY);

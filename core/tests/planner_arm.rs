@@ -52,7 +52,9 @@ fn paper_path_passes_under_the_second_sphere_and_the_forearm_would_hit_it() {
 
 #[test]
 fn a_sphere_beside_the_path_clears_the_whole_arm() {
-    let s = scene("start: [0.22, 0.08, 0.0]\ngoal: [0.22, -0.08, 0.0]\nobstacles: [{center: [0.28, 0.0, -0.02], radius: 0.02}]\n");
+    let s = scene(
+        "start: [0.22, 0.08, 0.0]\ngoal: [0.22, -0.08, 0.0]\nobstacles: [{center: [0.28, 0.0, -0.02], radius: 0.02}]\n",
+    );
     let (summary, trace) = plan(&s, Method::Modified);
     assert!(summary.outcome.reached());
     let report = arm::check_path(&s, &trace.positions_m).unwrap();

@@ -164,8 +164,15 @@ fn table_ii_traditional_iterations_at_a_round_1_mm_tolerance() {
         let (s, _) = traditional(&scene, lambda);
         assert_eq!(s.outcome, Outcome::Reached, "λ = {lambda}");
         let fewer = ((0.001f64 / 0.000585).ln() / -(1.0 - lambda * scene.traditional.k_att).ln()).round() as i64;
-        println!("λ = {lambda}: {} iterations at 1 mm ({calibrated} at 0.585 mm, {fewer} contraction steps between)", s.iterations);
-        assert!((calibrated as i64 - s.iterations as i64 - fewer).abs() <= 1, "λ = {lambda}: {} iterations at 1 mm", s.iterations);
+        println!(
+            "λ = {lambda}: {} iterations at 1 mm ({calibrated} at 0.585 mm, {fewer} contraction steps between)",
+            s.iterations
+        );
+        assert!(
+            (calibrated as i64 - s.iterations as i64 - fewer).abs() <= 1,
+            "λ = {lambda}: {} iterations at 1 mm",
+            s.iterations
+        );
     }
     let (m, _) = motomini_dik::planner::plan(&scene, Method::Modified);
     println!("modified: {} iterations at 1 mm", m.iterations);

@@ -7,11 +7,12 @@
 //! in `urdf/motomini.urdf`), with its own segment-to-point distance, and samples every
 //! segment of a joint path every 0.1 mrad of joint motion (largest joint).
 
-
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{ik, tool_down_pose, Chain, IkOptions, JointVector};
 use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
-use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, DEFAULT_TRACKING_ALLOWANCE_M};
+use motomini_dik::planner::whole_arm::{
+    plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, DEFAULT_TRACKING_ALLOWANCE_M,
+};
 use motomini_dik::planner::{random, Scene, Sphere};
 use nalgebra::Vector3;
 
@@ -144,10 +145,17 @@ fn paper_scene_tool_down_keeps_the_whole_arm_clear_on_a_short_path() {
             deviation = deviation.max((a[k].0 - b[k].0).norm()).max((a[k].1 - b[k].1).norm());
         }
     }
-    println!("task-space interpolation between samples moves the arm off the certified joint path by at most {:.2} µm", deviation * 1e6);
+    println!(
+        "task-space interpolation between samples moves the arm off the certified joint path by at most {:.2} µm",
+        deviation * 1e6
+    );
     assert!(deviation < 1e-4, "{deviation}");
     assert_eq!(below, 0, "the dense check finds {below} samples inside the margin");
-    assert!(dense >= plan.min_clearance_m() - 1e-9, "the certified bound {} exceeds the dense minimum {dense}", plan.min_clearance_m());
+    assert!(
+        dense >= plan.min_clearance_m() - 1e-9,
+        "the certified bound {} exceeds the dense minimum {dense}",
+        plan.min_clearance_m()
+    );
     assert!(plan.path_length_m() <= 0.60, "{}", plan.path_length_m());
     // Tool down all along: the data file needs no rpy columns.
     assert!(!plan.orientation_varies(), "{}", plan.max_orientation_change_rad);
@@ -235,9 +243,11 @@ fn print_free_space(s: &Scene) {
 
 /// Start and goal poses clear for the whole arm (tool down, IK from q = 0, independent model).
 fn arm_clear_at_start_and_goal(chain: &Chain, s: &Scene) -> bool {
-    [s.start_m, s.goal_m].iter().all(|p| match ik(chain, &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()) {
-        Ok(sol) => independent_clearance(chain, &sol.q_rad, &s.obstacles, &radii(s)) >= MARGIN_M,
-        Err(_) => false,
+    [s.start_m, s.goal_m].iter().all(|p| {
+        match ik(chain, &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()) {
+            Ok(sol) => independent_clearance(chain, &sol.q_rad, &s.obstacles, &radii(s)) >= MARGIN_M,
+            Err(_) => false,
+        }
     })
 }
 
@@ -299,7 +309,11 @@ fn a_start_or_goal_pose_with_a_link_inside_a_sphere_is_an_error_naming_the_key()
     let e = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap_err();
     assert!(matches!(e, WholeArmError::Scene { key: "start", .. }), "{e}");
     let text = e.to_string();
-    assert!(text.starts_with("scene key `start`: the arm collides at the start pose") && text.contains("inside obstacles[0]"), "{text}");
+    assert!(
+        text.starts_with("scene key `start`: the arm collides at the start pose")
+            && text.contains("inside obstacles[0]"),
+        "{text}"
+    );
     // The same sphere over the goal's forearm.
     let s = scene("start: [0.096, -0.201, -0.14]\ngoal: [0.207, 0.1, 0.015]\nobstacles: [{center: [0.15, 0.07, 0.10], radius: 0.02}]\n");
     let e = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap_err().to_string();
@@ -312,7 +326,11 @@ fn a_start_or_goal_pose_with_a_link_inside_a_sphere_is_an_error_naming_the_key()
     let mut near = s.clone();
     near.obstacles[0].radius_m = 0.02 + c.clearance_m - 0.002; // 2 mm from the link
     let e = plan_whole_arm(&near, &WholeArmOptions::default()).unwrap_err().to_string();
-    assert!(e.starts_with("scene key `start`") && e.contains("within the margin 8.00 mm (`arm.min_clearance_m` plus the tracking allowance)"), "{e}");
+    assert!(
+        e.starts_with("scene key `start`")
+            && e.contains("within the margin 8.00 mm (`arm.min_clearance_m` plus the tracking allowance)"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -326,7 +344,10 @@ fn an_unreachable_tool_orientation_is_an_error_naming_arm_tool_rpy() {
     // A point out of reach names the point's key.
     let s = scene("start: [0.2, 0.0, 0.0]\ngoal: [0.6, 0.0, 0.0]\nobstacles: []\n");
     let e = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap_err().to_string();
-    assert!(e.starts_with("scene key `goal`: [0.6000, 0.0000, 0.0000] m is") && e.contains("beyond the arm's reach"), "{e}");
+    assert!(
+        e.starts_with("scene key `goal`: [0.6000, 0.0000, 0.0000] m is") && e.contains("beyond the arm's reach"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -345,7 +366,11 @@ fn arm_keys_out_of_range_are_scene_errors_naming_the_key() {
     }
     let e = Scene::parse(&format!("{base}arm: {{tool_yaw: loose}}\n"), "s.yaml").unwrap_err().to_string();
     assert!(e.contains("tool_yaw") && e.contains("fixed") && e.contains("free"), "{e}");
-    let s = Scene::parse(&format!("{base}arm: {{tool_yaw: free, tool_tilt_max_deg: 30, min_clearance_m: 0.01}}\n"), "s.yaml").unwrap();
+    let s = Scene::parse(
+        &format!("{base}arm: {{tool_yaw: free, tool_tilt_max_deg: 30, min_clearance_m: 0.01}}\n"),
+        "s.yaml",
+    )
+    .unwrap();
     assert_eq!(s.arm.tool_yaw, motomini_dik::planner::ToolYaw::Free);
     assert_eq!((s.arm.tool_tilt_max_deg, s.arm.min_clearance_m), (30.0, 0.01));
 }
@@ -353,9 +378,14 @@ fn arm_keys_out_of_range_are_scene_errors_naming_the_key() {
 #[test]
 fn options_out_of_range_are_errors_naming_the_field() {
     let s = paper();
-    let e = plan_whole_arm(&s, &WholeArmOptions { joint_step_max_rad: -0.1, ..WholeArmOptions::default() }).unwrap_err().to_string();
+    let e = plan_whole_arm(&s, &WholeArmOptions { joint_step_max_rad: -0.1, ..WholeArmOptions::default() })
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("whole-arm option `joint_step_max_rad`"), "{e}");
-    let e = plan_whole_arm(&s, &WholeArmOptions { start_q_rad: Some(JointVector::zeros()), ..WholeArmOptions::default() }).unwrap_err().to_string();
+    let e =
+        plan_whole_arm(&s, &WholeArmOptions { start_q_rad: Some(JointVector::zeros()), ..WholeArmOptions::default() })
+            .unwrap_err()
+            .to_string();
     assert!(e.starts_with("whole-arm option `start_q_rad`: puts the tool"), "{e}");
 }
 
@@ -370,7 +400,9 @@ fn a_given_start_configuration_is_the_first_sample() {
 
 #[test]
 fn an_unobstructed_scene_is_planned_by_the_field_on_the_straight_line() {
-    let s = scene("start: [0.22, 0.08, 0.0]\ngoal: [0.22, -0.08, 0.0]\nobstacles: [{center: [0.28, 0.0, -0.08], radius: 0.02}]\n");
+    let s = scene(
+        "start: [0.22, 0.08, 0.0]\ngoal: [0.22, -0.08, 0.0]\nobstacles: [{center: [0.28, 0.0, -0.08], radius: 0.02}]\n",
+    );
     let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
     check_plan(&s, &plan);
     assert_eq!(plan.stats.method, WholeArmMethod::Field);

@@ -37,7 +37,15 @@ fn a_path_of_a_tenth_of_a_millimetre_ends_with_auto_latency() {
 fn a_one_point_path_away_from_the_arm_is_approached_and_ends() {
     let q0 = q_at(&(START + Vector3::new(0.0, 0.005, 0.0)));
     for latency in [LatencyMode::Auto { prior_s: 0.2 }, LatencyMode::Off] {
-        let r = simulate_path(&[pt(START, 0.5)], TrackerConfig { latency, ..TrackerConfig::default() }, q0, 0.2, 0.02, 0.0, 20.0);
+        let r = simulate_path(
+            &[pt(START, 0.5)],
+            TrackerConfig { latency, ..TrackerConfig::default() },
+            q0,
+            0.2,
+            0.02,
+            0.0,
+            20.0,
+        );
         assert!(r.done, "{latency:?}: the run never ended");
         assert!(r.final_error_m < 0.0002, "{latency:?}: {}", r.final_error_m);
     }

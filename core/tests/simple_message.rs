@@ -16,10 +16,7 @@ use proptest::prelude::*;
 fn hex(words: &str) -> Vec<u8> {
     let digits: String = words.chars().filter(|c| c.is_ascii_hexdigit()).collect();
     assert_eq!(digits.len() % 2, 0, "odd number of hex digits in {words:?}");
-    (0..digits.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(&digits[i..i + 2], 16).unwrap())
-        .collect()
+    (0..digits.len()).step_by(2).map(|i| u8::from_str_radix(&digits[i..i + 2], 16).unwrap()).collect()
 }
 
 /// `words` followed by `zeros` zero bytes.
@@ -53,10 +50,7 @@ fn assert_only_whole_frame_decodes(frame: &[u8]) {
     }
     let mut longer = frame.to_vec();
     longer.push(0);
-    assert_eq!(
-        Message::decode(&longer),
-        Err(CodecError::TrailingBytes { length: frame.len(), got: frame.len() + 1 })
-    );
+    assert_eq!(Message::decode(&longer), Err(CodecError::TrailingBytes { length: frame.len(), got: frame.len() + 1 }));
 }
 
 /// The frame of §4.9 "CHECK_MOTION_READY request" (68 bytes).
@@ -66,26 +60,17 @@ fn check_motion_ready_frame() -> Vec<u8> {
 
 /// The frame of §4.9 "Reply: TRUE" (76 bytes).
 fn reply_true_frame() -> Vec<u8> {
-    hex_then_zeros(
-        "48000000 d2070000 03000000 01000000 | 00000000 00000000 a50d0300 00000000 00000000",
-        40,
-    )
+    hex_then_zeros("48000000 d2070000 03000000 01000000 | 00000000 00000000 a50d0300 00000000 00000000", 40)
 }
 
 /// The frame of §4.9 "Reply to START_TRAJ_MODE: NOT_READY / NOT_REMOTE (5 / 5005)".
 fn reply_not_remote_frame() -> Vec<u8> {
-    hex_then_zeros(
-        "48000000 d2070000 03000000 01000000 | 00000000 00000000 b90d0300 05000000 8d130000",
-        40,
-    )
+    hex_then_zeros("48000000 d2070000 03000000 01000000 | 00000000 00000000 b90d0300 05000000 8d130000", 40)
 }
 
 /// The frame of §4.9 "JOINT_TRAJ_PT_FULL": 36 bytes given, the other 116 (pos[1..], vel, acc) zero.
 fn joint_traj_pt_full_frame() -> Vec<u8> {
-    hex_then_zeros(
-        "94000000 0e000000 02000000 00000000 | 00000000 01000000 0f000000 0000003f cdcccc3d",
-        152 - 36,
-    )
+    hex_then_zeros("94000000 0e000000 02000000 00000000 | 00000000 01000000 0f000000 0000003f cdcccc3d", 152 - 36)
 }
 
 /// The frame of §4.9 "ROBOT_STATUS: servos on, AUTO, motion possible" (44 bytes).
@@ -276,7 +261,10 @@ fn read_single_io_request_and_reply_frames() {
     let m = decode_and_reencode(&frame);
     assert_eq!(
         m,
-        Message::reply(Body::ReadSingleIoReply(ReadSingleIoReply { value: 1, result_code: io_result::OK }), ReplyCode::Success)
+        Message::reply(
+            Body::ReadSingleIoReply(ReadSingleIoReply { value: 1, result_code: io_result::OK }),
+            ReplyCode::Success
+        )
     );
 
     // Reply to an address that cannot be read: value 0, result_code 1001 (0x3e9), reply_code FAILURE.
@@ -379,7 +367,10 @@ fn oversized_length_prefix_is_an_error() {
         let mut frame = length.to_le_bytes().to_vec();
         frame.extend(hex("0e000000 02000000 00000000"));
         assert_eq!(Message::decode(&frame), Err(CodecError::Oversized { length: length as usize }), "{length}");
-        assert_eq!(body_length_from_prefix(length.to_le_bytes()), Err(CodecError::Oversized { length: length as usize }));
+        assert_eq!(
+            body_length_from_prefix(length.to_le_bytes()),
+            Err(CodecError::Oversized { length: length as usize })
+        );
     }
     // The largest accepted length: a 1023-byte frame.
     assert_eq!(body_length_from_prefix(1019i32.to_le_bytes()), Ok(1019));
@@ -428,7 +419,8 @@ fn body_size_mismatch_is_an_error() {
 #[test]
 fn bad_headers_are_errors() {
     // (comm_type, reply_code) pairs simple_message drops (§1.2), plus values outside the enums.
-    let bad: [(i32, i32); 12] = [(0, 0), (0, 1), (3, 0), (1, 1), (1, 2), (2, 1), (2, 2), (4, 0), (-1, 0), (3, 3), (3, -1), (2, -1)];
+    let bad: [(i32, i32); 12] =
+        [(0, 0), (0, 1), (3, 0), (1, 1), (1, 2), (2, 1), (2, 2), (4, 0), (-1, 0), (3, 3), (3, -1), (2, -1)];
     for (comm, reply) in bad {
         let mut frame = hex("0c000000 01000000");
         frame.extend(comm.to_le_bytes());
@@ -441,10 +433,7 @@ fn bad_headers_are_errors() {
     }
     // A MOTION_REPLY pushed as a topic with reply_code 1.
     let frame = hex_then_zeros("48000000 d2070000 01000000 01000000", 60);
-    assert_eq!(
-        Message::decode(&frame),
-        Err(CodecError::BadHeader { msg_type: 2002, comm_type: 1, reply_code: 1 })
-    );
+    assert_eq!(Message::decode(&frame), Err(CodecError::BadHeader { msg_type: 2002, comm_type: 1, reply_code: 1 }));
     // The good pairs.
     for (comm, reply) in [(1i32, 0i32), (2, 0), (3, 1), (3, 2)] {
         let mut frame = hex("0c000000 01000000");
@@ -709,7 +698,14 @@ fn wire_enums() {
         (1, 2, 4, 8)
     );
     assert_eq!(
-        (io_result::OK, io_result::READ_ADDRESS, io_result::WRITE_ADDRESS, io_result::VALUE, io_result::READ_API, io_result::WRITE_API),
+        (
+            io_result::OK,
+            io_result::READ_ADDRESS,
+            io_result::WRITE_ADDRESS,
+            io_result::VALUE,
+            io_result::READ_API,
+            io_result::WRITE_API
+        ),
         (0, 1001, 1002, 1003, 1004, 1005)
     );
 }
@@ -761,17 +757,34 @@ fn body(f: impl Strategy<Value = f32> + Clone + 'static) -> BoxedStrategy<Body> 
         ),
         (i(), i(), f.clone(), joints(f.clone()), joints(f.clone()), joints(f.clone())).prop_map(
             |(robot_id, valid_fields, time_s, positions, velocities, accelerations)| {
-                Body::JointFeedback(JointFeedback { robot_id, valid_fields, time_s, positions, velocities, accelerations })
+                Body::JointFeedback(JointFeedback {
+                    robot_id,
+                    valid_fields,
+                    time_s,
+                    positions,
+                    velocities,
+                    accelerations,
+                })
             }
         ),
         (i(), i(), i(), joints(f.clone())).prop_map(|(robot_id, sequence, command, data)| {
             Body::MotionCtrl(MotionCtrl { robot_id, sequence, command: Command(command), data })
         }),
-        (i(), i(), i(), i(), i(), joints(f.clone())).prop_map(|(robot_id, sequence, command, result, subcode, data)| {
-            Body::MotionReply(MotionReply { robot_id, sequence, command, result: ResultCode(result), subcode, data })
-        }),
+        (i(), i(), i(), i(), i(), joints(f.clone())).prop_map(
+            |(robot_id, sequence, command, result, subcode, data)| {
+                Body::MotionReply(MotionReply {
+                    robot_id,
+                    sequence,
+                    command,
+                    result: ResultCode(result),
+                    subcode,
+                    data,
+                })
+            }
+        ),
         any::<u32>().prop_map(|address| Body::ReadSingleIo(ReadSingleIo { address })),
-        (any::<u32>(), i()).prop_map(|(value, result_code)| Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code })),
+        (any::<u32>(), i())
+            .prop_map(|(value, result_code)| Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code })),
         (any::<u32>(), any::<u32>()).prop_map(|(address, value)| Body::WriteSingleIo(WriteSingleIo { address, value })),
         i().prop_map(|result_code| Body::WriteSingleIoReply(WriteSingleIoReply { result_code })),
     ]

@@ -19,8 +19,8 @@ use motomini_dik::kinematics::JointVector;
 use motomini_dik::motoros::driver::{Driver, DriverEvent, Outcome, Pump};
 use motomini_dik::motoros::link::{LinkError, MotionLink, StateSource};
 use motomini_dik::motoros::simple_message::{
-    io_result, subcode_name, tri_state, valid_fields, Body, JointFeedback, Message, ReadSingleIo, RobotStatus as WireStatus,
-    WriteSingleIo,
+    io_result, subcode_name, tri_state, valid_fields, Body, JointFeedback, Message, ReadSingleIo,
+    RobotStatus as WireStatus, WriteSingleIo,
 };
 use motomini_dik::motoros::{Trajectory, TrajectoryPoint};
 use rosrust_msg::control_msgs::FollowJointTrajectoryFeedback;
@@ -149,7 +149,8 @@ fn return_code(ok: bool) -> ServiceReturnCode {
 /// motoman_driver's joint_feedback_relay_handler fills them (§2.3).
 pub fn feedback_vectors(fb: &JointFeedback) -> (JointVector, Option<JointVector>) {
     let q = JointVector::from_fn(|j, _| f64::from(fb.positions[j]));
-    let qd = (fb.valid_fields & valid_fields::VELOCITY != 0).then(|| JointVector::from_fn(|j, _| f64::from(fb.velocities[j])));
+    let qd = (fb.valid_fields & valid_fields::VELOCITY != 0)
+        .then(|| JointVector::from_fn(|j, _| f64::from(fb.velocities[j])));
     (q, qd)
 }
 
@@ -251,7 +252,9 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                                     actual,
                                     error: JointTrajectoryPoint::default(),
                                 };
-                                for r in [joint_states.send(js).err(), feedback_states.send(fbm).err()].into_iter().flatten() {
+                                for r in
+                                    [joint_states.send(js).err(), feedback_states.send(fbm).err()].into_iter().flatten()
+                                {
                                     rosrust::ros_warn!("publishing state failed: {}", r);
                                 }
                             }
@@ -292,7 +295,8 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                     return;
                 }
                 let t = to_trajectory(&msg);
-                let r = if is_path { driver.joint_path_command(clock(), &t) } else { driver.joint_command(clock(), &t) };
+                let r =
+                    if is_path { driver.joint_path_command(clock(), &t) } else { driver.joint_command(clock(), &t) };
                 reporter.report(topic, &r);
             })
             .map_err(|x| e(&format!("{topic} subscriber"), x))?,
@@ -367,7 +371,12 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                         ReadSingleIORes { message: String::new(), success: true, value: r.value as i32 }
                     }
                     Ok(Body::ReadSingleIoReply(r)) => ReadSingleIORes {
-                        message: format!("read_single_io {}: {} ({})", req.address, io_result::describe(r.result_code), r.result_code),
+                        message: format!(
+                            "read_single_io {}: {} ({})",
+                            req.address,
+                            io_result::describe(r.result_code),
+                            r.result_code
+                        ),
                         success: false,
                         value: 0,
                     },
@@ -392,7 +401,10 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                     Ok(Body::WriteSingleIoReply(r)) => WriteSingleIORes {
                         message: format!(
                             "write_single_io {} = {}: {} ({})",
-                            req.address, req.value, io_result::describe(r.result_code), r.result_code
+                            req.address,
+                            req.value,
+                            io_result::describe(r.result_code),
+                            r.result_code
                         ),
                         success: false,
                     },
@@ -434,17 +446,17 @@ fn io_call(io: &Mutex<(IoConnector, Option<Box<dyn MotionLink>>)>, peer: &str, b
 fn log_event(event: &DriverEvent) {
     match event {
         DriverEvent::Refused(r) => {
-                rosrust::ros_err!("{}", r);
-            }
+            rosrust::ros_err!("{}", r);
+        }
         DriverEvent::LinkDown(t) => {
-                rosrust::ros_err!("motion: {}", t);
-            }
+            rosrust::ros_err!("motion: {}", t);
+        }
         DriverEvent::LinkUp(t) => {
-                rosrust::ros_info!("motion: {}", t);
-            }
+            rosrust::ros_info!("motion: {}", t);
+        }
         DriverEvent::StreamEnded(t) => {
-                rosrust::ros_warn!("{}", t);
-            }
+            rosrust::ros_warn!("{}", t);
+        }
     }
 }
 

@@ -16,9 +16,9 @@ pub fn param<T: serde::de::DeserializeOwned>(name: &str) -> Result<Option<T>, St
 pub fn param_f64(name: &str, default: f64) -> Result<f64, String> {
     let value = match param::<f64>(name) {
         Ok(v) => v,
-        Err(_) => param::<i32>(name)
-            .map(|v| v.map(f64::from))
-            .map_err(|_| format!("parameter {name}: expected a number"))?,
+        Err(_) => {
+            param::<i32>(name).map(|v| v.map(f64::from)).map_err(|_| format!("parameter {name}: expected a number"))?
+        }
     };
     match value {
         None => Ok(default),
@@ -29,9 +29,7 @@ pub fn param_f64(name: &str, default: f64) -> Result<f64, String> {
 
 /// `true` or `false`, or `default` when not set.
 pub fn param_bool(name: &str, default: bool) -> Result<bool, String> {
-    Ok(param::<bool>(name)
-        .map_err(|_| format!("parameter {name}: expected true or false"))?
-        .unwrap_or(default))
+    Ok(param::<bool>(name).map_err(|_| format!("parameter {name}: expected true or false"))?.unwrap_or(default))
 }
 
 /// A string, or `None` when not set. A number is taken as its text, since a value like
@@ -55,7 +53,9 @@ pub fn robot_chain(name: &str, base: &str, tip: &str) -> Result<(motomini_dik::k
         format!("parameter {name}: set, but not a string: expected the URDF text ({detail})")
     })?;
     match xml {
-        Some(xml) => Chain::from_urdf_str(&xml, name, base, tip).map(|c| (c, true)).map_err(|e| format!("parameter {name}: {e}")),
+        Some(xml) => {
+            Chain::from_urdf_str(&xml, name, base, tip).map(|c| (c, true)).map_err(|e| format!("parameter {name}: {e}"))
+        }
         None => Chain::from_urdf_str(MOTOMINI_URDF, "the bundled urdf/motomini.urdf", base, tip)
             .map(|c| (c, false))
             .map_err(|e| e.to_string()),

@@ -231,7 +231,8 @@ impl ActionServer {
     }
 
     fn publish_status(&self, list: &[GoalStatus]) {
-        let msg = GoalStatusArray { header: header(rosrust::now()), status_list: list.iter().map(status_msg).collect() };
+        let msg =
+            GoalStatusArray { header: header(rosrust::now()), status_list: list.iter().map(status_msg).collect() };
         if let Err(e) = self.publishers.status.send(msg) {
             rosrust::ros_warn!("cannot publish {}/status: {}", NS, e);
         }
@@ -240,7 +241,11 @@ impl ActionServer {
 
 /// Creates the action's topics and its check thread. Returns the server (the state thread
 /// calls [`ActionServer::on_robot_status`]) and its subscribers, to keep alive.
-pub fn start(driver: Arc<Driver>, clock: Clock, reporter: Reporter) -> Result<(Arc<ActionServer>, Vec<rosrust::Subscriber>), String> {
+pub fn start(
+    driver: Arc<Driver>,
+    clock: Clock,
+    reporter: Reporter,
+) -> Result<(Arc<ActionServer>, Vec<rosrust::Subscriber>), String> {
     let e = |what: &str, err: rosrust::error::Error| format!("cannot create {NS}/{what}: {err}");
     let names: [String; DOF] = driver.config().joint_names.clone();
     let mut config = ActionConfig::new(names.clone());
@@ -264,8 +269,10 @@ pub fn start(driver: Arc<Driver>, clock: Clock, reporter: Reporter) -> Result<(A
     {
         let server = server.clone();
         subscribers.push(
-            rosrust::subscribe(&format!("{NS}/goal"), 50, move |msg: FollowJointTrajectoryActionGoal| server.on_goal(msg))
-                .map_err(|x| e("goal subscriber", x))?,
+            rosrust::subscribe(&format!("{NS}/goal"), 50, move |msg: FollowJointTrajectoryActionGoal| {
+                server.on_goal(msg)
+            })
+            .map_err(|x| e("goal subscriber", x))?,
         );
     }
     {
@@ -295,6 +302,10 @@ pub fn start(driver: Arc<Driver>, clock: Clock, reporter: Reporter) -> Result<(A
             })
             .map_err(|x| format!("cannot start the {NS} thread: {x}"))?;
     }
-    rosrust::ros_info!("{}: FollowJointTrajectory action server up (goal threshold {} rad)", NS, lock(&server.action).config().goal_threshold_rad);
+    rosrust::ros_info!(
+        "{}: FollowJointTrajectory action server up (goal threshold {} rad)",
+        NS,
+        lock(&server.action).config().goal_threshold_rad
+    );
     Ok((server, subscribers))
 }

@@ -39,10 +39,10 @@ use motomini_dik::datafile;
 use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
 use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
-use motomini_dik::reference::Reference;
-use nalgebra::Rotation3;
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, ToolYaw, Trace};
+use motomini_dik::reference::Reference;
+use nalgebra::Rotation3;
 
 /// The reference period the trajectory node tracks at (s): path_planning_input's default.
 const REFERENCE_PERIOD_S: f64 = 0.025;
@@ -125,7 +125,13 @@ fn parse_args() -> Result<Args, Option<String>> {
     let out = cli.out.ok_or(Some("--out PATH is required".to_string()))?;
     if cli.whole_arm {
         // The end-effector planners' options mean nothing to the whole-arm planner.
-        for (given, flag) in [(cli.method.is_some(), "--method"), (cli.lambda.is_some(), "--lambda"), (cli.svg.is_some(), "--svg"), (cli.arm_aware, "--arm-aware"), (cli.allow_arm_collision, "--allow-arm-collision")] {
+        for (given, flag) in [
+            (cli.method.is_some(), "--method"),
+            (cli.lambda.is_some(), "--lambda"),
+            (cli.svg.is_some(), "--svg"),
+            (cli.arm_aware, "--arm-aware"),
+            (cli.allow_arm_collision, "--allow-arm-collision"),
+        ] {
             if given {
                 return Err(Some(format!("{flag} is an option of the end-effector planners, not of --whole-arm (the whole-arm planner keeps every link clear: scene keys arm.*)")));
             }
@@ -172,7 +178,10 @@ fn main() -> ExitCode {
         if let Some(out) = out_argument() {
             if out.is_file() {
                 match std::fs::remove_file(&out) {
-                    Ok(()) => eprintln!("apf_plan: removed {} (from an earlier run): nothing is at PATH after a failure", out.display()),
+                    Ok(()) => eprintln!(
+                        "apf_plan: removed {} (from an earlier run): nothing is at PATH after a failure",
+                        out.display()
+                    ),
                     Err(e) => eprintln!("apf_plan: cannot remove the earlier {}: {e}", out.display()),
                 }
             }
@@ -186,13 +195,16 @@ fn main() -> ExitCode {
 fn feasibility(scene: &Scene, points: &[datafile::PathPoint]) -> Result<(String, String), String> {
     let chain = arm::chain_for(scene).map_err(|e| format!("arm model: {e}"))?;
     let lines: Vec<usize> = (0..points.len()).map(|i| HEADER_LINES + i + 1).collect();
-    let reference = Reference::from_path(points, REFERENCE_PERIOD_S).and_then(|r| r.with_source_lines(&lines)).map_err(|e| format!("reference: {e}"))?;
+    let reference = Reference::from_path(points, REFERENCE_PERIOD_S)
+        .and_then(|r| r.with_source_lines(&lines))
+        .map_err(|e| format!("reference: {e}"))?;
     let [r, p, y] = scene.arm.tool_rpy;
     let rd = *Rotation3::from_euler_angles(r, p, y).matrix();
     // The trajectory node's defaults (velocity fraction, joint-limit margin).
     let limiter = JointLimiter::with_defaults(&chain).map_err(|e| format!("joint limits: {e}"))?;
     let started = Instant::now();
-    let f = check(&chain, &reference, &rd, &limiter, &JointVector::zeros(), &FeasibilityOptions::default()).map_err(|e| e.to_string())?;
+    let f = check(&chain, &reference, &rd, &limiter, &JointVector::zeros(), &FeasibilityOptions::default())
+        .map_err(|e| e.to_string())?;
     let line = format!(
         "feasibility: all {} samples ({} s apart) reachable with the tool orientation inside the joint limits on a continuous joint path clear of singularities (largest joint step {:.4} rad; {:.1} ms)",
         reference.samples().len(),
@@ -200,7 +212,9 @@ fn feasibility(scene: &Scene, points: &[datafile::PathPoint]) -> Result<(String,
         f.max_joint_step_rad,
         started.elapsed().as_secs_f64() * 1e3
     );
-    let timing = f.timing_warning(&chain.joint_names()).map(|w| format!("WARNING: {w}")).unwrap_or_else(|| format!("timing: within the joint speed limits (at most {:.2} of them)", f.worst_speed_ratio));
+    let timing = f.timing_warning(&chain.joint_names()).map(|w| format!("WARNING: {w}")).unwrap_or_else(|| {
+        format!("timing: within the joint speed limits (at most {:.2} of them)", f.worst_speed_ratio)
+    });
     Ok((line, timing))
 }
 
@@ -372,7 +386,8 @@ fn write(args: &Args, points: &[datafile::PathPoint], header: &[String]) -> u8 {
 
 /// `--whole-arm`: the joint-space planner, every link clear (module doc).
 fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
-    let options = WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
+    let options =
+        WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
     let started = Instant::now();
     let result = plan_whole_arm(scene, &options);
     let wall = started.elapsed();
@@ -419,7 +434,11 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
     println!("  method:         {method}");
     println!("  path length:    {:.4} m ({} samples)", plan.path_length_m(), plan.q_rad.len());
     println!("  arm clearance:  {:.2} mm certified over the whole motion (smallest on segment {segment})", worst * 1e3);
-    println!("  tool tilt:      {:.2} deg at most; orientation {}", plan.max_tilt_rad.to_degrees(), if plan.orientation_varies() { "varies (rpy columns written)" } else { "constant (no rpy columns)" });
+    println!(
+        "  tool tilt:      {:.2} deg at most; orientation {}",
+        plan.max_tilt_rad.to_degrees(),
+        if plan.orientation_varies() { "varies (rpy columns written)" } else { "constant (no rpy columns)" }
+    );
     println!("  total time:     {:.2} s (Σ Δt)", plan.total_time_s());
     println!("  planning time:  {:.2} ms (wall, plan + continuous check)", wall.as_secs_f64() * 1e3);
     let points = plan.path_points();

@@ -35,11 +35,10 @@ use clap::{ArgAction, CommandFactory, Parser};
 use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::Scene;
-use motomini_dik_ros::bag::{self, TimeOrigin};
 use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
 use motomini_dik::results::table::{self, Experiment, Row};
 use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};
-
+use motomini_dik_ros::bag::{self, TimeOrigin};
 
 struct Plan {
     lambda: Option<f64>,
@@ -99,11 +98,17 @@ struct Cli {
 /// The parsed and checked arguments; `Err(None)` after --help.
 fn parse_args() -> Result<Args, Option<String>> {
     let cli: Cli = motomini_dik_ros::cli::parse()?;
-    let mut a = Args { out: PathBuf::new(), scene: cli.scene, path: cli.path, plans: vec![], runs: vec![], sweeps: vec![] };
+    let mut a =
+        Args { out: PathBuf::new(), scene: cli.scene, path: cli.path, plans: vec![], runs: vec![], sweeps: vec![] };
     for v in cli.plan.chunks(3) {
         let lambda = match v[0].as_str() {
             "modified" => None,
-            l => Some(l.parse::<f64>().ok().filter(|l| l.is_finite() && *l > 0.0).ok_or_else(|| format!("--plan: `{l}` is neither `modified` nor a λ > 0"))?),
+            l => Some(
+                l.parse::<f64>()
+                    .ok()
+                    .filter(|l| l.is_finite() && *l > 0.0)
+                    .ok_or_else(|| format!("--plan: `{l}` is neither `modified` nor a λ > 0"))?,
+            ),
         };
         a.plans.push(Plan { lambda, file: PathBuf::from(&v[1]), label: v[2].clone() });
     }
@@ -119,7 +124,11 @@ fn parse_args() -> Result<Args, Option<String>> {
     }
     for v in cli.sweep.chunks(3) {
         let l = &v[0];
-        let latency_s = l.parse::<f64>().ok().filter(|l| l.is_finite() && *l >= 0.0).ok_or_else(|| format!("--sweep: latency `{l}` is not a number >= 0"))?;
+        let latency_s = l
+            .parse::<f64>()
+            .ok()
+            .filter(|l| l.is_finite() && *l >= 0.0)
+            .ok_or_else(|| format!("--sweep: latency `{l}` is not a number >= 0"))?;
         a.sweeps.push(Sweep { latency_s, compensation: v[1].clone(), bag: PathBuf::from(&v[2]) });
     }
     a.out = cli.out.ok_or_else(|| "--out DIR is required".to_string())?;
@@ -155,17 +164,32 @@ struct Analysis {
 
 /// [`analyse_bag`] with a panic anywhere below it (a dependency's) turned into an error naming
 /// the bag: the report never ends in a panic.
-fn analyse(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&Trajectory>) -> Result<Analysis, String> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| analyse_bag(bag_file, label, chain, fallback_plan))) {
+fn analyse(
+    bag_file: &Path,
+    label: &str,
+    chain: &Chain,
+    fallback_plan: Option<&Trajectory>,
+) -> Result<Analysis, String> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| analyse_bag(bag_file, label, chain, fallback_plan)))
+    {
         Ok(result) => result,
         Err(panic) => {
-            let what = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown".into());
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown".into());
             Err(format!("{}: cannot be analysed (an internal failure: {what})", bag_file.display()))
         }
     }
 }
 
-fn analyse_bag(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Option<&Trajectory>) -> Result<Analysis, String> {
+fn analyse_bag(
+    bag_file: &Path,
+    label: &str,
+    chain: &Chain,
+    fallback_plan: Option<&Trajectory>,
+) -> Result<Analysis, String> {
     let run = bag::read_run(bag_file, chain).map_err(|e| e.to_string())?;
     if let Some(d) = &run.damage {
         eprintln!("bench_report: WARNING: {}: {d}; the run is analysed from what was read", bag_file.display());
@@ -173,19 +197,36 @@ fn analyse_bag(bag_file: &Path, label: &str, chain: &Chain, fallback_plan: Optio
     let planned = match (&run.planned, fallback_plan) {
         (Some(p), _) => p.clone(),
         (None, Some(p)) => p.clone(),
-        (None, None) => return Err(format!("{}: no reference message in the bag; pass --path FILE", bag_file.display())),
+        (None, None) => {
+            return Err(format!("{}: no reference message in the bag; pass --path FILE", bag_file.display()))
+        }
     };
     if run.t0_source == TimeOrigin::FirstJointState {
-        eprintln!("bench_report: {}: no reference clock and no desired pose: t = 0 is the first joint state", bag_file.display());
+        eprintln!(
+            "bench_report: {}: no reference clock and no desired pose: t = 0 is the first joint state",
+            bag_file.display()
+        );
     }
-    let metrics = TrackingMetrics::compute(&planned, &run.actual).with_orientation_errors(&planned, &run.reported_orientation_error);
+    let metrics = TrackingMetrics::compute(&planned, &run.actual)
+        .with_orientation_errors(&planned, &run.reported_orientation_error);
     let delay = tracking_delay(&planned, &run.actual, &DelayOptions::default());
     let latency_estimate_s = run.status.iter().rev().map(|s| s.latency_estimate_s).find(|l| l.is_finite());
     let figure = figures::tracking_figure(label, &planned, &run.actual, &run.reported_orientation_error);
-    let mut series_csv = String::from("t_s,planned_x_m,planned_y_m,planned_z_m,actual_x_m,actual_y_m,actual_z_m,error_m\n");
+    let mut series_csv =
+        String::from("t_s,planned_x_m,planned_y_m,planned_z_m,actual_x_m,actual_y_m,actual_z_m,error_m\n");
     for (&t, p) in run.actual.times_s().iter().zip(run.actual.positions_m()) {
         let d = planned.at(t);
-        let _ = writeln!(series_csv, "{t:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}", d.x, d.y, d.z, p.x, p.y, p.z, (d - p).norm());
+        let _ = writeln!(
+            series_csv,
+            "{t:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            d.x,
+            d.y,
+            d.z,
+            p.x,
+            p.y,
+            p.z,
+            (d - p).norm()
+        );
     }
     let actual_points = run
         .actual
@@ -230,7 +271,14 @@ fn run(a: Args) -> Result<(), String> {
             .iter()
             .flat_map(|q| scene.obstacles.iter().map(move |s| (q - s.center_m).norm() - s.radius_m))
             .fold(f64::INFINITY, f64::min);
-        rows.push(table::plan_row(&p.label, p.lambda, pts.len().saturating_sub(1), tr.path_length_m(), tr.end_s(), clearance));
+        rows.push(table::plan_row(
+            &p.label,
+            p.lambda,
+            pts.len().saturating_sub(1),
+            tr.path_length_m(),
+            tr.end_s(),
+            clearance,
+        ));
         paths.push(Path3 {
             label: format!("planned: {}", p.label),
             points: tr.positions_m().to_vec(),
@@ -250,12 +298,21 @@ fn run(a: Args) -> Result<(), String> {
         figure_links.push((r.label.clone(), file));
         rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
         if r.experiment == Experiment::Other && !paths.iter().any(|p| p.label.starts_with("actual")) {
-            paths.push(Path3 { label: format!("actual tool path: {}", r.label), points: an.actual_points, color: "#d62728".into() });
+            paths.push(Path3 {
+                label: format!("actual tool path: {}", r.label),
+                points: an.actual_points,
+                color: "#d62728".into(),
+            });
         }
     }
     if let (Some(scene), false) = (&scene, paths.is_empty()) {
-        let balls: Vec<Ball> = scene.obstacles.iter().map(|s| Ball { center_m: s.center_m, radius_m: s.radius_m }).collect();
-        let svg = figures::projections_figure("Paths among the obstacles (Fig. 10), three projections at one scale", &paths, &balls);
+        let balls: Vec<Ball> =
+            scene.obstacles.iter().map(|s| Ball { center_m: s.center_m, radius_m: s.radius_m }).collect();
+        let svg = figures::projections_figure(
+            "Paths among the obstacles (Fig. 10), three projections at one scale",
+            &paths,
+            &balls,
+        );
         write(&a.out.join("paths.svg"), &svg)?;
         figure_links.push(("paths".into(), "paths.svg".into()));
     }
@@ -269,10 +326,18 @@ fn run(a: Args) -> Result<(), String> {
         let _ = writeln!(md, "| Mock latency (s) | Compensation | Node's latency estimate (s) | Mean delay (s) [min, max] | Max error in motion (cm) | Final error (cm) | Execution time (s) |");
         let _ = writeln!(md, "|---|---|---|---|---|---|---|");
         for s in &a.sweeps {
-            let an = analyse(&s.bag, &format!("latency {} s, compensation {}", s.latency_s, s.compensation), &chain, fallback.as_ref())?;
+            let an = analyse(
+                &s.bag,
+                &format!("latency {} s, compensation {}", s.latency_s, s.compensation),
+                &chain,
+                fallback.as_ref(),
+            )?;
             let m = &an.metrics;
             let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
-            let delay = an.delay.map(|d| format!("{:.3} [{:.3}, {:.3}]", d.mean_s, d.min_s, d.max_s)).unwrap_or_else(|| "not matched".into());
+            let delay = an
+                .delay
+                .map(|d| format!("{:.3} [{:.3}, {:.3}]", d.mean_s, d.min_s, d.max_s))
+                .unwrap_or_else(|| "not matched".into());
             let _ = writeln!(
                 md,
                 "| {:.2} | {} | {} | {} | {:.3} | {:.3} | {} (planned {:.2}) |",
@@ -307,7 +372,10 @@ fn run(a: Args) -> Result<(), String> {
             });
         }
         md.push('\n');
-        write(&a.out.join("latency_sweep.svg"), &figures::latency_figure("Latency sweep: tracking delay and error vs the mock's latency", &sweep_points))?;
+        write(
+            &a.out.join("latency_sweep.svg"),
+            &figures::latency_figure("Latency sweep: tracking delay and error vs the mock's latency", &sweep_points),
+        )?;
         write(&a.out.join("sweep.csv"), &sweep_csv)?;
         figure_links.push(("latency sweep".into(), "latency_sweep.svg".into()));
     }

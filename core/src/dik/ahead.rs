@@ -145,7 +145,8 @@ pub fn joint_trajectory(
     // Bound: the tracker's approach timeout, the path, its goal timeout, and a second.
     let duration_s = reference.duration_s();
     let max_steps = ((2.0 * config.goal_timeout_s + duration_s + 1.0) / period_s).ceil() as usize;
-    let mut tracker = Tracker::new(chain.clone(), reference, *rotation_desired, limiter.clone(), config).map_err(|e| e.to_string())?;
+    let mut tracker = Tracker::new(chain.clone(), reference, *rotation_desired, limiter.clone(), config)
+        .map_err(|e| e.to_string())?;
 
     let mut samples = Vec::with_capacity(((duration_s + 1.0) / period_s).ceil() as usize + 2);
     let sigma0 = smallest_singular_value(&chain.jacobian(q_start_rad));
@@ -246,9 +247,15 @@ mod tests {
         let chain = Chain::motomini().unwrap();
         let a = Vector3::new(0.2, 0.05, 0.05);
         let b = Vector3::new(0.2, -0.05, 0.02);
-        let path = [PathPoint { position_m: a, rpy_rad: None, dt_s: 2.0 }, PathPoint { position_m: b, rpy_rad: None, dt_s: 0.1 }];
+        let path = [
+            PathPoint { position_m: a, rpy_rad: None, dt_s: 2.0 },
+            PathPoint { position_m: b, rpy_rad: None, dt_s: 0.1 },
+        ];
         let reference = Reference::from_path(&path, 0.025).unwrap();
-        let q0 = ik(&chain, &tool_down_pose(&a), &JointVector::new(0.2, 0.3, -0.2, 0.0, -0.4, 0.2), &IkOptions::default()).unwrap().q_rad;
+        let q0 =
+            ik(&chain, &tool_down_pose(&a), &JointVector::new(0.2, 0.3, -0.2, 0.0, -0.4, 0.2), &IkOptions::default())
+                .unwrap()
+                .q_rad;
         (chain, reference, q0)
     }
 
@@ -286,16 +293,25 @@ mod tests {
         let a = Vector3::new(0.2, 0.1, 0.05);
         let b = Vector3::new(0.2, -0.1, 0.05);
         // 0.2 m in 0.2 s: 1 m/s, far above what the joints allow.
-        let path = [PathPoint { position_m: a, rpy_rad: None, dt_s: 0.2 }, PathPoint { position_m: b, rpy_rad: None, dt_s: 0.1 }];
+        let path = [
+            PathPoint { position_m: a, rpy_rad: None, dt_s: 0.2 },
+            PathPoint { position_m: b, rpy_rad: None, dt_s: 0.1 },
+        ];
         let reference = Reference::from_path(&path, 0.025).unwrap();
-        let q0 = ik(&chain, &tool_down_pose(&a), &JointVector::new(0.4, 0.3, -0.2, 0.0, -0.4, 0.4), &IkOptions::default()).unwrap().q_rad;
+        let q0 =
+            ik(&chain, &tool_down_pose(&a), &JointVector::new(0.4, 0.3, -0.2, 0.0, -0.4, 0.4), &IkOptions::default())
+                .unwrap()
+                .q_rad;
         let limiter = JointLimiter::new(&chain, 0.5, 0.01, 10.0).unwrap();
         let rd = *tool_down_rotation().matrix();
         let t = joint_trajectory(&chain, &reference, &rd, &limiter, &TrackerConfig::default(), &q0, 0.025).unwrap();
         let vmax = chain.velocity_limits_rad_s();
         let fraction = t.max_velocity_fraction(&vmax);
         assert!(fraction <= 0.5 + 1e-9 && fraction > 0.45, "velocity fraction {fraction}");
-        assert!(t.samples.iter().any(|s| s.status == StatusCode::VelocityLimit && s.velocity_scale < 1.0 && s.limiting_joint.is_some()));
+        assert!(t
+            .samples
+            .iter()
+            .any(|s| s.status == StatusCode::VelocityLimit && s.velocity_scale < 1.0 && s.limiting_joint.is_some()));
         // Slower than planned, but it gets there, from rest to rest.
         assert!(t.duration_s() > reference.duration_s() + 0.2, "duration {}", t.duration_s());
         let last = t.samples.last().unwrap();
@@ -311,7 +327,9 @@ mod tests {
         let cfg = TrackerConfig::default();
         assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &q0, 0.0).unwrap_err().contains("period"));
         let outside = JointVector::new(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025).unwrap_err().contains("outside its joint limits"));
+        assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025)
+            .unwrap_err()
+            .contains("outside its joint limits"));
         let bad = TrackerConfig { goal_timeout_s: -1.0, ..cfg };
         assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &bad, &q0, 0.025).is_err());
     }

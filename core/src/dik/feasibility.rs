@@ -53,7 +53,12 @@ pub struct FeasibilityOptions {
 
 impl Default for FeasibilityOptions {
     fn default() -> Self {
-        FeasibilityOptions { max_joint_step_rad: 0.25, max_bisections: 8, ik: IkOptions::default(), singularity_halt: super::SingularityRule::default().halt }
+        FeasibilityOptions {
+            max_joint_step_rad: 0.25,
+            max_bisections: 8,
+            ik: IkOptions::default(),
+            singularity_halt: super::SingularityRule::default().halt,
+        }
     }
 }
 
@@ -115,7 +120,11 @@ impl std::fmt::Display for Infeasible {
             None => {}
         }
         let p = &self.position_m;
-        write!(f, "reference sample {} at t = {:.3} s, tool at [{:.4}, {:.4}, {:.4}] m", self.sample, self.time_s, p.x, p.y, p.z)?;
+        write!(
+            f,
+            "reference sample {} at t = {:.3} s, tool at [{:.4}, {:.4}, {:.4}] m",
+            self.sample, self.time_s, p.x, p.y, p.z
+        )?;
         match &self.rpy_rad {
             Some(a) => write!(f, ", orientation rpy [{:.4}, {:.4}, {:.4}] rad (the data file's): ", a.x, a.y, a.z)?,
             None => write!(f, ": ")?,
@@ -222,7 +231,10 @@ struct Solver<'a> {
 /// along the shortest rotation (`exp([log(R_b R_a^T) / 2]x) R_a`).
 fn midpoint(a: &Pose, b: &Pose) -> Pose {
     let half = rotation_vector(&(b.rotation.matrix() * a.rotation.matrix().transpose())) * 0.5;
-    Pose::from_parts(Translation3::from((a.translation.vector + b.translation.vector) * 0.5), Rotation3::new(half) * a.rotation)
+    Pose::from_parts(
+        Translation3::from((a.translation.vector + b.translation.vector) * 0.5),
+        Rotation3::new(half) * a.rotation,
+    )
 }
 
 impl Solver<'_> {
@@ -293,13 +305,18 @@ impl Solver<'_> {
                 limit_problem((joint, q[joint] > self.upper[joint]))
             }
             StepFailure::Jump { from, to } => {
-                let joint = (0..DOF).max_by(|&i, &j| (to[i] - from[i]).abs().total_cmp(&(to[j] - from[j]).abs())).unwrap_or(0);
+                let joint =
+                    (0..DOF).max_by(|&i, &j| (to[i] - from[i]).abs().total_cmp(&(to[j] - from[j]).abs())).unwrap_or(0);
                 Problem::BranchFlip { joint, from_rad: from[joint], to_rad: to[joint] }
             }
-            StepFailure::Ik { error: IkError::Unreachable { distance_m, reach_m, .. }, .. } => Problem::OutOfReach { distance_m, reach_m },
+            StepFailure::Ik { error: IkError::Unreachable { distance_m, reach_m, .. }, .. } => {
+                Problem::OutOfReach { distance_m, reach_m }
+            }
             StepFailure::Ik { error, from } => {
                 let (best, residuals) = match &error {
-                    IkError::NotConverged { best_q_rad, position_error_m, orientation_error_rad, .. } => (JointVector::from_column_slice(best_q_rad), (*position_error_m, *orientation_error_rad)),
+                    IkError::NotConverged { best_q_rad, position_error_m, orientation_error_rad, .. } => {
+                        (JointVector::from_column_slice(best_q_rad), (*position_error_m, *orientation_error_rad))
+                    }
                     _ => (from, (f64::NAN, f64::NAN)),
                 };
                 if let Some(l) = at_limit(&best) {
@@ -307,7 +324,9 @@ impl Solver<'_> {
                 }
                 // Not blocked by a limit on this configuration: is it reachable on another?
                 if let Ok(s) = ik(self.chain, b, &from, &self.options.ik) {
-                    let joint = (0..DOF).max_by(|&i, &j| (s.q_rad[i] - from[i]).abs().total_cmp(&(s.q_rad[j] - from[j]).abs())).unwrap_or(0);
+                    let joint = (0..DOF)
+                        .max_by(|&i, &j| (s.q_rad[i] - from[i]).abs().total_cmp(&(s.q_rad[j] - from[j]).abs()))
+                        .unwrap_or(0);
                     return Problem::BranchFlip { joint, from_rad: from[joint], to_rad: s.q_rad[joint] };
                 }
                 Problem::NoSolution { position_error_m: residuals.0, orientation_error_rad: residuals.1 }
@@ -320,15 +339,16 @@ impl Solver<'_> {
 /// orientation `rotation_desired` (R_d, base frame), from the arm's joint positions
 /// `q_arm_rad` (the seed of the first sample), with the joint limits and velocity limits of
 /// `limiter` (the loop's). See the module doc.
-pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f64>, limiter: &JointLimiter, q_arm_rad: &JointVector, options: &FeasibilityOptions) -> Result<Feasibility, Infeasible> {
+pub fn check(
+    chain: &Chain,
+    reference: &Reference,
+    rotation_desired: &Matrix3<f64>,
+    limiter: &JointLimiter,
+    q_arm_rad: &JointVector,
+    options: &FeasibilityOptions,
+) -> Result<Feasibility, Infeasible> {
     let (lower, upper) = limiter.usable_range_rad();
-    let solver = Solver {
-        chain,
-        lower,
-        upper,
-        options,
-        local: IkOptions { restarts: 0, ..options.ik.clone() },
-    };
+    let solver = Solver { chain, lower, upper, options, local: IkOptions { restarts: 0, ..options.ik.clone() } };
     let joint_names = chain.joint_names().map(|s| s.to_string());
     let samples = reference.samples();
     let period_s = reference.period_s();
@@ -363,8 +383,18 @@ pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f6
         Ok(q) => q,
         Err(_) => match ik(chain, &first, q_arm_rad, &options.ik) {
             Ok(s) if solver.in_range(&s.q_rad) => s.q_rad,
-            Ok(s) => return Err(refuse(0, solver.diagnose(StepFailure::Margin { q: s.q_rad }, &first, limiter.margin_rad()))),
-            Err(error) => return Err(refuse(0, solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, &first, limiter.margin_rad()))),
+            Ok(s) => {
+                return Err(refuse(
+                    0,
+                    solver.diagnose(StepFailure::Margin { q: s.q_rad }, &first, limiter.margin_rad()),
+                ))
+            }
+            Err(error) => {
+                return Err(refuse(
+                    0,
+                    solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, &first, limiter.margin_rad()),
+                ))
+            }
         },
     };
     q_path.push(q0);
@@ -385,18 +415,29 @@ pub fn check(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f6
     for k in 1..samples.len() {
         let b = target(k);
         let q_prev = q_path[k - 1];
-        let q = solver.continue_to(&q_prev, &a, &b, 0).map_err(|f| refuse(k, solver.diagnose(f, &b, limiter.margin_rad())))?;
+        let q = solver
+            .continue_to(&q_prev, &a, &b, 0)
+            .map_err(|f| refuse(k, solver.diagnose(f, &b, limiter.margin_rad())))?;
         let det = chain.jacobian(&q).determinant();
         if options.singularity_halt > 0.0 && det * det_prev < 0.0 {
             // σ_min passed 0 between the samples: name the joints at the nearer one.
             let at = if det.abs() < det_prev.abs() { q } else { q_prev };
-            return Err(refuse(k, solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, &b, limiter.margin_rad())));
+            return Err(refuse(
+                k,
+                solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, &b, limiter.margin_rad()),
+            ));
         }
         det_prev = det;
         a = b;
         let dq = q - q_prev;
         report.max_joint_step_rad = report.max_joint_step_rad.max(dq.amax());
-        let (joint, ratio) = (0..DOF).map(|i| (i, dq[i].abs() / (vmax[i] * period_s))).fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
+        let (joint, ratio) = (0..DOF).map(|i| (i, dq[i].abs() / (vmax[i] * period_s))).fold((0, 0.0), |best, c| {
+            if c.1 > best.1 {
+                c
+            } else {
+                best
+            }
+        });
         if ratio > report.worst_speed_ratio {
             report.worst_speed_ratio = ratio;
             report.worst_joint = joint;
@@ -441,12 +482,24 @@ impl Preflight {
 /// orientation of the track, or the held `rotation_desired`), and is refused otherwise; any
 /// other reference goes through [`check`] from the arm's joint positions `q_arm_rad`.
 #[allow(clippy::too_many_arguments)]
-pub fn preflight(chain: &Chain, reference: &Reference, rotation_desired: &Matrix3<f64>, limiter: &JointLimiter, q_arm_rad: &JointVector, degenerate_path_m: f64, orientation_tolerance_rad: f64, options: &FeasibilityOptions) -> Preflight {
+pub fn preflight(
+    chain: &Chain,
+    reference: &Reference,
+    rotation_desired: &Matrix3<f64>,
+    limiter: &JointLimiter,
+    q_arm_rad: &JointVector,
+    degenerate_path_m: f64,
+    orientation_tolerance_rad: f64,
+    options: &FeasibilityOptions,
+) -> Preflight {
     let path_length_m = reference.path_length_m();
     if path_length_m < degenerate_path_m && reference.path_angle_rad() < orientation_tolerance_rad {
         let pose = chain.forward(q_arm_rad);
         let distance_m = (reference.goal_m() - pose.translation.vector).norm();
-        let goal_rotation = reference.goal_rotation().map(|q| q.to_rotation_matrix()).unwrap_or_else(|| Rotation3::from_matrix_unchecked(*rotation_desired));
+        let goal_rotation = reference
+            .goal_rotation()
+            .map(|q| q.to_rotation_matrix())
+            .unwrap_or_else(|| Rotation3::from_matrix_unchecked(*rotation_desired));
         let angle_rad = crate::kinematics::orientation_error(&goal_rotation, &pose.rotation).norm();
         return if distance_m < degenerate_path_m && angle_rad < orientation_tolerance_rad {
             Preflight::AlreadyAtGoal { path_length_m, distance_m }
@@ -470,7 +523,14 @@ mod tests {
         let chain = Chain::motomini().unwrap();
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         // The mock's start pose: the paper's start, tool down.
-        let q = JointVector::from_column_slice(&[0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963]);
+        let q = JointVector::from_column_slice(&[
+            0.4500297738086902,
+            0.4612176557953227,
+            -0.13579926600132586,
+            0.0,
+            0.5970169217966892,
+            -0.4500297738086963,
+        ]);
         (chain, limiter, *tool_down_rotation().matrix(), q)
     }
 
@@ -494,7 +554,8 @@ mod tests {
     #[test]
     fn an_out_of_reach_point_names_its_line_time_and_joint() {
         let (chain, limiter, rd, q) = setup();
-        let path = [pt(0.207, 0.1, 0.015, 0.5), pt(0.25, 0.05, 0.05, 0.5), pt(0.6, 0.0, 0.1, 0.5), pt(0.2, 0.0, 0.0, 0.1)];
+        let path =
+            [pt(0.207, 0.1, 0.015, 0.5), pt(0.25, 0.05, 0.05, 0.5), pt(0.6, 0.0, 0.1, 0.5), pt(0.2, 0.0, 0.0, 0.1)];
         let r = Reference::from_path(&path, 0.025).unwrap().with_source_lines(&[3, 4, 5, 6]).unwrap();
         let e = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
         let text = e.to_string();

@@ -71,7 +71,9 @@ use thiserror::Error;
 use super::status::StatusCode;
 use crate::kinematics::{JointVector, KinematicsError};
 use crate::planner::scene::{Scene, Sphere, MAX_COORDINATE_M};
-use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES};
+use crate::planner::swept::{
+    configuration_clearance, segment_clear, ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES,
+};
 
 /// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
 pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
@@ -121,7 +123,11 @@ pub struct GuardConfig {
 
 impl Default for GuardConfig {
     fn default() -> Self {
-        GuardConfig { margin_m: DEFAULT_MIN_CLEARANCE_M, slow_distance_m: DEFAULT_SLOW_DISTANCE_M, approach_time_s: DEFAULT_APPROACH_TIME_S }
+        GuardConfig {
+            margin_m: DEFAULT_MIN_CLEARANCE_M,
+            slow_distance_m: DEFAULT_SLOW_DISTANCE_M,
+            approach_time_s: DEFAULT_APPROACH_TIME_S,
+        }
     }
 }
 
@@ -135,10 +141,16 @@ impl GuardConfig {
     pub fn validate(&self) -> Result<(), GuardError> {
         let err = |field: &'static str, message: String| Err(GuardError::Config { field, message });
         if !(self.margin_m.is_finite() && (0.0..=MAX_COORDINATE_M).contains(&self.margin_m)) {
-            return err("margin_m", format!("{} must be a finite clearance in [0, {MAX_COORDINATE_M}] m", self.margin_m));
+            return err(
+                "margin_m",
+                format!("{} must be a finite clearance in [0, {MAX_COORDINATE_M}] m", self.margin_m),
+            );
         }
         if !self.slow_distance_m.is_finite() || self.slow_distance_m > MAX_COORDINATE_M {
-            return err("slow_distance_m", format!("{} must be a finite distance <= {MAX_COORDINATE_M} m", self.slow_distance_m));
+            return err(
+                "slow_distance_m",
+                format!("{} must be a finite distance <= {MAX_COORDINATE_M} m", self.slow_distance_m),
+            );
         }
         if self.slow_distance_m < self.margin_m {
             return err(
@@ -380,14 +392,26 @@ pub struct Guard {
 
 impl Guard {
     /// A guard for `model` (built in planning frame `frame`) against the fixed spheres `scene_spheres`.
-    pub fn new(model: ArmModel, frame: &str, scene_spheres: &[Sphere], config: GuardConfig) -> Result<Guard, GuardError> {
+    pub fn new(
+        model: ArmModel,
+        frame: &str,
+        scene_spheres: &[Sphere],
+        config: GuardConfig,
+    ) -> Result<Guard, GuardError> {
         config.validate()?;
         for (index, s) in scene_spheres.iter().enumerate() {
             if let Err((field, problem)) = check_sphere(s) {
                 return Err(GuardError::Obstacle { index, message: format!("{field} {problem}") });
             }
         }
-        Ok(Guard { model, frame: frame.to_string(), config, spheres: scene_spheres.to_vec(), scene_count: scene_spheres.len(), live: Vec::new() })
+        Ok(Guard {
+            model,
+            frame: frame.to_string(),
+            config,
+            spheres: scene_spheres.to_vec(),
+            scene_count: scene_spheres.len(),
+            live: Vec::new(),
+        })
     }
 
     /// The guard of `scene`: its frame, capsule radii, base column and obstacles.
@@ -614,7 +638,11 @@ impl Guard {
     #[allow(clippy::result_large_err)] // boxing the error would allocate on the failing path
     pub fn check_path(&self, path: &[JointVector]) -> Result<f64, PathCollision> {
         let margin = self.config.margin_m;
-        let fail = |segment: usize, collision: Collision| PathCollision { segment, obstacle: self.obstacle_id(collision.obstacle), collision };
+        let fail = |segment: usize, collision: Collision| PathCollision {
+            segment,
+            obstacle: self.obstacle_id(collision.obstacle),
+            collision,
+        };
         match path {
             [] => Ok(f64::INFINITY),
             [q] => segment_clear(&self.model, q, q, &self.spheres, margin).map_err(|c| fail(0, c)),
@@ -719,7 +747,13 @@ impl LiveSet {
     pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> Result<(), LiveSetError> {
         let mut next = self.spheres.clone();
         for (index, m) in markers.iter().enumerate() {
-            let err = |field: &'static str, problem: String| LiveSetError::Marker { index, ns: m.ns.to_string(), id: m.id, field, problem };
+            let err = |field: &'static str, problem: String| LiveSetError::Marker {
+                index,
+                ns: m.ns.to_string(),
+                id: m.id,
+                field,
+                problem,
+            };
             match m.action {
                 MARKER_ADD => {
                     let sphere = marker_sphere(m, frame).map_err(|(field, problem)| err(field, problem))?;
@@ -750,7 +784,10 @@ impl LiveSet {
 fn marker_sphere(m: &MarkerInput<'_>, frame: &str) -> Result<Sphere, (&'static str, String)> {
     let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
     if marker_frame != frame {
-        return Err(("header.frame_id", format!("is `{}`, not the planning frame `{frame}` (markers are not transformed)", m.frame_id)));
+        return Err((
+            "header.frame_id",
+            format!("is `{}`, not the planning frame `{frame}` (markers are not transformed)", m.frame_id),
+        ));
     }
     if m.kind != MARKER_SPHERE {
         return Err(("type", format!("is {}: only SPHERE ({MARKER_SPHERE}) markers are obstacles", m.kind)));
@@ -769,13 +806,22 @@ fn marker_sphere(m: &MarkerInput<'_>, frame: &str) -> Result<Sphere, (&'static s
             return Err((field, format!("is {v} m: the sphere's diameter must be > 0")));
         }
         if v > 2.0 * MAX_COORDINATE_M {
-            return Err((field, format!("is {v:e} m: a diameter beyond {} m is not an obstacle of a tabletop arm", 2.0 * MAX_COORDINATE_M)));
+            return Err((
+                field,
+                format!(
+                    "is {v:e} m: a diameter beyond {} m is not an obstacle of a tabletop arm",
+                    2.0 * MAX_COORDINATE_M
+                ),
+            ));
         }
     }
     let [x, y, z] = m.scale_m;
     let d = x.max(y).max(z);
     if d - x.min(y).min(z) > SCALE_UNIFORM_TOLERANCE * d {
-        return Err(("scale", format!("is not uniform (x {x}, y {y}, z {z}): a sphere needs x = y = z (its diameter)")));
+        return Err((
+            "scale",
+            format!("is not uniform (x {x}, y {y}, z {z}): a sphere needs x = y = z (its diameter)"),
+        ));
     }
     Ok(Sphere { center_m: Vector3::from(m.position_m), radius_m: 0.5 * d })
 }
@@ -785,7 +831,15 @@ mod tests {
     use super::*;
 
     fn add<'a>(ns: &'a str, id: i32, p: [f64; 3], d: f64) -> MarkerInput<'a> {
-        MarkerInput { frame_id: "base", ns, id, kind: MARKER_SPHERE, action: MARKER_ADD, position_m: p, scale_m: [d; 3] }
+        MarkerInput {
+            frame_id: "base",
+            ns,
+            id,
+            kind: MARKER_SPHERE,
+            action: MARKER_ADD,
+            position_m: p,
+            scale_m: [d; 3],
+        }
     }
 
     #[test]
@@ -814,7 +868,15 @@ mod tests {
     #[test]
     fn markers_add_replace_delete_and_clear() {
         let mut set = LiveSet::new();
-        set.apply("base", &[add("a", 1, [0.1, 0.0, 0.2], 0.04), add("a", 2, [0.2, 0.0, 0.2], 0.02), add("b", 1, [0.0, 0.1, 0.2], 0.02)]).unwrap();
+        set.apply(
+            "base",
+            &[
+                add("a", 1, [0.1, 0.0, 0.2], 0.04),
+                add("a", 2, [0.2, 0.0, 0.2], 0.02),
+                add("b", 1, [0.0, 0.1, 0.2], 0.02),
+            ],
+        )
+        .unwrap();
         assert_eq!(set.spheres().len(), 3);
         assert_eq!(set.spheres()[0].sphere.radius_m, 0.02);
         // MODIFY (= ADD) replaces in place; DELETE removes by (ns, id) only.
@@ -839,21 +901,43 @@ mod tests {
         let cases: Vec<(MarkerInput, &str)> = vec![
             (add("live", 7, [0.1, 0.0, 0.2], f64::NAN), "markers[2] (ns \"live\", id 7): scale.x is NaN"),
             (add("live", 7, [0.1, f64::INFINITY, 0.2], 0.02), "markers[2] (ns \"live\", id 7): pose.position.y is inf"),
-            (add("live", 7, [0.1, 0.0, -1e3], 0.02), "markers[2] (ns \"live\", id 7): pose.position.z is -1e3 m: beyond 10 m"),
-            (add("live", 7, [0.1, 0.0, 0.2], -0.02), "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: the sphere's diameter must be > 0"),
+            (
+                add("live", 7, [0.1, 0.0, -1e3], 0.02),
+                "markers[2] (ns \"live\", id 7): pose.position.z is -1e3 m: beyond 10 m",
+            ),
+            (
+                add("live", 7, [0.1, 0.0, 0.2], -0.02),
+                "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: the sphere's diameter must be > 0",
+            ),
             (add("live", 7, [0.1, 0.0, 0.2], 0.0), "scale.x is 0 m"),
-            (MarkerInput { scale_m: [0.02, 0.03, 0.02], ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): scale is not uniform"),
-            (MarkerInput { kind: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): type is 1: only SPHERE (2)"),
-            (MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`"),
+            (
+                MarkerInput { scale_m: [0.02, 0.03, 0.02], ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[2] (ns \"live\", id 7): scale is not uniform",
+            ),
+            (
+                MarkerInput { kind: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[2] (ns \"live\", id 7): type is 1: only SPHERE (2)",
+            ),
+            (
+                MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[2] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`",
+            ),
             (MarkerInput { frame_id: "", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "header.frame_id is ``"),
-            (MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "markers[2] (ns \"live\", id 7): action is 1"),
+            (
+                MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[2] (ns \"live\", id 7): action is 1",
+            ),
         ];
         for (bad, expected) in cases {
-            let e = set.apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]).unwrap_err().to_string();
+            let e = set
+                .apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad])
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(expected), "{e} does not contain {expected}");
             assert_eq!(set, before, "a refused message changed the set");
         }
-        let many: Vec<MarkerInput> = (0..=MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
+        let many: Vec<MarkerInput> =
+            (0..=MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
         let e = set.apply("base", &many).unwrap_err();
         assert_eq!(e, LiveSetError::TooMany { count: MAX_LIVE_SPHERES + 2 });
         assert_eq!(set, before);

@@ -184,7 +184,11 @@ impl EstimatorConfig {
             && self.min_motion_rad >= 0.0
             && self.smoothing > 0.0
             && self.smoothing <= 1.0;
-        if ok { Ok(()) } else { Err(format!("bad latency estimator settings {self:?}")) }
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("bad latency estimator settings {self:?}"))
+        }
     }
 }
 
@@ -200,7 +204,13 @@ pub struct DelayEstimator {
 
 impl DelayEstimator {
     pub fn new(config: EstimatorConfig) -> DelayEstimator {
-        DelayEstimator { config, commands: History::default(), measurements: History::default(), estimate_s: None, updates: 0 }
+        DelayEstimator {
+            config,
+            commands: History::default(),
+            measurements: History::default(),
+            estimate_s: None,
+            updates: 0,
+        }
     }
 
     /// Forgets all samples (a new stream); keeps the last estimate.
@@ -237,7 +247,10 @@ impl DelayEstimator {
     /// delay is scored on the same measurements.
     fn cost(&self, delay_s: f64, t_end: f64) -> Option<f64> {
         // One sweep: measurements oldest to newest, the command cursor only moves forward.
-        let first = (0..self.measurements.len()).rev().take_while(|&i| self.measurements.get(i).0 >= t_end - self.config.window_s).last()?;
+        let first = (0..self.measurements.len())
+            .rev()
+            .take_while(|&i| self.measurements.get(i).0 >= t_end - self.config.window_s)
+            .last()?;
         let mut cursor = self.commands.index_at_or_before(self.measurements.get(first).0 - delay_s);
         let (mut sum, mut n) = (0.0, 0usize);
         for i in first..self.measurements.len() {
@@ -334,7 +347,14 @@ mod tests {
 
     fn motion(t: f64) -> JointVector {
         // A smooth, non-periodic joint motion (rad).
-        JointVector::new(0.3 * (0.7 * t).sin(), 0.2 * (1.1 * t).sin() + 0.05 * t, 0.1 * t.cos(), 0.0, 0.4 * (0.5 * t).sin(), 0.0)
+        JointVector::new(
+            0.3 * (0.7 * t).sin(),
+            0.2 * (1.1 * t).sin() + 0.05 * t,
+            0.1 * t.cos(),
+            0.0,
+            0.4 * (0.5 * t).sin(),
+            0.0,
+        )
     }
 
     #[test]

@@ -88,7 +88,12 @@ pub fn task_error(position_desired_m: &Vector3<f64>, rotation_desired: &Matrix3<
 /// (m/s on the linear part, rad/s on the angular part: a far start or a large disturbance is
 /// closed at a bounded speed instead of a jump).
 #[inline]
-pub fn task_velocity(gains: &Gains, velocity_desired: &Vector6<f64>, error: &Vector6<f64>, max_correction: (f64, f64)) -> Vector6<f64> {
+pub fn task_velocity(
+    gains: &Gains,
+    velocity_desired: &Vector6<f64>,
+    error: &Vector6<f64>,
+    max_correction: (f64, f64),
+) -> Vector6<f64> {
     let mut feedback = error * gains.gain;
     cap_norm(&mut feedback, 0, max_correction.0);
     cap_norm(&mut feedback, 3, max_correction.1);
@@ -107,7 +112,12 @@ pub fn task_velocity(gains: &Gains, velocity_desired: &Vector6<f64>, error: &Vec
 /// bias remains large: at σ = 0.03 (near the MotoMINI's wrist singularity) two steps deliver
 /// 60 %, four 79 %. The loop refines with `TrackerConfig::dls_refinement` steps everywhere; near
 /// singularities the rule's growing damping bounds the step.
-pub fn dls_refined(jacobian: &Jacobian, damping: f64, twist: &Vector6<f64>, refinement: usize) -> Result<JointVector, DlsError> {
+pub fn dls_refined(
+    jacobian: &Jacobian,
+    damping: f64,
+    twist: &Vector6<f64>,
+    refinement: usize,
+) -> Result<JointVector, DlsError> {
     let mut qdot = damped_least_squares(jacobian, damping, twist)?;
     for _ in 0..refinement {
         let residual = twist - jacobian * qdot;

@@ -61,7 +61,12 @@ impl JointLimiter {
 
     /// From the chain's URDF limits. `velocity_fraction` in (0, 1], `margin_rad` >= 0 and smaller
     /// than half of every joint's range, `brake_accel_rad_s2` > 0.
-    pub fn new(chain: &Chain, velocity_fraction: f64, margin_rad: f64, brake_accel_rad_s2: f64) -> Result<JointLimiter, String> {
+    pub fn new(
+        chain: &Chain,
+        velocity_fraction: f64,
+        margin_rad: f64,
+        brake_accel_rad_s2: f64,
+    ) -> Result<JointLimiter, String> {
         if !(velocity_fraction > 0.0 && velocity_fraction <= 1.0) {
             return Err(format!("velocity_fraction {velocity_fraction} must be in (0, 1]"));
         }
@@ -71,7 +76,9 @@ impl JointLimiter {
         let l = chain.limits();
         for (i, j) in l.iter().enumerate() {
             if !(margin_rad >= 0.0 && 2.0 * margin_rad < j.upper_rad - j.lower_rad) {
-                return Err(format!("joint_limit_margin_rad {margin_rad} must be >= 0 and below half of joint {i}'s range"));
+                return Err(format!(
+                    "joint_limit_margin_rad {margin_rad} must be >= 0 and below half of joint {i}'s range"
+                ));
             }
         }
         Ok(JointLimiter {
@@ -121,11 +128,8 @@ impl JointLimiter {
             } else {
                 q_rad[i] - (self.lower_rad[i] + self.margin_rad)
             };
-            let allowed = if room <= 0.0 {
-                0.0
-            } else {
-                (2.0 * self.brake_accel_rad_s2 * room).sqrt().min(room / dt_s)
-            };
+            let allowed =
+                if room <= 0.0 { 0.0 } else { (2.0 * self.brake_accel_rad_s2 * room).sqrt().min(room / dt_s) };
             let s_p = allowed / v.abs();
             if s_p < scale {
                 scale = s_p;

@@ -22,7 +22,12 @@ pub const STATUS_LAG_S: f64 = 0.05;
 
 /// The joint configuration of path point `position_m` with the tool orientation
 /// `rotation_desired`, from the previous point's solution `seed` (one continuous branch).
-pub fn point_configuration(chain: &Chain, position_m: &Vector3<f64>, rotation_desired: &Matrix3<f64>, seed: &JointVector) -> Result<JointVector, String> {
+pub fn point_configuration(
+    chain: &Chain,
+    position_m: &Vector3<f64>,
+    rotation_desired: &Matrix3<f64>,
+    seed: &JointVector,
+) -> Result<JointVector, String> {
     let target = Pose::from_parts(Translation3::from(*position_m), Rotation3::from_matrix_unchecked(*rotation_desired));
     ik(chain, &target, seed, &IkOptions::default()).map(|s| s.q_rad).map_err(|e| e.to_string())
 }
@@ -42,8 +47,14 @@ pub fn move_start(last_sent: Option<JointVector>, q_measured: &JointVector, q_re
 /// Duration of the move `q_start -> q_goal` (s): the planned Δt of the point (`planned_s`, None
 /// for the path's first point), or longer when a joint would exceed `velocity_limits_rad_s`
 /// (the firmware's cubic peaks at [`PEAK_TO_MEAN`] times the mean speed), at least [`MIN_MOVE_S`].
-pub fn move_duration_s(planned_s: Option<f64>, q_start: &JointVector, q_goal: &JointVector, velocity_limits_rad_s: &JointVector) -> f64 {
-    let needed = (0..DOF).map(|j| PEAK_TO_MEAN * (q_goal[j] - q_start[j]).abs() / velocity_limits_rad_s[j]).fold(0.0, f64::max);
+pub fn move_duration_s(
+    planned_s: Option<f64>,
+    q_start: &JointVector,
+    q_goal: &JointVector,
+    velocity_limits_rad_s: &JointVector,
+) -> f64 {
+    let needed =
+        (0..DOF).map(|j| PEAK_TO_MEAN * (q_goal[j] - q_start[j]).abs() / velocity_limits_rad_s[j]).fold(0.0, f64::max);
     planned_s.unwrap_or(FIRST_MOVE_S).max(needed).max(MIN_MOVE_S)
 }
 
@@ -52,8 +63,18 @@ pub fn move_duration_s(planned_s: Option<f64>, q_start: &JointVector, q_goal: &J
 /// [`STATUS_LAG_S`] after the move's planned end says it is not in motion
 /// (`status_at_rest_since_s`: the receive time of the latest such status, on the same clock as
 /// `sent_s`).
-pub fn move_settled(elapsed_s: f64, duration_s: f64, q: &JointVector, q_goal: &JointVector, tolerance_rad: f64, sent_s: f64, status_at_rest_since_s: Option<f64>) -> bool {
-    elapsed_s > duration_s && (q - q_goal).amax() < tolerance_rad && status_at_rest_since_s.is_some_and(|t| t > sent_s + duration_s + STATUS_LAG_S)
+pub fn move_settled(
+    elapsed_s: f64,
+    duration_s: f64,
+    q: &JointVector,
+    q_goal: &JointVector,
+    tolerance_rad: f64,
+    sent_s: f64,
+    status_at_rest_since_s: Option<f64>,
+) -> bool {
+    elapsed_s > duration_s
+        && (q - q_goal).amax() < tolerance_rad
+        && status_at_rest_since_s.is_some_and(|t| t > sent_s + duration_s + STATUS_LAG_S)
 }
 
 #[cfg(test)]
@@ -102,7 +123,10 @@ mod tests {
         let near = g + JointVector::from_element(1e-4);
         assert!(move_settled(1.1, 1.0, &near, &g, 1e-3, 10.0, Some(11.1)));
         assert!(!move_settled(0.9, 1.0, &near, &g, 1e-3, 10.0, Some(11.1)), "too early");
-        assert!(!move_settled(1.1, 1.0, &(g + JointVector::from_element(2e-3)), &g, 1e-3, 10.0, Some(11.1)), "not there");
+        assert!(
+            !move_settled(1.1, 1.0, &(g + JointVector::from_element(2e-3)), &g, 1e-3, 10.0, Some(11.1)),
+            "not there"
+        );
         assert!(!move_settled(1.1, 1.0, &near, &g, 1e-3, 10.0, Some(11.02)), "status from before the end");
         assert!(!move_settled(1.1, 1.0, &near, &g, 1e-3, 10.0, None), "no status at rest");
     }

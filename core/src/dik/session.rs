@@ -151,8 +151,23 @@ pub struct StatusReport<'a> {
 impl<'a> StatusReport<'a> {
     /// The status of a stopped (or finished) stream: velocity scale 0, no singular value,
     /// damping, joint or clearance.
-    pub fn stopped(code: StatusCode, message: StatusMessage<'a>, latency_used_s: f64, latency_estimate_s: Option<f64>) -> StatusReport<'a> {
-        StatusReport { code, message, velocity_scale: 0.0, min_singular_value: f64::NAN, damping: f64::NAN, latency_used_s, latency_estimate_s, limiting_joint: None, clearance_m: f64::NAN }
+    pub fn stopped(
+        code: StatusCode,
+        message: StatusMessage<'a>,
+        latency_used_s: f64,
+        latency_estimate_s: Option<f64>,
+    ) -> StatusReport<'a> {
+        StatusReport {
+            code,
+            message,
+            velocity_scale: 0.0,
+            min_singular_value: f64::NAN,
+            damping: f64::NAN,
+            latency_used_s,
+            latency_estimate_s,
+            limiting_joint: None,
+            clearance_m: f64::NAN,
+        }
     }
 }
 
@@ -293,7 +308,12 @@ impl StreamingSession {
     }
 
     fn stop(&self, code: StatusCode, why: String) -> Stop {
-        Stop { code, why, latency_used_s: self.tracker.latency_s(), latency_estimate_s: self.tracker.latency_estimate_s() }
+        Stop {
+            code,
+            why,
+            latency_used_s: self.tracker.latency_s(),
+            latency_estimate_s: self.tracker.latency_estimate_s(),
+        }
     }
 
     fn stopped_status<'a>(&'a self, code: StatusCode, message: StatusMessage<'a>) -> StatusReport<'a> {
@@ -345,17 +365,25 @@ impl StreamingSession {
                 io.log(LogLevel::Warn, format_args!("{WAIT_MESSAGE}"));
             }
             self.why = why;
-            return SessionStep::Continue(Diagnostics::status(self.stopped_status(code, StatusMessage::Text(&self.why))));
+            return SessionStep::Continue(Diagnostics::status(
+                self.stopped_status(code, StatusMessage::Text(&self.why)),
+            ));
         }
         if let Some(code) = self.fault_active.take() {
-            io.log(LogLevel::Info, format_args!("recovered from {}: restarting the stream at the current position", code.name()));
+            io.log(
+                LogLevel::Info,
+                format_args!("recovered from {}: restarting the stream at the current position", code.name()),
+            );
         }
         let joint = joint.expect("checked by stop_reason");
         // A new valid set of live spheres: the guard checks against it from now.
         if let Some(live) = io.take_live() {
             if let Some(guard) = self.tracker.guard_mut() {
                 match guard.set_live(live) {
-                    Ok(()) => io.log(LogLevel::Info, format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len())),
+                    Ok(()) => io.log(
+                        LogLevel::Info,
+                        format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
+                    ),
                     Err(e) => io.log(LogLevel::Error, format_args!("obstacles: {e} (the last valid set stays)")),
                 }
             }
@@ -365,7 +393,9 @@ impl StreamingSession {
             self.last_stamp_s = joint.stamp_s;
         }
         if self.tracker.phase() == Phase::Done {
-            return SessionStep::Continue(Diagnostics::status(self.stopped_status(StatusCode::Done, StatusMessage::Text(GOAL_REACHED))));
+            return SessionStep::Continue(Diagnostics::status(
+                self.stopped_status(StatusCode::Done, StatusMessage::Text(GOAL_REACHED)),
+            ));
         }
         if self.clock.is_stale(now_s) {
             io.log(LogLevel::Warn, format_args!("no point sent for {:.2} s (> ~stream_max_gap_s): ending the stream and restarting at the current position", self.config.stream_max_gap_s));
@@ -380,7 +410,10 @@ impl StreamingSession {
                 Ok(q0) => {
                     let t0 = self.clock.start(now_s);
                     io.send_point(&q0, &JointVector::zeros(), t0);
-                    io.log(LogLevel::Info, format_args!("stream started at the current position {:?} (zero velocity)", q0.as_slice()));
+                    io.log(
+                        LogLevel::Info,
+                        format_args!("stream started at the current position {:?} (zero velocity)", q0.as_slice()),
+                    );
                 }
                 Err(e) => {
                     let why = format!("cannot start: {e}");
@@ -395,7 +428,11 @@ impl StreamingSession {
             Ok(c) => c,
             Err(e) => {
                 self.clock.stop();
-                let code = if matches!(e, TrackerError::Collision(_)) { StatusCode::StoppedCollision } else { StatusCode::StoppedFault };
+                let code = if matches!(e, TrackerError::Collision(_)) {
+                    StatusCode::StoppedCollision
+                } else {
+                    StatusCode::StoppedFault
+                };
                 let why = e.to_string();
                 Self::halt(io, &why);
                 self.log_timing(io);
@@ -410,7 +447,9 @@ impl StreamingSession {
         let tracker = &self.tracker;
         let m = tracker.measured().expect("measured");
         let message = match (cycle.status, cycle.limiting_joint, tracker.guard_step()) {
-            (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => StatusMessage::Guard(cycle.status, g),
+            (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => {
+                StatusMessage::Guard(cycle.status, g)
+            }
             (_, Some(j), _) => StatusMessage::Joint(cycle.status, tracker.chain().joint_names()[j]),
             _ => StatusMessage::Name(cycle.status),
         };
@@ -449,7 +488,14 @@ impl StreamingSession {
             }),
             cycle: Some(cycle),
             measured: Some((m, actual_rotation)),
-            done: done.then(|| StatusReport::stopped(StatusCode::Done, StatusMessage::Text(GOAL_REACHED), tracker.latency_s(), tracker.latency_estimate_s())),
+            done: done.then(|| {
+                StatusReport::stopped(
+                    StatusCode::Done,
+                    StatusMessage::Text(GOAL_REACHED),
+                    tracker.latency_s(),
+                    tracker.latency_estimate_s(),
+                )
+            }),
         };
         if done && self.config.exit_when_done {
             SessionStep::Done(diagnostics)

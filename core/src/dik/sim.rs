@@ -7,9 +7,9 @@
 
 use std::fmt;
 
+use super::guard::LiveSphere;
 use super::latency::History;
 use super::session::{LogLevel, StreamIo};
-use super::guard::LiveSphere;
 use super::stream::START_VELOCITY_TOLERANCE;
 use super::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
 use crate::kinematics::JointVector;
@@ -32,7 +32,16 @@ pub struct DelayedPlant {
 
 impl DelayedPlant {
     pub fn new(q0_rad: JointVector, delay_s: f64) -> DelayedPlant {
-        DelayedPlant { delay_s, servo_lag_s: 0.0, noise_rad: 0.0, points: History::default(), stream_start_s: None, q_rad: q0_rad, last_update_s: 0.0, noise_state: 0.1 }
+        DelayedPlant {
+            delay_s,
+            servo_lag_s: 0.0,
+            noise_rad: 0.0,
+            points: History::default(),
+            stream_start_s: None,
+            q_rad: q0_rad,
+            last_update_s: 0.0,
+            noise_state: 0.1,
+        }
     }
 
     /// A point arrives at wall time `now_s`; time_from_start 0 opens a stream.
@@ -107,7 +116,11 @@ pub struct StreamedPlant {
 
 impl StreamedPlant {
     /// An arm at rest at `q0_rad` at time 0, with the mock's `config` and the chain's `limits`.
-    pub fn new(config: crate::motoros::PlantConfig, limits: [crate::kinematics::JointLimit; crate::kinematics::DOF], q0_rad: JointVector) -> StreamedPlant {
+    pub fn new(
+        config: crate::motoros::PlantConfig,
+        limits: [crate::kinematics::JointLimit; crate::kinematics::DOF],
+        q0_rad: JointVector,
+    ) -> StreamedPlant {
         StreamedPlant { plant: crate::motoros::Plant::new(config, limits, q0_rad, 0.0), last_time_ms: None }
     }
 
@@ -267,7 +280,15 @@ impl<A: SimArm> SimDriver<A> {
             arm,
             feedback: DriverFeedback::default(),
             now_s: 0.0,
-            status: StatusSample { received_s: 0.0, e_stopped: false, drives_powered: true, motion_possible: true, in_error: false, in_motion: false, error_code: 0 },
+            status: StatusSample {
+                received_s: 0.0,
+                e_stopped: false,
+                drives_powered: true,
+                motion_possible: true,
+                in_error: false,
+                in_motion: false,
+                error_code: 0,
+            },
             silent_until_s: f64::NEG_INFINITY,
             start_tolerance_rad: None,
             refuse_next: None,
@@ -380,13 +401,25 @@ impl<A: SimArm> StreamIo for SimDriver<A> {
         if time_from_start_s == 0.0 {
             let arm_q_rad = self.arm.q_rad();
             let at_rest = qdot_rad_s.amax() <= START_VELOCITY_TOLERANCE;
-            let at_arm = self.start_tolerance_rad.map_or(true, |tol| (0..q_rad.len()).all(|j| (q_rad[j] - arm_q_rad[j]).abs() <= tol[j]));
+            let at_arm = self
+                .start_tolerance_rad
+                .map_or(true, |tol| (0..q_rad.len()).all(|j| (q_rad[j] - arm_q_rad[j]).abs() <= tol[j]));
             let accepted = at_rest && at_arm && self.ready();
-            self.starts.push(StreamStart { time_s: now_s, q_rad: *q_rad, qdot_rad_s: *qdot_rad_s, arm_q_rad, accepted });
+            self.starts.push(StreamStart {
+                time_s: now_s,
+                q_rad: *q_rad,
+                qdot_rad_s: *qdot_rad_s,
+                arm_q_rad,
+                accepted,
+            });
             self.sequence = 0;
             if !self.ready() {
                 let (subcode, name) = self.not_ready_subcode();
-                self.refuse(NOT_READY, subcode, &format!("MotoROS refused joint_command point 0: NOT_READY (5) / {subcode} {name}"));
+                self.refuse(
+                    NOT_READY,
+                    subcode,
+                    &format!("MotoROS refused joint_command point 0: NOT_READY (5) / {subcode} {name}"),
+                );
                 return;
             }
             if !accepted {
@@ -398,13 +431,15 @@ impl<A: SimArm> StreamIo for SimDriver<A> {
             return; // the driver dropped the stream (refused): later points go nowhere
         }
         if let Some((result, subcode)) = self.refuse_next.take() {
-            let text = format!("MotoROS refused joint_command point {}: injected ({result}) / {subcode}", self.sequence);
+            let text =
+                format!("MotoROS refused joint_command point {}: injected ({result}) / {subcode}", self.sequence);
             self.refuse(result, subcode, &text);
             return;
         }
         if !self.ready() {
             let (subcode, name) = self.not_ready_subcode();
-            let text = format!("MotoROS refused joint_command point {}: NOT_READY (5) / {subcode} {name}", self.sequence);
+            let text =
+                format!("MotoROS refused joint_command point {}: NOT_READY (5) / {subcode} {name}", self.sequence);
             self.refuse(NOT_READY, subcode, &text);
             return;
         }

@@ -39,7 +39,10 @@ impl PointClock {
     /// `lead_s` >= 0; `max_gap_s` in (0, 3.0).
     pub fn new(lead_s: f64, max_gap_s: f64) -> Result<PointClock, String> {
         if !(lead_s.is_finite() && lead_s >= 0.0 && lead_s * 40.0 < DRIVER_QUEUE_LEN as f64) {
-            return Err(format!("stream_lead_s {lead_s} must be >= 0 and below {} s (the driver's queue)", DRIVER_QUEUE_LEN as f64 / 40.0));
+            return Err(format!(
+                "stream_lead_s {lead_s} must be >= 0 and below {} s (the driver's queue)",
+                DRIVER_QUEUE_LEN as f64 / 40.0
+            ));
         }
         if !(max_gap_s > 0.0 && max_gap_s < DRIVER_IDLE_TIMEOUT_S) {
             return Err(format!("stream_max_gap_s {max_gap_s} must be in (0, {DRIVER_IDLE_TIMEOUT_S}) s"));

@@ -155,23 +155,17 @@ impl DriverFeedback {
             None => Some((StatusCode::StoppedStaleState, "no robot_status received".into())),
             Some(s) if now_s - s.received_s > status_stale_s => Some((
                 StatusCode::StoppedStaleState,
-                format!(
-                    "robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)",
-                    now_s - s.received_s
-                ),
+                format!("robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)", now_s - s.received_s),
             )),
-            Some(s) if s.e_stopped => Some((
-                StatusCode::StoppedEStop,
-                "robot_status: e_stopped (emergency stop pressed)".into(),
-            )),
-            Some(s) if s.in_error => Some((
-                StatusCode::StoppedRobotError,
-                format!("robot_status: in_error, alarm code {}", s.error_code),
-            )),
-            Some(s) if !s.drives_powered => Some((
-                StatusCode::StoppedDrivesOff,
-                "robot_status: drives_powered is false (servos off)".into(),
-            )),
+            Some(s) if s.e_stopped => {
+                Some((StatusCode::StoppedEStop, "robot_status: e_stopped (emergency stop pressed)".into()))
+            }
+            Some(s) if s.in_error => {
+                Some((StatusCode::StoppedRobotError, format!("robot_status: in_error, alarm code {}", s.error_code)))
+            }
+            Some(s) if !s.drives_powered => {
+                Some((StatusCode::StoppedDrivesOff, "robot_status: drives_powered is false (servos off)".into()))
+            }
             _ => None,
         }
     }
@@ -246,7 +240,10 @@ mod tests {
     #[test]
     fn a_refused_point_stops_before_anything_else() {
         let mut f = healthy(1.0);
-        f.refused = Some((refusal_status(3, 3011), "MotoROS refused joint_command point 0: INVALID (3) / 3011 DATA_START_POS".into()));
+        f.refused = Some((
+            refusal_status(3, 3011),
+            "MotoROS refused joint_command point 0: INVALID (3) / 3011 DATA_START_POS".into(),
+        ));
         let (code, message) = f.stop_reason(1.0, 0.2).unwrap();
         assert_eq!(code, StatusCode::StoppedRefused);
         assert!(message.contains("3011"), "{message}");

@@ -77,7 +77,11 @@ impl RunStats {
             if (0.0..=duration_s).contains(&tau) {
                 self.max_error_during_motion_m = self.max_error_during_motion_m.max(m.error.fixed_rows::<3>(0).norm());
             }
-            if self.arrival_s.is_none() && tau > 0.0 && (goal - m.actual_position_m).norm() < arrival_tolerance_m && (tau > 0.5 * duration_s || duration_s == 0.0) {
+            if self.arrival_s.is_none()
+                && tau > 0.0
+                && (goal - m.actual_position_m).norm() < arrival_tolerance_m
+                && (tau > 0.5 * duration_s || duration_s == 0.0)
+            {
                 self.arrival_s = Some(tau);
             }
         }

@@ -137,8 +137,22 @@ impl TrackerConfig {
                 return Err(format!("latency {prior_s} s out of range [0, {}] s", self.estimator.max_delay_s.max(1.0)));
             }
         }
-        let positive = [self.max_correction.0, self.max_correction.1, self.start_tolerance.0, self.start_tolerance.1, self.goal_tolerance.0, self.goal_tolerance.1, self.goal_timeout_s, self.collision_halt_timeout_s];
-        if !positive.iter().all(|v| v.is_finite() && *v > 0.0) || !(self.settle_s >= 0.0 && self.settle_s.is_finite()) || self.estimate_every == 0 || !(self.max_deviation_rad > 0.0) || self.deviation_cycles == 0 {
+        let positive = [
+            self.max_correction.0,
+            self.max_correction.1,
+            self.start_tolerance.0,
+            self.start_tolerance.1,
+            self.goal_tolerance.0,
+            self.goal_tolerance.1,
+            self.goal_timeout_s,
+            self.collision_halt_timeout_s,
+        ];
+        if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
+            || !(self.settle_s >= 0.0 && self.settle_s.is_finite())
+            || self.estimate_every == 0
+            || !(self.max_deviation_rad > 0.0)
+            || self.deviation_cycles == 0
+        {
             return Err("tolerances, caps and timeouts must be > 0 (settle time >= 0)".into());
         }
         Ok(())
@@ -247,7 +261,13 @@ pub struct Tracker {
 impl Tracker {
     /// `rotation_desired`: the orientation R_d (base frame) held over the path when `reference`
     /// has no orientation track; with one, the track's R_d(t) is used and this is not.
-    pub fn new(chain: Chain, reference: Reference, rotation_desired: Matrix3<f64>, limiter: JointLimiter, config: TrackerConfig) -> Result<Tracker, TrackerError> {
+    pub fn new(
+        chain: Chain,
+        reference: Reference,
+        rotation_desired: Matrix3<f64>,
+        limiter: JointLimiter,
+        config: TrackerConfig,
+    ) -> Result<Tracker, TrackerError> {
         config.validate().map_err(TrackerError::Config)?;
         let estimator = DelayEstimator::new(config.estimator);
         Ok(Tracker {
@@ -322,11 +342,13 @@ impl Tracker {
             // commands had moved as far: the stamp less the first command's time would label
             // that measurement reference time 0, although the arm is already up to a sample
             // period of motion, ~1.3 mm on the paper path, past the start).
-            LatencyMode::Auto { prior_s } => self.estimator.estimate_s().unwrap_or_else(|| match (self.origin_s, self.onset_delay_s) {
-                (Some(_), Some(onset_delay)) => onset_delay,
-                (Some(origin), None) => prior_s.max(self.last_cmd_s - origin),
-                (None, _) => prior_s,
-            }),
+            LatencyMode::Auto { prior_s } => {
+                self.estimator.estimate_s().unwrap_or_else(|| match (self.origin_s, self.onset_delay_s) {
+                    (Some(_), Some(onset_delay)) => onset_delay,
+                    (Some(origin), None) => prior_s.max(self.last_cmd_s - origin),
+                    (None, _) => prior_s,
+                })
+            }
             LatencyMode::Off => 0.0,
             LatencyMode::Fixed(d) => d,
         }
@@ -462,7 +484,8 @@ impl Tracker {
         // Auto mode before the arm has responded: the delay is unknown, so the measurement
         // cannot be matched to a command; the arm started at rest on the first command, and the
         // best prediction is the command itself.
-        let q_pred = if matches!(self.config.latency, LatencyMode::Auto { .. }) && self.estimator.estimate_s().is_none() {
+        let q_pred = if matches!(self.config.latency, LatencyMode::Auto { .. }) && self.estimator.estimate_s().is_none()
+        {
             self.q_cmd
         } else {
             self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d)
@@ -473,8 +496,13 @@ impl Tracker {
         // delay considered already had. Either for `deviation_cycles` cycles in a row: fault.
         let deviation = match self.estimator.estimate_s() {
             Some(d_est) => self.estimator.commands().at(t_meas - d_est).map(|c| (q_meas - c).amax()).unwrap_or(0.0),
-            None => match (self.estimator.commands().get(0), self.estimator.commands().at(t_meas - self.config.estimator.max_delay_s)) {
-                ((_, q_start), Some(c_old)) if (q_meas - q_start).amax() < self.config.estimator.min_motion_rad => (c_old - q_start).amax(),
+            None => match (
+                self.estimator.commands().get(0),
+                self.estimator.commands().at(t_meas - self.config.estimator.max_delay_s),
+            ) {
+                ((_, q_start), Some(c_old)) if (q_meas - q_start).amax() < self.config.estimator.min_motion_rad => {
+                    (c_old - q_start).amax()
+                }
                 _ => 0.0,
             },
         };
@@ -511,7 +539,8 @@ impl Tracker {
         let sigma = smallest_singular_value(&jacobian);
         let damping = self.config.singularity.damping(sigma, self.config.gains.damping);
         let refinement = self.config.dls_refinement;
-        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement).map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
+        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement)
+            .map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
         let mut status = StatusCode::NoWarning;
         if sigma < self.config.singularity.warn {
             status = StatusCode::DecelerateForApproachingSingularity;
@@ -560,7 +589,11 @@ impl Tracker {
                 qdot_out = JointVector::zeros();
                 let since = *self.halted_since_s.get_or_insert(now_s);
                 if now_s - since > self.config.collision_halt_timeout_s {
-                    return Err(TrackerError::Collision(format!("held {:.1} s by the clearance guard (~collision_halt_timeout_s {} s): {g}", now_s - since, self.config.collision_halt_timeout_s)));
+                    return Err(TrackerError::Collision(format!(
+                        "held {:.1} s by the clearance guard (~collision_halt_timeout_s {} s): {g}",
+                        now_s - since,
+                        self.config.collision_halt_timeout_s
+                    )));
                 }
             } else {
                 self.halted_since_s = None;
@@ -605,7 +638,9 @@ impl Tracker {
                 // The reference ended for the arm, or, if the arm never showed motion (a path
                 // shorter than the onset, e.g. one point: the clock of `auto` would wait for it
                 // forever), on the command timeline one largest delay later.
-                if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s()) || self.command_time_s() >= self.reference.duration_s() + self.longest_delay_s() {
+                if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s())
+                    || self.command_time_s() >= self.reference.duration_s() + self.longest_delay_s()
+                {
                     self.phase = Phase::Hold;
                 }
             }
@@ -622,7 +657,11 @@ impl Tracker {
                 }
                 // Late on the arm's reference clock, or on the command timeline less the
                 // largest delay (a clock that never started still times out).
-                let late = measured.reference_time_s.unwrap_or(f64::NEG_INFINITY).max(self.command_time_s() - self.longest_delay_s()) - self.reference.duration_s();
+                let late = measured
+                    .reference_time_s
+                    .unwrap_or(f64::NEG_INFINITY)
+                    .max(self.command_time_s() - self.longest_delay_s())
+                    - self.reference.duration_s();
                 if self.phase != Phase::Done && late > self.config.goal_timeout_s {
                     return Err(TrackerError::Fault(format!(
                         "goal not reached {:.1} s after the planned arrival: {:.2} mm, {:.4} rad away (tolerance {} mm, {} rad)",

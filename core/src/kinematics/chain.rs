@@ -60,10 +60,7 @@ pub struct Chain {
 
 fn pose_from_urdf(origin: &urdf_rs::Pose) -> Pose {
     let rotation = Rotation3::from_euler_angles(origin.rpy[0], origin.rpy[1], origin.rpy[2]);
-    Pose::from_parts(
-        Translation3::new(origin.xyz[0], origin.xyz[1], origin.xyz[2]),
-        rotation,
-    )
+    Pose::from_parts(Translation3::new(origin.xyz[0], origin.xyz[1], origin.xyz[2]), rotation)
 }
 
 fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
@@ -81,26 +78,15 @@ fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
 impl Chain {
     /// The bundled MotoMINI URDF from `base` to `tool0`.
     pub fn motomini() -> Result<Chain, KinematicsError> {
-        Chain::from_urdf_str(
-            MOTOMINI_URDF,
-            "urdf/motomini.urdf",
-            DEFAULT_BASE_FRAME,
-            DEFAULT_TIP_FRAME,
-        )
+        Chain::from_urdf_str(MOTOMINI_URDF, "urdf/motomini.urdf", DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME)
     }
 
     /// Reads a chain from a URDF file between `base_frame` and `tip_frame`.
-    pub fn from_urdf_file(
-        path: impl AsRef<Path>,
-        base_frame: &str,
-        tip_frame: &str,
-    ) -> Result<Chain, KinematicsError> {
+    pub fn from_urdf_file(path: impl AsRef<Path>, base_frame: &str, tip_frame: &str) -> Result<Chain, KinematicsError> {
         let path = path.as_ref();
         let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Read {
-            source_name: source_name.clone(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| KinematicsError::Read { source_name: source_name.clone(), message: e.to_string() })?;
         Chain::from_urdf_str(&text, &source_name, base_frame, tip_frame)
     }
 
@@ -111,10 +97,8 @@ impl Chain {
         base_frame: &str,
         tip_frame: &str,
     ) -> Result<Chain, KinematicsError> {
-        let robot = urdf_rs::read_from_string(urdf_xml).map_err(|e| KinematicsError::Read {
-            source_name: source_name.to_string(),
-            message: e.to_string(),
-        })?;
+        let robot = urdf_rs::read_from_string(urdf_xml)
+            .map_err(|e| KinematicsError::Read { source_name: source_name.to_string(), message: e.to_string() })?;
         Chain::from_robot(&robot, source_name, base_frame, tip_frame)
     }
 
@@ -131,21 +115,13 @@ impl Chain {
                 return Err(KinematicsError::UnknownFrame {
                     source_name: src(),
                     frame: frame.to_string(),
-                    links: robot
-                        .links
-                        .iter()
-                        .map(|l| l.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
+                    links: robot.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", "),
                 });
             }
         }
         // The joint whose child is each link: the tree, walked upwards.
-        let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .map(|j| (j.child.link.as_str(), j))
-            .collect();
+        let parent_joint: HashMap<&str, &urdf_rs::Joint> =
+            robot.joints.iter().map(|j| (j.child.link.as_str(), j)).collect();
         let ancestors = |start: &str| -> Vec<&urdf_rs::Joint> {
             let mut path = Vec::new();
             let mut link = start;
@@ -161,9 +137,7 @@ impl Chain {
         let up_from_base = ancestors(base_frame);
         let up_from_tip = ancestors(tip_frame);
         let root_of = |path: &[&urdf_rs::Joint], start: &str| -> String {
-            path.last()
-                .map(|j| j.parent.link.clone())
-                .unwrap_or_else(|| start.to_string())
+            path.last().map(|j| j.parent.link.clone()).unwrap_or_else(|| start.to_string())
         };
         if root_of(&up_from_base, base_frame) != root_of(&up_from_tip, tip_frame) {
             return Err(KinematicsError::NoPath {
@@ -227,19 +201,13 @@ impl Chain {
         }
         let count = revolutes.len();
         let joints: [Revolute; DOF] =
-            revolutes
-                .try_into()
-                .map_err(|r: Vec<Revolute>| KinematicsError::WrongJointCount {
-                    source_name: src(),
-                    base: base_frame.to_string(),
-                    tip: tip_frame.to_string(),
-                    found: count,
-                    names: r
-                        .iter()
-                        .map(|j| j.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })?;
+            revolutes.try_into().map_err(|r: Vec<Revolute>| KinematicsError::WrongJointCount {
+                source_name: src(),
+                base: base_frame.to_string(),
+                tip: tip_frame.to_string(),
+                found: count,
+                names: r.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "),
+            })?;
         let limits = std::array::from_fn(|i| joints[i].limit.clone());
         Ok(Chain {
             base_frame: base_frame.to_string(),
@@ -251,11 +219,7 @@ impl Chain {
         })
     }
 
-    fn revolute(
-        joint: &urdf_rs::Joint,
-        origin: Pose,
-        source_name: &str,
-    ) -> Result<Revolute, KinematicsError> {
+    fn revolute(joint: &urdf_rs::Joint, origin: Pose, source_name: &str) -> Result<Revolute, KinematicsError> {
         let bad = |field: &'static str, message: String| KinematicsError::BadJoint {
             source_name: source_name.to_string(),
             joint: joint.name.clone(),
@@ -264,26 +228,17 @@ impl Chain {
         };
         let axis = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
         if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-            return Err(bad(
-                "axis",
-                format!("{:?} is not a usable direction", axis.as_slice()),
-            ));
+            return Err(bad("axis", format!("{:?} is not a usable direction", axis.as_slice())));
         }
         let l = &joint.limit;
         if !(l.lower.is_finite() && l.upper.is_finite()) || l.lower >= l.upper {
             return Err(bad(
                 "limit lower/upper",
-                format!(
-                    "[{}, {}] is not a finite interval with lower < upper",
-                    l.lower, l.upper
-                ),
+                format!("[{}, {}] is not a finite interval with lower < upper", l.lower, l.upper),
             ));
         }
         if !(l.velocity.is_finite() && l.velocity > 0.0) {
-            return Err(bad(
-                "limit velocity",
-                format!("{} is not a positive finite speed (rad/s)", l.velocity),
-            ));
+            return Err(bad("limit velocity", format!("{} is not a positive finite speed (rad/s)", l.velocity)));
         }
         let origin_rotation = *origin.rotation.matrix();
         let unit = axis.normalize();
@@ -294,16 +249,11 @@ impl Chain {
         Ok(Revolute {
             coordinate_axis,
             name: joint.name.clone(),
-            origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max()
-                < 1e-15,
+            origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max() < 1e-15,
             origin_rotation,
             origin_translation: origin.translation.vector,
             axis: Unit::new_normalize(axis),
-            limit: JointLimit {
-                lower_rad: l.lower,
-                upper_rad: l.upper,
-                velocity_rad_s: l.velocity,
-            },
+            limit: JointLimit { lower_rad: l.lower, upper_rad: l.upper, velocity_rad_s: l.velocity },
         })
     }
 
@@ -334,10 +284,7 @@ impl Chain {
 
     /// True when every joint of `q_rad` is inside its position limits.
     pub fn within_limits(&self, q_rad: &JointVector) -> bool {
-        q_rad
-            .iter()
-            .zip(self.limits.iter())
-            .all(|(q, l)| l.contains(*q))
+        q_rad.iter().zip(self.limits.iter()).all(|(q, l)| l.contains(*q))
     }
 
     /// A sphere (centre in the base frame, m; radius, m) that contains every reachable tip
@@ -345,12 +292,9 @@ impl Chain {
     /// sum of the lengths of every offset after it (triangle inequality). Used by
     /// [`super::ik`] to call a target unreachable before iterating.
     pub fn reach_bound(&self) -> (Vector3<f64>, f64) {
-        let centre = self.base_to_first.translation.vector
-            + self.base_to_first.rotation * self.joints[0].origin_translation;
-        let radius = self.joints[1..]
-            .iter()
-            .map(|j| j.origin_translation.norm())
-            .sum::<f64>()
+        let centre =
+            self.base_to_first.translation.vector + self.base_to_first.rotation * self.joints[0].origin_translation;
+        let radius = self.joints[1..].iter().map(|j| j.origin_translation.norm()).sum::<f64>()
             + self.last_to_tip.translation.vector.norm();
         (centre, radius)
     }
@@ -420,10 +364,8 @@ impl Chain {
     pub fn joint_frames(&self, q_rad: &JointVector) -> [Pose; DOF] {
         let mut frames = [Pose::identity(); DOF];
         self.walk(q_rad, |i, r, p, _| {
-            frames[i] = Pose::from_parts(
-                Translation3::from(*p),
-                Rotation3::from_matrix_unchecked(Matrix3::from_columns(r)),
-            );
+            frames[i] =
+                Pose::from_parts(Translation3::from(*p), Rotation3::from_matrix_unchecked(Matrix3::from_columns(r)));
         });
         frames
     }
@@ -442,12 +384,7 @@ impl Chain {
         let tip_position = tip.translation.vector;
         let mut jacobian = Jacobian::zeros();
         // Column-major storage: column i is the 6 values [linear; angular] of joint i.
-        for ((column, z), p) in jacobian
-            .as_mut_slice()
-            .chunks_exact_mut(6)
-            .zip(axes.iter())
-            .zip(origins.iter())
-        {
+        for ((column, z), p) in jacobian.as_mut_slice().chunks_exact_mut(6).zip(axes.iter()).zip(origins.iter()) {
             let d = tip_position - p;
             column.copy_from_slice(&[
                 z.y * d.z - z.z * d.y,
@@ -470,11 +407,7 @@ impl Chain {
 /// The three columns of `m`.
 #[inline(always)]
 fn columns(m: &Matrix3<f64>) -> [Vector3<f64>; 3] {
-    [
-        m.column(0).into_owned(),
-        m.column(1).into_owned(),
-        m.column(2).into_owned(),
-    ]
+    [m.column(0).into_owned(), m.column(1).into_owned(), m.column(2).into_owned()]
 }
 
 /// `R v` with `R` given by its columns.
@@ -487,11 +420,7 @@ fn rotate(r: &[Vector3<f64>; 3], v: &Vector3<f64>) -> Vector3<f64> {
 #[inline(always)]
 fn multiply(r: &[Vector3<f64>; 3], m: &Matrix3<f64>) -> [Vector3<f64>; 3] {
     let column = |j: usize| Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)]);
-    [
-        rotate(r, &column(0)),
-        rotate(r, &column(1)),
-        rotate(r, &column(2)),
-    ]
+    [rotate(r, &column(0)), rotate(r, &column(1)), rotate(r, &column(2))]
 }
 
 /// Rotation by the angle of sine `s` and cosine `c` about the unit `axis` (Rodrigues).

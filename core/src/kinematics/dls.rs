@@ -24,11 +24,7 @@ pub enum DlsError {
 ///
 /// Solved with an L D L^T (square-root-free Cholesky) factorisation of the lower triangle of
 /// `J J^T + k^2 I`, written out for the fixed 6x6 size (the hot path of every control cycle).
-pub fn damped_least_squares(
-    jacobian: &Jacobian,
-    damping: f64,
-    twist: &Vector6<f64>,
-) -> Result<JointVector, DlsError> {
+pub fn damped_least_squares(jacobian: &Jacobian, damping: f64, twist: &Vector6<f64>) -> Result<JointVector, DlsError> {
     if !(damping.is_finite() && damping >= 0.0) {
         return Err(DlsError::BadDamping(damping));
     }

@@ -4,65 +4,32 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum KinematicsError {
     #[error("{source_name}: cannot read the URDF: {message}")]
-    Read {
-        source_name: String,
-        message: String,
-    },
+    Read { source_name: String, message: String },
 
     #[error("{source_name}: frame `{frame}` is not a link of the URDF (links: {links})")]
-    UnknownFrame {
-        source_name: String,
-        frame: String,
-        links: String,
-    },
+    UnknownFrame { source_name: String, frame: String, links: String },
 
-    #[error(
-        "{source_name}: no chain of joints connects `{base}` to `{tip}` (is a joint missing?)"
-    )]
-    NoPath {
-        source_name: String,
-        base: String,
-        tip: String,
-    },
+    #[error("{source_name}: no chain of joints connects `{base}` to `{tip}` (is a joint missing?)")]
+    NoPath { source_name: String, base: String, tip: String },
 
     #[error(
         "{source_name}: joint `{joint}` ({kind}) lies between base frame `{base}` and the tree root; \
          only fixed joints may lie there"
     )]
-    MovingJointAboveBase {
-        source_name: String,
-        joint: String,
-        kind: String,
-        base: String,
-    },
+    MovingJointAboveBase { source_name: String, joint: String, kind: String, base: String },
 
     #[error(
         "{source_name}: joint `{joint}` is of type {kind}; the chain supports revolute joints \
          (with limits) and fixed joints only"
     )]
-    UnsupportedJoint {
-        source_name: String,
-        joint: String,
-        kind: String,
-    },
+    UnsupportedJoint { source_name: String, joint: String, kind: String },
 
     #[error(
         "{source_name}: the chain from `{base}` to `{tip}` has {found} revolute joints ({names}); \
          expected 6"
     )]
-    WrongJointCount {
-        source_name: String,
-        base: String,
-        tip: String,
-        found: usize,
-        names: String,
-    },
+    WrongJointCount { source_name: String, base: String, tip: String, found: usize, names: String },
 
     #[error("{source_name}: joint `{joint}`: {field}: {message}")]
-    BadJoint {
-        source_name: String,
-        joint: String,
-        field: &'static str,
-        message: String,
-    },
+    BadJoint { source_name: String, joint: String, field: &'static str, message: String },
 }

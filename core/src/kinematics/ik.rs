@@ -15,8 +15,8 @@
 use nalgebra::{Vector3, Vector6};
 use thiserror::Error;
 
-use super::{orientation_error, Chain, JointVector, Pose, DOF};
 use super::dls::{damped_least_squares, DlsError};
+use super::{orientation_error, Chain, JointVector, Pose, DOF};
 
 /// Settings of [`ik`]. `IkOptions::default()` suits the MotoMINI.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,10 +68,7 @@ pub struct IkSolution {
 #[derive(Debug, Error, PartialEq)]
 pub enum IkError {
     #[error("IK option `{field}`: {message}")]
-    BadOption {
-        field: &'static str,
-        message: String,
-    },
+    BadOption { field: &'static str, message: String },
 
     #[error("IK {what} has a non-finite value")]
     NonFinite { what: &'static str },
@@ -80,11 +77,7 @@ pub enum IkError {
         "IK target unreachable: position {target_m:?} m is {distance_m:.4} m from the first joint, \
          beyond the arm's reach of {reach_m:.4} m"
     )]
-    Unreachable {
-        target_m: [f64; 3],
-        distance_m: f64,
-        reach_m: f64,
-    },
+    Unreachable { target_m: [f64; 3], distance_m: f64, reach_m: f64 },
 
     #[error(
         "IK did not converge within the joint limits after {iterations} iterations ({starts} starts): \
@@ -107,12 +100,7 @@ pub enum IkError {
 }
 
 fn check_options(o: &IkOptions) -> Result<(), IkError> {
-    let bad = |field, message: &str| {
-        Err(IkError::BadOption {
-            field,
-            message: message.to_string(),
-        })
-    };
+    let bad = |field, message: &str| Err(IkError::BadOption { field, message: message.to_string() });
     if o.max_iterations == 0 {
         return bad("max_iterations", "must be at least 1");
     }
@@ -120,10 +108,7 @@ fn check_options(o: &IkOptions) -> Result<(), IkError> {
         return bad("position_tolerance_m", "must be a finite length > 0 (m)");
     }
     if !(o.orientation_tolerance_rad.is_finite() && o.orientation_tolerance_rad > 0.0) {
-        return bad(
-            "orientation_tolerance_rad",
-            "must be a finite angle > 0 (rad)",
-        );
+        return bad("orientation_tolerance_rad", "must be a finite angle > 0 (rad)");
     }
     if !(o.damping.is_finite() && o.damping > 0.0) {
         return bad("damping", "must be finite and > 0");
@@ -182,12 +167,7 @@ struct Attempt {
     converged: bool,
 }
 
-fn solve_from(
-    chain: &Chain,
-    target: &Pose,
-    seed: &JointVector,
-    o: &IkOptions,
-) -> Result<Attempt, IkError> {
+fn solve_from(chain: &Chain, target: &Pose, seed: &JointVector, o: &IkOptions) -> Result<Attempt, IkError> {
     let mut q = *seed;
     clamp_to_limits(chain, &mut q);
     let limits = chain.limits();
@@ -202,12 +182,7 @@ fn solve_from(
     };
     for iteration in 0..o.max_iterations {
         if converged(&error) {
-            return Ok(Attempt {
-                q,
-                error,
-                iterations: iteration,
-                converged: true,
-            });
+            return Ok(Attempt { q, error, iterations: iteration, converged: true });
         }
         // Joints held at a limit that the unconstrained step would push further out are left
         // out of the solve (column zeroed), so the others make up for them.
@@ -243,22 +218,12 @@ fn solve_from(
             damping *= 10.0;
             if damping > max_damping {
                 // No step of any length reduces the error: a local minimum (often at a limit).
-                return Ok(Attempt {
-                    q,
-                    error,
-                    iterations: iteration + 1,
-                    converged: false,
-                });
+                return Ok(Attempt { q, error, iterations: iteration + 1, converged: false });
             }
         }
     }
     let done = converged(&error);
-    Ok(Attempt {
-        q,
-        error,
-        iterations: o.max_iterations,
-        converged: done,
-    })
+    Ok(Attempt { q, error, iterations: o.max_iterations, converged: done })
 }
 
 /// Inverse kinematics: joint positions (rad, chain order, inside the joint limits) that put
@@ -271,12 +236,7 @@ fn solve_from(
 /// Errors: bad options or non-finite input; [`IkError::Unreachable`] when the target position
 /// is beyond the arm's reach ([`Chain::reach_bound`]); [`IkError::NotConverged`] with the best
 /// residuals and configuration found otherwise.
-pub fn ik(
-    chain: &Chain,
-    target: &Pose,
-    seed: &JointVector,
-    options: &IkOptions,
-) -> Result<IkSolution, IkError> {
+pub fn ik(chain: &Chain, target: &Pose, seed: &JointVector, options: &IkOptions) -> Result<IkSolution, IkError> {
     check_options(options)?;
     if !seed.iter().all(|v| v.is_finite()) {
         return Err(IkError::NonFinite { what: "seed" });
@@ -284,28 +244,18 @@ pub fn ik(
     if !(target.translation.vector.iter().all(|v| v.is_finite())
         && target.rotation.matrix().iter().all(|v| v.is_finite()))
     {
-        return Err(IkError::NonFinite {
-            what: "target pose",
-        });
+        return Err(IkError::NonFinite { what: "target pose" });
     }
     let (centre, reach) = chain.reach_bound();
     let distance = (target.translation.vector - centre).norm();
     if distance > reach + options.position_tolerance_m {
         let t = target.translation.vector;
-        return Err(IkError::Unreachable {
-            target_m: [t.x, t.y, t.z],
-            distance_m: distance,
-            reach_m: reach,
-        });
+        return Err(IkError::Unreachable { target_m: [t.x, t.y, t.z], distance_m: distance, reach_m: reach });
     }
     let mut iterations = 0;
     let mut best: Option<Attempt> = None;
     for start in 0..=options.restarts {
-        let start_q = if start == 0 {
-            *seed
-        } else {
-            restart_seed(chain, start)
-        };
+        let start_q = if start == 0 { *seed } else { restart_seed(chain, start) };
         let attempt = solve_from(chain, target, &start_q, options)?;
         iterations += attempt.iterations;
         if attempt.converged {
@@ -318,9 +268,7 @@ pub fn ik(
                 restart: start,
             });
         }
-        if best.as_ref().map_or(true, |b| {
-            attempt.error.norm_squared() < b.error.norm_squared()
-        }) {
+        if best.as_ref().map_or(true, |b| attempt.error.norm_squared() < b.error.norm_squared()) {
             best = Some(attempt);
         }
     }

@@ -5,7 +5,11 @@ use super::{JointVector, DOF};
 
 /// The chain's joints `wanted` (in chain order) picked by name from `names` / `values` (any
 /// order, extra joints ignored). Errors name the missing joint and list what the message has.
-pub fn joint_vector_by_name<S: AsRef<str>>(wanted: &[S], names: &[String], values: &[f64]) -> Result<JointVector, String> {
+pub fn joint_vector_by_name<S: AsRef<str>>(
+    wanted: &[S],
+    names: &[String],
+    values: &[f64],
+) -> Result<JointVector, String> {
     if wanted.len() != DOF {
         return Err(format!("{} joints wanted, the chain has {DOF}", wanted.len()));
     }

@@ -24,8 +24,7 @@ pub use error::KinematicsError;
 pub use ik::{ik, IkError, IkOptions, IkSolution};
 pub use joints::joint_vector_by_name;
 pub use orientation::{
-    orientation_error, rotation_vector, tool_down_pose, tool_down_pose_with_yaw,
-    tool_down_rotation, AsRotationMatrix,
+    orientation_error, rotation_vector, tool_down_pose, tool_down_pose_with_yaw, tool_down_rotation, AsRotationMatrix,
 };
 
 use nalgebra::{IsometryMatrix3, Matrix6, Vector6};

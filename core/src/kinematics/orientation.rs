@@ -56,12 +56,7 @@ where
 /// Rotation vector (axis * angle, angle in [0, pi]) of the rotation matrix `r`.
 pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     // Skew part: sin(angle) * axis.
-    let s = 0.5
-        * Vector3::new(
-            r[(2, 1)] - r[(1, 2)],
-            r[(0, 2)] - r[(2, 0)],
-            r[(1, 0)] - r[(0, 1)],
-        );
+    let s = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
     let sin_angle = s.norm();
     let cos_angle = (0.5 * (r.trace() - 1.0)).clamp(-1.0, 1.0);
     let angle = sin_angle.atan2(cos_angle);
@@ -77,9 +72,7 @@ pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     }
     // angle >= pi/2: (R + R^T)/2 - cos(angle) I = (1 - cos(angle)) a a^T, with 1 - cos >= 1.
     let b = 0.5 * (r + r.transpose()) - Matrix3::identity() * cos_angle;
-    let k = (0..3)
-        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-        .unwrap_or(0);
+    let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
     let column: Vector3<f64> = b.column(k).into_owned();
     let mut axis = column / column.norm();
     if axis.dot(&s) < 0.0 {
@@ -121,11 +114,7 @@ mod tests {
     use std::f64::consts::PI;
 
     fn random_rotation(rng: &mut StdRng) -> Rotation3<f64> {
-        let axis = Vector3::new(
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-        );
+        let axis = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
         Rotation3::new(axis.normalize() * rng.gen_range(0.0..PI))
     }
 
@@ -135,10 +124,7 @@ mod tests {
         assert!(e.norm() <= PI + 1e-12, "angle {} > pi", e.norm());
         let back = Rotation3::new(e) * actual;
         let diff = (back.matrix() - desired.matrix()).abs().max();
-        assert!(
-            diff < tol,
-            "e = {e:?}: exp(e) R_a differs from R_d by {diff}"
-        );
+        assert!(diff < tol, "e = {e:?}: exp(e) R_a differs from R_d by {diff}");
     }
 
     #[test]
@@ -151,27 +137,12 @@ mod tests {
 
     #[test]
     fn known_rotation_is_its_rotation_vector() {
-        for angle in [
-            1e-12,
-            1e-8,
-            1e-5,
-            1e-3,
-            0.3,
-            1.0,
-            PI / 2.0,
-            2.0,
-            3.0,
-            PI - 1e-3,
-            PI - 1e-7,
-        ] {
+        for angle in [1e-12, 1e-8, 1e-5, 1e-3, 0.3, 1.0, PI / 2.0, 2.0, 3.0, PI - 1e-3, PI - 1e-7] {
             let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
             let desired = Rotation3::new(axis * angle);
             let e = orientation_error(&desired, &Rotation3::identity());
             let expect = axis * angle;
-            assert!(
-                (e - expect).norm() < 1e-12 * angle.max(1.0) + 1e-15,
-                "angle {angle}: {e:?} vs {expect:?}"
-            );
+            assert!((e - expect).norm() < 1e-12 * angle.max(1.0) + 1e-15, "angle {angle}: {e:?} vs {expect:?}");
         }
     }
 
@@ -207,11 +178,7 @@ mod tests {
             let angle = PI - [0.0, 1e-15, 1e-10, 1e-6, 1e-3][k % 5];
             let desired = Rotation3::new(axis * angle) * actual;
             let e = orientation_error(&desired, &actual);
-            assert!(
-                (e.norm() - angle).abs() < 1e-7,
-                "angle {} vs {angle}",
-                e.norm()
-            );
+            assert!((e.norm() - angle).abs() < 1e-7, "angle {} vs {angle}", e.norm());
             // Axis equal up to sign (sign is free at exactly pi).
             assert!(e.normalize().dot(&axis).abs() > 1.0 - 1e-9);
             assert_recovers(&desired, &actual, 1e-7);
@@ -233,11 +200,7 @@ mod tests {
             let angle = 10f64.powf(rng.gen_range(-12.0..-2.0));
             let desired = Rotation3::new(axis * angle) * actual;
             let e = orientation_error(&desired, &actual);
-            assert!(
-                (e - axis * angle).norm() < 1e-14 + 1e-9 * angle,
-                "{e:?} vs {:?}",
-                axis * angle
-            );
+            assert!((e - axis * angle).norm() < 1e-14 + 1e-9 * angle, "{e:?} vs {:?}", axis * angle);
         }
     }
 
@@ -248,10 +211,8 @@ mod tests {
         let a = random_rotation(&mut rng);
         let from_rotation = orientation_error(&d, &a);
         let from_matrix = orientation_error(d.matrix(), a.matrix());
-        let from_quaternion = orientation_error(
-            &UnitQuaternion::from_rotation_matrix(&d),
-            &UnitQuaternion::from_rotation_matrix(&a),
-        );
+        let from_quaternion =
+            orientation_error(&UnitQuaternion::from_rotation_matrix(&d), &UnitQuaternion::from_rotation_matrix(&a));
         assert_eq!(from_rotation, from_matrix);
         assert!((from_rotation - from_quaternion).norm() < 1e-12);
     }

@@ -21,9 +21,7 @@ use std::net::{Shutdown, SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 use super::link::{LinkError, MotionLink, StateSource};
-use super::simple_message::{
-    body_length_from_prefix, Body, CodecError, Message, MAX_FRAME_LEN, PREFIX_LEN,
-};
+use super::simple_message::{body_length_from_prefix, Body, CodecError, Message, MAX_FRAME_LEN, PREFIX_LEN};
 
 /// The shortest socket timeout used: `set_read_timeout` refuses a zero duration.
 const MIN_TIMEOUT: Duration = Duration::from_millis(1);
@@ -41,10 +39,8 @@ fn peer_name(host: &str, port: u16) -> String {
 /// address gets the whole timeout; a literal IP resolves to one address).
 fn connect_stream(host: &str, port: u16, timeout: Duration, peer: &str) -> Result<TcpStream, LinkError> {
     let connect_err = |why: String| LinkError::Connect { peer: peer.to_string(), why };
-    let addrs: Vec<SocketAddr> = (host, port)
-        .to_socket_addrs()
-        .map_err(|e| connect_err(format!("cannot resolve {host}: {e}")))?
-        .collect();
+    let addrs: Vec<SocketAddr> =
+        (host, port).to_socket_addrs().map_err(|e| connect_err(format!("cannot resolve {host}: {e}")))?.collect();
     if addrs.is_empty() {
         return Err(connect_err(format!("{host} resolves to no address")));
     }
@@ -53,9 +49,7 @@ fn connect_stream(host: &str, port: u16, timeout: Duration, peer: &str) -> Resul
     for addr in &addrs {
         match TcpStream::connect_timeout(addr, timeout) {
             Ok(stream) => {
-                stream
-                    .set_nodelay(true)
-                    .map_err(|e| connect_err(format!("cannot set TCP_NODELAY: {e}")))?;
+                stream.set_nodelay(true).map_err(|e| connect_err(format!("cannot set TCP_NODELAY: {e}")))?;
                 return Ok(stream);
             }
             Err(e) if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock => {
@@ -163,9 +157,8 @@ impl TcpMotionLink {
         let peer = peer_name(host, port);
         let stream = connect_stream(host, port, connect_timeout, &peer)?;
         let reply_timeout = reply_timeout.max(MIN_TIMEOUT);
-        let setup = stream
-            .set_read_timeout(Some(reply_timeout))
-            .and_then(|_| stream.set_write_timeout(Some(reply_timeout)));
+        let setup =
+            stream.set_read_timeout(Some(reply_timeout)).and_then(|_| stream.set_write_timeout(Some(reply_timeout)));
         if let Err(e) = setup {
             return Err(LinkError::Connect { peer, why: format!("cannot set socket timeouts: {e}") });
         }
@@ -307,9 +300,7 @@ impl StateSource for TcpStateSource {
         let result = loop {
             match self.reader.read(&mut self.stream) {
                 Ok(len) => match Message::decode(self.reader.frame(len)) {
-                    Ok(Message { body: body @ (Body::JointFeedback(_) | Body::RobotStatus(_)), .. }) => {
-                        break Ok(body)
-                    }
+                    Ok(Message { body: body @ (Body::JointFeedback(_) | Body::RobotStatus(_)), .. }) => break Ok(body),
                     // Another whole frame (a known or unknown type): skip it, stay in step.
                     Ok(_) | Err(CodecError::UnknownType { .. }) => {}
                     Err(e) => break Err(LinkError::protocol(&self.peer, &e)),

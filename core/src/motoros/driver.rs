@@ -400,7 +400,10 @@ impl Driver {
                 s.next_connect_s = now_s + s.backoff_s;
                 s.backoff_s = (s.backoff_s * 2.0).min(self.config.reconnect_max_s);
                 if s.last_link_error.as_deref() != Some(text.as_str()) {
-                    s.events.push(DriverEvent::LinkDown(format!("{text}; retrying every {} s at most", self.config.reconnect_max_s)));
+                    s.events.push(DriverEvent::LinkDown(format!(
+                        "{text}; retrying every {} s at most",
+                        self.config.reconnect_max_s
+                    )));
                 }
                 s.last_link_error = Some(text);
                 false
@@ -462,7 +465,10 @@ impl Driver {
         let reply = self.exchange(now_s, &Message::request(Body::MotionCtrl(MotionCtrl::new(command))))?;
         match reply.body {
             Body::MotionReply(r) => Ok(r),
-            other => Err(format!("{name}: the controller answered with message type {} instead of a motion reply", other.msg_type())),
+            other => Err(format!(
+                "{name}: the controller answered with message type {} instead of a motion reply",
+                other.msg_type()
+            )),
         }
     }
 
@@ -497,7 +503,9 @@ impl Driver {
         for (command, name) in [(Command::STOP_TRAJ_MODE, "STOP_TRAJ_MODE"), (Command::STOP_SERVOS, "STOP_SERVOS")] {
             match self.control(now_s, command, name) {
                 Ok(r) if r.result == ResultCode::SUCCESS => {}
-                Ok(r) => return (false, format!("Motoman robot could not be disabled: {name} answered {}", r.describe())),
+                Ok(r) => {
+                    return (false, format!("Motoman robot could not be disabled: {name} answered {}", r.describe()))
+                }
                 Err(e) => return (false, format!("Motoman robot could not be disabled: {e}")),
             }
         }
@@ -582,8 +590,13 @@ impl Driver {
             ));
         };
         let finite_or_missing = |v: &JointVector, raw: &[f64]| raw.is_empty() || v.iter().all(|x| x.is_finite());
-        if !(finite_or_missing(&q, &raw.positions) && finite_or_missing(&qd, &raw.velocities) && raw.time_from_start_s.is_finite()) {
-            return Outcome::Rejected("joint_command point: a position, velocity or time is not a finite number".into());
+        if !(finite_or_missing(&q, &raw.positions)
+            && finite_or_missing(&qd, &raw.velocities)
+            && raw.time_from_start_s.is_finite())
+        {
+            return Outcome::Rejected(
+                "joint_command point: a position, velocity or time is not a finite number".into(),
+            );
         }
         let point = JointPoint { q, qd, time_from_start_s: raw.time_from_start_s };
         self.ensure_connected(now_s);
@@ -611,7 +624,10 @@ impl Driver {
             s.streamer.start(now_s, &point);
             s.stream_start = Some(point);
             s.sequence = 0;
-            return Outcome::Accepted(format!("point streaming started at time_from_start {} s", point.time_from_start_s));
+            return Outcome::Accepted(format!(
+                "point streaming started at time_from_start {} s",
+                point.time_from_start_s
+            ));
         }
         match s.streamer.push(now_s, point) {
             Ok(()) => Outcome::Accepted(format!("point at time_from_start {} s queued", point.time_from_start_s)),

@@ -21,7 +21,8 @@ fn bench() -> Bench {
     let fw = Arc::new(Mutex::new(Firmware::new(FirmwareConfig::motomini(&chain), paper_start_q(), 0.0).unwrap()));
     let clock = Clock::manual(0.0);
     let (f, c) = (fw.clone(), clock.clone());
-    let connector: Connector = Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+    let connector: Connector =
+        Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
     let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "in-process firmware", connector).unwrap();
     Bench { fw, clock, driver }
 }
@@ -72,7 +73,11 @@ fn names() -> Vec<String> {
 fn one(q: &JointVector, qd: &JointVector, t_s: f64) -> Trajectory {
     Trajectory {
         joint_names: names(),
-        points: vec![TrajectoryPoint { positions: q.as_slice().to_vec(), velocities: qd.as_slice().to_vec(), time_from_start_s: t_s }],
+        points: vec![TrajectoryPoint {
+            positions: q.as_slice().to_vec(),
+            velocities: qd.as_slice().to_vec(),
+            time_from_start_s: t_s,
+        }],
     }
 }
 
@@ -120,7 +125,11 @@ fn a_start_point_off_the_commanded_position_is_refused_with_3011_by_name() {
     let r = refusals(&b.driver);
     assert_eq!(r.len(), 1, "{r:?}");
     assert_eq!((r[0].sequence, r[0].result, r[0].subcode), (0, ResultCode::INVALID, 3011));
-    assert!(r[0].text.contains("3011 DATA_START_POS: Trajectory start position doesn't match current robot position"), "{}", r[0].text);
+    assert!(
+        r[0].text.contains("3011 DATA_START_POS: Trajectory start position doesn't match current robot position"),
+        "{}",
+        r[0].text
+    );
     assert!(!b.driver.is_streaming());
     // Back to IDLE: the next point must again be a zero-velocity start point.
     let moving = JointVector::repeat(0.1);
@@ -191,7 +200,11 @@ fn three_seconds_without_a_point_return_to_idle() {
     b.advance(3.1);
     assert_eq!(b.driver.pump(b.now()), Pump::Idle);
     assert_eq!(b.driver.stream_state(), StreamState::Idle);
-    assert!(b.driver.take_events().iter().any(|e| matches!(e, DriverEvent::StreamEnded(m) if m.contains("back to IDLE"))));
+    assert!(b
+        .driver
+        .take_events()
+        .iter()
+        .any(|e| matches!(e, DriverEvent::StreamEnded(m) if m.contains("back to IDLE"))));
 }
 
 #[test]
@@ -205,7 +218,9 @@ fn time_must_increase_and_limits_are_kept() {
     // A point outside the joint limits is never sent.
     let mut wild = q0;
     wild[1] = 3.0;
-    assert!(matches!(b.stream(&wild, &JointVector::zeros(), 0.0), Outcome::Rejected(m) if m.contains("outside its limits")));
+    assert!(
+        matches!(b.stream(&wild, &JointVector::zeros(), 0.0), Outcome::Rejected(m) if m.contains("outside its limits"))
+    );
 }
 
 #[test]
@@ -220,10 +235,14 @@ fn joint_path_command_is_validated_then_sent_point_by_point() {
         ],
     };
     let target = q0 + JointVector::new(0.0, 0.05, 0.0, 0.0, 0.0, 0.0);
-    assert!(matches!(b.driver.joint_path_command(b.now(), &path(target)), Outcome::Rejected(m) if m.contains("no joint feedback")));
+    assert!(
+        matches!(b.driver.joint_path_command(b.now(), &path(target)), Outcome::Rejected(m) if m.contains("no joint feedback"))
+    );
     b.advance(0.025);
     // Not enabled: CHECK_MOTION_READY is false.
-    assert!(matches!(b.driver.joint_path_command(b.now(), &path(target)), Outcome::Rejected(m) if m.contains("robot_enable")));
+    assert!(
+        matches!(b.driver.joint_path_command(b.now(), &path(target)), Outcome::Rejected(m) if m.contains("robot_enable"))
+    );
     assert!(b.driver.enable(b.now()).0);
     b.advance(0.025);
     assert!(b.driver.joint_path_command(b.now(), &path(target)).is_accepted());
@@ -256,7 +275,8 @@ fn stop_motion_ends_the_stream_and_nothing_more_is_sent() {
 
 #[test]
 fn a_controller_that_cannot_be_reached_is_named_and_nothing_is_queued() {
-    let connector: Connector = Box::new(|| Err(LinkError::Connect { peer: "10.0.0.9:50240".into(), why: "Connection refused".into() }));
+    let connector: Connector =
+        Box::new(|| Err(LinkError::Connect { peer: "10.0.0.9:50240".into(), why: "Connection refused".into() }));
     let chain = Chain::motomini().unwrap();
     let d = Driver::new(DriverConfig::motomini(chain.limits().clone()), "10.0.0.9:50240", connector).unwrap();
     let (ok, message) = d.enable(0.0);
@@ -352,13 +372,20 @@ fn a_point_without_velocities_is_refused_3015_by_the_controller() {
     assert!(b.driver.enable(b.now()).0);
     let t = Trajectory {
         joint_names: names(),
-        points: vec![TrajectoryPoint { positions: b.q().as_slice().to_vec(), velocities: vec![], time_from_start_s: 0.0 }],
+        points: vec![TrajectoryPoint {
+            positions: b.q().as_slice().to_vec(),
+            velocities: vec![],
+            time_from_start_s: 0.0,
+        }],
     };
     assert!(b.driver.joint_command(b.now(), &t).is_accepted());
     b.pump_all(0.5);
     let r = refusals(&b.driver);
     assert_eq!(r.first().map(|r| (r.result, r.subcode)), Some((ResultCode::INVALID, 3015)), "{r:?}");
-    let p = point_message(0, &JointPoint { q: JointVector::zeros(), qd: JointVector::repeat(f64::NAN), time_from_start_s: 0.0 });
+    let p = point_message(
+        0,
+        &JointPoint { q: JointVector::zeros(), qd: JointVector::repeat(f64::NAN), time_from_start_s: 0.0 },
+    );
     assert_eq!(p.valid_fields, valid_fields::TIME | valid_fields::POSITION);
 }
 

@@ -31,9 +31,9 @@ use crate::kinematics::{Chain, JointLimit, JointVector, DOF};
 
 use super::plant::{Plant, PlantConfig};
 use super::simple_message::{
-    io_result, msg_type, valid_fields, Body, Command, CommType, JointFeedback, JointTrajPtFull, Message,
-    MotionCtrl, MotionReply, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus, WriteSingleIoReply,
-    HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN, WIRE_JOINTS,
+    io_result, msg_type, valid_fields, Body, CommType, Command, JointFeedback, JointTrajPtFull, Message, MotionCtrl,
+    MotionReply, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus, WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN,
+    PREFIX_LEN, WIRE_JOINTS,
 };
 
 /// Pulses of position error the firmware tolerates between a trajectory's first point and the
@@ -170,10 +170,16 @@ impl FirmwareConfig {
             }
         }
         if self.max_speed_rad_s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(format!("max_speed_rad_s {:?}: each must be a positive number", self.max_speed_rad_s.as_slice()));
+            return Err(format!(
+                "max_speed_rad_s {:?}: each must be a positive number",
+                self.max_speed_rad_s.as_slice()
+            ));
         }
         if self.start_tolerance_rad.iter().any(|t| !(t.is_finite() && *t > 0.0 && *t < 0.1)) {
-            return Err(format!("start_tolerance_rad {:?}: each must be in (0, 0.1) rad", self.start_tolerance_rad.as_slice()));
+            return Err(format!(
+                "start_tolerance_rad {:?}: each must be in (0, 0.1) rad",
+                self.start_tolerance_rad.as_slice()
+            ));
         }
         if !(1..=1_000_000).contains(&self.queue_increments) {
             return Err(format!("queue_increments = {} must be in 1..=1000000", self.queue_increments));
@@ -617,7 +623,13 @@ impl Firmware {
                 Some(Body::MotionCtrl(c)) => self.motion_ctrl(&c),
                 Some(Body::JointTrajPtFull(p)) => {
                     let r = self.traj_point(&p);
-                    Handled::Reply(motion_reply(MotionReply::new(p.robot_id, p.sequence, msg_type::JOINT_TRAJ_PT_FULL, r.0, r.1)))
+                    Handled::Reply(motion_reply(MotionReply::new(
+                        p.robot_id,
+                        p.sequence,
+                        msg_type::JOINT_TRAJ_PT_FULL,
+                        r.0,
+                        r.1,
+                    )))
                 }
                 Some(body @ (Body::ReadSingleIo(_) | Body::WriteSingleIo(_))) => Handled::Reply(self.io_body(&body)),
                 _ => Handled::Reply(invalid_reply(ty, invalid::MSGTYPE)),

@@ -217,7 +217,11 @@ fn an_alarm_stops_everything_and_start_traj_mode_or_reset_alarm_resets_it() {
     f.raise_alarm(0.1, 4107);
     let s = status(&mut f, 0.1);
     assert_eq!((s.in_error, s.error_code, s.drives_powered, s.motion_possible), (1, 4107, 0, 0));
-    assert_eq!(result(&ctrl(&mut f, 0.2, Command::START_TRAJ_MODE)), OK, "START_TRAJ_MODE resets the alarm (§3.1 step 5)");
+    assert_eq!(
+        result(&ctrl(&mut f, 0.2, Command::START_TRAJ_MODE)),
+        OK,
+        "START_TRAJ_MODE resets the alarm (§3.1 step 5)"
+    );
     let s = status(&mut f, 0.2);
     assert_eq!((s.in_error, s.error_code, s.drives_powered, s.motion_possible), (0, 0, 1, 1));
 
@@ -243,7 +247,11 @@ fn first_point_tolerance_is_30_pulses_of_the_commanded_position() {
         let mut f = enabled();
         let mut q = q0();
         q[j] += 1.1 * tol[j];
-        assert_eq!(result(&send(&mut f, 0.1, point(0, 0.0, &q, &zero()))), (ResultCode::INVALID, 3011), "axis {j} above");
+        assert_eq!(
+            result(&send(&mut f, 0.1, point(0, 0.0, &q, &zero()))),
+            (ResultCode::INVALID, 3011),
+            "axis {j} above"
+        );
         let mut q = q0();
         q[j] -= 0.9 * tol[j];
         assert_eq!(result(&send(&mut f, 0.1, point(0, 0.0, &q, &zero()))), OK, "axis {j} below");
@@ -575,7 +583,11 @@ fn an_unknown_command_gets_the_previous_reply_again() {
     let mut f = firmware();
     let unknown = ctrl_msg(Command(200199));
     let r = motion_reply_of(f.motion_request(0.0, &unknown));
-    assert_eq!((r.command, r.result, r.subcode), (200199, ResultCode::INVALID, 3006), "no previous reply: documented choice");
+    assert_eq!(
+        (r.command, r.result, r.subcode),
+        (200199, ResultCode::INVALID, 3006),
+        "no previous reply: documented choice"
+    );
     let before = ctrl(&mut f, 0.0, Command::CHECK_MOTION_READY);
     let again = motion_reply_of(f.motion_request(0.0, &unknown));
     assert_eq!(again, before, "stale reply buffer (§3.1)");
@@ -667,18 +679,32 @@ fn io(f: &mut Firmware, body: Body) -> Message {
 fn single_io_reads_and_writes_with_the_yrc1000micro_address_rules() {
     let mut f = firmware();
     let w = io(&mut f, Body::WriteSingleIo(WriteSingleIo { address: 10010, value: 1 }));
-    assert_eq!((w.body, w.reply_code), (Body::WriteSingleIoReply(WriteSingleIoReply { result_code: 0 }), ReplyCode::Success));
+    assert_eq!(
+        (w.body, w.reply_code),
+        (Body::WriteSingleIoReply(WriteSingleIoReply { result_code: 0 }), ReplyCode::Success)
+    );
     let r = io(&mut f, Body::ReadSingleIo(ReadSingleIo { address: 10010 }));
-    assert_eq!((r.body, r.reply_code), (Body::ReadSingleIoReply(ReadSingleIoReply { value: 1, result_code: 0 }), ReplyCode::Success));
+    assert_eq!(
+        (r.body, r.reply_code),
+        (Body::ReadSingleIoReply(ReadSingleIoReply { value: 1, result_code: 0 }), ReplyCode::Success)
+    );
     let r = io(&mut f, Body::ReadSingleIo(ReadSingleIo { address: 20010 }));
     assert_eq!(r.body, Body::ReadSingleIoReply(ReadSingleIoReply { value: 0, result_code: 0 }), "unwritten: 0");
     for address in [10018, 10019, 9, 6000, 1_001_000] {
         let r = io(&mut f, Body::ReadSingleIo(ReadSingleIo { address }));
-        assert_eq!((r.body, r.reply_code), (Body::ReadSingleIoReply(ReadSingleIoReply { value: 0, result_code: 1001 }), ReplyCode::Failure), "{address}");
+        assert_eq!(
+            (r.body, r.reply_code),
+            (Body::ReadSingleIoReply(ReadSingleIoReply { value: 0, result_code: 1001 }), ReplyCode::Failure),
+            "{address}"
+        );
     }
     for address in [10, 20010, 50010, 10018, 1_000_560] {
         let w = io(&mut f, Body::WriteSingleIo(WriteSingleIo { address, value: 1 }));
-        assert_eq!((w.body, w.reply_code), (Body::WriteSingleIoReply(WriteSingleIoReply { result_code: 1002 }), ReplyCode::Failure), "{address}");
+        assert_eq!(
+            (w.body, w.reply_code),
+            (Body::WriteSingleIoReply(WriteSingleIoReply { result_code: 1002 }), ReplyCode::Failure),
+            "{address}"
+        );
     }
     let w = io(&mut f, Body::WriteSingleIo(WriteSingleIo { address: 27010, value: 2 }));
     assert_eq!(w.body, Body::WriteSingleIoReply(WriteSingleIoReply { result_code: 1003 }));
@@ -799,7 +825,10 @@ fn sim_motion_link_goes_through_bytes_and_reports_no_reply_and_close() {
     let clock = Clock::manual(0.0);
     let mut link = SimMotionLink::new(fw.clone(), clock.clone());
     let reply = link.exchange(&ctrl_msg(Command::START_TRAJ_MODE)).unwrap();
-    assert_eq!(reply.body, Body::MotionReply(MotionReply::new(0, 0, Command::START_TRAJ_MODE.0, ResultCode::SUCCESS, 0)));
+    assert_eq!(
+        reply.body,
+        Body::MotionReply(MotionReply::new(0, 0, Command::START_TRAJ_MODE.0, ResultCode::SUCCESS, 0))
+    );
     let short = link.exchange_raw(&raw(2001, 2, 0, &[0; 8])).unwrap();
     assert!(matches!(short.body, Body::MotionReply(r) if r.subcode == 3001));
     let mut comm3 = ctrl_msg(Command::CHECK_MOTION_READY).encode();
@@ -813,7 +842,9 @@ fn sim_motion_link_goes_through_bytes_and_reports_no_reply_and_close() {
     let r = link.exchange(&ctrl_msg(Command::CHECK_MOTION_READY)).unwrap();
     assert!(matches!(r.body, Body::MotionReply(r) if r.subcode == 5008));
     // Dropping an open link is the client going away.
-    assert!(matches!(link.exchange(&ctrl_msg(Command::START_TRAJ_MODE)).unwrap().body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS));
+    assert!(
+        matches!(link.exchange(&ctrl_msg(Command::START_TRAJ_MODE)).unwrap().body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS)
+    );
     drop(link);
     assert_eq!(fw.lock().unwrap().not_ready_subcode(), Some(5008));
 }

@@ -62,11 +62,31 @@ impl PlantConfig {
     /// Checks every field; Err names the field.
     pub fn validate(&self) -> Result<(), String> {
         let checks = [
-            ("interpolation_period_s", self.interpolation_period_s, self.interpolation_period_s > 0.0 && self.interpolation_period_s <= 0.1),
-            ("transport_latency_s", self.transport_latency_s, self.transport_latency_s >= 0.0 && self.transport_latency_s <= 10.0),
-            ("servo_time_constant_s", self.servo_time_constant_s, self.servo_time_constant_s >= 0.0 && self.servo_time_constant_s <= 1.0),
-            ("position_noise_rad", self.position_noise_rad, self.position_noise_rad >= 0.0 && self.position_noise_rad <= 0.1),
-            ("velocity_noise_rad_s", self.velocity_noise_rad_s, self.velocity_noise_rad_s >= 0.0 && self.velocity_noise_rad_s <= 1.0),
+            (
+                "interpolation_period_s",
+                self.interpolation_period_s,
+                self.interpolation_period_s > 0.0 && self.interpolation_period_s <= 0.1,
+            ),
+            (
+                "transport_latency_s",
+                self.transport_latency_s,
+                self.transport_latency_s >= 0.0 && self.transport_latency_s <= 10.0,
+            ),
+            (
+                "servo_time_constant_s",
+                self.servo_time_constant_s,
+                self.servo_time_constant_s >= 0.0 && self.servo_time_constant_s <= 1.0,
+            ),
+            (
+                "position_noise_rad",
+                self.position_noise_rad,
+                self.position_noise_rad >= 0.0 && self.position_noise_rad <= 0.1,
+            ),
+            (
+                "velocity_noise_rad_s",
+                self.velocity_noise_rad_s,
+                self.velocity_noise_rad_s >= 0.0 && self.velocity_noise_rad_s <= 1.0,
+            ),
         ];
         for (name, value, ok) in checks {
             if !ok || !value.is_finite() {
@@ -183,10 +203,7 @@ impl Plant {
     /// The firmware's increment queue holds this much motion (fact sheet §4.4: 200 increments
     /// of one interpolation period each).
     pub fn queued_motion_s(&self) -> f64 {
-        let running = self
-            .active
-            .as_ref()
-            .map_or(0.0, |a| (a.start_s + a.segment.duration_s - self.t_s).max(0.0));
+        let running = self.active.as_ref().map_or(0.0, |a| (a.start_s + a.segment.duration_s - self.t_s).max(0.0));
         running + self.queue.iter().map(|s| s.duration_s).sum::<f64>()
     }
 
@@ -342,7 +359,8 @@ mod tests {
     #[test]
     fn servo_lag_is_first_order() {
         let tau = 0.02;
-        let mut p = plant(PlantConfig { servo_time_constant_s: tau, transport_latency_s: 0.0, ..PlantConfig::default() });
+        let mut p =
+            plant(PlantConfig { servo_time_constant_s: tau, transport_latency_s: 0.0, ..PlantConfig::default() });
         p.begin_motion();
         // A step of the command (segment of one period), then measure the lag.
         p.push(JointVector::repeat(0.01), JointVector::zeros(), 0.004, 0.0);

@@ -585,7 +585,8 @@ fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port, id: u64, p
                     let n = have;
                     have = 0;
                     partial_since = None;
-                    shared.log(&format!("{} client {peer}: incomplete frame of {n} bytes handled as it is", port.name()));
+                    shared
+                        .log(&format!("{} client {peer}: incomplete frame of {n} bytes handled as it is", port.name()));
                     if let Step::End(e) = handle_frame(shared, &mut stream, port, id, &buf[..n]) {
                         break e;
                     }
@@ -904,10 +905,12 @@ fn control_command(shared: &Shared, text: &str) -> String {
         },
         "offset" => match arg.map(str::parse::<f64>) {
             Some(Ok(x)) => {
-                let set = shared.fw().set_feedback_offset(crate::kinematics::JointVector::new(x, 0.0, 0.0, 0.0, 0.0, 0.0));
+                let set =
+                    shared.fw().set_feedback_offset(crate::kinematics::JointVector::new(x, 0.0, 0.0, 0.0, 0.0, 0.0));
                 match set {
                     Ok(()) => {
-                        shared.log(&format!("fault: joint 1 feedback {x} rad off the commanded position (control port)"));
+                        shared
+                            .log(&format!("fault: joint 1 feedback {x} rad off the commanded position (control port)"));
                         format!("ok offset {x}")
                     }
                     Err(e) => format!("error offset: {e}"),

@@ -470,7 +470,9 @@ impl Message {
         match &self.body {
             Body::Ping => {}
             Body::RobotStatus(s) => {
-                for v in [s.drives_powered, s.e_stopped, s.error_code, s.in_error, s.in_motion, s.mode, s.motion_possible] {
+                for v in
+                    [s.drives_powered, s.e_stopped, s.error_code, s.in_error, s.in_motion, s.mode, s.motion_possible]
+                {
                     w.i32(v);
                 }
             }
@@ -684,11 +686,9 @@ impl fmt::Display for CodecError {
             CodecError::Oversized { length } => {
                 write!(f, "length prefix {length}: frames must be shorter than {MAX_FRAME_LEN} bytes")
             }
-            CodecError::BadHeader { msg_type, comm_type, reply_code } => write!(
-                f,
-                "invalid header for type {}: comm_type {comm_type}, reply_code {reply_code}",
-                ty(msg_type)
-            ),
+            CodecError::BadHeader { msg_type, comm_type, reply_code } => {
+                write!(f, "invalid header for type {}: comm_type {comm_type}, reply_code {reply_code}", ty(msg_type))
+            }
             CodecError::UnknownType { msg_type } => write!(f, "unknown message type {}", ty(msg_type)),
             CodecError::BodySize { msg_type, expected, got } => {
                 write!(f, "type {}: body of {got} bytes, {expected} expected", ty(msg_type))

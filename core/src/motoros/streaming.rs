@@ -39,10 +39,9 @@ impl std::fmt::Display for StreamStop {
                 f,
                 "time_from_start {got_s} s is not greater than the previous point's {previous_s} s; streaming stopped"
             ),
-            StreamStop::QueueFull { size } => write!(
-                f,
-                "Point streaming queue has reached max allowed elements ({size}); streaming stopped"
-            ),
+            StreamStop::QueueFull { size } => {
+                write!(f, "Point streaming queue has reached max allowed elements ({size}); streaming stopped")
+            }
         }
     }
 }
@@ -97,7 +96,8 @@ impl PointStreamer {
     pub fn push(&mut self, now_s: f64, point: JointPoint) -> Result<(), StreamStop> {
         debug_assert_eq!(self.state, StreamState::Streaming);
         if point.time_from_start_s <= self.last_received_s {
-            let stop = StreamStop::TimeNotIncreasing { previous_s: self.last_received_s, got_s: point.time_from_start_s };
+            let stop =
+                StreamStop::TimeNotIncreasing { previous_s: self.last_received_s, got_s: point.time_from_start_s };
             self.stop();
             return Err(stop);
         }

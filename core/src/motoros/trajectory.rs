@@ -5,7 +5,6 @@
 
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
-
 /// One point as received: any length (validation decides), time in seconds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrajectoryPoint {
@@ -41,16 +40,10 @@ pub fn joint_order(names: &[String], controller: &[String; DOF]) -> Result<[usiz
     }
     let mut order = [0usize; DOF];
     for (slot, wanted) in order.iter_mut().zip(controller) {
-        let hits: Vec<usize> =
-            names.iter().enumerate().filter(|(_, n)| *n == wanted).map(|(i, _)| i).collect();
+        let hits: Vec<usize> = names.iter().enumerate().filter(|(_, n)| *n == wanted).map(|(i, _)| i).collect();
         match hits.as_slice() {
             [i] => *slot = *i,
-            [] => {
-                return Err(format!(
-                    "joint_names [{}] lacks controller joint `{wanted}`",
-                    names.join(" ")
-                ))
-            }
+            [] => return Err(format!("joint_names [{}] lacks controller joint `{wanted}`", names.join(" "))),
             _ => return Err(format!("joint_names lists `{wanted}` more than once")),
         }
     }
@@ -69,7 +62,10 @@ pub fn limit_violation(q: &JointVector, limits: &[JointLimit; DOF]) -> Option<St
     limits.iter().enumerate().find(|(j, l)| !l.contains(q[*j])).map(|(j, l)| {
         format!(
             "joint {} position {:.5} rad outside its limits [{:.4}, {:.4}] rad",
-            j + 1, q[j], l.lower_rad, l.upper_rad
+            j + 1,
+            q[j],
+            l.lower_rad,
+            l.upper_rad
         )
     })
 }
@@ -84,8 +80,7 @@ pub fn validate_path(
     current_q: &JointVector,
     start_tolerance_rad: f64,
 ) -> Result<Vec<JointPoint>, String> {
-    let order = joint_order(&traj.joint_names, controller)
-        .map_err(|e| format!("Validation failed: {e}"))?;
+    let order = joint_order(&traj.joint_names, controller).map_err(|e| format!("Validation failed: {e}"))?;
     let mut points = Vec::with_capacity(traj.points.len());
     for (n, p) in traj.points.iter().enumerate() {
         if p.positions.is_empty() {
@@ -95,10 +90,16 @@ pub fn validate_path(
             return Err(format!("Validation failed: Missing velocity data for trajectory pt {n}"));
         }
         let q = reorder(&p.positions, &order).ok_or_else(|| {
-            format!("Validation failed: position data of trajectory pt {n} has {} values, {DOF} required", p.positions.len())
+            format!(
+                "Validation failed: position data of trajectory pt {n} has {} values, {DOF} required",
+                p.positions.len()
+            )
         })?;
         let qd = reorder(&p.velocities, &order).ok_or_else(|| {
-            format!("Validation failed: velocity data of trajectory pt {n} has {} values, {DOF} required", p.velocities.len())
+            format!(
+                "Validation failed: velocity data of trajectory pt {n} has {} values, {DOF} required",
+                p.velocities.len()
+            )
         })?;
         if !q.iter().chain(qd.iter()).all(|x| x.is_finite()) || !p.time_from_start_s.is_finite() {
             return Err(format!("Validation failed: non-finite value in trajectory pt {n}"));

@@ -67,7 +67,14 @@ impl GoalState {
     }
     /// PREEMPTED, SUCCEEDED, ABORTED, REJECTED, RECALLED: nothing more will happen to the goal.
     pub fn is_terminal(self) -> bool {
-        matches!(self, GoalState::Preempted | GoalState::Succeeded | GoalState::Aborted | GoalState::Rejected | GoalState::Recalled)
+        matches!(
+            self,
+            GoalState::Preempted
+                | GoalState::Succeeded
+                | GoalState::Aborted
+                | GoalState::Rejected
+                | GoalState::Recalled
+        )
     }
 }
 
@@ -410,7 +417,8 @@ impl TrajectoryAction {
         if traj.points.is_empty() {
             return Err((error_code::INVALID_GOAL, "Empty trajectory".into()));
         }
-        controller_order(traj, &self.config.joint_names).map_err(|e| (error_code::INVALID_JOINTS, format!("Joint names do not match: {e}")))
+        controller_order(traj, &self.config.joint_names)
+            .map_err(|e| (error_code::INVALID_JOINTS, format!("Joint names do not match: {e}")))
     }
 
     /// A goal that never runs: tracked in its terminal state and its result published.
@@ -429,7 +437,11 @@ impl TrajectoryAction {
             g.status.state = state;
             g.status.text = text.to_string();
             g.drop_at_s = Some(now_s + keep_s);
-            step.results.push(GoalResult { status: g.status.clone(), error_code: code, error_string: text.to_string() });
+            step.results.push(GoalResult {
+                status: g.status.clone(),
+                error_code: code,
+                error_string: text.to_string(),
+            });
         }
     }
 
@@ -714,7 +726,8 @@ mod tests {
         assert_eq!((r.status.state, r.error_code), (GoalState::Aborted, error_code::INVALID_GOAL));
         assert_eq!((r.status.text.as_str(), r.error_string.as_str()), (text, text));
         assert!(a.running().is_none());
-        *fake.answer.borrow_mut() = Some(Outcome::Stopped("Trajectory splicing not yet implemented, stopping current motion.".into()));
+        *fake.answer.borrow_mut() =
+            Some(Outcome::Stopped("Trajectory splicing not yet implemented, stopping current motion.".into()));
         let step = a.on_goal(0.1, id("g2", 2), &two_points(), &fake);
         assert_eq!(step.results[0].status.state, GoalState::Aborted);
         assert!(step.results[0].error_string.starts_with("Trajectory splicing"));
@@ -801,8 +814,17 @@ mod tests {
         let mut c = ActionConfig::new(names());
         c.goal_threshold_rad = f64::NAN;
         assert!(TrajectoryAction::new(c).err().unwrap().contains("constraints/goal_threshold"));
-        let codes = [GoalState::Pending, GoalState::Active, GoalState::Preempted, GoalState::Succeeded, GoalState::Aborted,
-            GoalState::Rejected, GoalState::Preempting, GoalState::Recalling, GoalState::Recalled];
+        let codes = [
+            GoalState::Pending,
+            GoalState::Active,
+            GoalState::Preempted,
+            GoalState::Succeeded,
+            GoalState::Aborted,
+            GoalState::Rejected,
+            GoalState::Preempting,
+            GoalState::Recalling,
+            GoalState::Recalled,
+        ];
         assert_eq!(codes.map(GoalState::code), [0, 1, 2, 3, 4, 5, 6, 7, 8]);
         assert_eq!(InMotion::from_tri_state(1), InMotion::True);
         assert_eq!(InMotion::from_tri_state(0), InMotion::False);
@@ -822,14 +844,16 @@ mod tests {
     impl Rig {
         fn new() -> Rig {
             let chain = Chain::motomini().unwrap();
-            let fw = Arc::new(Mutex::new(Firmware::new(FirmwareConfig::motomini(&chain), paper_start_q(), 0.0).unwrap()));
+            let fw =
+                Arc::new(Mutex::new(Firmware::new(FirmwareConfig::motomini(&chain), paper_start_q(), 0.0).unwrap()));
             let clock = Clock::manual(0.0);
             let connector = {
                 let (fw, clock) = (fw.clone(), clock.clone());
                 Box::new(move || Ok(Box::new(SimMotionLink::new(fw.clone(), clock.clone())) as Box<dyn MotionLink>))
             };
             let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "firmware", connector).unwrap();
-            let mut rig = Rig { fw, clock, driver, action: TrajectoryAction::new(ActionConfig::new(names())).unwrap(), t_s: 0.0 };
+            let mut rig =
+                Rig { fw, clock, driver, action: TrajectoryAction::new(ActionConfig::new(names())).unwrap(), t_s: 0.0 };
             assert!(rig.driver.enable(0.0).0);
             rig.step();
             rig

@@ -43,8 +43,8 @@
 use nalgebra::Vector3;
 
 use super::field::{self, segment_clearance};
-use crate::datafile::PathPoint;
 use super::scene::Scene;
+use crate::datafile::PathPoint;
 
 /// Which fields and step rule to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,11 +108,9 @@ impl std::fmt::Display for Outcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Outcome::Reached => write!(f, "goal reached"),
-            Outcome::LocalMinimum { iteration, position_m: p } => write!(
-                f,
-                "local minimum: stalled at iteration {iteration}, p = [{:.4}, {:.4}, {:.4}] m",
-                p.x, p.y, p.z
-            ),
+            Outcome::LocalMinimum { iteration, position_m: p } => {
+                write!(f, "local minimum: stalled at iteration {iteration}, p = [{:.4}, {:.4}, {:.4}] m", p.x, p.y, p.z)
+            }
             Outcome::Collision { iteration, obstacle, clearance_m } => write!(
                 f,
                 "collision: the step leaving point {iteration} enters obstacles[{obstacle}] (clearance {:.4} m)",
@@ -228,12 +226,7 @@ impl Trace {
 
     /// Minimum clearance (eq. 9 over every step's segment) to obstacle j (m); +∞ with no step.
     pub fn min_clearance_m(&self, j: usize) -> f64 {
-        self.step_clearance_m
-            .iter()
-            .skip(j)
-            .step_by(self.n_obstacles.max(1))
-            .copied()
-            .fold(f64::INFINITY, f64::min)
+        self.step_clearance_m.iter().skip(j).step_by(self.n_obstacles.max(1)).copied().fold(f64::INFINITY, f64::min)
     }
 
     /// Minimum clearance over all obstacles (m).
@@ -363,9 +356,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
             let (d, gradient) = field::surface_distance(p, sphere, r_thick);
             trace.distances_m.push(d);
             f_rep += match method {
-                Method::Traditional => {
-                    field::traditional_repulsion(d, &gradient, scene.traditional.k_rep, d0)
-                }
+                Method::Traditional => field::traditional_repulsion(d, &gradient, scene.traditional.k_rep, d0),
                 Method::Modified => field::modified_repulsion(d, &gradient, scene.modified.k_rep, d0),
             };
             if d < d_nearest {
@@ -375,9 +366,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
         }
         let f_att = match method {
             Method::Traditional => field::traditional_attraction(p, &goal, scene.traditional.k_att),
-            Method::Modified => {
-                field::modified_attraction(p, &goal, scene.modified.k_att, scene.modified.alpha)
-            }
+            Method::Modified => field::modified_attraction(p, &goal, scene.modified.k_att, scene.modified.alpha),
         };
         Fields { f_att, f_rep, d_goal: (p - goal).norm(), nearest, d_nearest }
     };
@@ -483,9 +472,10 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
                 let mut lambda = beta[0] + beta[1] * f.d_goal + beta[2] * d_obs;
                 // Goal capture: near the goal with a free straight line to it, attraction only.
                 let capture = f.d_goal < GOAL_CAPTURE_D0 * d0
-                    && scene.obstacles.iter().all(|sphere| {
-                        segment_clearance(&p, &goal, sphere, r_thick + scene.modified.d1) > 0.0
-                    });
+                    && scene
+                        .obstacles
+                        .iter()
+                        .all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + scene.modified.d1) > 0.0);
                 if capture {
                     escape = None;
                 }
@@ -556,10 +546,8 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
 
         if let Some(e) = &mut escape {
             e.steps += 1;
-            let line_of_sight = scene
-                .obstacles
-                .iter()
-                .all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + d0) > 0.0);
+            let line_of_sight =
+                scene.obstacles.iter().all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + d0) > 0.0);
             let progressed = (p - goal).norm() < ESCAPE_PROGRESS * e.hit_goal_distance_m;
             let done = match e.arm {
                 Some(_) => progressed,

@@ -97,8 +97,8 @@ pub fn check_path(scene: &Scene, positions_m: &[Vector3<f64>]) -> Result<ArmRepo
     };
     for (i, p) in positions_m.iter().enumerate() {
         let target = Pose::from_parts(Translation3::from(*p), rotation);
-        let solution = ik(&chain, &target, &seed, &options)
-            .map_err(|source| ArmError::Ik { point: i, position_m: *p, source })?;
+        let solution =
+            ik(&chain, &target, &seed, &options).map_err(|source| ArmError::Ik { point: i, position_m: *p, source })?;
         let q = solution.q_rad;
         if i > 0 {
             report.max_joint_step_rad = report.max_joint_step_rad.max((q - seed).amax());
@@ -206,7 +206,13 @@ impl ArmField {
 
     /// (smallest capsule clearance (m), its link, its sphere, repulsive force on the
     /// end-effector) at the current q, with the modified planner's `k_rep`, `d0`.
-    pub fn repulsion(&self, spheres: &[Sphere], radii_m: &[f64; 4], k_rep: f64, d0: f64) -> (f64, usize, usize, Vector3<f64>) {
+    pub fn repulsion(
+        &self,
+        spheres: &[Sphere],
+        radii_m: &[f64; 4],
+        k_rep: f64,
+        d0: f64,
+    ) -> (f64, usize, usize, Vector3<f64>) {
         let (_, jacobian) = self.chain.forward_and_jacobian(&self.q_rad);
         let frames = self.chain.joint_frames(&self.q_rad);
         let caps = capsules(&self.chain, &self.q_rad);

@@ -125,10 +125,14 @@ mod tests {
         let (d, grad) = surface_distance(&p, &SPHERE, 0.0005);
         assert!(d > 0.0 && d < 0.01);
         let f = traditional_repulsion(d, &grad, 1e-7, 0.01);
-        let g = numeric_gradient(|x| traditional_repulsive_potential(surface_distance(x, &SPHERE, 0.0005).0, 1e-7, 0.01), &p);
+        let g = numeric_gradient(
+            |x| traditional_repulsive_potential(surface_distance(x, &SPHERE, 0.0005).0, 1e-7, 0.01),
+            &p,
+        );
         assert!((f + g).norm() < 1e-6 * f.norm(), "{f} vs {g}");
         let f = modified_repulsion(d, &grad, 1e-3, 0.01);
-        let g = numeric_gradient(|x| modified_repulsive_potential(surface_distance(x, &SPHERE, 0.0005).0, 1e-3, 0.01), &p);
+        let g =
+            numeric_gradient(|x| modified_repulsive_potential(surface_distance(x, &SPHERE, 0.0005).0, 1e-3, 0.01), &p);
         assert!((f + g).norm() < 1e-6 * f.norm());
     }
 

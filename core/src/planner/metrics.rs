@@ -68,17 +68,13 @@ pub fn distance_oscillations(trace: &Trace, j: usize, band_m: f64) -> usize {
 /// Sum of [`distance_oscillations`] over all obstacles minus one allowed minimum per obstacle
 /// (never negative): 0 for a path that passes each obstacle smoothly.
 pub fn excess_oscillations(trace: &Trace, band_m: f64) -> usize {
-    (0..trace.n_obstacles)
-        .map(|j| distance_oscillations(trace, j, band_m).saturating_sub(1))
-        .sum()
+    (0..trace.n_obstacles).map(|j| distance_oscillations(trace, j, band_m).saturating_sub(1)).sum()
 }
 
 /// Number of direction reversals: consecutive steps more than 90° apart (zig-zag).
 pub fn direction_reversals(trace: &Trace) -> usize {
     let p = &trace.positions_m;
-    p.windows(3)
-        .filter(|w| (w[1] - w[0]).dot(&(w[2] - w[1])) < 0.0)
-        .count()
+    p.windows(3).filter(|w| (w[1] - w[0]).dot(&(w[2] - w[1])) < 0.0).count()
 }
 
 #[cfg(test)]

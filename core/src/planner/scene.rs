@@ -281,8 +281,8 @@ impl Scene {
     pub fn read(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::Io { file: file.clone(), message: e.to_string() })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| SceneError::Io { file: file.clone(), message: e.to_string() })?;
         Scene::parse(&text, &file)
     }
 
@@ -363,10 +363,7 @@ impl Scene {
                 if d <= 0.0 {
                     return Err(c.err(
                         key,
-                        format!(
-                            "is inside obstacles[{i}] (surface distance {:.4} m with r_thick {r_thick} m)",
-                            d
-                        ),
+                        format!("is inside obstacles[{i}] (surface distance {:.4} m with r_thick {r_thick} m)", d),
                     ));
                 }
             }
@@ -392,7 +389,8 @@ impl Scene {
 mod tests {
     use super::*;
 
-    const MINIMAL: &str = "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0.0, 0.0], radius: 0.02}]\n";
+    const MINIMAL: &str =
+        "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0.0, 0.0], radius: 0.02}]\n";
 
     fn err(text: &str) -> String {
         Scene::parse(text, "s.yaml").unwrap_err().to_string()
@@ -440,7 +438,9 @@ mod tests {
             err(&format!("{MINIMAL}goal_tolerance: .nan\n")),
             "s.yaml: key `goal_tolerance`: NaN is not a finite number"
         );
-        let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n");
+        let e = err(
+            "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, 0], radius: -0.02}]\n",
+        );
         assert_eq!(e, "s.yaml: key `obstacles[0].radius`: -0.02 must be > 0");
         let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, .inf]\nobstacles: []\n");
         assert!(e.contains("key `goal[2]`"), "{e}");
@@ -465,7 +465,9 @@ mod tests {
         assert!(e.starts_with("s.yaml: key `start[0]`: 1e300 m is beyond 10 m"), "{e}");
         let e = err("start: [.nan, 0, 0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: []\n");
         assert_eq!(e, "s.yaml: key `start[0]`: NaN is not a finite number");
-        let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, -1e12], radius: 0.02}]\n");
+        let e = err(
+            "start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0, -1e12], radius: 0.02}]\n",
+        );
         assert!(e.contains("key `obstacles[0].center[2]`"), "{e}");
         let e = err("start: [0.2, 0.1, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [5, 5, 5], radius: 1e9}]\n");
         assert!(e.contains("key `obstacles[0].radius`"), "{e}");
@@ -475,7 +477,9 @@ mod tests {
     fn start_or_goal_inside_an_obstacle_is_an_error() {
         let e = err("start: [0.15, 0.0, 0.0]\ngoal: [0.1, -0.2, -0.1]\nobstacles: [{center: [0.15, 0.0, 0.01], radius: 0.02}]\n");
         assert!(e.starts_with("s.yaml: key `start`: is inside obstacles[0]"), "{e}");
-        let e = err("start: [0.3, 0.0, 0.0]\ngoal: [0.15, 0.0, 0.0]\nobstacles: [{center: [0.15, 0.0, 0.01], radius: 0.02}]\n");
+        let e = err(
+            "start: [0.3, 0.0, 0.0]\ngoal: [0.15, 0.0, 0.0]\nobstacles: [{center: [0.15, 0.0, 0.01], radius: 0.02}]\n",
+        );
         assert!(e.starts_with("s.yaml: key `goal`: is inside obstacles[0]"), "{e}");
     }
 }

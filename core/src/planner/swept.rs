@@ -34,8 +34,8 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use super::field::segment_clearance;
-pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::scene::{Scene, Sphere};
+pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use crate::kinematics::{Chain, JointVector, KinematicsError, DOF, MOTOMINI_URDF};
 
 /// Names of the capsules, in [`ArmModel::radii_m`] order.
@@ -174,7 +174,8 @@ impl ArmModel {
             let world = Vector3::new(jacobian[(3, j)], jacobian[(4, j)], jacobian[(5, j)]);
             frames[j].rotation.inverse() * world
         });
-        let tip_local_m = frames[DOF - 1].rotation.inverse() * (tip.translation.vector - frames[DOF - 1].translation.vector);
+        let tip_local_m =
+            frames[DOF - 1].rotation.inverse() * (tip.translation.vector - frames[DOF - 1].translation.vector);
         // Link lengths: |o_m - o_{m-1}| and |tip - o_5| are the same at every configuration.
         let o = |j: usize| frames[j].translation.vector;
         let link_m: [f64; DOF] = std::array::from_fn(|m| if m == 0 { 0.0 } else { (o(m) - o(m - 1)).norm() });
@@ -456,7 +457,11 @@ mod tests {
                     let (a0, b0) = start.capsule(link);
                     let (a1, b1) = here.capsule(link);
                     let moved = (a1 - a0).norm().max((b1 - b0).norm());
-                    assert!(moved <= s * bound[link] + 1e-12, "link {link}: moved {moved} > {} at s {s}", s * bound[link]);
+                    assert!(
+                        moved <= s * bound[link] + 1e-12,
+                        "link {link}: moved {moved} > {} at s {s}",
+                        s * bound[link]
+                    );
                 }
             }
         }

@@ -260,7 +260,10 @@ fn check_options(o: &WholeArmOptions) -> Result<(), WholeArmError> {
         }
     };
     if !(o.tracking_allowance_m.is_finite() && o.tracking_allowance_m >= 0.0) {
-        return Err(option_error("tracking_allowance_m", format!("{} must be a finite value >= 0 (m)", o.tracking_allowance_m)));
+        return Err(option_error(
+            "tracking_allowance_m",
+            format!("{} must be a finite value >= 0 (m)", o.tracking_allowance_m),
+        ));
     }
     positive("joint_step_max_rad", o.joint_step_max_rad, "rad")?;
     positive("line_step_m", o.line_step_m, "m")?;
@@ -281,7 +284,12 @@ const IK_SEED_ITERATIONS: usize = 40;
 
 /// Distinct IK solutions of the pose at `p` with the nominal orientation, with their
 /// clearances; the error names `key` (`start`, `goal`) or `arm.tool_rpy`.
-fn pose_solutions(problem: &Problem, p: &Vector3<f64>, key: &'static str, seed_q: &[JointVector]) -> Result<Vec<(JointVector, Clearance)>, WholeArmError> {
+fn pose_solutions(
+    problem: &Problem,
+    p: &Vector3<f64>,
+    key: &'static str,
+    seed_q: &[JointVector],
+) -> Result<Vec<(JointVector, Clearance)>, WholeArmError> {
     let chain = problem.chain();
     let target = Pose::from_parts(Translation3::from(*p), problem.constraint.nominal);
     let mut rng = SplitMix64::new(0x5EED_0F1C);
@@ -340,13 +348,18 @@ fn pose_solutions(problem: &Problem, p: &Vector3<f64>, key: &'static str, seed_q
 }
 
 /// The clear solutions, or the error naming `key` with the least bad one's collision.
-fn clear_solutions(found: Vec<(JointVector, Clearance)>, key: &'static str, margin_m: f64) -> Result<Vec<JointVector>, WholeArmError> {
+fn clear_solutions(
+    found: Vec<(JointVector, Clearance)>,
+    key: &'static str,
+    margin_m: f64,
+) -> Result<Vec<JointVector>, WholeArmError> {
     let best = found
         .iter()
         .max_by(|a, b| a.1.clearance_m.total_cmp(&b.1.clearance_m))
         .map(|(_, c)| *c)
         .expect("at least one solution");
-    let clear: Vec<JointVector> = found.into_iter().filter(|(_, c)| c.clearance_m >= margin_m).map(|(q, _)| q).collect();
+    let clear: Vec<JointVector> =
+        found.into_iter().filter(|(_, c)| c.clearance_m >= margin_m).map(|(q, _)| q).collect();
     if clear.is_empty() {
         let how = if best.clearance_m < 0.0 {
             format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
@@ -355,7 +368,10 @@ fn clear_solutions(found: Vec<(JointVector, Clearance)>, key: &'static str, marg
         };
         return Err(WholeArmError::Scene {
             key,
-            message: format!("the arm collides at the {key} pose in every IK solution: link `{}` is {how}", LINK_NAMES[best.link]),
+            message: format!(
+                "the arm collides at the {key} pose in every IK solution: link `{}` is {how}",
+                LINK_NAMES[best.link]
+            ),
         });
     }
     Ok(clear)
@@ -382,7 +398,10 @@ fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmE
         return Err(option_error("start_q_rad", format!("puts the tool {:.4} m from `start`", off)));
     }
     if !problem.constraint.admits(&pose.rotation, START_Q_TOLERANCE) {
-        return Err(option_error("start_q_rad", "the tool orientation there is not admissible (arm.tool_rpy, arm.tool_tilt_max_deg, arm.tool_yaw)"));
+        return Err(option_error(
+            "start_q_rad",
+            "the tool orientation there is not admissible (arm.tool_rpy, arm.tool_tilt_max_deg, arm.tool_yaw)",
+        ));
     }
     let q = problem.constraint.project(chain, &q).unwrap_or(q);
     let c = problem.clearance(&q);

@@ -15,7 +15,12 @@ impl Series {
         Series {
             label: label.to_string(),
             color: color.to_string(),
-            points: xs.iter().copied().zip(ys.iter().copied()).filter(|(x, y)| x.is_finite() && y.is_finite()).collect(),
+            points: xs
+                .iter()
+                .copied()
+                .zip(ys.iter().copied())
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect(),
         }
     }
 }
@@ -48,12 +53,27 @@ fn tick_step(span: f64, target: f64) -> f64 {
     let raw = (span / target).max(f64::MIN_POSITIVE);
     let mag = 10f64.powf(raw.log10().floor());
     let norm = raw / mag;
-    mag * if norm < 1.5 { 1.0 } else if norm < 3.5 { 2.0 } else if norm < 7.5 { 5.0 } else { 10.0 }
+    mag * if norm < 1.5 {
+        1.0
+    } else if norm < 3.5 {
+        2.0
+    } else if norm < 7.5 {
+        5.0
+    } else {
+        10.0
+    }
 }
 
 impl Chart {
     pub fn new(title: &str, x_label: &str, y_label: &str) -> Chart {
-        Chart { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), series: Vec::new(), hlines: Vec::new(), y_range: None }
+        Chart {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            hlines: Vec::new(),
+            y_range: None,
+        }
     }
 
     pub fn add(&mut self, series: Series) {
@@ -102,8 +122,14 @@ impl Chart {
         let sx = |x: f64| left + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| top + ph - (y - y0) / (y1 - y0) * ph;
         let mut svg = header(w, h, &self.title);
-        let _ = writeln!(svg, "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>");
-        let _ = writeln!(svg, "<clipPath id=\"plot\"><rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\"/></clipPath>");
+        let _ = writeln!(
+            svg,
+            "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>"
+        );
+        let _ = writeln!(
+            svg,
+            "<clipPath id=\"plot\"><rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\"/></clipPath>"
+        );
         let xs = tick_step(x1 - x0, 8.0);
         let mut t = (x0 / xs).ceil() * xs;
         while t <= x1 + 1e-12 {
@@ -129,7 +155,12 @@ impl Chart {
         }
         for (k, s) in self.series.iter().enumerate() {
             let pts: Vec<String> = s.points.iter().map(|(x, y)| format!("{:.2},{:.2}", sx(*x), sy(*y))).collect();
-            let _ = writeln!(svg, "<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>", s.color, pts.join(" "));
+            let _ = writeln!(
+                svg,
+                "<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>",
+                s.color,
+                pts.join(" ")
+            );
             let ly = top + 10.0 + 18.0 * k as f64;
             let _ = writeln!(
                 svg,
@@ -137,7 +168,13 @@ impl Chart {
                 left + pw + 10.0, ly, left + pw + 30.0, s.color, left + pw + 35.0, ly + 4.0, escape(&s.label)
             );
         }
-        let _ = writeln!(svg, "<text x=\"{:.1}\" y=\"{}\" font-size=\"13\" text-anchor=\"middle\">{}</text>", left + pw / 2.0, h - 12.0, escape(&self.x_label));
+        let _ = writeln!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{}\" font-size=\"13\" text-anchor=\"middle\">{}</text>",
+            left + pw / 2.0,
+            h - 12.0,
+            escape(&self.x_label)
+        );
         let _ = writeln!(
             svg,
             "<text x=\"18\" y=\"{0:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 18 {0:.1})\">{1}</text>",

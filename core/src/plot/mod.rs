@@ -40,9 +40,8 @@ pub fn write_figures(dir: &Path, scene: &Scene, method: Method, trace: &Trace) -
     save(format!("{name}_position.svg"), chart.render())?;
 
     let mut chart = Chart::new(&format!("{name} APF: forces (Fig. 11)"), "iteration", "force magnitude (m/s)");
-    for (k, (label, forces)) in [("|F_att|", &trace.f_att), ("|F_rep|", &trace.f_rep), ("|F_all|", &trace.f_total)]
-        .into_iter()
-        .enumerate()
+    for (k, (label, forces)) in
+        [("|F_att|", &trace.f_att), ("|F_rep|", &trace.f_rep), ("|F_all|", &trace.f_total)].into_iter().enumerate()
     {
         let ys: Vec<f64> = forces.iter().map(|f| f.norm()).collect();
         chart.add(Series::new(label, COLORS[k], &iterations, &ys));
@@ -86,7 +85,16 @@ pub fn path_view(scene: &Scene, trace: &Trace, title: &str) -> String {
         ("side view", "y (m)", "z (m)", Box::new(|p: &Vector3<f64>| (p.y, p.z)), 500.0, 470.0),
     ];
     for (k, (name, h_label, v_label, project, ox, oy)) in panels.iter().enumerate() {
-        svg += &panel(scene, trace, project.as_ref(), (*ox, *oy, 500.0, 430.0), name, h_label, v_label, (k == 0).then_some(&view));
+        svg += &panel(
+            scene,
+            trace,
+            project.as_ref(),
+            (*ox, *oy, 500.0, 430.0),
+            name,
+            h_label,
+            v_label,
+            (k == 0).then_some(&view),
+        );
     }
     svg += "</svg>\n";
     svg
@@ -166,7 +174,9 @@ fn panel(
     if depth.is_some() {
         // Axis triad (5 cm) in the lower left corner.
         let origin = (ox + 40.0, oy + h - 40.0);
-        for (label, axis, color) in [("x", Vector3::x(), "#d62728"), ("y", Vector3::y(), "#2ca02c"), ("z", Vector3::z(), "#1f77b4")] {
+        for (label, axis, color) in
+            [("x", Vector3::x(), "#d62728"), ("y", Vector3::y(), "#2ca02c"), ("z", Vector3::z(), "#1f77b4")]
+        {
             let (x, y) = project(&(axis * 0.05));
             let (ex, ey) = (origin.0 + x * scale, origin.1 - y * scale);
             svg += &format!(
@@ -182,7 +192,8 @@ fn panel(
         );
     } else {
         // Axis names and the value range of the panel.
-        svg += &format!(
+        svg +=
+            &format!(
             "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{h_label}: {:.3} .. {:.3}</text>\n",
             ox + w / 2.0, oy + h - 14.0, lo.0, hi.0
         );

@@ -191,10 +191,7 @@ pub struct Reference {
 
 /// One-sided segment velocities `v_i = (p_{i+1} - p_i) / Δt_i` (m/s), one per move (n - 1).
 pub fn segment_velocities(points: &[PathPoint]) -> Vec<Vector3<f64>> {
-    points
-        .windows(2)
-        .map(|w| (w[1].position_m - w[0].position_m) / w[0].dt_s)
-        .collect()
+    points.windows(2).map(|w| (w[1].position_m - w[0].position_m) / w[0].dt_s).collect()
 }
 
 /// The path points' orientations `R_i` (from their roll, pitch, yaw), or None when no point
@@ -267,7 +264,8 @@ impl Reference {
             if k == last || velocities.is_empty() {
                 samples.push(ReferenceSample { time_s, position_m: goal, velocity_m_s: Vector3::zeros() });
                 if let Some(r) = &rotations {
-                    orientations.push(OrientationSample { rotation: r[r.len() - 1], angular_velocity_rad_s: Vector3::zeros() });
+                    orientations
+                        .push(OrientationSample { rotation: r[r.len() - 1], angular_velocity_rad_s: Vector3::zeros() });
                 }
                 continue;
             }
@@ -285,7 +283,10 @@ impl Reference {
             if let (Some(r), Some(w)) = (&rotations, &angular_velocities) {
                 // R_d = exp([ω_i (t_k - T_i)]x) R_i: the slerp by the position's fraction.
                 let omega = w[segment];
-                orientations.push(OrientationSample { rotation: UnitQuaternion::from_scaled_axis(omega * along_s) * r[segment], angular_velocity_rad_s: omega });
+                orientations.push(OrientationSample {
+                    rotation: UnitQuaternion::from_scaled_axis(omega * along_s) * r[segment],
+                    angular_velocity_rad_s: omega,
+                });
             }
         }
         let mut path_times_s = Vec::with_capacity(points.len());
@@ -317,7 +318,10 @@ impl Reference {
         if path_times_s.is_empty() || !(lines.is_empty() || lines.len() == path_times_s.len()) {
             return Err(bad());
         }
-        if path_times_s[0] != 0.0 || path_times_s.windows(2).any(|w| !(w[1] >= w[0])) || !path_times_s.iter().all(|t| t.is_finite()) {
+        if path_times_s[0] != 0.0
+            || path_times_s.windows(2).any(|w| !(w[1] >= w[0]))
+            || !path_times_s.iter().all(|t| t.is_finite())
+        {
             return Err(bad());
         }
         self.path_times_s = path_times_s.to_vec();
@@ -335,8 +339,14 @@ impl Reference {
         const ON_POINT_S: f64 = 1e-9;
         // Last point at or before time_s.
         let i = self.path_times_s.partition_point(|t| *t <= time_s + ON_POINT_S).saturating_sub(1);
-        let (from_point, to_point) = if (time_s - self.path_times_s[i]).abs() <= ON_POINT_S || i + 1 >= n { (i, i) } else { (i, i + 1) };
-        Some(SampleSource { from_point, to_point, from_line: self.path_lines[from_point], to_line: self.path_lines[to_point] })
+        let (from_point, to_point) =
+            if (time_s - self.path_times_s[i]).abs() <= ON_POINT_S || i + 1 >= n { (i, i) } else { (i, i + 1) };
+        Some(SampleSource {
+            from_point,
+            to_point,
+            from_line: self.path_lines[from_point],
+            to_line: self.path_lines[to_point],
+        })
     }
 
     /// Length of the sampled path, Σ |p_{k+1} - p_k| (m): 0 for a one-point data file.
@@ -345,7 +355,11 @@ impl Reference {
     }
 
     /// A reference from samples received over ROS; checks they start at 0 and are uniform.
-    pub fn from_samples(period_s: f64, duration_s: f64, samples: Vec<ReferenceSample>) -> Result<Reference, ReferenceError> {
+    pub fn from_samples(
+        period_s: f64,
+        duration_s: f64,
+        samples: Vec<ReferenceSample>,
+    ) -> Result<Reference, ReferenceError> {
         if !(period_s.is_finite() && period_s > 0.0) {
             return Err(ReferenceError::BadPeriod(period_s));
         }
@@ -363,14 +377,24 @@ impl Reference {
                 return Err(ReferenceError::NotUniform { index, time_s: s.time_s, period_s });
             }
         }
-        Ok(Reference { period_s, duration_s, samples, path_times_s: Vec::new(), path_lines: Vec::new(), orientations: Vec::new() })
+        Ok(Reference {
+            period_s,
+            duration_s,
+            samples,
+            path_times_s: Vec::new(),
+            path_lines: Vec::new(),
+            orientations: Vec::new(),
+        })
     }
 
     /// The orientation track of a reference made with [`Reference::from_samples`] (e.g. from
     /// the ROS message): one [`OrientationSample`] per sample, finite. Empty: no track.
     pub fn with_orientations(mut self, orientations: Vec<OrientationSample>) -> Result<Reference, ReferenceError> {
         if !orientations.is_empty() && orientations.len() != self.samples.len() {
-            return Err(ReferenceError::BadOrientationTrack { samples: self.samples.len(), orientations: orientations.len() });
+            return Err(ReferenceError::BadOrientationTrack {
+                samples: self.samples.len(),
+                orientations: orientations.len(),
+            });
         }
         for (index, o) in orientations.iter().enumerate() {
             if !(o.rotation.coords.iter().chain(o.angular_velocity_rad_s.iter()).all(|v| v.is_finite())) {
@@ -399,7 +423,9 @@ impl Reference {
 
     /// Total turn of the sampled orientation, Σ angle(R_{k+1} R_k^T) (rad): 0 without a track.
     pub fn path_angle_rad(&self) -> f64 {
-        self.orientations.windows(2).fold(0.0, |angle, w| angle + rotation_vector_of(&(w[1].rotation * w[0].rotation.inverse())).norm())
+        self.orientations
+            .windows(2)
+            .fold(0.0, |angle, w| angle + rotation_vector_of(&(w[1].rotation * w[0].rotation.inverse())).norm())
     }
 
     /// Sample spacing (s).
@@ -435,7 +461,11 @@ impl Reference {
     /// The sample `k` as a [`Desired`] (with its orientation, if the reference has a track).
     pub fn desired_of_sample(&self, k: usize) -> Desired {
         let s = &self.samples[k];
-        Desired { position_m: s.position_m, velocity_m_s: s.velocity_m_s, orientation: self.orientations.get(k).copied() }
+        Desired {
+            position_m: s.position_m,
+            velocity_m_s: s.velocity_m_s,
+            orientation: self.orientations.get(k).copied(),
+        }
     }
 
     /// `(p_d, v_d)` and, with a track, `(R_d, ω_d)` at time `t_s`: position linear between the
@@ -457,10 +487,17 @@ impl Reference {
         let b = &self.samples[k + 1];
         let f = x - k as f64;
         let orientation = match (self.orientations.get(k), self.orientations.get(k + 1)) {
-            (Some(oa), Some(ob)) => Some(OrientationSample { rotation: slerp_shortest(&oa.rotation, &ob.rotation, f), angular_velocity_rad_s: oa.angular_velocity_rad_s }),
+            (Some(oa), Some(ob)) => Some(OrientationSample {
+                rotation: slerp_shortest(&oa.rotation, &ob.rotation, f),
+                angular_velocity_rad_s: oa.angular_velocity_rad_s,
+            }),
             _ => None,
         };
-        Desired { position_m: a.position_m + (b.position_m - a.position_m) * f, velocity_m_s: a.velocity_m_s, orientation }
+        Desired {
+            position_m: a.position_m + (b.position_m - a.position_m) * f,
+            velocity_m_s: a.velocity_m_s,
+            orientation,
+        }
     }
 }
 
@@ -526,7 +563,10 @@ mod tests {
         assert_eq!(r.samples().len(), 1);
         assert_eq!(r.duration_s(), 0.0);
         let d = r.sample_at(3.0);
-        assert_eq!((d.position_m, d.velocity_m_s, d.orientation), (Vector3::new(0.2, 0.0, 0.1), Vector3::zeros(), None));
+        assert_eq!(
+            (d.position_m, d.velocity_m_s, d.orientation),
+            (Vector3::new(0.2, 0.0, 0.1), Vector3::zeros(), None)
+        );
     }
 
     #[test]
@@ -556,8 +596,14 @@ mod tests {
         let r = Reference::from_path(&path, 0.1).unwrap();
         let d = r.sample_at(0.55);
         assert!((d.position_m.x - 0.55).abs() < 1e-12 && (d.velocity_m_s.x - 1.0).abs() < 1e-12);
-        assert_eq!(r.sample_at(-1.0), Desired { position_m: Vector3::zeros(), velocity_m_s: Vector3::zeros(), orientation: None });
-        assert_eq!(r.sample_at(5.0), Desired { position_m: Vector3::new(1.0, 0.0, 0.0), velocity_m_s: Vector3::zeros(), orientation: None });
+        assert_eq!(
+            r.sample_at(-1.0),
+            Desired { position_m: Vector3::zeros(), velocity_m_s: Vector3::zeros(), orientation: None }
+        );
+        assert_eq!(
+            r.sample_at(5.0),
+            Desired { position_m: Vector3::new(1.0, 0.0, 0.0), velocity_m_s: Vector3::zeros(), orientation: None }
+        );
     }
 
     #[test]
@@ -616,7 +662,8 @@ mod tests {
         // Tool down (roll π), tilted 30° about y over the first move (1 s), yaw 90° over the
         // second (0.5 s).
         let tilt = 30f64.to_radians();
-        let path = [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, tilt, 0.0, 0.5), pt_rpy(0.1, PI, tilt, FRAC_PI_2, 0.1)];
+        let path =
+            [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, tilt, 0.0, 0.5), pt_rpy(0.1, PI, tilt, FRAC_PI_2, 0.1)];
         let r = Reference::from_path(&path, 0.025).unwrap();
         assert!(r.has_orientation_track());
         assert_eq!(r.orientations().len(), r.samples().len());
@@ -637,7 +684,11 @@ mod tests {
         // Segment 1 (from t = 1 s, sample 40): yaw 90° in 0.5 s, about the base's z.
         let s = r.orientations()[40];
         assert!(angle_between(&s.rotation, &r1) < 1e-12);
-        assert!((s.angular_velocity_rad_s - Vector3::z() * (FRAC_PI_2 / 0.5)).norm() < 1e-12, "{}", s.angular_velocity_rad_s);
+        assert!(
+            (s.angular_velocity_rad_s - Vector3::z() * (FRAC_PI_2 / 0.5)).norm() < 1e-12,
+            "{}",
+            s.angular_velocity_rad_s
+        );
         // The goal: R_2 at rest.
         let goal = r.orientations().last().unwrap();
         assert!(angle_between(&goal.rotation, &r2) < 1e-12);
@@ -658,7 +709,10 @@ mod tests {
         let r = Reference::from_path(&path, 0.1).unwrap();
         let w = r.orientations()[0].angular_velocity_rad_s;
         assert!((w.norm() - 20f64.to_radians()).abs() < 1e-12, "{w}");
-        assert!(r.orientations().windows(2).all(|w| angle_between(&w[0].rotation, &w[1].rotation) < 2.1f64.to_radians()));
+        assert!(r
+            .orientations()
+            .windows(2)
+            .all(|w| angle_between(&w[0].rotation, &w[1].rotation) < 2.1f64.to_radians()));
     }
 
     #[test]
@@ -689,9 +743,15 @@ mod tests {
         let path = [pt_rpy(0.0, PI, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, 0.0, 0.0, 1.0), pt(0.2, 0.0, 0.0, 1.0)];
         let e = Reference::from_path(&path, 0.025).unwrap_err();
         assert_eq!(e, ReferenceError::MixedOrientation { index: 2, has_rpy: false });
-        assert_eq!(e.to_string(), "path point 2: has no roll, pitch, yaw, unlike path point 0: roll, pitch, yaw on every point or on none");
+        assert_eq!(
+            e.to_string(),
+            "path point 2: has no roll, pitch, yaw, unlike path point 0: roll, pitch, yaw on every point or on none"
+        );
         let path = [pt(0.0, 0.0, 0.0, 1.0), pt_rpy(0.1, PI, 0.0, 0.0, 1.0)];
-        assert_eq!(Reference::from_path(&path, 0.025), Err(ReferenceError::MixedOrientation { index: 1, has_rpy: true }));
+        assert_eq!(
+            Reference::from_path(&path, 0.025),
+            Err(ReferenceError::MixedOrientation { index: 1, has_rpy: true })
+        );
         let path = [pt_rpy(0.0, PI, f64::NAN, 0.0, 1.0)];
         assert_eq!(Reference::from_path(&path, 0.025), Err(ReferenceError::NonFiniteRpy { index: 0 }));
         // In a data file the mix is a line of the other width: the data file's error names it.
@@ -709,7 +769,9 @@ mod tests {
         assert_eq!(m.sample_at(0.31), r.sample_at(0.31));
         let short = r.orientations()[..3].to_vec();
         assert_eq!(
-            Reference::from_samples(r.period_s(), r.duration_s(), r.samples().to_vec()).unwrap().with_orientations(short),
+            Reference::from_samples(r.period_s(), r.duration_s(), r.samples().to_vec())
+                .unwrap()
+                .with_orientations(short),
             Err(ReferenceError::BadOrientationTrack { samples: r.samples().len(), orientations: 3 })
         );
         let mut bad = r.orientations().to_vec();

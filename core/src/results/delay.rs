@@ -86,11 +86,7 @@ pub fn constant_velocity_samples(planned: &Trajectory, opts: &DelayOptions) -> V
 
 /// The delay of the actual trajectory behind the planned one (see the module doc), None when
 /// no planned sample in a constant-velocity phase could be matched.
-pub fn tracking_delay(
-    planned: &Trajectory,
-    actual: &Trajectory,
-    opts: &DelayOptions,
-) -> Option<DelayStats> {
+pub fn tracking_delay(planned: &Trajectory, actual: &Trajectory, opts: &DelayOptions) -> Option<DelayStats> {
     let candidates = constant_velocity_samples(planned, opts);
     let at = actual.times_s();
     let ap = actual.positions_m();
@@ -167,8 +163,7 @@ mod tests {
     fn a_delayed_copy_gives_that_delay() {
         let plan = plan();
         for delay in [0.0, 0.1, 0.25, 0.49, 1.2] {
-            let s = tracking_delay(&plan, &copy(&plan, delay, Vector3::zeros()), &DelayOptions::default())
-                .unwrap();
+            let s = tracking_delay(&plan, &copy(&plan, delay, Vector3::zeros()), &DelayOptions::default()).unwrap();
             assert!((s.mean_s - delay).abs() < 1e-6, "delay {delay}: {s:?}");
             assert!(s.max_s - s.min_s < 1e-6, "{s:?}");
             assert_eq!(s.samples, s.candidates);
@@ -179,8 +174,7 @@ mod tests {
     #[test]
     fn a_copy_ahead_gives_a_negative_delay() {
         let plan = plan();
-        let s = tracking_delay(&plan, &copy(&plan, -0.3, Vector3::zeros()), &DelayOptions::default())
-            .unwrap();
+        let s = tracking_delay(&plan, &copy(&plan, -0.3, Vector3::zeros()), &DelayOptions::default()).unwrap();
         assert!((s.mean_s + 0.3).abs() < 1e-6, "{s:?}");
     }
 

@@ -51,7 +51,12 @@ pub fn stack(title: &str, docs: &[String]) -> String {
 /// trajectory node reported (`orientation_error_rad`: t s, rad; no chart when empty). Time 0
 /// is the start of the planned motion; the samples before it (the approach to the start
 /// point) are left out.
-pub fn tracking_figure(title: &str, planned: &Trajectory, actual: &Trajectory, orientation_error_rad: &[(f64, f64)]) -> String {
+pub fn tracking_figure(
+    title: &str,
+    planned: &Trajectory,
+    actual: &Trajectory,
+    orientation_error_rad: &[(f64, f64)],
+) -> String {
     let t_end = actual.end_s().max(planned.end_s());
     let actual_t: Vec<f64> = actual.times_s().iter().copied().filter(|&t| t >= 0.0).collect();
     let actual_p: Vec<_> = actual_t.iter().map(|&t| actual.at(t)).collect();
@@ -77,9 +82,11 @@ pub fn tracking_figure(title: &str, planned: &Trajectory, actual: &Trajectory, o
     c.add(Series::new("|e|", ACTUAL, &ts, &es));
     c.add(Series::new("0.25 cm", "#000000", &[0.0, t_end], &[CONVERGENCE_THRESHOLD_M * 100.0; 2]));
     docs.push(c.render());
-    let (ts, es): (Vec<f64>, Vec<f64>) = orientation_error_rad.iter().filter(|(t, e)| *t >= 0.0 && e.is_finite()).copied().unzip();
+    let (ts, es): (Vec<f64>, Vec<f64>) =
+        orientation_error_rad.iter().filter(|(t, e)| *t >= 0.0 && e.is_finite()).copied().unzip();
     if !ts.is_empty() {
-        let mut c = Chart::new("orientation error |e_o| (rotation vector of R_d R^T, as reported)", "time (s)", "error (rad)");
+        let mut c =
+            Chart::new("orientation error |e_o| (rotation vector of R_d R^T, as reported)", "time (s)", "error (rad)");
         c.add(Series::new("|e_o|", ACTUAL, &ts, &es));
         docs.push(c.render());
     }
@@ -199,13 +206,21 @@ pub fn projections_figure(title: &str, paths: &[Path3], balls: &[Ball]) -> Strin
         }
         for path in paths {
             let pts: Vec<String> = path.points.iter().map(|p| format!("{:.2},{:.2}", sx(p[a]), sy(p[b]))).collect();
-            svg += &format!("<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n", path.color, pts.join(" "));
+            svg += &format!(
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n",
+                path.color,
+                pts.join(" ")
+            );
         }
         if let Some(first) = paths.first().filter(|p| !p.points.is_empty()) {
             let (s, g) = (first.points[0], first.points[first.points.len() - 1]);
             svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"4\" fill=\"#2ca02c\"/>\n", sx(s[a]), sy(s[b]));
             let (gx, gy) = (sx(g[a]), sy(g[b]));
-            svg += &format!("<path d=\"M{:.1},{:.1} l8,8 m0,-8 l-8,8\" stroke=\"black\" stroke-width=\"2\"/>\n", gx - 4.0, gy - 4.0);
+            svg += &format!(
+                "<path d=\"M{:.1},{:.1} l8,8 m0,-8 l-8,8\" stroke=\"black\" stroke-width=\"2\"/>\n",
+                gx - 4.0,
+                gy - 4.0
+            );
         }
     }
     for (i, path) in paths.iter().enumerate() {
@@ -249,7 +264,14 @@ mod tests {
     #[test]
     fn tracking_figure_has_three_axes_and_the_error() {
         let svg = tracking_figure("fast K = 3.25", &line(0.0, 50), &line(0.5, 80), &[]);
-        for text in ["fast K = 3.25", "x: planned vs actual", "y: planned vs actual", "z: planned vs actual", "position error", "0.25 cm"] {
+        for text in [
+            "fast K = 3.25",
+            "x: planned vs actual",
+            "y: planned vs actual",
+            "z: planned vs actual",
+            "position error",
+            "0.25 cm",
+        ] {
             assert!(svg.contains(text), "missing {text}");
         }
         // planned + actual per axis, error + threshold.
@@ -291,8 +313,16 @@ mod tests {
 
     #[test]
     fn latency_figure_has_a_line_per_setting() {
-        let p = |l: f64, c: &str, d: Option<f64>| SweepPoint { latency_s: l, compensation: c.into(), mean_delay_s: d, max_error_m: 0.01 };
-        let svg = latency_figure("sweep", &[p(0.0, "auto", Some(0.0)), p(0.2, "auto", Some(0.01)), p(0.0, "off", Some(0.05)), p(0.2, "off", None)]);
+        let p = |l: f64, c: &str, d: Option<f64>| SweepPoint {
+            latency_s: l,
+            compensation: c.into(),
+            mean_delay_s: d,
+            max_error_m: 0.01,
+        };
+        let svg = latency_figure(
+            "sweep",
+            &[p(0.0, "auto", Some(0.0)), p(0.2, "auto", Some(0.01)), p(0.0, "off", Some(0.05)), p(0.2, "off", None)],
+        );
         assert!(svg.contains("compensation auto") && svg.contains("compensation off"));
         assert_eq!(svg.matches("<polyline").count(), 4);
     }

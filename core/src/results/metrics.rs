@@ -14,12 +14,7 @@ pub const CONVERGENCE_THRESHOLD_M: f64 = 0.0025;
 /// |p_d(t) - p(t)| at every actual sample time t (s, m): after the plan's end the desired
 /// position is the goal, so the error becomes the distance to the goal.
 pub fn error_series(planned: &Trajectory, actual: &Trajectory) -> Vec<(f64, f64)> {
-    actual
-        .times_s()
-        .iter()
-        .zip(actual.positions_m())
-        .map(|(&t, p)| (t, (planned.at(t) - p).norm()))
-        .collect()
+    actual.times_s().iter().zip(actual.positions_m()).map(|(&t, p)| (t, (planned.at(t) - p).norm())).collect()
 }
 
 /// Earliest time from which every later error sample is below `threshold` (the start of the
@@ -80,19 +75,14 @@ impl TrackingMetrics {
             }
         }
         let goal = planned.last();
-        let to_goal: Vec<(f64, f64)> = actual
-            .times_s()
-            .iter()
-            .zip(actual.positions_m())
-            .map(|(&t, p)| (t, (goal - p).norm()))
-            .collect();
+        let to_goal: Vec<(f64, f64)> =
+            actual.times_s().iter().zip(actual.positions_m()).map(|(&t, p)| (t, (goal - p).norm())).collect();
         Self {
             planned_duration_s: t_end - t_start,
             max_error_in_motion_m: max_e,
             max_error_time_s: max_t,
             final_error_m: (goal - actual.last()).norm(),
-            convergence_time_s: time_below_from(&errors, threshold_m, t_start)
-                .map(|t| t - t_start),
+            convergence_time_s: time_below_from(&errors, threshold_m, t_start).map(|t| t - t_start),
             arrival_time_s: time_below_from(&to_goal, threshold_m, t_start).map(|t| t - t_start),
             threshold_m,
             max_orientation_error_in_motion_rad: None,
@@ -114,12 +104,7 @@ pub fn max_in(series: &[(f64, f64)], from_s: f64, to_s: f64) -> Option<f64> {
 
 /// Per-axis planned minus actual position at every actual sample (for the x/y/z figures).
 pub fn error_components(planned: &Trajectory, actual: &Trajectory) -> Vec<(f64, Vector3<f64>)> {
-    actual
-        .times_s()
-        .iter()
-        .zip(actual.positions_m())
-        .map(|(&t, p)| (t, planned.at(t) - p))
-        .collect()
+    actual.times_s().iter().zip(actual.positions_m()).map(|(&t, p)| (t, planned.at(t) - p)).collect()
 }
 
 #[cfg(test)]

@@ -16,8 +16,8 @@
 //!   `rosrust::DynamicMsg` from the definitions the bag stores.
 
 pub mod delay;
-pub mod metrics;
 pub mod figures;
+pub mod metrics;
 pub mod series;
 pub mod table;
 

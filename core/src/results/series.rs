@@ -197,18 +197,9 @@ mod tests {
     fn rejects_bad_series() {
         let p = Vector3::zeros();
         assert_eq!(Trajectory::new(vec![], vec![]), Err(SeriesError::Empty));
-        assert_eq!(
-            Trajectory::new(vec![0.0, 0.0], vec![p, p]),
-            Err(SeriesError::NotIncreasing { index: 1 })
-        );
-        assert_eq!(
-            Trajectory::new(vec![0.0, f64::NAN], vec![p, p]),
-            Err(SeriesError::NonFinite { index: 1 })
-        );
-        assert!(matches!(
-            Trajectory::new(vec![0.0], vec![p, p]),
-            Err(SeriesError::LengthMismatch { .. })
-        ));
+        assert_eq!(Trajectory::new(vec![0.0, 0.0], vec![p, p]), Err(SeriesError::NotIncreasing { index: 1 }));
+        assert_eq!(Trajectory::new(vec![0.0, f64::NAN], vec![p, p]), Err(SeriesError::NonFinite { index: 1 }));
+        assert!(matches!(Trajectory::new(vec![0.0], vec![p, p]), Err(SeriesError::LengthMismatch { .. })));
     }
 
     #[test]

@@ -208,12 +208,7 @@ pub fn paper_tracking(e: Experiment, q: Quantity) -> Option<Paper> {
 
 /// A tracking run. The orientation error column is there when the run's bag recorded it
 /// ([`TrackingMetrics::max_orientation_error_in_motion_rad`]).
-pub fn tracking_row(
-    run: &str,
-    experiment: Experiment,
-    m: &TrackingMetrics,
-    delay: Option<&DelayStats>,
-) -> Row {
+pub fn tracking_row(run: &str, experiment: Experiment, m: &TrackingMetrics, delay: Option<&DelayStats>) -> Row {
     let cell = |quantity, measured: Option<f64>, missing| Cell {
         quantity,
         measured,
@@ -261,10 +256,7 @@ fn cell_text(c: &Cell) -> String {
 
 /// The columns any row uses, in table order.
 fn columns(rows: &[Row]) -> Vec<Quantity> {
-    Quantity::ALL
-        .into_iter()
-        .filter(|q| rows.iter().any(|r| r.cells.iter().any(|c| c.quantity == *q)))
-        .collect()
+    Quantity::ALL.into_iter().filter(|q| rows.iter().any(|r| r.cells.iter().any(|c| c.quantity == *q))).collect()
 }
 
 /// A Markdown table: a column per quantity, "measured (paper X)" cells, blank where a run has
@@ -343,13 +335,24 @@ mod tests {
     #[test]
     fn the_orientation_error_column_is_there_when_recorded() {
         let m = TrackingMetrics { max_orientation_error_in_motion_rad: Some(0.0042), ..metrics() };
-        let rows = vec![tracking_row("tilted", Experiment::Other, &m, None), tracking_row("old bag", Experiment::Other, &metrics(), None)];
+        let rows = vec![
+            tracking_row("tilted", Experiment::Other, &m, None),
+            tracking_row("old bag", Experiment::Other, &metrics(), None),
+        ];
         let md = markdown(&rows);
         let lines: Vec<&str> = md.lines().collect();
-        assert!(lines[0].contains("| Max error in motion (cm) | Max orientation error in motion (rad) | Final error (cm) |"), "{md}");
+        assert!(
+            lines[0]
+                .contains("| Max error in motion (cm) | Max orientation error in motion (rad) | Final error (cm) |"),
+            "{md}"
+        );
         assert!(lines[2].contains("| 1.230 | 0.0042 | 0.040 |"), "{md}");
         assert!(lines[3].contains("| 1.230 |  | 0.040 |"), "{md}");
-        assert!(csv(&rows).lines().any(|l| l == "tilted,max_orientation_error_in_motion,rad,0.0042,,,"), "{}", csv(&rows));
+        assert!(
+            csv(&rows).lines().any(|l| l == "tilted,max_orientation_error_in_motion,rad,0.0042,,,"),
+            "{}",
+            csv(&rows)
+        );
     }
 
     #[test]

@@ -6,8 +6,10 @@ use motomini_dik::dik::guard::Guard;
 use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
 use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
 use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerConfig, TrackerError};
+use motomini_dik::kinematics::{
+    ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose,
+};
 use motomini_dik::motoros::PlantConfig;
-use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose};
 use motomini_dik::reference::Reference;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
@@ -80,7 +82,13 @@ impl SimPlant {
     /// joint states half a period off the loop, 0.5 ms of loop jitter (the node's p99 is
     /// 0.4-0.8 ms on the live mock), no noise.
     pub fn mock(transport_latency_s: f64) -> SimPlant {
-        SimPlant::Mock { transport_latency_s, servo_lag_s: PlantConfig::default().servo_time_constant_s, state_phase_s: 0.0125, loop_jitter_s: 0.0005, noise_rad: 0.0 }
+        SimPlant::Mock {
+            transport_latency_s,
+            servo_lag_s: PlantConfig::default().servo_time_constant_s,
+            state_phase_s: 0.0125,
+            loop_jitter_s: 0.0005,
+            noise_rad: 0.0,
+        }
     }
 }
 
@@ -126,7 +134,13 @@ impl SimArm for Arm {
 /// The session settings of the simulated runs: the node's defaults at 40 Hz, the run ending at
 /// the goal.
 pub fn sim_session_config() -> SessionConfig {
-    SessionConfig { period_s: 0.025, stream_lead_s: 0.05, stream_max_gap_s: 0.5, exit_when_done: true, ..SessionConfig::default() }
+    SessionConfig {
+        period_s: 0.025,
+        stream_lead_s: 0.05,
+        stream_max_gap_s: 0.5,
+        exit_when_done: true,
+        ..SessionConfig::default()
+    }
 }
 
 /// Runs the tracker against a delayed plant at 40 Hz for up to `max_s` simulated seconds.
@@ -140,7 +154,15 @@ pub fn paper_path() -> Vec<PathPoint> {
 }
 
 /// Like [`simulate`] on any path, with a first-order servo lag in the plant.
-pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64) -> RunResult {
+pub fn simulate_path(
+    path: &[PathPoint],
+    config: TrackerConfig,
+    q0: JointVector,
+    plant_delay_s: f64,
+    servo_lag_s: f64,
+    noise_rad: f64,
+    max_s: f64,
+) -> RunResult {
     simulate_guarded(path, config, q0, plant_delay_s, servo_lag_s, noise_rad, max_s, None)
 }
 
@@ -148,12 +170,28 @@ pub fn simulate_path(path: &[PathPoint], config: TrackerConfig, q0: JointVector,
 /// at the goal, at `max_s`, or when the tracker stops (a collision stop is returned in
 /// `stopped`, anything else panics).
 #[allow(clippy::too_many_arguments)]
-pub fn simulate_guarded(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant_delay_s: f64, servo_lag_s: f64, noise_rad: f64, max_s: f64, guard: Option<Guard>) -> RunResult {
+pub fn simulate_guarded(
+    path: &[PathPoint],
+    config: TrackerConfig,
+    q0: JointVector,
+    plant_delay_s: f64,
+    servo_lag_s: f64,
+    noise_rad: f64,
+    max_s: f64,
+    guard: Option<Guard>,
+) -> RunResult {
     simulate_on(path, config, q0, SimPlant::Delayed { delay_s: plant_delay_s, servo_lag_s, noise_rad }, max_s, guard)
 }
 
 /// The run of [`simulate_guarded`] on any [`SimPlant`].
-pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, plant: SimPlant, max_s: f64, guard: Option<Guard>) -> RunResult {
+pub fn simulate_on(
+    path: &[PathPoint],
+    config: TrackerConfig,
+    q0: JointVector,
+    plant: SimPlant,
+    max_s: f64,
+    guard: Option<Guard>,
+) -> RunResult {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(path, 0.025).unwrap();
     let goal = reference.goal_m();
@@ -173,8 +211,17 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
             (Arm::Delayed(Box::new(p)), None, 0.0)
         }
         SimPlant::Mock { transport_latency_s, servo_lag_s, state_phase_s, loop_jitter_s, noise_rad } => {
-            let config = PlantConfig { transport_latency_s, servo_time_constant_s: servo_lag_s, position_noise_rad: noise_rad, ..PlantConfig::default() };
-            (Arm::Mock(Box::new(StreamedPlant::new(config, chain.limits().clone(), q0))), Some(state_phase_s), loop_jitter_s)
+            let config = PlantConfig {
+                transport_latency_s,
+                servo_time_constant_s: servo_lag_s,
+                position_noise_rad: noise_rad,
+                ..PlantConfig::default()
+            };
+            (
+                Arm::Mock(Box::new(StreamedPlant::new(config, chain.limits().clone(), q0))),
+                Some(state_phase_s),
+                loop_jitter_s,
+            )
         }
     };
     // The node's streaming session against the simulated driver: its first cycle opens the
@@ -258,7 +305,14 @@ pub fn simulate_on(path: &[PathPoint], config: TrackerConfig, q0: JointVector, p
         }
         if std::env::var("DIK_TRACE").is_ok() && k % 2 == 0 {
             let m = tracker.measured().unwrap();
-            println!("t {t:.3} tau {:.3} status {:?} d {:.3} tau_m {:?} err {:.3} mm", cycle.reference_time_s, cycle.status, cycle.latency_s, m.reference_time_s, m.error.fixed_rows::<3>(0).norm() * 1e3);
+            println!(
+                "t {t:.3} tau {:.3} status {:?} d {:.3} tau_m {:?} err {:.3} mm",
+                cycle.reference_time_s,
+                cycle.status,
+                cycle.latency_s,
+                m.reference_time_s,
+                m.error.fixed_rows::<3>(0).norm() * 1e3
+            );
         }
         for i in 0..6 {
             result.max_velocity_ratio = result.max_velocity_ratio.max(cycle.qdot_rad_s[i].abs() / vmax[i]);
@@ -311,7 +365,9 @@ pub fn q_at_path_start() -> JointVector {
 pub fn q_at(start: &Vector3<f64>) -> JointVector {
     let chain = Chain::motomini().unwrap();
     let start = *start;
-    ik(&chain, &tool_down_pose(&start), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default()).unwrap().q_rad
+    ik(&chain, &tool_down_pose(&start), &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4), &IkOptions::default())
+        .unwrap()
+        .q_rad
 }
 
 /// Joint positions with the tool at `start` with orientation `rotation` (near the tool-down

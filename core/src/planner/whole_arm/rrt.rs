@@ -204,4 +204,3 @@ pub(crate) fn connect_trees(
     }
     Found { path: None, iterations: max, nodes: a.q.len() + b.q.len() }
 }
-
