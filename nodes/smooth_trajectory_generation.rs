@@ -191,7 +191,7 @@ fn read_params() -> Result<Params, String> {
         singularity,
         dls_refinement: {
             let n = param_f64("~dls_refinement", d.dls_refinement as f64)?;
-            if !(n >= 0.0 && n <= 5.0 && n.fract() == 0.0) {
+            if !((0.0..=5.0).contains(&n) && n.fract() == 0.0) {
                 return Err(format!("parameter ~dls_refinement: {n} must be an integer in [0, 5]"));
             }
             n as usize
@@ -1341,7 +1341,10 @@ impl std::ops::Deref for Node {
     }
 }
 
-fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), String> {
+/// What `setup` hands the run: the node, its shared state and the subscriptions to keep alive.
+type Setup = (Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>);
+
+fn setup() -> Result<Setup, String> {
     let params = read_params()?;
     // Set with another type (e.g. an integer) is an error naming the parameter, not a fallback.
     let (chain, from_param) = params::robot_chain(&params.robot_description, &params.base_frame, &params.tip_frame)

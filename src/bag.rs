@@ -123,8 +123,11 @@ impl BagLayout {
     }
 }
 
+/// A record header's fields: (name, value, offset of the value in the file).
+type HeaderFields<'a> = Vec<(&'a [u8], &'a [u8], usize)>;
+
 /// One record's header fields and its end (None: the record is cut or malformed).
-fn record_at(data: &[u8], pos: usize) -> Option<(Vec<(&[u8], &[u8], usize)>, usize)> {
+fn record_at(data: &[u8], pos: usize) -> Option<(HeaderFields<'_>, usize)> {
     let u32_at = |p: usize| data.get(p..p + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
     let header_len = u32_at(pos)?;
     let header_start = pos + 4;

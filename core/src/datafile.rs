@@ -190,8 +190,8 @@ mod tests {
 
     #[test]
     fn parses_optional_orientation() {
-        let points = parse("0 0 0 3.14 0 0 0.5\n", "p.txt").unwrap();
-        assert_eq!(points[0].rpy_rad, Some(Vector3::new(3.14, 0.0, 0.0)));
+        let points = parse("0 0 0 3.125 0 0 0.5\n", "p.txt").unwrap();
+        assert_eq!(points[0].rpy_rad, Some(Vector3::new(3.125, 0.0, 0.0)));
         assert_eq!(points[0].dt_s, 0.5);
     }
 

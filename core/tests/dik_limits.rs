@@ -34,8 +34,8 @@ fn pose() -> impl Strategy<Value = JointVector> {
         3 => any(),
         // Wrist singularity: B = pi/2 lines up R and T.
         1 => any().prop_map(|mut q| { q[4] = std::f64::consts::FRAC_PI_2; q }),
-        // Elbow stretched: U at pi/2 (its upper limit).
-        1 => any_().prop_map(|mut q| { q[2] = 1.5707; q }),
+        // Elbow stretched: U at its upper limit (the URDF's 1.5707, just below pi/2).
+        1 => any_().prop_map(|mut q| { q[2] = Chain::motomini().unwrap().limits()[2].upper_rad; q }),
     ]
 }
 

@@ -32,6 +32,8 @@ fn q_zero_pose_matches_motomini_md() {
 }
 
 #[test]
+// The URDF's and motomini.md's limits as written there (1.5707, 6.2831...), not multiples of π.
+#[allow(clippy::approx_constant)]
 fn joints_and_limits_match_motomini_md() {
     let chain = Chain::motomini().unwrap();
     assert_eq!(chain.joint_names(), ["joint_1_s", "joint_2_l", "joint_3_u", "joint_4_r", "joint_5_b", "joint_6_t"]);

@@ -39,6 +39,8 @@ use rosrust_msg::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 pub type StateConnector = Box<dyn FnMut() -> Result<Box<dyn StateSource>, LinkError> + Send>;
 /// Makes an I/O connection (TCP 50242, or the in-process firmware).
 pub type IoConnector = Box<dyn FnMut() -> Result<Box<dyn MotionLink>, LinkError> + Send>;
+/// The I/O relay's connector and its connection while open.
+type IoSlot = Mutex<(IoConnector, Option<Box<dyn MotionLink>>)>;
 /// The process's monotonic clock (s), shared by the driver and, in the mock, the firmware.
 pub type Clock = Arc<dyn Fn() -> f64 + Send + Sync>;
 
@@ -359,7 +361,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     }
 
     // I/O relay over its own connection (io_relay's port 50242).
-    let io: Arc<Mutex<(IoConnector, Option<Box<dyn MotionLink>>)>> = Arc::new(Mutex::new((io, None)));
+    let io: Arc<IoSlot> = Arc::new(Mutex::new((io, None)));
     {
         let io = io.clone();
         let peer = io_peer.clone();
@@ -427,7 +429,7 @@ fn io_unexpected(body: &Body) -> String {
 
 /// One I/O request/reply, connecting first if needed; a failed link is dropped (the next call
 /// connects again).
-fn io_call(io: &Mutex<(IoConnector, Option<Box<dyn MotionLink>>)>, peer: &str, body: Body) -> Result<Body, String> {
+fn io_call(io: &IoSlot, peer: &str, body: Body) -> Result<Body, String> {
     let mut guard = io.lock().unwrap_or_else(|p| p.into_inner());
     let (connect, link) = &mut *guard;
     if link.is_none() {

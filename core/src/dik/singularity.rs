@@ -89,7 +89,7 @@ mod tests {
         let q = JointVector::new(0.0, 0.2, 0.1, 0.3, 0.0, 0.0);
         assert!(smallest_singular_value(&chain.jacobian(&q)) > 0.05);
         // Elbow stretched (U at its upper limit, pi/2): nearly singular.
-        let q = JointVector::new(0.0, 0.2, 1.5707, 0.3, 1.0, 0.0);
+        let q = JointVector::new(0.0, 0.2, std::f64::consts::FRAC_PI_2 - 1e-4, 0.3, 1.0, 0.0);
         assert!(smallest_singular_value(&chain.jacobian(&q)) < 0.001);
     }
 

@@ -35,7 +35,7 @@ mod tests {
         let names: Vec<String> = ["f", "e", "x", "d", "c", "b", "a"].iter().map(|s| s.to_string()).collect();
         let q = joint_vector_by_name(&wanted, &names, &[6.0, 5.0, 99.0, 4.0, 3.0, 2.0, 1.0]).unwrap();
         assert_eq!(q.as_slice(), &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
-        let e = joint_vector_by_name(&wanted, &names[..6].to_vec(), &[0.0; 6]).unwrap_err();
+        let e = joint_vector_by_name(&wanted, &names[..6], &[0.0; 6]).unwrap_err();
         assert!(e.starts_with("no joint `a`"), "{e}");
         let e = joint_vector_by_name(&wanted, &names, &[0.0; 3]).unwrap_err();
         assert!(e.contains("only 3 values"), "{e}");

@@ -264,8 +264,8 @@ pub struct PlanSummary {
     pub escapes: usize,
 }
 
-/// Per-plan knobs that are not scene parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Per-plan knobs that are not scene parameters (default: the paper's planners, nothing added).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlanOptions {
     /// Overrides the traditional λ (`--lambda`); ignored by the modified planner.
     pub lambda_s: Option<f64>,
@@ -277,12 +277,6 @@ pub struct PlanOptions {
     /// Modified planner only: also repel the arm's links from the spheres (IK at every
     /// iteration, [`super::arm::ArmField`]); ~20x slower. Default off (the paper's planner).
     pub arm_aware: bool,
-}
-
-impl Default for PlanOptions {
-    fn default() -> Self {
-        PlanOptions { lambda_s: None, beta: None, escape: None, arm_aware: false }
-    }
 }
 
 /// Plans with default options into a fresh trace.

@@ -78,7 +78,9 @@ pub fn path_view(scene: &Scene, trace: &Trace, title: &str) -> String {
     let view = Vector3::new(-el.cos() * az.sin(), el.cos() * az.cos(), -el.sin());
     let (w, h) = (1000.0, 900.0);
     let mut svg = chart::header(w, h, title);
-    let panels: [(&str, &str, &str, Box<dyn Fn(&Vector3<f64>) -> (f64, f64)>, f64, f64); 4] = [
+    // (name, horizontal label, vertical label, projection onto the panel, x and y offset).
+    type Projection = Box<dyn Fn(&Vector3<f64>) -> (f64, f64)>;
+    let panels: [(&str, &str, &str, Projection, f64, f64); 4] = [
         ("3-D view", "", "", Box::new(move |p: &Vector3<f64>| (p.dot(&right), p.dot(&up))), 0.0, 40.0),
         ("top view", "x (m)", "y (m)", Box::new(|p: &Vector3<f64>| (p.x, p.y)), 500.0, 40.0),
         ("front view", "x (m)", "z (m)", Box::new(|p: &Vector3<f64>| (p.x, p.z)), 0.0, 470.0),
