@@ -22,7 +22,7 @@ use motomini_dik::motoros::driver::{Driver, DriverConfig};
 use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::link::{MotionLink, StateSource};
 use motomini_dik::motoros::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
-use motomini_dik::motoros::{paper_start_q, MOTOMINI_JOINT_NAMES};
+use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use params::{param, param_f64};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 

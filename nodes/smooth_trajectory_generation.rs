@@ -61,6 +61,7 @@ use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
+use motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
@@ -954,7 +955,7 @@ impl Node {
             // driver checks it against the feedback (1e-4 rad). After an awaited point the
             // command is that point, exactly as sent; the feedback only converges to it. At the
             // first point the arm is at rest: the mean of the resting feedback.
-            let q_now = position::move_start(last_sent, &q_measured, &q_rest);
+            let q_now = position::move_start(last_sent, &q_measured, &q_rest, PATH_START_TOLERANCE_RAD);
             // The joint-space move to the point against every sphere known now (the controller
             // interpolates it in the joints).
             if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {

@@ -43,7 +43,7 @@ use motomini_dik::motoros::simple_message::{
     valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ResultCode, WIRE_JOINTS,
 };
 use motomini_dik::motoros::trajectory::{Trajectory, TrajectoryPoint};
-use motomini_dik::motoros::{MOTOMINI_JOINT_NAMES, PAPER_START_Q_RAD};
+use motomini_dik::robot::{MOTOMINI_JOINT_NAMES, PAPER_START_Q_RAD};
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;

@@ -12,3 +12,4 @@ pub mod planner;
 pub mod plot;
 pub mod reference;
 pub mod results;
+pub mod robot;

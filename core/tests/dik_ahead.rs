@@ -11,8 +11,8 @@ use motomini_dik::dik::tracker::ONSET_RAD;
 use motomini_dik::dik::{JointLimiter, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::hermite::hermite;
-use motomini_dik::motoros::paper_start_q;
 use motomini_dik::reference::Reference;
+use motomini_dik::robot::paper_start_q;
 
 #[path = "common/alloc.rs"]
 mod alloc;

@@ -19,7 +19,7 @@ use motomini_dik::motoros::simple_message::{
     msg_type, valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo, ReplyCode,
     ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
 };
-use motomini_dik::motoros::PAPER_START_Q_RAD;
+use motomini_dik::robot::PAPER_START_Q_RAD;
 
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(1);
 const REPLY_TIMEOUT: Duration = Duration::from_secs(2);

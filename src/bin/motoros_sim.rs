@@ -20,7 +20,7 @@ use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::server::{Server, ServerConfig};
 use motomini_dik::motoros::sim_link::Clock;
-use motomini_dik::motoros::PAPER_START_Q_RAD;
+use motomini_dik::robot::PAPER_START_Q_RAD;
 
 /// The emulated YRC1000micro (MotoROS 1.9 simple_message on TCP).
 #[derive(Parser, Debug)]

@@ -6,7 +6,6 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 use crate::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
-use crate::motoros::driver::PATH_START_TOLERANCE_RAD;
 
 /// Shortest move duration (s): a point the arm is nearly at still gets a real trajectory.
 pub const MIN_MOVE_S: f64 = 0.05;
@@ -36,10 +35,17 @@ pub fn point_configuration(
 /// that is the point exactly as sent (`last_sent`), as long as the feedback agrees with it
 /// within motoman_driver's start tolerance; otherwise (the first point, or the arm moved) the
 /// mean of the resting feedback `q_rest`. MotoROS checks a trajectory's first point against
-/// the commanded position (30 pulses, else 3011), the driver against the feedback (1e-4 rad).
-pub fn move_start(last_sent: Option<JointVector>, q_measured: &JointVector, q_rest: &JointVector) -> JointVector {
+/// the commanded position (30 pulses, else 3011), the driver against the feedback
+/// (`start_tolerance_rad`: motoman_driver's 1e-4 rad, `motoros::driver::PATH_START_TOLERANCE_RAD`,
+/// passed in by whoever drives that driver).
+pub fn move_start(
+    last_sent: Option<JointVector>,
+    q_measured: &JointVector,
+    q_rest: &JointVector,
+    start_tolerance_rad: f64,
+) -> JointVector {
     match last_sent {
-        Some(q) if (q - q_measured).amax() < PATH_START_TOLERANCE_RAD => q,
+        Some(q) if (q - q_measured).amax() < start_tolerance_rad => q,
         _ => *q_rest,
     }
 }
@@ -98,10 +104,10 @@ mod tests {
         let sent = JointVector::from_element(0.3);
         let rest = JointVector::from_element(0.30001);
         // Feedback settling towards the sent point: the sent point, exactly.
-        assert_eq!(move_start(Some(sent), &(sent + JointVector::from_element(5e-5)), &rest), sent);
+        assert_eq!(move_start(Some(sent), &(sent + JointVector::from_element(5e-5)), &rest, 1e-4), sent);
         // The arm is elsewhere (moved, or the first point): the resting mean.
-        assert_eq!(move_start(Some(sent), &(sent + JointVector::from_element(1e-3)), &rest), rest);
-        assert_eq!(move_start(None, &sent, &rest), rest);
+        assert_eq!(move_start(Some(sent), &(sent + JointVector::from_element(1e-3)), &rest, 1e-4), rest);
+        assert_eq!(move_start(None, &sent, &rest, 1e-4), rest);
     }
 
     #[test]

@@ -36,7 +36,7 @@ use super::simple_message::{
 };
 use super::streaming::{PointStreamer, StreamState, DEFAULT_QUEUE_SIZE, DEFAULT_TIMEOUT_S};
 use super::trajectory::{joint_order, limit_violation, reorder, validate_path, JointPoint, Trajectory};
-use super::MOTOMINI_JOINT_NAMES;
+use crate::robot::MOTOMINI_JOINT_NAMES;
 
 /// The mock's delay from a `joint_path_command` to its points being sent (s), fitted to the
 /// paper's Fig. 13: 133 points sent one trajectory each and awaited took ~100 s for 14.2 s of

@@ -8,7 +8,7 @@ use crate::kinematics::Chain;
 use crate::motoros::firmware::{Firmware, FirmwareConfig};
 use crate::motoros::sim_link::{Clock, SimMotionLink};
 use crate::motoros::trajectory::TrajectoryPoint;
-use crate::motoros::{paper_start_q, MOTOMINI_JOINT_NAMES};
+use crate::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 
 struct Bench {
     fw: Arc<Mutex<Firmware>>,
@@ -308,7 +308,7 @@ fn paper_start_pose_is_the_default_initial_position() {
     let chain = Chain::motomini().unwrap();
     let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../config/mock_driver.yaml")).unwrap();
     let from_yaml: Vec<f64> = serde_yaml::from_value(yaml["initial_positions"].clone()).unwrap();
-    assert_eq!(from_yaml.as_slice(), &crate::motoros::PAPER_START_Q_RAD[..], "yaml and library default differ");
+    assert_eq!(from_yaml.as_slice(), &crate::robot::PAPER_START_Q_RAD[..], "yaml and library default differ");
     let q = paper_start_q();
     assert!(chain.within_limits(&q));
     let pose = chain.forward(&q);

@@ -132,7 +132,7 @@ pub fn validate_path(
 mod tests {
     use super::*;
     use crate::kinematics::Chain;
-    use crate::motoros::MOTOMINI_JOINT_NAMES;
+    use crate::robot::MOTOMINI_JOINT_NAMES;
 
     fn names() -> [String; DOF] {
         MOTOMINI_JOINT_NAMES.map(String::from)

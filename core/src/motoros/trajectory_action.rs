@@ -492,7 +492,7 @@ mod tests {
     use crate::motoros::firmware::{Firmware, FirmwareConfig};
     use crate::motoros::link::MotionLink;
     use crate::motoros::sim_link::{Clock, SimMotionLink};
-    use crate::motoros::{paper_start_q, MOTOMINI_JOINT_NAMES};
+    use crate::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 
     /// A driver stand-in: records every call, answers as told.
     #[derive(Default)]
