@@ -24,6 +24,20 @@
 //!   The up-to-one-period delay before the background task picks a point up is not modelled.
 //! - `STOP_MOTION`, alarms etc. stop the plant at once ([`Plant::stop`]): MotoROS makes no ramp
 //!   (§4.6); the servo lag brings the axes to rest at the held command.
+//! - The motion connection (§1.1, `Ros_MotionServer_StartNewConnection` /
+//!   `Ros_MotionServer_StopConnection` in MotionServer.c): increments are fed to the arm only
+//!   while a motion connection exists (the IncMove and AddToIncQueue tasks live with it). Closing
+//!   it deletes those tasks and sets `hasDataToProcess = FALSE`: the rest of a pending point that
+//!   was not yet decomposed is lost, but the increment queue (at most 200 increments, 0.8 s) is
+//!   kept, and so are trajectory mode, INIT_ROS and `motion_possible` (no `ClearQ` call). The arm
+//!   holds ([`Plant::set_feeding`]). The next connection plays what is left in the queue, unless
+//!   STOP_MOTION, START_TRAJ_MODE or a stop condition of §4.6 empties it first.
+//! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
+//!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
+//!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
+//!   it ends in NOT_READY 5008.
+//! - Fault injection beyond MotoROS (for a client's tests): hostile replies ([`ReplyMode`]) and
+//!   raw ROBOT_STATUS fields on the wire ([`Firmware::set_wire_status`]).
 
 use std::collections::HashMap;
 
@@ -63,6 +77,14 @@ pub const QUEUE_INCREMENTS: usize = 200;
 pub const MAX_TRAJECTORY_TIME_S: f32 = 14400.0;
 /// Highest tool number of MOTOMAN_SELECT_TOOL (§2.8).
 pub const MAX_TOOL_NO: i32 = 63;
+/// What START_TRAJ_MODE takes on a real controller from a servo-off start (s): "about 1-2 s"
+/// (§6; servo on, INIT_ROS started, motion-ready polled every 50 ms). The emulator's default
+/// (`motoros_sim --enable-delay-s`); the in-process default is 0 ([`FirmwareConfig::motomini`]).
+pub const CONTROLLER_START_TRAJ_MODE_S: f64 = 1.5;
+/// The longest START_TRAJ_MODE time accepted (s). MotoROS' own worst case is three 5 s waits
+/// (eco mode, servo on, motion-ready; `MOTION_START_TIMEOUT` in MotionServer.h) plus the alarm
+/// reset's; 60 s leaves room to test a client's timeout well past it.
+pub const MAX_START_TRAJ_MODE_S: f64 = 60.0;
 
 /// MotoROS' message type ids this module handles beyond [`msg_type`] (§2.1).
 pub mod extra_msg_type {
@@ -87,6 +109,87 @@ pub mod not_ready {
     pub const SERVO_OFF: i32 = 5006;
     pub const HOLD: i32 = 5007;
     pub const NOT_STARTED: i32 = 5008;
+    pub const WAITING_ROS: i32 = 5009;
+}
+
+/// What the motion port does with each reply (fault injection for a client's tests; MotoROS
+/// itself always answers [`ReplyMode::Normal`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReplyMode {
+    Normal,
+    /// The reply is sent with a bad header: comm_type 3 (SERVICE_REPLY) with reply_code 0,
+    /// which is not SUCCESS (§1.4); the body is the normal one.
+    BadHeader,
+    /// No reply is sent (the request is still processed).
+    Withheld,
+}
+
+impl ReplyMode {
+    /// The control port's word: `normal`, `bad-header`, `none`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReplyMode::Normal => "normal",
+            ReplyMode::BadHeader => "bad-header",
+            ReplyMode::Withheld => "none",
+        }
+    }
+
+    pub fn parse(word: &str) -> Option<ReplyMode> {
+        [ReplyMode::Normal, ReplyMode::BadHeader, ReplyMode::Withheld].into_iter().find(|m| m.name() == word)
+    }
+}
+
+/// A ROBOT_STATUS field (§5), in wire order, for [`Firmware::set_wire_status`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusField {
+    DrivesPowered,
+    EStopped,
+    ErrorCode,
+    InError,
+    InMotion,
+    Mode,
+    MotionPossible,
+}
+
+impl StatusField {
+    pub const ALL: [StatusField; 7] = [
+        StatusField::DrivesPowered,
+        StatusField::EStopped,
+        StatusField::ErrorCode,
+        StatusField::InError,
+        StatusField::InMotion,
+        StatusField::Mode,
+        StatusField::MotionPossible,
+    ];
+
+    /// The field's name in industrial_msgs/RobotStatus (and on the control port).
+    pub fn name(self) -> &'static str {
+        match self {
+            StatusField::DrivesPowered => "drives_powered",
+            StatusField::EStopped => "e_stopped",
+            StatusField::ErrorCode => "error_code",
+            StatusField::InError => "in_error",
+            StatusField::InMotion => "in_motion",
+            StatusField::Mode => "mode",
+            StatusField::MotionPossible => "motion_possible",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<StatusField> {
+        StatusField::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    fn slot(self, s: &mut RobotStatus) -> &mut i32 {
+        match self {
+            StatusField::DrivesPowered => &mut s.drives_powered,
+            StatusField::EStopped => &mut s.e_stopped,
+            StatusField::ErrorCode => &mut s.error_code,
+            StatusField::InError => &mut s.in_error,
+            StatusField::InMotion => &mut s.in_motion,
+            StatusField::Mode => &mut s.mode,
+            StatusField::MotionPossible => &mut s.motion_possible,
+        }
+    }
 }
 
 /// INVALID subcodes (§3.3).
@@ -142,11 +245,15 @@ pub struct FirmwareConfig {
     pub start_tolerance_rad: JointVector,
     /// Entries of the increment queue (§4.4): 200.
     pub queue_increments: usize,
+    /// What START_TRAJ_MODE takes from a not-ready start to its reply (s, 0..=60): the servo on,
+    /// the INIT_ROS start and the wait for motion-ready (§3.1). 0: at once.
+    pub start_traj_mode_s: f64,
     pub plant: PlantConfig,
 }
 
 impl FirmwareConfig {
-    /// A MotoMINI from `chain` (URDF limits), MotoROS' own numbers, the default plant.
+    /// A MotoMINI from `chain` (URDF limits), MotoROS' own numbers, the default plant, and an
+    /// instant START_TRAJ_MODE (`start_traj_mode_s` 0).
     pub fn motomini(chain: &Chain) -> FirmwareConfig {
         let limits = chain.limits().clone();
         FirmwareConfig {
@@ -154,6 +261,9 @@ impl FirmwareConfig {
             start_tolerance_rad: firmware_start_tolerance_rad(&limits),
             limits,
             queue_increments: QUEUE_INCREMENTS,
+            // In-process users (the mock node, unit tests) keep their timing; motoros_sim
+            // sets CONTROLLER_START_TRAJ_MODE_S.
+            start_traj_mode_s: 0.0,
             plant: PlantConfig::default(),
         }
     }
@@ -184,12 +294,21 @@ impl FirmwareConfig {
         if !(1..=1_000_000).contains(&self.queue_increments) {
             return Err(format!("queue_increments = {} must be in 1..=1000000", self.queue_increments));
         }
+        check_start_traj_mode_s(self.start_traj_mode_s)?;
         Ok(())
     }
 
     /// Seconds of motion the increment queue holds.
     pub fn queue_capacity_s(&self) -> f64 {
         self.queue_increments as f64 * self.plant.interpolation_period_s
+    }
+}
+
+fn check_start_traj_mode_s(s: f64) -> Result<(), String> {
+    if s.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&s) {
+        Ok(())
+    } else {
+        Err(format!("start_traj_mode_s = {s} must be seconds in [0, {MAX_START_TRAJ_MODE_S}]"))
     }
 }
 
@@ -204,6 +323,22 @@ pub enum MotionOutcome {
     /// MotoROS knows the size of but cannot process (13, 15, 2002, 2017; §1.1). The firmware has
     /// already done what closing the last motion connection does ([`Firmware::motion_connection_closed`]).
     Close,
+    /// The command takes time (START_TRAJ_MODE, §3.1): the motion port's one handler is busy
+    /// until `ready_at_s` (firmware time); then [`Firmware::motion_deferred`] gives the outcome.
+    Deferred { ready_at_s: f64 },
+}
+
+/// A START_TRAJ_MODE in progress (§3.1 steps 8-9: INIT_ROS started, motion-ready awaited).
+#[derive(Clone, Copy, Debug)]
+struct Starting {
+    ready_at_s: f64,
+    request: MotionCtrl,
+    /// The request's comm_type (3: processed, not answered; §1.4).
+    comm_type: i32,
+    /// Something stopped the job meanwhile (E-stop, alarm, ...): INIT_ROS does not reach its WAIT.
+    job_stopped: bool,
+    /// False once the connection that asked is gone: the reply is not sent.
+    reply_wanted: bool,
 }
 
 /// One trajectory point as MotoROS keeps it (`JointMotionData`): time in whole ms (§4.2 5.2).
@@ -244,6 +379,18 @@ pub struct Firmware {
     stale_until_s: f64,
     /// Values written on the I/O port (address -> value).
     io: HashMap<u32, u32>,
+    /// A motion connection exists: the increment tasks run and feed the arm (§1.1).
+    motion_connected: bool,
+    /// Counts motion connections; the current one's number (0: none yet).
+    connection_id: u64,
+    /// The INIT_ROS job exists on the controller (START_TRAJ_MODE can start it).
+    init_ros_job: bool,
+    starting: Option<Starting>,
+    /// A deferred command's outcome, done and not yet collected ([`Firmware::motion_deferred`]).
+    deferred: Option<MotionOutcome>,
+    reply_mode: ReplyMode,
+    /// Raw ROBOT_STATUS values sent instead of the real ones, per [`StatusField::ALL`] slot.
+    wire_status: [Option<i32>; 7],
 }
 
 impl Firmware {
@@ -278,6 +425,18 @@ impl Firmware {
             last_reply: None,
             stale_until_s: f64::NEG_INFINITY,
             io: HashMap::new(),
+            motion_connected: false,
+            connection_id: 0,
+            init_ros_job: true,
+            starting: None,
+            deferred: None,
+            reply_mode: ReplyMode::Normal,
+            wire_status: [None; 7],
+        })
+        .map(|mut fw| {
+            // No motion connection yet: no increment task.
+            fw.plant.set_feeding(false);
+            fw
         })
     }
 
@@ -303,8 +462,8 @@ impl Firmware {
 
     /// The NOT_READY subcode, first match in §3.4's order; None when motion-ready.
     /// 5011 (PFL: collaborative robots only), 5012 (no rejected incremental moves are
-    /// simulated), 5009 (OT#889 rises with the job's start here) and 5010 (STOP_MOTION is
-    /// instantaneous here) never occur.
+    /// simulated) and 5010 (STOP_MOTION is instantaneous here) never occur; 5009 only while a
+    /// START_TRAJ_MODE waits for INIT_ROS to reach its WAIT.
     pub fn not_ready_subcode(&self) -> Option<i32> {
         use not_ready::*;
         let code = if self.alarm.is_some() {
@@ -322,7 +481,10 @@ impl Firmware {
         } else if self.hold {
             HOLD
         } else if !self.init_ros {
-            NOT_STARTED
+            match self.starting {
+                Some(s) if self.init_ros_job && !s.job_stopped => WAITING_ROS,
+                _ => NOT_STARTED,
+            }
         } else {
             return None;
         };
@@ -376,14 +538,40 @@ impl Firmware {
     pub fn trajectory_mode(&self) -> bool {
         self.init_ros
     }
+    /// A motion connection exists (increments are fed to the arm).
+    pub fn motion_connected(&self) -> bool {
+        self.motion_connected
+    }
+    /// A START_TRAJ_MODE is in progress (the motion port is busy with it).
+    pub fn start_in_progress(&self) -> bool {
+        self.starting.is_some()
+    }
+    pub fn init_ros_job(&self) -> bool {
+        self.init_ros_job
+    }
+    pub fn reply_mode(&self) -> ReplyMode {
+        self.reply_mode
+    }
+    /// The raw ROBOT_STATUS overrides in force: (field, value).
+    pub fn wire_status(&self) -> Vec<(StatusField, i32)> {
+        StatusField::ALL.iter().zip(&self.wire_status).filter_map(|(f, v)| v.map(|v| (*f, v))).collect()
+    }
 
     // ----------------------------------------------------------------------------------------
     // time
 
     fn advance(&mut self, now_s: f64) {
-        if now_s.is_finite() && now_s > self.t_s {
-            self.t_s = now_s;
+        let target = if now_s.is_finite() && now_s > self.t_s { now_s } else { self.t_s };
+        if let Some(s) = self.starting {
+            if s.ready_at_s <= target {
+                // Complete START_TRAJ_MODE at its own time, then go on.
+                self.t_s = self.t_s.max(s.ready_at_s);
+                self.plant.advance_to(self.t_s);
+                self.update_pending();
+                self.finish_start_traj_mode();
+            }
         }
+        self.t_s = target;
         self.plant.advance_to(self.t_s);
         self.update_pending();
     }
@@ -401,10 +589,14 @@ impl Firmware {
         self.pending = false;
     }
 
-    /// A status change that stops the job: queue emptied (§4.6), INIT_ROS ends.
+    /// A status change that stops the job: queue emptied (§4.6), INIT_ROS ends (also one
+    /// being started).
     fn stop_job(&mut self) {
         self.clear_queue();
         self.init_ros = false;
+        if let Some(s) = &mut self.starting {
+            s.job_stopped = true;
+        }
     }
 
     // ----------------------------------------------------------------------------------------
@@ -498,17 +690,96 @@ impl Firmware {
         }
     }
 
-    /// The motion client went away: MotoROS closes the connection and, with it the last one,
-    /// deletes the increment tasks (§1.1): motion stops, the queue and pending point are
-    /// cleared, the reply buffer is gone, and trajectory mode must be started again.
+    /// Fault injection: from now on each motion-port reply is sent normally, with a bad header,
+    /// or not at all ([`ReplyMode`]); the requests are processed as always.
+    pub fn set_reply_mode(&mut self, mode: ReplyMode) {
+        self.reply_mode = mode;
+    }
+
+    /// Fault injection: send `value` (any int32, e.g. 7 or -1) for `field` of every ROBOT_STATUS
+    /// on the state port instead of the real value; None: the real value again. The firmware's
+    /// own status ([`Firmware::robot_status`]) is unchanged.
+    pub fn set_wire_status(&mut self, field: StatusField, value: Option<i32>) {
+        if let Some(i) = StatusField::ALL.iter().position(|f| *f == field) {
+            self.wire_status[i] = value;
+        }
+    }
+
+    /// Every raw ROBOT_STATUS override removed.
+    pub fn clear_wire_status(&mut self) {
+        self.wire_status = [None; 7];
+    }
+
+    /// The INIT_ROS job present (true, as installed with MotoROS) or missing: a later
+    /// START_TRAJ_MODE still switches the servos on but cannot start the job and answers
+    /// NOT_READY 5008 (`mpStartJob` fails; §3.1 step 8). An INIT_ROS already running is not
+    /// affected.
+    pub fn set_init_ros_job(&mut self, present: bool) {
+        self.init_ros_job = present;
+    }
+
+    /// How long a later START_TRAJ_MODE takes (s, 0..=60); Err names the range.
+    pub fn set_start_traj_mode_s(&mut self, s: f64) -> Result<(), String> {
+        check_start_traj_mode_s(s)?;
+        self.config.start_traj_mode_s = s;
+        Ok(())
+    }
+
+    /// A motion client connected (§1.1, `Ros_MotionServer_StartNewConnection`): the increment
+    /// tasks start, so whatever the queue still holds plays from now on. A connection that
+    /// still exists is closed first (a client taking over the slot). Returns the connection's
+    /// number, for [`Firmware::motion_connection_ended`].
+    pub fn motion_connection_opened(&mut self, now_s: f64) -> u64 {
+        self.advance(now_s);
+        if self.motion_connected {
+            self.connection_closed();
+        }
+        self.connection_id += 1;
+        self.motion_connected = true;
+        self.plant.set_feeding(true);
+        self.connection_id
+    }
+
+    /// The motion connection went away (the client closed it, it broke, or the server dropped
+    /// it): `Ros_MotionServer_StopConnection` (§1.1). The increment tasks are deleted, so no
+    /// increment reaches the arm until the next connection; the undecomposed rest of a pending
+    /// point is lost (`hasDataToProcess = FALSE`); the increment queue, trajectory mode,
+    /// INIT_ROS and `motion_possible` stay. The reply buffer goes with the connection's task.
     pub fn motion_connection_closed(&mut self, now_s: f64) {
         self.advance(now_s);
-        self.connection_closed();
+        if self.motion_connected {
+            self.connection_closed();
+        }
+    }
+
+    /// [`Firmware::motion_connection_closed`] if connection `id` is still the current one
+    /// (a link that was already taken over changes nothing).
+    pub fn motion_connection_ended(&mut self, now_s: f64, id: u64) {
+        if id == self.connection_id {
+            self.motion_connection_closed(now_s);
+        }
     }
 
     fn connection_closed(&mut self) {
-        self.stop_job();
+        if self.pending {
+            // The AddToIncQueue task dies mid-decomposition: the queue keeps what it has.
+            let dropped_s = self.plant.truncate_motion(self.config.queue_capacity_s());
+            self.pending = false;
+            if let Some(p) = &mut self.last_point {
+                // jointMotionData is where decomposition stopped.
+                let (q, qd) = self.plant.tail();
+                p.time_ms -= (dropped_s * 1000.0).round() as i32;
+                p.q = q;
+                p.qd = qd;
+            }
+        }
+        self.plant.set_feeding(false);
+        self.motion_connected = false;
         self.last_reply = None;
+        if let Some(s) = &mut self.starting {
+            s.reply_wanted = false;
+        }
+        self.deferred = None;
     }
 
     // ----------------------------------------------------------------------------------------
@@ -524,6 +795,12 @@ impl Firmware {
         }
         let (q, qd) = self.plant.measure();
         let q = q + self.feedback_offset_rad;
+        let mut status = self.robot_status();
+        for (field, value) in StatusField::ALL.iter().zip(self.wire_status) {
+            if let Some(v) = value {
+                *field.slot(&mut status) = v;
+            }
+        }
         let feedback = JointFeedback {
             robot_id: 0,
             valid_fields: valid_fields::POSITION | valid_fields::VELOCITY,
@@ -532,7 +809,7 @@ impl Firmware {
             velocities: to_wire(&qd),
             accelerations: [0.0; WIRE_JOINTS],
         };
-        Some((feedback, self.robot_status()))
+        Some((feedback, status))
     }
 
     // ----------------------------------------------------------------------------------------
@@ -558,8 +835,20 @@ impl Firmware {
     /// INVALID 3004 with groupNo -1 (MotoROS builds no reply and resends its stale buffer); an
     /// unknown MOTION_CTRL command with no earlier reply on this connection gets INVALID 3006
     /// (MotoROS would send its uninitialised buffer).
+    ///
+    /// A frame is only ever received on a connection: with none open, this opens one
+    /// ([`Firmware::motion_connection_opened`]). While a START_TRAJ_MODE is in progress the
+    /// port's handler is busy and reads nothing: a caller must wait for
+    /// [`Firmware::motion_deferred`]; a frame given meanwhile is not processed and gets
+    /// [`MotionOutcome::Deferred`] again. Every reply goes out as the [`ReplyMode`] says.
     pub fn motion_frame(&mut self, now_s: f64, frame: &[u8]) -> MotionOutcome {
         self.advance(now_s);
+        if !self.motion_connected {
+            self.motion_connection_opened(now_s);
+        }
+        if let Some(s) = self.starting {
+            return MotionOutcome::Deferred { ready_at_s: s.ready_at_s };
+        }
         let comm_type = field_i32(frame, 8);
         let reply = match self.motion_message(frame) {
             Handled::Reply(m) => {
@@ -580,11 +869,40 @@ impl Firmware {
                 self.connection_closed();
                 return MotionOutcome::Close;
             }
+            Handled::Deferred(ready_at_s) => {
+                if let Some(s) = &mut self.starting {
+                    s.comm_type = comm_type;
+                }
+                return MotionOutcome::Deferred { ready_at_s };
+            }
         };
+        self.outgoing(reply, comm_type)
+    }
+
+    /// The outcome of a deferred command ([`MotionOutcome::Deferred`]) at `now_s`: None while
+    /// it is still in progress; then its reply (as the [`ReplyMode`] says), or NoReply when the
+    /// connection that asked is gone or nothing was deferred.
+    pub fn motion_deferred(&mut self, now_s: f64) -> Option<MotionOutcome> {
+        self.advance(now_s);
+        if self.starting.is_some() {
+            return None;
+        }
+        Some(self.deferred.take().unwrap_or(MotionOutcome::NoReply))
+    }
+
+    /// A reply as it goes out: none for a comm_type 3 request (§1.4), then the reply mode.
+    fn outgoing(&self, reply: Message, comm_type: i32) -> MotionOutcome {
         if comm_type == CommType::ServiceReply as i32 {
-            MotionOutcome::NoReply
-        } else {
-            MotionOutcome::Reply(reply)
+            return MotionOutcome::NoReply;
+        }
+        match self.reply_mode {
+            ReplyMode::Normal => MotionOutcome::Reply(reply),
+            ReplyMode::BadHeader => MotionOutcome::Reply(Message {
+                comm_type: CommType::ServiceReply,
+                reply_code: ReplyCode::Unused,
+                body: reply.body,
+            }),
+            ReplyMode::Withheld => MotionOutcome::NoReply,
         }
     }
 
@@ -669,11 +987,10 @@ impl Firmware {
                 (R::SUCCESS, 0)
             }
             Command::START_TRAJ_MODE => {
-                if self.start_traj_mode() {
-                    (R::SUCCESS, 0)
-                } else {
-                    (R::NOT_READY, self.not_ready_subcode().unwrap_or(5000))
+                if let Some(ready_at_s) = self.start_traj_mode(c) {
+                    return Handled::Deferred(ready_at_s);
                 }
+                self.start_traj_mode_result()
             }
             Command::STOP_TRAJ_MODE | Command::DISCONNECT => {
                 if self.stop_traj_mode() {
@@ -698,29 +1015,66 @@ impl Firmware {
         self.servo_on
     }
 
-    /// START_TRAJ_MODE, the steps of §3.1; true when motion-ready at the end.
-    fn start_traj_mode(&mut self) -> bool {
-        // 1-2: already in the proper mode.
+    /// START_TRAJ_MODE, the steps of §3.1 (`Ros_MotionServer_StartTrajMode`). Some(time) when
+    /// the reply is due later (steps 8-9 take [`FirmwareConfig::start_traj_mode_s`]); None when
+    /// it is due now ([`Firmware::start_traj_mode_result`]).
+    fn start_traj_mode(&mut self, request: &MotionCtrl) -> Option<f64> {
+        // 1-2: already in the proper mode: SUCCESS at once.
         if self.motion_ready() {
-            return true;
+            return None;
         }
         // 3: INIT_ROS is the only job here, so "operating but not ready" cannot happen.
-        // 4: conditions that need the operator.
+        // 4: conditions that need the operator: NOT_READY at once.
         if self.estop || self.hold || !self.remote {
-            return false;
+            return None;
         }
         // 5: cancel the error, reset the alarm.
         self.error = false;
         self.alarm = None;
         // 6: servo on (fails in TEACH: the job cannot be started from remote either).
         if !self.start_servos() {
-            return false;
+            return None;
         }
         // 7: empty the queue and latch the commanded position.
         self.clear_queue();
-        // 8-9: start INIT_ROS; it reaches its WAIT (OT#889 on) at once here.
-        self.init_ros = true;
-        self.motion_ready()
+        // 8-9: start INIT_ROS (a missing job fails to start) and wait for motion-ready.
+        if self.config.start_traj_mode_s > 0.0 {
+            let ready_at_s = self.t_s + self.config.start_traj_mode_s;
+            self.starting = Some(Starting {
+                ready_at_s,
+                request: *request,
+                comm_type: CommType::ServiceRequest as i32,
+                job_stopped: false,
+                reply_wanted: true,
+            });
+            return Some(ready_at_s);
+        }
+        self.init_ros = self.init_ros_job;
+        None
+    }
+
+    /// START_TRAJ_MODE's reply: SUCCESS when motion-ready, else NOT_READY and the subcode.
+    fn start_traj_mode_result(&self) -> (ResultCode, i32) {
+        match self.not_ready_subcode() {
+            None => (ResultCode::SUCCESS, 0),
+            Some(sub) => (ResultCode::NOT_READY, sub),
+        }
+    }
+
+    /// The end of a deferred START_TRAJ_MODE: INIT_ROS at its WAIT unless the job is missing
+    /// or something stopped it meanwhile; the reply kept for [`Firmware::motion_deferred`].
+    fn finish_start_traj_mode(&mut self) {
+        let Some(s) = self.starting.take() else { return };
+        if self.init_ros_job && !s.job_stopped {
+            self.init_ros = true;
+        }
+        let (result, subcode) = self.start_traj_mode_result();
+        let c = s.request;
+        let reply = motion_reply(MotionReply::new(c.robot_id, c.sequence, c.command.0, result, subcode));
+        self.last_reply = Some(reply);
+        if s.reply_wanted {
+            self.deferred = Some(self.outgoing(reply, s.comm_type));
+        }
     }
 
     /// STOP_TRAJ_MODE: FAILURE while the queue holds data, else STOP_MOTION and set OT#890,
@@ -974,6 +1328,8 @@ enum Handled {
     /// An unknown MOTION_CTRL command: the reply buffer goes out again (§3.1).
     Stale(MotionCtrl),
     Close,
+    /// START_TRAJ_MODE under way: the reply is due at this time.
+    Deferred(f64),
 }
 
 /// YRC1000micro addresses MotoROS reads (§2.10, `IoServer.h`).

@@ -481,16 +481,15 @@ fn disconnect_fails_while_queued_and_closes_without_a_reply_when_idle() {
 // faults mid-motion (§4.3, §4.6)
 
 #[test]
-fn e_stop_alarm_hold_leaving_remote_or_play_and_a_closed_connection_stop_the_motion() {
+fn e_stop_alarm_hold_leaving_remote_or_play_stop_the_motion() {
     type Fault = (&'static str, fn(&mut Firmware, f64), i32);
-    let faults: [Fault; 7] = [
+    let faults: [Fault; 6] = [
         ("e-stop", |f, t| f.set_estop(t, true), 5003),
         ("alarm", |f, t| f.raise_alarm(t, 4321), 5001),
         ("HOLD", |f, t| f.set_hold(t, true), 5007),
         ("leaving REMOTE", |f, t| f.set_remote(t, false), 5005),
         ("leaving PLAY", |f, t| f.set_play(t, false), 5004),
         ("servo off", |f, t| f.set_servo_power(t, false), 5006),
-        ("connection closed", |f, t| f.motion_connection_closed(t), 5008),
     ];
     for (name, fault, code) in faults {
         let mut f = enabled();
@@ -543,7 +542,8 @@ fn an_unknown_type_is_3003_and_types_motoros_cannot_process_close() {
     for (ty, len) in [(13, 28), (15, 132), (2002, 60), (2017, 532)] {
         let mut f = enabled();
         assert_eq!(f.motion_frame(0.1, &raw(ty, 2, 0, &vec![0; len])), MotionOutcome::Close, "type {ty}");
-        assert_eq!(f.not_ready_subcode(), Some(5008), "type {ty}: the increment tasks are gone");
+        assert!(!f.motion_connected(), "type {ty}: the connection and its increment tasks are gone");
+        assert_eq!(f.not_ready_subcode(), None, "type {ty}: INIT_ROS stays (§1.1)");
     }
 }
 
@@ -846,7 +846,9 @@ fn sim_motion_link_goes_through_bytes_and_reports_no_reply_and_close() {
         matches!(link.exchange(&ctrl_msg(Command::START_TRAJ_MODE)).unwrap().body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS)
     );
     drop(link);
-    assert_eq!(fw.lock().unwrap().not_ready_subcode(), Some(5008));
+    let f = fw.lock().unwrap();
+    assert!(!f.motion_connected());
+    assert_eq!(f.not_ready_subcode(), None, "trajectory mode stays after the client goes (§1.1)");
 }
 
 #[test]
@@ -860,4 +862,305 @@ fn sim_io_link_round_trips() {
     let e = link.exchange_raw(&raw(4242, 2, 0, &[])).unwrap();
     assert_eq!(e.body, Body::MotionReply(MotionReply::new(3, 3003, 0, ResultCode(0), 0)));
     assert_eq!(fw.lock().unwrap().read_io(10020), Some(1));
+}
+
+// ---------------------------------------------------------------------------------------------
+// the motion connection (§1.1, Ros_MotionServer_StopConnection) and START_TRAJ_MODE's time
+
+/// Enabled, streaming the first 12 points (0.1 s apart) of a 0.4 rad, 2 s move, and 0.6 s into
+/// the motion: (firmware, time, the points).
+fn moving() -> (Firmware, f64, Vec<(f64, JointVector, JointVector)>) {
+    let mut f = enabled();
+    let points = smooth_move(&q0(), 0.4, 2.0, 0.1);
+    let (t, _) = stream(&mut f, 0.1, &points[..12], 0.005);
+    let t = t + 0.6;
+    f.state(t);
+    assert!(f.plant().qd().amax() > 0.1, "moving");
+    (f, t, points)
+}
+
+/// Advances in 25 ms state cycles until `until` holds (bounded); the time.
+fn run_until(f: &mut Firmware, mut t: f64, until: impl Fn(&Firmware) -> bool) -> f64 {
+    let end = t + 30.0;
+    while !until(f) {
+        t += 0.025;
+        f.state(t);
+        assert!(t < end, "condition not reached");
+    }
+    t
+}
+
+#[test]
+fn a_closed_connection_keeps_the_queue_and_trajectory_mode_and_nothing_moves_until_a_new_one() {
+    let (mut f, t, points) = moving();
+    let queued = f.queue_count();
+    assert!(queued > 0 && queued <= QUEUE_INCREMENTS, "queue {queued}");
+    f.motion_connection_closed(t);
+    assert!(!f.motion_connected());
+    assert!(f.trajectory_mode() && f.motion_ready(), "INIT_ROS and motion-ready stay");
+    assert_eq!(f.queue_count(), queued, "no ClearQ on close");
+    let held = f.plant().commanded_q();
+    // 2 s without a connection: no increment reaches the arm; the queue is still there.
+    f.state(t + 2.0);
+    assert_eq!(f.plant().commanded_q(), held, "no increment fed while disconnected");
+    assert!(f.plant().qd().amax() < 1e-9 && (f.plant().q() - held).amax() < 1e-9, "at rest at the held command");
+    assert_eq!(f.queue_count(), queued);
+    let s = status(&mut f, t + 2.0);
+    assert_eq!((s.motion_possible, s.in_motion, s.drives_powered), (1, 1, 1), "in_motion: the queue holds data (§5)");
+    // A STOP_TRAJ_MODE is refused while the queue holds data (§3.1), so nobody can end it.
+    // A new connection plays the rest of the queue with no point sent.
+    let t_open = t + 2.0;
+    f.motion_connection_opened(t_open);
+    let t_empty = run_until(&mut f, t_open, |f| !f.queue_has_data());
+    let played = f.plant().commanded_q() - held;
+    assert!(played[0] > 0.01, "the leftover queue moved the arm by {} rad", played[0]);
+    // It plays at its own pace: `queued` increments of 4 ms (to the state cycle).
+    let expected_s = queued as f64 * 0.004;
+    assert!((t_empty - t_open - expected_s).abs() <= 0.03, "played {} s, queue held {expected_s} s", t_empty - t_open);
+    // ...and it is the trajectory's own path: short of the last point sent, past the held one.
+    let (last_sent, end) = (points[11].1[0], f.plant().commanded_q()[0]);
+    assert!(end <= last_sent + 1e-6 && end > held[0], "ended at {end}, last point sent {last_sent}, held {}", held[0]);
+}
+
+#[test]
+fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
+    let (mut f, t, _) = moving();
+    let q_at_close = f.plant().q();
+    f.motion_connection_closed(t);
+    let held = f.plant().commanded_q();
+    f.motion_connection_opened(t + 0.5);
+    assert_eq!(result(&ctrl(&mut f, t + 0.5, Command::STOP_MOTION)), OK);
+    assert_eq!(f.queue_count(), 0);
+    f.state(t + 2.0);
+    assert_eq!(f.plant().commanded_q(), held, "nothing of the kept queue was played");
+    // The arm only settled onto the command it had when the connection closed (servo lag).
+    let settled = (f.plant().q() - held).amax();
+    assert!(settled < 1e-9, "{settled}");
+    let lag = (held - q_at_close).amax();
+    assert!(lag < 0.01, "servo lag at the close {lag} rad");
+    // Trajectory mode is still on: a new trajectory from here is accepted at once.
+    assert_eq!(result(&send(&mut f, t + 2.0, point(0, 0.0, &held, &zero()))), OK);
+}
+
+#[test]
+fn start_traj_mode_or_a_stop_condition_also_empties_the_kept_queue() {
+    // A stop condition of §4.6 while disconnected.
+    let (mut f, t, _) = moving();
+    f.motion_connection_closed(t);
+    let held = f.plant().commanded_q();
+    f.set_hold(t + 0.1, true);
+    f.set_hold(t + 0.2, false);
+    assert_eq!(f.queue_count(), 0);
+    f.motion_connection_opened(t + 0.3);
+    f.state(t + 2.0);
+    assert_eq!(f.plant().commanded_q(), held);
+    // Servo off while disconnected.
+    let (mut f, t, _) = moving();
+    f.motion_connection_closed(t);
+    f.set_servo_power(t, false);
+    assert_eq!(f.queue_count(), 0, "servo off empties the queue (§4.6)");
+    // STOP_MOTION then STOP_TRAJ_MODE on a new connection: what a client does to end it all.
+    let (mut f, t, _) = moving();
+    f.motion_connection_closed(t);
+    let held = f.plant().commanded_q();
+    f.motion_connection_opened(t + 0.1);
+    assert_eq!(result(&ctrl(&mut f, t + 0.1, Command::STOP_MOTION)), OK);
+    assert_eq!(result(&ctrl(&mut f, t + 0.1, Command::STOP_TRAJ_MODE)), OK, "empty queue: STOP_TRAJ_MODE works");
+    assert!(!f.trajectory_mode());
+    f.state(t + 1.0);
+    assert!((f.plant().commanded_q() - held).amax() < 0.01);
+}
+
+#[test]
+fn the_undecomposed_rest_of_a_pending_point_is_lost_on_close() {
+    let mut f = enabled();
+    // 0.5 s segments sent far faster than real time: the queue fills and a point is pending.
+    let points = smooth_move(&q0(), 0.3, 5.0, 0.5);
+    let mut t = 0.1;
+    assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    let mut k = 1;
+    while !f.point_pending() {
+        t += 0.001;
+        assert_eq!(result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))), OK);
+        k += 1;
+    }
+    assert!(f.plant().queued_motion_s() > f.config().queue_capacity_s() + 0.1);
+    f.motion_connection_closed(t);
+    assert!(!f.point_pending(), "hasDataToProcess = FALSE");
+    assert_eq!(f.queue_count(), QUEUE_INCREMENTS, "the full queue is kept");
+    assert!((f.plant().queued_motion_s() - f.config().queue_capacity_s()).abs() < 1e-9);
+    // Played on a new connection: exactly the 0.8 s of the queue, then the arm stops short of
+    // the pending point.
+    f.motion_connection_opened(t);
+    let t_end = run_until(&mut f, t, |f| !f.queue_has_data());
+    assert!(t_end - t < 0.8 + 0.18 + 0.03 + 1e-9, "played {} s", t_end - t);
+    assert!(f.plant().commanded_q()[0] < points[k - 1].1[0] - 1e-4, "the pending point was not reached");
+}
+
+#[test]
+fn a_new_connection_takes_over_and_an_old_link_ending_later_changes_nothing() {
+    let (mut f, t, _) = moving();
+    let old = f.motion_connection_opened(t);
+    let new = f.motion_connection_opened(t);
+    assert_ne!(old, new);
+    assert!(f.motion_connected());
+    f.motion_connection_ended(t, old);
+    assert!(f.motion_connected(), "the old connection was already gone");
+    f.state(t + 0.1);
+    assert!(f.plant().qd().amax() > 0.01, "still fed");
+    f.motion_connection_ended(t + 0.1, new);
+    assert!(!f.motion_connected());
+}
+
+fn slow_enable_config(s: f64) -> FirmwareConfig {
+    FirmwareConfig { start_traj_mode_s: s, ..config() }
+}
+
+#[test]
+fn start_traj_mode_takes_its_configured_time_and_the_port_is_busy_meanwhile() {
+    let mut f = Firmware::new(slow_enable_config(1.5), q0(), 0.0).unwrap();
+    let out = f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE));
+    assert_eq!(out, MotionOutcome::Deferred { ready_at_s: 1.5 });
+    assert!(f.start_in_progress());
+    // The servos come on first; INIT_ROS is not at its WAIT yet (5009).
+    let s = status(&mut f, 0.5);
+    assert_eq!((s.drives_powered, s.motion_possible), (1, 0));
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::WAITING_ROS));
+    // The one handler is busy: nothing else is processed.
+    assert_eq!(f.motion_request(0.6, &ctrl_msg(Command::STOP_SERVOS)), MotionOutcome::Deferred { ready_at_s: 1.5 });
+    assert!(f.servo_on(), "STOP_SERVOS was not processed");
+    assert_eq!(f.motion_deferred(1.499), None);
+    let r = motion_reply_of(f.motion_deferred(1.5).expect("done at 1.5 s"));
+    assert_eq!((r.command, r.result, r.subcode), (Command::START_TRAJ_MODE.0, ResultCode::SUCCESS, 0));
+    assert!(f.motion_ready() && !f.start_in_progress());
+    assert_eq!(f.motion_deferred(1.6), Some(MotionOutcome::NoReply), "nothing more is owed");
+    // Already ready: SUCCESS at once (§3.1 step 2).
+    assert_eq!(result(&ctrl(&mut f, 1.7, Command::START_TRAJ_MODE)), OK);
+    // The time is configurable at run time, within [0, 60] s.
+    assert!(f.set_start_traj_mode_s(60.5).unwrap_err().contains("[0, 60]"));
+    assert!(f.set_start_traj_mode_s(f64::NAN).is_err());
+    f.set_start_traj_mode_s(14.0).unwrap();
+    f.set_servo_power(2.0, false);
+    assert_eq!(
+        f.motion_request(2.0, &ctrl_msg(Command::START_TRAJ_MODE)),
+        MotionOutcome::Deferred { ready_at_s: 16.0 }
+    );
+    assert!(matches!(f.motion_deferred(16.0), Some(MotionOutcome::Reply(_))));
+    assert!(f.motion_ready());
+    assert!(slow_enable_config(61.0).validate().unwrap_err().contains("start_traj_mode_s"));
+}
+
+#[test]
+fn an_e_stop_during_start_traj_mode_ends_it_not_ready_5003() {
+    let mut f = Firmware::new(slow_enable_config(1.0), q0(), 0.0).unwrap();
+    assert!(matches!(f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE)), MotionOutcome::Deferred { .. }));
+    f.set_estop(0.4, true);
+    let r = motion_reply_of(f.motion_deferred(1.0).unwrap());
+    assert_eq!(result(&r), (ResultCode::NOT_READY, 5003));
+    assert!(!f.trajectory_mode());
+}
+
+#[test]
+fn with_init_ros_missing_start_traj_mode_switches_the_servos_on_and_answers_5008() {
+    for delay in [0.0, 1.5] {
+        let mut f = Firmware::new(slow_enable_config(delay), q0(), 0.0).unwrap();
+        f.set_init_ros_job(false);
+        let out = f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE));
+        let r = if delay > 0.0 {
+            assert_eq!(out, MotionOutcome::Deferred { ready_at_s: delay }, "the wait happens all the same");
+            assert_eq!(f.motion_deferred(delay - 0.01), None);
+            motion_reply_of(f.motion_deferred(delay).unwrap())
+        } else {
+            motion_reply_of(out)
+        };
+        assert_eq!(result(&r), (ResultCode::NOT_READY, not_ready::NOT_STARTED), "delay {delay}");
+        assert!(f.servo_on(), "servo on was done as the controller does");
+        assert!(!f.trajectory_mode());
+        f.set_init_ros_job(true);
+        let out = f.motion_request(delay + 0.1, &ctrl_msg(Command::START_TRAJ_MODE));
+        let r = match out {
+            MotionOutcome::Deferred { ready_at_s } => motion_reply_of(f.motion_deferred(ready_at_s).unwrap()),
+            other => motion_reply_of(other),
+        };
+        assert_eq!(result(&r), OK);
+    }
+}
+
+#[test]
+fn reply_modes_send_a_bad_header_or_nothing_and_the_request_is_still_processed() {
+    let mut f = firmware();
+    f.set_reply_mode(ReplyMode::BadHeader);
+    match f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE)) {
+        MotionOutcome::Reply(m) => {
+            assert_eq!((m.comm_type, m.reply_code), (CommType::ServiceReply, ReplyCode::Unused));
+            let bytes = m.encode();
+            assert_eq!(&bytes[8..16], &[3, 0, 0, 0, 0, 0, 0, 0], "comm_type 3, reply_code 0 on the wire");
+            assert!(matches!(
+                Message::decode(&bytes),
+                Err(crate::motoros::simple_message::CodecError::BadHeader { comm_type: 3, reply_code: 0, .. })
+            ));
+            assert!(
+                matches!(m.body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS),
+                "the body is the real one"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(f.motion_ready(), "processed");
+    f.set_reply_mode(ReplyMode::Withheld);
+    assert_eq!(f.motion_request(0.1, &ctrl_msg(Command::STOP_TRAJ_MODE)), MotionOutcome::NoReply);
+    assert!(!f.trajectory_mode(), "processed without a reply");
+    assert_eq!(f.motion_request(0.1, &Message::request(Body::Ping)), MotionOutcome::NoReply);
+    f.set_reply_mode(ReplyMode::Normal);
+    assert_eq!(result(&ctrl(&mut f, 0.2, Command::CHECK_MOTION_READY)), (ResultCode::FAILURE, 5008));
+    // A deferred reply obeys the mode in force when it is sent.
+    let mut f = Firmware::new(slow_enable_config(0.5), q0(), 0.0).unwrap();
+    f.set_reply_mode(ReplyMode::Withheld);
+    assert!(matches!(f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE)), MotionOutcome::Deferred { .. }));
+    assert_eq!(f.motion_deferred(0.5), Some(MotionOutcome::NoReply));
+    assert!(f.motion_ready());
+    assert_eq!(ReplyMode::parse("bad-header"), Some(ReplyMode::BadHeader));
+    assert_eq!(ReplyMode::parse("none"), Some(ReplyMode::Withheld));
+    assert_eq!(ReplyMode::parse("garbage"), None);
+}
+
+#[test]
+fn wire_status_overrides_raw_fields_on_the_wire_only() {
+    let mut f = enabled();
+    f.set_wire_status(StatusField::EStopped, Some(7));
+    f.set_wire_status(StatusField::InError, Some(-1));
+    let s = status(&mut f, 0.1);
+    assert_eq!((s.e_stopped, s.in_error, s.drives_powered, s.motion_possible), (7, -1, 1, 1));
+    assert_eq!(f.robot_status().e_stopped, 0, "the firmware's own status is unchanged");
+    assert_eq!(f.wire_status(), vec![(StatusField::EStopped, 7), (StatusField::InError, -1)]);
+    for field in StatusField::ALL {
+        assert_eq!(StatusField::parse(field.name()), Some(field));
+        f.set_wire_status(field, Some(i32::MIN));
+    }
+    let s = status(&mut f, 0.2);
+    assert!([s.drives_powered, s.e_stopped, s.error_code, s.in_error, s.in_motion, s.mode, s.motion_possible]
+        .iter()
+        .all(|v| *v == i32::MIN));
+    f.clear_wire_status();
+    assert_eq!(status(&mut f, 0.3), f.robot_status());
+    assert_eq!(StatusField::parse("bogus"), None);
+}
+
+#[test]
+fn sim_motion_link_waits_for_start_traj_mode_in_simulated_time() {
+    let fw = shared(Firmware::new(slow_enable_config(1.5), q0(), 0.0).unwrap());
+    let clock = Clock::manual(0.0);
+    let mut link = SimMotionLink::new(fw.clone(), clock.clone());
+    let r = link.exchange(&ctrl_msg(Command::START_TRAJ_MODE)).unwrap();
+    assert!(matches!(r.body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS));
+    assert!((clock.now_s() - 1.5).abs() < 1e-9, "the link moved the clock to the reply: {}", clock.now_s());
+    // A bad header reaches the link as the client codec sees it.
+    fw.lock().unwrap().set_reply_mode(ReplyMode::BadHeader);
+    assert!(matches!(link.exchange(&ctrl_msg(Command::CHECK_MOTION_READY)), Err(LinkError::Protocol { .. })));
+    // A link made while another is open takes over; the old one going later stops nothing.
+    let new = SimMotionLink::new(fw.clone(), clock.clone());
+    drop(link);
+    assert!(fw.lock().unwrap().motion_connected());
+    drop(new);
+    assert!(!fw.lock().unwrap().motion_connected());
 }

@@ -130,6 +130,9 @@ pub struct Plant {
     tail_q: JointVector,
     tail_qd: JointVector,
     free_since_s: f64,
+    /// False: no increments are fed (the firmware's feeding task is gone): the interpolator
+    /// holds where it is and the buffered motion waits, unchanged.
+    feeding: bool,
     noise: GaussianNoise,
 }
 
@@ -151,6 +154,7 @@ impl Plant {
             tail_q: q0,
             tail_qd: JointVector::zeros(),
             free_since_s: t0_s,
+            feeding: true,
             noise,
         }
     }
@@ -218,6 +222,79 @@ impl Plant {
         self.is_busy()
             || self.qd.amax() > MOTION_THRESHOLD_RAD_S
             || (self.cmd_q - self.q).amax() > IN_POSITION_TOLERANCE_RAD
+    }
+
+    /// Feed increments (true, the default) or hold (false): while held, time passes but the
+    /// interpolator stands still and every buffered segment keeps what is left of it; the
+    /// servo lag brings the axes to rest at the held command. Feeding again resumes the
+    /// buffered motion where it stopped.
+    pub fn set_feeding(&mut self, on: bool) {
+        self.feeding = on;
+    }
+
+    pub fn feeding(&self) -> bool {
+        self.feeding
+    }
+
+    /// Where the buffered motion ends: position (rad) and velocity (rad/s) of the last
+    /// segment's end, or the held command when nothing is buffered.
+    pub fn tail(&self) -> (JointVector, JointVector) {
+        (self.tail_q, self.tail_qd)
+    }
+
+    /// Keeps only the first `keep_s` seconds (>= 0) of the buffered motion (as
+    /// [`Plant::queued_motion_s`] counts it) and drops the rest. A segment cut in the middle
+    /// ends where its cubic is at the cut, with the velocity it has there (the firmware makes
+    /// no ramp: the command stops dead after it). Returns the seconds dropped.
+    pub fn truncate_motion(&mut self, keep_s: f64) -> f64 {
+        let mut keep = keep_s.max(0.0);
+        let mut dropped = 0.0;
+        let limits = self.limits.clone();
+        let cut = |s: &Segment, tau: f64| -> Segment {
+            let (mut q1, qd1) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
+            for (x, l) in q1.iter_mut().zip(&limits) {
+                *x = x.clamp(l.lower_rad, l.upper_rad);
+            }
+            Segment { q1, qd1, duration_s: tau, ..s.clone() }
+        };
+        if let Some(a) = &mut self.active {
+            let elapsed = (self.t_s - a.start_s).max(0.0);
+            let left = (a.segment.duration_s - elapsed).max(0.0);
+            if left > keep {
+                dropped += left - keep;
+                let tau = elapsed + keep;
+                a.segment = cut(&a.segment, tau);
+                keep = 0.0;
+            } else {
+                keep -= left;
+            }
+        }
+        let mut kept = VecDeque::with_capacity(self.queue.len());
+        for s in self.queue.drain(..) {
+            if keep <= 0.0 {
+                dropped += s.duration_s;
+            } else if s.duration_s > keep {
+                dropped += s.duration_s - keep;
+                kept.push_back(cut(&s, keep));
+                keep = 0.0;
+            } else {
+                keep -= s.duration_s;
+                kept.push_back(s);
+            }
+        }
+        self.queue = kept;
+        let last = self.queue.back().or(self.active.as_ref().map(|a| &a.segment));
+        match last {
+            Some(s) => {
+                self.tail_q = s.q1;
+                self.tail_qd = s.qd1;
+            }
+            None => {
+                self.tail_q = self.cmd_q;
+                self.tail_qd = JointVector::zeros();
+            }
+        }
+        dropped
     }
 
     /// Start a new motion from where the interpolator stands (after [`Plant::stop`] or at rest).
@@ -300,7 +377,20 @@ impl Plant {
     }
 
     fn tick(&mut self, t: f64, dt: f64) {
-        self.interpolate(t);
+        if self.feeding {
+            self.interpolate(t);
+        } else {
+            // No increments: every timing moves on by one period, so the motion resumes
+            // where it stopped.
+            if let Some(a) = &mut self.active {
+                a.start_s += dt;
+            }
+            for s in &mut self.queue {
+                s.earliest_start_s += dt;
+            }
+            self.free_since_s += dt;
+            self.cmd_qd = JointVector::zeros();
+        }
         if self.active.is_none() && self.queue.is_empty() {
             // The firmware produces no more increments: the command stands still.
             self.cmd_qd = JointVector::zeros();
@@ -425,5 +515,59 @@ mod tests {
         let (q, _) = p.measure();
         assert!(q.amax() > 0.0);
         assert_eq!(p.q(), JointVector::zeros());
+    }
+
+    #[test]
+    fn without_feeding_the_command_holds_and_the_motion_resumes_where_it_stopped() {
+        let mut a = plant(no_lag());
+        let mut b = plant(no_lag());
+        for p in [&mut a, &mut b] {
+            p.push(JointVector::repeat(0.2), JointVector::zeros(), 1.0, 0.0);
+            p.advance_to(0.4);
+        }
+        b.set_feeding(false);
+        let held = b.commanded_q();
+        b.advance_to(1.4);
+        assert_eq!(b.commanded_q(), held);
+        assert!((b.queued_motion_s() - a.queued_motion_s()).abs() < 1e-9, "nothing consumed while held");
+        b.set_feeding(true);
+        // b is a, one second later.
+        for k in 1..=200 {
+            let dt = 0.004 * k as f64;
+            a.advance_to(0.4 + dt);
+            b.advance_to(1.4 + dt);
+            assert!((a.commanded_q() - b.commanded_q()).amax() < 1e-12, "at +{dt} s");
+        }
+        assert!(!b.is_busy());
+    }
+
+    #[test]
+    fn truncating_keeps_the_first_seconds_of_the_path_exactly() {
+        let mut a = plant(no_lag());
+        a.push(JointVector::repeat(0.1), JointVector::repeat(0.2), 0.5, 0.0);
+        a.push(JointVector::repeat(0.3), JointVector::zeros(), 0.5, 0.0);
+        a.advance_to(0.2);
+        let mut b = a.clone();
+        // 0.3 s left of the first segment, 0.2 s of the second kept.
+        let dropped = b.truncate_motion(0.5);
+        assert!((dropped - 0.3).abs() < 1e-12, "{dropped}");
+        assert!((b.queued_motion_s() - 0.5).abs() < 1e-12);
+        for k in 1..=125 {
+            let t = 0.2 + 0.004 * k as f64;
+            a.advance_to(t);
+            b.advance_to(t);
+            if t <= 0.7 + 1e-9 {
+                assert!((a.commanded_q() - b.commanded_q()).amax() < 1e-9, "same path at {t}");
+            }
+        }
+        let (tail_q, _) = b.tail();
+        assert_eq!(b.commanded_q(), tail_q, "stops at the cut");
+        assert!(!b.is_busy());
+        assert!(b.commanded_q()[0] < 0.3 - 1e-3);
+        // Keeping more than there is drops nothing; keeping 0 drops all that is left.
+        let mut c = plant(no_lag());
+        c.push(JointVector::repeat(0.1), JointVector::zeros(), 0.5, 0.0);
+        assert_eq!(c.truncate_motion(1.0), 0.0);
+        assert!((c.truncate_motion(0.0) - 0.5).abs() < 1e-12);
     }
 }

@@ -60,7 +60,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use super::firmware::{io_address, Firmware, MotionOutcome};
+use super::firmware::{io_address, Firmware, MotionOutcome, ReplyMode, StatusField};
 use super::sim_link::Clock;
 use super::simple_message::{Body, Message, MAX_FRAME_LEN, PREFIX_LEN};
 
@@ -155,6 +155,13 @@ struct Shared {
     io_owner: AtomicU64,
     registry: Mutex<Vec<Entry>>,
     control_clients: AtomicU64,
+    /// `cable pull`: no socket is read or written and nothing is accepted (the control port
+    /// excepted); the firmware notices nothing.
+    cable_pulled: AtomicBool,
+    /// `accept-close on`: the motion and state ports accept each connection and close it at once.
+    accept_close: AtomicBool,
+    /// Connections closed at once by `accept-close`, for the log (1st, 10th, 100th, ...).
+    accept_closed: AtomicU64,
 }
 
 impl Shared {
@@ -178,6 +185,38 @@ impl Shared {
 
     fn stopping(&self) -> bool {
         self.stop.load(Ordering::SeqCst)
+    }
+
+    fn cable_pulled(&self) -> bool {
+        self.cable_pulled.load(Ordering::SeqCst)
+    }
+
+    /// Waits while the cable is pulled; false if the server stops meanwhile.
+    fn wait_for_cable(&self) -> bool {
+        while self.cable_pulled() {
+            if self.stopping() {
+                return false;
+            }
+            thread::sleep(READ_POLL);
+        }
+        !self.stopping()
+    }
+
+    /// `accept-close`: closes a just-accepted connection if it is on; true if it did.
+    fn accept_and_close(&self, port: Port, stream: &TcpStream, peer: SocketAddr) -> bool {
+        if !self.accept_close.load(Ordering::SeqCst) {
+            return false;
+        }
+        let _ = stream.shutdown(Shutdown::Both);
+        let n = self.accept_closed.fetch_add(1, Ordering::SeqCst) + 1;
+        // Bounded log: a client that reconnects at once would otherwise fill it.
+        if n == 1 || (n.is_power_of_two() && n >= 8) {
+            self.log(&format!(
+                "fault: {} client {peer} accepted and closed at once (accept-close; {n} so far)",
+                port.name()
+            ));
+        }
+        true
     }
 
     fn new_id(&self) -> u64 {
@@ -213,11 +252,11 @@ impl Shared {
     }
 
     /// Ends the served connection of `port` if it is `id` (or any, for None), under the
-    /// firmware lock; for the motion port this is [`Firmware::motion_connection_closed`].
-    /// `fw_closed`: the firmware closed it itself (nothing more to tell it).
-    /// None: not the served connection (already replaced or dropped); Some(true): the motion
-    /// queue held data, which is now gone.
-    fn release_owner(&self, port: Port, id: Option<u64>, fw_closed: bool) -> Option<bool> {
+    /// firmware lock; for the motion port this is [`Firmware::motion_connection_closed`]
+    /// (MotoROS keeps the queue and stops feeding it). `fw_closed`: the firmware closed it
+    /// itself (nothing more to tell it). None: not the served connection (already replaced or
+    /// dropped); Some(n): the motion queue kept n increments (0 for the I/O port).
+    fn release_owner(&self, port: Port, id: Option<u64>, fw_closed: bool) -> Option<usize> {
         let owner = self.owner(port)?;
         let mut fw = self.fw();
         let current = owner.load(Ordering::SeqCst);
@@ -225,17 +264,20 @@ impl Shared {
             return None;
         }
         owner.store(0, Ordering::SeqCst);
-        let moving = port == Port::Motion && fw.queue_has_data();
-        if port == Port::Motion && !fw_closed {
+        if port != Port::Motion {
+            return Some(0);
+        }
+        if !fw_closed {
             fw.motion_connection_closed(self.clock.now_s());
         }
-        Some(moving)
+        Some(if fw.queue_has_data() { fw.queue_count().max(1) } else { 0 })
     }
 
     /// The control port's `drop`: every motion, state and I/O connection closed now (the
-    /// connection threads log each). The number closed, and whether motion was stopped.
-    fn drop_connections(&self) -> (usize, bool) {
-        let stopped = self.release_owner(Port::Motion, None, false) == Some(true);
+    /// connection threads log each). The number closed, and the increments the motion queue
+    /// kept.
+    fn drop_connections(&self) -> (usize, usize) {
+        let kept = self.release_owner(Port::Motion, None, false).unwrap_or(0);
         self.release_owner(Port::Io, None, false);
         let reg = self.registry();
         let mut n = 0;
@@ -243,7 +285,7 @@ impl Shared {
             let _ = e.stream.shutdown(Shutdown::Both);
             n += 1;
         }
-        (n, stopped)
+        (n, kept)
     }
 }
 
@@ -315,6 +357,9 @@ impl Server {
             io_owner: AtomicU64::new(0),
             registry: Mutex::new(Vec::new()),
             control_clients: AtomicU64::new(0),
+            cable_pulled: AtomicBool::new(false),
+            accept_close: AtomicBool::new(false),
+            accept_closed: AtomicU64::new(0),
         });
         let mut server = Server {
             motion_addr: motion.local_addr()?,
@@ -417,6 +462,12 @@ fn accept_loop(shared: Arc<Shared>, listener: TcpListener, port: Port) {
     let mut handles: Vec<(String, JoinHandle<()>)> = Vec::new();
     while !shared.stopping() {
         reap(&shared, &mut handles, false);
+        if port != Port::Control && shared.cable_pulled() {
+            // No SYN gets through a pulled cable: nothing is accepted (the kernel's backlog
+            // holds loopback connections until the plug).
+            sleep_s(POLL_S);
+            continue;
+        }
         let (stream, peer) = match listener.accept() {
             Ok(c) => c,
             Err(e) if e.kind() == io::ErrorKind::WouldBlock || e.kind() == io::ErrorKind::Interrupted => {
@@ -431,6 +482,9 @@ fn accept_loop(shared: Arc<Shared>, listener: TcpListener, port: Port) {
         };
         if let Err(e) = configure(&stream) {
             shared.log(&format!("error: {} client {peer}: cannot set up the socket: {e}", port.name()));
+            continue;
+        }
+        if port == Port::Motion && shared.accept_and_close(port, &stream, peer) {
             continue;
         }
         let id = shared.new_id();
@@ -488,8 +542,18 @@ fn take_slot(shared: &Shared, port: Port, id: u64, peer: SocketAddr) -> bool {
             ));
             return false;
         }
-        if old != 0 && port == Port::Motion {
-            fw.motion_connection_closed(shared.clock.now_s());
+        if port == Port::Motion {
+            // The old connection (if any) goes; the new one's increment tasks start, so a
+            // queue kept from before plays again (§1.1).
+            let now = shared.clock.now_s();
+            fw.motion_connection_closed(now);
+            fw.motion_connection_opened(now);
+            if fw.queue_has_data() {
+                shared.log(&format!(
+                    "motion client {peer}: the queue kept from the last connection ({} increments) plays again",
+                    fw.queue_count()
+                ));
+            }
         }
         owner.store(id, Ordering::SeqCst);
         old
@@ -517,8 +581,8 @@ impl Drop for ConnectionGuard {
             s.log(&format!("error: {} connection {} failed (panicked)", self.port.name(), self.peer));
         }
         s.unregister(self.id);
-        if s.release_owner(self.port, Some(self.id), false) == Some(true) {
-            s.log(&format!("motion client {} gone: motion stopped", self.peer));
+        if let Some(n @ 1..) = s.release_owner(self.port, Some(self.id), false) {
+            s.log(&format!("motion client {} gone: {n} increments kept in the queue, not fed", self.peer));
         }
         if self.port == Port::Control {
             s.control_clients.fetch_sub(1, Ordering::SeqCst);
@@ -568,6 +632,17 @@ fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port, id: u64, p
         if shared.stopping() {
             break End::Shutdown;
         }
+        if shared.cable_pulled() {
+            // Nothing is read (what the client sends waits in the socket, as TCP retransmits
+            // it after a plug); the partial-frame timer does not run meanwhile.
+            if !shared.wait_for_cable() {
+                break End::Shutdown;
+            }
+            if partial_since.is_some() {
+                partial_since = Some(Instant::now());
+            }
+            continue;
+        }
         match stream.read(&mut buf[have..]) {
             Ok(0) => break End::Eof,
             Ok(n) => {
@@ -604,8 +679,11 @@ fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port, id: u64, p
         (None, End::Eof | End::Error(_)) => End::Superseded,
         (_, end) => end,
     };
-    let stopped = if released == Some(true) { "; motion stopped" } else { "" };
-    shared.log(&format!("{} client {peer} disconnected: {}{stopped}", port.name(), end.describe()));
+    let kept = match released {
+        Some(n @ 1..) => format!("; {n} increments kept in the queue, not fed"),
+        _ => String::new(),
+    };
+    shared.log(&format!("{} client {peer} disconnected: {}{kept}", port.name(), end.describe()));
 }
 
 /// Handles every whole frame at the start of `buf[..have]` and keeps the rest.
@@ -667,7 +745,7 @@ fn drain(stream: &mut TcpStream) -> usize {
 
 /// One frame through the firmware and its reply out (one write).
 fn handle_frame(shared: &Shared, stream: &mut TcpStream, port: Port, id: u64, frame: &[u8]) -> Step {
-    let outcome = {
+    let mut outcome = {
         let mut fw = shared.fw();
         let owner = shared.owner(port).map(|o| o.load(Ordering::SeqCst));
         if owner != Some(id) {
@@ -679,8 +757,34 @@ fn handle_frame(shared: &Shared, stream: &mut TcpStream, port: Port, id: u64, fr
             _ => MotionOutcome::Reply(fw.io_frame(now_s, frame)),
         }
     };
+    if let MotionOutcome::Deferred { ready_at_s } = outcome {
+        // START_TRAJ_MODE under way: this connection's one handler is busy (nothing read), the
+        // firmware lock is free (state is pushed meanwhile).
+        shared.log(&format!(
+            "{} port: START_TRAJ_MODE takes {:.3} s",
+            port.name(),
+            (ready_at_s - shared.clock.now_s()).max(0.0)
+        ));
+        outcome = loop {
+            if shared.stopping() {
+                return Step::End(End::Shutdown);
+            }
+            thread::sleep(Duration::from_secs_f64(POLL_S));
+            let mut fw = shared.fw();
+            if shared.owner(port).map(|o| o.load(Ordering::SeqCst)) != Some(id) {
+                return Step::End(End::Superseded);
+            }
+            if let Some(o) = fw.motion_deferred(shared.clock.now_s()) {
+                break o;
+            }
+        };
+    }
     match outcome {
         MotionOutcome::Reply(reply) => {
+            // A pulled cable: the reply waits (TCP would deliver it after the plug).
+            if !shared.wait_for_cable() {
+                return Step::End(End::Shutdown);
+            }
             let mut out = [0u8; MAX_FRAME_LEN];
             match reply.encode_into(&mut out) {
                 Ok(n) => match stream.write_all(&out[..n]) {
@@ -695,6 +799,8 @@ fn handle_frame(shared: &Shared, stream: &mut TcpStream, port: Port, id: u64, fr
         }
         MotionOutcome::NoReply => Step::Continue,
         MotionOutcome::Close => Step::End(End::ClosedByFirmware),
+        // motion_deferred gives only final outcomes.
+        MotionOutcome::Deferred { .. } => Step::Continue,
     }
 }
 
@@ -728,7 +834,9 @@ fn state_loop(shared: Arc<Shared>, listener: TcpListener, period: Duration) {
             fw.state(now_s)
         };
         let Some((feedback, status)) = state else { continue };
-        if clients.is_empty() {
+        // A pulled cable: these cycles never reach anyone (a controller's would pile up in its
+        // send buffer; the emulator drops them).
+        if clients.is_empty() || shared.cable_pulled() {
             continue;
         }
         let mut fb = [0u8; MAX_FRAME_LEN];
@@ -763,6 +871,9 @@ fn state_loop(shared: Arc<Shared>, listener: TcpListener, period: Duration) {
 }
 
 fn accept_state_clients(shared: &Shared, listener: &TcpListener, clients: &mut Vec<StateClient>) {
+    if shared.cable_pulled() {
+        return;
+    }
     // Bounded: a burst of connections is taken over several polls.
     for _ in 0..16 {
         let (stream, peer) = match listener.accept() {
@@ -775,6 +886,9 @@ fn accept_state_clients(shared: &Shared, listener: &TcpListener, clients: &mut V
         };
         if let Err(e) = configure(&stream) {
             shared.log(&format!("error: state client {peer}: cannot set up the socket: {e}"));
+            continue;
+        }
+        if shared.accept_and_close(Port::State, &stream, peer) {
             continue;
         }
         if clients.len() >= STATE_CLIENTS {
@@ -838,7 +952,8 @@ fn serve_control(shared: &Shared, mut stream: TcpStream) {
 }
 
 const HELP: &str = "ok commands: estop on|off, alarm <code>, hold on|off, remote on|off, play on|off, \
-servo on|off, stale <seconds>, offset <rad>, drop, status, help";
+servo on|off, stale <seconds>, offset <rad>, drop, enable-delay <seconds>, init-ros missing|present, \
+cable pull|plug, reply bad-header|none|normal, accept-close on|off, wire-status <field> <int32>|clear, status, help";
 
 fn on_off(arg: Option<&str>) -> Result<bool, String> {
     match arg {
@@ -849,12 +964,23 @@ fn on_off(arg: Option<&str>) -> Result<bool, String> {
     }
 }
 
+/// One of two words (`a` or `b`): true for `a`.
+fn one_of(arg: Option<&str>, a: &str, b: &str) -> Result<bool, String> {
+    match arg {
+        Some(w) if w == a => Ok(true),
+        Some(w) if w == b => Ok(false),
+        Some(other) => Err(format!("expected {a} or {b}, got '{other}'")),
+        None => Err(format!("expected {a} or {b}")),
+    }
+}
+
 /// One control command; the reply line (without the newline).
 fn control_command(shared: &Shared, text: &str) -> String {
     let mut words = text.split_whitespace();
     let cmd = words.next().unwrap_or("").to_ascii_lowercase();
     let arg = words.next();
-    if words.next().is_some() {
+    let arg2 = words.next();
+    if words.next().is_some() || (arg2.is_some() && cmd != "wire-status") {
         return format!("error too many arguments for '{cmd}' (try help)");
     }
     let arg_lower = arg.map(|a| a.to_ascii_lowercase());
@@ -918,30 +1044,111 @@ fn control_command(shared: &Shared, text: &str) -> String {
             }
             _ => format!("error offset: '{}' must be radians (joint 1's feedback offset)", arg.unwrap_or("")),
         },
+        "enable-delay" => match arg.map(str::parse::<f64>) {
+            Some(Ok(s)) => match shared.fw().set_start_traj_mode_s(s) {
+                Ok(()) => {
+                    shared.log(&format!("fault: START_TRAJ_MODE takes {s} s (control port)"));
+                    format!("ok enable-delay {s}")
+                }
+                Err(e) => format!("error enable-delay: {e}"),
+            },
+            _ => format!(
+                "error enable-delay: '{}' must be seconds in [0, {}]",
+                arg.unwrap_or(""),
+                super::firmware::MAX_START_TRAJ_MODE_S
+            ),
+        },
+        "init-ros" => match one_of(arg_lc, "present", "missing") {
+            Ok(present) => {
+                shared.fw().set_init_ros_job(present);
+                let state = if present { "present" } else { "missing" };
+                shared.log(&format!("fault: the INIT_ROS job is {state} (control port)"));
+                format!("ok init-ros {state}")
+            }
+            Err(e) => format!("error init-ros: {e}"),
+        },
+        "cable" => match one_of(arg_lc, "pull", "plug") {
+            Ok(pull) => {
+                shared.cable_pulled.store(pull, Ordering::SeqCst);
+                let state = if pull { "pull" } else { "plug" };
+                shared.log(&format!(
+                    "fault: cable {state} (control port): {}",
+                    if pull { "no socket is read or written, nothing is closed" } else { "service resumes" }
+                ));
+                format!("ok cable {state}")
+            }
+            Err(e) => format!("error cable: {e}"),
+        },
+        "reply" => match arg_lc.and_then(ReplyMode::parse) {
+            Some(mode) => {
+                shared.fw().set_reply_mode(mode);
+                shared.log(&format!("fault: motion replies {} (control port)", mode.name()));
+                format!("ok reply {}", mode.name())
+            }
+            None => format!("error reply: expected bad-header, none or normal, got '{}'", arg.unwrap_or("")),
+        },
+        "accept-close" => match on_off(arg_lc) {
+            Ok(on) => {
+                shared.accept_close.store(on, Ordering::SeqCst);
+                let state = if on { "on" } else { "off" };
+                shared.log(&format!("fault: accept-close {state} (control port)"));
+                format!("ok accept-close {state}")
+            }
+            Err(e) => format!("error accept-close: {e}"),
+        },
+        "wire-status" => wire_status_command(shared, arg_lc, arg2),
         "drop" if arg.is_none() => {
-            let (n, stopped) = shared.drop_connections();
-            let stopped = if stopped { "; motion stopped" } else { "" };
-            shared.log(&format!("fault: dropped {n} connections (control port){stopped}"));
+            let (n, kept) = shared.drop_connections();
+            let kept = if kept > 0 { format!("; {kept} increments kept in the queue, not fed") } else { String::new() };
+            shared.log(&format!("fault: dropped {n} connections (control port){kept}"));
             format!("ok drop {n}")
         }
-        "status" if arg.is_none() => status_line(&shared.fw()),
+        "status" if arg.is_none() => status_line(shared, &shared.fw()),
         "help" if arg.is_none() => HELP.to_string(),
         "drop" | "status" | "help" => format!("error '{cmd}' takes no argument"),
         _ => format!("error unknown command '{cmd}' (try help)"),
     }
 }
 
+/// `wire-status FIELD VALUE` / `wire-status clear`.
+fn wire_status_command(shared: &Shared, field: Option<&str>, value: Option<&str>) -> String {
+    let names: Vec<&str> = StatusField::ALL.iter().map(|f| f.name()).collect();
+    match (field, value) {
+        (Some("clear"), None) => {
+            shared.fw().clear_wire_status();
+            shared.log("fault: ROBOT_STATUS sent as it is (control port)");
+            "ok wire-status clear".to_string()
+        }
+        (Some(name), Some(v)) => {
+            let Some(f) = StatusField::parse(name) else {
+                return format!("error wire-status: unknown field '{name}' (one of {})", names.join(", "));
+            };
+            match v.parse::<i32>() {
+                Ok(v) => {
+                    shared.fw().set_wire_status(f, Some(v));
+                    shared.log(&format!("fault: ROBOT_STATUS {} sent as {v} (control port)", f.name()));
+                    format!("ok wire-status {} {v}", f.name())
+                }
+                Err(_) => format!("error wire-status: '{v}' is not an int32 value for {}", f.name()),
+            }
+        }
+        _ => format!("error wire-status: expected '<field> <int32>' (field one of {}) or 'clear'", names.join(", ")),
+    }
+}
+
 /// The `status` reply, as of the firmware's last advance (the state port advances it every
 /// period).
-fn status_line(fw: &Firmware) -> String {
+fn status_line(shared: &Shared, fw: &Firmware) -> String {
     let b = |x: bool| if x { "on" } else { "off" };
     let yes = |x: bool| if x { "yes" } else { "no" };
     let status = fw.robot_status();
     let input = |address: u32| fw.read_io(address).unwrap_or(0) == 1;
     let q = fw.plant().q();
     let q_text: Vec<String> = q.iter().map(|x| format!("{x:.6}")).collect();
+    let wire: Vec<String> = fw.wire_status().iter().map(|(f, v)| format!("{}:{v}", f.name())).collect();
     format!(
-        "ok servo={} estop={} hold={} remote={} play={} alarm={} ready={} subcode={} traj_mode={} in_motion={} queue={} q=[{}]",
+        "ok servo={} estop={} hold={} remote={} play={} alarm={} ready={} subcode={} traj_mode={} in_motion={} queue={} \
+motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} accept_close={} wire_status={} q=[{}]",
         b(fw.servo_on()),
         b(status.e_stopped == 1),
         b(input(io_address::HOLD)),
@@ -953,6 +1160,14 @@ fn status_line(fw: &Firmware) -> String {
         b(fw.trajectory_mode()),
         yes(fw.in_motion()),
         fw.queue_count(),
+        yes(fw.motion_connected()),
+        yes(fw.start_in_progress()),
+        fw.config().start_traj_mode_s,
+        if fw.init_ros_job() { "present" } else { "missing" },
+        if shared.cable_pulled() { "pulled" } else { "plugged" },
+        fw.reply_mode().name(),
+        b(shared.accept_close.load(Ordering::SeqCst)),
+        if wire.is_empty() { "none".to_string() } else { wire.join(",") },
         q_text.join(","),
     )
 }

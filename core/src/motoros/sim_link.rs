@@ -75,24 +75,59 @@ fn through_bytes(buf: &mut [u8; MAX_FRAME_LEN], m: &Message, peer: &str) -> Resu
     Message::decode(&buf[..n]).map_err(|e| LinkError::protocol(peer, &e))
 }
 
-/// The motion port (50240) in-process. Closed after the firmware closes it (DISCONNECT, a type
-/// MotoROS closes on); [`SimMotionLink::reconnect`] opens it again. Dropping an open link is
-/// the client going away ([`Firmware::motion_connection_closed`]).
+/// The motion port (50240) in-process. A new link is a new motion connection
+/// ([`Firmware::motion_connection_opened`]: the firmware feeds increments again, and a link still
+/// open before is taken over). Closed after the firmware closes it (DISCONNECT, a type MotoROS
+/// closes on); [`SimMotionLink::reconnect`] opens it again. Dropping an open link is the client
+/// going away ([`Firmware::motion_connection_ended`]: the queue is kept, nothing is fed). A
+/// command that takes time (START_TRAJ_MODE) is waited for: with a manual clock the link moves
+/// the clock to its end, with the wall clock it sleeps.
 pub struct SimMotionLink {
     fw: Arc<Mutex<Firmware>>,
     clock: Clock,
     open: bool,
+    /// The firmware's number of this link's connection.
+    connection: u64,
     buf: [u8; MAX_FRAME_LEN],
 }
 
 impl SimMotionLink {
     pub fn new(fw: Arc<Mutex<Firmware>>, clock: Clock) -> SimMotionLink {
-        SimMotionLink { fw, clock, open: true, buf: [0; MAX_FRAME_LEN] }
+        let connection = lock(&fw).motion_connection_opened(clock.now_s());
+        SimMotionLink { fw, clock, open: true, connection, buf: [0; MAX_FRAME_LEN] }
     }
 
-    /// Connect again after a close.
+    /// Connect again (after a close; an open link is closed first).
     pub fn reconnect(&mut self) {
+        let now = self.clock.now_s();
+        let mut fw = lock(&self.fw);
+        if self.open {
+            fw.motion_connection_ended(now, self.connection);
+        }
+        self.connection = fw.motion_connection_opened(now);
         self.open = true;
+    }
+
+    /// Waits for a deferred command's outcome (§3.1 START_TRAJ_MODE).
+    fn wait_deferred(&mut self, mut ready_at_s: f64) -> MotionOutcome {
+        loop {
+            match &self.clock {
+                Clock::Manual(_) => self.clock.advance_to(ready_at_s),
+                Clock::Wall(_) => {
+                    let left = ready_at_s - self.clock.now_s();
+                    if left > 0.0 {
+                        std::thread::sleep(Duration::from_secs_f64(left.min(0.05)));
+                    }
+                }
+            }
+            let now = self.clock.now_s();
+            let mut fw = lock(&self.fw);
+            if let Some(outcome) = fw.motion_deferred(now) {
+                return outcome;
+            }
+            // Not yet (the firmware's time is the latest seen): look again shortly.
+            ready_at_s = ready_at_s.max(fw.time_s()) + 1e-3;
+        }
     }
 
     pub fn is_open(&self) -> bool {
@@ -105,7 +140,10 @@ impl SimMotionLink {
         if !self.open {
             return Err(LinkError::Closed { peer: self.peer() });
         }
-        let outcome = lock(&self.fw).motion_frame(self.clock.now_s(), frame);
+        let mut outcome = lock(&self.fw).motion_frame(self.clock.now_s(), frame);
+        if let MotionOutcome::Deferred { ready_at_s } = outcome {
+            outcome = self.wait_deferred(ready_at_s);
+        }
         match outcome {
             MotionOutcome::Reply(m) => {
                 let peer = self.peer();
@@ -115,6 +153,10 @@ impl SimMotionLink {
             MotionOutcome::Close => {
                 self.open = false;
                 Err(LinkError::Closed { peer: self.peer() })
+            }
+            // wait_deferred gives only final outcomes; were it not so, no reply came.
+            MotionOutcome::Deferred { .. } => {
+                Err(LinkError::Timeout { peer: self.peer(), after_s: NO_REPLY_TIMEOUT_S })
             }
         }
     }
@@ -140,7 +182,7 @@ impl Drop for SimMotionLink {
     fn drop(&mut self) {
         if self.open {
             let now = self.clock.now_s();
-            lock(&self.fw).motion_connection_closed(now);
+            lock(&self.fw).motion_connection_ended(now, self.connection);
         }
     }
 }
