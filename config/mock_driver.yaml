@@ -55,6 +55,11 @@ noise_seed: 1
 # A streamed point is answered BUSY while it does not fit; the driver resends it (fact sheet section 4.4).
 firmware_queue_size: 200
 
+# How long the firmware's START_TRAJ_MODE (robot_enable) takes (s, 0..60). A real controller
+# takes about 1.5 s (motoros_sim's default, --enable-delay-s); the mock answers at once (0) so
+# that the in-process tests keep their timing. Set it to rehearse a slow enable.
+enable_delay_s: 0.0
+
 # The PC-side driver's point-streaming queue: one more point stops streaming.
 stream_queue_size: 20
 

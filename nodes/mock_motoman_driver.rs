@@ -82,6 +82,7 @@ fn read_settings() -> Result<Settings, String> {
     p.velocity_noise_rad_s = param_f64("~velocity_noise_rad_s", p.velocity_noise_rad_s)?;
     p.noise_seed = param::<i32>("~noise_seed")?.map(|s| s as u64).unwrap_or(p.noise_seed);
     firmware.queue_increments = param_usize("~firmware_queue_size", firmware.queue_increments)?;
+    firmware.start_traj_mode_s = param_f64("~enable_delay_s", firmware.start_traj_mode_s)?;
     firmware.start_tolerance_rad = param_vector("~stream_start_tolerance_rad", firmware.start_tolerance_rad)?;
     firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
 

@@ -11,13 +11,13 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::motoros::client::{TcpMotionLink, TcpStateSource};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
+use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig, QUEUE_INCREMENTS};
 use motomini_dik::motoros::link::{LinkError, MotionLink, StateSource};
 use motomini_dik::motoros::server::{Server, ServerConfig};
 use motomini_dik::motoros::sim_link::Clock;
 use motomini_dik::motoros::simple_message::{
-    msg_type, valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo, ReplyCode,
-    ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
+    msg_type, valid_fields, Body, CodecError, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo,
+    ReplyCode, ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
 };
 use motomini_dik::motoros::PAPER_START_Q_RAD;
 
@@ -309,7 +309,7 @@ fn a_second_motion_client_takes_over_when_the_queue_is_empty_and_is_refused_whil
 }
 
 #[test]
-fn a_client_disconnecting_mid_motion_stops_the_motion() {
+fn a_client_disconnecting_mid_motion_keeps_trajectory_mode_and_its_queue_plays_on_the_next_connection() {
     let rig = rig();
     let mut link = motion_link(rig.server.motion_addr());
     enable(&mut link);
@@ -318,24 +318,23 @@ fn a_client_disconnecting_mid_motion_stops_the_motion() {
     thread::sleep(Duration::from_millis(150));
     assert!(rig.fw.lock().unwrap().queue_has_data());
     drop(link);
-
-    let deadline = Instant::now() + Duration::from_secs(1);
-    loop {
-        {
-            let fw = rig.fw.lock().unwrap();
-            if !fw.queue_has_data() && !fw.trajectory_mode() {
-                break;
-            }
-        }
-        assert!(Instant::now() < deadline, "motion still queued 1 s after the client went away");
-        thread::sleep(Duration::from_millis(5));
-    }
-    // The arm comes to rest well short of the target, and must be enabled again (§1.1).
-    thread::sleep(Duration::from_millis(200));
-    let q0 = rig.fw.lock().unwrap().plant().q()[0];
-    assert!(q0 < points.last().unwrap().1[0] - 0.05, "q0 = {q0}: the move went on");
+    // The server notices the close (EOF) within its read poll; from then on nothing is fed.
+    wait_until(&rig, Duration::from_secs(1), |fw| !fw.motion_connected());
+    let (held, queued) = {
+        let fw = rig.fw.lock().unwrap();
+        assert!(fw.trajectory_mode() && fw.motion_ready(), "INIT_ROS stays (§1.1)");
+        (fw.plant().commanded_q(), fw.queue_count())
+    };
+    assert!(queued > 0, "the queue is kept");
+    thread::sleep(Duration::from_millis(300));
+    assert_eq!(rig.fw.lock().unwrap().plant().commanded_q(), held, "no increment fed while disconnected");
+    // A new connection, and no point sent: the rest of the queue plays to the last point.
     let mut again = motion_link(rig.server.motion_addr());
-    assert_eq!(ctrl(&mut again, Command::CHECK_MOTION_READY).subcode, 5008, "INIT_ROS ended with the connection");
+    wait_until(&rig, Duration::from_secs(2), |fw| !fw.queue_has_data());
+    let end = rig.fw.lock().unwrap().plant().commanded_q();
+    assert!((end[0] - f64::from(points.last().unwrap().1[0] as f32)).abs() < 1e-6, "played to the end: {}", end[0]);
+    assert!(end[0] > held[0] + 0.01);
+    assert_eq!(ctrl(&mut again, Command::CHECK_MOTION_READY).result, ResultCode::SUCCESS, "still in trajectory mode");
     rig.server.shutdown();
 }
 
@@ -415,7 +414,11 @@ fn control_drop_closes_every_connection_and_clients_can_come_back() {
         }
     }
     let mut link = motion_link(rig.server.motion_addr());
-    assert_eq!(ctrl(&mut link, Command::CHECK_MOTION_READY).subcode, 5008, "a cable pull ends trajectory mode");
+    assert_eq!(
+        ctrl(&mut link, Command::CHECK_MOTION_READY).result,
+        ResultCode::SUCCESS,
+        "trajectory mode stays (§1.1)"
+    );
     enable(&mut link);
     let mut source = TcpStateSource::connect("127.0.0.1", state_port, CONNECT_TIMEOUT, REPLY_TIMEOUT).unwrap();
     assert!(source.recv().is_ok());
@@ -549,4 +552,324 @@ fn a_reply_timeout_breaks_the_motion_link() {
     assert!(t0.elapsed() < Duration::from_secs(1));
     assert!(link.exchange(&ping).unwrap_err().is_disconnect(), "a timed-out link is not used again");
     holder.join().unwrap();
+}
+
+// ---------------------------------------------------------------------------------------------
+// MotoROS on every link event, and the hostile modes, with a raw simple_message client
+// (a socket and the codec, no driver)
+
+/// Waits (bounded) until `until` holds for the firmware.
+fn wait_until(rig: &Rig, timeout: Duration, until: impl Fn(&Firmware) -> bool) {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if until(&rig.fw.lock().unwrap()) {
+            return;
+        }
+        assert!(Instant::now() < deadline, "condition not reached within {timeout:?}");
+        thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// A raw motion-port client: frames by the codec on a plain socket.
+struct Raw {
+    s: TcpStream,
+}
+
+impl Raw {
+    fn connect(addr: SocketAddr) -> Raw {
+        let s = TcpStream::connect_timeout(&addr, CONNECT_TIMEOUT).expect("connects");
+        s.set_nodelay(true).unwrap();
+        Raw { s }
+    }
+
+    fn send(&mut self, m: &Message) {
+        self.s.write_all(&m.encode()).expect("sent");
+    }
+
+    /// One whole frame within `timeout`: Ok(bytes), or Err (timeout, EOF, reset).
+    fn recv(&mut self, timeout: Duration) -> std::io::Result<Vec<u8>> {
+        self.s.set_read_timeout(Some(timeout))?;
+        let mut prefix = [0u8; 4];
+        self.s.read_exact(&mut prefix)?;
+        let length = i32::from_le_bytes(prefix).clamp(0, MAX_FRAME_LEN as i32) as usize;
+        let mut frame = prefix.to_vec();
+        frame.resize(4 + length, 0);
+        self.s.read_exact(&mut frame[4..])?;
+        Ok(frame)
+    }
+
+    fn exchange(&mut self, m: &Message) -> MotionReply {
+        self.send(m);
+        let frame = self.recv(REPLY_TIMEOUT).expect("a reply");
+        reply_of(&Message::decode(&frame).expect("a valid reply"))
+    }
+
+    fn ctrl(&mut self, c: Command) -> MotionReply {
+        self.exchange(&Message::request(Body::MotionCtrl(MotionCtrl::new(c))))
+    }
+
+    /// Streams `points` as the driver does (BUSY resent 5 ms apart), sequence 0 first.
+    fn stream(&mut self, points: &[(f64, JointVector, JointVector)]) {
+        let deadline = Instant::now() + Duration::from_secs(5);
+        for (seq, (t, q, qd)) in points.iter().enumerate() {
+            loop {
+                let r = self.exchange(&point(seq as i32, *t, q, qd));
+                if r.result == ResultCode::BUSY {
+                    assert!(Instant::now() < deadline, "BUSY for too long");
+                    thread::sleep(Duration::from_millis(5));
+                    continue;
+                }
+                assert_eq!(r.result, ResultCode::SUCCESS, "point {seq}: {}", r.describe());
+                break;
+            }
+        }
+    }
+}
+
+/// Nothing arrives on `s` for `window` (a timeout, not an EOF or bytes).
+fn silent_for(s: &mut TcpStream, window: Duration) -> bool {
+    s.set_read_timeout(Some(window)).unwrap();
+    let mut b = [0u8; 64];
+    matches!(s.read(&mut b), Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut))
+}
+
+fn tool_mm(chain: &Chain, a: &JointVector, b: &JointVector) -> f64 {
+    (chain.forward(a).translation.vector - chain.forward(b).translation.vector).norm() * 1000.0
+}
+
+/// Enabled, a 0.3 rad 2 s move of joint 1 streamed in 0.1 s points (BUSY-throttled: the
+/// stream ends with about 0.8 s of queue plus a pending point), closed 0.3 s later. Returns
+/// (rig, the commanded position at the close, the queue kept).
+fn closed_mid_stream() -> (Rig, JointVector, usize) {
+    let rig = rig();
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(raw.ctrl(Command::START_TRAJ_MODE).result, ResultCode::SUCCESS);
+    raw.stream(&raised_cosine(0.3, 2.0, 0.1));
+    thread::sleep(Duration::from_millis(300));
+    drop(raw);
+    wait_until(&rig, Duration::from_secs(1), |fw| !fw.motion_connected());
+    let fw = rig.fw.lock().unwrap();
+    let (held, queued) = (fw.plant().commanded_q(), fw.queue_count());
+    drop(fw);
+    (rig, held, queued)
+}
+
+#[test]
+fn a_reconnect_without_stop_motion_replays_the_kept_queue_and_nothing_is_fed_while_disconnected() {
+    let chain = Chain::motomini().unwrap();
+    let (rig, held, queued) = closed_mid_stream();
+    assert!(queued > 50 && queued <= QUEUE_INCREMENTS, "queue kept: {queued} increments");
+    // 0.5 s with no connection: the command does not move, the queue is not consumed.
+    thread::sleep(Duration::from_millis(500));
+    {
+        let fw = rig.fw.lock().unwrap();
+        assert_eq!(fw.plant().commanded_q(), held, "an increment was fed while disconnected");
+        assert_eq!(fw.queue_count(), queued);
+        assert!(fw.trajectory_mode() && fw.motion_ready());
+    }
+    let t0 = Instant::now();
+    let _raw = Raw::connect(rig.server.motion_addr());
+    wait_until(&rig, Duration::from_secs(2), |fw| !fw.queue_has_data());
+    let took = t0.elapsed().as_secs_f64();
+    let end = rig.fw.lock().unwrap().plant().commanded_q();
+    let moved_rad = end[0] - held[0];
+    let moved_mm = tool_mm(&chain, &held, &end);
+    eprintln!(
+        "reconnect replay: {queued} increments kept ({:.3} s of motion) played in {took:.3} s with no point sent: joint 1 moved {moved_rad:.4} rad, the tool {moved_mm:.1} mm",
+        queued as f64 * 0.004
+    );
+    assert!(moved_mm > 5.0, "the leftover queue should move the arm: {moved_mm} mm");
+    assert!((took - queued as f64 * 0.004).abs() < 0.15, "played in {took} s");
+    rig.server.shutdown();
+}
+
+#[test]
+fn with_stop_motion_first_a_reconnect_moves_nothing_of_the_kept_queue() {
+    let chain = Chain::motomini().unwrap();
+    let (rig, held, queued) = closed_mid_stream();
+    assert!(queued > 50);
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(raw.ctrl(Command::STOP_MOTION).result, ResultCode::SUCCESS);
+    assert_eq!(raw.ctrl(Command::CHECK_QUEUE_CNT).subcode, 0);
+    thread::sleep(Duration::from_millis(400));
+    let end = rig.fw.lock().unwrap().plant().commanded_q();
+    let moved_mm = tool_mm(&chain, &held, &end);
+    // Between the accept (the increment tasks start) and the STOP_MOTION one or two 4 ms
+    // increments may play, as on the controller; the move runs at <= 0.24 rad/s.
+    eprintln!("STOP_MOTION first: {queued} increments kept, the command moved {moved_mm:.3} mm at the tool");
+    assert!((end[0] - held[0]).abs() <= 2.0 * 0.004 * 0.24 + 1e-9, "moved {} rad", end[0] - held[0]);
+    assert!(raw.ctrl(Command::CHECK_MOTION_READY).result == ResultCode::SUCCESS, "trajectory mode stays");
+    rig.server.shutdown();
+}
+
+#[test]
+fn start_traj_mode_takes_the_enable_delay_while_state_flows_and_5008_with_init_ros_missing() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().unwrap();
+    assert_eq!(control(ctl, "enable-delay 0.8"), "ok enable-delay 0.8");
+    let mut state =
+        TcpStateSource::connect("127.0.0.1", rig.server.state_addr().port(), CONNECT_TIMEOUT, REPLY_TIMEOUT).unwrap();
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    let t0 = Instant::now();
+    raw.send(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::START_TRAJ_MODE))));
+    // Meanwhile: state at 40 Hz, servos on, not yet motion-ready.
+    let mut statuses = 0;
+    while t0.elapsed() < Duration::from_millis(600) {
+        if let Body::RobotStatus(st) = state.recv().unwrap() {
+            statuses += 1;
+            if t0.elapsed() > Duration::from_millis(300) {
+                assert_eq!((st.drives_powered, st.motion_possible), (1, 0), "{st:?}");
+            }
+        }
+    }
+    assert!(statuses >= 18, "{statuses} ROBOT_STATUS in 0.6 s");
+    assert!(control(ctl, "status").contains("starting=yes"));
+    let r = reply_of(&Message::decode(&raw.recv(REPLY_TIMEOUT).unwrap()).unwrap());
+    let took = t0.elapsed().as_secs_f64();
+    eprintln!("START_TRAJ_MODE with enable-delay 0.8: replied after {took:.3} s");
+    assert_eq!(r.result, ResultCode::SUCCESS, "{}", r.describe());
+    assert!((0.8..1.1).contains(&took), "replied after {took} s");
+    assert!(control(ctl, "status").contains("ready=yes"));
+
+    // INIT_ROS missing: NOT_READY 5008 after the wait, the servos on.
+    assert_eq!(control(ctl, "init-ros missing"), "ok init-ros missing");
+    assert_eq!(raw.ctrl(Command::STOP_TRAJ_MODE).result, ResultCode::SUCCESS);
+    assert_eq!(control(ctl, "enable-delay 0.3"), "ok enable-delay 0.3");
+    let t0 = Instant::now();
+    let r = raw.ctrl(Command::START_TRAJ_MODE);
+    let took = t0.elapsed().as_secs_f64();
+    assert_eq!((r.result, r.subcode), (ResultCode::NOT_READY, 5008), "{}", r.describe());
+    assert!((0.3..0.6).contains(&took), "after {took} s");
+    let status = control(ctl, "status");
+    assert!(status.contains("servo=on") && status.contains("init_ros=missing"), "{status}");
+    assert_eq!(control(ctl, "init-ros present"), "ok init-ros present");
+    assert_eq!(raw.ctrl(Command::START_TRAJ_MODE).result, ResultCode::SUCCESS);
+    rig.server.shutdown();
+}
+
+#[test]
+fn a_pulled_cable_plays_the_queue_to_the_end_puts_no_bytes_on_any_socket_and_closes_nothing() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().unwrap();
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(raw.ctrl(Command::START_TRAJ_MODE).result, ResultCode::SUCCESS);
+    let points = raised_cosine(0.1, 0.6, 0.1);
+    raw.stream(&points);
+    let mut state = TcpStream::connect_timeout(&rig.server.state_addr(), CONNECT_TIMEOUT).unwrap();
+    assert!(!silent_for(&mut state, Duration::from_millis(200)), "state flows before the pull");
+    assert_eq!(control(ctl, "cable pull"), "ok cable pull");
+    assert!(control(ctl, "status").contains("cable=pulled"));
+    // Drain what was in flight, then nothing arrives on either port.
+    thread::sleep(Duration::from_millis(60));
+    let mut sink = [0u8; 4096];
+    state.set_read_timeout(Some(Duration::from_millis(5))).unwrap();
+    while matches!(state.read(&mut sink), Ok(n) if n > 0) {}
+    raw.send(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::CHECK_QUEUE_CNT))));
+    assert!(silent_for(&mut state, Duration::from_millis(400)), "state frames during the pull");
+    assert!(silent_for(&mut raw.s, Duration::from_millis(200)), "a motion reply during the pull");
+    // The controller notices nothing: the queue plays to its last point.
+    wait_until(&rig, Duration::from_secs(2), |fw| !fw.queue_has_data());
+    {
+        let fw = rig.fw.lock().unwrap();
+        let last = f64::from(points.last().unwrap().1[0] as f32);
+        assert!((fw.plant().commanded_q()[0] - last).abs() < 1e-6, "the queue played to the end");
+        assert!(fw.motion_connected(), "nothing closed");
+    }
+    // Plugged: the same sockets are served again; the request sent during the pull is answered.
+    assert_eq!(control(ctl, "cable plug"), "ok cable plug");
+    let r = reply_of(&Message::decode(&raw.recv(REPLY_TIMEOUT).unwrap()).unwrap());
+    assert_eq!((r.result, r.subcode), (ResultCode::SUCCESS, 0), "CHECK_QUEUE_CNT after the plug: empty queue");
+    assert!(!silent_for(&mut state, Duration::from_millis(200)), "state flows again on the same socket");
+    rig.server.shutdown();
+}
+
+#[test]
+fn hostile_reply_modes_bad_header_and_none_then_normal() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().unwrap();
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(control(ctl, "reply bad-header"), "ok reply bad-header");
+    raw.send(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::START_TRAJ_MODE))));
+    let frame = raw.recv(REPLY_TIMEOUT).unwrap();
+    assert_eq!(frame.len(), 76);
+    assert_eq!(&frame[4..16], &[0xd2, 0x07, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0], "type 2002, comm 3, reply_code 0");
+    assert!(matches!(Message::decode(&frame), Err(CodecError::BadHeader { comm_type: 3, reply_code: 0, .. })));
+    assert!(control(ctl, "status").contains("ready=yes"), "the request was processed");
+    assert_eq!(control(ctl, "reply none"), "ok reply none");
+    raw.send(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::STOP_TRAJ_MODE))));
+    assert!(silent_for(&mut raw.s, Duration::from_millis(300)), "no reply in mode none");
+    assert!(control(ctl, "status").contains("traj_mode=off"), "processed without a reply");
+    assert!(control(ctl, "status").contains("reply=none"));
+    assert_eq!(control(ctl, "reply normal"), "ok reply normal");
+    let r = raw.ctrl(Command::CHECK_MOTION_READY);
+    assert_eq!((r.result, r.subcode), (ResultCode::FAILURE, 5008));
+    rig.server.shutdown();
+}
+
+#[test]
+fn accept_close_closes_motion_and_state_connections_at_once() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().unwrap();
+    assert_eq!(control(ctl, "accept-close on"), "ok accept-close on");
+    for addr in [rig.server.motion_addr(), rig.server.state_addr()] {
+        for _ in 0..3 {
+            let mut s = TcpStream::connect_timeout(&addr, CONNECT_TIMEOUT).unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(1))).unwrap();
+            let mut b = [0u8; 16];
+            match s.read(&mut b) {
+                Ok(0) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => {}
+                other => panic!("{addr}: expected the connection closed at once, got {other:?}"),
+            }
+        }
+    }
+    assert!(!rig.fw.lock().unwrap().motion_connected(), "the firmware saw no connection");
+    assert!(control(ctl, "status").contains("accept_close=on"));
+    assert_eq!(control(ctl, "accept-close off"), "ok accept-close off");
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(raw.ctrl(Command::CHECK_MOTION_READY).subcode, 5006);
+    rig.server.shutdown();
+}
+
+#[test]
+fn wire_status_sends_raw_robot_status_values_outside_the_enum() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().unwrap();
+    let port = rig.server.state_addr().port();
+    let mut state = TcpStateSource::connect("127.0.0.1", port, CONNECT_TIMEOUT, REPLY_TIMEOUT).unwrap();
+    let mut next_status = || loop {
+        if let Body::RobotStatus(st) = state.recv().unwrap() {
+            return st;
+        }
+    };
+    assert_eq!(control(ctl, "wire-status e_stopped 7"), "ok wire-status e_stopped 7");
+    assert_eq!(control(ctl, "wire-status in_error -1"), "ok wire-status in_error -1");
+    next_status();
+    let st = next_status();
+    assert_eq!((st.e_stopped, st.in_error, st.drives_powered), (7, -1, 0), "{st:?}");
+    assert!(control(ctl, "status").contains("wire_status=e_stopped:7,in_error:-1"));
+    assert_eq!(control(ctl, "wire-status clear"), "ok wire-status clear");
+    next_status();
+    let st = next_status();
+    assert_eq!((st.e_stopped, st.in_error), (0, 0));
+    for bad in [
+        "wire-status",
+        "wire-status bogus 1",
+        "wire-status e_stopped x",
+        "wire-status e_stopped 99999999999",
+        "wire-status clear now",
+        "enable-delay 61",
+        "enable-delay -1",
+        "enable-delay x",
+        "init-ros maybe",
+        "cable cut",
+        "reply loud",
+        "accept-close",
+        "estop on now",
+    ] {
+        let reply = control(ctl, bad);
+        assert!(reply.starts_with("error"), "{bad:?} -> {reply:?}");
+    }
+    assert!(control(ctl, "wire-status bogus 1").contains("drives_powered, e_stopped"), "names the fields");
+    rig.server.shutdown();
 }

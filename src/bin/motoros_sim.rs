@@ -6,6 +6,9 @@
 //! injection, documented in `motomini_dik::motoros::server`. Servos are OFF at start, as on a
 //! real controller: `robot_enable` (START_TRAJ_MODE) switches them on.
 //!
+//! `--help` lists every link behaviour with its source in MotoROS and the control commands
+//! (the same as docs/motoros-emulator.md).
+//!
 //! roslaunch appends `__name:=...`, `__log:=...` and remappings `a:=b`: every argument
 //! containing `:=` is dropped before parsing. Bad arguments: a message and exit code 2.
 //! SIGINT / SIGTERM: the server stops and the process exits 0.
@@ -17,10 +20,85 @@ use std::sync::{Arc, Mutex};
 use clap::Parser;
 
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
+use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig, CONTROLLER_START_TRAJ_MODE_S};
 use motomini_dik::motoros::server::{Server, ServerConfig};
 use motomini_dik::motoros::sim_link::Clock;
 use motomini_dik::motoros::PAPER_START_Q_RAD;
+
+/// Every link event and what the emulator does, with its source in MotoROS 1.9.12
+/// (ros-industrial/motoman, motoman_driver/MotoPlus/; fact sheet
+/// /work/shared/motoros-simple-message.md, section in brackets). docs/motoros-emulator.md says
+/// the same.
+const LINK_BEHAVIOURS: &str = "\
+LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/MotoPlus/):
+  clients per port      motion 1, state 4, I/O 1 (Controller.h MAX_*_CONNECTIONS) [1.1]
+  second client         a second motion/I/O client (a fifth state one) is closed at once while the
+                        motion queue holds data, else the oldest connection is closed and the new one
+                        served (MotionServer.c Ros_MotionServer_StartNewConnection; StateServer.c,
+                        IoServer.c likewise) [1.1]
+  motion close          the client closes, recv <= 0, a send fails, DISCONNECT succeeds, a type
+                        13/15/2002/2017 arrives, or `drop`: the increment tasks are deleted, so no
+                        increment reaches the arm from now on (it holds); the rest of a pending point
+                        not yet decomposed is lost (hasDataToProcess = FALSE); the increment queue
+                        (<= 200 increments, 0.8 s), trajectory mode, INIT_ROS and motion_possible
+                        STAY (MotionServer.c Ros_MotionServer_StopConnection: no ClearQ;
+                        Ros_MotionServer_WaitForSimpleMsg) [1.1, 6]
+  reconnect replay      a new motion connection starts the increment tasks again and plays what is
+                        left in the queue, with no point sent (MotionServer.c
+                        Ros_MotionServer_StartNewConnection, Ros_MotionServer_IncMoveLoopStart: runs
+                        while IsMotionReady && HasDataInQueue) [1.1]; a client must send STOP_MOTION
+                        first on every connection
+  STOP_MOTION           empties every queue and drops the pending point; trajectory mode stays
+                        (MotionServer.c Ros_MotionServer_StopMotion) [4.6]
+  STOP_TRAJ_MODE        FAILURE (2) while the queue holds data; else STOP_MOTION and OT#890, INIT_ROS
+                        ends (MotionServer.c Ros_MotionServer_StopTrajMode) [3.1]; DISCONNECT: the
+                        same, then the socket closes without a reply (Ros_MotionServer_MotionCtrlProcess)
+  START_TRAJ_MODE time  servo on, INIT_ROS started, motion-ready polled: the reply comes after
+                        --enable-delay-s (default 1.5 s, `enable-delay`), the motion port's one
+                        handler busy meanwhile (the servos are on at once, motion_possible 0, NOT_READY
+                        subcode 5009); already ready: SUCCESS at once (MotionServer.c
+                        Ros_MotionServer_StartTrajMode; MotionServer.h MOTION_START_TIMEOUT 5000 ms,
+                        MOTION_START_CHECK_PERIOD 50 ms: up to three 5 s waits) [3.1, 6]
+  5008                  INIT_ROS job missing (`init-ros missing`): START_TRAJ_MODE switches the servos
+                        on, mpStartJob fails, NOT_READY 5008 NOT_STARTED after the wait (MotionServer.c
+                        Ros_MotionServer_StartTrajMode; Controller.c Ros_Controller_GetNotReadySubcode) [3.4]
+  stop conditions       an alarm, an error, E-stop, HOLD, servo off, leaving PLAY or REMOTE empty the
+                        queue and end INIT_ROS, connected or not (Controller.c
+                        Ros_Controller_StatusUpdate: ClearQ_All when REMOTE, operating or OT#889
+                        drops) [4.6]
+  pulled cable          no FIN: MotoROS notices nothing for about two hours (SO_KEEPALIVE; comment in
+                        Ros_MotionServer_StartNewConnection) and plays its queue to the end; `cable
+                        pull` stops every read, write and accept (control port excepted), nothing is
+                        closed; `cable plug` resumes on the same sockets [1.1]
+  comm_type 3           a request with comm_type 3 is processed but not answered (MotionServer.c
+                        Ros_MotionServer_WaitForSimpleMsg) [1.4]
+  framing               size by msg_type, length ignored, short -> INVALID 3001, surplus bytes start
+                        the next message (Ros_MotionServer_WaitForSimpleMsg,
+                        Ros_MotionServer_GetExpectedByteSizeForMessageType) [1.2]
+  state port            never read; JOINT_FEEDBACK then ROBOT_STATUS every 25 ms (StateServer.c) [4.8]
+  not modelled          SO_KEEPALIVE is not set; the transport latency (--latency-s) is applied
+                        before the queue, so a motion close or STOP_MOTION freezes the command at
+                        once (only the servo lag, --servo-lag-s, moves the arm on)
+
+CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --control-port):
+  estop on|off, alarm <int32>, hold on|off, remote on|off, play on|off, servo on|off
+  stale <s>             no state for s seconds (0 < s <= 3600)
+  offset <rad>          joint 1's feedback off the commanded position (3011 for a start taken from it)
+  drop                  close every motion, state and I/O connection now (a close with FIN)
+  enable-delay <s>      START_TRAJ_MODE takes s seconds (0..60)
+  init-ros missing|present
+  cable pull|plug       a pulled cable without FIN (see above)
+  reply bad-header|none|normal
+                        each motion reply from now on: comm_type 3 with reply_code 0 (not SUCCESS) /
+                        not sent at all (the request is still processed) / normal
+  accept-close on|off   the motion and state ports accept each connection and close it at once
+  wire-status <field> <int32> | wire-status clear
+                        send that raw value for a ROBOT_STATUS field (drives_powered, e_stopped,
+                        error_code, in_error, in_motion, mode, motion_possible), e.g. 7 or -1
+  status                one line: servo, estop, hold, remote, play, alarm, ready, subcode, traj_mode,
+                        in_motion, queue (increments), motion_connected, starting, enable_delay,
+                        init_ros, cable, reply, accept_close, wire_status, q=[6 rad]
+  help";
 
 /// The emulated YRC1000micro (MotoROS 1.9 simple_message on TCP).
 #[derive(Parser, Debug)]
@@ -28,7 +106,9 @@ use motomini_dik::motoros::PAPER_START_Q_RAD;
     name = "motoros_sim",
     version,
     override_usage = "motoros_sim [--address A] [--motion-port P] [--state-port P] [--io-port P] [--control-port P] \
-[--servo-on] [--latency-s S] [--servo-lag-s S] [--position-noise-rad X] [--initial-positions a,b,c,d,e,f] [--urdf FILE]"
+[--servo-on] [--enable-delay-s S] [--latency-s S] [--servo-lag-s S] [--position-noise-rad X] \
+[--initial-positions a,b,c,d,e,f] [--urdf FILE]",
+    after_help = LINK_BEHAVIOURS
 )]
 struct Args {
     /// Address every port binds (0.0.0.0: reachable from other hosts).
@@ -49,6 +129,9 @@ struct Args {
     /// Start with the servos on (a real controller starts with them off).
     #[arg(long)]
     servo_on: bool,
+    /// How long START_TRAJ_MODE takes (s, 0..60; also `enable-delay` on the control port).
+    #[arg(long, value_name = "S", default_value_t = CONTROLLER_START_TRAJ_MODE_S, allow_negative_numbers = true)]
+    enable_delay_s: f64,
     /// Time from an accepted point to the start of its motion (s).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     latency_s: Option<f64>,
@@ -107,6 +190,7 @@ fn main() -> ExitCode {
     if let Some(x) = args.position_noise_rad {
         config.plant.position_noise_rad = x;
     }
+    config.start_traj_mode_s = args.enable_delay_s;
     let q0 = match &args.initial_positions {
         None => JointVector::from_row_slice(&PAPER_START_Q_RAD),
         Some(v) if v.len() == DOF && v.iter().all(|x| x.is_finite()) => JointVector::from_row_slice(v),
@@ -115,6 +199,7 @@ fn main() -> ExitCode {
     let clock = Clock::wall();
     let mut fw = match Firmware::new(config, q0, clock.now_s()) {
         Ok(fw) => fw,
+        Err(e) if e.starts_with("start_traj_mode_s") => return usage_error(&format!("--enable-delay-s: {e}")),
         Err(e) => return usage_error(&format!("invalid simulation settings: {e}")),
     };
     if args.servo_on {
@@ -153,11 +238,12 @@ fn main() -> ExitCode {
     }
     let control = server.control_addr().map(|a| format!(", control {a}")).unwrap_or_default();
     println!(
-        "motoros_sim: emulated YRC1000micro (MotoROS 1.9.12) listening: motion {}, state {}, I/O {}{control}; servos {}",
+        "motoros_sim: emulated YRC1000micro (MotoROS 1.9.12) listening: motion {}, state {}, I/O {}{control}; servos {}; START_TRAJ_MODE takes {} s",
         server.motion_addr(),
         server.state_addr(),
         server.io_addr(),
         if args.servo_on { "on" } else { "off" },
+        args.enable_delay_s,
     );
     // Blocks until a signal; a dropped sender (cannot happen while the handler lives) ends too.
     let _ = rx.recv();

@@ -19,9 +19,14 @@
 //!   motion queue holds data ([`Firmware::queue_has_data`]) the new socket is closed at once;
 //!   otherwise the oldest connection is closed and the new one served.
 //! - A motion client that goes away (EOF, reset, taken over, `drop`) is
-//!   [`Firmware::motion_connection_closed`]: motion stops as MotoROS stops it. When the firmware
-//!   itself closes the connection (DISCONNECT, or a type MotoROS closes on) it has done that
-//!   already.
+//!   [`Firmware::motion_connection_closed`]: as in MotoROS, no increment is fed any more, but the
+//!   queue, trajectory mode and `motion_possible` stay; the next accepted motion client is
+//!   [`Firmware::motion_connection_opened`] and plays what is left unless it sends STOP_MOTION
+//!   first. When the firmware itself closes the connection (DISCONNECT, or a type MotoROS
+//!   closes on) it has done that already.
+//! - START_TRAJ_MODE answered [`MotionOutcome::Deferred`]: the connection's thread waits (reads
+//!   nothing, as MotoROS' one task per connection) with the firmware lock free, then sends the
+//!   reply of [`Firmware::motion_deferred`].
 //!
 //! ## Framing on the request/reply ports (§1.2)
 //! - A frame is its 4-byte length prefix plus `length` bytes; the firmware gets the whole frame
@@ -46,8 +51,14 @@
 //! | `servo on\|off` | servo power from the pendant |
 //! | `stale <seconds>` | publish no state for that long (0 < s <= 3600) |
 //! | `offset <rad>` | joint 1's published feedback that far off the commanded position (an encoder offset: a start point taken from it gets 3011); `offset 0` ends it |
-//! | `drop` | close every motion, state and I/O connection now, as a cable pull |
-//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 q=[..6 rad..]` |
+//! | `drop` | close every motion, state and I/O connection now (with FIN); the motion queue is kept |
+//! | `enable-delay <s>` | START_TRAJ_MODE takes s seconds from now on (0..=60) |
+//! | `init-ros missing\|present` | the INIT_ROS job missing: START_TRAJ_MODE answers NOT_READY 5008 after its wait |
+//! | `cable pull\|plug` | a pulled cable without FIN: no socket is read or written and nothing accepted (control port excepted), nothing closed, the firmware goes on (plays its queue); `plug` resumes on the same sockets |
+//! | `reply bad-header\|none\|normal` | each motion reply from now on: comm_type 3 with reply_code 0 / not sent / normal ([`super::firmware::ReplyMode`]) |
+//! | `accept-close on\|off` | the motion and state ports accept each connection and close it at once (logged 1st, 8th, 16th, ... time) |
+//! | `wire-status <field> <int32>` / `wire-status clear` | send a raw value for a ROBOT_STATUS field (drives_powered, e_stopped, error_code, in_error, in_motion, mode, motion_possible) |
+//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..]` (`queue` in increments) |
 //! | `help` | `ok commands: ...` |
 //!
 //! Nothing here panics on client input. A poisoned firmware mutex is reported once and its data
