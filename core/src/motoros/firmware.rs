@@ -332,6 +332,8 @@ pub enum MotionOutcome {
 #[derive(Clone, Copy, Debug)]
 struct Starting {
     ready_at_s: f64,
+    /// The motion connection whose handler is busy with it.
+    connection: u64,
     request: MotionCtrl,
     /// The request's comm_type (3: processed, not answered; §1.4).
     comm_type: i32,
@@ -838,15 +840,17 @@ impl Firmware {
     ///
     /// A frame is only ever received on a connection: with none open, this opens one
     /// ([`Firmware::motion_connection_opened`]). While a START_TRAJ_MODE is in progress the
-    /// port's handler is busy and reads nothing: a caller must wait for
-    /// [`Firmware::motion_deferred`]; a frame given meanwhile is not processed and gets
-    /// [`MotionOutcome::Deferred`] again. Every reply goes out as the [`ReplyMode`] says.
+    /// connection's handler is busy and reads nothing: a caller must wait for
+    /// [`Firmware::motion_deferred`]; a frame given meanwhile on the same connection is not
+    /// processed and gets [`MotionOutcome::Deferred`] again. (If that connection closes, the
+    /// started INIT_ROS still reaches its WAIT at the planned time, no reply is sent, and a new
+    /// connection is served at once.) Every reply goes out as the [`ReplyMode`] says.
     pub fn motion_frame(&mut self, now_s: f64, frame: &[u8]) -> MotionOutcome {
         self.advance(now_s);
         if !self.motion_connected {
             self.motion_connection_opened(now_s);
         }
-        if let Some(s) = self.starting {
+        if let Some(s) = self.starting.filter(|s| s.connection == self.connection_id) {
             return MotionOutcome::Deferred { ready_at_s: s.ready_at_s };
         }
         let comm_type = field_i32(frame, 8);
@@ -1042,6 +1046,7 @@ impl Firmware {
             let ready_at_s = self.t_s + self.config.start_traj_mode_s;
             self.starting = Some(Starting {
                 ready_at_s,
+                connection: self.connection_id,
                 request: *request,
                 comm_type: CommType::ServiceRequest as i32,
                 job_stopped: false,

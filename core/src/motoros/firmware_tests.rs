@@ -1051,6 +1051,20 @@ fn start_traj_mode_takes_its_configured_time_and_the_port_is_busy_meanwhile() {
 }
 
 #[test]
+fn a_connection_closed_during_start_traj_mode_gets_no_reply_and_a_new_one_is_served_at_once() {
+    let mut f = Firmware::new(slow_enable_config(1.5), q0(), 0.0).unwrap();
+    assert!(matches!(f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE)), MotionOutcome::Deferred { .. }));
+    f.motion_connection_closed(0.2);
+    f.motion_connection_opened(0.3);
+    let r = ctrl(&mut f, 0.4, Command::CHECK_MOTION_READY);
+    assert_eq!(result(&r), (ResultCode::FAILURE, not_ready::WAITING_ROS), "served at once, INIT_ROS on its way");
+    f.state(1.5);
+    assert!(f.motion_ready(), "the started job reached its WAIT");
+    assert_eq!(f.motion_deferred(1.6), Some(MotionOutcome::NoReply), "the closed connection's reply is not sent");
+    assert_eq!(result(&ctrl(&mut f, 1.7, Command::CHECK_MOTION_READY)), OK);
+}
+
+#[test]
 fn an_e_stop_during_start_traj_mode_ends_it_not_ready_5003() {
     let mut f = Firmware::new(slow_enable_config(1.0), q0(), 0.0).unwrap();
     assert!(matches!(f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE)), MotionOutcome::Deferred { .. }));
