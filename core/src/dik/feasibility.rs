@@ -17,7 +17,9 @@
 //! or a step between two samples across which det J changes sign (the joint path crosses a
 //! singularity, σ = 0, between them), is a singularity the loop stops at (HALT_FOR_SINGULARITY)
 //! and never leaves ([`Problem`]). The refusal names the sample's data-file line
-//! ([`crate::reference::SampleSource`]), its time and the joint.
+//! ([`crate::reference::SampleSource`]), its time and the joint. The joint ranges and the σ
+//! threshold are [`super::validity::JointRules::tracker`]'s: the one definition of what the
+//! arm can do, which the whole-arm planner keeps too (padded).
 //!
 //! Timing (a warning, not a refusal: the loop's velocity scaling keeps the limits,
 //! [`super::limits`]): a step of Δt = `period` between samples k-1 and k needs joint speeds
@@ -31,7 +33,7 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
 use super::limits::JointLimiter;
-use super::singularity::smallest_singular_value;
+use super::validity::{lost_direction_joints, Invalid, JointRules};
 use crate::kinematics::{ik, rotation_vector, Chain, IkError, IkOptions, JointVector, Pose, DOF};
 use crate::reference::{Reference, SampleSource};
 
@@ -221,8 +223,8 @@ enum StepFailure {
 
 struct Solver<'a> {
     chain: &'a Chain,
-    lower: JointVector,
-    upper: JointVector,
+    /// The joint ranges and σ threshold in force: [`JointRules::tracker`], the one definition.
+    rules: JointRules,
     options: &'a FeasibilityOptions,
     local: IkOptions,
 }
@@ -239,7 +241,7 @@ fn midpoint(a: &Pose, b: &Pose) -> Pose {
 
 impl Solver<'_> {
     fn in_range(&self, q: &JointVector) -> bool {
-        (0..DOF).all(|i| q[i] >= self.lower[i] - 1e-9 && q[i] <= self.upper[i] + 1e-9)
+        self.rules.check_range(q).is_ok()
     }
 
     /// From `q_from` (a solution at `a`) continuously to `b`: the solution at `b`.
@@ -249,11 +251,8 @@ impl Solver<'_> {
                 if !self.in_range(&s.q_rad) {
                     return Err(StepFailure::Margin { q: s.q_rad });
                 }
-                if self.options.singularity_halt > 0.0 {
-                    let sigma = smallest_singular_value(&self.chain.jacobian(&s.q_rad));
-                    if sigma < self.options.singularity_halt {
-                        return Err(StepFailure::Singular { q: s.q_rad, sigma });
-                    }
+                if let Err(Invalid::Singular { sigma, .. }) = self.rules.check_kinematics(self.chain, &s.q_rad, None) {
+                    return Err(StepFailure::Singular { q: s.q_rad, sigma });
                 }
                 return Ok(s.q_rad);
             }
@@ -290,20 +289,15 @@ impl Solver<'_> {
             margin_rad,
         };
         match failure {
-            StepFailure::Singular { q, sigma } => {
-                // The joints of the lost direction: the right singular vector of σ_min.
-                let svd = self.chain.jacobian(&q).svd(false, true);
-                let v_t = svd.v_t.expect("computed");
-                let k = svd.singular_values.imin();
-                let v = v_t.row(k);
-                let largest = v.amax();
-                let joints = (0..DOF).filter(|&i| v[i].abs() >= 0.5 * largest).collect();
-                Problem::Singular { sigma, halt: self.options.singularity_halt, joints }
-            }
-            StepFailure::Margin { q } => {
-                let joint = (0..DOF).find(|&i| q[i] < self.lower[i] - 1e-9 || q[i] > self.upper[i] + 1e-9).unwrap_or(0);
-                limit_problem((joint, q[joint] > self.upper[joint]))
-            }
+            StepFailure::Singular { q, sigma } => Problem::Singular {
+                sigma,
+                halt: self.options.singularity_halt,
+                joints: lost_direction_joints(self.chain, &q),
+            },
+            StepFailure::Margin { q } => match self.rules.check_range(&q) {
+                Err(Invalid::JointRange { joint, upper, .. }) => limit_problem((joint, upper)),
+                _ => limit_problem((0, false)),
+            },
             StepFailure::Jump { from, to } => {
                 let joint =
                     (0..DOF).max_by(|&i, &j| (to[i] - from[i]).abs().total_cmp(&(to[j] - from[j]).abs())).unwrap_or(0);
@@ -347,8 +341,8 @@ pub fn check(
     q_arm_rad: &JointVector,
     options: &FeasibilityOptions,
 ) -> Result<Feasibility, Infeasible> {
-    let (lower, upper) = limiter.usable_range_rad();
-    let solver = Solver { chain, lower, upper, options, local: IkOptions { restarts: 0, ..options.ik.clone() } };
+    let rules = JointRules::tracker(limiter, options.singularity_halt);
+    let solver = Solver { chain, rules, options, local: IkOptions { restarts: 0, ..options.ik.clone() } };
     let joint_names = chain.joint_names().map(|s| s.to_string());
     let samples = reference.samples();
     let period_s = reference.period_s();

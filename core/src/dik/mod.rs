@@ -15,6 +15,8 @@
 //! - [`session`]: the streaming session of the node's streaming mode (stop rules, `on_fault`,
 //!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
+//! - [`validity`]: what the arm can do (joint ranges in force, singularity, clearance, the tool line
+//!   the tracker follows between points), one test for the planner, the feasibility pass and the approach;
 //! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
@@ -32,6 +34,7 @@ pub mod stream;
 pub mod supervisor;
 pub mod timing;
 pub mod tracker;
+pub mod validity;
 
 pub use law::{Gains, Preset};
 pub use limits::JointLimiter;

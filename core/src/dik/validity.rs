@@ -1,0 +1,532 @@
+//! What the arm can do: ONE test, used by the whole-arm planner (its states and edges), the
+//! feasibility pass ([`super::feasibility`]: its joint ranges and singularity threshold), and
+//! callers that move the arm between two configurations (the approach to a path's start).
+//!
+//! A configuration q is **valid** ([`Validity::check_configuration`]) when
+//! 1. every joint is inside the range the tracker really commands: the URDF limits less the
+//!    joint limiter's margin ([`JointLimiter::usable_range_rad`], `~joint_limit_margin_rad`,
+//!    default [`super::limits::DEFAULT_JOINT_LIMIT_MARGIN_RAD`]), less, for a plan, the
+//!    interpolation pad [`INTERPOLATION_PAD_RAD`] (the tracker follows the straight tool line
+//!    between written points, not the planner's joint line: a few µrad apart at 3 mm samples);
+//! 2. the smallest singular value σ of the Jacobian is at least the loop's halt threshold
+//!    ([`SingularityRule::halt`], `~singularity_halt`; the loop halts below it, HALT_FOR_SINGULARITY),
+//!    times [`SINGULARITY_PAD`] for a plan (σ dips between checked points), and det J has the
+//!    sign of the motion's first configuration (a sign change is a crossing of σ = 0: the
+//!    loop halts there and never leaves; the MotoMINI has one branch for a tool-down pose);
+//! 3. every link capsule and the base column keep `margin_m` from every sphere
+//!    ([`crate::planner::swept`], the scene's `arm.min_clearance_m`, plus the tracking
+//!    allowance for a plan).
+//!
+//! A **segment** q0 -> q1 between two written points is valid ([`Validity::check_segment`]) when
+//! the motion the tracker makes between them is: the reference moves the tool on the straight
+//! line from FK(q0) to FK(q1), the orientation slerped ([`crate::reference`]), and the closed
+//! loop follows it continuously from q0. The check solves that tool line every
+//! [`LINE_STEP_M`] / [`LINE_STEP_RAD`] from q0 (Newton, no restart), requires every solution
+//! valid, consecutive solutions at most [`LINE_JOINT_STEP_RAD`] apart (no branch flip), the
+//! joint segments between them certified clear ([`segment_clear`], continuous, no sampling),
+//! and the line to land on q1 itself. [`Validity::check_joint_segment`] is the cheaper test of
+//! the straight joint line (the planner's internal edges, whose written samples are then
+//! checked as tool lines).
+//!
+//! Failures are typed ([`Invalid`]): which joint and limit, which singularity (σ, the
+//! configuration), which link and sphere, where on the segment. Checks allocate nothing.
+//!
+//! ```no_run
+//! # use motomini_dik::dik::validity::Validity;
+//! # use motomini_dik::planner::Scene;
+//! # use motomini_dik::kinematics::JointVector;
+//! let scene = Scene::read("config/paper_scene.yaml").unwrap();
+//! // The tracker's own rules with the scene's spheres and arm.min_clearance_m.
+//! let validity = Validity::for_scene(&scene).unwrap();
+//! let (q0, q1) = (JointVector::zeros(), JointVector::zeros());
+//! match validity.check_segment(&q0, &q1) {
+//!     Ok(report) => println!("clear by {:.2} mm", report.clearance_m * 1e3),
+//!     Err(why) => println!("refused: {}", validity.explain(&why)),
+//! }
+//! ```
+
+use nalgebra::{Rotation3, Translation3, Vector3, Vector6};
+
+use super::limits::JointLimiter;
+use super::singularity::{smallest_singular_value, SingularityRule};
+use crate::kinematics::{damped_least_squares, orientation_error, rotation_vector, Chain, JointVector, Pose, DOF};
+use crate::planner::scene::{Scene, Sphere};
+use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Collision};
+
+/// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
+/// the planner's joint line and the tracker's tool line between written points.
+pub const INTERPOLATION_PAD_RAD: f64 = 1e-3;
+/// A plan keeps σ at least this many times the loop's halt threshold.
+pub const SINGULARITY_PAD: f64 = 1.5;
+/// Steps of the tool-line check (m of tool motion, rad of tool turn, rad of any joint).
+pub const LINE_STEP_M: f64 = 0.002;
+pub const LINE_STEP_RAD: f64 = 0.02;
+pub const LINE_JOINT_STEP_RAD: f64 = 0.05;
+/// Pose residual (m, rad) of a tool-line solve, and how near q1 its end must land (rad).
+pub const LINE_TOLERANCE: f64 = 1e-9;
+pub const LANDING_TOLERANCE_RAD: f64 = 1e-6;
+/// Rounding (rad) a joint may be past its bound and still count as inside.
+pub const RANGE_TOLERANCE_RAD: f64 = 1e-9;
+/// Newton iterations of one tool-line solve.
+const NEWTON_ITERATIONS: usize = 12;
+
+/// Why a configuration or a motion is not one the arm can do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Invalid {
+    /// A joint value is not finite.
+    NonFinite,
+    /// `joint` at `q_rad[joint]` is past its range in force (`limit_rad`: the URDF limit less
+    /// the margin and the pad, `upper` or lower).
+    JointRange { joint: usize, limit_rad: f64, upper: bool, q_rad: JointVector },
+    /// σ of the Jacobian at `q_rad` is below `threshold` (the loop's halt threshold, padded for a plan).
+    Singular { sigma: f64, threshold: f64, q_rad: JointVector },
+    /// det J changes sign between the motion's first configuration and `q_rad`: the motion crosses
+    /// a singularity (σ = 0), where the loop halts and cannot go on.
+    SingularityCrossing { q_rad: JointVector },
+    /// A link comes within the margin of a sphere (or cannot be certified clear).
+    Collision(Collision),
+    /// The tracker's tool line has no continuous solution at fraction `s` of the segment
+    /// (a branch flip, out of reach, or it lands on another configuration than q1).
+    ToolLine { s: f64, q_rad: JointVector },
+}
+
+/// What a valid configuration measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Conditions {
+    /// σ of the Jacobian.
+    pub sigma: f64,
+    /// det J (its sign is the side of the singularities).
+    pub det: f64,
+    /// Smallest link clearance (m, +∞ without spheres).
+    pub clearance_m: f64,
+}
+
+/// What a valid segment measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentReport {
+    /// Certified lower bound of the clearance over the motion (m).
+    pub clearance_m: f64,
+    /// Smallest σ at the checked configurations.
+    pub sigma_min: f64,
+    /// Tool-line solves made.
+    pub steps: usize,
+}
+
+/// The joint ranges and singularity threshold in force (no scene): what the feasibility pass
+/// checks at every reference sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointRules {
+    pub lower_rad: JointVector,
+    pub upper_rad: JointVector,
+    /// Smallest σ allowed (0: not checked).
+    pub sigma_min: f64,
+}
+
+impl JointRules {
+    /// Exactly what the tracker enforces: the limiter's usable range, the loop's halt threshold.
+    pub fn tracker(limiter: &JointLimiter, singularity_halt: f64) -> JointRules {
+        let (lower_rad, upper_rad) = limiter.usable_range_rad();
+        JointRules { lower_rad, upper_rad, sigma_min: singularity_halt }
+    }
+
+    /// The rules a plan keeps: the range less [`INTERPOLATION_PAD_RAD`], σ times [`SINGULARITY_PAD`].
+    pub fn padded(&self) -> JointRules {
+        JointRules {
+            lower_rad: self.lower_rad.add_scalar(INTERPOLATION_PAD_RAD),
+            upper_rad: self.upper_rad.add_scalar(-INTERPOLATION_PAD_RAD),
+            sigma_min: self.sigma_min * SINGULARITY_PAD,
+        }
+    }
+
+    /// The first joint outside the range.
+    #[inline]
+    pub fn check_range(&self, q: &JointVector) -> Result<(), Invalid> {
+        for i in 0..DOF {
+            if !q[i].is_finite() {
+                return Err(Invalid::NonFinite);
+            }
+            if q[i] < self.lower_rad[i] - RANGE_TOLERANCE_RAD {
+                return Err(Invalid::JointRange { joint: i, limit_rad: self.lower_rad[i], upper: false, q_rad: *q });
+            }
+            if q[i] > self.upper_rad[i] + RANGE_TOLERANCE_RAD {
+                return Err(Invalid::JointRange { joint: i, limit_rad: self.upper_rad[i], upper: true, q_rad: *q });
+            }
+        }
+        Ok(())
+    }
+
+    /// `q` clamped into the range.
+    #[inline]
+    pub fn clamp(&self, q: &JointVector) -> JointVector {
+        JointVector::from_fn(|i, _| q[i].clamp(self.lower_rad[i], self.upper_rad[i]))
+    }
+
+    /// Range, then σ >= `sigma_min` and, with `side` (the sign of det J of the motion's first
+    /// configuration), det J of that sign. Returns (σ, det J).
+    pub fn check_kinematics(&self, chain: &Chain, q: &JointVector, side: Option<f64>) -> Result<(f64, f64), Invalid> {
+        self.check_range(q)?;
+        let jacobian = chain.jacobian(q);
+        let det = jacobian.determinant();
+        if let Some(s) = side {
+            if det * s <= 0.0 {
+                return Err(Invalid::SingularityCrossing { q_rad: *q });
+            }
+        }
+        let sigma = if self.sigma_min > 0.0 { smallest_singular_value(&jacobian) } else { f64::INFINITY };
+        if sigma < self.sigma_min {
+            return Err(Invalid::Singular { sigma, threshold: self.sigma_min, q_rad: *q });
+        }
+        Ok((sigma, det))
+    }
+}
+
+/// The whole test: joint rules, the arm's capsules, the spheres and the clearance margin.
+#[derive(Clone, Debug)]
+pub struct Validity {
+    rules: JointRules,
+    model: ArmModel,
+    spheres: Vec<Sphere>,
+    margin_m: f64,
+}
+
+impl Validity {
+    /// From its parts: `rules` ([`JointRules::tracker`], or `.padded()` for a plan), the arm
+    /// model, the spheres and the clearance margin (m).
+    pub fn new(rules: JointRules, model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Validity {
+        Validity { rules, model, spheres, margin_m }
+    }
+
+    /// What the tracker enforces, with the trajectory node's defaults (joint limiter, singularity
+    /// rule) and the scene's arm (frame, `arm.link_radii`, base column), spheres and
+    /// `arm.min_clearance_m`.
+    pub fn for_scene(scene: &Scene) -> Result<Validity, String> {
+        let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m).map_err(|e| e.to_string())?;
+        let limiter = JointLimiter::with_defaults(model.chain())?;
+        let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
+        Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m))
+    }
+
+    pub fn rules(&self) -> &JointRules {
+        &self.rules
+    }
+    pub fn model(&self) -> &ArmModel {
+        &self.model
+    }
+    pub fn chain(&self) -> &Chain {
+        self.model.chain()
+    }
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.spheres
+    }
+    /// The clearance margin (m).
+    pub fn margin_m(&self) -> f64 {
+        self.margin_m
+    }
+
+    /// Sign of det J at `q` (+1 or -1; 0 exactly at a singularity).
+    pub fn side(&self, q: &JointVector) -> f64 {
+        let det = self.chain().jacobian(q).determinant();
+        if det > 0.0 {
+            1.0
+        } else if det < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// Rules 1-3 of the module doc at `q`; `side`: the required sign of det J (None: any).
+    pub fn check_configuration(&self, q: &JointVector, side: Option<f64>) -> Result<Conditions, Invalid> {
+        let (sigma, det) = self.rules.check_kinematics(self.chain(), q, side)?;
+        let c = configuration_clearance(&self.model, q, &self.spheres);
+        if c.clearance_m < self.margin_m {
+            return Err(Invalid::Collision(Collision {
+                s: 0.0,
+                q_rad: *q,
+                link: c.link,
+                obstacle: c.obstacle,
+                clearance_m: c.clearance_m,
+                margin_m: self.margin_m,
+                unresolved: false,
+            }));
+        }
+        Ok(Conditions { sigma, det, clearance_m: c.clearance_m })
+    }
+
+    /// The straight joint line q0 -> q1: both ends valid on `side` (default: q0's), the
+    /// segment certified clear. Returns the certified clearance (m).
+    pub fn check_joint_segment(&self, q0: &JointVector, q1: &JointVector, side: Option<f64>) -> Result<f64, Invalid> {
+        let side = side.or_else(|| Some(self.side(q0)));
+        self.rules.check_kinematics(self.chain(), q0, side)?;
+        self.rules.check_kinematics(self.chain(), q1, side)?;
+        segment_clear(&self.model, q0, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+    }
+
+    /// The motion the tracker makes from written point q0 to written point q1 (module doc):
+    /// the straight tool line, solved continuously from q0. Every solution valid on q0's side
+    /// of the singularities, the joint motion between them certified clear, landing on q1.
+    pub fn check_segment(&self, q0: &JointVector, q1: &JointVector) -> Result<SegmentReport, Invalid> {
+        if !(q0.iter().chain(q1.iter()).all(|v| v.is_finite())) {
+            return Err(Invalid::NonFinite);
+        }
+        let side = Some(self.side(q0));
+        let first = self.check_configuration(q0, side)?;
+        let chain = self.chain();
+        let (a, b) = (chain.forward(q0), chain.forward(q1));
+        let (pa, pb) = (a.translation.vector, b.translation.vector);
+        let turn = rotation_vector(&(b.rotation.matrix() * a.rotation.matrix().transpose()));
+        let steps = ((pb - pa).norm() / LINE_STEP_M)
+            .max(turn.norm() / LINE_STEP_RAD)
+            .max((q1 - q0).amax() / LINE_JOINT_STEP_RAD)
+            .ceil()
+            .max(1.0) as usize;
+        let mut report = SegmentReport { clearance_m: first.clearance_m, sigma_min: first.sigma, steps };
+        let mut q = *q0;
+        for k in 1..=steps {
+            let s = k as f64 / steps as f64;
+            let target =
+                Pose::from_parts(Translation3::from(pa + s * (pb - pa)), Rotation3::new(turn * s) * a.rotation);
+            let solved = solve_pose(chain, &self.rules, &q, &target).ok_or(Invalid::ToolLine { s, q_rad: q })?;
+            let next = if k == steps {
+                if (solved - q1).amax() > LANDING_TOLERANCE_RAD.max(1e3 * LINE_TOLERANCE) {
+                    return Err(Invalid::ToolLine { s, q_rad: solved });
+                }
+                *q1
+            } else {
+                solved
+            };
+            if (next - q).amax() > LINE_JOINT_STEP_RAD * 2.0 {
+                return Err(Invalid::ToolLine { s, q_rad: next });
+            }
+            let (sigma, _) = self.rules.check_kinematics(chain, &next, side)?;
+            report.sigma_min = report.sigma_min.min(sigma);
+            let c = segment_clear(&self.model, &q, &next, &self.spheres, self.margin_m).map_err(|mut c| {
+                c.s = (k as f64 - 1.0 + c.s) / steps as f64;
+                Invalid::Collision(c)
+            })?;
+            report.clearance_m = report.clearance_m.min(c);
+            q = next;
+        }
+        Ok(report)
+    }
+
+    /// Every consecutive pair of `path` with [`Validity::check_segment`]: the index of the
+    /// first invalid segment and why.
+    pub fn check_path(&self, path: &[JointVector]) -> Result<SegmentReport, (usize, Invalid)> {
+        let mut total = SegmentReport { clearance_m: f64::INFINITY, sigma_min: f64::INFINITY, steps: 0 };
+        if path.len() == 1 {
+            let c = self.check_configuration(&path[0], None).map_err(|e| (0, e))?;
+            return Ok(SegmentReport { clearance_m: c.clearance_m, sigma_min: c.sigma, steps: 0 });
+        }
+        for (i, w) in path.windows(2).enumerate() {
+            let r = self.check_segment(&w[0], &w[1]).map_err(|e| (i, e))?;
+            total.clearance_m = total.clearance_m.min(r.clearance_m);
+            total.sigma_min = total.sigma_min.min(r.sigma_min);
+            total.steps += r.steps;
+        }
+        Ok(total)
+    }
+
+    /// `why` in words, with this chain's joint names and the lost direction of a singularity.
+    pub fn explain(&self, why: &Invalid) -> String {
+        explain(self.chain(), why)
+    }
+}
+
+/// Newton solve of `target` from `q` (damped least squares, steps at most 0.2 rad, clamped into
+/// `rules`' range); `None` if it does not converge to [`LINE_TOLERANCE`].
+pub fn solve_pose(chain: &Chain, rules: &JointRules, q: &JointVector, target: &Pose) -> Option<JointVector> {
+    let mut q = *q;
+    for _ in 0..=NEWTON_ITERATIONS {
+        let (pose, jacobian) = chain.forward_and_jacobian(&q);
+        let ep: Vector3<f64> = target.translation.vector - pose.translation.vector;
+        let eo = orientation_error(&target.rotation, &pose.rotation);
+        if ep.norm() <= LINE_TOLERANCE && eo.norm() <= LINE_TOLERANCE {
+            return Some(q);
+        }
+        let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        let mut dq = damped_least_squares(&jacobian, 1e-6, &e).ok()?;
+        let largest = dq.amax();
+        if largest > 0.2 {
+            dq *= 0.2 / largest;
+        }
+        q = rules.clamp(&(q + dq));
+    }
+    None
+}
+
+/// The joints that move along the direction σ_min loses at `q` (right singular vector).
+pub fn lost_direction_joints(chain: &Chain, q: &JointVector) -> Vec<usize> {
+    let svd = chain.jacobian(q).svd(false, true);
+    let Some(v_t) = svd.v_t else { return Vec::new() };
+    let k = svd.singular_values.imin();
+    let v = v_t.row(k);
+    let largest = v.amax();
+    (0..DOF).filter(|&i| v[i].abs() >= 0.5 * largest).collect()
+}
+
+/// Which singularity the configuration `q` is at or near, in words (the MotoMINI's three:
+/// wrist, joint_5_b at ±π/2 lining up joint_4_r and joint_6_t; elbow stretched; wrist centre
+/// over the base axis).
+pub fn name_singularity(chain: &Chain, q: &JointVector) -> String {
+    let names = chain.joint_names();
+    let joints = lost_direction_joints(chain, q);
+    let list = joints.iter().map(|&j| format!("`{}`", names[j])).collect::<Vec<_>>().join(", ");
+    let wrist = q[4].cos().abs() < 0.2;
+    let kind = if wrist {
+        format!(
+            "the wrist singularity (`{}` = {:.3} rad, near π/2: `{}` and `{}` line up)",
+            names[4], q[4], names[3], names[5]
+        )
+    } else {
+        "a singularity".to_string()
+    };
+    format!("{kind}; joints {list} lose a direction")
+}
+
+/// [`Validity::explain`] for any chain.
+pub fn explain(chain: &Chain, why: &Invalid) -> String {
+    let names = chain.joint_names();
+    let q_text =
+        |q: &JointVector| format!("q = [{}] rad", q.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", "));
+    match why {
+        Invalid::NonFinite => "a joint value is not finite".into(),
+        Invalid::JointRange { joint, limit_rad, upper, q_rad } => format!(
+            "joint `{}` at {:.4} rad is past its {} bound {:.4} rad (the URDF limit less the tracker's margin, and for a plan the interpolation pad) at {}",
+            names[*joint],
+            q_rad[*joint],
+            if *upper { "upper" } else { "lower" },
+            limit_rad,
+            q_text(q_rad)
+        ),
+        Invalid::Singular { sigma, threshold, q_rad } => format!(
+            "σ of the Jacobian is {sigma:.4}, below {threshold:.4} (the loop halts below its ~singularity_halt), at {}: {}",
+            q_text(q_rad),
+            name_singularity(chain, q_rad)
+        ),
+        Invalid::SingularityCrossing { q_rad } => format!(
+            "det J changes sign by {}: the motion crosses a singularity (σ = 0), where the loop halts and cannot go on; near {}",
+            q_text(q_rad),
+            name_singularity(chain, q_rad)
+        ),
+        Invalid::Collision(c) => c.to_string(),
+        Invalid::ToolLine { s, q_rad } => format!(
+            "the tool line the tracker follows has no continuous joint solution at s = {s:.3} of the segment (from {}): a branch flip, a limit or out of reach",
+            q_text(q_rad)
+        ),
+    }
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Invalid::NonFinite => write!(f, "a joint value is not finite"),
+            Invalid::JointRange { joint, limit_rad, upper, q_rad } => write!(
+                f,
+                "joint {} at {:.4} rad is past its {} bound {:.4} rad",
+                joint + 1,
+                q_rad[*joint],
+                if *upper { "upper" } else { "lower" },
+                limit_rad
+            ),
+            Invalid::Singular { sigma, threshold, .. } => {
+                write!(f, "σ of the Jacobian {sigma:.4} is below {threshold:.4} (singularity)")
+            }
+            Invalid::SingularityCrossing { .. } => write!(f, "det J changes sign: the motion crosses a singularity"),
+            Invalid::Collision(c) => write!(f, "{c}"),
+            Invalid::ToolLine { s, .. } => {
+                write!(f, "the tracker's tool line has no continuous joint solution at s = {s:.3}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for Invalid {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{ik, tool_down_pose, IkOptions};
+
+    fn paper() -> Scene {
+        Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
+    }
+
+    fn tool_down(v: &Validity, p: [f64; 3]) -> JointVector {
+        ik(v.chain(), &tool_down_pose(&Vector3::from(p)), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad
+    }
+
+    #[test]
+    fn the_tracker_rules_are_the_limiter_range_and_the_halt_threshold() {
+        let scene = paper();
+        let v = Validity::for_scene(&scene).unwrap();
+        let limiter = JointLimiter::with_defaults(v.chain()).unwrap();
+        let (lo, hi) = limiter.usable_range_rad();
+        assert_eq!(v.rules().lower_rad, lo);
+        assert_eq!(v.rules().upper_rad, hi);
+        assert_eq!(v.rules().sigma_min, SingularityRule::default().halt);
+        assert_eq!(v.margin_m(), scene.arm.min_clearance_m);
+        let padded = v.rules().padded();
+        assert!((padded.lower_rad[2] - (lo[2] + INTERPOLATION_PAD_RAD)).abs() < 1e-15);
+        // joint_3_u between the URDF limit and the usable bound is refused, naming the joint.
+        let mut q = tool_down(&v, [0.2, 0.0, 0.0]);
+        let urdf_lower = v.chain().limits()[2].lower_rad;
+        q[2] = urdf_lower + 0.5 * limiter.margin_rad();
+        match v.rules().check_range(&q) {
+            Err(Invalid::JointRange { joint: 2, upper: false, limit_rad, .. }) => assert_eq!(limit_rad, lo[2]),
+            other => panic!("{other:?}"),
+        }
+        assert!(v.explain(&v.rules().check_range(&q).unwrap_err()).contains("joint `joint_3_u`"));
+    }
+
+    #[test]
+    fn a_wrist_singularity_and_its_crossing_are_refused_naming_the_wrist() {
+        let v = Validity::for_scene(&paper()).unwrap();
+        let q = JointVector::new(0.0, 0.2, 0.1, 0.3, std::f64::consts::FRAC_PI_2, 0.0);
+        let e = v.check_configuration(&q, None).unwrap_err();
+        assert!(matches!(e, Invalid::Singular { .. }), "{e:?}");
+        assert!(v.explain(&e).contains("wrist singularity"), "{}", v.explain(&e));
+        // Both sides of it: valid configurations with det J of opposite signs.
+        let a = JointVector::new(0.0, 0.2, 0.1, 0.3, 1.4, 0.0);
+        let b = JointVector::new(0.0, 0.2, 0.1, 0.3, 1.75, 0.0);
+        assert!(v.check_configuration(&a, None).is_ok() && v.check_configuration(&b, None).is_ok());
+        assert_eq!(v.side(&a), -v.side(&b));
+        assert!(matches!(v.check_configuration(&b, Some(v.side(&a))), Err(Invalid::SingularityCrossing { .. })));
+        assert!(v.check_joint_segment(&a, &b, None).is_err());
+    }
+
+    #[test]
+    fn the_tracked_tool_line_is_checked_not_the_joint_line() {
+        let scene = paper();
+        let v = Validity::for_scene(&scene).unwrap();
+        // Two tool-down configurations far apart: the tool line between them is valid.
+        let q0 = tool_down(&v, [0.25, 0.1, 0.05]);
+        let q1 = tool_down(&v, [0.25, -0.1, 0.05]);
+        let r =
+            Validity::new(v.rules().clone(), v.model().clone(), vec![], v.margin_m()).check_segment(&q0, &q1).unwrap();
+        assert!(r.steps >= 100, "{}", r.steps);
+        // A sphere on the tool line between them but not at either end: a collision inside.
+        let mid = v.chain().forward(&q0).translation.vector.lerp(&v.chain().forward(&q1).translation.vector, 0.5);
+        let blocked = Validity::new(
+            v.rules().clone(),
+            v.model().clone(),
+            vec![Sphere { center_m: mid - Vector3::new(0.0, 0.0, 0.03), radius_m: 0.02 }],
+            v.margin_m(),
+        );
+        match blocked.check_segment(&q0, &q1) {
+            Err(Invalid::Collision(c)) => assert!(c.s > 0.2 && c.s < 0.8, "{c}"),
+            other => panic!("{other:?}"),
+        }
+        // Landing elsewhere: q1 with joint 6 a turn off (same pose, another configuration
+        // than the tool line reaches continuously) is refused.
+        let mut other = q1;
+        other[5] += std::f64::consts::TAU;
+        if v.rules().check_range(&other).is_ok() {
+            assert!(matches!(v.check_segment(&q0, &other), Err(Invalid::ToolLine { .. })));
+        }
+        // Non-finite input is an error, not a panic.
+        let mut bad = q0;
+        bad[1] = f64::NAN;
+        assert_eq!(v.check_segment(&bad, &q1).unwrap_err(), Invalid::NonFinite);
+    }
+}
