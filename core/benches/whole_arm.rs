@@ -4,9 +4,15 @@
 //!   continuous certification of every output segment), median over repeated runs, path
 //!   length, certified clearance, iterations; and the continuous re-check of the output path
 //!   alone (what an online guard pays for the whole path).
-//! - 1000 seeded random scenes (`planner::random`) whose start and goal poses clear the whole
-//!   arm by the margin (tool down, IK from q = 0, base column included): success rate and
-//!   median / p99 plan time.
+//! - 1000 seeded random scenes from each of two generators (`planner::random::random_scene`
+//!   and the differently drawn `random_scene_wide`) whose start and goal poses clear the whole
+//!   arm by the margin on one side of the singularities (tool at arm.tool_rpy, IK from q = 0,
+//!   an independent capsule model): the rate written AND accepted by the trajectory node's
+//!   feasibility pass (the planner runs it on its own output), a dense independent check of
+//!   every written path as the tracker follows it (tool lines between the written points,
+//!   the kinematics IK, nalgebra's SVD, independent capsules), and plan + check CPU time
+//!   (median, p95, p99). Scenes whose start and goal are on opposite sides of a singularity
+//!   are counted apart: the planner must refuse them before planning (`Impossible`).
 //!
 //! - For every random scene the planner does not solve, an independent answer to "is there a
 //!   path at all?": a flood fill over tool-down positions on a 5 mm grid (IK from the
@@ -20,10 +26,13 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
+use motomini_dik::dik::limits::DEFAULT_JOINT_LIMIT_MARGIN_RAD;
+use motomini_dik::dik::SingularityRule;
+use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector, Pose};
 use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel};
-use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmMethod, WholeArmOptions, WholeArmPlan};
-use motomini_dik::planner::{random, Scene};
+use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan};
+use motomini_dik::planner::{random, Scene, Sphere};
+use nalgebra::Rotation3;
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;
@@ -37,9 +46,9 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// (plan, CPU ms, wall ms) of one plan.
-fn timed(scene: &Scene, options: &WholeArmOptions) -> (Option<WholeArmPlan>, f64, f64) {
+fn timed(scene: &Scene, options: &WholeArmOptions) -> (Result<WholeArmPlan, WholeArmError>, f64, f64) {
     let (c0, w0) = (thread_cpu_time_ns(), Instant::now());
-    let plan = plan_whole_arm(black_box(scene), options).ok();
+    let plan = plan_whole_arm(black_box(scene), options);
     let cpu = (thread_cpu_time_ns() - c0) as f64 / 1e6;
     (black_box(plan), cpu, w0.elapsed().as_secs_f64() * 1e3)
 }
@@ -57,7 +66,7 @@ fn paper_row(scene: &Scene, name: &str, options: &WholeArmOptions, runs: usize) 
         let (plan, c, w) = timed(scene, options);
         cpu.push(c);
         wall.push(w);
-        last = plan;
+        last = plan.ok();
     }
     cpu.sort_by(f64::total_cmp);
     wall.sort_by(f64::total_cmp);
@@ -98,8 +107,11 @@ struct Random {
     /// Scenes whose start and goal the grid flood fill connects (planned ones included).
     connected: usize,
     feasible: usize,
+    /// Written and accepted by the feasibility pass.
     planned: usize,
     median_ms: f64,
+    p95_ms: f64,
+    dense_failures: usize,
 }
 
 /// Grid step of the connectivity check (m).
@@ -151,81 +163,227 @@ fn grid_connected(model: &ArmModel, scene: &Scene, margin_m: f64) -> (bool, usiz
     (false, seen.len())
 }
 
-fn random_table(template: &Scene, scenes: u64) -> Random {
+/// The independent model's rules: the URDF limits less the trajectory node's margin, the halt
+/// threshold on σ (nalgebra's SVD), det J of one sign, the scene's `arm.min_clearance_m`.
+struct Independent<'a> {
+    chain: &'a motomini_dik::kinematics::Chain,
+    lower: JointVector,
+    upper: JointVector,
+    halt: f64,
+}
+
+impl Independent<'_> {
+    fn new(chain: &motomini_dik::kinematics::Chain) -> Independent<'_> {
+        let l = chain.limits();
+        let m = DEFAULT_JOINT_LIMIT_MARGIN_RAD;
+        Independent {
+            chain,
+            lower: JointVector::from_fn(|i, _| l[i].lower_rad + m),
+            upper: JointVector::from_fn(|i, _| l[i].upper_rad - m),
+            halt: SingularityRule::default().halt,
+        }
+    }
+
+    fn pose_q(
+        &self,
+        p: &nalgebra::Vector3<f64>,
+        r: &Rotation3<f64>,
+        seed: &JointVector,
+        restarts: usize,
+    ) -> Option<JointVector> {
+        let target = Pose::from_parts(nalgebra::Translation3::from(*p), *r);
+        ik(self.chain, &target, seed, &IkOptions { restarts, ..IkOptions::default() }).ok().map(|s| s.q_rad)
+    }
+
+    /// Clearance (m) of independent capsules: [column from base_link, shoulder, upper arm, forearm, wrist + tool].
+    fn clearance(&self, q: &JointVector, spheres: &[Sphere], radii: &[f64; 5]) -> f64 {
+        let frames = self.chain.joint_frames(q);
+        let o = |i: usize| frames[i].translation.vector;
+        let tip = self.chain.forward(q).translation.vector;
+        let caps =
+            [(nalgebra::Vector3::new(0.0, 0.0, -0.103), o(1)), (o(0), o(1)), (o(1), o(2)), (o(2), o(3)), (o(3), tip)];
+        let mut worst = f64::INFINITY;
+        for (k, (a, b)) in caps.iter().enumerate() {
+            let ab = b - a;
+            for s in spheres {
+                let t = ((s.center_m - a).dot(&ab) / ab.norm_squared().max(1e-300)).clamp(0.0, 1.0);
+                worst = worst.min((a + ab * t - s.center_m).norm() - s.radius_m - radii[k]);
+            }
+        }
+        worst
+    }
+
+    /// The written path followed as the tracker does: the tool line between written points
+    /// (position linear, orientation slerped, or the held arm.tool_rpy without rpy columns),
+    /// solved every 0.5 mm / 5 mrad by the kinematics IK from the previous solution, from the
+    /// plan's first configuration. The first violation, or None.
+    fn dense(&self, scene: &Scene, plan: &WholeArmPlan) -> Option<String> {
+        let [a, b, c, d] = scene.arm.link_radii;
+        let radii = [scene.arm.base_column_radius_m, a, b, c, d];
+        let [r, p, y] = scene.arm.tool_rpy;
+        let held = Rotation3::from_euler_angles(r, p, y);
+        let points = plan.path_points();
+        let rot = |i: usize| points[i].rpy_rad.map(|v| Rotation3::from_euler_angles(v.x, v.y, v.z)).unwrap_or(held);
+        let mut q = plan.q_rad[0];
+        let side = self.chain.jacobian(&q).determinant().signum();
+        for i in 0..points.len().saturating_sub(1) {
+            let (pa, pb) = (points[i].position_m, points[i + 1].position_m);
+            let (ra, rb) = (rot(i), rot(i + 1));
+            let turn = (rb * ra.inverse()).scaled_axis();
+            let n = ((pb - pa).norm() / 5e-4).max(turn.norm() / 5e-3).ceil().max(1.0) as usize;
+            for k in 1..=n {
+                let s = k as f64 / n as f64;
+                let target_r = Rotation3::new(turn * s) * ra;
+                let Some(next) = self.pose_q(&(pa + s * (pb - pa)), &target_r, &q, 0) else {
+                    return Some(format!("point {i}: no IK on the tool line at s = {s:.3}"));
+                };
+                if (next - q).amax() > 0.05 {
+                    return Some(format!("point {i}: a joint jumps {:.3} rad (branch flip)", (next - q).amax()));
+                }
+                q = next;
+                if let Some(j) = (0..6).find(|&j| q[j] < self.lower[j] || q[j] > self.upper[j]) {
+                    return Some(format!("point {i}: joint {} at {:.4} rad outside the usable range", j + 1, q[j]));
+                }
+                let jac = self.chain.jacobian(&q);
+                let sigma = jac.svd(false, false).singular_values.min();
+                if sigma < self.halt || jac.determinant().signum() != side {
+                    return Some(format!("point {i}: σ {sigma:.4} (halt {}) or det J changed sign", self.halt));
+                }
+                let c = self.clearance(&q, &scene.obstacles, &radii);
+                if c < scene.arm.min_clearance_m {
+                    return Some(format!("point {i}: clearance {:.3} mm < arm.min_clearance_m", c * 1e3));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// How a random scene's start and goal are: clear (by margin + allowance) and on one side of
+/// the singularities, or not (independent model: tool at arm.tool_rpy, IK from q = 0).
+#[derive(PartialEq)]
+enum Ends {
+    Feasible,
+    OppositeSides,
+    NotClear,
+}
+
+fn ends(ind: &Independent, scene: &Scene, margin_m: f64) -> Ends {
+    let [r, p, y] = scene.arm.tool_rpy;
+    let held = Rotation3::from_euler_angles(r, p, y);
+    let [a, b, c, d] = scene.arm.link_radii;
+    let radii = [scene.arm.base_column_radius_m, a, b, c, d];
+    let mut sides = Vec::new();
+    for point in [scene.start_m, scene.goal_m] {
+        let Some(q) = ind.pose_q(&point, &held, &JointVector::zeros(), IkOptions::default().restarts) else {
+            return Ends::NotClear;
+        };
+        if ind.clearance(&q, &scene.obstacles, &radii) < margin_m
+            || (0..6).any(|j| q[j] < ind.lower[j] || q[j] > ind.upper[j])
+        {
+            return Ends::NotClear;
+        }
+        let jac = ind.chain.jacobian(&q);
+        if jac.svd(false, false).singular_values.min() < ind.halt {
+            return Ends::NotClear;
+        }
+        sides.push(jac.determinant().signum());
+    }
+    if sides[0] == sides[1] {
+        Ends::Feasible
+    } else {
+        Ends::OppositeSides
+    }
+}
+
+fn random_table(template: &Scene, scenes: u64, name: &str, generate: fn(u64, &Scene) -> Scene) -> Random {
     let options = WholeArmOptions::default();
     let model = ArmModel::for_scene(template, template.arm.base_column_radius_m).unwrap();
-    let clear_at = |scene: &Scene, p: &nalgebra::Vector3<f64>| match ik(
-        model.chain(),
-        &tool_down_pose(p),
-        &JointVector::zeros(),
-        &IkOptions::default(),
-    ) {
-        Ok(s) => {
-            configuration_clearance(&model, &s.q_rad, &scene.obstacles).clearance_m
-                >= scene.arm.min_clearance_m + options.tracking_allowance_m
-        }
-        Err(_) => false,
-    };
-    let (mut feasible, mut planned, mut by_field) = (0usize, 0usize, 0usize);
+    let ind = Independent::new(model.chain());
+    let margin = template.arm.min_clearance_m + options.tracking_allowance_m;
+    let (mut feasible, mut planned, mut by_field, mut dense_failures, mut opposite, mut refused_at_once) =
+        (0usize, 0usize, 0usize, 0usize, 0usize, 0usize);
     let mut not_planned = Vec::new();
     let mut cpu = Vec::new();
+    let mut refuse_ms: Vec<f64> = Vec::new();
     let mut detour = Vec::new();
+    let mut attempts = 0usize;
     for seed in 0..scenes {
-        let scene = random::random_scene(seed, template);
-        if !(clear_at(&scene, &scene.start_m) && clear_at(&scene, &scene.goal_m)) {
-            continue;
+        let scene = generate(seed, template);
+        match ends(&ind, &scene, margin) {
+            Ends::NotClear => continue,
+            Ends::OppositeSides => {
+                opposite += 1;
+                let (c0, _) = (thread_cpu_time_ns(), ());
+                let result = plan_whole_arm(&scene, &options);
+                refuse_ms.push((thread_cpu_time_ns() - c0) as f64 / 1e6);
+                if matches!(result, Err(WholeArmError::Impossible { .. })) {
+                    refused_at_once += 1;
+                }
+                continue;
+            }
+            Ends::Feasible => {}
         }
         feasible += 1;
         let (plan, c, _) = timed(&scene, &options);
         cpu.push(c);
-        if let Some(plan) = plan {
-            planned += 1;
-            if plan.stats.method == WholeArmMethod::Field {
-                by_field += 1;
+        match plan {
+            Ok(plan) => {
+                planned += 1;
+                attempts += plan.stats.attempts;
+                if plan.stats.method == WholeArmMethod::Field {
+                    by_field += 1;
+                }
+                detour.push(plan.path_length_m() / (scene.goal_m - scene.start_m).norm());
+                if let Some(why) = ind.dense(&scene, &plan) {
+                    dense_failures += 1;
+                    println!("  dense independent check: seed {seed}: {why}");
+                }
             }
-            detour.push(plan.path_length_m() / (scene.goal_m - scene.start_m).norm());
-        } else {
-            not_planned.push(seed);
+            Err(e) => not_planned.push((seed, e.to_string())),
         }
     }
     cpu.sort_by(f64::total_cmp);
     detour.sort_by(f64::total_cmp);
-    println!("\n### Whole arm: {scenes} random scenes, the {feasible} whose start and goal poses clear the arm by {} mm (margin + tracking allowance)\n", (template.arm.min_clearance_m + options.tracking_allowance_m) * 1e3);
-    println!("| planned, whole arm clear | by the field alone | then RRT-Connect | path / straight line (median, p90) | plan + check CPU time median (ms) | p99 (ms) |");
-    println!("|---|---|---|---|---|---|");
+    refuse_ms.sort_by(f64::total_cmp);
+    println!("\n### Whole arm: {scenes} random scenes ({name}), the {feasible} whose start and goal poses clear the arm by {} mm (margin + tracking allowance) on one side of the singularities\n", margin * 1e3);
+    println!("| written and accepted by the feasibility pass | by the field alone | then RRT-Connect | attempts per plan (mean) | dense independent check failures | path / straight line (median, p90) | plan + check CPU median (ms) | p95 (ms) | p99 (ms) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     println!(
-        "| {planned} ({:.2} %) | {by_field} | {} | {:.3}, {:.3} | {:.3} | {:.3} |",
+        "| {planned} ({:.2} %) | {by_field} | {} | {:.2} | {dense_failures} | {:.3}, {:.3} | {:.3} | {:.3} | {:.3} |",
         100.0 * planned as f64 / feasible.max(1) as f64,
         planned - by_field,
+        attempts as f64 / planned.max(1) as f64,
         percentile(&detour, 0.5),
         percentile(&detour, 0.9),
         percentile(&cpu, 0.5),
+        percentile(&cpu, 0.95),
         percentile(&cpu, 0.99)
     );
-    let margin = template.arm.min_clearance_m + options.tracking_allowance_m;
+    println!(
+        "\nStart and goal on opposite sides of a singularity (clear otherwise): {opposite} scenes, {refused_at_once} refused before planning (`Impossible`), CPU median {:.3} ms, max {:.3} ms.",
+        percentile(&refuse_ms, 0.5),
+        refuse_ms.last().copied().unwrap_or(f64::NAN)
+    );
     let mut disconnected = 0;
-    for seed in &not_planned {
-        let scene = random::random_scene(*seed, template);
+    for (seed, why) in &not_planned {
+        let scene = generate(*seed, template);
         let (connected, visited) = grid_connected(&model, &scene, margin);
         println!(
-            "  not planned: seed {seed}: the {} mm grid flood fill {} ({visited} grid points visited)",
+            "  not planned: seed {seed}: {why}; the {} mm grid flood fill {} ({visited} grid points visited)",
             GRID_M * 1e3,
-            if connected {
-                "connects start and goal: a planner miss"
-            } else {
-                "does not connect start and goal either"
-            }
+            if connected { "connects start and goal" } else { "does not connect start and goal either" }
         );
         disconnected += usize::from(!connected);
     }
-    let connected = feasible - disconnected;
-    println!(
-        "\nOf the {} not planned, {disconnected} have no tool-down path on the {} mm grid either: planned {planned} of the {connected} scenes the grid connects ({:.2} %).",
-        not_planned.len(),
-        GRID_M * 1e3,
-        100.0 * planned as f64 / connected.max(1) as f64
-    );
-    Random { feasible, planned, median_ms: percentile(&cpu, 0.5), connected }
+    Random {
+        feasible,
+        planned,
+        median_ms: percentile(&cpu, 0.5),
+        p95_ms: percentile(&cpu, 0.95),
+        connected: feasible - disconnected,
+        dense_failures,
+    }
 }
 
 fn main() {
@@ -242,18 +400,31 @@ fn main() {
     let mut tilt_scene = scene.clone();
     tilt_scene.arm.tool_tilt_max_deg = 30.0;
     let tilted = paper_row(&tilt_scene, "tilt <= 30°", &WholeArmOptions::default(), 101);
-    let random = random_table(&scene, if quick { 200 } else { 1000 });
+    let n = if quick { 200 } else { 1000 };
+    let first = random_table(&scene, n, "planner::random::random_scene", random::random_scene);
+    let second = random_table(&scene, n, "planner::random::random_scene_wide", random::random_scene_wide);
+    let rate = |r: &Random| 100.0 * r.planned as f64 / r.feasible.max(1) as f64;
     println!(
-        "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.60 m], tilt <= 30° {:.3} m [goal <= 0.50 m], plan + check median {:.2} ms [goal < 5 ms]; \
-         random scenes {:.2} % of {} feasible planned with the whole arm clear [goal >= 99 %] ({:.2} % of the {} a {} mm grid connects), median {:.2} ms",
+        "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.45 m], tilt <= 30° {:.3} m, plan + check median {:.2} ms [goal < 5 ms]; \
+         random_scene {:.2} % of {} written and accepted by the feasibility pass [goal >= 99 %], {} dense failures [goal 0], median {:.2} ms p95 {:.2} ms ({} of the {} a {} mm grid connects); \
+         random_scene_wide {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms ({} of the {} the grid connects) [goals: median < 5 ms, p95 < 20 ms]",
         down.length_m,
         tilted.length_m,
         down.median_ms,
-        100.0 * random.planned as f64 / random.feasible.max(1) as f64,
-        random.feasible,
-        100.0 * random.planned as f64 / random.connected.max(1) as f64,
-        random.connected,
+        rate(&first),
+        first.feasible,
+        first.dense_failures,
+        first.median_ms,
+        first.p95_ms,
+        first.planned,
+        first.connected,
         GRID_M * 1e3,
-        random.median_ms,
+        rate(&second),
+        second.feasible,
+        second.dense_failures,
+        second.median_ms,
+        second.p95_ms,
+        second.planned,
+        second.connected,
     );
 }

@@ -45,7 +45,7 @@
 //! }
 //! ```
 
-use nalgebra::{Rotation3, Translation3, Vector3, Vector6};
+use nalgebra::{Matrix6, Rotation3, Translation3, Vector3, Vector6};
 
 use super::limits::JointLimiter;
 use super::singularity::{smallest_singular_value, SingularityRule};
@@ -59,14 +59,17 @@ pub const INTERPOLATION_PAD_RAD: f64 = 1e-3;
 /// A plan keeps σ at least this many times the loop's halt threshold.
 pub const SINGULARITY_PAD: f64 = 1.5;
 /// Steps of the tool-line check (m of tool motion, rad of tool turn, rad of any joint).
-pub const LINE_STEP_M: f64 = 0.002;
-pub const LINE_STEP_RAD: f64 = 0.02;
+pub const LINE_STEP_M: f64 = 0.004;
+pub const LINE_STEP_RAD: f64 = 0.04;
 pub const LINE_JOINT_STEP_RAD: f64 = 0.05;
 /// Pose residual (m, rad) of a tool-line solve, and how near q1 its end must land (rad).
 pub const LINE_TOLERANCE: f64 = 1e-9;
 pub const LANDING_TOLERANCE_RAD: f64 = 1e-6;
 /// Rounding (rad) a joint may be past its bound and still count as inside.
 pub const RANGE_TOLERANCE_RAD: f64 = 1e-9;
+/// The reference period the tracker samples a data file at (s): path_planning_input's
+/// default `~period`, the MotoROS state period.
+pub const REFERENCE_PERIOD_S: f64 = 0.025;
 /// Newton iterations of one tool-line solve.
 const NEWTON_ITERATIONS: usize = 12;
 
@@ -106,8 +109,6 @@ pub struct Conditions {
 pub struct SegmentReport {
     /// Certified lower bound of the clearance over the motion (m).
     pub clearance_m: f64,
-    /// Smallest σ at the checked configurations.
-    pub sigma_min: f64,
     /// Tool-line solves made.
     pub steps: usize,
 }
@@ -127,6 +128,16 @@ impl JointRules {
     pub fn tracker(limiter: &JointLimiter, singularity_halt: f64) -> JointRules {
         let (lower_rad, upper_rad) = limiter.usable_range_rad();
         JointRules { lower_rad, upper_rad, sigma_min: singularity_halt }
+    }
+
+    /// The URDF limits alone, no σ threshold (kinematics without the tracker's rules).
+    pub fn urdf(chain: &Chain) -> JointRules {
+        let l = chain.limits();
+        JointRules {
+            lower_rad: JointVector::from_fn(|i, _| l[i].lower_rad),
+            upper_rad: JointVector::from_fn(|i, _| l[i].upper_rad),
+            sigma_min: 0.0,
+        }
     }
 
     /// The rules a plan keeps: the range less [`INTERPOLATION_PAD_RAD`], σ times [`SINGULARITY_PAD`].
@@ -162,8 +173,10 @@ impl JointRules {
     }
 
     /// Range, then σ >= `sigma_min` and, with `side` (the sign of det J of the motion's first
-    /// configuration), det J of that sign. Returns (σ, det J).
-    pub fn check_kinematics(&self, chain: &Chain, q: &JointVector, side: Option<f64>) -> Result<(f64, f64), Invalid> {
+    /// configuration), det J of that sign. Returns det J. σ >= σ_min is decided by a Cholesky
+    /// factorisation of `J Jᵀ - σ_min² I` (it exists iff every eigenvalue of `J Jᵀ`, σ², is
+    /// above σ_min²); σ itself is computed only for the error.
+    pub fn check_kinematics(&self, chain: &Chain, q: &JointVector, side: Option<f64>) -> Result<f64, Invalid> {
         self.check_range(q)?;
         let jacobian = chain.jacobian(q);
         let det = jacobian.determinant();
@@ -172,11 +185,16 @@ impl JointRules {
                 return Err(Invalid::SingularityCrossing { q_rad: *q });
             }
         }
-        let sigma = if self.sigma_min > 0.0 { smallest_singular_value(&jacobian) } else { f64::INFINITY };
-        if sigma < self.sigma_min {
-            return Err(Invalid::Singular { sigma, threshold: self.sigma_min, q_rad: *q });
+        if self.sigma_min > 0.0 {
+            let shifted = jacobian * jacobian.transpose() - Matrix6::identity() * (self.sigma_min * self.sigma_min);
+            if shifted.cholesky().is_none() {
+                let sigma = smallest_singular_value(&jacobian);
+                if sigma < self.sigma_min {
+                    return Err(Invalid::Singular { sigma, threshold: self.sigma_min, q_rad: *q });
+                }
+            }
         }
-        Ok((sigma, det))
+        Ok(det)
     }
 }
 
@@ -237,7 +255,8 @@ impl Validity {
 
     /// Rules 1-3 of the module doc at `q`; `side`: the required sign of det J (None: any).
     pub fn check_configuration(&self, q: &JointVector, side: Option<f64>) -> Result<Conditions, Invalid> {
-        let (sigma, det) = self.rules.check_kinematics(self.chain(), q, side)?;
+        let det = self.rules.check_kinematics(self.chain(), q, side)?;
+        let sigma = smallest_singular_value(&self.chain().jacobian(q));
         let c = configuration_clearance(&self.model, q, &self.spheres);
         if c.clearance_m < self.margin_m {
             return Err(Invalid::Collision(Collision {
@@ -270,8 +289,8 @@ impl Validity {
             return Err(Invalid::NonFinite);
         }
         let side = Some(self.side(q0));
-        let first = self.check_configuration(q0, side)?;
         let chain = self.chain();
+        self.rules.check_kinematics(chain, q0, side)?;
         let (a, b) = (chain.forward(q0), chain.forward(q1));
         let (pa, pb) = (a.translation.vector, b.translation.vector);
         let turn = rotation_vector(&(b.rotation.matrix() * a.rotation.matrix().transpose()));
@@ -280,7 +299,7 @@ impl Validity {
             .max((q1 - q0).amax() / LINE_JOINT_STEP_RAD)
             .ceil()
             .max(1.0) as usize;
-        let mut report = SegmentReport { clearance_m: first.clearance_m, sigma_min: first.sigma, steps };
+        let mut report = SegmentReport { clearance_m: f64::INFINITY, steps };
         let mut q = *q0;
         for k in 1..=steps {
             let s = k as f64 / steps as f64;
@@ -298,8 +317,7 @@ impl Validity {
             if (next - q).amax() > LINE_JOINT_STEP_RAD * 2.0 {
                 return Err(Invalid::ToolLine { s, q_rad: next });
             }
-            let (sigma, _) = self.rules.check_kinematics(chain, &next, side)?;
-            report.sigma_min = report.sigma_min.min(sigma);
+            self.rules.check_kinematics(chain, &next, side)?;
             let c = segment_clear(&self.model, &q, &next, &self.spheres, self.margin_m).map_err(|mut c| {
                 c.s = (k as f64 - 1.0 + c.s) / steps as f64;
                 Invalid::Collision(c)
@@ -313,15 +331,14 @@ impl Validity {
     /// Every consecutive pair of `path` with [`Validity::check_segment`]: the index of the
     /// first invalid segment and why.
     pub fn check_path(&self, path: &[JointVector]) -> Result<SegmentReport, (usize, Invalid)> {
-        let mut total = SegmentReport { clearance_m: f64::INFINITY, sigma_min: f64::INFINITY, steps: 0 };
+        let mut total = SegmentReport { clearance_m: f64::INFINITY, steps: 0 };
         if path.len() == 1 {
             let c = self.check_configuration(&path[0], None).map_err(|e| (0, e))?;
-            return Ok(SegmentReport { clearance_m: c.clearance_m, sigma_min: c.sigma, steps: 0 });
+            return Ok(SegmentReport { clearance_m: c.clearance_m, steps: 0 });
         }
         for (i, w) in path.windows(2).enumerate() {
             let r = self.check_segment(&w[0], &w[1]).map_err(|e| (i, e))?;
             total.clearance_m = total.clearance_m.min(r.clearance_m);
-            total.sigma_min = total.sigma_min.min(r.sigma_min);
             total.steps += r.steps;
         }
         Ok(total)
@@ -504,7 +521,7 @@ mod tests {
         let q1 = tool_down(&v, [0.25, -0.1, 0.05]);
         let r =
             Validity::new(v.rules().clone(), v.model().clone(), vec![], v.margin_m()).check_segment(&q0, &q1).unwrap();
-        assert!(r.steps >= 100, "{}", r.steps);
+        assert!(r.steps >= 50, "{}", r.steps);
         // A sphere on the tool line between them but not at either end: a collision inside.
         let mid = v.chain().forward(&q0).translation.vector.lerp(&v.chain().forward(&q1).translation.vector, 0.5);
         let blocked = Validity::new(

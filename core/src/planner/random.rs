@@ -95,6 +95,54 @@ pub fn random_scene(seed: u64, template: &Scene) -> Scene {
     }
 }
 
+/// A second, differently drawn family ([`random_scene_wide`]): start and goal uniform in a box
+/// of the workspace in front of the robot, x 0.10 to 0.30 m, y ±0.25 m, z -0.10 to 0.14 m (points
+/// the tool-down IK cannot reach are drawn too: such scenes are not feasible and not counted);
+/// 2 to 8 spheres of radius 0.012 to 0.05 m, half of them around the start-goal segment raised
+/// 0.02 to 0.12 m above it (where the forearm and the wrist pass, not the tool), the others
+/// anywhere in the box. Start and goal keep [`ENDPOINT_CLEARANCE_M`] from every sphere.
+pub fn random_scene_wide(seed: u64, template: &Scene) -> Scene {
+    // A stream apart from `random_scene`'s for the same seed.
+    let mut rng = SplitMix64::new(seed ^ 0xA5A5_5A5A_0F0F_F0F0);
+    let r_thick = template.modified.r_thick.max(template.traditional.r_thick);
+    let point =
+        |rng: &mut SplitMix64| Vector3::new(rng.range(0.10, 0.30), rng.range(-0.25, 0.25), rng.range(-0.10, 0.14));
+    loop {
+        let start = point(&mut rng);
+        let goal = point(&mut rng);
+        if (goal - start).norm() < 0.08 {
+            continue;
+        }
+        let count = 2 + (rng.next_u64() % 7) as usize;
+        let mut obstacles = Vec::with_capacity(count);
+        let mut attempts = 0;
+        while obstacles.len() < count && attempts < 200 {
+            attempts += 1;
+            let radius_m = rng.range(0.012, 0.05);
+            let center_m = if obstacles.len() % 2 == 0 {
+                let t = rng.range(0.1, 0.9);
+                start
+                    + t * (goal - start)
+                    + Vector3::new(rng.range(-0.03, 0.03), rng.range(-0.03, 0.03), rng.range(0.02, 0.12))
+            } else {
+                point(&mut rng)
+            };
+            let clear = |p: &Vector3<f64>| (p - center_m).norm() - radius_m - r_thick >= ENDPOINT_CLEARANCE_M;
+            if clear(&start) && clear(&goal) {
+                obstacles.push(Sphere { center_m, radius_m });
+            }
+        }
+        if obstacles.len() < count {
+            continue;
+        }
+        let mut scene = template.clone();
+        scene.start_m = start;
+        scene.goal_m = goal;
+        scene.obstacles = obstacles;
+        return scene;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,5 +171,24 @@ mod tests {
         }
         assert_eq!(counts[0], 0);
         assert!(counts[1..].iter().all(|c| *c > 20), "{counts:?}");
+    }
+
+    #[test]
+    fn wide_scenes_are_reproducible_and_respect_their_bounds() {
+        let t = template();
+        assert_eq!(random_scene_wide(7, &t), random_scene_wide(7, &t));
+        assert_ne!(random_scene_wide(7, &t), random_scene(7, &t));
+        for seed in 0..300 {
+            let s = random_scene_wide(seed, &t);
+            assert!((2..=8).contains(&s.obstacles.len()));
+            assert!((s.goal_m - s.start_m).norm() >= 0.08);
+            for p in [s.start_m, s.goal_m] {
+                assert!((0.10..0.30).contains(&p.x) && (-0.25..0.25).contains(&p.y) && (-0.10..0.14).contains(&p.z));
+                for o in &s.obstacles {
+                    assert!((0.012..0.05).contains(&o.radius_m));
+                    assert!((p - o.center_m).norm() - o.radius_m - 0.005 >= ENDPOINT_CLEARANCE_M - 1e-12);
+                }
+            }
+        }
     }
 }

@@ -46,9 +46,13 @@ use thiserror::Error;
 
 use super::random::SplitMix64;
 use super::scene::{Scene, ToolYaw};
-use super::swept::{configuration_clearance, segment_clear, ArmModel, Clearance, Collision, LINK_NAMES};
+use super::swept::{configuration_clearance, ArmModel, Clearance, LINK_NAMES};
 use crate::datafile::PathPoint;
+use crate::dik::feasibility::{self, FeasibilityOptions};
+use crate::dik::validity::{name_singularity, Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
+use crate::dik::{JointLimiter, SingularityRule};
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose};
+use crate::reference::Reference;
 
 /// Options of [`plan_whole_arm`]: how it searches. What the path must satisfy (the margin, the
 /// tool's tilt and yaw, the base column) are the scene's `arm.*` keys ([`super::ArmParams`]).
@@ -82,6 +86,9 @@ pub struct WholeArmOptions {
     pub shortcut_attempts: usize,
     /// Seed of the sampling planner: the same seed gives the same path. Default 1.
     pub seed: u64,
+    /// Further attempts (seeds `seed + 1`, ..., every other one without the field) when a
+    /// path is refused by the tool-line check or the feasibility pass, or none is found. Default 3.
+    pub replans: usize,
 }
 
 impl Default for WholeArmOptions {
@@ -97,6 +104,7 @@ impl Default for WholeArmOptions {
             rrt_iterations_max: 4000,
             shortcut_attempts: 60,
             seed: 1,
+            replans: 3,
         }
     }
 }
@@ -133,6 +141,11 @@ pub struct WholeArmStats {
     /// Collision-free IK solutions of the start and goal poses found.
     pub start_solutions: usize,
     pub goal_solutions: usize,
+    /// Attempts made (1: the first plan passed) and the seed of the one written.
+    pub attempts: usize,
+    pub seed: u64,
+    /// Output segments split because their tool line failed the check.
+    pub repaired_segments: usize,
 }
 
 /// A whole-arm plan: the joint path and its end-effector path, sample by sample.
@@ -206,38 +219,54 @@ pub enum WholeArmError {
          found no connection in {rrt_iterations} iterations ({rrt_nodes} nodes)"
     )]
     NoPath { field: FieldOutcome, field_iterations: usize, rrt_iterations: usize, rrt_nodes: usize },
-    #[error("the planned path fails its final continuous check at output segment {segment}: {collision}")]
-    Uncertified { segment: usize, collision: Collision },
+    #[error("the planned path fails its final check (the tool line the tracker follows, continuous clearance) at output segment {segment}: {reason}")]
+    Uncertified { segment: usize, reason: String },
+    /// Refused before planning: no path the tracker can follow exists (e.g. start and goal on
+    /// opposite sides of a singularity).
+    #[error("no whole-arm path can be tracked: {reason}")]
+    Impossible { reason: String },
+    /// Every attempt's path was refused by a check after planning; `stage` names the check
+    /// ("tool-line check" or "feasibility pass"), `reason` the last refusal.
+    #[error("the planned path is not one the tracker can follow after {attempts} attempt(s) (seeds {first_seed}..): the {stage} refuses it: {reason}")]
+    NotTrackable { stage: &'static str, attempts: usize, first_seed: u64, reason: String },
 }
 
-/// Everything the planners share: the scene, the arm, the constraint, the margin.
+/// Everything the planners share: the scene, the validity test (the tracker's rules, padded,
+/// with the scene's spheres and the margin), the side of the singularities, the constraint.
 pub(crate) struct Problem<'a> {
     pub scene: &'a Scene,
-    pub model: ArmModel,
+    pub validity: Validity,
+    /// Sign of det J every state keeps (the start's and the goal's side of the singularities).
+    pub side: f64,
     pub constraint: ToolConstraint,
     pub options: &'a WholeArmOptions,
 }
 
 impl Problem<'_> {
     pub fn chain(&self) -> &Chain {
-        self.model.chain()
+        self.validity.chain()
     }
 
-    /// The continuous check of the joint segment a -> b.
+    pub fn model(&self) -> &ArmModel {
+        self.validity.model()
+    }
+
+    /// The planner's edge test: the straight joint segment a -> b valid ([`Validity::check_joint_segment`]:
+    /// both ends in the padded ranges, σ and det J on the side, the motion certified clear).
     #[inline]
-    pub fn check(&self, a: &JointVector, b: &JointVector) -> Result<f64, Collision> {
-        segment_clear(&self.model, a, b, &self.scene.obstacles, self.margin_m())
+    pub fn check(&self, a: &JointVector, b: &JointVector) -> Result<f64, Invalid> {
+        self.validity.check_joint_segment(a, b, Some(self.side))
     }
 
     /// The clearance the path keeps (m): the scene's `arm.min_clearance_m` plus the tracking
     /// allowance.
     #[inline]
     pub fn margin_m(&self) -> f64 {
-        self.scene.arm.min_clearance_m + self.options.tracking_allowance_m
+        self.validity.margin_m()
     }
 
     pub fn clearance(&self, q: &JointVector) -> Clearance {
-        configuration_clearance(&self.model, q, &self.scene.obstacles)
+        configuration_clearance(self.model(), q, &self.scene.obstacles)
     }
 
     /// Tool point (m) at q.
@@ -304,18 +333,32 @@ fn pose_solutions(
     }
     let mut found: Vec<(JointVector, Clearance)> = Vec::new();
     let mut first_error: Option<IkError> = None;
-    for (k, seed) in seeds.iter().enumerate() {
+    let mut k = 0;
+    while k < seeds.len() {
+        let seed = seeds[k];
         let options = if k == 0 {
             IkOptions::default()
         } else {
             IkOptions { restarts: 0, max_iterations: IK_SEED_ITERATIONS, ..IkOptions::default() }
         };
-        match ik(chain, &target, seed, &options) {
+        match ik(chain, &target, &seed, &options) {
             Ok(s) => {
                 let q = s.q_rad;
                 // Same branch: the same arm shape (joint 6 does not move a capsule).
                 if !found.iter().any(|(f, _)| (0..5).all(|i| (f[i] - q[i]).abs() < 1e-3)) {
                     found.push((q, problem.clearance(&q)));
+                    // The other wrist (joint_5_b mirrored about its singularity at π/2,
+                    // joints 4 and 6 half a turn on), where the limits allow it.
+                    if seeds.len() < 16 {
+                        let pi = std::f64::consts::PI;
+                        let mut flip = q;
+                        flip[3] += if q[3] > 0.0 { -pi } else { pi };
+                        flip[4] = pi - q[4];
+                        flip[5] += if q[5] > 0.0 { -pi } else { pi };
+                        if chain.within_limits(&flip) {
+                            seeds.push(flip);
+                        }
+                    }
                 }
             }
             Err(e) => {
@@ -324,6 +367,7 @@ fn pose_solutions(
                 }
             }
         }
+        k += 1;
     }
     if found.is_empty() {
         let [r, pi, y] = problem.scene.arm.tool_rpy;
@@ -347,43 +391,109 @@ fn pose_solutions(
     Ok(found)
 }
 
-/// The clear solutions, or the error naming `key` with the least bad one's collision.
-fn clear_solutions(
+/// The solutions the tracker can hold ([`Validity::check_configuration`]: the padded joint
+/// ranges, σ, the margin), or the error naming `key`: the least bad solution's collision, or,
+/// when a solution is clear, why the tracker cannot hold it.
+fn valid_solutions(
+    problem: &Problem,
     found: Vec<(JointVector, Clearance)>,
     key: &'static str,
-    margin_m: f64,
 ) -> Result<Vec<JointVector>, WholeArmError> {
+    let margin_m = problem.margin_m();
+    let mut valid = Vec::with_capacity(found.len());
+    let mut kinematic: Option<Invalid> = None;
+    for (q, _) in &found {
+        match problem.validity.check_configuration(q, None) {
+            Ok(_) => valid.push(*q),
+            Err(Invalid::Collision(_)) => {}
+            Err(e) => kinematic = kinematic.or(Some(e)),
+        }
+    }
+    if !valid.is_empty() {
+        return Ok(valid);
+    }
     let best = found
         .iter()
         .max_by(|a, b| a.1.clearance_m.total_cmp(&b.1.clearance_m))
         .map(|(_, c)| *c)
         .expect("at least one solution");
-    let clear: Vec<JointVector> =
-        found.into_iter().filter(|(_, c)| c.clearance_m >= margin_m).map(|(q, _)| q).collect();
-    if clear.is_empty() {
-        let how = if best.clearance_m < 0.0 {
-            format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
-        } else {
-            format!("{:.2} mm from obstacles[{}], within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
-        };
+    let p = if key == "start" { problem.scene.start_m } else { problem.scene.goal_m };
+    if let (Some(why), true) = (kinematic, best.clearance_m >= margin_m) {
         return Err(WholeArmError::Scene {
             key,
             message: format!(
-                "the arm collides at the {key} pose in every IK solution: link `{}` is {how}",
-                LINK_NAMES[best.link]
+                "at the {key} pose [{:.4}, {:.4}, {:.4}] m with arm.tool_rpy, no IK solution is one the tracker can hold: {}",
+                p.x,
+                p.y,
+                p.z,
+                problem.validity.explain(&why)
             ),
         });
     }
-    Ok(clear)
+    let how = if best.clearance_m < 0.0 {
+        format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
+    } else {
+        format!("{:.2} mm from obstacles[{}], within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
+    };
+    Err(WholeArmError::Scene {
+        key,
+        message: format!(
+            "the arm collides at the {key} pose [{:.4}, {:.4}, {:.4}] m in every IK solution: link `{}` is {how}",
+            p.x, p.y, p.z, LINK_NAMES[best.link]
+        ),
+    })
+}
+
+/// The sign of det J start and goal share, with the starts and goals on it; refused at once
+/// (before any search) when every start and every goal are on opposite sides: every joint path
+/// between them crosses a singularity (σ = 0), where the tracker halts.
+fn common_side(
+    problem: &Problem,
+    starts: Vec<JointVector>,
+    goals: Vec<JointVector>,
+) -> Result<(Vec<JointVector>, Vec<JointVector>, f64), WholeArmError> {
+    let v = &problem.validity;
+    let first = v.side(&starts[0]);
+    for side in [first, -first] {
+        let s: Vec<JointVector> = starts.iter().copied().filter(|q| v.side(q) == side).collect();
+        let g: Vec<JointVector> = goals.iter().copied().filter(|q| v.side(q) == side).collect();
+        if !s.is_empty() && !g.is_empty() {
+            return Ok((s, g, side));
+        }
+    }
+    // Where the straight joint line from the start to the goal crosses: bisection on the sign.
+    let (qs, qg) = (starts[0], goals[0]);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if v.side(&(qs + mid * (qg - qs))) == first {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let at = qs + lo * (qg - qs);
+    let (s, g) = (problem.scene.start_m, problem.scene.goal_m);
+    let q_text = |q: &JointVector| q.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ");
+    Err(WholeArmError::Impossible {
+        reason: format!(
+            "start [{:.4}, {:.4}, {:.4}] m and goal [{:.4}, {:.4}, {:.4}] m are on opposite sides of a singularity in every IK solution with arm.tool_rpy (det J {} at the start, q = [{}] rad; {} at the goal, q = [{}] rad): every joint path between them crosses it ({}), where the tracker halts (HALT_FOR_SINGULARITY); no path with the tool at arm.tool_rpy at both ends can be tracked (a tilt allowance does not move the ends); move the goal or the start",
+            s.x, s.y, s.z, g.x, g.y, g.z,
+            if first > 0.0 { "> 0" } else { "< 0" },
+            q_text(&qs),
+            if first > 0.0 { "< 0" } else { "> 0" },
+            q_text(&qg),
+            name_singularity(problem.chain(), &at)
+        ),
+    })
 }
 
 /// The start configuration(s): `start_q_rad` checked, or the clear IK solutions.
 fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmError> {
     let scene = problem.scene;
-    let margin = problem.margin_m();
     let Some(q) = problem.options.start_q_rad else {
         let found = pose_solutions(problem, &scene.start_m, "start", &[])?;
-        return clear_solutions(found, "start", margin);
+        return valid_solutions(problem, found, "start");
     };
     let chain = problem.chain();
     if !q.iter().all(|v| v.is_finite()) {
@@ -403,9 +513,9 @@ fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmE
             "the tool orientation there is not admissible (arm.tool_rpy, arm.tool_tilt_max_deg, arm.tool_yaw)",
         ));
     }
-    let q = problem.constraint.project(chain, &q).unwrap_or(q);
+    let q = problem.constraint.project(chain, problem.validity.rules(), &q).unwrap_or(q);
     let c = problem.clearance(&q);
-    clear_solutions(vec![(q, c)], "start", margin)
+    valid_solutions(problem, vec![(q, c)], "start")
 }
 
 /// Plans a whole-arm path for `scene` (start to goal, the end-effector objective of the
@@ -417,17 +527,87 @@ fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmE
 pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeArmPlan, WholeArmError> {
     check_options(options)?;
     let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m)?;
+    // The tracker's rules (the trajectory node's joint limiter and singularity halt), padded.
+    let limiter = JointLimiter::with_defaults(model.chain())
+        .map_err(|message| WholeArmError::Scene { key: "arm", message: format!("joint limiter: {message}") })?;
+    let rules = JointRules::tracker(&limiter, SingularityRule::default().halt).padded();
+    let margin_m = scene.arm.min_clearance_m + options.tracking_allowance_m;
+    let validity = Validity::new(rules, model, scene.obstacles.clone(), margin_m);
     let [roll, pitch, yaw] = scene.arm.tool_rpy;
     let constraint = ToolConstraint {
         nominal: Rotation3::from_euler_angles(roll, pitch, yaw),
         tilt_max_rad: scene.arm.tool_tilt_max_deg.to_radians(),
         yaw_free: scene.arm.tool_yaw == ToolYaw::Free,
     };
-    let problem = Problem { scene, model, constraint, options };
+    let mut problem = Problem { scene, validity, side: 1.0, constraint, options };
+    // Refused at once, before any search: no valid start or goal, or no common side.
     let starts = start_configurations(&problem)?;
     let goal_found = pose_solutions(&problem, &scene.goal_m, "goal", &starts)?;
-    let goals = clear_solutions(goal_found, "goal", problem.margin_m())?;
+    let goals = valid_solutions(&problem, goal_found, "goal")?;
+    let (starts, goals, side) = common_side(&problem, starts, goals)?;
+    problem.side = side;
 
+    let mut last: Option<WholeArmError> = None;
+    for attempt in 0..=options.replans {
+        let seed = options.seed.wrapping_add(attempt as u64);
+        let use_field = options.use_field && attempt % 2 == 0;
+        let plan = match plan_once(&problem, &starts, &goals, seed, use_field) {
+            Ok(plan) => plan,
+            Err(e) => {
+                last = Some(e);
+                continue;
+            }
+        };
+        let mut plan = plan;
+        plan.stats.attempts = attempt + 1;
+        match tracker_check(&problem, &plan) {
+            Ok(()) => return Ok(plan),
+            Err(reason) => {
+                last = Some(WholeArmError::NotTrackable {
+                    stage: "feasibility pass",
+                    attempts: attempt + 1,
+                    first_seed: options.seed,
+                    reason,
+                })
+            }
+        }
+    }
+    Err(match last.expect("at least one attempt") {
+        WholeArmError::NotTrackable { stage, reason, .. } => {
+            WholeArmError::NotTrackable { stage, attempts: options.replans + 1, first_seed: options.seed, reason }
+        }
+        WholeArmError::Uncertified { segment, reason } => WholeArmError::NotTrackable {
+            stage: "tool-line check",
+            attempts: options.replans + 1,
+            first_seed: options.seed,
+            reason: format!("output segment {segment}: {reason}"),
+        },
+        other => other,
+    })
+}
+
+/// The trajectory node's feasibility pass ([`feasibility::check`], its defaults) on the path as
+/// written, seeded from the plan's own first configuration.
+fn tracker_check(problem: &Problem, plan: &WholeArmPlan) -> Result<(), String> {
+    let points = plan.path_points();
+    let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).map_err(|e| format!("reference: {e}"))?;
+    let chain = problem.chain();
+    let limiter = JointLimiter::with_defaults(chain)?;
+    let rd = *problem.constraint.nominal.matrix();
+    feasibility::check(chain, &reference, &rd, &limiter, &plan.q_rad[0], &FeasibilityOptions::default())
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// One search with `seed`: the field (if `use_field`) then RRT-Connect and shortcuts, the
+/// output resampled and every output segment checked as the tool line the tracker follows.
+fn plan_once(
+    problem: &Problem,
+    starts: &[JointVector],
+    goals: &[JointVector],
+    seed: u64,
+    use_field: bool,
+) -> Result<WholeArmPlan, WholeArmError> {
     let mut stats = WholeArmStats {
         method: WholeArmMethod::Field,
         field_outcome: FieldOutcome::NotRun,
@@ -438,35 +618,54 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
         shortcuts_accepted: 0,
         start_solutions: starts.len(),
         goal_solutions: goals.len(),
+        attempts: 1,
+        seed,
+        repaired_segments: 0,
     };
     let mut field_path: Vec<JointVector> = Vec::new();
-    if options.use_field {
-        let outcome = field::descend(&problem, &starts[0], &mut field_path);
+    if use_field {
+        let outcome = field::descend(problem, &starts[0], &mut field_path);
         stats.field_outcome = outcome;
         stats.field_iterations = field_path.len().saturating_sub(1);
     }
-    let path = if stats.field_outcome == FieldOutcome::Reached {
-        field_path
-    } else {
-        stats.method = WholeArmMethod::RrtConnect;
-        let mut rng = SplitMix64::new(options.seed);
-        let found = rrt::connect_trees(&problem, &starts, &goals, &field_path, &mut rng);
-        stats.rrt_iterations = found.iterations;
-        stats.rrt_nodes = found.nodes;
-        let Some(mut path) = found.path else {
-            return Err(WholeArmError::NoPath {
-                field: stats.field_outcome,
-                field_iterations: stats.field_iterations,
-                rrt_iterations: found.iterations,
-                rrt_nodes: found.nodes,
-            });
-        };
-        let s = shortcut::shorten(&problem, &mut path, &mut rng);
-        stats.shortcut_attempts = s.attempts;
-        stats.shortcuts_accepted = s.accepted;
-        path
+    // The field ends within the goal tolerance, maybe tilted: the path ends on a goal
+    // configuration itself (arm.tool_rpy at the goal point), by a tool line.
+    let mut reached = None;
+    if stats.field_outcome == FieldOutcome::Reached {
+        let last = *field_path.last().expect("the field's path holds the start");
+        let mut line = Vec::new();
+        for goal in goals {
+            if (goal - last).amax() < 1e-12 || shortcut::tool_line(problem, &last, goal, &mut line) {
+                let mut path = field_path.clone();
+                path.extend_from_slice(&line);
+                reached = Some(path);
+                break;
+            }
+        }
+    }
+    let path = match reached {
+        Some(path) => path,
+        None => {
+            stats.method = WholeArmMethod::RrtConnect;
+            let mut rng = SplitMix64::new(seed);
+            let found = rrt::connect_trees(problem, starts, goals, &field_path, &mut rng);
+            stats.rrt_iterations = found.iterations;
+            stats.rrt_nodes = found.nodes;
+            let Some(mut path) = found.path else {
+                return Err(WholeArmError::NoPath {
+                    field: stats.field_outcome,
+                    field_iterations: stats.field_iterations,
+                    rrt_iterations: found.iterations,
+                    rrt_nodes: found.nodes,
+                });
+            };
+            let s = shortcut::shorten(problem, &mut path, &mut rng);
+            stats.shortcut_attempts = s.attempts;
+            stats.shortcuts_accepted = s.accepted;
+            path
+        }
     };
-    output(&problem, &path, stats)
+    output(problem, &path, stats)
 }
 
 /// Samples of the output: every vertex of the certified path, and the segments between
@@ -508,12 +707,19 @@ fn unwrapped_rpy(r: &Rotation3<f64>, previous: Option<&Vector3<f64>>) -> Vector3
 
 fn output(problem: &Problem, path: &[JointVector], stats: WholeArmStats) -> Result<WholeArmPlan, WholeArmError> {
     let scene = problem.scene;
-    let q_rad = resample(problem, path);
-    let mut segment_clearance_m = Vec::with_capacity(q_rad.len().saturating_sub(1));
-    for (segment, w) in q_rad.windows(2).enumerate() {
-        match problem.check(&w[0], &w[1]) {
-            Ok(c) => segment_clearance_m.push(c),
-            Err(collision) => return Err(WholeArmError::Uncertified { segment, collision }),
+    let samples = resample(problem, path);
+    // Every written segment as the tracker moves it (the tool line from one point to the next);
+    // one that fails is split on the joint line (the tool line then follows it closer).
+    let mut q_rad = Vec::with_capacity(samples.len() + 8);
+    let mut segment_clearance_m = Vec::with_capacity(samples.len());
+    let mut stats = stats;
+    q_rad.push(samples[0]);
+    for (segment, w) in samples.windows(2).enumerate() {
+        let before = q_rad.len();
+        certify_written(problem, &w[0], &w[1], REPAIR_SPLITS, &mut q_rad, &mut segment_clearance_m)
+            .map_err(|why| WholeArmError::Uncertified { segment, reason: problem.validity.explain(&why) })?;
+        if q_rad.len() > before + 1 {
+            stats.repaired_segments += 1;
         }
     }
     let chain = problem.chain();
@@ -558,3 +764,31 @@ fn output(problem: &Problem, path: &[JointVector], stats: WholeArmStats) -> Resu
 
 /// Smallest Δt of a sample (s).
 pub const MIN_DT_S: f64 = 1e-3;
+/// Halvings of a written segment whose tool line fails the check before the plan is refused.
+pub const REPAIR_SPLITS: usize = 3;
+
+/// Checks the written segment a -> b as the tracker moves it ([`Validity::check_segment`]) and
+/// pushes b (and the split points before it, if it had to be split) onto `out`.
+fn certify_written(
+    problem: &Problem,
+    a: &JointVector,
+    b: &JointVector,
+    splits: usize,
+    out: &mut Vec<JointVector>,
+    clearance: &mut Vec<f64>,
+) -> Result<(), Invalid> {
+    match problem.validity.check_segment(a, b) {
+        Ok(r) => {
+            out.push(*b);
+            clearance.push(r.clearance_m);
+            Ok(())
+        }
+        Err(e) if splits == 0 => Err(e),
+        Err(_) => {
+            let mid = a + 0.5 * (b - a);
+            problem.check(a, &mid)?;
+            certify_written(problem, a, &mid, splits - 1, out, clearance)?;
+            certify_written(problem, &mid, b, splits - 1, out, clearance)
+        }
+    }
+}

@@ -13,6 +13,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
+use crate::dik::validity::JointRules;
 use crate::kinematics::{orientation_error, Chain, JointVector, Pose};
 
 /// Orientation residual (rad) below which a configuration is on the constraint.
@@ -121,11 +122,11 @@ impl ToolConstraint {
         self.error(r).norm() <= tolerance_rad
     }
 
-    /// Newton projection of `q` onto the constraint (joint limits kept by clamping):
+    /// Newton projection of `q` onto the constraint (the joint ranges of `rules` kept by clamping):
     /// `q <- clamp(q + J_ω^T (J_ω J_ω^T + k² I)^-1 e)`, e the orientation error. `None` when it
     /// does not converge to [`PROJECTION_TOLERANCE_RAD`].
-    pub fn project(&self, chain: &Chain, q: &JointVector) -> Option<JointVector> {
-        let mut q = clamp(chain, q);
+    pub fn project(&self, chain: &Chain, rules: &JointRules, q: &JointVector) -> Option<JointVector> {
+        let mut q = rules.clamp(q);
         for _ in 0..PROJECTION_ITERATIONS {
             let (pose, jacobian) = chain.forward_and_jacobian(&q);
             let e = self.error(&pose.rotation);
@@ -135,7 +136,7 @@ impl ToolConstraint {
             let j_w = jacobian.fixed_view::<3, 6>(3, 0).into_owned();
             let a = j_w * j_w.transpose() + Matrix3::identity() * (PROJECTION_DAMPING * PROJECTION_DAMPING);
             let y = a.cholesky()?.solve(&e);
-            q = clamp(chain, &(q + j_w.transpose() * y));
+            q = rules.clamp(&(q + j_w.transpose() * y));
         }
         let e = self.error(&chain.forward(&q).rotation);
         (e.norm() <= PROJECTION_TOLERANCE_RAD).then_some(q)
@@ -145,13 +146,6 @@ impl ToolConstraint {
     pub fn pose(&self, p: &Vector3<f64>, axis: &Vector3<f64>, twist_rad: f64) -> Pose {
         Pose::from_parts(nalgebra::Translation3::from(*p), self.orientation(axis, twist_rad))
     }
-}
-
-/// `q` clamped into the joint limits.
-#[inline]
-pub fn clamp(chain: &Chain, q: &JointVector) -> JointVector {
-    let limits = chain.limits();
-    JointVector::from_fn(|i, _| q[i].clamp(limits[i].lower_rad, limits[i].upper_rad))
 }
 
 #[cfg(test)]
@@ -192,7 +186,7 @@ mod tests {
         let chain = Chain::motomini().unwrap();
         let c = constraint(0.0, false);
         let q = JointVector::new(0.3, 0.4, -0.3, 0.2, -0.6, 0.1);
-        let p = c.project(&chain, &q).unwrap();
+        let p = c.project(&chain, &JointRules::urdf(&chain), &q).unwrap();
         assert!(c.admits(&chain.forward(&p).rotation, 1e-9));
         assert!((p - q).norm() < 1.0);
     }

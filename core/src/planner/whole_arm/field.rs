@@ -68,7 +68,7 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
     let scene = problem.scene;
     let m = &scene.modified;
     let chain = problem.chain();
-    let model = &problem.model;
+    let model = problem.model();
     let margin = problem.margin_m();
     let radii = *model.radii_m();
     let goal = scene.goal_m;
@@ -150,7 +150,7 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
         }
         let mut accepted = None;
         for _ in 0..=STEP_HALVINGS {
-            if let Some(next) = problem.constraint.project(chain, &(q + dq)) {
+            if let Some(next) = problem.constraint.project(chain, problem.validity.rules(), &(q + dq)) {
                 if problem.check(&q, &next).is_ok() {
                     accepted = Some(next);
                     break;

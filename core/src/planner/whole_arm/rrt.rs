@@ -88,7 +88,7 @@ fn extend(problem: &Problem, tree: &mut Tree, target: &JointVector, node: bool) 
         near[5]
     };
     let candidate = if d <= step { goal } else { near + (goal - near) * (step / d) };
-    let Some(new) = problem.constraint.project(problem.chain(), &candidate) else {
+    let Some(new) = problem.constraint.project(problem.chain(), problem.validity.rules(), &candidate) else {
         return Grow::Trapped;
     };
     let moved = (new - near).amax();

@@ -9,20 +9,14 @@
 //! the vertices between when it shortens the tool's path. First the whole path is tried, then
 //! random pairs of vertices (OMPL's `reduceVertices`, with the tool's path length as the cost).
 
-use nalgebra::{Vector3, Vector6};
-
-use super::constraint::{angle_between, clamp, tool_axis};
+use super::constraint::{angle_between, tool_axis};
 use super::Problem;
-use crate::kinematics::damped_least_squares;
-use crate::kinematics::{orientation_error, JointVector, Pose};
+use crate::dik::validity::solve_pose;
+use crate::kinematics::{JointVector, Pose};
 use crate::planner::random::SplitMix64;
 
 /// Largest turn of the tool between two line poses (rad).
 pub const LINE_STEP_RAD: f64 = 0.05;
-/// Newton iterations per line pose.
-const NEWTON_ITERATIONS: usize = 12;
-/// Pose residual of a line pose (m, rad).
-const NEWTON_TOLERANCE: f64 = 1e-9;
 /// Consecutive failed attempts after which shortcutting stops.
 const GIVE_UP_AFTER: usize = 20;
 
@@ -32,29 +26,9 @@ pub(crate) struct ShortcutStats {
     pub accepted: usize,
 }
 
-/// Newton steps from `q` to `target`; `None` if they do not converge.
+/// Newton steps from `q` to `target` in the planner's joint ranges; `None` if they do not converge.
 fn solve(problem: &Problem, q: &JointVector, target: &Pose) -> Option<JointVector> {
-    let chain = problem.chain();
-    let mut q = *q;
-    for _ in 0..NEWTON_ITERATIONS {
-        let (pose, jacobian) = chain.forward_and_jacobian(&q);
-        let ep: Vector3<f64> = target.translation.vector - pose.translation.vector;
-        let eo = orientation_error(&target.rotation, &pose.rotation);
-        if ep.norm() <= NEWTON_TOLERANCE && eo.norm() <= NEWTON_TOLERANCE {
-            return Some(q);
-        }
-        let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
-        let mut dq = damped_least_squares(&jacobian, 1e-6, &e).ok()?;
-        let largest = dq.amax();
-        if largest > 0.2 {
-            dq *= 0.2 / largest;
-        }
-        q = clamp(chain, &(q + dq));
-    }
-    let pose = chain.forward(&q);
-    let ok = (target.translation.vector - pose.translation.vector).norm() <= NEWTON_TOLERANCE
-        && orientation_error(&target.rotation, &pose.rotation).norm() <= NEWTON_TOLERANCE;
-    ok.then_some(q)
+    solve_pose(problem.chain(), problem.validity.rules(), q, target)
 }
 
 /// The straight tool line from `from` to `to` as certified joint configurations (the first
