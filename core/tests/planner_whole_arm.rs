@@ -8,12 +8,16 @@
 //! segment of a joint path every 0.1 mrad of joint motion (largest joint).
 
 use motomini_dik::datafile;
+use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
+use motomini_dik::dik::validity::{JointRules, Validity, REFERENCE_PERIOD_S};
+use motomini_dik::dik::{JointLimiter, SingularityRule};
 use motomini_dik::kinematics::{ik, tool_down_pose, Chain, IkOptions, JointVector};
 use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
 use motomini_dik::planner::whole_arm::{
     plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, DEFAULT_TRACKING_ALLOWANCE_M,
 };
 use motomini_dik::planner::{random, Scene, Sphere};
+use motomini_dik::reference::Reference;
 use nalgebra::Vector3;
 
 #[path = "common/alloc.rs"]
@@ -104,6 +108,38 @@ fn check_plan(scene: &Scene, plan: &WholeArmPlan) {
         assert!((w[1] - w[0]).amax() <= 0.1 + 1e-12);
     }
     assert!(plan.min_clearance_m() >= MARGIN_M);
+    // Start and goal carry arm.tool_rpy exactly, whatever the tilt allowance.
+    let [r, p, y] = scene.arm.tool_rpy;
+    let nominal = nalgebra::Rotation3::from_euler_angles(r, p, y);
+    for i in [0, n - 1] {
+        let e = motomini_dik::kinematics::orientation_error(&nominal, &chain.forward(&plan.q_rad[i]).rotation).norm();
+        assert!(e < 1e-6, "sample {i}: {e} rad from arm.tool_rpy");
+    }
+    assert!((plan.positions_m[n - 1] - scene.goal_m).norm() < 1e-6, "the goal itself, not within the tolerance");
+    // Every sample inside the tracker's usable range less the interpolation pad.
+    let limiter = JointLimiter::with_defaults(&chain).unwrap();
+    let padded = JointRules::tracker(&limiter, SingularityRule::default().halt).padded();
+    for (i, q) in plan.q_rad.iter().enumerate() {
+        assert!(padded.check_range(q).is_ok(), "sample {i}: {:?}", padded.check_range(q));
+    }
+    // What the tracker does with the written file: its feasibility pass from the plan's first
+    // configuration, and the tracker's own validity (tool lines between the written points).
+    let points = plan.path_points();
+    let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).unwrap();
+    if let Err(e) = feasibility::check(
+        &chain,
+        &reference,
+        nominal.matrix(),
+        &limiter,
+        &plan.q_rad[0],
+        &FeasibilityOptions::default(),
+    ) {
+        panic!("the feasibility pass refuses a written path: {e}");
+    }
+    let tracker = Validity::for_scene(scene).unwrap();
+    if let Err((i, why)) = tracker.check_path(&plan.q_rad) {
+        panic!("segment {i}: {}", tracker.explain(&why));
+    }
 }
 
 #[test]
@@ -201,6 +237,74 @@ fn paper_scene_with_a_30_degree_tilt_is_shorter_than_half_a_metre() {
 }
 
 #[test]
+fn start_and_goal_on_opposite_sides_of_the_wrist_singularity_are_refused_before_planning() {
+    // Tool down low and near the base (joint_5_b past π/2, det J > 0) and higher up in front
+    // (joint_5_b below π/2, det J < 0): every joint path between them crosses the wrist
+    // singularity. No obstacle: only the singularity makes it impossible.
+    let text = "start: [0.14, 0.05, -0.12]\ngoal: [0.22, 0.0, 0.0]\nobstacles: []\n";
+    for tilt in [0.0, 30.0] {
+        let mut s = scene(text);
+        s.arm.tool_tilt_max_deg = tilt;
+        match plan_whole_arm(&s, &WholeArmOptions::default()) {
+            Err(WholeArmError::Impossible { reason }) => {
+                for needle in [
+                    "opposite sides of a singularity",
+                    "wrist singularity",
+                    "joint_5_b",
+                    "start [0.1400, 0.0500, -0.1200] m",
+                    "move the goal",
+                ] {
+                    assert!(reason.contains(needle), "`{needle}` not in: {reason}");
+                }
+            }
+            other => panic!("tilt {tilt}: {:?}", other.map(|p| p.stats)),
+        }
+    }
+    // The same start with a goal on its side plans.
+    let s = scene("start: [0.14, 0.05, -0.12]\ngoal: [0.12, -0.05, -0.14]\nobstacles: []\n");
+    let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
+    check_plan(&s, &plan);
+}
+
+#[test]
+fn with_a_tilt_allowance_start_and_goal_keep_the_tool_rpy() {
+    // check_plan asserts both ends at arm.tool_rpy; the random scenes with a 30° allowance
+    // tilt the tool on the way (most of them) and still end on it.
+    let template = {
+        let mut t = paper();
+        t.arm.tool_tilt_max_deg = 30.0;
+        t
+    };
+    let chain = Chain::motomini().unwrap();
+    let (mut planned, mut tilted) = (0, 0);
+    for seed in 0..40 {
+        let s = random::random_scene(seed, &template);
+        if !arm_clear_at_start_and_goal(&chain, &s) {
+            continue;
+        }
+        if let Ok(plan) = plan_whole_arm(&s, &WholeArmOptions::default()) {
+            check_plan(&s, &plan);
+            planned += 1;
+            tilted += usize::from(plan.max_tilt_rad > 1f64.to_radians());
+            let points = plan.path_points();
+            if let (Some(a), Some(b)) = (points[0].rpy_rad, points.last().unwrap().rpy_rad) {
+                for rpy in [a, b] {
+                    let r = nalgebra::Rotation3::from_euler_angles(rpy.x, rpy.y, rpy.z);
+                    let e = motomini_dik::kinematics::orientation_error(
+                        &motomini_dik::kinematics::tool_down_rotation(),
+                        &r,
+                    )
+                    .norm();
+                    assert!(e < 1e-6, "seed {seed}: the written end is {e} rad off arm.tool_rpy");
+                }
+            }
+        }
+    }
+    println!("tilt <= 30°: {planned} planned, {tilted} tilted on the way");
+    assert!(planned >= 20 && tilted >= 5, "{planned} {tilted}");
+}
+
+#[test]
 fn paper_scene_with_the_yaw_free_plans_and_stays_clear() {
     let mut s = paper();
     s.arm.tool_yaw = motomini_dik::planner::ToolYaw::Free;
@@ -241,6 +345,15 @@ fn print_free_space(s: &Scene) {
     }
 }
 
+/// Start and goal on opposite sides of the singularities (det J of their tool-down IK from q = 0).
+fn opposite_sides(chain: &Chain, s: &Scene) -> bool {
+    let det = |p: &Vector3<f64>| {
+        let q = ik(chain, &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad;
+        chain.jacobian(&q).determinant()
+    };
+    det(&s.start_m) * det(&s.goal_m) < 0.0
+}
+
 /// Start and goal poses clear for the whole arm (tool down, IK from q = 0, independent model).
 fn arm_clear_at_start_and_goal(chain: &Chain, s: &Scene) -> bool {
     [s.start_m, s.goal_m].iter().all(|p| {
@@ -253,7 +366,7 @@ fn arm_clear_at_start_and_goal(chain: &Chain, s: &Scene) -> bool {
 
 #[test]
 fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees() {
-    const SCENES: u64 = 300;
+    const SCENES: u64 = 600;
     let template = paper();
     let chain = Chain::motomini().unwrap();
     let (mut feasible, mut planned, mut by_field, mut disagreements) = (0usize, 0usize, 0usize, 0usize);
@@ -261,8 +374,13 @@ fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees
     let mut times_ms = Vec::new();
     let mut worst_dense = f64::INFINITY;
     for seed in 0..SCENES {
-        let s = random::random_scene(seed, &template);
-        if !arm_clear_at_start_and_goal(&chain, &s) {
+        // Both generators: the project's and the differently drawn one.
+        let s = if seed % 2 == 0 {
+            random::random_scene(seed / 2, &template)
+        } else {
+            random::random_scene_wide(seed / 2, &template)
+        };
+        if !arm_clear_at_start_and_goal(&chain, &s) || opposite_sides(&chain, &s) {
             continue;
         }
         feasible += 1;

@@ -12,7 +12,9 @@
 //! (`motomini_dik::dik::feasibility`: every 25 ms sample of the reference the file makes, IK
 //! with the scene's tool orientation inside the joint limits on a continuous joint path)
 //! refuses it, naming the line the file would have, the time and the joint (unless
-//! `--allow-infeasible`, which writes it with a WARNING line in the file's header); 1 the
+//! `--allow-infeasible`, which writes it with a WARNING line in the file's header); on 6 and 7
+//! the refusal adds that `--whole-arm` plans the arm around what the tool-point path cannot
+//! (docs/planning.md); 1 the
 //! output could not be written. On any non-zero status nothing is at PATH: the data file is
 //! written atomically, last, and a file already at PATH from an earlier run is removed.
 //!
@@ -24,10 +26,13 @@
 //! continuously, the tool tilted by at most `arm.tool_tilt_max_deg` and turned about its axis
 //! when `arm.tool_yaw: free`; the rpy columns are written when the orientation varies. Exit
 //! status: 0 written; 2 bad arguments or scene (a start or goal pose where every IK solution
-//! puts a link inside the margin, an unreachable `arm.tool_rpy`, ...); 5 no path (the field
-//! stalled and RRT-Connect found no connection within its iterations); 6 the final continuous
-//! check failed; 7 and 1 as above. `--seed` picks the sampling planner's seed (default 1: the
-//! same scene gives the same path).
+//! puts a link inside the margin, an unreachable `arm.tool_rpy`, start and goal on opposite
+//! sides of a singularity: refused before planning, naming the reason); 5 no path (the field
+//! stalled and RRT-Connect found no connection within its iterations, on every attempt); 6 the
+//! final check of the written segments failed; 7 the planner's own feasibility pass (from its
+//! first configuration) refused every attempt's path, or the one here refuses it; 1 as above.
+//! `--seed` picks the sampling planner's first seed (default 1: the same scene gives the same
+//! path; refused paths are replanned with the next seeds).
 
 use std::path::PathBuf;
 
@@ -37,6 +42,7 @@ use std::time::Instant;
 
 use motomini_dik::datafile;
 use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
+use motomini_dik::dik::validity::REFERENCE_PERIOD_S;
 use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
@@ -44,8 +50,9 @@ use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Sc
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
 
-/// The reference period the trajectory node tracks at (s): path_planning_input's default.
-const REFERENCE_PERIOD_S: f64 = 0.025;
+/// What the end-effector planners' refusals (exit 6, 7) add: the paper's method plans the tool
+/// point only, the whole-arm planner the arm's configuration.
+const WHOLE_ARM_HINT: &str = "the end-effector planners (the paper's method) plan the tool point only, not the arm that carries it; `apf_plan --scene FILE --whole-arm --out PATH` plans the arm's configuration around the obstacles, the joint limits and the singularities (every link clear, a path the tracker can follow; docs/planning.md)";
 /// Header lines of the data file written (the feasibility pass names lines of the file).
 const HEADER_LINES: usize = 6;
 
@@ -192,7 +199,11 @@ fn main() -> ExitCode {
 
 /// The feasibility pass on the path as the trajectory node would receive it: the header line
 /// for the file (`Ok`), or why it is refused (`Err`).
-fn feasibility(scene: &Scene, points: &[datafile::PathPoint]) -> Result<(String, String), String> {
+fn feasibility(
+    scene: &Scene,
+    points: &[datafile::PathPoint],
+    q_start: &JointVector,
+) -> Result<(String, String), String> {
     let chain = arm::chain_for(scene).map_err(|e| format!("arm model: {e}"))?;
     let lines: Vec<usize> = (0..points.len()).map(|i| HEADER_LINES + i + 1).collect();
     let reference = Reference::from_path(points, REFERENCE_PERIOD_S)
@@ -203,8 +214,8 @@ fn feasibility(scene: &Scene, points: &[datafile::PathPoint]) -> Result<(String,
     // The trajectory node's defaults (velocity fraction, joint-limit margin).
     let limiter = JointLimiter::with_defaults(&chain).map_err(|e| format!("joint limits: {e}"))?;
     let started = Instant::now();
-    let f = check(&chain, &reference, &rd, &limiter, &JointVector::zeros(), &FeasibilityOptions::default())
-        .map_err(|e| e.to_string())?;
+    let f =
+        check(&chain, &reference, &rd, &limiter, q_start, &FeasibilityOptions::default()).map_err(|e| e.to_string())?;
     let line = format!(
         "feasibility: all {} samples ({} s apart) reachable with the tool orientation inside the joint limits on a continuous joint path clear of singularities (largest joint step {:.4} rad; {:.1} ms)",
         reference.samples().len(),
@@ -291,6 +302,9 @@ fn run(args: &Args) -> u8 {
     };
     if code != 0 {
         eprintln!("apf_plan: not writing {}: {}", args.out.display(), summary.outcome);
+        if code == 6 {
+            eprintln!("apf_plan: {WHOLE_ARM_HINT}");
+        }
         return code;
     }
 
@@ -315,6 +329,7 @@ fn run(args: &Args) -> u8 {
                 );
                 if !args.allow_arm_collision {
                     eprintln!("apf_plan: not writing {}: {reason}", args.out.display());
+                    eprintln!("apf_plan: {WHOLE_ARM_HINT}");
                     return 6;
                 }
                 eprintln!("apf_plan: WARNING: {reason}; writing anyway (--allow-arm-collision)");
@@ -326,6 +341,7 @@ fn run(args: &Args) -> u8 {
         Err(e) => {
             if !args.allow_arm_collision {
                 eprintln!("apf_plan: not writing {}: {e}", args.out.display());
+                eprintln!("apf_plan: {WHOLE_ARM_HINT}");
                 return 6;
             }
             eprintln!("apf_plan: WARNING: arm check failed: {e}; writing anyway (--allow-arm-collision)");
@@ -334,7 +350,8 @@ fn run(args: &Args) -> u8 {
     };
 
     let points = trace.path_points();
-    let Some((feasibility_line, timing_line)) = feasibility_lines(args, &scene, &points) else {
+    // The tracker starts from the arm's configuration; here the start pose's IK from q = 0.
+    let Some((feasibility_line, timing_line)) = feasibility_lines(args, &scene, &points, &JointVector::zeros()) else {
         return 7;
     };
     let header = vec![
@@ -353,8 +370,13 @@ fn run(args: &Args) -> u8 {
 
 /// The feasibility pass's two header lines, printed; `None` (exit 7) when the arm cannot
 /// follow the path and `--allow-infeasible` is not given.
-fn feasibility_lines(args: &Args, scene: &Scene, points: &[datafile::PathPoint]) -> Option<(String, String)> {
-    match feasibility(scene, points) {
+fn feasibility_lines(
+    args: &Args,
+    scene: &Scene,
+    points: &[datafile::PathPoint],
+    q_start: &JointVector,
+) -> Option<(String, String)> {
+    match feasibility(scene, points, q_start) {
         Ok((line, timing)) => {
             println!("  feasibility:    {}", line.trim_start_matches("feasibility: "));
             if timing.starts_with("WARNING") {
@@ -365,6 +387,9 @@ fn feasibility_lines(args: &Args, scene: &Scene, points: &[datafile::PathPoint])
         Err(e) => {
             if !args.allow_infeasible {
                 eprintln!("apf_plan: not writing {}: the arm cannot follow the path: {e} (lines of the file as it would be written)", args.out.display());
+                if !args.whole_arm {
+                    eprintln!("apf_plan: {WHOLE_ARM_HINT}");
+                }
                 return None;
             }
             eprintln!("apf_plan: WARNING: the arm cannot follow the path: {e}; writing anyway (--allow-infeasible)");
@@ -409,22 +434,33 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
         Ok(plan) => plan,
         Err(e) => {
             let code = match e {
-                WholeArmError::Option { .. } | WholeArmError::Scene { .. } | WholeArmError::Kinematics(_) => 2,
+                WholeArmError::Option { .. }
+                | WholeArmError::Scene { .. }
+                | WholeArmError::Kinematics(_)
+                | WholeArmError::Impossible { .. } => 2,
                 WholeArmError::NoPath { .. } => 5,
                 WholeArmError::Uncertified { .. } => 6,
+                WholeArmError::NotTrackable { .. } => 7,
             };
             eprintln!("apf_plan: not writing {}: {e}", args.out.display());
             return code;
         }
     };
     let st = &plan.stats;
-    let method = match st.method {
+    let mut method = match st.method {
         WholeArmMethod::Field => format!("joint-space modified field ({} steps)", st.field_iterations),
         WholeArmMethod::RrtConnect => format!(
             "the field {}; RRT-Connect {} iterations ({} nodes), {} of {} shortcuts kept",
             st.field_outcome, st.rrt_iterations, st.rrt_nodes, st.shortcuts_accepted, st.shortcut_attempts
         ),
     };
+    if st.attempts > 1 {
+        method =
+            format!("attempt {} (seed {}; the earlier paths refused or none found): {method}", st.attempts, st.seed);
+    }
+    if st.repaired_segments > 0 {
+        method = format!("{method}; {} written segment(s) split for the tracker's tool line", st.repaired_segments);
+    }
     let (worst, segment) = plan
         .segment_clearance_m
         .iter()
@@ -442,7 +478,8 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
     println!("  total time:     {:.2} s (Σ Δt)", plan.total_time_s());
     println!("  planning time:  {:.2} ms (wall, plan + continuous check)", wall.as_secs_f64() * 1e3);
     let points = plan.path_points();
-    let Some((feasibility_line, timing_line)) = feasibility_lines(args, scene, &points) else {
+    // From the plan's own first configuration (the one it planned from).
+    let Some((feasibility_line, timing_line)) = feasibility_lines(args, scene, &points, &plan.q_rad[0]) else {
         return 7;
     };
     let header = vec![

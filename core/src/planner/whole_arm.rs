@@ -216,9 +216,17 @@ pub enum WholeArmError {
     Kinematics(#[from] KinematicsError),
     #[error(
         "no whole-arm path found: the field {field} ({field_iterations} steps), and RRT-Connect \
-         found no connection in {rrt_iterations} iterations ({rrt_nodes} nodes)"
+         found no connection in {rrt_iterations} iterations ({rrt_nodes} nodes); {attempts} attempt(s) \
+         with seeds from {first_seed} (every other one without the field) found none either"
     )]
-    NoPath { field: FieldOutcome, field_iterations: usize, rrt_iterations: usize, rrt_nodes: usize },
+    NoPath {
+        field: FieldOutcome,
+        field_iterations: usize,
+        rrt_iterations: usize,
+        rrt_nodes: usize,
+        attempts: usize,
+        first_seed: u64,
+    },
     #[error("the planned path fails its final check (the tool line the tracker follows, continuous clearance) at output segment {segment}: {reason}")]
     Uncertified { segment: usize, reason: String },
     /// Refused before planning: no path the tracker can follow exists (e.g. start and goal on
@@ -547,6 +555,7 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
     let (starts, goals, side) = common_side(&problem, starts, goals)?;
     problem.side = side;
 
+    // The first attempt's error for "no path" (it ran the field), the last one's otherwise.
     let mut last: Option<WholeArmError> = None;
     for attempt in 0..=options.replans {
         let seed = options.seed.wrapping_add(attempt as u64);
@@ -554,7 +563,9 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
         let plan = match plan_once(&problem, &starts, &goals, seed, use_field) {
             Ok(plan) => plan,
             Err(e) => {
-                last = Some(e);
+                if !matches!((&last, &e), (Some(WholeArmError::NoPath { .. }), WholeArmError::NoPath { .. })) {
+                    last = Some(e);
+                }
                 continue;
             }
         };
@@ -581,6 +592,14 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
             attempts: options.replans + 1,
             first_seed: options.seed,
             reason: format!("output segment {segment}: {reason}"),
+        },
+        WholeArmError::NoPath { field, field_iterations, rrt_iterations, rrt_nodes, .. } => WholeArmError::NoPath {
+            field,
+            field_iterations,
+            rrt_iterations,
+            rrt_nodes,
+            attempts: options.replans + 1,
+            first_seed: options.seed,
         },
         other => other,
     })
@@ -657,6 +676,8 @@ fn plan_once(
                     field_iterations: stats.field_iterations,
                     rrt_iterations: found.iterations,
                     rrt_nodes: found.nodes,
+                    attempts: 1,
+                    first_seed: seed,
                 });
             };
             let s = shortcut::shorten(problem, &mut path, &mut rng);
