@@ -46,7 +46,23 @@ fn a_goal_out_of_reach_is_refused_even_with_allow_arm_collision() {
     assert!(e.contains("the arm cannot follow the path: line 8 (on the move from line 7), reference sample"), "{e}");
     // The APF path runs straight out: the arm stretches (the elbow singularity) on the way.
     assert!(e.contains("`joint_3_u`"), "{e}");
+    // The end-effector method's refusal points to the planner that plans the arm.
+    assert!(e.contains("`apf_plan --scene FILE --whole-arm --out PATH` plans the arm's configuration"), "{e}");
     assert!(!out.exists());
+}
+
+#[test]
+fn whole_arm_start_and_goal_across_the_wrist_singularity_are_refused_before_planning() {
+    let dir = tmp_dir("across");
+    let out = dir.join("path.txt");
+    std::fs::write(&out, "earlier\n").unwrap();
+    let body = "start: [0.14, 0.05, -0.12]\ngoal: [0.22, 0.0, 0.0]\nobstacles: []\narm: {tool_tilt_max_deg: 30}\n";
+    let o = run(&["--scene", &scene(&dir, body), "--whole-arm", "--out", out.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("no whole-arm path can be tracked: start [0.1400, 0.0500, -0.1200] m and goal [0.2200, 0.0000, 0.0000] m are on opposite sides of a singularity"), "{e}");
+    assert!(e.contains("wrist singularity") && e.contains("move the goal or the start"), "{e}");
+    assert!(!out.exists(), "nothing at --out after a refusal");
 }
 
 #[test]

@@ -400,6 +400,26 @@ fn main() {
     let mut tilt_scene = scene.clone();
     tilt_scene.arm.tool_tilt_max_deg = 30.0;
     let tilted = paper_row(&tilt_scene, "tilt <= 30°", &WholeArmOptions::default(), 101);
+    // Start and goal across the wrist singularity (det J > 0 low near the base, < 0 up front):
+    // refused before planning.
+    let across = Scene::parse(
+        "start: [0.14, 0.05, -0.12]\ngoal: [0.22, 0.0, 0.0]\nobstacles: [{center: [0.25, -0.2, 0.1], radius: 0.02}]\n",
+        "across.yaml",
+    )
+    .unwrap();
+    let mut refuse = Vec::with_capacity(101);
+    for _ in 0..101 {
+        let c0 = thread_cpu_time_ns();
+        let r = plan_whole_arm(black_box(&across), &WholeArmOptions::default());
+        refuse.push((thread_cpu_time_ns() - c0) as f64 / 1e6);
+        assert!(matches!(r, Err(WholeArmError::Impossible { .. })), "{:?}", r.map(|p| p.stats));
+    }
+    refuse.sort_by(f64::total_cmp);
+    println!(
+        "\nStart and goal across the wrist singularity (start [0.14, 0.05, -0.12], goal [0.22, 0.0, 0.0]): refused before planning (`Impossible`) in {:.3} ms CPU median, {:.3} ms max of 101 [goal < 50 ms]",
+        percentile(&refuse, 0.5),
+        refuse[100]
+    );
     let n = if quick { 200 } else { 1000 };
     let first = random_table(&scene, n, "planner::random::random_scene", random::random_scene);
     let second = random_table(&scene, n, "planner::random::random_scene_wide", random::random_scene_wide);

@@ -9,8 +9,8 @@
 //!    interpolation pad [`INTERPOLATION_PAD_RAD`] (the tracker follows the straight tool line
 //!    between written points, not the planner's joint line: a few µrad apart at 3 mm samples);
 //! 2. the smallest singular value σ of the Jacobian is at least the loop's halt threshold
-//!    ([`SingularityRule::halt`], `~singularity_halt`; the loop halts below it, HALT_FOR_SINGULARITY),
-//!    times [`SINGULARITY_PAD`] for a plan (σ dips between checked points), and det J has the
+//!    ([`SingularityRule::halt`], `~singularity_halt`; the loop halts below it, HALT_FOR_SINGULARITY;
+//!    it slows from `warn` on, which only costs time), and det J has the
 //!    sign of the motion's first configuration (a sign change is a crossing of σ = 0: the
 //!    loop halts there and never leaves; the MotoMINI has one branch for a tool-down pose);
 //! 3. every link capsule and the base column keep `margin_m` from every sphere
@@ -49,15 +49,15 @@ use nalgebra::{Matrix6, Rotation3, Translation3, Vector3, Vector6};
 
 use super::limits::JointLimiter;
 use super::singularity::{smallest_singular_value, SingularityRule};
-use crate::kinematics::{damped_least_squares, orientation_error, rotation_vector, Chain, JointVector, Pose, DOF};
+use crate::kinematics::{
+    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
+};
 use crate::planner::scene::{Scene, Sphere};
 use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Collision};
 
 /// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
 /// the planner's joint line and the tracker's tool line between written points.
 pub const INTERPOLATION_PAD_RAD: f64 = 1e-3;
-/// A plan keeps σ at least this many times the loop's halt threshold.
-pub const SINGULARITY_PAD: f64 = 1.5;
 /// Steps of the tool-line check (m of tool motion, rad of tool turn, rad of any joint).
 pub const LINE_STEP_M: f64 = 0.004;
 pub const LINE_STEP_RAD: f64 = 0.04;
@@ -140,12 +140,15 @@ impl JointRules {
         }
     }
 
-    /// The rules a plan keeps: the range less [`INTERPOLATION_PAD_RAD`], σ times [`SINGULARITY_PAD`].
+    /// The rules a plan keeps: the range less [`INTERPOLATION_PAD_RAD`]. σ keeps the halt
+    /// threshold itself (start and goal poses the tracker holds stay plannable): a plan checks it
+    /// at every tool-line step of [`Validity::check_segment`], det J's sign catches a crossing
+    /// between checks, and the feasibility pass then checks every 25 ms sample.
     pub fn padded(&self) -> JointRules {
         JointRules {
             lower_rad: self.lower_rad.add_scalar(INTERPOLATION_PAD_RAD),
             upper_rad: self.upper_rad.add_scalar(-INTERPOLATION_PAD_RAD),
-            sigma_min: self.sigma_min * SINGULARITY_PAD,
+            sigma_min: self.sigma_min,
         }
     }
 
@@ -178,7 +181,17 @@ impl JointRules {
     /// above σ_min²); σ itself is computed only for the error.
     pub fn check_kinematics(&self, chain: &Chain, q: &JointVector, side: Option<f64>) -> Result<f64, Invalid> {
         self.check_range(q)?;
-        let jacobian = chain.jacobian(q);
+        self.check_kinematics_with(q, &chain.jacobian(q), side)
+    }
+
+    /// [`JointRules::check_kinematics`] with the Jacobian at `q` already computed (by a solve).
+    pub fn check_kinematics_with(
+        &self,
+        q: &JointVector,
+        jacobian: &Jacobian,
+        side: Option<f64>,
+    ) -> Result<f64, Invalid> {
+        self.check_range(q)?;
         let det = jacobian.determinant();
         if let Some(s) = side {
             if det * s <= 0.0 {
@@ -188,7 +201,7 @@ impl JointRules {
         if self.sigma_min > 0.0 {
             let shifted = jacobian * jacobian.transpose() - Matrix6::identity() * (self.sigma_min * self.sigma_min);
             if shifted.cholesky().is_none() {
-                let sigma = smallest_singular_value(&jacobian);
+                let sigma = smallest_singular_value(jacobian);
                 if sigma < self.sigma_min {
                     return Err(Invalid::Singular { sigma, threshold: self.sigma_min, q_rad: *q });
                 }
@@ -281,6 +294,25 @@ impl Validity {
         segment_clear(&self.model, q0, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
     }
 
+    /// [`Validity::check_joint_segment`] from a configuration `q_valid` already found valid on
+    /// `side` (a planner's tree node, the last accepted state): only q1 and the motion are checked.
+    pub fn check_joint_step(&self, q_valid: &JointVector, q1: &JointVector, side: f64) -> Result<f64, Invalid> {
+        self.rules.check_kinematics(self.chain(), q1, Some(side))?;
+        segment_clear(&self.model, q_valid, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+    }
+
+    /// [`Validity::check_joint_step`] with the Jacobian at q1 already computed (by a solve).
+    pub fn check_joint_step_with(
+        &self,
+        q_valid: &JointVector,
+        q1: &JointVector,
+        jacobian_q1: &Jacobian,
+        side: f64,
+    ) -> Result<f64, Invalid> {
+        self.rules.check_kinematics_with(q1, jacobian_q1, Some(side))?;
+        segment_clear(&self.model, q_valid, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+    }
+
     /// The motion the tracker makes from written point q0 to written point q1 (module doc):
     /// the straight tool line, solved continuously from q0. Every solution valid on q0's side
     /// of the singularities, the joint motion between them certified clear, landing on q1.
@@ -305,9 +337,10 @@ impl Validity {
             let s = k as f64 / steps as f64;
             let target =
                 Pose::from_parts(Translation3::from(pa + s * (pb - pa)), Rotation3::new(turn * s) * a.rotation);
-            let solved = solve_pose(chain, &self.rules, &q, &target).ok_or(Invalid::ToolLine { s, q_rad: q })?;
+            let (solved, jacobian) =
+                solve_pose(chain, &self.rules, &q, &target).ok_or(Invalid::ToolLine { s, q_rad: q })?;
             let next = if k == steps {
-                if (solved - q1).amax() > LANDING_TOLERANCE_RAD.max(1e3 * LINE_TOLERANCE) {
+                if (solved - q1).amax() > LANDING_TOLERANCE_RAD {
                     return Err(Invalid::ToolLine { s, q_rad: solved });
                 }
                 *q1
@@ -317,7 +350,11 @@ impl Validity {
             if (next - q).amax() > LINE_JOINT_STEP_RAD * 2.0 {
                 return Err(Invalid::ToolLine { s, q_rad: next });
             }
-            self.rules.check_kinematics(chain, &next, side)?;
+            if k == steps {
+                self.rules.check_kinematics(chain, &next, side)?;
+            } else {
+                self.rules.check_kinematics_with(&next, &jacobian, side)?;
+            }
             let c = segment_clear(&self.model, &q, &next, &self.spheres, self.margin_m).map_err(|mut c| {
                 c.s = (k as f64 - 1.0 + c.s) / steps as f64;
                 Invalid::Collision(c)
@@ -351,15 +388,21 @@ impl Validity {
 }
 
 /// Newton solve of `target` from `q` (damped least squares, steps at most 0.2 rad, clamped into
-/// `rules`' range); `None` if it does not converge to [`LINE_TOLERANCE`].
-pub fn solve_pose(chain: &Chain, rules: &JointRules, q: &JointVector, target: &Pose) -> Option<JointVector> {
+/// `rules`' range): the solution and the Jacobian there; `None` if it does not converge to
+/// [`LINE_TOLERANCE`].
+pub fn solve_pose(
+    chain: &Chain,
+    rules: &JointRules,
+    q: &JointVector,
+    target: &Pose,
+) -> Option<(JointVector, Jacobian)> {
     let mut q = *q;
     for _ in 0..=NEWTON_ITERATIONS {
         let (pose, jacobian) = chain.forward_and_jacobian(&q);
         let ep: Vector3<f64> = target.translation.vector - pose.translation.vector;
         let eo = orientation_error(&target.rotation, &pose.rotation);
         if ep.norm() <= LINE_TOLERANCE && eo.norm() <= LINE_TOLERANCE {
-            return Some(q);
+            return Some((q, jacobian));
         }
         let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
         let mut dq = damped_least_squares(&jacobian, 1e-6, &e).ok()?;

@@ -259,11 +259,13 @@ impl Problem<'_> {
         self.validity.model()
     }
 
-    /// The planner's edge test: the straight joint segment a -> b valid ([`Validity::check_joint_segment`]:
-    /// both ends in the padded ranges, σ and det J on the side, the motion certified clear).
+    /// The planner's edge test from a valid state `a` (every caller's a is a start, a goal or a
+    /// state this test accepted): the straight joint segment a -> b valid
+    /// ([`Validity::check_joint_step`]: b in the padded ranges, σ and det J on the side, the
+    /// motion certified clear).
     #[inline]
     pub fn check(&self, a: &JointVector, b: &JointVector) -> Result<f64, Invalid> {
-        self.validity.check_joint_segment(a, b, Some(self.side))
+        self.validity.check_joint_step(a, b, self.side)
     }
 
     /// The clearance the path keeps (m): the scene's `arm.min_clearance_m` plus the tracking

@@ -130,10 +130,10 @@ fn join(problem: &Problem, mut path: Vec<JointVector>, mut back: Vec<JointVector
             return None;
         }
         if turns != 0.0 {
-            let limit = &problem.chain().limits()[5];
+            let rules = problem.validity.rules();
             for q in back.iter_mut() {
                 q[5] += turns * tau;
-                if !limit.contains(q[5]) {
+                if rules.check_range(q).is_err() {
                     return None;
                 }
             }

@@ -12,7 +12,7 @@
 use super::constraint::{angle_between, tool_axis};
 use super::Problem;
 use crate::dik::validity::solve_pose;
-use crate::kinematics::{JointVector, Pose};
+use crate::kinematics::{Jacobian, JointVector, Pose};
 use crate::planner::random::SplitMix64;
 
 /// Largest turn of the tool between two line poses (rad).
@@ -26,8 +26,9 @@ pub(crate) struct ShortcutStats {
     pub accepted: usize,
 }
 
-/// Newton steps from `q` to `target` in the planner's joint ranges; `None` if they do not converge.
-fn solve(problem: &Problem, q: &JointVector, target: &Pose) -> Option<JointVector> {
+/// Newton steps from `q` to `target` in the planner's joint ranges (the solution and its
+/// Jacobian); `None` if they do not converge.
+fn solve(problem: &Problem, q: &JointVector, target: &Pose) -> Option<(JointVector, Jacobian)> {
     solve_pose(problem.chain(), problem.validity.rules(), q, target)
 }
 
@@ -54,25 +55,27 @@ pub(crate) fn tool_line(problem: &Problem, from: &JointVector, to: &JointVector,
     let mut q = *from;
     for k in 1..=steps {
         let s = k as f64 / steps as f64;
-        let next = if k == steps {
+        let (next, jacobian) = if k == steps {
             // The line must land on `to` itself (its branch, its joint 6).
-            let last = match solve(problem, &q, &b) {
-                Some(v) => v,
-                None => return false,
-            };
+            let Some((last, _)) = solve(problem, &q, &b) else { return false };
             if (last - to).amax() > 1e-6 {
                 return false;
             }
-            *to
+            (*to, None)
         } else {
             let axis = if turn > 1e-12 { za.slerp(&zb, s) } else { za };
             let target = c.pose(&(pa + s * (pb - pa)), &axis, ta + s * twist_change);
-            match solve(problem, &q, &target) {
-                Some(v) => v,
-                None => return false,
-            }
+            let Some((v, j)) = solve(problem, &q, &target) else { return false };
+            (v, Some(j))
         };
-        if (next - q).amax() > joint_step || problem.check(&q, &next).is_err() {
+        if (next - q).amax() > joint_step {
+            return false;
+        }
+        let valid = match jacobian {
+            Some(j) => problem.validity.check_joint_step_with(&q, &next, &j, problem.side),
+            None => problem.check(&q, &next),
+        };
+        if valid.is_err() {
             return false;
         }
         out.push(next);
