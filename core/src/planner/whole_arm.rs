@@ -448,7 +448,7 @@ fn valid_solutions(
     Err(WholeArmError::Scene {
         key,
         message: format!(
-            "the arm collides at the {key} pose [{:.4}, {:.4}, {:.4}] m in every IK solution: link `{}` is {how}",
+            "the arm collides at the {key} pose in every IK solution (the tool at [{:.4}, {:.4}, {:.4}] m with arm.tool_rpy): link `{}` is {how}",
             p.x, p.y, p.z, LINK_NAMES[best.link]
         ),
     })
