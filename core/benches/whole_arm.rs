@@ -231,14 +231,30 @@ impl Independent<'_> {
             let (ra, rb) = (rot(i), rot(i + 1));
             let turn = (rb * ra.inverse()).scaled_axis();
             let n = ((pb - pa).norm() / 5e-4).max(turn.norm() / 5e-3).ceil().max(1.0) as usize;
+            let at = |s: f64| (pa + s * (pb - pa), Rotation3::new(turn * s) * ra);
             for k in 1..=n {
                 let s = k as f64 / n as f64;
-                let target_r = Rotation3::new(turn * s) * ra;
-                let Some(next) = self.pose_q(&(pa + s * (pb - pa)), &target_r, &q, 0) else {
+                let (p_s, r_s) = at(s);
+                let Some(mut next) = self.pose_q(&p_s, &r_s, &q, 0) else {
                     return Some(format!("point {i}: no IK on the tool line at s = {s:.3}"));
                 };
+                // A large joint step is split (near the wrist singularity the wrist turns fast):
+                // a jump that stays at 1/64 of the step is a branch flip.
                 if (next - q).amax() > 0.05 {
-                    return Some(format!("point {i}: a joint jumps {:.3} rad (branch flip)", (next - q).amax()));
+                    let s0 = (k - 1) as f64 / n as f64;
+                    let mut qq = q;
+                    for m in 1..=64 {
+                        let (p_m, r_m) = at(s0 + (s - s0) * m as f64 / 64.0);
+                        match self.pose_q(&p_m, &r_m, &qq, 0) {
+                            Some(v) if (v - qq).amax() <= 0.05 => qq = v,
+                            _ => {
+                                return Some(format!(
+                                    "point {i}: a joint jumps at s = {s:.3}, also at 1/64 of the step (branch flip)"
+                                ))
+                            }
+                        }
+                    }
+                    next = qq;
                 }
                 q = next;
                 if let Some(j) = (0..6).find(|&j| q[j] < self.lower[j] || q[j] > self.upper[j]) {
@@ -423,11 +439,20 @@ fn main() {
     let n = if quick { 200 } else { 1000 };
     let first = random_table(&scene, n, "planner::random::random_scene", random::random_scene);
     let second = random_table(&scene, n, "planner::random::random_scene_wide", random::random_scene_wide);
+    let mut tilt_template = scene.clone();
+    tilt_template.arm.tool_tilt_max_deg = 30.0;
+    let third = random_table(
+        &tilt_template,
+        n,
+        "planner::random::random_scene, arm.tool_tilt_max_deg 30",
+        random::random_scene,
+    );
     let rate = |r: &Random| 100.0 * r.planned as f64 / r.feasible.max(1) as f64;
     println!(
         "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.45 m], tilt <= 30° {:.3} m, plan + check median {:.2} ms [goal < 5 ms]; \
          random_scene {:.2} % of {} written and accepted by the feasibility pass [goal >= 99 %], {} dense failures [goal 0], median {:.2} ms p95 {:.2} ms ({} of the {} a {} mm grid connects); \
-         random_scene_wide {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms ({} of the {} the grid connects) [goals: median < 5 ms, p95 < 20 ms]",
+         random_scene_wide {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms ({} of the {} the grid connects); \
+         random_scene tilt <= 30° {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms [goals: median < 5 ms, p95 < 20 ms]",
         down.length_m,
         tilted.length_m,
         down.median_ms,
@@ -446,5 +471,10 @@ fn main() {
         second.p95_ms,
         second.planned,
         second.connected,
+        rate(&third),
+        third.feasible,
+        third.dense_failures,
+        third.median_ms,
+        third.p95_ms,
     );
 }

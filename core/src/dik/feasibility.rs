@@ -117,9 +117,8 @@ impl Infeasible {
 
 impl std::fmt::Display for Infeasible {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.source {
-            Some(s) => write!(f, "{s}, ")?,
-            None => {}
+        if let Some(s) = &self.source {
+            write!(f, "{s}, ")?;
         }
         let p = &self.position_m;
         write!(

@@ -23,10 +23,33 @@
 //!    and pass the continuous check.
 //!
 //! The output samples lie on the certified joint path (every path vertex kept, the segments
-//! between subdivided to `output_step_m` of tool motion), and the output segments are
-//! certified again. Tracking the samples' tool poses with the DIK follows this joint path to
-//! second order in the sample spacing (4 µm on the paper scene at 3 mm samples); the online
-//! guard ([`super::swept::configuration_clearance`]) checks every commanded point.
+//! between subdivided to `output_step_m` of tool motion). Tracking the samples' tool poses with
+//! the DIK follows this joint path to second order in the sample spacing (4 µm on the paper
+//! scene at 3 mm samples); the online guard ([`super::swept::configuration_clearance`]) checks
+//! every commanded point.
+//!
+//! **What the arm can do** is [`crate::dik::validity`]'s one test, the tracker's own rules:
+//! every state inside the joint limiter's usable range less an interpolation pad, σ of the
+//! Jacobian at or above the loop's halt threshold with det J of the start's sign (the side of
+//! the singularities), every link `arm.min_clearance_m` plus the tracking allowance from every
+//! sphere. Field steps, tree edges and shortcut steps are valid joint segments
+//! ([`Validity::check_joint_step`]); every **written** segment is then checked as the motion
+//! the tracker makes between the two points, the straight tool line
+//! ([`Validity::check_segment`]; a failing one is split, up to [`REPAIR_SPLITS`] times), and
+//! the written path goes through the trajectory node's feasibility pass
+//! ([`crate::dik::feasibility::check`], seeded from the plan's own first configuration). A
+//! path refused there, or no path, is planned again with the next seed (every other attempt
+//! without the field), up to [`WholeArmOptions::replans`] times; the error names the stage
+//! and the reason ([`WholeArmError::NotTrackable`], [`WholeArmError::NoPath`]).
+//!
+//! **Refused before any search** ([`WholeArmError::Scene`], [`WholeArmError::Impossible`]):
+//! a start or goal pose whose every IK solution (the other wrist included) puts a link within
+//! the margin or is not one the tracker can hold (which link, which sphere, which joint or
+//! singularity), and start and goal whose solutions are all on opposite sides of a
+//! singularity (every joint path between them crosses σ = 0, where the loop halts). Start and
+//! goal are always the IK solutions of `arm.tool_rpy` itself: with a tilt allowance the path
+//! may tilt on the way, its first and last samples do not (the field's end, within the goal
+//! tolerance and maybe tilted, is joined to the goal configuration by a tool line).
 //!
 //! Why not openrr's `rrt` crate: its `dual_rrt_connect` takes a point check (`is_free(&[N])`)
 //! and extends along straight lines, one start and one goal; here the edges need the
@@ -151,8 +174,8 @@ pub struct WholeArmStats {
 /// A whole-arm plan: the joint path and its end-effector path, sample by sample.
 #[derive(Clone, Debug)]
 pub struct WholeArmPlan {
-    /// Joint configuration of every sample (rad): the path is linear in the joints between
-    /// samples, and every such segment is certified by [`segment_clear`].
+    /// Joint configuration of every sample (rad): the tool line the tracker follows between
+    /// consecutive samples is valid ([`Validity::check_segment`], clearance certified).
     pub q_rad: Vec<JointVector>,
     /// Tool point (`tool0`'s origin, m) of every sample, by forward kinematics.
     pub positions_m: Vec<Vector3<f64>>,
@@ -162,7 +185,8 @@ pub struct WholeArmPlan {
     /// Δt of every sample (s): the time of the move to the next sample (the last repeats the
     /// one before), at the speed of the modified attraction, eq. (3): `k_att α e^{α d(p, goal)}`.
     pub dt_s: Vec<f64>,
-    /// Certified lower bound of the clearance over each segment (m, >= `min_clearance_m`).
+    /// Certified lower bound of the clearance over each segment as the tracker moves it (m,
+    /// >= `arm.min_clearance_m` plus the tracking allowance).
     pub segment_clearance_m: Vec<f64>,
     /// Largest tilt of the tool axis from the nominal orientation over the samples (rad).
     pub max_tilt_rad: f64,
