@@ -244,6 +244,9 @@ impl Solver<'_> {
     }
 
     /// From `q_from` (a solution at `a`) continuously to `b`: the solution at `b`.
+    // The failure carries the IK's diagnosis (its best configuration and residuals) to
+    // `diagnose`; it is built once per refused path, never on the accepted samples' path.
+    #[allow(clippy::result_large_err)]
     fn continue_to(&self, q_from: &JointVector, a: &Pose, b: &Pose, depth: usize) -> Result<JointVector, StepFailure> {
         let failure = match ik(self.chain, b, q_from, &self.local) {
             Ok(s) if (s.q_rad - q_from).amax() <= self.options.max_joint_step_rad => {
@@ -332,6 +335,8 @@ impl Solver<'_> {
 /// orientation `rotation_desired` (R_d, base frame), from the arm's joint positions
 /// `q_arm_rad` (the seed of the first sample), with the joint limits and velocity limits of
 /// `limiter` (the loop's). See the module doc.
+// The refusal names the sample, its line, pose and joint names: built once, when refusing.
+#[allow(clippy::result_large_err)]
 pub fn check(
     chain: &Chain,
     reference: &Reference,
