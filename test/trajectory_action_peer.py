@@ -5,8 +5,13 @@ genpy classes generated from our msg/ files (test/motoros_msgs.py).
 
 Connecting at all proves the md5sums on the wire (rospy refuses topics whose md5 differs from
 the rosrust publisher's). Then: a 2-point goal succeeds and the arm is there; wrong joint names
-are rejected (INVALID_JOINTS); a cancel mid-motion stops the arm short of the target; a goal
-off the current position is aborted with the driver's text; a new goal preempts the running one.
+are REJECTED (INVALID_JOINTS); a cancel mid-motion stops the arm short of the target; a goal
+off the current position is REJECTED with the driver's text (joint_trajectory_controller's
+answer to a goal that fails validation); a new goal preempts the running one; the goal's
+tolerances as joint_trajectory_controller reads them: a path_tolerance the arm keeps succeeds,
+one it cannot keep aborts with PATH_TOLERANCE_VIOLATED, a goal_time_tolerance shorter than the
+start latency aborts with GOAL_TOLERANCE_VIOLATED and one with the margin of docs/moveit.md
+succeeds. The start latency (goal sent -> the arm moves) is measured and printed.
 """
 import os
 import sys
@@ -164,7 +169,7 @@ class TrajectoryActionTest(unittest.TestCase):
         g.trajectory.joint_names[5] = "joint_7"
         p.client.send_goal(g)
         self.assertTrue(p.client.wait_for_result(rospy.Duration(5.0)))
-        self.assertIn(p.client.get_state(), (GoalStatus.REJECTED, GoalStatus.ABORTED), self.state_name())
+        self.assertEqual(p.client.get_state(), GoalStatus.REJECTED, self.state_name())
         result = p.client.get_result()
         self.assertEqual(result.error_code, FollowJointTrajectoryResult.INVALID_JOINTS, result.error_string)
         self.assertIn("joint_6_t", result.error_string)
@@ -190,12 +195,12 @@ class TrajectoryActionTest(unittest.TestCase):
         self.assertGreater(abs(stopped - start[j]), 0.005, "moved before the cancel")
         self.assertLess(abs(stopped - start[j]), 0.25, "short of the target (0.3 rad)")
 
-    def test_goal_off_the_current_position_is_aborted_with_the_driver_text(self):
+    def test_goal_off_the_current_position_is_rejected_with_the_driver_text(self):
         p = self.peer
         start = moved(p.q(), self.names[1], 0.05)
         p.client.send_goal(goal(self.names, start, moved(start, self.names[0], 0.1), 1.0))
         self.assertTrue(p.client.wait_for_result(rospy.Duration(5.0)))
-        self.assertEqual(p.client.get_state(), GoalStatus.ABORTED, self.state_name())
+        self.assertEqual(p.client.get_state(), GoalStatus.REJECTED, self.state_name())
         text = p.client.get_goal_status_text()
         self.assertIn("doesn't start at current position", text)
         result = p.client.get_result()
@@ -220,6 +225,68 @@ class TrajectoryActionTest(unittest.TestCase):
         self.assertEqual(second.get_goal_status(), GoalStatus.SUCCEEDED,
                          "%s: %s" % (STATE_NAMES.get(second.get_goal_status()), second.get_goal_status_text()))
         self.assertLess(abs(p.q()[self.names[0]] - (start[self.names[0]] + 0.1)), 0.01)
+
+    def run_goal(self, g, timeout_s=10.0):
+        p = self.peer
+        p.client.send_goal(g)
+        self.assertTrue(p.client.wait_for_result(rospy.Duration(timeout_s)), "no result in %s s" % timeout_s)
+        return p.client.get_state(), p.client.get_result()
+
+    def test_start_latency_is_measured(self):
+        """Goal sent -> the first joint 1e-3 rad away from the start (what MoveIt's duration
+        monitor sees as time lost); printed for docs/moveit.md."""
+        p = self.peer
+        j = self.names[0]
+        start = p.q()
+        t0 = time.time()
+        p.client.send_goal(goal(self.names, start, moved(start, j, 0.1), 1.0))
+        self.assertTrue(p.wait_for(lambda: abs(p.q()[j] - start[j]) > 1e-3, 5.0), "never moved")
+        latency = time.time() - t0
+        self.assertTrue(p.client.wait_for_result(rospy.Duration(10.0)))
+        self.assertEqual(p.client.get_state(), GoalStatus.SUCCEEDED, p.client.get_goal_status_text())
+        print("start latency (goal sent -> arm moved 1e-3 rad): %.3f s" % latency)
+        rospy.loginfo("start latency (goal sent -> arm moved 1e-3 rad): %.3f s", latency)
+        self.assertLess(latency, 2.0, "docs/moveit.md's margin assumes well under 2 s")
+
+    def test_path_tolerance_kept_succeeds_and_broken_aborts(self):
+        p = self.peer
+        j = self.names[0]
+        start = p.q()
+        g = goal(self.names, start, moved(start, j, 0.15), 1.5)
+        g.path_tolerance = [JointTolerance(name=n, position=0.05) for n in self.names]
+        state, result = self.run_goal(g)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, "%s: %s" % (self.state_name(), result.error_string))
+        self.assertTrue(p.wait_for(p.stopped, 5.0))
+        time.sleep(0.2)
+        start = p.q()
+        g = goal(self.names, start, moved(start, j, 0.3), 1.5)
+        g.path_tolerance = [JointTolerance(name=j, position=1e-5)]
+        state, result = self.run_goal(g)
+        self.assertEqual(state, GoalStatus.ABORTED, "%s: %s" % (self.state_name(), result.error_string))
+        self.assertEqual(result.error_code, FollowJointTrajectoryResult.PATH_TOLERANCE_VIOLATED, result.error_string)
+        self.assertIn("path tolerance violated: %s" % j, result.error_string)
+        self.assertTrue(p.wait_for(p.stopped, 2.0), "stopped after the violation")
+        self.assertLess(abs(p.q()[j] - start[j]), 0.25, "stopped short of the 0.3 rad target")
+
+    def test_goal_time_tolerance_shorter_than_the_start_latency_aborts(self):
+        p = self.peer
+        j = self.names[0]
+        start = p.q()
+        g = goal(self.names, start, moved(start, j, 0.1), 1.0)
+        g.goal_time_tolerance = rospy.Duration(0.05)
+        state, result = self.run_goal(g)
+        self.assertEqual(state, GoalStatus.ABORTED, "%s: %s" % (self.state_name(), result.error_string))
+        self.assertEqual(result.error_code, FollowJointTrajectoryResult.GOAL_TOLERANCE_VIOLATED, result.error_string)
+        self.assertIn("goal_time_tolerance 0.05 s", result.error_string)
+        self.assertTrue(p.wait_for(p.stopped, 3.0))
+        time.sleep(0.2)
+        # docs/moveit.md's margin: the start latency plus 0.5 s.
+        start = p.q()
+        g = goal(self.names, start, moved(start, j, -0.1), 1.0)
+        g.goal_time_tolerance = rospy.Duration(1.5)
+        g.goal_tolerance = [JointTolerance(name=n, position=0.02) for n in self.names]
+        state, result = self.run_goal(g)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, "%s: %s" % (self.state_name(), result.error_string))
 
 
 if __name__ == "__main__":

@@ -24,13 +24,15 @@ use std::time::Duration;
 use motomini_dik::kinematics::DOF;
 use motomini_dik::motoros::driver::{Driver, Outcome};
 use motomini_dik::motoros::trajectory_action::{
-    ActionConfig, GoalId, GoalResult, GoalStatus, InMotion, MotionExecutor, Step, TrajectoryAction,
+    ActionConfig, GoalId, GoalResult, GoalStatus, GoalTolerances, InMotion, JointTolerance, MotionExecutor, Step,
+    TrajectoryAction,
 };
 use motomini_dik::motoros::Trajectory;
 use rosrust_msg::actionlib_msgs::{GoalID, GoalStatus as GoalStatusMsg, GoalStatusArray};
 use rosrust_msg::control_msgs::{
     FollowJointTrajectoryActionFeedback, FollowJointTrajectoryActionGoal, FollowJointTrajectoryActionResult,
-    FollowJointTrajectoryFeedback, FollowJointTrajectoryResult,
+    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+    JointTolerance as JointToleranceMsg,
 };
 use rosrust_msg::std_msgs::Header;
 use rosrust_msg::trajectory_msgs::JointTrajectoryPoint;
@@ -105,6 +107,46 @@ fn goal_id(msg: &GoalID) -> GoalId {
     GoalId { id: msg.id.clone(), stamp_ns: msg.stamp.nanos() }
 }
 
+fn tolerances(goal: &FollowJointTrajectoryGoal) -> GoalTolerances {
+    let list = |v: &[JointToleranceMsg]| {
+        v.iter()
+            .map(|t| JointTolerance {
+                name: t.name.clone(),
+                position: t.position,
+                velocity: t.velocity,
+                acceleration: t.acceleration,
+            })
+            .collect()
+    };
+    GoalTolerances {
+        path: list(&goal.path_tolerance),
+        goal: list(&goal.goal_tolerance),
+        goal_time_s: goal.goal_time_tolerance.seconds(),
+    }
+}
+
+/// The goal's fields this server does not honour (beside the tolerances' velocity and
+/// acceleration, which the core notes): the lines to log.
+fn unhonoured_fields(goal: &FollowJointTrajectoryGoal) -> Vec<String> {
+    let mut notes = Vec::new();
+    let t = &goal.trajectory;
+    if t.header.stamp.nanos() != 0 {
+        notes.push(format!(
+            "trajectory.header.stamp {:.3} s is not honoured: the trajectory starts when the goal is accepted",
+            t.header.stamp.seconds()
+        ));
+    }
+    if t.points.iter().any(|p| !p.accelerations.is_empty()) {
+        notes.push(
+            "points[].accelerations are not honoured (MotoROS interpolates from positions and velocities)".into(),
+        );
+    }
+    if t.points.iter().any(|p| !p.effort.is_empty()) {
+        notes.push("points[].effort is not honoured (position control)".into());
+    }
+    notes
+}
+
 fn status_msg(s: &GoalStatus) -> GoalStatusMsg {
     GoalStatusMsg { goal_id: goal_id_msg(&s.goal_id), status: s.state.code(), text: s.text.clone() }
 }
@@ -142,12 +184,21 @@ impl ActionServer {
         let id = goal_id(&msg.goal_id);
         rosrust::ros_info!("{}: goal {} ({} points)", NS, id.id, msg.goal.trajectory.points.len());
         let trajectory = to_trajectory(&msg.goal.trajectory);
+        let tolerances = tolerances(&msg.goal);
+        let goal_id = id.id.clone();
         let (step, list) = {
             let mut action = lock(&self.action);
             self.refresh(&mut action);
-            let step = action.on_goal((self.clock)(), id, &trajectory, &self.executor());
+            let step = action.on_goal_with((self.clock)(), id, &trajectory, &tolerances, &self.executor());
             (step, action.status_list())
         };
+        let accepted = step.results.iter().all(|r| r.status.goal_id.id != goal_id);
+        if accepted {
+            for note in unhonoured_fields(&msg.goal).iter().chain(&step.notes) {
+                rosrust::ros_warn!("{}: goal {}: {}", NS, goal_id, note);
+                self.reporter.line(format!("{NS}: goal {goal_id}: {note}"));
+            }
+        }
         self.publish(step, list);
     }
 

@@ -14,13 +14,29 @@
 //! - otherwise it is **accepted**: a running goal is preempted first (STOP_MOTION and an empty
 //!   trajectory, old goal PREEMPTED), then the trajectory goes to the driver as a
 //!   `joint_path_command` in controller joint order. If the driver's validation refuses it
-//!   (start position, velocities, limits, not enabled, ...) the goal is ABORTED at once with the
-//!   driver's message and INVALID_GOAL;
-//! - it **succeeds** when the feedback positions are within `goal_threshold_rad` (the
-//!   upstream `~constraints/goal_threshold`, 0.01 rad) of the last point and
-//!   `robot_status.in_motion` is FALSE (or UNKNOWN, as upstream); checking starts once
-//!   in_motion has been TRUE since the goal was accepted or half the trajectory's duration has
-//!   passed;
+//!   (start position, velocities, limits, not enabled, ...) the goal is REJECTED at once with
+//!   the driver's message and INVALID_GOAL, as ros_control's joint_trajectory_controller
+//!   rejects a goal that fails its validation (nothing was sent; a goal the driver answers by
+//!   stopping the running motion is ABORTED);
+//! - the goal's **tolerances** (`control_msgs/FollowJointTrajectoryGoal`), with
+//!   joint_trajectory_controller's meaning of each value: a `JointTolerance.position` > 0 is a
+//!   bound (rad), 0 the server's default, < 0 none. `goal_tolerance`: each joint within its
+//!   bound of the last point for success (default `goal_threshold_rad`, industrial_robot_client's
+//!   0.01 rad). `path_tolerance`: while the goal runs, each joint within its bound of the
+//!   trajectory's own position at that time (linear between points, cubic where both points
+//!   give velocities; default: not checked), the time counted from when `in_motion` first went
+//!   TRUE (the controller's start latency is not a path error), else ABORTED with
+//!   PATH_TOLERANCE_VIOLATED and STOP_MOTION. `goal_time_tolerance` > 0: the goal must succeed
+//!   within the last point's time_from_start plus it, counted from acceptance (the start latency
+//!   is inside: docs/moveit.md), else ABORTED with GOAL_TOLERANCE_VIOLATED and STOP_MOTION; 0:
+//!   no deadline (industrial_robot_client's behaviour; joint_trajectory_controller's default
+//!   `constraints/goal_time` is 0 too). A tolerance naming no controller joint, or a NaN, is
+//!   REJECTED (INVALID_JOINTS / INVALID_GOAL). Velocity and acceleration tolerances are not
+//!   checked: [`Step::notes`] says so for a goal that sets them, for the node to log;
+//! - it **succeeds** when the feedback positions are within the goal tolerance of the last
+//!   point and `robot_status.in_motion` is FALSE (or UNKNOWN, as upstream); checking starts
+//!   once in_motion has been TRUE since the goal was accepted or half the trajectory's duration
+//!   has passed;
 //! - it is **aborted** when feedback stops for `feedback_timeout_s` (1.0 s, the upstream
 //!   watchdog), with STOP_MOTION. control_msgs has no error code for lost feedback (upstream
 //!   leaves 0, SUCCESSFUL): we give PATH_TOLERANCE_VIOLATED, as the path can no longer be checked;
@@ -34,9 +50,6 @@
 //!   `motion_refused`) aborts the goal with the refusal's text (INVALID_GOAL) and STOP_MOTION.
 //!   This is better than upstream, where a refused point leaves the goal ACTIVE until the
 //!   client cancels or times out (§4.7, last point).
-//!
-//! Not done (as upstream): the goal's own `path_tolerance`, `goal_tolerance` and
-//! `goal_time_tolerance` are not read; `goal_threshold_rad` applies to every joint.
 //!
 //! Finished goals stay in the status list for `status_keep_s` (actionlib's 5 s
 //! `status_list_timeout`), so a client always sees its goal's final state before it goes.
@@ -164,6 +177,34 @@ impl ActionConfig {
     }
 }
 
+/// `control_msgs/JointTolerance` (one joint's bound): position (rad), velocity (rad/s),
+/// acceleration (rad/s²); > 0 a bound, 0 the server's default, < 0 none.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointTolerance {
+    pub name: String,
+    pub position: f64,
+    pub velocity: f64,
+    pub acceleration: f64,
+}
+
+/// The tolerances of a `FollowJointTrajectoryGoal`, as received.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GoalTolerances {
+    pub path: Vec<JointTolerance>,
+    pub goal: Vec<JointTolerance>,
+    /// `goal_time_tolerance` (s): > 0 a deadline after the last point's time, 0 none.
+    pub goal_time_s: f64,
+}
+
+/// A goal's tolerances resolved per controller joint (rad; infinity: not checked).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Bounds {
+    path_rad: JointVector,
+    goal_rad: JointVector,
+    /// Deadline after the last point's time_from_start (s), if any.
+    goal_time_s: Option<f64>,
+}
+
 /// What the action server needs of the driver. [`Driver`] implements it; the node wraps it to
 /// report each command on `~command_result`, tests use a fake.
 pub trait MotionExecutor {
@@ -201,7 +242,12 @@ struct Running {
     goal_id: GoalId,
     /// The last point's positions, controller order (rad).
     target_q: JointVector,
+    /// The trajectory as sent (controller order), for the path tolerance.
+    trajectory: Trajectory,
+    bounds: Bounds,
     accepted_s: f64,
+    /// When in_motion first went TRUE after acceptance (s): time zero of the path check.
+    started_s: Option<f64>,
     /// The last point's time_from_start (s).
     duration_s: f64,
     /// in_motion was TRUE at least once since acceptance.
@@ -222,6 +268,9 @@ struct Tracked {
 pub struct Step {
     pub results: Vec<GoalResult>,
     pub status_changed: bool,
+    /// Lines to log: fields of an accepted goal that are not honoured (velocity / acceleration
+    /// tolerances).
+    pub notes: Vec<String>,
 }
 
 /// The action server's state: the status list, the running goal, the latest feedback.
@@ -264,6 +313,9 @@ impl TrajectoryAction {
         if in_motion == InMotion::True {
             if let Some(r) = self.running.as_mut() {
                 r.moved = true;
+                if r.started_s.is_none() {
+                    r.started_s = Some(self.feedback.map_or(r.accepted_s, |(_, t)| t.max(r.accepted_s)));
+                }
             }
         }
     }
@@ -279,8 +331,20 @@ impl TrajectoryAction {
         self.goals.iter().map(|g| g.status.clone()).collect()
     }
 
-    /// A new goal (`goal` topic) with its trajectory as received.
+    /// A new goal (`goal` topic) with its trajectory as received and no tolerances set.
     pub fn on_goal(&mut self, now_s: f64, goal_id: GoalId, traj: &Trajectory, exec: &dyn MotionExecutor) -> Step {
+        self.on_goal_with(now_s, goal_id, traj, &GoalTolerances::default(), exec)
+    }
+
+    /// A new goal (`goal` topic): its trajectory and tolerances as received.
+    pub fn on_goal_with(
+        &mut self,
+        now_s: f64,
+        goal_id: GoalId,
+        traj: &Trajectory,
+        tolerances: &GoalTolerances,
+        exec: &dyn MotionExecutor,
+    ) -> Step {
         let mut step = Step::default();
         if self.goals.iter().any(|g| g.status.goal_id.id == goal_id.id) {
             return step; // actionlib: "Goal already received, ignoring"
@@ -291,8 +355,8 @@ impl TrajectoryAction {
             self.track(now_s, &goal_id, GoalState::Recalled, text, error_code::SUCCESSFUL, &mut step);
             return step;
         }
-        let ordered = match self.check_goal(traj) {
-            Ok(t) => t,
+        let (ordered, bounds) = match self.check_goal(traj).and_then(|t| Ok((t, self.bounds(tolerances)?))) {
+            Ok(x) => x,
             Err((code, text)) => {
                 self.track(now_s, &goal_id, GoalState::Rejected, &text, code, &mut step);
                 return step;
@@ -304,10 +368,14 @@ impl TrajectoryAction {
             self.finish(now_s, &old.goal_id, GoalState::Preempted, &text, error_code::SUCCESSFUL, &mut step);
         }
         self.goals.push(Tracked {
-            status: GoalStatus { goal_id: goal_id.clone(), state: GoalState::Active, text: String::new() },
+            status: GoalStatus { goal_id: goal_id.clone(), state: GoalState::Pending, text: String::new() },
             drop_at_s: None,
         });
         let (outcome, path) = exec.start_path(now_s, &ordered);
+        if outcome.is_accepted() {
+            self.set_state(&goal_id, GoalState::Active);
+            step.notes = unhonoured(tolerances);
+        }
         let target = ordered.points.last().and_then(|p| finite_vector(&p.positions));
         match (&outcome, target) {
             (Outcome::Accepted(m), Some(target_q)) => {
@@ -316,7 +384,10 @@ impl TrajectoryAction {
                 self.running = Some(Running {
                     goal_id,
                     target_q,
+                    trajectory: ordered.clone(),
+                    bounds,
                     accepted_s: now_s,
+                    started_s: None,
                     duration_s: if duration_s.is_finite() { duration_s.max(0.0) } else { 0.0 },
                     moved: false,
                     path,
@@ -328,7 +399,10 @@ impl TrajectoryAction {
                 let text = format!("the last point has no {DOF} positions; {}", stop.message());
                 self.finish(now_s, &goal_id, GoalState::Aborted, &text, error_code::INVALID_GOAL, &mut step);
             }
-            (Outcome::Rejected(m) | Outcome::Stopped(m), _) => {
+            (Outcome::Rejected(m), _) => {
+                self.finish(now_s, &goal_id, GoalState::Rejected, m, error_code::INVALID_GOAL, &mut step);
+            }
+            (Outcome::Stopped(m), _) => {
                 self.finish(now_s, &goal_id, GoalState::Aborted, m, error_code::INVALID_GOAL, &mut step);
             }
         }
@@ -386,12 +460,16 @@ impl TrajectoryAction {
                 }
                 Some((q, _)) if self.reached(&r, &q, now_s) => {
                     let text = format!(
-                        "within {} rad of the last point and stopped (in_motion {:?})",
-                        self.config.goal_threshold_rad, self.in_motion
+                        "within the goal tolerance of the last point and stopped (in_motion {:?})",
+                        self.in_motion
                     );
                     Some((GoalState::Succeeded, text, error_code::SUCCESSFUL))
                 }
-                _ => None,
+                Some((q, t)) => self.violation(&r, &q, t, now_s).map(|text| {
+                    let stop = exec.stop(now_s);
+                    (GoalState::Aborted, format!("{}; {}", text.1, stop.message()), text.0)
+                }),
+                None => None,
             }
         };
         if let Some((state, text, code)) = end {
@@ -402,10 +480,97 @@ impl TrajectoryAction {
         step
     }
 
-    /// §4.7's success rule for the running goal at feedback `q`.
+    /// §4.7's success rule for the running goal at feedback `q`, with the goal's tolerance.
     fn reached(&self, r: &Running, q: &JointVector, now_s: f64) -> bool {
         let checking = r.moved || now_s - r.accepted_s >= 0.5 * r.duration_s;
-        checking && within(q, &r.target_q, self.config.goal_threshold_rad) && self.in_motion != InMotion::True
+        checking && within_each(q, &r.target_q, &r.bounds.goal_rad) && self.in_motion != InMotion::True
+    }
+
+    /// A path or goal-time tolerance the running goal breaks at feedback `q` (received at
+    /// `q_s`): (error code, text naming the joint, the error and the bound).
+    fn violation(&self, r: &Running, q: &JointVector, q_s: f64, now_s: f64) -> Option<(i32, String)> {
+        if let Some(t0) = r.started_s {
+            if r.bounds.path_rad.iter().any(|b| b.is_finite()) {
+                let t = (q_s - t0).max(0.0);
+                if let Some(want) = desired_at(&r.trajectory, t) {
+                    if let Some(j) = (0..DOF).find(|&j| (q[j] - want[j]).abs() > r.bounds.path_rad[j]) {
+                        let text = format!(
+                            "path tolerance violated: {} is {:.4} rad from the trajectory at {:.2} s after motion started (path_tolerance {} rad)",
+                            self.config.joint_names[j],
+                            (q[j] - want[j]).abs(),
+                            t,
+                            r.bounds.path_rad[j]
+                        );
+                        return Some((error_code::PATH_TOLERANCE_VIOLATED, text));
+                    }
+                }
+            }
+        }
+        let limit = r.bounds.goal_time_s?;
+        let late = now_s - r.accepted_s - r.duration_s;
+        if late <= limit {
+            return None;
+        }
+        let worst = (0..DOF)
+            .filter(|&j| (q[j] - r.target_q[j]).abs() > r.bounds.goal_rad[j])
+            .map(|j| {
+                format!(
+                    "{} {:.4} rad (goal_tolerance {})",
+                    self.config.joint_names[j],
+                    (q[j] - r.target_q[j]).abs(),
+                    r.bounds.goal_rad[j]
+                )
+            })
+            .collect::<Vec<_>>();
+        let what = if worst.is_empty() { format!("still in motion ({:?})", self.in_motion) } else { worst.join(", ") };
+        let text = format!(
+            "goal tolerance violated: not at the last point {:.2} s after its time_from_start {:.2} s (goal_time_tolerance {} s, counted from acceptance): {}",
+            late, r.duration_s, limit, what
+        );
+        Some((error_code::GOAL_TOLERANCE_VIOLATED, text))
+    }
+
+    /// The goal's tolerances per controller joint, joint_trajectory_controller's rules; Err
+    /// (INVALID_JOINTS / INVALID_GOAL, text) for a name that is no controller joint or a NaN.
+    fn bounds(&self, t: &GoalTolerances) -> Result<Bounds, (i32, String)> {
+        if !(t.goal_time_s.is_finite() && t.goal_time_s >= 0.0) {
+            return Err((
+                error_code::INVALID_GOAL,
+                format!("goal_time_tolerance {} s: expected a time >= 0", t.goal_time_s),
+            ));
+        }
+        let resolve = |list: &[JointTolerance], field: &str, default: f64| -> Result<JointVector, (i32, String)> {
+            let mut out = JointVector::repeat(default);
+            for tol in list {
+                let Some(j) = self.config.joint_names.iter().position(|n| n == &tol.name) else {
+                    return Err((
+                        error_code::INVALID_JOINTS,
+                        format!("{field}: joint `{}` is not one of {}", tol.name, self.config.joint_names.join(", ")),
+                    ));
+                };
+                for (what, v) in
+                    [("position", tol.position), ("velocity", tol.velocity), ("acceleration", tol.acceleration)]
+                {
+                    if !v.is_finite() {
+                        return Err((
+                            error_code::INVALID_GOAL,
+                            format!("{field} of {}: {what} = {v}: expected a number", tol.name),
+                        ));
+                    }
+                }
+                out[j] = match tol.position {
+                    p if p > 0.0 => p,
+                    p if p < 0.0 => f64::INFINITY,
+                    _ => default,
+                };
+            }
+            Ok(out)
+        };
+        Ok(Bounds {
+            path_rad: resolve(&t.path, "path_tolerance", f64::INFINITY)?,
+            goal_rad: resolve(&t.goal, "goal_tolerance", self.config.goal_threshold_rad)?,
+            goal_time_s: (t.goal_time_s > 0.0).then_some(t.goal_time_s),
+        })
     }
 
     /// The action server's own checks before a goal is accepted: the trajectory in controller
@@ -445,6 +610,12 @@ impl TrajectoryAction {
         }
     }
 
+    fn set_state(&mut self, goal_id: &GoalId, state: GoalState) {
+        if let Some(g) = self.goals.iter_mut().find(|g| &g.status.goal_id == goal_id) {
+            g.status.state = state;
+        }
+    }
+
     fn set_text(&mut self, goal_id: &GoalId, text: &str) {
         if let Some(g) = self.goals.iter_mut().find(|g| &g.status.goal_id == goal_id) {
             g.status.text = text.to_string();
@@ -455,6 +626,62 @@ impl TrajectoryAction {
 /// Every joint of `q` within `threshold_rad` of `target`.
 pub fn within(q: &JointVector, target: &JointVector, threshold_rad: f64) -> bool {
     (q - target).amax() <= threshold_rad
+}
+
+/// Every joint of `q` within its own bound of `target` (rad; infinity: any).
+fn within_each(q: &JointVector, target: &JointVector, bounds_rad: &JointVector) -> bool {
+    (0..DOF).all(|j| (q[j] - target[j]).abs() <= bounds_rad[j])
+}
+
+/// The lines to log for the tolerances of an accepted goal that are not checked.
+pub fn unhonoured(t: &GoalTolerances) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (field, list) in [("path_tolerance", &t.path), ("goal_tolerance", &t.goal)] {
+        for tol in list {
+            for (what, v) in [("velocity", tol.velocity), ("acceleration", tol.acceleration)] {
+                if v != 0.0 {
+                    notes.push(format!(
+                        "{field} of {}: {what} {v} is not checked (only position tolerances are)",
+                        tol.name
+                    ));
+                }
+            }
+        }
+    }
+    notes
+}
+
+/// The trajectory's position `t_s` after its start (controller order): linear between points,
+/// cubic Hermite where both ends give `DOF` velocities; the first point before it starts, the
+/// last after it ends. None when a point has no `DOF` finite positions.
+pub fn desired_at(traj: &Trajectory, t_s: f64) -> Option<JointVector> {
+    let first = traj.points.first()?;
+    if t_s <= first.time_from_start_s {
+        return finite_vector(&first.positions);
+    }
+    for w in traj.points.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if t_s > b.time_from_start_s {
+            continue;
+        }
+        let (qa, qb) = (finite_vector(&a.positions)?, finite_vector(&b.positions)?);
+        let h = b.time_from_start_s - a.time_from_start_s;
+        if h <= 0.0 {
+            return Some(qb);
+        }
+        let s = (t_s - a.time_from_start_s) / h;
+        return Some(match (finite_vector(&a.velocities), finite_vector(&b.velocities)) {
+            (Some(va), Some(vb)) => {
+                let (s2, s3) = (s * s, s * s * s);
+                qa * (2.0 * s3 - 3.0 * s2 + 1.0)
+                    + va * ((s3 - 2.0 * s2 + s) * h)
+                    + qb * (-2.0 * s3 + 3.0 * s2)
+                    + vb * ((s3 - s2) * h)
+            }
+            _ => qa + (qb - qa) * s,
+        });
+    }
+    finite_vector(&traj.points.last()?.positions)
 }
 
 /// `traj` with its joints in controller order: names replaced, and every positions / velocities
@@ -716,14 +943,14 @@ mod tests {
     }
 
     #[test]
-    fn a_goal_the_driver_refuses_is_aborted_with_its_message() {
+    fn a_goal_the_driver_refuses_is_rejected_with_its_message() {
         let mut a = server();
         let fake = Fake::default();
         let text = "Validation failed: Trajectory doesn't start at current position.";
         *fake.answer.borrow_mut() = Some(Outcome::Rejected(text.into()));
         let step = a.on_goal(0.0, id("g1", 1), &two_points(), &fake);
         let r = &step.results[0];
-        assert_eq!((r.status.state, r.error_code), (GoalState::Aborted, error_code::INVALID_GOAL));
+        assert_eq!((r.status.state, r.error_code), (GoalState::Rejected, error_code::INVALID_GOAL));
         assert_eq!((r.status.text.as_str(), r.error_string.as_str()), (text, text));
         assert!(a.running().is_none());
         *fake.answer.borrow_mut() =
@@ -731,6 +958,121 @@ mod tests {
         let step = a.on_goal(0.1, id("g2", 2), &two_points(), &fake);
         assert_eq!(step.results[0].status.state, GoalState::Aborted);
         assert!(step.results[0].error_string.starts_with("Trajectory splicing"));
+    }
+
+    fn tol(name: &str, position: f64) -> JointTolerance {
+        JointTolerance { name: name.into(), position, ..Default::default() }
+    }
+
+    #[test]
+    fn a_goal_tolerance_per_joint_replaces_the_threshold_and_minus_one_frees_a_joint() {
+        let mut a = server();
+        let fake = Fake::default();
+        let n = names();
+        let t = GoalTolerances { goal: vec![tol(&n[0], 0.05), tol(&n[1], -1.0)], ..Default::default() };
+        assert!(a.on_goal_with(0.0, id("g1", 1), &two_points(), &t, &fake).results.is_empty());
+        let mut q = target();
+        q[0] -= 0.04; // inside joint 1's 0.05 rad, outside the default 0.01
+        q[1] += 3.0; // joint 2 is free
+        q[2] += 0.011; // joint 3 keeps the default 0.01 rad
+        a.on_feedback(q, 1.5);
+        assert!(a.update(1.5, &fake).results.is_empty(), "joint 3 is 0.011 rad away");
+        q[2] -= 0.002;
+        a.on_feedback(q, 1.6);
+        let r = a.update(1.6, &fake).results.pop().expect("a result");
+        assert_eq!((r.status.state, r.error_code), (GoalState::Succeeded, error_code::SUCCESSFUL));
+    }
+
+    #[test]
+    fn goal_time_tolerance_aborts_with_goal_tolerance_violated_after_the_deadline() {
+        let mut a = server();
+        let fake = Fake::default();
+        let t = GoalTolerances { goal_time_s: 0.5, ..Default::default() };
+        a.on_goal_with(10.0, id("g1", 1), &two_points(), &t, &fake);
+        a.on_in_motion(InMotion::True);
+        let mut q = target();
+        q[0] -= 0.1;
+        a.on_feedback(q, 12.5);
+        assert!(a.update(12.5, &fake).results.is_empty(), "2.0 s + 0.5 s: not yet late");
+        a.on_feedback(q, 12.52);
+        let r = a.update(12.52, &fake).results.pop().expect("a result");
+        assert_eq!((r.status.state, r.error_code), (GoalState::Aborted, error_code::GOAL_TOLERANCE_VIOLATED));
+        assert!(r.error_string.contains("joint_1_s 0.1000 rad"), "{}", r.error_string);
+        assert!(r.error_string.contains("goal_time_tolerance 0.5 s"), "{}", r.error_string);
+        assert_eq!(fake.calls(), ["path", "stop"]);
+        // Without goal_time_tolerance there is no deadline (industrial_robot_client).
+        let mut a = server();
+        a.on_goal(10.0, id("g2", 2), &two_points(), &fake);
+        a.on_feedback(q, 30.0);
+        assert!(a.update(30.0, &fake).results.is_empty());
+    }
+
+    #[test]
+    fn path_tolerance_is_checked_from_the_motion_start_and_aborts_with_path_tolerance_violated() {
+        let mut a = server();
+        let fake = Fake::default();
+        let n = names();
+        let t = GoalTolerances { path: vec![tol(&n[0], 0.02)], ..Default::default() };
+        a.on_goal_with(0.0, id("g1", 1), &two_points(), &t, &fake);
+        // 0.7 s of start latency at q0: no path error (the check starts with the motion).
+        a.on_feedback(q0(), 0.7);
+        assert!(a.update(0.7, &fake).results.is_empty());
+        a.on_in_motion(InMotion::True);
+        // 1 s after the start the linear trajectory is half-way (q0 + 0.1 rad on joint 1).
+        let mut q = q0();
+        q[0] += 0.1 - 0.019;
+        a.on_feedback(q, 1.7);
+        assert!(a.update(1.7, &fake).results.is_empty(), "0.019 rad behind, within 0.02");
+        q[0] -= 0.002;
+        a.on_feedback(q, 1.7 + 1e-9);
+        let r = a.update(1.71, &fake).results.pop().expect("a result");
+        assert_eq!((r.status.state, r.error_code), (GoalState::Aborted, error_code::PATH_TOLERANCE_VIOLATED));
+        assert!(r.error_string.starts_with("path tolerance violated: joint_1_s is 0.0210 rad"), "{}", r.error_string);
+        assert_eq!(fake.calls(), ["path", "stop"]);
+    }
+
+    #[test]
+    fn bad_tolerances_are_rejected_and_unchecked_fields_are_noted() {
+        let mut a = server();
+        let fake = Fake::default();
+        let t = GoalTolerances { path: vec![tol("elbow", 0.1)], ..Default::default() };
+        let r = a.on_goal_with(0.0, id("g1", 1), &two_points(), &t, &fake).results.pop().unwrap();
+        assert_eq!((r.status.state, r.error_code), (GoalState::Rejected, error_code::INVALID_JOINTS));
+        assert!(
+            r.error_string.starts_with("path_tolerance: joint `elbow` is not one of joint_1_s"),
+            "{}",
+            r.error_string
+        );
+        let t = GoalTolerances { goal_time_s: -1.0, ..Default::default() };
+        let r = a.on_goal_with(0.0, id("g2", 2), &two_points(), &t, &fake).results.pop().unwrap();
+        assert_eq!((r.status.state, r.error_code), (GoalState::Rejected, error_code::INVALID_GOAL));
+        let t = GoalTolerances { goal: vec![tol(&names()[0], f64::NAN)], ..Default::default() };
+        let r = a.on_goal_with(0.0, id("g3", 3), &two_points(), &t, &fake).results.pop().unwrap();
+        assert_eq!(r.status.state, GoalState::Rejected);
+        assert!(fake.calls().is_empty(), "nothing sent for a rejected goal");
+        let mut v = tol(&names()[2], 0.1);
+        v.velocity = 0.5;
+        let t = GoalTolerances { path: vec![v], ..Default::default() };
+        let step = a.on_goal_with(0.0, id("g4", 4), &two_points(), &t, &fake);
+        assert!(step.results.is_empty());
+        assert_eq!(
+            step.notes,
+            ["path_tolerance of joint_3_u: velocity 0.5 is not checked (only position tolerances are)"]
+        );
+    }
+
+    #[test]
+    fn desired_positions_interpolate_linearly_or_cubically() {
+        let mut t = two_points();
+        let mid = desired_at(&t, 1.0).unwrap();
+        assert!((mid[0] - (q0()[0] + 0.1)).abs() < 1e-12);
+        assert_eq!(desired_at(&t, -1.0).unwrap(), q0());
+        assert_eq!(desired_at(&t, 5.0).unwrap(), target());
+        // Zero end velocities (given): the cubic is also half-way at the middle, slower near the ends.
+        t.points[0].velocities = vec![0.0; DOF];
+        t.points[1].velocities = vec![0.0; DOF];
+        let quarter = desired_at(&t, 0.5).unwrap();
+        assert!((quarter[0] - (q0()[0] + 0.2 * 0.15625)).abs() < 1e-12, "{}", quarter[0]);
     }
 
     #[test]
@@ -911,14 +1253,14 @@ mod tests {
     }
 
     #[test]
-    fn with_the_driver_a_goal_off_the_current_position_is_aborted_with_its_text() {
+    fn with_the_driver_a_goal_off_the_current_position_is_rejected_with_its_text() {
         let mut rig = Rig::new();
         let mut start = rig.q();
         start[1] += 0.01;
         let goal = rig.goal_from(start, 0.2);
         let step = rig.action.on_goal(rig.t_s, id("g1", 1), &goal, &rig.driver);
         let r = &step.results[0];
-        assert_eq!(r.status.state, GoalState::Aborted);
+        assert_eq!((r.status.state, r.error_code), (GoalState::Rejected, error_code::INVALID_GOAL));
         assert_eq!(r.error_string, "Validation failed: Trajectory doesn't start at current position.");
     }
 
