@@ -53,7 +53,7 @@
     <param if="$(eval path_start_tolerance_rad != '')" name="path_start_tolerance_rad" value="$(arg path_start_tolerance_rad)"/>
     <param if="$(eval max_state_age_s != '')" name="max_state_age_s" value="$(arg max_state_age_s)"/>
     <param if="$(eval auto_mode != '')" name="auto_mode" value="$(arg auto_mode)"/>
-    <param if="$(eval urdf_file != '')" name="urdf_file" value="$(arg urdf_file)"/>
+    <param if="$(eval urdf_file != '')" name="urdf_file" value="$(eval urdf_file if urdf_file[:1] in ('', '/') else env('PWD') + '/' + urdf_file)"/>
     <param if="$(eval drop_every_nth != '')" name="fault/drop_every_nth" value="$(arg drop_every_nth)"/>
     <param if="$(eval estop != '')" name="fault/estop" value="$(arg estop)"/>
     <param if="$(eval alarm_code != '')" name="fault/alarm_code" value="$(arg alarm_code)"/>

@@ -19,7 +19,7 @@
 
   <node pkg="motomini_dik" type="path_planning_input" name="path_planning_input" output="$(arg output)" required="$(arg required)">
     <rosparam command="load" file="$(find motomini_dik)/config/path_planning_input.yaml"/>
-    <param name="path_file" value="$(arg path_file)"/>
+    <param name="path_file" value="$(eval path_file if path_file[:1] in ('', '/') else env('PWD') + '/' + path_file)"/>
     <rosparam if="$(eval orientation != '')" param="orientation" subst_value="true">$(arg orientation)</rosparam>
   </node>
 
@@ -32,7 +32,7 @@
     <param if="$(eval feedforward != '')" name="feedforward" value="$(arg feedforward)"/>
     <param if="$(eval latency_compensation != '')" name="latency_compensation" type="str" value="$(arg latency_compensation)"/>
     <param if="$(eval on_fault != '')" name="on_fault" value="$(arg on_fault)"/>
-    <param if="$(eval scene != '')" name="scene" value="$(arg scene)"/>
+    <param if="$(eval scene != '')" name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
     <param if="$(eval on_path_collision != '')" name="on_path_collision" value="$(arg on_path_collision)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>

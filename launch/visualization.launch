@@ -12,11 +12,12 @@
   <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz"/>
 
   <node pkg="motomini_dik" type="scene_visualizer" name="scene_visualizer" output="screen">
-    <param name="scene" value="$(arg scene)"/>
-    <param name="path_file" value="$(arg path_file)"/>
+    <param name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
+    <param name="path_file" value="$(eval path_file if path_file[:1] in ('', '/') else env('PWD') + '/' + path_file)"/>
     <param name="rate" value="5"/>  <!-- an integer: read as a number like every float parameter -->
     <param name="min_step" value="0.001"/>
   </node>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)" output="log"/>
+  <arg name="rviz_config_path" value="$(eval rviz_config if rviz_config[:1] in ('', '/') else env('PWD') + '/' + rviz_config)"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config_path)" output="log"/>
 </launch>
