@@ -3,28 +3,28 @@
      plus robot_state_publisher on urdf/motomini.urdf (TF for rviz).
      Run:  roslaunch motomini_dik motomini_mock.launch [exit_when_done:=true] [preset:=slow] ...
      Parameters: config/path_planning_input.yaml, config/smooth_trajectory_generation.yaml
-     (documented there) and config/mock_driver.yaml (the mock). An empty arg keeps the file's value.
+     (documented there) and config/mock_driver.yaml (the mock). An arg left at "yaml" keeps the file's value.
      Nodes are required: when the trajectory node ends (exit_when_done, a fault) the launch ends. -->
 <launch>
-  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="data file to track"/>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="data file to track (a relative path is taken from the folder roslaunch started in)"/>
   <arg name="mode" default="streaming" doc="streaming (closed-loop DIK), trajectory (the same DIK computed ahead, one joint_path_command) or position (one joint_path_command per point)"/>
   <arg name="preset" default="fast" doc="slow (K 2.0, k 0.05), fast (K 3.25, k 0.05) or custom"/>
-  <arg name="gain" default="" doc="K (1/s), overrides the preset"/>
-  <arg name="damping" default="" doc="k of eq. 19, overrides the preset"/>
-  <arg name="feedforward" default="" doc="true: v_d + K e; false: the paper's eq. 23 (K e only)"/>
-  <arg name="latency_compensation" default="" doc="auto, off, or a delay in seconds"/>
-  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw], for data files without roll/pitch/yaw columns (a file with them is followed point by point; current or an explicit list is then an error)"/>
-  <arg name="on_fault" default="" doc="exit or wait"/>
-  <arg name="scene" default="" doc="scene YAML for the online clearance guard (empty: only live spheres from the obstacles topic). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
-  <arg name="on_path_collision" default="" doc="refuse or guard (tracking.launch)"/>
+  <arg name="gain" default="yaml" doc="K (1/s), overrides the preset; yaml: the yaml's"/>
+  <arg name="damping" default="yaml" doc="k of eq. 19, overrides the preset"/>
+  <arg name="feedforward" default="yaml" doc="true: v_d + K e; false: the paper's eq. 23 (K e only)"/>
+  <arg name="latency_compensation" default="yaml" doc="auto, off, or a delay in seconds"/>
+  <arg name="orientation" default="yaml" doc="tool_down, current, or [roll, pitch, yaw], for data files without roll/pitch/yaw columns (a file with them is followed point by point; current or an explicit list is then an error)"/>
+  <arg name="on_fault" default="yaml" doc="exit or wait"/>
+  <arg name="scene" default="none" doc="scene YAML for the online clearance guard (none: only live spheres from the obstacles topic; a relative path is taken from the folder roslaunch started in). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
+  <arg name="on_path_collision" default="yaml" doc="refuse or guard (tracking.launch)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
-  <arg name="latency" default="" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
-  <arg name="noise" default="" doc="mock only: joint position noise (rad, sd)"/>
-  <arg name="initial_positions" default="" doc="mock only: start joint positions (rad)"/>
+  <arg name="latency" default="yaml" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
+  <arg name="noise" default="yaml" doc="mock only: joint position noise (rad, sd)"/>
+  <arg name="initial_positions" default="yaml" doc="mock only: start joint positions (rad)"/>
   <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
   <arg name="record" default="false" doc="rosbag the run (launch/record.launch)"/>
-  <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag"/>
-  <arg name="output" default="screen"/>
+  <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag" doc="rosbag file of record:=true (a relative path is taken from the folder roslaunch started in)"/>
+  <arg name="output" default="screen" doc="screen or log: where the nodes' output goes"/>
   <arg name="required" default="true" doc="end the launch when a tracking node ends (tests set false)"/>
 
   <param name="robot_description" textfile="$(find motomini_dik)/urdf/motomini.urdf"/>

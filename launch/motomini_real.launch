@@ -12,23 +12,23 @@
   <arg name="robot_ip" doc="IP address of the YRC1000micro (required)"/>
   <arg name="driver" default="native" doc="native (this project's MotoROS driver) or motoman_driver (ros-industrial's, patched)"/>
   <arg name="controller" default="yrc1000" doc="motoman_driver controller type (driver:=motoman_driver only)"/>
-  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt"/>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="data file to track (a relative path is taken from the folder roslaunch started in)"/>
   <arg name="mode" default="streaming" doc="streaming (closed-loop DIK), trajectory (the same DIK computed ahead, one joint_path_command: runs on an unpatched motoman_driver too) or position"/>
-  <arg name="preset" default="fast"/>
-  <arg name="gain" default=""/>
-  <arg name="damping" default=""/>
-  <arg name="feedforward" default=""/>
-  <arg name="latency_compensation" default=""/>
-  <arg name="orientation" default="" doc="tool_down, current, or [roll, pitch, yaw] for data files without rpy columns (see motomini_mock.launch)"/>
-  <arg name="on_fault" default=""/>
-  <arg name="scene" default="" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
-  <arg name="on_path_collision" default="" doc="refuse (default) or guard"/>
-  <arg name="exit_when_done" default="false"/>
+  <arg name="preset" default="fast" doc="slow (K 2.0, k 0.05), fast (K 3.25, k 0.05) or custom"/>
+  <arg name="gain" default="yaml" doc="K (1/s), overrides the preset; yaml: the yaml's"/>
+  <arg name="damping" default="yaml" doc="k of eq. 19, overrides the preset; yaml: the yaml's"/>
+  <arg name="feedforward" default="yaml" doc="true: v_d + K e; false: the paper's eq. 23 (K e only); yaml: the yaml's"/>
+  <arg name="latency_compensation" default="yaml" doc="auto, off, or a delay in seconds; yaml: the yaml's"/>
+  <arg name="orientation" default="yaml" doc="tool_down, current, or [roll, pitch, yaw] for data files without rpy columns (see motomini_mock.launch)"/>
+  <arg name="on_fault" default="yaml" doc="exit or wait; yaml: the yaml's"/>
+  <arg name="scene" default="none" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
+  <arg name="on_path_collision" default="yaml" doc="refuse (default) or guard"/>
+  <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
   <arg name="required" default="true" doc="end the launch when a tracking node ends (tests set false)"/>
   <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
-  <arg name="record" default="false"/>
-  <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag"/>
-  <arg name="output" default="screen"/>
+  <arg name="record" default="false" doc="rosbag the run (launch/record.launch)"/>
+  <arg name="bag" default="$(optenv ROS_HOME /tmp)/motomini_run.bag" doc="rosbag file of record:=true (a relative path is taken from the folder roslaunch started in)"/>
+  <arg name="output" default="screen" doc="screen or log: where the nodes' output goes"/>
 
   <param name="robot_description" textfile="$(find motomini_dik)/urdf/motomini.urdf"/>
   <rosparam param="controller_joint_names">[joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]</rosparam>

@@ -8,8 +8,8 @@
   <arg name="motion_port" default="50240" doc="MotoROS motion server port"/>
   <arg name="state_port" default="50241" doc="MotoROS state server port"/>
   <arg name="io_port" default="50242" doc="MotoROS I/O server port"/>
-  <arg name="controller_joint_names" default="[joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]"/>
-  <arg name="output" default="screen"/>
+  <arg name="controller_joint_names" default="[joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]" doc="the controller's joint names, in order (the ROS parameter controller_joint_names)"/>
+  <arg name="output" default="screen" doc="screen or log: where the node's output goes"/>
 
   <param name="robot_ip_address" value="$(arg robot_ip)"/>
   <rosparam param="controller_joint_names" subst_value="true">$(arg controller_joint_names)</rosparam>

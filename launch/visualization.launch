@@ -6,10 +6,10 @@
      Args: scene (scene YAML: obstacles and frame), path_file (planned data file, "" = none),
      rviz (false: markers only, e.g. for a headless recording), rviz_config. -->
 <launch>
-  <arg name="scene" default="$(find motomini_dik)/config/paper_scene.yaml"/>
-  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt"/>
-  <arg name="rviz" default="true"/>
-  <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz"/>
+  <arg name="scene" default="$(find motomini_dik)/config/paper_scene.yaml" doc="scene YAML: obstacles and frame (relative: from the folder roslaunch started in)"/>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="planned data file drawn as a line (empty: none)"/>
+  <arg name="rviz" default="true" doc="false: markers only (e.g. for a headless recording)"/>
+  <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz" doc="RViz configuration file"/>
 
   <node pkg="motomini_dik" type="scene_visualizer" name="scene_visualizer" output="screen">
     <param name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
