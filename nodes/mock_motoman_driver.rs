@@ -12,6 +12,8 @@
 mod driver_node;
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -124,8 +126,10 @@ fn main() {
     if let Err(e) = read_settings().and_then(run) {
         rosrust::ros_fatal!("{}", e);
         eprintln!("mock_motoman_driver: {e}");
+        shutdown::leave_graph();
         std::process::exit(1);
     }
+    shutdown::leave_graph();
 }
 
 fn run(s: Settings) -> Result<(), String> {

@@ -16,6 +16,8 @@
 mod driver_node;
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 
 use std::time::Duration;
 
@@ -93,8 +95,10 @@ fn main() {
     if let Err(e) = run() {
         rosrust::ros_fatal!("{}", e);
         eprintln!("motoros_driver: {e}");
+        shutdown::leave_graph();
         std::process::exit(1);
     }
+    shutdown::leave_graph();
 }
 
 fn run() -> Result<(), String> {

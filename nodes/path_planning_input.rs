@@ -20,6 +20,8 @@
 
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 use params::{param_f64, param_string};
 
 use motomini_dik::datafile;
@@ -160,6 +162,8 @@ fn main() {
         println!("ERROR path_planning_input: {e}");
         // Give rosout a moment to carry the message before the process ends.
         std::thread::sleep(std::time::Duration::from_millis(300));
+        shutdown::leave_graph();
         std::process::exit(1);
     }
+    shutdown::leave_graph();
 }

@@ -16,6 +16,8 @@
 
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 use params::{param, param_f64};
 
 use std::sync::{Arc, Mutex};
@@ -111,6 +113,8 @@ fn main() {
         rosrust::ros_err!("scene_visualizer: {e}");
         eprintln!("scene_visualizer: {e}");
         std::thread::sleep(std::time::Duration::from_millis(300));
+        shutdown::leave_graph();
         std::process::exit(1);
     }
+    shutdown::leave_graph();
 }

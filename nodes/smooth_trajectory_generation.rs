@@ -31,6 +31,8 @@
 
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 use params::{param_bool, param_f64};
 #[path = "common/obstacles.rs"]
 mod obstacles;
@@ -1585,5 +1587,6 @@ fn main() {
     rosrust::ros_info!("smooth_trajectory_generation: exiting with status {code}");
     // Let the last messages (empty command, status, rosout) leave before the process ends.
     std::thread::sleep(Duration::from_millis(300));
+    shutdown::leave_graph();
     std::process::exit(code);
 }

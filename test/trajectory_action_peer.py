@@ -243,9 +243,12 @@ class TrajectoryActionTest(unittest.TestCase):
         self.assertTrue(p.wait_for(lambda: abs(p.q()[j] - start[j]) > 1e-3, 5.0), "never moved")
         latency = time.time() - t0
         self.assertTrue(p.client.wait_for_result(rospy.Duration(10.0)))
+        total = time.time() - t0
         self.assertEqual(p.client.get_state(), GoalStatus.SUCCEEDED, p.client.get_goal_status_text())
-        print("start latency (goal sent -> arm moved 1e-3 rad): %.3f s" % latency)
-        rospy.loginfo("start latency (goal sent -> arm moved 1e-3 rad): %.3f s", latency)
+        line = ("start latency (goal sent -> arm moved 1e-3 rad): %.3f s; a 1.0 s goal SUCCEEDED after %.3f s"
+                % (latency, total))
+        print(line)
+        rospy.loginfo(line)
         self.assertLess(latency, 2.0, "docs/moveit.md's margin assumes well under 2 s")
 
     def test_path_tolerance_kept_succeeds_and_broken_aborts(self):
