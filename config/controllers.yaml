@@ -14,12 +14,13 @@ controller_list:
     joints: [joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]
 
 # MoveIt's trajectory execution monitor (trajectory_execution.launch.xml params): a goal of
-# duration T is aborted by MoveIt after T * scaling + margin. The start latency measured by
-# test/trajectory_action.test (goal sent -> the arm moved 1e-3 rad) is 0.78 s on the mock,
-# plus the settling to within the goal tolerance: docs/moveit.md.
+# duration T is aborted by MoveIt after T * scaling + margin. test/trajectory_action.test
+# measures on the mock: the arm moves 0.78 s after the goal, and a 1.0 s goal SUCCEEDS after
+# 1.77 s (T + 0.77 s), so MoveIt's default margin 0.5 s aborts every goal shorter than about
+# 1.35 s. 1.5 s = the 0.77 s overhead + MoveIt's own 0.5 s + some: docs/moveit.md.
 trajectory_execution:
   allowed_execution_duration_scaling: 1.2
-  allowed_goal_duration_margin: 2.0
+  allowed_goal_duration_margin: 1.5
   # The driver refuses a trajectory whose first point is off the current position (REJECTED,
   # "Trajectory doesn't start at current position"); MoveIt checks its own start first.
   allowed_start_tolerance: 0.01
