@@ -1,5 +1,6 @@
-# Sourced by the project's scripts (not by users' shells): the environment every ROS tool and
-# cargo call of the project runs in.
+# Sourced by the project's scripts (not by users' shells: it replaces PYTHONPATH; for a shell
+# with the project's environment added to yours, run `scripts/ros bash`): the environment every
+# ROS tool and cargo call of the project runs in.
 #  - /usr/bin before any pyenv/virtualenv python3: Debian's ROS tools (rostest, hztest, rospy
 #    peers) need Debian's python3 with its ROS modules.
 #  - cargo's own bin folder first, so the rustup toolchain builds the nodes.

@@ -42,6 +42,11 @@ class Series:
             msg_class, self.topic, self.evaluate = rostopic.get_topic_class(spec)
             if msg_class is None:
                 if time.monotonic() > deadline:
+                    published = [t for t, _ in rospy.get_published_topics()]
+                    under = [t for t in published if spec.startswith(t.rstrip("/") + "/")]
+                    if under:
+                        raise SystemExit("live_plot: %s: %s has no field %s (see rosmsg show of its type)"
+                                         % (spec, under[0], spec[len(under[0]):]))
                     raise SystemExit("live_plot: %s: no such topic is published (waited %.0f s; see rostopic list)" % (spec, wait))
                 time.sleep(0.2)
         if self.evaluate is None:

@@ -8,7 +8,8 @@ checked by loading their class the way rostopic does (roslib.message.get_message
 scripts/ros): "Cannot load message class" is what a user saw before.
 
 The topic list comes from the master (every topic with a publisher other than this peer), and
-must hold at least EXPECTED, so a run that publishes nothing cannot pass.
+must hold at least EXPECTED, so a run that publishes nothing cannot pass. Meanwhile
+scripts/live_plot (the live plot that replaces rqt_plot) samples the tracking error headless.
 """
 import os
 import subprocess
@@ -75,8 +76,17 @@ class TopicsEchoTest(unittest.TestCase):
 
         # The tracking node's topics first: they carry messages only while the arm tracks.
         topics.sort(key=lambda t: (not t.startswith("/smooth_trajectory_generation/"), t))
+        png = os.path.join(os.environ.get("ROS_HOME", "/tmp"), "topics_echo_live_plot.png")
+        live_plot = [os.path.join(os.path.dirname(HERE), "scripts", "live_plot"),
+                     "/smooth_trajectory_generation/tracking_error/position_norm_m", "--duration", "4", "--save", png]
         with ThreadPoolExecutor(max_workers=8) as pool:
+            plotted = pool.submit(run, live_plot, 60)
             results = list(pool.map(echo, topics))
+        # scripts/live_plot (rqt_plot's replacement) sampled the tracking error headless.
+        code, out = plotted.result()
+        self.assertEqual(code, 0, out)
+        self.assertRegex(out, r"position_norm_m: [1-9][0-9]* samples", out)
+        self.assertTrue(os.path.getsize(png) > 0)
         failures = []
         echoed = []
         for topic, code, out in results:
