@@ -24,7 +24,7 @@ use motomini_dik::motoros::driver::{Driver, DriverConfig};
 use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::link::{MotionLink, StateSource};
 use motomini_dik::motoros::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
-use motomini_dik::motoros::{paper_start_q, MOTOMINI_JOINT_NAMES};
+use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use params::{param, param_f64};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 
@@ -84,6 +84,7 @@ fn read_settings() -> Result<Settings, String> {
     p.velocity_noise_rad_s = param_f64("~velocity_noise_rad_s", p.velocity_noise_rad_s)?;
     p.noise_seed = param::<i32>("~noise_seed")?.map(|s| s as u64).unwrap_or(p.noise_seed);
     firmware.queue_increments = param_usize("~firmware_queue_size", firmware.queue_increments)?;
+    firmware.start_traj_mode_s = param_f64("~enable_delay_s", firmware.start_traj_mode_s)?;
     firmware.start_tolerance_rad = param_vector("~stream_start_tolerance_rad", firmware.start_tolerance_rad)?;
     firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
 
