@@ -34,7 +34,7 @@ EXPECTED = {
 }
 # Topics that carry events only: they may stay silent during a run without a fault.
 EVENTS = ("motion_refused", "command_result", "joint_trajectory_action/result",
-          "joint_trajectory_action/feedback", "joint_path_command", "/rosout_agg", "obstacles")
+          "joint_trajectory_action/feedback", "joint_path_command", "/rosout", "/rosout_agg", "obstacles")
 ECHO_TIMEOUT_S = 25.0
 
 
