@@ -1389,15 +1389,17 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
         let shared = shared.clone();
         subs.push(
             rosrust::subscribe("robot_status", 10, move |msg: RobotStatus| {
-                let sample = StatusSample {
-                    received_s: now_s(),
-                    e_stopped: msg.e_stopped.val == 1,
-                    drives_powered: msg.drives_powered.val == 1,
-                    motion_possible: msg.motion_possible.val == 1,
-                    in_error: msg.in_error.val == 1,
-                    in_motion: msg.in_motion.val == 1,
-                    error_code: msg.error_code,
-                };
+                // Values outside the TriState enum or UNKNOWN where one is needed: unsafe
+                // (supervisor::robot_status_fault, the same rule in every mode).
+                let sample = StatusSample::from_tri_states(
+                    now_s(),
+                    msg.e_stopped.val.into(),
+                    msg.drives_powered.val.into(),
+                    msg.motion_possible.val.into(),
+                    msg.in_error.val.into(),
+                    msg.in_motion.val.into(),
+                    msg.error_code,
+                );
                 shared.lock().unwrap().feedback.status = Some(sample);
             })
             .map_err(|e| format!("subscribe robot_status: {e}"))?,

@@ -288,6 +288,7 @@ impl<A: SimArm> SimDriver<A> {
                 in_error: false,
                 in_motion: false,
                 error_code: 0,
+                invalid: None,
             },
             silent_until_s: f64::NEG_INFINITY,
             start_tolerance_rad: None,

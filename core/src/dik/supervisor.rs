@@ -23,6 +23,7 @@ pub struct JointSample {
 }
 
 /// One `robot_status` message (industrial_msgs/RobotStatus, TriState TRUE read as true).
+/// Build it with [`StatusSample::from_tri_states`], which applies [`robot_status_fault`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StatusSample {
     pub received_s: f64,
@@ -32,6 +33,76 @@ pub struct StatusSample {
     pub in_error: bool,
     pub in_motion: bool,
     pub error_code: i32,
+    /// The first field whose value the rules cannot use ([`robot_status_fault`]): while set,
+    /// [`DriverFeedback::stop_reason`] stops the arm naming it.
+    pub invalid: Option<StatusFault>,
+}
+
+/// A `robot_status` TriState field with a value the safety rules cannot use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StatusFault {
+    /// `e_stopped`, `in_error`, `drives_powered`, `motion_possible` or `in_motion`.
+    pub field: &'static str,
+    pub value: i32,
+}
+
+impl std::fmt::Display for StatusFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let expected = if self.field == "in_motion" { "0, 1 or -1 (UNKNOWN)" } else { "0 or 1" };
+        let name = if self.value == -1 { " (UNKNOWN)" } else { "" };
+        write!(f, "{} = {}{name}, expected {expected}: the arm's state cannot be judged safe", self.field, self.value)
+    }
+}
+
+/// The one rule on `robot_status` values, for every mode and for the driver (TriState:
+/// -1 UNKNOWN, 0 FALSE, 1 TRUE; MotoROS sends only 0 and 1 for these, fact sheet §5):
+/// `e_stopped`, `in_error`, `drives_powered` and `motion_possible` are needed to judge the
+/// arm safe, so anything but 0 or 1 there (UNKNOWN, or a value outside the enum such as 7) is
+/// unsafe; `in_motion` may be UNKNOWN (MotoROS sends -1 when its queue lock fails, and the
+/// action server reads it as not moving), any other value outside the enum is unsafe.
+/// Returns the first unusable field in that order.
+pub fn robot_status_fault(
+    e_stopped: i32,
+    in_error: i32,
+    drives_powered: i32,
+    motion_possible: i32,
+    in_motion: i32,
+) -> Option<StatusFault> {
+    let needed = [
+        ("e_stopped", e_stopped),
+        ("in_error", in_error),
+        ("drives_powered", drives_powered),
+        ("motion_possible", motion_possible),
+    ];
+    if let Some((field, value)) = needed.into_iter().find(|(_, v)| !(*v == 0 || *v == 1)) {
+        return Some(StatusFault { field, value });
+    }
+    (!(-1..=1).contains(&in_motion)).then_some(StatusFault { field: "in_motion", value: in_motion })
+}
+
+impl StatusSample {
+    /// A sample from the message's TriState values (`val` of each field), judged by
+    /// [`robot_status_fault`]: a field is true only when it is exactly 1.
+    pub fn from_tri_states(
+        received_s: f64,
+        e_stopped: i32,
+        drives_powered: i32,
+        motion_possible: i32,
+        in_error: i32,
+        in_motion: i32,
+        error_code: i32,
+    ) -> StatusSample {
+        StatusSample {
+            received_s,
+            e_stopped: e_stopped == 1,
+            drives_powered: drives_powered == 1,
+            motion_possible: motion_possible == 1,
+            in_error: in_error == 1,
+            in_motion: in_motion == 1,
+            error_code,
+            invalid: robot_status_fault(e_stopped, in_error, drives_powered, motion_possible, in_motion),
+        }
+    }
 }
 
 /// The stop code of a point the controller refused, from its MOTION_REPLY result and subcode:
@@ -129,7 +200,8 @@ impl DriverFeedback {
 
     /// Why the arm must stop now, if it must: a point the controller refused, a joint name missing from `joint_states`,
     /// `joint_states` older than `stale_s`, `robot_status` older than `max(stale_s, 0.5 s)`
-    /// (the driver publishes both every 25 ms), e-stop, an alarm (`in_error`) or drives off.
+    /// (the driver publishes both every 25 ms), a status value the rules cannot use
+    /// ([`robot_status_fault`]), e-stop, an alarm (`in_error`) or drives off.
     pub fn stop_reason(&self, now_s: f64, stale_s: f64) -> Option<(StatusCode, String)> {
         if let Some((code, why)) = &self.refused {
             return Some((*code, why.clone()));
@@ -157,6 +229,9 @@ impl DriverFeedback {
                 StatusCode::StoppedStaleState,
                 format!("robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)", now_s - s.received_s),
             )),
+            Some(StatusSample { invalid: Some(f), .. }) => {
+                Some((StatusCode::StoppedFault, format!("robot_status: {f}")))
+            }
             Some(s) if s.e_stopped => {
                 Some((StatusCode::StoppedEStop, "robot_status: e_stopped (emergency stop pressed)".into()))
             }
@@ -178,16 +253,39 @@ mod tests {
     fn healthy(now: f64) -> DriverFeedback {
         let mut f = DriverFeedback::default();
         f.record_joints(JointSample { stamp_s: now, received_s: now, q: JointVector::zeros() });
-        f.status = Some(StatusSample {
-            received_s: now,
-            e_stopped: false,
-            drives_powered: true,
-            motion_possible: true,
-            in_error: false,
-            in_motion: false,
-            error_code: 0,
-        });
+        f.status = Some(StatusSample::from_tri_states(now, 0, 1, 1, 0, 0, 0));
         f
+    }
+
+    #[test]
+    fn status_values_outside_the_enum_or_unknown_stop_naming_field_and_value() {
+        // (e_stopped, drives_powered, motion_possible, in_error, in_motion): the field named.
+        let cases = [
+            ((7, 1, 1, 0, 0), "e_stopped = 7, expected 0 or 1"),
+            ((-1, 1, 1, 0, 0), "e_stopped = -1 (UNKNOWN), expected 0 or 1"),
+            ((0, 1, 1, 7, 0), "in_error = 7, expected 0 or 1"),
+            ((0, 1, 1, -1, 0), "in_error = -1 (UNKNOWN)"),
+            ((0, 2, 1, 0, 0), "drives_powered = 2"),
+            ((0, -1, 1, 0, 0), "drives_powered = -1 (UNKNOWN)"),
+            ((0, 1, 5, 0, 0), "motion_possible = 5"),
+            ((0, 1, -1, 0, 0), "motion_possible = -1 (UNKNOWN)"),
+            ((0, 1, 1, 0, 3), "in_motion = 3, expected 0, 1 or -1 (UNKNOWN)"),
+        ];
+        for ((e, d, m, i, mo), text) in cases {
+            let mut f = healthy(1.0);
+            f.status = Some(StatusSample::from_tri_states(1.0, e, d, m, i, mo, 0));
+            let (code, why) = f.stop_reason(1.0, 0.2).unwrap_or_else(|| panic!("{text}: not stopped"));
+            assert_eq!(code, StatusCode::StoppedFault, "{text}");
+            assert!(why.starts_with("robot_status: ") && why.contains(text), "{why}");
+        }
+        // in_motion UNKNOWN is allowed (read as not moving); 0/1 everywhere is healthy.
+        let mut f = healthy(1.0);
+        f.status = Some(StatusSample::from_tri_states(1.0, 0, 1, 1, 0, -1, 0));
+        assert_eq!(f.stop_reason(1.0, 0.2), None);
+        assert!(!f.status.unwrap().in_motion);
+        assert_eq!(robot_status_fault(0, 0, 1, 1, 1), None);
+        // The first unusable field in the rule's order.
+        assert_eq!(robot_status_fault(9, 9, 1, 1, 0).map(|f| f.field), Some("e_stopped"));
     }
 
     #[test]

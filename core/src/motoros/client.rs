@@ -9,9 +9,12 @@
 //! - Connection refused, unreachable or timed out: [`LinkError::Connect`] naming `host:port`.
 //!   No reply within the reply timeout: [`LinkError::Timeout`]. EOF or reset:
 //!   [`LinkError::Closed`]. A reply that does not decode: [`LinkError::Protocol`].
-//! - A motion link that timed out or lost framing is out of step with the controller (a late
-//!   reply would be taken for the answer to the next request, BUSY for SUCCESS), so it shuts its
-//!   socket (the controller then sees the connection go and a reconnect is not refused as a
+//! - Each request may carry its own reply bound ([`MotionLink::exchange_within`]: 0.5 s for a
+//!   streamed point, 25 s for START_TRAJ_MODE); the bound covers the whole reply, however the
+//!   peer drips its bytes. A reply that does not decode is named with its bytes (hex).
+//! - A motion link that timed out, lost framing or got a reply that does not decode is out of
+//!   step with the controller (a late reply would be taken for the answer to the next request,
+//!   BUSY for SUCCESS), so it shuts its socket (the controller then sees the connection go and a reconnect is not refused as a
 //!   second client, §1.1) and every later call fails: make a new link.
 //! - The state source keeps a partly received frame across a timeout, so it stays usable after
 //!   [`LinkError::Timeout`] (the controller just stopped pushing for a while).
@@ -20,7 +23,7 @@ use std::io::{self, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
-use super::link::{LinkError, MotionLink, StateSource};
+use super::link::{hex_words, LinkError, MotionLink, StateSource};
 use super::simple_message::{body_length_from_prefix, Body, CodecError, Message, MAX_FRAME_LEN, PREFIX_LEN};
 
 /// The shortest socket timeout used: `set_read_timeout` refuses a zero duration.
@@ -90,8 +93,9 @@ enum ReadError {
     Timeout,
     /// EOF, or the connection was reset.
     Closed,
-    /// A length prefix that no simple_message frame has: the stream is out of step.
-    Framing(CodecError),
+    /// A length prefix that no simple_message frame has (the prefix's bytes): the stream is out
+    /// of step.
+    Framing(CodecError, Vec<u8>),
     Io(io::Error),
 }
 
@@ -100,8 +104,10 @@ impl FrameReader {
         FrameReader { buf: [0; MAX_FRAME_LEN], have: 0 }
     }
 
-    /// The next whole frame (prefix included) as `&self.buf[..n]`, returns n.
-    fn read(&mut self, stream: &mut TcpStream) -> Result<usize, ReadError> {
+    /// The next whole frame (prefix included) as `&self.buf[..n]`, returns n. With a
+    /// `deadline`, each read waits at most until then (a peer that drips bytes cannot stretch
+    /// the wait).
+    fn read(&mut self, stream: &mut TcpStream, deadline: Option<Instant>) -> Result<usize, ReadError> {
         loop {
             let want = if self.have < PREFIX_LEN {
                 PREFIX_LEN
@@ -111,13 +117,22 @@ impl FrameReader {
                     Ok(length) => PREFIX_LEN + length,
                     Err(e) => {
                         self.have = 0;
-                        return Err(ReadError::Framing(e));
+                        return Err(ReadError::Framing(e, self.buf[..PREFIX_LEN].to_vec()));
                     }
                 }
             };
             if self.have == want && want > PREFIX_LEN {
                 self.have = 0;
                 return Ok(want);
+            }
+            if let Some(d) = deadline {
+                let left = d.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return Err(ReadError::Timeout);
+                }
+                if let Err(e) = stream.set_read_timeout(Some(left.max(MIN_TIMEOUT))) {
+                    return Err(ReadError::Io(e));
+                }
             }
             match stream.read(&mut self.buf[self.have..want]) {
                 Ok(0) => return Err(ReadError::Closed),
@@ -171,25 +186,32 @@ impl TcpMotionLink {
         let _ = self.stream.shutdown(Shutdown::Both);
         e
     }
-
-    fn timeout_error(&self) -> LinkError {
-        LinkError::Timeout { peer: self.peer.clone(), after_s: self.reply_timeout.as_secs_f64() }
-    }
 }
 
 impl MotionLink for TcpMotionLink {
     fn exchange(&mut self, request: &Message) -> Result<Message, LinkError> {
+        let timeout = self.reply_timeout;
+        self.exchange_within(request, timeout)
+    }
+
+    /// Any failure (no reply in time, EOF, a reply that does not decode) leaves the link out
+    /// of step: its socket is shut and every later call fails (make a new link). A reply that
+    /// does not decode is named with its bytes (hex, at most 80).
+    fn exchange_within(&mut self, request: &Message, timeout: Duration) -> Result<Message, LinkError> {
         if let Some(why) = &self.broken {
             return Err(LinkError::Io {
                 peer: self.peer.clone(),
                 why: format!("link unusable after an earlier error ({why}); reconnect"),
             });
         }
+        let timeout = timeout.max(MIN_TIMEOUT);
         let mut out = [0u8; MAX_FRAME_LEN];
         let n = request.encode_into(&mut out).map_err(|e| LinkError::protocol(&self.peer, &e))?;
+        let _ = self.stream.set_write_timeout(Some(timeout));
+        let deadline = Instant::now() + timeout;
         if let Err(e) = self.stream.write_all(&out[..n]) {
             let err = if is_timeout(&e) {
-                self.timeout_error()
+                LinkError::Timeout { peer: self.peer.clone(), after_s: timeout.as_secs_f64() }
             } else if is_closed(&e) {
                 LinkError::Closed { peer: self.peer.clone() }
             } else {
@@ -197,25 +219,22 @@ impl MotionLink for TcpMotionLink {
             };
             return Err(self.break_with(err));
         }
-        match self.reader.read(&mut self.stream) {
-            Ok(len) => Message::decode(self.reader.frame(len)).map_err(|e| LinkError::protocol(&self.peer, &e)),
-            Err(ReadError::Timeout) => {
-                let err = self.timeout_error();
-                Err(self.break_with(err))
+        let err = match self.reader.read(&mut self.stream, Some(deadline)) {
+            Ok(len) => match Message::decode(self.reader.frame(len)) {
+                Ok(m) => return Ok(m),
+                Err(e) => LinkError::Protocol {
+                    peer: self.peer.clone(),
+                    why: format!("{e}; bytes: {}", hex_words(self.reader.frame(len))),
+                },
+            },
+            Err(ReadError::Timeout) => LinkError::Timeout { peer: self.peer.clone(), after_s: timeout.as_secs_f64() },
+            Err(ReadError::Closed) => LinkError::Closed { peer: self.peer.clone() },
+            Err(ReadError::Framing(e, prefix)) => {
+                LinkError::Protocol { peer: self.peer.clone(), why: format!("{e}; bytes: {}", hex_words(&prefix)) }
             }
-            Err(ReadError::Closed) => {
-                let err = LinkError::Closed { peer: self.peer.clone() };
-                Err(self.break_with(err))
-            }
-            Err(ReadError::Framing(e)) => {
-                let err = LinkError::protocol(&self.peer, &e);
-                Err(self.break_with(err))
-            }
-            Err(ReadError::Io(e)) => {
-                let err = LinkError::Io { peer: self.peer.clone(), why: e.to_string() };
-                Err(self.break_with(err))
-            }
-        }
+            Err(ReadError::Io(e)) => LinkError::Io { peer: self.peer.clone(), why: e.to_string() },
+        };
+        Err(self.break_with(err))
     }
 
     fn peer(&self) -> String {
@@ -298,20 +317,28 @@ impl StateSource for TcpStateSource {
         let deadline = Instant::now() + self.state_timeout;
         let mut timeout_changed = false;
         let result = loop {
-            match self.reader.read(&mut self.stream) {
+            match self.reader.read(&mut self.stream, None) {
                 Ok(len) => match Message::decode(self.reader.frame(len)) {
                     Ok(Message { body: body @ (Body::JointFeedback(_) | Body::RobotStatus(_)), .. }) => break Ok(body),
                     // Another whole frame (a known or unknown type): skip it, stay in step.
                     Ok(_) | Err(CodecError::UnknownType { .. }) => {}
-                    Err(e) => break Err(LinkError::protocol(&self.peer, &e)),
+                    Err(e) => {
+                        break Err(LinkError::Protocol {
+                            peer: self.peer.clone(),
+                            why: format!("{e}; bytes: {}", hex_words(self.reader.frame(len))),
+                        })
+                    }
                 },
                 Err(ReadError::Timeout) => break Err(self.timeout_error()),
                 Err(ReadError::Closed) => {
                     let err = LinkError::Closed { peer: self.peer.clone() };
                     break Err(self.break_with(err));
                 }
-                Err(ReadError::Framing(e)) => {
-                    let err = LinkError::protocol(&self.peer, &e);
+                Err(ReadError::Framing(e, prefix)) => {
+                    let err = LinkError::Protocol {
+                        peer: self.peer.clone(),
+                        why: format!("{e}; bytes: {}", hex_words(&prefix)),
+                    };
                     break Err(self.break_with(err));
                 }
                 Err(ReadError::Io(e)) => {

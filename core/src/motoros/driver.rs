@@ -3,8 +3,11 @@
 //! What motoman_driver's nodes do between ROS and the controller, over any [`MotionLink`]
 //! (TCP to a YRC1000micro, the emulator on loopback, or the in-process firmware):
 //!
-//! - `robot_enable` = START_TRAJ_MODE, `robot_disable` = STOP_MOTION, STOP_TRAJ_MODE, STOP_SERVOS,
-//!   `stop_motion` = STOP_MOTION (fact sheet §4.1, §4.6);
+//! - `robot_enable` = START_TRAJ_MODE (its reply awaited up to `enable_reply_timeout_s`, 25 s:
+//!   MotoROS may wait three times 5 s), `robot_disable` = STOP_MOTION then STOP_TRAJ_MODE
+//!   exactly as motoman_driver (STOP_SERVOS only with `disable_servos_off`), shutdown =
+//!   STOP_MOTION then STOP_TRAJ_MODE ([`Driver::shutdown`]), `stop_motion` = STOP_MOTION,
+//!   answered within `stop_answer_s` whatever the link does (fact sheet §4.1, §4.6);
 //! - `joint_path_command`: motoman_driver's validation (positions and velocities for every
 //!   point, |velocity| within the URDF limit, increasing time, start within 1e-4 rad of the
 //!   current position), CHECK_MOTION_READY, then every point as JOINT_TRAJ_PT_FULL;
@@ -16,9 +19,15 @@
 //!   `busy_retry_s` (§4.4, §4.5); any other result than SUCCESS or BUSY stops the stream and
 //!   becomes a [`Refusal`] with the result's and subcode's names (a 3011 from a real
 //!   controller included, which `robot_status` never shows, §3.5);
-//! - the link: lost or refused connections come back as errors naming address and port; the
-//!   driver reconnects with back-off through its [`Connector`], and never sends a point of a
-//!   stream that was running when the link went down.
+//! - the link (docs/motoros-driver.md): STOP_MOTION is the first message on every motion
+//!   connection, the first one included, and must be answered SUCCESS before the connection
+//!   is used (MotoROS keeps its queue over a closed connection and a new one plays it, §1.1);
+//!   every reply must be a MOTOMAN_MOTION_REPLY (2002, comm 3, reply 1) within its bound
+//!   (`point_reply_timeout_s` 0.5 s for a point): anything else is a link fault, named with
+//!   address, port, bytes and what was expected, which ends the stream, closes the connection
+//!   and sends STOP_MOTION on a fresh one; reconnects back off ([`Backoff`]: a connection lost
+//!   at once counts as a failure) and their log lines are rate-limited; a stream that was
+//!   running when the link went down is never resumed.
 //!
 //! Threads: ROS callbacks call the command methods; one sender thread calls [`Driver::pump`]
 //! in a loop; the state thread calls [`Driver::on_feedback`]. Every method takes `now_s`, so
@@ -26,13 +35,15 @@
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
+use crate::dik::supervisor::robot_status_fault;
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
-use super::link::{LinkError, MotionLink};
+use super::link::{hex_words, Backoff, LinkError, LogLimiter, MotionLink};
 use super::simple_message::{
-    describe_result, valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ResultCode,
-    WIRE_JOINTS,
+    describe_result, msg_type, valid_fields, Body, CommType, Command, JointTrajPtFull, Message, MotionCtrl,
+    MotionReply, ReplyCode, ResultCode, RobotStatus, WIRE_JOINTS,
 };
 use super::streaming::{PointStreamer, StreamState, DEFAULT_QUEUE_SIZE, DEFAULT_TIMEOUT_S};
 use super::trajectory::{joint_order, limit_violation, reorder, validate_path, JointPoint, Trajectory};
@@ -50,8 +61,13 @@ pub const PATH_START_TOLERANCE_RAD: f64 = 1e-4;
 /// How often an idle motion link is checked for a connection the controller closed (s).
 pub const LIVENESS_PERIOD_S: f64 = 0.1;
 
-/// Makes a new motion link (a TCP connection, or the in-process firmware).
-pub type Connector = Box<dyn FnMut() -> Result<Box<dyn MotionLink>, LinkError> + Send>;
+/// The `result` a [`DriverEvent::Interrupted`] is published with on `motion_refused`: not a
+/// MotoROS result (those are 0..6) but "no valid reply: the link failed".
+pub const LINK_FAULT_RESULT: i32 = -1;
+
+/// Makes a new motion link within the given connect timeout (a TCP connection, or the
+/// in-process firmware).
+pub type Connector = Box<dyn FnMut(Duration) -> Result<Box<dyn MotionLink>, LinkError> + Send>;
 
 /// The PC-side rules' numbers; [`DriverConfig::motomini`] gives motoman_driver's.
 #[derive(Clone, Debug, PartialEq)]
@@ -76,9 +92,29 @@ pub struct DriverConfig {
     /// Delay before a `joint_path_command`'s points are sent (s): 0 on a real driver; the
     /// mock sets 0.5 s to replay the paper's Fig. 13 (see `config/mock_driver.yaml`).
     pub path_start_delay_s: f64,
-    /// First reconnect attempt after a lost link (s); doubles up to `reconnect_max_s`.
+    /// Delay after the first failed connection attempt (s); doubles up to `reconnect_max_s`
+    /// ([`Backoff`]). A connection that stood is remade at once after its loss.
     pub reconnect_initial_s: f64,
     pub reconnect_max_s: f64,
+    /// A connection attempt's bound (s): 1.0.
+    pub connect_timeout_s: f64,
+    /// A streamed point's reply bound (s): 0.5. MotoROS answers a point at once (BUSY
+    /// included, §4.4); a reply later than this is a link fault.
+    pub point_reply_timeout_s: f64,
+    /// STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE reply bound (s): 1.0 (MotoROS waits at
+    /// most 20 ms in STOP_MOTION, §4.6).
+    pub control_reply_timeout_s: f64,
+    /// START_TRAJ_MODE's reply bound (s): 25. MotoROS resets an alarm (<= 5 s), leaves energy
+    /// saving and turns the servos on (<= 5 s), starts INIT_ROS and polls for motion-ready
+    /// (<= 5 s) before it answers (§3.1).
+    pub enable_reply_timeout_s: f64,
+    /// STOP_SERVOS's reply bound (s): 6 (MotoROS waits up to 5 s for servo off, §3.1).
+    pub servo_reply_timeout_s: f64,
+    /// `stop_motion` answers within this, whatever the link does (s): 0.9.
+    pub stop_answer_s: f64,
+    /// `robot_disable` also turns the servos off (STOP_SERVOS after STOP_TRAJ_MODE): false, as
+    /// motoman_driver, whose `robot_disable` never sends STOP_SERVOS.
+    pub disable_servos_off: bool,
 }
 
 impl DriverConfig {
@@ -95,6 +131,13 @@ impl DriverConfig {
             path_start_delay_s: 0.0,
             reconnect_initial_s: 0.25,
             reconnect_max_s: 4.0,
+            connect_timeout_s: 1.0,
+            point_reply_timeout_s: 0.5,
+            control_reply_timeout_s: 1.0,
+            enable_reply_timeout_s: 25.0,
+            servo_reply_timeout_s: 6.0,
+            stop_answer_s: 0.9,
+            disable_servos_off: false,
         }
     }
 
@@ -120,6 +163,12 @@ impl DriverConfig {
             ("busy_retry_s", self.busy_retry_s),
             ("reconnect_initial_s", self.reconnect_initial_s),
             ("reconnect_max_s", self.reconnect_max_s),
+            ("connect_timeout_s", self.connect_timeout_s),
+            ("point_reply_timeout_s", self.point_reply_timeout_s),
+            ("control_reply_timeout_s", self.control_reply_timeout_s),
+            ("enable_reply_timeout_s", self.enable_reply_timeout_s),
+            ("servo_reply_timeout_s", self.servo_reply_timeout_s),
+            ("stop_answer_s", self.stop_answer_s),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -128,6 +177,24 @@ impl DriverConfig {
         }
         if !(self.path_start_delay_s.is_finite() && (0.0..=10.0).contains(&self.path_start_delay_s)) {
             return Err(format!("path_start_delay_s = {} must be in [0, 10] s", self.path_start_delay_s));
+        }
+        for (name, v, max) in [
+            ("connect_timeout_s", self.connect_timeout_s, 10.0),
+            ("point_reply_timeout_s", self.point_reply_timeout_s, 5.0),
+            ("control_reply_timeout_s", self.control_reply_timeout_s, 10.0),
+            ("enable_reply_timeout_s", self.enable_reply_timeout_s, 120.0),
+            ("servo_reply_timeout_s", self.servo_reply_timeout_s, 60.0),
+            ("stop_answer_s", self.stop_answer_s, 1.0),
+        ] {
+            if v > max {
+                return Err(format!("{name} = {v} s must be at most {max} s"));
+            }
+        }
+        if self.enable_reply_timeout_s < 20.0 {
+            return Err(format!(
+                "enable_reply_timeout_s = {} s must be at least 20 s (START_TRAJ_MODE may take three 5 s waits on the controller)",
+                self.enable_reply_timeout_s
+            ));
         }
         if self.stream_queue_size == 0 {
             return Err("stream_queue_size must be at least 1".into());
@@ -202,6 +269,36 @@ pub enum DriverEvent {
     LinkUp(String),
     /// A stream or path ended other than by its last point (timeout, stop, lost link).
     StreamEnded(String),
+    /// A link fault (no reply, a bad reply, a lost state or motion link, a status value that
+    /// cannot be judged) while a stream or path ran or the arm moved: the motion is over.
+    /// Published on `motion_refused` with result [`LINK_FAULT_RESULT`] so that a tracking
+    /// node stops at once. `request` and `sequence` name what was running.
+    Interrupted { request: String, sequence: i32, text: String },
+    /// A `robot_status` value outside its enum (rate-limited; the text names field and value).
+    StatusInvalid(String),
+}
+
+/// What a request on the motion link is, for messages (no allocation per point).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Request {
+    /// A MOTION_CTRL command (its name, with context).
+    Control(&'static str),
+    /// A JOINT_TRAJ_PT_FULL of a stream or path.
+    Point { route: &'static str, sequence: i32 },
+}
+
+impl std::fmt::Display for Request {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Request::Control(name) => f.write_str(name),
+            Request::Point { route, sequence } => write!(f, "JOINT_TRAJ_PT_FULL sequence {sequence} ({route})"),
+        }
+    }
+}
+
+/// A MOTION_CTRL request as motoman_driver sends it.
+fn ctrl(command: Command) -> Message {
+    Message::request(Body::MotionCtrl(MotionCtrl::new(command)))
 }
 
 /// What one [`Driver::pump`] did.
@@ -244,12 +341,22 @@ struct State {
     epoch: u64,
     /// Latest feedback position (rad) and its receive time (s).
     feedback: Option<(JointVector, f64)>,
+    /// True once a connection is made and its STOP_MOTION confirmed.
     link_up: bool,
     /// Last time an idle link was checked for EOF (s).
     alive_checked_s: f64,
-    next_connect_s: f64,
-    backoff_s: f64,
+    backoff: Backoff,
+    /// Rate limit of the LinkDown lines.
+    link_log: LogLimiter,
     last_link_error: Option<String>,
+    /// A STOP_MOTION asked for that could not be sent yet: it goes out before any other request.
+    stop_pending: bool,
+    /// What the motion link carries now (`START_TRAJ_MODE`), for `stop_motion`'s answer.
+    link_busy: Option<Request>,
+    /// The latest ROBOT_STATUS said the arm moves (in_motion 1).
+    in_motion: bool,
+    /// Rate limit of the StatusInvalid lines.
+    status_log: LogLimiter,
     events: Vec<DriverEvent>,
     /// Number of `joint_path_command`s accepted so far: the serial of the latest path.
     path_serial: u64,
@@ -273,7 +380,7 @@ impl Driver {
     pub fn new(config: DriverConfig, peer: impl Into<String>, connector: Connector) -> Result<Driver, String> {
         config.validate()?;
         let streamer = PointStreamer::new(config.stream_queue_size, config.stream_timeout_s);
-        let backoff_s = config.reconnect_initial_s;
+        let backoff = Backoff::new(config.reconnect_initial_s, config.reconnect_max_s);
         Ok(Driver {
             state: Mutex::new(State {
                 route: Route::Idle,
@@ -287,9 +394,13 @@ impl Driver {
                 feedback: None,
                 link_up: false,
                 alive_checked_s: f64::NEG_INFINITY,
-                next_connect_s: f64::NEG_INFINITY,
-                backoff_s,
+                backoff,
+                link_log: LogLimiter::new(),
                 last_link_error: None,
+                stop_pending: false,
+                link_busy: None,
+                in_motion: false,
+                status_log: LogLimiter::new(),
                 events: Vec::new(),
                 path_serial: 0,
                 path_refusal: None,
@@ -362,16 +473,90 @@ impl Driver {
         self.state().feedback = Some((q, now_s));
     }
 
-    /// The state link is gone: what is streaming is stopped (STOP_MOTION while the motion
-    /// link is alive), since nothing may move that nobody watches.
-    pub fn on_state_lost(&self, now_s: f64, why: &str) {
-        let was = self.stop_routes(Some(&format!("state connection lost ({why})")));
-        if was {
-            let _ = self.control(now_s, Command::STOP_MOTION, "STOP_MOTION");
+    /// A ROBOT_STATUS from the state port `peer` at `now_s`: a value outside its enum (or
+    /// UNKNOWN where one is needed, [`robot_status_fault`]) is logged naming port, field and
+    /// value ([`DriverEvent::StatusInvalid`], rate-limited) and ends what is streaming, with
+    /// STOP_MOTION: nothing moves whose state cannot be judged.
+    pub fn on_status(&self, now_s: f64, peer: &str, st: &RobotStatus) {
+        let fault = robot_status_fault(st.e_stopped, st.in_error, st.drives_powered, st.motion_possible, st.in_motion);
+        let stop = {
+            let mut s = self.state();
+            s.in_motion = st.in_motion == 1;
+            match fault {
+                None => {
+                    s.status_log.reset();
+                    false
+                }
+                Some(f) => {
+                    let text = format!("ROBOT_STATUS from {peer}: {f}");
+                    if let Some(line) = s.status_log.admit(now_s, &text) {
+                        s.events.push(DriverEvent::StatusInvalid(line));
+                    }
+                    self.interrupt(&mut s, &text)
+                }
+            }
+        };
+        if stop {
+            let _ = self.stop_motion(now_s);
         }
     }
 
+    /// The state link is gone: what is streaming is stopped (STOP_MOTION while the motion
+    /// link is alive), since nothing may move that nobody watches.
+    pub fn on_state_lost(&self, now_s: f64, why: &str) {
+        let stop = {
+            let mut s = self.state();
+            let text = format!("state connection lost ({why})");
+            let stop = self.interrupt(&mut s, &text);
+            s.in_motion = false;
+            stop
+        };
+        if stop {
+            let _ = self.stop_motion(now_s);
+        }
+    }
+
+    /// Ends what runs (a stream, a path, or motion the controller still executes) because of
+    /// `why`: [`DriverEvent::Interrupted`] and [`DriverEvent::StreamEnded`]. True if something
+    /// was running or moving.
+    fn interrupt(&self, s: &mut State, why: &str) -> bool {
+        let (request, running) = match s.route {
+            Route::Stream => ("joint_command point", true),
+            Route::Path => ("joint_path_command point", true),
+            Route::Idle => ("motion", false),
+        };
+        if !(running || s.in_motion) {
+            return false;
+        }
+        let sequence = s.sequence.max(0);
+        s.events.push(DriverEvent::Interrupted { request: request.into(), sequence, text: why.to_string() });
+        if running {
+            Self::clear_routes(s);
+            s.events.push(DriverEvent::StreamEnded(format!("streaming stopped: {why}")));
+        }
+        true
+    }
+
     // ----- the link -----
+
+    fn lock_link(&self) -> MutexGuard<'_, Option<Box<dyn MotionLink>>> {
+        self.link.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The link, if it is free before `deadline`.
+    fn lock_link_until(&self, deadline: Instant) -> Option<MutexGuard<'_, Option<Box<dyn MotionLink>>>> {
+        loop {
+            match self.link.try_lock() {
+                Ok(g) => return Some(g),
+                Err(std::sync::TryLockError::Poisoned(p)) => return Some(p.into_inner()),
+                Err(std::sync::TryLockError::WouldBlock) => {}
+            }
+            if Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
 
     /// Makes the link if it is down and the back-off allows. Returns true when it is up.
     pub fn ensure_connected(&self, now_s: f64) -> bool {
@@ -380,103 +565,189 @@ impl Driver {
             if s.link_up {
                 return true;
             }
-            if now_s < s.next_connect_s {
+            if !s.backoff.ready(now_s) {
                 return false;
             }
         }
-        let attempt = (self.connector.lock().unwrap_or_else(|p| p.into_inner()))();
-        let mut s = self.state();
+        let mut link = self.lock_link();
+        if link.is_some() {
+            return true;
+        }
+        let timeout = Duration::from_secs_f64(self.config.connect_timeout_s);
+        let reply = Duration::from_secs_f64(self.config.control_reply_timeout_s);
+        self.connect(now_s, &mut link, timeout, reply).is_ok()
+    }
+
+    /// Connects and sends STOP_MOTION as the first message: the connection is used only once
+    /// that is answered SUCCESS (MotoROS plays a queue left by an earlier connection to a new
+    /// one, §1.1). Err: why not (also a [`DriverEvent::LinkDown`], rate-limited).
+    fn connect(
+        &self,
+        now_s: f64,
+        link: &mut Option<Box<dyn MotionLink>>,
+        connect_timeout: Duration,
+        reply_timeout: Duration,
+    ) -> Result<(), String> {
+        let attempt = (self.connector.lock().unwrap_or_else(|p| p.into_inner()))(connect_timeout);
         match attempt {
-            Ok(link) => {
-                *self.link.lock().unwrap_or_else(|p| p.into_inner()) = Some(link);
-                s.link_up = true;
-                s.backoff_s = self.config.reconnect_initial_s;
-                s.last_link_error = None;
-                s.events.push(DriverEvent::LinkUp(format!("connected to {}", self.peer)));
-                true
-            }
             Err(e) => {
                 let text = e.to_string();
-                s.next_connect_s = now_s + s.backoff_s;
-                s.backoff_s = (s.backoff_s * 2.0).min(self.config.reconnect_max_s);
-                if s.last_link_error.as_deref() != Some(text.as_str()) {
+                let mut s = self.state();
+                s.backoff.failed(now_s);
+                s.link_up = false;
+                if let Some(line) = s.link_log.admit(now_s, &text) {
                     s.events.push(DriverEvent::LinkDown(format!(
-                        "{text}; retrying every {} s at most",
+                        "{line}; retrying with back-off (at most every {} s)",
                         self.config.reconnect_max_s
                     )));
                 }
-                s.last_link_error = Some(text);
-                false
+                s.last_link_error = Some(text.clone());
+                Err(format!("no connection to the controller at {}: {text}", self.peer))
+            }
+            Ok(l) => {
+                *link = Some(l);
+                self.state().backoff.connected(now_s);
+                let what = Request::Control("STOP_MOTION (the first message on a new motion connection)");
+                match self.request_on(now_s, link, &ctrl(Command::STOP_MOTION), what, reply_timeout) {
+                    Ok(r) if r.result == ResultCode::SUCCESS => {
+                        let mut s = self.state();
+                        s.link_up = true;
+                        s.stop_pending = false;
+                        s.last_link_error = None;
+                        s.link_log.reset();
+                        s.events.push(DriverEvent::LinkUp(format!(
+                            "connected to {}; STOP_MOTION confirmed (nothing left in the controller's queue can play)",
+                            self.peer
+                        )));
+                        Ok(())
+                    }
+                    Ok(r) => {
+                        *link = None;
+                        let text = format!(
+                            "connected to {} but STOP_MOTION answered {}: the connection is not used for points",
+                            self.peer,
+                            r.describe()
+                        );
+                        let mut s = self.state();
+                        s.backoff.lost(now_s);
+                        if let Some(line) = s.link_log.admit(now_s, &text) {
+                            s.events.push(DriverEvent::LinkDown(format!("{line}; retrying with back-off")));
+                        }
+                        s.last_link_error = Some(text.clone());
+                        Err(text)
+                    }
+                    Err(e) => Err(e),
+                }
             }
         }
     }
 
     /// Whether the link stands, asked without sending anything ([`MotionLink::is_alive`]).
     fn link_alive(&self) -> bool {
-        self.link.lock().unwrap_or_else(|p| p.into_inner()).as_mut().map(|l| l.is_alive()).unwrap_or(false)
+        self.lock_link().as_mut().map(|l| l.is_alive()).unwrap_or(false)
+    }
+
+    /// The link is gone (`text` says why): dropped (its socket closed), what ran ended for
+    /// good, the next connection (at once if this one stood, [`Backoff::lost`]) begins with
+    /// STOP_MOTION. The caller holds `link` (and has set it to None).
+    fn link_lost(&self, now_s: f64, text: &str) {
+        let mut s = self.state();
+        s.link_up = false;
+        s.backoff.lost(now_s);
+        s.link_busy = None;
+        if let Some(line) = s.link_log.admit(now_s, text) {
+            s.events.push(DriverEvent::LinkDown(line));
+        }
+        s.last_link_error = Some(text.to_string());
+        let _ = self.interrupt(&mut s, &format!("motion link lost: {text}"));
+        s.in_motion = false;
     }
 
     /// Drops the link after an error: the stream that was running is ended for good.
     fn link_failed(&self, now_s: f64, e: &LinkError) {
-        *self.link.lock().unwrap_or_else(|p| p.into_inner()) = None;
-        let mut s = self.state();
-        s.link_up = false;
-        s.next_connect_s = now_s + s.backoff_s;
-        let text = e.to_string();
-        s.events.push(DriverEvent::LinkDown(text.clone()));
-        s.last_link_error = Some(text.clone());
-        if s.route != Route::Idle {
-            Self::clear_routes(&mut s);
-            s.events.push(DriverEvent::StreamEnded(format!("motion link lost while streaming: {text}")));
-        }
+        *self.lock_link() = None;
+        self.link_lost(now_s, &e.to_string());
     }
 
-    /// One request/reply on the motion link. Err: the text for the caller (link down).
-    fn exchange(&self, now_s: f64, request: &Message) -> Result<Message, String> {
-        if !self.state().link_up {
-            // A request (a service call, a point) tries at once, whatever the back-off of the
-            // background attempts says: the controller may have come up meanwhile.
-            self.state().next_connect_s = f64::NEG_INFINITY;
+    /// One request on `link` (held by the caller) and its reply within `timeout`, checked: a
+    /// MOTOMAN_MOTION_REPLY (2002) with comm_type 3 SERVICE_REPLY and reply_code 1 SUCCESS
+    /// (what MotoROS always sends on the motion port, §1.4). Anything else, no reply in time,
+    /// or a closed link is a link fault: the link is dropped ([`Driver::link_lost`]) and Err
+    /// names address, port, what was sent, what came (bytes in hex) and what was expected.
+    /// A STOP_MOTION still pending goes out first.
+    fn request_on(
+        &self,
+        now_s: f64,
+        link: &mut Option<Box<dyn MotionLink>>,
+        request: &Message,
+        what: Request,
+        timeout: Duration,
+    ) -> Result<MotionReply, String> {
+        let is_stop = matches!(request.body, Body::MotionCtrl(c) if c.command == Command::STOP_MOTION);
+        if !is_stop && self.state().stop_pending {
+            let pending = Request::Control("STOP_MOTION (asked for while the link was busy)");
+            let control = Duration::from_secs_f64(self.config.control_reply_timeout_s);
+            match self.request_on(now_s, link, &ctrl(Command::STOP_MOTION), pending, control) {
+                Ok(r) if r.result == ResultCode::SUCCESS => self.state().stop_pending = false,
+                Ok(r) => return Err(format!("{pending} answered {}; {what} not sent", r.describe())),
+                Err(e) => return Err(e),
+            }
         }
-        if !self.ensure_connected(now_s) {
+        let Some(l) = link.as_mut() else {
             let why = self.state().last_link_error.clone().unwrap_or_else(|| "not connected".into());
             return Err(format!("no connection to the controller at {}: {why}", self.peer));
-        }
-        let result = {
-            let mut link = self.link.lock().unwrap_or_else(|p| p.into_inner());
-            match link.as_mut() {
-                Some(l) => l.exchange(request),
-                None => Err(LinkError::Closed { peer: self.peer.clone() }),
-            }
         };
-        match result {
-            Ok(m) => Ok(m),
-            Err(e) => {
-                if e.is_disconnect() {
-                    self.link_failed(now_s, &e);
-                }
-                Err(e.to_string())
+        self.state().link_busy = Some(what);
+        let result = l.exchange_within(request, timeout);
+        self.state().link_busy = None;
+        let expected = format!(
+            "expected a MOTOMAN_MOTION_REPLY (2002, comm_type 3 SERVICE_REPLY, reply_code 1 SUCCESS) within {} s",
+            timeout.as_secs_f64()
+        );
+        let fault = match result {
+            Ok(Message {
+                comm_type: CommType::ServiceReply,
+                reply_code: ReplyCode::Success,
+                body: Body::MotionReply(r),
+            }) => return Ok(r),
+            Ok(m) => format!(
+                "{what}: the reply from {} is type {} {} with comm_type {} and reply_code {} (bytes: {}); {expected}",
+                self.peer,
+                m.msg_type(),
+                msg_type::name(m.msg_type()).unwrap_or("?"),
+                m.comm_type as i32,
+                m.reply_code as i32,
+                hex_words(&m.encode())
+            ),
+            Err(LinkError::Timeout { after_s, .. }) => {
+                format!("{what}: no reply from {} within {after_s} s; {expected}", self.peer)
             }
-        }
+            Err(e) => format!("{what}: {e}; {expected}"),
+        };
+        let text = format!("link fault: {fault}; connection closed, STOP_MOTION goes out first on a new one");
+        *link = None;
+        self.link_lost(now_s, &text);
+        Err(text)
     }
 
-    /// A MOTION_CTRL command; Ok(reply) whatever its result.
-    fn control(&self, now_s: f64, command: Command, name: &str) -> Result<MotionReply, String> {
-        let reply = self.exchange(now_s, &Message::request(Body::MotionCtrl(MotionCtrl::new(command))))?;
-        match reply.body {
-            Body::MotionReply(r) => Ok(r),
-            other => Err(format!(
-                "{name}: the controller answered with message type {} instead of a motion reply",
-                other.msg_type()
-            )),
+    /// A MOTION_CTRL command with its reply bound; Ok(reply) whatever its result. Connects
+    /// first (whatever the back-off says: a service call may find the controller back).
+    fn control(&self, now_s: f64, command: Command, name: &'static str, timeout_s: f64) -> Result<MotionReply, String> {
+        let mut link = self.lock_link();
+        if link.is_none() {
+            let connect = Duration::from_secs_f64(self.config.connect_timeout_s);
+            let reply = Duration::from_secs_f64(self.config.control_reply_timeout_s);
+            self.connect(now_s, &mut link, connect, reply)?;
         }
+        self.request_on(now_s, &mut link, &ctrl(command), Request::Control(name), Duration::from_secs_f64(timeout_s))
     }
 
     // ----- services -----
 
-    /// `robot_enable`: START_TRAJ_MODE. (success, message naming any NOT_READY subcode).
+    /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_reply_timeout_s`.
+    /// (success, message naming any NOT_READY subcode).
     pub fn enable(&self, now_s: f64) -> (bool, String) {
-        match self.control(now_s, Command::START_TRAJ_MODE, "START_TRAJ_MODE") {
+        match self.control(now_s, Command::START_TRAJ_MODE, "START_TRAJ_MODE", self.config.enable_reply_timeout_s) {
             Ok(r) if r.result == ResultCode::SUCCESS => (true, "Motoman robot was successfully enabled.".into()),
             Ok(r) => {
                 let text = format!("Motoman robot could not be enabled: START_TRAJ_MODE answered {}", r.describe());
@@ -493,18 +764,22 @@ impl Driver {
         }
     }
 
-    /// `robot_disable`: STOP_MOTION, then STOP_TRAJ_MODE (motoman_driver), then STOP_SERVOS:
-    /// a disabled arm has its servos off (`/work/shared/motoros-interface.md`).
+    /// `robot_disable`: STOP_MOTION, then STOP_TRAJ_MODE, exactly what motoman_driver sends
+    /// (INIT_ROS ends; the servos stay on), then STOP_SERVOS only with `disable_servos_off`.
     pub fn disable(&self, now_s: f64) -> (bool, String) {
         self.stop_routes(None);
-        if let Err(e) = self.control(now_s, Command::STOP_MOTION, "STOP_MOTION") {
-            return (false, format!("Motoman robot could not be disabled: {e}"));
+        match self.stop_then_end_trajectory_mode(now_s) {
+            Ok(()) => {}
+            Err(e) => return (false, format!("Motoman robot could not be disabled: {e}")),
         }
-        for (command, name) in [(Command::STOP_TRAJ_MODE, "STOP_TRAJ_MODE"), (Command::STOP_SERVOS, "STOP_SERVOS")] {
-            match self.control(now_s, command, name) {
+        if self.config.disable_servos_off {
+            match self.control(now_s, Command::STOP_SERVOS, "STOP_SERVOS", self.config.servo_reply_timeout_s) {
                 Ok(r) if r.result == ResultCode::SUCCESS => {}
                 Ok(r) => {
-                    return (false, format!("Motoman robot could not be disabled: {name} answered {}", r.describe()))
+                    return (
+                        false,
+                        format!("Motoman robot could not be disabled: STOP_SERVOS answered {}", r.describe()),
+                    )
                 }
                 Err(e) => return (false, format!("Motoman robot could not be disabled: {e}")),
             }
@@ -512,14 +787,89 @@ impl Driver {
         (true, "Motoman robot was successfully disabled.".into())
     }
 
-    /// `stop_motion` (also the empty trajectory while moving): STOP_MOTION, always sent.
-    pub fn stop_motion(&self, now_s: f64) -> Outcome {
-        self.stop_routes(None);
-        match self.control(now_s, Command::STOP_MOTION, "STOP_MOTION") {
-            Ok(r) if r.result == ResultCode::SUCCESS => Outcome::Accepted("motion stopped (STOP_MOTION)".into()),
-            Ok(r) => Outcome::Rejected(format!("STOP_MOTION answered {}", r.describe())),
-            Err(e) => Outcome::Rejected(format!("STOP_MOTION not sent: {e}")),
+    /// STOP_MOTION then STOP_TRAJ_MODE, each answered SUCCESS.
+    fn stop_then_end_trajectory_mode(&self, now_s: f64) -> Result<(), String> {
+        for (command, name) in [(Command::STOP_MOTION, "STOP_MOTION"), (Command::STOP_TRAJ_MODE, "STOP_TRAJ_MODE")] {
+            match self.control(now_s, command, name, self.config.control_reply_timeout_s) {
+                Ok(r) if r.result == ResultCode::SUCCESS => {}
+                Ok(r) => return Err(format!("{name} answered {}", r.describe())),
+                Err(e) => return Err(e),
+            }
         }
+        Ok(())
+    }
+
+    /// The node shuts down (SIGINT, SIGTERM, its launch gone): STOP_MOTION then
+    /// STOP_TRAJ_MODE, as motoman_driver's destructor leaves the controller (INIT_ROS ends,
+    /// nothing stays queued). Waits at most `stop_answer_s` for a busy link; each reply has its
+    /// control bound. (success, what was done).
+    pub fn shutdown(&self, now_s: f64) -> (bool, String) {
+        self.stop_routes(None);
+        let deadline = Instant::now() + Duration::from_secs_f64(self.config.stop_answer_s);
+        let Some(guard) = self.lock_link_until(deadline) else {
+            let busy =
+                self.state().link_busy.clone().map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
+            return (false, format!("STOP_MOTION, STOP_TRAJ_MODE not sent: the motion link is busy with {busy}"));
+        };
+        drop(guard);
+        match self.stop_then_end_trajectory_mode(now_s) {
+            Ok(()) => (true, format!("STOP_MOTION, STOP_TRAJ_MODE sent to {}: trajectory mode ended", self.peer)),
+            Err(e) => (false, format!("shutdown: {e}")),
+        }
+    }
+
+    /// `stop_motion` (also the empty trajectory while moving): STOP_MOTION, always sent, and
+    /// answered within `stop_answer_s` whatever the link does. A busy link (a START_TRAJ_MODE
+    /// in progress) leaves the STOP_MOTION pending: it goes out before any other request.
+    /// A fault on the way closes the connection and STOP_MOTION goes out on a fresh one (its
+    /// first message) if time is left.
+    pub fn stop_motion(&self, now_s: f64) -> Outcome {
+        let budget = Duration::from_secs_f64(self.config.stop_answer_s);
+        let deadline = Instant::now() + budget;
+        self.stop_routes(None);
+        self.state().stop_pending = true;
+        let Some(mut link) = self.lock_link_until(deadline) else {
+            let busy =
+                self.state().link_busy.clone().map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
+            return Outcome::Rejected(format!(
+                "STOP_MOTION not sent within {} s: the motion link to {} is busy with {busy}; it goes out as soon as that ends",
+                budget.as_secs_f64(),
+                self.peer
+            ));
+        };
+        let left = |cap_s: f64| deadline.saturating_duration_since(Instant::now()).min(Duration::from_secs_f64(cap_s));
+        let mut last_error = String::new();
+        for _ in 0..2 {
+            if left(1.0).as_secs_f64() < 0.05 {
+                break;
+            }
+            if link.is_none() {
+                let (connect, reply) = (left(self.config.connect_timeout_s), left(self.config.control_reply_timeout_s));
+                return match self.connect(now_s, &mut link, connect, reply) {
+                    Ok(()) => Outcome::Accepted(format!(
+                        "motion stopped (STOP_MOTION, the first message on a new connection to {})",
+                        self.peer
+                    )),
+                    Err(e) => Outcome::Rejected(format!("STOP_MOTION not confirmed: {e}")),
+                };
+            }
+            let timeout = left(self.config.control_reply_timeout_s);
+            match self.request_on(
+                now_s,
+                &mut link,
+                &ctrl(Command::STOP_MOTION),
+                Request::Control("STOP_MOTION"),
+                timeout,
+            ) {
+                Ok(r) if r.result == ResultCode::SUCCESS => {
+                    self.state().stop_pending = false;
+                    return Outcome::Accepted("motion stopped (STOP_MOTION)".into());
+                }
+                Ok(r) => return Outcome::Rejected(format!("STOP_MOTION answered {}", r.describe())),
+                Err(e) => last_error = e,
+            }
+        }
+        Outcome::Rejected(format!("STOP_MOTION not confirmed within {} s: {last_error}", budget.as_secs_f64()))
     }
 
     /// Ends any stream or path (queue cleared, nothing more sent). True if one was running.
@@ -634,7 +984,7 @@ impl Driver {
             Err(stop) => {
                 Self::clear_routes(&mut s);
                 drop(s);
-                let _ = self.control(now_s, Command::STOP_MOTION, "STOP_MOTION");
+                let _ = self.stop_motion(now_s);
                 Outcome::Stopped(stop.to_string())
             }
         }
@@ -675,7 +1025,12 @@ impl Driver {
             Ok(p) => p,
             Err(e) => return Outcome::Rejected(e),
         };
-        match self.control(now_s, Command::CHECK_MOTION_READY, "CHECK_MOTION_READY") {
+        match self.control(
+            now_s,
+            Command::CHECK_MOTION_READY,
+            "CHECK_MOTION_READY",
+            self.config.control_reply_timeout_s,
+        ) {
             Ok(r) if r.result == ResultCode::SUCCESS => {}
             Ok(r) => {
                 return Outcome::Rejected(format!(
@@ -748,20 +1103,16 @@ impl Driver {
             }
         };
         let request = Message::request(Body::JointTrajPtFull(point_message(sequence, &point)));
-        let reply = self.exchange(now_s, &request);
-        let mut s = self.state();
         let what = if route == Route::Path { "joint_path_command point" } else { "joint_command point" };
-        let reply = match reply {
-            Ok(Message { body: Body::MotionReply(r), .. }) => r,
-            Ok(other) => {
-                s.events.push(DriverEvent::StreamEnded(format!(
-                    "{what} {sequence}: the controller answered with message type {}; streaming stopped",
-                    other.msg_type()
-                )));
-                Self::clear_routes(&mut s);
-                return Pump::Refused;
-            }
-            Err(_) => return Pump::Disconnected,
+        let reply = {
+            let mut link = self.lock_link();
+            let timeout = Duration::from_secs_f64(self.config.point_reply_timeout_s);
+            self.request_on(now_s, &mut link, &request, Request::Point { route: what, sequence }, timeout)
+        };
+        let mut s = self.state();
+        let Ok(reply) = reply else {
+            // A link fault: named and the stream ended by request_on.
+            return Pump::Disconnected;
         };
         if s.epoch != epoch {
             // Stopped while this point was on the wire: its reply changes nothing.

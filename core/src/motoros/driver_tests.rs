@@ -22,7 +22,7 @@ fn bench() -> Bench {
     let clock = Clock::manual(0.0);
     let (f, c) = (fw.clone(), clock.clone());
     let connector: Connector =
-        Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+        Box::new(move |_| Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
     let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "in-process firmware", connector).unwrap();
     Bench { fw, clock, driver }
 }
@@ -276,7 +276,7 @@ fn stop_motion_ends_the_stream_and_nothing_more_is_sent() {
 #[test]
 fn a_controller_that_cannot_be_reached_is_named_and_nothing_is_queued() {
     let connector: Connector =
-        Box::new(|| Err(LinkError::Connect { peer: "10.0.0.9:50240".into(), why: "Connection refused".into() }));
+        Box::new(|_| Err(LinkError::Connect { peer: "10.0.0.9:50240".into(), why: "Connection refused".into() }));
     let chain = Chain::motomini().unwrap();
     let d = Driver::new(DriverConfig::motomini(chain.limits().clone()), "10.0.0.9:50240", connector).unwrap();
     let (ok, message) = d.enable(0.0);
@@ -404,4 +404,525 @@ fn an_idle_link_closed_by_the_controller_is_noticed_and_remade() {
     assert!(b.driver.take_events().iter().any(|e| matches!(e, DriverEvent::LinkDown(_))));
     b.advance(0.3);
     assert!(b.driver.ensure_connected(b.now()));
+}
+
+// ----- the link's rules against a hostile controller -----------------------------------------
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use crate::motoros::simple_message::{ReplyCode, RobotStatus};
+
+/// What a scripted controller does with one request.
+#[derive(Clone, Debug, PartialEq)]
+enum Fault {
+    /// A MOTION_REPLY whose header has comm_type 3 and reply_code 0: bytes simple_message does
+    /// not decode (the TCP link reports them as a protocol error, with the bytes).
+    BadHeader,
+    /// A MOTION_REPLY sent as a topic (comm_type 1, reply_code 0): it decodes, but is no reply.
+    TopicReply,
+    /// A ROBOT_STATUS instead of a reply.
+    WrongType,
+    /// Nothing within the request's bound.
+    NoReply,
+    /// The controller closes the connection.
+    Close,
+    /// The firmware's reply with this result instead.
+    Result(ResultCode),
+    /// Real time spent before the firmware answers (a slow START_TRAJ_MODE).
+    Delay(Duration),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum When {
+    Point,
+    Command(Command),
+}
+
+/// What every connection carried, and the faults still to play.
+#[derive(Default)]
+struct Script {
+    /// (connection number from 1, request name, reply bound s).
+    log: Vec<(usize, String, f64)>,
+    /// (when, fault, how many more times).
+    faults: VecDeque<(When, Fault, usize)>,
+    connections: usize,
+}
+
+fn request_name(m: &Message) -> String {
+    match &m.body {
+        Body::MotionCtrl(c) => c.command.name().unwrap_or("?").to_string(),
+        Body::JointTrajPtFull(p) => format!("POINT {}", p.sequence),
+        other => format!("type {}", other.msg_type()),
+    }
+}
+
+/// The firmware's motion port with a script in front of it.
+struct HostileLink {
+    inner: SimMotionLink,
+    script: Arc<Mutex<Script>>,
+    connection: usize,
+}
+
+impl MotionLink for HostileLink {
+    fn exchange(&mut self, request: &Message) -> Result<Message, LinkError> {
+        self.exchange_within(request, Duration::from_secs(1))
+    }
+    fn exchange_within(&mut self, request: &Message, timeout: Duration) -> Result<Message, LinkError> {
+        let fault = {
+            let mut sc = self.script.lock().unwrap();
+            sc.log.push((self.connection, request_name(request), timeout.as_secs_f64()));
+            let matches = |w: &When| match (w, &request.body) {
+                (When::Point, Body::JointTrajPtFull(_)) => true,
+                (When::Command(c), Body::MotionCtrl(m)) => m.command == *c,
+                _ => false,
+            };
+            let hit = sc.faults.iter().position(|(w, _, n)| *n > 0 && matches(w));
+            hit.map(|k| {
+                sc.faults[k].2 -= 1;
+                sc.faults[k].1.clone()
+            })
+        };
+        let peer = self.peer();
+        match fault {
+            None => self.inner.exchange(request),
+            Some(Fault::Delay(d)) => {
+                std::thread::sleep(d.min(timeout));
+                if d > timeout {
+                    return Err(LinkError::Timeout { peer, after_s: timeout.as_secs_f64() });
+                }
+                self.inner.exchange(request)
+            }
+            Some(Fault::Result(r)) => {
+                let reply = self.inner.exchange(request)?;
+                match reply.body {
+                    Body::MotionReply(mut m) => {
+                        m.result = r;
+                        Ok(Message::reply(Body::MotionReply(m), ReplyCode::Success))
+                    }
+                    _ => Ok(reply),
+                }
+            }
+            Some(Fault::BadHeader) => {
+                let mut frame = Message::reply(
+                    Body::MotionReply(MotionReply::new(0, 0, 14, ResultCode::SUCCESS, 0)),
+                    ReplyCode::Success,
+                )
+                .encode();
+                frame[12..16].copy_from_slice(&0i32.to_le_bytes());
+                let e = Message::decode(&frame).unwrap_err();
+                Err(LinkError::Protocol { peer, why: format!("{e}; bytes: {}", hex_words(&frame)) })
+            }
+            Some(Fault::TopicReply) => {
+                Ok(Message::topic(Body::MotionReply(MotionReply::new(0, 0, 14, ResultCode::SUCCESS, 0))))
+            }
+            Some(Fault::WrongType) => Ok(Message::topic(Body::RobotStatus(RobotStatus {
+                drives_powered: 1,
+                e_stopped: 0,
+                error_code: 0,
+                in_error: 0,
+                in_motion: 0,
+                mode: 2,
+                motion_possible: 1,
+            }))),
+            Some(Fault::NoReply) => Err(LinkError::Timeout { peer, after_s: timeout.as_secs_f64() }),
+            Some(Fault::Close) => Err(LinkError::Closed { peer }),
+        }
+    }
+    fn peer(&self) -> String {
+        "127.0.0.9:50240".into()
+    }
+}
+
+fn hostile_bench() -> (Bench, Arc<Mutex<Script>>) {
+    hostile_bench_with(|c| c)
+}
+
+fn hostile_bench_with(cfg: impl FnOnce(DriverConfig) -> DriverConfig) -> (Bench, Arc<Mutex<Script>>) {
+    let chain = Chain::motomini().unwrap();
+    let fw = Arc::new(Mutex::new(Firmware::new(FirmwareConfig::motomini(&chain), paper_start_q(), 0.0).unwrap()));
+    let clock = Clock::manual(0.0);
+    let script = Arc::new(Mutex::new(Script::default()));
+    let (f, c, sc) = (fw.clone(), clock.clone(), script.clone());
+    let connector: Connector = Box::new(move |_| {
+        let connection = {
+            let mut s = sc.lock().unwrap();
+            s.connections += 1;
+            s.connections
+        };
+        Ok(Box::new(HostileLink { inner: SimMotionLink::new(f.clone(), c.clone()), script: sc.clone(), connection })
+            as Box<dyn MotionLink>)
+    });
+    let config = cfg(DriverConfig::motomini(chain.limits().clone()));
+    let driver = Driver::new(config, "127.0.0.9:50240", connector).unwrap();
+    (Bench { fw, clock, driver }, script)
+}
+
+fn fault(script: &Arc<Mutex<Script>>, when: When, f: Fault, times: usize) {
+    script.lock().unwrap().faults.push_back((when, f, times));
+}
+
+/// The requests of connection `n`, in order.
+fn requests_of(script: &Arc<Mutex<Script>>, n: usize) -> Vec<String> {
+    script.lock().unwrap().log.iter().filter(|(c, _, _)| *c == n).map(|(_, r, _)| r.clone()).collect()
+}
+
+/// A slow move of joint 1 streamed: start point, then `n` points of 0.1 s.
+fn stream_move(b: &Bench, n: usize) -> JointVector {
+    let q0 = b.q();
+    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    for k in 1..=n {
+        let q = q0 + JointVector::new(0.002 * k as f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let v = if k == n { 0.0 } else { 0.02 };
+        assert!(b.stream(&q, &JointVector::new(v, 0.0, 0.0, 0.0, 0.0, 0.0), 0.1 * k as f64).is_accepted());
+    }
+    q0
+}
+
+#[test]
+fn stop_motion_is_the_first_message_on_every_connection_and_answered_before_any_point() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    stream_move(&b, 10);
+    for _ in 0..3 {
+        assert_eq!(b.driver.pump(b.now()), Pump::Sent);
+    }
+    fault(&script, When::Point, Fault::Close, 1);
+    assert_eq!(b.driver.pump(b.now()), Pump::Disconnected);
+    assert!(!b.driver.is_streaming(), "the stream ends with its link");
+    // The connection stood less than 2 s: the next attempt waits the back-off.
+    b.advance(0.3);
+    assert!(b.driver.ensure_connected(b.now()));
+    let first = requests_of(&script, 1);
+    assert_eq!(first[..2], ["STOP_MOTION".to_string(), "START_TRAJ_MODE".to_string()], "{first:?}");
+    assert_eq!(requests_of(&script, 2), vec!["STOP_MOTION".to_string()]);
+    let events = b.driver.take_events();
+    assert!(
+        events.iter().any(|e| matches!(e, DriverEvent::LinkUp(m) if m.contains("STOP_MOTION confirmed"))),
+        "{events:?}"
+    );
+}
+
+#[test]
+fn a_connection_whose_stop_motion_fails_is_not_used_for_points() {
+    let (b, script) = hostile_bench();
+    fault(&script, When::Command(Command::STOP_MOTION), Fault::Result(ResultCode::FAILURE), 1);
+    assert!(!b.driver.ensure_connected(b.now()));
+    assert!(!b.driver.is_connected());
+    let down: Vec<String> = b
+        .driver
+        .take_events()
+        .into_iter()
+        .filter_map(|e| if let DriverEvent::LinkDown(m) = e { Some(m) } else { None })
+        .collect();
+    assert!(
+        down.iter().any(|m| m.contains("STOP_MOTION answered FAILURE") && m.contains("not used for points")),
+        "{down:?}"
+    );
+    assert_eq!(requests_of(&script, 1), vec!["STOP_MOTION".to_string()], "nothing else on that connection");
+    // The next connection (after the back-off) confirms STOP_MOTION and is used.
+    b.advance(0.3);
+    assert!(b.driver.ensure_connected(b.now()));
+    assert!(b.driver.enable(b.now()).0);
+    assert_eq!(requests_of(&script, 2), vec!["STOP_MOTION".to_string(), "START_TRAJ_MODE".to_string()]);
+}
+
+#[test]
+fn disable_and_shutdown_send_stop_motion_then_stop_traj_mode_only() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    assert_eq!(b.driver.disable(b.now()), (true, "Motoman robot was successfully disabled.".to_string()));
+    assert_eq!(requests_of(&script, 1), ["STOP_MOTION", "START_TRAJ_MODE", "STOP_MOTION", "STOP_TRAJ_MODE"]);
+    assert!(b.fw.lock().unwrap().servo_on(), "robot_disable leaves the servos on, as motoman_driver");
+    assert!(b.driver.enable(b.now()).0);
+    let (ok, text) = b.driver.shutdown(b.now());
+    assert!(ok, "{text}");
+    assert_eq!(requests_of(&script, 1)[4..], ["START_TRAJ_MODE", "STOP_MOTION", "STOP_TRAJ_MODE"]);
+    // Servo off only when asked for by its own parameter.
+    let (b, script) = hostile_bench_with(|c| DriverConfig { disable_servos_off: true, ..c });
+    assert!(b.driver.disable(b.now()).0);
+    assert_eq!(requests_of(&script, 1), ["STOP_MOTION", "STOP_MOTION", "STOP_TRAJ_MODE", "STOP_SERVOS"]);
+}
+
+/// Every bad reply to a streamed point: a link fault named with address, port, bytes and what
+/// was expected; the stream ends (Interrupted, for the tracking node), the connection is
+/// closed and the next one starts with STOP_MOTION; nothing more of the stream is sent.
+#[test]
+fn every_bad_reply_to_a_point_is_a_named_link_fault_that_ends_the_stream() {
+    let cases = [
+        (
+            Fault::BadHeader,
+            vec![
+                "invalid header for type 2002 MOTOMAN_MOTION_REPLY: comm_type 3, reply_code 0",
+                "bytes: 48000000 d2070000 03000000 00000000",
+            ],
+        ),
+        (
+            Fault::TopicReply,
+            vec![
+                "type 2002 MOTOMAN_MOTION_REPLY with comm_type 1 and reply_code 0",
+                "bytes: 48000000 d2070000 01000000 00000000",
+            ],
+        ),
+        (Fault::WrongType, vec!["type 13 ROBOT_STATUS", "bytes: 28000000 0d000000"]),
+        (Fault::NoReply, vec!["no reply from 127.0.0.9:50240 within 0.5 s"]),
+        (Fault::Close, vec!["127.0.0.9:50240 closed"]),
+    ];
+    for (f, wanted) in cases {
+        let (b, script) = hostile_bench();
+        assert!(b.driver.enable(b.now()).0);
+        stream_move(&b, 10);
+        for _ in 0..4 {
+            assert_eq!(b.driver.pump(b.now()), Pump::Sent);
+        }
+        fault(&script, When::Point, f.clone(), 1);
+        assert_eq!(b.driver.pump(b.now()), Pump::Disconnected, "{f:?}");
+        let events = b.driver.take_events();
+        let down = events
+            .iter()
+            .find_map(|e| if let DriverEvent::LinkDown(m) = e { Some(m.clone()) } else { None })
+            .unwrap_or_else(|| panic!("{f:?}: no LinkDown in {events:?}"));
+        assert!(down.contains("link fault: JOINT_TRAJ_PT_FULL sequence 4 (joint_command point)"), "{down}");
+        assert!(
+            down.contains(
+                "expected a MOTOMAN_MOTION_REPLY (2002, comm_type 3 SERVICE_REPLY, reply_code 1 SUCCESS) within 0.5 s"
+            ),
+            "{down}"
+        );
+        for w in &wanted {
+            assert!(down.contains(w), "{f:?}: `{w}` missing in: {down}");
+        }
+        assert!(
+            events.iter().any(|e| matches!(e, DriverEvent::Interrupted { request, sequence: 4, .. } if request == "joint_command point")),
+            "{f:?}: {events:?}"
+        );
+        assert!(!b.driver.is_streaming());
+        // The old stream's next point is refused by the driver: not ACCEPTED, never sent.
+        let o = b.stream(
+            &(b.q() + JointVector::new(0.01, 0.0, 0.0, 0.0, 0.0, 0.0)),
+            &JointVector::new(0.02, 0.0, 0.0, 0.0, 0.0, 0.0),
+            0.5,
+        );
+        assert!(!o.is_accepted(), "{f:?}: {o:?}");
+        b.advance(0.3);
+        assert_eq!(b.driver.pump(b.now()), Pump::Idle);
+        assert_eq!(requests_of(&script, 2), vec!["STOP_MOTION".to_string()], "{f:?}: the fresh connection");
+        // The reply bound the point was sent with.
+        let bounds: Vec<f64> =
+            script.lock().unwrap().log.iter().filter(|(_, r, _)| r.starts_with("POINT")).map(|x| x.2).collect();
+        assert!(bounds.iter().all(|t| *t == 0.5), "{bounds:?}");
+    }
+}
+
+#[test]
+fn a_bad_reply_to_check_motion_ready_refuses_the_path() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    b.advance(0.025);
+    let q0 = b.q();
+    let path = Trajectory {
+        joint_names: names(),
+        points: vec![
+            TrajectoryPoint { positions: q0.as_slice().to_vec(), velocities: vec![0.0; 6], time_from_start_s: 0.0 },
+            TrajectoryPoint {
+                positions: (q0 + JointVector::repeat(0.01)).as_slice().to_vec(),
+                velocities: vec![0.0; 6],
+                time_from_start_s: 1.0,
+            },
+        ],
+    };
+    fault(&script, When::Command(Command::CHECK_MOTION_READY), Fault::BadHeader, 1);
+    let o = b.driver.joint_path_command(b.now(), &path);
+    assert!(
+        matches!(&o, Outcome::Rejected(m) if m.contains("link fault: CHECK_MOTION_READY") && m.contains("bytes:")),
+        "{o:?}"
+    );
+    assert!(!b.driver.is_streaming());
+}
+
+#[test]
+fn a_controller_that_accepts_and_closes_is_retried_about_once_per_4_s_and_logged_rarely() {
+    let (b, script) = hostile_bench();
+    fault(&script, When::Command(Command::STOP_MOTION), Fault::Close, usize::MAX);
+    let mut downs = 0;
+    while b.now() < 45.0 {
+        let _ = b.driver.pump(b.now());
+        downs += b.driver.take_events().iter().filter(|e| matches!(e, DriverEvent::LinkDown(_))).count();
+        b.clock.advance_to(b.now() + 0.005);
+    }
+    let attempts = script.lock().unwrap().connections;
+    assert!((10..=16).contains(&attempts), "{attempts} connections in 45 s");
+    assert!(downs <= 6, "{downs} LinkDown lines in 45 s");
+}
+
+#[test]
+fn the_enable_reply_bound_covers_the_controllers_worst_case() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    let log = script.lock().unwrap().log.clone();
+    let enable = log.iter().find(|(_, r, _)| r == "START_TRAJ_MODE").unwrap();
+    assert!(enable.2 >= 20.0, "START_TRAJ_MODE awaited {} s", enable.2);
+    let chain = Chain::motomini().unwrap();
+    let short = DriverConfig { enable_reply_timeout_s: 12.0, ..DriverConfig::motomini(chain.limits().clone()) };
+    assert!(short.validate().unwrap_err().contains("enable_reply_timeout_s = 12 s must be at least 20 s"));
+    // No reply at all: named, and the connection is not used again.
+    fault(&script, When::Command(Command::START_TRAJ_MODE), Fault::NoReply, 1);
+    let (ok, text) = b.driver.enable(b.now());
+    assert!(!ok && text.contains("START_TRAJ_MODE: no reply from 127.0.0.9:50240 within 25 s"), "{text}");
+}
+
+#[test]
+fn not_ready_5008_points_at_the_init_ros_job_on_the_pendant() {
+    let text = describe_result(ResultCode::NOT_READY, 5008);
+    assert!(text.contains("INIT_ROS") && text.contains("pendant"), "{text}");
+    assert!(!text.contains("robot_enable starts it"), "{text}");
+}
+
+#[test]
+fn status_values_outside_the_enum_end_the_stream_naming_field_and_value() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    stream_move(&b, 10);
+    assert_eq!(b.driver.pump(b.now()), Pump::Sent);
+    let ok = RobotStatus {
+        drives_powered: 1,
+        e_stopped: 0,
+        error_code: 0,
+        in_error: 0,
+        in_motion: 1,
+        mode: 2,
+        motion_possible: 1,
+    };
+    b.driver.on_status(b.now(), "127.0.0.9:50241", &ok);
+    assert!(b.driver.is_streaming());
+    for _ in 0..50 {
+        b.driver.on_status(b.now(), "127.0.0.9:50241", &RobotStatus { e_stopped: 7, ..ok });
+    }
+    assert!(!b.driver.is_streaming());
+    let events = b.driver.take_events();
+    let invalid: Vec<&String> =
+        events.iter().filter_map(|e| if let DriverEvent::StatusInvalid(m) = e { Some(m) } else { None }).collect();
+    assert_eq!(invalid.len(), 1, "rate-limited: {invalid:?}");
+    assert!(invalid[0].contains("ROBOT_STATUS from 127.0.0.9:50241: e_stopped = 7, expected 0 or 1"), "{}", invalid[0]);
+    assert!(events
+        .iter()
+        .any(|e| matches!(e, DriverEvent::Interrupted { text, .. } if text.contains("e_stopped = 7"))));
+    assert_eq!(requests_of(&script, 1).last().map(String::as_str), Some("STOP_MOTION"));
+    // UNKNOWN where a value is needed is as unsafe.
+    b.driver.on_status(b.now(), "127.0.0.9:50241", &RobotStatus { in_error: -1, ..ok });
+    assert!(b
+        .driver
+        .take_events()
+        .iter()
+        .any(|e| matches!(e, DriverEvent::StatusInvalid(m) if m.contains("in_error = -1 (UNKNOWN)"))));
+}
+
+#[test]
+fn a_lost_state_link_while_the_arm_moves_interrupts_and_stops() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    let moving = RobotStatus {
+        drives_powered: 1,
+        e_stopped: 0,
+        error_code: 0,
+        in_error: 0,
+        in_motion: 1,
+        mode: 2,
+        motion_possible: 1,
+    };
+    b.driver.on_status(b.now(), "127.0.0.9:50241", &moving);
+    // No stream of ours runs (a path fully sent, the controller still executing it).
+    b.driver.on_state_lost(b.now(), "no state from 127.0.0.9:50241 within 0.5 s");
+    let events = b.driver.take_events();
+    assert!(
+        events
+            .iter()
+            .any(|e| matches!(e, DriverEvent::Interrupted { text, .. } if text.contains("state connection lost"))),
+        "{events:?}"
+    );
+    assert_eq!(requests_of(&script, 1).last().map(String::as_str), Some("STOP_MOTION"));
+}
+
+/// A link whose START_TRAJ_MODE takes real seconds: stop_motion answers within 1 s all the
+/// same, and its STOP_MOTION goes out before anything else once the link is free.
+#[test]
+fn stop_motion_answers_within_a_second_while_the_link_is_busy() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.ensure_connected(b.now()));
+    fault(&script, When::Command(Command::START_TRAJ_MODE), Fault::Delay(Duration::from_secs(3)), 1);
+    let b = Arc::new(b);
+    let b2 = b.clone();
+    let enable = std::thread::spawn(move || b2.driver.enable(b2.now()));
+    std::thread::sleep(Duration::from_millis(200));
+    let t0 = Instant::now();
+    let o = b.driver.stop_motion(b.now());
+    let took = t0.elapsed();
+    assert!(took < Duration::from_secs(1), "stop_motion took {took:?}");
+    assert!(matches!(&o, Outcome::Rejected(m) if m.contains("busy with START_TRAJ_MODE")), "{o:?}");
+    assert!(enable.join().unwrap().0);
+    assert!(b.stream(&b.q(), &JointVector::zeros(), 0.0).is_accepted());
+    assert_eq!(b.driver.pump(b.now()), Pump::Sent);
+    assert_eq!(requests_of(&script, 1), ["STOP_MOTION", "START_TRAJ_MODE", "STOP_MOTION", "POINT 0"]);
+}
+
+/// STOP_MOTION gets no reply: stop_motion still answers within 1 s (a fresh connection tried
+/// with what time is left).
+#[test]
+fn stop_motion_answers_within_a_second_when_the_controller_does_not_reply() {
+    let (b, script) = hostile_bench();
+    assert!(b.driver.enable(b.now()).0);
+    fault(&script, When::Command(Command::STOP_MOTION), Fault::Delay(Duration::from_secs(5)), 1);
+    let t0 = Instant::now();
+    let o = b.driver.stop_motion(b.now());
+    let took = t0.elapsed();
+    assert!(took < Duration::from_secs(1), "stop_motion took {took:?}");
+    assert!(!o.is_accepted(), "{o:?}");
+    assert!(matches!(&o, Outcome::Rejected(m) if m.contains("no reply from 127.0.0.9:50240")), "{o:?}");
+    // Once the controller answers again, a fresh connection begins with STOP_MOTION.
+    b.advance(0.3);
+    assert!(b.driver.ensure_connected(b.now()));
+    assert_eq!(requests_of(&script, 2), vec!["STOP_MOTION".to_string()]);
+}
+
+/// Over real TCP: a reply with a bad header is named with its bytes; no reply is a timeout
+/// after the bound given (0.5 s), not the link's default; the link is unusable after either.
+#[test]
+fn tcp_link_names_bad_bytes_and_keeps_the_reply_bound() {
+    use crate::motoros::client::TcpMotionLink;
+    use std::io::{Read, Write};
+    use std::net::TcpListener;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let server = std::thread::spawn(move || {
+        // First client: answers its request with comm 3 / reply 0. Second: never answers.
+        for k in 0..2 {
+            let (mut s, _) = listener.accept().unwrap();
+            let mut buf = [0u8; 68];
+            s.read_exact(&mut buf).unwrap();
+            if k == 0 {
+                let mut frame = Message::reply(
+                    Body::MotionReply(MotionReply::new(0, 0, 200111, ResultCode::SUCCESS, 0)),
+                    ReplyCode::Success,
+                )
+                .encode();
+                frame[12..16].copy_from_slice(&0i32.to_le_bytes());
+                s.write_all(&frame).unwrap();
+            }
+            std::thread::sleep(Duration::from_millis(1500));
+        }
+    });
+    let stop = ctrl(Command::STOP_MOTION);
+    let mut l = TcpMotionLink::connect("127.0.0.1", port, Duration::from_secs(1), Duration::from_secs(12)).unwrap();
+    let e = l.exchange_within(&stop, Duration::from_millis(500)).unwrap_err();
+    let text = e.to_string();
+    assert!(text.contains(&format!("127.0.0.1:{port}")) && text.contains("comm_type 3, reply_code 0"), "{text}");
+    assert!(text.contains("bytes: 48000000 d2070000 03000000 00000000"), "{text}");
+    assert!(l.exchange_within(&stop, Duration::from_millis(500)).is_err(), "unusable after a bad reply");
+    let mut l = TcpMotionLink::connect("127.0.0.1", port, Duration::from_secs(1), Duration::from_secs(12)).unwrap();
+    let t0 = Instant::now();
+    let e = l.exchange_within(&stop, Duration::from_millis(500)).unwrap_err();
+    let took = t0.elapsed();
+    assert!(matches!(e, LinkError::Timeout { .. }), "{e}");
+    assert!(took >= Duration::from_millis(480) && took < Duration::from_millis(900), "{took:?}");
+    server.join().unwrap();
 }

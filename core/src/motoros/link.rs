@@ -4,13 +4,20 @@
 //! in-process against the simulated firmware ([`super::firmware`]).
 
 use std::fmt;
+use std::time::Duration;
 
 use super::simple_message::{Body, CodecError, Message};
 
 /// One strictly alternating request/reply connection (fact sheet §1.1: one reply per request).
 pub trait MotionLink: Send {
-    /// Sends `request` and waits for its reply.
+    /// Sends `request` and waits for its reply (the link's own reply timeout).
     fn exchange(&mut self, request: &Message) -> Result<Message, LinkError>;
+    /// Sends `request` and waits at most `timeout` for its reply ([`LinkError::Timeout`]
+    /// after it). Links that answer at once (in-process) need not override it.
+    fn exchange_within(&mut self, request: &Message, timeout: Duration) -> Result<Message, LinkError> {
+        let _ = timeout;
+        self.exchange(request)
+    }
     /// Where the link goes, for messages: `192.168.255.1:50240`, `in-process firmware`.
     fn peer(&self) -> String;
     /// Whether the connection still stands, checked without sending anything (an idle link
@@ -66,3 +73,202 @@ impl fmt::Display for LinkError {
 }
 
 impl std::error::Error for LinkError {}
+
+/// At most this many bytes of a bad frame go into a message (hex).
+pub const HEX_DUMP_MAX_BYTES: usize = 80;
+
+/// `bytes` as hex in 4-byte words (`48000000 d2070000 ...`), at most [`HEX_DUMP_MAX_BYTES`]
+/// of them (`... (+N bytes)` after), for link-fault messages.
+pub fn hex_words(bytes: &[u8]) -> String {
+    let shown = &bytes[..bytes.len().min(HEX_DUMP_MAX_BYTES)];
+    let mut out = String::with_capacity(shown.len() * 2 + shown.len() / 4 + 16);
+    for (i, b) in shown.iter().enumerate() {
+        if i > 0 && i % 4 == 0 {
+            out.push(' ');
+        }
+        out.push_str(&format!("{b:02x}"));
+    }
+    if bytes.len() > shown.len() {
+        out.push_str(&format!(" ... (+{} bytes)", bytes.len() - shown.len()));
+    }
+    out
+}
+
+/// How long a connection must stand before its loss no longer counts as a failed attempt (s):
+/// a controller that accepts and closes at once (or answers and closes) is retried with a
+/// growing delay, not in a tight loop.
+pub const STABLE_CONNECTION_S: f64 = 2.0;
+
+/// Reconnect timing of one link (motion or state), whatever happened before: after a failed
+/// attempt the next waits `initial_s`, then twice that, ... up to `max_s`. A connection lost
+/// within [`STABLE_CONNECTION_S`] of being made counts as a failed attempt too; one that stood
+/// longer is retried at once (and the delays start again from `initial_s`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Backoff {
+    initial_s: f64,
+    max_s: f64,
+    /// Failed attempts in a row.
+    failures: u32,
+    /// No attempt before this time (s).
+    next_s: f64,
+    /// When the current connection was made (s).
+    connected_s: Option<f64>,
+}
+
+impl Backoff {
+    pub fn new(initial_s: f64, max_s: f64) -> Backoff {
+        Backoff { initial_s, max_s: max_s.max(initial_s), failures: 0, next_s: f64::NEG_INFINITY, connected_s: None }
+    }
+
+    /// Whether an attempt may be made at `now_s`.
+    pub fn ready(&self, now_s: f64) -> bool {
+        now_s >= self.next_s
+    }
+
+    /// The time of the next allowed attempt (s).
+    pub fn next_attempt_s(&self) -> f64 {
+        self.next_s
+    }
+
+    /// Failed attempts in a row so far.
+    pub fn failures(&self) -> u32 {
+        self.failures
+    }
+
+    /// The delay after the `n`th failure in a row (n >= 1, s).
+    pub fn delay_after(&self, n: u32) -> f64 {
+        (self.initial_s * 2f64.powi(n.saturating_sub(1).min(30) as i32)).min(self.max_s)
+    }
+
+    /// An attempt failed at `now_s`: returns the delay until the next one (s).
+    pub fn failed(&mut self, now_s: f64) -> f64 {
+        self.connected_s = None;
+        self.failures = self.failures.saturating_add(1);
+        let delay = self.delay_after(self.failures);
+        self.next_s = now_s + delay;
+        delay
+    }
+
+    /// A connection was made at `now_s` (its loss decides whether it counted).
+    pub fn connected(&mut self, now_s: f64) {
+        self.connected_s = Some(now_s);
+    }
+
+    /// The connection made by the last [`Backoff::connected`] was lost at `now_s`: a failure
+    /// if it stood less than [`STABLE_CONNECTION_S`], else the next attempt is due at once.
+    /// Returns the delay until the next attempt (s).
+    pub fn lost(&mut self, now_s: f64) -> f64 {
+        match self.connected_s.take() {
+            Some(t) if now_s - t >= STABLE_CONNECTION_S => {
+                self.failures = 0;
+                self.next_s = now_s;
+                0.0
+            }
+            _ => self.failed(now_s),
+        }
+    }
+}
+
+/// How often a repeated link message is logged again at most (s).
+pub const REPEAT_LOG_PERIOD_S: f64 = 10.0;
+
+/// Rate limit for a link's log lines: a new text is logged at once; the same text again only
+/// after [`REPEAT_LOG_PERIOD_S`], with the number of repeats it stands for (a controller that
+/// accepts and closes in a loop makes a few lines a minute, not megabytes).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogLimiter {
+    last: Option<(String, f64)>,
+    repeats: u64,
+}
+
+impl LogLimiter {
+    pub fn new() -> LogLimiter {
+        LogLimiter::default()
+    }
+
+    /// The line to log for `text` at `now_s`, or None when it is a repeat to hold back.
+    pub fn admit(&mut self, now_s: f64, text: &str) -> Option<String> {
+        match &self.last {
+            Some((last, at)) if last == text && now_s - at < REPEAT_LOG_PERIOD_S => {
+                self.repeats += 1;
+                None
+            }
+            Some((last, _)) if last == text => {
+                let line =
+                    format!("{text} (again {} times in the last {:.0} s)", self.repeats + 1, REPEAT_LOG_PERIOD_S);
+                self.last = Some((text.to_string(), now_s));
+                self.repeats = 0;
+                Some(line)
+            }
+            _ => {
+                self.last = Some((text.to_string(), now_s));
+                self.repeats = 0;
+                Some(text.to_string())
+            }
+        }
+    }
+
+    /// Forgets the last text (after a recovery, the next fault is logged at once).
+    pub fn reset(&mut self) {
+        self.last = None;
+        self.repeats = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backoff_grows_to_one_attempt_per_second_and_more() {
+        let mut b = Backoff::new(0.25, 4.0);
+        assert!(b.ready(0.0));
+        let delays: Vec<f64> = (0..7).map(|_| b.failed(0.0)).collect();
+        assert_eq!(delays, vec![0.25, 0.5, 1.0, 2.0, 4.0, 4.0, 4.0]);
+        assert!(!b.ready(3.9) && b.ready(4.0));
+    }
+
+    #[test]
+    fn a_connection_lost_at_once_counts_as_a_failure() {
+        let mut b = Backoff::new(0.25, 4.0);
+        // Accept-and-close in a loop: every connect "succeeds", every connection dies at once.
+        let mut t = 0.0;
+        let mut attempts = 0;
+        while t < 45.0 {
+            if b.ready(t) {
+                attempts += 1;
+                b.connected(t);
+                b.lost(t + 0.001);
+            }
+            t += 0.001;
+        }
+        // 0.25 + 0.5 + 1 + 2 = 3.75 s for the first five, then one per 4 s.
+        assert!((14..=16).contains(&attempts), "{attempts} attempts in 45 s");
+        // One that stood: retried at once, delays from the start again.
+        b.connected(100.0);
+        assert_eq!(b.lost(103.0), 0.0);
+        assert!(b.ready(103.0));
+        assert_eq!(b.failed(103.0), 0.25);
+    }
+
+    #[test]
+    fn repeated_lines_are_held_back_and_counted() {
+        let mut l = LogLimiter::new();
+        assert_eq!(l.admit(0.0, "down").as_deref(), Some("down"));
+        for k in 1..100 {
+            assert_eq!(l.admit(k as f64 * 0.05, "down"), None);
+        }
+        assert_eq!(l.admit(10.0, "down").as_deref(), Some("down (again 100 times in the last 10 s)"));
+        assert_eq!(l.admit(10.1, "other").as_deref(), Some("other"));
+        l.reset();
+        assert_eq!(l.admit(10.2, "other").as_deref(), Some("other"));
+    }
+
+    #[test]
+    fn hex_is_bounded() {
+        assert_eq!(hex_words(&[0x48, 0, 0, 0, 0xd2, 0x07]), "48000000 d207");
+        let long = vec![0u8; 200];
+        let h = hex_words(&long);
+        assert!(h.ends_with("... (+120 bytes)"), "{h}");
+    }
+}

@@ -213,7 +213,7 @@ const SUBCODES: &[(i32, &str, &str)] = &[
     (5005, "NOT_REMOTE", "the controller is not in REMOTE mode: turn the pendant's key to REMOTE"),
     (5006, "SERVO_OFF", "servo power is off (or energy-saving): robot_enable turns it on"),
     (5007, "HOLD", "HOLD is active: release the pendant's HOLD"),
-    (5008, "NOT_STARTED", "the INIT_ROS job is not running: robot_enable starts it"),
+    (5008, "NOT_STARTED", "no job running: INIT_ROS is missing or could not be started; check that the job INIT_ROS exists on the pendant (JOB list) and can start"),
     (5009, "WAITING_ROS", "INIT_ROS is not at its WAIT yet"),
     (5010, "SKILLSEND", "not ready for another reason (briefly during STOP_MOTION)"),
     (5011, "PFL_ACTIVE", "power-and-force limiting stopped the arm: robot_enable again"),

@@ -849,7 +849,7 @@ mod tests {
             let clock = Clock::manual(0.0);
             let connector = {
                 let (fw, clock) = (fw.clone(), clock.clone());
-                Box::new(move || Ok(Box::new(SimMotionLink::new(fw.clone(), clock.clone())) as Box<dyn MotionLink>))
+                Box::new(move |_| Ok(Box::new(SimMotionLink::new(fw.clone(), clock.clone())) as Box<dyn MotionLink>))
             };
             let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "firmware", connector).unwrap();
             let mut rig =
