@@ -12,6 +12,14 @@
   <arg name="robot_ip" doc="IP address of the YRC1000micro (required)"/>
   <arg name="driver" default="native" doc="native (this project's MotoROS driver) or motoman_driver (ros-industrial's, patched)"/>
   <arg name="controller" default="yrc1000" doc="motoman_driver controller type (driver:=motoman_driver only)"/>
+  <arg name="motion_port" default="50240" doc="the controller's motion port (driver:=native; 1..65535): a real MotoROS listens on 50240; an emulator elsewhere (scripts/motoros_sim --motion-port) lets tests run side by side"/>
+  <arg name="state_port" default="50241" doc="the controller's state port (driver:=native; 1..65535; MotoROS: 50241)"/>
+  <arg name="io_port" default="50242" doc="the controller's I/O port (driver:=native; 1..65535; MotoROS: 50242)"/>
+  <!-- Out-of-range ports end roslaunch at once naming the arg; motoman_driver's launch files
+       take no port arguments, so other ports with driver:=motoman_driver are refused too. -->
+  <arg name="_motion_port_checked" value="$(eval motion_port if str(motion_port).isdigit() and 1 &lt;= int(motion_port) &lt;= 65535 and (driver == 'native' or int(motion_port) == 50240) else arg('ERROR: motion_port must be a TCP port in 1..65535, got ' + str(motion_port) + ('' if driver == 'native' else ' (driver:=motoman_driver takes only 50240)')))"/>
+  <arg name="_state_port_checked" value="$(eval state_port if str(state_port).isdigit() and 1 &lt;= int(state_port) &lt;= 65535 and (driver == 'native' or int(state_port) == 50241) else arg('ERROR: state_port must be a TCP port in 1..65535, got ' + str(state_port) + ('' if driver == 'native' else ' (driver:=motoman_driver takes only 50241)')))"/>
+  <arg name="_io_port_checked" value="$(eval io_port if str(io_port).isdigit() and 1 &lt;= int(io_port) &lt;= 65535 and (driver == 'native' or int(io_port) == 50242) else arg('ERROR: io_port must be a TCP port in 1..65535, got ' + str(io_port) + ('' if driver == 'native' else ' (driver:=motoman_driver takes only 50242)')))"/>
   <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt"/>
   <arg name="mode" default="streaming" doc="streaming (closed-loop DIK), trajectory (the same DIK computed ahead, one joint_path_command: runs on an unpatched motoman_driver too) or position"/>
   <arg name="preset" default="fast"/>
@@ -37,6 +45,9 @@
   <!-- The real driver: only in this file. -->
   <include if="$(eval driver == 'native')" file="$(find motomini_dik)/launch/motoros_driver.launch">
     <arg name="robot_ip" value="$(arg robot_ip)"/>
+    <arg name="motion_port" value="$(arg _motion_port_checked)"/>
+    <arg name="state_port" value="$(arg _state_port_checked)"/>
+    <arg name="io_port" value="$(arg _io_port_checked)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
   <include if="$(eval driver == 'motoman_driver')" file="$(find motoman_driver)/launch/robot_interface_streaming_$(arg controller).launch">

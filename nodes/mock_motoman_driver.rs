@@ -140,7 +140,7 @@ fn run(s: Settings) -> Result<(), String> {
 
     let motion = {
         let fw = fw.clone();
-        Box::new(move || Ok(Box::new(SimMotionLink::new(fw.clone(), Clock::Wall(t0))) as Box<dyn MotionLink>))
+        Box::new(move |_| Ok(Box::new(SimMotionLink::new(fw.clone(), Clock::Wall(t0))) as Box<dyn MotionLink>))
     };
     let driver =
         Arc::new(Driver::new(s.driver.clone(), "in-process firmware", motion).map_err(|e| format!("parameter ~{e}"))?);

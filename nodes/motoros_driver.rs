@@ -6,11 +6,19 @@
 //! rules), `read_single_io`, `write_single_io`; plus `motion_refused` (every point or command
 //! MotoROS refused, 3011 included) and `~command_result`.
 //!
-//! Parameters: `~robot_ip` (or motoman_driver's `robot_ip_address`; required), `~motion_port`
-//! (50240), `~state_port` (50241), `~io_port` (50242), `~connect_timeout_s` (1.0),
-//! `~reply_timeout_s` (12: START_TRAJ_MODE may take ~10 s on the controller),
-//! `~state_timeout_s` (0.5), `~busy_retry_s` (0.005), `controller_joint_names`,
+//! Parameters (docs/motoros-driver.md gives each one's reason): `~robot_ip` (or motoman_driver's
+//! `robot_ip_address`; required), `~motion_port` (50240), `~state_port` (50241), `~io_port`
+//! (50242), each 1..65535; `~connect_timeout_s` (1.0); `~point_reply_timeout_s` (0.5: a streamed
+//! point's reply, later is a link fault); `~control_reply_timeout_s` (1.0: STOP_MOTION,
+//! CHECK_MOTION_READY, STOP_TRAJ_MODE, and every I/O request); `~enable_timeout_s` (25, at least
+//! 20: START_TRAJ_MODE may wait three times 5 s on the controller; progress logged each second);
+//! `~state_timeout_s` (0.5: no state message for that long is a lost state link);
+//! `~disable_servos_off` (false: `robot_disable` is STOP_MOTION, STOP_TRAJ_MODE as in
+//! motoman_driver; true adds STOP_SERVOS); `~busy_retry_s` (0.005); `controller_joint_names`;
 //! `robot_description` / `~urdf_file` for the velocity and position limits.
+//!
+//! Shutdown (SIGINT, SIGTERM, SIGHUP, `rosnode kill`, the parent launch gone): STOP_MOTION then
+//! STOP_TRAJ_MODE, as motoman_driver's destructor, so INIT_ROS does not stay running.
 
 #[path = "common/driver_node.rs"]
 mod driver_node;
@@ -31,7 +39,7 @@ struct Settings {
     state_port: u16,
     io_port: u16,
     connect_timeout: Duration,
-    reply_timeout: Duration,
+    control_timeout: Duration,
     state_timeout: Duration,
     config: DriverConfig,
 }
@@ -74,15 +82,23 @@ fn read_settings() -> Result<Settings, String> {
             .try_into()
             .map_err(|_| format!("parameter controller_joint_names: {DOF} names required, got {names:?}"))?;
     }
+    if param::<f64>("~reply_timeout_s")?.is_some() {
+        return Err("parameter ~reply_timeout_s is no longer read: set ~point_reply_timeout_s (0.5 s), ~control_reply_timeout_s (1 s) or ~enable_timeout_s (25 s)".into());
+    }
     config.busy_retry_s = param_f64("~busy_retry_s", config.busy_retry_s)?;
-    config.validate().map_err(|e| format!("parameter ~{e}"))?;
+    config.connect_timeout_s = seconds("~connect_timeout_s", config.connect_timeout_s)?.as_secs_f64();
+    config.point_reply_timeout_s = param_f64("~point_reply_timeout_s", config.point_reply_timeout_s)?;
+    config.control_reply_timeout_s = param_f64("~control_reply_timeout_s", config.control_reply_timeout_s)?;
+    config.enable_reply_timeout_s = param_f64("~enable_timeout_s", config.enable_reply_timeout_s)?;
+    config.disable_servos_off = params::param_bool("~disable_servos_off", config.disable_servos_off)?;
+    config.validate().map_err(|e| format!("parameter ~{}", e.replace("enable_reply_timeout_s", "enable_timeout_s")))?;
     Ok(Settings {
         host,
         motion_port: port("~motion_port", 50240)?,
         state_port: port("~state_port", 50241)?,
         io_port: port("~io_port", 50242)?,
-        connect_timeout: seconds("~connect_timeout_s", 1.0)?,
-        reply_timeout: seconds("~reply_timeout_s", 12.0)?,
+        connect_timeout: Duration::from_secs_f64(config.connect_timeout_s),
+        control_timeout: Duration::from_secs_f64(config.control_reply_timeout_s),
         state_timeout: seconds("~state_timeout_s", 0.5)?,
         config,
     })
@@ -100,11 +116,15 @@ fn main() {
 fn run() -> Result<(), String> {
     let s = read_settings()?;
     let peer = |p: u16| format!("{}:{}", s.host, p);
-    let (host, ct, rt, st) = (s.host.clone(), s.connect_timeout, s.reply_timeout, s.state_timeout);
+    let (host, ct, rt, st) = (s.host.clone(), s.connect_timeout, s.control_timeout, s.state_timeout);
     let (mp, sp, ip) = (s.motion_port, s.state_port, s.io_port);
+    // The driver gives each connection attempt its bound (stop_motion's within its 0.9 s) and
+    // each request its reply bound.
     let motion = {
         let host = host.clone();
-        Box::new(move || TcpMotionLink::connect(&host, mp, ct, rt).map(|l| Box::new(l) as Box<dyn MotionLink>))
+        Box::new(move |connect: Duration| {
+            TcpMotionLink::connect(&host, mp, connect, rt).map(|l| Box::new(l) as Box<dyn MotionLink>)
+        })
     };
     let driver =
         std::sync::Arc::new(Driver::new(s.config.clone(), peer(mp), motion).map_err(|e| format!("parameter ~{e}"))?);
@@ -117,7 +137,7 @@ fn run() -> Result<(), String> {
         Box::new(move || TcpMotionLink::connect(&host, ip, ct, rt).map(|l| Box::new(l) as Box<dyn MotionLink>))
     };
     let _running = driver_node::start(driver_node::DriverNode {
-        driver,
+        driver: driver.clone(),
         state,
         io,
         state_peer: peer(sp),
@@ -126,6 +146,36 @@ fn run() -> Result<(), String> {
         clock: driver_node::wall_clock(),
     })?;
     rosrust::ros_info!("motoros_driver: controller {} (motion {}, state {}, I/O {})", s.host, mp, sp, ip);
+    watch_parent();
     rosrust::spin();
+    // rosrust's SIGINT/SIGTERM/SIGHUP handler (ctrlc, "termination"), `rosnode kill` and
+    // watch_parent all end spin(): leave the controller as motoman_driver's destructor does.
+    let (ok, text) = driver.shutdown(driver_node::wall_clock()());
+    if ok {
+        rosrust::ros_info!("motoros_driver shutting down: {}", text);
+    } else {
+        rosrust::ros_err!("motoros_driver shutting down: {}", text);
+    }
+    eprintln!("motoros_driver: shutdown: {text}");
     Ok(())
+}
+
+/// The launch that started this node may die without signalling it (SIGKILL): the node is then
+/// re-parented. Checked every 0.2 s; it shuts the node down like a SIGTERM.
+fn watch_parent() {
+    let parent = std::os::unix::process::parent_id();
+    let spawned = std::thread::Builder::new().name("parent-watch".into()).spawn(move || {
+        while rosrust::is_ok() {
+            std::thread::sleep(Duration::from_millis(200));
+            let now = std::os::unix::process::parent_id();
+            if now != parent {
+                rosrust::ros_err!("the parent process (pid {}) is gone (now {}): shutting down", parent, now);
+                rosrust::shutdown();
+                return;
+            }
+        }
+    });
+    if let Err(e) = spawned {
+        rosrust::ros_warn!("cannot watch the parent process: {}", e);
+    }
 }

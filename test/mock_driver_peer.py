@@ -301,13 +301,15 @@ class MockDriverTest(unittest.TestCase):
     def test_disable_then_enable(self):
         p = self.peer
         self.assertTrue(p.disable().success)
-        self.assertTrue(p.wait_for(lambda: p.status.drives_powered.val == TriState.FALSE, 1.0))
-        # robot_disable is STOP_SERVOS too: the start point goes to the firmware, which answers
-        # NOT_READY 5006 SERVO_OFF (a refusal, not an alarm).
+        # robot_disable is STOP_MOTION then STOP_TRAJ_MODE, as motoman_driver: INIT_ROS ends,
+        # the servos stay on. The start point goes to the firmware, which answers NOT_READY
+        # 5008 NOT_STARTED (a refusal, not an alarm).
+        self.assertTrue(p.wait_for(lambda: p.status.motion_possible.val == TriState.FALSE, 1.0))
+        self.assertEqual(p.fresh_status().drives_powered.val, TriState.TRUE)
         marks = p.marks()
         q, r = self.start()
         self.assertIn("ACCEPTED", r)
-        self.assert_refused(marks, 5, "NOT_READY", 5006, "SERVO_OFF", "servo power is off (or energy-saving): robot_enable turns it on", 0)
+        self.assert_refused(marks, 5, "NOT_READY", 5008, "NOT_STARTED", "no job running: INIT_ROS is missing or could not be started; check that the job INIT_ROS exists on the pendant (JOB list) and can start", 0)
         self.assertTrue(p.enable().success)
         self.assertTrue(p.wait_for(lambda: p.status.drives_powered.val == TriState.TRUE
                                    and p.status.motion_possible.val == TriState.TRUE, 1.0))

@@ -16,8 +16,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use motomini_dik::kinematics::JointVector;
-use motomini_dik::motoros::driver::{Driver, DriverEvent, Outcome, Pump};
-use motomini_dik::motoros::link::{LinkError, MotionLink, StateSource};
+use motomini_dik::motoros::driver::{Driver, DriverEvent, Outcome, Pump, LINK_FAULT_RESULT};
+use motomini_dik::motoros::link::{Backoff, LinkError, LogLimiter, MotionLink, StateSource};
 use motomini_dik::motoros::simple_message::{
     io_result, subcode_name, tri_state, valid_fields, Body, JointFeedback, Message, ReadSingleIo,
     RobotStatus as WireStatus, WriteSingleIo,
@@ -203,24 +203,36 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
         std::thread::Builder::new()
             .name("motoros-state".into())
             .spawn(move || {
-                let mut backoff_s = driver.config().reconnect_initial_s;
-                let mut last_error = String::new();
+                // The same back-off as the motion link: a connection that closes at once counts
+                // as a failure; repeated lines are rate-limited.
+                let mut backoff = Backoff::new(driver.config().reconnect_initial_s, driver.config().reconnect_max_s);
+                let mut log = LogLimiter::new();
                 while rosrust::is_ok() {
+                    let now = clock();
+                    if !backoff.ready(now) {
+                        std::thread::sleep(Duration::from_secs_f64(
+                            (backoff.next_attempt_s() - now).clamp(0.001, 0.05),
+                        ));
+                        continue;
+                    }
                     let mut source = match connect_state() {
                         Ok(s) => {
-                            rosrust::ros_info!("state connection to {} up", peer);
-                            backoff_s = driver.config().reconnect_initial_s;
-                            last_error.clear();
+                            backoff.connected(clock());
+                            if log.admit(clock(), "state connection up").is_some() {
+                                rosrust::ros_info!("state connection to {} up", peer);
+                            }
                             s
                         }
                         Err(err) => {
                             let text = err.to_string();
-                            if text != last_error {
-                                rosrust::ros_err!("{}; retrying", text);
-                                last_error = text;
+                            backoff.failed(clock());
+                            if let Some(line) = log.admit(clock(), &text) {
+                                rosrust::ros_err!(
+                                    "state: {}; retrying with back-off (at most every {} s)",
+                                    line,
+                                    driver.config().reconnect_max_s
+                                );
                             }
-                            std::thread::sleep(Duration::from_secs_f64(backoff_s));
-                            backoff_s = (backoff_s * 2.0).min(driver.config().reconnect_max_s);
                             continue;
                         }
                     };
@@ -259,6 +271,9 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                                 }
                             }
                             Ok(Body::RobotStatus(st)) => {
+                                // Values outside the enum: named, rate-limited, streaming ended
+                                // (the sender thread publishes the events).
+                                driver.on_status(clock(), &peer, &st);
                                 action.on_robot_status(st.in_motion);
                                 if let Err(r) = robot_status.send(status_msg(&st, rosrust::now())) {
                                     rosrust::ros_warn!("publishing robot_status failed: {}", r);
@@ -267,9 +282,11 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                             Ok(_) => {}
                             Err(err) => {
                                 let text = err.to_string();
-                                rosrust::ros_err!("state: {}", text);
+                                backoff.lost(clock());
+                                if let Some(line) = log.admit(clock(), &text) {
+                                    rosrust::ros_err!("state: {}", line);
+                                }
                                 driver.on_state_lost(clock(), &text);
-                                last_error = text;
                                 break;
                             }
                         }
@@ -339,7 +356,15 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
         let reporter = reporter.clone();
         services.push(
             rosrust::service::<Trigger, _>(name, move |_| {
-                let (success, message) = if enable { driver.enable(clock()) } else { driver.disable(clock()) };
+                let (success, message) = if enable {
+                    with_progress(
+                        "robot_enable: waiting for START_TRAJ_MODE's reply",
+                        driver.config().enable_reply_timeout_s,
+                        || driver.enable(clock()),
+                    )
+                } else {
+                    driver.disable(clock())
+                };
                 if success {
                     rosrust::ros_info!("{}: {}", name, message);
                 } else {
@@ -418,6 +443,23 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     Ok(Running { _subscribers: subscribers, _services: services, results: reporter })
 }
 
+/// Runs `f`, logging `what` with the seconds waited once a second until it returns (START_TRAJ_MODE
+/// may take up to `bound_s` on the controller).
+fn with_progress<T>(what: &str, bound_s: f64, f: impl FnOnce() -> T) -> T {
+    let (done, wait) = std::sync::mpsc::channel::<()>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            let t0 = Instant::now();
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = wait.recv_timeout(Duration::from_secs(1)) {
+                rosrust::ros_info!("{} ({:.0} s of at most {} s)", what, t0.elapsed().as_secs_f64(), bound_s);
+            }
+        });
+        let out = f();
+        let _ = done.send(());
+        out
+    })
+}
+
 fn io_unexpected(body: &Body) -> String {
     match body {
         Body::MotionReply(r) => format!("the controller refused the I/O request: {}", r.describe()),
@@ -457,6 +499,12 @@ fn log_event(event: &DriverEvent) {
         DriverEvent::StreamEnded(t) => {
             rosrust::ros_warn!("{}", t);
         }
+        DriverEvent::Interrupted { request, sequence, text } => {
+            rosrust::ros_err!("motion interrupted ({} {}): {}", request, sequence, text);
+        }
+        DriverEvent::StatusInvalid(t) => {
+            rosrust::ros_err!("{}", t);
+        }
     }
 }
 
@@ -482,5 +530,23 @@ fn publish_event(event: &DriverEvent, refused: &rosrust::Publisher<MotionRefused
         DriverEvent::StreamEnded(t) => reporter.line(format!("driver: STOPPED: {t}")),
         DriverEvent::LinkDown(t) => reporter.line(format!("driver: LINK DOWN: {t}")),
         DriverEvent::LinkUp(_) => {}
+        DriverEvent::StatusInvalid(t) => reporter.line(format!("driver: BAD STATUS: {t}")),
+        DriverEvent::Interrupted { request, sequence, text } => {
+            // On motion_refused too (result LINK_FAULT_RESULT): a tracking node stops at once.
+            reporter.line(format!("driver: LINK FAULT: {text}"));
+            let msg = MotionRefused {
+                header: header(rosrust::now()),
+                request: request.clone(),
+                sequence: *sequence,
+                result: LINK_FAULT_RESULT,
+                result_name: "LINK_FAULT".into(),
+                subcode: 0,
+                subcode_name: String::new(),
+                text: text.clone(),
+            };
+            if let Err(err) = refused.send(msg) {
+                rosrust::ros_warn!("cannot publish motion_refused: {}", err);
+            }
+        }
     }
 }
