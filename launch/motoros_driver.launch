@@ -10,6 +10,7 @@
   <arg name="io_port" default="50242" doc="MotoROS I/O server port (1..65535; MotoROS: 50242)"/>
   <arg name="controller_joint_names" default="[joint_1_s, joint_2_l, joint_3_u, joint_4_r, joint_5_b, joint_6_t]"/>
   <arg name="output" default="screen"/>
+  <arg name="required" default="true" doc="end the launch when the driver ends (tests that stop the driver set false)"/>
   <!-- Ports outside 1..65535 (or not a number) end roslaunch at once, with the arg named. -->
   <arg name="_motion_port_checked" value="$(eval motion_port if str(motion_port).isdigit() and 1 &lt;= int(motion_port) &lt;= 65535 else arg('ERROR: motion_port must be a TCP port in 1..65535, got ' + str(motion_port)))"/>
   <arg name="_state_port_checked" value="$(eval state_port if str(state_port).isdigit() and 1 &lt;= int(state_port) &lt;= 65535 else arg('ERROR: state_port must be a TCP port in 1..65535, got ' + str(state_port)))"/>
@@ -17,7 +18,7 @@
 
   <param name="robot_ip_address" value="$(arg robot_ip)"/>
   <rosparam param="controller_joint_names" subst_value="true">$(arg controller_joint_names)</rosparam>
-  <node pkg="motomini_dik" type="motoros_driver" name="motoros_driver" output="$(arg output)" required="true">
+  <node pkg="motomini_dik" type="motoros_driver" name="motoros_driver" output="$(arg output)" required="$(arg required)">
     <param name="robot_ip" value="$(arg robot_ip)"/>
     <param name="motion_port" value="$(arg _motion_port_checked)"/>
     <param name="state_port" value="$(arg _state_port_checked)"/>

@@ -207,6 +207,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                 // as a failure; repeated lines are rate-limited.
                 let mut backoff = Backoff::new(driver.config().reconnect_initial_s, driver.config().reconnect_max_s);
                 let mut log = LogLimiter::new();
+                let mut up_log = LogLimiter::new();
                 while rosrust::is_ok() {
                     let now = clock();
                     if !backoff.ready(now) {
@@ -218,7 +219,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
                     let mut source = match connect_state() {
                         Ok(s) => {
                             backoff.connected(clock());
-                            if log.admit(clock(), "state connection up").is_some() {
+                            if up_log.admit(clock(), "state connection up").is_some() {
                                 rosrust::ros_info!("state connection to {} up", peer);
                             }
                             s

@@ -283,6 +283,8 @@ pub enum DriverEvent {
 enum Request {
     /// A MOTION_CTRL command (its name, with context).
     Control(&'static str),
+    /// The STOP_MOTION that begins every connection.
+    FirstStop,
     /// A JOINT_TRAJ_PT_FULL of a stream or path.
     Point { route: &'static str, sequence: i32 },
 }
@@ -291,6 +293,7 @@ impl std::fmt::Display for Request {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Request::Control(name) => f.write_str(name),
+            Request::FirstStop => f.write_str("STOP_MOTION (the first message on a new motion connection)"),
             Request::Point { route, sequence } => write!(f, "JOINT_TRAJ_PT_FULL sequence {sequence} ({route})"),
         }
     }
@@ -607,7 +610,7 @@ impl Driver {
             Ok(l) => {
                 *link = Some(l);
                 self.state().backoff.connected(now_s);
-                let what = Request::Control("STOP_MOTION (the first message on a new motion connection)");
+                let what = Request::FirstStop;
                 match self.request_on(now_s, link, &ctrl(Command::STOP_MOTION), what, reply_timeout) {
                     Ok(r) if r.result == ResultCode::SUCCESS => {
                         let mut s = self.state();
@@ -709,7 +712,13 @@ impl Driver {
                 comm_type: CommType::ServiceReply,
                 reply_code: ReplyCode::Success,
                 body: Body::MotionReply(r),
-            }) => return Ok(r),
+            }) => {
+                if what != Request::FirstStop {
+                    // The connection carries requests: its loss is not an accept-and-close.
+                    self.state().backoff.proven();
+                }
+                return Ok(r);
+            }
             Ok(m) => format!(
                 "{what}: the reply from {} is type {} {} with comm_type {} and reply_code {} (bytes: {}); {expected}",
                 self.peer,

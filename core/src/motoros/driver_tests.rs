@@ -926,3 +926,64 @@ fn tcp_link_names_bad_bytes_and_keeps_the_reply_bound() {
     assert!(took >= Duration::from_millis(480) && took < Duration::from_millis(900), "{took:?}");
     server.join().unwrap();
 }
+
+/// Over real TCP: a connection the controller closes mid-stream is noticed at the next point
+/// and made again at once (it stood), beginning with STOP_MOTION.
+#[test]
+fn tcp_a_closed_connection_is_remade_at_once_with_stop_motion_first() {
+    use crate::motoros::client::TcpMotionLink;
+    use std::io::{Read, Write};
+    use std::net::TcpListener;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let firsts = Arc::new(Mutex::new(Vec::new()));
+    let f2 = firsts.clone();
+    std::thread::spawn(move || {
+        // Every connection: answer SUCCESS to 3 requests (recording the first), then close.
+        for _ in 0..2 {
+            let (mut s, _) = listener.accept().unwrap();
+            for k in 0..3 {
+                let mut head = [0u8; 4];
+                if s.read_exact(&mut head).is_err() {
+                    break;
+                }
+                let n = i32::from_le_bytes(head) as usize;
+                let mut rest = vec![0u8; n];
+                s.read_exact(&mut rest).unwrap();
+                let mut frame = head.to_vec();
+                frame.extend_from_slice(&rest);
+                let m = Message::decode(&frame).unwrap();
+                if k == 0 {
+                    f2.lock().unwrap().push(request_name(&m));
+                }
+                let reply = Message::reply(
+                    Body::MotionReply(MotionReply::new(0, 0, 0, ResultCode::SUCCESS, 0)),
+                    ReplyCode::Success,
+                );
+                s.write_all(&reply.encode()).unwrap();
+            }
+        }
+    });
+    let connector: Connector = Box::new(move |t| {
+        TcpMotionLink::connect("127.0.0.1", port, t, Duration::from_secs(1)).map(|l| Box::new(l) as Box<dyn MotionLink>)
+    });
+    let chain = Chain::motomini().unwrap();
+    let d =
+        Driver::new(DriverConfig::motomini(chain.limits().clone()), format!("127.0.0.1:{port}"), connector).unwrap();
+    let t0 = Instant::now();
+    let now = || t0.elapsed().as_secs_f64();
+    assert!(d.ensure_connected(now()));
+    std::thread::sleep(Duration::from_millis(2100));
+    let q = paper_start_q();
+    d.on_feedback(now(), q);
+    assert!(d.joint_command(now(), &one(&q, &JointVector::zeros(), 0.0)).is_accepted());
+    for k in 1..=10 {
+        assert!(d.joint_command(now(), &one(&q, &JointVector::zeros(), 0.1 * k as f64)).is_accepted());
+    }
+    let mut seen = Vec::new();
+    while now() < 4.0 && firsts.lock().unwrap().len() < 2 {
+        seen.push(d.pump(now()));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(*firsts.lock().unwrap(), ["STOP_MOTION", "STOP_MOTION"], "{seen:?} {:?}", d.take_events());
+}

@@ -101,8 +101,9 @@ pub const STABLE_CONNECTION_S: f64 = 2.0;
 
 /// Reconnect timing of one link (motion or state), whatever happened before: after a failed
 /// attempt the next waits `initial_s`, then twice that, ... up to `max_s`. A connection lost
-/// within [`STABLE_CONNECTION_S`] of being made counts as a failed attempt too; one that stood
-/// longer is retried at once (and the delays start again from `initial_s`).
+/// within [`STABLE_CONNECTION_S`] of being made counts as a failed attempt too, unless it was
+/// [`Backoff::proven`] (it carried requests and their replies); one that stood longer or was
+/// proven is retried at once (and the delays start again from `initial_s`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Backoff {
     initial_s: f64,
@@ -152,6 +153,14 @@ impl Backoff {
     /// A connection was made at `now_s` (its loss decides whether it counted).
     pub fn connected(&mut self, now_s: f64) {
         self.connected_s = Some(now_s);
+    }
+
+    /// The current connection did its work (requests answered): its loss is retried at once,
+    /// however soon it comes.
+    pub fn proven(&mut self) {
+        if self.connected_s.is_some() {
+            self.connected_s = Some(f64::NEG_INFINITY);
+        }
     }
 
     /// The connection made by the last [`Backoff::connected`] was lost at `now_s`: a failure
@@ -244,6 +253,10 @@ mod tests {
         }
         // 0.25 + 0.5 + 1 + 2 = 3.75 s for the first five, then one per 4 s.
         assert!((14..=16).contains(&attempts), "{attempts} attempts in 45 s");
+        // A proven one: retried at once however short it was.
+        b.connected(50.0);
+        b.proven();
+        assert_eq!(b.lost(50.1), 0.0);
         // One that stood: retried at once, delays from the start again.
         b.connected(100.0);
         assert_eq!(b.lost(103.0), 0.0);
