@@ -318,8 +318,6 @@ class Link(unittest.TestCase):
         self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.TRUE, 3.0), "no motion")
         time.sleep(1.0)
         t_cut = time.time()
-        sys.stderr.write("CUT\n")
-        sys.stderr.flush()
         self.proxy.cut()
         ok = p.wait_for(lambda: self.proxy.connections >= 2 and len(self.proxy.frames(2)) >= 1, 3.0)
         self.assertTrue(ok, "the driver did not reconnect: %s" % self.proxy.frames())
@@ -335,7 +333,9 @@ class Link(unittest.TestCase):
                          "(increments already executing) and %.3f mm in the second after that; connection 2: %s\n"
                          % (t_re - t_cut, tool_mm(q_re, start), SETTLE_S, after_mm, frames2[:4]))
         self.assertEqual(frames2[0], (2, "STOP_MOTION"), frames2)
-        self.assertLess(after_mm, 0.5, "the kept queue played after the driver's reconnect")
+        total_mm = tool_mm(q_re, end)
+        self.assertLess(total_mm, 0.5, "the tool moved %.2f mm after the driver's reconnect" % total_mm)
+        self.assertLess(after_mm, 0.05, "the kept queue played after the driver's reconnect")
         for c in range(1, self.proxy.connections + 1):
             fr = self.proxy.frames(c)
             if fr:

@@ -299,6 +299,11 @@ impl std::fmt::Display for Request {
     }
 }
 
+/// Seconds rounded to the millisecond, for messages (0.9, not 0.899998758).
+fn ms_rounded(s: f64) -> f64 {
+    (s * 1000.0).round() / 1000.0
+}
+
 /// A MOTION_CTRL request as motoman_driver sends it.
 fn ctrl(command: Command) -> Message {
     Message::request(Body::MotionCtrl(MotionCtrl::new(command)))
@@ -705,7 +710,7 @@ impl Driver {
         self.state().link_busy = None;
         let expected = format!(
             "expected a MOTOMAN_MOTION_REPLY (2002, comm_type 3 SERVICE_REPLY, reply_code 1 SUCCESS) within {} s",
-            timeout.as_secs_f64()
+            ms_rounded(timeout.as_secs_f64())
         );
         let fault = match result {
             Ok(Message {
@@ -729,7 +734,7 @@ impl Driver {
                 hex_words(&m.encode())
             ),
             Err(LinkError::Timeout { after_s, .. }) => {
-                format!("{what}: no reply from {} within {after_s} s; {expected}", self.peer)
+                format!("{what}: no reply from {} within {} s; {expected}", self.peer, ms_rounded(after_s))
             }
             Err(e) => format!("{what}: {e}; {expected}"),
         };
@@ -816,8 +821,7 @@ impl Driver {
         self.stop_routes(None);
         let deadline = Instant::now() + Duration::from_secs_f64(self.config.stop_answer_s);
         let Some(guard) = self.lock_link_until(deadline) else {
-            let busy =
-                self.state().link_busy.clone().map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
+            let busy = self.state().link_busy.map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
             return (false, format!("STOP_MOTION, STOP_TRAJ_MODE not sent: the motion link is busy with {busy}"));
         };
         drop(guard);
@@ -838,8 +842,7 @@ impl Driver {
         self.stop_routes(None);
         self.state().stop_pending = true;
         let Some(mut link) = self.lock_link_until(deadline) else {
-            let busy =
-                self.state().link_busy.clone().map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
+            let busy = self.state().link_busy.map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
             return Outcome::Rejected(format!(
                 "STOP_MOTION not sent within {} s: the motion link to {} is busy with {busy}; it goes out as soon as that ends",
                 budget.as_secs_f64(),
