@@ -21,11 +21,12 @@ method, its steps in order (tearDown kills the emulator whatever happened):
     after the loss is refused by the driver itself (REJECTED: no stream, no start point), so
     nothing of it is ever sent again;
   4 a fresh emulator (servos off, back at its initial position): the driver reconnects by
-    itself (joint_states again, and the motion link's `motion: connected to 127.0.0.1:50240`
+    itself (its first frame STOP_MOTION) (joint_states again, and the motion link's `motion: connected to 127.0.0.1:50240`
     on rosout, without a request), robot_enable succeeds, the old stream's points (still
     coming) move nothing, and a new streamed move arrives at its goal. Nothing is refused by
-    the controller in the whole run (no motion_refused, no REFUSED line): no point of the old
-    stream reached the new controller.
+    the controller in the whole run (no motion_refused but the driver's own LINK_FAULT for the
+    stream the kill interrupted, no REFUSED line): no point of the old stream reached the new
+    controller.
 The old stream never sends its own last point: a cycloid ends at zero velocity, which PR #215
 takes as the start point of a new stream (a real tracking node stops streaming when its state
 goes stale; this peer keeps streaming on purpose, to see the driver drop the points).
@@ -448,8 +449,11 @@ class TcpRestart(unittest.TestCase):
         p.end_stream()
         bad = [x for _, x in self.joint_command_lines(t_new) if "ACCEPTED" not in x]
         self.assertFalse(bad, "the new stream's points not accepted: %s" % bad[:3])
-        # Nothing refused by a controller in the whole run.
-        self.assertFalse([m.text for _, m in p.since("refused", 0.0)], "motion_refused")
+        # Nothing refused by a controller in the whole run; the kill itself is the driver's
+        # LINK_FAULT (result -1: the stream interrupted by the lost link, docs/motoros-driver.md).
+        faults = [m for _, m in p.since("refused", 0.0) if m.result == -1 and m.result_name == "LINK_FAULT"]
+        self.assertTrue(faults, "the interrupted stream was not reported on motion_refused")
+        self.assertFalse([m.text for _, m in p.since("refused", 0.0) if m.result != -1], "motion_refused")
         self.assertFalse([x for _, x in p.since("results", 0.0) if ": REFUSED: " in x], "REFUSED lines")
         self.assertTrue(rosnode.rosnode_ping(DRIVER, max_count=1, verbose=False), "the driver died")
         sys.stderr.write(
