@@ -61,6 +61,7 @@ use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
+use motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
@@ -191,7 +192,7 @@ fn read_params() -> Result<Params, String> {
         singularity,
         dls_refinement: {
             let n = param_f64("~dls_refinement", d.dls_refinement as f64)?;
-            if !(n >= 0.0 && n <= 5.0 && n.fract() == 0.0) {
+            if !((0.0..=5.0).contains(&n) && n.fract() == 0.0) {
                 return Err(format!("parameter ~dls_refinement: {n} must be an integer in [0, 5]"));
             }
             n as usize
@@ -954,7 +955,7 @@ impl Node {
             // driver checks it against the feedback (1e-4 rad). After an awaited point the
             // command is that point, exactly as sent; the feedback only converges to it. At the
             // first point the arm is at rest: the mean of the resting feedback.
-            let q_now = position::move_start(last_sent, &q_measured, &q_rest);
+            let q_now = position::move_start(last_sent, &q_measured, &q_rest, PATH_START_TOLERANCE_RAD);
             // The joint-space move to the point against every sphere known now (the controller
             // interpolates it in the joints).
             if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {
@@ -1341,7 +1342,10 @@ impl std::ops::Deref for Node {
     }
 }
 
-fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), String> {
+/// What `setup` hands the run: the node, its shared state and the subscriptions to keep alive.
+type Setup = (Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>);
+
+fn setup() -> Result<Setup, String> {
     let params = read_params()?;
     // Set with another type (e.g. an integer) is an error naming the parameter, not a fallback.
     let (chain, from_param) = params::robot_chain(&params.robot_description, &params.base_frame, &params.tip_frame)

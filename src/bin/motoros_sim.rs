@@ -23,7 +23,7 @@ use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig, CONTROLLER_START_TRAJ_MODE_S};
 use motomini_dik::motoros::server::{Server, ServerConfig};
 use motomini_dik::motoros::sim_link::Clock;
-use motomini_dik::motoros::PAPER_START_Q_RAD;
+use motomini_dik::robot::PAPER_START_Q_RAD;
 
 /// Every link event and what the emulator does, with its source in MotoROS 1.9.12
 /// (ros-industrial/motoman, motoman_driver/MotoPlus/; fact sheet

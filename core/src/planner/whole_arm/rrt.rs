@@ -88,7 +88,7 @@ fn extend(problem: &Problem, tree: &mut Tree, target: &JointVector, node: bool) 
         near[5]
     };
     let candidate = if d <= step { goal } else { near + (goal - near) * (step / d) };
-    let Some(new) = problem.constraint.project(problem.chain(), &candidate) else {
+    let Some(new) = problem.constraint.project(problem.chain(), problem.validity.rules(), &candidate) else {
         return Grow::Trapped;
     };
     let moved = (new - near).amax();
@@ -130,10 +130,10 @@ fn join(problem: &Problem, mut path: Vec<JointVector>, mut back: Vec<JointVector
             return None;
         }
         if turns != 0.0 {
-            let limit = &problem.chain().limits()[5];
+            let rules = problem.validity.rules();
             for q in back.iter_mut() {
                 q[5] += turns * tau;
-                if !limit.contains(q[5]) {
+                if rules.check_range(q).is_err() {
                     return None;
                 }
             }
