@@ -389,14 +389,14 @@ fn sim_driver() -> DriverStream {
     let fw = firmware(&clock);
     let (f, c) = (fw.clone(), clock);
     let connector: Connector =
-        Box::new(move || Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+        Box::new(move |_| Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
     DriverStream::new(connector, "in-process firmware", fw)
 }
 
 fn tcp_driver(emu: &Emulator) -> DriverStream {
     let port = emu.server.motion_addr().port();
-    let connector: Connector = Box::new(move || {
-        TcpMotionLink::connect("127.0.0.1", port, CONNECT_TIMEOUT, REPLY_TIMEOUT)
+    let connector: Connector = Box::new(move |connect_timeout| {
+        TcpMotionLink::connect("127.0.0.1", port, connect_timeout.min(CONNECT_TIMEOUT), REPLY_TIMEOUT)
             .map(|l| Box::new(l) as Box<dyn MotionLink>)
     });
     DriverStream::new(connector, &format!("127.0.0.1:{port}"), emu.fw.clone())
