@@ -440,7 +440,8 @@ class Link(unittest.TestCase):
             down = " ".join(self.lines(t, "LINK DOWN")) + " " + " ".join(p.driver_logs(t))
             for w in wanted + [PROXY, "expected a MOTOMAN_MOTION_REPLY (2002, comm_type 3 SERVICE_REPLY, reply_code 1 SUCCESS)"]:
                 self.assertIn(w, line + down, "%s: `%s` not named" % (mode, w))
-            self.assertTrue(any(m.result == -1 and m.result_name == "LINK_FAULT" for _, m in p.since("refused", t)))
+            self.assertTrue(p.wait_for(lambda: any(m.result == -1 and m.result_name == "LINK_FAULT" for _, m in p.since("refused", t)), 1.0),
+                            "%s: no LINK_FAULT on motion_refused" % mode)
             self.assertFalse([m for m in p.since("results", t) if m[1].startswith("joint_command: ACCEPTED")
                               and m[0] > t + named_s + 0.1], "points still ACCEPTED after the fault")
             self.assert_stopped()

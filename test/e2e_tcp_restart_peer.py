@@ -276,7 +276,7 @@ class Peer(object):
 
 class Streamer(threading.Thread):
     """Streams a rest-to-rest move of one joint at 40 Hz (start point first) until done or
-    halted; without its last (zero-velocity) point when send_last is False."""
+    halted; without its last (zero-velocity) points when send_last is False."""
 
     def __init__(self, peer, q0, joint, amplitude, duration, send_last=True):
         threading.Thread.__init__(self, daemon=True)
@@ -292,7 +292,9 @@ class Streamer(threading.Thread):
         t0, k = time.time(), 1
         while not self.halt.is_set() and not rospy.is_shutdown():
             t = k * 0.025
-            if t > self.duration + 1e-9 or (not self.send_last and t > self.duration - 0.025 + 1e-9):
+            # Without its end: the last 0.1 s of a cycloid is below PR #215's 1e-5 rad/s (a
+            # start point for a new stream), so it is not sent either.
+            if t > self.duration + 1e-9 or (not self.send_last and t > self.duration - 0.1 + 1e-9):
                 break
             q, qd = cycloid(self.q0, self.joint, self.amplitude, self.duration, t)
             while time.time() < t0 + t and not self.halt.is_set():
