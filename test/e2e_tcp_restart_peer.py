@@ -21,11 +21,12 @@ method, its steps in order (tearDown kills the emulator whatever happened):
     after the loss is refused by the driver itself (REJECTED: no stream, no start point), so
     nothing of it is ever sent again;
   4 a fresh emulator (servos off, back at its initial position): the driver reconnects by
-    itself (joint_states again, and the motion link's `motion: connected to 127.0.0.1:50240`
+    itself (its first frame STOP_MOTION) (joint_states again, and the motion link's `motion: connected to 127.0.0.1:50240`
     on rosout, without a request), robot_enable succeeds, the old stream's points (still
     coming) move nothing, and a new streamed move arrives at its goal. Nothing is refused by
-    the controller in the whole run (no motion_refused, no REFUSED line): no point of the old
-    stream reached the new controller.
+    the controller in the whole run (no motion_refused but the driver's own LINK_FAULT for the
+    stream the kill interrupted, no REFUSED line): no point of the old stream reached the new
+    controller.
 The old stream never sends its own last point: a cycloid ends at zero velocity, which PR #215
 takes as the start point of a new stream (a real tracking node stops streaming when its state
 goes stale; this peer keeps streaming on purpose, to see the driver drop the points).
@@ -275,7 +276,7 @@ class Peer(object):
 
 class Streamer(threading.Thread):
     """Streams a rest-to-rest move of one joint at 40 Hz (start point first) until done or
-    halted; without its last (zero-velocity) point when send_last is False."""
+    halted; without its last (zero-velocity) points when send_last is False."""
 
     def __init__(self, peer, q0, joint, amplitude, duration, send_last=True):
         threading.Thread.__init__(self, daemon=True)
@@ -291,7 +292,9 @@ class Streamer(threading.Thread):
         t0, k = time.time(), 1
         while not self.halt.is_set() and not rospy.is_shutdown():
             t = k * 0.025
-            if t > self.duration + 1e-9 or (not self.send_last and t > self.duration - 0.025 + 1e-9):
+            # Without its end: the last 0.1 s of a cycloid is below PR #215's 1e-5 rad/s (a
+            # start point for a new stream), so it is not sent either.
+            if t > self.duration + 1e-9 or (not self.send_last and t > self.duration - 0.1 + 1e-9):
                 break
             q, qd = cycloid(self.q0, self.joint, self.amplitude, self.duration, t)
             while time.time() < t0 + t and not self.halt.is_set():
@@ -448,8 +451,11 @@ class TcpRestart(unittest.TestCase):
         p.end_stream()
         bad = [x for _, x in self.joint_command_lines(t_new) if "ACCEPTED" not in x]
         self.assertFalse(bad, "the new stream's points not accepted: %s" % bad[:3])
-        # Nothing refused by a controller in the whole run.
-        self.assertFalse([m.text for _, m in p.since("refused", 0.0)], "motion_refused")
+        # Nothing refused by a controller in the whole run; the kill itself is the driver's
+        # LINK_FAULT (result -1: the stream interrupted by the lost link, docs/motoros-driver.md).
+        faults = [m for _, m in p.since("refused", 0.0) if m.result == -1 and m.result_name == "LINK_FAULT"]
+        self.assertTrue(faults, "the interrupted stream was not reported on motion_refused")
+        self.assertFalse([m.text for _, m in p.since("refused", 0.0) if m.result != -1], "motion_refused")
         self.assertFalse([x for _, x in p.since("results", 0.0) if ": REFUSED: " in x], "REFUSED lines")
         self.assertTrue(rosnode.rosnode_ping(DRIVER, max_count=1, verbose=False), "the driver died")
         sys.stderr.write(
