@@ -162,7 +162,9 @@ position_mode_timeout_s: 20.0
 
 # --- Online whole-arm clearance guard (dik::guard). Every streamed command is checked against
 # the spheres of `scene` and the live ones on the `obstacles` topic (visualization_msgs/MarkerArray
-# of SPHERE markers in frame base): below collision_slow_distance_m the approach is slowed
+# of SPHERE, CUBE, CYLINDER, SPHERE_LIST, CUBE_LIST markers in frame base, bounded by spheres;
+# a refused marker is logged and skipped, a marker in another frame or of another type holds the
+# arm until a usable message: docs/tracking.md): below collision_slow_distance_m the approach is slowed
 # (the clearance decays at most as exp(-t / collision_approach_time_s) towards the margin, the
 # scene's arm.min_clearance_m, 5 mm by default), a step that would come within the margin is not
 # sent (HALT_FOR_COLLISION), and held longer than collision_halt_timeout_s the node stops
@@ -172,4 +174,5 @@ on_path_collision: refuse        # refuse: a path the guard would halt on is ref
 collision_slow_distance_m: 0.02  # m, >= the margin
 collision_approach_time_s: 0.2   # s, > 0
 collision_halt_timeout_s: 5.0    # s, > 0
+max_live_spheres: 64             # most live spheres from `obstacles` (more hold the arm), in [1, 1024]
 

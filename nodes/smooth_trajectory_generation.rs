@@ -42,7 +42,8 @@ use std::time::{Duration, Instant};
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
 use motomini_dik::dik::guard::{
-    Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M,
+    Guard, GuardConfig, LiveSet, LiveUpdate, MotionBlocked, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES,
+    DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::law::task_error;
@@ -237,8 +238,15 @@ fn read_params() -> Result<Params, String> {
         margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
         slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
         approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
+        max_live_spheres: {
+            let n = param_f64("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES as f64)?;
+            if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
+                return Err(format!("parameter ~max_live_spheres: {n} must be a whole number of spheres >= 1"));
+            }
+            n as usize
+        },
     };
-    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s (or the scene's arm.min_clearance_m): {e}"))?;
+    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s/~max_live_spheres (or the scene's arm.min_clearance_m): {e}"))?;
     let on_path_collision = match param_string("~on_path_collision", "refuse")?.as_str() {
         "refuse" => OnPathCollision::Refuse,
         "guard" => OnPathCollision::Guard,
@@ -309,8 +317,9 @@ fn read_params() -> Result<Params, String> {
 struct Shared {
     feedback: DriverFeedback,
     reference: Option<ReferenceMsg>,
-    /// The live spheres of the `obstacles` topic (the last valid set) and a counter of changes.
-    live: LiveSet,
+    /// The live obstacles of the `obstacles` topic as the subscriber last finished them (its
+    /// spheres, or why they hold the arm) and a counter of changes: swapped in whole.
+    live: Arc<LiveUpdate>,
     live_version: u64,
 }
 
@@ -492,13 +501,16 @@ impl StreamIo for NodeIo<'_> {
         self.wall.elapsed().as_secs_f64()
     }
 
-    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
-        let s = self.node.shared.lock().unwrap();
-        if s.live_version == self.live_version {
-            return None;
-        }
-        self.live_version = s.live_version;
-        Some(s.live.spheres().to_vec())
+    fn take_live(&mut self) -> Option<LiveUpdate> {
+        let live = {
+            let s = self.node.shared.lock().unwrap();
+            if s.live_version == self.live_version {
+                return None;
+            }
+            self.live_version = s.live_version;
+            Arc::clone(&s.live)
+        };
+        Some((*live).clone())
     }
 
     fn log(&mut self, level: LogLevel, message: std::fmt::Arguments<'_>) {
@@ -710,9 +722,9 @@ impl Node {
     /// The clearance guard with the spheres known now: the scene's and the live ones.
     fn current_guard(&self) -> Guard {
         let mut guard = self.guard.clone();
-        let live = self.shared.lock().unwrap().live.spheres().to_vec();
-        if let Err(e) = guard.set_live(live) {
-            rosrust::ros_err!("obstacles: {e}");
+        let live = Arc::clone(&self.shared.lock().unwrap().live);
+        if let Err(e) = guard.apply_update((*live).clone()) {
+            rosrust::ros_err!("obstacles: {e}: holding the arm until a usable message");
         }
         guard
     }
@@ -726,8 +738,11 @@ impl Node {
             return None;
         }
         *seen = version;
-        match self.current_guard().check_path(&rest()) {
+        match self.current_guard().check_motion(&rest()) {
             Ok(_) => None,
+            Err(MotionBlocked::Hold(why)) => {
+                Some(format!("the obstacles input cannot be used safely ({why}): the motion cannot go on"))
+            }
             Err(c) => Some(format!("a live sphere blocks the motion still to run: {c}")),
         }
     }
@@ -744,6 +759,11 @@ impl Node {
         q_path: &[JointVector],
     ) -> Result<(), String> {
         let guard = self.current_guard();
+        if let Some(why) = guard.hold() {
+            let why = format!("{}: refused before moving (robot_enable not called, nothing sent): the obstacles input cannot be used safely: {why}", msg.path_file);
+            self.out.stopped(StatusCode::StoppedCollision, &why, None);
+            return Err(why);
+        }
         if guard.spheres().is_empty() {
             rosrust::ros_info!("clearance guard: no spheres (no ~scene, none on `obstacles` yet): it will check live ones as they come");
             return Ok(());
@@ -957,7 +977,7 @@ impl Node {
             let q_now = position::move_start(last_sent, &q_measured, &q_rest);
             // The joint-space move to the point against every sphere known now (the controller
             // interpolates it in the joints).
-            if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {
+            if let Err(c) = self.current_guard().check_motion(&[q_now, q_goal]) {
                 let why = format!("position mode: the move to path point {i} ({:.4}, {:.4}, {:.4}) would take the arm too close to a sphere: {c}; not sent", point.x, point.y, point.z);
                 self.out.stopped(StatusCode::StoppedCollision, &why, None);
                 return Exit::Fault(why);
@@ -1132,8 +1152,11 @@ impl Node {
         // The whole trajectory against every sphere known now, before it is sent (the controller
         // executes it as sent: live spheres that come later are not checked in this mode).
         let q_points: Vec<JointVector> = ahead.samples.iter().map(|s| s.q_rad).collect();
-        if let Err(c) = self.current_guard().check_path(&q_points) {
-            let why = format!("trajectory mode: the computed trajectory would take the arm too close to a sphere at point {} (t = {:.3} s): {c}; nothing sent", c.segment + 1, (c.segment + 1) as f64 * p.period_s);
+        if let Err(c) = self.current_guard().check_motion(&q_points) {
+            let why = match c.segment() {
+                Some(k) => format!("trajectory mode: the computed trajectory would take the arm too close to a sphere at point {} (t = {:.3} s): {c}; nothing sent", k + 1, (k + 1) as f64 * p.period_s),
+                None => format!("trajectory mode: {c}; nothing sent"),
+            };
             self.out.stopped(StatusCode::StoppedCollision, &why, None);
             return Exit::Fault(why);
         }
@@ -1421,19 +1444,35 @@ fn setup() -> Result<(Node, Arc<Mutex<Shared>>, Vec<rosrust::Subscriber>), Strin
         );
     }
     {
-        // Live spheres for the clearance guard: a message is applied whole or refused whole
-        // (logged naming the marker and the field); the last valid set stays.
+        // Live obstacles for the clearance guard: each message parsed and applied here, in the
+        // subscriber's thread (refused markers logged by index and field, the others apply;
+        // what cannot be used safely holds the arm), then swapped in whole under the lock.
         let shared = shared.clone();
         let frame = params.base_frame.clone();
+        let set = Mutex::new(LiveSet::new(params.guard.max_live_spheres));
         subs.push(
             rosrust::subscribe(obstacles::TOPIC, 10, move |msg: rosrust_msg::visualization_msgs::MarkerArray| {
-                let mut s = shared.lock().unwrap();
-                match obstacles::apply_to_set(&mut s.live, &frame, &msg) {
-                    Ok(()) => s.live_version += 1,
-                    Err(e) => {
-                        rosrust::ros_err!("obstacles: message refused, the last valid set stays: {e}");
-                    }
+                let (report, update) = {
+                    let mut set = set.lock().unwrap();
+                    let report = obstacles::apply_to_set(&mut set, &frame, &msg);
+                    (report, Arc::new(set.snapshot()))
+                };
+                const LOGGED: usize = 10;
+                for e in report.refused.iter().take(LOGGED) {
+                    rosrust::ros_err!("obstacles: marker refused and skipped (the message's other markers apply): {e}");
                 }
+                if report.refused.len() > LOGGED {
+                    rosrust::ros_err!(
+                        "obstacles: {} more markers of the message refused",
+                        report.refused.len() - LOGGED
+                    );
+                }
+                if let Some(why) = &update.hold {
+                    rosrust::ros_err!("obstacles: holding the arm until a usable message: {why}");
+                }
+                let mut s = shared.lock().unwrap();
+                s.live = update;
+                s.live_version += 1;
             })
             .map_err(|e| format!("subscribe {}: {e}", obstacles::TOPIC))?,
         );

@@ -14,6 +14,13 @@
                  the path ahead of the tool: the arm halts before it (HALT_FOR_COLLISION); the
                  peer deletes it (DELETEALL): the arm resumes and reaches the goal, the node
                  ends by itself.
+  cube_and_sphere
+                 the same path; mid-run ONE message with a CUBE beside the path, a refused marker
+                 (NaN scale) and a valid sphere on the path ahead: the refused marker is named
+                 (index and field) and skipped, the others apply: the arm halts at the margin
+                 before the sphere (HALT_FOR_COLLISION naming it). Then the sphere deleted and a
+                 marker in frame `world` (cannot be resolved): the guard holds the arm, saying
+                 so on ~status; DELETEALL: the arm resumes and reaches the goal.
   live_trajectory
                  the same path in ~mode: trajectory (sent as one joint_path_command): the
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
@@ -172,8 +179,9 @@ class Guard(unittest.TestCase):
         centre_y = self.spheres[0][0][1]
         self.assertGreater(min(self.arm.tool(j[1])[1] for j in self.rec.get("joints")), centre_y)
 
-    def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012):
-        """A live sphere on the path where the plan puts the tool `ahead_s` from now."""
+    def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012, others=()):
+        """A live sphere on the path where the plan puts the tool `ahead_s` from now (with the
+        markers `others` in the same message)."""
         total = sum(dt for _, dt in self.path[:-1])
         elapsed = time.time() - t_move + ahead_s
         acc, ahead = 0.0, self.path[-1][0]
@@ -184,7 +192,7 @@ class Guard(unittest.TestCase):
             acc += dt
         self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
         t_live = time.time()
-        self.obstacles.publish(MarkerArray(markers=[sphere_marker(7, ahead, radius)]))
+        self.obstacles.publish(MarkerArray(markers=list(others) + [sphere_marker(7, ahead, radius)]))
         print("live sphere at %s r %.3f m, %.2f s into the motion" % (["%.3f" % v for v in ahead], radius, t_live - t_move))
         return (list(ahead), radius), t_live
 
@@ -207,6 +215,58 @@ class Guard(unittest.TestCase):
               % (worst[0] * 1e3, with_live[0] * 1e3, with_live[1], self.margin * 1e3))
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertGreaterEqual(with_live[0], self.margin - MODEL_TOLERANCE_M)
+
+    def check_cube_and_sphere(self):
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        # 1. One message: a CUBE beside the path (4 cm sides, bounded by a 34.6 mm sphere), a
+        #    marker with a NaN scale, a valid sphere on the path ahead.
+        cube = sphere_marker(3, [-0.2, 0.2, 0.2], 0.02)
+        cube.type = Marker.CUBE
+        cube_bound = ([-0.2, 0.2, 0.2], 0.5 * math.sqrt(3) * 0.04)
+        bad = sphere_marker(1, [0.15, 0.0, 0.05], float("nan"))
+        live, t_live = self.drop_sphere_ahead(t_move, others=[cube, bad])
+        wait_for(lambda: any("markers[1]" in e and "scale.x is NaN" in e and "skipped" in e for e in self.errors(t_live)), 10, "the NaN marker refused by index and field")
+        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
+        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
+        print("halted: %s" % halt[2])
+        self.assertIn('live sphere (ns "live", id 7)', halt[2])
+        time.sleep(1.0)
+        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 0.8]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        at_halt = self.min_clearance([j for j in self.rec.get("joints") if j[0] >= t_live], [live])
+        print("clearance to the live sphere while halted: %.3f mm (margin %.1f mm)" % (at_halt[0] * 1e3, self.margin * 1e3))
+        self.assertGreaterEqual(at_halt[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(at_halt[0], self.margin + 3e-3, "halted at the margin, by the sphere")
+        # 2. The sphere deleted, a marker in a frame that cannot be resolved: held, said on ~status.
+        t_world = time.time()
+        gone = sphere_marker(7, [0, 0, 0], 0.01, action=Marker.DELETE)
+        world = sphere_marker(9, [0.3, 0.3, 0.3], 0.01, frame="world")
+        self.obstacles.publish(MarkerArray(markers=[gone, world]))
+        wait_for(lambda: any(s[0] >= t_world and "cannot be used safely" in s[2] and "world" in s[2] for s in self.rec.get("statuses")), 10, "the hold on ~status")
+        hold = [s for s in self.rec.get("statuses") if s[0] >= t_world and "cannot be used safely" in s[2]][0]
+        print("held: %s" % hold[2])
+        self.assertEqual(hold[1], TrackingStatus.HALT_FOR_COLLISION)
+        time.sleep(1.0)
+        held = [j for j in self.rec.get("joints") if j[0] > t_world + 0.5]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is held")
+        # 3. DELETEALL: usable again, the arm resumes and reaches the goal.
+        t_clear = time.time()
+        everything = Marker()
+        everything.header = Header(frame_id="base", stamp=rospy.Time.now())
+        everything.action = Marker.DELETEALL
+        self.obstacles.publish(MarkerArray(markers=[everything]))
+        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        joints = self.rec.get("joints")
+        worst = self.min_clearance(joints, self.spheres)
+        with_cube = self.min_clearance([j for j in joints if t_live + 0.1 <= j[0] <= t_clear], [cube_bound])
+        print("min whole-arm clearance: scene %.3f mm, cube bound %.3f mm" % (worst[0] * 1e3, with_cube[0] * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertGreaterEqual(with_cube[0], self.margin - MODEL_TOLERANCE_M)
 
     def check_live_sphere(self):
         t0 = time.time()

@@ -12,8 +12,8 @@ mod obstacles;
 use std::sync::Arc;
 
 use motomini_dik::dik::guard::{
-    Guard, GuardAction, GuardConfig, GuardStep, HaltReason, InvalidInput, LiveSetError, LiveSphere, MarkerInput,
-    ObstacleId, APPROACH_RESERVE_M, DEFAULT_SLOW_DISTANCE_M, MARKER_ADD, MARKER_SPHERE,
+    Guard, GuardAction, GuardConfig, GuardStep, HaltReason, InvalidInput, LiveSet, LiveSphere, MarkerInput, ObstacleId,
+    APPROACH_RESERVE_M, DEFAULT_SLOW_DISTANCE_M, MARKER_ADD, MARKER_SPHERE,
 };
 use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::JointVector;
@@ -322,9 +322,13 @@ fn live_set_is_replaced_wholesale_and_cleared() {
         kind: MARKER_SPHERE,
         action: MARKER_ADD,
         position_m: [p.x, p.y, p.z],
+        orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
         scale_m: [0.06; 3],
+        points_m: &[],
     };
-    g.apply_markers(&[add]).unwrap();
+    let mut set = LiveSet::new(g.config().max_live_spheres);
+    assert!(set.apply(g.frame(), &[add]).refused.is_empty());
+    g.apply_update(set.snapshot()).unwrap();
     assert_eq!(g.live()[0].sphere, sphere);
     let v = g.check(&q, &(q + 0.4 * DT * dir), DT);
     assert_eq!(v.obstacle, Some(ObstacleId::Live { ns: Arc::from("live"), id: 7 }));
@@ -344,64 +348,69 @@ fn ros_marker(ns: &str, id: i32, action: u8, p: [f64; 3], d: f64) -> Marker {
 }
 
 #[test]
-fn the_obstacles_topic_copy_applies_marker_arrays_and_refuses_bad_ones() {
+fn the_obstacles_topic_copy_applies_marker_arrays_skips_bad_markers_and_holds_on_unusable_ones() {
     let mut g = guard(&[], GuardConfig::default());
-    let msg = MarkerArray {
-        markers: vec![
+    let mut set = LiveSet::new(g.config().max_live_spheres);
+    let mut apply = |g: &mut Guard, markers: Vec<Marker>| {
+        let report = obstacles::apply_to_set(&mut set, "base", &MarkerArray { markers });
+        g.apply_update(set.snapshot()).unwrap();
+        report
+    };
+    let report = apply(
+        &mut g,
+        vec![
             ros_marker("live", 1, Marker::ADD, [0.15, 0.0, 0.25], 0.04),
             ros_marker("live", 2, Marker::ADD, [0.15, 0.1, 0.25], 0.02),
             ros_marker("live", 1, Marker::MODIFY, [0.16, 0.0, 0.25], 0.04),
         ],
-    };
-    obstacles::apply_to_guard(&mut g, &msg).unwrap();
+    );
+    assert!(report.refused.is_empty());
     assert_eq!(g.live().len(), 2);
     assert_eq!(g.live()[0].sphere, Sphere { center_m: Vector3::new(0.16, 0.0, 0.25), radius_m: 0.02 });
-    let good = g.spheres().to_vec();
+    // A refused marker is named and skipped; the message's valid markers (a CUBE among them) apply.
     let mut bad = ros_marker("live", 7, Marker::ADD, [0.1, 0.0, 0.2], 0.02);
     bad.scale.x = f64::NAN;
-    let msg = MarkerArray {
-        markers: vec![
+    let mut cube = ros_marker("live", 4, Marker::ADD, [0.2, 0.0, 0.2], 0.02);
+    cube.type_ = Marker::CUBE as i32;
+    let mut list = ros_marker("live", 5, Marker::ADD, [0.2, 0.0, 0.2], 0.01);
+    list.type_ = Marker::SPHERE_LIST as i32;
+    list.points = vec![Point { x: 0.0, y: 0.1, z: 0.0 }, Point { x: 0.0, y: 0.2, z: 0.0 }];
+    let report = apply(
+        &mut g,
+        vec![
             ros_marker("live", 3, Marker::ADD, [0.2, 0.0, 0.2], 0.02),
             ros_marker("live", 1, Marker::DELETE, [0.0; 3], 0.0),
             bad,
+            cube,
+            list,
         ],
-    };
-    let e = obstacles::apply_to_guard(&mut g, &msg).unwrap_err();
-    assert_eq!(e.to_string(), "markers[2] (ns \"live\", id 7): scale.x is NaN");
-    assert_eq!(g.spheres(), &good[..], "the last good set stays");
-    let mut cube = ros_marker("live", 4, Marker::ADD, [0.2, 0.0, 0.2], 0.02);
-    cube.type_ = Marker::CUBE as i32;
-    let e = obstacles::apply_to_guard(&mut g, &MarkerArray { markers: vec![cube] }).unwrap_err();
-    assert!(matches!(e, LiveSetError::Marker { index: 0, field: "type", .. }), "{e}");
-    // DELETE and DELETEALL, through the subscriber-side set.
-    let mut set = motomini_dik::dik::guard::LiveSet::new();
-    obstacles::apply_to_set(
-        &mut set,
-        g.frame(),
-        &MarkerArray {
-            markers: vec![
-                ros_marker("x", 1, Marker::ADD, [0.2, 0.0, 0.2], 0.02),
-                ros_marker("x", 2, Marker::ADD, [0.2, 0.1, 0.2], 0.02),
-            ],
-        },
-    )
-    .unwrap();
-    obstacles::apply_to_set(
-        &mut set,
-        "base",
-        &MarkerArray { markers: vec![ros_marker("x", 1, Marker::DELETE, [0.0; 3], 0.0)] },
-    )
-    .unwrap();
-    assert_eq!(set.spheres().len(), 1);
-    assert_eq!(set.spheres()[0].id, 2);
-    g.set_live(set.spheres().to_vec()).unwrap();
-    assert_eq!(g.live().len(), 1);
-    obstacles::apply_to_guard(
-        &mut g,
-        &MarkerArray { markers: vec![ros_marker("", 0, Marker::DELETEALL, [0.0; 3], 0.0)] },
-    )
-    .unwrap();
+    );
+    assert_eq!(report.refused.len(), 1);
+    assert_eq!(report.refused[0].to_string(), "markers[2] (ns \"live\", id 7): scale.x is NaN");
+    let ids: Vec<i32> = g.live().iter().map(|l| l.id).collect();
+    assert_eq!(ids, [2, 3, 4, 5, 5]);
+    assert!((g.live()[2].sphere.radius_m - 0.5 * 3f64.sqrt() * 0.02).abs() < 1e-12);
+    assert_eq!(g.live()[4].sphere.center_m, Vector3::new(0.2, 0.2, 0.2));
+    assert_eq!(g.hold(), None);
+    // A marker in a frame that cannot be resolved holds the arm, named; DELETEALL lifts it.
+    let mut world = ros_marker("live", 8, Marker::ADD, [0.2, 0.0, 0.2], 0.02);
+    world.header.frame_id = "world".into();
+    let report = apply(&mut g, vec![world]);
+    assert_eq!(report.unusable, 1);
+    let q = q0();
+    let v = g.check(&q, &q, DT);
+    assert!(matches!(v.action, GuardAction::Halted(HaltReason::ObstacleInput(_))), "{v}");
+    assert!(v.to_string().contains("markers[0] (ns \"live\", id 8): header.frame_id is `world`"), "{v}");
+    apply(&mut g, vec![ros_marker("", 0, Marker::DELETEALL, [0.0; 3], 0.0)]);
     assert!(g.live().is_empty());
+    assert_eq!(g.hold(), None);
+    assert_eq!(g.check(&q, &q, DT).action, GuardAction::Clear);
+    // Over the limit: held.
+    let many: Vec<Marker> = (0..=g.config().max_live_spheres as i32)
+        .map(|i| ros_marker("m", i, Marker::ADD, [0.0, 0.0, 0.6], 0.01))
+        .collect();
+    apply(&mut g, many);
+    assert!(g.hold().unwrap().contains("65 live spheres: at most 64 (~max_live_spheres)"), "{:?}", g.hold());
     assert_eq!(obstacles::TOPIC, "obstacles");
 }
 
@@ -417,6 +426,10 @@ fn invalid_guard_config_names_the_field() {
         ),
         (GuardConfig { approach_time_s: 0.0, ..GuardConfig::default() }, "guard `approach_time_s`: 0"),
         (GuardConfig { approach_time_s: -1.0, ..GuardConfig::default() }, "guard `approach_time_s`: -1"),
+        (
+            GuardConfig { max_live_spheres: 0, ..GuardConfig::default() },
+            "guard `max_live_spheres`: 0 must be in [1, 1024]",
+        ),
     ];
     for (config, expected) in cases {
         let e = config.validate().unwrap_err().to_string();

@@ -10,6 +10,11 @@
 //! start -> goal (it runs into obstacles[0]: the check stops there) and of that line lifted
 //! until it is certified.
 //!
+//! The `obstacles` input: one 10,000-marker message applied to the subscriber's live set and
+//! made into the guard's update ([`LiveSet::apply`] + [`LiveSet::snapshot`]): 10,000 spheres on
+//! 10,000 keys (over the limit: the set holds), 10,000 modifications of 32 keys (spheres and
+//! cubes), and 10,000 markers of which every other one is refused (NaN scale). Goal < 5 ms.
+//!
 //! Times are the benchmark thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`, the machine is
 //! shared): median and p99 over batches of 1000 checks (each batch's mean), goal well under
 //! 1 ms (the 25 ms cycle).
@@ -17,7 +22,10 @@
 use std::hint::black_box;
 use std::sync::Arc;
 
-use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, MAX_LIVE_SPHERES};
+use motomini_dik::dik::guard::{
+    Guard, GuardConfig, LiveSet, LiveSphere, MarkerInput, DEFAULT_MAX_LIVE_SPHERES as MAX_LIVE_SPHERES, MARKER_ADD,
+    MARKER_CUBE, MARKER_SPHERE,
+};
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
 use motomini_dik::planner::{Scene, Sphere};
 use nalgebra::Vector3;
@@ -134,6 +142,52 @@ fn main() {
         });
         println!("| whole-path check, 101 IK samples of {name} | {outcome} | | | {median:.2} | {p99:.2} |");
     }
+    // The obstacles input: 10,000 markers a message.
+    println!("\n### The `obstacles` input: one message of 10,000 markers applied and snapshotted\n");
+    println!("| message | spheres after | holds | CPU median (ms) | p99 (ms) |");
+    println!("|---|---|---|---|---|");
+    let marker = |id: i32, kind: i32, d: f64| MarkerInput {
+        frame_id: "base",
+        ns: "bench",
+        id,
+        kind,
+        action: MARKER_ADD,
+        position_m: [0.3 + 1e-5 * id as f64, 0.1, 0.2],
+        orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
+        scale_m: [d; 3],
+        points_m: &[],
+    };
+    let messages: [(&str, Vec<MarkerInput>); 3] = [
+        ("10,000 spheres, 10,000 keys", (0..10_000).map(|i| marker(i, MARKER_SPHERE, 0.02)).collect()),
+        (
+            "10,000 modifications of 32 keys (spheres, cubes)",
+            (0..10_000).map(|i| marker(i % 32, if i % 2 == 0 { MARKER_SPHERE } else { MARKER_CUBE }, 0.02)).collect(),
+        ),
+        (
+            "10,000 markers, every other one refused (NaN scale)",
+            (0..10_000).map(|i| marker(i % 64, MARKER_SPHERE, if i % 2 == 0 { 0.02 } else { f64::NAN })).collect(),
+        ),
+    ];
+    let mut worst_ms: f64 = 0.0;
+    for (name, markers) in &messages {
+        let mut probe = LiveSet::new(MAX_LIVE_SPHERES);
+        probe.apply("base", markers);
+        let after = probe.snapshot();
+        let (median, p99) = time_us(if quick { 11 } else { 51 }, 1, || {
+            let mut set = LiveSet::new(MAX_LIVE_SPHERES);
+            black_box(set.apply("base", black_box(markers)));
+            black_box(set.snapshot());
+        });
+        worst_ms = worst_ms.max(p99 / 1e3);
+        println!(
+            "| {name} | {} | {} | {:.3} | {:.3} |",
+            probe.sphere_count(),
+            if after.hold.is_some() { "yes" } else { "no" },
+            median / 1e3,
+            p99 / 1e3
+        );
+    }
+    println!("\nobstacles summary: a 10,000-marker message at most {worst_ms:.2} ms (p99) [goal < 5 ms]");
     println!(
         "\nguard summary: one per-cycle check at most {worst_us:.1} µs (p99 of batch means) [goal well under 1000 µs]"
     );

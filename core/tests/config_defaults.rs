@@ -3,7 +3,7 @@
 //! (`TrackerConfig::default()`, the joint limiter's, the stream's and the guard's constants).
 //! A default changed in one place and not the other fails here.
 
-use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M};
+use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M};
 use motomini_dik::dik::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
@@ -62,6 +62,7 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
         ("stream_max_gap_s", DEFAULT_STREAM_MAX_GAP_S),
         ("collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M),
         ("collision_approach_time_s", DEFAULT_APPROACH_TIME_S),
+        ("max_live_spheres", DEFAULT_MAX_LIVE_SPHERES as f64),
     ];
     for (key, library) in pairs {
         assert_eq!(

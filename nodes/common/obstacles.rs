@@ -1,32 +1,45 @@
-//! The `obstacles` topic: live spheres for the whole-arm clearance guard
+//! The `obstacles` topic: live obstacles for the whole-arm clearance guard
 //! (`motomini_dik::dik::guard`), as a thin copy of the message's fields into the library's
-//! [`MarkerInput`]s (the rules and their tests live there). ROS message types only, no node
-//! logic: a node includes it with `#[path = "common/obstacles.rs"] mod obstacles;`.
+//! [`MarkerInput`]s (the rules and their tests live there, `LiveSet`). ROS message types only,
+//! no node logic: a node includes it with `#[path = "common/obstacles.rs"] mod obstacles;`.
 //!
 //! # Topic contract
 //! - **Topic** `obstacles` (relative: remappable, resolved in the node's namespace),
 //!   `visualization_msgs/MarkerArray`; RViz can display the same messages.
 //! - **Frame**: every added marker's `header.frame_id` must be the planning frame, the scene
 //!   file's `frame` (`base`, the controller's robot frame, in config/paper_scene.yaml; a
-//!   leading `/` is accepted). Markers are not transformed (no tf lookup).
-//! - **Markers**: each marker is one sphere keyed by (`ns`, `id`), applied in order:
-//!   - `action` ADD/MODIFY (0): adds the sphere, or replaces the one with that key. It must be
-//!     `type` SPHERE (2) with a finite `pose.position` within 10 m of the frame's origin and a
-//!     uniform `scale` x = y = z > 0, its diameter (radius = scale.x / 2);
-//!   - DELETE (2): removes the sphere with that key (an unknown key is ignored);
-//!   - DELETEALL (3): removes every live sphere (the scene's obstacles stay).
+//!   leading `/` is accepted). Markers are not transformed (no tf lookup): a marker in another
+//!   frame cannot be placed and **holds the arm** (below).
+//! - **Markers**: each marker is keyed by (`ns`, `id`), applied in order:
+//!   - `action` ADD/MODIFY (0): sets the key's obstacle, a conservative bounding sphere of
+//!     `type` SPHERE (2; an ellipsoid by its largest diameter), CUBE (1; through its corners),
+//!     CYLINDER (3; through its rims), or one per `points` element of SPHERE_LIST (7) and
+//!     CUBE_LIST (6) (placed by the pose); `pose.position` finite within 10 m of the frame's
+//!     origin, `scale` > 0 on every axis;
+//!   - DELETE (2): removes the key (an unknown key is ignored);
+//!   - DELETEALL (3): removes every live obstacle (the scene's obstacles stay).
 //!
-//!   Orientation, colour, lifetime and frame_locked are ignored: a sphere stays until it is
-//!   deleted. At most 64 live spheres.
-//! - **Validity**: one invalid marker refuses the whole message and the last good set stays;
-//!   the error names the marker, e.g. `markers[2] (ns "live", id 7): scale.x is NaN`.
+//!   Colour, lifetime and frame_locked are ignored: an obstacle stays until it is deleted.
+//!   At most `~max_live_spheres` (64) live spheres.
+//! - **Refused marker** (a bad position, scale, point or orientation): logged by index and
+//!   field, e.g. `markers[2] (ns "live", id 7): scale.x is NaN`, and skipped: the message's
+//!   other markers apply.
+//! - **Hold**: a marker in a frame that cannot be resolved, of another type (ARROW, TEXT,
+//!   MESH...: not understood as a volume) or with an unknown action, or more spheres than
+//!   the limit, make the guard hold the arm (HALT_FOR_COLLISION on `~status`, with the
+//!   reason) until a usable marker of that key, its DELETE, or a DELETEALL (or, for too many,
+//!   deletions) come; held longer than `~collision_halt_timeout_s`, the node stops.
 //! - **Meaning**: every link of the arm, the base column included, keeps the scene's
 //!   `arm.min_clearance_m` from every live sphere as from the scene's obstacles: the guard
 //!   slows the approach below 20 mm and halts before the margin.
+//! - **Cost**: a message is parsed and applied in the subscriber's thread, in time linear in
+//!   its markers (10,000 in about 2 ms, core/benches/guard.rs), and handed to the control
+//!   loop as a finished set (one swap under the lock the loop takes).
 #![allow(dead_code)] // each node uses what it needs
 
 use motomini_dik::dik::guard::{
-    Guard, LiveSet, LiveSetError, MarkerInput, MARKER_ADD, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE,
+    ApplyReport, LiveSet, MarkerInput, MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE,
+    MARKER_DELETEALL, MARKER_SPHERE, MARKER_SPHERE_LIST,
 };
 use rosrust_msg::visualization_msgs::{Marker, MarkerArray};
 
@@ -36,14 +49,24 @@ pub const TOPIC: &str = "obstacles";
 // The library's constants are the message's.
 const _: () = assert!(
     Marker::SPHERE as i32 == MARKER_SPHERE
+        && Marker::CUBE as i32 == MARKER_CUBE
+        && Marker::CYLINDER as i32 == MARKER_CYLINDER
+        && Marker::SPHERE_LIST as i32 == MARKER_SPHERE_LIST
+        && Marker::CUBE_LIST as i32 == MARKER_CUBE_LIST
         && Marker::ADD as i32 == MARKER_ADD
         && Marker::MODIFY as i32 == MARKER_ADD
         && Marker::DELETE as i32 == MARKER_DELETE
         && Marker::DELETEALL as i32 == MARKER_DELETEALL
 );
 
-/// The fields of one marker the live set reads.
-pub fn marker_input(m: &Marker) -> MarkerInput<'_> {
+/// The `points` of every marker as plain arrays (m), for [`marker_inputs`] to borrow.
+pub fn marker_points(msg: &MarkerArray) -> Vec<Vec<[f64; 3]>> {
+    msg.markers.iter().map(|m| m.points.iter().map(|p| [p.x, p.y, p.z]).collect()).collect()
+}
+
+/// The fields of one marker the live set reads (`points_m`: its points, [`marker_points`]).
+pub fn marker_input<'a>(m: &'a Marker, points_m: &'a [[f64; 3]]) -> MarkerInput<'a> {
+    let o = &m.pose.orientation;
     MarkerInput {
         frame_id: &m.header.frame_id,
         ns: &m.ns,
@@ -51,23 +74,19 @@ pub fn marker_input(m: &Marker) -> MarkerInput<'_> {
         kind: m.type_,
         action: m.action,
         position_m: [m.pose.position.x, m.pose.position.y, m.pose.position.z],
+        orientation_xyzw: [o.x, o.y, o.z, o.w],
         scale_m: [m.scale.x, m.scale.y, m.scale.z],
+        points_m,
     }
 }
 
-/// The markers of a message as [`MarkerInput`]s.
-pub fn marker_inputs(msg: &MarkerArray) -> Vec<MarkerInput<'_>> {
-    msg.markers.iter().map(marker_input).collect()
+/// The markers of a message as [`MarkerInput`]s (`points`: [`marker_points`] of it).
+pub fn marker_inputs<'a>(msg: &'a MarkerArray, points: &'a [Vec<[f64; 3]>]) -> Vec<MarkerInput<'a>> {
+    msg.markers.iter().zip(points).map(|(m, p)| marker_input(m, p)).collect()
 }
 
-/// Applies one message to the subscriber's live set (planning frame `frame`); on an error the
-/// set is unchanged. The caller hands `set.spheres().to_vec()` to the guard's `set_live`.
-pub fn apply_to_set(set: &mut LiveSet, frame: &str, msg: &MarkerArray) -> Result<(), LiveSetError> {
-    set.apply(frame, &marker_inputs(msg))
-}
-
-/// Applies one message to the guard's live set directly (when the guard lives where the
-/// messages arrive); on an error the set is unchanged.
-pub fn apply_to_guard(guard: &mut Guard, msg: &MarkerArray) -> Result<(), LiveSetError> {
-    guard.apply_markers(&marker_inputs(msg))
+/// Applies one message to the subscriber's live set (planning frame `frame`).
+pub fn apply_to_set(set: &mut LiveSet, frame: &str, msg: &MarkerArray) -> ApplyReport {
+    let points = marker_points(msg);
+    set.apply(frame, &marker_inputs(msg, &points))
 }

@@ -52,20 +52,29 @@
 //! arm left within ~1e-10 m above the margin stays halted until the obstacle moves).
 //!
 //! # Obstacles
-//! The scene's spheres first, then the live set ([`Guard::set_live`], replaced wholesale and
-//! only when valid; [`LiveSet::apply`] turns MarkerArray messages, as plain [`MarkerInput`]s,
-//! into it). Obstacle indices ([`Clearance::obstacle`], [`Collision::obstacle`]) run over that
-//! list; [`Guard::obstacle_id`] names them ([`ObstacleId`]).
+//! The scene's spheres first, then the live set ([`Guard::apply_update`] / [`Guard::set_live`],
+//! replaced wholesale; [`LiveSet::apply`] turns MarkerArray messages, as plain
+//! [`MarkerInput`]s, into it: conservative bounding spheres of SPHERE, CUBE, CYLINDER,
+//! SPHERE_LIST and CUBE_LIST markers, a refused marker skipped and named, at most
+//! [`GuardConfig::max_live_spheres`]). Obstacle indices ([`Clearance::obstacle`],
+//! [`Collision::obstacle`]) run over that list; [`Guard::obstacle_id`] names them ([`ObstacleId`]).
+//!
+//! **Fail safe.** What the live set cannot interpret safely (a marker frame that cannot be
+//! resolved, a type or action it does not understand, more spheres than the limit) holds the
+//! arm: every [`Guard::check`] halts ([`HaltReason::ObstacleInput`], HALT_FOR_COLLISION on
+//! `~status` with the reason) and [`Guard::check_motion`] refuses every motion, until a usable
+//! update comes.
 //!
 //! # Cost
 //! [`Guard::check`] and [`Guard::check_path`] make no heap allocation (the obstacle list is
 //! allocated when it changes); a check is a few forward kinematics passes plus the
 //! certification (`benches/guard.rs`).
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::sync::Arc;
 
-use nalgebra::Vector3;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::status::StatusCode;
@@ -93,14 +102,23 @@ pub const ESCAPE_TOLERANCE_M: f64 = 1e-4;
 /// A step scaled below this fraction is a halt ([`HaltReason::ApproachLimit`]).
 pub const HALT_SCALE: f64 = 1e-3;
 
-/// Largest live set (spheres): bounds the per-cycle cost (`benches/guard.rs` times it).
-pub const MAX_LIVE_SPHERES: usize = 64;
+/// Default largest live set (spheres, [`GuardConfig::max_live_spheres`], the node's
+/// `~max_live_spheres`): bounds the per-cycle cost (`benches/guard.rs` times it).
+pub const DEFAULT_MAX_LIVE_SPHERES: usize = 64;
+
+/// Upper bound of [`GuardConfig::max_live_spheres`]: the per-cycle check is linear in the spheres
+/// (64 live ones: about 10 µs on this machine, `benches/guard.rs`), 1024 keep it well under the cycle.
+pub const MAX_LIVE_SPHERES_LIMIT: usize = 1024;
 
 /// Bisections of the scale when the linear guess does not hold (resolution 2^-12 of it).
 const SCALE_BISECTIONS: usize = 12;
 
 /// `visualization_msgs/Marker` constants the live set reads (the ROS side checks they match).
+pub const MARKER_CUBE: i32 = 1;
 pub const MARKER_SPHERE: i32 = 2;
+pub const MARKER_CYLINDER: i32 = 3;
+pub const MARKER_CUBE_LIST: i32 = 6;
+pub const MARKER_SPHERE_LIST: i32 = 7;
 /// ADD and MODIFY (same value): add or replace the sphere (ns, id).
 pub const MARKER_ADD: i32 = 0;
 /// Remove the sphere (ns, id).
@@ -119,6 +137,9 @@ pub struct GuardConfig {
     pub slow_distance_m: f64,
     /// Time constant of the approach limit (s), > 0. Default [`DEFAULT_APPROACH_TIME_S`].
     pub approach_time_s: f64,
+    /// Most live spheres the guard checks, in [1, [`MAX_LIVE_SPHERES_LIMIT`]]. Default
+    /// [`DEFAULT_MAX_LIVE_SPHERES`]. More on the `obstacles` topic hold the arm ([`LiveSet`]).
+    pub max_live_spheres: usize,
 }
 
 impl Default for GuardConfig {
@@ -127,6 +148,7 @@ impl Default for GuardConfig {
             margin_m: DEFAULT_MIN_CLEARANCE_M,
             slow_distance_m: DEFAULT_SLOW_DISTANCE_M,
             approach_time_s: DEFAULT_APPROACH_TIME_S,
+            max_live_spheres: DEFAULT_MAX_LIVE_SPHERES,
         }
     }
 }
@@ -160,6 +182,12 @@ impl GuardConfig {
         }
         if !(self.approach_time_s.is_finite() && self.approach_time_s > 0.0) {
             return err("approach_time_s", format!("{} must be a finite time > 0 (s)", self.approach_time_s));
+        }
+        if !(1..=MAX_LIVE_SPHERES_LIMIT).contains(&self.max_live_spheres) {
+            return err(
+                "max_live_spheres",
+                format!("{} must be in [1, {MAX_LIVE_SPHERES_LIMIT}] (spheres)", self.max_live_spheres),
+            );
         }
         Ok(())
     }
@@ -229,6 +257,10 @@ pub enum HaltReason {
     InsideMargin,
     /// A non-finite input.
     InvalidInput(InvalidInput),
+    /// The `obstacles` input cannot be used safely ([`LiveSet::hold`]: a marker in a frame that
+    /// cannot be resolved, of a type or action that is not understood, more spheres than
+    /// [`GuardConfig::max_live_spheres`]): the arm is held until a usable message comes.
+    ObstacleInput(Arc<str>),
 }
 
 /// Which input was not finite.
@@ -344,6 +376,9 @@ impl fmt::Display for GuardStep {
                 InvalidInput::QNext(j) => write!(f, "halted: the next command's joint {j} is not finite"),
                 InvalidInput::Period => write!(f, "halted: the cycle period is not a finite time > 0"),
             },
+            GuardAction::Halted(HaltReason::ObstacleInput(why)) => {
+                write!(f, "halted: the obstacles input cannot be used safely, holding the arm until a usable message: {why}")
+            }
         }
     }
 }
@@ -388,6 +423,8 @@ pub struct Guard {
     spheres: Vec<Sphere>,
     scene_count: usize,
     live: Vec<LiveSphere>,
+    /// Why the `obstacles` input holds the arm ([`LiveUpdate::hold`]); None: usable.
+    hold: Option<Arc<str>>,
 }
 
 impl Guard {
@@ -411,6 +448,7 @@ impl Guard {
             spheres: scene_spheres.to_vec(),
             scene_count: scene_spheres.len(),
             live: Vec::new(),
+            hold: None,
         })
     }
 
@@ -456,10 +494,12 @@ impl Guard {
         }
     }
 
-    /// Replaces the live set wholesale; an invalid sphere (named in the error) leaves it unchanged.
+    /// Replaces the live set wholesale; an invalid sphere (named in the error) or more than
+    /// [`GuardConfig::max_live_spheres`] leave it unchanged.
     pub fn set_live(&mut self, live: Vec<LiveSphere>) -> Result<(), LiveSetError> {
-        if live.len() > MAX_LIVE_SPHERES {
-            return Err(LiveSetError::TooMany { count: live.len() });
+        let limit = self.config.max_live_spheres;
+        if live.len() > limit {
+            return Err(LiveSetError::TooMany { count: live.len(), limit });
         }
         for (index, l) in live.iter().enumerate() {
             if let Err((field, problem)) = check_sphere(&l.sphere) {
@@ -472,18 +512,36 @@ impl Guard {
         Ok(())
     }
 
-    /// Empties the live set.
+    /// Takes what the `obstacles` subscriber left ([`LiveSet::snapshot`]): its hold, and its
+    /// spheres when it does not hold (holding, the last spheres stay: the guard halts anyway).
+    /// An invalid set (see [`Guard::set_live`]) holds the arm too and is returned as the error.
+    pub fn apply_update(&mut self, update: LiveUpdate) -> Result<(), LiveSetError> {
+        if let Some(why) = update.hold {
+            self.hold = Some(why);
+            return Ok(());
+        }
+        match self.set_live(update.spheres) {
+            Ok(()) => {
+                self.hold = None;
+                Ok(())
+            }
+            Err(e) => {
+                self.hold = Some(Arc::from(format!("the live set is refused: {e}")));
+                Err(e)
+            }
+        }
+    }
+
+    /// Why the `obstacles` input holds the arm (every [`Guard::check`] halts), if it does.
+    pub fn hold(&self) -> Option<&str> {
+        self.hold.as_deref()
+    }
+
+    /// Empties the live set (and lifts a hold).
     pub fn clear_live(&mut self) {
         self.spheres.truncate(self.scene_count);
         self.live.clear();
-    }
-
-    /// Applies one MarkerArray message to the live set ([`LiveSet::apply`] in this guard's
-    /// frame); an invalid message leaves it unchanged.
-    pub fn apply_markers(&mut self, markers: &[MarkerInput<'_>]) -> Result<(), LiveSetError> {
-        let mut set = LiveSet { spheres: self.live.clone() };
-        set.apply(&self.frame, markers)?;
-        self.set_live(set.spheres)
+        self.hold = None;
     }
 
     /// The arm's smallest clearance at `q_rad` against every obstacle.
@@ -538,6 +596,9 @@ impl Guard {
         };
         if let Some(what) = invalid {
             return hold(HaltReason::InvalidInput(what), f64::INFINITY);
+        }
+        if let Some(why) = &self.hold {
+            return hold(HaltReason::ObstacleInput(Arc::clone(why)), f64::INFINITY);
         }
         if self.spheres.is_empty() {
             return GuardStep {
@@ -658,6 +719,47 @@ impl Guard {
     }
 }
 
+impl Guard {
+    /// A motion before (or while) it runs: refused while the `obstacles` input holds the arm
+    /// ([`Guard::hold`]), else [`Guard::check_path`].
+    pub fn check_motion(&self, path: &[JointVector]) -> Result<f64, MotionBlocked> {
+        if let Some(why) = &self.hold {
+            return Err(MotionBlocked::Hold(Arc::clone(why)));
+        }
+        self.check_path(path).map_err(|c| MotionBlocked::Collision(Box::new(c)))
+    }
+}
+
+/// Why [`Guard::check_motion`] refuses a motion.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MotionBlocked {
+    /// The `obstacles` input cannot be used safely (the reason).
+    Hold(Arc<str>),
+    /// A segment comes within the margin.
+    Collision(Box<PathCollision>),
+}
+
+impl MotionBlocked {
+    /// The first segment not certified (None for a hold).
+    pub fn segment(&self) -> Option<usize> {
+        match self {
+            MotionBlocked::Hold(_) => None,
+            MotionBlocked::Collision(c) => Some(c.segment),
+        }
+    }
+}
+
+impl fmt::Display for MotionBlocked {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MotionBlocked::Hold(why) => write!(f, "the obstacles input cannot be used safely: {why}"),
+            MotionBlocked::Collision(c) => c.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for MotionBlocked {}
+
 /// The checks of a sphere: finite, within [`MAX_COORDINATE_M`], radius > 0. (field, problem).
 fn check_sphere(s: &Sphere) -> Result<(), (&'static str, String)> {
     const AXES: [&str; 3] = ["center_m.x", "center_m.y", "center_m.z"];
@@ -698,132 +800,289 @@ pub struct MarkerInput<'a> {
     pub action: i32,
     /// `pose.position` (m).
     pub position_m: [f64; 3],
-    /// `scale` (m): the sphere's diameter on every axis.
+    /// `pose.orientation` as (x, y, z, w); all zero (an unset pose) is the identity.
+    pub orientation_xyzw: [f64; 4],
+    /// `scale` (m): a SPHERE's diameters, a CUBE's sides, a CYLINDER's diameters (x, y) and
+    /// height (z); of every element of a list.
     pub scale_m: [f64; 3],
+    /// `points` (m, in the marker's pose): the elements of a SPHERE_LIST or CUBE_LIST.
+    pub points_m: &'a [[f64; 3]],
 }
 
-/// Why a message (or a live set) is refused; the live set is left unchanged.
+/// A marker refused (it is skipped: the message's other markers apply), or a live set the
+/// guard refuses.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum LiveSetError {
     #[error("markers[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
     Marker { index: usize, ns: String, id: i32, field: &'static str, problem: String },
     #[error("live[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
     Sphere { index: usize, ns: String, id: i32, field: &'static str, problem: String },
-    #[error("the message would leave {count} live spheres: at most {MAX_LIVE_SPHERES}")]
-    TooMany { count: usize },
+    #[error("{count} live spheres: at most {limit} (~max_live_spheres)")]
+    TooMany { count: usize, limit: usize },
 }
 
-/// Relative tolerance of `scale.x = scale.y = scale.z` (a sphere's diameters).
-pub const SCALE_UNIFORM_TOLERANCE: f64 = 1e-6;
-
-/// The live spheres as the `obstacles` topic has left them (the subscriber's state): each
-/// message is applied marker by marker to a copy, which replaces the set only when every marker is valid.
+/// What one message did ([`LiveSet::apply`]).
 #[derive(Clone, Debug, Default, PartialEq)]
+pub struct ApplyReport {
+    /// The markers refused, in order (each names its index and field); skipped.
+    pub refused: Vec<LiveSetError>,
+    /// Markers of this message that cannot be used safely (the set holds the arm for them).
+    pub unusable: usize,
+}
+
+/// What the guard takes from the live set ([`Guard::apply_update`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveUpdate {
+    /// Every live sphere (in (ns, id) order); empty while holding for too many.
+    pub spheres: Vec<LiveSphere>,
+    /// Why the arm must be held ([`LiveSet::hold`]); None: the spheres are the whole picture.
+    pub hold: Option<Arc<str>>,
+}
+
+/// What a marker key (ns, id) stands for.
+#[derive(Clone, Debug, PartialEq)]
+enum Entry {
+    /// Its conservative bounding spheres.
+    Spheres(Vec<Sphere>),
+    /// It cannot be interpreted safely: why (the marker and the field).
+    Unusable(String),
+}
+
+/// The live obstacles as the `obstacles` topic has left them (the subscriber's state), keyed
+/// by marker (ns, id). Each message is applied marker by marker, in order, in time linear in
+/// its markers (ordered maps, no search over the set; `benches/guard.rs`: 10,000 markers):
+///
+/// - ADD/MODIFY (0) sets the key's obstacle: SPHERE (2) its bounding sphere (radius = the
+///   largest `scale` / 2: an ellipsoid is bounded too), CUBE (1) the sphere through its corners
+///   (radius = |scale| / 2), CYLINDER (3) the sphere through its rims (radius =
+///   sqrt(max(scale.x, scale.y)^2 + scale.z^2) / 2), SPHERE_LIST (7) / CUBE_LIST (6) one such
+///   sphere per point (`points`, placed by the marker's pose). Orientation only places a list's
+///   points; colour, lifetime and frame_locked are ignored (an obstacle stays until deleted).
+/// - DELETE (2) removes the key (an unknown key is ignored), DELETEALL (3) every key.
+/// - A **refused** marker (a non-finite or out-of-range position, scale or point, a non-finite
+///   orientation) is skipped and reported ([`ApplyReport::refused`], by index and field): the
+///   key keeps what it had and the message's other markers apply.
+/// - A marker that **cannot be interpreted safely** (`header.frame_id` not the planning frame:
+///   no transform is known; a type that is not a volume above; an unknown action) makes its
+///   key *unusable*: while any key is unusable, or the set has more spheres than its limit,
+///   [`LiveSet::hold`] says why and the guard holds the arm. A later usable marker of that key
+///   (or DELETE of it, or DELETEALL) lifts it.
+#[derive(Clone, Debug, PartialEq)]
 pub struct LiveSet {
-    spheres: Vec<LiveSphere>,
+    limit: usize,
+    markers: BTreeMap<Arc<str>, BTreeMap<i32, Entry>>,
+    /// Spheres over every usable key.
+    spheres: usize,
+    /// Unusable keys.
+    unusable: usize,
+}
+
+impl Default for LiveSet {
+    fn default() -> Self {
+        LiveSet::new(DEFAULT_MAX_LIVE_SPHERES)
+    }
 }
 
 impl LiveSet {
-    pub fn new() -> LiveSet {
-        LiveSet::default()
+    /// An empty set that holds beyond `limit` spheres ([`GuardConfig::max_live_spheres`]).
+    pub fn new(limit: usize) -> LiveSet {
+        LiveSet { limit, markers: BTreeMap::new(), spheres: 0, unusable: 0 }
     }
 
-    pub fn spheres(&self) -> &[LiveSphere] {
-        &self.spheres
-    }
-
-    pub fn into_spheres(self) -> Vec<LiveSphere> {
+    /// How many spheres the usable keys stand for.
+    pub fn sphere_count(&self) -> usize {
         self.spheres
     }
 
-    /// Applies one message in planning frame `frame`: ADD/MODIFY adds or replaces the sphere
-    /// (ns, id), DELETE removes it (an unknown key is ignored), DELETEALL clears the set, in
-    /// the message's order. An added marker must be a SPHERE in `frame` (a leading `/` is
-    /// ignored) with a finite position within [`MAX_COORDINATE_M`] and a uniform scale
-    /// x = y = z > 0 (its diameter: radius = max / 2); other fields (orientation, colour,
-    /// lifetime, frame_locked) are ignored: a sphere stays until it is deleted. Any invalid
-    /// marker, an unknown action or more than [`MAX_LIVE_SPHERES`] spheres refuse the whole
-    /// message (the error names the marker index, ns/id and field) and leave the set unchanged.
-    pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> Result<(), LiveSetError> {
-        let mut next = self.spheres.clone();
-        for (index, m) in markers.iter().enumerate() {
-            let err = |field: &'static str, problem: String| LiveSetError::Marker {
-                index,
-                ns: m.ns.to_string(),
-                id: m.id,
-                field,
-                problem,
-            };
-            match m.action {
-                MARKER_ADD => {
-                    let sphere = marker_sphere(m, frame).map_err(|(field, problem)| err(field, problem))?;
-                    match next.iter_mut().find(|l| &*l.ns == m.ns && l.id == m.id) {
-                        Some(l) => l.sphere = sphere,
-                        None => next.push(LiveSphere { ns: Arc::from(m.ns), id: m.id, sphere }),
-                    }
-                }
-                MARKER_DELETE => next.retain(|l| !(&*l.ns == m.ns && l.id == m.id)),
-                MARKER_DELETEALL => next.clear(),
-                a => {
-                    return Err(err(
-                        "action",
-                        format!("is {a}: only ADD/MODIFY ({MARKER_ADD}), DELETE ({MARKER_DELETE}) and DELETEALL ({MARKER_DELETEALL}) are understood"),
-                    ))
+    /// Every live sphere, in (ns, id) order (the points of a list in their order).
+    pub fn spheres(&self) -> Vec<LiveSphere> {
+        let mut out = Vec::with_capacity(self.spheres);
+        for (ns, ids) in &self.markers {
+            for (&id, entry) in ids {
+                if let Entry::Spheres(list) = entry {
+                    out.extend(list.iter().map(|&sphere| LiveSphere { ns: Arc::clone(ns), id, sphere }));
                 }
             }
         }
-        if next.len() > MAX_LIVE_SPHERES {
-            return Err(LiveSetError::TooMany { count: next.len() });
+        out
+    }
+
+    /// Why the arm must be held, if it must: the first unusable marker (and how many more),
+    /// or too many spheres.
+    pub fn hold(&self) -> Option<String> {
+        if self.unusable > 0 {
+            let first = self
+                .markers
+                .values()
+                .flat_map(|ids| ids.values())
+                .find_map(|e| match e {
+                    Entry::Unusable(why) => Some(why.as_str()),
+                    Entry::Spheres(_) => None,
+                })
+                .unwrap_or_default();
+            return Some(match self.unusable {
+                1 => first.to_string(),
+                n => format!("{first} (and {} more unusable markers)", n - 1),
+            });
         }
-        self.spheres = next;
-        Ok(())
+        (self.spheres > self.limit)
+            .then(|| LiveSetError::TooMany { count: self.spheres, limit: self.limit }.to_string())
+    }
+
+    /// What the guard takes ([`Guard::apply_update`]).
+    pub fn snapshot(&self) -> LiveUpdate {
+        match self.hold() {
+            Some(why) => LiveUpdate { spheres: Vec::new(), hold: Some(Arc::from(why)) },
+            None => LiveUpdate { spheres: self.spheres(), hold: None },
+        }
+    }
+
+    fn set(&mut self, ns: &str, id: i32, entry: Entry) {
+        match &entry {
+            Entry::Spheres(list) => self.spheres += list.len(),
+            Entry::Unusable(_) => self.unusable += 1,
+        }
+        let old = match self.markers.get_mut(ns) {
+            Some(ids) => ids.insert(id, entry),
+            None => {
+                self.markers.insert(Arc::from(ns), BTreeMap::from([(id, entry)]));
+                None
+            }
+        };
+        self.forget(old);
+    }
+
+    fn forget(&mut self, old: Option<Entry>) {
+        match old {
+            Some(Entry::Spheres(list)) => self.spheres -= list.len(),
+            Some(Entry::Unusable(_)) => self.unusable -= 1,
+            None => {}
+        }
+    }
+
+    /// Applies one message in planning frame `frame` (a leading `/` of a marker's frame is
+    /// ignored), marker by marker (the type's doc has the rules).
+    pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> ApplyReport {
+        let mut report = ApplyReport::default();
+        for (index, m) in markers.iter().enumerate() {
+            let name = || format!("markers[{index}] (ns \"{}\", id {})", m.ns, m.id);
+            match m.action {
+                MARKER_ADD => match marker_spheres(m, frame) {
+                    Ok(list) => self.set(m.ns, m.id, Entry::Spheres(list)),
+                    Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
+                        index,
+                        ns: m.ns.to_string(),
+                        id: m.id,
+                        field,
+                        problem,
+                    }),
+                    Err(MarkerProblem::Unusable(field, problem)) => {
+                        report.unusable += 1;
+                        self.set(m.ns, m.id, Entry::Unusable(format!("{}: {field} {problem}", name())));
+                    }
+                },
+                MARKER_DELETE => {
+                    let old = self.markers.get_mut(m.ns).and_then(|ids| ids.remove(&m.id));
+                    self.forget(old);
+                }
+                MARKER_DELETEALL => *self = LiveSet::new(self.limit),
+                a => {
+                    report.unusable += 1;
+                    let why = format!("{}: action is {a}: only ADD/MODIFY ({MARKER_ADD}), DELETE ({MARKER_DELETE}) and DELETEALL ({MARKER_DELETEALL}) are understood", name());
+                    self.set(m.ns, m.id, Entry::Unusable(why));
+                }
+            }
+        }
+        report
     }
 }
 
-/// The sphere of an ADD marker, or (field, problem).
-fn marker_sphere(m: &MarkerInput<'_>, frame: &str) -> Result<Sphere, (&'static str, String)> {
-    let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
-    if marker_frame != frame {
-        return Err((
-            "header.frame_id",
-            format!("is `{}`, not the planning frame `{frame}` (markers are not transformed)", m.frame_id),
+/// Why an ADD marker gives no spheres: refused (skipped) or unusable (hold), (field, problem).
+enum MarkerProblem {
+    Refused(&'static str, String),
+    Unusable(&'static str, String),
+}
+
+/// A finite, positive, bounded scale component (m), or the problem.
+fn scale_component(v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("is {v}"));
+    }
+    if v <= 0.0 {
+        return Err(format!("is {v} m: an obstacle's size must be > 0"));
+    }
+    if v > 2.0 * MAX_COORDINATE_M {
+        return Err(format!(
+            "is {v:e} m: a size beyond {} m is not an obstacle of a tabletop arm",
+            2.0 * MAX_COORDINATE_M
         ));
     }
-    if m.kind != MARKER_SPHERE {
-        return Err(("type", format!("is {}: only SPHERE ({MARKER_SPHERE}) markers are obstacles", m.kind)));
+    Ok(())
+}
+
+/// The conservative bounding spheres of an ADD marker.
+fn marker_spheres(m: &MarkerInput<'_>, frame: &str) -> Result<Vec<Sphere>, MarkerProblem> {
+    use MarkerProblem::{Refused, Unusable};
+    let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
+    if marker_frame != frame {
+        return Err(Unusable(
+            "header.frame_id",
+            format!(
+                "is `{}`, not the planning frame `{frame}`: no transform is known, the obstacle cannot be placed",
+                m.frame_id
+            ),
+        ));
+    }
+    let list = matches!(m.kind, MARKER_SPHERE_LIST | MARKER_CUBE_LIST);
+    if !matches!(m.kind, MARKER_SPHERE | MARKER_CUBE | MARKER_CYLINDER) && !list {
+        return Err(Unusable(
+            "type",
+            format!("is {}: an obstacle is a SPHERE ({MARKER_SPHERE}), CUBE ({MARKER_CUBE}), CYLINDER ({MARKER_CYLINDER}), SPHERE_LIST ({MARKER_SPHERE_LIST}) or CUBE_LIST ({MARKER_CUBE_LIST})", m.kind),
+        ));
     }
     const POSITION: [&str; 3] = ["pose.position.x", "pose.position.y", "pose.position.z"];
     for (k, field) in POSITION.iter().enumerate() {
-        coordinate(m.position_m[k]).map_err(|p| (*field, p))?;
+        coordinate(m.position_m[k]).map_err(|p| Refused(field, p))?;
     }
     const SCALE: [&str; 3] = ["scale.x", "scale.y", "scale.z"];
     for (k, field) in SCALE.iter().enumerate() {
-        let v = m.scale_m[k];
-        if !v.is_finite() {
-            return Err((field, format!("is {v}")));
-        }
-        if v <= 0.0 {
-            return Err((field, format!("is {v} m: the sphere's diameter must be > 0")));
-        }
-        if v > 2.0 * MAX_COORDINATE_M {
-            return Err((
-                field,
-                format!(
-                    "is {v:e} m: a diameter beyond {} m is not an obstacle of a tabletop arm",
-                    2.0 * MAX_COORDINATE_M
-                ),
-            ));
-        }
+        scale_component(m.scale_m[k]).map_err(|p| Refused(field, p))?;
     }
     let [x, y, z] = m.scale_m;
-    let d = x.max(y).max(z);
-    if d - x.min(y).min(z) > SCALE_UNIFORM_TOLERANCE * d {
-        return Err((
-            "scale",
-            format!("is not uniform (x {x}, y {y}, z {z}): a sphere needs x = y = z (its diameter)"),
-        ));
+    let radius_m = 0.5
+        * match m.kind {
+            MARKER_SPHERE | MARKER_SPHERE_LIST => x.max(y).max(z),
+            MARKER_CYLINDER => x.max(y).hypot(z),
+            _ => (x * x + y * y + z * z).sqrt(),
+        };
+    let centre = Vector3::from(m.position_m);
+    if !list {
+        return Ok(vec![Sphere { center_m: centre, radius_m }]);
     }
-    Ok(Sphere { center_m: Vector3::from(m.position_m), radius_m: 0.5 * d })
+    let [qx, qy, qz, qw] = m.orientation_xyzw;
+    if ![qx, qy, qz, qw].iter().all(|v| v.is_finite()) {
+        return Err(Refused("pose.orientation", format!("({qx}, {qy}, {qz}, {qw}) is not finite")));
+    }
+    let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
+    let rotation = if norm == 0.0 {
+        UnitQuaternion::identity()
+    } else {
+        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz))
+    };
+    let mut out = Vec::with_capacity(m.points_m.len());
+    for (k, p) in m.points_m.iter().enumerate() {
+        let c = centre + rotation * Vector3::from(*p);
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            if let Err(problem) = coordinate(c[a]) {
+                return Err(Refused(
+                    "points",
+                    format!("[{k}].{axis} places an element at a coordinate that {problem}"),
+                ));
+            }
+        }
+        out.push(Sphere { center_m: c, radius_m });
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -838,7 +1097,9 @@ mod tests {
             kind: MARKER_SPHERE,
             action: MARKER_ADD,
             position_m: p,
+            orientation_xyzw: [0.0; 4],
             scale_m: [d; 3],
+            points_m: &[],
         }
     }
 
@@ -865,39 +1126,83 @@ mod tests {
         }
     }
 
+    fn set_of(markers: &[MarkerInput<'_>]) -> (LiveSet, ApplyReport) {
+        let mut set = LiveSet::new(DEFAULT_MAX_LIVE_SPHERES);
+        let report = set.apply("base", markers);
+        (set, report)
+    }
+
     #[test]
     fn markers_add_replace_delete_and_clear() {
-        let mut set = LiveSet::new();
-        set.apply(
-            "base",
-            &[
-                add("a", 1, [0.1, 0.0, 0.2], 0.04),
-                add("a", 2, [0.2, 0.0, 0.2], 0.02),
-                add("b", 1, [0.0, 0.1, 0.2], 0.02),
-            ],
-        )
-        .unwrap();
+        let (mut set, report) = set_of(&[
+            add("a", 1, [0.1, 0.0, 0.2], 0.04),
+            add("a", 2, [0.2, 0.0, 0.2], 0.02),
+            add("b", 1, [0.0, 0.1, 0.2], 0.02),
+        ]);
+        assert_eq!(report, ApplyReport::default());
         assert_eq!(set.spheres().len(), 3);
         assert_eq!(set.spheres()[0].sphere.radius_m, 0.02);
         // MODIFY (= ADD) replaces in place; DELETE removes by (ns, id) only.
         let mut modify = add("a", 1, [0.1, 0.0, 0.3], 0.06);
         modify.frame_id = "/base";
         let delete = MarkerInput { action: MARKER_DELETE, kind: 0, frame_id: "", ..add("a", 2, [0.0; 3], 0.0) };
-        set.apply("base", &[modify, delete]).unwrap();
+        set.apply("base", &[modify, delete]);
         assert_eq!(set.spheres().len(), 2);
         assert_eq!(set.spheres()[0].sphere, Sphere { center_m: Vector3::new(0.1, 0.0, 0.3), radius_m: 0.03 });
         assert_eq!((&*set.spheres()[1].ns, set.spheres()[1].id), ("b", 1));
         let clear = MarkerInput { action: MARKER_DELETEALL, ..delete };
-        set.apply("base", &[clear, add("c", 0, [0.0, 0.0, 0.3], 0.01)]).unwrap();
+        set.apply("base", &[clear, add("c", 0, [0.0, 0.0, 0.3], 0.01)]);
         assert_eq!(set.spheres().len(), 1);
         assert_eq!(&*set.spheres()[0].ns, "c");
+        assert_eq!(set.snapshot(), LiveUpdate { spheres: set.spheres(), hold: None });
     }
 
     #[test]
-    fn an_invalid_marker_refuses_the_whole_message() {
-        let mut set = LiveSet::new();
-        set.apply("base", &[add("live", 1, [0.1, 0.0, 0.2], 0.04)]).unwrap();
-        let before = set.clone();
+    fn cubes_cylinders_and_lists_get_conservative_bounding_spheres() {
+        let cube = MarkerInput { kind: MARKER_CUBE, scale_m: [0.02, 0.04, 0.04], ..add("c", 1, [0.3, 0.0, 0.1], 0.0) };
+        let cylinder =
+            MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.03, 0.02, 0.08], ..add("c", 2, [0.3, 0.1, 0.1], 0.0) };
+        let ellipsoid = MarkerInput { scale_m: [0.02, 0.03, 0.01], ..add("c", 3, [0.3, 0.2, 0.1], 0.0) };
+        let points = [[0.1, 0.0, 0.0], [0.0, 0.0, 0.2]];
+        // Turned 90 degrees about z: the point (0.1, 0, 0) lands at (0, 0.1, 0) from the pose.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let list = MarkerInput {
+            kind: MARKER_SPHERE_LIST,
+            orientation_xyzw: [0.0, 0.0, h, h],
+            points_m: &points,
+            ..add("c", 4, [0.2, 0.0, 0.1], 0.02)
+        };
+        let cubes = MarkerInput { kind: MARKER_CUBE_LIST, points_m: &points, ..add("c", 5, [0.0, 0.3, 0.1], 0.02) };
+        let (set, report) = set_of(&[cube, cylinder, ellipsoid, list, cubes]);
+        assert_eq!(report, ApplyReport::default());
+        let s: Vec<Sphere> = set.spheres().iter().map(|l| l.sphere).collect();
+        assert_eq!(s.len(), 7);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(s[0].radius_m, 0.5 * (0.02f64.powi(2) + 2.0 * 0.04f64.powi(2)).sqrt()), "{s:?}");
+        assert!(close(s[1].radius_m, 0.5 * 0.03f64.hypot(0.08)));
+        assert!(close(s[2].radius_m, 0.015));
+        assert!((s[3].center_m - Vector3::new(0.2, 0.1, 0.1)).norm() < 1e-12, "{:?}", s[3]);
+        assert!((s[4].center_m - Vector3::new(0.2, 0.0, 0.3)).norm() < 1e-12);
+        assert!(close(s[3].radius_m, 0.01));
+        // No orientation (all zero) is the identity; a cube element's corners are inside.
+        assert!((s[5].center_m - Vector3::new(0.1, 0.3, 0.1)).norm() < 1e-12);
+        assert!(close(s[5].radius_m, 0.5 * 3f64.sqrt() * 0.02));
+        // Every corner of the cube lies in its sphere, every rim point of the cylinder in its.
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sz in [-1.0, 1.0] {
+                    let corner = Vector3::new(0.3 + sx * 0.01, sy * 0.02, 0.1 + sz * 0.02);
+                    assert!((corner - s[0].center_m).norm() <= s[0].radius_m + 1e-15);
+                }
+            }
+            let rim = Vector3::new(0.3 + 0.015, 0.1, 0.1 + sx * 0.04);
+            assert!((rim - s[1].center_m).norm() <= s[1].radius_m + 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_refused_marker_is_named_and_skipped_and_the_others_apply() {
+        let (mut set, _) = set_of(&[add("live", 1, [0.1, 0.0, 0.2], 0.04)]);
         let cases: Vec<(MarkerInput, &str)> = vec![
             (add("live", 7, [0.1, 0.0, 0.2], f64::NAN), "markers[2] (ns \"live\", id 7): scale.x is NaN"),
             (add("live", 7, [0.1, f64::INFINITY, 0.2], 0.02), "markers[2] (ns \"live\", id 7): pose.position.y is inf"),
@@ -907,39 +1212,136 @@ mod tests {
             ),
             (
                 add("live", 7, [0.1, 0.0, 0.2], -0.02),
-                "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: the sphere's diameter must be > 0",
+                "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: an obstacle's size must be > 0",
             ),
             (add("live", 7, [0.1, 0.0, 0.2], 0.0), "scale.x is 0 m"),
             (
-                MarkerInput { scale_m: [0.02, 0.03, 0.02], ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
-                "markers[2] (ns \"live\", id 7): scale is not uniform",
+                MarkerInput {
+                    kind: MARKER_SPHERE_LIST,
+                    points_m: &[[0.0, 0.0, 20.0]],
+                    ..add("live", 7, [0.1, 0.0, 0.2], 0.02)
+                },
+                "markers[2] (ns \"live\", id 7): points [0].z places an element at a coordinate that is 2.02e1 m",
             ),
             (
-                MarkerInput { kind: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
-                "markers[2] (ns \"live\", id 7): type is 1: only SPHERE (2)",
-            ),
-            (
-                MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
-                "markers[2] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`",
-            ),
-            (MarkerInput { frame_id: "", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "header.frame_id is ``"),
-            (
-                MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
-                "markers[2] (ns \"live\", id 7): action is 1",
+                MarkerInput {
+                    kind: MARKER_CUBE_LIST,
+                    orientation_xyzw: [f64::NAN, 0.0, 0.0, 1.0],
+                    ..add("live", 7, [0.1, 0.0, 0.2], 0.02)
+                },
+                "markers[2] (ns \"live\", id 7): pose.orientation (NaN, 0, 0, 1) is not finite",
             ),
         ];
         for (bad, expected) in cases {
-            let e = set
-                .apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad])
-                .unwrap_err()
-                .to_string();
+            let before = set.clone();
+            let report =
+                set.apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]);
+            assert_eq!(report.refused.len(), 1, "{report:?}");
+            let e = report.refused[0].to_string();
             assert!(e.contains(expected), "{e} does not contain {expected}");
-            assert_eq!(set, before, "a refused message changed the set");
+            assert_eq!(report.unusable, 0);
+            // The valid markers of the same message applied; the refused key is untouched.
+            assert_eq!(set.spheres().len(), 2);
+            assert_eq!(set.spheres()[0].sphere.center_m.x, 0.3);
+            assert_eq!(set.spheres()[1].id, 2);
+            assert!(!set.spheres().iter().any(|l| l.id == 7));
+            assert_eq!(set.hold(), None);
+            set = before;
         }
+    }
+
+    #[test]
+    fn an_unresolvable_frame_an_unknown_type_or_action_or_too_many_spheres_hold() {
+        let cases: Vec<(MarkerInput, &str)> = vec![
+            (
+                MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`",
+            ),
+            (MarkerInput { frame_id: "", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "header.frame_id is ``"),
+            (
+                MarkerInput { kind: 9, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): type is 9",
+            ),
+            (MarkerInput { kind: 42, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "type is 42"),
+            (
+                MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): action is 1",
+            ),
+        ];
+        for (bad, expected) in cases {
+            let (mut set, report) = set_of(&[add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]);
+            assert_eq!(report.unusable, 1);
+            assert!(report.refused.is_empty());
+            let why = set.hold().expect("holds");
+            assert!(why.contains(expected), "{why} does not contain {expected}");
+            // The valid marker applied; the snapshot holds.
+            assert_eq!(set.sphere_count(), 1);
+            let snap = set.snapshot();
+            assert_eq!(snap.hold.as_deref(), Some(why.as_str()));
+            // A message without the key does not lift it; a usable marker of the key does.
+            set.apply("base", &[add("other", 1, [0.3, 0.1, 0.2], 0.02)]);
+            assert!(set.hold().is_some());
+            set.apply("base", &[add("live", 7, [0.1, 0.0, 0.2], 0.02)]);
+            assert_eq!(set.hold(), None);
+            assert_eq!(set.sphere_count(), 3);
+        }
+        // DELETE of the key and DELETEALL lift it too.
+        let world = MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) };
+        let (mut set, _) = set_of(&[world]);
+        let delete = MarkerInput { action: MARKER_DELETE, ..world };
+        set.apply("base", &[delete]);
+        assert_eq!(set.hold(), None);
+        set.apply("base", &[world, world, MarkerInput { id: 8, ..world }]);
+        assert_eq!(set.hold().unwrap(), "markers[1] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`: no transform is known, the obstacle cannot be placed (and 1 more unusable markers)");
+        set.apply("base", &[MarkerInput { action: MARKER_DELETEALL, ..world }]);
+        assert_eq!(set.hold(), None);
+        // Beyond the limit the set holds; deleting back under it lifts the hold.
         let many: Vec<MarkerInput> =
-            (0..=MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
-        let e = set.apply("base", &many).unwrap_err();
-        assert_eq!(e, LiveSetError::TooMany { count: MAX_LIVE_SPHERES + 2 });
-        assert_eq!(set, before);
+            (0..=DEFAULT_MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
+        let (mut set, report) = set_of(&many);
+        assert_eq!(report, ApplyReport::default());
+        assert_eq!(
+            set.hold().unwrap(),
+            LiveSetError::TooMany { count: DEFAULT_MAX_LIVE_SPHERES + 1, limit: DEFAULT_MAX_LIVE_SPHERES }.to_string()
+        );
+        assert!(set.snapshot().spheres.is_empty());
+        set.apply("base", &[MarkerInput { action: MARKER_DELETE, ..many[3] }]);
+        assert_eq!(set.hold(), None);
+        assert_eq!(set.snapshot().spheres.len(), DEFAULT_MAX_LIVE_SPHERES);
+    }
+
+    #[test]
+    fn a_holding_guard_halts_every_step_and_refuses_every_motion() {
+        let model = ArmModel::new("base", [0.035, 0.025, 0.02, 0.005], 0.055).unwrap();
+        let mut g = Guard::new(model, "base", &[], GuardConfig::default()).unwrap();
+        let q = JointVector::from_row_slice(&[0.0, 0.3, -0.3, 0.0, -1.2, 0.0]);
+        let q_next = q + JointVector::repeat(0.001);
+        assert_eq!(g.check(&q, &q_next, 0.025).action, GuardAction::Clear);
+        let (set, _) = set_of(&[MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }]);
+        g.apply_update(set.snapshot()).unwrap();
+        let v = g.check(&q, &q_next, 0.025);
+        assert!(matches!(&v.action, GuardAction::Halted(HaltReason::ObstacleInput(_))), "{v:?}");
+        assert_eq!(v.q_cmd, q);
+        assert_eq!(v.status_code(), Some(StatusCode::HaltForCollision));
+        assert!(
+            v.to_string().contains(
+                "holding the arm until a usable message: markers[0] (ns \"live\", id 7): header.frame_id is `world`"
+            ),
+            "{v}"
+        );
+        let e = g.check_motion(&[q, q_next]).unwrap_err();
+        assert!(matches!(e, MotionBlocked::Hold(_)) && e.segment().is_none(), "{e}");
+        // A usable update lifts the hold.
+        let (set, _) = set_of(&[add("live", 7, [0.1, 0.0, 0.2], 0.02)]);
+        g.apply_update(set.snapshot()).unwrap();
+        assert_eq!(g.hold(), None);
+        assert_eq!(g.live().len(), 1);
+        assert!(g.check_motion(&[q, q_next]).is_ok());
+        // A set the guard cannot take (over its own limit) holds too.
+        let small = GuardConfig { max_live_spheres: 1, ..GuardConfig::default() };
+        g = Guard::new(g.model().clone(), "base", &[], small).unwrap();
+        let two = LiveUpdate { spheres: [set.spheres(), set.spheres()].concat(), hold: None };
+        assert_eq!(g.apply_update(two).unwrap_err(), LiveSetError::TooMany { count: 2, limit: 1 });
+        assert!(g.hold().unwrap().contains("2 live spheres: at most 1"));
     }
 }

@@ -14,7 +14,8 @@
 //! 2. after a recovery, or a silence longer than the stream's `max_gap_s`
 //!    ([`PointClock::is_stale`]), a new stream at the current position: the mean of the joint
 //!    states at rest ([`DriverFeedback::start_position`]) as a zero-velocity first point;
-//! 3. new live obstacles ([`StreamIo::take_live`]) go to the tracker's guard;
+//! 3. new live obstacles ([`StreamIo::take_live`]) go to the tracker's guard (or make it hold
+//!    the arm while they cannot be used safely);
 //! 4. a streaming cycle: the tracker's step timed by the [`PointClock`], the point sent, the
 //!    loop's timing and accuracy recorded ([`RunStats`]), and the diagnostics to publish
 //!    returned; at the goal the stream is ended and the run's figures logged.
@@ -28,7 +29,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::JointVector;
 
-use super::guard::{GuardStep, LiveSphere};
+use super::guard::{GuardStep, LiveUpdate};
 use super::status::StatusCode;
 use super::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use super::supervisor::DriverFeedback;
@@ -66,8 +67,9 @@ pub trait StreamIo {
     fn feedback<R>(&mut self, f: impl FnOnce(&mut DriverFeedback) -> R) -> R;
     /// A monotonic wall clock (s) for the loop's own timing (compute time, period jitter).
     fn wall_s(&mut self) -> f64;
-    /// The live obstacle set, when it changed since the last call (None: unchanged).
-    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
+    /// The live obstacle set ([`super::guard::LiveSet::snapshot`]: its spheres, or why it holds
+    /// the arm), when it changed since the last call (None: unchanged).
+    fn take_live(&mut self) -> Option<LiveUpdate> {
         None
     }
     /// A log line of the session.
@@ -376,15 +378,30 @@ impl StreamingSession {
             );
         }
         let joint = joint.expect("checked by stop_reason");
-        // A new valid set of live spheres: the guard checks against it from now.
+        // A new live set: the guard checks against it from now, or holds the arm while the
+        // obstacles input cannot be used safely (every step halts, said on `~status`).
         if let Some(live) = io.take_live() {
             if let Some(guard) = self.tracker.guard_mut() {
-                match guard.set_live(live) {
-                    Ok(()) => io.log(
-                        LogLevel::Info,
-                        format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
-                    ),
-                    Err(e) => io.log(LogLevel::Error, format_args!("obstacles: {e} (the last valid set stays)")),
+                let was_holding = guard.hold().is_some();
+                match guard.apply_update(live) {
+                    Ok(()) => match guard.hold() {
+                        Some(why) => io.log(
+                            LogLevel::Error,
+                            format_args!("obstacles: holding the arm until a usable message: {why}"),
+                        ),
+                        None => {
+                            if was_holding {
+                                io.log(LogLevel::Info, format_args!("obstacles: usable again, the hold is lifted"));
+                            }
+                            io.log(
+                                LogLevel::Info,
+                                format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
+                            )
+                        }
+                    },
+                    Err(e) => {
+                        io.log(LogLevel::Error, format_args!("obstacles: {e}: holding the arm until a usable message"))
+                    }
                 }
             }
         }

@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use super::guard::LiveSphere;
+use super::guard::LiveUpdate;
 use super::latency::History;
 use super::session::{LogLevel, StreamIo};
 use super::stream::START_VELOCITY_TOLERANCE;
@@ -258,7 +258,7 @@ pub struct SimDriver<A> {
     /// Refuse the next point with this MOTION_REPLY (result, subcode), once.
     pub refuse_next: Option<(i32, i32)>,
     /// The live obstacle set the next [`StreamIo::take_live`] hands over.
-    pub live: Option<Vec<LiveSphere>>,
+    pub live: Option<LiveUpdate>,
     /// Points executed (start points included).
     pub points: usize,
     /// Every stream's first point.
@@ -461,7 +461,7 @@ impl<A: SimArm> StreamIo for SimDriver<A> {
         self.now_s
     }
 
-    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
+    fn take_live(&mut self) -> Option<LiveUpdate> {
         self.live.take()
     }
 
