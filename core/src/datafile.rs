@@ -4,6 +4,8 @@
 //! `dt` in seconds: the time of the move from this point to the next (the first line is the
 //! start, its `dt` the time of the first move; the last line's `dt` is the planner's last step).
 //! `#` starts a comment; blank lines are allowed. Every line has the same number of fields.
+//! Angles are bounded: |roll|, |pitch|, |yaw| <= [`MAX_ANGLE_RAD`] (2π); a value beyond is
+//! refused by line and column (a unit or typing error: wrapped, it would turn the tool anywhere).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -29,11 +31,17 @@ pub enum DataFileError {
     Io { file: String, message: String },
     #[error("{file}:{line}: field `{field}`: {message}")]
     Field { file: String, line: usize, field: &'static str, message: String },
+    /// A field refused by its position on the line (1-based column of its first character).
+    #[error("{file}:{line}:{column}: field `{field}`: {message}")]
+    Column { file: String, line: usize, column: usize, field: &'static str, message: String },
     #[error("{file}:{line}: {message}")]
     Line { file: String, line: usize, message: String },
     #[error("{file}: no path points (only comments or blank lines)")]
     Empty { file: String },
 }
+
+/// Largest |roll|, |pitch|, |yaw| a data file may give (rad): one full turn.
+pub const MAX_ANGLE_RAD: f64 = std::f64::consts::TAU;
 
 const FIELDS_4: [&str; 4] = ["x", "y", "z", "dt"];
 const FIELDS_7: [&str; 7] = ["x", "y", "z", "roll", "pitch", "yaw", "dt"];
@@ -96,6 +104,18 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
             let value: f64 = token.parse().map_err(|_| field_error(format!("`{token}` is not a number")))?;
             if !value.is_finite() {
                 return Err(field_error(format!("`{token}` is not a finite number")));
+            }
+            if (3..6).contains(&k) && tokens.len() == 7 && value.abs() > MAX_ANGLE_RAD {
+                let offset = token.as_ptr() as usize - raw.as_ptr() as usize;
+                return Err(DataFileError::Column {
+                    file: file.to_string(),
+                    line,
+                    column: raw[..offset].chars().count() + 1,
+                    field: name,
+                    message: format!(
+                        "`{token}` rad is beyond ±2π (±{MAX_ANGLE_RAD:.4} rad): roll, pitch and yaw are radians in [-2π, 2π]"
+                    ),
+                });
             }
             values[k] = value;
         }
@@ -232,6 +252,20 @@ mod tests {
             error_of("# rpy\n0 0 0 3.14159 0 0 1\n0.1 0 0 3.14159 0 0 1\n\n0.2 0 0 1\n"),
             "path.txt:5: 4 fields, but line 2 has 7: every line must have the same fields (roll, pitch, yaw on every line or on none)"
         );
+    }
+
+    #[test]
+    fn angles_beyond_two_pi_are_refused_by_line_and_column() {
+        assert_eq!(
+            error_of("0 0 0 0 0 0 1\n0.1 0.2 0.3  0.5 1e9 0 0.05\n"),
+            "path.txt:2:18: field `pitch`: `1e9` rad is beyond ±2π (±6.2832 rad): roll, pitch and yaw are radians in [-2π, 2π]"
+        );
+        assert!(error_of("  0 0 0 -6.3 0 0 1\n").starts_with("path.txt:1:9: field `roll`: `-6.3` rad"));
+        assert!(error_of("0 0 0 0 0 7 1 # yaw\n").starts_with("path.txt:1:11: field `yaw`"));
+        // Up to one turn either way is accepted; positions are not angles.
+        let p = parse("0 0 0 6.283185 -6.283185 3.2 1\n", "p.txt").unwrap();
+        assert_eq!(p[0].rpy_rad, Some(Vector3::new(6.283185, -6.283185, 3.2)));
+        assert!(parse("0 0 100 1\n", "p.txt").is_ok());
     }
 
     #[test]

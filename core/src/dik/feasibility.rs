@@ -309,8 +309,11 @@ impl Solver<'_> {
                     (0..DOF).max_by(|&i, &j| (to[i] - from[i]).abs().total_cmp(&(to[j] - from[j]).abs())).unwrap_or(0);
                 Problem::BranchFlip { joint, from_rad: from[joint], to_rad: to[joint] }
             }
-            StepFailure::Ik { error: IkError::Unreachable { distance_m, reach_m, .. }, .. } => {
-                Problem::OutOfReach { distance_m, reach_m }
+            // The distance of the sample itself: the IK error's is of the bisection's last
+            // midpoint (1/256 of the way to a point 1e9 m away).
+            StepFailure::Ik { error: IkError::Unreachable { reach_m, .. }, .. } => {
+                let (centre, _) = self.chain.reach_bound();
+                Problem::OutOfReach { distance_m: (b.translation.vector - centre).norm(), reach_m }
             }
             StepFailure::Ik { error, from } => {
                 let (best, residuals) = match &error {
