@@ -77,6 +77,11 @@ fn run() -> Result<(), String> {
         }
         _ => format!("{path_file}: {e}"),
     })?;
+    let reference = reference.with_source_lines(&numbered.lines).map_err(|e| format!("{path_file}: {e}"))?;
+    // dt shorter than the period (or corners between samples): re-timed to keep the geometry.
+    if let Some(note) = reference.retiming_note() {
+        rosrust::ros_warn!("{path_file}: {note}");
+    }
     let per_point = reference.has_orientation_track();
     if per_point {
         match orientation {

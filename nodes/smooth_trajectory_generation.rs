@@ -50,7 +50,6 @@ use motomini_dik::dik::law::task_error;
 use motomini_dik::dik::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
-use motomini_dik::dik::position;
 use motomini_dik::dik::session::{
     Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession,
 };
@@ -58,6 +57,7 @@ use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREA
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
+use motomini_dik::dik::{position, retime};
 use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
@@ -643,8 +643,9 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
 
 /// What the checks before any motion decided.
 enum Preflight {
-    /// Feasible: enable the servos and track. The IK joint path of every reference sample.
-    Go(Vec<JointVector>),
+    /// Feasible: enable the servos and track. The IK joint path of every reference sample, and
+    /// the reference re-timed along the path for the joint speed limits when it had to be.
+    Go(Vec<JointVector>, Option<Reference>),
     /// A degenerate path (one point, or shorter than ~degenerate_path_m) the arm is already at.
     AlreadyAtGoal,
 }
@@ -678,10 +679,15 @@ impl Node {
                     f.max_joint_step_rad,
                     started.elapsed().as_secs_f64() * 1e3
                 );
-                if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
-                    rosrust::ros_warn!("{}: {w}", msg.path_file);
+                if f.worst_speed_ratio <= 1.0 || msg.path_times_s.len() < 2 {
+                    return Ok(Preflight::Go(f.q_rad, None));
                 }
-                Ok(Preflight::Go(f.q_rad))
+                // Faster than the joints allow: slowed along the path (dik::retime), not cut
+                // short by the loop's velocity scaling.
+                if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
+                    rosrust::ros_info!("{}: as received: {w}", msg.path_file);
+                }
+                self.retime_for_speeds(msg, reference, &q_arm).map(|(q, r)| Preflight::Go(q, Some(r)))
             }
             feasibility::Preflight::AlreadyAtGoal { path_length_m, distance_m } => {
                 rosrust::ros_info!(
@@ -713,6 +719,55 @@ impl Node {
                     msg.path_file,
                     e.line().map(|l| l.to_string()).unwrap_or_else(|| "?".into())
                 );
+                self.out.stopped(StatusCode::StoppedFault, &why, None);
+                Err(why)
+            }
+        }
+    }
+
+    /// The reference of `msg`'s path points re-timed along the path until every sample interval
+    /// is within the joint speed limits (`dik::retime`), with the exact arrival delay logged; or
+    /// the refusal naming the line.
+    fn retime_for_speeds(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        q_arm: &JointVector,
+    ) -> Result<(Vec<JointVector>, Reference), String> {
+        let p = &self.params;
+        let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
+        let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation
+            && msg.path_orientations.len() == positions.len())
+        .then(|| msg.path_orientations.iter().filter_map(unit_quaternion).collect());
+        let points =
+            retime::path_points_from(&positions, &msg.path_times_s, rotations.as_deref(), reference.period_s());
+        let lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
+        let options =
+            FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() };
+        match retime::follow_joint_speeds(
+            &self.chain,
+            &points,
+            &lines,
+            reference.period_s(),
+            &self.rd,
+            &self.limiter,
+            q_arm,
+            &options,
+        ) {
+            Ok(r) => {
+                rosrust::ros_warn!(
+                    "{}: re-timed along the path for the joint speed limits ({} round(s)): every 25 ms interval within them; arrives {:.3} s later than received ({:.3} s instead of {:.3} s)",
+                    msg.path_file,
+                    r.rounds,
+                    r.delay_s(),
+                    r.reference.duration_s(),
+                    r.planned_s
+                );
+                Ok((r.feasibility.q_rad, r.reference))
+            }
+            Err(e) => {
+                let why =
+                    format!("{}: refused before moving (robot_enable not called, nothing sent): {e}", msg.path_file);
                 self.out.stopped(StatusCode::StoppedFault, &why, None);
                 Err(why)
             }
@@ -1552,14 +1607,19 @@ fn run() -> Result<Exit, String> {
         ));
     }
     let msg = shared.lock().unwrap().reference.clone().expect("waited");
-    let reference = reference_from_msg(&msg)?;
+    let mut reference = reference_from_msg(&msg)?;
     node.rd = node.desired_rotation(&msg);
     if reference.has_orientation_track() {
         rosrust::ros_info!("{}: the tool orientation follows the reference point by point (the data file's roll/pitch/yaw, {:.3} rad of turn in total)", msg.path_file, reference.path_angle_rad());
     }
     // Before anything moves: the whole reference checked; a degenerate path ends here.
     let q_path = match node.preflight(&msg, &reference)? {
-        Preflight::Go(q_path) => q_path,
+        Preflight::Go(q_path, retimed) => {
+            if let Some(r) = retimed {
+                reference = r;
+            }
+            q_path
+        }
         Preflight::AlreadyAtGoal => return Ok(node.finish_at_goal()),
     };
     node.clearance_preflight(&msg, &reference, &q_path)?;

@@ -21,6 +21,10 @@
                  before the sphere (HALT_FOR_COLLISION naming it). Then the sphere deleted and a
                  marker in frame `world` (cannot be resolved): the guard holds the arm, saying
                  so on ~status; DELETEALL: the arm resumes and reaches the goal.
+  polyline       a data file whose dt are all 1e-4 s (~planned_path_file: the same points as
+                 planned): path_planning_input re-times it so every point is a sample (a WARN
+                 with the exact delay); the tool follows the planned polyline within 1 mm all the
+                 way to the goal, the whole arm clear of the scene.
   live_trajectory
                  the same path in ~mode: trajectory (sent as one joint_path_command): the
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
@@ -53,7 +57,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from motomini_dik.msg import TrackingStatus
+from motomini_dik.msg import Reference, TrackingStatus
 
 NODE = "/smooth_trajectory_generation"
 # Numerical tolerance between the two models (m).
@@ -267,6 +271,40 @@ class Guard(unittest.TestCase):
         print("min whole-arm clearance: scene %.3f mm, cube bound %.3f mm" % (worst[0] * 1e3, with_cube[0] * 1e3))
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertGreaterEqual(with_cube[0], self.margin - MODEL_TOLERANCE_M)
+
+    def check_polyline(self):
+        t0 = time.time()
+        wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        planned = [p for p, _ in read_path(rospy.get_param("~planned_path_file"))]
+        # The latched reference: every path point a sample, each move one 25 ms period.
+        ref = rospy.wait_for_message("/reference", Reference, timeout=10)
+        print("reference: %d samples over %.3f s for %d path points (planned %.4f s)"
+              % (len(ref.points), ref.duration_s, len(planned), sum(dt for _, dt in self.path[:-1])))
+        self.assertEqual(len(ref.points), len(planned))
+        self.assertAlmostEqual(ref.duration_s, (len(planned) - 1) * ref.period_s, places=6)
+        for rp, p in zip(ref.points, planned):
+            self.assertLess(math.dist([rp.position.x, rp.position.y, rp.position.z], p), 1e-6)
+
+        def off(p):
+            best = float("inf")
+            for a, b in zip(planned[:-1], planned[1:]):
+                ab = [y - x for x, y in zip(a, b)]
+                n2 = sum(v * v for v in ab)
+                t = 0.0 if n2 == 0 else max(0.0, min(1.0, sum((pi - ai) * v for pi, ai, v in zip(p, a, ab)) / n2))
+                best = min(best, math.sqrt(sum((pi - ai - t * v) ** 2 for pi, ai, v in zip(p, a, ab))))
+            return best
+        joints = self.rec.get("joints")
+        worst = max(off(self.arm.tool(j[1])) for j in joints)
+        clear = self.min_clearance(joints, self.spheres)
+        final = self.arm.tool(joints[-1][1])
+        err = math.sqrt(sum((a - b) ** 2 for a, b in zip(final, planned[-1])))
+        print("tool off the planned polyline at most %.3f mm over %d joint states; whole-arm clearance %.3f mm (link %s); final error %.3f mm"
+              % (worst * 1e3, len(joints), clear[0] * 1e3, clear[1], err * 1e3))
+        self.assertLess(worst, 1e-3)
+        self.assertGreaterEqual(clear[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(err, 0.5e-3)
 
     def check_live_sphere(self):
         t0 = time.time()

@@ -71,10 +71,10 @@ fn an_out_of_reach_point_mid_path_is_refused_naming_line_time_and_joint() {
     assert_eq!(e.line(), Some(61), "{message}");
     assert!(message.starts_with("line 61 (on the move from line 60)"), "{message}");
     assert!(message.contains(&format!("t = {:.3} s", e.time_s)), "{message}");
-    // The sample lies on the move from line 60 to line 61.
+    // The sample lies on the move from line 60 to line 61 (on the reference's clock: the spike
+    // is re-timed so its point is a sample, reference::CHORD_TOLERANCE_M).
     let n = datafile::parse_numbered(&text, "m").unwrap();
-    let t60: f64 = n.points[..55].iter().map(|p| p.dt_s).sum();
-    let t61 = t60 + n.points[55].dt_s;
+    let (t60, t61) = (r.path_times_s()[55], r.path_times_s()[56]);
     assert_eq!(n.lines[56], 61);
     assert!(e.time_s > t60 && e.time_s <= t61 + 1e-9, "{} not in ({t60}, {t61}]", e.time_s);
     let joint = e.joint().unwrap_or_else(|| panic!("no joint named: {message}"));

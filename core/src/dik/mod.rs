@@ -5,6 +5,7 @@
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add);
+//! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
@@ -24,6 +25,7 @@ pub mod latency;
 pub mod law;
 pub mod limits;
 pub mod position;
+pub mod retime;
 pub mod session;
 pub mod sim;
 pub mod singularity;

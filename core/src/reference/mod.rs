@@ -180,6 +180,10 @@ pub const MAX_SAMPLES: usize = 144_000;
 pub struct Reference {
     period_s: f64,
     duration_s: f64,
+    /// The data file's Σ dt (s): `duration_s` unless re-timed.
+    planned_duration_s: f64,
+    /// How far the plain sampling would have cut the path, when it was re-timed.
+    chords_avoided: Option<ChordDeviation>,
     samples: Vec<ReferenceSample>,
     /// Planned time of each data-file point from the start (s); empty if unknown.
     path_times_s: Vec<f64>,
@@ -227,9 +231,135 @@ pub fn segment_angular_velocities(points: &[PathPoint], rotations: &[UnitQuatern
         .collect()
 }
 
+/// How far the reference sampled every period would leave the data file's geometry: the
+/// largest distance of a path point from the chord between the two samples around it (m),
+/// and the largest angle between a path point's orientation and the slerp there (rad).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ChordDeviation {
+    pub max_m: f64,
+    /// The path point (index) of `max_m`.
+    pub point_m: usize,
+    pub max_rad: f64,
+    /// The path point (index) of `max_rad`.
+    pub point_rad: usize,
+}
+
+/// Largest distance (m) a path point may lie off the sampled polyline before the reference is
+/// re-timed so that every path point is a sample ([`Reference::from_path`]): a quarter of the
+/// 1 mm the tool may deviate from the planned polyline (the paper paths: at most 0.10 mm).
+pub const CHORD_TOLERANCE_M: f64 = 2.5e-4;
+/// Largest angle (rad) a path point's orientation may lie off the sampled track (the same rule).
+pub const CHORD_TOLERANCE_RAD: f64 = 1e-3;
+
+/// The path with every move's `dt` rounded up to a whole number of periods, at least one: each
+/// path point falls on a sample, so the samples are the path's own points and the motion between
+/// two samples is on one move (the last line's `dt`, which times no move, is kept).
+pub fn align_to_period(points: &[PathPoint], period_s: f64) -> Vec<PathPoint> {
+    let n = points.len();
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let dt_s = if i + 1 < n { (p.dt_s / period_s - 1e-9).ceil().max(1.0) * period_s } else { p.dt_s };
+            PathPoint { dt_s, ..p.clone() }
+        })
+        .collect()
+}
+
+/// Distance (m) of `p` from the segment `a`-`b`.
+fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + ab * t)).norm()
+}
+
 impl Reference {
-    /// Samples the path every `period_s` (see the module doc for the rule).
+    /// Samples the path every `period_s` (see the module doc for the rule), keeping its geometry:
+    /// when the samples would cut the path to chords (a path point more than
+    /// [`CHORD_TOLERANCE_M`] off the sampled polyline, or its orientation more than
+    /// [`CHORD_TOLERANCE_RAD`] off the sampled track; e.g. `dt` shorter than the period), the
+    /// moves are re-timed ([`align_to_period`]): every path point becomes a sample, and the
+    /// reference arrives [`Reference::delay_s`] later than planned.
     pub fn from_path(points: &[PathPoint], period_s: f64) -> Result<Reference, ReferenceError> {
+        let plain = Reference::sample_path(points, period_s)?;
+        let d = plain.chord_deviation(points);
+        if d.max_m <= CHORD_TOLERANCE_M && d.max_rad <= CHORD_TOLERANCE_RAD {
+            return Ok(plain);
+        }
+        let mut aligned = Reference::sample_path(&align_to_period(points, period_s), period_s)?;
+        aligned.planned_duration_s = plain.duration_s;
+        aligned.chords_avoided = Some(d);
+        Ok(aligned)
+    }
+
+    /// How far from the path points the samples pass ([`ChordDeviation`]); `points` are the
+    /// path this reference was sampled from.
+    pub fn chord_deviation(&self, points: &[PathPoint]) -> ChordDeviation {
+        let mut d = ChordDeviation::default();
+        let last = self.samples.len() - 1;
+        for (i, t) in self.path_times_s.iter().enumerate().take(points.len()) {
+            let x = t / self.period_s;
+            let k = (x.floor() as usize).min(last);
+            if (x - x.round()).abs() < 1e-9 || k >= last {
+                continue; // on a sample
+            }
+            let (a, b) = (&self.samples[k], &self.samples[k + 1]);
+            let off = distance_to_segment(&points[i].position_m, &a.position_m, &b.position_m);
+            if off > d.max_m {
+                d.max_m = off;
+                d.point_m = i;
+            }
+            if let (Some(oa), Some(ob), Some(rpy)) =
+                (self.orientations.get(k), self.orientations.get(k + 1), points[i].rpy_rad)
+            {
+                let r = UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z);
+                let at = slerp_shortest(&oa.rotation, &ob.rotation, x - k as f64);
+                let angle = rotation_vector_of(&(r * at.inverse())).norm();
+                if angle > d.max_rad {
+                    d.max_rad = angle;
+                    d.point_rad = i;
+                }
+            }
+        }
+        d
+    }
+
+    /// The data file's planned time Σ dt (s); [`Reference::duration_s`] is longer when the
+    /// reference was re-timed.
+    pub fn planned_duration_s(&self) -> f64 {
+        self.planned_duration_s
+    }
+
+    /// How much later than planned the reference arrives (s): 0 unless re-timed.
+    pub fn delay_s(&self) -> f64 {
+        self.duration_s - self.planned_duration_s
+    }
+
+    /// Whether [`Reference::from_path`] re-timed the path to keep its geometry, and how far
+    /// the plain sampling would have cut it.
+    pub fn chords_avoided(&self) -> Option<ChordDeviation> {
+        self.chords_avoided
+    }
+
+    /// A one-line account of a re-timing ([`Reference::from_path`]), naming the line of the path
+    /// point the plain sampling would have cut most; None if not re-timed.
+    pub fn retiming_note(&self) -> Option<String> {
+        let d = self.chords_avoided?;
+        let line = self.path_lines.get(d.point_m).copied().unwrap_or(d.point_m + 1);
+        let angle = if d.max_rad > 0.0 { format!(", {:.4} rad off an orientation", d.max_rad) } else { String::new() };
+        Some(format!(
+            "sampled every {} s the path would be cut to chords ({:.3} mm off its point on line {line}{angle}): re-timed so every path point is a sample (each move a whole number of periods): arrives {:.3} s later than planned ({:.3} s instead of {:.3} s)",
+            self.period_s,
+            d.max_m * 1e3,
+            self.delay_s(),
+            self.duration_s,
+            self.planned_duration_s
+        ))
+    }
+
+    /// The plain sampling of the module doc.
+    fn sample_path(points: &[PathPoint], period_s: f64) -> Result<Reference, ReferenceError> {
         if !(period_s.is_finite() && period_s > 0.0) {
             return Err(ReferenceError::BadPeriod(period_s));
         }
@@ -298,7 +428,16 @@ impl Reference {
             }
         }
         let path_lines = (1..=points.len()).collect();
-        Ok(Reference { period_s, duration_s, samples, path_times_s, path_lines, orientations })
+        Ok(Reference {
+            period_s,
+            duration_s,
+            planned_duration_s: duration_s,
+            chords_avoided: None,
+            samples,
+            path_times_s,
+            path_lines,
+            orientations,
+        })
     }
 
     /// The data-file line of each path point (`datafile::read_numbered`'s `lines`).
@@ -380,6 +519,8 @@ impl Reference {
         Ok(Reference {
             period_s,
             duration_s,
+            planned_duration_s: duration_s,
+            chords_avoided: None,
             samples,
             path_times_s: Vec::new(),
             path_lines: Vec::new(),
