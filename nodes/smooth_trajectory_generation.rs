@@ -39,7 +39,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
+use motomini_dik::dik::approach::{self, ApproachMode};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
 use motomini_dik::dik::guard::{
     Guard, GuardConfig, LiveSet, LiveUpdate, MotionBlocked, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES,
@@ -117,6 +119,8 @@ struct Params {
     scene_file: String,
     guard: GuardConfig,
     on_path_collision: OnPathCollision,
+    /// `~approach`: plan the approach to the path's start (default) or refuse away from it.
+    approach: ApproachMode,
 }
 
 /// `~on_path_collision`: what the preflight does with a path the guard would halt on.
@@ -307,6 +311,8 @@ fn read_params() -> Result<Params, String> {
         scene_file,
         guard,
         on_path_collision,
+        approach: ApproachMode::parse(&param_string("~approach", "plan")?)
+            .map_err(|e| format!("parameter ~approach: {e}"))?,
     })
 }
 
@@ -641,6 +647,20 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
     reference.with_path(&msg.path_times_s, &lines).map_err(|e| format!("reference from {}: {e}", msg.path_file))
 }
 
+/// The data file's path points and lines as the message carries them (`dik::retime`'s rule).
+fn msg_path(msg: &ReferenceMsg, period_s: f64) -> (Vec<PathPoint>, Vec<usize>) {
+    let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
+    let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation
+        && msg.path_orientations.len() == positions.len())
+    .then(|| msg.path_orientations.iter().filter_map(unit_quaternion).collect());
+    let points = retime::path_points_from(&positions, &msg.path_times_s, rotations.as_deref(), period_s);
+    let mut lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
+    if lines.len() != points.len() {
+        lines = (1..=points.len()).collect();
+    }
+    (points, lines)
+}
+
 /// What the checks before any motion decided.
 enum Preflight {
     /// Feasible: enable the servos and track. The IK joint path of every reference sample, and
@@ -657,7 +677,12 @@ impl Node {
     /// on a continuous joint path), is refused with the data-file line, time and joint. Where the
     /// planned timing needs more than the joint speed limits, a warning says how much later the
     /// arm will arrive.
-    fn preflight(&self, msg: &ReferenceMsg, reference: &Reference) -> Result<Preflight, String> {
+    fn preflight(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        path: &(Vec<PathPoint>, Vec<usize>),
+    ) -> Result<Preflight, String> {
         let q_arm = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).ok_or("no joint_states")?;
         let p = &self.params;
         let started = Instant::now();
@@ -679,7 +704,7 @@ impl Node {
                     f.max_joint_step_rad,
                     started.elapsed().as_secs_f64() * 1e3
                 );
-                if f.worst_speed_ratio <= 1.0 || msg.path_times_s.len() < 2 {
+                if f.worst_speed_ratio <= 1.0 || path.0.len() < 2 {
                     return Ok(Preflight::Go(f.q_rad, None));
                 }
                 // Faster than the joints allow: slowed along the path (dik::retime), not cut
@@ -687,7 +712,7 @@ impl Node {
                 if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
                     rosrust::ros_info!("{}: as received: {w}", msg.path_file);
                 }
-                self.retime_for_speeds(msg, reference, &q_arm).map(|(q, r)| Preflight::Go(q, Some(r)))
+                self.retime_for_speeds(msg, reference, path, &q_arm).map(|(q, r)| Preflight::Go(q, Some(r)))
             }
             feasibility::Preflight::AlreadyAtGoal { path_length_m, distance_m } => {
                 rosrust::ros_info!(
@@ -725,6 +750,59 @@ impl Node {
         }
     }
 
+    /// Before the checks: the arm away from the path's start (beyond ~start_tolerance_*): the
+    /// approach planned (`dik::approach`, the whole-arm planner with a scene) and prepended to
+    /// the path, so the preflight checks and the run cover it; `~approach: refuse`, or no plan,
+    /// refuses before anything moves. Returns the new reference and path, None at the start.
+    fn plan_approach(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        path: &(Vec<PathPoint>, Vec<usize>),
+    ) -> Result<Option<(Reference, (Vec<PathPoint>, Vec<usize>))>, String> {
+        let p = &self.params;
+        if path.0.is_empty() || reference.path_length_m() < p.degenerate_path_m {
+            return Ok(None); // a degenerate path: the preflight's rule
+        }
+        let q_arm = {
+            let s = self.shared.lock().unwrap();
+            s.feedback.start_position().or(s.feedback.joint.map(|j| j.q)).ok_or("no joint_states")?
+        };
+        let start_rotation = reference.desired_of_sample(0).rotation_or(&self.rd);
+        let (tol_m, tol_rad) = p.tracker.start_tolerance;
+        let refuse = |why: String| {
+            let why =
+                format!("{}: refused before moving (robot_enable not called, nothing sent): {why}", msg.path_file);
+            self.out.stopped(StatusCode::StoppedFault, &why, None);
+            why
+        };
+        let started = Instant::now();
+        let planned = approach::plan(
+            &self.chain,
+            &q_arm,
+            &path.0[0],
+            &start_rotation,
+            p.scene.as_ref(),
+            p.approach,
+            tol_m,
+            tol_rad,
+        )
+        .map_err(|e| refuse(e.to_string()))?;
+        let Some(a) = planned else { return Ok(None) };
+        rosrust::ros_info!(
+            "{a}: planned in {:.0} ms; it runs as the first part of the checked motion",
+            started.elapsed().as_secs_f64() * 1e3
+        );
+        let (points, lines) = approach::prepend(&a, &path.0, &path.1);
+        let r = Reference::from_path(&points, reference.period_s())
+            .and_then(|r| r.with_source_lines(&lines))
+            .map_err(|e| refuse(format!("the approach and the path: {e}")))?;
+        if let Some(note) = r.retiming_note() {
+            rosrust::ros_info!("approach and path: {note}");
+        }
+        Ok(Some((r, (points, lines))))
+    }
+
     /// The reference of `msg`'s path points re-timed along the path until every sample interval
     /// is within the joint speed limits (`dik::retime`), with the exact arrival delay logged; or
     /// the refusal naming the line.
@@ -732,16 +810,10 @@ impl Node {
         &self,
         msg: &ReferenceMsg,
         reference: &Reference,
+        (points, lines): &(Vec<PathPoint>, Vec<usize>),
         q_arm: &JointVector,
     ) -> Result<(Vec<JointVector>, Reference), String> {
         let p = &self.params;
-        let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
-        let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation
-            && msg.path_orientations.len() == positions.len())
-        .then(|| msg.path_orientations.iter().filter_map(unit_quaternion).collect());
-        let points =
-            retime::path_points_from(&positions, &msg.path_times_s, rotations.as_deref(), reference.period_s());
-        let lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
         let options =
             FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() };
         match retime::follow_joint_speeds(
@@ -967,7 +1039,7 @@ impl Node {
 
     /// The paper's traditional route (Fig. 13): each data-file point as its own
     /// joint_path_command (current position -> IK of the point, zero velocities), awaited.
-    fn run_position(&self, msg: &ReferenceMsg) -> Exit {
+    fn run_position(&self, msg: &ReferenceMsg, points: &[PathPoint]) -> Exit {
         let p = &self.params;
         let rd = self.rd;
         let client =
@@ -990,11 +1062,12 @@ impl Node {
             Some(j) => j.q,
             None => return Exit::Fault("no joint_states".into()),
         };
-        for (i, point) in msg.path_points.iter().enumerate() {
+        for (i, path_point) in points.iter().enumerate() {
+            let point = Point { x: path_point.position_m.x, y: path_point.position_m.y, z: path_point.position_m.z };
+            let point = &point;
             // The point's own orientation (the data file's rpy) when the reference tracks them.
-            let rd = match msg.path_orientations.get(i).filter(|_| msg.per_point_orientation).and_then(unit_quaternion)
-            {
-                Some(q) => *q.to_rotation_matrix().matrix(),
+            let rd = match path_point.rpy_rad.filter(|_| msg.per_point_orientation) {
+                Some(a) => *UnitQuaternion::from_euler_angles(a.x, a.y, a.z).to_rotation_matrix().matrix(),
                 None => rd,
             };
             let q_goal = match position::point_configuration(
@@ -1038,7 +1111,7 @@ impl Node {
                 return Exit::Fault(why);
             }
             // Duration: the planned Δt, or longer if a joint would exceed its velocity limit.
-            let planned = (i > 0).then(|| msg.path_times_s[i] - msg.path_times_s[i - 1]);
+            let planned = (i > 0).then(|| points[i - 1].dt_s);
             let duration = position::move_duration_s(planned, &q_now, &q_goal, &limiter_v);
             let traj = JointTrajectory {
                 header: Header::default(),
@@ -1123,13 +1196,13 @@ impl Node {
             }
         }
         let total = start.elapsed().as_secs_f64();
-        let planned = msg.path_times_s.last().copied().unwrap_or(0.0);
+        let planned: f64 = points.iter().rev().skip(1).map(|p| p.dt_s).sum();
         rosrust::ros_info!(
             "position mode: {} points in {:.2} s (planned {:.2} s, {:.2} s per point)",
-            msg.path_points.len(),
+            points.len(),
             total,
             planned,
-            total / msg.path_points.len().max(1) as f64
+            total / points.len().max(1) as f64
         );
         self.out.stopped(StatusCode::Done, "goal reached (position mode)", None);
         Exit::Done
@@ -1612,8 +1685,14 @@ fn run() -> Result<Exit, String> {
     if reference.has_orientation_track() {
         rosrust::ros_info!("{}: the tool orientation follows the reference point by point (the data file's roll/pitch/yaw, {:.3} rad of turn in total)", msg.path_file, reference.path_angle_rad());
     }
+    // Away from the start: the approach planned and prepended (or refused).
+    let mut path = msg_path(&msg, reference.period_s());
+    if let Some((r, p)) = node.plan_approach(&msg, &reference, &path)? {
+        reference = r;
+        path = p;
+    }
     // Before anything moves: the whole reference checked; a degenerate path ends here.
-    let q_path = match node.preflight(&msg, &reference)? {
+    let q_path = match node.preflight(&msg, &reference, &path)? {
         Preflight::Go(q_path, retimed) => {
             if let Some(r) = retimed {
                 reference = r;
@@ -1625,7 +1704,7 @@ fn run() -> Result<Exit, String> {
     node.clearance_preflight(&msg, &reference, &q_path)?;
     node.enable()?;
     if node.params.mode == Mode::Position {
-        return Ok(node.run_position(&msg));
+        return Ok(node.run_position(&msg, &path.0));
     }
     let limiter = node.limiter.clone();
     if node.params.mode == Mode::Trajectory {

@@ -25,6 +25,10 @@
                  planned): path_planning_input re-times it so every point is a sample (a WARN
                  with the exact delay); the tool follows the planned polyline within 1 mm all the
                  way to the goal, the whole arm clear of the scene.
+  approach       the mock starts at the paper goal (~initial_positions), the whole-arm paper path
+                 with the paper scene: the node plans the approach to the path's start (the
+                 whole-arm planner), checks it with the path and runs both: the whole arm clear
+                 of the scene all the way, the tool at the path's start on the way, the goal reached.
   live_trajectory
                  the same path in ~mode: trajectory (sent as one joint_path_command): the
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
@@ -271,6 +275,27 @@ class Guard(unittest.TestCase):
         print("min whole-arm clearance: scene %.3f mm, cube bound %.3f mm" % (worst[0] * 1e3, with_cube[0] * 1e3))
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertGreaterEqual(with_cube[0], self.margin - MODEL_TOLERANCE_M)
+
+    def check_approach(self):
+        t0 = time.time()
+        wait_for(lambda: self.moving(t0), 120, "the arm to move")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 120, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        logs = [l[3] for l in self.rec.get("logs") if l[2] == NODE and l[3].startswith("approach: ")]
+        print("node: %s" % (logs[0] if logs else "(approach line logged before the peer subscribed)"))
+        joints = self.rec.get("joints")
+        start, goal = self.path[0][0], self.path[-1][0]
+        dist = lambda a, b: math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+        first = self.arm.tool(joints[0][1])
+        self.assertLess(dist(first, goal), 1e-3, "the arm started at the goal")
+        nearest_start = min(dist(self.arm.tool(j[1]), start) for j in joints)
+        worst = self.min_clearance(joints, self.spheres)
+        final = dist(self.arm.tool(joints[-1][1]), goal)
+        print("tool came within %.3f mm of the path's start; whole-arm clearance %.3f mm (link %s, obstacle %d) over %d states; final error %.3f mm"
+              % (nearest_start * 1e3, worst[0] * 1e3, worst[1], worst[2], len(joints), final * 1e3))
+        self.assertLess(nearest_start, 1e-3)
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(final, 0.5e-3)
 
     def check_polyline(self):
         t0 = time.time()

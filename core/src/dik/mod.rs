@@ -1,6 +1,7 @@
 //! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop differential inverse
 //! kinematics with a damped least-squares Jacobian inverse, as plain library code.
 //!
+//! - [`approach`]: the approach to the path's start, planned and checked as part of the motion;
 //! - [`law`]: task error, task velocity and presets (eqs. 19, 21, 22, 23);
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
@@ -19,6 +20,7 @@
 //! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
+pub mod approach;
 pub mod feasibility;
 pub mod guard;
 pub mod latency;

@@ -1,0 +1,248 @@
+//! The approach to the path's start as a planned, checked motion: when the arm is not at the
+//! data file's first point (beyond the tracker's start tolerance), the motion there is planned
+//! and prepended to the path, so the very checks the path gets (the feasibility pass: IK with
+//! the tool orientation, joint limits, continuity, singularities, joint speeds with
+//! re-timing; the clearance preflight: the whole arm against every sphere, certified between
+//! samples; the online guard) cover it, and it runs as the first part of the one checked motion.
+//!
+//! - With a scene: the whole-arm planner ([`crate::planner::plan_whole_arm`], the planner of
+//!   the paper paths) from the arm's configuration to the path's start, every link clear by
+//!   `arm.min_clearance_m` plus the planner's tracking allowance.
+//! - Without one: the straight tool line from the tool to the start (orientation slerped),
+//!   [`STRAIGHT_STEP_M`] apart at [`STRAIGHT_SPEED_M_S`] (and [`STRAIGHT_TURN_RAD_S`] when the
+//!   orientation turns); the feasibility pass then checks it like any path.
+//!
+//! `~approach: refuse` refuses instead ([`ApproachError::NotAtStart`]), naming the distance.
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use thiserror::Error;
+
+use crate::datafile::PathPoint;
+use crate::kinematics::{Chain, JointVector};
+use crate::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
+use crate::planner::Scene;
+
+/// Spacing of the straight approach's points (m).
+pub const STRAIGHT_STEP_M: f64 = 0.003;
+/// Tool speed of the straight approach (m/s).
+pub const STRAIGHT_SPEED_M_S: f64 = 0.05;
+/// Turn rate of the straight approach's orientation (rad/s).
+pub const STRAIGHT_TURN_RAD_S: f64 = 0.25;
+
+/// `~approach`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ApproachMode {
+    /// Plan the approach and run it as the first part of the motion (default).
+    Plan,
+    /// Refuse to start away from the path's start.
+    Refuse,
+}
+
+impl ApproachMode {
+    pub fn parse(s: &str) -> Result<ApproachMode, String> {
+        match s {
+            "plan" => Ok(ApproachMode::Plan),
+            "refuse" => Ok(ApproachMode::Refuse),
+            other => Err(format!("`{other}`: expected `plan` or `refuse`")),
+        }
+    }
+}
+
+/// A planned approach: points from the tool's pose to the path's start (the start itself is
+/// the path's first point and not repeated).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Approach {
+    /// The approach's points, the arm's own tool pose first; each `dt` the time to the next.
+    pub points: Vec<PathPoint>,
+    /// Tool path length (m) and planned time (s), to the path's start.
+    pub length_m: f64,
+    pub duration_s: f64,
+    /// Certified smallest whole-arm clearance (m) of the planned approach; +∞ without a scene.
+    pub clearance_m: f64,
+    /// Which planner: "whole-arm planner" or "straight tool line".
+    pub method: &'static str,
+}
+
+impl std::fmt::Display for Approach {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "approach: {:.3} m, {:.1} s", self.length_m, self.duration_s)?;
+        if self.clearance_m.is_finite() {
+            write!(f, ", clearance {:.1} mm", self.clearance_m * 1e3)?;
+        }
+        write!(f, " ({}, {} points)", self.method, self.points.len())
+    }
+}
+
+/// Why there is no approach.
+#[derive(Debug, Error)]
+pub enum ApproachError {
+    #[error("the tool is {distance_m:.4} m and {angle_rad:.4} rad from the path's start (start tolerance {tolerance_m} m, {tolerance_rad} rad) and ~approach is refuse: move the arm to the start, or use ~approach: plan")]
+    NotAtStart { distance_m: f64, angle_rad: f64, tolerance_m: f64, tolerance_rad: f64 },
+    #[error("the approach to the path's start could not be planned: {0}")]
+    Planner(#[from] WholeArmError),
+}
+
+/// The points of the approach from the arm at `q_arm_rad` to the path's first point `start`
+/// (its orientation `start_rotation`), or None when the tool is within the start tolerance
+/// (`tolerance_m`, `tolerance_rad`) of it. `scene`: plan the whole arm against it.
+#[allow(clippy::too_many_arguments)]
+pub fn plan(
+    chain: &Chain,
+    q_arm_rad: &JointVector,
+    start: &PathPoint,
+    start_rotation: &Matrix3<f64>,
+    scene: Option<&Scene>,
+    mode: ApproachMode,
+    tolerance_m: f64,
+    tolerance_rad: f64,
+) -> Result<Option<Approach>, ApproachError> {
+    let pose = chain.forward(q_arm_rad);
+    let from = pose.translation.vector;
+    let to = start.position_m;
+    let r_from = UnitQuaternion::from_rotation_matrix(&pose.rotation);
+    let r_to = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*start_rotation));
+    let distance_m = (to - from).norm();
+    let angle_rad = r_from.angle_to(&r_to);
+    if distance_m <= tolerance_m && angle_rad <= tolerance_rad {
+        return Ok(None);
+    }
+    if mode == ApproachMode::Refuse {
+        return Err(ApproachError::NotAtStart { distance_m, angle_rad, tolerance_m, tolerance_rad });
+    }
+    let with_rpy = start.rpy_rad.is_some();
+    let rpy_of = |q: &UnitQuaternion<f64>| {
+        let (r, p, y) = q.euler_angles();
+        Vector3::new(r, p, y)
+    };
+    match scene {
+        Some(scene) => {
+            let mut s = scene.clone();
+            s.start_m = from;
+            s.goal_m = to;
+            let options = WholeArmOptions { start_q_rad: Some(*q_arm_rad), ..WholeArmOptions::default() };
+            let plan = plan_whole_arm(&s, &options)?;
+            let mut points = plan.path_points();
+            points.pop(); // the path's own first point follows
+            for (p, rpy) in points.iter_mut().zip(&plan.rpy_rad) {
+                p.rpy_rad = with_rpy.then_some(*rpy);
+            }
+            Ok(Some(Approach {
+                length_m: plan.path_length_m(),
+                duration_s: plan.total_time_s(),
+                clearance_m: plan.min_clearance_m(),
+                points,
+                method: "whole-arm planner",
+            }))
+        }
+        None => {
+            let time_s = (distance_m / STRAIGHT_SPEED_M_S).max(angle_rad / STRAIGHT_TURN_RAD_S);
+            let n = ((distance_m / STRAIGHT_STEP_M).ceil() as usize).max((angle_rad / 0.01).ceil() as usize).max(1);
+            let points = (0..n)
+                .map(|k| {
+                    let f = k as f64 / n as f64;
+                    let q = r_from.slerp(&r_to, f);
+                    PathPoint {
+                        position_m: from + (to - from) * f,
+                        rpy_rad: with_rpy.then(|| rpy_of(&q)),
+                        dt_s: time_s / n as f64,
+                    }
+                })
+                .collect();
+            Ok(Some(Approach {
+                points,
+                length_m: distance_m,
+                duration_s: time_s,
+                clearance_m: f64::INFINITY,
+                method: "straight tool line",
+            }))
+        }
+    }
+}
+
+/// The approach's points, then the path's (data-file `lines` for the path; 0 for the approach's).
+pub fn prepend(approach: &Approach, path: &[PathPoint], lines: &[usize]) -> (Vec<PathPoint>, Vec<usize>) {
+    let points: Vec<PathPoint> = approach.points.iter().chain(path).cloned().collect();
+    let lines = std::iter::repeat(0).take(approach.points.len()).chain(lines.iter().copied()).collect();
+    (points, lines)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dik::feasibility::{check, FeasibilityOptions};
+    use crate::dik::guard::{Guard, GuardConfig};
+    use crate::dik::JointLimiter;
+    use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
+    use crate::reference::Reference;
+
+    fn scene() -> Scene {
+        Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
+    }
+
+    fn q_at(chain: &Chain, p: &Vector3<f64>) -> JointVector {
+        ik(chain, &tool_down_pose(p), &crate::motoros::paper_start_q(), &IkOptions::default()).unwrap().q_rad
+    }
+
+    fn start_of(p: Vector3<f64>) -> PathPoint {
+        PathPoint { position_m: p, rpy_rad: None, dt_s: 0.05 }
+    }
+
+    #[test]
+    fn at_the_start_there_is_no_approach_and_refuse_names_the_distance() {
+        let chain = Chain::motomini().unwrap();
+        let sc = scene();
+        let rd = *tool_down_rotation().matrix();
+        let q = q_at(&chain, &sc.start_m);
+        let at = plan(&chain, &q, &start_of(sc.start_m), &rd, None, ApproachMode::Refuse, 1e-3, 0.01).unwrap();
+        assert!(at.is_none());
+        let q_goal = q_at(&chain, &sc.goal_m);
+        let e =
+            plan(&chain, &q_goal, &start_of(sc.start_m), &rd, Some(&sc), ApproachMode::Refuse, 1e-3, 0.01).unwrap_err();
+        let d = (sc.goal_m - sc.start_m).norm();
+        assert!(e.to_string().starts_with(&format!("the tool is {d:.4} m and")), "{e}");
+    }
+
+    #[test]
+    fn the_straight_approach_is_a_tool_line_checked_like_a_path() {
+        let chain = Chain::motomini().unwrap();
+        let sc = scene();
+        let rd = *tool_down_rotation().matrix();
+        let from = sc.start_m + Vector3::new(0.0, 0.0, 0.05);
+        let q = q_at(&chain, &from);
+        let a = plan(&chain, &q, &start_of(sc.start_m), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        assert!((a.points[0].position_m - from).norm() < 1e-6);
+        assert!((a.length_m - 0.05).abs() < 1e-6 && (a.duration_s - 1.0).abs() < 1e-6, "{a}");
+        assert_eq!(a.points.len(), 17);
+        assert!(a.to_string().starts_with("approach: 0.050 m, 1.0 s (straight tool line"), "{a}");
+    }
+
+    #[test]
+    fn from_the_paper_goal_the_whole_arm_approach_clears_the_paper_scene() {
+        let chain = Chain::motomini().unwrap();
+        let sc = scene();
+        let rd = *tool_down_rotation().matrix();
+        let q_goal = q_at(&chain, &sc.goal_m);
+        println!("q at the paper goal: {:?}", q_goal.as_slice());
+        let path =
+            crate::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_whole_arm.txt")).unwrap();
+        let a = plan(&chain, &q_goal, &path[0], &rd, Some(&sc), ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        println!("{a}");
+        assert!(a.clearance_m >= sc.arm.min_clearance_m, "{a}");
+        assert!((a.points[0].position_m - sc.goal_m).norm() < 1e-6);
+        // Prepended, the whole motion passes the path's own checks from the arm's configuration.
+        let lines: Vec<usize> = (1..=path.len()).collect();
+        let (points, lines) = prepend(&a, &path, &lines);
+        let r = Reference::from_path(&points, 0.025).unwrap().with_source_lines(&lines).unwrap();
+        let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
+        let f = check(&chain, &r, &rd, &limiter, &q_goal, &FeasibilityOptions::default()).unwrap();
+        let guard = Guard::for_scene(&sc, GuardConfig::for_scene(&sc)).unwrap();
+        let lowest = guard.check_path(&f.q_rad).unwrap();
+        println!(
+            "whole motion: {} samples, {:.3} s, clearance {:.2} mm",
+            r.samples().len(),
+            r.duration_s(),
+            lowest * 1e3
+        );
+        assert!((f.q_rad[0] - q_goal).amax() < 1e-3);
+    }
+}
