@@ -15,7 +15,8 @@
 //! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`; the
 //! node never re-enables the servos itself). In trajectory mode the same rules call the
 //! driver's `stop_motion` instead, and the node exits (no resume).
-//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits.
+//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits; so does the launch's death
+//! (the parent roslaunch killed, even with SIGKILL, or the master gone: `dik::launch_watch`).
 //!
 //! Before anything moves (every parameter is checked at start-up, before the node waits for
 //! the reference; then, before robot_enable, `motomini_dik::dik::feasibility::preflight`): the
@@ -59,7 +60,7 @@ use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREA
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{position, retime};
+use motomini_dik::dik::{launch_watch, position, retime};
 use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
@@ -1735,6 +1736,30 @@ fn run() -> Result<Exit, String> {
     Ok(node.run_streaming(tracker))
 }
 
+/// The launch's death (the parent killed, even with SIGKILL; the master gone) takes the Ctrl-C
+/// path (`dik::launch_watch`): SIGTERM from the kernel, and a thread polling the parent (every
+/// 0.2 s) and the master (every 1 s).
+fn watch_launch() {
+    if let Err(e) = launch_watch::request_parent_death_signal() {
+        rosrust::ros_warn!("{e}: the launch's death is seen by polling the parent only");
+    }
+    let mut watch = launch_watch::LaunchWatch::new(launch_watch::parent_pid());
+    std::thread::spawn(move || {
+        let mut k = 0u64;
+        while !SIGNALLED.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(200));
+            k += 1;
+            let master = (k % 5 == 0).then(|| rosrust::param("/rosdistro").is_some_and(|p| p.exists().is_ok()));
+            if let Some(lost) = watch.observe(launch_watch::parent_pid(), master) {
+                rosrust::ros_err!("{lost}: stopping the arm (as on SIGINT/SIGTERM)");
+                eprintln!("smooth_trajectory_generation: {lost}: stopping the arm");
+                SIGNALLED.store(true, Ordering::SeqCst);
+                break;
+            }
+        }
+    });
+}
+
 fn main() {
     // Our own SIGINT/SIGTERM handler: the loop must stop the arm before the node goes away.
     if let Err(e) = rosrust::try_init_with_options("smooth_trajectory_generation", false) {
@@ -1745,6 +1770,7 @@ fn main() {
         eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
         std::process::exit(1);
     }
+    watch_launch();
     let code = match run() {
         Ok(Exit::Done) => 0,
         Ok(Exit::Signal) => 0,

@@ -14,7 +14,8 @@
 //!
 //! Damaged bags (a truncated copy, or the `.bag.active` a killed recorder leaves, whose header
 //! still says index_pos 0) are read as far as they are whole: the chunk section is scanned
-//! record by record ([`scan`]), every whole chunk is read, and [`BagDamage`] says how much was
+//! record by record ([`scan`]), every whole chunk is read (and the chunk a killed recorder left
+//! open, [`OpenChunk`]: its whole records), and [`BagDamage`] says how much was
 //! skipped (bytes, and records inside chunks that do not decode). The `rosbag` crate indexes
 //! its memory map with the header's offsets (it panics on a truncated file): it is only given a
 //! file whose header agrees with its size (a repaired copy in the temp folder when needed), and
@@ -98,6 +99,22 @@ const VERSION_LINE: &[u8] = b"#ROSBAG V2.0\n";
 const OP_BAG_HEADER: u8 = 0x03;
 const OP_CHUNK: u8 = 0x05;
 const OP_INDEX_DATA: u8 = 0x04;
+const OP_MSG_DATA: u8 = 0x02;
+const OP_CONNECTION: u8 = 0x07;
+
+/// The chunk a killed recorder left open: rosbag writes a chunk's header with `size` 0 and data
+/// length 0 and fills them in when it closes the chunk, so the records written since (connections
+/// and messages, uncompressed) follow a chunk record that looks empty.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpenChunk {
+    /// Where the chunk header's `size` value (4 bytes) and the chunk's data length are.
+    pub size_at: usize,
+    pub data_len_at: usize,
+    /// The whole records after the header: `[data_start, data_end)`, `records` of them.
+    pub data_start: usize,
+    pub data_end: usize,
+    pub records: usize,
+}
 
 /// The layout of a bag file as far as it is whole.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,8 +126,10 @@ pub struct BagLayout {
     pub index_pos_at: usize,
     /// End of the last whole chunk-section record (chunk or index data) from `chunks_start`.
     pub whole_end: usize,
-    /// Whole chunks in `[chunks_start, whole_end)`.
+    /// Whole chunks in `[chunks_start, whole_end)` (an open chunk included).
     pub chunks: usize,
+    /// The last chunk, left open by a killed recorder, if any (its records end at `whole_end`).
+    pub open_chunk: Option<OpenChunk>,
 }
 
 impl BagLayout {
@@ -166,6 +185,7 @@ pub fn scan(data: &[u8]) -> Result<BagLayout, String> {
         .ok_or("the bag header has no index_pos")?;
     let mut pos = chunks_start;
     let mut chunks = 0;
+    let mut open_chunk = None;
     // Up to index_pos when the header is right, else as far as records are whole.
     let limit = if index_pos as usize >= chunks_start && index_pos as usize <= data.len() {
         index_pos as usize
@@ -175,6 +195,13 @@ pub fn scan(data: &[u8]) -> Result<BagLayout, String> {
     while pos < limit {
         let Some((fields, end)) = record_at(data, pos) else { break };
         match op_of(&fields) {
+            Some(OP_CHUNK) if open_chunk_at(data, pos, &fields, end).is_some() => {
+                let open = open_chunk_at(data, pos, &fields, end).expect("checked");
+                pos = open.data_end;
+                chunks += 1;
+                open_chunk = Some(open);
+                break;
+            }
             Some(OP_CHUNK) => chunks += 1,
             Some(OP_INDEX_DATA) => {}
             _ => break, // the index section (connections, chunk infos) of a bag whose header is off
@@ -184,7 +211,35 @@ pub fn scan(data: &[u8]) -> Result<BagLayout, String> {
         }
         pos = end;
     }
-    Ok(BagLayout { chunks_start, index_pos, index_pos_at, whole_end: pos, chunks })
+    Ok(BagLayout { chunks_start, index_pos, index_pos_at, whole_end: pos, chunks, open_chunk })
+}
+
+/// The chunk record at `pos` (header `fields`, ending at `end`) as an open chunk: an
+/// uncompressed chunk with data length 0 followed by whole connection and message records.
+fn open_chunk_at(data: &[u8], pos: usize, fields: &[(&[u8], &[u8], usize)], end: usize) -> Option<OpenChunk> {
+    let header_len = u32::from_le_bytes(data.get(pos..pos + 4)?.try_into().ok()?) as usize;
+    let data_len_at = pos + 4 + header_len;
+    if end != data_len_at + 4 {
+        return None; // not empty: a closed chunk
+    }
+    let value = |k: &[u8]| fields.iter().find(|(key, _, _)| *key == k).map(|(_, v, at)| (*v, *at));
+    if value(b"compression").map(|(v, _)| v) != Some(b"none".as_slice()) {
+        return None;
+    }
+    let (size, size_at) = value(b"size")?;
+    if size.len() != 4 || size != [0u8; 4] {
+        return None;
+    }
+    let mut p = end;
+    let mut records = 0;
+    while let Some((f, e)) = record_at(data, p) {
+        if !matches!(op_of(&f), Some(OP_MSG_DATA | OP_CONNECTION)) {
+            break;
+        }
+        p = e;
+        records += 1;
+    }
+    (records > 0).then_some(OpenChunk { size_at, data_len_at, data_start: end, data_end: p, records })
 }
 
 /// A repaired copy of a damaged bag in the temp folder, removed when dropped.
@@ -204,7 +259,12 @@ fn openable(path: &Path) -> Result<(PathBuf, Option<RepairedCopy>, Option<BagDam
     if layout.is_whole(data.len()) {
         return Ok((path.to_path_buf(), None, None));
     }
-    let reason = if layout.index_pos == 0 {
+    let reason = if let (0, Some(open)) = (layout.index_pos, &layout.open_chunk) {
+        format!(
+            "index_pos 0 in the header: a recording that was never closed (`.bag.active`); its open last chunk read ({} records)",
+            open.records
+        )
+    } else if layout.index_pos == 0 {
         "index_pos 0 in the header: a recording that was never closed (`.bag.active`)".to_string()
     } else if layout.index_pos as usize > data.len() {
         format!("truncated: the header puts the index at byte {}, the file has {}", layout.index_pos, data.len())
@@ -229,6 +289,12 @@ fn openable(path: &Path) -> Result<(PathBuf, Option<RepairedCopy>, Option<BagDam
     ));
     let mut repaired = data[..layout.whole_end].to_vec();
     repaired[layout.index_pos_at..layout.index_pos_at + 8].copy_from_slice(&(layout.whole_end as u64).to_le_bytes());
+    // The open chunk closed as rosbag would have: its size and data length over its records.
+    if let Some(open) = &layout.open_chunk {
+        let len = ((open.data_end - open.data_start) as u32).to_le_bytes();
+        repaired[open.size_at..open.size_at + 4].copy_from_slice(&len);
+        repaired[open.data_len_at..open.data_len_at + 4].copy_from_slice(&len);
+    }
     std::fs::write(&copy, &repaired)
         .map_err(|e| format!("{damage}; cannot write a repaired copy {}: {e}", copy.display()))?;
     Ok((copy.clone(), Some(RepairedCopy(copy)), Some(damage)))

@@ -192,6 +192,55 @@ fn an_active_bag_of_a_killed_recorder_is_read_as_far_as_its_chunks_are_whole() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+fn read_run_of(bytes: &[u8], name: &str, chain: &Chain) -> usize {
+    let path = tmp(name);
+    std::fs::write(&path, bytes).unwrap();
+    read_run(&path, chain).map(|r| r.actual.len()).unwrap_or(0)
+}
+
+#[test]
+fn the_open_chunk_of_a_killed_recorder_is_read_too() {
+    let chain = Chain::motomini().unwrap();
+    let mut bytes = rechunked(8);
+    let layout = scan(&bytes).unwrap();
+    // The last chunk as rosbag record leaves it when killed: its header written with size 0
+    // and data length 0 (filled in only when the chunk closes), the records after it, the last
+    // one cut; index_pos 0 in the bag header.
+    let mut pos = layout.chunks_start;
+    let mut last = pos;
+    while pos < bytes.len() {
+        let (h, _, end) = record(&bytes, pos);
+        if op(h) == 0x05 {
+            last = pos;
+        }
+        pos = end;
+    }
+    let header_len = u32_at(&bytes, last);
+    let data_len_at = last + 4 + header_len;
+    let header = bytes[last + 4..data_len_at].to_vec();
+    let size_at = last + 4 + header.windows(5).position(|w| w == b"size=").unwrap() + 5;
+    bytes[size_at..size_at + 4].copy_from_slice(&0u32.to_le_bytes());
+    bytes[data_len_at..data_len_at + 4].copy_from_slice(&0u32.to_le_bytes());
+    bytes[layout.index_pos_at..layout.index_pos_at + 8].copy_from_slice(&0u64.to_le_bytes());
+    bytes.truncate(bytes.len() - 30);
+    let open = scan(&bytes).unwrap().open_chunk.expect("the open chunk found");
+    assert_eq!(open.data_start, data_len_at + 4);
+    let path = tmp("open.bag.active");
+    std::fs::write(&path, &bytes).unwrap();
+    let run = read_run(&path, &chain).unwrap();
+    let damage = run.damage.clone().expect("damage");
+    println!("{}: {damage}", path.display());
+    assert!(damage.reason.contains("its open last chunk read"), "{damage}");
+    assert_eq!(damage.chunks_read, 8, "{damage}");
+    // Every whole record of the open chunk: the joint states of all 8 chunks (the cut record
+    // at the end is the only loss), where the 7 closed chunks alone give far fewer.
+    assert!(run.actual.len() >= 119, "{}", run.actual.len());
+    let closed_only = read_run_of(&bytes[..data_len_at + 4], "closed_only.bag.active", &chain);
+    assert!(closed_only < run.actual.len() - 5, "{closed_only} vs {}", run.actual.len());
+    let o = bench_report(&path, "open_out");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn a_bag_cut_inside_its_only_chunk_is_an_error_naming_the_file_not_a_panic() {
     // Issue 12's reproduction: `head -c 50%` of the one-chunk fixture.

@@ -8,6 +8,7 @@
 //!   along a continuous joint path, the delay the joint speed limits add);
 //! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
+//! - [`launch_watch`]: the launch's death (parent, master) taking the Ctrl-C path;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
 //! - [`guard`]: the online whole-arm clearance guard (slow near obstacles, halt before the margin);
@@ -24,6 +25,7 @@ pub mod approach;
 pub mod feasibility;
 pub mod guard;
 pub mod latency;
+pub mod launch_watch;
 pub mod law;
 pub mod limits;
 pub mod position;
