@@ -174,6 +174,7 @@ on_path_collision: refuse        # refuse: a path the guard would halt on is ref
 collision_slow_distance_m: 0.02  # m, >= the margin
 collision_approach_time_s: 0.2   # s, > 0
 collision_halt_timeout_s: 5.0    # s, > 0
+realtime_priority: 50            # SCHED_FIFO priority of the node's threads (0: normal scheduling); not permitted: a warning, a raised nice value
 approach: plan                   # arm away from the path's start: plan (whole-arm planner with a scene, else the straight tool line; checked and run with the path) or refuse
 max_live_spheres: 64             # most live spheres from `obstacles` (more hold the arm), in [1, 1024]
 

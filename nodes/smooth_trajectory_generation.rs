@@ -60,7 +60,7 @@ use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREA
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{launch_watch, position, retime};
+use motomini_dik::dik::{launch_watch, position, realtime, retime};
 use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
@@ -1769,6 +1769,28 @@ fn main() {
     if let Err(e) = ctrlc::set_handler(|| SIGNALLED.store(true, Ordering::SeqCst)) {
         eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
         std::process::exit(1);
+    }
+    // Real-time scheduling, before the subscriptions' threads are started (they inherit it).
+    match param_f64("~realtime_priority", 50.0) {
+        Ok(p) if (0.0..=99.0).contains(&p) && p.fract() == 0.0 => {
+            let rt = realtime::request(p as i32);
+            if rt.is_full() {
+                rosrust::ros_info!("{rt}");
+            } else {
+                rosrust::ros_warn!("{rt}: under load the loop may miss cycles (SCHED_FIFO needs CAP_SYS_NICE or `ulimit -r`, the memory lock `ulimit -l unlimited`)");
+            }
+        }
+        Ok(p) => {
+            eprintln!("smooth_trajectory_generation: parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)");
+            rosrust::ros_err!(
+                "parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)"
+            );
+            std::process::exit(1);
+        }
+        Err(e) => {
+            rosrust::ros_err!("{e}");
+            std::process::exit(1);
+        }
     }
     watch_launch();
     let code = match run() {

@@ -519,6 +519,9 @@ pub struct BagRun {
     pub reported_error: Vec<(f64, f64)>,
     /// |e_o|, the orientation error against R_d(t), as the node reported it (t, rad).
     pub reported_orientation_error: Vec<(f64, f64)>,
+    /// The node's reference time of each measurement (t, r): `tracking_error`'s stamp and
+    /// `reference_time_s`, by stamp (`results::metrics::error_series_on_clock`).
+    pub reference_clock: Vec<(f64, f64)>,
     pub status: Vec<StatusSample>,
     /// Epoch time (s) of t = 0.
     pub t0_epoch_s: f64,
@@ -639,6 +642,12 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         actual,
         reported_error: errors.iter().map(|(s, _, e, _)| (s - t0, *e)).collect(),
         reported_orientation_error: errors.iter().filter_map(|(s, _, _, o)| o.map(|o| (s - t0, o))).collect(),
+        reference_clock: {
+            let mut c: Vec<(f64, f64)> = errors.iter().map(|(s, r, _, _)| (s - t0, *r)).collect();
+            c.sort_by(|a, b| a.0.total_cmp(&b.0));
+            c.dedup_by(|b, a| b.0 <= a.0);
+            c
+        },
         status,
         t0_epoch_s: t0,
         t0_source,

@@ -18,12 +18,14 @@ use motomini_dik::dik::session::{
 };
 use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use motomini_dik::dik::supervisor::RECENT_LEN;
-use motomini_dik::dik::{JointLimiter, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::firmware::firmware_start_tolerance_rad;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene, Sphere};
 use motomini_dik::reference::Reference;
+use motomini_dik::results::metrics::{error_series, error_series_on_clock, TrackingMetrics, CONVERGENCE_THRESHOLD_M};
+use motomini_dik::results::Trajectory;
 use nalgebra::Vector3;
 
 const PERIOD_S: f64 = 0.025;
@@ -84,6 +86,8 @@ struct Rig<A> {
     statuses: Vec<(f64, StatusCode, String)>,
     /// Times of the cycles that streamed a point (after a start point).
     streamed: Vec<f64>,
+    /// Every measurement the node would publish on `~tracking_error`.
+    measured: Vec<Measured>,
 }
 
 struct Setup {
@@ -140,7 +144,16 @@ fn rig_with<A: SimArm>(setup: Setup, arm: A) -> Rig<A> {
     for k in 0..RECENT_LEN {
         driver.tick(-((RECENT_LEN - k) as f64) * PERIOD_S);
     }
-    Rig { session, driver, chain, goal_m, t: -PERIOD_S, statuses: Vec::new(), streamed: Vec::new() }
+    Rig {
+        session,
+        driver,
+        chain,
+        goal_m,
+        t: -PERIOD_S,
+        statuses: Vec::new(),
+        streamed: Vec::new(),
+        measured: Vec::new(),
+    }
 }
 
 impl<A: SimArm> Rig<A> {
@@ -160,6 +173,9 @@ impl<A: SimArm> Rig<A> {
             }
             if d.cycle.is_some() {
                 self.streamed.push(t);
+            }
+            if let Some((m, _)) = &d.measured {
+                self.measured.push(*m);
             }
         }
         if let Outcome::Stopped(stop) = &outcome {
@@ -611,4 +627,62 @@ fn a_streaming_cycle_does_not_allocate() {
         assert_eq!(streamed, 200, "guard {with_guard}: every cycle streamed");
         assert_eq!(n, 0, "guard {with_guard}: {n} allocations in 200 streaming cycles");
     }
+}
+
+#[test]
+fn tracking_error_and_the_bag_figure_agree_from_the_same_stamps() {
+    // A run whose reference clock pauses (stale state, ~on_fault: wait, then a restart): the
+    // node's reference time is not the stamp less one origin any more.
+    let mut r = rig(on_fault(OnFault::Wait, NOISE_RAD));
+    r.run_into_path(0.02);
+    let t_fault = r.t;
+    r.driver.silent_until_s = t_fault + 1.0;
+    let outcome = r.run_to_end(60.0);
+    assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
+    let reference = r.session.tracker().reference().clone();
+    let planned = Trajectory::new(
+        reference.samples().iter().map(|s| s.time_s).collect(),
+        reference.samples().iter().map(|s| s.position_m).collect(),
+    )
+    .unwrap();
+    // What a bag of the run holds: the joint states' tool positions by stamp, and each
+    // tracking_error's stamp, reference_time_s (-1: none) and position_norm_m.
+    // (One measurement a joint state: a repeated stamp adds nothing, as in bag.rs.)
+    let mut ms = r.measured.clone();
+    ms.dedup_by(|b, a| b.stamp_s <= a.stamp_s);
+    let ms = &ms;
+    let actual =
+        Trajectory::new(ms.iter().map(|m| m.stamp_s).collect(), ms.iter().map(|m| m.actual_position_m).collect())
+            .unwrap();
+    let clock: Vec<(f64, f64)> = ms.iter().map(|m| (m.stamp_s, m.reference_time_s.unwrap_or(-1.0))).collect();
+    let reported: Vec<f64> = ms.iter().map(|m| m.error.fixed_rows::<3>(0).norm()).collect();
+    let recomputed = error_series_on_clock(&planned, &actual, &clock);
+    let worst_diff = recomputed.iter().zip(&reported).map(|((_, _, e), n)| (e - n).abs()).fold(0.0, f64::max);
+    let max_node = reported
+        .iter()
+        .zip(ms)
+        .filter(|(_, m)| m.reference_time_s.is_some_and(|t| t <= reference.duration_s()))
+        .map(|(e, _)| *e)
+        .fold(0.0, f64::max);
+    let m = TrackingMetrics::compute_on_clock(&planned, &actual, &clock, CONVERGENCE_THRESHOLD_M);
+    // The old figure: one origin (the first clock entry) for the whole run.
+    let origin = ms.iter().find_map(|m| m.reference_time_s.map(|t| m.stamp_s - t)).unwrap();
+    let shifted =
+        Trajectory::new(actual.times_s().iter().map(|t| t - origin).collect(), actual.positions_m().to_vec()).unwrap();
+    let old = error_series(&planned, &shifted)
+        .iter()
+        .filter(|(t, _)| *t <= reference.duration_s())
+        .map(|(_, e)| *e)
+        .fold(0.0, f64::max);
+    println!(
+        "{} measurements: node max {:.4} mm, bag figure on the node's clock {:.4} mm (largest per-sample difference {:.2e} m); one origin for the run: {:.4} mm",
+        ms.len(),
+        max_node * 1e3,
+        m.max_error_in_motion_m * 1e3,
+        worst_diff,
+        old * 1e3
+    );
+    assert!(worst_diff < 1e-9, "{worst_diff}");
+    assert!((m.max_error_in_motion_m - max_node).abs() < 1e-4, "{} vs {max_node}", m.max_error_in_motion_m);
+    assert!(old > m.max_error_in_motion_m + 1e-3, "the single-origin figure differs after the pause: {old}");
 }

@@ -36,6 +36,7 @@ use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::Scene;
 use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
+use motomini_dik::results::metrics::CONVERGENCE_THRESHOLD_M;
 use motomini_dik::results::table::{self, Experiment, Row};
 use motomini_dik::results::{tracking_delay, DelayOptions, TrackingMetrics, Trajectory};
 use motomini_dik_ros::bag::{self, TimeOrigin};
@@ -207,8 +208,11 @@ fn analyse_bag(
             bag_file.display()
         );
     }
-    let metrics = TrackingMetrics::compute(&planned, &run.actual)
-        .with_orientation_errors(&planned, &run.reported_orientation_error);
+    // The node's figure from the same stamps: each joint state against the plan at the
+    // reference time the node had for it (tracking_error's stamp and reference_time_s).
+    let metrics =
+        TrackingMetrics::compute_on_clock(&planned, &run.actual, &run.reference_clock, CONVERGENCE_THRESHOLD_M)
+            .with_orientation_errors(&planned, &run.reported_orientation_error);
     let delay = tracking_delay(&planned, &run.actual, &DelayOptions::default());
     let latency_estimate_s = run.status.iter().rev().map(|s| s.latency_estimate_s).find(|l| l.is_finite());
     let figure = figures::tracking_figure(label, &planned, &run.actual, &run.reported_orientation_error);

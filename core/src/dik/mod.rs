@@ -6,6 +6,7 @@
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add);
+//! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
 //! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`launch_watch`]: the launch's death (parent, master) taking the Ctrl-C path;
@@ -29,6 +30,7 @@ pub mod launch_watch;
 pub mod law;
 pub mod limits;
 pub mod position;
+pub mod realtime;
 pub mod retime;
 pub mod session;
 pub mod sim;

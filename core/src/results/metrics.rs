@@ -17,6 +17,48 @@ pub fn error_series(planned: &Trajectory, actual: &Trajectory) -> Vec<(f64, f64)
     actual.times_s().iter().zip(actual.positions_m()).map(|(&t, p)| (t, (planned.at(t) - p).norm())).collect()
 }
 
+/// The node's own figure (`tracking_error.position_norm_m`) recomputed from the same stamps:
+/// |p_d(r(t)) - p(t)| at every actual sample time t, with r(t) the node's reference time of
+/// that measurement from `clock` ((t, r) pairs, same origin as `actual`: each `tracking_error`'s
+/// stamp and `reference_time_s`, sorted by t). Between two clock entries r is interpolated, outside
+/// them it runs at the entries' end at slope 1; r < 0 (no clock yet: the node holds the start)
+/// is 0. The pairs (t, r, e) are returned. With an empty `clock`, r(t) = t ([`error_series`]).
+pub fn error_series_on_clock(planned: &Trajectory, actual: &Trajectory, clock: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+    let r_at = |t: f64| -> f64 {
+        if clock.is_empty() {
+            return t;
+        }
+        let i = clock.partition_point(|&(s, _)| s <= t);
+        let r = if i == 0 {
+            clock[0].1 - (clock[0].0 - t)
+        } else if i == clock.len() {
+            let (s, r) = clock[i - 1];
+            if (t - s).abs() < 1e-9 {
+                r
+            } else {
+                r + (t - s)
+            }
+        } else {
+            let ((s0, r0), (s1, r1)) = (clock[i - 1], clock[i]);
+            if (t - s0).abs() < 1e-9 {
+                r0
+            } else {
+                r0 + (r1 - r0) * (t - s0) / (s1 - s0)
+            }
+        };
+        r.max(0.0)
+    };
+    actual
+        .times_s()
+        .iter()
+        .zip(actual.positions_m())
+        .map(|(&t, p)| {
+            let r = r_at(t);
+            (t, r, (planned.at(r) - p).norm())
+        })
+        .collect()
+}
+
 /// Earliest time from which every later error sample is below `threshold` (the start of the
 /// final run of samples under it), among samples at t >= `from_s`. None when the last sample
 /// is not below it or there is no sample.
@@ -87,6 +129,26 @@ impl TrackingMetrics {
             threshold_m,
             max_orientation_error_in_motion_rad: None,
         }
+    }
+
+    /// [`TrackingMetrics::compute_with`] with the error on the node's reference clock
+    /// ([`error_series_on_clock`]): the largest error while the plan moves is taken over the
+    /// samples whose reference time r is in the plan, the node's own figure from the same stamps.
+    pub fn compute_on_clock(planned: &Trajectory, actual: &Trajectory, clock: &[(f64, f64)], threshold_m: f64) -> Self {
+        let mut m = Self::compute_with(planned, actual, threshold_m);
+        if clock.is_empty() {
+            return m;
+        }
+        let (t_start, t_end) = (planned.start_s(), planned.end_s());
+        let (mut max_e, mut max_t) = (0.0, t_start);
+        for (t, r, e) in error_series_on_clock(planned, actual, clock) {
+            if r >= t_start && r <= t_end && e > max_e {
+                (max_e, max_t) = (e, t);
+            }
+        }
+        m.max_error_in_motion_m = max_e;
+        m.max_error_time_s = max_t;
+        m
     }
 
     /// With the largest of the orientation errors `errors` (t s, rad; same time origin) while
