@@ -686,3 +686,21 @@ fn tracking_error_and_the_bag_figure_agree_from_the_same_stamps() {
     assert!((m.max_error_in_motion_m - max_node).abs() < 1e-4, "{} vs {max_node}", m.max_error_in_motion_m);
     assert!(old > m.max_error_in_motion_m + 1e-3, "the single-origin figure differs after the pause: {old}");
 }
+
+#[test]
+fn a_stall_of_the_node_itself_is_not_stale_state() {
+    let mut r = rig(Setup::default());
+    r.run_into_path(0.02);
+    // The node's threads get no CPU for 0.3 s (two CPU hogs): no cycle, no joint state read;
+    // the controller goes on. The loop wakes before its subscriber has read the backlog: the
+    // last joint state is 0.3 s old, but the loop has missed no controller cycle of its own.
+    r.t += 0.3;
+    let t = r.t;
+    if let SessionStep::Stopped(stop) = r.session.cycle(t, &mut r.driver) {
+        panic!("a stall of the node stopped the arm: {}", stop.why);
+    }
+    let outcome = r.run_to_end(40.0);
+    assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
+    assert!(r.statuses.iter().all(|s| s.1 != StatusCode::StoppedStaleState));
+    assert!(r.final_error_m() < 0.0005, "{}", r.final_error_m());
+}

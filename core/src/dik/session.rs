@@ -5,7 +5,9 @@
 //! ([`super::sim::SimDriver`]).
 //!
 //! Every [`StreamingSession::cycle`]:
-//! 1. the stop rules ([`DriverFeedback::stop_reason`]: a refused point, stale `joint_states` or
+//! 1. the stop rules ([`DriverFeedback::stop_reason_counted`]: a refused point, stale `joint_states`
+//!    (older than `stale_state_s` after as many of the loop's cycles without a new one, or older
+//!    than [`STALE_HARD_FACTOR`] times it: missed controller cycles, not a stalled node) or
 //!    `robot_status`, e-stop, alarm, drives off): a new fault ends the stream at once (the empty
 //!    message), pauses the tracker, logs `stopping the arm: <why>` and either ends the session
 //!    ([`OnFault::Exit`]: [`SessionStep::Stopped`]) or waits ([`OnFault::Wait`]: the fault's
@@ -249,7 +251,17 @@ pub struct StreamingSession {
     last_code: Option<StatusCode>,
     /// The reason of the fault held now (its status message).
     why: String,
+    /// The newest joint-state stamp seen and the loop's cycles since it changed.
+    seen_stamp_s: f64,
+    cycles_without_new: usize,
+    /// The same for `robot_status` (its receive time).
+    seen_status_s: f64,
+    status_cycles_without_new: usize,
 }
+
+/// The stale rule's hard limit, in `~stale_state_timeout_s`: a joint state this old is stale
+/// whatever the loop's cycle count ([`DriverFeedback::stop_reason_counted`]).
+pub const STALE_HARD_FACTOR: f64 = 5.0;
 
 impl StreamingSession {
     /// A session for `tracker` (configured, with its guard if any; no stream open). Refuses
@@ -270,6 +282,10 @@ impl StreamingSession {
             fault_active: None,
             last_code: None,
             why: String::new(),
+            seen_stamp_s: f64::NEG_INFINITY,
+            cycles_without_new: 0,
+            seen_status_s: f64::NEG_INFINITY,
+            status_cycles_without_new: 0,
         })
     }
 
@@ -347,7 +363,26 @@ impl StreamingSession {
         let period_s = self.last_wake_s.map(|w| wake_s - w);
         self.last_wake_s = Some(wake_s);
         let stale_s = self.config.stale_state_s;
-        let (check, joint) = io.feedback(|f| (f.stop_reason(now_s, stale_s), f.joint));
+        // Missed controller cycles, not wall time alone: the loop's own cycles without a new
+        // joint state (after a stall of the node the backlog is read first), within a hard limit.
+        let (newest_s, status_s) = io.feedback(|f| (f.joint.map(|j| j.stamp_s), f.status.map(|s| s.received_s)));
+        if newest_s.is_some_and(|s| s > self.seen_stamp_s) {
+            self.seen_stamp_s = newest_s.expect("checked");
+            self.cycles_without_new = 0;
+        } else {
+            self.cycles_without_new += 1;
+        }
+        if status_s.is_some_and(|s| s > self.seen_status_s) {
+            self.seen_status_s = status_s.expect("checked");
+            self.status_cycles_without_new = 0;
+        } else {
+            self.status_cycles_without_new += 1;
+        }
+        let cycles_limit = (stale_s / self.config.period_s).ceil().max(1.0) as usize;
+        let hard_s = STALE_HARD_FACTOR * stale_s;
+        let missed = (self.cycles_without_new, self.status_cycles_without_new);
+        let (check, joint) =
+            io.feedback(|f| (f.stop_reason_counted(now_s, stale_s, missed, cycles_limit, hard_s), f.joint));
         if let Some((code, why)) = check {
             if self.fault_active != Some(code) {
                 if self.clock.is_streaming() {

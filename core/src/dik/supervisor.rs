@@ -131,6 +131,40 @@ impl DriverFeedback {
     /// `joint_states` older than `stale_s`, `robot_status` older than `max(stale_s, 0.5 s)`
     /// (the driver publishes both every 25 ms), e-stop, an alarm (`in_error`) or drives off.
     pub fn stop_reason(&self, now_s: f64, stale_s: f64) -> Option<(StatusCode, String)> {
+        self.stop_reason_with(now_s, stale_s, |age_s| age_s > stale_s, |age_s, limit_s| age_s > limit_s)
+    }
+
+    /// [`DriverFeedback::stop_reason`] with the stale rule of a loop that counts its own cycles:
+    /// `joint_states` is stale when the last one is older than `stale_s` **and** the loop has run
+    /// `cycles_limit` cycles without a new one (`cycles_without_new`: the controller missed its
+    /// cycles, not the node's threads their turn: after a stall of the node itself the backlog is
+    /// read first), or when it is older than `hard_s` whatever the count. `robot_status` the same
+    /// with its limit and `status_cycles_without_new`.
+    pub fn stop_reason_counted(
+        &self,
+        now_s: f64,
+        stale_s: f64,
+        (cycles_without_new, status_cycles_without_new): (usize, usize),
+        cycles_limit: usize,
+        hard_s: f64,
+    ) -> Option<(StatusCode, String)> {
+        self.stop_reason_with(
+            now_s,
+            stale_s,
+            |age_s| (age_s > stale_s && cycles_without_new >= cycles_limit) || age_s > hard_s,
+            |age_s, limit_s| {
+                (age_s > limit_s && status_cycles_without_new >= cycles_limit) || age_s > hard_s.max(limit_s)
+            },
+        )
+    }
+
+    fn stop_reason_with(
+        &self,
+        now_s: f64,
+        stale_s: f64,
+        joints_stale: impl Fn(f64) -> bool,
+        status_stale: impl Fn(f64, f64) -> bool,
+    ) -> Option<(StatusCode, String)> {
         if let Some((code, why)) = &self.refused {
             return Some((*code, why.clone()));
         }
@@ -139,7 +173,7 @@ impl DriverFeedback {
         }
         match self.joint {
             None => return Some((StatusCode::StoppedStaleState, "no joint_states received".into())),
-            Some(j) if now_s - j.received_s > stale_s => {
+            Some(j) if joints_stale(now_s - j.received_s) => {
                 return Some((
                     StatusCode::StoppedStaleState,
                     format!(
@@ -153,7 +187,7 @@ impl DriverFeedback {
         let status_stale_s = stale_s.max(0.5);
         match self.status {
             None => Some((StatusCode::StoppedStaleState, "no robot_status received".into())),
-            Some(s) if now_s - s.received_s > status_stale_s => Some((
+            Some(s) if status_stale(now_s - s.received_s, status_stale_s) => Some((
                 StatusCode::StoppedStaleState,
                 format!("robot_status is stale: last one {:.3} s ago (limit {status_stale_s} s)", now_s - s.received_s),
             )),
@@ -193,6 +227,31 @@ mod tests {
     #[test]
     fn healthy_feedback_does_not_stop() {
         assert_eq!(healthy(10.0).stop_reason(10.1, 0.2), None);
+    }
+
+    #[test]
+    fn the_counted_rule_waits_for_missed_cycles_not_a_stalled_node() {
+        let mut f = DriverFeedback::default();
+        f.record_joints(JointSample { stamp_s: 1.0, received_s: 1.0, q: JointVector::zeros() });
+        f.status = Some(StatusSample {
+            received_s: 1.3,
+            e_stopped: false,
+            drives_powered: true,
+            motion_possible: true,
+            in_error: false,
+            in_motion: false,
+            error_code: 0,
+        });
+        // 0.3 s old, but the loop has run only 1 cycle since (it was stalled itself): not stale.
+        assert_eq!(f.stop_reason_counted(1.3, 0.2, (1, 1), 8, 1.0), None);
+        assert!(f.stop_reason(1.3, 0.2).is_some(), "the wall-time rule stops");
+        // 8 cycles without a new one: stale, with the wall-time rule's message.
+        let (code, why) = f.stop_reason_counted(1.3, 0.2, (8, 0), 8, 1.0).unwrap();
+        assert_eq!(code, StatusCode::StoppedStaleState);
+        assert!(why.starts_with("joint_states is stale: last one 0.300 s ago"), "{why}");
+        // Beyond the hard limit, stale whatever the count.
+        f.status.as_mut().unwrap().received_s = 2.1;
+        assert!(f.stop_reason_counted(2.1, 0.2, (1, 0), 8, 1.0).is_some());
     }
 
     #[test]
