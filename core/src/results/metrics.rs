@@ -133,7 +133,9 @@ impl TrackingMetrics {
 
     /// [`TrackingMetrics::compute_with`] with the error on the node's reference clock
     /// ([`error_series_on_clock`]): the largest error while the plan moves is taken over the
-    /// samples whose reference time r is in the plan, the node's own figure from the same stamps.
+    /// samples the node measured (a `clock` entry at their stamp; a loaded node skips joint
+    /// states it had no cycle for) whose reference time r is in the plan: the node's own figure
+    /// from the same stamps.
     pub fn compute_on_clock(planned: &Trajectory, actual: &Trajectory, clock: &[(f64, f64)], threshold_m: f64) -> Self {
         let mut m = Self::compute_with(planned, actual, threshold_m);
         if clock.is_empty() {
@@ -141,8 +143,13 @@ impl TrackingMetrics {
         }
         let (t_start, t_end) = (planned.start_s(), planned.end_s());
         let (mut max_e, mut max_t) = (0.0, t_start);
+        // The samples the node measured (a clock entry at their stamp): the same stamps.
+        let measured = |t: f64| {
+            let i = clock.partition_point(|&(s, _)| s < t - 1e-6);
+            clock.get(i).is_some_and(|&(s, _)| (s - t).abs() <= 1e-6)
+        };
         for (t, r, e) in error_series_on_clock(planned, actual, clock) {
-            if r >= t_start && r <= t_end && e > max_e {
+            if r >= t_start && r <= t_end && e > max_e && measured(t) {
                 (max_e, max_t) = (e, t);
             }
         }
