@@ -6,17 +6,18 @@
      Args: scene (scene YAML: obstacles and frame), path_file (planned data file, "" = none),
      rviz (false: markers only, e.g. for a headless recording), rviz_config. -->
 <launch>
-  <arg name="scene" default="$(find motomini_dik)/config/paper_scene.yaml"/>
-  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt"/>
-  <arg name="rviz" default="true"/>
-  <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz"/>
+  <arg name="scene" default="$(find motomini_dik)/config/paper_scene.yaml" doc="scene YAML: obstacles and frame (relative: from the folder roslaunch started in)"/>
+  <arg name="path_file" default="$(find motomini_dik)/config/paper_path_modified.txt" doc="planned data file drawn as a line (empty: none)"/>
+  <arg name="rviz" default="true" doc="false: markers only (e.g. for a headless recording)"/>
+  <arg name="rviz_config" default="$(find motomini_dik)/config/motomini.rviz" doc="RViz configuration file"/>
 
   <node pkg="motomini_dik" type="scene_visualizer" name="scene_visualizer" output="screen">
-    <param name="scene" value="$(arg scene)"/>
-    <param name="path_file" value="$(arg path_file)"/>
+    <param name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
+    <param name="path_file" value="$(eval path_file if path_file[:1] in ('', '/') else env('PWD') + '/' + path_file)"/>
     <param name="rate" value="5"/>  <!-- an integer: read as a number like every float parameter -->
     <param name="min_step" value="0.001"/>
   </node>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)" output="log"/>
+  <arg name="rviz_config_path" value="$(eval rviz_config if rviz_config[:1] in ('', '/') else env('PWD') + '/' + rviz_config)"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config_path)" output="log"/>
 </launch>

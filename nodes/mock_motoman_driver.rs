@@ -12,6 +12,8 @@
 mod driver_node;
 #[path = "common/params.rs"]
 mod params;
+#[path = "common/shutdown.rs"]
+mod shutdown;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -22,7 +24,7 @@ use motomini_dik::motoros::driver::{Driver, DriverConfig};
 use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::link::{MotionLink, StateSource};
 use motomini_dik::motoros::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
-use motomini_dik::motoros::{paper_start_q, MOTOMINI_JOINT_NAMES};
+use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use params::{param, param_f64};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 
@@ -82,6 +84,7 @@ fn read_settings() -> Result<Settings, String> {
     p.velocity_noise_rad_s = param_f64("~velocity_noise_rad_s", p.velocity_noise_rad_s)?;
     p.noise_seed = param::<i32>("~noise_seed")?.map(|s| s as u64).unwrap_or(p.noise_seed);
     firmware.queue_increments = param_usize("~firmware_queue_size", firmware.queue_increments)?;
+    firmware.start_traj_mode_s = param_f64("~enable_delay_s", firmware.start_traj_mode_s)?;
     firmware.start_tolerance_rad = param_vector("~stream_start_tolerance_rad", firmware.start_tolerance_rad)?;
     firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
 
@@ -124,8 +127,10 @@ fn main() {
     if let Err(e) = read_settings().and_then(run) {
         rosrust::ros_fatal!("{}", e);
         eprintln!("mock_motoman_driver: {e}");
+        shutdown::leave_graph();
         std::process::exit(1);
     }
+    shutdown::leave_graph();
 }
 
 fn run(s: Settings) -> Result<(), String> {
