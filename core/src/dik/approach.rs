@@ -180,7 +180,7 @@ mod tests {
     }
 
     fn q_at(chain: &Chain, p: &Vector3<f64>) -> JointVector {
-        ik(chain, &tool_down_pose(p), &crate::motoros::paper_start_q(), &IkOptions::default()).unwrap().q_rad
+        ik(chain, &tool_down_pose(p), &crate::robot::paper_start_q(), &IkOptions::default()).unwrap().q_rad
     }
 
     fn start_of(p: Vector3<f64>) -> PathPoint {
