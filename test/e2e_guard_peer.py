@@ -29,6 +29,9 @@
                  with the paper scene: the node plans the approach to the path's start (the
                  whole-arm planner), checks it with the path and runs both: the whole arm clear
                  of the scene all the way, the tool at the path's start on the way, the goal reached.
+  many_markers   mid-run ONE message of 10,000 markers (10,000 modifications of 32 spheres far
+                 from the arm): the node's joint_command keeps its period (header stamps: no gap
+                 over 30 ms around the message), the 32 spheres apply, the goal is reached.
   live_trajectory
                  the same path in ~mode: trajectory (sent as one joint_path_command): the
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
@@ -296,6 +299,29 @@ class Guard(unittest.TestCase):
         self.assertLess(nearest_start, 1e-3)
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertLess(final, 0.5e-3)
+
+    def check_many_markers(self):
+        from trajectory_msgs.msg import JointTrajectory
+        stamps = []
+        rospy.Subscriber("/joint_command", JointTrajectory, lambda m: stamps.append(m.header.stamp.to_sec()) if m.points else None, queue_size=1000)
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        wait_for(lambda: time.time() > moving[0][0] + 2.0, 10, "2 s of motion")
+        markers = []
+        for i in range(10000):
+            m = sphere_marker(i % 32, [-0.3 + 0.01 * (i % 32), 0.4, 0.3], 0.01)
+            markers.append(m)
+        t_pub = rospy.Time.now().to_sec()
+        self.obstacles.publish(MarkerArray(markers=markers))
+        time.sleep(2.0)
+        around = sorted(s for s in stamps if t_pub - 0.5 <= s <= t_pub + 1.5)
+        gaps = [b - a for a, b in zip(around, around[1:])]
+        print("joint_command around the 10,000-marker message: %d points, largest gap %.1f ms, median %.1f ms"
+              % (len(around), max(gaps) * 1e3, sorted(gaps)[len(gaps) // 2] * 1e3))
+        self.assertGreater(len(around), 40)
+        self.assertLess(max(gaps), 0.030)
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
 
     def check_polyline(self):
         t0 = time.time()
