@@ -651,8 +651,11 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
     reference.with_path(&msg.path_times_s, &lines).map_err(|e| format!("reference from {}: {e}", msg.path_file))
 }
 
+/// Path points and the data-file line of each (0: the approach's).
+type PathWithLines = (Vec<PathPoint>, Vec<usize>);
+
 /// The data file's path points and lines as the message carries them (`dik::retime`'s rule).
-fn msg_path(msg: &ReferenceMsg, period_s: f64) -> (Vec<PathPoint>, Vec<usize>) {
+fn msg_path(msg: &ReferenceMsg, period_s: f64) -> PathWithLines {
     let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
     let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation
         && msg.path_orientations.len() == positions.len())
@@ -763,7 +766,7 @@ impl Node {
         msg: &ReferenceMsg,
         reference: &Reference,
         path: &(Vec<PathPoint>, Vec<usize>),
-    ) -> Result<Option<(Reference, (Vec<PathPoint>, Vec<usize>))>, String> {
+    ) -> Result<Option<(Reference, PathWithLines)>, String> {
         let p = &self.params;
         if path.0.is_empty() || reference.path_length_m() < p.degenerate_path_m {
             return Ok(None); // a degenerate path: the preflight's rule
@@ -822,8 +825,8 @@ impl Node {
             FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() };
         match retime::follow_joint_speeds(
             &self.chain,
-            &points,
-            &lines,
+            points,
+            lines,
             reference.period_s(),
             &self.rd,
             &self.limiter,

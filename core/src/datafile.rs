@@ -263,8 +263,8 @@ mod tests {
         assert!(error_of("  0 0 0 -6.3 0 0 1\n").starts_with("path.txt:1:9: field `roll`: `-6.3` rad"));
         assert!(error_of("0 0 0 0 0 7 1 # yaw\n").starts_with("path.txt:1:11: field `yaw`"));
         // Up to one turn either way is accepted; positions are not angles.
-        let p = parse("0 0 0 6.283185 -6.283185 3.2 1\n", "p.txt").unwrap();
-        assert_eq!(p[0].rpy_rad, Some(Vector3::new(6.283185, -6.283185, 3.2)));
+        let p = parse("0 0 0 6.2 -6.2 3.2 1\n", "p.txt").unwrap();
+        assert_eq!(p[0].rpy_rad, Some(Vector3::new(6.2, -6.2, 3.2)));
         assert!(parse("0 0 100 1\n", "p.txt").is_ok());
     }
 
