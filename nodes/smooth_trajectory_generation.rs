@@ -15,7 +15,8 @@
 //! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`; the
 //! node never re-enables the servos itself). In trajectory mode the same rules call the
 //! driver's `stop_motion` instead, and the node exits (no resume).
-//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits.
+//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits; so does the launch's death
+//! (the parent roslaunch killed, even with SIGKILL, or the master gone: `dik::launch_watch`).
 //!
 //! Before anything moves (every parameter is checked at start-up, before the node waits for
 //! the reference; then, before robot_enable, `motomini_dik::dik::feasibility::preflight`): the
@@ -41,17 +42,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
+use motomini_dik::dik::approach::{self, ApproachMode};
 use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
 use motomini_dik::dik::guard::{
-    Guard, GuardConfig, LiveSet, LiveSphere, DEFAULT_APPROACH_TIME_S, DEFAULT_SLOW_DISTANCE_M,
+    Guard, GuardConfig, LiveSet, LiveUpdate, MotionBlocked, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES,
+    DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::law::task_error;
 use motomini_dik::dik::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
-use motomini_dik::dik::position;
 use motomini_dik::dik::session::{
     Diagnostics, LogLevel, OnFault, SessionConfig, SessionStep, StatusReport, StreamIo, StreamingSession,
 };
@@ -59,6 +62,7 @@ use motomini_dik::dik::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREA
 use motomini_dik::dik::supervisor::{DriverFeedback, JointSample, StatusSample, RECENT_LEN};
 use motomini_dik::dik::timing::RunStats;
 use motomini_dik::dik::tracker::ONSET_RAD;
+use motomini_dik::dik::{launch_watch, position, realtime, retime};
 use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
@@ -119,6 +123,8 @@ struct Params {
     scene_file: String,
     guard: GuardConfig,
     on_path_collision: OnPathCollision,
+    /// `~approach`: plan the approach to the path's start (default) or refuse away from it.
+    approach: ApproachMode,
 }
 
 /// `~on_path_collision`: what the preflight does with a path the guard would halt on.
@@ -240,8 +246,15 @@ fn read_params() -> Result<Params, String> {
         margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
         slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
         approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
+        max_live_spheres: {
+            let n = param_f64("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES as f64)?;
+            if !(n >= 1.0 && n.fract() == 0.0 && n <= u32::MAX as f64) {
+                return Err(format!("parameter ~max_live_spheres: {n} must be a whole number of spheres >= 1"));
+            }
+            n as usize
+        },
     };
-    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s (or the scene's arm.min_clearance_m): {e}"))?;
+    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s/~max_live_spheres (or the scene's arm.min_clearance_m): {e}"))?;
     let on_path_collision = match param_string("~on_path_collision", "refuse")?.as_str() {
         "refuse" => OnPathCollision::Refuse,
         "guard" => OnPathCollision::Guard,
@@ -302,6 +315,8 @@ fn read_params() -> Result<Params, String> {
         scene_file,
         guard,
         on_path_collision,
+        approach: ApproachMode::parse(&param_string("~approach", "plan")?)
+            .map_err(|e| format!("parameter ~approach: {e}"))?,
     })
 }
 
@@ -312,8 +327,9 @@ fn read_params() -> Result<Params, String> {
 struct Shared {
     feedback: DriverFeedback,
     reference: Option<ReferenceMsg>,
-    /// The live spheres of the `obstacles` topic (the last valid set) and a counter of changes.
-    live: LiveSet,
+    /// The live obstacles of the `obstacles` topic as the subscriber last finished them (its
+    /// spheres, or why they hold the arm) and a counter of changes: swapped in whole.
+    live: Arc<LiveUpdate>,
     live_version: u64,
 }
 
@@ -495,13 +511,16 @@ impl StreamIo for NodeIo<'_> {
         self.wall.elapsed().as_secs_f64()
     }
 
-    fn take_live(&mut self) -> Option<Vec<LiveSphere>> {
-        let s = self.node.shared.lock().unwrap();
-        if s.live_version == self.live_version {
-            return None;
-        }
-        self.live_version = s.live_version;
-        Some(s.live.spheres().to_vec())
+    fn take_live(&mut self) -> Option<LiveUpdate> {
+        let live = {
+            let s = self.node.shared.lock().unwrap();
+            if s.live_version == self.live_version {
+                return None;
+            }
+            self.live_version = s.live_version;
+            Arc::clone(&s.live)
+        };
+        Some((*live).clone())
     }
 
     fn log(&mut self, level: LogLevel, message: std::fmt::Arguments<'_>) {
@@ -632,10 +651,28 @@ fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
     reference.with_path(&msg.path_times_s, &lines).map_err(|e| format!("reference from {}: {e}", msg.path_file))
 }
 
+/// Path points and the data-file line of each (0: the approach's).
+type PathWithLines = (Vec<PathPoint>, Vec<usize>);
+
+/// The data file's path points and lines as the message carries them (`dik::retime`'s rule).
+fn msg_path(msg: &ReferenceMsg, period_s: f64) -> PathWithLines {
+    let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
+    let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation
+        && msg.path_orientations.len() == positions.len())
+    .then(|| msg.path_orientations.iter().filter_map(unit_quaternion).collect());
+    let points = retime::path_points_from(&positions, &msg.path_times_s, rotations.as_deref(), period_s);
+    let mut lines: Vec<usize> = msg.path_lines.iter().map(|&l| l as usize).collect();
+    if lines.len() != points.len() {
+        lines = (1..=points.len()).collect();
+    }
+    (points, lines)
+}
+
 /// What the checks before any motion decided.
 enum Preflight {
-    /// Feasible: enable the servos and track. The IK joint path of every reference sample.
-    Go(Vec<JointVector>),
+    /// Feasible: enable the servos and track. The IK joint path of every reference sample, and
+    /// the reference re-timed along the path for the joint speed limits when it had to be.
+    Go(Vec<JointVector>, Option<Reference>),
     /// A degenerate path (one point, or shorter than ~degenerate_path_m) the arm is already at.
     AlreadyAtGoal,
 }
@@ -647,7 +684,12 @@ impl Node {
     /// on a continuous joint path), is refused with the data-file line, time and joint. Where the
     /// planned timing needs more than the joint speed limits, a warning says how much later the
     /// arm will arrive.
-    fn preflight(&self, msg: &ReferenceMsg, reference: &Reference) -> Result<Preflight, String> {
+    fn preflight(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        path: &(Vec<PathPoint>, Vec<usize>),
+    ) -> Result<Preflight, String> {
         let q_arm = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).ok_or("no joint_states")?;
         let p = &self.params;
         let started = Instant::now();
@@ -669,10 +711,15 @@ impl Node {
                     f.max_joint_step_rad,
                     started.elapsed().as_secs_f64() * 1e3
                 );
-                if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
-                    rosrust::ros_warn!("{}: {w}", msg.path_file);
+                if f.worst_speed_ratio <= 1.0 || path.0.len() < 2 {
+                    return Ok(Preflight::Go(f.q_rad, None));
                 }
-                Ok(Preflight::Go(f.q_rad))
+                // Faster than the joints allow: slowed along the path (dik::retime), not cut
+                // short by the loop's velocity scaling.
+                if let Some(w) = f.timing_warning(&self.chain.joint_names()) {
+                    rosrust::ros_info!("{}: as received: {w}", msg.path_file);
+                }
+                self.retime_for_speeds(msg, reference, path, &q_arm).map(|(q, r)| Preflight::Go(q, Some(r)))
             }
             feasibility::Preflight::AlreadyAtGoal { path_length_m, distance_m } => {
                 rosrust::ros_info!(
@@ -710,12 +757,108 @@ impl Node {
         }
     }
 
+    /// Before the checks: the arm away from the path's start (beyond ~start_tolerance_*): the
+    /// approach planned (`dik::approach`, the whole-arm planner with a scene) and prepended to
+    /// the path, so the preflight checks and the run cover it; `~approach: refuse`, or no plan,
+    /// refuses before anything moves. Returns the new reference and path, None at the start.
+    fn plan_approach(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        path: &(Vec<PathPoint>, Vec<usize>),
+    ) -> Result<Option<(Reference, PathWithLines)>, String> {
+        let p = &self.params;
+        if path.0.is_empty() || reference.path_length_m() < p.degenerate_path_m {
+            return Ok(None); // a degenerate path: the preflight's rule
+        }
+        let q_arm = {
+            let s = self.shared.lock().unwrap();
+            s.feedback.start_position().or(s.feedback.joint.map(|j| j.q)).ok_or("no joint_states")?
+        };
+        let start_rotation = reference.desired_of_sample(0).rotation_or(&self.rd);
+        let (tol_m, tol_rad) = p.tracker.start_tolerance;
+        let refuse = |why: String| {
+            let why =
+                format!("{}: refused before moving (robot_enable not called, nothing sent): {why}", msg.path_file);
+            self.out.stopped(StatusCode::StoppedFault, &why, None);
+            why
+        };
+        let started = Instant::now();
+        let planned = approach::plan(
+            &self.chain,
+            &q_arm,
+            &path.0[0],
+            &start_rotation,
+            p.scene.as_ref(),
+            p.approach,
+            tol_m,
+            tol_rad,
+        )
+        .map_err(|e| refuse(e.to_string()))?;
+        let Some(a) = planned else { return Ok(None) };
+        rosrust::ros_info!(
+            "{a}: planned in {:.0} ms; it runs as the first part of the checked motion",
+            started.elapsed().as_secs_f64() * 1e3
+        );
+        let (points, lines) = approach::prepend(&a, &path.0, &path.1);
+        let r = Reference::from_path(&points, reference.period_s())
+            .and_then(|r| r.with_source_lines(&lines))
+            .map_err(|e| refuse(format!("the approach and the path: {e}")))?;
+        if let Some(note) = r.retiming_note() {
+            rosrust::ros_info!("approach and path: {note}");
+        }
+        Ok(Some((r, (points, lines))))
+    }
+
+    /// The reference of `msg`'s path points re-timed along the path until every sample interval
+    /// is within the joint speed limits (`dik::retime`), with the exact arrival delay logged; or
+    /// the refusal naming the line.
+    fn retime_for_speeds(
+        &self,
+        msg: &ReferenceMsg,
+        reference: &Reference,
+        (points, lines): &(Vec<PathPoint>, Vec<usize>),
+        q_arm: &JointVector,
+    ) -> Result<(Vec<JointVector>, Reference), String> {
+        let p = &self.params;
+        let options =
+            FeasibilityOptions { singularity_halt: p.tracker.singularity.halt, ..FeasibilityOptions::default() };
+        match retime::follow_joint_speeds(
+            &self.chain,
+            points,
+            lines,
+            reference.period_s(),
+            &self.rd,
+            &self.limiter,
+            q_arm,
+            &options,
+        ) {
+            Ok(r) => {
+                rosrust::ros_warn!(
+                    "{}: re-timed along the path for the joint speed limits ({} round(s)): every 25 ms interval within them; arrives {:.3} s later than received ({:.3} s instead of {:.3} s)",
+                    msg.path_file,
+                    r.rounds,
+                    r.delay_s(),
+                    r.reference.duration_s(),
+                    r.planned_s
+                );
+                Ok((r.feasibility.q_rad, r.reference))
+            }
+            Err(e) => {
+                let why =
+                    format!("{}: refused before moving (robot_enable not called, nothing sent): {e}", msg.path_file);
+                self.out.stopped(StatusCode::StoppedFault, &why, None);
+                Err(why)
+            }
+        }
+    }
+
     /// The clearance guard with the spheres known now: the scene's and the live ones.
     fn current_guard(&self) -> Guard {
         let mut guard = self.guard.clone();
-        let live = self.shared.lock().unwrap().live.spheres().to_vec();
-        if let Err(e) = guard.set_live(live) {
-            rosrust::ros_err!("obstacles: {e}");
+        let live = Arc::clone(&self.shared.lock().unwrap().live);
+        if let Err(e) = guard.apply_update((*live).clone()) {
+            rosrust::ros_err!("obstacles: {e}: holding the arm until a usable message");
         }
         guard
     }
@@ -729,8 +872,11 @@ impl Node {
             return None;
         }
         *seen = version;
-        match self.current_guard().check_path(&rest()) {
+        match self.current_guard().check_motion(&rest()) {
             Ok(_) => None,
+            Err(MotionBlocked::Hold(why)) => {
+                Some(format!("the obstacles input cannot be used safely ({why}): the motion cannot go on"))
+            }
             Err(c) => Some(format!("a live sphere blocks the motion still to run: {c}")),
         }
     }
@@ -747,6 +893,11 @@ impl Node {
         q_path: &[JointVector],
     ) -> Result<(), String> {
         let guard = self.current_guard();
+        if let Some(why) = guard.hold() {
+            let why = format!("{}: refused before moving (robot_enable not called, nothing sent): the obstacles input cannot be used safely: {why}", msg.path_file);
+            self.out.stopped(StatusCode::StoppedCollision, &why, None);
+            return Err(why);
+        }
         if guard.spheres().is_empty() {
             rosrust::ros_info!("clearance guard: no spheres (no ~scene, none on `obstacles` yet): it will check live ones as they come");
             return Ok(());
@@ -895,7 +1046,7 @@ impl Node {
 
     /// The paper's traditional route (Fig. 13): each data-file point as its own
     /// joint_path_command (current position -> IK of the point, zero velocities), awaited.
-    fn run_position(&self, msg: &ReferenceMsg) -> Exit {
+    fn run_position(&self, msg: &ReferenceMsg, points: &[PathPoint]) -> Exit {
         let p = &self.params;
         let rd = self.rd;
         let client =
@@ -918,11 +1069,12 @@ impl Node {
             Some(j) => j.q,
             None => return Exit::Fault("no joint_states".into()),
         };
-        for (i, point) in msg.path_points.iter().enumerate() {
+        for (i, path_point) in points.iter().enumerate() {
+            let point = Point { x: path_point.position_m.x, y: path_point.position_m.y, z: path_point.position_m.z };
+            let point = &point;
             // The point's own orientation (the data file's rpy) when the reference tracks them.
-            let rd = match msg.path_orientations.get(i).filter(|_| msg.per_point_orientation).and_then(unit_quaternion)
-            {
-                Some(q) => *q.to_rotation_matrix().matrix(),
+            let rd = match path_point.rpy_rad.filter(|_| msg.per_point_orientation) {
+                Some(a) => *UnitQuaternion::from_euler_angles(a.x, a.y, a.z).to_rotation_matrix().matrix(),
                 None => rd,
             };
             let q_goal = match position::point_configuration(
@@ -960,13 +1112,13 @@ impl Node {
             let q_now = position::move_start(last_sent, &q_measured, &q_rest, PATH_START_TOLERANCE_RAD);
             // The joint-space move to the point against every sphere known now (the controller
             // interpolates it in the joints).
-            if let Err(c) = self.current_guard().check_path(&[q_now, q_goal]) {
+            if let Err(c) = self.current_guard().check_motion(&[q_now, q_goal]) {
                 let why = format!("position mode: the move to path point {i} ({:.4}, {:.4}, {:.4}) would take the arm too close to a sphere: {c}; not sent", point.x, point.y, point.z);
                 self.out.stopped(StatusCode::StoppedCollision, &why, None);
                 return Exit::Fault(why);
             }
             // Duration: the planned Δt, or longer if a joint would exceed its velocity limit.
-            let planned = (i > 0).then(|| msg.path_times_s[i] - msg.path_times_s[i - 1]);
+            let planned = (i > 0).then(|| points[i - 1].dt_s);
             let duration = position::move_duration_s(planned, &q_now, &q_goal, &limiter_v);
             let traj = JointTrajectory {
                 header: Header::default(),
@@ -1051,13 +1203,13 @@ impl Node {
             }
         }
         let total = start.elapsed().as_secs_f64();
-        let planned = msg.path_times_s.last().copied().unwrap_or(0.0);
+        let planned: f64 = points.iter().rev().skip(1).map(|p| p.dt_s).sum();
         rosrust::ros_info!(
             "position mode: {} points in {:.2} s (planned {:.2} s, {:.2} s per point)",
-            msg.path_points.len(),
+            points.len(),
             total,
             planned,
-            total / msg.path_points.len().max(1) as f64
+            total / points.len().max(1) as f64
         );
         self.out.stopped(StatusCode::Done, "goal reached (position mode)", None);
         Exit::Done
@@ -1135,8 +1287,11 @@ impl Node {
         // The whole trajectory against every sphere known now, before it is sent (the controller
         // executes it as sent: live spheres that come later are not checked in this mode).
         let q_points: Vec<JointVector> = ahead.samples.iter().map(|s| s.q_rad).collect();
-        if let Err(c) = self.current_guard().check_path(&q_points) {
-            let why = format!("trajectory mode: the computed trajectory would take the arm too close to a sphere at point {} (t = {:.3} s): {c}; nothing sent", c.segment + 1, (c.segment + 1) as f64 * p.period_s);
+        if let Err(c) = self.current_guard().check_motion(&q_points) {
+            let why = match c.segment() {
+                Some(k) => format!("trajectory mode: the computed trajectory would take the arm too close to a sphere at point {} (t = {:.3} s): {c}; nothing sent", k + 1, (k + 1) as f64 * p.period_s),
+                None => format!("trajectory mode: {c}; nothing sent"),
+            };
             self.out.stopped(StatusCode::StoppedCollision, &why, None);
             return Exit::Fault(why);
         }
@@ -1429,19 +1584,35 @@ fn setup() -> Result<Setup, String> {
         );
     }
     {
-        // Live spheres for the clearance guard: a message is applied whole or refused whole
-        // (logged naming the marker and the field); the last valid set stays.
+        // Live obstacles for the clearance guard: each message parsed and applied here, in the
+        // subscriber's thread (refused markers logged by index and field, the others apply;
+        // what cannot be used safely holds the arm), then swapped in whole under the lock.
         let shared = shared.clone();
         let frame = params.base_frame.clone();
+        let set = Mutex::new(LiveSet::new(params.guard.max_live_spheres));
         subs.push(
             rosrust::subscribe(obstacles::TOPIC, 10, move |msg: rosrust_msg::visualization_msgs::MarkerArray| {
-                let mut s = shared.lock().unwrap();
-                match obstacles::apply_to_set(&mut s.live, &frame, &msg) {
-                    Ok(()) => s.live_version += 1,
-                    Err(e) => {
-                        rosrust::ros_err!("obstacles: message refused, the last valid set stays: {e}");
-                    }
+                let (report, update) = {
+                    let mut set = set.lock().unwrap();
+                    let report = obstacles::apply_to_set(&mut set, &frame, &msg);
+                    (report, Arc::new(set.snapshot()))
+                };
+                const LOGGED: usize = 10;
+                for e in report.refused.iter().take(LOGGED) {
+                    rosrust::ros_err!("obstacles: marker refused and skipped (the message's other markers apply): {e}");
                 }
+                if report.refused.len() > LOGGED {
+                    rosrust::ros_err!(
+                        "obstacles: {} more markers of the message refused",
+                        report.refused.len() - LOGGED
+                    );
+                }
+                if let Some(why) = &update.hold {
+                    rosrust::ros_err!("obstacles: holding the arm until a usable message: {why}");
+                }
+                let mut s = shared.lock().unwrap();
+                s.live = update;
+                s.live_version += 1;
             })
             .map_err(|e| format!("subscribe {}: {e}", obstacles::TOPIC))?,
         );
@@ -1521,20 +1692,31 @@ fn run() -> Result<Exit, String> {
         ));
     }
     let msg = shared.lock().unwrap().reference.clone().expect("waited");
-    let reference = reference_from_msg(&msg)?;
+    let mut reference = reference_from_msg(&msg)?;
     node.rd = node.desired_rotation(&msg);
     if reference.has_orientation_track() {
         rosrust::ros_info!("{}: the tool orientation follows the reference point by point (the data file's roll/pitch/yaw, {:.3} rad of turn in total)", msg.path_file, reference.path_angle_rad());
     }
+    // Away from the start: the approach planned and prepended (or refused).
+    let mut path = msg_path(&msg, reference.period_s());
+    if let Some((r, p)) = node.plan_approach(&msg, &reference, &path)? {
+        reference = r;
+        path = p;
+    }
     // Before anything moves: the whole reference checked; a degenerate path ends here.
-    let q_path = match node.preflight(&msg, &reference)? {
-        Preflight::Go(q_path) => q_path,
+    let q_path = match node.preflight(&msg, &reference, &path)? {
+        Preflight::Go(q_path, retimed) => {
+            if let Some(r) = retimed {
+                reference = r;
+            }
+            q_path
+        }
         Preflight::AlreadyAtGoal => return Ok(node.finish_at_goal()),
     };
     node.clearance_preflight(&msg, &reference, &q_path)?;
     node.enable()?;
     if node.params.mode == Mode::Position {
-        return Ok(node.run_position(&msg));
+        return Ok(node.run_position(&msg, &path.0));
     }
     let limiter = node.limiter.clone();
     if node.params.mode == Mode::Trajectory {
@@ -1565,6 +1747,30 @@ fn run() -> Result<Exit, String> {
     Ok(node.run_streaming(tracker))
 }
 
+/// The launch's death (the parent killed, even with SIGKILL; the master gone) takes the Ctrl-C
+/// path (`dik::launch_watch`): SIGTERM from the kernel, and a thread polling the parent (every
+/// 0.2 s) and the master (every 1 s).
+fn watch_launch() {
+    if let Err(e) = launch_watch::request_parent_death_signal() {
+        rosrust::ros_warn!("{e}: the launch's death is seen by polling the parent only");
+    }
+    let mut watch = launch_watch::LaunchWatch::new(launch_watch::parent_pid());
+    std::thread::spawn(move || {
+        let mut k = 0u64;
+        while !SIGNALLED.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(200));
+            k += 1;
+            let master = (k % 5 == 0).then(|| rosrust::param("/rosdistro").is_some_and(|p| p.exists().is_ok()));
+            if let Some(lost) = watch.observe(launch_watch::parent_pid(), master) {
+                rosrust::ros_err!("{lost}: stopping the arm (as on SIGINT/SIGTERM)");
+                eprintln!("smooth_trajectory_generation: {lost}: stopping the arm");
+                SIGNALLED.store(true, Ordering::SeqCst);
+                break;
+            }
+        }
+    });
+}
+
 fn main() {
     // Our own SIGINT/SIGTERM handler: the loop must stop the arm before the node goes away.
     if let Err(e) = rosrust::try_init_with_options("smooth_trajectory_generation", false) {
@@ -1575,6 +1781,29 @@ fn main() {
         eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
         std::process::exit(1);
     }
+    // Real-time scheduling, before the subscriptions' threads are started (they inherit it).
+    match param_f64("~realtime_priority", 50.0) {
+        Ok(p) if (0.0..=99.0).contains(&p) && p.fract() == 0.0 => {
+            let rt = realtime::request(p as i32);
+            if rt.is_full() {
+                rosrust::ros_info!("{rt}");
+            } else {
+                rosrust::ros_warn!("{rt}: under load the loop may miss cycles (SCHED_FIFO needs CAP_SYS_NICE or `ulimit -r`, the memory lock `ulimit -l unlimited`)");
+            }
+        }
+        Ok(p) => {
+            eprintln!("smooth_trajectory_generation: parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)");
+            rosrust::ros_err!(
+                "parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)"
+            );
+            std::process::exit(1);
+        }
+        Err(e) => {
+            rosrust::ros_err!("{e}");
+            std::process::exit(1);
+        }
+    }
+    watch_launch();
     let code = match run() {
         Ok(Exit::Done) => 0,
         Ok(Exit::Signal) => 0,

@@ -14,6 +14,24 @@
                  the path ahead of the tool: the arm halts before it (HALT_FOR_COLLISION); the
                  peer deletes it (DELETEALL): the arm resumes and reaches the goal, the node
                  ends by itself.
+  cube_and_sphere
+                 the same path; mid-run ONE message with a CUBE beside the path, a refused marker
+                 (NaN scale) and a valid sphere on the path ahead: the refused marker is named
+                 (index and field) and skipped, the others apply: the arm halts at the margin
+                 before the sphere (HALT_FOR_COLLISION naming it). Then the sphere deleted and a
+                 marker in frame `world` (cannot be resolved): the guard holds the arm, saying
+                 so on ~status; DELETEALL: the arm resumes and reaches the goal.
+  polyline       a data file whose dt are all 1e-4 s (~planned_path_file: the same points as
+                 planned): path_planning_input re-times it so every point is a sample (a WARN
+                 with the exact delay); the tool follows the planned polyline within 1 mm all the
+                 way to the goal, the whole arm clear of the scene.
+  approach       the mock starts at the paper goal (~initial_positions), the whole-arm paper path
+                 with the paper scene: the node plans the approach to the path's start (the
+                 whole-arm planner), checks it with the path and runs both: the whole arm clear
+                 of the scene all the way, the tool at the path's start on the way, the goal reached.
+  many_markers   mid-run ONE message of 10,000 markers (10,000 modifications of 32 spheres far
+                 from the arm): the node's joint_command keeps its period (header stamps: no gap
+                 over 30 ms around the message), the 32 spheres apply, the goal is reached.
   live_trajectory
                  the same path in ~mode: trajectory (sent as one joint_path_command): the
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
@@ -46,7 +64,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from motomini_dik.msg import TrackingStatus
+from motomini_dik.msg import Reference, TrackingStatus
 
 NODE = "/smooth_trajectory_generation"
 # Numerical tolerance between the two models (m).
@@ -172,8 +190,9 @@ class Guard(unittest.TestCase):
         centre_y = self.spheres[0][0][1]
         self.assertGreater(min(self.arm.tool(j[1])[1] for j in self.rec.get("joints")), centre_y)
 
-    def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012):
-        """A live sphere on the path where the plan puts the tool `ahead_s` from now."""
+    def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012, others=()):
+        """A live sphere on the path where the plan puts the tool `ahead_s` from now (with the
+        markers `others` in the same message)."""
         total = sum(dt for _, dt in self.path[:-1])
         elapsed = time.time() - t_move + ahead_s
         acc, ahead = 0.0, self.path[-1][0]
@@ -184,7 +203,7 @@ class Guard(unittest.TestCase):
             acc += dt
         self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
         t_live = time.time()
-        self.obstacles.publish(MarkerArray(markers=[sphere_marker(7, ahead, radius)]))
+        self.obstacles.publish(MarkerArray(markers=list(others) + [sphere_marker(7, ahead, radius)]))
         print("live sphere at %s r %.3f m, %.2f s into the motion" % (["%.3f" % v for v in ahead], radius, t_live - t_move))
         return (list(ahead), radius), t_live
 
@@ -207,6 +226,136 @@ class Guard(unittest.TestCase):
               % (worst[0] * 1e3, with_live[0] * 1e3, with_live[1], self.margin * 1e3))
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertGreaterEqual(with_live[0], self.margin - MODEL_TOLERANCE_M)
+
+    def check_cube_and_sphere(self):
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        # 1. One message: a CUBE beside the path (4 cm sides, bounded by a 34.6 mm sphere), a
+        #    marker with a NaN scale, a valid sphere on the path ahead.
+        cube = sphere_marker(3, [-0.2, 0.2, 0.2], 0.02)
+        cube.type = Marker.CUBE
+        cube_bound = ([-0.2, 0.2, 0.2], 0.5 * math.sqrt(3) * 0.04)
+        bad = sphere_marker(1, [0.15, 0.0, 0.05], float("nan"))
+        live, t_live = self.drop_sphere_ahead(t_move, others=[cube, bad])
+        wait_for(lambda: any("markers[1]" in e and "scale.x is NaN" in e and "skipped" in e for e in self.errors(t_live)), 10, "the NaN marker refused by index and field")
+        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
+        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
+        print("halted: %s" % halt[2])
+        self.assertIn('live sphere (ns "live", id 7)', halt[2])
+        time.sleep(1.0)
+        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 0.8]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        at_halt = self.min_clearance([j for j in self.rec.get("joints") if j[0] >= t_live], [live])
+        print("clearance to the live sphere while halted: %.3f mm (margin %.1f mm)" % (at_halt[0] * 1e3, self.margin * 1e3))
+        self.assertGreaterEqual(at_halt[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(at_halt[0], self.margin + 3e-3, "halted at the margin, by the sphere")
+        # 2. The sphere deleted, a marker in a frame that cannot be resolved: held, said on ~status.
+        t_world = time.time()
+        gone = sphere_marker(7, [0, 0, 0], 0.01, action=Marker.DELETE)
+        world = sphere_marker(9, [0.3, 0.3, 0.3], 0.01, frame="world")
+        self.obstacles.publish(MarkerArray(markers=[gone, world]))
+        wait_for(lambda: any(s[0] >= t_world and "cannot be used safely" in s[2] and "world" in s[2] for s in self.rec.get("statuses")), 10, "the hold on ~status")
+        hold = [s for s in self.rec.get("statuses") if s[0] >= t_world and "cannot be used safely" in s[2]][0]
+        print("held: %s" % hold[2])
+        self.assertEqual(hold[1], TrackingStatus.HALT_FOR_COLLISION)
+        time.sleep(1.0)
+        held = [j for j in self.rec.get("joints") if j[0] > t_world + 0.5]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is held")
+        # 3. DELETEALL: usable again, the arm resumes and reaches the goal.
+        t_clear = time.time()
+        everything = Marker()
+        everything.header = Header(frame_id="base", stamp=rospy.Time.now())
+        everything.action = Marker.DELETEALL
+        self.obstacles.publish(MarkerArray(markers=[everything]))
+        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        joints = self.rec.get("joints")
+        worst = self.min_clearance(joints, self.spheres)
+        with_cube = self.min_clearance([j for j in joints if t_live + 0.1 <= j[0] <= t_clear], [cube_bound])
+        print("min whole-arm clearance: scene %.3f mm, cube bound %.3f mm" % (worst[0] * 1e3, with_cube[0] * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertGreaterEqual(with_cube[0], self.margin - MODEL_TOLERANCE_M)
+
+    def check_approach(self):
+        t0 = time.time()
+        wait_for(lambda: self.moving(t0), 120, "the arm to move")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 120, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        logs = [l[3] for l in self.rec.get("logs") if l[2] == NODE and l[3].startswith("approach: ")]
+        print("node: %s" % (logs[0] if logs else "(approach line logged before the peer subscribed)"))
+        joints = self.rec.get("joints")
+        start, goal = self.path[0][0], self.path[-1][0]
+        dist = lambda a, b: math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+        first = self.arm.tool(joints[0][1])
+        self.assertLess(dist(first, goal), 1e-3, "the arm started at the goal")
+        nearest_start = min(dist(self.arm.tool(j[1]), start) for j in joints)
+        worst = self.min_clearance(joints, self.spheres)
+        final = dist(self.arm.tool(joints[-1][1]), goal)
+        print("tool came within %.3f mm of the path's start; whole-arm clearance %.3f mm (link %s, obstacle %d) over %d states; final error %.3f mm"
+              % (nearest_start * 1e3, worst[0] * 1e3, worst[1], worst[2], len(joints), final * 1e3))
+        self.assertLess(nearest_start, 1e-3)
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(final, 0.5e-3)
+
+    def check_many_markers(self):
+        from trajectory_msgs.msg import JointTrajectory
+        stamps = []
+        rospy.Subscriber("/joint_command", JointTrajectory, lambda m: stamps.append(m.header.stamp.to_sec()) if m.points else None, queue_size=1000)
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        wait_for(lambda: time.time() > moving[0][0] + 2.0, 10, "2 s of motion")
+        markers = []
+        for i in range(10000):
+            m = sphere_marker(i % 32, [-0.3 + 0.01 * (i % 32), 0.4, 0.3], 0.01)
+            markers.append(m)
+        t_pub = rospy.Time.now().to_sec()
+        self.obstacles.publish(MarkerArray(markers=markers))
+        time.sleep(2.0)
+        around = sorted(s for s in stamps if t_pub - 0.5 <= s <= t_pub + 1.5)
+        gaps = [b - a for a, b in zip(around, around[1:])]
+        print("joint_command around the 10,000-marker message: %d points, largest gap %.1f ms, median %.1f ms"
+              % (len(around), max(gaps) * 1e3, sorted(gaps)[len(gaps) // 2] * 1e3))
+        self.assertGreater(len(around), 40)
+        self.assertLess(max(gaps), 0.030)
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+
+    def check_polyline(self):
+        t0 = time.time()
+        wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        planned = [p for p, _ in read_path(rospy.get_param("~planned_path_file"))]
+        # The latched reference: every path point a sample, each move one 25 ms period.
+        ref = rospy.wait_for_message("/reference", Reference, timeout=10)
+        print("reference: %d samples over %.3f s for %d path points (planned %.4f s)"
+              % (len(ref.points), ref.duration_s, len(planned), sum(dt for _, dt in self.path[:-1])))
+        self.assertEqual(len(ref.points), len(planned))
+        self.assertAlmostEqual(ref.duration_s, (len(planned) - 1) * ref.period_s, places=6)
+        for rp, p in zip(ref.points, planned):
+            self.assertLess(math.dist([rp.position.x, rp.position.y, rp.position.z], p), 1e-6)
+
+        def off(p):
+            best = float("inf")
+            for a, b in zip(planned[:-1], planned[1:]):
+                ab = [y - x for x, y in zip(a, b)]
+                n2 = sum(v * v for v in ab)
+                t = 0.0 if n2 == 0 else max(0.0, min(1.0, sum((pi - ai) * v for pi, ai, v in zip(p, a, ab)) / n2))
+                best = min(best, math.sqrt(sum((pi - ai - t * v) ** 2 for pi, ai, v in zip(p, a, ab))))
+            return best
+        joints = self.rec.get("joints")
+        worst = max(off(self.arm.tool(j[1])) for j in joints)
+        clear = self.min_clearance(joints, self.spheres)
+        final = self.arm.tool(joints[-1][1])
+        err = math.sqrt(sum((a - b) ** 2 for a, b in zip(final, planned[-1])))
+        print("tool off the planned polyline at most %.3f mm over %d joint states; whole-arm clearance %.3f mm (link %s); final error %.3f mm"
+              % (worst * 1e3, len(joints), clear[0] * 1e3, clear[1], err * 1e3))
+        self.assertLess(worst, 1e-3)
+        self.assertGreaterEqual(clear[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(err, 0.5e-3)
 
     def check_live_sphere(self):
         t0 = time.time()

@@ -12,18 +12,20 @@ mod common;
 use alloc::allocations;
 use common::*;
 use motomini_dik::datafile::{self, PathPoint};
-use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere};
+use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
 use motomini_dik::dik::session::{
     LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
 };
 use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use motomini_dik::dik::supervisor::RECENT_LEN;
-use motomini_dik::dik::{JointLimiter, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::firmware::firmware_start_tolerance_rad;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene, Sphere};
 use motomini_dik::reference::Reference;
+use motomini_dik::results::metrics::{error_series, error_series_on_clock, TrackingMetrics, CONVERGENCE_THRESHOLD_M};
+use motomini_dik::results::Trajectory;
 use nalgebra::Vector3;
 
 const PERIOD_S: f64 = 0.025;
@@ -84,6 +86,8 @@ struct Rig<A> {
     statuses: Vec<(f64, StatusCode, String)>,
     /// Times of the cycles that streamed a point (after a start point).
     streamed: Vec<f64>,
+    /// Every measurement the node would publish on `~tracking_error`.
+    measured: Vec<Measured>,
 }
 
 struct Setup {
@@ -140,7 +144,16 @@ fn rig_with<A: SimArm>(setup: Setup, arm: A) -> Rig<A> {
     for k in 0..RECENT_LEN {
         driver.tick(-((RECENT_LEN - k) as f64) * PERIOD_S);
     }
-    Rig { session, driver, chain, goal_m, t: -PERIOD_S, statuses: Vec::new(), streamed: Vec::new() }
+    Rig {
+        session,
+        driver,
+        chain,
+        goal_m,
+        t: -PERIOD_S,
+        statuses: Vec::new(),
+        streamed: Vec::new(),
+        measured: Vec::new(),
+    }
 }
 
 impl<A: SimArm> Rig<A> {
@@ -160,6 +173,9 @@ impl<A: SimArm> Rig<A> {
             }
             if d.cycle.is_some() {
                 self.streamed.push(t);
+            }
+            if let Some((m, _)) = &d.measured {
+                self.measured.push(*m);
             }
         }
         if let Outcome::Stopped(stop) = &outcome {
@@ -526,16 +542,46 @@ fn live_obstacles_go_to_the_guard_and_an_invalid_set_is_refused() {
     let mut r = rig(Setup { guard: Some(guard), ..Setup::default() });
     r.run_into_path(0.01);
     let far = Sphere { center_m: Vector3::new(-0.3, -0.3, 0.3), radius_m: 0.02 };
-    r.driver.live = Some(vec![LiveSphere { ns: "test".into(), id: 1, sphere: far }]);
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere { ns: "test".into(), id: 1, sphere: far }], hold: None });
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Info, "clearance guard: 1 live sphere(s) from `obstacles`"), 1);
     assert_eq!(r.session.tracker_mut().guard_mut().unwrap().live().len(), 1);
     let bad = Sphere { center_m: Vector3::new(0.3, 0.3, 0.3), radius_m: -1.0 };
-    r.driver.live = Some(vec![LiveSphere { ns: "test".into(), id: 2, sphere: bad }]);
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere { ns: "test".into(), id: 2, sphere: bad }], hold: None });
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Error, "obstacles: live[0] (ns \"test\", id 2): "), 1);
-    assert_eq!(r.logged(LogLevel::Error, "(the last valid set stays)"), 1);
+    assert_eq!(r.logged(LogLevel::Error, "holding the arm until a usable message"), 1);
     assert_eq!(r.session.tracker_mut().guard_mut().unwrap().live()[0].id, 1);
+    // Held: the arm does not move, `~status` says why, every cycle.
+    let mut held_tool = None;
+    for k in 0..40 {
+        assert!(matches!(r.cycle(), Outcome::Continue));
+        let (_, code, message) = r.statuses.last().unwrap();
+        assert_eq!(*code, StatusCode::HaltForCollision, "{message}");
+        assert!(message.contains("the obstacles input cannot be used safely"), "{message}");
+        if k == 20 {
+            held_tool = Some(r.tool_m()); // after the plant's delay
+        }
+    }
+    assert!((r.tool_m() - held_tool.unwrap()).norm() < 1e-6, "the arm moved while held");
+    // A usable set lifts the hold; a hold from the subscriber (an unresolvable frame) holds again.
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere { ns: "test".into(), id: 1, sphere: far }], hold: None });
+    assert!(matches!(r.cycle(), Outcome::Continue));
+    assert_eq!(r.logged(LogLevel::Info, "obstacles: usable again, the hold is lifted"), 1);
+    r.driver.live = Some(LiveUpdate {
+        spheres: vec![],
+        hold: Some("markers[0] (ns \"w\", id 1): header.frame_id is `world`".into()),
+    });
+    assert!(matches!(r.cycle(), Outcome::Continue));
+    assert_eq!(
+        r.logged(LogLevel::Error, "obstacles: holding the arm until a usable message: markers[0] (ns \"w\", id 1)"),
+        1
+    );
+    r.driver.live = Some(LiveUpdate { spheres: vec![], hold: None });
+    assert!(matches!(r.cycle(), Outcome::Continue));
     let outcome = r.run_to_end(40.0);
     assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
 }
@@ -581,4 +627,80 @@ fn a_streaming_cycle_does_not_allocate() {
         assert_eq!(streamed, 200, "guard {with_guard}: every cycle streamed");
         assert_eq!(n, 0, "guard {with_guard}: {n} allocations in 200 streaming cycles");
     }
+}
+
+#[test]
+fn tracking_error_and_the_bag_figure_agree_from_the_same_stamps() {
+    // A run whose reference clock pauses (stale state, ~on_fault: wait, then a restart): the
+    // node's reference time is not the stamp less one origin any more.
+    let mut r = rig(on_fault(OnFault::Wait, NOISE_RAD));
+    r.run_into_path(0.02);
+    let t_fault = r.t;
+    r.driver.silent_until_s = t_fault + 1.0;
+    let outcome = r.run_to_end(60.0);
+    assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
+    let reference = r.session.tracker().reference().clone();
+    let planned = Trajectory::new(
+        reference.samples().iter().map(|s| s.time_s).collect(),
+        reference.samples().iter().map(|s| s.position_m).collect(),
+    )
+    .unwrap();
+    // What a bag of the run holds: the joint states' tool positions by stamp, and each
+    // tracking_error's stamp, reference_time_s (-1: none) and position_norm_m.
+    // (One measurement a joint state: a repeated stamp adds nothing, as in bag.rs.)
+    let mut ms = r.measured.clone();
+    ms.dedup_by(|b, a| b.stamp_s <= a.stamp_s);
+    let ms = &ms;
+    let actual =
+        Trajectory::new(ms.iter().map(|m| m.stamp_s).collect(), ms.iter().map(|m| m.actual_position_m).collect())
+            .unwrap();
+    let clock: Vec<(f64, f64)> = ms.iter().map(|m| (m.stamp_s, m.reference_time_s.unwrap_or(-1.0))).collect();
+    let reported: Vec<f64> = ms.iter().map(|m| m.error.fixed_rows::<3>(0).norm()).collect();
+    let recomputed = error_series_on_clock(&planned, &actual, &clock);
+    let worst_diff = recomputed.iter().zip(&reported).map(|((_, _, e), n)| (e - n).abs()).fold(0.0, f64::max);
+    let max_node = reported
+        .iter()
+        .zip(ms)
+        .filter(|(_, m)| m.reference_time_s.is_some_and(|t| t <= reference.duration_s()))
+        .map(|(e, _)| *e)
+        .fold(0.0, f64::max);
+    let m = TrackingMetrics::compute_on_clock(&planned, &actual, &clock, CONVERGENCE_THRESHOLD_M);
+    // The old figure: one origin (the first clock entry) for the whole run.
+    let origin = ms.iter().find_map(|m| m.reference_time_s.map(|t| m.stamp_s - t)).unwrap();
+    let shifted =
+        Trajectory::new(actual.times_s().iter().map(|t| t - origin).collect(), actual.positions_m().to_vec()).unwrap();
+    let old = error_series(&planned, &shifted)
+        .iter()
+        .filter(|(t, _)| *t <= reference.duration_s())
+        .map(|(_, e)| *e)
+        .fold(0.0, f64::max);
+    println!(
+        "{} measurements: node max {:.4} mm, bag figure on the node's clock {:.4} mm (largest per-sample difference {:.2e} m); one origin for the run: {:.4} mm",
+        ms.len(),
+        max_node * 1e3,
+        m.max_error_in_motion_m * 1e3,
+        worst_diff,
+        old * 1e3
+    );
+    assert!(worst_diff < 1e-9, "{worst_diff}");
+    assert!((m.max_error_in_motion_m - max_node).abs() < 1e-4, "{} vs {max_node}", m.max_error_in_motion_m);
+    assert!(old > m.max_error_in_motion_m + 1e-3, "the single-origin figure differs after the pause: {old}");
+}
+
+#[test]
+fn a_stall_of_the_node_itself_is_not_stale_state() {
+    let mut r = rig(Setup::default());
+    r.run_into_path(0.02);
+    // The node's threads get no CPU for 0.3 s (two CPU hogs): no cycle, no joint state read;
+    // the controller goes on. The loop wakes before its subscriber has read the backlog: the
+    // last joint state is 0.3 s old, but the loop has missed no controller cycle of its own.
+    r.t += 0.3;
+    let t = r.t;
+    if let SessionStep::Stopped(stop) = r.session.cycle(t, &mut r.driver) {
+        panic!("a stall of the node stopped the arm: {}", stop.why);
+    }
+    let outcome = r.run_to_end(40.0);
+    assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
+    assert!(r.statuses.iter().all(|s| s.1 != StatusCode::StoppedStaleState));
+    assert!(r.final_error_m() < 0.0005, "{}", r.final_error_m());
 }

@@ -1,11 +1,15 @@
 //! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop differential inverse
 //! kinematics with a damped least-squares Jacobian inverse, as plain library code.
 //!
+//! - [`approach`]: the approach to the path's start, planned and checked as part of the motion;
 //! - [`law`]: task error, task velocity and presets (eqs. 19, 21, 22, 23);
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add);
+//! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
+//! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
+//! - [`launch_watch`]: the launch's death (parent, master) taking the Ctrl-C path;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
 //! - [`guard`]: the online whole-arm clearance guard (slow near obstacles, halt before the margin);
@@ -20,12 +24,16 @@
 //! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
+pub mod approach;
 pub mod feasibility;
 pub mod guard;
 pub mod latency;
+pub mod launch_watch;
 pub mod law;
 pub mod limits;
 pub mod position;
+pub mod realtime;
+pub mod retime;
 pub mod session;
 pub mod sim;
 pub mod singularity;
