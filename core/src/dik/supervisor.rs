@@ -339,6 +339,7 @@ mod tests {
             in_error: false,
             in_motion: false,
             error_code: 0,
+            invalid: None,
         });
         // 0.3 s old, but the loop has run only 1 cycle since (it was stalled itself): not stale.
         assert_eq!(f.stop_reason_counted(1.3, 0.2, (1, 1), 8, 1.0), None);
