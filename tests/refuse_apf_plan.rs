@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 use motomini_dik::datafile;
 use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
 use motomini_dik::dik::JointLimiter;
-use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
+use motomini_dik::kinematics::{tool_down_rotation, Chain};
 use motomini_dik::reference::Reference;
 
 fn tmp_dir(name: &str) -> PathBuf {
@@ -90,14 +90,7 @@ fn allow_infeasible_writes_the_path_with_a_warning_in_its_header() {
     let chain = Chain::motomini().unwrap();
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let q0 = JointVector::from_column_slice(&[
-        0.4500297738086902,
-        0.4612176557953227,
-        -0.13579926600132586,
-        0.0,
-        0.5970169217966892,
-        -0.4500297738086963,
-    ]);
+    let q0 = motomini_dik::robot::paper_start_q();
     let e =
         check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap_err();
     assert_eq!(e.line(), Some(8), "{e}");
@@ -120,14 +113,7 @@ fn a_written_path_passes_the_pass_the_node_runs_and_its_lines_are_the_files() {
     let chain = Chain::motomini().unwrap();
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    let q0 = JointVector::from_column_slice(&[
-        0.4500297738086902,
-        0.4612176557953227,
-        -0.13579926600132586,
-        0.0,
-        0.5970169217966892,
-        -0.4500297738086963,
-    ]);
+    let q0 = motomini_dik::robot::paper_start_q();
     check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap();
 }
 

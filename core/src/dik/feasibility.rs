@@ -524,14 +524,7 @@ mod tests {
         let chain = Chain::motomini().unwrap();
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         // The mock's start pose: the paper's start, tool down.
-        let q = JointVector::from_column_slice(&[
-            0.4500297738086902,
-            0.4612176557953227,
-            -0.13579926600132586,
-            0.0,
-            0.5970169217966892,
-            -0.4500297738086963,
-        ]);
+        let q = crate::robot::paper_start_q();
         (chain, limiter, *tool_down_rotation().matrix(), q)
     }
 
