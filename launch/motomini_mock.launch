@@ -17,6 +17,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait"/>
   <arg name="scene" default="none" doc="scene YAML for the online clearance guard (none: only live spheres from the obstacles topic; a relative path is taken from the folder roslaunch started in). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
   <arg name="on_path_collision" default="yaml" doc="refuse or guard (tracking.launch)"/>
+  <arg name="approach" default="yaml" doc="plan or refuse the approach to the path's start (tracking.launch)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
   <arg name="latency" default="yaml" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
   <arg name="noise" default="yaml" doc="mock only: joint position noise (rad, sd)"/>
@@ -49,6 +50,7 @@
     <arg name="on_fault" value="$(arg on_fault)"/>
     <arg name="scene" value="$(arg scene)"/>
     <arg name="on_path_collision" value="$(arg on_path_collision)"/>
+    <arg name="approach" value="$(arg approach)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="required" value="$(arg required)"/>

@@ -31,6 +31,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait; yaml: the yaml's"/>
   <arg name="scene" default="none" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (default) or guard"/>
+  <arg name="approach" default="yaml" doc="plan (the approach to the path's start planned and checked with the path) or refuse (tracking.launch)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
   <arg name="required" default="true" doc="end the launch when a tracking node ends (tests set false)"/>
   <arg name="rviz" default="false" doc="RViz: robot, obstacles, planned and actual path (launch/visualization.launch)"/>
@@ -66,6 +67,7 @@
     <arg name="on_fault" value="$(arg on_fault)"/>
     <arg name="scene" value="$(arg scene)"/>
     <arg name="on_path_collision" value="$(arg on_path_collision)"/>
+    <arg name="approach" value="$(arg approach)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="required" value="$(arg required)"/>
     <arg name="output" value="$(arg output)"/>

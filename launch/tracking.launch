@@ -13,6 +13,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait; yaml: the yaml's"/>
   <arg name="scene" default="none" doc="scene YAML whose spheres the online clearance guard keeps the whole arm clear of (arm.min_clearance_m); none: no static spheres (the `obstacles` topic still counts)"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt); yaml: the yaml's"/>
+  <arg name="approach" default="yaml" doc="arm away from the path's start: plan (planned, checked and run with the path: the whole-arm planner with a scene, else the straight tool line) or refuse (nothing moves); yaml: the yaml's"/>
   <arg name="exit_when_done" default="false" doc="end the trajectory node when the goal is reached"/>
   <arg name="output" default="screen" doc="screen or log: where the nodes' output goes"/>
   <arg name="required" default="true" doc="end the launch when a node ends (tests set false to watch the exit)"/>
@@ -34,6 +35,7 @@
     <param if="$(eval on_fault not in ('', 'yaml'))" name="on_fault" value="$(arg on_fault)"/>
     <param if="$(eval scene not in ('', 'none'))" name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
     <param if="$(eval on_path_collision not in ('', 'yaml'))" name="on_path_collision" value="$(arg on_path_collision)"/>
+    <param if="$(eval approach not in ('', 'yaml'))" name="approach" value="$(arg approach)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>
 </launch>
