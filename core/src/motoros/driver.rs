@@ -528,15 +528,26 @@ impl Driver {
     /// `why`: [`DriverEvent::Interrupted`] and [`DriverEvent::StreamEnded`]. True if something
     /// was running or moving.
     fn interrupt(&self, s: &mut State, why: &str) -> bool {
+        self.interrupt_point(s, why, None)
+    }
+
+    /// [`Driver::interrupt`], where `failed_point` (route, sequence) is a point whose request
+    /// failed on the link: that point belonged to a motion, so it is reported as interrupted
+    /// even when its stream ended while it was on the wire (e.g. by a full queue while the
+    /// link waited for the reply).
+    fn interrupt_point(&self, s: &mut State, why: &str, failed_point: Option<(&'static str, i32)>) -> bool {
         let (request, running) = match s.route {
             Route::Stream => ("joint_command point", true),
             Route::Path => ("joint_path_command point", true),
             Route::Idle => ("motion", false),
         };
-        if !(running || s.in_motion) {
+        if !(running || s.in_motion || failed_point.is_some()) {
             return false;
         }
-        let sequence = s.sequence.max(0);
+        let (request, sequence) = match failed_point {
+            Some((route, sequence)) if !running => (route, sequence),
+            _ => (request, s.sequence.max(0)),
+        };
         s.events.push(DriverEvent::Interrupted { request: request.into(), sequence, text: why.to_string() });
         if running {
             Self::clear_routes(s);
@@ -659,6 +670,11 @@ impl Driver {
     /// good, the next connection (at once if this one stood, [`Backoff::lost`]) begins with
     /// STOP_MOTION. The caller holds `link` (and has set it to None).
     fn link_lost(&self, now_s: f64, text: &str) {
+        self.link_lost_on(now_s, text, None)
+    }
+
+    /// [`Driver::link_lost`] by the failed request of `failed_point` (route, sequence), if a point.
+    fn link_lost_on(&self, now_s: f64, text: &str, failed_point: Option<(&'static str, i32)>) {
         let mut s = self.state();
         s.link_up = false;
         s.backoff.lost(now_s);
@@ -667,7 +683,7 @@ impl Driver {
             s.events.push(DriverEvent::LinkDown(line));
         }
         s.last_link_error = Some(text.to_string());
-        let _ = self.interrupt(&mut s, &format!("motion link lost: {text}"));
+        let _ = self.interrupt_point(&mut s, &format!("motion link lost: {text}"), failed_point);
         s.in_motion = false;
     }
 
@@ -740,7 +756,11 @@ impl Driver {
         };
         let text = format!("link fault: {fault}; connection closed, STOP_MOTION goes out first on a new one");
         *link = None;
-        self.link_lost(now_s, &text);
+        let failed_point = match what {
+            Request::Point { route, sequence } => Some((route, sequence)),
+            _ => None,
+        };
+        self.link_lost_on(now_s, &text, failed_point);
         Err(text)
     }
 
