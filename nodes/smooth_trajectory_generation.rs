@@ -284,10 +284,10 @@ fn read_params() -> Result<Params, String> {
     // The stream's own rules (the driver's queue and idle timeout); the message names the value.
     // (PointClock's messages start with the value's name: "stream_lead_s 5 must be ...".)
     if let Err(e) = PointClock::new(stream_lead_s, DEFAULT_STREAM_MAX_GAP_S) {
-        return Err(format!("parameter ~{}", e.replacen(' ', ": ", 1)));
+        return Err(format!("parameter ~{}", e.to_string().replacen(' ', ": ", 1)));
     }
     if let Err(e) = PointClock::new(DEFAULT_STREAM_LEAD_S, stream_max_gap_s) {
-        return Err(format!("parameter ~{}", e.replacen(' ', ": ", 1)));
+        return Err(format!("parameter ~{}", e.to_string().replacen(' ', ": ", 1)));
     }
     Ok(Params {
         mode,

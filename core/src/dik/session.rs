@@ -33,7 +33,7 @@ use crate::kinematics::JointVector;
 
 use super::guard::{GuardStep, LiveUpdate};
 use super::status::StatusCode;
-use super::stream::{PointClock, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
+use super::stream::{PointClock, PointClockError, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use super::supervisor::DriverFeedback;
 use super::timing::RunStats;
 use super::tracker::{Cycle, Measured, Phase, Tracker, TrackerError};
@@ -266,7 +266,7 @@ pub const STALE_HARD_FACTOR: f64 = 5.0;
 impl StreamingSession {
     /// A session for `tracker` (configured, with its guard if any; no stream open). Refuses
     /// stream settings [`PointClock::new`] refuses (its message).
-    pub fn new(tracker: Tracker, config: SessionConfig) -> Result<StreamingSession, String> {
+    pub fn new(tracker: Tracker, config: SessionConfig) -> Result<StreamingSession, PointClockError> {
         let clock = PointClock::new(config.stream_lead_s, config.stream_max_gap_s)?;
         let goal_m = tracker.reference().goal_m();
         let duration_s = tracker.reference().duration_s();

@@ -23,6 +23,31 @@ pub const DEFAULT_STREAM_LEAD_S: f64 = 0.05;
 /// Default longest silence after which a stream is not continued (s, `~stream_max_gap_s`).
 pub const DEFAULT_STREAM_MAX_GAP_S: f64 = 0.5;
 
+/// A stream setting [`PointClock::new`] refuses; the message starts with the setting's name.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum PointClockError {
+    /// `stream_lead_s` (s) negative, not finite, or as long as the driver's queue.
+    #[error("stream_lead_s {lead_s} must be >= 0 and below {} s (the driver's queue)", MAX_STREAM_LEAD_S)]
+    Lead { lead_s: f64 },
+    /// `stream_max_gap_s` (s) not in (0, [`DRIVER_IDLE_TIMEOUT_S`]).
+    #[error("stream_max_gap_s {max_gap_s} must be in (0, {DRIVER_IDLE_TIMEOUT_S}) s")]
+    MaxGap { max_gap_s: f64 },
+}
+
+impl PointClockError {
+    /// The setting refused (`stream_lead_s` or `stream_max_gap_s`).
+    pub fn setting(&self) -> &'static str {
+        match self {
+            PointClockError::Lead { .. } => "stream_lead_s",
+            PointClockError::MaxGap { .. } => "stream_max_gap_s",
+        }
+    }
+}
+
+/// The lead (s) below which the driver's queue ([`DRIVER_QUEUE_LEN`] points at 40 Hz) is never
+/// full of points ahead.
+const MAX_STREAM_LEAD_S: f64 = DRIVER_QUEUE_LEN as f64 / 40.0;
+
 /// Times the points of one stream.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointClock {
@@ -37,15 +62,12 @@ pub struct PointClock {
 
 impl PointClock {
     /// `lead_s` >= 0; `max_gap_s` in (0, 3.0).
-    pub fn new(lead_s: f64, max_gap_s: f64) -> Result<PointClock, String> {
+    pub fn new(lead_s: f64, max_gap_s: f64) -> Result<PointClock, PointClockError> {
         if !(lead_s.is_finite() && lead_s >= 0.0 && lead_s * 40.0 < DRIVER_QUEUE_LEN as f64) {
-            return Err(format!(
-                "stream_lead_s {lead_s} must be >= 0 and below {} s (the driver's queue)",
-                DRIVER_QUEUE_LEN as f64 / 40.0
-            ));
+            return Err(PointClockError::Lead { lead_s });
         }
         if !(max_gap_s > 0.0 && max_gap_s < DRIVER_IDLE_TIMEOUT_S) {
-            return Err(format!("stream_max_gap_s {max_gap_s} must be in (0, {DRIVER_IDLE_TIMEOUT_S}) s"));
+            return Err(PointClockError::MaxGap { max_gap_s });
         }
         Ok(PointClock { lead_s, max_gap_s, start_s: None, last_sent_s: 0.0, last_time_from_start_s: 0.0 })
     }
@@ -109,8 +131,15 @@ mod tests {
 
     #[test]
     fn bad_settings_are_refused() {
-        assert!(PointClock::new(-0.1, 0.5).is_err());
-        assert!(PointClock::new(0.6, 0.5).is_err());
-        assert!(PointClock::new(0.05, 3.0).is_err());
+        assert_eq!(PointClock::new(-0.1, 0.5), Err(PointClockError::Lead { lead_s: -0.1 }));
+        assert_eq!(PointClock::new(0.6, 0.5), Err(PointClockError::Lead { lead_s: 0.6 }));
+        let e = PointClock::new(0.05, 3.0).unwrap_err();
+        assert_eq!(e, PointClockError::MaxGap { max_gap_s: 3.0 });
+        assert_eq!(e.setting(), "stream_max_gap_s");
+        assert_eq!(e.to_string(), "stream_max_gap_s 3 must be in (0, 3) s");
+        assert_eq!(
+            PointClock::new(f64::NAN, 0.5).unwrap_err().to_string(),
+            "stream_lead_s NaN must be >= 0 and below 0.5 s (the driver's queue)"
+        );
     }
 }
