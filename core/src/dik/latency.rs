@@ -175,8 +175,17 @@ impl Default for EstimatorConfig {
     }
 }
 
+/// Latency estimator settings [`EstimatorConfig::validate`] refuses (all of them, as given).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("bad latency estimator settings {settings:?}")]
+pub struct EstimatorConfigError {
+    pub settings: EstimatorConfig,
+}
+
 impl EstimatorConfig {
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks `max_delay_s`, `step_s`, `window_s`, `smoothing` > 0 (`smoothing` <= 1),
+    /// `min_motion_rad` >= 0 and at most 1000 delay candidates.
+    pub fn validate(&self) -> Result<(), EstimatorConfigError> {
         let ok = self.max_delay_s > 0.0
             && self.step_s > 0.0
             && self.max_delay_s / self.step_s <= 1000.0
@@ -187,7 +196,7 @@ impl EstimatorConfig {
         if ok {
             Ok(())
         } else {
-            Err(format!("bad latency estimator settings {self:?}"))
+            Err(EstimatorConfigError { settings: *self })
         }
     }
 }

@@ -34,7 +34,7 @@ pub enum Preset {
 }
 
 /// A bad gain, damping or preset name.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum GainsError {
     #[error("gain {0} must be finite and > 0 (1/s)")]
     Gain(f64),

@@ -28,6 +28,17 @@ pub struct SingularityRule {
     pub max_extra_damping: f64,
 }
 
+/// A singularity rule [`SingularityRule::validate`] refuses.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SingularityRuleError {
+    /// Not `0 <= halt < warn` (both finite).
+    #[error("need 0 <= singularity_halt ({halt}) < singularity_warn ({warn})")]
+    Thresholds { halt: f64, warn: f64 },
+    /// `max_extra_damping` negative or not finite.
+    #[error("singularity_max_extra_damping {max_extra_damping} must be finite and >= 0")]
+    ExtraDamping { max_extra_damping: f64 },
+}
+
 impl Default for SingularityRule {
     fn default() -> Self {
         SingularityRule { warn: 0.02, halt: 0.004, max_extra_damping: 0.08 }
@@ -36,12 +47,12 @@ impl Default for SingularityRule {
 
 impl SingularityRule {
     /// Checks 0 <= halt < warn and k_max >= 0, all finite.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SingularityRuleError> {
         if !(self.halt.is_finite() && self.warn.is_finite() && self.halt >= 0.0 && self.halt < self.warn) {
-            return Err(format!("need 0 <= singularity_halt ({}) < singularity_warn ({})", self.halt, self.warn));
+            return Err(SingularityRuleError::Thresholds { halt: self.halt, warn: self.warn });
         }
         if !(self.max_extra_damping.is_finite() && self.max_extra_damping >= 0.0) {
-            return Err(format!("singularity_max_extra_damping {} must be finite and >= 0", self.max_extra_damping));
+            return Err(SingularityRuleError::ExtraDamping { max_extra_damping: self.max_extra_damping });
         }
         Ok(())
     }
@@ -106,6 +117,10 @@ mod tests {
             assert!(k >= last);
             last = k;
         }
-        assert!(SingularityRule { warn: 0.01, halt: 0.02, max_extra_damping: 0.1 }.validate().is_err());
+        let e = SingularityRule { warn: 0.01, halt: 0.02, max_extra_damping: 0.1 }.validate().unwrap_err();
+        assert_eq!(e, SingularityRuleError::Thresholds { halt: 0.02, warn: 0.01 });
+        assert_eq!(e.to_string(), "need 0 <= singularity_halt (0.02) < singularity_warn (0.01)");
+        let e = SingularityRule { warn: 0.02, halt: 0.004, max_extra_damping: -1.0 }.validate();
+        assert_eq!(e, Err(SingularityRuleError::ExtraDamping { max_extra_damping: -1.0 }));
     }
 }

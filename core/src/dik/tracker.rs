@@ -31,12 +31,13 @@
 //! delay estimate gives a bounded transient rather than a drift.
 
 use nalgebra::{Matrix3, Vector3, Vector6};
+use thiserror::Error;
 
 use super::guard::{Guard, GuardStep};
-use super::latency::{DelayEstimator, EstimatorConfig};
-use super::law::{dls_refined, task_error, task_velocity, Gains};
+use super::latency::{DelayEstimator, EstimatorConfig, EstimatorConfigError};
+use super::law::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use super::limits::{ActiveLimit, JointLimiter};
-use super::singularity::{smallest_singular_value, SingularityRule};
+use super::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
 use super::status::StatusCode;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::{rotation_vector_of, Desired, Reference};
@@ -58,16 +59,41 @@ pub enum LatencyMode {
 
 impl LatencyMode {
     /// `auto`, `off`, or a number of seconds in [0, 1].
-    pub fn parse(text: &str, prior_s: f64) -> Result<LatencyMode, String> {
+    pub fn parse(text: &str, prior_s: f64) -> Result<LatencyMode, LatencyModeError> {
         match text.trim() {
             "auto" => Ok(LatencyMode::Auto { prior_s }),
             "off" => Ok(LatencyMode::Off),
             other => match other.parse::<f64>() {
                 Ok(v) if (0.0..=1.0).contains(&v) => Ok(LatencyMode::Fixed(v)),
-                _ => Err(format!("`{other}`: expected `auto`, `off` or a delay in seconds in [0, 1]")),
+                _ => Err(LatencyModeError { text: other.to_string() }),
             },
         }
     }
+}
+
+/// A latency setting [`LatencyMode::parse`] does not know (the text as given, trimmed).
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[error("`{text}`: expected `auto`, `off` or a delay in seconds in [0, 1]")]
+pub struct LatencyModeError {
+    pub text: String,
+}
+
+/// A tracker setting [`TrackerConfig::validate`] refuses.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum TrackerConfigError {
+    #[error(transparent)]
+    Gains(#[from] GainsError),
+    #[error(transparent)]
+    Singularity(#[from] SingularityRuleError),
+    #[error(transparent)]
+    Estimator(#[from] EstimatorConfigError),
+    /// The latency prior or fixed delay (s) is outside [0, `max_s`] (the estimator's largest
+    /// delay, at least 1 s).
+    #[error("latency {prior_s} s out of range [0, {max_s}] s")]
+    Latency { prior_s: f64, max_s: f64 },
+    /// A tolerance, cap, timeout or count is not > 0, or the settle time is not >= 0.
+    #[error("tolerances, caps and timeouts must be > 0 (settle time >= 0)")]
+    NotPositive,
 }
 
 /// Everything the loop needs besides the chain and the reference.
@@ -128,13 +154,14 @@ impl Default for TrackerConfig {
 impl TrackerConfig {
     /// Checks every value (what [`Tracker::new`] checks), without a reference: the node calls it
     /// at start-up, before it touches the robot.
-    pub fn validate(&self) -> Result<(), String> {
-        self.gains.validate().map_err(|e| e.to_string())?;
+    pub fn validate(&self) -> Result<(), TrackerConfigError> {
+        self.gains.validate()?;
         self.singularity.validate()?;
         self.estimator.validate()?;
         if let LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) = self.latency {
-            if !(0.0..=self.estimator.max_delay_s.max(1.0)).contains(&prior_s) {
-                return Err(format!("latency {prior_s} s out of range [0, {}] s", self.estimator.max_delay_s.max(1.0)));
+            let max_s = self.estimator.max_delay_s.max(1.0);
+            if !(0.0..=max_s).contains(&prior_s) {
+                return Err(TrackerConfigError::Latency { prior_s, max_s });
             }
         }
         let positive = [
@@ -153,7 +180,7 @@ impl TrackerConfig {
             || !(self.max_deviation_rad > 0.0)
             || self.deviation_cycles == 0
         {
-            return Err("tolerances, caps and timeouts must be > 0 (settle time >= 0)".into());
+            return Err(TrackerConfigError::NotPositive);
         }
         Ok(())
     }
@@ -206,23 +233,17 @@ pub struct Measured {
 }
 
 /// Why the tracker cannot run.
-#[derive(Debug, PartialEq)]
+#[derive(Debug, PartialEq, Error)]
 pub enum TrackerError {
-    Config(String),
+    #[error("bad configuration: {0}")]
+    Config(#[from] TrackerConfigError),
+    #[error("no joint state received yet")]
     NoMeasurement,
+    #[error("{0}")]
     Fault(String),
     /// The clearance guard held the arm longer than `collision_halt_timeout_s`.
+    #[error("{0}")]
     Collision(String),
-}
-
-impl std::fmt::Display for TrackerError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TrackerError::Config(m) => write!(f, "bad configuration: {m}"),
-            TrackerError::NoMeasurement => write!(f, "no joint state received yet"),
-            TrackerError::Fault(m) | TrackerError::Collision(m) => write!(f, "{m}"),
-        }
-    }
 }
 
 /// The loop's state.
@@ -268,7 +289,7 @@ impl Tracker {
         limiter: JointLimiter,
         config: TrackerConfig,
     ) -> Result<Tracker, TrackerError> {
-        config.validate().map_err(TrackerError::Config)?;
+        config.validate()?;
         let estimator = DelayEstimator::new(config.estimator);
         Ok(Tracker {
             chain,
