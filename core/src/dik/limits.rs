@@ -42,6 +42,18 @@ pub struct JointLimiter {
     brake_accel_rad_s2: f64,
 }
 
+/// A joint limiter setting [`JointLimiter::new`] refuses; the message starts with the setting's name.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum LimiterError {
+    #[error("velocity_fraction {velocity_fraction} must be in (0, 1]")]
+    VelocityFraction { velocity_fraction: f64 },
+    #[error("brake_accel_rad_s2 {brake_accel_rad_s2} must be finite and > 0")]
+    BrakeAccel { brake_accel_rad_s2: f64 },
+    /// The margin (rad) is negative, or not below half of `joint`'s range (chain index).
+    #[error("joint_limit_margin_rad {margin_rad} must be >= 0 and below half of joint {joint}'s range")]
+    Margin { margin_rad: f64, joint: usize },
+}
+
 /// Result of limiting one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limited {
@@ -55,7 +67,7 @@ pub struct Limited {
 impl JointLimiter {
     /// With the trajectory node's defaults ([`DEFAULT_VELOCITY_FRACTION`],
     /// [`DEFAULT_JOINT_LIMIT_MARGIN_RAD`], [`DEFAULT_BRAKE_ACCEL_RAD_S2`]).
-    pub fn with_defaults(chain: &Chain) -> Result<JointLimiter, String> {
+    pub fn with_defaults(chain: &Chain) -> Result<JointLimiter, LimiterError> {
         JointLimiter::new(chain, DEFAULT_VELOCITY_FRACTION, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_BRAKE_ACCEL_RAD_S2)
     }
 
@@ -66,19 +78,17 @@ impl JointLimiter {
         velocity_fraction: f64,
         margin_rad: f64,
         brake_accel_rad_s2: f64,
-    ) -> Result<JointLimiter, String> {
+    ) -> Result<JointLimiter, LimiterError> {
         if !(velocity_fraction > 0.0 && velocity_fraction <= 1.0) {
-            return Err(format!("velocity_fraction {velocity_fraction} must be in (0, 1]"));
+            return Err(LimiterError::VelocityFraction { velocity_fraction });
         }
         if !(brake_accel_rad_s2.is_finite() && brake_accel_rad_s2 > 0.0) {
-            return Err(format!("brake_accel_rad_s2 {brake_accel_rad_s2} must be finite and > 0"));
+            return Err(LimiterError::BrakeAccel { brake_accel_rad_s2 });
         }
         let l = chain.limits();
-        for (i, j) in l.iter().enumerate() {
+        for (joint, j) in l.iter().enumerate() {
             if !(margin_rad >= 0.0 && 2.0 * margin_rad < j.upper_rad - j.lower_rad) {
-                return Err(format!(
-                    "joint_limit_margin_rad {margin_rad} must be >= 0 and below half of joint {i}'s range"
-                ));
+                return Err(LimiterError::Margin { margin_rad, joint });
             }
         }
         Ok(JointLimiter {
@@ -191,8 +201,25 @@ mod tests {
     #[test]
     fn bad_parameters_are_refused() {
         let chain = Chain::motomini().unwrap();
-        assert!(JointLimiter::new(&chain, 1.5, 0.01, 10.0).is_err());
-        assert!(JointLimiter::new(&chain, 0.9, -0.1, 10.0).is_err());
-        assert!(JointLimiter::new(&chain, 0.9, 0.01, 0.0).is_err());
+        assert_eq!(
+            JointLimiter::new(&chain, 1.5, 0.01, 10.0).unwrap_err(),
+            LimiterError::VelocityFraction { velocity_fraction: 1.5 }
+        );
+        assert_eq!(
+            JointLimiter::new(&chain, 0.9, -0.1, 10.0).unwrap_err(),
+            LimiterError::Margin { margin_rad: -0.1, joint: 0 }
+        );
+        assert_eq!(
+            JointLimiter::new(&chain, 0.9, 0.01, 0.0).unwrap_err(),
+            LimiterError::BrakeAccel { brake_accel_rad_s2: 0.0 }
+        );
+        // A margin as large as half of the smallest range names that joint.
+        let l = chain.limits();
+        let (narrowest, range) = (0..DOF)
+            .map(|i| (i, l[i].upper_rad - l[i].lower_rad))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let e = JointLimiter::new(&chain, 0.9, range / 2.0, 10.0).unwrap_err();
+        assert!(matches!(e, LimiterError::Margin { joint, .. } if joint == narrowest), "{e:?}");
+        assert!(e.to_string().ends_with(&format!("below half of joint {narrowest}'s range")), "{e}");
     }
 }

@@ -45,8 +45,8 @@ pub mod tracker;
 pub mod validity;
 
 pub use law::{Gains, Preset};
-pub use limits::JointLimiter;
+pub use limits::{JointLimiter, LimiterError};
 pub use session::{OnFault, SessionConfig, SessionStep, StreamIo, StreamingSession};
-pub use singularity::SingularityRule;
+pub use singularity::{SingularityRule, SingularityRuleError};
 pub use status::StatusCode;
-pub use tracker::{Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerError};
+pub use tracker::{Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerConfigError, TrackerError};

@@ -47,10 +47,10 @@
 
 use nalgebra::{Matrix6, Rotation3, Translation3, Vector3, Vector6};
 
-use super::limits::JointLimiter;
+use super::limits::{JointLimiter, LimiterError};
 use super::singularity::{smallest_singular_value, SingularityRule};
 use crate::kinematics::{
-    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
+    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, KinematicsError, Pose, DOF,
 };
 use crate::planner::scene::{Scene, Sphere};
 use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Collision};
@@ -220,6 +220,16 @@ pub struct Validity {
     margin_m: f64,
 }
 
+/// Why [`Validity::for_scene`] has no validity test for a scene: its arm model or the joint
+/// limiter (the messages are theirs).
+#[derive(Debug, thiserror::Error)]
+pub enum ValidityError {
+    #[error(transparent)]
+    Model(#[from] KinematicsError),
+    #[error(transparent)]
+    Limiter(#[from] LimiterError),
+}
+
 impl Validity {
     /// From its parts: `rules` ([`JointRules::tracker`], or `.padded()` for a plan), the arm
     /// model, the spheres and the clearance margin (m).
@@ -230,8 +240,8 @@ impl Validity {
     /// What the tracker enforces, with the trajectory node's defaults (joint limiter, singularity
     /// rule) and the scene's arm (frame, `arm.link_radii`, base column), spheres and
     /// `arm.min_clearance_m`.
-    pub fn for_scene(scene: &Scene) -> Result<Validity, String> {
-        let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m).map_err(|e| e.to_string())?;
+    pub fn for_scene(scene: &Scene) -> Result<Validity, ValidityError> {
+        let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m)?;
         let limiter = JointLimiter::with_defaults(model.chain())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
         Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m))

@@ -71,11 +71,12 @@ use super::random::SplitMix64;
 use super::scene::{Scene, ToolYaw};
 use super::swept::{configuration_clearance, ArmModel, Clearance, LINK_NAMES};
 use crate::datafile::PathPoint;
-use crate::dik::feasibility::{self, FeasibilityOptions};
+use crate::dik::feasibility::{self, FeasibilityOptions, Infeasible};
+use crate::dik::limits::LimiterError;
 use crate::dik::validity::{name_singularity, Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
 use crate::dik::{JointLimiter, SingularityRule};
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose};
-use crate::reference::Reference;
+use crate::reference::{Reference, ReferenceError};
 
 /// Options of [`plan_whole_arm`]: how it searches. What the path must satisfy (the margin, the
 /// tool's tilt and yaw, the base column) are the scene's `arm.*` keys ([`super::ArmParams`]).
@@ -604,7 +605,7 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
                     stage: "feasibility pass",
                     attempts: attempt + 1,
                     first_seed: options.seed,
-                    reason,
+                    reason: reason.to_string(),
                 })
             }
         }
@@ -633,15 +634,26 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
 
 /// The trajectory node's feasibility pass ([`feasibility::check`], its defaults) on the path as
 /// written, seeded from the plan's own first configuration.
-fn tracker_check(problem: &Problem, plan: &WholeArmPlan) -> Result<(), String> {
+fn tracker_check(problem: &Problem, plan: &WholeArmPlan) -> Result<(), TrackerCheckError> {
     let points = plan.path_points();
-    let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).map_err(|e| format!("reference: {e}"))?;
+    let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).map_err(TrackerCheckError::Reference)?;
     let chain = problem.chain();
     let limiter = JointLimiter::with_defaults(chain)?;
     let rd = *problem.constraint.nominal.matrix();
     feasibility::check(chain, &reference, &rd, &limiter, &plan.q_rad[0], &FeasibilityOptions::default())
-        .map(|_| ())
-        .map_err(|e| e.to_string())
+        .map_err(|e| TrackerCheckError::Infeasible(Box::new(e)))?;
+    Ok(())
+}
+
+/// Why [`tracker_check`] refuses a plan (the `reason` of [`WholeArmError::NotTrackable`]).
+#[derive(Debug, Error)]
+enum TrackerCheckError {
+    #[error("reference: {0}")]
+    Reference(#[source] ReferenceError),
+    #[error(transparent)]
+    Limiter(#[from] LimiterError),
+    #[error(transparent)]
+    Infeasible(Box<Infeasible>),
 }
 
 /// One search with `seed`: the field (if `use_field`) then RRT-Connect and shortcuts, the
