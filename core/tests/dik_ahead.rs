@@ -6,9 +6,9 @@
 mod common;
 
 use common::*;
-use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
+use motomini_dik::dik::ahead::{joint_trajectory, AheadError, AheadTrajectory};
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{JointLimiter, TrackerConfig};
+use motomini_dik::dik::{JointLimiter, TrackerConfig, TrackerError};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::hermite::hermite;
 use motomini_dik::reference::Reference;
@@ -20,7 +20,7 @@ use alloc::allocations;
 
 const PERIOD_S: f64 = 0.025;
 
-fn paper(q0: &JointVector) -> (Chain, Reference, Result<AheadTrajectory, String>) {
+fn paper(q0: &JointVector) -> (Chain, Reference, Result<AheadTrajectory, AheadError>) {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(&paper_path(), PERIOD_S).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
@@ -153,7 +153,13 @@ fn an_unreachable_goal_is_an_error_not_a_trajectory() {
     )
     .unwrap_err();
     println!("{e}");
-    assert!(e.contains("goal not reached") || e.contains("goal tolerance"), "{e}");
+    // The tracker's goal timeout at a step, or the sample bound.
+    assert!(
+        matches!(e, AheadError::Step { source: TrackerError::Fault(_), .. } | AheadError::NotSettled { .. }),
+        "{e:?}"
+    );
+    let text = e.to_string();
+    assert!(text.contains("goal not reached") || text.contains("goal tolerance"), "{e}");
 }
 
 #[test]

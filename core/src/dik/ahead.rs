@@ -33,9 +33,9 @@ use nalgebra::Matrix3;
 use super::limits::JointLimiter;
 use super::singularity::smallest_singular_value;
 use super::status::StatusCode;
-use super::tracker::{LatencyMode, Phase, Tracker, TrackerConfig};
+use super::tracker::{LatencyMode, Phase, Tracker, TrackerConfig, TrackerError};
 use crate::kinematics::{Chain, JointVector, DOF};
-use crate::reference::{rotation_vector_of, Reference};
+use crate::reference::{rotation_vector_of, Reference, ReferenceError};
 
 /// One point of the joint trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,6 +116,28 @@ impl AheadTrajectory {
     }
 }
 
+/// Why [`joint_trajectory`] has no trajectory.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum AheadError {
+    #[error("period {period_s} s must be in (0, 1]")]
+    Period { period_s: f64 },
+    /// The start position (rad) has a NaN or infinite joint.
+    #[error("start position {q_start_rad:?} is not finite")]
+    StartNotFinite { q_start_rad: [f64; DOF] },
+    /// The reference with its consistent end (see `with_consistent_end`) is refused.
+    #[error("reference: {0}")]
+    Reference(#[source] ReferenceError),
+    /// The tracker refuses the configuration or the start ([`Tracker::new`], [`Tracker::begin_at`]).
+    #[error(transparent)]
+    Tracker(#[from] TrackerError),
+    /// The tracker's step at `time_s` (s from the start) failed.
+    #[error("at {time_s:.3} s of the trajectory: {source}")]
+    Step { time_s: f64, source: TrackerError },
+    /// The goal was not within the goal tolerance (m, rad) after `samples` samples of `period_s`.
+    #[error("the goal is not within the goal tolerance ({tolerance_m} m, {tolerance_rad} rad) after {samples} samples of {period_s} s")]
+    NotSettled { tolerance_m: f64, tolerance_rad: f64, samples: usize, period_s: f64 },
+}
+
 /// The joint trajectory of `reference` from `q_start_rad`, one point every `period_s`, by the
 /// streaming loop's law and limits on an ideal plant (module doc). `rotation_desired` is the
 /// orientation R_d to hold when `reference` has no orientation track (with one, the track's
@@ -130,12 +152,12 @@ pub fn joint_trajectory(
     config: &TrackerConfig,
     q_start_rad: &JointVector,
     period_s: f64,
-) -> Result<AheadTrajectory, String> {
+) -> Result<AheadTrajectory, AheadError> {
     if !(period_s.is_finite() && period_s > 0.0 && period_s <= 1.0) {
-        return Err(format!("period {period_s} s must be in (0, 1]"));
+        return Err(AheadError::Period { period_s });
     }
     if !q_start_rad.iter().all(|v| v.is_finite()) {
-        return Err(format!("start position {:?} is not finite", q_start_rad.as_slice()));
+        return Err(AheadError::StartNotFinite { q_start_rad: (*q_start_rad).into() });
     }
     let reference = with_consistent_end(reference)?;
     let config = TrackerConfig { latency: LatencyMode::Off, ..config.clone() };
@@ -145,13 +167,12 @@ pub fn joint_trajectory(
     // Bound: the tracker's approach timeout, the path, its goal timeout, and a second.
     let duration_s = reference.duration_s();
     let max_steps = ((2.0 * config.goal_timeout_s + duration_s + 1.0) / period_s).ceil() as usize;
-    let mut tracker = Tracker::new(chain.clone(), reference, *rotation_desired, limiter.clone(), config)
-        .map_err(|e| e.to_string())?;
+    let mut tracker = Tracker::new(chain.clone(), reference, *rotation_desired, limiter.clone(), config)?;
 
     let mut samples = Vec::with_capacity(((duration_s + 1.0) / period_s).ceil() as usize + 2);
     let sigma0 = smallest_singular_value(&chain.jacobian(q_start_rad));
     tracker.on_measurement(0.0, q_start_rad);
-    let q0 = tracker.begin_at(0.0, q_start_rad).map_err(|e| e.to_string())?;
+    let q0 = tracker.begin_at(0.0, q_start_rad)?;
     samples.push(TrajectorySample {
         time_s: 0.0,
         q_rad: q0,
@@ -166,7 +187,7 @@ pub fn joint_trajectory(
     for k in 1..=max_steps {
         let t = k as f64 * period_s;
         // Eq. 19, 21-23 through the limits: the command of step k, due at t.
-        let cycle = tracker.step(t, period_s).map_err(|e| format!("at {t:.3} s of the trajectory: {e}"))?;
+        let cycle = tracker.step(t, period_s).map_err(|source| AheadError::Step { time_s: t, source })?;
         // The ideal plant: the arm is at the command at its time.
         tracker.on_measurement(t, &cycle.q_rad);
         samples.push(TrajectorySample {
@@ -189,10 +210,12 @@ pub fn joint_trajectory(
         }
     }
     if !settled {
-        return Err(format!(
-            "the goal is not within the goal tolerance ({} m, {} rad) after {max_steps} samples of {period_s} s",
-            goal_tolerance.0, goal_tolerance.1
-        ));
+        return Err(AheadError::NotSettled {
+            tolerance_m: goal_tolerance.0,
+            tolerance_rad: goal_tolerance.1,
+            samples: max_steps,
+            period_s,
+        });
     }
     let reference_start_s = tracker.clock_start_s().expect("the clock started: the goal was reached");
 
@@ -218,7 +241,7 @@ pub fn joint_trajectory(
 /// which the hold then closes at the rate K, 0.4 s to the goal tolerance. With the chord the
 /// step lands on the goal. Elsewhere the reference is used as it is. (When
 /// `Reference::from_path` gives that sample this velocity itself, this changes nothing.)
-fn with_consistent_end(reference: &Reference) -> Result<Reference, String> {
+fn with_consistent_end(reference: &Reference) -> Result<Reference, AheadError> {
     let mut samples = reference.samples().to_vec();
     let mut orientations = reference.orientations().to_vec();
     let n = samples.len();
@@ -233,13 +256,14 @@ fn with_consistent_end(reference: &Reference) -> Result<Reference, String> {
     }
     Reference::from_samples(reference.period_s(), reference.duration_s(), samples)
         .and_then(|r| r.with_orientations(orientations))
-        .map_err(|e| format!("reference: {e}"))
+        .map_err(AheadError::Reference)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::datafile::PathPoint;
+    use crate::dik::tracker::TrackerConfigError;
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use nalgebra::Vector3;
 
@@ -325,12 +349,18 @@ mod tests {
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         let rd = *tool_down_rotation().matrix();
         let cfg = TrackerConfig::default();
-        assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &q0, 0.0).unwrap_err().contains("period"));
+        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &q0, 0.0).unwrap_err();
+        assert_eq!(e, AheadError::Period { period_s: 0.0 });
+        assert_eq!(e.to_string(), "period 0 s must be in (0, 1]");
+        let nan = JointVector::new(0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0);
+        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &nan, 0.025).unwrap_err();
+        assert_eq!(e.to_string(), "start position [0.0, NaN, 0.0, 0.0, 0.0, 0.0] is not finite");
         let outside = JointVector::new(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025)
-            .unwrap_err()
-            .contains("outside its joint limits"));
+        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025).unwrap_err();
+        assert!(matches!(e, AheadError::Tracker(TrackerError::Fault(_))), "{e:?}");
+        assert!(e.to_string().starts_with("the arm is outside its joint limits"), "{e}");
         let bad = TrackerConfig { goal_timeout_s: -1.0, ..cfg };
-        assert!(joint_trajectory(&chain, &reference, &rd, &limiter, &bad, &q0, 0.025).is_err());
+        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &bad, &q0, 0.025).unwrap_err();
+        assert_eq!(e, AheadError::Tracker(TrackerError::Config(TrackerConfigError::NotPositive)));
     }
 }
