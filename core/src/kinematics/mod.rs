@@ -22,7 +22,7 @@ pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMI
 pub use dls::{damped_least_squares, DlsError};
 pub use error::KinematicsError;
 pub use ik::{ik, IkError, IkOptions, IkSolution};
-pub use joints::joint_vector_by_name;
+pub use joints::{joint_vector_by_name, JointNamesError};
 pub use orientation::{
     orientation_error, rotation_vector, tool_down_pose, tool_down_pose_with_yaw, tool_down_rotation, AsRotationMatrix,
 };
