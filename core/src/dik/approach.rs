@@ -38,12 +38,19 @@ pub enum ApproachMode {
     Refuse,
 }
 
+/// An `~approach` text [`ApproachMode::parse`] does not know (as given).
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[error("`{text}`: expected `plan` or `refuse`")]
+pub struct ApproachModeError {
+    pub text: String,
+}
+
 impl ApproachMode {
-    pub fn parse(s: &str) -> Result<ApproachMode, String> {
+    pub fn parse(s: &str) -> Result<ApproachMode, ApproachModeError> {
         match s {
             "plan" => Ok(ApproachMode::Plan),
             "refuse" => Ok(ApproachMode::Refuse),
-            other => Err(format!("`{other}`: expected `plan` or `refuse`")),
+            other => Err(ApproachModeError { text: other.to_string() }),
         }
     }
 }

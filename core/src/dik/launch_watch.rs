@@ -74,15 +74,20 @@ pub fn parent_pid() -> u32 {
     unsafe { libc::getppid() as u32 }
 }
 
+/// `prctl(PR_SET_PDEATHSIG)` failed: the OS error.
+#[derive(Debug, thiserror::Error)]
+#[error("prctl(PR_SET_PDEATHSIG): {0}")]
+pub struct ParentDeathSignalError(#[source] pub std::io::Error);
+
 /// Asks the kernel for SIGTERM when the parent dies (Linux `PR_SET_PDEATHSIG`); the error says
 /// why it could not (the watch still sees a re-parenting).
-pub fn request_parent_death_signal() -> Result<(), String> {
+pub fn request_parent_death_signal() -> Result<(), ParentDeathSignalError> {
     // SAFETY: prctl(PR_SET_PDEATHSIG, sig) only sets this process's parent-death signal.
     let r = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) };
     if r == 0 {
         Ok(())
     } else {
-        Err(format!("prctl(PR_SET_PDEATHSIG): {}", std::io::Error::last_os_error()))
+        Err(ParentDeathSignalError(std::io::Error::last_os_error()))
     }
 }
 

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 
-use crate::kinematics::{ik, Chain, IkOptions, JointVector, Pose, DOF};
+use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, Pose, DOF};
 
 /// Shortest move duration (s): a point the arm is nearly at still gets a real trajectory.
 pub const MIN_MOVE_S: f64 = 0.05;
@@ -26,9 +26,9 @@ pub fn point_configuration(
     position_m: &Vector3<f64>,
     rotation_desired: &Matrix3<f64>,
     seed: &JointVector,
-) -> Result<JointVector, String> {
+) -> Result<JointVector, IkError> {
     let target = Pose::from_parts(Translation3::from(*position_m), Rotation3::from_matrix_unchecked(*rotation_desired));
-    ik(chain, &target, seed, &IkOptions::default()).map(|s| s.q_rad).map_err(|e| e.to_string())
+    ik(chain, &target, seed, &IkOptions::default()).map(|s| s.q_rad)
 }
 
 /// Where a move must start: where the controller's command stands. After an awaited point
@@ -96,7 +96,7 @@ mod tests {
         let q = point_configuration(&chain, &p, &rd, &JointVector::new(0.4, 0.3, -0.3, 0.0, -0.3, 0.4)).unwrap();
         assert!((chain.forward(&q).translation.vector - p).norm() < 1e-6);
         let far = point_configuration(&chain, &Vector3::new(2.0, 0.0, 0.0), &rd, &q).unwrap_err();
-        assert!(!far.is_empty());
+        assert!(matches!(far, IkError::Unreachable { .. }), "{far}");
     }
 
     #[test]
