@@ -1,0 +1,100 @@
+//! The core's refusals are typed values: each names the setting and the value refused, and its
+//! message (what the nodes log and the rostests grep) is the one the variant's values give.
+
+use motomini_dik::dik::approach::{ApproachMode, ApproachModeError};
+use motomini_dik::dik::latency::{EstimatorConfig, EstimatorConfigError};
+use motomini_dik::dik::stream::PointClockError;
+use motomini_dik::dik::tracker::LatencyModeError;
+use motomini_dik::dik::validity::{Validity, ValidityError};
+use motomini_dik::dik::{
+    Gains, JointLimiter, LatencyMode, SessionConfig, SingularityRule, SingularityRuleError, StreamingSession, Tracker,
+    TrackerConfig, TrackerConfigError, TrackerError,
+};
+use motomini_dik::kinematics::{tool_down_rotation, Chain, KinematicsError};
+use motomini_dik::planner::scene::Scene;
+use motomini_dik::reference::Reference;
+
+fn paper_scene() -> Scene {
+    Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
+}
+
+#[test]
+fn a_latency_setting_that_is_no_mode_is_named() {
+    assert_eq!(LatencyMode::parse(" auto ", 0.1), Ok(LatencyMode::Auto { prior_s: 0.1 }));
+    assert_eq!(LatencyMode::parse("0.25", 0.1), Ok(LatencyMode::Fixed(0.25)));
+    let e = LatencyMode::parse(" 1.5 ", 0.1).unwrap_err();
+    assert_eq!(e, LatencyModeError { text: "1.5".into() });
+    assert_eq!(e.to_string(), "`1.5`: expected `auto`, `off` or a delay in seconds in [0, 1]");
+    assert_eq!(LatencyMode::parse("on", 0.1).unwrap_err().text, "on");
+}
+
+#[test]
+fn an_approach_setting_that_is_no_mode_is_named() {
+    assert_eq!(ApproachMode::parse("refuse"), Ok(ApproachMode::Refuse));
+    let e = ApproachMode::parse("Plan").unwrap_err();
+    assert_eq!(e, ApproachModeError { text: "Plan".into() });
+    assert_eq!(e.to_string(), "`Plan`: expected `plan` or `refuse`");
+}
+
+#[test]
+fn a_tracker_setting_refused_is_the_variant_of_its_part() {
+    let d = TrackerConfig::default();
+    assert_eq!(d.validate(), Ok(()));
+
+    let bad_gain = TrackerConfig { gains: Gains { gain: 0.0, ..d.gains }, ..d.clone() };
+    let e = bad_gain.validate().unwrap_err();
+    assert!(matches!(e, TrackerConfigError::Gains(_)), "{e:?}");
+    assert_eq!(e.to_string(), "gain 0 must be finite and > 0 (1/s)");
+
+    let bad_rule = TrackerConfig { singularity: SingularityRule { halt: 0.03, ..d.singularity }, ..d.clone() };
+    assert_eq!(
+        bad_rule.validate(),
+        Err(TrackerConfigError::Singularity(SingularityRuleError::Thresholds { halt: 0.03, warn: 0.02 }))
+    );
+
+    let estimator = EstimatorConfig { smoothing: 0.0, ..d.estimator };
+    let e = TrackerConfig { estimator, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, TrackerConfigError::Estimator(EstimatorConfigError { settings: estimator }));
+    assert_eq!(e.to_string(), format!("bad latency estimator settings {estimator:?}"));
+
+    let e = TrackerConfig { latency: LatencyMode::Fixed(1.5), ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, TrackerConfigError::Latency { prior_s: 1.5, max_s: 1.0 });
+    assert_eq!(e.to_string(), "latency 1.5 s out of range [0, 1] s");
+
+    let e = TrackerConfig { settle_s: -0.1, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, TrackerConfigError::NotPositive);
+    assert_eq!(e.to_string(), "tolerances, caps and timeouts must be > 0 (settle time >= 0)");
+}
+
+#[test]
+fn the_tracker_and_the_session_refuse_with_the_settings_error() {
+    let chain = Chain::motomini().unwrap();
+    let limiter = JointLimiter::with_defaults(&chain).unwrap();
+    let path = motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt"));
+    let reference = Reference::from_path(&path.unwrap(), 0.025).unwrap();
+    let rd = *tool_down_rotation().matrix();
+    let bad = TrackerConfig { goal_timeout_s: 0.0, ..TrackerConfig::default() };
+    let e = Tracker::new(chain.clone(), reference.clone(), rd, limiter.clone(), bad).err().unwrap();
+    assert_eq!(e, TrackerError::Config(TrackerConfigError::NotPositive));
+    assert_eq!(e.to_string(), "bad configuration: tolerances, caps and timeouts must be > 0 (settle time >= 0)");
+
+    let tracker = Tracker::new(chain, reference, rd, limiter, TrackerConfig::default()).unwrap();
+    let config = SessionConfig { stream_lead_s: 0.5, ..SessionConfig::default() };
+    let e = StreamingSession::new(tracker, config).err().unwrap();
+    assert_eq!(e, PointClockError::Lead { lead_s: 0.5 });
+    assert_eq!(e.setting(), "stream_lead_s");
+    assert_eq!(e.to_string(), "stream_lead_s 0.5 must be >= 0 and below 0.5 s (the driver's queue)");
+}
+
+#[test]
+fn a_scene_without_a_validity_test_says_why() {
+    assert!(Validity::for_scene(&paper_scene()).is_ok());
+    let mut scene = paper_scene();
+    scene.frame = "nowhere".into();
+    let e = Validity::for_scene(&scene).err().unwrap();
+    assert!(
+        matches!(e, ValidityError::Model(KinematicsError::UnknownFrame { ref frame, .. }) if frame == "nowhere"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("frame `nowhere` is not a link of the URDF"), "{e}");
+}
