@@ -156,7 +156,7 @@ fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
 fn a_driver_that_stops_executing_is_detected() {
     use motomini_dik::dik::sim::DelayedPlant;
     use motomini_dik::dik::stream::PointClock;
-    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
+    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
     let chain = Chain::motomini().unwrap();
@@ -180,9 +180,10 @@ fn a_driver_that_stops_executing_is_detected() {
                     plant.command(t, tfs, &c.q_rad);
                 }
             }
-            Err(TrackerError::Fault(m)) => {
+            Err(TrackerError::Fault(m @ TrackerFault::NotFollowing { cycles, limit_rad, .. })) => {
                 assert!(t > stop_at && t < stop_at + 1.0, "fault at {t} s: {m}");
-                assert!(m.contains("does not follow"), "{m}");
+                assert_eq!((cycles, limit_rad), (auto_config().deviation_cycles, auto_config().max_deviation_rad));
+                assert!(m.to_string().starts_with("the arm does not follow the commands"), "{m}");
                 return;
             }
             Err(e) => panic!("{e}"),
@@ -196,7 +197,7 @@ fn a_driver_that_stops_executing_is_detected() {
 #[test]
 fn an_arm_that_never_responds_is_detected() {
     use motomini_dik::dik::stream::PointClock;
-    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
+    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
     let chain = Chain::motomini().unwrap();
@@ -221,9 +222,10 @@ fn an_arm_that_never_responds_is_detected() {
         let (_, dt) = clock.next(t).unwrap();
         match tracker.step(t, dt) {
             Ok(_) => {}
-            Err(TrackerError::Fault(m)) => {
+            Err(TrackerError::Fault(m @ TrackerFault::NotFollowing { deviation_rad, limit_rad, .. })) => {
                 assert!(t < 3.0, "fault only at {t} s");
-                assert!(m.contains("does not follow"), "{m}");
+                assert!(deviation_rad > limit_rad, "{m}");
+                assert!(m.to_string().contains("does not follow"), "{m}");
                 return;
             }
             Err(e) => panic!("{e}"),

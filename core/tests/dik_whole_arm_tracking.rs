@@ -8,7 +8,8 @@ mod common;
 use common::*;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig};
-use motomini_dik::dik::{TrackerConfig, TrackerError};
+use motomini_dik::dik::session::Stop;
+use motomini_dik::dik::{StatusCode, TrackerConfig};
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmOptions};
 use motomini_dik::planner::Scene;
 use nalgebra::UnitQuaternion;
@@ -112,7 +113,9 @@ fn a_path_into_a_sphere_halts_before_the_margin_and_stops_after_the_timeout() {
         r.stopped
     );
     assert!(!r.done);
-    let Some(TrackerError::Collision(why)) = &r.stopped else { panic!("no collision stop: {:?}", r.stopped) };
+    let Some(Stop { code: StatusCode::StoppedCollision, why, .. }) = &r.stopped else {
+        panic!("no collision stop: {:?}", r.stopped)
+    };
     assert!(
         why.contains("held 2.0 s by the clearance guard")
             && why.contains("link `wrist_tool`")

@@ -1,14 +1,18 @@
 //! The core's refusals are typed values: each names the setting and the value refused, and its
 //! message (what the nodes log and the rostests grep) is the one the variant's values give.
 
+mod common;
+
+use common::q_at;
 use motomini_dik::dik::approach::{ApproachMode, ApproachModeError};
+use motomini_dik::dik::guard::{Guard, GuardConfig};
 use motomini_dik::dik::latency::{EstimatorConfig, EstimatorConfigError};
 use motomini_dik::dik::stream::PointClockError;
 use motomini_dik::dik::tracker::LatencyModeError;
 use motomini_dik::dik::validity::{Validity, ValidityError};
 use motomini_dik::dik::{
-    Gains, JointLimiter, LatencyMode, SessionConfig, SingularityRule, SingularityRuleError, StreamingSession, Tracker,
-    TrackerConfig, TrackerConfigError, TrackerError,
+    CollisionHold, Gains, JointLimiter, LatencyMode, SessionConfig, SingularityRule, SingularityRuleError,
+    StreamingSession, Tracker, TrackerConfig, TrackerConfigError, TrackerError, TrackerFault,
 };
 use motomini_dik::kinematics::{tool_down_rotation, Chain, KinematicsError};
 use motomini_dik::planner::scene::Scene;
@@ -97,4 +101,75 @@ fn a_scene_without_a_validity_test_says_why() {
         "{e:?}"
     );
     assert!(e.to_string().contains("frame `nowhere` is not a link of the URDF"), "{e}");
+}
+
+/// The tracker alone on an ideal plant (the arm at each command): the stop is the typed value.
+fn run_ideal(
+    tracker: &mut Tracker,
+    q0: &motomini_dik::kinematics::JointVector,
+    max_s: f64,
+) -> Result<(), TrackerError> {
+    const PERIOD_S: f64 = 0.025;
+    tracker.on_measurement(0.0, q0);
+    tracker.begin_at(0.0, q0)?;
+    for k in 1..=(max_s / PERIOD_S) as usize {
+        let t = k as f64 * PERIOD_S;
+        let cycle = tracker.step(t, PERIOD_S)?;
+        tracker.on_measurement(t, &cycle.q_rad);
+    }
+    Ok(())
+}
+
+#[test]
+fn a_guard_hold_past_its_timeout_is_a_collision_hold_with_the_guards_verdict() {
+    let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_scene.yaml")).unwrap();
+    let path =
+        motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../test/data/guard_into_obstacle.txt"))
+            .unwrap();
+    let chain = Chain::motomini().unwrap();
+    let limiter = JointLimiter::with_defaults(&chain).unwrap();
+    let config = TrackerConfig { latency: LatencyMode::Off, collision_halt_timeout_s: 1.0, ..TrackerConfig::default() };
+    let reference = Reference::from_path(&path, 0.025).unwrap();
+    let mut tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
+    tracker.set_guard(Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap());
+    let e = run_ideal(&mut tracker, &q_at(&path[0].position_m), 20.0).unwrap_err();
+    let TrackerError::Collision(CollisionHold { held_s, timeout_s, step }) = &e else { panic!("{e:?}") };
+    assert_eq!(*timeout_s, 1.0);
+    assert!(*held_s > 1.0 && *held_s <= 1.0 + 0.025 + 1e-9, "held {held_s} s");
+    assert!(step.action.is_halt(), "{step}");
+    assert!(step.clearance_m >= scene.arm.min_clearance_m, "{step}");
+    let text = e.to_string();
+    assert!(text.starts_with("held 1.0 s by the clearance guard (~collision_halt_timeout_s 1 s): halted"), "{text}");
+    assert!(text.ends_with(&step.to_string()), "{text}");
+}
+
+#[test]
+fn a_start_outside_the_joint_limits_and_an_unreachable_goal_are_typed_faults() {
+    let chain = Chain::motomini().unwrap();
+    let limiter = JointLimiter::with_defaults(&chain).unwrap();
+    let mut path =
+        motomini_dik::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_modified.txt"))
+            .unwrap();
+    let reference = Reference::from_path(&path, 0.025).unwrap();
+    let rd = *tool_down_rotation().matrix();
+    let config = TrackerConfig { latency: LatencyMode::Off, goal_timeout_s: 1.0, ..TrackerConfig::default() };
+
+    let mut tracker = Tracker::new(chain.clone(), reference, rd, limiter.clone(), config.clone()).unwrap();
+    let outside = motomini_dik::kinematics::JointVector::new(0.0, 0.0, 0.0, 0.0, 10.0, 0.0);
+    let e = run_ideal(&mut tracker, &outside, 1.0).unwrap_err();
+    assert_eq!(e, TrackerError::Fault(TrackerFault::OutsideLimits { q_rad: [0.0, 0.0, 0.0, 0.0, 10.0, 0.0] }));
+    assert_eq!(e.to_string(), "the arm is outside its joint limits at [0.0, 0.0, 0.0, 0.0, 10.0, 0.0]");
+
+    // The last point 2 m out: the arm stops at its reach and the goal times out.
+    let q0 = q_at(&path[0].position_m);
+    path.last_mut().unwrap().position_m.x += 2.0;
+    let far = Reference::from_path(&path, 0.025).unwrap();
+    let mut tracker = Tracker::new(chain, far, rd, limiter, config).unwrap();
+    let e = run_ideal(&mut tracker, &q0, 120.0).unwrap_err();
+    let TrackerError::Fault(TrackerFault::GoalNotReached { late_s, distance_m, tolerance_m, .. }) = e else {
+        panic!("{e:?}")
+    };
+    assert!(late_s > 1.0 && late_s < 1.1, "{late_s}");
+    assert!(distance_m > 1.0 && tolerance_m == 0.0002, "{distance_m}");
+    assert!(e.to_string().starts_with(&format!("goal not reached {late_s:.1} s after the planned arrival: ")), "{e}");
 }

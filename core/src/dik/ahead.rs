@@ -117,7 +117,7 @@ impl AheadTrajectory {
 }
 
 /// Why [`joint_trajectory`] has no trajectory.
-#[derive(Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum AheadError {
     #[error("period {period_s} s must be in (0, 1]")]
     Period { period_s: f64 },
@@ -263,7 +263,7 @@ fn with_consistent_end(reference: &Reference) -> Result<Reference, AheadError> {
 mod tests {
     use super::*;
     use crate::datafile::PathPoint;
-    use crate::dik::tracker::TrackerConfigError;
+    use crate::dik::tracker::{TrackerConfigError, TrackerFault};
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use nalgebra::Vector3;
 
@@ -357,7 +357,7 @@ mod tests {
         assert_eq!(e.to_string(), "start position [0.0, NaN, 0.0, 0.0, 0.0, 0.0] is not finite");
         let outside = JointVector::new(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025).unwrap_err();
-        assert!(matches!(e, AheadError::Tracker(TrackerError::Fault(_))), "{e:?}");
+        assert_eq!(e, AheadError::Tracker(TrackerError::Fault(TrackerFault::OutsideLimits { q_rad: outside.into() })));
         assert!(e.to_string().starts_with("the arm is outside its joint limits"), "{e}");
         let bad = TrackerConfig { goal_timeout_s: -1.0, ..cfg };
         let e = joint_trajectory(&chain, &reference, &rd, &limiter, &bad, &q0, 0.025).unwrap_err();

@@ -49,4 +49,7 @@ pub use limits::{JointLimiter, LimiterError};
 pub use session::{OnFault, SessionConfig, SessionStep, StreamIo, StreamingSession};
 pub use singularity::{SingularityRule, SingularityRuleError};
 pub use status::StatusCode;
-pub use tracker::{Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerConfigError, TrackerError};
+pub use tracker::{
+    CollisionHold, Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerConfigError, TrackerError,
+    TrackerFault,
+};

@@ -39,7 +39,7 @@ use super::law::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use super::limits::{ActiveLimit, JointLimiter};
 use super::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
 use super::status::StatusCode;
-use crate::kinematics::{Chain, JointVector};
+use crate::kinematics::{Chain, DlsError, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Desired, Reference};
 
 /// A joint moved this far (rad) from where it was when the reference clock started: the arm has
@@ -233,17 +233,58 @@ pub struct Measured {
 }
 
 /// Why the tracker cannot run.
-#[derive(Debug, PartialEq, Error)]
+#[derive(Clone, Debug, PartialEq, Error)]
 pub enum TrackerError {
     #[error("bad configuration: {0}")]
     Config(#[from] TrackerConfigError),
     #[error("no joint state received yet")]
     NoMeasurement,
-    #[error("{0}")]
-    Fault(String),
+    #[error(transparent)]
+    Fault(#[from] TrackerFault),
     /// The clearance guard held the arm longer than `collision_halt_timeout_s`.
-    #[error("{0}")]
-    Collision(String),
+    #[error(transparent)]
+    Collision(#[from] CollisionHold),
+}
+
+/// A fault of the run: the arm, the driver or the solver does not do what the loop needs.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum TrackerFault {
+    /// The start position (rad) is outside the chain's joint limits.
+    #[error("the arm is outside its joint limits at {q_rad:?}")]
+    OutsideLimits { q_rad: [f64; DOF] },
+    /// The arm was `deviation_rad` (largest joint) from where it was commanded to be, for
+    /// `cycles` cycles in a row (`max_deviation_rad` = `limit_rad`).
+    #[error("the arm does not follow the commands: {deviation_rad:.3} rad from where it was commanded to be, for {cycles} cycles (limit {limit_rad} rad): is the driver executing the stream?")]
+    NotFollowing { deviation_rad: f64, cycles: usize, limit_rad: f64 },
+    /// The damped least-squares step could not be computed.
+    #[error("DLS step failed: {0}")]
+    Dls(#[source] DlsError),
+    /// The arm was not within the start tolerance (m, rad) `timeout_s` after the approach began;
+    /// it was `distance_m`, `angle_rad` away.
+    #[error(
+        "the arm did not reach the path's start within {timeout_s} s: {:.2} mm, {angle_rad:.4} rad away (tolerance {} mm, {tolerance_rad} rad)",
+        .distance_m * 1e3,
+        .tolerance_m * 1e3
+    )]
+    StartNotReached { timeout_s: f64, distance_m: f64, angle_rad: f64, tolerance_m: f64, tolerance_rad: f64 },
+    /// The goal was not settled within the goal tolerance (m, rad) `late_s` after the planned
+    /// arrival; the arm was `distance_m`, `angle_rad` away.
+    #[error(
+        "goal not reached {late_s:.1} s after the planned arrival: {:.2} mm, {angle_rad:.4} rad away (tolerance {} mm, {tolerance_rad} rad)",
+        .distance_m * 1e3,
+        .tolerance_m * 1e3
+    )]
+    GoalNotReached { late_s: f64, distance_m: f64, angle_rad: f64, tolerance_m: f64, tolerance_rad: f64 },
+}
+
+/// The clearance guard held the arm `held_s` (longer than `~collision_halt_timeout_s`,
+/// `timeout_s`); `step` is its verdict on the last command.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[error("held {held_s:.1} s by the clearance guard (~collision_halt_timeout_s {timeout_s} s): {step}")]
+pub struct CollisionHold {
+    pub held_s: f64,
+    pub timeout_s: f64,
+    pub step: Box<GuardStep>,
 }
 
 /// The loop's state.
@@ -395,7 +436,7 @@ impl Tracker {
         let q = *q;
         self.measurement.ok_or(TrackerError::NoMeasurement)?;
         if !self.chain.within_limits(&q) {
-            return Err(TrackerError::Fault(format!("the arm is outside its joint limits at {:?}", q.as_slice())));
+            return Err(TrackerFault::OutsideLimits { q_rad: q.into() }.into());
         }
         self.q_cmd = q;
         self.last_cmd_s = now_s;
@@ -530,10 +571,12 @@ impl Tracker {
         if deviation > self.config.max_deviation_rad {
             self.deviating_cycles += 1;
             if self.deviating_cycles >= self.config.deviation_cycles {
-                return Err(TrackerError::Fault(format!(
-                    "the arm does not follow the commands: {deviation:.3} rad from where it was commanded to be, for {} cycles (limit {} rad): is the driver executing the stream?",
-                    self.deviating_cycles, self.config.max_deviation_rad
-                )));
+                return Err(TrackerFault::NotFollowing {
+                    deviation_rad: deviation,
+                    cycles: self.deviating_cycles,
+                    limit_rad: self.config.max_deviation_rad,
+                }
+                .into());
             }
         } else {
             self.deviating_cycles = 0;
@@ -560,8 +603,7 @@ impl Tracker {
         let sigma = smallest_singular_value(&jacobian);
         let damping = self.config.singularity.damping(sigma, self.config.gains.damping);
         let refinement = self.config.dls_refinement;
-        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement)
-            .map_err(|e| TrackerError::Fault(format!("DLS step failed: {e}")))?;
+        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement).map_err(TrackerFault::Dls)?;
         let mut status = StatusCode::NoWarning;
         if sigma < self.config.singularity.warn {
             status = StatusCode::DecelerateForApproachingSingularity;
@@ -610,11 +652,12 @@ impl Tracker {
                 qdot_out = JointVector::zeros();
                 let since = *self.halted_since_s.get_or_insert(now_s);
                 if now_s - since > self.config.collision_halt_timeout_s {
-                    return Err(TrackerError::Collision(format!(
-                        "held {:.1} s by the clearance guard (~collision_halt_timeout_s {} s): {g}",
-                        now_s - since,
-                        self.config.collision_halt_timeout_s
-                    )));
+                    return Err(CollisionHold {
+                        held_s: now_s - since,
+                        timeout_s: self.config.collision_halt_timeout_s,
+                        step: Box::new(g),
+                    }
+                    .into());
                 }
             } else {
                 self.halted_since_s = None;
@@ -639,14 +682,14 @@ impl Tracker {
                     self.clock_started_s = now_s;
                     self.phase = Phase::Track;
                 } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
-                    return Err(TrackerError::Fault(format!(
-                        "the arm did not reach the path's start within {} s: {:.2} mm, {:.4} rad away (tolerance {} mm, {} rad)",
-                        self.config.goal_timeout_s,
-                        measured.error.fixed_rows::<3>(0).norm() * 1e3,
-                        measured.error.fixed_rows::<3>(3).norm(),
-                        self.config.start_tolerance.0 * 1e3,
-                        self.config.start_tolerance.1
-                    )));
+                    return Err(TrackerFault::StartNotReached {
+                        timeout_s: self.config.goal_timeout_s,
+                        distance_m: measured.error.fixed_rows::<3>(0).norm(),
+                        angle_rad: measured.error.fixed_rows::<3>(3).norm(),
+                        tolerance_m: self.config.start_tolerance.0,
+                        tolerance_rad: self.config.start_tolerance.1,
+                    }
+                    .into());
                 }
             }
             Phase::Track => {
@@ -684,14 +727,14 @@ impl Tracker {
                     .max(self.command_time_s() - self.longest_delay_s())
                     - self.reference.duration_s();
                 if self.phase != Phase::Done && late > self.config.goal_timeout_s {
-                    return Err(TrackerError::Fault(format!(
-                        "goal not reached {:.1} s after the planned arrival: {:.2} mm, {:.4} rad away (tolerance {} mm, {} rad)",
-                        late,
-                        ep * 1e3,
-                        eo,
-                        self.config.goal_tolerance.0 * 1e3,
-                        self.config.goal_tolerance.1
-                    )));
+                    return Err(TrackerFault::GoalNotReached {
+                        late_s: late,
+                        distance_m: ep,
+                        angle_rad: eo,
+                        tolerance_m: self.config.goal_tolerance.0,
+                        tolerance_rad: self.config.goal_tolerance.1,
+                    }
+                    .into());
                 }
             }
             Phase::Idle | Phase::Done => {}

@@ -6,7 +6,7 @@ use thiserror::Error;
 use super::{Jacobian, JointVector};
 
 /// Why a damped least-squares step could not be computed.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum DlsError {
     #[error("damping {0} must be finite and >= 0")]
     BadDamping(f64),

@@ -65,7 +65,7 @@ pub struct IkSolution {
 }
 
 /// Why [`ik`] found no solution.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum IkError {
     #[error("IK option `{field}`: {message}")]
     BadOption { field: &'static str, message: String },

@@ -144,7 +144,7 @@ impl std::fmt::Display for SampleSource {
 }
 
 /// Why a path cannot become a reference.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum ReferenceError {
     #[error("period {0} s must be finite and > 0")]
     BadPeriod(f64),

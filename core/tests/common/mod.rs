@@ -3,9 +3,9 @@
 
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
+use motomini_dik::dik::session::{SessionConfig, SessionStep, Stop, StreamingSession};
 use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
-use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerConfig, TrackerError};
+use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose,
 };
@@ -53,11 +53,11 @@ pub struct RunResult {
     pub final_orientation_error_rad: f64,
     /// With a guard: the smallest whole-arm clearance of the true (simulated) arm over the run
     /// (m, the guard's spheres; +∞ without a guard), cycles the guard slowed and held the
-    /// command, and the error that ended the run (a collision stop), if any.
+    /// command, and the session's stop that ended the run (a collision stop), if any.
     pub min_clearance_m: f64,
     pub slowed_cycles: usize,
     pub halted_cycles: usize,
-    pub stopped: Option<TrackerError>,
+    pub stopped: Option<Stop>,
 }
 
 /// The simulated arm of a run.
@@ -288,7 +288,7 @@ pub fn simulate_on(
             SessionStep::Continue(d) => (d.cycle, false),
             SessionStep::Done(d) => (d.cycle, true),
             SessionStep::Stopped(stop) if stop.code == StatusCode::StoppedCollision => {
-                result.stopped = Some(TrackerError::Collision(stop.why));
+                result.stopped = Some(stop);
                 break;
             }
             SessionStep::Stopped(stop) => panic!("tracker: {}", stop.why),
