@@ -27,17 +27,69 @@ pub struct PathPoint {
 /// A data-file error: which file, which line (1-based), which field, what is wrong.
 #[derive(Debug, Error)]
 pub enum DataFileError {
-    #[error("{file}: cannot read: {message}")]
-    Io { file: String, message: String },
-    #[error("{file}:{line}: field `{field}`: {message}")]
-    Field { file: String, line: usize, field: &'static str, message: String },
-    /// A field refused by its position on the line (1-based column of its first character).
-    #[error("{file}:{line}:{column}: field `{field}`: {message}")]
-    Column { file: String, line: usize, column: usize, field: &'static str, message: String },
-    #[error("{file}:{line}: {message}")]
-    Line { file: String, line: usize, message: String },
+    #[error("{file}: cannot read: {source}")]
+    Io { file: String, source: std::io::Error },
+    /// A line with `found` fields, neither 4 nor 7.
+    #[error("{file}:{line}: expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found {found}")]
+    FieldCount { file: String, line: usize, found: usize },
+    /// A line with `fields` fields after line `first_line` with `first_fields`.
+    #[error("{file}:{line}: {fields} fields, but line {first_line} has {first_fields}: every line must have the same fields (roll, pitch, yaw on every line or on none)")]
+    MixedFields { file: String, line: usize, fields: usize, first_line: usize, first_fields: usize },
+    /// Field `field`'s text `token` is not a number.
+    #[error("{file}:{line}: field `{field}`: `{token}` is not a number")]
+    NotANumber { file: String, line: usize, field: &'static str, token: String },
+    /// Field `field`'s text `token` is NaN or infinite.
+    #[error("{file}:{line}: field `{field}`: `{token}` is not a finite number")]
+    NotFinite { file: String, line: usize, field: &'static str, token: String },
+    /// Roll, pitch or yaw (`token`, rad) beyond ±[`MAX_ANGLE_RAD`]; `column` is the 1-based
+    /// column of its first character.
+    #[error("{file}:{line}:{column}: field `{field}`: `{token}` rad is beyond ±2π (±{:.4} rad): roll, pitch and yaw are radians in [-2π, 2π]", MAX_ANGLE_RAD)]
+    AngleRange { file: String, line: usize, column: usize, field: &'static str, token: String },
+    /// A move time `dt_s` (s) that is not > 0.
+    #[error("{file}:{line}: field `dt`: {dt_s} s: the time of a move must be > 0")]
+    Dt { file: String, line: usize, dt_s: f64 },
     #[error("{file}: no path points (only comments or blank lines)")]
     Empty { file: String },
+}
+
+impl DataFileError {
+    /// The file named (as given to [`parse`] or [`read`]).
+    pub fn file(&self) -> &str {
+        match self {
+            DataFileError::Io { file, .. }
+            | DataFileError::FieldCount { file, .. }
+            | DataFileError::MixedFields { file, .. }
+            | DataFileError::NotANumber { file, .. }
+            | DataFileError::NotFinite { file, .. }
+            | DataFileError::AngleRange { file, .. }
+            | DataFileError::Dt { file, .. }
+            | DataFileError::Empty { file } => file,
+        }
+    }
+
+    /// The 1-based line refused, if the error is on one line.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            DataFileError::FieldCount { line, .. }
+            | DataFileError::MixedFields { line, .. }
+            | DataFileError::NotANumber { line, .. }
+            | DataFileError::NotFinite { line, .. }
+            | DataFileError::AngleRange { line, .. }
+            | DataFileError::Dt { line, .. } => Some(*line),
+            DataFileError::Io { .. } | DataFileError::Empty { .. } => None,
+        }
+    }
+
+    /// The field refused (`x`, `y`, `z`, `roll`, `pitch`, `yaw`, `dt`), if one is.
+    pub fn field(&self) -> Option<&'static str> {
+        match self {
+            DataFileError::NotANumber { field, .. }
+            | DataFileError::NotFinite { field, .. }
+            | DataFileError::AngleRange { field, .. } => Some(field),
+            DataFileError::Dt { .. } => Some("dt"),
+            _ => None,
+        }
+    }
 }
 
 /// Largest |roll|, |pitch|, |yaw| a data file may give (rad): one full turn.
@@ -75,23 +127,16 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
         let names: &[&str] = match tokens.len() {
             4 => &FIELDS_4,
             7 => &FIELDS_7,
-            n => {
-                return Err(DataFileError::Line {
-                    file: file.to_string(),
-                    line,
-                    message: format!("expected 4 fields (x y z dt) or 7 (x y z roll pitch yaw dt), found {n}"),
-                })
-            }
+            found => return Err(DataFileError::FieldCount { file: file.to_string(), line, found }),
         };
         match width {
-            Some((w, first)) if w != tokens.len() => {
-                return Err(DataFileError::Line {
+            Some((first_fields, first_line)) if first_fields != tokens.len() => {
+                return Err(DataFileError::MixedFields {
                     file: file.to_string(),
                     line,
-                    message: format!(
-                        "{} fields, but line {first} has {w}: every line must have the same fields (roll, pitch, yaw on every line or on none)",
-                        tokens.len()
-                    ),
+                    fields: tokens.len(),
+                    first_line,
+                    first_fields,
                 })
             }
             None => width = Some((tokens.len(), line)),
@@ -99,34 +144,34 @@ pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileEr
         }
         let mut values = [0.0f64; 7];
         for (k, (token, name)) in tokens.iter().zip(names.iter()).enumerate() {
-            let field_error =
-                |message: String| DataFileError::Field { file: file.to_string(), line, field: name, message };
-            let value: f64 = token.parse().map_err(|_| field_error(format!("`{token}` is not a number")))?;
-            if !value.is_finite() {
-                return Err(field_error(format!("`{token}` is not a finite number")));
-            }
+            let (field, at) = (*name, || (file.to_string(), token.to_string()));
+            let value: f64 = match token.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                Ok(_) => {
+                    let (file, token) = at();
+                    return Err(DataFileError::NotFinite { file, line, field, token });
+                }
+                Err(_) => {
+                    let (file, token) = at();
+                    return Err(DataFileError::NotANumber { file, line, field, token });
+                }
+            };
             if (3..6).contains(&k) && tokens.len() == 7 && value.abs() > MAX_ANGLE_RAD {
                 let offset = token.as_ptr() as usize - raw.as_ptr() as usize;
-                return Err(DataFileError::Column {
-                    file: file.to_string(),
+                let (file, token) = at();
+                return Err(DataFileError::AngleRange {
+                    file,
                     line,
                     column: raw[..offset].chars().count() + 1,
-                    field: name,
-                    message: format!(
-                        "`{token}` rad is beyond ±2π (±{MAX_ANGLE_RAD:.4} rad): roll, pitch and yaw are radians in [-2π, 2π]"
-                    ),
+                    field,
+                    token,
                 });
             }
             values[k] = value;
         }
         let dt_s = values[tokens.len() - 1];
         if dt_s <= 0.0 {
-            return Err(DataFileError::Field {
-                file: file.to_string(),
-                line,
-                field: "dt",
-                message: format!("{dt_s} s: the time of a move must be > 0"),
-            });
+            return Err(DataFileError::Dt { file: file.to_string(), line, dt_s });
         }
         points.push(PathPoint {
             position_m: Vector3::new(values[0], values[1], values[2]),
@@ -150,8 +195,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Vec<PathPoint>, DataFileError> {
 pub fn read_numbered(path: impl AsRef<Path>) -> Result<NumberedPath, DataFileError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| DataFileError::Io { file: file.clone(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|source| DataFileError::Io { file: file.clone(), source })?;
     parse_numbered(&text, &file)
 }
 
@@ -217,6 +261,33 @@ mod tests {
 
     fn error_of(text: &str) -> String {
         parse(text, "path.txt").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn each_refusal_is_its_variant_with_the_file_line_and_field() {
+        let e = parse("0 0 0 1\n0 zero 0 1\n", "path.txt").unwrap_err();
+        assert!(matches!(&e, DataFileError::NotANumber { line: 2, field: "y", token, .. } if token == "zero"), "{e:?}");
+        assert_eq!((e.file(), e.line(), e.field()), ("path.txt", Some(2), Some("y")));
+        let e = parse("0 0 0 inf\n", "path.txt").unwrap_err();
+        assert!(matches!(&e, DataFileError::NotFinite { line: 1, field: "dt", token, .. } if token == "inf"), "{e:?}");
+        let e = parse("0 0 0 1\n\n0 0 0 -0.5\n", "path.txt").unwrap_err();
+        assert!(matches!(e, DataFileError::Dt { line: 3, dt_s: -0.5, .. }), "{e:?}");
+        assert_eq!(e.field(), Some("dt"));
+        let e = parse("0 0 0 0 0 7 1\n", "path.txt").unwrap_err();
+        assert!(
+            matches!(&e, DataFileError::AngleRange { line: 1, column: 11, field: "yaw", token, .. } if token == "7")
+        );
+        let e = parse("0 0 0 1\n0 0 0 0 0 0 1\n", "path.txt").unwrap_err();
+        assert!(matches!(e, DataFileError::MixedFields { line: 2, fields: 7, first_line: 1, first_fields: 4, .. }));
+        assert_eq!(e.field(), None);
+        let e = parse("0 0\n", "path.txt").unwrap_err();
+        assert!(matches!(e, DataFileError::FieldCount { line: 1, found: 2, .. }));
+        let e = parse("# only a comment\n", "path.txt").unwrap_err();
+        assert!(matches!(e, DataFileError::Empty { .. }) && e.line().is_none());
+        let e = read("/nonexistent/p.txt").unwrap_err();
+        let DataFileError::Io { source, .. } = &e else { panic!("{e:?}") };
+        assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        assert_eq!(e.file(), "/nonexistent/p.txt");
     }
 
     #[test]
