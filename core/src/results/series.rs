@@ -1,39 +1,25 @@
 //! A sampled end-effector position trajectory: the plan or the arm's actual motion.
 
 use nalgebra::Vector3;
-use std::fmt;
 
 use crate::datafile::PathPoint;
 
 /// What is wrong with a series handed to [`Trajectory::new`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SeriesError {
     /// Times and positions differ in length.
+    #[error("{times} times but {positions} positions")]
     LengthMismatch { times: usize, positions: usize },
     /// Fewer than one sample.
+    #[error("no samples")]
     Empty,
     /// A time or coordinate is NaN or infinite (sample index).
+    #[error("sample {index}: time or position is not finite")]
     NonFinite { index: usize },
     /// Times are not strictly increasing at this sample index.
+    #[error("sample {index}: time is not greater than the previous sample's")]
     NotIncreasing { index: usize },
 }
-
-impl fmt::Display for SeriesError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::LengthMismatch { times, positions } => {
-                write!(f, "{times} times but {positions} positions")
-            }
-            Self::Empty => write!(f, "no samples"),
-            Self::NonFinite { index } => write!(f, "sample {index}: time or position is not finite"),
-            Self::NotIncreasing { index } => {
-                write!(f, "sample {index}: time is not greater than the previous sample's")
-            }
-        }
-    }
-}
-
-impl std::error::Error for SeriesError {}
 
 /// Positions `p_m` (m) at strictly increasing times `t_s` (s), linearly interpolated between
 /// samples and held constant outside them (the plan holds its goal after its last sample).
@@ -199,7 +185,13 @@ mod tests {
         assert_eq!(Trajectory::new(vec![], vec![]), Err(SeriesError::Empty));
         assert_eq!(Trajectory::new(vec![0.0, 0.0], vec![p, p]), Err(SeriesError::NotIncreasing { index: 1 }));
         assert_eq!(Trajectory::new(vec![0.0, f64::NAN], vec![p, p]), Err(SeriesError::NonFinite { index: 1 }));
-        assert!(matches!(Trajectory::new(vec![0.0], vec![p, p]), Err(SeriesError::LengthMismatch { .. })));
+        let e = Trajectory::new(vec![0.0], vec![p, p]).unwrap_err();
+        assert_eq!(e, SeriesError::LengthMismatch { times: 1, positions: 2 });
+        assert_eq!(e.to_string(), "1 times but 2 positions");
+        assert_eq!(
+            SeriesError::NotIncreasing { index: 3 }.to_string(),
+            "sample 3: time is not greater than the previous sample's"
+        );
     }
 
     #[test]
