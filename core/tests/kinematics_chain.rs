@@ -2,7 +2,9 @@
 //! differences of FK, FK and Jacobian against the `k` crate (openrr) as an independent oracle,
 //! and clear errors for bad URDFs.
 
-use motomini_dik::kinematics::{rotation_vector, Chain, Jacobian, JointVector, KinematicsError, MOTOMINI_URDF};
+use motomini_dik::kinematics::{
+    rotation_vector, Chain, Jacobian, JointProblem, JointVector, KinematicsError, MOTOMINI_URDF,
+};
 use nalgebra::{Matrix3, Vector3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 
@@ -283,11 +285,20 @@ fn revolute_joint_without_limits_is_an_error() {
            <limit lower="1.0" upper="-1.0" effort="0.07" velocity="10.4719"/></joint>"#,
     );
     let (err, message) = err_of(&xml, "base", "tool0");
-    assert!(matches!(err, KinematicsError::BadJoint { .. }), "{err:?}");
+    assert!(
+        matches!(&err, KinematicsError::BadJoint { joint, problem: JointProblem::Limits { lower, upper }, .. }
+            if joint == "joint_5_b" && (*lower, *upper) == (1.0, -1.0)),
+        "{err:?}"
+    );
     assert!(message.contains("joint `joint_5_b`: limit lower/upper"), "{message}");
     let xml = MOTOMINI_URDF.replace(r#"velocity="7.3304""#, r#"velocity="0""#);
-    let (_, message) = err_of(&xml, "base", "tool0");
+    let (err, message) = err_of(&xml, "base", "tool0");
+    assert!(matches!(err, KinematicsError::BadJoint { problem: JointProblem::Velocity(v), .. } if v == 0.0), "{err:?}");
     assert!(message.contains("joint `joint_3_u`: limit velocity: 0 is not a positive"), "{message}");
+    let xml = MOTOMINI_URDF.replacen(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 0 0"/>"#, 1);
+    let (err, message) = err_of(&xml, "base", "tool0");
+    assert!(matches!(err, KinematicsError::BadJoint { problem: JointProblem::Axis([0.0, 0.0, 0.0]), .. }), "{err:?}");
+    assert!(message.ends_with("joint `joint_1_s`: axis: [0.0, 0.0, 0.0] is not a usable direction"), "{message}");
 }
 
 #[test]

@@ -3,6 +3,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, Translation3, Unit, Vector3};
 
+use super::error::JointProblem;
 use super::{Jacobian, JointVector, KinematicsError, Pose, DOF};
 
 /// The controller's robot frame: the frame the paper's coordinates are given in.
@@ -220,25 +221,21 @@ impl Chain {
     }
 
     fn revolute(joint: &urdf_rs::Joint, origin: Pose, source_name: &str) -> Result<Revolute, KinematicsError> {
-        let bad = |field: &'static str, message: String| KinematicsError::BadJoint {
+        let bad = |problem: JointProblem| KinematicsError::BadJoint {
             source_name: source_name.to_string(),
             joint: joint.name.clone(),
-            field,
-            message,
+            problem,
         };
         let axis = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
         if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-            return Err(bad("axis", format!("{:?} is not a usable direction", axis.as_slice())));
+            return Err(bad(JointProblem::Axis(axis.into())));
         }
         let l = &joint.limit;
         if !(l.lower.is_finite() && l.upper.is_finite()) || l.lower >= l.upper {
-            return Err(bad(
-                "limit lower/upper",
-                format!("[{}, {}] is not a finite interval with lower < upper", l.lower, l.upper),
-            ));
+            return Err(bad(JointProblem::Limits { lower: l.lower, upper: l.upper }));
         }
         if !(l.velocity.is_finite() && l.velocity > 0.0) {
-            return Err(bad("limit velocity", format!("{} is not a positive finite speed (rad/s)", l.velocity)));
+            return Err(bad(JointProblem::Velocity(l.velocity)));
         }
         let origin_rotation = *origin.rotation.matrix();
         let unit = axis.normalize();

@@ -30,6 +30,20 @@ pub enum KinematicsError {
     )]
     WrongJointCount { source_name: String, base: String, tip: String, found: usize, names: String },
 
-    #[error("{source_name}: joint `{joint}`: {field}: {message}")]
-    BadJoint { source_name: String, joint: String, field: &'static str, message: String },
+    #[error("{source_name}: joint `{joint}`: {problem}")]
+    BadJoint { source_name: String, joint: String, problem: JointProblem },
+}
+
+/// What is wrong with a revolute joint of the URDF (the message starts with the field).
+#[derive(Clone, Copy, Debug, PartialEq, Error)]
+pub enum JointProblem {
+    /// `axis xyz` is not finite or has no length.
+    #[error("axis: {0:?} is not a usable direction")]
+    Axis([f64; 3]),
+    /// `limit lower/upper` (rad) are not finite or not lower < upper.
+    #[error("limit lower/upper: [{lower}, {upper}] is not a finite interval with lower < upper")]
+    Limits { lower: f64, upper: f64 },
+    /// `limit velocity` (rad/s) is not finite and > 0.
+    #[error("limit velocity: {0} is not a positive finite speed (rad/s)")]
+    Velocity(f64),
 }

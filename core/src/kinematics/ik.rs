@@ -68,7 +68,7 @@ pub struct IkSolution {
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum IkError {
     #[error("IK option `{field}`: {message}")]
-    BadOption { field: &'static str, message: String },
+    BadOption { field: &'static str, message: &'static str },
 
     #[error("IK {what} has a non-finite value")]
     NonFinite { what: &'static str },
@@ -100,7 +100,7 @@ pub enum IkError {
 }
 
 fn check_options(o: &IkOptions) -> Result<(), IkError> {
-    let bad = |field, message: &str| Err(IkError::BadOption { field, message: message.to_string() });
+    let bad = |field, message| Err(IkError::BadOption { field, message });
     if o.max_iterations == 0 {
         return bad("max_iterations", "must be at least 1");
     }

@@ -20,7 +20,7 @@ mod orientation;
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 pub use dls::{damped_least_squares, DlsError};
-pub use error::KinematicsError;
+pub use error::{JointProblem, KinematicsError};
 pub use ik::{ik, IkError, IkOptions, IkSolution};
 pub use joints::{joint_vector_by_name, JointNamesError};
 pub use orientation::{
