@@ -18,6 +18,8 @@
   <arg name="scene" default="none" doc="scene YAML for the online clearance guard (none: only live spheres from the obstacles topic; a relative path is taken from the folder roslaunch started in). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
   <arg name="on_path_collision" default="yaml" doc="refuse or guard (tracking.launch)"/>
   <arg name="approach" default="yaml" doc="plan or refuse the approach to the path's start (tracking.launch)"/>
+  <arg name="max_live_spheres" default="yaml" doc="most live spheres the clearance guard checks (tracking.launch)"/>
+  <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node (tracking.launch)"/>
   <arg name="exit_when_done" default="false" doc="end the launch when the goal is reached"/>
   <arg name="latency" default="yaml" doc="mock only: transport latency of its plant (s); the trajectory node never reads it"/>
   <arg name="noise" default="yaml" doc="mock only: joint position noise (rad, sd)"/>
@@ -51,6 +53,8 @@
     <arg name="scene" value="$(arg scene)"/>
     <arg name="on_path_collision" value="$(arg on_path_collision)"/>
     <arg name="approach" value="$(arg approach)"/>
+    <arg name="max_live_spheres" value="$(arg max_live_spheres)"/>
+    <arg name="realtime_priority" value="$(arg realtime_priority)"/>
     <arg name="exit_when_done" value="$(arg exit_when_done)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="required" value="$(arg required)"/>
