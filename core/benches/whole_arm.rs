@@ -12,7 +12,12 @@
 //!   every written path as the tracker follows it (tool lines between the written points,
 //!   the kinematics IK, nalgebra's SVD, independent capsules), and plan + check CPU time
 //!   (median, p95, p99). Scenes whose start and goal are on opposite sides of a singularity
-//!   are counted apart: the planner must refuse them before planning (`Impossible`).
+//!   are counted apart: the planner must refuse them before planning (`Impossible`). Of the
+//!   others, those the planner refuses before planning because joint 1 would have to turn
+//!   through a value where the base column or the shoulder (which only joint 1 moves) is within
+//!   the margin of a sphere are counted apart too, each confirmed by the independent model
+//!   (its own capsules swept over joint 1 between its start and goal solutions); the rate is
+//!   over the rest, and an unconfirmed refusal counts as not planned.
 //!
 //! - For every random scene the planner does not solve, an independent answer to "is there a
 //!   path at all?": a flood fill over tool-down positions on a 5 mm grid (IK from the
@@ -107,6 +112,8 @@ struct Random {
     /// Scenes whose start and goal the grid flood fill connects (planned ones included).
     connected: usize,
     feasible: usize,
+    /// Of `feasible`, refused before planning as impossible (joint 1's turn blocked), confirmed.
+    impossible: usize,
     /// Written and accepted by the feasibility pass.
     planned: usize,
     median_ms: f64,
@@ -213,6 +220,35 @@ impl Independent<'_> {
         worst
     }
 
+    /// Where joint 1's turn from `a` to `b` (rad) brings the capsules only joint 1 moves (the
+    /// column and the shoulder, the other joints at 0: they do not move them) within `margin_m`
+    /// of a sphere: (joint 1 there, clearance m), sampled every 1 mrad. Such a scene has no path.
+    fn first_joint_wall(&self, scene: &Scene, a: f64, b: f64, margin_m: f64) -> Option<(f64, f64)> {
+        let [r_shoulder, ..] = scene.arm.link_radii;
+        let radii = [scene.arm.base_column_radius_m, r_shoulder];
+        let n = ((b - a).abs() / 1e-3).ceil().max(1.0) as usize;
+        let mut worst: Option<(f64, f64)> = None;
+        for k in 0..=n {
+            let q1 = a + (b - a) * k as f64 / n as f64;
+            let mut q = JointVector::zeros();
+            q[0] = q1;
+            let frames = self.chain.joint_frames(&q);
+            let o = |i: usize| frames[i].translation.vector;
+            let caps = [(nalgebra::Vector3::new(0.0, 0.0, -0.103), o(1)), (o(0), o(1))];
+            for (cap, r) in caps.iter().zip(radii) {
+                let ab = cap.1 - cap.0;
+                for sp in &scene.obstacles {
+                    let t = ((sp.center_m - cap.0).dot(&ab) / ab.norm_squared().max(1e-300)).clamp(0.0, 1.0);
+                    let c = (cap.0 + ab * t - sp.center_m).norm() - sp.radius_m - r;
+                    if c < margin_m && worst.map_or(true, |w| c < w.1) {
+                        worst = Some((q1, c));
+                    }
+                }
+            }
+        }
+        worst
+    }
+
     /// The written path followed as the tracker does: the tool line between written points
     /// (position linear, orientation slerped, or the held arm.tool_rpy without rpy columns),
     /// solved every 0.5 mm / 5 mrad by the kinematics IK from the previous solution, from the
@@ -279,7 +315,8 @@ impl Independent<'_> {
 /// the singularities, or not (independent model: tool at arm.tool_rpy, IK from q = 0).
 #[derive(PartialEq)]
 enum Ends {
-    Feasible,
+    /// Joint 1 at the start and at the goal (rad).
+    Feasible(f64, f64),
     OppositeSides,
     NotClear,
 }
@@ -290,6 +327,7 @@ fn ends(ind: &Independent, scene: &Scene, margin_m: f64) -> Ends {
     let [a, b, c, d] = scene.arm.link_radii;
     let radii = [scene.arm.base_column_radius_m, a, b, c, d];
     let mut sides = Vec::new();
+    let mut q1 = Vec::new();
     for point in [scene.start_m, scene.goal_m] {
         let Some(q) = ind.pose_q(&point, &held, &JointVector::zeros(), IkOptions::default().restarts) else {
             return Ends::NotClear;
@@ -304,9 +342,10 @@ fn ends(ind: &Independent, scene: &Scene, margin_m: f64) -> Ends {
             return Ends::NotClear;
         }
         sides.push(jac.determinant().signum());
+        q1.push(q[0]);
     }
     if sides[0] == sides[1] {
-        Ends::Feasible
+        Ends::Feasible(q1[0], q1[1])
     } else {
         Ends::OppositeSides
     }
@@ -324,9 +363,13 @@ fn random_table(template: &Scene, scenes: u64, name: &str, generate: fn(u64, &Sc
     let mut refuse_ms: Vec<f64> = Vec::new();
     let mut detour = Vec::new();
     let mut attempts = 0usize;
+    // Feasible-looking scenes refused before planning because joint 1 cannot turn from the
+    // start to the goal (confirmed by the independent model), and their refusal times.
+    let mut impossible_wall = 0usize;
+    let mut impossible_ms: Vec<f64> = Vec::new();
     for seed in 0..scenes {
         let scene = generate(seed, template);
-        match ends(&ind, &scene, margin) {
+        let q1s = match ends(&ind, &scene, margin) {
             Ends::NotClear => continue,
             Ends::OppositeSides => {
                 opposite += 1;
@@ -338,10 +381,28 @@ fn random_table(template: &Scene, scenes: u64, name: &str, generate: fn(u64, &Sc
                 }
                 continue;
             }
-            Ends::Feasible => {}
-        }
+            Ends::Feasible(a, b) => (a, b),
+        };
         feasible += 1;
         let (plan, c, _) = timed(&scene, &options);
+        if let Err(WholeArmError::Impossible { reason }) = &plan {
+            // Refused before planning as impossible: confirmed when the independent model
+            // finds the wall too; an unconfirmed refusal counts as not planned.
+            let wall = ind.first_joint_wall(&scene, q1s.0, q1s.1, margin);
+            println!(
+                "  refused as impossible: seed {seed} ({:.3} ms): {reason}; independent model: {}",
+                c,
+                match wall {
+                    Some((q1, cl)) => format!("joint 1 at {q1:.3} rad puts the column or the shoulder {:.2} mm from a sphere (margin {:.1} mm): confirmed", cl * 1e3, margin * 1e3),
+                    None => "no wall found: NOT confirmed".into(),
+                }
+            );
+            if wall.is_some() && reason.contains("`joint_1_s` must turn") {
+                impossible_wall += 1;
+                impossible_ms.push(c);
+                continue;
+            }
+        }
         cpu.push(c);
         match plan {
             Ok(plan) => {
@@ -362,12 +423,19 @@ fn random_table(template: &Scene, scenes: u64, name: &str, generate: fn(u64, &Sc
     cpu.sort_by(f64::total_cmp);
     detour.sort_by(f64::total_cmp);
     refuse_ms.sort_by(f64::total_cmp);
+    impossible_ms.sort_by(f64::total_cmp);
+    let possible = feasible - impossible_wall;
     println!("\n### Whole arm: {scenes} random scenes ({name}), the {feasible} whose start and goal poses clear the arm by {} mm (margin + tracking allowance) on one side of the singularities\n", margin * 1e3);
+    println!(
+        "Refused before planning as impossible: {impossible_wall} of the {feasible} (reason: joint 1 must turn through a value where the base column or the shoulder, which only joint 1 moves, is within the margin of a sphere; each confirmed by the independent model), CPU median {:.3} ms, max {:.3} ms; the rate below is over the other {possible}.\n",
+        percentile(&impossible_ms, 0.5),
+        impossible_ms.last().copied().unwrap_or(f64::NAN)
+    );
     println!("| written and accepted by the feasibility pass | by the field alone | then RRT-Connect | attempts per plan (mean) | dense independent check failures | path / straight line (median, p90) | plan + check CPU median (ms) | p95 (ms) | p99 (ms) |");
     println!("|---|---|---|---|---|---|---|---|---|");
     println!(
         "| {planned} ({:.2} %) | {by_field} | {} | {:.2} | {dense_failures} | {:.3}, {:.3} | {:.3} | {:.3} | {:.3} |",
-        100.0 * planned as f64 / feasible.max(1) as f64,
+        100.0 * planned as f64 / possible.max(1) as f64,
         planned - by_field,
         attempts as f64 / planned.max(1) as f64,
         percentile(&detour, 0.5),
@@ -394,10 +462,11 @@ fn random_table(template: &Scene, scenes: u64, name: &str, generate: fn(u64, &Sc
     }
     Random {
         feasible,
+        impossible: impossible_wall,
         planned,
         median_ms: percentile(&cpu, 0.5),
         p95_ms: percentile(&cpu, 0.95),
-        connected: feasible - disconnected,
+        connected: possible - disconnected,
         dense_failures,
     }
 }
@@ -447,16 +516,18 @@ fn main() {
         "planner::random::random_scene, arm.tool_tilt_max_deg 30",
         random::random_scene,
     );
-    let rate = |r: &Random| 100.0 * r.planned as f64 / r.feasible.max(1) as f64;
+    let rate = |r: &Random| 100.0 * r.planned as f64 / (r.feasible - r.impossible).max(1) as f64;
     println!(
         "\nwhole_arm summary: paper scene tool down {:.3} m [goal <= 0.45 m], tilt <= 30° {:.3} m, plan + check median {:.2} ms [goal < 5 ms]; \
-         random_scene {:.2} % of {} written and accepted by the feasibility pass [goal >= 99 %], {} dense failures [goal 0], median {:.2} ms p95 {:.2} ms ({} of the {} a {} mm grid connects); \
-         random_scene_wide {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms ({} of the {} the grid connects); \
-         random_scene tilt <= 30° {:.2} % of {}, {} dense failures, median {:.2} ms p95 {:.2} ms [goals: median < 5 ms, p95 < 20 ms]",
+         random_scene {:.2} % of {} written and accepted by the feasibility pass [goal >= 99 %] ({} of {} clear ones refused as impossible), {} dense failures [goal 0], median {:.2} ms p95 {:.2} ms ({} of the {} a {} mm grid connects); \
+         random_scene_wide {:.2} % of {} ({} refused as impossible), {} dense failures, median {:.2} ms p95 {:.2} ms ({} of the {} the grid connects); \
+         random_scene tilt <= 30° {:.2} % of {} ({} refused as impossible), {} dense failures, median {:.2} ms p95 {:.2} ms [goals: median < 5 ms, p95 < 20 ms]",
         down.length_m,
         tilted.length_m,
         down.median_ms,
         rate(&first),
+        first.feasible - first.impossible,
+        first.impossible,
         first.feasible,
         first.dense_failures,
         first.median_ms,
@@ -465,14 +536,16 @@ fn main() {
         first.connected,
         GRID_M * 1e3,
         rate(&second),
-        second.feasible,
+        second.feasible - second.impossible,
+        second.impossible,
         second.dense_failures,
         second.median_ms,
         second.p95_ms,
         second.planned,
         second.connected,
         rate(&third),
-        third.feasible,
+        third.feasible - third.impossible,
+        third.impossible,
         third.dense_failures,
         third.median_ms,
         third.p95_ms,

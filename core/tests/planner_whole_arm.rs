@@ -364,12 +364,83 @@ fn arm_clear_at_start_and_goal(chain: &Chain, s: &Scene) -> bool {
     })
 }
 
+/// Where turning joint 1 from `a` to `b` (rad) puts the independent column or shoulder (which
+/// only joint 1 moves) within `margin` of a sphere, sampled every 1 mrad: (joint 1, clearance).
+fn independent_first_joint_wall(chain: &Chain, s: &Scene, a: f64, b: f64, margin: f64) -> Option<(f64, f64)> {
+    let r = radii(s);
+    let n = ((b - a).abs() / 1e-3).ceil().max(1.0) as usize;
+    let mut worst: Option<(f64, f64)> = None;
+    for k in 0..=n {
+        let mut q = JointVector::zeros();
+        q[0] = a + (b - a) * k as f64 / n as f64;
+        let caps = independent_capsules(chain, &q);
+        for (link, (p0, p1)) in caps.iter().take(2).enumerate() {
+            for sphere in &s.obstacles {
+                let c = point_segment_distance(&sphere.center_m, p0, p1) - sphere.radius_m - r[link];
+                if c < margin && worst.map_or(true, |w| c < w.1) {
+                    worst = Some((q[0], c));
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// Joint 1 of the tool-down IK (from q = 0) at `p`.
+fn q1_at(chain: &Chain, p: &Vector3<f64>) -> f64 {
+    ik(chain, &tool_down_pose(p), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad[0]
+}
+
+#[test]
+fn a_sphere_beside_the_base_column_that_joint_1_must_turn_past_is_refused_before_planning() {
+    // random_scene seed 391: start at 82.5° and goal at -37.2° of azimuth, a sphere at 25°,
+    // 0.096 m from the base axis: turning joint 1 from the start to the goal brings the base
+    // column within 2.1 mm of it (margin 8 mm), whatever the other joints do.
+    let chain = Chain::motomini().unwrap();
+    for tilt in [0.0, 30.0] {
+        let mut template = paper();
+        template.arm.tool_tilt_max_deg = tilt;
+        let s = random::random_scene(391, &template);
+        assert!(arm_clear_at_start_and_goal(&chain, &s) && !opposite_sides(&chain, &s));
+        let wall =
+            independent_first_joint_wall(&chain, &s, q1_at(&chain, &s.start_m), q1_at(&chain, &s.goal_m), MARGIN_M);
+        let (q1, c) = wall.expect("the independent model finds the wall");
+        assert!(c < 0.0025, "{c}");
+        match plan_whole_arm(&s, &WholeArmOptions::default()) {
+            Err(WholeArmError::Impossible { reason }) => {
+                for needle in [
+                    "`joint_1_s` must turn from 1.439 rad at the start to -0.649 rad at the goal",
+                    "the base column",
+                    "obstacles[3]",
+                    "within the margin 8.00 mm",
+                    "move obstacles[3] away from the base",
+                ] {
+                    assert!(reason.contains(needle), "`{needle}` not in: {reason}");
+                }
+                // The planner's model and the independent one put the wall at the same joint_1_s.
+                assert!(reason.contains("at `joint_1_s` = 0.44"), "{reason}");
+                assert!((q1 - 0.44).abs() < 0.01, "{q1}");
+            }
+            other => panic!("tilt {tilt}: {:?}", other.map(|p| p.stats)),
+        }
+    }
+    // The same scene without the two spheres beside the base (obstacles[2] and [3]): the turn
+    // is free and the scene plans.
+    let mut s = random::random_scene(391, &paper());
+    s.obstacles.truncate(2);
+    let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
+    check_plan(&s, &plan);
+    let v = Validity::for_scene(&s).unwrap();
+    assert!(v.check_first_joint_sweep(plan.q_rad[0][0], plan.q_rad.last().unwrap()[0]).is_ok());
+}
+
 #[test]
 fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees() {
     const SCENES: u64 = 600;
     let template = paper();
     let chain = Chain::motomini().unwrap();
     let (mut feasible, mut planned, mut by_field, mut disagreements) = (0usize, 0usize, 0usize, 0usize);
+    let mut impossible = 0usize;
     let mut failures = Vec::new();
     let mut times_ms = Vec::new();
     let mut worst_dense = f64::INFINITY;
@@ -387,6 +458,17 @@ fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees
         let t0 = std::time::Instant::now();
         let result = plan_whole_arm(&s, &WholeArmOptions::default());
         times_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        // Refused as impossible because joint 1 cannot turn past a sphere beside the base:
+        // counted apart only when the independent model finds that wall too.
+        if let Err(WholeArmError::Impossible { reason }) = &result {
+            let (a, b) = (q1_at(&chain, &s.start_m), q1_at(&chain, &s.goal_m));
+            if reason.contains("`joint_1_s` must turn")
+                && independent_first_joint_wall(&chain, &s, a, b, MARGIN_M).is_some()
+            {
+                impossible += 1;
+                continue;
+            }
+        }
         match result {
             Ok(plan) => {
                 check_plan(&s, &plan);
@@ -405,10 +487,12 @@ fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees
         }
     }
     times_ms.sort_by(f64::total_cmp);
-    let rate = planned as f64 / feasible as f64;
+    let rate = planned as f64 / (feasible - impossible) as f64;
     println!(
-        "random scenes: {planned}/{feasible} planned with the whole arm clear ({:.2} %; {by_field} by the field alone) of {SCENES} scenes, \
+        "random scenes: {planned}/{} planned with the whole arm clear ({:.2} %; {by_field} by the field alone) of {SCENES} scenes \
+         ({feasible} with clear ends, {impossible} refused as impossible, confirmed), \
          {disagreements} dense-check disagreements, smallest dense clearance {:.3} mm, plan time median {:.2} ms (wall, debug timing only)",
+        feasible - impossible,
         100.0 * rate,
         worst_dense * 1e3,
         times_ms[times_ms.len() / 2]
@@ -417,7 +501,8 @@ fn random_scenes_are_planned_with_the_whole_arm_clear_and_the_dense_check_agrees
         println!("  not planned: {f}");
     }
     assert_eq!(disagreements, 0);
-    assert!(rate >= 0.99, "{planned}/{feasible}");
+    assert!(impossible < feasible / 20, "{impossible} of {feasible} refused as impossible");
+    assert!(rate >= 0.99, "{planned}/{}", feasible - impossible);
 }
 
 #[test]
@@ -581,9 +666,24 @@ fn the_clearance_checks_do_not_allocate() {
     let q_b = JointVector::new(-1.1, 1.2, -0.06, 0.0, 1.27, 1.1);
     let probe = std::hint::black_box(vec![1u8; 16]);
     drop(probe);
+    let v = Validity::for_scene(&s).unwrap();
+    let q_c = JointVector::new(0.45, 0.5, -0.1, 0.0, 0.6, -0.45);
     let before = allocations();
     let c = configuration_clearance(&model, &q_a, &s.obstacles);
     let r = segment_clear(&model, &q_a, &q_b, &s.obstacles, MARGIN_M);
     let _ = std::hint::black_box((c, r));
+    assert_eq!(allocations(), before);
+    // The validity test's checks (the guard's clearance and swept check, the joint-1 sweep,
+    // a configuration, a tracked segment) allocate nothing either.
+    let before = allocations();
+    let checks = (
+        v.clearance(&q_a),
+        v.check_motion_clearance(&q_a, &q_b),
+        v.certify_clearance(&q_a, &q_c, 0.001),
+        v.check_first_joint_sweep(-1.0, 1.0),
+        v.check_configuration(&q_a, None),
+        v.check_segment(&q_a, &q_c),
+    );
+    let _ = std::hint::black_box(checks);
     assert_eq!(allocations(), before);
 }

@@ -10,15 +10,26 @@
 //!   `arm.min_clearance_m` plus the planner's tracking allowance.
 //! - Without one: the straight tool line from the tool to the start (orientation slerped),
 //!   [`STRAIGHT_STEP_M`] apart at [`STRAIGHT_SPEED_M_S`] (and [`STRAIGHT_TURN_RAD_S`] when the
-//!   orientation turns); the feasibility pass then checks it like any path.
+//!   orientation turns). It is the line the tracker follows, and it is checked at once with
+//!   the one validity test ([`Validity::check_tool_line`], the tracker's joint ranges and
+//!   singularity halt with the trajectory node's defaults): one that leaves the range, crosses
+//!   or reaches a singularity or has no continuous solution is refused
+//!   ([`ApproachError::Invalid`]) before anything moves; the feasibility pass then checks it
+//!   like any path.
+//!
+//! "The arm can be here / can move here" is thus decided by [`crate::dik::validity`] in both
+//! cases (the planner's states and edges are that test's too).
 //!
 //! `~approach: refuse` refuses instead ([`ApproachError::NotAtStart`]), naming the distance.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
+use super::validity::Validity;
 use crate::datafile::PathPoint;
-use crate::kinematics::{Chain, JointVector};
+use crate::kinematics::{Chain, JointVector, Pose};
+use crate::planner::scene::ArmParams;
+use crate::planner::swept::ArmModel;
 use crate::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
 use crate::planner::Scene;
 
@@ -80,6 +91,10 @@ pub enum ApproachError {
     NotAtStart { distance_m: f64, angle_rad: f64, tolerance_m: f64, tolerance_rad: f64 },
     #[error("the approach to the path's start could not be planned: {0}")]
     Planner(#[from] WholeArmError),
+    /// The straight tool line to the start is not one the tracker can follow (`reason`: which
+    /// joint and bound, which singularity, where).
+    #[error("the straight approach to the path's start (the tool line from the tool to it) cannot be followed: {reason}; give a scene (the whole-arm planner plans around it) or move the arm nearer the start")]
+    Invalid { reason: String },
 }
 
 /// The points of the approach from the arm at `q_arm_rad` to the path's first point `start`
@@ -135,6 +150,16 @@ pub fn plan(
             }))
         }
         None => {
+            // The tracker's rules on the tool line itself, before anything moves.
+            let arm = ArmParams::default();
+            let model = ArmModel::new(chain.base_frame(), arm.link_radii, arm.base_column_radius_m)
+                .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
+            let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
+                .map_err(|reason| ApproachError::Invalid { reason })?;
+            let target = Pose::from_parts(Translation3::from(to), r_to.to_rotation_matrix());
+            validity
+                .check_tool_line(q_arm_rad, &target)
+                .map_err(|why| ApproachError::Invalid { reason: validity.explain(&why) })?;
             let time_s = (distance_m / STRAIGHT_SPEED_M_S).max(angle_rad / STRAIGHT_TURN_RAD_S);
             let n = ((distance_m / STRAIGHT_STEP_M).ceil() as usize).max((angle_rad / 0.01).ceil() as usize).max(1);
             let points = (0..n)
@@ -214,6 +239,33 @@ mod tests {
         assert!((a.length_m - 0.05).abs() < 1e-6 && (a.duration_s - 1.0).abs() < 1e-6, "{a}");
         assert_eq!(a.points.len(), 17);
         assert!(a.to_string().starts_with("approach: 0.050 m, 1.0 s (straight tool line"), "{a}");
+    }
+
+    #[test]
+    fn a_straight_approach_across_the_wrist_singularity_is_refused_before_anything_moves() {
+        // Tool down low near the base (det J > 0) to higher up in front (det J < 0): the tool
+        // line between them crosses the wrist singularity, where the loop halts.
+        let chain = Chain::motomini().unwrap();
+        let rd = *tool_down_rotation().matrix();
+        let from = Vector3::new(0.14, 0.05, -0.12);
+        let to = Vector3::new(0.22, 0.0, 0.0);
+        let q = ik(&chain, &tool_down_pose(&from), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad;
+        let e = plan(&chain, &q, &start_of(to), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap_err();
+        assert!(matches!(e, ApproachError::Invalid { .. }), "{e}");
+        let text = e.to_string();
+        assert!(text.contains("singularity") && text.contains("give a scene"), "{text}");
+        // The same tool line judged by the validity test directly: refused the same way.
+        let paper = Validity::for_scene(&scene()).unwrap();
+        let v = Validity::new(paper.rules().clone(), paper.model().clone(), Vec::new(), paper.margin_m());
+        let target = tool_down_pose(&to);
+        assert!(v.check_tool_line(&q, &target).is_err());
+        // A short straight approach on one side of it is planned, and the tool line lands on
+        // the tool-down pose of the start.
+        let near = Vector3::new(0.12, -0.05, -0.14);
+        let a = plan(&chain, &q, &start_of(near), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        assert!((a.length_m - (near - from).norm()).abs() < 1e-6, "{a}");
+        let (end, _) = v.check_tool_line(&q, &tool_down_pose(&near)).unwrap();
+        assert!((chain.forward(&end).translation.vector - near).norm() < 1e-9);
     }
 
     #[test]

@@ -5,9 +5,13 @@
 //! (slow down near obstacles, halt before a collision) but without stopping an arm that
 //! merely grazes along an obstacle at a constant clearance.
 //!
-//! Clearances and the certification of a motion are [`crate::planner::swept`]'s: five capsules
-//! against every sphere, and [`segment_clear`]'s certified lower bound over the joint-space
-//! segment (no sampling).
+//! "The arm can be here / can move here" is [`super::validity`]'s one test, held by the guard
+//! ([`Guard::validity`]): its clearance ([`Validity::clearance`]: five capsules, the base column
+//! included, against every sphere), its margin ([`Validity::margin_m`], the scene's
+//! `arm.min_clearance_m`) and its swept check between two commands
+//! ([`Validity::check_motion_clearance`]: a certified lower bound over the joint-space segment,
+//! no sampling). The joint ranges and the singularity threshold of the same test are the
+//! tracker's own (the joint limiter and the loop's halt), which the guard does not repeat.
 //!
 //! # The rules ([`Guard::check`])
 //! With `c(q)` the arm's smallest clearance, `m` the margin ([`GuardConfig::margin_m`]),
@@ -32,7 +36,7 @@
 //!    halt ([`HaltReason::ApproachLimit`]). The limit is on the clearance at the commanded
 //!    points; the margin (rule 2) is on the whole motion between them.
 //! 2. **Halt (certification).** The possibly scaled segment `q_prev -> q_cmd` must be certified
-//!    by [`segment_clear`] at the margin. If it is not, the guard commands `q_prev` (zero
+//!    by [`Validity::check_motion_clearance`] at the margin. If it is not, the guard commands `q_prev` (zero
 //!    velocity) and reports the link, the obstacle and the clearance
 //!    ([`HaltReason::Collision`]). So the arm is never commanded within the margin.
 //! 3. **Already inside the margin** (`c_p < m`, e.g. a live sphere dropped onto the arm): only a
@@ -78,11 +82,10 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::status::StatusCode;
+use super::validity::Validity;
 use crate::kinematics::{JointVector, KinematicsError};
 use crate::planner::scene::{Scene, Sphere, MAX_COORDINATE_M};
-use crate::planner::swept::{
-    configuration_clearance, segment_clear, ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES,
-};
+use crate::planner::swept::{ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES};
 
 /// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
 pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
@@ -413,14 +416,14 @@ impl fmt::Display for PathCollision {
 
 impl std::error::Error for PathCollision {}
 
-/// The online whole-arm clearance guard: an arm model, its obstacles and the rules.
+/// The online whole-arm clearance guard: the validity test (arm model, obstacles, margin) and
+/// the rules.
 #[derive(Clone, Debug)]
 pub struct Guard {
-    model: ArmModel,
+    /// The test, its spheres the scene's, then the live ones; its margin `config.margin_m`.
+    validity: Validity,
     frame: String,
     config: GuardConfig,
-    /// The scene's spheres, then the live ones.
-    spheres: Vec<Sphere>,
     scene_count: usize,
     live: Vec<LiveSphere>,
     /// Why the `obstacles` input holds the arm ([`LiveUpdate::hold`]); None: usable.
@@ -441,11 +444,12 @@ impl Guard {
                 return Err(GuardError::Obstacle { index, message: format!("{field} {problem}") });
             }
         }
+        let validity = Validity::with_tracker_rules(model, scene_spheres.to_vec(), config.margin_m)
+            .map_err(|message| GuardError::Config { field: "model", message })?;
         Ok(Guard {
-            model,
+            validity,
             frame: frame.to_string(),
             config,
-            spheres: scene_spheres.to_vec(),
             scene_count: scene_spheres.len(),
             live: Vec::new(),
             hold: None,
@@ -463,7 +467,13 @@ impl Guard {
     }
 
     pub fn model(&self) -> &ArmModel {
-        &self.model
+        self.validity.model()
+    }
+
+    /// The validity test the guard decides by: its clearance, margin and swept check, against
+    /// every obstacle ([`Guard::spheres`]).
+    pub fn validity(&self) -> &Validity {
+        &self.validity
     }
 
     /// The planning frame: the frame live markers must be in.
@@ -473,11 +483,11 @@ impl Guard {
 
     /// Every obstacle the guard checks: the scene's, then the live set.
     pub fn spheres(&self) -> &[Sphere] {
-        &self.spheres
+        self.validity.spheres()
     }
 
     pub fn scene_spheres(&self) -> &[Sphere] {
-        &self.spheres[..self.scene_count]
+        &self.validity.spheres()[..self.scene_count]
     }
 
     pub fn live(&self) -> &[LiveSphere] {
@@ -506,8 +516,9 @@ impl Guard {
                 return Err(LiveSetError::Sphere { index, ns: l.ns.to_string(), id: l.id, field, problem });
             }
         }
-        self.spheres.truncate(self.scene_count);
-        self.spheres.extend(live.iter().map(|l| l.sphere));
+        let spheres = self.validity.spheres_mut();
+        spheres.truncate(self.scene_count);
+        spheres.extend(live.iter().map(|l| l.sphere));
         self.live = live;
         Ok(())
     }
@@ -539,23 +550,23 @@ impl Guard {
 
     /// Empties the live set (and lifts a hold).
     pub fn clear_live(&mut self) {
-        self.spheres.truncate(self.scene_count);
+        self.validity.spheres_mut().truncate(self.scene_count);
         self.live.clear();
         self.hold = None;
     }
 
     /// The arm's smallest clearance at `q_rad` against every obstacle.
     pub fn clearance(&self, q_rad: &JointVector) -> Clearance {
-        configuration_clearance(&self.model, q_rad, &self.spheres)
+        self.validity.clearance(q_rad)
     }
 
     fn obstacle_of(&self, c: &Clearance) -> Option<ObstacleId> {
-        (!self.spheres.is_empty()).then(|| self.obstacle_id(c.obstacle))
+        (!self.spheres().is_empty()).then(|| self.obstacle_id(c.obstacle))
     }
 
     /// The largest clearance decrease allowed this cycle from clearance `c_prev` (m).
     fn allowed_decrease(&self, c_prev: f64, dt_s: f64) -> f64 {
-        let floor = self.config.margin_m + APPROACH_RESERVE_M;
+        let floor = self.validity.margin_m() + APPROACH_RESERVE_M;
         let top = self.config.slow_distance_m.max(floor);
         let k = -(-dt_s / self.config.approach_time_s).exp_m1();
         if c_prev >= top {
@@ -570,7 +581,7 @@ impl Guard {
     /// One cycle: from the last commanded `q_prev`, the tracker's next command `q_next` and
     /// the cycle period `dt_s` (s), what to send and why (the module doc's rules). No heap allocation.
     pub fn check(&self, q_prev: &JointVector, q_next: &JointVector, dt_s: f64) -> GuardStep {
-        let margin = self.config.margin_m;
+        let margin = self.validity.margin_m();
         let invalid = if let Some(j) = q_prev.iter().position(|v| !v.is_finite()) {
             Some(InvalidInput::QPrev(j))
         } else if let Some(j) = q_next.iter().position(|v| !v.is_finite()) {
@@ -600,7 +611,7 @@ impl Guard {
         if let Some(why) = &self.hold {
             return hold(HaltReason::ObstacleInput(Arc::clone(why)), f64::INFINITY);
         }
-        if self.spheres.is_empty() {
+        if self.spheres().is_empty() {
             return GuardStep {
                 q_cmd: *q_next,
                 scale: 1.0,
@@ -625,7 +636,7 @@ impl Guard {
             if next.clearance_m <= c_prev {
                 return hold(HaltReason::InsideMargin, f64::INFINITY);
             }
-            return match segment_clear(&self.model, q_prev, q_next, &self.spheres, c_prev - ESCAPE_TOLERANCE_M) {
+            return match self.validity.certify_clearance(q_prev, q_next, c_prev - ESCAPE_TOLERANCE_M) {
                 Err(collision) => collision_halt(collision, f64::INFINITY),
                 Ok(lb) => GuardStep {
                     q_cmd: *q_next,
@@ -674,7 +685,7 @@ impl Guard {
             }
         };
         // Rule 2: certify the motion actually commanded.
-        match segment_clear(&self.model, q_prev, &q_cmd, &self.spheres, margin) {
+        match self.validity.check_motion_clearance(q_prev, &q_cmd) {
             Err(collision) => collision_halt(collision, allowed),
             Ok(lb) => GuardStep {
                 q_cmd,
@@ -698,7 +709,6 @@ impl Guard {
     /// one-point path checks that configuration. No heap allocation.
     #[allow(clippy::result_large_err)] // boxing the error would allocate on the failing path
     pub fn check_path(&self, path: &[JointVector]) -> Result<f64, PathCollision> {
-        let margin = self.config.margin_m;
         let fail = |segment: usize, collision: Collision| PathCollision {
             segment,
             obstacle: self.obstacle_id(collision.obstacle),
@@ -706,11 +716,11 @@ impl Guard {
         };
         match path {
             [] => Ok(f64::INFINITY),
-            [q] => segment_clear(&self.model, q, q, &self.spheres, margin).map_err(|c| fail(0, c)),
+            [q] => self.validity.check_motion_clearance(q, q).map_err(|c| fail(0, c)),
             _ => {
                 let mut lowest = f64::INFINITY;
                 for (i, w) in path.windows(2).enumerate() {
-                    let lb = segment_clear(&self.model, &w[0], &w[1], &self.spheres, margin).map_err(|c| fail(i, c))?;
+                    let lb = self.validity.check_motion_clearance(&w[0], &w[1]).map_err(|c| fail(i, c))?;
                     lowest = lowest.min(lb);
                 }
                 Ok(lowest)

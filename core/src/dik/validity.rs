@@ -1,6 +1,9 @@
-//! What the arm can do: ONE test, used by the whole-arm planner (its states and edges), the
-//! feasibility pass ([`super::feasibility`]: its joint ranges and singularity threshold), and
-//! callers that move the arm between two configurations (the approach to a path's start).
+//! What the arm can do: ONE test, used by the whole-arm planner (its states and edges, and the
+//! refusals before planning), the feasibility pass ([`super::feasibility`]: its joint ranges and
+//! singularity threshold), the online guard ([`super::guard`]: its clearance, margin and swept
+//! check between commands, [`Validity::clearance`], [`Validity::check_motion_clearance`]) and
+//! the approach to a path's start ([`super::approach`]: the whole-arm planner with a scene, the
+//! tracker's tool line [`Validity::check_tool_line`] without one).
 //!
 //! A configuration q is **valid** ([`Validity::check_configuration`]) when
 //! 1. every joint is inside the range the tracker really commands: the URDF limits less the
@@ -53,7 +56,9 @@ use crate::kinematics::{
     damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
 };
 use crate::planner::scene::{Scene, Sphere};
-use crate::planner::swept::{configuration_clearance, segment_clear, ArmModel, Collision};
+use crate::planner::swept::{
+    configuration_clearance, first_joint_clearance, first_joint_radius_m, segment_clear, ArmModel, Clearance, Collision,
+};
 
 /// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
 /// the planner's joint line and the tracker's tool line between written points.
@@ -70,6 +75,9 @@ pub const RANGE_TOLERANCE_RAD: f64 = 1e-9;
 /// The reference period the tracker samples a data file at (s): path_planning_input's
 /// default `~period`, the MotoROS state period.
 pub const REFERENCE_PERIOD_S: f64 = 0.025;
+/// Largest motion (m) of the base column and the shoulder between two samples of
+/// [`Validity::check_first_joint_sweep`].
+pub const FIRST_JOINT_SWEEP_STEP_M: f64 = 2e-4;
 /// Newton iterations of one tool-line solve.
 const NEWTON_ITERATIONS: usize = 12;
 
@@ -232,9 +240,17 @@ impl Validity {
     /// `arm.min_clearance_m`.
     pub fn for_scene(scene: &Scene) -> Result<Validity, String> {
         let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m).map_err(|e| e.to_string())?;
+        Validity::with_tracker_rules(model, scene.obstacles.clone(), scene.arm.min_clearance_m)
+    }
+
+    /// `model` against `spheres` with the clearance margin `margin_m` (m) and the rules the
+    /// tracker enforces with the trajectory node's defaults ([`JointRules::tracker`] of
+    /// [`JointLimiter::with_defaults`], [`SingularityRule::default`]'s halt threshold): the
+    /// online guard's test ([`super::guard::Guard`]).
+    pub fn with_tracker_rules(model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Result<Validity, String> {
         let limiter = JointLimiter::with_defaults(model.chain())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
-        Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m))
+        Ok(Validity::new(rules, model, spheres, margin_m))
     }
 
     pub fn rules(&self) -> &JointRules {
@@ -254,6 +270,34 @@ impl Validity {
         self.margin_m
     }
 
+    /// The spheres, to be replaced in place (the guard's live obstacles: no allocation once
+    /// the list has grown to its largest).
+    pub fn spheres_mut(&mut self) -> &mut Vec<Sphere> {
+        &mut self.spheres
+    }
+
+    /// The arm's smallest clearance at `q` against every sphere (rule 3 of the module doc
+    /// measured: link, sphere, m; +∞ without spheres). No heap allocation.
+    #[inline]
+    pub fn clearance(&self, q: &JointVector) -> Clearance {
+        configuration_clearance(&self.model, q, &self.spheres)
+    }
+
+    /// Rule 3 over the straight joint motion q0 -> q1 (certified, no sampling: the guard's
+    /// swept check between two commands): `Ok` the certified lower bound of the clearance (m,
+    /// >= the margin), `Err` where it comes within the margin. No heap allocation.
+    #[inline]
+    pub fn check_motion_clearance(&self, q0: &JointVector, q1: &JointVector) -> Result<f64, Collision> {
+        self.certify_clearance(q0, q1, self.margin_m)
+    }
+
+    /// [`Validity::check_motion_clearance`] at another floor `floor_m` (m) than the margin: the
+    /// guard certifies a step out of the margin at the start's clearance less its tolerance.
+    #[inline]
+    pub fn certify_clearance(&self, q0: &JointVector, q1: &JointVector, floor_m: f64) -> Result<f64, Collision> {
+        segment_clear(&self.model, q0, q1, &self.spheres, floor_m)
+    }
+
     /// Sign of det J at `q` (+1 or -1; 0 exactly at a singularity).
     pub fn side(&self, q: &JointVector) -> f64 {
         let det = self.chain().jacobian(q).determinant();
@@ -270,7 +314,7 @@ impl Validity {
     pub fn check_configuration(&self, q: &JointVector, side: Option<f64>) -> Result<Conditions, Invalid> {
         let det = self.rules.check_kinematics(self.chain(), q, side)?;
         let sigma = smallest_singular_value(&self.chain().jacobian(q));
-        let c = configuration_clearance(&self.model, q, &self.spheres);
+        let c = self.clearance(q);
         if c.clearance_m < self.margin_m {
             return Err(Invalid::Collision(Collision {
                 s: 0.0,
@@ -291,14 +335,14 @@ impl Validity {
         let side = side.or_else(|| Some(self.side(q0)));
         self.rules.check_kinematics(self.chain(), q0, side)?;
         self.rules.check_kinematics(self.chain(), q1, side)?;
-        segment_clear(&self.model, q0, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+        self.check_motion_clearance(q0, q1).map_err(Invalid::Collision)
     }
 
     /// [`Validity::check_joint_segment`] from a configuration `q_valid` already found valid on
     /// `side` (a planner's tree node, the last accepted state): only q1 and the motion are checked.
     pub fn check_joint_step(&self, q_valid: &JointVector, q1: &JointVector, side: f64) -> Result<f64, Invalid> {
         self.rules.check_kinematics(self.chain(), q1, Some(side))?;
-        segment_clear(&self.model, q_valid, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+        self.check_motion_clearance(q_valid, q1).map_err(Invalid::Collision)
     }
 
     /// [`Validity::check_joint_step`] with the Jacobian at q1 already computed (by a solve).
@@ -310,25 +354,51 @@ impl Validity {
         side: f64,
     ) -> Result<f64, Invalid> {
         self.rules.check_kinematics_with(q1, jacobian_q1, Some(side))?;
-        segment_clear(&self.model, q_valid, q1, &self.spheres, self.margin_m).map_err(Invalid::Collision)
+        self.check_motion_clearance(q_valid, q1).map_err(Invalid::Collision)
     }
 
     /// The motion the tracker makes from written point q0 to written point q1 (module doc):
     /// the straight tool line, solved continuously from q0. Every solution valid on q0's side
     /// of the singularities, the joint motion between them certified clear, landing on q1.
     pub fn check_segment(&self, q0: &JointVector, q1: &JointVector) -> Result<SegmentReport, Invalid> {
-        if !(q0.iter().chain(q1.iter()).all(|v| v.is_finite())) {
+        if !q1.iter().all(|v| v.is_finite()) {
+            return Err(Invalid::NonFinite);
+        }
+        let b = self.chain().forward(q1);
+        self.tool_line(q0, &b, Some(q1), (q1 - q0).amax()).map(|(_, r)| r)
+    }
+
+    /// The tracker's tool line from the arm at `q0` to the tool pose `target` (the motion the
+    /// reference makes when the next point is `target`: position straight, orientation slerped),
+    /// solved continuously from q0 as in [`Validity::check_segment`], every solution valid on
+    /// q0's side and the motion between them certified clear: the configuration it ends on
+    /// and the report. The straight approach to a path's start without a scene is such a line.
+    pub fn check_tool_line(&self, q0: &JointVector, target: &Pose) -> Result<(JointVector, SegmentReport), Invalid> {
+        self.tool_line(q0, target, None, 0.0)
+    }
+
+    /// The tool line from q0 to `b`, landing on `land` when given; `joint_span_rad`: the largest
+    /// joint change expected (more steps for a large one).
+    fn tool_line(
+        &self,
+        q0: &JointVector,
+        b: &Pose,
+        land: Option<&JointVector>,
+        joint_span_rad: f64,
+    ) -> Result<(JointVector, SegmentReport), Invalid> {
+        let finite = b.translation.vector.iter().chain(b.rotation.matrix().iter()).all(|v| v.is_finite());
+        if !(q0.iter().all(|v| v.is_finite()) && finite) {
             return Err(Invalid::NonFinite);
         }
         let side = Some(self.side(q0));
         let chain = self.chain();
         self.rules.check_kinematics(chain, q0, side)?;
-        let (a, b) = (chain.forward(q0), chain.forward(q1));
+        let a = chain.forward(q0);
         let (pa, pb) = (a.translation.vector, b.translation.vector);
         let turn = rotation_vector(&(b.rotation.matrix() * a.rotation.matrix().transpose()));
         let steps = ((pb - pa).norm() / LINE_STEP_M)
             .max(turn.norm() / LINE_STEP_RAD)
-            .max((q1 - q0).amax() / LINE_JOINT_STEP_RAD)
+            .max(joint_span_rad / LINE_JOINT_STEP_RAD)
             .ceil()
             .max(1.0) as usize;
         let mut report = SegmentReport { clearance_m: f64::INFINITY, steps };
@@ -339,30 +409,32 @@ impl Validity {
                 Pose::from_parts(Translation3::from(pa + s * (pb - pa)), Rotation3::new(turn * s) * a.rotation);
             let (solved, jacobian) =
                 solve_pose(chain, &self.rules, &q, &target).ok_or(Invalid::ToolLine { s, q_rad: q })?;
-            let next = if k == steps {
-                if (solved - q1).amax() > LANDING_TOLERANCE_RAD {
-                    return Err(Invalid::ToolLine { s, q_rad: solved });
+            let landing = if k == steps { land } else { None };
+            let next = match landing {
+                Some(q1) => {
+                    if (solved - q1).amax() > LANDING_TOLERANCE_RAD {
+                        return Err(Invalid::ToolLine { s, q_rad: solved });
+                    }
+                    *q1
                 }
-                *q1
-            } else {
-                solved
+                None => solved,
             };
             if (next - q).amax() > LINE_JOINT_STEP_RAD * 2.0 {
                 return Err(Invalid::ToolLine { s, q_rad: next });
             }
-            if k == steps {
+            if landing.is_some() {
                 self.rules.check_kinematics(chain, &next, side)?;
             } else {
                 self.rules.check_kinematics_with(&next, &jacobian, side)?;
             }
-            let c = segment_clear(&self.model, &q, &next, &self.spheres, self.margin_m).map_err(|mut c| {
+            let c = self.check_motion_clearance(&q, &next).map_err(|mut c| {
                 c.s = (k as f64 - 1.0 + c.s) / steps as f64;
                 Invalid::Collision(c)
             })?;
             report.clearance_m = report.clearance_m.min(c);
             q = next;
         }
-        Ok(report)
+        Ok((q, report))
     }
 
     /// Every consecutive pair of `path` with [`Validity::check_segment`]: the index of the
@@ -379,6 +451,51 @@ impl Validity {
             total.steps += r.steps;
         }
         Ok(total)
+    }
+
+    /// Joint 1 turned from `from_rad` to `to_rad`. Joint 1's range is one interval, so every
+    /// motion between a configuration with joint 1 at `from_rad` and one with it at `to_rad`
+    /// turns joint 1 through every value between; the capsules only joint 1 moves (the base
+    /// column and the shoulder, [`crate::planner::swept::FIRST_JOINT_LINKS`]) are placed by
+    /// that value alone. `Err` ([`Invalid::Collision`], `s` the fraction of the turn, `q_rad`
+    /// joint 1 at that value and the other joints 0) is where they come within the margin of a
+    /// sphere: **no** valid motion between such configurations exists, whatever the other
+    /// joints do. `Ok` is the smallest clearance of those capsules at the samples (every
+    /// [`FIRST_JOINT_SWEEP_STEP_M`] of their motion; between samples it can be lower by at most
+    /// half of that). No heap allocation.
+    pub fn check_first_joint_sweep(&self, from_rad: f64, to_rad: f64) -> Result<f64, Invalid> {
+        if !(from_rad.is_finite() && to_rad.is_finite()) {
+            return Err(Invalid::NonFinite);
+        }
+        let radius = first_joint_radius_m(&self.model).max(1e-3);
+        let steps = ((to_rad - from_rad).abs() * radius / FIRST_JOINT_SWEEP_STEP_M).ceil().max(1.0) as usize;
+        let mut lowest = f64::INFINITY;
+        let mut worst: Option<(f64, f64, Clearance)> = None;
+        for k in 0..=steps {
+            let s = k as f64 / steps as f64;
+            let q1 = from_rad + s * (to_rad - from_rad);
+            let c = first_joint_clearance(&self.model, q1, &self.spheres);
+            lowest = lowest.min(c.clearance_m);
+            if c.clearance_m < self.margin_m && worst.map_or(true, |w| c.clearance_m < w.2.clearance_m) {
+                worst = Some((s, q1, c));
+            }
+        }
+        match worst {
+            None => Ok(lowest),
+            Some((s, q1, c)) => {
+                let mut q_rad = JointVector::zeros();
+                q_rad[0] = q1;
+                Err(Invalid::Collision(Collision {
+                    s,
+                    q_rad,
+                    link: c.link,
+                    obstacle: c.obstacle,
+                    clearance_m: c.clearance_m,
+                    margin_m: self.margin_m,
+                    unresolved: false,
+                }))
+            }
+        }
     }
 
     /// `why` in words, with this chain's joint names and the lost direction of a singularity.

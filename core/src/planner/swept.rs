@@ -309,6 +309,45 @@ impl ArmModel {
     }
 }
 
+/// The capsules only joint 1 moves (both ends fixed or moved by joint 1 alone, [`LINK_NAMES`]
+/// order): the base column and the shoulder. Their clearance is a function of joint 1 alone
+/// ([`first_joint_clearance`]), whatever the other joints do.
+pub const FIRST_JOINT_LINKS: [usize; 2] = [0, 1];
+
+/// Smallest clearance (m) of the [`FIRST_JOINT_LINKS`] capsules to every sphere with joint 1 at
+/// `q1_rad` (the other joints do not move them). No heap allocation.
+pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere]) -> Clearance {
+    let mut q = JointVector::zeros();
+    q[0] = q1_rad;
+    let state = model.state(&q);
+    let mut worst = Clearance { clearance_m: f64::INFINITY, link: FIRST_JOINT_LINKS[0], obstacle: 0 };
+    for &k in &FIRST_JOINT_LINKS {
+        let (a, b) = state.capsule(k);
+        for (j, sphere) in spheres.iter().enumerate() {
+            let d = segment_clearance(&a, &b, sphere, model.radii_m[k]);
+            if d < worst.clearance_m {
+                worst = Clearance { clearance_m: d, link: k, obstacle: j };
+            }
+        }
+    }
+    worst
+}
+
+/// Largest distance (m) of a [`FIRST_JOINT_LINKS`] capsule's end from joint 1's axis: how far
+/// those capsules move per rad of joint 1 (their clearance changes at most this fast).
+pub fn first_joint_radius_m(model: &ArmModel) -> f64 {
+    let state = model.state(&JointVector::zeros());
+    let (o, axis) = state.joint(0);
+    FIRST_JOINT_LINKS
+        .iter()
+        .flat_map(|&k| {
+            let (a, b) = state.capsule(k);
+            [a, b]
+        })
+        .map(|x| (x - o).cross(&axis).norm())
+        .fold(0.0, f64::max)
+}
+
 /// Smallest clearance (m) of every capsule, the base column included, to every sphere at
 /// configuration `q_rad`: the per-point check of an online guard.
 pub fn configuration_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &[Sphere]) -> Clearance {
@@ -438,6 +477,34 @@ mod tests {
         assert!((c[4].1 - Vector3::new(0.185, 0.0, 0.125)).norm() < 1e-9);
         let in_base_link = ArmModel::new("base_link", [0.035, 0.025, 0.02, 0.005], 0.055).unwrap();
         assert!(in_base_link.capsules(&JointVector::zeros())[0].0.norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_first_joint_links_move_with_joint_1_alone() {
+        // Both ends of each are moved by joint 1 at most.
+        for &k in &FIRST_JOINT_LINKS {
+            let (a, b) = CAPSULE_ENDS[k];
+            assert!(MOVED_BY[a] <= 1 && MOVED_BY[b] <= 1, "link {k}");
+        }
+        let m = model();
+        let spheres = [Sphere { center_m: Vector3::new(0.09, 0.02, -0.01), radius_m: 0.015 }];
+        let mut rng = super::super::random::SplitMix64::new(7);
+        let limits = m.chain().limits().clone();
+        for _ in 0..50 {
+            let q = JointVector::from_fn(|i, _| rng.range(limits[i].lower_rad, limits[i].upper_rad));
+            let c = first_joint_clearance(&m, q[0], &spheres);
+            let state = m.state(&q);
+            let direct = FIRST_JOINT_LINKS
+                .iter()
+                .map(|&k| {
+                    let (a, b) = state.capsule(k);
+                    segment_clearance(&a, &b, &spheres[0], m.radii_m()[k])
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!((c.clearance_m - direct).abs() < 1e-12, "{c:?} {direct}");
+        }
+        // Joint 2's origin is 0.02 m off joint 1's axis.
+        assert!((first_joint_radius_m(&m) - 0.02).abs() < 1e-9, "{}", first_joint_radius_m(&m));
     }
 
     #[test]

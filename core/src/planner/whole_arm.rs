@@ -46,7 +46,11 @@
 //! a start or goal pose whose every IK solution (the other wrist included) puts a link within
 //! the margin or is not one the tracker can hold (which link, which sphere, which joint or
 //! singularity), and start and goal whose solutions are all on opposite sides of a
-//! singularity (every joint path between them crosses σ = 0, where the loop halts). Start and
+//! singularity (every joint path between them crosses σ = 0, where the loop halts), and start
+//! and goal between which joint 1 must turn through a value where the base column or the
+//! shoulder (which only joint 1 moves) is within the margin of a sphere
+//! ([`Validity::check_first_joint_sweep`]: joint 1's range is one interval, so every path
+//! passes that value, whatever the other joints do). Start and
 //! goal are always the IK solutions of `arm.tool_rpy` itself: with a tilt allowance the path
 //! may tilt on the way, its first and last samples do not (the field's end, within the goal
 //! tolerance and maybe tilted, is joined to the goal configuration by a tool line).
@@ -522,6 +526,104 @@ fn common_side(
     })
 }
 
+/// The starts and goals joint 1 can turn between ([`Validity::check_first_joint_sweep`]: the
+/// base column and the shoulder, which only joint 1 moves, keep the margin at every joint_1_s
+/// value between); refused at once when no start-goal pair can: every path from the start
+/// to the goal turns joint_1_s through a value where the base column (or the shoulder) is
+/// within the margin of a sphere, whatever the other joints do. Before refusing, the start
+/// and goal poses are solved again from seeds with joint_1_s half a turn on (the arm reaching
+/// back over its base), so that no IK branch is left out.
+fn first_joint_passage(
+    problem: &Problem,
+    starts: Vec<JointVector>,
+    goals: Vec<JointVector>,
+) -> Result<(Vec<JointVector>, Vec<JointVector>), WholeArmError> {
+    let v = &problem.validity;
+    let passable = |starts: &[JointVector], goals: &[JointVector]| {
+        let mut first_block: Option<(JointVector, JointVector, Invalid)> = None;
+        let mut s_ok = vec![false; starts.len()];
+        let mut g_ok = vec![false; goals.len()];
+        for (i, qs) in starts.iter().enumerate() {
+            for (j, qg) in goals.iter().enumerate() {
+                match v.check_first_joint_sweep(qs[0], qg[0]) {
+                    Ok(_) => {
+                        s_ok[i] = true;
+                        g_ok[j] = true;
+                    }
+                    Err(e) => {
+                        first_block.get_or_insert((*qs, *qg, e));
+                    }
+                }
+            }
+        }
+        let keep = |qs: &[JointVector], ok: &[bool]| -> Vec<JointVector> {
+            qs.iter().zip(ok).filter(|(_, &k)| k).map(|(q, _)| *q).collect()
+        };
+        (keep(starts, &s_ok), keep(goals, &g_ok), first_block)
+    };
+    let (s, g, block) = passable(&starts, &goals);
+    if !s.is_empty() {
+        return Ok((s, g));
+    }
+    // Every pair blocked: look for IK branches with joint 1 half a turn on before refusing.
+    let mut starts = starts;
+    let mut goals = goals;
+    if problem.options.start_q_rad.is_none() {
+        starts.extend(back_branches(problem, &problem.scene.start_m, &starts));
+    }
+    goals.extend(back_branches(problem, &problem.scene.goal_m, &goals));
+    let (s, g, _) = passable(&starts, &goals);
+    if !s.is_empty() {
+        return Ok((s, g));
+    }
+    let (qs, qg, why) = block.expect("a blocked pair");
+    let Invalid::Collision(c) = why else {
+        return Err(WholeArmError::Impossible { reason: v.explain(&why) });
+    };
+    let names = problem.chain().joint_names();
+    Err(WholeArmError::Impossible {
+        reason: format!(
+            "`{j1}` must turn from {a:.3} rad at the start to {b:.3} rad at the goal (every IK solution with arm.tool_rpy; its range is one interval, so every path passes every value between), and at `{j1}` = {at:.3} rad the {link} (which only `{j1}` moves, whatever the other joints do) is {clear:.2} mm from obstacles[{k}], within the margin {m:.2} mm (`arm.min_clearance_m` plus the tracking allowance): no path can pass it; move obstacles[{k}] away from the base, or the start or the goal to the same side of it",
+            j1 = names[0],
+            a = qs[0],
+            b = qg[0],
+            at = c.q_rad[0],
+            link = if c.link == 0 { "base column" } else { LINK_NAMES[c.link] },
+            clear = c.clearance_m * 1e3,
+            k = c.obstacle,
+            m = c.margin_m * 1e3,
+        ),
+    })
+}
+
+/// Valid solutions on the plan's side of the pose at `p` (arm.tool_rpy) from seeds with joint 1
+/// half a turn from each of `known`'s, not already in `known`.
+fn back_branches(problem: &Problem, p: &Vector3<f64>, known: &[JointVector]) -> Vec<JointVector> {
+    let chain = problem.chain();
+    let limits = chain.limits();
+    let target = Pose::from_parts(Translation3::from(*p), problem.constraint.nominal);
+    let options = IkOptions { restarts: 0, max_iterations: IK_SEED_ITERATIONS, ..IkOptions::default() };
+    let mut out: Vec<JointVector> = Vec::new();
+    for q in known {
+        for turn in [std::f64::consts::PI, -std::f64::consts::PI] {
+            let q1 = q[0] + turn;
+            if !limits[0].contains(q1) {
+                continue;
+            }
+            for (q2, q3) in [(-1.2, 0.5), (-0.6, 1.2), (0.3, 0.0)] {
+                let seed = JointVector::new(q1, q2, q3, 0.0, 1.0, 0.0);
+                let Ok(sol) = ik(chain, &target, &seed, &options) else { continue };
+                let q = sol.q_rad;
+                let new = !known.iter().chain(&out).any(|f| (0..5).all(|i| (f[i] - q[i]).abs() < 1e-3));
+                if new && problem.validity.check_configuration(&q, Some(problem.side)).is_ok() {
+                    out.push(q);
+                }
+            }
+        }
+    }
+    out
+}
+
 /// The start configuration(s): `start_q_rad` checked, or the clear IK solutions.
 fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmError> {
     let scene = problem.scene;
@@ -580,6 +682,7 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
     let goals = valid_solutions(&problem, goal_found, "goal")?;
     let (starts, goals, side) = common_side(&problem, starts, goals)?;
     problem.side = side;
+    let (starts, goals) = first_joint_passage(&problem, starts, goals)?;
 
     // The first attempt's error for "no path" (it ran the field), the last one's otherwise.
     let mut last: Option<WholeArmError> = None;
