@@ -4,6 +4,10 @@
 //! the damped least-squares step, the paper's data file. The nodes in `nodes/` are thin
 //! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
 
+// The crate under its own name, for the test fixtures shared with the integration tests
+// (`dik::tracker_fixture`, written against `motomini_dik::`).
+extern crate self as motomini_dik;
+
 pub mod datafile;
 pub mod dik;
 pub mod kinematics;

@@ -11,19 +11,11 @@ use std::time::Instant;
 
 use motomini_dik::datafile;
 use motomini_dik::dik::feasibility::{check, FeasibilityOptions, Problem};
-use motomini_dik::dik::JointLimiter;
-use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;
-use nalgebra::Matrix3;
 
-const MOCK_START: [f64; 6] =
-    [0.4500297738086902, 0.4612176557953227, -0.13579926600132586, 0.0, 0.5970169217966892, -0.4500297738086963];
-
-fn setup() -> (Chain, JointLimiter, Matrix3<f64>, JointVector) {
-    let chain = Chain::motomini().unwrap();
-    let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-    (chain, limiter, *tool_down_rotation().matrix(), JointVector::from_column_slice(&MOCK_START))
-}
+#[path = "common/tracker_fixture.rs"]
+mod tracker_fixture;
+use tracker_fixture::setup;
 
 fn reference_of_text(text: &str, file: &str) -> Reference {
     let n = datafile::parse_numbered(text, file).unwrap();

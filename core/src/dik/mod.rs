@@ -20,7 +20,8 @@
 //!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
 //! - [`validity`]: what the arm can do (joint ranges in force, singularity, clearance, the tool line
-//!   the tracker follows between points), one test for the planner, the feasibility pass and the approach;
+//!   the tracker follows between points), one test for the planner, the feasibility pass, the
+//!   guard and the approach;
 //! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
@@ -43,6 +44,11 @@ pub mod supervisor;
 pub mod timing;
 pub mod tracker;
 pub mod validity;
+
+/// The feasibility pass's and the re-timing's test fixture, shared with the integration tests.
+#[cfg(test)]
+#[path = "../../tests/common/tracker_fixture.rs"]
+pub(crate) mod tracker_fixture;
 
 pub use law::{Gains, Preset};
 pub use limits::JointLimiter;

@@ -172,19 +172,7 @@ pub fn follow_joint_speeds(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::tool_down_rotation;
-
-    fn setup() -> (Chain, JointLimiter, Matrix3<f64>, JointVector) {
-        let chain = Chain::motomini().unwrap();
-        let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-        // The mock's start pose: the paper's start, tool down.
-        let q = crate::robot::paper_start_q();
-        (chain, limiter, *tool_down_rotation().matrix(), q)
-    }
-
-    fn pt(x: f64, y: f64, z: f64, dt_s: f64) -> PathPoint {
-        PathPoint { position_m: Vector3::new(x, y, z), rpy_rad: None, dt_s }
-    }
+    use crate::dik::tracker_fixture::{pt, setup};
 
     #[test]
     fn a_path_too_fast_for_the_joints_is_slowed_along_itself_with_the_exact_delay() {
