@@ -66,6 +66,28 @@ fn whole_arm_start_and_goal_across_the_wrist_singularity_are_refused_before_plan
 }
 
 #[test]
+fn whole_arm_a_turn_of_joint_1_past_a_sphere_beside_the_base_column_is_refused_before_planning() {
+    // Start on the left, goal on the right, a sphere 0.096 m from the base axis between them at
+    // the column's height: joint_1_s must turn past it, and there the base column is within the
+    // margin of it whatever the other joints do.
+    let dir = tmp_dir("column");
+    let out = dir.join("path.txt");
+    let body = "start: [0.030, 0.230, -0.071]\ngoal: [0.147, -0.111, 0.068]\nobstacles: [{center: [0.087, 0.040, 0.011], radius: 0.019}]\n";
+    let o = run(&["--scene", &scene(&dir, body), "--whole-arm", "--out", out.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    for needle in [
+        "no whole-arm path can be tracked: `joint_1_s` must turn from 1.4",
+        "the base column (which only `joint_1_s` moves, whatever the other joints do) is",
+        "from obstacles[0], within the margin 8.00 mm",
+        "move obstacles[0] away from the base",
+    ] {
+        assert!(e.contains(needle), "`{needle}` not in: {e}");
+    }
+    assert!(!out.exists(), "nothing at --out after a refusal");
+}
+
+#[test]
 fn allow_infeasible_writes_the_path_with_a_warning_in_its_header() {
     let dir = tmp_dir("far_allowed");
     let out = dir.join("path.txt");
