@@ -240,7 +240,9 @@ impl Validity {
     /// `arm.min_clearance_m`.
     pub fn for_scene(scene: &Scene) -> Result<Validity, String> {
         let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m).map_err(|e| e.to_string())?;
-        Validity::with_tracker_rules(model, scene.obstacles.clone(), scene.arm.min_clearance_m)
+        let limiter = JointLimiter::with_defaults(model.chain())?;
+        let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
+        Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m))
     }
 
     /// `model` against `spheres` with the clearance margin `margin_m` (m) and the rules the
@@ -248,7 +250,7 @@ impl Validity {
     /// [`JointLimiter::with_defaults`], [`SingularityRule::default`]'s halt threshold): the
     /// online guard's test ([`super::guard::Guard`]).
     pub fn with_tracker_rules(model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Result<Validity, String> {
-        let limiter = JointLimiter::with_defaults(model.chain())?;
+        let limiter = JointLimiter::with_defaults(model.chain()).map_err(|e| e.to_string())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
         Ok(Validity::new(rules, model, spheres, margin_m))
     }
