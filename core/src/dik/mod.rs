@@ -18,6 +18,9 @@
 //! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
 //! - [`session`]: the streaming session of the node's streaming mode (stop rules, `on_fault`,
 //!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
+//! - [`path_mode`], [`trajectory_mode`], [`position_mode`]: the node's two `joint_path_command`
+//!   modes (one trajectory computed ahead; one awaited move a data-file point) behind a driver
+//!   trait, with their stop, done and timeout rules;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
 //! - [`validity`]: what the arm can do (joint ranges in force, singularity, clearance, the tool line
 //!   the tracker follows between points), one test for the planner, the feasibility pass and the approach;
@@ -31,7 +34,9 @@ pub mod latency;
 pub mod launch_watch;
 pub mod law;
 pub mod limits;
+pub mod path_mode;
 pub mod position;
+pub mod position_mode;
 pub mod realtime;
 pub mod retime;
 pub mod session;
@@ -42,6 +47,7 @@ pub mod stream;
 pub mod supervisor;
 pub mod timing;
 pub mod tracker;
+pub mod trajectory_mode;
 pub mod validity;
 
 pub use law::{Gains, Preset};
