@@ -1,0 +1,187 @@
+//! Start-up: the parameters, the kinematics, the subscriptions (their callbacks fill
+//! [`Shared`]: the driver's feedback for the library's stop rules, the reference, the live
+//! obstacles), the publishers and the clearance guard.
+
+use std::sync::{Arc, Mutex};
+
+use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
+use motomini_dik::dik::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::planner::swept::ArmModel;
+use motomini_dik::planner::ArmParams;
+use nalgebra::Matrix3;
+use rosrust_msg::industrial_msgs::RobotStatus;
+use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
+use rosrust_msg::sensor_msgs::JointState;
+use rosrust_msg::visualization_msgs::MarkerArray;
+
+use crate::config::{self, Params};
+use crate::ros_io::Outputs;
+use crate::{now_s, obstacles, params, Node};
+
+/// What the callbacks fill: the driver's feedback (safety rules in the library) and the reference.
+#[derive(Default)]
+pub struct Shared {
+    pub feedback: DriverFeedback,
+    pub reference: Option<ReferenceMsg>,
+    /// The live obstacles of the `obstacles` topic as the subscriber last finished them (its
+    /// spheres, or why they hold the arm) and a counter of changes: swapped in whole.
+    pub live: Arc<LiveUpdate>,
+    pub live_version: u64,
+}
+
+type SharedState = Arc<Mutex<Shared>>;
+
+fn subscribe_joint_states(shared: &SharedState, names: Vec<String>) -> Result<rosrust::Subscriber, String> {
+    let shared = shared.clone();
+    rosrust::subscribe("joint_states", 10, move |msg: JointState| {
+        let received_s = now_s();
+        let q = match motomini_dik::kinematics::joint_vector_by_name(&names, &msg.name, &msg.position) {
+            Ok(q) => q,
+            Err(e) => {
+                shared.lock().unwrap().feedback.joint_names_error = Some(format!("joint_states: {e}"));
+                return;
+            }
+        };
+        let stamp = msg.header.stamp.seconds();
+        let stamp_s = if stamp > 0.0 { stamp } else { received_s };
+        shared.lock().unwrap().feedback.record_joints(JointSample { stamp_s, received_s, q });
+    })
+    .map_err(|e| format!("subscribe joint_states: {e}"))
+}
+
+fn subscribe_robot_status(shared: &SharedState) -> Result<rosrust::Subscriber, String> {
+    let shared = shared.clone();
+    rosrust::subscribe("robot_status", 10, move |msg: RobotStatus| {
+        // Values outside the TriState enum or UNKNOWN where one is needed: unsafe
+        // (supervisor::robot_status_fault, the same rule in every mode).
+        let sample = StatusSample::from_tri_states(
+            now_s(),
+            msg.e_stopped.val.into(),
+            msg.drives_powered.val.into(),
+            msg.motion_possible.val.into(),
+            msg.in_error.val.into(),
+            msg.in_motion.val.into(),
+            msg.error_code,
+        );
+        shared.lock().unwrap().feedback.status = Some(sample);
+    })
+    .map_err(|e| format!("subscribe robot_status: {e}"))
+}
+
+/// A point the controller refused (3011 from a real controller included, which robot_status
+/// never shows): the stream is over.
+fn subscribe_motion_refused(shared: &SharedState) -> Result<rosrust::Subscriber, String> {
+    let shared = shared.clone();
+    rosrust::subscribe("motion_refused", 10, move |msg: MotionRefused| {
+        if msg.sequence < 0 {
+            return; // a control command (robot_enable's answer is read from the service)
+        }
+        let why = format!("MotoROS refused {} {}: {}", msg.request, msg.sequence, msg.text);
+        rosrust::ros_err!("{}", why);
+        shared.lock().unwrap().feedback.refused = Some(refusal_stop(msg.result, msg.subcode, &why));
+    })
+    .map_err(|e| format!("subscribe motion_refused: {e}"))
+}
+
+/// Live obstacles for the clearance guard: each message parsed and applied in the subscriber's
+/// thread (refused markers logged by index and field, the others apply; what cannot be used
+/// safely holds the arm), then swapped in whole under the lock.
+fn subscribe_obstacles(shared: &SharedState, p: &Params) -> Result<rosrust::Subscriber, String> {
+    let shared = shared.clone();
+    let frame = p.base_frame.clone();
+    let set = Mutex::new(LiveSet::new(p.guard.max_live_spheres));
+    rosrust::subscribe(obstacles::TOPIC, 10, move |msg: MarkerArray| {
+        let (report, update) = {
+            let mut set = set.lock().unwrap();
+            let report = obstacles::apply_to_set(&mut set, &frame, &msg);
+            (report, Arc::new(set.snapshot()))
+        };
+        const LOGGED: usize = 10;
+        for e in report.refused.iter().take(LOGGED) {
+            rosrust::ros_err!("obstacles: marker refused and skipped (the message's other markers apply): {e}");
+        }
+        if report.refused.len() > LOGGED {
+            rosrust::ros_err!("obstacles: {} more markers of the message refused", report.refused.len() - LOGGED);
+        }
+        if let Some(why) = &update.hold {
+            rosrust::ros_err!("obstacles: holding the arm until a usable message: {why}");
+        }
+        let mut s = shared.lock().unwrap();
+        s.live = update;
+        s.live_version += 1;
+    })
+    .map_err(|e| format!("subscribe {}: {e}", obstacles::TOPIC))
+}
+
+fn subscribe_reference(shared: &SharedState) -> Result<rosrust::Subscriber, String> {
+    let shared = shared.clone();
+    rosrust::subscribe("reference", 1, move |msg: ReferenceMsg| {
+        shared.lock().unwrap().reference = Some(msg);
+    })
+    .map_err(|e| format!("subscribe reference: {e}"))
+}
+
+/// The guard's arm: the scene's capsules, or the defaults (bundled URDF, frame ~base_frame).
+fn clearance_guard(p: &Params) -> Result<Guard, String> {
+    let guard = match &p.scene {
+        Some(sc) => {
+            Guard::for_scene(sc, p.guard.clone()).map_err(|e| format!("parameter ~scene: {}: {e}", p.scene_file))?
+        }
+        None => {
+            let a = ArmParams::default();
+            let model = ArmModel::new(&p.base_frame, a.link_radii, a.base_column_radius_m)
+                .map_err(|e| format!("clearance guard: arm model in ~base_frame {}: {e}", p.base_frame))?;
+            Guard::new(model, &p.base_frame, &[], p.guard.clone()).map_err(|e| format!("clearance guard: {e}"))?
+        }
+    };
+    match &p.scene {
+        Some(sc) => {
+            rosrust::ros_info!(
+            "clearance guard: {} sphere(s) of {} and live ones on `obstacles`; margin {:.1} mm, slowing from {:.1} mm",
+            sc.obstacles.len(),
+            p.scene_file,
+            p.guard.margin_m * 1e3,
+            p.guard.slow_distance_m * 1e3
+            );
+        }
+        None => {
+            rosrust::ros_info!(
+                "clearance guard: no ~scene: live spheres on `obstacles` only; margin {:.1} mm",
+                p.guard.margin_m * 1e3
+            );
+        }
+    }
+    Ok(guard)
+}
+
+/// The node and the subscriptions to keep alive.
+pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
+    let params = config::read_params()?;
+    // Set with another type (e.g. an integer) is an error naming the parameter, not a fallback.
+    let (chain, from_param) = params::robot_chain(&params.robot_description, &params.base_frame, &params.tip_frame)
+        .map_err(|e| format!("{e} (the parameter is named by ~robot_description_param)"))?;
+    if from_param {
+        rosrust::ros_info!(
+            "kinematics from parameter {} ({} -> {})",
+            params.robot_description,
+            params.base_frame,
+            params.tip_frame
+        );
+    } else {
+        rosrust::ros_warn!("parameter {} not set: using the bundled MotoMINI URDF", params.robot_description);
+    }
+    let limiter = config::limiter(&chain, &params)?;
+    let joint_names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
+    let shared = Arc::new(Mutex::new(Shared::default()));
+    let subs = vec![
+        subscribe_joint_states(&shared, joint_names.clone())?,
+        subscribe_robot_status(&shared)?,
+        subscribe_motion_refused(&shared)?,
+        subscribe_obstacles(&shared, &params)?,
+        subscribe_reference(&shared)?,
+    ];
+    let out = Outputs::advertise(&joint_names, &params.base_frame)?;
+    let guard = clearance_guard(&params)?;
+    let rd = Matrix3::identity();
+    Ok((Node { params, shared, out, chain, rd, limiter, guard }, subs))
+}

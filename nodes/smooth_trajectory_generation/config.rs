@@ -1,0 +1,273 @@
+//! The node's parameters (every one documented in config/smooth_trajectory_generation.yaml),
+//! read and checked at start-up, before the node waits for anything or touches the robot.
+//! Every default and every range is the library's (`TrackerConfig::default()`,
+//! `SessionConfig::default()`, `dik::limits`, `dik::guard`, `dik::position_mode`): a value is
+//! checked by the library's own `validate`, and the refusal is named by its parameter here.
+
+use motomini_dik::dik::approach::ApproachMode;
+use motomini_dik::dik::guard::{
+    GuardConfig, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
+};
+use motomini_dik::dik::latency::EstimatorConfig;
+use motomini_dik::dik::limits::{
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+};
+use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::session::{OnFault, SessionConfig};
+use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Preset, SingularityRule, TrackerConfig};
+use motomini_dik::kinematics::Chain;
+use motomini_dik::planner::{ArmParams, Scene};
+
+use crate::params::{param_bool, param_f64};
+
+pub fn param_string(name: &str, default: &str) -> Result<String, String> {
+    Ok(crate::params::param_string(name)?.unwrap_or_else(|| default.to_string()))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Streaming,
+    Position,
+    Trajectory,
+}
+
+/// `~on_path_collision`: what the preflight does with a path the guard would halt on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OnPathCollision {
+    /// Refuse it before anything moves (default).
+    Refuse,
+    /// Start, and let the online guard halt the arm.
+    Guard,
+}
+
+pub struct Params {
+    pub mode: Mode,
+    /// `~period`, `~stream_lead_s`, `~stream_max_gap_s`, `~stale_state_timeout_s`,
+    /// `~on_fault`, `~exit_when_done`, `~arrival_tolerance_m`.
+    pub session: SessionConfig,
+    pub tracker: TrackerConfig,
+    pub velocity_fraction: f64,
+    pub margin_rad: f64,
+    pub brake_accel_rad_s2: f64,
+    pub startup_timeout_s: f64,
+    pub robot_description: String,
+    pub base_frame: String,
+    pub tip_frame: String,
+    pub position_tolerance_rad: f64,
+    pub position_timeout_s: f64,
+    pub enable_timeout_s: f64,
+    pub service_timeout_s: f64,
+    pub degenerate_path_m: f64,
+    /// `~scene`: the spheres the clearance guard keeps the whole arm clear of (None: only the
+    /// live ones of the `obstacles` topic).
+    pub scene: Option<Scene>,
+    pub scene_file: String,
+    pub guard: GuardConfig,
+    pub on_path_collision: OnPathCollision,
+    /// `~approach`: plan the approach to the path's start (default) or refuse away from it.
+    pub approach: ApproachMode,
+}
+
+/// A parameter of the node alone (no library rule): > 0.
+fn positive(name: &str, default: f64) -> Result<f64, String> {
+    let v = param_f64(name, default)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("parameter {name}: {v} must be > 0"))
+    }
+}
+
+/// A whole number parameter in [lo, hi].
+fn whole(name: &str, default: usize, lo: f64, hi: f64) -> Result<usize, String> {
+    let n = param_f64(name, default as f64)?;
+    if (lo..=hi).contains(&n) && n.fract() == 0.0 {
+        Ok(n as usize)
+    } else {
+        Err(format!("parameter {name}: {n} must be a whole number in [{lo}, {hi}]"))
+    }
+}
+
+fn read_mode() -> Result<Mode, String> {
+    match param_string("~mode", "streaming")?.as_str() {
+        "streaming" => Ok(Mode::Streaming),
+        "position" => Ok(Mode::Position),
+        "trajectory" => Ok(Mode::Trajectory),
+        other => Err(format!("parameter ~mode: `{other}`: expected `streaming`, `position` or `trajectory`")),
+    }
+}
+
+fn read_session() -> Result<SessionConfig, String> {
+    let d = SessionConfig::default();
+    let on_fault = match param_string("~on_fault", "exit")?.as_str() {
+        "exit" => OnFault::Exit,
+        "wait" => OnFault::Wait,
+        other => return Err(format!("parameter ~on_fault: `{other}`: expected `exit` or `wait`")),
+    };
+    let session = SessionConfig {
+        period_s: param_f64("~period", d.period_s)?,
+        stream_lead_s: param_f64("~stream_lead_s", d.stream_lead_s)?,
+        stream_max_gap_s: param_f64("~stream_max_gap_s", d.stream_max_gap_s)?,
+        stale_state_s: param_f64("~stale_state_timeout_s", d.stale_state_s)?,
+        on_fault,
+        exit_when_done: param_bool("~exit_when_done", d.exit_when_done)?,
+        arrival_tolerance_m: param_f64("~arrival_tolerance_m", d.arrival_tolerance_m)?,
+    };
+    session.validate().map_err(|e| format!("parameter ~{}: {e}", e.param()))?;
+    Ok(session)
+}
+
+fn read_gains(d: &TrackerConfig) -> Result<Gains, String> {
+    let base = match param_string("~preset", "fast")?.as_str() {
+        "custom" => Gains { gain: f64::NAN, damping: f64::NAN, feedforward: true },
+        name => Preset::from_name(name).map_err(|e| format!("parameter ~preset: {e}"))?.gains(),
+    };
+    let gains = Gains {
+        gain: param_f64("~gain", base.gain)?,
+        damping: param_f64("~damping", base.damping)?,
+        feedforward: param_bool("~feedforward", d.gains.feedforward)?,
+    };
+    gains.validate().map_err(|e| {
+        format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)")
+    })?;
+    Ok(gains)
+}
+
+/// The latency compensation and its estimator; the prior checked by the tracker's rule.
+fn read_latency(d: &TrackerConfig) -> Result<(LatencyMode, EstimatorConfig), String> {
+    let default_prior_s = match d.latency {
+        LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) => prior_s,
+        LatencyMode::Off => 0.0,
+    };
+    let prior_s = param_f64("~latency_prior_s", default_prior_s)?;
+    let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s)
+        .map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
+    let estimator = EstimatorConfig {
+        max_delay_s: param_f64("~latency_max_s", d.estimator.max_delay_s)?,
+        window_s: param_f64("~latency_window_s", d.estimator.window_s)?,
+        ..EstimatorConfig::default()
+    };
+    estimator.validate().map_err(|e| format!("parameters ~latency_max_s/~latency_window_s: {e}"))?;
+    // The prior against the estimator's range: the tracker's rule, the other values at theirs.
+    TrackerConfig { latency, estimator, ..d.clone() }
+        .validate()
+        .map_err(|e| format!("parameter ~latency_prior_s: {prior_s} s refused ({e})"))?;
+    Ok((latency, estimator))
+}
+
+fn read_tracker() -> Result<TrackerConfig, String> {
+    let d = TrackerConfig::default();
+    let gains = read_gains(&d)?;
+    let (latency, estimator) = read_latency(&d)?;
+    let singularity = SingularityRule {
+        warn: param_f64("~singularity_warn", d.singularity.warn)?,
+        halt: param_f64("~singularity_halt", d.singularity.halt)?,
+        max_extra_damping: param_f64("~singularity_max_extra_damping", d.singularity.max_extra_damping)?,
+    };
+    singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
+    let tracker = TrackerConfig {
+        gains,
+        singularity,
+        dls_refinement: whole("~dls_refinement", d.dls_refinement, 0.0, 5.0)?,
+        max_correction: (
+            param_f64("~max_correction_speed_m_s", d.max_correction.0)?,
+            param_f64("~max_correction_rate_rad_s", d.max_correction.1)?,
+        ),
+        latency,
+        estimator,
+        estimate_every: d.estimate_every,
+        start_tolerance: (
+            param_f64("~start_tolerance_m", d.start_tolerance.0)?,
+            param_f64("~start_tolerance_rad", d.start_tolerance.1)?,
+        ),
+        goal_tolerance: (
+            param_f64("~goal_tolerance_m", d.goal_tolerance.0)?,
+            param_f64("~goal_tolerance_rad", d.goal_tolerance.1)?,
+        ),
+        settle_s: param_f64("~settle_time_s", d.settle_s)?,
+        goal_timeout_s: param_f64("~goal_timeout_s", d.goal_timeout_s)?,
+        max_deviation_rad: param_f64("~max_deviation_rad", d.max_deviation_rad)?,
+        deviation_cycles: d.deviation_cycles,
+        collision_halt_timeout_s: param_f64("~collision_halt_timeout_s", d.collision_halt_timeout_s)?,
+    };
+    tracker.validate().map_err(|e| {
+        format!("parameters ~max_correction_*/~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*/~collision_halt_timeout_s: {e}")
+    })?;
+    Ok(tracker)
+}
+
+/// The scene (`~scene`, in `~base_frame`) and the clearance guard's settings.
+fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), String> {
+    let scene_file = param_string("~scene", "")?;
+    let scene = if scene_file.is_empty() {
+        None
+    } else {
+        Some(Scene::read(&scene_file).map_err(|e| format!("parameter ~scene: {e}"))?)
+    };
+    if let Some(sc) = scene.as_ref().filter(|sc| sc.frame != base_frame) {
+        return Err(format!(
+            "parameter ~scene: {scene_file}: frame `{}` is not the trajectory node's ~base_frame `{base_frame}`",
+            sc.frame
+        ));
+    }
+    let guard = GuardConfig {
+        margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
+        slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
+        approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
+        max_live_spheres: whole("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES, 1.0, u32::MAX as f64)?,
+    };
+    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s/~max_live_spheres (or the scene's arm.min_clearance_m): {e}"))?;
+    Ok((scene, scene_file, guard))
+}
+
+pub fn read_params() -> Result<Params, String> {
+    let mode = read_mode()?;
+    let session = read_session()?;
+    let tracker = read_tracker()?;
+    let base_frame = param_string("~base_frame", "base")?;
+    let (scene, scene_file, guard) = read_guard(&base_frame)?;
+    let on_path_collision = match param_string("~on_path_collision", "refuse")?.as_str() {
+        "refuse" => OnPathCollision::Refuse,
+        "guard" => OnPathCollision::Guard,
+        other => return Err(format!("parameter ~on_path_collision: `{other}`: expected `refuse` or `guard`")),
+    };
+    Ok(Params {
+        mode,
+        session,
+        tracker,
+        velocity_fraction: param_f64("~velocity_limit_fraction", DEFAULT_VELOCITY_FRACTION)?,
+        margin_rad: param_f64("~joint_limit_margin_rad", DEFAULT_JOINT_LIMIT_MARGIN_RAD)?,
+        brake_accel_rad_s2: param_f64("~brake_accel_rad_s2", DEFAULT_BRAKE_ACCEL_RAD_S2)?,
+        startup_timeout_s: positive("~startup_timeout_s", 60.0)?,
+        robot_description: param_string("~robot_description_param", "robot_description")?,
+        base_frame,
+        tip_frame: param_string("~tip_frame", "tool0")?,
+        position_tolerance_rad: positive("~position_mode_tolerance_rad", DEFAULT_POSITION_TOLERANCE_RAD)?,
+        position_timeout_s: positive("~position_mode_timeout_s", DEFAULT_POSITION_TIMEOUT_S)?,
+        enable_timeout_s: positive("~enable_timeout_s", 10.0)?,
+        service_timeout_s: positive("~service_timeout_s", 10.0)?,
+        degenerate_path_m: positive("~degenerate_path_m", 0.001)?,
+        scene,
+        scene_file,
+        guard,
+        on_path_collision,
+        approach: ApproachMode::parse(&param_string("~approach", "plan")?)
+            .map_err(|e| format!("parameter ~approach: {e}"))?,
+    })
+}
+
+/// The loop's joint limits by the limiter's rules (`JointLimiter::new`); a refused value is
+/// named by its parameter: each is tried with the other two at their defaults.
+pub fn limiter(chain: &Chain, p: &Params) -> Result<JointLimiter, String> {
+    let (f, m, b) = (DEFAULT_VELOCITY_FRACTION, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_BRAKE_ACCEL_RAD_S2);
+    let tries = [
+        ("velocity_limit_fraction", p.velocity_fraction, (p.velocity_fraction, m, b)),
+        ("joint_limit_margin_rad", p.margin_rad, (f, p.margin_rad, b)),
+        ("brake_accel_rad_s2", p.brake_accel_rad_s2, (f, m, p.brake_accel_rad_s2)),
+    ];
+    for (name, value, (f, m, b)) in tries {
+        JointLimiter::new(chain, f, m, b).map_err(|e| format!("parameter ~{name}: {value} refused ({e})"))?;
+    }
+    JointLimiter::new(chain, p.velocity_fraction, p.margin_rad, p.brake_accel_rad_s2)
+        .map_err(|e| format!("parameters ~velocity_limit_fraction/~joint_limit_margin_rad/~brake_accel_rad_s2: {e}"))
+}

@@ -1,0 +1,258 @@
+//! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop DIK tracking of the
+//! latched `reference`, streamed to MotoROS (or the mock) one point a message on
+//! `joint_command` every `~period`; or, in `~mode: position`, the paper's traditional route
+//! (Fig. 13): one `joint_path_command` per data-file point, each awaited; or, in
+//! `~mode: trajectory`, the same closed-loop DIK computed ahead on an ideal plant
+//! (`motomini_dik::dik::ahead`) and sent as one `joint_path_command` (points every `~period`),
+//! which any motoman_driver executes in about the planned time.
+//!
+//! The control law, limits, latency estimate and streaming rules are library code
+//! (`motomini_dik::dik`), and so are the three modes with their stop, done and timeout rules:
+//! the streaming session (`dik::session`, behind `StreamIo`), trajectory and position mode
+//! (`dik::trajectory_mode`, `dik::position_mode`, behind `PathIo`). This node reads parameters
+//! (`config.rs`), moves messages (`ros_io.rs`, `callbacks.rs`), runs the checks before any
+//! motion (`checks.rs`) and calls the mode (`modes.rs`). The safety rules:
+//! stale `joint_states`/`robot_status`, `in_error`, `e_stopped` or drives off stop streaming at
+//! once (the empty `joint_command`), the reason is logged and published on `~status`, and the
+//! node exits with status 1 (`~on_fault: exit`) or waits for recovery (`~on_fault: wait`; the
+//! node never re-enables the servos itself). In trajectory mode the same rules call the
+//! driver's `stop_motion` instead, and the node exits (no resume).
+//! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits; so does the launch's death
+//! (the parent roslaunch killed, even with SIGKILL, or the master gone: `dik::launch_watch`).
+//!
+//! Before anything moves (every parameter is checked at start-up, before the node waits for
+//! the reference; then, before robot_enable, `motomini_dik::dik::feasibility::preflight`): the
+//! whole reference is checked for IK with the tool orientation (each sample's own when the data
+//! file has roll/pitch/yaw columns, `per_point_orientation`; else the held one) inside the joint
+//! limits on a continuous joint path clear of singularities, and refused with the data-file line, the
+//! sample's time and the joint (exit 1, nothing sent); a degenerate path (one point, or
+//! shorter than `~degenerate_path_m`) the arm is at ends at once as "already at the goal".
+//! Every phase has a timeout parameter (`~startup_timeout_s`, `~enable_timeout_s`,
+//! `~service_timeout_s`, `~goal_timeout_s`, `~position_mode_timeout_s`).
+//!
+//! Every parameter is documented in config/smooth_trajectory_generation.yaml.
+
+#[path = "../common/obstacles.rs"]
+mod obstacles;
+#[path = "../common/params.rs"]
+mod params;
+#[path = "../common/shutdown.rs"]
+mod shutdown;
+
+mod callbacks;
+mod checks;
+mod config;
+mod modes;
+mod reference_msg;
+mod ros_io;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use motomini_dik::dik::guard::Guard;
+use motomini_dik::dik::{launch_watch, realtime, JointLimiter, Tracker};
+use motomini_dik::kinematics::Chain;
+use nalgebra::Matrix3;
+
+use callbacks::Shared;
+use config::{Mode, Params};
+use ros_io::Outputs;
+
+/// Set by SIGINT/SIGTERM and by the launch's death (`watch_launch`): every mode stops the arm.
+static SIGNALLED: AtomicBool = AtomicBool::new(false);
+
+/// True once the node must stop the arm and exit (a signal, the launch's death, rosrust shut down).
+fn shutdown_requested() -> bool {
+    SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok()
+}
+
+/// How a run ended (the exit status: 0, 1, 0).
+enum Exit {
+    Done,
+    Fault(String),
+    Signal,
+}
+
+struct Node {
+    params: Params,
+    shared: Arc<Mutex<Shared>>,
+    out: Outputs,
+    chain: Chain,
+    /// Orientation to hold R_d (base frame) when the reference has no orientation track (with
+    /// one: the track's first orientation, unused by the loop, which follows R_d(t)).
+    rd: Matrix3<f64>,
+    /// The joint limits of the loop (from the parameters, checked at start-up).
+    limiter: JointLimiter,
+    /// The clearance guard with the scene's spheres (the live ones are added where it is used).
+    guard: Guard,
+}
+
+fn now_s() -> f64 {
+    rosrust::now().seconds()
+}
+
+/// Waits until `ready` holds on the shared state (true), `timeout_s` passes or a shutdown
+/// comes (false).
+fn wait_until<F: FnMut(&Shared) -> bool>(shared: &Arc<Mutex<Shared>>, timeout_s: f64, mut ready: F) -> bool {
+    let start = Instant::now();
+    while !shutdown_requested() {
+        if ready(&shared.lock().unwrap()) {
+            return true;
+        }
+        if start.elapsed().as_secs_f64() > timeout_s {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    false
+}
+
+/// Waits for the reference, joint_states and robot_status; the error names what is missing.
+fn wait_for_inputs(node: &Node) -> Result<Option<Exit>, String> {
+    let p = &node.params;
+    rosrust::ros_info!("waiting for reference, joint_states and robot_status (up to {} s)", p.startup_timeout_s);
+    if wait_until(&node.shared, p.startup_timeout_s, |s| {
+        s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()
+    }) {
+        return Ok(None);
+    }
+    if SIGNALLED.load(Ordering::SeqCst) {
+        return Ok(Some(Exit::Signal));
+    }
+    let s = node.shared.lock().unwrap();
+    let missing: Vec<&str> = [
+        ("reference", s.reference.is_none()),
+        ("joint_states", s.feedback.joint.is_none()),
+        ("robot_status", s.feedback.status.is_none()),
+    ]
+    .iter()
+    .filter(|(_, m)| *m)
+    .map(|(n, _)| *n)
+    .collect();
+    Err(format!("nothing received on {} within ~startup_timeout_s {} s", missing.join(", "), p.startup_timeout_s))
+}
+
+fn run() -> Result<Exit, String> {
+    let (mut node, _subs) = callbacks::setup()?;
+    if let Some(exit) = wait_for_inputs(&node)? {
+        return Ok(exit);
+    }
+    let msg = node.shared.lock().unwrap().reference.clone().expect("waited");
+    let Some((reference, path)) = node.prepare(&msg)? else {
+        return Ok(node.finish_at_goal());
+    };
+    node.enable()?;
+    let p = &node.params;
+    match p.mode {
+        Mode::Position => Ok(node.run_position(&msg, &path.0)),
+        Mode::Trajectory => {
+            rosrust::ros_info!(
+                "trajectory mode: {} ({} samples, planned {:.3} s) computed ahead, sent as one joint_path_command: K {} k {} feedforward {}",
+                msg.path_file,
+                msg.points.len(),
+                msg.duration_s,
+                p.tracker.gains.gain,
+                p.tracker.gains.damping,
+                p.tracker.gains.feedforward
+            );
+            Ok(node.run_trajectory(&reference))
+        }
+        Mode::Streaming => {
+            let mut tracker =
+                Tracker::new(node.chain.clone(), reference, node.rd, node.limiter.clone(), p.tracker.clone())
+                    .map_err(|e| e.to_string())?;
+            tracker.set_guard(node.current_guard());
+            rosrust::ros_info!(
+                "tracking {} ({} samples, planned {:.3} s): K {} k {} feedforward {} latency {:?}",
+                msg.path_file,
+                msg.points.len(),
+                msg.duration_s,
+                p.tracker.gains.gain,
+                p.tracker.gains.damping,
+                p.tracker.gains.feedforward,
+                p.tracker.latency
+            );
+            Ok(node.run_streaming(tracker))
+        }
+    }
+}
+
+/// The launch's death (the parent killed, even with SIGKILL; the master gone) takes the Ctrl-C
+/// path (`dik::launch_watch`): SIGTERM from the kernel, and a thread polling the parent (every
+/// 0.2 s) and the master (every 1 s).
+fn watch_launch() {
+    if let Err(e) = launch_watch::request_parent_death_signal() {
+        rosrust::ros_warn!("{e}: the launch's death is seen by polling the parent only");
+    }
+    let mut watch = launch_watch::LaunchWatch::new(launch_watch::parent_pid());
+    std::thread::spawn(move || {
+        let mut k = 0u64;
+        while !SIGNALLED.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(200));
+            k += 1;
+            let master = (k % 5 == 0).then(|| rosrust::param("/rosdistro").is_some_and(|p| p.exists().is_ok()));
+            if let Some(lost) = watch.observe(launch_watch::parent_pid(), master) {
+                rosrust::ros_err!("{lost}: stopping the arm (as on SIGINT/SIGTERM)");
+                eprintln!("smooth_trajectory_generation: {lost}: stopping the arm");
+                SIGNALLED.store(true, Ordering::SeqCst);
+                break;
+            }
+        }
+    });
+}
+
+/// Real-time scheduling, before the subscriptions' threads are started (they inherit it).
+fn request_realtime() -> Result<(), String> {
+    let p = params::param_f64("~realtime_priority", 50.0)?;
+    if !((0.0..=99.0).contains(&p) && p.fract() == 0.0) {
+        return Err(format!(
+            "parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)"
+        ));
+    }
+    let rt = realtime::request(p as i32);
+    if rt.is_full() {
+        rosrust::ros_info!("{rt}");
+    } else {
+        rosrust::ros_warn!("{rt}: under load the loop may miss cycles (SCHED_FIFO needs CAP_SYS_NICE or `ulimit -r`, the memory lock `ulimit -l unlimited`)");
+    }
+    Ok(())
+}
+
+fn main() {
+    // Our own SIGINT/SIGTERM handler: the loop must stop the arm before the node goes away.
+    if let Err(e) = rosrust::try_init_with_options("smooth_trajectory_generation", false) {
+        eprintln!("smooth_trajectory_generation: cannot reach the ROS master: {e}");
+        std::process::exit(1);
+    }
+    if let Err(e) = ctrlc::set_handler(|| SIGNALLED.store(true, Ordering::SeqCst)) {
+        eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
+        std::process::exit(1);
+    }
+    if let Err(e) = request_realtime() {
+        eprintln!("smooth_trajectory_generation: {e}");
+        rosrust::ros_err!("{e}");
+        std::process::exit(1);
+    }
+    watch_launch();
+    let code = match run() {
+        Ok(Exit::Done) => 0,
+        Ok(Exit::Signal) => 0,
+        Ok(Exit::Fault(why)) => {
+            rosrust::ros_err!("smooth_trajectory_generation: exiting after a fault: {why}");
+            1
+        }
+        Err(e) => {
+            rosrust::ros_err!("smooth_trajectory_generation: {e}");
+            // Also on stdout: with output="log" roslaunch keeps it in the node's log file.
+            println!("ERROR smooth_trajectory_generation: {e}");
+            eprintln!("smooth_trajectory_generation: {e}");
+            1
+        }
+    };
+    rosrust::ros_info!("smooth_trajectory_generation: exiting with status {code}");
+    // Let the last messages (empty command, status, rosout) leave before the process ends.
+    std::thread::sleep(Duration::from_millis(300));
+    shutdown::leave_graph();
+    std::process::exit(code);
+}
