@@ -13,6 +13,7 @@ use motomini_dik::dik::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
 use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::preflight::OnPathCollision;
 use motomini_dik::dik::session::{OnFault, SessionConfig};
 use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Preset, SingularityRule, TrackerConfig};
 use motomini_dik::kinematics::Chain;
@@ -29,15 +30,6 @@ pub enum Mode {
     Streaming,
     Position,
     Trajectory,
-}
-
-/// `~on_path_collision`: what the preflight does with a path the guard would halt on.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum OnPathCollision {
-    /// Refuse it before anything moves (default).
-    Refuse,
-    /// Start, and let the online guard halt the arm.
-    Guard,
 }
 
 pub struct Params {

@@ -6,6 +6,8 @@
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add);
+//! - [`preflight`]: the checks before anything moves (degenerate path, reach, joint speeds,
+//!   clearance by [`validity`]) as one typed verdict;
 //! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
 //! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
@@ -37,6 +39,7 @@ pub mod limits;
 pub mod path_mode;
 pub mod position;
 pub mod position_mode;
+pub mod preflight;
 pub mod realtime;
 pub mod retime;
 pub mod session;
