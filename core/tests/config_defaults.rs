@@ -1,12 +1,15 @@
 //! config/smooth_trajectory_generation.yaml says what the node does when a parameter is not
 //! set: every value it shares with the library must equal the library's one definition
-//! (`TrackerConfig::default()`, the joint limiter's, the stream's and the guard's constants).
+//! (`TrackerConfig::default()`, `SessionConfig::default()`, the joint limiter's, the stream's,
+//! the guard's and position mode's constants).
 //! A default changed in one place and not the other fails here.
 
 use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M};
 use motomini_dik::dik::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
+use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::session::SessionConfig;
 use motomini_dik::dik::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use motomini_dik::dik::{LatencyMode, Preset, TrackerConfig};
 
@@ -27,6 +30,7 @@ fn number(y: &serde_yaml::Mapping, key: &str) -> f64 {
 fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
     let y = yaml();
     let d = TrackerConfig::default();
+    let session = SessionConfig::default();
     let preset = y.get("preset").and_then(|v| v.as_str()).unwrap();
     assert_eq!(Preset::from_name(preset).unwrap().gains(), d.gains, "preset");
     assert_eq!(y.get("feedforward").and_then(|v| v.as_bool()), Some(d.gains.feedforward));
@@ -63,7 +67,16 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
         ("collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M),
         ("collision_approach_time_s", DEFAULT_APPROACH_TIME_S),
         ("max_live_spheres", DEFAULT_MAX_LIVE_SPHERES as f64),
+        ("period", session.period_s),
+        ("stale_state_timeout_s", session.stale_state_s),
+        ("arrival_tolerance_m", session.arrival_tolerance_m),
+        ("position_mode_tolerance_rad", DEFAULT_POSITION_TOLERANCE_RAD),
+        ("position_mode_timeout_s", DEFAULT_POSITION_TIMEOUT_S),
     ];
+    assert_eq!(y.get("exit_when_done").and_then(|v| v.as_bool()), Some(session.exit_when_done), "exit_when_done");
+    assert_eq!(y.get("on_fault").and_then(|v| v.as_str()), Some("exit"), "on_fault");
+    assert_eq!(session.on_fault, motomini_dik::dik::OnFault::Exit);
+    assert_eq!((session.stream_lead_s, session.stream_max_gap_s), (DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S));
     for (key, library) in pairs {
         assert_eq!(
             number(&y, key),
