@@ -42,6 +42,7 @@ mod shutdown;
 mod callbacks;
 mod checks;
 mod config;
+mod hot_msgs;
 mod modes;
 mod reference_msg;
 mod ros_io;

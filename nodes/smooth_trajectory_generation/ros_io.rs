@@ -1,5 +1,5 @@
 //! The messages out (`joint_command`, `~status`, `~tracking_error`, `~desired_pose`,
-//! `~actual_pose`) and the driver as the library's modes see it: [`NodeIo`] for the streaming
+//! `~actual_pose`, allocation-free on the node's side: `hot_msgs`) and the driver as the library's modes see it: [`NodeIo`] for the streaming
 //! session (`StreamIo`), [`PathNodeIo`] for trajectory and position mode (`PathIo`: the
 //! `joint_path_command` and `stop_motion` services).
 
@@ -13,24 +13,23 @@ use motomini_dik::dik::supervisor::DriverFeedback;
 use motomini_dik::dik::{Measured, StatusCode};
 use motomini_dik::kinematics::JointVector;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use rosrust_msg::geometry_msgs::{
-    Point, Pose as PoseMsg, PoseStamped, Quaternion as QuaternionMsg, Vector3 as RosVector3,
-};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, StopMotion, StopMotionReq};
-use rosrust_msg::motomini_dik::{TrackingError, TrackingStatus};
 use rosrust_msg::std_msgs::Header;
 use rosrust_msg::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 
+use crate::hot_msgs::{CommandPoint, Error, HotHeader, JointCommand, Pose, Status, Text};
 use crate::{now_s, shutdown_requested, Node};
 
 pub struct Outputs {
-    pub command: rosrust::Publisher<JointTrajectory>,
-    status: rosrust::Publisher<TrackingStatus>,
-    error: rosrust::Publisher<TrackingError>,
-    desired: rosrust::Publisher<PoseStamped>,
-    actual: rosrust::Publisher<PoseStamped>,
-    joint_names: Vec<String>,
-    frame_id: String,
+    pub command: rosrust::Publisher<JointCommand>,
+    status: rosrust::Publisher<Status>,
+    error: rosrust::Publisher<Error>,
+    desired: rosrust::Publisher<Pose>,
+    actual: rosrust::Publisher<Pose>,
+    joint_names: Arc<[String]>,
+    frame_id: Arc<str>,
+    /// The empty frame of `joint_command`.
+    no_frame: Arc<str>,
 }
 
 fn duration(seconds: f64) -> rosrust::Duration {
@@ -45,16 +44,17 @@ impl Outputs {
             error: rosrust::publish("~tracking_error", 10).map_err(|e| format!("advertise ~tracking_error: {e}"))?,
             desired: rosrust::publish("~desired_pose", 10).map_err(|e| format!("advertise ~desired_pose: {e}"))?,
             actual: rosrust::publish("~actual_pose", 10).map_err(|e| format!("advertise ~actual_pose: {e}"))?,
-            joint_names: joint_names.to_vec(),
-            frame_id: frame_id.to_string(),
+            joint_names: joint_names.into(),
+            frame_id: frame_id.into(),
+            no_frame: "".into(),
         })
     }
 
-    /// A trajectory of `points` (`joint_command` with one point, `joint_path_command`).
+    /// `joint_path_command`'s trajectory of `points` (built once a command, not per cycle).
     fn trajectory(&self, points: &[JointPoint]) -> JointTrajectory {
         JointTrajectory {
-            header: Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() },
-            joint_names: self.joint_names.clone(),
+            header: Header::default(),
+            joint_names: self.joint_names.to_vec(),
             points: points
                 .iter()
                 .map(|p| JointTrajectoryPoint {
@@ -68,40 +68,41 @@ impl Outputs {
         }
     }
 
+    /// One `joint_command` (no point: the empty message, MotoROS stops streaming at once).
+    /// Allocation-free on the node's side (`hot_msgs`).
+    fn command(&self, point: Option<CommandPoint>) {
+        let header = HotHeader { seq: 0, stamp: rosrust::now(), frame_id: Arc::clone(&self.no_frame) };
+        let _ = self.command.send(JointCommand { header, joint_names: Arc::clone(&self.joint_names), point });
+    }
+
     fn point(&self, q: &JointVector, qdot: &JointVector, time_from_start_s: f64) {
-        let _ = self.command.send(self.trajectory(&[JointPoint {
-            time_s: time_from_start_s,
-            q_rad: *q,
-            qdot_rad_s: *qdot,
-        }]));
+        let (positions, velocities) = ((*q).into(), (*qdot).into());
+        self.command(Some(CommandPoint { positions, velocities, time_from_start: duration(time_from_start_s) }));
     }
 
-    /// The empty message: MotoROS stops streaming at once.
     fn stop_stream(&self) {
-        let _ = self.command.send(self.trajectory(&[]));
+        self.command(None);
     }
 
-    fn header(&self, stamp_s: f64) -> Header {
-        Header { seq: 0, stamp: rosrust::Time::from_nanos((stamp_s * 1e9) as i64), frame_id: self.frame_id.clone() }
-    }
-
-    fn pose(&self, stamp_s: f64, position: &Vector3<f64>, rotation: &Matrix3<f64>) -> PoseStamped {
-        let q = UnitQuaternion::from_matrix(rotation);
-        PoseStamped {
-            header: self.header(stamp_s),
-            pose: PoseMsg {
-                position: Point { x: position.x, y: position.y, z: position.z },
-                orientation: QuaternionMsg { x: q.i, y: q.j, z: q.k, w: q.w },
-            },
+    fn header(&self, stamp_s: f64) -> HotHeader {
+        HotHeader {
+            seq: 0,
+            stamp: rosrust::Time::from_nanos((stamp_s * 1e9) as i64),
+            frame_id: Arc::clone(&self.frame_id),
         }
+    }
+
+    fn pose(&self, stamp_s: f64, position: &Vector3<f64>, rotation: &Matrix3<f64>) -> Pose {
+        let q = UnitQuaternion::from_matrix(rotation);
+        Pose { header: self.header(stamp_s), position: (*position).into(), orientation: [q.i, q.j, q.k, q.w] }
     }
 
     /// One `~status` (every mode's: the library's `StatusReport`).
     pub fn report(&self, r: &StatusReport) {
-        let _ = self.status.send(TrackingStatus {
+        let _ = self.status.send(Status {
             header: self.header(now_s()),
             code: r.code.code(),
-            message: r.message.to_string(),
+            message: Text::of(&r.message),
             velocity_scale: r.velocity_scale,
             min_singular_value: r.min_singular_value,
             damping: r.damping,
@@ -127,11 +128,11 @@ impl Outputs {
     /// or the held one) and `~actual_pose` (with the arm's rotation `actual_rotation`) of one
     /// measurement.
     fn measured(&self, m: &Measured, actual_rotation: &Matrix3<f64>) {
-        let _ = self.error.send(TrackingError {
+        let _ = self.error.send(Error {
             header: self.header(m.stamp_s),
-            position_m: RosVector3 { x: m.error[0], y: m.error[1], z: m.error[2] },
+            position_m: [m.error[0], m.error[1], m.error[2]],
             position_norm_m: m.error.fixed_rows::<3>(0).norm(),
-            orientation_rad: RosVector3 { x: m.error[3], y: m.error[4], z: m.error[5] },
+            orientation_rad: [m.error[3], m.error[4], m.error[5]],
             orientation_norm_rad: m.error.fixed_rows::<3>(3).norm(),
             reference_time_s: m.reference_time_s.unwrap_or(-1.0),
         });
@@ -260,7 +261,7 @@ impl<'a> PathNodeIo<'a> {
 impl PathIo for PathNodeIo<'_> {
     fn send_path(&mut self, points: &[JointPoint]) -> Result<(), SendError> {
         let Some(client) = &self.path else { return Err(SendError::Failed("joint_path_command not connected".into())) };
-        let trajectory = JointTrajectory { header: Header::default(), ..self.node.out.trajectory(points) };
+        let trajectory = self.node.out.trajectory(points);
         match client.req(&CmdJointTrajectoryReq { trajectory }) {
             Ok(Ok(res)) if res.code.val == 1 => Ok(()),
             Ok(Ok(res)) => Err(SendError::Refused { code: res.code.val }),
