@@ -1,5 +1,6 @@
 //! The trajectory node stops the arm when its launch dies: `kill -9` of the roslaunch of
-//! launch/motomini_real.launch (robot_ip 127.0.0.1) while the arm moves along the paper path on
+//! launch/motomini_real.launch (robot_ip 127.0.0.1; streaming mode, and trajectory mode where
+//! the stop is the driver's `stop_motion`) while the arm moves along the paper path on
 //! the TCP emulator (scripts/motoros_sim, started outside the launch, as a real controller
 //! is); the emulator's own `status` (its control port) shows the arm stopped within 0.5 s,
 //! and the node says why (`motomini_dik::dik::launch_watch`: the Ctrl-C path).
@@ -103,12 +104,27 @@ fn free_port() -> u16 {
 
 #[test]
 fn kill_9_of_the_launch_stops_the_arm_within_half_a_second() {
+    kill_9_stops_the_arm("streaming");
+}
+
+/// Trajectory mode: the node's shutdown path calls `stop_motion` (looked up before the motion,
+/// so it reaches the driver whatever happened to the launch).
+#[test]
+fn kill_9_of_the_launch_stops_the_arm_in_trajectory_mode_too() {
+    kill_9_stops_the_arm("trajectory");
+}
+
+/// `kill -9` of the launch in `mode` (streaming, trajectory), the arm 1.5 s into the path.
+fn kill_9_stops_the_arm(mode: &str) {
+    // One at a time in this process too (the emulator's ports; the file lock may be an ancestor's).
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let lock = std::fs::File::create(LOCK).unwrap();
     // Run under `flock LOCK scripts/test` (an ancestor holds it for us): proceed; else wait.
     if unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 && !an_ancestor_holds_the_lock() {
         assert_eq!(unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) }, 0);
     }
-    let tmp = std::env::temp_dir().join(format!("launch_death_{}", std::process::id()));
+    let tmp = std::env::temp_dir().join(format!("launch_death_{mode}_{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let ros_env = |c: &mut Command| {
         c.env("ROS_PACKAGE_PATH", root())
@@ -135,6 +151,7 @@ fn kill_9_of_the_launch_stops_the_arm_within_half_a_second() {
     ros_env(&mut launch);
     launch
         .args(["-p", &port.to_string(), "motomini_dik", "motomini_real.launch", "robot_ip:=127.0.0.1"])
+        .arg(format!("mode:={mode}"))
         .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -184,7 +201,7 @@ fn kill_9_of_the_launch_stops_the_arm_within_half_a_second() {
     };
     let (_, q_after) = status(50243).unwrap();
     println!(
-        "arm at rest {stopped_after:?} after kill -9 of roslaunch ({:.4} rad moved since)",
+        "{mode}: arm at rest {stopped_after:?} after kill -9 of roslaunch ({:.4} rad moved since)",
         moved(&q_after, &q_before)
     );
     // The node's own account: the launch watch, then the Ctrl-C path's exit.

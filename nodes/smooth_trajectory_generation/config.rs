@@ -6,7 +6,7 @@
 
 use motomini_dik::dik::approach::ApproachMode;
 use motomini_dik::dik::guard::{
-    GuardConfig, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
+    GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::latency::EstimatorConfig;
 use motomini_dik::dik::limits::{
@@ -206,9 +206,19 @@ fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), 
         margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
         slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
         approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
-        max_live_spheres: whole("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES, 1.0, u32::MAX as f64)?,
+        max_live_spheres: whole("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES, 0.0, u32::MAX as f64)?,
     };
-    guard.validate().map_err(|e| format!("parameters ~collision_slow_distance_m/~collision_approach_time_s/~max_live_spheres (or the scene's arm.min_clearance_m): {e}"))?;
+    // The guard's rules; its error names the field, here the parameter.
+    guard.validate().map_err(|e| match &e {
+        GuardError::Config { field, message } => match *field {
+            "margin_m" => format!("parameter ~scene: {scene_file}: arm.min_clearance_m: {message}"),
+            "slow_distance_m" => format!("parameter ~collision_slow_distance_m: {message}"),
+            "approach_time_s" => format!("parameter ~collision_approach_time_s: {message}"),
+            "max_live_spheres" => format!("parameter ~max_live_spheres: {message}"),
+            _ => format!("parameters ~collision_*/~max_live_spheres: {e}"),
+        },
+        _ => format!("parameters ~collision_*/~max_live_spheres: {e}"),
+    })?;
     Ok((scene, scene_file, guard))
 }
 
