@@ -105,12 +105,9 @@ impl PositionRun<'_> {
         };
         let q_goal = match position::point_configuration(self.chain, &point.position_m, &rotation, seed) {
             Ok(q) => q,
-            Err(error) => {
-                return Err(halt(
-                    io,
-                    PathStop::IkFailed { point: i, position_m: point.position_m, error },
-                    last_sent.is_some(),
-                ))
+            Err(e) => {
+                let stop = PathStop::IkFailed { point: i, position_m: point.position_m, error: e.to_string() };
+                return Err(halt(io, stop, last_sent.is_some()));
             }
         };
         *seed = q_goal;
