@@ -6,6 +6,8 @@
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add);
+//! - [`preflight`]: the checks before anything moves (degenerate path, reach, joint speeds,
+//!   clearance by [`validity`]) as one typed verdict;
 //! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
 //! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
@@ -18,6 +20,9 @@
 //! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
 //! - [`session`]: the streaming session of the node's streaming mode (stop rules, `on_fault`,
 //!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
+//! - [`path_mode`], [`trajectory_mode`], [`position_mode`]: the node's two `joint_path_command`
+//!   modes (one trajectory computed ahead; one awaited move a data-file point) behind a driver
+//!   trait, with their stop, done and timeout rules;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
 //! - [`validity`]: what the arm can do (joint ranges in force, singularity, clearance, the tool line
 //!   the tracker follows between points), one test for the planner, the feasibility pass, the
@@ -32,7 +37,10 @@ pub mod latency;
 pub mod launch_watch;
 pub mod law;
 pub mod limits;
+pub mod path_mode;
 pub mod position;
+pub mod position_mode;
+pub mod preflight;
 pub mod realtime;
 pub mod retime;
 pub mod session;
@@ -43,6 +51,7 @@ pub mod stream;
 pub mod supervisor;
 pub mod timing;
 pub mod tracker;
+pub mod trajectory_mode;
 pub mod validity;
 
 /// The feasibility pass's and the re-timing's test fixture, shared with the integration tests.
