@@ -19,8 +19,9 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::JointVector;
+use crate::kinematics::{IkError, JointVector};
 
+use super::ahead::AheadError;
 use super::guard::{Guard, LiveUpdate, MotionBlocked};
 use super::session::{LogLevel, StatusMessage, StatusReport, SHUTDOWN_MESSAGE};
 use super::status::StatusCode;
@@ -108,9 +109,9 @@ pub enum PathStop {
     /// obstacles input cannot be used safely: the guard's verdict, in the mode's words.
     Collision(String),
     /// Position mode: a path point without an IK solution.
-    IkFailed { point: usize, position_m: Vector3<f64>, error: String },
+    IkFailed { point: usize, position_m: Vector3<f64>, error: IkError },
     /// Trajectory mode: the trajectory computed ahead failed.
-    Computed(String),
+    Computed(AheadError),
 }
 
 impl PathStop {

@@ -106,7 +106,7 @@ impl PositionRun<'_> {
         let q_goal = match position::point_configuration(self.chain, &point.position_m, &rotation, seed) {
             Ok(q) => q,
             Err(e) => {
-                let stop = PathStop::IkFailed { point: i, position_m: point.position_m, error: e.to_string() };
+                let stop = PathStop::IkFailed { point: i, position_m: point.position_m, error: e };
                 return Err(halt(io, stop, last_sent.is_some()));
             }
         };

@@ -94,7 +94,7 @@ impl TrajectoryRun<'_> {
         let r = self.reference;
         let ahead =
             joint_trajectory(self.chain, r, self.rotation_desired, self.limiter, self.tracker, q_start, self.period_s)
-                .map_err(|e| halt(io, PathStop::Computed(e.to_string()), false))?;
+                .map_err(|e| halt(io, PathStop::Computed(e), false))?;
         io.log(
             LogLevel::Info,
             format_args!(
