@@ -162,7 +162,7 @@ pub fn plan(
             let model = ArmModel::new(chain.base_frame(), arm.link_radii, arm.base_column_radius_m)
                 .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
             let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
-                .map_err(|reason| ApproachError::Invalid { reason })?;
+                .map_err(|e| ApproachError::Invalid { reason: e.to_string() })?;
             let target = Pose::from_parts(Translation3::from(to), r_to.to_rotation_matrix());
             validity
                 .check_tool_line(q_arm_rad, &target)

@@ -445,7 +445,7 @@ impl Guard {
             }
         }
         let validity = Validity::with_tracker_rules(model, scene_spheres.to_vec(), config.margin_m)
-            .map_err(|message| GuardError::Config { field: "model", message })?;
+            .map_err(|e| GuardError::Config { field: "model", message: e.to_string() })?;
         Ok(Guard {
             validity,
             frame: frame.to_string(),

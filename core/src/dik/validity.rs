@@ -259,8 +259,8 @@ impl Validity {
     /// tracker enforces with the trajectory node's defaults ([`JointRules::tracker`] of
     /// [`JointLimiter::with_defaults`], [`SingularityRule::default`]'s halt threshold): the
     /// online guard's test ([`super::guard::Guard`]).
-    pub fn with_tracker_rules(model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Result<Validity, String> {
-        let limiter = JointLimiter::with_defaults(model.chain()).map_err(|e| e.to_string())?;
+    pub fn with_tracker_rules(model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Result<Validity, LimiterError> {
+        let limiter = JointLimiter::with_defaults(model.chain())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
         Ok(Validity::new(rules, model, spheres, margin_m))
     }
