@@ -1,6 +1,6 @@
 //! mock_motoman_driver: the bench stand-in for a YRC1000micro + MotoROS 1.9. It is the native
-//! driver (`nodes/common/driver_node.rs` over `motoros::driver`, the same code as
-//! `motoros_driver`) against the emulated firmware (`motoros::firmware`) in-process, with no
+//! driver (`nodes/common/driver_node.rs` over `motoros::driver::motoman`, the same code as
+//! `motoros_driver`) against the emulated firmware (`motoros::emulator::firmware`) in-process, with no
 //! sockets: the simple_message frames go through the codec as on TCP. Same topics, services,
 //! message types and rules as the real driver (`/work/shared/motoros-interface.md`), plus
 //! fault injection for tests.
@@ -20,10 +20,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
-use motomini_dik::motoros::driver::{Driver, DriverConfig};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
-use motomini_dik::motoros::link::{MotionLink, StateSource};
-use motomini_dik::motoros::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
+use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
+use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
+use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig};
+use motomini_dik::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
 use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use params::{param, param_f64};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};

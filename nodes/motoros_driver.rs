@@ -30,9 +30,10 @@ mod shutdown;
 use std::time::Duration;
 
 use motomini_dik::kinematics::{Chain, DOF};
-use motomini_dik::motoros::client::{TcpMotionLink, TcpStateSource};
-use motomini_dik::motoros::driver::{Driver, DriverConfig};
-use motomini_dik::motoros::link::{MotionLink, StateSource};
+use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
+use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
+use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
+use motomini_dik::motoros::wire::simple_message::port;
 use params::{param, param_f64, param_string};
 
 struct Settings {
@@ -46,7 +47,7 @@ struct Settings {
     config: DriverConfig,
 }
 
-fn port(name: &str, default: u16) -> Result<u16, String> {
+fn port_param(name: &str, default: u16) -> Result<u16, String> {
     match param::<i32>(name)? {
         None => Ok(default),
         Some(p) if (1..=65535).contains(&p) => Ok(p as u16),
@@ -96,9 +97,9 @@ fn read_settings() -> Result<Settings, String> {
     config.validate().map_err(|e| format!("parameter ~{}", e.replace("enable_reply_timeout_s", "enable_timeout_s")))?;
     Ok(Settings {
         host,
-        motion_port: port("~motion_port", 50240)?,
-        state_port: port("~state_port", 50241)?,
-        io_port: port("~io_port", 50242)?,
+        motion_port: port_param("~motion_port", port::MOTION)?,
+        state_port: port_param("~state_port", port::STATE)?,
+        io_port: port_param("~io_port", port::IO)?,
         connect_timeout: Duration::from_secs_f64(config.connect_timeout_s),
         control_timeout: Duration::from_secs_f64(config.control_reply_timeout_s),
         state_timeout: seconds("~state_timeout_s", 0.5)?,

@@ -67,7 +67,7 @@ use motomini_dik::dik::{
     Gains, JointLimiter, LatencyMode, Measured, Preset, SingularityRule, StatusCode, Tracker, TrackerConfig,
 };
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
-use motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD;
+use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene};
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};

@@ -82,7 +82,7 @@ fn type_names_are_the_ros_ones() {
 /// genpy's (test/motoros_msgs.py) and the constants against [`error_code`] / [`GoalState`].
 #[test]
 fn vendored_action_messages_have_the_upstream_md5sums() {
-    use motomini_dik::motoros::trajectory_action::{error_code, GoalState};
+    use motomini_dik::motoros::driver::trajectory_action::{error_code, GoalState};
     use rosrust::Message;
     use rosrust_msg::actionlib_msgs::GoalStatus as Gs;
     use rosrust_msg::control_msgs as cm;

@@ -1,4 +1,4 @@
-//! The TCP route to the controller, on loopback against the emulator (`motoros::server`,
+//! The TCP route to the controller, on loopback against the emulator (`motoros::emulator::server`,
 //! OS-assigned ports on 127.0.0.1 only), with the default MotoMINI firmware
 //! (`FirmwareConfig::motomini`, 200 x 4 ms increment queue, 0.18 s transport latency).
 //!
@@ -33,16 +33,16 @@ use std::time::{Duration, Instant, SystemTime};
 
 use criterion::Criterion;
 use motomini_dik::kinematics::{Chain, JointVector};
-use motomini_dik::motoros::client::{TcpMotionLink, TcpStateSource};
-use motomini_dik::motoros::driver::{Connector, Driver, DriverConfig, Pump};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig};
-use motomini_dik::motoros::link::{MotionLink, StateSource};
-use motomini_dik::motoros::server::{Server, ServerConfig};
-use motomini_dik::motoros::sim_link::{Clock, SimMotionLink};
-use motomini_dik::motoros::simple_message::{
+use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
+use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
+use motomini_dik::motoros::driver::motoman::{Connector, Driver, DriverConfig, Pump};
+use motomini_dik::motoros::driver::trajectory::{Trajectory, TrajectoryPoint};
+use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig};
+use motomini_dik::motoros::emulator::server::{Server, ServerConfig};
+use motomini_dik::motoros::emulator::sim_link::{Clock, SimMotionLink};
+use motomini_dik::motoros::wire::simple_message::{
     valid_fields, Body, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ResultCode, WIRE_JOINTS,
 };
-use motomini_dik::motoros::trajectory::{Trajectory, TrajectoryPoint};
 use motomini_dik::robot::{MOTOMINI_JOINT_NAMES, PAPER_START_Q_RAD};
 
 #[path = "common/cpu_time.rs"]

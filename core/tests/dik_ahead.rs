@@ -10,7 +10,7 @@ use motomini_dik::dik::ahead::{joint_trajectory, AheadTrajectory};
 use motomini_dik::dik::tracker::ONSET_RAD;
 use motomini_dik::dik::{JointLimiter, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
-use motomini_dik::motoros::hermite::hermite;
+use motomini_dik::motoros::emulator::hermite::hermite;
 use motomini_dik::reference::Reference;
 use motomini_dik::robot::paper_start_q;
 

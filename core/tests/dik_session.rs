@@ -20,7 +20,7 @@ use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use motomini_dik::dik::supervisor::RECENT_LEN;
 use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
-use motomini_dik::motoros::firmware::firmware_start_tolerance_rad;
+use motomini_dik::motoros::emulator::firmware::firmware_start_tolerance_rad;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Scene, Sphere};
 use motomini_dik::reference::Reference;

@@ -1,5 +1,5 @@
 //! The TCP side of the MotoROS emulation, over real loopback sockets (ports 0, 127.0.0.1 only):
-//! `motoros::server` (the emulated YRC1000micro) against `motoros::client` (the PC side) and
+//! `motoros::emulator::server` (the emulated YRC1000micro) against `motoros::driver::client` (the PC side) and
 //! raw sockets. Fact sheet: `/work/shared/motoros-simple-message.md` (§n). Every wait is
 //! bounded by a deadline.
 
@@ -10,12 +10,12 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use motomini_dik::kinematics::{Chain, JointVector};
-use motomini_dik::motoros::client::{TcpMotionLink, TcpStateSource};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig, QUEUE_INCREMENTS};
-use motomini_dik::motoros::link::{LinkError, MotionLink, StateSource};
-use motomini_dik::motoros::server::{Server, ServerConfig};
-use motomini_dik::motoros::sim_link::Clock;
-use motomini_dik::motoros::simple_message::{
+use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
+use motomini_dik::motoros::driver::link::{LinkError, MotionLink, StateSource};
+use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, QUEUE_INCREMENTS};
+use motomini_dik::motoros::emulator::server::{Server, ServerConfig};
+use motomini_dik::motoros::emulator::sim_link::Clock;
+use motomini_dik::motoros::wire::simple_message::{
     msg_type, valid_fields, Body, CodecError, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo,
     ReplyCode, ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
 };

@@ -1,4 +1,4 @@
-//! The simple_message codec (`motomini_dik::motoros::simple_message`) against the bytes of the
+//! The simple_message codec (`motomini_dik::motoros::wire::simple_message`) against the bytes of the
 //! fact sheet `/work/shared/motoros-simple-message.md`.
 //!
 //! Every expected frame below is written by hand from the fact sheet's hex words (§4.9, §2.10,
@@ -6,7 +6,7 @@
 
 use std::io::{Cursor, ErrorKind, Read};
 
-use motomini_dik::motoros::simple_message::*;
+use motomini_dik::motoros::wire::simple_message::*;
 use proptest::prelude::*;
 
 // ---------------------------------------------------------------------------------------------

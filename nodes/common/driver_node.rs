@@ -1,7 +1,7 @@
 //! The ROS side of the MotoROS driver, shared by `motoros_driver` (TCP to a YRC1000micro or the
 //! emulator) and `mock_motoman_driver` (the in-process emulated firmware): one implementation
 //! of motoman_driver's ROS interface (`/work/shared/motoros-interface.md`) over
-//! `motomini_dik::motoros::driver::Driver`, which holds every rule.
+//! `motomini_dik::motoros::driver::motoman::Driver`, which holds every rule.
 //!
 //! Threads: a sender (one point or BUSY resend per [`Driver::pump`], events published), a
 //! state reader (JOINT_FEEDBACK -> `joint_states` + `feedback_states`, ROBOT_STATUS ->
@@ -16,13 +16,13 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use motomini_dik::kinematics::JointVector;
-use motomini_dik::motoros::driver::{Driver, DriverEvent, Outcome, Pump, LINK_FAULT_RESULT};
-use motomini_dik::motoros::link::{Backoff, LinkError, LogLimiter, MotionLink, StateSource};
-use motomini_dik::motoros::simple_message::{
+use motomini_dik::motoros::driver::link::{Backoff, LinkError, LogLimiter, MotionLink, StateSource};
+use motomini_dik::motoros::driver::motoman::{Driver, DriverEvent, Outcome, Pump, LINK_FAULT_RESULT};
+use motomini_dik::motoros::driver::trajectory::{Trajectory, TrajectoryPoint};
+use motomini_dik::motoros::wire::simple_message::{
     io_result, subcode_name, tri_state, valid_fields, Body, JointFeedback, Message, ReadSingleIo,
     RobotStatus as WireStatus, WriteSingleIo,
 };
-use motomini_dik::motoros::{Trajectory, TrajectoryPoint};
 use rosrust_msg::control_msgs::FollowJointTrajectoryFeedback;
 use rosrust_msg::industrial_msgs::{
     CmdJointTrajectory, CmdJointTrajectoryRes, RobotMode, RobotStatus, ServiceReturnCode, StopMotion, StopMotionRes,

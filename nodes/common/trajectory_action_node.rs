@@ -9,7 +9,7 @@
 //!   feedback while a goal runs), `joint_trajectory_action/result`
 //!   (FollowJointTrajectoryActionResult).
 //!
-//! Every decision is `motomini_dik::motoros::trajectory_action` (fact sheet §4.7); here are only
+//! Every decision is `motomini_dik::motoros::driver::trajectory_action` (fact sheet §4.7); here are only
 //! the message conversions, the 50 Hz check thread, and `~command_result` lines for what the
 //! action sends to the driver. Parameter: `~constraints/goal_threshold` (rad, 0.01).
 //!
@@ -22,12 +22,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use motomini_dik::kinematics::DOF;
-use motomini_dik::motoros::driver::{Driver, Outcome};
-use motomini_dik::motoros::trajectory_action::{
+use motomini_dik::motoros::driver::motoman::{Driver, Outcome};
+use motomini_dik::motoros::driver::trajectory::Trajectory;
+use motomini_dik::motoros::driver::trajectory_action::{
     ActionConfig, GoalId, GoalResult, GoalStatus, GoalTolerances, InMotion, JointTolerance, MotionExecutor, Step,
     TrajectoryAction,
 };
-use motomini_dik::motoros::Trajectory;
 use rosrust_msg::actionlib_msgs::{GoalID, GoalStatus as GoalStatusMsg, GoalStatusArray};
 use rosrust_msg::control_msgs::{
     FollowJointTrajectoryActionFeedback, FollowJointTrajectoryActionGoal, FollowJointTrajectoryActionResult,
@@ -260,7 +260,7 @@ impl ActionServer {
     }
 
     fn publish_result(&self, r: &GoalResult) {
-        use motomini_dik::motoros::trajectory_action::GoalState;
+        use motomini_dik::motoros::driver::trajectory_action::GoalState;
         let line = format!("{NS}: goal {} {:?}: {}", r.status.goal_id.id, r.status.state, r.error_string);
         match r.status.state {
             GoalState::Succeeded | GoalState::Preempted | GoalState::Recalled => {

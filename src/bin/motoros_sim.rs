@@ -3,7 +3,7 @@
 //!
 //! Ports as on the controller (motion 50240, state 50241, I/O 50242; fact sheet
 //! `/work/shared/motoros-simple-message.md` §1.1) plus a text control port (50243) for fault
-//! injection, documented in `motomini_dik::motoros::server`. Servos are OFF at start, as on a
+//! injection, documented in `motomini_dik::motoros::emulator::server`. Servos are OFF at start, as on a
 //! real controller: `robot_enable` (START_TRAJ_MODE) switches them on.
 //!
 //! `--help` lists every link behaviour with its source in MotoROS and the control commands
@@ -20,9 +20,10 @@ use std::sync::{Arc, Mutex};
 use clap::Parser;
 
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
-use motomini_dik::motoros::firmware::{Firmware, FirmwareConfig, CONTROLLER_START_TRAJ_MODE_S};
-use motomini_dik::motoros::server::{Server, ServerConfig};
-use motomini_dik::motoros::sim_link::Clock;
+use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, CONTROLLER_START_TRAJ_MODE_S};
+use motomini_dik::motoros::emulator::server::{Server, ServerConfig, CONTROL_PORT};
+use motomini_dik::motoros::emulator::sim_link::Clock;
+use motomini_dik::motoros::wire::simple_message::port;
 use motomini_dik::robot::PAPER_START_Q_RAD;
 
 /// Every link event and what the emulator does, with its source in MotoROS 1.9.12
@@ -115,16 +116,16 @@ struct Args {
     #[arg(long, default_value = "127.0.0.1")]
     address: String,
     /// Motion port (MotoROS 50240).
-    #[arg(long, default_value_t = 50240)]
+    #[arg(long, default_value_t = port::MOTION)]
     motion_port: u16,
     /// State port (MotoROS 50241).
-    #[arg(long, default_value_t = 50241)]
+    #[arg(long, default_value_t = port::STATE)]
     state_port: u16,
     /// I/O port (MotoROS 50242).
-    #[arg(long, default_value_t = 50242)]
+    #[arg(long, default_value_t = port::IO)]
     io_port: u16,
     /// Fault-injection control port (ours; send `help`).
-    #[arg(long, default_value_t = 50243)]
+    #[arg(long, default_value_t = CONTROL_PORT)]
     control_port: u16,
     /// Start with the servos on (a real controller starts with them off).
     #[arg(long)]

@@ -20,7 +20,7 @@
 //!
 //! Velocity of a point: the mean of the commanded velocities of the steps before and after it
 //! (their central difference `(q_{k+1} - q_{k-1}) / 2Δt`). The controller interpolates between
-//! points with a cubic through both points' positions and velocities (`motoros::hermite`); with
+//! points with a cubic through both points' positions and velocities (`motoros::emulator::hermite`); with
 //! these velocities that cubic is the C¹ spline the points imply, within the limits since each
 //! mean of two limited velocities is. The first and last points have zero velocity.
 //!

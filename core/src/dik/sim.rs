@@ -99,9 +99,9 @@ impl DelayedPlant {
     }
 }
 
-/// The mock's arm ([`crate::motoros::Plant`]: 4 ms interpolation, cubic Hermite between the
+/// The mock's arm ([`crate::motoros::emulator::plant::Plant`]: 4 ms interpolation, cubic Hermite between the
 /// streamed (position, velocity, time) points, transport latency, first-order servo lag, the
-/// URDF's limits) fed as the emulated firmware feeds it ([`crate::motoros::firmware`]): every
+/// URDF's limits) fed as the emulated firmware feeds it ([`crate::motoros::emulator::firmware`]): every
 /// streamed point after the first becomes a segment from the previous point, lasting the
 /// difference of their times in whole milliseconds (MotoROS' `(int)(time * 1000)` in float32),
 /// starting no earlier than its arrival plus the transport latency. What the ROS mock and the
@@ -109,7 +109,7 @@ impl DelayedPlant {
 /// use it to predict their figures.
 #[derive(Clone, Debug)]
 pub struct StreamedPlant {
-    plant: crate::motoros::Plant,
+    plant: crate::motoros::emulator::plant::Plant,
     /// Time of the last streamed point (ms, as the firmware keeps it), None before a stream.
     last_time_ms: Option<i32>,
 }
@@ -117,11 +117,14 @@ pub struct StreamedPlant {
 impl StreamedPlant {
     /// An arm at rest at `q0_rad` at time 0, with the mock's `config` and the chain's `limits`.
     pub fn new(
-        config: crate::motoros::PlantConfig,
+        config: crate::motoros::emulator::plant::PlantConfig,
         limits: [crate::kinematics::JointLimit; crate::kinematics::DOF],
         q0_rad: JointVector,
     ) -> StreamedPlant {
-        StreamedPlant { plant: crate::motoros::Plant::new(config, limits, q0_rad, 0.0), last_time_ms: None }
+        StreamedPlant {
+            plant: crate::motoros::emulator::plant::Plant::new(config, limits, q0_rad, 0.0),
+            last_time_ms: None,
+        }
     }
 
     /// A point arrives at wall time `now_s`: `time_from_start` 0 opens a stream (the start
@@ -252,7 +255,7 @@ pub struct SimDriver<A> {
     pub status: StatusSample,
     /// Nothing is published before this time (s): stale `joint_states` and `robot_status`.
     pub silent_until_s: f64,
-    /// MotoROS' start rule per joint (rad; `motoros::firmware::firmware_start_tolerance_rad`);
+    /// MotoROS' start rule per joint (rad; `motoros::emulator::firmware::firmware_start_tolerance_rad`);
     /// None: only the start velocity is checked.
     pub start_tolerance_rad: Option<JointVector>,
     /// Refuse the next point with this MOTION_REPLY (result, subcode), once.

@@ -9,7 +9,7 @@ use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerC
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose,
 };
-use motomini_dik::motoros::PlantConfig;
+use motomini_dik::motoros::emulator::plant::PlantConfig;
 use motomini_dik::reference::Reference;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 

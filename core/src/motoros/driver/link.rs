@@ -1,12 +1,12 @@
 //! The transport under the PC-side driver: a request/reply link (the motion port 50240, the
 //! I/O port 50242) and a state source (the state port 50241), each a trait, so one driver
 //! runs over TCP to a YRC1000micro ([`super::client`]), to the emulator on loopback, or
-//! in-process against the simulated firmware ([`super::firmware`]).
+//! in-process against the simulated firmware ([`crate::motoros::emulator::firmware`]).
 
 use std::fmt;
 use std::time::Duration;
 
-use super::simple_message::{Body, CodecError, Message};
+use crate::motoros::wire::simple_message::{Body, CodecError, Message};
 
 /// One strictly alternating request/reply connection (fact sheet §1.1: one reply per request).
 pub trait MotionLink: Send {

@@ -11,8 +11,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use super::firmware::{Firmware, MotionOutcome};
-use super::link::{LinkError, MotionLink, StateSource};
-use super::simple_message::{Body, Message, MAX_FRAME_LEN};
+use crate::motoros::driver::link::{LinkError, MotionLink, StateSource};
+use crate::motoros::wire::simple_message::{Body, Message, MAX_FRAME_LEN};
 
 /// The state period of MotoROS (s, fact sheet §4.8).
 pub const STATE_PERIOD_S: f64 = 0.025;

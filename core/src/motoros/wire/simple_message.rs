@@ -22,6 +22,44 @@ pub const HEADER_LEN: usize = 12;
 pub const MAX_FRAME_LEN: usize = 1024;
 /// Joint arrays on the wire always have 10 elements (§1.3); the MotoMINI uses the first 6.
 pub const WIRE_JOINTS: usize = 10;
+/// A JOINT_TRAJ_PT_FULL `time` at or above this is INVALID 3016 (s, §4.2, `MAX_TRAJECTORY_TIME_LENGTH`).
+pub const MAX_TRAJECTORY_TIME_S: f32 = 14400.0;
+/// Highest tool number of MOTOMAN_SELECT_TOOL (§2.8).
+pub const MAX_TOOL_NO: i32 = 63;
+
+/// MotoROS' TCP ports (§1.1).
+pub mod port {
+    /// Motion: MOTOMAN_MOTION_CTRL and JOINT_TRAJ_PT_FULL requests, MOTOMAN_MOTION_REPLY replies.
+    pub const MOTION: u16 = 50240;
+    /// State: JOINT_FEEDBACK and ROBOT_STATUS pushed by the controller.
+    pub const STATE: u16 = 50241;
+    /// I/O: READ_SINGLE_IO / WRITE_SINGLE_IO requests and their replies.
+    pub const IO: u16 = 50242;
+}
+
+/// Controller I/O addresses MotoROS itself drives (§1.1, §5), read over the I/O port: the live state.
+pub mod io_address {
+    /// OT#889: INIT_ROS waits for motion.
+    pub const INIT_ROS_WAITING: u32 = 11120;
+    /// OT#890: "incmove done", set by STOP_TRAJ_MODE.
+    pub const INCMOVE_DONE: u32 = 11121;
+    /// OT#891: init done.
+    pub const INIT_DONE: u32 = 11122;
+    /// OT#892: connection server running.
+    pub const SERVER_RUNNING: u32 = 11123;
+    /// Alarm inputs (the first of 50010-50013).
+    pub const ALARM: u32 = 50010;
+    pub const ERROR: u32 = 50014;
+    pub const PLAY: u32 = 50054;
+    pub const OPERATING: u32 = 50070;
+    pub const HOLD: u32 = 50071;
+    pub const SERVO_ON: u32 = 50073;
+    pub const REMOTE: u32 = 80011;
+    /// E-stop chains (external, pendant, controller): 1 while released.
+    pub const ESTOP_EXTERNAL: u32 = 80025;
+    pub const ESTOP_PENDANT: u32 = 80026;
+    pub const ESTOP_CONTROLLER: u32 = 80027;
+}
 
 /// `valid_fields` bits of JOINT_TRAJ_PT_FULL and JOINT_FEEDBACK (§2.2).
 pub mod valid_fields {
@@ -43,13 +81,28 @@ pub mod msg_type {
     pub const READ_SINGLE_IO_REPLY: i32 = 2004;
     pub const WRITE_SINGLE_IO: i32 = 2005;
     pub const WRITE_SINGLE_IO_REPLY: i32 = 2006;
+    pub const READ_GROUP_IO: i32 = 2007;
+    pub const READ_GROUP_IO_REPLY: i32 = 2008;
+    pub const WRITE_GROUP_IO: i32 = 2009;
+    pub const WRITE_GROUP_IO_REPLY: i32 = 2010;
+    pub const MOTO_IOCTRL_REPLY: i32 = 2011;
+    pub const READ_MREGISTER: i32 = 2012;
+    pub const WRITE_MREGISTER: i32 = 2013;
+    pub const JOINT_TRAJ_PT_FULL_EX: i32 = 2016;
+    pub const JOINT_FEEDBACK_EX: i32 = 2017;
+    pub const SELECT_TOOL: i32 = 2018;
+    pub const GET_DH_PARAMETERS: i32 = 2020;
+    /// Not used by MotoROS 1.9 (JOINT_TRAJ_PT_FULL instead); named for logs.
+    pub const JOINT_POSITION: i32 = 10;
+    /// Not used by MotoROS 1.9 (JOINT_TRAJ_PT_FULL instead); named for logs.
+    pub const JOINT_TRAJ_PT: i32 = 11;
 
     /// The name of a message type id, for logs.
     pub fn name(id: i32) -> Option<&'static str> {
         Some(match id {
             PING => "PING",
-            10 => "JOINT_POSITION",
-            11 => "JOINT_TRAJ_PT",
+            JOINT_POSITION => "JOINT_POSITION",
+            JOINT_TRAJ_PT => "JOINT_TRAJ_PT",
             ROBOT_STATUS => "ROBOT_STATUS",
             JOINT_TRAJ_PT_FULL => "JOINT_TRAJ_PT_FULL",
             JOINT_FEEDBACK => "JOINT_FEEDBACK",
@@ -59,17 +112,17 @@ pub mod msg_type {
             READ_SINGLE_IO_REPLY => "READ_SINGLE_IO_REPLY",
             WRITE_SINGLE_IO => "WRITE_SINGLE_IO",
             WRITE_SINGLE_IO_REPLY => "WRITE_SINGLE_IO_REPLY",
-            2007 => "READ_GROUP_IO",
-            2008 => "READ_GROUP_IO_REPLY",
-            2009 => "WRITE_GROUP_IO",
-            2010 => "WRITE_GROUP_IO_REPLY",
-            2011 => "MOTO_IOCTRL_REPLY",
-            2012 => "READ_MREGISTER",
-            2013 => "WRITE_MREGISTER",
-            2016 => "JOINT_TRAJ_PT_FULL_EX",
-            2017 => "JOINT_FEEDBACK_EX",
-            2018 => "MOTOMAN_SELECT_TOOL",
-            2020 => "GET_DH_PARAMETERS",
+            READ_GROUP_IO => "READ_GROUP_IO",
+            READ_GROUP_IO_REPLY => "READ_GROUP_IO_REPLY",
+            WRITE_GROUP_IO => "WRITE_GROUP_IO",
+            WRITE_GROUP_IO_REPLY => "WRITE_GROUP_IO_REPLY",
+            MOTO_IOCTRL_REPLY => "MOTO_IOCTRL_REPLY",
+            READ_MREGISTER => "READ_MREGISTER",
+            WRITE_MREGISTER => "WRITE_MREGISTER",
+            JOINT_TRAJ_PT_FULL_EX => "JOINT_TRAJ_PT_FULL_EX",
+            JOINT_FEEDBACK_EX => "JOINT_FEEDBACK_EX",
+            SELECT_TOOL => "MOTOMAN_SELECT_TOOL",
+            GET_DH_PARAMETERS => "GET_DH_PARAMETERS",
             _ => return None,
         })
     }
@@ -188,36 +241,73 @@ impl fmt::Display for ResultCode {
     }
 }
 
+/// INVALID (3xxx) subcodes (§3.3).
+pub mod invalid {
+    pub const UNSPECIFIED: i32 = 3000;
+    pub const MSGSIZE: i32 = 3001;
+    pub const MSGHEADER: i32 = 3002;
+    pub const MSGTYPE: i32 = 3003;
+    pub const GROUPNO: i32 = 3004;
+    pub const SEQUENCE: i32 = 3005;
+    pub const COMMAND: i32 = 3006;
+    pub const DATA: i32 = 3010;
+    pub const DATA_START_POS: i32 = 3011;
+    /// Never sent by MotoROS; the emulator sends it for a non-finite position.
+    pub const DATA_POSITION: i32 = 3012;
+    pub const DATA_SPEED: i32 = 3013;
+    pub const DATA_ACCEL: i32 = 3014;
+    pub const DATA_INSUFFICIENT: i32 = 3015;
+    pub const DATA_TIME: i32 = 3016;
+    pub const DATA_TOOLNO: i32 = 3017;
+}
+
+/// NOT_READY (5xxx) subcodes (§3.4); also with FAILURE for CHECK_MOTION_READY.
+pub mod not_ready {
+    pub const UNSPECIFIED: i32 = 5000;
+    pub const ALARM: i32 = 5001;
+    pub const ERROR: i32 = 5002;
+    pub const ESTOP: i32 = 5003;
+    pub const NOT_PLAY: i32 = 5004;
+    pub const NOT_REMOTE: i32 = 5005;
+    pub const SERVO_OFF: i32 = 5006;
+    pub const HOLD: i32 = 5007;
+    pub const NOT_STARTED: i32 = 5008;
+    pub const WAITING_ROS: i32 = 5009;
+    pub const SKILLSEND: i32 = 5010;
+    pub const PFL_ACTIVE: i32 = 5011;
+    pub const INC_MOVE_ERROR: i32 = 5012;
+}
+
 /// INVALID (3xxx) and NOT_READY (5xxx) subcodes (§3.3, §3.4): (code, name, meaning).
 const SUBCODES: &[(i32, &str, &str)] = &[
-    (3000, "UNSPECIFIED", "invalid message, no detail"),
-    (3001, "MSGSIZE", "message shorter than its type needs"),
-    (3002, "MSGHEADER", "bad message header"),
-    (3003, "MSGTYPE", "message type unknown on this port"),
-    (3004, "GROUPNO", "control group number out of range"),
-    (3005, "SEQUENCE", "negative sequence number"),
-    (3006, "COMMAND", "unknown command"),
-    (3010, "DATA", "invalid data"),
-    (3011, "DATA_START_POS", "Trajectory start position doesn't match current robot position"),
-    (3012, "DATA_POSITION", "position out of range"),
-    (3013, "DATA_SPEED", "velocity above the axis' maximum speed"),
-    (3014, "DATA_ACCEL", "acceleration out of range"),
-    (3015, "DATA_INSUFFICIENT", "valid_fields lacks time, position or velocity"),
-    (3016, "DATA_TIME", "time_from_start of 14400 s or more"),
-    (3017, "DATA_TOOLNO", "tool number outside 0..63"),
-    (5000, "UNSPECIFIED", "not ready, no detail"),
-    (5001, "ALARM", "an alarm is active: reset it (robot_enable resets a resettable alarm)"),
-    (5002, "ERROR", "an error is active: cancel it on the pendant"),
-    (5003, "ESTOP", "an emergency stop is pressed: release it, then robot_enable"),
-    (5004, "NOT_PLAY", "the pendant is not in PLAY mode: turn the mode key to PLAY"),
-    (5005, "NOT_REMOTE", "the controller is not in REMOTE mode: turn the pendant's key to REMOTE"),
-    (5006, "SERVO_OFF", "servo power is off (or energy-saving): robot_enable turns it on"),
-    (5007, "HOLD", "HOLD is active: release the pendant's HOLD"),
-    (5008, "NOT_STARTED", "no job running: INIT_ROS is missing or could not be started; check that the job INIT_ROS exists on the pendant (JOB list) and can start"),
-    (5009, "WAITING_ROS", "INIT_ROS is not at its WAIT yet"),
-    (5010, "SKILLSEND", "not ready for another reason (briefly during STOP_MOTION)"),
-    (5011, "PFL_ACTIVE", "power-and-force limiting stopped the arm: robot_enable again"),
-    (5012, "INC_MOVE_ERROR", "the controller rejected an incremental move: robot_enable again"),
+    (invalid::UNSPECIFIED, "UNSPECIFIED", "invalid message, no detail"),
+    (invalid::MSGSIZE, "MSGSIZE", "message shorter than its type needs"),
+    (invalid::MSGHEADER, "MSGHEADER", "bad message header"),
+    (invalid::MSGTYPE, "MSGTYPE", "message type unknown on this port"),
+    (invalid::GROUPNO, "GROUPNO", "control group number out of range"),
+    (invalid::SEQUENCE, "SEQUENCE", "negative sequence number"),
+    (invalid::COMMAND, "COMMAND", "unknown command"),
+    (invalid::DATA, "DATA", "invalid data"),
+    (invalid::DATA_START_POS, "DATA_START_POS", "Trajectory start position doesn't match current robot position"),
+    (invalid::DATA_POSITION, "DATA_POSITION", "position out of range"),
+    (invalid::DATA_SPEED, "DATA_SPEED", "velocity above the axis' maximum speed"),
+    (invalid::DATA_ACCEL, "DATA_ACCEL", "acceleration out of range"),
+    (invalid::DATA_INSUFFICIENT, "DATA_INSUFFICIENT", "valid_fields lacks time, position or velocity"),
+    (invalid::DATA_TIME, "DATA_TIME", "time_from_start of 14400 s or more"),
+    (invalid::DATA_TOOLNO, "DATA_TOOLNO", "tool number outside 0..63"),
+    (not_ready::UNSPECIFIED, "UNSPECIFIED", "not ready, no detail"),
+    (not_ready::ALARM, "ALARM", "an alarm is active: reset it (robot_enable resets a resettable alarm)"),
+    (not_ready::ERROR, "ERROR", "an error is active: cancel it on the pendant"),
+    (not_ready::ESTOP, "ESTOP", "an emergency stop is pressed: release it, then robot_enable"),
+    (not_ready::NOT_PLAY, "NOT_PLAY", "the pendant is not in PLAY mode: turn the mode key to PLAY"),
+    (not_ready::NOT_REMOTE, "NOT_REMOTE", "the controller is not in REMOTE mode: turn the pendant's key to REMOTE"),
+    (not_ready::SERVO_OFF, "SERVO_OFF", "servo power is off (or energy-saving): robot_enable turns it on"),
+    (not_ready::HOLD, "HOLD", "HOLD is active: release the pendant's HOLD"),
+    (not_ready::NOT_STARTED, "NOT_STARTED", "no job running: INIT_ROS is missing or could not be started; check that the job INIT_ROS exists on the pendant (JOB list) and can start"),
+    (not_ready::WAITING_ROS, "WAITING_ROS", "INIT_ROS is not at its WAIT yet"),
+    (not_ready::SKILLSEND, "SKILLSEND", "not ready for another reason (briefly during STOP_MOTION)"),
+    (not_ready::PFL_ACTIVE, "PFL_ACTIVE", "power-and-force limiting stopped the arm: robot_enable again"),
+    (not_ready::INC_MOVE_ERROR, "INC_MOVE_ERROR", "the controller rejected an incremental move: robot_enable again"),
 ];
 
 /// The name of a reply's subcode, given its result (3xxx with INVALID, 5xxx with NOT_READY or

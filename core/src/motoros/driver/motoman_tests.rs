@@ -5,9 +5,9 @@ use std::sync::{Arc, Mutex};
 
 use super::*;
 use crate::kinematics::Chain;
-use crate::motoros::firmware::{Firmware, FirmwareConfig};
-use crate::motoros::sim_link::{Clock, SimMotionLink};
-use crate::motoros::trajectory::TrajectoryPoint;
+use crate::motoros::driver::trajectory::TrajectoryPoint;
+use crate::motoros::emulator::firmware::{Firmware, FirmwareConfig};
+use crate::motoros::emulator::sim_link::{Clock, SimMotionLink};
 use crate::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 
 struct Bench {
@@ -306,7 +306,7 @@ fn a_lost_link_ends_the_stream_and_reconnects() {
 fn paper_start_pose_is_the_default_initial_position() {
     use crate::kinematics::{orientation_error, tool_down_rotation};
     let chain = Chain::motomini().unwrap();
-    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../config/mock_driver.yaml")).unwrap();
+    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../config/mock_driver.yaml")).unwrap();
     let from_yaml: Vec<f64> = serde_yaml::from_value(yaml["initial_positions"].clone()).unwrap();
     assert_eq!(from_yaml.as_slice(), &crate::robot::PAPER_START_Q_RAD[..], "yaml and library default differ");
     let q = paper_start_q();
@@ -321,12 +321,12 @@ fn paper_start_pose_is_the_default_initial_position() {
 /// they must agree.
 #[test]
 fn mock_config_file_holds_the_built_in_defaults() {
-    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../config/mock_driver.yaml")).unwrap();
+    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../config/mock_driver.yaml")).unwrap();
     let f = |k: &str| y[k].as_f64().unwrap_or_else(|| panic!("{k} missing or not a number"));
     let chain = Chain::motomini().unwrap();
     let fw = FirmwareConfig::motomini(&chain);
     let d = DriverConfig::mock(chain.limits().clone());
-    assert_eq!(f("state_period"), crate::motoros::sim_link::STATE_PERIOD_S);
+    assert_eq!(f("state_period"), crate::motoros::emulator::sim_link::STATE_PERIOD_S);
     assert_eq!(f("interpolation_period_s"), fw.plant.interpolation_period_s);
     assert_eq!(f("transport_latency_s"), fw.plant.transport_latency_s);
     assert_eq!(f("servo_time_constant_s"), fw.plant.servo_time_constant_s);
@@ -411,7 +411,7 @@ fn an_idle_link_closed_by_the_controller_is_noticed_and_remade() {
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use crate::motoros::simple_message::{ReplyCode, RobotStatus};
+use crate::motoros::wire::simple_message::{ReplyCode, RobotStatus};
 
 /// What a scripted controller does with one request.
 #[derive(Clone, Debug, PartialEq)]
@@ -888,7 +888,7 @@ fn stop_motion_answers_within_a_second_when_the_controller_does_not_reply() {
 /// after the bound given (0.5 s), not the link's default; the link is unusable after either.
 #[test]
 fn tcp_link_names_bad_bytes_and_keeps_the_reply_bound() {
-    use crate::motoros::client::TcpMotionLink;
+    use crate::motoros::driver::client::TcpMotionLink;
     use std::io::{Read, Write};
     use std::net::TcpListener;
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
@@ -931,7 +931,7 @@ fn tcp_link_names_bad_bytes_and_keeps_the_reply_bound() {
 /// and made again at once (it stood), beginning with STOP_MOTION.
 #[test]
 fn tcp_a_closed_connection_is_remade_at_once_with_stop_motion_first() {
-    use crate::motoros::client::TcpMotionLink;
+    use crate::motoros::driver::client::TcpMotionLink;
     use std::io::{Read, Write};
     use std::net::TcpListener;
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();

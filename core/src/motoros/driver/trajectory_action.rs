@@ -46,7 +46,7 @@
 //!   stamped at or before it), and a later goal stamped at or before the last cancel stamp is
 //!   RECALLED on arrival, as actionlib's ActionServer does;
 //! - a point of this goal **refused by the controller** (the driver's
-//!   [`DriverEvent::Refused`](super::driver::DriverEvent::Refused), published on
+//!   [`DriverEvent::Refused`](super::motoman::DriverEvent::Refused), published on
 //!   `motion_refused`) aborts the goal with the refusal's text (INVALID_GOAL) and STOP_MOTION.
 //!   This is better than upstream, where a refused point leaves the goal ACTIVE until the
 //!   client cancels or times out (§4.7, last point).
@@ -56,7 +56,7 @@
 
 use crate::kinematics::{JointVector, DOF};
 
-use super::driver::{Driver, Outcome};
+use super::motoman::{Driver, Outcome};
 use super::trajectory::{joint_order, reorder, Trajectory, TrajectoryPoint};
 
 /// `actionlib_msgs/GoalStatus` states (values as the message defines them).
@@ -715,10 +715,10 @@ mod tests {
 
     use super::*;
     use crate::kinematics::Chain;
-    use crate::motoros::driver::DriverConfig;
-    use crate::motoros::firmware::{Firmware, FirmwareConfig};
-    use crate::motoros::link::MotionLink;
-    use crate::motoros::sim_link::{Clock, SimMotionLink};
+    use crate::motoros::driver::link::MotionLink;
+    use crate::motoros::driver::motoman::DriverConfig;
+    use crate::motoros::emulator::firmware::{Firmware, FirmwareConfig};
+    use crate::motoros::emulator::sim_link::{Clock, SimMotionLink};
     use crate::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 
     /// A driver stand-in: records every call, answers as told.
@@ -1205,7 +1205,7 @@ mod tests {
         fn step(&mut self) -> Step {
             self.t_s += 0.004;
             self.clock.advance_to(self.t_s);
-            while matches!(self.driver.pump(self.t_s), crate::motoros::driver::Pump::Sent) {}
+            while matches!(self.driver.pump(self.t_s), crate::motoros::driver::motoman::Pump::Sent) {}
             let state = self.fw.lock().unwrap().state(self.t_s);
             if let Some((fb, status)) = state {
                 let q = JointVector::from_fn(|j, _| f64::from(fb.positions[j]));

@@ -24,7 +24,9 @@ use std::net::{Shutdown, SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 use super::link::{hex_words, LinkError, MotionLink, StateSource};
-use super::simple_message::{body_length_from_prefix, Body, CodecError, Message, MAX_FRAME_LEN, PREFIX_LEN};
+use crate::motoros::wire::simple_message::{
+    body_length_from_prefix, Body, CodecError, Message, MAX_FRAME_LEN, PREFIX_LEN,
+};
 
 /// The shortest socket timeout used: `set_read_timeout` refuses a zero duration.
 const MIN_TIMEOUT: Duration = Duration::from_millis(1);

@@ -41,12 +41,12 @@ use crate::dik::supervisor::robot_status_fault;
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
 use super::link::{hex_words, Backoff, LinkError, LogLimiter, MotionLink};
-use super::simple_message::{
+use super::streaming::{PointStreamer, StreamState, DEFAULT_QUEUE_SIZE, DEFAULT_TIMEOUT_S};
+use super::trajectory::{joint_order, limit_violation, reorder, validate_path, JointPoint, Trajectory};
+use crate::motoros::wire::simple_message::{
     describe_result, msg_type, valid_fields, Body, CommType, Command, JointTrajPtFull, Message, MotionCtrl,
     MotionReply, ReplyCode, ResultCode, RobotStatus, WIRE_JOINTS,
 };
-use super::streaming::{PointStreamer, StreamState, DEFAULT_QUEUE_SIZE, DEFAULT_TIMEOUT_S};
-use super::trajectory::{joint_order, limit_violation, reorder, validate_path, JointPoint, Trajectory};
 use crate::robot::MOTOMINI_JOINT_NAMES;
 
 /// The mock's delay from a `joint_path_command` to its points being sent (s), fitted to the
@@ -1217,5 +1217,5 @@ pub fn point_message(sequence: i32, p: &JointPoint) -> JointTrajPtFull {
 }
 
 #[cfg(test)]
-#[path = "driver_tests.rs"]
+#[path = "motoman_tests.rs"]
 mod tests;

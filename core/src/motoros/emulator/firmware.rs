@@ -44,10 +44,10 @@ use std::collections::HashMap;
 use crate::kinematics::{Chain, JointLimit, JointVector, DOF};
 
 use super::plant::{Plant, PlantConfig};
-use super::simple_message::{
-    io_result, msg_type, valid_fields, Body, CommType, Command, JointFeedback, JointTrajPtFull, Message, MotionCtrl,
-    MotionReply, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus, WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN,
-    PREFIX_LEN, WIRE_JOINTS,
+use crate::motoros::wire::simple_message::{
+    invalid, io_address, io_result, msg_type, not_ready, valid_fields, Body, CommType, Command, JointFeedback,
+    JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus,
+    WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN, MAX_TOOL_NO, MAX_TRAJECTORY_TIME_S, PREFIX_LEN, WIRE_JOINTS,
 };
 
 /// Pulses of position error the firmware tolerates between a trajectory's first point and the
@@ -73,10 +73,6 @@ pub fn firmware_start_tolerance_rad(limits: &[JointLimit; DOF]) -> JointVector {
 
 /// Entries of the per-group increment queue (§4.4, `Q_SIZE`).
 pub const QUEUE_INCREMENTS: usize = 200;
-/// A JOINT_TRAJ_PT_FULL `time` at or above this is INVALID 3016 (s, §4.2, `MAX_TRAJECTORY_TIME_LENGTH`).
-pub const MAX_TRAJECTORY_TIME_S: f32 = 14400.0;
-/// Highest tool number of MOTOMAN_SELECT_TOOL (§2.8).
-pub const MAX_TOOL_NO: i32 = 63;
 /// What START_TRAJ_MODE takes on a real controller from a servo-off start (s): "about 1-2 s"
 /// (§6; servo on, INIT_ROS started, motion-ready polled every 50 ms). The emulator's default
 /// (`motoros_sim --enable-delay-s`); the in-process default is 0 ([`FirmwareConfig::motomini`]).
@@ -85,32 +81,6 @@ pub const CONTROLLER_START_TRAJ_MODE_S: f64 = 1.5;
 /// (eco mode, servo on, motion-ready; `MOTION_START_TIMEOUT` in MotionServer.h) plus the alarm
 /// reset's; 60 s leaves room to test a client's timeout well past it.
 pub const MAX_START_TRAJ_MODE_S: f64 = 60.0;
-
-/// MotoROS' message type ids this module handles beyond [`msg_type`] (§2.1).
-pub mod extra_msg_type {
-    pub const READ_GROUP_IO: i32 = 2007;
-    pub const WRITE_GROUP_IO: i32 = 2009;
-    pub const READ_MREGISTER: i32 = 2012;
-    pub const WRITE_MREGISTER: i32 = 2013;
-    pub const JOINT_TRAJ_PT_FULL_EX: i32 = 2016;
-    pub const JOINT_FEEDBACK_EX: i32 = 2017;
-    pub const SELECT_TOOL: i32 = 2018;
-    pub const GET_DH_PARAMETERS: i32 = 2020;
-}
-use extra_msg_type as xt;
-
-/// NOT_READY subcodes (§3.4).
-pub mod not_ready {
-    pub const ALARM: i32 = 5001;
-    pub const ERROR: i32 = 5002;
-    pub const ESTOP: i32 = 5003;
-    pub const NOT_PLAY: i32 = 5004;
-    pub const NOT_REMOTE: i32 = 5005;
-    pub const SERVO_OFF: i32 = 5006;
-    pub const HOLD: i32 = 5007;
-    pub const NOT_STARTED: i32 = 5008;
-    pub const WAITING_ROS: i32 = 5009;
-}
 
 /// What the motion port does with each reply (fault injection for a client's tests; MotoROS
 /// itself always answers [`ReplyMode::Normal`]).
@@ -190,46 +160,6 @@ impl StatusField {
             StatusField::MotionPossible => &mut s.motion_possible,
         }
     }
-}
-
-/// INVALID subcodes (§3.3).
-pub mod invalid {
-    pub const MSGSIZE: i32 = 3001;
-    pub const MSGTYPE: i32 = 3003;
-    pub const GROUPNO: i32 = 3004;
-    pub const SEQUENCE: i32 = 3005;
-    pub const COMMAND: i32 = 3006;
-    pub const DATA_START_POS: i32 = 3011;
-    /// Never sent by MotoROS; here for a non-finite position (see [`Firmware::motion_frame`]).
-    pub const DATA_POSITION: i32 = 3012;
-    pub const DATA_SPEED: i32 = 3013;
-    pub const DATA_INSUFFICIENT: i32 = 3015;
-    pub const DATA_TIME: i32 = 3016;
-    pub const DATA_TOOLNO: i32 = 3017;
-}
-
-/// I/O addresses the firmware itself drives (§1.1, §5): reads of these give the live state.
-pub mod io_address {
-    /// OT#889: INIT_ROS waits for motion.
-    pub const INIT_ROS_WAITING: u32 = 11120;
-    /// OT#890: "incmove done", set by STOP_TRAJ_MODE.
-    pub const INCMOVE_DONE: u32 = 11121;
-    /// OT#891: init done.
-    pub const INIT_DONE: u32 = 11122;
-    /// OT#892: connection server running.
-    pub const SERVER_RUNNING: u32 = 11123;
-    /// Alarm inputs (the first of 50010-50013).
-    pub const ALARM: u32 = 50010;
-    pub const ERROR: u32 = 50014;
-    pub const PLAY: u32 = 50054;
-    pub const OPERATING: u32 = 50070;
-    pub const HOLD: u32 = 50071;
-    pub const SERVO_ON: u32 = 50073;
-    pub const REMOTE: u32 = 80011;
-    /// E-stop chains (external, pendant, controller): 1 while released.
-    pub const ESTOP_EXTERNAL: u32 = 80025;
-    pub const ESTOP_PENDANT: u32 = 80026;
-    pub const ESTOP_CONTROLLER: u32 = 80027;
 }
 
 /// The firmware's parameters; [`FirmwareConfig::motomini`] gives the defaults.
@@ -518,7 +448,7 @@ impl Firmware {
 
     /// ROBOT_STATUS (§5) as of the last advance.
     pub fn robot_status(&self) -> RobotStatus {
-        use super::simple_message::{robot_mode, tri_state::from_bool};
+        use crate::motoros::wire::simple_message::{robot_mode, tri_state::from_bool};
         RobotStatus {
             drives_powered: from_bool(self.servo_on),
             e_stopped: from_bool(self.estop),
@@ -932,12 +862,13 @@ impl Firmware {
         }
         let frame = &frame[..expected];
         match ty {
-            msg_type::ROBOT_STATUS | msg_type::JOINT_FEEDBACK | msg_type::MOTION_REPLY | xt::JOINT_FEEDBACK_EX => {
-                Handled::Close
-            }
-            xt::SELECT_TOOL => Handled::Reply(motion_reply(self.select_tool(frame))),
-            xt::JOINT_TRAJ_PT_FULL_EX => Handled::Reply(motion_reply(self.traj_point_ex(frame))),
-            xt::READ_GROUP_IO | xt::WRITE_GROUP_IO | xt::GET_DH_PARAMETERS => {
+            msg_type::ROBOT_STATUS
+            | msg_type::JOINT_FEEDBACK
+            | msg_type::MOTION_REPLY
+            | msg_type::JOINT_FEEDBACK_EX => Handled::Close,
+            msg_type::SELECT_TOOL => Handled::Reply(motion_reply(self.select_tool(frame))),
+            msg_type::JOINT_TRAJ_PT_FULL_EX => Handled::Reply(motion_reply(self.traj_point_ex(frame))),
+            msg_type::READ_GROUP_IO | msg_type::WRITE_GROUP_IO | msg_type::GET_DH_PARAMETERS => {
                 Handled::Reply(invalid_reply(ty, invalid::MSGTYPE))
             }
             _ => match decode_lenient(frame) {
@@ -1182,7 +1113,8 @@ impl Firmware {
         let body = &frame[PREFIX_LEN + HEADER_LEN..];
         let groups = field_i32(body, 0);
         let sequence = field_i32(body, 4);
-        let reply = |g: i32, r: ResultCode, s: i32| MotionReply::new(g, sequence, xt::JOINT_TRAJ_PT_FULL_EX, r, s);
+        let reply =
+            |g: i32, r: ResultCode, s: i32| MotionReply::new(g, sequence, msg_type::JOINT_TRAJ_PT_FULL_EX, r, s);
         let n = usize::try_from(groups).unwrap_or(0).min(4);
         if n == 0 {
             // No reply is built: the stale buffer would go out; answer INVALID 3004 instead.
@@ -1232,7 +1164,7 @@ impl Firmware {
         } else {
             (ResultCode::SUCCESS, 0)
         };
-        MotionReply::new(group, sequence, xt::SELECT_TOOL, r, s)
+        MotionReply::new(group, sequence, msg_type::SELECT_TOOL, r, s)
     }
 
     // ----------------------------------------------------------------------------------------
@@ -1250,8 +1182,8 @@ impl Firmware {
             return io_error_reply(invalid::MSGSIZE);
         }
         let expected = match ty {
-            msg_type::READ_SINGLE_IO | xt::READ_GROUP_IO | xt::READ_MREGISTER => 20,
-            msg_type::WRITE_SINGLE_IO | xt::WRITE_GROUP_IO | xt::WRITE_MREGISTER => 24,
+            msg_type::READ_SINGLE_IO | msg_type::READ_GROUP_IO | msg_type::READ_MREGISTER => 20,
+            msg_type::WRITE_SINGLE_IO | msg_type::WRITE_GROUP_IO | msg_type::WRITE_MREGISTER => 24,
             _ => return io_error_reply(invalid::MSGTYPE),
         };
         if frame.len() < expected {
@@ -1369,13 +1301,13 @@ fn writable_bit_address(address: u32) -> bool {
 fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
     let base = PREFIX_LEN + HEADER_LEN;
     Some(match ty {
-        msg_type::PING | xt::GET_DH_PARAMETERS => base,
+        msg_type::PING | msg_type::GET_DH_PARAMETERS => base,
         msg_type::ROBOT_STATUS => 44,
         msg_type::JOINT_TRAJ_PT_FULL => 152,
         msg_type::JOINT_FEEDBACK => 148,
         msg_type::MOTION_CTRL => 68,
         msg_type::MOTION_REPLY => 76,
-        xt::JOINT_TRAJ_PT_FULL_EX => {
+        msg_type::JOINT_TRAJ_PT_FULL_EX => {
             let full = base + 8 + 4 * 132;
             if frame.len() >= base + 4 {
                 let n = field_i32(frame, base);
@@ -1389,10 +1321,10 @@ fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
                 full
             }
         }
-        xt::JOINT_FEEDBACK_EX => 548,
-        msg_type::READ_SINGLE_IO | xt::READ_GROUP_IO => 20,
-        msg_type::WRITE_SINGLE_IO | xt::WRITE_GROUP_IO => 24,
-        xt::SELECT_TOOL => 28,
+        msg_type::JOINT_FEEDBACK_EX => 548,
+        msg_type::READ_SINGLE_IO | msg_type::READ_GROUP_IO => 20,
+        msg_type::WRITE_SINGLE_IO | msg_type::WRITE_GROUP_IO => 24,
+        msg_type::SELECT_TOOL => 28,
         _ => return None,
     })
 }

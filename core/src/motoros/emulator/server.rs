@@ -71,9 +71,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use super::firmware::{io_address, Firmware, MotionOutcome, ReplyMode, StatusField};
-use super::sim_link::Clock;
-use super::simple_message::{Body, Message, MAX_FRAME_LEN, PREFIX_LEN};
+use super::firmware::{Firmware, MotionOutcome, ReplyMode, StatusField};
+use super::sim_link::{Clock, STATE_PERIOD_S};
+use crate::motoros::wire::simple_message::{io_address, port, Body, Message, MAX_FRAME_LEN, PREFIX_LEN};
 
 /// How often an idle listener looks for a new client, and the read timeout after which a
 /// connection thread checks for shutdown (s).
@@ -94,6 +94,9 @@ pub const MAX_CONTROL_CLIENTS: usize = 8;
 /// held in `Shared::motion_owner` / `io_owner`).
 const STATE_CLIENTS: usize = 4;
 
+/// The emulator's fault-injection port by default (ours, not MotoROS's: the next after its three).
+pub const CONTROL_PORT: u16 = 50243;
+
 /// Where the emulator listens. Port 0: the OS picks one (see [`Server::motion_addr`] etc.).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ServerConfig {
@@ -113,11 +116,11 @@ impl Default for ServerConfig {
     fn default() -> ServerConfig {
         ServerConfig {
             address: "127.0.0.1".to_string(),
-            motion_port: 50240,
-            state_port: 50241,
-            io_port: 50242,
-            control_port: Some(50243),
-            state_period_s: 0.025,
+            motion_port: port::MOTION,
+            state_port: port::STATE,
+            io_port: port::IO,
+            control_port: Some(CONTROL_PORT),
+            state_period_s: STATE_PERIOD_S,
         }
     }
 }

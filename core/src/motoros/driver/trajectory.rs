@@ -1,7 +1,7 @@
 //! A ROS-free joint trajectory (the fields of trajectory_msgs/JointTrajectory the driver reads),
 //! the mapping of its joint names onto the controller's, and the validation rules of both
 //! motion routes: the PC-side driver's rules for `joint_path_command` (the firmware's own
-//! point checks are in [`super::firmware`]).
+//! point checks are in [`crate::motoros::emulator::firmware`]).
 
 use crate::kinematics::{JointLimit, JointVector, DOF};
 

@@ -3,7 +3,7 @@
 //! yet (at most 20), strictly increasing time, and the 3.0 s timeout back to IDLE.
 //!
 //! The checks that need the robot (start at the current position, firmware codes) are made by
-//! [`super::Controller`]; this module only keeps order and time.
+//! [`super::motoman::Driver`]; this module only keeps order and time.
 
 use std::collections::VecDeque;
 

@@ -5,9 +5,9 @@ use std::sync::{Arc, Mutex};
 
 use super::*;
 use crate::kinematics::Chain;
-use crate::motoros::link::{LinkError, MotionLink, StateSource};
-use crate::motoros::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
-use crate::motoros::simple_message::{ReadSingleIo, WriteSingleIo};
+use crate::motoros::driver::link::{LinkError, MotionLink, StateSource};
+use crate::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
+use crate::motoros::wire::simple_message::{ReadSingleIo, WriteSingleIo};
 
 fn config() -> FirmwareConfig {
     FirmwareConfig::motomini(&Chain::motomini().unwrap())
@@ -1111,7 +1111,7 @@ fn reply_modes_send_a_bad_header_or_nothing_and_the_request_is_still_processed()
             assert_eq!(&bytes[8..16], &[3, 0, 0, 0, 0, 0, 0, 0], "comm_type 3, reply_code 0 on the wire");
             assert!(matches!(
                 Message::decode(&bytes),
-                Err(crate::motoros::simple_message::CodecError::BadHeader { comm_type: 3, reply_code: 0, .. })
+                Err(crate::motoros::wire::simple_message::CodecError::BadHeader { comm_type: 3, reply_code: 0, .. })
             ));
             assert!(
                 matches!(m.body, Body::MotionReply(r) if r.result == ResultCode::SUCCESS),

@@ -1,0 +1,11 @@
+//! # The wire: simple_message as MotoROS 1.9 speaks it
+//!
+//! The bytes between the PC and the YRC1000micro, and nothing else: the codec (framing, bodies)
+//! and every protocol number (message types, comm types, reply codes, result codes and their
+//! subcodes, the TCP ports), each defined once, here (`/work/shared/motoros-simple-message.md`).
+//! Both sides use it: the PC-side [`driver`](super::driver) and the emulated controller
+//! ([`emulator`](super::emulator)).
+//!
+//! Depends on nothing else in the crate.
+
+pub mod simple_message;
