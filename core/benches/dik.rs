@@ -15,11 +15,11 @@ use motomini_dik::datafile;
 use motomini_dik::dik::latency::{DelayEstimator, EstimatorConfig};
 use motomini_dik::dik::law::dls_refined;
 use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
-use motomini_dik::dik::sim::{DelayedPlant, SimDriver};
 use motomini_dik::dik::singularity::smallest_singular_value;
 use motomini_dik::dik::{JointLimiter, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector};
 use motomini_dik::reference::Reference;
+use motomini_dik::sim::{DelayedPlant, SimDriver};
 use nalgebra::Vector6;
 
 /// A session on the paper path with its first cycle done (the stream open at the arm's

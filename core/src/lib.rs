@@ -13,3 +13,4 @@ pub mod plot;
 pub mod reference;
 pub mod results;
 pub mod robot;
+pub mod sim;

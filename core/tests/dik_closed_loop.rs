@@ -154,11 +154,11 @@ fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
 /// watchdog faults within half a second instead of streaming into the void.
 #[test]
 fn a_driver_that_stops_executing_is_detected() {
-    use motomini_dik::dik::sim::DelayedPlant;
     use motomini_dik::dik::stream::PointClock;
     use motomini_dik::dik::{JointLimiter, Tracker, TrackerError};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
+    use motomini_dik::sim::DelayedPlant;
     let chain = Chain::motomini().unwrap();
     let path = paper_path();
     let reference = Reference::from_path(&path, 0.025).unwrap();

@@ -3,11 +3,11 @@
 //! URDF limits or a joint velocity above them.
 
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::sim::DelayedPlant;
 use motomini_dik::dik::stream::PointClock;
 use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;
+use motomini_dik::sim::DelayedPlant;
 use proptest::prelude::*;
 
 /// A joint value: anywhere in the range, or exactly at a limit.

@@ -1,5 +1,5 @@
 //! The streaming session (`dik::session`, what the trajectory node runs every `~period` in
-//! streaming mode) against the simulated driver (`dik::sim::SimDriver`: the delayed plant of
+//! streaming mode) against the simulated driver (`motomini_dik::sim::SimDriver`: the delayed plant of
 //! the mock, MotoROS' start rule, injectable faults): the stop rules and their codes and
 //! messages, `~on_fault: wait` and the restart at the current position, a refused point, a
 //! stream gap, the guard's collision stop, live obstacles, the goal, a shutdown; and a
@@ -16,7 +16,6 @@ use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
 use motomini_dik::dik::session::{
     LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
 };
-use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use motomini_dik::dik::supervisor::RECENT_LEN;
 use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
@@ -26,6 +25,7 @@ use motomini_dik::planner::{ArmParams, Scene, Sphere};
 use motomini_dik::reference::Reference;
 use motomini_dik::results::metrics::{error_series, error_series_on_clock, TrackingMetrics, CONVERGENCE_THRESHOLD_M};
 use motomini_dik::results::Trajectory;
+use motomini_dik::sim::{DelayedPlant, SimArm, SimDriver, REFUSED_3011};
 use nalgebra::Vector3;
 
 const PERIOD_S: f64 = 0.025;

@@ -35,7 +35,6 @@ pub mod position;
 pub mod realtime;
 pub mod retime;
 pub mod session;
-pub mod sim;
 pub mod singularity;
 pub mod status;
 pub mod stream;

@@ -2,7 +2,7 @@
 //! stop, wait and restart it. What the trajectory node's streaming mode does every `~period`,
 //! as plain library code behind [`StreamIo`] (the driver as the session sees it), so the
 //! closed-loop tests and benches run the very same cycle against a simulated driver
-//! ([`super::sim::SimDriver`]).
+//! ([`crate::sim::SimDriver`]).
 //!
 //! Every [`StreamingSession::cycle`]:
 //! 1. the stop rules ([`DriverFeedback::stop_reason_counted`]: a refused point, stale `joint_states`
@@ -57,7 +57,7 @@ pub enum LogLevel {
 }
 
 /// What the session needs from the driver (the node: `joint_command`, the callbacks' feedback,
-/// rosout; the tests: [`super::sim::SimDriver`]).
+/// rosout; the tests: [`crate::sim::SimDriver`]).
 pub trait StreamIo {
     /// Sends one streamed point (`joint_command` with one point): positions (rad), velocities
     /// (rad/s), `time_from_start` (s; 0 opens a stream).

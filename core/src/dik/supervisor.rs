@@ -331,16 +331,7 @@ mod tests {
     fn the_counted_rule_waits_for_missed_cycles_not_a_stalled_node() {
         let mut f = DriverFeedback::default();
         f.record_joints(JointSample { stamp_s: 1.0, received_s: 1.0, q: JointVector::zeros() });
-        f.status = Some(StatusSample {
-            received_s: 1.3,
-            e_stopped: false,
-            drives_powered: true,
-            motion_possible: true,
-            in_error: false,
-            in_motion: false,
-            error_code: 0,
-            invalid: None,
-        });
+        f.status = Some(StatusSample::from_tri_states(1.3, 0, 1, 1, 0, 0, 0));
         // 0.3 s old, but the loop has run only 1 cycle since (it was stalled itself): not stale.
         assert_eq!(f.stop_reason_counted(1.3, 0.2, (1, 1), 8, 1.0), None);
         assert!(f.stop_reason(1.3, 0.2).is_some(), "the wall-time rule stops");

@@ -4,13 +4,13 @@
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::Guard;
 use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
-use motomini_dik::dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
 use motomini_dik::dik::{JointLimiter, LatencyMode, StatusCode, Tracker, TrackerConfig, TrackerError};
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose,
 };
 use motomini_dik::motoros::emulator::plant::PlantConfig;
 use motomini_dik::reference::Reference;
+use motomini_dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 /// The paper's start and goal (section V.A) joined by a curve bulging sideways, 133 points,

@@ -1,18 +1,25 @@
-//! Simulated arms and a simulated driver for closed-loop tests and benches without ROS:
+//! # Simulated arms and a simulated driver: the DIK loop closed without ROS, for tests and benches
+//!
 //! [`DelayedPlant`] executes streamed points like the controller's interpolator, `delay_s`
 //! late, optionally through a first-order servo lag, and reports joint positions with optional
-//! deterministic noise; [`StreamedPlant`] is the mock's arm with the firmware's timing;
-//! [`SimDriver`] puts either behind the streaming session's driver interface
-//! ([`super::session::StreamIo`]), with MotoROS' start rule and injectable faults.
+//! deterministic noise; [`StreamedPlant`] is the mock's arm with the firmware's timing (the
+//! emulated controller's [`Plant`]); [`SimDriver`] puts either behind the streaming session's
+//! driver interface ([`crate::dik::session::StreamIo`]), with MotoROS' start rule and injectable
+//! faults.
+//!
+//! It composes [`crate::dik`] with the emulator ([`crate::motoros::emulator`]), which is why it
+//! lives beside both and in neither: `dik` does not depend on `motoros`. Not product code.
 
 use std::fmt;
 
-use super::guard::LiveUpdate;
-use super::latency::History;
-use super::session::{LogLevel, StreamIo};
-use super::stream::START_VELOCITY_TOLERANCE;
-use super::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
-use crate::kinematics::JointVector;
+use crate::dik::guard::LiveUpdate;
+use crate::dik::latency::History;
+use crate::dik::session::{LogLevel, StreamIo};
+use crate::dik::stream::START_VELOCITY_TOLERANCE;
+use crate::dik::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use crate::kinematics::{JointLimit, JointVector, DOF};
+use crate::motoros::emulator::plant::{Plant, PlantConfig};
+use crate::motoros::wire::simple_message::{describe_result, invalid, not_ready, ResultCode};
 
 /// The plant.
 #[derive(Clone, Debug)]
@@ -99,7 +106,7 @@ impl DelayedPlant {
     }
 }
 
-/// The mock's arm ([`crate::motoros::emulator::plant::Plant`]: 4 ms interpolation, cubic Hermite between the
+/// The mock's arm ([`Plant`]: 4 ms interpolation, cubic Hermite between the
 /// streamed (position, velocity, time) points, transport latency, first-order servo lag, the
 /// URDF's limits) fed as the emulated firmware feeds it ([`crate::motoros::emulator::firmware`]): every
 /// streamed point after the first becomes a segment from the previous point, lasting the
@@ -109,18 +116,14 @@ impl DelayedPlant {
 /// use it to predict their figures.
 #[derive(Clone, Debug)]
 pub struct StreamedPlant {
-    plant: crate::motoros::emulator::plant::Plant,
+    plant: Plant,
     /// Time of the last streamed point (ms, as the firmware keeps it), None before a stream.
     last_time_ms: Option<i32>,
 }
 
 impl StreamedPlant {
     /// An arm at rest at `q0_rad` at time 0, with the mock's `config` and the chain's `limits`.
-    pub fn new(
-        config: crate::motoros::emulator::plant::PlantConfig,
-        limits: [crate::kinematics::JointLimit; crate::kinematics::DOF],
-        q0_rad: JointVector,
-    ) -> StreamedPlant {
+    pub fn new(config: PlantConfig, limits: [JointLimit; DOF], q0_rad: JointVector) -> StreamedPlant {
         StreamedPlant {
             plant: crate::motoros::emulator::plant::Plant::new(config, limits, q0_rad, 0.0),
             last_time_ms: None,
@@ -283,16 +286,7 @@ impl<A: SimArm> SimDriver<A> {
             arm,
             feedback: DriverFeedback::default(),
             now_s: 0.0,
-            status: StatusSample {
-                received_s: 0.0,
-                e_stopped: false,
-                drives_powered: true,
-                motion_possible: true,
-                in_error: false,
-                in_motion: false,
-                error_code: 0,
-                invalid: None,
-            },
+            status: StatusSample::from_tri_states(0.0, 0, 1, 1, 0, 0, 0),
             silent_until_s: f64::NEG_INFINITY,
             start_tolerance_rad: None,
             refuse_next: None,
@@ -381,13 +375,13 @@ impl<A: SimArm> SimDriver<A> {
     }
 
     /// NOT_READY's subcode for the controller's state: alarm 5001, e-stop 5003, servos off 5006.
-    fn not_ready_subcode(&self) -> (i32, &'static str) {
+    fn not_ready_subcode(&self) -> i32 {
         if self.status.in_error {
-            (5001, "ALARM")
+            not_ready::ALARM
         } else if self.status.e_stopped {
-            (5003, "E_STOP")
+            not_ready::ESTOP
         } else {
-            (5006, "SERVO_OFF")
+            not_ready::SERVO_OFF
         }
     }
 
@@ -399,8 +393,6 @@ impl<A: SimArm> SimDriver<A> {
 
 impl<A: SimArm> StreamIo for SimDriver<A> {
     fn send_point(&mut self, q_rad: &JointVector, qdot_rad_s: &JointVector, time_from_start_s: f64) {
-        const INVALID: i32 = 3;
-        const NOT_READY: i32 = 5;
         let now_s = self.now_s;
         if time_from_start_s == 0.0 {
             let arm_q_rad = self.arm.q_rad();
@@ -418,16 +410,16 @@ impl<A: SimArm> StreamIo for SimDriver<A> {
             });
             self.sequence = 0;
             if !self.ready() {
-                let (subcode, name) = self.not_ready_subcode();
-                self.refuse(
-                    NOT_READY,
-                    subcode,
-                    &format!("MotoROS refused joint_command point 0: NOT_READY (5) / {subcode} {name}"),
+                let subcode = self.not_ready_subcode();
+                let text = format!(
+                    "MotoROS refused joint_command point 0: {}",
+                    describe_result(ResultCode::NOT_READY, subcode)
                 );
+                self.refuse(ResultCode::NOT_READY.0, subcode, &text);
                 return;
             }
             if !accepted {
-                self.refuse(INVALID, 3011, REFUSED_3011);
+                self.refuse(ResultCode::INVALID.0, invalid::DATA_START_POS, REFUSED_3011);
                 return;
             }
             self.streaming = true;
@@ -441,10 +433,13 @@ impl<A: SimArm> StreamIo for SimDriver<A> {
             return;
         }
         if !self.ready() {
-            let (subcode, name) = self.not_ready_subcode();
-            let text =
-                format!("MotoROS refused joint_command point {}: NOT_READY (5) / {subcode} {name}", self.sequence);
-            self.refuse(NOT_READY, subcode, &text);
+            let subcode = self.not_ready_subcode();
+            let text = format!(
+                "MotoROS refused joint_command point {}: {}",
+                self.sequence,
+                describe_result(ResultCode::NOT_READY, subcode)
+            );
+            self.refuse(ResultCode::NOT_READY.0, subcode, &text);
             return;
         }
         self.arm.command(now_s, time_from_start_s, q_rad, qdot_rad_s);
