@@ -1,5 +1,5 @@
 //! mock_motoman_driver: the bench stand-in for a YRC1000micro + MotoROS 1.9. It is the native
-//! driver (`nodes/common/driver_node.rs` over `motoros::driver::motoman`, the same code as
+//! driver (`src/driver_node.rs` over `motoros::driver::motoman`, the same code as
 //! `motoros_driver`) against the emulated firmware (`motoros::emulator::firmware`) in-process, with no
 //! sockets: the simple_message frames go through the codec as on TCP. Same topics, services,
 //! message types and rules as the real driver (`/work/shared/motoros-interface.md`), plus
@@ -7,13 +7,6 @@
 //!
 //! Parameters: `controller_joint_names`, and the plant, rule and fault parameters documented
 //! in `config/mock_driver.yaml`.
-
-#[path = "common/driver_node.rs"]
-mod driver_node;
-#[path = "common/params.rs"]
-mod params;
-#[path = "common/shutdown.rs"]
-mod shutdown;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -25,7 +18,9 @@ use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
 use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
 use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
-use params::{param, param_f64};
+use motomini_dik_ros::driver_node;
+use motomini_dik_ros::node::params::{param, param_f64};
+use motomini_dik_ros::node::shutdown;
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 
 fn param_vector(name: &str, default: JointVector) -> Result<JointVector, String> {

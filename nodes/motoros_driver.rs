@@ -20,13 +20,6 @@
 //! Shutdown (SIGINT, SIGTERM, SIGHUP, `rosnode kill`, the parent launch gone): STOP_MOTION then
 //! STOP_TRAJ_MODE, as motoman_driver's destructor, so INIT_ROS does not stay running.
 
-#[path = "common/driver_node.rs"]
-mod driver_node;
-#[path = "common/params.rs"]
-mod params;
-#[path = "common/shutdown.rs"]
-mod shutdown;
-
 use std::time::Duration;
 
 use motomini_dik::kinematics::{Chain, DOF};
@@ -34,7 +27,9 @@ use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
 use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
 use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
 use motomini_dik::motoros::wire::simple_message::port;
-use params::{param, param_f64, param_string};
+use motomini_dik_ros::driver_node;
+use motomini_dik_ros::node::params::{self, param, param_f64, param_string};
+use motomini_dik_ros::node::shutdown;
 
 struct Settings {
     host: String,

@@ -18,15 +18,11 @@
 //! A bad file or parameter: the error names the file, line and field (or the parameter), and
 //! the node exits with status 1.
 
-#[path = "common/params.rs"]
-mod params;
-#[path = "common/shutdown.rs"]
-mod shutdown;
-use params::{param_f64, param_string};
-
 use motomini_dik::datafile;
 use motomini_dik::kinematics::tool_down_rotation;
 use motomini_dik::reference::{path_rotations, Reference, ReferenceError};
+use motomini_dik_ros::node::params::{param_f64, param_string};
+use motomini_dik_ros::node::shutdown;
 use nalgebra::{Rotation3, UnitQuaternion};
 use rosrust_msg::geometry_msgs::{Point, Quaternion, Vector3 as RosVector3};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, ReferencePoint};

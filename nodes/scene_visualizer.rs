@@ -14,17 +14,13 @@
 //!
 //! A missing or bad file or parameter: the error names it and the node exits with status 1.
 
-#[path = "common/params.rs"]
-mod params;
-#[path = "common/shutdown.rs"]
-mod shutdown;
-use params::{param, param_f64};
-
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{joint_vector_by_name, Chain};
 use motomini_dik::planner::Scene;
+use motomini_dik_ros::node::params::{param, param_f64};
+use motomini_dik_ros::node::shutdown;
 use motomini_dik_ros::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;

@@ -30,13 +30,8 @@
 //!
 //! Every parameter is documented in config/smooth_trajectory_generation.yaml.
 
-#[path = "common/params.rs"]
-mod params;
-#[path = "common/shutdown.rs"]
-mod shutdown;
-use params::{param_bool, param_f64};
-#[path = "common/obstacles.rs"]
-mod obstacles;
+use motomini_dik_ros::node::params::{self, param_bool, param_f64};
+use motomini_dik_ros::node::{obstacles, shutdown};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};

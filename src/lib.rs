@@ -1,8 +1,10 @@
 //! The ROS side of motomini_dik, on top of the ROS-free core (`core/`, crate `motomini_dik`):
 //! what needs ROS message types or ROS file formats and is shared by the nodes (`nodes/`) and
-//! the tools (`src/bin/`). The nodes' parameter readers and driver interface live in
-//! `nodes/common/`.
+//! the tools (`src/bin/`).
 //!
+//! - [`node`]: what every node shares (parameter readers, leaving the graph, the `obstacles` topic).
+//! - [`driver_node`]: motoman_driver's ROS interface over the core's driver, shared by
+//!   `motoros_driver` and `mock_motoman_driver`.
 //! - [`cli`]: the tools' command-line rule (clap).
 //! - [`viz`]: RViz markers of the scene and the paths (`visualization_msgs`).
 //! - [`bag`]: reading the rosbags of `record:=true` runs for `bench_report` (rosbag + rosrust's
@@ -10,4 +12,6 @@
 
 pub mod bag;
 pub mod cli;
+pub mod driver_node;
+pub mod node;
 pub mod viz;

@@ -1,13 +1,11 @@
 //! The online whole-arm clearance guard (`dik::guard`): halts before the margin, slows only
 //! the approach in the slow band (never a graze at a constant clearance, never a retreat), the
 //! live obstacle set (library rules and the `obstacles` topic's field copy,
-//! nodes/common/obstacles.rs), config errors, the whole-path check, no allocation per check.
+//! src/node/obstacles.rs), config errors, the whole-path check, no allocation per check.
 //! Every commanded segment is re-checked independently at 50 sub-samples.
 
 #[path = "../core/tests/common/alloc.rs"]
 mod alloc;
-#[path = "../nodes/common/obstacles.rs"]
-mod obstacles;
 
 use std::sync::Arc;
 
@@ -22,6 +20,7 @@ use motomini_dik::planner::swept::{
     configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M,
 };
 use motomini_dik::planner::{Scene, Sphere};
+use motomini_dik_ros::node::obstacles;
 use nalgebra::Vector3;
 use rosrust_msg::geometry_msgs::{Point, Pose, Vector3 as RosVector3};
 use rosrust_msg::std_msgs::Header;

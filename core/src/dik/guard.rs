@@ -788,7 +788,7 @@ fn coordinate(v: f64) -> Result<(), String> {
 }
 
 /// One `visualization_msgs/Marker` of an `obstacles` message, as the plain values the live
-/// set reads (`nodes/common/obstacles.rs` copies them from the message).
+/// set reads (`src/node/obstacles.rs` copies them from the message).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MarkerInput<'a> {
     /// `header.frame_id`.

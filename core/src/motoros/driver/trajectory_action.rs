@@ -4,7 +4,7 @@
 //! MoveIt's simple controller manager talks to on a Motoman), over the [`Driver`] in-process
 //! instead of the `joint_path_command` topic, with actionlib's goal bookkeeping. The ROS side
 //! (topics `joint_trajectory_action/{goal,cancel,status,feedback,result}`) is
-//! `nodes/common/trajectory_action_node.rs`; every decision is here, with times as `now_s`.
+//! `src/driver_node/trajectory_action.rs`; every decision is here, with times as `now_s`.
 //!
 //! Rules (fact sheet `/work/shared/motoros-simple-message.md` §4.7, §4.6):
 //! - a goal is **rejected** (REJECTED) until joint feedback has been received, when its

@@ -1,7 +1,5 @@
-//! ROS parameter readers shared by the nodes (included with `#[path]`; ROS code, so not part of
-//! the ROS-free library). A parameter that is not set takes the caller's documented default; a
-//! parameter that is set with the wrong type, or a non-finite number, is an error naming it.
-#![allow(dead_code)] // each node uses the readers it needs
+//! ROS parameter readers shared by the nodes (ROS code, so not part of the ROS-free core). A
+//! parameter that is not set takes the caller's documented default; a parameter that is set with the wrong type, or a non-finite number, is an error naming it.
 
 /// Reads one parameter: `None` when it is not set, an error naming it when its type is wrong.
 pub fn param<T: serde::de::DeserializeOwned>(name: &str) -> Result<Option<T>, String> {

@@ -1,7 +1,7 @@
 //! The `obstacles` topic: live obstacles for the whole-arm clearance guard
 //! (`motomini_dik::dik::guard`), as a thin copy of the message's fields into the library's
 //! [`MarkerInput`]s (the rules and their tests live there, `LiveSet`). ROS message types only,
-//! no node logic: a node includes it with `#[path = "common/obstacles.rs"] mod obstacles;`.
+//! no node logic.
 //!
 //! # Topic contract
 //! - **Topic** `obstacles` (relative: remappable, resolved in the node's namespace),
@@ -35,7 +35,6 @@
 //! - **Cost**: a message is parsed and applied in the subscriber's thread, in time linear in
 //!   its markers (10,000 in about 2 ms, core/benches/guard.rs), and handed to the control
 //!   loop as a finished set (one swap under the lock the loop takes).
-#![allow(dead_code)] // each node uses what it needs
 
 use motomini_dik::dik::guard::{
     ApplyReport, LiveSet, MarkerInput, MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE,

@@ -300,7 +300,8 @@ pub fn start(
     let e = |what: &str, err: rosrust::error::Error| format!("cannot create {NS}/{what}: {err}");
     let names: [String; DOF] = driver.config().joint_names.clone();
     let mut config = ActionConfig::new(names.clone());
-    config.goal_threshold_rad = crate::params::param_f64("~constraints/goal_threshold", config.goal_threshold_rad)?;
+    config.goal_threshold_rad =
+        crate::node::params::param_f64("~constraints/goal_threshold", config.goal_threshold_rad)?;
     let action = TrajectoryAction::new(config).map_err(|x| format!("parameter ~{x}"))?;
     let publishers = Publishers {
         status: rosrust::publish(&format!("{NS}/status"), 10).map_err(|x| e("status", x))?,

@@ -6,11 +6,9 @@
 //! Threads: a sender (one point or BUSY resend per [`Driver::pump`], events published), a
 //! state reader (JOINT_FEEDBACK -> `joint_states` + `feedback_states`, ROBOT_STATUS ->
 //! `robot_status`, as motoman_driver's robot_state node), ROS callbacks for the rest.
-#![allow(dead_code)] // each binary uses what it needs
 
 // The FollowJointTrajectory action server on this driver (`joint_trajectory_action/*`).
-#[path = "trajectory_action_node.rs"]
-mod trajectory_action_node;
+pub mod trajectory_action;
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -164,7 +162,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     let mut results = rosrust::publish::<StringMsg>("~command_result", 5000).map_err(|x| e("~command_result", x))?;
     results.set_latching(true);
     let reporter = Reporter { publisher: Arc::new(Mutex::new(results)) };
-    let (action, action_subscribers) = trajectory_action_node::start(driver.clone(), clock.clone(), reporter.clone())?;
+    let (action, action_subscribers) = trajectory_action::start(driver.clone(), clock.clone(), reporter.clone())?;
     let refused = rosrust::publish::<MotionRefused>("motion_refused", 100).map_err(|x| e("motion_refused", x))?;
     let joint_states = rosrust::publish::<JointState>("joint_states", 10).map_err(|x| e("joint_states", x))?;
     let feedback_states = rosrust::publish::<FollowJointTrajectoryFeedback>("feedback_states", 10)
