@@ -1,5 +1,5 @@
 # Parameters of mock_motoman_driver (private: loaded into ~ by launch/mock_driver.launch): the
-# native driver (core/src/motoros/driver.rs) against the emulated controller (core/src/motoros/firmware.rs).
+# native driver (core/src/motoros/driver/motoman.rs) against the emulated controller (core/src/motoros/emulator/firmware.rs).
 # Every value is the node's built-in default too (tolerances rounded); change them here or with the launch args.
 # `controller_joint_names` (root namespace, as for the real driver) is set by the launch file.
 

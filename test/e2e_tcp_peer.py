@@ -2,7 +2,7 @@
 """Faults over real TCP (rostest peer of test/e2e_tcp_faults.test): the native motoros_driver
 (launch/motoros_driver.launch robot_ip:=127.0.0.1, no tracking nodes) against the emulated
 YRC1000micro (motoros_sim), faults made through the emulator's control port (a TCP socket to
-~control, default 127.0.0.1:50243; protocol in the module doc of core/src/motoros/server.rs) and
+~control, default 127.0.0.1:50243; protocol in the module doc of core/src/motoros/emulator/server.rs) and
 checked through the driver's topics and services, as a real MotoROS would show them
 (/work/shared/motoros-simple-message.md, "fact sheet" below):
 
