@@ -1,0 +1,190 @@
+//! The state reader: JOINT_FEEDBACK -> `joint_states` + `feedback_states`, ROBOT_STATUS ->
+//! `robot_status` (as motoman_driver's robot_state node), over a state connection remade with
+//! the motion link's back-off.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use motomini_dik::kinematics::JointVector;
+use motomini_dik::motoros::driver::link::{Backoff, LogLimiter, StateSource};
+use motomini_dik::motoros::driver::motoman::Driver;
+use motomini_dik::motoros::wire::simple_message::{
+    robot_mode, valid_fields, Body, JointFeedback, RobotStatus as WireStatus,
+};
+use rosrust_msg::control_msgs::FollowJointTrajectoryFeedback;
+use rosrust_msg::industrial_msgs::{RobotMode, RobotStatus};
+use rosrust_msg::sensor_msgs::JointState;
+use rosrust_msg::trajectory_msgs::JointTrajectoryPoint;
+
+use super::trajectory_action::ActionServer;
+use super::{cannot_create, header, tri, Clock, StateConnector};
+
+/// ROBOT_STATUS as industrial_msgs/RobotStatus (values outside their sets are UNKNOWN, §5).
+pub fn status_msg(s: &WireStatus, stamp: rosrust::Time) -> RobotStatus {
+    let mode = match s.mode {
+        robot_mode::MANUAL => RobotMode::MANUAL,
+        robot_mode::AUTO => RobotMode::AUTO,
+        _ => RobotMode::UNKNOWN,
+    };
+    RobotStatus {
+        header: header(stamp),
+        mode: RobotMode { val: mode },
+        e_stopped: tri(s.e_stopped),
+        drives_powered: tri(s.drives_powered),
+        motion_possible: tri(s.motion_possible),
+        in_motion: tri(s.in_motion),
+        in_error: tri(s.in_error),
+        error_code: s.error_code,
+    }
+}
+
+/// The feedback's positions (and velocities when bit 4 is set) of the first `DOF` joints, as
+/// motoman_driver's joint_feedback_relay_handler fills them (§2.3).
+pub fn feedback_vectors(fb: &JointFeedback) -> (JointVector, Option<JointVector>) {
+    let q = JointVector::from_fn(|j, _| f64::from(fb.positions[j]));
+    let qd = (fb.valid_fields & valid_fields::VELOCITY != 0)
+        .then(|| JointVector::from_fn(|j, _| f64::from(fb.velocities[j])));
+    (q, qd)
+}
+
+/// The state topics and the joint names they carry.
+pub(super) struct StateOut {
+    names: Vec<String>,
+    joint_states: rosrust::Publisher<JointState>,
+    feedback_states: rosrust::Publisher<FollowJointTrajectoryFeedback>,
+    robot_status: rosrust::Publisher<RobotStatus>,
+}
+
+impl StateOut {
+    pub(super) fn advertise(names: Vec<String>) -> Result<StateOut, String> {
+        let joint_states =
+            rosrust::publish::<JointState>("joint_states", 10).map_err(|x| cannot_create("joint_states", x))?;
+        let feedback_states = rosrust::publish::<FollowJointTrajectoryFeedback>("feedback_states", 10)
+            .map_err(|x| cannot_create("feedback_states", x))?;
+        let robot_status =
+            rosrust::publish::<RobotStatus>("robot_status", 10).map_err(|x| cannot_create("robot_status", x))?;
+        Ok(StateOut { names, joint_states, feedback_states, robot_status })
+    }
+
+    /// One JOINT_FEEDBACK as `joint_states` and `feedback_states` (`actual` only).
+    fn feedback(&self, q: &JointVector, qd: Option<JointVector>) {
+        let stamp = rosrust::now();
+        let velocity = qd.map(|v| v.as_slice().to_vec()).unwrap_or_default();
+        let js = JointState {
+            header: header(stamp),
+            name: self.names.clone(),
+            position: q.as_slice().to_vec(),
+            velocity: velocity.clone(),
+            effort: Vec::new(),
+        };
+        let actual = JointTrajectoryPoint {
+            positions: q.as_slice().to_vec(),
+            velocities: velocity,
+            accelerations: Vec::new(),
+            effort: Vec::new(),
+            time_from_start: rosrust::Duration::default(),
+        };
+        let fbm = FollowJointTrajectoryFeedback {
+            header: header(stamp),
+            joint_names: self.names.clone(),
+            desired: JointTrajectoryPoint::default(),
+            actual,
+            error: JointTrajectoryPoint::default(),
+        };
+        for r in [self.joint_states.send(js).err(), self.feedback_states.send(fbm).err()].into_iter().flatten() {
+            rosrust::ros_warn!("publishing state failed: {}", r);
+        }
+    }
+
+    fn status(&self, st: &WireStatus) {
+        if let Err(r) = self.robot_status.send(status_msg(st, rosrust::now())) {
+            rosrust::ros_warn!("publishing robot_status failed: {}", r);
+        }
+    }
+}
+
+/// What the state thread owns.
+pub(super) struct StateReader {
+    pub driver: Arc<Driver>,
+    pub clock: Clock,
+    /// `host:port` of the state port, for messages.
+    pub peer: String,
+    pub connect: StateConnector,
+    pub action: Arc<ActionServer>,
+    pub out: StateOut,
+}
+
+/// Starts the state thread: connect (with back-off), read until the connection is lost, again.
+pub(super) fn spawn_reader(mut r: StateReader) -> Result<(), String> {
+    std::thread::Builder::new()
+        .name("motoros-state".into())
+        .spawn(move || {
+            // The same back-off as the motion link: a connection that closes at once counts
+            // as a failure; repeated lines are rate-limited.
+            let config = r.driver.config();
+            let mut backoff = Backoff::new(config.reconnect_initial_s, config.reconnect_max_s);
+            let mut log = LogLimiter::new();
+            let mut up_log = LogLimiter::new();
+            while rosrust::is_ok() {
+                let now = (r.clock)();
+                if !backoff.ready(now) {
+                    std::thread::sleep(Duration::from_secs_f64((backoff.next_attempt_s() - now).clamp(0.001, 0.05)));
+                    continue;
+                }
+                match (r.connect)() {
+                    Ok(source) => {
+                        backoff.connected((r.clock)());
+                        if up_log.admit((r.clock)(), "state connection up").is_some() {
+                            rosrust::ros_info!("state connection to {} up", r.peer);
+                        }
+                        r.read_until_lost(source, &mut backoff, &mut log);
+                    }
+                    Err(err) => {
+                        let text = err.to_string();
+                        backoff.failed((r.clock)());
+                        if let Some(line) = log.admit((r.clock)(), &text) {
+                            rosrust::ros_err!(
+                                "state: {}; retrying with back-off (at most every {} s)",
+                                line,
+                                config.reconnect_max_s
+                            );
+                        }
+                    }
+                }
+            }
+        })
+        .map(|_| ())
+        .map_err(|x| format!("cannot start the state thread: {x}"))
+}
+
+impl StateReader {
+    /// Publishes every state message of `source` until it fails (or ROS shuts down).
+    fn read_until_lost(&self, mut source: Box<dyn StateSource>, backoff: &mut Backoff, log: &mut LogLimiter) {
+        while rosrust::is_ok() {
+            match source.recv() {
+                Ok(Body::JointFeedback(fb)) => {
+                    let (q, qd) = feedback_vectors(&fb);
+                    self.driver.on_feedback((self.clock)(), q);
+                    self.out.feedback(&q, qd);
+                }
+                Ok(Body::RobotStatus(st)) => {
+                    // Values outside the enum: named, rate-limited, streaming ended (the sender
+                    // thread publishes the events).
+                    self.driver.on_status((self.clock)(), &self.peer, &st);
+                    self.action.on_robot_status(st.in_motion);
+                    self.out.status(&st);
+                }
+                Ok(_) => {}
+                Err(err) => {
+                    let text = err.to_string();
+                    backoff.lost((self.clock)());
+                    if let Some(line) = log.admit((self.clock)(), &text) {
+                        rosrust::ros_err!("state: {}", line);
+                    }
+                    self.driver.on_state_lost((self.clock)(), &text);
+                    return;
+                }
+            }
+        }
+    }
+}
