@@ -1,0 +1,87 @@
+//! The library's dependency directions, read from the sources: `dik` does not use `motoros`; in
+//! `motoros`, the wire depends on nothing else in the crate, and the PC-side driver never uses
+//! the emulated controller outside its tests (the emulator is the controller's stand-in, not
+//! product code). Comments may name anything; only code lines count.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Every `.rs` file under `dir`, sorted.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|x| x == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    assert!(!out.is_empty(), "no Rust files under {}", dir.display());
+    out
+}
+
+/// `(line number, line)` of the code lines of `path` (comments dropped) that contain `needle`,
+/// up to the file's `#[cfg(test)]` module when `production_only`.
+fn code_lines_with(path: &Path, needle: &str, production_only: bool) -> Vec<(usize, String)> {
+    let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut hits = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if production_only && line.trim_start().starts_with("#[cfg(test)]") {
+            break;
+        }
+        let code = line.split("//").next().unwrap_or("");
+        if code.contains(needle) {
+            hits.push((i + 1, line.to_string()));
+        }
+    }
+    hits
+}
+
+fn src(room: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(room)
+}
+
+fn assert_none(room: &str, needle: &str, production_only: bool, skip_file: impl Fn(&Path) -> bool) {
+    let mut found = Vec::new();
+    for file in rust_files(&src(room)).into_iter().filter(|f| !skip_file(f)) {
+        for (n, line) in code_lines_with(&file, needle, production_only) {
+            found.push(format!("{}:{n}: {}", file.display(), line.trim()));
+        }
+    }
+    assert!(found.is_empty(), "src/{room} uses `{needle}`:\n{}", found.join("\n"));
+}
+
+#[test]
+fn dik_does_not_use_motoros() {
+    assert_none("dik", "motoros", false, |_| false);
+}
+
+#[test]
+fn the_wire_depends_on_nothing_else_in_the_crate() {
+    for needle in ["crate::", "super::super", "motomini_dik::"] {
+        assert_none("motoros/wire", needle, false, |_| false);
+    }
+}
+
+#[test]
+fn the_driver_uses_the_emulator_only_in_its_tests() {
+    assert_none("motoros/driver", "emulator", true, |f| {
+        f.file_name().is_some_and(|n| n.to_string_lossy().ends_with("_tests.rs"))
+    });
+}
+
+#[test]
+fn the_checks_see_a_use_where_there_is_one() {
+    // The emulator's in-process links do use the driver's link traits: the scan finds them.
+    let sim_link = src("motoros/emulator").join("sim_link.rs");
+    assert!(!code_lines_with(&sim_link, "motoros::driver::link", true).is_empty());
+    // A comment alone is no use: dik's comments name motoros.
+    let ahead = src("dik").join("ahead.rs");
+    assert!(fs::read_to_string(&ahead).unwrap().contains("motoros"));
+    assert!(code_lines_with(&ahead, "motoros", false).is_empty());
+}
