@@ -16,11 +16,11 @@ use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
 use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
 use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig};
-use motomini_dik::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
+use motomini_dik::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource, STATE_PERIOD_S};
 use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use motomini_dik_ros::driver_node;
 use motomini_dik_ros::node::params::{param, param_f64};
-use motomini_dik_ros::node::shutdown;
+use motomini_dik_ros::node::{cannot_create, shutdown};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 
 fn param_vector(name: &str, default: JointVector) -> Result<JointVector, String> {
@@ -91,7 +91,7 @@ fn read_settings() -> Result<Settings, String> {
     driver.validate().map_err(|e| format!("parameter ~{e}"))?;
 
     let initial_q = param_vector("~initial_positions", paper_start_q())?;
-    let state_period_s = param_f64("~state_period", 0.025)?;
+    let state_period_s = param_f64("~state_period", STATE_PERIOD_S)?;
     if !(state_period_s > 0.0 && state_period_s <= 1.0) {
         return Err(format!("parameter ~state_period: {state_period_s} s must be in (0, 1]"));
     }
@@ -137,13 +137,46 @@ fn run(s: Settings) -> Result<(), String> {
         fw.set_estop(0.0, true);
     }
     let fw = Arc::new(Mutex::new(fw));
-
     let motion = {
         let fw = fw.clone();
         Box::new(move |_| Ok(Box::new(SimMotionLink::new(fw.clone(), Clock::Wall(t0))) as Box<dyn MotionLink>))
     };
     let driver =
         Arc::new(Driver::new(s.driver.clone(), "in-process firmware", motion).map_err(|e| format!("parameter ~{e}"))?);
+    let drop_all = Arc::new(AtomicBool::new(false));
+    let _running = driver_node::start(in_process_node(&fw, driver.clone(), t0, &s, drop_all.clone()))?;
+    if s.start_enabled {
+        let (ok, message) = driver.enable(now());
+        if !ok {
+            rosrust::ros_warn!("~start_enabled: {}", message);
+        }
+    }
+    if s.fault_alarm_code != 0 {
+        lock(&fw).raise_alarm(now(), s.fault_alarm_code);
+    }
+    let _faults = fault_services(&fw, now, drop_all)?;
+
+    let p = &s.firmware.plant;
+    rosrust::ros_info!(
+        "mock_motoman_driver up: state every {} s, latency {} s, servo lag {} s, path start overhead {} s",
+        s.state_period_s,
+        p.transport_latency_s,
+        p.servo_time_constant_s,
+        s.driver.path_start_delay_s
+    );
+    rosrust::spin();
+    Ok(())
+}
+
+/// The driver node over the in-process firmware: state and I/O links to it, and the command
+/// drop of the fault injection (every n-th command, or all while `drop_all`).
+fn in_process_node(
+    fw: &Arc<Mutex<Firmware>>,
+    driver: Arc<Driver>,
+    t0: Instant,
+    s: &Settings,
+    drop_all: Arc<AtomicBool>,
+) -> driver_node::DriverNode {
     let state = {
         let fw = fw.clone();
         let period = s.state_period_s;
@@ -155,39 +188,33 @@ fn run(s: Settings) -> Result<(), String> {
         let fw = fw.clone();
         Box::new(move || Ok(Box::new(SimIoLink::new(fw.clone(), Clock::Wall(t0))) as Box<dyn MotionLink>))
     };
-
-    // Fault injection: commands lost before the driver (every n-th, or all).
-    let drop_all = Arc::new(AtomicBool::new(false));
-    let seen = Arc::new(AtomicU64::new(0));
+    let seen = AtomicU64::new(0);
     let nth = u64::from(s.fault_drop_every_nth);
-    let drop_command = {
-        let drop_all = drop_all.clone();
-        Arc::new(move || {
-            let k = seen.fetch_add(1, Ordering::SeqCst) + 1;
-            drop_all.load(Ordering::SeqCst) || (nth > 0 && k % nth == 0)
-        }) as Arc<dyn Fn() -> bool + Send + Sync>
-    };
-
-    let _running = driver_node::start(driver_node::DriverNode {
-        driver: driver.clone(),
+    let drop_command = Arc::new(move || {
+        let k = seen.fetch_add(1, Ordering::SeqCst) + 1;
+        drop_all.load(Ordering::SeqCst) || (nth > 0 && k % nth == 0)
+    }) as driver_node::DropCommand;
+    driver_node::DriverNode {
+        driver,
         state,
         io,
         state_peer: "in-process firmware".into(),
         io_peer: "in-process firmware".into(),
         drop_command: Some(drop_command),
-        clock: Arc::new(now),
-    })?;
-    if s.start_enabled {
-        let (ok, message) = driver.enable(now());
-        if !ok {
-            rosrust::ros_warn!("~start_enabled: {}", message);
-        }
+        clock: Arc::new(move || t0.elapsed().as_secs_f64()),
     }
-    if s.fault_alarm_code != 0 {
-        lock(&fw).raise_alarm(now(), s.fault_alarm_code);
-    }
+}
 
-    let e = |what: &str, err: rosrust::error::Error| format!("cannot create {what}: {err}");
+/// The fault-injection services: `~inject_alarm`, `~set_estop`, `~set_hold`, `~set_remote`,
+/// `~inject_stale_state`, `~set_drop_commands`.
+fn fault_services<N>(
+    fw: &Arc<Mutex<Firmware>>,
+    now: N,
+    drop_all: Arc<AtomicBool>,
+) -> Result<Vec<rosrust::Service>, String>
+where
+    N: Fn() -> f64 + Copy + Send + Sync + 'static,
+{
     let mut services = Vec::new();
     {
         let fw = fw.clone();
@@ -201,7 +228,7 @@ fn run(s: Settings) -> Result<(), String> {
                 rosrust::ros_warn!("fault injection: alarm {} raised", code);
                 Ok(TriggerRes { success: true, message: format!("alarm {code} raised") })
             })
-            .map_err(|x| e("~inject_alarm service", x))?,
+            .map_err(|x| cannot_create("~inject_alarm service", x))?,
         );
     }
     type Setter = fn(&mut Firmware, f64, bool);
@@ -219,7 +246,7 @@ fn run(s: Settings) -> Result<(), String> {
                 rosrust::ros_info!("fault injection: {}", message);
                 Ok(SetBoolRes { success: true, message })
             })
-            .map_err(|x| e(&format!("{name} service"), x))?,
+            .map_err(|x| cannot_create(&format!("{name} service"), x))?,
         );
     }
     {
@@ -231,7 +258,7 @@ fn run(s: Settings) -> Result<(), String> {
                 rosrust::ros_warn!("fault injection: no state for {} s", duration);
                 Ok(TriggerRes { success: true, message: format!("no state published for {duration} s") })
             })
-            .map_err(|x| e("~inject_stale_state service", x))?,
+            .map_err(|x| cannot_create("~inject_stale_state service", x))?,
         );
     }
     services.push(
@@ -243,17 +270,7 @@ fn run(s: Settings) -> Result<(), String> {
             }
             Ok(SetBoolRes { success: true, message })
         })
-        .map_err(|x| e("~set_drop_commands service", x))?,
+        .map_err(|x| cannot_create("~set_drop_commands service", x))?,
     );
-
-    let p = &s.firmware.plant;
-    rosrust::ros_info!(
-        "mock_motoman_driver up: state every {} s, latency {} s, servo lag {} s, path start overhead {} s",
-        s.state_period_s,
-        p.transport_latency_s,
-        p.servo_time_constant_s,
-        s.driver.path_start_delay_s
-    );
-    rosrust::spin();
-    Ok(())
+    Ok(services)
 }

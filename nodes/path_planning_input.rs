@@ -18,7 +18,7 @@
 //! A bad file or parameter: the error names the file, line and field (or the parameter), and
 //! the node exits with status 1.
 
-use motomini_dik::datafile;
+use motomini_dik::datafile::{self, NumberedPath};
 use motomini_dik::kinematics::tool_down_rotation;
 use motomini_dik::reference::{path_rotations, Reference, ReferenceError};
 use motomini_dik_ros::node::params::{param_f64, param_string};
@@ -28,6 +28,7 @@ use rosrust_msg::geometry_msgs::{Point, Quaternion, Vector3 as RosVector3};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, ReferencePoint};
 use rosrust_msg::std_msgs::Header;
 
+#[derive(Clone, Copy)]
 enum Orientation {
     ToolDown,
     Current,
@@ -57,18 +58,10 @@ fn orientation_param() -> Result<Orientation, String> {
     }
 }
 
-fn run() -> Result<(), String> {
-    let path_file = param_string("~path_file")?.ok_or("parameter ~path_file: required (the data file to track)")?;
-    let period_s = param_f64("~period", 0.025)?;
-    if !(period_s > 0.0 && period_s <= 1.0) {
-        return Err(format!("parameter ~period: {period_s} s must be in (0, 1]"));
-    }
-    let frame_id = param_string("~frame_id")?.unwrap_or_else(|| "base".to_string());
-    let orientation = orientation_param()?;
-
-    let numbered = datafile::read_numbered(&path_file).map_err(|e| e.to_string())?;
-    let points = &numbered.points;
-    let reference = Reference::from_path(points, period_s).map_err(|e| match &e {
+/// The data file's path as the reference sampled every `period_s`, each sample naming its line.
+fn load_reference(path_file: &str, period_s: f64) -> Result<(NumberedPath, Reference), String> {
+    let numbered = datafile::read_numbered(path_file).map_err(|e| e.to_string())?;
+    let reference = Reference::from_path(&numbered.points, period_s).map_err(|e| match &e {
         // A data file cannot mix widths (read_numbered refuses it); name the line anyway.
         ReferenceError::MixedOrientation { index, .. } | ReferenceError::NonFiniteRpy { index } => {
             format!("{path_file}:{}: {e}", numbered.lines[*index])
@@ -80,21 +73,36 @@ fn run() -> Result<(), String> {
     if let Some(note) = reference.retiming_note() {
         rosrust::ros_warn!("{path_file}: {note}");
     }
-    let per_point = reference.has_orientation_track();
-    if per_point {
-        match orientation {
-            Orientation::ToolDown => {
-                rosrust::ros_info!("{path_file}: roll/pitch/yaw columns: the tool orientation is tracked point by point as planned (~orientation tool_down, the default, is not used)");
-            }
-            Orientation::Current => return Err(format!(
-                "parameter ~orientation: `current` conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
-            )),
-            Orientation::Rpy([r, p, y]) => return Err(format!(
-                "parameter ~orientation: [{r}, {p}, {y}] conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
-            )),
-        }
-    }
+    Ok((numbered, reference))
+}
 
+/// A file with roll/pitch/yaw columns is tracked as planned: `~orientation` may only be the default.
+fn check_orientation(orientation: Orientation, path_file: &str) -> Result<(), String> {
+    match orientation {
+        Orientation::ToolDown => {
+            rosrust::ros_info!("{path_file}: roll/pitch/yaw columns: the tool orientation is tracked point by point as planned (~orientation tool_down, the default, is not used)");
+        }
+        Orientation::Current => return Err(format!(
+            "parameter ~orientation: `current` conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
+        )),
+        Orientation::Rpy([r, p, y]) => return Err(format!(
+            "parameter ~orientation: [{r}, {p}, {y}] conflicts with the roll/pitch/yaw columns of {path_file}, which are tracked as planned: unset ~orientation, or write the file without the columns to hold one orientation"
+        )),
+    }
+    Ok(())
+}
+
+/// The `reference` message: the samples, and the path as planned (points, orientations, times, lines).
+fn reference_msg(
+    numbered: &NumberedPath,
+    reference: &Reference,
+    orientation: Orientation,
+    path_file: &str,
+    frame_id: String,
+    period_s: f64,
+) -> Result<ReferenceMsg, String> {
+    let points = &numbered.points;
+    let per_point = reference.has_orientation_track();
     let rotation = match orientation {
         Orientation::ToolDown | Orientation::Current => tool_down_rotation(),
         Orientation::Rpy([r, p, y]) => Rotation3::from_euler_angles(r, p, y),
@@ -102,9 +110,9 @@ fn run() -> Result<(), String> {
     let held = UnitQuaternion::from_rotation_matrix(&rotation);
     let quaternion = |q: &UnitQuaternion<f64>| Quaternion { x: q.i, y: q.j, z: q.k, w: q.w };
     let vector = |v: &nalgebra::Vector3<f64>| RosVector3 { x: v.x, y: v.y, z: v.z };
-    let msg = ReferenceMsg {
+    Ok(ReferenceMsg {
         header: Header { seq: 0, stamp: rosrust::now(), frame_id },
-        path_file: path_file.clone(),
+        path_file: path_file.to_string(),
         period_s,
         duration_s: reference.duration_s(),
         orientation: quaternion(&held),
@@ -137,7 +145,26 @@ fn run() -> Result<(), String> {
         path_times_s: reference.path_times_s().to_vec(),
         // The trajectory node's feasibility pass names the data-file line of a refused sample.
         path_lines: numbered.lines.iter().map(|&l| l as u32).collect(),
-    };
+    })
+}
+
+fn run() -> Result<(), String> {
+    let path_file = param_string("~path_file")?.ok_or("parameter ~path_file: required (the data file to track)")?;
+    let period_s = param_f64("~period", 0.025)?;
+    if !(period_s > 0.0 && period_s <= 1.0) {
+        return Err(format!("parameter ~period: {period_s} s must be in (0, 1]"));
+    }
+    let frame_id = param_string("~frame_id")?.unwrap_or_else(|| "base".to_string());
+    let orientation = orientation_param()?;
+
+    let (numbered, reference) = load_reference(&path_file, period_s)?;
+    let points = &numbered.points;
+    let per_point = reference.has_orientation_track();
+    if per_point {
+        check_orientation(orientation, &path_file)?;
+    }
+
+    let msg = reference_msg(&numbered, &reference, orientation, &path_file, frame_id, period_s)?;
 
     let mut publisher =
         rosrust::publish::<ReferenceMsg>("reference", 1).map_err(|e| format!("cannot advertise reference: {e}"))?;

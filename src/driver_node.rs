@@ -27,6 +27,8 @@ use rosrust_msg::std_msgs::{Header, String as StringMsg};
 use rosrust_msg::std_srvs::{Trigger, TriggerRes};
 use rosrust_msg::trajectory_msgs::JointTrajectory;
 
+use crate::node::cannot_create;
+
 pub use state::{feedback_vectors, status_msg};
 
 /// Makes a state connection (TCP 50241, or the in-process firmware).
@@ -120,11 +122,6 @@ pub(crate) fn header(stamp: rosrust::Time) -> Header {
 
 fn return_code(ok: bool) -> ServiceReturnCode {
     ServiceReturnCode { val: if ok { ServiceReturnCode::SUCCESS } else { ServiceReturnCode::FAILURE } }
-}
-
-/// The error of a publisher, subscriber or service that could not be made.
-pub(crate) fn cannot_create(what: &str, err: rosrust::error::Error) -> String {
-    format!("cannot create {what}: {err}")
 }
 
 /// True when the mock's fault injection drops this command message.

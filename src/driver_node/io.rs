@@ -7,7 +7,8 @@ use motomini_dik::motoros::driver::link::MotionLink;
 use motomini_dik::motoros::wire::simple_message::{io_result, Body, Message, ReadSingleIo, WriteSingleIo};
 use rosrust_msg::motoman_msgs::{ReadSingleIO, ReadSingleIORes, WriteSingleIO, WriteSingleIORes};
 
-use super::{cannot_create, IoConnector};
+use super::IoConnector;
+use crate::node::cannot_create;
 
 /// The I/O relay's connector and its connection while open.
 type IoSlot = Mutex<(IoConnector, Option<Box<dyn MotionLink>>)>;

@@ -17,7 +17,8 @@ use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::trajectory_msgs::JointTrajectoryPoint;
 
 use super::trajectory_action::ActionServer;
-use super::{cannot_create, header, tri, Clock, StateConnector};
+use super::{header, tri, Clock, StateConnector};
+use crate::node::cannot_create;
 
 /// ROBOT_STATUS as industrial_msgs/RobotStatus (values outside their sets are UNKNOWN, §5).
 pub fn status_msg(s: &WireStatus, stamp: rosrust::Time) -> RobotStatus {

@@ -4,3 +4,8 @@
 pub mod obstacles;
 pub mod params;
 pub mod shutdown;
+
+/// The error of a publisher, subscriber or service that could not be made.
+pub fn cannot_create(what: &str, err: rosrust::error::Error) -> String {
+    format!("cannot create {what}: {err}")
+}
