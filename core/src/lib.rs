@@ -17,3 +17,4 @@ pub mod plot;
 pub mod reference;
 pub mod results;
 pub mod robot;
+pub mod sim;

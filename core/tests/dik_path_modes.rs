@@ -1,6 +1,6 @@
 //! The trajectory node's two `joint_path_command` modes (`dik::trajectory_mode`: one trajectory
 //! computed ahead; `dik::position_mode`: one awaited move a data-file point) against a
-//! simulated driver (`dik::sim`'s delayed plant behind `dik::path_mode::PathIo`): the goal and
+//! simulated driver (`motomini_dik::sim`'s delayed plant behind `dik::path_mode::PathIo`): the goal and
 //! DONE, every stop rule with its code and whether `stop_motion` was called (stale state, an
 //! alarm, a refusal, a timeout, a signal, the launch's death through `dik::launch_watch`, a
 //! live sphere on the rest of the plan, a collision before anything is sent, an unreachable
@@ -17,15 +17,15 @@ use motomini_dik::dik::launch_watch::{LaunchWatch, MASTER_MISSES};
 use motomini_dik::dik::path_mode::{hold_done, JointPoint, LiveCheck, PathDone, PathIo, PathStop, SendError, Sent};
 use motomini_dik::dik::position_mode::{PositionRun, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::session::{LogLevel, StatusReport, SHUTDOWN_MESSAGE};
-use motomini_dik::dik::sim::{DelayedPlant, SimDriver};
 use motomini_dik::dik::supervisor::{DriverFeedback, RECENT_LEN};
 use motomini_dik::dik::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::{JointLimiter, Measured, StatusCode, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
-use motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD;
+use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
 use motomini_dik::planner::swept::ArmModel;
 use motomini_dik::planner::{ArmParams, Sphere};
 use motomini_dik::reference::Reference;
+use motomini_dik::sim::{DelayedPlant, SimDriver};
 use nalgebra::{Matrix3, Vector3};
 
 const PERIOD_S: f64 = 0.025;

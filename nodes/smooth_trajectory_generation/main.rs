@@ -32,12 +32,7 @@
 //!
 //! Every parameter is documented in config/smooth_trajectory_generation.yaml.
 
-#[path = "../common/obstacles.rs"]
-mod obstacles;
-#[path = "../common/params.rs"]
-mod params;
-#[path = "../common/shutdown.rs"]
-mod shutdown;
+use motomini_dik_ros::node::{obstacles, params, shutdown};
 
 mod callbacks;
 mod checks;

@@ -12,7 +12,7 @@ use motomini_dik::dik::session::{OnFault, SessionStep, StreamingSession};
 use motomini_dik::dik::supervisor::RECENT_LEN;
 use motomini_dik::dik::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::Tracker;
-use motomini_dik::motoros::driver::PATH_START_TOLERANCE_RAD;
+use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
 use motomini_dik::reference::Reference;
 use rosrust_msg::motomini_dik::Reference as ReferenceMsg;
 use rosrust_msg::std_srvs::{Trigger, TriggerReq};

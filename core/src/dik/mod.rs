@@ -44,7 +44,6 @@ pub mod preflight;
 pub mod realtime;
 pub mod retime;
 pub mod session;
-pub mod sim;
 pub mod singularity;
 pub mod status;
 pub mod stream;
