@@ -22,8 +22,7 @@ use motomini_dik::dik::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::{JointLimiter, Measured, StatusCode, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
-use motomini_dik::planner::swept::ArmModel;
-use motomini_dik::planner::{ArmParams, Sphere};
+use motomini_dik::planner::Sphere;
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::{DelayedPlant, SimDriver};
 use nalgebra::{Matrix3, Vector3};
@@ -250,9 +249,7 @@ fn short_path() -> Vec<PathPoint> {
 }
 
 fn no_spheres() -> LiveCheck {
-    let a = ArmParams::default();
-    let model = ArmModel::new("base", a.link_radii, a.base_column_radius_m).unwrap();
-    LiveCheck::new(Guard::new(model, "base", &[], GuardConfig::default()).unwrap())
+    LiveCheck::new(Guard::without_scene("base", GuardConfig::default()).unwrap())
 }
 
 fn sphere_update(center_m: Vector3<f64>, radius_m: f64) -> LiveUpdate {

@@ -20,8 +20,7 @@ use motomini_dik::dik::supervisor::RECENT_LEN;
 use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::emulator::firmware::firmware_start_tolerance_rad;
-use motomini_dik::planner::swept::ArmModel;
-use motomini_dik::planner::{ArmParams, Scene, Sphere};
+use motomini_dik::planner::{Scene, Sphere};
 use motomini_dik::reference::Reference;
 use motomini_dik::results::metrics::{error_series, error_series_on_clock, TrackingMetrics, CONVERGENCE_THRESHOLD_M};
 use motomini_dik::results::Trajectory;
@@ -536,9 +535,7 @@ fn the_guard_halts_before_a_sphere_and_stops_with_stopped_collision() {
 
 #[test]
 fn live_obstacles_go_to_the_guard_and_an_invalid_set_is_refused() {
-    let a = ArmParams::default();
-    let model = ArmModel::new("base", a.link_radii, a.base_column_radius_m).unwrap();
-    let guard = Guard::new(model, "base", &[], GuardConfig::default()).unwrap();
+    let guard = Guard::without_scene("base", GuardConfig::default()).unwrap();
     let mut r = rig(Setup { guard: Some(guard), ..Setup::default() });
     r.run_into_path(0.01);
     let far = Sphere { center_m: Vector3::new(-0.3, -0.3, 0.3), radius_m: 0.02 };

@@ -6,8 +6,6 @@ use std::sync::{Arc, Mutex};
 
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
 use motomini_dik::dik::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
-use motomini_dik::planner::swept::ArmModel;
-use motomini_dik::planner::ArmParams;
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
 use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
@@ -127,12 +125,8 @@ fn clearance_guard(p: &Params) -> Result<Guard, String> {
         Some(sc) => {
             Guard::for_scene(sc, p.guard.clone()).map_err(|e| format!("parameter ~scene: {}: {e}", p.scene_file))?
         }
-        None => {
-            let a = ArmParams::default();
-            let model = ArmModel::new(&p.base_frame, a.link_radii, a.base_column_radius_m)
-                .map_err(|e| format!("clearance guard: arm model in ~base_frame {}: {e}", p.base_frame))?;
-            Guard::new(model, &p.base_frame, &[], p.guard.clone()).map_err(|e| format!("clearance guard: {e}"))?
-        }
+        None => Guard::without_scene(&p.base_frame, p.guard.clone())
+            .map_err(|e| format!("clearance guard in ~base_frame {}: {e}", p.base_frame))?,
     };
     match &p.scene {
         Some(sc) => {

@@ -159,7 +159,7 @@ pub fn plan(
         None => {
             // The tracker's rules on the tool line itself, before anything moves.
             let arm = ArmParams::default();
-            let model = ArmModel::new(chain.base_frame(), arm.link_radii, arm.base_column_radius_m)
+            let model = ArmModel::with_default_radii(chain.base_frame())
                 .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
             let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
                 .map_err(|e| ApproachError::Invalid { reason: e.to_string() })?;

@@ -462,6 +462,12 @@ impl Guard {
         Guard::new(model, &scene.frame, &scene.obstacles, config)
     }
 
+    /// The guard without a scene: the default capsules in planning frame `frame`
+    /// ([`ArmModel::with_default_radii`]), no fixed spheres; live spheres only.
+    pub fn without_scene(frame: &str, config: GuardConfig) -> Result<Guard, GuardError> {
+        Guard::new(ArmModel::with_default_radii(frame)?, frame, &[], config)
+    }
+
     pub fn config(&self) -> &GuardConfig {
         &self.config
     }

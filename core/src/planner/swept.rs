@@ -203,6 +203,13 @@ impl ArmModel {
         })
     }
 
+    /// The MotoMINI in planning frame `frame` with the default capsules ([`ArmParams::default`]'s
+    /// `link_radii` and base column): the arm model wherever no scene gives one.
+    pub fn with_default_radii(frame: &str) -> Result<ArmModel, KinematicsError> {
+        let arm = crate::planner::ArmParams::default();
+        ArmModel::new(frame, arm.link_radii, arm.base_column_radius_m)
+    }
+
     /// The arm of `scene` (its frame and `arm.link_radii`) with the given base column radius (m).
     pub fn for_scene(scene: &Scene, base_column_radius_m: f64) -> Result<ArmModel, KinematicsError> {
         ArmModel::new(&scene.frame, scene.arm.link_radii, base_column_radius_m)
