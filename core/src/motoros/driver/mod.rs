@@ -25,3 +25,11 @@ pub mod motoman;
 pub mod streaming;
 pub mod trajectory;
 pub mod trajectory_action;
+
+/// A setting that must be a positive (finite, > 0) number; `field` is its name.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{field} = {value} must be a positive number")]
+pub struct NotPositive {
+    pub field: &'static str,
+    pub value: f64,
+}

@@ -43,6 +43,7 @@ use crate::kinematics::{JointLimit, JointVector, DOF};
 use super::link::{hex_words, Backoff, LinkError, LogLimiter, MotionLink};
 use super::streaming::{PointStreamer, StreamState, DEFAULT_QUEUE_SIZE, DEFAULT_TIMEOUT_S};
 use super::trajectory::{joint_order, limit_violation, reorder, validate_path, JointPoint, Trajectory};
+use super::NotPositive;
 use crate::motoros::wire::simple_message::{
     describe_result, msg_type, valid_fields, Body, CommType, Command, JointTrajPtFull, Message, MotionCtrl,
     MotionReply, ReplyCode, ResultCode, RobotStatus, WIRE_JOINTS,
@@ -148,11 +149,11 @@ impl DriverConfig {
     }
 
     /// Checks every field; Err names it.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), DriverConfigError> {
         let mut seen = std::collections::HashSet::new();
         for n in &self.joint_names {
             if n.is_empty() || !seen.insert(n) {
-                return Err(format!("controller_joint_names: empty or repeated name `{n}`"));
+                return Err(DriverConfigError::JointName { name: n.clone() });
             }
         }
         let positive = [
@@ -172,11 +173,11 @@ impl DriverConfig {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} = {v} must be a positive number"));
+                return Err(NotPositive { field: name, value: v }.into());
             }
         }
         if !(self.path_start_delay_s.is_finite() && (0.0..=10.0).contains(&self.path_start_delay_s)) {
-            return Err(format!("path_start_delay_s = {} must be in [0, 10] s", self.path_start_delay_s));
+            return Err(DriverConfigError::PathStartDelay { path_start_delay_s: self.path_start_delay_s });
         }
         for (name, v, max) in [
             ("connect_timeout_s", self.connect_timeout_s, 10.0),
@@ -187,20 +188,42 @@ impl DriverConfig {
             ("stop_answer_s", self.stop_answer_s, 1.0),
         ] {
             if v > max {
-                return Err(format!("{name} = {v} s must be at most {max} s"));
+                return Err(DriverConfigError::TooLong { field: name, value_s: v, max_s: max });
             }
         }
-        if self.enable_reply_timeout_s < 20.0 {
-            return Err(format!(
-                "enable_reply_timeout_s = {} s must be at least 20 s (START_TRAJ_MODE may take three 5 s waits on the controller)",
-                self.enable_reply_timeout_s
-            ));
+        if self.enable_reply_timeout_s < MIN_ENABLE_REPLY_TIMEOUT_S {
+            return Err(DriverConfigError::EnableTooShort { enable_reply_timeout_s: self.enable_reply_timeout_s });
         }
         if self.stream_queue_size == 0 {
-            return Err("stream_queue_size must be at least 1".into());
+            return Err(DriverConfigError::QueueSize);
         }
         Ok(())
     }
+}
+
+/// START_TRAJ_MODE's reply bound may not be shorter (s): MotoROS may wait three times 5 s.
+pub const MIN_ENABLE_REPLY_TIMEOUT_S: f64 = 20.0;
+
+/// A [`DriverConfig`] field [`DriverConfig::validate`] refuses; the message names the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DriverConfigError {
+    /// A `controller_joint_names` entry is empty or repeated.
+    #[error("controller_joint_names: empty or repeated name `{name}`")]
+    JointName { name: String },
+    #[error(transparent)]
+    NotPositive(#[from] NotPositive),
+    #[error("path_start_delay_s = {path_start_delay_s} must be in [0, 10] s")]
+    PathStartDelay { path_start_delay_s: f64 },
+    /// A timeout or bound (s) above its maximum `max_s`.
+    #[error("{field} = {value_s} s must be at most {max_s} s")]
+    TooLong { field: &'static str, value_s: f64, max_s: f64 },
+    #[error(
+        "enable_reply_timeout_s = {enable_reply_timeout_s} s must be at least {min} s (START_TRAJ_MODE may take three 5 s waits on the controller)",
+        min = MIN_ENABLE_REPLY_TIMEOUT_S
+    )]
+    EnableTooShort { enable_reply_timeout_s: f64 },
+    #[error("stream_queue_size must be at least 1")]
+    QueueSize,
 }
 
 /// What became of a command from ROS.
@@ -385,7 +408,11 @@ pub struct Driver {
 impl Driver {
     /// A driver that connects through `connector` (the first attempt at the first
     /// [`Driver::pump`] or command). `peer` names the controller's motion port for messages.
-    pub fn new(config: DriverConfig, peer: impl Into<String>, connector: Connector) -> Result<Driver, String> {
+    pub fn new(
+        config: DriverConfig,
+        peer: impl Into<String>,
+        connector: Connector,
+    ) -> Result<Driver, DriverConfigError> {
         config.validate()?;
         let streamer = PointStreamer::new(config.stream_queue_size, config.stream_timeout_s);
         let backoff = Backoff::new(config.reconnect_initial_s, config.reconnect_max_s);
@@ -947,7 +974,7 @@ impl Driver {
         }
         let order = match joint_order(&traj.joint_names, &self.config.joint_names) {
             Ok(o) => o,
-            Err(e) => return Outcome::Rejected(e),
+            Err(e) => return Outcome::Rejected(e.to_string()),
         };
         if self.state().route == Route::Path {
             self.stop_motion(now_s);
@@ -988,7 +1015,7 @@ impl Driver {
                 self.stop_motion(now_s);
                 return Outcome::Stopped(format!("{e}; streaming stopped"));
             }
-            return Outcome::Rejected(e);
+            return Outcome::Rejected(e.to_string());
         }
         let mut s = self.state();
         s.streamer.check_timeout(now_s);
@@ -1055,7 +1082,7 @@ impl Driver {
             self.config.path_start_tolerance_rad,
         ) {
             Ok(p) => p,
-            Err(e) => return Outcome::Rejected(e),
+            Err(e) => return Outcome::Rejected(e.to_string()),
         };
         match self.control(
             now_s,

@@ -764,7 +764,9 @@ fn the_enable_reply_bound_covers_the_controllers_worst_case() {
     assert!(enable.2 >= 20.0, "START_TRAJ_MODE awaited {} s", enable.2);
     let chain = Chain::motomini().unwrap();
     let short = DriverConfig { enable_reply_timeout_s: 12.0, ..DriverConfig::motomini(chain.limits().clone()) };
-    assert!(short.validate().unwrap_err().contains("enable_reply_timeout_s = 12 s must be at least 20 s"));
+    let e = short.validate().unwrap_err();
+    assert_eq!(e, DriverConfigError::EnableTooShort { enable_reply_timeout_s: 12.0 });
+    assert!(e.to_string().contains("enable_reply_timeout_s = 12 s must be at least 20 s"), "{e}");
     // No reply at all: named, and the connection is not used again.
     fault(&script, When::Command(Command::START_TRAJ_MODE), Fault::NoReply, 1);
     let (ok, text) = b.driver.enable(b.now());
@@ -986,4 +988,32 @@ fn tcp_a_closed_connection_is_remade_at_once_with_stop_motion_first() {
         std::thread::sleep(Duration::from_millis(5));
     }
     assert_eq!(*firsts.lock().unwrap(), ["STOP_MOTION", "STOP_MOTION"], "{seen:?} {:?}", d.take_events());
+}
+
+#[test]
+fn a_bad_driver_config_field_is_named() {
+    let chain = Chain::motomini().unwrap();
+    let d = DriverConfig::motomini(chain.limits().clone());
+    assert_eq!(d.validate(), Ok(()));
+    let e = DriverConfig { connect_timeout_s: 0.0, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, DriverConfigError::NotPositive(NotPositive { field: "connect_timeout_s", value: 0.0 }));
+    assert_eq!(e.to_string(), "connect_timeout_s = 0 must be a positive number");
+    let e = DriverConfig { stop_answer_s: 1.5, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, DriverConfigError::TooLong { field: "stop_answer_s", value_s: 1.5, max_s: 1.0 });
+    assert_eq!(e.to_string(), "stop_answer_s = 1.5 s must be at most 1 s");
+    let e = DriverConfig { path_start_delay_s: -1.0, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e.to_string(), "path_start_delay_s = -1 must be in [0, 10] s");
+    let mut names = d.joint_names.clone();
+    names[5] = names[0].clone();
+    let e = DriverConfig { joint_names: names, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, DriverConfigError::JointName { name: "joint_1_s".into() });
+    assert_eq!(e.to_string(), "controller_joint_names: empty or repeated name `joint_1_s`");
+    let e = DriverConfig { stream_queue_size: 0, ..d.clone() }.validate().unwrap_err();
+    assert_eq!(e, DriverConfigError::QueueSize);
+    let connector: Connector = Box::new(|_| Err(LinkError::Closed { peer: "nowhere".into() }));
+    let bad = DriverConfig { busy_retry_s: f64::NAN, ..d };
+    assert!(matches!(
+        Driver::new(bad, "nowhere", connector).err(),
+        Some(DriverConfigError::NotPositive(NotPositive { field: "busy_retry_s", .. }))
+    ));
 }

@@ -28,23 +28,33 @@ pub struct JointPoint {
     pub time_from_start_s: f64,
 }
 
+/// Why a trajectory's `joint_names` do not map onto the controller's joints.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum JointNamesError {
+    /// Not `DOF` names; `controller` lists the controller's joints.
+    #[error("joint_names has {given} names, the controller has {DOF} ({})", .controller.join(" "))]
+    Count { given: usize, controller: Vec<String> },
+    /// No name is the controller joint `joint`; `names` is the message's list.
+    #[error("joint_names [{}] lacks controller joint `{joint}`", .names.join(" "))]
+    Missing { names: Vec<String>, joint: String },
+    /// The controller joint `joint` is named more than once.
+    #[error("joint_names lists `{joint}` more than once")]
+    Repeated { joint: String },
+}
+
 /// For each controller joint, its index in `names`. Every controller joint must appear exactly
 /// once; `names` may list them in any order (the driver reorders, as the real one does).
-pub fn joint_order(names: &[String], controller: &[String; DOF]) -> Result<[usize; DOF], String> {
+pub fn joint_order(names: &[String], controller: &[String; DOF]) -> Result<[usize; DOF], JointNamesError> {
     if names.len() != DOF {
-        return Err(format!(
-            "joint_names has {} names, the controller has {DOF} ({})",
-            names.len(),
-            controller.join(" ")
-        ));
+        return Err(JointNamesError::Count { given: names.len(), controller: controller.to_vec() });
     }
     let mut order = [0usize; DOF];
     for (slot, wanted) in order.iter_mut().zip(controller) {
         let hits: Vec<usize> = names.iter().enumerate().filter(|(_, n)| *n == wanted).map(|(i, _)| i).collect();
         match hits.as_slice() {
             [i] => *slot = *i,
-            [] => return Err(format!("joint_names [{}] lacks controller joint `{wanted}`", names.join(" "))),
-            _ => return Err(format!("joint_names lists `{wanted}` more than once")),
+            [] => return Err(JointNamesError::Missing { names: names.to_vec(), joint: wanted.clone() }),
+            _ => return Err(JointNamesError::Repeated { joint: wanted.clone() }),
         }
     }
     Ok(order)
@@ -55,19 +65,62 @@ pub fn reorder(values: &[f64], order: &[usize; DOF]) -> Option<JointVector> {
     (values.len() == DOF).then(|| JointVector::from_fn(|i, _| values[order[i]]))
 }
 
-/// The first joint (1-based) whose position is outside its limits, with a message.
+/// A position outside its joint's limits: `joint` 1-based (as the message), position and
+/// limits in rad.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("joint {joint} position {q_rad:.5} rad outside its limits [{lower_rad:.4}, {upper_rad:.4}] rad")]
+pub struct LimitViolation {
+    pub joint: usize,
+    pub q_rad: f64,
+    pub lower_rad: f64,
+    pub upper_rad: f64,
+}
+
+/// The first joint whose position is outside its limits.
 /// Not a MotoROS rule: the mock refuses such points so the robot is never commanded outside
 /// its limits (the real controller would stop on a soft-limit alarm when reaching them).
-pub fn limit_violation(q: &JointVector, limits: &[JointLimit; DOF]) -> Option<String> {
-    limits.iter().enumerate().find(|(j, l)| !l.contains(q[*j])).map(|(j, l)| {
-        format!(
-            "joint {} position {:.5} rad outside its limits [{:.4}, {:.4}] rad",
-            j + 1,
-            q[j],
-            l.lower_rad,
-            l.upper_rad
-        )
+pub fn limit_violation(q: &JointVector, limits: &[JointLimit; DOF]) -> Option<LimitViolation> {
+    limits.iter().enumerate().find(|(j, l)| !l.contains(q[*j])).map(|(j, l)| LimitViolation {
+        joint: j + 1,
+        q_rad: q[j],
+        lower_rad: l.lower_rad,
+        upper_rad: l.upper_rad,
     })
+}
+
+/// Why [`validate_path`] refuses a `joint_path_command`: motoman_driver's messages, each
+/// beginning `Validation failed: `; `point` is the trajectory point's index.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PathError {
+    #[error("Validation failed: {0}")]
+    JointNames(#[source] JointNamesError),
+    #[error("Validation failed: Missing position data for trajectory pt {point}")]
+    MissingPositions { point: usize },
+    #[error("Validation failed: Missing velocity data for trajectory pt {point}")]
+    MissingVelocities { point: usize },
+    #[error("Validation failed: position data of trajectory pt {point} has {given} values, {DOF} required")]
+    PositionCount { point: usize, given: usize },
+    #[error("Validation failed: velocity data of trajectory pt {point} has {given} values, {DOF} required")]
+    VelocityCount { point: usize, given: usize },
+    #[error("Validation failed: non-finite value in trajectory pt {point}")]
+    NonFinite { point: usize },
+    #[error("Validation failed: Max velocity exceeded for trajectory pt {point}")]
+    MaxVelocity { point: usize },
+    #[error("Validation failed: Missing valid timestamp data for trajectory pt {point}")]
+    Timestamp { point: usize },
+    /// The point's time_from_start is not after the previous point's.
+    #[error("Validation failed: time_from_start of trajectory pt {point} is not after pt {}", .point - 1)]
+    NotAfterPrevious { point: usize },
+    #[error("Validation failed: trajectory pt {point}: {limit}")]
+    OutsideLimits {
+        point: usize,
+        #[source]
+        limit: LimitViolation,
+    },
+    #[error("Validation failed: Trajectory is empty")]
+    Empty,
+    #[error("Validation failed: Trajectory doesn't start at current position.")]
+    StartNotCurrent,
 }
 
 /// The PC-side driver's validation of a whole `joint_path_command` trajectory (motoman_driver's
@@ -79,51 +132,42 @@ pub fn validate_path(
     limits: &[JointLimit; DOF],
     current_q: &JointVector,
     start_tolerance_rad: f64,
-) -> Result<Vec<JointPoint>, String> {
-    let order = joint_order(&traj.joint_names, controller).map_err(|e| format!("Validation failed: {e}"))?;
+) -> Result<Vec<JointPoint>, PathError> {
+    let order = joint_order(&traj.joint_names, controller).map_err(PathError::JointNames)?;
     let mut points = Vec::with_capacity(traj.points.len());
     for (n, p) in traj.points.iter().enumerate() {
         if p.positions.is_empty() {
-            return Err(format!("Validation failed: Missing position data for trajectory pt {n}"));
+            return Err(PathError::MissingPositions { point: n });
         }
         if p.velocities.is_empty() {
-            return Err(format!("Validation failed: Missing velocity data for trajectory pt {n}"));
+            return Err(PathError::MissingVelocities { point: n });
         }
-        let q = reorder(&p.positions, &order).ok_or_else(|| {
-            format!(
-                "Validation failed: position data of trajectory pt {n} has {} values, {DOF} required",
-                p.positions.len()
-            )
-        })?;
-        let qd = reorder(&p.velocities, &order).ok_or_else(|| {
-            format!(
-                "Validation failed: velocity data of trajectory pt {n} has {} values, {DOF} required",
-                p.velocities.len()
-            )
-        })?;
+        let q = reorder(&p.positions, &order).ok_or(PathError::PositionCount { point: n, given: p.positions.len() })?;
+        let qd =
+            reorder(&p.velocities, &order).ok_or(PathError::VelocityCount { point: n, given: p.velocities.len() })?;
         if !q.iter().chain(qd.iter()).all(|x| x.is_finite()) || !p.time_from_start_s.is_finite() {
-            return Err(format!("Validation failed: non-finite value in trajectory pt {n}"));
+            return Err(PathError::NonFinite { point: n });
         }
         if (0..DOF).any(|j| qd[j].abs() > limits[j].velocity_rad_s) {
-            return Err(format!("Validation failed: Max velocity exceeded for trajectory pt {n}"));
+            return Err(PathError::MaxVelocity { point: n });
         }
         if n > 0 && p.time_from_start_s <= 0.0 {
-            return Err(format!("Validation failed: Missing valid timestamp data for trajectory pt {n}"));
+            return Err(PathError::Timestamp { point: n });
         }
         if n > 0 && p.time_from_start_s <= traj.points[n - 1].time_from_start_s {
             // A segment of zero or negative duration cannot be interpolated.
-            return Err(format!("Validation failed: time_from_start of trajectory pt {n} is not after pt {}", n - 1));
+            return Err(PathError::NotAfterPrevious { point: n });
         }
-        if let Some(e) = limit_violation(&q, limits) {
-            return Err(format!("Validation failed: trajectory pt {n}: {e}"));
+        if let Some(limit) = limit_violation(&q, limits) {
+            return Err(PathError::OutsideLimits { point: n, limit });
         }
         points.push(JointPoint { q, qd, time_from_start_s: p.time_from_start_s });
     }
     let Some(first) = points.first() else {
-        return Err("Validation failed: Trajectory is empty".into());
+        return Err(PathError::Empty);
     };
     if (first.q - current_q).amax() > start_tolerance_rad {
-        return Err("Validation failed: Trajectory doesn't start at current position.".into());
+        return Err(PathError::StartNotCurrent);
     }
     Ok(points)
 }
@@ -164,8 +208,18 @@ mod tests {
         let mut bad = names().to_vec();
         bad[2] = "joint_3".into();
         let e = joint_order(&bad, &names()).unwrap_err();
-        assert!(e.contains("joint_3_u"), "{e}");
-        assert!(joint_order(&bad[..5], &names()).unwrap_err().contains("5 names"));
+        assert_eq!(e, JointNamesError::Missing { names: bad.clone(), joint: "joint_3_u".into() });
+        assert_eq!(
+            e.to_string(),
+            "joint_names [joint_1_s joint_2_l joint_3 joint_4_r joint_5_b joint_6_t] lacks controller joint `joint_3_u`"
+        );
+        let e = joint_order(&bad[..5], &names()).unwrap_err();
+        assert!(matches!(e, JointNamesError::Count { given: 5, .. }), "{e:?}");
+        assert!(e.to_string().starts_with("joint_names has 5 names, the controller has 6 (joint_1_s joint_2_l"), "{e}");
+        bad[2] = "joint_2_l".into();
+        let e = joint_order(&bad, &names()).unwrap_err();
+        assert_eq!(e, JointNamesError::Repeated { joint: "joint_2_l".into() });
+        assert_eq!(e.to_string(), "joint_names lists `joint_2_l` more than once");
     }
 
     #[test]
@@ -176,7 +230,7 @@ mod tests {
         assert_eq!(validate_path(&ok, &names(), &l, &here, 1e-4).unwrap().len(), 3);
 
         let check = |t: Trajectory, want: &str| {
-            let e = validate_path(&t, &names(), &l, &here, 1e-4).unwrap_err();
+            let e = validate_path(&t, &names(), &l, &here, 1e-4).unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} lacks {want:?}");
         };
         let mut t = ok.clone();
@@ -204,5 +258,36 @@ mod tests {
         t.points[2].positions[1] = 1.6; // L upper limit 1.5707
         check(t, "outside its limits");
         check(traj(vec![]), "Trajectory is empty");
+    }
+
+    #[test]
+    fn path_errors_name_the_point_and_the_joint() {
+        let l = limits();
+        let here = JointVector::repeat(0.1);
+        let ok = traj(vec![pt(0.1, 0.0, 0.0), pt(0.2, 0.1, 1.0), pt(0.3, 0.0, 2.0)]);
+        let err = |t: &Trajectory| validate_path(t, &names(), &l, &here, 1e-4).unwrap_err();
+        let mut t = ok.clone();
+        t.points[2].time_from_start_s = 0.5;
+        assert_eq!(err(&t), PathError::NotAfterPrevious { point: 2 });
+        assert_eq!(err(&t).to_string(), "Validation failed: time_from_start of trajectory pt 2 is not after pt 1");
+        let mut t = ok.clone();
+        t.points[1].velocities.pop();
+        assert_eq!(err(&t), PathError::VelocityCount { point: 1, given: 5 });
+        let mut t = ok.clone();
+        t.points[2].positions[1] = 1.6;
+        let e = err(&t);
+        let PathError::OutsideLimits { point: 2, limit } = e.clone() else { panic!("{e:?}") };
+        assert_eq!((limit.joint, limit.q_rad), (2, 1.6));
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "Validation failed: trajectory pt 2: joint 2 position 1.60000 rad outside its limits [{:.4}, {:.4}] rad",
+                l[1].lower_rad, l[1].upper_rad
+            )
+        );
+        let mut t = ok.clone();
+        t.joint_names[0] = "s".into();
+        assert!(matches!(err(&t), PathError::JointNames(JointNamesError::Missing { .. })));
+        assert!(err(&t).to_string().starts_with("Validation failed: joint_names [s joint_2_l"));
     }
 }

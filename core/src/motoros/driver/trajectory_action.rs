@@ -57,7 +57,8 @@
 use crate::kinematics::{JointVector, DOF};
 
 use super::motoman::{Driver, Outcome};
-use super::trajectory::{joint_order, reorder, Trajectory, TrajectoryPoint};
+use super::trajectory::{joint_order, reorder, JointNamesError, Trajectory, TrajectoryPoint};
+use super::NotPositive;
 
 /// `actionlib_msgs/GoalStatus` states (values as the message defines them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -163,14 +164,14 @@ impl ActionConfig {
     }
 
     /// Checks every number; Err names it.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), NotPositive> {
         for (name, v) in [
             ("constraints/goal_threshold", self.goal_threshold_rad),
             ("feedback_timeout_s", self.feedback_timeout_s),
             ("status_keep_s", self.status_keep_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} = {v} must be a positive number"));
+                return Err(NotPositive { field: name, value: v });
             }
         }
         Ok(())
@@ -286,7 +287,7 @@ pub struct TrajectoryAction {
 }
 
 impl TrajectoryAction {
-    pub fn new(config: ActionConfig) -> Result<TrajectoryAction, String> {
+    pub fn new(config: ActionConfig) -> Result<TrajectoryAction, NotPositive> {
         config.validate()?;
         Ok(TrajectoryAction {
             config,
@@ -686,7 +687,7 @@ pub fn desired_at(traj: &Trajectory, t_s: f64) -> Option<JointVector> {
 
 /// `traj` with its joints in controller order: names replaced, and every positions / velocities
 /// vector of `DOF` values reordered (other lengths are left for the driver's validation to refuse).
-pub fn controller_order(traj: &Trajectory, controller: &[String; DOF]) -> Result<Trajectory, String> {
+pub fn controller_order(traj: &Trajectory, controller: &[String; DOF]) -> Result<Trajectory, JointNamesError> {
     let order = joint_order(&traj.joint_names, controller)?;
     let pick = |v: &Vec<f64>| reorder(v, &order).map(|x| x.as_slice().to_vec()).unwrap_or_else(|| v.clone());
     Ok(Trajectory {
@@ -1155,7 +1156,9 @@ mod tests {
     fn bad_config_is_refused_and_states_have_actionlib_codes() {
         let mut c = ActionConfig::new(names());
         c.goal_threshold_rad = f64::NAN;
-        assert!(TrajectoryAction::new(c).err().unwrap().contains("constraints/goal_threshold"));
+        let e = TrajectoryAction::new(c).err().unwrap();
+        assert_eq!(e.field, "constraints/goal_threshold");
+        assert_eq!(e.to_string(), "constraints/goal_threshold = NaN must be a positive number");
         let codes = [
             GoalState::Pending,
             GoalState::Active,
