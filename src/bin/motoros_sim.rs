@@ -20,7 +20,9 @@ use std::sync::{Arc, Mutex};
 use clap::Parser;
 
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
-use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, CONTROLLER_START_TRAJ_MODE_S};
+use motomini_dik::motoros::emulator::firmware::{
+    Firmware, FirmwareConfig, FirmwareConfigError, FirmwareError, CONTROLLER_START_TRAJ_MODE_S,
+};
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig, CONTROL_PORT};
 use motomini_dik::motoros::emulator::sim_link::Clock;
 use motomini_dik::motoros::wire::simple_message::port;
@@ -200,7 +202,9 @@ fn main() -> ExitCode {
     let clock = Clock::wall();
     let mut fw = match Firmware::new(config, q0, clock.now_s()) {
         Ok(fw) => fw,
-        Err(e) if e.starts_with("start_traj_mode_s") => return usage_error(&format!("--enable-delay-s: {e}")),
+        Err(e @ FirmwareError::Config(FirmwareConfigError::StartTrajMode(_))) => {
+            return usage_error(&format!("--enable-delay-s: {e}"))
+        }
         Err(e) => return usage_error(&format!("invalid simulation settings: {e}")),
     };
     if args.servo_on {

@@ -43,7 +43,7 @@ use std::collections::HashMap;
 
 use crate::kinematics::{Chain, JointLimit, JointVector, DOF};
 
-use super::plant::{Plant, PlantConfig};
+use super::plant::{Plant, PlantConfig, PlantConfigError};
 use crate::motoros::wire::simple_message::{
     invalid, io_address, io_result, msg_type, not_ready, valid_fields, Body, CommType, Command, JointFeedback,
     JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus,
@@ -199,30 +199,26 @@ impl FirmwareConfig {
     }
 
     /// Checks every field; Err names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), FirmwareConfigError> {
         self.plant.validate()?;
-        for (j, l) in self.limits.iter().enumerate() {
+        for (joint, l) in self.limits.iter().enumerate() {
             if !(l.lower_rad.is_finite() && l.upper_rad.is_finite() && l.lower_rad < l.upper_rad) {
-                return Err(format!("limits[{j}]: [{}, {}] rad is not a range", l.lower_rad, l.upper_rad));
+                return Err(FirmwareConfigError::LimitRange { joint, lower_rad: l.lower_rad, upper_rad: l.upper_rad });
             }
             if !(l.velocity_rad_s.is_finite() && l.velocity_rad_s > 0.0) {
-                return Err(format!("limits[{j}].velocity_rad_s = {} must be positive", l.velocity_rad_s));
+                return Err(FirmwareConfigError::LimitVelocity { joint, velocity_rad_s: l.velocity_rad_s });
             }
         }
         if self.max_speed_rad_s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(format!(
-                "max_speed_rad_s {:?}: each must be a positive number",
-                self.max_speed_rad_s.as_slice()
-            ));
+            return Err(FirmwareConfigError::MaxSpeed { max_speed_rad_s: joint_array(&self.max_speed_rad_s) });
         }
         if self.start_tolerance_rad.iter().any(|t| !(t.is_finite() && *t > 0.0 && *t < 0.1)) {
-            return Err(format!(
-                "start_tolerance_rad {:?}: each must be in (0, 0.1) rad",
-                self.start_tolerance_rad.as_slice()
-            ));
+            return Err(FirmwareConfigError::StartTolerance {
+                start_tolerance_rad: joint_array(&self.start_tolerance_rad),
+            });
         }
-        if !(1..=1_000_000).contains(&self.queue_increments) {
-            return Err(format!("queue_increments = {} must be in 1..=1000000", self.queue_increments));
+        if !(1..=MAX_QUEUE_INCREMENTS).contains(&self.queue_increments) {
+            return Err(FirmwareConfigError::QueueIncrements { queue_increments: self.queue_increments });
         }
         check_start_traj_mode_s(self.start_traj_mode_s)?;
         Ok(())
@@ -234,12 +230,66 @@ impl FirmwareConfig {
     }
 }
 
-fn check_start_traj_mode_s(s: f64) -> Result<(), String> {
+fn check_start_traj_mode_s(s: f64) -> Result<(), StartTrajModeError> {
     if s.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&s) {
         Ok(())
     } else {
-        Err(format!("start_traj_mode_s = {s} must be seconds in [0, {MAX_START_TRAJ_MODE_S}]"))
+        Err(StartTrajModeError { start_traj_mode_s: s })
     }
+}
+
+/// The largest `queue_increments` accepted.
+const MAX_QUEUE_INCREMENTS: usize = 1_000_000;
+
+/// A vector's values in joint order (for error values: Debug prints them as a list).
+fn joint_array(v: &JointVector) -> [f64; DOF] {
+    std::array::from_fn(|j| v[j])
+}
+
+/// A START_TRAJ_MODE time (s) outside [0, [`MAX_START_TRAJ_MODE_S`]].
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("start_traj_mode_s = {start_traj_mode_s} must be seconds in [0, {max}]", max = MAX_START_TRAJ_MODE_S)]
+pub struct StartTrajModeError {
+    pub start_traj_mode_s: f64,
+}
+
+/// A [`FirmwareConfig`] field [`FirmwareConfig::validate`] refuses; the message names the
+/// field (`joint`: chain index, as `limits[j]`).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum FirmwareConfigError {
+    #[error(transparent)]
+    Plant(#[from] PlantConfigError),
+    #[error("limits[{joint}]: [{lower_rad}, {upper_rad}] rad is not a range")]
+    LimitRange { joint: usize, lower_rad: f64, upper_rad: f64 },
+    #[error("limits[{joint}].velocity_rad_s = {velocity_rad_s} must be positive")]
+    LimitVelocity { joint: usize, velocity_rad_s: f64 },
+    #[error("max_speed_rad_s {max_speed_rad_s:?}: each must be a positive number")]
+    MaxSpeed { max_speed_rad_s: [f64; DOF] },
+    #[error("start_tolerance_rad {start_tolerance_rad:?}: each must be in (0, 0.1) rad")]
+    StartTolerance { start_tolerance_rad: [f64; DOF] },
+    #[error("queue_increments = {queue_increments} must be in 1..={max}", max = MAX_QUEUE_INCREMENTS)]
+    QueueIncrements { queue_increments: usize },
+    #[error(transparent)]
+    StartTrajMode(#[from] StartTrajModeError),
+}
+
+/// What [`Firmware::new`] refuses: the configuration, or the start time or position
+/// (`joint`: chain index, as `q0[j]`).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum FirmwareError {
+    #[error(transparent)]
+    Config(#[from] FirmwareConfigError),
+    #[error("t0_s = {t0_s} must be finite")]
+    StartTime { t0_s: f64 },
+    #[error("q0[{joint}] = {q_rad} rad is outside [{lower_rad}, {upper_rad}]")]
+    StartPosition { joint: usize, q_rad: f64, lower_rad: f64, upper_rad: f64 },
+}
+
+/// A feedback offset [`Firmware::set_feedback_offset`] refuses (rad, joint order).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("feedback offset {offset_rad:?}: each must be finite and below 0.1 rad")]
+pub struct FeedbackOffsetError {
+    pub offset_rad: [f64; DOF],
 }
 
 /// What the motion port does with one received message.
@@ -328,14 +378,19 @@ pub struct Firmware {
 impl Firmware {
     /// A controller at power-up: servos OFF, REMOTE and PLAY on, no alarm, INIT_ROS not started,
     /// the arm at rest at `q0` (rad, finite, within the limits) at time `t0_s`.
-    pub fn new(config: FirmwareConfig, q0: JointVector, t0_s: f64) -> Result<Firmware, String> {
+    pub fn new(config: FirmwareConfig, q0: JointVector, t0_s: f64) -> Result<Firmware, FirmwareError> {
         config.validate()?;
         if !t0_s.is_finite() {
-            return Err(format!("t0_s = {t0_s} must be finite"));
+            return Err(FirmwareError::StartTime { t0_s });
         }
-        for (j, (q, l)) in q0.iter().zip(&config.limits).enumerate() {
+        for (joint, (q, l)) in q0.iter().zip(&config.limits).enumerate() {
             if !(q.is_finite() && l.contains(*q)) {
-                return Err(format!("q0[{j}] = {q} rad is outside [{}, {}]", l.lower_rad, l.upper_rad));
+                return Err(FirmwareError::StartPosition {
+                    joint,
+                    q_rad: *q,
+                    lower_rad: l.lower_rad,
+                    upper_rad: l.upper_rad,
+                });
             }
         }
         let plant = Plant::new(config.plant.clone(), config.limits.clone(), q0, t0_s);
@@ -606,9 +661,9 @@ impl Firmware {
     /// Fault injection: publish feedback positions off the true (commanded, at rest) position
     /// by `offset_rad` (non-finite values refused). A start point computed from such feedback
     /// is what MotoROS answers with INVALID 3011.
-    pub fn set_feedback_offset(&mut self, offset_rad: JointVector) -> Result<(), String> {
+    pub fn set_feedback_offset(&mut self, offset_rad: JointVector) -> Result<(), FeedbackOffsetError> {
         if offset_rad.iter().any(|x| !(x.is_finite() && x.abs() < 0.1)) {
-            return Err(format!("feedback offset {:?}: each must be finite and below 0.1 rad", offset_rad.as_slice()));
+            return Err(FeedbackOffsetError { offset_rad: joint_array(&offset_rad) });
         }
         self.feedback_offset_rad = offset_rad;
         Ok(())
@@ -651,7 +706,7 @@ impl Firmware {
     }
 
     /// How long a later START_TRAJ_MODE takes (s, 0..=60); Err names the range.
-    pub fn set_start_traj_mode_s(&mut self, s: f64) -> Result<(), String> {
+    pub fn set_start_traj_mode_s(&mut self, s: f64) -> Result<(), StartTrajModeError> {
         check_start_traj_mode_s(s)?;
         self.config.start_traj_mode_s = s;
         Ok(())

@@ -755,13 +755,34 @@ fn single_io_is_also_accepted_on_the_motion_port() {
 fn config_validation_names_the_field_and_new_checks_q0() {
     let mut c = config();
     c.queue_increments = 0;
-    assert!(c.validate().unwrap_err().contains("queue_increments"));
+    assert_eq!(c.validate(), Err(FirmwareConfigError::QueueIncrements { queue_increments: 0 }));
+    assert_eq!(c.validate().unwrap_err().to_string(), "queue_increments = 0 must be in 1..=1000000");
     let mut c = config();
     c.max_speed_rad_s[2] = f64::NAN;
-    assert!(c.validate().unwrap_err().contains("max_speed_rad_s"));
+    let e = c.validate().unwrap_err();
+    let FirmwareConfigError::MaxSpeed { max_speed_rad_s } = e else { panic!("{e:?}") };
+    assert!(max_speed_rad_s[2].is_nan());
+    assert!(e.to_string().starts_with("max_speed_rad_s [") && e.to_string().contains(", NaN, "), "{e}");
+    let mut c = config();
+    c.limits[4].velocity_rad_s = 0.0;
+    assert_eq!(c.validate(), Err(FirmwareConfigError::LimitVelocity { joint: 4, velocity_rad_s: 0.0 }));
+    assert_eq!(c.validate().unwrap_err().to_string(), "limits[4].velocity_rad_s = 0 must be positive");
+    let mut c = config();
+    c.plant.interpolation_period_s = 0.0;
+    let e = c.validate().unwrap_err();
+    assert!(matches!(e, FirmwareConfigError::Plant(p) if p.field == "interpolation_period_s"), "{e:?}");
+    assert_eq!(e.to_string(), "interpolation_period_s = 0 is out of range");
     let mut q = q0();
     q[1] = 3.0;
-    assert!(Firmware::new(config(), q, 0.0).unwrap_err().contains("q0[1]"));
+    let e = Firmware::new(config(), q, 0.0).err().unwrap();
+    assert!(matches!(e, FirmwareError::StartPosition { joint: 1, q_rad, .. } if q_rad == 3.0), "{e:?}");
+    assert!(e.to_string().starts_with("q0[1] = 3 rad is outside ["), "{e}");
+    let e = Firmware::new(config(), q0(), f64::INFINITY).err().unwrap();
+    assert_eq!(e, FirmwareError::StartTime { t0_s: f64::INFINITY });
+    assert_eq!(e.to_string(), "t0_s = inf must be finite");
+    let e = firmware().set_feedback_offset(JointVector::new(0.0, 0.2, 0.0, 0.0, 0.0, 0.0)).unwrap_err();
+    assert_eq!(e, FeedbackOffsetError { offset_rad: [0.0, 0.2, 0.0, 0.0, 0.0, 0.0] });
+    assert_eq!(e.to_string(), "feedback offset [0.0, 0.2, 0.0, 0.0, 0.0, 0.0]: each must be finite and below 0.1 rad");
     assert_eq!(config().queue_capacity_s(), 0.8);
 }
 
@@ -1037,7 +1058,9 @@ fn start_traj_mode_takes_its_configured_time_and_the_port_is_busy_meanwhile() {
     // Already ready: SUCCESS at once (§3.1 step 2).
     assert_eq!(result(&ctrl(&mut f, 1.7, Command::START_TRAJ_MODE)), OK);
     // The time is configurable at run time, within [0, 60] s.
-    assert!(f.set_start_traj_mode_s(60.5).unwrap_err().contains("[0, 60]"));
+    let e = f.set_start_traj_mode_s(60.5).unwrap_err();
+    assert_eq!(e, StartTrajModeError { start_traj_mode_s: 60.5 });
+    assert_eq!(e.to_string(), "start_traj_mode_s = 60.5 must be seconds in [0, 60]");
     assert!(f.set_start_traj_mode_s(f64::NAN).is_err());
     f.set_start_traj_mode_s(14.0).unwrap();
     f.set_servo_power(2.0, false);
@@ -1047,7 +1070,15 @@ fn start_traj_mode_takes_its_configured_time_and_the_port_is_busy_meanwhile() {
     );
     assert!(matches!(f.motion_deferred(16.0), Some(MotionOutcome::Reply(_))));
     assert!(f.motion_ready());
-    assert!(slow_enable_config(61.0).validate().unwrap_err().contains("start_traj_mode_s"));
+    assert_eq!(
+        slow_enable_config(61.0).validate(),
+        Err(FirmwareConfigError::StartTrajMode(StartTrajModeError { start_traj_mode_s: 61.0 }))
+    );
+    // motoros_sim tells this case apart (its --enable-delay-s) by the variant.
+    assert!(matches!(
+        Firmware::new(slow_enable_config(61.0), q0(), 0.0).err(),
+        Some(FirmwareError::Config(FirmwareConfigError::StartTrajMode(_)))
+    ));
 }
 
 #[test]

@@ -58,9 +58,17 @@ impl Default for PlantConfig {
     }
 }
 
+/// A [`PlantConfig`] field outside its range (see [`PlantConfig::validate`]).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{field} = {value} is out of range")]
+pub struct PlantConfigError {
+    pub field: &'static str,
+    pub value: f64,
+}
+
 impl PlantConfig {
     /// Checks every field; Err names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), PlantConfigError> {
         let checks = [
             (
                 "interpolation_period_s",
@@ -90,7 +98,7 @@ impl PlantConfig {
         ];
         for (name, value, ok) in checks {
             if !ok || !value.is_finite() {
-                return Err(format!("{name} = {value} is out of range"));
+                return Err(PlantConfigError { field: name, value });
             }
         }
         Ok(())
@@ -428,7 +436,9 @@ mod tests {
     fn defaults_validate_and_bad_values_are_named() {
         assert!(PlantConfig::default().validate().is_ok());
         let bad = PlantConfig { transport_latency_s: -0.1, ..PlantConfig::default() };
-        assert!(bad.validate().unwrap_err().contains("transport_latency_s"));
+        let e = bad.validate().unwrap_err();
+        assert_eq!(e.field, "transport_latency_s");
+        assert!(e.to_string().starts_with("transport_latency_s = "), "{e}");
     }
 
     #[test]
