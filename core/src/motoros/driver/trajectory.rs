@@ -109,7 +109,7 @@ pub enum PathError {
     #[error("Validation failed: Missing valid timestamp data for trajectory pt {point}")]
     Timestamp { point: usize },
     /// The point's time_from_start is not after the previous point's.
-    #[error("Validation failed: time_from_start of trajectory pt {point} is not after pt {}", .point - 1)]
+    #[error("Validation failed: time_from_start of trajectory pt {point} is not after pt {}", .point.saturating_sub(1))]
     NotAfterPrevious { point: usize },
     #[error("Validation failed: trajectory pt {point}: {limit}")]
     OutsideLimits {
