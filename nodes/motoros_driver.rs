@@ -87,11 +87,9 @@ fn read_settings() -> Result<Settings, String> {
     config.connect_timeout_s = seconds("~connect_timeout_s", config.connect_timeout_s)?.as_secs_f64();
     config.point_reply_timeout_s = param_f64("~point_reply_timeout_s", config.point_reply_timeout_s)?;
     config.control_reply_timeout_s = param_f64("~control_reply_timeout_s", config.control_reply_timeout_s)?;
-    config.enable_reply_timeout_s = param_f64("~enable_timeout_s", config.enable_reply_timeout_s)?;
+    config.enable_timeout_s = param_f64("~enable_timeout_s", config.enable_timeout_s)?;
     config.disable_servos_off = params::param_bool("~disable_servos_off", config.disable_servos_off)?;
-    config
-        .validate()
-        .map_err(|e| format!("parameter ~{}", e.to_string().replace("enable_reply_timeout_s", "enable_timeout_s")))?;
+    config.validate().map_err(|e| format!("parameter ~{e}"))?;
     Ok(Settings {
         host,
         motion_port: port_param("~motion_port", port::MOTION)?,

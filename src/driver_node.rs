@@ -264,7 +264,7 @@ fn enable_services(driver: &Arc<Driver>, clock: &Clock, reporter: &Reporter) -> 
                 let (success, message) = if enable {
                     with_progress(
                         "robot_enable: waiting for START_TRAJ_MODE's reply",
-                        driver.config().enable_reply_timeout_s,
+                        driver.config().enable_timeout_s,
                         || driver.enable(clock()),
                     )
                 } else {

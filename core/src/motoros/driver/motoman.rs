@@ -3,7 +3,7 @@
 //! What motoman_driver's nodes do between ROS and the controller, over any [`MotionLink`]
 //! (TCP to a YRC1000micro, the emulator on loopback, or the in-process firmware):
 //!
-//! - `robot_enable` = START_TRAJ_MODE (its reply awaited up to `enable_reply_timeout_s`, 25 s:
+//! - `robot_enable` = START_TRAJ_MODE (its reply awaited up to `enable_timeout_s`, 25 s:
 //!   MotoROS may wait three times 5 s), `robot_disable` = STOP_MOTION then STOP_TRAJ_MODE
 //!   exactly as motoman_driver (STOP_SERVOS only with `disable_servos_off`), shutdown =
 //!   STOP_MOTION then STOP_TRAJ_MODE ([`Driver::shutdown`]), `stop_motion` = STOP_MOTION,
@@ -108,7 +108,7 @@ pub struct DriverConfig {
     /// START_TRAJ_MODE's reply bound (s): 25. MotoROS resets an alarm (<= 5 s), leaves energy
     /// saving and turns the servos on (<= 5 s), starts INIT_ROS and polls for motion-ready
     /// (<= 5 s) before it answers (§3.1).
-    pub enable_reply_timeout_s: f64,
+    pub enable_timeout_s: f64,
     /// STOP_SERVOS's reply bound (s): 6 (MotoROS waits up to 5 s for servo off, §3.1).
     pub servo_reply_timeout_s: f64,
     /// `stop_motion` answers within this, whatever the link does (s): 0.9.
@@ -135,7 +135,7 @@ impl DriverConfig {
             connect_timeout_s: 1.0,
             point_reply_timeout_s: 0.5,
             control_reply_timeout_s: 1.0,
-            enable_reply_timeout_s: 25.0,
+            enable_timeout_s: 25.0,
             servo_reply_timeout_s: 6.0,
             stop_answer_s: 0.9,
             disable_servos_off: false,
@@ -167,7 +167,7 @@ impl DriverConfig {
             ("connect_timeout_s", self.connect_timeout_s),
             ("point_reply_timeout_s", self.point_reply_timeout_s),
             ("control_reply_timeout_s", self.control_reply_timeout_s),
-            ("enable_reply_timeout_s", self.enable_reply_timeout_s),
+            ("enable_timeout_s", self.enable_timeout_s),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s),
             ("stop_answer_s", self.stop_answer_s),
         ];
@@ -183,7 +183,7 @@ impl DriverConfig {
             ("connect_timeout_s", self.connect_timeout_s, 10.0),
             ("point_reply_timeout_s", self.point_reply_timeout_s, 5.0),
             ("control_reply_timeout_s", self.control_reply_timeout_s, 10.0),
-            ("enable_reply_timeout_s", self.enable_reply_timeout_s, 120.0),
+            ("enable_timeout_s", self.enable_timeout_s, 120.0),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s, 60.0),
             ("stop_answer_s", self.stop_answer_s, 1.0),
         ] {
@@ -191,8 +191,8 @@ impl DriverConfig {
                 return Err(DriverConfigError::TooLong { field: name, value_s: v, max_s: max });
             }
         }
-        if self.enable_reply_timeout_s < MIN_ENABLE_REPLY_TIMEOUT_S {
-            return Err(DriverConfigError::EnableTooShort { enable_reply_timeout_s: self.enable_reply_timeout_s });
+        if self.enable_timeout_s < MIN_ENABLE_TIMEOUT_S {
+            return Err(DriverConfigError::EnableTooShort { enable_timeout_s: self.enable_timeout_s });
         }
         if self.stream_queue_size == 0 {
             return Err(DriverConfigError::QueueSize);
@@ -202,7 +202,7 @@ impl DriverConfig {
 }
 
 /// START_TRAJ_MODE's reply bound may not be shorter (s): MotoROS may wait three times 5 s.
-pub const MIN_ENABLE_REPLY_TIMEOUT_S: f64 = 20.0;
+pub const MIN_ENABLE_TIMEOUT_S: f64 = 20.0;
 
 /// A [`DriverConfig`] field [`DriverConfig::validate`] refuses; the message names the field.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -218,10 +218,10 @@ pub enum DriverConfigError {
     #[error("{field} = {value_s} s must be at most {max_s} s")]
     TooLong { field: &'static str, value_s: f64, max_s: f64 },
     #[error(
-        "enable_reply_timeout_s = {enable_reply_timeout_s} s must be at least {min} s (START_TRAJ_MODE may take three 5 s waits on the controller)",
-        min = MIN_ENABLE_REPLY_TIMEOUT_S
+        "enable_timeout_s = {enable_timeout_s} s must be at least {min} s (START_TRAJ_MODE may take three 5 s waits on the controller)",
+        min = MIN_ENABLE_TIMEOUT_S
     )]
-    EnableTooShort { enable_reply_timeout_s: f64 },
+    EnableTooShort { enable_timeout_s: f64 },
     #[error("stream_queue_size must be at least 1")]
     QueueSize,
 }
@@ -805,10 +805,10 @@ impl Driver {
 
     // ----- services -----
 
-    /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_reply_timeout_s`.
+    /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_timeout_s`.
     /// (success, message naming any NOT_READY subcode).
     pub fn enable(&self, now_s: f64) -> (bool, String) {
-        match self.control(now_s, Command::START_TRAJ_MODE, "START_TRAJ_MODE", self.config.enable_reply_timeout_s) {
+        match self.control(now_s, Command::START_TRAJ_MODE, "START_TRAJ_MODE", self.config.enable_timeout_s) {
             Ok(r) if r.result == ResultCode::SUCCESS => (true, "Motoman robot was successfully enabled.".into()),
             Ok(r) => {
                 let text = format!("Motoman robot could not be enabled: START_TRAJ_MODE answered {}", r.describe());

@@ -763,10 +763,10 @@ fn the_enable_reply_bound_covers_the_controllers_worst_case() {
     let enable = log.iter().find(|(_, r, _)| r == "START_TRAJ_MODE").unwrap();
     assert!(enable.2 >= 20.0, "START_TRAJ_MODE awaited {} s", enable.2);
     let chain = Chain::motomini().unwrap();
-    let short = DriverConfig { enable_reply_timeout_s: 12.0, ..DriverConfig::motomini(chain.limits().clone()) };
+    let short = DriverConfig { enable_timeout_s: 12.0, ..DriverConfig::motomini(chain.limits().clone()) };
     let e = short.validate().unwrap_err();
-    assert_eq!(e, DriverConfigError::EnableTooShort { enable_reply_timeout_s: 12.0 });
-    assert!(e.to_string().contains("enable_reply_timeout_s = 12 s must be at least 20 s"), "{e}");
+    assert_eq!(e, DriverConfigError::EnableTooShort { enable_timeout_s: 12.0 });
+    assert!(e.to_string().contains("enable_timeout_s = 12 s must be at least 20 s"), "{e}");
     // No reply at all: named, and the connection is not used again.
     fault(&script, When::Command(Command::START_TRAJ_MODE), Fault::NoReply, 1);
     let (ok, text) = b.driver.enable(b.now());
