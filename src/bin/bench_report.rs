@@ -247,29 +247,13 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
-fn run(a: Args) -> Result<(), String> {
-    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: cannot create: {e}", a.out.display()))?;
-    let chain = Chain::motomini().map_err(|e| e.to_string())?;
-    let scene = match &a.scene {
-        Some(f) => Some(Scene::read(f).map_err(|e| e.to_string())?),
-        None => None,
-    };
-    let fallback = match &a.path {
-        Some(f) => {
-            let pts = datafile::read(f).map_err(|e| e.to_string())?;
-            Some(Trajectory::from_path_points(&pts).map_err(|e| format!("{}: {e}", f.display()))?)
-        }
-        None => None,
-    };
-
-    let mut figure_links: Vec<(String, String)> = Vec::new();
+/// The planner runs' rows and paths: `TRADITIONAL_COLORS` cycle through the traditional plans.
+fn report_plans(a: &Args, scene: Option<&Scene>, rows: &mut Vec<Row>, paths: &mut Vec<Path3>) -> Result<(), String> {
     const TRADITIONAL_COLORS: [&str; 4] = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f"];
-    let mut paths: Vec<Path3> = Vec::new();
-    let mut rows: Vec<Row> = Vec::new();
     for p in &a.plans {
         let pts = datafile::read(&p.file).map_err(|e| e.to_string())?;
         let tr = Trajectory::from_path_points(&pts).map_err(|e| format!("{}: {e}", p.file.display()))?;
-        let scene = scene.as_ref().expect("checked in parse_args");
+        let scene = scene.expect("checked in parse_args");
         let clearance = tr
             .positions_m()
             .iter()
@@ -292,15 +276,53 @@ fn run(a: Args) -> Result<(), String> {
             },
         });
     }
+    Ok(())
+}
+
+/// The inputs every part of the report shares.
+struct Inputs {
+    chain: Chain,
+    scene: Option<Scene>,
+    fallback: Option<Trajectory>,
+}
+
+/// What the report collects before it writes results.md: the table's rows, the figures' links.
+#[derive(Default)]
+struct Report {
+    rows: Vec<Row>,
+    figure_links: Vec<(String, String)>,
+}
+
+/// The output directory created, the chain, the scene and the `--path` fallback plan read.
+fn read_inputs(a: &Args) -> Result<Inputs, String> {
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: cannot create: {e}", a.out.display()))?;
+    let chain = Chain::motomini().map_err(|e| e.to_string())?;
+    let scene = match &a.scene {
+        Some(f) => Some(Scene::read(f).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let fallback = match &a.path {
+        Some(f) => {
+            let pts = datafile::read(f).map_err(|e| e.to_string())?;
+            Some(Trajectory::from_path_points(&pts).map_err(|e| format!("{}: {e}", f.display()))?)
+        }
+        None => None,
+    };
+    Ok(Inputs { chain, scene, fallback })
+}
+
+/// Each tracking run analysed: its figure and series written, its row, the first `Other`
+/// run's tool path added to `paths`.
+fn report_runs(a: &Args, inputs: &Inputs, report: &mut Report, paths: &mut Vec<Path3>) -> Result<(), String> {
     for r in &a.runs {
-        let an = analyse(&r.bag, &r.label, &chain, fallback.as_ref())?;
+        let an = analyse(&r.bag, &r.label, &inputs.chain, inputs.fallback.as_ref())?;
         let stem = r.bag.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let name = slug(if stem.is_empty() { &r.label } else { &stem });
         let file = format!("tracking_{name}.svg");
         write(&a.out.join(&file), &an.figure)?;
         write(&a.out.join(format!("tracking_{name}.csv")), &an.series_csv)?;
-        figure_links.push((r.label.clone(), file));
-        rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
+        report.figure_links.push((r.label.clone(), file));
+        report.rows.push(table::tracking_row(&r.label, r.experiment, &an.metrics, an.delay.as_ref()));
         if r.experiment == Experiment::Other && !paths.iter().any(|p| p.label.starts_with("actual")) {
             paths.push(Path3 {
                 label: format!("actual tool path: {}", r.label),
@@ -309,87 +331,115 @@ fn run(a: Args) -> Result<(), String> {
             });
         }
     }
-    if let (Some(scene), false) = (&scene, paths.is_empty()) {
+    Ok(())
+}
+
+/// DIR/paths.svg, when there is a scene and at least one path.
+fn write_paths_figure(a: &Args, scene: Option<&Scene>, paths: &[Path3], report: &mut Report) -> Result<(), String> {
+    if let (Some(scene), false) = (scene, paths.is_empty()) {
         let balls: Vec<Ball> =
             scene.obstacles.iter().map(|s| Ball { center_m: s.center_m, radius_m: s.radius_m }).collect();
         let svg = figures::projections_figure(
             "Paths among the obstacles (Fig. 10), three projections at one scale",
-            &paths,
+            paths,
             &balls,
         );
         write(&a.out.join("paths.svg"), &svg)?;
-        figure_links.push(("paths".into(), "paths.svg".into()));
+        report.figure_links.push(("paths".into(), "paths.svg".into()));
     }
+    Ok(())
+}
 
-    let mut md = String::new();
-    let _ = writeln!(md, "{}", table::markdown(&rows));
+/// One sweep run's row of the markdown table and of sweep.csv.
+fn sweep_lines(s: &Sweep, an: &Analysis, md: &mut String, sweep_csv: &mut String) {
+    let m = &an.metrics;
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
+    let delay = an
+        .delay
+        .map(|d| format!("{:.3} [{:.3}, {:.3}]", d.mean_s, d.min_s, d.max_s))
+        .unwrap_or_else(|| "not matched".into());
+    let _ = writeln!(
+        md,
+        "| {:.2} | {} | {} | {} | {:.3} | {:.3} | {} (planned {:.2}) |",
+        s.latency_s,
+        s.compensation,
+        opt(an.latency_estimate_s, &|v| format!("{v:.3}")),
+        delay,
+        m.max_error_in_motion_m * 100.0,
+        m.final_error_m * 100.0,
+        opt(m.arrival_time_s, &|v| format!("{v:.2}")),
+        m.planned_duration_s
+    );
+    let num = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    let _ = writeln!(
+        sweep_csv,
+        "{},{},{},{},{},{},{},{},{}",
+        s.latency_s,
+        s.compensation,
+        num(an.latency_estimate_s),
+        num(an.delay.map(|d| d.mean_s)),
+        num(an.delay.map(|d| d.min_s)),
+        num(an.delay.map(|d| d.max_s)),
+        m.max_error_in_motion_m,
+        m.final_error_m,
+        num(m.arrival_time_s)
+    );
+}
+
+/// The latency sweep (when there is one): its table appended to `md`, DIR/latency_sweep.svg
+/// and DIR/sweep.csv written.
+fn report_sweeps(a: &Args, inputs: &Inputs, md: &mut String, report: &mut Report) -> Result<(), String> {
+    if a.sweeps.is_empty() {
+        return Ok(());
+    }
     let mut sweep_points = Vec::new();
     let mut sweep_csv = String::from("latency_s,compensation,latency_estimate_s,mean_delay_s,min_delay_s,max_delay_s,max_error_in_motion_m,final_error_m,execution_time_s\n");
-    if !a.sweeps.is_empty() {
-        let _ = writeln!(md, "Latency sweep (the mock's command-to-motion latency; the node is not told it):\n");
-        let _ = writeln!(md, "| Mock latency (s) | Compensation | Node's latency estimate (s) | Mean delay (s) [min, max] | Max error in motion (cm) | Final error (cm) | Execution time (s) |");
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
-        for s in &a.sweeps {
-            let an = analyse(
-                &s.bag,
-                &format!("latency {} s, compensation {}", s.latency_s, s.compensation),
-                &chain,
-                fallback.as_ref(),
-            )?;
-            let m = &an.metrics;
-            let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
-            let delay = an
-                .delay
-                .map(|d| format!("{:.3} [{:.3}, {:.3}]", d.mean_s, d.min_s, d.max_s))
-                .unwrap_or_else(|| "not matched".into());
-            let _ = writeln!(
-                md,
-                "| {:.2} | {} | {} | {} | {:.3} | {:.3} | {} (planned {:.2}) |",
-                s.latency_s,
-                s.compensation,
-                opt(an.latency_estimate_s, &|v| format!("{v:.3}")),
-                delay,
-                m.max_error_in_motion_m * 100.0,
-                m.final_error_m * 100.0,
-                opt(m.arrival_time_s, &|v| format!("{v:.2}")),
-                m.planned_duration_s
-            );
-            let num = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-            let _ = writeln!(
-                sweep_csv,
-                "{},{},{},{},{},{},{},{},{}",
-                s.latency_s,
-                s.compensation,
-                num(an.latency_estimate_s),
-                num(an.delay.map(|d| d.mean_s)),
-                num(an.delay.map(|d| d.min_s)),
-                num(an.delay.map(|d| d.max_s)),
-                m.max_error_in_motion_m,
-                m.final_error_m,
-                num(m.arrival_time_s)
-            );
-            sweep_points.push(SweepPoint {
-                latency_s: s.latency_s,
-                compensation: s.compensation.clone(),
-                mean_delay_s: an.delay.map(|d| d.mean_s),
-                max_error_m: m.max_error_in_motion_m,
-            });
-        }
-        md.push('\n');
-        write(
-            &a.out.join("latency_sweep.svg"),
-            &figures::latency_figure("Latency sweep: tracking delay and error vs the mock's latency", &sweep_points),
-        )?;
-        write(&a.out.join("sweep.csv"), &sweep_csv)?;
-        figure_links.push(("latency sweep".into(), "latency_sweep.svg".into()));
+    let _ = writeln!(md, "Latency sweep (the mock's command-to-motion latency; the node is not told it):\n");
+    let _ = writeln!(md, "| Mock latency (s) | Compensation | Node's latency estimate (s) | Mean delay (s) [min, max] | Max error in motion (cm) | Final error (cm) | Execution time (s) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for s in &a.sweeps {
+        let label = format!("latency {} s, compensation {}", s.latency_s, s.compensation);
+        let an = analyse(&s.bag, &label, &inputs.chain, inputs.fallback.as_ref())?;
+        sweep_lines(s, &an, md, &mut sweep_csv);
+        sweep_points.push(SweepPoint {
+            latency_s: s.latency_s,
+            compensation: s.compensation.clone(),
+            mean_delay_s: an.delay.map(|d| d.mean_s),
+            max_error_m: an.metrics.max_error_in_motion_m,
+        });
     }
+    md.push('\n');
+    write(
+        &a.out.join("latency_sweep.svg"),
+        &figures::latency_figure("Latency sweep: tracking delay and error vs the mock's latency", &sweep_points),
+    )?;
+    write(&a.out.join("sweep.csv"), &sweep_csv)?;
+    report.figure_links.push(("latency sweep".into(), "latency_sweep.svg".into()));
+    Ok(())
+}
+
+fn run(a: Args) -> Result<(), String> {
+    let inputs = read_inputs(&a)?;
+    let mut report = Report::default();
+    let mut paths: Vec<Path3> = Vec::new();
+    report_plans(&a, inputs.scene.as_ref(), &mut report.rows, &mut paths)?;
+    report_runs(&a, &inputs, &mut report, &mut paths)?;
+    write_paths_figure(&a, inputs.scene.as_ref(), &paths, &mut report)?;
+
+    let mut md = String::new();
+    let _ = writeln!(md, "{}", table::markdown(&report.rows));
+    report_sweeps(&a, &inputs, &mut md, &mut report)?;
     print!("{md}");
-    for (label, file) in &figure_links {
+    for (label, file) in &report.figure_links {
         let _ = writeln!(md, "![{label}]({file})\n");
     }
     write(&a.out.join("results.md"), &md)?;
-    write(&a.out.join("results.csv"), &table::csv(&rows))?;
-    println!("bench_report: wrote {}/results.md, results.csv and {} figures", a.out.display(), figure_links.len());
+    write(&a.out.join("results.csv"), &table::csv(&report.rows))?;
+    println!(
+        "bench_report: wrote {}/results.md, results.csv and {} figures",
+        a.out.display(),
+        report.figure_links.len()
+    );
     Ok(())
 }
 
