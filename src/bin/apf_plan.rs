@@ -38,7 +38,7 @@ use std::path::PathBuf;
 
 use clap::{CommandFactory, Parser, ValueEnum};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use motomini_dik::datafile;
 use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
@@ -46,7 +46,7 @@ use motomini_dik::dik::validity::REFERENCE_PERIOD_S;
 use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
-use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, Scene, ToolYaw, Trace};
+use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Scene, ToolYaw, Trace};
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
 
@@ -229,33 +229,22 @@ fn feasibility(
     Ok((line, timing))
 }
 
-fn run(args: &Args) -> u8 {
-    let mut scene = match Scene::read(&args.scene) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("apf_plan: {e}");
-            return 2;
-        }
-    };
-    if args.whole_arm {
-        return run_whole_arm(args, &scene);
-    }
+/// `--lambda` applied to the traditional planner's scene; `Err(2)` when λ k_att >= 1.
+fn apply_lambda(args: &Args, scene: &mut Scene) -> Result<(), u8> {
     if let (Some(l), Method::Traditional) = (args.lambda_s, args.method) {
         if l * scene.traditional.k_att >= 1.0 {
             eprintln!("apf_plan: --lambda: λ k_att = {} must be < 1", l * scene.traditional.k_att);
-            return 2;
+            return Err(2);
         }
         scene.traditional.lambda = l;
     } else if args.lambda_s.is_some() {
         eprintln!("apf_plan: note: --lambda only applies to --method traditional (modified uses eq. 13)");
     }
+    Ok(())
+}
 
-    let mut trace = Trace::default();
-    let started = Instant::now();
-    let options = PlanOptions { arm_aware: args.arm_aware, ..PlanOptions::default() };
-    let summary = planner::plan_into(&scene, args.method, &options, &mut trace);
-    let wall = started.elapsed();
-
+/// The end-effector plan's summary lines (outcome, length, clearances, oscillation, times).
+fn print_plan_summary(args: &Args, scene: &Scene, summary: &PlanSummary, trace: &Trace, wall: Duration) {
     println!("apf_plan: {} APF, scene {} (frame {})", args.method.name(), args.scene.display(), scene.frame);
     println!("  outcome:        {}", summary.outcome);
     println!("  iterations:     {}", summary.iterations);
@@ -273,17 +262,20 @@ fn run(args: &Args) -> u8 {
     }
     println!(
         "  oscillation:    {} excess distance extrema, {} direction reversals",
-        metrics::excess_oscillations(&trace, metrics::OSCILLATION_BAND_M),
-        metrics::direction_reversals(&trace)
+        metrics::excess_oscillations(trace, metrics::OSCILLATION_BAND_M),
+        metrics::direction_reversals(trace)
     );
     println!("  total time:     {:.2} s (Σ λ)", summary.total_time_s);
     println!("  planning time:  {:.1} µs (wall)", wall.as_secs_f64() * 1e6);
     if summary.escapes > 0 {
         println!("  escapes:        {} local-minimum escapes ({} steps)", summary.escapes, trace.escape_steps());
     }
+}
 
+/// `--svg DIR`: the planner's figures (a failure is reported, not fatal).
+fn write_svg_figures(args: &Args, scene: &Scene, trace: &Trace) {
     if let Some(dir) = &args.svg {
-        match motomini_dik::plot::write_figures(dir, &scene, args.method, &trace) {
+        match motomini_dik::plot::write_figures(dir, scene, args.method, trace) {
             Ok(files) => {
                 for f in files {
                     println!("  figure:         {}", f.display());
@@ -292,14 +284,88 @@ fn run(args: &Args) -> u8 {
             Err(e) => eprintln!("apf_plan: --svg {}: {e}", dir.display()),
         }
     }
+}
 
-    let code = match summary.outcome {
+/// The exit status of an end-effector plan's outcome (module doc); 0 only when it reached.
+fn outcome_code(outcome: &Outcome) -> u8 {
+    match outcome {
         Outcome::Reached => 0,
         Outcome::LocalMinimum { .. } => 3,
         Outcome::Collision { .. } => 4,
         Outcome::IterationLimit => 5,
         Outcome::ArmCollision { .. } | Outcome::Unreachable { .. } => 6,
+    }
+}
+
+/// The arm's check along the tool path: the header line, or `Err(6)` (refused, printed) when a
+/// link collides or the check fails and `--allow-arm-collision` is not given.
+fn arm_check_line(args: &Args, scene: &Scene, trace: &Trace) -> Result<String, u8> {
+    let report = match arm::check_path(scene, &trace.positions_m) {
+        Ok(report) => report,
+        Err(e) => {
+            if !args.allow_arm_collision {
+                eprintln!("apf_plan: not writing {}: {e}", args.out.display());
+                eprintln!("apf_plan: {WHOLE_ARM_HINT}");
+                return Err(6);
+            }
+            eprintln!("apf_plan: WARNING: arm check failed: {e}; writing anyway (--allow-arm-collision)");
+            return Ok(format!("WARNING: arm check failed: {e}"));
+        }
     };
+    let line = format!(
+        "arm clearance {:.2} mm (link `{}` to obstacles[{}] at point {}; capsules, IK along the path, max joint step {:.3} rad)",
+        report.min_clearance_m * 1e3,
+        arm::LINK_NAMES[report.link],
+        report.obstacle,
+        report.point,
+        report.max_joint_step_rad
+    );
+    println!("  arm:            {line}");
+    if report.min_clearance_m >= 0.0 {
+        return Ok(line);
+    }
+    let reason = format!(
+        "arm link `{}` collides with obstacles[{}] at point {} (clearance {:.2} mm)",
+        arm::LINK_NAMES[report.link],
+        report.obstacle,
+        report.point,
+        report.min_clearance_m * 1e3
+    );
+    if !args.allow_arm_collision {
+        eprintln!("apf_plan: not writing {}: {reason}", args.out.display());
+        eprintln!("apf_plan: {WHOLE_ARM_HINT}");
+        return Err(6);
+    }
+    eprintln!("apf_plan: WARNING: {reason}; writing anyway (--allow-arm-collision)");
+    Ok(format!("WARNING: {reason}; written with --allow-arm-collision"))
+}
+
+/// The end-effector plan: planned, reported, checked (arm, feasibility) and written; the exit
+/// status (module doc).
+fn run(args: &Args) -> u8 {
+    let mut scene = match Scene::read(&args.scene) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("apf_plan: {e}");
+            return 2;
+        }
+    };
+    if args.whole_arm {
+        return run_whole_arm(args, &scene);
+    }
+    if let Err(code) = apply_lambda(args, &mut scene) {
+        return code;
+    }
+
+    let mut trace = Trace::default();
+    let started = Instant::now();
+    let options = PlanOptions { arm_aware: args.arm_aware, ..PlanOptions::default() };
+    let summary = planner::plan_into(&scene, args.method, &options, &mut trace);
+    let wall = started.elapsed();
+    print_plan_summary(args, &scene, &summary, &trace, wall);
+    write_svg_figures(args, &scene, &trace);
+
+    let code = outcome_code(&summary.outcome);
     if code != 0 {
         eprintln!("apf_plan: not writing {}: {}", args.out.display(), summary.outcome);
         if code == 6 {
@@ -307,46 +373,9 @@ fn run(args: &Args) -> u8 {
         }
         return code;
     }
-
-    let arm_line = match arm::check_path(&scene, &trace.positions_m) {
-        Ok(report) => {
-            let line = format!(
-                "arm clearance {:.2} mm (link `{}` to obstacles[{}] at point {}; capsules, IK along the path, max joint step {:.3} rad)",
-                report.min_clearance_m * 1e3,
-                arm::LINK_NAMES[report.link],
-                report.obstacle,
-                report.point,
-                report.max_joint_step_rad
-            );
-            println!("  arm:            {line}");
-            if report.min_clearance_m < 0.0 {
-                let reason = format!(
-                    "arm link `{}` collides with obstacles[{}] at point {} (clearance {:.2} mm)",
-                    arm::LINK_NAMES[report.link],
-                    report.obstacle,
-                    report.point,
-                    report.min_clearance_m * 1e3
-                );
-                if !args.allow_arm_collision {
-                    eprintln!("apf_plan: not writing {}: {reason}", args.out.display());
-                    eprintln!("apf_plan: {WHOLE_ARM_HINT}");
-                    return 6;
-                }
-                eprintln!("apf_plan: WARNING: {reason}; writing anyway (--allow-arm-collision)");
-                format!("WARNING: {reason}; written with --allow-arm-collision")
-            } else {
-                line
-            }
-        }
-        Err(e) => {
-            if !args.allow_arm_collision {
-                eprintln!("apf_plan: not writing {}: {e}", args.out.display());
-                eprintln!("apf_plan: {WHOLE_ARM_HINT}");
-                return 6;
-            }
-            eprintln!("apf_plan: WARNING: arm check failed: {e}; writing anyway (--allow-arm-collision)");
-            format!("WARNING: arm check failed: {e}")
-        }
+    let arm_line = match arm_check_line(args, &scene, &trace) {
+        Ok(line) => line,
+        Err(code) => return code,
     };
 
     let points = trace.path_points();
