@@ -45,7 +45,9 @@ use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
 use motomini_dik::dik::validity::REFERENCE_PERIOD_S;
 use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
-use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions};
+use motomini_dik::planner::whole_arm::{
+    plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, WholeArmStats,
+};
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Scene, ToolYaw, Trace};
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
@@ -438,13 +440,8 @@ fn write(args: &Args, points: &[datafile::PathPoint], header: &[String]) -> u8 {
     0
 }
 
-/// `--whole-arm`: the joint-space planner, every link clear (module doc).
-fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
-    let options =
-        WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
-    let started = Instant::now();
-    let result = plan_whole_arm(scene, &options);
-    let wall = started.elapsed();
+/// The whole-arm planner's constraints line (the clearance it certifies, the tool's freedom).
+fn print_whole_arm_constraints(args: &Args, scene: &Scene, options: &WholeArmOptions) {
     let a = &scene.arm;
     let yaw = match a.tool_yaw {
         ToolYaw::Fixed => "fixed",
@@ -459,23 +456,23 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
         options.tracking_allowance_m * 1e3,
         a.tool_tilt_max_deg
     );
-    let plan = match result {
-        Ok(plan) => plan,
-        Err(e) => {
-            let code = match e {
-                WholeArmError::Option { .. }
-                | WholeArmError::Scene { .. }
-                | WholeArmError::Kinematics(_)
-                | WholeArmError::Impossible { .. } => 2,
-                WholeArmError::NoPath { .. } => 5,
-                WholeArmError::Uncertified { .. } => 6,
-                WholeArmError::NotTrackable { .. } => 7,
-            };
-            eprintln!("apf_plan: not writing {}: {e}", args.out.display());
-            return code;
-        }
-    };
-    let st = &plan.stats;
+}
+
+/// The exit status of a whole-arm planner's refusal (module doc).
+fn whole_arm_error_code(e: &WholeArmError) -> u8 {
+    match e {
+        WholeArmError::Option { .. }
+        | WholeArmError::Scene { .. }
+        | WholeArmError::Kinematics(_)
+        | WholeArmError::Impossible { .. } => 2,
+        WholeArmError::NoPath { .. } => 5,
+        WholeArmError::Uncertified { .. } => 6,
+        WholeArmError::NotTrackable { .. } => 7,
+    }
+}
+
+/// How the whole-arm path was found (the field or RRT-Connect, the attempt, the repairs).
+fn whole_arm_method(st: &WholeArmStats) -> String {
     let mut method = match st.method {
         WholeArmMethod::Field => format!("joint-space modified field ({} steps)", st.field_iterations),
         WholeArmMethod::RrtConnect => format!(
@@ -490,12 +487,22 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
     if st.repaired_segments > 0 {
         method = format!("{method}; {} written segment(s) split for the tracker's tool line", st.repaired_segments);
     }
-    let (worst, segment) = plan
-        .segment_clearance_m
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (*c, i))
-        .fold((f64::INFINITY, 0), |best, x| if x.0 < best.0 { x } else { best });
+    method
+}
+
+/// The smallest certified clearance of the plan's segments (m) and the first segment with it.
+fn worst_segment(plan: &WholeArmPlan) -> (f64, usize) {
+    plan.segment_clearance_m.iter().enumerate().map(|(i, c)| (*c, i)).fold((f64::INFINITY, 0), |best, x| {
+        if x.0 < best.0 {
+            x
+        } else {
+            best
+        }
+    })
+}
+
+/// The whole-arm plan's summary lines (method, length, clearance, tilt, times).
+fn print_whole_arm_summary(plan: &WholeArmPlan, method: &str, (worst, segment): (f64, usize), wall: Duration) {
     println!("  method:         {method}");
     println!("  path length:    {:.4} m ({} samples)", plan.path_length_m(), plan.q_rad.len());
     println!("  arm clearance:  {:.2} mm certified over the whole motion (smallest on segment {segment})", worst * 1e3);
@@ -506,11 +513,32 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
     );
     println!("  total time:     {:.2} s (Σ Δt)", plan.total_time_s());
     println!("  planning time:  {:.2} ms (wall, plan + continuous check)", wall.as_secs_f64() * 1e3);
+}
+
+/// `--whole-arm`: the joint-space planner, every link clear (module doc).
+fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
+    let options =
+        WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
+    let started = Instant::now();
+    let result = plan_whole_arm(scene, &options);
+    let wall = started.elapsed();
+    print_whole_arm_constraints(args, scene, &options);
+    let plan = match result {
+        Ok(plan) => plan,
+        Err(e) => {
+            eprintln!("apf_plan: not writing {}: {e}", args.out.display());
+            return whole_arm_error_code(&e);
+        }
+    };
+    let method = whole_arm_method(&plan.stats);
+    let (worst, segment) = worst_segment(&plan);
+    print_whole_arm_summary(&plan, &method, (worst, segment), wall);
     let points = plan.path_points();
     // From the plan's own first configuration (the one it planned from).
     let Some((feasibility_line, timing_line)) = feasibility_lines(args, scene, &points, &plan.q_rad[0]) else {
         return 7;
     };
+    let a = &scene.arm;
     let header = vec![
         format!("whole-arm path, apf_plan --scene {} --whole-arm --seed {}", args.scene.display(), options.seed),
         format!(
