@@ -540,23 +540,30 @@ fn type_is(ty: &str, suffix: &str) -> bool {
     ty.rsplit('/').next() == Some(suffix)
 }
 
-/// Reads the run in `path`; the tool path is `chain`'s forward kinematics.
-pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
-    let fail = |reason: String| BagError { file: path.to_path_buf(), reason };
-    let (msgs, damage) = read_messages_checked(path, |ty| {
-        ty == "sensor_msgs/JointState"
-            || ty == "geometry_msgs/PoseStamped"
-            || ["Reference", "TrackingError", "TrackingStatus"]
-                .iter()
-                .any(|s| type_is(ty, s) && ty.starts_with("motomini_dik/"))
-    })?;
+/// The message types a run is read from: joint states, the desired poses and the trajectory
+/// node's reference, tracking errors and status.
+fn is_run_type(ty: &str) -> bool {
+    ty == "sensor_msgs/JointState"
+        || ty == "geometry_msgs/PoseStamped"
+        || ["Reference", "TrackingError", "TrackingStatus"]
+            .iter()
+            .any(|s| type_is(ty, s) && ty.starts_with("motomini_dik/"))
+}
+
+/// The topics of `msgs` (name, type), in the order they first appear.
+fn topics_of(msgs: &[BagMessage]) -> Vec<(String, String)> {
     let mut topics: Vec<(String, String)> = Vec::new();
-    for m in &msgs {
+    for m in msgs {
         if !topics.iter().any(|(t, _)| *t == m.topic) {
             topics.push((m.topic.clone(), m.type_name.clone()));
         }
     }
-    // Joint states -> tool positions.
+    topics
+}
+
+/// The joint states' tool positions (epoch stamp s, m) by `chain`'s forward kinematics, by
+/// stamp; a repeated stamp adds nothing.
+fn tool_positions(msgs: &[BagMessage], chain: &Chain) -> Result<Vec<(f64, Vector3<f64>)>, String> {
     let names = chain.joint_names();
     let mut states: Vec<(f64, Vector3<f64>)> = Vec::new();
     for m in msgs.iter().filter(|m| m.type_name == "sensor_msgs/JointState") {
@@ -567,22 +574,24 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
         let mut q = JointVector::zeros();
         for (i, n) in names.iter().enumerate().take(DOF) {
             let Some(j) = msg_names.iter().position(|m| m == n) else {
-                return Err(fail(format!("topic {}: joint_states has no joint `{n}` (has {msg_names:?})", m.topic)));
+                return Err(format!("topic {}: joint_states has no joint `{n}` (has {msg_names:?})", m.topic));
             };
-            q[i] = *pos.get(j).ok_or_else(|| fail(format!("topic {}: fewer positions than names", m.topic)))?;
+            q[i] = *pos.get(j).ok_or_else(|| format!("topic {}: fewer positions than names", m.topic))?;
         }
         states.push((stamp, chain.forward(&q).translation.vector));
     }
-    // By stamp; a repeated stamp adds nothing.
     states.sort_by(|a, b| a.0.total_cmp(&b.0));
     states.dedup_by(|b, a| b.0 <= a.0);
-    if states.len() < 2 {
-        return Err(fail(format!("fewer than 2 joint states (topics: {topics:?})")));
-    }
-    // The reference clock.
-    // (stamp, reference time, |p_d - p|, |e_o| if the message has it)
-    let errors: Vec<(f64, f64, f64, Option<f64>)> = msgs
-        .iter()
+    Ok(states)
+}
+
+/// A `TrackingError` message: (epoch stamp s, reference time s, |p_d - p| m, |e_o| rad if the
+/// message has it).
+type ErrorSample = (f64, f64, f64, Option<f64>);
+
+/// The trajectory node's tracking errors, in bag order.
+fn tracking_errors(msgs: &[BagMessage]) -> Vec<ErrorSample> {
+    msgs.iter()
         .filter(|m| type_is(&m.type_name, "TrackingError"))
         .filter_map(|m| {
             Some((
@@ -592,45 +601,47 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
                 m.value.f64_at("orientation_norm_rad"),
             ))
         })
-        .collect();
+        .collect()
+}
+
+/// The run's t = 0 (epoch s) and where it comes from: the node's reference clock, else the
+/// first desired pose, else the first joint state (`first_state_s`).
+fn time_origin(msgs: &[BagMessage], errors: &[ErrorSample], first_state_s: f64) -> (f64, TimeOrigin) {
     let clock = errors.iter().find(|(_, r, _, _)| *r >= 0.0).map(|(s, r, _, _)| s - r);
     let first_desired = msgs
         .iter()
         .filter(|m| m.type_name == "geometry_msgs/PoseStamped" && m.topic.ends_with("desired_pose"))
         .find_map(|m| m.value.f64_at("header.stamp").filter(|s| *s > 0.0));
-    let (t0, t0_source) = match (clock, first_desired) {
+    match (clock, first_desired) {
         (Some(t), _) => (t, TimeOrigin::ReferenceClock),
         (None, Some(t)) => (t, TimeOrigin::FirstDesiredPose),
-        (None, None) => (states[0].0, TimeOrigin::FirstJointState),
+        (None, None) => (first_state_s, TimeOrigin::FirstJointState),
+    }
+}
+
+/// The plan from the first `Reference` message, if there is one.
+fn planned_path(msgs: &[BagMessage]) -> Result<Option<Trajectory>, String> {
+    let Some(m) = msgs.iter().find(|m| type_is(&m.type_name, "Reference")) else {
+        return Ok(None);
     };
-    let actual = Trajectory::new(states.iter().map(|s| s.0 - t0).collect(), states.iter().map(|s| s.1).collect())
-        .map_err(|e| fail(format!("joint states: {e}")))?;
-    let planned = match msgs.iter().find(|m| type_is(&m.type_name, "Reference")) {
-        None => None,
-        Some(m) => {
-            let pts = m.value.items_at("points").ok_or_else(|| fail("Reference without points".into()))?;
-            let mut t = Vec::with_capacity(pts.len());
-            let mut p = Vec::with_capacity(pts.len());
-            for pt in pts {
-                let (Some(ts), Some(x), Some(y), Some(z)) = (
-                    pt.f64_at("time_from_start_s"),
-                    pt.f64_at("position.x"),
-                    pt.f64_at("position.y"),
-                    pt.f64_at("position.z"),
-                ) else {
-                    return Err(fail(format!(
-                        "topic {}: a reference point lacks time_from_start_s or position",
-                        m.topic
-                    )));
-                };
-                t.push(ts);
-                p.push(Vector3::new(x, y, z));
-            }
-            Some(Trajectory::new(t, p).map_err(|e| fail(format!("topic {}: {e}", m.topic)))?)
-        }
-    };
-    let status = msgs
-        .iter()
+    let pts = m.value.items_at("points").ok_or_else(|| "Reference without points".to_string())?;
+    let mut t = Vec::with_capacity(pts.len());
+    let mut p = Vec::with_capacity(pts.len());
+    for pt in pts {
+        let (Some(ts), Some(x), Some(y), Some(z)) =
+            (pt.f64_at("time_from_start_s"), pt.f64_at("position.x"), pt.f64_at("position.y"), pt.f64_at("position.z"))
+        else {
+            return Err(format!("topic {}: a reference point lacks time_from_start_s or position", m.topic));
+        };
+        t.push(ts);
+        p.push(Vector3::new(x, y, z));
+    }
+    Ok(Some(Trajectory::new(t, p).map_err(|e| format!("topic {}: {e}", m.topic))?))
+}
+
+/// The trajectory node's status samples, times relative to `t0` (epoch s).
+fn status_samples(msgs: &[BagMessage], t0: f64) -> Vec<StatusSample> {
+    msgs.iter()
         .filter(|m| type_is(&m.type_name, "TrackingStatus"))
         .filter_map(|m| {
             Some(StatusSample {
@@ -639,19 +650,39 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
                 latency_estimate_s: m.value.f64_at("latency_estimate_s").unwrap_or(f64::NAN),
             })
         })
-        .collect();
+        .collect()
+}
+
+/// The node's reference clock (t, r) from its tracking errors, by stamp; a repeated stamp adds
+/// nothing.
+fn reference_clock(errors: &[ErrorSample], t0: f64) -> Vec<(f64, f64)> {
+    let mut c: Vec<(f64, f64)> = errors.iter().map(|(s, r, _, _)| (s - t0, *r)).collect();
+    c.sort_by(|a, b| a.0.total_cmp(&b.0));
+    c.dedup_by(|b, a| b.0 <= a.0);
+    c
+}
+
+/// Reads the run in `path`; the tool path is `chain`'s forward kinematics.
+pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
+    let fail = |reason: String| BagError { file: path.to_path_buf(), reason };
+    let (msgs, damage) = read_messages_checked(path, is_run_type)?;
+    let topics = topics_of(&msgs);
+    let states = tool_positions(&msgs, chain).map_err(fail)?;
+    if states.len() < 2 {
+        return Err(fail(format!("fewer than 2 joint states (topics: {topics:?})")));
+    }
+    let errors = tracking_errors(&msgs);
+    let (t0, t0_source) = time_origin(&msgs, &errors, states[0].0);
+    let actual = Trajectory::new(states.iter().map(|s| s.0 - t0).collect(), states.iter().map(|s| s.1).collect())
+        .map_err(|e| fail(format!("joint states: {e}")))?;
+    let planned = planned_path(&msgs).map_err(fail)?;
     Ok(BagRun {
         planned,
         actual,
         reported_error: errors.iter().map(|(s, _, e, _)| (s - t0, *e)).collect(),
         reported_orientation_error: errors.iter().filter_map(|(s, _, _, o)| o.map(|o| (s - t0, o))).collect(),
-        reference_clock: {
-            let mut c: Vec<(f64, f64)> = errors.iter().map(|(s, r, _, _)| (s - t0, *r)).collect();
-            c.sort_by(|a, b| a.0.total_cmp(&b.0));
-            c.dedup_by(|b, a| b.0 <= a.0);
-            c
-        },
-        status,
+        reference_clock: reference_clock(&errors, t0),
+        status: status_samples(&msgs, t0),
         t0_epoch_s: t0,
         t0_source,
         topics,
