@@ -164,26 +164,27 @@ fn usage_error(msg: &str) -> ExitCode {
     ExitCode::from(2)
 }
 
-fn main() -> ExitCode {
-    // roslaunch's __name:=, __log:= and remappings a:=b are not ours.
+/// The command line, roslaunch's `__name:=`, `__log:=` and remappings `a:=b` dropped (they are
+/// not ours); `--help` / `--version` print and exit 0, errors exit 2.
+fn parse_args() -> Args {
     let argv = std::env::args_os().filter(|a| !a.to_string_lossy().contains(":="));
-    let args = match Args::try_parse_from(argv) {
+    match Args::try_parse_from(argv) {
         Ok(a) => a,
-        Err(e) => {
-            // --help / --version print and exit 0; errors exit 2.
-            e.exit();
-        }
-    };
+        Err(e) => e.exit(),
+    }
+}
 
-    let chain = match &args.urdf {
+/// The arm's chain: `--urdf`'s, else the bundled MotoMINI.
+fn chain_of(args: &Args) -> Result<Chain, String> {
+    match &args.urdf {
         Some(path) => Chain::from_urdf_file(path, "base", "tool0").map_err(|e| format!("--urdf {path}: {e}")),
         None => Chain::motomini().map_err(|e| format!("the bundled MotoMINI URDF: {e}")),
-    };
-    let chain = match chain {
-        Ok(c) => c,
-        Err(e) => return usage_error(&e),
-    };
-    let mut config = FirmwareConfig::motomini(&chain);
+    }
+}
+
+/// The MotoMINI's firmware settings with the command line's plant and START_TRAJ_MODE time.
+fn firmware_config(args: &Args, chain: &Chain) -> FirmwareConfig {
+    let mut config = FirmwareConfig::motomini(chain);
     if let Some(s) = args.latency_s {
         config.plant.transport_latency_s = s;
     }
@@ -194,46 +195,53 @@ fn main() -> ExitCode {
         config.plant.position_noise_rad = x;
     }
     config.start_traj_mode_s = args.enable_delay_s;
+    config
+}
+
+/// The emulated firmware as the command line sets it up (servos, feedback offset) and its wall
+/// clock; the usage error's message when an argument is refused.
+fn firmware(args: &Args) -> Result<(Firmware, Clock), String> {
+    let chain = chain_of(args)?;
+    let config = firmware_config(args, &chain);
     let q0 = match &args.initial_positions {
         None => JointVector::from_row_slice(&PAPER_START_Q_RAD),
         Some(v) if v.len() == DOF && v.iter().all(|x| x.is_finite()) => JointVector::from_row_slice(v),
-        Some(v) => return usage_error(&format!("--initial-positions: {DOF} finite numbers expected, got {v:?}")),
+        Some(v) => return Err(format!("--initial-positions: {DOF} finite numbers expected, got {v:?}")),
     };
     let clock = Clock::wall();
     let mut fw = match Firmware::new(config, q0, clock.now_s()) {
         Ok(fw) => fw,
         Err(e @ FirmwareError::Config(FirmwareConfigError::StartTrajMode(_))) => {
-            return usage_error(&format!("--enable-delay-s: {e}"))
+            return Err(format!("--enable-delay-s: {e}"))
         }
-        Err(e) => return usage_error(&format!("invalid simulation settings: {e}")),
+        Err(e) => return Err(format!("invalid simulation settings: {e}")),
     };
     if args.servo_on {
         fw.set_servo_power(clock.now_s(), true);
     }
     if let Some(x) = args.feedback_offset_rad {
         if let Err(e) = fw.set_feedback_offset(JointVector::new(x, 0.0, 0.0, 0.0, 0.0, 0.0)) {
-            return usage_error(&format!("--feedback-offset-rad: {e}"));
+            return Err(format!("--feedback-offset-rad: {e}"));
         }
     }
-    let fw = Arc::new(Mutex::new(fw));
+    Ok((fw, clock))
+}
 
-    let server_config = ServerConfig {
+/// The server's ports from the command line.
+fn server_config(args: &Args) -> ServerConfig {
+    ServerConfig {
         address: args.address.clone(),
         motion_port: args.motion_port,
         state_port: args.state_port,
         io_port: args.io_port,
         control_port: Some(args.control_port),
         ..ServerConfig::default()
-    };
-    let events = Arc::new(|line: &str| println!("motoros_sim: {line}"));
-    let server = match Server::start_with_events(fw, clock, &server_config, events) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("motoros_sim: error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    }
+}
 
+/// Serves until SIGINT / SIGTERM, then stops the server (exit 0); 1 when the signals cannot
+/// be handled.
+fn serve_until_signal(args: &Args, server: Server) -> ExitCode {
     let (tx, rx) = mpsc::channel::<()>();
     if let Err(e) = ctrlc::set_handler(move || {
         let _ = tx.send(());
@@ -255,4 +263,21 @@ fn main() -> ExitCode {
     println!("motoros_sim: stopping");
     server.shutdown();
     ExitCode::SUCCESS
+}
+
+fn main() -> ExitCode {
+    let args = parse_args();
+    let (fw, clock) = match firmware(&args) {
+        Ok((fw, clock)) => (Arc::new(Mutex::new(fw)), clock),
+        Err(e) => return usage_error(&e),
+    };
+    let events = Arc::new(|line: &str| println!("motoros_sim: {line}"));
+    let server = match Server::start_with_events(fw, clock, &server_config(&args), events) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("motoros_sim: error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    serve_until_signal(&args, server)
 }
