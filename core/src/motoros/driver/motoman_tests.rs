@@ -27,6 +27,15 @@ fn bench() -> Bench {
     Bench { fw, clock, driver }
 }
 
+/// A bench with the driver enabled and streaming: its first point, at the arm, accepted.
+fn streaming_bench() -> (Bench, JointVector) {
+    let b = bench();
+    assert!(b.driver.enable(b.now()).0);
+    let q0 = b.q();
+    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    (b, q0)
+}
+
 impl Bench {
     fn now(&self) -> f64 {
         self.clock.now_s()
@@ -161,10 +170,7 @@ fn points_before_robot_enable_are_refused_not_ready() {
 
 #[test]
 fn busy_is_resent_until_the_firmware_takes_the_point() {
-    let b = bench();
-    assert!(b.driver.enable(b.now()).0);
-    let q0 = b.q();
-    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    let (b, q0) = streaming_bench();
     // 2 s of motion in 20 points of 0.1 s, all queued at once: more than the 0.8 s queue.
     for k in 1..=20 {
         let q = q0 + JointVector::new(0.005 * k as f64, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -179,10 +185,7 @@ fn busy_is_resent_until_the_firmware_takes_the_point() {
 
 #[test]
 fn the_21st_queued_point_stops_streaming_and_the_arm() {
-    let b = bench();
-    assert!(b.driver.enable(b.now()).0);
-    let q0 = b.q();
-    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    let (b, q0) = streaming_bench();
     for k in 1..=20 {
         assert!(b.stream(&q0, &JointVector::zeros(), 0.1 * k as f64).is_accepted());
     }
@@ -209,10 +212,7 @@ fn three_seconds_without_a_point_return_to_idle() {
 
 #[test]
 fn time_must_increase_and_limits_are_kept() {
-    let b = bench();
-    assert!(b.driver.enable(b.now()).0);
-    let q0 = b.q();
-    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    let (b, q0) = streaming_bench();
     assert!(b.stream(&q0, &JointVector::zeros(), 0.5).is_accepted());
     assert!(matches!(b.stream(&q0, &JointVector::zeros(), 0.5), Outcome::Stopped(_)));
     // A point outside the joint limits is never sent.
@@ -257,10 +257,7 @@ fn joint_path_command_is_validated_then_sent_point_by_point() {
 
 #[test]
 fn stop_motion_ends_the_stream_and_nothing_more_is_sent() {
-    let b = bench();
-    assert!(b.driver.enable(b.now()).0);
-    let q0 = b.q();
-    assert!(b.stream(&q0, &JointVector::zeros(), 0.0).is_accepted());
+    let (b, q0) = streaming_bench();
     for k in 1..=5 {
         let q = q0 + JointVector::new(0.01 * k as f64, 0.0, 0.0, 0.0, 0.0, 0.0);
         assert!(b.stream(&q, &JointVector::new(0.1, 0.0, 0.0, 0.0, 0.0, 0.0), 0.1 * k as f64).is_accepted());
