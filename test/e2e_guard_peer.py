@@ -157,6 +157,19 @@ class Guard(unittest.TestCase):
     def errors(self, since=0.0):
         return [l[3] for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
 
+    def delete_all_and_finish(self):
+        """DELETEALL on `obstacles`; then the arm resumes, reaches the goal (DONE) and the node
+        exits. Returns the time of the DELETEALL and every joint state recorded."""
+        t_clear = time.time()
+        gone = Marker()
+        gone.header = Header(frame_id="base", stamp=rospy.Time.now())
+        gone.action = Marker.DELETEALL
+        self.obstacles.publish(MarkerArray(markers=[gone]))
+        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
+        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        return t_clear, self.rec.get("joints")
+
     def test_guard(self):
         scenario = rospy.get_param("~scenario")
         wait_for(lambda: self.rec.get("joints"), 60, "joint_states")
@@ -264,15 +277,7 @@ class Guard(unittest.TestCase):
         held = [j for j in self.rec.get("joints") if j[0] > t_world + 0.5]
         self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is held")
         # 3. DELETEALL: usable again, the arm resumes and reaches the goal.
-        t_clear = time.time()
-        everything = Marker()
-        everything.header = Header(frame_id="base", stamp=rospy.Time.now())
-        everything.action = Marker.DELETEALL
-        self.obstacles.publish(MarkerArray(markers=[everything]))
-        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
-        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
-        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
-        joints = self.rec.get("joints")
+        t_clear, joints = self.delete_all_and_finish()
         worst = self.min_clearance(joints, self.spheres)
         with_cube = self.min_clearance([j for j in joints if t_live + 0.1 <= j[0] <= t_clear], [cube_bound])
         print("min whole-arm clearance: scene %.3f mm, cube bound %.3f mm" % (worst[0] * 1e3, with_cube[0] * 1e3))
@@ -379,15 +384,7 @@ class Guard(unittest.TestCase):
         held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 1.0]
         self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
         # 3. The sphere removed: the arm resumes and reaches the goal; the node ends by itself.
-        t_clear = time.time()
-        gone = Marker()
-        gone.header = Header(frame_id="base", stamp=rospy.Time.now())
-        gone.action = Marker.DELETEALL
-        self.obstacles.publish(MarkerArray(markers=[gone]))
-        wait_for(lambda: self.moving(t_clear + 0.3), 10, "the arm to resume")
-        wait_for(lambda: TrackingStatus.DONE in self.codes(t_clear), 60, "the goal (DONE)")
-        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
-        joints = self.rec.get("joints")
+        t_clear, joints = self.delete_all_and_finish()
         worst = self.min_clearance(joints, self.spheres)
         with_live = self.min_clearance([j for j in joints if t_live + 0.1 <= j[0] <= t_clear], self.spheres + [live])
         print("min whole-arm clearance (independent model): scene %.3f mm (link %s), with the live sphere %.3f mm (link %s); margin %.1f mm"
