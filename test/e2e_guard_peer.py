@@ -157,6 +157,18 @@ class Guard(unittest.TestCase):
     def errors(self, since=0.0):
         return [l[3] for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
 
+    def halted_at_live_sphere(self, t_live, wait_s, after_s):
+        """HALT_FOR_COLLISION after t_live, naming the live sphere (ns "live", id 7); wait_s later,
+        every joint state from after_s past the halt is at rest. Returns the halt status."""
+        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
+        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
+        print("halted: %s" % halt[2])
+        self.assertIn('live sphere (ns "live", id 7)', halt[2])
+        time.sleep(wait_s)
+        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + after_s]
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        return halt
+
     def delete_all_and_finish(self):
         """DELETEALL on `obstacles`; then the arm resumes, reaches the goal (DONE) and the node
         exits. Returns the time of the DELETEALL and every joint state recorded."""
@@ -253,13 +265,7 @@ class Guard(unittest.TestCase):
         bad = sphere_marker(1, [0.15, 0.0, 0.05], float("nan"))
         live, t_live = self.drop_sphere_ahead(t_move, others=[cube, bad])
         wait_for(lambda: any("markers[1]" in e and "scale.x is NaN" in e and "skipped" in e for e in self.errors(t_live)), 10, "the NaN marker refused by index and field")
-        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
-        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
-        print("halted: %s" % halt[2])
-        self.assertIn('live sphere (ns "live", id 7)', halt[2])
-        time.sleep(1.0)
-        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 0.8]
-        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        halt = self.halted_at_live_sphere(t_live, wait_s=1.0, after_s=0.8)
         at_halt = self.min_clearance([j for j in self.rec.get("joints") if j[0] >= t_live], [live])
         print("clearance to the live sphere while halted: %.3f mm (margin %.1f mm)" % (at_halt[0] * 1e3, self.margin * 1e3))
         self.assertGreaterEqual(at_halt[0], self.margin - MODEL_TOLERANCE_M)
@@ -376,13 +382,7 @@ class Guard(unittest.TestCase):
         self.assertNotIn(TrackingStatus.HALT_FOR_COLLISION, self.codes(t_bad), "an invalid message must not change the set")
         # 2. A valid sphere on the path, about 1.5 s ahead of the tool.
         live, t_live = self.drop_sphere_ahead(t_move)
-        wait_for(lambda: TrackingStatus.HALT_FOR_COLLISION in self.codes(t_live), 30, "HALT_FOR_COLLISION at the live sphere")
-        halt = [s for s in self.rec.get("statuses") if s[0] >= t_live and s[1] == TrackingStatus.HALT_FOR_COLLISION][0]
-        print("halted: %s" % halt[2])
-        self.assertIn('live sphere (ns "live", id 7)', halt[2])
-        time.sleep(1.5)
-        held = [j for j in self.rec.get("joints") if j[0] > halt[0] + 1.0]
-        self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
+        halt = self.halted_at_live_sphere(t_live, wait_s=1.5, after_s=1.0)
         # 3. The sphere removed: the arm resumes and reaches the goal; the node ends by itself.
         t_clear, joints = self.delete_all_and_finish()
         worst = self.min_clearance(joints, self.spheres)
