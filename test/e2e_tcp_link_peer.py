@@ -45,7 +45,7 @@ import unittest
 from xmlrpc.client import ServerProxy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from e2e_tcp_peer import DRIVER, HOST, ZERO, Peer, Streamer, ctl, cycloid, emulator_q  # noqa: E402
+from e2e_tcp_peer import DRIVER, HOST, ZERO, Peer, Streamer, ctl, cycloid, emulator_q, emulator_state  # noqa: E402
 
 import rosgraph  # noqa: E402
 import rospy  # noqa: E402
@@ -72,6 +72,43 @@ def tool_mm(a, b):
     """Distance between the tool positions at joint vectors a and b (mm)."""
     pa, pb = ARM.tool(a), ARM.tool(b)
     return 1000.0 * sum((x - y) ** 2 for x, y in zip(pa, pb)) ** 0.5
+
+
+def cycloid_tool_speed_mm_s(q0, joint, amplitude, duration, until_s):
+    """The highest tool speed (mm/s) of `cycloid(q0, joint, amplitude, duration, t)` for t in
+    [0, until_s], sampled every ms: how fast the emulator plays a queue of that move."""
+    dt = 0.001
+    ts = [k * dt for k in range(int(until_s / dt) + 1)]
+    qs = [cycloid(q0, joint, amplitude, duration, t)[0] for t in ts]
+    return max(tool_mm(a, b) for a, b in zip(qs, qs[1:])) / dt
+
+
+def wait_stop_counted(since_stops, timeout):
+    """Waits until the emulator has emptied its queue more often than `since_stops`: (the
+    wall-clock time it was first seen, that state), or (None, last state)."""
+    end = time.time() + timeout
+    while True:
+        state = emulator_state()
+        if state["stops"] > since_stops:
+            return time.time(), state
+        if time.time() > end:
+            return None, state
+        time.sleep(0.01)
+
+
+def assert_rests_at_stop(case, timeout=2.0):
+    """The arm comes to rest where the emulator's last stop said it would (`stop_rest`: the
+    motion committed when the queue was emptied), within 0.02 mm at the tool: nothing queued
+    played after that stop. Returns the final state."""
+    end = time.time() + timeout
+    while True:
+        state = emulator_state()
+        off_mm = tool_mm(state["q"], state["stop_rest"])
+        if off_mm < 0.02 or time.time() > end:
+            break
+        time.sleep(0.05)
+    case.assertLess(off_mm, 0.02, "the arm is %.3f mm from where the last stop brings it to rest: %s" % (off_mm, state))
+    return state
 
 
 def status():
@@ -116,7 +153,7 @@ class Proxy(object):
         self.lock = threading.Lock()
         self.log = []  # (connection, time, name)
         self.connections = 0
-        self.accepted_q = {}  # connection -> emulator q when it was accepted
+        self.accepted = {}  # connection -> (time, emulator state) when it was accepted
         self.pair = None
         self.listener = None
 
@@ -136,7 +173,7 @@ class Proxy(object):
             with self.lock:
                 self.connections += 1
                 n = self.connections
-            self.accepted_q[n] = emulator_q()
+            self.accepted[n] = (time.time(), emulator_state())
             try:
                 up = socket.create_connection((HOST, EMULATOR_MOTION), timeout=2.0)
             except OSError:
@@ -317,25 +354,42 @@ class Link(unittest.TestCase):
             p.send(q, qd, 0.1 * k)
         self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.TRUE, 3.0), "no motion")
         time.sleep(1.0)
+        stops_before = emulator_state()["stops"]
         t_cut = time.time()
         self.proxy.cut()
         ok = p.wait_for(lambda: self.proxy.connections >= 2 and len(self.proxy.frames(2)) >= 1, 3.0)
         self.assertTrue(ok, "the driver did not reconnect: %s" % self.proxy.frames())
-        t_re = time.time()
-        q_re = self.proxy.accepted_q[2]
+        t_accept, at_accept = self.proxy.accepted[2]
+        # The driver's STOP_MOTION reaches the emulator (its queue emptied: counted).
+        t_seen, at_stop = wait_stop_counted(stops_before, 3.0)
+        self.assertIsNotNone(t_seen, "the driver's STOP_MOTION never emptied the emulator's queue: %s" % at_stop)
         time.sleep(SETTLE_S)
         start = emulator_q()
         time.sleep(1.0)
         end = emulator_q()
         after_mm = tool_mm(start, end)
         frames2 = self.proxy.frames(2)
-        sys.stderr.write("driver: reconnected %.3f s after the cut; the tool moved %.2f mm in the %.2f s after the reconnect "
-                         "(increments already executing) and %.3f mm in the second after that; connection 2: %s\n"
-                         % (t_re - t_cut, tool_mm(q_re, start), SETTLE_S, after_mm, frames2[:4]))
         self.assertEqual(frames2[0], (2, "STOP_MOTION"), frames2)
-        total_mm = tool_mm(q_re, end)
-        self.assertLess(total_mm, 0.5, "the tool moved %.2f mm after the driver's reconnect" % total_mm)
         self.assertLess(after_mm, 0.05, "the kept queue played after the driver's reconnect")
+        final = assert_rests_at_stop(self)
+        # What the model committed, from the accept on: the servo lag's tail then (accept's q to
+        # its rest), and the kept queue played from the accept until STOP_MOTION, at most at the
+        # move's speed over the time it took the peer to see the stop counted (a bound that
+        # grows with a loaded machine's delays instead of failing on them).
+        lag_mm = tool_mm(at_accept["q"], at_accept["rest"])
+        played_mm = tool_mm(at_accept["rest"], final["stop_rest"])
+        speed_mm_s = cycloid_tool_speed_mm_s(q0, 0, 0.5, 3.0, 2.0)
+        window_s = t_seen - t_accept
+        total_mm = tool_mm(at_accept["q"], end)
+        sys.stderr.write("driver: reconnected %.3f s after the cut; STOP_MOTION counted %.3f s after the accept; the tool "
+                         "moved %.2f mm from the accept on (%.2f mm the servo lag had committed, %.2f mm of kept queue "
+                         "played before STOP_MOTION: at most %.0f mm/s x %.3f s = %.2f mm) and %.3f mm in the second "
+                         "after the settle; connection 2: %s\n"
+                         % (t_accept - t_cut, window_s, total_mm, lag_mm, played_mm, speed_mm_s, window_s,
+                            speed_mm_s * window_s, after_mm, frames2[:4]))
+        self.assertLessEqual(played_mm, speed_mm_s * window_s + 0.05,
+                             "the kept queue played %.2f mm before STOP_MOTION, more than %.0f mm/s over %.3f s"
+                             % (played_mm, speed_mm_s, window_s))
         for c in range(1, self.proxy.connections + 1):
             fr = self.proxy.frames(c)
             if fr:

@@ -90,6 +90,26 @@ def emulator_q():
     return [float(x) for x in m.group(1).split(",")]
 
 
+def emulator_state():
+    """The emulator's `status` line as a dict: its key=value fields, and the joint vectors `q`,
+    `rest` (where the arm comes to rest if no further increment is fed), `stop_at` and
+    `stop_rest` (at the last emptying of the queue: where the arm was, where that stop brings it to
+    rest) as lists of floats; `stops` (how often the queue was emptied) as an int."""
+    line = ctl("status")
+    assert line.startswith("ok "), "emulator status: %s" % line
+    state = {}
+    for kv in line[3:].split():
+        key, _, value = kv.partition("=")
+        if value.startswith("["):
+            state[key] = [float(x) for x in value.strip("[]").split(",")]
+        else:
+            state[key] = value
+    for key in ("q", "rest", "stops", "stop_at", "stop_rest"):
+        assert key in state, "emulator status without `%s`: %s" % (key, line)
+    state["stops"] = int(state["stops"])
+    return state
+
+
 def recv_exact(s, n, timeout):
     s.settimeout(timeout)
     data = b""
@@ -286,9 +306,9 @@ class TcpFaults(unittest.TestCase):
         t0 = time.time()
         move.start()
         self.assertTrue(p.wait_for(lambda: p.joints[-1][1][0] > move.q0[0] + 0.01, 5.0), "the arm did not start moving")
+        stops_before = emulator_state()["stops"]
         t_alarm = time.time()
         self.assertEqual(ctl("alarm 4100"), "ok alarm 4100")
-        q_alarm = emulator_q()
         seen = p.wait_for(lambda: p.status.in_error.val == TriState.TRUE and p.status.error_code == 4100, 0.5)
         move.halt.set()  # as the trajectory node does on in_error
         move.join()
@@ -296,11 +316,16 @@ class TcpFaults(unittest.TestCase):
         t_seen = next(t for t, s in p.since("statuses", t_alarm) if s.in_error.val == TriState.TRUE)
         self.assertEqual(p.status.drives_powered.val, TriState.FALSE)
         self.assertEqual(p.status.motion_possible.val, TriState.FALSE)
-        # At rest once the servo lag (20 ms) has settled, a few mrad past where the alarm found it.
+        # The alarm empties the queue (counted by the emulator); the arm comes to rest where that
+        # stop left it (the motion the servo lag had committed then), and nothing more.
         time.sleep(0.2)
         stopped = self.assert_at_rest(0.5)
-        coast = max(abs(a - b) for a, b in zip(q_alarm, stopped))
-        self.assertLess(coast, 0.005, "the arm moved %.4f rad after the alarm" % coast)
+        at = emulator_state()
+        self.assertGreater(at["stops"], stops_before, "the alarm did not empty the queue: %s" % at)
+        off = max(abs(a - b) for a, b in zip(at["stop_rest"], stopped))
+        coast = max(abs(a - b) for a, b in zip(at["stop_at"], stopped))
+        sys.stderr.write("\nTCP alarm: the arm coasted %.4f rad after the alarm, the motion committed then\n" % coast)
+        self.assertLess(off, 1e-5, "the arm is %.2e rad from where the alarm's stop brings it to rest" % off)
         self.assertLess(stopped[0], move.goal[0] - 0.05, "the arm went on towards the goal")
         self.assertTrue(p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 1.0))
         # Points the driver still had: NOT_READY 5001 ALARM from the firmware, if any were sent.

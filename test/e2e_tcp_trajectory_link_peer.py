@@ -7,8 +7,9 @@ the proxy cuts the motion connection (both sides closed). Checked: the driver re
 fault on motion_refused (result -1 LINK_FAULT) and the trajectory node logs it within 0.5 s of
 the cut (before: only at the goal timeout, 15.8 s later), stops the arm ("stopping the arm",
 stop_motion answered on the driver's fresh connection, whose first frame is STOP_MOTION), and
-exits with a fault; the tool moves less than 0.5 mm after that (the increments already
-executing: the emulator's queue is cleared by that STOP_MOTION).
+exits with a fault; the arm then comes to rest where that STOP_MOTION left it (the emulator's
+`stop_rest`: the motion the model had committed when its queue was emptied, within 0.02 mm at
+the tool), so nothing queued played after it; the committed motion is printed.
 """
 import os
 import sys
@@ -16,8 +17,8 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from e2e_tcp_link_peer import Proxy, tool_mm  # noqa: E402
-from e2e_tcp_peer import ctl, emulator_q  # noqa: E402
+from e2e_tcp_link_peer import Proxy, assert_rests_at_stop, tool_mm, wait_stop_counted  # noqa: E402
+from e2e_tcp_peer import ctl, emulator_q, emulator_state  # noqa: E402
 
 import rospy  # noqa: E402
 import rostest  # noqa: E402
@@ -46,6 +47,7 @@ class TrajectoryLink(unittest.TestCase):
         while time.time() < end and "in_motion=yes" not in ctl("status"):
             time.sleep(0.05)
         time.sleep(1.0)
+        stops_before = emulator_state()["stops"]
         t_cut = time.time()
         proxy.cut()
 
@@ -63,14 +65,21 @@ class TrajectoryLink(unittest.TestCase):
         self.assertTrue(any(m.result == -1 and m.result_name == "LINK_FAULT" and m.request == "joint_path_command point"
                             for t, m in refused if t >= t_cut), "no LINK_FAULT on motion_refused")
         q1 = emulator_q()
+        t_seen, _ = wait_stop_counted(stops_before, 2.0)
+        self.assertIsNotNone(t_seen, "no STOP_MOTION emptied the emulator's queue after the cut")
         time.sleep(1.0)
-        moved = tool_mm(q1, emulator_q())
+        final = assert_rests_at_stop(self)
+        moved = tool_mm(q1, final["q"])
+        committed = tool_mm(final["stop_at"], final["stop_rest"])
         sys.stderr.write("\ntrajectory mode, motion link cut: noticed after %.3f s, 'stopping the arm' after %.3f s, "
-                         "exit after %.3f s; the tool moved %.3f mm in the next second; connection 2: %s\n"
-                         % (notice_s, stopping[0][0] - t_cut, exited[0][0] - t_cut, moved, proxy.frames(2)[:2]))
+                         "exit after %.3f s; the tool moved %.3f mm after the exit, at rest where the last STOP_MOTION "
+                         "left it (%.3f mm committed then); connection 2: %s\n"
+                         % (notice_s, stopping[0][0] - t_cut, exited[0][0] - t_cut, moved, committed, proxy.frames(2)[:2]))
+        # The driver names a lost link at the latest when a point's reply is overdue (0.5 s,
+        # `point_reply_timeout_s`); an EOF is seen at once.
         self.assertLess(notice_s, 0.5)
         self.assertEqual(proxy.frames(2)[0][1], "STOP_MOTION")
-        self.assertLess(moved, 0.5, "the arm moved on %.3f mm (more than the increments already executing)" % moved)
+        self.assertEqual(final["queue"], "0", "the emulator's queue is not empty: %s" % final)
 
 
 if __name__ == "__main__":

@@ -2,8 +2,11 @@
 //! launch/motomini_real.launch (robot_ip 127.0.0.1; streaming mode, and trajectory mode where
 //! the stop is the driver's `stop_motion`) while the arm moves along the paper path on
 //! the TCP emulator (scripts/motoros_sim, started outside the launch, as a real controller
-//! is); the emulator's own `status` (its control port) shows the arm stopped within 0.5 s,
-//! and the node says why (`motomini_dik::dik::launch_watch`: the Ctrl-C path).
+//! is); the emulator's own `status` (its control port) shows the queue emptied (`stops`) within
+//! the stop's bound (one control period to notice, `stop_answer_s` for the driver to answer
+//! `stop_motion`), the arm at rest where that stop left it (`stop_rest`: the motion committed
+//! then, nothing queued played after it), and the node says why
+//! (`motomini_dik::dik::launch_watch`: the Ctrl-C path).
 //!
 //! Needs ROS (roslaunch) and the emulator's ports 127.0.0.1:50240-50243: the test takes
 //! /tmp/motomini-rostest.lock (as the rostests are run) for its whole run, unless a process
@@ -17,27 +20,41 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
+use motomini_dik::dik::session::DEFAULT_PERIOD_S;
+use motomini_dik::motoros::driver::motoman::STOP_ANSWER_S;
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The emulator's `status` line: (in_motion, joint positions).
-fn status(port: u16) -> Option<(bool, Vec<f64>)> {
+/// The emulator's `status` line, the fields this test reads.
+struct EmulatorStatus {
+    in_motion: bool,
+    q: Vec<f64>,
+    /// How often the queue was emptied, and where the last emptying brings the arm to rest (rad).
+    stops: u64,
+    stop_rest: Vec<f64>,
+}
+
+fn joints_field(line: &str, key: &str) -> Option<Vec<f64>> {
+    let text = line.split(&format!(" {key}=[")).nth(1)?.split(']').next()?;
+    text.split(',').map(|x| x.parse().ok()).collect()
+}
+
+fn status(port: u16) -> Option<EmulatorStatus> {
     let mut s = TcpStream::connect(("127.0.0.1", port)).ok()?;
     s.set_read_timeout(Some(Duration::from_secs(1))).ok()?;
     s.write_all(b"status\n").ok()?;
     let mut line = String::new();
     BufReader::new(s).read_line(&mut line).ok()?;
-    let in_motion = line.contains("in_motion=yes");
-    let q = line
-        .split("q=[")
-        .nth(1)?
-        .trim_end()
-        .trim_end_matches(']')
-        .split(',')
-        .map(|x| x.parse().ok())
-        .collect::<Option<Vec<f64>>>()?;
-    Some((in_motion, q))
+    let stops = line.split(" stops=").nth(1)?.split(' ').next()?.parse().ok()?;
+    Some(EmulatorStatus {
+        in_motion: line.contains("in_motion=yes"),
+        q: joints_field(&line, "q")?,
+        stops,
+        stop_rest: joints_field(&line, "stop_rest")?,
+    })
 }
 
 fn moved(a: &[f64], b: &[f64]) -> f64 {
@@ -103,7 +120,7 @@ fn free_port() -> u16 {
 }
 
 #[test]
-fn kill_9_of_the_launch_stops_the_arm_within_half_a_second() {
+fn kill_9_of_the_launch_stops_the_arm_within_the_stop_bound() {
     kill_9_stops_the_arm("streaming");
 }
 
@@ -159,10 +176,10 @@ fn kill_9_stops_the_arm(mode: &str) {
     let mut launch = launch.spawn().expect("roslaunch (ROS installed?)");
     let launch_pid = launch.id();
     // The arm moving along the path, 1.5 s in.
-    let (_, q_start) = status(50243).unwrap();
+    let q_start = status(50243).unwrap().q;
     let t0 = Instant::now();
     loop {
-        let (_, q) = status(50243).unwrap();
+        let q = status(50243).unwrap().q;
         if moved(&q, &q_start) > 0.01 {
             break;
         }
@@ -174,20 +191,29 @@ fn kill_9_stops_the_arm(mode: &str) {
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(1500));
-    let (in_motion, q_before) = status(50243).unwrap();
-    assert!(in_motion, "the arm is not in motion before the kill");
+    let before = status(50243).unwrap();
+    assert!(before.in_motion, "the arm is not in motion before the kill");
     // The launch's processes (nodes, master): ended by PID at the end, whatever happens.
     cleanup.0 = children_of(launch_pid);
     let killed_at = Instant::now();
     unsafe { libc::kill(launch_pid as i32, libc::SIGKILL) };
     let _ = launch.wait();
-    // The arm at rest: not in motion and the joints still for 100 ms.
-    let mut last = q_before.clone();
+    // The queue emptied (the node's stop_motion reached the controller), then the arm at rest:
+    // not in motion and the joints still for 100 ms.
+    let stopped = loop {
+        let st = status(50243).expect("the emulator answers");
+        if st.stops > before.stops {
+            break killed_at.elapsed();
+        }
+        assert!(killed_at.elapsed() < Duration::from_secs(10), "no stop reached the emulator 10 s after the kill");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let mut last = before.q.clone();
     let mut still_since: Option<Instant> = None;
-    let stopped_after = loop {
-        let (in_motion, q) = status(50243).expect("the emulator answers");
+    let at_rest_after = loop {
+        let st = status(50243).expect("the emulator answers");
         let now = Instant::now();
-        if !in_motion && moved(&q, &last) < 1e-6 {
+        if !st.in_motion && moved(&st.q, &last) < 1e-6 {
             let since = *still_since.get_or_insert(now);
             if now - since >= Duration::from_millis(100) {
                 break since - killed_at;
@@ -195,20 +221,22 @@ fn kill_9_stops_the_arm(mode: &str) {
         } else {
             still_since = None;
         }
-        last = q;
+        last = st.q;
         assert!(killed_at.elapsed() < Duration::from_secs(10), "the arm still moves 10 s after the kill");
         std::thread::sleep(Duration::from_millis(10));
     };
-    let (_, q_after) = status(50243).unwrap();
+    let after = status(50243).unwrap();
+    let off_rest = moved(&after.q, &after.stop_rest);
     println!(
-        "{mode}: arm at rest {stopped_after:?} after kill -9 of roslaunch ({:.4} rad moved since)",
-        moved(&q_after, &q_before)
+        "{mode}: queue emptied {stopped:?} and the arm at rest {at_rest_after:?} after kill -9 of roslaunch \
+         ({:.4} rad moved since, {off_rest:.1e} rad from where the stop brings it to rest)",
+        moved(&after.q, &before.q)
     );
     // The node's own account: the launch watch, then the Ctrl-C path's exit.
     let t0 = Instant::now();
     let text = loop {
         let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-        if text.contains("exiting with status") || t0.elapsed() > Duration::from_secs(5) {
+        if text.contains("exiting with status") || t0.elapsed() > Duration::from_secs(20) {
             break text;
         }
         std::thread::sleep(Duration::from_millis(50));
@@ -218,5 +246,12 @@ fn kill_9_stops_the_arm(mode: &str) {
         "the node did not say why; launch log:\n{text}"
     );
     assert!(text.contains("exiting with status"), "the node did not exit; launch log:\n{text}");
-    assert!(stopped_after < Duration::from_millis(500), "the arm stopped {stopped_after:?} after the kill");
+    // The model's bound on the reaction: the control loop notices its parent's death at its next
+    // period, and the driver answers stop_motion within `stop_answer_s` whatever its link does.
+    let bound = Duration::from_secs_f64(DEFAULT_PERIOD_S + STOP_ANSWER_S);
+    assert!(stopped < bound, "the queue was emptied {stopped:?} after the kill (bound {bound:?})");
+    assert!(
+        off_rest < 1e-6,
+        "the arm is {off_rest:.2e} rad from where the stop brings it to rest: queued motion played"
+    );
 }

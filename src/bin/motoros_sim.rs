@@ -100,7 +100,10 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
                         error_code, in_error, in_motion, mode, motion_possible), e.g. 7 or -1
   status                one line: servo, estop, hold, remote, play, alarm, ready, subcode, traj_mode,
                         in_motion, queue (increments), motion_connected, starting, enable_delay,
-                        init_ros, cable, reply, accept_close, wire_status, q=[6 rad]
+                        init_ros, cable, reply, accept_close, wire_status, q=[6 rad], rest=[6 rad]
+                        (where the arm comes to rest if no further increment is fed), stops (how
+                        often the queue was emptied), stop_at=[6 rad] and stop_rest=[6 rad] (the
+                        last time: where the arm was, where that stop brings it to rest)
   help";
 
 /// The emulated YRC1000micro (MotoROS 1.9 simple_message on TCP).

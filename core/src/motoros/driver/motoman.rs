@@ -58,6 +58,9 @@ pub const FIG13_PATH_START_OVERHEAD_S: f64 = 0.5;
 
 /// motoman_driver's check of a trajectory's first point against `joint_states` (rad).
 pub const PATH_START_TOLERANCE_RAD: f64 = 1e-4;
+/// How long `stop_motion` may take at the most, whatever the link does (s): the default of
+/// [`DriverConfig::stop_answer_s`].
+pub const STOP_ANSWER_S: f64 = 0.9;
 
 /// How often an idle motion link is checked for a connection the controller closed (s).
 pub const LIVENESS_PERIOD_S: f64 = 0.1;
@@ -137,7 +140,7 @@ impl DriverConfig {
             control_reply_timeout_s: 1.0,
             enable_timeout_s: 25.0,
             servo_reply_timeout_s: 6.0,
-            stop_answer_s: 0.9,
+            stop_answer_s: STOP_ANSWER_S,
             disable_servos_off: false,
         }
     }

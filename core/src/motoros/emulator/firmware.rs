@@ -331,6 +331,16 @@ struct MotionPoint {
     qd: JointVector,
 }
 
+/// The queue's emptyings so far ([`Firmware::last_stop`]): how many, and the last one's joint
+/// positions when it came and where it brings the arm to rest (rad), so that a test bounds the
+/// travel after a stop by the motion the model had committed, not by a guess.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopRecord {
+    pub count: u64,
+    pub at_q: JointVector,
+    pub rest_q: JointVector,
+}
+
 /// The simulated YRC1000micro + MotoROS 1.9.12, one control group.
 #[derive(Clone, Debug)]
 pub struct Firmware {
@@ -373,6 +383,7 @@ pub struct Firmware {
     reply_mode: ReplyMode,
     /// Raw ROBOT_STATUS values sent instead of the real ones, per [`StatusField::ALL`] slot.
     wire_status: [Option<i32>; 7],
+    stops: StopRecord,
 }
 
 impl Firmware {
@@ -419,6 +430,7 @@ impl Firmware {
             deferred: None,
             reply_mode: ReplyMode::Normal,
             wire_status: [None; 7],
+            stops: StopRecord { count: 0, at_q: q0, rest_q: q0 },
         })
         .map(|mut fw| {
             // No motion connection yet: no increment task.
@@ -433,6 +445,11 @@ impl Firmware {
     /// The simulated arm (noise-free truth), for tests and diagnostics.
     pub fn plant(&self) -> &Plant {
         &self.plant
+    }
+    /// How often the queue was emptied (STOP_MOTION, a stop condition), where the arm was at the
+    /// last time and where that stop brings it to rest: the motion committed when it came.
+    pub fn last_stop(&self) -> &StopRecord {
+        &self.stops
     }
     /// Firmware time (s): the latest `now_s` seen.
     pub fn time_s(&self) -> f64 {
@@ -570,10 +587,15 @@ impl Firmware {
         }
     }
 
-    /// Empties the queue and drops the pending point (§4.6 step 3); the command holds.
+    /// Empties the queue and drops the pending point (§4.6 step 3); the command holds. Counted,
+    /// with where the arm was and where it comes to rest ([`Firmware::last_stop`]).
     fn clear_queue(&mut self) {
+        let at_q = self.plant.q();
         self.plant.stop();
         self.pending = false;
+        self.stops.count += 1;
+        self.stops.at_q = at_q;
+        self.stops.rest_q = self.plant.rest_q();
     }
 
     /// A status change that stops the job: queue emptied (§4.6), INIT_ROS ends (also one

@@ -190,6 +190,12 @@ impl Plant {
     pub fn commanded_q(&self) -> JointVector {
         self.cmd_q
     }
+    /// Where the axes come to rest if no further increment is fed (rad): the motion already
+    /// committed past the queue. With the first-order servo lag after the interpolator, that is
+    /// the interpolator's output, which the axes approach exponentially.
+    pub fn rest_q(&self) -> JointVector {
+        self.cmd_q
+    }
 
     /// Measured position and velocity: actual plus the configured noise.
     pub fn measure(&mut self) -> (JointVector, JointVector) {

@@ -58,7 +58,7 @@
 //! | `reply bad-header\|none\|normal` | each motion reply from now on: comm_type 3 with reply_code 0 / not sent / normal ([`super::firmware::ReplyMode`]) |
 //! | `accept-close on\|off` | the motion and state ports accept each connection and close it at once (logged 1st, 8th, 16th, ... time) |
 //! | `wire-status <field> <int32>` / `wire-status clear` | send a raw value for a ROBOT_STATUS field (drives_powered, e_stopped, error_code, in_error, in_motion, mode, motion_possible) |
-//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..]` (`queue` in increments) |
+//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..] rest=[..6 rad..] stops=0 stop_at=[..6 rad..] stop_rest=[..6 rad..]` (`queue` in increments; `rest`: where the arm comes to rest if no further increment is fed; `stops`: how often the queue was emptied, `stop_at`/`stop_rest` where the arm was at the last time and where that stop brings it to rest) |
 //! | `help` | `ok commands: ...` |
 //!
 //! Nothing here panics on client input. A poisoned firmware mutex is reported once and its data
@@ -1157,12 +1157,13 @@ fn status_line(shared: &Shared, fw: &Firmware) -> String {
     let yes = |x: bool| if x { "yes" } else { "no" };
     let status = fw.robot_status();
     let input = |address: u32| fw.read_io(address).unwrap_or(0) == 1;
-    let q = fw.plant().q();
-    let q_text: Vec<String> = q.iter().map(|x| format!("{x:.6}")).collect();
+    let joints = |q: &crate::kinematics::JointVector| q.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(",");
+    let stop = fw.last_stop();
     let wire: Vec<String> = fw.wire_status().iter().map(|(f, v)| format!("{}:{v}", f.name())).collect();
     format!(
         "ok servo={} estop={} hold={} remote={} play={} alarm={} ready={} subcode={} traj_mode={} in_motion={} queue={} \
-motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} accept_close={} wire_status={} q=[{}]",
+motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} accept_close={} wire_status={} q=[{}] \
+rest=[{}] stops={} stop_at=[{}] stop_rest=[{}]",
         b(fw.servo_on()),
         b(status.e_stopped == 1),
         b(input(io_address::HOLD)),
@@ -1182,6 +1183,10 @@ motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} ac
         fw.reply_mode().name(),
         b(shared.accept_close.load(Ordering::SeqCst)),
         if wire.is_empty() { "none".to_string() } else { wire.join(",") },
-        q_text.join(","),
+        joints(&fw.plant().q()),
+        joints(&fw.plant().rest_q()),
+        stop.count,
+        joints(&stop.at_q),
+        joints(&stop.rest_q),
     )
 }
