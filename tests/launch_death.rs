@@ -143,53 +143,12 @@ fn kill_9_stops_the_arm(mode: &str) {
     }
     let tmp = std::env::temp_dir().join(format!("launch_death_{mode}_{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
-    let ros_env = |c: &mut Command| {
-        c.env("ROS_PACKAGE_PATH", root())
-            .env("ROS_HOME", tmp.join("ros"))
-            .env("PATH", format!("/usr/bin:/bin:{}", std::env::var("PATH").unwrap_or_default()));
-    };
     let mut cleanup = Cleanup(Vec::new(), Vec::new());
-    let sim_log = std::fs::File::create(tmp.join("sim.log")).unwrap();
-    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim"))
-        .stdout(sim_log.try_clone().unwrap())
-        .stderr(sim_log)
-        .spawn()
-        .unwrap();
-    cleanup.1.push(sim);
-    let t0 = Instant::now();
-    while status(50243).is_none() {
-        assert!(t0.elapsed() < Duration::from_secs(10), "the emulator did not start");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let port = free_port();
+    cleanup.1.push(start_emulator(&tmp));
     let log_path: PathBuf = tmp.join("launch.log");
-    let log = std::fs::File::create(&log_path).unwrap();
-    let mut launch = Command::new("roslaunch");
-    ros_env(&mut launch);
-    launch
-        .args(["-p", &port.to_string(), "motomini_dik", "motomini_real.launch", "robot_ip:=127.0.0.1"])
-        .arg(format!("mode:={mode}"))
-        .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
-        .stdout(log.try_clone().unwrap())
-        .stderr(log)
-        .process_group(0);
-    let mut launch = launch.spawn().expect("roslaunch (ROS installed?)");
+    let mut launch = start_launch(mode, &tmp, &log_path);
     let launch_pid = launch.id();
-    // The arm moving along the path, 1.5 s in.
-    let q_start = status(50243).unwrap().q;
-    let t0 = Instant::now();
-    loop {
-        let q = status(50243).unwrap().q;
-        if moved(&q, &q_start) > 0.01 {
-            break;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(90),
-            "the arm did not move; launch log:\n{}",
-            std::fs::read_to_string(&log_path).unwrap_or_default()
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_motion(&log_path);
     std::thread::sleep(Duration::from_millis(1500));
     let before = status(50243).unwrap();
     assert!(before.in_motion, "the arm is not in motion before the kill");
@@ -198,33 +157,8 @@ fn kill_9_stops_the_arm(mode: &str) {
     let killed_at = Instant::now();
     unsafe { libc::kill(launch_pid as i32, libc::SIGKILL) };
     let _ = launch.wait();
-    // The queue emptied (the node's stop_motion reached the controller), then the arm at rest:
-    // not in motion and the joints still for 100 ms.
-    let stopped = loop {
-        let st = status(50243).expect("the emulator answers");
-        if st.stops > before.stops {
-            break killed_at.elapsed();
-        }
-        assert!(killed_at.elapsed() < Duration::from_secs(10), "no stop reached the emulator 10 s after the kill");
-        std::thread::sleep(Duration::from_millis(5));
-    };
-    let mut last = before.q.clone();
-    let mut still_since: Option<Instant> = None;
-    let at_rest_after = loop {
-        let st = status(50243).expect("the emulator answers");
-        let now = Instant::now();
-        if !st.in_motion && moved(&st.q, &last) < 1e-6 {
-            let since = *still_since.get_or_insert(now);
-            if now - since >= Duration::from_millis(100) {
-                break since - killed_at;
-            }
-        } else {
-            still_since = None;
-        }
-        last = st.q;
-        assert!(killed_at.elapsed() < Duration::from_secs(10), "the arm still moves 10 s after the kill");
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let stopped = wait_for_stop(before.stops, killed_at);
+    let at_rest_after = wait_at_rest(before.q.clone(), killed_at);
     let after = status(50243).unwrap();
     let off_rest = moved(&after.q, &after.stop_rest);
     println!(
@@ -233,14 +167,7 @@ fn kill_9_stops_the_arm(mode: &str) {
         moved(&after.q, &before.q)
     );
     // The node's own account: the launch watch, then the Ctrl-C path's exit.
-    let t0 = Instant::now();
-    let text = loop {
-        let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-        if text.contains("exiting with status") || t0.elapsed() > Duration::from_secs(20) {
-            break text;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let text = node_account(&log_path);
     assert!(
         text.contains("the launch died: parent process") && text.contains("stopping the arm"),
         "the node did not say why; launch log:\n{text}"
@@ -254,4 +181,102 @@ fn kill_9_stops_the_arm(mode: &str) {
         off_rest < 1e-6,
         "the arm is {off_rest:.2e} rad from where the stop brings it to rest: queued motion played"
     );
+}
+
+/// scripts/motoros_sim on its default ports, logging into `tmp`, once its control port answers.
+fn start_emulator(tmp: &Path) -> Child {
+    let sim_log = std::fs::File::create(tmp.join("sim.log")).unwrap();
+    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim"))
+        .stdout(sim_log.try_clone().unwrap())
+        .stderr(sim_log)
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while status(50243).is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(10), "the emulator did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    sim
+}
+
+/// roslaunch of motomini_real.launch against the emulator, on a private master, in its own
+/// process group, its output into `log_path`.
+fn start_launch(mode: &str, tmp: &Path, log_path: &Path) -> Child {
+    let port = free_port();
+    let log = std::fs::File::create(log_path).unwrap();
+    let mut launch = Command::new("roslaunch");
+    launch
+        .env("ROS_PACKAGE_PATH", root())
+        .env("ROS_HOME", tmp.join("ros"))
+        .env("PATH", format!("/usr/bin:/bin:{}", std::env::var("PATH").unwrap_or_default()))
+        .args(["-p", &port.to_string(), "motomini_dik", "motomini_real.launch", "robot_ip:=127.0.0.1"])
+        .arg(format!("mode:={mode}"))
+        .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
+        .process_group(0);
+    launch.spawn().expect("roslaunch (ROS installed?)")
+}
+
+/// Waits until the emulated arm has moved 0.01 rad from where it stood.
+fn wait_for_motion(log_path: &Path) {
+    let q_start = status(50243).unwrap().q;
+    let t0 = Instant::now();
+    loop {
+        let q = status(50243).unwrap().q;
+        if moved(&q, &q_start) > 0.01 {
+            return;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(90),
+            "the arm did not move; launch log:\n{}",
+            std::fs::read_to_string(log_path).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// How long after `killed_at` the emulator's queue was emptied more often than `stops` (the
+/// node's stop_motion reached the controller).
+fn wait_for_stop(stops: u64, killed_at: Instant) -> Duration {
+    loop {
+        let st = status(50243).expect("the emulator answers");
+        if st.stops > stops {
+            return killed_at.elapsed();
+        }
+        assert!(killed_at.elapsed() < Duration::from_secs(10), "no stop reached the emulator 10 s after the kill");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// How long after `killed_at` the arm was at rest: not in motion and the joints still for 100 ms.
+fn wait_at_rest(mut last: Vec<f64>, killed_at: Instant) -> Duration {
+    let mut still_since: Option<Instant> = None;
+    loop {
+        let st = status(50243).expect("the emulator answers");
+        let now = Instant::now();
+        if !st.in_motion && moved(&st.q, &last) < 1e-6 {
+            let since = *still_since.get_or_insert(now);
+            if now - since >= Duration::from_millis(100) {
+                return since - killed_at;
+            }
+        } else {
+            still_since = None;
+        }
+        last = st.q;
+        assert!(killed_at.elapsed() < Duration::from_secs(10), "the arm still moves 10 s after the kill");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// The launch log once the node has said it exits (or after 20 s).
+fn node_account(log_path: &Path) -> String {
+    let t0 = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(log_path).unwrap_or_default();
+        if text.contains("exiting with status") || t0.elapsed() > Duration::from_secs(20) {
+            return text;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }

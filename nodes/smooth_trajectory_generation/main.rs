@@ -221,7 +221,17 @@ fn main() {
         eprintln!("smooth_trajectory_generation: cannot reach the ROS master: {e}");
         std::process::exit(1);
     }
-    if let Err(e) = ctrlc::set_handler(|| SIGNALLED.store(true, Ordering::SeqCst)) {
+    // The kernel's parent-death signal is a SIGTERM too (`watch_launch`): a signal that comes
+    // with the parent gone is the launch's death, and is said so (the watch's poll may not come
+    // before the exit).
+    let parent = launch_watch::parent_pid();
+    if let Err(e) = ctrlc::set_handler(move || {
+        if let Some(lost) = launch_watch::LaunchWatch::new(parent).observe(launch_watch::parent_pid(), None) {
+            rosrust::ros_err!("{lost}: stopping the arm (as on SIGINT/SIGTERM)");
+            eprintln!("smooth_trajectory_generation: {lost}: stopping the arm");
+        }
+        SIGNALLED.store(true, Ordering::SeqCst)
+    }) {
         eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
         std::process::exit(1);
     }
