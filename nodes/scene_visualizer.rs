@@ -16,9 +16,9 @@
 
 use std::sync::{Arc, Mutex};
 
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{joint_vector_by_name, Chain};
-use motomini_dik::planner::Scene;
 use motomini_dik_ros::node::params::{param, param_f64};
 use motomini_dik_ros::node::shutdown;
 use motomini_dik_ros::viz::{self, PathTrace};

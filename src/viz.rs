@@ -8,7 +8,7 @@ use rosrust_msg::geometry_msgs::{Point, Pose, Quaternion, Vector3 as RosVector3}
 use rosrust_msg::std_msgs::{ColorRGBA, Header};
 use rosrust_msg::visualization_msgs::{Marker, MarkerArray};
 
-use motomini_dik::planner::Scene;
+use motomini_dik::arm::scene::Scene;
 
 /// Namespaces of the markers (RViz lists them under the MarkerArray display).
 pub const NS_OBSTACLES: &str = "obstacles";

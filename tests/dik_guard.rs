@@ -9,6 +9,11 @@ mod alloc;
 
 use std::sync::Arc;
 
+use motomini_dik::arm::model::{
+    configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M,
+};
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{
     Guard, GuardAction, GuardConfig, GuardStep, HaltReason, InvalidInput, LiveSet, LiveSphere, MarkerInput, ObstacleId,
     APPROACH_RESERVE_M, DEFAULT_SLOW_DISTANCE_M, MARKER_ADD, MARKER_SPHERE,
@@ -16,10 +21,6 @@ use motomini_dik::dik::guard::{
 use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions};
-use motomini_dik::planner::swept::{
-    configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M,
-};
-use motomini_dik::planner::{Scene, Sphere};
 use motomini_dik_ros::node::obstacles;
 use nalgebra::Vector3;
 use rosrust_msg::geometry_msgs::{Point, Pose, Vector3 as RosVector3};

@@ -6,9 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use motomini_dik::arm::feasibility::{check, FeasibilityOptions};
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
-use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::{tool_down_rotation, Chain};
 use motomini_dik::reference::Reference;
 

@@ -11,12 +11,13 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::singularity::smallest_singular_value;
 use motomini_dik::datafile;
 use motomini_dik::dik::latency::{DelayEstimator, EstimatorConfig};
 use motomini_dik::dik::law::dls_refined;
 use motomini_dik::dik::session::{SessionConfig, SessionStep, StreamingSession};
-use motomini_dik::dik::singularity::smallest_singular_value;
-use motomini_dik::dik::{JointLimiter, Tracker, TrackerConfig};
+use motomini_dik::dik::{Tracker, TrackerConfig};
 use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector};
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::{DelayedPlant, SimDriver};

@@ -22,12 +22,13 @@
 use std::hint::black_box;
 use std::sync::Arc;
 
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{
     Guard, GuardConfig, LiveSet, LiveSphere, MarkerInput, DEFAULT_MAX_LIVE_SPHERES as MAX_LIVE_SPHERES, MARKER_ADD,
     MARKER_CUBE, MARKER_SPHERE,
 };
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
-use motomini_dik::planner::{Scene, Sphere};
 use nalgebra::Vector3;
 
 #[path = "common/cpu_time.rs"]

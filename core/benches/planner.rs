@@ -12,7 +12,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
-use motomini_dik::planner::{arm, metrics, plan_into, random, Method, Outcome, PlanOptions, Scene, Trace};
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::planner::{arm, metrics, plan_into, random, Method, Outcome, PlanOptions, Trace};
 
 const SCENES: u64 = 1000;
 

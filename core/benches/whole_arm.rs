@@ -31,12 +31,15 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use motomini_dik::dik::limits::DEFAULT_JOINT_LIMIT_MARGIN_RAD;
-use motomini_dik::dik::SingularityRule;
+use motomini_dik::arm::limits::DEFAULT_JOINT_LIMIT_MARGIN_RAD;
+use motomini_dik::arm::model::{configuration_clearance, ArmModel};
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::singularity::SingularityRule;
+use motomini_dik::arm::sphere::Sphere;
+use motomini_dik::arm::swept::segment_clear;
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector, Pose};
-use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel};
+use motomini_dik::planner::random;
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan};
-use motomini_dik::planner::{random, Scene, Sphere};
 use nalgebra::Rotation3;
 
 #[path = "common/cpu_time.rs"]

@@ -5,9 +5,10 @@
 //! ROS wrappers around this library; unit tests and benchmarks use it without a ROS master.
 
 // The crate under its own name, for the test fixtures shared with the integration tests
-// (`dik::tracker_fixture`, written against `motomini_dik::`).
+// (`arm::tracker_fixture`, written against `motomini_dik::`).
 extern crate self as motomini_dik;
 
+pub mod arm;
 pub mod datafile;
 pub mod dik;
 pub mod kinematics;

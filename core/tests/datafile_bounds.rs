@@ -2,9 +2,9 @@
 //! before anything else looks at it, and the refusal of a point out of the arm's reach gives
 //! the refused sample's true distance (not the distance of a midpoint of the pass's bisection).
 
+use motomini_dik::arm::feasibility::{check, FeasibilityOptions, Problem};
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::{check, FeasibilityOptions, Problem};
-use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;
 

@@ -6,9 +6,10 @@
 mod common;
 
 use common::*;
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::dik::ahead::{joint_trajectory, AheadError, AheadTrajectory};
 use motomini_dik::dik::tracker::ONSET_RAD;
-use motomini_dik::dik::{JointLimiter, TrackerConfig, TrackerError};
+use motomini_dik::dik::{TrackerConfig, TrackerError};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::emulator::hermite::hermite;
 use motomini_dik::reference::Reference;

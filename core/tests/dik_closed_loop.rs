@@ -154,8 +154,9 @@ fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
 /// watchdog faults within half a second instead of streaming into the void.
 #[test]
 fn a_driver_that_stops_executing_is_detected() {
+    use motomini_dik::arm::limits::JointLimiter;
     use motomini_dik::dik::stream::PointClock;
-    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError, TrackerFault};
+    use motomini_dik::dik::{Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
     use motomini_dik::sim::DelayedPlant;
@@ -196,8 +197,9 @@ fn a_driver_that_stops_executing_is_detected() {
 /// although no delay estimate can ever form.
 #[test]
 fn an_arm_that_never_responds_is_detected() {
+    use motomini_dik::arm::limits::JointLimiter;
     use motomini_dik::dik::stream::PointClock;
-    use motomini_dik::dik::{JointLimiter, Tracker, TrackerError, TrackerFault};
+    use motomini_dik::dik::{Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
     let chain = Chain::motomini().unwrap();

@@ -2,9 +2,10 @@
 //! joint limits included) never make the tracking loop command a joint position outside the
 //! URDF limits or a joint velocity above them.
 
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::stream::PointClock;
-use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Tracker, TrackerConfig};
+use motomini_dik::dik::{Gains, LatencyMode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::DelayedPlant;

@@ -8,10 +8,11 @@ mod common;
 use std::f64::consts::PI;
 
 use common::*;
+use motomini_dik::arm::feasibility::{check, preflight, FeasibilityOptions, Preflight};
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::ahead::joint_trajectory;
-use motomini_dik::dik::feasibility::{check, preflight, FeasibilityOptions, Preflight};
-use motomini_dik::dik::{JointLimiter, TrackerConfig};
+use motomini_dik::dik::TrackerConfig;
 use motomini_dik::kinematics::{orientation_error, tool_down_rotation, Chain};
 use motomini_dik::reference::Reference;
 use nalgebra::{UnitQuaternion, Vector3};

@@ -11,6 +11,8 @@ mod common;
 use std::fmt;
 
 use common::*;
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
 use motomini_dik::dik::launch_watch::{LaunchWatch, MASTER_MISSES};
@@ -19,10 +21,9 @@ use motomini_dik::dik::position_mode::{PositionRun, DEFAULT_POSITION_TOLERANCE_R
 use motomini_dik::dik::session::{LogLevel, StatusReport, SHUTDOWN_MESSAGE};
 use motomini_dik::dik::supervisor::{DriverFeedback, RECENT_LEN};
 use motomini_dik::dik::trajectory_mode::TrajectoryRun;
-use motomini_dik::dik::{JointLimiter, Measured, StatusCode, TrackerConfig};
+use motomini_dik::dik::{Measured, StatusCode, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
-use motomini_dik::planner::Sphere;
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::{DelayedPlant, SimDriver};
 use nalgebra::{Matrix3, Vector3};

@@ -6,13 +6,14 @@
 //! unreachable line is refused naming it; a path faster than the joints is re-timed; an unusable obstacles
 //! input is refused as a collision stop.
 
+use motomini_dik::arm::feasibility::FeasibilityOptions;
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::FeasibilityOptions;
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveUpdate};
 use motomini_dik::dik::preflight::{check, Clearance, Input, OnPathCollision, Refusal, Verdict, REFUSED};
-use motomini_dik::dik::{JointLimiter, StatusCode};
+use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
-use motomini_dik::planner::Scene;
 use motomini_dik::reference::Reference;
 use motomini_dik::robot::paper_start_q;
 use nalgebra::{Matrix3, Vector3};

@@ -11,16 +11,18 @@ mod common;
 
 use alloc::allocations;
 use common::*;
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
 use motomini_dik::dik::session::{
     LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
 };
 use motomini_dik::dik::supervisor::RECENT_LEN;
-use motomini_dik::dik::{JointLimiter, Measured, StatusCode, Tracker, TrackerConfig};
+use motomini_dik::dik::{Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::emulator::firmware::firmware_start_tolerance_rad;
-use motomini_dik::planner::{Scene, Sphere};
 use motomini_dik::reference::Reference;
 use motomini_dik::results::metrics::{error_series, error_series_on_clock, TrackingMetrics, CONVERGENCE_THRESHOLD_M};
 use motomini_dik::results::Trajectory;

@@ -9,8 +9,8 @@
 
 use std::time::Instant;
 
+use motomini_dik::arm::feasibility::{check, FeasibilityOptions, Problem};
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::{check, FeasibilityOptions, Problem};
 use motomini_dik::reference::Reference;
 
 #[path = "common/tracker_fixture.rs"]

@@ -23,10 +23,11 @@
 //! Cases where the oracle's verdict changes with the limits moved by ±1 mrad, or whose smallest
 //! singular value is within 25 % of the halt threshold, are borderline and discarded.
 
+use motomini_dik::arm::feasibility::{preflight, FeasibilityOptions, Preflight};
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
 use motomini_dik::dik::ahead::joint_trajectory;
-use motomini_dik::dik::feasibility::{preflight, FeasibilityOptions, Preflight};
-use motomini_dik::dik::{JointLimiter, TrackerConfig};
+use motomini_dik::dik::TrackerConfig;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};

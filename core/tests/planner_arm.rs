@@ -1,7 +1,9 @@
 //! Whole-arm clearance: capsules from the URDF joint frames, IK along the path.
 
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::kinematics::{Chain, JointVector};
-use motomini_dik::planner::{arm, plan, plan_into, Method, Outcome, PlanOptions, Scene, Sphere};
+use motomini_dik::planner::{arm, plan, plan_into, Method, Outcome, PlanOptions};
 use nalgebra::Vector3;
 
 fn scene(text: &str) -> Scene {

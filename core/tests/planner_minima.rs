@@ -1,6 +1,7 @@
 //! Local minima (an obstacle on the start-goal line) and seeded random scenes.
 
-use motomini_dik::planner::{plan, plan_into, random, Method, Outcome, PlanOptions, Scene, Trace};
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::planner::{plan, plan_into, random, Method, Outcome, PlanOptions, Trace};
 
 fn head_on() -> Scene {
     Scene::parse(

@@ -1,7 +1,8 @@
 //! The paper's scene (§V.B): Table II's traditional columns and the modified planner's figures.
 
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
-use motomini_dik::planner::{metrics, plan, plan_into, Method, Outcome, PlanOptions, Scene, StepKind, Trace};
+use motomini_dik::planner::{metrics, plan, plan_into, Method, Outcome, PlanOptions, StepKind, Trace};
 
 fn paper_scene() -> Scene {
     Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()

@@ -1,7 +1,8 @@
 //! The benchmark's random scenes are inside the arm's reach (tool pointing down).
 
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
-use motomini_dik::planner::{arm, random, Scene};
+use motomini_dik::planner::{arm, random};
 
 #[test]
 fn every_benchmark_scene_starts_and_ends_inside_the_tool_down_workspace() {

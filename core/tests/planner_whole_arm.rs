@@ -7,16 +7,20 @@
 //! in `urdf/motomini.urdf`), with its own segment-to-point distance, and samples every
 //! segment of a joint path every 0.1 mrad of joint motion (largest joint).
 
+use motomini_dik::arm::feasibility::{self, FeasibilityOptions};
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::model::{configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::singularity::SingularityRule;
+use motomini_dik::arm::sphere::Sphere;
+use motomini_dik::arm::swept::segment_clear;
+use motomini_dik::arm::validity::{JointRules, Validity, REFERENCE_PERIOD_S};
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::{self, FeasibilityOptions};
-use motomini_dik::dik::validity::{JointRules, Validity, REFERENCE_PERIOD_S};
-use motomini_dik::dik::{JointLimiter, SingularityRule};
 use motomini_dik::kinematics::{ik, tool_down_pose, Chain, IkOptions, JointVector};
-use motomini_dik::planner::swept::{configuration_clearance, segment_clear, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
+use motomini_dik::planner::random;
 use motomini_dik::planner::whole_arm::{
     plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, DEFAULT_TRACKING_ALLOWANCE_M,
 };
-use motomini_dik::planner::{random, Scene, Sphere};
 use motomini_dik::reference::Reference;
 use nalgebra::Vector3;
 
@@ -307,7 +311,7 @@ fn with_a_tilt_allowance_start_and_goal_keep_the_tool_rpy() {
 #[test]
 fn paper_scene_with_the_yaw_free_plans_and_stays_clear() {
     let mut s = paper();
-    s.arm.tool_yaw = motomini_dik::planner::ToolYaw::Free;
+    s.arm.tool_yaw = motomini_dik::arm::scene::ToolYaw::Free;
     s.arm.tool_tilt_max_deg = 10.0;
     let plan = plan_whole_arm(&s, &WholeArmOptions::default()).unwrap();
     check_plan(&s, &plan);
@@ -574,7 +578,7 @@ fn arm_keys_out_of_range_are_scene_errors_naming_the_key() {
         "s.yaml",
     )
     .unwrap();
-    assert_eq!(s.arm.tool_yaw, motomini_dik::planner::ToolYaw::Free);
+    assert_eq!(s.arm.tool_yaw, motomini_dik::arm::scene::ToolYaw::Free);
     assert_eq!((s.arm.tool_tilt_max_deg, s.arm.min_clearance_m), (30.0, 0.01));
 }
 

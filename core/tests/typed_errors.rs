@@ -4,18 +4,20 @@
 mod common;
 
 use common::q_at;
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::singularity::{SingularityRule, SingularityRuleError};
+use motomini_dik::arm::validity::{Validity, ValidityError};
 use motomini_dik::dik::approach::{ApproachMode, ApproachModeError};
 use motomini_dik::dik::guard::{Guard, GuardConfig};
 use motomini_dik::dik::latency::{EstimatorConfig, EstimatorConfigError};
 use motomini_dik::dik::stream::PointClockError;
 use motomini_dik::dik::tracker::LatencyModeError;
-use motomini_dik::dik::validity::{Validity, ValidityError};
 use motomini_dik::dik::{
-    CollisionHold, Gains, JointLimiter, LatencyMode, SessionConfig, SingularityRule, SingularityRuleError,
-    StreamingSession, Tracker, TrackerConfig, TrackerConfigError, TrackerError, TrackerFault,
+    CollisionHold, Gains, LatencyMode, SessionConfig, StreamingSession, Tracker, TrackerConfig, TrackerConfigError,
+    TrackerError, TrackerFault,
 };
 use motomini_dik::kinematics::{tool_down_rotation, Chain, KinematicsError};
-use motomini_dik::planner::scene::Scene;
 use motomini_dik::reference::Reference;
 
 fn paper_scene() -> Scene {

@@ -6,9 +6,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use motomini_dik::arm::feasibility::FeasibilityOptions;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::approach;
-use motomini_dik::dik::feasibility::FeasibilityOptions;
 use motomini_dik::dik::guard::Guard;
 use motomini_dik::dik::preflight::{self, Clearance, Go, Input, Refusal, Verdict};
 use motomini_dik::dik::StatusCode;

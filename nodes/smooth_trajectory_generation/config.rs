@@ -4,20 +4,22 @@
 //! `SessionConfig::default()`, `dik::limits`, `dik::guard`, `dik::position_mode`): a value is
 //! checked by the library's own `validate`, and the refusal is named by its parameter here.
 
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::limits::{
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+};
+use motomini_dik::arm::scene::{ArmParams, Scene};
+use motomini_dik::arm::singularity::SingularityRule;
 use motomini_dik::dik::approach::ApproachMode;
 use motomini_dik::dik::guard::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::latency::EstimatorConfig;
-use motomini_dik::dik::limits::{
-    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
-};
 use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::preflight::OnPathCollision;
 use motomini_dik::dik::session::{OnFault, SessionConfig};
-use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Preset, SingularityRule, TrackerConfig};
+use motomini_dik::dik::{Gains, LatencyMode, Preset, TrackerConfig};
 use motomini_dik::kinematics::Chain;
-use motomini_dik::planner::{ArmParams, Scene};
 
 use crate::params::{param_bool, param_f64};
 

@@ -21,7 +21,7 @@
 //! (the parent roslaunch killed, even with SIGKILL, or the master gone: `dik::launch_watch`).
 //!
 //! Before anything moves (every parameter is checked at start-up, before the node waits for
-//! the reference; then, before robot_enable, `motomini_dik::dik::feasibility::preflight`): the
+//! the reference; then, before robot_enable, `motomini_dik::arm::feasibility::preflight`): the
 //! whole reference is checked for IK with the tool orientation (each sample's own when the data
 //! file has roll/pitch/yaw columns, `per_point_orientation`; else the held one) inside the joint
 //! limits on a continuous joint path clear of singularities, and refused with the data-file line, the
@@ -46,8 +46,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::{launch_watch, realtime, JointLimiter, Tracker};
+use motomini_dik::dik::{launch_watch, realtime, Tracker};
 use motomini_dik::kinematics::Chain;
 use nalgebra::Matrix3;
 

@@ -9,7 +9,7 @@
 //! collides or a path point has no IK solution (unless `--allow-arm-collision`, which writes
 //! the path anyway with a warning in the summary and in the file's header); 7 the arm cannot
 //! follow the path: the feasibility pass the trajectory node runs before any motion
-//! (`motomini_dik::dik::feasibility`: every 25 ms sample of the reference the file makes, IK
+//! (`motomini_dik::arm::feasibility`: every 25 ms sample of the reference the file makes, IK
 //! with the scene's tool orientation inside the joint limits on a continuous joint path)
 //! refuses it, naming the line the file would have, the time and the joint (unless
 //! `--allow-infeasible`, which writes it with a WARNING line in the file's header); on 6 and 7
@@ -40,15 +40,16 @@ use clap::{CommandFactory, Parser, ValueEnum};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use motomini_dik::arm::feasibility::{check, FeasibilityOptions};
+use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::scene::{Scene, ToolYaw};
+use motomini_dik::arm::validity::REFERENCE_PERIOD_S;
 use motomini_dik::datafile;
-use motomini_dik::dik::feasibility::{check, FeasibilityOptions};
-use motomini_dik::dik::validity::REFERENCE_PERIOD_S;
-use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::planner::whole_arm::{
     plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, WholeArmStats,
 };
-use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Scene, ToolYaw, Trace};
+use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Trace};
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
 

@@ -32,9 +32,9 @@ use std::process::ExitCode;
 
 use clap::{ArgAction, CommandFactory, Parser};
 
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
 use motomini_dik::kinematics::Chain;
-use motomini_dik::planner::Scene;
 use motomini_dik::results::figures::{self, Ball, Path3, SweepPoint};
 use motomini_dik::results::metrics::CONVERGENCE_THRESHOLD_M;
 use motomini_dik::results::table::{self, Experiment, Row};

@@ -30,10 +30,10 @@
 
 use nalgebra::Matrix3;
 
-use super::limits::JointLimiter;
-use super::singularity::smallest_singular_value;
 use super::status::StatusCode;
 use super::tracker::{LatencyMode, Phase, Tracker, TrackerConfig, TrackerError};
+use crate::arm::limits::JointLimiter;
+use crate::arm::singularity::smallest_singular_value;
 use crate::kinematics::{Chain, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Reference, ReferenceError};
 

@@ -17,7 +17,7 @@
 //!   ([`ApproachError::Invalid`]) before anything moves; the feasibility pass then checks it
 //!   like any path.
 //!
-//! "The arm can be here / can move here" is thus decided by [`crate::dik::validity`] in both
+//! "The arm can be here / can move here" is thus decided by [`crate::arm::validity`] in both
 //! cases (the planner's states and edges are that test's too).
 //!
 //! `~approach: refuse` refuses instead ([`ApproachError::NotAtStart`]), naming the distance.
@@ -25,13 +25,12 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
-use super::validity::Validity;
+use crate::arm::model::ArmModel;
+use crate::arm::scene::{ArmParams, Scene};
+use crate::arm::validity::Validity;
 use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector, Pose};
-use crate::planner::scene::ArmParams;
-use crate::planner::swept::ArmModel;
 use crate::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
-use crate::planner::Scene;
 
 /// Spacing of the straight approach's points (m).
 pub const STRAIGHT_STEP_M: f64 = 0.003;
@@ -201,9 +200,9 @@ pub fn prepend(approach: &Approach, path: &[PathPoint], lines: &[usize]) -> (Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dik::feasibility::{check, FeasibilityOptions};
+    use crate::arm::feasibility::{check, FeasibilityOptions};
+    use crate::arm::limits::JointLimiter;
     use crate::dik::guard::{Guard, GuardConfig};
-    use crate::dik::JointLimiter;
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use crate::reference::Reference;
 

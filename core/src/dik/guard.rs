@@ -82,10 +82,12 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::status::StatusCode;
-use super::validity::Validity;
+use crate::arm::model::{ArmModel, Clearance, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES};
+use crate::arm::scene::Scene;
+use crate::arm::sphere::{check_coordinate, Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
+use crate::arm::swept::Collision;
+use crate::arm::validity::Validity;
 use crate::kinematics::{JointVector, KinematicsError};
-use crate::planner::scene::{Scene, Sphere, MAX_COORDINATE_M};
-use crate::planner::swept::{ArmModel, Clearance, Collision, DEFAULT_MIN_CLEARANCE_M, LINK_NAMES};
 
 /// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
 pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
@@ -776,31 +778,32 @@ impl fmt::Display for MotionBlocked {
 
 impl std::error::Error for MotionBlocked {}
 
-/// The checks of a sphere: finite, within [`MAX_COORDINATE_M`], radius > 0. (field, problem).
+/// [`Sphere::check`] in the guard's words: (field, problem).
 fn check_sphere(s: &Sphere) -> Result<(), (&'static str, String)> {
     const AXES: [&str; 3] = ["center_m.x", "center_m.y", "center_m.z"];
-    for (k, field) in AXES.iter().enumerate() {
-        coordinate(s.center_m[k]).map_err(|p| (*field, p))?;
-    }
-    let r = s.radius_m;
-    if !r.is_finite() {
-        return Err(("radius_m", format!("is {r}")));
-    }
-    if r <= 0.0 || r > MAX_COORDINATE_M {
-        return Err(("radius_m", format!("is {r} m: must be in (0, {MAX_COORDINATE_M}] m")));
-    }
-    Ok(())
+    s.check().map_err(|fault| {
+        let v = fault.value;
+        match fault.part {
+            SpherePart::Center(k) => (AXES[k], coordinate_problem(v, fault.unfit)),
+            SpherePart::Radius if fault.unfit == Unfit::NotFinite => ("radius_m", format!("is {v}")),
+            SpherePart::Radius => ("radius_m", format!("is {v} m: must be in (0, {MAX_COORDINATE_M}] m")),
+        }
+    })
 }
 
-/// A finite coordinate within [`MAX_COORDINATE_M`], or the problem.
+/// A finite coordinate within [`MAX_COORDINATE_M`] ([`check_coordinate`]), or the problem.
 fn coordinate(v: f64) -> Result<(), String> {
-    if !v.is_finite() {
-        return Err(format!("is {v}"));
+    check_coordinate(v).map_err(|unfit| coordinate_problem(v, unfit))
+}
+
+/// The problem of an unfit coordinate `v`.
+fn coordinate_problem(v: f64, unfit: Unfit) -> String {
+    match unfit {
+        Unfit::NotFinite => format!("is {v}"),
+        Unfit::NotPositive | Unfit::Beyond => {
+            format!("is {v:e} m: beyond {MAX_COORDINATE_M} m from the frame's origin (units are metres)")
+        }
     }
-    if v.abs() > MAX_COORDINATE_M {
-        return Err(format!("is {v:e} m: beyond {MAX_COORDINATE_M} m from the frame's origin (units are metres)"));
-    }
-    Ok(())
 }
 
 /// One `visualization_msgs/Marker` of an `obstacles` message, as the plain values the live

@@ -3,14 +3,10 @@
 //!
 //! - [`approach`]: the approach to the path's start, planned and checked as part of the motion;
 //! - [`law`]: task error, task velocity and presets (eqs. 19, 21, 22, 23);
-//! - [`singularity`]: smallest singular value, variable damping, halt rule;
-//! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
-//!   along a continuous joint path, the delay the joint speed limits add);
 //! - [`preflight`]: the checks before anything moves (degenerate path, reach, joint speeds,
-//!   clearance by [`validity`]) as one typed verdict;
+//!   clearance by `arm::validity`) as one typed verdict;
 //! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
 //! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
-//! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`launch_watch`]: the launch's death (parent, master) taking the Ctrl-C path;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
 //! - [`stream`]: the MotoROS point-streaming rules on the sending side;
@@ -24,19 +20,14 @@
 //!   modes (one trajectory computed ahead; one awaited move a data-file point) behind a driver
 //!   trait, with their stop, done and timeout rules;
 //! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
-//! - [`validity`]: what the arm can do (joint ranges in force, singularity, clearance, the tool line
-//!   the tracker follows between points), one test for the planner, the feasibility pass, the
-//!   guard and the approach;
 //! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
 
 pub mod ahead;
 pub mod approach;
-pub mod feasibility;
 pub mod guard;
 pub mod latency;
 pub mod launch_watch;
 pub mod law;
-pub mod limits;
 pub mod path_mode;
 pub mod position;
 pub mod position_mode;
@@ -44,24 +35,15 @@ pub mod preflight;
 pub mod realtime;
 pub mod retime;
 pub mod session;
-pub mod singularity;
 pub mod status;
 pub mod stream;
 pub mod supervisor;
 pub mod timing;
 pub mod tracker;
 pub mod trajectory_mode;
-pub mod validity;
-
-/// The feasibility pass's and the re-timing's test fixture, shared with the integration tests.
-#[cfg(test)]
-#[path = "../../tests/common/tracker_fixture.rs"]
-pub(crate) mod tracker_fixture;
 
 pub use law::{Gains, Preset};
-pub use limits::{JointLimiter, LimiterError};
 pub use session::{OnFault, SessionConfig, SessionStep, StreamIo, StreamingSession};
-pub use singularity::{SingularityRule, SingularityRuleError};
 pub use status::StatusCode;
 pub use tracker::{
     CollisionHold, Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerConfigError, TrackerError,

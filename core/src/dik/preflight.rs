@@ -20,17 +20,17 @@ use std::sync::Arc;
 
 use nalgebra::Matrix3;
 
+use crate::arm::model::LINK_NAMES;
 use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector};
-use crate::planner::swept::LINK_NAMES;
 use crate::reference::Reference;
 
-use super::feasibility::{self, FeasibilityOptions, Infeasible};
 use super::guard::Guard;
-use super::limits::JointLimiter;
 use super::retime;
 use super::status::StatusCode;
-use super::validity::{Invalid, JointRules, Validity};
+use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
+use crate::arm::limits::JointLimiter;
+use crate::arm::validity::{Invalid, JointRules, Validity};
 
 /// `~on_path_collision`: what the preflight does with a path that comes within the margin.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

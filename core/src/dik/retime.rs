@@ -14,8 +14,8 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
-use super::feasibility::{self, Feasibility, FeasibilityOptions, Infeasible};
-use super::limits::JointLimiter;
+use crate::arm::feasibility::{self, Feasibility, FeasibilityOptions, Infeasible};
+use crate::arm::limits::JointLimiter;
 use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector, DOF};
 use crate::reference::{Reference, ReferenceError};
@@ -172,7 +172,7 @@ pub fn follow_joint_speeds(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dik::tracker_fixture::{pt, setup};
+    use crate::arm::tracker_fixture::{pt, setup};
 
     #[test]
     fn a_path_too_fast_for_the_joints_is_slowed_along_itself_with_the_exact_delay() {

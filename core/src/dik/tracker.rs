@@ -36,9 +36,9 @@ use thiserror::Error;
 use super::guard::{Guard, GuardStep};
 use super::latency::{DelayEstimator, EstimatorConfig, EstimatorConfigError};
 use super::law::{dls_refined, task_error, task_velocity, Gains, GainsError};
-use super::limits::{ActiveLimit, JointLimiter};
-use super::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
 use super::status::StatusCode;
+use crate::arm::limits::{ActiveLimit, JointLimiter};
+use crate::arm::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
 use crate::kinematics::{Chain, DlsError, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Desired, Reference};
 

@@ -19,12 +19,12 @@
 
 use nalgebra::Matrix3;
 
+use crate::arm::limits::JointLimiter;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
 use super::ahead::{joint_trajectory, AheadTrajectory};
 use super::law::task_error;
-use super::limits::JointLimiter;
 use super::path_mode::{await_head, halt, publish_stopped, JointPoint, LiveCheck, PathDone, PathIo, PathStop, Sent};
 use super::path_mode::{SendError, POLL_S};
 use super::session::{LogLevel, StatusMessage, StatusReport};

@@ -42,8 +42,9 @@
 
 use nalgebra::Vector3;
 
-use super::field::{self, segment_clearance};
-use super::scene::Scene;
+use super::field;
+use crate::arm::scene::Scene;
+use crate::arm::sphere::segment_clearance;
 use crate::datafile::PathPoint;
 
 /// Which fields and step rule to use.

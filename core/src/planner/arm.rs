@@ -19,8 +19,8 @@
 use nalgebra::{Rotation3, Translation3, Vector3};
 use thiserror::Error;
 
-use super::field::segment_clearance;
-use super::scene::{Scene, Sphere};
+use crate::arm::scene::Scene;
+use crate::arm::sphere::{segment_clearance, Sphere};
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose, MOTOMINI_URDF};
 
 /// Names of the capsules, in `arm.link_radii` order.

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use super::scene::Sphere;
+use crate::arm::sphere::Sphere;
 
 /// Distance (9) from p to the surface of `sphere`, thickened by `r_thick`, and its
 /// gradient (10): `(||p - p_obs|| - r_obs - r_thick, (p - p_obs) / ||p - p_obs||)`.
@@ -83,16 +83,6 @@ pub fn traditional_repulsive_potential(d: f64, k_rep: f64, d0: f64) -> f64 {
 /// Modified repulsive potential, eq. (7).
 pub fn modified_repulsive_potential(d: f64, k_rep: f64, d0: f64) -> f64 {
     k_rep * (-(d * d) / (2.0 * d0 * d0)).exp()
-}
-
-/// Minimum over the segment a -> b of the distance to the sphere's centre, minus its radius
-/// and `r_thick` (eq. 9 along the segment).
-#[inline]
-pub fn segment_clearance(a: &Vector3<f64>, b: &Vector3<f64>, sphere: &Sphere, r_thick_m: f64) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (a + t * ab - sphere.center_m).norm() - sphere.radius_m - r_thick_m
 }
 
 #[cfg(test)]

@@ -1,6 +1,5 @@
 //! Artificial Potential Field path planning for the end-effector (paper §III).
 //!
-//! - [`scene`]: the YAML scene (start, goal, spheres, parameters) with strict validation.
 //! - [`field`]: the potentials and forces, eqs. (1)-(11).
 //! - [`apf`]: the iteration (12) with a constant or adaptive (13) step, stall escape,
 //!   collision checks, and the point-by-point [`Trace`].
@@ -13,9 +12,6 @@ pub mod arm;
 pub mod field;
 pub mod metrics;
 pub mod random;
-pub mod scene;
-pub mod swept;
 pub mod whole_arm;
 
 pub use apf::{plan, plan_into, Method, Outcome, PlanOptions, PlanSummary, StepKind, Trace};
-pub use scene::{ArmParams, ModifiedParams, Scene, SceneError, Sphere, ToolYaw, TraditionalParams};

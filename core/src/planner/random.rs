@@ -15,7 +15,8 @@
 
 use nalgebra::Vector3;
 
-use super::scene::{Scene, Sphere};
+use crate::arm::scene::Scene;
+use crate::arm::sphere::Sphere;
 
 /// Minimum eq.-(9) clearance of start and goal from every sphere (m).
 pub const ENDPOINT_CLEARANCE_M: f64 = 0.02;

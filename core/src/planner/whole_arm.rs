@@ -28,7 +28,7 @@
 //! scene at 3 mm samples); the online guard ([`super::swept::configuration_clearance`]) checks
 //! every commanded point.
 //!
-//! **What the arm can do** is [`crate::dik::validity`]'s one test, the tracker's own rules:
+//! **What the arm can do** is [`crate::arm::validity`]'s one test, the tracker's own rules:
 //! every state inside the joint limiter's usable range less an interpolation pad, σ of the
 //! Jacobian at or above the loop's halt threshold with det J of the start's sign (the side of
 //! the singularities), every link `arm.min_clearance_m` plus the tracking allowance from every
@@ -37,7 +37,7 @@
 //! the tracker makes between the two points, the straight tool line
 //! ([`Validity::check_segment`]; a failing one is split, up to [`REPAIR_SPLITS`] times), and
 //! the written path goes through the trajectory node's feasibility pass
-//! ([`crate::dik::feasibility::check`], seeded from the plan's own first configuration). A
+//! ([`crate::arm::feasibility::check`], seeded from the plan's own first configuration). A
 //! path refused there, or no path, is planned again with the next seed (every other attempt
 //! without the field), up to [`WholeArmOptions::replans`] times; the error names the stage
 //! and the reason ([`WholeArmError::NotTrackable`], [`WholeArmError::NoPath`]).
@@ -72,13 +72,13 @@ use nalgebra::{Rotation3, Translation3, Vector3};
 use thiserror::Error;
 
 use super::random::SplitMix64;
-use super::scene::{Scene, ToolYaw};
-use super::swept::{configuration_clearance, ArmModel, Clearance, LINK_NAMES};
+use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
+use crate::arm::limits::{JointLimiter, LimiterError};
+use crate::arm::model::{configuration_clearance, ArmModel, Clearance, LINK_NAMES};
+use crate::arm::scene::{Scene, ToolYaw};
+use crate::arm::singularity::SingularityRule;
+use crate::arm::validity::{name_singularity, Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
 use crate::datafile::PathPoint;
-use crate::dik::feasibility::{self, FeasibilityOptions, Infeasible};
-use crate::dik::limits::LimiterError;
-use crate::dik::validity::{name_singularity, Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
-use crate::dik::{JointLimiter, SingularityRule};
 use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose};
 use crate::reference::{Reference, ReferenceError};
 

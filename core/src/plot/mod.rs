@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::planner::{Method, Scene, Trace};
+use crate::arm::scene::Scene;
+use crate::planner::{Method, Trace};
 
 const COLORS: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
 

@@ -29,7 +29,7 @@
 //! Every sample knows where it comes from in the data file ([`Reference::source_of`]): the
 //! move from path point i to point i+1 it lies on, and the file lines of both (1-based, set
 //! with [`Reference::with_source_lines`]; without them, line = point index + 1), so an error
-//! found on a sample (the feasibility pass, [`crate::dik::feasibility`]) names the line.
+//! found on a sample (the feasibility pass, [`crate::arm::feasibility`]) names the line.
 //!
 //! [`Reference::sample_at`] gives `(p_d, v_d)` and, with a track, `(R_d, ω_d)` at any time
 //! (between samples: position linear, orientation slerped, velocities of the earlier sample),

@@ -5,8 +5,8 @@
 //! (the paper's start, tool down: [`motomini_dik::robot::paper_start_q`]).
 #![allow(dead_code)]
 
+use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::JointLimiter;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use nalgebra::{Matrix3, Vector3};
 

@@ -13,7 +13,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
-use crate::dik::validity::JointRules;
+use crate::arm::validity::JointRules;
 use crate::kinematics::{orientation_error, Chain, JointVector, Pose};
 
 /// Orientation residual (rad) below which a configuration is on the constraint.

@@ -11,7 +11,7 @@
 
 use super::constraint::{angle_between, tool_axis};
 use super::Problem;
-use crate::dik::validity::solve_pose;
+use crate::arm::validity::solve_pose;
 use crate::kinematics::{Jacobian, JointVector, Pose};
 use crate::planner::random::SplitMix64;
 

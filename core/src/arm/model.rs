@@ -1,49 +1,37 @@
-//! Continuous whole-arm clearance: every link capsule, the base column included, against every
-//! sphere, certified **between** two configurations by a bound on the swept motion (no
-//! sampling), for the whole-arm planner ([`super::whole_arm`]) and an online guard.
+//! The arm's volumes: every link as a capsule, the base column included, between points of the
+//! URDF chain, and how far each can move over a joint motion.
 //!
-//! # The arm
 //! Five capsules ([`LINK_NAMES`]) between points of the URDF chain ([`Chain::joint_frames`]):
 //! the base column (the origin of the first joint's parent link, `base_link`, up to joint 2's
 //! origin, radius [`ArmModel`]'s `base_column_radius_m`, default
-//! [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then the four capsules of [`super::arm`]: shoulder
+//! [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then the four capsules of `planner::arm`: shoulder
 //! (joint 1 to joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the wrist centre,
 //! joint 4) and wrist + tool (wrist centre to `tool0`), radii from the scene's
 //! `arm.link_radii`. The clearance of a capsule to a sphere is the distance between its axis
-//! segment and the sphere's centre minus both radii (eq. 9 generalised to a segment).
+//! segment and the sphere's centre minus both radii (eq. 9 generalised to a segment,
+//! [`segment_clearance`]): [`configuration_clearance`] at one configuration.
 //!
-//! # The bound on the swept motion
-//! On the joint-space segment q(s) = q_a + s Δq, s in [0, 1], a point x moved by joints
-//! 0..n moves at `dx/ds = Σ_j Δq_j z_j × (x - o_j)`, so `|dx/ds| <= Σ_j |Δq_j| r_j(s)` with r_j
-//! the distance of x from joint j's axis. r_j(s) is at most r_j(0) plus the motion of x
-//! relative to joint j's frame (joints j+1..n), and at most the chain length from o_j to x (the
-//! link lengths, constant): `r_j <= min(L_j(x), r_j(0) + Σ_{i>j} |Δq_i| L_i(x))`. Integrated,
-//! `|x(s) - x(0)| <= s B_a(x)`, and from the other end `|x(s) - x(1)| <= (1 - s) B_b(x)`.
-//! Every point of a capsule is a convex combination of its end points, so the capsule moves
-//! by at most the larger of its ends' bounds, b_a and b_b, and its clearance c(s) satisfies
-//! `c(s) >= max(c_a - s b_a, c_b - (1 - s) b_b)`, whose minimum over s is the segment's
-//! certified lower bound. Where it is below the margin the segment is bisected (the midpoint's
-//! own clearance is checked: below the margin is a [`Collision`]) until every piece is
-//! certified or [`MAX_BISECTION_DEPTH`] is reached (reported as an unresolved collision:
-//! the segment is never called clear without a proof).
+//! The bound on the swept motion ([`ArmModel::swept_bound_m`]): on the joint-space segment
+//! q(s) = q_a + s Δq, s in [0, 1], a point x moved by joints 0..n moves at
+//! `dx/ds = Σ_j Δq_j z_j × (x - o_j)`, so `|dx/ds| <= Σ_j |Δq_j| r_j(s)` with r_j the distance
+//! of x from joint j's axis. r_j(s) is at most r_j(0) plus the motion of x relative to joint
+//! j's frame (joints j+1..n), and at most the chain length from o_j to x (the link lengths,
+//! constant): `r_j <= min(L_j(x), r_j(0) + Σ_{i>j} |Δq_i| L_i(x))`. Integrated,
+//! `|x(s) - x(0)| <= s B_a(x)`. Every point of a capsule is a convex combination of its end
+//! points, so the capsule moves by at most the larger of its ends' bounds
+//! ([`super::swept`] certifies a motion with it).
 //!
-//! Fixed-size nalgebra types only; no heap allocation ([`segment_clear`] recurses on the
-//! stack, at most [`MAX_BISECTION_DEPTH`] deep).
+//! Fixed-size nalgebra types only; no heap allocation.
 
 use nalgebra::Vector3;
-use thiserror::Error;
 
-use super::field::segment_clearance;
-use super::scene::{Scene, Sphere};
+use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
+use super::sphere::{segment_clearance, Sphere};
 use crate::kinematics::{Chain, JointVector, KinematicsError, DOF, MOTOMINI_URDF};
 
 /// Names of the capsules, in [`ArmModel::radii_m`] order.
 pub const LINK_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
-
-/// Deepest bisection of a segment: 2^-24 of it. A segment whose clearance is still within the
-/// bound of the margin there is reported as an unresolved [`Collision`].
-pub const MAX_BISECTION_DEPTH: usize = 24;
 
 /// Number of capsule end points: the column's foot, joint 1..4 origins, the tool point.
 const ENDS: usize = 6;
@@ -100,38 +88,6 @@ pub struct Clearance {
     /// Its capsule ([`LINK_NAMES`]) and sphere.
     pub link: usize,
     pub obstacle: usize,
-}
-
-/// Why [`segment_clear`] does not certify a segment.
-#[derive(Clone, Copy, Debug, PartialEq, Error)]
-#[error("{}", describe(self))]
-pub struct Collision {
-    /// Where on the segment (0 at its start, 1 at its end).
-    pub s: f64,
-    /// The configuration there (rad).
-    pub q_rad: JointVector,
-    /// The capsule ([`LINK_NAMES`]) and sphere closest there, and their clearance (m).
-    pub link: usize,
-    pub obstacle: usize,
-    pub clearance_m: f64,
-    /// The margin asked for (m).
-    pub margin_m: f64,
-    /// True when no configuration below the margin was found but the bound could not certify
-    /// the piece within [`MAX_BISECTION_DEPTH`] bisections (clearance within ~2^-24 of the
-    /// segment's motion of the margin).
-    pub unresolved: bool,
-}
-
-fn describe(c: &Collision) -> String {
-    let what = if c.unresolved { "cannot be certified clear of" } else { "comes within the margin of" };
-    format!(
-        "link `{}` {what} obstacles[{}] at s = {:.4} of the segment: clearance {:.4} mm, margin {:.4} mm",
-        LINK_NAMES[c.link],
-        c.obstacle,
-        c.s,
-        c.clearance_m * 1e3,
-        c.margin_m * 1e3
-    )
 }
 
 const URDF_NAME: &str = "urdf/motomini.urdf";
@@ -206,7 +162,7 @@ impl ArmModel {
     /// The MotoMINI in planning frame `frame` with the default capsules ([`ArmParams::default`]'s
     /// `link_radii` and base column): the arm model wherever no scene gives one.
     pub fn with_default_radii(frame: &str) -> Result<ArmModel, KinematicsError> {
-        let arm = crate::planner::ArmParams::default();
+        let arm = ArmParams::default();
         ArmModel::new(frame, arm.link_radii, arm.base_column_radius_m)
     }
 
@@ -271,7 +227,7 @@ impl ArmModel {
     }
 
     /// Per-capsule smallest clearance to the spheres and the overall smallest.
-    fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; 5], Clearance) {
+    pub(super) fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; 5], Clearance) {
         let mut per = [f64::INFINITY; 5];
         let mut worst = Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0 };
         for (k, c) in per.iter_mut().enumerate() {
@@ -361,113 +317,11 @@ pub fn configuration_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &
     model.clearances(&model.state(q_rad), spheres).1
 }
 
-/// A configuration with its clearances, a node of the bisection.
-#[derive(Clone, Copy)]
-struct Node {
-    state: ArmState,
-    per_link_m: [f64; 5],
-    worst: Clearance,
-}
-
-impl Node {
-    fn new(model: &ArmModel, q: &JointVector, spheres: &[Sphere]) -> Node {
-        let state = model.state(q);
-        let (per_link_m, worst) = model.clearances(&state, spheres);
-        Node { state, per_link_m, worst }
-    }
-}
-
-/// Certifies the joint-space segment `q_a -> q_b` (linear in the joints): every capsule stays
-/// at least `margin_m` from every sphere over the whole motion. `Ok` is a certified lower
-/// bound (m, >= margin) of the smallest clearance over the segment; `Err` is the first place
-/// found below the margin (or where the bound could not decide, [`Collision::unresolved`]).
-pub fn segment_clear(
-    model: &ArmModel,
-    q_a: &JointVector,
-    q_b: &JointVector,
-    spheres: &[Sphere],
-    margin_m: f64,
-) -> Result<f64, Collision> {
-    if spheres.is_empty() {
-        return Ok(f64::INFINITY);
-    }
-    let a = Node::new(model, q_a, spheres);
-    check_node(&a, 0.0, margin_m)?;
-    let b = Node::new(model, q_b, spheres);
-    check_node(&b, 1.0, margin_m)?;
-    certify(model, &a, &b, 0.0, 1.0, spheres, margin_m, 0)
-}
-
-/// A node below the margin is a collision at `s`.
-fn check_node(node: &Node, s: f64, margin_m: f64) -> Result<(), Collision> {
-    if node.worst.clearance_m < margin_m {
-        return Err(Collision {
-            s,
-            q_rad: node.state.q_rad,
-            link: node.worst.link,
-            obstacle: node.worst.obstacle,
-            clearance_m: node.worst.clearance_m,
-            margin_m,
-            unresolved: false,
-        });
-    }
-    Ok(())
-}
-
-/// min over s in [0, 1] of max(c_a - s b_a, c_b - (1 - s) b_b).
-#[inline]
-fn lower_bound(c_a: f64, c_b: f64, b_a: f64, b_b: f64) -> f64 {
-    let total = b_a + b_b;
-    if total <= 0.0 {
-        return c_a.max(c_b);
-    }
-    let s = ((c_a - c_b + b_b) / total).clamp(0.0, 1.0);
-    (c_a - s * b_a).max(c_b - (1.0 - s) * b_b)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn certify(
-    model: &ArmModel,
-    a: &Node,
-    b: &Node,
-    s_a: f64,
-    s_b: f64,
-    spheres: &[Sphere],
-    margin_m: f64,
-    depth: usize,
-) -> Result<f64, Collision> {
-    let dq = b.state.q_rad - a.state.q_rad;
-    let bound_a = model.swept_bound_m(&a.state, &dq);
-    let bound_b = model.swept_bound_m(&b.state, &dq);
-    let mut lb = f64::INFINITY;
-    for k in 0..5 {
-        lb = lb.min(lower_bound(a.per_link_m[k], b.per_link_m[k], bound_a[k], bound_b[k]));
-    }
-    if lb >= margin_m {
-        return Ok(lb);
-    }
-    let s_m = 0.5 * (s_a + s_b);
-    let q_m = a.state.q_rad + 0.5 * dq;
-    let m = Node::new(model, &q_m, spheres);
-    check_node(&m, s_m, margin_m)?;
-    if depth >= MAX_BISECTION_DEPTH {
-        return Err(Collision {
-            s: s_m,
-            q_rad: q_m,
-            link: m.worst.link,
-            obstacle: m.worst.obstacle,
-            clearance_m: m.worst.clearance_m,
-            margin_m,
-            unresolved: true,
-        });
-    }
-    let left = certify(model, a, &m, s_a, s_m, spheres, margin_m, depth + 1)?;
-    let right = certify(model, &m, b, s_m, s_b, spheres, margin_m, depth + 1)?;
-    Ok(left.min(right))
-}
-
 #[cfg(test)]
 mod tests {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
     use super::*;
 
     fn model() -> ArmModel {
@@ -495,10 +349,10 @@ mod tests {
         }
         let m = model();
         let spheres = [Sphere { center_m: Vector3::new(0.09, 0.02, -0.01), radius_m: 0.015 }];
-        let mut rng = super::super::random::SplitMix64::new(7);
+        let mut rng = StdRng::seed_from_u64(7);
         let limits = m.chain().limits().clone();
         for _ in 0..50 {
-            let q = JointVector::from_fn(|i, _| rng.range(limits[i].lower_rad, limits[i].upper_rad));
+            let q = JointVector::from_fn(|i, _| rng.gen_range(limits[i].lower_rad..limits[i].upper_rad));
             let c = first_joint_clearance(&m, q[0], &spheres);
             let state = m.state(&q);
             let direct = FIRST_JOINT_LINKS
@@ -517,11 +371,11 @@ mod tests {
     #[test]
     fn the_bound_covers_every_sampled_motion() {
         let m = model();
-        let mut rng = super::super::random::SplitMix64::new(3);
+        let mut rng = StdRng::seed_from_u64(3);
         let limits = m.chain().limits().clone();
         for _ in 0..300 {
-            let q_a = JointVector::from_fn(|i, _| rng.range(limits[i].lower_rad, limits[i].upper_rad));
-            let dq = JointVector::from_fn(|_, _| rng.range(-0.3, 0.3));
+            let q_a = JointVector::from_fn(|i, _| rng.gen_range(limits[i].lower_rad..limits[i].upper_rad));
+            let dq = JointVector::from_fn(|_, _| rng.gen_range(-0.3..0.3));
             let start = m.state(&q_a);
             let bound = m.swept_bound_m(&start, &dq);
             for k in 1..=50 {
@@ -539,25 +393,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn a_motion_through_a_sphere_is_a_collision_and_one_beside_it_is_clear() {
-        let m = model();
-        let q_a = JointVector::new(-0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
-        let q_b = JointVector::new(0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
-        // Sphere at the forearm's height on the arc the forearm sweeps (q1 = 0 in between).
-        let mid = m.state(&JointVector::new(0.0, 0.3, -0.2, 0.0, -0.5, 0.0));
-        let (f0, f1) = mid.capsule(3);
-        let centre = 0.5 * (f0 + f1);
-        let spheres = [Sphere { center_m: centre + Vector3::new(0.0, 0.0, 0.045), radius_m: 0.03 }];
-        let e = segment_clear(&m, &q_a, &q_b, &spheres, 0.005).unwrap_err();
-        assert!(!e.unresolved && e.clearance_m < 0.005 && e.s > 0.0 && e.s < 1.0, "{e}");
-        // Both ends are clear: only the motion between them collides.
-        assert!(configuration_clearance(&m, &q_a, &spheres).clearance_m > 0.005);
-        assert!(configuration_clearance(&m, &q_b, &spheres).clearance_m > 0.005);
-        let far = [Sphere { center_m: centre + Vector3::new(0.0, 0.0, 0.2), radius_m: 0.03 }];
-        let lb = segment_clear(&m, &q_a, &q_b, &far, 0.005).unwrap();
-        assert!(lb >= 0.005 && lb <= configuration_clearance(&m, &q_a, &far).clearance_m);
     }
 }

@@ -15,16 +15,8 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use thiserror::Error;
 
+use super::sphere::{check_coordinate, Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
 use crate::kinematics::{Chain, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
-
-/// A spherical obstacle: the smallest sphere enclosing the object (paper §III.B).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sphere {
-    /// Centre p_obs in the planning frame (m).
-    pub center_m: Vector3<f64>,
-    /// r_obs (m), > 0.
-    pub radius_m: f64,
-}
 
 /// Parameters of the traditional (Khatib) planner: eqs. (1), (3), (6), (8), (9), (12).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -171,10 +163,6 @@ pub struct Scene {
     pub arm: ArmParams,
 }
 
-/// Largest magnitude of a coordinate or radius (m): far beyond any tabletop arm, well inside
-/// the range where the planners' arithmetic stays exact.
-pub const MAX_COORDINATE_M: f64 = 10.0;
-
 /// Default goal tolerance (m); see [`Scene::goal_tolerance_m`].
 pub const DEFAULT_GOAL_TOLERANCE_M: f64 = 0.000585;
 /// Default iteration limit.
@@ -265,13 +253,28 @@ impl Checker<'_> {
         }
         Ok(Vector3::from(v))
     }
-    /// A finite length within [`MAX_COORDINATE_M`].
+    /// A finite length within [`MAX_COORDINATE_M`] ([`check_coordinate`]).
     fn coordinate(&self, key: &str, v: f64) -> Result<f64, SceneError> {
-        self.finite(key, v)?;
-        if v.abs() <= MAX_COORDINATE_M {
-            Ok(v)
-        } else {
-            Err(self.err(key, format!("{v:e} m is beyond {MAX_COORDINATE_M} m from the frame's origin: not a position in the arm's workspace (units are metres)")))
+        check_coordinate(v).map(|()| v).map_err(|unfit| self.unfit(key, v, unfit))
+    }
+    /// `obstacles[i]` as a sphere that passes [`Sphere::check`].
+    fn sphere(&self, i: usize, center: [f64; 3], radius: f64) -> Result<Sphere, SceneError> {
+        let sphere = Sphere { center_m: Vector3::from(center), radius_m: radius };
+        sphere.check().map_err(|fault| {
+            let key = match fault.part {
+                SpherePart::Center(k) => format!("obstacles[{i}].center[{k}]"),
+                SpherePart::Radius => format!("obstacles[{i}].radius"),
+            };
+            self.unfit(&key, fault.value, fault.unfit)
+        })?;
+        Ok(sphere)
+    }
+    /// The error of `key`'s unfit value `v`.
+    fn unfit(&self, key: &str, v: f64, unfit: Unfit) -> SceneError {
+        match unfit {
+            Unfit::NotFinite => self.err(key, format!("{v} is not a finite number")),
+            Unfit::NotPositive => self.err(key, format!("{v} must be > 0")),
+            Unfit::Beyond => self.err(key, format!("{v:e} m is beyond {MAX_COORDINATE_M} m from the frame's origin: not a position in the arm's workspace (units are metres)")),
         }
     }
 }
@@ -304,10 +307,7 @@ impl Scene {
         let goal_m = c.vector("goal", raw.goal)?;
         let mut obstacles = Vec::with_capacity(raw.obstacles.len());
         for (i, o) in raw.obstacles.iter().enumerate() {
-            let center_m = c.vector(&format!("obstacles[{i}].center"), o.center)?;
-            let radius_m = c.positive(&format!("obstacles[{i}].radius"), o.radius)?;
-            c.coordinate(&format!("obstacles[{i}].radius"), radius_m)?;
-            obstacles.push(Sphere { center_m, radius_m });
+            obstacles.push(c.sphere(i, o.center, o.radius)?);
         }
         let goal_tolerance_m = c.positive("goal_tolerance", raw.goal_tolerance)?;
         if raw.max_iterations == 0 {

@@ -17,7 +17,7 @@
 //!    sign of the motion's first configuration (a sign change is a crossing of σ = 0: the
 //!    loop halts there and never leaves; the MotoMINI has one branch for a tool-down pose);
 //! 3. every link capsule and the base column keep `margin_m` from every sphere
-//!    ([`crate::planner::swept`], the scene's `arm.min_clearance_m`, plus the tracking
+//!    ([`crate::arm::model`], the scene's `arm.min_clearance_m`, plus the tracking
 //!    allowance for a plan).
 //!
 //! A **segment** q0 -> q1 between two written points is valid ([`Validity::check_segment`]) when
@@ -35,8 +35,8 @@
 //! configuration), which link and sphere, where on the segment. Checks allocate nothing.
 //!
 //! ```no_run
-//! # use motomini_dik::dik::validity::Validity;
-//! # use motomini_dik::planner::Scene;
+//! # use motomini_dik::arm::validity::Validity;
+//! # use motomini_dik::arm::scene::Scene;
 //! # use motomini_dik::kinematics::JointVector;
 //! let scene = Scene::read("config/paper_scene.yaml").unwrap();
 //! // The tracker's own rules with the scene's spheres and arm.min_clearance_m.
@@ -51,13 +51,13 @@
 use nalgebra::{Matrix6, Rotation3, Translation3, Vector3, Vector6};
 
 use super::limits::{JointLimiter, LimiterError};
+use super::model::{configuration_clearance, first_joint_clearance, first_joint_radius_m, ArmModel, Clearance};
+use super::scene::Scene;
 use super::singularity::{smallest_singular_value, SingularityRule};
+use super::sphere::Sphere;
+use super::swept::{segment_clear, Collision};
 use crate::kinematics::{
     damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, KinematicsError, Pose, DOF,
-};
-use crate::planner::scene::{Scene, Sphere};
-use crate::planner::swept::{
-    configuration_clearance, first_joint_clearance, first_joint_radius_m, segment_clear, ArmModel, Clearance, Collision,
 };
 
 /// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
@@ -468,7 +468,7 @@ impl Validity {
     /// Joint 1 turned from `from_rad` to `to_rad`. Joint 1's range is one interval, so every
     /// motion between a configuration with joint 1 at `from_rad` and one with it at `to_rad`
     /// turns joint 1 through every value between; the capsules only joint 1 moves (the base
-    /// column and the shoulder, [`crate::planner::swept::FIRST_JOINT_LINKS`]) are placed by
+    /// column and the shoulder, [`crate::arm::model::FIRST_JOINT_LINKS`]) are placed by
     /// that value alone. `Err` ([`Invalid::Collision`], `s` the fraction of the turn, `q_rad`
     /// joint 1 at that value and the other joints 0) is where they come within the margin of a
     /// sphere: **no** valid motion between such configurations exists, whatever the other

@@ -49,7 +49,7 @@ pub struct FeasibilityOptions {
     /// first sample only (the start may be far from the seed); later solves use none.
     pub ik: IkOptions,
     /// The loop's halt threshold on the smallest singular value σ of the Jacobian
-    /// ([`super::SingularityRule::halt`]): a joint path with σ below it is refused. 0: not checked.
+    /// ([`super::singularity::SingularityRule::halt`]): a joint path with σ below it is refused. 0: not checked.
     pub singularity_halt: f64,
 }
 
@@ -59,7 +59,7 @@ impl Default for FeasibilityOptions {
             max_joint_step_rad: 0.25,
             max_bisections: 8,
             ik: IkOptions::default(),
-            singularity_halt: super::SingularityRule::default().halt,
+            singularity_halt: super::singularity::SingularityRule::default().halt,
         }
     }
 }
@@ -517,7 +517,7 @@ pub fn preflight(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dik::tracker_fixture::{pt, setup};
+    use crate::arm::tracker_fixture::{pt, setup};
 
     #[test]
     fn a_reachable_path_passes_with_a_continuous_joint_path() {
