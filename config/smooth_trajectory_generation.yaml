@@ -133,7 +133,7 @@ service_timeout_s: 10.0
 
 # --- before any motion -------------------------------------------------------------------------
 # Before robot_enable the whole reference (every sample, not only the data-file points) is
-# checked (motomini_dik::dik::feasibility): an IK solution with the tool orientation, inside the
+# checked (motomini_dik::arm::feasibility): an IK solution with the tool orientation, inside the
 # joint limits less joint_limit_margin_rad, on one continuous joint path from the arm's
 # configuration (no elbow or wrist flip). A sample that fails ends the node with status 1 and an
 # error naming the data-file line, the sample's time and the joint; robot_enable is not called

@@ -1,7 +1,7 @@
 """An independent whole-arm clearance check for the rostest peers (pure Python, no numpy).
 
 It reads urdf/motomini.urdf itself (ElementTree, its own forward kinematics) and builds the
-same five capsules the library's `planner::swept` documents: the base column from the origin of
+same five capsules the library's `arm::model` documents: the base column from the origin of
 `base_link` up to joint 2's origin, then shoulder (joint 1 -> joint 2 origins), upper arm
 (joint 2 -> 3), forearm (joint 3 -> 4, the wrist centre) and wrist + tool (joint 4 -> tool0),
 in the frame `base`. Clearance of a capsule to a sphere: distance from the sphere's centre to
@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 URDF = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "urdf", "motomini.urdf")
 LINK_NAMES = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"]
-# The scene's defaults (core/src/planner/scene.rs ArmParams): column, shoulder, upper arm, forearm, wrist+tool.
+# The scene's defaults (core/src/arm/scene.rs ArmParams): column, shoulder, upper arm, forearm, wrist+tool.
 DEFAULT_RADII_M = [0.055, 0.035, 0.025, 0.02, 0.005]
 
 

@@ -3,7 +3,7 @@
 //! the stop is the driver's `stop_motion`) while the arm moves along the paper path on
 //! the TCP emulator (scripts/motoros_sim, started outside the launch, as a real controller
 //! is); the emulator's own `status` (its control port) shows the arm stopped within 0.5 s,
-//! and the node says why (`motomini_dik::dik::launch_watch`: the Ctrl-C path).
+//! and the node says why (`motomini_dik::os::launch_watch`: the Ctrl-C path).
 //!
 //! Needs ROS (roslaunch) and the emulator's ports 127.0.0.1:50240-50243: the test takes
 //! /tmp/motomini-rostest.lock (as the rostests are run) for its whole run, unless a process

@@ -9,10 +9,12 @@
 extern crate self as motomini_dik;
 
 pub mod arm;
+pub mod controller;
 pub mod datafile;
 pub mod dik;
 pub mod kinematics;
 pub mod motoros;
+pub mod os;
 pub mod planner;
 pub mod plot;
 pub mod reference;

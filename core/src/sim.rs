@@ -4,7 +4,7 @@
 //! late, optionally through a first-order servo lag, and reports joint positions with optional
 //! deterministic noise; [`StreamedPlant`] is the mock's arm with the firmware's timing (the
 //! emulated controller's [`Plant`]); [`SimDriver`] puts either behind the streaming session's
-//! driver interface ([`crate::dik::session::StreamIo`]), with MotoROS' start rule and injectable
+//! driver interface ([`crate::dik::modes::session::StreamIo`]), with MotoROS' start rule and injectable
 //! faults.
 //!
 //! It composes [`crate::dik`] with the emulator ([`crate::motoros::emulator`]), which is why it
@@ -13,10 +13,10 @@
 use std::fmt;
 
 use crate::dik::guard::LiveUpdate;
-use crate::dik::latency::History;
-use crate::dik::session::{LogLevel, StreamIo};
-use crate::dik::stream::START_VELOCITY_TOLERANCE;
-use crate::dik::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use crate::dik::law::latency::History;
+use crate::dik::modes::session::{LogLevel, StreamIo};
+use crate::dik::modes::stream::START_VELOCITY_TOLERANCE;
+use crate::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
 use crate::kinematics::{JointLimit, JointVector, DOF};
 use crate::motoros::emulator::plant::{Plant, PlantConfig};
 use crate::motoros::wire::simple_message::{describe_result, invalid, not_ready, ResultCode};

@@ -8,9 +8,9 @@ use motomini_dik::arm::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
 use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M};
-use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
-use motomini_dik::dik::session::SessionConfig;
-use motomini_dik::dik::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
+use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::modes::session::SessionConfig;
+use motomini_dik::dik::modes::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use motomini_dik::dik::{LatencyMode, Preset, TrackerConfig};
 
 fn yaml() -> serde_yaml::Mapping {

@@ -1,4 +1,4 @@
-//! The trajectory computed ahead (`dik::ahead`, `~mode: trajectory`) on the project's paper
+//! The trajectory computed ahead (`dik::modes::ahead`, `~mode: trajectory`) on the project's paper
 //! path (config/paper_path_modified.txt) from the mock's start pose: its forward kinematics
 //! follows the reference, within the velocity limits, from rest to rest, on the planned time;
 //! the controller's cubic between the points follows it too; no allocation per step.
@@ -7,8 +7,8 @@ mod common;
 
 use common::*;
 use motomini_dik::arm::limits::JointLimiter;
-use motomini_dik::dik::ahead::{joint_trajectory, AheadError, AheadTrajectory};
-use motomini_dik::dik::tracker::ONSET_RAD;
+use motomini_dik::dik::law::tracker::ONSET_RAD;
+use motomini_dik::dik::modes::ahead::{joint_trajectory, AheadError, AheadTrajectory};
 use motomini_dik::dik::{TrackerConfig, TrackerError};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::emulator::hermite::hermite;

@@ -155,7 +155,7 @@ fn the_papers_path_stays_within_a_millimetre_on_the_mocks_plant() {
 #[test]
 fn a_driver_that_stops_executing_is_detected() {
     use motomini_dik::arm::limits::JointLimiter;
-    use motomini_dik::dik::stream::PointClock;
+    use motomini_dik::dik::modes::stream::PointClock;
     use motomini_dik::dik::{Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;
@@ -198,7 +198,7 @@ fn a_driver_that_stops_executing_is_detected() {
 #[test]
 fn an_arm_that_never_responds_is_detected() {
     use motomini_dik::arm::limits::JointLimiter;
-    use motomini_dik::dik::stream::PointClock;
+    use motomini_dik::dik::modes::stream::PointClock;
     use motomini_dik::dik::{Tracker, TrackerError, TrackerFault};
     use motomini_dik::kinematics::{tool_down_rotation, Chain};
     use motomini_dik::reference::Reference;

@@ -4,7 +4,7 @@
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::stream::PointClock;
+use motomini_dik::dik::modes::stream::PointClock;
 use motomini_dik::dik::{Gains, LatencyMode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;

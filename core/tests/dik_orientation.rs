@@ -11,7 +11,7 @@ use common::*;
 use motomini_dik::arm::feasibility::{check, preflight, FeasibilityOptions, Preflight};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::{self, PathPoint};
-use motomini_dik::dik::ahead::joint_trajectory;
+use motomini_dik::dik::modes::ahead::joint_trajectory;
 use motomini_dik::dik::TrackerConfig;
 use motomini_dik::kinematics::{orientation_error, tool_down_rotation, Chain};
 use motomini_dik::reference::Reference;

@@ -1,8 +1,8 @@
-//! The trajectory node's two `joint_path_command` modes (`dik::trajectory_mode`: one trajectory
-//! computed ahead; `dik::position_mode`: one awaited move a data-file point) against a
-//! simulated driver (`motomini_dik::sim`'s delayed plant behind `dik::path_mode::PathIo`): the goal and
+//! The trajectory node's two `joint_path_command` modes (`dik::modes::trajectory_mode`: one trajectory
+//! computed ahead; `dik::modes::position_mode`: one awaited move a data-file point) against a
+//! simulated driver (`motomini_dik::sim`'s delayed plant behind `dik::modes::path_mode::PathIo`): the goal and
 //! DONE, every stop rule with its code and whether `stop_motion` was called (stale state, an
-//! alarm, a refusal, a timeout, a signal, the launch's death through `dik::launch_watch`, a
+//! alarm, a refusal, a timeout, a signal, the launch's death through `os::launch_watch`, a
 //! live sphere on the rest of the plan, a collision before anything is sent, an unreachable
 //! point), and the DONE hold.
 
@@ -13,17 +13,19 @@ use std::fmt;
 use common::*;
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::sphere::Sphere;
+use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
-use motomini_dik::dik::launch_watch::{LaunchWatch, MASTER_MISSES};
-use motomini_dik::dik::path_mode::{hold_done, JointPoint, LiveCheck, PathDone, PathIo, PathStop, SendError, Sent};
-use motomini_dik::dik::position_mode::{PositionRun, DEFAULT_POSITION_TOLERANCE_RAD};
-use motomini_dik::dik::session::{LogLevel, StatusReport, SHUTDOWN_MESSAGE};
-use motomini_dik::dik::supervisor::{DriverFeedback, RECENT_LEN};
-use motomini_dik::dik::trajectory_mode::TrajectoryRun;
+use motomini_dik::dik::modes::path_mode::{
+    hold_done, JointPoint, LiveCheck, PathDone, PathIo, PathStop, SendError, Sent,
+};
+use motomini_dik::dik::modes::position_mode::{PositionRun, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::modes::session::{LogLevel, StatusReport, SHUTDOWN_MESSAGE};
+use motomini_dik::dik::modes::supervisor::{DriverFeedback, RECENT_LEN};
+use motomini_dik::dik::modes::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::{Measured, StatusCode, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
-use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
+use motomini_dik::os::launch_watch::{LaunchWatch, MASTER_MISSES};
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::{DelayedPlant, SimDriver};
 use nalgebra::{Matrix3, Vector3};

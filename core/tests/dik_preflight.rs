@@ -1,4 +1,4 @@
-//! The checks before anything moves as one verdict (`dik::preflight::check`) on the project's
+//! The checks before anything moves as one verdict (`dik::checks::preflight::check`) on the project's
 //! data files: the whole-arm path with the paper scene goes, clear by the validity test's
 //! certified bound; the paper's own path with the paper scene is refused naming the line, the
 //! link and the sphere (or, with `~on_path_collision: guard`, starts with the point reported);
@@ -10,8 +10,8 @@ use motomini_dik::arm::feasibility::FeasibilityOptions;
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
+use motomini_dik::dik::checks::preflight::{check, Clearance, Input, OnPathCollision, Refusal, Verdict, REFUSED};
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveUpdate};
-use motomini_dik::dik::preflight::{check, Clearance, Input, OnPathCollision, Refusal, Verdict, REFUSED};
 use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;

@@ -1,4 +1,4 @@
-//! The streaming session (`dik::session`, what the trajectory node runs every `~period` in
+//! The streaming session (`dik::modes::session`, what the trajectory node runs every `~period` in
 //! streaming mode) against the simulated driver (`motomini_dik::sim::SimDriver`: the delayed plant of
 //! the mock, MotoROS' start rule, injectable faults): the stop rules and their codes and
 //! messages, `~on_fault: wait` and the restart at the current position, a refused point, a
@@ -16,10 +16,10 @@ use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
-use motomini_dik::dik::session::{
+use motomini_dik::dik::modes::session::{
     LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
 };
-use motomini_dik::dik::supervisor::RECENT_LEN;
+use motomini_dik::dik::modes::supervisor::RECENT_LEN;
 use motomini_dik::dik::{Measured, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::motoros::emulator::firmware::firmware_start_tolerance_rad;
@@ -40,7 +40,7 @@ const NOISE_RAD: f64 = 2e-5;
 /// start is then that sample: [`DriverFeedback::start_position`] averages only the samples
 /// within 5e-4 rad of the latest, and the ones before the stop are the arm in motion).
 ///
-/// [`DriverFeedback::start_position`]: motomini_dik::dik::supervisor::DriverFeedback::start_position
+/// [`DriverFeedback::start_position`]: motomini_dik::dik::modes::supervisor::DriverFeedback::start_position
 const SINGLE_SAMPLE_NOISE_RAD: f64 = 5e-6;
 
 /// An arm whose feedback is off by `offset` (an encoder offset: the emulator's

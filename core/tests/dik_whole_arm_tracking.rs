@@ -9,7 +9,7 @@ use common::*;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig};
-use motomini_dik::dik::session::Stop;
+use motomini_dik::dik::modes::session::Stop;
 use motomini_dik::dik::{StatusCode, TrackerConfig};
 use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmOptions};
 use nalgebra::UnitQuaternion;

@@ -26,7 +26,7 @@
 use motomini_dik::arm::feasibility::{preflight, FeasibilityOptions, Preflight};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
-use motomini_dik::dik::ahead::joint_trajectory;
+use motomini_dik::dik::modes::ahead::joint_trajectory;
 use motomini_dik::dik::TrackerConfig;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
 use motomini_dik::reference::Reference;

@@ -81,7 +81,7 @@ fn the_checks_see_a_use_where_there_is_one() {
     let sim_link = src("motoros/emulator").join("sim_link.rs");
     assert!(!code_lines_with(&sim_link, "motoros::driver::link", true).is_empty());
     // A comment alone is no use: dik's comments name motoros.
-    let ahead = src("dik").join("ahead.rs");
+    let ahead = src("dik/modes").join("ahead.rs");
     assert!(fs::read_to_string(&ahead).unwrap().contains("motoros"));
     assert!(code_lines_with(&ahead, "motoros", false).is_empty());
 }

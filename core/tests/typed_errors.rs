@@ -8,16 +8,16 @@ use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::singularity::{SingularityRule, SingularityRuleError};
 use motomini_dik::arm::validity::{Validity, ValidityError};
-use motomini_dik::dik::approach::{ApproachMode, ApproachModeError};
 use motomini_dik::dik::guard::{Guard, GuardConfig};
-use motomini_dik::dik::latency::{EstimatorConfig, EstimatorConfigError};
-use motomini_dik::dik::stream::PointClockError;
-use motomini_dik::dik::tracker::LatencyModeError;
+use motomini_dik::dik::law::latency::{EstimatorConfig, EstimatorConfigError};
+use motomini_dik::dik::law::tracker::LatencyModeError;
+use motomini_dik::dik::modes::stream::PointClockError;
 use motomini_dik::dik::{
     CollisionHold, Gains, LatencyMode, SessionConfig, StreamingSession, Tracker, TrackerConfig, TrackerConfigError,
     TrackerError, TrackerFault,
 };
 use motomini_dik::kinematics::{tool_down_rotation, Chain, KinematicsError};
+use motomini_dik::planner::approach::{ApproachMode, ApproachModeError};
 use motomini_dik::reference::Reference;
 
 fn paper_scene() -> Scene {

@@ -5,7 +5,7 @@
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
-use motomini_dik::dik::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
 use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};

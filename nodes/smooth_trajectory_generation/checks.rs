@@ -1,6 +1,6 @@
 //! The checks before anything moves (robot_enable not called, nothing sent): the approach to
-//! the path's start planned or refused (`dik::approach`), then the library's one verdict
-//! (`dik::preflight::check`: a degenerate path, reach, joint speeds, clearance by the validity
+//! the path's start planned or refused (`planner::approach`), then the library's one verdict
+//! (`dik::checks::preflight::check`: a degenerate path, reach, joint speeds, clearance by the validity
 //! test), logged and published here.
 
 use std::sync::Arc;
@@ -8,10 +8,10 @@ use std::time::Instant;
 
 use motomini_dik::arm::feasibility::FeasibilityOptions;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::approach;
+use motomini_dik::dik::checks::preflight::{self, Clearance, Go, Input, Refusal, Verdict};
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::preflight::{self, Clearance, Go, Input, Refusal, Verdict};
 use motomini_dik::dik::StatusCode;
+use motomini_dik::planner::approach;
 use motomini_dik::reference::Reference;
 use rosrust_msg::motomini_dik::Reference as ReferenceMsg;
 
@@ -20,7 +20,7 @@ use crate::Node;
 
 impl Node {
     /// The reference of `msg` with the approach prepended when the arm is away from the start,
-    /// checked (`dik::preflight`); None for a degenerate path the arm is at.
+    /// checked (`dik::checks::preflight`); None for a degenerate path the arm is at.
     pub fn prepare(&mut self, msg: &ReferenceMsg) -> Result<Option<(Reference, PathWithLines)>, String> {
         let mut reference = reference_from_msg(msg)?;
         self.rd = self.desired_rotation(msg);
@@ -133,7 +133,7 @@ impl Node {
     }
 
     /// Before the checks: the arm away from the path's start (beyond ~start_tolerance_*): the
-    /// approach planned (`dik::approach`, the whole-arm planner with a scene) and prepended to
+    /// approach planned (`planner::approach`, the whole-arm planner with a scene) and prepended to
     /// the path, so the preflight checks and the run cover it; `~approach: refuse`, or no plan,
     /// refuses before anything moves. Returns the new reference and path, None at the start.
     fn plan_approach(

@@ -1,7 +1,7 @@
 //! The node's parameters (every one documented in config/smooth_trajectory_generation.yaml),
 //! read and checked at start-up, before the node waits for anything or touches the robot.
 //! Every default and every range is the library's (`TrackerConfig::default()`,
-//! `SessionConfig::default()`, `dik::limits`, `dik::guard`, `dik::position_mode`): a value is
+//! `SessionConfig::default()`, `arm::limits`, `dik::guard`, `dik::modes::position_mode`): a value is
 //! checked by the library's own `validate`, and the refusal is named by its parameter here.
 
 use motomini_dik::arm::limits::JointLimiter;
@@ -10,16 +10,16 @@ use motomini_dik::arm::limits::{
 };
 use motomini_dik::arm::scene::{ArmParams, Scene};
 use motomini_dik::arm::singularity::SingularityRule;
-use motomini_dik::dik::approach::ApproachMode;
+use motomini_dik::dik::checks::preflight::OnPathCollision;
 use motomini_dik::dik::guard::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
 };
-use motomini_dik::dik::latency::EstimatorConfig;
-use motomini_dik::dik::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
-use motomini_dik::dik::preflight::OnPathCollision;
-use motomini_dik::dik::session::{OnFault, SessionConfig};
+use motomini_dik::dik::law::latency::EstimatorConfig;
+use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
+use motomini_dik::dik::modes::session::{OnFault, SessionConfig};
 use motomini_dik::dik::{Gains, LatencyMode, Preset, TrackerConfig};
 use motomini_dik::kinematics::Chain;
+use motomini_dik::planner::approach::ApproachMode;
 
 use crate::params::{param_bool, param_f64};
 

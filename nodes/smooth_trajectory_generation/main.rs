@@ -3,13 +3,13 @@
 //! `joint_command` every `~period`; or, in `~mode: position`, the paper's traditional route
 //! (Fig. 13): one `joint_path_command` per data-file point, each awaited; or, in
 //! `~mode: trajectory`, the same closed-loop DIK computed ahead on an ideal plant
-//! (`motomini_dik::dik::ahead`) and sent as one `joint_path_command` (points every `~period`),
+//! (`motomini_dik::dik::modes::ahead`) and sent as one `joint_path_command` (points every `~period`),
 //! which any motoman_driver executes in about the planned time.
 //!
 //! The control law, limits, latency estimate and streaming rules are library code
 //! (`motomini_dik::dik`), and so are the three modes with their stop, done and timeout rules:
-//! the streaming session (`dik::session`, behind `StreamIo`), trajectory and position mode
-//! (`dik::trajectory_mode`, `dik::position_mode`, behind `PathIo`). This node reads parameters
+//! the streaming session (`dik::modes::session`, behind `StreamIo`), trajectory and position mode
+//! (`dik::modes::trajectory_mode`, `dik::modes::position_mode`, behind `PathIo`). This node reads parameters
 //! (`config.rs`), moves messages (`ros_io.rs`, `callbacks.rs`), runs the checks before any
 //! motion (`checks.rs`) and calls the mode (`modes.rs`). The safety rules:
 //! stale `joint_states`/`robot_status`, `in_error`, `e_stopped` or drives off stop streaming at
@@ -18,7 +18,7 @@
 //! node never re-enables the servos itself). In trajectory mode the same rules call the
 //! driver's `stop_motion` instead, and the node exits (no resume).
 //! SIGINT/SIGTERM (Ctrl-C) stops the arm first, then the node exits; so does the launch's death
-//! (the parent roslaunch killed, even with SIGKILL, or the master gone: `dik::launch_watch`).
+//! (the parent roslaunch killed, even with SIGKILL, or the master gone: `os::launch_watch`).
 //!
 //! Before anything moves (every parameter is checked at start-up, before the node waits for
 //! the reference; then, before robot_enable, `motomini_dik::arm::feasibility::preflight`): the
@@ -48,8 +48,9 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::{launch_watch, realtime, Tracker};
+use motomini_dik::dik::Tracker;
 use motomini_dik::kinematics::Chain;
+use motomini_dik::os::{launch_watch, realtime};
 use nalgebra::Matrix3;
 
 use callbacks::Shared;
@@ -176,7 +177,7 @@ fn run() -> Result<Exit, String> {
 }
 
 /// The launch's death (the parent killed, even with SIGKILL; the master gone) takes the Ctrl-C
-/// path (`dik::launch_watch`): SIGTERM from the kernel, and a thread polling the parent (every
+/// path (`os::launch_watch`): SIGTERM from the kernel, and a thread polling the parent (every
 /// 0.2 s) and the master (every 1 s).
 fn watch_launch() {
     if let Err(e) = launch_watch::request_parent_death_signal() {

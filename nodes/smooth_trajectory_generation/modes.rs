@@ -1,18 +1,18 @@
 //! The servos enabled, then one of the three modes, each the library's (its stop, done and
-//! timeout rules): the streaming session (`dik::session`) called once a period, trajectory
-//! mode (`dik::trajectory_mode`) and position mode (`dik::position_mode`) behind
+//! timeout rules): the streaming session (`dik::modes::session`) called once a period, trajectory
+//! mode (`dik::modes::trajectory_mode`) and position mode (`dik::modes::position_mode`) behind
 //! [`PathNodeIo`]; or, for a degenerate path the arm is at, the DONE hold alone.
 
 use std::time::{Duration, Instant};
 
+use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::path_mode::{hold_done, LiveCheck, PathDone, PathStop};
-use motomini_dik::dik::position_mode::PositionRun;
-use motomini_dik::dik::session::{OnFault, SessionStep, StreamingSession};
-use motomini_dik::dik::supervisor::RECENT_LEN;
-use motomini_dik::dik::trajectory_mode::TrajectoryRun;
+use motomini_dik::dik::modes::path_mode::{hold_done, LiveCheck, PathDone, PathStop};
+use motomini_dik::dik::modes::position_mode::PositionRun;
+use motomini_dik::dik::modes::session::{OnFault, SessionStep, StreamingSession};
+use motomini_dik::dik::modes::supervisor::RECENT_LEN;
+use motomini_dik::dik::modes::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::Tracker;
-use motomini_dik::motoros::driver::motoman::PATH_START_TOLERANCE_RAD;
 use motomini_dik::reference::Reference;
 use rosrust_msg::motomini_dik::Reference as ReferenceMsg;
 use rosrust_msg::std_srvs::{Trigger, TriggerReq};
@@ -70,7 +70,7 @@ impl Node {
         wait_until(&self.shared, 3.0, |s| s.feedback.recent_len() >= RECENT_LEN);
     }
 
-    /// Streaming mode: the library's session (`dik::session`: stop rules, `~on_fault`, restarts,
+    /// Streaming mode: the library's session (`dik::modes::session`: stop rules, `~on_fault`, restarts,
     /// the stream's clock, the tracker, the run's figures) called once a period; the node moves
     /// its messages (`NodeIo`) and publishes what each cycle returns.
     pub fn run_streaming(&self, tracker: Tracker) -> Exit {
@@ -112,7 +112,7 @@ impl Node {
         }
     }
 
-    /// Trajectory mode (`dik::trajectory_mode`): the closed-loop DIK computed ahead from the
+    /// Trajectory mode (`dik::modes::trajectory_mode`): the closed-loop DIK computed ahead from the
     /// arm's position at rest, sent as ONE joint_path_command, watched to the goal.
     pub fn run_trajectory(&self, reference: &Reference) -> Exit {
         let mut io = match PathNodeIo::connect(self) {
@@ -140,7 +140,7 @@ impl Node {
         self.path_end(&mut io, result)
     }
 
-    /// Position mode (`dik::position_mode`): each data-file point its own awaited move.
+    /// Position mode (`dik::modes::position_mode`): each data-file point its own awaited move.
     pub fn run_position(&self, msg: &ReferenceMsg, points: &[PathPoint]) -> Exit {
         let mut io = match PathNodeIo::connect(self) {
             Ok(io) => io,

@@ -2,7 +2,7 @@
 //! track), the data file's path points and lines, the held tool orientation.
 
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::retime;
+use motomini_dik::dik::checks::retime;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::reference::{OrientationSample, Reference, ReferenceSample};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -74,7 +74,7 @@ pub fn reference_from_msg(msg: &ReferenceMsg) -> Result<Reference, String> {
 /// Path points and the data-file line of each (0: the approach's).
 pub type PathWithLines = (Vec<PathPoint>, Vec<usize>);
 
-/// The data file's path points and lines as the message carries them (`dik::retime`'s rule).
+/// The data file's path points and lines as the message carries them (`dik::checks::retime`'s rule).
 pub fn msg_path(msg: &ReferenceMsg, period_s: f64) -> PathWithLines {
     let positions: Vec<Vector3<f64>> = msg.path_points.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
     let rotations: Option<Vec<UnitQuaternion<f64>>> = (msg.per_point_orientation

@@ -7,9 +7,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use motomini_dik::dik::guard::LiveUpdate;
-use motomini_dik::dik::path_mode::{JointPoint, PathIo, SendError};
-use motomini_dik::dik::session::{Diagnostics, LogLevel, StatusMessage, StatusReport, StreamIo};
-use motomini_dik::dik::supervisor::DriverFeedback;
+use motomini_dik::dik::modes::path_mode::{JointPoint, PathIo, SendError};
+use motomini_dik::dik::modes::session::{Diagnostics, LogLevel, StatusMessage, StatusReport, StreamIo};
+use motomini_dik::dik::modes::supervisor::DriverFeedback;
 use motomini_dik::dik::{Measured, StatusCode};
 use motomini_dik::kinematics::JointVector;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};

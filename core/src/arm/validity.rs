@@ -1,8 +1,8 @@
 //! What the arm can do: ONE test, used by the whole-arm planner (its states and edges, and the
 //! refusals before planning), the feasibility pass ([`super::feasibility`]: its joint ranges and
-//! singularity threshold), the online guard ([`super::guard`]: its clearance, margin and swept
+//! singularity threshold), the online guard (`dik::guard`: its clearance, margin and swept
 //! check between commands, [`Validity::clearance`], [`Validity::check_motion_clearance`]) and
-//! the approach to a path's start ([`super::approach`]: the whole-arm planner with a scene, the
+//! the approach to a path's start (`planner::approach`: the whole-arm planner with a scene, the
 //! tracker's tool line [`Validity::check_tool_line`] without one).
 //!
 //! A configuration q is **valid** ([`Validity::check_configuration`]) when
@@ -258,7 +258,7 @@ impl Validity {
     /// `model` against `spheres` with the clearance margin `margin_m` (m) and the rules the
     /// tracker enforces with the trajectory node's defaults ([`JointRules::tracker`] of
     /// [`JointLimiter::with_defaults`], [`SingularityRule::default`]'s halt threshold): the
-    /// online guard's test ([`super::guard::Guard`]).
+    /// online guard's test (`dik::guard::Guard`).
     pub fn with_tracker_rules(model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Result<Validity, LimiterError> {
         let limiter = JointLimiter::with_defaults(model.chain())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);

@@ -1,51 +1,28 @@
 //! Smooth Trajectory Generation (paper Fig. 1, section IV.D): closed-loop differential inverse
-//! kinematics with a damped least-squares Jacobian inverse, as plain library code.
+//! kinematics with a damped least-squares Jacobian inverse, as plain library code. What the arm
+//! can do (limits, singularities, validity, feasibility) is the `arm` room's; the approach to
+//! a path's start is planned by `planner::approach`.
 //!
-//! - [`approach`]: the approach to the path's start, planned and checked as part of the motion;
-//! - [`law`]: task error, task velocity and presets (eqs. 19, 21, 22, 23);
-//! - [`preflight`]: the checks before anything moves (degenerate path, reach, joint speeds,
-//!   clearance by `arm::validity`) as one typed verdict;
-//! - [`realtime`]: SCHED_FIFO (or a raised priority) and locked memory for the control thread;
-//! - [`retime`]: the reference slowed along its path where the joint speed limits ask for it;
-//! - [`launch_watch`]: the launch's death (parent, master) taking the Ctrl-C path;
-//! - [`latency`]: online command-to-motion delay estimate and Smith prediction;
-//! - [`stream`]: the MotoROS point-streaming rules on the sending side;
-//! - [`guard`]: the online whole-arm clearance guard (slow near obstacles, halt before the margin);
-//! - [`status`]: MoveIt Servo-like status codes;
-//! - [`tracker`]: the per-cycle loop combining them;
-//! - [`supervisor`]: the driver feedback and the rules that stop the arm (stale state, e-stop, alarm, drives off);
-//! - [`session`]: the streaming session of the node's streaming mode (stop rules, `on_fault`,
-//!   restarts, the stream's clock, the tracker's cycle, the run's figures) behind a driver trait;
-//! - [`path_mode`], [`trajectory_mode`], [`position_mode`]: the node's two `joint_path_command`
-//!   modes (one trajectory computed ahead; one awaited move a data-file point) behind a driver
-//!   trait, with their stop, done and timeout rules;
-//! - [`timing`]: the figures of a run (loop compute time, period jitter, error, arrival);
-//! - [`sim`]: delayed plants and a simulated driver for closed-loop tests and benches.
+//! - [`law`]: the control law: task error and velocity (eqs. 19, 21, 22, 23), the per-cycle
+//!   tracker combining it with the limits, the singularity rule, the guard and the latency
+//!   estimate (Smith prediction);
+//! - [`modes`]: the run modes: the streaming session and the MotoROS streaming rules, the
+//!   two `joint_path_command` modes (one trajectory computed ahead; one awaited move a
+//!   data-file point), the driver feedback and the rules that stop the arm, the status codes,
+//!   the figures of a run;
+//! - [`checks`]: the checks before motion: the preflight's one verdict (degenerate path,
+//!   reach, joint speeds, clearance) and the re-timing where the joint speed limits ask for it;
+//! - [`guard`]: the online whole-arm clearance guard (slow near obstacles, halt before the
+//!   margin) and its live obstacle input (the `obstacles` topic's markers).
 
-pub mod ahead;
-pub mod approach;
+pub mod checks;
 pub mod guard;
-pub mod latency;
-pub mod launch_watch;
 pub mod law;
-pub mod path_mode;
-pub mod position;
-pub mod position_mode;
-pub mod preflight;
-pub mod realtime;
-pub mod retime;
-pub mod session;
-pub mod status;
-pub mod stream;
-pub mod supervisor;
-pub mod timing;
-pub mod tracker;
-pub mod trajectory_mode;
+pub mod modes;
 
-pub use law::{Gains, Preset};
-pub use session::{OnFault, SessionConfig, SessionStep, StreamIo, StreamingSession};
-pub use status::StatusCode;
-pub use tracker::{
-    CollisionHold, Cycle, LatencyMode, Measured, Phase, Tracker, TrackerConfig, TrackerConfigError, TrackerError,
-    TrackerFault,
+pub use law::task::{Gains, Preset};
+pub use law::tracker::{
+    CollisionHold, LatencyMode, Measured, Tracker, TrackerConfig, TrackerConfigError, TrackerError, TrackerFault,
 };
+pub use modes::session::{OnFault, SessionConfig, StreamingSession};
+pub use modes::status::StatusCode;

@@ -5,9 +5,11 @@
 //!   collision checks, and the point-by-point [`Trace`].
 //! - [`arm`]: whole-arm clearance (capsules from the URDF frames, IK along the path).
 //! - [`metrics`]: oscillation measures of a trace.
+//! - [`approach`]: the approach to the path's start, planned and checked as part of the motion.
 //! - [`random`]: seeded random scenes for the benchmark.
 
 pub mod apf;
+pub mod approach;
 pub mod arm;
 pub mod field;
 pub mod metrics;

@@ -17,8 +17,8 @@
 //! `R_d(t_k) = exp([ω_i (t_k - T_i)]x) R_i` with angular velocity `ω_i`: the slerp from R_i to
 //! R_{i+1} by the fraction `(t_k - T_i) / Δt_i` the position moves by. The goal sample is
 //! `R_{n-1}` with `ω = 0`. `[v_d; ω_d]` is the feed-forward twist of the law
-//! ([`crate::dik::law::task_velocity`], eq. 23 with feedforward) and `R_d` the desired
-//! orientation of its task error (eq. 22, [`crate::dik::law::task_error`]). Either every point
+//! ([`crate::dik::law::task::task_velocity`], eq. 23 with feedforward) and `R_d` the desired
+//! orientation of its task error (eq. 22, [`crate::dik::law::task::task_error`]). Either every point
 //! has an orientation or none has ([`ReferenceError::MixedOrientation`]; a data file cannot mix
 //! them: [`crate::datafile`] refuses lines of different widths, naming the line). Without rpy
 //! there is no track, and the tracker holds one orientation (`~orientation`).

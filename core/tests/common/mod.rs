@@ -4,7 +4,7 @@
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::session::{SessionConfig, SessionStep, Stop, StreamingSession};
+use motomini_dik::dik::modes::session::{SessionConfig, SessionStep, Stop, StreamingSession};
 use motomini_dik::dik::{LatencyMode, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{
     ik, orientation_error, tool_down_pose, tool_down_rotation, Chain, IkOptions, JointVector, Pose,

@@ -1,5 +1,5 @@
 //! The tracker fixture the feasibility pass's and the re-timing's tests share (unit tests in
-//! `core/src/dik` include this file through `dik::tracker_fixture`, integration tests with
+//! `core/src/dik` include this file through `arm::tracker_fixture`, integration tests with
 //! `#[path]`): the MotoMINI, the trajectory node's joint limiter (speed scale 0.9, margin
 //! 0.01 rad, acceleration 10 rad/s²), the tool held down, and the mock's start configuration
 //! (the paper's start, tool down: [`motomini_dik::robot::paper_start_q`]).

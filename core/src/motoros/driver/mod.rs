@@ -16,7 +16,7 @@
 //! | [`trajectory_action`] | the FollowJointTrajectory goal rules of industrial_robot_client |
 //!
 //! Depends on [`wire`](super::wire) (and the ROS-free core: kinematics, the status rules of
-//! `dik::supervisor`). It never imports [`emulator`](super::emulator) outside its tests: the
+//! `controller`). It never imports [`emulator`](super::emulator) outside its tests: the
 //! driver must not know whether a real controller or the stand-in answers.
 
 pub mod client;

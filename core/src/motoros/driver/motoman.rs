@@ -37,7 +37,7 @@ use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use crate::dik::supervisor::robot_status_fault;
+use crate::controller::{robot_status_fault, PATH_START_TOLERANCE_RAD};
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
 use super::link::{hex_words, Backoff, LinkError, LogLimiter, MotionLink};
@@ -55,9 +55,6 @@ use crate::robot::MOTOMINI_JOINT_NAMES;
 /// motion, (100 - 14.2) / 133 = 0.65 s lost per point; the awaiting node's completion check
 /// (servo settling until in_motion clears, 40 Hz polling) takes ~0.15 s of it.
 pub const FIG13_PATH_START_OVERHEAD_S: f64 = 0.5;
-
-/// motoman_driver's check of a trajectory's first point against `joint_states` (rad).
-pub const PATH_START_TOLERANCE_RAD: f64 = 1e-4;
 
 /// How often an idle motion link is checked for a connection the controller closed (s).
 pub const LIVENESS_PERIOD_S: f64 = 0.1;

@@ -33,12 +33,12 @@
 use nalgebra::{Matrix3, Vector3, Vector6};
 use thiserror::Error;
 
-use super::guard::{Guard, GuardStep};
 use super::latency::{DelayEstimator, EstimatorConfig, EstimatorConfigError};
-use super::law::{dls_refined, task_error, task_velocity, Gains, GainsError};
-use super::status::StatusCode;
+use super::task::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use crate::arm::limits::{ActiveLimit, JointLimiter};
 use crate::arm::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
+use crate::dik::guard::{Guard, GuardStep};
+use crate::dik::modes::status::StatusCode;
 use crate::kinematics::{Chain, DlsError, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Desired, Reference};
 
@@ -133,7 +133,7 @@ pub struct TrackerConfig {
 impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
-            gains: super::law::Preset::Fast.gains(),
+            gains: super::task::Preset::Fast.gains(),
             singularity: SingularityRule::default(),
             dls_refinement: 4,
             max_correction: (0.1, 0.5),
@@ -454,7 +454,7 @@ impl Tracker {
 
     /// The stream was stopped (by the node): remember where the reference clock was.
     /// Every later command passes `guard` (the online whole-arm clearance guard,
-    /// [`super::guard`]): a step it slows is sent slowed and the reference clock slowed by the
+    /// [`crate::dik::guard`]): a step it slows is sent slowed and the reference clock slowed by the
     /// same factor (the path is kept, its timing stretched, as MoveIt Servo scales the
     /// velocity); a step it halts is not sent (the last command is repeated) and the clock
     /// waits. Held longer than `collision_halt_timeout_s`: [`TrackerError::Collision`].

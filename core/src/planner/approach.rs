@@ -25,12 +25,12 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
+use super::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
 use crate::arm::model::ArmModel;
 use crate::arm::scene::{ArmParams, Scene};
 use crate::arm::validity::Validity;
 use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector, Pose};
-use crate::planner::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
 
 /// Spacing of the straight approach's points (m).
 pub const STRAIGHT_STEP_M: f64 = 0.003;
@@ -202,7 +202,6 @@ mod tests {
     use super::*;
     use crate::arm::feasibility::{check, FeasibilityOptions};
     use crate::arm::limits::JointLimiter;
-    use crate::dik::guard::{Guard, GuardConfig};
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use crate::reference::Reference;
 
@@ -293,8 +292,13 @@ mod tests {
         let r = Reference::from_path(&points, 0.025).unwrap().with_source_lines(&lines).unwrap();
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         let f = check(&chain, &r, &rd, &limiter, &q_goal, &FeasibilityOptions::default()).unwrap();
-        let guard = Guard::for_scene(&sc, GuardConfig::for_scene(&sc)).unwrap();
-        let lowest = guard.check_path(&f.q_rad).unwrap();
+        // The online guard's test (the scene's arm, spheres and margin): every segment certified.
+        let validity = Validity::for_scene(&sc).unwrap();
+        let lowest = f
+            .q_rad
+            .windows(2)
+            .map(|w| validity.check_motion_clearance(&w[0], &w[1]).unwrap())
+            .fold(f64::INFINITY, f64::min);
         println!(
             "whole motion: {} samples, {:.3} s, clearance {:.2} mm",
             r.samples().len(),

@@ -25,12 +25,12 @@ use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
-use super::guard::Guard;
 use super::retime;
-use super::status::StatusCode;
 use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
 use crate::arm::limits::JointLimiter;
 use crate::arm::validity::{Invalid, JointRules, Validity};
+use crate::dik::guard::Guard;
+use crate::dik::modes::status::StatusCode;
 
 /// `~on_path_collision`: what the preflight does with a path that comes within the margin.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

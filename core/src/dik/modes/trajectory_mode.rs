@@ -24,13 +24,13 @@ use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
 use super::ahead::{joint_trajectory, AheadTrajectory};
-use super::law::task_error;
 use super::path_mode::{await_head, halt, publish_stopped, JointPoint, LiveCheck, PathDone, PathIo, PathStop, Sent};
 use super::path_mode::{SendError, POLL_S};
 use super::session::{LogLevel, StatusMessage, StatusReport};
 use super::status::StatusCode;
 use super::timing::RunStats;
-use super::tracker::{Measured, TrackerConfig, ONSET_RAD};
+use crate::dik::law::task::task_error;
+use crate::dik::law::tracker::{Measured, TrackerConfig, ONSET_RAD};
 
 /// What a trajectory-mode run needs besides the driver.
 pub struct TrajectoryRun<'a> {

@@ -36,7 +36,7 @@ pub fn point_configuration(
 /// within motoman_driver's start tolerance; otherwise (the first point, or the arm moved) the
 /// mean of the resting feedback `q_rest`. MotoROS checks a trajectory's first point against
 /// the commanded position (30 pulses, else 3011), the driver against the feedback
-/// (`start_tolerance_rad`: motoman_driver's 1e-4 rad, `motoros::driver::motoman::PATH_START_TOLERANCE_RAD`,
+/// (`start_tolerance_rad`: motoman_driver's 1e-4 rad, `controller::PATH_START_TOLERANCE_RAD`,
 /// passed in by whoever drives that driver).
 pub fn move_start(
     last_sent: Option<JointVector>,

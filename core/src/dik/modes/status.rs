@@ -9,7 +9,7 @@ pub enum StatusCode {
     NoWarning = 0,
     DecelerateForApproachingSingularity = 1,
     HaltForSingularity = 2,
-    /// The whole-arm guard ([`super::guard`]) slows the approach to an obstacle, or lets the
+    /// The whole-arm guard ([`crate::dik::guard`]) slows the approach to an obstacle, or lets the
     /// arm move away from inside the margin.
     DecelerateForCollision = 3,
     /// The whole-arm guard holds the arm: the next step would come within the margin.

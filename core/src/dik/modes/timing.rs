@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::tracker::Measured;
+use crate::dik::law::tracker::Measured;
 
 /// Cycles whose timing is kept (about 40 minutes at 40 Hz); the buffers are reserved once, so
 /// recording a cycle never allocates.

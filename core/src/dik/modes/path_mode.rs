@@ -11,7 +11,7 @@
 //! ([`PathStop`], [`PathDone`]). Every stop is published on `~status` (its code and
 //! [`PathStop`]'s text) and logged before it is returned.
 //!
-//! A shutdown is SIGINT/SIGTERM or the launch's death ([`super::launch_watch`]: the parent
+//! A shutdown is SIGINT/SIGTERM or the launch's death ([`crate::os::launch_watch`]: the parent
 //! killed, the master gone): [`PathIo::shutdown_requested`] covers both, so both take the same
 //! path: `stop_motion`, then STOPPED_SHUTDOWN.
 
@@ -22,11 +22,11 @@ use nalgebra::{Matrix3, Vector3};
 use crate::kinematics::{IkError, JointVector};
 
 use super::ahead::AheadError;
-use super::guard::{Guard, LiveUpdate, MotionBlocked};
 use super::session::{LogLevel, StatusMessage, StatusReport, SHUTDOWN_MESSAGE};
 use super::status::StatusCode;
 use super::supervisor::{DriverFeedback, JointSample, StatusSample};
-use super::tracker::Measured;
+use crate::dik::guard::{Guard, LiveUpdate, MotionBlocked};
+use crate::dik::law::tracker::Measured;
 
 /// The await loops' poll interval (s) while no new joint state has come.
 pub const POLL_S: f64 = 0.005;

@@ -31,12 +31,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::JointVector;
 
-use super::guard::{GuardStep, LiveUpdate};
 use super::status::StatusCode;
 use super::stream::{PointClock, PointClockError, DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
 use super::supervisor::DriverFeedback;
 use super::timing::RunStats;
-use super::tracker::{Cycle, Measured, Phase, Tracker, TrackerError};
+use crate::dik::guard::{GuardStep, LiveUpdate};
+use crate::dik::law::tracker::{Cycle, Measured, Phase, Tracker, TrackerError};
 
 /// `~on_fault`: what a stop rule does to the session.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,7 +69,7 @@ pub trait StreamIo {
     fn feedback<R>(&mut self, f: impl FnOnce(&mut DriverFeedback) -> R) -> R;
     /// A monotonic wall clock (s) for the loop's own timing (compute time, period jitter).
     fn wall_s(&mut self) -> f64;
-    /// The live obstacle set ([`super::guard::LiveSet::snapshot`]: its spheres, or why it holds
+    /// The live obstacle set ([`crate::dik::guard::LiveSet::snapshot`]: its spheres, or why it holds
     /// the arm), when it changed since the last call (None: unchanged).
     fn take_live(&mut self) -> Option<LiveUpdate> {
         None

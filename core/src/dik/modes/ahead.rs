@@ -31,9 +31,9 @@
 use nalgebra::Matrix3;
 
 use super::status::StatusCode;
-use super::tracker::{LatencyMode, Phase, Tracker, TrackerConfig, TrackerError};
 use crate::arm::limits::JointLimiter;
 use crate::arm::singularity::smallest_singular_value;
+use crate::dik::law::tracker::{LatencyMode, Phase, Tracker, TrackerConfig, TrackerError};
 use crate::kinematics::{Chain, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Reference, ReferenceError};
 
@@ -263,7 +263,7 @@ fn with_consistent_end(reference: &Reference) -> Result<Reference, AheadError> {
 mod tests {
     use super::*;
     use crate::datafile::PathPoint;
-    use crate::dik::tracker::{TrackerConfigError, TrackerFault};
+    use crate::dik::law::tracker::{TrackerConfigError, TrackerFault};
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use nalgebra::Vector3;
 
@@ -304,7 +304,7 @@ mod tests {
         let goal = (chain.forward(&t.samples.last().unwrap().q_rad).translation.vector - reference.goal_m()).norm();
         assert!(goal < TrackerConfig::default().goal_tolerance.0);
         // The onset rule crosses shortly after the clock starts.
-        let onset = t.onset_s(crate::dik::tracker::ONSET_RAD).unwrap();
+        let onset = t.onset_s(crate::dik::law::tracker::ONSET_RAD).unwrap();
         assert!(onset > t.reference_start_s && onset < t.reference_start_s + 0.3, "onset {onset}");
         assert!(std::ptr::eq(t.sample_at(-1.0), &t.samples[0]));
         assert!(std::ptr::eq(t.sample_at(1e3), t.samples.last().unwrap()));

@@ -1,0 +1,115 @@
+//! The guard's parameters and why a guard cannot be built.
+
+use thiserror::Error;
+
+use crate::arm::model::DEFAULT_MIN_CLEARANCE_M;
+use crate::arm::scene::Scene;
+use crate::arm::sphere::MAX_COORDINATE_M;
+use crate::kinematics::KinematicsError;
+
+/// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
+pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
+
+/// Default approach time constant (s): in the slow band the clearance above the floor can at
+/// most decay as `e^(-t/T)`, an approach speed of at most (c - floor) / T: 75 mm/s at 20 mm,
+/// 25 mm/s at 10 mm, 5 mm/s at 6 mm (margin 5 mm).
+pub const DEFAULT_APPROACH_TIME_S: f64 = 0.2;
+
+/// Default largest live set (spheres, [`GuardConfig::max_live_spheres`], the node's
+/// `~max_live_spheres`): bounds the per-cycle cost (`benches/guard.rs` times it).
+pub const DEFAULT_MAX_LIVE_SPHERES: usize = 64;
+
+/// Upper bound of [`GuardConfig::max_live_spheres`]: the per-cycle check is linear in the spheres
+/// (64 live ones: about 10 µs on this machine, `benches/guard.rs`), 1024 keep it well under the cycle.
+pub const MAX_LIVE_SPHERES_LIMIT: usize = 1024;
+
+/// The guard's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuardConfig {
+    /// Clearance no link may come within (m), >= 0: the scene's `arm.min_clearance_m`. Default
+    /// [`DEFAULT_MIN_CLEARANCE_M`] (5 mm).
+    pub margin_m: f64,
+    /// Below this clearance (m) the approach is slowed, >= `margin_m` (equal: no slowing).
+    /// Default [`DEFAULT_SLOW_DISTANCE_M`] (20 mm).
+    pub slow_distance_m: f64,
+    /// Time constant of the approach limit (s), > 0. Default [`DEFAULT_APPROACH_TIME_S`].
+    pub approach_time_s: f64,
+    /// Most live spheres the guard checks, in [1, [`MAX_LIVE_SPHERES_LIMIT`]]. Default
+    /// [`DEFAULT_MAX_LIVE_SPHERES`]. More on the `obstacles` topic hold the arm ([`LiveSet`]).
+    pub max_live_spheres: usize,
+}
+
+impl Default for GuardConfig {
+    fn default() -> Self {
+        GuardConfig {
+            margin_m: DEFAULT_MIN_CLEARANCE_M,
+            slow_distance_m: DEFAULT_SLOW_DISTANCE_M,
+            approach_time_s: DEFAULT_APPROACH_TIME_S,
+            max_live_spheres: DEFAULT_MAX_LIVE_SPHERES,
+        }
+    }
+}
+
+impl GuardConfig {
+    /// The defaults with the scene's margin (`arm.min_clearance_m`).
+    pub fn for_scene(scene: &Scene) -> GuardConfig {
+        GuardConfig { margin_m: scene.arm.min_clearance_m, ..GuardConfig::default() }
+    }
+
+    /// Every field finite and consistent; the error names the field.
+    pub fn validate(&self) -> Result<(), GuardError> {
+        let err = |field: &'static str, message: String| Err(GuardError::Config { field, message });
+        if !(self.margin_m.is_finite() && (0.0..=MAX_COORDINATE_M).contains(&self.margin_m)) {
+            return err(
+                "margin_m",
+                format!("{} must be a finite clearance in [0, {MAX_COORDINATE_M}] m", self.margin_m),
+            );
+        }
+        if !self.slow_distance_m.is_finite() || self.slow_distance_m > MAX_COORDINATE_M {
+            return err(
+                "slow_distance_m",
+                format!("{} must be a finite distance <= {MAX_COORDINATE_M} m", self.slow_distance_m),
+            );
+        }
+        if self.slow_distance_m < self.margin_m {
+            return err(
+                "slow_distance_m",
+                format!("{} m must be >= margin_m ({} m): the approach is slowed before the margin (equal turns the slowing off)", self.slow_distance_m, self.margin_m),
+            );
+        }
+        if !(self.approach_time_s.is_finite() && self.approach_time_s > 0.0) {
+            return err("approach_time_s", format!("{} must be a finite time > 0 (s)", self.approach_time_s));
+        }
+        if !(1..=MAX_LIVE_SPHERES_LIMIT).contains(&self.max_live_spheres) {
+            return err(
+                "max_live_spheres",
+                format!("{} must be in [1, {MAX_LIVE_SPHERES_LIMIT}] (spheres)", self.max_live_spheres),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Why a guard cannot be built or configured.
+#[derive(Debug, Error)]
+pub enum GuardError {
+    #[error("guard `{field}`: {message}")]
+    Config { field: &'static str, message: String },
+    #[error("guard obstacles[{index}]: {message}")]
+    Obstacle { index: usize, message: String },
+    #[error(transparent)]
+    Model(#[from] KinematicsError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_defaults_are_valid_and_errors_name_the_field() {
+        GuardConfig::default().validate().unwrap();
+        assert_eq!(GuardConfig::default().margin_m, DEFAULT_MIN_CLEARANCE_M);
+        let e = GuardConfig { approach_time_s: 0.0, ..GuardConfig::default() }.validate().unwrap_err().to_string();
+        assert!(e.starts_with("guard `approach_time_s`: 0"), "{e}");
+    }
+}

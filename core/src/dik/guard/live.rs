@@ -1,0 +1,539 @@
+//! The guard's live input: the `obstacles` topic's markers as conservative bounding spheres
+//! ([`LiveSet`], [`MarkerInput`], the `MARKER_*` constants), and the live set's count rule.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use thiserror::Error;
+
+use super::config::DEFAULT_MAX_LIVE_SPHERES;
+use crate::arm::sphere::{check_coordinate, Sphere, Unfit, MAX_COORDINATE_M};
+
+/// `visualization_msgs/Marker` constants the live set reads (the ROS side checks they match).
+pub const MARKER_CUBE: i32 = 1;
+pub const MARKER_SPHERE: i32 = 2;
+pub const MARKER_CYLINDER: i32 = 3;
+pub const MARKER_CUBE_LIST: i32 = 6;
+pub const MARKER_SPHERE_LIST: i32 = 7;
+/// ADD and MODIFY (same value): add or replace the sphere (ns, id).
+pub const MARKER_ADD: i32 = 0;
+/// Remove the sphere (ns, id).
+pub const MARKER_DELETE: i32 = 2;
+/// Remove every live sphere.
+pub const MARKER_DELETEALL: i32 = 3;
+
+/// One live sphere and the marker it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveSphere {
+    /// The marker's namespace and id (the sphere's key).
+    pub ns: Arc<str>,
+    pub id: i32,
+    pub sphere: Sphere,
+}
+
+/// The live set's count rule, for the subscriber's set ([`LiveSet::hold`]) and the guard's
+/// ([`super::Guard::set_live`]): at most `limit` spheres.
+pub(super) fn within_limit(count: usize, limit: usize) -> Result<(), LiveSetError> {
+    if count > limit {
+        return Err(LiveSetError::TooMany { count, limit });
+    }
+    Ok(())
+}
+
+/// A finite coordinate within [`MAX_COORDINATE_M`] ([`check_coordinate`]), or the problem.
+fn coordinate(v: f64) -> Result<(), String> {
+    check_coordinate(v).map_err(|unfit| coordinate_problem(v, unfit))
+}
+
+/// The problem of an unfit coordinate `v`.
+pub(super) fn coordinate_problem(v: f64, unfit: Unfit) -> String {
+    match unfit {
+        Unfit::NotFinite => format!("is {v}"),
+        Unfit::NotPositive | Unfit::Beyond => {
+            format!("is {v:e} m: beyond {MAX_COORDINATE_M} m from the frame's origin (units are metres)")
+        }
+    }
+}
+
+/// One `visualization_msgs/Marker` of an `obstacles` message, as the plain values the live
+/// set reads (`src/node/obstacles.rs` copies them from the message).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarkerInput<'a> {
+    /// `header.frame_id`.
+    pub frame_id: &'a str,
+    pub ns: &'a str,
+    pub id: i32,
+    /// `type`.
+    pub kind: i32,
+    pub action: i32,
+    /// `pose.position` (m).
+    pub position_m: [f64; 3],
+    /// `pose.orientation` as (x, y, z, w); all zero (an unset pose) is the identity.
+    pub orientation_xyzw: [f64; 4],
+    /// `scale` (m): a SPHERE's diameters, a CUBE's sides, a CYLINDER's diameters (x, y) and
+    /// height (z); of every element of a list.
+    pub scale_m: [f64; 3],
+    /// `points` (m, in the marker's pose): the elements of a SPHERE_LIST or CUBE_LIST.
+    pub points_m: &'a [[f64; 3]],
+}
+
+/// A marker refused (it is skipped: the message's other markers apply), or a live set the
+/// guard refuses.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum LiveSetError {
+    #[error("markers[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
+    Marker { index: usize, ns: String, id: i32, field: &'static str, problem: String },
+    #[error("live[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
+    Sphere { index: usize, ns: String, id: i32, field: &'static str, problem: String },
+    #[error("{count} live spheres: at most {limit} (~max_live_spheres)")]
+    TooMany { count: usize, limit: usize },
+}
+
+/// What one message did ([`LiveSet::apply`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ApplyReport {
+    /// The markers refused, in order (each names its index and field); skipped.
+    pub refused: Vec<LiveSetError>,
+    /// Markers of this message that cannot be used safely (the set holds the arm for them).
+    pub unusable: usize,
+}
+
+/// What the guard takes from the live set ([`Guard::apply_update`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveUpdate {
+    /// Every live sphere (in (ns, id) order); empty while holding for too many.
+    pub spheres: Vec<LiveSphere>,
+    /// Why the arm must be held ([`LiveSet::hold`]); None: the spheres are the whole picture.
+    pub hold: Option<Arc<str>>,
+}
+
+/// What a marker key (ns, id) stands for.
+#[derive(Clone, Debug, PartialEq)]
+enum Entry {
+    /// Its conservative bounding spheres.
+    Spheres(Vec<Sphere>),
+    /// It cannot be interpreted safely: why (the marker and the field).
+    Unusable(String),
+}
+
+/// The live obstacles as the `obstacles` topic has left them (the subscriber's state), keyed
+/// by marker (ns, id). Each message is applied marker by marker, in order, in time linear in
+/// its markers (ordered maps, no search over the set; `benches/guard.rs`: 10,000 markers):
+///
+/// - ADD/MODIFY (0) sets the key's obstacle: SPHERE (2) its bounding sphere (radius = the
+///   largest `scale` / 2: an ellipsoid is bounded too), CUBE (1) the sphere through its corners
+///   (radius = |scale| / 2), CYLINDER (3) the sphere through its rims (radius =
+///   sqrt(max(scale.x, scale.y)^2 + scale.z^2) / 2), SPHERE_LIST (7) / CUBE_LIST (6) one such
+///   sphere per point (`points`, placed by the marker's pose). Orientation only places a list's
+///   points; colour, lifetime and frame_locked are ignored (an obstacle stays until deleted).
+/// - DELETE (2) removes the key (an unknown key is ignored), DELETEALL (3) every key.
+/// - A **refused** marker (a non-finite or out-of-range position, scale or point, a non-finite
+///   orientation) is skipped and reported ([`ApplyReport::refused`], by index and field): the
+///   key keeps what it had and the message's other markers apply.
+/// - A marker that **cannot be interpreted safely** (`header.frame_id` not the planning frame:
+///   no transform is known; a type that is not a volume above; an unknown action) makes its
+///   key *unusable*: while any key is unusable, or the set has more spheres than its limit,
+///   [`LiveSet::hold`] says why and the guard holds the arm. A later usable marker of that key
+///   (or DELETE of it, or DELETEALL) lifts it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveSet {
+    limit: usize,
+    markers: BTreeMap<Arc<str>, BTreeMap<i32, Entry>>,
+    /// Spheres over every usable key.
+    spheres: usize,
+    /// Unusable keys.
+    unusable: usize,
+}
+
+impl Default for LiveSet {
+    fn default() -> Self {
+        LiveSet::new(DEFAULT_MAX_LIVE_SPHERES)
+    }
+}
+
+impl LiveSet {
+    /// An empty set that holds beyond `limit` spheres ([`GuardConfig::max_live_spheres`]).
+    pub fn new(limit: usize) -> LiveSet {
+        LiveSet { limit, markers: BTreeMap::new(), spheres: 0, unusable: 0 }
+    }
+
+    /// How many spheres the usable keys stand for.
+    pub fn sphere_count(&self) -> usize {
+        self.spheres
+    }
+
+    /// Every live sphere, in (ns, id) order (the points of a list in their order).
+    pub fn spheres(&self) -> Vec<LiveSphere> {
+        let mut out = Vec::with_capacity(self.spheres);
+        for (ns, ids) in &self.markers {
+            for (&id, entry) in ids {
+                if let Entry::Spheres(list) = entry {
+                    out.extend(list.iter().map(|&sphere| LiveSphere { ns: Arc::clone(ns), id, sphere }));
+                }
+            }
+        }
+        out
+    }
+
+    /// Why the arm must be held, if it must: the first unusable marker (and how many more),
+    /// or too many spheres.
+    pub fn hold(&self) -> Option<String> {
+        if self.unusable > 0 {
+            let first = self
+                .markers
+                .values()
+                .flat_map(|ids| ids.values())
+                .find_map(|e| match e {
+                    Entry::Unusable(why) => Some(why.as_str()),
+                    Entry::Spheres(_) => None,
+                })
+                .unwrap_or_default();
+            return Some(match self.unusable {
+                1 => first.to_string(),
+                n => format!("{first} (and {} more unusable markers)", n - 1),
+            });
+        }
+        (self.spheres > self.limit)
+            .then(|| LiveSetError::TooMany { count: self.spheres, limit: self.limit }.to_string())
+    }
+
+    /// What the guard takes ([`Guard::apply_update`]).
+    pub fn snapshot(&self) -> LiveUpdate {
+        match self.hold() {
+            Some(why) => LiveUpdate { spheres: Vec::new(), hold: Some(Arc::from(why)) },
+            None => LiveUpdate { spheres: self.spheres(), hold: None },
+        }
+    }
+
+    fn set(&mut self, ns: &str, id: i32, entry: Entry) {
+        match &entry {
+            Entry::Spheres(list) => self.spheres += list.len(),
+            Entry::Unusable(_) => self.unusable += 1,
+        }
+        let old = match self.markers.get_mut(ns) {
+            Some(ids) => ids.insert(id, entry),
+            None => {
+                self.markers.insert(Arc::from(ns), BTreeMap::from([(id, entry)]));
+                None
+            }
+        };
+        self.forget(old);
+    }
+
+    fn forget(&mut self, old: Option<Entry>) {
+        match old {
+            Some(Entry::Spheres(list)) => self.spheres -= list.len(),
+            Some(Entry::Unusable(_)) => self.unusable -= 1,
+            None => {}
+        }
+    }
+
+    /// Applies one message in planning frame `frame` (a leading `/` of a marker's frame is
+    /// ignored), marker by marker (the type's doc has the rules).
+    pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> ApplyReport {
+        let mut report = ApplyReport::default();
+        for (index, m) in markers.iter().enumerate() {
+            let name = || format!("markers[{index}] (ns \"{}\", id {})", m.ns, m.id);
+            match m.action {
+                MARKER_ADD => match marker_spheres(m, frame) {
+                    Ok(list) => self.set(m.ns, m.id, Entry::Spheres(list)),
+                    Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
+                        index,
+                        ns: m.ns.to_string(),
+                        id: m.id,
+                        field,
+                        problem,
+                    }),
+                    Err(MarkerProblem::Unusable(field, problem)) => {
+                        report.unusable += 1;
+                        self.set(m.ns, m.id, Entry::Unusable(format!("{}: {field} {problem}", name())));
+                    }
+                },
+                MARKER_DELETE => {
+                    let old = self.markers.get_mut(m.ns).and_then(|ids| ids.remove(&m.id));
+                    self.forget(old);
+                }
+                MARKER_DELETEALL => *self = LiveSet::new(self.limit),
+                a => {
+                    report.unusable += 1;
+                    let why = format!("{}: action is {a}: only ADD/MODIFY ({MARKER_ADD}), DELETE ({MARKER_DELETE}) and DELETEALL ({MARKER_DELETEALL}) are understood", name());
+                    self.set(m.ns, m.id, Entry::Unusable(why));
+                }
+            }
+        }
+        report
+    }
+}
+
+/// Why an ADD marker gives no spheres: refused (skipped) or unusable (hold), (field, problem).
+enum MarkerProblem {
+    Refused(&'static str, String),
+    Unusable(&'static str, String),
+}
+
+/// A finite, positive, bounded scale component (m), or the problem.
+fn scale_component(v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("is {v}"));
+    }
+    if v <= 0.0 {
+        return Err(format!("is {v} m: an obstacle's size must be > 0"));
+    }
+    if v > 2.0 * MAX_COORDINATE_M {
+        return Err(format!(
+            "is {v:e} m: a size beyond {} m is not an obstacle of a tabletop arm",
+            2.0 * MAX_COORDINATE_M
+        ));
+    }
+    Ok(())
+}
+
+/// The conservative bounding spheres of an ADD marker.
+fn marker_spheres(m: &MarkerInput<'_>, frame: &str) -> Result<Vec<Sphere>, MarkerProblem> {
+    use MarkerProblem::{Refused, Unusable};
+    let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
+    if marker_frame != frame {
+        return Err(Unusable(
+            "header.frame_id",
+            format!(
+                "is `{}`, not the planning frame `{frame}`: no transform is known, the obstacle cannot be placed",
+                m.frame_id
+            ),
+        ));
+    }
+    let list = matches!(m.kind, MARKER_SPHERE_LIST | MARKER_CUBE_LIST);
+    if !matches!(m.kind, MARKER_SPHERE | MARKER_CUBE | MARKER_CYLINDER) && !list {
+        return Err(Unusable(
+            "type",
+            format!("is {}: an obstacle is a SPHERE ({MARKER_SPHERE}), CUBE ({MARKER_CUBE}), CYLINDER ({MARKER_CYLINDER}), SPHERE_LIST ({MARKER_SPHERE_LIST}) or CUBE_LIST ({MARKER_CUBE_LIST})", m.kind),
+        ));
+    }
+    const POSITION: [&str; 3] = ["pose.position.x", "pose.position.y", "pose.position.z"];
+    for (k, field) in POSITION.iter().enumerate() {
+        coordinate(m.position_m[k]).map_err(|p| Refused(field, p))?;
+    }
+    const SCALE: [&str; 3] = ["scale.x", "scale.y", "scale.z"];
+    for (k, field) in SCALE.iter().enumerate() {
+        scale_component(m.scale_m[k]).map_err(|p| Refused(field, p))?;
+    }
+    let [x, y, z] = m.scale_m;
+    let radius_m = 0.5
+        * match m.kind {
+            MARKER_SPHERE | MARKER_SPHERE_LIST => x.max(y).max(z),
+            MARKER_CYLINDER => x.max(y).hypot(z),
+            _ => (x * x + y * y + z * z).sqrt(),
+        };
+    let centre = Vector3::from(m.position_m);
+    if !list {
+        return Ok(vec![Sphere { center_m: centre, radius_m }]);
+    }
+    let [qx, qy, qz, qw] = m.orientation_xyzw;
+    if ![qx, qy, qz, qw].iter().all(|v| v.is_finite()) {
+        return Err(Refused("pose.orientation", format!("({qx}, {qy}, {qz}, {qw}) is not finite")));
+    }
+    let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
+    let rotation = if norm == 0.0 {
+        UnitQuaternion::identity()
+    } else {
+        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz))
+    };
+    let mut out = Vec::with_capacity(m.points_m.len());
+    for (k, p) in m.points_m.iter().enumerate() {
+        let c = centre + rotation * Vector3::from(*p);
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            if let Err(problem) = coordinate(c[a]) {
+                return Err(Refused(
+                    "points",
+                    format!("[{k}].{axis} places an element at a coordinate that {problem}"),
+                ));
+            }
+        }
+        out.push(Sphere { center_m: c, radius_m });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_markers::{add, set_of};
+    use super::*;
+
+    #[test]
+    fn markers_add_replace_delete_and_clear() {
+        let (mut set, report) = set_of(&[
+            add("a", 1, [0.1, 0.0, 0.2], 0.04),
+            add("a", 2, [0.2, 0.0, 0.2], 0.02),
+            add("b", 1, [0.0, 0.1, 0.2], 0.02),
+        ]);
+        assert_eq!(report, ApplyReport::default());
+        assert_eq!(set.spheres().len(), 3);
+        assert_eq!(set.spheres()[0].sphere.radius_m, 0.02);
+        // MODIFY (= ADD) replaces in place; DELETE removes by (ns, id) only.
+        let mut modify = add("a", 1, [0.1, 0.0, 0.3], 0.06);
+        modify.frame_id = "/base";
+        let delete = MarkerInput { action: MARKER_DELETE, kind: 0, frame_id: "", ..add("a", 2, [0.0; 3], 0.0) };
+        set.apply("base", &[modify, delete]);
+        assert_eq!(set.spheres().len(), 2);
+        assert_eq!(set.spheres()[0].sphere, Sphere { center_m: Vector3::new(0.1, 0.0, 0.3), radius_m: 0.03 });
+        assert_eq!((&*set.spheres()[1].ns, set.spheres()[1].id), ("b", 1));
+        let clear = MarkerInput { action: MARKER_DELETEALL, ..delete };
+        set.apply("base", &[clear, add("c", 0, [0.0, 0.0, 0.3], 0.01)]);
+        assert_eq!(set.spheres().len(), 1);
+        assert_eq!(&*set.spheres()[0].ns, "c");
+        assert_eq!(set.snapshot(), LiveUpdate { spheres: set.spheres(), hold: None });
+    }
+
+    #[test]
+    fn cubes_cylinders_and_lists_get_conservative_bounding_spheres() {
+        let cube = MarkerInput { kind: MARKER_CUBE, scale_m: [0.02, 0.04, 0.04], ..add("c", 1, [0.3, 0.0, 0.1], 0.0) };
+        let cylinder =
+            MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.03, 0.02, 0.08], ..add("c", 2, [0.3, 0.1, 0.1], 0.0) };
+        let ellipsoid = MarkerInput { scale_m: [0.02, 0.03, 0.01], ..add("c", 3, [0.3, 0.2, 0.1], 0.0) };
+        let points = [[0.1, 0.0, 0.0], [0.0, 0.0, 0.2]];
+        // Turned 90 degrees about z: the point (0.1, 0, 0) lands at (0, 0.1, 0) from the pose.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let list = MarkerInput {
+            kind: MARKER_SPHERE_LIST,
+            orientation_xyzw: [0.0, 0.0, h, h],
+            points_m: &points,
+            ..add("c", 4, [0.2, 0.0, 0.1], 0.02)
+        };
+        let cubes = MarkerInput { kind: MARKER_CUBE_LIST, points_m: &points, ..add("c", 5, [0.0, 0.3, 0.1], 0.02) };
+        let (set, report) = set_of(&[cube, cylinder, ellipsoid, list, cubes]);
+        assert_eq!(report, ApplyReport::default());
+        let s: Vec<Sphere> = set.spheres().iter().map(|l| l.sphere).collect();
+        assert_eq!(s.len(), 7);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(s[0].radius_m, 0.5 * (0.02f64.powi(2) + 2.0 * 0.04f64.powi(2)).sqrt()), "{s:?}");
+        assert!(close(s[1].radius_m, 0.5 * 0.03f64.hypot(0.08)));
+        assert!(close(s[2].radius_m, 0.015));
+        assert!((s[3].center_m - Vector3::new(0.2, 0.1, 0.1)).norm() < 1e-12, "{:?}", s[3]);
+        assert!((s[4].center_m - Vector3::new(0.2, 0.0, 0.3)).norm() < 1e-12);
+        assert!(close(s[3].radius_m, 0.01));
+        // No orientation (all zero) is the identity; a cube element's corners are inside.
+        assert!((s[5].center_m - Vector3::new(0.1, 0.3, 0.1)).norm() < 1e-12);
+        assert!(close(s[5].radius_m, 0.5 * 3f64.sqrt() * 0.02));
+        // Every corner of the cube lies in its sphere, every rim point of the cylinder in its.
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sz in [-1.0, 1.0] {
+                    let corner = Vector3::new(0.3 + sx * 0.01, sy * 0.02, 0.1 + sz * 0.02);
+                    assert!((corner - s[0].center_m).norm() <= s[0].radius_m + 1e-15);
+                }
+            }
+            let rim = Vector3::new(0.3 + 0.015, 0.1, 0.1 + sx * 0.04);
+            assert!((rim - s[1].center_m).norm() <= s[1].radius_m + 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_refused_marker_is_named_and_skipped_and_the_others_apply() {
+        let (mut set, _) = set_of(&[add("live", 1, [0.1, 0.0, 0.2], 0.04)]);
+        let cases: Vec<(MarkerInput, &str)> = vec![
+            (add("live", 7, [0.1, 0.0, 0.2], f64::NAN), "markers[2] (ns \"live\", id 7): scale.x is NaN"),
+            (add("live", 7, [0.1, f64::INFINITY, 0.2], 0.02), "markers[2] (ns \"live\", id 7): pose.position.y is inf"),
+            (
+                add("live", 7, [0.1, 0.0, -1e3], 0.02),
+                "markers[2] (ns \"live\", id 7): pose.position.z is -1e3 m: beyond 10 m",
+            ),
+            (
+                add("live", 7, [0.1, 0.0, 0.2], -0.02),
+                "markers[2] (ns \"live\", id 7): scale.x is -0.02 m: an obstacle's size must be > 0",
+            ),
+            (add("live", 7, [0.1, 0.0, 0.2], 0.0), "scale.x is 0 m"),
+            (
+                MarkerInput {
+                    kind: MARKER_SPHERE_LIST,
+                    points_m: &[[0.0, 0.0, 20.0]],
+                    ..add("live", 7, [0.1, 0.0, 0.2], 0.02)
+                },
+                "markers[2] (ns \"live\", id 7): points [0].z places an element at a coordinate that is 2.02e1 m",
+            ),
+            (
+                MarkerInput {
+                    kind: MARKER_CUBE_LIST,
+                    orientation_xyzw: [f64::NAN, 0.0, 0.0, 1.0],
+                    ..add("live", 7, [0.1, 0.0, 0.2], 0.02)
+                },
+                "markers[2] (ns \"live\", id 7): pose.orientation (NaN, 0, 0, 1) is not finite",
+            ),
+        ];
+        for (bad, expected) in cases {
+            let before = set.clone();
+            let report =
+                set.apply("base", &[add("live", 2, [0.2, 0.0, 0.2], 0.02), add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]);
+            assert_eq!(report.refused.len(), 1, "{report:?}");
+            let e = report.refused[0].to_string();
+            assert!(e.contains(expected), "{e} does not contain {expected}");
+            assert_eq!(report.unusable, 0);
+            // The valid markers of the same message applied; the refused key is untouched.
+            assert_eq!(set.spheres().len(), 2);
+            assert_eq!(set.spheres()[0].sphere.center_m.x, 0.3);
+            assert_eq!(set.spheres()[1].id, 2);
+            assert!(!set.spheres().iter().any(|l| l.id == 7));
+            assert_eq!(set.hold(), None);
+            set = before;
+        }
+    }
+
+    #[test]
+    fn an_unresolvable_frame_an_unknown_type_or_action_or_too_many_spheres_hold() {
+        let cases: Vec<(MarkerInput, &str)> = vec![
+            (
+                MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`",
+            ),
+            (MarkerInput { frame_id: "", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "header.frame_id is ``"),
+            (
+                MarkerInput { kind: 9, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): type is 9",
+            ),
+            (MarkerInput { kind: 42, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) }, "type is 42"),
+            (
+                MarkerInput { action: 1, ..add("live", 7, [0.1, 0.0, 0.2], 0.02) },
+                "markers[1] (ns \"live\", id 7): action is 1",
+            ),
+        ];
+        for (bad, expected) in cases {
+            let (mut set, report) = set_of(&[add("live", 1, [0.3, 0.0, 0.2], 0.02), bad]);
+            assert_eq!(report.unusable, 1);
+            assert!(report.refused.is_empty());
+            let why = set.hold().expect("holds");
+            assert!(why.contains(expected), "{why} does not contain {expected}");
+            // The valid marker applied; the snapshot holds.
+            assert_eq!(set.sphere_count(), 1);
+            let snap = set.snapshot();
+            assert_eq!(snap.hold.as_deref(), Some(why.as_str()));
+            // A message without the key does not lift it; a usable marker of the key does.
+            set.apply("base", &[add("other", 1, [0.3, 0.1, 0.2], 0.02)]);
+            assert!(set.hold().is_some());
+            set.apply("base", &[add("live", 7, [0.1, 0.0, 0.2], 0.02)]);
+            assert_eq!(set.hold(), None);
+            assert_eq!(set.sphere_count(), 3);
+        }
+        // DELETE of the key and DELETEALL lift it too.
+        let world = MarkerInput { frame_id: "world", ..add("live", 7, [0.1, 0.0, 0.2], 0.02) };
+        let (mut set, _) = set_of(&[world]);
+        let delete = MarkerInput { action: MARKER_DELETE, ..world };
+        set.apply("base", &[delete]);
+        assert_eq!(set.hold(), None);
+        set.apply("base", &[world, world, MarkerInput { id: 8, ..world }]);
+        assert_eq!(set.hold().unwrap(), "markers[1] (ns \"live\", id 7): header.frame_id is `world`, not the planning frame `base`: no transform is known, the obstacle cannot be placed (and 1 more unusable markers)");
+        set.apply("base", &[MarkerInput { action: MARKER_DELETEALL, ..world }]);
+        assert_eq!(set.hold(), None);
+        // Beyond the limit the set holds; deleting back under it lifts the hold.
+        let many: Vec<MarkerInput> =
+            (0..=DEFAULT_MAX_LIVE_SPHERES as i32).map(|i| add("many", i, [0.0, 0.0, 0.5], 0.01)).collect();
+        let (mut set, report) = set_of(&many);
+        assert_eq!(report, ApplyReport::default());
+        assert_eq!(
+            set.hold().unwrap(),
+            LiveSetError::TooMany { count: DEFAULT_MAX_LIVE_SPHERES + 1, limit: DEFAULT_MAX_LIVE_SPHERES }.to_string()
+        );
+        assert!(set.snapshot().spheres.is_empty());
+        set.apply("base", &[MarkerInput { action: MARKER_DELETE, ..many[3] }]);
+        assert_eq!(set.hold(), None);
+        assert_eq!(set.snapshot().spheres.len(), DEFAULT_MAX_LIVE_SPHERES);
+    }
+}
