@@ -1,7 +1,9 @@
-//! The library's dependency directions, read from the sources: `dik` does not use `motoros`; in
-//! `motoros`, the wire depends on nothing else in the crate, and the PC-side driver never uses
-//! the emulated controller outside its tests (the emulator is the controller's stand-in, not
-//! product code). Comments may name anything; only code lines count.
+//! The library's dependency directions, read from the sources: `dik` does not use `motoros`;
+//! `planner` and `dik` do not use each other; `arm`, below both, uses neither (nor `motoros`);
+//! `motoros` (its driver included) does not use `dik`; `os` and `controller` use nothing of the
+//! crate; in `motoros`, the wire depends on nothing else in the crate, and the PC-side driver
+//! never uses the emulated controller outside its tests (the emulator is the controller's
+//! stand-in, not product code). Comments may name anything; only code lines count.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -42,6 +44,53 @@ fn code_lines_with(path: &Path, needle: &str, production_only: bool) -> Vec<(usi
     hits
 }
 
+/// Whether a code line names module `room` as a path: `room::`, `::room` or `room` in a `use`
+/// (`use crate::{room, ..}`); a longer name (`motomini_dik::`, `dik_tests`) is not `dik`.
+fn names_room(code: &str, room: &str) -> bool {
+    let bytes = code.as_bytes();
+    let ident = |i: usize| bytes.get(i).is_some_and(|b| b.is_ascii_alphanumeric() || *b == b'_');
+    let mut from = 0;
+    while let Some(k) = code[from..].find(room) {
+        let (start, end) = (from + k, from + k + room.len());
+        from = end;
+        if (start > 0 && ident(start - 1)) || ident(end) {
+            continue;
+        }
+        let before = &code[..start];
+        if code[end..].starts_with("::") || before.ends_with("::") || code.trim_start().starts_with("use ") {
+            return true;
+        }
+    }
+    false
+}
+
+/// `(line number, line)` of the code lines of `path` (comments dropped) that name module `room`
+/// ([`names_room`]).
+fn code_lines_naming(path: &Path, room: &str) -> Vec<(usize, String)> {
+    let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut hits = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let code = line.split("//").next().unwrap_or("");
+        if names_room(code, room) {
+            hits.push((i + 1, line.to_string()));
+        }
+    }
+    hits
+}
+
+/// No code line under `src/<dir>` (a folder or one file) names module `room`.
+fn assert_no_room(dir: &str, room: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(dir);
+    let files = if path.is_dir() { rust_files(&path) } else { vec![path] };
+    let mut found = Vec::new();
+    for file in files {
+        for (n, line) in code_lines_naming(&file, room) {
+            found.push(format!("{}:{n}: {}", file.display(), line.trim()));
+        }
+    }
+    assert!(found.is_empty(), "src/{dir} uses `{room}`:\n{}", found.join("\n"));
+}
+
 fn src(room: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(room)
 }
@@ -59,6 +108,36 @@ fn assert_none(room: &str, needle: &str, production_only: bool, skip_file: impl 
 #[test]
 fn dik_does_not_use_motoros() {
     assert_none("dik", "motoros", false, |_| false);
+}
+
+#[test]
+fn planner_and_dik_do_not_use_each_other() {
+    assert_no_room("planner", "dik");
+    assert_no_room("dik", "planner");
+}
+
+#[test]
+fn the_arm_uses_neither_planner_nor_dik_nor_motoros() {
+    for room in ["planner", "dik", "motoros"] {
+        assert_no_room("arm", room);
+    }
+}
+
+#[test]
+fn motoros_and_its_driver_do_not_use_dik() {
+    assert_no_room("motoros", "dik");
+    assert_no_room("motoros/driver", "dik");
+}
+
+#[test]
+fn os_and_controller_use_nothing_of_the_crate() {
+    for needle in ["crate::", "super::super", "motomini_dik::"] {
+        assert_none("os", needle, false, |_| false);
+    }
+    let controller = src("controller.rs");
+    for needle in ["crate::", "super::", "motomini_dik::"] {
+        assert!(code_lines_with(&controller, needle, false).is_empty(), "src/controller.rs uses `{needle}`");
+    }
 }
 
 #[test]
@@ -84,4 +163,18 @@ fn the_checks_see_a_use_where_there_is_one() {
     let ahead = src("dik/modes").join("ahead.rs");
     assert!(fs::read_to_string(&ahead).unwrap().contains("motoros"));
     assert!(code_lines_with(&ahead, "motoros", false).is_empty());
+    // A path names the room, a longer name or a word in a message does not.
+    for line in [
+        "use crate::planner::whole_arm;",
+        "use super::super::dik::guard::Guard;",
+        "dik::guard::Guard::new(",
+        "use crate::{arm, dik};",
+    ] {
+        assert!(names_room(line, if line.contains("planner") { "planner" } else { "dik" }), "{line}");
+    }
+    for line in ["use motomini_dik::kinematics;", "let dik_tests = 1;", "format!(\"the planner's path\")"] {
+        assert!(!names_room(line, "dik") && !names_room(line, "planner"), "{line}");
+    }
+    // The planner's approach uses the arm room: the scan finds it.
+    assert!(!code_lines_naming(&src("planner").join("approach.rs"), "arm").is_empty());
 }
