@@ -6,7 +6,7 @@
 //! the stop's bound (one control period to notice, `stop_answer_s` for the driver to answer
 //! `stop_motion`), the arm at rest where that stop left it (`stop_rest`: the motion committed
 //! then, nothing queued played after it), and the node says why
-//! (`motomini_dik::dik::launch_watch`: the Ctrl-C path).
+//! (`motomini_dik::os::launch_watch`: the Ctrl-C path).
 //!
 //! Needs ROS (roslaunch) and the emulator's ports 127.0.0.1:50240-50243: the test takes
 //! /tmp/motomini-rostest.lock (as the rostests are run) for its whole run, unless a process
@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use motomini_dik::dik::session::DEFAULT_PERIOD_S;
+use motomini_dik::dik::modes::session::DEFAULT_PERIOD_S;
 use motomini_dik::motoros::driver::motoman::STOP_ANSWER_S;
 
 fn root() -> &'static Path {

@@ -17,8 +17,8 @@
 //! `R_d(t_k) = exp([ω_i (t_k - T_i)]x) R_i` with angular velocity `ω_i`: the slerp from R_i to
 //! R_{i+1} by the fraction `(t_k - T_i) / Δt_i` the position moves by. The goal sample is
 //! `R_{n-1}` with `ω = 0`. `[v_d; ω_d]` is the feed-forward twist of the law
-//! ([`crate::dik::law::task_velocity`], eq. 23 with feedforward) and `R_d` the desired
-//! orientation of its task error (eq. 22, [`crate::dik::law::task_error`]). Either every point
+//! ([`crate::dik::law::task::task_velocity`], eq. 23 with feedforward) and `R_d` the desired
+//! orientation of its task error (eq. 22, [`crate::dik::law::task::task_error`]). Either every point
 //! has an orientation or none has ([`ReferenceError::MixedOrientation`]; a data file cannot mix
 //! them: [`crate::datafile`] refuses lines of different widths, naming the line). Without rpy
 //! there is no track, and the tracker holds one orientation (`~orientation`).
@@ -29,7 +29,7 @@
 //! Every sample knows where it comes from in the data file ([`Reference::source_of`]): the
 //! move from path point i to point i+1 it lies on, and the file lines of both (1-based, set
 //! with [`Reference::with_source_lines`]; without them, line = point index + 1), so an error
-//! found on a sample (the feasibility pass, [`crate::dik::feasibility`]) names the line.
+//! found on a sample (the feasibility pass, [`crate::arm::feasibility`]) names the line.
 //!
 //! [`Reference::sample_at`] gives `(p_d, v_d)` and, with a track, `(R_d, ω_d)` at any time
 //! (between samples: position linear, orientation slerped, velocities of the earlier sample),

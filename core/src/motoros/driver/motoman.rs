@@ -37,7 +37,7 @@ use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use crate::dik::supervisor::robot_status_fault;
+use crate::controller::{robot_status_fault, PATH_START_TOLERANCE_RAD};
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
 use super::link::{hex_words, Backoff, LinkError, LogLimiter, MotionLink};
@@ -56,8 +56,6 @@ use crate::robot::MOTOMINI_JOINT_NAMES;
 /// (servo settling until in_motion clears, 40 Hz polling) takes ~0.15 s of it.
 pub const FIG13_PATH_START_OVERHEAD_S: f64 = 0.5;
 
-/// motoman_driver's check of a trajectory's first point against `joint_states` (rad).
-pub const PATH_START_TOLERANCE_RAD: f64 = 1e-4;
 /// How long `stop_motion` may take at the most, whatever the link does (s): the default of
 /// [`DriverConfig::stop_answer_s`].
 pub const STOP_ANSWER_S: f64 = 0.9;
