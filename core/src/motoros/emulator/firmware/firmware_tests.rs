@@ -5,9 +5,13 @@ use std::sync::{Arc, Mutex};
 
 use super::*;
 use crate::kinematics::Chain;
+use crate::kinematics::DOF;
 use crate::motoros::driver::link::{LinkError, MotionLink, StateSource};
 use crate::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource};
-use crate::motoros::wire::simple_message::{ReadSingleIo, WriteSingleIo};
+use crate::motoros::wire::simple_message::{
+    io_address, not_ready, Body, CommType, Command, JointTrajPtFull, MotionCtrl, MotionReply, ReadSingleIo,
+    ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus, WriteSingleIo, WriteSingleIoReply, WIRE_JOINTS,
+};
 
 fn config() -> FirmwareConfig {
     FirmwareConfig::motomini(&Chain::motomini().unwrap())

@@ -1,0 +1,234 @@
+//! # MotoROS 1.9.12 on a single-group YRC1000micro, controller side, sans-IO
+//!
+//! What the controller does with each simple_message it receives on the motion port (50240) and
+//! the I/O port (50242), and what it pushes on the state port (50241), over the simulated arm
+//! ([`Plant`]). Rules and numbers are those of the fact sheet
+//! `/work/shared/motoros-simple-message.md` (cited as "§n"). No sockets, no threads, no clock:
+//! every call takes the time `now_s` (s, non-decreasing; an earlier or non-finite time counts as
+//! the last one) and first advances the plant to it. Every wire input is untrusted: no input
+//! panics.
+//!
+//! ## Model
+//! - Controller status (§3.4, §5): servo power, E-stop, HOLD, REMOTE, PLAY, alarm (with its
+//!   code), error, and the INIT_ROS job. `init_ros` true means INIT_ROS runs and waits at its WAIT
+//!   with OT#889 on, which is what motion-ready needs (§3.1). Whatever stops a job on a Yaskawa
+//!   controller (E-stop, alarm, error, HOLD, servo off, leaving PLAY) also ends INIT_ROS here, so
+//!   `START_TRAJ_MODE` is needed again. Leaving REMOTE ends it too (an inference: motion-ready
+//!   needs REMOTE, and the queues are emptied, §4.6).
+//! - The 200-increment queue (§4.3, §4.4) is the plant's queued motion: `queue_increments *
+//!   interpolation_period_s` seconds ([`Plant::queued_motion_s`]). An accepted point k > 0 becomes a
+//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), starting no earlier than
+//!   now + `transport_latency_s`) and stays "pending" (the next point gets BUSY) until the queue
+//!   holds at most its capacity, i.e. until MotoROS would have put the point's last increment
+//!   into the queue (`Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full).
+//!   The up-to-one-period delay before the background task picks a point up is not modelled.
+//! - `STOP_MOTION`, alarms etc. stop the plant at once ([`Plant::stop`]): MotoROS makes no ramp
+//!   (§4.6); the servo lag brings the axes to rest at the held command.
+//! - The motion connection (§1.1, `Ros_MotionServer_StartNewConnection` /
+//!   `Ros_MotionServer_StopConnection` in MotionServer.c): increments are fed to the arm only
+//!   while a motion connection exists (the IncMove and AddToIncQueue tasks live with it). Closing
+//!   it deletes those tasks and sets `hasDataToProcess = FALSE`: the rest of a pending point that
+//!   was not yet decomposed is lost, but the increment queue (at most 200 increments, 0.8 s) is
+//!   kept, and so are trajectory mode, INIT_ROS and `motion_possible` (no `ClearQ` call). The arm
+//!   holds ([`Plant::set_feeding`]). The next connection plays what is left in the queue, unless
+//!   STOP_MOTION, START_TRAJ_MODE or a stop condition of §4.6 empties it first.
+//! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
+//!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
+//!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
+//!   it ends in NOT_READY 5008.
+//! - Fault injection beyond MotoROS (for a client's tests): hostile replies ([`ReplyMode`]) and
+//!   raw ROBOT_STATUS fields on the wire ([`Firmware::set_wire_status`]).
+//!
+//! | module | one idea |
+//! |---|---|
+//! | [`config`] | the firmware's parameters, MotoROS' numbers, the fault-injection modes, their errors |
+//! | [`status`] | controller status: motion-ready, the NOT_READY subcodes, ROBOT_STATUS, the state port |
+//! | [`faults`] | fault injection and operator actions (E-stop, alarm, HOLD, REMOTE, PLAY, servo power, ...) |
+//! | [`motion`] | the motion port: frame sizes and dispatch, replies, the motion connection |
+//! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
+//! | [`points`] | trajectory points: the per-point checks, BUSY, decomposition into the plant's queue |
+//! | [`io`] | the I/O port: single-bit reads and writes, the YRC1000micro address ranges |
+//! | [`wire`] | byte-level helpers: lenient decoding, raw fields, joint vectors to and from the wire |
+
+use std::collections::HashMap;
+
+use crate::kinematics::JointVector;
+use crate::motoros::wire::simple_message::Message;
+
+use super::plant::Plant;
+
+mod config;
+mod faults;
+mod io;
+mod motion;
+mod points;
+mod status;
+mod traj_mode;
+mod wire;
+
+pub use config::{
+    firmware_start_tolerance_rad, FirmwareConfig, FirmwareConfigError, FirmwareError, ReplyMode, StartTrajModeError,
+    StatusField, ASSUMED_MOTOR_MAX_SPEED_RAD_S, ASSUMED_PULSES_PER_MOTOR_REV, CONTROLLER_START_TRAJ_MODE_S,
+    FIRMWARE_START_TOLERANCE_PULSES, MAX_START_TRAJ_MODE_S, QUEUE_INCREMENTS,
+};
+pub use faults::FeedbackOffsetError;
+pub use io::io_error_reply;
+pub use motion::MotionOutcome;
+
+use points::MotionPoint;
+use traj_mode::Starting;
+
+/// The simulated YRC1000micro + MotoROS 1.9.12, one control group.
+#[derive(Clone, Debug)]
+pub struct Firmware {
+    /// Added to the published feedback positions (rad): an encoder that disagrees with the
+    /// commanded position, the way a PC-side start point goes wrong (3011, §3.5). Zero
+    /// unless a test or an operator sets it ([`Firmware::set_feedback_offset`]).
+    feedback_offset_rad: JointVector,
+    config: FirmwareConfig,
+    plant: Plant,
+    t_s: f64,
+    servo_on: bool,
+    estop: bool,
+    hold: bool,
+    remote: bool,
+    play: bool,
+    /// Active alarm and its code (§5 error_code).
+    alarm: Option<i32>,
+    /// Active error (input 50014; §3.4 5002).
+    error: bool,
+    /// INIT_ROS runs and waits at its WAIT with OT#889 on.
+    init_ros: bool,
+    /// The last point interpolation reached (`jointMotionData`); None before any sequence 0.
+    last_point: Option<MotionPoint>,
+    /// A point is being decomposed into the queue (`hasDataToProcess`): the next gets BUSY.
+    pending: bool,
+    /// The motion connection's reply buffer: what an unknown command gets again (§3.1).
+    last_reply: Option<Message>,
+    stale_until_s: f64,
+    /// Values written on the I/O port (address -> value).
+    io: HashMap<u32, u32>,
+    /// A motion connection exists: the increment tasks run and feed the arm (§1.1).
+    motion_connected: bool,
+    /// Counts motion connections; the current one's number (0: none yet).
+    connection_id: u64,
+    /// The INIT_ROS job exists on the controller (START_TRAJ_MODE can start it).
+    init_ros_job: bool,
+    starting: Option<Starting>,
+    /// A deferred command's outcome, done and not yet collected ([`Firmware::motion_deferred`]).
+    deferred: Option<MotionOutcome>,
+    reply_mode: ReplyMode,
+    /// Raw ROBOT_STATUS values sent instead of the real ones, per [`StatusField::ALL`] slot.
+    wire_status: [Option<i32>; 7],
+}
+
+impl Firmware {
+    /// A controller at power-up: servos OFF, REMOTE and PLAY on, no alarm, INIT_ROS not started,
+    /// the arm at rest at `q0` (rad, finite, within the limits) at time `t0_s`.
+    pub fn new(config: FirmwareConfig, q0: JointVector, t0_s: f64) -> Result<Firmware, FirmwareError> {
+        config.validate()?;
+        if !t0_s.is_finite() {
+            return Err(FirmwareError::StartTime { t0_s });
+        }
+        for (joint, (q, l)) in q0.iter().zip(&config.limits).enumerate() {
+            if !(q.is_finite() && l.contains(*q)) {
+                return Err(FirmwareError::StartPosition {
+                    joint,
+                    q_rad: *q,
+                    lower_rad: l.lower_rad,
+                    upper_rad: l.upper_rad,
+                });
+            }
+        }
+        let plant = Plant::new(config.plant.clone(), config.limits.clone(), q0, t0_s);
+        Ok(Firmware {
+            config,
+            feedback_offset_rad: JointVector::zeros(),
+            plant,
+            t_s: t0_s,
+            servo_on: false,
+            estop: false,
+            hold: false,
+            remote: true,
+            play: true,
+            alarm: None,
+            error: false,
+            init_ros: false,
+            last_point: None,
+            pending: false,
+            last_reply: None,
+            stale_until_s: f64::NEG_INFINITY,
+            io: HashMap::new(),
+            motion_connected: false,
+            connection_id: 0,
+            init_ros_job: true,
+            starting: None,
+            deferred: None,
+            reply_mode: ReplyMode::Normal,
+            wire_status: [None; 7],
+        })
+        .map(|mut fw| {
+            // No motion connection yet: no increment task.
+            fw.plant.set_feeding(false);
+            fw
+        })
+    }
+
+    pub fn config(&self) -> &FirmwareConfig {
+        &self.config
+    }
+    /// The simulated arm (noise-free truth), for tests and diagnostics.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+    /// Firmware time (s): the latest `now_s` seen.
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // time
+
+    fn advance(&mut self, now_s: f64) {
+        let target = if now_s.is_finite() && now_s > self.t_s { now_s } else { self.t_s };
+        if let Some(s) = self.starting {
+            if s.ready_at_s <= target {
+                // Complete START_TRAJ_MODE at its own time, then go on.
+                self.t_s = self.t_s.max(s.ready_at_s);
+                self.plant.advance_to(self.t_s);
+                self.update_pending();
+                self.finish_start_traj_mode();
+            }
+        }
+        self.t_s = target;
+        self.plant.advance_to(self.t_s);
+        self.update_pending();
+    }
+
+    /// The pending point is done once the queue holds no more than its capacity (§4.4).
+    fn update_pending(&mut self) {
+        if self.pending && self.plant.queued_motion_s() <= self.config.queue_capacity_s() + 1e-9 {
+            self.pending = false;
+        }
+    }
+
+    /// Empties the queue and drops the pending point (§4.6 step 3); the command holds.
+    fn clear_queue(&mut self) {
+        self.plant.stop();
+        self.pending = false;
+    }
+
+    /// A status change that stops the job: queue emptied (§4.6), INIT_ROS ends (also one
+    /// being started).
+    fn stop_job(&mut self) {
+        self.clear_queue();
+        self.init_ros = false;
+        if let Some(s) = &mut self.starting {
+            s.job_stopped = true;
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "firmware_tests.rs"]
+mod tests;
