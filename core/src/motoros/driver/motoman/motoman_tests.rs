@@ -5,9 +5,12 @@ use std::sync::{Arc, Mutex};
 
 use super::*;
 use crate::kinematics::Chain;
-use crate::motoros::driver::trajectory::TrajectoryPoint;
+use crate::motoros::driver::link::hex_words;
+use crate::motoros::driver::trajectory::{Trajectory, TrajectoryPoint};
+use crate::motoros::driver::NotPositive;
 use crate::motoros::emulator::firmware::{Firmware, FirmwareConfig};
 use crate::motoros::emulator::sim_link::{Clock, SimMotionLink};
+use crate::motoros::wire::simple_message::{describe_result, valid_fields, MotionReply, ResultCode};
 use crate::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 
 struct Bench {
@@ -303,7 +306,7 @@ fn a_lost_link_ends_the_stream_and_reconnects() {
 fn paper_start_pose_is_the_default_initial_position() {
     use crate::kinematics::{orientation_error, tool_down_rotation};
     let chain = Chain::motomini().unwrap();
-    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../config/mock_driver.yaml")).unwrap();
+    let yaml: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../../config/mock_driver.yaml")).unwrap();
     let from_yaml: Vec<f64> = serde_yaml::from_value(yaml["initial_positions"].clone()).unwrap();
     assert_eq!(from_yaml.as_slice(), &crate::robot::PAPER_START_Q_RAD[..], "yaml and library default differ");
     let q = paper_start_q();
@@ -318,7 +321,7 @@ fn paper_start_pose_is_the_default_initial_position() {
 /// they must agree.
 #[test]
 fn mock_config_file_holds_the_built_in_defaults() {
-    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../config/mock_driver.yaml")).unwrap();
+    let y: serde_yaml::Value = serde_yaml::from_str(include_str!("../../../../../config/mock_driver.yaml")).unwrap();
     let f = |k: &str| y[k].as_f64().unwrap_or_else(|| panic!("{k} missing or not a number"));
     let chain = Chain::motomini().unwrap();
     let fw = FirmwareConfig::motomini(&chain);
