@@ -1,0 +1,137 @@
+//! The message bodies MotoROS 1.9 exchanges on a single-group controller, one struct per type
+//! (fields as the fact sheet names them), and [`Body`], one variant per type.
+
+use super::{describe_result, msg_type, Command, ResultCode, WIRE_JOINTS};
+
+/// JOINT_TRAJ_PT_FULL (14), PC to controller, body 136 (§2.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointTrajPtFull {
+    pub robot_id: i32,
+    pub sequence: i32,
+    pub valid_fields: i32,
+    /// time_from_start (s), from the trajectory's start.
+    pub time_s: f32,
+    pub positions: [f32; WIRE_JOINTS],
+    pub velocities: [f32; WIRE_JOINTS],
+    pub accelerations: [f32; WIRE_JOINTS],
+}
+
+/// JOINT_FEEDBACK (15), controller to PC, body 132 (§2.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointFeedback {
+    pub robot_id: i32,
+    pub valid_fields: i32,
+    pub time_s: f32,
+    pub positions: [f32; WIRE_JOINTS],
+    pub velocities: [f32; WIRE_JOINTS],
+    pub accelerations: [f32; WIRE_JOINTS],
+}
+
+/// ROBOT_STATUS (13), controller to PC, body 28 (§2.9, §5): TriStates except `error_code`
+/// (plain) and `mode` ([`robot_mode`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RobotStatus {
+    pub drives_powered: i32,
+    pub e_stopped: i32,
+    pub error_code: i32,
+    pub in_error: i32,
+    pub in_motion: i32,
+    pub mode: i32,
+    pub motion_possible: i32,
+}
+
+/// MOTOMAN_MOTION_CTRL (2001), PC to controller, body 52 (§2.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionCtrl {
+    pub robot_id: i32,
+    pub sequence: i32,
+    pub command: Command,
+    pub data: [f32; WIRE_JOINTS],
+}
+
+impl MotionCtrl {
+    /// What motoman_driver sends: group 0, sequence 0, data zero.
+    pub fn new(command: Command) -> MotionCtrl {
+        MotionCtrl { robot_id: 0, sequence: 0, command, data: [0.0; WIRE_JOINTS] }
+    }
+}
+
+/// MOTOMAN_MOTION_REPLY (2002), controller to PC, body 60 (§2.5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionReply {
+    pub robot_id: i32,
+    pub sequence: i32,
+    /// The command (2001) or message type (14, unknown) answered; unreliable before 1.9.11 (§7).
+    pub command: i32,
+    pub result: ResultCode,
+    pub subcode: i32,
+    pub data: [f32; WIRE_JOINTS],
+}
+
+impl MotionReply {
+    pub fn new(robot_id: i32, sequence: i32, command: i32, result: ResultCode, subcode: i32) -> MotionReply {
+        MotionReply { robot_id, sequence, command, result, subcode, data: [0.0; WIRE_JOINTS] }
+    }
+    /// [`describe_result`] of this reply.
+    pub fn describe(&self) -> String {
+        describe_result(self.result, self.subcode)
+    }
+}
+
+/// READ_SINGLE_IO (2003), body 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadSingleIo {
+    pub address: u32,
+}
+
+/// READ_SINGLE_IO_REPLY (2004), body 8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadSingleIoReply {
+    pub value: u32,
+    pub result_code: i32,
+}
+
+/// WRITE_SINGLE_IO (2005), body 8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteSingleIo {
+    pub address: u32,
+    pub value: u32,
+}
+
+/// WRITE_SINGLE_IO_REPLY (2006), body 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteSingleIoReply {
+    pub result_code: i32,
+}
+
+/// A message body, one variant per type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Body {
+    Ping,
+    RobotStatus(RobotStatus),
+    JointTrajPtFull(JointTrajPtFull),
+    JointFeedback(JointFeedback),
+    MotionCtrl(MotionCtrl),
+    MotionReply(MotionReply),
+    ReadSingleIo(ReadSingleIo),
+    ReadSingleIoReply(ReadSingleIoReply),
+    WriteSingleIo(WriteSingleIo),
+    WriteSingleIoReply(WriteSingleIoReply),
+}
+
+impl Body {
+    pub fn msg_type(&self) -> i32 {
+        match self {
+            Body::Ping => msg_type::PING,
+            Body::RobotStatus(_) => msg_type::ROBOT_STATUS,
+            Body::JointTrajPtFull(_) => msg_type::JOINT_TRAJ_PT_FULL,
+            Body::JointFeedback(_) => msg_type::JOINT_FEEDBACK,
+            Body::MotionCtrl(_) => msg_type::MOTION_CTRL,
+            Body::MotionReply(_) => msg_type::MOTION_REPLY,
+            Body::ReadSingleIo(_) => msg_type::READ_SINGLE_IO,
+            Body::ReadSingleIoReply(_) => msg_type::READ_SINGLE_IO_REPLY,
+            Body::WriteSingleIo(_) => msg_type::WRITE_SINGLE_IO,
+            Body::WriteSingleIoReply(_) => msg_type::WRITE_SINGLE_IO_REPLY,
+        }
+    }
+}
