@@ -39,7 +39,7 @@ pub struct DriverConfig {
     /// mock sets 0.5 s to replay the paper's Fig. 13 (see `config/mock_driver.yaml`).
     pub path_start_delay_s: f64,
     /// Delay after the first failed connection attempt (s); doubles up to `reconnect_max_s`
-    /// ([`Backoff`]). A connection that stood is remade at once after its loss.
+    /// ([`Backoff`](crate::motoros::driver::link::Backoff)). A connection that stood is remade at once after its loss.
     pub reconnect_initial_s: f64,
     pub reconnect_max_s: f64,
     /// A connection attempt's bound (s): 1.0.

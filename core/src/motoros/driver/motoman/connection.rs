@@ -121,7 +121,7 @@ impl Driver {
     }
 
     /// The link is gone (`text` says why): dropped (its socket closed), what ran ended for
-    /// good, the next connection (at once if this one stood, [`Backoff::lost`]) begins with
+    /// good, the next connection (at once if this one stood, [`Backoff::lost`](crate::motoros::driver::link::Backoff::lost)) begins with
     /// STOP_MOTION. The caller holds `link` (and has set it to None).
     pub(super) fn link_lost(&self, now_s: f64, text: &str) {
         self.link_lost_on(now_s, text, None)

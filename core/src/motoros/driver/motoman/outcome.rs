@@ -82,7 +82,7 @@ pub enum DriverEvent {
     StatusInvalid(String),
 }
 
-/// What one [`Driver::pump`] did.
+/// What one [`Driver::pump`](super::Driver::pump) did.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Pump {
     /// Nothing to send; call again after about `busy_retry_s`.

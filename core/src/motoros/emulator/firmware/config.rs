@@ -65,7 +65,7 @@ impl ReplyMode {
     }
 }
 
-/// A ROBOT_STATUS field (§5), in wire order, for [`Firmware::set_wire_status`].
+/// A ROBOT_STATUS field (§5), in wire order, for [`Firmware::set_wire_status`](super::Firmware::set_wire_status).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StatusField {
     DrivesPowered,
@@ -229,7 +229,7 @@ pub enum FirmwareConfigError {
     StartTrajMode(#[from] StartTrajModeError),
 }
 
-/// What [`Firmware::new`] refuses: the configuration, or the start time or position
+/// What [`Firmware::new`](super::Firmware::new) refuses: the configuration, or the start time or position
 /// (`joint`: chain index, as `q0[j]`).
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum FirmwareError {

@@ -60,7 +60,7 @@ impl Firmware {
     }
 
     /// `in_motion` (§5): the queue holds data, or some axis' feedback is more than 30 pulses
-    /// ([`FirmwareConfig::start_tolerance_rad`]) from its command.
+    /// ([`FirmwareConfig::start_tolerance_rad`](super::FirmwareConfig::start_tolerance_rad)) from its command.
     pub fn in_motion(&self) -> bool {
         let lag = (self.plant.q() - self.plant.commanded_q()).abs();
         self.queue_has_data() || (0..DOF).any(|j| lag[j] > self.config.start_tolerance_rad[j])

@@ -82,7 +82,7 @@ impl Firmware {
     }
 
     /// START_TRAJ_MODE, the steps of §3.1 (`Ros_MotionServer_StartTrajMode`). Some(time) when
-    /// the reply is due later (steps 8-9 take [`FirmwareConfig::start_traj_mode_s`]); None when
+    /// the reply is due later (steps 8-9 take [`FirmwareConfig::start_traj_mode_s`](super::FirmwareConfig::start_traj_mode_s)); None when
     /// it is due now ([`Firmware::start_traj_mode_result`]).
     fn start_traj_mode(&mut self, request: &MotionCtrl) -> Option<f64> {
         // 1-2: already in the proper mode: SUCCESS at once.

@@ -24,7 +24,7 @@
 //!   [`Firmware::motion_connection_opened`] and plays what is left unless it sends STOP_MOTION
 //!   first. When the firmware itself closes the connection (DISCONNECT, or a type MotoROS
 //!   closes on) it has done that already.
-//! - START_TRAJ_MODE answered [`MotionOutcome::Deferred`]: the connection's thread waits (reads
+//! - START_TRAJ_MODE answered [`MotionOutcome::Deferred`](super::firmware::MotionOutcome::Deferred): the connection's thread waits (reads
 //!   nothing, as MotoROS' one task per connection) with the firmware lock free, then sends the
 //!   reply of [`Firmware::motion_deferred`].
 //!

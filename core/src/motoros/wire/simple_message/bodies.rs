@@ -28,7 +28,7 @@ pub struct JointFeedback {
 }
 
 /// ROBOT_STATUS (13), controller to PC, body 28 (§2.9, §5): TriStates except `error_code`
-/// (plain) and `mode` ([`robot_mode`]).
+/// (plain) and `mode` ([`robot_mode`](super::robot_mode)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RobotStatus {
     pub drives_powered: i32,
