@@ -19,13 +19,17 @@ use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig};
 use motomini_dik::motoros::emulator::sim_link::{Clock, SimIoLink, SimMotionLink, SimStateSource, STATE_PERIOD_S};
 use motomini_dik::robot::{paper_start_q, MOTOMINI_JOINT_NAMES};
 use motomini_dik_ros::driver_node;
-use motomini_dik_ros::node::params::{param, param_f64};
-use motomini_dik_ros::node::{cannot_create, shutdown};
+use motomini_dik_ros::node::params::{param, param_bool, param_f64, param_i32, param_string_or};
+use motomini_dik_ros::node::{cannot_create, help, shutdown, start};
 use rosrust_msg::std_srvs::{SetBool, SetBoolRes, Trigger, TriggerRes};
 
-fn param_vector(name: &str, default: JointVector) -> Result<JointVector, String> {
-    let Some(raw) = param::<Vec<f64>>(name)
-        .or_else(|_| param::<Vec<i32>>(name).map(|v| v.map(|v| v.into_iter().map(f64::from).collect())))
+fn param_vector(name: &str, default: JointVector, meaning: &str) -> Result<JointVector, String> {
+    let shown = format!("{:?}", default.as_slice());
+    let Some(raw) = param::<Vec<f64>>(name, "list of 6 numbers", &shown, meaning)
+        .or_else(|_| {
+            param::<Vec<i32>>(name, "list of 6 numbers", &shown, meaning)
+                .map(|v| v.map(|v| v.into_iter().map(f64::from).collect()))
+        })
         .map_err(|_| format!("parameter {name}: expected a list of {DOF} numbers"))?
     else {
         return Ok(default);
@@ -36,8 +40,8 @@ fn param_vector(name: &str, default: JointVector) -> Result<JointVector, String>
     Ok(JointVector::from_row_slice(&raw))
 }
 
-fn param_usize(name: &str, default: usize) -> Result<usize, String> {
-    match param::<i32>(name)? {
+fn param_usize(name: &str, default: usize, meaning: &str) -> Result<usize, String> {
+    match param::<i32>(name, "integer >= 1", &default.to_string(), meaning)? {
         None => Ok(default),
         Some(v) if v >= 1 => Ok(v as usize),
         Some(v) => Err(format!("parameter {name}: {v} must be at least 1")),
@@ -57,45 +61,109 @@ struct Settings {
 }
 
 fn read_settings() -> Result<Settings, String> {
-    let chain = match param::<String>("~urdf_file")? {
-        Some(path) if !path.is_empty() => {
-            Chain::from_urdf_file(&path, "base", "tool0").map_err(|e| format!("parameter ~urdf_file: {e}"))?
-        }
-        _ => Chain::motomini().map_err(|e| e.to_string())?,
+    let urdf_file = param_string_or(
+        "~urdf_file",
+        "",
+        "URDF the joint position and velocity limits are read from; \"\": the package's urdf/motomini.urdf",
+    )?;
+    let chain = if urdf_file.is_empty() {
+        Chain::motomini().map_err(|e| e.to_string())?
+    } else {
+        Chain::from_urdf_file(&urdf_file, "base", "tool0").map_err(|e| format!("parameter ~urdf_file: {e}"))?
     };
     let mut firmware = FirmwareConfig::motomini(&chain);
     let mut driver = DriverConfig::mock(chain.limits().clone());
-    let names: Vec<String> = param("controller_joint_names")?
-        .unwrap_or_else(|| MOTOMINI_JOINT_NAMES.iter().map(|s| s.to_string()).collect());
+    let names: Vec<String> = param(
+        "controller_joint_names",
+        "list of 6 strings",
+        "the MotoMINI's joint_1_s ... joint_6_t",
+        "joint names in controller order (root namespace, as for motoman_driver)",
+    )?
+    .unwrap_or_else(|| MOTOMINI_JOINT_NAMES.iter().map(|s| s.to_string()).collect());
     driver.joint_names = names
         .clone()
         .try_into()
         .map_err(|_| format!("parameter controller_joint_names: {DOF} names required, got {names:?}"))?;
     let p = &mut firmware.plant;
-    p.interpolation_period_s = param_f64("~interpolation_period_s", p.interpolation_period_s)?;
-    p.transport_latency_s = param_f64("~transport_latency_s", p.transport_latency_s)?;
-    p.servo_time_constant_s = param_f64("~servo_time_constant_s", p.servo_time_constant_s)?;
-    p.position_noise_rad = param_f64("~position_noise_rad", p.position_noise_rad)?;
-    p.velocity_noise_rad_s = param_f64("~velocity_noise_rad_s", p.velocity_noise_rad_s)?;
-    p.noise_seed = param::<i32>("~noise_seed")?.map(|s| s as u64).unwrap_or(p.noise_seed);
-    firmware.queue_increments = param_usize("~firmware_queue_size", firmware.queue_increments)?;
-    firmware.start_traj_mode_s = param_f64("~enable_delay_s", firmware.start_traj_mode_s)?;
-    firmware.start_tolerance_rad = param_vector("~stream_start_tolerance_rad", firmware.start_tolerance_rad)?;
+    p.interpolation_period_s = param_f64(
+        "~interpolation_period_s",
+        p.interpolation_period_s,
+        "firmware interpolation period (s): the YRC1000micro's 4 ms clock",
+    )?;
+    p.transport_latency_s = param_f64(
+        "~transport_latency_s",
+        p.transport_latency_s,
+        "time from a streamed point's arrival to the start of its motion (s)",
+    )?;
+    p.servo_time_constant_s = param_f64(
+        "~servo_time_constant_s",
+        p.servo_time_constant_s,
+        "first-order servo lag between commanded and actual position (s); 0: none",
+    )?;
+    p.position_noise_rad = param_f64(
+        "~position_noise_rad",
+        p.position_noise_rad,
+        "noise on the published joint positions (rad, standard deviation)",
+    )?;
+    p.velocity_noise_rad_s = param_f64(
+        "~velocity_noise_rad_s",
+        p.velocity_noise_rad_s,
+        "noise on the published joint velocities (rad/s, standard deviation)",
+    )?;
+    p.noise_seed = param_i32("~noise_seed", p.noise_seed as i32, "seed of the measurement noise")? as u64;
+    firmware.queue_increments = param_usize(
+        "~firmware_queue_size",
+        firmware.queue_increments,
+        "the firmware's motion queue length (increments)",
+    )?;
+    firmware.start_traj_mode_s = param_f64(
+        "~enable_delay_s",
+        firmware.start_traj_mode_s,
+        "time START_TRAJ_MODE (robot_enable) takes on the controller (s)",
+    )?;
+    firmware.start_tolerance_rad = param_vector(
+        "~stream_start_tolerance_rad",
+        firmware.start_tolerance_rad,
+        "per joint: a stream's first point farther from the arm is refused with 3011 (rad)",
+    )?;
     firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
 
-    driver.path_start_delay_s = param_f64("~path_start_overhead_s", driver.path_start_delay_s)?;
-    driver.stream_queue_size = param_usize("~stream_queue_size", driver.stream_queue_size)?;
-    driver.stream_timeout_s = param_f64("~stream_timeout_s", driver.stream_timeout_s)?;
-    driver.path_start_tolerance_rad = param_f64("~path_start_tolerance_rad", driver.path_start_tolerance_rad)?;
-    driver.max_state_age_s = param_f64("~max_state_age_s", driver.max_state_age_s)?;
+    driver.path_start_delay_s = param_f64(
+        "~path_start_overhead_s",
+        driver.path_start_delay_s,
+        "time from a joint_path_command to the start of its motion (s)",
+    )?;
+    driver.stream_queue_size =
+        param_usize("~stream_queue_size", driver.stream_queue_size, "streamed points the driver queues at most")?;
+    driver.stream_timeout_s =
+        param_f64("~stream_timeout_s", driver.stream_timeout_s, "a stream with no new point for this long ends (s)")?;
+    driver.path_start_tolerance_rad = param_f64(
+        "~path_start_tolerance_rad",
+        driver.path_start_tolerance_rad,
+        "a joint_path_command's first point farther from the arm is refused (rad)",
+    )?;
+    driver.max_state_age_s = param_f64(
+        "~max_state_age_s",
+        driver.max_state_age_s,
+        "a command is refused when the last state is older than this (s)",
+    )?;
     driver.validate().map_err(|e| format!("parameter ~{e}"))?;
 
-    let initial_q = param_vector("~initial_positions", paper_start_q())?;
-    let state_period_s = param_f64("~state_period", STATE_PERIOD_S)?;
+    let initial_q = param_vector(
+        "~initial_positions",
+        paper_start_q(),
+        "start joint positions (rad, controller order); default: the paper's start pose",
+    )?;
+    let state_period_s = param_f64(
+        "~state_period",
+        STATE_PERIOD_S,
+        "period of joint_states, feedback_states and robot_status (s), in (0, 1]",
+    )?;
     if !(state_period_s > 0.0 && state_period_s <= 1.0) {
         return Err(format!("parameter ~state_period: {state_period_s} s must be in (0, 1]"));
     }
-    let fault_drop_every_nth = param::<i32>("~fault/drop_every_nth")?.unwrap_or(0);
+    let fault_drop_every_nth =
+        param_i32("~fault/drop_every_nth", 0, "fault injection: lose every n-th command message (0: none)")?;
     if fault_drop_every_nth < 0 {
         return Err(format!("parameter ~fault/drop_every_nth: {fault_drop_every_nth} must be >= 0"));
     }
@@ -104,10 +172,14 @@ fn read_settings() -> Result<Settings, String> {
         driver,
         initial_q,
         state_period_s,
-        auto_mode: param("~auto_mode")?.unwrap_or(true),
-        start_enabled: param("~start_enabled")?.unwrap_or(false),
-        fault_estop: param("~fault/estop")?.unwrap_or(false),
-        fault_alarm_code: param("~fault/alarm_code")?.unwrap_or(0),
+        auto_mode: param_bool("~auto_mode", true, "pendant in PLAY/remote (robot_status.mode AUTO), as MotoROS needs")?,
+        start_enabled: param_bool(
+            "~start_enabled",
+            false,
+            "servos on at start-up (false, as the real controller: robot_enable first)",
+        )?,
+        fault_estop: param_bool("~fault/estop", false, "fault injection: start with the e-stop pressed")?,
+        fault_alarm_code: param_i32("~fault/alarm_code", 0, "fault injection: start with this alarm raised (0: none)")?,
         fault_drop_every_nth: fault_drop_every_nth as u32,
     })
 }
@@ -117,8 +189,33 @@ fn lock(fw: &Mutex<Firmware>) -> std::sync::MutexGuard<'_, Firmware> {
     fw.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// `~fault/inject_alarm_code`, read when `~inject_alarm` is called.
+fn inject_alarm_code() -> i32 {
+    param_i32("~fault/inject_alarm_code", 4100, "fault injection: the alarm ~inject_alarm raises (read at each call)")
+        .unwrap_or(4100)
+}
+
+/// `~fault/stale_duration_s`, read when `~inject_stale_state` is called.
+fn stale_duration_s() -> f64 {
+    param_f64(
+        "~fault/stale_duration_s",
+        2.0,
+        "fault injection: how long ~inject_stale_state stops the state (s; read at each call)",
+    )
+    .unwrap_or(2.0)
+}
+
+const ABOUT: &str = "the bench stand-in for a YRC1000micro + MotoROS 1.9: the native driver's ROS interface (joint_states, feedback_states, robot_status, robot_enable, joint_command, joint_path_command, ...) over an emulated controller in the same process, plus fault-injection services. Exit status: 0 shut down, 1 a bad parameter or no master.";
+
 fn main() {
-    rosrust::init("mock_motoman_driver");
+    help::print_and_exit_if_requested("mock_motoman_driver", ABOUT, || {
+        let s = read_settings()?;
+        driver_node::trajectory_action::read_config(s.driver.joint_names.clone())?;
+        inject_alarm_code();
+        stale_duration_s();
+        Ok(())
+    });
+    start::init_or_exit("mock_motoman_driver", true, 1);
     if let Err(e) = read_settings().and_then(run) {
         rosrust::ros_fatal!("{}", e);
         eprintln!("mock_motoman_driver: {e}");
@@ -220,7 +317,7 @@ where
         let fw = fw.clone();
         services.push(
             rosrust::service::<Trigger, _>("~inject_alarm", move |_| {
-                let code = param::<i32>("~fault/inject_alarm_code").ok().flatten().unwrap_or(4100);
+                let code = inject_alarm_code();
                 if code == 0 {
                     return Ok(TriggerRes { success: false, message: "~fault/inject_alarm_code is 0".into() });
                 }
@@ -253,7 +350,7 @@ where
         let fw = fw.clone();
         services.push(
             rosrust::service::<Trigger, _>("~inject_stale_state", move |_| {
-                let duration = param_f64("~fault/stale_duration_s", 2.0).unwrap_or(2.0);
+                let duration = stale_duration_s();
                 lock(&fw).inject_stale_state(now(), duration);
                 rosrust::ros_warn!("fault injection: no state for {} s", duration);
                 Ok(TriggerRes { success: true, message: format!("no state published for {duration} s") })

@@ -29,7 +29,7 @@ use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
 use motomini_dik::motoros::wire::simple_message::port;
 use motomini_dik_ros::driver_node;
 use motomini_dik_ros::node::params::{self, param, param_f64, param_string};
-use motomini_dik_ros::node::shutdown;
+use motomini_dik_ros::node::{help, shutdown, start};
 
 struct Settings {
     host: String,
@@ -42,16 +42,16 @@ struct Settings {
     config: DriverConfig,
 }
 
-fn port_param(name: &str, default: u16) -> Result<u16, String> {
-    match param::<i32>(name)? {
+fn param_port(name: &str, default: u16, meaning: &str) -> Result<u16, String> {
+    match param::<i32>(name, "integer, a TCP port 1-65535", &default.to_string(), meaning)? {
         None => Ok(default),
         Some(p) if (1..=65535).contains(&p) => Ok(p as u16),
         Some(p) => Err(format!("parameter {name}: {p} is not a TCP port (1-65535)")),
     }
 }
 
-fn seconds(name: &str, default: f64) -> Result<Duration, String> {
-    let v = param_f64(name, default)?;
+fn param_seconds(name: &str, default: f64, meaning: &str) -> Result<Duration, String> {
+    let v = param_f64(name, default, meaning)?;
     if !(v > 0.0 && v <= 60.0) {
         return Err(format!("parameter {name}: {v} s must be in (0, 60]"));
     }
@@ -61,49 +61,109 @@ fn seconds(name: &str, default: f64) -> Result<Duration, String> {
 /// The URDF limits: `~urdf_file`, else `robot_description` when set (it must be a string),
 /// else the bundled MotoMINI URDF.
 fn chain() -> Result<Chain, String> {
-    if let Some(path) = param_string("~urdf_file")?.filter(|p| !p.is_empty()) {
+    let urdf_file = param_string(
+        "~urdf_file",
+        "unset: robot_description",
+        "URDF file of the velocity and position limits (before robot_description)",
+    )?;
+    if let Some(path) = urdf_file.filter(|p| !p.is_empty()) {
         return Chain::from_urdf_file(&path, "base", "tool0").map_err(|e| format!("parameter ~urdf_file: {e}"));
     }
     params::robot_chain("robot_description", "base", "tool0").map(|(chain, _)| chain)
 }
 
 fn read_settings() -> Result<Settings, String> {
-    let host = match (param_string("~robot_ip")?, param_string("robot_ip_address")?) {
-        (Some(h), _) | (None, Some(h)) if !h.trim().is_empty() => h.trim().to_string(),
-        _ => return Err("parameter ~robot_ip (or robot_ip_address) is required: the controller's IP address".into()),
-    };
+    let host = (
+        param_string("~robot_ip", "required (or robot_ip_address)", "the controller's IP address")?,
+        param_string(
+            "robot_ip_address",
+            "unset",
+            "motoman_driver's name of the controller's IP address (if ~robot_ip is not set)",
+        )?,
+    );
     let chain = chain()?;
     let mut config = DriverConfig::motomini(chain.limits().clone());
-    if let Some(names) = param::<Vec<String>>("controller_joint_names")? {
+    if let Some(names) = param::<Vec<String>>(
+        "controller_joint_names",
+        "list of 6 strings",
+        "the MotoMINI's joint_1_s ... joint_6_t",
+        "joint names in controller order (root namespace, as for motoman_driver)",
+    )? {
         config.joint_names = names
             .clone()
             .try_into()
             .map_err(|_| format!("parameter controller_joint_names: {DOF} names required, got {names:?}"))?;
     }
-    if param::<f64>("~reply_timeout_s")?.is_some() {
+    if param::<f64>(
+        "~reply_timeout_s",
+        "number",
+        "unset",
+        "no longer read: an error when set (see ~point_reply_timeout_s)",
+    )?
+    .is_some()
+    {
         return Err("parameter ~reply_timeout_s is no longer read: set ~point_reply_timeout_s (0.5 s), ~control_reply_timeout_s (1 s) or ~enable_timeout_s (25 s)".into());
     }
-    config.busy_retry_s = param_f64("~busy_retry_s", config.busy_retry_s)?;
-    config.connect_timeout_s = seconds("~connect_timeout_s", config.connect_timeout_s)?.as_secs_f64();
-    config.point_reply_timeout_s = param_f64("~point_reply_timeout_s", config.point_reply_timeout_s)?;
-    config.control_reply_timeout_s = param_f64("~control_reply_timeout_s", config.control_reply_timeout_s)?;
-    config.enable_timeout_s = param_f64("~enable_timeout_s", config.enable_timeout_s)?;
-    config.disable_servos_off = params::param_bool("~disable_servos_off", config.disable_servos_off)?;
+    config.busy_retry_s =
+        param_f64("~busy_retry_s", config.busy_retry_s, "pause before a point answered BUSY is sent again (s)")?;
+    config.connect_timeout_s = param_seconds(
+        "~connect_timeout_s",
+        config.connect_timeout_s,
+        "bound of one TCP connection attempt (s), in (0, 60]",
+    )?
+    .as_secs_f64();
+    config.point_reply_timeout_s = param_f64(
+        "~point_reply_timeout_s",
+        config.point_reply_timeout_s,
+        "a streamed point's reply later than this is a link fault (s)",
+    )?;
+    config.control_reply_timeout_s = param_f64(
+        "~control_reply_timeout_s",
+        config.control_reply_timeout_s,
+        "reply bound of STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE and every I/O request (s)",
+    )?;
+    config.enable_timeout_s = param_f64(
+        "~enable_timeout_s",
+        config.enable_timeout_s,
+        "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
+    )?;
+    config.disable_servos_off = params::param_bool(
+        "~disable_servos_off",
+        config.disable_servos_off,
+        "robot_disable also sends STOP_SERVOS (false: STOP_MOTION, STOP_TRAJ_MODE as motoman_driver)",
+    )?;
     config.validate().map_err(|e| format!("parameter ~{e}"))?;
+    let motion_port = param_port("~motion_port", port::MOTION, "the controller's motion port")?;
+    let state_port = param_port("~state_port", port::STATE, "the controller's state port")?;
+    let io_port = param_port("~io_port", port::IO, "the controller's I/O port")?;
+    let state_timeout =
+        param_seconds("~state_timeout_s", 0.5, "no state message for this long is a lost state link (s)")?;
+    // Required, checked last: `--help` describes every parameter first.
+    let host = match host {
+        (Some(h), _) | (None, Some(h)) if !h.trim().is_empty() => h.trim().to_string(),
+        _ if params::describing_now() => String::new(),
+        _ => return Err("parameter ~robot_ip (or robot_ip_address) is required: the controller's IP address".into()),
+    };
     Ok(Settings {
         host,
-        motion_port: port_param("~motion_port", port::MOTION)?,
-        state_port: port_param("~state_port", port::STATE)?,
-        io_port: port_param("~io_port", port::IO)?,
+        motion_port,
+        state_port,
+        io_port,
         connect_timeout: Duration::from_secs_f64(config.connect_timeout_s),
         control_timeout: Duration::from_secs_f64(config.control_reply_timeout_s),
-        state_timeout: seconds("~state_timeout_s", 0.5)?,
+        state_timeout,
         config,
     })
 }
 
+const ABOUT: &str = "the native MotoROS 1 driver: connects to a YRC1000micro (or scripts/motoros_sim) over simple_message on TCP and offers motoman_driver's streaming interface (joint_states, feedback_states, robot_status, robot_enable, robot_disable, stop_motion, joint_path_command, joint_command, read/write_single_io) plus motion_refused and ~command_result. Exit status: 0 shut down, 1 a bad parameter or no master.";
+
 fn main() {
-    rosrust::init("motoros_driver");
+    help::print_and_exit_if_requested("motoros_driver", ABOUT, || {
+        let s = read_settings()?;
+        driver_node::trajectory_action::read_config(s.config.joint_names.clone()).map(drop)
+    });
+    start::init_or_exit("motoros_driver", true, 1);
     if let Err(e) = run() {
         rosrust::ros_fatal!("{}", e);
         eprintln!("motoros_driver: {e}");

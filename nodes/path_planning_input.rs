@@ -21,8 +21,8 @@
 use motomini_dik::datafile::{self, NumberedPath};
 use motomini_dik::kinematics::tool_down_rotation;
 use motomini_dik::reference::{path_rotations, Reference, ReferenceError};
-use motomini_dik_ros::node::params::{param_f64, param_string};
-use motomini_dik_ros::node::shutdown;
+use motomini_dik_ros::node::params::{self, param_f64, param_string, param_string_or};
+use motomini_dik_ros::node::{help, shutdown, start};
 use nalgebra::{Rotation3, UnitQuaternion};
 use rosrust_msg::geometry_msgs::{Point, Quaternion, Vector3 as RosVector3};
 use rosrust_msg::motomini_dik::{Reference as ReferenceMsg, ReferencePoint};
@@ -37,6 +37,14 @@ enum Orientation {
 
 fn orientation_param() -> Result<Orientation, String> {
     let name = "~orientation";
+    if params::describe(
+        "~orientation",
+        "string or list of 3 numbers",
+        "tool_down",
+        "tool orientation held along a data file without roll/pitch/yaw columns: tool_down, current (the arm's at the start) or [roll, pitch, yaw] (rad); a file with the columns is tracked as planned",
+    ) {
+        return Ok(Orientation::ToolDown);
+    }
     let p = rosrust::param(name).ok_or_else(|| format!("parameter {name}: invalid name"))?;
     if !p.exists().unwrap_or(false) {
         return Ok(Orientation::ToolDown);
@@ -148,14 +156,32 @@ fn reference_msg(
     })
 }
 
-fn run() -> Result<(), String> {
-    let path_file = param_string("~path_file")?.ok_or("parameter ~path_file: required (the data file to track)")?;
-    let period_s = param_f64("~period", 0.025)?;
+struct Settings {
+    path_file: String,
+    period_s: f64,
+    frame_id: String,
+    orientation: Orientation,
+}
+
+fn read_settings() -> Result<Settings, String> {
+    let path_file =
+        param_string("~path_file", "required", "the data file to track (x y z dt [roll pitch yaw] per line)")?;
+    let path_file = match path_file {
+        Some(f) => f,
+        None if params::describing_now() => String::new(),
+        None => return Err("parameter ~path_file: required (the data file to track)".into()),
+    };
+    let period_s = param_f64("~period", 0.025, "sample period of the reference (s), in (0, 1]")?;
     if !(period_s > 0.0 && period_s <= 1.0) {
         return Err(format!("parameter ~period: {period_s} s must be in (0, 1]"));
     }
-    let frame_id = param_string("~frame_id")?.unwrap_or_else(|| "base".to_string());
+    let frame_id = param_string_or("~frame_id", "base", "frame_id of the reference (the data file's frame)")?;
     let orientation = orientation_param()?;
+    Ok(Settings { path_file, period_s, frame_id, orientation })
+}
+
+fn run() -> Result<(), String> {
+    let Settings { path_file, period_s, frame_id, orientation } = read_settings()?;
 
     let (numbered, reference) = load_reference(&path_file, period_s)?;
     let points = &numbered.points;
@@ -182,8 +208,11 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+const ABOUT: &str = "Path Planning Input (paper Fig. 1): reads the data file, samples (p_e, dt) into the timed reference (p, v [, orientation]) every ~period and publishes it once, latched, on `reference` (motomini_dik/Reference). Exit status: 0 shut down, 1 a bad file or parameter, or no master.";
+
 fn main() {
-    rosrust::init("path_planning_input");
+    help::print_and_exit_if_requested("path_planning_input", ABOUT, || read_settings().map(drop));
+    start::init_or_exit("path_planning_input", true, 1);
     if let Err(e) = run() {
         rosrust::ros_err!("path_planning_input: {e}");
         // Also on stdout: with output="log" roslaunch keeps it in the node's log file.

@@ -19,29 +19,50 @@ use std::sync::{Arc, Mutex};
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{joint_vector_by_name, Chain};
 use motomini_dik::planner::Scene;
-use motomini_dik_ros::node::params::{param, param_f64};
-use motomini_dik_ros::node::shutdown;
+use motomini_dik_ros::node::params::{self, param_f64, param_string, param_string_or};
+use motomini_dik_ros::node::{help, shutdown, start};
 use motomini_dik_ros::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 
-fn run() -> Result<(), String> {
-    let scene_file: String = param("~scene")?.ok_or("parameter ~scene: required (the scene YAML)")?;
-    let scene = Scene::read(&scene_file).map_err(|e| e.to_string())?;
-    let planned: Vec<_> = match param::<String>("~path_file")? {
-        Some(f) if !f.is_empty() => {
-            datafile::read(&f).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect()
-        }
-        _ => Vec::new(),
+struct Settings {
+    scene_file: String,
+    path_file: String,
+    rate_hz: f64,
+    min_step_m: f64,
+}
+
+fn read_settings() -> Result<Settings, String> {
+    let scene_file = match param_string(
+        "~scene",
+        "required",
+        "the scene YAML (config/paper_scene.yaml); its frame is the markers' frame",
+    )? {
+        Some(f) => f,
+        None if params::describing_now() => String::new(),
+        None => return Err("parameter ~scene: required (the scene YAML)".into()),
     };
-    let rate_hz = param_f64("~rate", 5.0)?;
+    let path_file = param_string_or("~path_file", "", "the data file of the planned path; \"\": none drawn")?;
+    let rate_hz =
+        param_f64("~rate", 5.0, "how often the actual path is republished when it changed (Hz), in (0, 100]")?;
     if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 100.0) {
         return Err(format!("parameter ~rate: {rate_hz} Hz must be in (0, 100]"));
     }
-    let min_step_m = param_f64("~min_step", 0.001)?;
+    let min_step_m = param_f64("~min_step", 0.001, "spacing of the actual path's points (m), > 0")?;
     if !(min_step_m.is_finite() && min_step_m > 0.0) {
         return Err(format!("parameter ~min_step: {min_step_m} m must be > 0"));
     }
+    Ok(Settings { scene_file, path_file, rate_hz, min_step_m })
+}
+
+fn run() -> Result<(), String> {
+    let Settings { scene_file, path_file, rate_hz, min_step_m } = read_settings()?;
+    let scene = Scene::read(&scene_file).map_err(|e| e.to_string())?;
+    let planned: Vec<_> = if path_file.is_empty() {
+        Vec::new()
+    } else {
+        datafile::read(&path_file).map_err(|e| e.to_string())?.iter().map(|p| p.position_m).collect()
+    };
     let chain = Chain::motomini().map_err(|e| e.to_string())?;
     let names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
     let frame = scene.frame.clone();
@@ -103,8 +124,11 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+const ABOUT: &str = "what RViz shows of a run: the scene's obstacles, start and goal, the planned path and the actual tool path (forward kinematics of joint_states), latched on visualization_marker_array. Exit status: 0 shut down, 1 a bad file or parameter, or no master.";
+
 fn main() {
-    rosrust::init("scene_visualizer");
+    help::print_and_exit_if_requested("scene_visualizer", ABOUT, || read_settings().map(drop));
+    start::init_or_exit("scene_visualizer", true, 1);
     if let Err(e) = run() {
         rosrust::ros_err!("scene_visualizer: {e}");
         eprintln!("scene_visualizer: {e}");

@@ -76,9 +76,8 @@ impl Reporter {
     pub fn report(&self, source: &str, outcome: &Outcome) {
         let text = format!("{source}: {outcome}");
         match outcome {
-            Outcome::Accepted(_) => {
-                rosrust::ros_debug!("{}", text);
-            }
+            // One a streamed point: rosout only, never the terminal (`node::rosout`).
+            Outcome::Accepted(_) => crate::node::rosout::debug(text.clone(), file!(), line!()),
             Outcome::Stopped(_) => {
                 rosrust::ros_warn!("{}", text);
             }

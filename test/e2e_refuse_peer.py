@@ -133,7 +133,7 @@ class Refuse(unittest.TestCase):
             took = time.time() - t0
             lines = tp.wait_for(lambda: logged_lines(node, needle), 10, "an error naming %s from %s" % (needle, node))
             sys.stderr.write("\nE2E refuse params: %s exited with status %s (%.1f s into the test): %s\n" % (node, status, took, lines[0]))
-            self.assertEqual(status, 1, "%s: exit status" % node)
+            self.assertEqual(status, 2, "%s: exit status (2: refused before any motion)" % node)
         # Well before ~startup_timeout_s (60 s): nobody waited for the reference or the robot.
         self.assertLess(time.time() - t0, 30.0)
 

@@ -19,11 +19,7 @@ use motomini_dik::dik::{Gains, JointLimiter, LatencyMode, Preset, SingularityRul
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::{ArmParams, Scene};
 
-use crate::params::{param_bool, param_f64};
-
-pub fn param_string(name: &str, default: &str) -> Result<String, String> {
-    Ok(crate::params::param_string(name)?.unwrap_or_else(|| default.to_string()))
-}
+use crate::params::{param_bool, param_f64, param_string_or as param_string};
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
@@ -61,8 +57,8 @@ pub struct Params {
 }
 
 /// A parameter of the node alone (no library rule): > 0.
-fn positive(name: &str, default: f64) -> Result<f64, String> {
-    let v = param_f64(name, default)?;
+fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
+    let v = param_f64(name, default, meaning)?;
     if v > 0.0 {
         Ok(v)
     } else {
@@ -71,8 +67,8 @@ fn positive(name: &str, default: f64) -> Result<f64, String> {
 }
 
 /// A whole number parameter in [lo, hi].
-fn whole(name: &str, default: usize, lo: f64, hi: f64) -> Result<usize, String> {
-    let n = param_f64(name, default as f64)?;
+fn param_whole(name: &str, default: usize, lo: f64, hi: f64, meaning: &str) -> Result<usize, String> {
+    let n = param_f64(name, default as f64, meaning)?;
     if (lo..=hi).contains(&n) && n.fract() == 0.0 {
         Ok(n as usize)
     } else {
@@ -81,7 +77,7 @@ fn whole(name: &str, default: usize, lo: f64, hi: f64) -> Result<usize, String> 
 }
 
 fn read_mode() -> Result<Mode, String> {
-    match param_string("~mode", "streaming")?.as_str() {
+    match param_string("~mode", "streaming", "streaming (closed-loop DIK, a point every ~period on joint_command), trajectory (the same DIK computed ahead, one joint_path_command) or position (one joint_path_command per data-file point, awaited)")?.as_str() {
         "streaming" => Ok(Mode::Streaming),
         "position" => Ok(Mode::Position),
         "trajectory" => Ok(Mode::Trajectory),
@@ -91,33 +87,69 @@ fn read_mode() -> Result<Mode, String> {
 
 fn read_session() -> Result<SessionConfig, String> {
     let d = SessionConfig::default();
-    let on_fault = match param_string("~on_fault", "exit")?.as_str() {
+    let on_fault = match param_string(
+        "~on_fault",
+        "exit",
+        "after a fault: exit (status 1) or wait for an operator's robot_enable",
+    )?
+    .as_str()
+    {
         "exit" => OnFault::Exit,
         "wait" => OnFault::Wait,
         other => return Err(format!("parameter ~on_fault: `{other}`: expected `exit` or `wait`")),
     };
     let session = SessionConfig {
-        period_s: param_f64("~period", d.period_s)?,
-        stream_lead_s: param_f64("~stream_lead_s", d.stream_lead_s)?,
-        stream_max_gap_s: param_f64("~stream_max_gap_s", d.stream_max_gap_s)?,
-        stale_state_s: param_f64("~stale_state_timeout_s", d.stale_state_s)?,
+        period_s: param_f64("~period", d.period_s, "control period (s), in [0.004, 0.2]")?,
+        stream_lead_s: param_f64(
+            "~stream_lead_s",
+            d.stream_lead_s,
+            "how far ahead of the controller's clock a streamed point is timed (s)",
+        )?,
+        stream_max_gap_s: param_f64(
+            "~stream_max_gap_s",
+            d.stream_max_gap_s,
+            "longest gap between streamed points before the stream is restarted at rest (s)",
+        )?,
+        stale_state_s: param_f64(
+            "~stale_state_timeout_s",
+            d.stale_state_s,
+            "joint_states/robot_status older than this stop the arm (s)",
+        )?,
         on_fault,
-        exit_when_done: param_bool("~exit_when_done", d.exit_when_done)?,
-        arrival_tolerance_m: param_f64("~arrival_tolerance_m", d.arrival_tolerance_m)?,
+        exit_when_done: param_bool(
+            "~exit_when_done",
+            d.exit_when_done,
+            "exit (status 0) when the goal is reached; false: publish DONE until shut down",
+        )?,
+        arrival_tolerance_m: param_f64(
+            "~arrival_tolerance_m",
+            d.arrival_tolerance_m,
+            "tool distance to the goal counted as arrived (m), for the arrival time",
+        )?,
     };
     session.validate().map_err(|e| format!("parameter ~{}: {e}", e.param()))?;
     Ok(session)
 }
 
 fn read_gains(d: &TrackerConfig) -> Result<Gains, String> {
-    let base = match param_string("~preset", "fast")?.as_str() {
+    let base = match param_string(
+        "~preset",
+        "fast",
+        "slow (K 2.0, k 0.05), fast (K 3.25, k 0.05) or custom (set ~gain and ~damping)",
+    )?
+    .as_str()
+    {
         "custom" => Gains { gain: f64::NAN, damping: f64::NAN, feedforward: true },
         name => Preset::from_name(name).map_err(|e| format!("parameter ~preset: {e}"))?.gains(),
     };
     let gains = Gains {
-        gain: param_f64("~gain", base.gain)?,
-        damping: param_f64("~damping", base.damping)?,
-        feedforward: param_bool("~feedforward", d.gains.feedforward)?,
+        gain: param_f64("~gain", base.gain, "K (1/s) of the control law; unset: the preset's")?,
+        damping: param_f64("~damping", base.damping, "k of eq. 19 (DLS damping); unset: the preset's")?,
+        feedforward: param_bool(
+            "~feedforward",
+            d.gains.feedforward,
+            "true: v_d + K e; false: the paper's eq. 23 (K e only)",
+        )?,
     };
     gains.validate().map_err(|e| {
         format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)")
@@ -131,12 +163,16 @@ fn read_latency(d: &TrackerConfig) -> Result<(LatencyMode, EstimatorConfig), Str
         LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) => prior_s,
         LatencyMode::Off => 0.0,
     };
-    let prior_s = param_f64("~latency_prior_s", default_prior_s)?;
-    let latency = LatencyMode::parse(&param_string("~latency_compensation", "auto")?, prior_s)
-        .map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
+    let prior_s =
+        param_f64("~latency_prior_s", default_prior_s, "command-to-motion delay assumed before it is measured (s)")?;
+    let latency = LatencyMode::parse(
+        &param_string("~latency_compensation", "auto", "auto (measured), off, or a fixed delay in seconds")?,
+        prior_s,
+    )
+    .map_err(|e| format!("parameter ~latency_compensation: {e}"))?;
     let estimator = EstimatorConfig {
-        max_delay_s: param_f64("~latency_max_s", d.estimator.max_delay_s)?,
-        window_s: param_f64("~latency_window_s", d.estimator.window_s)?,
+        max_delay_s: param_f64("~latency_max_s", d.estimator.max_delay_s, "largest delay the estimator considers (s)")?,
+        window_s: param_f64("~latency_window_s", d.estimator.window_s, "history the delay is estimated over (s)")?,
         ..EstimatorConfig::default()
     };
     estimator.validate().map_err(|e| format!("parameters ~latency_max_s/~latency_window_s: {e}"))?;
@@ -152,35 +188,85 @@ fn read_tracker() -> Result<TrackerConfig, String> {
     let gains = read_gains(&d)?;
     let (latency, estimator) = read_latency(&d)?;
     let singularity = SingularityRule {
-        warn: param_f64("~singularity_warn", d.singularity.warn)?,
-        halt: param_f64("~singularity_halt", d.singularity.halt)?,
-        max_extra_damping: param_f64("~singularity_max_extra_damping", d.singularity.max_extra_damping)?,
+        warn: param_f64(
+            "~singularity_warn",
+            d.singularity.warn,
+            "manipulability below which the loop slows and warns",
+        )?,
+        halt: param_f64("~singularity_halt", d.singularity.halt, "manipulability below which the loop halts")?,
+        max_extra_damping: param_f64(
+            "~singularity_max_extra_damping",
+            d.singularity.max_extra_damping,
+            "DLS damping added near a singularity, at most",
+        )?,
     };
     singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
     let tracker = TrackerConfig {
         gains,
         singularity,
-        dls_refinement: whole("~dls_refinement", d.dls_refinement, 0.0, 5.0)?,
+        dls_refinement: param_whole(
+            "~dls_refinement",
+            d.dls_refinement,
+            0.0,
+            5.0,
+            "refinement steps of the DLS solution per cycle, in [0, 5]",
+        )?,
         max_correction: (
-            param_f64("~max_correction_speed_m_s", d.max_correction.0)?,
-            param_f64("~max_correction_rate_rad_s", d.max_correction.1)?,
+            param_f64(
+                "~max_correction_speed_m_s",
+                d.max_correction.0,
+                "largest feedback correction speed of the tool (m/s)",
+            )?,
+            param_f64(
+                "~max_correction_rate_rad_s",
+                d.max_correction.1,
+                "largest feedback correction rate of the tool orientation (rad/s)",
+            )?,
         ),
         latency,
         estimator,
         estimate_every: d.estimate_every,
         start_tolerance: (
-            param_f64("~start_tolerance_m", d.start_tolerance.0)?,
-            param_f64("~start_tolerance_rad", d.start_tolerance.1)?,
+            param_f64(
+                "~start_tolerance_m",
+                d.start_tolerance.0,
+                "tool distance from the path's start counted as at the start (m)",
+            )?,
+            param_f64(
+                "~start_tolerance_rad",
+                d.start_tolerance.1,
+                "tool angle from the start orientation counted as at the start (rad)",
+            )?,
         ),
         goal_tolerance: (
-            param_f64("~goal_tolerance_m", d.goal_tolerance.0)?,
-            param_f64("~goal_tolerance_rad", d.goal_tolerance.1)?,
+            param_f64("~goal_tolerance_m", d.goal_tolerance.0, "tool distance to the goal counted as reached (m)")?,
+            param_f64(
+                "~goal_tolerance_rad",
+                d.goal_tolerance.1,
+                "tool angle to the goal orientation counted as reached (rad)",
+            )?,
         ),
-        settle_s: param_f64("~settle_time_s", d.settle_s)?,
-        goal_timeout_s: param_f64("~goal_timeout_s", d.goal_timeout_s)?,
-        max_deviation_rad: param_f64("~max_deviation_rad", d.max_deviation_rad)?,
+        settle_s: param_f64(
+            "~settle_time_s",
+            d.settle_s,
+            "time the tool stays within the goal tolerance before DONE (s)",
+        )?,
+        goal_timeout_s: param_f64(
+            "~goal_timeout_s",
+            d.goal_timeout_s,
+            "fault when the goal is not reached this long after the planned arrival (s)",
+        )?,
+        max_deviation_rad: param_f64(
+            "~max_deviation_rad",
+            d.max_deviation_rad,
+            "largest joint deviation from the commanded path before a fault (rad)",
+        )?,
         deviation_cycles: d.deviation_cycles,
-        collision_halt_timeout_s: param_f64("~collision_halt_timeout_s", d.collision_halt_timeout_s)?,
+        collision_halt_timeout_s: param_f64(
+            "~collision_halt_timeout_s",
+            d.collision_halt_timeout_s,
+            "fault when the clearance guard holds the arm this long (s)",
+        )?,
     };
     tracker.validate().map_err(|e| {
         format!("parameters ~max_correction_*/~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*/~collision_halt_timeout_s: {e}")
@@ -190,7 +276,7 @@ fn read_tracker() -> Result<TrackerConfig, String> {
 
 /// The scene (`~scene`, in `~base_frame`) and the clearance guard's settings.
 fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), String> {
-    let scene_file = param_string("~scene", "")?;
+    let scene_file = param_string("~scene", "", "scene YAML whose spheres the clearance guard keeps the whole arm clear of; \"\": live spheres of `obstacles` only")?;
     let scene = if scene_file.is_empty() {
         None
     } else {
@@ -204,9 +290,23 @@ fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), 
     }
     let guard = GuardConfig {
         margin_m: scene.as_ref().map(|sc| sc.arm.min_clearance_m).unwrap_or(ArmParams::default().min_clearance_m),
-        slow_distance_m: param_f64("~collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M)?,
-        approach_time_s: param_f64("~collision_approach_time_s", DEFAULT_APPROACH_TIME_S)?,
-        max_live_spheres: whole("~max_live_spheres", DEFAULT_MAX_LIVE_SPHERES, 0.0, u32::MAX as f64)?,
+        slow_distance_m: param_f64(
+            "~collision_slow_distance_m",
+            DEFAULT_SLOW_DISTANCE_M,
+            "clearance below which the guard slows the arm (m), >= the scene's margin",
+        )?,
+        approach_time_s: param_f64(
+            "~collision_approach_time_s",
+            DEFAULT_APPROACH_TIME_S,
+            "look-ahead of the guard along the motion (s), > 0",
+        )?,
+        max_live_spheres: param_whole(
+            "~max_live_spheres",
+            DEFAULT_MAX_LIVE_SPHERES,
+            0.0,
+            u32::MAX as f64,
+            "most live spheres from `obstacles` the guard checks (more hold the arm)",
+        )?,
     };
     // The guard's rules; its error names the field, here the parameter.
     guard.validate().map_err(|e| match &e {
@@ -226,9 +326,9 @@ pub fn read_params() -> Result<Params, String> {
     let mode = read_mode()?;
     let session = read_session()?;
     let tracker = read_tracker()?;
-    let base_frame = param_string("~base_frame", "base")?;
+    let base_frame = param_string("~base_frame", "base", "the URDF frame the reference and the scene are in")?;
     let (scene, scene_file, guard) = read_guard(&base_frame)?;
-    let on_path_collision = match param_string("~on_path_collision", "refuse")?.as_str() {
+    let on_path_collision = match param_string("~on_path_collision", "refuse", "refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt)")?.as_str() {
         "refuse" => OnPathCollision::Refuse,
         "guard" => OnPathCollision::Guard,
         other => return Err(format!("parameter ~on_path_collision: `{other}`: expected `refuse` or `guard`")),
@@ -237,24 +337,64 @@ pub fn read_params() -> Result<Params, String> {
         mode,
         session,
         tracker,
-        velocity_fraction: param_f64("~velocity_limit_fraction", DEFAULT_VELOCITY_FRACTION)?,
-        margin_rad: param_f64("~joint_limit_margin_rad", DEFAULT_JOINT_LIMIT_MARGIN_RAD)?,
-        brake_accel_rad_s2: param_f64("~brake_accel_rad_s2", DEFAULT_BRAKE_ACCEL_RAD_S2)?,
-        startup_timeout_s: positive("~startup_timeout_s", 60.0)?,
-        robot_description: param_string("~robot_description_param", "robot_description")?,
+        velocity_fraction: param_f64(
+            "~velocity_limit_fraction",
+            DEFAULT_VELOCITY_FRACTION,
+            "fraction of the URDF joint velocity limits the loop may use, in (0, 1]",
+        )?,
+        margin_rad: param_f64(
+            "~joint_limit_margin_rad",
+            DEFAULT_JOINT_LIMIT_MARGIN_RAD,
+            "margin kept inside the URDF joint position limits (rad)",
+        )?,
+        brake_accel_rad_s2: param_f64(
+            "~brake_accel_rad_s2",
+            DEFAULT_BRAKE_ACCEL_RAD_S2,
+            "deceleration of the braking before a position limit (rad/s^2)",
+        )?,
+        startup_timeout_s: param_positive(
+            "~startup_timeout_s",
+            60.0,
+            "wait for reference, joint_states and robot_status at most this long (s)",
+        )?,
+        robot_description: param_string(
+            "~robot_description_param",
+            "robot_description",
+            "name of the parameter holding the URDF (unset there: the bundled MotoMINI URDF)",
+        )?,
         base_frame,
-        tip_frame: param_string("~tip_frame", "tool0")?,
-        position_tolerance_rad: positive("~position_mode_tolerance_rad", DEFAULT_POSITION_TOLERANCE_RAD)?,
-        position_timeout_s: positive("~position_mode_timeout_s", DEFAULT_POSITION_TIMEOUT_S)?,
-        enable_timeout_s: positive("~enable_timeout_s", 10.0)?,
-        service_timeout_s: positive("~service_timeout_s", 10.0)?,
-        degenerate_path_m: positive("~degenerate_path_m", 0.001)?,
+        tip_frame: param_string("~tip_frame", "tool0", "the URDF frame tracked along the path")?,
+        position_tolerance_rad: param_positive(
+            "~position_mode_tolerance_rad",
+            DEFAULT_POSITION_TOLERANCE_RAD,
+            "position mode: joint distance counted as at a point (rad)",
+        )?,
+        position_timeout_s: param_positive(
+            "~position_mode_timeout_s",
+            DEFAULT_POSITION_TIMEOUT_S,
+            "position mode: fault when a point is not reached within this (s)",
+        )?,
+        enable_timeout_s: param_positive(
+            "~enable_timeout_s",
+            10.0,
+            "after robot_enable, wait for motion_possible and drives on at most this long (s)",
+        )?,
+        service_timeout_s: param_positive("~service_timeout_s", 10.0, "longest wait for a driver service's reply (s)")?,
+        degenerate_path_m: param_positive(
+            "~degenerate_path_m",
+            0.001,
+            "a path shorter than this the arm is at ends at once as already at the goal (m)",
+        )?,
         scene,
         scene_file,
         guard,
         on_path_collision,
-        approach: ApproachMode::parse(&param_string("~approach", "plan")?)
-            .map_err(|e| format!("parameter ~approach: {e}"))?,
+        approach: ApproachMode::parse(&param_string(
+            "~approach",
+            "plan",
+            "arm away from the path's start: plan (planned, checked and run with the path) or refuse",
+        )?)
+        .map_err(|e| format!("parameter ~approach: {e}"))?,
     })
 }
 

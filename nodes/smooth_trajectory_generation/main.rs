@@ -30,15 +30,23 @@
 //! Every phase has a timeout parameter (`~startup_timeout_s`, `~enable_timeout_s`,
 //! `~service_timeout_s`, `~goal_timeout_s`, `~position_mode_timeout_s`).
 //!
-//! Every parameter is documented in config/smooth_trajectory_generation.yaml.
+//! Every parameter is documented in config/smooth_trajectory_generation.yaml and by
+//! `smooth_trajectory_generation --help` (from the code that reads it, `config.rs`).
+//!
+//! The exit status says how the run ended ([`Exit::code`], docs/tracking.md's table): 0 the goal
+//! reached (or already at it), 1 stopped by a fault, 2 refused before any motion (a parameter,
+//! the data file, the preflight, robot_enable, a missing input, no master), 3 shut down by the
+//! user (SIGINT/SIGTERM, the launch's death) before the goal. Under `scripts/ros roslaunch`
+//! it is also the launch's exit status (`outcome.rs`).
 
-use motomini_dik_ros::node::{obstacles, params, shutdown};
+use motomini_dik_ros::node::{help, obstacles, params, shutdown, start};
 
 mod callbacks;
 mod checks;
 mod config;
 mod hot_msgs;
 mod modes;
+mod outcome;
 mod reference_msg;
 mod ros_io;
 
@@ -63,11 +71,28 @@ fn shutdown_requested() -> bool {
     SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok()
 }
 
-/// How a run ended (the exit status: 0, 1, 0).
+/// How a run that started ended ([`Exit::code`]); a refusal before any motion is `run`'s `Err`.
 enum Exit {
+    /// The goal reached (also: already at it; or reached, then shut down while holding DONE).
     Done,
+    /// Stopped by a fault.
     Fault(String),
+    /// Shut down by the user (SIGINT/SIGTERM, the launch's death) before the goal.
     Signal,
+}
+
+/// The exit status of a run refused before any motion.
+const REFUSED: i32 = 2;
+
+impl Exit {
+    /// The exit status: 0 done, 1 fault, 3 shut down (2: [`REFUSED`]).
+    fn code(&self) -> i32 {
+        match self {
+            Exit::Done => 0,
+            Exit::Fault(_) => 1,
+            Exit::Signal => 3,
+        }
+    }
 }
 
 struct Node {
@@ -198,15 +223,24 @@ fn watch_launch() {
     });
 }
 
-/// Real-time scheduling, before the subscriptions' threads are started (they inherit it).
-fn request_realtime() -> Result<(), String> {
-    let p = params::param_f64("~realtime_priority", 50.0)?;
+/// `~realtime_priority`, checked.
+fn realtime_priority() -> Result<i32, String> {
+    let p = params::param_f64(
+        "~realtime_priority",
+        50.0,
+        "SCHED_FIFO priority of the node's threads, in [0, 99] (0: normal scheduling; not permitted: a warning and a raised nice value)",
+    )?;
     if !((0.0..=99.0).contains(&p) && p.fract() == 0.0) {
         return Err(format!(
             "parameter ~realtime_priority: {p} must be a whole number in [0, 99] (0: normal scheduling)"
         ));
     }
-    let rt = realtime::request(p as i32);
+    Ok(p as i32)
+}
+
+/// Real-time scheduling, before the subscriptions' threads are started (they inherit it).
+fn request_realtime() -> Result<(), String> {
+    let rt = realtime::request(realtime_priority()?);
     if rt.is_full() {
         rosrust::ros_info!("{rt}");
     } else {
@@ -215,40 +249,46 @@ fn request_realtime() -> Result<(), String> {
     Ok(())
 }
 
+const ABOUT: &str = "Smooth Trajectory Generation (paper Fig. 1): closed-loop differential-IK tracking of the latched `reference` (from path_planning_input), streamed to a MotoROS driver on joint_command (or sent as joint_path_command in trajectory/position mode). Exit status: 0 goal reached, 1 stopped by a fault, 2 refused before any motion, 3 shut down by the user (docs/tracking.md).";
+
 fn main() {
+    help::print_and_exit_if_requested("smooth_trajectory_generation", ABOUT, || {
+        let p = config::read_params()?;
+        realtime_priority()?;
+        params::robot_chain(&p.robot_description, &p.base_frame, &p.tip_frame).map(drop)
+    });
     // Our own SIGINT/SIGTERM handler: the loop must stop the arm before the node goes away.
-    if let Err(e) = rosrust::try_init_with_options("smooth_trajectory_generation", false) {
-        eprintln!("smooth_trajectory_generation: cannot reach the ROS master: {e}");
-        std::process::exit(1);
-    }
+    start::init_or_exit("smooth_trajectory_generation", false, REFUSED);
     if let Err(e) = ctrlc::set_handler(|| SIGNALLED.store(true, Ordering::SeqCst)) {
         eprintln!("smooth_trajectory_generation: cannot install the signal handler: {e}");
-        std::process::exit(1);
+        std::process::exit(REFUSED);
     }
     if let Err(e) = request_realtime() {
         eprintln!("smooth_trajectory_generation: {e}");
         rosrust::ros_err!("{e}");
-        std::process::exit(1);
+        std::process::exit(REFUSED);
     }
     watch_launch();
-    let code = match run() {
-        Ok(Exit::Done) => 0,
-        Ok(Exit::Signal) => 0,
-        Ok(Exit::Fault(why)) => {
-            rosrust::ros_err!("smooth_trajectory_generation: exiting after a fault: {why}");
-            1
+    let (code, by_itself) = match run() {
+        Ok(exit) => {
+            if let Exit::Fault(why) = &exit {
+                rosrust::ros_err!("smooth_trajectory_generation: exiting after a fault: {why}");
+            }
+            (exit.code(), !SIGNALLED.load(Ordering::SeqCst))
         }
         Err(e) => {
             rosrust::ros_err!("smooth_trajectory_generation: {e}");
             // Also on stdout: with output="log" roslaunch keeps it in the node's log file.
             println!("ERROR smooth_trajectory_generation: {e}");
             eprintln!("smooth_trajectory_generation: {e}");
-            1
+            (REFUSED, !SIGNALLED.load(Ordering::SeqCst))
         }
     };
     rosrust::ros_info!("smooth_trajectory_generation: exiting with status {code}");
     // Let the last messages (empty command, status, rosout) leave before the process ends.
     std::thread::sleep(Duration::from_millis(300));
     shutdown::leave_graph();
+    // Under `scripts/ros roslaunch`: the outcome for the wrapper, and the launch ended by us.
+    outcome::report(code, by_itself, || SIGNALLED.load(Ordering::SeqCst));
     std::process::exit(code);
 }

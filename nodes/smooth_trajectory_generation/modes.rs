@@ -30,13 +30,13 @@ impl Node {
         self.after_goal(&mut PathNodeIo::unconnected(self), AT_GOAL)
     }
 
-    /// After the goal: exit (`~exit_when_done`), or DONE every period until a shutdown.
+    /// After the goal: exit (`~exit_when_done`), or DONE every period until a shutdown (the
+    /// goal was reached all the same: `Exit::Done`).
     fn after_goal(&self, io: &mut PathNodeIo, message: &str) -> Exit {
-        if self.params.session.exit_when_done {
-            return Exit::Done;
+        if !self.params.session.exit_when_done {
+            hold_done(io, self.params.session.period_s, message);
         }
-        hold_done(io, self.params.session.period_s, message);
-        Exit::Signal
+        Exit::Done
     }
 
     pub fn enable(&self) -> Result<(), String> {
@@ -91,14 +91,19 @@ impl Node {
         std::thread::sleep(Duration::from_millis(100));
         let rate = rosrust::rate(1.0 / p.session.period_s);
         let mut io = NodeIo { node: self, live_version: self.live_version(), wall: Instant::now() };
+        // The goal reached and held (without `~exit_when_done`): a shutdown then ends a run done.
+        let mut reached = false;
         loop {
             if shutdown_requested() {
                 let stop = session.shutdown(&mut io);
                 self.out.report(&stop.status());
-                return Exit::Signal;
+                return if reached { Exit::Done } else { Exit::Signal };
             }
             match session.cycle(now_s(), &mut io) {
-                SessionStep::Continue(d) => self.out.diagnostics(&d),
+                SessionStep::Continue(d) => {
+                    reached = d.done.is_some();
+                    self.out.diagnostics(&d)
+                }
                 SessionStep::Done(d) => {
                     self.out.diagnostics(&d);
                     return Exit::Done;
@@ -163,7 +168,7 @@ impl Node {
     }
 
     /// How a path mode's run ends the node: position mode exits at the goal; trajectory mode as
-    /// after any goal; a shutdown with status 0, any other stop with status 1.
+    /// after any goal; a shutdown with status 3, any other stop with status 1.
     fn path_end(&self, io: &mut PathNodeIo, result: Result<PathDone, PathStop>) -> Exit {
         match result {
             Ok(PathDone::Position { .. }) => Exit::Done,

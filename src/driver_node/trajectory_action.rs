@@ -290,6 +290,18 @@ impl ActionServer {
     }
 }
 
+/// The action's settings for joints `names`: `~constraints/goal_threshold` read (both driver
+/// nodes; their `--help` calls this too).
+pub fn read_config(names: [String; DOF]) -> Result<ActionConfig, String> {
+    let mut config = ActionConfig::new(names);
+    config.goal_threshold_rad = crate::node::params::param_f64(
+        "~constraints/goal_threshold",
+        config.goal_threshold_rad,
+        "joint_trajectory_action: a goal ends SUCCEEDED when every joint is within this of its final point (rad)",
+    )?;
+    Ok(config)
+}
+
 /// Creates the action's topics and its check thread. Returns the server (the state thread
 /// calls [`ActionServer::on_robot_status`]) and its subscribers, to keep alive.
 pub fn start(
@@ -299,9 +311,7 @@ pub fn start(
 ) -> Result<(Arc<ActionServer>, Vec<rosrust::Subscriber>), String> {
     let e = |what: &str, err: rosrust::error::Error| format!("cannot create {NS}/{what}: {err}");
     let names: [String; DOF] = driver.config().joint_names.clone();
-    let mut config = ActionConfig::new(names.clone());
-    config.goal_threshold_rad =
-        crate::node::params::param_f64("~constraints/goal_threshold", config.goal_threshold_rad)?;
+    let config = read_config(names.clone())?;
     let action = TrajectoryAction::new(config).map_err(|x| format!("parameter ~{x}"))?;
     let publishers = Publishers {
         status: rosrust::publish(&format!("{NS}/status"), 10).map_err(|x| e("status", x))?,

@@ -1,9 +1,14 @@
-//! What every node shares: parameter readers ([`params`]), leaving the ROS graph on exit
-//! ([`shutdown`]) and the live `obstacles` topic ([`obstacles`]).
+//! What every node shares: starting without a panic ([`start`]), parameter readers
+//! ([`params`]) and `--help` from them ([`help`]), leaving the ROS graph on exit
+//! ([`shutdown`]), per-point log lines for rosout only ([`rosout`]) and the live `obstacles`
+//! topic ([`obstacles`]).
 
+pub mod help;
 pub mod obstacles;
 pub mod params;
+pub mod rosout;
 pub mod shutdown;
+pub mod start;
 
 /// The error of a publisher, subscriber or service that could not be made.
 pub fn cannot_create(what: &str, err: rosrust::error::Error) -> String {
