@@ -1,0 +1,89 @@
+//! `scripts/ros roslaunch motomini_dik motomini_mock.launch exit_when_done:=true` as the README
+//! runs it (docs/tracking.md, "Exit status"): a run to the goal ends the launch with status 0
+//! and no "has died" on the screen, and no per-point `joint_command: ACCEPTED` line there
+//! either (those reach rosout.log); a run refused before motion (a data file out of reach)
+//! ends it with status 2. A misspelt argument is refused before anything starts.
+//!
+//! Needs ROS (roslaunch). Each launch has its own master on a free port and its own ROS_HOME.
+
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// Runs `scripts/ros roslaunch -p PORT motomini_dik motomini_mock.launch ARGS` with output
+/// `screen`; (exit status, the screen, ROS_HOME). Killed (its process group) after 240 s.
+fn launch(tag: &str, args: &[&str]) -> (Option<i32>, String, PathBuf) {
+    let home = std::env::temp_dir().join(format!("launch_exit_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&home);
+    std::fs::create_dir_all(&home).unwrap();
+    let screen = home.join("screen.txt");
+    let out = std::fs::File::create(&screen).unwrap();
+    let port = free_port().to_string();
+    let mut child = Command::new(root().join("scripts/ros"))
+        .args(["roslaunch", "-p", &port, "motomini_dik", "motomini_mock.launch"])
+        .args(args)
+        .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
+        .env("ROS_HOME", &home)
+        .stdout(out.try_clone().unwrap())
+        .stderr(out)
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(240) {
+            unsafe { libc::kill(-(child.id() as i32), libc::SIGKILL) };
+            let _ = child.wait();
+            panic!(
+                "{tag}: the launch still runs after 240 s:\n{}",
+                std::fs::read_to_string(&screen).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    (status.code(), std::fs::read_to_string(&screen).unwrap(), home)
+}
+
+#[test]
+fn the_launch_ends_with_the_trajectory_nodes_status() {
+    let (code, screen, home) = launch("goal", &["exit_when_done:=true"]);
+    assert_eq!(code, Some(0), "a run to the goal:\n{screen}");
+    assert!(screen.contains("exiting with status 0"), "the node did not reach the goal:\n{screen}");
+    assert!(!screen.contains("has died"), "a clean finish printed as a death:\n{screen}");
+    assert!(!screen.contains("joint_command: ACCEPTED"), "per-point lines on the screen:\n{screen}");
+    // ... but they reach rosout (its log file).
+    let logs = std::fs::read_dir(home.join("log")).unwrap().flatten().map(|e| e.path().join("rosout.log"));
+    let accepted: usize =
+        logs.map(|p| std::fs::read_to_string(p).unwrap_or_default().matches("joint_command: ACCEPTED").count()).sum();
+    assert!(accepted > 100, "{accepted} per-point lines in rosout.log");
+
+    let reach = root().join("test/data/refuse_reach_path.txt");
+    let (code, screen, _) = launch("refused", &["exit_when_done:=true", &format!("path_file:={}", reach.display())]);
+    assert_eq!(code, Some(2), "a run refused before motion:\n{screen}");
+    assert!(screen.contains("refused before moving"), "{screen}");
+}
+
+#[test]
+fn a_misspelt_launch_argument_is_refused_before_anything_starts() {
+    let (code, screen, _) = launch("misspelt", &["pathfile:=x.txt"]);
+    assert_eq!(code, Some(2), "{screen}");
+    assert!(
+        screen.contains(
+            "roslaunch argument `pathfile:=` is not declared by motomini_mock.launch; did you mean `path_file:=`?"
+        ),
+        "{screen}"
+    );
+    assert!(!screen.contains("started roslaunch server"), "roslaunch started:\n{screen}");
+}
