@@ -6,6 +6,8 @@
 //! `#` starts a comment; blank lines are allowed. Every line has the same number of fields.
 //! Angles are bounded: |roll|, |pitch|, |yaw| <= [`MAX_ANGLE_RAD`] (2π); a value beyond is
 //! refused by line and column (a unit or typing error: wrapped, it would turn the tool anywhere).
+//! A UTF-8 byte order mark at the start of the file (some Windows editors write one) is
+//! skipped: it is not part of the first field.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -114,6 +116,7 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<PathPoint>, DataFileError> {
 /// Like [`parse`], keeping each point's line number (for errors found later, e.g. by the
 /// feasibility pass, that must name the line).
 pub fn parse_numbered(text: &str, file: &str) -> Result<NumberedPath, DataFileError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut points = Vec::new();
     let mut lines = Vec::new();
     let mut width: Option<(usize, usize)> = None; // (field count, line it was set on)
@@ -250,6 +253,16 @@ mod tests {
         let n = parse_numbered("# planned\n0.1 0.2 0.3 0.05\n\n0.2 0.2 0.3 0.1 # end\n", "p.txt").unwrap();
         assert_eq!(n.lines, vec![2, 4]);
         assert_eq!(n.points.len(), 2);
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped_and_only_there() {
+        let text = "0.207 0.1 0.015 0.1\n0.3 0.1 0.015 0.1\n";
+        let with_bom = format!("\u{feff}{text}");
+        assert_eq!(parse(&with_bom, "bom.txt").unwrap(), parse(text, "plain.txt").unwrap());
+        // Anywhere else it is a character of a field, refused as such.
+        let inside = "0.207 0.1 0.015 0.1\n\u{feff}0.3 0.1 0.015 0.1\n";
+        assert!(parse(inside, "inside.txt").unwrap_err().to_string().contains("is not a number"));
     }
 
     #[test]

@@ -286,8 +286,10 @@ impl Scene {
         Scene::parse(&text, &file)
     }
 
-    /// Parses and validates scene YAML; `file` names the source in errors.
+    /// Parses and validates scene YAML; `file` names the source in errors. A UTF-8 byte order
+    /// mark at the start (some Windows editors write one) is skipped.
     pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let raw: RawScene = serde_yaml::from_str(text)
             .map_err(|e| SceneError::Syntax { file: file.to_string(), message: e.to_string() })?;
         let c = Checker { file };
@@ -394,6 +396,12 @@ mod tests {
 
     fn err(text: &str) -> String {
         Scene::parse(text, "s.yaml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let with_bom = format!("\u{feff}{MINIMAL}");
+        assert_eq!(Scene::parse(&with_bom, "s.yaml").unwrap().frame, Scene::parse(MINIMAL, "s.yaml").unwrap().frame);
     }
 
     #[test]
