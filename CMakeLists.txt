@@ -72,13 +72,16 @@ if(NOT CARGO_EXECUTABLE)
 endif()
 set(MOTOMINI_DIK_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo-target" CACHE PATH
     "cargo's target folder for the nodes (e.g. the checkout's .target, to reuse scripts/setup's build)")
-# One binary per node and tool: Cargo.toml's [[bin]] names.
+# One binary per node and tool: Cargo.toml's [[bin]] names are these with `-bin` (so that
+# rosrun finds one executable per name in the source folder); devel and install get the names.
 set(_bins apf_plan bench_report mock_motoman_driver motoros_driver motoros_sim path_planning_input
           scene_visualizer smooth_trajectory_generation)
 set(_bin_dir ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-set(_built "")
+set(_copies "")
 foreach(_bin ${_bins})
-  list(APPEND _built ${MOTOMINI_DIK_CARGO_TARGET_DIR}/release/${_bin})
+  set(_built_bin ${MOTOMINI_DIK_CARGO_TARGET_DIR}/release/${_bin}-bin)
+  list(APPEND _copies COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_built_bin} ${_bin_dir}/${_bin})
+  install(PROGRAMS ${_built_bin} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION} RENAME ${_bin})
 endforeach()
 # Always run: cargo decides what is out of date (a no-op build takes about a second). Its
 # environment: no ROS_PACKAGE_PATH / CMAKE_PREFIX_PATH, so rosrust_msg reads only
@@ -87,10 +90,9 @@ add_custom_target(${PROJECT_NAME}_cargo ALL
   COMMAND ${CMAKE_COMMAND} -E env --unset=ROS_PACKAGE_PATH --unset=CMAKE_PREFIX_PATH
           ${CARGO_EXECUTABLE} build --release --locked --bins --target-dir ${MOTOMINI_DIK_CARGO_TARGET_DIR}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${_bin_dir}
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_built} ${_bin_dir}
+  ${_copies}
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
   COMMENT "motomini_dik: cargo build --release (target dir ${MOTOMINI_DIK_CARGO_TARGET_DIR})"
   USES_TERMINAL)
-install(PROGRAMS ${_built} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

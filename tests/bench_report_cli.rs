@@ -15,7 +15,7 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 fn report(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bench_report")).args(args).current_dir(root()).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_bench_report-bin")).args(args).current_dir(root()).output().unwrap()
 }
 
 #[test]

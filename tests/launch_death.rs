@@ -133,7 +133,7 @@ fn kill_9_stops_the_arm(mode: &str) {
     };
     let mut cleanup = Cleanup(Vec::new(), Vec::new());
     let sim_log = std::fs::File::create(tmp.join("sim.log")).unwrap();
-    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim"))
+    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim-bin"))
         .stdout(sim_log.try_clone().unwrap())
         .stderr(sim_log)
         .spawn()

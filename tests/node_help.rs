@@ -30,15 +30,19 @@ fn nodes() -> Vec<(&'static str, &'static str, Vec<&'static str>)> {
         })
         .collect();
     vec![
-        ("smooth_trajectory_generation", env!("CARGO_BIN_EXE_smooth_trajectory_generation"), stg),
+        ("smooth_trajectory_generation", env!("CARGO_BIN_EXE_smooth_trajectory_generation-bin"), stg),
         (
             "mock_motoman_driver",
-            env!("CARGO_BIN_EXE_mock_motoman_driver"),
+            env!("CARGO_BIN_EXE_mock_motoman_driver-bin"),
             [&["nodes/mock_motoman_driver.rs"][..], &driver].concat(),
         ),
-        ("motoros_driver", env!("CARGO_BIN_EXE_motoros_driver"), [&["nodes/motoros_driver.rs"][..], &driver].concat()),
-        ("path_planning_input", env!("CARGO_BIN_EXE_path_planning_input"), vec!["nodes/path_planning_input.rs"]),
-        ("scene_visualizer", env!("CARGO_BIN_EXE_scene_visualizer"), vec!["nodes/scene_visualizer.rs"]),
+        (
+            "motoros_driver",
+            env!("CARGO_BIN_EXE_motoros_driver-bin"),
+            [&["nodes/motoros_driver.rs"][..], &driver].concat(),
+        ),
+        ("path_planning_input", env!("CARGO_BIN_EXE_path_planning_input-bin"), vec!["nodes/path_planning_input.rs"]),
+        ("scene_visualizer", env!("CARGO_BIN_EXE_scene_visualizer-bin"), vec!["nodes/scene_visualizer.rs"]),
     ]
 }
 

@@ -13,7 +13,7 @@ fn tmp_dir(name: &str) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_apf_plan")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_apf_plan-bin")).args(args).output().unwrap()
 }
 
 fn paper_scene() -> String {

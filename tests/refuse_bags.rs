@@ -133,7 +133,7 @@ fn rechunked(n: usize) -> Vec<u8> {
 }
 
 fn bench_report(bag: &Path, out: &str) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bench_report"))
+    Command::new(env!("CARGO_BIN_EXE_bench_report-bin"))
         .args(["--out", tmp(out).to_str().unwrap(), "--run", "fast", bag.to_str().unwrap(), "h"])
         .output()
         .unwrap()

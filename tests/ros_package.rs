@@ -66,3 +66,17 @@ fn every_launch_argument_has_a_doc_and_docs_launch_args_md_is_current() {
     assert!(!doc.contains("undocumented"), "an undocumented argument in docs/launch-args.md");
     assert!(doc.contains("Optional Arguments:"), "{doc}");
 }
+
+/// rosrun searches the whole package folder, dot-folders (.target/) included: each name finds
+/// one executable, the wrapper in scripts/ (the cargo binaries are NAME-bin), so
+/// `rosrun motomini_dik apf_plan` runs without asking which one.
+#[test]
+fn rosrun_finds_one_executable_per_name() {
+    let o = run(Command::new(root().join("scripts/ros"))
+        .args(["rosrun", "motomini_dik", "apf_plan", "--help"])
+        .stdin(std::process::Stdio::null()));
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(!t.contains("non-unique"), "rosrun asked:\n{t}");
+    assert!(t.contains("Usage: apf_plan"), "{t}");
+}
