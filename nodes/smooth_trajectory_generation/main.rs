@@ -25,7 +25,7 @@
 //! whole reference is checked for IK with the tool orientation (each sample's own when the data
 //! file has roll/pitch/yaw columns, `per_point_orientation`; else the held one) inside the joint
 //! limits on a continuous joint path clear of singularities, and refused with the data-file line, the
-//! sample's time and the joint (exit 1, nothing sent); a degenerate path (one point, or
+//! sample's time and the joint (exit 2, nothing sent); a degenerate path (one point, or
 //! shorter than `~degenerate_path_m`) the arm is at ends at once as "already at the goal".
 //! Every phase has a timeout parameter (`~startup_timeout_s`, `~enable_timeout_s`,
 //! `~service_timeout_s`, `~goal_timeout_s`, `~position_mode_timeout_s`).
