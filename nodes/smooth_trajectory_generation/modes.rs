@@ -101,7 +101,7 @@ impl Node {
             }
             match session.cycle(now_s(), &mut io) {
                 SessionStep::Continue(d) => {
-                    reached = d.done.is_some();
+                    reached |= d.done.is_some();
                     self.out.diagnostics(&d)
                 }
                 SessionStep::Done(d) => {
