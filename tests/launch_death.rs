@@ -186,7 +186,7 @@ fn kill_9_stops_the_arm(mode: &str) {
 /// scripts/motoros_sim on its default ports, logging into `tmp`, once its control port answers.
 fn start_emulator(tmp: &Path) -> Child {
     let sim_log = std::fs::File::create(tmp.join("sim.log")).unwrap();
-    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim"))
+    let sim = Command::new(env!("CARGO_BIN_EXE_motoros_sim-bin"))
         .stdout(sim_log.try_clone().unwrap())
         .stderr(sim_log)
         .spawn()
