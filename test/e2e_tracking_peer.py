@@ -413,7 +413,11 @@ class E2E(unittest.TestCase):
         self.assertIn("bad_path.txt:4", line, "the error names the file and line")
         self.assertIn("`dt`", line, "the error names the field")
         wait_for(lambda: not node_alive(PPI), 5, "path_planning_input to exit")
-        time.sleep(2.0)
+        # Two seconds of joint_states after the refusal (the driver may come up later than the
+        # input node on a busy machine: counted from its first message, not from a clock).
+        wait_for(lambda: len(self.rec.snapshot("joints")) > 10, 30, "joint_states from the driver")
+        first = self.rec.snapshot("joints")[0][0]
+        wait_for(lambda: self.rec.snapshot("joints")[-1][0] - first >= 2.0, 30, "2 s of joint_states")
         self.assertFalse(self.rec.snapshot("commands"), "nothing was streamed")
         joints = self.rec.snapshot("joints")
         self.assertGreater(len(joints), 10)
