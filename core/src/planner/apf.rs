@@ -40,11 +40,19 @@
 //! eq. (9) (surface distance minus r_thick) is the clearance. A negative clearance stops the
 //! plan with [`Outcome::Collision`]; the colliding step is not added.
 
+use std::ops::ControlFlow;
+
 use nalgebra::Vector3;
 
+use super::arm::ArmField;
 use super::field::{self, segment_clearance};
 use super::scene::Scene;
-use crate::datafile::PathPoint;
+
+mod escape;
+mod trace;
+
+use escape::{carried_tangent, Escape};
+pub use trace::{StepKind, Trace};
 
 /// Which fields and step rule to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,126 +140,6 @@ impl std::fmt::Display for Outcome {
     }
 }
 
-/// Everything the planner computed, point by point (the data behind the paper's Figs. 10-12).
-///
-/// Point `i` is `positions[i]`; `positions[0]` is the start. Per point: the forces acting
-/// there and its distances (eq. 9) to every obstacle. Per step `i` (from point `i` to `i+1`):
-/// its λ, its clearance to every obstacle (minimum of eq. 9 over the segment) and whether it
-/// which rule drove it ([`StepKind`]). The buffers are reused by [`plan_into`] (no allocation once warm).
-#[derive(Clone, Debug, Default)]
-pub struct Trace {
-    pub n_obstacles: usize,
-    pub positions_m: Vec<Vector3<f64>>,
-    /// F_att at each point (eq. 3).
-    pub f_att: Vec<Vector3<f64>>,
-    /// Σ F_rep at each point (eq. 8).
-    pub f_rep: Vec<Vector3<f64>>,
-    /// F_all = F_att + F_rep at each point (eq. 11).
-    pub f_total: Vec<Vector3<f64>>,
-    /// d(p, goal) at each point (eq. 5).
-    pub goal_distance_m: Vec<f64>,
-    /// Eq. (9) distance of point i to obstacle j at `[i * n_obstacles + j]`.
-    pub distances_m: Vec<f64>,
-    /// λ of step i (s): the Δt of point i in the data file.
-    pub lambda_s: Vec<f64>,
-    /// Minimum eq. (9) distance over the segment of step i to obstacle j, `[i * n_obstacles + j]`.
-    pub step_clearance_m: Vec<f64>,
-    /// What drove step i.
-    pub step_kind: Vec<StepKind>,
-}
-
-/// What drove a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StepKind {
-    /// The field: `λ F_all` (eq. 12), shell-limited for the modified planner.
-    Field,
-    /// Goal capture (modified): `λ F_att` on a free straight line near the goal.
-    Capture,
-    /// Local-minimum escape along an obstacle's surface.
-    Escape,
-}
-
-impl Trace {
-    fn clear(&mut self, n_obstacles: usize) {
-        self.n_obstacles = n_obstacles;
-        self.positions_m.clear();
-        self.f_att.clear();
-        self.f_rep.clear();
-        self.f_total.clear();
-        self.goal_distance_m.clear();
-        self.distances_m.clear();
-        self.lambda_s.clear();
-        self.step_clearance_m.clear();
-        self.step_kind.clear();
-    }
-
-    /// Keeps points 0..k and steps 0..k (step k-1 led to point k, which is dropped).
-    fn truncate_to(&mut self, k: usize) {
-        let n = self.n_obstacles;
-        self.positions_m.truncate(k);
-        self.f_att.truncate(k);
-        self.f_rep.truncate(k);
-        self.f_total.truncate(k);
-        self.goal_distance_m.truncate(k);
-        self.distances_m.truncate(k * n);
-        self.lambda_s.truncate(k);
-        self.step_clearance_m.truncate(k * n);
-        self.step_kind.truncate(k);
-    }
-
-    /// Number of steps (iterations) taken.
-    pub fn iterations(&self) -> usize {
-        self.lambda_s.len()
-    }
-
-    /// Distances (eq. 9) of point i to every obstacle.
-    pub fn distances_at(&self, i: usize) -> &[f64] {
-        &self.distances_m[i * self.n_obstacles..(i + 1) * self.n_obstacles]
-    }
-
-    /// Eq. (9) distance to obstacle j at every point.
-    pub fn distance_series(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
-        self.distances_m.iter().skip(j).step_by(self.n_obstacles.max(1)).copied()
-    }
-
-    /// Path length Σ |p_{i+1} - p_i| (m).
-    pub fn path_length_m(&self) -> f64 {
-        self.positions_m.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
-    }
-
-    /// Total planned time Σ λ (s): the paper's Table II "Time".
-    pub fn total_time_s(&self) -> f64 {
-        self.lambda_s.iter().sum()
-    }
-
-    /// Minimum clearance (eq. 9 over every step's segment) to obstacle j (m); +∞ with no step.
-    pub fn min_clearance_m(&self, j: usize) -> f64 {
-        self.step_clearance_m.iter().skip(j).step_by(self.n_obstacles.max(1)).copied().fold(f64::INFINITY, f64::min)
-    }
-
-    /// Minimum clearance over all obstacles (m).
-    pub fn min_clearance_all_m(&self) -> f64 {
-        (0..self.n_obstacles).map(|j| self.min_clearance_m(j)).fold(f64::INFINITY, f64::min)
-    }
-
-    /// The path as data-file points: point i with Δt = λ of the step leaving it; the last
-    /// point (no step leaves it) repeats the last step's λ. Empty when no step was taken.
-    pub fn path_points(&self) -> Vec<PathPoint> {
-        let n = self.iterations();
-        if n == 0 {
-            return Vec::new();
-        }
-        (0..=n)
-            .map(|i| PathPoint { position_m: self.positions_m[i], rpy_rad: None, dt_s: self.lambda_s[i.min(n - 1)] })
-            .collect()
-    }
-
-    /// Number of escape steps.
-    pub fn escape_steps(&self) -> usize {
-        self.step_kind.iter().filter(|k| **k == StepKind::Escape).count()
-    }
-}
-
 /// Result of one plan; the point-by-point data stays in the [`Trace`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanSummary {
@@ -286,6 +174,7 @@ pub fn plan(scene: &Scene, method: Method) -> (PlanSummary, Trace) {
     (summary, trace)
 }
 
+/// The fields at one point (the arm's repulsion, when planned arm-aware, is part of `f_rep`).
 struct Fields {
     f_att: Vector3<f64>,
     f_rep: Vector3<f64>,
@@ -295,30 +184,45 @@ struct Fields {
     d_nearest: f64,
 }
 
-struct Escape {
-    /// The obstacle being followed (the nearest one, updated every step).
-    obstacle: usize,
-    tangent: Vector3<f64>,
-    steps: usize,
-    /// d(p, goal) where the stall was detected.
-    hit_goal_distance_m: f64,
-    /// Arm-aware stalls (the arm, not the end-effector, is blocked): the escape direction. It
-    /// starts as the attraction's part off the arm's push (straight up when they
-    /// are opposed) and is turned off the push at every step (it follows the arm's constraint).
-    arm: Option<Vector3<f64>>,
+/// The fields at the current point with the arm's share of the repulsion apart.
+struct Forces {
+    f: Fields,
+    /// F_all = F_att + F_rep (eq. 11).
+    f_all: Vector3<f64>,
+    /// The arm links' repulsion (zero unless arm-aware).
+    f_arm: Vector3<f64>,
+    /// The arm links' smallest clearance (+∞ unless arm-aware).
+    arm_clearance: f64,
+}
+
+/// One plan's constants: the scene, the method and the knobs of [`PlanOptions`] resolved.
+struct Planner<'a> {
+    scene: &'a Scene,
+    method: Method,
+    r_thick: f64,
+    d0: f64,
+    lambda_const: f64,
+    beta: [f64; 3],
+    escape_enabled: bool,
+}
+
+/// What carries from one iteration to the next.
+struct Progress {
+    /// The current point.
+    p: Vector3<f64>,
+    escape: Option<Escape>,
+    escapes: usize,
+    /// Stall detection: best goal distance so far, and when it last improved by STALL_PROGRESS.
+    best: f64,
+    best_at: usize,
+    /// A stall was rewound: the next iteration starts an escape.
+    pending_escape: bool,
 }
 
 /// Runs one plan, filling `trace` (cleared first). Allocation-free once `trace` is warm.
 pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &mut Trace) -> PlanSummary {
-    let n = scene.obstacles.len();
-    trace.clear(n);
-    let (r_thick, d0) = match method {
-        Method::Traditional => (scene.traditional.r_thick, scene.traditional.d0),
-        Method::Modified => (scene.modified.r_thick, scene.modified.d0),
-    };
-    let lambda_const = options.lambda_s.unwrap_or(scene.traditional.lambda);
-    let beta = options.beta.unwrap_or(scene.modified.beta);
-    let escape_enabled = options.escape.unwrap_or(method == Method::Modified);
+    trace.clear(scene.obstacles.len());
+    let planner = Planner::new(scene, method, options);
     let mut arm_field = if options.arm_aware && method == Method::Modified {
         match super::arm::ArmField::new(scene) {
             Ok(a) => Some(a),
@@ -331,240 +235,315 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
     } else {
         None
     };
-    let goal = scene.goal_m;
-    let tol = scene.goal_tolerance_m;
-
-    let mut p = scene.start_m;
-    let mut escape: Option<Escape> = None;
-    let mut escapes = 0usize;
-    // Stall detection: best goal distance so far, and when it last improved by STALL_PROGRESS.
-    let mut best = f64::INFINITY;
-    let mut best_at = 0usize;
+    let mut progress =
+        Progress { p: scene.start_m, escape: None, escapes: 0, best: f64::INFINITY, best_at: 0, pending_escape: false };
     let mut outcome = Outcome::IterationLimit;
+    // Work bound: the iterations kept plus those dropped when rewinding stalls.
+    let max_work = scene.max_iterations + MAX_ESCAPES * (STALL_WINDOW + 1) + 1;
+    for _ in 0..max_work {
+        if let ControlFlow::Break(end) = planner.iterate(&mut progress, arm_field.as_mut(), trace) {
+            outcome = end;
+            break;
+        }
+    }
+    summary(method, outcome, trace, progress.escapes)
+}
 
-    let fields = |p: &Vector3<f64>, trace: &mut Trace| -> Fields {
+impl<'a> Planner<'a> {
+    /// The method's r_thick and d0, and λ, β and the escape from the options or the scene.
+    fn new(scene: &'a Scene, method: Method, options: &PlanOptions) -> Self {
+        let (r_thick, d0) = match method {
+            Method::Traditional => (scene.traditional.r_thick, scene.traditional.d0),
+            Method::Modified => (scene.modified.r_thick, scene.modified.d0),
+        };
+        Planner {
+            scene,
+            method,
+            r_thick,
+            d0,
+            lambda_const: options.lambda_s.unwrap_or(scene.traditional.lambda),
+            beta: options.beta.unwrap_or(scene.modified.beta),
+            escape_enabled: options.escape.unwrap_or(method == Method::Modified),
+        }
+    }
+
+    /// One iteration at the current point: its fields recorded, the goal and the iteration
+    /// limit checked, an escape started or a stall detected, and the step taken. `Break` ends
+    /// the plan with its outcome.
+    fn iterate(&self, s: &mut Progress, arm: Option<&mut ArmField>, trace: &mut Trace) -> ControlFlow<Outcome> {
+        let iteration = trace.iterations(); // index of the current point p
+        let forces = self.forces_at(&s.p, iteration, arm, trace)?;
+        record_point(trace, &s.p, &forces.f);
+        if forces.f.d_goal <= self.scene.goal_tolerance_m {
+            return ControlFlow::Break(Outcome::Reached);
+        }
+        if iteration >= self.scene.max_iterations {
+            return ControlFlow::Break(Outcome::IterationLimit);
+        }
+        if s.pending_escape {
+            s.pending_escape = false;
+            s.escapes += 1;
+            let incoming = if iteration > 0 { s.p - trace.positions_m[iteration - 1] } else { Vector3::zeros() };
+            s.escape = Some(Escape::start(self.scene, &s.p, &forces.f, &forces.f_arm, self.r_thick, &incoming));
+        } else if s.escape.is_none() && self.rewind_stall(s, &forces.f, iteration, trace)? {
+            return ControlFlow::Continue(());
+        }
+        let (step, lambda, kind) = match self.method {
+            Method::Traditional => self.traditional_step(s, &forces),
+            Method::Modified => self.modified_step(s, &forces),
+        };
+        self.take_step(s, step, lambda, kind, iteration, trace)?;
+        self.follow_escape(s, trace)
+    }
+
+    /// The fields at `p` (eqs. 3, 8 and 5, 9); records p's distance to every obstacle.
+    fn fields(&self, p: &Vector3<f64>, trace: &mut Trace) -> Fields {
+        let scene = self.scene;
         let mut f_rep = Vector3::zeros();
         let mut nearest = usize::MAX;
         let mut d_nearest = f64::INFINITY;
         for (j, sphere) in scene.obstacles.iter().enumerate() {
-            let (d, gradient) = field::surface_distance(p, sphere, r_thick);
+            let (d, gradient) = field::surface_distance(p, sphere, self.r_thick);
             trace.distances_m.push(d);
-            f_rep += match method {
-                Method::Traditional => field::traditional_repulsion(d, &gradient, scene.traditional.k_rep, d0),
-                Method::Modified => field::modified_repulsion(d, &gradient, scene.modified.k_rep, d0),
+            f_rep += match self.method {
+                Method::Traditional => field::traditional_repulsion(d, &gradient, scene.traditional.k_rep, self.d0),
+                Method::Modified => field::modified_repulsion(d, &gradient, scene.modified.k_rep, self.d0),
             };
             if d < d_nearest {
                 d_nearest = d;
                 nearest = j;
             }
         }
-        let f_att = match method {
+        let goal = scene.goal_m;
+        let f_att = match self.method {
             Method::Traditional => field::traditional_attraction(p, &goal, scene.traditional.k_att),
             Method::Modified => field::modified_attraction(p, &goal, scene.modified.k_att, scene.modified.alpha),
         };
         Fields { f_att, f_rep, d_goal: (p - goal).norm(), nearest, d_nearest }
-    };
+    }
 
-    // Work bound: the iterations kept plus those dropped when rewinding stalls.
-    let max_work = scene.max_iterations + MAX_ESCAPES * (STALL_WINDOW + 1) + 1;
-    let mut pending_escape = false;
-    for _ in 0..max_work {
-        let iteration = trace.iterations(); // index of the current point p
-        let mut f = fields(&p, trace);
-        // Arm-aware: the links' repulsion joins the end-effector's.
+    /// The fields at point `iteration` with, arm-aware, the links' repulsion added; `Break`
+    /// (the point's distances dropped) when the arm cannot reach p or one of its links collides.
+    fn forces_at(
+        &self,
+        p: &Vector3<f64>,
+        iteration: usize,
+        arm: Option<&mut ArmField>,
+        trace: &mut Trace,
+    ) -> ControlFlow<Outcome, Forces> {
+        let mut f = self.fields(p, trace);
         let mut arm_clearance = f64::INFINITY;
         let mut f_arm = Vector3::zeros();
-        if let Some(arm) = &mut arm_field {
-            if arm.follow(&p).is_err() {
-                outcome = Outcome::Unreachable { iteration, position_m: p };
-                trace.distances_m.truncate(iteration * n);
-                break;
+        if let Some(arm) = arm {
+            let end = if arm.follow(p).is_err() {
+                Some(Outcome::Unreachable { iteration, position_m: *p })
+            } else {
+                let scene = self.scene;
+                let (c, link, obstacle, force) =
+                    arm.repulsion(&scene.obstacles, &scene.arm.link_radii, scene.modified.k_rep, self.d0);
+                arm_clearance = c;
+                f_arm = force;
+                f.f_rep += force;
+                (c < 0.0).then_some(Outcome::ArmCollision { iteration, link, obstacle, clearance_m: c })
+            };
+            if let Some(end) = end {
+                trace.distances_m.truncate(iteration * self.scene.obstacles.len());
+                return ControlFlow::Break(end);
             }
-            let (c, link, obstacle, force) =
-                arm.repulsion(&scene.obstacles, &scene.arm.link_radii, scene.modified.k_rep, d0);
-            if c < 0.0 {
-                outcome = Outcome::ArmCollision { iteration, link, obstacle, clearance_m: c };
-                trace.distances_m.truncate(iteration * n);
-                break;
-            }
-            arm_clearance = c;
-            f_arm = force;
-            f.f_rep += force;
         }
         let f_all = f.f_att + f.f_rep; // eq. (11)
-        trace.positions_m.push(p);
-        trace.f_att.push(f.f_att);
-        trace.f_rep.push(f.f_rep);
-        trace.f_total.push(f_all);
-        trace.goal_distance_m.push(f.d_goal);
-        if f.d_goal <= tol {
-            outcome = Outcome::Reached;
-            break;
-        }
-        if iteration >= scene.max_iterations {
-            break;
-        }
+        ControlFlow::Continue(Forces { f, f_all, f_arm, arm_clearance })
+    }
 
-        if pending_escape {
-            pending_escape = false;
-            escapes += 1;
-            let sphere = &scene.obstacles[f.nearest];
-            let normal = (p - sphere.center_m).normalize();
-            let incoming = if iteration > 0 { p - trace.positions_m[iteration - 1] } else { Vector3::zeros() };
-            // The arm is what is blocked when its repulsion dominates the end-effector's: slide
-            // along the arm's constraint (the attraction without its part against the arm's
-            // push), or straight up when they are opposed.
-            let ee_rep = f.f_rep - f_arm;
-            let arm = (f_arm.norm() > ee_rep.norm()).then(|| {
-                let push = f_arm.normalize();
-                let slide = f.f_att - f.f_att.dot(&push) * push;
-                if slide.norm() > 0.2 * f.f_att.norm() {
-                    slide.normalize()
-                } else {
-                    Vector3::z()
-                }
-            });
-            escape = Some(Escape {
-                obstacle: f.nearest,
-                tangent: escape_tangent(scene, &p, &normal, f.nearest, r_thick, &incoming),
-                steps: 0,
-                hit_goal_distance_m: f.d_goal,
-                arm,
-            });
-        } else if escape.is_none() {
-            // Stall detection on the best goal distance.
-            if f.d_goal < best * (1.0 - STALL_PROGRESS) {
-                best = f.d_goal;
-                best_at = iteration;
-            }
-            if iteration - best_at >= STALL_WINDOW {
-                if !escape_enabled || escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
-                    outcome = Outcome::LocalMinimum { iteration, position_m: p };
-                    break;
-                }
-                // Drop the stalled iterations (the point only crept or chattered there) and
-                // start the escape from the point of last progress.
-                p = trace.positions_m[best_at];
-                trace.truncate_to(best_at);
-                pending_escape = true;
-                continue;
+    /// Stall detection on the best goal distance: `Continue(true)` when the stalled iterations
+    /// were dropped (the point only crept or chattered there) to escape from the point of last
+    /// progress; `Break` with a local minimum when no escape is left.
+    fn rewind_stall(
+        &self,
+        s: &mut Progress,
+        f: &Fields,
+        iteration: usize,
+        trace: &mut Trace,
+    ) -> ControlFlow<Outcome, bool> {
+        if f.d_goal < s.best * (1.0 - STALL_PROGRESS) {
+            s.best = f.d_goal;
+            s.best_at = iteration;
+        }
+        if iteration - s.best_at < STALL_WINDOW {
+            return ControlFlow::Continue(false);
+        }
+        if !self.escape_enabled || s.escapes >= MAX_ESCAPES || f.nearest == usize::MAX {
+            return ControlFlow::Break(Outcome::LocalMinimum { iteration, position_m: s.p });
+        }
+        s.p = trace.positions_m[s.best_at];
+        trace.truncate_to(s.best_at);
+        s.pending_escape = true;
+        ControlFlow::Continue(true)
+    }
+
+    /// The traditional step: `λ F_all` (eq. 12) with the constant λ, or `λ |F_att|` along the
+    /// carried tangent while escaping.
+    fn traditional_step(&self, s: &mut Progress, forces: &Forces) -> (Vector3<f64>, f64, StepKind) {
+        let lambda = self.lambda_const;
+        match &mut s.escape {
+            None => (lambda * forces.f_all, lambda, StepKind::Field),
+            Some(e) => {
+                let dir = carried_tangent(self.scene, e, forces.f.nearest, &s.p);
+                (lambda * forces.f.f_att.norm() * dir, lambda, StepKind::Escape)
             }
         }
+    }
 
-        let (step, lambda, kind) = match method {
-            Method::Traditional => match &mut escape {
-                None => (lambda_const * f_all, lambda_const, StepKind::Field),
-                Some(e) => {
-                    let dir = carried_tangent(scene, e, f.nearest, &p);
-                    (lambda_const * f.f_att.norm() * dir, lambda_const, StepKind::Escape)
-                }
-            },
-            Method::Modified => {
-                // Eq. (13): λ = β1 + β2 d(p, goal) + β3 d(p, nearest obstacle).
-                let d_obs = if f.nearest == usize::MAX { 0.0 } else { f.d_nearest.max(0.0) };
-                let d_obs = d_obs.min(arm_clearance);
-                let mut lambda = beta[0] + beta[1] * f.d_goal + beta[2] * d_obs;
-                // Goal capture: near the goal with a free straight line to it, attraction only.
-                let capture = f.d_goal < GOAL_CAPTURE_D0 * d0
-                    && scene
-                        .obstacles
-                        .iter()
-                        .all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + scene.modified.d1) > 0.0);
-                if capture {
-                    escape = None;
-                }
-                let force = match &mut escape {
-                    None if capture => f.f_att,
-                    None => f_all,
-                    Some(Escape { arm: Some(dir), .. }) => {
-                        // Follow the arm's constraint: turn the direction off the arm's push.
-                        if f_arm.norm() > 1e-9 {
-                            let push = f_arm.normalize();
-                            let along = *dir - dir.dot(&push).min(0.0) * push;
-                            if along.norm() > 1e-9 {
-                                *dir = along.normalize();
-                            }
-                        }
-                        f.f_att.norm() * *dir + f.f_rep
-                    }
-                    Some(e) => {
-                        let dir = carried_tangent(scene, e, f.nearest, &p);
-                        f.f_att.norm() * dir
-                    }
-                };
-                let magnitude = force.norm();
-                // Never past the goal: the last step lands on it.
-                if magnitude * lambda > f.d_goal {
-                    lambda = f.d_goal / magnitude;
-                }
-                let mut step = lambda * force;
-                // Safety shell d1: remove the inward part of a step that would cross it.
-                for sphere in &scene.obstacles {
-                    let next = p + step;
-                    let (d_next, _) = field::surface_distance(&next, sphere, r_thick);
-                    if d_next < scene.modified.d1 {
-                        let (_, normal) = field::surface_distance(&p, sphere, r_thick);
-                        let inward = step.dot(&normal);
-                        if inward < 0.0 {
-                            step -= inward * normal;
-                        }
-                    }
-                }
-                let kind = match (&escape, capture) {
-                    (Some(_), _) => StepKind::Escape,
-                    (None, true) => StepKind::Capture,
-                    (None, false) => StepKind::Field,
-                };
-                (step, lambda, kind)
-            }
+    /// The modified step: the adaptive λ (eq. 13) capped so as not to pass the goal, the force
+    /// of the field, the goal capture or the escape, and the safety shell.
+    fn modified_step(&self, s: &mut Progress, forces: &Forces) -> (Vector3<f64>, f64, StepKind) {
+        let f = &forces.f;
+        // Eq. (13): λ = β1 + β2 d(p, goal) + β3 d(p, nearest obstacle).
+        let d_obs = if f.nearest == usize::MAX { 0.0 } else { f.d_nearest.max(0.0) };
+        let d_obs = d_obs.min(forces.arm_clearance);
+        let mut lambda = self.beta[0] + self.beta[1] * f.d_goal + self.beta[2] * d_obs;
+        let capture = self.goal_capture(&s.p, f.d_goal);
+        if capture {
+            s.escape = None;
+        }
+        let force = self.modified_force(s, forces, capture);
+        let magnitude = force.norm();
+        // Never past the goal: the last step lands on it.
+        if magnitude * lambda > f.d_goal {
+            lambda = f.d_goal / magnitude;
+        }
+        let step = self.shell_limited(&s.p, lambda * force);
+        let kind = match (&s.escape, capture) {
+            (Some(_), _) => StepKind::Escape,
+            (None, true) => StepKind::Capture,
+            (None, false) => StepKind::Field,
         };
+        (step, lambda, kind)
+    }
 
-        // Collision check of the step's segment against every sphere.
-        let next = p + step;
+    /// Goal capture: near the goal with a free straight line to it (attraction only).
+    fn goal_capture(&self, p: &Vector3<f64>, d_goal: f64) -> bool {
+        let scene = self.scene;
+        d_goal < GOAL_CAPTURE_D0 * self.d0
+            && scene
+                .obstacles
+                .iter()
+                .all(|sphere| segment_clearance(p, &scene.goal_m, sphere, self.r_thick + scene.modified.d1) > 0.0)
+    }
+
+    /// The modified step's force: F_all, F_att under goal capture, or the escape's (along the
+    /// arm's constraint, or the carried tangent).
+    fn modified_force(&self, s: &mut Progress, forces: &Forces, capture: bool) -> Vector3<f64> {
+        let f = &forces.f;
+        match &mut s.escape {
+            None if capture => f.f_att,
+            None => forces.f_all,
+            Some(Escape { arm: Some(dir), .. }) => {
+                // Follow the arm's constraint: turn the direction off the arm's push.
+                let f_arm = forces.f_arm;
+                if f_arm.norm() > 1e-9 {
+                    let push = f_arm.normalize();
+                    let along = *dir - dir.dot(&push).min(0.0) * push;
+                    if along.norm() > 1e-9 {
+                        *dir = along.normalize();
+                    }
+                }
+                f.f_att.norm() * *dir + f.f_rep
+            }
+            Some(e) => {
+                let dir = carried_tangent(self.scene, e, f.nearest, &s.p);
+                f.f_att.norm() * dir
+            }
+        }
+    }
+
+    /// Safety shell d1: removes the inward part of a step that would cross it.
+    fn shell_limited(&self, p: &Vector3<f64>, mut step: Vector3<f64>) -> Vector3<f64> {
+        for sphere in &self.scene.obstacles {
+            let next = p + step;
+            let (d_next, _) = field::surface_distance(&next, sphere, self.r_thick);
+            if d_next < self.scene.modified.d1 {
+                let (_, normal) = field::surface_distance(p, sphere, self.r_thick);
+                let inward = step.dot(&normal);
+                if inward < 0.0 {
+                    step -= inward * normal;
+                }
+            }
+        }
+        step
+    }
+
+    /// Checks the step's segment against every sphere and takes it (records λ and its kind);
+    /// `Break` with the collision, the step not added, when it enters one.
+    fn take_step(
+        &self,
+        s: &mut Progress,
+        step: Vector3<f64>,
+        lambda: f64,
+        kind: StepKind,
+        iteration: usize,
+        trace: &mut Trace,
+    ) -> ControlFlow<Outcome> {
+        let next = s.p + step;
         let mut collided = None;
-        for (j, sphere) in scene.obstacles.iter().enumerate() {
-            let c = segment_clearance(&p, &next, sphere, r_thick);
+        for (j, sphere) in self.scene.obstacles.iter().enumerate() {
+            let c = segment_clearance(&s.p, &next, sphere, self.r_thick);
             trace.step_clearance_m.push(c);
             if c < 0.0 && collided.is_none() {
                 collided = Some((j, c));
             }
         }
         if let Some((obstacle, clearance_m)) = collided {
-            trace.step_clearance_m.truncate(iteration * n);
-            outcome = Outcome::Collision { iteration, obstacle, clearance_m };
-            break;
+            trace.step_clearance_m.truncate(iteration * self.scene.obstacles.len());
+            return ControlFlow::Break(Outcome::Collision { iteration, obstacle, clearance_m });
         }
         trace.lambda_s.push(lambda);
         trace.step_kind.push(kind);
-        p = next;
-
-        if let Some(e) = &mut escape {
-            e.steps += 1;
-            let line_of_sight =
-                scene.obstacles.iter().all(|sphere| segment_clearance(&p, &goal, sphere, r_thick + d0) > 0.0);
-            let progressed = (p - goal).norm() < ESCAPE_PROGRESS * e.hit_goal_distance_m;
-            let done = match e.arm {
-                Some(_) => progressed,
-                None => line_of_sight || progressed,
-            };
-            if done {
-                escape = None;
-                best = (p - goal).norm();
-                best_at = trace.iterations();
-            } else if e.steps >= MAX_ESCAPE_STEPS {
-                outcome = Outcome::LocalMinimum { iteration: trace.iterations(), position_m: p };
-                // Record the final point for the trace's consistency.
-                let f = fields(&p, trace);
-                trace.positions_m.push(p);
-                trace.f_att.push(f.f_att);
-                trace.f_rep.push(f.f_rep);
-                trace.f_total.push(f.f_att + f.f_rep);
-                trace.goal_distance_m.push(f.d_goal);
-                return summary(method, outcome, trace, escapes);
-            }
-        }
+        s.p = next;
+        ControlFlow::Continue(())
     }
-    summary(method, outcome, trace, escapes)
+
+    /// After an escape's step: ends the escape once the goal is in sight (not for the arm's
+    /// escape) or [`ESCAPE_PROGRESS`] closer; `Break` with a local minimum (the final point
+    /// recorded) after [`MAX_ESCAPE_STEPS`].
+    fn follow_escape(&self, s: &mut Progress, trace: &mut Trace) -> ControlFlow<Outcome> {
+        let Some(e) = &mut s.escape else {
+            return ControlFlow::Continue(());
+        };
+        let (p, goal) = (s.p, self.scene.goal_m);
+        e.steps += 1;
+        let line_of_sight = self
+            .scene
+            .obstacles
+            .iter()
+            .all(|sphere| segment_clearance(&p, &goal, sphere, self.r_thick + self.d0) > 0.0);
+        let progressed = (p - goal).norm() < ESCAPE_PROGRESS * e.hit_goal_distance_m;
+        let done = match e.arm {
+            Some(_) => progressed,
+            None => line_of_sight || progressed,
+        };
+        if done {
+            s.escape = None;
+            s.best = (p - goal).norm();
+            s.best_at = trace.iterations();
+        } else if e.steps >= MAX_ESCAPE_STEPS {
+            let outcome = Outcome::LocalMinimum { iteration: trace.iterations(), position_m: p };
+            // Record the final point for the trace's consistency.
+            let f = self.fields(&p, trace);
+            record_point(trace, &p, &f);
+            return ControlFlow::Break(outcome);
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Records point p and its fields (F_all = F_att + F_rep, eq. 11).
+fn record_point(trace: &mut Trace, p: &Vector3<f64>, f: &Fields) {
+    trace.positions_m.push(*p);
+    trace.f_att.push(f.f_att);
+    trace.f_rep.push(f.f_rep);
+    trace.f_total.push(f.f_att + f.f_rep);
+    trace.goal_distance_m.push(f.d_goal);
 }
 
 fn summary(method: Method, outcome: Outcome, trace: &Trace, escapes: usize) -> PlanSummary {
@@ -576,63 +555,4 @@ fn summary(method: Method, outcome: Outcome, trace: &Trace, escapes: usize) -> P
         total_time_s: trace.total_time_s(),
         escapes,
     }
-}
-
-/// The escape direction at the start of an escape: the goal direction's tangential part on
-/// the blocking sphere; for a head-on stall (no tangential part), the tangent with the most
-/// room from the other obstacles that does not turn back against the `incoming` step.
-fn escape_tangent(
-    scene: &Scene,
-    p: &Vector3<f64>,
-    normal: &Vector3<f64>,
-    blocking: usize,
-    r_thick: f64,
-    incoming: &Vector3<f64>,
-) -> Vector3<f64> {
-    let to_goal = (scene.goal_m - p).normalize();
-    let tangential = to_goal - to_goal.dot(normal) * normal;
-    if tangential.norm() > 0.2 {
-        return tangential.normalize();
-    }
-    // Head-on: candidates in the tangent plane, scored by the clearance they lead to.
-    let a = normal.cross(&Vector3::z());
-    let a = if a.norm() < 0.1 { normal.cross(&Vector3::x()) } else { a };
-    let a = a.normalize();
-    let b = normal.cross(&a);
-    let probe = 0.05;
-    let mut best = (f64::NEG_INFINITY, a);
-    for k in 0..8 {
-        let angle = k as f64 * std::f64::consts::FRAC_PI_4;
-        let t = angle.cos() * a + angle.sin() * b;
-        let q = p + probe * t;
-        let room = scene
-            .obstacles
-            .iter()
-            .enumerate()
-            .filter(|(j, _)| *j != blocking)
-            .map(|(_, s)| field::surface_distance(&q, s, r_thick).0)
-            .fold(f64::INFINITY, f64::min);
-        // Prefer room; never turn back (no zig-zag); among equal room prefer going up (+z).
-        let back = if t.dot(incoming) < 0.0 { 1.0 } else { 0.0 };
-        let score = room.min(1.0) - back + 1e-3 * t.z;
-        if score > best.0 {
-            best = (score, t);
-        }
-    }
-    best.1
-}
-
-/// Carries the escape tangent along the surface being followed: projects it on the tangent
-/// plane, at p, of the nearest sphere (switching spheres where a cluster's spheres meet).
-fn carried_tangent(scene: &Scene, e: &mut Escape, nearest: usize, p: &Vector3<f64>) -> Vector3<f64> {
-    if nearest != usize::MAX {
-        e.obstacle = nearest;
-    }
-    let sphere = &scene.obstacles[e.obstacle];
-    let normal = (p - sphere.center_m).normalize();
-    let t = e.tangent - e.tangent.dot(&normal) * normal;
-    if t.norm() > 1e-9 {
-        e.tangent = t.normalize();
-    }
-    e.tangent
 }
