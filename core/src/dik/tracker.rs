@@ -39,7 +39,7 @@ use super::law::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use super::limits::{ActiveLimit, JointLimiter};
 use super::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
 use super::status::StatusCode;
-use crate::kinematics::{Chain, DlsError, JointVector, DOF};
+use crate::kinematics::{Chain, DlsError, Jacobian, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Desired, Reference};
 
 /// A joint moved this far (rad) from where it was when the reference clock started: the arm has
@@ -538,24 +538,64 @@ impl Tracker {
     /// previous one (the stream's `time_from_start` step). Call after [`Tracker::begin`].
     pub fn step(&mut self, now_s: f64, dt_s: f64) -> Result<Cycle, TrackerError> {
         let (t_meas, q_meas) = self.measurement.ok_or(TrackerError::NoMeasurement)?;
+        let (d, q_pred) = self.predict(t_meas, &q_meas);
+        self.watchdog(t_meas, &q_meas)?;
+        let (tau, desired, r_d, v_desired) = self.reference_on_command_timeline(dt_s);
+        let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
+        // Eq. 22 against R_d(τ); the feed-forward twist of eq. 23 over this step.
+        let error = task_error(&desired.position_m, &r_d, &pose);
+        let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
+        let mut command = self.command(&q_pred, &jacobian, &twist, dt_s)?;
+        self.guard_command(&mut command, now_s, dt_s)?;
+        self.q_cmd = command.q_next;
+        self.last_cmd_s = now_s;
+        self.estimator.record_command(now_s, &self.q_cmd);
+        self.advance_phase(now_s, t_meas, &q_meas, &error)?;
+        if command.status == StatusCode::NoWarning {
+            command.status = match self.phase {
+                Phase::Approach => StatusCode::ApproachingStart,
+                Phase::Hold => StatusCode::HoldingGoal,
+                Phase::Done => StatusCode::Done,
+                _ => StatusCode::NoWarning,
+            };
+        }
+        Ok(Cycle {
+            q_rad: self.q_cmd,
+            qdot_rad_s: command.qdot,
+            status: command.status,
+            limiting_joint: command.limiting_joint,
+            velocity_scale: command.velocity_scale,
+            min_singular_value: command.sigma,
+            damping: command.damping,
+            latency_s: d,
+            reference_time_s: tau,
+            clearance_m: command.clearance_m,
+        })
+    }
+
+    /// Counts the cycle, updates the delay estimate every `estimate_every` cycles and predicts
+    /// the arm's joints now: `(delay in use, prediction)`. Auto mode before the arm has
+    /// responded: the delay is unknown, so the measurement cannot be matched to a command; the
+    /// arm started at rest on the first command, and the best prediction is the command itself.
+    fn predict(&mut self, t_meas: f64, q_meas: &JointVector) -> (f64, JointVector) {
         self.cycles += 1;
         if self.cycles % self.config.estimate_every == 0 {
             self.estimator.update();
         }
         let d = self.latency_s();
-        // Auto mode before the arm has responded: the delay is unknown, so the measurement
-        // cannot be matched to a command; the arm started at rest on the first command, and the
-        // best prediction is the command itself.
         let q_pred = if matches!(self.config.latency, LatencyMode::Auto { .. }) && self.estimator.estimate_s().is_none()
         {
             self.q_cmd
         } else {
-            self.estimator.predict(&self.q_cmd, t_meas, &q_meas, d)
+            self.estimator.predict(&self.q_cmd, t_meas, q_meas, d)
         };
+        (d, q_pred)
+    }
 
-        // Watchdog: the arm against what it was commanded one estimated delay ago; before the
-        // first estimate, an arm that has not moved at all while the commands of the largest
-        // delay considered already had. Either for `deviation_cycles` cycles in a row: fault.
+    /// Watchdog: the arm against what it was commanded one estimated delay ago; before the
+    /// first estimate, an arm that has not moved at all while the commands of the largest
+    /// delay considered already had. Either for `deviation_cycles` cycles in a row: fault.
+    fn watchdog(&mut self, t_meas: f64, q_meas: &JointVector) -> Result<(), TrackerError> {
         let deviation = match self.estimator.estimate_s() {
             Some(d_est) => self.estimator.commands().at(t_meas - d_est).map(|c| (q_meas - c).amax()).unwrap_or(0.0),
             None => match (
@@ -581,9 +621,13 @@ impl Tracker {
         } else {
             self.deviating_cycles = 0;
         }
+        Ok(())
+    }
 
-        // Reference on the command timeline; at rest while the clock waits.
-        let (tau, desired, r_d, v_desired) = match (self.phase, self.origin_s) {
+    /// The reference on the command timeline: `(τ, p_d, R_d, feed-forward twist)` at the time
+    /// of the last command; at rest at the paused reference time while the clock waits.
+    fn reference_on_command_timeline(&self, dt_s: f64) -> (f64, Desired, Matrix3<f64>, Vector6<f64>) {
+        match (self.phase, self.origin_s) {
             (Phase::Track | Phase::Hold, Some(origin)) => {
                 let tau = self.last_cmd_s - origin;
                 let (d, r_d) = self.desired_at(tau);
@@ -594,16 +638,22 @@ impl Tracker {
                 let (d, r_d) = self.desired_at(self.paused_reference_s);
                 (self.paused_reference_s, d.at_rest(), r_d, Vector6::zeros())
             }
-        };
-        let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
-        // Eq. 22 against R_d(τ); the feed-forward twist of eq. 23 over this step.
-        let error = task_error(&desired.position_m, &r_d, &pose);
-        let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
+        }
+    }
 
-        let sigma = smallest_singular_value(&jacobian);
+    /// The command of the law: the damped joint velocity for `twist` at the predicted joints
+    /// (damping and halt by the singularity rule), then the joint limiter's scaling.
+    fn command(
+        &self,
+        q_pred: &JointVector,
+        jacobian: &Jacobian,
+        twist: &Vector6<f64>,
+        dt_s: f64,
+    ) -> Result<Command, TrackerError> {
+        let sigma = smallest_singular_value(jacobian);
         let damping = self.config.singularity.damping(sigma, self.config.gains.damping);
         let refinement = self.config.dls_refinement;
-        let mut qdot = dls_refined(&jacobian, damping, &twist, refinement).map_err(TrackerFault::Dls)?;
+        let mut qdot = dls_refined(jacobian, damping, twist, refinement).map_err(TrackerFault::Dls)?;
         let mut status = StatusCode::NoWarning;
         if sigma < self.config.singularity.warn {
             status = StatusCode::DecelerateForApproachingSingularity;
@@ -630,134 +680,168 @@ impl Tracker {
             }
             _ => {}
         }
-        let mut q_next = self.q_cmd + limited.qdot_rad_s * dt_s;
-        let mut qdot_out = limited.qdot_rad_s;
-        let mut velocity_scale = limited.scale;
-        let mut clearance_m = f64::NAN;
-        if let Some(guard) = &self.guard {
-            let g = guard.check(&self.q_cmd, &q_next, dt_s);
-            if let Some(code) = g.status_code() {
-                status = code;
-                limiting_joint = None;
-            }
-            clearance_m = g.clearance_m;
-            velocity_scale *= g.scale;
-            q_next = g.q_cmd;
-            qdot_out = limited.qdot_rad_s * g.scale;
-            // The reference clock runs at the guard's pace: the path waits for the arm.
-            if let (Phase::Track | Phase::Hold, Some(origin)) = (self.phase, self.origin_s) {
-                self.origin_s = Some(origin + (1.0 - g.scale) * dt_s);
-            }
-            if g.action.is_halt() {
-                qdot_out = JointVector::zeros();
-                let since = *self.halted_since_s.get_or_insert(now_s);
-                if now_s - since > self.config.collision_halt_timeout_s {
-                    return Err(CollisionHold {
-                        held_s: now_s - since,
-                        timeout_s: self.config.collision_halt_timeout_s,
-                        step: Box::new(g),
-                    }
-                    .into());
-                }
-            } else {
-                self.halted_since_s = None;
-            }
-            self.guard_step = Some(g);
-        }
-        self.q_cmd = q_next;
-        self.last_cmd_s = now_s;
-        self.estimator.record_command(now_s, &self.q_cmd);
-
-        // Phase changes, on the measured arm.
-        let measured = self.measured().expect("a measurement exists");
-        match self.phase {
-            Phase::Approach => {
-                let ep = error.fixed_rows::<3>(0).norm().max(measured.error.fixed_rows::<3>(0).norm());
-                let eo = error.fixed_rows::<3>(3).norm().max(measured.error.fixed_rows::<3>(3).norm());
-                if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
-                    // The next command aims at the paused reference time.
-                    self.origin_s = Some(now_s - self.paused_reference_s);
-                    self.onset_delay_s = None;
-                    self.q_at_origin = q_meas;
-                    self.clock_started_s = now_s;
-                    self.phase = Phase::Track;
-                } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
-                    return Err(TrackerFault::StartNotReached {
-                        timeout_s: self.config.goal_timeout_s,
-                        distance_m: measured.error.fixed_rows::<3>(0).norm(),
-                        angle_rad: measured.error.fixed_rows::<3>(3).norm(),
-                        tolerance_m: self.config.start_tolerance.0,
-                        tolerance_rad: self.config.start_tolerance.1,
-                    }
-                    .into());
-                }
-            }
-            Phase::Track => {
-                if self.onset_delay_s.is_none() && (q_meas - self.q_at_origin).amax() > ONSET_RAD {
-                    // The commands since the clock started (the approach's are not the path's).
-                    let since = self.clock_started_s;
-                    let matched_s = self.estimator.commands().time_nearest(since, &q_meas).unwrap_or(since);
-                    self.onset_delay_s = Some((t_meas - matched_s).max(0.0));
-                }
-                // The reference ended for the arm, or, if the arm never showed motion (a path
-                // shorter than the onset, e.g. one point: the clock of `auto` would wait for it
-                // forever), on the command timeline one largest delay later.
-                if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s())
-                    || self.command_time_s() >= self.reference.duration_s() + self.longest_delay_s()
-                {
-                    self.phase = Phase::Hold;
-                }
-            }
-            Phase::Hold => {
-                let ep = (self.reference.goal_m() - measured.actual_position_m).norm();
-                let eo = measured.error.fixed_rows::<3>(3).norm();
-                if ep < self.config.goal_tolerance.0 && eo < self.config.goal_tolerance.1 {
-                    let since = *self.settled_since_s.get_or_insert(t_meas);
-                    if t_meas - since >= self.config.settle_s {
-                        self.phase = Phase::Done;
-                    }
-                } else {
-                    self.settled_since_s = None;
-                }
-                // Late on the arm's reference clock, or on the command timeline less the
-                // largest delay (a clock that never started still times out).
-                let late = measured
-                    .reference_time_s
-                    .unwrap_or(f64::NEG_INFINITY)
-                    .max(self.command_time_s() - self.longest_delay_s())
-                    - self.reference.duration_s();
-                if self.phase != Phase::Done && late > self.config.goal_timeout_s {
-                    return Err(TrackerFault::GoalNotReached {
-                        late_s: late,
-                        distance_m: ep,
-                        angle_rad: eo,
-                        tolerance_m: self.config.goal_tolerance.0,
-                        tolerance_rad: self.config.goal_tolerance.1,
-                    }
-                    .into());
-                }
-            }
-            Phase::Idle | Phase::Done => {}
-        }
-        if status == StatusCode::NoWarning {
-            status = match self.phase {
-                Phase::Approach => StatusCode::ApproachingStart,
-                Phase::Hold => StatusCode::HoldingGoal,
-                Phase::Done => StatusCode::Done,
-                _ => StatusCode::NoWarning,
-            };
-        }
-        Ok(Cycle {
-            q_rad: self.q_cmd,
-            qdot_rad_s: qdot_out,
+        Ok(Command {
+            q_next: self.q_cmd + limited.qdot_rad_s * dt_s,
+            qdot: limited.qdot_rad_s,
             status,
             limiting_joint,
-            velocity_scale,
-            min_singular_value: sigma,
+            velocity_scale: limited.scale,
+            clearance_m: f64::NAN,
+            sigma,
             damping,
-            latency_s: d,
-            reference_time_s: tau,
-            clearance_m,
         })
     }
+
+    /// The whole-arm guard's verdict on the command, when there is a guard: its scale, status
+    /// and clearance, the reference clock slowed to the guard's pace, and the collision hold's
+    /// timeout.
+    fn guard_command(&mut self, command: &mut Command, now_s: f64, dt_s: f64) -> Result<(), TrackerError> {
+        let Some(guard) = &self.guard else {
+            return Ok(());
+        };
+        let limited_qdot = command.qdot;
+        let g = guard.check(&self.q_cmd, &command.q_next, dt_s);
+        if let Some(code) = g.status_code() {
+            command.status = code;
+            command.limiting_joint = None;
+        }
+        command.clearance_m = g.clearance_m;
+        command.velocity_scale *= g.scale;
+        command.q_next = g.q_cmd;
+        command.qdot = limited_qdot * g.scale;
+        // The reference clock runs at the guard's pace: the path waits for the arm.
+        if let (Phase::Track | Phase::Hold, Some(origin)) = (self.phase, self.origin_s) {
+            self.origin_s = Some(origin + (1.0 - g.scale) * dt_s);
+        }
+        if g.action.is_halt() {
+            command.qdot = JointVector::zeros();
+            let since = *self.halted_since_s.get_or_insert(now_s);
+            if now_s - since > self.config.collision_halt_timeout_s {
+                return Err(CollisionHold {
+                    held_s: now_s - since,
+                    timeout_s: self.config.collision_halt_timeout_s,
+                    step: Box::new(g),
+                }
+                .into());
+            }
+        } else {
+            self.halted_since_s = None;
+        }
+        self.guard_step = Some(g);
+        Ok(())
+    }
+
+    /// Phase changes, on the measured arm (`error`: the command's task error).
+    fn advance_phase(
+        &mut self,
+        now_s: f64,
+        t_meas: f64,
+        q_meas: &JointVector,
+        error: &Vector6<f64>,
+    ) -> Result<(), TrackerError> {
+        let measured = self.measured().expect("a measurement exists");
+        match self.phase {
+            Phase::Approach => self.approach_phase(now_s, q_meas, error, &measured),
+            Phase::Track => {
+                self.track_phase(t_meas, q_meas, &measured);
+                Ok(())
+            }
+            Phase::Hold => self.hold_phase(t_meas, &measured),
+            Phase::Idle | Phase::Done => Ok(()),
+        }
+    }
+
+    /// Approach: the clock starts once both the command and the arm are within the start
+    /// tolerance; fault after `goal_timeout_s`.
+    fn approach_phase(
+        &mut self,
+        now_s: f64,
+        q_meas: &JointVector,
+        error: &Vector6<f64>,
+        measured: &Measured,
+    ) -> Result<(), TrackerError> {
+        let ep = error.fixed_rows::<3>(0).norm().max(measured.error.fixed_rows::<3>(0).norm());
+        let eo = error.fixed_rows::<3>(3).norm().max(measured.error.fixed_rows::<3>(3).norm());
+        if ep < self.config.start_tolerance.0 && eo < self.config.start_tolerance.1 {
+            // The next command aims at the paused reference time.
+            self.origin_s = Some(now_s - self.paused_reference_s);
+            self.onset_delay_s = None;
+            self.q_at_origin = *q_meas;
+            self.clock_started_s = now_s;
+            self.phase = Phase::Track;
+        } else if now_s - self.approach_since_s > self.config.goal_timeout_s {
+            return Err(TrackerFault::StartNotReached {
+                timeout_s: self.config.goal_timeout_s,
+                distance_m: measured.error.fixed_rows::<3>(0).norm(),
+                angle_rad: measured.error.fixed_rows::<3>(3).norm(),
+                tolerance_m: self.config.start_tolerance.0,
+                tolerance_rad: self.config.start_tolerance.1,
+            }
+            .into());
+        }
+        Ok(())
+    }
+
+    /// Track: the motion's onset delay once the arm moves; Hold once the reference ended.
+    fn track_phase(&mut self, t_meas: f64, q_meas: &JointVector, measured: &Measured) {
+        if self.onset_delay_s.is_none() && (q_meas - self.q_at_origin).amax() > ONSET_RAD {
+            // The commands since the clock started (the approach's are not the path's).
+            let since = self.clock_started_s;
+            let matched_s = self.estimator.commands().time_nearest(since, q_meas).unwrap_or(since);
+            self.onset_delay_s = Some((t_meas - matched_s).max(0.0));
+        }
+        // The reference ended for the arm, or, if the arm never showed motion (a path
+        // shorter than the onset, e.g. one point: the clock of `auto` would wait for it
+        // forever), on the command timeline one largest delay later.
+        if measured.reference_time_s.is_some_and(|t| t >= self.reference.duration_s())
+            || self.command_time_s() >= self.reference.duration_s() + self.longest_delay_s()
+        {
+            self.phase = Phase::Hold;
+        }
+    }
+
+    /// Hold: Done once the arm has settled at the goal for `settle_s`; fault when late by
+    /// more than `goal_timeout_s`.
+    fn hold_phase(&mut self, t_meas: f64, measured: &Measured) -> Result<(), TrackerError> {
+        let ep = (self.reference.goal_m() - measured.actual_position_m).norm();
+        let eo = measured.error.fixed_rows::<3>(3).norm();
+        if ep < self.config.goal_tolerance.0 && eo < self.config.goal_tolerance.1 {
+            let since = *self.settled_since_s.get_or_insert(t_meas);
+            if t_meas - since >= self.config.settle_s {
+                self.phase = Phase::Done;
+            }
+        } else {
+            self.settled_since_s = None;
+        }
+        // Late on the arm's reference clock, or on the command timeline less the
+        // largest delay (a clock that never started still times out).
+        let late =
+            measured.reference_time_s.unwrap_or(f64::NEG_INFINITY).max(self.command_time_s() - self.longest_delay_s())
+                - self.reference.duration_s();
+        if self.phase != Phase::Done && late > self.config.goal_timeout_s {
+            return Err(TrackerFault::GoalNotReached {
+                late_s: late,
+                distance_m: ep,
+                angle_rad: eo,
+                tolerance_m: self.config.goal_tolerance.0,
+                tolerance_rad: self.config.goal_tolerance.1,
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
+
+/// One cycle's command on its way through the singularity rule, the limiter and the guard.
+struct Command {
+    q_next: JointVector,
+    qdot: JointVector,
+    status: StatusCode,
+    limiting_joint: Option<usize>,
+    velocity_scale: f64,
+    /// The guard's clearance (NaN without a guard).
+    clearance_m: f64,
+    /// The Jacobian's smallest singular value and the damping used.
+    sigma: f64,
+    damping: f64,
 }
