@@ -424,48 +424,14 @@ impl StreamingSession {
         let period_s = self.last_wake_s.map(|w| wake_s - w);
         self.last_wake_s = Some(wake_s);
         let stale_s = self.config.stale_state_s;
-        // Missed controller cycles, not wall time alone: the loop's own cycles without a new
-        // joint state (after a stall of the node the backlog is read first), within a hard limit.
-        let (newest_s, status_s) = io.feedback(|f| (f.joint.map(|j| j.stamp_s), f.status.map(|s| s.received_s)));
-        if newest_s.is_some_and(|s| s > self.seen_stamp_s) {
-            self.seen_stamp_s = newest_s.expect("checked");
-            self.cycles_without_new = 0;
-        } else {
-            self.cycles_without_new += 1;
-        }
-        if status_s.is_some_and(|s| s > self.seen_status_s) {
-            self.seen_status_s = status_s.expect("checked");
-            self.status_cycles_without_new = 0;
-        } else {
-            self.status_cycles_without_new += 1;
-        }
+        self.count_cycles_without_news(io);
         let cycles_limit = (stale_s / self.config.period_s).ceil().max(1.0) as usize;
         let hard_s = STALE_HARD_FACTOR * stale_s;
         let missed = (self.cycles_without_new, self.status_cycles_without_new);
         let (check, joint) =
             io.feedback(|f| (f.stop_reason_counted(now_s, stale_s, missed, cycles_limit, hard_s), f.joint));
         if let Some((code, why)) = check {
-            if self.fault_active != Some(code) {
-                if self.clock.is_streaming() {
-                    self.clock.stop();
-                    self.tracker.pause(now_s);
-                }
-                Self::halt(io, &why);
-                self.fault_active = Some(code);
-                if self.config.on_fault == OnFault::Exit {
-                    self.log_timing(io);
-                    return SessionStep::Stopped(self.stop(code, why));
-                }
-                // A refused point ended that stream; the next one starts at the current position.
-                io.feedback(|f| f.refused = None);
-                // The node never re-enables the servos itself: after an alarm or an e-stop an
-                // operator clears it and calls robot_enable; stale state recovers by itself.
-                io.log(LogLevel::Warn, format_args!("{WAIT_MESSAGE}"));
-            }
-            self.why = why;
-            return SessionStep::Continue(Diagnostics::status(
-                self.stopped_status(code, StatusMessage::Text(&self.why)),
-            ));
+            return self.stop_for(code, why, now_s, io);
         }
         if let Some(code) = self.fault_active.take() {
             io.log(
@@ -474,33 +440,7 @@ impl StreamingSession {
             );
         }
         let joint = joint.expect("checked by stop_reason");
-        // A new live set: the guard checks against it from now, or holds the arm while the
-        // obstacles input cannot be used safely (every step halts, said on `~status`).
-        if let Some(live) = io.take_live() {
-            if let Some(guard) = self.tracker.guard_mut() {
-                let was_holding = guard.hold().is_some();
-                match guard.apply_update(live) {
-                    Ok(()) => match guard.hold() {
-                        Some(why) => io.log(
-                            LogLevel::Error,
-                            format_args!("obstacles: holding the arm until a usable message: {why}"),
-                        ),
-                        None => {
-                            if was_holding {
-                                io.log(LogLevel::Info, format_args!("obstacles: usable again, the hold is lifted"));
-                            }
-                            io.log(
-                                LogLevel::Info,
-                                format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
-                            )
-                        }
-                    },
-                    Err(e) => {
-                        io.log(LogLevel::Error, format_args!("obstacles: {e}: holding the arm until a usable message"))
-                    }
-                }
-            }
-        }
+        self.apply_live_obstacles(io);
         if joint.stamp_s > self.last_stamp_s {
             self.tracker.on_measurement(joint.stamp_s, &joint.q);
             self.last_stamp_s = joint.stamp_s;
@@ -518,75 +458,144 @@ impl StreamingSession {
         }
         let compute_start_s = io.wall_s();
         if !self.clock.is_streaming() {
-            let q_start = io.feedback(|f| f.start_position()).expect("checked by stop_reason");
-            match self.tracker.begin_at(now_s, &q_start) {
-                Ok(q0) => {
-                    let t0 = self.clock.start(now_s);
-                    io.send_point(&q0, &JointVector::zeros(), t0);
-                    io.log(
-                        LogLevel::Info,
-                        format_args!("stream started at the current position {:?} (zero velocity)", q0.as_slice()),
-                    );
-                }
-                Err(e) => {
-                    let why = format!("cannot start: {e}");
-                    Self::halt(io, &why);
-                    return SessionStep::Stopped(self.stop(StatusCode::StoppedFault, why));
-                }
-            }
-            return SessionStep::Continue(Diagnostics::default());
+            return self.start_stream(now_s, io);
         }
         let (time_from_start_s, dt_s) = self.clock.next(now_s).expect("streaming");
         let cycle = match self.tracker.step(now_s, dt_s) {
             Ok(c) => c,
-            Err(e) => {
-                self.clock.stop();
-                let code = if matches!(e, TrackerError::Collision(_)) {
-                    StatusCode::StoppedCollision
-                } else {
-                    StatusCode::StoppedFault
-                };
-                let why = e.to_string();
-                Self::halt(io, &why);
-                self.log_timing(io);
-                return SessionStep::Stopped(self.stop(code, why));
-            }
+            Err(e) => return SessionStep::Stopped(self.tracker_stopped(e, io)),
         };
         io.send_point(&cycle.q_rad, &cycle.qdot_rad_s, time_from_start_s);
         self.stats.push_timing(io.wall_s() - compute_start_s, period_s);
+        self.report(cycle, &joint.q, io)
+    }
 
-        // Diagnostics: the measured arm against the reference. (Shared borrows of the tracker
-        // from here on: the message's joint name, the guard's verdict.)
-        let tracker = &self.tracker;
-        let m = tracker.measured().expect("measured");
-        let message = match (cycle.status, cycle.limiting_joint, tracker.guard_step()) {
-            (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => {
-                StatusMessage::Guard(cycle.status, g)
+    /// Missed controller cycles, not wall time alone: counts the loop's own cycles without a
+    /// new joint state and without a new robot status (after a stall of the node the backlog
+    /// is read first).
+    fn count_cycles_without_news(&mut self, io: &mut impl StreamIo) {
+        let (newest_s, status_s) = io.feedback(|f| (f.joint.map(|j| j.stamp_s), f.status.map(|s| s.received_s)));
+        if newest_s.is_some_and(|s| s > self.seen_stamp_s) {
+            self.seen_stamp_s = newest_s.expect("checked");
+            self.cycles_without_new = 0;
+        } else {
+            self.cycles_without_new += 1;
+        }
+        if status_s.is_some_and(|s| s > self.seen_status_s) {
+            self.seen_status_s = status_s.expect("checked");
+            self.status_cycles_without_new = 0;
+        } else {
+            self.status_cycles_without_new += 1;
+        }
+    }
+
+    /// The robot cannot follow (stale state, alarm, e-stop, servos off, a refused point): on a
+    /// new fault the stream stops and the arm with it; `~on_fault: exit` ends the session, `wait`
+    /// reports the stop every period until the robot is ready again.
+    fn stop_for(&mut self, code: StatusCode, why: String, now_s: f64, io: &mut impl StreamIo) -> SessionStep<'_> {
+        if self.fault_active != Some(code) {
+            if self.clock.is_streaming() {
+                self.clock.stop();
+                self.tracker.pause(now_s);
             }
-            (_, Some(j), _) => StatusMessage::Joint(cycle.status, tracker.chain().joint_names()[j]),
-            _ => StatusMessage::Name(cycle.status),
+            Self::halt(io, &why);
+            self.fault_active = Some(code);
+            if self.config.on_fault == OnFault::Exit {
+                self.log_timing(io);
+                return SessionStep::Stopped(self.stop(code, why));
+            }
+            // A refused point ended that stream; the next one starts at the current position.
+            io.feedback(|f| f.refused = None);
+            // The node never re-enables the servos itself: after an alarm or an e-stop an
+            // operator clears it and calls robot_enable; stale state recovers by itself.
+            io.log(LogLevel::Warn, format_args!("{WAIT_MESSAGE}"));
+        }
+        self.why = why;
+        SessionStep::Continue(Diagnostics::status(self.stopped_status(code, StatusMessage::Text(&self.why))))
+    }
+
+    /// A new live set: the guard checks against it from now, or holds the arm while the
+    /// obstacles input cannot be used safely (every step halts, said on `~status`).
+    fn apply_live_obstacles(&mut self, io: &mut impl StreamIo) {
+        let Some(live) = io.take_live() else {
+            return;
         };
+        let Some(guard) = self.tracker.guard_mut() else {
+            return;
+        };
+        let was_holding = guard.hold().is_some();
+        match guard.apply_update(live) {
+            Ok(()) => match guard.hold() {
+                Some(why) => {
+                    io.log(LogLevel::Error, format_args!("obstacles: holding the arm until a usable message: {why}"))
+                }
+                None => {
+                    if was_holding {
+                        io.log(LogLevel::Info, format_args!("obstacles: usable again, the hold is lifted"));
+                    }
+                    io.log(
+                        LogLevel::Info,
+                        format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
+                    )
+                }
+            },
+            Err(e) => io.log(LogLevel::Error, format_args!("obstacles: {e}: holding the arm until a usable message")),
+        }
+    }
+
+    /// A new stream from the current position (the first point: it, at zero velocity); a
+    /// tracker that cannot begin ends the session.
+    fn start_stream(&mut self, now_s: f64, io: &mut impl StreamIo) -> SessionStep<'_> {
+        let q_start = io.feedback(|f| f.start_position()).expect("checked by stop_reason");
+        match self.tracker.begin_at(now_s, &q_start) {
+            Ok(q0) => {
+                let t0 = self.clock.start(now_s);
+                io.send_point(&q0, &JointVector::zeros(), t0);
+                io.log(
+                    LogLevel::Info,
+                    format_args!("stream started at the current position {:?} (zero velocity)", q0.as_slice()),
+                );
+                SessionStep::Continue(Diagnostics::default())
+            }
+            Err(e) => {
+                let why = format!("cannot start: {e}");
+                Self::halt(io, &why);
+                SessionStep::Stopped(self.stop(StatusCode::StoppedFault, why))
+            }
+        }
+    }
+
+    /// The tracker's fault or collision stop ends the stream and the session.
+    fn tracker_stopped(&mut self, e: TrackerError, io: &mut impl StreamIo) -> Stop {
+        self.clock.stop();
+        let code = if matches!(e, TrackerError::Collision(_)) {
+            StatusCode::StoppedCollision
+        } else {
+            StatusCode::StoppedFault
+        };
+        let why = e.to_string();
+        Self::halt(io, &why);
+        self.log_timing(io);
+        self.stop(code, why)
+    }
+
+    /// Diagnostics of a step: the measured arm against the reference, the status (logged on a
+    /// new collision halt) and, at the goal, the stream's end with the accuracy and timing.
+    /// (Shared borrows of the tracker: the message's joint name, the guard's verdict.)
+    fn report(&mut self, cycle: Cycle, q_measured: &JointVector, io: &mut impl StreamIo) -> SessionStep<'_> {
+        let m = self.tracker.measured().expect("measured");
         if cycle.status == StatusCode::HaltForCollision && self.last_code != Some(StatusCode::HaltForCollision) {
-            io.log(LogLevel::Warn, format_args!("{message}"));
+            io.log(LogLevel::Warn, format_args!("{}", self.status_message(&cycle)));
         }
         self.last_code = Some(cycle.status);
-        let actual_rotation = *tracker.chain().forward(&joint.q).rotation.matrix();
+        let actual_rotation = *self.tracker.chain().forward(q_measured).rotation.matrix();
         self.stats.record_measured(&m, &self.goal_m, self.duration_s, self.config.arrival_tolerance_m);
-        let done = tracker.phase() == Phase::Done;
+        let done = self.tracker.phase() == Phase::Done;
         if done {
-            io.end_stream();
-            self.clock.stop();
-            let final_m = (self.goal_m - m.actual_position_m).norm();
-            io.log(
-                LogLevel::Info,
-                format_args!(
-                    "goal reached: {}, latency estimate {}",
-                    self.stats.accuracy_summary(final_m, self.config.arrival_tolerance_m, self.duration_s),
-                    tracker.latency_estimate_s().map(|d| format!("{d:.3} s")).unwrap_or_else(|| "none".into())
-                ),
-            );
-            io.log(LogLevel::Info, format_args!("{}", self.stats.timing_summary(self.config.period_s)));
+            self.finish(&m, io);
         }
+        let message = self.status_message(&cycle);
+        let tracker = &self.tracker;
         let diagnostics = Diagnostics {
             status: Some(StatusReport {
                 code: cycle.status,
@@ -615,5 +624,32 @@ impl StreamingSession {
         } else {
             SessionStep::Continue(diagnostics)
         }
+    }
+
+    /// The status message of a step: the guard's verdict, the limiting joint or the code alone.
+    fn status_message(&self, cycle: &Cycle) -> StatusMessage<'_> {
+        match (cycle.status, cycle.limiting_joint, self.tracker.guard_step()) {
+            (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => {
+                StatusMessage::Guard(cycle.status, g)
+            }
+            (_, Some(j), _) => StatusMessage::Joint(cycle.status, self.tracker.chain().joint_names()[j]),
+            _ => StatusMessage::Name(cycle.status),
+        }
+    }
+
+    /// The goal is reached: ends the stream and logs the accuracy and the loop's timing.
+    fn finish(&mut self, m: &Measured, io: &mut impl StreamIo) {
+        io.end_stream();
+        self.clock.stop();
+        let final_m = (self.goal_m - m.actual_position_m).norm();
+        io.log(
+            LogLevel::Info,
+            format_args!(
+                "goal reached: {}, latency estimate {}",
+                self.stats.accuracy_summary(final_m, self.config.arrival_tolerance_m, self.duration_s),
+                self.tracker.latency_estimate_s().map(|d| format!("{d:.3} s")).unwrap_or_else(|| "none".into())
+            ),
+        );
+        io.log(LogLevel::Info, format_args!("{}", self.stats.timing_summary(self.config.period_s)));
     }
 }
