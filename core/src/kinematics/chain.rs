@@ -1,10 +1,6 @@
-use std::collections::HashMap;
-use std::path::Path;
-
 use nalgebra::{Matrix3, Rotation3, Translation3, Unit, Vector3};
 
-use super::error::JointProblem;
-use super::{Jacobian, JointVector, KinematicsError, Pose, DOF};
+use super::{Jacobian, JointVector, Pose, DOF};
 
 /// The controller's robot frame: the frame the paper's coordinates are given in.
 pub const DEFAULT_BASE_FRAME: &str = "base";
@@ -30,8 +26,8 @@ impl JointLimit {
 
 /// One revolute joint, with the fixed transforms before it folded into its origin.
 #[derive(Clone, Debug)]
-struct Revolute {
-    name: String,
+pub(super) struct Revolute {
+    pub(super) name: String,
     /// Rotation of the joint frame in its parent frame (fixed joints before it folded in).
     origin_rotation: Matrix3<f64>,
     /// True when `origin_rotation` is the identity: its product is skipped on the hot path.
@@ -44,6 +40,28 @@ struct Revolute {
     /// industrial URDF): the hot path then turns two columns instead of multiplying matrices.
     coordinate_axis: Option<(usize, f64)>,
     limit: JointLimit,
+}
+
+impl Revolute {
+    /// The joint `name` at `origin` turning about `axis` (non-zero, in the joint frame), with
+    /// the hot path's shortcuts: an identity origin rotation, a coordinate axis.
+    pub(super) fn new(name: String, origin: &Pose, axis: Vector3<f64>, limit: JointLimit) -> Revolute {
+        let origin_rotation = *origin.rotation.matrix();
+        let unit = axis.normalize();
+        let coordinate_axis = (0..3).find_map(|k| {
+            let others_zero = (0..3).filter(|&j| j != k).all(|j| unit[j].abs() < 1e-12);
+            (others_zero && (unit[k].abs() - 1.0).abs() < 1e-12).then(|| (k, unit[k].signum()))
+        });
+        Revolute {
+            coordinate_axis,
+            name,
+            origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max() < 1e-15,
+            origin_rotation,
+            origin_translation: origin.translation.vector,
+            axis: Unit::new_normalize(axis),
+            limit,
+        }
+    }
 }
 
 /// A 6-DOF serial chain read from a URDF, from a base frame to a tip frame.
@@ -59,199 +77,25 @@ pub struct Chain {
     limits: [JointLimit; DOF],
 }
 
-fn pose_from_urdf(origin: &urdf_rs::Pose) -> Pose {
-    let rotation = Rotation3::from_euler_angles(origin.rpy[0], origin.rpy[1], origin.rpy[2]);
-    Pose::from_parts(Translation3::new(origin.xyz[0], origin.xyz[1], origin.xyz[2]), rotation)
-}
-
-fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
-    match joint_type {
-        urdf_rs::JointType::Revolute => "revolute",
-        urdf_rs::JointType::Continuous => "continuous",
-        urdf_rs::JointType::Prismatic => "prismatic",
-        urdf_rs::JointType::Fixed => "fixed",
-        urdf_rs::JointType::Floating => "floating",
-        urdf_rs::JointType::Planar => "planar",
-        urdf_rs::JointType::Spherical => "spherical",
-    }
-}
-
 impl Chain {
-    /// The bundled MotoMINI URDF from `base` to `tool0`.
-    pub fn motomini() -> Result<Chain, KinematicsError> {
-        Chain::from_urdf_str(MOTOMINI_URDF, "urdf/motomini.urdf", DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME)
-    }
-
-    /// Reads a chain from a URDF file between `base_frame` and `tip_frame`.
-    pub fn from_urdf_file(path: impl AsRef<Path>, base_frame: &str, tip_frame: &str) -> Result<Chain, KinematicsError> {
-        let path = path.as_ref();
-        let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| KinematicsError::Read { source_name: source_name.clone(), message: e.to_string() })?;
-        Chain::from_urdf_str(&text, &source_name, base_frame, tip_frame)
-    }
-
-    /// Reads a chain from URDF text; `source_name` names it in errors (a path, or `robot_description`).
-    pub fn from_urdf_str(
-        urdf_xml: &str,
-        source_name: &str,
+    /// The chain of `joints` between the frames (`base_to_first`: from the base frame to the
+    /// first joint's parent frame; `last_to_tip`: from the last joint's child frame to the tip).
+    pub(super) fn from_parts(
         base_frame: &str,
         tip_frame: &str,
-    ) -> Result<Chain, KinematicsError> {
-        let robot = urdf_rs::read_from_string(urdf_xml)
-            .map_err(|e| KinematicsError::Read { source_name: source_name.to_string(), message: e.to_string() })?;
-        Chain::from_robot(&robot, source_name, base_frame, tip_frame)
-    }
-
-    /// Builds a chain from a parsed URDF model.
-    pub fn from_robot(
-        robot: &urdf_rs::Robot,
-        source_name: &str,
-        base_frame: &str,
-        tip_frame: &str,
-    ) -> Result<Chain, KinematicsError> {
-        let src = || source_name.to_string();
-        for frame in [base_frame, tip_frame] {
-            if !robot.links.iter().any(|l| l.name == frame) {
-                return Err(KinematicsError::UnknownFrame {
-                    source_name: src(),
-                    frame: frame.to_string(),
-                    links: robot.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", "),
-                });
-            }
-        }
-        // The joint whose child is each link: the tree, walked upwards.
-        let parent_joint: HashMap<&str, &urdf_rs::Joint> =
-            robot.joints.iter().map(|j| (j.child.link.as_str(), j)).collect();
-        let ancestors = |start: &str| -> Vec<&urdf_rs::Joint> {
-            let mut path = Vec::new();
-            let mut link = start;
-            while let Some(joint) = parent_joint.get(link) {
-                if path.len() > robot.joints.len() {
-                    break; // a cycle: not a tree
-                }
-                path.push(*joint);
-                link = joint.parent.link.as_str();
-            }
-            path
-        };
-        let up_from_base = ancestors(base_frame);
-        let up_from_tip = ancestors(tip_frame);
-        let root_of = |path: &[&urdf_rs::Joint], start: &str| -> String {
-            path.last().map(|j| j.parent.link.clone()).unwrap_or_else(|| start.to_string())
-        };
-        if root_of(&up_from_base, base_frame) != root_of(&up_from_tip, tip_frame) {
-            return Err(KinematicsError::NoPath {
-                source_name: src(),
-                base: base_frame.to_string(),
-                tip: tip_frame.to_string(),
-            });
-        }
-        // Drop the common part above the lowest common ancestor.
-        let mut up = up_from_base.clone();
-        let mut down = up_from_tip.clone();
-        while let (Some(a), Some(b)) = (up.last(), down.last()) {
-            if a.name == b.name {
-                up.pop();
-                down.pop();
-            } else {
-                break;
-            }
-        }
-        down.reverse();
-
-        // Upwards from the base frame: fixed joints only, inverted.
-        let mut prefix = Pose::identity();
-        for joint in &up {
-            if !matches!(joint.joint_type, urdf_rs::JointType::Fixed) {
-                return Err(KinematicsError::MovingJointAboveBase {
-                    source_name: src(),
-                    joint: joint.name.clone(),
-                    kind: joint_kind(&joint.joint_type).to_string(),
-                    base: base_frame.to_string(),
-                });
-            }
-            prefix *= pose_from_urdf(&joint.origin).inverse();
-        }
-
-        // Downwards to the tip: revolute joints collected, fixed ones folded in.
-        let mut revolutes: Vec<Revolute> = Vec::with_capacity(DOF);
-        let mut base_to_first = Pose::identity();
-        let mut pending = prefix; // fixed transform not yet assigned to a joint
-        for joint in &down {
-            match joint.joint_type {
-                urdf_rs::JointType::Fixed => pending *= pose_from_urdf(&joint.origin),
-                urdf_rs::JointType::Revolute => {
-                    let origin = if revolutes.is_empty() {
-                        base_to_first = pending;
-                        pose_from_urdf(&joint.origin)
-                    } else {
-                        pending * pose_from_urdf(&joint.origin)
-                    };
-                    pending = Pose::identity();
-                    revolutes.push(Self::revolute(joint, origin, source_name)?);
-                }
-                ref other => {
-                    return Err(KinematicsError::UnsupportedJoint {
-                        source_name: src(),
-                        joint: joint.name.clone(),
-                        kind: joint_kind(other).to_string(),
-                    })
-                }
-            }
-        }
-        let count = revolutes.len();
-        let joints: [Revolute; DOF] =
-            revolutes.try_into().map_err(|r: Vec<Revolute>| KinematicsError::WrongJointCount {
-                source_name: src(),
-                base: base_frame.to_string(),
-                tip: tip_frame.to_string(),
-                found: count,
-                names: r.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "),
-            })?;
+        base_to_first: Pose,
+        joints: [Revolute; DOF],
+        last_to_tip: Pose,
+    ) -> Chain {
         let limits = std::array::from_fn(|i| joints[i].limit.clone());
-        Ok(Chain {
+        Chain {
             base_frame: base_frame.to_string(),
             tip_frame: tip_frame.to_string(),
             base_to_first,
             joints,
-            last_to_tip: pending,
+            last_to_tip,
             limits,
-        })
-    }
-
-    fn revolute(joint: &urdf_rs::Joint, origin: Pose, source_name: &str) -> Result<Revolute, KinematicsError> {
-        let bad = |problem: JointProblem| KinematicsError::BadJoint {
-            source_name: source_name.to_string(),
-            joint: joint.name.clone(),
-            problem,
-        };
-        let axis = Vector3::new(joint.axis.xyz[0], joint.axis.xyz[1], joint.axis.xyz[2]);
-        if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-            return Err(bad(JointProblem::Axis(axis.into())));
         }
-        let l = &joint.limit;
-        if !(l.lower.is_finite() && l.upper.is_finite()) || l.lower >= l.upper {
-            return Err(bad(JointProblem::Limits { lower: l.lower, upper: l.upper }));
-        }
-        if !(l.velocity.is_finite() && l.velocity > 0.0) {
-            return Err(bad(JointProblem::Velocity(l.velocity)));
-        }
-        let origin_rotation = *origin.rotation.matrix();
-        let unit = axis.normalize();
-        let coordinate_axis = (0..3).find_map(|k| {
-            let others_zero = (0..3).filter(|&j| j != k).all(|j| unit[j].abs() < 1e-12);
-            (others_zero && (unit[k].abs() - 1.0).abs() < 1e-12).then(|| (k, unit[k].signum()))
-        });
-        Ok(Revolute {
-            coordinate_axis,
-            name: joint.name.clone(),
-            origin_rotation_is_identity: (origin_rotation - Matrix3::identity()).abs().max() < 1e-15,
-            origin_rotation,
-            origin_translation: origin.translation.vector,
-            axis: Unit::new_normalize(axis),
-            limit: JointLimit { lower_rad: l.lower, upper_rad: l.upper, velocity_rad_s: l.velocity },
-        })
     }
 
     /// Name of the base frame poses are expressed in.

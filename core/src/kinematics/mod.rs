@@ -17,6 +17,7 @@ mod error;
 mod ik;
 mod joints;
 mod orientation;
+mod urdf;
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 pub use dls::{damped_least_squares, DlsError};
