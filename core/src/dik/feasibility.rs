@@ -349,55 +349,18 @@ pub fn check(
     options: &FeasibilityOptions,
 ) -> Result<Feasibility, Infeasible> {
     let rules = JointRules::tracker(limiter, options.singularity_halt);
-    let solver = Solver { chain, rules, options, local: IkOptions { restarts: 0, ..options.ik.clone() } };
-    let joint_names = chain.joint_names().map(|s| s.to_string());
+    let walk = Walk {
+        chain,
+        reference,
+        limiter,
+        solver: Solver { chain, rules, options, local: IkOptions { restarts: 0, ..options.ik.clone() } },
+        held: Rotation3::from_matrix_unchecked(*rotation_desired),
+        joint_names: chain.joint_names().map(|s| s.to_string()),
+    };
     let samples = reference.samples();
-    let period_s = reference.period_s();
-    let vmax = limiter.velocity_limits_rad_s();
-    let held = Rotation3::from_matrix_unchecked(*rotation_desired);
-    // The desired pose of sample k: its position, and R_d(t_k) of the track or the held R_d.
-    let target = |k: usize| -> Pose {
-        let rotation = match reference.orientations().get(k) {
-            Some(o) => o.rotation.to_rotation_matrix(),
-            None => held,
-        };
-        Pose::from_parts(Translation3::from(samples[k].position_m), rotation)
-    };
-    let refuse = |k: usize, problem: Problem| Infeasible {
-        sample: k,
-        time_s: samples[k].time_s,
-        source: reference.source_of(samples[k].time_s),
-        position_m: samples[k].position_m,
-        rpy_rad: reference.orientations().get(k).map(|o| {
-            let (r, p, y) = o.rotation.euler_angles();
-            Vector3::new(r, p, y)
-        }),
-        problem,
-        joint_names: joint_names.clone(),
-    };
-
     let mut q_path: Vec<JointVector> = Vec::with_capacity(samples.len());
-    // First sample: from the arm's configuration, continuously if it is near (the arm at the
-    // start), otherwise the solution nearest the seed (the approach moves it there).
-    let first = target(0);
-    let q0 = match solver.continue_to(q_arm_rad, &first, &first, solver.options.max_bisections) {
-        Ok(q) => q,
-        Err(_) => match ik(chain, &first, q_arm_rad, &options.ik) {
-            Ok(s) if solver.in_range(&s.q_rad) => s.q_rad,
-            Ok(s) => {
-                return Err(refuse(
-                    0,
-                    solver.diagnose(StepFailure::Margin { q: s.q_rad }, &first, limiter.margin_rad()),
-                ))
-            }
-            Err(error) => {
-                return Err(refuse(
-                    0,
-                    solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, &first, limiter.margin_rad()),
-                ))
-            }
-        },
-    };
+    let first = walk.target(0);
+    let q0 = walk.first_joints(q_arm_rad, &first)?;
     q_path.push(q0);
 
     let mut report = Feasibility {
@@ -411,27 +374,113 @@ pub fn check(
         delay_s: 0.0,
         planned_s: reference.duration_s(),
     };
+    let vmax = limiter.velocity_limits_rad_s();
     let mut det_prev = chain.jacobian(&q0).determinant();
     let mut a = first;
     for k in 1..samples.len() {
-        let b = target(k);
+        let b = walk.target(k);
         let q_prev = q_path[k - 1];
+        let q = walk.next_joints(k, &q_prev, &a, &b, &mut det_prev)?;
+        a = b;
+        report.record_step(reference, k, &(q - q_prev), &vmax);
+        q_path.push(q);
+    }
+    report.q_rad = q_path;
+    Ok(report)
+}
+
+/// One check's inputs: the solver, the held orientation and the names its refusals carry.
+struct Walk<'a> {
+    chain: &'a Chain,
+    reference: &'a Reference,
+    limiter: &'a JointLimiter,
+    solver: Solver<'a>,
+    held: Rotation3<f64>,
+    joint_names: [String; DOF],
+}
+
+impl Walk<'_> {
+    /// The desired pose of sample k: its position, and R_d(t_k) of the track or the held R_d.
+    fn target(&self, k: usize) -> Pose {
+        let rotation = match self.reference.orientations().get(k) {
+            Some(o) => o.rotation.to_rotation_matrix(),
+            None => self.held,
+        };
+        Pose::from_parts(Translation3::from(self.reference.samples()[k].position_m), rotation)
+    }
+
+    /// The refusal of sample k for `problem`.
+    fn refuse(&self, k: usize, problem: Problem) -> Infeasible {
+        let samples = self.reference.samples();
+        Infeasible {
+            sample: k,
+            time_s: samples[k].time_s,
+            source: self.reference.source_of(samples[k].time_s),
+            position_m: samples[k].position_m,
+            rpy_rad: self.reference.orientations().get(k).map(|o| {
+                let (r, p, y) = o.rotation.euler_angles();
+                Vector3::new(r, p, y)
+            }),
+            problem,
+            joint_names: self.joint_names.clone(),
+        }
+    }
+
+    /// First sample: from the arm's configuration, continuously if it is near (the arm at the
+    /// start), otherwise the solution nearest the seed (the approach moves it there).
+    // The refusal is built once, when refusing.
+    #[allow(clippy::result_large_err)]
+    fn first_joints(&self, q_arm_rad: &JointVector, first: &Pose) -> Result<JointVector, Infeasible> {
+        let solver = &self.solver;
+        let margin = self.limiter.margin_rad();
+        match solver.continue_to(q_arm_rad, first, first, solver.options.max_bisections) {
+            Ok(q) => Ok(q),
+            Err(_) => match ik(self.chain, first, q_arm_rad, &solver.options.ik) {
+                Ok(s) if solver.in_range(&s.q_rad) => Ok(s.q_rad),
+                Ok(s) => Err(self.refuse(0, solver.diagnose(StepFailure::Margin { q: s.q_rad }, first, margin))),
+                Err(error) => {
+                    Err(self.refuse(0, solver.diagnose(StepFailure::Ik { error, from: *q_arm_rad }, first, margin)))
+                }
+            },
+        }
+    }
+
+    /// Sample k (pose `b`) continued from the previous one (`q_prev` at pose `a`); refused
+    /// where the Jacobian's determinant changes sign since `det_prev` (updated).
+    #[allow(clippy::result_large_err)]
+    fn next_joints(
+        &self,
+        k: usize,
+        q_prev: &JointVector,
+        a: &Pose,
+        b: &Pose,
+        det_prev: &mut f64,
+    ) -> Result<JointVector, Infeasible> {
+        let solver = &self.solver;
         let q = solver
-            .continue_to(&q_prev, &a, &b, 0)
-            .map_err(|f| refuse(k, solver.diagnose(f, &b, limiter.margin_rad())))?;
-        let det = chain.jacobian(&q).determinant();
-        if options.singularity_halt > 0.0 && det * det_prev < 0.0 {
+            .continue_to(q_prev, a, b, 0)
+            .map_err(|f| self.refuse(k, solver.diagnose(f, b, self.limiter.margin_rad())))?;
+        let det = self.chain.jacobian(&q).determinant();
+        if solver.options.singularity_halt > 0.0 && det * *det_prev < 0.0 {
             // σ_min passed 0 between the samples: name the joints at the nearer one.
-            let at = if det.abs() < det_prev.abs() { q } else { q_prev };
-            return Err(refuse(
+            let at = if det.abs() < det_prev.abs() { q } else { *q_prev };
+            return Err(self.refuse(
                 k,
-                solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, &b, limiter.margin_rad()),
+                solver.diagnose(StepFailure::Singular { q: at, sigma: 0.0 }, b, self.limiter.margin_rad()),
             ));
         }
-        det_prev = det;
-        a = b;
-        let dq = q - q_prev;
-        report.max_joint_step_rad = report.max_joint_step_rad.max(dq.amax());
+        *det_prev = det;
+        Ok(q)
+    }
+}
+
+impl Feasibility {
+    /// The joint step `dq` into sample k against the velocity limits `vmax` over a period:
+    /// the largest step, the worst speed ratio and where, and the delay it costs.
+    fn record_step(&mut self, reference: &Reference, k: usize, dq: &JointVector, vmax: &JointVector) {
+        let period_s = reference.period_s();
+        let time_s = reference.samples()[k].time_s;
+        self.max_joint_step_rad = self.max_joint_step_rad.max(dq.amax());
         let (joint, ratio) = (0..DOF).map(|i| (i, dq[i].abs() / (vmax[i] * period_s))).fold((0, 0.0), |best, c| {
             if c.1 > best.1 {
                 c
@@ -439,20 +488,17 @@ pub fn check(
                 best
             }
         });
-        if ratio > report.worst_speed_ratio {
-            report.worst_speed_ratio = ratio;
-            report.worst_joint = joint;
-            report.worst_sample = k;
-            report.worst_time_s = samples[k].time_s;
-            report.worst_source = reference.source_of(samples[k].time_s);
+        if ratio > self.worst_speed_ratio {
+            self.worst_speed_ratio = ratio;
+            self.worst_joint = joint;
+            self.worst_sample = k;
+            self.worst_time_s = time_s;
+            self.worst_source = reference.source_of(time_s);
         }
         if ratio > 1.0 {
-            report.delay_s += (ratio - 1.0) * period_s;
+            self.delay_s += (ratio - 1.0) * period_s;
         }
-        q_path.push(q);
     }
-    report.q_rad = q_path;
-    Ok(report)
 }
 
 /// What the trajectory node decides before robot_enable ([`preflight`]).
