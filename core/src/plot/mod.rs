@@ -114,29 +114,81 @@ fn panel(
     v_label: &str,
     depth: Option<&Vector3<f64>>,
 ) -> String {
-    let mut lo = (f64::INFINITY, f64::INFINITY);
-    let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-    let mut grow = |(x, y): (f64, f64), r: f64| {
-        lo = (lo.0.min(x - r), lo.1.min(y - r));
-        hi = (hi.0.max(x + r), hi.1.max(y + r));
-    };
-    for p in trace.positions_m.iter().chain([&scene.start_m, &scene.goal_m]) {
-        grow(project(p), 0.0);
-    }
-    for s in &scene.obstacles {
-        grow(project(&s.center_m), s.radius_m);
-    }
-    let m = 55.0;
-    let scale = ((w - 2.0 * m) / (hi.0 - lo.0).max(1e-6)).min((h - 2.0 * m) / (hi.1 - lo.1).max(1e-6));
-    // Centre the drawing in the panel.
-    let cx = ox + w / 2.0 - (lo.0 + hi.0) / 2.0 * scale;
-    let cy = oy + h / 2.0 + (lo.1 + hi.1) / 2.0 * scale;
-    let sx = |x: f64| cx + x * scale;
-    let sy = |y: f64| cy - y * scale;
+    let fit = PanelFit::new(scene, trace, project, (ox, oy, w, h));
     let mut svg = format!(
         "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"#bbb\"/>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"14\">{name}</text>\n",
         ox + 5.0, oy + 5.0, w - 10.0, h - 10.0, ox + 15.0, oy + 24.0
     );
+    panel_obstacles(&mut svg, scene, project, &fit, depth);
+    panel_path(&mut svg, scene, trace, project, &fit);
+    if depth.is_some() {
+        panel_triad(&mut svg, scene, project, &fit);
+    } else {
+        panel_ranges(&mut svg, &fit, h_label, v_label);
+    }
+    svg
+}
+
+/// A panel's box and the scale and centring that fit the path, the start, the goal and the
+/// obstacles into it.
+struct PanelFit {
+    ox: f64,
+    oy: f64,
+    w: f64,
+    h: f64,
+    /// The projected bounds (m).
+    lo: (f64, f64),
+    hi: (f64, f64),
+    /// Pixels per metre, and the pixel position of the projection's origin.
+    scale: f64,
+    cx: f64,
+    cy: f64,
+}
+
+impl PanelFit {
+    fn new(
+        scene: &Scene,
+        trace: &Trace,
+        project: &dyn Fn(&Vector3<f64>) -> (f64, f64),
+        (ox, oy, w, h): (f64, f64, f64, f64),
+    ) -> Self {
+        let mut lo = (f64::INFINITY, f64::INFINITY);
+        let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let mut grow = |(x, y): (f64, f64), r: f64| {
+            lo = (lo.0.min(x - r), lo.1.min(y - r));
+            hi = (hi.0.max(x + r), hi.1.max(y + r));
+        };
+        for p in trace.positions_m.iter().chain([&scene.start_m, &scene.goal_m]) {
+            grow(project(p), 0.0);
+        }
+        for s in &scene.obstacles {
+            grow(project(&s.center_m), s.radius_m);
+        }
+        let m = 55.0;
+        let scale = ((w - 2.0 * m) / (hi.0 - lo.0).max(1e-6)).min((h - 2.0 * m) / (hi.1 - lo.1).max(1e-6));
+        // Centre the drawing in the panel.
+        let cx = ox + w / 2.0 - (lo.0 + hi.0) / 2.0 * scale;
+        let cy = oy + h / 2.0 + (lo.1 + hi.1) / 2.0 * scale;
+        PanelFit { ox, oy, w, h, lo, hi, scale, cx, cy }
+    }
+
+    fn sx(&self, x: f64) -> f64 {
+        self.cx + x * self.scale
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        self.cy - y * self.scale
+    }
+}
+
+/// The obstacles' circles, back to front along `depth` when given.
+fn panel_obstacles(
+    svg: &mut String,
+    scene: &Scene,
+    project: &dyn Fn(&Vector3<f64>) -> (f64, f64),
+    fit: &PanelFit,
+    depth: Option<&Vector3<f64>>,
+) {
     let mut order: Vec<usize> = (0..scene.obstacles.len()).collect();
     if let Some(view) = depth {
         order.sort_by(|a, b| {
@@ -148,70 +200,87 @@ fn panel(
     for j in order {
         let s = &scene.obstacles[j];
         let (x, y) = project(&s.center_m);
-        svg += &format!(
+        *svg += &format!(
             "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"#d62728\" fill-opacity=\"0.2\" stroke=\"#d62728\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\" text-anchor=\"middle\">obstacle {j}</text>\n",
-            sx(x), sy(y), s.radius_m * scale, sx(x), sy(y) + 4.0
+            fit.sx(x), fit.sy(y), s.radius_m * fit.scale, fit.sx(x), fit.sy(y) + 4.0
         );
     }
+}
+
+/// The path (a polyline and its points), the start and the goal.
+fn panel_path(
+    svg: &mut String,
+    scene: &Scene,
+    trace: &Trace,
+    project: &dyn Fn(&Vector3<f64>) -> (f64, f64),
+    fit: &PanelFit,
+) {
     let pts: Vec<String> = trace
         .positions_m
         .iter()
         .map(|p| {
             let (x, y) = project(p);
-            format!("{:.2},{:.2}", sx(x), sy(y))
+            format!("{:.2},{:.2}", fit.sx(x), fit.sy(y))
         })
         .collect();
-    svg += &format!("<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"{}\"/>\n", pts.join(" "));
+    *svg +=
+        &format!("<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"{}\"/>\n", pts.join(" "));
     for p in &trace.positions_m {
         let (x, y) = project(p);
-        svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"1.1\" fill=\"#1f77b4\"/>\n", sx(x), sy(y));
+        *svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"1.1\" fill=\"#1f77b4\"/>\n", fit.sx(x), fit.sy(y));
     }
     for (label, p, color) in [("start", &scene.start_m, "#2ca02c"), ("goal", &scene.goal_m, "#000000")] {
         let (x, y) = project(p);
-        svg += &format!(
+        *svg += &format!(
             "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"4\" fill=\"{color}\"/>\n<text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\">{label}</text>\n",
-            sx(x), sy(y), sx(x) + 6.0, sy(y) - 5.0
+            fit.sx(x), fit.sy(y), fit.sx(x) + 6.0, fit.sy(y) - 5.0
         );
     }
-    if depth.is_some() {
-        // Axis triad (5 cm) in the lower left corner.
-        let origin = (ox + 40.0, oy + h - 40.0);
-        for (label, axis, color) in
-            [("x", Vector3::x(), "#d62728"), ("y", Vector3::y(), "#2ca02c"), ("z", Vector3::z(), "#1f77b4")]
-        {
-            let (x, y) = project(&(axis * 0.05));
-            let (ex, ey) = (origin.0 + x * scale, origin.1 - y * scale);
-            svg += &format!(
-                "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\">{label}</text>\n",
-                origin.0, origin.1, ex, ey, ex + 3.0, ey
-            );
-        }
-        svg += &format!(
-            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">axes 5 cm; az -37.5°, el 30°; frame {}</text>\n",
-            ox + 15.0,
-            oy + h - 12.0,
-            scene.frame
-        );
-    } else {
-        // Axis names and the value range of the panel.
-        svg +=
-            &format!(
-            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{h_label}: {:.3} .. {:.3}</text>\n",
-            ox + w / 2.0, oy + h - 14.0, lo.0, hi.0
-        );
-        svg += &format!(
-            "<text x=\"{0:.1}\" y=\"{1:.1}\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 {0:.1} {1:.1})\">{v_label}: {2:.3} .. {3:.3}</text>\n",
-            ox + 22.0, oy + h / 2.0, lo.1, hi.1
-        );
-        // 5 cm scale bar.
-        let (bx, by) = (ox + w - 40.0 - 0.05 * scale, oy + h - 30.0);
-        svg += &format!(
-            "<line x1=\"{bx:.1}\" y1=\"{by:.1}\" x2=\"{:.1}\" y2=\"{by:.1}\" stroke=\"#000\" stroke-width=\"2\"/><text x=\"{bx:.1}\" y=\"{:.1}\" font-size=\"10\">5 cm</text>\n",
-            bx + 0.05 * scale,
-            by - 4.0
+}
+
+/// The 3-D panel's axis triad (5 cm) in the lower left corner, with the view and the frame.
+fn panel_triad(svg: &mut String, scene: &Scene, project: &dyn Fn(&Vector3<f64>) -> (f64, f64), fit: &PanelFit) {
+    let (ox, oy, h, scale) = (fit.ox, fit.oy, fit.h, fit.scale);
+    let origin = (ox + 40.0, oy + h - 40.0);
+    for (label, axis, color) in
+        [("x", Vector3::x(), "#d62728"), ("y", Vector3::y(), "#2ca02c"), ("z", Vector3::z(), "#1f77b4")]
+    {
+        let (x, y) = project(&(axis * 0.05));
+        let (ex, ey) = (origin.0 + x * scale, origin.1 - y * scale);
+        *svg += &format!(
+            "<line x1=\"{:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.2}\" y=\"{:.2}\" font-size=\"11\">{label}</text>\n",
+            origin.0, origin.1, ex, ey, ex + 3.0, ey
         );
     }
-    svg
+    *svg += &format!(
+        "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">axes 5 cm; az -37.5°, el 30°; frame {}</text>\n",
+        ox + 15.0,
+        oy + h - 12.0,
+        scene.frame
+    );
+}
+
+/// A flat panel's axis names with their value ranges, and a 5 cm scale bar.
+fn panel_ranges(svg: &mut String, fit: &PanelFit, h_label: &str, v_label: &str) {
+    let (ox, oy, w, h, lo, hi) = (fit.ox, fit.oy, fit.w, fit.h, fit.lo, fit.hi);
+    *svg += &format!(
+        "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{h_label}: {:.3} .. {:.3}</text>\n",
+        ox + w / 2.0,
+        oy + h - 14.0,
+        lo.0,
+        hi.0
+    );
+    *svg += &format!(
+        "<text x=\"{0:.1}\" y=\"{1:.1}\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 {0:.1} {1:.1})\">{v_label}: {2:.3} .. {3:.3}</text>\n",
+        ox + 22.0, oy + h / 2.0, lo.1, hi.1
+    );
+    // 5 cm scale bar.
+    let (bx, by) = (ox + w - 40.0 - 0.05 * fit.scale, oy + h - 30.0);
+    *svg += &format!(
+        "<line x1=\"{bx:.1}\" y1=\"{by:.1}\" x2=\"{:.1}\" y2=\"{by:.1}\" stroke=\"#000\" stroke-width=\"2\"/><text x=\"{bx:.1}\" y=\"{:.1}\" font-size=\"10\">5 cm</text>\n",
+        bx + 0.05 * fit.scale,
+        by - 4.0
+    );
 }
 
 #[cfg(test)]
