@@ -93,7 +93,42 @@ impl Chart {
     /// The chart as an SVG document.
     pub fn render(&self) -> String {
         let (w, h) = (720.0, 420.0);
-        let (left, right, top, bottom) = (80.0, 150.0, 40.0, 55.0);
+        let area = PlotArea::new(w, h, self.data_range());
+        let (left, top, pw, ph) = (area.left, area.top, area.pw, area.ph);
+        let mut svg = header(w, h, &self.title);
+        let _ = writeln!(
+            svg,
+            "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>"
+        );
+        let _ = writeln!(
+            svg,
+            "<clipPath id=\"plot\"><rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\"/></clipPath>"
+        );
+        area.ticks(&mut svg);
+        for (y, color) in &self.hlines {
+            let _ = writeln!(svg, "<line x1=\"{left}\" y1=\"{0:.2}\" x2=\"{1}\" y2=\"{0:.2}\" stroke=\"{color}\" stroke-dasharray=\"4 3\"/>", area.sy(*y), left + pw);
+        }
+        self.lines_and_legend(&mut svg, &area);
+        let _ = writeln!(
+            svg,
+            "<text x=\"{:.1}\" y=\"{}\" font-size=\"13\" text-anchor=\"middle\">{}</text>",
+            left + pw / 2.0,
+            h - 12.0,
+            escape(&self.x_label)
+        );
+        let _ = writeln!(
+            svg,
+            "<text x=\"18\" y=\"{0:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 18 {0:.1})\">{1}</text>",
+            top + ph / 2.0,
+            escape(&self.y_label)
+        );
+        svg += "</svg>\n";
+        svg
+    }
+
+    /// The data's range `(x0, x1, y0, y1)` with the reference lines, never empty (a unit range
+    /// where there is no data or no spread), y padded by 5 % unless fixed by [`Chart::y_range`].
+    fn data_range(&self) -> (f64, f64, f64, f64) {
         let all = self.series.iter().flat_map(|s| s.points.iter());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
         for (x, y) in all {
@@ -117,44 +152,15 @@ impl Chart {
         }
         let pad = 0.05 * (y1 - y0);
         let (y0, y1) = self.y_range.unwrap_or((y0 - pad, y1 + pad));
-        let pw = w - left - right;
-        let ph = h - top - bottom;
-        let sx = |x: f64| left + (x - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| top + ph - (y - y0) / (y1 - y0) * ph;
-        let mut svg = header(w, h, &self.title);
-        let _ = writeln!(
-            svg,
-            "<rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#444\"/>"
-        );
-        let _ = writeln!(
-            svg,
-            "<clipPath id=\"plot\"><rect x=\"{left}\" y=\"{top}\" width=\"{pw}\" height=\"{ph}\"/></clipPath>"
-        );
-        let xs = tick_step(x1 - x0, 8.0);
-        let mut t = (x0 / xs).ceil() * xs;
-        while t <= x1 + 1e-12 {
-            let _ = writeln!(
-                svg,
-                "<line x1=\"{0:.2}\" y1=\"{1}\" x2=\"{0:.2}\" y2=\"{2}\" stroke=\"#ddd\"/><text x=\"{0:.2}\" y=\"{3}\" font-size=\"11\" text-anchor=\"middle\">{4}</text>",
-                sx(t), top, top + ph, top + ph + 16.0, format_tick(t, xs)
-            );
-            t += xs;
-        }
-        let ys = tick_step(y1 - y0, 6.0);
-        let mut t = (y0 / ys).ceil() * ys;
-        while t <= y1 + 1e-12 {
-            let _ = writeln!(
-                svg,
-                "<line x1=\"{0}\" y1=\"{1:.2}\" x2=\"{2}\" y2=\"{1:.2}\" stroke=\"#ddd\"/><text x=\"{3}\" y=\"{4:.2}\" font-size=\"11\" text-anchor=\"end\">{5}</text>",
-                left, sy(t), left + pw, left - 6.0, sy(t) + 4.0, format_tick(t, ys)
-            );
-            t += ys;
-        }
-        for (y, color) in &self.hlines {
-            let _ = writeln!(svg, "<line x1=\"{left}\" y1=\"{0:.2}\" x2=\"{1}\" y2=\"{0:.2}\" stroke=\"{color}\" stroke-dasharray=\"4 3\"/>", sy(*y), left + pw);
-        }
+        (x0, x1, y0, y1)
+    }
+
+    /// Each series' line (clipped to the plot) and its legend entry.
+    fn lines_and_legend(&self, svg: &mut String, area: &PlotArea) {
+        let (left, top, pw) = (area.left, area.top, area.pw);
         for (k, s) in self.series.iter().enumerate() {
-            let pts: Vec<String> = s.points.iter().map(|(x, y)| format!("{:.2},{:.2}", sx(*x), sy(*y))).collect();
+            let pts: Vec<String> =
+                s.points.iter().map(|(x, y)| format!("{:.2},{:.2}", area.sx(*x), area.sy(*y))).collect();
             let _ = writeln!(
                 svg,
                 "<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>",
@@ -168,21 +174,60 @@ impl Chart {
                 left + pw + 10.0, ly, left + pw + 30.0, s.color, left + pw + 35.0, ly + 4.0, escape(&s.label)
             );
         }
-        let _ = writeln!(
-            svg,
-            "<text x=\"{:.1}\" y=\"{}\" font-size=\"13\" text-anchor=\"middle\">{}</text>",
-            left + pw / 2.0,
-            h - 12.0,
-            escape(&self.x_label)
-        );
-        let _ = writeln!(
-            svg,
-            "<text x=\"18\" y=\"{0:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 18 {0:.1})\">{1}</text>",
-            top + ph / 2.0,
-            escape(&self.y_label)
-        );
-        svg += "</svg>\n";
-        svg
+    }
+}
+
+/// The plot's rectangle in the document and the data range it shows.
+struct PlotArea {
+    left: f64,
+    top: f64,
+    /// Width and height of the plot (px).
+    pw: f64,
+    ph: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl PlotArea {
+    /// The plot in a `w` x `h` document (margins for the ticks, the labels and the legend).
+    fn new(w: f64, h: f64, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> Self {
+        let (left, right, top, bottom) = (80.0, 150.0, 40.0, 55.0);
+        PlotArea { left, top, pw: w - left - right, ph: h - top - bottom, x0, x1, y0, y1 }
+    }
+
+    fn sx(&self, x: f64) -> f64 {
+        self.left + (x - self.x0) / (self.x1 - self.x0) * self.pw
+    }
+
+    fn sy(&self, y: f64) -> f64 {
+        self.top + self.ph - (y - self.y0) / (self.y1 - self.y0) * self.ph
+    }
+
+    /// The grid lines and tick labels of both axes.
+    fn ticks(&self, svg: &mut String) {
+        let (left, top, pw, ph) = (self.left, self.top, self.pw, self.ph);
+        let xs = tick_step(self.x1 - self.x0, 8.0);
+        let mut t = (self.x0 / xs).ceil() * xs;
+        while t <= self.x1 + 1e-12 {
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{0:.2}\" y1=\"{1}\" x2=\"{0:.2}\" y2=\"{2}\" stroke=\"#ddd\"/><text x=\"{0:.2}\" y=\"{3}\" font-size=\"11\" text-anchor=\"middle\">{4}</text>",
+                self.sx(t), top, top + ph, top + ph + 16.0, format_tick(t, xs)
+            );
+            t += xs;
+        }
+        let ys = tick_step(self.y1 - self.y0, 6.0);
+        let mut t = (self.y0 / ys).ceil() * ys;
+        while t <= self.y1 + 1e-12 {
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{0}\" y1=\"{1:.2}\" x2=\"{2}\" y2=\"{1:.2}\" stroke=\"#ddd\"/><text x=\"{3}\" y=\"{4:.2}\" font-size=\"11\" text-anchor=\"end\">{5}</text>",
+                left, self.sy(t), left + pw, left - 6.0, self.sy(t) + 4.0, format_tick(t, ys)
+            );
+            t += ys;
+        }
     }
 }
 
