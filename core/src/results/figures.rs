@@ -147,81 +147,17 @@ pub struct Ball {
 /// side with one common scale, so distances and clearances read true (a sphere is a circle
 /// of its radius in every view). Start (circle) and goal (cross) of the first path marked.
 pub fn projections_figure(title: &str, paths: &[Path3], balls: &[Ball]) -> String {
-    let panel = 300.0;
-    let (margin_l, margin_t, gap, legend_h) = (55.0, 50.0, 60.0, 22.0);
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in paths.iter().flat_map(|p| &p.points) {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    for b in balls {
-        lo = lo.inf(&b.center_m.add_scalar(-b.radius_m));
-        hi = hi.sup(&b.center_m.add_scalar(b.radius_m));
-    }
-    if !lo.iter().all(|v| v.is_finite()) {
-        lo = Vector3::zeros();
-        hi = Vector3::repeat(1.0);
-    }
-    let span = (hi - lo).max().max(1e-6) * 1.08;
-    let mid = (lo + hi) / 2.0;
-    let scale = panel / span;
-    let width = margin_l + 3.0 * panel + 2.0 * gap + 20.0;
+    let layout = Projections::fit(paths, balls);
+    let (margin_l, margin_t, panel, legend_h) = (layout.margin_l, layout.margin_t, layout.panel, layout.legend_h);
+    let width = margin_l + 3.0 * panel + 2.0 * layout.gap + 20.0;
     let height = margin_t + panel + 50.0 + legend_h * paths.len() as f64;
     let mut svg = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{:.1}\" y=\"24\" font-size=\"16\" text-anchor=\"middle\">{}</text>\n",
         width / 2.0,
         escape(title)
     );
-    let axes = ["x", "y", "z"];
     for (k, (a, b)) in [(0usize, 1usize), (0, 2), (1, 2)].into_iter().enumerate() {
-        let x0 = margin_l + k as f64 * (panel + gap);
-        let sx = |v: f64| x0 + (v - (mid[a] - span / 2.0)) * scale;
-        let sy = |v: f64| margin_t + panel - (v - (mid[b] - span / 2.0)) * scale;
-        svg += &format!(
-            "<rect x=\"{x0}\" y=\"{margin_t}\" width=\"{panel}\" height=\"{panel}\" fill=\"none\" stroke=\"#444\"/>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 {:.1} {:.1})\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{}-{} projection</text>\n",
-            x0 + panel / 2.0, margin_t + panel + 36.0, axes[a],
-            x0 - 40.0, margin_t + panel / 2.0, x0 - 40.0, margin_t + panel / 2.0, axes[b],
-            x0 + panel / 2.0, margin_t - 8.0, axes[a], axes[b]
-        );
-        // Ticks every 5 cm.
-        for (axis, is_x) in [(a, true), (b, false)] {
-            let (vlo, vhi) = (mid[axis] - span / 2.0, mid[axis] + span / 2.0);
-            let mut t = (vlo / 0.05).ceil() * 0.05;
-            while t <= vhi {
-                let t_label = if t.abs() < 1e-9 { 0.0 } else { t };
-                if is_x {
-                    svg += &format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/><text x=\"{0:.1}\" y=\"{3}\" font-size=\"10\" text-anchor=\"middle\">{4:.2}</text>\n", sx(t), margin_t, margin_t + panel, margin_t + panel + 14.0, t_label);
-                } else {
-                    svg += &format!("<line x1=\"{0}\" y1=\"{1:.1}\" x2=\"{2}\" y2=\"{1:.1}\" stroke=\"#ddd\"/><text x=\"{3}\" y=\"{4:.1}\" font-size=\"10\" text-anchor=\"end\">{5:.2}</text>\n", x0, sy(t), x0 + panel, x0 - 4.0, sy(t) + 3.0, t_label);
-                }
-                t += 0.05;
-            }
-        }
-        for ball in balls {
-            svg += &format!(
-                "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"#d62728\" fill-opacity=\"0.2\" stroke=\"#d62728\"/>\n",
-                sx(ball.center_m[a]), sy(ball.center_m[b]), ball.radius_m * scale
-            );
-        }
-        for path in paths {
-            let pts: Vec<String> = path.points.iter().map(|p| format!("{:.2},{:.2}", sx(p[a]), sy(p[b]))).collect();
-            svg += &format!(
-                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n",
-                path.color,
-                pts.join(" ")
-            );
-        }
-        if let Some(first) = paths.first().filter(|p| !p.points.is_empty()) {
-            let (s, g) = (first.points[0], first.points[first.points.len() - 1]);
-            svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"4\" fill=\"#2ca02c\"/>\n", sx(s[a]), sy(s[b]));
-            let (gx, gy) = (sx(g[a]), sy(g[b]));
-            svg += &format!(
-                "<path d=\"M{:.1},{:.1} l8,8 m0,-8 l-8,8\" stroke=\"black\" stroke-width=\"2\"/>\n",
-                gx - 4.0,
-                gy - 4.0
-            );
-        }
+        layout.panel(&mut svg, k, (a, b), paths, balls);
     }
     for (i, path) in paths.iter().enumerate() {
         let y = margin_t + panel + 58.0 + legend_h * i as f64;
@@ -232,6 +168,109 @@ pub fn projections_figure(title: &str, paths: &[Path3], balls: &[Ball]) -> Strin
     }
     svg += "</svg>\n";
     svg
+}
+
+/// The layout of [`projections_figure`]: the panels' size and margins, and the cube (centre
+/// `mid`, side `span`, m) every panel shows at `scale` (px/m).
+struct Projections {
+    panel: f64,
+    margin_l: f64,
+    margin_t: f64,
+    gap: f64,
+    legend_h: f64,
+    mid: Vector3<f64>,
+    span: f64,
+    scale: f64,
+}
+
+impl Projections {
+    /// The smallest cube around the paths and the spheres, 8 % larger (a unit cube when empty).
+    fn fit(paths: &[Path3], balls: &[Ball]) -> Self {
+        let panel = 300.0;
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for p in paths.iter().flat_map(|p| &p.points) {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        for b in balls {
+            lo = lo.inf(&b.center_m.add_scalar(-b.radius_m));
+            hi = hi.sup(&b.center_m.add_scalar(b.radius_m));
+        }
+        if !lo.iter().all(|v| v.is_finite()) {
+            lo = Vector3::zeros();
+            hi = Vector3::repeat(1.0);
+        }
+        let span = (hi - lo).max().max(1e-6) * 1.08;
+        let mid = (lo + hi) / 2.0;
+        Projections { panel, margin_l: 55.0, margin_t: 50.0, gap: 60.0, legend_h: 22.0, mid, span, scale: panel / span }
+    }
+
+    /// Panel k, the projection on axes `a` (horizontal) and `b` (vertical): its frame and
+    /// labels, ticks every 5 cm, the spheres, the paths, and the first path's start and goal.
+    fn panel(&self, svg: &mut String, k: usize, (a, b): (usize, usize), paths: &[Path3], balls: &[Ball]) {
+        let (panel, margin_t, scale) = (self.panel, self.margin_t, self.scale);
+        let axes = ["x", "y", "z"];
+        let x0 = self.margin_l + k as f64 * (panel + self.gap);
+        let sx = |v: f64| x0 + (v - (self.mid[a] - self.span / 2.0)) * scale;
+        let sy = |v: f64| margin_t + panel - (v - (self.mid[b] - self.span / 2.0)) * scale;
+        *svg += &format!(
+            "<rect x=\"{x0}\" y=\"{margin_t}\" width=\"{panel}\" height=\"{panel}\" fill=\"none\" stroke=\"#444\"/>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\" transform=\"rotate(-90 {:.1} {:.1})\">{} (m)</text>\n<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" text-anchor=\"middle\">{}-{} projection</text>\n",
+            x0 + panel / 2.0, margin_t + panel + 36.0, axes[a],
+            x0 - 40.0, margin_t + panel / 2.0, x0 - 40.0, margin_t + panel / 2.0, axes[b],
+            x0 + panel / 2.0, margin_t - 8.0, axes[a], axes[b]
+        );
+        self.ticks(svg, x0, (a, b), &sx, &sy);
+        for ball in balls {
+            *svg += &format!(
+                "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"#d62728\" fill-opacity=\"0.2\" stroke=\"#d62728\"/>\n",
+                sx(ball.center_m[a]), sy(ball.center_m[b]), ball.radius_m * scale
+            );
+        }
+        for path in paths {
+            let pts: Vec<String> = path.points.iter().map(|p| format!("{:.2},{:.2}", sx(p[a]), sy(p[b]))).collect();
+            *svg += &format!(
+                "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n",
+                path.color,
+                pts.join(" ")
+            );
+        }
+        if let Some(first) = paths.first().filter(|p| !p.points.is_empty()) {
+            let (s, g) = (first.points[0], first.points[first.points.len() - 1]);
+            *svg += &format!("<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"4\" fill=\"#2ca02c\"/>\n", sx(s[a]), sy(s[b]));
+            let (gx, gy) = (sx(g[a]), sy(g[b]));
+            *svg += &format!(
+                "<path d=\"M{:.1},{:.1} l8,8 m0,-8 l-8,8\" stroke=\"black\" stroke-width=\"2\"/>\n",
+                gx - 4.0,
+                gy - 4.0
+            );
+        }
+    }
+
+    /// A panel's grid lines and tick labels every 5 cm on both of its axes.
+    fn ticks(
+        &self,
+        svg: &mut String,
+        x0: f64,
+        (a, b): (usize, usize),
+        sx: &dyn Fn(f64) -> f64,
+        sy: &dyn Fn(f64) -> f64,
+    ) {
+        let (panel, margin_t) = (self.panel, self.margin_t);
+        for (axis, is_x) in [(a, true), (b, false)] {
+            let (vlo, vhi) = (self.mid[axis] - self.span / 2.0, self.mid[axis] + self.span / 2.0);
+            let mut t = (vlo / 0.05).ceil() * 0.05;
+            while t <= vhi {
+                let t_label = if t.abs() < 1e-9 { 0.0 } else { t };
+                if is_x {
+                    *svg += &format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"#ddd\"/><text x=\"{0:.1}\" y=\"{3}\" font-size=\"10\" text-anchor=\"middle\">{4:.2}</text>\n", sx(t), margin_t, margin_t + panel, margin_t + panel + 14.0, t_label);
+                } else {
+                    *svg += &format!("<line x1=\"{0}\" y1=\"{1:.1}\" x2=\"{2}\" y2=\"{1:.1}\" stroke=\"#ddd\"/><text x=\"{3}\" y=\"{4:.1}\" font-size=\"10\" text-anchor=\"end\">{5:.2}</text>\n", x0, sy(t), x0 + panel, x0 - 4.0, sy(t) + 3.0, t_label);
+                }
+                t += 0.05;
+            }
+        }
+    }
 }
 
 fn escape(s: &str) -> String {
