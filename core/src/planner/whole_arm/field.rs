@@ -24,7 +24,7 @@ use nalgebra::{Vector3, Vector6};
 
 use super::Problem;
 use crate::kinematics::damped_least_squares;
-use crate::kinematics::JointVector;
+use crate::kinematics::{Jacobian, JointVector, Pose};
 use crate::planner::apf::{GOAL_CAPTURE_D0, STALL_PROGRESS, STALL_WINDOW};
 use crate::planner::field::{modified_attraction, modified_repulsion};
 
@@ -66,15 +66,8 @@ impl std::fmt::Display for FieldOutcome {
 /// each segment certified by the continuous check.
 pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<JointVector>) -> FieldOutcome {
     let scene = problem.scene;
-    let m = &scene.modified;
     let chain = problem.chain();
-    let model = problem.model();
-    let margin = problem.margin_m();
-    let radii = *model.radii_m();
     let goal = scene.goal_m;
-    let rho = model.tool_length_m().max(1e-3);
-    let tilt_allowed = problem.constraint.tilt_max_rad > 0.0;
-    let joint_step = problem.options.joint_step_max_rad;
 
     path.clear();
     path.push(*q_start);
@@ -95,74 +88,112 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
         if iteration - best_at >= STALL_WINDOW {
             return FieldOutcome::Stalled { iteration };
         }
-        // Eq. (3): the attraction on the tool point, through the tool's linear Jacobian.
-        let f_att = modified_attraction(&p, &goal, m.k_att, m.alpha);
-        let mut tau: JointVector = jacobian.fixed_view::<3, 6>(0, 0).transpose() * f_att;
-        // Eq. (8) on every capsule's point nearest to every sphere, through its Jacobian.
-        let capture = d_goal < GOAL_CAPTURE_D0 * m.d0;
-        let state = model.state(&q);
-        let mut d_min = f64::INFINITY;
-        for (link, radius) in radii.iter().enumerate() {
-            let (a, b) = state.capsule(link);
-            let ab = b - a;
-            let len2 = ab.norm_squared();
-            for sphere in &scene.obstacles {
-                let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-                let offset = a + t * ab - sphere.center_m;
-                let dist = offset.norm();
-                let d = dist - sphere.radius_m - radius - margin;
-                d_min = d_min.min(d);
-                if capture || d > REPULSION_RANGE_D0 * m.d0 || dist == 0.0 {
-                    continue;
-                }
-                let force = modified_repulsion(d.max(1e-9), &(offset / dist), m.k_rep, m.d0);
-                tau += model.capsule_point_torque(&state, link, t, &force);
-            }
-        }
-        // The equivalent wrench at the tool, W = J^{-T} τ.
-        let wrench = match damped_least_squares(&jacobian.transpose(), DAMPING, &tau) {
-            Ok(w) => w,
-            Err(_) => return FieldOutcome::Stalled { iteration },
-        };
-        let force = Vector3::new(wrench[0], wrench[1], wrench[2]);
-        let moment = Vector3::new(wrench[3], wrench[4], wrench[5]);
-        // Eq. (13) with the arm's smallest clearance above the margin.
-        let lambda = m.beta[0] + m.beta[1] * d_goal + m.beta[2] * d_min.max(0.0);
-        let mut dp = lambda * force;
-        let mut dtheta = if tilt_allowed {
-            let axis = pose.rotation * Vector3::z();
-            lambda * (moment - moment.dot(&axis) * axis) / (rho * rho)
-        } else {
-            Vector3::zeros()
-        };
-        if dp.norm() > d_goal {
-            let s = d_goal / dp.norm();
-            dp *= s;
-            dtheta *= s;
-        }
-        let twist = Vector6::new(dp.x, dp.y, dp.z, dtheta.x, dtheta.y, dtheta.z);
-        let Ok(mut dq) = damped_least_squares(&jacobian, DAMPING, &twist) else {
+        let (tau, d_min) = joint_torque(problem, &q, &jacobian, &p, d_goal);
+        let Some(dq) = joint_step(problem, &pose, &jacobian, &tau, d_goal, d_min) else {
             return FieldOutcome::Stalled { iteration };
         };
-        let largest = dq.amax();
-        if largest > joint_step {
-            dq *= joint_step / largest;
-        }
-        let mut accepted = None;
-        for _ in 0..=STEP_HALVINGS {
-            if let Some(next) = problem.constraint.project(chain, problem.validity.rules(), &(q + dq)) {
-                if problem.check(&q, &next).is_ok() {
-                    accepted = Some(next);
-                    break;
-                }
-            }
-            dq *= 0.5;
-        }
-        let Some(next) = accepted else {
+        let Some(next) = accept_step(problem, &q, dq) else {
             return FieldOutcome::Blocked { iteration };
         };
         path.push(next);
         q = next;
     }
     FieldOutcome::IterationLimit
+}
+
+/// The field's joint torque at `q` (tool point at `p`, `d_goal` from the goal) and the arm's
+/// smallest clearance above the margin: eq. (3) on the tool point through the tool's linear
+/// Jacobian, eq. (8) on every capsule's point nearest to every sphere through its Jacobian
+/// (left out under goal capture).
+fn joint_torque(
+    problem: &Problem,
+    q: &JointVector,
+    jacobian: &Jacobian,
+    p: &Vector3<f64>,
+    d_goal: f64,
+) -> (JointVector, f64) {
+    let scene = problem.scene;
+    let m = &scene.modified;
+    let model = problem.model();
+    let margin = problem.margin_m();
+    let radii = *model.radii_m();
+    let f_att = modified_attraction(p, &scene.goal_m, m.k_att, m.alpha);
+    let mut tau: JointVector = jacobian.fixed_view::<3, 6>(0, 0).transpose() * f_att;
+    let capture = d_goal < GOAL_CAPTURE_D0 * m.d0;
+    let state = model.state(q);
+    let mut d_min = f64::INFINITY;
+    for (link, radius) in radii.iter().enumerate() {
+        let (a, b) = state.capsule(link);
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        for sphere in &scene.obstacles {
+            let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let offset = a + t * ab - sphere.center_m;
+            let dist = offset.norm();
+            let d = dist - sphere.radius_m - radius - margin;
+            d_min = d_min.min(d);
+            if capture || d > REPULSION_RANGE_D0 * m.d0 || dist == 0.0 {
+                continue;
+            }
+            let force = modified_repulsion(d.max(1e-9), &(offset / dist), m.k_rep, m.d0);
+            tau += model.capsule_point_torque(&state, link, t, &force);
+        }
+    }
+    (tau, d_min)
+}
+
+/// The joint step for the torque `tau`: the equivalent wrench at the tool (W = J^{-T} τ), the
+/// tool's step by eq. (13) with the arm's smallest clearance `d_min` (a turn only where the
+/// tool may tilt, never past the goal), back to the joints, at most `joint_step_max_rad`.
+/// None where a damped solve fails (a stall).
+fn joint_step(
+    problem: &Problem,
+    pose: &Pose,
+    jacobian: &Jacobian,
+    tau: &JointVector,
+    d_goal: f64,
+    d_min: f64,
+) -> Option<JointVector> {
+    let m = &problem.scene.modified;
+    let wrench = damped_least_squares(&jacobian.transpose(), DAMPING, tau).ok()?;
+    let force = Vector3::new(wrench[0], wrench[1], wrench[2]);
+    let moment = Vector3::new(wrench[3], wrench[4], wrench[5]);
+    // Eq. (13) with the arm's smallest clearance above the margin.
+    let lambda = m.beta[0] + m.beta[1] * d_goal + m.beta[2] * d_min.max(0.0);
+    let mut dp = lambda * force;
+    let mut dtheta = if problem.constraint.tilt_max_rad > 0.0 {
+        let rho = problem.model().tool_length_m().max(1e-3);
+        let axis = pose.rotation * Vector3::z();
+        lambda * (moment - moment.dot(&axis) * axis) / (rho * rho)
+    } else {
+        Vector3::zeros()
+    };
+    if dp.norm() > d_goal {
+        let s = d_goal / dp.norm();
+        dp *= s;
+        dtheta *= s;
+    }
+    let twist = Vector6::new(dp.x, dp.y, dp.z, dtheta.x, dtheta.y, dtheta.z);
+    let mut dq = damped_least_squares(jacobian, DAMPING, &twist).ok()?;
+    let joint_step = problem.options.joint_step_max_rad;
+    let largest = dq.amax();
+    if largest > joint_step {
+        dq *= joint_step / largest;
+    }
+    Some(dq)
+}
+
+/// The step from `q` by `dq`, projected onto the orientation constraint and certified by the
+/// continuous check, halved up to [`STEP_HALVINGS`] times; None when every try fails.
+fn accept_step(problem: &Problem, q: &JointVector, mut dq: JointVector) -> Option<JointVector> {
+    let chain = problem.chain();
+    for _ in 0..=STEP_HALVINGS {
+        if let Some(next) = problem.constraint.project(chain, problem.validity.rules(), &(q + dq)) {
+            if problem.check(q, &next).is_ok() {
+                return Some(next);
+            }
+        }
+        dq *= 0.5;
+    }
+    None
 }
