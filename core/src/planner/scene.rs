@@ -291,83 +291,20 @@ impl Scene {
         let raw: RawScene = serde_yaml::from_str(text)
             .map_err(|e| SceneError::Syntax { file: file.to_string(), message: e.to_string() })?;
         let c = Checker { file };
-        if raw.frame.trim().is_empty() {
-            return Err(c.err("frame", "must name a URDF frame"));
-        }
-        if let Err(e) = Chain::from_urdf_str(MOTOMINI_URDF, "urdf/motomini.urdf", &raw.frame, DEFAULT_TIP_FRAME) {
-            return Err(c.err(
-                "frame",
-                format!("`{}` is not a frame of the arm the path is planned for: no chain of joints from it to `{DEFAULT_TIP_FRAME}` ({e})", raw.frame),
-            ));
-        }
+        c.frame(&raw.frame)?;
         let start_m = c.vector("start", raw.start)?;
         let goal_m = c.vector("goal", raw.goal)?;
-        let mut obstacles = Vec::with_capacity(raw.obstacles.len());
-        for (i, o) in raw.obstacles.iter().enumerate() {
-            let center_m = c.vector(&format!("obstacles[{i}].center"), o.center)?;
-            let radius_m = c.positive(&format!("obstacles[{i}].radius"), o.radius)?;
-            c.coordinate(&format!("obstacles[{i}].radius"), radius_m)?;
-            obstacles.push(Sphere { center_m, radius_m });
-        }
+        let obstacles = c.obstacles(&raw.obstacles)?;
         let goal_tolerance_m = c.positive("goal_tolerance", raw.goal_tolerance)?;
         if raw.max_iterations == 0 {
             return Err(c.err("max_iterations", "must be >= 1"));
         }
-        let t = &raw.traditional;
-        c.positive("traditional.d0", t.d0)?;
-        c.non_negative("traditional.r_thick", t.r_thick)?;
-        c.positive("traditional.k_att", t.k_att)?;
-        c.non_negative("traditional.k_rep", t.k_rep)?;
-        c.positive("traditional.lambda", t.lambda)?;
-        if t.lambda * t.k_att >= 1.0 {
-            return Err(c.err(
-                "traditional.lambda",
-                format!("λ k_att = {} must be < 1 (eq. 12 would overshoot the goal)", t.lambda * t.k_att),
-            ));
-        }
-        let m = &raw.modified;
-        c.positive("modified.d0", m.d0)?;
-        c.non_negative("modified.r_thick", m.r_thick)?;
-        c.positive("modified.k_att", m.k_att)?;
-        c.non_negative("modified.k_rep", m.k_rep)?;
-        c.finite("modified.alpha", m.alpha)?;
-        c.non_negative("modified.d1", m.d1)?;
-        for (i, b) in m.beta.iter().enumerate() {
-            c.non_negative(&format!("modified.beta[{i}]"), *b)?;
-        }
-        if m.beta.iter().all(|b| *b == 0.0) {
-            return Err(c.err("modified.beta", "at least one β must be > 0 (λ would be 0)"));
-        }
-        for (i, r) in raw.arm.link_radii.iter().enumerate() {
-            c.non_negative(&format!("arm.link_radii[{i}]"), *r)?;
-        }
-        for (i, a) in raw.arm.tool_rpy.iter().enumerate() {
-            c.finite(&format!("arm.tool_rpy[{i}]"), *a)?;
-        }
-        c.non_negative("arm.base_column_radius_m", raw.arm.base_column_radius_m)?;
-        c.coordinate("arm.base_column_radius_m", raw.arm.base_column_radius_m)?;
-        c.non_negative("arm.min_clearance_m", raw.arm.min_clearance_m)?;
-        c.coordinate("arm.min_clearance_m", raw.arm.min_clearance_m)?;
-        let tilt = c.finite("arm.tool_tilt_max_deg", raw.arm.tool_tilt_max_deg)?;
-        if !(0.0..=TOOL_TILT_MAX_DEG_LIMIT).contains(&tilt) {
-            return Err(c.err(
-                "arm.tool_tilt_max_deg",
-                format!("{tilt} is out of range: the tilt of the tool axis must be within [0, {TOOL_TILT_MAX_DEG_LIMIT}] degrees"),
-            ));
-        }
+        c.traditional(&raw.traditional)?;
+        c.modified(&raw.modified)?;
+        c.arm(&raw.arm)?;
         // Start and goal must be outside every obstacle, with the larger end-effector thickness.
-        let r_thick = t.r_thick.max(m.r_thick);
-        for (i, o) in obstacles.iter().enumerate() {
-            for (key, p) in [("start", &start_m), ("goal", &goal_m)] {
-                let d = (p - o.center_m).norm() - o.radius_m - r_thick;
-                if d <= 0.0 {
-                    return Err(c.err(
-                        key,
-                        format!("is inside obstacles[{i}] (surface distance {:.4} m with r_thick {r_thick} m)", d),
-                    ));
-                }
-            }
-        }
+        let r_thick = raw.traditional.r_thick.max(raw.modified.r_thick);
+        c.ends_outside(&obstacles, &start_m, &goal_m, r_thick)?;
         if (goal_m - start_m).norm() <= goal_tolerance_m {
             return Err(c.err("goal", "is within goal_tolerance of start: nothing to plan"));
         }
@@ -382,6 +319,111 @@ impl Scene {
             modified: raw.modified,
             arm: raw.arm,
         })
+    }
+}
+
+impl Checker<'_> {
+    /// `frame` names a frame of the arm with a chain of joints from it to the tool.
+    fn frame(&self, frame: &str) -> Result<(), SceneError> {
+        if frame.trim().is_empty() {
+            return Err(self.err("frame", "must name a URDF frame"));
+        }
+        if let Err(e) = Chain::from_urdf_str(MOTOMINI_URDF, "urdf/motomini.urdf", frame, DEFAULT_TIP_FRAME) {
+            return Err(self.err(
+                "frame",
+                format!("`{}` is not a frame of the arm the path is planned for: no chain of joints from it to `{DEFAULT_TIP_FRAME}` ({e})", frame),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The spheres: finite centres in the workspace, positive radii.
+    fn obstacles(&self, raw: &[RawObstacle]) -> Result<Vec<Sphere>, SceneError> {
+        let mut obstacles = Vec::with_capacity(raw.len());
+        for (i, o) in raw.iter().enumerate() {
+            let center_m = self.vector(&format!("obstacles[{i}].center"), o.center)?;
+            let radius_m = self.positive(&format!("obstacles[{i}].radius"), o.radius)?;
+            self.coordinate(&format!("obstacles[{i}].radius"), radius_m)?;
+            obstacles.push(Sphere { center_m, radius_m });
+        }
+        Ok(obstacles)
+    }
+
+    /// The traditional planner's keys; λ k_att < 1 (eq. 12 does not overshoot).
+    fn traditional(&self, t: &TraditionalParams) -> Result<(), SceneError> {
+        self.positive("traditional.d0", t.d0)?;
+        self.non_negative("traditional.r_thick", t.r_thick)?;
+        self.positive("traditional.k_att", t.k_att)?;
+        self.non_negative("traditional.k_rep", t.k_rep)?;
+        self.positive("traditional.lambda", t.lambda)?;
+        if t.lambda * t.k_att >= 1.0 {
+            return Err(self.err(
+                "traditional.lambda",
+                format!("λ k_att = {} must be < 1 (eq. 12 would overshoot the goal)", t.lambda * t.k_att),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The modified planner's keys; at least one β > 0.
+    fn modified(&self, m: &ModifiedParams) -> Result<(), SceneError> {
+        self.positive("modified.d0", m.d0)?;
+        self.non_negative("modified.r_thick", m.r_thick)?;
+        self.positive("modified.k_att", m.k_att)?;
+        self.non_negative("modified.k_rep", m.k_rep)?;
+        self.finite("modified.alpha", m.alpha)?;
+        self.non_negative("modified.d1", m.d1)?;
+        for (i, b) in m.beta.iter().enumerate() {
+            self.non_negative(&format!("modified.beta[{i}]"), *b)?;
+        }
+        if m.beta.iter().all(|b| *b == 0.0) {
+            return Err(self.err("modified.beta", "at least one β must be > 0 (λ would be 0)"));
+        }
+        Ok(())
+    }
+
+    /// The arm's keys: link radii, tool orientation and tilt, base column, clearance.
+    fn arm(&self, arm: &ArmParams) -> Result<(), SceneError> {
+        for (i, r) in arm.link_radii.iter().enumerate() {
+            self.non_negative(&format!("arm.link_radii[{i}]"), *r)?;
+        }
+        for (i, a) in arm.tool_rpy.iter().enumerate() {
+            self.finite(&format!("arm.tool_rpy[{i}]"), *a)?;
+        }
+        self.non_negative("arm.base_column_radius_m", arm.base_column_radius_m)?;
+        self.coordinate("arm.base_column_radius_m", arm.base_column_radius_m)?;
+        self.non_negative("arm.min_clearance_m", arm.min_clearance_m)?;
+        self.coordinate("arm.min_clearance_m", arm.min_clearance_m)?;
+        let tilt = self.finite("arm.tool_tilt_max_deg", arm.tool_tilt_max_deg)?;
+        if !(0.0..=TOOL_TILT_MAX_DEG_LIMIT).contains(&tilt) {
+            return Err(self.err(
+                "arm.tool_tilt_max_deg",
+                format!("{tilt} is out of range: the tilt of the tool axis must be within [0, {TOOL_TILT_MAX_DEG_LIMIT}] degrees"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Start and goal outside every obstacle by the end-effector thickness `r_thick`.
+    fn ends_outside(
+        &self,
+        obstacles: &[Sphere],
+        start_m: &Vector3<f64>,
+        goal_m: &Vector3<f64>,
+        r_thick: f64,
+    ) -> Result<(), SceneError> {
+        for (i, o) in obstacles.iter().enumerate() {
+            for (key, p) in [("start", start_m), ("goal", goal_m)] {
+                let d = (p - o.center_m).norm() - o.radius_m - r_thick;
+                if d <= 0.0 {
+                    return Err(self.err(
+                        key,
+                        format!("is inside obstacles[{i}] (surface distance {:.4} m with r_thick {r_thick} m)", d),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 
