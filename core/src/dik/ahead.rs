@@ -161,9 +161,7 @@ pub fn joint_trajectory(
     }
     let reference = with_consistent_end(reference)?;
     let config = TrackerConfig { latency: LatencyMode::Off, ..config.clone() };
-    let goal_tolerance = config.goal_tolerance;
-    let damping0 = config.gains.damping;
-    let singularity = config.singularity;
+    let (damping0, singularity, goal_tolerance) = (config.gains.damping, config.singularity, config.goal_tolerance);
     // Bound: the tracker's approach timeout, the path, its goal timeout, and a second.
     let duration_s = reference.duration_s();
     let max_steps = ((2.0 * config.goal_timeout_s + duration_s + 1.0) / period_s).ceil() as usize;
@@ -183,7 +181,22 @@ pub fn joint_trajectory(
         min_singular_value: sigma0,
         damping: singularity.damping(sigma0, damping0),
     });
-    let mut settled = false;
+    run_to_goal(&mut tracker, period_s, max_steps, goal_tolerance, &mut samples)?;
+    let reference_start_s = tracker.clock_start_s().expect("the clock started: the goal was reached");
+    point_velocities(&mut samples);
+    Ok(AheadTrajectory { samples, reference_start_s, period_s })
+}
+
+/// Steps `tracker` on the ideal plant (the arm at the command at its time), one sample every
+/// `period_s` into `samples`, until the arm is within `goal_tolerance` (m, rad) of the goal,
+/// for at most `max_steps` steps.
+fn run_to_goal(
+    tracker: &mut Tracker,
+    period_s: f64,
+    max_steps: usize,
+    goal_tolerance: (f64, f64),
+    samples: &mut Vec<TrajectorySample>,
+) -> Result<(), AheadError> {
     for k in 1..=max_steps {
         let t = k as f64 * period_s;
         // Eq. 19, 21-23 through the limits: the command of step k, due at t.
@@ -193,7 +206,7 @@ pub fn joint_trajectory(
         samples.push(TrajectorySample {
             time_s: t,
             q_rad: cycle.q_rad,
-            // The step's velocity for now; the point's velocity is set below.
+            // The step's velocity for now; the point's velocity is set by `point_velocities`.
             qdot_rad_s: cycle.qdot_rad_s,
             status: cycle.status,
             velocity_scale: cycle.velocity_scale,
@@ -204,22 +217,20 @@ pub fn joint_trajectory(
         if matches!(tracker.phase(), Phase::Hold | Phase::Done) {
             let m = tracker.measured().expect("measured above");
             if m.goal_distance_m < goal_tolerance.0 && m.error.fixed_rows::<3>(3).norm() < goal_tolerance.1 {
-                settled = true;
-                break;
+                return Ok(());
             }
         }
     }
-    if !settled {
-        return Err(AheadError::NotSettled {
-            tolerance_m: goal_tolerance.0,
-            tolerance_rad: goal_tolerance.1,
-            samples: max_steps,
-            period_s,
-        });
-    }
-    let reference_start_s = tracker.clock_start_s().expect("the clock started: the goal was reached");
+    Err(AheadError::NotSettled {
+        tolerance_m: goal_tolerance.0,
+        tolerance_rad: goal_tolerance.1,
+        samples: max_steps,
+        period_s,
+    })
+}
 
-    // Point velocities: the mean of the steps' velocities around each point; zero at the ends.
+/// Point velocities: the mean of the steps' velocities around each point; zero at the ends.
+fn point_velocities(samples: &mut [TrajectorySample]) {
     let n = samples.len();
     let mut step_before = samples[1].qdot_rad_s;
     for k in 1..n - 1 {
@@ -228,7 +239,6 @@ pub fn joint_trajectory(
         step_before = step_after;
     }
     samples[n - 1].qdot_rad_s = JointVector::zeros();
-    Ok(AheadTrajectory { samples, reference_start_s, period_s })
 }
 
 /// `reference` with the velocity of the sample before the goal set to its chord to the goal,
