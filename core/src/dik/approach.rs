@@ -132,63 +132,96 @@ pub fn plan(
         return Err(ApproachError::NotAtStart { distance_m, angle_rad, tolerance_m, tolerance_rad });
     }
     let with_rpy = start.rpy_rad.is_some();
+    match scene {
+        Some(scene) => around_scene(scene, q_arm_rad, &from, &to, with_rpy).map(Some),
+        None => {
+            let line = ToolLine { from, to, r_from, r_to, distance_m, angle_rad };
+            straight(chain, q_arm_rad, &line, with_rpy).map(Some)
+        }
+    }
+}
+
+/// The approach by the whole-arm planner against `scene`, from the tool at `from` to the
+/// path's start `to` (the path's own first point left out).
+fn around_scene(
+    scene: &Scene,
+    q_arm_rad: &JointVector,
+    from: &Vector3<f64>,
+    to: &Vector3<f64>,
+    with_rpy: bool,
+) -> Result<Approach, ApproachError> {
+    let mut s = scene.clone();
+    s.start_m = *from;
+    s.goal_m = *to;
+    let options = WholeArmOptions { start_q_rad: Some(*q_arm_rad), ..WholeArmOptions::default() };
+    let plan = plan_whole_arm(&s, &options)?;
+    let mut points = plan.path_points();
+    points.pop(); // the path's own first point follows
+    for (p, rpy) in points.iter_mut().zip(&plan.rpy_rad) {
+        p.rpy_rad = with_rpy.then_some(*rpy);
+    }
+    Ok(Approach {
+        length_m: plan.path_length_m(),
+        duration_s: plan.total_time_s(),
+        clearance_m: plan.min_clearance_m(),
+        points,
+        method: "whole-arm planner",
+    })
+}
+
+/// The straight tool line from the tool's pose to the path's start.
+struct ToolLine {
+    from: Vector3<f64>,
+    to: Vector3<f64>,
+    r_from: UnitQuaternion<f64>,
+    r_to: UnitQuaternion<f64>,
+    distance_m: f64,
+    angle_rad: f64,
+}
+
+/// The approach on the straight tool line, checked by the tracker's rules before anything
+/// moves, at the straight speeds, in steps of at most [`STRAIGHT_STEP_M`] and 0.01 rad.
+fn straight(
+    chain: &Chain,
+    q_arm_rad: &JointVector,
+    line: &ToolLine,
+    with_rpy: bool,
+) -> Result<Approach, ApproachError> {
+    let ToolLine { from, to, r_from, r_to, distance_m, angle_rad } = *line;
     let rpy_of = |q: &UnitQuaternion<f64>| {
         let (r, p, y) = q.euler_angles();
         Vector3::new(r, p, y)
     };
-    match scene {
-        Some(scene) => {
-            let mut s = scene.clone();
-            s.start_m = from;
-            s.goal_m = to;
-            let options = WholeArmOptions { start_q_rad: Some(*q_arm_rad), ..WholeArmOptions::default() };
-            let plan = plan_whole_arm(&s, &options)?;
-            let mut points = plan.path_points();
-            points.pop(); // the path's own first point follows
-            for (p, rpy) in points.iter_mut().zip(&plan.rpy_rad) {
-                p.rpy_rad = with_rpy.then_some(*rpy);
+    // The tracker's rules on the tool line itself, before anything moves.
+    let arm = ArmParams::default();
+    let model = ArmModel::with_default_radii(chain.base_frame())
+        .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
+    let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
+        .map_err(|e| ApproachError::Invalid { reason: e.to_string() })?;
+    let target = Pose::from_parts(Translation3::from(to), r_to.to_rotation_matrix());
+    validity
+        .check_tool_line(q_arm_rad, &target)
+        .map_err(|why| ApproachError::Invalid { reason: validity.explain(&why) })?;
+    let time_s = (distance_m / STRAIGHT_SPEED_M_S).max(angle_rad / STRAIGHT_TURN_RAD_S);
+    let n = ((distance_m / STRAIGHT_STEP_M).ceil() as usize).max((angle_rad / 0.01).ceil() as usize).max(1);
+    let points = (0..n)
+        .map(|k| {
+            let f = k as f64 / n as f64;
+            let q = r_from.slerp(&r_to, f);
+            PathPoint {
+                position_m: from + (to - from) * f,
+                rpy_rad: with_rpy.then(|| rpy_of(&q)),
+                dt_s: time_s / n as f64,
             }
-            Ok(Some(Approach {
-                length_m: plan.path_length_m(),
-                duration_s: plan.total_time_s(),
-                clearance_m: plan.min_clearance_m(),
-                points,
-                method: "whole-arm planner",
-            }))
-        }
-        None => {
-            // The tracker's rules on the tool line itself, before anything moves.
-            let arm = ArmParams::default();
-            let model = ArmModel::with_default_radii(chain.base_frame())
-                .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
-            let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
-                .map_err(|e| ApproachError::Invalid { reason: e.to_string() })?;
-            let target = Pose::from_parts(Translation3::from(to), r_to.to_rotation_matrix());
-            validity
-                .check_tool_line(q_arm_rad, &target)
-                .map_err(|why| ApproachError::Invalid { reason: validity.explain(&why) })?;
-            let time_s = (distance_m / STRAIGHT_SPEED_M_S).max(angle_rad / STRAIGHT_TURN_RAD_S);
-            let n = ((distance_m / STRAIGHT_STEP_M).ceil() as usize).max((angle_rad / 0.01).ceil() as usize).max(1);
-            let points = (0..n)
-                .map(|k| {
-                    let f = k as f64 / n as f64;
-                    let q = r_from.slerp(&r_to, f);
-                    PathPoint {
-                        position_m: from + (to - from) * f,
-                        rpy_rad: with_rpy.then(|| rpy_of(&q)),
-                        dt_s: time_s / n as f64,
-                    }
-                })
-                .collect();
-            Ok(Some(Approach {
-                points,
-                length_m: distance_m,
-                duration_s: time_s,
-                clearance_m: f64::INFINITY,
-                method: "straight tool line",
-            }))
-        }
-    }
+        })
+        .collect();
+    Ok(Approach {
+        points,
+        length_m: distance_m,
+        duration_s: time_s,
+        clearance_m: f64::INFINITY,
+        method: "straight tool line",
+    })
 }
 
 /// The approach's points, then the path's (data-file `lines` for the path; 0 for the approach's).
