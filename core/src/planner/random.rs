@@ -69,29 +69,18 @@ pub fn random_scene(seed: u64, template: &Scene) -> Scene {
         let u = axis.cross(&helper).normalize();
         let v = axis.cross(&u);
         let count = 1 + (rng.next_u64() % 6) as usize;
-        let mut obstacles = Vec::with_capacity(count);
-        let mut attempts = 0;
-        while obstacles.len() < count && attempts < 100 {
-            attempts += 1;
+        let draw = |rng: &mut SplitMix64, _: usize| {
             let radius_m = rng.range(0.01, 0.035);
             let t = rng.range(0.15, 0.85);
             let angle = rng.range(0.0, std::f64::consts::TAU);
             let offset = rng.range(0.0, 1.2 * radius_m);
             let center_m = start + t * line + offset * (angle.cos() * u + angle.sin() * v);
-            let sphere = Sphere { center_m, radius_m };
-            let clear = |p: &Vector3<f64>| (p - center_m).norm() - radius_m - r_thick >= ENDPOINT_CLEARANCE_M;
-            if clear(&start) && clear(&goal) {
-                obstacles.push(sphere);
-            }
+            Sphere { center_m, radius_m }
+        };
+        let ends = Ends { start, goal, r_thick };
+        if let Some(scene) = with_spheres(template, &ends, count, 100, &mut rng, draw) {
+            return scene;
         }
-        if obstacles.len() < count {
-            continue;
-        }
-        let mut scene = template.clone();
-        scene.start_m = start;
-        scene.goal_m = goal;
-        scene.obstacles = obstacles;
-        return scene;
     }
 }
 
@@ -114,33 +103,63 @@ pub fn random_scene_wide(seed: u64, template: &Scene) -> Scene {
             continue;
         }
         let count = 2 + (rng.next_u64() % 7) as usize;
-        let mut obstacles = Vec::with_capacity(count);
-        let mut attempts = 0;
-        while obstacles.len() < count && attempts < 200 {
-            attempts += 1;
+        let draw = |rng: &mut SplitMix64, drawn: usize| {
             let radius_m = rng.range(0.012, 0.05);
-            let center_m = if obstacles.len() % 2 == 0 {
+            let center_m = if drawn % 2 == 0 {
                 let t = rng.range(0.1, 0.9);
                 start
                     + t * (goal - start)
                     + Vector3::new(rng.range(-0.03, 0.03), rng.range(-0.03, 0.03), rng.range(0.02, 0.12))
             } else {
-                point(&mut rng)
+                point(rng)
             };
-            let clear = |p: &Vector3<f64>| (p - center_m).norm() - radius_m - r_thick >= ENDPOINT_CLEARANCE_M;
-            if clear(&start) && clear(&goal) {
-                obstacles.push(Sphere { center_m, radius_m });
-            }
+            Sphere { center_m, radius_m }
+        };
+        let ends = Ends { start, goal, r_thick };
+        if let Some(scene) = with_spheres(template, &ends, count, 200, &mut rng, draw) {
+            return scene;
         }
-        if obstacles.len() < count {
-            continue;
-        }
-        let mut scene = template.clone();
-        scene.start_m = start;
-        scene.goal_m = goal;
-        scene.obstacles = obstacles;
-        return scene;
     }
+}
+
+/// A drawn start and goal, and the end-effector thickness the spheres must clear them by.
+struct Ends {
+    start: Vector3<f64>,
+    goal: Vector3<f64>,
+    r_thick: f64,
+}
+
+/// The retry tail of both families: draws spheres (`draw(rng, spheres kept so far)`), keeping
+/// those that leave start and goal [`ENDPOINT_CLEARANCE_M`] clear, until `count` are kept or
+/// `attempts` were drawn; the scene (`template`'s parameters) with all `count`, or None (the
+/// caller draws start and goal again).
+fn with_spheres(
+    template: &Scene,
+    ends: &Ends,
+    count: usize,
+    attempts: usize,
+    rng: &mut SplitMix64,
+    mut draw: impl FnMut(&mut SplitMix64, usize) -> Sphere,
+) -> Option<Scene> {
+    let mut obstacles = Vec::with_capacity(count);
+    let mut drawn = 0;
+    while obstacles.len() < count && drawn < attempts {
+        drawn += 1;
+        let sphere = draw(rng, obstacles.len());
+        let clear =
+            |p: &Vector3<f64>| (p - sphere.center_m).norm() - sphere.radius_m - ends.r_thick >= ENDPOINT_CLEARANCE_M;
+        if clear(&ends.start) && clear(&ends.goal) {
+            obstacles.push(sphere);
+        }
+    }
+    if obstacles.len() < count {
+        return None;
+    }
+    let mut scene = template.clone();
+    scene.start_m = ends.start;
+    scene.goal_m = ends.goal;
+    scene.obstacles = obstacles;
+    Some(scene)
 }
 
 #[cfg(test)]
