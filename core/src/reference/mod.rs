@@ -41,6 +41,14 @@ use thiserror::Error;
 
 use crate::datafile::PathPoint;
 
+mod chord;
+mod segments;
+
+pub use chord::{align_to_period, ChordDeviation, CHORD_TOLERANCE_M, CHORD_TOLERANCE_RAD};
+pub use segments::{
+    path_rotations, rotation_vector_of, segment_angular_velocities, segment_velocities, slerp_shortest,
+};
+
 /// One sample of the timed reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceSample {
@@ -99,27 +107,6 @@ impl Desired {
         }
         self
     }
-}
-
-/// Rotation vector (unit axis * angle, angle in [0, π], rad) of the rotation `q`: the shortest
-/// of the two rotations a quaternion pair ±q stands for (the `log` of the module doc). At
-/// exactly π either direction is correct. No allocation.
-#[inline]
-pub fn rotation_vector_of(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
-    let s = v.norm();
-    if s < 1e-12 {
-        // angle = 2 atan2(s, w) ≈ 2 s / w
-        return v * (2.0 / w);
-    }
-    v * (2.0 * s.atan2(w) / s)
-}
-
-/// `exp([t w]x) a`, t in [0, 1], with `w = log(b a^T)`: the slerp from `a` to `b` by `t` along
-/// the shortest rotation. No allocation.
-#[inline]
-pub fn slerp_shortest(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, t: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_scaled_axis(rotation_vector_of(&(b * a.inverse())) * t) * a
 }
 
 /// Where a reference sample comes from: the move from data-file point `from_point` to
@@ -193,87 +180,6 @@ pub struct Reference {
     orientations: Vec<OrientationSample>,
 }
 
-/// One-sided segment velocities `v_i = (p_{i+1} - p_i) / Δt_i` (m/s), one per move (n - 1).
-pub fn segment_velocities(points: &[PathPoint]) -> Vec<Vector3<f64>> {
-    points.windows(2).map(|w| (w[1].position_m - w[0].position_m) / w[0].dt_s).collect()
-}
-
-/// The path points' orientations `R_i` (from their roll, pitch, yaw), or None when no point
-/// has one; an error when some have and others have not (the first point that differs from
-/// point 0), or an angle is not finite.
-pub fn path_rotations(points: &[PathPoint]) -> Result<Option<Vec<UnitQuaternion<f64>>>, ReferenceError> {
-    let Some(first) = points.first() else { return Ok(None) };
-    let has_rpy = first.rpy_rad.is_some();
-    if let Some(index) = points.iter().position(|p| p.rpy_rad.is_some() != has_rpy) {
-        return Err(ReferenceError::MixedOrientation { index, has_rpy: !has_rpy });
-    }
-    if !has_rpy {
-        return Ok(None);
-    }
-    let mut rotations = Vec::with_capacity(points.len());
-    for (index, p) in points.iter().enumerate() {
-        let rpy = p.rpy_rad.expect("checked above");
-        if !rpy.iter().all(|a| a.is_finite()) {
-            return Err(ReferenceError::NonFiniteRpy { index });
-        }
-        rotations.push(UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z));
-    }
-    Ok(Some(rotations))
-}
-
-/// One-sided segment angular velocities `ω_i = log(R_{i+1} R_i^T) / Δt_i` (rad/s, base frame),
-/// one per move (n - 1), for the path's orientations `rotations` (module doc).
-pub fn segment_angular_velocities(points: &[PathPoint], rotations: &[UnitQuaternion<f64>]) -> Vec<Vector3<f64>> {
-    points
-        .windows(2)
-        .zip(rotations.windows(2))
-        .map(|(p, r)| rotation_vector_of(&(r[1] * r[0].inverse())) / p[0].dt_s)
-        .collect()
-}
-
-/// How far the reference sampled every period would leave the data file's geometry: the
-/// largest distance of a path point from the chord between the two samples around it (m),
-/// and the largest angle between a path point's orientation and the slerp there (rad).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ChordDeviation {
-    pub max_m: f64,
-    /// The path point (index) of `max_m`.
-    pub point_m: usize,
-    pub max_rad: f64,
-    /// The path point (index) of `max_rad`.
-    pub point_rad: usize,
-}
-
-/// Largest distance (m) a path point may lie off the sampled polyline before the reference is
-/// re-timed so that every path point is a sample ([`Reference::from_path`]): a quarter of the
-/// 1 mm the tool may deviate from the planned polyline (the paper paths: at most 0.10 mm).
-pub const CHORD_TOLERANCE_M: f64 = 2.5e-4;
-/// Largest angle (rad) a path point's orientation may lie off the sampled track (the same rule).
-pub const CHORD_TOLERANCE_RAD: f64 = 1e-3;
-
-/// The path with every move's `dt` rounded up to a whole number of periods, at least one: each
-/// path point falls on a sample, so the samples are the path's own points and the motion between
-/// two samples is on one move (the last line's `dt`, which times no move, is kept).
-pub fn align_to_period(points: &[PathPoint], period_s: f64) -> Vec<PathPoint> {
-    let n = points.len();
-    points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let dt_s = if i + 1 < n { (p.dt_s / period_s - 1e-9).ceil().max(1.0) * period_s } else { p.dt_s };
-            PathPoint { dt_s, ..p.clone() }
-        })
-        .collect()
-}
-
-/// Distance (m) of `p` from the segment `a`-`b`.
-fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).norm()
-}
-
 impl Reference {
     /// Samples the path every `period_s` (see the module doc for the rule), keeping its geometry:
     /// when the samples would cut the path to chords (a path point more than
@@ -291,38 +197,6 @@ impl Reference {
         aligned.planned_duration_s = plain.duration_s;
         aligned.chords_avoided = Some(d);
         Ok(aligned)
-    }
-
-    /// How far from the path points the samples pass ([`ChordDeviation`]); `points` are the
-    /// path this reference was sampled from.
-    pub fn chord_deviation(&self, points: &[PathPoint]) -> ChordDeviation {
-        let mut d = ChordDeviation::default();
-        let last = self.samples.len() - 1;
-        for (i, t) in self.path_times_s.iter().enumerate().take(points.len()) {
-            let x = t / self.period_s;
-            let k = (x.floor() as usize).min(last);
-            if (x - x.round()).abs() < 1e-9 || k >= last {
-                continue; // on a sample
-            }
-            let (a, b) = (&self.samples[k], &self.samples[k + 1]);
-            let off = distance_to_segment(&points[i].position_m, &a.position_m, &b.position_m);
-            if off > d.max_m {
-                d.max_m = off;
-                d.point_m = i;
-            }
-            if let (Some(oa), Some(ob), Some(rpy)) =
-                (self.orientations.get(k), self.orientations.get(k + 1), points[i].rpy_rad)
-            {
-                let r = UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z);
-                let at = slerp_shortest(&oa.rotation, &ob.rotation, x - k as f64);
-                let angle = rotation_vector_of(&(r * at.inverse())).norm();
-                if angle > d.max_rad {
-                    d.max_rad = angle;
-                    d.point_rad = i;
-                }
-            }
-        }
-        d
     }
 
     /// The data file's planned time Σ dt (s); [`Reference::duration_s`] is longer when the
