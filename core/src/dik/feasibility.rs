@@ -382,7 +382,7 @@ pub fn check(
         let q_prev = q_path[k - 1];
         let q = walk.next_joints(k, &q_prev, &a, &b, &mut det_prev)?;
         a = b;
-        report.record_step(reference, k, &(q - q_prev), &vmax);
+        report.record_step(reference, k, &(q - q_prev), vmax);
         q_path.push(q);
     }
     report.q_rad = q_path;
