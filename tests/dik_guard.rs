@@ -4,10 +4,9 @@
 //! src/node/obstacles.rs), config errors, the whole-path check, no allocation per check.
 //! Every commanded segment is re-checked independently at 50 sub-samples.
 
-#[path = "../core/tests/common/alloc.rs"]
-mod alloc;
-
 use std::sync::Arc;
+
+use motomini_dik_test_support::alloc;
 
 use motomini_dik::dik::guard::{
     Guard, GuardAction, GuardConfig, GuardStep, HaltReason, InvalidInput, LiveSet, LiveSphere, MarkerInput, ObstacleId,

@@ -14,9 +14,8 @@ use motomini_dik::motoros::emulator::hermite::hermite;
 use motomini_dik::reference::Reference;
 use motomini_dik::robot::paper_start_q;
 
-#[path = "common/alloc.rs"]
-mod alloc;
 use alloc::allocations;
+use motomini_dik_test_support::alloc;
 
 const PERIOD_S: f64 = 0.025;
 

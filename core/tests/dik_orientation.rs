@@ -16,9 +16,8 @@ use motomini_dik::kinematics::{orientation_error, tool_down_rotation, Chain};
 use motomini_dik::reference::Reference;
 use nalgebra::{UnitQuaternion, Vector3};
 
-#[path = "common/alloc.rs"]
-mod alloc;
 use alloc::allocations;
+use motomini_dik_test_support::alloc;
 
 const PERIOD_S: f64 = 0.025;
 

@@ -5,8 +5,7 @@
 //! stream gap, the guard's collision stop, live obstacles, the goal, a shutdown; and a
 //! streaming cycle makes no heap allocation. Before this, only the rostests reached these rules.
 
-#[path = "common/alloc.rs"]
-mod alloc;
+use motomini_dik_test_support::alloc;
 mod common;
 
 use alloc::allocations;

@@ -6,9 +6,8 @@ use motomini_dik::kinematics::dls::damped_least_squares;
 use motomini_dik::kinematics::{ik, orientation_error, tool_down_pose, Chain, IkOptions, JointVector};
 use nalgebra::{Vector3, Vector6};
 
-#[path = "common/alloc.rs"]
-mod alloc;
 use alloc::allocations;
+use motomini_dik_test_support::alloc;
 
 #[test]
 fn step_and_ik_do_not_allocate() {

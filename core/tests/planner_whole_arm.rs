@@ -20,9 +20,8 @@ use motomini_dik::planner::{random, Scene, Sphere};
 use motomini_dik::reference::Reference;
 use nalgebra::Vector3;
 
-#[path = "common/alloc.rs"]
-mod alloc;
 use alloc::allocations;
+use motomini_dik_test_support::alloc;
 
 /// The clearance the planned path keeps: the scene's `arm.min_clearance_m` (5 mm, where the
 /// online guard halts) plus the planner's tracking allowance.

@@ -286,8 +286,7 @@ impl RosMsg for Pose {
 same_ros_type!(Pose, PoseStamped, header);
 
 #[cfg(test)]
-#[path = "../../core/tests/common/alloc.rs"]
-mod alloc;
+use motomini_dik_test_support::alloc;
 
 #[cfg(test)]
 #[path = "hot_msgs_tests.rs"]

@@ -1,6 +1,7 @@
 //! A global allocator that counts allocations per thread, for the tests that check a hot path
-//! does not allocate. Include with `#[path = "common/alloc.rs"] mod alloc;` (it installs
-//! itself as the test binary's global allocator) and read [`allocations`] around the code.
+//! does not allocate. `use motomini_dik_test_support::alloc;` in a test (the test binary then
+//! links this crate, which installs the counter as its global allocator) and read
+//! [`allocations`] around the code.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
