@@ -47,7 +47,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use motomini_dik::dik::guard::Guard;
-use motomini_dik::dik::{launch_watch, realtime, JointLimiter, Tracker};
+use motomini_dik::dik::{launch_watch, realtime, Gains, JointLimiter, Tracker};
 use motomini_dik::kinematics::Chain;
 use nalgebra::Matrix3;
 
@@ -144,13 +144,11 @@ fn run() -> Result<Exit, String> {
         Mode::Position => Ok(node.run_position(&msg, &path.0)),
         Mode::Trajectory => {
             rosrust::ros_info!(
-                "trajectory mode: {} ({} samples, planned {:.3} s) computed ahead, sent as one joint_path_command: K {} k {} feedforward {}",
+                "trajectory mode: {} ({} samples, planned {:.3} s) computed ahead, sent as one joint_path_command: {}",
                 msg.path_file,
                 msg.points.len(),
                 msg.duration_s,
-                p.tracker.gains.gain,
-                p.tracker.gains.damping,
-                p.tracker.gains.feedforward
+                gains_text(&p.tracker.gains)
             );
             Ok(node.run_trajectory(&reference))
         }
@@ -160,18 +158,22 @@ fn run() -> Result<Exit, String> {
                     .map_err(|e| e.to_string())?;
             tracker.set_guard(node.current_guard());
             rosrust::ros_info!(
-                "tracking {} ({} samples, planned {:.3} s): K {} k {} feedforward {} latency {:?}",
+                "tracking {} ({} samples, planned {:.3} s): {} latency {:?}",
                 msg.path_file,
                 msg.points.len(),
                 msg.duration_s,
-                p.tracker.gains.gain,
-                p.tracker.gains.damping,
-                p.tracker.gains.feedforward,
+                gains_text(&p.tracker.gains),
                 p.tracker.latency
             );
             Ok(node.run_streaming(tracker))
         }
     }
+}
+
+/// The law's gains as the run's start is logged in every mode: `K <gain> k <damping> feedforward
+/// <on>`.
+fn gains_text(gains: &Gains) -> String {
+    format!("K {} k {} feedforward {}", gains.gain, gains.damping, gains.feedforward)
 }
 
 /// The launch's death (the parent killed, even with SIGKILL; the master gone) takes the Ctrl-C
