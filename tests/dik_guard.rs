@@ -4,9 +4,6 @@
 //! src/node/obstacles.rs), config errors, the whole-path check, no allocation per check.
 //! Every commanded segment is re-checked independently at 50 sub-samples.
 
-#[path = "../core/tests/common/alloc.rs"]
-mod alloc;
-
 use std::sync::Arc;
 
 use motomini_dik::arm::model::{
@@ -22,6 +19,7 @@ use motomini_dik::dik::StatusCode;
 use motomini_dik::kinematics::JointVector;
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions};
 use motomini_dik_ros::node::obstacles;
+use motomini_dik_test_support::alloc;
 use nalgebra::Vector3;
 use rosrust_msg::geometry_msgs::{Point, Pose, Vector3 as RosVector3};
 use rosrust_msg::std_msgs::Header;

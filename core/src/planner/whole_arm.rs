@@ -1,6 +1,6 @@
 //! Whole-arm planning (issue 11, item 1): a joint path on which every link, the base column
 //! included, stays at least the scene's `arm.min_clearance_m` from every sphere, certified **continuously**
-//! segment by segment ([`super::swept::segment_clear`]), and the end-effector path it gives
+//! segment by segment ([`crate::arm::swept::segment_clear`]), and the end-effector path it gives
 //! (tool point and rpy per sample, with Δt) for the paper's data file.
 //!
 //! The paper (§III) plans the end-effector point only and names the arm's body as its open
@@ -25,7 +25,7 @@
 //! The output samples lie on the certified joint path (every path vertex kept, the segments
 //! between subdivided to `output_step_m` of tool motion). Tracking the samples' tool poses with
 //! the DIK follows this joint path to second order in the sample spacing (4 µm on the paper
-//! scene at 3 mm samples); the online guard ([`super::swept::configuration_clearance`]) checks
+//! scene at 3 mm samples); the online guard ([`crate::arm::model::configuration_clearance`]) checks
 //! every commanded point.
 //!
 //! **What the arm can do** is [`crate::arm::validity`]'s one test, the tracker's own rules:
@@ -60,26 +60,32 @@
 //! continuous check, the new states the projection onto the orientation constraint, and the
 //! goal is a set of IK solutions. RRT-Connect itself is small (Kuffner & LaValle 2000).
 
+mod configurations;
 pub mod constraint;
 pub mod field;
 mod rrt;
 mod shortcut;
+mod written;
+
+use configurations::{common_side, first_joint_passage, pose_solutions, start_configurations, valid_solutions};
+use written::output;
 
 pub use constraint::{tool_axis, ToolConstraint};
 pub use field::FieldOutcome;
+pub use written::{MIN_DT_S, REPAIR_SPLITS};
 
-use nalgebra::{Rotation3, Translation3, Vector3};
+use nalgebra::{Rotation3, Vector3};
 use thiserror::Error;
 
 use super::random::SplitMix64;
 use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
 use crate::arm::limits::{JointLimiter, LimiterError};
-use crate::arm::model::{configuration_clearance, ArmModel, Clearance, LINK_NAMES};
+use crate::arm::model::{configuration_clearance, ArmModel, Clearance};
 use crate::arm::scene::{Scene, ToolYaw};
 use crate::arm::singularity::SingularityRule;
-use crate::arm::validity::{name_singularity, Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
+use crate::arm::validity::{Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
 use crate::datafile::PathPoint;
-use crate::kinematics::{ik, Chain, IkError, IkOptions, JointVector, KinematicsError, Pose};
+use crate::kinematics::{Chain, JointVector, KinematicsError};
 use crate::reference::{Reference, ReferenceError};
 
 /// Options of [`plan_whole_arm`]: how it searches. What the path must satisfy (the margin, the
@@ -343,318 +349,6 @@ fn check_options(o: &WholeArmOptions) -> Result<(), WholeArmError> {
     Ok(())
 }
 
-/// Further seeds of the search for distinct IK solutions (branches), after q = 0 (and the
-/// start, for the goal), spread over the limits. The MotoMINI's limits leave one branch for a
-/// tool-down pose in front of it (no elbow-down, no shoulder-back, no wrist flip), so a few suffice.
-const IK_SEEDS: usize = 3;
-/// Iterations of the IK from each further seed.
-const IK_SEED_ITERATIONS: usize = 40;
-
-/// Distinct IK solutions of the pose at `p` with the nominal orientation, with their
-/// clearances; the error names `key` (`start`, `goal`) or `arm.tool_rpy`.
-fn pose_solutions(
-    problem: &Problem,
-    p: &Vector3<f64>,
-    key: &'static str,
-    seed_q: &[JointVector],
-) -> Result<Vec<(JointVector, Clearance)>, WholeArmError> {
-    let chain = problem.chain();
-    let target = Pose::from_parts(Translation3::from(*p), problem.constraint.nominal);
-    let mut rng = SplitMix64::new(0x5EED_0F1C);
-    let limits = chain.limits().clone();
-    let mut seeds: Vec<JointVector> = vec![JointVector::zeros()];
-    seeds.extend_from_slice(seed_q);
-    for _ in 0..IK_SEEDS {
-        seeds.push(JointVector::from_fn(|i, _| {
-            let l = &limits[i];
-            l.lower_rad + (l.upper_rad - l.lower_rad) * (0.1 + 0.8 * rng.unit())
-        }));
-    }
-    let mut found: Vec<(JointVector, Clearance)> = Vec::new();
-    let mut first_error: Option<IkError> = None;
-    let mut k = 0;
-    while k < seeds.len() {
-        let seed = seeds[k];
-        let options = if k == 0 {
-            IkOptions::default()
-        } else {
-            IkOptions { restarts: 0, max_iterations: IK_SEED_ITERATIONS, ..IkOptions::default() }
-        };
-        match ik(chain, &target, &seed, &options) {
-            Ok(s) => {
-                let q = s.q_rad;
-                // Same branch: the same arm shape (joint 6 does not move a capsule).
-                if !found.iter().any(|(f, _)| (0..5).all(|i| (f[i] - q[i]).abs() < 1e-3)) {
-                    found.push((q, problem.clearance(&q)));
-                    // The other wrist (joint_5_b mirrored about its singularity at π/2,
-                    // joints 4 and 6 half a turn on), where the limits allow it.
-                    if seeds.len() < 16 {
-                        let pi = std::f64::consts::PI;
-                        let mut flip = q;
-                        flip[3] += if q[3] > 0.0 { -pi } else { pi };
-                        flip[4] = pi - q[4];
-                        flip[5] += if q[5] > 0.0 { -pi } else { pi };
-                        if chain.within_limits(&flip) {
-                            seeds.push(flip);
-                        }
-                    }
-                }
-            }
-            Err(e) => {
-                if first_error.is_none() {
-                    first_error = Some(e);
-                }
-            }
-        }
-        k += 1;
-    }
-    if found.is_empty() {
-        let [r, pi, y] = problem.scene.arm.tool_rpy;
-        return Err(match first_error {
-            Some(IkError::Unreachable { distance_m, reach_m, .. }) => WholeArmError::Scene {
-                key,
-                message: format!(
-                    "[{:.4}, {:.4}, {:.4}] m is {distance_m:.4} m from the first joint, beyond the arm's reach of {reach_m:.4} m",
-                    p.x, p.y, p.z
-                ),
-            },
-            _ => WholeArmError::Scene {
-                key: "arm.tool_rpy",
-                message: format!(
-                    "the tool orientation [{r}, {pi}, {y}] rad is not reachable at `{key}` [{:.4}, {:.4}, {:.4}] m: no joint configuration within the limits",
-                    p.x, p.y, p.z
-                ),
-            },
-        });
-    }
-    Ok(found)
-}
-
-/// The solutions the tracker can hold ([`Validity::check_configuration`]: the padded joint
-/// ranges, σ, the margin), or the error naming `key`: the least bad solution's collision, or,
-/// when a solution is clear, why the tracker cannot hold it.
-fn valid_solutions(
-    problem: &Problem,
-    found: Vec<(JointVector, Clearance)>,
-    key: &'static str,
-) -> Result<Vec<JointVector>, WholeArmError> {
-    let margin_m = problem.margin_m();
-    let mut valid = Vec::with_capacity(found.len());
-    let mut kinematic: Option<Invalid> = None;
-    for (q, _) in &found {
-        match problem.validity.check_configuration(q, None) {
-            Ok(_) => valid.push(*q),
-            Err(Invalid::Collision(_)) => {}
-            Err(e) => kinematic = kinematic.or(Some(e)),
-        }
-    }
-    if !valid.is_empty() {
-        return Ok(valid);
-    }
-    let best = found
-        .iter()
-        .max_by(|a, b| a.1.clearance_m.total_cmp(&b.1.clearance_m))
-        .map(|(_, c)| *c)
-        .expect("at least one solution");
-    let p = if key == "start" { problem.scene.start_m } else { problem.scene.goal_m };
-    if let (Some(why), true) = (kinematic, best.clearance_m >= margin_m) {
-        return Err(WholeArmError::Scene {
-            key,
-            message: format!(
-                "at the {key} pose [{:.4}, {:.4}, {:.4}] m with arm.tool_rpy, no IK solution is one the tracker can hold: {}",
-                p.x,
-                p.y,
-                p.z,
-                problem.validity.explain(&why)
-            ),
-        });
-    }
-    let how = if best.clearance_m < 0.0 {
-        format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
-    } else {
-        format!("{:.2} mm from obstacles[{}], within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
-    };
-    Err(WholeArmError::Scene {
-        key,
-        message: format!(
-            "the arm collides at the {key} pose in every IK solution (the tool at [{:.4}, {:.4}, {:.4}] m with arm.tool_rpy): link `{}` is {how}",
-            p.x, p.y, p.z, LINK_NAMES[best.link]
-        ),
-    })
-}
-
-/// The sign of det J start and goal share, with the starts and goals on it; refused at once
-/// (before any search) when every start and every goal are on opposite sides: every joint path
-/// between them crosses a singularity (σ = 0), where the tracker halts.
-fn common_side(
-    problem: &Problem,
-    starts: Vec<JointVector>,
-    goals: Vec<JointVector>,
-) -> Result<(Vec<JointVector>, Vec<JointVector>, f64), WholeArmError> {
-    let v = &problem.validity;
-    let first = v.side(&starts[0]);
-    for side in [first, -first] {
-        let s: Vec<JointVector> = starts.iter().copied().filter(|q| v.side(q) == side).collect();
-        let g: Vec<JointVector> = goals.iter().copied().filter(|q| v.side(q) == side).collect();
-        if !s.is_empty() && !g.is_empty() {
-            return Ok((s, g, side));
-        }
-    }
-    // Where the straight joint line from the start to the goal crosses: bisection on the sign.
-    let (qs, qg) = (starts[0], goals[0]);
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if v.side(&(qs + mid * (qg - qs))) == first {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let at = qs + lo * (qg - qs);
-    let (s, g) = (problem.scene.start_m, problem.scene.goal_m);
-    let q_text = |q: &JointVector| q.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ");
-    Err(WholeArmError::Impossible {
-        reason: format!(
-            "start [{:.4}, {:.4}, {:.4}] m and goal [{:.4}, {:.4}, {:.4}] m are on opposite sides of a singularity in every IK solution with arm.tool_rpy (det J {} at the start, q = [{}] rad; {} at the goal, q = [{}] rad): every joint path between them crosses it ({}), where the tracker halts (HALT_FOR_SINGULARITY); no path with the tool at arm.tool_rpy at both ends can be tracked (a tilt allowance does not move the ends); move the goal or the start",
-            s.x, s.y, s.z, g.x, g.y, g.z,
-            if first > 0.0 { "> 0" } else { "< 0" },
-            q_text(&qs),
-            if first > 0.0 { "< 0" } else { "> 0" },
-            q_text(&qg),
-            name_singularity(problem.chain(), &at)
-        ),
-    })
-}
-
-/// The starts and goals joint 1 can turn between ([`Validity::check_first_joint_sweep`]: the
-/// base column and the shoulder, which only joint 1 moves, keep the margin at every joint_1_s
-/// value between); refused at once when no start-goal pair can: every path from the start
-/// to the goal turns joint_1_s through a value where the base column (or the shoulder) is
-/// within the margin of a sphere, whatever the other joints do. Before refusing, the start
-/// and goal poses are solved again from seeds with joint_1_s half a turn on (the arm reaching
-/// back over its base), so that no IK branch is left out.
-fn first_joint_passage(
-    problem: &Problem,
-    starts: Vec<JointVector>,
-    goals: Vec<JointVector>,
-) -> Result<(Vec<JointVector>, Vec<JointVector>), WholeArmError> {
-    let v = &problem.validity;
-    let passable = |starts: &[JointVector], goals: &[JointVector]| {
-        let mut first_block: Option<(JointVector, JointVector, Invalid)> = None;
-        let mut s_ok = vec![false; starts.len()];
-        let mut g_ok = vec![false; goals.len()];
-        for (i, qs) in starts.iter().enumerate() {
-            for (j, qg) in goals.iter().enumerate() {
-                match v.check_first_joint_sweep(qs[0], qg[0]) {
-                    Ok(_) => {
-                        s_ok[i] = true;
-                        g_ok[j] = true;
-                    }
-                    Err(e) => {
-                        first_block.get_or_insert((*qs, *qg, e));
-                    }
-                }
-            }
-        }
-        let keep = |qs: &[JointVector], ok: &[bool]| -> Vec<JointVector> {
-            qs.iter().zip(ok).filter(|(_, &k)| k).map(|(q, _)| *q).collect()
-        };
-        (keep(starts, &s_ok), keep(goals, &g_ok), first_block)
-    };
-    let (s, g, block) = passable(&starts, &goals);
-    if !s.is_empty() {
-        return Ok((s, g));
-    }
-    // Every pair blocked: look for IK branches with joint 1 half a turn on before refusing.
-    let mut starts = starts;
-    let mut goals = goals;
-    if problem.options.start_q_rad.is_none() {
-        starts.extend(back_branches(problem, &problem.scene.start_m, &starts));
-    }
-    goals.extend(back_branches(problem, &problem.scene.goal_m, &goals));
-    let (s, g, _) = passable(&starts, &goals);
-    if !s.is_empty() {
-        return Ok((s, g));
-    }
-    let (qs, qg, why) = block.expect("a blocked pair");
-    let Invalid::Collision(c) = why else {
-        return Err(WholeArmError::Impossible { reason: v.explain(&why) });
-    };
-    let names = problem.chain().joint_names();
-    Err(WholeArmError::Impossible {
-        reason: format!(
-            "`{j1}` must turn from {a:.3} rad at the start to {b:.3} rad at the goal (every IK solution with arm.tool_rpy; its range is one interval, so every path passes every value between), and at `{j1}` = {at:.3} rad the {link} (which only `{j1}` moves, whatever the other joints do) is {clear:.2} mm from obstacles[{k}], within the margin {m:.2} mm (`arm.min_clearance_m` plus the tracking allowance): no path can pass it; move obstacles[{k}] away from the base, or the start or the goal to the same side of it",
-            j1 = names[0],
-            a = qs[0],
-            b = qg[0],
-            at = c.q_rad[0],
-            link = if c.link == 0 { "base column" } else { LINK_NAMES[c.link] },
-            clear = c.clearance_m * 1e3,
-            k = c.obstacle,
-            m = c.margin_m * 1e3,
-        ),
-    })
-}
-
-/// Valid solutions on the plan's side of the pose at `p` (arm.tool_rpy) from seeds with joint 1
-/// half a turn from each of `known`'s, not already in `known`.
-fn back_branches(problem: &Problem, p: &Vector3<f64>, known: &[JointVector]) -> Vec<JointVector> {
-    let chain = problem.chain();
-    let limits = chain.limits();
-    let target = Pose::from_parts(Translation3::from(*p), problem.constraint.nominal);
-    let options = IkOptions { restarts: 0, max_iterations: IK_SEED_ITERATIONS, ..IkOptions::default() };
-    let mut out: Vec<JointVector> = Vec::new();
-    for q in known {
-        for turn in [std::f64::consts::PI, -std::f64::consts::PI] {
-            let q1 = q[0] + turn;
-            if !limits[0].contains(q1) {
-                continue;
-            }
-            for (q2, q3) in [(-1.2, 0.5), (-0.6, 1.2), (0.3, 0.0)] {
-                let seed = JointVector::new(q1, q2, q3, 0.0, 1.0, 0.0);
-                let Ok(sol) = ik(chain, &target, &seed, &options) else { continue };
-                let q = sol.q_rad;
-                let new = !known.iter().chain(&out).any(|f| (0..5).all(|i| (f[i] - q[i]).abs() < 1e-3));
-                if new && problem.validity.check_configuration(&q, Some(problem.side)).is_ok() {
-                    out.push(q);
-                }
-            }
-        }
-    }
-    out
-}
-
-/// The start configuration(s): `start_q_rad` checked, or the clear IK solutions.
-fn start_configurations(problem: &Problem) -> Result<Vec<JointVector>, WholeArmError> {
-    let scene = problem.scene;
-    let Some(q) = problem.options.start_q_rad else {
-        let found = pose_solutions(problem, &scene.start_m, "start", &[])?;
-        return valid_solutions(problem, found, "start");
-    };
-    let chain = problem.chain();
-    if !q.iter().all(|v| v.is_finite()) {
-        return Err(option_error("start_q_rad", format!("{:?} has a non-finite value", q.as_slice())));
-    }
-    if !chain.within_limits(&q) {
-        return Err(option_error("start_q_rad", format!("{:?} rad is outside the joint limits", q.as_slice())));
-    }
-    let pose = chain.forward(&q);
-    let off = (pose.translation.vector - scene.start_m).norm();
-    if off > START_Q_TOLERANCE {
-        return Err(option_error("start_q_rad", format!("puts the tool {:.4} m from `start`", off)));
-    }
-    if !problem.constraint.admits(&pose.rotation, START_Q_TOLERANCE) {
-        return Err(option_error(
-            "start_q_rad",
-            "the tool orientation there is not admissible (arm.tool_rpy, arm.tool_tilt_max_deg, arm.tool_yaw)",
-        ));
-    }
-    let q = problem.constraint.project(chain, problem.validity.rules(), &q).unwrap_or(q);
-    let c = problem.clearance(&q);
-    valid_solutions(problem, vec![(q, c)], "start")
-}
-
 /// Plans a whole-arm path for `scene` (start to goal, the end-effector objective of the
 /// modified planner, every link clear of every sphere by the scene's `arm.min_clearance_m`).
 ///
@@ -828,129 +522,4 @@ fn plan_once(
         }
     };
     output(problem, &path, stats)
-}
-
-/// Samples of the output: every vertex of the certified path, and the segments between
-/// subdivided evenly to at most `output_step_m` of tool motion (and `joint_step_max_rad`).
-fn resample(problem: &Problem, path: &[JointVector]) -> Vec<JointVector> {
-    let step = problem.options.output_step_m;
-    let joint_step = problem.options.joint_step_max_rad;
-    let mut out = Vec::with_capacity(path.len() * 2);
-    let Some(first) = path.first() else { return out };
-    out.push(*first);
-    let mut p_prev = problem.tool_point(first);
-    for w in path.windows(2) {
-        let p_next = problem.tool_point(&w[1]);
-        let dq = w[1] - w[0];
-        let pieces = ((p_next - p_prev).norm() / step).max(dq.amax() / joint_step).ceil().max(1.0) as usize;
-        for k in 1..=pieces {
-            let s = k as f64 / pieces as f64;
-            out.push(if k == pieces { w[1] } else { w[0] + s * dq });
-        }
-        p_prev = p_next;
-    }
-    // Drop repeated configurations (zero-length moves).
-    out.dedup_by(|b, a| (*b - *a).amax() < 1e-12);
-    out
-}
-
-/// fixed-axis roll, pitch, yaw of `r`, each within π of `previous` (continuous columns).
-fn unwrapped_rpy(r: &Rotation3<f64>, previous: Option<&Vector3<f64>>) -> Vector3<f64> {
-    let (roll, pitch, yaw) = r.euler_angles();
-    let mut rpy = Vector3::new(roll, pitch, yaw);
-    if let Some(prev) = previous {
-        for i in [0, 2] {
-            let tau = std::f64::consts::TAU;
-            rpy[i] += tau * ((prev[i] - rpy[i]) / tau).round();
-        }
-    }
-    rpy
-}
-
-fn output(problem: &Problem, path: &[JointVector], stats: WholeArmStats) -> Result<WholeArmPlan, WholeArmError> {
-    let scene = problem.scene;
-    let samples = resample(problem, path);
-    // Every written segment as the tracker moves it (the tool line from one point to the next);
-    // one that fails is split on the joint line (the tool line then follows it closer).
-    let mut q_rad = Vec::with_capacity(samples.len() + 8);
-    let mut segment_clearance_m = Vec::with_capacity(samples.len());
-    let mut stats = stats;
-    q_rad.push(samples[0]);
-    for (segment, w) in samples.windows(2).enumerate() {
-        let before = q_rad.len();
-        certify_written(problem, &w[0], &w[1], REPAIR_SPLITS, &mut q_rad, &mut segment_clearance_m)
-            .map_err(|why| WholeArmError::Uncertified { segment, reason: problem.validity.explain(&why) })?;
-        if q_rad.len() > before + 1 {
-            stats.repaired_segments += 1;
-        }
-    }
-    let chain = problem.chain();
-    let mut positions_m = Vec::with_capacity(q_rad.len());
-    let mut rpy_rad: Vec<Vector3<f64>> = Vec::with_capacity(q_rad.len());
-    let mut max_tilt_rad: f64 = 0.0;
-    let mut max_change: f64 = 0.0;
-    let mut rotations = Vec::with_capacity(q_rad.len());
-    for q in &q_rad {
-        let pose = chain.forward(q);
-        positions_m.push(pose.translation.vector);
-        let rpy = unwrapped_rpy(&pose.rotation, rpy_rad.last());
-        rpy_rad.push(rpy);
-        max_tilt_rad = max_tilt_rad.max(problem.constraint.tilt_rad(&pose.rotation));
-        max_change = max_change.max(pose.rotation.angle_to(&problem.constraint.nominal));
-        rotations.push(pose.rotation);
-    }
-    // Δt: the move to the next sample at the modified attraction's speed (eq. 3), or at
-    // `tool_angular_speed_rad_s` where the orientation turns faster.
-    let m = &scene.modified;
-    let mut dt_s = Vec::with_capacity(q_rad.len());
-    for i in 0..q_rad.len().saturating_sub(1) {
-        let d_goal = (positions_m[i] - scene.goal_m).norm();
-        let speed = m.k_att * m.alpha * (m.alpha * d_goal).exp();
-        let linear = (positions_m[i + 1] - positions_m[i]).norm() / speed;
-        let angular = rotations[i + 1].angle_to(&rotations[i]) / problem.options.tool_angular_speed_rad_s;
-        dt_s.push(linear.max(angular).max(MIN_DT_S));
-    }
-    let last = dt_s.last().copied().unwrap_or(MIN_DT_S);
-    dt_s.push(last);
-    Ok(WholeArmPlan {
-        q_rad,
-        positions_m,
-        rpy_rad,
-        dt_s,
-        segment_clearance_m,
-        max_tilt_rad,
-        max_orientation_change_rad: max_change,
-        stats,
-    })
-}
-
-/// Smallest Δt of a sample (s).
-pub const MIN_DT_S: f64 = 1e-3;
-/// Halvings of a written segment whose tool line fails the check before the plan is refused.
-pub const REPAIR_SPLITS: usize = 3;
-
-/// Checks the written segment a -> b as the tracker moves it ([`Validity::check_segment`]) and
-/// pushes b (and the split points before it, if it had to be split) onto `out`.
-fn certify_written(
-    problem: &Problem,
-    a: &JointVector,
-    b: &JointVector,
-    splits: usize,
-    out: &mut Vec<JointVector>,
-    clearance: &mut Vec<f64>,
-) -> Result<(), Invalid> {
-    match problem.validity.check_segment(a, b) {
-        Ok(r) => {
-            out.push(*b);
-            clearance.push(r.clearance_m);
-            Ok(())
-        }
-        Err(e) if splits == 0 => Err(e),
-        Err(_) => {
-            let mid = a + 0.5 * (b - a);
-            problem.check(a, &mid)?;
-            certify_written(problem, a, &mid, splits - 1, out, clearance)?;
-            certify_written(problem, &mid, b, splits - 1, out, clearance)
-        }
-    }
 }
