@@ -84,6 +84,49 @@ fn read_settings() -> Result<Settings, String> {
         .clone()
         .try_into()
         .map_err(|_| format!("parameter controller_joint_names: {DOF} names required, got {names:?}"))?;
+    read_firmware(&mut firmware)?;
+    firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
+
+    read_driver(&mut driver)?;
+    driver.validate().map_err(|e| format!("parameter ~{e}"))?;
+
+    let initial_q = param_vector(
+        "~initial_positions",
+        paper_start_q(),
+        "start joint positions (rad, controller order); default: the paper's start pose",
+    )?;
+    let state_period_s = param_f64(
+        "~state_period",
+        STATE_PERIOD_S,
+        "period of joint_states, feedback_states and robot_status (s), in (0, 1]",
+    )?;
+    if !(state_period_s > 0.0 && state_period_s <= 1.0) {
+        return Err(format!("parameter ~state_period: {state_period_s} s must be in (0, 1]"));
+    }
+    let fault_drop_every_nth =
+        param_i32("~fault/drop_every_nth", 0, "fault injection: lose every n-th command message (0: none)")?;
+    if fault_drop_every_nth < 0 {
+        return Err(format!("parameter ~fault/drop_every_nth: {fault_drop_every_nth} must be >= 0"));
+    }
+    Ok(Settings {
+        firmware,
+        driver,
+        initial_q,
+        state_period_s,
+        auto_mode: param_bool("~auto_mode", true, "pendant in PLAY/remote (robot_status.mode AUTO), as MotoROS needs")?,
+        start_enabled: param_bool(
+            "~start_enabled",
+            false,
+            "servos on at start-up (false, as the real controller: robot_enable first)",
+        )?,
+        fault_estop: param_bool("~fault/estop", false, "fault injection: start with the e-stop pressed")?,
+        fault_alarm_code: param_i32("~fault/alarm_code", 0, "fault injection: start with this alarm raised (0: none)")?,
+        fault_drop_every_nth: fault_drop_every_nth as u32,
+    })
+}
+
+/// The emulated controller's plant and firmware parameters, into `firmware` (checked by the caller).
+fn read_firmware(firmware: &mut FirmwareConfig) -> Result<(), String> {
     let p = &mut firmware.plant;
     p.interpolation_period_s = param_f64(
         "~interpolation_period_s",
@@ -126,8 +169,11 @@ fn read_settings() -> Result<Settings, String> {
         firmware.start_tolerance_rad,
         "per joint: a stream's first point farther from the arm is refused with 3011 (rad)",
     )?;
-    firmware.validate().map_err(|e| format!("parameter ~{e}"))?;
+    Ok(())
+}
 
+/// The in-process driver's streaming and path parameters, into `driver` (checked by the caller).
+fn read_driver(driver: &mut DriverConfig) -> Result<(), String> {
     driver.path_start_delay_s = param_f64(
         "~path_start_overhead_s",
         driver.path_start_delay_s,
@@ -147,41 +193,7 @@ fn read_settings() -> Result<Settings, String> {
         driver.max_state_age_s,
         "a command is refused when the last state is older than this (s)",
     )?;
-    driver.validate().map_err(|e| format!("parameter ~{e}"))?;
-
-    let initial_q = param_vector(
-        "~initial_positions",
-        paper_start_q(),
-        "start joint positions (rad, controller order); default: the paper's start pose",
-    )?;
-    let state_period_s = param_f64(
-        "~state_period",
-        STATE_PERIOD_S,
-        "period of joint_states, feedback_states and robot_status (s), in (0, 1]",
-    )?;
-    if !(state_period_s > 0.0 && state_period_s <= 1.0) {
-        return Err(format!("parameter ~state_period: {state_period_s} s must be in (0, 1]"));
-    }
-    let fault_drop_every_nth =
-        param_i32("~fault/drop_every_nth", 0, "fault injection: lose every n-th command message (0: none)")?;
-    if fault_drop_every_nth < 0 {
-        return Err(format!("parameter ~fault/drop_every_nth: {fault_drop_every_nth} must be >= 0"));
-    }
-    Ok(Settings {
-        firmware,
-        driver,
-        initial_q,
-        state_period_s,
-        auto_mode: param_bool("~auto_mode", true, "pendant in PLAY/remote (robot_status.mode AUTO), as MotoROS needs")?,
-        start_enabled: param_bool(
-            "~start_enabled",
-            false,
-            "servos on at start-up (false, as the real controller: robot_enable first)",
-        )?,
-        fault_estop: param_bool("~fault/estop", false, "fault injection: start with the e-stop pressed")?,
-        fault_alarm_code: param_i32("~fault/alarm_code", 0, "fault injection: start with this alarm raised (0: none)")?,
-        fault_drop_every_nth: fault_drop_every_nth as u32,
-    })
+    Ok(())
 }
 
 /// The firmware, even after a panic in another thread (its state stays consistent per call).

@@ -19,6 +19,10 @@
 //! shared): median and p99 over batches of 1000 checks (each batch's mean), goal well under
 //! 1 ms (the 25 ms cycle).
 
+// A benchmark reads top to bottom as one scenario: the 80-line rule (clippy.toml) is for the
+// library, the nodes and the tools.
+#![allow(clippy::too_many_lines)]
+
 use std::hint::black_box;
 use std::sync::Arc;
 

@@ -26,6 +26,10 @@
 //!
 //! Run without `--bench` (`cargo test --benches`), every loop is cut short (a smoke test).
 
+// A benchmark reads top to bottom as one scenario: the 80-line rule (clippy.toml) is for the
+// library, the nodes and the tools.
+#![allow(clippy::too_many_lines)]
+
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};

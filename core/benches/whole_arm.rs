@@ -28,6 +28,10 @@
 //! is shared, and other engineers' builds preempt the benchmark (wall-clock medians are
 //! printed beside them). `--quick` runs 200 random scenes.
 
+// A benchmark reads top to bottom as one scenario: the 80-line rule (clippy.toml) is for the
+// library, the nodes and the tools.
+#![allow(clippy::too_many_lines)]
+
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -189,65 +189,25 @@ fn read_tracker() -> Result<TrackerConfig, String> {
     let d = TrackerConfig::default();
     let gains = read_gains(&d)?;
     let (latency, estimator) = read_latency(&d)?;
-    let singularity = SingularityRule {
-        warn: param_f64(
-            "~singularity_warn",
-            d.singularity.warn,
-            "manipulability below which the loop slows and warns",
-        )?,
-        halt: param_f64("~singularity_halt", d.singularity.halt, "manipulability below which the loop halts")?,
-        max_extra_damping: param_f64(
-            "~singularity_max_extra_damping",
-            d.singularity.max_extra_damping,
-            "DLS damping added near a singularity, at most",
-        )?,
-    };
-    singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
+    let singularity = read_singularity(&d)?;
+    let dls_refinement = param_whole(
+        "~dls_refinement",
+        d.dls_refinement,
+        0.0,
+        5.0,
+        "refinement steps of the DLS solution per cycle, in [0, 5]",
+    )?;
+    let (max_correction, start_tolerance, goal_tolerance) = read_tolerances(&d)?;
     let tracker = TrackerConfig {
         gains,
         singularity,
-        dls_refinement: param_whole(
-            "~dls_refinement",
-            d.dls_refinement,
-            0.0,
-            5.0,
-            "refinement steps of the DLS solution per cycle, in [0, 5]",
-        )?,
-        max_correction: (
-            param_f64(
-                "~max_correction_speed_m_s",
-                d.max_correction.0,
-                "largest feedback correction speed of the tool (m/s)",
-            )?,
-            param_f64(
-                "~max_correction_rate_rad_s",
-                d.max_correction.1,
-                "largest feedback correction rate of the tool orientation (rad/s)",
-            )?,
-        ),
+        dls_refinement,
+        max_correction,
         latency,
         estimator,
         estimate_every: d.estimate_every,
-        start_tolerance: (
-            param_f64(
-                "~start_tolerance_m",
-                d.start_tolerance.0,
-                "tool distance from the path's start counted as at the start (m)",
-            )?,
-            param_f64(
-                "~start_tolerance_rad",
-                d.start_tolerance.1,
-                "tool angle from the start orientation counted as at the start (rad)",
-            )?,
-        ),
-        goal_tolerance: (
-            param_f64("~goal_tolerance_m", d.goal_tolerance.0, "tool distance to the goal counted as reached (m)")?,
-            param_f64(
-                "~goal_tolerance_rad",
-                d.goal_tolerance.1,
-                "tool angle to the goal orientation counted as reached (rad)",
-            )?,
-        ),
+        start_tolerance,
+        goal_tolerance,
         settle_s: param_f64(
             "~settle_time_s",
             d.settle_s,
@@ -274,6 +234,65 @@ fn read_tracker() -> Result<TrackerConfig, String> {
         format!("parameters ~max_correction_*/~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*/~collision_halt_timeout_s: {e}")
     })?;
     Ok(tracker)
+}
+
+/// The singularity rule: `~singularity_warn`, `~singularity_halt`, `~singularity_max_extra_damping`.
+fn read_singularity(d: &TrackerConfig) -> Result<SingularityRule, String> {
+    let singularity = SingularityRule {
+        warn: param_f64(
+            "~singularity_warn",
+            d.singularity.warn,
+            "manipulability below which the loop slows and warns",
+        )?,
+        halt: param_f64("~singularity_halt", d.singularity.halt, "manipulability below which the loop halts")?,
+        max_extra_damping: param_f64(
+            "~singularity_max_extra_damping",
+            d.singularity.max_extra_damping,
+            "DLS damping added near a singularity, at most",
+        )?,
+    };
+    singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
+    Ok(singularity)
+}
+
+/// The feedback correction's limits (m/s, rad/s), the start and the goal tolerances (m, rad).
+type Tolerances = ((f64, f64), (f64, f64), (f64, f64));
+
+/// `~max_correction_*`, `~start_tolerance_*` and `~goal_tolerance_*`, in that order.
+fn read_tolerances(d: &TrackerConfig) -> Result<Tolerances, String> {
+    let max_correction = (
+        param_f64(
+            "~max_correction_speed_m_s",
+            d.max_correction.0,
+            "largest feedback correction speed of the tool (m/s)",
+        )?,
+        param_f64(
+            "~max_correction_rate_rad_s",
+            d.max_correction.1,
+            "largest feedback correction rate of the tool orientation (rad/s)",
+        )?,
+    );
+    let start_tolerance = (
+        param_f64(
+            "~start_tolerance_m",
+            d.start_tolerance.0,
+            "tool distance from the path's start counted as at the start (m)",
+        )?,
+        param_f64(
+            "~start_tolerance_rad",
+            d.start_tolerance.1,
+            "tool angle from the start orientation counted as at the start (rad)",
+        )?,
+    );
+    let goal_tolerance = (
+        param_f64("~goal_tolerance_m", d.goal_tolerance.0, "tool distance to the goal counted as reached (m)")?,
+        param_f64(
+            "~goal_tolerance_rad",
+            d.goal_tolerance.1,
+            "tool angle to the goal orientation counted as reached (rad)",
+        )?,
+    );
+    Ok((max_correction, start_tolerance, goal_tolerance))
 }
 
 /// The scene (`~scene`, in `~base_frame`) and the clearance guard's settings.

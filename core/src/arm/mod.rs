@@ -17,6 +17,7 @@
 //!   along a continuous joint path, the delay the joint speed limits add).
 
 pub mod feasibility;
+pub mod joint_rules;
 pub mod limits;
 pub mod model;
 pub mod scene;

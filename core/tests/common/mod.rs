@@ -1,4 +1,8 @@
 //! Shared helpers of the DIK integration tests: a paper-like test path and a simulated run.
+
+// A simulation run or a benchmark reads top to bottom as one scenario: the 80-line rule
+// (clippy.toml) is for the library, the nodes and the tools.
+#![allow(clippy::too_many_lines)]
 #![allow(dead_code)]
 
 use motomini_dik::arm::limits::JointLimiter;

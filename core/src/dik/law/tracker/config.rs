@@ -1,0 +1,143 @@
+//! The tracker's configuration: how it takes the delay, its gains and rules, and their checks.
+
+use super::*;
+
+/// How the command-to-motion delay is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LatencyMode {
+    /// Estimated online; `prior_s` until the first estimate.
+    Auto { prior_s: f64 },
+    /// No compensation: the loop runs on the measured state and the reference "now" (the paper).
+    Off,
+    /// A fixed delay (s).
+    Fixed(f64),
+}
+
+impl LatencyMode {
+    /// `auto`, `off`, or a number of seconds in [0, 1].
+    pub fn parse(text: &str, prior_s: f64) -> Result<LatencyMode, LatencyModeError> {
+        match text.trim() {
+            "auto" => Ok(LatencyMode::Auto { prior_s }),
+            "off" => Ok(LatencyMode::Off),
+            other => match other.parse::<f64>() {
+                Ok(v) if (0.0..=1.0).contains(&v) => Ok(LatencyMode::Fixed(v)),
+                _ => Err(LatencyModeError { text: other.to_string() }),
+            },
+        }
+    }
+}
+
+/// A latency setting [`LatencyMode::parse`] does not know (the text as given, trimmed).
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[error("`{text}`: expected `auto`, `off` or a delay in seconds in [0, 1]")]
+pub struct LatencyModeError {
+    pub text: String,
+}
+
+/// A tracker setting [`TrackerConfig::validate`] refuses.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum TrackerConfigError {
+    #[error(transparent)]
+    Gains(#[from] GainsError),
+    #[error(transparent)]
+    Singularity(#[from] SingularityRuleError),
+    #[error(transparent)]
+    Estimator(#[from] EstimatorConfigError),
+    /// The latency prior or fixed delay (s) is outside [0, `max_s`] (the estimator's largest
+    /// delay, at least 1 s).
+    #[error("latency {prior_s} s out of range [0, {max_s}] s")]
+    Latency { prior_s: f64, max_s: f64 },
+    /// A tolerance, cap, timeout or count is not > 0, or the settle time is not >= 0.
+    #[error("tolerances, caps and timeouts must be > 0 (settle time >= 0)")]
+    NotPositive,
+}
+
+/// Everything the loop needs besides the chain and the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerConfig {
+    pub gains: Gains,
+    pub singularity: SingularityRule,
+    /// Iterative-refinement steps of the DLS solve (see `law::dls_refined`). Default 4: near the
+    /// MotoMINI's wrist singularity (B ~ π/2), where the paper path passes with σ_min
+    /// 0.011-0.05, 2 steps deliver only ~60 % of the commanded speed along the weak direction
+    /// (σ = 0.03, k = 0.05) and the arm fell 0.9 mm behind there on the mock's plant; 4 steps
+    /// deliver ~79 % (0.43 mm), at the price of a looser bound `|q_dot| <= 5 |v| / 2k`.
+    pub dls_refinement: usize,
+    /// Cap on the feedback part K e: (m/s, rad/s).
+    pub max_correction: (f64, f64),
+    pub latency: LatencyMode,
+    pub estimator: EstimatorConfig,
+    /// Re-estimate the delay every this many cycles.
+    pub estimate_every: usize,
+    /// The reference clock starts when the arm is this close to the start (m, rad).
+    pub start_tolerance: (f64, f64),
+    /// Goal reached: within (m, rad) ...
+    pub goal_tolerance: (f64, f64),
+    /// ... for this long (s).
+    pub settle_s: f64,
+    /// Fault if the goal is not settled this long after the planned arrival (s).
+    pub goal_timeout_s: f64,
+    /// Fault if the arm is this far (rad, any joint) from what it was commanded d ago for
+    /// `deviation_cycles` cycles in a row: the driver is not executing the stream.
+    pub max_deviation_rad: f64,
+    pub deviation_cycles: usize,
+    /// With a clearance guard ([`Tracker::set_guard`]): stop (an error,
+    /// [`TrackerError::Collision`]) once it has held the arm this long (s).
+    pub collision_halt_timeout_s: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            gains: crate::dik::law::task::Preset::Fast.gains(),
+            singularity: SingularityRule::default(),
+            dls_refinement: 4,
+            max_correction: (0.1, 0.5),
+            latency: LatencyMode::Auto { prior_s: 0.2 },
+            estimator: EstimatorConfig::default(),
+            estimate_every: 4,
+            start_tolerance: (0.001, 0.01),
+            goal_tolerance: (0.0002, 0.002),
+            settle_s: 0.5,
+            goal_timeout_s: 10.0,
+            max_deviation_rad: 0.05,
+            deviation_cycles: 10,
+            collision_halt_timeout_s: 5.0,
+        }
+    }
+}
+
+impl TrackerConfig {
+    /// Checks every value (what [`Tracker::new`] checks), without a reference: the node calls it
+    /// at start-up, before it touches the robot.
+    pub fn validate(&self) -> Result<(), TrackerConfigError> {
+        self.gains.validate()?;
+        self.singularity.validate()?;
+        self.estimator.validate()?;
+        if let LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) = self.latency {
+            let max_s = self.estimator.max_delay_s.max(1.0);
+            if !(0.0..=max_s).contains(&prior_s) {
+                return Err(TrackerConfigError::Latency { prior_s, max_s });
+            }
+        }
+        let positive = [
+            self.max_correction.0,
+            self.max_correction.1,
+            self.start_tolerance.0,
+            self.start_tolerance.1,
+            self.goal_tolerance.0,
+            self.goal_tolerance.1,
+            self.goal_timeout_s,
+            self.collision_halt_timeout_s,
+        ];
+        if !positive.iter().all(|v| v.is_finite() && *v > 0.0)
+            || !(self.settle_s >= 0.0 && self.settle_s.is_finite())
+            || self.estimate_every == 0
+            || !(self.max_deviation_rad > 0.0)
+            || self.deviation_cycles == 0
+        {
+            return Err(TrackerConfigError::NotPositive);
+        }
+        Ok(())
+    }
+}
