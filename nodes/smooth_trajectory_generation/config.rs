@@ -15,6 +15,7 @@ use motomini_dik::dik::guard::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::law::latency::EstimatorConfig;
+use motomini_dik::dik::law::tracker::TrackerConfigError;
 use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::modes::session::{OnFault, SessionConfig};
 use motomini_dik::dik::{Gains, LatencyMode, Preset, TrackerConfig};
@@ -153,13 +154,10 @@ fn read_gains(d: &TrackerConfig) -> Result<Gains, String> {
             "true: v_d + K e; false: the paper's eq. 23 (K e only)",
         )?,
     };
-    gains.validate().map_err(|e| {
-        format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)")
-    })?;
     Ok(gains)
 }
 
-/// The latency compensation and its estimator; the prior checked by the tracker's rule.
+/// The latency compensation and its estimator (checked with the rest, [`read_tracker`]).
 fn read_latency(d: &TrackerConfig) -> Result<(LatencyMode, EstimatorConfig), String> {
     let default_prior_s = match d.latency {
         LatencyMode::Auto { prior_s } | LatencyMode::Fixed(prior_s) => prior_s,
@@ -177,11 +175,6 @@ fn read_latency(d: &TrackerConfig) -> Result<(LatencyMode, EstimatorConfig), Str
         window_s: param_f64("~latency_window_s", d.estimator.window_s, "history the delay is estimated over (s)")?,
         ..EstimatorConfig::default()
     };
-    estimator.validate().map_err(|e| format!("parameters ~latency_max_s/~latency_window_s: {e}"))?;
-    // The prior against the estimator's range: the tracker's rule, the other values at theirs.
-    TrackerConfig { latency, estimator, ..d.clone() }
-        .validate()
-        .map_err(|e| format!("parameter ~latency_prior_s: {prior_s} s refused ({e})"))?;
     Ok((latency, estimator))
 }
 
@@ -230,10 +223,24 @@ fn read_tracker() -> Result<TrackerConfig, String> {
             "fault when the clearance guard holds the arm this long (s)",
         )?,
     };
-    tracker.validate().map_err(|e| {
-        format!("parameters ~max_correction_*/~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*/~collision_halt_timeout_s: {e}")
-    })?;
+    tracker.validate().map_err(|e| refused_parameters(&e))?;
     Ok(tracker)
+}
+
+/// The tracker's one check ([`TrackerConfig::validate`]) of what the parameters gave, its
+/// refusal said with the parameters it came from.
+fn refused_parameters(e: &TrackerConfigError) -> String {
+    match e {
+        TrackerConfigError::Gains(_) => {
+            format!("parameters ~preset/~gain/~damping: {e} (with ~preset: custom set both ~gain and ~damping)")
+        }
+        TrackerConfigError::Singularity(_) => format!("parameters ~singularity_*: {e}"),
+        TrackerConfigError::Estimator(_) => format!("parameters ~latency_max_s/~latency_window_s: {e}"),
+        TrackerConfigError::Latency { prior_s, .. } => format!("parameter ~latency_prior_s: {prior_s} s refused ({e})"),
+        _ => format!(
+            "parameters ~max_correction_*/~start_tolerance_*/~goal_tolerance_*/~settle_time_s/~goal_timeout_s/~max_*/~collision_halt_timeout_s: {e}"
+        ),
+    }
 }
 
 /// The singularity rule: `~singularity_warn`, `~singularity_halt`, `~singularity_max_extra_damping`.
@@ -251,7 +258,6 @@ fn read_singularity(d: &TrackerConfig) -> Result<SingularityRule, String> {
             "DLS damping added near a singularity, at most",
         )?,
     };
-    singularity.validate().map_err(|e| format!("parameters ~singularity_*: {e}"))?;
     Ok(singularity)
 }
 
