@@ -6,8 +6,8 @@
 //! solve written here, swept densely along the reference (every 25 ms sample split in
 //! `SWEEP_SPLIT` pieces, each solved from the previous solution: a continuous joint path),
 //! inside the URDF limits less the loop's margin (pieces whose joints change more than 0.25 rad
-//! halved again). A data file is feasible for the oracle when every piece converges inside
-//! those limits and the smallest singular value of k's Jacobian (nalgebra's SVD) stays at or
+//! halved again). A data file is feasible for the oracle when every piece converges, every
+//! sample's solution (what the node commands) lies inside those limits, and the smallest singular value of k's Jacobian (nalgebra's SVD) stays at or
 //! above the loop's halt threshold (0.004) along the sweep.
 //!
 //! Property: `feasibility::preflight` lets the node move (`may_move`) exactly for the files the
@@ -20,6 +20,9 @@
 //! can hold the law at that limit (the whole joint velocity is scaled, so the other joints
 //! cannot make up for it); `the_generator_gives_both_feasible_and_infeasible_files` prints how
 //! often.
+//! The pieces between two samples are solved without the limits: the arm is commanded at the
+//! samples only and the controller interpolates the joint commands between them, so the IK
+//! solutions of the poses in between are never commanded.
 //! Cases where the oracle's verdict changes with the limits moved by ±1 mrad, or whose smallest
 //! singular value is within 25 % of the halt threshold, are borderline and discarded.
 
@@ -95,10 +98,13 @@ impl Oracle {
         (Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z), Matrix6::from_fn(|a, b| j[(a, b)]))
     }
 
-    /// Levenberg-Marquardt from `q`, projected into the limits; Some(solution) on convergence.
-    fn solve(&self, q: &[f64; 6], p_base_link: &Vector3<f64>, r: &Rotation3<f64>) -> Option<[f64; 6]> {
+    /// Levenberg-Marquardt from `q`, projected into the limits when `commanded` (a sample), free
+    /// between samples; Some(solution) on convergence.
+    fn solve(&self, q: &[f64; 6], p_base_link: &Vector3<f64>, r: &Rotation3<f64>, commanded: bool) -> Option<[f64; 6]> {
         let mut q = *q;
-        self.clamp(&mut q);
+        if commanded {
+            self.clamp(&mut q);
+        }
         let (mut e, mut j) = self.error(&q, p_base_link, r);
         let mut lambda = 1e-3;
         for _ in 0..400 {
@@ -118,7 +124,9 @@ impl Oracle {
             for i in 0..6 {
                 trial[i] += dq[i].clamp(-0.3, 0.3);
             }
-            self.clamp(&mut trial);
+            if commanded {
+                self.clamp(&mut trial);
+            }
             let (e2, j2) = self.error(&trial, p_base_link, r);
             if e2.norm() < e.norm() {
                 q = trial;
@@ -144,8 +152,9 @@ impl Oracle {
         b: &Vector3<f64>,
         r: &Rotation3<f64>,
         depth: u32,
+        commanded: bool,
     ) -> Option<[f64; 6]> {
-        if let Some(next) = self.solve(q, b, r) {
+        if let Some(next) = self.solve(q, b, r, commanded) {
             if (0..6).all(|i| (next[i] - q[i]).abs() <= 0.25) {
                 return Some(next);
             }
@@ -154,8 +163,8 @@ impl Oracle {
             return None;
         }
         let mid = (a + b) * 0.5;
-        let q_mid = self.follow(q, a, &mid, r, depth + 1)?;
-        self.follow(&q_mid, &mid, b, r, depth + 1)
+        let q_mid = self.follow(q, a, &mid, r, depth + 1, false)?;
+        self.follow(&q_mid, &mid, b, r, depth + 1, commanded)
     }
 
     /// The dense continuous sweep along the reference's samples.
@@ -170,13 +179,13 @@ impl Oracle {
         let r = tool_down_rotation();
         let up = Vector3::new(0.0, 0.0, BASE_IN_BASE_LINK_Z_M);
         let samples = reference.samples();
-        let Some(mut q) = self.solve(q0, &(samples[0].position_m + up), &r) else { return false };
+        let Some(mut q) = self.solve(q0, &(samples[0].position_m + up), &r, true) else { return false };
         for w in samples.windows(2) {
             for s in 1..=SWEEP_SPLIT {
                 let a =
                     w[0].position_m + (w[1].position_m - w[0].position_m) * ((s - 1) as f64 / SWEEP_SPLIT as f64) + up;
                 let b = w[0].position_m + (w[1].position_m - w[0].position_m) * (s as f64 / SWEEP_SPLIT as f64) + up;
-                let Some(next) = self.follow(&q, &a, &b, &r, 0) else { return false };
+                let Some(next) = self.follow(&q, &a, &b, &r, 0, s == SWEEP_SPLIT) else { return false };
                 q = next;
             }
         }
@@ -265,6 +274,17 @@ proptest! {
     #[test]
     fn the_pass_accepts_exactly_what_a_dense_independent_ik_sweep_can_follow(text in data_file()) {
         property(&text)?;
+    }
+}
+
+/// Found by the search: a fast move whose IK between two samples runs 1-5 mrad into the
+/// margin while every sample stays out of it. The node commands the samples only, so it moves.
+#[test]
+fn a_path_whose_ik_between_samples_enters_the_margin_is_judged_at_the_samples() {
+    let text = "# random\n0.207 0.1 0.015 0.4\n0.0406 0.2832 0.0853 0.370\n0.1755 -0.0924 -0.1076 0.100\n";
+    match property(text) {
+        Ok(_) | Err(TestCaseError::Reject(_)) => {}
+        Err(e) => panic!("{e}"),
     }
 }
 

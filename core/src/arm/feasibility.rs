@@ -243,14 +243,25 @@ impl Solver<'_> {
         self.rules.check_range(q).is_ok()
     }
 
-    /// From `q_from` (a solution at `a`) continuously to `b`: the solution at `b`.
+    /// From `q_from` (a solution at `a`) continuously to `b`: the solution at `b`. The joint
+    /// ranges are checked where the arm is commanded (`commanded`: `b` is a sample), not at the
+    /// halfway poses of a bisection: between two samples the controller interpolates the joint
+    /// commands, so the arm passes through neither the IK solutions of those poses nor anything
+    /// outside the box of two in-range samples.
     // The failure carries the IK's diagnosis (its best configuration and residuals) to
     // `diagnose`; it is built once per refused path, never on the accepted samples' path.
     #[allow(clippy::result_large_err)]
-    fn continue_to(&self, q_from: &JointVector, a: &Pose, b: &Pose, depth: usize) -> Result<JointVector, StepFailure> {
+    fn continue_to(
+        &self,
+        q_from: &JointVector,
+        a: &Pose,
+        b: &Pose,
+        depth: usize,
+        commanded: bool,
+    ) -> Result<JointVector, StepFailure> {
         let failure = match ik(self.chain, b, q_from, &self.local) {
             Ok(s) if (s.q_rad - q_from).amax() <= self.options.max_joint_step_rad => {
-                if !self.in_range(&s.q_rad) {
+                if commanded && !self.in_range(&s.q_rad) {
                     return Err(StepFailure::Margin { q: s.q_rad });
                 }
                 if let Err(Invalid::Singular { sigma, .. }) = self.rules.check_kinematics(self.chain, &s.q_rad, None) {
@@ -265,8 +276,8 @@ impl Solver<'_> {
             return Err(failure);
         }
         let mid = midpoint(a, b);
-        let q_mid = self.continue_to(q_from, a, &mid, depth + 1)?;
-        self.continue_to(&q_mid, &mid, b, depth + 1)
+        let q_mid = self.continue_to(q_from, a, &mid, depth + 1, false)?;
+        self.continue_to(&q_mid, &mid, b, depth + 1, commanded)
     }
 
     /// The problem behind a failed step.
@@ -433,7 +444,7 @@ impl Walk<'_> {
     fn first_joints(&self, q_arm_rad: &JointVector, first: &Pose) -> Result<JointVector, Infeasible> {
         let solver = &self.solver;
         let margin = self.limiter.margin_rad();
-        match solver.continue_to(q_arm_rad, first, first, solver.options.max_bisections) {
+        match solver.continue_to(q_arm_rad, first, first, solver.options.max_bisections, true) {
             Ok(q) => Ok(q),
             Err(_) => match ik(self.chain, first, q_arm_rad, &solver.options.ik) {
                 Ok(s) if solver.in_range(&s.q_rad) => Ok(s.q_rad),
@@ -458,7 +469,7 @@ impl Walk<'_> {
     ) -> Result<JointVector, Infeasible> {
         let solver = &self.solver;
         let q = solver
-            .continue_to(q_prev, a, b, 0)
+            .continue_to(q_prev, a, b, 0, true)
             .map_err(|f| self.refuse(k, solver.diagnose(f, b, self.limiter.margin_rad())))?;
         let det = self.chain.jacobian(&q).determinant();
         if solver.options.singularity_halt > 0.0 && det * *det_prev < 0.0 {
