@@ -19,7 +19,10 @@
 //! and never leaves ([`Problem`]). The refusal names the sample's data-file line
 //! ([`crate::reference::SampleSource`]), its time and the joint. The joint ranges and the σ
 //! threshold are [`super::validity::JointRules::tracker`]'s: the one definition of what the
-//! arm can do, which the whole-arm planner keeps too (padded).
+//! arm can do, which the whole-arm planner keeps too (padded). The joint ranges hold at the
+//! samples, where the arm is commanded; the halfway poses of a bisection only keep the path
+//! continuous (between two samples the controller interpolates the joint commands, inside the
+//! box of the two).
 //!
 //! Timing (a warning, not a refusal: the loop's velocity scaling keeps the limits,
 //! [`super::limits`]): a step of Δt = `period` between samples k-1 and k needs joint speeds
