@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use motomini_dik::arm::feasibility::{check, FeasibilityOptions};
+use motomini_dik::arm::feasibility::{check, ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{tool_down_rotation, Chain};
@@ -114,7 +114,8 @@ fn allow_infeasible_writes_the_path_with_a_warning_in_its_header() {
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let q0 = motomini_dik::robot::paper_start_q();
     let e =
-        check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap_err();
+        check(&ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter), &r, &q0, &FeasibilityOptions::default())
+            .unwrap_err();
     assert_eq!(e.line(), Some(8), "{e}");
     assert!(e.time_s < 1.0, "refused at {} s, not after the motion", e.time_s);
 }
@@ -136,7 +137,8 @@ fn a_written_path_passes_the_pass_the_node_runs_and_its_lines_are_the_files() {
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let q0 = motomini_dik::robot::paper_start_q();
-    check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q0, &FeasibilityOptions::default()).unwrap();
+    check(&ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter), &r, &q0, &FeasibilityOptions::default())
+        .unwrap();
 }
 
 #[test]

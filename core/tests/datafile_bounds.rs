@@ -2,7 +2,7 @@
 //! before anything else looks at it, and the refusal of a point out of the arm's reach gives
 //! the refused sample's true distance (not the distance of a midpoint of the pass's bisection).
 
-use motomini_dik::arm::feasibility::{check, FeasibilityOptions, Problem};
+use motomini_dik::arm::feasibility::{check, ArmSetup, FeasibilityOptions, Problem};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{tool_down_rotation, Chain, JointVector};
@@ -26,7 +26,9 @@ fn a_z_of_1e9_is_refused_with_the_samples_true_distance() {
     let n = datafile::parse_numbered(text, "z.txt").unwrap();
     let r = Reference::from_path(&n.points, 0.025).unwrap().with_source_lines(&n.lines).unwrap();
     let q = JointVector::from_column_slice(&MOCK_START);
-    let e = check(&chain, &r, tool_down_rotation().matrix(), &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
+    let e =
+        check(&ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter), &r, &q, &FeasibilityOptions::default())
+            .unwrap_err();
     let text = e.to_string();
     println!("{text}");
     let (centre, reach) = chain.reach_bound();

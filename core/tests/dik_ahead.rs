@@ -6,6 +6,7 @@
 mod common;
 
 use common::*;
+use motomini_dik::arm::feasibility::ArmSetup;
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::dik::law::tracker::ONSET_RAD;
 use motomini_dik::dik::modes::ahead::{joint_trajectory, AheadError, AheadTrajectory};
@@ -25,10 +26,8 @@ fn paper(q0: &JointVector) -> (Chain, Reference, Result<AheadTrajectory, AheadEr
     let reference = Reference::from_path(&paper_path(), PERIOD_S).unwrap();
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let t = joint_trajectory(
-        &chain,
+        &ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter),
         &reference,
-        tool_down_rotation().matrix(),
-        &limiter,
         &TrackerConfig::default(),
         q0,
         PERIOD_S,
@@ -143,10 +142,8 @@ fn an_unreachable_goal_is_an_error_not_a_trajectory() {
     let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
     let config = TrackerConfig { goal_timeout_s: 2.0, ..TrackerConfig::default() };
     let e = joint_trajectory(
-        &chain,
+        &ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter),
         &reference,
-        tool_down_rotation().matrix(),
-        &limiter,
         &config,
         &paper_start_q(),
         PERIOD_S,
@@ -178,8 +175,14 @@ fn allocations_do_not_grow_with_the_steps() {
     let config = TrackerConfig::default();
     let setup = allocations() - before;
     let before = allocations();
-    let t =
-        joint_trajectory(&chain, &reference, tool_down_rotation().matrix(), &limiter, &config, &q0, PERIOD_S).unwrap();
+    let t = joint_trajectory(
+        &ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter),
+        &reference,
+        &config,
+        &q0,
+        PERIOD_S,
+    )
+    .unwrap();
     let ahead = allocations() - before;
     println!("setup {setup} allocations; joint_trajectory {ahead} allocations for {} points", t.samples.len());
     assert!(t.samples.len() > 300);

@@ -8,7 +8,7 @@ mod common;
 use std::f64::consts::PI;
 
 use common::*;
-use motomini_dik::arm::feasibility::{check, preflight, FeasibilityOptions, Preflight};
+use motomini_dik::arm::feasibility::{check, preflight, ArmSetup, FeasibilityOptions, Preflight};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::modes::ahead::joint_trajectory;
@@ -132,7 +132,8 @@ fn feasibility_checks_every_samples_orientation_and_names_the_line() {
     let text = datafile::format(&path, &["tilting".into()]);
     let n = datafile::parse_numbered(&text, "tilting.txt").unwrap();
     let r = Reference::from_path(&n.points, PERIOD_S).unwrap().with_source_lines(&n.lines).unwrap();
-    let f = check(&chain, &r, &rd, &limiter, &q0, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q0, &FeasibilityOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
     // Each solution has the sample's own orientation.
     let worst = f
         .q_rad
@@ -149,7 +150,7 @@ fn feasibility_checks_every_samples_orientation_and_names_the_line() {
     let n = datafile::parse_numbered(&text, "tool_up.txt").unwrap();
     assert_eq!(n.lines[5], 7, "one header line");
     let r = Reference::from_path(&n.points, PERIOD_S).unwrap().with_source_lines(&n.lines).unwrap();
-    let e = check(&chain, &r, &rd, &limiter, &q0, &FeasibilityOptions::default()).unwrap_err();
+    let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q0, &FeasibilityOptions::default()).unwrap_err();
     let message = e.to_string();
     println!("{message}");
     assert_eq!(e.line(), Some(7), "{message}");
@@ -159,10 +160,8 @@ fn feasibility_checks_every_samples_orientation_and_names_the_line() {
     // The positions alone (tool held down) are fine: it is the orientation that is refused.
     let held: Vec<PathPoint> = bad.iter().map(|p| PathPoint { rpy_rad: None, ..p.clone() }).collect();
     check(
-        &chain,
+        &ArmSetup::new(&chain, &rd, &limiter),
         &Reference::from_path(&held, PERIOD_S).unwrap(),
-        &rd,
-        &limiter,
         &q_at(&held[0].position_m),
         &FeasibilityOptions::default(),
     )
@@ -181,20 +180,20 @@ fn a_turn_in_place_is_a_motion_not_a_degenerate_path() {
     let r = Reference::from_path(&turn, PERIOD_S).unwrap();
     assert_eq!(r.path_length_m(), 0.0);
     let q0 = q_at(&p);
-    match preflight(&chain, &r, &rd, &limiter, &q0, 0.001, 0.01, &FeasibilityOptions::default()) {
+    match preflight(&ArmSetup::new(&chain, &rd, &limiter), &r, &q0, 0.001, 0.01, &FeasibilityOptions::default()) {
         Preflight::Go(f) => assert_eq!(f.q_rad.len(), r.samples().len()),
         other => panic!("{other:?}"),
     }
     // A single point with its orientation: degenerate, judged against that orientation.
     let one = [PathPoint { position_m: p, rpy_rad: Some(Vector3::new(PI, 0.0, 0.5)), dt_s: 0.1 }];
     let r = Reference::from_path(&one, PERIOD_S).unwrap();
-    match preflight(&chain, &r, &rd, &limiter, &q0, 0.001, 0.01, &FeasibilityOptions::default()) {
+    match preflight(&ArmSetup::new(&chain, &rd, &limiter), &r, &q0, 0.001, 0.01, &FeasibilityOptions::default()) {
         Preflight::DegenerateElsewhere { angle_rad, .. } => assert!((angle_rad - 0.5).abs() < 1e-6, "{angle_rad}"),
         other => panic!("{other:?}"),
     }
     let q_turned = q_at_pose(&p, &rotation(&one[0]));
     assert!(matches!(
-        preflight(&chain, &r, &rd, &limiter, &q_turned, 0.001, 0.01, &FeasibilityOptions::default()),
+        preflight(&ArmSetup::new(&chain, &rd, &limiter), &r, &q_turned, 0.001, 0.01, &FeasibilityOptions::default()),
         Preflight::AlreadyAtGoal { .. }
     ));
 }
@@ -206,10 +205,8 @@ fn the_trajectory_computed_ahead_follows_the_orientation() {
     let reference = Reference::from_path(&path, PERIOD_S).unwrap();
     let q0 = q_at_pose(&path[0].position_m, &rotation(&path[0]));
     let t = joint_trajectory(
-        &chain,
+        &ArmSetup::new(&chain, tool_down_rotation().matrix(), &limiter),
         &reference,
-        tool_down_rotation().matrix(),
-        &limiter,
         &TrackerConfig::default(),
         &q0,
         PERIOD_S,

@@ -6,7 +6,7 @@
 //! unreachable line is refused naming it; a path faster than the joints is re-timed; an unusable obstacles
 //! input is refused as a collision stop.
 
-use motomini_dik::arm::feasibility::FeasibilityOptions;
+use motomini_dik::arm::feasibility::{ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
@@ -45,12 +45,10 @@ fn case(path: &str) -> Case {
 impl Case {
     fn input(&self, q_arm_rad: JointVector, on_path_collision: OnPathCollision) -> Input<'_> {
         Input {
-            chain: &self.chain,
+            arm: ArmSetup::new(&self.chain, &self.rd, &self.limiter),
             reference: &self.reference,
             points: &self.points,
             lines: &self.lines,
-            rotation_desired: &self.rd,
-            limiter: &self.limiter,
             q_arm_rad,
             degenerate_path_m: 0.001,
             orientation_tolerance_rad: 0.01,

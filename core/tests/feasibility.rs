@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use motomini_dik::arm::feasibility::{check, FeasibilityOptions, Problem};
+use motomini_dik::arm::feasibility::{check, ArmSetup, FeasibilityOptions, Problem};
 use motomini_dik::datafile;
 use motomini_dik::reference::Reference;
 
@@ -29,7 +29,7 @@ fn the_paper_paths_pass_and_the_pass_is_fast() {
         let file = format!("{}/../config/{name}", env!("CARGO_MANIFEST_DIR"));
         let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
         let started = Instant::now();
-        let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default())
+        let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let elapsed = started.elapsed();
         println!(
@@ -57,7 +57,7 @@ fn an_out_of_reach_point_mid_path_is_refused_naming_line_time_and_joint() {
     lines[60] = "0.6 0 0.1 0.08".into();
     let text = lines.join("\n");
     let r = reference_of_text(&text, "modified.txt");
-    let e = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
+    let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap_err();
     let message = e.to_string();
     println!("refused: {message}");
     assert_eq!(e.line(), Some(61), "{message}");
@@ -77,7 +77,7 @@ fn an_out_of_reach_point_mid_path_is_refused_naming_line_time_and_joint() {
 fn a_goal_beyond_any_reach_is_refused_at_the_first_sample_out_of_reach() {
     let (chain, limiter, rd, q) = setup();
     let r = reference_of_text("0.207 0.1 0.015 1.0\n2 2 2 0.1\n", "far.txt");
-    let e = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
+    let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap_err();
     println!("refused: {e}");
     assert_eq!(e.line(), Some(2));
     assert!(e.time_s < 1.0, "refused at the first sample out of reach, not at the goal: {e}");
@@ -87,7 +87,7 @@ fn a_goal_beyond_any_reach_is_refused_at_the_first_sample_out_of_reach() {
 fn a_one_point_path_passes() {
     let (chain, limiter, rd, q) = setup();
     let r = reference_of_text("0.207 0.1 0.015 0.5\n", "one.txt");
-    let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap();
+    let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap();
     assert_eq!(f.q_rad.len(), 1);
     assert_eq!(r.path_length_m(), 0.0);
 }
@@ -98,12 +98,12 @@ fn a_wrist_flip_between_samples_is_a_branch_flip() {
     let r = reference_of_text("0.207 0.1 0.015 0.5\n0.2 0.1 0.015 0.1\n", "p.txt");
     // A continuity bound below the normal step, no bisection: every step is a "jump".
     let options = FeasibilityOptions { max_joint_step_rad: 1e-4, max_bisections: 0, ..FeasibilityOptions::default() };
-    let e = check(&chain, &r, &rd, &limiter, &q, &options).unwrap_err();
+    let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &options).unwrap_err();
     assert!(matches!(e.problem, Problem::BranchFlip { .. }), "{e}");
     assert!(e.to_string().contains("not a continuous joint path"), "{e}");
     // With bisection the same path is continuous.
     let options = FeasibilityOptions { max_joint_step_rad: 1e-3, ..FeasibilityOptions::default() };
-    check(&chain, &r, &rd, &limiter, &q, &options).unwrap();
+    check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &options).unwrap();
 }
 
 #[test]
@@ -111,17 +111,15 @@ fn a_path_through_the_wrist_singularity_is_refused_as_one() {
     let (chain, limiter, rd, q) = setup();
     // Down in front of the arm: joint_5_b passes pi/2 (joints 4 and 6 aligned).
     let r = reference_of_text("0.207 0.1 0.015 0.4\n0.1294 0.0 -0.1179 0.1\n", "wrist.txt");
-    let e = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
+    let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap_err();
     println!("refused: {e}");
     assert!(matches!(e.problem, Problem::Singular { .. }), "{e}");
     assert_eq!(e.line(), Some(2));
     assert!(e.to_string().contains("`joint_4_r`") && e.to_string().contains("`joint_6_t`"), "{e}");
     // With the singularity check off (~singularity_halt 0 is refused by the node) it is reachable.
     check(
-        &chain,
+        &ArmSetup::new(&chain, &rd, &limiter),
         &r,
-        &rd,
-        &limiter,
         &q,
         &FeasibilityOptions { singularity_halt: 0.0, ..FeasibilityOptions::default() },
     )
@@ -134,9 +132,13 @@ fn the_projects_test_data_files_pass() {
     for name in ["test/data/short_path.txt", "test/data/refuse_one_point.txt", "test/data/refuse_tiny_path.txt"] {
         let file = format!("{}/../{name}", env!("CARGO_MANIFEST_DIR"));
         let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
-        check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     let file = format!("{}/../test/data/refuse_reach_path.txt", env!("CARGO_MANIFEST_DIR"));
     let r = reference_of_text(&std::fs::read_to_string(&file).unwrap(), &file);
-    assert_eq!(check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err().line(), Some(61));
+    assert_eq!(
+        check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap_err().line(),
+        Some(61)
+    );
 }

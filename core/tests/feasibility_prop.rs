@@ -26,7 +26,7 @@
 //! Cases where the oracle's verdict changes with the limits moved by ±1 mrad, or whose smallest
 //! singular value is within 25 % of the halt threshold, are borderline and discarded.
 
-use motomini_dik::arm::feasibility::{preflight, FeasibilityOptions, Preflight};
+use motomini_dik::arm::feasibility::{preflight, ArmSetup, FeasibilityOptions, Preflight};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile;
 use motomini_dik::dik::modes::ahead::joint_trajectory;
@@ -234,7 +234,8 @@ fn property(text: &str) -> Result<Verdict, TestCaseError> {
     if (0.8 * SINGULARITY_HALT..1.25 * SINGULARITY_HALT).contains(&sigma) {
         return Err(TestCaseError::reject("borderline: near the singularity threshold"));
     }
-    let decision = preflight(&chain, &reference, &rd, &limiter, &q0, 0.001, 0.01, &FeasibilityOptions::default());
+    let decision =
+        preflight(&ArmSetup::new(&chain, &rd, &limiter), &reference, &q0, 0.001, 0.01, &FeasibilityOptions::default());
     match &decision {
         Preflight::Refuse(e) => {
             prop_assert!(!strict, "refused, but the oracle follows it: {e}\n{text}");
@@ -248,7 +249,7 @@ fn property(text: &str) -> Result<Verdict, TestCaseError> {
             prop_assert!(decision.may_move());
             // What trajectory mode would send: the DIK computed ahead reaches the goal.
             let config = TrackerConfig::default();
-            let ahead = match joint_trajectory(&chain, &reference, &rd, &limiter, &config, &q0, 0.025) {
+            let ahead = match joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &config, &q0, 0.025) {
                 Ok(a) => a,
                 Err(e) => {
                     let e = e.to_string();

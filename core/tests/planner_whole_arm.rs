@@ -7,7 +7,7 @@
 //! in `urdf/motomini.urdf`), with its own segment-to-point distance, and samples every
 //! segment of a joint path every 0.1 mrad of joint motion (largest joint).
 
-use motomini_dik::arm::feasibility::{self, FeasibilityOptions};
+use motomini_dik::arm::feasibility::{self, ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::model::{configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
 use motomini_dik::arm::scene::Scene;
@@ -130,10 +130,8 @@ fn check_plan(scene: &Scene, plan: &WholeArmPlan) {
     let points = plan.path_points();
     let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).unwrap();
     if let Err(e) = feasibility::check(
-        &chain,
+        &ArmSetup::new(&chain, nominal.matrix(), &limiter),
         &reference,
-        nominal.matrix(),
-        &limiter,
         &plan.q_rad[0],
         &FeasibilityOptions::default(),
     ) {

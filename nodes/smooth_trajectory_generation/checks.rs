@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use motomini_dik::arm::feasibility::FeasibilityOptions;
+use motomini_dik::arm::feasibility::{ArmSetup, FeasibilityOptions};
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::checks::preflight::{self, Clearance, Go, Input, Refusal, Verdict};
 use motomini_dik::dik::guard::Guard;
@@ -37,12 +37,10 @@ impl Node {
         let p = &self.params;
         let q_arm_rad = self.shared.lock().unwrap().feedback.joint.map(|j| j.q).ok_or("no joint_states")?;
         let input = Input {
-            chain: &self.chain,
+            arm: ArmSetup::new(&self.chain, &self.rd, &self.limiter),
             reference: &reference,
             points: &path.0,
             lines: &path.1,
-            rotation_desired: &self.rd,
-            limiter: &self.limiter,
             q_arm_rad,
             degenerate_path_m: p.degenerate_path_m,
             orientation_tolerance_rad: p.tracker.start_tolerance.1,

@@ -40,7 +40,7 @@ use clap::{CommandFactory, Parser, ValueEnum};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use motomini_dik::arm::feasibility::{check, FeasibilityOptions};
+use motomini_dik::arm::feasibility::{check, ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::scene::{Scene, ToolYaw};
 use motomini_dik::arm::validity::REFERENCE_PERIOD_S;
@@ -217,8 +217,8 @@ fn feasibility(
     // The trajectory node's defaults (velocity fraction, joint-limit margin).
     let limiter = JointLimiter::with_defaults(&chain).map_err(|e| format!("joint limits: {e}"))?;
     let started = Instant::now();
-    let f =
-        check(&chain, &reference, &rd, &limiter, q_start, &FeasibilityOptions::default()).map_err(|e| e.to_string())?;
+    let f = check(&ArmSetup::new(&chain, &rd, &limiter), &reference, q_start, &FeasibilityOptions::default())
+        .map_err(|e| e.to_string())?;
     let line = format!(
         "feasibility: all {} samples ({} s apart) reachable with the tool orientation inside the joint limits on a continuous joint path clear of singularities (largest joint step {:.4} rad; {:.1} ms)",
         reference.samples().len(),

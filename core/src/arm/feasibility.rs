@@ -37,6 +37,26 @@ use super::validity::{lost_direction_joints, Invalid, JointRules};
 use crate::kinematics::{ik, rotation_vector, Chain, IkError, IkOptions, JointVector, Pose, DOF};
 use crate::reference::{Reference, SampleSource};
 
+/// The arm a reference is checked or followed on, as the loop sees it: what [`check`],
+/// [`preflight`], the re-timing and the trajectory computed ahead all take.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmSetup<'a> {
+    /// The kinematic chain (URDF joints, base frame, m and rad).
+    pub chain: &'a Chain,
+    /// The orientation R_d (base frame) held where the reference has no orientation track;
+    /// with a track, the track's R_d(t) is followed instead.
+    pub rotation_desired: &'a Matrix3<f64>,
+    /// The loop's joint limits, their margin (rad) and velocity limits (rad/s).
+    pub limiter: &'a JointLimiter,
+}
+
+impl<'a> ArmSetup<'a> {
+    /// The setup of `chain` holding `rotation_desired` (R_d, base frame) within `limiter`.
+    pub fn new(chain: &'a Chain, rotation_desired: &'a Matrix3<f64>, limiter: &'a JointLimiter) -> Self {
+        ArmSetup { chain, rotation_desired, limiter }
+    }
+}
+
 /// Settings of [`check`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct FeasibilityOptions {
@@ -345,20 +365,19 @@ impl Solver<'_> {
     }
 }
 
-/// Checks the whole `reference` with its orientation track, or, without one, the held
-/// orientation `rotation_desired` (R_d, base frame), from the arm's joint positions
-/// `q_arm_rad` (the seed of the first sample), with the joint limits and velocity limits of
-/// `limiter` (the loop's). See the module doc.
+/// Checks the whole `reference` on `arm` with its orientation track, or, without one, the
+/// arm's held orientation R_d, from the arm's joint positions `q_arm_rad` (the seed of the
+/// first sample), with the joint limits and velocity limits of the arm's limiter (the loop's).
+/// See the module doc.
 // The refusal names the sample, its line, pose and joint names: built once, when refusing.
 #[allow(clippy::result_large_err)]
 pub fn check(
-    chain: &Chain,
+    arm: &ArmSetup,
     reference: &Reference,
-    rotation_desired: &Matrix3<f64>,
-    limiter: &JointLimiter,
     q_arm_rad: &JointVector,
     options: &FeasibilityOptions,
 ) -> Result<Feasibility, Infeasible> {
+    let ArmSetup { chain, rotation_desired, limiter } = *arm;
     let rules = JointRules::tracker(limiter, options.singularity_halt);
     let walk = Walk {
         chain,
@@ -537,14 +556,11 @@ impl Preflight {
 /// `degenerate_path_m` in total and, with an orientation track, turning less than
 /// `orientation_tolerance_rad` in total: a turn in place is a motion) ends the run if the tool
 /// is within `degenerate_path_m` and `orientation_tolerance_rad` of its goal (the goal's
-/// orientation of the track, or the held `rotation_desired`), and is refused otherwise; any
-/// other reference goes through [`check`] from the arm's joint positions `q_arm_rad`.
-#[allow(clippy::too_many_arguments)]
+/// orientation of the track, or the arm's held R_d), and is refused otherwise; any other
+/// reference goes through [`check`] from the arm's joint positions `q_arm_rad`.
 pub fn preflight(
-    chain: &Chain,
+    arm: &ArmSetup,
     reference: &Reference,
-    rotation_desired: &Matrix3<f64>,
-    limiter: &JointLimiter,
     q_arm_rad: &JointVector,
     degenerate_path_m: f64,
     orientation_tolerance_rad: f64,
@@ -552,12 +568,12 @@ pub fn preflight(
 ) -> Preflight {
     let path_length_m = reference.path_length_m();
     if path_length_m < degenerate_path_m && reference.path_angle_rad() < orientation_tolerance_rad {
-        let pose = chain.forward(q_arm_rad);
+        let pose = arm.chain.forward(q_arm_rad);
         let distance_m = (reference.goal_m() - pose.translation.vector).norm();
         let goal_rotation = reference
             .goal_rotation()
             .map(|q| q.to_rotation_matrix())
-            .unwrap_or_else(|| Rotation3::from_matrix_unchecked(*rotation_desired));
+            .unwrap_or_else(|| Rotation3::from_matrix_unchecked(*arm.rotation_desired));
         let angle_rad = crate::kinematics::orientation_error(&goal_rotation, &pose.rotation).norm();
         return if distance_m < degenerate_path_m && angle_rad < orientation_tolerance_rad {
             Preflight::AlreadyAtGoal { path_length_m, distance_m }
@@ -565,7 +581,7 @@ pub fn preflight(
             Preflight::DegenerateElsewhere { path_length_m, distance_m, angle_rad }
         };
     }
-    match check(chain, reference, rotation_desired, limiter, q_arm_rad, options) {
+    match check(arm, reference, q_arm_rad, options) {
         Ok(f) => Preflight::Go(f),
         Err(e) => Preflight::Refuse(e),
     }
@@ -581,7 +597,7 @@ mod tests {
         let (chain, limiter, rd, q) = setup();
         let path = [pt(0.207, 0.1, 0.015, 1.0), pt(0.2, 0.0, 0.02, 1.0), pt(0.15, -0.1, -0.05, 0.1)];
         let r = Reference::from_path(&path, 0.025).unwrap();
-        let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap();
+        let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap();
         assert_eq!(f.q_rad.len(), r.samples().len());
         assert!(f.max_joint_step_rad < 0.1, "{}", f.max_joint_step_rad);
         assert!((f.q_rad[0] - q).amax() < 1e-4, "the start is the arm's configuration");
@@ -595,7 +611,7 @@ mod tests {
         let path =
             [pt(0.207, 0.1, 0.015, 0.5), pt(0.25, 0.05, 0.05, 0.5), pt(0.6, 0.0, 0.1, 0.5), pt(0.2, 0.0, 0.0, 0.1)];
         let r = Reference::from_path(&path, 0.025).unwrap().with_source_lines(&[3, 4, 5, 6]).unwrap();
-        let e = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap_err();
+        let e = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap_err();
         let text = e.to_string();
         assert_eq!(e.line(), Some(5), "{text}");
         assert!(e.time_s > 0.5 && e.time_s < 1.0, "{text}");
@@ -609,7 +625,7 @@ mod tests {
         // 20 cm in 50 ms: 4 m/s.
         let path = [pt(0.207, 0.1, 0.015, 0.05), pt(0.207, -0.1, 0.015, 0.1)];
         let r = Reference::from_path(&path, 0.025).unwrap();
-        let f = check(&chain, &r, &rd, &limiter, &q, &FeasibilityOptions::default()).unwrap();
+        let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q, &FeasibilityOptions::default()).unwrap();
         assert!(f.worst_speed_ratio > 1.0);
         assert!(f.delay_s > 0.05, "{}", f.delay_s);
         let w = f.timing_warning(&chain.joint_names()).unwrap();

@@ -233,7 +233,7 @@ pub fn prepend(approach: &Approach, path: &[PathPoint], lines: &[usize]) -> (Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::arm::feasibility::{check, FeasibilityOptions};
+    use crate::arm::feasibility::{check, ArmSetup, FeasibilityOptions};
     use crate::arm::limits::JointLimiter;
     use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
     use crate::reference::Reference;
@@ -324,7 +324,7 @@ mod tests {
         let (points, lines) = prepend(&a, &path, &lines);
         let r = Reference::from_path(&points, 0.025).unwrap().with_source_lines(&lines).unwrap();
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
-        let f = check(&chain, &r, &rd, &limiter, &q_goal, &FeasibilityOptions::default()).unwrap();
+        let f = check(&ArmSetup::new(&chain, &rd, &limiter), &r, &q_goal, &FeasibilityOptions::default()).unwrap();
         // The online guard's test (the scene's arm, spheres and margin): every segment certified.
         let validity = Validity::for_scene(&sc).unwrap();
         let lowest = f

@@ -78,7 +78,7 @@ use nalgebra::{Rotation3, Vector3};
 use thiserror::Error;
 
 use super::random::SplitMix64;
-use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
+use crate::arm::feasibility::{self, ArmSetup, FeasibilityOptions, Infeasible};
 use crate::arm::limits::{JointLimiter, LimiterError};
 use crate::arm::model::{configuration_clearance, ArmModel, Clearance};
 use crate::arm::scene::{Scene, ToolYaw};
@@ -437,8 +437,13 @@ fn tracker_check(problem: &Problem, plan: &WholeArmPlan) -> Result<(), TrackerCh
     let chain = problem.chain();
     let limiter = JointLimiter::with_defaults(chain)?;
     let rd = *problem.constraint.nominal.matrix();
-    feasibility::check(chain, &reference, &rd, &limiter, &plan.q_rad[0], &FeasibilityOptions::default())
-        .map_err(|e| TrackerCheckError::Infeasible(Box::new(e)))?;
+    feasibility::check(
+        &ArmSetup::new(chain, &rd, &limiter),
+        &reference,
+        &plan.q_rad[0],
+        &FeasibilityOptions::default(),
+    )
+    .map_err(|e| TrackerCheckError::Infeasible(Box::new(e)))?;
     Ok(())
 }
 

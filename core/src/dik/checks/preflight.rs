@@ -18,16 +18,13 @@
 use std::fmt;
 use std::sync::Arc;
 
-use nalgebra::Matrix3;
-
 use crate::arm::model::LINK_NAMES;
 use crate::datafile::PathPoint;
-use crate::kinematics::{Chain, JointVector};
+use crate::kinematics::JointVector;
 use crate::reference::Reference;
 
 use super::retime;
-use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
-use crate::arm::limits::JointLimiter;
+use crate::arm::feasibility::{self, ArmSetup, FeasibilityOptions, Infeasible};
 use crate::arm::validity::{Invalid, JointRules, Validity};
 use crate::dik::guard::Guard;
 use crate::dik::modes::status::StatusCode;
@@ -43,14 +40,13 @@ pub enum OnPathCollision {
 
 /// What the preflight checks.
 pub struct Input<'a> {
-    pub chain: &'a Chain,
+    /// The arm: its chain, the loop's limiter and the held R_d (base frame) when the
+    /// reference has no orientation track.
+    pub arm: ArmSetup<'a>,
     pub reference: &'a Reference,
     /// The data file's points and the line of each (for re-timing).
     pub points: &'a [PathPoint],
     pub lines: &'a [usize],
-    /// The held R_d (base frame) when the reference has no orientation track.
-    pub rotation_desired: &'a Matrix3<f64>,
-    pub limiter: &'a JointLimiter,
     /// Where the arm is (rad).
     pub q_arm_rad: JointVector,
     /// `~degenerate_path_m` and the orientation tolerance of "at the goal" (rad).
@@ -194,10 +190,8 @@ pub fn check(input: &Input) -> Verdict {
     let i = input;
     let points = i.points.len();
     let verdict = feasibility::preflight(
-        i.chain,
+        &i.arm,
         i.reference,
-        i.rotation_desired,
-        i.limiter,
         &i.q_arm_rad,
         i.degenerate_path_m,
         i.orientation_tolerance_rad,
@@ -232,17 +226,8 @@ pub fn check(input: &Input) -> Verdict {
         go.q_path = f.q_rad;
     } else {
         // Faster than the joints allow: slowed along the path, not cut short by the loop.
-        go.timing_warning = f.timing_warning(&i.chain.joint_names());
-        match retime::follow_joint_speeds(
-            i.chain,
-            i.points,
-            i.lines,
-            i.reference.period_s(),
-            i.rotation_desired,
-            i.limiter,
-            &i.q_arm_rad,
-            &i.options,
-        ) {
+        go.timing_warning = f.timing_warning(&i.arm.chain.joint_names());
+        match retime::follow_joint_speeds(&i.arm, i.points, i.lines, i.reference.period_s(), &i.q_arm_rad, &i.options) {
             Ok(r) => {
                 let t = Retiming {
                     rounds: r.rounds,
@@ -274,7 +259,7 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
         return Ok(Clearance::NoSpheres);
     }
     let margin_m = guard.config().margin_m;
-    let rules = JointRules::tracker(i.limiter, i.options.singularity_halt);
+    let rules = JointRules::tracker(i.arm.limiter, i.options.singularity_halt);
     let validity = Validity::new(rules, guard.model().clone(), guard.spheres().to_vec(), margin_m);
     let (segment, why) = match validity.check_path(q_path) {
         Ok(report) => {

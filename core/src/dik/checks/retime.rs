@@ -11,13 +11,12 @@
 //! is within the limits. The arrival delay is exact: the new duration less the data file's Σ dt.
 //! A path that does not settle within [`MAX_ROUNDS`] rounds is refused naming the line.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 use thiserror::Error;
 
-use crate::arm::feasibility::{self, Feasibility, FeasibilityOptions, Infeasible};
-use crate::arm::limits::JointLimiter;
+use crate::arm::feasibility::{self, ArmSetup, Feasibility, FeasibilityOptions, Infeasible};
 use crate::datafile::PathPoint;
-use crate::kinematics::{Chain, JointVector, DOF};
+use crate::kinematics::{JointVector, DOF};
 use crate::reference::{Reference, ReferenceError};
 
 /// Rounds of stretching before a path is refused.
@@ -101,21 +100,18 @@ fn interval_ratios(q_rad: &[JointVector], vmax_rad_s: &JointVector, period_s: f6
 }
 
 /// The reference of `points` (data-file `lines`, sampled every `period_s`) re-timed along the
-/// path until the feasibility pass from `q_arm_rad` finds every sample interval within the
-/// joint speed limits of `limiter` (module doc).
-#[allow(clippy::too_many_arguments)]
+/// path until the feasibility pass on `arm` from `q_arm_rad` finds every sample interval
+/// within the joint speed limits of the arm's limiter (module doc).
 pub fn follow_joint_speeds(
-    chain: &Chain,
+    arm: &ArmSetup,
     points: &[PathPoint],
     lines: &[usize],
     period_s: f64,
-    rotation_desired: &Matrix3<f64>,
-    limiter: &JointLimiter,
     q_arm_rad: &JointVector,
     options: &FeasibilityOptions,
 ) -> Result<Retimed, RetimeError> {
     let planned_s: f64 = points[..points.len().saturating_sub(1)].iter().map(|p| p.dt_s).sum();
-    let vmax = *limiter.velocity_limits_rad_s();
+    let vmax = *arm.limiter.velocity_limits_rad_s();
     let mut pts = points.to_vec();
     let build = |pts: &[PathPoint]| -> Result<Reference, ReferenceError> {
         let r = Reference::from_path(pts, period_s)?;
@@ -128,7 +124,7 @@ pub fn follow_joint_speeds(
     let mut reference = build(&pts)?;
     let mut worst = (0.0, 0, 0usize);
     for rounds in 0..=MAX_ROUNDS {
-        let f = feasibility::check(chain, &reference, rotation_desired, limiter, q_arm_rad, options)
+        let f = feasibility::check(arm, &reference, q_arm_rad, options)
             .map_err(|e| RetimeError::Infeasible(Box::new(e)))?;
         if f.worst_speed_ratio <= 1.0 {
             return Ok(Retimed { reference, feasibility: f, planned_s, rounds });
@@ -163,7 +159,7 @@ pub fn follow_joint_speeds(
     let line = reference.source_of(reference.samples()[worst.2.min(reference.samples().len() - 1)].time_s);
     Err(RetimeError::NotSettled {
         line: line.map(|s| s.to_line).unwrap_or(0),
-        joint: chain.joint_names()[worst.1].to_string(),
+        joint: arm.chain.joint_names()[worst.1].to_string(),
         ratio: worst.0,
         rounds: MAX_ROUNDS,
     })
@@ -180,18 +176,22 @@ mod tests {
         // The paper's start to a point 0.3 m away, then back part way, in 0.1 s each.
         let points = [pt(0.207, 0.1, 0.015, 0.1), pt(0.1, -0.15, 0.015, 0.1), pt(0.15, -0.1, 0.05, 0.1)];
         let plain = feasibility::check(
-            &chain,
+            &ArmSetup::new(&chain, &rd, &limiter),
             &Reference::from_path(&points, 0.025).unwrap(),
-            &rd,
-            &limiter,
             &q,
             &FeasibilityOptions::default(),
         )
         .unwrap();
         assert!(plain.worst_speed_ratio > 2.0, "{}", plain.worst_speed_ratio);
-        let r =
-            follow_joint_speeds(&chain, &points, &[1, 2, 3], 0.025, &rd, &limiter, &q, &FeasibilityOptions::default())
-                .unwrap();
+        let r = follow_joint_speeds(
+            &ArmSetup::new(&chain, &rd, &limiter),
+            &points,
+            &[1, 2, 3],
+            0.025,
+            &q,
+            &FeasibilityOptions::default(),
+        )
+        .unwrap();
         assert!(r.rounds >= 1);
         assert!(r.feasibility.worst_speed_ratio <= 1.0, "{}", r.feasibility.worst_speed_ratio);
         assert!((r.planned_s - 0.2).abs() < 1e-12);
@@ -209,8 +209,15 @@ mod tests {
     fn a_path_within_the_limits_is_not_changed() {
         let (chain, limiter, rd, q) = setup();
         let points = [pt(0.207, 0.1, 0.015, 2.0), pt(0.2, 0.05, 0.015, 1.0)];
-        let r = follow_joint_speeds(&chain, &points, &[], 0.025, &rd, &limiter, &q, &FeasibilityOptions::default())
-            .unwrap();
+        let r = follow_joint_speeds(
+            &ArmSetup::new(&chain, &rd, &limiter),
+            &points,
+            &[],
+            0.025,
+            &q,
+            &FeasibilityOptions::default(),
+        )
+        .unwrap();
         assert_eq!(r.rounds, 0);
         assert_eq!(r.delay_s(), 0.0);
         assert_eq!(r.reference, Reference::from_path(&points, 0.025).unwrap());

@@ -28,13 +28,11 @@
 //! approach and hold are longer than a second) and those of building the tracker once
 //! (chain and reference copies); none per step.
 
-use nalgebra::Matrix3;
-
 use super::status::StatusCode;
-use crate::arm::limits::JointLimiter;
+use crate::arm::feasibility::ArmSetup;
 use crate::arm::singularity::smallest_singular_value;
 use crate::dik::law::tracker::{LatencyMode, Phase, Tracker, TrackerConfig, TrackerError};
-use crate::kinematics::{Chain, JointVector, DOF};
+use crate::kinematics::{JointVector, DOF};
 use crate::reference::{rotation_vector_of, Reference, ReferenceError};
 
 /// One point of the joint trajectory.
@@ -139,20 +137,19 @@ pub enum AheadError {
 }
 
 /// The joint trajectory of `reference` from `q_start_rad`, one point every `period_s`, by the
-/// streaming loop's law and limits on an ideal plant (module doc). `rotation_desired` is the
-/// orientation R_d to hold when `reference` has no orientation track (with one, the track's
-/// R_d(t) is followed); `config`'s latency setting is ignored (an ideal plant has none).
+/// streaming loop's law and limits on an ideal plant (module doc), on `arm` (its chain, its
+/// limiter, and the R_d it holds when `reference` has no orientation track; with one, the
+/// track's R_d(t) is followed); `config`'s latency setting is ignored (an ideal plant has none).
 /// Err names what stopped it: a bad argument, the tracker's fault (start outside the joint
 /// limits, start or goal not reached within `goal_timeout_s`), a failed DLS step.
 pub fn joint_trajectory(
-    chain: &Chain,
+    arm: &ArmSetup,
     reference: &Reference,
-    rotation_desired: &Matrix3<f64>,
-    limiter: &JointLimiter,
     config: &TrackerConfig,
     q_start_rad: &JointVector,
     period_s: f64,
 ) -> Result<AheadTrajectory, AheadError> {
+    let ArmSetup { chain, rotation_desired, limiter } = *arm;
     if !(period_s.is_finite() && period_s > 0.0 && period_s <= 1.0) {
         return Err(AheadError::Period { period_s });
     }
@@ -272,9 +269,10 @@ fn with_consistent_end(reference: &Reference) -> Result<Reference, AheadError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm::limits::JointLimiter;
     use crate::datafile::PathPoint;
     use crate::dik::law::tracker::{TrackerConfigError, TrackerFault};
-    use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
+    use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions};
     use nalgebra::Vector3;
 
     fn line() -> (Chain, Reference, JointVector) {
@@ -298,7 +296,9 @@ mod tests {
         let (chain, reference, q0) = line();
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         let rd = *tool_down_rotation().matrix();
-        let t = joint_trajectory(&chain, &reference, &rd, &limiter, &TrackerConfig::default(), &q0, 0.025).unwrap();
+        let t =
+            joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &TrackerConfig::default(), &q0, 0.025)
+                .unwrap();
         assert_eq!(t.samples[0].time_s, 0.0);
         assert_eq!(t.samples[0].q_rad, q0);
         assert_eq!(t.samples[0].qdot_rad_s, JointVector::zeros());
@@ -338,7 +338,9 @@ mod tests {
                 .q_rad;
         let limiter = JointLimiter::new(&chain, 0.5, 0.01, 10.0).unwrap();
         let rd = *tool_down_rotation().matrix();
-        let t = joint_trajectory(&chain, &reference, &rd, &limiter, &TrackerConfig::default(), &q0, 0.025).unwrap();
+        let t =
+            joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &TrackerConfig::default(), &q0, 0.025)
+                .unwrap();
         let vmax = chain.velocity_limits_rad_s();
         let fraction = t.max_velocity_fraction(&vmax);
         assert!(fraction <= 0.5 + 1e-9 && fraction > 0.45, "velocity fraction {fraction}");
@@ -359,18 +361,18 @@ mod tests {
         let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap();
         let rd = *tool_down_rotation().matrix();
         let cfg = TrackerConfig::default();
-        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &q0, 0.0).unwrap_err();
+        let e = joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &cfg, &q0, 0.0).unwrap_err();
         assert_eq!(e, AheadError::Period { period_s: 0.0 });
         assert_eq!(e.to_string(), "period 0 s must be in (0, 1]");
         let nan = JointVector::new(0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0);
-        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &nan, 0.025).unwrap_err();
+        let e = joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &cfg, &nan, 0.025).unwrap_err();
         assert_eq!(e.to_string(), "start position [0.0, NaN, 0.0, 0.0, 0.0, 0.0] is not finite");
         let outside = JointVector::new(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &cfg, &outside, 0.025).unwrap_err();
+        let e = joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &cfg, &outside, 0.025).unwrap_err();
         assert_eq!(e, AheadError::Tracker(TrackerError::Fault(TrackerFault::OutsideLimits { q_rad: outside.into() })));
         assert!(e.to_string().starts_with("the arm is outside its joint limits"), "{e}");
         let bad = TrackerConfig { goal_timeout_s: -1.0, ..cfg };
-        let e = joint_trajectory(&chain, &reference, &rd, &limiter, &bad, &q0, 0.025).unwrap_err();
+        let e = joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &bad, &q0, 0.025).unwrap_err();
         assert_eq!(e, AheadError::Tracker(TrackerError::Config(TrackerConfigError::NotPositive)));
     }
 }

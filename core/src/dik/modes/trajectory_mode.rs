@@ -19,6 +19,7 @@
 
 use nalgebra::Matrix3;
 
+use crate::arm::feasibility::ArmSetup;
 use crate::arm::limits::JointLimiter;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
@@ -92,9 +93,14 @@ impl TrajectoryRun<'_> {
 
     fn compute(&self, io: &mut impl PathIo, q_start: &JointVector) -> Result<AheadTrajectory, PathStop> {
         let r = self.reference;
-        let ahead =
-            joint_trajectory(self.chain, r, self.rotation_desired, self.limiter, self.tracker, q_start, self.period_s)
-                .map_err(|e| halt(io, PathStop::Computed(e), false))?;
+        let ahead = joint_trajectory(
+            &ArmSetup::new(self.chain, self.rotation_desired, self.limiter),
+            r,
+            self.tracker,
+            q_start,
+            self.period_s,
+        )
+        .map_err(|e| halt(io, PathStop::Computed(e), false))?;
         io.log(
             LogLevel::Info,
             format_args!(
