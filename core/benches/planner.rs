@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use criterion::{criterion_group, Criterion};
 use motomini_dik::arm::scene::Scene;
-use motomini_dik::planner::{arm, metrics, plan_into, random, Method, Outcome, PlanOptions, Trace};
+use motomini_dik::planner::{arm_clearance, metrics, plan_into, random, Method, Outcome, PlanOptions, Trace};
 
 const SCENES: u64 = 1000;
 
@@ -232,7 +232,7 @@ fn beta_table(template: &Scene) {
 
 fn arm_table(template: &Scene) {
     let mut trace = Trace::default();
-    let chain = arm::chain_for(template).unwrap();
+    let chain = arm_clearance::chain_for(template).unwrap();
     let [roll, pitch, yaw] = template.arm.tool_rpy;
     let rotation = nalgebra::Rotation3::from_euler_angles(roll, pitch, yaw);
     // A scene is feasible for the whole arm when the arm clears every sphere at start and goal.
@@ -244,7 +244,7 @@ fn arm_table(template: &Scene) {
             &motomini_dik::kinematics::JointVector::zeros(),
             &Default::default(),
         ) {
-            Ok(s) => arm::link_clearance(&chain, &s.q_rad, &scene.obstacles, &scene.arm.link_radii).0 >= 0.0,
+            Ok(s) => arm_clearance::link_clearance(&chain, &s.q_rad, &scene.obstacles, &scene.arm.link_radii).0 >= 0.0,
             Err(_) => false,
         }
     };
@@ -270,7 +270,7 @@ fn arm_table(template: &Scene) {
             let options = PlanOptions { arm_aware, ..PlanOptions::default() };
             let t0 = Instant::now();
             let s = plan_into(&scene, Method::Modified, &options, &mut trace);
-            let check = s.outcome.reached().then(|| arm::check_path(&scene, &trace.positions_m));
+            let check = s.outcome.reached().then(|| arm_clearance::check_path(&scene, &trace.positions_m));
             rows[k].time_us.push(t0.elapsed().as_secs_f64() * 1e6);
             match check {
                 None => rows[k].failed += 1,
@@ -326,7 +326,9 @@ fn timings(c: &mut Criterion) {
 
     let (_, paper_trace) = motomini_dik::planner::plan(&scene, Method::Modified);
     c.bench_function("planner/arm_check/paper_path_modified", |b| {
-        b.iter(|| arm::check_path(black_box(&scene), &paper_trace.positions_m).map(|r| r.min_clearance_m).ok())
+        b.iter(|| {
+            arm_clearance::check_path(black_box(&scene), &paper_trace.positions_m).map(|r| r.min_clearance_m).ok()
+        })
     });
 }
 

@@ -2,12 +2,12 @@
 
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
-use motomini_dik::planner::{arm, random};
+use motomini_dik::planner::{arm_clearance, random};
 
 #[test]
 fn every_benchmark_scene_starts_and_ends_inside_the_tool_down_workspace() {
     let template = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
-    let chain = arm::chain_for(&template).unwrap();
+    let chain = arm_clearance::chain_for(&template).unwrap();
     let mut failures = Vec::new();
     for seed in 0..1000 {
         let scene = random::random_scene(seed, &template);

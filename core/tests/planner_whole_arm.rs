@@ -197,7 +197,7 @@ fn paper_scene_tool_down_keeps_the_whole_arm_clear_on_a_short_path() {
     // Tool down all along: the data file needs no rpy columns.
     assert!(!plan.orientation_varies(), "{}", plan.max_orientation_change_rad);
     assert!(plan.path_points().iter().all(|p| p.rpy_rad.is_none()));
-    // The paper's end-effector-only path collides (tests/planner_arm.rs); this one clears the
+    // The paper's end-effector-only path collides (tests/planner_arm_clearance.rs); this one clears the
     // forearm past obstacle 1: the field alone stalls there and RRT-Connect takes over.
     assert_eq!(plan.stats.method, WholeArmMethod::RrtConnect);
 }

@@ -49,7 +49,7 @@ use motomini_dik::kinematics::JointVector;
 use motomini_dik::planner::whole_arm::{
     plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, WholeArmStats,
 };
-use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Trace};
+use motomini_dik::planner::{self, arm_clearance, metrics, Method, Outcome, PlanOptions, PlanSummary, Trace};
 use motomini_dik::reference::Reference;
 use nalgebra::Rotation3;
 
@@ -207,7 +207,7 @@ fn feasibility(
     points: &[datafile::PathPoint],
     q_start: &JointVector,
 ) -> Result<(String, String), String> {
-    let chain = arm::chain_for(scene).map_err(|e| format!("arm model: {e}"))?;
+    let chain = arm_clearance::chain_for(scene).map_err(|e| format!("arm model: {e}"))?;
     let lines: Vec<usize> = (0..points.len()).map(|i| HEADER_LINES + i + 1).collect();
     let reference = Reference::from_path(points, REFERENCE_PERIOD_S)
         .and_then(|r| r.with_source_lines(&lines))
@@ -303,7 +303,7 @@ fn outcome_code(outcome: &Outcome) -> u8 {
 /// The arm's check along the tool path: the header line, or `Err(6)` (refused, printed) when a
 /// link collides or the check fails and `--allow-arm-collision` is not given.
 fn arm_check_line(args: &Args, scene: &Scene, trace: &Trace) -> Result<String, u8> {
-    let report = match arm::check_path(scene, &trace.positions_m) {
+    let report = match arm_clearance::check_path(scene, &trace.positions_m) {
         Ok(report) => report,
         Err(e) => {
             if !args.allow_arm_collision {
@@ -318,7 +318,7 @@ fn arm_check_line(args: &Args, scene: &Scene, trace: &Trace) -> Result<String, u
     let line = format!(
         "arm clearance {:.2} mm (link `{}` to obstacles[{}] at point {}; capsules, IK along the path, max joint step {:.3} rad)",
         report.min_clearance_m * 1e3,
-        arm::LINK_NAMES[report.link],
+        arm_clearance::LINK_NAMES[report.link],
         report.obstacle,
         report.point,
         report.max_joint_step_rad
@@ -329,7 +329,7 @@ fn arm_check_line(args: &Args, scene: &Scene, trace: &Trace) -> Result<String, u
     }
     let reason = format!(
         "arm link `{}` collides with obstacles[{}] at point {} (clearance {:.2} mm)",
-        arm::LINK_NAMES[report.link],
+        arm_clearance::LINK_NAMES[report.link],
         report.obstacle,
         report.point,
         report.min_clearance_m * 1e3

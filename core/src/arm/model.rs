@@ -4,7 +4,7 @@
 //! Five capsules ([`LINK_NAMES`]) between points of the URDF chain ([`Chain::joint_frames`]):
 //! the base column (the origin of the first joint's parent link, `base_link`, up to joint 2's
 //! origin, radius [`ArmModel`]'s `base_column_radius_m`, default
-//! [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then the four capsules of `planner::arm`: shoulder
+//! [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then the four capsules of `planner::arm_clearance`: shoulder
 //! (joint 1 to joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the wrist centre,
 //! joint 4) and wrist + tool (wrist centre to `tool0`), radii from the scene's
 //! `arm.link_radii`. The clearance of a capsule to a sphere is the distance between its axis

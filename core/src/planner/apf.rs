@@ -28,7 +28,7 @@
 //! Bug2's leave condition); the normal field then takes over. At most [`MAX_ESCAPES`] escapes
 //! of at most [`MAX_ESCAPE_STEPS`] steps each; beyond that the outcome is a local minimum.
 //!
-//! With [`PlanOptions::arm_aware`] the arm's links are repelled too ([`super::arm::ArmField`]:
+//! With [`PlanOptions::arm_aware`] the arm's links are repelled too ([`super::arm_clearance::ArmField`]:
 //! IK at every iteration). A stall where the arm's push outweighs the end-effector's is an
 //! arm stall: the escape then slides along the arm's constraint (the attraction's part off the
 //! arm's push, straight up when they are opposed, turned off the push at every step) until the
@@ -44,7 +44,7 @@ use std::ops::ControlFlow;
 
 use nalgebra::Vector3;
 
-use super::arm::ArmField;
+use super::arm_clearance::ArmField;
 use super::field;
 use crate::arm::scene::Scene;
 use crate::arm::sphere::segment_clearance;
@@ -129,7 +129,7 @@ impl std::fmt::Display for Outcome {
             Outcome::ArmCollision { iteration, link, obstacle, clearance_m } => write!(
                 f,
                 "arm collision: link `{}` enters obstacles[{obstacle}] at point {iteration} (clearance {:.4} m)",
-                super::arm::LINK_NAMES[*link],
+                super::arm_clearance::LINK_NAMES[*link],
                 clearance_m
             ),
             Outcome::Unreachable { iteration, position_m: p } => write!(
@@ -164,7 +164,7 @@ pub struct PlanOptions {
     /// paper's baseline; set `Some(true)` to give the traditional planner the same escape).
     pub escape: Option<bool>,
     /// Modified planner only: also repel the arm's links from the spheres (IK at every
-    /// iteration, [`super::arm::ArmField`]); ~20x slower. Default off (the paper's planner).
+    /// iteration, [`super::arm_clearance::ArmField`]); ~20x slower. Default off (the paper's planner).
     pub arm_aware: bool,
 }
 
@@ -225,7 +225,7 @@ pub fn plan_into(scene: &Scene, method: Method, options: &PlanOptions, trace: &m
     trace.clear(scene.obstacles.len());
     let planner = Planner::new(scene, method, options);
     let mut arm_field = if options.arm_aware && method == Method::Modified {
-        match super::arm::ArmField::new(scene) {
+        match super::arm_clearance::ArmField::new(scene) {
             Ok(a) => Some(a),
             Err(_) => {
                 trace.positions_m.push(scene.start_m);

@@ -3,7 +3,7 @@
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::kinematics::{Chain, JointVector};
-use motomini_dik::planner::{arm, plan, plan_into, Method, Outcome, PlanOptions};
+use motomini_dik::planner::{arm_clearance, plan, plan_into, Method, Outcome, PlanOptions};
 use nalgebra::Vector3;
 
 fn scene(text: &str) -> Scene {
@@ -13,7 +13,7 @@ fn scene(text: &str) -> Scene {
 #[test]
 fn capsules_follow_the_urdf_frames() {
     let chain = Chain::motomini().unwrap();
-    let c = arm::capsules(&chain, &JointVector::zeros());
+    let c = arm_clearance::capsules(&chain, &JointVector::zeros());
     // q = 0 in `base`: joint 2 at 0.02 m forward, elbow 0.165 m above it, wrist 0.165 m ahead,
     // tool0 0.04 m below the wrist at (0.185, 0, 0.125) (shared/motomini.md).
     assert!((c[1].0 - Vector3::new(0.02, 0.0, 0.0)).norm() < 1e-9);
@@ -22,7 +22,7 @@ fn capsules_follow_the_urdf_frames() {
     assert!((c[3].1 - Vector3::new(0.185, 0.0, 0.125)).norm() < 1e-9);
     let radii = [0.035, 0.025, 0.02, 0.005];
     let on_forearm = [Sphere { center_m: Vector3::new(0.1, 0.0, 0.2), radius_m: 0.02 }];
-    let (clearance, link, obstacle) = arm::link_clearance(&chain, &JointVector::zeros(), &on_forearm, &radii);
+    let (clearance, link, obstacle) = arm_clearance::link_clearance(&chain, &JointVector::zeros(), &on_forearm, &radii);
     assert_eq!((link, obstacle), (2, 0));
     assert!((clearance - (0.035 - 0.02 - 0.02)).abs() < 1e-9, "{clearance}");
 }
@@ -31,8 +31,8 @@ fn capsules_follow_the_urdf_frames() {
 fn ik_pass_reaches_every_path_point_continuously() {
     let s = scene("start: [0.207, 0.1, 0.015]\ngoal: [0.096, -0.201, -0.14]\nobstacles: [{center: [0.168, 0.017, 0.04], radius: 0.03}]\n");
     let (_, trace) = plan(&s, Method::Modified);
-    let report = arm::check_path(&s, &trace.positions_m).unwrap();
-    let chain = arm::chain_for(&s).unwrap();
+    let report = arm_clearance::check_path(&s, &trace.positions_m).unwrap();
+    let chain = arm_clearance::chain_for(&s).unwrap();
     for (q, p) in report.q_rad.iter().zip(&trace.positions_m) {
         assert!(chain.within_limits(q));
         assert!((chain.forward(q).translation.vector - p).norm() < 1e-5);
@@ -47,9 +47,9 @@ fn paper_path_passes_under_the_second_sphere_and_the_forearm_would_hit_it() {
     // forearm comes down from above, through the sphere.
     let s = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let (_, trace) = plan(&s, Method::Modified);
-    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    let report = arm_clearance::check_path(&s, &trace.positions_m).unwrap();
     assert!(report.min_clearance_m < 0.0);
-    assert_eq!((arm::LINK_NAMES[report.link], report.obstacle), ("forearm", 1));
+    assert_eq!((arm_clearance::LINK_NAMES[report.link], report.obstacle), ("forearm", 1));
 }
 
 #[test]
@@ -59,7 +59,7 @@ fn a_sphere_beside_the_path_clears_the_whole_arm() {
     );
     let (summary, trace) = plan(&s, Method::Modified);
     assert!(summary.outcome.reached());
-    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    let report = arm_clearance::check_path(&s, &trace.positions_m).unwrap();
     assert!(report.min_clearance_m > 0.0, "{}", report.min_clearance_m);
 }
 
@@ -67,7 +67,7 @@ fn a_sphere_beside_the_path_clears_the_whole_arm() {
 fn unreachable_points_are_reported_with_their_index() {
     let s = scene("start: [0.2, 0.0, 0.0]\ngoal: [0.6, 0.0, 0.0]\nobstacles: []\n");
     let points = [Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.6, 0.0, 0.0)];
-    let e = arm::check_path(&s, &points).unwrap_err().to_string();
+    let e = arm_clearance::check_path(&s, &points).unwrap_err().to_string();
     assert!(e.starts_with("path point 1 at [0.6000, 0.0000, 0.0000] m has no IK solution"), "{e}");
 }
 
@@ -77,7 +77,7 @@ fn arm_aware_planning_finds_a_path_the_whole_arm_clears() {
     let s = scene("start: [0.2152, 0.1064, -0.1144]\ngoal: [0.1061, 0.2017, -0.0191]\nobstacles: [{center: [0.1846, 0.1734, -0.0541], radius: 0.0299}]\n");
     let (summary, trace) = plan(&s, Method::Modified);
     assert!(summary.outcome.reached());
-    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    let report = arm_clearance::check_path(&s, &trace.positions_m).unwrap();
     assert!(report.min_clearance_m < 0.0, "{}", report.min_clearance_m);
 
     let mut trace = motomini_dik::planner::Trace::default();
@@ -85,7 +85,7 @@ fn arm_aware_planning_finds_a_path_the_whole_arm_clears() {
     let summary = plan_into(&s, Method::Modified, &options, &mut trace);
     assert!(summary.outcome.reached(), "{}", summary.outcome);
     assert!(trace.min_clearance_all_m() > 0.0);
-    let report = arm::check_path(&s, &trace.positions_m).unwrap();
+    let report = arm_clearance::check_path(&s, &trace.positions_m).unwrap();
     assert!(report.min_clearance_m > 0.0, "{}", report.min_clearance_m);
 }
 
