@@ -3,7 +3,11 @@
 //! `motoros` (its driver included) does not use `dik`; `os` and `controller` use nothing of the
 //! crate; in `motoros`, the wire depends on nothing else in the crate, and the PC-side driver
 //! never uses the emulated controller outside its tests (the emulator is the controller's
-//! stand-in, not product code). Comments may name anything; only code lines count.
+//! stand-in, not product code); the library's calls into the operating system (`libc`,
+//! `unsafe`) are in `os` alone (the control law, the modes and the checks hold none); the rules
+//! on the controller's status and on a trajectory's start, which the driver, the dik modes and
+//! the nodes share, are defined once, in `controller`, and taken from there. Comments may name
+//! anything; only code lines count.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -137,6 +141,58 @@ fn os_and_controller_use_nothing_of_the_crate() {
     let controller = src("controller.rs");
     for needle in ["crate::", "super::", "motomini_dik::"] {
         assert!(code_lines_with(&controller, needle, false).is_empty(), "src/controller.rs uses `{needle}`");
+    }
+}
+
+/// Every `.rs` file of the library (`core/src`), the ROS library (`src`) and the nodes (`nodes`).
+fn every_source_file() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("the workspace above core").to_path_buf();
+    ["core/src", "src", "nodes"].iter().flat_map(|d| rust_files(&root.join(d))).collect()
+}
+
+#[test]
+fn the_os_calls_are_in_os_alone() {
+    let os = src("os");
+    let mut found = Vec::new();
+    for file in rust_files(&src("")).into_iter().filter(|f| !f.starts_with(&os)) {
+        for needle in ["libc::", "unsafe {", "unsafe fn", "unsafe impl"] {
+            for (n, line) in code_lines_with(&file, needle, false) {
+                found.push(format!("{}:{n}: {}", file.display(), line.trim()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "OS calls outside src/os:\n{}", found.join("\n"));
+    // The scan sees them where they are.
+    assert!(!code_lines_with(&os.join("realtime.rs"), "libc::", true).is_empty());
+}
+
+#[test]
+fn the_shared_controller_rules_are_defined_once_in_controller_and_taken_from_there() {
+    let controller = src("controller.rs");
+    let files = every_source_file();
+    for (definition, name) in [
+        ("fn robot_status_fault", "robot_status_fault"),
+        ("struct StatusFault", "StatusFault"),
+        ("const PATH_START_TOLERANCE_RAD", "PATH_START_TOLERANCE_RAD"),
+    ] {
+        let defined: Vec<&PathBuf> =
+            files.iter().filter(|f| !code_lines_with(f, definition, false).is_empty()).collect();
+        assert_eq!(defined, [&controller], "`{definition}` defined elsewhere than src/controller.rs");
+        let mut imports = 0;
+        let mut elsewhere = Vec::new();
+        for file in &files {
+            for (n, line) in code_lines_with(file, name, false) {
+                let code = line.trim_start();
+                if code.starts_with("use ") || code.starts_with("pub use ") || code.starts_with("pub(crate) use ") {
+                    imports += 1;
+                    if !code.contains("controller::") {
+                        elsewhere.push(format!("{}:{n}: {}", file.display(), line.trim()));
+                    }
+                }
+            }
+        }
+        assert!(elsewhere.is_empty(), "`{name}` imported from elsewhere than `controller`:\n{}", elsewhere.join("\n"));
+        assert!(imports > 0, "`{name}`: no import found (the driver, the modes or a node take it)");
     }
 }
 
