@@ -226,11 +226,7 @@ pub fn read_messages_checked(
         }
         Ok(Err(reason)) => Err(fail(reason)),
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown".into());
+            let what = panic_text(panic.as_ref());
             Err(fail(format!(
                 "the rosbag reader failed on this file (a panic inside the rosbag crate: {what}): the bag is damaged"
             )))
@@ -240,6 +236,16 @@ pub fn read_messages_checked(
 
 /// Decodes every wanted message of a bag whose header agrees with its size; the count of
 /// records that do not decode (the rest of their chunk skipped).
+/// The message of a caught panic (`payload` from [`std::panic::catch_unwind`]): its `String`
+/// or `&str`, else `unknown`.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown".into())
+}
+
 fn decode_all(file: &Path, wanted: &dyn Fn(&str) -> bool) -> Result<(Vec<BagMessage>, usize), String> {
     let bag = RosBag::new(file).map_err(|e| format!("cannot open: {e}"))?;
     let mut connections: HashMap<u32, (String, String, Option<DynamicMsg>)> = HashMap::new();
@@ -490,6 +496,14 @@ pub fn read_run(path: &Path, chain: &Chain) -> Result<BagRun, BagError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_caught_panic_says_its_message_or_unknown() {
+        let caught = |f: fn()| std::panic::catch_unwind(f).unwrap_err();
+        assert_eq!(panic_text(caught(|| panic!("record {} is short", 3)).as_ref()), "record 3 is short");
+        assert_eq!(panic_text(caught(|| panic!("a literal")).as_ref()), "a literal");
+        assert_eq!(panic_text(caught(|| std::panic::panic_any(7_u8)).as_ref()), "unknown");
+    }
 
     fn fixture() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("test/data/synthetic_run.bag")

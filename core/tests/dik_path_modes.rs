@@ -11,6 +11,7 @@ mod common;
 use std::fmt;
 
 use common::*;
+use motomini_dik::arm::feasibility::ArmSetup;
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
@@ -271,10 +272,8 @@ fn along(w: &World, fraction: f64) -> Vector3<f64> {
 impl World {
     fn trajectory(&self) -> TrajectoryRun<'_> {
         TrajectoryRun {
-            chain: &self.chain,
+            arm: ArmSetup::new(&self.chain, &self.rd, &self.limiter),
             reference: &self.reference,
-            rotation_desired: &self.rd,
-            limiter: &self.limiter,
             tracker: &self.tracker,
             period_s: PERIOD_S,
             stale_state_s: STALE_S,

@@ -5,6 +5,7 @@
 
 use std::time::{Duration, Instant};
 
+use motomini_dik::arm::feasibility::ArmSetup;
 use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::modes::path_mode::{hold_done, LiveCheck, PathDone, PathStop};
@@ -132,10 +133,8 @@ impl Node {
         }
         self.wait_for_window();
         let run = TrajectoryRun {
-            chain: &self.chain,
+            arm: ArmSetup::new(&self.chain, &self.rd, &self.limiter),
             reference,
-            rotation_desired: &self.rd,
-            limiter: &self.limiter,
             tracker: &p.tracker,
             period_s: p.session.period_s,
             stale_state_s: p.session.stale_state_s,

@@ -175,11 +175,7 @@ fn analyse(
     {
         Ok(result) => result,
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown".into());
+            let what = bag::panic_text(panic.as_ref());
             Err(format!("{}: cannot be analysed (an internal failure: {what})", bag_file.display()))
         }
     }

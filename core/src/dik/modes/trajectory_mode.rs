@@ -20,7 +20,6 @@
 use nalgebra::Matrix3;
 
 use crate::arm::feasibility::ArmSetup;
-use crate::arm::limits::JointLimiter;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
 
@@ -35,11 +34,10 @@ use crate::dik::law::tracker::{Measured, TrackerConfig, ONSET_RAD};
 
 /// What a trajectory-mode run needs besides the driver.
 pub struct TrajectoryRun<'a> {
-    pub chain: &'a Chain,
+    /// The arm: its chain, the loop's limiter and the held tool orientation R_d (base frame)
+    /// when the reference has no orientation track.
+    pub arm: ArmSetup<'a>,
     pub reference: &'a Reference,
-    /// The held tool orientation R_d (base frame) when the reference has no orientation track.
-    pub rotation_desired: &'a Matrix3<f64>,
-    pub limiter: &'a JointLimiter,
     pub tracker: &'a TrackerConfig,
     /// The trajectory's point spacing (s, `~period`).
     pub period_s: f64,
@@ -93,14 +91,8 @@ impl TrajectoryRun<'_> {
 
     fn compute(&self, io: &mut impl PathIo, q_start: &JointVector) -> Result<AheadTrajectory, PathStop> {
         let r = self.reference;
-        let ahead = joint_trajectory(
-            &ArmSetup::new(self.chain, self.rotation_desired, self.limiter),
-            r,
-            self.tracker,
-            q_start,
-            self.period_s,
-        )
-        .map_err(|e| halt(io, PathStop::Computed(e), false))?;
+        let ahead = joint_trajectory(&self.arm, r, self.tracker, q_start, self.period_s)
+            .map_err(|e| halt(io, PathStop::Computed(e), false))?;
         io.log(
             LogLevel::Info,
             format_args!(
@@ -110,7 +102,7 @@ impl TrajectoryRun<'_> {
                 ahead.duration_s(),
                 r.duration_s(),
                 ahead.reference_start_s,
-                ahead.max_velocity_fraction(&self.chain.velocity_limits_rad_s())
+                ahead.max_velocity_fraction(&self.arm.chain.velocity_limits_rad_s())
             ),
         );
         Ok(ahead)
@@ -168,7 +160,7 @@ impl TrajectoryRun<'_> {
             let (m, actual_rotation) = self.measure(ahead, &j.q, j.stamp_s, plan_t);
             io.measured(&m, &actual_rotation);
             stats.record_measured(&m, &goal, duration_s, self.arrival_tolerance_m);
-            publish_planned_status(io, self.chain, ahead, plan_t);
+            publish_planned_status(io, self.arm.chain, ahead, plan_t);
             let at_rest = status.is_some_and(|s| !s.in_motion && s.received_s > sent_s + planned_s);
             if m.goal_distance_m < goal_m && m.error.fixed_rows::<3>(3).norm() < goal_rad && at_rest {
                 let summary = stats.accuracy_summary(m.goal_distance_m, self.arrival_tolerance_m, duration_s);
@@ -195,10 +187,10 @@ impl TrajectoryRun<'_> {
         stamp_s: f64,
         plan_t: Option<f64>,
     ) -> (Measured, Matrix3<f64>) {
-        let pose = self.chain.forward(q);
+        let pose = self.arm.chain.forward(q);
         let reference_time_s = plan_t.map(|t| ahead.reference_time_s(t)).filter(|t| *t >= 0.0);
         let desired = self.reference.sample_at(reference_time_s.unwrap_or(0.0));
-        let desired_rotation = desired.rotation_or(self.rotation_desired);
+        let desired_rotation = desired.rotation_or(self.arm.rotation_desired);
         let m = Measured {
             stamp_s,
             reference_time_s,
