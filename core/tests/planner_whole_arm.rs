@@ -7,7 +7,7 @@
 //! in `urdf/motomini.urdf`), with its own segment-to-point distance, and samples every
 //! segment of a joint path every 0.1 mrad of joint motion (largest joint).
 
-use motomini_dik::arm::feasibility::{self, FeasibilityOptions};
+use motomini_dik::arm::feasibility::{self, ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::model::{configuration_clearance, ArmModel, DEFAULT_BASE_COLUMN_RADIUS_M};
 use motomini_dik::arm::scene::Scene;
@@ -130,10 +130,8 @@ fn check_plan(scene: &Scene, plan: &WholeArmPlan) {
     let points = plan.path_points();
     let reference = Reference::from_path(&points, REFERENCE_PERIOD_S).unwrap();
     if let Err(e) = feasibility::check(
-        &chain,
+        &ArmSetup::new(&chain, nominal.matrix(), &limiter),
         &reference,
-        nominal.matrix(),
-        &limiter,
         &plan.q_rad[0],
         &FeasibilityOptions::default(),
     ) {
@@ -199,7 +197,7 @@ fn paper_scene_tool_down_keeps_the_whole_arm_clear_on_a_short_path() {
     // Tool down all along: the data file needs no rpy columns.
     assert!(!plan.orientation_varies(), "{}", plan.max_orientation_change_rad);
     assert!(plan.path_points().iter().all(|p| p.rpy_rad.is_none()));
-    // The paper's end-effector-only path collides (tests/planner_arm.rs); this one clears the
+    // The paper's end-effector-only path collides (tests/planner_arm_clearance.rs); this one clears the
     // forearm past obstacle 1: the field alone stalls there and RRT-Connect takes over.
     assert_eq!(plan.stats.method, WholeArmMethod::RrtConnect);
 }
