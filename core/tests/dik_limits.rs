@@ -1,11 +1,12 @@
 //! Property test: random reachable targets and random start poses (at singularities and at
 //! joint limits included) never make the tracking loop command a joint position outside the
-//! URDF limits or a joint velocity above them.
+//! URDF limits or a joint velocity above them. A run the watchdog stops (the arm not following)
+//! ends there: no command follows a fault.
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::modes::stream::PointClock;
-use motomini_dik::dik::{Gains, LatencyMode, Tracker, TrackerConfig};
+use motomini_dik::dik::{Gains, LatencyMode, Tracker, TrackerConfig, TrackerError, TrackerFault};
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::DelayedPlant;
@@ -85,7 +86,13 @@ proptest! {
             plant.advance(t);
             tracker.on_measurement(t, &plant.measure());
             let (tfs, dt) = clock.next(t).unwrap();
-            let cycle = tracker.step(t, dt).unwrap();
+            let cycle = match tracker.step(t, dt) {
+                Ok(cycle) => cycle,
+                // The watchdog's stop (the delay estimate still converging while the joints
+                // move fast) ends the run with no further command: a safe end, not a limit broken.
+                Err(TrackerError::Fault(TrackerFault::NotFollowing { .. })) => break,
+                Err(e) => return Err(TestCaseError::fail(format!("step {k}: {e}"))),
+            };
             plant.command(t, tfs, &cycle.q_rad);
             for i in 0..6 {
                 prop_assert!(cycle.qdot_rad_s[i].abs() <= vmax[i] * (1.0 + 1e-12),
