@@ -138,8 +138,7 @@ impl StreamedPlant {
         match self.last_time_ms {
             Some(last) if time_from_start_s > 0.0 => {
                 if time_ms > last {
-                    let earliest_s = now_s + self.plant.config().transport_latency_s;
-                    self.plant.push(*q_rad, *qdot_rad_s, f64::from(time_ms - last) / 1000.0, earliest_s);
+                    self.plant.push(*q_rad, *qdot_rad_s, f64::from(time_ms - last) / 1000.0, now_s);
                     self.last_time_ms = Some(time_ms);
                 }
             }
@@ -156,7 +155,7 @@ impl StreamedPlant {
     }
 
     /// The stream ended at `now_s`: the firmware drops its segments, the arm comes to rest
-    /// through the servo lag.
+    /// through the dead time and the servo lag (neither is cancelled).
     pub fn stop(&mut self, now_s: f64) {
         self.plant.advance_to(now_s);
         self.plant.stop();

@@ -23,6 +23,7 @@ use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::emulator::firmware::{
     Firmware, FirmwareConfig, FirmwareConfigError, FirmwareError, CONTROLLER_START_TRAJ_MODE_S,
 };
+use motomini_dik::motoros::emulator::plant::CONTROLLER_DEAD_TIME_S;
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig, CONTROL_PORT};
 use motomini_dik::motoros::emulator::sim_link::Clock;
 use motomini_dik::motoros::wire::simple_message::port;
@@ -79,9 +80,18 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         the next message (Ros_MotionServer_WaitForSimpleMsg,
                         Ros_MotionServer_GetExpectedByteSizeForMessageType) [1.2]
   state port            never read; JOINT_FEEDBACK then ROBOT_STATUS every 25 ms (StateServer.c) [4.8]
-  not modelled          SO_KEEPALIVE is not set; the transport latency (--latency-s) is applied
-                        before the queue, so a motion close or STOP_MOTION freezes the command at
-                        once (only the servo lag, --servo-lag-s, moves the arm on)
+  dynamics              the queue feeds the interpolation tick directly: each 4 ms increment goes to
+                        mpExRcsIncrementMove on the next tick (MotionServer.c
+                        Ros_MotionServer_IncMoveLoopStart); after it, on the controller's side, the
+                        dead time (--latency-s, default 0.13 s), the first-order servo lag
+                        (--servo-lag-s, 0.02 s) and the braking limit (--brake-accel-rad-s2, 20
+                        rad/s2; the URDF has no accelerations): 0.15 s from command to motion, the
+                        low end of motoman issues #219, #252. STOP_MOTION, a close, a stop condition
+                        or a halt only empty MotoROS' queue (Ros_MotionServer_StopMotion,
+                        Ros_MotionServer_StopConnection): what was fed plays out, and the arm comes
+                        to rest at the last increment (status rest=, stop_rest=)
+  not modelled          SO_KEEPALIVE is not set; an E-stop or alarm cutting the servo power plays
+                        out the dead time like any stop (no mechanical brake)
 
 CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --control-port):
   estop on|off, alarm <int32>, hold on|off, remote on|off, play on|off, servo on|off
@@ -112,7 +122,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
     name = "motoros_sim",
     version,
     override_usage = "motoros_sim [--address A] [--motion-port P] [--state-port P] [--io-port P] [--control-port P] \
-[--servo-on] [--enable-delay-s S] [--latency-s S] [--servo-lag-s S] [--position-noise-rad X] \
+[--servo-on] [--enable-delay-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
 [--initial-positions a,b,c,d,e,f] [--urdf FILE]",
     after_help = LINK_BEHAVIOURS
 )]
@@ -138,12 +148,16 @@ struct Args {
     /// How long START_TRAJ_MODE takes (s, 0..60; also `enable-delay` on the control port).
     #[arg(long, value_name = "S", default_value_t = CONTROLLER_START_TRAJ_MODE_S, allow_negative_numbers = true)]
     enable_delay_s: f64,
-    /// Time from an accepted point to the start of its motion (s).
+    /// Dead time from an increment leaving MotoROS' queue to the axes acting on it (s; default
+    /// 0.13, with the servo lag 0.15 s from command to motion). Nothing cancels it.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     latency_s: Option<f64>,
     /// Time constant of the servo lag (s); 0: none.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     servo_lag_s: Option<f64>,
+    /// Braking (and acceleration) limit of every axis (rad/s², default 20).
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    brake_accel_rad_s2: Option<f64>,
     /// Standard deviation of the position noise in the feedback (rad).
     #[arg(long, value_name = "X", allow_negative_numbers = true)]
     position_noise_rad: Option<f64>,
@@ -188,8 +202,9 @@ fn chain_of(args: &Args) -> Result<Chain, String> {
 /// The MotoMINI's firmware settings with the command line's plant and START_TRAJ_MODE time.
 fn firmware_config(args: &Args, chain: &Chain) -> FirmwareConfig {
     let mut config = FirmwareConfig::motomini(chain);
-    if let Some(s) = args.latency_s {
-        config.plant.transport_latency_s = s;
+    config.plant.transport_latency_s = args.latency_s.unwrap_or(CONTROLLER_DEAD_TIME_S);
+    if let Some(a) = args.brake_accel_rad_s2 {
+        config.plant.brake_accel_rad_s2 = a;
     }
     if let Some(s) = args.servo_lag_s {
         config.plant.servo_time_constant_s = s;

@@ -9,7 +9,8 @@
 //! | module | one idea |
 //! |---|---|
 //! | [`firmware`] | MotoROS on the controller: motion-ready, the per-point checks, BUSY and the 200-increment queue, state, I/O, faults |
-//! | [`plant`] | the simulated arm: interpolator, transport latency, servo lag, limits, noise |
+//! | [`plant`] | the simulated arm: the increment queue, the interpolator, measurement noise |
+//! | [`servo`] | the axes after MotoROS: dead time, servo lag, speed and braking limits, position limits |
 //! | [`hermite`], [`noise`] | cubic Hermite segments; Gaussian noise |
 //! | [`sim_link`] | in-process links to the firmware (the mock), through encoded frames |
 //! | [`server`] | the firmware behind TCP ports: the emulator `motoros_sim` |
@@ -22,4 +23,5 @@ pub mod hermite;
 pub mod noise;
 pub mod plant;
 pub mod server;
+pub mod servo;
 pub mod sim_link;

@@ -1,7 +1,9 @@
-//! The simulated arm behind the firmware: a buffer of motion segments, the interpolator that
-//! turns them into one commanded position per interpolation period (cubic Hermite from
-//! position, velocity and time), the transport latency from command to motion, a first-order
-//! servo lag, the joint position and velocity limits of the URDF, and optional measurement noise.
+//! The simulated arm behind the firmware: a buffer of motion segments (MotoROS' increment
+//! queue), the interpolator that turns them into one commanded position per interpolation period
+//! (cubic Hermite from position, velocity and time; `Ros_MotionServer_IncMoveLoopStart` hands each
+//! increment to `mpExRcsIncrementMove` on the next tick), then the controller's axes
+//! ([`Servo`]: the command-to-motion dead time, a first-order servo lag, the joint speed and
+//! braking limits, the position limits), and optional measurement noise.
 //!
 //! Time is simulated: [`Plant::advance_to`] steps the interpolator in fixed periods up to the
 //! time the caller passes; nothing reads a wall clock.
@@ -12,6 +14,7 @@ use crate::kinematics::{JointLimit, JointVector, DOF};
 
 use super::hermite::hermite;
 use super::noise::GaussianNoise;
+use super::servo::{Servo, ServoParams};
 
 /// A joint moving faster than this (rad/s) counts as in motion.
 pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-4;
@@ -20,15 +23,28 @@ pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-4;
 /// for in_motion to clear and then starts at the published position never gets 3011.
 pub const IN_POSITION_TOLERANCE_RAD: f64 = 1e-6;
 
+/// The emulator's (`motoros_sim`) dead time after the queue (s): with the 0.02 s servo lag,
+/// 0.15 s from an increment to motion, the low end of what users measure on Yaskawa controllers
+/// (motoman issues #219, #252).
+pub const CONTROLLER_DEAD_TIME_S: f64 = 0.13;
+
+/// The axes' braking (and acceleration) limit by default (rad/s²): an assumption, the URDF
+/// carries none; twice the trajectory node's own braking deceleration (10 rad/s²), so that a
+/// command the node plans is never limited here, while a command stopping dead is.
+pub const DEFAULT_BRAKE_ACCEL_RAD_S2: f64 = 20.0;
+
 /// The plant's parameters (defaults and their reasons in [`PlantConfig::default`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantConfig {
     /// Interpolation period of the firmware (s).
     pub interpolation_period_s: f64,
-    /// Time from a point's arrival at the driver to the start of its motion (s).
+    /// Dead time from an increment leaving the queue to the axes acting on it (s), rounded to
+    /// whole interpolation periods; after the queue, so nothing cancels it.
     pub transport_latency_s: f64,
     /// Time constant of the first-order servo lag between commanded and actual position (s); 0: none.
     pub servo_time_constant_s: f64,
+    /// Largest change of a joint's speed the axes make (rad/s²), braking included.
+    pub brake_accel_rad_s2: f64,
     /// Standard deviation of the noise added to measured positions (rad); 0: none.
     pub position_noise_rad: f64,
     /// Standard deviation of the noise added to measured velocities (rad/s); 0: none.
@@ -41,9 +57,11 @@ impl Default for PlantConfig {
     /// - `interpolation_period_s` 0.004: the YRC1000micro's interpolation clock (4 ms).
     /// - `transport_latency_s` 0.18: real controllers show ~150-250 ms from a streamed command to
     ///   motion (motoman issues #219, #252); 0.18 s plus the servo lag's 0.02 s gives 0.20 s, the
-    ///   middle of that range.
+    ///   middle of that range (the mock's; `motoros_sim` defaults to
+    ///   [`CONTROLLER_DEAD_TIME_S`], 0.15 s in total).
     /// - `servo_time_constant_s` 0.02: a position loop gain of 50 1/s, typical of small Yaskawa
     ///   Sigma servo axes; it rounds velocity steps at segment joints as the real axes do.
+    /// - `brake_accel_rad_s2` [`DEFAULT_BRAKE_ACCEL_RAD_S2`]: the URDF gives no accelerations.
     /// - noise 0: the real encoders resolve ~1e-5 rad, far below anything a test checks; turn it
     ///   on to test a node's robustness.
     fn default() -> PlantConfig {
@@ -51,6 +69,7 @@ impl Default for PlantConfig {
             interpolation_period_s: 0.004,
             transport_latency_s: 0.18,
             servo_time_constant_s: 0.02,
+            brake_accel_rad_s2: DEFAULT_BRAKE_ACCEL_RAD_S2,
             position_noise_rad: 0.0,
             velocity_noise_rad_s: 0.0,
             noise_seed: 1,
@@ -86,6 +105,11 @@ impl PlantConfig {
                 self.servo_time_constant_s >= 0.0 && self.servo_time_constant_s <= 1.0,
             ),
             (
+                "brake_accel_rad_s2",
+                self.brake_accel_rad_s2,
+                self.brake_accel_rad_s2 > 0.0 && self.brake_accel_rad_s2 <= 1e6,
+            ),
+            (
                 "position_noise_rad",
                 self.position_noise_rad,
                 self.position_noise_rad >= 0.0 && self.position_noise_rad <= 0.1,
@@ -112,7 +136,7 @@ struct Segment {
     q1: JointVector,
     qd1: JointVector,
     duration_s: f64,
-    /// The segment may not start before this time (arrival + latency, or + start overhead).
+    /// The segment may not start before this time (its point's arrival).
     earliest_start_s: f64,
 }
 
@@ -130,9 +154,7 @@ pub struct Plant {
     t_s: f64,
     cmd_q: JointVector,
     cmd_qd: JointVector,
-    q: JointVector,
-    qd: JointVector,
-    qdd: JointVector,
+    servo: Servo,
     queue: VecDeque<Segment>,
     active: Option<Active>,
     tail_q: JointVector,
@@ -148,15 +170,20 @@ impl Plant {
     /// An arm at rest at `q0` (must be within `limits`) at time `t0_s`.
     pub fn new(config: PlantConfig, limits: [JointLimit; DOF], q0: JointVector, t0_s: f64) -> Plant {
         let noise = GaussianNoise::new(config.noise_seed);
+        let params = ServoParams {
+            period_s: config.interpolation_period_s,
+            dead_time_s: config.transport_latency_s,
+            time_constant_s: config.servo_time_constant_s,
+            brake_accel_rad_s2: config.brake_accel_rad_s2,
+        };
+        let servo = Servo::new(params, limits.clone(), q0);
         Plant {
             config,
             limits,
             t_s: t0_s,
             cmd_q: q0,
             cmd_qd: JointVector::zeros(),
-            q: q0,
-            qd: JointVector::zeros(),
-            qdd: JointVector::zeros(),
+            servo,
             queue: VecDeque::new(),
             active: None,
             tail_q: q0,
@@ -176,23 +203,23 @@ impl Plant {
     }
     /// Actual joint position (rad), noise-free: what the firmware itself compares against.
     pub fn q(&self) -> JointVector {
-        self.q
+        self.servo.q()
     }
     /// Actual joint velocity (rad/s).
     pub fn qd(&self) -> JointVector {
-        self.qd
+        self.servo.qd()
     }
     /// Actual joint acceleration (rad/s²).
     pub fn qdd(&self) -> JointVector {
-        self.qdd
+        self.servo.qdd()
     }
     /// The interpolator's output (rad).
     pub fn commanded_q(&self) -> JointVector {
         self.cmd_q
     }
     /// Where the axes come to rest if no further increment is fed (rad): the motion already
-    /// committed past the queue. With the first-order servo lag after the interpolator, that is
-    /// the interpolator's output, which the axes approach exponentially.
+    /// committed past the queue, the increments in the dead time and the lag, braked. The axes
+    /// settle on the last increment fed: the interpolator's output.
     pub fn rest_q(&self) -> JointVector {
         self.cmd_q
     }
@@ -200,8 +227,8 @@ impl Plant {
     /// Measured position and velocity: actual plus the configured noise.
     pub fn measure(&mut self) -> (JointVector, JointVector) {
         let (sq, sv) = (self.config.position_noise_rad, self.config.velocity_noise_rad_s);
-        let mut q = self.q;
-        let mut qd = self.qd;
+        let mut q = self.servo.q();
+        let mut qd = self.servo.qd();
         if sq > 0.0 {
             q.iter_mut().for_each(|x| *x += self.noise.sample(sq));
         }
@@ -230,17 +257,20 @@ impl Plant {
         self.buffered() > 0
     }
 
-    /// True while busy, while any joint still moves faster than [`MOTION_THRESHOLD_RAD_S`], or
-    /// while any joint is farther than [`IN_POSITION_TOLERANCE_RAD`] from its command (settling).
+    /// True while busy, while an increment is still in the dead time, while any joint still
+    /// moves faster than [`MOTION_THRESHOLD_RAD_S`], or while any joint is farther than
+    /// [`IN_POSITION_TOLERANCE_RAD`] from its command (settling).
     pub fn in_motion(&self) -> bool {
         self.is_busy()
-            || self.qd.amax() > MOTION_THRESHOLD_RAD_S
-            || (self.cmd_q - self.q).amax() > IN_POSITION_TOLERANCE_RAD
+            || self.servo.delaying()
+            || self.servo.qd().amax() > MOTION_THRESHOLD_RAD_S
+            || (self.cmd_q - self.servo.q()).amax() > IN_POSITION_TOLERANCE_RAD
     }
 
     /// Feed increments (true, the default) or hold (false): while held, time passes but the
     /// interpolator stands still and every buffered segment keeps what is left of it; the
-    /// servo lag brings the axes to rest at the held command. Feeding again resumes the
+    /// increments already fed play out (dead time, servo lag) and the axes come to rest at the
+    /// held command. Feeding again resumes the
     /// buffered motion where it stopped.
     pub fn set_feeding(&mut self, on: bool) {
         self.feeding = on;
@@ -317,7 +347,8 @@ impl Plant {
     }
 
     /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0),
-    /// not starting before `earliest_start_s`. `q1` is clamped to the joint limits.
+    /// not starting before `earliest_start_s` (its point's arrival: the dead time comes after the
+    /// queue). `q1` is clamped to the joint limits.
     pub fn push(&mut self, q1: JointVector, qd1: JointVector, duration_s: f64, earliest_start_s: f64) {
         let q1 = self.clamp_position(q1);
         self.queue.push_back(Segment {
@@ -332,8 +363,8 @@ impl Plant {
         self.tail_qd = qd1;
     }
 
-    /// Stop at once: drop every segment, hold the interpolator where it is (the servo lag then
-    /// brings the axes to rest).
+    /// Stop feeding at once: drop every segment, hold the interpolator where it is. What was fed
+    /// plays out (the dead time, the servo lag, braked): the axes come to rest at [`Plant::rest_q`].
     pub fn stop(&mut self) {
         self.queue.clear();
         self.active = None;
@@ -409,18 +440,7 @@ impl Plant {
             // The firmware produces no more increments: the command stands still.
             self.cmd_qd = JointVector::zeros();
         }
-        let tau = self.config.servo_time_constant_s;
-        let alpha = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
-        let mut step = (self.cmd_q - self.q) * alpha;
-        for (x, l) in step.iter_mut().zip(&self.limits) {
-            let max = l.velocity_rad_s * dt;
-            *x = x.clamp(-max, max);
-        }
-        let q = self.clamp_position(self.q + step);
-        let qd = (q - self.q) / dt;
-        self.qdd = (qd - self.qd) / dt;
-        self.qd = qd;
-        self.q = q;
+        self.servo.tick(self.cmd_q);
         self.t_s = t;
     }
 }
@@ -435,7 +455,7 @@ mod tests {
     }
 
     fn no_lag() -> PlantConfig {
-        PlantConfig { servo_time_constant_s: 0.0, ..PlantConfig::default() }
+        PlantConfig { servo_time_constant_s: 0.0, transport_latency_s: 0.0, ..PlantConfig::default() }
     }
 
     #[test]
@@ -449,9 +469,10 @@ mod tests {
 
     #[test]
     fn motion_starts_after_the_latency_and_reaches_the_point_on_time() {
-        let mut p = plant(no_lag());
+        let mut p = plant(PlantConfig { servo_time_constant_s: 0.0, ..PlantConfig::default() });
         p.begin_motion();
-        p.push(JointVector::repeat(0.1), JointVector::zeros(), 0.5, 0.18);
+        // Arrives at 0: interpolated from the first tick on, acted on 0.18 s later.
+        p.push(JointVector::repeat(0.1), JointVector::zeros(), 0.5, 0.0);
         p.advance_to(0.176);
         assert_eq!(p.q(), JointVector::zeros(), "moved before the latency");
         p.advance_to(0.2);
@@ -465,8 +486,13 @@ mod tests {
     #[test]
     fn servo_lag_is_first_order() {
         let tau = 0.02;
-        let mut p =
-            plant(PlantConfig { servo_time_constant_s: tau, transport_latency_s: 0.0, ..PlantConfig::default() });
+        // A step is no command a controller follows at its braking limit: lifted here.
+        let mut p = plant(PlantConfig {
+            servo_time_constant_s: tau,
+            transport_latency_s: 0.0,
+            brake_accel_rad_s2: 1e6,
+            ..PlantConfig::default()
+        });
         p.begin_motion();
         // A step of the command (segment of one period), then measure the lag.
         p.push(JointVector::repeat(0.01), JointVector::zeros(), 0.004, 0.0);
@@ -523,6 +549,30 @@ mod tests {
         assert_eq!(p.commanded_q(), held);
         assert!((p.q() - held).amax() < 1e-9);
         assert!(!p.in_motion());
+    }
+
+    #[test]
+    fn neither_a_stop_nor_a_hold_cancels_the_dead_time_and_the_axes_rest_where_rest_q_says() {
+        for hold in [false, true] {
+            let mut p = plant(PlantConfig::default());
+            p.push(JointVector::repeat(0.5), JointVector::zeros(), 1.0, 0.0);
+            p.advance_to(0.5);
+            let (at, rest) = (p.q(), p.commanded_q());
+            if hold {
+                p.set_feeding(false);
+            } else {
+                p.stop();
+            }
+            assert_eq!(p.rest_q(), rest);
+            assert!((rest - at).amax() > 0.05, "the dead time's motion is committed: {}", (rest - at).amax());
+            p.advance_to(0.52);
+            assert!(p.in_motion() && p.q()[0] > at[0], "moves on after the stop");
+            p.advance_to(2.0);
+            assert!((p.q() - rest).amax() < 1e-9, "rests where rest_q said");
+            assert_eq!(p.commanded_q(), rest);
+            // Held, the rest of the segment still waits in the queue.
+            assert_eq!(p.in_motion(), hold);
+        }
     }
 
     #[test]

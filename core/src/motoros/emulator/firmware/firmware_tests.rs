@@ -366,7 +366,8 @@ fn busy_while_a_point_is_pending_and_the_200_increment_queue_is_full() {
     let r = ctrl(&mut f, t, Command::CHECK_QUEUE_CNT);
     assert_eq!(result(&r), (ResultCode::SUCCESS, 200), "queue full");
     // BUSY is not stored: the same point is accepted once the queue drains (~0.1 s after the
-    // motion starts at 0.28 s).
+    // first segment arrived at 0.1 s: the queue feeds the interpolation tick at once, the dead
+    // time comes after it).
     let (tp, q, qd) = &points[k];
     let mut busy = 0;
     loop {
@@ -379,7 +380,7 @@ fn busy_while_a_point_is_pending_and_the_200_increment_queue_is_full() {
         busy += 1;
     }
     assert!(busy > 10, "busy {busy}");
-    assert!(t > 0.28 + 0.09 && t < 0.5, "accepted at {t}");
+    assert!(t > 0.1 + 0.09 && t < 0.3, "accepted at {t}");
     // The rest streams with back-pressure and the plant follows to the end.
     let (t, busy) = stream_from(&mut f, t, &points, k + 1);
     assert!(busy > 0);
@@ -958,11 +959,12 @@ fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
     assert_eq!(f.queue_count(), 0);
     f.state(t + 2.0);
     assert_eq!(f.plant().commanded_q(), held, "nothing of the kept queue was played");
-    // The arm only settled onto the command it had when the connection closed (servo lag).
+    // The arm only settled onto the command it had when the connection closed: the increments
+    // then in the dead time and the servo lag (0.2 s at most 0.4 rad/s), which nothing cancels.
     let settled = (f.plant().q() - held).amax();
     assert!(settled < 1e-9, "{settled}");
-    let lag = (held - q_at_close).amax();
-    assert!(lag < 0.01, "servo lag at the close {lag} rad");
+    let committed = (held - q_at_close).amax();
+    assert!(committed > 0.01 && committed < 0.1, "committed at the close {committed} rad");
     // Trajectory mode is still on: a new trajectory from here is accepted at once.
     assert_eq!(result(&send(&mut f, t + 2.0, point(0, 0.0, &held, &zero()))), OK);
 }

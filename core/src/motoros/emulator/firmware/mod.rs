@@ -17,13 +17,15 @@
 //!   needs REMOTE, and the queues are emptied, §4.6).
 //! - The 200-increment queue (§4.3, §4.4) is the plant's queued motion: `queue_increments *
 //!   interpolation_period_s` seconds ([`Plant::queued_motion_s`]). An accepted point k > 0 becomes a
-//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), starting no earlier than
-//!   now + `transport_latency_s`) and stays "pending" (the next point gets BUSY) until the queue
+//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), played from the next
+//!   interpolation tick) and stays "pending" (the next point gets BUSY) until the queue
 //!   holds at most its capacity, i.e. until MotoROS would have put the point's last increment
 //!   into the queue (`Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full).
 //!   The up-to-one-period delay before the background task picks a point up is not modelled.
-//! - `STOP_MOTION`, alarms etc. stop the plant at once ([`Plant::stop`]): MotoROS makes no ramp
-//!   (§4.6); the servo lag brings the axes to rest at the held command.
+//! - `STOP_MOTION`, alarms etc. empty the queue at once ([`Plant::stop`]): MotoROS makes no ramp
+//!   (§4.6). The increments already handed to `mpExRcsIncrementMove` play out: the controller's
+//!   dead time (`transport_latency_s`), the servo lag and the braking limit sit after the queue
+//!   (`super::servo`), and nothing cancels them; the axes come to rest at the held command.
 //! - The motion connection (§1.1, `Ros_MotionServer_StartNewConnection` /
 //!   `Ros_MotionServer_StopConnection` in MotionServer.c): increments are fed to the arm only
 //!   while a motion connection exists (the IncMove and AddToIncQueue tasks live with it). Closing

@@ -70,8 +70,8 @@ impl Firmware {
     }
 
     /// Sequence > 0: BUSY while the previous point is pending, 3013, then decomposed: a
-    /// segment from the last point reached, lasting the time difference, no earlier than
-    /// now + transport latency. A time at or before the last point's gives no motion (and
+    /// segment from the last point reached, lasting the time difference, played from the next
+    /// interpolation tick (the dead time comes after the queue, [`super::super::servo`]). A time at or before the last point's gives no motion (and
     /// leaves the last point as it was) but SUCCESS (§4.2, `Ros_MotionServer_JointTrajDataToIncQueue`).
     fn add_point(&mut self, point: MotionPoint) -> (ResultCode, i32) {
         if self.pending {
@@ -92,8 +92,7 @@ impl Firmware {
         });
         if point.time_ms > from.time_ms {
             let duration_s = f64::from(point.time_ms - from.time_ms) / 1000.0;
-            let earliest_s = self.t_s + self.config.plant.transport_latency_s;
-            self.plant.push(point.q, point.qd, duration_s, earliest_s);
+            self.plant.push(point.q, point.qd, duration_s, self.t_s);
             self.last_point = Some(point);
             self.pending = true;
             self.update_pending();
