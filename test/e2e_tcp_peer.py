@@ -317,8 +317,9 @@ class TcpFaults(unittest.TestCase):
         self.assertEqual(p.status.drives_powered.val, TriState.FALSE)
         self.assertEqual(p.status.motion_possible.val, TriState.FALSE)
         # The alarm empties the queue (counted by the emulator); the arm comes to rest where that
-        # stop left it (the motion the servo lag had committed then), and nothing more.
-        time.sleep(0.2)
+        # stop left it (the increments in the controller's dead time and servo lag then, about
+        # 0.15 s of motion and the lag's settling), and nothing more.
+        time.sleep(0.5)
         stopped = self.assert_at_rest(0.5)
         at = emulator_state()
         self.assertGreater(at["stops"], stops_before, "the alarm did not empty the queue: %s" % at)
