@@ -14,6 +14,8 @@ checked through the driver's topics and services, as a real MotoROS would show t
     stream started at the measured position is refused by MotoROS with INVALID 3011 (REFUSED
     line and motion_refused; no alarm on robot_status; the arm does not move); with `offset 0`
     the same start is accepted;
+  3c `reject-increment` during streamed motion: 5012 named by the driver, the stream ends, the arm
+    rests where that stop left it, robot_enable recovers and a new run completes;
   4 `drop` (every connection cut, a cable pull): the driver logs the lost state link naming
     127.0.0.1:50241, reconnects by itself (joint_states flow again within a few seconds at
     40 Hz), and the arm does not move;
@@ -338,6 +340,56 @@ class TcpFaults(unittest.TestCase):
         self.assertTrue(p.wait_for(lambda: p.status.in_error.val == TriState.FALSE and p.status.error_code == 0, 1.0))
         sys.stderr.write("\nTCP alarm 4100: robot_status in_error %.3f s after the alarm; the arm coasted %.5f rad and stopped at joint 1 %+.4f rad of its start (goal %+.1f); %d points refused after it\n"
                          % (t_seen - t_alarm, coast, stopped[0] - move.q0[0], 0.3, len(refused)))
+
+    def test_3c_refused_increment_5012(self):
+        """`reject-increment`: the controller refuses the next increment during streamed motion
+        (mpExRcsIncrementMove fails): MotoROS stops (bMpIncMoveError, StopMotion) and answers
+        every later point NOT_READY 5012; the driver names it and ends the stream, robot_status
+        shows motion_possible 0 with the drives on; the arm comes to rest where that stop left it;
+        robot_enable (START_TRAJ_MODE) recovers at once and a new run completes."""
+        p = self.peer
+        move = Streamer(p, 0, 0.3, 3.0)
+        move.start()
+        self.assertTrue(p.wait_for(lambda: p.joints[-1][1][0] > move.q0[0] + 0.01, 5.0), "the arm did not start moving")
+        stops_before = emulator_state()["stops"]
+        t_fault = time.time()
+        self.assertEqual(ctl("reject-increment"), "ok reject-increment")
+        seen = p.wait_for(lambda: any(m.subcode == 5012 for _, m in p.since("refused", t_fault)), 2.0)
+        move.halt.set()  # as the trajectory node does on a refusal
+        move.join()
+        self.assertTrue(seen, "no 5012: %s" % [m.text for _, m in p.since("refused", t_fault)])
+        m = next(m for _, m in p.since("refused", t_fault) if m.subcode == 5012)
+        text = "NOT_READY (5) / 5012 INC_MOVE_ERROR: the controller rejected an increment; call robot_enable"
+        self.assertEqual((m.request, m.result, m.text), ("joint_command point", 5, text))
+        line = "joint_command point: REFUSED: MotoROS refused joint_command point %d: %s" % (m.sequence, text)
+        self.assertTrue(p.wait_for(lambda: any(x == line for _, x in p.since("results", t_fault)), 1.0), p.since("results", t_fault))
+        self.assertTrue(p.wait_for(lambda: p.status.motion_possible.val == TriState.FALSE, 1.0), "robot_status: %s" % p.status)
+        self.assertEqual((p.status.drives_powered.val, p.status.in_error.val), (TriState.TRUE, TriState.FALSE))
+        time.sleep(0.5)  # the dead time and the servo lag play out
+        stopped = self.assert_at_rest(0.5)
+        at = emulator_state()
+        self.assertGreater(at["stops"], stops_before, "the refusal did not empty the queue: %s" % at)
+        off = max(abs(a - b) for a, b in zip(at["stop_rest"], stopped))
+        self.assertLess(off, 1e-5, "the arm is %.2e rad from where the refusal's stop brings it to rest" % off)
+        self.assertLess(stopped[0], move.goal[0] - 0.05, "the arm went on towards the goal")
+        self.assertEqual(ctl("status").split(" subcode=")[1].split()[0], "5012")
+        t_enable = time.time()
+        r = p.enable()
+        self.assertTrue(r.success, r.message)
+        enable_s = time.time() - t_enable
+        self.assertTrue(p.wait_for(lambda: p.status.motion_possible.val == TriState.TRUE, 1.0), "robot_status: %s" % p.status)
+        p.end_stream()
+        again = Streamer(p, 0, -0.1, 1.0)
+        t_run = time.time()
+        again.start()
+        again.join()
+        self.assertTrue(p.wait_for(lambda: abs(p.joints[-1][1][0] - again.goal[0]) < 1e-4, 3.0),
+                        "the new run did not reach its goal: %s vs %s" % (p.q(), again.goal))
+        self.assertFalse(p.since("refused", t_run), "the new run was refused")
+        p.end_stream()
+        time.sleep(0.5)  # at rest for the next test: the dead time and the servo lag play out
+        sys.stderr.write("\nTCP refused increment: %s (point %d, %.3f s after reject-increment); robot_enable took %.3f s; "
+                         "a new run reached its goal\n" % (text, m.sequence, next(t for t, x in p.since("refused", t_fault)) - t_fault, enable_s))
 
     def test_3b_start_off_the_commanded_position_3011(self):
         p = self.peer

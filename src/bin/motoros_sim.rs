@@ -90,6 +90,15 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         or a halt only empty MotoROS' queue (Ros_MotionServer_StopMotion,
                         Ros_MotionServer_StopConnection): what was fed plays out, and the arm comes
                         to rest at the last increment (status rest=, stop_rest=)
+  refused increment     an increment past a joint limit, or over the axis' speed in one 4 ms period,
+                        is refused (mpExRcsIncrementMove fails), never clamped: bMpIncMoveError is
+                        set, StopMotion empties the queue, motion_possible 0 (drives stay on), and
+                        every point gets NOT_READY 5012 until START_TRAJ_MODE, which resets it and
+                        answers SUCCESS at once while INIT_ROS still waits (MotionServer.c
+                        Ros_MotionServer_IncMoveLoopStart, Ros_MotionServer_StartTrajMode;
+                        Controller.c Ros_Controller_IsMotionReady,
+                        Ros_Controller_GetNotReadySubcode) [3.4]; `reject-increment` refuses the next
+                        one, whatever it is
   not modelled          SO_KEEPALIVE is not set; an E-stop or alarm cutting the servo power plays
                         out the dead time like any stop (no mechanical brake)
 
@@ -108,6 +117,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
   wire-status <field> <int32> | wire-status clear
                         send that raw value for a ROBOT_STATUS field (drives_powered, e_stopped,
                         error_code, in_error, in_motion, mode, motion_possible), e.g. 7 or -1
+  reject-increment      the next increment fed is refused (5012 until START_TRAJ_MODE)
   status                one line: servo, estop, hold, remote, play, alarm, ready, subcode, traj_mode,
                         in_motion, queue (increments), motion_connected, starting, enable_delay,
                         init_ros, cable, reply, accept_close, wire_status, q=[6 rad], rest=[6 rad]

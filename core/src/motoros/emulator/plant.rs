@@ -23,6 +23,19 @@ pub const MOTION_THRESHOLD_RAD_S: f64 = 1e-4;
 /// for in_motion to clear and then starts at the published position never gets 3011.
 pub const IN_POSITION_TOLERANCE_RAD: f64 = 1e-6;
 
+/// An increment the controller refuses (`mpExRcsIncrementMove` returns an error): the
+/// firmware then sets `bMpIncMoveError` and stops (MotionServer.c
+/// `Ros_MotionServer_IncMoveLoopStart`). Joints are numbered from 1, in chain order.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum IncrementRejection {
+    #[error("joint {}: increment to {q_rad} rad, past its limits [{lower_rad}, {upper_rad}] rad", .joint + 1)]
+    PastLimit { joint: usize, q_rad: f64, lower_rad: f64, upper_rad: f64 },
+    #[error("joint {}: increment of {step_rad} rad in one period, above its maximum {max_step_rad} rad", .joint + 1)]
+    Step { joint: usize, step_rad: f64, max_step_rad: f64 },
+    #[error("increment refused on request (control port reject-increment)")]
+    Injected,
+}
+
 /// The emulator's (`motoros_sim`) dead time after the queue (s): with the 0.02 s servo lag,
 /// 0.15 s from an increment to motion, the low end of what users measure on Yaskawa controllers
 /// (motoman issues #219, #252).
@@ -164,6 +177,10 @@ pub struct Plant {
     /// holds where it is and the buffered motion waits, unchanged.
     feeding: bool,
     noise: GaussianNoise,
+    /// The last increment refused and not yet collected ([`Plant::take_rejection`]).
+    rejected: Option<IncrementRejection>,
+    /// Refuse the next increment fed, whatever it is ([`Plant::reject_next_increment`]).
+    reject_next: bool,
 }
 
 impl Plant {
@@ -191,6 +208,8 @@ impl Plant {
             free_since_s: t0_s,
             feeding: true,
             noise,
+            rejected: None,
+            reject_next: false,
         }
     }
 
@@ -293,12 +312,8 @@ impl Plant {
     pub fn truncate_motion(&mut self, keep_s: f64) -> f64 {
         let mut keep = keep_s.max(0.0);
         let mut dropped = 0.0;
-        let limits = self.limits.clone();
         let cut = |s: &Segment, tau: f64| -> Segment {
-            let (mut q1, qd1) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
-            for (x, l) in q1.iter_mut().zip(&limits) {
-                *x = x.clamp(l.lower_rad, l.upper_rad);
-            }
+            let (q1, qd1) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
             Segment { q1, qd1, duration_s: tau, ..s.clone() }
         };
         if let Some(a) = &mut self.active {
@@ -348,9 +363,8 @@ impl Plant {
 
     /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0),
     /// not starting before `earliest_start_s` (its point's arrival: the dead time comes after the
-    /// queue). `q1` is clamped to the joint limits.
+    /// queue). Nothing is clamped: an increment past a limit is refused when it is fed.
     pub fn push(&mut self, q1: JointVector, qd1: JointVector, duration_s: f64, earliest_start_s: f64) {
-        let q1 = self.clamp_position(q1);
         self.queue.push_back(Segment {
             q0: self.tail_q,
             qd0: self.tail_qd,
@@ -382,11 +396,45 @@ impl Plant {
         }
     }
 
-    fn clamp_position(&self, mut q: JointVector) -> JointVector {
-        for (x, l) in q.iter_mut().zip(&self.limits) {
-            *x = x.clamp(l.lower_rad, l.upper_rad);
+    /// Refuse the next increment fed (the control port's `reject-increment`): as
+    /// `mpExRcsIncrementMove` failing for a reason of the controller's own.
+    pub fn reject_next_increment(&mut self) {
+        self.reject_next = true;
+    }
+
+    /// The increment refused since the last call, if any. A refusal has already stopped the
+    /// plant ([`Plant::stop`]): the command holds at the last increment accepted.
+    pub fn take_rejection(&mut self) -> Option<IncrementRejection> {
+        self.rejected.take()
+    }
+
+    /// What the controller says to the increment from `prev` to the new command: None (taken)
+    /// or why it refuses it (past a joint limit, or a step over the speed limit in one period).
+    fn judge_increment(&mut self, prev: &JointVector) -> Option<IncrementRejection> {
+        if self.cmd_q == *prev {
+            return None;
         }
-        q
+        if std::mem::take(&mut self.reject_next) {
+            return Some(IncrementRejection::Injected);
+        }
+        let dt = self.config.interpolation_period_s;
+        for (joint, l) in self.limits.iter().enumerate() {
+            let q_rad = self.cmd_q[joint];
+            if !l.contains(q_rad) {
+                return Some(IncrementRejection::PastLimit {
+                    joint,
+                    q_rad,
+                    lower_rad: l.lower_rad,
+                    upper_rad: l.upper_rad,
+                });
+            }
+            let step_rad = (q_rad - prev[joint]).abs();
+            let max_step_rad = l.velocity_rad_s * dt;
+            if step_rad > max_step_rad * (1.0 + 1e-9) {
+                return Some(IncrementRejection::Step { joint, step_rad, max_step_rad });
+            }
+        }
+        None
     }
 
     fn interpolate(&mut self, t: f64) {
@@ -415,7 +463,7 @@ impl Plant {
                 continue;
             }
             let (q, qd) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
-            self.cmd_q = self.clamp_position(q);
+            self.cmd_q = q;
             self.cmd_qd = qd;
             return;
         }
@@ -423,7 +471,14 @@ impl Plant {
 
     fn tick(&mut self, t: f64, dt: f64) {
         if self.feeding {
+            let prev = self.cmd_q;
             self.interpolate(t);
+            if let Some(why) = self.judge_increment(&prev) {
+                // Refused: not applied, and the firmware stops (bMpIncMoveError).
+                self.cmd_q = prev;
+                self.stop();
+                self.rejected = Some(why);
+            }
         } else {
             // No increments: every timing moves on by one period, so the motion resumes
             // where it stopped.
@@ -519,22 +574,44 @@ mod tests {
     }
 
     #[test]
-    fn velocity_and_position_limits_hold() {
+    fn an_increment_over_the_speed_limit_or_past_a_joint_limit_is_refused_never_clamped() {
         let chain = Chain::motomini().unwrap();
+        // 2 rad in 0.1 s on every axis is far above every max speed: the first increment is
+        // refused, the plant stops where it was.
         let mut p = plant(no_lag());
-        p.begin_motion();
-        // 2 rad in 0.1 s on every axis is far above every max speed; beyond L's upper limit too.
         p.push(JointVector::repeat(2.0), JointVector::zeros(), 0.1, 0.0);
-        let mut max_qd = JointVector::zeros();
-        for k in 1..500 {
-            p.advance_to(k as f64 * 0.004);
-            max_qd = max_qd.sup(&p.qd().abs());
-            assert!(chain.within_limits(&p.q()));
+        p.advance_to(0.1);
+        match p.take_rejection() {
+            Some(IncrementRejection::Step { step_rad, max_step_rad, .. }) => assert!(step_rad > max_step_rad),
+            other => panic!("{other:?}"),
         }
-        for j in 0..DOF {
-            assert!(max_qd[j] <= chain.limits()[j].velocity_rad_s + 1e-9, "joint {j}: {}", max_qd[j]);
+        assert_eq!(p.take_rejection(), None, "collected once");
+        assert!(!p.is_busy());
+        // The cubic starts at rest: its first increments are small enough, then one is not.
+        assert!(p.commanded_q().amax() < 0.05, "held at the last increment taken: {}", p.commanded_q());
+        // Slowly past joint 2's (L) upper limit: refused at the tick that would cross it.
+        let upper = chain.limits()[1].upper_rad;
+        let mut p = plant(no_lag());
+        p.push(JointVector::new(0.0, upper + 0.05, 0.0, 0.0, 0.0, 0.0), JointVector::zeros(), 2.0 * upper + 1.0, 0.0);
+        p.advance_to(2.0 * upper + 2.0);
+        match p.take_rejection() {
+            Some(e @ IncrementRejection::PastLimit { joint: 1, q_rad, .. }) => {
+                assert!(q_rad > upper);
+                assert!(e.to_string().starts_with("joint 2: increment to "), "{e}");
+            }
+            other => panic!("{other:?}"),
         }
-        assert!((p.q()[1] - chain.limits()[1].upper_rad).abs() < 1e-9);
+        assert!(chain.within_limits(&p.commanded_q()) && p.commanded_q()[1] > upper - 0.01);
+        assert!(chain.within_limits(&p.q()));
+        // On request: the next increment, whatever it is.
+        let mut p = plant(no_lag());
+        p.reject_next_increment();
+        p.advance_to(0.1);
+        assert_eq!(p.take_rejection(), None, "no increment fed, none refused");
+        p.push(JointVector::repeat(0.01), JointVector::zeros(), 0.5, 0.1);
+        p.advance_to(0.2);
+        assert_eq!(p.take_rejection(), Some(IncrementRejection::Injected));
+        assert_eq!(p.commanded_q(), JointVector::zeros());
     }
 
     #[test]

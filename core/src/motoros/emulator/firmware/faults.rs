@@ -44,6 +44,13 @@ impl Firmware {
         self.error = on;
     }
 
+    /// The controller refuses the next increment fed (`mpExRcsIncrementMove` fails for a
+    /// reason of its own): the firmware stops and answers NOT_READY 5012 until START_TRAJ_MODE.
+    pub fn reject_next_increment(&mut self, now_s: f64) {
+        self.advance(now_s);
+        self.plant.reject_next_increment();
+    }
+
     /// The pendant's HOLD: holding stops motion and the job (it must be started again).
     pub fn set_hold(&mut self, now_s: f64, on: bool) {
         self.advance(now_s);

@@ -1215,3 +1215,53 @@ fn sim_motion_link_waits_for_start_traj_mode_in_simulated_time() {
     drop(new);
     assert!(!fw.lock().unwrap().motion_connected());
 }
+
+// ---------------------------------------------------------------------------------------------
+// refused increments (bMpIncMoveError, NOT_READY 5012)
+
+#[test]
+fn a_refused_increment_stops_the_arm_and_every_point_gets_5012_until_start_traj_mode() {
+    let (mut f, t, points) = moving();
+    let stops = f.last_stop().count;
+    f.reject_next_increment(t);
+    let t = run_until(&mut f, t, |f| f.not_ready_subcode().is_some());
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::INC_MOVE_ERROR));
+    assert!(f.inc_move_error().is_some());
+    assert!(!f.queue_has_data(), "StopMotion emptied the queue");
+    assert_eq!(f.last_stop().count, stops + 1);
+    let s = status(&mut f, t);
+    assert_eq!((s.drives_powered, s.motion_possible, s.in_error), (1, 0, 0));
+    // Every later point: NOT_READY 5012, nothing queued.
+    let (tp, q, qd) = &points[12];
+    assert_eq!(result(&send(&mut f, t, point(12, *tp, q, qd))), (ResultCode::NOT_READY, not_ready::INC_MOVE_ERROR));
+    assert!(!f.queue_has_data());
+    // The arm comes to rest where the stop record says (what was fed plays out).
+    let t = run_until(&mut f, t, |f| !f.plant().in_motion());
+    assert!((f.plant().q() - f.last_stop().rest_q).amax() < 1e-6);
+    // START_TRAJ_MODE resets the flag; INIT_ROS still waits, so SUCCESS at once.
+    assert_eq!(result(&ctrl(&mut f, t, Command::START_TRAJ_MODE)), OK);
+    assert!(f.motion_ready() && f.inc_move_error().is_none());
+    let here = f.plant().commanded_q();
+    assert_eq!(result(&send(&mut f, t, point(0, 0.0, &here, &zero()))), OK);
+}
+
+#[test]
+fn a_point_past_a_joint_limit_is_accepted_then_its_increment_refused_at_the_limit() {
+    let mut f = enabled();
+    let upper = config().limits[0].upper_rad;
+    let start = q0();
+    assert_eq!(result(&send(&mut f, 0.1, point(0, 0.0, &start, &zero()))), OK);
+    // MotoROS checks a point's speed, not its position (§4.2): accepted.
+    let mut past = start;
+    past[0] = upper + 0.1;
+    let duration_s = 4.0 * (past[0] - start[0]) / config().limits[0].velocity_rad_s;
+    assert_eq!(result(&send(&mut f, 0.1, point(1, duration_s, &past, &zero()))), OK);
+    let t = run_until(&mut f, 0.1, |f| f.inc_move_error().is_some());
+    assert!(t < 0.1 + duration_s, "refused before the point's end");
+    assert!(f.plant().commanded_q()[0] <= upper && f.plant().commanded_q()[0] > upper - 0.05);
+    let t = run_until(&mut f, t, |f| !f.plant().in_motion());
+    assert!(f.plant().q()[0] <= upper, "never past the limit");
+    let s = status(&mut f, t);
+    assert_eq!(s.motion_possible, 0);
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::INC_MOVE_ERROR));
+}

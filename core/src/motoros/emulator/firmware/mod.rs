@@ -57,7 +57,7 @@ use std::collections::HashMap;
 use crate::kinematics::JointVector;
 use crate::motoros::wire::simple_message::Message;
 
-use super::plant::Plant;
+use super::plant::{IncrementRejection, Plant};
 
 mod config;
 mod faults;
@@ -133,6 +133,8 @@ pub struct Firmware {
     /// Raw ROBOT_STATUS values sent instead of the real ones, per [`StatusField::ALL`] slot.
     wire_status: [Option<i32>; 7],
     stops: StopRecord,
+    /// `bMpIncMoveError`: an increment was refused (why); NOT_READY 5012 until START_TRAJ_MODE.
+    inc_move_error: Option<IncrementRejection>,
 }
 
 impl Firmware {
@@ -180,6 +182,7 @@ impl Firmware {
             reply_mode: ReplyMode::Normal,
             wire_status: [None; 7],
             stops: StopRecord { count: 0, at_q: q0, rest_q: q0 },
+            inc_move_error: None,
         })
         .map(|mut fw| {
             // No motion connection yet: no increment task.
@@ -200,6 +203,11 @@ impl Firmware {
     pub fn last_stop(&self) -> &StopRecord {
         &self.stops
     }
+    /// Why the controller refused an increment, while that blocks motion (NOT_READY 5012,
+    /// `bMpIncMoveError`, until the next START_TRAJ_MODE).
+    pub fn inc_move_error(&self) -> Option<IncrementRejection> {
+        self.inc_move_error
+    }
     /// Firmware time (s): the latest `now_s` seen.
     pub fn time_s(&self) -> f64 {
         self.t_s
@@ -215,13 +223,25 @@ impl Firmware {
                 // Complete START_TRAJ_MODE at its own time, then go on.
                 self.t_s = self.t_s.max(s.ready_at_s);
                 self.plant.advance_to(self.t_s);
+                self.collect_rejection();
                 self.update_pending();
                 self.finish_start_traj_mode();
             }
         }
         self.t_s = target;
         self.plant.advance_to(self.t_s);
+        self.collect_rejection();
         self.update_pending();
+    }
+
+    /// An increment the controller refused (MotionServer.c `Ros_MotionServer_IncMoveLoopStart`:
+    /// `bMpIncMoveError = TRUE`, then `Ros_MotionServer_StopMotion`): the queue is emptied and
+    /// motion is not ready (5012) until START_TRAJ_MODE.
+    fn collect_rejection(&mut self) {
+        if let Some(why) = self.plant.take_rejection() {
+            self.inc_move_error = Some(why);
+            self.clear_queue();
+        }
     }
 
     /// The pending point is done once the queue holds no more than its capacity (§4.4).

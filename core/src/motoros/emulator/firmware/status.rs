@@ -13,9 +13,10 @@ impl Firmware {
     }
 
     /// The NOT_READY subcode, first match in §3.4's order; None when motion-ready.
-    /// 5011 (PFL: collaborative robots only), 5012 (no rejected incremental moves are
-    /// simulated) and 5010 (STOP_MOTION is instantaneous here) never occur; 5009 only while a
-    /// START_TRAJ_MODE waits for INIT_ROS to reach its WAIT.
+    /// 5011 (PFL: collaborative robots only) and 5010 (STOP_MOTION is instantaneous here) never
+    /// occur; 5012 after a refused increment (`bMpIncMoveError`, Controller.c
+    /// `Ros_Controller_GetNotReadySubcode`, which `Ros_Controller_IsMotionReady` also checks);
+    /// 5009 only while a START_TRAJ_MODE waits for INIT_ROS to reach its WAIT.
     pub fn not_ready_subcode(&self) -> Option<i32> {
         use not_ready::*;
         let code = if self.alarm.is_some() {
@@ -32,6 +33,8 @@ impl Firmware {
             SERVO_OFF
         } else if self.hold {
             HOLD
+        } else if self.inc_move_error.is_some() {
+            INC_MOVE_ERROR
         } else if !self.init_ros {
             match self.starting {
                 Some(s) if self.init_ros_job && !s.job_stopped => WAITING_ROS,

@@ -85,6 +85,9 @@ impl Firmware {
     /// the reply is due later (steps 8-9 take [`FirmwareConfig::start_traj_mode_s`](super::FirmwareConfig::start_traj_mode_s)); None when
     /// it is due now ([`Firmware::start_traj_mode_result`]).
     fn start_traj_mode(&mut self, request: &MotionCtrl) -> Option<f64> {
+        // A refused increment's flag is reset first (`bMpIncMoveError = FALSE`), so a
+        // controller whose INIT_ROS still waits answers SUCCESS at once.
+        self.inc_move_error = None;
         // 1-2: already in the proper mode: SUCCESS at once.
         if self.motion_ready() {
             return None;

@@ -55,7 +55,8 @@ pub(super) fn serve_control(shared: &Shared, mut stream: TcpStream) {
 
 const HELP: &str = "ok commands: estop on|off, alarm <code>, hold on|off, remote on|off, play on|off, \
 servo on|off, stale <seconds>, offset <rad>, drop, enable-delay <seconds>, init-ros missing|present, \
-cable pull|plug, reply bad-header|none|normal, accept-close on|off, wire-status <field> <int32>|clear, status, help";
+cable pull|plug, reply bad-header|none|normal, accept-close on|off, wire-status <field> <int32>|clear, reject-increment, \
+status, help";
 
 fn on_off(arg: Option<&str>) -> Result<bool, String> {
     match arg {
@@ -103,9 +104,10 @@ fn control_command(shared: &Shared, text: &str) -> String {
         "accept-close" => accept_close_command(shared, arg_lc),
         "wire-status" => wire_status_command(shared, arg_lc, arg2),
         "drop" if arg.is_none() => drop_command(shared),
+        "reject-increment" if arg.is_none() => reject_increment_command(shared),
         "status" if arg.is_none() => status_line(shared, &shared.fw()),
         "help" if arg.is_none() => HELP.to_string(),
-        "drop" | "status" | "help" => format!("error '{cmd}' takes no argument"),
+        "drop" | "status" | "help" | "reject-increment" => format!("error '{cmd}' takes no argument"),
         _ => format!("error unknown command '{cmd}' (try help)"),
     }
 }
@@ -241,6 +243,13 @@ fn accept_close_command(shared: &Shared, arg: Option<&str>) -> String {
         }
         Err(e) => format!("error accept-close: {e}"),
     }
+}
+
+/// `reject-increment`: the controller refuses the next increment fed (5012 until START_TRAJ_MODE).
+fn reject_increment_command(shared: &Shared) -> String {
+    shared.fw().reject_next_increment(shared.clock.now_s());
+    shared.log("fault: the next increment fed is refused, NOT_READY 5012 until START_TRAJ_MODE (control port)");
+    "ok reject-increment".to_string()
 }
 
 /// `drop`: every motion, state and I/O connection closed now.

@@ -58,6 +58,7 @@
 //! | `reply bad-header\|none\|normal` | each motion reply from now on: comm_type 3 with reply_code 0 / not sent / normal ([`super::firmware::ReplyMode`]) |
 //! | `accept-close on\|off` | the motion and state ports accept each connection and close it at once (logged 1st, 8th, 16th, ... time) |
 //! | `wire-status <field> <int32>` / `wire-status clear` | send a raw value for a ROBOT_STATUS field (drives_powered, e_stopped, error_code, in_error, in_motion, mode, motion_possible) |
+//! | `reject-increment` | the controller refuses the next increment fed: the firmware stops, NOT_READY 5012 until START_TRAJ_MODE |
 //! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..] rest=[..6 rad..] stops=0 stop_at=[..6 rad..] stop_rest=[..6 rad..]` (`queue` in increments; `rest`: where the arm comes to rest if no further increment is fed; `stops`: how often the queue was emptied, `stop_at`/`stop_rest` where the arm was at the last time and where that stop brings it to rest) |
 //! | `help` | `ok commands: ...` |
 //!

@@ -150,7 +150,7 @@ const SUBCODES: &[(i32, &str, &str)] = &[
     (not_ready::WAITING_ROS, "WAITING_ROS", "INIT_ROS is not at its WAIT yet"),
     (not_ready::SKILLSEND, "SKILLSEND", "not ready for another reason (briefly during STOP_MOTION)"),
     (not_ready::PFL_ACTIVE, "PFL_ACTIVE", "power-and-force limiting stopped the arm: robot_enable again"),
-    (not_ready::INC_MOVE_ERROR, "INC_MOVE_ERROR", "the controller rejected an incremental move: robot_enable again"),
+    (not_ready::INC_MOVE_ERROR, "INC_MOVE_ERROR", "the controller rejected an increment; call robot_enable"),
 ];
 
 /// The name of a reply's subcode, given its result (3xxx with INVALID, 5xxx with NOT_READY or
