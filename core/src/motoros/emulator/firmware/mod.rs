@@ -17,13 +17,15 @@
 //!   needs REMOTE, and the queues are emptied, §4.6).
 //! - The 200-increment queue (§4.3, §4.4) is the plant's queued motion: `queue_increments *
 //!   interpolation_period_s` seconds ([`Plant::queued_motion_s`]). An accepted point k > 0 becomes a
-//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), starting no earlier than
-//!   now + `transport_latency_s`) and stays "pending" (the next point gets BUSY) until the queue
+//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), played from the next
+//!   interpolation tick) and stays "pending" (the next point gets BUSY) until the queue
 //!   holds at most its capacity, i.e. until MotoROS would have put the point's last increment
 //!   into the queue (`Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full).
 //!   The up-to-one-period delay before the background task picks a point up is not modelled.
-//! - `STOP_MOTION`, alarms etc. stop the plant at once ([`Plant::stop`]): MotoROS makes no ramp
-//!   (§4.6); the servo lag brings the axes to rest at the held command.
+//! - `STOP_MOTION`, alarms etc. empty the queue at once ([`Plant::stop`]): MotoROS makes no ramp
+//!   (§4.6). The increments already handed to `mpExRcsIncrementMove` play out: the controller's
+//!   dead time (`transport_latency_s`), the servo lag and the braking limit sit after the queue
+//!   (`super::servo`), and nothing cancels them; the axes come to rest at the held command.
 //! - The motion connection (§1.1, `Ros_MotionServer_StartNewConnection` /
 //!   `Ros_MotionServer_StopConnection` in MotionServer.c): increments are fed to the arm only
 //!   while a motion connection exists (the IncMove and AddToIncQueue tasks live with it). Closing
@@ -55,7 +57,7 @@ use std::collections::HashMap;
 use crate::kinematics::JointVector;
 use crate::motoros::wire::simple_message::Message;
 
-use super::plant::Plant;
+use super::plant::{IncrementRejection, Plant};
 
 mod config;
 mod faults;
@@ -131,6 +133,8 @@ pub struct Firmware {
     /// Raw ROBOT_STATUS values sent instead of the real ones, per [`StatusField::ALL`] slot.
     wire_status: [Option<i32>; 7],
     stops: StopRecord,
+    /// `bMpIncMoveError`: an increment was refused (why); NOT_READY 5012 until START_TRAJ_MODE.
+    inc_move_error: Option<IncrementRejection>,
 }
 
 impl Firmware {
@@ -178,6 +182,7 @@ impl Firmware {
             reply_mode: ReplyMode::Normal,
             wire_status: [None; 7],
             stops: StopRecord { count: 0, at_q: q0, rest_q: q0 },
+            inc_move_error: None,
         })
         .map(|mut fw| {
             // No motion connection yet: no increment task.
@@ -198,6 +203,11 @@ impl Firmware {
     pub fn last_stop(&self) -> &StopRecord {
         &self.stops
     }
+    /// Why the controller refused an increment, while that blocks motion (NOT_READY 5012,
+    /// `bMpIncMoveError`, until the next START_TRAJ_MODE).
+    pub fn inc_move_error(&self) -> Option<IncrementRejection> {
+        self.inc_move_error
+    }
     /// Firmware time (s): the latest `now_s` seen.
     pub fn time_s(&self) -> f64 {
         self.t_s
@@ -213,13 +223,25 @@ impl Firmware {
                 // Complete START_TRAJ_MODE at its own time, then go on.
                 self.t_s = self.t_s.max(s.ready_at_s);
                 self.plant.advance_to(self.t_s);
+                self.collect_rejection();
                 self.update_pending();
                 self.finish_start_traj_mode();
             }
         }
         self.t_s = target;
         self.plant.advance_to(self.t_s);
+        self.collect_rejection();
         self.update_pending();
+    }
+
+    /// An increment the controller refused (MotionServer.c `Ros_MotionServer_IncMoveLoopStart`:
+    /// `bMpIncMoveError = TRUE`, then `Ros_MotionServer_StopMotion`): the queue is emptied and
+    /// motion is not ready (5012) until START_TRAJ_MODE.
+    fn collect_rejection(&mut self) {
+        if let Some(why) = self.plant.take_rejection() {
+            self.inc_move_error = Some(why);
+            self.clear_queue();
+        }
     }
 
     /// The pending point is done once the queue holds no more than its capacity (§4.4).
