@@ -1,13 +1,15 @@
-//! `scene_visualizer`: what RViz shows of a run (launch/visualization.launch, `rviz:=true`).
+//! `scene_visualizer`: what RViz shows of a run's paths (launch/visualization.launch,
+//! `rviz:=true`).
 //!
 //! Publishes latched on `visualization_marker_array` (visualization_msgs/MarkerArray), in the
-//! planning frame: the scene's obstacles as spheres, start and goal, the planned path as a line
-//! (from the data file) and the actual tool path as a line (forward kinematics of
-//! `joint_states`, `tool0` in `base`), republished at `~rate` while the arm moves.
+//! planning frame: start and goal and the planned path as a line (from the data file) and the
+//! actual tool path as a line (forward kinematics of `joint_states`, `tool0` in `base`),
+//! republished at `~rate` while the arm moves. The obstacles are not drawn here: the trajectory
+//! node publishes what its clearance guard checks on `~guarded_scene`
+//! (`motomini_dik_ros::guard_view`), which config/motomini.rviz displays.
 //!
 //! Parameters:
-//! - `~scene` (required): the scene YAML (config/paper_scene.yaml); its `frame` is the
-//!   markers' frame.
+//! - `~frame` (default `base`): the planning frame, the markers' frame.
 //! - `~path_file` (optional): the data file of the planned path.
 //! - `~rate` (Hz, default 5): how often the actual path is republished when it changed.
 //! - `~min_step` (m, default 0.001): spacing of the actual path's points.
@@ -16,32 +18,29 @@
 
 use std::sync::{Arc, Mutex};
 
-use motomini_dik::arm::scene::Scene;
 use motomini_dik::datafile;
 use motomini_dik::kinematics::{joint_vector_by_name, Chain};
-use motomini_dik_ros::node::params::{self, param_f64, param_string, param_string_or};
+use motomini_dik_ros::node::params::{self, param_f64, param_string_or};
 use motomini_dik_ros::node::{help, shutdown, start};
 use motomini_dik_ros::viz::{self, PathTrace};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 
 struct Settings {
-    scene_file: String,
+    frame: String,
     path_file: String,
     rate_hz: f64,
     min_step_m: f64,
 }
 
 fn read_settings() -> Result<Settings, String> {
-    let scene_file = match param_string(
-        "~scene",
-        "required",
-        "the scene YAML (config/paper_scene.yaml); its frame is the markers' frame",
-    )? {
-        Some(f) => f,
-        None if params::describing_now() => String::new(),
-        None => return Err("parameter ~scene: required (the scene YAML)".into()),
-    };
+    let frame = param_string_or("~frame", "base", "the planning frame: the markers' frame")?;
+    // The scene file this node once drew: set by an older launch file, it is said, not drawn.
+    if !params::describing_now() && rosrust::param("~scene").is_some_and(|p| p.exists().unwrap_or(false)) {
+        rosrust::ros_warn!(
+            "parameter ~scene is not read: the obstacles are drawn from the clearance guard by smooth_trajectory_generation (~guarded_scene)"
+        );
+    }
     let path_file = param_string_or("~path_file", "", "the data file of the planned path; \"\": none drawn")?;
     let rate_hz =
         param_f64("~rate", 5.0, "how often the actual path is republished when it changed (Hz), in (0, 100]")?;
@@ -52,12 +51,11 @@ fn read_settings() -> Result<Settings, String> {
     if !(min_step_m.is_finite() && min_step_m > 0.0) {
         return Err(format!("parameter ~min_step: {min_step_m} m must be > 0"));
     }
-    Ok(Settings { scene_file, path_file, rate_hz, min_step_m })
+    Ok(Settings { frame, path_file, rate_hz, min_step_m })
 }
 
 fn run() -> Result<(), String> {
-    let Settings { scene_file, path_file, rate_hz, min_step_m } = read_settings()?;
-    let scene = Scene::read(&scene_file).map_err(|e| e.to_string())?;
+    let Settings { frame, path_file, rate_hz, min_step_m } = read_settings()?;
     let planned: Vec<_> = if path_file.is_empty() {
         Vec::new()
     } else {
@@ -65,7 +63,6 @@ fn run() -> Result<(), String> {
     };
     let chain = Chain::motomini().map_err(|e| e.to_string())?;
     let names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
-    let frame = scene.frame.clone();
 
     let mut publisher = rosrust::publish::<MarkerArray>("visualization_marker_array", 2)
         .map_err(|e| format!("cannot advertise visualization_marker_array: {e}"))?;
@@ -94,7 +91,7 @@ fn run() -> Result<(), String> {
     .map_err(|e| format!("cannot subscribe joint_states: {e}"))?;
 
     let send = |publisher: &mut rosrust::Publisher<MarkerArray>, actual: &[_]| {
-        let mut array = viz::marker_array(&scene, &frame, &planned, actual);
+        let mut array = viz::marker_array(&frame, &planned, actual);
         let stamp = rosrust::now();
         for m in &mut array.markers {
             m.header.stamp = stamp;
@@ -105,8 +102,7 @@ fn run() -> Result<(), String> {
     };
     send(&mut publisher, &[]);
     rosrust::ros_info!(
-        "scene {scene_file}: {} obstacles, planned path of {} points, in frame {frame}; latched on visualization_marker_array",
-        scene.obstacles.len(),
+        "planned path of {} points, in frame {frame}; latched on visualization_marker_array",
         planned.len()
     );
     let rate = rosrust::rate(rate_hz);
@@ -124,7 +120,7 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-const ABOUT: &str = "what RViz shows of a run: the scene's obstacles, start and goal, the planned path and the actual tool path (forward kinematics of joint_states), latched on visualization_marker_array. Exit status: 0 shut down, 1 a bad file or parameter, or no master.";
+const ABOUT: &str = "what RViz shows of a run's paths: start and goal, the planned path and the actual tool path (forward kinematics of joint_states), latched on visualization_marker_array (the obstacles the guard checks: smooth_trajectory_generation's ~guarded_scene). Exit status: 0 shut down, 1 a bad file or parameter, or no master.";
 
 fn main() {
     help::print_and_exit_if_requested("scene_visualizer", ABOUT, || read_settings().map(drop));

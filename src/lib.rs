@@ -6,12 +6,14 @@
 //! - [`driver_node`]: motoman_driver's ROS interface over the core's driver, shared by
 //!   `motoros_driver` and `mock_motoman_driver`.
 //! - [`cli`]: the tools' command-line rule (clap).
-//! - [`viz`]: RViz markers of the scene and the paths (`visualization_msgs`).
+//! - [`viz`]: RViz markers of the paths (`visualization_msgs`).
+//! - [`guard_view`]: RViz markers of what the clearance guard checks, from the trajectory node's state.
 //! - [`bag`]: reading the rosbags of `record:=true` runs for `bench_report` (rosbag + rosrust's
 //!   `DynamicMsg`).
 
 pub mod bag;
 pub mod cli;
 pub mod driver_node;
+pub mod guard_view;
 pub mod node;
 pub mod viz;

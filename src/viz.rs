@@ -1,17 +1,15 @@
-//! RViz markers of a run, as plain message values (no ROS master needed to build or test
-//! them): the scene's obstacles as spheres, start and goal, the planned path and the actual
-//! tool path as lines, all in the planning frame. `nodes/scene_visualizer.rs` publishes them
-//! latched on `visualization_marker_array` (the topic config/motomini.rviz displays).
+//! RViz markers of a run's paths, as plain message values (no ROS master needed to build or
+//! test them): start and goal, the planned path and the actual tool path as lines, in the
+//! planning frame. `nodes/scene_visualizer.rs` publishes them latched on
+//! `visualization_marker_array` (the topic config/motomini.rviz displays). The obstacles are
+//! drawn from the clearance guard's own state by the trajectory node (`guard_view`).
 
 use nalgebra::Vector3;
 use rosrust_msg::geometry_msgs::{Point, Pose, Quaternion, Vector3 as RosVector3};
 use rosrust_msg::std_msgs::{ColorRGBA, Header};
 use rosrust_msg::visualization_msgs::{Marker, MarkerArray};
 
-use motomini_dik::arm::scene::Scene;
-
 /// Namespaces of the markers (RViz lists them under the MarkerArray display).
-pub const NS_OBSTACLES: &str = "obstacles";
 pub const NS_ENDPOINTS: &str = "start_goal";
 pub const NS_PLANNED: &str = "planned_path";
 pub const NS_ACTUAL: &str = "actual_path";
@@ -21,15 +19,15 @@ pub const NS_ACTUAL: &str = "actual_path";
 pub const PLANNED_WIDTH_M: f64 = 0.008;
 pub const ACTUAL_WIDTH_M: f64 = 0.003;
 
-fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
+pub(crate) fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
     ColorRGBA { r, g, b, a }
 }
 
-fn point(p: &Vector3<f64>) -> Point {
+pub(crate) fn point(p: &Vector3<f64>) -> Point {
     Point { x: p.x, y: p.y, z: p.z }
 }
 
-fn base_marker(frame: &str, ns: &str, id: i32, kind: u8) -> Marker {
+pub(crate) fn base_marker(frame: &str, ns: &str, id: i32, kind: u8) -> Marker {
     Marker {
         header: Header { frame_id: frame.to_string(), ..Default::default() },
         ns: ns.to_string(),
@@ -41,28 +39,19 @@ fn base_marker(frame: &str, ns: &str, id: i32, kind: u8) -> Marker {
     }
 }
 
-/// The obstacles (translucent red spheres of diameter 2 r) and the start (green) and goal
-/// (blue) as 1 cm spheres.
-pub fn scene_markers(scene: &Scene, frame: &str) -> Vec<Marker> {
-    let mut out = Vec::new();
-    for (i, s) in scene.obstacles.iter().enumerate() {
-        let mut m = base_marker(frame, NS_OBSTACLES, i as i32, Marker::SPHERE);
-        m.pose.position = point(&s.center_m);
-        let d = 2.0 * s.radius_m;
-        m.scale = RosVector3 { x: d, y: d, z: d };
-        m.color = color(0.84, 0.15, 0.16, 0.55);
-        out.push(m);
-    }
-    for (id, p, c) in
-        [(0, &scene.start_m, color(0.17, 0.63, 0.17, 1.0)), (1, &scene.goal_m, color(0.12, 0.47, 0.71, 1.0))]
-    {
-        let mut m = base_marker(frame, NS_ENDPOINTS, id, Marker::SPHERE);
-        m.pose.position = point(p);
-        m.scale = RosVector3 { x: 0.01, y: 0.01, z: 0.01 };
-        m.color = c;
-        out.push(m);
-    }
-    out
+/// The path's start (green) and goal (blue) as 1 cm spheres (none for an empty path).
+pub fn endpoint_markers(frame: &str, planned: &[Vector3<f64>]) -> Vec<Marker> {
+    let (Some(start), Some(goal)) = (planned.first(), planned.last()) else { return Vec::new() };
+    [(0, start, color(0.17, 0.63, 0.17, 1.0)), (1, goal, color(0.12, 0.47, 0.71, 1.0))]
+        .into_iter()
+        .map(|(id, p, c)| {
+            let mut m = base_marker(frame, NS_ENDPOINTS, id, Marker::SPHERE);
+            m.pose.position = point(p);
+            m.scale = RosVector3 { x: 0.01, y: 0.01, z: 0.01 };
+            m.color = c;
+            m
+        })
+        .collect()
 }
 
 /// A path as a LINE_STRIP (`width_m` wide). RViz needs at least two points to draw a strip;
@@ -82,9 +71,9 @@ pub fn path_marker(frame: &str, ns: &str, points: &[Vector3<f64>], rgba: [f32; 4
 pub const PLANNED_RGBA: [f32; 4] = [0.3, 0.6, 1.0, 0.35];
 pub const ACTUAL_RGBA: [f32; 4] = [1.0, 0.5, 0.05, 1.0];
 
-/// The whole picture as one array.
-pub fn marker_array(scene: &Scene, frame: &str, planned: &[Vector3<f64>], actual: &[Vector3<f64>]) -> MarkerArray {
-    let mut markers = scene_markers(scene, frame);
+/// The paths as one array: start, goal, planned and actual path.
+pub fn marker_array(frame: &str, planned: &[Vector3<f64>], actual: &[Vector3<f64>]) -> MarkerArray {
+    let mut markers = endpoint_markers(frame, planned);
     markers.push(path_marker(frame, NS_PLANNED, planned, PLANNED_RGBA, PLANNED_WIDTH_M));
     markers.push(path_marker(frame, NS_ACTUAL, actual, ACTUAL_RGBA, ACTUAL_WIDTH_M));
     MarkerArray { markers }
@@ -146,32 +135,29 @@ impl PathTrace {
 mod tests {
     use super::*;
 
-    fn scene() -> Scene {
-        Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/config/paper_scene.yaml")).unwrap()
-    }
-
     #[test]
-    fn paper_scene_markers() {
-        let scene = scene();
-        let planned = [scene.start_m, scene.goal_m];
-        let a = marker_array(&scene, "base", &planned, &[]);
-        // 2 spheres, start, goal, 2 paths.
-        assert_eq!(a.markers.len(), 6);
-        let spheres: Vec<&Marker> = a.markers.iter().filter(|m| m.ns == NS_OBSTACLES).collect();
-        assert_eq!(spheres.len(), 2);
-        assert_eq!(spheres[0].type_, Marker::SPHERE as i32);
-        assert!((spheres[0].scale.x - 0.06).abs() < 1e-12);
-        assert!((spheres[1].pose.position.z + 0.09).abs() < 1e-12);
+    fn path_markers() {
+        let planned =
+            [Vector3::new(0.207, 0.1, 0.015), Vector3::new(0.15, 0.0, 0.0), Vector3::new(0.096, -0.201, -0.14)];
+        let a = marker_array("base", &planned, &[]);
+        // start, goal, 2 paths.
+        assert_eq!(a.markers.len(), 4);
+        let ends: Vec<&Marker> = a.markers.iter().filter(|m| m.ns == NS_ENDPOINTS).collect();
+        assert_eq!(ends.len(), 2);
+        assert!((ends[0].pose.position.x - 0.207).abs() < 1e-12);
+        assert!((ends[1].pose.position.z + 0.14).abs() < 1e-12);
         assert!(a.markers.iter().all(|m| m.header.frame_id == "base" && m.pose.orientation.w == 1.0));
         let ids: Vec<(String, i32)> = a.markers.iter().map(|m| (m.ns.clone(), m.id)).collect();
         let mut unique = ids.clone();
         unique.sort();
         unique.dedup();
         assert_eq!(unique.len(), ids.len(), "ns/id pairs must be unique: {ids:?}");
-        let planned = a.markers.iter().find(|m| m.ns == NS_PLANNED).unwrap();
-        assert_eq!(planned.type_, Marker::LINE_STRIP as i32);
-        assert_eq!(planned.points.len(), 2);
+        let line = a.markers.iter().find(|m| m.ns == NS_PLANNED).unwrap();
+        assert_eq!(line.type_, Marker::LINE_STRIP as i32);
+        assert_eq!(line.points.len(), 3);
         assert!(a.markers.iter().find(|m| m.ns == NS_ACTUAL).unwrap().points.is_empty());
+        // No planned path: no endpoints, two empty lines.
+        assert_eq!(marker_array("base", &[], &[]).markers.len(), 2);
     }
 
     #[test]

@@ -77,6 +77,8 @@ class Recorder:
         self.joints = []
         self.statuses = []
         self.logs = []
+        self.guarded = []
+        rospy.Subscriber(NODE + "/guarded_scene", MarkerArray, self._guarded, queue_size=100)
         rospy.Subscriber("/joint_states", JointState, self._joints, queue_size=1000)
         rospy.Subscriber(NODE + "/status", TrackingStatus, self._status, queue_size=1000)
         rospy.Subscriber("/rosout", Log, self._log, queue_size=1000)
@@ -88,6 +90,10 @@ class Recorder:
     def _status(self, m):
         with self.lock:
             self.statuses.append((time.time(), m.code, m.message))
+
+    def _guarded(self, m):
+        with self.lock:
+            self.guarded.append((time.time(), m))
 
     def _log(self, m):
         with self.lock:
@@ -168,6 +174,28 @@ class Guard(unittest.TestCase):
         held = [j for j in self.rec.get("joints") if j[0] > halt[0] + after_s]
         self.assertLess(max(max(abs(v) for v in j[2]) for j in held), 1e-3, "the arm is at rest while halted")
         return halt
+
+    def check_halt_drawn(self, live):
+        """RViz is given the halt from the guard's state (~guarded_scene): the scene's spheres,
+        the live sphere as checked, the halt's obstacle at the live sphere and a text naming
+        the link and the obstacle."""
+        def drawn():
+            arrays = self.rec.get("guarded")
+            if not arrays:
+                return None
+            by_ns = {}
+            for m in arrays[-1][1].markers:
+                by_ns.setdefault(m.ns, []).append(m)
+            return by_ns if len(by_ns.get("halt", [])) == 2 else None
+        by_ns = wait_for(drawn, 5, "the halt on guarded_scene")
+        self.assertEqual(len(by_ns["guarded_scene"]), len(self.spheres))
+        self.assertEqual([m.text for m in by_ns["guarded_live"]], ["live/7"])
+        halt_sphere, halt_text = sorted(by_ns["halt"], key=lambda m: m.id)
+        centre = (halt_sphere.pose.position.x, halt_sphere.pose.position.y, halt_sphere.pose.position.z)
+        for a, b in zip(centre, live[0]):
+            self.assertAlmostEqual(a, b, places=6)
+        print("guarded_scene: %s" % halt_text.text)
+        self.assertRegex(halt_text.text, r'^halt \d+: link `[a-z_]+`, live sphere \(ns "live", id 7\): halted')
 
     def delete_all_and_finish(self):
         """DELETEALL on `obstacles`; then the arm resumes, reaches the goal (DONE) and the node
@@ -383,6 +411,7 @@ class Guard(unittest.TestCase):
         # 2. A valid sphere on the path, about 1.5 s ahead of the tool.
         live, t_live = self.drop_sphere_ahead(t_move)
         halt = self.halted_at_live_sphere(t_live, wait_s=1.5, after_s=1.0)
+        self.check_halt_drawn(live)
         # 3. The sphere removed: the arm resumes and reaches the goal; the node ends by itself.
         t_clear, joints = self.delete_all_and_finish()
         worst = self.min_clearance(joints, self.spheres)

@@ -50,12 +50,11 @@ class SceneVisualizer(unittest.TestCase):
         for m in first.markers:
             by_ns.setdefault(m.ns, []).append(m)
             self.assertEqual(m.header.frame_id, "base")
-        spheres = by_ns["obstacles"]
-        self.assertEqual(len(spheres), 2)
-        self.assertTrue(all(m.type == Marker.SPHERE for m in spheres))
-        centers = sorted((round(m.pose.position.x, 3), round(m.pose.position.y, 3), round(m.pose.position.z, 3)) for m in spheres)
-        self.assertEqual(centers, [(0.117, -0.143, -0.09), (0.168, 0.017, 0.04)])
-        self.assertTrue(all(abs(m.scale.x - 0.06) < 1e-9 for m in spheres))
+        # The obstacles are the trajectory node's (guarded_scene): none drawn here.
+        self.assertNotIn("obstacles", by_ns)
+        ends = sorted(by_ns["start_goal"], key=lambda m: m.id)
+        self.assertEqual([m.type for m in ends], [Marker.SPHERE, Marker.SPHERE])
+        self.assertAlmostEqual(ends[0].pose.position.x, 0.207, places=6)
         planned = by_ns["planned_path"][0]
         self.assertEqual(planned.type, Marker.LINE_STRIP)
         n = data_file_points(os.path.join(ROOT, "config", "paper_path_modified.txt"))

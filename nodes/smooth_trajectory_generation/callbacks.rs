@@ -1,11 +1,13 @@
 //! Start-up: the parameters, the kinematics, the subscriptions (their callbacks fill
 //! [`Shared`]: the driver's feedback for the library's stop rules, the reference, the live
-//! obstacles), the publishers and the clearance guard.
+//! obstacles), the publishers and the clearance guard, with the thread that publishes what it
+//! checks on `~guarded_scene` (`motomini_dik_ros::guard_view`).
 
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
 use motomini_dik::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik_ros::guard_view;
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
 use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
@@ -28,6 +30,9 @@ pub struct Shared {
 }
 
 type SharedState = Arc<Mutex<Shared>>;
+
+/// How often `~guarded_scene` is checked for a change (published only then).
+const GUARD_VIEW_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
 
 fn subscribe_joint_states(shared: &SharedState, names: Vec<String>) -> Result<rosrust::Subscriber, String> {
     let shared = shared.clone();
@@ -176,6 +181,17 @@ pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
     ];
     let out = Outputs::advertise(&joint_names, &params.base_frame)?;
     let guard = clearance_guard(&params)?;
+    let live_of = shared.clone();
+    guard_view::spawn(
+        guard.frame().to_string(),
+        guard.scene_spheres().to_vec(),
+        Arc::clone(&out.guard_state),
+        move || {
+            let s = live_of.lock().unwrap();
+            (s.live_version, Arc::clone(&s.live))
+        },
+        GUARD_VIEW_PERIOD,
+    )?;
     let rd = Matrix3::identity();
     Ok((Node { params, shared, out, chain, rd, limiter, guard }, subs))
 }

@@ -3,7 +3,7 @@
 //! session (`StreamIo`), [`PathNodeIo`] for trajectory and position mode (`PathIo`: the
 //! `joint_path_command` and `stop_motion` services).
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use motomini_dik::dik::guard::LiveUpdate;
@@ -12,6 +12,7 @@ use motomini_dik::dik::modes::session::{Diagnostics, LogLevel, StatusMessage, St
 use motomini_dik::dik::modes::supervisor::DriverFeedback;
 use motomini_dik::dik::{Measured, StatusCode};
 use motomini_dik::kinematics::JointVector;
+use motomini_dik_ros::guard_view::GuardState;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, StopMotion, StopMotionReq};
 use rosrust_msg::std_msgs::Header;
@@ -30,6 +31,8 @@ pub struct Outputs {
     frame_id: Arc<str>,
     /// The empty frame of `joint_command`.
     no_frame: Arc<str>,
+    /// What each `~status` says of the clearance guard, for `~guarded_scene` (`guard_view`).
+    pub guard_state: Arc<Mutex<GuardState>>,
 }
 
 fn duration(seconds: f64) -> rosrust::Duration {
@@ -47,6 +50,7 @@ impl Outputs {
             joint_names: joint_names.into(),
             frame_id: frame_id.into(),
             no_frame: "".into(),
+            guard_state: Arc::default(),
         })
     }
 
@@ -97,8 +101,12 @@ impl Outputs {
         Pose { header: self.header(stamp_s), position: (*position).into(), orientation: [q.i, q.j, q.k, q.w] }
     }
 
-    /// One `~status` (every mode's: the library's `StatusReport`).
+    /// One `~status` (every mode's: the library's `StatusReport`), recorded for
+    /// `~guarded_scene` too.
     pub fn report(&self, r: &StatusReport) {
+        if let Ok(mut g) = self.guard_state.lock() {
+            g.record(r);
+        }
         let _ = self.status.send(Status {
             header: self.header(now_s()),
             code: r.code.code(),

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""rostest peer of test/guarded_scene.test: the trajectory node's latched ~guarded_scene against
+the `scene:=` it was started with (a user scene, and none), then live obstacles."""
+import math
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+import yaml
+from geometry_msgs.msg import Point, Quaternion, Vector3
+from std_msgs.msg import Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from peer_common import wait_for
+
+PKG = "motomini_dik"
+
+
+class Watch:
+    """The last array on NS/smooth_trajectory_generation/guarded_scene, and `obstacles` of NS."""
+
+    def __init__(self, ns):
+        self.lock = threading.Lock()
+        self.arrays = []
+        rospy.Subscriber("/%s/smooth_trajectory_generation/guarded_scene" % ns, MarkerArray, self.on_array, queue_size=10)
+        self.obstacles = rospy.Publisher("/%s/obstacles" % ns, MarkerArray, queue_size=10, latch=True)
+
+    def on_array(self, msg):
+        with self.lock:
+            self.arrays.append(msg)
+
+    def last(self):
+        with self.lock:
+            return self.arrays[-1] if self.arrays else None
+
+    def ns(self, name):
+        a = self.last()
+        return [m for m in a.markers if m.ns == name] if a else []
+
+
+def marker(kind, mid, centre, scale, action=Marker.ADD):
+    m = Marker()
+    m.header = Header(frame_id="base", stamp=rospy.Time.now())
+    m.ns = "test"
+    m.id = mid
+    m.type = kind
+    m.action = action
+    m.pose.position = Point(*centre)
+    m.pose.orientation = Quaternion(0, 0, 0, 1)
+    m.scale = Vector3(*scale)
+    return m
+
+
+class GuardedScene(unittest.TestCase):
+    def check_first(self, watch, spheres):
+        # The nodes build with cargo on first start: allow for it.
+        first = wait_for(watch.last, 120, "a latched guarded_scene")
+        self.assertEqual(first.markers[0].action, Marker.DELETEALL, "the array starts by clearing RViz")
+        drawn = sorted((round(m.pose.position.x, 4), round(m.pose.position.y, 4), round(m.pose.position.z, 4), round(m.scale.x, 4))
+                       for m in watch.ns("guarded_scene"))
+        want = sorted((round(s["center"][0], 4), round(s["center"][1], 4), round(s["center"][2], 4), round(2 * s["radius"], 4))
+                      for s in spheres)
+        self.assertEqual(drawn, want)
+        for m in first.markers[1:]:
+            self.assertEqual(m.header.frame_id, "base")
+        self.assertEqual(watch.ns("guarded_live"), [])
+
+    def check_live(self, watch):
+        watch.obstacles.publish(MarkerArray(markers=[
+            marker(Marker.SPHERE, 1, (0.3, 0.0, 0.3), (0.04, 0.04, 0.04)),
+            marker(Marker.CUBE, 2, (-0.2, -0.2, 0.3), (0.02, 0.02, 0.02)),
+        ]))
+        live = wait_for(lambda: len(watch.ns("guarded_live")) == 2 and watch.ns("guarded_live"), 20, "the live spheres drawn")
+        by_key = {m.text: m for m in live}
+        self.assertEqual(sorted(by_key), ["test/1", "test/2"])
+        s, c = by_key["test/1"], by_key["test/2"]
+        self.assertAlmostEqual(s.pose.position.x, 0.3, places=6)
+        self.assertAlmostEqual(s.scale.x, 0.04, places=6)
+        # The cube as the guard checks it: the sphere through its corners (radius 0.01 sqrt 3).
+        self.assertAlmostEqual(c.pose.position.y, -0.2, places=6)
+        self.assertAlmostEqual(c.scale.x, 2 * 0.01 * math.sqrt(3), places=6)
+        gone = marker(Marker.SPHERE, 0, (0, 0, 0), (1, 1, 1), action=Marker.DELETEALL)
+        watch.obstacles.publish(MarkerArray(markers=[gone]))
+        wait_for(lambda: watch.last() is not None and not watch.ns("guarded_live"), 20, "the live spheres gone")
+
+    def test_guarded_scene_is_the_guards(self):
+        user, none = Watch("user"), Watch("none")
+        with open(rospy.get_param("~scene_file")) as f:
+            scene = yaml.safe_load(f)
+        self.assertEqual(len(scene["obstacles"]), 3)
+        self.check_first(user, scene["obstacles"])
+        self.check_first(none, [])
+        self.check_live(user)
+        self.check_live(none)
+        # The user scene's spheres stay after the live ones go.
+        self.assertEqual(len(user.ns("guarded_scene")), 3)
+        self.assertEqual(none.ns("guarded_scene"), [])
+
+
+if __name__ == "__main__":
+    rospy.init_node("guarded_scene_peer")
+    rostest.rosrun(PKG, "guarded_scene_peer", GuardedScene)
