@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::motoros::driver::link::{LinkError, MotionLink, StateSource};
 use motomini_dik::motoros::driver::motoman::{Driver, DriverEvent, Outcome, Pump, LINK_FAULT_RESULT};
+use motomini_dik::motoros::driver::streaming::StreamState;
 use motomini_dik::motoros::driver::trajectory::{Trajectory, TrajectoryPoint};
 use motomini_dik::motoros::wire::simple_message::{subcode_name, tri_state};
 use rosrust_msg::industrial_msgs::{
@@ -139,6 +140,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     let refused =
         rosrust::publish::<MotionRefused>("motion_refused", 100).map_err(|x| cannot_create("motion_refused", x))?;
     let state_out = state::StateOut::advertise(driver.config().joint_names.to_vec())?;
+    spawn_diagnostics(&driver, &clock, &state_peer, &state_out.last_status)?;
 
     spawn_sender(driver.clone(), clock.clone(), reporter.clone(), refused)?;
     state::spawn_reader(state::StateReader {
@@ -156,6 +158,32 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     services.extend(enable_services(&driver, &clock, &reporter)?);
     services.extend(io::services(io, io_peer)?);
     Ok(Running { _subscribers: subscribers, _services: services, results: reporter })
+}
+
+/// `/diagnostics` at 1 Hz: the links (the motion link, the age of the last JOINT_FEEDBACK)
+/// and the controller (the last `robot_status`).
+fn spawn_diagnostics(
+    driver: &Arc<Driver>,
+    clock: &Clock,
+    state_peer: &str,
+    last: &state::LastStatus,
+) -> Result<(), String> {
+    let (driver, clock, last) = (driver.clone(), clock.clone(), last.clone());
+    let node = rosrust::name();
+    let peers = format!("motion {}, state {state_peer}", driver.peer());
+    crate::diagnostics::spawn(move || {
+        let motion = match (driver.is_streaming(), driver.stream_state()) {
+            (false, _) => "idle",
+            (true, StreamState::Streaming) => "streaming points",
+            (true, StreamState::Idle) => "sending a path",
+        };
+        let age_s = driver.latest_feedback().map(|(_, t)| (clock() - t).max(0.0));
+        let status = last.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        vec![
+            crate::diagnostics::link_status(&node, &peers, driver.is_connected(), motion, age_s),
+            crate::diagnostics::controller_status(&node, driver.peer(), status.as_ref()),
+        ]
+    })
 }
 
 /// The sender thread: one point per pump; events to the log and to `motion_refused`.

@@ -19,7 +19,7 @@
 //! the guard's verdict into a slot, its texts are `Arc`s); [`markers`] builds the array off the
 //! loop, in the publishing thread (`spawn`).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use motomini_dik::arm::model::LINK_NAMES;
@@ -201,16 +201,12 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
     MarkerArray { markers: out }
 }
 
-/// Publishes the picture latched on [`TOPIC`] now and whenever the loop's state or the live
-/// set (`live`: its version and set) changed, checked every `period`, until rosrust shuts down.
-pub fn spawn<F>(
-    frame: String,
-    scene: Vec<Sphere>,
-    state: Arc<Mutex<GuardState>>,
-    live: F,
-    period: Duration,
-) -> Result<(), String>
+/// Publishes the picture latched on [`TOPIC`] now and whenever the loop's state (`state`) or
+/// the live set (`live`: its version and set) changed, checked every `period`, until rosrust
+/// shuts down.
+pub fn spawn<S, F>(frame: String, scene: Vec<Sphere>, state: S, live: F, period: Duration) -> Result<(), String>
 where
+    S: Fn() -> GuardState + Send + 'static,
     F: Fn() -> (u64, Arc<LiveUpdate>) + Send + 'static,
 {
     let mut publisher =
@@ -220,7 +216,7 @@ where
         let mut seen: Option<(u64, u64)> = None;
         while rosrust::is_ok() {
             let (live_version, live_set) = live();
-            let state = state.lock().expect("guard state lock").clone();
+            let state = state();
             if seen != Some((state.version, live_version)) {
                 seen = Some((state.version, live_version));
                 let mut array = markers(&Picture { frame: &frame, scene: &scene, live: &live_set, state: &state });

@@ -6,6 +6,7 @@
 //! - [`driver_node`]: motoman_driver's ROS interface over the core's driver, shared by
 //!   `motoros_driver` and `mock_motoman_driver`.
 //! - [`cli`]: the tools' command-line rule (clap).
+//! - [`diagnostics`]: `/diagnostics` of the driver and the trajectory node.
 //! - [`viz`]: RViz markers of the paths (`visualization_msgs`).
 //! - [`guard_view`]: RViz markers of what the clearance guard checks, from the trajectory node's state.
 //! - [`bag`]: reading the rosbags of `record:=true` runs for `bench_report` (rosbag + rosrust's
@@ -13,6 +14,7 @@
 
 pub mod bag;
 pub mod cli;
+pub mod diagnostics;
 pub mod driver_node;
 pub mod guard_view;
 pub mod node;

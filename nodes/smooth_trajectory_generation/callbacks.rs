@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
 use motomini_dik::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik_ros::diagnostics::{self, TrackerHealth};
 use motomini_dik_ros::guard_view;
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
@@ -14,7 +15,7 @@ use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
 use rosrust_msg::sensor_msgs::JointState;
 use rosrust_msg::visualization_msgs::MarkerArray;
 
-use crate::config::{self, Params};
+use crate::config::{self, Mode, Params};
 use crate::ros_io::Outputs;
 use crate::{now_s, obstacles, params, Node};
 
@@ -153,6 +154,42 @@ fn clearance_guard(p: &Params) -> Result<Guard, String> {
     Ok(guard)
 }
 
+/// The threads that publish off the loop: `~guarded_scene` (what the guard checks) and
+/// `/diagnostics` (the tracker's health).
+fn publish_views(p: &Params, guard: &Guard, shared: &SharedState, out: &Outputs) -> Result<(), String> {
+    let (live_of, reported) = (shared.clone(), Arc::clone(&out.reported));
+    guard_view::spawn(
+        guard.frame().to_string(),
+        guard.scene_spheres().to_vec(),
+        move || reported.lock().unwrap().guard.clone(),
+        move || {
+            let s = live_of.lock().unwrap();
+            (s.live_version, Arc::clone(&s.live))
+        },
+        GUARD_VIEW_PERIOD,
+    )?;
+    let reported = Arc::clone(&out.reported);
+    let mode = match p.mode {
+        Mode::Streaming => "streaming",
+        Mode::Position => "position",
+        Mode::Trajectory => "trajectory",
+    };
+    let node = rosrust::name();
+    diagnostics::spawn(move || {
+        let r = reported.lock().unwrap();
+        let health = TrackerHealth {
+            mode: mode.to_string(),
+            status: r.code.map(|c| (c.name().to_string(), c.code() as u8, r.message.clone())),
+            stopped: r.code.is_some_and(|c| c.is_stop()),
+            tracking_error_m: r.tracking_error_m,
+            clearance_m: r.guard.clearance_m,
+            last_halt: r.guard.last_halt.as_ref().map(|h| h.to_string()),
+            halts: r.guard.halts,
+        };
+        vec![diagnostics::tracker_status(&node, &health)]
+    })
+}
+
 /// The node and the subscriptions to keep alive.
 pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
     let params = config::read_params()?;
@@ -181,17 +218,7 @@ pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
     ];
     let out = Outputs::advertise(&joint_names, &params.base_frame)?;
     let guard = clearance_guard(&params)?;
-    let live_of = shared.clone();
-    guard_view::spawn(
-        guard.frame().to_string(),
-        guard.scene_spheres().to_vec(),
-        Arc::clone(&out.guard_state),
-        move || {
-            let s = live_of.lock().unwrap();
-            (s.live_version, Arc::clone(&s.live))
-        },
-        GUARD_VIEW_PERIOD,
-    )?;
+    publish_views(&params, &guard, &shared, &out)?;
     let rd = Matrix3::identity();
     Ok((Node { params, shared, out, chain, rd, limiter, guard }, subs))
 }

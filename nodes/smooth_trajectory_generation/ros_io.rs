@@ -3,6 +3,7 @@
 //! session (`StreamIo`), [`PathNodeIo`] for trajectory and position mode (`PathIo`: the
 //! `joint_path_command` and `stop_motion` services).
 
+use std::fmt::Write as _;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -31,8 +32,20 @@ pub struct Outputs {
     frame_id: Arc<str>,
     /// The empty frame of `joint_command`.
     no_frame: Arc<str>,
-    /// What each `~status` says of the clearance guard, for `~guarded_scene` (`guard_view`).
-    pub guard_state: Arc<Mutex<GuardState>>,
+    /// What the messages said last, for `~guarded_scene` and `/diagnostics` (read off the loop).
+    pub reported: Arc<Mutex<Reported>>,
+}
+
+/// What the last `~status` and `~tracking_error` said: recorded on the loop without allocating
+/// (the message text is written into a kept buffer), read by the publishing threads.
+#[derive(Default)]
+pub struct Reported {
+    /// What the guard did (`guard_view`).
+    pub guard: GuardState,
+    pub code: Option<StatusCode>,
+    pub message: String,
+    /// The position norm of the last `~tracking_error` (m).
+    pub tracking_error_m: Option<f64>,
 }
 
 fn duration(seconds: f64) -> rosrust::Duration {
@@ -50,7 +63,7 @@ impl Outputs {
             joint_names: joint_names.into(),
             frame_id: frame_id.into(),
             no_frame: "".into(),
-            guard_state: Arc::default(),
+            reported: Arc::default(),
         })
     }
 
@@ -102,10 +115,13 @@ impl Outputs {
     }
 
     /// One `~status` (every mode's: the library's `StatusReport`), recorded for
-    /// `~guarded_scene` too.
+    /// `~guarded_scene` and `/diagnostics` too.
     pub fn report(&self, r: &StatusReport) {
-        if let Ok(mut g) = self.guard_state.lock() {
-            g.record(r);
+        if let Ok(mut g) = self.reported.lock() {
+            g.guard.record(r);
+            g.code = Some(r.code);
+            g.message.clear();
+            let _ = write!(g.message, "{}", r.message);
         }
         let _ = self.status.send(Status {
             header: self.header(now_s()),
@@ -136,6 +152,9 @@ impl Outputs {
     /// or the held one) and `~actual_pose` (with the arm's rotation `actual_rotation`) of one
     /// measurement.
     fn measured(&self, m: &Measured, actual_rotation: &Matrix3<f64>) {
+        if let Ok(mut g) = self.reported.lock() {
+            g.tracking_error_m = Some(m.error.fixed_rows::<3>(0).norm());
+        }
         let _ = self.error.send(Error {
             header: self.header(m.stamp_s),
             position_m: [m.error[0], m.error[1], m.error[2]],

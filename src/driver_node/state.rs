@@ -2,7 +2,7 @@
 //! `robot_status` (as motoman_driver's robot_state node), over a state connection remade with
 //! the motion link's back-off.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use motomini_dik::kinematics::JointVector;
@@ -48,12 +48,16 @@ pub fn feedback_vectors(fb: &JointFeedback) -> (JointVector, Option<JointVector>
     (q, qd)
 }
 
+/// The last `robot_status` published, for `/diagnostics`.
+pub(super) type LastStatus = Arc<Mutex<Option<RobotStatus>>>;
+
 /// The state topics and the joint names they carry.
 pub(super) struct StateOut {
     names: Vec<String>,
     joint_states: rosrust::Publisher<JointState>,
     feedback_states: rosrust::Publisher<FollowJointTrajectoryFeedback>,
     robot_status: rosrust::Publisher<RobotStatus>,
+    pub(super) last_status: LastStatus,
 }
 
 impl StateOut {
@@ -64,7 +68,7 @@ impl StateOut {
             .map_err(|x| cannot_create("feedback_states", x))?;
         let robot_status =
             rosrust::publish::<RobotStatus>("robot_status", 10).map_err(|x| cannot_create("robot_status", x))?;
-        Ok(StateOut { names, joint_states, feedback_states, robot_status })
+        Ok(StateOut { names, joint_states, feedback_states, robot_status, last_status: LastStatus::default() })
     }
 
     /// One JOINT_FEEDBACK as `joint_states` and `feedback_states` (`actual` only).
@@ -98,7 +102,9 @@ impl StateOut {
     }
 
     fn status(&self, st: &WireStatus) {
-        if let Err(r) = self.robot_status.send(status_msg(st, rosrust::now())) {
+        let msg = status_msg(st, rosrust::now());
+        *self.last_status.lock().unwrap_or_else(|p| p.into_inner()) = Some(msg.clone());
+        if let Err(r) = self.robot_status.send(msg) {
             rosrust::ros_warn!("publishing robot_status failed: {}", r);
         }
     }
