@@ -1,9 +1,10 @@
 //! What every node shares: starting without a panic ([`start`]), parameter readers
 //! ([`params`]) and `--help` from them ([`help`]), leaving the ROS graph on exit
-//! ([`shutdown`]), per-point log lines for rosout only ([`rosout`]) and the live `obstacles`
-//! topic ([`obstacles`]).
+//! ([`shutdown`]), per-point log lines for rosout only ([`rosout`]), logger levels
+//! ([`loggers`]) and the live `obstacles` topic ([`obstacles`]).
 
 pub mod help;
+pub mod loggers;
 pub mod obstacles;
 pub mod params;
 pub mod rosout;

@@ -16,6 +16,9 @@ fn publisher() -> &'static Mutex<Option<rosrust::Publisher<Log>>> {
 
 /// A DEBUG line on `/rosout`, not on the terminal. `file`/`line`: the caller's (`file!()`, `line!()`).
 pub fn debug(msg: String, file: &str, line: u32) {
+    if Log::DEBUG < rosrust::min_log_level() {
+        return; // the level set by ~set_logger_level (`loggers`)
+    }
     let log = Log {
         header: rosrust::msg::std_msgs::Header { seq: 0, stamp: rosrust::now(), frame_id: String::new() },
         level: Log::DEBUG,

@@ -22,11 +22,15 @@ pub fn init_error(name: &str, uri: &str, err: &rosrust::error::Error) -> String 
     }
 }
 
-/// `rosrust::try_init_with_options(name, capture_sigint)`, or the line of [`init_error`] on
-/// stderr and exit `code` (non-zero).
+/// `rosrust::try_init_with_options(name, capture_sigint)` and the logger services
+/// ([`super::loggers`]), or the line of [`init_error`] on stderr and exit `code` (non-zero).
 pub fn init_or_exit(name: &str, capture_sigint: bool, code: i32) {
     if let Err(e) = rosrust::try_init_with_options(name, capture_sigint) {
         eprintln!("{}", init_error(name, &master_uri(), &e));
+        std::process::exit(code);
+    }
+    if let Err(e) = super::loggers::advertise() {
+        eprintln!("{name}: {e}; not started");
         std::process::exit(code);
     }
 }
