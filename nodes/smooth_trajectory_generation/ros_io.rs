@@ -3,7 +3,8 @@
 //! session (`StreamIo`), [`PathNodeIo`] for trajectory and position mode (`PathIo`: the
 //! `joint_path_command` and `stop_motion` services).
 
-use std::sync::Arc;
+use std::fmt::Write as _;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use motomini_dik::dik::guard::LiveUpdate;
@@ -12,6 +13,7 @@ use motomini_dik::dik::modes::session::{Diagnostics, LogLevel, StatusMessage, St
 use motomini_dik::dik::modes::supervisor::DriverFeedback;
 use motomini_dik::dik::{Measured, StatusCode};
 use motomini_dik::kinematics::JointVector;
+use motomini_dik_ros::guard_view::GuardState;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rosrust_msg::industrial_msgs::{CmdJointTrajectory, CmdJointTrajectoryReq, StopMotion, StopMotionReq};
 use rosrust_msg::std_msgs::Header;
@@ -30,6 +32,20 @@ pub struct Outputs {
     frame_id: Arc<str>,
     /// The empty frame of `joint_command`.
     no_frame: Arc<str>,
+    /// What the messages said last, for `~guarded_scene` and `/diagnostics` (read off the loop).
+    pub reported: Arc<Mutex<Reported>>,
+}
+
+/// What the last `~status` and `~tracking_error` said: recorded on the loop without allocating
+/// (the message text is written into a kept buffer), read by the publishing threads.
+#[derive(Default)]
+pub struct Reported {
+    /// What the guard did (`guard_view`).
+    pub guard: GuardState,
+    pub code: Option<StatusCode>,
+    pub message: String,
+    /// The position norm of the last `~tracking_error` (m).
+    pub tracking_error_m: Option<f64>,
 }
 
 fn duration(seconds: f64) -> rosrust::Duration {
@@ -47,6 +63,7 @@ impl Outputs {
             joint_names: joint_names.into(),
             frame_id: frame_id.into(),
             no_frame: "".into(),
+            reported: Arc::default(),
         })
     }
 
@@ -97,8 +114,15 @@ impl Outputs {
         Pose { header: self.header(stamp_s), position: (*position).into(), orientation: [q.i, q.j, q.k, q.w] }
     }
 
-    /// One `~status` (every mode's: the library's `StatusReport`).
+    /// One `~status` (every mode's: the library's `StatusReport`), recorded for
+    /// `~guarded_scene` and `/diagnostics` too.
     pub fn report(&self, r: &StatusReport) {
+        if let Ok(mut g) = self.reported.lock() {
+            g.guard.record(r);
+            g.code = Some(r.code);
+            g.message.clear();
+            let _ = write!(g.message, "{}", r.message);
+        }
         let _ = self.status.send(Status {
             header: self.header(now_s()),
             code: r.code.code(),
@@ -128,6 +152,9 @@ impl Outputs {
     /// or the held one) and `~actual_pose` (with the arm's rotation `actual_rotation`) of one
     /// measurement.
     fn measured(&self, m: &Measured, actual_rotation: &Matrix3<f64>) {
+        if let Ok(mut g) = self.reported.lock() {
+            g.tracking_error_m = Some(m.error.fixed_rows::<3>(0).norm());
+        }
         let _ = self.error.send(Error {
             header: self.header(m.stamp_s),
             position_m: [m.error[0], m.error[1], m.error[2]],
