@@ -47,6 +47,9 @@ def run(cmd, timeout):
         return None, (e.stdout or b"").decode(errors="replace")
 
 
+TRACKING_ERROR = "/smooth_trajectory_generation/tracking_error"
+
+
 def is_event(topic):
     return any(topic.endswith(e) for e in EVENTS)
 
@@ -56,13 +59,22 @@ class TopicsEchoTest(unittest.TestCase):
         rospy.init_node("topics_echo_peer", anonymous=True)
         me = rospy.get_name()
         master = rosgraph.Master(me)
+        png = os.path.join(os.environ.get("ROS_HOME", "/tmp"), "topics_echo_live_plot.png")
+        live_plot = [os.path.join(os.path.dirname(HERE), "scripts", "live_plot"),
+                     TRACKING_ERROR + "/position_norm_m", "--duration", "4", "--save", png]
+        pool = ThreadPoolExecutor(max_workers=8)
+        plotted = None
         deadline = time.time() + 300  # the wrappers may be rebuilding the nodes
         while time.time() < deadline:
             pubs, _, _ = master.getSystemState()
             topics = {t for t, nodes in pubs if any(n != me for n in nodes)}
+            # The plot starts as soon as the tracking error is published: it is published only
+            # while the arm tracks, and its sampling must not wait for the echoes below.
+            if plotted is None and TRACKING_ERROR in topics:
+                plotted = pool.submit(run, live_plot, 60)
             if EXPECTED <= topics:
                 break
-            time.sleep(0.5)
+            time.sleep(0.2)
         missing = EXPECTED - topics
         self.assertFalse(missing, "never published: %s" % sorted(missing))
         time.sleep(2.0)  # the event topics of the start (command_result, ...) appear too
@@ -76,11 +88,7 @@ class TopicsEchoTest(unittest.TestCase):
 
         # The tracking node's topics first: they carry messages only while the arm tracks.
         topics.sort(key=lambda t: (not t.startswith("/smooth_trajectory_generation/"), t))
-        png = os.path.join(os.environ.get("ROS_HOME", "/tmp"), "topics_echo_live_plot.png")
-        live_plot = [os.path.join(os.path.dirname(HERE), "scripts", "live_plot"),
-                     "/smooth_trajectory_generation/tracking_error/position_norm_m", "--duration", "4", "--save", png]
-        with ThreadPoolExecutor(max_workers=8) as pool:
-            plotted = pool.submit(run, live_plot, 60)
+        with pool:
             results = list(pool.map(echo, topics))
         # scripts/live_plot (rqt_plot's replacement) sampled the tracking error headless.
         code, out = plotted.result()
