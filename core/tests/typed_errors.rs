@@ -5,6 +5,7 @@ mod common;
 
 use common::q_at;
 use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::link_volumes::ArmModelError;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::singularity::{SingularityRule, SingularityRuleError};
 use motomini_dik::arm::validity::{Validity, ValidityError};
@@ -99,7 +100,7 @@ fn a_scene_without_a_validity_test_says_why() {
     scene.frame = "nowhere".into();
     let e = Validity::for_scene(&scene).err().unwrap();
     assert!(
-        matches!(e, ValidityError::Model(KinematicsError::UnknownFrame { ref frame, .. }) if frame == "nowhere"),
+        matches!(e, ValidityError::Model(ArmModelError::Kinematics(KinematicsError::UnknownFrame { ref frame, .. })) if frame == "nowhere"),
         "{e:?}"
     );
     assert!(e.to_string().contains("frame `nowhere` is not a link of the URDF"), "{e}");

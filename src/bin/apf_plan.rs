@@ -465,6 +465,7 @@ fn whole_arm_error_code(e: &WholeArmError) -> u8 {
         WholeArmError::Option { .. }
         | WholeArmError::Scene { .. }
         | WholeArmError::Kinematics(_)
+        | WholeArmError::Arm(_)
         | WholeArmError::Impossible { .. } => 2,
         WholeArmError::NoPath { .. } => 5,
         WholeArmError::Uncertified { .. } => 6,

@@ -16,9 +16,12 @@
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add).
 
+pub mod capsule_fit;
 pub mod feasibility;
 pub mod joint_rules;
 pub mod limits;
+pub mod link_name;
+pub mod link_volumes;
 pub mod model;
 pub mod scene;
 pub mod singularity;

@@ -1,15 +1,21 @@
-//! The arm's volumes: every link as a capsule, the base column included, between points of the
-//! URDF chain, and how far each can move over a joint motion.
+//! The arm's volumes: every link as one or more capsules attached to the frames of the URDF
+//! chain, the base column and the user's tool included, and how far each can move over a joint
+//! motion.
 //!
-//! Five capsules ([`LINK_NAMES`]) between points of the URDF chain ([`Chain::joint_frames`]):
-//! the base column (the origin of the first joint's parent link, `base_link`, up to joint 2's
-//! origin, radius [`ArmModel`]'s `base_column_radius_m`, default
-//! [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then the four capsules of `planner::arm`: shoulder
-//! (joint 1 to joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the wrist centre,
-//! joint 4) and wrist + tool (wrist centre to `tool0`), radii from the scene's
-//! `arm.link_radii`. The clearance of a capsule to a sphere is the distance between its axis
-//! segment and the sphere's centre minus both radii (eq. 9 generalised to a segment,
-//! [`segment_clearance`]): [`configuration_clearance`] at one configuration.
+//! The capsules come from the URDF ([`super::link_volumes`]): the collision geometry of every
+//! link fixed to the chain (primitives and meshes bounded by capsules,
+//! [`super::capsule_fit`]), or, for the links a URDF gives no collision geometry, the skeleton
+//! capsules between points of the chain ([`Chain::joint_frames`]) with the scene's radii: the
+//! base column (the origin of the first joint's parent link, `base_link`, up to joint 2's
+//! origin, radius `arm.base_column_radius_m`, default [`DEFAULT_BASE_COLUMN_RADIUS_M`]), then
+//! shoulder (joint 1 to joint 2), upper arm (joint 2 to joint 3), forearm (joint 3 to the
+//! wrist centre, joint 4) and wrist + tool (wrist centre to the tip frame), radii from the
+//! scene's `arm.link_radii` ([`SKELETON_NAMES`]; the bundled `urdf/motomini.urdf` has no
+//! collision geometry and gives exactly these five). Each capsule end is a point fixed in one
+//! frame: the planning frame, or a joint's frame after its rotation. The clearance of a capsule
+//! to a sphere is the distance between its axis segment and the sphere's centre minus both
+//! radii (eq. 9 generalised to a segment, [`segment_clearance`]): [`configuration_clearance`]
+//! at one configuration.
 //!
 //! The bound on the swept motion ([`ArmModel::swept_bound_m`]): on the joint-space segment
 //! q(s) = q_a + s Δq, s in [0, 1], a point x moved by joints 0..n moves at
@@ -21,57 +27,94 @@
 //! points, so the capsule moves by at most the larger of its ends' bounds
 //! ([`super::swept`] certifies a motion with it).
 //!
-//! Fixed-size nalgebra types only; no heap allocation.
+//! Fixed-size nalgebra types only (at most [`MAX_CAPSULES`] capsules); no heap allocation.
 
 use nalgebra::Vector3;
 
+pub use super::link_name::LinkName;
+use super::link_volumes::{bundled_description, ArmModelError, RobotDescription};
 use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::sphere::{segment_clearance, Sphere};
-use crate::kinematics::{Chain, JointVector, KinematicsError, DOF, MOTOMINI_URDF};
+use crate::kinematics::{Chain, JointVector, DOF};
 
-/// Names of the capsules, in [`ArmModel::radii_m`] order.
-pub const LINK_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
+/// Names of the skeleton capsules (the links without collision geometry), in the order of the
+/// radii [`ArmRadii::skeleton_m`]: the base column, then `arm.link_radii`'s four.
+pub const SKELETON_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
 
-/// Number of capsule end points: the column's foot, joint 1..4 origins, the tool point.
-const ENDS: usize = 6;
-/// End points of each capsule, indices into the end points.
-const CAPSULE_ENDS: [(usize, usize); 5] = [(0, 2), (1, 2), (2, 3), (3, 4), (4, 5)];
-/// Number of joints that move each end point: the foot and joint 1's origin are fixed, joint
-/// k's origin is moved by the joints before it, the tool point by all of them.
-const MOVED_BY: [usize; ENDS] = [0, 0, 1, 2, 3, DOF];
+/// Most capsules an arm model holds (fixed-size state, no allocation per cycle).
+pub const MAX_CAPSULES: usize = 24;
+
+/// The skeleton capsules' radii (m), [`SKELETON_NAMES`] order: the override per skeleton name
+/// for the links a URDF gives no collision geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmRadii {
+    pub skeleton_m: [f64; 5],
+}
+
+impl ArmRadii {
+    /// The scene's `arm.base_column_radius_m` and `arm.link_radii`.
+    pub fn of(arm: &ArmParams) -> ArmRadii {
+        ArmRadii::new(arm.link_radii, arm.base_column_radius_m)
+    }
+
+    /// `link_radii_m` [shoulder, upper_arm, forearm, wrist_tool] and the column's (m).
+    pub fn new(link_radii_m: [f64; 4], base_column_radius_m: f64) -> ArmRadii {
+        let [s, u, f, w] = link_radii_m;
+        ArmRadii { skeleton_m: [base_column_radius_m, s, u, f, w] }
+    }
+}
+
+/// A point fixed in one frame of the chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attachment {
+    /// 0: the planning frame; k in 1..=DOF: joint k's frame after its rotation
+    /// ([`Chain::joint_frames`]`[k - 1]`), moved by joints 1..k.
+    pub frame: usize,
+    /// The point in that frame (m).
+    pub local_m: Vector3<f64>,
+}
+
+/// One capsule of the model: its link, its axis ends and its radius (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkCapsule {
+    pub link: LinkName,
+    pub a: Attachment,
+    pub b: Attachment,
+    pub radius_m: f64,
+}
 
 /// The arm's capsules and the constants of the swept-motion bound, for one planning frame.
 #[derive(Clone, Debug)]
 pub struct ArmModel {
     chain: Chain,
-    radii_m: [f64; 5],
-    /// Foot of the base column (the first joint's parent link origin) in the planning frame (m).
-    column_foot_m: Vector3<f64>,
+    count: usize,
+    capsules: [LinkCapsule; MAX_CAPSULES],
+    radii_m: [f64; MAX_CAPSULES],
     /// Each joint's rotation axis in its own frame.
     local_axes: [Vector3<f64>; DOF],
-    /// `tool0`'s origin in the last joint's frame (m).
-    tip_local_m: Vector3<f64>,
-    /// `reach_m[e][j]`: upper bound of |x_e - o_j| (m) over all configurations, for the joints
-    /// j that move end point e (the link lengths from joint j to the point).
-    reach_m: [[f64; DOF]; ENDS],
+    /// `reach_m[k][end][j]`: upper bound of |x - o_j| (m) over all configurations for the end
+    /// point x of capsule k, for the joints j that move it (the link lengths from joint j).
+    reach_m: [[[f64; DOF]; 2]; MAX_CAPSULES],
+    /// Length (m) from the last joint's origin to the tip frame.
+    tool_length_m: f64,
 }
 
 /// The arm at one configuration: the capsules' end points and the joints' origins and axes.
 #[derive(Clone, Copy, Debug)]
 pub struct ArmState {
     pub q_rad: JointVector,
-    /// [column foot, joint 1, joint 2, joint 3, wrist centre (joint 4), tool0] in the planning frame (m).
-    pub ends_m: [Vector3<f64>; ENDS],
+    /// Each capsule's two end points in the planning frame (m), [`ArmModel::capsule_spec`] order.
+    ends_m: [[Vector3<f64>; 2]; MAX_CAPSULES],
     origins_m: [Vector3<f64>; DOF],
     axes: [Vector3<f64>; DOF],
 }
 
 impl ArmState {
-    /// End points (m) of capsule `link` ([`LINK_NAMES`] order).
+    /// End points (m) of capsule `link`.
     pub fn capsule(&self, link: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let (a, b) = CAPSULE_ENDS[link];
-        (self.ends_m[a], self.ends_m[b])
+        let [a, b] = self.ends_m[link];
+        (a, b)
     }
 
     /// Origin (m) and unit axis of joint `j` at this configuration.
@@ -85,44 +128,52 @@ impl ArmState {
 pub struct Clearance {
     /// Smallest capsule-surface to sphere-surface distance (m); +∞ without spheres, < 0 inside.
     pub clearance_m: f64,
-    /// Its capsule ([`LINK_NAMES`]) and sphere.
+    /// Its capsule (index into the model's capsules) and sphere.
     pub link: usize,
     pub obstacle: usize,
+    /// The capsule's link name (a URDF link, or a [`SKELETON_NAMES`] name).
+    pub link_name: LinkName,
 }
 
-const URDF_NAME: &str = "urdf/motomini.urdf";
-
-/// The bundled URDF, parsed once per process (parsing takes ~0.5 ms; a plan a few).
-fn motomini_robot() -> Result<&'static urdf_rs::Robot, KinematicsError> {
-    static ROBOT: std::sync::OnceLock<Result<urdf_rs::Robot, String>> = std::sync::OnceLock::new();
-    ROBOT
-        .get_or_init(|| urdf_rs::read_from_string(MOTOMINI_URDF).map_err(|e| e.to_string()))
-        .as_ref()
-        .map_err(|message| KinematicsError::Read { source_name: URDF_NAME.into(), message: message.clone() })
+impl Clearance {
+    fn none() -> Clearance {
+        Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, link_name: LinkName::empty() }
+    }
 }
 
 impl ArmModel {
     /// The MotoMINI (`urdf/motomini.urdf`) in planning frame `frame`, with the capsule radii
     /// [shoulder, upper_arm, forearm, wrist_tool] (`arm.link_radii`) and the base column's radius (m).
-    pub fn new(frame: &str, link_radii_m: [f64; 4], base_column_radius_m: f64) -> Result<ArmModel, KinematicsError> {
-        let robot = motomini_robot()?;
-        let chain = Chain::from_robot(robot, URDF_NAME, frame, "tool0")?;
-        // The base column's foot: the origin of the first joint's parent link, from a second
-        // chain rooted there (T_frame_parent = T_frame_tool * T_parent_tool^-1 at any q).
-        let first = chain.joint_names()[0];
-        let parent = robot
-            .joints
-            .iter()
-            .find(|j| j.name == first)
-            .map(|j| j.parent.link.clone())
-            .unwrap_or_else(|| frame.to_string());
-        let column_foot_m = if parent == frame {
-            Vector3::zeros()
-        } else {
-            let from_parent = Chain::from_robot(robot, URDF_NAME, &parent, "tool0")?;
-            let q0 = JointVector::zeros();
-            (chain.forward(&q0) * from_parent.forward(&q0).inverse()).translation.vector
-        };
+    pub fn new(frame: &str, link_radii_m: [f64; 4], base_column_radius_m: f64) -> Result<ArmModel, ArmModelError> {
+        let radii = ArmRadii::new(link_radii_m, base_column_radius_m);
+        ArmModel::from_description(&bundled_description(), frame, crate::kinematics::DEFAULT_TIP_FRAME, &radii)
+    }
+
+    /// The arm of a URDF (`robot_description`) from `frame` to `tip_frame`: every link's
+    /// collision geometry bounded by capsules, the skeleton capsules of `radii` where a URDF
+    /// gives none ([`super::link_volumes`]). Refused, naming the source, link and field, for
+    /// a tip frame not in the chain, an unsupported joint, a mesh that cannot be read, or a
+    /// moving link without collision geometry beside links with it.
+    pub fn from_description(
+        description: &RobotDescription,
+        frame: &str,
+        tip_frame: &str,
+        radii: &ArmRadii,
+    ) -> Result<ArmModel, ArmModelError> {
+        let (chain, capsules) = super::link_volumes::link_capsules(description, frame, tip_frame, radii)?;
+        ArmModel::from_capsules(chain, &capsules, description.source_name)
+    }
+
+    /// The model of `capsules` on `chain` (at most [`MAX_CAPSULES`]; `source_name` names the
+    /// URDF in the refusal).
+    pub fn from_capsules(chain: Chain, capsules: &[LinkCapsule], source_name: &str) -> Result<ArmModel, ArmModelError> {
+        if capsules.len() > MAX_CAPSULES {
+            return Err(ArmModelError::TooManyCapsules {
+                source_name: source_name.to_string(),
+                count: capsules.len(),
+                max: MAX_CAPSULES,
+            });
+        }
         let q0 = JointVector::zeros();
         let frames = chain.joint_frames(&q0);
         let (tip, jacobian) = chain.forward_and_jacobian(&q0);
@@ -130,55 +181,78 @@ impl ArmModel {
             let world = Vector3::new(jacobian[(3, j)], jacobian[(4, j)], jacobian[(5, j)]);
             frames[j].rotation.inverse() * world
         });
-        let tip_local_m =
-            frames[DOF - 1].rotation.inverse() * (tip.translation.vector - frames[DOF - 1].translation.vector);
-        // Link lengths: |o_m - o_{m-1}| and |tip - o_5| are the same at every configuration.
+        let tool_length_m = (tip.translation.vector - frames[DOF - 1].translation.vector).norm();
+        // Link lengths: |o_m - o_{m-1}| is the same at every configuration.
         let o = |j: usize| frames[j].translation.vector;
         let link_m: [f64; DOF] = std::array::from_fn(|m| if m == 0 { 0.0 } else { (o(m) - o(m - 1)).norm() });
-        let tip_link_m = tip_local_m.norm();
-        let mut reach_m = [[0.0; DOF]; ENDS];
-        for (e, row) in reach_m.iter_mut().enumerate() {
-            for (j, r) in row.iter_mut().enumerate().take(MOVED_BY[e]) {
-                // End e >= 2 is joint (e - 1)'s origin; the tool point follows joint 6's origin.
-                *r = if e == ENDS - 1 {
-                    link_m[j + 1..].iter().sum::<f64>() + tip_link_m
+        // A point fixed in frame k (joint k's, k >= 1) is link_m[j+1..k] plus its offset from o_{k-1}.
+        let reach = |end: &Attachment| -> [f64; DOF] {
+            std::array::from_fn(|j| {
+                if j < end.frame {
+                    link_m[j + 1..end.frame].iter().sum::<f64>() + end.local_m.norm()
                 } else {
-                    link_m[j + 1..e].iter().sum::<f64>()
-                };
-            }
-        }
-        let column = base_column_radius_m;
-        let [shoulder, upper, fore, wrist] = link_radii_m;
-        Ok(ArmModel {
+                    0.0
+                }
+            })
+        };
+        let none = LinkCapsule {
+            link: LinkName::empty(),
+            a: Attachment { frame: 0, local_m: Vector3::zeros() },
+            b: Attachment { frame: 0, local_m: Vector3::zeros() },
+            radius_m: 0.0,
+        };
+        let mut model = ArmModel {
             chain,
-            radii_m: [column, shoulder, upper, fore, wrist],
-            column_foot_m,
+            count: capsules.len(),
+            capsules: [none; MAX_CAPSULES],
+            radii_m: [0.0; MAX_CAPSULES],
             local_axes,
-            tip_local_m,
-            reach_m,
-        })
+            reach_m: [[[0.0; DOF]; 2]; MAX_CAPSULES],
+            tool_length_m,
+        };
+        for (k, c) in capsules.iter().enumerate() {
+            model.capsules[k] = *c;
+            model.radii_m[k] = c.radius_m;
+            model.reach_m[k] = [reach(&c.a), reach(&c.b)];
+        }
+        Ok(model)
     }
 
     /// The MotoMINI in planning frame `frame` with the default capsules ([`ArmParams::default`]'s
     /// `link_radii` and base column): the arm model wherever no scene gives one.
-    pub fn with_default_radii(frame: &str) -> Result<ArmModel, KinematicsError> {
+    pub fn with_default_radii(frame: &str) -> Result<ArmModel, ArmModelError> {
         let arm = ArmParams::default();
         ArmModel::new(frame, arm.link_radii, arm.base_column_radius_m)
     }
 
     /// The arm of `scene` (its frame and `arm.link_radii`) with the given base column radius (m).
-    pub fn for_scene(scene: &Scene, base_column_radius_m: f64) -> Result<ArmModel, KinematicsError> {
+    pub fn for_scene(scene: &Scene, base_column_radius_m: f64) -> Result<ArmModel, ArmModelError> {
         ArmModel::new(&scene.frame, scene.arm.link_radii, base_column_radius_m)
     }
 
-    /// The chain from the planning frame to `tool0`.
+    /// The chain from the planning frame to the tip frame.
     pub fn chain(&self) -> &Chain {
         &self.chain
     }
 
-    /// Capsule radii (m), [`LINK_NAMES`] order.
-    pub fn radii_m(&self) -> &[f64; 5] {
-        &self.radii_m
+    /// Number of capsules.
+    pub fn capsule_count(&self) -> usize {
+        self.count
+    }
+
+    /// Capsule `k` as built (its link, ends and radius).
+    pub fn capsule_spec(&self, k: usize) -> &LinkCapsule {
+        &self.capsules[k]
+    }
+
+    /// The link name of capsule `k`.
+    pub fn link_name(&self, k: usize) -> LinkName {
+        self.capsules[k].link
+    }
+
+    /// Capsule radii (m), capsule order.
+    pub fn radii_m(&self) -> &[f64] {
+        &self.radii_m[..self.count]
     }
 
     /// The arm at `q_rad`: one pass over the chain.
@@ -186,25 +260,31 @@ impl ArmModel {
         let frames = self.chain.joint_frames(q_rad);
         let origins_m: [Vector3<f64>; DOF] = std::array::from_fn(|j| frames[j].translation.vector);
         let axes = std::array::from_fn(|j| frames[j].rotation * self.local_axes[j]);
-        let tip = origins_m[DOF - 1] + frames[DOF - 1].rotation * self.tip_local_m;
-        ArmState {
-            q_rad: *q_rad,
-            ends_m: [self.column_foot_m, origins_m[0], origins_m[1], origins_m[2], origins_m[3], tip],
-            origins_m,
-            axes,
+        let place = |end: &Attachment| {
+            if end.frame == 0 {
+                end.local_m
+            } else {
+                let f = &frames[end.frame - 1];
+                f.translation.vector + f.rotation * end.local_m
+            }
+        };
+        let mut ends_m = [[Vector3::zeros(); 2]; MAX_CAPSULES];
+        for (k, c) in self.capsules[..self.count].iter().enumerate() {
+            ends_m[k] = [place(&c.a), place(&c.b)];
         }
+        ArmState { q_rad: *q_rad, ends_m, origins_m, axes }
     }
 
-    /// The five capsules' end points (m) at `q_rad`, [`LINK_NAMES`] order.
-    pub fn capsules(&self, q_rad: &JointVector) -> [(Vector3<f64>, Vector3<f64>); 5] {
+    /// The capsules' end points (m) at `q_rad`, capsule order (unused entries zero).
+    pub fn capsules(&self, q_rad: &JointVector) -> [(Vector3<f64>, Vector3<f64>); MAX_CAPSULES] {
         let state = self.state(q_rad);
         std::array::from_fn(|k| state.capsule(k))
     }
 
-    /// Length (m) from the wrist's last joint origin to `tool0` (0.04 m on the MotoMINI): how
-    /// far a tilt of the tool by 1 rad moves the wrist relative to the tool point.
+    /// Length (m) from the wrist's last joint origin to the tip frame (0.04 m on the MotoMINI
+    /// to `tool0`): how far a tilt of the tool by 1 rad moves the wrist relative to the tool point.
     pub fn tool_length_m(&self) -> f64 {
-        self.tip_local_m.norm()
+        self.tool_length_m
     }
 
     /// Joint torques `J_xᵀ F` of a force `force` (N, or any force-like field value) acting at
@@ -212,14 +292,14 @@ impl ArmModel {
     /// column i of the point's linear Jacobian is `z_i × (x - o_i)`, taken per end point and
     /// combined with the same weights as the point.
     pub fn capsule_point_torque(&self, state: &ArmState, link: usize, t: f64, force: &Vector3<f64>) -> JointVector {
-        let (ea, eb) = CAPSULE_ENDS[link];
+        let c = &self.capsules[link];
         let mut tau = JointVector::zeros();
-        for (e, w) in [(ea, 1.0 - t), (eb, t)] {
+        for (e, (end, w)) in [(c.a, 1.0 - t), (c.b, t)].into_iter().enumerate() {
             if w == 0.0 {
                 continue;
             }
-            let x = state.ends_m[e];
-            for i in 0..MOVED_BY[e] {
+            let x = state.ends_m[link][e];
+            for i in 0..end.frame {
                 tau[i] += w * force.dot(&state.axes[i].cross(&(x - state.origins_m[i])));
             }
         }
@@ -227,10 +307,10 @@ impl ArmModel {
     }
 
     /// Per-capsule smallest clearance to the spheres and the overall smallest.
-    pub(super) fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; 5], Clearance) {
-        let mut per = [f64::INFINITY; 5];
-        let mut worst = Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0 };
-        for (k, c) in per.iter_mut().enumerate() {
+    pub(super) fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; MAX_CAPSULES], Clearance) {
+        let mut per = [f64::INFINITY; MAX_CAPSULES];
+        let mut worst = Clearance::none();
+        for (k, c) in per.iter_mut().enumerate().take(self.count) {
             let (a, b) = state.capsule(k);
             for (j, sphere) in spheres.iter().enumerate() {
                 let d = segment_clearance(&a, &b, sphere, self.radii_m[k]);
@@ -238,7 +318,7 @@ impl ArmModel {
                     *c = d;
                 }
                 if d < worst.clearance_m {
-                    worst = Clearance { clearance_m: d, link: k, obstacle: j };
+                    worst = Clearance { clearance_m: d, link: k, obstacle: j, link_name: self.capsules[k].link };
                 }
             }
         }
@@ -247,63 +327,64 @@ impl ArmModel {
 
     /// Bound (m) on how far each capsule moves over the joint motion `dq_rad` from `state`
     /// (the module doc's B, the larger of the capsule's two ends).
-    pub fn swept_bound_m(&self, state: &ArmState, dq_rad: &JointVector) -> [f64; 5] {
+    pub fn swept_bound_m(&self, state: &ArmState, dq_rad: &JointVector) -> [f64; MAX_CAPSULES] {
         let dq = dq_rad.abs();
-        let mut end_bound = [0.0; ENDS];
-        for (e, bound) in end_bound.iter_mut().enumerate() {
-            let n = MOVED_BY[e];
-            let x = state.ends_m[e];
-            let reach = &self.reach_m[e];
-            // Motion of x relative to joint j's frame: joints j+1..n, accumulated from the end.
-            let mut relative = 0.0;
-            let mut sum = 0.0;
-            for j in (0..n).rev() {
-                let offset = x - state.origins_m[j];
-                let r_axis = offset.cross(&state.axes[j]).norm();
-                sum += dq[j] * reach[j].min(r_axis + relative);
-                relative += dq[j] * reach[j];
+        let mut out = [0.0; MAX_CAPSULES];
+        for (k, bound) in out.iter_mut().enumerate().take(self.count) {
+            let c = &self.capsules[k];
+            for (e, end) in [c.a, c.b].iter().enumerate() {
+                let x = state.ends_m[k][e];
+                let reach = &self.reach_m[k][e];
+                // Motion of x relative to joint j's frame: joints j+1..n, accumulated from the end.
+                let mut relative = 0.0;
+                let mut sum = 0.0;
+                for j in (0..end.frame).rev() {
+                    let offset = x - state.origins_m[j];
+                    let r_axis = offset.cross(&state.axes[j]).norm();
+                    sum += dq[j] * reach[j].min(r_axis + relative);
+                    relative += dq[j] * reach[j];
+                }
+                *bound = f64::max(*bound, sum);
             }
-            *bound = sum;
         }
-        std::array::from_fn(|k| {
-            let (a, b) = CAPSULE_ENDS[k];
-            end_bound[a].max(end_bound[b])
-        })
+        out
+    }
+
+    /// The capsules only joint 1 moves (both ends in the planning frame or joint 1's frame):
+    /// their clearance is a function of joint 1 alone ([`first_joint_clearance`]).
+    pub fn first_joint_links(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.count).filter(|&k| self.capsules[k].a.frame <= 1 && self.capsules[k].b.frame <= 1)
     }
 }
 
-/// The capsules only joint 1 moves (both ends fixed or moved by joint 1 alone, [`LINK_NAMES`]
-/// order): the base column and the shoulder. Their clearance is a function of joint 1 alone
-/// ([`first_joint_clearance`]), whatever the other joints do.
-pub const FIRST_JOINT_LINKS: [usize; 2] = [0, 1];
-
-/// Smallest clearance (m) of the [`FIRST_JOINT_LINKS`] capsules to every sphere with joint 1 at
-/// `q1_rad` (the other joints do not move them). No heap allocation.
+/// Smallest clearance (m) of the capsules only joint 1 moves ([`ArmModel::first_joint_links`]:
+/// on the MotoMINI the base column and the shoulder) to every sphere with joint 1 at `q1_rad`
+/// (the other joints do not move them). No heap allocation.
 pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere]) -> Clearance {
     let mut q = JointVector::zeros();
     q[0] = q1_rad;
     let state = model.state(&q);
-    let mut worst = Clearance { clearance_m: f64::INFINITY, link: FIRST_JOINT_LINKS[0], obstacle: 0 };
-    for &k in &FIRST_JOINT_LINKS {
+    let mut worst = Clearance::none();
+    for k in model.first_joint_links() {
         let (a, b) = state.capsule(k);
         for (j, sphere) in spheres.iter().enumerate() {
             let d = segment_clearance(&a, &b, sphere, model.radii_m[k]);
             if d < worst.clearance_m {
-                worst = Clearance { clearance_m: d, link: k, obstacle: j };
+                worst = Clearance { clearance_m: d, link: k, obstacle: j, link_name: model.capsules[k].link };
             }
         }
     }
     worst
 }
 
-/// Largest distance (m) of a [`FIRST_JOINT_LINKS`] capsule's end from joint 1's axis: how far
-/// those capsules move per rad of joint 1 (their clearance changes at most this fast).
+/// Largest distance (m) of a [`ArmModel::first_joint_links`] capsule's end from joint 1's axis:
+/// how far those capsules move per rad of joint 1 (their clearance changes at most this fast).
 pub fn first_joint_radius_m(model: &ArmModel) -> f64 {
     let state = model.state(&JointVector::zeros());
     let (o, axis) = state.joint(0);
-    FIRST_JOINT_LINKS
-        .iter()
-        .flat_map(|&k| {
+    model
+        .first_joint_links()
+        .flat_map(|k| {
             let (a, b) = state.capsule(k);
             [a, b]
         })
@@ -342,12 +423,9 @@ mod tests {
 
     #[test]
     fn the_first_joint_links_move_with_joint_1_alone() {
-        // Both ends of each are moved by joint 1 at most.
-        for &k in &FIRST_JOINT_LINKS {
-            let (a, b) = CAPSULE_ENDS[k];
-            assert!(MOVED_BY[a] <= 1 && MOVED_BY[b] <= 1, "link {k}");
-        }
         let m = model();
+        // The base column and the shoulder, moved by joint 1 at most.
+        assert_eq!(m.first_joint_links().collect::<Vec<_>>(), [0, 1]);
         let spheres = [Sphere { center_m: Vector3::new(0.09, 0.02, -0.01), radius_m: 0.015 }];
         let mut rng = StdRng::seed_from_u64(7);
         let limits = m.chain().limits().clone();
@@ -355,9 +433,9 @@ mod tests {
             let q = JointVector::from_fn(|i, _| rng.gen_range(limits[i].lower_rad..limits[i].upper_rad));
             let c = first_joint_clearance(&m, q[0], &spheres);
             let state = m.state(&q);
-            let direct = FIRST_JOINT_LINKS
-                .iter()
-                .map(|&k| {
+            let direct = m
+                .first_joint_links()
+                .map(|k| {
                     let (a, b) = state.capsule(k);
                     segment_clearance(&a, &b, &spheres[0], m.radii_m()[k])
                 })
@@ -381,7 +459,7 @@ mod tests {
             for k in 1..=50 {
                 let s = k as f64 / 50.0;
                 let here = m.state(&(q_a + s * dq));
-                for link in 0..5 {
+                for link in 0..m.capsule_count() {
                     let (a0, b0) = start.capsule(link);
                     let (a1, b1) = here.capsule(link);
                     let moved = (a1 - a0).norm().max((b1 - b0).norm());

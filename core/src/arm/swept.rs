@@ -17,7 +17,7 @@
 
 use thiserror::Error;
 
-use super::model::{ArmModel, ArmState, Clearance, LINK_NAMES};
+use super::model::{ArmModel, ArmState, Clearance, LinkName, MAX_CAPSULES};
 use super::sphere::Sphere;
 use crate::kinematics::JointVector;
 
@@ -33,8 +33,10 @@ pub struct Collision {
     pub s: f64,
     /// The configuration there (rad).
     pub q_rad: JointVector,
-    /// The capsule ([`LINK_NAMES`]) and sphere closest there, and their clearance (m).
+    /// The capsule (index into the model's) and sphere closest there, and their clearance (m).
     pub link: usize,
+    /// The capsule's link name.
+    pub link_name: LinkName,
     pub obstacle: usize,
     pub clearance_m: f64,
     /// The margin asked for (m).
@@ -49,7 +51,7 @@ fn describe(c: &Collision) -> String {
     let what = if c.unresolved { "cannot be certified clear of" } else { "comes within the margin of" };
     format!(
         "link `{}` {what} obstacles[{}] at s = {:.4} of the segment: clearance {:.4} mm, margin {:.4} mm",
-        LINK_NAMES[c.link],
+        c.link_name,
         c.obstacle,
         c.s,
         c.clearance_m * 1e3,
@@ -61,7 +63,7 @@ fn describe(c: &Collision) -> String {
 #[derive(Clone, Copy)]
 struct Node {
     state: ArmState,
-    per_link_m: [f64; 5],
+    per_link_m: [f64; MAX_CAPSULES],
     worst: Clearance,
 }
 
@@ -101,6 +103,7 @@ fn check_node(node: &Node, s: f64, margin_m: f64) -> Result<(), Collision> {
             s,
             q_rad: node.state.q_rad,
             link: node.worst.link,
+            link_name: node.worst.link_name,
             obstacle: node.worst.obstacle,
             clearance_m: node.worst.clearance_m,
             margin_m,
@@ -136,7 +139,7 @@ fn certify(
     let bound_a = model.swept_bound_m(&a.state, &dq);
     let bound_b = model.swept_bound_m(&b.state, &dq);
     let mut lb = f64::INFINITY;
-    for k in 0..5 {
+    for k in 0..model.capsule_count() {
         lb = lb.min(lower_bound(a.per_link_m[k], b.per_link_m[k], bound_a[k], bound_b[k]));
     }
     if lb >= margin_m {
@@ -151,6 +154,7 @@ fn certify(
             s: s_m,
             q_rad: q_m,
             link: m.worst.link,
+            link_name: m.worst.link_name,
             obstacle: m.worst.obstacle,
             clearance_m: m.worst.clearance_m,
             margin_m,

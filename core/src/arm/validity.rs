@@ -57,7 +57,7 @@ use super::singularity::{smallest_singular_value, SingularityRule};
 use super::sphere::Sphere;
 use super::swept::{segment_clear, Collision};
 use crate::kinematics::{
-    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, KinematicsError, Pose, DOF,
+    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
 };
 
 pub use super::joint_rules::JointRules;
@@ -137,7 +137,7 @@ pub struct Validity {
 #[derive(Debug, thiserror::Error)]
 pub enum ValidityError {
     #[error(transparent)]
-    Model(#[from] KinematicsError),
+    Model(#[from] super::link_volumes::ArmModelError),
     #[error(transparent)]
     Limiter(#[from] LimiterError),
 }
@@ -236,6 +236,7 @@ impl Validity {
                 s: 0.0,
                 q_rad: *q,
                 link: c.link,
+                link_name: c.link_name,
                 obstacle: c.obstacle,
                 clearance_m: c.clearance_m,
                 margin_m: self.margin_m,
@@ -405,6 +406,7 @@ impl Validity {
                     s,
                     q_rad,
                     link: c.link,
+                    link_name: c.link_name,
                     obstacle: c.obstacle,
                     clearance_m: c.clearance_m,
                     margin_m: self.margin_m,

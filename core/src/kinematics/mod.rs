@@ -18,6 +18,7 @@ mod ik;
 mod joints;
 mod orientation;
 mod urdf;
+pub(crate) use urdf::{joint_kind, pose_from_urdf};
 
 pub use chain::{Chain, JointLimit, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 pub use dls::{damped_least_squares, DlsError};

@@ -11,12 +11,12 @@ use super::chain::{Revolute, DEFAULT_BASE_FRAME, DEFAULT_TIP_FRAME, MOTOMINI_URD
 use super::error::JointProblem;
 use super::{Chain, JointLimit, KinematicsError, Pose, DOF};
 
-fn pose_from_urdf(origin: &urdf_rs::Pose) -> Pose {
+pub(crate) fn pose_from_urdf(origin: &urdf_rs::Pose) -> Pose {
     let rotation = Rotation3::from_euler_angles(origin.rpy[0], origin.rpy[1], origin.rpy[2]);
     Pose::from_parts(Translation3::new(origin.xyz[0], origin.xyz[1], origin.xyz[2]), rotation)
 }
 
-fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
+pub(crate) fn joint_kind(joint_type: &urdf_rs::JointType) -> &'static str {
     match joint_type {
         urdf_rs::JointType::Revolute => "revolute",
         urdf_rs::JointType::Continuous => "continuous",

@@ -249,6 +249,8 @@ pub enum WholeArmError {
     Scene { key: &'static str, message: String },
     #[error("arm model: {0}")]
     Kinematics(#[from] KinematicsError),
+    #[error("arm model: {0}")]
+    Arm(#[from] crate::arm::link_volumes::ArmModelError),
     #[error(
         "no whole-arm path found: the field {field} ({field_iterations} steps), and RRT-Connect \
          found no connection in {rrt_iterations} iterations ({rrt_nodes} nodes); {attempts} attempt(s) \

@@ -20,7 +20,6 @@ use std::sync::Arc;
 
 use nalgebra::Matrix3;
 
-use crate::arm::model::LINK_NAMES;
 use crate::datafile::PathPoint;
 use crate::kinematics::{Chain, JointVector};
 use crate::reference::Reference;
@@ -288,7 +287,7 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
             format!(
                 "the whole arm would come too close to a sphere: path segment {segment} (point {segment} to {}): link `{}` {what} {:.2} mm of {} at s = {:.3} (clearance there {:.2} mm)",
                 segment + 1,
-                LINK_NAMES[c.link],
+                c.link_name,
                 c.margin_m * 1e3,
                 guard.obstacle_id(c.obstacle),
                 c.s,

@@ -5,7 +5,6 @@ use thiserror::Error;
 use crate::arm::model::DEFAULT_MIN_CLEARANCE_M;
 use crate::arm::scene::Scene;
 use crate::arm::sphere::MAX_COORDINATE_M;
-use crate::kinematics::KinematicsError;
 
 /// MoveIt Servo's proximity threshold (m): below it the approach is slowed.
 pub const DEFAULT_SLOW_DISTANCE_M: f64 = 0.020;
@@ -98,7 +97,7 @@ pub enum GuardError {
     #[error("guard obstacles[{index}]: {message}")]
     Obstacle { index: usize, message: String },
     #[error(transparent)]
-    Model(#[from] KinematicsError),
+    Model(#[from] crate::arm::link_volumes::ArmModelError),
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 use std::fmt;
 use std::sync::Arc;
 
-use crate::arm::model::{Clearance, LINK_NAMES};
+use crate::arm::model::Clearance;
 use crate::arm::swept::Collision;
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::JointVector;
@@ -122,7 +122,7 @@ struct Nearest<'a>(&'a Clearance, &'a Option<ObstacleId>);
 impl fmt::Display for Nearest<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.1 {
-            Some(o) => write!(f, "link `{}` {:.2} mm from {o}", LINK_NAMES[self.0.link], self.0.clearance_m * 1e3),
+            Some(o) => write!(f, "link `{}` {:.2} mm from {o}", self.0.link_name, self.0.clearance_m * 1e3),
             None => write!(f, "no obstacles"),
         }
     }
@@ -144,7 +144,7 @@ impl fmt::Display for GuardStep {
             GuardAction::Halted(HaltReason::Collision { collision: c, obstacle }) if c.margin_m < self.margin_m => write!(
                 f,
                 "halted inside the margin ({margin:.2} mm): moving away, link `{}` would come closer to {obstacle} than {:.2} mm at s = {:.3} of the step (clearance there {:.2} mm)",
-                LINK_NAMES[c.link],
+                c.link_name,
                 c.margin_m * 1e3,
                 c.s,
                 c.clearance_m * 1e3
@@ -154,7 +154,7 @@ impl fmt::Display for GuardStep {
                 write!(
                     f,
                     "halted for collision: link `{}` {what} {:.2} mm of {obstacle} at s = {:.3} of the step (clearance there {:.2} mm)",
-                    LINK_NAMES[c.link],
+                    c.link_name,
                     c.margin_m * 1e3,
                     c.s,
                     c.clearance_m * 1e3
@@ -198,7 +198,7 @@ impl fmt::Display for PathCollision {
             self.segment,
             self.segment,
             self.segment + 1,
-            LINK_NAMES[c.link],
+            c.link_name,
             c.margin_m * 1e3,
             self.obstacle,
             c.s,

@@ -4,7 +4,7 @@
 
 use nalgebra::{Translation3, Vector3};
 
-use crate::arm::model::{Clearance, LINK_NAMES};
+use crate::arm::model::Clearance;
 use crate::arm::validity::{name_singularity, Invalid};
 use crate::kinematics::{ik, IkError, IkOptions, JointVector, Pose};
 use crate::planner::random::SplitMix64;
@@ -148,7 +148,7 @@ pub(super) fn valid_solutions(
         key,
         message: format!(
             "the arm collides at the {key} pose in every IK solution (the tool at [{:.4}, {:.4}, {:.4}] m with arm.tool_rpy): link `{}` is {how}",
-            p.x, p.y, p.z, LINK_NAMES[best.link]
+            p.x, p.y, p.z, best.link_name
         ),
     })
 }
@@ -261,7 +261,7 @@ pub(super) fn first_joint_passage(
             a = qs[0],
             b = qg[0],
             at = c.q_rad[0],
-            link = if c.link == 0 { "base column" } else { LINK_NAMES[c.link] },
+            link = if c.link_name == "base_column" { "base column" } else { c.link_name.as_str() },
             clear = c.clearance_m * 1e3,
             k = c.obstacle,
             m = c.margin_m * 1e3,

@@ -116,7 +116,7 @@ fn joint_torque(
     let m = &scene.modified;
     let model = problem.model();
     let margin = problem.margin_m();
-    let radii = *model.radii_m();
+    let radii = model.radii_m();
     let f_att = modified_attraction(p, &scene.goal_m, m.k_att, m.alpha);
     let mut tau: JointVector = jacobian.fixed_view::<3, 6>(0, 0).transpose() * f_att;
     let capture = d_goal < GOAL_CAPTURE_D0 * m.d0;
