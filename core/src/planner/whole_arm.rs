@@ -358,8 +358,19 @@ fn check_options(o: &WholeArmOptions) -> Result<(), WholeArmError> {
 /// `start` or `goal` (the arm collides there in every IK solution, or the point is out of
 /// reach), `arm.tool_rpy` (no IK solution with that orientation), or no path.
 pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeArmPlan, WholeArmError> {
-    check_options(options)?;
     let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m)?;
+    plan_whole_arm_for(scene, model, options)
+}
+
+/// [`plan_whole_arm`] for the arm `model` (built from the user's `robot_description`,
+/// [`ArmModel::from_description`], in the scene's frame): every capsule of it, the tool's
+/// included, keeps the clearance.
+pub fn plan_whole_arm_for(
+    scene: &Scene,
+    model: ArmModel,
+    options: &WholeArmOptions,
+) -> Result<WholeArmPlan, WholeArmError> {
+    check_options(options)?;
     // The tracker's rules (the trajectory node's joint limiter and singularity halt), padded.
     let limiter = JointLimiter::with_defaults(model.chain())
         .map_err(|message| WholeArmError::Scene { key: "arm", message: format!("joint limiter: {message}") })?;
