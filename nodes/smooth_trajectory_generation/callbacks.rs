@@ -4,6 +4,8 @@
 
 use std::sync::{Arc, Mutex};
 
+use motomini_dik::arm::model::ArmRadii;
+use motomini_dik::arm::scene::ArmParams;
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
 use motomini_dik::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
 use nalgebra::Matrix3;
@@ -14,7 +16,7 @@ use rosrust_msg::visualization_msgs::MarkerArray;
 
 use crate::config::{self, Params};
 use crate::ros_io::Outputs;
-use crate::{now_s, obstacles, params, Node};
+use crate::{now_s, obstacles, params, robot_model, Node};
 
 /// What the callbacks fill: the driver's feedback (safety rules in the library) and the reference.
 #[derive(Default)]
@@ -119,13 +121,19 @@ fn subscribe_reference(shared: &SharedState) -> Result<rosrust::Subscriber, Stri
     .map_err(|e| format!("subscribe reference: {e}"))
 }
 
-/// The guard's arm: the scene's capsules, or the defaults (bundled URDF, frame ~base_frame).
+/// The guard's arm: the robot description's (its collision geometry; the scene's radii for
+/// the links without), in the scene's frame, or in ~base_frame without a scene.
 fn clearance_guard(p: &Params) -> Result<Guard, String> {
+    let (frame, spheres, radii) = match &p.scene {
+        Some(sc) => (sc.frame.as_str(), sc.obstacles.as_slice(), ArmRadii::of(&sc.arm)),
+        None => (p.base_frame.as_str(), &[][..], ArmRadii::of(&ArmParams::default())),
+    };
+    let model = robot_model::arm_model_from_param(&p.robot_description, frame, &p.tip_frame, &radii)
+        .map_err(|e| format!("clearance guard: {e} (the parameter is named by ~robot_description_param)"))?;
     let guard = match &p.scene {
-        Some(sc) => {
-            Guard::for_scene(sc, p.guard.clone()).map_err(|e| format!("parameter ~scene: {}: {e}", p.scene_file))?
-        }
-        None => Guard::without_scene(&p.base_frame, p.guard.clone())
+        Some(_) => Guard::new(model, frame, spheres, p.guard.clone())
+            .map_err(|e| format!("parameter ~scene: {}: {e}", p.scene_file))?,
+        None => Guard::new(model, frame, spheres, p.guard.clone())
             .map_err(|e| format!("clearance guard in ~base_frame {}: {e}", p.base_frame))?,
     };
     match &p.scene {

@@ -39,7 +39,7 @@
 //! user (SIGINT/SIGTERM, the launch's death) before the goal. Under `scripts/ros roslaunch`
 //! it is also the launch's exit status (`outcome.rs`).
 
-use motomini_dik_ros::node::{help, obstacles, params, shutdown, start};
+use motomini_dik_ros::node::{help, obstacles, params, robot_model, shutdown, start};
 
 mod callbacks;
 mod checks;

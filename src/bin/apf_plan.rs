@@ -19,7 +19,7 @@
 //! written atomically, last, and a file already at PATH from an earlier run is removed.
 //!
 //! ```text
-//! apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]
+//! apf_plan --scene FILE --whole-arm [--seed N] [--robot-description FILE] --out PATH [--allow-infeasible]
 //! ```
 //! plans with the whole-arm planner (`motomini_dik::planner::whole_arm`): every link and the
 //! base column clear of every sphere by the scene's `arm.min_clearance_m`, certified
@@ -32,7 +32,10 @@
 //! final check of the written segments failed; 7 the planner's own feasibility pass (from its
 //! first configuration) refused every attempt's path, or the one here refuses it; 1 as above.
 //! `--seed` picks the sampling planner's first seed (default 1: the same scene gives the same
-//! path; refused paths are replanned with the next seeds).
+//! path; refused paths are replanned with the next seeds). `--robot-description FILE` checks
+//! the arm of that URDF (to `tool0`; every link's collision geometry, the tool's included,
+//! `package://` meshes found on ROS_PACKAGE_PATH) instead of the bundled one's capsules; a URDF
+//! the arm model refuses is exit status 2, naming the file, link and field.
 
 use std::path::PathBuf;
 
@@ -42,15 +45,17 @@ use std::time::{Duration, Instant};
 
 use motomini_dik::arm::feasibility::{check, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
+use motomini_dik::arm::model::ArmRadii;
 use motomini_dik::arm::scene::{Scene, ToolYaw};
 use motomini_dik::arm::validity::REFERENCE_PERIOD_S;
 use motomini_dik::datafile;
-use motomini_dik::kinematics::JointVector;
+use motomini_dik::kinematics::{JointVector, DEFAULT_TIP_FRAME};
 use motomini_dik::planner::whole_arm::{
-    plan_whole_arm, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, WholeArmStats,
+    plan_whole_arm, plan_whole_arm_for, WholeArmError, WholeArmMethod, WholeArmOptions, WholeArmPlan, WholeArmStats,
 };
 use motomini_dik::planner::{self, arm, metrics, Method, Outcome, PlanOptions, PlanSummary, Trace};
 use motomini_dik::reference::Reference;
+use motomini_dik_ros::node::robot_model;
 use nalgebra::Rotation3;
 
 /// What the end-effector planners' refusals (exit 6, 7) add: the paper's method plans the tool
@@ -71,7 +76,7 @@ enum MethodArg {
 #[command(
     name = "apf_plan",
     about = "Plans a path with the APF planners (or the whole-arm planner) and writes the paper's data file",
-    override_usage = "apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]\n       apf_plan --scene FILE --whole-arm [--seed N] --out PATH [--allow-infeasible]"
+    override_usage = "apf_plan --scene FILE [--method traditional|modified] [--lambda L] --out PATH [--svg DIR] [--arm-aware] [--allow-arm-collision] [--allow-infeasible]\n       apf_plan --scene FILE --whole-arm [--seed N] [--robot-description FILE] --out PATH [--allow-infeasible]"
 )]
 struct Cli {
     /// Scene YAML (start, goal, obstacles, planner and arm keys).
@@ -104,6 +109,10 @@ struct Cli {
     /// Seed of the whole-arm planner's sampling (default 1).
     #[arg(long, value_name = "N")]
     seed: Option<u64>,
+    /// The robot's URDF (robot_description; its collision geometry, the tool's included) for
+    /// the whole-arm planner's arm model (default: the bundled urdf/motomini.urdf).
+    #[arg(long, value_name = "FILE")]
+    robot_description: Option<PathBuf>,
 }
 
 fn parse_lambda(text: &str) -> Result<f64, String> {
@@ -126,6 +135,7 @@ struct Args {
     arm_aware: bool,
     whole_arm: bool,
     seed: Option<u64>,
+    robot_description: Option<PathBuf>,
 }
 
 /// The parsed and cross-checked arguments; `Err(None)` after --help.
@@ -148,6 +158,8 @@ fn parse_args() -> Result<Args, Option<String>> {
         }
     } else if cli.seed.is_some() {
         return Err(Some("--seed is an option of --whole-arm (the end-effector planners are deterministic)".into()));
+    } else if cli.robot_description.is_some() {
+        return Err(Some("--robot-description is an option of --whole-arm (the end-effector planners check the bundled arm's capsules)".into()));
     }
     let method = match cli.method {
         Some(MethodArg::Traditional) => Method::Traditional,
@@ -164,6 +176,7 @@ fn parse_args() -> Result<Args, Option<String>> {
         arm_aware: cli.arm_aware,
         whole_arm: cli.whole_arm,
         seed: cli.seed,
+        robot_description: cli.robot_description,
     })
 }
 
@@ -522,7 +535,19 @@ fn run_whole_arm(args: &Args, scene: &Scene) -> u8 {
     let options =
         WholeArmOptions { seed: args.seed.unwrap_or(WholeArmOptions::default().seed), ..WholeArmOptions::default() };
     let started = Instant::now();
-    let result = plan_whole_arm(scene, &options);
+    let result = match &args.robot_description {
+        None => plan_whole_arm(scene, &options),
+        Some(path) => {
+            let radii = ArmRadii::of(&scene.arm);
+            match robot_model::arm_model_from_file(path, &scene.frame, DEFAULT_TIP_FRAME, &radii) {
+                Ok(model) => plan_whole_arm_for(scene, model, &options),
+                Err(e) => {
+                    eprintln!("apf_plan: not writing {}: --robot-description {e}", args.out.display());
+                    return 2;
+                }
+            }
+        }
+    };
     let wall = started.elapsed();
     print_whole_arm_constraints(args, scene, &options);
     let plan = match result {

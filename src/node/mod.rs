@@ -6,6 +6,7 @@
 pub mod help;
 pub mod obstacles;
 pub mod params;
+pub mod robot_model;
 pub mod rosout;
 pub mod shutdown;
 pub mod start;
