@@ -155,12 +155,12 @@ impl<'r> Tree<'r> {
             frames0: chain.joint_frames(&crate::kinematics::JointVector::zeros()),
             root_to_frame: Pose::identity(),
         };
-        tree.root_to_frame = tree.from_root(frame).0.inverse();
+        tree.root_to_frame = tree.pose_from_root(frame).0.inverse();
         tree
     }
 
     /// The link's pose from the root at q = 0 and the moving joints above it (nearest first).
-    fn from_root(&self, link: &str) -> (Pose, Vec<&'r urdf_rs::Joint>) {
+    fn pose_from_root(&self, link: &str) -> (Pose, Vec<&'r urdf_rs::Joint>) {
         let mut pose = Pose::identity();
         let mut moving = Vec::new();
         let mut at = link;
@@ -181,7 +181,7 @@ impl<'r> Tree<'r> {
 
     /// The chain frame `link` is fixed to and its pose there.
     fn place(&self, link: &str, source: &str) -> Result<Placed, ArmModelError> {
-        let (pose, moving) = self.from_root(link);
+        let (pose, moving) = self.pose_from_root(link);
         let in_frame = self.root_to_frame * pose;
         let mut frame = 0;
         for joint in &moving {
