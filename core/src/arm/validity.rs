@@ -373,7 +373,7 @@ impl Validity {
     /// Joint 1 turned from `from_rad` to `to_rad`. Joint 1's range is one interval, so every
     /// motion between a configuration with joint 1 at `from_rad` and one with it at `to_rad`
     /// turns joint 1 through every value between; the capsules only joint 1 moves (the base
-    /// column and the shoulder, [`crate::arm::model::FIRST_JOINT_LINKS`]) are placed by
+    /// column and the shoulder, [`ArmModel::first_joint_links`]) are placed by
     /// that value alone. `Err` ([`Invalid::Collision`], `s` the fraction of the turn, `q_rad`
     /// joint 1 at that value and the other joints 0) is where they come within the margin of a
     /// sphere: **no** valid motion between such configurations exists, whatever the other

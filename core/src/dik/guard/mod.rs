@@ -6,8 +6,8 @@
 //! merely grazes along an obstacle at a constant clearance.
 //!
 //! "The arm can be here / can move here" is [`crate::arm::validity`]'s one test, held by the guard
-//! ([`Guard::validity`]): its clearance ([`Validity::clearance`]: five capsules, the base column
-//! included, against every sphere), its margin ([`Validity::margin_m`], the scene's
+//! ([`Guard::validity`]): its clearance ([`Validity::clearance`]: every capsule of the arm model, the
+//! base column and the tool included, against every sphere), its margin ([`Validity::margin_m`], the scene's
 //! `arm.min_clearance_m`) and its swept check between two commands
 //! ([`Validity::check_motion_clearance`]: a certified lower bound over the joint-space segment,
 //! no sampling). The joint ranges and the singularity threshold of the same test are the

@@ -93,7 +93,7 @@ pub struct GuardStep {
     pub scale: f64,
     /// The arm's smallest clearance at `q_cmd` (m); +∞ without obstacles.
     pub clearance_m: f64,
-    /// Where it is: link ([`LINK_NAMES`]) and obstacle index ([`Guard::spheres`](super::Guard::spheres)) at `q_cmd`.
+    /// Where it is: link (its name in [`Clearance::link_name`]) and obstacle index ([`Guard::spheres`](super::Guard::spheres)) at `q_cmd`.
     pub nearest: Clearance,
     /// The obstacle of `nearest`; `None` without obstacles.
     pub obstacle: Option<ObstacleId>,
