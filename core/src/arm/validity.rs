@@ -57,7 +57,7 @@ use super::singularity::{smallest_singular_value, SingularityRule};
 use super::sphere::Sphere;
 use super::swept::{segment_clear, Collision};
 use crate::kinematics::{
-    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, KinematicsError, Pose, DOF,
+    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
 };
 
 pub use super::joint_rules::JointRules;
@@ -137,7 +137,7 @@ pub struct Validity {
 #[derive(Debug, thiserror::Error)]
 pub enum ValidityError {
     #[error(transparent)]
-    Model(#[from] KinematicsError),
+    Model(#[from] super::link_volumes::ArmModelError),
     #[error(transparent)]
     Limiter(#[from] LimiterError),
 }
@@ -236,6 +236,7 @@ impl Validity {
                 s: 0.0,
                 q_rad: *q,
                 link: c.link,
+                link_name: c.link_name,
                 obstacle: c.obstacle,
                 clearance_m: c.clearance_m,
                 margin_m: self.margin_m,
@@ -372,7 +373,7 @@ impl Validity {
     /// Joint 1 turned from `from_rad` to `to_rad`. Joint 1's range is one interval, so every
     /// motion between a configuration with joint 1 at `from_rad` and one with it at `to_rad`
     /// turns joint 1 through every value between; the capsules only joint 1 moves (the base
-    /// column and the shoulder, [`crate::arm::model::FIRST_JOINT_LINKS`]) are placed by
+    /// column and the shoulder, [`ArmModel::first_joint_links`]) are placed by
     /// that value alone. `Err` ([`Invalid::Collision`], `s` the fraction of the turn, `q_rad`
     /// joint 1 at that value and the other joints 0) is where they come within the margin of a
     /// sphere: **no** valid motion between such configurations exists, whatever the other
@@ -405,6 +406,7 @@ impl Validity {
                     s,
                     q_rad,
                     link: c.link,
+                    link_name: c.link_name,
                     obstacle: c.obstacle,
                     clearance_m: c.clearance_m,
                     margin_m: self.margin_m,

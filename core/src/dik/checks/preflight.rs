@@ -18,7 +18,6 @@
 use std::fmt;
 use std::sync::Arc;
 
-use crate::arm::model::LINK_NAMES;
 use crate::datafile::PathPoint;
 use crate::kinematics::JointVector;
 use crate::reference::Reference;
@@ -273,7 +272,7 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
             format!(
                 "the whole arm would come too close to a sphere: path segment {segment} (point {segment} to {}): link `{}` {what} {:.2} mm of {} at s = {:.3} (clearance there {:.2} mm)",
                 segment + 1,
-                LINK_NAMES[c.link],
+                c.link_name,
                 c.margin_m * 1e3,
                 guard.obstacle_id(c.obstacle),
                 c.s,
