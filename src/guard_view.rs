@@ -22,7 +22,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use motomini_dik::arm::model::LINK_NAMES;
+use motomini_dik::arm::link_name::LinkName;
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{GuardAction, GuardStep, HaltReason, LiveSphere, LiveUpdate, ObstacleId};
 use motomini_dik::dik::modes::session::{StatusMessage, StatusReport};
@@ -134,13 +134,13 @@ fn obstacle_sphere<'a>(p: &'a Picture<'_>, id: &ObstacleId) -> Option<&'a Sphere
 }
 
 /// The link and obstacle a verdict names (a collision's own, else the nearest).
-fn link_and_obstacle(step: &GuardStep) -> Option<(&'static str, &ObstacleId)> {
+fn link_and_obstacle(step: &GuardStep) -> Option<(LinkName, &ObstacleId)> {
     match &step.action {
         GuardAction::Halted(HaltReason::Collision { collision, obstacle }) => {
-            Some((LINK_NAMES[collision.link], obstacle))
+            Some((collision.link_name, obstacle))
         }
         GuardAction::Halted(HaltReason::InvalidInput(_) | HaltReason::ObstacleInput(_)) => None,
-        _ => step.obstacle.as_ref().map(|o| (LINK_NAMES[step.nearest.link], o)),
+        _ => step.obstacle.as_ref().map(|o| (step.nearest.link_name, o)),
     }
 }
 
@@ -247,10 +247,12 @@ mod tests {
     }
 
     fn halt_on(obstacle: ObstacleId, link: usize) -> GuardStep {
+        let link_name = LinkName::new(motomini_dik::arm::model::SKELETON_NAMES[link]).unwrap();
         let collision = Collision {
             s: 0.5,
             q_rad: JointVector::zeros(),
             link,
+            link_name,
             obstacle: 0,
             clearance_m: 0.004,
             margin_m: 0.005,
@@ -260,7 +262,7 @@ mod tests {
             q_cmd: JointVector::zeros(),
             scale: 0.0,
             clearance_m: 0.0052,
-            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0 },
+            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0, link_name },
             obstacle: Some(obstacle.clone()),
             clearance_prev_m: 0.0052,
             certified_m: 0.0052,

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use motomini_dik::arm::feasibility::FeasibilityOptions;
+use motomini_dik::arm::feasibility::{ArmSetup, FeasibilityOptions};
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::link_volumes::{plain_mesh_path, RobotDescription};
 use motomini_dik::arm::model::{configuration_clearance, ArmModel, ArmRadii};
@@ -120,12 +120,10 @@ fn case() -> Case {
 impl Case {
     fn verdict(&self, guard: &Guard) -> Verdict {
         check(&Input {
-            chain: &self.chain,
+            arm: ArmSetup::new(&self.chain, &self.rd, &self.limiter),
             reference: &self.reference,
             points: &self.points,
             lines: &self.lines,
-            rotation_desired: &self.rd,
-            limiter: &self.limiter,
             q_arm_rad: paper_start_q(),
             degenerate_path_m: 0.001,
             orientation_tolerance_rad: 0.01,
