@@ -136,9 +136,7 @@ fn obstacle_sphere<'a>(p: &'a Picture<'_>, id: &ObstacleId) -> Option<&'a Sphere
 /// The link and obstacle a verdict names (a collision's own, else the nearest).
 fn link_and_obstacle(step: &GuardStep) -> Option<(LinkName, &ObstacleId)> {
     match &step.action {
-        GuardAction::Halted(HaltReason::Collision { collision, obstacle }) => {
-            Some((collision.link_name, obstacle))
-        }
+        GuardAction::Halted(HaltReason::Collision { collision, obstacle }) => Some((collision.link_name, obstacle)),
         GuardAction::Halted(HaltReason::InvalidInput(_) | HaltReason::ObstacleInput(_)) => None,
         _ => step.obstacle.as_ref().map(|o| (step.nearest.link_name, o)),
     }
