@@ -263,6 +263,11 @@ pub struct SimDriver<A> {
     pub start_tolerance_rad: Option<JointVector>,
     /// Refuse the next point with this MOTION_REPLY (result, subcode), once.
     pub refuse_next: Option<(i32, i32)>,
+    /// How long (s) [`SimDriver::robot_enable`]'s START_TRAJ_MODE takes: the servos are on at
+    /// once, `motion_possible` and the controller ready only at its end (0 by default).
+    pub enable_delay_s: f64,
+    /// The end of the START_TRAJ_MODE running (s).
+    enabling_until_s: f64,
     /// The live obstacle set the next [`StreamIo::take_live`] hands over.
     pub live: Option<LiveUpdate>,
     /// Points executed (start points included).
@@ -290,6 +295,8 @@ impl<A: SimArm> SimDriver<A> {
             silent_until_s: f64::NEG_INFINITY,
             start_tolerance_rad: None,
             refuse_next: None,
+            enable_delay_s: 0.0,
+            enabling_until_s: f64::NEG_INFINITY,
             live: None,
             points: 0,
             starts: Vec::new(),
@@ -302,9 +309,15 @@ impl<A: SimArm> SimDriver<A> {
         }
     }
 
-    /// True while the controller executes points (no alarm, no e-stop, servos on).
+    /// True while the controller executes points (no alarm, no e-stop, servos on, no
+    /// START_TRAJ_MODE running).
     pub fn ready(&self) -> bool {
-        !self.status.in_error && !self.status.e_stopped && self.status.drives_powered
+        !self.status.in_error && !self.status.e_stopped && self.status.drives_powered && !self.enabling()
+    }
+
+    /// True while [`SimDriver::robot_enable`]'s START_TRAJ_MODE runs ([`SimDriver::enable_delay_s`]).
+    pub fn enabling(&self) -> bool {
+        self.now_s < self.enabling_until_s
     }
 
     /// True while a stream is open on the driver's side.
@@ -363,7 +376,8 @@ impl<A: SimArm> SimDriver<A> {
         }
     }
 
-    /// The operator's robot_enable: clears the alarm and powers the servos (not under an e-stop).
+    /// The operator's robot_enable: clears the alarm and powers the servos (not under an
+    /// e-stop); the controller is ready [`SimDriver::enable_delay_s`] later.
     pub fn robot_enable(&mut self) -> bool {
         if self.status.e_stopped {
             return false;
@@ -371,12 +385,16 @@ impl<A: SimArm> SimDriver<A> {
         self.status.in_error = false;
         self.status.error_code = 0;
         self.status.drives_powered = true;
+        self.enabling_until_s = self.now_s + self.enable_delay_s;
         true
     }
 
-    /// NOT_READY's subcode for the controller's state: alarm 5001, e-stop 5003, servos off 5006.
+    /// NOT_READY's subcode for the controller's state: START_TRAJ_MODE running 5009, alarm 5001,
+    /// e-stop 5003, servos off 5006.
     fn not_ready_subcode(&self) -> i32 {
-        if self.status.in_error {
+        if self.enabling() && self.status.drives_powered {
+            not_ready::WAITING_ROS
+        } else if self.status.in_error {
             not_ready::ALARM
         } else if self.status.e_stopped {
             not_ready::ESTOP

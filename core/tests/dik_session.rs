@@ -16,7 +16,8 @@ use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::datafile::{self, PathPoint};
 use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
 use motomini_dik::dik::modes::session::{
-    LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, SHUTDOWN_MESSAGE, WAIT_MESSAGE,
+    LogLevel, OnFault, SessionConfig, SessionStep, Stop, StreamingSession, GOAL_REACHED, RESUME_READY_S,
+    SHUTDOWN_MESSAGE, WAIT_MESSAGE,
 };
 use motomini_dik::dik::modes::supervisor::RECENT_LEN;
 use motomini_dik::dik::{Measured, StatusCode, Tracker, TrackerConfig};
@@ -367,20 +368,65 @@ fn on_fault_wait_an_alarm_waits_then_restarts_at_the_current_position_and_reache
     assert_eq!(r.driver.ends.len(), 1, "one empty message");
     assert_eq!(r.logged(LogLevel::Error, &format!("stopping the arm: {why}")), 1);
     assert_eq!(r.logged(LogLevel::Warn, WAIT_MESSAGE), 1);
-    // The operator's robot_enable: the stream restarts at the current position.
+    // The operator's robot_enable: the stream restarts at the current position once the
+    // controller has been ready for RESUME_READY_S.
     assert!(r.driver.robot_enable());
-    assert!(matches!(r.cycle(), Outcome::Continue));
+    let t_enable = r.t;
+    r.run_until(1.0, |r| r.driver.starts.len() == 2);
     assert_eq!(
         r.logged(LogLevel::Info, "recovered from STOPPED_ROBOT_ERROR: restarting the stream at the current position"),
         1
     );
-    assert_eq!(r.driver.starts.len(), 2);
     assert_eq!(r.driver.starts[1].time_s, r.t);
+    let waited_s = r.t - t_enable;
+    assert!(waited_s >= RESUME_READY_S - 1e-9 && waited_s <= RESUME_READY_S + 2.0 * PERIOD_S, "{waited_s}");
     let outcome = r.run_to_end(60.0);
     assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
     r.check_starts();
     assert_eq!(r.driver.starts.len(), 2, "two streams");
     assert!(r.final_error_m() < 0.0005, "{}", r.final_error_m());
+    let done = &r.statuses.last().unwrap().2;
+    assert_eq!(done, &format!("{GOAL_REACHED} after recovering from STOPPED_ROBOT_ERROR ({why})"));
+}
+
+#[test]
+fn on_fault_wait_never_streams_while_start_traj_mode_runs() {
+    // robot_enable's START_TRAJ_MODE takes 1.5 s (the emulator's default): the servos are on at
+    // once, motion_possible only at its end. A point meanwhile would be refused.
+    let mut r = rig(on_fault(OnFault::Wait, NOISE_RAD));
+    r.driver.enable_delay_s = 1.5;
+    r.run_into_path(0.02);
+    r.driver.set_estop(true);
+    r.run_until(1.0, |r| r.session.fault() == Some(StatusCode::StoppedEStop));
+    r.driver.set_estop(false);
+    let points = r.driver.points;
+    for _ in 0..20 {
+        assert!(matches!(r.cycle(), Outcome::Continue));
+    }
+    assert_eq!(r.session.fault(), Some(StatusCode::StoppedDrivesOff), "released, the servos still off");
+    assert!(r.driver.robot_enable());
+    let t_enable = r.t;
+    r.run_until(3.0, |r| r.driver.starts.len() == 2);
+    let waited_s = r.t - t_enable;
+    assert!(waited_s >= 1.5 + RESUME_READY_S - 1e-9 && waited_s <= 1.5 + RESUME_READY_S + 2.0 * PERIOD_S, "{waited_s}");
+    assert_eq!(r.driver.points, points + 1, "nothing sent while START_TRAJ_MODE ran, then the start point");
+    let waiting: Vec<_> = r.statuses.iter().filter(|s| s.0 > t_enable && s.0 < t_enable + 1.5).collect();
+    assert!(
+        !waiting.is_empty()
+            && waiting.iter().all(|s| s.1 == StatusCode::StoppedDrivesOff && s.2.contains("motion_possible is false")),
+        "{waiting:?}"
+    );
+    assert!(r.driver.feedback.refused.is_none());
+    let outcome = r.run_to_end(60.0);
+    assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
+    r.check_starts();
+    assert!(r.final_error_m() < 0.0005, "{}", r.final_error_m());
+    let done = &r.statuses.last().unwrap().2;
+    assert!(
+        done.starts_with("goal reached after recovering from STOPPED_E_STOP (robot_status: e_stopped")
+            && done.contains(", then STOPPED_DRIVES_OFF (robot_status: drives_powered is false"),
+        "{done}"
+    );
 }
 
 #[test]
@@ -394,8 +440,10 @@ fn on_fault_wait_stale_state_longer_than_the_driver_timeout_restarts_and_reaches
     assert!(t_stop - t_fault <= 0.2 + 2.0 * PERIOD_S);
     assert_eq!(r.driver.ends, vec![t_stop]);
     r.run_until(5.0, |r| r.driver.starts.len() == 2);
-    assert!(r.t >= t_fault + 3.5 && r.t < t_fault + 3.5 + 2.0 * PERIOD_S, "restarted at {:.3} s", r.t - t_fault);
-    let faulted: Vec<_> = r.statuses.iter().filter(|s| s.0 >= t_stop && s.0 < r.t).collect();
+    let back_s = t_fault + 3.5 + RESUME_READY_S;
+    // Ready on 8 cycles in a row, the first one at the end of the silence.
+    assert!(r.t >= back_s - PERIOD_S - 1e-9 && r.t < back_s + 2.0 * PERIOD_S, "restarted at {:.3} s", r.t - t_fault);
+    let faulted: Vec<_> = r.statuses.iter().filter(|s| s.0 >= t_stop && s.0 < t_fault + 3.5).collect();
     assert!(
         faulted.len() > 100
             && faulted
@@ -452,7 +500,7 @@ fn a_start_point_off_the_arm_is_refused_3011_and_the_arm_never_moves() {
 }
 
 #[test]
-fn on_fault_wait_a_refused_stream_restarts_at_once() {
+fn on_fault_wait_a_refused_stream_restarts_once_the_controller_is_ready() {
     let mut r = rig(on_fault(OnFault::Wait, SINGLE_SAMPLE_NOISE_RAD));
     r.run_into_path(0.02);
     r.driver.refuse_next = Some((3, 3013));
@@ -462,9 +510,10 @@ fn on_fault_wait_a_refused_stream_restarts_at_once() {
         r.driver.feedback.refused.is_none(),
         "the refusal is cleared: the next stream starts at the current position"
     );
-    assert!(matches!(r.cycle(), Outcome::Continue));
+    let t_stop = r.t;
+    r.run_until(1.0, |r| r.driver.starts.len() == 2);
+    assert!(r.t - t_stop <= RESUME_READY_S + 2.0 * PERIOD_S, "restarted {:.3} s after the stop", r.t - t_stop);
     assert_eq!(r.logged(LogLevel::Info, "recovered from STOPPED_REFUSED"), 1);
-    assert_eq!(r.driver.starts.len(), 2);
     let outcome = r.run_to_end(60.0);
     assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
     r.check_starts();

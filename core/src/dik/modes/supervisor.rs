@@ -189,6 +189,30 @@ impl DriverFeedback {
         )
     }
 
+    /// What keeps a `~on_fault: wait` session from restarting its stream after a stop at
+    /// `since_s`, once the stop rules are clear ([`DriverFeedback::stop_reason`]): the
+    /// controller must be ready again, as seen in feedback received after the stop: a
+    /// `robot_status` with `motion_possible` (MotoROS reports it false until START_TRAJ_MODE has
+    /// completed: `robot_enable` not called yet, or still running) and without `in_motion` (the
+    /// controller's queue empty), and `joint_states` (the arm's position now). None: ready.
+    pub fn resume_blocker(&self, since_s: f64) -> Option<&'static str> {
+        match self.status {
+            Some(s) if s.received_s > since_s => {
+                if !s.motion_possible {
+                    return Some("robot_status: motion_possible is false (robot_enable not called yet, or its START_TRAJ_MODE still running)");
+                }
+                if s.in_motion {
+                    return Some("robot_status: in_motion (the controller's queue still holds motion)");
+                }
+            }
+            _ => return Some("no robot_status received since the stop"),
+        }
+        match self.joint {
+            Some(j) if j.received_s > since_s => None,
+            _ => Some("no joint_states received since the stop"),
+        }
+    }
+
     fn stop_reason_with(
         &self,
         now_s: f64,
@@ -279,6 +303,25 @@ mod tests {
         assert_eq!(robot_status_fault(0, 0, 1, 1, 1), None);
         // The first unusable field in the rule's order.
         assert_eq!(robot_status_fault(9, 9, 1, 1, 0).map(|f| f.field), Some("e_stopped"));
+    }
+
+    #[test]
+    fn a_resume_needs_motion_possible_an_empty_queue_and_fresh_state_after_the_stop() {
+        // Healthy by the stop rules, but nothing heard since the stop at 2.0 s.
+        let mut f = healthy(1.0);
+        assert_eq!(f.resume_blocker(2.0), Some("no robot_status received since the stop"));
+        // Servos on but START_TRAJ_MODE still running: motion_possible false.
+        f.status = Some(StatusSample::from_tri_states(2.1, 0, 1, 0, 0, 0, 0));
+        assert_eq!(f.stop_reason(2.1, 2.0), None, "the stop rules are clear");
+        assert!(f.resume_blocker(2.0).unwrap().contains("motion_possible is false"));
+        // The queue still playing.
+        f.status = Some(StatusSample::from_tri_states(2.2, 0, 1, 1, 0, 1, 0));
+        assert!(f.resume_blocker(2.0).unwrap().contains("in_motion"));
+        // Ready, but the joint states are from before the stop.
+        f.status = Some(StatusSample::from_tri_states(2.3, 0, 1, 1, 0, 0, 0));
+        assert_eq!(f.resume_blocker(2.0), Some("no joint_states received since the stop"));
+        f.record_joints(JointSample { stamp_s: 2.3, received_s: 2.3, q: JointVector::zeros() });
+        assert_eq!(f.resume_blocker(2.0), None);
     }
 
     #[test]

@@ -11,8 +11,11 @@
 //!    `robot_status`, e-stop, alarm, drives off): a new fault ends the stream at once (the empty
 //!    message), pauses the tracker, logs `stopping the arm: <why>` and either ends the session
 //!    ([`OnFault::Exit`]: [`SessionStep::Stopped`]) or waits ([`OnFault::Wait`]: the fault's
-//!    status every cycle until the feedback is healthy again; the node never re-enables the
-//!    servos itself);
+//!    status every cycle until the stop rules are clear and the controller has been ready
+//!    again for [`RESUME_READY_S`] ([`DriverFeedback::resume_blocker`]: `motion_possible`, so
+//!    never while robot_enable's START_TRAJ_MODE runs, the controller's queue empty, state
+//!    received since the stop); the node never re-enables the servos itself; DONE's message
+//!    then names the faults recovered from);
 //! 2. after a recovery, or a silence longer than the stream's `max_gap_s`
 //!    ([`PointClock::is_stale`]), a new stream at the current position: the mean of the joint
 //!    states at rest ([`DriverFeedback::start_position`]) as a zero-velocity first point;
@@ -116,7 +119,11 @@ pub enum SessionStep<'a> {
 }
 
 /// The message and log of every `~on_fault: wait` stop.
-pub const WAIT_MESSAGE: &str = "~on_fault: wait: waiting until the robot is ready again (fresh state, no alarm, no e-stop, servos on: clear the cause, then `rosservice call /robot_enable`); the stream restarts at the current position";
+pub const WAIT_MESSAGE: &str = "~on_fault: wait: waiting until the robot is ready again (fresh state, no alarm, no e-stop, servos on, motion_possible after robot_enable's START_TRAJ_MODE, the controller's queue empty: clear the cause, then `rosservice call /robot_enable`); the stream restarts at the current position";
+/// How long (s) the controller must be ready again ([`DriverFeedback::resume_blocker`] clear on
+/// every cycle) before a `~on_fault: wait` session restarts its stream: 8 state messages at
+/// 40 Hz, so that a restart never follows a single healthy message.
+pub const RESUME_READY_S: f64 = 0.2;
 /// The reason of a shutdown ([`StreamingSession::shutdown`]).
 pub const SHUTDOWN_MESSAGE: &str = "shutdown requested (SIGINT/SIGTERM)";
 /// The message of DONE.
@@ -136,6 +143,14 @@ pub struct StreamingSession {
     last_code: Option<StatusCode>,
     /// The reason of the fault held now (its status message).
     why: String,
+    /// Since when (s) the fault held now is held; the stops since the stream ended (each code
+    /// with its first reason); the cycles in a row the controller has been ready again since
+    /// ([`RESUME_READY_S`]).
+    fault_since_s: f64,
+    stopped_why: String,
+    ready_cycles: usize,
+    /// DONE's message: [`GOAL_REACHED`], naming the faults the run recovered from, if any.
+    done_message: String,
     /// The newest joint-state stamp seen and the loop's cycles since it changed.
     seen_stamp_s: f64,
     cycles_without_new: usize,
@@ -167,6 +182,10 @@ impl StreamingSession {
             fault_active: None,
             last_code: None,
             why: String::new(),
+            fault_since_s: f64::NEG_INFINITY,
+            stopped_why: String::new(),
+            ready_cycles: 0,
+            done_message: GOAL_REACHED.to_string(),
             seen_stamp_s: f64::NEG_INFINITY,
             cycles_without_new: 0,
             seen_status_s: f64::NEG_INFINITY,
@@ -257,11 +276,13 @@ impl StreamingSession {
         if let Some((code, why)) = check {
             return self.stop_for(code, why, now_s, io);
         }
-        if let Some(code) = self.fault_active.take() {
-            io.log(
-                LogLevel::Info,
-                format_args!("recovered from {}: restarting the stream at the current position", code.name()),
-            );
+        if let Some(code) = self.fault_active {
+            if !self.ready_to_resume(io) {
+                return SessionStep::Continue(Diagnostics::status(
+                    self.stopped_status(code, StatusMessage::Text(&self.why)),
+                ));
+            }
+            self.resumed(code, io);
         }
         let joint = joint.expect("checked by stop_reason");
         self.apply_live_obstacles(io);
@@ -271,7 +292,7 @@ impl StreamingSession {
         }
         if self.tracker.phase() == Phase::Done {
             return SessionStep::Continue(Diagnostics::status(
-                self.stopped_status(StatusCode::Done, StatusMessage::Text(GOAL_REACHED)),
+                self.stopped_status(StatusCode::Done, StatusMessage::Text(&self.done_message)),
             ));
         }
         if self.clock.is_stale(now_s) {
@@ -323,7 +344,15 @@ impl StreamingSession {
                 self.tracker.pause(now_s);
             }
             Self::halt(io, &why);
+            if self.fault_active.is_none() {
+                self.stopped_why.clear();
+            } else {
+                self.stopped_why.push_str(", then ");
+            }
+            self.stopped_why.push_str(&format!("{} ({why})", code.name()));
             self.fault_active = Some(code);
+            self.fault_since_s = now_s;
+            self.ready_cycles = 0;
             if self.config.on_fault == OnFault::Exit {
                 self.log_timing(io);
                 return SessionStep::Stopped(self.stop(code, why));
@@ -336,6 +365,48 @@ impl StreamingSession {
         }
         self.why = why;
         SessionStep::Continue(Diagnostics::status(self.stopped_status(code, StatusMessage::Text(&self.why))))
+    }
+
+    /// `~on_fault: wait`, the stop rules clear: true once the controller has been ready again
+    /// ([`DriverFeedback::resume_blocker`]) for [`RESUME_READY_S`]; meanwhile the status says
+    /// what it waits for.
+    fn ready_to_resume(&mut self, io: &mut impl StreamIo) -> bool {
+        let since_s = self.fault_since_s;
+        match io.feedback(|f| f.resume_blocker(since_s)) {
+            Some(blocker) => {
+                self.ready_cycles = 0;
+                self.why =
+                    format!("waiting for the controller to be ready again: {blocker} (stopped: {})", self.stopped_why);
+                false
+            }
+            None => {
+                self.ready_cycles += 1;
+                let needed = (RESUME_READY_S / self.config.period_s).ceil().max(1.0) as usize;
+                if self.ready_cycles < needed {
+                    self.why = format!(
+                        "the controller is ready again: restarting after {RESUME_READY_S} s of it (stopped: {})",
+                        self.stopped_why
+                    );
+                }
+                self.ready_cycles >= needed
+            }
+        }
+    }
+
+    /// The fault held is over: said, and named in DONE's message.
+    fn resumed(&mut self, code: StatusCode, io: &mut impl StreamIo) {
+        self.fault_active = None;
+        io.log(
+            LogLevel::Info,
+            format_args!(
+                "recovered from {}: restarting the stream at the current position (stopped: {})",
+                code.name(),
+                self.stopped_why
+            ),
+        );
+        let first = self.done_message == GOAL_REACHED;
+        self.done_message.push_str(if first { " after recovering from " } else { "; and from " });
+        self.done_message.push_str(&self.stopped_why);
     }
 
     /// A new live set: the guard checks against it from now, or holds the arm while the
@@ -437,7 +508,7 @@ impl StreamingSession {
             done: done.then(|| {
                 StatusReport::stopped(
                     StatusCode::Done,
-                    StatusMessage::Text(GOAL_REACHED),
+                    StatusMessage::Text(&self.done_message),
                     tracker.latency_s(),
                     tracker.latency_estimate_s(),
                 )
