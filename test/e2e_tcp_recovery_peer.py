@@ -8,8 +8,11 @@ motoros_driver against the emulated YRC1000micro, START_TRAJ_MODE taking the emu
   reboot  the controller switched off and on again: this peer runs the emulator itself
           (<checkout>/scripts/motoros_sim as a subprocess in its own process group), SIGKILLs
           it and, 1 s later, starts a fresh one with `--initial-positions` where the arm was
-          (the brakes hold it; a fresh controller has its servos off).
-Then, the cause cleared, the operator's `rosservice call /robot_enable`. Checked: the node
+          (the brakes hold it; a fresh controller has its servos off);
+  lost_link (`on_fault:=exit`) every connection closed (`drop`): the stop is STOPPED_FAULT
+          naming the lost link (which one, its address, since when), never "MotoROS refused",
+          and the node exits 1 with it as its final status.
+For estop and reboot, the cause cleared, the operator's `rosservice call /robot_enable`. Checked: the node
 stops (a STOPPED_* status) and waits alive; nothing is streamed from the stop until
 robot_status says motion_possible again after robot_enable (START_TRAJ_MODE done); no point of
 the run is refused after the fault (no `queue has reached max allowed elements`, no
@@ -113,7 +116,39 @@ class Recovery(unittest.TestCase):
             wait_for(lambda: any(t > t_back for t, _, _ in self.rec.snapshot("joints")), 15, "joint_states from the new controller")
         return t_fault
 
+    def node_exit(self, expected):
+        """The node exits by itself with `expected`: its last rosout line and roslaunch's report."""
+        wait_for(lambda: not node_alive(NODE), 15, "the trajectory node to exit by itself")
+        said = [l.msg for _, l in self.rec.snapshot("logs") if l.name == NODE and "exiting with status" in l.msg]
+        self.assertEqual(said[-1:], ["smooth_trajectory_generation: exiting with status %d" % expected], "the node's last word")
+        status = tp.E2E.node_exit_status(self, NODE, 10)
+        sys.stderr.write("E2E %s: the node exited with status %s (roslaunch)\n" % (self.scenario, status))
+        if status is not None:
+            self.assertEqual(status, expected, "exit status")
+
+    def run_lost_link(self):
+        """~on_fault: exit: every connection of the controller closed (`drop`) mid-path: the
+        stop names the lost link, which one and since when, never "MotoROS refused"; exit 1."""
+        ref = wait_for(lambda: self.rec.reference, 60, "the reference")
+        start = tp.position_of(ref.points[0].position)
+        wait_for(lambda: any(tp.dist(p, start) > 0.02 for _, _, p in self.rec.snapshot("actual")), 90, "the arm 2 cm into the path")
+        t_fault = time.time()
+        self.assertTrue(tp.emulator("drop").startswith("ok"))
+        t, stop = wait_for(lambda: next(((t, s) for t, s in self.statuses_since(t_fault) if s.code in STOPS), None), 5, "a STOPPED_* status")
+        sys.stderr.write("\nE2E lost_link: stopped %.3f s after the drop: %s\n" % (t - t_fault, stop.message))
+        self.assertEqual(stop.code, TrackingStatus.STOPPED_FAULT, stop.message)
+        self.assertTrue(re.match(r"lost link: the (state|motion) link \(.*\) to the controller lost since \d\d:\d\d:\d\d\.\d{3} UTC", stop.message), stop.message)
+        self.assertIn("127.0.0.1:5024", stop.message, "the link's address and port")
+        self.assertNotIn("MotoROS refused", stop.message)
+        self.node_exit(1)
+        errors = [l.msg for _, l in self.rec.snapshot("logs") if l.name == NODE and "exiting after a fault" in l.msg]
+        self.assertTrue(errors and "lost link: " in errors[-1], errors)
+        last = self.rec.snapshot("statuses")[-1][1]
+        self.assertEqual((last.code, last.message), (stop.code, stop.message), "the final status")
+
     def test_recovery(self):
+        if self.scenario == "lost_link":
+            return self.run_lost_link()
         ref = wait_for(lambda: self.rec.reference, 60, "the reference")
         start = tp.position_of(ref.points[0].position)
         wait_for(lambda: any(tp.dist(p, start) > 0.02 for _, _, p in self.rec.snapshot("actual")), 90, "the arm 2 cm into the path")
@@ -148,13 +183,8 @@ class Recovery(unittest.TestCase):
         goal = tp.position_of(ref.points[-1].position)
         final = tp.dist(self.rec.snapshot("actual")[-1][2], goal)
         self.assertLess(final, 0.0005, "final error %.4f mm" % (final * 1e3))
-        wait_for(lambda: not node_alive(NODE), 15, "the trajectory node to exit by itself")
-        said = [l.msg for _, l in self.rec.snapshot("logs") if l.name == NODE and "exiting with status" in l.msg]
-        self.assertEqual(said[-1:], ["smooth_trajectory_generation: exiting with status 0"], "the node's last word")
-        status = tp.E2E.node_exit_status(self, NODE, 10)
-        sys.stderr.write("E2E recovery (%s): final error %.4f mm; the node exited with status %s (roslaunch)\n" % (self.scenario, final * 1e3, status))
-        if status is not None:
-            self.assertEqual(status, 0, "exit status")
+        sys.stderr.write("E2E recovery (%s): final error %.4f mm\n" % (self.scenario, final * 1e3))
+        self.node_exit(0)
         last = self.rec.snapshot("statuses")[-1][1]
         self.assertEqual((last.code, last.message), (TrackingStatus.DONE, done.message), "the final status")
 

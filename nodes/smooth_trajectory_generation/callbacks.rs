@@ -5,7 +5,8 @@
 use std::sync::{Arc, Mutex};
 
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
-use motomini_dik::dik::modes::supervisor::{refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::dik::modes::supervisor::{link_fault_stop, refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::motoros::driver::motoman::LINK_FAULT_RESULT;
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
 use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
@@ -67,16 +68,23 @@ fn subscribe_robot_status(shared: &SharedState) -> Result<rosrust::Subscriber, S
 }
 
 /// A point the controller refused (3011 from a real controller included, which robot_status
-/// never shows): the stream is over.
+/// never shows), or a motion the driver ended because a link failed (its LINK_FAULT result:
+/// named as the lost link, `supervisor::link_fault_stop`): the stream is over.
 fn subscribe_motion_refused(shared: &SharedState) -> Result<rosrust::Subscriber, String> {
     let shared = shared.clone();
     rosrust::subscribe("motion_refused", 10, move |msg: MotionRefused| {
         if msg.sequence < 0 {
             return; // a control command (robot_enable's answer is read from the service)
         }
-        let why = format!("MotoROS refused {} {}: {}", msg.request, msg.sequence, msg.text);
-        rosrust::ros_err!("{}", why);
-        shared.lock().unwrap().feedback.refused = Some(refusal_stop(msg.result, msg.subcode, &why));
+        let stop = if msg.result == LINK_FAULT_RESULT {
+            // Not the controller's refusal: the driver ended the motion because a link failed.
+            link_fault_stop(&msg.request, msg.sequence, &msg.text, msg.header.stamp.seconds())
+        } else {
+            let why = format!("MotoROS refused {} {}: {}", msg.request, msg.sequence, msg.text);
+            refusal_stop(msg.result, msg.subcode, &why)
+        };
+        rosrust::ros_err!("{}", stop.1);
+        shared.lock().unwrap().feedback.refused = Some(stop);
     })
     .map_err(|e| format!("subscribe motion_refused: {e}"))
 }

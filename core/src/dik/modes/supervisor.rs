@@ -92,6 +92,32 @@ pub fn refusal_stop(result: i32, subcode: i32, refusal: &str) -> (StatusCode, St
     (code, format!("{lead}{refusal}"))
 }
 
+/// The stop of a motion the driver ended because a link failed (`motion_refused` with the
+/// driver's LINK_FAULT result, `text` its words): a lost link is named a lost link, which one
+/// (the state link: `robot_status` and `joint_states`; the motion link: points and commands)
+/// and since when (`noticed_s`, the driver's stamp, ROS time, said as UTC time of day);
+/// another link fault (a status value that cannot be judged, a bad reply) as the driver's
+/// fault. Always [`StatusCode::StoppedFault`]: not a refusal of the controller.
+pub fn link_fault_stop(request: &str, sequence: i32, text: &str, noticed_s: f64) -> (StatusCode, String) {
+    let which = if text.starts_with("state connection lost") {
+        Some("the state link (robot_status, joint_states)")
+    } else if text.starts_with("motion link lost") {
+        Some("the motion link (points, commands)")
+    } else {
+        None
+    };
+    let day_s = noticed_s.rem_euclid(86_400.0);
+    let (h, m, sec) = ((day_s / 3600.0).floor(), ((day_s % 3600.0) / 60.0).floor(), day_s % 60.0);
+    let since = format!("{h:02}:{m:02}:{sec:06.3} UTC (ROS time {noticed_s:.3} s)");
+    let why = match which {
+        Some(link) => {
+            format!("lost link: {link} to the controller lost since {since}, while {request} {sequence} ran: {text}")
+        }
+        None => format!("link fault since {since}, while {request} {sequence} ran: {text}"),
+    };
+    (StatusCode::StoppedFault, why)
+}
+
 /// The driver's feedback as the node last received it.
 #[derive(Clone, Debug)]
 pub struct DriverFeedback {
@@ -398,6 +424,31 @@ mod tests {
         let (code, message) = f.stop_reason(1.0, 0.2).unwrap();
         assert_eq!(code, StatusCode::StoppedRefused);
         assert!(message.contains("3011"), "{message}");
+    }
+
+    #[test]
+    fn a_lost_link_is_named_with_the_link_and_since_when() {
+        // 2026-12-25 00:35:49.250 UTC.
+        let stamp_s = 1_798_158_949.25;
+        let (code, why) = link_fault_stop(
+            "joint_command point",
+            133,
+            "state connection lost (connection to 127.0.0.1:50241 closed by the controller)",
+            stamp_s,
+        );
+        assert_eq!(code, StatusCode::StoppedFault);
+        assert_eq!(why, "lost link: the state link (robot_status, joint_states) to the controller lost since 00:35:49.250 UTC (ROS time 1798158949.250 s), while joint_command point 133 ran: state connection lost (connection to 127.0.0.1:50241 closed by the controller)");
+        assert!(!why.contains("refused"), "{why}");
+        let (_, why) = link_fault_stop("joint_command point", 7, "motion link lost: link fault: x", stamp_s);
+        assert!(
+            why.starts_with(
+                "lost link: the motion link (points, commands) to the controller lost since 00:35:49.250 UTC"
+            ),
+            "{why}"
+        );
+        let (code, why) = link_fault_stop("motion", 0, "ROBOT_STATUS from 127.0.0.1:50241: in_error = 7", stamp_s);
+        assert_eq!(code, StatusCode::StoppedFault);
+        assert!(why.starts_with("link fault since 00:35:49.250 UTC") && why.ends_with("in_error = 7"), "{why}");
     }
 
     #[test]
