@@ -11,7 +11,10 @@ motoros_driver against the emulated YRC1000micro, START_TRAJ_MODE taking the emu
           (the brakes hold it; a fresh controller has its servos off);
   lost_link (`on_fault:=exit`) every connection closed (`drop`): the stop is STOPPED_FAULT
           naming the lost link (which one, its address, since when), never "MotoROS refused",
-          and the node exits 1 with it as its final status.
+          and the node exits 1 with it as its final status;
+  unreachable (no emulator; closed ports 30290/30291) the trajectory node names the
+          controller's address and ports within 5 s, every 5 s again, and refuses at
+          ~startup_timeout_s naming them (exit 2); the driver names the refused connections.
 For estop and reboot, the cause cleared, the operator's `rosservice call /robot_enable`. Checked: the node
 stops (a STOPPED_* status) and waits alive; nothing is streamed from the stop until
 robot_status says motion_possible again after robot_enable (START_TRAJ_MODE done); no point of
@@ -146,9 +149,36 @@ class Recovery(unittest.TestCase):
         last = self.rec.snapshot("statuses")[-1][1]
         self.assertEqual((last.code, last.message), (stop.code, stop.message), "the final status")
 
+    def run_unreachable(self):
+        """No controller at 127.0.0.1:30290/30291 (closed ports): within 5 s the trajectory node
+        names the address and the state port it has nothing from, says so again every 5 s, and
+        at ~startup_timeout_s (12 s here) refuses naming them (exit 2); the driver names the
+        refused connections within 5 s and keeps retrying."""
+        def node_lines(text, level, name=NODE):
+            # (the line's own stamp, its text)
+            return [(l.header.stamp.to_sec(), l.msg) for _, l in self.rec.snapshot("logs") if l.name == name and l.level == level and text in l.msg]
+        # The node's start of the wait (this peer subscribes before the node, which its wrapper
+        # may first rebuild, starts).
+        t0 = wait_for(lambda: node_lines("waiting for reference, joint_states and robot_status", tp.Log.INFO), 60, "the node's wait")[0][0]
+        first = wait_for(lambda: node_lines("127.0.0.1 (state port 30291, motion port 30290)", tp.Log.WARN), 10, "the node naming the controller")[0]
+        sys.stderr.write("\nE2E unreachable: %.2f s after the wait began: %s\n" % (first[0] - t0, first[1]))
+        self.assertLess(first[0] - t0, 5.5, "named within 5 s")
+        self.assertTrue(first[1].startswith("nothing received on joint_states, robot_status: the driver has no state from the controller at 127.0.0.1"), first[1])
+        driver = [(t, m) for level in (tp.Log.WARN, tp.Log.ERROR) for t, m in node_lines("127.0.0.1:3029", level, tp.DRIVER)]
+        self.assertTrue(driver and min(driver)[0] - t0 < 5.0, "the driver names the refused connection: %s" % driver[:2])
+        self.node_exit(2)
+        warnings = node_lines("still waiting", tp.Log.WARN)
+        self.assertGreaterEqual(len(warnings), 2, "the wait logged every 5 s: %s" % warnings)
+        final = node_lines("within ~startup_timeout_s 12", tp.Log.ERROR)
+        self.assertTrue(final and "at 127.0.0.1 (state port 30291, motion port 30290)" in final[-1][1], final)
+        retries = [m for t, m in self.rec.snapshot("results") if "LINK DOWN" in m]
+        sys.stderr.write("E2E unreachable: %d warnings, the refusal: %s; the driver's LINK DOWN lines: %d\n" % (len(warnings), final[-1][1], len(retries)))
+
     def test_recovery(self):
         if self.scenario == "lost_link":
             return self.run_lost_link()
+        if self.scenario == "unreachable":
+            return self.run_unreachable()
         ref = wait_for(lambda: self.rec.reference, 60, "the reference")
         start = tp.position_of(ref.points[0].position)
         wait_for(lambda: any(tp.dist(p, start) > 0.02 for _, _, p in self.rec.snapshot("actual")), 90, "the arm 2 cm into the path")

@@ -131,18 +131,42 @@ fn wait_until<F: FnMut(&Shared) -> bool>(shared: &Arc<Mutex<Shared>>, timeout_s:
     false
 }
 
-/// Waits for the reference, joint_states and robot_status; the error names what is missing.
+/// How often (s) the wait for the inputs says what is still missing, and from where.
+const INPUTS_REPORT_S: f64 = 5.0;
+
+/// Waits for the reference, joint_states and robot_status; every [`INPUTS_REPORT_S`] a warning
+/// names what is still missing (and the controller the driver should have the state from), and
+/// the error at `~startup_timeout_s` the same.
 fn wait_for_inputs(node: &Node) -> Result<Option<Exit>, String> {
     let p = &node.params;
     rosrust::ros_info!("waiting for reference, joint_states and robot_status (up to {} s)", p.startup_timeout_s);
-    if wait_until(&node.shared, p.startup_timeout_s, |s| {
-        s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()
-    }) {
-        return Ok(None);
+    let start = Instant::now();
+    loop {
+        let left_s = p.startup_timeout_s - start.elapsed().as_secs_f64();
+        if wait_until(&node.shared, left_s.clamp(0.0, INPUTS_REPORT_S), |s| {
+            s.reference.is_some() && s.feedback.joint.is_some() && s.feedback.status.is_some()
+        }) {
+            return Ok(None);
+        }
+        if SIGNALLED.load(Ordering::SeqCst) {
+            return Ok(Some(Exit::Signal));
+        }
+        let waited_s = start.elapsed().as_secs_f64();
+        if waited_s >= p.startup_timeout_s || !rosrust::is_ok() {
+            break;
+        }
+        rosrust::ros_warn!(
+            "{} after {waited_s:.1} s; still waiting (up to ~startup_timeout_s {} s)",
+            missing_inputs(node),
+            p.startup_timeout_s
+        );
     }
-    if SIGNALLED.load(Ordering::SeqCst) {
-        return Ok(Some(Exit::Signal));
-    }
+    Err(format!("{} within ~startup_timeout_s {} s", missing_inputs(node), p.startup_timeout_s))
+}
+
+/// `nothing received on joint_states, robot_status` and, when the state is what is missing,
+/// the controller the driver connects to (`/robot_ip_address`, the driver's ports).
+fn missing_inputs(node: &Node) -> String {
     let s = node.shared.lock().unwrap();
     let missing: Vec<&str> = [
         ("reference", s.reference.is_none()),
@@ -153,7 +177,29 @@ fn wait_for_inputs(node: &Node) -> Result<Option<Exit>, String> {
     .filter(|(_, m)| *m)
     .map(|(n, _)| *n)
     .collect();
-    Err(format!("nothing received on {} within ~startup_timeout_s {} s", missing.join(", "), p.startup_timeout_s))
+    let no_state = s.feedback.joint.is_none() || s.feedback.status.is_none();
+    drop(s);
+    let mut text = format!("nothing received on {}", missing.join(", "));
+    if no_state {
+        text.push_str(&format!(": the driver has no state from the controller {}", controller_address()));
+    }
+    text
+}
+
+/// `at 192.168.255.1 (state port 50241, motion port 50240)`: `/robot_ip_address` (motoman's
+/// launch files and this project's set it) and the native driver's ports (MotoROS' defaults
+/// when it has none); or how to tell.
+fn controller_address() -> String {
+    let get_str = |name: &str| rosrust::param(name).and_then(|p| p.get::<String>().ok());
+    let get_port = |name: &str, default: i32| rosrust::param(name).and_then(|p| p.get::<i32>().ok()).unwrap_or(default);
+    match get_str("/robot_ip_address") {
+        Some(ip) => format!(
+            "at {ip} (state port {}, motion port {}): is it on, reachable from this PC and running MotoROS? (the driver's log says why it cannot connect)",
+            get_port("/motoros_driver/state_port", 50241),
+            get_port("/motoros_driver/motion_port", 50240)
+        ),
+        None => "(no /robot_ip_address parameter: is the driver running?)".into(),
+    }
 }
 
 fn run() -> Result<Exit, String> {
