@@ -21,6 +21,9 @@ stop_first
 disable_shutdown
   robot_disable sends exactly STOP_MOTION, STOP_TRAJ_MODE (trajectory mode off, servos on);
   SIGTERM to the driver sends exactly STOP_MOTION, STOP_TRAJ_MODE before it exits.
+cable_shutdown
+  a pulled cable during a streamed move, SIGTERM to the driver, the cable plugged in 1 s later:
+  the driver still sends STOP_MOTION, STOP_TRAJ_MODE once the link is back (trajectory mode off).
 slow_enable
   `enable-delay 14`: robot_enable succeeds after ~14 s (the bound is 25 s), progress logged each
   second; a stop_motion called meanwhile answers within 1 s; `init-ros missing`: NOT_READY 5008
@@ -427,6 +430,42 @@ class Link(unittest.TestCase):
         self.assertLess(exited_s, 10.0, "the driver did not exit")
         self.assertEqual(sent, ["STOP_MOTION", "STOP_TRAJ_MODE"])
         self.assertEqual(status()["traj_mode"], "off")
+
+    def test_cable_shutdown(self):
+        """A pulled cable (`cable pull`: nothing read, written or accepted, nothing closed) during
+        a streamed move, SIGTERM to the driver, the cable plugged in again 1 s later: the driver
+        keeps trying and, once the link is back, still sends STOP_MOTION, STOP_TRAJ_MODE: the
+        controller leaves trajectory mode; the driver exits within its retry bound (3 s) plus
+        the replies' bounds."""
+        if rospy.get_param("~scenario") != "cable_shutdown":
+            return
+        self.wait_first_link()
+        self.enabled()
+        st = self.moving_stream()
+        self.assertTrue(ctl("cable pull").startswith("ok"))
+        time.sleep(1.5)
+        st.halt.set()
+        pid = ServerProxy(rosgraph.Master("/peer").lookupNode(DRIVER)).getPid("/peer")[2]
+        t = time.time()
+        os.kill(pid, signal.SIGTERM)
+        time.sleep(1.0)
+        self.assertEqual(status()["traj_mode"], "on", "still in trajectory mode while the cable is out")
+        self.assertTrue(ctl("cable plug").startswith("ok"))
+        end = time.time() + 12.0
+        while time.time() < end:
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.05)
+        exited_s = time.time() - t
+        sent = [n for _, n in self.proxy.frames(since=t)]
+        s = status()
+        sys.stderr.write("\ncable pulled, SIGTERM, plugged 1 s later: driver exited after %.2f s having sent %s; emulator traj_mode=%s\n"
+                         % (exited_s, sent, s["traj_mode"]))
+        self.assertLess(exited_s, 10.0, "the driver did not exit")
+        self.assertIn("STOP_TRAJ_MODE", sent)
+        self.assertEqual(s["traj_mode"], "off", "the controller left in trajectory mode: %s" % s)
 
     def test_slow_enable(self):
         if rospy.get_param("~scenario") != "slow_enable":

@@ -7,6 +7,11 @@ use std::time::{Duration, Instant};
 use super::{ctrl, Driver, DriverEvent, Outcome, Refusal, Request, Route, State};
 use crate::motoros::wire::simple_message::{Command, ResultCode};
 
+/// How long (s) a shutdown keeps trying to leave trajectory mode ([`Driver::shutdown`]): within
+/// roslaunch's 15 s between its SIGINT and its SIGTERM, and short, since a launch that ends may
+/// have stopped the controller (the emulator) first.
+pub const SHUTDOWN_RETRY_S: f64 = 3.0;
+
 impl Driver {
     /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_timeout_s`.
     /// (success, message naming any NOT_READY subcode).
@@ -65,20 +70,51 @@ impl Driver {
 
     /// The node shuts down (SIGINT, SIGTERM, its launch gone): STOP_MOTION then
     /// STOP_TRAJ_MODE, as motoman_driver's destructor leaves the controller (INIT_ROS ends,
-    /// nothing stays queued). Waits at most `stop_answer_s` for a busy link; each reply has its
-    /// control bound. (success, what was done).
+    /// nothing stays queued). A busy link (a reconnect hanging on a pulled cable) or a failed
+    /// attempt is retried, on a fresh connection, until [`SHUTDOWN_RETRY_S`]: a link that comes
+    /// back meanwhile (the cable plugged in again) still ends trajectory mode. Each reply has its
+    /// control bound. (success, what was done, naming the attempts when more than one).
     pub fn shutdown(&self, now_s: f64) -> (bool, String) {
         self.stop_routes(None);
-        let deadline = Instant::now() + Duration::from_secs_f64(self.config.stop_answer_s);
-        let Some(guard) = self.lock_link_until(deadline) else {
-            let busy = self.state().link_busy.map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
-            return (false, format!("STOP_MOTION, STOP_TRAJ_MODE not sent: the motion link is busy with {busy}"));
-        };
-        drop(guard);
-        match self.stop_then_end_trajectory_mode(now_s) {
-            Ok(()) => (true, format!("STOP_MOTION, STOP_TRAJ_MODE sent to {}: trajectory mode ended", self.peer)),
-            Err(e) => (false, format!("shutdown: {e}")),
+        let start = Instant::now();
+        let deadline = start + Duration::from_secs_f64(SHUTDOWN_RETRY_S);
+        let mut last_error = String::new();
+        for attempt in 1.. {
+            let Some(guard) = self.lock_link_until(deadline) else {
+                let busy = self.state().link_busy.map(|r| r.to_string()).unwrap_or_else(|| "another request".into());
+                last_error = format!("the motion link is busy with {busy}");
+                break;
+            };
+            drop(guard);
+            match self.stop_then_end_trajectory_mode(now_s + start.elapsed().as_secs_f64()) {
+                Ok(()) => {
+                    let tries = if attempt > 1 {
+                        format!(
+                            " (attempt {attempt}, {:.1} s after the first: {last_error})",
+                            start.elapsed().as_secs_f64()
+                        )
+                    } else {
+                        String::new()
+                    };
+                    return (
+                        true,
+                        format!("STOP_MOTION, STOP_TRAJ_MODE sent to {}: trajectory mode ended{tries}", self.peer),
+                    );
+                }
+                Err(e) => last_error = e,
+            }
+            if Instant::now() + Duration::from_millis(250) >= deadline {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(250));
         }
+        (
+            false,
+            format!(
+                "STOP_MOTION, STOP_TRAJ_MODE not confirmed by {} within {SHUTDOWN_RETRY_S} s (the controller may stay in trajectory mode): {last_error}",
+                self.peer
+            ),
+        )
     }
 
     /// `stop_motion` (also the empty trajectory while moving): STOP_MOTION, always sent, and
