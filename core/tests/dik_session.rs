@@ -379,7 +379,7 @@ fn on_fault_wait_an_alarm_waits_then_restarts_at_the_current_position_and_reache
     );
     assert_eq!(r.driver.starts[1].time_s, r.t);
     let waited_s = r.t - t_enable;
-    assert!(waited_s >= RESUME_READY_S - 1e-9 && waited_s <= RESUME_READY_S + 2.0 * PERIOD_S, "{waited_s}");
+    assert!((RESUME_READY_S - 1e-9..=RESUME_READY_S + 2.0 * PERIOD_S).contains(&waited_s), "{waited_s}");
     let outcome = r.run_to_end(60.0);
     assert!(matches!(outcome, Outcome::Done), "{outcome:?}");
     r.check_starts();
@@ -408,7 +408,7 @@ fn on_fault_wait_never_streams_while_start_traj_mode_runs() {
     let t_enable = r.t;
     r.run_until(3.0, |r| r.driver.starts.len() == 2);
     let waited_s = r.t - t_enable;
-    assert!(waited_s >= 1.5 + RESUME_READY_S - 1e-9 && waited_s <= 1.5 + RESUME_READY_S + 2.0 * PERIOD_S, "{waited_s}");
+    assert!((1.5 + RESUME_READY_S - 1e-9..=1.5 + RESUME_READY_S + 2.0 * PERIOD_S).contains(&waited_s), "{waited_s}");
     assert_eq!(r.driver.points, points + 1, "nothing sent while START_TRAJ_MODE ran, then the start point");
     let waiting: Vec<_> = r.statuses.iter().filter(|s| s.0 > t_enable && s.0 < t_enable + 1.5).collect();
     assert!(
