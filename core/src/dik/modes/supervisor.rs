@@ -92,6 +92,32 @@ pub fn refusal_stop(result: i32, subcode: i32, refusal: &str) -> (StatusCode, St
     (code, format!("{lead}{refusal}"))
 }
 
+/// The stop of a motion the driver ended because a link failed (`motion_refused` with the
+/// driver's LINK_FAULT result, `text` its words): a lost link is named a lost link, which one
+/// (the state link: `robot_status` and `joint_states`; the motion link: points and commands)
+/// and since when (`noticed_s`, the driver's stamp, ROS time, said as UTC time of day);
+/// another link fault (a status value that cannot be judged, a bad reply) as the driver's
+/// fault. Always [`StatusCode::StoppedFault`]: not a refusal of the controller.
+pub fn link_fault_stop(request: &str, sequence: i32, text: &str, noticed_s: f64) -> (StatusCode, String) {
+    let which = if text.starts_with("state connection lost") {
+        Some("the state link (robot_status, joint_states)")
+    } else if text.starts_with("motion link lost") {
+        Some("the motion link (points, commands)")
+    } else {
+        None
+    };
+    let day_s = noticed_s.rem_euclid(86_400.0);
+    let (h, m, sec) = ((day_s / 3600.0).floor(), ((day_s % 3600.0) / 60.0).floor(), day_s % 60.0);
+    let since = format!("{h:02}:{m:02}:{sec:06.3} UTC (ROS time {noticed_s:.3} s)");
+    let why = match which {
+        Some(link) => {
+            format!("lost link: {link} to the controller lost since {since}, while {request} {sequence} ran: {text}")
+        }
+        None => format!("link fault since {since}, while {request} {sequence} ran: {text}"),
+    };
+    (StatusCode::StoppedFault, why)
+}
+
 /// The driver's feedback as the node last received it.
 #[derive(Clone, Debug)]
 pub struct DriverFeedback {
@@ -189,6 +215,30 @@ impl DriverFeedback {
         )
     }
 
+    /// What keeps a `~on_fault: wait` session from restarting its stream after a stop at
+    /// `since_s`, once the stop rules are clear ([`DriverFeedback::stop_reason`]): the
+    /// controller must be ready again, as seen in feedback received after the stop: a
+    /// `robot_status` with `motion_possible` (MotoROS reports it false until START_TRAJ_MODE has
+    /// completed: `robot_enable` not called yet, or still running) and without `in_motion` (the
+    /// controller's queue empty), and `joint_states` (the arm's position now). None: ready.
+    pub fn resume_blocker(&self, since_s: f64) -> Option<&'static str> {
+        match self.status {
+            Some(s) if s.received_s > since_s => {
+                if !s.motion_possible {
+                    return Some("robot_status: motion_possible is false (robot_enable not called yet, or its START_TRAJ_MODE still running)");
+                }
+                if s.in_motion {
+                    return Some("robot_status: in_motion (the controller's queue still holds motion)");
+                }
+            }
+            _ => return Some("no robot_status received since the stop"),
+        }
+        match self.joint {
+            Some(j) if j.received_s > since_s => None,
+            _ => Some("no joint_states received since the stop"),
+        }
+    }
+
     fn stop_reason_with(
         &self,
         now_s: f64,
@@ -282,6 +332,25 @@ mod tests {
     }
 
     #[test]
+    fn a_resume_needs_motion_possible_an_empty_queue_and_fresh_state_after_the_stop() {
+        // Healthy by the stop rules, but nothing heard since the stop at 2.0 s.
+        let mut f = healthy(1.0);
+        assert_eq!(f.resume_blocker(2.0), Some("no robot_status received since the stop"));
+        // Servos on but START_TRAJ_MODE still running: motion_possible false.
+        f.status = Some(StatusSample::from_tri_states(2.1, 0, 1, 0, 0, 0, 0));
+        assert_eq!(f.stop_reason(2.1, 2.0), None, "the stop rules are clear");
+        assert!(f.resume_blocker(2.0).unwrap().contains("motion_possible is false"));
+        // The queue still playing.
+        f.status = Some(StatusSample::from_tri_states(2.2, 0, 1, 1, 0, 1, 0));
+        assert!(f.resume_blocker(2.0).unwrap().contains("in_motion"));
+        // Ready, but the joint states are from before the stop.
+        f.status = Some(StatusSample::from_tri_states(2.3, 0, 1, 1, 0, 0, 0));
+        assert_eq!(f.resume_blocker(2.0), Some("no joint_states received since the stop"));
+        f.record_joints(JointSample { stamp_s: 2.3, received_s: 2.3, q: JointVector::zeros() });
+        assert_eq!(f.resume_blocker(2.0), None);
+    }
+
+    #[test]
     fn healthy_feedback_does_not_stop() {
         assert_eq!(healthy(10.0).stop_reason(10.1, 0.2), None);
     }
@@ -355,6 +424,31 @@ mod tests {
         let (code, message) = f.stop_reason(1.0, 0.2).unwrap();
         assert_eq!(code, StatusCode::StoppedRefused);
         assert!(message.contains("3011"), "{message}");
+    }
+
+    #[test]
+    fn a_lost_link_is_named_with_the_link_and_since_when() {
+        // 2026-12-25 00:35:49.250 UTC.
+        let stamp_s = 1_798_158_949.25;
+        let (code, why) = link_fault_stop(
+            "joint_command point",
+            133,
+            "state connection lost (connection to 127.0.0.1:50241 closed by the controller)",
+            stamp_s,
+        );
+        assert_eq!(code, StatusCode::StoppedFault);
+        assert_eq!(why, "lost link: the state link (robot_status, joint_states) to the controller lost since 00:35:49.250 UTC (ROS time 1798158949.250 s), while joint_command point 133 ran: state connection lost (connection to 127.0.0.1:50241 closed by the controller)");
+        assert!(!why.contains("refused"), "{why}");
+        let (_, why) = link_fault_stop("joint_command point", 7, "motion link lost: link fault: x", stamp_s);
+        assert!(
+            why.starts_with(
+                "lost link: the motion link (points, commands) to the controller lost since 00:35:49.250 UTC"
+            ),
+            "{why}"
+        );
+        let (code, why) = link_fault_stop("motion", 0, "ROBOT_STATUS from 127.0.0.1:50241: in_error = 7", stamp_s);
+        assert_eq!(code, StatusCode::StoppedFault);
+        assert!(why.starts_with("link fault since 00:35:49.250 UTC") && why.ends_with("in_error = 7"), "{why}");
     }
 
     #[test]
