@@ -3,6 +3,8 @@
 //! `kinematics`, `reference` and `datafile`, nothing above (`core/tests/rooms.rs`).
 //!
 //! - [`sphere`]: the spherical obstacle, its one check, its distance from a segment;
+//! - [`shape`]: every obstacle shape (sphere, box, cylinder, plane) and the one clearance of a
+//!   link capsule to any of them;
 //! - [`scene`]: the YAML scene (start, goal, spheres, the planners' and the arm's parameters)
 //!   with strict validation;
 //! - [`model`]: the links as capsules from the URDF frames, their clearance at a configuration
@@ -21,6 +23,7 @@ pub mod joint_rules;
 pub mod limits;
 pub mod model;
 pub mod scene;
+pub mod shape;
 pub mod singularity;
 pub mod sphere;
 pub mod swept;
