@@ -356,6 +356,10 @@ fn run(args: &Args) -> u8 {
     if args.whole_arm {
         return run_whole_arm(args, &scene);
     }
+    if let Err(e) = scene.check_spheres_only(&args.scene.display().to_string()) {
+        eprintln!("apf_plan: {e}");
+        return 2;
+    }
     if let Err(code) = apply_lambda(args, &mut scene) {
         return code;
     }

@@ -24,6 +24,7 @@ pub mod limits;
 pub mod model;
 pub mod scene;
 pub mod shape;
+pub mod shape_file;
 pub mod singularity;
 pub mod sphere;
 pub mod swept;

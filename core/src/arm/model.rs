@@ -27,6 +27,7 @@ use nalgebra::Vector3;
 
 use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
+use super::shape::{Obstacle, ShapeName};
 use super::sphere::{segment_clearance, Sphere};
 use crate::kinematics::{Chain, JointVector, KinematicsError, DOF, MOTOMINI_URDF};
 
@@ -85,9 +86,25 @@ impl ArmState {
 pub struct Clearance {
     /// Smallest capsule-surface to sphere-surface distance (m); +∞ without spheres, < 0 inside.
     pub clearance_m: f64,
-    /// Its capsule ([`LINK_NAMES`]) and sphere.
+    /// Its capsule ([`LINK_NAMES`]) and obstacle: an index of the spheres, then of the shapes
+    /// after them (`spheres.len() + k` is shape k).
     pub link: usize,
     pub obstacle: usize,
+    /// The shape's kind and id when the obstacle is one of the shapes (None: a sphere).
+    pub shape: Option<ShapeName>,
+}
+
+impl Clearance {
+    /// Nothing near: +∞.
+    pub const NONE: Clearance = Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, shape: None };
+
+    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a shape.
+    pub fn obstacle_name(&self) -> String {
+        match self.shape {
+            Some(name) => name.to_string(),
+            None => format!("obstacles[{}]", self.obstacle),
+        }
+    }
 }
 
 const URDF_NAME: &str = "urdf/motomini.urdf";
@@ -226,21 +243,18 @@ impl ArmModel {
         tau
     }
 
-    /// Per-capsule smallest clearance to the spheres and the overall smallest.
-    pub(super) fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; 5], Clearance) {
+    /// Per-capsule smallest clearance to the spheres and the shapes, and the overall smallest.
+    pub(super) fn clearances(
+        &self,
+        state: &ArmState,
+        spheres: &[Sphere],
+        shapes: &[Obstacle],
+    ) -> ([f64; 5], Clearance) {
         let mut per = [f64::INFINITY; 5];
-        let mut worst = Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0 };
+        let mut worst = Clearance::NONE;
         for (k, c) in per.iter_mut().enumerate() {
             let (a, b) = state.capsule(k);
-            for (j, sphere) in spheres.iter().enumerate() {
-                let d = segment_clearance(&a, &b, sphere, self.radii_m[k]);
-                if d < *c {
-                    *c = d;
-                }
-                if d < worst.clearance_m {
-                    worst = Clearance { clearance_m: d, link: k, obstacle: j };
-                }
-            }
+            nearest(&a, &b, self.radii_m[k], k, spheres, shapes, c, &mut worst);
         }
         (per, worst)
     }
@@ -279,21 +293,55 @@ pub const FIRST_JOINT_LINKS: [usize; 2] = [0, 1];
 
 /// Smallest clearance (m) of the [`FIRST_JOINT_LINKS`] capsules to every sphere with joint 1 at
 /// `q1_rad` (the other joints do not move them). No heap allocation.
-pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere]) -> Clearance {
+pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere], shapes: &[Obstacle]) -> Clearance {
     let mut q = JointVector::zeros();
     q[0] = q1_rad;
     let state = model.state(&q);
-    let mut worst = Clearance { clearance_m: f64::INFINITY, link: FIRST_JOINT_LINKS[0], obstacle: 0 };
+    let mut worst = Clearance { link: FIRST_JOINT_LINKS[0], ..Clearance::NONE };
     for &k in &FIRST_JOINT_LINKS {
         let (a, b) = state.capsule(k);
-        for (j, sphere) in spheres.iter().enumerate() {
-            let d = segment_clearance(&a, &b, sphere, model.radii_m[k]);
-            if d < worst.clearance_m {
-                worst = Clearance { clearance_m: d, link: k, obstacle: j };
-            }
-        }
+        let mut lowest = f64::INFINITY;
+        nearest(&a, &b, model.radii_m[k], k, spheres, shapes, &mut lowest, &mut worst);
     }
     worst
+}
+
+/// The capsule `link` (axis a -> b, radius r) against every sphere and shape: lowers `lowest`
+/// (the capsule's smallest clearance so far) and `worst` (the arm's). A shape whose bounding
+/// sphere is no nearer than `lowest` is skipped ([`Obstacle::bound_clearance`]). No heap allocation.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn nearest(
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    r: f64,
+    link: usize,
+    spheres: &[Sphere],
+    shapes: &[Obstacle],
+    lowest: &mut f64,
+    worst: &mut Clearance,
+) {
+    for (j, sphere) in spheres.iter().enumerate() {
+        let d = segment_clearance(a, b, sphere, r);
+        if d < *lowest {
+            *lowest = d;
+        }
+        if d < worst.clearance_m {
+            *worst = Clearance { clearance_m: d, link, obstacle: j, shape: None };
+        }
+    }
+    for (j, shape) in shapes.iter().enumerate() {
+        if shape.bound_clearance(a, b, r) >= *lowest {
+            continue;
+        }
+        let d = shape.capsule_clearance(a, b, r);
+        if d < *lowest {
+            *lowest = d;
+        }
+        if d < worst.clearance_m {
+            *worst = Clearance { clearance_m: d, link, obstacle: spheres.len() + j, shape: Some(shape.name()) };
+        }
+    }
 }
 
 /// Largest distance (m) of a [`FIRST_JOINT_LINKS`] capsule's end from joint 1's axis: how far
@@ -314,7 +362,13 @@ pub fn first_joint_radius_m(model: &ArmModel) -> f64 {
 /// Smallest clearance (m) of every capsule, the base column included, to every sphere at
 /// configuration `q_rad`: the per-point check of an online guard.
 pub fn configuration_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &[Sphere]) -> Clearance {
-    model.clearances(&model.state(q_rad), spheres).1
+    model.clearances(&model.state(q_rad), spheres, &[]).1
+}
+
+/// [`configuration_clearance`] against the spheres and the shapes (indices of the shapes after
+/// the spheres'). No heap allocation.
+pub fn obstacle_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &[Sphere], shapes: &[Obstacle]) -> Clearance {
+    model.clearances(&model.state(q_rad), spheres, shapes).1
 }
 
 #[cfg(test)]
@@ -353,7 +407,7 @@ mod tests {
         let limits = m.chain().limits().clone();
         for _ in 0..50 {
             let q = JointVector::from_fn(|i, _| rng.gen_range(limits[i].lower_rad..limits[i].upper_rad));
-            let c = first_joint_clearance(&m, q[0], &spheres);
+            let c = first_joint_clearance(&m, q[0], &spheres, &[]);
             let state = m.state(&q);
             let direct = FIRST_JOINT_LINKS
                 .iter()

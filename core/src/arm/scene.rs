@@ -1,5 +1,6 @@
-//! The planning scene: start, goal, spherical obstacles and the parameters of both planners,
-//! read from a YAML file (`config/paper_scene.yaml`) with strict validation.
+//! The planning scene: start, goal, spherical obstacles, other obstacle shapes (`shapes`: boxes,
+//! cylinders, planes, [`super::shape_file`]) and the parameters of both planners, read from a
+//! YAML file (`config/paper_scene.yaml`) with strict validation.
 //!
 //! Every key is checked: unknown or misspelled keys, wrong types, non-finite numbers and
 //! impossible values are errors that name the key (`obstacles[1].radius`, `modified.beta[2]`).
@@ -15,6 +16,8 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use thiserror::Error;
 
+use super::shape::Obstacle;
+use super::shape_file::RawShape;
 use super::sphere::{check_coordinate, Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
 use crate::kinematics::{Chain, DEFAULT_TIP_FRAME, MOTOMINI_URDF};
 
@@ -152,6 +155,9 @@ pub struct Scene {
     /// Goal position of the end-effector (m).
     pub goal_m: Vector3<f64>,
     pub obstacles: Vec<Sphere>,
+    /// The other obstacles (`shapes`, optional): boxes, cylinders and planes, each named by its
+    /// `id`. The whole-arm checks keep the arm from them; the paper's APF planners take spheres only.
+    pub shapes: Vec<Obstacle>,
     /// The planners stop when d(p, goal) <= goal_tolerance (m). Default 0.000585 m: the
     /// tolerance at which the traditional attraction, a contraction by (1 - λ k_att) per step,
     /// needs the paper's 1829 iterations at λ = 0.05 (Table II).
@@ -183,6 +189,8 @@ struct RawScene {
     start: [f64; 3],
     goal: [f64; 3],
     obstacles: Vec<RawObstacle>,
+    #[serde(default)]
+    shapes: Vec<RawShape>,
     #[serde(default = "default_goal_tolerance")]
     goal_tolerance: f64,
     #[serde(default = "default_max_iterations")]
@@ -216,22 +224,22 @@ pub enum SceneError {
     Invalid { file: String, key: String, message: String },
 }
 
-struct Checker<'a> {
-    file: &'a str,
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+    pub(super) fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
         SceneError::Invalid { file: self.file.to_string(), key: key.into(), message: message.into() }
     }
-    fn finite(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+    pub(super) fn finite(&self, key: &str, v: f64) -> Result<f64, SceneError> {
         if v.is_finite() {
             Ok(v)
         } else {
             Err(self.err(key, format!("{v} is not a finite number")))
         }
     }
-    fn positive(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<f64, SceneError> {
         self.finite(key, v)?;
         if v > 0.0 {
             Ok(v)
@@ -247,14 +255,14 @@ impl Checker<'_> {
             Err(self.err(key, format!("{v} must be >= 0")))
         }
     }
-    fn vector(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, SceneError> {
+    pub(super) fn vector(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, SceneError> {
         for (i, x) in v.iter().enumerate() {
             self.coordinate(&format!("{key}[{i}]"), *x)?;
         }
         Ok(Vector3::from(v))
     }
     /// A finite length within [`MAX_COORDINATE_M`] ([`check_coordinate`]).
-    fn coordinate(&self, key: &str, v: f64) -> Result<f64, SceneError> {
+    pub(super) fn coordinate(&self, key: &str, v: f64) -> Result<f64, SceneError> {
         check_coordinate(v).map(|()| v).map_err(|unfit| self.unfit(key, v, unfit))
     }
     /// `obstacles[i]` as a sphere that passes [`Sphere::check`].
@@ -300,6 +308,7 @@ impl Scene {
         let start_m = c.vector("start", raw.start)?;
         let goal_m = c.vector("goal", raw.goal)?;
         let obstacles = c.obstacles(&raw.obstacles)?;
+        let shapes = c.shapes(&raw.shapes)?;
         let goal_tolerance_m = c.positive("goal_tolerance", raw.goal_tolerance)?;
         if raw.max_iterations == 0 {
             return Err(c.err("max_iterations", "must be >= 1"));
@@ -310,6 +319,7 @@ impl Scene {
         // Start and goal must be outside every obstacle, with the larger end-effector thickness.
         let r_thick = raw.traditional.r_thick.max(raw.modified.r_thick);
         c.ends_outside(&obstacles, &start_m, &goal_m, r_thick)?;
+        c.ends_outside_shapes(&shapes, &start_m, &goal_m, r_thick)?;
         if (goal_m - start_m).norm() <= goal_tolerance_m {
             return Err(c.err("goal", "is within goal_tolerance of start: nothing to plan"));
         }
@@ -318,11 +328,31 @@ impl Scene {
             start_m,
             goal_m,
             obstacles,
+            shapes,
             goal_tolerance_m,
             max_iterations: raw.max_iterations,
             traditional: raw.traditional,
             modified: raw.modified,
             arm: raw.arm,
+        })
+    }
+}
+
+impl Scene {
+    /// `Ok` when every obstacle is a sphere (`shapes` empty): the paper's APF planners keep the
+    /// end-effector from spheres only, so a scene with boxes, cylinders or planes is refused for
+    /// them (key `shapes`, `file` naming the scene), pointing to the whole-arm planner.
+    pub fn check_spheres_only(&self, file: &str) -> Result<(), SceneError> {
+        if self.shapes.is_empty() {
+            return Ok(());
+        }
+        let names = self.shapes.iter().map(|o| o.name().to_string()).collect::<Vec<_>>().join(", ");
+        Err(SceneError::Invalid {
+            file: file.to_string(),
+            key: "shapes".into(),
+            message: format!(
+                "{names}: the paper's APF planners keep the end-effector from spheres only; plan this scene with `--whole-arm`, which keeps every link from every shape"
+            ),
         })
     }
 }

@@ -236,14 +236,50 @@ impl Obstacle {
             Shape::Box(c) => {
                 let (la, lb) = local(&c.rotation, &c.center_m, a, b);
                 let h = c.half_extents_m;
-                segment_minimum(&la, &lb, |p| box_distance(p, &h)) - r_capsule_m
+                segment_minimum(&la, &lb, |p| box_distance(p, &h)).1 - r_capsule_m
             }
             Shape::Cylinder(c) => {
                 let (la, lb) = local(&c.rotation, &c.center_m, a, b);
                 let (r, h) = (c.radius_m, c.half_length_m);
-                segment_minimum(&la, &lb, |p| cylinder_distance(p, r, h)) - r_capsule_m
+                segment_minimum(&la, &lb, |p| cylinder_distance(p, r, h)).1 - r_capsule_m
             }
         }
+    }
+
+    /// Where on the capsule's axis the shape is nearest: the fraction t of a -> b, the
+    /// clearance there (as [`Obstacle::capsule_clearance`]) and the unit direction in which the
+    /// shape's distance grows fastest at that point (away from the shape; zero where undefined).
+    /// For a planner's repulsion.
+    pub fn nearest_on_capsule(&self, a: &Vector3<f64>, b: &Vector3<f64>, r_capsule_m: f64) -> (f64, f64, Vector3<f64>) {
+        let t = match &self.shape {
+            Shape::Sphere(s) => {
+                let ab = b - a;
+                let len2 = ab.norm_squared();
+                if len2 > 0.0 {
+                    ((s.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            Shape::Plane(p) => {
+                if p.normal.dot(&(b - a)) < 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            _ => segment_minimum(a, b, |x| self.signed_distance(x)).0,
+        };
+        let x = a + t * (b - a);
+        const H: f64 = 1e-7;
+        let g = Vector3::from_fn(|k, _| {
+            let mut e = Vector3::zeros();
+            e[k] = H;
+            self.signed_distance(&(x + e)) - self.signed_distance(&(x - e))
+        });
+        let n = g.norm();
+        let direction = if n > 0.0 { g / n } else { Vector3::zeros() };
+        (t, self.capsule_clearance(a, b, r_capsule_m), direction)
     }
 }
 
@@ -279,15 +315,15 @@ fn cylinder_distance(p: &Vector3<f64>, r: f64, h: f64) -> f64 {
 
 /// A certified lower bound of min over t in [0, 1] of `phi(a + t (b - a))` for a convex,
 /// 1-Lipschitz `phi` (module doc): golden section, then the midpoint's value less the
-/// Lipschitz constant times the half bracket.
+/// Lipschitz constant times the half bracket. Returns the midpoint t and the bound.
 #[inline]
-fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64>) -> f64) -> f64 {
+fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64>) -> f64) -> (f64, f64) {
     const INV_PHI: f64 = 0.618_033_988_749_894_9;
     let d = b - a;
     let length = d.norm();
     let f = |t: f64| phi(&(a + t * d));
     if length == 0.0 {
-        return f(0.0);
+        return (0.0, f(0.0));
     }
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
     let mut c = hi - INV_PHI * (hi - lo);
@@ -308,7 +344,8 @@ fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64
             fe = f(e);
         }
     }
-    f(0.5 * (lo + hi)) - length * 0.5 * (hi - lo)
+    let m = 0.5 * (lo + hi);
+    (m, f(m) - length * 0.5 * (hi - lo))
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Continuous whole-arm clearance: every link capsule of the [`ArmModel`], the base column
-//! included, against every sphere, certified **between** two configurations by a bound on the
+//! included, against every sphere and shape ([`super::shape`]), certified **between** two configurations by a bound on the
 //! swept motion (no sampling), for the whole-arm planner (`planner::whole_arm`) and the online
 //! guard (through [`super::validity`]).
 //!
@@ -7,7 +7,9 @@
 //! `s b_a` from its place at q_a and `(1 - s) b_b` from its place at q_b
 //! ([`ArmModel::swept_bound_m`] at either end), so its clearance c(s) satisfies
 //! `c(s) >= max(c_a - s b_a, c_b - (1 - s) b_b)`, whose minimum over s is the segment's
-//! certified lower bound. Where it is below the margin the segment is bisected (the midpoint's
+//! certified lower bound. The bound holds for any obstacle: a capsule's distance to a fixed set
+//! changes by at most the capsule's motion (it is 1-Lipschitz in it), and a shape's clearance
+//! is never above the true one ([`super::shape`]). Where it is below the margin the segment is bisected (the midpoint's
 //! own clearance is checked: below the margin is a [`Collision`]) until every piece is
 //! certified or [`MAX_BISECTION_DEPTH`] is reached (reported as an unresolved collision:
 //! the segment is never called clear without a proof).
@@ -18,6 +20,7 @@
 use thiserror::Error;
 
 use super::model::{ArmModel, ArmState, Clearance, LINK_NAMES};
+use super::shape::{Obstacle, ShapeName};
 use super::sphere::Sphere;
 use crate::kinematics::JointVector;
 
@@ -33,9 +36,12 @@ pub struct Collision {
     pub s: f64,
     /// The configuration there (rad).
     pub q_rad: JointVector,
-    /// The capsule ([`LINK_NAMES`]) and sphere closest there, and their clearance (m).
+    /// The capsule ([`LINK_NAMES`]) and obstacle closest there (an index of the spheres, then
+    /// of the shapes after them), and their clearance (m).
     pub link: usize,
     pub obstacle: usize,
+    /// The shape's kind and id when the obstacle is a shape (None: a sphere).
+    pub shape: Option<ShapeName>,
     pub clearance_m: f64,
     /// The margin asked for (m).
     pub margin_m: f64,
@@ -45,12 +51,22 @@ pub struct Collision {
     pub unresolved: bool,
 }
 
+impl Collision {
+    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a shape.
+    pub fn obstacle_name(&self) -> String {
+        match self.shape {
+            Some(name) => name.to_string(),
+            None => format!("obstacles[{}]", self.obstacle),
+        }
+    }
+}
+
 fn describe(c: &Collision) -> String {
     let what = if c.unresolved { "cannot be certified clear of" } else { "comes within the margin of" };
+    let obstacle = c.obstacle_name();
     format!(
-        "link `{}` {what} obstacles[{}] at s = {:.4} of the segment: clearance {:.4} mm, margin {:.4} mm",
+        "link `{}` {what} {obstacle} at s = {:.4} of the segment: clearance {:.4} mm, margin {:.4} mm",
         LINK_NAMES[c.link],
-        c.obstacle,
         c.s,
         c.clearance_m * 1e3,
         c.margin_m * 1e3
@@ -66,9 +82,9 @@ struct Node {
 }
 
 impl Node {
-    fn new(model: &ArmModel, q: &JointVector, spheres: &[Sphere]) -> Node {
+    fn new(model: &ArmModel, q: &JointVector, world: &World) -> Node {
         let state = model.state(q);
-        let (per_link_m, worst) = model.clearances(&state, spheres);
+        let (per_link_m, worst) = model.clearances(&state, world.spheres, world.shapes);
         Node { state, per_link_m, worst }
     }
 }
@@ -84,14 +100,34 @@ pub fn segment_clear(
     spheres: &[Sphere],
     margin_m: f64,
 ) -> Result<f64, Collision> {
-    if spheres.is_empty() {
+    segment_clear_among(model, q_a, q_b, spheres, &[], margin_m)
+}
+
+/// The obstacles of one check: spheres, then shapes.
+struct World<'a> {
+    spheres: &'a [Sphere],
+    shapes: &'a [Obstacle],
+}
+
+/// [`segment_clear`] against the spheres and the shapes (obstacle indices of the shapes after
+/// the spheres'). No heap allocation.
+pub fn segment_clear_among(
+    model: &ArmModel,
+    q_a: &JointVector,
+    q_b: &JointVector,
+    spheres: &[Sphere],
+    shapes: &[Obstacle],
+    margin_m: f64,
+) -> Result<f64, Collision> {
+    if spheres.is_empty() && shapes.is_empty() {
         return Ok(f64::INFINITY);
     }
-    let a = Node::new(model, q_a, spheres);
+    let world = World { spheres, shapes };
+    let a = Node::new(model, q_a, &world);
     check_node(&a, 0.0, margin_m)?;
-    let b = Node::new(model, q_b, spheres);
+    let b = Node::new(model, q_b, &world);
     check_node(&b, 1.0, margin_m)?;
-    certify(model, &a, &b, 0.0, 1.0, spheres, margin_m, 0)
+    certify(model, &a, &b, 0.0, 1.0, &world, margin_m, 0)
 }
 
 /// A node below the margin is a collision at `s`.
@@ -102,6 +138,7 @@ fn check_node(node: &Node, s: f64, margin_m: f64) -> Result<(), Collision> {
             q_rad: node.state.q_rad,
             link: node.worst.link,
             obstacle: node.worst.obstacle,
+            shape: node.worst.shape,
             clearance_m: node.worst.clearance_m,
             margin_m,
             unresolved: false,
@@ -128,7 +165,7 @@ fn certify(
     b: &Node,
     s_a: f64,
     s_b: f64,
-    spheres: &[Sphere],
+    world: &World,
     margin_m: f64,
     depth: usize,
 ) -> Result<f64, Collision> {
@@ -144,7 +181,7 @@ fn certify(
     }
     let s_m = 0.5 * (s_a + s_b);
     let q_m = a.state.q_rad + 0.5 * dq;
-    let m = Node::new(model, &q_m, spheres);
+    let m = Node::new(model, &q_m, world);
     check_node(&m, s_m, margin_m)?;
     if depth >= MAX_BISECTION_DEPTH {
         return Err(Collision {
@@ -152,13 +189,14 @@ fn certify(
             q_rad: q_m,
             link: m.worst.link,
             obstacle: m.worst.obstacle,
+            shape: m.worst.shape,
             clearance_m: m.worst.clearance_m,
             margin_m,
             unresolved: true,
         });
     }
-    let left = certify(model, a, &m, s_a, s_m, spheres, margin_m, depth + 1)?;
-    let right = certify(model, &m, b, s_m, s_b, spheres, margin_m, depth + 1)?;
+    let left = certify(model, a, &m, s_a, s_m, world, margin_m, depth + 1)?;
+    let right = certify(model, &m, b, s_m, s_b, world, margin_m, depth + 1)?;
     Ok(left.min(right))
 }
 
@@ -191,5 +229,66 @@ mod tests {
         let far = [Sphere { center_m: centre + Vector3::new(0.0, 0.0, 0.2), radius_m: 0.03 }];
         let lb = segment_clear(&m, &q_a, &q_b, &far, 0.005).unwrap();
         assert!(lb >= 0.005 && lb <= configuration_clearance(&m, &q_a, &far).clearance_m);
+    }
+
+    #[test]
+    fn boxes_cylinders_and_the_table_are_certified_like_spheres_and_named_by_kind_and_id() {
+        use crate::arm::model::obstacle_clearance;
+        use crate::arm::shape::{Cuboid, Cylinder, Obstacle, Plane, Shape, ShapeId};
+        use nalgebra::Rotation3;
+        let m = model();
+        let q_a = JointVector::new(-0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
+        let q_b = JointVector::new(0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
+        let mid = m.state(&JointVector::new(0.0, 0.3, -0.2, 0.0, -0.5, 0.0));
+        let (f0, f1) = mid.capsule(3);
+        let centre = 0.5 * (f0 + f1) + Vector3::new(0.0, 0.0, 0.045);
+        let rotation = Rotation3::from_euler_angles(0.2, 0.1, 0.7);
+        let id = |t| ShapeId::new(t).unwrap();
+        let block = Obstacle::new(
+            Shape::Box(Cuboid { center_m: centre, rotation, half_extents_m: Vector3::new(0.03, 0.02, 0.025) }),
+            id("block"),
+        );
+        let post = Obstacle::new(
+            Shape::Cylinder(Cylinder { center_m: centre, rotation, radius_m: 0.025, half_length_m: 0.03 }),
+            id("post"),
+        );
+        for (shape, name) in [(block, "box `block`"), (post, "cylinder `post`")] {
+            let e = segment_clear_among(&m, &q_a, &q_b, &[], &[shape], 0.005).unwrap_err();
+            assert!(!e.unresolved && e.s > 0.0 && e.s < 1.0 && e.obstacle == 0, "{e}");
+            assert!(e.to_string().contains(&format!("comes within the margin of {name} at s")), "{e}");
+            // Indices of shapes follow the spheres'.
+            let far = [Sphere { center_m: Vector3::new(0.0, 0.5, 0.5), radius_m: 0.01 }];
+            assert_eq!(segment_clear_among(&m, &q_a, &q_b, &far, &[shape], 0.005).unwrap_err().obstacle, 1);
+            // Lifted out of the way it is certified, by a bound below every sampled clearance.
+            let mut lifted = shape;
+            match &mut lifted.shape {
+                Shape::Box(b) => b.center_m.z += 0.2,
+                Shape::Cylinder(c) => c.center_m.z += 0.2,
+                _ => unreachable!(),
+            }
+            let lb = segment_clear_among(&m, &q_a, &q_b, &[], &[lifted], 0.005).unwrap();
+            for k in 0..=200 {
+                let q = q_a + (q_b - q_a) * (k as f64 / 200.0);
+                assert!(lb <= obstacle_clearance(&m, &q, &[], &[lifted]).clearance_m + 1e-12);
+            }
+        }
+        // A wall 20 mm beyond the tool (solid outward from the base), and the joint motion
+        // that stretches the tool outward most.
+        let tool_a = m.state(&q_a).ends_m[5];
+        let out = Vector3::new(tool_a.x, tool_a.y, 0.0).normalize();
+        let down = [(1, 0.4), (1, -0.4), (2, 0.4), (2, -0.4)]
+            .iter()
+            .map(|&(j, d)| {
+                let mut q = q_a;
+                q[j] += d;
+                q
+            })
+            .max_by(|p, q| out.dot(&m.state(p).ends_m[5]).total_cmp(&out.dot(&m.state(q).ends_m[5])))
+            .unwrap();
+        let reach = m.state(&q_a).ends_m.iter().map(|e| out.dot(e)).fold(f64::NEG_INFINITY, f64::max);
+        let wall = Obstacle::new(Shape::Plane(Plane { point_m: (reach + 0.04) * out, normal: -out }), id("wall"));
+        let e = segment_clear_among(&m, &q_a, &down, &[], &[wall], 0.005).unwrap_err();
+        assert!(e.s > 0.0 && e.to_string().contains("comes within the margin of plane `wall`"), "{e}");
+        assert!(segment_clear_among(&m, &q_a, &q_a, &[], &[wall], 0.005).is_ok());
     }
 }

@@ -16,7 +16,8 @@
 //!    it slows from `warn` on, which only costs time), and det J has the
 //!    sign of the motion's first configuration (a sign change is a crossing of σ = 0: the
 //!    loop halts there and never leaves; the MotoMINI has one branch for a tool-down pose);
-//! 3. every link capsule and the base column keep `margin_m` from every sphere
+//! 3. every link capsule and the base column keep `margin_m` from every sphere and shape
+//!    ([`super::shape`]: boxes, cylinders, planes; [`Validity::with_shapes`])
 //!    ([`crate::arm::model`], the scene's `arm.min_clearance_m`, plus the tracking
 //!    allowance for a plan).
 //!
@@ -51,11 +52,12 @@
 use nalgebra::{Rotation3, Translation3, Vector3, Vector6};
 
 use super::limits::{JointLimiter, LimiterError};
-use super::model::{configuration_clearance, first_joint_clearance, first_joint_radius_m, ArmModel, Clearance};
+use super::model::{first_joint_clearance, first_joint_radius_m, obstacle_clearance, ArmModel, Clearance};
 use super::scene::Scene;
+use super::shape::Obstacle;
 use super::singularity::{smallest_singular_value, SingularityRule};
 use super::sphere::Sphere;
-use super::swept::{segment_clear, Collision};
+use super::swept::{segment_clear_among, Collision};
 use crate::kinematics::{
     damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, KinematicsError, Pose, DOF,
 };
@@ -129,6 +131,8 @@ pub struct Validity {
     rules: JointRules,
     model: ArmModel,
     spheres: Vec<Sphere>,
+    /// The other shapes; obstacle index `spheres.len() + k` is `shapes[k]`.
+    shapes: Vec<Obstacle>,
     margin_m: f64,
 }
 
@@ -146,7 +150,13 @@ impl Validity {
     /// From its parts: `rules` ([`JointRules::tracker`], or `.padded()` for a plan), the arm
     /// model, the spheres and the clearance margin (m).
     pub fn new(rules: JointRules, model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Validity {
-        Validity { rules, model, spheres, margin_m }
+        Validity { rules, model, spheres, shapes: Vec::new(), margin_m }
+    }
+
+    /// The same test with the shapes `shapes` besides the spheres.
+    pub fn with_shapes(mut self, shapes: Vec<Obstacle>) -> Validity {
+        self.shapes = shapes;
+        self
     }
 
     /// What the tracker enforces, with the trajectory node's defaults (joint limiter, singularity
@@ -156,7 +166,8 @@ impl Validity {
         let model = ArmModel::for_scene(scene, scene.arm.base_column_radius_m)?;
         let limiter = JointLimiter::with_defaults(model.chain())?;
         let rules = JointRules::tracker(&limiter, SingularityRule::default().halt);
-        Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m))
+        Ok(Validity::new(rules, model, scene.obstacles.clone(), scene.arm.min_clearance_m)
+            .with_shapes(scene.shapes.clone()))
     }
 
     /// `model` against `spheres` with the clearance margin `margin_m` (m) and the rules the
@@ -181,6 +192,10 @@ impl Validity {
     pub fn spheres(&self) -> &[Sphere] {
         &self.spheres
     }
+    /// The shapes besides the spheres.
+    pub fn shapes(&self) -> &[Obstacle] {
+        &self.shapes
+    }
     /// The clearance margin (m).
     pub fn margin_m(&self) -> f64 {
         self.margin_m
@@ -196,7 +211,7 @@ impl Validity {
     /// measured: link, sphere, m; +∞ without spheres). No heap allocation.
     #[inline]
     pub fn clearance(&self, q: &JointVector) -> Clearance {
-        configuration_clearance(&self.model, q, &self.spheres)
+        obstacle_clearance(&self.model, q, &self.spheres, &self.shapes)
     }
 
     /// Rule 3 over the straight joint motion q0 -> q1 (certified, no sampling: the guard's
@@ -211,7 +226,7 @@ impl Validity {
     /// guard certifies a step out of the margin at the start's clearance less its tolerance.
     #[inline]
     pub fn certify_clearance(&self, q0: &JointVector, q1: &JointVector, floor_m: f64) -> Result<f64, Collision> {
-        segment_clear(&self.model, q0, q1, &self.spheres, floor_m)
+        segment_clear_among(&self.model, q0, q1, &self.spheres, &self.shapes, floor_m)
     }
 
     /// Sign of det J at `q` (+1 or -1; 0 exactly at a singularity).
@@ -237,6 +252,7 @@ impl Validity {
                 q_rad: *q,
                 link: c.link,
                 obstacle: c.obstacle,
+                shape: c.shape,
                 clearance_m: c.clearance_m,
                 margin_m: self.margin_m,
                 unresolved: false,
@@ -390,7 +406,7 @@ impl Validity {
         for k in 0..=steps {
             let s = k as f64 / steps as f64;
             let q1 = from_rad + s * (to_rad - from_rad);
-            let c = first_joint_clearance(&self.model, q1, &self.spheres);
+            let c = first_joint_clearance(&self.model, q1, &self.spheres, &self.shapes);
             lowest = lowest.min(c.clearance_m);
             if c.clearance_m < self.margin_m && worst.map_or(true, |w| c.clearance_m < w.2.clearance_m) {
                 worst = Some((s, q1, c));
@@ -406,6 +422,7 @@ impl Validity {
                     q_rad,
                     link: c.link,
                     obstacle: c.obstacle,
+                    shape: c.shape,
                     clearance_m: c.clearance_m,
                     margin_m: self.margin_m,
                     unresolved: false,

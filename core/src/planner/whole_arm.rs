@@ -80,7 +80,7 @@ use thiserror::Error;
 use super::random::SplitMix64;
 use crate::arm::feasibility::{self, FeasibilityOptions, Infeasible};
 use crate::arm::limits::{JointLimiter, LimiterError};
-use crate::arm::model::{configuration_clearance, ArmModel, Clearance};
+use crate::arm::model::{obstacle_clearance, ArmModel, Clearance};
 use crate::arm::scene::{Scene, ToolYaw};
 use crate::arm::singularity::SingularityRule;
 use crate::arm::validity::{Invalid, JointRules, Validity, REFERENCE_PERIOD_S};
@@ -311,7 +311,7 @@ impl Problem<'_> {
     }
 
     pub fn clearance(&self, q: &JointVector) -> Clearance {
-        configuration_clearance(self.model(), q, &self.scene.obstacles)
+        obstacle_clearance(self.model(), q, &self.scene.obstacles, &self.scene.shapes)
     }
 
     /// Tool point (m) at q.
@@ -363,7 +363,7 @@ pub fn plan_whole_arm(scene: &Scene, options: &WholeArmOptions) -> Result<WholeA
         .map_err(|message| WholeArmError::Scene { key: "arm", message: format!("joint limiter: {message}") })?;
     let rules = JointRules::tracker(&limiter, SingularityRule::default().halt).padded();
     let margin_m = scene.arm.min_clearance_m + options.tracking_allowance_m;
-    let validity = Validity::new(rules, model, scene.obstacles.clone(), margin_m);
+    let validity = Validity::new(rules, model, scene.obstacles.clone(), margin_m).with_shapes(scene.shapes.clone());
     let [roll, pitch, yaw] = scene.arm.tool_rpy;
     let constraint = ToolConstraint {
         nominal: Rotation3::from_euler_angles(roll, pitch, yaw),

@@ -270,12 +270,13 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
     if let Some(why) = guard.hold() {
         return Err(Refusal::ObstaclesUnusable(why.into()));
     }
-    if guard.spheres().is_empty() {
+    if !guard.has_obstacles() {
         return Ok(Clearance::NoSpheres);
     }
     let margin_m = guard.config().margin_m;
     let rules = JointRules::tracker(i.limiter, i.options.singularity_halt);
-    let validity = Validity::new(rules, guard.model().clone(), guard.spheres().to_vec(), margin_m);
+    let validity = Validity::new(rules, guard.model().clone(), guard.spheres().to_vec(), margin_m)
+        .with_shapes(guard.validity().shapes().to_vec());
     let (segment, why) = match validity.check_path(q_path) {
         Ok(report) => {
             return Ok(Clearance::Clear { lowest_m: report.clearance_m, spheres: guard.spheres().len(), margin_m })
@@ -286,7 +287,8 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
         Invalid::Collision(c) => {
             let what = if c.unresolved { "cannot be certified clear of" } else { "comes within" };
             format!(
-                "the whole arm would come too close to a sphere: path segment {segment} (point {segment} to {}): link `{}` {what} {:.2} mm of {} at s = {:.3} (clearance there {:.2} mm)",
+                "the whole arm would come too close to {}: path segment {segment} (point {segment} to {}): link `{}` {what} {:.2} mm of {} at s = {:.3} (clearance there {:.2} mm)",
+                if c.shape.is_some() { "an obstacle" } else { "a sphere" },
                 segment + 1,
                 LINK_NAMES[c.link],
                 c.margin_m * 1e3,

@@ -7,6 +7,7 @@ use super::live::{coordinate_problem, within_limit, LiveSetError, LiveSphere, Li
 use super::verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
 use crate::arm::model::{ArmModel, Clearance};
 use crate::arm::scene::Scene;
+use crate::arm::shape::Obstacle;
 use crate::arm::sphere::{Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
 use crate::arm::swept::Collision;
 use crate::arm::validity::Validity;
@@ -65,10 +66,21 @@ impl Guard {
         })
     }
 
-    /// The guard of `scene`: its frame, capsule radii, base column and obstacles.
+    /// The guard of `scene`: its frame, capsule radii, base column, obstacles and shapes.
     pub fn for_scene(scene: &Scene, config: GuardConfig) -> Result<Guard, GuardError> {
         let model = ArmModel::new(&scene.frame, scene.arm.link_radii, scene.arm.base_column_radius_m)?;
-        Guard::new(model, &scene.frame, &scene.obstacles, config)
+        Guard::new(model, &scene.frame, &scene.obstacles, config).map(|g| g.with_shapes(scene.shapes.clone()))
+    }
+
+    /// The same guard with the fixed shapes `shapes` (checked by the scene parser) besides its spheres.
+    pub fn with_shapes(mut self, shapes: Vec<Obstacle>) -> Guard {
+        self.validity = self.validity.with_shapes(shapes);
+        self
+    }
+
+    /// Whether the guard has any obstacle to keep the arm from (spheres or shapes).
+    pub fn has_obstacles(&self) -> bool {
+        !(self.validity.spheres().is_empty() && self.validity.shapes().is_empty())
     }
 
     /// The guard without a scene: the default capsules in planning frame `frame`
@@ -109,9 +121,12 @@ impl Guard {
         &self.live
     }
 
-    /// Which obstacle index `i` of [`Guard::spheres`] is.
+    /// Which obstacle index `i` of [`Guard::spheres`] (then of the shapes after them) is.
     pub fn obstacle_id(&self, i: usize) -> ObstacleId {
-        if i < self.scene_count {
+        let spheres = self.validity.spheres().len();
+        if i >= spheres {
+            ObstacleId::Shape(self.validity.shapes()[i - spheres].name())
+        } else if i < self.scene_count {
             ObstacleId::Scene(i)
         } else {
             let l = &self.live[i - self.scene_count];
@@ -173,7 +188,7 @@ impl Guard {
     }
 
     fn obstacle_of(&self, c: &Clearance) -> Option<ObstacleId> {
-        (!self.spheres().is_empty()).then(|| self.obstacle_id(c.obstacle))
+        self.has_obstacles().then(|| self.obstacle_id(c.obstacle))
     }
 
     /// The largest clearance decrease allowed this cycle from clearance `c_prev` (m).
@@ -201,7 +216,7 @@ impl Guard {
         if let Some(why) = &self.hold {
             return self.halted(q_prev, prev, HaltReason::ObstacleInput(Arc::clone(why)), f64::INFINITY);
         }
-        if self.spheres().is_empty() {
+        if !self.has_obstacles() {
             return self.unobstructed(q_next, prev);
         }
         let next = self.clearance(q_next);

@@ -5,6 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::arm::model::{Clearance, LINK_NAMES};
+use crate::arm::shape::ShapeName;
 use crate::arm::swept::Collision;
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::JointVector;
@@ -16,6 +17,8 @@ pub enum ObstacleId {
     Scene(usize),
     /// A live sphere, by its marker's key.
     Live { ns: Arc<str>, id: i32 },
+    /// One of the scene's `shapes`, by its kind and id.
+    Shape(ShapeName),
 }
 
 impl fmt::Display for ObstacleId {
@@ -23,6 +26,7 @@ impl fmt::Display for ObstacleId {
         match self {
             ObstacleId::Scene(i) => write!(f, "obstacles[{i}]"),
             ObstacleId::Live { ns, id } => write!(f, "live sphere (ns \"{ns}\", id {id})"),
+            ObstacleId::Shape(name) => write!(f, "{name}"),
         }
     }
 }

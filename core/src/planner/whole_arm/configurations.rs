@@ -139,10 +139,15 @@ pub(super) fn valid_solutions(
             ),
         });
     }
+    let obstacle = best.obstacle_name();
     let how = if best.clearance_m < 0.0 {
-        format!("{:.2} mm inside obstacles[{}]", -best.clearance_m * 1e3, best.obstacle)
+        format!("{:.2} mm inside {obstacle}", -best.clearance_m * 1e3)
     } else {
-        format!("{:.2} mm from obstacles[{}], within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)", best.clearance_m * 1e3, best.obstacle, margin_m * 1e3)
+        format!(
+            "{:.2} mm from {obstacle}, within the margin {:.2} mm (`arm.min_clearance_m` plus the tracking allowance)",
+            best.clearance_m * 1e3,
+            margin_m * 1e3
+        )
     };
     Err(WholeArmError::Scene {
         key,
@@ -256,14 +261,14 @@ pub(super) fn first_joint_passage(
     let names = problem.chain().joint_names();
     Err(WholeArmError::Impossible {
         reason: format!(
-            "`{j1}` must turn from {a:.3} rad at the start to {b:.3} rad at the goal (every IK solution with arm.tool_rpy; its range is one interval, so every path passes every value between), and at `{j1}` = {at:.3} rad the {link} (which only `{j1}` moves, whatever the other joints do) is {clear:.2} mm from obstacles[{k}], within the margin {m:.2} mm (`arm.min_clearance_m` plus the tracking allowance): no path can pass it; move obstacles[{k}] away from the base, or the start or the goal to the same side of it",
+            "`{j1}` must turn from {a:.3} rad at the start to {b:.3} rad at the goal (every IK solution with arm.tool_rpy; its range is one interval, so every path passes every value between), and at `{j1}` = {at:.3} rad the {link} (which only `{j1}` moves, whatever the other joints do) is {clear:.2} mm from {k}, within the margin {m:.2} mm (`arm.min_clearance_m` plus the tracking allowance): no path can pass it; move {k} away from the base, or the start or the goal to the same side of it",
             j1 = names[0],
             a = qs[0],
             b = qg[0],
             at = c.q_rad[0],
             link = if c.link == 0 { "base column" } else { LINK_NAMES[c.link] },
             clear = c.clearance_m * 1e3,
-            k = c.obstacle,
+            k = c.obstacle_name(),
             m = c.margin_m * 1e3,
         ),
     })

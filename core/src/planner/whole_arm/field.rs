@@ -103,8 +103,8 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
 
 /// The field's joint torque at `q` (tool point at `p`, `d_goal` from the goal) and the arm's
 /// smallest clearance above the margin: eq. (3) on the tool point through the tool's linear
-/// Jacobian, eq. (8) on every capsule's point nearest to every sphere through its Jacobian
-/// (left out under goal capture).
+/// Jacobian, eq. (8) on every capsule's point nearest to every sphere and shape through its
+/// Jacobian, pushing along the shape's distance gradient (left out under goal capture).
 fn joint_torque(
     problem: &Problem,
     q: &JointVector,
@@ -136,6 +136,16 @@ fn joint_torque(
                 continue;
             }
             let force = modified_repulsion(d.max(1e-9), &(offset / dist), m.k_rep, m.d0);
+            tau += model.capsule_point_torque(&state, link, t, &force);
+        }
+        for shape in &scene.shapes {
+            let (t, clearance, away) = shape.nearest_on_capsule(&a, &b, *radius);
+            let d = clearance - margin;
+            d_min = d_min.min(d);
+            if capture || d > REPULSION_RANGE_D0 * m.d0 || away == Vector3::zeros() {
+                continue;
+            }
+            let force = modified_repulsion(d.max(1e-9), &away, m.k_rep, m.d0);
             tau += model.capsule_point_torque(&state, link, t, &force);
         }
     }
