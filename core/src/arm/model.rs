@@ -331,7 +331,7 @@ fn nearest(
         }
     }
     for (j, shape) in shapes.iter().enumerate() {
-        if shape.bound_clearance(a, b, r) >= *lowest {
+        if (link == 0 && shape.under_base) || shape.bound_clearance(a, b, r) >= *lowest {
             continue;
         }
         let d = shape.capsule_clearance(a, b, r);

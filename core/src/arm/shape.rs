@@ -163,6 +163,9 @@ impl fmt::Display for ShapeName {
 pub struct Obstacle {
     pub shape: Shape,
     pub id: ShapeId,
+    /// The arm's base stands on this shape (a table plane under the base): the base column,
+    /// fixed on it, is not checked against it; every moving link is.
+    pub under_base: bool,
     /// Radius (m) of a sphere about [`Obstacle::bound_center_m`] enclosing the shape (+∞ for a plane).
     bound_radius_m: f64,
 }
@@ -177,7 +180,13 @@ impl Obstacle {
             Shape::Cylinder(c) => c.radius_m.hypot(c.half_length_m),
             Shape::Plane(_) => f64::INFINITY,
         };
-        Obstacle { shape, id, bound_radius_m }
+        Obstacle { shape, id, under_base: false, bound_radius_m }
+    }
+
+    /// The same obstacle with the base standing on it ([`Obstacle::under_base`]).
+    pub fn under_base(mut self) -> Obstacle {
+        self.under_base = true;
+        self
     }
 
     pub fn kind(&self) -> ShapeKind {

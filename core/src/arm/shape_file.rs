@@ -12,7 +12,8 @@
 //!
 //! `rpy` (rad, fixed-axis roll, pitch, yaw; default [0, 0, 0]) turns the box's axes and the
 //! cylinder's axis (its local z). A plane's solid side is opposite its normal (a table with the
-//! normal up: everything below `height` is solid). Every error names the file, the entry
+//! normal up: everything below `height` is solid); `under_base: true` marks the plane the arm's
+//! base stands on (the base column, fixed on it, is not checked against it; every moving link is). Every error names the file, the entry
 //! (`shapes[i]`) and the field, and the entry's kind and id: a size that is not > 0, a zero
 //! normal, a field missing or not of the kind, an id used twice.
 
@@ -37,6 +38,7 @@ pub(super) struct RawShape {
     point: Option<[f64; 3]>,
     height: Option<f64>,
     normal: Option<[f64; 3]>,
+    under_base: Option<bool>,
 }
 
 /// The fields each kind takes.
@@ -45,14 +47,14 @@ fn fields_of(kind: &str) -> Option<&'static [&'static str]> {
         "sphere" => &["center", "radius"],
         "box" => &["center", "rpy", "half_extents"],
         "cylinder" => &["center", "rpy", "radius", "half_length"],
-        "plane" => &["point", "height", "normal"],
+        "plane" => &["point", "height", "normal", "under_base"],
         _ => return None,
     })
 }
 
 impl RawShape {
     /// The fields given, by name.
-    fn given(&self) -> [(&'static str, bool); 8] {
+    fn given(&self) -> [(&'static str, bool); 9] {
         [
             ("center", self.center.is_some()),
             ("rpy", self.rpy.is_some()),
@@ -62,6 +64,7 @@ impl RawShape {
             ("point", self.point.is_some()),
             ("height", self.height.is_some()),
             ("normal", self.normal.is_some()),
+            ("under_base", self.under_base.is_some()),
         ]
     }
 }
@@ -124,7 +127,8 @@ impl Checker<'_> {
             }),
             _ => Shape::Plane(self.plane(i, r)?),
         };
-        Ok(Obstacle::new(shape, id))
+        let o = Obstacle::new(shape, id);
+        Ok(if r.under_base == Some(true) { o.under_base() } else { o })
     }
 
     /// A size: > 0 and within the workspace.
