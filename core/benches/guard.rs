@@ -6,7 +6,8 @@
 //! (clear), the same step towards a live sphere 8 mm ahead of the tool (slowed: the scale is
 //! searched), a long step that sweeps through a small live sphere between two clear ends
 //! (halted by the certification), the clear step with 64 live spheres (the live set's cap)
-//! around the arm, and the whole-path check of 101 IK samples of the straight tool line
+//! around the arm, the same with 64 fixed shapes of mixed kinds (a table plane, boxes,
+//! cylinders, spheres; goal p99 < 25 µs), and the whole-path check of 101 IK samples of the straight tool line
 //! start -> goal (it runs into obstacles[0]: the check stops there) and of that line lifted
 //! until it is certified.
 //!
@@ -27,13 +28,14 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use motomini_dik::arm::scene::Scene;
+use motomini_dik::arm::shape::{Cuboid, Cylinder, Obstacle, Plane, Shape, ShapeId};
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{
     Guard, GuardConfig, LiveSet, LiveSphere, MarkerInput, DEFAULT_MAX_LIVE_SPHERES as MAX_LIVE_SPHERES, MARKER_ADD,
     MARKER_CUBE, MARKER_SPHERE,
 };
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;
@@ -105,6 +107,25 @@ fn main() {
         .collect();
     many.set_live(live(&ring)).unwrap();
     cases.push(("clear step, paper scene + 64 live spheres", many, q_next));
+    // 64 fixed shapes of mixed kinds: the table under the base, then boxes, cylinders and
+    // spheres on the same ring.
+    let mut shapes = vec![Obstacle::new(
+        Shape::Plane(Plane { point_m: Vector3::new(0.0, 0.0, -0.16), normal: Vector3::z() }),
+        ShapeId::new("table").unwrap(),
+    )
+    .under_base()];
+    for (i, s) in ring.iter().enumerate().skip(1) {
+        let rotation = Rotation3::from_euler_angles(0.3 * i as f64, 0.2, 0.1 * i as f64);
+        let center_m = s.center_m;
+        let shape = match i % 3 {
+            0 => Shape::Box(Cuboid { center_m, rotation, half_extents_m: Vector3::new(0.02, 0.03, 0.025) }),
+            1 => Shape::Cylinder(Cylinder { center_m, rotation, radius_m: 0.02, half_length_m: 0.03 }),
+            _ => Shape::Sphere(*s),
+        };
+        shapes.push(Obstacle::new(shape, ShapeId::new(&format!("s{i}")).unwrap()));
+    }
+    let mixed = base.clone().with_shapes(shapes);
+    cases.push(("clear step, paper scene + 64 shapes (table, boxes, cylinders, spheres)", mixed, q_next));
 
     println!("\n### Whole-arm guard: one check on the paper scene (margin {} mm, slow below {} mm), {batches} batches of {per_batch}\n", base.config().margin_m * 1e3, base.config().slow_distance_m * 1e3);
     println!("| case | verdict | clearance at q_prev (mm) | scale | check CPU median (µs) | p99 of batch means (µs) |");
