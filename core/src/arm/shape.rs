@@ -260,6 +260,7 @@ impl Obstacle {
     /// shape's distance grows fastest at that point (away from the shape; zero where undefined).
     /// For a planner's repulsion.
     pub fn nearest_on_capsule(&self, a: &Vector3<f64>, b: &Vector3<f64>, r_capsule_m: f64) -> (f64, f64, Vector3<f64>) {
+        let mut clearance = None;
         let t = match &self.shape {
             Shape::Sphere(s) => {
                 let ab = b - a;
@@ -277,7 +278,11 @@ impl Obstacle {
                     0.0
                 }
             }
-            _ => segment_minimum(a, b, |x| self.signed_distance(x)).0,
+            _ => {
+                let (t, lower) = segment_minimum(a, b, |x| self.signed_distance(x));
+                clearance = Some(lower - r_capsule_m);
+                t
+            }
         };
         let x = a + t * (b - a);
         const H: f64 = 1e-7;
@@ -288,7 +293,7 @@ impl Obstacle {
         });
         let n = g.norm();
         let direction = if n > 0.0 { g / n } else { Vector3::zeros() };
-        (t, self.capsule_clearance(a, b, r_capsule_m), direction)
+        (t, clearance.unwrap_or_else(|| self.capsule_clearance(a, b, r_capsule_m)), direction)
     }
 }
 
