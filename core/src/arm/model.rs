@@ -334,7 +334,7 @@ fn nearest(
         if (link == 0 && shape.under_base) || shape.bound_clearance(a, b, r) >= *lowest {
             continue;
         }
-        let d = shape.capsule_clearance(a, b, r);
+        let d = shape.capsule_clearance_below(a, b, r, *lowest);
         if d < *lowest {
             *lowest = d;
         }

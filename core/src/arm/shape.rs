@@ -239,18 +239,28 @@ impl Obstacle {
     /// [`SEGMENT_TOLERANCE_M`] below it for a box or a cylinder; negative inside.
     #[inline]
     pub fn capsule_clearance(&self, a: &Vector3<f64>, b: &Vector3<f64>, r_capsule_m: f64) -> f64 {
+        self.capsule_clearance_below(a, b, r_capsule_m, f64::INFINITY)
+    }
+
+    /// [`Obstacle::capsule_clearance`] where it is below `above_m` (m); where it is not, any
+    /// lower bound of it that is at least `above_m` (the search stops as soon as the bracket's
+    /// bound shows the minimum cannot be below: a shape that is not a capsule's nearest costs
+    /// a few steps).
+    #[inline]
+    pub fn capsule_clearance_below(&self, a: &Vector3<f64>, b: &Vector3<f64>, r_capsule_m: f64, above_m: f64) -> f64 {
+        let stop = above_m + r_capsule_m;
         match &self.shape {
             Shape::Sphere(s) => segment_clearance(a, b, s, r_capsule_m),
             Shape::Plane(p) => p.normal.dot(&(a - p.point_m)).min(p.normal.dot(&(b - p.point_m))) - r_capsule_m,
             Shape::Box(c) => {
                 let (la, lb) = local(&c.rotation, &c.center_m, a, b);
                 let h = c.half_extents_m;
-                segment_minimum(&la, &lb, |p| box_distance(p, &h)).1 - r_capsule_m
+                segment_minimum(&la, &lb, |p| box_distance(p, &h), stop).1 - r_capsule_m
             }
             Shape::Cylinder(c) => {
                 let (la, lb) = local(&c.rotation, &c.center_m, a, b);
                 let (r, h) = (c.radius_m, c.half_length_m);
-                segment_minimum(&la, &lb, |p| cylinder_distance(p, r, h)).1 - r_capsule_m
+                segment_minimum(&la, &lb, |p| cylinder_distance(p, r, h), stop).1 - r_capsule_m
             }
         }
     }
@@ -279,7 +289,7 @@ impl Obstacle {
                 }
             }
             _ => {
-                let (t, lower) = segment_minimum(a, b, |x| self.signed_distance(x));
+                let (t, lower) = segment_minimum(a, b, |x| self.signed_distance(x), f64::INFINITY);
                 clearance = Some(lower - r_capsule_m);
                 t
             }
@@ -329,9 +339,11 @@ fn cylinder_distance(p: &Vector3<f64>, r: f64, h: f64) -> f64 {
 
 /// A certified lower bound of min over t in [0, 1] of `phi(a + t (b - a))` for a convex,
 /// 1-Lipschitz `phi` (module doc): golden section, then the midpoint's value less the
-/// Lipschitz constant times the half bracket. Returns the midpoint t and the bound.
+/// Lipschitz constant times the half bracket. Returns the midpoint t and the bound. Stops early
+/// with a bound >= `stop` once the bracket shows the minimum is not below `stop` (a minimiser
+/// lies in the bracket, where f >= f(c) - L (hi - lo)).
 #[inline]
-fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64>) -> f64) -> (f64, f64) {
+fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64>) -> f64, stop: f64) -> (f64, f64) {
     const INV_PHI: f64 = 0.618_033_988_749_894_9;
     let d = b - a;
     let length = d.norm();
@@ -344,6 +356,10 @@ fn segment_minimum(a: &Vector3<f64>, b: &Vector3<f64>, phi: impl Fn(&Vector3<f64
     let mut e = lo + INV_PHI * (hi - lo);
     let (mut fc, mut fe) = (f(c), f(e));
     for _ in 0..GOLDEN_ITERATIONS {
+        let floor = fc.min(fe) - length * (hi - lo);
+        if floor >= stop {
+            return (0.5 * (lo + hi), floor);
+        }
         if fc <= fe {
             hi = e;
             e = c;

@@ -208,3 +208,19 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_shape_farther_than_the_floor_stops_early_with_a_bound_not_below_it() {
+    let b = cuboid([0.0; 3], [0.3, 0.2, 0.1], [0.05, 0.05, 0.05]);
+    let (p, q) = (v([0.4, -0.3, 0.2]), v([0.4, 0.3, 0.25]));
+    let exact = b.capsule_clearance(&p, &q, 0.01);
+    for floor in [exact - 0.1, exact - 1e-6, exact + 1e-6, exact + 0.1, 0.0] {
+        let got = b.capsule_clearance_below(&p, &q, 0.01, floor);
+        assert!(got <= exact + 1e-15, "floor {floor}: {got} above {exact}");
+        if exact < floor {
+            assert!((got - exact).abs() < 1e-9, "below the floor the clearance itself: {got} {exact}");
+        } else {
+            assert!(got >= floor - 1e-12 || (got - exact).abs() < 1e-9, "floor {floor}: {got}");
+        }
+    }
+}
