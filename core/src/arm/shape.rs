@@ -288,8 +288,17 @@ impl Obstacle {
                     0.0
                 }
             }
-            _ => {
-                let (t, lower) = segment_minimum(a, b, |x| self.signed_distance(x), f64::INFINITY);
+            Shape::Box(c) => {
+                let (la, lb) = local(&c.rotation, &c.center_m, a, b);
+                let h = c.half_extents_m;
+                let (t, lower) = segment_minimum(&la, &lb, |p| box_distance(p, &h), f64::INFINITY);
+                clearance = Some(lower - r_capsule_m);
+                t
+            }
+            Shape::Cylinder(c) => {
+                let (la, lb) = local(&c.rotation, &c.center_m, a, b);
+                let (r, h) = (c.radius_m, c.half_length_m);
+                let (t, lower) = segment_minimum(&la, &lb, |p| cylinder_distance(p, r, h), f64::INFINITY);
                 clearance = Some(lower - r_capsule_m);
                 t
             }

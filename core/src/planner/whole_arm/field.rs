@@ -139,10 +139,19 @@ fn joint_torque(
             tau += model.capsule_point_torque(&state, link, t, &force);
         }
         for shape in &scene.shapes {
-            let (t, clearance, away) = shape.nearest_on_capsule(&a, &b, *radius);
-            let d = clearance - margin;
+            // Exact only where it lowers d_min or repels: a shape beyond both costs a few steps.
+            let range = REPULSION_RANGE_D0 * m.d0;
+            let above = d_min.max(range) + margin;
+            let d = shape.capsule_clearance_below(&a, &b, *radius, above) - margin;
+            if d + margin >= above {
+                continue;
+            }
             d_min = d_min.min(d);
-            if capture || d > REPULSION_RANGE_D0 * m.d0 || away == Vector3::zeros() {
+            if capture || d > range {
+                continue;
+            }
+            let (t, _, away) = shape.nearest_on_capsule(&a, &b, *radius);
+            if away == Vector3::zeros() {
                 continue;
             }
             let force = modified_repulsion(d.max(1e-9), &away, m.k_rep, m.d0);
