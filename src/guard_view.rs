@@ -130,6 +130,8 @@ fn obstacle_sphere<'a>(p: &'a Picture<'_>, id: &ObstacleId) -> Option<&'a Sphere
     match id {
         ObstacleId::Scene(i) => p.scene.get(*i),
         ObstacleId::Live { ns, id } => p.live.spheres.iter().find(|l| l.ns == *ns && l.id == *id).map(|l| &l.sphere),
+        // The scene's boxes, cylinders and planes are not drawn (yet): their halts are named in text.
+        ObstacleId::Shape(_) => None,
     }
 }
 
@@ -252,6 +254,7 @@ mod tests {
             link,
             link_name,
             obstacle: 0,
+            shape: None,
             clearance_m: 0.004,
             margin_m: 0.005,
             unresolved: false,
@@ -260,7 +263,7 @@ mod tests {
             q_cmd: JointVector::zeros(),
             scale: 0.0,
             clearance_m: 0.0052,
-            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0, link_name },
+            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0, link_name, shape: None },
             obstacle: Some(obstacle.clone()),
             clearance_prev_m: 0.0052,
             certified_m: 0.0052,

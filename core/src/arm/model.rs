@@ -35,6 +35,7 @@ pub use super::link_name::LinkName;
 use super::link_volumes::{bundled_description, ArmModelError, RobotDescription};
 use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
+use super::shape::{Obstacle, ShapeName};
 use super::sphere::{segment_clearance, Sphere};
 use crate::kinematics::{Chain, JointVector, DOF};
 
@@ -128,16 +129,27 @@ impl ArmState {
 pub struct Clearance {
     /// Smallest capsule-surface to sphere-surface distance (m); +∞ without spheres, < 0 inside.
     pub clearance_m: f64,
-    /// Its capsule (index into the model's capsules) and sphere.
+    /// Its capsule (index into the model's capsules) and obstacle: an index of the spheres, then
+    /// of the shapes after them (`spheres.len() + k` is shape k).
     pub link: usize,
     pub obstacle: usize,
     /// The capsule's link name (a URDF link, or a [`SKELETON_NAMES`] name).
     pub link_name: LinkName,
+    /// The shape's kind and id when the obstacle is one of the shapes (None: a sphere).
+    pub shape: Option<ShapeName>,
 }
 
 impl Clearance {
-    fn none() -> Clearance {
-        Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, link_name: LinkName::empty() }
+    /// Nothing near: +∞.
+    pub const NONE: Clearance =
+        Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, link_name: LinkName::empty(), shape: None };
+
+    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a shape.
+    pub fn obstacle_name(&self) -> String {
+        match self.shape {
+            Some(name) => name.to_string(),
+            None => format!("obstacles[{}]", self.obstacle),
+        }
     }
 }
 
@@ -306,21 +318,18 @@ impl ArmModel {
         tau
     }
 
-    /// Per-capsule smallest clearance to the spheres and the overall smallest.
-    pub(super) fn clearances(&self, state: &ArmState, spheres: &[Sphere]) -> ([f64; MAX_CAPSULES], Clearance) {
+    /// Per-capsule smallest clearance to the spheres and the shapes, and the overall smallest.
+    pub(super) fn clearances(
+        &self,
+        state: &ArmState,
+        spheres: &[Sphere],
+        shapes: &[Obstacle],
+    ) -> ([f64; MAX_CAPSULES], Clearance) {
         let mut per = [f64::INFINITY; MAX_CAPSULES];
-        let mut worst = Clearance::none();
+        let mut worst = Clearance::NONE;
         for (k, c) in per.iter_mut().enumerate().take(self.count) {
             let (a, b) = state.capsule(k);
-            for (j, sphere) in spheres.iter().enumerate() {
-                let d = segment_clearance(&a, &b, sphere, self.radii_m[k]);
-                if d < *c {
-                    *c = d;
-                }
-                if d < worst.clearance_m {
-                    worst = Clearance { clearance_m: d, link: k, obstacle: j, link_name: self.capsules[k].link };
-                }
-            }
+            nearest(&a, &b, self.radii_m[k], self.link_of(k), spheres, shapes, c, &mut worst);
         }
         (per, worst)
     }
@@ -353,28 +362,89 @@ impl ArmModel {
     /// The capsules only joint 1 moves (both ends in the planning frame or joint 1's frame):
     /// their clearance is a function of joint 1 alone ([`first_joint_clearance`]).
     pub fn first_joint_links(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.count).filter(|&k| self.capsules[k].a.frame <= 1 && self.capsules[k].b.frame <= 1)
+        (0..self.count).filter(|&k| self.on_base(k))
+    }
+
+    /// Whether only joint 1 moves capsule `k` (both ends fixed in the planning frame or in
+    /// joint 1's): it stands on the base.
+    fn on_base(&self, k: usize) -> bool {
+        self.capsules[k].a.frame <= 1 && self.capsules[k].b.frame <= 1
+    }
+
+    /// Capsule `k` as [`nearest`] judges it.
+    fn link_of(&self, k: usize) -> CapsuleOf {
+        CapsuleOf { index: k, name: self.capsules[k].link, on_base: self.on_base(k) }
     }
 }
 
 /// Smallest clearance (m) of the capsules only joint 1 moves ([`ArmModel::first_joint_links`]:
-/// on the MotoMINI the base column and the shoulder) to every sphere with joint 1 at `q1_rad`
-/// (the other joints do not move them). No heap allocation.
-pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere]) -> Clearance {
+/// on the MotoMINI the base column and the shoulder) to every sphere and shape with joint 1 at
+/// `q1_rad` (the other joints do not move them). No heap allocation.
+pub fn first_joint_clearance(model: &ArmModel, q1_rad: f64, spheres: &[Sphere], shapes: &[Obstacle]) -> Clearance {
     let mut q = JointVector::zeros();
     q[0] = q1_rad;
     let state = model.state(&q);
-    let mut worst = Clearance::none();
+    let mut worst = Clearance::NONE;
     for k in model.first_joint_links() {
         let (a, b) = state.capsule(k);
-        for (j, sphere) in spheres.iter().enumerate() {
-            let d = segment_clearance(&a, &b, sphere, model.radii_m[k]);
-            if d < worst.clearance_m {
-                worst = Clearance { clearance_m: d, link: k, obstacle: j, link_name: model.capsules[k].link };
-            }
-        }
+        let mut lowest = f64::INFINITY;
+        nearest(&a, &b, model.radii_m[k], model.link_of(k), spheres, shapes, &mut lowest, &mut worst);
     }
     worst
+}
+
+/// Which capsule [`nearest`] judges: its index, link name, and whether only joint 1 moves it
+/// ([`ArmModel::first_joint_links`]: it stands on the base, so a plane under the base is not
+/// checked against it).
+#[derive(Clone, Copy)]
+struct CapsuleOf {
+    index: usize,
+    name: LinkName,
+    on_base: bool,
+}
+
+/// The capsule `link` (axis a -> b, radius r) against every sphere and shape: lowers `lowest`
+/// (the capsule's smallest clearance so far) and `worst` (the arm's). A shape whose bounding
+/// sphere is no nearer than `lowest` is skipped ([`Obstacle::bound_clearance`]). No heap allocation.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn nearest(
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    r: f64,
+    link: CapsuleOf,
+    spheres: &[Sphere],
+    shapes: &[Obstacle],
+    lowest: &mut f64,
+    worst: &mut Clearance,
+) {
+    for (j, sphere) in spheres.iter().enumerate() {
+        let d = segment_clearance(a, b, sphere, r);
+        if d < *lowest {
+            *lowest = d;
+        }
+        if d < worst.clearance_m {
+            *worst = Clearance { clearance_m: d, link: link.index, obstacle: j, link_name: link.name, shape: None };
+        }
+    }
+    for (j, shape) in shapes.iter().enumerate() {
+        if (link.on_base && shape.under_base) || shape.bound_clearance(a, b, r) >= *lowest {
+            continue;
+        }
+        let d = shape.capsule_clearance_below(a, b, r, *lowest);
+        if d < *lowest {
+            *lowest = d;
+        }
+        if d < worst.clearance_m {
+            *worst = Clearance {
+                clearance_m: d,
+                link: link.index,
+                obstacle: spheres.len() + j,
+                link_name: link.name,
+                shape: Some(shape.name()),
+            };
+        }
+    }
 }
 
 /// Largest distance (m) of a [`ArmModel::first_joint_links`] capsule's end from joint 1's axis:
@@ -395,7 +465,13 @@ pub fn first_joint_radius_m(model: &ArmModel) -> f64 {
 /// Smallest clearance (m) of every capsule, the base column included, to every sphere at
 /// configuration `q_rad`: the per-point check of an online guard.
 pub fn configuration_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &[Sphere]) -> Clearance {
-    model.clearances(&model.state(q_rad), spheres).1
+    model.clearances(&model.state(q_rad), spheres, &[]).1
+}
+
+/// [`configuration_clearance`] against the spheres and the shapes (indices of the shapes after
+/// the spheres'). No heap allocation.
+pub fn obstacle_clearance(model: &ArmModel, q_rad: &JointVector, spheres: &[Sphere], shapes: &[Obstacle]) -> Clearance {
+    model.clearances(&model.state(q_rad), spheres, shapes).1
 }
 
 #[cfg(test)]
@@ -431,7 +507,7 @@ mod tests {
         let limits = m.chain().limits().clone();
         for _ in 0..50 {
             let q = JointVector::from_fn(|i, _| rng.gen_range(limits[i].lower_rad..limits[i].upper_rad));
-            let c = first_joint_clearance(&m, q[0], &spheres);
+            let c = first_joint_clearance(&m, q[0], &spheres, &[]);
             let state = m.state(&q);
             let direct = m
                 .first_joint_links()

@@ -5,6 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::arm::model::Clearance;
+use crate::arm::shape::ShapeName;
 use crate::arm::swept::Collision;
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::JointVector;
@@ -16,6 +17,8 @@ pub enum ObstacleId {
     Scene(usize),
     /// A live sphere, by its marker's key.
     Live { ns: Arc<str>, id: i32 },
+    /// One of the scene's `shapes`, by its kind and id.
+    Shape(ShapeName),
 }
 
 impl fmt::Display for ObstacleId {
@@ -23,11 +26,15 @@ impl fmt::Display for ObstacleId {
         match self {
             ObstacleId::Scene(i) => write!(f, "obstacles[{i}]"),
             ObstacleId::Live { ns, id } => write!(f, "live sphere (ns \"{ns}\", id {id})"),
+            ObstacleId::Shape(name) => write!(f, "{name}"),
         }
     }
 }
 
 /// What the guard did this cycle.
+// A verdict is made every cycle: the collision (link and shape names held inline) stays in
+// place rather than boxed, which would allocate on every halted cycle.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum GuardAction {
     /// The step is sent whole.
@@ -41,6 +48,8 @@ pub enum GuardAction {
 }
 
 /// Why the guard holds `q_prev`.
+// Not boxed, as [`GuardAction`].
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum HaltReason {
     /// The (possibly scaled) step is not certified at the margin (or, inside it, at the start's

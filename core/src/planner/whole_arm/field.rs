@@ -103,8 +103,8 @@ pub(crate) fn descend(problem: &Problem, q_start: &JointVector, path: &mut Vec<J
 
 /// The field's joint torque at `q` (tool point at `p`, `d_goal` from the goal) and the arm's
 /// smallest clearance above the margin: eq. (3) on the tool point through the tool's linear
-/// Jacobian, eq. (8) on every capsule's point nearest to every sphere through its Jacobian
-/// (left out under goal capture).
+/// Jacobian, eq. (8) on every capsule's point nearest to every sphere and shape through its
+/// Jacobian, pushing along the shape's distance gradient (left out under goal capture).
 fn joint_torque(
     problem: &Problem,
     q: &JointVector,
@@ -136,6 +136,25 @@ fn joint_torque(
                 continue;
             }
             let force = modified_repulsion(d.max(1e-9), &(offset / dist), m.k_rep, m.d0);
+            tau += model.capsule_point_torque(&state, link, t, &force);
+        }
+        for shape in &scene.shapes {
+            // Exact only where it lowers d_min or repels: a shape beyond both costs a few steps.
+            let range = REPULSION_RANGE_D0 * m.d0;
+            let above = d_min.max(range) + margin;
+            let d = shape.capsule_clearance_below(&a, &b, *radius, above) - margin;
+            if d + margin >= above {
+                continue;
+            }
+            d_min = d_min.min(d);
+            if capture || d > range {
+                continue;
+            }
+            let (t, _, away) = shape.nearest_on_capsule(&a, &b, *radius);
+            if away == Vector3::zeros() {
+                continue;
+            }
+            let force = modified_repulsion(d.max(1e-9), &away, m.k_rep, m.d0);
             tau += model.capsule_point_torque(&state, link, t, &force);
         }
     }
