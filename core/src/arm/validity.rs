@@ -207,6 +207,11 @@ impl Validity {
         &mut self.spheres
     }
 
+    /// The shapes, for a caller that keeps its own part of them (the guard's live shapes).
+    pub fn shapes_mut(&mut self) -> &mut Vec<Obstacle> {
+        &mut self.shapes
+    }
+
     /// The arm's smallest clearance at `q` against every sphere (rule 3 of the module doc
     /// measured: link, sphere, m; +∞ without spheres). No heap allocation.
     #[inline]

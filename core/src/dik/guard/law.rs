@@ -3,11 +3,11 @@
 use std::sync::Arc;
 
 use super::config::{GuardConfig, GuardError};
-use super::live::{coordinate_problem, within_limit, LiveSetError, LiveSphere, LiveUpdate};
+use super::live::{coordinate_problem, within_limit, LiveSetError, LiveShape, LiveSphere, LiveUpdate};
 use super::verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
 use crate::arm::model::{ArmModel, Clearance};
 use crate::arm::scene::Scene;
-use crate::arm::shape::Obstacle;
+use crate::arm::shape::{Obstacle, Shape};
 use crate::arm::sphere::{Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
 use crate::arm::swept::Collision;
 use crate::arm::validity::Validity;
@@ -30,12 +30,15 @@ const SCALE_BISECTIONS: usize = 12;
 /// the rules.
 #[derive(Clone, Debug)]
 pub struct Guard {
-    /// The test, its spheres the scene's, then the live ones; its margin `config.margin_m`.
+    /// The test, its spheres the scene's, then the live ones, its shapes likewise; its margin
+    /// `config.margin_m`.
     validity: Validity,
     frame: String,
     config: GuardConfig,
     scene_count: usize,
+    scene_shape_count: usize,
     live: Vec<LiveSphere>,
+    live_shapes: Vec<LiveShape>,
     /// Why the `obstacles` input holds the arm ([`LiveUpdate::hold`]); None: usable.
     hold: Option<Arc<str>>,
 }
@@ -61,7 +64,9 @@ impl Guard {
             frame: frame.to_string(),
             config,
             scene_count: scene_spheres.len(),
+            scene_shape_count: 0,
             live: Vec::new(),
+            live_shapes: Vec::new(),
             hold: None,
         })
     }
@@ -72,8 +77,11 @@ impl Guard {
         Guard::new(model, &scene.frame, &scene.obstacles, config).map(|g| g.with_shapes(scene.shapes.clone()))
     }
 
-    /// The same guard with the fixed shapes `shapes` (checked by the scene parser) besides its spheres.
+    /// The same guard with the fixed shapes `shapes` (checked by the scene parser) besides its
+    /// spheres (its live shapes dropped).
     pub fn with_shapes(mut self, shapes: Vec<Obstacle>) -> Guard {
+        self.scene_shape_count = shapes.len();
+        self.live_shapes.clear();
         self.validity = self.validity.with_shapes(shapes);
         self
     }
@@ -121,11 +129,29 @@ impl Guard {
         &self.live
     }
 
-    /// Which obstacle index `i` of [`Guard::spheres`] (then of the shapes after them) is.
+    /// The scene's shapes (boxes, cylinders, planes; [`Guard::with_shapes`]).
+    pub fn scene_shapes(&self) -> &[Obstacle] {
+        &self.validity.shapes()[..self.scene_shape_count]
+    }
+
+    /// The live boxes and cylinders (after the scene's shapes in the obstacle indices).
+    pub fn live_shapes(&self) -> &[LiveShape] {
+        &self.live_shapes
+    }
+
+    /// Which obstacle index `i` of [`Guard::spheres`] (then of the shapes after them: the
+    /// scene's, then the live ones) is.
     pub fn obstacle_id(&self, i: usize) -> ObstacleId {
         let spheres = self.validity.spheres().len();
         if i >= spheres {
-            ObstacleId::Shape(self.validity.shapes()[i - spheres].name())
+            let k = i - spheres;
+            match k.checked_sub(self.scene_shape_count) {
+                None => ObstacleId::Shape(self.validity.shapes()[k].name()),
+                Some(j) => {
+                    let l = &self.live_shapes[j];
+                    ObstacleId::LiveShape { kind: l.obstacle.kind(), ns: Arc::clone(&l.ns), id: l.id }
+                }
+            }
         } else if i < self.scene_count {
             ObstacleId::Scene(i)
         } else {
@@ -134,19 +160,35 @@ impl Guard {
         }
     }
 
-    /// Replaces the live set wholesale; an invalid sphere (named in the error) or more than
-    /// [`GuardConfig::max_live_spheres`] leave it unchanged.
+    /// Replaces the live set wholesale with the spheres `live` (no live shapes); see
+    /// [`Guard::set_live_obstacles`].
     pub fn set_live(&mut self, live: Vec<LiveSphere>) -> Result<(), LiveSetError> {
-        within_limit(live.len(), self.config.max_live_spheres)?;
+        self.set_live_obstacles(live, Vec::new())
+    }
+
+    /// Replaces the live set wholesale: spheres `live` and boxes and cylinders `shapes`; an
+    /// invalid one (named in the error) or more than [`GuardConfig::max_live_spheres`]
+    /// together leave it unchanged. Allocates only when the set grows past what it held.
+    pub fn set_live_obstacles(&mut self, live: Vec<LiveSphere>, shapes: Vec<LiveShape>) -> Result<(), LiveSetError> {
+        within_limit(live.len(), shapes.len(), self.config.max_live_spheres)?;
         for (index, l) in live.iter().enumerate() {
             if let Err((field, problem)) = check_sphere(&l.sphere) {
                 return Err(LiveSetError::Sphere { index, ns: l.ns.to_string(), id: l.id, field, problem });
             }
         }
+        for (index, l) in shapes.iter().enumerate() {
+            if let Err((field, problem)) = check_live_shape(&l.obstacle) {
+                return Err(LiveSetError::Shape { index, ns: l.ns.to_string(), id: l.id, field, problem });
+            }
+        }
         let spheres = self.validity.spheres_mut();
         spheres.truncate(self.scene_count);
         spheres.extend(live.iter().map(|l| l.sphere));
+        let all_shapes = self.validity.shapes_mut();
+        all_shapes.truncate(self.scene_shape_count);
+        all_shapes.extend(shapes.iter().map(|l| l.obstacle));
         self.live = live;
+        self.live_shapes = shapes;
         Ok(())
     }
 
@@ -158,7 +200,7 @@ impl Guard {
             self.hold = Some(why);
             return Ok(());
         }
-        match self.set_live(update.spheres) {
+        match self.set_live_obstacles(update.spheres, update.shapes) {
             Ok(()) => {
                 self.hold = None;
                 Ok(())
@@ -178,7 +220,9 @@ impl Guard {
     /// Empties the live set (and lifts a hold).
     pub fn clear_live(&mut self) {
         self.validity.spheres_mut().truncate(self.scene_count);
+        self.validity.shapes_mut().truncate(self.scene_shape_count);
         self.live.clear();
+        self.live_shapes.clear();
         self.hold = None;
     }
 
@@ -425,6 +469,31 @@ fn check_sphere(s: &Sphere) -> Result<(), (&'static str, String)> {
     })
 }
 
+/// A live box or cylinder that can be checked, or the field and the problem.
+fn check_live_shape(o: &Obstacle) -> Result<(), (&'static str, String)> {
+    const AXES: [&str; 3] = ["center_m.x", "center_m.y", "center_m.z"];
+    let (center, sizes): (_, [(&'static str, f64); 3]) = match &o.shape {
+        Shape::Sphere(s) => return check_sphere(s),
+        Shape::Box(b) => (
+            b.center_m,
+            [("half_extents_m.x", b.half_extents_m.x), ("half_extents_m.y", b.half_extents_m.y), ("half_extents_m.z", b.half_extents_m.z)],
+        ),
+        Shape::Cylinder(c) => (c.center_m, [("radius_m", c.radius_m), ("half_length_m", c.half_length_m), ("radius_m", c.radius_m)]),
+        Shape::Plane(_) => return Err(("shape", "is a plane: live obstacles are spheres, boxes and cylinders".to_string())),
+    };
+    for (k, axis) in AXES.iter().enumerate() {
+        if let Err(unfit) = crate::arm::sphere::check_coordinate(center[k]) {
+            return Err((axis, coordinate_problem(center[k], unfit)));
+        }
+    }
+    for (field, v) in sizes {
+        if !(v > 0.0 && v <= MAX_COORDINATE_M) {
+            return Err((field, format!("is {v} m: must be in (0, {MAX_COORDINATE_M}] m")));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::test_markers::{add, set_of};
@@ -477,8 +546,49 @@ mod tests {
         // A set the guard cannot take (over its own limit) holds too.
         let small = GuardConfig { max_live_spheres: 1, ..GuardConfig::default() };
         g = Guard::new(g.model().clone(), "base", &[], small).unwrap();
-        let two = LiveUpdate { spheres: [set.spheres(), set.spheres()].concat(), hold: None };
+        let two = LiveUpdate { spheres: [set.spheres(), set.spheres()].concat(), shapes: vec![], hold: None };
         assert_eq!(g.apply_update(two).unwrap_err(), LiveSetError::TooMany { count: 2, limit: 1 });
         assert!(g.hold().unwrap().contains("2 live spheres: at most 1"));
+    }
+
+    #[test]
+    fn live_boxes_and_cylinders_are_checked_after_the_scene_shapes_and_named_by_their_marker() {
+        use crate::arm::shape::{Plane, ShapeId, ShapeKind};
+        use crate::dik::guard::{MARKER_CUBE, MARKER_CYLINDER};
+        use nalgebra::Vector3;
+        let model = ArmModel::new("base", [0.035, 0.025, 0.02, 0.005], 0.055).unwrap();
+        let floor = Obstacle::new(
+            Shape::Plane(Plane { point_m: Vector3::new(0.0, 0.0, -1.0), normal: Vector3::z() }),
+            ShapeId::new("floor").unwrap(),
+        );
+        let mut g = Guard::new(model, "base", &[], GuardConfig::default()).unwrap().with_shapes(vec![floor]);
+        let q = JointVector::from_row_slice(&[0.0, 0.3, -0.3, 0.0, -1.2, 0.0]);
+        let without = g.clearance(&q);
+        assert_eq!(g.obstacle_id(without.obstacle).to_string(), "plane `floor`");
+        // A box round the arm's reach and a post far away: the box is nearest, inside the margin.
+        let cube = MarkerInput { kind: MARKER_CUBE, scale_m: [0.6, 0.6, 0.6], ..add("c", 1, [0.2, 0.0, 0.2], 0.0) };
+        let post = MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.02, 0.02, 0.1], ..add("p", 2, [0.0, 2.0, 0.0], 0.0) };
+        let (set, _) = set_of(&[cube, post, add("s", 3, [0.0, -2.0, 0.0], 0.02)]);
+        g.apply_update(set.snapshot()).unwrap();
+        assert_eq!((g.live().len(), g.live_shapes().len(), g.scene_shapes().len()), (1, 2, 1));
+        assert_eq!(g.validity().shapes().len(), 3);
+        let c = g.clearance(&q);
+        assert!(c.clearance_m < 0.0, "{c:?}");
+        let id = g.obstacle_id(c.obstacle);
+        assert_eq!(id, ObstacleId::LiveShape { kind: ShapeKind::Box, ns: "c".into(), id: 1 });
+        assert_eq!(id.to_string(), "live box (ns \"c\", id 1)");
+        let last = g.spheres().len() + 2;
+        assert_eq!(g.obstacle_id(last).to_string(), "live cylinder (ns \"p\", id 2)");
+        let v = g.check(&q, &(q + JointVector::repeat(1e-4)), 0.025);
+        assert!(v.action.is_halt(), "{v:?}");
+        assert_eq!(v.obstacle, Some(id));
+        // The live shapes count against the limit with the spheres; clearing leaves the scene's.
+        let small = GuardConfig { max_live_spheres: 2, ..GuardConfig::default() };
+        let mut tight = Guard::new(g.model().clone(), "base", &[], small).unwrap().with_shapes(vec![floor]);
+        let e = tight.apply_update(set.snapshot()).unwrap_err();
+        assert_eq!(e.to_string(), "3 live obstacles (2 of them boxes or cylinders): at most 2 (~max_live_spheres)");
+        g.clear_live();
+        assert_eq!(g.validity().shapes().len(), 1);
+        assert_eq!(g.clearance(&q), without);
     }
 }

@@ -1,13 +1,15 @@
-//! The guard's live input: the `obstacles` topic's markers as conservative bounding spheres
-//! ([`LiveSet`], [`MarkerInput`], the `MARKER_*` constants), and the live set's count rule.
+//! The guard's live input: the `obstacles` topic's markers as spheres, exact boxes and
+//! cylinders ([`LiveSet`], [`MarkerInput`], the `MARKER_*` constants), and the live set's count
+//! rule.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::config::DEFAULT_MAX_LIVE_SPHERES;
+use crate::arm::shape::{Cuboid, Cylinder, Obstacle, Shape, ShapeId};
 use crate::arm::sphere::{check_coordinate, Sphere, Unfit, MAX_COORDINATE_M};
 
 /// `visualization_msgs/Marker` constants the live set reads (the ROS side checks they match).
@@ -16,11 +18,11 @@ pub const MARKER_SPHERE: i32 = 2;
 pub const MARKER_CYLINDER: i32 = 3;
 pub const MARKER_CUBE_LIST: i32 = 6;
 pub const MARKER_SPHERE_LIST: i32 = 7;
-/// ADD and MODIFY (same value): add or replace the sphere (ns, id).
+/// ADD and MODIFY (same value): add or replace the obstacle (ns, id).
 pub const MARKER_ADD: i32 = 0;
-/// Remove the sphere (ns, id).
+/// Remove the obstacle (ns, id).
 pub const MARKER_DELETE: i32 = 2;
-/// Remove every live sphere.
+/// Remove every live obstacle.
 pub const MARKER_DELETEALL: i32 = 3;
 
 /// One live sphere and the marker it came from.
@@ -32,11 +34,26 @@ pub struct LiveSphere {
     pub sphere: Sphere,
 }
 
+/// One live box or cylinder (an exact CUBE or CYLINDER marker) and the marker it came from;
+/// the obstacle's id is `ns/id` (cut to [`crate::arm::shape::MAX_ID_BYTES`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveShape {
+    /// The marker's namespace and id (the shape's key).
+    pub ns: Arc<str>,
+    pub id: i32,
+    pub obstacle: Obstacle,
+}
+
 /// The live set's count rule, for the subscriber's set ([`LiveSet::hold`]) and the guard's
-/// ([`super::Guard::set_live`]): at most `limit` spheres.
-pub(super) fn within_limit(count: usize, limit: usize) -> Result<(), LiveSetError> {
+/// ([`super::Guard::set_live_obstacles`]): at most `limit` live obstacles, spheres and shapes
+/// together.
+pub(super) fn within_limit(spheres: usize, shapes: usize, limit: usize) -> Result<(), LiveSetError> {
+    let count = spheres + shapes;
     if count > limit {
-        return Err(LiveSetError::TooMany { count, limit });
+        return Err(match shapes {
+            0 => LiveSetError::TooMany { count, limit },
+            _ => LiveSetError::TooManyObstacles { count, shapes, limit },
+        });
     }
     Ok(())
 }
@@ -71,8 +88,9 @@ pub struct MarkerInput<'a> {
     pub position_m: [f64; 3],
     /// `pose.orientation` as (x, y, z, w); all zero (an unset pose) is the identity.
     pub orientation_xyzw: [f64; 4],
-    /// `scale` (m): a SPHERE's diameters, a CUBE's sides, a CYLINDER's diameters (x, y) and
-    /// height (z); of every element of a list.
+    /// `scale` (m): a SPHERE's diameters, a CUBE's full sides along its own axes, a
+    /// CYLINDER's diameters (x, y, equal) and height (z, along its own z axis); of every
+    /// element of a list.
     pub scale_m: [f64; 3],
     /// `points` (m, in the marker's pose): the elements of a SPHERE_LIST or CUBE_LIST.
     pub points_m: &'a [[f64; 3]],
@@ -86,8 +104,13 @@ pub enum LiveSetError {
     Marker { index: usize, ns: String, id: i32, field: &'static str, problem: String },
     #[error("live[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
     Sphere { index: usize, ns: String, id: i32, field: &'static str, problem: String },
+    #[error("live shapes[{index}] (ns \"{ns}\", id {id}): {field} {problem}")]
+    Shape { index: usize, ns: String, id: i32, field: &'static str, problem: String },
     #[error("{count} live spheres: at most {limit} (~max_live_spheres)")]
     TooMany { count: usize, limit: usize },
+    /// Too many with boxes or cylinders among them.
+    #[error("{count} live obstacles ({shapes} of them boxes or cylinders): at most {limit} (~max_live_spheres)")]
+    TooManyObstacles { count: usize, shapes: usize, limit: usize },
 }
 
 /// What one message did ([`LiveSet::apply`]).
@@ -104,6 +127,8 @@ pub struct ApplyReport {
 pub struct LiveUpdate {
     /// Every live sphere (in (ns, id) order); empty while holding for too many.
     pub spheres: Vec<LiveSphere>,
+    /// Every live box and cylinder (in (ns, id) order); empty while holding.
+    pub shapes: Vec<LiveShape>,
     /// Why the arm must be held ([`LiveSet::hold`]); None: the spheres are the whole picture.
     pub hold: Option<Arc<str>>,
 }
@@ -111,8 +136,10 @@ pub struct LiveUpdate {
 /// What a marker key (ns, id) stands for.
 #[derive(Clone, Debug, PartialEq)]
 enum Entry {
-    /// Its conservative bounding spheres.
+    /// Its spheres (a SPHERE's bounding sphere, a list's elements').
     Spheres(Vec<Sphere>),
+    /// Its exact box or cylinder (a CUBE, a CYLINDER).
+    Shape(Obstacle),
     /// It cannot be interpreted safely: why (the marker and the field).
     Unusable(String),
 }
@@ -122,18 +149,21 @@ enum Entry {
 /// its markers (ordered maps, no search over the set; `benches/guard.rs`: 10,000 markers):
 ///
 /// - ADD/MODIFY (0) sets the key's obstacle: SPHERE (2) its bounding sphere (radius = the
-///   largest `scale` / 2: an ellipsoid is bounded too), CUBE (1) the sphere through its corners
-///   (radius = |scale| / 2), CYLINDER (3) the sphere through its rims (radius =
-///   sqrt(max(scale.x, scale.y)^2 + scale.z^2) / 2), SPHERE_LIST (7) / CUBE_LIST (6) one such
-///   sphere per point (`points`, placed by the marker's pose). Orientation only places a list's
-///   points; colour, lifetime and frame_locked are ignored (an obstacle stays until deleted).
+///   largest `scale` / 2: an ellipsoid is bounded too), CUBE (1) the exact box (centre and
+///   orientation the pose's, full sides `scale`), CYLINDER (3) the exact cylinder (axis the
+///   pose's z, diameter `scale.x` = `scale.y`, unequal diameters refused; height `scale.z`),
+///   SPHERE_LIST (7) / CUBE_LIST (6) one bounding sphere per point (radius the largest
+///   `scale` / 2, resp. |scale| / 2; `points` placed by the marker's pose). An all-zero
+///   orientation is the identity; colour, lifetime and frame_locked are ignored (an obstacle
+///   stays until deleted).
 /// - DELETE (2) removes the key (an unknown key is ignored), DELETEALL (3) every key.
 /// - A **refused** marker (a non-finite or out-of-range position, scale or point, a non-finite
-///   orientation) is skipped and reported ([`ApplyReport::refused`], by index and field): the
+///   orientation, a CYLINDER's unequal diameters) is skipped and reported ([`ApplyReport::refused`], by index and field): the
 ///   key keeps what it had and the message's other markers apply.
 /// - A marker that **cannot be interpreted safely** (`header.frame_id` not the planning frame:
 ///   no transform is known; a type that is not a volume above; an unknown action) makes its
-///   key *unusable*: while any key is unusable, or the set has more spheres than its limit,
+///   key *unusable*: while any key is unusable, or the set has more obstacles (spheres and
+///   shapes) than its limit,
 ///   [`LiveSet::hold`] says why and the guard holds the arm. A later usable marker of that key
 ///   (or DELETE of it, or DELETEALL) lifts it.
 #[derive(Clone, Debug, PartialEq)]
@@ -142,6 +172,8 @@ pub struct LiveSet {
     markers: BTreeMap<Arc<str>, BTreeMap<i32, Entry>>,
     /// Spheres over every usable key.
     spheres: usize,
+    /// Boxes and cylinders over every usable key.
+    shapes: usize,
     /// Unusable keys.
     unusable: usize,
 }
@@ -155,12 +187,30 @@ impl Default for LiveSet {
 impl LiveSet {
     /// An empty set that holds beyond `limit` spheres ([`GuardConfig::max_live_spheres`]).
     pub fn new(limit: usize) -> LiveSet {
-        LiveSet { limit, markers: BTreeMap::new(), spheres: 0, unusable: 0 }
+        LiveSet { limit, markers: BTreeMap::new(), spheres: 0, shapes: 0, unusable: 0 }
     }
 
     /// How many spheres the usable keys stand for.
     pub fn sphere_count(&self) -> usize {
         self.spheres
+    }
+
+    /// How many boxes and cylinders the usable keys stand for.
+    pub fn shape_count(&self) -> usize {
+        self.shapes
+    }
+
+    /// Every live box and cylinder, in (ns, id) order.
+    pub fn shapes(&self) -> Vec<LiveShape> {
+        let mut out = Vec::with_capacity(self.shapes);
+        for (ns, ids) in &self.markers {
+            for (&id, entry) in ids {
+                if let Entry::Shape(obstacle) = entry {
+                    out.push(LiveShape { ns: Arc::clone(ns), id, obstacle: *obstacle });
+                }
+            }
+        }
+        out
     }
 
     /// Every live sphere, in (ns, id) order (the points of a list in their order).
@@ -177,7 +227,7 @@ impl LiveSet {
     }
 
     /// Why the arm must be held, if it must: the first unusable marker (and how many more),
-    /// or too many spheres.
+    /// or too many obstacles.
     pub fn hold(&self) -> Option<String> {
         if self.unusable > 0 {
             let first = self
@@ -186,7 +236,7 @@ impl LiveSet {
                 .flat_map(|ids| ids.values())
                 .find_map(|e| match e {
                     Entry::Unusable(why) => Some(why.as_str()),
-                    Entry::Spheres(_) => None,
+                    Entry::Spheres(_) | Entry::Shape(_) => None,
                 })
                 .unwrap_or_default();
             return Some(match self.unusable {
@@ -194,21 +244,21 @@ impl LiveSet {
                 n => format!("{first} (and {} more unusable markers)", n - 1),
             });
         }
-        (self.spheres > self.limit)
-            .then(|| LiveSetError::TooMany { count: self.spheres, limit: self.limit }.to_string())
+        within_limit(self.spheres, self.shapes, self.limit).err().map(|e| e.to_string())
     }
 
     /// What the guard takes ([`Guard::apply_update`]).
     pub fn snapshot(&self) -> LiveUpdate {
         match self.hold() {
-            Some(why) => LiveUpdate { spheres: Vec::new(), hold: Some(Arc::from(why)) },
-            None => LiveUpdate { spheres: self.spheres(), hold: None },
+            Some(why) => LiveUpdate { spheres: Vec::new(), shapes: Vec::new(), hold: Some(Arc::from(why)) },
+            None => LiveUpdate { spheres: self.spheres(), shapes: self.shapes(), hold: None },
         }
     }
 
     fn set(&mut self, ns: &str, id: i32, entry: Entry) {
         match &entry {
             Entry::Spheres(list) => self.spheres += list.len(),
+            Entry::Shape(_) => self.shapes += 1,
             Entry::Unusable(_) => self.unusable += 1,
         }
         let old = match self.markers.get_mut(ns) {
@@ -224,6 +274,7 @@ impl LiveSet {
     fn forget(&mut self, old: Option<Entry>) {
         match old {
             Some(Entry::Spheres(list)) => self.spheres -= list.len(),
+            Some(Entry::Shape(_)) => self.shapes -= 1,
             Some(Entry::Unusable(_)) => self.unusable -= 1,
             None => {}
         }
@@ -236,8 +287,8 @@ impl LiveSet {
         for (index, m) in markers.iter().enumerate() {
             let name = || format!("markers[{index}] (ns \"{}\", id {})", m.ns, m.id);
             match m.action {
-                MARKER_ADD => match marker_spheres(m, frame) {
-                    Ok(list) => self.set(m.ns, m.id, Entry::Spheres(list)),
+                MARKER_ADD => match marker_entry(m, frame) {
+                    Ok(entry) => self.set(m.ns, m.id, entry),
                     Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
                         index,
                         ns: m.ns.to_string(),
@@ -266,7 +317,7 @@ impl LiveSet {
     }
 }
 
-/// Why an ADD marker gives no spheres: refused (skipped) or unusable (hold), (field, problem).
+/// Why an ADD marker gives no obstacle: refused (skipped) or unusable (hold), (field, problem).
 enum MarkerProblem {
     Refused(&'static str, String),
     Unusable(&'static str, String),
@@ -289,8 +340,26 @@ fn scale_component(v: f64) -> Result<(), String> {
     Ok(())
 }
 
-/// The conservative bounding spheres of an ADD marker.
-fn marker_spheres(m: &MarkerInput<'_>, frame: &str) -> Result<Vec<Sphere>, MarkerProblem> {
+/// Largest difference (m) between a CYLINDER's `scale.x` and `scale.y` read as equal (rounding).
+pub const CYLINDER_DIAMETER_TOLERANCE_M: f64 = 1e-9;
+
+/// The marker's orientation (finite; all zero is the identity), or the problem.
+fn orientation(m: &MarkerInput<'_>) -> Result<UnitQuaternion<f64>, MarkerProblem> {
+    let [qx, qy, qz, qw] = m.orientation_xyzw;
+    if ![qx, qy, qz, qw].iter().all(|v| v.is_finite()) {
+        return Err(MarkerProblem::Refused("pose.orientation", format!("({qx}, {qy}, {qz}, {qw}) is not finite")));
+    }
+    let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
+    Ok(if norm == 0.0 {
+        UnitQuaternion::identity()
+    } else {
+        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz))
+    })
+}
+
+/// What an ADD marker stands for: its bounding spheres (SPHERE, the lists) or its exact box or
+/// cylinder (CUBE, CYLINDER).
+fn marker_entry(m: &MarkerInput<'_>, frame: &str) -> Result<Entry, MarkerProblem> {
     use MarkerProblem::{Refused, Unusable};
     let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
     if marker_frame != frame {
@@ -317,33 +386,45 @@ fn marker_spheres(m: &MarkerInput<'_>, frame: &str) -> Result<Vec<Sphere>, Marke
     for (k, field) in SCALE.iter().enumerate() {
         scale_component(m.scale_m[k]).map_err(|p| Refused(field, p))?;
     }
+    let centre = Vector3::from(m.position_m);
+    let [x, y, z] = m.scale_m;
+    match m.kind {
+        MARKER_SPHERE => Ok(Entry::Spheres(vec![Sphere { center_m: centre, radius_m: 0.5 * x.max(y).max(z) }])),
+        MARKER_CUBE | MARKER_CYLINDER => {
+            let rotation = Rotation3::from(orientation(m)?);
+            let shape = if m.kind == MARKER_CUBE {
+                Shape::Box(Cuboid { center_m: centre, rotation, half_extents_m: 0.5 * Vector3::new(x, y, z) })
+            } else {
+                if (x - y).abs() > CYLINDER_DIAMETER_TOLERANCE_M {
+                    return Err(Refused(
+                        "scale.y",
+                        format!("is {y} m but scale.x is {x} m: a CYLINDER's diameters must be equal (an elliptic cylinder is not an obstacle the guard checks)"),
+                    ));
+                }
+                Shape::Cylinder(Cylinder { center_m: centre, rotation, radius_m: 0.5 * x.max(y), half_length_m: 0.5 * z })
+            };
+            let id = ShapeId::truncated(&format!("{}/{}", m.ns, m.id));
+            Ok(Entry::Shape(Obstacle::new(shape, id)))
+        }
+        _ => list_spheres(m, centre).map(Entry::Spheres),
+    }
+}
+
+/// The bounding spheres of a SPHERE_LIST or CUBE_LIST's elements.
+fn list_spheres(m: &MarkerInput<'_>, centre: Vector3<f64>) -> Result<Vec<Sphere>, MarkerProblem> {
     let [x, y, z] = m.scale_m;
     let radius_m = 0.5
         * match m.kind {
-            MARKER_SPHERE | MARKER_SPHERE_LIST => x.max(y).max(z),
-            MARKER_CYLINDER => x.max(y).hypot(z),
+            MARKER_SPHERE_LIST => x.max(y).max(z),
             _ => (x * x + y * y + z * z).sqrt(),
         };
-    let centre = Vector3::from(m.position_m);
-    if !list {
-        return Ok(vec![Sphere { center_m: centre, radius_m }]);
-    }
-    let [qx, qy, qz, qw] = m.orientation_xyzw;
-    if ![qx, qy, qz, qw].iter().all(|v| v.is_finite()) {
-        return Err(Refused("pose.orientation", format!("({qx}, {qy}, {qz}, {qw}) is not finite")));
-    }
-    let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
-    let rotation = if norm == 0.0 {
-        UnitQuaternion::identity()
-    } else {
-        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz))
-    };
+    let rotation = orientation(m)?;
     let mut out = Vec::with_capacity(m.points_m.len());
     for (k, p) in m.points_m.iter().enumerate() {
         let c = centre + rotation * Vector3::from(*p);
         for (a, axis) in ["x", "y", "z"].iter().enumerate() {
             if let Err(problem) = coordinate(c[a]) {
-                return Err(Refused(
+                return Err(MarkerProblem::Refused(
                     "points",
                     format!("[{k}].{axis} places an element at a coordinate that {problem}"),
                 ));
@@ -381,14 +462,11 @@ mod tests {
         set.apply("base", &[clear, add("c", 0, [0.0, 0.0, 0.3], 0.01)]);
         assert_eq!(set.spheres().len(), 1);
         assert_eq!(&*set.spheres()[0].ns, "c");
-        assert_eq!(set.snapshot(), LiveUpdate { spheres: set.spheres(), hold: None });
+        assert_eq!(set.snapshot(), LiveUpdate { spheres: set.spheres(), shapes: vec![], hold: None });
     }
 
     #[test]
-    fn cubes_cylinders_and_lists_get_conservative_bounding_spheres() {
-        let cube = MarkerInput { kind: MARKER_CUBE, scale_m: [0.02, 0.04, 0.04], ..add("c", 1, [0.3, 0.0, 0.1], 0.0) };
-        let cylinder =
-            MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.03, 0.02, 0.08], ..add("c", 2, [0.3, 0.1, 0.1], 0.0) };
+    fn ellipsoids_and_lists_get_conservative_bounding_spheres() {
         let ellipsoid = MarkerInput { scale_m: [0.02, 0.03, 0.01], ..add("c", 3, [0.3, 0.2, 0.1], 0.0) };
         let points = [[0.1, 0.0, 0.0], [0.0, 0.0, 0.2]];
         // Turned 90 degrees about z: the point (0.1, 0, 0) lands at (0, 0.1, 0) from the pose.
@@ -400,31 +478,119 @@ mod tests {
             ..add("c", 4, [0.2, 0.0, 0.1], 0.02)
         };
         let cubes = MarkerInput { kind: MARKER_CUBE_LIST, points_m: &points, ..add("c", 5, [0.0, 0.3, 0.1], 0.02) };
-        let (set, report) = set_of(&[cube, cylinder, ellipsoid, list, cubes]);
+        let (set, report) = set_of(&[ellipsoid, list, cubes]);
         assert_eq!(report, ApplyReport::default());
+        assert_eq!(set.shape_count(), 0);
         let s: Vec<Sphere> = set.spheres().iter().map(|l| l.sphere).collect();
-        assert_eq!(s.len(), 7);
+        assert_eq!(s.len(), 5);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
-        assert!(close(s[0].radius_m, 0.5 * (0.02f64.powi(2) + 2.0 * 0.04f64.powi(2)).sqrt()), "{s:?}");
-        assert!(close(s[1].radius_m, 0.5 * 0.03f64.hypot(0.08)));
-        assert!(close(s[2].radius_m, 0.015));
-        assert!((s[3].center_m - Vector3::new(0.2, 0.1, 0.1)).norm() < 1e-12, "{:?}", s[3]);
-        assert!((s[4].center_m - Vector3::new(0.2, 0.0, 0.3)).norm() < 1e-12);
-        assert!(close(s[3].radius_m, 0.01));
+        assert!(close(s[0].radius_m, 0.015));
+        assert!((s[1].center_m - Vector3::new(0.2, 0.1, 0.1)).norm() < 1e-12, "{:?}", s[1]);
+        assert!((s[2].center_m - Vector3::new(0.2, 0.0, 0.3)).norm() < 1e-12);
+        assert!(close(s[1].radius_m, 0.01));
         // No orientation (all zero) is the identity; a cube element's corners are inside.
-        assert!((s[5].center_m - Vector3::new(0.1, 0.3, 0.1)).norm() < 1e-12);
-        assert!(close(s[5].radius_m, 0.5 * 3f64.sqrt() * 0.02));
-        // Every corner of the cube lies in its sphere, every rim point of the cylinder in its.
-        for sx in [-1.0, 1.0] {
-            for sy in [-1.0, 1.0] {
-                for sz in [-1.0, 1.0] {
-                    let corner = Vector3::new(0.3 + sx * 0.01, sy * 0.02, 0.1 + sz * 0.02);
-                    assert!((corner - s[0].center_m).norm() <= s[0].radius_m + 1e-15);
-                }
-            }
-            let rim = Vector3::new(0.3 + 0.015, 0.1, 0.1 + sx * 0.04);
-            assert!((rim - s[1].center_m).norm() <= s[1].radius_m + 1e-15);
+        assert!((s[3].center_m - Vector3::new(0.1, 0.3, 0.1)).norm() < 1e-12);
+        assert!(close(s[3].radius_m, 0.5 * 3f64.sqrt() * 0.02));
+    }
+
+    #[test]
+    fn cubes_and_cylinders_are_exact_shapes_in_their_pose() {
+        // A 0.6 x 0.4 x 0.02 m table top turned 90 degrees about z, and an upright post.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let cube = MarkerInput {
+            kind: MARKER_CUBE,
+            scale_m: [0.6, 0.4, 0.02],
+            orientation_xyzw: [0.0, 0.0, h, h],
+            ..add("table", 1, [0.3, 0.0, -0.1], 0.0)
+        };
+        // Lying along x: turned 90 degrees about y.
+        let cylinder = MarkerInput {
+            kind: MARKER_CYLINDER,
+            scale_m: [0.04, 0.04, 0.2],
+            orientation_xyzw: [0.0, h, 0.0, h],
+            ..add("post", 2, [0.3, 0.2, 0.1], 0.0)
+        };
+        let (mut set, report) = set_of(&[cube, cylinder, add("ball", 3, [0.0, 0.3, 0.2], 0.02)]);
+        assert_eq!(report, ApplyReport::default());
+        assert_eq!((set.sphere_count(), set.shape_count()), (1, 2));
+        let shapes = set.shapes();
+        assert_eq!(shapes.len(), 2);
+        assert_eq!((&*shapes[0].ns, shapes[0].id, &*shapes[1].ns), ("post", 2, "table"));
+        assert_eq!(shapes[1].obstacle.name().to_string(), "box `table/1`");
+        assert_eq!(shapes[0].obstacle.name().to_string(), "cylinder `post/2`");
+        let (post, table) = (&shapes[0].obstacle, &shapes[1].obstacle);
+        // The table: 0.2 m half-width along x after the turn, 0.3 m along y, top at -0.09 m.
+        let at = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        assert!((table.signed_distance(&at(0.3, 0.0, 0.0)) - 0.09).abs() < 1e-12);
+        assert!((table.signed_distance(&at(0.55, 0.0, -0.1)) - 0.05).abs() < 1e-12);
+        assert!((table.signed_distance(&at(0.3, 0.35, -0.1)) - 0.05).abs() < 1e-12);
+        // Its bounding sphere (radius 0.36 m) would hold (0.3, 0, 0.2); the exact box is 0.29 m away.
+        assert!(table.signed_distance(&at(0.3, 0.0, 0.2)) > 0.28);
+        // The post: radius 0.02 m about the x axis through (0.3, 0.2, 0.1), 0.1 m each way.
+        assert!((post.signed_distance(&at(0.3, 0.2, 0.15)) - 0.03).abs() < 1e-12);
+        assert!((post.signed_distance(&at(0.45, 0.2, 0.1)) - 0.05).abs() < 1e-12);
+        assert!((post.signed_distance(&at(0.3, 0.25, 0.1)) - 0.03).abs() < 1e-12);
+        // The same keys replace, delete and clear as spheres do.
+        let delete = MarkerInput { action: MARKER_DELETE, ..cylinder };
+        set.apply("base", &[delete]);
+        assert_eq!((set.sphere_count(), set.shape_count()), (1, 1));
+        let snap = set.snapshot();
+        assert_eq!((snap.spheres.len(), snap.shapes.len(), snap.hold), (1, 1, None));
+        // A sphere replacing a cube key, then DELETEALL.
+        set.apply("base", &[add("table", 1, [0.3, 0.0, -0.1], 0.02)]);
+        assert_eq!((set.sphere_count(), set.shape_count()), (2, 0));
+        set.apply("base", &[MarkerInput { action: MARKER_DELETEALL, ..delete }, cube]);
+        assert_eq!((set.sphere_count(), set.shape_count()), (0, 1));
+    }
+
+    #[test]
+    fn a_cylinder_of_unequal_diameters_or_a_shape_of_bad_numbers_is_refused() {
+        let post = MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.04, 0.04, 0.2], ..add("post", 2, [0.3, 0.2, 0.1], 0.0) };
+        let cases: Vec<(MarkerInput, &str)> = vec![
+            (
+                MarkerInput { scale_m: [0.04, 0.03, 0.2], ..post },
+                "markers[1] (ns \"post\", id 2): scale.y is 0.03 m but scale.x is 0.04 m: a CYLINDER's diameters must be equal",
+            ),
+            (
+                MarkerInput { orientation_xyzw: [0.0, f64::NAN, 0.0, 1.0], ..post },
+                "markers[1] (ns \"post\", id 2): pose.orientation (0, NaN, 0, 1) is not finite",
+            ),
+            (
+                MarkerInput { kind: MARKER_CUBE, scale_m: [0.04, -0.03, 0.2], ..post },
+                "markers[1] (ns \"post\", id 2): scale.y is -0.03 m: an obstacle's size must be > 0",
+            ),
+            (MarkerInput { kind: MARKER_CUBE, position_m: [0.1, f64::NAN, 0.0], ..post }, "pose.position.y is NaN"),
+        ];
+        for (bad, expected) in cases {
+            let (set, report) = set_of(&[post, bad]);
+            assert_eq!(report.refused.len(), 1, "{report:?}");
+            let e = report.refused[0].to_string();
+            assert!(e.contains(expected), "{e} does not contain {expected}");
+            // Skipped: the key keeps its earlier cylinder.
+            assert_eq!(set.shapes().len(), 1);
+            assert_eq!(set.shapes()[0].obstacle.kind(), crate::arm::shape::ShapeKind::Cylinder);
+            assert_eq!(set.hold(), None);
         }
+        // Equal within rounding is equal.
+        let (set, report) = set_of(&[MarkerInput { scale_m: [0.04, 0.04 + 1e-12, 0.2], ..post }]);
+        assert_eq!((report.refused.len(), set.shape_count()), (0, 1));
+    }
+
+    #[test]
+    fn shapes_count_against_the_limit_with_the_spheres() {
+        let mut set = LiveSet::new(2);
+        let cube = MarkerInput { kind: MARKER_CUBE, ..add("box", 1, [0.3, 0.0, 0.1], 0.02) };
+        set.apply("base", &[add("a", 1, [0.3, 0.1, 0.1], 0.02), add("a", 2, [0.3, 0.2, 0.1], 0.02)]);
+        assert_eq!(set.hold(), None);
+        set.apply("base", &[cube]);
+        assert_eq!(
+            set.hold().unwrap(),
+            "3 live obstacles (1 of them boxes or cylinders): at most 2 (~max_live_spheres)"
+        );
+        let snap = set.snapshot();
+        assert!(snap.spheres.is_empty() && snap.shapes.is_empty() && snap.hold.is_some());
+        set.apply("base", &[MarkerInput { action: MARKER_DELETE, ..cube }]);
+        assert_eq!(set.hold(), None);
     }
 
     #[test]

@@ -56,12 +56,15 @@
 //! arm left within ~1e-10 m above the margin stays halted until the obstacle moves).
 //!
 //! # Obstacles
-//! The scene's spheres first, then the live set ([`Guard::apply_update`] / [`Guard::set_live`],
-//! replaced wholesale; [`LiveSet::apply`] turns MarkerArray messages, as plain
-//! [`MarkerInput`]s, into it: conservative bounding spheres of SPHERE, CUBE, CYLINDER,
-//! SPHERE_LIST and CUBE_LIST markers, a refused marker skipped and named, at most
-//! [`GuardConfig::max_live_spheres`]). Obstacle indices ([`Clearance::obstacle`],
-//! [`Collision::obstacle`]) run over that list; [`Guard::obstacle_id`] names them ([`ObstacleId`]).
+//! The scene's spheres first, then the live spheres; then the scene's shapes, then the live
+//! shapes ([`Guard::apply_update`] / [`Guard::set_live_obstacles`], replaced wholesale;
+//! [`LiveSet::apply`] turns MarkerArray messages, as plain [`MarkerInput`]s, into them:
+//! bounding spheres of SPHERE, SPHERE_LIST and CUBE_LIST markers, exact boxes of CUBE and
+//! exact cylinders of CYLINDER markers, a refused marker skipped and named, at most
+//! [`GuardConfig::max_live_spheres`] live obstacles together). Obstacle indices
+//! ([`Clearance::obstacle`], [`Collision::obstacle`]) run over that list; [`Guard::obstacle_id`]
+//! names them ([`ObstacleId`]). The live lists are replaced in place: no allocation once they
+//! have grown to their largest, none per cycle.
 //!
 //! **Fail safe.** What the live set cannot interpret safely (a marker frame that cannot be
 //! resolved, a type or action it does not understand, more spheres than the limit) holds the
@@ -97,8 +100,8 @@ pub use config::{
 };
 pub use law::{Guard, APPROACH_RESERVE_M, ESCAPE_TOLERANCE_M, HALT_SCALE};
 pub use live::{
-    ApplyReport, LiveSet, LiveSetError, LiveSphere, LiveUpdate, MarkerInput, MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST,
-    MARKER_CYLINDER, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE, MARKER_SPHERE_LIST,
+    ApplyReport, LiveSet, LiveSetError, LiveShape, LiveSphere, LiveUpdate, MarkerInput, CYLINDER_DIAMETER_TOLERANCE_M,
+    MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE, MARKER_SPHERE_LIST,
 };
 pub use verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
 

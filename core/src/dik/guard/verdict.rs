@@ -5,7 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::arm::model::Clearance;
-use crate::arm::shape::ShapeName;
+use crate::arm::shape::{ShapeKind, ShapeName};
 use crate::arm::swept::Collision;
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::JointVector;
@@ -19,6 +19,8 @@ pub enum ObstacleId {
     Live { ns: Arc<str>, id: i32 },
     /// One of the scene's `shapes`, by its kind and id.
     Shape(ShapeName),
+    /// A live box or cylinder (a CUBE or CYLINDER marker), by its kind and its marker's key.
+    LiveShape { kind: ShapeKind, ns: Arc<str>, id: i32 },
 }
 
 impl fmt::Display for ObstacleId {
@@ -27,6 +29,7 @@ impl fmt::Display for ObstacleId {
             ObstacleId::Scene(i) => write!(f, "obstacles[{i}]"),
             ObstacleId::Live { ns, id } => write!(f, "live sphere (ns \"{ns}\", id {id})"),
             ObstacleId::Shape(name) => write!(f, "{name}"),
+            ObstacleId::LiveShape { kind, ns, id } => write!(f, "live {kind} (ns \"{ns}\", id {id})"),
         }
     }
 }

@@ -428,10 +428,19 @@ impl StreamingSession {
                     if was_holding {
                         io.log(LogLevel::Info, format_args!("obstacles: usable again, the hold is lifted"));
                     }
-                    io.log(
-                        LogLevel::Info,
-                        format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
-                    )
+                    match guard.live_shapes().len() {
+                        0 => io.log(
+                            LogLevel::Info,
+                            format_args!("clearance guard: {} live sphere(s) from `obstacles`", guard.live().len()),
+                        ),
+                        n => io.log(
+                            LogLevel::Info,
+                            format_args!(
+                                "clearance guard: {} live sphere(s) and {n} live box(es) or cylinder(s) from `obstacles`",
+                                guard.live().len()
+                            ),
+                        ),
+                    }
                 }
             },
             Err(e) => io.log(LogLevel::Error, format_args!("obstacles: {e}: holding the arm until a usable message")),
