@@ -6,13 +6,17 @@
 //! Every array starts with a DELETEALL, so RViz drops what is no longer guarded, then:
 //! - [`NS_SCENE`]: the scene's spheres the guard checks (`obstacles[i]` of `~scene`, id `i`):
 //!   none when the node runs without a scene;
-//! - [`NS_LIVE`]: the live spheres of the `obstacles` topic as the guard checks them (the
-//!   conservative bounding spheres of the markers, in the guard's frame), id in order, the
-//!   marker's key in `text` (`ns/id`);
+//! - [`NS_SHAPES`]: the scene's `shapes` the guard checks (id `k` for `shapes[k]`, the shape's
+//!   name in `text`): a box as a CUBE, a cylinder as a CYLINDER, a sphere as a SPHERE, a plane
+//!   as a thin CUBE ([`PLANE_SIDE_M`] square, [`PLANE_THICKNESS_M`] thick) lying on it on its
+//!   solid side;
+//! - [`NS_LIVE`]: the live obstacles of the `obstacles` topic as the guard checks them (the
+//!   bounding spheres of SPHERE and list markers, then the exact boxes and cylinders of CUBE and
+//!   CYLINDER markers, in the guard's frame), id in order, the marker's key in `text` (`ns/id`);
 //! - [`NS_CLEARANCE`] (once the arm moves under the guard): a text with the arm's clearance, and
 //!   while the guard slows or halts the link and the obstacle;
-//! - [`NS_HALT`] (after the guard halted once): the obstacle of the last halt drawn solid
-//!   (id 0; none for a halt without an obstacle, e.g. an unusable `obstacles` message) and a
+//! - [`NS_HALT`] (after the guard halted once): the obstacle of the last halt drawn solid in
+//!   its shape (id 0; none for a halt without an obstacle, e.g. an unusable `obstacles` message) and a
 //!   text (id 1): the halt's count, link, obstacle and the guard's verdict.
 //!
 //! [`GuardState`] is what the control loop records per `~status` (no allocation: a clone of
@@ -23,11 +27,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use motomini_dik::arm::link_name::LinkName;
+use motomini_dik::arm::shape::{Obstacle, Shape};
 use motomini_dik::arm::sphere::Sphere;
-use motomini_dik::dik::guard::{GuardAction, GuardStep, HaltReason, LiveSphere, LiveUpdate, ObstacleId};
+use motomini_dik::dik::guard::{GuardAction, GuardStep, HaltReason, LiveShape, LiveSphere, LiveUpdate, ObstacleId};
 use motomini_dik::dik::modes::session::{StatusMessage, StatusReport};
-use nalgebra::Vector3;
-use rosrust_msg::geometry_msgs::Vector3 as RosVector3;
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rosrust_msg::geometry_msgs::{Quaternion as RosQuaternion, Vector3 as RosVector3};
 use rosrust_msg::visualization_msgs::{Marker, MarkerArray};
 
 use crate::viz::{base_marker, color, point};
@@ -35,6 +40,7 @@ use crate::viz::{base_marker, color, point};
 /// The topic (private to the trajectory node: `/smooth_trajectory_generation/guarded_scene`).
 pub const TOPIC: &str = "~guarded_scene";
 pub const NS_SCENE: &str = "guarded_scene";
+pub const NS_SHAPES: &str = "guarded_shapes";
 pub const NS_LIVE: &str = "guarded_live";
 pub const NS_CLEARANCE: &str = "clearance";
 pub const NS_HALT: &str = "halt";
@@ -43,6 +49,10 @@ pub const NS_HALT: &str = "halt";
 /// the guard's frame: above the arm's base).
 const TEXT_HEIGHT_M: f64 = 0.015;
 const TEXT_HOME_M: [f64; 3] = [0.0, 0.0, 0.35];
+
+/// Side (m) of the square a plane is drawn as, centred on its `point`, and its thickness (m).
+pub const PLANE_SIDE_M: f64 = 2.0;
+pub const PLANE_THICKNESS_M: f64 = 0.002;
 
 /// The guard as the control loop last reported it (`record`, per `~status`).
 #[derive(Clone, Debug, Default)]
@@ -98,22 +108,60 @@ impl GuardState {
     }
 }
 
-/// What one array shows: the guard's frame and spheres, the live set as the loop takes it,
-/// the loop's last report.
+/// What one array shows: the guard's frame, spheres and shapes, the live set as the loop takes
+/// it, the loop's last report.
 pub struct Picture<'a> {
     pub frame: &'a str,
     pub scene: &'a [Sphere],
+    /// The scene's shapes ([`motomini_dik::dik::guard::Guard::scene_shapes`]).
+    pub shapes: &'a [Obstacle],
     pub live: &'a LiveUpdate,
     pub state: &'a GuardState,
 }
 
 fn sphere_marker(frame: &str, ns: &str, id: i32, s: &Sphere, rgba: [f32; 4]) -> Marker {
-    let mut m = base_marker(frame, ns, id, Marker::SPHERE);
-    m.pose.position = point(&s.center_m);
-    let d = 2.0 * s.radius_m;
-    m.scale = RosVector3 { x: d, y: d, z: d };
+    shape_marker(frame, ns, id, &Shape::Sphere(*s), rgba)
+}
+
+fn orientation(r: &UnitQuaternion<f64>) -> RosQuaternion {
+    RosQuaternion { x: r.i, y: r.j, z: r.k, w: r.w }
+}
+
+/// The marker RViz draws `shape` as: a SPHERE, a CUBE (a box; a plane as a thin square plate
+/// on its solid side), a CYLINDER.
+fn shape_marker(frame: &str, ns: &str, id: i32, shape: &Shape, rgba: [f32; 4]) -> Marker {
+    let (kind, center, rotation, size) = match shape {
+        Shape::Sphere(s) => (Marker::SPHERE, s.center_m, Rotation3::identity(), Vector3::repeat(2.0 * s.radius_m)),
+        Shape::Box(b) => (Marker::CUBE, b.center_m, b.rotation, 2.0 * b.half_extents_m),
+        Shape::Cylinder(c) => {
+            let d = 2.0 * c.radius_m;
+            (Marker::CYLINDER, c.center_m, c.rotation, Vector3::new(d, d, 2.0 * c.half_length_m))
+        }
+        Shape::Plane(p) => {
+            // The plate's z along the normal: its top face on the plane.
+            let rotation = Rotation3::rotation_between(&Vector3::z(), &p.normal)
+                .unwrap_or_else(|| Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+            let center = p.point_m - 0.5 * PLANE_THICKNESS_M * p.normal;
+            (Marker::CUBE, center, rotation, Vector3::new(PLANE_SIDE_M, PLANE_SIDE_M, PLANE_THICKNESS_M))
+        }
+    };
+    let mut m = base_marker(frame, ns, id, kind);
+    m.pose.position = point(&center);
+    m.pose.orientation = orientation(&UnitQuaternion::from_rotation_matrix(&rotation));
+    m.scale = RosVector3 { x: size.x, y: size.y, z: size.z };
     m.color = color(rgba[0], rgba[1], rgba[2], rgba[3]);
     m
+}
+
+/// Where a text above `shape` stands (a plane: above its point).
+fn above(shape: &Shape) -> Vector3<f64> {
+    let (center, reach) = match shape {
+        Shape::Sphere(s) => (s.center_m, s.radius_m),
+        Shape::Box(b) => (b.center_m, b.half_extents_m.norm()),
+        Shape::Cylinder(c) => (c.center_m, c.radius_m.hypot(c.half_length_m)),
+        Shape::Plane(p) => (p.point_m, 0.0),
+    };
+    center + Vector3::new(0.0, 0.0, reach + 2.0 * TEXT_HEIGHT_M)
 }
 
 fn text_marker(frame: &str, ns: &str, id: i32, at: &Vector3<f64>, text: String) -> Marker {
@@ -125,13 +173,17 @@ fn text_marker(frame: &str, ns: &str, id: i32, at: &Vector3<f64>, text: String) 
     m
 }
 
-/// The sphere an obstacle of the guard's verdict is.
-fn obstacle_sphere<'a>(p: &'a Picture<'_>, id: &ObstacleId) -> Option<&'a Sphere> {
+/// The shape an obstacle of the guard's verdict is.
+fn obstacle_shape(p: &Picture<'_>, id: &ObstacleId) -> Option<Shape> {
     match id {
-        ObstacleId::Scene(i) => p.scene.get(*i),
-        ObstacleId::Live { ns, id } => p.live.spheres.iter().find(|l| l.ns == *ns && l.id == *id).map(|l| &l.sphere),
-        // The scene's boxes, cylinders and planes are not drawn (yet): their halts are named in text.
-        ObstacleId::Shape(_) => None,
+        ObstacleId::Scene(i) => p.scene.get(*i).map(|s| Shape::Sphere(*s)),
+        ObstacleId::Live { ns, id } => {
+            p.live.spheres.iter().find(|l| l.ns == *ns && l.id == *id).map(|l| Shape::Sphere(l.sphere))
+        }
+        ObstacleId::Shape(name) => p.shapes.iter().find(|o| o.name() == *name).map(|o| o.shape),
+        ObstacleId::LiveShape { ns, id, .. } => {
+            p.live.shapes.iter().find(|l| l.ns == *ns && l.id == *id).map(|l| l.obstacle.shape)
+        }
     }
 }
 
@@ -146,8 +198,8 @@ fn link_and_obstacle(step: &GuardStep) -> Option<(LinkName, &ObstacleId)> {
 
 /// Where a text about `obstacle` stands: above it, or above the arm's base.
 fn text_place(p: &Picture<'_>, obstacle: Option<&ObstacleId>) -> Vector3<f64> {
-    match obstacle.and_then(|o| obstacle_sphere(p, o)) {
-        Some(s) => s.center_m + Vector3::new(0.0, 0.0, s.radius_m + 2.0 * TEXT_HEIGHT_M),
+    match obstacle.and_then(|o| obstacle_shape(p, o)) {
+        Some(s) => above(&s),
         None => Vector3::from(TEXT_HOME_M),
     }
 }
@@ -166,8 +218,8 @@ fn clearance_text(p: &Picture<'_>) -> Option<Marker> {
 fn halt_markers(p: &Picture<'_>, out: &mut Vec<Marker>) {
     let Some(halt) = &p.state.last_halt else { return };
     let named = link_and_obstacle(halt);
-    if let Some(s) = named.and_then(|(_, o)| obstacle_sphere(p, o)) {
-        out.push(sphere_marker(p.frame, NS_HALT, 0, s, [0.9, 0.0, 0.9, 0.9]));
+    if let Some(s) = named.and_then(|(_, o)| obstacle_shape(p, o)) {
+        out.push(shape_marker(p.frame, NS_HALT, 0, &s, [0.9, 0.0, 0.9, 0.9]));
     }
     let head = match named {
         Some((link, obstacle)) => format!("halt {}: link `{link}`, {obstacle}", p.state.halts),
@@ -179,16 +231,30 @@ fn halt_markers(p: &Picture<'_>, out: &mut Vec<Marker>) {
 
 /// The whole array (see the module's documentation).
 pub fn markers(p: &Picture<'_>) -> MarkerArray {
-    let mut out = Vec::with_capacity(3 + p.scene.len() + p.live.spheres.len());
+    let live_count = p.live.spheres.len() + p.live.shapes.len();
+    let mut out = Vec::with_capacity(4 + p.scene.len() + p.shapes.len() + live_count);
     let mut clear = base_marker(p.frame, "", 0, Marker::SPHERE);
     clear.action = Marker::DELETEALL as i32;
     out.push(clear);
     for (i, s) in p.scene.iter().enumerate() {
         out.push(sphere_marker(p.frame, NS_SCENE, i as i32, s, [0.84, 0.15, 0.16, 0.55]));
     }
+    for (k, o) in p.shapes.iter().enumerate() {
+        let alpha = if matches!(o.shape, Shape::Plane(_)) { 0.3 } else { 0.55 };
+        let mut m = shape_marker(p.frame, NS_SHAPES, k as i32, &o.shape, [0.84, 0.15, 0.16, alpha]);
+        m.text = o.name().to_string();
+        out.push(m);
+    }
+    const LIVE_RGBA: [f32; 4] = [1.0, 0.55, 0.0, 0.55];
     for (i, l) in p.live.spheres.iter().enumerate() {
         let LiveSphere { ns, id, sphere } = l;
-        let mut m = sphere_marker(p.frame, NS_LIVE, i as i32, sphere, [1.0, 0.55, 0.0, 0.55]);
+        let mut m = sphere_marker(p.frame, NS_LIVE, i as i32, sphere, LIVE_RGBA);
+        m.text = format!("{ns}/{id}");
+        out.push(m);
+    }
+    for (k, l) in p.live.shapes.iter().enumerate() {
+        let LiveShape { ns, id, obstacle } = l;
+        let mut m = shape_marker(p.frame, NS_LIVE, (p.live.spheres.len() + k) as i32, &obstacle.shape, LIVE_RGBA);
         m.text = format!("{ns}/{id}");
         out.push(m);
     }
@@ -204,7 +270,14 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
 /// Publishes the picture latched on [`TOPIC`] now and whenever the loop's state (`state`) or
 /// the live set (`live`: its version and set) changed, checked every `period`, until rosrust
 /// shuts down.
-pub fn spawn<S, F>(frame: String, scene: Vec<Sphere>, state: S, live: F, period: Duration) -> Result<(), String>
+pub fn spawn<S, F>(
+    frame: String,
+    scene: Vec<Sphere>,
+    shapes: Vec<Obstacle>,
+    state: S,
+    live: F,
+    period: Duration,
+) -> Result<(), String>
 where
     S: Fn() -> GuardState + Send + 'static,
     F: Fn() -> (u64, Arc<LiveUpdate>) + Send + 'static,
@@ -219,7 +292,8 @@ where
             let state = state();
             if seen != Some((state.version, live_version)) {
                 seen = Some((state.version, live_version));
-                let mut array = markers(&Picture { frame: &frame, scene: &scene, live: &live_set, state: &state });
+                let picture = Picture { frame: &frame, scene: &scene, shapes: &shapes, live: &live_set, state: &state };
+                let mut array = markers(&picture);
                 let stamp = rosrust::now();
                 for m in &mut array.markers {
                     m.header.stamp = stamp;
@@ -287,7 +361,7 @@ mod tests {
     fn no_scene_no_live_is_only_the_clearing() {
         let live = LiveUpdate::default();
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &[], live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state });
         assert_eq!(a.markers.len(), 1);
         assert_eq!(a.markers[0].action, Marker::DELETEALL as i32);
     }
@@ -298,7 +372,7 @@ mod tests {
         let live =
             LiveUpdate { spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }], shapes: vec![], hold: None };
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &scene, live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         let s = by_ns(&a, NS_SCENE);
         assert_eq!(s.len(), 2);
         assert!((s[1].pose.position.x + 0.2).abs() < 1e-12 && (s[1].scale.x - 0.1).abs() < 1e-12);
@@ -317,14 +391,14 @@ mod tests {
         let mut state = GuardState::default();
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.05));
         assert_eq!(state.version, 1);
-        let a = markers(&Picture { frame: "base", scene: &scene, live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 50.0 mm");
 
         let step = halt_on(ObstacleId::Scene(1), 3);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 1, "one halt held two cycles is one halt");
-        let a = markers(&Picture { frame: "base", scene: &scene, live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 5.2 mm: link `forearm` to obstacles[1]");
         let halt = by_ns(&a, NS_HALT);
         assert_eq!(halt.len(), 2);
@@ -338,7 +412,7 @@ mod tests {
 
         // Clear again: the clearance text loses the link, the last halt stays drawn.
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
-        let a = markers(&Picture { frame: "base", scene: &scene, live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 30.0 mm");
         assert_eq!(by_ns(&a, NS_HALT).len(), 2);
         // A second halt, on a live sphere.
@@ -347,7 +421,7 @@ mod tests {
         let step = halt_on(ObstacleId::Live { ns: "cam".into(), id: 7 }, 2);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 2);
-        let a = markers(&Picture { frame: "base", scene: &scene, live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         let halt = by_ns(&a, NS_HALT);
         assert!((halt[0].pose.position.x - 0.3).abs() < 1e-12);
         assert!(
@@ -361,10 +435,152 @@ mod tests {
     fn a_held_obstacles_input_is_said() {
         let live = LiveUpdate { spheres: vec![], shapes: vec![], hold: Some("markers[0]: frame `world`".into()) };
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &[], live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state });
         let l = by_ns(&a, NS_LIVE);
         assert_eq!(l.len(), 1);
         assert_eq!(l[0].type_, Marker::TEXT_VIEW_FACING as i32);
         assert!(l[0].text.contains("frame `world`"));
+    }
+
+    fn scene_shapes() -> Vec<Obstacle> {
+        use motomini_dik::arm::shape::{Cuboid, Cylinder, Plane, ShapeId};
+        let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3);
+        let id = |s: &str| ShapeId::new(s).unwrap();
+        vec![
+            Obstacle::new(
+                Shape::Plane(Plane { point_m: Vector3::new(0.0, 0.0, -0.16), normal: Vector3::z() }),
+                id("table"),
+            )
+            .under_base(),
+            Obstacle::new(
+                Shape::Box(Cuboid {
+                    center_m: Vector3::new(0.2, 0.15, -0.1),
+                    rotation: turn,
+                    half_extents_m: Vector3::new(0.03, 0.02, 0.06),
+                }),
+                id("left_box"),
+            ),
+            Obstacle::new(
+                Shape::Cylinder(Cylinder {
+                    center_m: Vector3::new(0.1, -0.25, -0.1),
+                    rotation: Rotation3::identity(),
+                    radius_m: 0.02,
+                    half_length_m: 0.06,
+                }),
+                id("post"),
+            ),
+            Obstacle::new(
+                Shape::Plane(Plane { point_m: Vector3::new(0.0, -0.3, 0.0), normal: Vector3::y() }),
+                id("wall"),
+            ),
+        ]
+    }
+
+    #[test]
+    fn scene_shapes_and_live_shapes_are_drawn_in_their_shape() {
+        let shapes = scene_shapes();
+        let (set, _) = {
+            use motomini_dik::dik::guard::{LiveSet, MarkerInput, MARKER_ADD, MARKER_CYLINDER};
+            let mut set = LiveSet::new(8);
+            let post = MarkerInput {
+                frame_id: "base",
+                ns: "cam",
+                id: 3,
+                kind: MARKER_CYLINDER,
+                action: MARKER_ADD,
+                position_m: [0.3, 0.1, 0.05],
+                orientation_xyzw: [0.0; 4],
+                scale_m: [0.04, 0.04, 0.1],
+                points_m: &[],
+            };
+            let report = set.apply("base", &[post]);
+            (set, report)
+        };
+        let mut live = set.snapshot();
+        live.spheres.push(LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) });
+        let state = GuardState::default();
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let s = by_ns(&a, NS_SHAPES);
+        assert_eq!(s.len(), 4);
+        let texts: Vec<&str> = s.iter().map(|m| m.text.as_str()).collect();
+        assert_eq!(texts, ["plane `table`", "box `left_box`", "cylinder `post`", "plane `wall`"]);
+        // The table: a thin plate whose top face is the plane.
+        assert_eq!(s[0].type_, Marker::CUBE as i32);
+        assert!((s[0].pose.position.z + 0.16 + 0.5 * PLANE_THICKNESS_M).abs() < 1e-12);
+        assert_eq!((s[0].scale.x, s[0].scale.y, s[0].scale.z), (PLANE_SIDE_M, PLANE_SIDE_M, PLANE_THICKNESS_M));
+        // The box: full sides, turned 0.3 rad about z.
+        assert_eq!(s[1].type_, Marker::CUBE as i32);
+        assert!((s[1].scale.x - 0.06).abs() < 1e-12 && (s[1].scale.y - 0.04).abs() < 1e-12);
+        assert!((s[1].scale.z - 0.12).abs() < 1e-12);
+        let o = &s[1].pose.orientation;
+        assert!((o.z - 0.15f64.sin()).abs() < 1e-12 && (o.w - 0.15f64.cos()).abs() < 1e-12, "{o:?}");
+        // The cylinder: diameters and height.
+        assert_eq!(s[2].type_, Marker::CYLINDER as i32);
+        assert!((s[2].scale.x - 0.04).abs() < 1e-12 && (s[2].scale.z - 0.12).abs() < 1e-12);
+        // The wall: the plate's z turned onto the normal (y), behind the plane.
+        let w = &s[3];
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            w.pose.orientation.w,
+            w.pose.orientation.x,
+            w.pose.orientation.y,
+            w.pose.orientation.z,
+        ));
+        assert!((q * Vector3::z() - Vector3::y()).norm() < 1e-12);
+        assert!((w.pose.position.y + 0.3 + 0.5 * PLANE_THICKNESS_M).abs() < 1e-12);
+        // Live: the sphere, then the exact cylinder, each with its marker's key.
+        let l = by_ns(&a, NS_LIVE);
+        assert_eq!(l.len(), 2);
+        assert_eq!((l[0].type_, l[0].id, l[0].text.as_str()), (Marker::SPHERE as i32, 0, "cam/7"));
+        assert_eq!((l[1].type_, l[1].id, l[1].text.as_str()), (Marker::CYLINDER as i32, 1, "cam/3"));
+        assert!((l[1].scale.x - 0.04).abs() < 1e-12 && (l[1].scale.z - 0.1).abs() < 1e-12);
+        assert!((l[1].pose.position.x - 0.3).abs() < 1e-12 && (l[1].pose.orientation.w - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_halt_on_a_scene_shape_or_a_live_shape_draws_that_shape() {
+        let shapes = scene_shapes();
+        let mut state = GuardState::default();
+        let live = LiveUpdate::default();
+        let step = halt_on(ObstacleId::Shape(shapes[1].name()), 4);
+        state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let halt = by_ns(&a, NS_HALT);
+        assert_eq!(halt.len(), 2);
+        assert_eq!(halt[0].type_, Marker::CUBE as i32);
+        assert!((halt[0].pose.position.y - 0.15).abs() < 1e-12 && (halt[0].scale.z - 0.12).abs() < 1e-12);
+        assert!(halt[1].text.starts_with("halt 1: link `wrist_tool`, box `left_box`"), "{}", halt[1].text);
+        // The text stands above the box.
+        assert!(halt[1].pose.position.z > -0.1 + 0.06);
+        // A halt on the table draws the plate.
+        let step = halt_on(ObstacleId::Shape(shapes[0].name()), 2);
+        state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
+        state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let halt = by_ns(&a, NS_HALT);
+        assert_eq!((halt[0].type_, halt[0].scale.z), (Marker::CUBE as i32, PLANE_THICKNESS_M));
+        // A live box.
+        use motomini_dik::arm::shape::{Cuboid, ShapeId, ShapeKind};
+        let cube = Obstacle::new(
+            Shape::Box(Cuboid {
+                center_m: Vector3::new(0.25, 0.0, 0.1),
+                rotation: Rotation3::identity(),
+                half_extents_m: Vector3::repeat(0.02),
+            }),
+            ShapeId::new("cam/9").unwrap(),
+        );
+        let live = LiveUpdate {
+            spheres: vec![],
+            shapes: vec![LiveShape { ns: "cam".into(), id: 9, obstacle: cube }],
+            hold: None,
+        };
+        let step = halt_on(ObstacleId::LiveShape { kind: ShapeKind::Box, ns: "cam".into(), id: 9 }, 3);
+        state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
+        state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
+        assert_eq!(state.halts, 3);
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let halt = by_ns(&a, NS_HALT);
+        assert_eq!(halt[0].type_, Marker::CUBE as i32);
+        assert!((halt[0].pose.position.x - 0.25).abs() < 1e-12 && (halt[0].scale.x - 0.04).abs() < 1e-12);
+        assert!(halt[1].text.starts_with("halt 3: link `forearm`, live box (ns \"cam\", id 9)"), "{}", halt[1].text);
     }
 }

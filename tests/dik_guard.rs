@@ -386,9 +386,14 @@ fn the_obstacles_topic_copy_applies_marker_arrays_skips_bad_markers_and_holds_on
     assert_eq!(report.refused.len(), 1);
     assert_eq!(report.refused[0].to_string(), "markers[2] (ns \"live\", id 7): scale.x is NaN");
     let ids: Vec<i32> = g.live().iter().map(|l| l.id).collect();
-    assert_eq!(ids, [2, 3, 4, 5, 5]);
-    assert!((g.live()[2].sphere.radius_m - 0.5 * 3f64.sqrt() * 0.02).abs() < 1e-12);
-    assert_eq!(g.live()[4].sphere.center_m, Vector3::new(0.2, 0.2, 0.2));
+    assert_eq!(ids, [2, 3, 5, 5]);
+    assert_eq!(g.live()[3].sphere.center_m, Vector3::new(0.2, 0.2, 0.2));
+    // The CUBE is the exact box (sides 0.02 m), after the spheres in the guard's obstacles.
+    assert_eq!(g.live_shapes().len(), 1);
+    assert_eq!(g.live_shapes()[0].id, 4);
+    let b = &g.live_shapes()[0].obstacle;
+    assert!((b.signed_distance(&Vector3::new(0.2, 0.0, 0.25)) - 0.04).abs() < 1e-12);
+    assert_eq!(g.obstacle_id(g.spheres().len()).to_string(), "live box (ns \"live\", id 4)");
     assert_eq!(g.hold(), None);
     // A marker in a frame that cannot be resolved holds the arm, named; DELETEALL lifts it.
     let mut world = ros_marker("live", 8, Marker::ADD, [0.2, 0.0, 0.2], 0.02);
@@ -400,7 +405,7 @@ fn the_obstacles_topic_copy_applies_marker_arrays_skips_bad_markers_and_holds_on
     assert!(matches!(v.action, GuardAction::Halted(HaltReason::ObstacleInput(_))), "{v}");
     assert!(v.to_string().contains("markers[0] (ns \"live\", id 8): header.frame_id is `world`"), "{v}");
     apply(&mut g, vec![ros_marker("", 0, Marker::DELETEALL, [0.0; 3], 0.0)]);
-    assert!(g.live().is_empty());
+    assert!(g.live().is_empty() && g.live_shapes().is_empty());
     assert_eq!(g.hold(), None);
     assert_eq!(g.check(&q, &q, DT).action, GuardAction::Clear);
     // Over the limit: held.

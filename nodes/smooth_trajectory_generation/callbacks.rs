@@ -145,7 +145,8 @@ fn clearance_guard(p: &Params) -> Result<Guard, String> {
     let model = robot_model::arm_model_from_param(&p.robot_description, frame, &p.tip_frame, &radii)
         .map_err(|e| format!("clearance guard: {e} (the parameter is named by ~robot_description_param)"))?;
     let guard = match &p.scene {
-        Some(_) => Guard::new(model, frame, spheres, p.guard.clone())
+        Some(sc) => Guard::new(model, frame, spheres, p.guard.clone())
+            .map(|g| g.with_shapes(sc.shapes.clone()))
             .map_err(|e| format!("parameter ~scene: {}: {e}", p.scene_file))?,
         None => Guard::new(model, frame, spheres, p.guard.clone())
             .map_err(|e| format!("clearance guard in ~base_frame {}: {e}", p.base_frame))?,
@@ -177,6 +178,7 @@ fn publish_views(p: &Params, guard: &Guard, shared: &SharedState, out: &Outputs)
     guard_view::spawn(
         guard.frame().to_string(),
         guard.scene_spheres().to_vec(),
+        guard.scene_shapes().to_vec(),
         move || reported.lock().unwrap().guard.clone(),
         move || {
             let s = live_of.lock().unwrap();

@@ -11,16 +11,18 @@
 //!   leading `/` is accepted). Markers are not transformed (no tf lookup): a marker in another
 //!   frame cannot be placed and **holds the arm** (below).
 //! - **Markers**: each marker is keyed by (`ns`, `id`), applied in order:
-//!   - `action` ADD/MODIFY (0): sets the key's obstacle, a conservative bounding sphere of
-//!     `type` SPHERE (2; an ellipsoid by its largest diameter), CUBE (1; through its corners),
-//!     CYLINDER (3; through its rims), or one per `points` element of SPHERE_LIST (7) and
+//!   - `action` ADD/MODIFY (0): sets the key's obstacle of `type` SPHERE (2; its bounding
+//!     sphere, an ellipsoid by its largest diameter), CUBE (1; the exact box: the pose's centre
+//!     and orientation, `scale` its full sides), CYLINDER (3; the exact cylinder about the
+//!     pose's z axis: `scale.x` = `scale.y` its diameter, else the marker is refused,
+//!     `scale.z` its height), or a bounding sphere per `points` element of SPHERE_LIST (7) and
 //!     CUBE_LIST (6) (placed by the pose); `pose.position` finite within 10 m of the frame's
-//!     origin, `scale` > 0 on every axis;
+//!     origin, `scale` > 0 on every axis, `pose.orientation` finite (all zero: the identity);
 //!   - DELETE (2): removes the key (an unknown key is ignored);
 //!   - DELETEALL (3): removes every live obstacle (the scene's obstacles stay).
 //!
 //!   Colour, lifetime and frame_locked are ignored: an obstacle stays until it is deleted.
-//!   At most `~max_live_spheres` (64) live spheres.
+//!   At most `~max_live_spheres` (64) live obstacles, spheres, boxes and cylinders together.
 //! - **Refused marker** (a bad position, scale, point or orientation): logged by index and
 //!   field, e.g. `markers[2] (ns "live", id 7): scale.x is NaN`, and skipped: the message's
 //!   other markers apply.
@@ -30,7 +32,7 @@
 //!   reason) until a usable marker of that key, its DELETE, or a DELETEALL (or, for too many,
 //!   deletions) come; held longer than `~collision_halt_timeout_s`, the node stops.
 //! - **Meaning**: every link of the arm, the base column included, keeps the scene's
-//!   `arm.min_clearance_m` from every live sphere as from the scene's obstacles: the guard
+//!   `arm.min_clearance_m` from every live obstacle as from the scene's obstacles: the guard
 //!   slows the approach below 20 mm and halts before the margin.
 //! - **Cost**: a message is parsed and applied in the subscriber's thread, in time linear in
 //!   its markers (10,000 in about 2 ms, core/benches/guard.rs), and handed to the control
