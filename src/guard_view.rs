@@ -369,8 +369,11 @@ mod tests {
     #[test]
     fn scene_and_live_spheres_as_guarded() {
         let scene = [sphere(0.2, 0.03), sphere(-0.2, 0.05)];
-        let live =
-            LiveUpdate { spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }], shapes: vec![], hold: None };
+        let live = LiveUpdate {
+            spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }],
+            shapes: vec![],
+            hold: None,
+        };
         let state = GuardState::default();
         let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
         let s = by_ns(&a, NS_SCENE);
@@ -416,8 +419,11 @@ mod tests {
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 30.0 mm");
         assert_eq!(by_ns(&a, NS_HALT).len(), 2);
         // A second halt, on a live sphere.
-        let live =
-            LiveUpdate { spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }], shapes: vec![], hold: None };
+        let live = LiveUpdate {
+            spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }],
+            shapes: vec![],
+            hold: None,
+        };
         let step = halt_on(ObstacleId::Live { ns: "cam".into(), id: 7 }, 2);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 2);

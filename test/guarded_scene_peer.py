@@ -54,7 +54,7 @@ def marker(kind, mid, centre, scale, action=Marker.ADD):
 
 
 class GuardedScene(unittest.TestCase):
-    def check_first(self, watch, spheres):
+    def check_first(self, watch, spheres, shapes):
         # The nodes build with cargo on first start: allow for it.
         first = wait_for(watch.last, 120, "a latched guarded_scene")
         self.assertEqual(first.markers[0].action, Marker.DELETEALL, "the array starts by clearing RViz")
@@ -63,6 +63,20 @@ class GuardedScene(unittest.TestCase):
         want = sorted((round(s["center"][0], 4), round(s["center"][1], 4), round(s["center"][2], 4), round(2 * s["radius"], 4))
                       for s in spheres)
         self.assertEqual(drawn, want)
+        drawn = {m.text: m for m in watch.ns("guarded_shapes")}
+        self.assertEqual(sorted(drawn), sorted("%s `%s`" % (s["kind"], s["id"]) for s in shapes))
+        for s in shapes:
+            m = drawn["%s `%s`" % (s["kind"], s["id"])]
+            self.assertEqual(m.type, Marker.CUBE)
+            if s["kind"] == "box":
+                self.assertAlmostEqual(m.pose.position.x, s["center"][0], places=6)
+                self.assertAlmostEqual(m.scale.x, 2 * s["half_extents"][0], places=6)
+                self.assertAlmostEqual(m.scale.z, 2 * s["half_extents"][2], places=6)
+                self.assertAlmostEqual(m.pose.orientation.z, math.sin(0.5 * s["rpy"][2]), places=6)
+            else:
+                # A plane: a thin plate whose top face is the plane.
+                self.assertAlmostEqual(m.pose.position.z + 0.5 * m.scale.z, s["height"], places=6)
+                self.assertLess(m.scale.z, 0.01)
         for m in first.markers[1:]:
             self.assertEqual(m.header.frame_id, "base")
         self.assertEqual(watch.ns("guarded_live"), [])
@@ -70,17 +84,20 @@ class GuardedScene(unittest.TestCase):
     def check_live(self, watch):
         watch.obstacles.publish(MarkerArray(markers=[
             marker(Marker.SPHERE, 1, (0.3, 0.0, 0.3), (0.04, 0.04, 0.04)),
-            marker(Marker.CUBE, 2, (-0.2, -0.2, 0.3), (0.02, 0.02, 0.02)),
+            marker(Marker.CUBE, 2, (-0.2, -0.2, 0.3), (0.02, 0.03, 0.04)),
+            marker(Marker.CYLINDER, 3, (0.1, 0.3, 0.3), (0.03, 0.03, 0.08)),
         ]))
-        live = wait_for(lambda: len(watch.ns("guarded_live")) == 2 and watch.ns("guarded_live"), 20, "the live spheres drawn")
+        live = wait_for(lambda: len(watch.ns("guarded_live")) == 3 and watch.ns("guarded_live"), 20, "the live obstacles drawn")
         by_key = {m.text: m for m in live}
-        self.assertEqual(sorted(by_key), ["test/1", "test/2"])
-        s, c = by_key["test/1"], by_key["test/2"]
+        self.assertEqual(sorted(by_key), ["test/1", "test/2", "test/3"])
+        s, c, y = by_key["test/1"], by_key["test/2"], by_key["test/3"]
         self.assertAlmostEqual(s.pose.position.x, 0.3, places=6)
         self.assertAlmostEqual(s.scale.x, 0.04, places=6)
-        # The cube as the guard checks it: the sphere through its corners (radius 0.01 sqrt 3).
+        # The cube and the cylinder as the guard checks them: exact, in their own sizes.
+        self.assertEqual((c.type, y.type), (Marker.CUBE, Marker.CYLINDER))
         self.assertAlmostEqual(c.pose.position.y, -0.2, places=6)
-        self.assertAlmostEqual(c.scale.x, 2 * 0.01 * math.sqrt(3), places=6)
+        self.assertEqual([round(v, 6) for v in (c.scale.x, c.scale.y, c.scale.z)], [0.02, 0.03, 0.04])
+        self.assertEqual([round(v, 6) for v in (y.scale.x, y.scale.y, y.scale.z)], [0.03, 0.03, 0.08])
         gone = marker(Marker.SPHERE, 0, (0, 0, 0), (1, 1, 1), action=Marker.DELETEALL)
         watch.obstacles.publish(MarkerArray(markers=[gone]))
         wait_for(lambda: watch.last() is not None and not watch.ns("guarded_live"), 20, "the live spheres gone")
@@ -90,13 +107,16 @@ class GuardedScene(unittest.TestCase):
         with open(rospy.get_param("~scene_file")) as f:
             scene = yaml.safe_load(f)
         self.assertEqual(len(scene["obstacles"]), 3)
-        self.check_first(user, scene["obstacles"])
-        self.check_first(none, [])
+        self.assertEqual(len(scene["shapes"]), 2)
+        self.check_first(user, scene["obstacles"], scene["shapes"])
+        self.check_first(none, [], [])
         self.check_live(user)
         self.check_live(none)
         # The user scene's spheres stay after the live ones go.
         self.assertEqual(len(user.ns("guarded_scene")), 3)
         self.assertEqual(none.ns("guarded_scene"), [])
+        self.assertEqual(len(user.ns("guarded_shapes")), 2)
+        self.assertEqual(none.ns("guarded_shapes"), [])
 
 
 if __name__ == "__main__":

@@ -132,7 +132,9 @@ fn a_path_faster_than_the_joints_is_retimed_along_it() {
 #[test]
 fn an_unusable_obstacles_input_is_refused_as_a_collision_stop() {
     let mut c = case("config/paper_path_whole_arm.txt");
-    c.guard.apply_update(LiveUpdate { spheres: vec![], shapes: vec![], hold: Some("markers[0]: frame `world`".into()) }).unwrap();
+    c.guard
+        .apply_update(LiveUpdate { spheres: vec![], shapes: vec![], hold: Some("markers[0]: frame `world`".into()) })
+        .unwrap();
     let Verdict::Refuse(r) = c.verdict() else { panic!() };
     assert_eq!(r, Refusal::ObstaclesUnusable("markers[0]: frame `world`".into()));
     assert_eq!(r.code(), StatusCode::StoppedCollision);

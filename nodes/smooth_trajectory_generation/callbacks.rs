@@ -154,8 +154,12 @@ fn clearance_guard(p: &Params) -> Result<Guard, String> {
     match &p.scene {
         Some(sc) => {
             rosrust::ros_info!(
-            "clearance guard: {} sphere(s) of {} and live ones on `obstacles`; margin {:.1} mm, slowing from {:.1} mm",
+            "clearance guard: {} sphere(s){} of {} and live ones on `obstacles`; margin {:.1} mm, slowing from {:.1} mm",
             sc.obstacles.len(),
+            match sc.shapes.len() {
+                0 => String::new(),
+                n => format!(" and {n} shape(s)"),
+            },
             p.scene_file,
             p.guard.margin_m * 1e3,
             p.guard.slow_distance_m * 1e3

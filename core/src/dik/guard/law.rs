@@ -476,10 +476,18 @@ fn check_live_shape(o: &Obstacle) -> Result<(), (&'static str, String)> {
         Shape::Sphere(s) => return check_sphere(s),
         Shape::Box(b) => (
             b.center_m,
-            [("half_extents_m.x", b.half_extents_m.x), ("half_extents_m.y", b.half_extents_m.y), ("half_extents_m.z", b.half_extents_m.z)],
+            [
+                ("half_extents_m.x", b.half_extents_m.x),
+                ("half_extents_m.y", b.half_extents_m.y),
+                ("half_extents_m.z", b.half_extents_m.z),
+            ],
         ),
-        Shape::Cylinder(c) => (c.center_m, [("radius_m", c.radius_m), ("half_length_m", c.half_length_m), ("radius_m", c.radius_m)]),
-        Shape::Plane(_) => return Err(("shape", "is a plane: live obstacles are spheres, boxes and cylinders".to_string())),
+        Shape::Cylinder(c) => {
+            (c.center_m, [("radius_m", c.radius_m), ("half_length_m", c.half_length_m), ("radius_m", c.radius_m)])
+        }
+        Shape::Plane(_) => {
+            return Err(("shape", "is a plane: live obstacles are spheres, boxes and cylinders".to_string()))
+        }
     };
     for (k, axis) in AXES.iter().enumerate() {
         if let Err(unfit) = crate::arm::sphere::check_coordinate(center[k]) {
@@ -567,7 +575,8 @@ mod tests {
         assert_eq!(g.obstacle_id(without.obstacle).to_string(), "plane `floor`");
         // A box round the arm's reach and a post far away: the box is nearest, inside the margin.
         let cube = MarkerInput { kind: MARKER_CUBE, scale_m: [0.6, 0.6, 0.6], ..add("c", 1, [0.2, 0.0, 0.2], 0.0) };
-        let post = MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.02, 0.02, 0.1], ..add("p", 2, [0.0, 2.0, 0.0], 0.0) };
+        let post =
+            MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.02, 0.02, 0.1], ..add("p", 2, [0.0, 2.0, 0.0], 0.0) };
         let (set, _) = set_of(&[cube, post, add("s", 3, [0.0, -2.0, 0.0], 0.02)]);
         g.apply_update(set.snapshot()).unwrap();
         assert_eq!((g.live().len(), g.live_shapes().len(), g.scene_shapes().len()), (1, 2, 1));

@@ -401,7 +401,12 @@ fn marker_entry(m: &MarkerInput<'_>, frame: &str) -> Result<Entry, MarkerProblem
                         format!("is {y} m but scale.x is {x} m: a CYLINDER's diameters must be equal (an elliptic cylinder is not an obstacle the guard checks)"),
                     ));
                 }
-                Shape::Cylinder(Cylinder { center_m: centre, rotation, radius_m: 0.5 * x.max(y), half_length_m: 0.5 * z })
+                Shape::Cylinder(Cylinder {
+                    center_m: centre,
+                    rotation,
+                    radius_m: 0.5 * x.max(y),
+                    half_length_m: 0.5 * z,
+                })
             };
             let id = ShapeId::truncated(&format!("{}/{}", m.ns, m.id));
             Ok(Entry::Shape(Obstacle::new(shape, id)))
@@ -545,7 +550,8 @@ mod tests {
 
     #[test]
     fn a_cylinder_of_unequal_diameters_or_a_shape_of_bad_numbers_is_refused() {
-        let post = MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.04, 0.04, 0.2], ..add("post", 2, [0.3, 0.2, 0.1], 0.0) };
+        let post =
+            MarkerInput { kind: MARKER_CYLINDER, scale_m: [0.04, 0.04, 0.2], ..add("post", 2, [0.3, 0.2, 0.1], 0.0) };
         let cases: Vec<(MarkerInput, &str)> = vec![
             (
                 MarkerInput { scale_m: [0.04, 0.03, 0.2], ..post },

@@ -101,7 +101,8 @@ pub use config::{
 pub use law::{Guard, APPROACH_RESERVE_M, ESCAPE_TOLERANCE_M, HALT_SCALE};
 pub use live::{
     ApplyReport, LiveSet, LiveSetError, LiveShape, LiveSphere, LiveUpdate, MarkerInput, CYLINDER_DIAMETER_TOLERANCE_M,
-    MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE, MARKER_SPHERE_LIST,
+    MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE,
+    MARKER_SPHERE_LIST,
 };
 pub use verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
 
