@@ -21,7 +21,8 @@ use clap::Parser;
 
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::emulator::firmware::{
-    Firmware, FirmwareConfig, FirmwareConfigError, FirmwareError, CONTROLLER_START_TRAJ_MODE_S,
+    Firmware, FirmwareConfig, FirmwareConfigError, FirmwareError, CONTROLLER_ENERGY_SAVING_WAKE_S,
+    CONTROLLER_START_TRAJ_MODE_S,
 };
 use motomini_dik::motoros::emulator::plant::CONTROLLER_DEAD_TIME_S;
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig, CONTROL_PORT};
@@ -99,6 +100,16 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         Controller.c Ros_Controller_IsMotionReady,
                         Ros_Controller_GetNotReadySubcode) [3.4]; `reject-increment` refuses the next
                         one, whatever it is
+  energy saving         `energy-saving on|off` or --energy-saving-s S of idle servos (default off):
+                        drives_powered 0 while motion_possible stays 1 (Controller.c
+                        Ros_Controller_IsServoOn ~504: servo on AND NOT eco mode;
+                        Ros_Controller_IsMotionReady ~520 ignores the servos), so CHECK_MOTION_READY
+                        and START_TRAJ_MODE answer SUCCESS at once; a trajectory's sequence 0 runs
+                        STOP_TRAJ_MODE + START_TRAJ_MODE inside the point handler and its reply comes
+                        after --energy-saving-wake-s (default 1.5 s), the motion port busy and
+                        motion_possible 0 (5009) meanwhile (MotionServer.c ~1146, ~570,
+                        Ros_MotionServer_EnsureEcoModeIsDisabled ~2226-2243); START_SERVOS,
+                        STOP_SERVOS or a START_TRAJ_MODE from servo off end it (~786, ~976)
   not modelled          SO_KEEPALIVE is not set; an E-stop or alarm cutting the servo power plays
                         out the dead time like any stop (no mechanical brake)
 
@@ -108,6 +119,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
   offset <rad>          joint 1's feedback off the commanded position (3011 for a start taken from it)
   drop                  close every motion, state and I/O connection now (a close with FIN)
   enable-delay <s>      START_TRAJ_MODE takes s seconds (0..60)
+  energy-saving on|off  energy saving now (with the servos on) / off (see above)
   init-ros missing|present
   cable pull|plug       a pulled cable without FIN (see above)
   reply bad-header|none|normal
@@ -123,7 +135,8 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
                         init_ros, cable, reply, accept_close, wire_status, q=[6 rad], rest=[6 rad]
                         (where the arm comes to rest if no further increment is fed), stops (how
                         often the queue was emptied), stop_at=[6 rad] and stop_rest=[6 rad] (the
-                        last time: where the arm was, where that stop brings it to rest)
+                        last time: where the arm was, where that stop brings it to rest),
+                        energy_saving (on/off)
   help";
 
 /// The emulated YRC1000micro (MotoROS 1.9 simple_message on TCP).
@@ -132,7 +145,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
     name = "motoros_sim",
     version,
     override_usage = "motoros_sim [--address A] [--motion-port P] [--state-port P] [--io-port P] [--control-port P] \
-[--servo-on] [--enable-delay-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
+[--servo-on] [--enable-delay-s S] [--energy-saving-s S] [--energy-saving-wake-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
 [--initial-positions a,b,c,d,e,f] [--urdf FILE]",
     after_help = LINK_BEHAVIOURS
 )]
@@ -158,6 +171,13 @@ struct Args {
     /// How long START_TRAJ_MODE takes (s, 0..60; also `enable-delay` on the control port).
     #[arg(long, value_name = "S", default_value_t = CONTROLLER_START_TRAJ_MODE_S, allow_negative_numbers = true)]
     enable_delay_s: f64,
+    /// Energy saving after this much idle time with the servos on (s, > 0; default: off, only
+    /// `energy-saving on` on the control port).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    energy_saving_s: Option<f64>,
+    /// What a trajectory's first point takes when it finds energy saving on (s, 0..60).
+    #[arg(long, value_name = "S", default_value_t = CONTROLLER_ENERGY_SAVING_WAKE_S, allow_negative_numbers = true)]
+    energy_saving_wake_s: f64,
     /// Dead time from an increment leaving MotoROS' queue to the axes acting on it (s; default
     /// 0.13, with the servo lag 0.15 s from command to motion). Nothing cancels it.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
@@ -223,6 +243,8 @@ fn firmware_config(args: &Args, chain: &Chain) -> FirmwareConfig {
         config.plant.position_noise_rad = x;
     }
     config.start_traj_mode_s = args.enable_delay_s;
+    config.energy_saving_s = args.energy_saving_s;
+    config.energy_saving_wake_s = args.energy_saving_wake_s;
     config
 }
 
@@ -241,6 +263,12 @@ fn firmware(args: &Args) -> Result<(Firmware, Clock), String> {
         Ok(fw) => fw,
         Err(e @ FirmwareError::Config(FirmwareConfigError::StartTrajMode(_))) => {
             return Err(format!("--enable-delay-s: {e}"))
+        }
+        Err(e @ FirmwareError::Config(FirmwareConfigError::EnergySaving { .. })) => {
+            return Err(format!("--energy-saving-s: {e}"))
+        }
+        Err(e @ FirmwareError::Config(FirmwareConfigError::EnergySavingWake { .. })) => {
+            return Err(format!("--energy-saving-wake-s: {e}"))
         }
         Err(e) => return Err(format!("invalid simulation settings: {e}")),
     };

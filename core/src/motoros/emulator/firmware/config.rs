@@ -37,6 +37,11 @@ pub const CONTROLLER_START_TRAJ_MODE_S: f64 = 1.5;
 /// (eco mode, servo on, motion-ready; `MOTION_START_TIMEOUT` in MotionServer.h) plus the alarm
 /// reset's; 60 s leaves room to test a client's timeout well past it.
 pub const MAX_START_TRAJ_MODE_S: f64 = 60.0;
+/// What sequence 0 takes when it finds energy saving on (s): MotoROS runs STOP_TRAJ_MODE, 100 ms,
+/// START_TRAJ_MODE (servos off and on again, INIT_ROS restarted) and 100 ms more inside the point
+/// handler (MotionServer.c `Ros_MotionServer_EnsureEcoModeIsDisabled`, ~2226-2243), about a
+/// START_TRAJ_MODE from servo off. `motoros_sim --energy-saving-wake-s`.
+pub const CONTROLLER_ENERGY_SAVING_WAKE_S: f64 = 1.5;
 
 /// What the motion port does with each reply (fault injection for a client's tests; MotoROS
 /// itself always answers [`ReplyMode::Normal`]).
@@ -134,6 +139,12 @@ pub struct FirmwareConfig {
     /// What START_TRAJ_MODE takes from a not-ready start to its reply (s, 0..=60): the servo on,
     /// the INIT_ROS start and the wait for motion-ready (§3.1). 0: at once.
     pub start_traj_mode_s: f64,
+    /// Idle time after which energy saving cuts the servos' power (s, finite, > 0): the arm
+    /// still, the servos on, nothing starting. None: only the control port's `energy-saving on`.
+    pub energy_saving_s: Option<f64>,
+    /// What a sequence 0 takes when energy saving is on (s, 0..=60;
+    /// [`CONTROLLER_ENERGY_SAVING_WAKE_S`]).
+    pub energy_saving_wake_s: f64,
     pub plant: PlantConfig,
 }
 
@@ -150,6 +161,8 @@ impl FirmwareConfig {
             // In-process users (the mock node, unit tests) keep their timing; motoros_sim
             // sets CONTROLLER_START_TRAJ_MODE_S.
             start_traj_mode_s: 0.0,
+            energy_saving_s: None,
+            energy_saving_wake_s: CONTROLLER_ENERGY_SAVING_WAKE_S,
             plant: PlantConfig::default(),
         }
     }
@@ -177,6 +190,13 @@ impl FirmwareConfig {
             return Err(FirmwareConfigError::QueueIncrements { queue_increments: self.queue_increments });
         }
         check_start_traj_mode_s(self.start_traj_mode_s)?;
+        if let Some(s) = self.energy_saving_s.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(FirmwareConfigError::EnergySaving { energy_saving_s: s });
+        }
+        let wake = self.energy_saving_wake_s;
+        if !(wake.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&wake)) {
+            return Err(FirmwareConfigError::EnergySavingWake { energy_saving_wake_s: wake });
+        }
         Ok(())
     }
 
@@ -227,6 +247,10 @@ pub enum FirmwareConfigError {
     QueueIncrements { queue_increments: usize },
     #[error(transparent)]
     StartTrajMode(#[from] StartTrajModeError),
+    #[error("energy_saving_s = {energy_saving_s} must be seconds > 0")]
+    EnergySaving { energy_saving_s: f64 },
+    #[error("energy_saving_wake_s = {energy_saving_wake_s} must be seconds in [0, {max}]", max = MAX_START_TRAJ_MODE_S)]
+    EnergySavingWake { energy_saving_wake_s: f64 },
 }
 
 /// What [`Firmware::new`](super::Firmware::new) refuses: the configuration, or the start time or position

@@ -88,6 +88,7 @@ impl Firmware {
             self.stop_job();
             self.servo_on = false;
         }
+        self.end_energy_saving();
     }
 
     /// Fault injection: publish feedback positions off the true (commanded, at rest) position

@@ -1265,3 +1265,90 @@ fn a_point_past_a_joint_limit_is_accepted_then_its_increment_refused_at_the_limi
     assert_eq!(s.motion_possible, 0);
     assert_eq!(f.not_ready_subcode(), Some(not_ready::INC_MOVE_ERROR));
 }
+
+// ---------------------------------------------------------------------------------------------
+// energy saving (Controller.c ~504-532, MotionServer.c ~1146, ~2226-2243)
+
+fn eco_config(idle_s: Option<f64>, wake_s: f64) -> FirmwareConfig {
+    FirmwareConfig { energy_saving_s: idle_s, energy_saving_wake_s: wake_s, ..config() }
+}
+
+#[test]
+fn energy_saving_cuts_drives_powered_keeps_motion_possible_and_sequence_0_wakes_slowly() {
+    let mut f = Firmware::new(eco_config(None, 1.5), q0(), 0.0).unwrap();
+    f.set_energy_saving(0.0, true);
+    assert!(!f.energy_saving(), "no energy saving with the servos off");
+    assert_eq!(result(&ctrl(&mut f, 0.0, Command::START_TRAJ_MODE)), OK);
+    f.set_energy_saving(1.0, true);
+    let s = status(&mut f, 1.1);
+    assert_eq!((s.drives_powered, s.motion_possible), (0, 1), "IsServoOn false, IsMotionReady true");
+    // Already in the proper mode: CHECK_MOTION_READY and START_TRAJ_MODE answer at once.
+    assert_eq!(result(&ctrl(&mut f, 1.2, Command::CHECK_MOTION_READY)), OK);
+    assert_eq!(result(&ctrl(&mut f, 1.2, Command::START_TRAJ_MODE)), OK);
+    assert!(f.energy_saving(), "START_TRAJ_MODE when ready does not wake the servos");
+    // Sequence 0: STOP_TRAJ_MODE + START_TRAJ_MODE inside the handler; the reply waits.
+    let p0 = point(0, 0.0, &q0(), &zero());
+    let out = f.motion_request(2.0, &Message::request(Body::JointTrajPtFull(p0)));
+    assert_eq!(out, MotionOutcome::Deferred { ready_at_s: 3.5 });
+    let s = status(&mut f, 2.5);
+    assert_eq!((s.drives_powered, s.motion_possible), (0, 0), "trajectory mode restarting");
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::WAITING_ROS));
+    let p1 = point(1, 0.1, &q0(), &zero());
+    let busy = f.motion_request(3.0, &Message::request(Body::JointTrajPtFull(p1)));
+    assert_eq!(busy, MotionOutcome::Deferred { ready_at_s: 3.5 }, "the handler is busy");
+    assert_eq!(f.motion_deferred(3.49), None);
+    let r = motion_reply_of(f.motion_deferred(3.5).expect("done at 3.5 s"));
+    assert_eq!((r.command, r.sequence, r.result, r.subcode), (14, 0, ResultCode::SUCCESS, 0));
+    assert!(!f.energy_saving());
+    let s = status(&mut f, 3.5);
+    assert_eq!((s.drives_powered, s.motion_possible), (1, 1));
+    // The trajectory goes on as usual.
+    let q1 = q0() + JointVector::repeat(0.001);
+    assert_eq!(result(&send(&mut f, 3.5, point(1, 0.1, &q1, &zero()))), OK);
+    f.state(4.5);
+    assert!((f.plant().q() - q1).amax() < 1e-6, "the arm reached the point");
+    // Without energy saving a sequence 0 answers at once.
+    assert_eq!(result(&send(&mut f, 5.0, point(0, 0.0, &q1, &zero()))), OK);
+}
+
+#[test]
+fn energy_saving_comes_after_the_idle_time_and_servo_commands_end_it() {
+    let mut f = Firmware::new(eco_config(Some(2.0), 0.5), q0(), 0.0).unwrap();
+    assert_eq!(result(&ctrl(&mut f, 0.0, Command::START_TRAJ_MODE)), OK);
+    assert_eq!(result(&send(&mut f, 0.0, point(0, 0.0, &q0(), &zero()))), OK);
+    let q1 = q0() + JointVector::repeat(0.01);
+    assert_eq!(result(&send(&mut f, 0.0, point(1, 1.0, &q1, &zero()))), OK);
+    // Moving until about 1.2 s (queue, dead time, lag): the idle clock starts after that.
+    for k in 1..=25 {
+        f.state(0.1 * k as f64);
+    }
+    assert!(!f.energy_saving(), "2.5 s: not yet 2 s idle");
+    for k in 26..=40 {
+        f.state(0.1 * k as f64);
+    }
+    assert!(f.energy_saving(), "4 s: more than 2 s idle");
+    assert_eq!(status(&mut f, 4.0).drives_powered, 0);
+    assert_eq!(result(&ctrl(&mut f, 4.1, Command::START_SERVOS)), OK);
+    assert!(!f.energy_saving(), "START_SERVOS wakes the servos (ServoPower ~786)");
+    f.state(6.2);
+    assert!(f.energy_saving());
+    assert_eq!(result(&ctrl(&mut f, 6.3, Command::STOP_SERVOS)), OK);
+    assert!(!f.energy_saving());
+    f.state(20.0);
+    assert!(!f.energy_saving(), "never with the servos off");
+    f.set_servo_power(20.0, true);
+    f.set_energy_saving(20.0, true);
+    f.set_energy_saving(20.1, false);
+    assert!(!f.energy_saving());
+    assert_eq!(status(&mut f, 20.1).drives_powered, 1);
+}
+
+#[test]
+fn energy_saving_parameters_are_checked_and_named() {
+    let e = eco_config(Some(0.0), 1.5).validate().unwrap_err();
+    assert_eq!(e.to_string(), "energy_saving_s = 0 must be seconds > 0");
+    assert!(eco_config(Some(f64::NAN), 1.5).validate().is_err());
+    let e = eco_config(None, -1.0).validate().unwrap_err();
+    assert_eq!(e.to_string(), "energy_saving_wake_s = -1 must be seconds in [0, 60]");
+    assert!(eco_config(Some(600.0), 0.0).validate().is_ok());
+}

@@ -38,6 +38,9 @@
 //!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
 //!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
 //!   it ends in NOT_READY 5008.
+//! - Energy saving ([`eco`]): `drives_powered` 0 with `motion_possible` 1; the first point of a
+//!   trajectory wakes the servos and its reply is deferred by
+//!   [`FirmwareConfig::energy_saving_wake_s`].
 //! - Fault injection beyond MotoROS (for a client's tests): hostile replies ([`ReplyMode`]) and
 //!   raw ROBOT_STATUS fields on the wire ([`Firmware::set_wire_status`]).
 //!
@@ -49,6 +52,7 @@
 //! | [`motion`] | the motion port: frame sizes and dispatch, replies, the motion connection |
 //! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
 //! | [`points`] | trajectory points: the per-point checks, BUSY, decomposition into the plant's queue |
+//! | [`eco`] | energy saving: entered on command or after an idle spell, the slow sequence 0 |
 //! | [`io`] | the I/O port: single-bit reads and writes, the YRC1000micro address ranges |
 //! | [`wire`] | byte-level helpers: lenient decoding, raw fields, joint vectors to and from the wire |
 
@@ -60,6 +64,7 @@ use crate::motoros::wire::simple_message::Message;
 use super::plant::{IncrementRejection, Plant};
 
 mod config;
+mod eco;
 mod faults;
 mod io;
 mod motion;
@@ -70,8 +75,8 @@ mod wire;
 
 pub use config::{
     firmware_start_tolerance_rad, FirmwareConfig, FirmwareConfigError, FirmwareError, ReplyMode, StartTrajModeError,
-    StatusField, ASSUMED_MOTOR_MAX_SPEED_RAD_S, ASSUMED_PULSES_PER_MOTOR_REV, CONTROLLER_START_TRAJ_MODE_S,
-    FIRMWARE_START_TOLERANCE_PULSES, MAX_START_TRAJ_MODE_S, QUEUE_INCREMENTS,
+    StatusField, ASSUMED_MOTOR_MAX_SPEED_RAD_S, ASSUMED_PULSES_PER_MOTOR_REV, CONTROLLER_ENERGY_SAVING_WAKE_S,
+    CONTROLLER_START_TRAJ_MODE_S, FIRMWARE_START_TOLERANCE_PULSES, MAX_START_TRAJ_MODE_S, QUEUE_INCREMENTS,
 };
 pub use faults::FeedbackOffsetError;
 pub use io::io_error_reply;
@@ -135,6 +140,13 @@ pub struct Firmware {
     stops: StopRecord,
     /// `bMpIncMoveError`: an increment was refused (why); NOT_READY 5012 until START_TRAJ_MODE.
     inc_move_error: Option<IncrementRejection>,
+    /// Energy saving is on (`IO_ROBOTSTATUS_INECOMODE`): the servos' power is cut though the
+    /// servo-on status stays (Controller.c `Ros_Controller_IsServoOn`, ~504-507).
+    eco: bool,
+    /// Since when the arm has been idle (s), for [`FirmwareConfig::energy_saving_s`].
+    idle_since_s: f64,
+    /// A sequence 0 found energy saving on: its reply waits for the wake-up.
+    wake_requested: bool,
 }
 
 impl Firmware {
@@ -183,6 +195,9 @@ impl Firmware {
             wire_status: [None; 7],
             stops: StopRecord { count: 0, at_q: q0, rest_q: q0 },
             inc_move_error: None,
+            eco: false,
+            idle_since_s: t0_s,
+            wake_requested: false,
         })
         .map(|mut fw| {
             // No motion connection yet: no increment task.
@@ -232,6 +247,7 @@ impl Firmware {
         self.plant.advance_to(self.t_s);
         self.collect_rejection();
         self.update_pending();
+        self.update_energy_saving();
     }
 
     /// An increment the controller refused (MotionServer.c `Ros_MotionServer_IncMoveLoopStart`:

@@ -31,7 +31,7 @@ pub(super) enum Handled {
     /// An unknown MOTION_CTRL command: the reply buffer goes out again (§3.1).
     Stale(MotionCtrl),
     Close,
-    /// START_TRAJ_MODE under way: the reply is due at this time.
+    /// START_TRAJ_MODE (or a sequence 0's wake-up) under way: the reply is due at this time.
     Deferred(f64),
 }
 
@@ -213,7 +213,10 @@ impl Firmware {
             | msg_type::MOTION_REPLY
             | msg_type::JOINT_FEEDBACK_EX => Handled::Close,
             msg_type::SELECT_TOOL => Handled::Reply(motion_reply(self.select_tool(frame))),
-            msg_type::JOINT_TRAJ_PT_FULL_EX => Handled::Reply(motion_reply(self.traj_point_ex(frame))),
+            msg_type::JOINT_TRAJ_PT_FULL_EX => {
+                let reply = motion_reply(self.traj_point_ex(frame));
+                self.point_handled(reply)
+            }
             msg_type::READ_GROUP_IO | msg_type::WRITE_GROUP_IO | msg_type::GET_DH_PARAMETERS => {
                 Handled::Reply(invalid_reply(ty, invalid::MSGTYPE))
             }
@@ -222,17 +225,22 @@ impl Firmware {
                 Some(Body::MotionCtrl(c)) => self.motion_ctrl(&c),
                 Some(Body::JointTrajPtFull(p)) => {
                     let r = self.traj_point(&p);
-                    Handled::Reply(motion_reply(MotionReply::new(
-                        p.robot_id,
-                        p.sequence,
-                        msg_type::JOINT_TRAJ_PT_FULL,
-                        r.0,
-                        r.1,
-                    )))
+                    let reply =
+                        motion_reply(MotionReply::new(p.robot_id, p.sequence, msg_type::JOINT_TRAJ_PT_FULL, r.0, r.1));
+                    self.point_handled(reply)
                 }
                 Some(body @ (Body::ReadSingleIo(_) | Body::WriteSingleIo(_))) => Handled::Reply(self.io_body(&body)),
                 _ => Handled::Reply(invalid_reply(ty, invalid::MSGTYPE)),
             },
+        }
+    }
+
+    /// A point's reply, sent now or, for a sequence 0 that wakes the servos from energy saving
+    /// ([`super::eco`]), when the wake-up ends.
+    fn point_handled(&mut self, reply: Message) -> Handled {
+        match self.wake_before_reply(reply) {
+            Some(ready_at_s) => Handled::Deferred(ready_at_s),
+            None => Handled::Reply(reply),
         }
     }
 

@@ -47,7 +47,10 @@ impl Firmware {
             qd: from_wire(&p.velocities),
         };
         match p.sequence {
-            0 => self.init_point(point),
+            0 => {
+                self.note_first_point();
+                self.init_point(point)
+            }
             s if s > 0 => self.add_point(point),
             _ => (R::INVALID, invalid::SEQUENCE),
         }

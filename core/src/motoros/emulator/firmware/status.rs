@@ -73,7 +73,8 @@ impl Firmware {
     pub fn robot_status(&self) -> RobotStatus {
         use crate::motoros::wire::simple_message::{robot_mode, tri_state::from_bool};
         RobotStatus {
-            drives_powered: from_bool(self.servo_on),
+            // Servo on and not in energy saving (Controller.c `Ros_Controller_IsServoOn`).
+            drives_powered: from_bool(self.servo_on && !self.eco),
             e_stopped: from_bool(self.estop),
             error_code: self.alarm.unwrap_or(0),
             in_error: from_bool(self.alarm.is_some()),

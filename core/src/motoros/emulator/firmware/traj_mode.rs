@@ -3,7 +3,16 @@
 
 use super::motion::{motion_reply, Handled};
 use super::Firmware;
-use crate::motoros::wire::simple_message::{CommType, Command, MotionCtrl, MotionReply, ResultCode};
+use crate::motoros::wire::simple_message::{CommType, Command, Message, MotionCtrl, MotionReply, ResultCode};
+
+/// What a start in progress answers when it ends.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum StartReply {
+    /// START_TRAJ_MODE: SUCCESS or NOT_READY as the controller then is.
+    TrajMode(MotionCtrl),
+    /// A sequence 0 that woke the servos from energy saving ([`super::eco`]): its own reply.
+    Point(Message),
+}
 
 /// A START_TRAJ_MODE in progress (§3.1 steps 8-9: INIT_ROS started, motion-ready awaited).
 #[derive(Clone, Copy, Debug)]
@@ -11,7 +20,8 @@ pub(super) struct Starting {
     pub(super) ready_at_s: f64,
     /// The motion connection whose handler is busy with it.
     pub(super) connection: u64,
-    pub(super) request: MotionCtrl,
+    /// What answers when it ends.
+    pub(super) reply: StartReply,
     /// The request's comm_type (3: processed, not answered; §1.4).
     pub(super) comm_type: i32,
     /// Something stopped the job meanwhile (E-stop, alarm, ...): INIT_ROS does not reach its WAIT.
@@ -45,6 +55,7 @@ impl Firmware {
             Command::STOP_SERVOS => {
                 self.stop_job();
                 self.servo_on = false;
+                self.end_energy_saving();
                 (R::SUCCESS, 0)
             }
             Command::RESET_ALARM => {
@@ -77,6 +88,7 @@ impl Firmware {
     fn start_servos(&mut self) -> bool {
         if !self.estop && self.alarm.is_none() && self.play {
             self.servo_on = true;
+            self.end_energy_saving();
         }
         self.servo_on
     }
@@ -112,7 +124,7 @@ impl Firmware {
             self.starting = Some(Starting {
                 ready_at_s,
                 connection: self.connection_id,
-                request: *request,
+                reply: StartReply::TrajMode(*request),
                 comm_type: CommType::ServiceRequest as i32,
                 job_stopped: false,
                 reply_wanted: true,
@@ -138,9 +150,14 @@ impl Firmware {
         if self.init_ros_job && !s.job_stopped {
             self.init_ros = true;
         }
-        let (result, subcode) = self.start_traj_mode_result();
-        let c = s.request;
-        let reply = motion_reply(MotionReply::new(c.robot_id, c.sequence, c.command.0, result, subcode));
+        self.end_energy_saving();
+        let reply = match s.reply {
+            StartReply::TrajMode(c) => {
+                let (result, subcode) = self.start_traj_mode_result();
+                motion_reply(MotionReply::new(c.robot_id, c.sequence, c.command.0, result, subcode))
+            }
+            StartReply::Point(reply) => reply,
+        };
         self.last_reply = Some(reply);
         if s.reply_wanted {
             self.deferred = Some(self.outgoing(reply, s.comm_type));

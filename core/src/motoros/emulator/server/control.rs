@@ -54,7 +54,7 @@ pub(super) fn serve_control(shared: &Shared, mut stream: TcpStream) {
 }
 
 const HELP: &str = "ok commands: estop on|off, alarm <code>, hold on|off, remote on|off, play on|off, \
-servo on|off, stale <seconds>, offset <rad>, drop, enable-delay <seconds>, init-ros missing|present, \
+servo on|off, energy-saving on|off, stale <seconds>, offset <rad>, drop, enable-delay <seconds>, init-ros missing|present, \
 cable pull|plug, reply bad-header|none|normal, accept-close on|off, wire-status <field> <int32>|clear, reject-increment, \
 status, help";
 
@@ -91,6 +91,7 @@ fn control_command(shared: &Shared, text: &str) -> String {
     match cmd.as_str() {
         "estop" => switch_command(shared, Firmware::set_estop, "estop", arg_lc),
         "hold" => switch_command(shared, Firmware::set_hold, "hold", arg_lc),
+        "energy-saving" => switch_command(shared, Firmware::set_energy_saving, "energy-saving", arg_lc),
         "remote" => switch_command(shared, Firmware::set_remote, "remote", arg_lc),
         "play" => switch_command(shared, Firmware::set_play, "play", arg_lc),
         "servo" => switch_command(shared, Firmware::set_servo_power, "servo", arg_lc),
@@ -299,7 +300,7 @@ fn status_line(shared: &Shared, fw: &Firmware) -> String {
     format!(
         "ok servo={} estop={} hold={} remote={} play={} alarm={} ready={} subcode={} traj_mode={} in_motion={} queue={} \
 motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} accept_close={} wire_status={} q=[{}] \
-rest=[{}] stops={} stop_at=[{}] stop_rest=[{}]",
+rest=[{}] stops={} stop_at=[{}] stop_rest=[{}] energy_saving={}",
         b(fw.servo_on()),
         b(status.e_stopped == 1),
         b(input(io_address::HOLD)),
@@ -324,5 +325,6 @@ rest=[{}] stops={} stop_at=[{}] stop_rest=[{}]",
         stop.count,
         joints(&stop.at_q),
         joints(&stop.rest_q),
+        b(fw.energy_saving()),
     )
 }

@@ -49,6 +49,7 @@
 //! | `remote on\|off` | the REMOTE key |
 //! | `play on\|off` | PLAY (on) or TEACH (off) |
 //! | `servo on\|off` | servo power from the pendant |
+//! | `energy-saving on\|off` | energy saving now (with the servos on: `drives_powered` 0, `motion_possible` 1, a slow sequence 0; [`Firmware::set_energy_saving`]) / off |
 //! | `stale <seconds>` | publish no state for that long (0 < s <= 3600) |
 //! | `offset <rad>` | joint 1's published feedback that far off the commanded position (an encoder offset: a start point taken from it gets 3011); `offset 0` ends it |
 //! | `drop` | close every motion, state and I/O connection now (with FIN); the motion queue is kept |
@@ -59,7 +60,7 @@
 //! | `accept-close on\|off` | the motion and state ports accept each connection and close it at once (logged 1st, 8th, 16th, ... time) |
 //! | `wire-status <field> <int32>` / `wire-status clear` | send a raw value for a ROBOT_STATUS field (drives_powered, e_stopped, error_code, in_error, in_motion, mode, motion_possible) |
 //! | `reject-increment` | the controller refuses the next increment fed: the firmware stops, NOT_READY 5012 until START_TRAJ_MODE |
-//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..] rest=[..6 rad..] stops=0 stop_at=[..6 rad..] stop_rest=[..6 rad..]` (`queue` in increments; `rest`: where the arm comes to rest if no further increment is fed; `stops`: how often the queue was emptied, `stop_at`/`stop_rest` where the arm was at the last time and where that stop brings it to rest) |
+//! | `status` | `ok servo=on estop=off hold=off remote=on play=on alarm=0 ready=no subcode=5008 traj_mode=off in_motion=no queue=0 motion_connected=no starting=no enable_delay=1.5 init_ros=present cable=plugged reply=normal accept_close=off wire_status=none q=[..6 rad..] rest=[..6 rad..] stops=0 stop_at=[..6 rad..] stop_rest=[..6 rad..] energy_saving=off` (`queue` in increments; `rest`: where the arm comes to rest if no further increment is fed; `stops`: how often the queue was emptied, `stop_at`/`stop_rest` where the arm was at the last time and where that stop brings it to rest) |
 //! | `help` | `ok commands: ...` |
 //!
 //! Nothing here panics on client input. A poisoned firmware mutex is reported once and its data
