@@ -9,7 +9,8 @@
 //! Parameters (docs/motoros-driver.md gives each one's reason): `~robot_ip` (or motoman_driver's
 //! `robot_ip_address`; required), `~motion_port` (50240), `~state_port` (50241), `~io_port`
 //! (50242), each 1..65535; `~connect_timeout_s` (1.0); `~point_reply_timeout_s` (0.5: a streamed
-//! point's reply, later is a link fault); `~control_reply_timeout_s` (1.0: STOP_MOTION,
+//! point's reply, later is a link fault); `~first_point_reply_timeout_s` (16: a trajectory's first
+//! point, which wakes the servos from energy saving first); `~control_reply_timeout_s` (1.0: STOP_MOTION,
 //! CHECK_MOTION_READY, STOP_TRAJ_MODE, and every I/O request); `~enable_timeout_s` (25, at least
 //! 20: START_TRAJ_MODE may wait three times 5 s on the controller; progress logged each second);
 //! `~state_timeout_s` (0.5: no state message for that long is a lost state link);
@@ -116,6 +117,11 @@ fn read_settings() -> Result<Settings, String> {
         "~point_reply_timeout_s",
         config.point_reply_timeout_s,
         "a streamed point's reply later than this is a link fault (s)",
+    )?;
+    config.first_point_reply_timeout_s = param_f64(
+        "~first_point_reply_timeout_s",
+        config.first_point_reply_timeout_s,
+        "a trajectory's first point's reply bound (s): MotoROS leaves energy saving before it answers",
     )?;
     config.control_reply_timeout_s = param_f64(
         "~control_reply_timeout_s",

@@ -354,6 +354,9 @@ fn log_event(event: &DriverEvent) {
         DriverEvent::StatusInvalid(t) => {
             rosrust::ros_err!("{}", t);
         }
+        DriverEvent::Note(t) => {
+            rosrust::ros_info!("{}", t);
+        }
     }
 }
 
@@ -380,6 +383,7 @@ fn publish_event(event: &DriverEvent, refused: &rosrust::Publisher<MotionRefused
         DriverEvent::LinkDown(t) => reporter.line(format!("driver: LINK DOWN: {t}")),
         DriverEvent::LinkUp(_) => {}
         DriverEvent::StatusInvalid(t) => reporter.line(format!("driver: BAD STATUS: {t}")),
+        DriverEvent::Note(t) => reporter.line(format!("driver: {t}")),
         DriverEvent::Interrupted { request, sequence, text } => {
             // On motion_refused too (result LINK_FAULT_RESULT): a tracking node stops at once.
             reporter.line(format!("driver: LINK FAULT: {text}"));

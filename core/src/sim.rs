@@ -334,7 +334,7 @@ impl<A: SimArm> SimDriver<A> {
         self.feedback.record_joints(JointSample { stamp_s, received_s, q });
         self.status.received_s = received_s;
         self.status.motion_possible = self.ready();
-        self.feedback.status = Some(self.status);
+        self.feedback.record_status(self.status);
     }
 
     /// One period of the driver at `now_s`: the clock set, the arm advanced, the state

@@ -70,7 +70,7 @@ fn subscribe_robot_status(shared: &SharedState) -> Result<rosrust::Subscriber, S
             msg.in_motion.val.into(),
             msg.error_code,
         );
-        shared.lock().unwrap().feedback.status = Some(sample);
+        shared.lock().unwrap().feedback.record_status(sample);
     })
     .map_err(|e| format!("subscribe robot_status: {e}"))
 }

@@ -118,6 +118,12 @@ pub fn link_fault_stop(request: &str, sequence: i32, text: &str, noticed_s: f64)
     (StatusCode::StoppedFault, why)
 }
 
+/// How long after the last `robot_status` in energy saving a `drives_powered` false is still
+/// its wake-up, not a fault (s): MotoROS' STOP_TRAJ_MODE + START_TRAJ_MODE inside the first
+/// point's handler (up to three 5 s waits and 0.2 s of sleeps; MotionServer.c ~2226-2243), as
+/// the driver's first-point reply bound.
+pub const ENERGY_SAVING_WAKE_S: f64 = 16.0;
+
 /// The driver's feedback as the node last received it.
 #[derive(Clone, Debug)]
 pub struct DriverFeedback {
@@ -129,6 +135,10 @@ pub struct DriverFeedback {
     /// a 3011 start-position mismatch, 3013, NOT_READY...): the stream is over. The code is
     /// [`refusal_status`] of the reply.
     pub refused: Option<(StatusCode, String)>,
+    /// When the last `robot_status` in energy saving arrived (s): `drives_powered` false with
+    /// `motion_possible` true, no e-stop, no alarm ([`DriverFeedback::record_status`]). Cleared by
+    /// a sample with `drives_powered` true.
+    energy_saving_s: Option<f64>,
     /// Ring buffer of the last [`RECENT_LEN`] joint positions (no allocation per message).
     recent: [JointVector; RECENT_LEN],
     recent_len: usize,
@@ -142,6 +152,7 @@ impl Default for DriverFeedback {
             status: None,
             joint_names_error: None,
             refused: None,
+            energy_saving_s: None,
             recent: [JointVector::zeros(); RECENT_LEN],
             recent_len: 0,
             recent_next: 0,
@@ -181,6 +192,35 @@ impl DriverFeedback {
             n += 1;
         }
         Some(if n > 0 { sum / n as f64 } else { latest })
+    }
+
+    /// Takes a `robot_status` sample. The YRC1000micro's energy saving reports
+    /// `drives_powered` false while `motion_possible` stays true (MotoROS Controller.c
+    /// `Ros_Controller_IsServoOn`, `Ros_Controller_IsMotionReady`); such a sample is remembered
+    /// (only with the arm still, `in_motion` false: energy saving comes after an idle spell, so a
+    /// servo-off sample caught while the arm moves stays a fault) so that the drives being off
+    /// is not a fault while the first point wakes the servos ([`ENERGY_SAVING_WAKE_S`]). A
+    /// sample with `drives_powered` true ends it.
+    pub fn record_status(&mut self, sample: StatusSample) {
+        if sample.drives_powered {
+            self.energy_saving_s = None;
+        } else if sample.motion_possible
+            && !sample.in_motion
+            && !sample.e_stopped
+            && !sample.in_error
+            && sample.invalid.is_none()
+        {
+            self.energy_saving_s = Some(sample.received_s);
+        }
+        self.status = Some(sample);
+    }
+
+    /// True while `drives_powered` false is energy saving or its wake-up: the last sample in
+    /// energy saving came at most [`ENERGY_SAVING_WAKE_S`] ago and none with the drives on since.
+    /// MotoROS restarts trajectory mode inside the first point's handler, so during the wake-up
+    /// `motion_possible` is false too.
+    pub fn in_energy_saving(&self, now_s: f64) -> bool {
+        self.energy_saving_s.is_some_and(|t| now_s - t <= ENERGY_SAVING_WAKE_S)
     }
 
     /// Why the arm must stop now, if it must: a point the controller refused, a joint name missing from `joint_states`,
@@ -281,7 +321,7 @@ impl DriverFeedback {
             Some(s) if s.in_error => {
                 Some((StatusCode::StoppedRobotError, format!("robot_status: in_error, alarm code {}", s.error_code)))
             }
-            Some(s) if !s.drives_powered => {
+            Some(s) if !s.drives_powered && !self.in_energy_saving(now_s) => {
                 Some((StatusCode::StoppedDrivesOff, "robot_status: drives_powered is false (servos off)".into()))
             }
             _ => None,
@@ -394,6 +434,47 @@ mod tests {
         let (code, message) = f.stop_reason(10.6, 0.2).unwrap();
         assert_eq!(code, StatusCode::StoppedStaleState);
         assert!(message.starts_with("robot_status is stale"), "{message}");
+    }
+
+    #[test]
+    fn energy_saving_and_its_wake_up_are_not_drives_off_but_a_real_servo_off_is() {
+        // (e_stopped, drives_powered, motion_possible, in_error, in_motion) at time t.
+        let sample = |t: f64, d: i32, m: i32, mo: i32| StatusSample::from_tri_states(t, 0, d, m, 0, mo, 0);
+        let at = |f: &mut DriverFeedback, t: f64| {
+            f.record_joints(JointSample { stamp_s: t, received_s: t, q: JointVector::zeros() });
+        };
+        let drives_off = |f: &DriverFeedback, t: f64| f.stop_reason(t, 0.2).map(|(c, _)| c);
+        // Energy saving: drives off, motion possible, the arm still: no stop.
+        let mut f = healthy(1.0);
+        f.record_status(sample(1.0, 0, 1, 0));
+        assert!(f.in_energy_saving(1.0));
+        assert_eq!(drives_off(&f, 1.0), None);
+        // The first point's wake-up: both false for its duration, within the bound.
+        at(&mut f, 3.0);
+        f.record_status(sample(3.0, 0, 0, 0));
+        assert_eq!(drives_off(&f, 3.0), None, "trajectory mode restarting");
+        // Awake: drives on; a later drives-off is a fault again.
+        at(&mut f, 4.5);
+        f.record_status(sample(4.5, 1, 1, 1));
+        assert!(!f.in_energy_saving(4.5));
+        at(&mut f, 5.0);
+        f.record_status(sample(5.0, 0, 0, 0));
+        assert_eq!(drives_off(&f, 5.0), Some(StatusCode::StoppedDrivesOff));
+        // A drives-off sample that still shows motion possible while the arm moves is a fault.
+        let mut f = healthy(1.0);
+        f.record_status(sample(1.0, 0, 1, 1));
+        assert_eq!(drives_off(&f, 1.0), Some(StatusCode::StoppedDrivesOff));
+        // A wake-up that never ends is a fault once the bound has passed.
+        let mut f = healthy(1.0);
+        f.record_status(sample(1.0, 0, 1, 0));
+        let t = 1.0 + ENERGY_SAVING_WAKE_S + 0.1;
+        at(&mut f, t);
+        f.record_status(sample(t, 0, 0, 0));
+        assert_eq!(drives_off(&f, t), Some(StatusCode::StoppedDrivesOff));
+        // Servos off (drives and motion possible false) from the start: a fault.
+        let mut f = healthy(1.0);
+        f.record_status(sample(1.0, 0, 0, 0));
+        assert_eq!(drives_off(&f, 1.0), Some(StatusCode::StoppedDrivesOff));
     }
 
     #[test]

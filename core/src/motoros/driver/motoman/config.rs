@@ -11,6 +11,12 @@ use crate::robot::MOTOMINI_JOINT_NAMES;
 /// paper's Fig. 13: 133 points sent one trajectory each and awaited took ~100 s for 14.2 s of
 /// motion, (100 - 14.2) / 133 = 0.65 s lost per point; the awaiting node's completion check
 /// (servo settling until in_motion clears, 40 Hz polling) takes ~0.15 s of it.
+/// [`DriverConfig::first_point_reply_timeout_s`]'s default (s): MotoROS' wake-up from energy
+/// saving inside the sequence-0 handler, three 5 s waits and two 0.1 s sleeps, with margin.
+pub const FIRST_POINT_REPLY_TIMEOUT_S: f64 = 16.0;
+/// A first point answered later than this (s) is logged with its time: the controller woke
+/// from energy saving.
+pub const FIRST_POINT_SLOW_S: f64 = 0.2;
 pub const FIG13_PATH_START_OVERHEAD_S: f64 = 0.5;
 
 /// How long `stop_motion` may take at the most, whatever the link does (s): the default of
@@ -49,6 +55,11 @@ pub struct DriverConfig {
     /// A streamed point's reply bound (s): 0.5. MotoROS answers a point at once (BUSY
     /// included, §4.4); a reply later than this is a link fault.
     pub point_reply_timeout_s: f64,
+    /// A trajectory's first point (sequence 0) reply bound (s): 16. In energy saving
+    /// (`drives_powered` 0, `motion_possible` 1) MotoROS runs STOP_TRAJ_MODE, 0.1 s,
+    /// START_TRAJ_MODE (servos off, servos on, motion-ready: up to three 5 s waits) and 0.1 s
+    /// inside the point handler before it answers (MotionServer.c ~1146, ~2226-2243).
+    pub first_point_reply_timeout_s: f64,
     /// STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE reply bound (s): 1.0 (MotoROS waits at
     /// most 20 ms in STOP_MOTION, §4.6).
     pub control_reply_timeout_s: f64,
@@ -81,6 +92,7 @@ impl DriverConfig {
             reconnect_max_s: 4.0,
             connect_timeout_s: 1.0,
             point_reply_timeout_s: 0.5,
+            first_point_reply_timeout_s: FIRST_POINT_REPLY_TIMEOUT_S,
             control_reply_timeout_s: 1.0,
             enable_timeout_s: 25.0,
             servo_reply_timeout_s: 6.0,
@@ -113,6 +125,7 @@ impl DriverConfig {
             ("reconnect_max_s", self.reconnect_max_s),
             ("connect_timeout_s", self.connect_timeout_s),
             ("point_reply_timeout_s", self.point_reply_timeout_s),
+            ("first_point_reply_timeout_s", self.first_point_reply_timeout_s),
             ("control_reply_timeout_s", self.control_reply_timeout_s),
             ("enable_timeout_s", self.enable_timeout_s),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s),
@@ -129,6 +142,7 @@ impl DriverConfig {
         for (name, v, max) in [
             ("connect_timeout_s", self.connect_timeout_s, 10.0),
             ("point_reply_timeout_s", self.point_reply_timeout_s, 5.0),
+            ("first_point_reply_timeout_s", self.first_point_reply_timeout_s, 60.0),
             ("control_reply_timeout_s", self.control_reply_timeout_s, 10.0),
             ("enable_timeout_s", self.enable_timeout_s, 120.0),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s, 60.0),

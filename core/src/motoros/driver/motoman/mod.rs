@@ -63,7 +63,10 @@ mod path;
 mod pump;
 mod stream;
 
-pub use config::{DriverConfig, DriverConfigError, FIG13_PATH_START_OVERHEAD_S, MIN_ENABLE_TIMEOUT_S, STOP_ANSWER_S};
+pub use config::{
+    DriverConfig, DriverConfigError, FIG13_PATH_START_OVERHEAD_S, FIRST_POINT_REPLY_TIMEOUT_S, MIN_ENABLE_TIMEOUT_S,
+    STOP_ANSWER_S,
+};
 pub use control::SHUTDOWN_RETRY_S;
 pub use outcome::{DriverEvent, Outcome, Pump, Refusal, LINK_FAULT_RESULT};
 pub use pump::point_message;

@@ -1017,3 +1017,43 @@ fn a_bad_driver_config_field_is_named() {
         Some(DriverConfigError::NotPositive(NotPositive { field: "busy_retry_s", .. }))
     ));
 }
+
+#[test]
+fn a_first_point_that_wakes_the_controller_from_energy_saving_is_awaited_and_logged() {
+    let chain = Chain::motomini().unwrap();
+    let config = FirmwareConfig { energy_saving_wake_s: 0.6, ..FirmwareConfig::motomini(&chain) };
+    let clock = Clock::wall();
+    let fw = Arc::new(Mutex::new(Firmware::new(config, paper_start_q(), clock.now_s()).unwrap()));
+    let (f, c) = (fw.clone(), clock.clone());
+    let connector: Connector =
+        Box::new(move |_| Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+    let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "in-process firmware", connector).unwrap();
+    assert!(driver.enable(clock.now_s()).0);
+    fw.lock().unwrap().set_energy_saving(clock.now_s(), true);
+    let status = fw.lock().unwrap().robot_status();
+    assert_eq!((status.drives_powered, status.motion_possible), (0, 1));
+    let q0 = paper_start_q();
+    assert!(driver.joint_command(clock.now_s(), &one(&q0, &JointVector::zeros(), 0.0)).is_accepted());
+    assert_eq!(driver.pump(clock.now_s()), Pump::Sent, "0.6 s is past the 0.5 s bound of later points");
+    let notes: Vec<String> = driver
+        .take_events()
+        .into_iter()
+        .filter_map(|e| match e {
+            DriverEvent::Note(t) => Some(t),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    let took_s: f64 = notes[0]
+        .strip_prefix("joint_command point 0 answered after ")
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("{}", notes[0]));
+    assert!((0.6..1.5).contains(&took_s), "{took_s}");
+    assert!(!fw.lock().unwrap().energy_saving());
+    // Later points keep the short bound; the first point's covers MotoROS' three 5 s waits.
+    let d = DriverConfig::motomini(chain.limits().clone());
+    assert!(d.first_point_reply_timeout_s >= 15.2 && d.point_reply_timeout_s <= 0.5);
+    let long = DriverConfig { first_point_reply_timeout_s: 61.0, ..d };
+    assert!(long.validate().unwrap_err().to_string().contains("first_point_reply_timeout_s"));
+}

@@ -78,6 +78,9 @@ pub enum DriverEvent {
     /// Published on `motion_refused` with result [`LINK_FAULT_RESULT`] so that a tracking
     /// node stops at once. `request` and `sequence` name what was running.
     Interrupted { request: String, sequence: i32, text: String },
+    /// Worth a log line, no fault: a trajectory's first point answered slowly (the controller
+    /// left energy saving), with the time it took.
+    Note(String),
     /// A `robot_status` value outside its enum (rate-limited; the text names field and value).
     StatusInvalid(String),
 }

@@ -2,8 +2,9 @@
 //! the path), sent as JOINT_TRAJ_PT_FULL ([`point_message`]) and its reply acted on.
 
 use std::sync::MutexGuard;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
+use super::config::FIRST_POINT_SLOW_S;
 use super::{Driver, DriverEvent, Pump, Refusal, Request, Route, State, LIVENESS_PERIOD_S};
 use crate::kinematics::DOF;
 use crate::motoros::driver::link::LinkError;
@@ -29,10 +30,23 @@ impl Driver {
         let what = if route == Route::Path { "joint_path_command point" } else { "joint_command point" };
         let reply = {
             let mut link = self.lock_link();
-            let timeout = Duration::from_secs_f64(self.config.point_reply_timeout_s);
-            self.request_on(now_s, &mut link, &request, Request::Point { route: what, sequence }, timeout)
+            let bound_s =
+                if sequence == 0 { self.config.first_point_reply_timeout_s } else { self.config.point_reply_timeout_s };
+            let t0 = Instant::now();
+            let reply = self.request_on(
+                now_s,
+                &mut link,
+                &request,
+                Request::Point { route: what, sequence },
+                Duration::from_secs_f64(bound_s),
+            );
+            (reply, t0.elapsed().as_secs_f64())
         };
+        let (reply, took_s) = reply;
         let mut s = self.state();
+        if sequence == 0 && took_s > FIRST_POINT_SLOW_S && reply.is_ok() {
+            s.events.push(DriverEvent::Note(first_point_note(what, took_s)));
+        }
         let Ok(reply) = reply else {
             // A link fault: named and the stream ended by request_on.
             return Pump::Disconnected;
@@ -174,4 +188,12 @@ pub fn point_message(sequence: i32, p: &JointPoint) -> JointTrajPtFull {
         velocities,
         accelerations: [0.0; WIRE_JOINTS],
     }
+}
+
+/// The log line of a first point answered slowly: MotoROS woke the servos from energy saving
+/// (STOP_TRAJ_MODE + START_TRAJ_MODE in the sequence-0 handler) before it answered.
+pub(super) fn first_point_note(what: &str, took_s: f64) -> String {
+    format!(
+        "{what} 0 answered after {took_s:.3} s (the controller left energy saving: trajectory mode restarted before the first motion)"
+    )
 }
