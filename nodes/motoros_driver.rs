@@ -73,6 +73,31 @@ fn chain() -> Result<Chain, String> {
     params::robot_chain("robot_description", "base", "tool0").map(|(chain, _)| chain)
 }
 
+/// The reply bounds: a point's, a trajectory's first point's, a control command's, START_TRAJ_MODE's.
+fn read_reply_bounds(config: &mut DriverConfig) -> Result<(), String> {
+    config.point_reply_timeout_s = param_f64(
+        "~point_reply_timeout_s",
+        config.point_reply_timeout_s,
+        "a streamed point's reply later than this is a link fault (s)",
+    )?;
+    config.first_point_reply_timeout_s = param_f64(
+        "~first_point_reply_timeout_s",
+        config.first_point_reply_timeout_s,
+        "a trajectory's first point's reply bound (s): MotoROS leaves energy saving before it answers",
+    )?;
+    config.control_reply_timeout_s = param_f64(
+        "~control_reply_timeout_s",
+        config.control_reply_timeout_s,
+        "reply bound of STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE and every I/O request (s)",
+    )?;
+    config.enable_timeout_s = param_f64(
+        "~enable_timeout_s",
+        config.enable_timeout_s,
+        "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
+    )?;
+    Ok(())
+}
+
 fn read_settings() -> Result<Settings, String> {
     let host = (
         param_string("~robot_ip", "required (or robot_ip_address)", "the controller's IP address")?,
@@ -113,26 +138,7 @@ fn read_settings() -> Result<Settings, String> {
         "bound of one TCP connection attempt (s), in (0, 60]",
     )?
     .as_secs_f64();
-    config.point_reply_timeout_s = param_f64(
-        "~point_reply_timeout_s",
-        config.point_reply_timeout_s,
-        "a streamed point's reply later than this is a link fault (s)",
-    )?;
-    config.first_point_reply_timeout_s = param_f64(
-        "~first_point_reply_timeout_s",
-        config.first_point_reply_timeout_s,
-        "a trajectory's first point's reply bound (s): MotoROS leaves energy saving before it answers",
-    )?;
-    config.control_reply_timeout_s = param_f64(
-        "~control_reply_timeout_s",
-        config.control_reply_timeout_s,
-        "reply bound of STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE and every I/O request (s)",
-    )?;
-    config.enable_timeout_s = param_f64(
-        "~enable_timeout_s",
-        config.enable_timeout_s,
-        "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
-    )?;
+    read_reply_bounds(&mut config)?;
     config.disable_servos_off = params::param_bool(
         "~disable_servos_off",
         config.disable_servos_off,
