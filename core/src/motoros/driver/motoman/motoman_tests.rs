@@ -707,10 +707,12 @@ fn every_bad_reply_to_a_point_is_a_named_link_fault_that_ends_the_stream() {
         b.advance(0.3);
         assert_eq!(b.driver.pump(b.now()), Pump::Idle);
         assert_eq!(requests_of(&script, 2), vec!["STOP_MOTION".to_string()], "{f:?}: the fresh connection");
-        // The reply bound the point was sent with.
+        // The reply bound each point was sent with: the first point's covers MotoROS' wake-up
+        // from energy saving (16 s), every later one 0.5 s.
         let bounds: Vec<f64> =
             script.lock().unwrap().log.iter().filter(|(_, r, _)| r.starts_with("POINT")).map(|x| x.2).collect();
-        assert!(bounds.iter().all(|t| *t == 0.5), "{bounds:?}");
+        assert_eq!(bounds.first(), Some(&FIRST_POINT_REPLY_TIMEOUT_S), "{bounds:?}");
+        assert!(bounds.iter().skip(1).all(|t| *t == 0.5), "{bounds:?}");
     }
 }
 
