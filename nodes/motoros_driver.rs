@@ -9,7 +9,8 @@
 //! Parameters (docs/motoros-driver.md gives each one's reason): `~robot_ip` (or motoman_driver's
 //! `robot_ip_address`; required), `~motion_port` (50240), `~state_port` (50241), `~io_port`
 //! (50242), each 1..65535; `~connect_timeout_s` (1.0); `~point_reply_timeout_s` (0.5: a streamed
-//! point's reply, later is a link fault); `~control_reply_timeout_s` (1.0: STOP_MOTION,
+//! point's reply, later is a link fault); `~first_point_reply_timeout_s` (16: a trajectory's first
+//! point, which wakes the servos from energy saving first); `~control_reply_timeout_s` (1.0: STOP_MOTION,
 //! CHECK_MOTION_READY, STOP_TRAJ_MODE, and every I/O request); `~enable_timeout_s` (25, at least
 //! 20: START_TRAJ_MODE may wait three times 5 s on the controller; progress logged each second);
 //! `~state_timeout_s` (0.5: no state message for that long is a lost state link);
@@ -72,6 +73,31 @@ fn chain() -> Result<Chain, String> {
     params::robot_chain("robot_description", "base", "tool0").map(|(chain, _)| chain)
 }
 
+/// The reply bounds: a point's, a trajectory's first point's, a control command's, START_TRAJ_MODE's.
+fn read_reply_bounds(config: &mut DriverConfig) -> Result<(), String> {
+    config.point_reply_timeout_s = param_f64(
+        "~point_reply_timeout_s",
+        config.point_reply_timeout_s,
+        "a streamed point's reply later than this is a link fault (s)",
+    )?;
+    config.first_point_reply_timeout_s = param_f64(
+        "~first_point_reply_timeout_s",
+        config.first_point_reply_timeout_s,
+        "a trajectory's first point's reply bound (s): MotoROS leaves energy saving before it answers",
+    )?;
+    config.control_reply_timeout_s = param_f64(
+        "~control_reply_timeout_s",
+        config.control_reply_timeout_s,
+        "reply bound of STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE and every I/O request (s)",
+    )?;
+    config.enable_timeout_s = param_f64(
+        "~enable_timeout_s",
+        config.enable_timeout_s,
+        "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
+    )?;
+    Ok(())
+}
+
 fn read_settings() -> Result<Settings, String> {
     let host = (
         param_string("~robot_ip", "required (or robot_ip_address)", "the controller's IP address")?,
@@ -112,21 +138,7 @@ fn read_settings() -> Result<Settings, String> {
         "bound of one TCP connection attempt (s), in (0, 60]",
     )?
     .as_secs_f64();
-    config.point_reply_timeout_s = param_f64(
-        "~point_reply_timeout_s",
-        config.point_reply_timeout_s,
-        "a streamed point's reply later than this is a link fault (s)",
-    )?;
-    config.control_reply_timeout_s = param_f64(
-        "~control_reply_timeout_s",
-        config.control_reply_timeout_s,
-        "reply bound of STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE and every I/O request (s)",
-    )?;
-    config.enable_timeout_s = param_f64(
-        "~enable_timeout_s",
-        config.enable_timeout_s,
-        "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
-    )?;
+    read_reply_bounds(&mut config)?;
     config.disable_servos_off = params::param_bool(
         "~disable_servos_off",
         config.disable_servos_off,
