@@ -2,7 +2,9 @@
 //! runs it (docs/tracking.md, "Exit status"): a run to the goal ends the launch with status 0
 //! and no "has died" on the screen, and no per-point `joint_command: ACCEPTED` line there
 //! either (those reach rosout.log); a run refused before motion (a data file out of reach)
-//! ends it with status 2. A misspelt argument is refused before anything starts.
+//! ends it with status 2; the driver killed mid-path (roslaunch then ends the launch, the
+//! driver being required) ends it with status 1, the death named. A misspelt argument is
+//! refused before anything starts.
 //!
 //! Needs ROS (roslaunch). Each launch has its own master on a free port and its own ROS_HOME.
 
@@ -22,6 +24,11 @@ fn free_port() -> u16 {
 /// Runs `scripts/ros roslaunch -p PORT motomini_dik motomini_mock.launch ARGS` with output
 /// `screen`; (exit status, the screen, ROS_HOME). Killed (its process group) after 240 s.
 fn launch(tag: &str, args: &[&str]) -> (Option<i32>, String, PathBuf) {
+    launch_with(tag, args, |_, _| {})
+}
+
+/// [`launch`], calling `during(screen so far, ROS_HOME)` every 0.1 s while the launch runs.
+fn launch_with(tag: &str, args: &[&str], mut during: impl FnMut(&str, &Path)) -> (Option<i32>, String, PathBuf) {
     let home = std::env::temp_dir().join(format!("launch_exit_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&home);
     std::fs::create_dir_all(&home).unwrap();
@@ -51,6 +58,7 @@ fn launch(tag: &str, args: &[&str]) -> (Option<i32>, String, PathBuf) {
                 std::fs::read_to_string(&screen).unwrap_or_default()
             );
         }
+        during(&std::fs::read_to_string(&screen).unwrap_or_default(), &home);
         std::thread::sleep(Duration::from_millis(100));
     };
     (status.code(), std::fs::read_to_string(&screen).unwrap(), home)
@@ -86,4 +94,45 @@ fn a_misspelt_launch_argument_is_refused_before_anything_starts() {
         "{screen}"
     );
     assert!(!screen.contains("started roslaunch server"), "roslaunch started:\n{screen}");
+}
+
+/// The pid of the node `name` roslaunch started with its logs under `home` (its command line
+/// holds `__name:=NAME` and `__log:=HOME/...`).
+fn node_pid(name: &str, home: &Path) -> Option<i32> {
+    let log = format!("__log:={}", home.display());
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: i32 = e.file_name().to_str()?.parse().ok()?;
+        let cmdline = std::fs::read(e.path().join("cmdline")).ok()?;
+        let args: Vec<&[u8]> = cmdline.split(|b| *b == 0).collect();
+        let has = |a: &str| args.iter().any(|x| x.starts_with(a.as_bytes()));
+        (has(&format!("__name:={name}")) && has(&log)).then_some(pid)
+    })
+}
+
+#[test]
+fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
+    let (mut killed_at, mut tracking_since) = (None, None);
+    let (code, screen, _) = launch_with("driver_killed", &["exit_when_done:=true"], |screen, home| {
+        if killed_at.is_some() || !screen.contains(" samples, planned ") {
+            return;
+        }
+        // 2 s into the path (the paper's run takes about 12 s).
+        if tracking_since.get_or_insert_with(Instant::now).elapsed() < Duration::from_secs(2) {
+            return;
+        }
+        if let Some(pid) = node_pid("mock_motoman_driver", home) {
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            killed_at = Some(pid);
+        }
+    });
+    assert!(killed_at.is_some(), "the driver was never found to kill:\n{screen}");
+    assert_eq!(code, Some(1), "the driver killed mid-path:\n{screen}");
+    // Named whichever comes first: roslaunch's shutdown (the driver is required) or the state's
+    // timeout.
+    assert!(
+        screen.contains("the driver died before the shutdown: `/mock_motoman_driver`")
+            || screen.contains("the driver died: `/mock_motoman_driver`"),
+        "{screen}"
+    );
+    assert!(screen.contains("exiting with status 1"), "{screen}");
 }

@@ -656,6 +656,20 @@ fn shutdown_stops_the_arm_first() {
 }
 
 #[test]
+fn a_shutdown_the_drivers_death_brought_is_a_fault_and_stops_the_arm_first() {
+    let mut r = rig(Setup::default());
+    r.run_into_path(0.02);
+    let why = "the driver died before the shutdown: /d (http://127.0.0.1:1/)".to_string();
+    let stop = r.session.shutdown_after_fault(&mut r.driver, why.clone());
+    assert_eq!((stop.code, stop.why.as_str()), (StatusCode::StoppedFault, why.as_str()));
+    assert_eq!(stop.status().code, StatusCode::StoppedFault);
+    assert_eq!(r.driver.ends, vec![r.t]);
+    assert!(!r.driver.is_streaming());
+    assert_eq!(r.logged(LogLevel::Error, &format!("stopping the arm: {why}")), 1);
+    assert_eq!(r.logged(LogLevel::Info, "loop compute per cycle: "), 1);
+}
+
+#[test]
 fn a_streaming_cycle_does_not_allocate() {
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let guard = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();

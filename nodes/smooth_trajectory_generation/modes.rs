@@ -11,12 +11,15 @@ use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::modes::path_mode::{hold_done, LiveCheck, PathDone, PathStop};
 use motomini_dik::dik::modes::position_mode::PositionRun;
 use motomini_dik::dik::modes::session::{OnFault, SessionStep, StreamingSession};
+use motomini_dik::dik::modes::status::StatusCode;
 use motomini_dik::dik::modes::supervisor::RECENT_LEN;
 use motomini_dik::dik::modes::trajectory_mode::TrajectoryRun;
 use motomini_dik::dik::Tracker;
 use motomini_dik::reference::Reference;
 use rosrust_msg::motomini_dik::Reference as ReferenceMsg;
 use rosrust_msg::std_srvs::{Trigger, TriggerReq};
+
+use motomini_dik_ros::node::graph;
 
 use crate::ros_io::{NodeIo, PathNodeIo};
 use crate::{now_s, shutdown_requested, wait_until, Exit, Node};
@@ -96,9 +99,19 @@ impl Node {
         let mut reached = false;
         loop {
             if shutdown_requested() {
-                let stop = session.shutdown(&mut io);
+                let stop = match dead_driver() {
+                    Some(dead) if !reached => session.shutdown_after_fault(
+                        &mut io,
+                        format!("the driver died before the shutdown: {dead}; the launch ended with it"),
+                    ),
+                    _ => session.shutdown(&mut io),
+                };
                 self.out.report(&stop.status());
-                return if reached { Exit::Done } else { Exit::Signal };
+                return match stop.code {
+                    _ if reached => Exit::Done,
+                    StatusCode::StoppedShutdown => Exit::Signal,
+                    _ => Exit::Fault(stop.why),
+                };
             }
             match session.cycle(now_s(), &mut io) {
                 SessionStep::Continue(d) => {
@@ -109,7 +122,12 @@ impl Node {
                     self.out.diagnostics(&d);
                     return Exit::Done;
                 }
-                SessionStep::Stopped(stop) => {
+                SessionStep::Stopped(mut stop) => {
+                    if stop.code == StatusCode::StoppedStaleState {
+                        if let Some(dead) = dead_driver() {
+                            stop.why = format!("{}: the driver died: {dead}", stop.why);
+                        }
+                    }
                     self.out.report(&stop.status());
                     return Exit::Fault(stop.why);
                 }
@@ -174,6 +192,28 @@ impl Node {
             Ok(done) => self.after_goal(io, done.message()),
             Err(PathStop::Shutdown) => Exit::Signal,
             Err(stop) => Exit::Fault(stop.to_string()),
+        }
+    }
+}
+
+/// The driver, if it is dead: the publisher of `joint_states` the master still lists while its
+/// slave API answers nobody ([`graph::dead_publishers`]), named with its URI. roslaunch ends a
+/// launch whose `required` driver died (killed, crashed) and signals this node as Ctrl-C would,
+/// but the run was abandoned for the fault; a driver shut down by the same Ctrl-C has left the
+/// graph first. None when the master does not answer (the launch's death).
+fn dead_driver() -> Option<String> {
+    match graph::dead_publishers("joint_states") {
+        Ok(dead) if !dead.is_empty() => {
+            let nodes: Vec<String> = dead.iter().map(|(node, uri)| format!("`{node}` ({uri})")).collect();
+            Some(format!(
+                "{} still publishes joint_states with the master but its slave API refuses connections (killed or crashed)",
+                nodes.join(", ")
+            ))
+        }
+        Ok(_) => None,
+        Err(e) => {
+            rosrust::ros_warn!("whether the driver is alive could not be asked: {e}");
+            None
         }
     }
 }

@@ -1,8 +1,9 @@
 //! What every node shares: starting without a panic ([`start`]), parameter readers
 //! ([`params`]) and `--help` from them ([`help`]), leaving the ROS graph on exit
-//! ([`shutdown`]), per-point log lines for rosout only ([`rosout`]), logger levels
+//! ([`shutdown`]), the graph as the master holds it ([`graph`]), per-point log lines for rosout only ([`rosout`]), logger levels
 //! ([`loggers`]) and the live `obstacles` topic ([`obstacles`]).
 
+pub mod graph;
 pub mod help;
 pub mod loggers;
 pub mod obstacles;

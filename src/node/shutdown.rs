@@ -10,14 +10,8 @@
 /// already be gone.
 pub fn leave_graph() {
     let name = rosrust::name();
-    let api = rosrust::uri();
-    // The master rosrust registered with: `__master:=` on the command line, else ROS_MASTER_URI.
-    let master_uri = std::env::args()
-        .find_map(|a| a.strip_prefix("__master:=").map(String::from))
-        .or_else(|| std::env::var("ROS_MASTER_URI").ok())
-        .unwrap_or_else(|| "http://localhost:11311/".into());
     let Ok(state) = rosrust::state() else { return };
-    let Ok(master) = rosrust::api::Master::new(&master_uri, &name, &api) else { return };
+    let Ok(master) = super::graph::master() else { return };
     let mine = |nodes: &[String]| nodes.iter().any(|n| n == &name);
     for t in state.publishers.iter().filter(|t| mine(&t.connections)) {
         let _ = master.unregister_publisher(&t.name);

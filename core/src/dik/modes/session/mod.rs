@@ -255,9 +255,20 @@ impl StreamingSession {
     /// SIGINT/SIGTERM: stops the arm (the empty message), logs why and the loop's timing; the
     /// caller publishes [`Stop::status`] (STOPPED_SHUTDOWN) and exits.
     pub fn shutdown(&mut self, io: &mut impl StreamIo) -> Stop {
-        Self::halt(io, SHUTDOWN_MESSAGE);
+        self.end_at_shutdown(io, StatusCode::StoppedShutdown, SHUTDOWN_MESSAGE.to_string())
+    }
+
+    /// A shutdown a fault brought (the driver killed, and the launch ended with it, `why` naming
+    /// it): the arm stopped as by [`StreamingSession::shutdown`], the stop STOPPED_FAULT with
+    /// `why`: the path was abandoned for the fault, not by the user.
+    pub fn shutdown_after_fault(&mut self, io: &mut impl StreamIo, why: String) -> Stop {
+        self.end_at_shutdown(io, StatusCode::StoppedFault, why)
+    }
+
+    fn end_at_shutdown(&mut self, io: &mut impl StreamIo, code: StatusCode, why: String) -> Stop {
+        Self::halt(io, &why);
         self.log_timing(io);
-        self.stop(StatusCode::StoppedShutdown, SHUTDOWN_MESSAGE.to_string())
+        self.stop(code, why)
     }
 
     /// One period of the session at `now_s` (the clock of the feedback's stamps and receive
