@@ -9,13 +9,15 @@ motoros_driver against the emulated YRC1000micro, START_TRAJ_MODE taking the emu
           (<checkout>/scripts/motoros_sim as a subprocess in its own process group), SIGKILLs
           it and, 1 s later, starts a fresh one with `--initial-positions` where the arm was
           (the brakes hold it; a fresh controller has its servos off);
+  refused_increment  the controller refuses the next increment (`reject-increment`): NOT_READY 5012
+          for every point until START_TRAJ_MODE (MotoROS' bMpIncMoveError), nothing to clear;
   lost_link (`on_fault:=exit`) every connection closed (`drop`): the stop is STOPPED_FAULT
           naming the lost link (which one, its address, since when), never "MotoROS refused",
           and the node exits 1 with it as its final status;
   unreachable (no emulator; closed ports 30290/30291) the trajectory node names the
           controller's address and ports within 5 s, every 5 s again, and refuses at
           ~startup_timeout_s naming them (exit 2); the driver names the refused connections.
-For estop and reboot, the cause cleared, the operator's `rosservice call /robot_enable`. Checked: the node
+For estop, reboot and refused_increment, the cause cleared, the operator's `rosservice call /robot_enable`. Checked: the node
 stops (a STOPPED_* status) and waits alive; nothing is streamed from the stop until
 robot_status says motion_possible again after robot_enable (START_TRAJ_MODE done); no point of
 the run is refused after the fault (no `queue has reached max allowed elements`, no
@@ -105,7 +107,9 @@ class Recovery(unittest.TestCase):
     def fault(self):
         """Makes the scenario's fault and clears its cause; returns the fault's time."""
         t_fault = time.time()
-        if self.scenario == "estop":
+        if self.scenario == "refused_increment":
+            self.assertTrue(tp.emulator("reject-increment").startswith("ok"))
+        elif self.scenario == "estop":
             self.assertTrue(tp.emulator("estop on").startswith("ok"))
             time.sleep(1.0)
             self.assertTrue(tp.emulator("estop off").startswith("ok"))
