@@ -3,8 +3,9 @@
 //! and no "has died" on the screen, and no per-point `joint_command: ACCEPTED` line there
 //! either (those reach rosout.log); a run refused before motion (a data file out of reach)
 //! ends it with status 2; the driver killed mid-path (roslaunch then ends the launch, the
-//! driver being required) ends it with status 1, the death named. A misspelt argument is
-//! refused before anything starts.
+//! driver being required) ends it with status 1, the death named; a second launch on the same
+//! master ends the first, never with status 0, the second launch named. A misspelt
+//! argument is refused before anything starts.
 //!
 //! Needs ROS (roslaunch). Each launch has its own master on a free port and its own ROS_HOME.
 
@@ -24,11 +25,12 @@ fn free_port() -> u16 {
 /// Runs `scripts/ros roslaunch -p PORT motomini_dik motomini_mock.launch ARGS` with output
 /// `screen`; (exit status, the screen, ROS_HOME). Killed (its process group) after 240 s.
 fn launch(tag: &str, args: &[&str]) -> (Option<i32>, String, PathBuf) {
-    launch_with(tag, args, |_, _| {})
+    launch_with(tag, args, |_, _, _| {})
 }
 
-/// [`launch`], calling `during(screen so far, ROS_HOME)` every 0.1 s while the launch runs.
-fn launch_with(tag: &str, args: &[&str], mut during: impl FnMut(&str, &Path)) -> (Option<i32>, String, PathBuf) {
+/// [`launch`], calling `during(screen so far, ROS_HOME, the master's port)` every 0.1 s while
+/// the launch runs.
+fn launch_with(tag: &str, args: &[&str], mut during: impl FnMut(&str, &Path, &str)) -> (Option<i32>, String, PathBuf) {
     let home = std::env::temp_dir().join(format!("launch_exit_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&home);
     std::fs::create_dir_all(&home).unwrap();
@@ -58,7 +60,7 @@ fn launch_with(tag: &str, args: &[&str], mut during: impl FnMut(&str, &Path)) ->
                 std::fs::read_to_string(&screen).unwrap_or_default()
             );
         }
-        during(&std::fs::read_to_string(&screen).unwrap_or_default(), &home);
+        during(&std::fs::read_to_string(&screen).unwrap_or_default(), &home, &port);
         std::thread::sleep(Duration::from_millis(100));
     };
     (status.code(), std::fs::read_to_string(&screen).unwrap(), home)
@@ -112,7 +114,7 @@ fn node_pid(name: &str, home: &Path) -> Option<i32> {
 #[test]
 fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
     let (mut killed_at, mut tracking_since) = (None, None);
-    let (code, screen, _) = launch_with("driver_killed", &["exit_when_done:=true"], |screen, home| {
+    let (code, screen, _) = launch_with("driver_killed", &["exit_when_done:=true"], |screen, home, _| {
         if killed_at.is_some() || !screen.contains(" samples, planned ") {
             return;
         }
@@ -135,4 +137,40 @@ fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
         "{screen}"
     );
     assert!(screen.contains("exiting with status 1"), "{screen}");
+}
+
+#[test]
+fn a_second_launch_on_the_same_master_ends_the_first_never_as_done_and_names_it() {
+    let second_home = std::env::temp_dir().join(format!("launch_exit_second_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&second_home);
+    std::fs::create_dir_all(&second_home).unwrap();
+    let (mut second, mut tracking_since) = (None, None);
+    let (code, screen, _) = launch_with("first", &["exit_when_done:=true"], |screen, _, port| {
+        if second.is_some() || !screen.contains(" samples, planned ") {
+            return;
+        }
+        if tracking_since.get_or_insert_with(Instant::now).elapsed() < Duration::from_secs(2) {
+            return;
+        }
+        let out = std::fs::File::create(second_home.join("screen.txt")).unwrap();
+        second = Some(
+            Command::new(root().join("scripts/ros"))
+                .args(["roslaunch", "-p", port, "motomini_dik", "motomini_mock.launch"])
+                .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
+                .env("ROS_HOME", &second_home)
+                .stdout(out.try_clone().unwrap())
+                .stderr(out)
+                .process_group(0)
+                .spawn()
+                .unwrap(),
+        );
+    });
+    let mut second = second.expect("the second launch was never started");
+    unsafe { libc::kill(-(second.id() as i32), libc::SIGKILL) };
+    let _ = second.wait();
+    // Shut down (3) when roslaunch ends the first launch (a required node replaced) or the
+    // master shuts its trajectory node down; stopped (1) when the state stops first.
+    assert!(matches!(code, Some(1 | 3)), "the first launch, after a second on its master: {code:?}\n{screen}");
+    assert!(screen.contains("a second launch on this master "), "the second launch named:\n{screen}");
+    assert!(screen.contains("stopping the arm: "), "{screen}");
 }

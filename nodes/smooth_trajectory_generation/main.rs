@@ -39,7 +39,7 @@
 //! user (SIGINT/SIGTERM, the launch's death) before the goal. Under `scripts/ros roslaunch`
 //! it is also the launch's exit status (`outcome.rs`).
 
-use motomini_dik_ros::node::{help, obstacles, params, robot_model, shutdown, start};
+use motomini_dik_ros::node::{graph, help, obstacles, params, robot_model, shutdown, start};
 
 mod callbacks;
 mod checks;
@@ -71,6 +71,26 @@ static SIGNALLED: AtomicBool = AtomicBool::new(false);
 /// True once the node must stop the arm and exit (a signal, the launch's death, rosrust shut down).
 fn shutdown_requested() -> bool {
     SIGNALLED.load(Ordering::SeqCst) || !rosrust::is_ok()
+}
+
+/// The nodes this one hears from (`reference`, `joint_states`, `robot_status`) as the master had
+/// them once the inputs came ([`graph::Peers`]).
+static PEERS: std::sync::OnceLock<graph::Peers> = std::sync::OnceLock::new();
+
+/// A second launch on this master, when it is why the run ends: the master's `shutdown` call
+/// (another node registered under this node's name), or a peer of this node replaced by a node
+/// of the same name (roslaunch then ends this launch, its required node shut down by the
+/// master, or the state stops). None: nothing of the kind.
+fn second_launch() -> Option<String> {
+    if let Some(reason) = rosrust::shutdown_reason().filter(|_| !SIGNALLED.load(Ordering::SeqCst)) {
+        return Some(format!(
+            "the master shut this node down: {reason} (a second launch on this master started a node of this name)"
+        ));
+    }
+    let replaced = PEERS.get()?.replaced().ok()?;
+    let names: Vec<String> = replaced.iter().map(|(node, then, now)| format!("`{node}` ({then} -> {now})")).collect();
+    (!names.is_empty())
+        .then(|| format!("a second launch on this master replaced {} with a node of the same name", names.join(", ")))
 }
 
 /// How a run that started ended ([`Exit::code`]); a refusal before any motion is `run`'s `Err`.
@@ -207,6 +227,13 @@ fn run() -> Result<Exit, String> {
     if let Some(exit) = wait_for_inputs(&node)? {
         return Ok(exit);
     }
+    match graph::Peers::take(&["reference", "joint_states", "robot_status"]) {
+        Ok(peers) => drop(PEERS.set(peers)),
+        Err(e) => {
+            rosrust::ros_warn!("the nodes of the inputs could not be asked from the master: {e}");
+        }
+    }
+
     let msg = node.shared.lock().unwrap().reference.clone().expect("waited");
     let Some((reference, path)) = node.prepare(&msg)? else {
         return Ok(node.finish_at_goal());

@@ -22,7 +22,7 @@ use rosrust_msg::std_srvs::{Trigger, TriggerReq};
 use motomini_dik_ros::node::graph;
 
 use crate::ros_io::{NodeIo, PathNodeIo};
-use crate::{now_s, shutdown_requested, wait_until, Exit, Node};
+use crate::{now_s, second_launch, shutdown_requested, wait_until, Exit, Node};
 
 /// The DONE message of a degenerate path the arm is at.
 const AT_GOAL: &str = "already at the goal (degenerate path)";
@@ -99,12 +99,16 @@ impl Node {
         let mut reached = false;
         loop {
             if shutdown_requested() {
-                let stop = match dead_driver() {
-                    Some(dead) if !reached => session.shutdown_after_fault(
-                        &mut io,
-                        format!("the driver died before the shutdown: {dead}; the launch ended with it"),
-                    ),
-                    _ => session.shutdown(&mut io),
+                let stop = if let Some(why) = second_launch() {
+                    session.shutdown_by(&mut io, format!("shut down: {why}"))
+                } else {
+                    match dead_driver() {
+                        Some(dead) if !reached => session.shutdown_after_fault(
+                            &mut io,
+                            format!("the driver died before the shutdown: {dead}; the launch ended with it"),
+                        ),
+                        _ => session.shutdown(&mut io),
+                    }
                 };
                 self.out.report(&stop.status());
                 return match stop.code {
@@ -124,7 +128,9 @@ impl Node {
                 }
                 SessionStep::Stopped(mut stop) => {
                     if stop.code == StatusCode::StoppedStaleState {
-                        if let Some(dead) = dead_driver() {
+                        if let Some(why) = second_launch() {
+                            stop.why = format!("{}: {why}", stop.why);
+                        } else if let Some(dead) = dead_driver() {
                             stop.why = format!("{}: the driver died: {dead}", stop.why);
                         }
                     }
