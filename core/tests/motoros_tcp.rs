@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
 use motomini_dik::motoros::driver::link::{LinkError, MotionLink, StateSource};
-use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, QUEUE_INCREMENTS};
+use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, MOTION_SLOT_HOLD_S, QUEUE_INCREMENTS};
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig};
 use motomini_dik::motoros::emulator::sim_link::Clock;
 use motomini_dik::motoros::wire::simple_message::{
@@ -683,11 +683,33 @@ fn a_reconnect_without_stop_motion_replays_the_kept_queue_and_nothing_is_fed_whi
     rig.server.shutdown();
 }
 
+/// MotoROS holds its one motion slot 50 ms after a close (MotionServer.c ~415-418): a client
+/// inside that hold, with the queue holding data, is closed at once (~103-110); after it, it
+/// is served.
+#[test]
+fn a_motion_client_inside_the_50_ms_hold_after_a_close_is_closed_at_once_while_the_queue_holds_data() {
+    let (rig, _, queued) = closed_mid_stream();
+    assert!(queued > 50);
+    let t_close = Instant::now();
+    let mut early = Raw::connect(rig.server.motion_addr());
+    let _ = early.s.write_all(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::STOP_MOTION))).encode());
+    let answer = early.recv(REPLY_TIMEOUT);
+    assert!(answer.is_err(), "inside the hold ({:?} after the close was seen): no reply", t_close.elapsed());
+    assert_eq!(rig.fw.lock().unwrap().queue_count(), queued, "the refused client changed nothing");
+    thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S + 0.01));
+    let mut raw = Raw::connect(rig.server.motion_addr());
+    assert_eq!(raw.ctrl(Command::STOP_MOTION).result, ResultCode::SUCCESS, "served after the hold");
+    assert_eq!(raw.ctrl(Command::CHECK_QUEUE_CNT).subcode, 0);
+    rig.server.shutdown();
+}
+
 #[test]
 fn with_stop_motion_first_a_reconnect_moves_nothing_of_the_kept_queue() {
     let chain = Chain::motomini().unwrap();
     let (rig, held, queued) = closed_mid_stream();
     assert!(queued > 50);
+    // Past the 50 ms MotoROS holds the slot after a close (MotionServer.c ~415).
+    thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S + 0.01));
     let mut raw = Raw::connect(rig.server.motion_addr());
     assert_eq!(raw.ctrl(Command::STOP_MOTION).result, ResultCode::SUCCESS);
     assert_eq!(raw.ctrl(Command::CHECK_QUEUE_CNT).subcode, 0);

@@ -48,6 +48,16 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         (<= 200 increments, 0.8 s), trajectory mode, INIT_ROS and motion_possible
                         STAY (MotionServer.c Ros_MotionServer_StopConnection: no ClearQ;
                         Ros_MotionServer_WaitForSimpleMsg) [1.1, 6]
+  slot hold             the motion slot stays taken 50 ms after a motion connection ends, however it
+                        ends: a motion client that comes meanwhile while the queue holds data is
+                        closed at once, and nothing changes; with an empty queue the old slot is
+                        freed for it; a connection the controller closes itself has its socket closed
+                        at the end of the 50 ms (MotionServer.c Ros_MotionServer_WaitForSimpleMsg
+                        ~415-418: Ros_Sleep(50) then Ros_MotionServer_StopConnection;
+                        Ros_MotionServer_StartNewConnection ~103-110: no free slot and
+                        HasDataInQueue, mpClose(sd); ~111-116: else StopConnection(0)) [1.1]; the
+                        increment tasks, which MotoROS deletes only at the end of the hold (up to
+                        12 more increments), stop at the close here
   reconnect replay      a new motion connection starts the increment tasks again and plays what is
                         left in the queue, with no point sent (MotionServer.c
                         Ros_MotionServer_StartNewConnection, Ros_MotionServer_IncMoveLoopStart: runs

@@ -99,11 +99,28 @@ pub fn hex_words(bytes: &[u8]) -> String {
 /// growing delay, not in a tight loop.
 pub const STABLE_CONNECTION_S: f64 = 2.0;
 
+/// How long MotoROS keeps its one motion slot after a connection ends (s): `Ros_Sleep(50)`
+/// before `Ros_MotionServer_StopConnection` (MotionServer.c ~415-418). A connection made
+/// meanwhile while the controller's queue holds data is accepted and closed at once
+/// (`Ros_MotionServer_StartNewConnection`, ~103-110).
+pub const MOTOROS_SLOT_HOLD_S: f64 = 0.05;
+
+/// A new motion connection closed at once this soon after the last one was lost is taken for
+/// MotoROS' held slot ([`MOTOROS_SLOT_HOLD_S`]) (s): the hold plus 50 ms for the close to reach
+/// the controller and its task to run.
+pub const SLOT_HOLD_WINDOW_S: f64 = 0.1;
+
+/// Delay before the next attempt after a connection refused for the held slot (s): past the
+/// hold.
+pub const SLOT_HOLD_RETRY_S: f64 = 0.06;
+
 /// Reconnect timing of one link (motion or state), whatever happened before: after a failed
 /// attempt the next waits `initial_s`, then twice that, ... up to `max_s`. A connection lost
 /// within [`STABLE_CONNECTION_S`] of being made counts as a failed attempt too, unless it was
 /// [`Backoff::proven`] (it carried requests and their replies); one that stood longer or was
-/// proven is retried at once (and the delays start again from `initial_s`).
+/// proven is retried at once (and the delays start again from `initial_s`). A connection
+/// closed at once within [`SLOT_HOLD_WINDOW_S`] of the last loss is MotoROS' held slot, no
+/// failure: [`Backoff::slot_held`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Backoff {
     initial_s: f64,
@@ -114,11 +131,33 @@ pub struct Backoff {
     next_s: f64,
     /// When the current connection was made (s).
     connected_s: Option<f64>,
+    /// When the last connection made was lost (s).
+    lost_s: f64,
 }
 
 impl Backoff {
     pub fn new(initial_s: f64, max_s: f64) -> Backoff {
-        Backoff { initial_s, max_s: max_s.max(initial_s), failures: 0, next_s: f64::NEG_INFINITY, connected_s: None }
+        Backoff {
+            initial_s,
+            max_s: max_s.max(initial_s),
+            failures: 0,
+            next_s: f64::NEG_INFINITY,
+            connected_s: None,
+            lost_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The connection made at `now_s` was closed at once: if that is within
+    /// [`SLOT_HOLD_WINDOW_S`] of the last loss, MotoROS still held its slot
+    /// ([`MOTOROS_SLOT_HOLD_S`]): no failure is counted and the next attempt is due after
+    /// [`SLOT_HOLD_RETRY_S`] (returned, s). None: not that case (a loss, [`Backoff::lost`]).
+    pub fn slot_held(&mut self, now_s: f64) -> Option<f64> {
+        if now_s - self.lost_s >= SLOT_HOLD_WINDOW_S {
+            return None;
+        }
+        self.connected_s = None;
+        self.next_s = now_s + SLOT_HOLD_RETRY_S;
+        Some(SLOT_HOLD_RETRY_S)
     }
 
     /// Whether an attempt may be made at `now_s`.
@@ -167,6 +206,7 @@ impl Backoff {
     /// if it stood less than [`STABLE_CONNECTION_S`], else the next attempt is due at once.
     /// Returns the delay until the next attempt (s).
     pub fn lost(&mut self, now_s: f64) -> f64 {
+        self.lost_s = now_s;
         match self.connected_s.take() {
             Some(t) if now_s - t >= STABLE_CONNECTION_S => {
                 self.failures = 0;
@@ -262,6 +302,27 @@ mod tests {
         assert_eq!(b.lost(103.0), 0.0);
         assert!(b.ready(103.0));
         assert_eq!(b.failed(103.0), 0.25);
+    }
+
+    #[test]
+    fn a_connection_closed_at_once_inside_the_slot_hold_is_retried_soon_and_not_counted() {
+        let mut b = Backoff::new(0.25, 4.0);
+        // No loss before: a connection closed at once is a failure.
+        b.connected(0.0);
+        assert_eq!(b.slot_held(0.001), None);
+        assert_eq!(b.lost(0.001), 0.25);
+        // A proven connection lost at 10 s, remade 31 ms later and closed at once: the held slot.
+        b.connected(10.0);
+        b.proven();
+        assert_eq!(b.lost(10.0), 0.0);
+        b.connected(10.031);
+        assert_eq!(b.slot_held(10.031), Some(SLOT_HOLD_RETRY_S));
+        assert!(!b.ready(10.09) && b.ready(10.031 + SLOT_HOLD_RETRY_S));
+        assert_eq!(b.failures(), 0, "not counted");
+        // Past the window it is a failure again, however often it comes.
+        b.connected(10.2);
+        assert_eq!(b.slot_held(10.2), None);
+        assert_eq!(b.lost(10.2), 0.25);
     }
 
     #[test]

@@ -77,7 +77,7 @@ fn through_bytes(buf: &mut [u8; MAX_FRAME_LEN], m: &Message, peer: &str) -> Resu
 
 /// The motion port (50240) in-process. A new link is a new motion connection
 /// ([`Firmware::motion_connection_opened`]: the firmware feeds increments again, and a link still
-/// open before is taken over). Closed after the firmware closes it (DISCONNECT, a type MotoROS
+/// open before is taken over; [`SimMotionLink::offered`] applies MotoROS' accept rule instead). Closed after the firmware closes it (DISCONNECT, a type MotoROS
 /// closes on); [`SimMotionLink::reconnect`] opens it again. Dropping an open link is the client
 /// going away ([`Firmware::motion_connection_ended`]: the queue is kept, nothing is fed). A
 /// command that takes time (START_TRAJ_MODE) is waited for: with a manual clock the link moves
@@ -95,6 +95,21 @@ impl SimMotionLink {
     pub fn new(fw: Arc<Mutex<Firmware>>, clock: Clock) -> SimMotionLink {
         let connection = lock(&fw).motion_connection_opened(clock.now_s());
         SimMotionLink { fw, clock, open: true, connection, buf: [0; MAX_FRAME_LEN] }
+    }
+
+    /// A new link as MotoROS takes a connection over TCP ([`Firmware::motion_connection_offered`]):
+    /// while the motion slot is taken (a connection stands, or one ended less than 50 ms ago)
+    /// and the queue holds data, the link is closed at once (its first exchange is
+    /// [`LinkError::Closed`]); otherwise as [`SimMotionLink::new`].
+    pub fn offered(fw: Arc<Mutex<Firmware>>, clock: Clock) -> SimMotionLink {
+        let connection = lock(&fw).motion_connection_offered(clock.now_s());
+        SimMotionLink {
+            fw,
+            clock,
+            open: connection.is_some(),
+            connection: connection.unwrap_or(0),
+            buf: [0; MAX_FRAME_LEN],
+        }
     }
 
     /// Connect again (after a close; an open link is closed first).

@@ -6,7 +6,7 @@ use std::sync::MutexGuard;
 use std::time::{Duration, Instant};
 
 use super::{ctrl, ms_rounded, Driver, DriverEvent, Request};
-use crate::motoros::driver::link::{hex_words, LinkError, MotionLink};
+use crate::motoros::driver::link::{hex_words, LinkError, MotionLink, MOTOROS_SLOT_HOLD_S};
 use crate::motoros::wire::simple_message::{
     msg_type, Body, CommType, Command, Message, MotionReply, ReplyCode, ResultCode,
 };
@@ -178,6 +178,12 @@ impl Driver {
         self.state().link_busy = Some(what);
         let result = l.exchange_within(request, timeout);
         self.state().link_busy = None;
+        if what == Request::FirstStop {
+            if let Some(text) = self.slot_still_held(now_s, &result) {
+                *link = None;
+                return Err(text);
+            }
+        }
         let expected = format!(
             "expected a MOTOMAN_MOTION_REPLY (2002, comm_type 3 SERVICE_REPLY, reply_code 1 SUCCESS) within {} s",
             ms_rounded(timeout.as_secs_f64())
@@ -216,6 +222,31 @@ impl Driver {
         };
         self.link_lost_on(now_s, &text, failed_point);
         Err(text)
+    }
+
+    /// The first STOP_MOTION of a new connection found it closed at once, within
+    /// [`SLOT_HOLD_WINDOW_S`](crate::motoros::driver::link::SLOT_HOLD_WINDOW_S) of the last connection's loss: MotoROS still held its one motion
+    /// slot (MotionServer.c ~415: `Ros_Sleep(50)` before `Ros_MotionServer_StopConnection`) and,
+    /// its queue holding data, closed the new connection at once (~103-110). A normal retry, no
+    /// fault: a [`DriverEvent::Note`], the next attempt after
+    /// [`SLOT_HOLD_RETRY_S`](crate::motoros::driver::link::SLOT_HOLD_RETRY_S), no back-off
+    /// counted, nothing interrupted. The text; None when it is not that case.
+    fn slot_still_held(&self, now_s: f64, result: &Result<Message, LinkError>) -> Option<String> {
+        if !matches!(result, Err(LinkError::Closed { .. } | LinkError::Io { .. })) {
+            return None;
+        }
+        let mut s = self.state();
+        let retry_s = s.backoff.slot_held(now_s)?;
+        let text = format!(
+            "the controller at {} closed the new motion connection at once: MotoROS holds its motion slot \
+             {} s after a connection closes and refuses a new one meanwhile while its queue holds data; \
+             retrying in {} s",
+            self.peer,
+            ms_rounded(MOTOROS_SLOT_HOLD_S),
+            ms_rounded(retry_s)
+        );
+        s.events.push(DriverEvent::Note(text.clone()));
+        Some(text)
     }
 
     /// A MOTION_CTRL command with its reply bound; Ok(reply) whatever its result. Connects

@@ -20,12 +20,17 @@ struct Bench {
 }
 
 fn bench() -> Bench {
+    bench_with(SimMotionLink::new)
+}
+
+/// A bench whose connector makes its links with `link` ([`SimMotionLink::new`] takes the
+/// connection over; [`SimMotionLink::offered`] applies MotoROS' accept rule).
+fn bench_with(link: fn(Arc<Mutex<Firmware>>, Clock) -> SimMotionLink) -> Bench {
     let chain = Chain::motomini().unwrap();
     let fw = Arc::new(Mutex::new(Firmware::new(FirmwareConfig::motomini(&chain), paper_start_q(), 0.0).unwrap()));
     let clock = Clock::manual(0.0);
     let (f, c) = (fw.clone(), clock.clone());
-    let connector: Connector =
-        Box::new(move |_| Ok(Box::new(SimMotionLink::new(f.clone(), c.clone())) as Box<dyn MotionLink>));
+    let connector: Connector = Box::new(move |_| Ok(Box::new(link(f.clone(), c.clone())) as Box<dyn MotionLink>));
     let driver = Driver::new(DriverConfig::motomini(chain.limits().clone()), "in-process firmware", connector).unwrap();
     Bench { fw, clock, driver }
 }
@@ -601,6 +606,44 @@ fn stop_motion_is_the_first_message_on_every_connection_and_answered_before_any_
         events.iter().any(|e| matches!(e, DriverEvent::LinkUp(m) if m.contains("STOP_MOTION confirmed"))),
         "{events:?}"
     );
+}
+
+/// MotoROS holds its motion slot 50 ms after a close (MotionServer.c ~415) and meanwhile closes
+/// a new connection at once while its queue holds data (~103-110): the driver's reconnect 31 ms
+/// after a loss mid-stream is retried 60 ms later and succeeds, with no fault and no back-off.
+#[test]
+fn a_reconnect_inside_the_controllers_slot_hold_is_retried_and_succeeds_without_a_fault() {
+    let b = bench_with(SimMotionLink::offered);
+    assert!(b.driver.enable(b.now()).0);
+    stream_move(&b, 10);
+    for _ in 0..5 {
+        assert_eq!(b.driver.pump(b.now()), Pump::Sent);
+    }
+    assert!(b.fw.lock().unwrap().queue_has_data());
+    b.driver.link_failed(b.now(), &LinkError::Closed { peer: "in-process firmware".into() });
+    let _ = b.driver.take_events();
+    // The reconnect 31 ms later: the slot is still held and the queue holds data.
+    b.advance(0.031);
+    assert!(!b.driver.ensure_connected(b.now()), "closed at once inside the hold");
+    let events = b.driver.take_events();
+    assert!(events.iter().any(|e| matches!(e, DriverEvent::Note(m) if m.contains("motion slot"))), "{events:?}");
+    assert!(
+        !events.iter().any(|e| matches!(e, DriverEvent::LinkDown(_) | DriverEvent::Interrupted { .. })),
+        "a normal retry, no fault: {events:?}"
+    );
+    assert_eq!(b.driver.state().backoff.failures(), 0, "no back-off counted");
+    b.advance(0.05);
+    assert!(!b.driver.ensure_connected(b.now()), "the retry waits 60 ms");
+    // The retry, past the hold: accepted, STOP_MOTION first empties the kept queue.
+    b.advance(0.02);
+    assert!(b.driver.ensure_connected(b.now()), "the retry succeeds");
+    let events = b.driver.take_events();
+    assert!(
+        events.iter().any(|e| matches!(e, DriverEvent::LinkUp(m) if m.contains("STOP_MOTION confirmed"))),
+        "{events:?}"
+    );
+    assert!(!events.iter().any(|e| matches!(e, DriverEvent::LinkDown(_))), "{events:?}");
+    assert!(!b.fw.lock().unwrap().queue_has_data(), "STOP_MOTION first emptied the kept queue");
 }
 
 #[test]

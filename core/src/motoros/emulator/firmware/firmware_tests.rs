@@ -1039,6 +1039,64 @@ fn a_new_connection_takes_over_and_an_old_link_ending_later_changes_nothing() {
     assert!(!f.motion_connected());
 }
 
+/// MotionServer.c ~415-418: `Ros_Sleep(50)` before `Ros_MotionServer_StopConnection`, so the one
+/// slot is held 50 ms after a close; ~103-110: a connection meanwhile, with data in the queue,
+/// is closed at once (`mpClose(sd)`); ~111-116: with an empty queue the old slot is freed for it.
+#[test]
+fn the_slot_is_held_50_ms_after_a_close_and_a_connection_then_is_closed_at_once_while_the_queue_holds_data() {
+    let (mut f, t, _) = moving();
+    assert!(f.queue_has_data());
+    f.motion_connection_closed(t);
+    assert!(!f.motion_connected() && f.motion_slot_taken());
+    let (held, queued) = (f.plant().commanded_q(), f.queue_count());
+    // The driver's reconnect 31 ms after the close: closed at once, nothing changes.
+    assert_eq!(f.motion_connection_offered(t + 0.031), None, "inside the hold with data queued");
+    assert_eq!(f.motion_connection_offered(t + 0.049), None);
+    assert!(!f.motion_connected());
+    f.state(t + 0.049);
+    assert_eq!(f.queue_count(), queued, "the refused connections changed nothing");
+    assert_eq!(f.plant().commanded_q(), held, "and started no increment task");
+    // After the hold: accepted, and its increment tasks play the kept queue.
+    assert!(f.motion_connection_offered(t + 0.051).is_some(), "the slot is free 50 ms after the close");
+    assert!(f.motion_connected());
+    f.state(t + 0.2);
+    assert!(f.plant().commanded_q()[0] > held[0], "the kept queue plays on the new connection");
+    // A connection that stands holds the slot too (§1.1, the second client).
+    assert_eq!(f.motion_connection_offered(t + 0.2), None);
+    // An empty queue refuses nothing, inside the hold or not.
+    assert_eq!(result(&ctrl(&mut f, t + 0.2, Command::STOP_MOTION)), OK);
+    f.motion_connection_closed(t + 0.3);
+    assert!(f.motion_slot_taken());
+    assert!(f.motion_connection_offered(t + 0.31).is_some(), "empty queue: the old slot is freed for the new one");
+    // A connection the firmware closes itself (a type 13) holds the slot as well.
+    let (mut f, t, _) = moving();
+    assert_eq!(f.motion_frame(t, &raw(13, 1, 0, &[0; 28])), MotionOutcome::Close);
+    assert_eq!(f.motion_connection_offered(t + 0.02), None);
+    assert!(f.motion_connection_offered(t + 0.06).is_some());
+}
+
+/// In-process, [`SimMotionLink::offered`] applies the same rule: closed at once inside the hold.
+#[test]
+fn sim_motion_link_offered_inside_the_hold_is_closed_at_once() {
+    let (mut f, t, _) = moving();
+    f.motion_connection_closed(t);
+    let fw = shared(f);
+    let clock = Clock::manual(t + 0.1);
+    let link = SimMotionLink::offered(fw.clone(), clock.clone());
+    assert!(link.is_open(), "the slot was free");
+    drop(link);
+    clock.advance_to(t + 0.13);
+    let mut refused = SimMotionLink::offered(fw.clone(), clock.clone());
+    assert!(!refused.is_open());
+    assert!(matches!(refused.exchange(&ctrl_msg(Command::STOP_MOTION)), Err(LinkError::Closed { .. })));
+    drop(refused);
+    assert!(fw.lock().unwrap().queue_has_data(), "the refused link changed nothing");
+    clock.advance_to(t + 0.19);
+    let mut link = SimMotionLink::offered(fw.clone(), clock.clone());
+    assert!(link.is_open());
+    assert!(link.exchange(&ctrl_msg(Command::STOP_MOTION)).is_ok());
+}
+
 fn slow_enable_config(s: f64) -> FirmwareConfig {
     FirmwareConfig { start_traj_mode_s: s, ..config() }
 }

@@ -33,7 +33,10 @@
 //!   was not yet decomposed is lost, but the increment queue (at most 200 increments, 0.8 s) is
 //!   kept, and so are trajectory mode, INIT_ROS and `motion_possible` (no `ClearQ` call). The arm
 //!   holds ([`Plant::set_feeding`]). The next connection plays what is left in the queue, unless
-//!   STOP_MOTION, START_TRAJ_MODE or a stop condition of §4.6 empties it first.
+//!   STOP_MOTION, START_TRAJ_MODE or a stop condition of §4.6 empties it first. MotoROS holds its
+//!   one motion slot 50 ms after a close (MotionServer.c ~415, [`MOTION_SLOT_HOLD_S`]): a
+//!   connection offered meanwhile while the queue holds data is closed at once (~103-110,
+//!   [`Firmware::motion_connection_offered`]).
 //! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
 //!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
 //!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
@@ -80,7 +83,7 @@ pub use config::{
 };
 pub use faults::FeedbackOffsetError;
 pub use io::io_error_reply;
-pub use motion::MotionOutcome;
+pub use motion::{MotionOutcome, MOTION_SLOT_HOLD_S};
 
 use points::MotionPoint;
 use traj_mode::Starting;
@@ -127,6 +130,9 @@ pub struct Firmware {
     io: HashMap<u32, u32>,
     /// A motion connection exists: the increment tasks run and feed the arm (§1.1).
     motion_connected: bool,
+    /// Until this time (s) the motion slot stays taken after a connection ended
+    /// ([`motion::MOTION_SLOT_HOLD_S`]).
+    slot_held_until_s: f64,
     /// Counts motion connections; the current one's number (0: none yet).
     connection_id: u64,
     /// The INIT_ROS job exists on the controller (START_TRAJ_MODE can start it).
@@ -187,6 +193,7 @@ impl Firmware {
             stale_until_s: f64::NEG_INFINITY,
             io: HashMap::new(),
             motion_connected: false,
+            slot_held_until_s: f64::NEG_INFINITY,
             connection_id: 0,
             init_ros_job: true,
             starting: None,

@@ -18,7 +18,8 @@ pub enum MotionOutcome {
     NoReply,
     /// Close the motion connection without a reply: DISCONNECT succeeded (§3.1), or a type
     /// MotoROS knows the size of but cannot process (13, 15, 2002, 2017; §1.1). The firmware has
-    /// already done what closing the last motion connection does ([`Firmware::motion_connection_closed`]).
+    /// already done what closing the last motion connection does ([`Firmware::motion_connection_closed`]);
+    /// MotoROS closes the socket after [`MOTION_SLOT_HOLD_S`] (MotionServer.c ~415-418).
     Close,
     /// The command takes time (START_TRAJ_MODE, §3.1): the motion port's one handler is busy
     /// until `ready_at_s` (firmware time); then [`Firmware::motion_deferred`] gives the outcome.
@@ -35,7 +36,35 @@ pub(super) enum Handled {
     Deferred(f64),
 }
 
+/// How long MotoROS keeps its one motion slot after a connection's task leaves its receive loop
+/// (s): `Ros_Sleep(50)` before `Ros_MotionServer_StopConnection` frees it (MotionServer.c ~415-418,
+/// `Ros_MotionServer_WaitForSimpleMsg`). Every end of the loop goes through it: recv <= 0, a failed
+/// send, DISCONNECT, a type MotoROS closes on; the socket itself is closed at its end.
+pub const MOTION_SLOT_HOLD_S: f64 = 0.050;
+
 impl Firmware {
+    /// A motion client asks to connect at `now_s`, as `Ros_MotionServer_StartNewConnection`
+    /// takes it (MotionServer.c ~92-117, §1.1). The one slot (`MAX_MOTION_CONNECTIONS` 1) is
+    /// taken while a connection stands and for [`MOTION_SLOT_HOLD_S`] after one ended
+    /// ([`Firmware::motion_slot_taken`]). Taken, with data in the queue
+    /// (`Ros_MotionServer_HasDataInQueue`): the new connection is closed at once and nothing
+    /// changes (None; ~103-110, "not accepting last attempt"). Otherwise the old connection, if
+    /// any, is stopped and the new one opened (~111-116): Some(its number), as
+    /// [`Firmware::motion_connection_opened`].
+    pub fn motion_connection_offered(&mut self, now_s: f64) -> Option<u64> {
+        self.advance(now_s);
+        if self.motion_slot_taken() && self.queue_has_data() {
+            return None;
+        }
+        Some(self.motion_connection_opened(now_s))
+    }
+
+    /// Whether MotoROS' motion slot is taken: a connection stands, or one ended less than
+    /// [`MOTION_SLOT_HOLD_S`] ago (firmware time).
+    pub fn motion_slot_taken(&self) -> bool {
+        self.motion_connected || self.t_s < self.slot_held_until_s
+    }
+
     /// A motion client connected (§1.1, `Ros_MotionServer_StartNewConnection`): the increment
     /// tasks start, so whatever the queue still holds plays from now on. A connection that
     /// still exists is closed first (a client taking over the slot). Returns the connection's
@@ -56,10 +85,14 @@ impl Firmware {
     /// increment reaches the arm until the next connection; the undecomposed rest of a pending
     /// point is lost (`hasDataToProcess = FALSE`); the increment queue, trajectory mode,
     /// INIT_ROS and `motion_possible` stay. The reply buffer goes with the connection's task.
+    ///
+    /// The slot stays taken for [`MOTION_SLOT_HOLD_S`] from now ([`Firmware::motion_slot_taken`]).
+    /// Not modelled: MotoROS' increment tasks live until the hold ends (they are deleted in
+    /// `Ros_MotionServer_StopConnection`), so up to 12 more increments of the queue would play.
     pub fn motion_connection_closed(&mut self, now_s: f64) {
         self.advance(now_s);
         if self.motion_connected {
-            self.connection_closed();
+            self.connection_ended();
         }
     }
 
@@ -69,6 +102,13 @@ impl Firmware {
         if id == self.connection_id {
             self.motion_connection_closed(now_s);
         }
+    }
+
+    /// The connection's task left its receive loop: what closing does, and the slot held
+    /// ([`MOTION_SLOT_HOLD_S`]).
+    fn connection_ended(&mut self) {
+        self.connection_closed();
+        self.slot_held_until_s = self.t_s + MOTION_SLOT_HOLD_S;
     }
 
     fn connection_closed(&mut self) {
@@ -146,7 +186,7 @@ impl Firmware {
                 ReplyCode::Success,
             )),
             Handled::Close => {
-                self.connection_closed();
+                self.connection_ended();
                 return MotionOutcome::Close;
             }
             Handled::Deferred(ready_at_s) => {

@@ -100,32 +100,37 @@ pub(super) fn accept_loop(shared: Arc<Shared>, listener: TcpListener, port: Port
 }
 
 /// §1.1 for a port with one client: the new one is refused while the motion queue holds data,
-/// else the old one is closed. True when `id` is now the served connection.
+/// else the old one is closed. The motion slot is also taken for 50 ms after its connection
+/// ended ([`Firmware::motion_connection_offered`](crate::motoros::emulator::firmware::Firmware::motion_connection_offered),
+/// MotionServer.c ~415 and ~103-110). True when `id` is now the served connection.
 fn take_slot(shared: &Shared, port: Port, id: u64, peer: SocketAddr) -> bool {
     let Some(owner) = shared.owner(port) else { return false };
     let replaced = {
         let mut fw = shared.fw();
         let old = owner.load(Ordering::SeqCst);
-        if old != 0 && fw.queue_has_data() {
-            drop(fw);
-            shared.log(&format!(
-                "{} client {peer} refused: a client is connected and the motion queue holds data",
-                port.name()
-            ));
-            return false;
-        }
-        if port == Port::Motion {
+        let refused = if port == Port::Motion {
             // The old connection (if any) goes; the new one's increment tasks start, so a
             // queue kept from before plays again (§1.1).
-            let now = shared.clock.now_s();
-            fw.motion_connection_closed(now);
-            fw.motion_connection_opened(now);
-            if fw.queue_has_data() {
-                shared.log(&format!(
-                    "motion client {peer}: the queue kept from the last connection ({} increments) plays again",
-                    fw.queue_count()
-                ));
-            }
+            fw.motion_connection_offered(shared.clock.now_s()).is_none()
+        } else {
+            old != 0 && fw.queue_has_data()
+        };
+        if refused {
+            let held = if port == Port::Motion && !fw.motion_connected() {
+                "the last connection's slot is still held (50 ms after its close)"
+            } else {
+                "a client is connected"
+            };
+            drop(fw);
+            shared
+                .log(&format!("{} client {peer} closed at once: {held} and the motion queue holds data", port.name()));
+            return false;
+        }
+        if port == Port::Motion && fw.queue_has_data() {
+            shared.log(&format!(
+                "motion client {peer}: the queue kept from the last connection ({} increments) plays again",
+                fw.queue_count()
+            ));
         }
         owner.store(id, Ordering::SeqCst);
         old

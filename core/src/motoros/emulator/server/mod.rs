@@ -17,7 +17,11 @@
 //!   available in std and is not set.
 //! - A client beyond a port's limit (a second on motion or I/O, a fifth on state): if the
 //!   motion queue holds data ([`Firmware::queue_has_data`]) the new socket is closed at once;
-//!   otherwise the oldest connection is closed and the new one served.
+//!   otherwise the oldest connection is closed and the new one served. The motion slot stays
+//!   taken for 50 ms after its connection ended ([`Firmware::motion_connection_offered`]; MotoROS'
+//!   `Ros_Sleep(50)` before `Ros_MotionServer_StopConnection`, MotionServer.c ~415-418): a motion
+//!   client that comes meanwhile while the queue holds data is closed at once (~103-110). When
+//!   the firmware closes the connection itself, its socket is closed at the end of that hold.
 //! - A motion client that goes away (EOF, reset, taken over, `drop`) is
 //!   [`Firmware::motion_connection_closed`]: as in MotoROS, no increment is fed any more, but the
 //!   queue, trajectory mode and `motion_possible` stay; the next accepted motion client is

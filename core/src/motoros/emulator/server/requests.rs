@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use super::shared::Shared;
 use super::{Port, PARTIAL_FRAME_TIMEOUT_S, POLL_S};
-use crate::motoros::emulator::firmware::MotionOutcome;
+use crate::motoros::emulator::firmware::{MotionOutcome, MOTION_SLOT_HOLD_S};
 use crate::motoros::wire::simple_message::{MAX_FRAME_LEN, PREFIX_LEN};
 
 /// How a connection ended.
@@ -93,6 +93,11 @@ pub(super) fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port,
             Err(e) => break End::Error(e),
         }
     };
+    if port == Port::Motion && matches!(end, End::ClosedByFirmware) {
+        // MotoROS closes the socket when its slot is freed, after the hold (MotionServer.c
+        // ~415-418): a client that reconnects on the close finds the slot free.
+        thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S));
+    }
     let _ = stream.shutdown(Shutdown::Both);
     // Release before logging, so motion stops as soon as possible (None when the connection
     // was replaced or dropped: whoever did that released it, and closed the socket).
