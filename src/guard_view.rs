@@ -490,6 +490,7 @@ mod tests {
             let mut set = LiveSet::new(8);
             let post = MarkerInput {
                 frame_id: "base",
+                stamp_s: 0.0,
                 ns: "cam",
                 id: 3,
                 kind: MARKER_CYLINDER,

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest peer of test/guarded_scene.test: the trajectory node's latched ~guarded_scene against
-the `scene:=` it was started with (a user scene, and none), then live obstacles."""
+the `scene:=` it was started with (a user scene, and none), then live obstacles, and a live box
+in a camera's frame joined to base by /tf_static."""
 import math
 import threading
 import time
@@ -9,8 +10,10 @@ import unittest
 import rospy
 import rostest
 import yaml
-from geometry_msgs.msg import Point, Quaternion, Vector3
+from geometry_msgs.msg import Point, Quaternion, TransformStamped, Vector3
+from rosgraph_msgs.msg import Log
 from std_msgs.msg import Header
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from peer_common import wait_for
@@ -40,9 +43,9 @@ class Watch:
         return [m for m in a.markers if m.ns == name] if a else []
 
 
-def marker(kind, mid, centre, scale, action=Marker.ADD):
+def marker(kind, mid, centre, scale, action=Marker.ADD, frame="base"):
     m = Marker()
-    m.header = Header(frame_id="base", stamp=rospy.Time.now())
+    m.header = Header(frame_id=frame, stamp=rospy.Time.now())
     m.ns = "test"
     m.id = mid
     m.type = kind
@@ -102,6 +105,36 @@ class GuardedScene(unittest.TestCase):
         watch.obstacles.publish(MarkerArray(markers=[gone]))
         wait_for(lambda: watch.last() is not None and not watch.ns("guarded_live"), 20, "the live spheres gone")
 
+    def check_camera_frame(self, watch):
+        """A marker in `camera_link`, joined to `base` by /tf_static (0.3 m ahead, 0.5 m up, a
+        quarter turn about z), is checked where it is in base; one in `odom`, which no transform
+        reaches, holds the arm, naming why."""
+        errors = []
+        rospy.Subscriber("/rosout", Log, lambda l: errors.append(l.msg) if l.level >= Log.ERROR else None, queue_size=100)
+        tf = TransformStamped()
+        tf.header = Header(frame_id="base", stamp=rospy.Time.now())
+        tf.child_frame_id = "camera_link"
+        tf.transform.translation = Vector3(0.3, 0.0, 0.5)
+        tf.transform.rotation = Quaternion(0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4))
+        self.tf_static.publish(TFMessage(transforms=[tf]))
+        box = marker(Marker.CUBE, 5, (0.1, 0.0, -0.3), (0.2, 0.1, 0.05), frame="camera_link")
+        # The node may take the marker before the transform (it then holds): send until placed.
+        def placed():
+            watch.obstacles.publish(MarkerArray(markers=[box]))
+            live = [m for m in watch.ns("guarded_live") if m.text == "test/5"]
+            return live[0] if live else None
+        c = wait_for(placed, 20, "the camera's box drawn in base")
+        self.assertEqual(c.header.frame_id, "base")
+        self.assertEqual([round(v, 6) for v in (c.pose.position.x, c.pose.position.y, c.pose.position.z)], [0.3, 0.1, 0.2])
+        self.assertAlmostEqual(c.pose.orientation.z, math.sin(math.pi / 4), places=6)
+        self.assertEqual([round(v, 6) for v in (c.scale.x, c.scale.y, c.scale.z)], [0.2, 0.1, 0.05])
+        far = marker(Marker.SPHERE, 6, (0.1, 0.0, 0.2), (0.02, 0.02, 0.02), frame="odom")
+        watch.obstacles.publish(MarkerArray(markers=[far]))
+        why = wait_for(lambda: next((e for e in errors if "holding the arm" in e and "`odom`" in e), None), 20, "the hold naming odom")
+        self.assertIn("no transform from `odom` to `base` is known", why)
+        watch.obstacles.publish(MarkerArray(markers=[marker(Marker.SPHERE, 0, (0, 0, 0), (1, 1, 1), action=Marker.DELETEALL)]))
+        wait_for(lambda: watch.last() is not None and not watch.ns("guarded_live"), 20, "the live obstacles gone")
+
     def test_guarded_scene_is_the_guards(self):
         user, none = Watch("user"), Watch("none")
         with open(rospy.get_param("~scene_file")) as f:
@@ -112,6 +145,8 @@ class GuardedScene(unittest.TestCase):
         self.check_first(none, [], [])
         self.check_live(user)
         self.check_live(none)
+        self.tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.check_camera_frame(none)
         # The user scene's spheres stay after the live ones go.
         self.assertEqual(len(user.ns("guarded_scene")), 3)
         self.assertEqual(none.ns("guarded_scene"), [])

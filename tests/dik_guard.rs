@@ -315,6 +315,7 @@ fn live_set_is_replaced_wholesale_and_cleared() {
     let p = sphere.center_m;
     let add = MarkerInput {
         frame_id: "base",
+        stamp_s: 0.0,
         ns: "live",
         id: 7,
         kind: MARKER_SPHERE,
@@ -350,7 +351,7 @@ fn the_obstacles_topic_copy_applies_marker_arrays_skips_bad_markers_and_holds_on
     let mut g = guard(&[], GuardConfig::default());
     let mut set = LiveSet::new(g.config().max_live_spheres);
     let mut apply = |g: &mut Guard, markers: Vec<Marker>| {
-        let report = obstacles::apply_to_set(&mut set, "base", &MarkerArray { markers });
+        let report = obstacles::apply_to_set(&mut set, "base", &Default::default(), &MarkerArray { markers });
         g.apply_update(set.snapshot()).unwrap();
         report
     };

@@ -174,6 +174,7 @@ fn main() {
     println!("|---|---|---|---|---|");
     let marker = |id: i32, kind: i32, d: f64| MarkerInput {
         frame_id: "base",
+        stamp_s: 0.0,
         ns: "bench",
         id,
         kind,

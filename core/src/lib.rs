@@ -12,6 +12,7 @@ pub mod arm;
 pub mod controller;
 pub mod datafile;
 pub mod dik;
+pub mod frames;
 pub mod kinematics;
 pub mod motoros;
 pub mod os;

@@ -9,9 +9,11 @@ use motomini_dik::arm::model::ArmRadii;
 use motomini_dik::arm::scene::ArmParams;
 use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
 use motomini_dik::dik::modes::supervisor::{link_fault_stop, refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::frames::FrameTree;
 use motomini_dik::motoros::driver::motoman::LINK_FAULT_RESULT;
 use motomini_dik_ros::diagnostics::{self, TrackerHealth};
 use motomini_dik_ros::guard_view;
+use motomini_dik_ros::node::frames as tf;
 use nalgebra::Matrix3;
 use rosrust_msg::industrial_msgs::RobotStatus;
 use rosrust_msg::motomini_dik::{MotionRefused, Reference as ReferenceMsg};
@@ -100,14 +102,18 @@ fn subscribe_motion_refused(shared: &SharedState) -> Result<rosrust::Subscriber,
 /// Live obstacles for the clearance guard: each message parsed and applied in the subscriber's
 /// thread (refused markers logged by index and field, the others apply; what cannot be used
 /// safely holds the arm), then swapped in whole under the lock.
-fn subscribe_obstacles(shared: &SharedState, p: &Params) -> Result<rosrust::Subscriber, String> {
+fn subscribe_obstacles(
+    shared: &SharedState,
+    p: &Params,
+    frames: Arc<Mutex<FrameTree>>,
+) -> Result<rosrust::Subscriber, String> {
     let shared = shared.clone();
     let frame = p.base_frame.clone();
     let set = Mutex::new(LiveSet::new(p.guard.max_live_spheres));
     rosrust::subscribe(obstacles::TOPIC, 10, move |msg: MarkerArray| {
         let (report, update) = {
             let mut set = set.lock().unwrap();
-            let report = obstacles::apply_to_set(&mut set, &frame, &msg);
+            let report = obstacles::apply_to_set(&mut set, &frame, &frames.lock().unwrap(), &msg);
             (report, Arc::new(set.snapshot()))
         };
         const LOGGED: usize = 10;
@@ -231,13 +237,15 @@ pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
     let limiter = config::limiter(&chain, &params)?;
     let joint_names: Vec<String> = chain.joint_names().iter().map(|s| s.to_string()).collect();
     let shared = Arc::new(Mutex::new(Shared::default()));
-    let subs = vec![
+    let frames = Arc::new(Mutex::new(FrameTree::default()));
+    let mut subs = vec![
         subscribe_joint_states(&shared, joint_names.clone())?,
         subscribe_robot_status(&shared)?,
         subscribe_motion_refused(&shared)?,
-        subscribe_obstacles(&shared, &params)?,
+        subscribe_obstacles(&shared, &params, frames.clone())?,
         subscribe_reference(&shared)?,
     ];
+    subs.extend(tf::subscribe(&frames)?);
     let out = Outputs::advertise(&joint_names, &params.base_frame)?;
     let guard = clearance_guard(&params)?;
     publish_views(&params, &guard, &shared, &out)?;

@@ -1,8 +1,10 @@
 //! What every node shares: starting without a panic ([`start`]), parameter readers
 //! ([`params`]) and `--help` from them ([`help`]), leaving the ROS graph on exit
 //! ([`shutdown`]), the graph as the master holds it ([`graph`]), per-point log lines for rosout only ([`rosout`]), logger levels
-//! ([`loggers`]) and the live `obstacles` topic ([`obstacles`]).
+//! ([`loggers`]), the live `obstacles` topic ([`obstacles`]) and the tf frames it may come in
+//! ([`frames`]).
 
+pub mod frames;
 pub mod graph;
 pub mod help;
 pub mod loggers;

@@ -6,10 +6,13 @@
 //! # Topic contract
 //! - **Topic** `obstacles` (relative: remappable, resolved in the node's namespace),
 //!   `visualization_msgs/MarkerArray`; RViz can display the same messages.
-//! - **Frame**: every added marker's `header.frame_id` must be the planning frame, the scene
-//!   file's `frame` (`base`, the controller's robot frame, in config/paper_scene.yaml; a
-//!   leading `/` is accepted). Markers are not transformed (no tf lookup): a marker in another
-//!   frame cannot be placed and **holds the arm** (below).
+//! - **Frame**: an added marker's `header.frame_id` is the planning frame, the scene file's
+//!   `frame` (`base`, the controller's robot frame, in config/paper_scene.yaml; a leading `/`
+//!   is accepted), or any frame `/tf` and `/tf_static` join to it ([`super::frames`]): the
+//!   marker is placed in the planning frame by the transforms at its `header.stamp` (a `/tf`
+//!   transform on the way at most 0.5 s from it; stamp 0: the newest), once, when the message
+//!   comes. A marker whose frame cannot be placed **holds the arm** (below), naming why; a
+//!   transform that comes later does not place it: the next message of its key does.
 //! - **Markers**: each marker is keyed by (`ns`, `id`), applied in order:
 //!   - `action` ADD/MODIFY (0): sets the key's obstacle of `type` SPHERE (2; its bounding
 //!     sphere, an ellipsoid by its largest diameter), CUBE (1; the exact box: the pose's centre
@@ -42,6 +45,7 @@ use motomini_dik::dik::guard::{
     ApplyReport, LiveSet, MarkerInput, MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE,
     MARKER_DELETEALL, MARKER_SPHERE, MARKER_SPHERE_LIST,
 };
+use motomini_dik::frames::FrameTree;
 use rosrust_msg::visualization_msgs::{Marker, MarkerArray};
 
 /// The topic's name.
@@ -70,6 +74,7 @@ pub fn marker_input<'a>(m: &'a Marker, points_m: &'a [[f64; 3]]) -> MarkerInput<
     let o = &m.pose.orientation;
     MarkerInput {
         frame_id: &m.header.frame_id,
+        stamp_s: m.header.stamp.seconds(),
         ns: &m.ns,
         id: m.id,
         kind: m.type_,
@@ -86,8 +91,9 @@ pub fn marker_inputs<'a>(msg: &'a MarkerArray, points: &'a [Vec<[f64; 3]>]) -> V
     msg.markers.iter().zip(points).map(|(m, p)| marker_input(m, p)).collect()
 }
 
-/// Applies one message to the subscriber's live set (planning frame `frame`).
-pub fn apply_to_set(set: &mut LiveSet, frame: &str, msg: &MarkerArray) -> ApplyReport {
+/// Applies one message to the subscriber's live set (planning frame `frame`; a marker in another
+/// frame placed by `frames`, the `/tf` and `/tf_static` transforms).
+pub fn apply_to_set(set: &mut LiveSet, frame: &str, frames: &FrameTree, msg: &MarkerArray) -> ApplyReport {
     let points = marker_points(msg);
-    set.apply(frame, &marker_inputs(msg, &points))
+    set.apply_in(frame, frames, &marker_inputs(msg, &points))
 }

@@ -5,12 +5,13 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::config::DEFAULT_MAX_LIVE_SPHERES;
 use crate::arm::shape::{Cuboid, Cylinder, Obstacle, Shape, ShapeId};
 use crate::arm::sphere::{check_coordinate, Sphere, Unfit, MAX_COORDINATE_M};
+use crate::frames::{FrameError, FrameTree};
 
 /// `visualization_msgs/Marker` constants the live set reads (the ROS side checks they match).
 pub const MARKER_CUBE: i32 = 1;
@@ -79,6 +80,8 @@ pub(super) fn coordinate_problem(v: f64, unfit: Unfit) -> String {
 pub struct MarkerInput<'a> {
     /// `header.frame_id`.
     pub frame_id: &'a str,
+    /// `header.stamp` (s); 0: unset (the newest transforms place it).
+    pub stamp_s: f64,
     pub ns: &'a str,
     pub id: i32,
     /// `type`.
@@ -160,8 +163,8 @@ enum Entry {
 /// - A **refused** marker (a non-finite or out-of-range position, scale or point, a non-finite
 ///   orientation, a CYLINDER's unequal diameters) is skipped and reported ([`ApplyReport::refused`], by index and field): the
 ///   key keeps what it had and the message's other markers apply.
-/// - A marker that **cannot be interpreted safely** (`header.frame_id` not the planning frame:
-///   no transform is known; a type that is not a volume above; an unknown action) makes its
+/// - A marker that **cannot be interpreted safely** (`header.frame_id` not the planning frame
+///   and not placed by the transforms known, [`LiveSet::apply_in`]; a type that is not a volume above; an unknown action) makes its
 ///   key *unusable*: while any key is unusable, or the set has more obstacles (spheres and
 ///   shapes) than its limit,
 ///   [`LiveSet::hold`] says why and the guard holds the arm. A later usable marker of that key
@@ -281,13 +284,22 @@ impl LiveSet {
     }
 
     /// Applies one message in planning frame `frame` (a leading `/` of a marker's frame is
-    /// ignored), marker by marker (the type's doc has the rules).
+    /// ignored), marker by marker (the type's doc has the rules), with no transforms known: a
+    /// marker in another frame holds the arm.
     pub fn apply(&mut self, frame: &str, markers: &[MarkerInput<'_>]) -> ApplyReport {
+        self.apply_in(frame, &FrameTree::default(), markers)
+    }
+
+    /// [`LiveSet::apply`] with the transforms of `frames` (`/tf`, `/tf_static`): a marker in
+    /// another frame is placed in `frame` at its stamp ([`FrameTree::lookup`]); one the tree
+    /// cannot place (no chain to `frame`, a `/tf` transform too far from its stamp) holds the arm,
+    /// naming why.
+    pub fn apply_in(&mut self, frame: &str, frames: &FrameTree, markers: &[MarkerInput<'_>]) -> ApplyReport {
         let mut report = ApplyReport::default();
         for (index, m) in markers.iter().enumerate() {
             let name = || format!("markers[{index}] (ns \"{}\", id {})", m.ns, m.id);
             match m.action {
-                MARKER_ADD => match marker_entry(m, frame) {
+                MARKER_ADD => match marker_entry(m, frame, frames) {
                     Ok(entry) => self.set(m.ns, m.id, entry),
                     Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
                         index,
@@ -359,18 +371,23 @@ fn orientation(m: &MarkerInput<'_>) -> Result<UnitQuaternion<f64>, MarkerProblem
 
 /// What an ADD marker stands for: its bounding spheres (SPHERE, the lists) or its exact box or
 /// cylinder (CUBE, CYLINDER).
-fn marker_entry(m: &MarkerInput<'_>, frame: &str) -> Result<Entry, MarkerProblem> {
+fn marker_entry(m: &MarkerInput<'_>, frame: &str, frames: &FrameTree) -> Result<Entry, MarkerProblem> {
     use MarkerProblem::{Refused, Unusable};
     let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
-    if marker_frame != frame {
-        return Err(Unusable(
-            "header.frame_id",
-            format!(
-                "is `{}`, not the planning frame `{frame}`: no transform is known, the obstacle cannot be placed",
-                m.frame_id
-            ),
-        ));
-    }
+    let placed = if marker_frame == frame {
+        Isometry3::identity()
+    } else {
+        frames.lookup(frame, marker_frame, m.stamp_s).map_err(|e| {
+            let why = match e {
+                FrameError::Unconnected { .. } if frames.is_empty() => "no transform is known".to_string(),
+                e => e.to_string(),
+            };
+            Unusable(
+                "header.frame_id",
+                format!("is `{}`, not the planning frame `{frame}`: {why}, the obstacle cannot be placed", m.frame_id),
+            )
+        })?
+    };
     let list = matches!(m.kind, MARKER_SPHERE_LIST | MARKER_CUBE_LIST);
     if !matches!(m.kind, MARKER_SPHERE | MARKER_CUBE | MARKER_CYLINDER) && !list {
         return Err(Unusable(
@@ -386,12 +403,17 @@ fn marker_entry(m: &MarkerInput<'_>, frame: &str) -> Result<Entry, MarkerProblem
     for (k, field) in SCALE.iter().enumerate() {
         scale_component(m.scale_m[k]).map_err(|p| Refused(field, p))?;
     }
-    let centre = Vector3::from(m.position_m);
+    let centre = placed * Point3::from(m.position_m);
+    for (k, field) in POSITION.iter().enumerate() {
+        coordinate(centre[k])
+            .map_err(|p| Refused(field, format!("places it, in `{frame}`, at a coordinate that {p}")))?;
+    }
+    let centre = centre.coords;
     let [x, y, z] = m.scale_m;
     match m.kind {
         MARKER_SPHERE => Ok(Entry::Spheres(vec![Sphere { center_m: centre, radius_m: 0.5 * x.max(y).max(z) }])),
         MARKER_CUBE | MARKER_CYLINDER => {
-            let rotation = Rotation3::from(orientation(m)?);
+            let rotation = Rotation3::from(placed.rotation * orientation(m)?);
             let shape = if m.kind == MARKER_CUBE {
                 Shape::Box(Cuboid { center_m: centre, rotation, half_extents_m: 0.5 * Vector3::new(x, y, z) })
             } else {
@@ -411,19 +433,23 @@ fn marker_entry(m: &MarkerInput<'_>, frame: &str) -> Result<Entry, MarkerProblem
             let id = ShapeId::truncated(&format!("{}/{}", m.ns, m.id));
             Ok(Entry::Shape(Obstacle::new(shape, id)))
         }
-        _ => list_spheres(m, centre).map(Entry::Spheres),
+        _ => list_spheres(m, centre, placed.rotation).map(Entry::Spheres),
     }
 }
 
 /// The bounding spheres of a SPHERE_LIST or CUBE_LIST's elements.
-fn list_spheres(m: &MarkerInput<'_>, centre: Vector3<f64>) -> Result<Vec<Sphere>, MarkerProblem> {
+fn list_spheres(
+    m: &MarkerInput<'_>,
+    centre: Vector3<f64>,
+    placed: UnitQuaternion<f64>,
+) -> Result<Vec<Sphere>, MarkerProblem> {
     let [x, y, z] = m.scale_m;
     let radius_m = 0.5
         * match m.kind {
             MARKER_SPHERE_LIST => x.max(y).max(z),
             _ => (x * x + y * y + z * z).sqrt(),
         };
-    let rotation = orientation(m)?;
+    let rotation = placed * orientation(m)?;
     let mut out = Vec::with_capacity(m.points_m.len());
     for (k, p) in m.points_m.iter().enumerate() {
         let c = centre + rotation * Vector3::from(*p);
@@ -647,6 +673,52 @@ mod tests {
             assert_eq!(set.hold(), None);
             set = before;
         }
+    }
+
+    #[test]
+    fn a_marker_in_a_camera_frame_is_placed_in_the_planning_frame_by_the_transforms() {
+        use crate::arm::shape::Shape;
+        use crate::frames::FrameTree;
+        let mut frames = FrameTree::default();
+        // camera_link 0.3 m ahead of base and 0.5 m up, a quarter turn about z.
+        let h = std::f64::consts::FRAC_PI_4;
+        frames.set("base", "camera_link", [0.3, 0.0, 0.5], [0.0, 0.0, h.sin(), h.cos()], 0.0, true).unwrap();
+        let sphere = MarkerInput { frame_id: "camera_link", ..add("cam", 1, [0.1, 0.0, -0.3], 0.04) };
+        let cube = MarkerInput {
+            frame_id: "/camera_link",
+            id: 2,
+            kind: MARKER_CUBE,
+            scale_m: [0.2, 0.1, 0.05],
+            ..add("cam", 2, [0.0, 0.0, -0.4], 0.0)
+        };
+        let mut set = LiveSet::new(DEFAULT_MAX_LIVE_SPHERES);
+        let report = set.apply_in("base", &frames, &[sphere, cube]);
+        assert_eq!(report, ApplyReport::default());
+        assert_eq!(set.hold(), None);
+        let snap = set.snapshot();
+        // (0.1, 0, -0.3) in camera_link: (0, 0.1, -0.3) turned, (0.3, 0.1, 0.2) in base.
+        assert!((snap.spheres[0].sphere.center_m - Vector3::new(0.3, 0.1, 0.2)).norm() < 1e-12);
+        let Shape::Box(b) = snap.shapes[0].obstacle.shape else { panic!("a box") };
+        assert!((b.center_m - Vector3::new(0.3, 0.0, 0.1)).norm() < 1e-12);
+        // The box's long side (x in camera_link) lies along y of base.
+        assert!((b.rotation * Vector3::x() - Vector3::y()).norm() < 1e-12);
+        // A frame the transforms do not reach holds the arm, naming why.
+        let far = MarkerInput { frame_id: "odom", ..add("cam", 3, [0.1, 0.0, 0.2], 0.02) };
+        set.apply_in("base", &frames, &[far]);
+        assert_eq!(
+            set.hold().unwrap(),
+            "markers[0] (ns \"cam\", id 3): header.frame_id is `odom`, not the planning frame `base`: no transform from `odom` to `base` is known (/tf, /tf_static: `odom` is under `odom`, `base` under `base`), the obstacle cannot be placed"
+        );
+        // Placed beyond the coordinate bound in base: refused, naming the field.
+        frames.set("base", "far_camera", [9.99, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], 0.0, true).unwrap();
+        let beyond = MarkerInput { frame_id: "far_camera", ..add("cam", 4, [0.5, 0.0, 0.0], 0.02) };
+        let report = set.apply_in("base", &frames, &[beyond]);
+        assert_eq!(report.refused.len(), 1);
+        assert!(
+            report.refused[0].to_string().contains("pose.position.x places it, in `base`, at a coordinate that is"),
+            "{}",
+            report.refused[0]
+        );
     }
 
     #[test]

@@ -115,6 +115,7 @@ mod test_markers {
     pub(super) fn add<'a>(ns: &'a str, id: i32, p: [f64; 3], d: f64) -> MarkerInput<'a> {
         MarkerInput {
             frame_id: "base",
+            stamp_s: 0.0,
             ns,
             id,
             kind: MARKER_SPHERE,
