@@ -111,14 +111,15 @@ fn node_pid(name: &str, home: &Path) -> Option<i32> {
     })
 }
 
-#[test]
-fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
+/// The mock driver SIGKILLed 2 s into the path of a launch with `args`: (the launch's exit
+/// status, its screen).
+fn kill_the_driver_mid_path(tag: &str, args: &[&str], started: &str) -> (Option<i32>, String) {
     let (mut killed_at, mut tracking_since) = (None, None);
-    let (code, screen, _) = launch_with("driver_killed", &["exit_when_done:=true"], |screen, home, _| {
-        if killed_at.is_some() || !screen.contains(" samples, planned ") {
+    let (code, screen, _) = launch_with(tag, args, |screen, home, _| {
+        if killed_at.is_some() || !screen.contains(started) {
             return;
         }
-        // 2 s into the path (the paper's run takes about 12 s).
+        // 2 s into the path (the paper's run takes about 9 s).
         if tracking_since.get_or_insert_with(Instant::now).elapsed() < Duration::from_secs(2) {
             return;
         }
@@ -127,16 +128,27 @@ fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
             killed_at = Some(pid);
         }
     });
-    assert!(killed_at.is_some(), "the driver was never found to kill:\n{screen}");
-    assert_eq!(code, Some(1), "the driver killed mid-path:\n{screen}");
-    // Named whichever comes first: roslaunch's shutdown (the driver is required) or the state's
-    // timeout.
-    assert!(
-        screen.contains("the driver died before the shutdown: `/mock_motoman_driver`")
-            || screen.contains("the driver died: `/mock_motoman_driver`"),
-        "{screen}"
-    );
-    assert!(screen.contains("exiting with status 1"), "{screen}");
+    assert!(killed_at.is_some(), "{tag}: the driver was never found to kill:\n{screen}");
+    (code, screen)
+}
+
+#[test]
+fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
+    for (tag, args, started) in [
+        ("driver_killed", &["exit_when_done:=true"][..], " samples, planned "),
+        ("driver_killed_trajectory", &["exit_when_done:=true", "mode:=trajectory"][..], "trajectory mode: "),
+    ] {
+        let (code, screen) = kill_the_driver_mid_path(tag, args, started);
+        assert_eq!(code, Some(1), "{tag}: the driver killed mid-path:\n{screen}");
+        // Named whichever comes first: roslaunch's shutdown (the driver is required) or the
+        // state's timeout.
+        assert!(
+            screen.contains("the driver died before the shutdown: `/mock_motoman_driver`")
+                || screen.contains("the driver died: `/mock_motoman_driver`"),
+            "{tag}: {screen}"
+        );
+        assert!(screen.contains("exiting with status 1"), "{tag}: {screen}");
+    }
 }
 
 #[test]

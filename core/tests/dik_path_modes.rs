@@ -70,6 +70,8 @@ struct PathSim {
     master_up: bool,
     watch: LaunchWatch,
     live: Option<LiveUpdate>,
+    /// What the I/O names as the cause of a shutdown (the node: the driver found dead).
+    shutdown_cause: Option<(StatusCode, String)>,
     statuses: Vec<(f64, StatusCode, String)>,
     measured: Vec<Measured>,
     poses: usize,
@@ -97,6 +99,7 @@ impl PathSim {
             master_up: true,
             watch: LaunchWatch::new(4242),
             live: None,
+            shutdown_cause: None,
             statuses: Vec::new(),
             measured: Vec::new(),
             poses: 0,
@@ -188,6 +191,10 @@ impl PathIo for PathSim {
         }
         self.t = end;
         self.apply_events();
+    }
+
+    fn shutdown_cause(&mut self) -> Option<(StatusCode, String)> {
+        self.shutdown_cause.clone()
     }
 
     fn shutdown_requested(&mut self) -> bool {
@@ -399,6 +406,22 @@ fn stops_like_ctrl_c(event: fn() -> Event, position: bool) {
     io.sleep_s(1.0);
     assert_eq!(io.driver.arm.q_rad(), q, "the arm moved after stop_motion");
     assert!((w.reference.goal_m() - io.tool_m(&w.chain)).norm() > 0.01);
+}
+
+#[test]
+fn a_shutdown_the_driver_s_death_brought_stops_the_motion_as_that_fault_in_both_modes() {
+    for position in [false, true] {
+        let w = world(short_path());
+        let mut io = w.sim().at(1.0, Event::Signal);
+        let why = "the driver died before the shutdown: `/d` (http://127.0.0.1:1/)".to_string();
+        io.shutdown_cause = Some((StatusCode::StoppedFault, why.clone()));
+        let stop =
+            if position { w.position().run(&mut io, no_spheres()) } else { w.trajectory().run(&mut io, no_spheres()) }
+                .unwrap_err();
+        assert_eq!(stop, PathStop::Feedback { code: StatusCode::StoppedFault, why: why.clone() });
+        assert_eq!(io.stop_motions.len(), 1, "stop_motion once");
+        assert_eq!(io.last_status(), (StatusCode::StoppedFault, why.as_str()));
+    }
 }
 
 #[test]

@@ -660,7 +660,7 @@ fn a_shutdown_the_drivers_death_brought_is_a_fault_and_stops_the_arm_first() {
     let mut r = rig(Setup::default());
     r.run_into_path(0.02);
     let why = "the driver died before the shutdown: /d (http://127.0.0.1:1/)".to_string();
-    let stop = r.session.shutdown_after_fault(&mut r.driver, why.clone());
+    let stop = r.session.shutdown_for(&mut r.driver, StatusCode::StoppedFault, why.clone());
     assert_eq!((stop.code, stop.why.as_str()), (StatusCode::StoppedFault, why.as_str()));
     assert_eq!(stop.status().code, StatusCode::StoppedFault);
     assert_eq!(r.driver.ends, vec![r.t]);

@@ -89,8 +89,12 @@ fn second_launch() -> Option<String> {
     }
     let replaced = PEERS.get()?.replaced().ok()?;
     let names: Vec<String> = replaced.iter().map(|(node, then, now)| format!("`{node}` ({then} -> {now})")).collect();
-    (!names.is_empty())
-        .then(|| format!("a second launch on this master replaced {} with a node of the same name", names.join(", ")))
+    (!names.is_empty()).then(|| {
+        format!(
+            "a second launch on this master (or a restart) replaced {} with a node of the same name",
+            names.join(", ")
+        )
+    })
 }
 
 /// How a run that started ended ([`Exit::code`]); a refusal before any motion is `run`'s `Err`.

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use motomini_dik::arm::feasibility::ArmSetup;
 use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::modes::path_mode::{hold_done, LiveCheck, PathDone, PathStop};
+use motomini_dik::dik::modes::path_mode::{hold_done, publish_stopped, LiveCheck, PathDone, PathStop};
 use motomini_dik::dik::modes::position_mode::PositionRun;
 use motomini_dik::dik::modes::session::{OnFault, SessionStep, StreamingSession};
 use motomini_dik::dik::modes::status::StatusCode;
@@ -99,16 +99,9 @@ impl Node {
         let mut reached = false;
         loop {
             if shutdown_requested() {
-                let stop = if let Some(why) = second_launch() {
-                    session.shutdown_by(&mut io, format!("shut down: {why}"))
-                } else {
-                    match dead_driver() {
-                        Some(dead) if !reached => session.shutdown_after_fault(
-                            &mut io,
-                            format!("the driver died before the shutdown: {dead}; the launch ended with it"),
-                        ),
-                        _ => session.shutdown(&mut io),
-                    }
+                let stop = match shutdown_cause() {
+                    Some((code, why)) if !reached => session.shutdown_for(&mut io, code, why),
+                    _ => session.shutdown(&mut io),
                 };
                 self.out.report(&stop.status());
                 return match stop.code {
@@ -127,12 +120,8 @@ impl Node {
                     return Exit::Done;
                 }
                 SessionStep::Stopped(mut stop) => {
-                    if stop.code == StatusCode::StoppedStaleState {
-                        if let Some(why) = second_launch() {
-                            stop.why = format!("{}: {why}", stop.why);
-                        } else if let Some(dead) = dead_driver() {
-                            stop.why = format!("{}: the driver died: {dead}", stop.why);
-                        }
+                    if let Some(why) = stop_cause(stop.code, &stop.why) {
+                        stop.why = why;
                     }
                     self.out.report(&stop.status());
                     return Exit::Fault(stop.why);
@@ -196,10 +185,44 @@ impl Node {
         match result {
             Ok(PathDone::Position { .. }) => Exit::Done,
             Ok(done) => self.after_goal(io, done.message()),
-            Err(PathStop::Shutdown) => Exit::Signal,
-            Err(stop) => Exit::Fault(stop.to_string()),
+            Err(stop) if stop.code() == StatusCode::StoppedShutdown => Exit::Signal,
+            Err(stop) => {
+                let why = stop.to_string();
+                match stop_cause(stop.code(), &why) {
+                    Some(named) => {
+                        publish_stopped(io, stop.code(), &named);
+                        Exit::Fault(named)
+                    }
+                    None => Exit::Fault(why),
+                }
+            }
         }
     }
+}
+
+/// A fault stop's words (`why`, of `code`) with what brought it when that is found: a second
+/// launch on this master (its driver's state and status then come from the new one's, a fresh
+/// controller: servos off, other positions), or, for stale state, the driver dead. None: neither.
+fn stop_cause(code: StatusCode, why: &str) -> Option<String> {
+    if let Some(launch) = second_launch() {
+        return Some(format!("{why}: {launch}"));
+    }
+    if code != StatusCode::StoppedStaleState {
+        return None;
+    }
+    dead_driver().map(|dead| format!("{why}: the driver died: {dead}"))
+}
+
+/// What brought a shutdown, when it was not the user: a second launch on this master
+/// ([`second_launch`]: STOPPED_SHUTDOWN, named), or the driver dead ([`dead_driver`]:
+/// STOPPED_FAULT, the path abandoned for it). For every mode's shutdown.
+pub fn shutdown_cause() -> Option<(StatusCode, String)> {
+    if let Some(why) = second_launch() {
+        return Some((StatusCode::StoppedShutdown, format!("shut down: {why}")));
+    }
+    dead_driver().map(|dead| {
+        (StatusCode::StoppedFault, format!("the driver died before the shutdown: {dead}; the launch ended with it"))
+    })
 }
 
 /// The driver, if it is dead: the publisher of `joint_states` the master still lists while its

@@ -251,6 +251,9 @@ impl StreamIo for NodeIo<'_> {
     }
 }
 
+/// How long a `stop_motion` call is waited for ([`PathIo::stop_motion`] of [`PathNodeIo`]).
+const STOP_MOTION_WAIT: Duration = Duration::from_secs(2);
+
 /// The driver as trajectory and position mode see it: `joint_path_command`, `stop_motion`,
 /// the callbacks' feedback and live obstacles, ROS time, the shutdown flag, the diagnostics.
 pub struct PathNodeIo<'a> {
@@ -297,10 +300,24 @@ impl PathIo for PathNodeIo<'_> {
         }
     }
 
+    /// The call waits at most [`STOP_MOTION_WAIT`]: rosrust's client retries a refused
+    /// connection 15 times with a doubling delay (about 33 s), and a dead driver must not keep the
+    /// node from ending (roslaunch would kill it, and the run would end without its status).
     fn stop_motion(&mut self) {
-        let Some(client) = &self.stop else { return };
-        if let Err(e) = client.req(&StopMotionReq {}) {
-            rosrust::ros_err!("stop_motion call failed: {e}");
+        let Some(client) = self.stop.clone() else { return };
+        let (answer, answered) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = answer.send(client.req(&StopMotionReq {}).map(drop).map_err(|e| e.to_string()));
+        });
+        match answered.recv_timeout(STOP_MOTION_WAIT) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => {
+                rosrust::ros_err!("stop_motion call failed: {e}");
+            }
+            Err(_) => {
+                let wait_s = STOP_MOTION_WAIT.as_secs_f64();
+                rosrust::ros_err!("stop_motion: no answer within {wait_s} s (is the driver gone?); not waiting longer");
+            }
         }
     }
 
@@ -318,6 +335,10 @@ impl PathIo for PathNodeIo<'_> {
 
     fn shutdown_requested(&mut self) -> bool {
         shutdown_requested()
+    }
+
+    fn shutdown_cause(&mut self) -> Option<(StatusCode, String)> {
+        crate::modes::shutdown_cause()
     }
 
     fn take_live(&mut self) -> Option<LiveUpdate> {

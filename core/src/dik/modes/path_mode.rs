@@ -65,6 +65,11 @@ pub trait PathIo {
     fn sleep_s(&mut self, s: f64);
     /// True once SIGINT/SIGTERM came or the launch died (parent, master): stop the arm.
     fn shutdown_requested(&mut self) -> bool;
+    /// At a shutdown, what brought it when the I/O knows (the driver found dead, a second
+    /// launch on the master): its stop code and words. None (the default): the user's shutdown.
+    fn shutdown_cause(&mut self) -> Option<(StatusCode, String)> {
+        None
+    }
     /// The live obstacle set, when it changed since the last call (None: unchanged).
     fn take_live(&mut self) -> Option<LiveUpdate>;
     /// A log line.
@@ -205,6 +210,15 @@ pub fn halt(io: &mut impl PathIo, stop: PathStop, moving: bool) -> PathStop {
     stop
 }
 
+/// The stop of a shutdown: [`PathStop::Shutdown`], or the feedback stop of its cause when the
+/// I/O knows one ([`PathIo::shutdown_cause`]).
+pub fn shutdown_stop(io: &mut impl PathIo) -> PathStop {
+    match io.shutdown_cause() {
+        Some((code, why)) => PathStop::Feedback { code, why },
+        None => PathStop::Shutdown,
+    }
+}
+
 /// The await head of both modes, every poll: a shutdown (signal or the launch's death), then
 /// the stop rules of the feedback ([`DriverFeedback::stop_reason`] with `stale_state_s`),
 /// each ending the run through [`halt`] (`stop_motion` when `moving`). Else the latest joint
@@ -215,7 +229,8 @@ pub fn await_head(
     moving: bool,
 ) -> Result<(JointSample, Option<StatusSample>), PathStop> {
     if io.shutdown_requested() {
-        return Err(halt(io, PathStop::Shutdown, moving));
+        let stop = shutdown_stop(io);
+        return Err(halt(io, stop, moving));
     }
     let now_s = io.now_s();
     let (check, joint, status) = io.feedback(|f| (f.stop_reason(now_s, stale_state_s), f.joint, f.status));

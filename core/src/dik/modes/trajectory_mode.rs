@@ -25,7 +25,7 @@ use crate::reference::Reference;
 
 use super::ahead::{joint_trajectory, AheadTrajectory};
 use super::path_mode::{await_head, halt, publish_stopped, JointPoint, LiveCheck, PathDone, PathIo, PathStop, Sent};
-use super::path_mode::{SendError, POLL_S};
+use super::path_mode::{shutdown_stop, SendError, POLL_S};
 use super::session::{LogLevel, StatusMessage, StatusReport};
 use super::status::StatusCode;
 use super::timing::RunStats;
@@ -68,7 +68,8 @@ impl TrajectoryRun<'_> {
             return Err(halt(io, PathStop::Collision(why), false));
         }
         if io.shutdown_requested() {
-            return Err(halt(io, PathStop::Shutdown, false));
+            let stop = shutdown_stop(io);
+            return Err(halt(io, stop, false));
         }
         let points: Vec<JointPoint> = ahead
             .samples

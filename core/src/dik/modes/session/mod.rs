@@ -258,17 +258,11 @@ impl StreamingSession {
         self.end_at_shutdown(io, StatusCode::StoppedShutdown, SHUTDOWN_MESSAGE.to_string())
     }
 
-    /// A shutdown for the reason `why` (the master's call, a node of this name started elsewhere):
-    /// as [`StreamingSession::shutdown`], the stop STOPPED_SHUTDOWN with `why`.
-    pub fn shutdown_by(&mut self, io: &mut impl StreamIo, why: String) -> Stop {
-        self.end_at_shutdown(io, StatusCode::StoppedShutdown, why)
-    }
-
-    /// A shutdown a fault brought (the driver killed, and the launch ended with it, `why` naming
-    /// it): the arm stopped as by [`StreamingSession::shutdown`], the stop STOPPED_FAULT with
-    /// `why`: the path was abandoned for the fault, not by the user.
-    pub fn shutdown_after_fault(&mut self, io: &mut impl StreamIo, why: String) -> Stop {
-        self.end_at_shutdown(io, StatusCode::StoppedFault, why)
+    /// A shutdown something else brought (the driver found dead, a second launch on the master,
+    /// `why` naming it): the arm stopped as by [`StreamingSession::shutdown`], the stop `code`
+    /// with `why` (STOPPED_FAULT for a driver's death: the path abandoned for the fault).
+    pub fn shutdown_for(&mut self, io: &mut impl StreamIo, code: StatusCode, why: String) -> Stop {
+        self.end_at_shutdown(io, code, why)
     }
 
     fn end_at_shutdown(&mut self, io: &mut impl StreamIo, code: StatusCode, why: String) -> Stop {
