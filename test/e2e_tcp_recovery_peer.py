@@ -168,8 +168,15 @@ class Recovery(unittest.TestCase):
         sys.stderr.write("\nE2E unreachable: %.2f s after the wait began: %s\n" % (first[0] - t0, first[1]))
         self.assertLess(first[0] - t0, 5.5, "named within 5 s")
         self.assertTrue(first[1].startswith("nothing received on joint_states, robot_status: the driver has no state from the controller at 127.0.0.1"), first[1])
-        driver = [(t, m) for level in (tp.Log.WARN, tp.Log.ERROR) for t, m in node_lines("127.0.0.1:3029", level, tp.DRIVER)]
-        self.assertTrue(driver and min(driver)[0] - t0 < 5.0, "the driver names the refused connection: %s" % driver[:2])
+        # The driver logs a refused connection once, then its repeats every REPEAT_LOG_PERIOD_S
+        # (10 s) as "(again N times in the last 10 s)": this peer, started beside the driver, may
+        # subscribe to /rosout after the first line; a repeat then bounds when the first came.
+        def driver_lines():
+            return [(t, m) for level in (tp.Log.WARN, tp.Log.ERROR) for t, m in node_lines("127.0.0.1:3029", level, tp.DRIVER)]
+        driver = wait_for(driver_lines, 15, "the driver naming the refused connection")
+        first_t, first_m = min(driver)
+        named_by_s = first_t - 10.0 if "(again " in first_m else first_t
+        self.assertLess(named_by_s - t0, 5.0, "the driver names the refused connection: %s" % driver[:2])
         self.node_exit(2)
         warnings = node_lines("still waiting", tp.Log.WARN)
         self.assertGreaterEqual(len(warnings), 2, "the wait logged every 5 s: %s" % warnings)
