@@ -35,6 +35,13 @@ pub struct LiveSphere {
     pub sphere: Sphere,
 }
 
+impl LiveSphere {
+    /// A live sphere that stands still (no motion known), keyed by `ns`/`id`.
+    pub fn fixed(ns: Arc<str>, id: i32, sphere: Sphere) -> LiveSphere {
+        LiveSphere { ns, id, sphere }
+    }
+}
+
 /// One live box or cylinder (an exact CUBE or CYLINDER marker) and the marker it came from;
 /// the obstacle's id is `ns/id` (cut to [`crate::arm::shape::MAX_ID_BYTES`]).
 #[derive(Clone, Debug, PartialEq)]
