@@ -177,4 +177,11 @@ collision_halt_timeout_s: 5.0    # s, > 0
 realtime_priority: 50            # SCHED_FIFO priority of the node's threads (0: normal scheduling); not permitted: a warning, a raised nice value
 approach: plan                   # arm away from the path's start: plan (whole-arm planner with a scene, else the straight tool line; checked and run with the path) or refuse
 max_live_spheres: 64             # most live spheres from `obstacles` (more hold the arm), in [1, 1024]
+# Moving obstacles: a marker key's velocity comes from its successive stamped poses (unstamped:
+# it stands still); each command is certified against where a moving obstacle can be while the
+# command is carried out (the measured delay + the period + servo_settle_s), and the measured
+# arm within the margin of any obstacle ends the run (STOPPED_COLLISION). docs/tracking.md.
+max_obstacle_speed_m_s: 2.0      # m/s, > 0: a faster estimate holds the arm; unknown motion grows at it
+obstacle_timeout_s: 0.25         # s, > 0: a moving obstacle not updated this long has unknown motion
+servo_settle_s: 0.06             # s, >= 0: the servo's settling after its command holds, beyond the delay
 

@@ -191,7 +191,9 @@ fn obstacle_shape(p: &Picture<'_>, id: &ObstacleId) -> Option<Shape> {
 fn link_and_obstacle(step: &GuardStep) -> Option<(LinkName, &ObstacleId)> {
     match &step.action {
         GuardAction::Halted(HaltReason::Collision { collision, obstacle }) => Some((collision.link_name, obstacle)),
-        GuardAction::Halted(HaltReason::InvalidInput(_) | HaltReason::ObstacleInput(_)) => None,
+        GuardAction::Halted(
+            HaltReason::InvalidInput(_) | HaltReason::ObstacleInput(_) | HaltReason::UnknownMotion(_),
+        ) => None,
         _ => step.obstacle.as_ref().map(|o| (step.nearest.link_name, o)),
     }
 }
@@ -247,13 +249,13 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
     }
     const LIVE_RGBA: [f32; 4] = [1.0, 0.55, 0.0, 0.55];
     for (i, l) in p.live.spheres.iter().enumerate() {
-        let LiveSphere { ns, id, sphere } = l;
+        let LiveSphere { ns, id, sphere, .. } = l;
         let mut m = sphere_marker(p.frame, NS_LIVE, i as i32, sphere, LIVE_RGBA);
         m.text = format!("{ns}/{id}");
         out.push(m);
     }
     for (k, l) in p.live.shapes.iter().enumerate() {
-        let LiveShape { ns, id, obstacle } = l;
+        let LiveShape { ns, id, obstacle, .. } = l;
         let mut m = shape_marker(p.frame, NS_LIVE, (p.live.spheres.len() + k) as i32, &obstacle.shape, LIVE_RGBA);
         m.text = format!("{ns}/{id}");
         out.push(m);
@@ -370,7 +372,7 @@ mod tests {
     fn scene_and_live_spheres_as_guarded() {
         let scene = [sphere(0.2, 0.03), sphere(-0.2, 0.05)];
         let live = LiveUpdate {
-            spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }],
+            spheres: vec![LiveSphere::fixed("cam".into(), 7, sphere(0.3, 0.02))],
             shapes: vec![],
             hold: None,
         };
@@ -420,7 +422,7 @@ mod tests {
         assert_eq!(by_ns(&a, NS_HALT).len(), 2);
         // A second halt, on a live sphere.
         let live = LiveUpdate {
-            spheres: vec![LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) }],
+            spheres: vec![LiveSphere::fixed("cam".into(), 7, sphere(0.3, 0.02))],
             shapes: vec![],
             hold: None,
         };
@@ -504,7 +506,7 @@ mod tests {
             (set, report)
         };
         let mut live = set.snapshot();
-        live.spheres.push(LiveSphere { ns: "cam".into(), id: 7, sphere: sphere(0.3, 0.02) });
+        live.spheres.push(LiveSphere::fixed("cam".into(), 7, sphere(0.3, 0.02)));
         let state = GuardState::default();
         let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
         let s = by_ns(&a, NS_SHAPES);
@@ -575,11 +577,7 @@ mod tests {
             }),
             ShapeId::new("cam/9").unwrap(),
         );
-        let live = LiveUpdate {
-            spheres: vec![],
-            shapes: vec![LiveShape { ns: "cam".into(), id: 9, obstacle: cube }],
-            hold: None,
-        };
+        let live = LiveUpdate { spheres: vec![], shapes: vec![LiveShape::fixed("cam".into(), 9, cube)], hold: None };
         let step = halt_on(ObstacleId::LiveShape { kind: ShapeKind::Box, ns: "cam".into(), id: 9 }, 3);
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));

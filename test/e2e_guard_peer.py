@@ -426,6 +426,64 @@ class Guard(unittest.TestCase):
         print("final tool error %.3f mm" % (err * 1e3))
         self.assertLess(err, 0.5e-3)
 
+    def check_crossing(self):
+        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool when it
+        passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is held or
+        slowed while it passes, the run completes (DONE), the measured arm keeps the margin
+        from the sphere's true positions, final error < 1 mm."""
+        radius, speed, span = 0.012, 0.1, 1.2
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        # The path point the plan reaches when the sphere passes it (span s from now).
+        elapsed = time.time() - t_move + span
+        acc, through = 0.0, self.path[-1][0]
+        for p, dt in self.path:
+            if acc >= elapsed:
+                through = p
+                break
+            acc += dt
+        t_cross = time.time() + span
+        centre = lambda t: [through[0], through[1], through[2] - speed * (t - t_cross)]
+        print("crossing: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
+              % (radius * 1e3, speed, ["%.3f" % v for v in through], t_cross - t_move))
+        track = []
+        rate = rospy.Rate(40)
+        while time.time() < t_cross + span and not rospy.is_shutdown():
+            now = rospy.Time.now()
+            c = centre(now.to_sec())
+            m = sphere_marker(5, c, radius)
+            m.ns = "crossing"
+            m.header.stamp = now
+            self.obstacles.publish(MarkerArray(markers=[m]))
+            track.append((now.to_sec(), c))
+            rate.sleep()
+        gone = sphere_marker(5, centre(time.time()), radius, action=Marker.DELETE)
+        gone.ns = "crossing"
+        self.obstacles.publish(MarkerArray(markers=[gone]))
+        wait_for(lambda: TrackingStatus.DONE in self.codes(t0), 60, "the goal (DONE)")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        joints = self.rec.get("joints")
+        # The measured arm against the sphere where it truly was at each joint state's time.
+        worst = (float("inf"), "", None)
+        for t, q, _ in joints:
+            if track[0][0] <= t <= track[-1][0]:
+                c = self.arm.clearance(q, [(centre(t), radius)])
+                if c[0] < worst[0]:
+                    worst = (c[0], c[1], t)
+        acted = [s for s in self.rec.get("statuses") if s[1] in (TrackingStatus.HALT_FOR_COLLISION, TrackingStatus.DECELERATE_FOR_COLLISION)]
+        scene = self.min_clearance(joints, self.spheres)
+        goal = self.path[-1][0]
+        err = math.sqrt(sum((a - b) ** 2 for a, b in zip(self.arm.tool(joints[-1][1]), goal)))
+        print("crossing: min measured clearance from the moving sphere %.3f mm (link %s), from the scene %.3f mm; %d slowed/held statuses; final error %.3f mm (margin %.1f mm)"
+              % (worst[0] * 1e3, worst[1], scene[0] * 1e3, len(acted), err * 1e3, self.margin * 1e3))
+        self.assertTrue(acted, "the guard did not act on the crossing sphere")
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertGreaterEqual(scene[0], self.margin - MODEL_TOLERANCE_M)
+        self.assertLess(err, 1e-3)
+        self.assertFalse([e for e in self.errors(t0) if "came within the margin" in e])
+
 
 if __name__ == "__main__":
     rospy.init_node("e2e_guard_peer")

@@ -261,7 +261,7 @@ fn inside_the_margin_only_a_step_that_increases_the_clearance_is_sent() {
     // A live sphere dropped onto the arm: 2 mm from the forearm.
     let c_far = configuration_clearance(g.model(), &q, &[sphere]).clearance_m;
     let live = Sphere { radius_m: sphere.radius_m + c_far - 0.002, ..sphere };
-    g.set_live(vec![LiveSphere { ns: Arc::from("live"), id: 7, sphere: live }]).unwrap();
+    g.set_live(vec![LiveSphere::fixed(Arc::from("live"), 7, live)]).unwrap();
     assert!((g.clearance(&q).clearance_m - 0.002).abs() < 1e-12);
     let toward = g.check(&q, &(q + 0.2 * DT * dir), DT);
     assert_eq!(toward.action, GuardAction::Halted(HaltReason::InsideMargin), "{toward}");
@@ -294,18 +294,18 @@ fn live_set_is_replaced_wholesale_and_cleared() {
     let mut g = guard(&[scene_sphere], GuardConfig::default());
     let q = q0();
     let without = g.clearance(&q).clearance_m;
-    g.set_live(vec![LiveSphere { ns: Arc::from("a"), id: 1, sphere }]).unwrap();
+    g.set_live(vec![LiveSphere::fixed(Arc::from("a"), 1, sphere)]).unwrap();
     assert_eq!(g.spheres().len(), 2);
     assert_eq!(g.clearance(&q).obstacle, 1);
     assert_eq!(g.obstacle_id(1), ObstacleId::Live { ns: Arc::from("a"), id: 1 });
     assert_eq!(g.obstacle_id(0), ObstacleId::Scene(0));
     // Replaced wholesale: the old live sphere is gone.
     let other = Sphere { center_m: Vector3::new(0.0, 0.3, 0.3), radius_m: 0.01 };
-    g.set_live(vec![LiveSphere { ns: Arc::from("b"), id: 2, sphere: other }]).unwrap();
+    g.set_live(vec![LiveSphere::fixed(Arc::from("b"), 2, other)]).unwrap();
     assert_eq!(g.spheres(), &[scene_sphere, other]);
     // An invalid set is refused and the last good one stays.
     let bad = Sphere { radius_m: f64::NAN, ..other };
-    let e = g.set_live(vec![LiveSphere { ns: Arc::from("b"), id: 3, sphere: bad }]).unwrap_err();
+    let e = g.set_live(vec![LiveSphere::fixed(Arc::from("b"), 3, bad)]).unwrap_err();
     assert_eq!(e.to_string(), "live[0] (ns \"b\", id 3): radius_m is NaN");
     assert_eq!(g.spheres(), &[scene_sphere, other]);
     g.clear_live();
@@ -497,7 +497,7 @@ fn the_whole_path_check_reports_the_first_segment_within_the_margin() {
 fn a_check_makes_no_heap_allocation() {
     let (sphere, dir) = forearm_scene();
     let mut g = guard(&[sphere_on_axis(0.03)], GuardConfig::default());
-    g.set_live(vec![LiveSphere { ns: Arc::from("live"), id: 1, sphere }]).unwrap();
+    g.set_live(vec![LiveSphere::fixed(Arc::from("live"), 1, sphere)]).unwrap();
     let far = q0() - 0.3 * dir;
     let near = near_config(&g, dir, 0.010);
     let path: Vec<JointVector> = (0..=20).map(|k| far + (k as f64 / 20.0) * (q0() + 0.6 * dir - far)).collect();
@@ -505,7 +505,7 @@ fn a_check_makes_no_heap_allocation() {
     let mut through = guard(&[], GuardConfig::default());
     let (f0, f1) = through.model().state(&q0()).capsule(3);
     let on_arc = Sphere { center_m: 0.5 * (f0 + f1) + Vector3::new(0.0, 0.0, 0.045), radius_m: 0.03 };
-    through.set_live(vec![LiveSphere { ns: Arc::from("arc"), id: 3, sphere: on_arc }]).unwrap();
+    through.set_live(vec![LiveSphere::fixed(Arc::from("arc"), 3, on_arc)]).unwrap();
     let q_a = JointVector::new(-0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
     let q_b = JointVector::new(0.6, 0.3, -0.2, 0.0, -0.5, 0.0);
     // The counter works.

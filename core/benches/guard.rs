@@ -60,7 +60,7 @@ fn time_us(batches: usize, per_batch: usize, mut f: impl FnMut()) -> (f64, f64) 
 }
 
 fn live(spheres: &[Sphere]) -> Vec<LiveSphere> {
-    spheres.iter().enumerate().map(|(i, s)| LiveSphere { ns: Arc::from("bench"), id: i as i32, sphere: *s }).collect()
+    spheres.iter().enumerate().map(|(i, s)| LiveSphere::fixed(Arc::from("bench"), i as i32, *s)).collect()
 }
 
 fn main() {

@@ -187,7 +187,7 @@ fn the_guard_halts_at_the_margin_judged_on_the_grippers_volume() {
     let r = 0.02;
     let sphere = Sphere { center_m: on_gripper_axis(&g, &q0, 0.08 + radius + 0.03 + r), radius_m: r };
     let mut guard = Guard::new(g.clone(), "base", &[], GuardConfig::default()).unwrap();
-    guard.set_live(vec![LiveSphere { ns: Arc::from("camera"), id: 4, sphere }]).unwrap();
+    guard.set_live(vec![LiveSphere::fixed(Arc::from("camera"), 4, sphere)]).unwrap();
     let c0 = guard.clearance(&q0);
     assert!((c0.clearance_m - 0.03).abs() < 1e-9, "{c0:?}");
     // Towards it: the tool moves down its own axis at 20 mm/s without turning.

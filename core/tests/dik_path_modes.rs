@@ -265,7 +265,7 @@ fn no_spheres() -> LiveCheck {
 
 fn sphere_update(center_m: Vector3<f64>, radius_m: f64) -> LiveUpdate {
     LiveUpdate {
-        spheres: vec![LiveSphere { ns: "test".into(), id: 1, sphere: Sphere { center_m, radius_m } }],
+        spheres: vec![LiveSphere::fixed("test".into(), 1, Sphere { center_m, radius_m })],
         shapes: vec![],
         hold: None,
     }

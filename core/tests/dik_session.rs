@@ -589,20 +589,14 @@ fn live_obstacles_go_to_the_guard_and_an_invalid_set_is_refused() {
     let mut r = rig(Setup { guard: Some(guard), ..Setup::default() });
     r.run_into_path(0.01);
     let far = Sphere { center_m: Vector3::new(-0.3, -0.3, 0.3), radius_m: 0.02 };
-    r.driver.live = Some(LiveUpdate {
-        spheres: vec![LiveSphere { ns: "test".into(), id: 1, sphere: far }],
-        shapes: vec![],
-        hold: None,
-    });
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere::fixed("test".into(), 1, far)], shapes: vec![], hold: None });
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Info, "clearance guard: 1 live sphere(s) from `obstacles`"), 1);
     assert_eq!(r.session.tracker_mut().guard_mut().unwrap().live().len(), 1);
     let bad = Sphere { center_m: Vector3::new(0.3, 0.3, 0.3), radius_m: -1.0 };
-    r.driver.live = Some(LiveUpdate {
-        spheres: vec![LiveSphere { ns: "test".into(), id: 2, sphere: bad }],
-        shapes: vec![],
-        hold: None,
-    });
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere::fixed("test".into(), 2, bad)], shapes: vec![], hold: None });
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Error, "obstacles: live[0] (ns \"test\", id 2): "), 1);
     assert_eq!(r.logged(LogLevel::Error, "holding the arm until a usable message"), 1);
@@ -620,11 +614,8 @@ fn live_obstacles_go_to_the_guard_and_an_invalid_set_is_refused() {
     }
     assert!((r.tool_m() - held_tool.unwrap()).norm() < 1e-6, "the arm moved while held");
     // A usable set lifts the hold; a hold from the subscriber (an unresolvable frame) holds again.
-    r.driver.live = Some(LiveUpdate {
-        spheres: vec![LiveSphere { ns: "test".into(), id: 1, sphere: far }],
-        shapes: vec![],
-        hold: None,
-    });
+    r.driver.live =
+        Some(LiveUpdate { spheres: vec![LiveSphere::fixed("test".into(), 1, far)], shapes: vec![], hold: None });
     assert!(matches!(r.cycle(), Outcome::Continue));
     assert_eq!(r.logged(LogLevel::Info, "obstacles: usable again, the hold is lifted"), 1);
     r.driver.live = Some(LiveUpdate {

@@ -109,7 +109,7 @@ fn subscribe_obstacles(
 ) -> Result<rosrust::Subscriber, String> {
     let shared = shared.clone();
     let frame = p.base_frame.clone();
-    let set = Mutex::new(LiveSet::new(p.guard.max_live_spheres));
+    let set = Mutex::new(LiveSet::new(p.guard.max_live_spheres).with_motion_limits(p.guard.motion_limits()));
     rosrust::subscribe(obstacles::TOPIC, 10, move |msg: MarkerArray| {
         let (report, update) = {
             let mut set = set.lock().unwrap();

@@ -301,6 +301,30 @@ fn read_tolerances(d: &TrackerConfig) -> Result<Tolerances, String> {
     Ok((max_correction, start_tolerance, goal_tolerance))
 }
 
+/// The guard's model of moving obstacles and of the arm's stop (`motomini_dik::dik::guard`'s
+/// `motion`), the other fields the defaults.
+fn read_obstacle_motion() -> Result<GuardConfig, String> {
+    let d = GuardConfig::default();
+    Ok(GuardConfig {
+        max_obstacle_speed_m_s: param_f64(
+            "~max_obstacle_speed_m_s",
+            d.max_obstacle_speed_m_s,
+            "largest believable speed of a live obstacle (m/s), > 0: a faster one holds the arm, one not updated within ~obstacle_timeout_s grows at it",
+        )?,
+        obstacle_timeout_s: param_f64(
+            "~obstacle_timeout_s",
+            d.obstacle_timeout_s,
+            "how long a moving live obstacle's last pose is trusted (s), > 0; after it its motion is unknown (the worst case)",
+        )?,
+        servo_settle_s: param_f64(
+            "~servo_settle_s",
+            d.servo_settle_s,
+            "how long the arm still moves after its command holds, beyond the measured delay (s): commands are certified against where moving obstacles can be over the delay + the period + this",
+        )?,
+        ..d
+    })
+}
+
 /// The scene (`~scene`, in `~base_frame`) and the clearance guard's settings.
 fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), String> {
     let scene_file = param_string("~scene", "", "scene YAML whose spheres the clearance guard keeps the whole arm clear of; \"\": live spheres of `obstacles` only")?;
@@ -334,6 +358,7 @@ fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), 
             u32::MAX as f64,
             "most live spheres from `obstacles` the guard checks (more hold the arm)",
         )?,
+        ..read_obstacle_motion()?
     };
     // The guard's rules; its error names the field, here the parameter.
     guard.validate().map_err(|e| match &e {
@@ -342,6 +367,9 @@ fn read_guard(base_frame: &str) -> Result<(Option<Scene>, String, GuardConfig), 
             "slow_distance_m" => format!("parameter ~collision_slow_distance_m: {message}"),
             "approach_time_s" => format!("parameter ~collision_approach_time_s: {message}"),
             "max_live_spheres" => format!("parameter ~max_live_spheres: {message}"),
+            "max_obstacle_speed_m_s" => format!("parameter ~max_obstacle_speed_m_s: {message}"),
+            "obstacle_timeout_s" => format!("parameter ~obstacle_timeout_s: {message}"),
+            "servo_settle_s" => format!("parameter ~servo_settle_s: {message}"),
             _ => format!("parameters ~collision_*/~max_live_spheres: {e}"),
         },
         _ => format!("parameters ~collision_*/~max_live_spheres: {e}"),

@@ -25,6 +25,11 @@
 //!   - DELETEALL (3): removes every live obstacle (the scene's obstacles stay).
 //!
 //!   Colour, lifetime and frame_locked are ignored: an obstacle stays until it is deleted.
+//! - **Motion**: a key's velocity comes from its successive `header.stamp`ed poses (an
+//!   unstamped marker stands still); the guard certifies each command against where a moving
+//!   obstacle can be until the command is carried out, and a moving key not updated within
+//!   `~obstacle_timeout_s` has unknown motion (it grows at `~max_obstacle_speed_m_s`; a faster
+//!   estimate holds the arm). `motomini_dik::dik::guard`'s `motion` has the rules.
 //!   At most `~max_live_spheres` (64) live obstacles, spheres, boxes and cylinders together.
 //! - **Refused marker** (a bad position, scale, point or orientation): logged by index and
 //!   field, e.g. `markers[2] (ns "live", id 7): scale.x is NaN`, and skipped: the message's

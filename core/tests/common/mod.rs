@@ -7,7 +7,7 @@
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::guard::Guard;
+use motomini_dik::dik::guard::{Guard, LiveUpdate};
 use motomini_dik::dik::modes::session::{SessionConfig, SessionStep, Stop, StreamingSession};
 use motomini_dik::dik::{LatencyMode, StatusCode, Tracker, TrackerConfig};
 use motomini_dik::kinematics::{
@@ -197,6 +197,20 @@ pub fn simulate_on(
     max_s: f64,
     guard: Option<Guard>,
 ) -> RunResult {
+    simulate_among(path, config, q0, plant, max_s, guard, &mut |_, _| None)
+}
+
+/// The run of [`simulate_on`] with live obstacles: before every cycle `obstacles(t, q)` (the
+/// time and the arm's true joints then) may hand the session a new live set.
+pub fn simulate_among(
+    path: &[PathPoint],
+    config: TrackerConfig,
+    q0: JointVector,
+    plant: SimPlant,
+    max_s: f64,
+    guard: Option<Guard>,
+    obstacles: &mut dyn FnMut(f64, &JointVector) -> Option<LiveUpdate>,
+) -> RunResult {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(path, 0.025).unwrap();
     let goal = reference.goal_m();
@@ -289,6 +303,9 @@ pub fn simulate_on(
             driver.publish_state(t - 0.003, t);
             (t - 0.003, driver.arm.q_rad())
         };
+        if let Some(update) = obstacles(t, &driver.arm.q_rad()) {
+            driver.live = Some(update);
+        }
         let (cycle, done) = match session.cycle(t, &mut driver) {
             SessionStep::Continue(d) => (d.cycle, false),
             SessionStep::Done(d) => (d.cycle, true),

@@ -2,6 +2,7 @@
 
 use thiserror::Error;
 
+use super::motion::{MotionLimits, DEFAULT_MAX_OBSTACLE_SPEED_M_S, DEFAULT_OBSTACLE_TIMEOUT_S};
 use crate::arm::model::DEFAULT_MIN_CLEARANCE_M;
 use crate::arm::scene::Scene;
 use crate::arm::sphere::MAX_COORDINATE_M;
@@ -22,6 +23,10 @@ pub const DEFAULT_MAX_LIVE_SPHERES: usize = 64;
 /// (64 live ones: about 10 µs on this machine, `benches/guard.rs`), 1024 keep it well under the cycle.
 pub const MAX_LIVE_SPHERES_LIMIT: usize = 1024;
 
+/// Default [`GuardConfig::servo_settle_s`] (s): three time constants of the MotoMINI's position
+/// loop (20 ms, a loop gain of 50 1/s), where a first-order servo has covered 95 % of a step.
+pub const DEFAULT_SERVO_SETTLE_S: f64 = 0.06;
+
 /// The guard's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GuardConfig {
@@ -36,6 +41,17 @@ pub struct GuardConfig {
     /// Most live spheres the guard checks, in [1, [`MAX_LIVE_SPHERES_LIMIT`]]. Default
     /// [`DEFAULT_MAX_LIVE_SPHERES`]. More on the `obstacles` topic hold the arm ([`LiveSet`]).
     pub max_live_spheres: usize,
+    /// The largest believable speed of a live obstacle (m/s), > 0: a faster estimate holds the
+    /// arm, and an obstacle of unknown motion grows at it ([`super::motion`]). Default
+    /// [`DEFAULT_MAX_OBSTACLE_SPEED_M_S`].
+    pub max_obstacle_speed_m_s: f64,
+    /// How long a moving obstacle's last pose is trusted (s), > 0. Default
+    /// [`DEFAULT_OBSTACLE_TIMEOUT_S`].
+    pub obstacle_timeout_s: f64,
+    /// How long the arm still moves after its command holds, beyond the loop's measured delay
+    /// (s), >= 0: the servo's settling. The window a command is certified over against moving
+    /// obstacles is the delay in use + the period + this. Default [`DEFAULT_SERVO_SETTLE_S`].
+    pub servo_settle_s: f64,
 }
 
 impl Default for GuardConfig {
@@ -45,6 +61,9 @@ impl Default for GuardConfig {
             slow_distance_m: DEFAULT_SLOW_DISTANCE_M,
             approach_time_s: DEFAULT_APPROACH_TIME_S,
             max_live_spheres: DEFAULT_MAX_LIVE_SPHERES,
+            max_obstacle_speed_m_s: DEFAULT_MAX_OBSTACLE_SPEED_M_S,
+            obstacle_timeout_s: DEFAULT_OBSTACLE_TIMEOUT_S,
+            servo_settle_s: DEFAULT_SERVO_SETTLE_S,
         }
     }
 }
@@ -53,6 +72,11 @@ impl GuardConfig {
     /// The defaults with the scene's margin (`arm.min_clearance_m`).
     pub fn for_scene(scene: &Scene) -> GuardConfig {
         GuardConfig { margin_m: scene.arm.min_clearance_m, ..GuardConfig::default() }
+    }
+
+    /// The motion model's bounds ([`super::motion`]).
+    pub fn motion_limits(&self) -> MotionLimits {
+        MotionLimits { max_speed_m_s: self.max_obstacle_speed_m_s, timeout_s: self.obstacle_timeout_s }
     }
 
     /// Every field finite and consistent; the error names the field.
@@ -78,6 +102,18 @@ impl GuardConfig {
         }
         if !(self.approach_time_s.is_finite() && self.approach_time_s > 0.0) {
             return err("approach_time_s", format!("{} must be a finite time > 0 (s)", self.approach_time_s));
+        }
+        if !(self.max_obstacle_speed_m_s.is_finite() && self.max_obstacle_speed_m_s > 0.0) {
+            return err(
+                "max_obstacle_speed_m_s",
+                format!("{} must be a finite speed > 0 (m/s)", self.max_obstacle_speed_m_s),
+            );
+        }
+        if !(self.obstacle_timeout_s.is_finite() && self.obstacle_timeout_s > 0.0) {
+            return err("obstacle_timeout_s", format!("{} must be a finite time > 0 (s)", self.obstacle_timeout_s));
+        }
+        if !(self.servo_settle_s.is_finite() && (0.0..=10.0).contains(&self.servo_settle_s)) {
+            return err("servo_settle_s", format!("{} must be a finite time in [0, 10] s", self.servo_settle_s));
         }
         if !(1..=MAX_LIVE_SPHERES_LIMIT).contains(&self.max_live_spheres) {
             return err(

@@ -32,15 +32,18 @@ const SCALE_BISECTIONS: usize = 12;
 pub struct Guard {
     /// The test, its spheres the scene's, then the live ones, its shapes likewise; its margin
     /// `config.margin_m`.
-    validity: Validity,
-    frame: String,
-    config: GuardConfig,
-    scene_count: usize,
-    scene_shape_count: usize,
-    live: Vec<LiveSphere>,
-    live_shapes: Vec<LiveShape>,
+    pub(super) validity: Validity,
+    pub(super) frame: String,
+    pub(super) config: GuardConfig,
+    pub(super) scene_count: usize,
+    pub(super) scene_shape_count: usize,
+    pub(super) live: Vec<LiveSphere>,
+    pub(super) live_shapes: Vec<LiveShape>,
     /// Why the `obstacles` input holds the arm ([`LiveUpdate::hold`]); None: usable.
-    hold: Option<Arc<str>>,
+    pub(super) hold: Option<Arc<str>>,
+    /// The first live obstacle of unknown motion at the last [`Guard::place_live_over`] (its
+    /// index) and what a halt it causes says (made once when it becomes stale).
+    pub(super) stale: Option<(usize, Arc<str>)>,
 }
 
 impl Guard {
@@ -68,6 +71,7 @@ impl Guard {
             live: Vec::new(),
             live_shapes: Vec::new(),
             hold: None,
+            stale: None,
         })
     }
 
@@ -224,6 +228,7 @@ impl Guard {
         self.live.clear();
         self.live_shapes.clear();
         self.hold = None;
+        self.stale = None;
     }
 
     /// The arm's smallest clearance at `q_rad` against every obstacle.
@@ -252,6 +257,22 @@ impl Guard {
     /// One cycle: from the last commanded `q_prev`, the tracker's next command `q_next` and
     /// the cycle period `dt_s` (s), what to send and why (the module doc's rules). No heap allocation.
     pub fn check(&self, q_prev: &JointVector, q_next: &JointVector, dt_s: f64) -> GuardStep {
+        let mut step = self.check_rules(q_prev, q_next, dt_s);
+        // A halt by an obstacle of unknown motion says so.
+        if let (Some((i, note)), GuardAction::Halted(reason)) = (&self.stale, &step.action) {
+            let by = match reason {
+                HaltReason::Collision { collision, .. } => collision.obstacle,
+                HaltReason::ApproachLimit | HaltReason::InsideMargin => step.nearest.obstacle,
+                _ => usize::MAX,
+            };
+            if by == *i {
+                step.action = GuardAction::Halted(HaltReason::UnknownMotion(Arc::clone(note)));
+            }
+        }
+        step
+    }
+
+    fn check_rules(&self, q_prev: &JointVector, q_next: &JointVector, dt_s: f64) -> GuardStep {
         let invalid = invalid_input(q_prev, q_next, dt_s);
         let prev = self.clearance(q_prev);
         if let Some(what) = invalid {
@@ -522,6 +543,45 @@ mod tests {
         for c in [0.006, 0.01, 0.019] {
             assert!(g.allowed_decrease(c, 1.0) < c - 0.005 - APPROACH_RESERVE_M);
         }
+    }
+
+    #[test]
+    fn a_moving_sphere_is_judged_where_it_can_be_while_the_command_is_carried_out() {
+        let model = ArmModel::new("base", [0.035, 0.025, 0.02, 0.005], 0.055).unwrap();
+        let mut g = Guard::new(model, "base", &[], GuardConfig::default()).unwrap();
+        let q = JointVector::from_row_slice(&[0.0, 0.3, -0.3, 0.0, -1.2, 0.0]);
+        let q_next = q + JointVector::repeat(0.001);
+        let tool = g.model().chain().forward(&q).translation.vector;
+        // A 10 mm sphere 60 mm above the tool, falling at 0.2 m/s (two stamped poses 25 ms apart).
+        let at = |t: f64| [tool.x, tool.y, tool.z + 0.065 - 0.2 * (t - 10.0)];
+        let mut set = super::super::live::LiveSet::default();
+        for t in [9.975, 10.0] {
+            set.apply("base", &[MarkerInput { stamp_s: t, ..add("fall", 1, at(t), 0.02) }]);
+        }
+        g.apply_update(set.snapshot()).unwrap();
+        assert!(g.has_moving_live());
+        assert!((g.obstacle_motion(0).speed_m_s() - 0.2).abs() < 1e-9);
+        // Where it is now the step is clear; over the next 0.3 s it can reach the tool.
+        g.place_live_at(10.0);
+        assert_eq!(g.check(&q, &q_next, 0.025).action, GuardAction::Clear);
+        g.place_live_over(10.0, 10.3);
+        let v = g.check(&q, &q_next, 0.025);
+        assert!(v.action.is_halt(), "{v:?}");
+        // The measured arm: clear of it now, within the margin once it has fallen 55 mm.
+        assert_eq!(g.contact(&q, 10.0), None);
+        let contact = g.contact(&q, 10.25).expect("a contact");
+        assert!((contact.speed_m_s - 0.2).abs() < 1e-9);
+        assert!(
+            contact.to_string().contains("from live sphere (ns \"fall\", id 1) (moving at 0.200 m/s), margin 5.00 mm"),
+            "{contact}"
+        );
+        // Unknown motion after the timeout: it grows from its last pose at 2 m/s, and the halt
+        // says why.
+        g.place_live_over(10.3, 10.4);
+        assert!(g.spheres()[0].radius_m > 0.8);
+        let v = g.check(&q, &q_next, 0.025);
+        assert!(matches!(v.action, GuardAction::Halted(HaltReason::UnknownMotion(_))), "{v:?}");
+        assert!(v.to_string().contains("halted: live sphere (ns \"fall\", id 1), last seen moving at 0.200 m/s, has had no pose for more than ~obstacle_timeout_s (0.25 s): its motion is unknown"), "{v}");
     }
 
     #[test]

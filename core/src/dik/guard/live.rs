@@ -9,6 +9,7 @@ use nalgebra::{Isometry3, Point3, Quaternion, Rotation3, UnitQuaternion, Vector3
 use thiserror::Error;
 
 use super::config::DEFAULT_MAX_LIVE_SPHERES;
+use super::motion::{MotionLimits, ObstacleMotion, Track, TrackProblem};
 use crate::arm::shape::{Cuboid, Cylinder, Obstacle, Shape, ShapeId};
 use crate::arm::sphere::{check_coordinate, Sphere, Unfit, MAX_COORDINATE_M};
 use crate::frames::{FrameError, FrameTree};
@@ -32,13 +33,16 @@ pub struct LiveSphere {
     /// The marker's namespace and id (the sphere's key).
     pub ns: Arc<str>,
     pub id: i32,
+    /// Where it was at `motion.stamp_s`.
     pub sphere: Sphere,
+    /// Its key's motion ([`super::motion`]).
+    pub motion: ObstacleMotion,
 }
 
 impl LiveSphere {
     /// A live sphere that stands still (no motion known), keyed by `ns`/`id`.
     pub fn fixed(ns: Arc<str>, id: i32, sphere: Sphere) -> LiveSphere {
-        LiveSphere { ns, id, sphere }
+        LiveSphere { ns, id, sphere, motion: ObstacleMotion::STILL }
     }
 }
 
@@ -49,7 +53,17 @@ pub struct LiveShape {
     /// The marker's namespace and id (the shape's key).
     pub ns: Arc<str>,
     pub id: i32,
+    /// Where it was at `motion.stamp_s`.
     pub obstacle: Obstacle,
+    /// Its key's motion ([`super::motion`]).
+    pub motion: ObstacleMotion,
+}
+
+impl LiveShape {
+    /// A live box or cylinder that stands still, keyed by `ns`/`id`.
+    pub fn fixed(ns: Arc<str>, id: i32, obstacle: Obstacle) -> LiveShape {
+        LiveShape { ns, id, obstacle, motion: ObstacleMotion::STILL }
+    }
 }
 
 /// The live set's count rule, for the subscriber's set ([`LiveSet::hold`]) and the guard's
@@ -179,7 +193,11 @@ enum Entry {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LiveSet {
     limit: usize,
+    motion_limits: MotionLimits,
     markers: BTreeMap<Arc<str>, BTreeMap<i32, Entry>>,
+    /// Every key's last placed pose and motion (kept while the key is unusable, so that the
+    /// next pose is estimated from the last one).
+    tracks: BTreeMap<Arc<str>, BTreeMap<i32, Track>>,
     /// Spheres over every usable key.
     spheres: usize,
     /// Boxes and cylinders over every usable key.
@@ -197,7 +215,27 @@ impl Default for LiveSet {
 impl LiveSet {
     /// An empty set that holds beyond `limit` spheres ([`GuardConfig::max_live_spheres`]).
     pub fn new(limit: usize) -> LiveSet {
-        LiveSet { limit, markers: BTreeMap::new(), spheres: 0, shapes: 0, unusable: 0 }
+        LiveSet {
+            limit,
+            motion_limits: MotionLimits::default(),
+            markers: BTreeMap::new(),
+            tracks: BTreeMap::new(),
+            spheres: 0,
+            shapes: 0,
+            unusable: 0,
+        }
+    }
+
+    /// The same set with the motion model's bounds `limits` (`~max_obstacle_speed_m_s`,
+    /// `~obstacle_timeout_s`; [`super::motion`]).
+    pub fn with_motion_limits(mut self, limits: MotionLimits) -> LiveSet {
+        self.motion_limits = limits;
+        self
+    }
+
+    /// The key's motion (still when it has no track).
+    fn motion_of(&self, ns: &str, id: i32) -> ObstacleMotion {
+        self.tracks.get(ns).and_then(|ids| ids.get(&id)).map_or(ObstacleMotion::STILL, |t| t.motion)
     }
 
     /// How many spheres the usable keys stand for.
@@ -216,7 +254,8 @@ impl LiveSet {
         for (ns, ids) in &self.markers {
             for (&id, entry) in ids {
                 if let Entry::Shape(obstacle) = entry {
-                    out.push(LiveShape { ns: Arc::clone(ns), id, obstacle: *obstacle });
+                    let motion = self.motion_of(ns, id);
+                    out.push(LiveShape { ns: Arc::clone(ns), id, obstacle: *obstacle, motion });
                 }
             }
         }
@@ -229,7 +268,8 @@ impl LiveSet {
         for (ns, ids) in &self.markers {
             for (&id, entry) in ids {
                 if let Entry::Spheres(list) = entry {
-                    out.extend(list.iter().map(|&sphere| LiveSphere { ns: Arc::clone(ns), id, sphere }));
+                    let motion = self.motion_of(ns, id);
+                    out.extend(list.iter().map(|&sphere| LiveSphere { ns: Arc::clone(ns), id, sphere, motion }));
                 }
             }
         }
@@ -306,25 +346,30 @@ impl LiveSet {
         for (index, m) in markers.iter().enumerate() {
             let name = || format!("markers[{index}] (ns \"{}\", id {})", m.ns, m.id);
             match m.action {
-                MARKER_ADD => match marker_entry(m, frame, frames) {
-                    Ok(entry) => self.set(m.ns, m.id, entry),
-                    Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
-                        index,
-                        ns: m.ns.to_string(),
-                        id: m.id,
-                        field,
-                        problem,
-                    }),
-                    Err(MarkerProblem::Unusable(field, problem)) => {
-                        report.unusable += 1;
-                        self.set(m.ns, m.id, Entry::Unusable(format!("{}: {field} {problem}", name())));
+                MARKER_ADD => {
+                    match marker_entry(m, frame, frames).and_then(|(entry, point)| self.track(m, point, entry)) {
+                        Ok(entry) => self.set(m.ns, m.id, entry),
+                        Err(MarkerProblem::Refused(field, problem)) => report.refused.push(LiveSetError::Marker {
+                            index,
+                            ns: m.ns.to_string(),
+                            id: m.id,
+                            field,
+                            problem,
+                        }),
+                        Err(MarkerProblem::Unusable(field, problem)) => {
+                            report.unusable += 1;
+                            self.set(m.ns, m.id, Entry::Unusable(format!("{}: {field} {problem}", name())));
+                        }
                     }
-                },
+                }
                 MARKER_DELETE => {
                     let old = self.markers.get_mut(m.ns).and_then(|ids| ids.remove(&m.id));
                     self.forget(old);
+                    if let Some(ids) = self.tracks.get_mut(m.ns) {
+                        ids.remove(&m.id);
+                    }
                 }
-                MARKER_DELETEALL => *self = LiveSet::new(self.limit),
+                MARKER_DELETEALL => *self = LiveSet::new(self.limit).with_motion_limits(self.motion_limits),
                 a => {
                     report.unusable += 1;
                     let why = format!("{}: action is {a}: only ADD/MODIFY ({MARKER_ADD}), DELETE ({MARKER_DELETE}) and DELETEALL ({MARKER_DELETEALL}) are understood", name());
@@ -333,6 +378,28 @@ impl LiveSet {
             }
         }
         report
+    }
+}
+
+impl LiveSet {
+    /// The key's track after marker `m` placed at `point_m` ([`Track::next`]): `entry` when
+    /// its pose can be taken, else refused, or unusable for an absurd speed.
+    fn track(&mut self, m: &MarkerInput<'_>, point_m: Vector3<f64>, entry: Entry) -> Result<Entry, MarkerProblem> {
+        let prev = self.tracks.get(m.ns).and_then(|ids| ids.get(&m.id));
+        let (track, outcome) = match Track::next(prev, point_m, m.stamp_s, &self.motion_limits) {
+            Ok(track) => (track, Ok(entry)),
+            Err(TrackProblem::Refused(field, problem)) => return Err(MarkerProblem::Refused(field, problem)),
+            Err(TrackProblem::Absurd(track, field, problem)) => (track, Err(MarkerProblem::Unusable(field, problem))),
+        };
+        match self.tracks.get_mut(m.ns) {
+            Some(ids) => {
+                ids.insert(m.id, track);
+            }
+            None => {
+                self.tracks.insert(Arc::from(m.ns), BTreeMap::from([(m.id, track)]));
+            }
+        }
+        outcome
     }
 }
 
@@ -377,8 +444,9 @@ fn orientation(m: &MarkerInput<'_>) -> Result<UnitQuaternion<f64>, MarkerProblem
 }
 
 /// What an ADD marker stands for: its bounding spheres (SPHERE, the lists) or its exact box or
-/// cylinder (CUBE, CYLINDER).
-fn marker_entry(m: &MarkerInput<'_>, frame: &str, frames: &FrameTree) -> Result<Entry, MarkerProblem> {
+/// cylinder (CUBE, CYLINDER); and where its pose is in `frame` (the point its motion is
+/// estimated from).
+fn marker_entry(m: &MarkerInput<'_>, frame: &str, frames: &FrameTree) -> Result<(Entry, Vector3<f64>), MarkerProblem> {
     use MarkerProblem::{Refused, Unusable};
     let marker_frame = m.frame_id.strip_prefix('/').unwrap_or(m.frame_id);
     let placed = if marker_frame == frame {
@@ -418,7 +486,9 @@ fn marker_entry(m: &MarkerInput<'_>, frame: &str, frames: &FrameTree) -> Result<
     let centre = centre.coords;
     let [x, y, z] = m.scale_m;
     match m.kind {
-        MARKER_SPHERE => Ok(Entry::Spheres(vec![Sphere { center_m: centre, radius_m: 0.5 * x.max(y).max(z) }])),
+        MARKER_SPHERE => {
+            Ok((Entry::Spheres(vec![Sphere { center_m: centre, radius_m: 0.5 * x.max(y).max(z) }]), centre))
+        }
         MARKER_CUBE | MARKER_CYLINDER => {
             let rotation = Rotation3::from(placed.rotation * orientation(m)?);
             let shape = if m.kind == MARKER_CUBE {
@@ -438,9 +508,9 @@ fn marker_entry(m: &MarkerInput<'_>, frame: &str, frames: &FrameTree) -> Result<
                 })
             };
             let id = ShapeId::truncated(&format!("{}/{}", m.ns, m.id));
-            Ok(Entry::Shape(Obstacle::new(shape, id)))
+            Ok((Entry::Shape(Obstacle::new(shape, id)), centre))
         }
-        _ => list_spheres(m, centre, placed.rotation).map(Entry::Spheres),
+        _ => list_spheres(m, centre, placed.rotation).map(|list| (Entry::Spheres(list), centre)),
     }
 }
 
@@ -630,6 +700,49 @@ mod tests {
         assert!(snap.spheres.is_empty() && snap.shapes.is_empty() && snap.hold.is_some());
         set.apply("base", &[MarkerInput { action: MARKER_DELETE, ..cube }]);
         assert_eq!(set.hold(), None);
+    }
+
+    #[test]
+    fn stamped_poses_give_each_key_its_velocity_and_an_absurd_one_holds() {
+        let mut set = LiveSet::default();
+        let at = |ns: &'static str, t: f64, x: f64| MarkerInput { stamp_s: t, ..add(ns, 1, [x, 0.0, 0.2], 0.02) };
+        set.apply("base", &[at("a", 10.0, 0.3), at("b", 0.0, 0.3)]);
+        set.apply("base", &[at("a", 10.025, 0.305), at("b", 0.0, 0.305)]);
+        let s = set.spheres();
+        assert!((s[0].motion.velocity_m_s.x - 0.2).abs() < 1e-9 && s[0].motion.stamp_s == 10.025);
+        // Unstamped: still wherever it is put.
+        assert_eq!(s[1].motion, ObstacleMotion::STILL);
+        // A list moves with its pose; a box too.
+        let list = MarkerInput {
+            kind: MARKER_SPHERE_LIST,
+            points_m: &[[0.0, 0.0, 0.0], [0.0, 0.05, 0.0]],
+            ..at("a", 10.05, 0.31)
+        };
+        set.apply("base", &[list]);
+        let s = set.spheres();
+        assert_eq!(s.len(), 3);
+        assert!(s[..2].iter().all(|l| (l.motion.velocity_m_s.x - 0.2).abs() < 1e-9));
+        // Out of order: refused, the key keeps its sphere; a jump: the key holds the arm.
+        let report = set.apply("base", &[at("a", 10.0, 0.3)]);
+        assert!(
+            report.refused[0].to_string().contains("header.stamp is 10.000 s, 0.050 s before the key's last pose"),
+            "{:?}",
+            report.refused
+        );
+        set.apply("base", &[at("a", 10.075, 0.5)]);
+        assert!(
+            set.hold()
+                .unwrap()
+                .contains("(ns \"a\", id 1): pose moved 190.0 mm in 25.0 ms since the key's last pose: 7.60 m/s"),
+            "{:?}",
+            set.hold()
+        );
+        // Its next pose is judged from the jump's: still again, usable.
+        set.apply("base", &[at("a", 10.1, 0.5)]);
+        assert_eq!(set.hold(), None);
+        // DELETE forgets the track: the next pose is a first one.
+        set.apply("base", &[MarkerInput { action: MARKER_DELETE, ..at("a", 10.1, 0.5) }, at("a", 10.125, 0.6)]);
+        assert_eq!(set.spheres()[0].motion.velocity_m_s, Vector3::zeros());
     }
 
     #[test]

@@ -72,6 +72,16 @@
 //! `~status` with the reason) and [`Guard::check_motion`] refuses every motion, until a usable
 //! update comes.
 //!
+//! # Moving obstacles
+//! A live obstacle's key carries its motion ([`ObstacleMotion`], estimated by [`LiveSet`] from
+//! its stamped poses, `motion.rs` has the model). Each tracker cycle first judges the measured
+//! arm against every obstacle where it is estimated to be at the measurement's stamp
+//! ([`Guard::contact`]: a link within the margin ends the run), then places the live set at the
+//! bound of where it can be while the next command is carried out ([`Guard::place_live_over`]:
+//! from now for the delay in use, the period and [`GuardConfig::servo_settle_s`]); the rules
+//! above then judge the command against those places. A still obstacle (unstamped, or slower
+//! than [`STILL_SPEED_M_S`]) stays where it was placed.
+//!
 //! # Cost
 //! [`Guard::check`] and [`Guard::check_path`] make no heap allocation (the obstacle list is
 //! allocated when it changes); a check is a few forward kinematics passes plus the
@@ -92,11 +102,13 @@
 mod config;
 mod law;
 mod live;
+mod motion;
+mod placement;
 mod verdict;
 
 pub use config::{
-    GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
-    MAX_LIVE_SPHERES_LIMIT,
+    GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SERVO_SETTLE_S,
+    DEFAULT_SLOW_DISTANCE_M, MAX_LIVE_SPHERES_LIMIT,
 };
 pub use law::{Guard, APPROACH_RESERVE_M, ESCAPE_TOLERANCE_M, HALT_SCALE};
 pub use live::{
@@ -104,7 +116,13 @@ pub use live::{
     MARKER_ADD, MARKER_CUBE, MARKER_CUBE_LIST, MARKER_CYLINDER, MARKER_DELETE, MARKER_DELETEALL, MARKER_SPHERE,
     MARKER_SPHERE_LIST,
 };
-pub use verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
+pub use motion::{
+    place_obstacle, place_sphere, MotionLimits, ObstacleMotion, Placement, Track, DEFAULT_MAX_OBSTACLE_SPEED_M_S,
+    DEFAULT_OBSTACLE_TIMEOUT_S, STILL_SPEED_M_S,
+};
+pub use verdict::{
+    Contact, GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision,
+};
 
 /// The markers the guard's tests feed the live set.
 #[cfg(test)]

@@ -34,6 +34,37 @@ impl fmt::Display for ObstacleId {
     }
 }
 
+/// The measured arm came within the margin of an obstacle ([`Guard::contact`](super::Guard::contact)): a contact the
+/// guard could not prevent (an obstacle faster than the arm could stop, or one that moved onto
+/// a halted arm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    /// The link and its clearance (m, < `margin_m`).
+    pub nearest: Clearance,
+    pub obstacle: ObstacleId,
+    /// The obstacle's estimated speed (m/s; 0 for one that stands still).
+    pub speed_m_s: f64,
+    pub margin_m: f64,
+}
+
+impl fmt::Display for Contact {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "the measured arm came within the margin: link `{}` {:.2} mm from {} (",
+            self.nearest.link_name,
+            self.nearest.clearance_m * 1e3,
+            self.obstacle
+        )?;
+        if self.speed_m_s > 0.0 {
+            write!(f, "moving at {:.3} m/s", self.speed_m_s)?;
+        } else {
+            f.write_str("standing still")?;
+        }
+        write!(f, "), margin {:.2} mm: a contact the guard could not prevent", self.margin_m * 1e3)
+    }
+}
+
 /// What the guard did this cycle.
 // A verdict is made every cycle: the collision (link and shape names held inline) stays in
 // place rather than boxed, which would allocate on every halted cycle.
@@ -69,6 +100,9 @@ pub enum HaltReason {
     /// cannot be resolved, of a type or action that is not understood, more spheres than
     /// [`GuardConfig::max_live_spheres`]): the arm is held until a usable message comes.
     ObstacleInput(Arc<str>),
+    /// The step comes near a live obstacle whose motion is unknown (a moving one not updated
+    /// within `~obstacle_timeout_s`): what it is.
+    UnknownMotion(Arc<str>),
 }
 
 /// Which input was not finite.
@@ -187,6 +221,7 @@ impl fmt::Display for GuardStep {
             GuardAction::Halted(HaltReason::ObstacleInput(why)) => {
                 write!(f, "halted: the obstacles input cannot be used safely, holding the arm until a usable message: {why}")
             }
+            GuardAction::Halted(HaltReason::UnknownMotion(why)) => write!(f, "halted: {why}"),
         }
     }
 }

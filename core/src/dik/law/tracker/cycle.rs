@@ -61,6 +61,9 @@ pub enum TrackerError {
     /// The clearance guard held the arm longer than `collision_halt_timeout_s`.
     #[error(transparent)]
     Collision(#[from] CollisionHold),
+    /// The measured arm came within the margin ([`Guard::contact`](crate::dik::guard::Guard::contact)).
+    #[error("{0}")]
+    Contact(Box<Contact>),
 }
 
 /// A fault of the run: the arm, the driver or the solver does not do what the loop needs.

@@ -37,7 +37,7 @@ use super::latency::{DelayEstimator, EstimatorConfig, EstimatorConfigError};
 use super::task::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use crate::arm::limits::{ActiveLimit, JointLimiter};
 use crate::arm::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
-use crate::dik::guard::{Guard, GuardStep};
+use crate::dik::guard::{Contact, Guard, GuardStep};
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::{Chain, DlsError, Jacobian, JointVector, DOF};
 use crate::reference::{rotation_vector_of, Desired, Reference};
@@ -306,6 +306,7 @@ impl Tracker {
         let (t_meas, q_meas) = self.measurement.ok_or(TrackerError::NoMeasurement)?;
         let (d, q_pred) = self.predict(t_meas, &q_meas);
         self.watchdog(t_meas, &q_meas)?;
+        self.place_obstacles(now_s, dt_s, d, t_meas, &q_meas)?;
         let (tau, desired, r_d, v_desired) = self.reference_on_command_timeline(dt_s);
         let (pose, jacobian) = self.chain.forward_and_jacobian(&q_pred);
         // Eq. 22 against R_d(τ); the feed-forward twist of eq. 23 over this step.
@@ -456,6 +457,30 @@ impl Tracker {
             sigma,
             damping,
         })
+    }
+
+    /// The guard's obstacles for this cycle, when there is a guard: the measured arm `q_meas`
+    /// (at `t_meas`) against them where they were then, a link within the margin ending the run
+    /// ([`TrackerError::Contact`]); then the live ones placed at the bound of where they can be
+    /// while this command is carried out: from `now_s` for the delay in use `delay_s`, the period
+    /// and the servo's settling ([`GuardConfig::servo_settle_s`](crate::dik::guard::GuardConfig::servo_settle_s)).
+    fn place_obstacles(
+        &mut self,
+        now_s: f64,
+        dt_s: f64,
+        delay_s: f64,
+        t_meas: f64,
+        q_meas: &JointVector,
+    ) -> Result<(), TrackerError> {
+        let Some(guard) = &mut self.guard else {
+            return Ok(());
+        };
+        if let Some(contact) = guard.contact(q_meas, t_meas) {
+            return Err(TrackerError::Contact(Box::new(contact)));
+        }
+        let horizon_s = delay_s + dt_s.max(0.0) + guard.config().servo_settle_s;
+        guard.place_live_over(now_s, now_s + horizon_s);
+        Ok(())
     }
 
     /// The whole-arm guard's verdict on the command, when there is a guard: its scale, status

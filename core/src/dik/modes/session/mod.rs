@@ -483,7 +483,7 @@ impl StreamingSession {
     /// The tracker's fault or collision stop ends the stream and the session.
     fn tracker_stopped(&mut self, e: TrackerError, io: &mut impl StreamIo) -> Stop {
         self.clock.stop();
-        let code = if matches!(e, TrackerError::Collision(_)) {
+        let code = if matches!(e, TrackerError::Collision(_) | TrackerError::Contact(_)) {
             StatusCode::StoppedCollision
         } else {
             StatusCode::StoppedFault
