@@ -89,11 +89,16 @@
 //! [`Clearance::obstacle`]: crate::arm::model::Clearance::obstacle
 //! [`Collision::obstacle`]: crate::arm::swept::Collision::obstacle
 
+mod cloud;
 mod config;
 mod law;
 mod live;
 mod verdict;
 
+pub use cloud::{
+    CloudConfig, CloudConfigError, CloudField, CloudInput, CloudReducer, CloudReduction, CLOUD_NS, MAX_CLOUD_RANGE_M,
+    POINT_FIELD_FLOAT32, POINT_FIELD_FLOAT64,
+};
 pub use config::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
     MAX_LIVE_SPHERES_LIMIT,
