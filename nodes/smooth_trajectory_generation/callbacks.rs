@@ -33,6 +33,9 @@ pub struct Shared {
     /// spheres, or why they hold the arm) and a counter of changes: swapped in whole.
     pub live: Arc<LiveUpdate>,
     pub live_version: u64,
+    /// The `obstacle_cloud` subscriber's last cloud (`cloud_input.rs`; the guard takes both
+    /// through [`Shared::obstacles`]).
+    pub cloud: crate::cloud_input::CloudState,
 }
 
 type SharedState = Arc<Mutex<Shared>>;
@@ -109,7 +112,7 @@ fn subscribe_obstacles(
 ) -> Result<rosrust::Subscriber, String> {
     let shared = shared.clone();
     let frame = p.base_frame.clone();
-    let set = Mutex::new(LiveSet::new(p.guard.max_live_spheres));
+    let set = Mutex::new(LiveSet::new(p.marker_spheres));
     rosrust::subscribe(obstacles::TOPIC, 10, move |msg: MarkerArray| {
         let (report, update) = {
             let mut set = set.lock().unwrap();
@@ -190,10 +193,7 @@ fn publish_views(p: &Params, guard: &Guard, shared: &SharedState, out: &Outputs)
         guard.scene_spheres().to_vec(),
         guard.scene_shapes().to_vec(),
         move || reported.lock().unwrap().guard.clone(),
-        move || {
-            let s = live_of.lock().unwrap();
-            (s.live_version, Arc::clone(&s.live))
-        },
+        move || live_of.lock().unwrap().obstacles(now_s()),
         GUARD_VIEW_PERIOD,
     )?;
     let reported = Arc::clone(&out.reported);
@@ -248,6 +248,7 @@ pub fn setup() -> Result<(Node, Vec<rosrust::Subscriber>), String> {
     subs.extend(tf::subscribe(&frames)?);
     let out = Outputs::advertise(&joint_names, &params.base_frame)?;
     let guard = clearance_guard(&params)?;
+    subs.push(crate::cloud_input::subscribe(&shared, &params.cloud, &guard, frames.clone())?);
     publish_views(&params, &guard, &shared, &out)?;
     let rd = Matrix3::identity();
     Ok((Node { params, shared, out, chain, rd, limiter, guard }, subs))

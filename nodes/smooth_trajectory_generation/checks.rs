@@ -3,7 +3,6 @@
 //! (`dik::checks::preflight::check`: a degenerate path, reach, joint speeds, clearance by the validity
 //! test), logged and published here.
 
-use std::sync::Arc;
 use std::time::Instant;
 
 use motomini_dik::arm::feasibility::{ArmSetup, FeasibilityOptions};
@@ -186,7 +185,7 @@ impl Node {
     /// The clearance guard with the spheres known now: the scene's and the live ones.
     pub fn current_guard(&self) -> Guard {
         let mut guard = self.guard.clone();
-        let live = Arc::clone(&self.shared.lock().unwrap().live);
+        let (_, live) = self.shared.lock().unwrap().obstacles(crate::now_s());
         if let Err(e) = guard.apply_update((*live).clone()) {
             rosrust::ros_err!("obstacles: {e}: holding the arm until a usable message");
         }

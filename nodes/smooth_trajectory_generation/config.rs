@@ -53,14 +53,20 @@ pub struct Params {
     /// live ones of the `obstacles` topic).
     pub scene: Option<Scene>,
     pub scene_file: String,
+    /// The guard's settings; its `max_live_spheres` is `~max_live_spheres` + `~cloud_max_volumes`
+    /// (the markers' and the cloud's spheres together), [`Params::marker_spheres`] the markers' own.
     pub guard: GuardConfig,
+    /// `~max_live_spheres`: the most the `obstacles` markers may stand for.
+    pub marker_spheres: usize,
+    /// `~cloud_*`: the `obstacle_cloud` reduction (`cloud_input.rs`).
+    pub cloud: crate::cloud_input::CloudParams,
     pub on_path_collision: OnPathCollision,
     /// `~approach`: plan the approach to the path's start (default) or refuse away from it.
     pub approach: ApproachMode,
 }
 
 /// A parameter of the node alone (no library rule): > 0.
-fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
+pub(crate) fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
     let v = param_f64(name, default, meaning)?;
     if v > 0.0 {
         Ok(v)
@@ -70,7 +76,7 @@ fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String
 }
 
 /// A whole number parameter in [lo, hi].
-fn param_whole(name: &str, default: usize, lo: f64, hi: f64, meaning: &str) -> Result<usize, String> {
+pub(crate) fn param_whole(name: &str, default: usize, lo: f64, hi: f64, meaning: &str) -> Result<usize, String> {
     let n = param_f64(name, default as f64, meaning)?;
     if (lo..=hi).contains(&n) && n.fract() == 0.0 {
         Ok(n as usize)
@@ -354,7 +360,9 @@ pub fn read_params() -> Result<Params, String> {
     let session = read_session()?;
     let tracker = read_tracker()?;
     let base_frame = param_string("~base_frame", "base", "the URDF frame the reference and the scene are in")?;
-    let (scene, scene_file, guard) = read_guard(&base_frame)?;
+    let (scene, scene_file, mut guard) = read_guard(&base_frame)?;
+    let cloud = crate::cloud_input::read_params()?;
+    let marker_spheres = crate::cloud_input::with_cloud_limit(&mut guard, &cloud)?;
     let on_path_collision = match param_string("~on_path_collision", "refuse", "refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt)")?.as_str() {
         "refuse" => OnPathCollision::Refuse,
         "guard" => OnPathCollision::Guard,
@@ -415,6 +423,8 @@ pub fn read_params() -> Result<Params, String> {
         scene,
         scene_file,
         guard,
+        marker_spheres,
+        cloud,
         on_path_collision,
         approach: ApproachMode::parse(&param_string(
             "~approach",

@@ -43,6 +43,7 @@ use motomini_dik_ros::node::{graph, help, obstacles, params, robot_model, shutdo
 
 mod callbacks;
 mod checks;
+mod cloud_input;
 mod config;
 mod hot_msgs;
 mod modes;

@@ -197,21 +197,19 @@ fn ros_log(level: LogLevel, message: std::fmt::Arguments<'_>) {
 }
 
 impl Node {
-    /// The live obstacle set when it changed since version `seen` (then updated).
+    /// The live obstacle set (the `obstacles` markers' and the `obstacle_cloud`'s,
+    /// [`crate::callbacks::Shared::obstacles`]) when it changed since version `seen` (then updated).
     fn take_live(&self, seen: &mut u64) -> Option<LiveUpdate> {
-        let live = {
-            let s = self.shared.lock().unwrap();
-            if s.live_version == *seen {
-                return None;
-            }
-            *seen = s.live_version;
-            Arc::clone(&s.live)
-        };
+        let (version, live) = self.shared.lock().unwrap().obstacles(now_s());
+        if version == *seen {
+            return None;
+        }
+        *seen = version;
         Some((*live).clone())
     }
 
     pub fn live_version(&self) -> u64 {
-        self.shared.lock().unwrap().live_version
+        self.shared.lock().unwrap().obstacles(now_s()).0
     }
 }
 

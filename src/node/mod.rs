@@ -2,8 +2,9 @@
 //! ([`params`]) and `--help` from them ([`help`]), leaving the ROS graph on exit
 //! ([`shutdown`]), the graph as the master holds it ([`graph`]), per-point log lines for rosout only ([`rosout`]), logger levels
 //! ([`loggers`]), the live `obstacles` topic ([`obstacles`]) and the tf frames it may come in
-//! ([`frames`]).
+//! ([`frames`]), the depth camera's `obstacle_cloud` ([`cloud`]).
 
+pub mod cloud;
 pub mod frames;
 pub mod graph;
 pub mod help;

@@ -430,11 +430,14 @@ impl StreamingSession {
             return;
         };
         let was_holding = guard.hold().is_some();
+        // A camera's cloud changes every frame: its counts are logged when they change.
+        let counts = (guard.live().len(), guard.live_shapes().len());
         match guard.apply_update(live) {
             Ok(()) => match guard.hold() {
                 Some(why) => {
                     io.log(LogLevel::Error, format_args!("obstacles: holding the arm until a usable message: {why}"))
                 }
+                None if !was_holding && counts == (guard.live().len(), guard.live_shapes().len()) => {}
                 None => {
                     if was_holding {
                         io.log(LogLevel::Info, format_args!("obstacles: usable again, the hold is lifted"));
