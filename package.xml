@@ -53,4 +53,5 @@
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>rospkg</test_depend>
   <test_depend>python3-yaml</test_depend>
+  <test_depend>python3-numpy</test_depend>
 </package>

@@ -177,4 +177,13 @@ collision_halt_timeout_s: 5.0    # s, > 0
 realtime_priority: 50            # SCHED_FIFO priority of the node's threads (0: normal scheduling); not permitted: a warning, a raised nice value
 approach: plan                   # arm away from the path's start: plan (whole-arm planner with a scene, else the straight tool line; checked and run with the path) or refuse
 max_live_spheres: 64             # most live spheres from `obstacles` (more hold the arm), in [1, 1024]
+# The depth camera, `obstacle_cloud` (sensor_msgs/PointCloud2, any frame tf places): each cloud
+# reduced in its subscriber's thread to at most cloud_max_volumes live spheres (voxels of
+# cloud_voxel_m, doubled until they fit), the arm's own points removed; the guard checks
+# max_live_spheres + cloud_max_volumes live spheres.
+cloud_voxel_m: 0.02              # m, in [0.001, 1]
+cloud_max_volumes: 128           # in [1, 1024]; with max_live_spheres at most 1024 together
+cloud_min_points: 2              # points a voxel needs to be an obstacle (fewer: noise), >= 1
+cloud_self_padding_m: 0.01       # m, in [0, 0.5]: padding of the arm's capsules for the self filter
+cloud_timeout_s: 0.5             # s, > 0: once a cloud has come, no new one for longer holds the arm
 

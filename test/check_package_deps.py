@@ -4,8 +4,8 @@ rosdep can install it. Checked against the sources (default: the checkout's pack
   - every pkg= of launch/*.launch and test/*.test (roslaunch starts that package's node);
   - every top-level Python import of test/*.py, scripts/*.py and the Python scripts of scripts/
     (the standard library, the package's own modules and the generated message packages of
-    msg_packages/ aside; yaml and matplotlib map to their rosdep keys python3-yaml and
-    python3-matplotlib);
+    msg_packages/ aside; yaml, matplotlib and numpy map to their rosdep keys python3-yaml,
+    python3-matplotlib and python3-numpy);
   - every message package msg/*.msg and msg_packages/*/{msg,srv}/* refer to;
   - every message package the Rust nodes and tools use (rosrust_msg::<package>:: in nodes/,
     src/).
@@ -24,7 +24,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEP_TAGS = ("depend", "build_depend", "exec_depend", "run_depend", "test_depend", "buildtool_depend",
             "build_export_depend")
 # Python modules whose rosdep key is not the module's name.
-PY_KEYS = {"yaml": "python3-yaml", "matplotlib": "python3-matplotlib"}
+PY_KEYS = {"yaml": "python3-yaml", "matplotlib": "python3-matplotlib", "numpy": "python3-numpy"}
 
 
 def declared(package_xml):

@@ -7,7 +7,10 @@
 use motomini_dik::arm::limits::{
     DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
 };
-use motomini_dik::dik::guard::{DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M};
+use motomini_dik::dik::guard::{
+    DEFAULT_APPROACH_TIME_S, DEFAULT_CLOUD_MAX_VOLUMES, DEFAULT_CLOUD_MIN_POINTS, DEFAULT_CLOUD_SELF_PADDING_M,
+    DEFAULT_CLOUD_VOXEL_M, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
+};
 use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::modes::session::SessionConfig;
 use motomini_dik::dik::modes::stream::{DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S};
@@ -67,6 +70,10 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
         ("collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M),
         ("collision_approach_time_s", DEFAULT_APPROACH_TIME_S),
         ("max_live_spheres", DEFAULT_MAX_LIVE_SPHERES as f64),
+        ("cloud_voxel_m", DEFAULT_CLOUD_VOXEL_M),
+        ("cloud_max_volumes", DEFAULT_CLOUD_MAX_VOLUMES as f64),
+        ("cloud_min_points", DEFAULT_CLOUD_MIN_POINTS as f64),
+        ("cloud_self_padding_m", DEFAULT_CLOUD_SELF_PADDING_M),
         ("period", session.period_s),
         ("stale_state_timeout_s", session.stale_state_s),
         ("arrival_tolerance_m", session.arrival_tolerance_m),

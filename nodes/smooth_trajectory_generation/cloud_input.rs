@@ -173,29 +173,33 @@ struct Reducing {
 }
 
 impl Reducing {
+    /// `line` (an error if `hold`, else information: no-return pixels are a depth camera's
+    /// normal) unless a line was logged less than
+    /// [`CLOUD_LOG_PERIOD_S`] ago (then counted, and said with the next one).
+    fn log_line(&mut self, now_s: f64, hold: bool, line: &str) {
+        if now_s - self.logged_s < CLOUD_LOG_PERIOD_S {
+            self.held_back += 1;
+            return;
+        }
+        let more = match self.held_back {
+            0 => String::new(),
+            n => format!(" (and {n} clouds not logged in the last {CLOUD_LOG_PERIOD_S} s)"),
+        };
+        if hold {
+            rosrust::ros_err!("{}: {line}{more}", topic::TOPIC);
+        } else {
+            rosrust::ros_info!("{}: {line}{more}", topic::TOPIC);
+        }
+        (self.logged_s, self.held_back) = (now_s, 0);
+    }
+
     /// The cloud's hold or skipped points, at most once per [`CLOUD_LOG_PERIOD_S`]; the
     /// reduction time summed up once per [`CLOUD_STATS_PERIOD_S`].
     fn log(&mut self, now_s: f64, r: &CloudReduction, took_ms: f64) {
-        let line = match (&r.update.hold, r.skipped_note()) {
-            (Some(why), _) => Some((true, format!("{}: holding the arm: {why}", topic::TOPIC))),
-            (None, Some(note)) => Some((false, format!("{}: {note}: skipped", topic::TOPIC))),
-            (None, None) => None,
-        };
-        if let Some((hold, line)) = line {
-            if now_s - self.logged_s >= CLOUD_LOG_PERIOD_S {
-                let more = match self.held_back {
-                    0 => String::new(),
-                    n => format!(" (and {n} clouds not logged in the last {CLOUD_LOG_PERIOD_S} s)"),
-                };
-                if hold {
-                    rosrust::ros_err!("{line}{more}");
-                } else {
-                    rosrust::ros_warn!("{line}{more}");
-                }
-                (self.logged_s, self.held_back) = (now_s, 0);
-            } else {
-                self.held_back += 1;
-            }
+        match (&r.update.hold, r.skipped_note()) {
+            (Some(why), _) => self.log_line(now_s, true, &format!("holding the arm: {why}")),
+            (None, Some(note)) => self.log_line(now_s, false, &format!("{note}: skipped")),
+            (None, None) => {}
         }
         self.times_ms.push(took_ms);
         if now_s - self.summed_s >= CLOUD_STATS_PERIOD_S {
@@ -217,28 +221,18 @@ impl Reducing {
     }
 }
 
-/// The cloud of `msg` reduced with the arm at `q` (None: no joint states yet, a hold).
+/// The cloud of `msg` reduced with the arm at `q`.
 fn reduce(
     reducer: &mut CloudReducer,
     msg: &PointCloud2,
     frame: &str,
     frames: &FrameTree,
     model: &ArmModel,
-    q: Option<motomini_dik::kinematics::JointVector>,
+    q: &motomini_dik::kinematics::JointVector,
 ) -> CloudReduction {
     let fields = topic::cloud_fields(msg);
     let input = topic::cloud_input(msg, &fields);
-    match q {
-        Some(q) => reducer.reduce_in(frame, frames, &input, model, &q),
-        None => CloudReduction {
-            update: LiveUpdate {
-                hold: Some(Arc::from("no joint_states yet: the arm's own points cannot be told from obstacles")),
-                ..LiveUpdate::default()
-            },
-            points: input.height as usize * input.width as usize,
-            ..CloudReduction::default()
-        },
-    }
+    reducer.reduce_in(frame, frames, &input, model, q)
 }
 
 /// The `obstacle_cloud` subscriber: each cloud reduced in this subscriber's thread (the arm's
@@ -264,12 +258,21 @@ pub fn subscribe(
     let shared = Arc::clone(shared);
     rosrust::subscribe(topic::TOPIC, 1, move |msg: PointCloud2| {
         let received_s = now_s();
-        let q = shared.lock().unwrap().feedback.joint.map(|j| j.q);
+        let mut state = state.lock().unwrap();
+        // Before the first joint_states the arm's own points cannot be told from obstacles: the
+        // cloud is skipped (as if none had come; the arm does not move without joint_states).
+        let Some(q) = shared.lock().unwrap().feedback.joint.map(|j| j.q) else {
+            state.log_line(
+                received_s,
+                false,
+                "no joint_states yet: the cloud is skipped (the arm's own points cannot be told from obstacles)",
+            );
+            return;
+        };
         // The transforms copied: the reduction does not keep /tf waiting.
         let tree = frames.lock().unwrap().clone();
-        let mut state = state.lock().unwrap();
         let started = Instant::now();
-        let reduction = reduce(&mut state.reducer, &msg, &frame, &tree, &model, q);
+        let reduction = reduce(&mut state.reducer, &msg, &frame, &tree, &model, &q);
         let took_ms = started.elapsed().as_secs_f64() * 1e3;
         state.log(received_s, &reduction, took_ms);
         let mut s = shared.lock().unwrap();

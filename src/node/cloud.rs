@@ -18,12 +18,12 @@
 //!   voxel is doubled until they fit. A cloud replaces the previous cloud's spheres whole.
 //! - **Skipped and counted** (logged at most once a second): NaN or infinite points of a
 //!   cloud with `is_dense: false` ("no return" pixels), points beyond 5 m of the planning
-//!   frame's origin.
+//!   frame's origin. A cloud that comes before the first `joint_states` is skipped whole (the
+//!   arm's own points cannot be told from obstacles; the arm does not move without them).
 //! - **Hold** (HALT_FOR_COLLISION on `~status`, naming the field): a missing or mistyped
 //!   x/y/z field, offsets beyond `point_step`, `row_step` < `width * point_step`, `data` not
 //!   `height * row_step` bytes, a frame the transforms do not place, a NaN point in a cloud
-//!   that says `is_dense: true`, no joint states yet (the arm's own points cannot be removed);
-//!   and, once a cloud has come, no new one for longer than `~cloud_timeout_s` (a stale camera
+//!   that says `is_dense: true`; and, once a cloud has come, no new one for longer than `~cloud_timeout_s` (a stale camera
 //!   is unknown space). The next usable cloud lifts it.
 
 use motomini_dik::dik::guard::{CloudField, CloudInput, POINT_FIELD_FLOAT32, POINT_FIELD_FLOAT64};

@@ -96,8 +96,9 @@ mod live;
 mod verdict;
 
 pub use cloud::{
-    CloudConfig, CloudConfigError, CloudField, CloudInput, CloudReducer, CloudReduction, CLOUD_NS, MAX_CLOUD_RANGE_M,
-    POINT_FIELD_FLOAT32, POINT_FIELD_FLOAT64,
+    CloudConfig, CloudConfigError, CloudField, CloudInput, CloudReducer, CloudReduction, CLOUD_NS,
+    DEFAULT_CLOUD_MAX_VOLUMES, DEFAULT_CLOUD_MIN_POINTS, DEFAULT_CLOUD_SELF_PADDING_M, DEFAULT_CLOUD_VOXEL_M,
+    MAX_CLOUD_RANGE_M, POINT_FIELD_FLOAT32, POINT_FIELD_FLOAT64,
 };
 pub use config::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
