@@ -283,3 +283,71 @@ pub fn subscribe(
     })
     .map_err(|e| format!("subscribe {}: {e}", topic::TOPIC))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use motomini_dik::arm::sphere::Sphere;
+    use motomini_dik::dik::guard::LiveSphere;
+    use nalgebra::Vector3;
+
+    fn spheres(ns: &str, n: usize) -> Vec<LiveSphere> {
+        (0..n)
+            .map(|k| {
+                let sphere = Sphere { center_m: Vector3::new(0.3, 0.1 * k as f64, 0.1), radius_m: 0.01 };
+                LiveSphere::fixed(Arc::from(ns), k as i32, sphere)
+            })
+            .collect()
+    }
+
+    fn update(s: Vec<LiveSphere>, hold: Option<&str>) -> Arc<LiveUpdate> {
+        Arc::new(LiveUpdate { spheres: s, hold: hold.map(Arc::from), ..LiveUpdate::default() })
+    }
+
+    #[test]
+    fn the_markers_and_the_cloud_combine_and_either_hold_holds_naming_both() {
+        let (m, c) = (update(spheres("live", 2), None), update(spheres("cloud", 3), None));
+        let both = combine(&m, &c, None);
+        assert_eq!(both.hold, None);
+        let names: Vec<(&str, i32)> = both.spheres.iter().map(|l| (&*l.ns, l.id)).collect();
+        assert_eq!(names, [("live", 0), ("live", 1), ("cloud", 0), ("cloud", 1), ("cloud", 2)]);
+        let held = combine(&m, &update(vec![], Some("fields: no `z` field")), None);
+        assert_eq!(held.hold.as_deref(), Some("obstacle_cloud: fields: no `z` field"));
+        assert!(held.spheres.is_empty());
+        let held = combine(&update(vec![], Some("markers[0]: type is 9")), &c, Some("no cloud for 0.6 s"));
+        assert_eq!(held.hold.as_deref(), Some("markers[0]: type is 9; obstacle_cloud: no cloud for 0.6 s"));
+    }
+
+    #[test]
+    fn an_unchanged_cloud_keeps_the_version_and_a_silent_camera_holds_until_the_next_cloud() {
+        let mut s = Shared::default();
+        s.cloud.timeout_s = 0.5;
+        // No cloud yet: no rule, however long.
+        assert_eq!(s.obstacles(100.0).0, 0);
+        let cloud = |s: &mut Shared, at: f64| {
+            s.cloud.update = update(spheres("cloud", 3), None);
+            s.cloud.version += 1;
+            s.cloud.received_s = Some(at);
+            s.cloud.stale = None;
+        };
+        cloud(&mut s, 100.0);
+        let (v1, u1) = s.obstacles(100.01);
+        assert_eq!((v1, u1.spheres.len(), u1.hold.clone()), (1, 3, None));
+        // The same spheres again: what the guard has does not change.
+        cloud(&mut s, 100.03);
+        assert_eq!(s.obstacles(100.04).0, v1);
+        // Silent past the timeout: held, naming the age; once.
+        let (v2, u2) = s.obstacles(100.6);
+        assert!(v2 > v1);
+        assert_eq!(
+            u2.hold.as_deref(),
+            Some("obstacle_cloud: no cloud for 0.57 s: more than ~cloud_timeout_s 0.5 s (a stale camera is unknown space)")
+        );
+        assert_eq!(s.obstacles(101.0).0, v2);
+        // The next cloud lifts it.
+        cloud(&mut s, 101.1);
+        let (v3, u3) = s.obstacles(101.1);
+        assert!(v3 > v2);
+        assert_eq!((u3.spheres.len(), u3.hold.clone()), (3, None));
+    }
+}
