@@ -184,4 +184,13 @@ max_live_spheres: 64             # most live spheres from `obstacles` (more hold
 max_obstacle_speed_m_s: 2.0      # m/s, > 0: a faster estimate holds the arm; unknown motion grows at it
 obstacle_timeout_s: 0.25         # s, > 0: a moving obstacle not updated this long has unknown motion
 servo_settle_s: 0.06             # s, >= 0: the servo's settling after its command holds, beyond the delay
+# The depth camera, `obstacle_cloud` (sensor_msgs/PointCloud2, any frame tf places): each cloud
+# reduced in its subscriber's thread to at most cloud_max_volumes live spheres (voxels of
+# cloud_voxel_m, doubled until they fit), the arm's own points removed; the guard checks
+# max_live_spheres + cloud_max_volumes live spheres.
+cloud_voxel_m: 0.02              # m, in [0.001, 1]
+cloud_max_volumes: 128           # in [1, 1024]; with max_live_spheres at most 1024 together
+cloud_min_points: 2              # points a voxel needs to be an obstacle (fewer: noise), >= 1
+cloud_self_padding_m: 0.01       # m, in [0, 0.5]: padding of the arm's capsules for the self filter
+cloud_timeout_s: 0.5             # s, > 0: once a cloud has come, no new one for longer holds the arm
 

@@ -427,17 +427,19 @@ class Guard(unittest.TestCase):
         self.assertLess(err, 0.5e-3)
 
     def check_crossing(self):
-        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool when it
-        passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is held or
-        slowed while it passes, the run completes (DONE), the measured arm keeps the margin
-        from the sphere's true positions, final error < 1 mm."""
-        radius, speed, span = 0.012, 0.1, 1.2
+        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool 0.5 s
+        after it passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is
+        held or slowed while it passes, the run completes (DONE), the measured arm keeps the
+        margin from the sphere's true positions, final error < 1 mm. (Halt mode cannot keep
+        the margin from a sphere that falls onto the halted arm: that run ends as a contact,
+        core/tests/dik_moving_obstacles.rs.)"""
+        radius, speed, span, ahead = 0.012, 0.1, 1.2, 0.5
         t0 = time.time()
         moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
         t_move = moving[0][0]
         wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
-        # The path point the plan reaches when the sphere passes it (span s from now).
-        elapsed = time.time() - t_move + span
+        # The path point the plan reaches `ahead` s after the sphere passes it (span s from now).
+        elapsed = time.time() - t_move + span + ahead
         acc, through = 0.0, self.path[-1][0]
         for p, dt in self.path:
             if acc >= elapsed:

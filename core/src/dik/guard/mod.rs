@@ -99,6 +99,7 @@
 //! [`Clearance::obstacle`]: crate::arm::model::Clearance::obstacle
 //! [`Collision::obstacle`]: crate::arm::swept::Collision::obstacle
 
+mod cloud;
 mod config;
 mod law;
 mod live;
@@ -106,6 +107,11 @@ mod motion;
 mod placement;
 mod verdict;
 
+pub use cloud::{
+    CloudConfig, CloudConfigError, CloudField, CloudInput, CloudReducer, CloudReduction, CLOUD_NS,
+    DEFAULT_CLOUD_MAX_VOLUMES, DEFAULT_CLOUD_MIN_POINTS, DEFAULT_CLOUD_SELF_PADDING_M, DEFAULT_CLOUD_VOXEL_M,
+    MAX_CLOUD_RANGE_M, POINT_FIELD_FLOAT32, POINT_FIELD_FLOAT64,
+};
 pub use config::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SERVO_SETTLE_S,
     DEFAULT_SLOW_DISTANCE_M, MAX_LIVE_SPHERES_LIMIT,
