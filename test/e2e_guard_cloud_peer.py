@@ -135,8 +135,14 @@ class Camera:
                 msg = self.msg
             if self.on:
                 msg.header.stamp = rospy.Time.now()
-                self.pub.publish(msg)
-            rate.sleep()
+                try:
+                    self.pub.publish(msg)
+                except rospy.ROSException:
+                    return  # the test has ended: its topics are closed
+            try:
+                rate.sleep()
+            except rospy.ROSInterruptException:
+                return
 
 
 def publish_camera_tf():

@@ -18,6 +18,8 @@ use motomini_dik::reference::Reference;
 use motomini_dik::sim::{DelayedPlant, SimArm, SimDriver, StreamedPlant};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
+pub mod moving;
+
 /// The paper's start and goal (section V.A) joined by a curve bulging sideways, 133 points,
 /// 14.2 s in total with uneven Δt (like the adaptive step of the modified APF).
 pub fn paper_like_path() -> Vec<PathPoint> {
@@ -60,6 +62,8 @@ pub struct RunResult {
     /// (m, the guard's spheres; +∞ without a guard), cycles the guard slowed and held the
     /// command, and the session's stop that ended the run (a collision stop), if any.
     pub min_clearance_m: f64,
+    /// Wall time of each session cycle (s): the step time.
+    pub cycle_times_s: Vec<f64>,
     pub slowed_cycles: usize,
     pub halted_cycles: usize,
     pub stopped: Option<Stop>,
@@ -197,11 +201,14 @@ pub fn simulate_on(
     max_s: f64,
     guard: Option<Guard>,
 ) -> RunResult {
-    simulate_among(path, config, q0, plant, max_s, guard, &mut |_, _| None)
+    simulate_among(path, config, q0, plant, max_s, guard, &mut |_, _| None, false)
 }
 
 /// The run of [`simulate_on`] with live obstacles: before every cycle `obstacles(t, q)` (the
-/// time and the arm's true joints then) may hand the session a new live set.
+/// time and the arm's true joints then) may hand the session a new live set. `any_stop`: any
+/// stop of the session ends the run in `stopped` (else only a collision stop does, and any
+/// other panics).
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_among(
     path: &[PathPoint],
     config: TrackerConfig,
@@ -210,6 +217,7 @@ pub fn simulate_among(
     max_s: f64,
     guard: Option<Guard>,
     obstacles: &mut dyn FnMut(f64, &JointVector) -> Option<LiveUpdate>,
+    any_stop: bool,
 ) -> RunResult {
     let chain = Chain::motomini().unwrap();
     let reference = Reference::from_path(path, 0.025).unwrap();
@@ -272,6 +280,7 @@ pub fn simulate_among(
         max_orientation_error_rad: 0.0,
         final_orientation_error_rad: f64::NAN,
         min_clearance_m: f64::INFINITY,
+        cycle_times_s: Vec::new(),
         slowed_cycles: 0,
         halted_cycles: 0,
         stopped: None,
@@ -306,10 +315,13 @@ pub fn simulate_among(
         if let Some(update) = obstacles(t, &driver.arm.q_rad()) {
             driver.live = Some(update);
         }
-        let (cycle, done) = match session.cycle(t, &mut driver) {
+        let cycle_start = std::time::Instant::now();
+        let step = session.cycle(t, &mut driver);
+        result.cycle_times_s.push(cycle_start.elapsed().as_secs_f64());
+        let (cycle, done) = match step {
             SessionStep::Continue(d) => (d.cycle, false),
             SessionStep::Done(d) => (d.cycle, true),
-            SessionStep::Stopped(stop) if stop.code == StatusCode::StoppedCollision => {
+            SessionStep::Stopped(stop) if any_stop || stop.code == StatusCode::StoppedCollision => {
                 result.stopped = Some(stop);
                 break;
             }

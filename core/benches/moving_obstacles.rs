@@ -1,0 +1,211 @@
+//! Moving obstacles, seeded and reproducible: the whole-arm paper run (config/paper_scene.yaml,
+//! config/paper_path_whole_arm.txt) on the simulated plant of the mock (0.18 s delay, 20 ms
+//! servo lag) among 1-3 spheres of 20-50 mm radius moving at 0.05-0.25 m/s: a straight crossing
+//! of the path, a random walk, or a follower of the tool; 40 Hz markers. Each episode is run
+//! twice with the guard in halt mode: its markers stamped (the guard knows each sphere's
+//! velocity and certifies every command against where it can be while the command is carried
+//! out) and unstamped (each marker a still obstacle where it is: the guard before velocity
+//! estimation). The measured arm is judged against the true spheres every cycle.
+//!
+//! Success: DONE within 30 s, no link ever inside the margin (5 mm), no fault. Reported per
+//! mode and motion: success %, contacts (runs that ended STOPPED_COLLISION as a contact), the
+//! smallest clearance over every run, the median time to the goal of the successes, and the
+//! session cycle's step time (wall time: mean, p99).
+//!
+//! `motomini_cargo bench -p motomini_dik --bench moving_obstacles [-- --episodes N --seed S]`
+//! (defaults 200, 1).
+
+// A benchmark reads top to bottom as one scenario: the 80-line rule (clippy.toml) is for the
+// library, the nodes and the tools.
+#![allow(clippy::too_many_lines)]
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::moving::{paper_scene, path_point, planned_q, run_among, whole_arm_path, Motion, MovingSphere, Outcome};
+use motomini_dik::arm::model::{obstacle_clearance, ArmModel};
+use motomini_dik::arm::sphere::Sphere;
+use motomini_dik::dik::guard::{Guard, GuardConfig};
+use motomini_dik::dik::StatusCode;
+use nalgebra::Vector3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+const DELAY_S: f64 = 0.18;
+const MAX_S: f64 = 30.0;
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Kind {
+    Line,
+    Walk,
+    Follow,
+}
+
+const KINDS: [Kind; 3] = [Kind::Line, Kind::Walk, Kind::Follow];
+
+fn random_direction(rng: &mut StdRng) -> Vector3<f64> {
+    loop {
+        let v = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+        let n = v.norm();
+        if n > 0.1 && n <= 1.0 {
+            return v / n;
+        }
+    }
+}
+
+/// Clearance (m) a sphere must have from the planned arm when it appears: one that appears
+/// inside or at the arm cannot be avoided by any controller.
+const APPEAR_CLEAR_M: f64 = 0.05;
+
+/// One episode's spheres, all of motion `kind`, each appearing at least [`APPEAR_CLEAR_M`] from
+/// the planned arm.
+fn episode(rng: &mut StdRng, kind: Kind, duration_s: f64, model: &ArmModel) -> Vec<MovingSphere> {
+    let path = whole_arm_path();
+    let n = rng.gen_range(1..=3);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let s = sphere(rng, kind, duration_s, &path);
+        let q = planned_q(&path, s.appears_s.clamp(0.0, duration_s));
+        let at = Sphere { center_m: s.center_m, radius_m: s.radius_m };
+        if obstacle_clearance(model, &q, &[at], &[]).clearance_m >= APPEAR_CLEAR_M {
+            out.push(s);
+        }
+    }
+    out
+}
+
+/// One sphere of motion `kind` near the path.
+fn sphere(rng: &mut StdRng, kind: Kind, duration_s: f64, path: &[motomini_dik::datafile::PathPoint]) -> MovingSphere {
+    {
+        {
+            let radius = rng.gen_range(0.02..0.05);
+            let speed = rng.gen_range(0.05..0.25);
+            let on_path_s = rng.gen_range(1.0..duration_s - 1.0);
+            let (point, tangent) = path_point(path, on_path_s);
+            match kind {
+                Kind::Line => {
+                    // Across the path: a random direction without its component along it.
+                    let d = random_direction(rng);
+                    let across = (d - tangent * tangent.dot(&d)).normalize();
+                    let at_s = on_path_s + rng.gen_range(-0.5..0.5);
+                    let span = 0.25 / speed;
+                    let motion = Motion::Line { through_m: point, velocity_m_s: across * speed, at_s };
+                    MovingSphere::new(radius, motion, at_s - span, at_s + span)
+                }
+                Kind::Walk => {
+                    let start_m = point + random_direction(rng) * rng.gen_range(0.08..0.15);
+                    let from_s = rng.gen_range(0.0..duration_s * 0.5);
+                    let seed = rng.gen();
+                    let motion = Motion::Walk { start_m, speed_m_s: speed, from_s, every_s: 0.5, seed };
+                    MovingSphere::new(radius, motion, from_s, from_s + rng.gen_range(2.0..6.0))
+                }
+                Kind::Follow => {
+                    let start_m = point + random_direction(rng) * 0.25;
+                    let from_s = rng.gen_range(0.0..duration_s * 0.5);
+                    let keep_m = radius + rng.gen_range(0.04..0.10);
+                    let motion = Motion::Follow { start_m, speed_m_s: speed, from_s, keep_m };
+                    MovingSphere::new(radius, motion, from_s, from_s + rng.gen_range(2.0..6.0))
+                }
+            }
+        }
+    }
+}
+
+#[derive(Default)]
+struct Tally {
+    runs: usize,
+    successes: usize,
+    contacts: usize,
+    min_clearance_m: f64,
+    times_to_goal_s: Vec<f64>,
+    cycle_times_s: Vec<f64>,
+}
+
+impl Tally {
+    fn add(&mut self, o: &Outcome, margin_m: f64) {
+        if self.runs == 0 {
+            self.min_clearance_m = f64::INFINITY;
+        }
+        self.runs += 1;
+        let contact = o.run.stopped.as_ref().is_some_and(|s| {
+            s.code == StatusCode::StoppedCollision && s.why.contains("the measured arm came within the margin")
+        });
+        self.contacts += usize::from(contact);
+        if o.run.done && o.min_clearance_m >= margin_m && o.run.stopped.is_none() {
+            self.successes += 1;
+            self.times_to_goal_s.push(o.run.cycle_times_s.len() as f64 * 0.025);
+        }
+        self.min_clearance_m = self.min_clearance_m.min(o.min_clearance_m);
+        self.cycle_times_s.extend_from_slice(&o.run.cycle_times_s);
+    }
+
+    fn row(&mut self, label: &str) {
+        let pct = |k: usize| 100.0 * k as f64 / self.runs.max(1) as f64;
+        self.times_to_goal_s.sort_by(f64::total_cmp);
+        self.cycle_times_s.sort_by(f64::total_cmp);
+        let median_goal = self.times_to_goal_s.get(self.times_to_goal_s.len() / 2).copied().unwrap_or(f64::NAN);
+        let n = self.cycle_times_s.len().max(1);
+        let mean = self.cycle_times_s.iter().sum::<f64>() / n as f64;
+        let p99 = self.cycle_times_s.get((n * 99) / 100).copied().unwrap_or(f64::NAN);
+        println!(
+            "| {label} | {} | {:.1} % | {:.1} % | {:.2} | {:.2} | {:.1} / {:.1} |",
+            self.runs,
+            pct(self.successes),
+            pct(self.contacts),
+            self.min_clearance_m * 1e3,
+            median_goal,
+            mean * 1e6,
+            p99 * 1e6
+        );
+    }
+}
+
+fn arg(name: &str, default: u64) -> u64 {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|a| a == name) {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{name} needs a whole number, e.g. {name} {default}")),
+        None => default,
+    }
+}
+
+fn main() {
+    let episodes = arg("--episodes", 200);
+    let seed = arg("--seed", 1);
+    let scene = paper_scene();
+    let path = whole_arm_path();
+    let duration_s: f64 = path.iter().map(|p| p.dt_s).sum();
+    let margin = scene.arm.min_clearance_m;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let model = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap().model().clone();
+    let mut tallies: Vec<(String, Tally)> = Vec::new();
+    let mut tally = |label: String, o: &Outcome| {
+        let i = match tallies.iter().position(|(l, _)| *l == label) {
+            Some(i) => i,
+            None => {
+                tallies.push((label, Tally::default()));
+                tallies.len() - 1
+            }
+        };
+        tallies[i].1.add(o, margin);
+    };
+    for e in 0..episodes {
+        let kind = KINDS[(e % 3) as usize];
+        let spheres = episode(&mut rng, kind, duration_s, &model);
+        for stamped in [true, false] {
+            let o = run_among(&scene, &path, &mut spheres.clone(), stamped, DELAY_S, MAX_S);
+            let mode = if stamped { "halt, velocity known (stamped)" } else { "halt, judged where it is (unstamped)" };
+            tally(format!("{mode}, {kind:?}"), &o);
+            tally(format!("{mode}, all"), &o);
+        }
+    }
+    println!("moving obstacles: {episodes} episodes, seed {seed}, whole-arm paper run, margin {:.1} mm", margin * 1e3);
+    println!("| mode, motion | runs | success | contacts | min clearance (mm) | median time to goal (s) | step mean / p99 (µs) |");
+    println!("|---|---|---|---|---|---|---|");
+    tallies.sort_by(|a, b| a.0.cmp(&b.0));
+    for (label, t) in &mut tallies {
+        t.row(label);
+    }
+}
