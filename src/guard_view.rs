@@ -13,6 +13,10 @@
 //! - [`NS_LIVE`]: the live obstacles of the `obstacles` topic as the guard checks them (the
 //!   bounding spheres of SPHERE and list markers, then the exact boxes and cylinders of CUBE and
 //!   CYLINDER markers, in the guard's frame), id in order, the marker's key in `text` (`ns/id`);
+//! - [`NS_LIVE_BOUND`]: for each moving live obstacle, the bound the guard certifies the
+//!   commands against: where it can be while a command is carried out (from the picture's time
+//!   for the delay in use, the period and `~servo_settle_s`; `motomini_dik::dik::guard`'s
+//!   `motion`), fainter, its key and speed in `text` (`ns/id 0.20 m/s`);
 //! - [`NS_CLEARANCE`] (once the arm moves under the guard): a text with the arm's clearance, and
 //!   while the guard slows or halts the link and the obstacle;
 //! - [`NS_HALT`] (after the guard halted once): the obstacle of the last halt drawn solid in
@@ -29,7 +33,10 @@ use std::time::Duration;
 use motomini_dik::arm::link_name::LinkName;
 use motomini_dik::arm::shape::{Obstacle, Shape};
 use motomini_dik::arm::sphere::Sphere;
-use motomini_dik::dik::guard::{GuardAction, GuardStep, HaltReason, LiveShape, LiveSphere, LiveUpdate, ObstacleId};
+use motomini_dik::dik::guard::{
+    place_obstacle, place_sphere, GuardAction, GuardStep, HaltReason, LiveShape, LiveSphere, LiveUpdate, MotionLimits,
+    ObstacleId,
+};
 use motomini_dik::dik::modes::session::{StatusMessage, StatusReport};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rosrust_msg::geometry_msgs::{Quaternion as RosQuaternion, Vector3 as RosVector3};
@@ -42,6 +49,7 @@ pub const TOPIC: &str = "~guarded_scene";
 pub const NS_SCENE: &str = "guarded_scene";
 pub const NS_SHAPES: &str = "guarded_shapes";
 pub const NS_LIVE: &str = "guarded_live";
+pub const NS_LIVE_BOUND: &str = "guarded_live_bound";
 pub const NS_CLEARANCE: &str = "clearance";
 pub const NS_HALT: &str = "halt";
 
@@ -65,6 +73,8 @@ pub struct GuardState {
     /// The last halt's verdict, and how many halts began.
     pub last_halt: Option<GuardStep>,
     pub halts: u64,
+    /// The delay in use at the last `~status` (s): the moving obstacles' window starts with it.
+    pub delay_s: f64,
     halted: bool,
     /// Changes counted, for the publisher to see one.
     pub version: u64,
@@ -74,6 +84,7 @@ impl GuardState {
     /// Records one `~status`: its clearance, and the guard's verdict when it slowed or halted.
     /// No heap allocation (the verdict's texts are shared `Arc`s).
     pub fn record(&mut self, r: &StatusReport<'_>) {
+        self.delay_s = r.latency_used_s;
         let clearance = r.clearance_m.is_finite().then_some(r.clearance_m);
         let mut changed = clearance.map(|c| (c * 1e4).round()) != self.clearance_m.map(|c| (c * 1e4).round());
         self.clearance_m = clearance;
@@ -117,6 +128,9 @@ pub struct Picture<'a> {
     pub shapes: &'a [Obstacle],
     pub live: &'a LiveUpdate,
     pub state: &'a GuardState,
+    /// The moving obstacles' window `[from, to]` (s) and the motion model's bounds; None: the
+    /// bounds are not drawn.
+    pub window: Option<(f64, f64, MotionLimits)>,
 }
 
 fn sphere_marker(frame: &str, ns: &str, id: i32, s: &Sphere, rgba: [f32; 4]) -> Marker {
@@ -185,6 +199,29 @@ fn obstacle_shape(p: &Picture<'_>, id: &ObstacleId) -> Option<Shape> {
             p.live.shapes.iter().find(|l| l.ns == *ns && l.id == *id).map(|l| l.obstacle.shape)
         }
     }
+}
+
+/// The bounds of the moving live obstacles over the picture's window ([`NS_LIVE_BOUND`]).
+fn bound_markers(p: &Picture<'_>) -> Vec<Marker> {
+    const BOUND_RGBA: [f32; 4] = [1.0, 0.55, 0.0, 0.2];
+    let Some((from, to, limits)) = p.window else { return Vec::new() };
+    let spheres = p.live.spheres.iter().enumerate().filter(|(_, l)| l.motion.is_moving()).map(|(i, l)| {
+        let s = place_sphere(&l.sphere, &l.motion.over(from, to, &limits));
+        (i, Shape::Sphere(s), &l.ns, l.id, l.motion.speed_m_s())
+    });
+    let base = p.live.spheres.len();
+    let shapes = p.live.shapes.iter().enumerate().filter(|(_, l)| l.motion.is_moving()).map(|(k, l)| {
+        let o = place_obstacle(&l.obstacle, &l.motion.over(from, to, &limits));
+        (base + k, o.shape, &l.ns, l.id, l.motion.speed_m_s())
+    });
+    spheres
+        .chain(shapes)
+        .map(|(i, shape, ns, id, speed)| {
+            let mut m = shape_marker(p.frame, NS_LIVE_BOUND, i as i32, &shape, BOUND_RGBA);
+            m.text = format!("{ns}/{id} {speed:.2} m/s");
+            m
+        })
+        .collect()
 }
 
 /// The link and obstacle a verdict names (a collision's own, else the nearest).
@@ -260,6 +297,7 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
         m.text = format!("{ns}/{id}");
         out.push(m);
     }
+    out.extend(bound_markers(p));
     if let Some(why) = &p.live.hold {
         let text = format!("obstacles input holds the arm: {why}");
         out.push(text_marker(p.frame, NS_LIVE, -1, &Vector3::from(TEXT_HOME_M), text));
@@ -271,7 +309,8 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
 
 /// Publishes the picture latched on [`TOPIC`] now and whenever the loop's state (`state`) or
 /// the live set (`live`: its version and set) changed, checked every `period`, until rosrust
-/// shuts down.
+/// shuts down. `motion`: the motion model's bounds and what the moving obstacles' window adds
+/// to the delay in use (the period and `~servo_settle_s`), for [`NS_LIVE_BOUND`].
 pub fn spawn<S, F>(
     frame: String,
     scene: Vec<Sphere>,
@@ -279,6 +318,7 @@ pub fn spawn<S, F>(
     state: S,
     live: F,
     period: Duration,
+    motion: (MotionLimits, f64),
 ) -> Result<(), String>
 where
     S: Fn() -> GuardState + Send + 'static,
@@ -294,7 +334,11 @@ where
             let state = state();
             if seen != Some((state.version, live_version)) {
                 seen = Some((state.version, live_version));
-                let picture = Picture { frame: &frame, scene: &scene, shapes: &shapes, live: &live_set, state: &state };
+                let now_s = rosrust::now().seconds();
+                let (limits, extra_s) = motion;
+                let window = Some((now_s, now_s + state.delay_s + extra_s, limits));
+                let picture =
+                    Picture { frame: &frame, scene: &scene, shapes: &shapes, live: &live_set, state: &state, window };
                 let mut array = markers(&picture);
                 let stamp = rosrust::now();
                 for m in &mut array.markers {
@@ -360,10 +404,32 @@ mod tests {
     }
 
     #[test]
+    fn a_moving_live_sphere_is_drawn_with_the_bound_the_guard_checks() {
+        use motomini_dik::dik::guard::ObstacleMotion;
+        let mut falling = LiveSphere::fixed("cam".into(), 7, sphere(0.3, 0.02));
+        falling.motion = ObstacleMotion { stamp_s: 10.0, velocity_m_s: Vector3::new(0.0, 0.0, -0.2) };
+        let still = LiveSphere::fixed("cam".into(), 8, sphere(0.1, 0.02));
+        let live = LiveUpdate { spheres: vec![falling, still], ..LiveUpdate::default() };
+        let state = GuardState::default();
+        let window = Some((10.0, 10.3, MotionLimits::default()));
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state, window });
+        assert_eq!(by_ns(&a, NS_LIVE).len(), 2);
+        let bound = by_ns(&a, NS_LIVE_BOUND);
+        assert_eq!(bound.len(), 1, "only the moving one");
+        assert_eq!(bound[0].text, "cam/7 0.20 m/s");
+        // 60 mm of travel: the radius grows by 30 mm, the centre is 30 mm lower.
+        assert!((bound[0].scale.x - 2.0 * 0.05).abs() < 1e-9, "{:?}", bound[0].scale);
+        assert!((bound[0].pose.position.z - (sphere(0.3, 0.02).center_m.z - 0.03)).abs() < 1e-9);
+        // Without a window: not drawn.
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state, window: None });
+        assert!(by_ns(&a, NS_LIVE_BOUND).is_empty());
+    }
+
+    #[test]
     fn no_scene_no_live_is_only_the_clearing() {
         let live = LiveUpdate::default();
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state, window: None });
         assert_eq!(a.markers.len(), 1);
         assert_eq!(a.markers[0].action, Marker::DELETEALL as i32);
     }
@@ -377,7 +443,8 @@ mod tests {
             hold: None,
         };
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state, window: None });
         let s = by_ns(&a, NS_SCENE);
         assert_eq!(s.len(), 2);
         assert!((s[1].pose.position.x + 0.2).abs() < 1e-12 && (s[1].scale.x - 0.1).abs() < 1e-12);
@@ -396,14 +463,16 @@ mod tests {
         let mut state = GuardState::default();
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.05));
         assert_eq!(state.version, 1);
-        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state, window: None });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 50.0 mm");
 
         let step = halt_on(ObstacleId::Scene(1), 3);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 1, "one halt held two cycles is one halt");
-        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state, window: None });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 5.2 mm: link `forearm` to obstacles[1]");
         let halt = by_ns(&a, NS_HALT);
         assert_eq!(halt.len(), 2);
@@ -417,7 +486,8 @@ mod tests {
 
         // Clear again: the clearance text loses the link, the last halt stays drawn.
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
-        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state, window: None });
         assert_eq!(by_ns(&a, NS_CLEARANCE)[0].text, "clearance 30.0 mm");
         assert_eq!(by_ns(&a, NS_HALT).len(), 2);
         // A second halt, on a live sphere.
@@ -429,7 +499,8 @@ mod tests {
         let step = halt_on(ObstacleId::Live { ns: "cam".into(), id: 7 }, 2);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 2);
-        let a = markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &scene, shapes: &[], live: &live, state: &state, window: None });
         let halt = by_ns(&a, NS_HALT);
         assert!((halt[0].pose.position.x - 0.3).abs() < 1e-12);
         assert!(
@@ -443,7 +514,7 @@ mod tests {
     fn a_held_obstacles_input_is_said() {
         let live = LiveUpdate { spheres: vec![], shapes: vec![], hold: Some("markers[0]: frame `world`".into()) };
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state });
+        let a = markers(&Picture { frame: "base", scene: &[], shapes: &[], live: &live, state: &state, window: None });
         let l = by_ns(&a, NS_LIVE);
         assert_eq!(l.len(), 1);
         assert_eq!(l[0].type_, Marker::TEXT_VIEW_FACING as i32);
@@ -508,7 +579,8 @@ mod tests {
         let mut live = set.snapshot();
         live.spheres.push(LiveSphere::fixed("cam".into(), 7, sphere(0.3, 0.02)));
         let state = GuardState::default();
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state, window: None });
         let s = by_ns(&a, NS_SHAPES);
         assert_eq!(s.len(), 4);
         let texts: Vec<&str> = s.iter().map(|m| m.text.as_str()).collect();
@@ -552,7 +624,8 @@ mod tests {
         let live = LiveUpdate::default();
         let step = halt_on(ObstacleId::Shape(shapes[1].name()), 4);
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state, window: None });
         let halt = by_ns(&a, NS_HALT);
         assert_eq!(halt.len(), 2);
         assert_eq!(halt[0].type_, Marker::CUBE as i32);
@@ -564,7 +637,8 @@ mod tests {
         let step = halt_on(ObstacleId::Shape(shapes[0].name()), 2);
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state, window: None });
         let halt = by_ns(&a, NS_HALT);
         assert_eq!((halt[0].type_, halt[0].scale.z), (Marker::CUBE as i32, PLANE_THICKNESS_M));
         // A live box.
@@ -582,7 +656,8 @@ mod tests {
         state.record(&report(StatusMessage::Name(StatusCode::NoWarning), 0.03));
         state.record(&report(StatusMessage::Guard(StatusCode::HaltForCollision, &step), 0.0052));
         assert_eq!(state.halts, 3);
-        let a = markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state });
+        let a =
+            markers(&Picture { frame: "base", scene: &[], shapes: &shapes, live: &live, state: &state, window: None });
         let halt = by_ns(&a, NS_HALT);
         assert_eq!(halt[0].type_, Marker::CUBE as i32);
         assert!((halt[0].pose.position.x - 0.25).abs() < 1e-12 && (halt[0].scale.x - 0.04).abs() < 1e-12);
