@@ -481,6 +481,11 @@ class Guard(unittest.TestCase):
         print("crossing: min measured clearance from the moving sphere %.3f mm (link %s), from the scene %.3f mm; %d slowed/held statuses; final error %.3f mm (margin %.1f mm)"
               % (worst[0] * 1e3, worst[1], scene[0] * 1e3, len(acted), err * 1e3, self.margin * 1e3))
         self.assertTrue(acted, "the guard did not act on the crossing sphere")
+        # RViz is given the bound the guard checked the falling sphere against.
+        bounds = [m for _, a in self.rec.get("guarded") for m in a.markers if m.ns == "guarded_live_bound"]
+        print("guarded_live_bound: %d drawn, e.g. %s" % (len(bounds), bounds[0].text if bounds else None))
+        self.assertTrue(bounds and all(m.text.startswith("crossing/5 0.10 m/s") for m in bounds), [m.text for m in bounds[:3]])
+        self.assertTrue(all(m.scale.x > 2 * radius for m in bounds))
         self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
         self.assertGreaterEqual(scene[0], self.margin - MODEL_TOLERANCE_M)
         self.assertLess(err, 1e-3)
