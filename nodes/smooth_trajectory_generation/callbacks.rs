@@ -7,8 +7,8 @@ use std::sync::{Arc, Mutex};
 
 use motomini_dik::arm::model::ArmRadii;
 use motomini_dik::arm::scene::ArmParams;
-use motomini_dik::dik::guard::{Guard, LiveSet, LiveUpdate};
-use motomini_dik::dik::modes::supervisor::{link_fault_stop, refusal_stop, DriverFeedback, JointSample, StatusSample};
+use motomini_dik::dik::guard::{Guard, LiveSet};
+use motomini_dik::dik::modes::supervisor::{link_fault_stop, refusal_stop, JointSample, StatusSample};
 use motomini_dik::frames::FrameTree;
 use motomini_dik::motoros::driver::motoman::LINK_FAULT_RESULT;
 use motomini_dik_ros::diagnostics::{self, TrackerHealth};
@@ -22,23 +22,8 @@ use rosrust_msg::visualization_msgs::MarkerArray;
 
 use crate::config::{self, Mode, Params};
 use crate::ros_io::Outputs;
+use crate::shared::{Shared, SharedState};
 use crate::{now_s, obstacles, params, robot_model, Node};
-
-/// What the callbacks fill: the driver's feedback (safety rules in the library) and the reference.
-#[derive(Default)]
-pub struct Shared {
-    pub feedback: DriverFeedback,
-    pub reference: Option<ReferenceMsg>,
-    /// The live obstacles of the `obstacles` topic as the subscriber last finished them (its
-    /// spheres, or why they hold the arm) and a counter of changes: swapped in whole.
-    pub live: Arc<LiveUpdate>,
-    pub live_version: u64,
-    /// The `obstacle_cloud` subscriber's last cloud (`cloud_input.rs`; the guard takes both
-    /// through [`Shared::obstacles`]).
-    pub cloud: crate::cloud_input::CloudState,
-}
-
-type SharedState = Arc<Mutex<Shared>>;
 
 /// How often `~guarded_scene` is checked for a change (published only then).
 const GUARD_VIEW_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);

@@ -22,7 +22,7 @@ use motomini_dik::dik::{Gains, LatencyMode, Preset, TrackerConfig};
 use motomini_dik::kinematics::Chain;
 use motomini_dik::planner::approach::ApproachMode;
 
-use crate::params::{param_bool, param_f64, param_string_or as param_string};
+use crate::params::{param_bool, param_f64, param_positive, param_string_or as param_string, param_whole};
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
@@ -63,26 +63,6 @@ pub struct Params {
     pub on_path_collision: OnPathCollision,
     /// `~approach`: plan the approach to the path's start (default) or refuse away from it.
     pub approach: ApproachMode,
-}
-
-/// A parameter of the node alone (no library rule): > 0.
-pub(crate) fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
-    let v = param_f64(name, default, meaning)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("parameter {name}: {v} must be > 0"))
-    }
-}
-
-/// A whole number parameter in [lo, hi].
-pub(crate) fn param_whole(name: &str, default: usize, lo: f64, hi: f64, meaning: &str) -> Result<usize, String> {
-    let n = param_f64(name, default as f64, meaning)?;
-    if (lo..=hi).contains(&n) && n.fract() == 0.0 {
-        Ok(n as usize)
-    } else {
-        Err(format!("parameter {name}: {n} must be a whole number in [{lo}, {hi}]"))
-    }
 }
 
 fn read_mode() -> Result<Mode, String> {

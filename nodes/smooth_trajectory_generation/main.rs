@@ -42,6 +42,7 @@
 use motomini_dik_ros::node::{graph, help, obstacles, params, robot_model, shutdown, start};
 
 mod callbacks;
+mod causes;
 mod checks;
 mod cloud_input;
 mod config;
@@ -50,6 +51,7 @@ mod modes;
 mod outcome;
 mod reference_msg;
 mod ros_io;
+mod shared;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -62,9 +64,9 @@ use motomini_dik::kinematics::Chain;
 use motomini_dik::os::{launch_watch, realtime};
 use nalgebra::Matrix3;
 
-use callbacks::Shared;
 use config::{Mode, Params};
 use ros_io::Outputs;
+use shared::Shared;
 
 /// Set by SIGINT/SIGTERM and by the launch's death (`watch_launch`): every mode stops the arm.
 static SIGNALLED: AtomicBool = AtomicBool::new(false);

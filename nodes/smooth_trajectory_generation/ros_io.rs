@@ -198,7 +198,7 @@ fn ros_log(level: LogLevel, message: std::fmt::Arguments<'_>) {
 
 impl Node {
     /// The live obstacle set (the `obstacles` markers' and the `obstacle_cloud`'s,
-    /// [`crate::callbacks::Shared::obstacles`]) when it changed since version `seen` (then updated).
+    /// [`crate::shared::Shared::obstacles`]) when it changed since version `seen` (then updated).
     fn take_live(&self, seen: &mut u64) -> Option<LiveUpdate> {
         let (version, live) = self.shared.lock().unwrap().obstacles(now_s());
         if version == *seen {
@@ -336,7 +336,7 @@ impl PathIo for PathNodeIo<'_> {
     }
 
     fn shutdown_cause(&mut self) -> Option<(StatusCode, String)> {
-        crate::modes::shutdown_cause()
+        crate::causes::shutdown_cause()
     }
 
     fn take_live(&mut self) -> Option<LiveUpdate> {

@@ -87,6 +87,26 @@ pub fn param_f64(name: &str, default: f64, meaning: &str) -> Result<f64, String>
     }
 }
 
+/// A number parameter > 0 (a node's own, no library rule checks it).
+pub fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
+    let v = param_f64(name, default, meaning)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("parameter {name}: {v} must be > 0"))
+    }
+}
+
+/// A whole number parameter in [lo, hi].
+pub fn param_whole(name: &str, default: usize, lo: f64, hi: f64, meaning: &str) -> Result<usize, String> {
+    let n = param_f64(name, default as f64, meaning)?;
+    if (lo..=hi).contains(&n) && n.fract() == 0.0 {
+        Ok(n as usize)
+    } else {
+        Err(format!("parameter {name}: {n} must be a whole number in [{lo}, {hi}]"))
+    }
+}
+
 /// An integer, or `default` when not set.
 pub fn param_i32(name: &str, default: i32, meaning: &str) -> Result<i32, String> {
     if describe(name, "integer", &default.to_string(), meaning) {
