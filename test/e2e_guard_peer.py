@@ -243,17 +243,22 @@ class Guard(unittest.TestCase):
         centre_y = self.spheres[0][0][1]
         self.assertGreater(min(self.arm.tool(j[1])[1] for j in self.rec.get("joints")), centre_y)
 
+    def planned_point(self, elapsed):
+        """The data file's first point the plan reaches `elapsed` s into the motion or later
+        (the goal past the end)."""
+        acc = 0.0
+        for p, dt in self.path:
+            if acc >= elapsed:
+                return p
+            acc += dt
+        return self.path[-1][0]
+
     def drop_sphere_ahead(self, t_move, ahead_s=1.5, radius=0.012, others=()):
         """A live sphere on the path where the plan puts the tool `ahead_s` from now (with the
         markers `others` in the same message)."""
         total = sum(dt for _, dt in self.path[:-1])
         elapsed = time.time() - t_move + ahead_s
-        acc, ahead = 0.0, self.path[-1][0]
-        for p, dt in self.path:
-            if acc >= elapsed:
-                ahead = p
-                break
-            acc += dt
+        ahead = self.planned_point(elapsed)
         self.assertLess(elapsed, total - 0.5, "the sphere must land before the goal")
         t_live = time.time()
         self.obstacles.publish(MarkerArray(markers=list(others) + [sphere_marker(7, ahead, radius)]))
@@ -439,13 +444,7 @@ class Guard(unittest.TestCase):
         t_move = moving[0][0]
         wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
         # The path point the plan reaches `ahead` s after the sphere passes it (span s from now).
-        elapsed = time.time() - t_move + span + ahead
-        acc, through = 0.0, self.path[-1][0]
-        for p, dt in self.path:
-            if acc >= elapsed:
-                through = p
-                break
-            acc += dt
+        through = self.planned_point(time.time() - t_move + span + ahead)
         t_cross = time.time() + span
         centre = lambda t: [through[0], through[1], through[2] - speed * (t - t_cross)]
         print("crossing: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
