@@ -90,6 +90,29 @@ pub fn segment_clearance(a: &Vector3<f64>, b: &Vector3<f64>, sphere: &Sphere, r_
     (a + t * ab - sphere.center_m).norm() - sphere.radius_m - r_thick_m
 }
 
+/// The point of the segment a -> b nearest to a sphere: its fraction `t` of a -> b, the
+/// clearance there (as [`segment_clearance`]) and the unit vector from the sphere's centre to
+/// that point (the direction in which the clearance grows fastest; zero where the centre lies
+/// on the segment). The planner's repulsion and the velocity dampers push along it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentNearest {
+    pub t: f64,
+    pub clearance_m: f64,
+    pub away: Vector3<f64>,
+}
+
+/// [`SegmentNearest`] of the segment a -> b of thickness `r_thick_m` and `sphere`. No allocation.
+#[inline]
+pub fn segment_nearest(a: &Vector3<f64>, b: &Vector3<f64>, sphere: &Sphere, r_thick_m: f64) -> SegmentNearest {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let offset = a + t * ab - sphere.center_m;
+    let dist = offset.norm();
+    let away = if dist == 0.0 { Vector3::zeros() } else { offset / dist };
+    SegmentNearest { t, clearance_m: dist - sphere.radius_m - r_thick_m, away }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -23,6 +23,7 @@
 use nalgebra::{Vector3, Vector6};
 
 use super::Problem;
+use crate::arm::sphere::segment_nearest;
 use crate::kinematics::damped_least_squares;
 use crate::kinematics::{Jacobian, JointVector, Pose};
 use crate::planner::apf::{GOAL_CAPTURE_D0, STALL_PROGRESS, STALL_WINDOW};
@@ -124,19 +125,15 @@ fn joint_torque(
     let mut d_min = f64::INFINITY;
     for (link, radius) in radii.iter().enumerate() {
         let (a, b) = state.capsule(link);
-        let ab = b - a;
-        let len2 = ab.norm_squared();
         for sphere in &scene.obstacles {
-            let t = if len2 > 0.0 { ((sphere.center_m - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            let offset = a + t * ab - sphere.center_m;
-            let dist = offset.norm();
-            let d = dist - sphere.radius_m - radius - margin;
+            let near = segment_nearest(&a, &b, sphere, *radius);
+            let d = near.clearance_m - margin;
             d_min = d_min.min(d);
-            if capture || d > REPULSION_RANGE_D0 * m.d0 || dist == 0.0 {
+            if capture || d > REPULSION_RANGE_D0 * m.d0 || near.away == Vector3::zeros() {
                 continue;
             }
-            let force = modified_repulsion(d.max(1e-9), &(offset / dist), m.k_rep, m.d0);
-            tau += model.capsule_point_torque(&state, link, t, &force);
+            let force = modified_repulsion(d.max(1e-9), &near.away, m.k_rep, m.d0);
+            tau += model.capsule_point_torque(&state, link, near.t, &force);
         }
         for shape in &scene.shapes {
             // Exact only where it lowers d_min or repels: a shape beyond both costs a few steps.
