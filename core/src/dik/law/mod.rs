@@ -5,6 +5,7 @@
 //!   rule (`arm`), the guard and the latency estimate;
 //! - [`latency`]: online command-to-motion delay estimate and Smith prediction.
 
+pub mod damper;
 pub mod latency;
 pub mod task;
 pub mod tracker;
