@@ -7,6 +7,7 @@
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::model::ArmModel;
+use motomini_dik::arm::shape::{Cuboid, Obstacle, Plane, Shape, ShapeId};
 use motomini_dik::arm::sphere::{segment_clearance, Sphere};
 use motomini_dik::dik::law::damper::{
     DamperConfig, DamperConfigError, DamperFail, DamperObstacles, DamperStep, DamperTask, Dampers, VelocityBox,
@@ -15,7 +16,7 @@ use motomini_dik::dik::law::task::{task_error, task_velocity};
 use motomini_dik::dik::Preset;
 use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions, JointVector};
 use motomini_dik_test_support::alloc::allocations;
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Rotation3, Vector3, Vector6};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -334,4 +335,53 @@ fn a_solve_does_not_allocate() {
         std::hint::black_box(step.unwrap());
     }
     assert_eq!(allocations() - before_solves, 0, "allocations in 100 solves");
+}
+
+/// The shapes after the spheres in the obstacle indices: a box coming at the tool gets a
+/// damper that holds (central differences of the box's clearance, the box moved by its
+/// velocity), and a table plane under the base gets none on the links only joint 1 moves.
+#[test]
+fn shapes_get_dampers_after_the_spheres_and_the_table_spares_the_base() {
+    let model = model();
+    let q = q_at(&model, &Vector3::new(0.2, 0.0, 0.02));
+    let state = model.state(&q);
+    let (_, tip) = state.capsule(model.capsule_count() - 1);
+    let cube = |center_m: Vector3<f64>| {
+        Obstacle::new(
+            Shape::Box(Cuboid { center_m, rotation: Rotation3::identity(), half_extents_m: Vector3::repeat(0.01) }),
+            ShapeId::new("cube").unwrap(),
+        )
+    };
+    let box_at = tip + Vector3::new(0.0, 0.035, 0.0);
+    let table = Obstacle::new(
+        Shape::Plane(Plane { point_m: Vector3::new(0.0, 0.0, -0.05), normal: Vector3::z() }),
+        ShapeId::new("table").unwrap(),
+    )
+    .under_base();
+    let spheres = [Sphere { center_m: Vector3::new(-0.4, -0.4, 0.4), radius_m: 0.02 }];
+    let shapes = [cube(box_at), table];
+    let v_box = Vector3::new(0.0, -0.2, 0.0);
+    let velocity = |i: usize| if i == 1 { v_box } else { Vector3::zeros() };
+    let (_, j) = model.chain().forward_and_jacobian(&q);
+    let task = DamperTask::dls(&j, DAMPING, &Vector6::zeros()).unwrap();
+    let bounds = VelocityBox::of_limiter(&JointLimiter::with_defaults(model.chain()).unwrap(), &q, DT_S);
+    let mut d = dampers();
+    let obstacles = DamperObstacles { spheres: &spheres, shapes: &shapes };
+    let step = d.solve(&model, &q, &task, &bounds, &obstacles, velocity).unwrap();
+    assert!(step.active_dampers >= 1, "{step:?}");
+    let base_links: Vec<usize> = model.first_joint_links().collect();
+    assert!(d.dampers().iter().all(|r| r.obstacle == 1 || (r.obstacle == 2 && !base_links.contains(&r.link))));
+    let on_box = d.dampers().iter().find(|r| r.obstacle == 1 && r.link == model.capsule_count() - 1).unwrap();
+    const H: f64 = 1e-6;
+    let config = d.config();
+    let rate = {
+        let at = |sign: f64| {
+            let (a, b) = model.state(&(q + step.qdot_rad_s * (sign * H))).capsule(on_box.link);
+            cube(box_at + v_box * (sign * H)).capsule_clearance(&a, &b, model.radii_m()[on_box.link])
+        };
+        (at(1.0) - at(-1.0)) / (2.0 * H)
+    };
+    let bound = -config.gain_m_s * (on_box.clearance_m - config.stop_m) / (config.influence_m - config.stop_m);
+    assert!(rate >= bound - 1e-6, "ḋ {rate} below {bound}");
+    assert!((rate - on_box.rate_m_s(&step.qdot_rad_s)).abs() < 1e-5, "ḋ {rate} vs {on_box:?}");
 }
