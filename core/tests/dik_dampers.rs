@@ -11,6 +11,7 @@ use motomini_dik::arm::shape::{Cuboid, Obstacle, Plane, Shape, ShapeId};
 use motomini_dik::arm::sphere::{segment_clearance, Sphere};
 use motomini_dik::dik::law::damper::{
     DamperConfig, DamperConfigError, DamperFail, DamperObstacles, DamperStep, DamperTask, Dampers, VelocityBox,
+    MAX_DAMPERS,
 };
 use motomini_dik::dik::law::task::{task_error, task_velocity};
 use motomini_dik::dik::Preset;
@@ -384,4 +385,41 @@ fn shapes_get_dampers_after_the_spheres_and_the_table_spares_the_base() {
     let bound = -config.gain_m_s * (on_box.clearance_m - config.stop_m) / (config.influence_m - config.stop_m);
     assert!(rate >= bound - 1e-6, "ḋ {rate} below {bound}");
     assert!((rate - on_box.rate_m_s(&step.qdot_rad_s)).abs() < 1e-5, "ḋ {rate} vs {on_box:?}");
+}
+
+/// More pairs within d_i than [`MAX_DAMPERS`]: the closest are kept, and the step says how
+/// many were left out.
+#[test]
+fn over_the_cap_the_closest_dampers_are_kept() {
+    let model = model();
+    let q = q_at(&model, &Vector3::new(0.2, 0.0, 0.02));
+    let (_, tip) = model.state(&q).capsule(model.capsule_count() - 1);
+    // 40 small spheres on a ring about the tool, 20-60 mm from its axis, above the tip.
+    let spheres: Vec<Sphere> = (0..40)
+        .map(|i| {
+            let a = i as f64 * 0.157;
+            let r = 0.02 + 0.001 * i as f64;
+            Sphere { center_m: tip + Vector3::new(r * a.cos(), r * a.sin(), 0.01), radius_m: 0.003 }
+        })
+        .collect();
+    let (_, j) = model.chain().forward_and_jacobian(&q);
+    let task = DamperTask::dls(&j, DAMPING, &Vector6::zeros()).unwrap();
+    let bounds = VelocityBox::of_limiter(&JointLimiter::with_defaults(model.chain()).unwrap(), &q, DT_S);
+    let mut d = dampers();
+    let obstacles = DamperObstacles { spheres: &spheres, shapes: &[] };
+    let step = d.solve(&model, &q, &task, &bounds, &obstacles, |_| Vector3::zeros()).unwrap();
+    assert_eq!(step.count, MAX_DAMPERS);
+    assert!(step.dropped > 0 && step.within_influence >= step.count + step.dropped, "{step:?}");
+    let kept_farthest = d.dampers().iter().map(|r| r.clearance_m).fold(f64::NEG_INFINITY, f64::max);
+    let state = model.state(&q);
+    let mut all: Vec<f64> = (1..model.capsule_count())
+        .flat_map(|link| {
+            let (a, b) = state.capsule(link);
+            spheres.iter().map(move |s| (a, b, *s, link)).collect::<Vec<_>>()
+        })
+        .map(|(a, b, s, link)| segment_clearance(&a, &b, &s, model.radii_m()[link]))
+        .filter(|c| *c < d.config().influence_m)
+        .collect();
+    all.sort_by(f64::total_cmp);
+    assert!(kept_farthest <= all[MAX_DAMPERS - 1] + 1e-12, "{kept_farthest} {:?}", &all[..MAX_DAMPERS]);
 }

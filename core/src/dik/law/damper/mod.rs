@@ -56,8 +56,8 @@ mod qp;
 
 use qp::{Qp, QpFail};
 
-/// Most damper rows a solve keeps (the closest pairs; [`DamperStep::within_influence`] says how
-/// many pairs were within d_i).
+/// Most damper rows a solve keeps (the closest pairs; [`DamperStep::dropped`] says how many
+/// more were within d_i).
 pub const MAX_DAMPERS: usize = 32;
 
 /// Default influence distance d_i (m): a tabletop arm (NEO's 0.3 m suits a Panda's reach).
@@ -238,9 +238,10 @@ pub struct DamperStep {
     pub active_dampers: usize,
     /// Damper rows built (at most [`MAX_DAMPERS`]).
     pub count: usize,
-    /// Pairs within d_i, the immovable links' included (more than `count`: only the closest
-    /// [`MAX_DAMPERS`] movable ones were kept).
+    /// Pairs within d_i, those of links no joint moves along n included.
     pub within_influence: usize,
+    /// Pairs within d_i left without a row because [`MAX_DAMPERS`] closer ones were kept.
+    pub dropped: usize,
     pub nearest: Option<DamperNearest>,
     /// QP steps taken.
     pub iterations: usize,
@@ -253,14 +254,45 @@ pub enum DamperFail {
         "the damper QP ran out of its budget of {iterations} steps (worst row violated by {worst_violation:.3e} rad/s)"
     )]
     Budget { iterations: usize, worst_violation: f64 },
-    /// The box and the dampers cannot all be met; `damper`: the row found contradicting
-    /// (None: a box row).
-    #[error("the dampers and the joint velocity box cannot all be met (row {row})")]
-    Infeasible { row: usize, damper: Option<usize> },
+    /// The box and the dampers cannot all be met; `row`: the one found contradicting those
+    /// active when the solve stopped.
+    #[error("the dampers and the joint velocity box cannot all be met ({row} contradicts the rows at their bound)")]
+    Infeasible { row: DamperRow },
     /// The Jacobian, the damping, the target or the box is not finite, the damping is not
     /// > 0, or a box has lo > hi (joint).
     #[error("bad damper input: {0}")]
     Input(&'static str),
+}
+
+/// A row of the QP (2): a damper ([`Dampers::dampers`] index) or a side of the joint velocity box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DamperRow {
+    Damper(usize),
+    /// `q̇_j <= q̇_hi,j` (joint index).
+    Upper(usize),
+    /// `q̇_j >= q̇_lo,j`.
+    Lower(usize),
+}
+
+impl DamperRow {
+    /// Row `row` of a QP with `dampers` damper rows, then two box rows per joint (upper, lower).
+    fn of(row: usize, dampers: usize) -> DamperRow {
+        match row.checked_sub(dampers) {
+            None => DamperRow::Damper(row),
+            Some(k) if k % 2 == 0 => DamperRow::Upper(k / 2),
+            Some(k) => DamperRow::Lower(k / 2),
+        }
+    }
+}
+
+impl std::fmt::Display for DamperRow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DamperRow::Damper(k) => write!(f, "damper {k}"),
+            DamperRow::Upper(j) => write!(f, "joint {j}'s upper velocity bound"),
+            DamperRow::Lower(j) => write!(f, "joint {j}'s lower velocity bound"),
+        }
+    }
 }
 
 /// The dampers' configuration and buffers: one [`Dampers::solve`] per cycle, no allocation.
@@ -291,7 +323,7 @@ impl Dampers {
         &self.config
     }
 
-    /// The rows of the last solve (the closest pairs first not guaranteed).
+    /// The damper rows of the last solve (in no particular order).
     pub fn dampers(&self) -> &[Damper] {
         &self.dampers[..self.count]
     }
@@ -310,7 +342,7 @@ impl Dampers {
         velocity_of: impl Fn(usize) -> Vector3<f64>,
     ) -> Result<DamperStep, DamperFail> {
         check_input(task, bounds)?;
-        let (within_influence, nearest) = self.build(model, q_rad, obstacles, velocity_of);
+        let (within_influence, dropped, nearest) = self.build(model, q_rad, obstacles, velocity_of);
         self.qp.clear();
         for d in &self.dampers[..self.count] {
             self.qp.push(&-d.row, -d.min_rate_m_s - d.obstacle_rate_m_s);
@@ -326,7 +358,7 @@ impl Dampers {
         let count = self.count;
         let solution = self.qp.solve(&h, &task.qdot_target_rad_s, self.config.max_iterations).map_err(|e| match e {
             QpFail::NotDefinite => DamperFail::Input("JᵀJ + λ²I is not positive definite"),
-            QpFail::Infeasible { row } => DamperFail::Infeasible { row, damper: (row < count).then_some(row) },
+            QpFail::Infeasible { row } => DamperFail::Infeasible { row: DamperRow::of(row, count) },
             QpFail::Budget { iterations } => {
                 DamperFail::Budget { iterations, worst_violation: self.qp.worst_violation(&task.qdot_target_rad_s).0 }
             }
@@ -342,24 +374,25 @@ impl Dampers {
             active_dampers: active.iter().filter(|&&r| r < count).count(),
             count,
             within_influence,
+            dropped,
             nearest,
             iterations: solution.iterations,
         })
     }
 
     /// The damper rows at `q_rad` (the closest [`MAX_DAMPERS`] movable pairs within d_i):
-    /// `(pairs within d_i, the nearest of them)`.
+    /// `(pairs within d_i, pairs dropped over MAX_DAMPERS, the nearest of them)`.
     fn build(
         &mut self,
         model: &ArmModel,
         q_rad: &JointVector,
         obstacles: &DamperObstacles<'_>,
         velocity_of: impl Fn(usize) -> Vector3<f64>,
-    ) -> (usize, Option<DamperNearest>) {
+    ) -> (usize, usize, Option<DamperNearest>) {
         self.count = 0;
         let state = model.state(q_rad);
         let d_i = self.config.influence_m;
-        let mut within = 0;
+        let mut within = (0, 0);
         let mut nearest: Option<DamperNearest> = None;
         let spheres = obstacles.spheres.len();
         for link in 0..model.capsule_count() {
@@ -387,10 +420,10 @@ impl Dampers {
                 }
             }
         }
-        (within, nearest)
+        (within.0, within.1, nearest)
     }
 
-    /// Counts the pair within d_i and keeps its damper when its link moves and it is among the
+    /// Counts the pair within d_i (`within`: pairs, dropped ones) and keeps its damper when its link moves and it is among the
     /// closest [`MAX_DAMPERS`].
     fn consider(
         &mut self,
@@ -398,10 +431,10 @@ impl Dampers {
         state: &ArmState,
         pair: &Pair,
         velocity_of: &impl Fn(usize) -> Vector3<f64>,
-        within: &mut usize,
+        within: &mut (usize, usize),
         nearest: &mut Option<DamperNearest>,
     ) {
-        *within += 1;
+        within.0 += 1;
         if nearest.map_or(true, |n| pair.clearance_m < n.clearance_m) {
             *nearest = Some(DamperNearest { link: pair.link, obstacle: pair.obstacle, clearance_m: pair.clearance_m });
         }
@@ -431,6 +464,7 @@ impl Dampers {
                 best
             }
         });
+        within.1 += 1;
         if pair.clearance_m < far_d {
             self.dampers[far] = damper;
         }
