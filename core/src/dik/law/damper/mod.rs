@@ -2,7 +2,7 @@
 //! joint velocity of the DLS law, changed only as far as keeping every link from approaching
 //! an obstacle too fast requires.
 //!
-//! # The damper (Faverjon & Tournassoud, ICRA 1987; Haviland & Corke, NEO, RA-L 2021, eq. 16)
+//! # The damper (Faverjon & Tournassoud, ICRA 1987; Haviland & Corke, NEO, RA-L 2021)
 //! For a link capsule and an obstacle (a sphere or a shape) at clearance d (capsule surface to
 //! obstacle surface, m) below the influence distance d_i, with n the unit vector from the
 //! obstacle's nearest point to the link's nearest point x (the direction in which d grows:
@@ -18,7 +18,10 @@
 //! ξ ([`DamperConfig::gain_m_s`], m/s) is the approach speed allowed at d_i; it falls linearly
 //! to 0 at the stop distance d_s, below which the link must move away. d decays at most as
 //! `e^(-t/T)` towards d_s, `T = (d_i - d_s) / ξ` (93 ms with the defaults): the link never
-//! reaches d_s while the dampers hold. A link no joint moves (the base column) gets no row.
+//! reaches d_s while the dampers hold (in continuous time; over a 25 ms period the clearance
+//! departs from the linear rate at second order: in `core/tests/dik_dampers.rs`'s 2 s crossing
+//! at 40 Hz the arm comes no closer than 7.23 mm with d_s 7 mm). A pair whose row `nᵀ J_p`
+//! vanishes (no joint moves the link along n) gets no row: nothing the joints do changes ḋ.
 //!
 //! # The QP
 //! ```text
@@ -31,12 +34,15 @@
 //! task there is no null space: the task gives way only as far as the rows force (the slack is
 //! the least-squares objective itself; no slack variable is needed). The box is the joint
 //! limiter's ([`VelocityBox::of_limiter`]: velocity limits and the position limits' braking
-//! over the period).
+//! over the period). Where the target lies outside the box, the QP clips it in the metric H
+//! (the task's error is what is kept small), not by the limiter's uniform scaling (which keeps
+//! the direction): the answer is within the box and is sent as it is, not limited again.
 //!
 //! # The solver
-//! 6 variables and at most [`MAX_DAMPERS`] + 12 rows: a dense dual active-set method
-//! (Goldfarb-Idnani, `damper/qp.rs`) on fixed-size arrays held in [`Dampers`], no allocation per solve,
-//! at most [`DamperConfig::max_iterations`] steps. The Rust QP crates do not fit a 40 Hz loop
+//! 6 variables and at most [`MAX_DAMPERS`] + 12 rows (at most 6 of them active at the answer):
+//! a dense dual active-set method (Goldfarb-Idnani, `damper/qp.rs`) on fixed-size arrays held in
+//! [`Dampers`], no allocation per solve, at most [`DamperConfig::max_iterations`] steps
+//! (`benches/dampers.rs`: 2-15 µs a solve with up to 32 rows on this machine). The Rust QP crates do not fit a 40 Hz loop
 //! here: Clarabel (interior point) builds CSC matrices in `Vec`s and must rebuild its KKT
 //! structure whenever the number of rows changes (every cycle the dampers come and go); OSQP
 //! (`osqp-sys`) builds its C library with cmake. The answer is checked against every row
@@ -69,7 +75,7 @@ pub const DEFAULT_STOP_ABOVE_MARGIN_M: f64 = 0.002;
 /// Default ξ (m/s): NEO's gain.
 pub const DEFAULT_GAIN_M_S: f64 = 1.0;
 
-/// Default step budget of one solve (a solve with 16 active dampers takes about 10).
+/// Default step budget of one solve (`benches/dampers.rs`: 32 rows built, 3 steps).
 pub const DEFAULT_MAX_ITERATIONS: usize = 200;
 
 /// A row counts as met within this (its violation over its norm, rad/s).

@@ -27,8 +27,9 @@ pub const MAX_ROWS: usize = MAX_DAMPERS + 2 * DOF;
 /// A constraint is met in z-space within this (the x-space check is the caller's).
 const TOLERANCE_Z: f64 = 1e-12;
 
-/// n_p is in the span of the active normals when |d|² is below this (unit rows).
-const DEPENDENT_D2: f64 = 1e-20;
+/// n_p is taken to be in the span of the active normals when |d|² is below this (unit rows:
+/// |d| < 1e-8; a nearer-dependent row would make the active set ill-conditioned).
+const DEPENDENT_D2: f64 = 1e-16;
 
 /// Why the QP has no answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,12 +84,16 @@ impl Qp {
         self.rows += 1;
     }
 
-    /// Largest violation `(a_i x - b_i) / |a_i|` over the rows (0 when all are met) and its row.
+    /// Largest violation `(a_i x - b_i) / |a_i|` over the rows (0 when all are met; NaN at
+    /// the first row that is not a number) and its row.
     pub fn worst_violation(&self, x: &JointVector) -> (f64, usize) {
         let mut worst = (0.0, 0);
         for i in 0..self.rows {
             let v = (self.a[i].dot(x) - self.b[i]) / self.a[i].norm();
-            if !(v <= worst.0) {
+            if v.is_nan() {
+                return (v, i);
+            }
+            if v > worst.0 {
                 worst = (v, i);
             }
         }
@@ -301,5 +306,18 @@ mod tests {
             QpFail::Budget { iterations: 1 }
         );
         assert_eq!(qp.solve(&Matrix6::zeros(), &JointVector::zeros(), 1).unwrap_err(), QpFail::NotDefinite);
+    }
+
+    #[test]
+    fn a_row_that_is_not_a_number_is_the_worst() {
+        let mut qp = Qp::new();
+        qp.push(&e(0), 1.0);
+        qp.push(&e(1), f64::NAN);
+        qp.push(&e(2), -5.0);
+        let (v, row) = qp.worst_violation(&JointVector::zeros());
+        assert!(v.is_nan() && row == 1);
+        qp.rows = 1;
+        qp.push(&e(2), -5.0);
+        assert_eq!(qp.worst_violation(&JointVector::zeros()), (5.0, 1));
     }
 }
