@@ -423,3 +423,32 @@ fn over_the_cap_the_closest_dampers_are_kept() {
     all.sort_by(f64::total_cmp);
     assert!(kept_farthest <= all[MAX_DAMPERS - 1] + 1e-12, "{kept_farthest} {:?}", &all[..MAX_DAMPERS]);
 }
+
+/// The box is the limiter's per joint: the velocity limit, and the braking speed towards a
+/// position limit (none at the margin); it holds 0, and a step in it (its corners included)
+/// passes the limiter unscaled.
+#[test]
+fn the_velocity_box_is_the_limiters_per_joint() {
+    let model = model();
+    let limiter = JointLimiter::with_defaults(model.chain()).unwrap();
+    let v = *limiter.velocity_limits_rad_s();
+    let (lower, upper) = limiter.usable_range_rad();
+    let mut q = (lower + upper) * 0.5;
+    let free = VelocityBox::of_limiter(&limiter, &q, DT_S);
+    for i in 0..6 {
+        assert!(
+            -v[i] <= free.lo_rad_s[i] && free.lo_rad_s[i] < 0.0 && 0.0 < free.hi_rad_s[i] && free.hi_rad_s[i] <= v[i]
+        );
+    }
+    // Both corners of the box pass the limiter unscaled: it is the limiter's own set.
+    assert_eq!(limiter.limit(&q, &free.hi_rad_s, DT_S).scale, 1.0);
+    assert_eq!(limiter.limit(&q, &free.lo_rad_s, DT_S).scale, 1.0);
+    q[1] = upper[1] - 1e-3;
+    q[4] = upper[4];
+    let near = VelocityBox::of_limiter(&limiter, &q, DT_S);
+    assert!(near.hi_rad_s[1] > 0.0 && near.hi_rad_s[1] <= 1e-3 / DT_S + 1e-12, "{}", near.hi_rad_s[1]);
+    assert_eq!(near.hi_rad_s[4], 0.0);
+    assert!(near.lo_rad_s[4] < 0.0 && near.lo_rad_s[1] < 0.0);
+    let inside = (near.lo_rad_s + near.hi_rad_s) * 0.5;
+    assert_eq!(limiter.limit(&q, &inside, DT_S).scale, 1.0);
+}
