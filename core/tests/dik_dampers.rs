@@ -244,31 +244,31 @@ fn an_infeasible_box_with_dampers_fails_without_a_panic() {
     ));
 }
 
-/// The arm's smallest clearance over a 2 s run at 40 Hz: the tool tracks a straight line
-/// (tool down, -y at 50 mm/s) while a 15 mm sphere crosses it at 0.1 m/s (+x, 5 mm below the
-/// tool's tip, where the tool is at t = 1 s). `damped`: the dampers' step; else the DLS step
-/// scaled by the joint limiter.
-fn crossing_run(damped: bool) -> (f64, usize) {
+/// One 2 s run at 40 Hz: the tool tracks a straight line (tool down, -y at 50 mm/s) while a
+/// 15 mm sphere crosses it at `sphere_v`, 5 mm below the tool's tip, where the tool is at
+/// `t_cross_s`. `damped`: the dampers' step; else the DLS step scaled by the joint limiter.
+/// `(the arm's smallest clearance, the tool's largest distance from its reference, its final
+/// distance (m), failed solves)`.
+fn crossing_run(damped: bool, sphere_v: Vector3<f64>, t_cross_s: f64) -> (f64, f64, f64, usize) {
     let model = model();
     let config = DamperConfig::with_margin(MARGIN_M);
     let limiter = JointLimiter::with_defaults(model.chain()).unwrap();
     let gains = Preset::Fast.gains();
     let start = Vector3::new(0.207, 0.1, 0.015);
     let line_v = Vector3::new(0.0, -0.05, 0.0);
-    let crossing = start + line_v;
-    let sphere_v = Vector3::new(0.1, 0.0, 0.0);
-    let sphere_at =
-        |t: f64| Sphere { center_m: crossing + Vector3::new(0.0, 0.0, -0.005) + sphere_v * (t - 1.0), radius_m: 0.015 };
+    let crossing = start + line_v * t_cross_s + Vector3::new(0.0, 0.0, -0.005);
+    let sphere_at = |t: f64| Sphere { center_m: crossing + sphere_v * (t - t_cross_s), radius_m: 0.015 };
     let r_d = *tool_down_rotation().matrix();
     let mut q = q_at(&model, &start);
     let mut d = Dampers::new(config).unwrap();
-    let (mut lowest, mut failed) = (f64::INFINITY, 0);
+    let (mut lowest, mut off_path, mut failed) = (f64::INFINITY, 0.0f64, 0);
     for k in 0..80 {
         let t = k as f64 * DT_S;
         let spheres = [sphere_at(t)];
         lowest = lowest.min(clearance(&model, &q, &spheres));
         let (pose, j) = model.chain().forward_and_jacobian(&q);
         let e = task_error(&(start + line_v * t), &r_d, &pose);
+        off_path = off_path.max(e.fixed_rows::<3>(0).norm());
         let v_d = Vector6::new(line_v.x, line_v.y, line_v.z, 0.0, 0.0, 0.0);
         let twist = task_velocity(&gains, &v_d, &e, (0.1, 1.0));
         let task = DamperTask::dls(&j, DAMPING, &twist).unwrap();
@@ -288,23 +288,32 @@ fn crossing_run(damped: bool) -> (f64, usize) {
         q += qdot * DT_S;
     }
     lowest = lowest.min(clearance(&model, &q, &[sphere_at(2.0)]));
-    (lowest, failed)
+    let end = (start + line_v * 2.0 - model.chain().forward(&q).translation.vector).norm();
+    (lowest, off_path, end, failed)
 }
 
+/// The crossing at 0.1 m/s (+x, at t = 1 s) and at 0.2 m/s (-x, from outside, at t = 1.5 s):
+/// the DLS loop alone runs the tool into the sphere, the damped loop keeps every link outside
+/// d_s (less 0.5 mm for the discrete period) and gives up the path only while it must.
 #[test]
 fn a_crossing_sphere_stays_outside_the_stop_distance_with_the_dampers_only() {
     let stop_m = DamperConfig::with_margin(MARGIN_M).stop_m;
-    let (dls, _) = crossing_run(false);
-    let (damped, failed) = crossing_run(true);
-    println!(
-        "2 s crossing: smallest clearance DLS only {:.2} mm, with dampers {:.2} mm (d_s {:.1} mm)",
-        dls * 1e3,
-        damped * 1e3,
-        stop_m * 1e3
-    );
-    assert!(dls < stop_m - 0.005, "the DLS loop alone comes within {dls} m");
-    assert_eq!(failed, 0);
-    assert!(damped > stop_m - 5e-4, "with dampers the arm comes within {damped} m (d_s {stop_m})");
+    for (sphere_v, t_cross_s) in [(Vector3::new(0.1, 0.0, 0.0), 1.0), (Vector3::new(-0.2, 0.0, 0.0), 1.5)] {
+        let (dls, _, _, _) = crossing_run(false, sphere_v, t_cross_s);
+        let (damped, off_path, end, failed) = crossing_run(true, sphere_v, t_cross_s);
+        println!(
+            "2 s crossing at {:.1} m/s: smallest clearance DLS only {:.2} mm, with dampers {:.2} mm (d_s {:.1} mm); damped tool at most {:.1} mm off its reference, {:.2} mm at the end",
+            sphere_v.norm(),
+            dls * 1e3,
+            damped * 1e3,
+            stop_m * 1e3,
+            off_path * 1e3,
+            end * 1e3
+        );
+        assert!(dls < stop_m - 0.005, "the DLS loop alone comes within {dls} m");
+        assert_eq!(failed, 0);
+        assert!(damped > stop_m - 5e-4, "with dampers the arm comes within {damped} m (d_s {stop_m})");
+    }
 }
 
 #[test]

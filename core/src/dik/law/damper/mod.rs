@@ -19,7 +19,7 @@
 //! to 0 at the stop distance d_s, below which the link must move away. d decays at most as
 //! `e^(-t/T)` towards d_s, `T = (d_i - d_s) / ξ` (93 ms with the defaults): the link never
 //! reaches d_s while the dampers hold (in continuous time; over a 25 ms period the clearance
-//! departs from the linear rate at second order: in `core/tests/dik_dampers.rs`'s 2 s crossing
+//! departs from the linear rate at second order: in `core/tests/dik_dampers.rs`'s 2 s crossings
 //! at 40 Hz the arm comes no closer than 7.23 mm with d_s 7 mm). A pair whose row `nᵀ J_p`
 //! vanishes (no joint moves the link along n) gets no row: nothing the joints do changes ḋ.
 //!
