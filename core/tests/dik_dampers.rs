@@ -13,7 +13,7 @@ use motomini_dik::dik::law::damper::{
     DamperConfig, DamperConfigError, DamperFail, DamperObstacles, DamperStep, DamperTask, Dampers, VelocityBox,
     MAX_DAMPERS,
 };
-use motomini_dik::dik::law::task::{task_error, task_velocity};
+use motomini_dik::dik::law::task::{dls_refined, task_error, task_velocity};
 use motomini_dik::dik::Preset;
 use motomini_dik::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions, JointVector};
 use motomini_dik_test_support::alloc::allocations;
@@ -126,6 +126,12 @@ fn with_nothing_within_the_influence_distance_the_step_is_the_dls_step() {
         assert_eq!(step.qdot_rad_s, task.qdot_target_rad_s);
         assert_eq!((step.count, step.active, step.iterations, step.nearest), (0, 0, 0, None));
     }
+    // Around the tracker's refined DLS step: that step, unchanged.
+    let refined = dls_refined(&j, DAMPING, &twist, 2).unwrap();
+    let around = DamperTask::around(&j, DAMPING, &refined);
+    let obstacles = DamperObstacles { spheres: &far, shapes: &[] };
+    let step = d.solve(&model, &q, &around, &bounds, &obstacles, |_| Vector3::zeros()).unwrap();
+    assert_eq!(step.qdot_rad_s, refined);
     // The target is the DLS objective's minimum: J q̇ misses the twist only by the damping.
     assert!((j * task.qdot_target_rad_s - twist).norm() < 0.3 * twist.norm());
 }
