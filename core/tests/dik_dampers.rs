@@ -243,6 +243,8 @@ fn an_infeasible_box_with_dampers_fails_without_a_panic() {
     assert!(matches!(d.solve(&model, &q, &bad, &held, &obstacles, |_| Vector3::zeros()), Err(DamperFail::Input(_))));
     let bad = DamperTask::around(&j, 0.0, &JointVector::zeros());
     assert!(matches!(d.solve(&model, &q, &bad, &held, &obstacles, |_| Vector3::zeros()), Err(DamperFail::Input(_))));
+    let nan = |_| Vector3::new(f64::NAN, 0.0, 0.0);
+    assert!(matches!(d.solve(&model, &q, &task, &held, &obstacles, nan), Err(DamperFail::Input(_))));
     let inverted = VelocityBox { lo_rad_s: JointVector::repeat(0.1), hi_rad_s: JointVector::zeros() };
     assert!(matches!(
         d.solve(&model, &q, &task, &inverted, &obstacles, |_| Vector3::zeros()),

@@ -264,8 +264,8 @@ pub enum DamperFail {
     /// active when the solve stopped.
     #[error("the dampers and the joint velocity box cannot all be met ({row} contradicts the rows at their bound)")]
     Infeasible { row: DamperRow },
-    /// The Jacobian, the damping, the target or the box is not finite, the damping is not
-    /// > 0, or a box has lo > hi (joint).
+    /// The Jacobian, the damping, the target, the box or a near obstacle's velocity is not
+    /// finite, the damping is not > 0, or the box has lo > hi.
     #[error("bad damper input: {0}")]
     Input(&'static str),
 }
@@ -349,6 +349,9 @@ impl Dampers {
     ) -> Result<DamperStep, DamperFail> {
         check_input(task, bounds)?;
         let (within_influence, dropped, nearest) = self.build(model, q_rad, obstacles, velocity_of);
+        if !self.dampers[..self.count].iter().all(|d| d.obstacle_rate_m_s.is_finite()) {
+            return Err(DamperFail::Input("an obstacle's velocity is not finite"));
+        }
         self.qp.clear();
         for d in &self.dampers[..self.count] {
             self.qp.push(&-d.row, -d.min_rate_m_s - d.obstacle_rate_m_s);
