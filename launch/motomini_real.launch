@@ -31,6 +31,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait; yaml: the yaml's"/>
   <arg name="scene" default="none" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (default) or guard"/>
+  <arg name="avoidance" default="yaml" doc="halt (default: the guard slows and halts) or damp (velocity dampers steer the arm around obstacles; tracking.launch)"/>
   <arg name="approach" default="yaml" doc="plan (the approach to the path's start planned and checked with the path) or refuse (tracking.launch)"/>
   <arg name="max_live_spheres" default="yaml" doc="most live spheres from the obstacles topic the clearance guard checks, in [1, 1024] (tracking.launch)"/>
   <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node's threads, in [0, 99], 0: normal scheduling (tracking.launch)"/>
@@ -69,6 +70,7 @@
     <arg name="on_fault" value="$(arg on_fault)"/>
     <arg name="scene" value="$(arg scene)"/>
     <arg name="on_path_collision" value="$(arg on_path_collision)"/>
+    <arg name="avoidance" value="$(arg avoidance)"/>
     <arg name="approach" value="$(arg approach)"/>
     <arg name="max_live_spheres" value="$(arg max_live_spheres)"/>
     <arg name="realtime_priority" value="$(arg realtime_priority)"/>

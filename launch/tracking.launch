@@ -14,6 +14,7 @@
   <arg name="scene" default="none" doc="scene YAML whose spheres the online clearance guard keeps the whole arm clear of (arm.min_clearance_m); none: no static spheres (the `obstacles` topic still counts)"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt); yaml: the yaml's"/>
   <arg name="approach" default="yaml" doc="arm away from the path's start: plan (planned, checked and run with the path: the whole-arm planner with a scene, else the straight tool line) or refuse (nothing moves); yaml: the yaml's"/>
+  <arg name="avoidance" default="yaml" doc="halt (the guard slows and halts before obstacles) or damp (velocity dampers steer the arm around them, the path waits; the guard still judges every command); yaml: the yaml's (halt)"/>
   <arg name="max_live_spheres" default="yaml" doc="most live spheres from the `obstacles` topic the clearance guard checks, in [1, 1024]; more hold the arm until fewer come; yaml: the yaml's (64)"/>
   <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node's threads, in [0, 99] (0: normal scheduling; not permitted: a warning and a raised nice value); yaml: the yaml's (50)"/>
   <arg name="exit_when_done" default="false" doc="end the trajectory node when the goal is reached"/>
@@ -38,6 +39,7 @@
     <param if="$(eval scene not in ('', 'none'))" name="scene" value="$(eval scene if scene[:1] in ('', '/') else env('PWD') + '/' + scene)"/>
     <param if="$(eval on_path_collision not in ('', 'yaml'))" name="on_path_collision" value="$(arg on_path_collision)"/>
     <param if="$(eval approach not in ('', 'yaml'))" name="approach" value="$(arg approach)"/>
+    <param if="$(eval avoidance not in ('', 'yaml'))" name="avoidance" value="$(arg avoidance)"/>
     <param if="$(eval max_live_spheres not in ('', 'yaml'))" name="max_live_spheres" value="$(arg max_live_spheres)"/>
     <param if="$(eval realtime_priority not in ('', 'yaml'))" name="realtime_priority" value="$(arg realtime_priority)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>

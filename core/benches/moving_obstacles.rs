@@ -2,10 +2,12 @@
 //! config/paper_path_whole_arm.txt) on the simulated plant of the mock (0.18 s delay, 20 ms
 //! servo lag) among 1-3 spheres of 20-50 mm radius moving at 0.05-0.25 m/s: a straight crossing
 //! of the path, a random walk, or a follower of the tool; 40 Hz markers. Each episode is run
-//! twice with the guard in halt mode: its markers stamped (the guard knows each sphere's
+//! with the guard in halt mode: its markers stamped (the guard knows each sphere's
 //! velocity and certifies every command against where it can be while the command is carried
 //! out) and unstamped (each marker a still obstacle where it is: the guard before velocity
-//! estimation). The measured arm is judged against the true spheres every cycle.
+//! estimation); and in damp mode with stamped markers (velocity dampers steer the arm around
+//! the spheres, `dik::law::damper`). The measured arm is judged against the true spheres every
+//! cycle.
 //!
 //! Success: DONE within 30 s, no link ever inside the margin (5 mm), no fault. Reported per
 //! mode and motion: success %, contacts (runs that ended STOPPED_COLLISION as a contact), the
@@ -26,6 +28,7 @@ use common::moving::{paper_scene, path_point, planned_q, run_among, whole_arm_pa
 use motomini_dik::arm::model::{obstacle_clearance, ArmModel};
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{Guard, GuardConfig};
+use motomini_dik::dik::law::tracker::Avoidance;
 use motomini_dik::dik::StatusCode;
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
@@ -194,9 +197,13 @@ fn main() {
     for e in 0..episodes {
         let kind = KINDS[(e % 3) as usize];
         let spheres = episode(&mut rng, kind, duration_s, &model);
-        for stamped in [true, false] {
-            let o = run_among(&scene, &path, &mut spheres.clone(), stamped, DELAY_S, MAX_S);
-            let mode = if stamped { "halt, velocity known (stamped)" } else { "halt, judged where it is (unstamped)" };
+        let modes = [
+            ("damp, velocity known (stamped)", true, Avoidance::damp()),
+            ("halt, velocity known (stamped)", true, Avoidance::Halt),
+            ("halt, judged where it is (unstamped)", false, Avoidance::Halt),
+        ];
+        for (mode, stamped, avoidance) in modes {
+            let o = run_among(&scene, &path, &mut spheres.clone(), (stamped, avoidance), DELAY_S, MAX_S);
             tally(format!("{mode}, {kind:?}"), &o);
             tally(format!("{mode}, all"), &o);
         }

@@ -86,6 +86,8 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
     ];
     assert_eq!(y.get("exit_when_done").and_then(|v| v.as_bool()), Some(session.exit_when_done), "exit_when_done");
     assert_eq!(y.get("on_fault").and_then(|v| v.as_str()), Some("exit"), "on_fault");
+    assert_eq!(y.get("avoidance").and_then(|v| v.as_str()), Some("halt"), "avoidance");
+    assert_eq!(d.avoidance, motomini_dik::dik::law::tracker::Avoidance::Halt);
     assert_eq!(session.on_fault, motomini_dik::dik::OnFault::Exit);
     assert_eq!((session.stream_lead_s, session.stream_max_gap_s), (DEFAULT_STREAM_LEAD_S, DEFAULT_STREAM_MAX_GAP_S));
     for (key, library) in pairs {

@@ -8,6 +8,7 @@
 mod common;
 
 use common::moving::{paper_scene, path_point, run_among, whole_arm_path, Motion, MovingSphere, Outcome};
+use motomini_dik::dik::law::tracker::Avoidance;
 use motomini_dik::dik::modes::session::Stop;
 use motomini_dik::dik::StatusCode;
 use nalgebra::Vector3;
@@ -38,9 +39,14 @@ fn head_on(on_path_s: f64, at_s: f64) -> MovingSphere {
     MovingSphere::new(RADIUS_M, motion, at_s - span_s, at_s + span_s)
 }
 
-/// The whole-arm paper run among `sphere` (40 Hz markers, `stamped` or not).
+/// The whole-arm paper run among `sphere` (40 Hz markers, `stamped` or not), halt mode.
 fn run_with(sphere: MovingSphere, stamped: bool) -> Outcome {
-    run_among(&paper_scene(), &whole_arm_path(), &mut [sphere], stamped, DELAY_S, 40.0)
+    run_among(&paper_scene(), &whole_arm_path(), &mut [sphere], (stamped, Avoidance::Halt), DELAY_S, 40.0)
+}
+
+/// The same in damp mode (stamped markers).
+fn run_damped(sphere: MovingSphere) -> Outcome {
+    run_among(&paper_scene(), &whole_arm_path(), &mut [sphere], (true, Avoidance::damp()), DELAY_S, 40.0)
 }
 
 fn print(label: &str, o: &Outcome) {
@@ -116,4 +122,24 @@ fn the_rostests_crossing_a_12_mm_sphere_at_0_1_m_s_is_waited_for() {
     let o = run_with(falling(4.0, 4.0, 0.012, 0.1), true);
     print("12 mm at 0.1 m/s, at the tool", &o);
     assert_clear(&o);
+}
+
+#[test]
+fn in_damp_mode_the_arm_steers_around_every_crossing_keeps_the_margin_and_completes() {
+    // The crossings of the tests above, halt mode's contacts among them: the dampers steer the
+    // arm around the sphere, the path waits, and the arm returns to it.
+    for (label, c) in [
+        ("damp: at the tool", falling(4.0, 4.0, RADIUS_M, SPEED_M_S)),
+        ("damp: 0.5 s ahead", falling(4.0, 3.5, RADIUS_M, SPEED_M_S)),
+        ("damp: head-on", head_on(4.0, 3.5)),
+        ("damp: onto the forearm", falling(4.0, 4.4, RADIUS_M, SPEED_M_S)),
+        ("damp: 12 mm at 0.1 m/s", falling(4.0, 4.0, 0.012, 0.1)),
+    ] {
+        let o = run_damped(c);
+        print(label, &o);
+        assert!(o.run.done, "{label}: {:?}", o.run.stopped);
+        assert!(o.min_clearance_m >= MARGIN_M, "{label}: {:.3} mm", o.min_clearance_m * 1e3);
+        assert!(o.run.slowed_cycles > 0, "{label}: the dampers did not act");
+        assert!(o.run.final_error_m < 0.001, "{label}");
+    }
 }

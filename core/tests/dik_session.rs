@@ -135,7 +135,7 @@ fn rig_with<A: SimArm>(setup: Setup, arm: A) -> Rig<A> {
     let mut tracker =
         Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, setup.tracker).unwrap();
     if let Some(g) = setup.guard {
-        tracker.set_guard(g);
+        tracker.set_guard(g).unwrap();
     }
     let session = StreamingSession::new(tracker, setup.session).unwrap();
     let mut driver = SimDriver::new(arm);

@@ -134,7 +134,7 @@ fn a_guard_hold_past_its_timeout_is_a_collision_hold_with_the_guards_verdict() {
     let config = TrackerConfig { latency: LatencyMode::Off, collision_halt_timeout_s: 1.0, ..TrackerConfig::default() };
     let reference = Reference::from_path(&path, 0.025).unwrap();
     let mut tracker = Tracker::new(chain, reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
-    tracker.set_guard(Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap());
+    tracker.set_guard(Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap()).unwrap();
     let e = run_ideal(&mut tracker, &q_at(&path[0].position_m), 20.0).unwrap_err();
     let TrackerError::Collision(CollisionHold { held_s, timeout_s, step }) = &e else { panic!("{e:?}") };
     assert_eq!(*timeout_s, 1.0);

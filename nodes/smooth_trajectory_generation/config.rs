@@ -15,6 +15,7 @@ use motomini_dik::dik::guard::{
     GuardConfig, GuardError, DEFAULT_APPROACH_TIME_S, DEFAULT_MAX_LIVE_SPHERES, DEFAULT_SLOW_DISTANCE_M,
 };
 use motomini_dik::dik::law::latency::EstimatorConfig;
+use motomini_dik::dik::law::tracker::Avoidance;
 use motomini_dik::dik::law::tracker::TrackerConfigError;
 use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::modes::session::{OnFault, SessionConfig};
@@ -208,9 +209,24 @@ fn read_tracker() -> Result<TrackerConfig, String> {
             d.collision_halt_timeout_s,
             "fault when the clearance guard holds the arm this long (s)",
         )?,
+        avoidance: read_avoidance()?,
     };
     tracker.validate().map_err(|e| refused_parameters(&e))?;
     Ok(tracker)
+}
+
+/// `~avoidance`: how obstacles near the arm are met (`motomini_dik::dik::law::damper`).
+fn read_avoidance() -> Result<Avoidance, String> {
+    let word = param_string(
+        "~avoidance",
+        "halt",
+        "halt (the guard slows and halts before obstacles) or damp (velocity dampers steer the arm around them, the path waits; the guard still judges every command)",
+    )?;
+    match word.as_str() {
+        "halt" => Ok(Avoidance::Halt),
+        "damp" => Ok(Avoidance::damp()),
+        other => Err(format!("parameter ~avoidance: `{other}`: expected `halt` or `damp`")),
+    }
 }
 
 /// The tracker's one check ([`TrackerConfig::validate`]) of what the parameters gave, its

@@ -263,7 +263,7 @@ fn run() -> Result<Exit, String> {
             let mut tracker =
                 Tracker::new(node.chain.clone(), reference, node.rd, node.limiter.clone(), p.tracker.clone())
                     .map_err(|e| e.to_string())?;
-            tracker.set_guard(node.current_guard());
+            tracker.set_guard(node.current_guard()).map_err(|e| format!("parameter ~avoidance: {e}"))?;
             rosrust::ros_info!(
                 "tracking {} ({} samples, planned {:.3} s): {} latency {:?}",
                 msg.path_file,

@@ -228,7 +228,7 @@ pub fn simulate_among(
     let mut tracker = Tracker::new(chain.clone(), reference, *tool_down_rotation().matrix(), limiter, config).unwrap();
     let checker = guard.clone();
     if let Some(g) = guard {
-        tracker.set_guard(g);
+        tracker.set_guard(g).unwrap();
     }
     let (arm, state_phase_s, loop_jitter_s) = match plant {
         SimPlant::Delayed { delay_s, servo_lag_s, noise_rad } => {

@@ -11,6 +11,8 @@ use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::{
     Guard, GuardConfig, LiveSet, LiveUpdate, MarkerInput, MARKER_ADD, MARKER_DELETE, MARKER_SPHERE,
 };
+use motomini_dik::dik::law::tracker::Avoidance;
+use motomini_dik::dik::TrackerConfig;
 use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -129,13 +131,14 @@ pub fn planned_q(path: &[PathPoint], t_s: f64) -> JointVector {
     q_at_pose(&d.position_m, &rotation)
 }
 
-/// `path` tracked on `scene` (the guard on it) among `spheres`, their markers `stamped` or
-/// not, on the simulated plant of the mock with `delay_s`, for at most `max_s`.
+/// `path` tracked on `scene` (the guard on it, obstacles met by `avoidance`) among `spheres`,
+/// their markers `stamped` or not, on the simulated plant of the mock with `delay_s`, for at
+/// most `max_s`.
 pub fn run_among(
     scene: &Scene,
     path: &[PathPoint],
     spheres: &mut [MovingSphere],
-    stamped: bool,
+    (stamped, avoidance): (bool, Avoidance),
     delay_s: f64,
     max_s: f64,
 ) -> Outcome {
@@ -186,15 +189,8 @@ pub fn run_among(
         assert!(report.refused.is_empty() && report.unusable == 0, "{report:?}");
         Some(set.snapshot())
     };
-    let run = simulate_among(
-        path,
-        auto_config(),
-        start_q(path),
-        SimPlant::mock(delay_s),
-        max_s,
-        Some(guard),
-        &mut obstacles,
-        true,
-    );
+    let config = TrackerConfig { avoidance, ..auto_config() };
+    let run =
+        simulate_among(path, config, start_q(path), SimPlant::mock(delay_s), max_s, Some(guard), &mut obstacles, true);
     Outcome { run, min_clearance_m: min_clearance }
 }

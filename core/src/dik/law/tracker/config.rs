@@ -50,6 +50,28 @@ pub enum TrackerConfigError {
     /// A tolerance, cap, timeout or count is not > 0, or the settle time is not >= 0.
     #[error("tolerances, caps and timeouts must be > 0 (settle time >= 0)")]
     NotPositive,
+    /// Damp mode's dampers cannot be made for the guard's margin (the damper's words).
+    #[error("avoidance damp: {0}")]
+    Avoidance(String),
+}
+
+/// How the loop meets obstacles near the arm (`~avoidance`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Avoidance {
+    /// The guard slows the approach and halts before the margin (the default).
+    Halt,
+    /// Velocity dampers ([`crate::dik::law::damper`]) steer the arm around obstacles within
+    /// `influence_m` (m), closing on them at most as fast as `gain_m_s` (m/s) allows, the path
+    /// waiting while they act; the guard is still the last word on every command.
+    Damp { influence_m: f64, gain_m_s: f64 },
+}
+
+impl Avoidance {
+    /// Damp mode with the dampers' defaults.
+    pub fn damp() -> Avoidance {
+        use crate::dik::law::damper::{DEFAULT_GAIN_M_S, DEFAULT_INFLUENCE_M};
+        Avoidance::Damp { influence_m: DEFAULT_INFLUENCE_M, gain_m_s: DEFAULT_GAIN_M_S }
+    }
 }
 
 /// Everything the loop needs besides the chain and the reference.
@@ -84,6 +106,8 @@ pub struct TrackerConfig {
     /// With a clearance guard ([`Tracker::set_guard`]): stop (an error,
     /// [`TrackerError::Collision`]) once it has held the arm this long (s).
     pub collision_halt_timeout_s: f64,
+    /// How obstacles near the arm are met (with a guard). Default [`Avoidance::Halt`].
+    pub avoidance: Avoidance,
 }
 
 impl Default for TrackerConfig {
@@ -103,6 +127,7 @@ impl Default for TrackerConfig {
             max_deviation_rad: 0.05,
             deviation_cycles: 10,
             collision_halt_timeout_s: 5.0,
+            avoidance: Avoidance::Halt,
         }
     }
 }
@@ -135,6 +160,8 @@ impl TrackerConfig {
             || self.estimate_every == 0
             || !(self.max_deviation_rad > 0.0)
             || self.deviation_cycles == 0
+            || matches!(self.avoidance, Avoidance::Damp { influence_m, gain_m_s }
+                if !(influence_m.is_finite() && influence_m > 0.0 && gain_m_s.is_finite() && gain_m_s > 0.0))
         {
             return Err(TrackerConfigError::NotPositive);
         }

@@ -46,11 +46,12 @@ use crate::reference::{rotation_vector_of, Desired, Reference};
 /// started to move (far above encoder noise, ~1e-5 rad; reached a few ms after motion onset).
 pub const ONSET_RAD: f64 = 1e-3;
 
+mod avoid;
 mod config;
 mod cycle;
 mod phases;
 
-pub use config::{LatencyMode, LatencyModeError, TrackerConfig, TrackerConfigError};
+pub use config::{Avoidance, LatencyMode, LatencyModeError, TrackerConfig, TrackerConfigError};
 pub use cycle::{CollisionHold, Cycle, Measured, Phase, TrackerError, TrackerFault};
 
 /// The loop's state.
@@ -84,6 +85,9 @@ pub struct Tracker {
     guard_step: Option<GuardStep>,
     /// When the guard started holding the arm.
     halted_since_s: Option<f64>,
+    /// Damp mode's dampers (with a guard), and what they did in the last cycle.
+    dampers: Option<crate::dik::law::damper::Dampers>,
+    avoiding: Option<avoid::Avoiding>,
 }
 
 impl Tracker {
@@ -121,6 +125,8 @@ impl Tracker {
             guard: None,
             guard_step: None,
             halted_since_s: None,
+            dampers: None,
+            avoiding: None,
         })
     }
 
@@ -224,8 +230,13 @@ impl Tracker {
     /// same factor (the path is kept, its timing stretched, as MoveIt Servo scales the
     /// velocity); a step it halts is not sent (the last command is repeated) and the clock
     /// waits. Held longer than `collision_halt_timeout_s`: [`TrackerError::Collision`].
-    pub fn set_guard(&mut self, guard: Guard) {
+    /// In damp mode ([`Avoidance::Damp`]) the dampers keep the guard's margin plus
+    /// [`crate::dik::law::damper::DEFAULT_STOP_ABOVE_MARGIN_M`]; an influence distance not
+    /// beyond that is refused ([`TrackerConfigError::Avoidance`]).
+    pub fn set_guard(&mut self, guard: Guard) -> Result<(), TrackerConfigError> {
+        self.dampers = avoid::dampers_for(&self.config.avoidance, &guard)?;
         self.guard = Some(guard);
+        Ok(())
     }
 
     /// The guard, e.g. to replace its live spheres.
@@ -411,7 +422,7 @@ impl Tracker {
     /// The command of the law: the damped joint velocity for `twist` at the predicted joints
     /// (damping and halt by the singularity rule), then the joint limiter's scaling.
     fn command(
-        &self,
+        &mut self,
         q_pred: &JointVector,
         jacobian: &Jacobian,
         twist: &Vector6<f64>,
@@ -430,6 +441,12 @@ impl Tracker {
                     qdot = JointVector::zeros();
                     status = StatusCode::HaltForSingularity;
                 }
+            }
+        }
+        if status != StatusCode::HaltForSingularity {
+            if let Some((q, code)) = self.avoid(jacobian, damping, &qdot, dt_s) {
+                qdot = q;
+                status = code;
             }
         }
         let limited = self.limiter.limit(&self.q_cmd, &qdot, dt_s);
@@ -502,7 +519,9 @@ impl Tracker {
         command.qdot = limited_qdot * g.scale;
         // The reference clock runs at the guard's pace: the path waits for the arm.
         if let (Phase::Track | Phase::Hold, Some(origin)) = (self.phase, self.origin_s) {
-            self.origin_s = Some(origin + (1.0 - g.scale) * dt_s);
+            // While the dampers steer the arm off the path, the path waits for it.
+            let wait = if self.avoiding.is_some() { 1.0 } else { 1.0 - g.scale };
+            self.origin_s = Some(origin + wait * dt_s);
         }
         if g.action.is_halt() {
             command.qdot = JointVector::zeros();

@@ -546,6 +546,11 @@ impl StreamingSession {
 
     /// The status message of a step: the guard's verdict, the limiting joint or the code alone.
     fn status_message(&self, cycle: &Cycle) -> StatusMessage<'_> {
+        // The dampers' word, unless the guard itself slowed or halted the command.
+        let guard_acted = self.tracker.guard_step().is_some_and(|g| g.status_code().is_some());
+        if let Some(a) = self.tracker.avoiding().filter(|_| !guard_acted) {
+            return StatusMessage::Text(a.text());
+        }
         match (cycle.status, cycle.limiting_joint, self.tracker.guard_step()) {
             (StatusCode::DecelerateForCollision | StatusCode::HaltForCollision, _, Some(g)) => {
                 StatusMessage::Guard(cycle.status, g)
