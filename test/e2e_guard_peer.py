@@ -432,13 +432,14 @@ class Guard(unittest.TestCase):
         self.assertLess(err, 0.5e-3)
 
     def check_crossing(self):
-        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool 0.5 s
-        after it passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is
+        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool `~ahead_s`
+        (0.5) s after it passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is
         held or slowed while it passes, the run completes (DONE), the measured arm keeps the
         margin from the sphere's true positions, final error < 1 mm. (Halt mode cannot keep
         the margin from a sphere that falls onto the halted arm: that run ends as a contact,
         core/tests/dik_moving_obstacles.rs.)"""
-        radius, speed, span, ahead = 0.012, 0.1, 1.2, 0.5
+        radius, speed, span = 0.012, 0.1, 1.2
+        ahead = float(rospy.get_param("~ahead_s", 0.5))
         t0 = time.time()
         moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
         t_move = moving[0][0]

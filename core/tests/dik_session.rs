@@ -664,9 +664,12 @@ fn a_shutdown_the_drivers_death_brought_is_a_fault_and_stops_the_arm_first() {
 fn a_streaming_cycle_does_not_allocate() {
     let scene = Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap();
     let guard = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
-    for guard in [None, Some(guard)] {
-        let with_guard = guard.is_some();
-        let mut r = rig(Setup { guard, ..Setup::default() });
+    let damp = motomini_dik::dik::law::tracker::Avoidance::damp();
+    let halt = motomini_dik::dik::law::tracker::Avoidance::Halt;
+    for (guard, avoidance) in [(None, halt), (Some(guard.clone()), halt), (Some(guard), damp)] {
+        let with_guard = format!("{} {avoidance:?}", guard.is_some());
+        let tracker = TrackerConfig { avoidance, ..Setup::default().tracker };
+        let mut r = rig(Setup { guard, tracker, ..Setup::default() });
         r.run_into_path(0.01);
         r.driver.keep_log = false;
         r.driver.print_log = false;
