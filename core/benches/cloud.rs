@@ -18,11 +18,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;
-use cpu_time::thread_cpu_time_ns;
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
+use cpu_time::{percentile, thread_cpu_time_ns};
 
 /// The points of the scene in `base` (m): `width * height` of them, every 20th a no-return.
 fn scene_points(width: usize, height: usize, model: &ArmModel, q: &JointVector) -> Vec<[f32; 3]> {

@@ -29,25 +29,7 @@ use nalgebra::{Vector3, Vector6};
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;
-use cpu_time::thread_cpu_time_ns;
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
-
-/// (median, p99) in µs of `f`, from `batches` batches of `per_batch` calls.
-fn time_us(batches: usize, per_batch: usize, mut f: impl FnMut()) -> (f64, f64) {
-    let mut means = Vec::with_capacity(batches);
-    for _ in 0..batches {
-        let t0 = thread_cpu_time_ns();
-        for _ in 0..per_batch {
-            f();
-        }
-        means.push((thread_cpu_time_ns() - t0) as f64 / 1e3 / per_batch as f64);
-    }
-    means.sort_by(f64::total_cmp);
-    (percentile(&means, 0.5), percentile(&means, 0.99))
-}
+use cpu_time::time_us;
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");

@@ -15,17 +15,14 @@ use criterion::{criterion_group, Criterion};
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::planner::{arm_clearance, metrics, plan_into, random, Method, Outcome, PlanOptions, Trace};
 
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::percentile;
+
 const SCENES: u64 = 1000;
 
 fn paper_scene() -> Scene {
     Scene::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_scene.yaml")).unwrap()
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
 fn table_ii(scene: &Scene) {

@@ -48,14 +48,7 @@ use nalgebra::Rotation3;
 
 #[path = "common/cpu_time.rs"]
 mod cpu_time;
-use cpu_time::thread_cpu_time_ns;
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
+use cpu_time::{percentile, thread_cpu_time_ns};
 
 /// (plan, CPU ms, wall ms) of one plan.
 fn timed(scene: &Scene, options: &WholeArmOptions) -> (Result<WholeArmPlan, WholeArmError>, f64, f64) {
