@@ -433,20 +433,22 @@ impl Tracker {
         let refinement = self.config.dls_refinement;
         let mut qdot = dls_refined(jacobian, damping, twist, refinement).map_err(TrackerFault::Dls)?;
         let mut status = StatusCode::NoWarning;
+        // Damp mode first: the singularity rule judges the velocity that is sent.
+        if let Some((q, code)) = self.avoid(jacobian, damping, &qdot, dt_s) {
+            qdot = q;
+            status = code;
+        }
         if sigma < self.config.singularity.warn {
-            status = StatusCode::DecelerateForApproachingSingularity;
+            if status == StatusCode::NoWarning {
+                status = StatusCode::DecelerateForApproachingSingularity;
+            }
             if sigma < self.config.singularity.halt {
                 let sigma_next = smallest_singular_value(&self.chain.jacobian(&(q_pred + qdot * dt_s)));
                 if sigma_next < sigma {
                     qdot = JointVector::zeros();
                     status = StatusCode::HaltForSingularity;
+                    self.avoiding = None;
                 }
-            }
-        }
-        if status != StatusCode::HaltForSingularity {
-            if let Some((q, code)) = self.avoid(jacobian, damping, &qdot, dt_s) {
-                qdot = q;
-                status = code;
             }
         }
         let limited = self.limiter.limit(&self.q_cmd, &qdot, dt_s);
