@@ -34,8 +34,8 @@ use motomini_dik::arm::link_name::LinkName;
 use motomini_dik::arm::shape::{Obstacle, Shape};
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::dik::guard::{
-    place_obstacle, place_sphere, GuardAction, GuardStep, HaltReason, LiveShape, LiveSphere, LiveUpdate, MotionLimits,
-    ObstacleId,
+    place_obstacle, place_sphere, GuardAction, GuardConfig, GuardStep, HaltReason, LiveShape, LiveSphere, LiveUpdate,
+    MotionLimits, ObstacleId,
 };
 use motomini_dik::dik::modes::session::{StatusMessage, StatusReport};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
@@ -309,8 +309,8 @@ pub fn markers(p: &Picture<'_>) -> MarkerArray {
 
 /// Publishes the picture latched on [`TOPIC`] now and whenever the loop's state (`state`) or
 /// the live set (`live`: its version and set) changed, checked every `period`, until rosrust
-/// shuts down. `motion`: the motion model's bounds and what the moving obstacles' window adds
-/// to the delay in use (the period and `~servo_settle_s`), for [`NS_LIVE_BOUND`].
+/// shuts down. `motion`: the guard's settings and the loop's period, for the moving obstacles'
+/// window ([`GuardConfig::command_window_s`]) and bounds ([`NS_LIVE_BOUND`]).
 pub fn spawn<S, F>(
     frame: String,
     scene: Vec<Sphere>,
@@ -318,7 +318,7 @@ pub fn spawn<S, F>(
     state: S,
     live: F,
     period: Duration,
-    motion: (MotionLimits, f64),
+    motion: (GuardConfig, f64),
 ) -> Result<(), String>
 where
     S: Fn() -> GuardState + Send + 'static,
@@ -335,8 +335,9 @@ where
             if seen != Some((state.version, live_version)) {
                 seen = Some((state.version, live_version));
                 let now_s = rosrust::now().seconds();
-                let (limits, extra_s) = motion;
-                let window = Some((now_s, now_s + state.delay_s + extra_s, limits));
+                let (config, period_s) = &motion;
+                let window_s = config.command_window_s(state.delay_s, *period_s);
+                let window = Some((now_s, now_s + window_s, config.motion_limits()));
                 let picture =
                     Picture { frame: &frame, scene: &scene, shapes: &shapes, live: &live_set, state: &state, window };
                 let mut array = markers(&picture);

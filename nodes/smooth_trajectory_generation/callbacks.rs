@@ -180,7 +180,7 @@ fn publish_views(p: &Params, guard: &Guard, shared: &SharedState, out: &Outputs)
         move || reported.lock().unwrap().guard.clone(),
         move || live_of.lock().unwrap().obstacles(now_s()),
         GUARD_VIEW_PERIOD,
-        (guard.config().motion_limits(), p.session.period_s + guard.config().servo_settle_s),
+        (guard.config().clone(), p.session.period_s),
     )?;
     let reported = Arc::clone(&out.reported);
     let mode = match p.mode {

@@ -74,6 +74,13 @@ impl GuardConfig {
         GuardConfig { margin_m: scene.arm.min_clearance_m, ..GuardConfig::default() }
     }
 
+    /// How long (s) a command issued now is carried out for, with the loop's delay in use
+    /// `delay_s` and its period `period_s`: the window the live obstacles are placed over when the
+    /// command is certified (the delay, the period and [`GuardConfig::servo_settle_s`]).
+    pub fn command_window_s(&self, delay_s: f64, period_s: f64) -> f64 {
+        delay_s + period_s.max(0.0) + self.servo_settle_s
+    }
+
     /// The motion model's bounds ([`super::motion`]).
     pub fn motion_limits(&self) -> MotionLimits {
         MotionLimits { max_speed_m_s: self.max_obstacle_speed_m_s, timeout_s: self.obstacle_timeout_s }

@@ -497,8 +497,8 @@ impl Tracker {
         if let Some(contact) = guard.contact(q_meas, t_meas) {
             return Err(TrackerError::Contact(Box::new(contact)));
         }
-        let horizon_s = delay_s + dt_s.max(0.0) + guard.config().servo_settle_s;
-        guard.place_live_over(now_s, now_s + horizon_s);
+        let window_s = guard.config().command_window_s(delay_s, dt_s);
+        guard.place_live_over(now_s, now_s + window_s);
         Ok(())
     }
 
