@@ -76,12 +76,28 @@ fn children_of(pid: u32) -> Vec<u32> {
     out
 }
 
-struct Cleanup(Vec<u32>, Vec<Child>);
+/// What a run leaves to end, whether it passes or panics: the launch's processes (by PID: roslaunch
+/// starts each node in a session of its own), the launch while it lives (its nodes found at the
+/// end), and the children this test started. A node left running would connect to the next
+/// test's emulator on the same ports.
+struct Cleanup(Vec<u32>, Vec<Child>, Option<u32>);
 
 impl Drop for Cleanup {
     fn drop(&mut self) {
+        if let Some(launch) = self.2 {
+            self.0.extend(children_of(launch));
+            unsafe { libc::kill(launch as i32, libc::SIGKILL) };
+        }
         for &p in &self.0 {
             unsafe { libc::kill(p as i32, libc::SIGTERM) };
+        }
+        // Then SIGKILL what has not ended 3 s later (signal 0: is it still there).
+        let t0 = Instant::now();
+        while self.0.iter().any(|&p| unsafe { libc::kill(p as i32, 0) } == 0) && t0.elapsed() < Duration::from_secs(3) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        for &p in &self.0 {
+            unsafe { libc::kill(p as i32, libc::SIGKILL) };
         }
         for c in &mut self.1 {
             let _ = c.kill();
@@ -143,11 +159,12 @@ fn kill_9_stops_the_arm(mode: &str) {
     }
     let tmp = std::env::temp_dir().join(format!("launch_death_{mode}_{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
-    let mut cleanup = Cleanup(Vec::new(), Vec::new());
+    let mut cleanup = Cleanup(Vec::new(), Vec::new(), None);
     cleanup.1.push(start_emulator(&tmp));
     let log_path: PathBuf = tmp.join("launch.log");
     let mut launch = start_launch(mode, &tmp, &log_path);
     let launch_pid = launch.id();
+    cleanup.2 = Some(launch_pid);
     wait_for_motion(&log_path);
     std::thread::sleep(Duration::from_millis(1500));
     let before = status(50243).unwrap();
@@ -157,6 +174,7 @@ fn kill_9_stops_the_arm(mode: &str) {
     let killed_at = Instant::now();
     unsafe { libc::kill(launch_pid as i32, libc::SIGKILL) };
     let _ = launch.wait();
+    cleanup.2 = None;
     let stopped = wait_for_stop(before.stops, killed_at);
     let at_rest_after = wait_at_rest(before.q.clone(), killed_at);
     let after = status(50243).unwrap();
