@@ -21,7 +21,7 @@ The screenshots are saved in $ROS_HOME/rviz_render/ and named in every failure.
 
 Without RViz (scripts/setup --no-rviz, MOTOMINI_NO_RVIZ=1) the test prints
 `ROSTEST SKIPPED: ...`, which scripts/test counts and lists as skipped; RViz missing without
-MOTOMINI_NO_RVIZ=1, or Xvfb or numpy/Pillow missing beside RViz, is a failure.
+MOTOMINI_NO_RVIZ=1, or Xvfb or numpy missing beside RViz, is a failure.
 """
 import os
 import select
@@ -35,8 +35,8 @@ import tempfile
 import time
 import unittest
 import xmlrpc.client
+import zlib
 
-import rospkg
 import rostest
 
 PKG = "motomini_dik"
@@ -62,11 +62,10 @@ def skip_reason():
             return "RViz is not installed (MOTOMINI_NO_RVIZ=1, scripts/setup --no-rviz)"
         raise AssertionError("rviz not found, and MOTOMINI_NO_RVIZ is not 1: scripts/setup installs it")
     missing = [n for n in ("Xvfb",) if shutil.which(n) is None]
-    for module in ("numpy", "PIL"):
-        try:
-            __import__(module)
-        except ImportError:
-            missing.append("python3 module " + module)
+    try:
+        import numpy  # noqa: F401
+    except ImportError:
+        missing.append("python3-numpy")
     if missing:
         raise AssertionError("RViz is installed but %s missing: scripts/setup installs them" % ", ".join(missing))
     return None
@@ -224,9 +223,15 @@ class Run:
 
 
 def save(rgb, name):
-    from PIL import Image
+    """Writes the screen as OUT/name, a PNG (8-bit RGB, zlib: no imaging library needed)."""
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    height, width = rgb.shape[:2]
+    rows = b"".join(b"\0" + rgb[y].tobytes() for y in range(height))
     path = os.path.join(OUT, name)
-    Image.fromarray(rgb).save(path)
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(rows, 6)) + chunk(b"IEND", b""))
     return path
 
 
