@@ -105,7 +105,45 @@ fn all_frames() -> Vec<Vec<u8>> {
         hex("14000000 d4070000 03000000 01000000 | 01000000 00000000"),
         hex("14000000 d5070000 02000000 00000000 | 1a270000 01000000"),
         hex("10000000 d6070000 03000000 01000000 | 00000000"),
+        hex("10000000 d7070000 02000000 00000000 | e9030000"),
+        hex("14000000 d8070000 03000000 01000000 | a5000000 00000000"),
+        hex("14000000 d9070000 02000000 00000000 | e9030000 a5000000"),
+        hex("10000000 da070000 03000000 02000000 | ea030000"),
+        hex("10000000 dc070000 02000000 00000000 | 05000000"),
+        hex("14000000 dc070000 03000000 01000000 | ffff0000 00000000"),
+        hex("14000000 dd070000 02000000 00000000 | 05000000 ffff0000"),
+        hex("10000000 dd070000 03000000 02000000 | eb030000"),
+        hex("18000000 e2070000 02000000 00000000 | 00000000 03000000 00000000"),
     ]
+}
+
+/// Group I/O, M registers (whose replies reuse the request's id with another body size) and
+/// MOTOMAN_SELECT_TOOL, as they go on the wire (§2.1, §2.8, §2.10).
+#[test]
+fn group_io_m_register_and_select_tool_frames() {
+    let m = decode_and_reencode(&hex("10000000 d7070000 02000000 00000000 | e9030000"));
+    assert_eq!(m, Message::request(Body::ReadGroupIo(ReadGroupIo { address: 1001 })));
+    let m = decode_and_reencode(&hex("14000000 d9070000 02000000 00000000 | e9030000 a5000000"));
+    assert_eq!(m.body, Body::WriteGroupIo(WriteGroupIo { address: 1001, value: 0xA5 }));
+    let m = decode_and_reencode(&hex("14000000 d8070000 03000000 01000000 | a5000000 00000000"));
+    assert_eq!(m.body, Body::ReadGroupIoReply(ReadGroupIoReply { value: 0xA5, result_code: 0 }));
+    let m = decode_and_reencode(&hex("10000000 dc070000 02000000 00000000 | 05000000"));
+    assert_eq!(m.body, Body::ReadMRegister(ReadMRegister { address: 5 }));
+    let m = decode_and_reencode(&hex("14000000 dc070000 03000000 01000000 | ffff0000 00000000"));
+    assert_eq!(m.body, Body::ReadMRegisterReply(ReadMRegisterReply { value: 0xFFFF, result_code: 0 }));
+    assert_eq!(m.msg_type(), 2012, "the reply has the request's id");
+    let m = decode_and_reencode(&hex("14000000 dd070000 02000000 00000000 | 05000000 ffff0000"));
+    assert_eq!(m.body, Body::WriteMRegister(WriteMRegister { address: 5, value: 0xFFFF }));
+    let m = decode_and_reencode(&hex("10000000 dd070000 03000000 02000000 | eb030000"));
+    assert_eq!(
+        m,
+        Message::reply(Body::WriteMRegisterReply(WriteMRegisterReply { result_code: 1003 }), ReplyCode::Failure)
+    );
+    let m = decode_and_reencode(&hex("18000000 e2070000 02000000 00000000 | 00000000 03000000 00000000"));
+    assert_eq!(m.body, Body::SelectTool(SelectTool { group_number: 0, tool_number: 3, sequence: 0 }));
+    // Any other size is an error, named with the request's size.
+    let bad = hex("18000000 dc070000 03000000 01000000 | 00000000 00000000 00000000");
+    assert_eq!(Message::decode(&bad), Err(CodecError::BodySize { msg_type: 2012, expected: 4, got: 12 }));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -335,13 +373,23 @@ fn message_type_ids_and_body_sizes() {
         (msg_type::READ_SINGLE_IO_REPLY, 2004, 8),
         (msg_type::WRITE_SINGLE_IO, 2005, 8),
         (msg_type::WRITE_SINGLE_IO_REPLY, 2006, 4),
+        (msg_type::READ_GROUP_IO, 2007, 4),
+        (msg_type::READ_GROUP_IO_REPLY, 2008, 8),
+        (msg_type::WRITE_GROUP_IO, 2009, 4 + 4),
+        (msg_type::WRITE_GROUP_IO_REPLY, 2010, 4),
+        (msg_type::READ_MREGISTER, 2012, 4),
+        (msg_type::WRITE_MREGISTER, 2013, 8),
+        (msg_type::SELECT_TOOL, 2018, 12),
     ];
     for (constant, id, body) in table {
         assert_eq!(constant, id);
         assert_eq!(msg_type::body_len(id), Some(body), "type {id}");
         assert!(msg_type::name(id).is_some(), "type {id}");
     }
-    for id in [0, 10, 11, 2007, 2012, 2016, 2017, 2018, 2020, 9999, -1] {
+    // The M-register replies share their request's id (§2.1): read reply 8, write reply 4.
+    assert_eq!((msg_type::reply_body_len(2012), msg_type::reply_body_len(2013)), (Some(8), Some(4)));
+    assert_eq!(msg_type::reply_body_len(2003), None);
+    for id in [0, 10, 11, 2011, 2016, 2017, 2020, 9999, -1] {
         assert_eq!(msg_type::body_len(id), None, "type {id}");
     }
     assert_eq!(msg_type::name(2016), Some("JOINT_TRAJ_PT_FULL_EX"));
@@ -787,6 +835,20 @@ fn body(f: impl Strategy<Value = f32> + Clone + 'static) -> BoxedStrategy<Body> 
             .prop_map(|(value, result_code)| Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code })),
         (any::<u32>(), any::<u32>()).prop_map(|(address, value)| Body::WriteSingleIo(WriteSingleIo { address, value })),
         i().prop_map(|result_code| Body::WriteSingleIoReply(WriteSingleIoReply { result_code })),
+        any::<u32>().prop_map(|address| Body::ReadGroupIo(ReadGroupIo { address })),
+        (any::<u32>(), i())
+            .prop_map(|(value, result_code)| Body::ReadGroupIoReply(ReadGroupIoReply { value, result_code })),
+        (any::<u32>(), any::<u32>()).prop_map(|(address, value)| Body::WriteGroupIo(WriteGroupIo { address, value })),
+        i().prop_map(|result_code| Body::WriteGroupIoReply(WriteGroupIoReply { result_code })),
+        any::<u32>().prop_map(|address| Body::ReadMRegister(ReadMRegister { address })),
+        (any::<u32>(), i())
+            .prop_map(|(value, result_code)| Body::ReadMRegisterReply(ReadMRegisterReply { value, result_code })),
+        (any::<u32>(), any::<u32>())
+            .prop_map(|(address, value)| Body::WriteMRegister(WriteMRegister { address, value })),
+        i().prop_map(|result_code| Body::WriteMRegisterReply(WriteMRegisterReply { result_code })),
+        (i(), i(), i()).prop_map(|(group_number, tool_number, sequence)| {
+            Body::SelectTool(SelectTool { group_number, tool_number, sequence })
+        }),
     ]
     .boxed()
 }
@@ -843,7 +905,10 @@ proptest! {
     /// prefix: never a panic, and whatever decodes re-encodes to the same bytes.
     #[test]
     fn decode_never_panics_on_well_framed_garbage(
-        ty in prop::sample::select(vec![0i32, 1, 10, 11, 13, 14, 15, 2001, 2002, 2003, 2004, 2005, 2006, 2016, 9999]),
+        ty in prop::sample::select(vec![
+            0i32, 1, 10, 11, 13, 14, 15, 2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008, 2009, 2010, 2012, 2013, 2016,
+            2018, 9999,
+        ]),
         comm in -1..5i32,
         reply in -1..4i32,
         body in prop::collection::vec(any::<u8>(), 0..200),
@@ -861,7 +926,9 @@ proptest! {
     /// A body of exactly the right size always decodes under a valid header.
     #[test]
     fn right_sized_bodies_always_decode(
-        ty in prop::sample::select(vec![1i32, 13, 14, 15, 2001, 2002, 2003, 2004, 2005, 2006]),
+        ty in prop::sample::select(vec![
+            1i32, 13, 14, 15, 2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008, 2009, 2010, 2012, 2013, 2018,
+        ]),
         header in prop::sample::select(vec![(1i32, 0i32), (2, 0), (3, 1), (3, 2)]),
         seed in prop::collection::vec(any::<u8>(), 136),
     ) {

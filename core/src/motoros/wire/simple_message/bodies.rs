@@ -104,6 +104,68 @@ pub struct WriteSingleIoReply {
     pub result_code: i32,
 }
 
+/// READ_GROUP_IO (2007), body 4: a group address (its bits are `address * 10 + i`, §2.10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadGroupIo {
+    pub address: u32,
+}
+
+/// READ_GROUP_IO_REPLY (2008), body 8: the 8 bits as a value 0..255.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadGroupIoReply {
+    pub value: u32,
+    pub result_code: i32,
+}
+
+/// WRITE_GROUP_IO (2009), body 8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteGroupIo {
+    pub address: u32,
+    pub value: u32,
+}
+
+/// WRITE_GROUP_IO_REPLY (2010), body 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteGroupIoReply {
+    pub result_code: i32,
+}
+
+/// READ_MREGISTER (2012), body 4: the register (MotoROS adds 1000000 below 1000000, §2.10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadMRegister {
+    pub address: u32,
+}
+
+/// The reply to READ_MREGISTER: the **same id 2012**, body 8 (§2.10, §7: from 1.9.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadMRegisterReply {
+    pub value: u32,
+    pub result_code: i32,
+}
+
+/// WRITE_MREGISTER (2013), body 8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteMRegister {
+    pub address: u32,
+    pub value: u32,
+}
+
+/// The reply to WRITE_MREGISTER: the **same id 2013**, body 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteMRegisterReply {
+    pub result_code: i32,
+}
+
+/// MOTOMAN_SELECT_TOOL (2018), PC to controller on the motion port, body 12 (§2.8); answered
+/// with a MOTOMAN_MOTION_REPLY. MotoROS reads group and tool as `int`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SelectTool {
+    pub group_number: i32,
+    pub tool_number: i32,
+    /// motoman_driver sends 0.
+    pub sequence: i32,
+}
+
 /// A message body, one variant per type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Body {
@@ -117,6 +179,15 @@ pub enum Body {
     ReadSingleIoReply(ReadSingleIoReply),
     WriteSingleIo(WriteSingleIo),
     WriteSingleIoReply(WriteSingleIoReply),
+    ReadGroupIo(ReadGroupIo),
+    ReadGroupIoReply(ReadGroupIoReply),
+    WriteGroupIo(WriteGroupIo),
+    WriteGroupIoReply(WriteGroupIoReply),
+    ReadMRegister(ReadMRegister),
+    ReadMRegisterReply(ReadMRegisterReply),
+    WriteMRegister(WriteMRegister),
+    WriteMRegisterReply(WriteMRegisterReply),
+    SelectTool(SelectTool),
 }
 
 impl Body {
@@ -132,6 +203,24 @@ impl Body {
             Body::ReadSingleIoReply(_) => msg_type::READ_SINGLE_IO_REPLY,
             Body::WriteSingleIo(_) => msg_type::WRITE_SINGLE_IO,
             Body::WriteSingleIoReply(_) => msg_type::WRITE_SINGLE_IO_REPLY,
+            Body::ReadGroupIo(_) => msg_type::READ_GROUP_IO,
+            Body::ReadGroupIoReply(_) => msg_type::READ_GROUP_IO_REPLY,
+            Body::WriteGroupIo(_) => msg_type::WRITE_GROUP_IO,
+            Body::WriteGroupIoReply(_) => msg_type::WRITE_GROUP_IO_REPLY,
+            Body::ReadMRegister(_) | Body::ReadMRegisterReply(_) => msg_type::READ_MREGISTER,
+            Body::WriteMRegister(_) | Body::WriteMRegisterReply(_) => msg_type::WRITE_MREGISTER,
+            Body::SelectTool(_) => msg_type::SELECT_TOOL,
         }
+    }
+
+    /// Bytes of this body on the wire: its type's [`msg_type::body_len`], or for the M-register
+    /// replies, which share their request's id, [`msg_type::reply_body_len`].
+    pub fn body_len(&self) -> usize {
+        let ty = self.msg_type();
+        match self {
+            Body::ReadMRegisterReply(_) | Body::WriteMRegisterReply(_) => msg_type::reply_body_len(ty),
+            _ => msg_type::body_len(ty),
+        }
+        .expect("every Body has a size")
     }
 }

@@ -3,8 +3,9 @@
 
 use super::{
     msg_type, Body, CodecError, CommType, Command, JointFeedback, JointTrajPtFull, MotionCtrl, MotionReply,
-    ReadSingleIo, ReadSingleIoReply, ReplyCode, ResultCode, RobotStatus, WriteSingleIo, WriteSingleIoReply, HEADER_LEN,
-    MAX_FRAME_LEN, PREFIX_LEN, WIRE_JOINTS,
+    ReadGroupIo, ReadGroupIoReply, ReadMRegister, ReadMRegisterReply, ReadSingleIo, ReadSingleIoReply, ReplyCode,
+    ResultCode, RobotStatus, SelectTool, WriteGroupIo, WriteGroupIoReply, WriteMRegister, WriteMRegisterReply,
+    WriteSingleIo, WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN, WIRE_JOINTS,
 };
 
 /// One whole frame: header fields and body.
@@ -33,7 +34,7 @@ impl Message {
     }
     /// Bytes on the wire: prefix + header + body.
     pub fn frame_len(&self) -> usize {
-        PREFIX_LEN + HEADER_LEN + msg_type::body_len(self.msg_type()).expect("every Body has a size")
+        PREFIX_LEN + HEADER_LEN + self.body.body_len()
     }
 
     /// Writes the frame at the start of `buf` and returns its length; no allocation.
@@ -88,16 +89,29 @@ impl Message {
                 w.i32(r.subcode);
                 w.f32s(&r.data);
             }
-            Body::ReadSingleIo(r) => w.u32(r.address),
-            Body::ReadSingleIoReply(r) => {
-                w.u32(r.value);
-                w.i32(r.result_code);
+            Body::ReadSingleIo(ReadSingleIo { address })
+            | Body::ReadGroupIo(ReadGroupIo { address })
+            | Body::ReadMRegister(ReadMRegister { address }) => w.u32(*address),
+            Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code })
+            | Body::ReadGroupIoReply(ReadGroupIoReply { value, result_code })
+            | Body::ReadMRegisterReply(ReadMRegisterReply { value, result_code }) => {
+                w.u32(*value);
+                w.i32(*result_code);
             }
-            Body::WriteSingleIo(r) => {
-                w.u32(r.address);
-                w.u32(r.value);
+            Body::WriteSingleIo(WriteSingleIo { address, value })
+            | Body::WriteGroupIo(WriteGroupIo { address, value })
+            | Body::WriteMRegister(WriteMRegister { address, value }) => {
+                w.u32(*address);
+                w.u32(*value);
             }
-            Body::WriteSingleIoReply(r) => w.i32(r.result_code),
+            Body::WriteSingleIoReply(WriteSingleIoReply { result_code })
+            | Body::WriteGroupIoReply(WriteGroupIoReply { result_code })
+            | Body::WriteMRegisterReply(WriteMRegisterReply { result_code }) => w.i32(*result_code),
+            Body::SelectTool(t) => {
+                w.i32(t.group_number);
+                w.i32(t.tool_number);
+                w.i32(t.sequence);
+            }
         }
         debug_assert_eq!(w.at, n);
         Ok(n)
@@ -152,60 +166,89 @@ impl Message {
             return Err(CodecError::UnknownType { msg_type: ty });
         };
         let got = bytes.len() - HEADER_LEN;
-        if got != expected {
+        // An M-register reply has its request's id and another size.
+        let is_reply_body = got != expected && msg_type::reply_body_len(ty) == Some(got);
+        if got != expected && !is_reply_body {
             return Err(CodecError::BodySize { msg_type: ty, expected, got });
         }
-        let body = match ty {
-            msg_type::PING => Body::Ping,
-            msg_type::ROBOT_STATUS => Body::RobotStatus(RobotStatus {
-                drives_powered: r.i32(),
-                e_stopped: r.i32(),
-                error_code: r.i32(),
-                in_error: r.i32(),
-                in_motion: r.i32(),
-                mode: r.i32(),
-                motion_possible: r.i32(),
-            }),
-            msg_type::JOINT_TRAJ_PT_FULL => Body::JointTrajPtFull(JointTrajPtFull {
-                robot_id: r.i32(),
-                sequence: r.i32(),
-                valid_fields: r.i32(),
-                time_s: r.f32(),
-                positions: r.f32s(),
-                velocities: r.f32s(),
-                accelerations: r.f32s(),
-            }),
-            msg_type::JOINT_FEEDBACK => Body::JointFeedback(JointFeedback {
-                robot_id: r.i32(),
-                valid_fields: r.i32(),
-                time_s: r.f32(),
-                positions: r.f32s(),
-                velocities: r.f32s(),
-                accelerations: r.f32s(),
-            }),
-            msg_type::MOTION_CTRL => Body::MotionCtrl(MotionCtrl {
-                robot_id: r.i32(),
-                sequence: r.i32(),
-                command: Command(r.i32()),
-                data: r.f32s(),
-            }),
-            msg_type::MOTION_REPLY => Body::MotionReply(MotionReply {
-                robot_id: r.i32(),
-                sequence: r.i32(),
-                command: r.i32(),
-                result: ResultCode(r.i32()),
-                subcode: r.i32(),
-                data: r.f32s(),
-            }),
-            msg_type::READ_SINGLE_IO => Body::ReadSingleIo(ReadSingleIo { address: r.u32() }),
-            msg_type::READ_SINGLE_IO_REPLY => {
-                Body::ReadSingleIoReply(ReadSingleIoReply { value: r.u32(), result_code: r.i32() })
-            }
-            msg_type::WRITE_SINGLE_IO => Body::WriteSingleIo(WriteSingleIo { address: r.u32(), value: r.u32() }),
-            msg_type::WRITE_SINGLE_IO_REPLY => Body::WriteSingleIoReply(WriteSingleIoReply { result_code: r.i32() }),
-            _ => unreachable!("body_len covers exactly these types"),
-        };
+        let body = if is_reply_body { decode_reply_body(ty, &mut r) } else { decode_body(ty, &mut r) };
         Ok(Message { comm_type, reply_code, body })
+    }
+}
+
+/// The M-register replies, which share their request's id ([`msg_type::reply_body_len`]).
+fn decode_reply_body(ty: i32, r: &mut Reader<'_>) -> Body {
+    match ty {
+        msg_type::READ_MREGISTER => {
+            Body::ReadMRegisterReply(ReadMRegisterReply { value: r.u32(), result_code: r.i32() })
+        }
+        msg_type::WRITE_MREGISTER => Body::WriteMRegisterReply(WriteMRegisterReply { result_code: r.i32() }),
+        _ => unreachable!("reply_body_len covers exactly these types"),
+    }
+}
+
+/// A body of its type's [`msg_type::body_len`], its length checked by the caller.
+fn decode_body(ty: i32, r: &mut Reader<'_>) -> Body {
+    match ty {
+        msg_type::PING => Body::Ping,
+        msg_type::ROBOT_STATUS => Body::RobotStatus(RobotStatus {
+            drives_powered: r.i32(),
+            e_stopped: r.i32(),
+            error_code: r.i32(),
+            in_error: r.i32(),
+            in_motion: r.i32(),
+            mode: r.i32(),
+            motion_possible: r.i32(),
+        }),
+        msg_type::JOINT_TRAJ_PT_FULL => Body::JointTrajPtFull(JointTrajPtFull {
+            robot_id: r.i32(),
+            sequence: r.i32(),
+            valid_fields: r.i32(),
+            time_s: r.f32(),
+            positions: r.f32s(),
+            velocities: r.f32s(),
+            accelerations: r.f32s(),
+        }),
+        msg_type::JOINT_FEEDBACK => Body::JointFeedback(JointFeedback {
+            robot_id: r.i32(),
+            valid_fields: r.i32(),
+            time_s: r.f32(),
+            positions: r.f32s(),
+            velocities: r.f32s(),
+            accelerations: r.f32s(),
+        }),
+        msg_type::MOTION_CTRL => Body::MotionCtrl(MotionCtrl {
+            robot_id: r.i32(),
+            sequence: r.i32(),
+            command: Command(r.i32()),
+            data: r.f32s(),
+        }),
+        msg_type::MOTION_REPLY => Body::MotionReply(MotionReply {
+            robot_id: r.i32(),
+            sequence: r.i32(),
+            command: r.i32(),
+            result: ResultCode(r.i32()),
+            subcode: r.i32(),
+            data: r.f32s(),
+        }),
+        msg_type::READ_SINGLE_IO => Body::ReadSingleIo(ReadSingleIo { address: r.u32() }),
+        msg_type::READ_SINGLE_IO_REPLY => {
+            Body::ReadSingleIoReply(ReadSingleIoReply { value: r.u32(), result_code: r.i32() })
+        }
+        msg_type::WRITE_SINGLE_IO => Body::WriteSingleIo(WriteSingleIo { address: r.u32(), value: r.u32() }),
+        msg_type::WRITE_SINGLE_IO_REPLY => Body::WriteSingleIoReply(WriteSingleIoReply { result_code: r.i32() }),
+        msg_type::READ_GROUP_IO => Body::ReadGroupIo(ReadGroupIo { address: r.u32() }),
+        msg_type::READ_GROUP_IO_REPLY => {
+            Body::ReadGroupIoReply(ReadGroupIoReply { value: r.u32(), result_code: r.i32() })
+        }
+        msg_type::WRITE_GROUP_IO => Body::WriteGroupIo(WriteGroupIo { address: r.u32(), value: r.u32() }),
+        msg_type::WRITE_GROUP_IO_REPLY => Body::WriteGroupIoReply(WriteGroupIoReply { result_code: r.i32() }),
+        msg_type::READ_MREGISTER => Body::ReadMRegister(ReadMRegister { address: r.u32() }),
+        msg_type::WRITE_MREGISTER => Body::WriteMRegister(WriteMRegister { address: r.u32(), value: r.u32() }),
+        msg_type::SELECT_TOOL => {
+            Body::SelectTool(SelectTool { group_number: r.i32(), tool_number: r.i32(), sequence: r.i32() })
+        }
+        _ => unreachable!("body_len covers exactly these types"),
     }
 }
 

@@ -8,7 +8,7 @@ pub mod port {
     pub const MOTION: u16 = 50240;
     /// State: JOINT_FEEDBACK and ROBOT_STATUS pushed by the controller.
     pub const STATE: u16 = 50241;
-    /// I/O: READ_SINGLE_IO / WRITE_SINGLE_IO requests and their replies.
+    /// I/O: single-bit, group I/O and M-register requests and their replies.
     pub const IO: u16 = 50242;
 }
 
@@ -115,8 +115,26 @@ pub mod msg_type {
             READ_SINGLE_IO_REPLY => 8,
             WRITE_SINGLE_IO => 8,
             WRITE_SINGLE_IO_REPLY => 4,
+            READ_GROUP_IO => 4,
+            READ_GROUP_IO_REPLY => 8,
+            WRITE_GROUP_IO => 8,
+            WRITE_GROUP_IO_REPLY => 4,
+            READ_MREGISTER => 4,
+            WRITE_MREGISTER => 8,
+            SELECT_TOOL => 12,
             _ => return None,
         })
+    }
+
+    /// The reply's body bytes of a request whose reply has the **same id** and another size:
+    /// READ_MREGISTER (reply 8) and WRITE_MREGISTER (reply 4) (§2.1, §2.10). None for any other id.
+    /// A frame of such a type is the request or the reply by its size.
+    pub fn reply_body_len(id: i32) -> Option<usize> {
+        match id {
+            READ_MREGISTER => Some(8),
+            WRITE_MREGISTER => Some(4),
+            _ => None,
+        }
     }
 }
 
