@@ -145,6 +145,9 @@ pub struct FirmwareConfig {
     /// What a sequence 0 takes when energy saving is on (s, 0..=60;
     /// [`CONTROLLER_ENERGY_SAVING_WAKE_S`]).
     pub energy_saving_wake_s: f64,
+    /// Control groups the controller has (`controller->numRobot`, 1..=[`MAX_CONTROL_GROUPS`]):
+    /// MOTOMAN_SELECT_TOOL accepts groups 0..this (§2.8). The MotoMINI's YRC1000micro: 1.
+    pub control_groups: usize,
     pub plant: PlantConfig,
 }
 
@@ -163,6 +166,7 @@ impl FirmwareConfig {
             start_traj_mode_s: 0.0,
             energy_saving_s: None,
             energy_saving_wake_s: CONTROLLER_ENERGY_SAVING_WAKE_S,
+            control_groups: 1,
             plant: PlantConfig::default(),
         }
     }
@@ -197,6 +201,9 @@ impl FirmwareConfig {
         if !(wake.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&wake)) {
             return Err(FirmwareConfigError::EnergySavingWake { energy_saving_wake_s: wake });
         }
+        if !(1..=MAX_CONTROL_GROUPS).contains(&self.control_groups) {
+            return Err(FirmwareConfigError::ControlGroups { control_groups: self.control_groups });
+        }
         Ok(())
     }
 
@@ -213,6 +220,10 @@ pub(super) fn check_start_traj_mode_s(s: f64) -> Result<(), StartTrajModeError> 
         Err(StartTrajModeError { start_traj_mode_s: s })
     }
 }
+
+/// The most control groups simple_message carries (`MOT_MAX_GR` in SimpleMessage.h: the 4
+/// blocks of JOINT_FEEDBACK_EX, §2.7).
+pub const MAX_CONTROL_GROUPS: usize = 4;
 
 /// The largest `queue_increments` accepted.
 const MAX_QUEUE_INCREMENTS: usize = 1_000_000;
@@ -251,6 +262,8 @@ pub enum FirmwareConfigError {
     EnergySaving { energy_saving_s: f64 },
     #[error("energy_saving_wake_s = {energy_saving_wake_s} must be seconds in [0, {max}]", max = MAX_START_TRAJ_MODE_S)]
     EnergySavingWake { energy_saving_wake_s: f64 },
+    #[error("control_groups = {control_groups} must be in 1..={max}", max = MAX_CONTROL_GROUPS)]
+    ControlGroups { control_groups: usize },
 }
 
 /// What [`Firmware::new`](super::Firmware::new) refuses: the configuration, or the start time or position

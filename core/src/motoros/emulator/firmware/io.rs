@@ -1,20 +1,24 @@
-//! The I/O port (§2.10): READ_SINGLE_IO and WRITE_SINGLE_IO with the YRC1000micro address
-//! ranges, the firmware's own status signals, and the error reply.
+//! The I/O port (§2.10): single bits (READ_SINGLE_IO 2003, WRITE_SINGLE_IO 2005), groups of 8
+//! bits (READ_GROUP_IO 2007, WRITE_GROUP_IO 2009) and M registers (READ_MREGISTER 2012,
+//! WRITE_MREGISTER 2013, answered with the same ids), checked by
+//! [`io_rules`](crate::motoros::wire::io_rules) (the YRC1000micro ranges, the 8/9 rule, the value
+//! bounds); the firmware's own status signals; the error reply.
 
 use super::motion::motion_reply;
 use super::wire::{decode_lenient, field_i32};
 use super::Firmware;
+use crate::motoros::wire::io_rules::{self, IoAccess};
 use crate::motoros::wire::simple_message::{
-    invalid, io_address, io_result, msg_type, Body, Message, MotionReply, ReadSingleIoReply, ReplyCode, ResultCode,
-    WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN,
+    invalid, io_address, io_result, msg_type, Body, Message, MotionReply, ReadGroupIoReply, ReadMRegisterReply,
+    ReadSingleIoReply, ReplyCode, ResultCode, WriteGroupIoReply, WriteMRegisterReply, WriteSingleIoReply, HEADER_LEN,
+    MAX_FRAME_LEN, PREFIX_LEN,
 };
 
 impl Firmware {
-    /// One received frame's raw bytes on the I/O port (§2.10): READ_SINGLE_IO and
-    /// WRITE_SINGLE_IO with the YRC1000micro address ranges; an unknown type (or a group I/O /
-    /// M-register message, which the codec cannot carry: not implemented) gets the error reply
-    /// (type 2002, result 3 at body offset 0, subcode 3003 at offset 4), a too-short one the
-    /// same with 3001. The I/O port answers whatever the comm_type.
+    /// One received frame's raw bytes on the I/O port (§2.10): the six I/O requests; an
+    /// unknown type gets the error reply (type 2002, result 3 at body offset 0, subcode 3003 at
+    /// offset 4), a too-short one the same with 3001. The I/O port answers whatever the
+    /// comm_type.
     pub fn io_frame(&mut self, now_s: f64, frame: &[u8]) -> Message {
         self.advance(now_s);
         let ty = field_i32(frame, 4);
@@ -30,8 +34,8 @@ impl Firmware {
             return io_error_reply(invalid::MSGSIZE);
         }
         match decode_lenient(&frame[..expected]) {
-            Some(body @ (Body::ReadSingleIo(_) | Body::WriteSingleIo(_))) => self.io_body(&body),
-            _ => io_error_reply(invalid::MSGTYPE),
+            Some(body) => self.io_body(&body),
+            None => io_error_reply(invalid::MSGTYPE),
         }
     }
 
@@ -44,33 +48,123 @@ impl Firmware {
         }
     }
 
+    /// An I/O request's reply (the header's reply_code 1 on result 0, else 2); any other body
+    /// gets the error reply 3003.
     pub(super) fn io_body(&mut self, body: &Body) -> Message {
-        match body {
+        let (reply, code) = match body {
             Body::ReadSingleIo(r) => {
-                let (value, result_code) = match self.read_io(r.address) {
-                    Some(v) => (v, io_result::OK),
-                    None => (0, io_result::READ_ADDRESS),
-                };
-                io_reply(Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code }), result_code)
+                let (value, result_code) = self.io_read(r.address, IoAccess::Bit);
+                (Body::ReadSingleIoReply(ReadSingleIoReply { value, result_code }), result_code)
             }
             Body::WriteSingleIo(w) => {
-                let result_code = self.write_io(w.address, w.value);
-                io_reply(Body::WriteSingleIoReply(WriteSingleIoReply { result_code }), result_code)
+                let result_code = self.io_write(w.address, w.value, IoAccess::Bit);
+                (Body::WriteSingleIoReply(WriteSingleIoReply { result_code }), result_code)
             }
-            _ => io_error_reply(invalid::MSGTYPE),
+            Body::ReadGroupIo(r) => {
+                let (value, result_code) = self.io_read(r.address, IoAccess::Group);
+                (Body::ReadGroupIoReply(ReadGroupIoReply { value, result_code }), result_code)
+            }
+            Body::WriteGroupIo(w) => {
+                let result_code = self.io_write(w.address, w.value, IoAccess::Group);
+                (Body::WriteGroupIoReply(WriteGroupIoReply { result_code }), result_code)
+            }
+            Body::ReadMRegister(r) => {
+                let (value, result_code) = self.io_read(r.address, IoAccess::Register);
+                (Body::ReadMRegisterReply(ReadMRegisterReply { value, result_code }), result_code)
+            }
+            Body::WriteMRegister(w) => {
+                let result_code = self.io_write(w.address, w.value, IoAccess::Register);
+                (Body::WriteMRegisterReply(WriteMRegisterReply { result_code }), result_code)
+            }
+            _ => return io_error_reply(invalid::MSGTYPE),
+        };
+        Message::reply(reply, if code == io_result::OK { ReplyCode::Success } else { ReplyCode::Failure })
+    }
+
+    /// A read of `access` width (§2.10): (value, result code). 1001 with value 0 for an
+    /// address MotoROS refuses; 1004 with value 0 while the controller's read call fails
+    /// ([`Firmware::set_io_api_error`]); else the value: a bit's, the 8 bits of a group as
+    /// `bit_i << i`, an M register's.
+    pub fn io_read(&self, address: u32, access: IoAccess) -> (u32, i32) {
+        let code = io_rules::read_check(address, access);
+        if code != io_result::OK {
+            return (0, code);
+        }
+        if self.io_api_error {
+            return (0, io_result::READ_API);
+        }
+        let value = match access {
+            IoAccess::Bit => self.io_value(address),
+            // `resultValue |= ioValue[i] << i` (IoServer.c `Ros_IoServer_ReadIOGroup`).
+            IoAccess::Group => io_rules::group_bits(address)
+                .iter()
+                .enumerate()
+                .fold(0u32, |acc, (i, a)| acc | (self.io_value(*a) & 0xFFFF).wrapping_shl(i as u32)),
+            IoAccess::Register => self.io_value(io_rules::mregister_address(address)),
+        };
+        (value, io_result::OK)
+    }
+
+    /// A write of `access` width (§2.10): the result code ([`io_rules::write_check`]: 1002,
+    /// then 1003); 1005 while the controller's write call fails; else 0 and the value is kept
+    /// (a group's as its 8 bits).
+    pub fn io_write(&mut self, address: u32, value: u32, access: IoAccess) -> i32 {
+        let code = io_rules::write_check(address, value, access);
+        if code != io_result::OK {
+            return code;
+        }
+        if self.io_api_error {
+            return io_result::WRITE_API;
+        }
+        match access {
+            IoAccess::Bit => {
+                self.io.insert(address, value);
+            }
+            IoAccess::Group => {
+                for (i, a) in io_rules::group_bits(address).iter().enumerate() {
+                    self.io.insert(*a, (value >> i) & 1);
+                }
+            }
+            IoAccess::Register => {
+                self.io.insert(io_rules::mregister_address(address), value);
+            }
+        }
+        io_result::OK
+    }
+
+    /// A single-bit read (§2.10): None when MotoROS refuses the address (1001) or the read
+    /// call fails (1004); else the value.
+    pub fn read_io(&self, address: u32) -> Option<u32> {
+        match self.io_read(address, IoAccess::Bit) {
+            (v, io_result::OK) => Some(v),
+            _ => None,
         }
     }
 
-    /// A single-bit read (§2.10): None when MotoROS refuses the address (1001); else the
-    /// firmware's own signal for the status addresses of [`io_address`], the value written
-    /// before, or 0.
-    pub fn read_io(&self, address: u32) -> Option<u32> {
-        if !readable_bit_address(address) {
-            return None;
-        }
+    /// A single-bit write (§2.10): the I/O result code (1002, 1003, 1005, or 0).
+    pub fn write_io(&mut self, address: u32, value: u32) -> i32 {
+        self.io_write(address, value, IoAccess::Bit)
+    }
+
+    /// From now on the controller's I/O calls fail (`mpReadIO` / `mpWriteIO` return an error),
+    /// or work again: an accepted read answers 1004, an accepted write 1005 (fault injection;
+    /// the control port's `io-api-error on|off`).
+    pub fn set_io_api_error(&mut self, now_s: f64, on: bool) {
+        self.advance(now_s);
+        self.io_api_error = on;
+    }
+
+    /// Whether the controller's I/O calls fail ([`Firmware::set_io_api_error`]).
+    pub fn io_api_error(&self) -> bool {
+        self.io_api_error
+    }
+
+    /// The value at one address: the firmware's own signal for the status addresses of
+    /// [`io_address`], else the value written before, or 0.
+    fn io_value(&self, address: u32) -> u32 {
         use io_address::*;
         let b = |x: bool| u32::from(x);
-        Some(match address {
+        match address {
             INIT_ROS_WAITING => b(self.init_ros),
             INIT_DONE | SERVER_RUNNING => 1,
             ALARM => b(self.alarm.is_some()),
@@ -82,49 +176,8 @@ impl Firmware {
             REMOTE => b(self.remote),
             ESTOP_EXTERNAL | ESTOP_PENDANT | ESTOP_CONTROLLER => b(!self.estop),
             _ => self.io.get(&address).copied().unwrap_or(0),
-        })
-    }
-
-    /// A single-bit write (§2.10): the I/O result code: 1002 for an address MotoROS refuses
-    /// (checked first), 1003 for a value other than 0 / 1, else 0 and the value is kept.
-    pub fn write_io(&mut self, address: u32, value: u32) -> i32 {
-        if !writable_bit_address(address) {
-            return io_result::WRITE_ADDRESS;
         }
-        if value > 1 {
-            return io_result::VALUE;
-        }
-        self.io.insert(address, value);
-        io_result::OK
     }
-}
-
-/// YRC1000micro addresses MotoROS reads (§2.10, `IoServer.h`).
-const READ_RANGES: [(u32, u32); 13] = [
-    (10, 5127),
-    (10010, 15127),
-    (20010, 21287),
-    (27010, 29567),
-    (30010, 31287),
-    (37010, 39567),
-    (40010, 42567),
-    (50010, 55127),
-    (60010, 60647),
-    (70010, 79997),
-    (80010, 85127),
-    (87010, 87207),
-    (1_000_000, 1_000_999),
-];
-/// YRC1000micro addresses MotoROS writes (§2.10).
-const WRITE_RANGES: [(u32, u32); 4] = [(10010, 15127), (27010, 29567), (60010, 60647), (1_000_000, 1_000_559)];
-
-/// Bit addresses ending in 8 or 9 are refused (§2.10); then the ranges.
-fn readable_bit_address(address: u32) -> bool {
-    address % 10 <= 7 && READ_RANGES.iter().any(|(lo, hi)| (*lo..=*hi).contains(&address))
-}
-
-fn writable_bit_address(address: u32) -> bool {
-    address % 10 <= 7 && WRITE_RANGES.iter().any(|(lo, hi)| (*lo..=*hi).contains(&address))
 }
 
 /// The I/O port's error reply (§2.10): type 2002, comm 3, reply 1; result 3 at body offset 0
@@ -133,6 +186,6 @@ pub fn io_error_reply(subcode: i32) -> Message {
     motion_reply(MotionReply::new(ResultCode::INVALID.0, subcode, 0, ResultCode(0), 0))
 }
 
-fn io_reply(body: Body, result_code: i32) -> Message {
-    Message::reply(body, if result_code == io_result::OK { ReplyCode::Success } else { ReplyCode::Failure })
-}
+#[cfg(test)]
+#[path = "io_tests.rs"]
+mod tests;

@@ -56,7 +56,7 @@
 //! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
 //! | [`points`] | trajectory points: the per-point checks, BUSY, decomposition into the plant's queue |
 //! | [`eco`] | energy saving: entered on command or after an idle spell, the slow sequence 0 |
-//! | [`io`] | the I/O port: single-bit reads and writes, the YRC1000micro address ranges |
+//! | [`io`] | the I/O port: bits, groups and M registers, by the YRC1000micro's rules ([`io_rules`](crate::motoros::wire::io_rules)) |
 //! | [`wire`] | byte-level helpers: lenient decoding, raw fields, joint vectors to and from the wire |
 
 use std::collections::HashMap;
@@ -79,7 +79,8 @@ mod wire;
 pub use config::{
     firmware_start_tolerance_rad, FirmwareConfig, FirmwareConfigError, FirmwareError, ReplyMode, StartTrajModeError,
     StatusField, ASSUMED_MOTOR_MAX_SPEED_RAD_S, ASSUMED_PULSES_PER_MOTOR_REV, CONTROLLER_ENERGY_SAVING_WAKE_S,
-    CONTROLLER_START_TRAJ_MODE_S, FIRMWARE_START_TOLERANCE_PULSES, MAX_START_TRAJ_MODE_S, QUEUE_INCREMENTS,
+    CONTROLLER_START_TRAJ_MODE_S, FIRMWARE_START_TOLERANCE_PULSES, MAX_CONTROL_GROUPS, MAX_START_TRAJ_MODE_S,
+    QUEUE_INCREMENTS,
 };
 pub use faults::FeedbackOffsetError;
 pub use io::io_error_reply;
@@ -126,8 +127,12 @@ pub struct Firmware {
     /// The motion connection's reply buffer: what an unknown command gets again (§3.1).
     last_reply: Option<Message>,
     stale_until_s: f64,
-    /// Values written on the I/O port (address -> value).
+    /// Values written on the I/O port (address -> value; M registers at 1000000 + n).
     io: HashMap<u32, u32>,
+    /// The controller's I/O calls fail (fault injection): 1004 / 1005 ([`Firmware::set_io_api_error`]).
+    io_api_error: bool,
+    /// The tool selected per control group (MOTOMAN_SELECT_TOOL, `ctrlGroup->tool`), 0 at start.
+    tools: Vec<i32>,
     /// A motion connection exists: the increment tasks run and feed the arm (§1.1).
     motion_connected: bool,
     /// Until this time (s) the motion slot stays taken after a connection ended
@@ -174,6 +179,7 @@ impl Firmware {
             }
         }
         let plant = Plant::new(config.plant.clone(), config.limits.clone(), q0, t0_s);
+        let tools = vec![0; config.control_groups];
         Ok(Firmware {
             config,
             feedback_offset_rad: JointVector::zeros(),
@@ -192,6 +198,8 @@ impl Firmware {
             last_reply: None,
             stale_until_s: f64::NEG_INFINITY,
             io: HashMap::new(),
+            io_api_error: false,
+            tools,
             motion_connected: false,
             slot_held_until_s: f64::NEG_INFINITY,
             connection_id: 0,
@@ -229,6 +237,11 @@ impl Firmware {
     /// `bMpIncMoveError`, until the next START_TRAJ_MODE).
     pub fn inc_move_error(&self) -> Option<IncrementRejection> {
         self.inc_move_error
+    }
+    /// The tool MOTOMAN_SELECT_TOOL selected for control group `group` (0 until one is); None
+    /// for a group the controller does not have.
+    pub fn selected_tool(&self, group: usize) -> Option<i32> {
+        self.tools.get(group).copied()
     }
     /// Firmware time (s): the latest `now_s` seen.
     pub fn time_s(&self) -> f64 {

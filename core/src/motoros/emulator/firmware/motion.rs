@@ -257,9 +257,7 @@ impl Firmware {
                 let reply = motion_reply(self.traj_point_ex(frame));
                 self.point_handled(reply)
             }
-            msg_type::READ_GROUP_IO | msg_type::WRITE_GROUP_IO | msg_type::GET_DH_PARAMETERS => {
-                Handled::Reply(invalid_reply(ty, invalid::MSGTYPE))
-            }
+            msg_type::GET_DH_PARAMETERS => Handled::Reply(invalid_reply(ty, invalid::MSGTYPE)),
             _ => match decode_lenient(frame) {
                 Some(Body::Ping) => Handled::Reply(Message::reply(Body::Ping, ReplyCode::Success)),
                 Some(Body::MotionCtrl(c)) => self.motion_ctrl(&c),
@@ -269,7 +267,13 @@ impl Firmware {
                         motion_reply(MotionReply::new(p.robot_id, p.sequence, msg_type::JOINT_TRAJ_PT_FULL, r.0, r.1));
                     self.point_handled(reply)
                 }
-                Some(body @ (Body::ReadSingleIo(_) | Body::WriteSingleIo(_))) => Handled::Reply(self.io_body(&body)),
+                // 2003-2010 are served on the motion port too (MotionServer.c calls the I/O server's handlers).
+                Some(
+                    body @ (Body::ReadSingleIo(_)
+                    | Body::WriteSingleIo(_)
+                    | Body::ReadGroupIo(_)
+                    | Body::WriteGroupIo(_)),
+                ) => Handled::Reply(self.io_body(&body)),
                 _ => Handled::Reply(invalid_reply(ty, invalid::MSGTYPE)),
             },
         }
@@ -284,16 +288,21 @@ impl Firmware {
         }
     }
 
-    /// MOTOMAN_SELECT_TOOL (2018, §2.8): group 0 only (3004), tool 0..=63 (3017).
+    /// MOTOMAN_SELECT_TOOL (2018, §2.8; `Ros_MotionServer_SetSelectedTool`): INVALID 3004 for a
+    /// group outside 0..`control_groups`, then INVALID 3017 for a tool outside 0..=63; else
+    /// SUCCESS and the group's tool is kept ([`Firmware::selected_tool`]). The reply echoes
+    /// group and sequence, command 2018.
     fn select_tool(&mut self, frame: &[u8]) -> MotionReply {
         let body = &frame[PREFIX_LEN + HEADER_LEN..];
         let (group, tool, sequence) = (field_i32(body, 0), field_i32(body, 4), field_i32(body, 8));
-        let (r, s) = if group != 0 {
-            (ResultCode::INVALID, invalid::GROUPNO)
-        } else if !(0..=MAX_TOOL_NO).contains(&tool) {
-            (ResultCode::INVALID, invalid::DATA_TOOLNO)
-        } else {
-            (ResultCode::SUCCESS, 0)
+        let slot = usize::try_from(group).ok().filter(|g| *g < self.tools.len());
+        let (r, s) = match slot {
+            None => (ResultCode::INVALID, invalid::GROUPNO),
+            Some(_) if !(0..=MAX_TOOL_NO).contains(&tool) => (ResultCode::INVALID, invalid::DATA_TOOLNO),
+            Some(g) => {
+                self.tools[g] = tool;
+                (ResultCode::SUCCESS, 0)
+            }
         };
         MotionReply::new(group, sequence, msg_type::SELECT_TOOL, r, s)
     }

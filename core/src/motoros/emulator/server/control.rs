@@ -56,7 +56,7 @@ pub(super) fn serve_control(shared: &Shared, mut stream: TcpStream) {
 const HELP: &str = "ok commands: estop on|off, alarm <code>, hold on|off, remote on|off, play on|off, \
 servo on|off, energy-saving on|off, stale <seconds>, offset <rad>, drop, enable-delay <seconds>, init-ros missing|present, \
 cable pull|plug, reply bad-header|none|normal, accept-close on|off, wire-status <field> <int32>|clear, reject-increment, \
-status, help";
+io-api-error on|off, status, help";
 
 fn on_off(arg: Option<&str>) -> Result<bool, String> {
     match arg {
@@ -95,6 +95,7 @@ fn control_command(shared: &Shared, text: &str) -> String {
         "remote" => switch_command(shared, Firmware::set_remote, "remote", arg_lc),
         "play" => switch_command(shared, Firmware::set_play, "play", arg_lc),
         "servo" => switch_command(shared, Firmware::set_servo_power, "servo", arg_lc),
+        "io-api-error" => switch_command(shared, Firmware::set_io_api_error, "io-api-error", arg_lc),
         "alarm" => alarm_command(shared, arg),
         "stale" => stale_command(shared, arg),
         "offset" => offset_command(shared, arg),
@@ -300,7 +301,7 @@ fn status_line(shared: &Shared, fw: &Firmware) -> String {
     format!(
         "ok servo={} estop={} hold={} remote={} play={} alarm={} ready={} subcode={} traj_mode={} in_motion={} queue={} \
 motion_connected={} starting={} enable_delay={} init_ros={} cable={} reply={} accept_close={} wire_status={} q=[{}] \
-rest=[{}] stops={} stop_at=[{}] stop_rest=[{}] energy_saving={}",
+rest=[{}] stops={} stop_at=[{}] stop_rest=[{}] energy_saving={} io_api_error={} tool={}",
         b(fw.servo_on()),
         b(status.e_stopped == 1),
         b(input(io_address::HOLD)),
@@ -326,5 +327,7 @@ rest=[{}] stops={} stop_at=[{}] stop_rest=[{}] energy_saving={}",
         joints(&stop.at_q),
         joints(&stop.rest_q),
         b(fw.energy_saving()),
+        b(fw.io_api_error()),
+        fw.selected_tool(0).unwrap_or(0),
     )
 }
