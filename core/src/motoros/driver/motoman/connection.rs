@@ -258,12 +258,24 @@ impl Driver {
         name: &'static str,
         timeout_s: f64,
     ) -> Result<MotionReply, String> {
+        self.motion_request(now_s, &ctrl(command), name, timeout_s)
+    }
+
+    /// Any request answered with a MOTOMAN_MOTION_REPLY (a MOTION_CTRL, a SELECT_TOOL), `name`d
+    /// for messages, with its reply bound; Ok(reply) whatever its result. Connects first.
+    pub(super) fn motion_request(
+        &self,
+        now_s: f64,
+        request: &Message,
+        name: &'static str,
+        timeout_s: f64,
+    ) -> Result<MotionReply, String> {
         let mut link = self.lock_link();
         if link.is_none() {
             let connect = Duration::from_secs_f64(self.config.connect_timeout_s);
             let reply = Duration::from_secs_f64(self.config.control_reply_timeout_s);
             self.connect(now_s, &mut link, connect, reply)?;
         }
-        self.request_on(now_s, &mut link, &ctrl(command), Request::Control(name), Duration::from_secs_f64(timeout_s))
+        self.request_on(now_s, &mut link, request, Request::Control(name), Duration::from_secs_f64(timeout_s))
     }
 }

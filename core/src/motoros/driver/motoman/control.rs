@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use super::{ctrl, Driver, DriverEvent, Outcome, Refusal, Request, Route, State};
-use crate::motoros::wire::simple_message::{Command, ResultCode};
+use crate::motoros::wire::simple_message::{Body, Command, Message, ResultCode, SelectTool};
 
 /// How long (s) a shutdown keeps trying to leave trajectory mode ([`Driver::shutdown`]): within
 /// roslaunch's 15 s between its SIGINT and its SIGTERM, and short, since a launch that ends may
@@ -168,6 +168,25 @@ impl Driver {
             }
         }
         Outcome::Rejected(format!("STOP_MOTION not confirmed within {} s: {last_error}", budget.as_secs_f64()))
+    }
+
+    /// `select_tool` (motoman_driver's service on the motion link): MOTOMAN_SELECT_TOOL (2018)
+    /// for `group` and `tool` with sequence 0, its reply bound `control_reply_timeout_s`; the
+    /// controller checks both (§2.8: INVALID 3004 for a group it does not have, 3017 for a tool
+    /// outside 0..63). A value above `i32::MAX` goes out as MotoROS reads it (a negative int:
+    /// refused). (success, message naming group, tool and the controller's result and subcode).
+    pub fn select_tool(&self, now_s: f64, group: u32, tool: u32) -> (bool, String) {
+        let request = Message::request(Body::SelectTool(SelectTool {
+            group_number: group as i32,
+            tool_number: tool as i32,
+            sequence: 0,
+        }));
+        let what = format!("select_tool (group {group}, tool {tool})");
+        match self.motion_request(now_s, &request, "MOTOMAN_SELECT_TOOL", self.config.control_reply_timeout_s) {
+            Ok(r) if r.result == ResultCode::SUCCESS => (true, format!("{what}: the controller selected tool {tool}")),
+            Ok(r) => (false, format!("{what}: MOTOMAN_SELECT_TOOL answered {}", r.describe())),
+            Err(e) => (false, format!("{what}: {e}")),
+        }
     }
 
     /// Ends any stream or path (queue cleared, nothing more sent). True if one was running.

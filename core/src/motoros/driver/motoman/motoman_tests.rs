@@ -308,6 +308,27 @@ fn a_lost_link_ends_the_stream_and_reconnects() {
 /// The default `~initial_positions` (library constant and config/mock_driver.yaml) put tool0 at
 /// the paper's start (0.207, 0.1, 0.015) m in `base`, tool pointing straight down, in limits.
 #[test]
+fn select_tool_goes_out_on_the_motion_link_and_names_the_controllers_refusal() {
+    let b = bench();
+    let (ok, text) = b.driver.select_tool(b.now(), 0, 7);
+    assert!(ok, "{text}");
+    assert_eq!(text, "select_tool (group 0, tool 7): the controller selected tool 7");
+    assert_eq!(b.fw.lock().unwrap().selected_tool(0), Some(7));
+    let (ok, text) = b.driver.select_tool(b.now(), 1, 3);
+    assert!(!ok);
+    assert!(text.starts_with("select_tool (group 1, tool 3): MOTOMAN_SELECT_TOOL answered INVALID"), "{text}");
+    assert!(text.contains("3004 GROUPNO"), "{text}");
+    let (ok, text) = b.driver.select_tool(b.now(), 0, 64);
+    assert!(!ok);
+    assert!(text.contains("tool 64") && text.contains("3017 DATA_TOOLNO"), "{text}");
+    // uint32 values past i32::MAX reach MotoROS as negative ints: refused, no panic.
+    let (ok, text) = b.driver.select_tool(b.now(), u32::MAX, u32::MAX);
+    assert!(!ok && text.contains("group 4294967295") && text.contains("3004"), "{text}");
+    assert_eq!(b.fw.lock().unwrap().selected_tool(0), Some(7), "refusals change nothing");
+    assert!(b.driver.is_connected(), "a refusal is an answer, not a link fault");
+}
+
+#[test]
 fn paper_start_pose_is_the_default_initial_position() {
     use crate::kinematics::{orientation_error, tool_down_rotation};
     let chain = Chain::motomini().unwrap();
