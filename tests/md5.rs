@@ -36,13 +36,22 @@ fn vendored_messages_match_the_shared_table() {
 #[test]
 fn vendored_services_match_the_shared_table() {
     use rosrust_msg::industrial_msgs::{CmdJointTrajectory, StopMotion};
-    use rosrust_msg::motoman_msgs::{CmdJointTrajectoryEx, ReadSingleIO, WriteSingleIO};
+    use rosrust_msg::motoman_msgs::{
+        CmdJointTrajectoryEx, ReadGroupIO, ReadMRegister, ReadSingleIO, SelectTool, WriteGroupIO, WriteMRegister,
+        WriteSingleIO,
+    };
     let table = [
         ("industrial_msgs/CmdJointTrajectory", md5::<CmdJointTrajectory>(), "94fdf82abbbb1071bc31be1a2aea4fcd"),
         ("industrial_msgs/StopMotion", md5::<StopMotion>(), "50b1f38f75f5677e5692f3b3e7e1ea48"),
         ("motoman_msgs/CmdJointTrajectoryEx", md5::<CmdJointTrajectoryEx>(), "2c13063e3bd4783949860a7cb1a82ea9"),
         ("motoman_msgs/ReadSingleIO", md5::<ReadSingleIO>(), "46cc8843a2b05da36149122d04a523ad"),
         ("motoman_msgs/WriteSingleIO", md5::<WriteSingleIO>(), "615ffdbac96f4fdce6e76dce79d5f3b5"),
+        // Computed by Debian's genmsg (genmsg.gentools.compute_md5) from motoman_msgs' definitions.
+        ("motoman_msgs/SelectTool", md5::<SelectTool>(), "afb2fb884fcd9c28c81c82056d543156"),
+        ("motoman_msgs/ReadGroupIO", md5::<ReadGroupIO>(), "03d3163d23ccb5ce5e6b4c3d424efed3"),
+        ("motoman_msgs/WriteGroupIO", md5::<WriteGroupIO>(), "442d77ce292ab13600e884d7860398a9"),
+        ("motoman_msgs/ReadMRegister", md5::<ReadMRegister>(), "a3d35ac86126c0934861b8c43f69c8b8"),
+        ("motoman_msgs/WriteMRegister", md5::<WriteMRegister>(), "6b8bb3bb740ab645ad65c2abec91e614"),
     ];
     for (name, got, want) in table {
         assert_eq!(got, want, "{name}");
