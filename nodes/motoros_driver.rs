@@ -3,7 +3,9 @@
 //! interface unchanged (`/work/shared/motoros-interface.md`): `joint_states`,
 //! `feedback_states`, `robot_status`, `robot_enable`, `robot_disable`, `stop_motion`,
 //! `joint_path_command` (topic and service), `joint_command` (point streaming, PR #215's
-//! rules), `read_single_io`, `write_single_io`; plus `motion_refused` (every point or command
+//! rules), `select_tool` (MOTOMAN_SELECT_TOOL on the motion port), `read_single_io`,
+//! `write_single_io`, `read_group_io`, `write_group_io`, `read_mregister`, `write_mregister`
+//! (the I/O port); plus `motion_refused` (every point or command
 //! MotoROS refused, 3011 included) and `~command_result`.
 //!
 //! Parameters (docs/motoros-driver.md gives each one's reason): `~robot_ip` (or motoman_driver's
@@ -168,7 +170,7 @@ fn read_settings() -> Result<Settings, String> {
     })
 }
 
-const ABOUT: &str = "the native MotoROS 1 driver: connects to a YRC1000micro (or scripts/motoros_sim) over simple_message on TCP and offers motoman_driver's streaming interface (joint_states, feedback_states, robot_status, robot_enable, robot_disable, stop_motion, joint_path_command, joint_command, read/write_single_io) plus motion_refused and ~command_result. Exit status: 0 shut down, 1 a bad parameter or no master.";
+const ABOUT: &str = "the native MotoROS 1 driver: connects to a YRC1000micro (or scripts/motoros_sim) over simple_message on TCP and offers motoman_driver's streaming interface (joint_states, feedback_states, robot_status, robot_enable, robot_disable, stop_motion, joint_path_command, joint_command, select_tool, read/write_single_io, read/write_group_io, read/write_mregister) plus motion_refused and ~command_result. Exit status: 0 shut down, 1 a bad parameter or no master.";
 
 fn main() {
     help::print_and_exit_if_requested("motoros_driver", ABOUT, || {

@@ -23,6 +23,7 @@ use motomini_dik::motoros::wire::simple_message::{subcode_name, tri_state};
 use rosrust_msg::industrial_msgs::{
     CmdJointTrajectory, CmdJointTrajectoryRes, ServiceReturnCode, StopMotion, StopMotionRes, TriState,
 };
+use rosrust_msg::motoman_msgs::{SelectTool, SelectToolRes};
 use rosrust_msg::motomini_dik::MotionRefused;
 use rosrust_msg::std_msgs::{Header, String as StringMsg};
 use rosrust_msg::std_srvs::{Trigger, TriggerRes};
@@ -156,6 +157,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     let mut services =
         vec![path_service(&driver, &clock, &reporter, &drop_command)?, stop_service(&driver, &clock, &reporter)?];
     services.extend(enable_services(&driver, &clock, &reporter)?);
+    services.push(select_tool_service(&driver, &clock, &reporter)?);
     services.extend(io::services(io, io_peer)?);
     Ok(Running { _subscribers: subscribers, _services: services, results: reporter })
 }
@@ -315,6 +317,27 @@ fn enable_services(driver: &Arc<Driver>, clock: &Clock, reporter: &Reporter) -> 
         );
     }
     Ok(services)
+}
+
+/// The `select_tool` service (motoman_driver's, on the motion link): MOTOMAN_SELECT_TOOL for the
+/// group and tool; the controller checks both (INVALID 3004 for a group it lacks, 3017 for a tool
+/// outside 0..63), and a refusal is `success: false` naming group, tool, result and subcode.
+fn select_tool_service(driver: &Arc<Driver>, clock: &Clock, reporter: &Reporter) -> Result<rosrust::Service, String> {
+    let driver = driver.clone();
+    let clock = clock.clone();
+    let reporter = reporter.clone();
+    rosrust::service::<SelectTool, _>("select_tool", move |req| {
+        let (success, message) = driver.select_tool(clock(), req.group_number, req.tool_number);
+        if success {
+            rosrust::ros_info!("{}", message);
+        } else {
+            rosrust::ros_err!("{}", message);
+        }
+        reporter.line(format!("select_tool: {}: {message}", if success { "ACCEPTED" } else { "REJECTED" }));
+        // Link events (a fault, a reconnect) go out with the sender thread's.
+        Ok(SelectToolRes { message: if success { String::new() } else { message }, success })
+    })
+    .map_err(|x| cannot_create("select_tool service", x))
 }
 
 /// Runs `f`, logging `what` with the seconds waited once a second until it returns (START_TRAJ_MODE
