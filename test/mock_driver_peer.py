@@ -27,7 +27,8 @@ import rostest  # noqa: E402
 from control_msgs.msg import FollowJointTrajectoryFeedback  # noqa: E402
 from industrial_msgs.msg import RobotStatus, TriState  # noqa: E402
 from industrial_msgs.srv import CmdJointTrajectory, StopMotion  # noqa: E402
-from motoman_msgs.srv import ReadSingleIO, WriteSingleIO  # noqa: E402
+from motoman_msgs.srv import (ReadGroupIO, ReadMRegister, ReadSingleIO, SelectTool,  # noqa: E402
+                              WriteGroupIO, WriteMRegister, WriteSingleIO)
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
@@ -35,13 +36,18 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E
 from motomini_dik.msg import MotionRefused  # noqa: E402
 
 PKG = "motomini_dik"
-MD5 = {  # the shared interface facts' table
+MD5 = {  # the shared interface facts' table (the five I/O and tool services: genmsg, tests/md5.rs)
     "industrial_msgs/RobotStatus": "b733cb45a38101840b75c4c0d6093d19",
     "control_msgs/FollowJointTrajectoryFeedback": "10817c60c2486ef6b33e97dcd87f4474",
     "industrial_msgs/CmdJointTrajectory": "94fdf82abbbb1071bc31be1a2aea4fcd",
     "industrial_msgs/StopMotion": "50b1f38f75f5677e5692f3b3e7e1ea48",
     "motoman_msgs/ReadSingleIO": "46cc8843a2b05da36149122d04a523ad",
     "motoman_msgs/WriteSingleIO": "615ffdbac96f4fdce6e76dce79d5f3b5",
+    "motoman_msgs/SelectTool": "afb2fb884fcd9c28c81c82056d543156",
+    "motoman_msgs/ReadGroupIO": "03d3163d23ccb5ce5e6b4c3d424efed3",
+    "motoman_msgs/WriteGroupIO": "442d77ce292ab13600e884d7860398a9",
+    "motoman_msgs/ReadMRegister": "a3d35ac86126c0934861b8c43f69c8b8",
+    "motoman_msgs/WriteMRegister": "6b8bb3bb740ab645ad65c2abec91e614",
     "sensor_msgs/JointState": "3066dcd76a6cfaef579bd0f34173e9fd",
     "trajectory_msgs/JointTrajectory": "65b4f94a94d1ed67169da35a02f33d3f",
     "std_srvs/Trigger": "937c9679a518e3a18d831e57125ea522",
@@ -68,7 +74,8 @@ class Peer(object):
         self.stream = rospy.Publisher("joint_command", JointTrajectory, queue_size=1000)
         self.path_topic = rospy.Publisher("joint_path_command", JointTrajectory, queue_size=10)
         for name in ("robot_enable", "robot_disable", "stop_motion", "joint_path_command",
-                     "read_single_io", "write_single_io", DRIVER + "/set_estop",
+                     "read_single_io", "write_single_io", "read_group_io", "write_group_io",
+                     "read_mregister", "write_mregister", "select_tool", DRIVER + "/set_estop",
                      DRIVER + "/inject_alarm", DRIVER + "/inject_stale_state",
                      DRIVER + "/set_drop_commands"):
             rospy.wait_for_service(name, timeout=300)  # the wrapper may be rebuilding the node
@@ -78,6 +85,11 @@ class Peer(object):
         self.path_srv = rospy.ServiceProxy("joint_path_command", CmdJointTrajectory)
         self.read_io = rospy.ServiceProxy("read_single_io", ReadSingleIO)
         self.write_io = rospy.ServiceProxy("write_single_io", WriteSingleIO)
+        self.read_group = rospy.ServiceProxy("read_group_io", ReadGroupIO)
+        self.write_group = rospy.ServiceProxy("write_group_io", WriteGroupIO)
+        self.read_mreg = rospy.ServiceProxy("read_mregister", ReadMRegister)
+        self.write_mreg = rospy.ServiceProxy("write_mregister", WriteMRegister)
+        self.select_tool = rospy.ServiceProxy("select_tool", SelectTool)
         self.set_estop = rospy.ServiceProxy(DRIVER + "/set_estop", SetBool)
         self.inject_alarm = rospy.ServiceProxy(DRIVER + "/inject_alarm", Trigger)
         self.inject_stale = rospy.ServiceProxy(DRIVER + "/inject_stale_state", Trigger)
@@ -264,7 +276,8 @@ class MockDriverTest(unittest.TestCase):
     # -- wire ---------------------------------------------------------------------------------
     def test_md5sums_on_the_wire(self):
         for cls in (RobotStatus, FollowJointTrajectoryFeedback, CmdJointTrajectory, StopMotion,
-                    ReadSingleIO, WriteSingleIO, JointState, JointTrajectory, Trigger):
+                    ReadSingleIO, WriteSingleIO, SelectTool, ReadGroupIO, WriteGroupIO, ReadMRegister,
+                    WriteMRegister, JointState, JointTrajectory, Trigger):
             self.assertEqual(cls._md5sum, MD5[cls._type], cls._type)
         # The subscriptions delivered messages and the proxies answered: md5s matched on the wire.
         p = self.peer
@@ -296,6 +309,23 @@ class MockDriverTest(unittest.TestCase):
         r = p.read_io(27010)
         self.assertTrue(r.success)
         self.assertEqual(r.value, 1)
+        # The in-process firmware answers by the same rules as motoros_sim (wire::io_rules).
+        self.assertTrue(p.write_group(2702, 0x81).success)
+        self.assertEqual(p.read_group(2702).value, 0x81)
+        self.assertEqual([p.read_io(27020 + i).value for i in (0, 1, 7)], [1, 0, 1])
+        r = p.write_group(2001, 1)
+        self.assertFalse(r.success)
+        self.assertIn("write_group_io 2001 = 1: address cannot be written (1002)", r.message)
+        self.assertTrue(p.write_mreg(10, 513).success)
+        self.assertEqual(p.read_mreg(1000010).value, 513)
+        r = p.read_mreg(1000)
+        self.assertFalse(r.success)
+        self.assertIn("read_mregister 1000: address cannot be read (1001)", r.message)
+        self.assertTrue(p.select_tool(0, 2).success)
+        r = p.select_tool(1, 2)
+        self.assertFalse(r.success)
+        self.assertIn("3004 GROUPNO", r.message)
+        self.assertIn("3017 DATA_TOOLNO", p.select_tool(0, 64).message)
 
     # -- enable / disable / stop ----------------------------------------------------------------
     def test_disable_then_enable(self):
