@@ -16,8 +16,9 @@ use motomini_dik::motoros::emulator::firmware::{Firmware, FirmwareConfig, MOTION
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig};
 use motomini_dik::motoros::emulator::sim_link::Clock;
 use motomini_dik::motoros::wire::simple_message::{
-    msg_type, valid_fields, Body, CodecError, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadSingleIo,
-    ReplyCode, ResultCode, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
+    msg_type, valid_fields, Body, CodecError, Command, JointTrajPtFull, Message, MotionCtrl, MotionReply, ReadGroupIo,
+    ReadGroupIoReply, ReadMRegister, ReadMRegisterReply, ReadSingleIo, ReplyCode, ResultCode, SelectTool, WriteGroupIo,
+    WriteGroupIoReply, WriteMRegister, WriteMRegisterReply, WriteSingleIo, MAX_FRAME_LEN, WIRE_JOINTS,
 };
 use motomini_dik::robot::PAPER_START_Q_RAD;
 
@@ -469,6 +470,61 @@ fn io_port_write_then_read() {
     // The firmware's own signals: servo power (50073) is off at start.
     let r = io.exchange(&Message::request(Body::ReadSingleIo(ReadSingleIo { address: 50073 }))).unwrap();
     assert!(matches!(r.body, Body::ReadSingleIoReply(r) if r.value == 0 && r.result_code == 0), "{r:?}");
+    rig.server.shutdown();
+}
+
+/// Group I/O and M registers over TCP (the M-register replies reuse the request's id, told
+/// apart by size), `io-api-error` from the control port (1004 / 1005), and SELECT_TOOL on the
+/// motion port, its tool shown by `status`.
+#[test]
+fn io_port_groups_m_registers_api_errors_and_select_tool() {
+    let rig = rig();
+    let ctl = rig.server.control_addr().expect("control port");
+    let mut io =
+        TcpMotionLink::connect("127.0.0.1", rig.server.io_addr().port(), CONNECT_TIMEOUT, REPLY_TIMEOUT).unwrap();
+    let mut ask = |body: Body| io.exchange(&Message::request(body)).unwrap();
+    let w = ask(Body::WriteGroupIo(WriteGroupIo { address: 1001, value: 0x3C }));
+    assert_eq!(
+        (w.body, w.reply_code),
+        (Body::WriteGroupIoReply(WriteGroupIoReply { result_code: 0 }), ReplyCode::Success)
+    );
+    let r = ask(Body::ReadGroupIo(ReadGroupIo { address: 1001 }));
+    assert_eq!(r.body, Body::ReadGroupIoReply(ReadGroupIoReply { value: 0x3C, result_code: 0 }));
+    let w = ask(Body::WriteMRegister(WriteMRegister { address: 3, value: 0xBEEF }));
+    assert_eq!(w.body, Body::WriteMRegisterReply(WriteMRegisterReply { result_code: 0 }));
+    let r = ask(Body::ReadMRegister(ReadMRegister { address: 1_000_003 }));
+    assert_eq!(
+        (r.msg_type(), r.body),
+        (2012, Body::ReadMRegisterReply(ReadMRegisterReply { value: 0xBEEF, result_code: 0 }))
+    );
+    let r = ask(Body::ReadMRegister(ReadMRegister { address: 1000 }));
+    assert_eq!(
+        (r.body, r.reply_code),
+        (Body::ReadMRegisterReply(ReadMRegisterReply { value: 0, result_code: 1001 }), ReplyCode::Failure)
+    );
+    assert_eq!(control(ctl, "io-api-error on"), "ok io-api-error on");
+    let r = ask(Body::ReadGroupIo(ReadGroupIo { address: 1001 }));
+    assert_eq!(r.body, Body::ReadGroupIoReply(ReadGroupIoReply { value: 0, result_code: 1004 }));
+    let w = ask(Body::WriteMRegister(WriteMRegister { address: 3, value: 1 }));
+    assert_eq!(w.body, Body::WriteMRegisterReply(WriteMRegisterReply { result_code: 1005 }));
+    assert!(control(ctl, "status").contains(" io_api_error=on "), "{}", control(ctl, "status"));
+    assert_eq!(control(ctl, "io-api-error off"), "ok io-api-error off");
+    assert!(control(ctl, "io-api-error maybe").starts_with("error io-api-error: expected on or off"));
+    let r = ask(Body::ReadMRegister(ReadMRegister { address: 3 }));
+    assert_eq!(r.body, Body::ReadMRegisterReply(ReadMRegisterReply { value: 0xBEEF, result_code: 0 }));
+    let mut link = motion_link(rig.server.motion_addr());
+    let tool = |link: &mut TcpMotionLink, group_number: i32, tool_number: i32| {
+        let m =
+            link.exchange(&Message::request(Body::SelectTool(SelectTool { group_number, tool_number, sequence: 0 })));
+        match m.unwrap().body {
+            Body::MotionReply(r) => (r.result, r.subcode),
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(tool(&mut link, 0, 9), (ResultCode::SUCCESS, 0));
+    assert_eq!(tool(&mut link, 1, 9), (ResultCode::INVALID, 3004));
+    assert_eq!(tool(&mut link, 0, 64), (ResultCode::INVALID, 3017));
+    assert!(control(ctl, "status").ends_with(" tool=9"), "{}", control(ctl, "status"));
     rig.server.shutdown();
 }
 
