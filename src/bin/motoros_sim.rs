@@ -120,6 +120,17 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         motion_possible 0 (5009) meanwhile (MotionServer.c ~1146, ~570,
                         Ros_MotionServer_EnsureEcoModeIsDisabled ~2226-2243); START_SERVOS,
                         STOP_SERVOS or a START_TRAJ_MODE from servo off end it (~786, ~976)
+  I/O port              READ/WRITE_SINGLE_IO (2003/2005), READ/WRITE_GROUP_IO (2007/2009: the 8 bits
+                        from address x 10), READ/WRITE_MREGISTER (2012/2013, replies with the same
+                        ids; register n < 1000000 is 1000000 + n); YRC1000micro read and write ranges,
+                        bit and group addresses ending in 8 or 9 refused (a group's after x 10), values
+                        <= 1 / 255 / 0xFFFF; result 1001 read address, 1002 write address (checked
+                        first), 1003 value, 1004 / 1005 a failed mpReadIO / mpWriteIO (`io-api-error
+                        on`); reply_code 1 on 0, else 2 (IoServer.c, IoServer.h) [2.10]; group I/O
+                        is served on the motion port too
+  SELECT_TOOL           2018 on the motion port: SUCCESS for group 0 (one group) and tool 0..63, the
+                        tool kept per group (status tool=); INVALID 3004 a bad group, then 3017 a bad
+                        tool (MotionServer.c Ros_MotionServer_SetSelectedTool) [2.8]
   not modelled          SO_KEEPALIVE is not set; an E-stop or alarm cutting the servo power plays
                         out the dead time like any stop (no mechanical brake)
 
@@ -140,13 +151,14 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
                         send that raw value for a ROBOT_STATUS field (drives_powered, e_stopped,
                         error_code, in_error, in_motion, mode, motion_possible), e.g. 7 or -1
   reject-increment      the next increment fed is refused (5012 until START_TRAJ_MODE)
+  io-api-error on|off   the controller's I/O calls fail: an accepted read answers 1004, a write 1005
   status                one line: servo, estop, hold, remote, play, alarm, ready, subcode, traj_mode,
                         in_motion, queue (increments), motion_connected, starting, enable_delay,
                         init_ros, cable, reply, accept_close, wire_status, q=[6 rad], rest=[6 rad]
                         (where the arm comes to rest if no further increment is fed), stops (how
                         often the queue was emptied), stop_at=[6 rad] and stop_rest=[6 rad] (the
                         last time: where the arm was, where that stop brings it to rest),
-                        energy_saving (on/off)
+                        energy_saving (on/off), io_api_error (on/off), tool (group 0's selected tool)
   help";
 
 /// The emulated YRC1000micro (MotoROS 1.9 simple_message on TCP).
