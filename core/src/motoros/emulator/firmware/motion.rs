@@ -144,10 +144,11 @@ impl Firmware {
     /// - the header's comm_type and reply_code are not checked, except that comm_type 3 gets no
     ///   reply ([`MotionOutcome::NoReply`]); the message is still processed;
     /// - PING: PING reply (comm 3, reply 1); 2001, 14, 2018, 2016 (one group): a 2002 reply;
-    ///   2003 / 2005: the I/O reply (§2.10).
+    ///   2003 / 2005 / 2007 / 2009: the I/O reply (§2.10; the M registers, 2012 / 2013, are
+    ///   I/O-port only: 3003 here).
     ///
-    /// Not implemented (answered INVALID 3003): 2007 / 2009 (group I/O) and 2020
-    /// (GET_DH_PARAMETERS), whose replies the codec cannot carry.
+    /// Not implemented (answered INVALID 3003): 2020 (GET_DH_PARAMETERS), whose reply the codec
+    /// cannot carry.
     /// Deviations: a non-finite position in a point with sequence > 0 is INVALID 3012 (MotoROS
     /// has no position check and would feed garbage increments); a 2016 with 0 groups gets
     /// INVALID 3004 with groupNo -1 (MotoROS builds no reply and resends its stale buffer); an
