@@ -54,4 +54,6 @@
   <test_depend>rospkg</test_depend>
   <test_depend>python3-yaml</test_depend>
   <test_depend>python3-numpy</test_depend>
+  <!-- test/rviz_render.test: RViz rendered off-screen -->
+  <test_depend>xvfb</test_depend>
 </package>
