@@ -16,7 +16,7 @@ use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::sphere::Sphere;
 use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate};
+use motomini_dik::dik::guard::{Guard, GuardConfig, LiveSphere, LiveUpdate, ObstacleMotion};
 use motomini_dik::dik::modes::path_mode::{
     hold_done, JointPoint, LiveCheck, PathDone, PathIo, PathStop, SendError, Sent,
 };
@@ -260,7 +260,9 @@ fn short_path() -> Vec<PathPoint> {
 }
 
 fn no_spheres() -> LiveCheck {
-    LiveCheck::new(Guard::without_scene("base", GuardConfig::default()).unwrap())
+    let config = GuardConfig::default();
+    let window_s = config.command_window_s(auto_config().latency.assumed_s(), PERIOD_S);
+    LiveCheck::new(Guard::without_scene("base", config).unwrap(), window_s)
 }
 
 fn sphere_update(center_m: Vector3<f64>, radius_m: f64) -> LiveUpdate {
@@ -449,6 +451,73 @@ fn a_live_sphere_on_the_rest_of_the_trajectory_stops_it() {
     // A sphere away from the rest of the plan changes nothing.
     let mut io = w.sim().at(0.5, Event::Live(sphere_update(Vector3::new(-0.3, -0.3, 0.3), 0.02)));
     assert!(w.trajectory().run(&mut io, no_spheres()).is_ok());
+}
+
+/// A 20 mm sphere moving at `v_m_s` from `from_m`, its pose sent every 25 ms from `t0_s` until
+/// `t1_s`: stamped with its velocity (as the node's live set estimates it from successive
+/// stamped markers) when `stamped`, else unstamped (a sphere judged where it is).
+fn moving_sphere(
+    mut io: PathSim,
+    from_m: Vector3<f64>,
+    v_m_s: Vector3<f64>,
+    (t0_s, t1_s): (f64, f64),
+    stamped: bool,
+) -> PathSim {
+    for k in 0..=((t1_s - t0_s) / 0.025).round() as usize {
+        let t = t0_s + k as f64 * 0.025;
+        let sphere = Sphere { center_m: from_m + v_m_s * (t - t0_s), radius_m: 0.02 };
+        let live = match stamped {
+            true => LiveSphere {
+                motion: ObstacleMotion { stamp_s: t, velocity_m_s: v_m_s },
+                ..LiveSphere::fixed("test".into(), 1, sphere)
+            },
+            false => LiveSphere::fixed("test".into(), 1, sphere),
+        };
+        io = io.at(t, Event::Live(LiveUpdate { spheres: vec![live], shapes: vec![], hold: None }));
+    }
+    io
+}
+
+/// When the run stopped (s) with its reason.
+fn stopped_at(w: &World, io: &mut PathSim) -> (f64, String) {
+    let stop = w.trajectory().run(io, no_spheres()).unwrap_err();
+    let PathStop::Collision(why) = stop else { panic!("{stop:?}") };
+    assert_eq!(io.stop_motions.len(), 1, "{why}");
+    (io.stop_motions[0], why)
+}
+
+#[test]
+fn a_sphere_moving_onto_the_rest_of_the_trajectory_stops_it_a_window_earlier_than_where_it_is() {
+    let w = world(short_path());
+    // Down onto the tool's path near its end at 0.1 m/s, from 0.15 m above it.
+    let target = along(&w, 0.9);
+    let (from, v) = (target + Vector3::new(0.0, 0.0, 0.15), Vector3::new(0.0, 0.0, -0.1));
+    let (t_moving, why) = stopped_at(&w, &mut moving_sphere(w.sim(), from, v, (0.2, 2.0), true));
+    assert!(why.starts_with("trajectory mode: a live sphere blocks the motion still to run: "), "{why}");
+    let (t_still, _) = stopped_at(&w, &mut moving_sphere(w.sim(), from, v, (0.2, 2.0), false));
+    // Judged over the window (delay assumed, period, settling) at its velocity, it stops the
+    // motion the window's travel earlier than judged where its last pose put it.
+    let window_s = GuardConfig::default().command_window_s(auto_config().latency.assumed_s(), PERIOD_S);
+    assert!(
+        t_still - t_moving > 0.8 * window_s,
+        "stopped at {t_moving:.3} s with its velocity, {t_still:.3} s without (window {window_s:.3} s)"
+    );
+    // Moving away from the path, it never stops the run.
+    let mut io = moving_sphere(w.sim(), from, -v, (0.2, 3.0), true);
+    assert!(w.trajectory().run(&mut io, no_spheres()).is_ok());
+}
+
+#[test]
+fn a_moving_sphere_no_longer_updated_stops_the_trajectory_as_one_of_unknown_motion() {
+    let w = world(short_path());
+    // Moving away from the path (which does not stop it), then its poses stop: after
+    // ~obstacle_timeout_s it may be anywhere within ~max_obstacle_speed_m_s times its age.
+    let from = along(&w, 0.9) + Vector3::new(0.0, 0.0, 0.15);
+    let mut io = moving_sphere(w.sim(), from, Vector3::new(0.0, 0.0, 0.1), (0.2, 0.5), true);
+    let (t, why) = stopped_at(&w, &mut io);
+    assert!(why.contains("its motion is unknown"), "{why}");
+    let timeout_s = GuardConfig::default().obstacle_timeout_s;
+    assert!(t > 0.5 + timeout_s && t < 0.5 + timeout_s + 0.2, "stopped at {t:.3} s");
 }
 
 #[test]

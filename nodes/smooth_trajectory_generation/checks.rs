@@ -9,6 +9,7 @@ use motomini_dik::arm::feasibility::{ArmSetup, FeasibilityOptions};
 use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::checks::preflight::{self, Clearance, Go, Input, Refusal, Verdict};
 use motomini_dik::dik::guard::Guard;
+use motomini_dik::dik::modes::path_mode::LiveCheck;
 use motomini_dik::dik::StatusCode;
 use motomini_dik::planner::approach;
 use motomini_dik::reference::Reference;
@@ -190,5 +191,13 @@ impl Node {
             rosrust::ros_err!("obstacles: {e}: holding the arm until a usable message");
         }
         guard
+    }
+
+    /// The path modes' live-obstacle check: the current guard, the live obstacles judged over
+    /// the window a motion runs before a stop takes effect (the delay assumed, the period).
+    pub fn live_check(&self) -> LiveCheck {
+        let p = &self.params;
+        let window_s = self.guard.config().command_window_s(p.tracker.latency.assumed_s(), p.session.period_s);
+        LiveCheck::new(self.current_guard(), window_s)
     }
 }

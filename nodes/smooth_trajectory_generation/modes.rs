@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use motomini_dik::arm::feasibility::ArmSetup;
 use motomini_dik::controller::PATH_START_TOLERANCE_RAD;
 use motomini_dik::datafile::PathPoint;
-use motomini_dik::dik::modes::path_mode::{hold_done, publish_stopped, LiveCheck, PathDone, PathStop};
+use motomini_dik::dik::modes::path_mode::{hold_done, publish_stopped, PathDone, PathStop};
 use motomini_dik::dik::modes::position_mode::PositionRun;
 use motomini_dik::dik::modes::session::{OnFault, SessionStep, StreamingSession};
 use motomini_dik::dik::modes::status::StatusCode;
@@ -152,7 +152,7 @@ impl Node {
             stale_state_s: p.session.stale_state_s,
             arrival_tolerance_m: p.session.arrival_tolerance_m,
         };
-        let result = run.run(&mut io, LiveCheck::new(self.current_guard()));
+        let result = run.run(&mut io, self.live_check());
         self.path_end(&mut io, result)
     }
 
@@ -174,7 +174,7 @@ impl Node {
             timeout_s: p.position_timeout_s,
             stale_state_s: p.session.stale_state_s,
         };
-        let result = run.run(&mut io, LiveCheck::new(self.current_guard()));
+        let result = run.run(&mut io, self.live_check());
         self.path_end(&mut io, result)
     }
 

@@ -55,6 +55,12 @@ impl Guard {
         };
     }
 
+    /// What a stop by obstacle index `i` says when `i` is the live obstacle of unknown motion at
+    /// the last [`Guard::place_live_over`] (its note, as a halt by it carries).
+    pub fn unknown_motion_of(&self, i: usize) -> Option<&str> {
+        self.stale.as_ref().filter(|(j, _)| *j == i).map(|(_, note)| &**note)
+    }
+
     /// Places every live obstacle where it is estimated to be at `t_s` ([`ObstacleMotion::at`]).
     pub fn place_live_at(&mut self, t_s: f64) {
         let limits = self.config.motion_limits();

@@ -243,16 +243,23 @@ pub fn await_head(
     }
 }
 
-/// The guard with every sphere known now (the scene's and the live ones, updated from
-/// [`PathIo::take_live`]) for the checks of a path run.
+/// The live obstacles against the motion a path mode has sent or is about to send: each one
+/// judged where it can be over the window a motion judged now runs before a stop takes effect
+/// ([`Guard::place_live_over`] from now for `window_s`, with its estimated velocity; one of
+/// unknown motion grown at the largest believable speed), not where its last message put it,
+/// so an obstacle moving onto the motion stops it that much earlier.
 pub struct LiveCheck {
     guard: Guard,
+    window_s: f64,
 }
 
 impl LiveCheck {
-    /// `guard`: the scene's spheres and the live ones known when the run starts.
-    pub fn new(guard: Guard) -> LiveCheck {
-        LiveCheck { guard }
+    /// `guard`: the scene's obstacles and the live ones known when the run starts; `window_s`:
+    /// how long (s) a motion judged now runs before a stop takes effect
+    /// ([`GuardConfig::command_window_s`](crate::dik::guard::GuardConfig::command_window_s) of
+    /// the delay and the period in use).
+    pub fn new(guard: Guard, window_s: f64) -> LiveCheck {
+        LiveCheck { guard, window_s }
     }
 
     pub fn guard(&self) -> &Guard {
@@ -268,25 +275,38 @@ impl LiveCheck {
         true
     }
 
-    /// `path` (joint configurations, continuous between them) against every sphere known now.
+    /// The live obstacles placed over the window from now.
+    fn place(&mut self, io: &mut impl PathIo) {
+        let now_s = io.now_s();
+        self.guard.place_live_over(now_s, now_s + self.window_s);
+    }
+
+    /// `path` (joint configurations, continuous between them) against every obstacle known now,
+    /// the live ones placed over the window from now.
     pub fn check(&mut self, io: &mut impl PathIo, path: &[JointVector]) -> Result<f64, MotionBlocked> {
         self.update(io);
+        self.place(io);
         self.guard.check_motion(path)
     }
 
-    /// After a new live set only: the joint path still to run (`rest()`, from where the arm is)
-    /// against it; `Some(why)` when it would take a link within the margin or the input holds
-    /// the arm. Allocates only on a change.
+    /// The joint path still to run (`rest()`, from where the arm is) against the live obstacles
+    /// placed over the window from now, after a new live set and, while a live obstacle moves,
+    /// every call (where it can be changes with time); `Some(why)` when it would take a link
+    /// within the margin or the input holds the arm. Allocates only when it checks.
     pub fn blocks(&mut self, io: &mut impl PathIo, rest: impl FnOnce() -> Vec<JointVector>) -> Option<String> {
-        if !self.update(io) {
+        if !self.update(io) && !self.guard.has_moving_live() {
             return None;
         }
+        self.place(io);
         match self.guard.check_motion(&rest()) {
             Ok(_) => None,
             Err(MotionBlocked::Hold(why)) => {
                 Some(format!("the obstacles input cannot be used safely ({why}): the motion cannot go on"))
             }
-            Err(c) => Some(format!("a live sphere blocks the motion still to run: {c}")),
+            Err(MotionBlocked::Collision(c)) => Some(match self.guard.unknown_motion_of(c.collision.obstacle) {
+                Some(note) => format!("a live sphere blocks the motion still to run: {c}; {note}"),
+                None => format!("a live sphere blocks the motion still to run: {c}"),
+            }),
         }
     }
 }

@@ -27,6 +27,18 @@ impl LatencyMode {
     }
 }
 
+impl LatencyMode {
+    /// The command-to-motion delay (s) assumed before any is measured: the prior, the fixed
+    /// delay, 0 without compensation.
+    pub fn assumed_s(&self) -> f64 {
+        match *self {
+            LatencyMode::Auto { prior_s } => prior_s,
+            LatencyMode::Off => 0.0,
+            LatencyMode::Fixed(d) => d,
+        }
+    }
+}
+
 /// A latency setting [`LatencyMode::parse`] does not know (the text as given, trimmed).
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 #[error("`{text}`: expected `auto`, `off` or a delay in seconds in [0, 1]")]
