@@ -37,6 +37,14 @@
                  live sphere dropped on the path ahead makes the node call stop_motion and exit
                  with an ERROR naming the sphere (STOPPED_COLLISION); the arm comes to rest
                  short of it.
+  crossing_trajectory
+                 the same path in ~mode: trajectory on the emulator; a 12 mm sphere falls at
+                 0.1 m/s through the path where the plan puts the tool ~ahead_s (1.5) s after
+                 it passes, as 40 Hz stamped markers: the node judges the rest of the
+                 trajectory against where the sphere can be over its stop window at the
+                 velocity it estimated (the stop names the speed), calls stop_motion and exits
+                 (STOPPED_COLLISION); the arm at rest before the sphere reaches the path, the
+                 measured arm clear of the sphere's true positions all the while.
 In all, every joint state is checked by an independent model (test/arm_clearance.py: its own
 URDF forward kinematics and capsules) against every sphere known at that time: the whole arm
 never comes within ~margin_m (the scene's arm.min_clearance_m) less 0.1 mm.
@@ -162,6 +170,10 @@ class Guard(unittest.TestCase):
 
     def errors(self, since=0.0):
         return [l[3] for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
+
+    def error_times(self, since=0.0):
+        """(time, text) of the node's ERROR lines since `since`."""
+        return [(l[0], l[3]) for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
 
     def halted_at_live_sphere(self, t_live, wait_s, after_s):
         """HALT_FOR_COLLISION after t_live, naming the live sphere (ns "live", id 7); wait_s later,
@@ -490,6 +502,49 @@ class Guard(unittest.TestCase):
         self.assertGreaterEqual(scene[0], self.margin - MODEL_TOLERANCE_M)
         self.assertLess(err, 1e-3)
         self.assertFalse([e for e in self.errors(t0) if "came within the margin" in e])
+
+    def check_crossing_trajectory(self):
+        radius, speed, span = 0.012, 0.1, 1.2
+        ahead = float(rospy.get_param("~ahead_s", 1.5))
+        t0 = time.time()
+        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
+        t_move = moving[0][0]
+        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
+        through = self.planned_point(time.time() - t_move + span + ahead)
+        t_cross = time.time() + span
+        centre = lambda t: [through[0], through[1], through[2] - speed * (t - t_cross)]
+        print("crossing_trajectory: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
+              % (radius * 1e3, speed, ["%.3f" % v for v in through], t_cross - t_move))
+        track, rate = [], rospy.Rate(40)
+        while time.time() < t_cross + span and not rospy.is_shutdown():
+            now = rospy.Time.now()
+            m = sphere_marker(5, centre(now.to_sec()), radius)
+            m.ns = "crossing"
+            m.header.stamp = now
+            self.obstacles.publish(MarkerArray(markers=[m]))
+            track.append((now.to_sec(), centre(now.to_sec())))
+            rate.sleep()
+        stops = [(t, e) for t, e in self.error_times(t0) if "a live sphere blocks the motion still to run" in e]
+        self.assertTrue(stops, "the node did not stop the trajectory for the falling sphere")
+        t_stop, why = stops[0]
+        print("crossing_trajectory: stopped %.3f s before the sphere reached the path: %s" % (t_cross - t_stop, why))
+        self.assertIn('live sphere (ns "crossing", id 5)', why)
+        self.assertIn("(moving at 0.10", why)
+        self.assertLess(t_stop, t_cross, "stopped only after the sphere reached the path")
+        wait_for(lambda: not node_alive(NODE), 30, "the trajectory node to exit")
+        self.assertIn(TrackingStatus.STOPPED_COLLISION, self.codes(t0))
+        joints = self.rec.get("joints")
+        late = [j for j in joints if j[0] > time.time() - 0.5]
+        self.assertTrue(late)
+        self.assertLess(max(max(abs(v) for v in j[2]) for j in late), 1e-3, "the arm is at rest after stop_motion")
+        worst = (float("inf"), "")
+        for t, q, _ in joints:
+            if track[0][0] <= t <= track[-1][0]:
+                c = self.arm.clearance(q, [(centre(t), radius)])
+                worst = min(worst, (c[0], c[1]))
+        print("crossing_trajectory: min measured clearance from the falling sphere %.3f mm (link %s), margin %.1f mm"
+              % (worst[0] * 1e3, worst[1], self.margin * 1e3))
+        self.assertGreaterEqual(worst[0], self.margin - MODEL_TOLERANCE_M)
 
 
 if __name__ == "__main__":

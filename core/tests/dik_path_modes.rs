@@ -494,6 +494,7 @@ fn a_sphere_moving_onto_the_rest_of_the_trajectory_stops_it_a_window_earlier_tha
     let (from, v) = (target + Vector3::new(0.0, 0.0, 0.15), Vector3::new(0.0, 0.0, -0.1));
     let (t_moving, why) = stopped_at(&w, &mut moving_sphere(w.sim(), from, v, (0.2, 2.0), true));
     assert!(why.starts_with("trajectory mode: a live sphere blocks the motion still to run: "), "{why}");
+    assert!(why.contains("(moving at 0.100 m/s: judged where it can be over the next "), "{why}");
     let (t_still, _) = stopped_at(&w, &mut moving_sphere(w.sim(), from, v, (0.2, 2.0), false));
     // Judged over the window (delay assumed, period, settling) at its velocity, it stops the
     // motion the window's travel earlier than judged where its last pose put it.

@@ -303,10 +303,19 @@ impl LiveCheck {
             Err(MotionBlocked::Hold(why)) => {
                 Some(format!("the obstacles input cannot be used safely ({why}): the motion cannot go on"))
             }
-            Err(MotionBlocked::Collision(c)) => Some(match self.guard.unknown_motion_of(c.collision.obstacle) {
-                Some(note) => format!("a live sphere blocks the motion still to run: {c}; {note}"),
-                None => format!("a live sphere blocks the motion still to run: {c}"),
-            }),
+            Err(MotionBlocked::Collision(c)) => {
+                let i = c.collision.obstacle;
+                let motion = self.guard.obstacle_motion(i);
+                Some(match self.guard.unknown_motion_of(i) {
+                    Some(note) => format!("a live sphere blocks the motion still to run: {c}; {note}"),
+                    None if motion.is_moving() => format!(
+                        "a live sphere blocks the motion still to run: {c} (moving at {:.3} m/s: judged where it can be over the next {:.3} s)",
+                        motion.speed_m_s(),
+                        self.window_s
+                    ),
+                    None => format!("a live sphere blocks the motion still to run: {c}"),
+                })
+            }
         }
     }
 }
