@@ -169,7 +169,7 @@ class Guard(unittest.TestCase):
         return [s[1] for s in self.rec.get("statuses") if s[0] >= since]
 
     def errors(self, since=0.0):
-        return [l[3] for l in self.rec.get("logs") if l[0] >= since and l[2] == NODE and l[1] >= Log.ERROR]
+        return [e for _, e in self.error_times(since)]
 
     def error_times(self, since=0.0):
         """(time, text) of the node's ERROR lines since `since`."""
@@ -443,27 +443,20 @@ class Guard(unittest.TestCase):
         print("final tool error %.3f mm" % (err * 1e3))
         self.assertLess(err, 0.5e-3)
 
-    def check_crossing(self):
-        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool `~ahead_s`
-        (0.5) s after it passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is
-        held or slowed while it passes, the run completes (DONE), the measured arm keeps the
-        margin from the sphere's true positions, final error < 1 mm. (Halt mode cannot keep
-        the margin from a sphere that falls onto the halted arm: that run ends as a contact,
-        core/tests/dik_moving_obstacles.rs.)"""
-        radius, speed, span = 0.012, 0.1, 1.2
-        ahead = float(rospy.get_param("~ahead_s", 0.5))
-        t0 = time.time()
+    def falling_sphere(self, t0, ahead, radius, label, speed=0.1, span=1.2):
+        """Once the arm has moved 2 s: a sphere of `radius` falling at `speed` through the path
+        point the plan reaches `ahead` s after the sphere passes it (`span` s from now), sent as
+        40 Hz stamped markers (ns "crossing", id 5) until `span` s after it passed. Returns its
+        true centre as a function of time, the (time, centre) sent, and when it passed."""
         moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
         t_move = moving[0][0]
         wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
-        # The path point the plan reaches `ahead` s after the sphere passes it (span s from now).
         through = self.planned_point(time.time() - t_move + span + ahead)
         t_cross = time.time() + span
         centre = lambda t: [through[0], through[1], through[2] - speed * (t - t_cross)]
-        print("crossing: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
-              % (radius * 1e3, speed, ["%.3f" % v for v in through], t_cross - t_move))
-        track = []
-        rate = rospy.Rate(40)
+        print("%s: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
+              % (label, radius * 1e3, speed, ["%.3f" % v for v in through], t_cross - t_move))
+        track, rate = [], rospy.Rate(40)
         while time.time() < t_cross + span and not rospy.is_shutdown():
             now = rospy.Time.now()
             c = centre(now.to_sec())
@@ -473,6 +466,18 @@ class Guard(unittest.TestCase):
             self.obstacles.publish(MarkerArray(markers=[m]))
             track.append((now.to_sec(), c))
             rate.sleep()
+        return centre, track, t_cross
+
+    def check_crossing(self):
+        """A 12 mm sphere falls at 0.1 m/s through the path where the plan puts the tool `~ahead_s`
+        (0.5) s after it passes, as 40 Hz stamped markers (the guard knows its velocity): the arm is
+        held or slowed while it passes, the run completes (DONE), the measured arm keeps the
+        margin from the sphere's true positions, final error < 1 mm. (Halt mode cannot keep
+        the margin from a sphere that falls onto the halted arm: that run ends as a contact,
+        core/tests/dik_moving_obstacles.rs.)"""
+        radius = 0.012
+        t0 = time.time()
+        centre, track, t_cross = self.falling_sphere(t0, float(rospy.get_param("~ahead_s", 0.5)), radius, "crossing")
         gone = sphere_marker(5, centre(time.time()), radius, action=Marker.DELETE)
         gone.ns = "crossing"
         self.obstacles.publish(MarkerArray(markers=[gone]))
@@ -504,26 +509,9 @@ class Guard(unittest.TestCase):
         self.assertFalse([e for e in self.errors(t0) if "came within the margin" in e])
 
     def check_crossing_trajectory(self):
-        radius, speed, span = 0.012, 0.1, 1.2
-        ahead = float(rospy.get_param("~ahead_s", 1.5))
+        radius = 0.012
         t0 = time.time()
-        moving = wait_for(lambda: self.moving(t0), 90, "the arm to move")
-        t_move = moving[0][0]
-        wait_for(lambda: time.time() > t_move + 2.0, 10, "2 s of motion")
-        through = self.planned_point(time.time() - t_move + span + ahead)
-        t_cross = time.time() + span
-        centre = lambda t: [through[0], through[1], through[2] - speed * (t - t_cross)]
-        print("crossing_trajectory: a %.0f mm sphere falling at %.2f m/s through %s at %.2f s into the motion"
-              % (radius * 1e3, speed, ["%.3f" % v for v in through], t_cross - t_move))
-        track, rate = [], rospy.Rate(40)
-        while time.time() < t_cross + span and not rospy.is_shutdown():
-            now = rospy.Time.now()
-            m = sphere_marker(5, centre(now.to_sec()), radius)
-            m.ns = "crossing"
-            m.header.stamp = now
-            self.obstacles.publish(MarkerArray(markers=[m]))
-            track.append((now.to_sec(), centre(now.to_sec())))
-            rate.sleep()
+        centre, track, t_cross = self.falling_sphere(t0, float(rospy.get_param("~ahead_s", 1.5)), radius, "crossing_trajectory")
         stops = [(t, e) for t, e in self.error_times(t0) if "a live sphere blocks the motion still to run" in e]
         self.assertTrue(stops, "the node did not stop the trajectory for the falling sphere")
         t_stop, why = stops[0]
