@@ -384,7 +384,7 @@ mod tests {
             q_cmd: JointVector::zeros(),
             scale: 0.0,
             clearance_m: 0.0052,
-            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0, link_name, shape: None },
+            nearest: Clearance { clearance_m: 0.0052, link, obstacle: 0, link_name, shape: None, other_link: None },
             obstacle: Some(obstacle.clone()),
             clearance_prev_m: 0.0052,
             certified_m: 0.0052,

@@ -9,6 +9,9 @@
 //!   with strict validation;
 //! - [`model`]: the links as capsules from the URDF frames, their clearance at a configuration
 //!   and the bound on how far they move;
+//! - [`self_collision`]: the link-volume pairs checked against each other (adjacent, never
+//!   and always touching pairs left out, an SRDF's `disable_collisions` too, [`srdf`]) and
+//!   their certified distance over a motion;
 //! - [`swept`]: continuous whole-arm clearance of a joint motion, certified without sampling;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
@@ -19,6 +22,7 @@
 //!   along a continuous joint path, the delay the joint speed limits add).
 
 pub mod capsule_fit;
+pub mod explain;
 pub mod feasibility;
 pub mod joint_rules;
 pub mod limits;
@@ -26,10 +30,12 @@ pub mod link_name;
 pub mod link_volumes;
 pub mod model;
 pub mod scene;
+pub mod self_collision;
 pub mod shape;
 pub mod shape_file;
 pub mod singularity;
 pub mod sphere;
+pub mod srdf;
 pub mod swept;
 pub mod validity;
 

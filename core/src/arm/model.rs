@@ -137,18 +137,44 @@ pub struct Clearance {
     pub link_name: LinkName,
     /// The shape's kind and id when the obstacle is one of the shapes (None: a sphere).
     pub shape: Option<ShapeName>,
+    /// The other link when the nearest thing is another volume of the arm itself
+    /// ([`super::self_collision`]; `obstacle` is then [`SELF_OBSTACLE`]).
+    pub other_link: Option<LinkName>,
 }
+
+/// The obstacle index of a [`Clearance`] between two of the arm's own volumes.
+pub const SELF_OBSTACLE: usize = usize::MAX;
 
 impl Clearance {
     /// Nothing near: +∞.
-    pub const NONE: Clearance =
-        Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, link_name: LinkName::empty(), shape: None };
+    pub const NONE: Clearance = Clearance {
+        clearance_m: f64::INFINITY,
+        link: 0,
+        obstacle: 0,
+        link_name: LinkName::empty(),
+        shape: None,
+        other_link: None,
+    };
 
-    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a shape.
+    /// The self-distance `own` as a clearance: its link, the other link.
+    pub fn between_links(own: &super::self_collision::SelfClearance) -> Clearance {
+        Clearance {
+            clearance_m: own.clearance_m,
+            link: own.link,
+            obstacle: SELF_OBSTACLE,
+            link_name: own.link_name,
+            shape: None,
+            other_link: Some(own.other_name),
+        }
+    }
+
+    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a
+    /// shape, `link `…`` for another volume of the arm.
     pub fn obstacle_name(&self) -> String {
-        match self.shape {
-            Some(name) => name.to_string(),
-            None => format!("obstacles[{}]", self.obstacle),
+        match (self.other_link, self.shape) {
+            (Some(link), _) => format!("link `{link}`"),
+            (None, Some(name)) => name.to_string(),
+            (None, None) => format!("obstacles[{}]", self.obstacle),
         }
     }
 }
@@ -424,7 +450,14 @@ fn nearest(
             *lowest = d;
         }
         if d < worst.clearance_m {
-            *worst = Clearance { clearance_m: d, link: link.index, obstacle: j, link_name: link.name, shape: None };
+            *worst = Clearance {
+                clearance_m: d,
+                link: link.index,
+                obstacle: j,
+                link_name: link.name,
+                shape: None,
+                other_link: None,
+            };
         }
     }
     for (j, shape) in shapes.iter().enumerate() {
@@ -442,6 +475,7 @@ fn nearest(
                 obstacle: spheres.len() + j,
                 link_name: link.name,
                 shape: Some(shape.name()),
+                other_link: None,
             };
         }
     }

@@ -19,7 +19,13 @@
 //! 3. every link capsule and the base column keep `margin_m` from every sphere and shape
 //!    ([`super::shape`]: boxes, cylinders, planes; [`Validity::with_shapes`])
 //!    ([`crate::arm::model`], the scene's `arm.min_clearance_m`, plus the tracking
-//!    allowance for a plan).
+//!    allowance for a plan);
+//! 4. every checked pair of link volumes ([`super::self_collision`]: not adjacent, not
+//!    always or never touching, not disabled by an SRDF, [`Validity::with_srdf_exclusions`])
+//!    keeps `margin_m` from each other ([`Invalid::SelfCollision`] names both links). Over a
+//!    motion the pair's distance is certified like an obstacle's, with the sum of both links'
+//!    motion bounds ([`SelfPairs::certify`]). The online guard's test leaves it out
+//!    ([`Validity::without_self_collision`]): the path it follows was checked with it.
 //!
 //! A **segment** q0 -> q1 between two written points is valid ([`Validity::check_segment`]) when
 //! the motion the tracker makes between them is: the reference moves the tool on the straight
@@ -52,16 +58,17 @@
 use nalgebra::{Rotation3, Translation3, Vector3, Vector6};
 
 use super::limits::{JointLimiter, LimiterError};
-use super::model::{first_joint_clearance, first_joint_radius_m, obstacle_clearance, ArmModel, Clearance};
+use super::model::{first_joint_clearance, first_joint_radius_m, ArmModel, Clearance};
 use super::scene::Scene;
+use super::self_collision::{SelfCollision, SelfPairs};
 use super::shape::Obstacle;
 use super::singularity::{smallest_singular_value, SingularityRule};
 use super::sphere::Sphere;
+use super::srdf::DisabledPair;
 use super::swept::{segment_clear_among, Collision};
-use crate::kinematics::{
-    damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose, DOF,
-};
+use crate::kinematics::{damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose};
 
+pub use super::explain::{explain, lost_direction_joints, name_singularity};
 pub use super::joint_rules::JointRules;
 
 /// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
@@ -100,6 +107,8 @@ pub enum Invalid {
     SingularityCrossing { q_rad: JointVector },
     /// A link comes within the margin of a sphere (or cannot be certified clear).
     Collision(Collision),
+    /// Two checked link volumes come within the margin of each other (rule 4).
+    SelfCollision(SelfCollision),
     /// The tracker's tool line has no continuous solution at fraction `s` of the segment
     /// (a branch flip, out of reach, or it lands on another configuration than q1).
     ToolLine { s: f64, q_rad: JointVector },
@@ -112,7 +121,7 @@ pub struct Conditions {
     pub sigma: f64,
     /// det J (its sign is the side of the singularities).
     pub det: f64,
-    /// Smallest link clearance (m, +∞ without spheres).
+    /// Smallest link clearance (m, +∞ without spheres), the self-distance included.
     pub clearance_m: f64,
 }
 
@@ -134,6 +143,8 @@ pub struct Validity {
     /// The other shapes; obstacle index `spheres.len() + k` is `shapes[k]`.
     shapes: Vec<Obstacle>,
     margin_m: f64,
+    /// The link-volume pairs of rule 4 (none: not checked).
+    self_pairs: SelfPairs,
 }
 
 /// Why [`Validity::for_scene`] has no validity test for a scene: its arm model or the joint
@@ -150,7 +161,26 @@ impl Validity {
     /// From its parts: `rules` ([`JointRules::tracker`], or `.padded()` for a plan), the arm
     /// model, the spheres and the clearance margin (m).
     pub fn new(rules: JointRules, model: ArmModel, spheres: Vec<Sphere>, margin_m: f64) -> Validity {
-        Validity { rules, model, spheres, shapes: Vec::new(), margin_m }
+        let self_pairs = SelfPairs::for_model(&model, margin_m);
+        Validity { rules, model, spheres, shapes: Vec::new(), margin_m, self_pairs }
+    }
+
+    /// The same test without rule 4 (the online guard's: its commands follow a path checked
+    /// with it).
+    pub fn without_self_collision(mut self) -> Validity {
+        self.self_pairs = SelfPairs::none();
+        self
+    }
+
+    /// The same test with the link pairs of an SRDF's `disable_collisions` left out of rule 4.
+    pub fn with_srdf_exclusions(mut self, disabled: &[DisabledPair]) -> Validity {
+        self.self_pairs.exclude(&self.model, disabled);
+        self
+    }
+
+    /// The link-volume pairs rule 4 checks, and those it leaves out and why.
+    pub fn self_pairs(&self) -> &SelfPairs {
+        &self.self_pairs
     }
 
     /// The same test with the shapes `shapes` besides the spheres.
@@ -212,11 +242,21 @@ impl Validity {
         &mut self.shapes
     }
 
-    /// The arm's smallest clearance at `q` against every sphere (rule 3 of the module doc
-    /// measured: link, sphere, m; +∞ without spheres). No heap allocation.
+    /// The arm's smallest clearance at `q` against every sphere and shape and, rule 4, between
+    /// its checked link volumes (rules 3 and 4 of the module doc measured: link, obstacle or
+    /// [`Clearance::other_link`], m; +∞ without either). No heap allocation.
     #[inline]
     pub fn clearance(&self, q: &JointVector) -> Clearance {
-        obstacle_clearance(&self.model, q, &self.spheres, &self.shapes)
+        let state = self.model.state(q);
+        let (_, c) = self.model.clearances(&state, &self.spheres, &self.shapes);
+        if self.self_pairs.pairs().is_empty() {
+            return c;
+        }
+        let own = self.self_pairs.distances(&self.model, &state).1;
+        if own.clearance_m < c.clearance_m {
+            return Clearance::between_links(&own);
+        }
+        c
     }
 
     /// Rule 3 over the straight joint motion q0 -> q1 (certified, no sampling: the guard's
@@ -251,6 +291,17 @@ impl Validity {
         let det = self.rules.check_kinematics(self.chain(), q, side)?;
         let sigma = smallest_singular_value(&self.chain().jacobian(q));
         let c = self.clearance(q);
+        if c.clearance_m < self.margin_m && c.other_link.is_some() {
+            let nearest = self.self_pairs.clearance(&self.model, q);
+            let margin_m = self.margin_m;
+            return Err(Invalid::SelfCollision(SelfCollision {
+                s: 0.0,
+                q_rad: *q,
+                nearest,
+                margin_m,
+                unresolved: false,
+            }));
+        }
         if c.clearance_m < self.margin_m {
             return Err(Invalid::Collision(Collision {
                 s: 0.0,
@@ -273,14 +324,21 @@ impl Validity {
         let side = side.or_else(|| Some(self.side(q0)));
         self.rules.check_kinematics(self.chain(), q0, side)?;
         self.rules.check_kinematics(self.chain(), q1, side)?;
-        self.check_motion_clearance(q0, q1).map_err(Invalid::Collision)
+        self.motion_clear(q0, q1)
+    }
+
+    /// Rules 3 and 4 over the straight joint motion q0 -> q1 (certified): the lower bound (m).
+    fn motion_clear(&self, q0: &JointVector, q1: &JointVector) -> Result<f64, Invalid> {
+        let obstacles = self.check_motion_clearance(q0, q1).map_err(Invalid::Collision)?;
+        let own = self.self_pairs.certify(&self.model, q0, q1, self.margin_m).map_err(Invalid::SelfCollision)?;
+        Ok(obstacles.min(own))
     }
 
     /// [`Validity::check_joint_segment`] from a configuration `q_valid` already found valid on
     /// `side` (a planner's tree node, the last accepted state): only q1 and the motion are checked.
     pub fn check_joint_step(&self, q_valid: &JointVector, q1: &JointVector, side: f64) -> Result<f64, Invalid> {
         self.rules.check_kinematics(self.chain(), q1, Some(side))?;
-        self.check_motion_clearance(q_valid, q1).map_err(Invalid::Collision)
+        self.motion_clear(q_valid, q1)
     }
 
     /// [`Validity::check_joint_step`] with the Jacobian at q1 already computed (by a solve).
@@ -292,7 +350,7 @@ impl Validity {
         side: f64,
     ) -> Result<f64, Invalid> {
         self.rules.check_kinematics_with(q1, jacobian_q1, Some(side))?;
-        self.check_motion_clearance(q_valid, q1).map_err(Invalid::Collision)
+        self.motion_clear(q_valid, q1)
     }
 
     /// The motion the tracker makes from written point q0 to written point q1 (module doc):
@@ -365,9 +423,11 @@ impl Validity {
             } else {
                 self.rules.check_kinematics_with(&next, &jacobian, side)?;
             }
-            let c = self.check_motion_clearance(&q, &next).map_err(|mut c| {
-                c.s = (k as f64 - 1.0 + c.s) / steps as f64;
-                Invalid::Collision(c)
+            let at = |s: f64| (k as f64 - 1.0 + s) / steps as f64;
+            let c = self.motion_clear(&q, &next).map_err(|e| match e {
+                Invalid::Collision(c) => Invalid::Collision(Collision { s: at(c.s), ..c }),
+                Invalid::SelfCollision(c) => Invalid::SelfCollision(SelfCollision { s: at(c.s), ..c }),
+                other => other,
             })?;
             report.clearance_m = report.clearance_m.min(c);
             q = next;
@@ -472,68 +532,6 @@ pub fn solve_pose(
     None
 }
 
-/// The joints that move along the direction σ_min loses at `q` (right singular vector).
-pub fn lost_direction_joints(chain: &Chain, q: &JointVector) -> Vec<usize> {
-    let svd = chain.jacobian(q).svd(false, true);
-    let Some(v_t) = svd.v_t else { return Vec::new() };
-    let k = svd.singular_values.imin();
-    let v = v_t.row(k);
-    let largest = v.amax();
-    (0..DOF).filter(|&i| v[i].abs() >= 0.5 * largest).collect()
-}
-
-/// Which singularity the configuration `q` is at or near, in words (the MotoMINI's three:
-/// wrist, joint_5_b at ±π/2 lining up joint_4_r and joint_6_t; elbow stretched; wrist centre
-/// over the base axis).
-pub fn name_singularity(chain: &Chain, q: &JointVector) -> String {
-    let names = chain.joint_names();
-    let joints = lost_direction_joints(chain, q);
-    let list = joints.iter().map(|&j| format!("`{}`", names[j])).collect::<Vec<_>>().join(", ");
-    let wrist = q[4].cos().abs() < 0.2;
-    let kind = if wrist {
-        format!(
-            "the wrist singularity (`{}` = {:.3} rad, near π/2: `{}` and `{}` line up)",
-            names[4], q[4], names[3], names[5]
-        )
-    } else {
-        "a singularity".to_string()
-    };
-    format!("{kind}; joints {list} lose a direction")
-}
-
-/// [`Validity::explain`] for any chain.
-pub fn explain(chain: &Chain, why: &Invalid) -> String {
-    let names = chain.joint_names();
-    let q_text =
-        |q: &JointVector| format!("q = [{}] rad", q.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", "));
-    match why {
-        Invalid::NonFinite => "a joint value is not finite".into(),
-        Invalid::JointRange { joint, limit_rad, upper, q_rad } => format!(
-            "joint `{}` at {:.4} rad is past its {} bound {:.4} rad (the URDF limit less the tracker's margin, and for a plan the interpolation pad) at {}",
-            names[*joint],
-            q_rad[*joint],
-            if *upper { "upper" } else { "lower" },
-            limit_rad,
-            q_text(q_rad)
-        ),
-        Invalid::Singular { sigma, threshold, q_rad } => format!(
-            "σ of the Jacobian is {sigma:.4}, below {threshold:.4} (the loop halts below its ~singularity_halt), at {}: {}",
-            q_text(q_rad),
-            name_singularity(chain, q_rad)
-        ),
-        Invalid::SingularityCrossing { q_rad } => format!(
-            "det J changes sign by {}: the motion crosses a singularity (σ = 0), where the loop halts and cannot go on; near {}",
-            q_text(q_rad),
-            name_singularity(chain, q_rad)
-        ),
-        Invalid::Collision(c) => c.to_string(),
-        Invalid::ToolLine { s, q_rad } => format!(
-            "the tool line the tracker follows has no continuous joint solution at s = {s:.3} of the segment (from {}): a branch flip, a limit or out of reach",
-            q_text(q_rad)
-        ),
-    }
-}
-
 impl std::fmt::Display for Invalid {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -551,6 +549,7 @@ impl std::fmt::Display for Invalid {
             }
             Invalid::SingularityCrossing { .. } => write!(f, "det J changes sign: the motion crosses a singularity"),
             Invalid::Collision(c) => write!(f, "{c}"),
+            Invalid::SelfCollision(c) => write!(f, "{c}"),
             Invalid::ToolLine { s, .. } => {
                 write!(f, "the tracker's tool line has no continuous joint solution at s = {s:.3}")
             }

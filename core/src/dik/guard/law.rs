@@ -60,7 +60,9 @@ impl Guard {
                 return Err(GuardError::Obstacle { index, message: format!("{field} {problem}") });
             }
         }
+        // Self-collision (rule 4) is the path's check, before motion: not a per-cycle cost.
         let validity = Validity::with_tracker_rules(model, scene_spheres.to_vec(), config.margin_m)
+            .map(Validity::without_self_collision)
             .map_err(|e| GuardError::Config { field: "model", message: e.to_string() })?;
         Ok(Guard {
             validity,
