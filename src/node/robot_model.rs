@@ -69,12 +69,31 @@ pub fn arm_model_from_param(name: &str, frame: &str, tip: &str, radii: &ArmRadii
         "the robot's URDF: joint limits, kinematics and collision geometry",
     )
     .map_err(|e| format!("parameter {name}: set, but not a string: {e}"))?;
-    match xml {
-        Some(xml) => arm_model_from_urdf(&xml, name, frame, tip, radii).map_err(|e| format!("parameter {name}: {e}")),
+    let model = match xml {
+        Some(xml) => {
+            arm_model_from_urdf(&xml, name, frame, tip, radii).map_err(|e| format!("parameter {name}: {e}"))?
+        }
         None => {
             let bundled = motomini_dik::arm::link_volumes::bundled_description();
-            ArmModel::from_description(&bundled, frame, tip, radii).map_err(|e| e.to_string())
+            ArmModel::from_description(&bundled, frame, tip, radii).map_err(|e| e.to_string())?
         }
+    };
+    // MoveIt's convention: the SRDF beside the URDF, `<name>_semantic`; its disable_collisions
+    // are left out of the self-collision check.
+    let semantic = format!("{name}_semantic");
+    let srdf = param::<String>(
+        &semantic,
+        "string (SRDF XML)",
+        "unset: every non-adjacent link pair the sampling does not exclude is checked",
+        "the robot's SRDF: its disable_collisions pairs are not checked for self-collision",
+    )
+    .map_err(|e| format!("parameter {semantic}: set, but not a string: {e}"))?;
+    match srdf {
+        Some(text) => {
+            let disabled = motomini_dik::arm::srdf::parse(&text, &semantic).map_err(|e| e.to_string())?;
+            Ok(model.with_disabled_collisions(&disabled))
+        }
+        None => Ok(model),
     }
 }
 

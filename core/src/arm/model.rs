@@ -37,6 +37,7 @@ use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::shape::{Obstacle, ShapeName};
 use super::sphere::{segment_clearance, Sphere};
+use super::srdf::DisabledPair;
 use crate::kinematics::{Chain, JointVector, DOF};
 
 /// Names of the skeleton capsules (the links without collision geometry), in the order of the
@@ -99,6 +100,9 @@ pub struct ArmModel {
     reach_m: [[[f64; DOF]; 2]; MAX_CAPSULES],
     /// Length (m) from the last joint's origin to the tip frame.
     tool_length_m: f64,
+    /// Link pairs an SRDF's `disable_collisions` leaves out of the self-collision check
+    /// ([`super::self_collision::SelfPairs::for_model`]).
+    disabled_collisions: Vec<DisabledPair>,
 }
 
 /// The arm at one configuration: the capsules' end points and the joints' origins and axes.
@@ -247,6 +251,7 @@ impl ArmModel {
             local_axes,
             reach_m: [[[0.0; DOF]; 2]; MAX_CAPSULES],
             tool_length_m,
+            disabled_collisions: Vec::new(),
         };
         for (k, c) in capsules.iter().enumerate() {
             model.capsules[k] = *c;
@@ -266,6 +271,18 @@ impl ArmModel {
     /// The arm of `scene` (its frame and `arm.link_radii`) with the given base column radius (m).
     pub fn for_scene(scene: &Scene, base_column_radius_m: f64) -> Result<ArmModel, ArmModelError> {
         ArmModel::new(&scene.frame, scene.arm.link_radii, base_column_radius_m)
+    }
+
+    /// The same arm with the link pairs of an SRDF's `disable_collisions` ([`super::srdf`])
+    /// left out of the self-collision check, wherever the model goes.
+    pub fn with_disabled_collisions(mut self, disabled: &[DisabledPair]) -> ArmModel {
+        self.disabled_collisions.extend_from_slice(disabled);
+        self
+    }
+
+    /// The SRDF pairs left out of the self-collision check.
+    pub fn disabled_collisions(&self) -> &[DisabledPair] {
+        &self.disabled_collisions
     }
 
     /// The chain from the planning frame to the tip frame.

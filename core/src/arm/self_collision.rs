@@ -205,21 +205,26 @@ impl SelfPairs {
         SelfPairs { count: 0, pairs: [(0, 0); MAX_SELF_PAIRS], excluded: Vec::new(), safety_m: NEVER_SAFETY_M }
     }
 
-    /// The pair list of `model` for the margin `margin_m` (m) (module doc).
+    /// The pair list of `model` for the margin `margin_m` (m) (module doc), less the model's
+    /// SRDF pairs ([`ArmModel::disabled_collisions`]).
     pub fn for_model(model: &ArmModel, margin_m: f64) -> SelfPairs {
         let safety_m = NEVER_SAFETY_M.max(NEVER_SAFETY_MARGINS * margin_m);
         let key = cache_key(model, safety_m);
-        let cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, pairs)) = cache.iter().find(|(k, _)| *k == key) {
-            return pairs.clone();
-        }
-        drop(cache);
-        let pairs = SelfPairs::sampled(model, safety_m);
-        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        if cache.len() >= CACHE_ENTRIES {
-            cache.remove(0);
-        }
-        cache.push((key, pairs.clone()));
+        let cached =
+            CACHE.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|(k, _)| *k == key).map(|e| e.1.clone());
+        let mut pairs = match cached {
+            Some(pairs) => pairs,
+            None => {
+                let pairs = SelfPairs::sampled(model, safety_m);
+                let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+                if cache.len() >= CACHE_ENTRIES {
+                    cache.remove(0);
+                }
+                cache.push((key, pairs.clone()));
+                pairs
+            }
+        };
+        pairs.exclude(model, model.disabled_collisions());
         pairs
     }
 
