@@ -24,8 +24,9 @@
 //!    always or never touching, not disabled by an SRDF, [`Validity::with_srdf_exclusions`])
 //!    keeps `margin_m` from each other ([`Invalid::SelfCollision`] names both links). Over a
 //!    motion the pair's distance is certified like an obstacle's, with the sum of both links'
-//!    motion bounds ([`SelfPairs::certify`]). The online guard's test leaves it out
-//!    ([`Validity::without_self_collision`]): the path it follows was checked with it.
+//!    motion bounds ([`SelfPairs::certify`]). The online guard applies it as its own rule
+//!    (`dik::guard`, the same pairs), its obstacle rules' test built without it
+//!    ([`Validity::without_self_collision`]).
 //!
 //! A **segment** q0 -> q1 between two written points is valid ([`Validity::check_segment`]) when
 //! the motion the tracker makes between them is: the reference moves the tool on the straight
@@ -165,8 +166,8 @@ impl Validity {
         Validity { rules, model, spheres, shapes: Vec::new(), margin_m, self_pairs }
     }
 
-    /// The same test without rule 4 (the online guard's: its commands follow a path checked
-    /// with it).
+    /// The same test without rule 4 (the online guard's obstacle rules: it applies rule 4
+    /// apart, with its own verdict).
     pub fn without_self_collision(mut self) -> Validity {
         self.self_pairs = SelfPairs::none();
         self

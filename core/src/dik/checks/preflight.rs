@@ -14,6 +14,9 @@
 //!    ([`Validity::check_path`] with the guard's arm, every sphere known now and its margin):
 //!    refused ([`Refusal::Clearance`], naming the line, the link and the sphere) or, with
 //!    [`OnPathCollision::Guard`], started with the blocking point reported ([`Clearance::Blocked`]).
+//!    The arm against itself ([`crate::arm::self_collision`]) is checked with or without
+//!    obstacles, and a path where two of its link volumes come within the margin is refused in
+//!    either mode (no obstacle moving away can clear it: the guard would halt there).
 
 use std::fmt;
 use std::sync::Arc;
@@ -82,7 +85,8 @@ pub struct Blocked {
 /// The clearance part of a [`Go`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Clearance {
-    /// No spheres (no scene, none live yet): the guard checks live ones as they come.
+    /// No spheres (no scene, none live yet): the guard checks live ones as they come (the
+    /// path was checked against the arm itself).
     NoSpheres,
     /// The whole arm keeps at least `lowest_m` from the `spheres` along the whole path.
     Clear { lowest_m: f64, spheres: usize, margin_m: f64 },
@@ -254,19 +258,20 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
     if let Some(why) = guard.hold() {
         return Err(Refusal::ObstaclesUnusable(why.into()));
     }
-    if !guard.has_obstacles() {
-        return Ok(Clearance::NoSpheres);
-    }
     let margin_m = guard.config().margin_m;
     let rules = JointRules::tracker(i.arm.limiter, i.options.singularity_halt);
+    // Without obstacles the arm is still checked against itself.
     let validity = Validity::new(rules, guard.model().clone(), guard.spheres().to_vec(), margin_m)
         .with_shapes(guard.validity().shapes().to_vec());
     let (segment, why) = match validity.check_path(q_path) {
+        Ok(_) if !guard.has_obstacles() => return Ok(Clearance::NoSpheres),
         Ok(report) => {
             return Ok(Clearance::Clear { lowest_m: report.clearance_m, spheres: guard.spheres().len(), margin_m })
         }
         Err(e) => e,
     };
+    // Nothing that moves clears the arm's own volumes: such a path is refused in either mode.
+    let own = matches!(why, Invalid::SelfCollision(_));
     let why = match why {
         Invalid::Collision(c) => {
             let what = if c.unresolved { "cannot be certified clear of" } else { "comes within" };
@@ -281,12 +286,17 @@ fn clearance(i: &Input, reference: &Reference, q_path: &[JointVector]) -> Result
                 c.clearance_m * 1e3
             )
         }
+        Invalid::SelfCollision(c) => format!(
+            "the arm would come too close to itself: path segment {segment} (point {segment} to {}): {c}",
+            segment + 1
+        ),
         other => format!("the motion between samples is not one the arm can do: {}", validity.explain(&other)),
     };
     let time_s = (segment + 1) as f64 * reference.period_s();
     let at = reference.source_of(time_s).map(|src| src.to_string());
     let blocked = Blocked { sample: segment + 1, time_s, at, why };
     match i.on_path_collision {
+        _ if own => Err(Refusal::Clearance(blocked)),
         OnPathCollision::Refuse => Err(Refusal::Clearance(blocked)),
         OnPathCollision::Guard => Ok(Clearance::Blocked(blocked)),
     }

@@ -7,6 +7,7 @@ use super::live::{coordinate_problem, within_limit, LiveSetError, LiveShape, Liv
 use super::verdict::{GuardAction, GuardStep, HaltReason, InvalidInput, MotionBlocked, ObstacleId, PathCollision};
 use crate::arm::model::{ArmModel, Clearance};
 use crate::arm::scene::Scene;
+use crate::arm::self_collision::SelfPairs;
 use crate::arm::shape::{Obstacle, Shape};
 use crate::arm::sphere::{Sphere, SpherePart, Unfit, MAX_COORDINATE_M};
 use crate::arm::swept::Collision;
@@ -44,6 +45,8 @@ pub struct Guard {
     /// The first live obstacle of unknown motion at the last [`Guard::place_live_over`] (its
     /// index) and what a halt it causes says (made once when it becomes stale).
     pub(super) stale: Option<(usize, Arc<str>)>,
+    /// The link-volume pairs of rule 4 (`super::self_check`), the margin's.
+    pub(super) self_pairs: SelfPairs,
 }
 
 impl Guard {
@@ -60,12 +63,13 @@ impl Guard {
                 return Err(GuardError::Obstacle { index, message: format!("{field} {problem}") });
             }
         }
-        // Self-collision (rule 4) is the path's check, before motion: not a per-cycle cost.
+        // The obstacle rules' test; rule 4 (self-collision) has its own pairs (`super::self_check`).
         let validity = Validity::with_tracker_rules(model, scene_spheres.to_vec(), config.margin_m)
-            .map(Validity::without_self_collision)
             .map_err(|e| GuardError::Config { field: "model", message: e.to_string() })?;
+        let self_pairs = validity.self_pairs().clone();
         Ok(Guard {
-            validity,
+            validity: validity.without_self_collision(),
+            self_pairs,
             frame: frame.to_string(),
             config,
             scene_count: scene_spheres.len(),
@@ -259,7 +263,8 @@ impl Guard {
     /// One cycle: from the last commanded `q_prev`, the tracker's next command `q_next` and
     /// the cycle period `dt_s` (s), what to send and why (the module doc's rules). No heap allocation.
     pub fn check(&self, q_prev: &JointVector, q_next: &JointVector, dt_s: f64) -> GuardStep {
-        let mut step = self.check_rules(q_prev, q_next, dt_s);
+        let step = self.check_rules(q_prev, q_next, dt_s);
+        let mut step = self.check_self(q_prev, step);
         // A halt by an obstacle of unknown motion says so.
         if let (Some((i, note)), GuardAction::Halted(reason)) = (&self.stale, &step.action) {
             let by = match reason {
@@ -299,7 +304,7 @@ impl Guard {
     }
 
     /// `q_prev` held (zero velocity) for `reason`, the arm at clearance `prev`.
-    fn halted(&self, q_prev: &JointVector, prev: Clearance, reason: HaltReason, allowed: f64) -> GuardStep {
+    pub(super) fn halted(&self, q_prev: &JointVector, prev: Clearance, reason: HaltReason, allowed: f64) -> GuardStep {
         let c_prev = prev.clearance_m;
         GuardStep {
             q_cmd: *q_prev,

@@ -46,6 +46,13 @@
 //!    arm moves away). It is sent whole ([`GuardAction::Leaving`]); any other step holds
 //!    `q_prev` ([`HaltReason::InsideMargin`]).
 //!
+//! 4. **The arm against itself.** A step the rules above send is also certified to keep every
+//!    checked pair of link volumes (`arm::self_collision`: not adjacent, not always or never
+//!    touching, not disabled by an SRDF) the margin apart, with the sum of both links' motion
+//!    bounds; from inside that margin only a step that increases the self-distance, certified
+//!    at it less `ESCAPE_TOLERANCE_M`. Otherwise `q_prev` is held ([`HaltReason::SelfCollision`],
+//!    naming both links). It costs about 2 µs per cycle (`cargo bench --bench self_collision`).
+//!
 //! A non-finite `q_prev`, `q_next` or period holds `q_prev` ([`HaltReason::InvalidInput`]).
 //!
 //! The floor `m + APPROACH_RESERVE_M` keeps the slack the certification needs: a motion that
@@ -105,6 +112,7 @@ mod law;
 mod live;
 mod motion;
 mod placement;
+mod self_check;
 mod verdict;
 
 pub use cloud::{

@@ -5,6 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::arm::model::Clearance;
+use crate::arm::self_collision::SelfCollision;
 use crate::arm::shape::{ShapeKind, ShapeName};
 use crate::arm::swept::Collision;
 use crate::dik::modes::status::StatusCode;
@@ -94,6 +95,9 @@ pub enum HaltReason {
     ApproachLimit,
     /// `q_prev` is inside the margin and the step does not increase the clearance.
     InsideMargin,
+    /// Two checked link volumes of the arm would come within the margin of each other (or,
+    /// inside it, closer): rule 4 (`arm::self_collision`).
+    SelfCollision(SelfCollision),
     /// A non-finite input.
     InvalidInput(InvalidInput),
     /// The `obstacles` input cannot be used safely ([`LiveSet::hold`](super::LiveSet::hold): a marker in a frame that
@@ -206,6 +210,7 @@ impl fmt::Display for GuardStep {
                     c.clearance_m * 1e3
                 )
             }
+            GuardAction::Halted(HaltReason::SelfCollision(c)) => write!(f, "halted for self-collision: {c}"),
             GuardAction::Halted(HaltReason::ApproachLimit) => {
                 write!(f, "halted at the margin ({margin:.2} mm): {near}, and the step approaches")
             }
