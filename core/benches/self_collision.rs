@@ -6,7 +6,9 @@
 //! `Validity::clearance` at one configuration with and without it (obstacles + self against
 //! obstacles only: the added cost per configuration); the certified motion check of one
 //! 25 ms command step (10 mrad on the largest joint, what the 40 Hz guard would certify per
-//! cycle) with and without it; and the pair list's sampling (once per arm model and process).
+//! cycle) with and without it; the guard's whole cycle on that step (its obstacle rules and its
+//! rule 4, the same self check), on the paper scene and without obstacles; and the pair list's
+//! sampling (once per arm model and process).
 //!
 //! Times are the benchmark thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`, the machine is
 //! shared): median and p99 over batches (each batch's mean).
@@ -16,6 +18,7 @@ use std::hint::black_box;
 use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::self_collision::SelfPairs;
 use motomini_dik::arm::validity::Validity;
+use motomini_dik::dik::guard::{Guard, GuardConfig};
 use motomini_dik::kinematics::{ik, tool_down_pose, IkOptions, JointVector};
 
 #[path = "common/cpu_time.rs"]
@@ -73,6 +76,23 @@ fn main() {
         "certified 10 mrad step (check_joint_step), obstacles only",
         time_us(batches, per_batch, || {
             black_box(without.check_joint_step(black_box(&q_start), &q_step, without.side(&q_start)).is_ok());
+        }),
+    );
+    // The guard's whole cycle on the same step (obstacle rules + rule 4), on the paper scene
+    // and without a scene (rule 4 alone beside the unobstructed step).
+    let guard = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap();
+    let bare = Guard::without_scene(&scene.frame, GuardConfig::for_scene(&scene)).unwrap();
+    println!("guard verdicts: {} / {}", guard.check(&q_start, &q_step, 0.025), bare.check(&q_start, &q_step, 0.025));
+    row(
+        "guard cycle (check) on the paper scene, with rule 4",
+        time_us(batches, per_batch, || {
+            black_box(guard.check(black_box(&q_start), &q_step, 0.025));
+        }),
+    );
+    row(
+        "guard cycle (check) without obstacles, with rule 4",
+        time_us(batches, per_batch, || {
+            black_box(bare.check(black_box(&q_start), &q_step, 0.025));
         }),
     );
     let runs = if quick { 3 } else { 11 };
