@@ -342,12 +342,32 @@ impl SelfPairs {
         (per, worst)
     }
 
+    /// The smallest self-distance at `state` (the pair and the distance only). No heap allocation.
+    #[inline]
+    pub fn nearest(&self, model: &ArmModel, state: &ArmState) -> SelfClearance {
+        let mut worst = SelfClearance::NONE;
+        for &(a, b) in self.pairs() {
+            let (a, b) = (a as usize, b as usize);
+            let d = capsule_distance_m(model, state, a, b);
+            if d < worst.clearance_m {
+                worst = SelfClearance {
+                    clearance_m: d,
+                    link: b,
+                    link_name: model.link_name(b),
+                    other: a,
+                    other_name: model.link_name(a),
+                };
+            }
+        }
+        worst
+    }
+
     /// The smallest self-distance at `q_rad`. No heap allocation.
     pub fn clearance(&self, model: &ArmModel, q_rad: &JointVector) -> SelfClearance {
         if self.count == 0 {
             return SelfClearance::NONE;
         }
-        self.distances(model, &model.state(q_rad)).1
+        self.nearest(model, &model.state(q_rad))
     }
 
     /// Certifies the joint motion `q_a -> q_b` (linear in the joints): every checked pair stays

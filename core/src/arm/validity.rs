@@ -253,7 +253,7 @@ impl Validity {
         if self.self_pairs.pairs().is_empty() {
             return c;
         }
-        let own = self.self_pairs.distances(&self.model, &state).1;
+        let own = self.self_pairs.nearest(&self.model, &state);
         if own.clearance_m < c.clearance_m {
             return Clearance::between_links(&own);
         }
