@@ -37,6 +37,7 @@ use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::shape::{Obstacle, ShapeName};
 use super::sphere::{segment_clearance, Sphere};
+use super::srdf::DisabledPair;
 use crate::kinematics::{Chain, JointVector, DOF};
 
 /// Names of the skeleton capsules (the links without collision geometry), in the order of the
@@ -99,6 +100,9 @@ pub struct ArmModel {
     reach_m: [[[f64; DOF]; 2]; MAX_CAPSULES],
     /// Length (m) from the last joint's origin to the tip frame.
     tool_length_m: f64,
+    /// Link pairs an SRDF's `disable_collisions` leaves out of the self-collision check
+    /// ([`super::self_collision::SelfPairs::for_model`]).
+    disabled_collisions: Vec<DisabledPair>,
 }
 
 /// The arm at one configuration: the capsules' end points and the joints' origins and axes.
@@ -137,18 +141,44 @@ pub struct Clearance {
     pub link_name: LinkName,
     /// The shape's kind and id when the obstacle is one of the shapes (None: a sphere).
     pub shape: Option<ShapeName>,
+    /// The other link when the nearest thing is another volume of the arm itself
+    /// ([`super::self_collision`]; `obstacle` is then [`SELF_OBSTACLE`]).
+    pub other_link: Option<LinkName>,
 }
+
+/// The obstacle index of a [`Clearance`] between two of the arm's own volumes.
+pub const SELF_OBSTACLE: usize = usize::MAX;
 
 impl Clearance {
     /// Nothing near: +∞.
-    pub const NONE: Clearance =
-        Clearance { clearance_m: f64::INFINITY, link: 0, obstacle: 0, link_name: LinkName::empty(), shape: None };
+    pub const NONE: Clearance = Clearance {
+        clearance_m: f64::INFINITY,
+        link: 0,
+        obstacle: 0,
+        link_name: LinkName::empty(),
+        shape: None,
+        other_link: None,
+    };
 
-    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a shape.
+    /// The self-distance `own` as a clearance: its link, the other link.
+    pub fn between_links(own: &super::self_collision::SelfClearance) -> Clearance {
+        Clearance {
+            clearance_m: own.clearance_m,
+            link: own.link,
+            obstacle: SELF_OBSTACLE,
+            link_name: own.link_name,
+            shape: None,
+            other_link: Some(own.other_name),
+        }
+    }
+
+    /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a
+    /// shape, `link `…`` for another volume of the arm.
     pub fn obstacle_name(&self) -> String {
-        match self.shape {
-            Some(name) => name.to_string(),
-            None => format!("obstacles[{}]", self.obstacle),
+        match (self.other_link, self.shape) {
+            (Some(link), _) => format!("link `{link}`"),
+            (None, Some(name)) => name.to_string(),
+            (None, None) => format!("obstacles[{}]", self.obstacle),
         }
     }
 }
@@ -221,6 +251,7 @@ impl ArmModel {
             local_axes,
             reach_m: [[[0.0; DOF]; 2]; MAX_CAPSULES],
             tool_length_m,
+            disabled_collisions: Vec::new(),
         };
         for (k, c) in capsules.iter().enumerate() {
             model.capsules[k] = *c;
@@ -240,6 +271,18 @@ impl ArmModel {
     /// The arm of `scene` (its frame and `arm.link_radii`) with the given base column radius (m).
     pub fn for_scene(scene: &Scene, base_column_radius_m: f64) -> Result<ArmModel, ArmModelError> {
         ArmModel::new(&scene.frame, scene.arm.link_radii, base_column_radius_m)
+    }
+
+    /// The same arm with the link pairs of an SRDF's `disable_collisions` ([`super::srdf`])
+    /// left out of the self-collision check, wherever the model goes.
+    pub fn with_disabled_collisions(mut self, disabled: &[DisabledPair]) -> ArmModel {
+        self.disabled_collisions.extend_from_slice(disabled);
+        self
+    }
+
+    /// The SRDF pairs left out of the self-collision check.
+    pub fn disabled_collisions(&self) -> &[DisabledPair] {
+        &self.disabled_collisions
     }
 
     /// The chain from the planning frame to the tip frame.
@@ -424,7 +467,14 @@ fn nearest(
             *lowest = d;
         }
         if d < worst.clearance_m {
-            *worst = Clearance { clearance_m: d, link: link.index, obstacle: j, link_name: link.name, shape: None };
+            *worst = Clearance {
+                clearance_m: d,
+                link: link.index,
+                obstacle: j,
+                link_name: link.name,
+                shape: None,
+                other_link: None,
+            };
         }
     }
     for (j, shape) in shapes.iter().enumerate() {
@@ -442,6 +492,7 @@ fn nearest(
                 obstacle: spheres.len() + j,
                 link_name: link.name,
                 shape: Some(shape.name()),
+                other_link: None,
             };
         }
     }
