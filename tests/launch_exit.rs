@@ -151,13 +151,42 @@ fn the_driver_killed_mid_path_ends_the_launch_as_a_fault_naming_the_death() {
     }
 }
 
+/// A data file's text with every Δt (the fourth field) `factor` times longer.
+fn slowed(text: &str, factor: f64) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        if line.starts_with('#') || fields.len() < 4 {
+            out.push_str(line);
+        } else {
+            let dt: f64 = fields[3].parse().unwrap();
+            out.push_str(&format!("{} {} {} {:.9}", fields[0], fields[1], fields[2], dt * factor));
+            for f in &fields[4..] {
+                out.push(' ');
+                out.push_str(f);
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
 #[test]
 fn a_second_launch_on_the_same_master_ends_the_first_never_as_done_and_names_it() {
     let second_home = std::env::temp_dir().join(format!("launch_exit_second_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&second_home);
     std::fs::create_dir_all(&second_home).unwrap();
+    // The paper path at a quarter of its speed (35 s): the second launch's nodes come up while
+    // the first still tracks, however busy the machine (they replace the first's by name).
+    let slow_path = second_home.join("slow_path.txt");
+    std::fs::write(
+        &slow_path,
+        slowed(&std::fs::read_to_string(root().join("config/paper_path_modified.txt")).unwrap(), 4.0),
+    )
+    .unwrap();
+    let path_arg = format!("path_file:={}", slow_path.display());
     let (mut second, mut tracking_since) = (None, None);
-    let (code, screen, _) = launch_with("first", &["exit_when_done:=true"], |screen, _, port| {
+    let (code, screen, _) = launch_with("first", &["exit_when_done:=true", &path_arg], |screen, _, port| {
         if second.is_some() || !screen.contains(" samples, planned ") {
             return;
         }
