@@ -35,7 +35,7 @@ use std::sync::Mutex;
 use nalgebra::Vector3;
 
 use super::model::{ArmModel, ArmState, LinkName, MAX_CAPSULES, SKELETON_NAMES};
-use super::swept::MAX_BISECTION_DEPTH;
+use super::swept::{lower_bound, MAX_BISECTION_DEPTH};
 use crate::kinematics::{JointVector, DOF};
 
 /// Smallest safety distance (m) a pair's sampled closest approach must keep to be excluded as
@@ -345,21 +345,7 @@ impl SelfPairs {
     /// The smallest self-distance at `state` (the pair and the distance only). No heap allocation.
     #[inline]
     pub fn nearest(&self, model: &ArmModel, state: &ArmState) -> SelfClearance {
-        let mut worst = SelfClearance::NONE;
-        for &(a, b) in self.pairs() {
-            let (a, b) = (a as usize, b as usize);
-            let d = capsule_distance_m(model, state, a, b);
-            if d < worst.clearance_m {
-                worst = SelfClearance {
-                    clearance_m: d,
-                    link: b,
-                    link_name: model.link_name(b),
-                    other: a,
-                    other_name: model.link_name(a),
-                };
-            }
-        }
-        worst
+        self.distances(model, state).1
     }
 
     /// The smallest self-distance at `q_rad`. No heap allocation.
@@ -455,17 +441,6 @@ impl Node {
         }
         Ok(())
     }
-}
-
-/// min over s in [0, 1] of max(c_a - s b_a, c_b - (1 - s) b_b) (as [`super::swept`]).
-#[inline]
-fn lower_bound(c_a: f64, c_b: f64, b_a: f64, b_b: f64) -> f64 {
-    let total = b_a + b_b;
-    if total <= 0.0 {
-        return c_a.max(c_b);
-    }
-    let s = ((c_a - c_b + b_b) / total).clamp(0.0, 1.0);
-    (c_a - s * b_a).max(c_b - (1.0 - s) * b_b)
 }
 
 /// Surface distance (m) of capsules `a` and `b` at `state` (< 0: overlapping).

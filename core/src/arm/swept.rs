@@ -150,9 +150,10 @@ fn check_node(node: &Node, s: f64, margin_m: f64) -> Result<(), Collision> {
     Ok(())
 }
 
-/// min over s in [0, 1] of max(c_a - s b_a, c_b - (1 - s) b_b).
+/// min over s in [0, 1] of max(c_a - s b_a, c_b - (1 - s) b_b): the least clearance a motion can
+/// have between two nodes of clearance `c_a`, `c_b` whose motion bounds from each are `b_a`, `b_b`.
 #[inline]
-fn lower_bound(c_a: f64, c_b: f64, b_a: f64, b_b: f64) -> f64 {
+pub(super) fn lower_bound(c_a: f64, c_b: f64, b_a: f64, b_b: f64) -> f64 {
     let total = b_a + b_b;
     if total <= 0.0 {
         return c_a.max(c_b);
