@@ -12,6 +12,7 @@
 //! - [`self_collision`]: the link-volume pairs checked against each other (adjacent, never
 //!   and always touching pairs left out, an SRDF's `disable_collisions` too, [`srdf`]) and
 //!   their certified distance over a motion;
+//! - [`bisection`]: the one certified bisection of a joint motion, for any distance the arm keeps;
 //! - [`swept`]: continuous whole-arm clearance of a joint motion, certified without sampling;
 //! - [`limits`]: joint velocity and position limits by scaling the whole joint velocity;
 //! - [`singularity`]: smallest singular value, variable damping, halt rule;
@@ -21,6 +22,7 @@
 //! - [`feasibility`]: the whole reference checked before any motion (IK reach, joint limits
 //!   along a continuous joint path, the delay the joint speed limits add).
 
+pub mod bisection;
 pub mod capsule_fit;
 pub mod explain;
 pub mod feasibility;

@@ -26,16 +26,15 @@
 //! **The distance** of a checked pair is the distance between the two capsule axes less both
 //! radii ([`segment_distance_m`]). Over a joint motion both capsules move, each by at most its
 //! [`ArmModel::swept_bound_m`], so the pair's distance changes by at most the sum of the two
-//! bounds: [`SelfPairs::certify`] bounds the motion between two configurations exactly as
-//! [`super::swept`] does for obstacles (bisection where the bound does not clear the floor,
-//! [`MAX_BISECTION_DEPTH`] deep). The hot path is fixed arrays, no heap allocation.
+//! bounds: [`SelfPairs::certify`] bounds the motion between two configurations with the one
+//! bisection [`super::swept`] uses for obstacles ([`super::bisection`]). The hot path is fixed arrays, no heap allocation.
 
 use std::sync::Mutex;
 
 use nalgebra::Vector3;
 
+use super::bisection::{self, lower_bound, Distances, MotionBounds};
 use super::model::{ArmModel, ArmState, LinkName, MAX_CAPSULES, SKELETON_NAMES};
-use super::swept::{lower_bound, MAX_BISECTION_DEPTH};
 use crate::kinematics::{JointVector, DOF};
 
 /// Smallest safety distance (m) a pair's sampled closest approach must keep to be excluded as
@@ -105,7 +104,7 @@ pub struct SelfCollision {
     /// The floor asked for (m).
     pub margin_m: f64,
     /// True when no configuration below the floor was found but the bound could not certify
-    /// the motion within [`MAX_BISECTION_DEPTH`] bisections.
+    /// the motion within [`bisection::MAX_BISECTION_DEPTH`] bisections.
     pub unresolved: bool,
 }
 
@@ -369,49 +368,7 @@ impl SelfPairs {
         if self.count == 0 {
             return Ok(f64::INFINITY);
         }
-        let a = Node::new(self, model, q_a);
-        a.check(0.0, floor_m)?;
-        let b = Node::new(self, model, q_b);
-        b.check(1.0, floor_m)?;
-        self.bisect(model, &a, &b, (0.0, 1.0), floor_m, 0)
-    }
-
-    fn bisect(
-        &self,
-        model: &ArmModel,
-        a: &Node,
-        b: &Node,
-        (s_a, s_b): (f64, f64),
-        floor_m: f64,
-        depth: usize,
-    ) -> Result<f64, SelfCollision> {
-        let dq = b.state.q_rad - a.state.q_rad;
-        let bound_a = model.swept_bound_m(&a.state, &dq);
-        let bound_b = model.swept_bound_m(&b.state, &dq);
-        let mut lb = f64::INFINITY;
-        for (p, &(i, j)) in self.pairs().iter().enumerate() {
-            let (i, j) = (i as usize, j as usize);
-            lb =
-                lb.min(lower_bound(a.per_pair_m[p], b.per_pair_m[p], bound_a[i] + bound_a[j], bound_b[i] + bound_b[j]));
-        }
-        if lb >= floor_m {
-            return Ok(lb);
-        }
-        let s_m = 0.5 * (s_a + s_b);
-        let m = Node::new(self, model, &(a.state.q_rad + 0.5 * dq));
-        m.check(s_m, floor_m)?;
-        if depth >= MAX_BISECTION_DEPTH {
-            return Err(SelfCollision {
-                s: s_m,
-                q_rad: m.state.q_rad,
-                nearest: m.worst,
-                margin_m: floor_m,
-                unresolved: true,
-            });
-        }
-        let left = self.bisect(model, a, &m, (s_a, s_m), floor_m, depth + 1)?;
-        let right = self.bisect(model, &m, b, (s_m, s_b), floor_m, depth + 1)?;
-        Ok(left.min(right))
+        bisection::certify(&Checked(self), model, q_a, q_b, floor_m)
     }
 }
 
@@ -422,24 +379,42 @@ struct Node {
     worst: SelfClearance,
 }
 
-impl Node {
-    fn new(pairs: &SelfPairs, model: &ArmModel, q: &JointVector) -> Node {
-        let state = model.state(q);
-        let (per_pair_m, worst) = pairs.distances(model, &state);
+/// The checked pairs' distances, as the bisection takes them.
+struct Checked<'a>(&'a SelfPairs);
+
+impl Distances for Checked<'_> {
+    type Node = Node;
+    type Failure = SelfCollision;
+
+    fn node(&self, model: &ArmModel, q_rad: &JointVector) -> Node {
+        let state = model.state(q_rad);
+        let (per_pair_m, worst) = self.0.distances(model, &state);
         Node { state, per_pair_m, worst }
     }
 
-    fn check(&self, s: f64, floor_m: f64) -> Result<(), SelfCollision> {
-        if self.worst.clearance_m < floor_m {
-            return Err(SelfCollision {
-                s,
-                q_rad: self.state.q_rad,
-                nearest: self.worst,
-                margin_m: floor_m,
-                unresolved: false,
-            });
-        }
-        Ok(())
+    fn state(node: &Node) -> &ArmState {
+        &node.state
+    }
+
+    fn worst_m(node: &Node) -> f64 {
+        node.worst.clearance_m
+    }
+
+    /// A pair's distance changes by at most the sum of its two capsules' motions.
+    fn lower_bound_m(&self, a: &Node, b: &Node, bound_a: &MotionBounds, bound_b: &MotionBounds) -> f64 {
+        self.0
+            .pairs()
+            .iter()
+            .enumerate()
+            .map(|(p, &(i, j))| {
+                let (i, j) = (i as usize, j as usize);
+                lower_bound(a.per_pair_m[p], b.per_pair_m[p], bound_a[i] + bound_a[j], bound_b[i] + bound_b[j])
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn failure(&self, node: &Node, s: f64, floor_m: f64, unresolved: bool) -> SelfCollision {
+        SelfCollision { s, q_rad: node.state.q_rad, nearest: node.worst, margin_m: floor_m, unresolved }
     }
 }
 

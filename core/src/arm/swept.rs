@@ -1,32 +1,24 @@
 //! Continuous whole-arm clearance: every link capsule of the [`ArmModel`], the base column
-//! included, against every sphere and shape ([`super::shape`]), certified **between** two configurations by a bound on the
-//! swept motion (no sampling), for the whole-arm planner (`planner::whole_arm`) and the online
-//! guard (through [`super::validity`]).
+//! included, against every sphere and shape ([`super::shape`]), certified **between** two
+//! configurations by a bound on the swept motion (no sampling), for the whole-arm planner
+//! (`planner::whole_arm`) and the online guard (through [`super::validity`]).
 //!
-//! On the joint-space segment q(s) = q_a + s Δq, s in [0, 1], each capsule moves by at most
-//! `s b_a` from its place at q_a and `(1 - s) b_b` from its place at q_b
-//! ([`ArmModel::swept_bound_m`] at either end), so its clearance c(s) satisfies
-//! `c(s) >= max(c_a - s b_a, c_b - (1 - s) b_b)`, whose minimum over s is the segment's
-//! certified lower bound. The bound holds for any obstacle: a capsule's distance to a fixed set
-//! changes by at most the capsule's motion (it is 1-Lipschitz in it), and a shape's clearance
-//! is never above the true one ([`super::shape`]). Where it is below the margin the segment is bisected (the midpoint's
-//! own clearance is checked: below the margin is a [`Collision`]) until every piece is
-//! certified or [`MAX_BISECTION_DEPTH`] is reached (reported as an unresolved collision:
-//! the segment is never called clear without a proof).
+//! Each capsule's clearance is certified by [`super::bisection`]: the bound holds for any
+//! obstacle, since a capsule's distance to a fixed set changes by at most the capsule's motion
+//! (it is 1-Lipschitz in it), and a shape's clearance is never above the true one
+//! ([`super::shape`]). A midpoint below the margin is a [`Collision`]; a piece the bound cannot
+//! decide within [`bisection::MAX_BISECTION_DEPTH`] halvings is an unresolved one: the segment is
+//! never called clear without a proof.
 //!
-//! Fixed-size nalgebra types only; no heap allocation ([`segment_clear`] recurses on the
-//! stack, at most [`MAX_BISECTION_DEPTH`] deep).
+//! Fixed-size nalgebra types only; no heap allocation.
 
 use thiserror::Error;
 
+use super::bisection::{self, lower_bound, Distances, MotionBounds};
 use super::model::{ArmModel, ArmState, Clearance, LinkName, MAX_CAPSULES};
 use super::shape::{Obstacle, ShapeName};
 use super::sphere::Sphere;
 use crate::kinematics::JointVector;
-
-/// Deepest bisection of a segment: 2^-24 of it. A segment whose clearance is still within the
-/// bound of the margin there is reported as an unresolved [`Collision`].
-pub const MAX_BISECTION_DEPTH: usize = 24;
 
 /// Why [`segment_clear`] does not certify a segment.
 #[derive(Clone, Copy, Debug, PartialEq, Error)]
@@ -48,7 +40,7 @@ pub struct Collision {
     /// The margin asked for (m).
     pub margin_m: f64,
     /// True when no configuration below the margin was found but the bound could not certify
-    /// the piece within [`MAX_BISECTION_DEPTH`] bisections (clearance within ~2^-24 of the
+    /// the piece within [`bisection::MAX_BISECTION_DEPTH`] bisections (clearance within ~2^-24 of the
     /// segment's motion of the margin).
     pub unresolved: bool,
 }
@@ -83,14 +75,6 @@ struct Node {
     worst: Clearance,
 }
 
-impl Node {
-    fn new(model: &ArmModel, q: &JointVector, world: &World) -> Node {
-        let state = model.state(q);
-        let (per_link_m, worst) = model.clearances(&state, world.spheres, world.shapes);
-        Node { state, per_link_m, worst }
-    }
-}
-
 /// Certifies the joint-space segment `q_a -> q_b` (linear in the joints): every capsule stays
 /// at least `margin_m` from every sphere over the whole motion. `Ok` is a certified lower
 /// bound (m, >= margin) of the smallest clearance over the segment; `Err` is the first place
@@ -105,10 +89,50 @@ pub fn segment_clear(
     segment_clear_among(model, q_a, q_b, spheres, &[], margin_m)
 }
 
-/// The obstacles of one check: spheres, then shapes.
+/// The obstacles of one check: spheres, then shapes; and how many capsules the model has.
 struct World<'a> {
     spheres: &'a [Sphere],
     shapes: &'a [Obstacle],
+    capsules: usize,
+}
+
+impl Distances for World<'_> {
+    type Node = Node;
+    type Failure = Collision;
+
+    fn node(&self, model: &ArmModel, q_rad: &JointVector) -> Node {
+        let state = model.state(q_rad);
+        let (per_link_m, worst) = model.clearances(&state, self.spheres, self.shapes);
+        Node { state, per_link_m, worst }
+    }
+
+    fn state(node: &Node) -> &ArmState {
+        &node.state
+    }
+
+    fn worst_m(node: &Node) -> f64 {
+        node.worst.clearance_m
+    }
+
+    fn lower_bound_m(&self, a: &Node, b: &Node, bound_a: &MotionBounds, bound_b: &MotionBounds) -> f64 {
+        (0..self.capsules)
+            .map(|k| lower_bound(a.per_link_m[k], b.per_link_m[k], bound_a[k], bound_b[k]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn failure(&self, node: &Node, s: f64, margin_m: f64, unresolved: bool) -> Collision {
+        Collision {
+            s,
+            q_rad: node.state.q_rad,
+            link: node.worst.link,
+            link_name: node.worst.link_name,
+            obstacle: node.worst.obstacle,
+            shape: node.worst.shape,
+            clearance_m: node.worst.clearance_m,
+            margin_m,
+            unresolved,
+        }
+    }
 }
 
 /// [`segment_clear`] against the spheres and the shapes (obstacle indices of the shapes after
@@ -124,85 +148,8 @@ pub fn segment_clear_among(
     if spheres.is_empty() && shapes.is_empty() {
         return Ok(f64::INFINITY);
     }
-    let world = World { spheres, shapes };
-    let a = Node::new(model, q_a, &world);
-    check_node(&a, 0.0, margin_m)?;
-    let b = Node::new(model, q_b, &world);
-    check_node(&b, 1.0, margin_m)?;
-    certify(model, &a, &b, 0.0, 1.0, &world, margin_m, 0)
-}
-
-/// A node below the margin is a collision at `s`.
-fn check_node(node: &Node, s: f64, margin_m: f64) -> Result<(), Collision> {
-    if node.worst.clearance_m < margin_m {
-        return Err(Collision {
-            s,
-            q_rad: node.state.q_rad,
-            link: node.worst.link,
-            link_name: node.worst.link_name,
-            obstacle: node.worst.obstacle,
-            shape: node.worst.shape,
-            clearance_m: node.worst.clearance_m,
-            margin_m,
-            unresolved: false,
-        });
-    }
-    Ok(())
-}
-
-/// min over s in [0, 1] of max(c_a - s b_a, c_b - (1 - s) b_b): the least clearance a motion can
-/// have between two nodes of clearance `c_a`, `c_b` whose motion bounds from each are `b_a`, `b_b`.
-#[inline]
-pub(super) fn lower_bound(c_a: f64, c_b: f64, b_a: f64, b_b: f64) -> f64 {
-    let total = b_a + b_b;
-    if total <= 0.0 {
-        return c_a.max(c_b);
-    }
-    let s = ((c_a - c_b + b_b) / total).clamp(0.0, 1.0);
-    (c_a - s * b_a).max(c_b - (1.0 - s) * b_b)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn certify(
-    model: &ArmModel,
-    a: &Node,
-    b: &Node,
-    s_a: f64,
-    s_b: f64,
-    world: &World,
-    margin_m: f64,
-    depth: usize,
-) -> Result<f64, Collision> {
-    let dq = b.state.q_rad - a.state.q_rad;
-    let bound_a = model.swept_bound_m(&a.state, &dq);
-    let bound_b = model.swept_bound_m(&b.state, &dq);
-    let mut lb = f64::INFINITY;
-    for k in 0..model.capsule_count() {
-        lb = lb.min(lower_bound(a.per_link_m[k], b.per_link_m[k], bound_a[k], bound_b[k]));
-    }
-    if lb >= margin_m {
-        return Ok(lb);
-    }
-    let s_m = 0.5 * (s_a + s_b);
-    let q_m = a.state.q_rad + 0.5 * dq;
-    let m = Node::new(model, &q_m, world);
-    check_node(&m, s_m, margin_m)?;
-    if depth >= MAX_BISECTION_DEPTH {
-        return Err(Collision {
-            s: s_m,
-            q_rad: q_m,
-            link: m.worst.link,
-            link_name: m.worst.link_name,
-            obstacle: m.worst.obstacle,
-            shape: m.worst.shape,
-            clearance_m: m.worst.clearance_m,
-            margin_m,
-            unresolved: true,
-        });
-    }
-    let left = certify(model, a, &m, s_a, s_m, world, margin_m, depth + 1)?;
-    let right = certify(model, &m, b, s_m, s_b, world, margin_m, depth + 1)?;
-    Ok(left.min(right))
+    let world = World { spheres, shapes, capsules: model.capsule_count() };
+    bisection::certify(&world, model, q_a, q_b, margin_m)
 }
 
 #[cfg(test)]
