@@ -6,7 +6,8 @@
 //! stand-in, not product code); the library's calls into the operating system (`libc`,
 //! `unsafe`) are in `os` alone (the control law, the modes and the checks hold none); the rules
 //! on the controller's status and on a trajectory's start, which the driver, the dik modes and
-//! the nodes share, are defined once, in `controller`, and taken from there. Comments may name
+//! the nodes share, are defined once, in `controller`, and taken from there; the `arm` room's files
+//! import each other in no loop. Comments may name
 //! anything; only code lines count.
 
 use std::fs;
@@ -233,4 +234,73 @@ fn the_checks_see_a_use_where_there_is_one() {
     }
     // The planner's approach uses the arm room: the scan finds it.
     assert!(!code_lines_naming(&src("planner").join("approach.rs"), "arm").is_empty());
+}
+
+/// The modules of `names` that a production code line of `path` names as `super::m` or
+/// `crate::arm::m` (a longer name, `super::model_x`, is not `model`).
+fn sibling_modules_used(path: &Path, names: &[String]) -> Vec<usize> {
+    let ident = |b: Option<&u8>| b.is_some_and(|b| b.is_ascii_alphanumeric() || *b == b'_');
+    let mut used = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let hit = ["super::", "crate::arm::"].iter().any(|prefix| {
+            let needle = format!("{prefix}{name}");
+            code_lines_with(path, &needle, true).iter().any(|(_, line)| {
+                let code = line.split("//").next().unwrap_or("");
+                code.match_indices(&needle).any(|(i, _)| !ident(code.as_bytes().get(i + needle.len())))
+            })
+        });
+        if hit {
+            used.push(k);
+        }
+    }
+    used
+}
+
+/// A loop of `edges` (node -> the nodes it uses), as the node indices along it, if any.
+fn find_loop(edges: &[Vec<usize>]) -> Option<Vec<usize>> {
+    fn visit(n: usize, edges: &[Vec<usize>], state: &mut [u8], path: &mut Vec<usize>) -> Option<Vec<usize>> {
+        state[n] = 1;
+        path.push(n);
+        for &m in &edges[n] {
+            if state[m] == 1 {
+                let from = path.iter().position(|&p| p == m).unwrap();
+                let mut cycle = path[from..].to_vec();
+                cycle.push(m);
+                return Some(cycle);
+            }
+            if state[m] == 0 {
+                if let Some(c) = visit(m, edges, state, path) {
+                    return Some(c);
+                }
+            }
+        }
+        path.pop();
+        state[n] = 2;
+        None
+    }
+    let mut state = vec![0u8; edges.len()];
+    (0..edges.len()).find_map(|n| if state[n] == 0 { visit(n, edges, &mut state, &mut Vec::new()) } else { None })
+}
+
+#[test]
+fn the_arm_files_import_each_other_in_no_loop() {
+    let files: Vec<PathBuf> = rust_files(&src("arm"))
+        .into_iter()
+        .filter(|f| f.parent() == Some(src("arm").as_path()))
+        .filter(|f| !f.ends_with("mod.rs") && !f.to_string_lossy().ends_with("_tests.rs"))
+        .collect();
+    let names: Vec<String> = files.iter().map(|f| f.file_stem().unwrap().to_string_lossy().into_owned()).collect();
+    let edges: Vec<Vec<usize>> = files.iter().map(|f| sibling_modules_used(f, &names)).collect();
+    assert!(edges.iter().any(|e| !e.is_empty()), "no imports between the arm's files were seen");
+    if let Some(cycle) = find_loop(&edges) {
+        let words: Vec<&str> = cycle.iter().map(|&k| names[k].as_str()).collect();
+        panic!("the arm's files import each other in a loop: {}", words.join(" -> "));
+    }
+}
+
+#[test]
+fn the_loop_check_sees_a_loop_where_there_is_one() {
+    assert_eq!(find_loop(&[vec![1], vec![2], vec![]]), None);
+    assert_eq!(find_loop(&[vec![1], vec![2], vec![1]]), Some(vec![1, 2, 1]));
+    assert_eq!(find_loop(&[vec![0]]), Some(vec![0, 0]));
 }

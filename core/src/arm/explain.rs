@@ -1,8 +1,32 @@
-//! A refusal of the validity test ([`super::validity::Invalid`]) in words: the chain's joint
-//! names, which singularity and the joints that lose a direction there.
+//! A refusal of the validity test: why a configuration or a motion is not one the arm can do
+//! ([`Invalid`]), and that in words (the chain's joint names, which singularity and the joints
+//! that lose a direction there).
 
-use super::validity::Invalid;
+use super::self_collision::SelfCollision;
+use super::swept::Collision;
 use crate::kinematics::{Chain, JointVector, DOF};
+
+/// Why a configuration or a motion is not one the arm can do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Invalid {
+    /// A joint value is not finite.
+    NonFinite,
+    /// `joint` at `q_rad[joint]` is past its range in force (`limit_rad`: the URDF limit less
+    /// the margin and the pad, `upper` or lower).
+    JointRange { joint: usize, limit_rad: f64, upper: bool, q_rad: JointVector },
+    /// σ of the Jacobian at `q_rad` is below `threshold` (the loop's halt threshold, padded for a plan).
+    Singular { sigma: f64, threshold: f64, q_rad: JointVector },
+    /// det J changes sign between the motion's first configuration and `q_rad`: the motion crosses
+    /// a singularity (σ = 0), where the loop halts and cannot go on.
+    SingularityCrossing { q_rad: JointVector },
+    /// A link comes within the margin of a sphere (or cannot be certified clear).
+    Collision(Collision),
+    /// Two checked link volumes come within the margin of each other (rule 4).
+    SelfCollision(SelfCollision),
+    /// The tracker's tool line has no continuous solution at fraction `s` of the segment
+    /// (a branch flip, out of reach, or it lands on another configuration than q1).
+    ToolLine { s: f64, q_rad: JointVector },
+}
 
 /// The joints that move along the direction σ_min loses at `q` (right singular vector).
 pub fn lost_direction_joints(chain: &Chain, q: &JointVector) -> Vec<usize> {

@@ -3,10 +3,16 @@
 
 use nalgebra::Matrix6;
 
+use super::explain::Invalid;
 use super::limits::JointLimiter;
 use super::singularity::smallest_singular_value;
-use super::validity::{Invalid, INTERPOLATION_PAD_RAD, RANGE_TOLERANCE_RAD};
 use crate::kinematics::{Chain, Jacobian, JointVector, DOF};
+
+/// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
+/// the planner's joint line and the tracker's tool line between written points.
+pub const INTERPOLATION_PAD_RAD: f64 = 1e-3;
+/// Rounding (rad) a joint may be past its bound and still count as inside.
+pub const RANGE_TOLERANCE_RAD: f64 = 1e-9;
 
 /// The joint ranges and singularity threshold in force (no scene): what the feasibility pass
 /// checks at every reference sample.

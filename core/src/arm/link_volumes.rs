@@ -2,7 +2,7 @@
 //! link fixed to the chain from the planning frame to the tip frame, the links past the flange
 //! (the user's tool, on fixed joints) included, each `<collision>` bounded by one capsule
 //! ([`super::capsule_fit`]: primitives, and STL meshes, binary or ascii, by their vertices);
-//! and the skeleton capsules ([`super::model::SKELETON_NAMES`], the scene's radii) for the
+//! and the skeleton capsules ([`SKELETON_NAMES`], the scene's radii) for the
 //! groups of chain links a URDF gives no collision geometry: the base column (the first joint's
 //! parent link), shoulder, upper arm, forearm (the child links of joints 1, 2, 3) and wrist +
 //! tool (the child links of joints 4, 5, 6). A group of which some links have collision
@@ -18,8 +18,52 @@ use nalgebra::{Point3, Vector3};
 use thiserror::Error;
 
 use super::capsule_fit::{self, Capsule};
-use super::model::{ArmRadii, Attachment, LinkCapsule, LinkName, SKELETON_NAMES};
+use super::link_name::LinkName;
+use super::scene::ArmParams;
 use crate::kinematics::{joint_kind, pose_from_urdf, Chain, KinematicsError, Pose, DOF, MOTOMINI_URDF};
+
+/// Names of the skeleton capsules (the links without collision geometry), in the order of the
+/// radii [`ArmRadii::skeleton_m`]: the base column, then `arm.link_radii`'s four.
+pub const SKELETON_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
+
+/// The skeleton capsules' radii (m), [`SKELETON_NAMES`] order: the override per skeleton name
+/// for the links a URDF gives no collision geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmRadii {
+    pub skeleton_m: [f64; 5],
+}
+
+impl ArmRadii {
+    /// The scene's `arm.base_column_radius_m` and `arm.link_radii`.
+    pub fn of(arm: &ArmParams) -> ArmRadii {
+        ArmRadii::new(arm.link_radii, arm.base_column_radius_m)
+    }
+
+    /// `link_radii_m` [shoulder, upper_arm, forearm, wrist_tool] and the column's (m).
+    pub fn new(link_radii_m: [f64; 4], base_column_radius_m: f64) -> ArmRadii {
+        let [s, u, f, w] = link_radii_m;
+        ArmRadii { skeleton_m: [base_column_radius_m, s, u, f, w] }
+    }
+}
+
+/// A point fixed in one frame of the chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attachment {
+    /// 0: the planning frame; k in 1..=DOF: joint k's frame after its rotation
+    /// ([`Chain::joint_frames`]`[k - 1]`), moved by joints 1..k.
+    pub frame: usize,
+    /// The point in that frame (m).
+    pub local_m: Vector3<f64>,
+}
+
+/// One capsule of the model: its link, its axis ends and its radius (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkCapsule {
+    pub link: LinkName,
+    pub a: Attachment,
+    pub b: Attachment,
+    pub radius_m: f64,
+}
 
 /// Resolves a mesh `filename` of the URDF to a file.
 pub type MeshResolver<'a> = &'a dyn Fn(&str) -> Result<PathBuf, String>;

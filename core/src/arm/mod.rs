@@ -32,6 +32,7 @@ pub mod link_name;
 pub mod link_volumes;
 pub mod model;
 pub mod scene;
+pub mod scene_check;
 pub mod self_collision;
 pub mod shape;
 pub mod shape_file;

@@ -33,6 +33,7 @@ use nalgebra::Vector3;
 
 pub use super::link_name::LinkName;
 use super::link_volumes::{bundled_description, ArmModelError, RobotDescription};
+pub use super::link_volumes::{ArmRadii, Attachment, LinkCapsule, SKELETON_NAMES};
 use super::scene::{ArmParams, Scene};
 pub use super::scene::{DEFAULT_BASE_COLUMN_RADIUS_M, DEFAULT_MIN_CLEARANCE_M};
 use super::shape::{Obstacle, ShapeName};
@@ -40,51 +41,8 @@ use super::sphere::{segment_clearance, Sphere};
 use super::srdf::DisabledPair;
 use crate::kinematics::{Chain, JointVector, DOF};
 
-/// Names of the skeleton capsules (the links without collision geometry), in the order of the
-/// radii [`ArmRadii::skeleton_m`]: the base column, then `arm.link_radii`'s four.
-pub const SKELETON_NAMES: [&str; 5] = ["base_column", "shoulder", "upper_arm", "forearm", "wrist_tool"];
-
 /// Most capsules an arm model holds (fixed-size state, no allocation per cycle).
 pub const MAX_CAPSULES: usize = 24;
-
-/// The skeleton capsules' radii (m), [`SKELETON_NAMES`] order: the override per skeleton name
-/// for the links a URDF gives no collision geometry.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ArmRadii {
-    pub skeleton_m: [f64; 5],
-}
-
-impl ArmRadii {
-    /// The scene's `arm.base_column_radius_m` and `arm.link_radii`.
-    pub fn of(arm: &ArmParams) -> ArmRadii {
-        ArmRadii::new(arm.link_radii, arm.base_column_radius_m)
-    }
-
-    /// `link_radii_m` [shoulder, upper_arm, forearm, wrist_tool] and the column's (m).
-    pub fn new(link_radii_m: [f64; 4], base_column_radius_m: f64) -> ArmRadii {
-        let [s, u, f, w] = link_radii_m;
-        ArmRadii { skeleton_m: [base_column_radius_m, s, u, f, w] }
-    }
-}
-
-/// A point fixed in one frame of the chain.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Attachment {
-    /// 0: the planning frame; k in 1..=DOF: joint k's frame after its rotation
-    /// ([`Chain::joint_frames`]`[k - 1]`), moved by joints 1..k.
-    pub frame: usize,
-    /// The point in that frame (m).
-    pub local_m: Vector3<f64>,
-}
-
-/// One capsule of the model: its link, its axis ends and its radius (m).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinkCapsule {
-    pub link: LinkName,
-    pub a: Attachment,
-    pub b: Attachment,
-    pub radius_m: f64,
-}
 
 /// The arm's capsules and the constants of the swept-motion bound, for one planning frame.
 #[derive(Clone, Debug)]
@@ -159,18 +117,6 @@ impl Clearance {
         shape: None,
         other_link: None,
     };
-
-    /// The self-distance `own` as a clearance: its link, the other link.
-    pub fn between_links(own: &super::self_collision::SelfClearance) -> Clearance {
-        Clearance {
-            clearance_m: own.clearance_m,
-            link: own.link,
-            obstacle: SELF_OBSTACLE,
-            link_name: own.link_name,
-            shape: None,
-            other_link: Some(own.other_name),
-        }
-    }
 
     /// The obstacle as refusals name it: `obstacles[i]` for a sphere, the kind and id of a
     /// shape, `link `…`` for another volume of the arm.

@@ -34,7 +34,7 @@ use std::sync::Mutex;
 use nalgebra::Vector3;
 
 use super::bisection::{self, lower_bound, Distances, MotionBounds};
-use super::model::{ArmModel, ArmState, LinkName, MAX_CAPSULES, SKELETON_NAMES};
+use super::model::{ArmModel, ArmState, Clearance, LinkName, MAX_CAPSULES, SELF_OBSTACLE, SKELETON_NAMES};
 use crate::kinematics::{JointVector, DOF};
 
 /// Smallest safety distance (m) a pair's sampled closest approach must keep to be excluded as
@@ -82,6 +82,19 @@ pub struct SelfClearance {
 }
 
 impl SelfClearance {
+    /// This self-distance as a [`Clearance`]: its link, the other link (obstacle
+    /// [`SELF_OBSTACLE`]).
+    pub fn as_clearance(&self) -> Clearance {
+        Clearance {
+            clearance_m: self.clearance_m,
+            link: self.link,
+            obstacle: SELF_OBSTACLE,
+            link_name: self.link_name,
+            shape: None,
+            other_link: Some(self.other_name),
+        }
+    }
+
     /// No checked pair: +∞.
     pub const NONE: SelfClearance = SelfClearance {
         clearance_m: f64::INFINITY,

@@ -21,7 +21,7 @@
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
-use super::scene::{Checker, SceneError};
+use super::scene_check::{Checker, SceneError};
 use super::shape::{Cuboid, Cylinder, Obstacle, Plane, Shape, ShapeId, MAX_ID_BYTES};
 use super::sphere::Sphere;
 

@@ -9,7 +9,7 @@
 //! 1. every joint is inside the range the tracker really commands: the URDF limits less the
 //!    joint limiter's margin ([`JointLimiter::usable_range_rad`], `~joint_limit_margin_rad`,
 //!    default [`super::limits::DEFAULT_JOINT_LIMIT_MARGIN_RAD`]), less, for a plan, the
-//!    interpolation pad [`INTERPOLATION_PAD_RAD`] (the tracker follows the straight tool line
+//!    interpolation pad [`super::joint_rules::INTERPOLATION_PAD_RAD`] (the tracker follows the straight tool line
 //!    between written points, not the planner's joint line: a few µrad apart at 3 mm samples);
 //! 2. the smallest singular value σ of the Jacobian is at least the loop's halt threshold
 //!    ([`SingularityRule::halt`], `~singularity_halt`; the loop halts below it, HALT_FOR_SINGULARITY;
@@ -69,12 +69,9 @@ use super::srdf::DisabledPair;
 use super::swept::{segment_clear_among, Collision};
 use crate::kinematics::{damped_least_squares, orientation_error, rotation_vector, Chain, Jacobian, JointVector, Pose};
 
-pub use super::explain::{explain, lost_direction_joints, name_singularity};
+pub use super::explain::{explain, lost_direction_joints, name_singularity, Invalid};
 pub use super::joint_rules::JointRules;
 
-/// Pad (rad) a plan keeps inside the tracker's usable joint range, for the difference between
-/// the planner's joint line and the tracker's tool line between written points.
-pub const INTERPOLATION_PAD_RAD: f64 = 1e-3;
 /// Steps of the tool-line check (m of tool motion, rad of tool turn, rad of any joint).
 pub const LINE_STEP_M: f64 = 0.004;
 pub const LINE_STEP_RAD: f64 = 0.04;
@@ -82,8 +79,6 @@ pub const LINE_JOINT_STEP_RAD: f64 = 0.05;
 /// Pose residual (m, rad) of a tool-line solve, and how near q1 its end must land (rad).
 pub const LINE_TOLERANCE: f64 = 1e-9;
 pub const LANDING_TOLERANCE_RAD: f64 = 1e-6;
-/// Rounding (rad) a joint may be past its bound and still count as inside.
-pub const RANGE_TOLERANCE_RAD: f64 = 1e-9;
 /// The reference period the tracker samples a data file at (s): path_planning_input's
 /// default `~period`, the MotoROS state period.
 pub const REFERENCE_PERIOD_S: f64 = 0.025;
@@ -92,28 +87,6 @@ pub const REFERENCE_PERIOD_S: f64 = 0.025;
 pub const FIRST_JOINT_SWEEP_STEP_M: f64 = 2e-4;
 /// Newton iterations of one tool-line solve.
 const NEWTON_ITERATIONS: usize = 12;
-
-/// Why a configuration or a motion is not one the arm can do.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Invalid {
-    /// A joint value is not finite.
-    NonFinite,
-    /// `joint` at `q_rad[joint]` is past its range in force (`limit_rad`: the URDF limit less
-    /// the margin and the pad, `upper` or lower).
-    JointRange { joint: usize, limit_rad: f64, upper: bool, q_rad: JointVector },
-    /// σ of the Jacobian at `q_rad` is below `threshold` (the loop's halt threshold, padded for a plan).
-    Singular { sigma: f64, threshold: f64, q_rad: JointVector },
-    /// det J changes sign between the motion's first configuration and `q_rad`: the motion crosses
-    /// a singularity (σ = 0), where the loop halts and cannot go on.
-    SingularityCrossing { q_rad: JointVector },
-    /// A link comes within the margin of a sphere (or cannot be certified clear).
-    Collision(Collision),
-    /// Two checked link volumes come within the margin of each other (rule 4).
-    SelfCollision(SelfCollision),
-    /// The tracker's tool line has no continuous solution at fraction `s` of the segment
-    /// (a branch flip, out of reach, or it lands on another configuration than q1).
-    ToolLine { s: f64, q_rad: JointVector },
-}
 
 /// What a valid configuration measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -255,7 +228,7 @@ impl Validity {
         }
         let own = self.self_pairs.nearest(&self.model, &state);
         if own.clearance_m < c.clearance_m {
-            return Clearance::between_links(&own);
+            return own.as_clearance();
         }
         c
     }
@@ -563,6 +536,7 @@ impl std::error::Error for Invalid {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm::joint_rules::INTERPOLATION_PAD_RAD;
     use crate::kinematics::{ik, tool_down_pose, IkOptions};
 
     fn paper() -> Scene {
