@@ -170,7 +170,7 @@ position_mode_timeout_s: 20.0
 # sent (HALT_FOR_COLLISION), and held longer than collision_halt_timeout_s the node stops
 # (STOPPED_COLLISION, exit 1). Trajectory and position mode check each trajectory before it is sent.
 scene: ""                        # scene YAML (its obstacles and arm.min_clearance_m); "": live spheres only
-avoidance: halt                  # halt: the guard slows and halts before obstacles; damp: velocity dampers steer the arm around them (docs/tracking.md)
+avoidance: halt                  # halt: the guard slows and halts before obstacles; damp: velocity dampers steer the arm around them; scale: MoveIt Servo-style exponential slowing near live obstacles (docs/tracking.md)
 on_path_collision: refuse        # refuse: a path the guard would halt on is refused before robot_enable; guard: start anyway
 collision_slow_distance_m: 0.02  # m, >= the margin
 collision_approach_time_s: 0.2   # s, > 0

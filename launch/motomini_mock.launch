@@ -17,7 +17,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait"/>
   <arg name="scene" default="none" doc="scene YAML for the online clearance guard (none: only live spheres from the obstacles topic; a relative path is taken from the folder roslaunch started in). The paper path's forearm passes through sphere 1: with scene:=config/paper_scene.yaml it is refused; track config/paper_path_whole_arm.txt"/>
   <arg name="on_path_collision" default="yaml" doc="refuse or guard (tracking.launch)"/>
-  <arg name="avoidance" default="yaml" doc="halt or damp: how the tracker meets obstacles near the arm (tracking.launch)"/>
+  <arg name="avoidance" default="yaml" doc="halt, damp or scale: how the tracker meets obstacles near the arm (tracking.launch)"/>
   <arg name="approach" default="yaml" doc="plan or refuse the approach to the path's start (tracking.launch)"/>
   <arg name="max_live_spheres" default="yaml" doc="most live spheres the clearance guard checks (tracking.launch)"/>
   <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node (tracking.launch)"/>

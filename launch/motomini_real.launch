@@ -31,7 +31,7 @@
   <arg name="on_fault" default="yaml" doc="exit or wait; yaml: the yaml's"/>
   <arg name="scene" default="none" doc="scene YAML: the online clearance guard keeps the whole arm at least arm.min_clearance_m from its spheres (and from live ones on the obstacles topic); give the scene your objects are in"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (default) or guard"/>
-  <arg name="avoidance" default="yaml" doc="halt (default: the guard slows and halts) or damp (velocity dampers steer the arm around obstacles; tracking.launch)"/>
+  <arg name="avoidance" default="yaml" doc="halt (default: the guard slows and halts), damp (velocity dampers steer the arm around obstacles) or scale (MoveIt Servo-style slowing near live obstacles; tracking.launch)"/>
   <arg name="approach" default="yaml" doc="plan (the approach to the path's start planned and checked with the path) or refuse (tracking.launch)"/>
   <arg name="max_live_spheres" default="yaml" doc="most live spheres from the obstacles topic the clearance guard checks, in [1, 1024] (tracking.launch)"/>
   <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node's threads, in [0, 99], 0: normal scheduling (tracking.launch)"/>

@@ -14,7 +14,7 @@
   <arg name="scene" default="none" doc="scene YAML whose spheres the online clearance guard keeps the whole arm clear of (arm.min_clearance_m); none: no static spheres (the `obstacles` topic still counts)"/>
   <arg name="on_path_collision" default="yaml" doc="refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt); yaml: the yaml's"/>
   <arg name="approach" default="yaml" doc="arm away from the path's start: plan (planned, checked and run with the path: the whole-arm planner with a scene, else the straight tool line) or refuse (nothing moves); yaml: the yaml's"/>
-  <arg name="avoidance" default="yaml" doc="halt (the guard slows and halts before obstacles) or damp (velocity dampers steer the arm around them, the path waits; the guard still judges every command); yaml: the yaml's (halt)"/>
+  <arg name="avoidance" default="yaml" doc="halt (the guard slows and halts before obstacles), damp (velocity dampers steer the arm around them, the path waits) or scale (MoveIt Servo-style exponential slowing near live obstacles); the guard still judges every command; yaml: the yaml's (halt)"/>
   <arg name="max_live_spheres" default="yaml" doc="most live spheres from the `obstacles` topic the clearance guard checks, in [1, 1024]; more hold the arm until fewer come; yaml: the yaml's (64)"/>
   <arg name="realtime_priority" default="yaml" doc="SCHED_FIFO priority of the trajectory node's threads, in [0, 99] (0: normal scheduling; not permitted: a warning and a raised nice value); yaml: the yaml's (50)"/>
   <arg name="exit_when_done" default="false" doc="end the trajectory node when the goal is reached"/>

@@ -5,8 +5,9 @@
 //! with the guard in halt mode: its markers stamped (the guard knows each sphere's
 //! velocity and certifies every command against where it can be while the command is carried
 //! out) and unstamped (each marker a still obstacle where it is: the guard before velocity
-//! estimation); and in damp mode with stamped markers (velocity dampers steer the arm around
-//! the spheres, `dik::law::damper`). The measured arm is judged against the true spheres every
+//! estimation); in damp mode with stamped markers (velocity dampers steer the arm around
+//! the spheres, `dik::law::damper`); and in scale mode (MoveIt Servo's exponential slowing near
+//! the live spheres, `dik::law::proximity`), stamped. The measured arm is judged against the true spheres every
 //! cycle.
 //!
 //! Success: DONE within 30 s, no link ever inside the margin (5 mm), no fault. Reported per
@@ -199,6 +200,7 @@ fn main() {
         let spheres = episode(&mut rng, kind, duration_s, &model);
         let modes = [
             ("damp, velocity known (stamped)", true, Avoidance::damp()),
+            ("scale (MoveIt Servo-style), stamped", true, Avoidance::scale()),
             ("halt, velocity known (stamped)", true, Avoidance::Halt),
             ("halt, judged where it is (unstamped)", false, Avoidance::Halt),
         ];

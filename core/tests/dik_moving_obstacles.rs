@@ -143,3 +143,61 @@ fn in_damp_mode_the_arm_steers_around_every_crossing_keeps_the_margin_and_comple
         assert!(o.run.final_error_m < 0.001, "{label}");
     }
 }
+
+#[test]
+fn in_scale_mode_the_arm_slows_past_a_near_sphere_keeps_the_margin_and_completes_later() {
+    use common::moving::planned_q;
+    use motomini_dik::arm::model::obstacle_clearance;
+    use motomini_dik::arm::sphere::Sphere;
+    use motomini_dik::dik::guard::Guard;
+    use motomini_dik::dik::law::proximity::DEFAULT_THRESHOLD_M;
+
+    // A still sphere above the reference's point at 4 s, lifted until the planned arm passes it
+    // `target_m` above the margin at its nearest: inside the scaling's threshold, outside the
+    // guard's slowing of an approach.
+    let scene = paper_scene();
+    let model =
+        Guard::for_scene(&scene, motomini_dik::dik::guard::GuardConfig::for_scene(&scene)).unwrap().model().clone();
+    let (through_m, _) = path_point(&whole_arm_path(), 4.0);
+    let planned: Vec<_> = (0..=180).map(|i| planned_q(&whole_arm_path(), i as f64 * 0.05)).collect();
+    let nearest_above_margin = |lift_m: f64| {
+        let s = Sphere { center_m: through_m + Vector3::z() * lift_m, radius_m: RADIUS_M };
+        planned.iter().map(|q| obstacle_clearance(&model, q, &[s], &[]).clearance_m).fold(f64::INFINITY, f64::min)
+            - MARGIN_M
+    };
+    let target_m = 0.8 * DEFAULT_THRESHOLD_M;
+    let (mut lo, mut hi) = (0.0, 0.3);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if nearest_above_margin(mid) < target_m {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!((nearest_above_margin(hi) - target_m).abs() < 1e-3);
+    let still = || {
+        let motion =
+            Motion::Line { through_m: through_m + Vector3::z() * hi, velocity_m_s: Vector3::zeros(), at_s: 0.0 };
+        MovingSphere::new(RADIUS_M, motion, 0.0, 60.0)
+    };
+    let run = |avoidance| run_among(&scene, &whole_arm_path(), &mut [still()], (true, avoidance), DELAY_S, 40.0);
+    let (halt, scale) = (run(Avoidance::Halt), run(Avoidance::scale()));
+    print("still sphere, halt", &halt);
+    print("still sphere, scale", &scale);
+    for (label, o) in [("halt", &halt), ("scale", &scale)] {
+        assert!(o.run.done, "{label}: {:?}", o.run.stopped);
+        assert!(o.min_clearance_m >= MARGIN_M, "{label}: {:.3} mm", o.min_clearance_m * 1e3);
+        assert!(o.run.final_error_m < 0.001, "{label}");
+    }
+    assert!(
+        scale.run.slowed_cycles > halt.run.slowed_cycles,
+        "{} vs {}",
+        scale.run.slowed_cycles,
+        halt.run.slowed_cycles
+    );
+    // The path waits for the slowed arm: the run (one session cycle per 25 ms) lasts longer.
+    let (t_halt, t_scale) = (halt.run.cycle_times_s.len() as f64 * 0.025, scale.run.cycle_times_s.len() as f64 * 0.025);
+    println!("run until DONE: halt {t_halt:.3} s, scale {t_scale:.3} s");
+    assert!(t_scale > t_halt + 0.1, "scale mode did not slow the path: {t_scale:.3} s vs {t_halt:.3} s");
+}

@@ -220,12 +220,13 @@ fn read_avoidance() -> Result<Avoidance, String> {
     let word = param_string(
         "~avoidance",
         "halt",
-        "halt (the guard slows and halts before obstacles) or damp (velocity dampers steer the arm around them, the path waits; the guard still judges every command)",
+        "halt (the guard slows and halts before obstacles), damp (velocity dampers steer the arm around them, the path waits) or scale (MoveIt Servo's exponential slowing within 0.05 m of a live obstacle, the path slowed with it); the guard still judges every command",
     )?;
     match word.as_str() {
         "halt" => Ok(Avoidance::Halt),
         "damp" => Ok(Avoidance::damp()),
-        other => Err(format!("parameter ~avoidance: `{other}`: expected `halt` or `damp`")),
+        "scale" => Ok(Avoidance::scale()),
+        other => Err(format!("parameter ~avoidance: `{other}`: expected `halt`, `damp` or `scale`")),
     }
 }
 

@@ -242,6 +242,14 @@ impl Guard {
         self.validity.clearance(q_rad)
     }
 
+    /// The arm's smallest clearance at `q_rad` against the live obstacles alone (where they are
+    /// placed), the ones no plan knew: +∞ without any.
+    pub fn live_clearance(&self, q_rad: &JointVector) -> Clearance {
+        let spheres = &self.validity.spheres()[self.scene_count..];
+        let shapes = &self.validity.shapes()[self.scene_shape_count..];
+        crate::arm::model::obstacle_clearance(self.validity.model(), q_rad, spheres, shapes)
+    }
+
     fn obstacle_of(&self, c: &Clearance) -> Option<ObstacleId> {
         self.has_obstacles().then(|| self.obstacle_id(c.obstacle))
     }

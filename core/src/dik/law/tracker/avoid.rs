@@ -5,11 +5,17 @@
 //! be while the command is carried out, with their estimated velocities. A QP the solver does
 //! not finish (its budget, or no velocity keeps every row) halts the arm for that cycle and
 //! says so on `~status`. The guard still judges every command.
+//!
+//! Scale mode ([`Avoidance::Scale`]): the joint velocity is scaled by MoveIt Servo's law
+//! ([`crate::dik::law::proximity`]) of the whole arm's clearance above the margin at the last
+//! command, against the guard's live obstacles placed for this command (the scene's are the
+//! plan's: a path certified a few mm from them would crawl); the path waits in proportion.
 
 use super::config::{Avoidance, TrackerConfigError};
 use super::Tracker;
 use crate::dik::guard::Guard;
 use crate::dik::law::damper::{DamperConfig, DamperFail, DamperObstacles, DamperTask, Dampers, VelocityBox};
+use crate::dik::law::proximity::ProximityScale;
 use crate::dik::modes::status::StatusCode;
 use crate::kinematics::{Jacobian, JointVector};
 
@@ -48,7 +54,27 @@ pub(super) fn dampers_for(avoidance: &Avoidance, guard: &Guard) -> Result<Option
     Dampers::new(config).map(Some).map_err(|e| TrackerConfigError::Avoidance(e.to_string()))
 }
 
+/// Scale mode's law (None in the other modes).
+pub(super) fn proximity_for(avoidance: &Avoidance) -> Result<Option<ProximityScale>, TrackerConfigError> {
+    let Avoidance::Scale { threshold_m } = *avoidance else { return Ok(None) };
+    ProximityScale::new(threshold_m).map(Some).map_err(|e| TrackerConfigError::Avoidance(e.to_string()))
+}
+
 impl Tracker {
+    /// Scale mode: `qdot` scaled by the proximity law at the last command's clearance above the
+    /// margin; the status when it slowed the arm. Without scale mode or a guard: nothing.
+    pub(super) fn scale_near_obstacles(&mut self, qdot: &mut JointVector) -> Option<StatusCode> {
+        self.proximity_scale = 1.0;
+        let (Some(law), Some(guard)) = (&self.proximity, &self.guard) else { return None };
+        let above_margin_m = guard.live_clearance(&self.q_cmd).clearance_m - guard.validity().margin_m();
+        self.proximity_scale = law.scale(above_margin_m);
+        if self.proximity_scale >= 1.0 {
+            return None;
+        }
+        *qdot *= self.proximity_scale;
+        Some(StatusCode::DecelerateForCollision)
+    }
+
     /// Damp mode: the joint velocity that keeps the dampers, and the status it sets, when the
     /// dampers acted (or failed: zero velocity); None when they left `qdot` as it is.
     pub(super) fn avoid(

@@ -62,8 +62,9 @@ pub enum TrackerConfigError {
     /// A tolerance, cap, timeout or count is not > 0, or the settle time is not >= 0.
     #[error("tolerances, caps and timeouts must be > 0 (settle time >= 0)")]
     NotPositive,
-    /// Damp mode's dampers cannot be made for the guard's margin (the damper's words).
-    #[error("avoidance damp: {0}")]
+    /// Damp mode's dampers cannot be made for the guard's margin, or scale mode's threshold is
+    /// not a length (the law's words).
+    #[error("avoidance: {0}")]
     Avoidance(String),
 }
 
@@ -76,6 +77,11 @@ pub enum Avoidance {
     /// `influence_m` (m), closing on them at most as fast as `gain_m_s` (m/s) allows, the path
     /// waiting while they act; the guard is still the last word on every command.
     Damp { influence_m: f64, gain_m_s: f64 },
+    /// MoveIt Servo's proximity scaling ([`crate::dik::law::proximity`]): the joint velocity
+    /// scaled by `exp(k (d - threshold_m))` once the arm is closer than `threshold_m` (m) above
+    /// the margin to a live obstacle, the path slowed with it; no steering. The guard is still
+    /// the last word.
+    Scale { threshold_m: f64 },
 }
 
 impl Avoidance {
@@ -83,6 +89,11 @@ impl Avoidance {
     pub fn damp() -> Avoidance {
         use crate::dik::law::damper::{DEFAULT_GAIN_M_S, DEFAULT_INFLUENCE_M};
         Avoidance::Damp { influence_m: DEFAULT_INFLUENCE_M, gain_m_s: DEFAULT_GAIN_M_S }
+    }
+
+    /// Scale mode with moveit_servo's example threshold.
+    pub fn scale() -> Avoidance {
+        Avoidance::Scale { threshold_m: crate::dik::law::proximity::DEFAULT_THRESHOLD_M }
     }
 }
 
@@ -176,6 +187,9 @@ impl TrackerConfig {
                 if !(influence_m.is_finite() && influence_m > 0.0 && gain_m_s.is_finite() && gain_m_s > 0.0))
         {
             return Err(TrackerConfigError::NotPositive);
+        }
+        if let Avoidance::Scale { threshold_m } = self.avoidance {
+            ProximityScale::new(threshold_m).map_err(|e| TrackerConfigError::Avoidance(e.to_string()))?;
         }
         Ok(())
     }

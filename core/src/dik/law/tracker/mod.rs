@@ -34,6 +34,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use thiserror::Error;
 
 use super::latency::{DelayEstimator, EstimatorConfig, EstimatorConfigError};
+use super::proximity::ProximityScale;
 use super::task::{dls_refined, task_error, task_velocity, Gains, GainsError};
 use crate::arm::limits::{ActiveLimit, JointLimiter};
 use crate::arm::singularity::{smallest_singular_value, SingularityRule, SingularityRuleError};
@@ -88,6 +89,9 @@ pub struct Tracker {
     /// Damp mode's dampers (with a guard), and what they did in the last cycle.
     dampers: Option<crate::dik::law::damper::Dampers>,
     avoiding: Option<avoid::Avoiding>,
+    /// Scale mode's law (with a guard), and the scale it gave the last command (1: none).
+    proximity: Option<ProximityScale>,
+    proximity_scale: f64,
 }
 
 impl Tracker {
@@ -127,6 +131,8 @@ impl Tracker {
             halted_since_s: None,
             dampers: None,
             avoiding: None,
+            proximity: None,
+            proximity_scale: 1.0,
         })
     }
 
@@ -235,6 +241,7 @@ impl Tracker {
     /// beyond that is refused ([`TrackerConfigError::Avoidance`]).
     pub fn set_guard(&mut self, guard: Guard) -> Result<(), TrackerConfigError> {
         self.dampers = avoid::dampers_for(&self.config.avoidance, &guard)?;
+        self.proximity = avoid::proximity_for(&self.config.avoidance)?;
         self.guard = Some(guard);
         Ok(())
     }
@@ -438,6 +445,9 @@ impl Tracker {
             qdot = q;
             status = code;
         }
+        if let Some(code) = self.scale_near_obstacles(&mut qdot) {
+            status = code;
+        }
         if sigma < self.config.singularity.warn {
             if status == StatusCode::NoWarning {
                 status = StatusCode::DecelerateForApproachingSingularity;
@@ -522,7 +532,8 @@ impl Tracker {
         // The reference clock runs at the guard's pace: the path waits for the arm.
         if let (Phase::Track | Phase::Hold, Some(origin)) = (self.phase, self.origin_s) {
             // While the dampers steer the arm off the path, the path waits for it.
-            let wait = if self.avoiding.is_some() { 1.0 } else { 1.0 - g.scale };
+            // Scale mode: at the pace of the proximity scaling and the guard's together.
+            let wait = if self.avoiding.is_some() { 1.0 } else { 1.0 - g.scale * self.proximity_scale };
             self.origin_s = Some(origin + wait * dt_s);
         }
         if g.action.is_halt() {
