@@ -1,22 +1,25 @@
-//! Moving obstacles, seeded and reproducible: the whole-arm paper run (config/paper_scene.yaml,
-//! config/paper_path_whole_arm.txt) on the simulated plant of the mock (0.18 s delay, 20 ms
-//! servo lag) among 1-3 spheres of 20-50 mm radius moving at 0.05-0.25 m/s: a straight crossing
-//! of the path, a random walk, or a follower of the tool; 40 Hz markers. Each episode is run
-//! with the guard in halt mode: its markers stamped (the guard knows each sphere's
-//! velocity and certifies every command against where it can be while the command is carried
-//! out) and unstamped (each marker a still obstacle where it is: the guard before velocity
-//! estimation); in damp mode with stamped markers (velocity dampers steer the arm around
-//! the spheres, `dik::law::damper`); and in scale mode (MoveIt Servo's exponential slowing near
-//! the live spheres, `dik::law::proximity`), stamped. The measured arm is judged against the true spheres every
-//! cycle.
+//! Moving obstacles, seeded and reproducible: whole-arm runs on the simulated plant of the mock
+//! (0.18 s delay, 20 ms servo lag) among 1-3 spheres of 20-50 mm radius moving at
+//! 0.05-0.25 m/s: a straight crossing of the path, a random walk, or a follower of the tool;
+//! 40 Hz markers. The paths: the whole-arm paper run (config/paper_scene.yaml,
+//! config/paper_path_whole_arm.txt), and the whole-arm plans of random scenes
+//! (`planner::random::random_scene` with the paper scene's parameters; a seed without a plan is
+//! skipped). Each episode is run with four controllers: the guard in halt mode, its markers
+//! stamped (the guard knows each sphere's velocity and certifies every command against where it
+//! can be while the command is carried out) and unstamped (each marker a still obstacle where
+//! it is: the guard before velocity estimation); damp mode, stamped (velocity dampers steer the
+//! arm around the spheres, `dik::law::damper`); and scale mode, stamped (MoveIt Servo's
+//! exponential slowing near the live spheres, `dik::law::proximity`). The measured arm is judged
+//! against the true spheres every cycle.
 //!
 //! Success: DONE within 30 s, no link ever inside the margin (5 mm), no fault. Reported per
-//! mode and motion: success %, contacts (runs that ended STOPPED_COLLISION as a contact), the
-//! smallest clearance over every run, the median time to the goal of the successes, and the
-//! session cycle's step time (wall time: mean, p99).
+//! mode, scene kind and motion: success %, contacts (runs that ended STOPPED_COLLISION as a
+//! contact), the smallest clearance over every run, the median time to the goal of the
+//! successes, and the session cycle's step time (wall time: mean, p99).
 //!
-//! `motomini_cargo bench -p motomini_dik --bench moving_obstacles [-- --episodes N --seed S]`
-//! (defaults 200, 1).
+//! `motomini_cargo bench -p motomini_dik --bench moving_obstacles [-- --episodes N
+//! --random-scenes M --seed S]` (defaults 200, N, 1): N paper-scene episodes, then M on random
+//! scenes (their own random stream: the paper episodes do not depend on M).
 
 // A benchmark reads top to bottom as one scenario: the 80-line rule (clippy.toml) is for the
 // library, the nodes and the tools.
@@ -27,10 +30,14 @@ mod common;
 
 use common::moving::{paper_scene, path_point, planned_q, run_among, whole_arm_path, Motion, MovingSphere, Outcome};
 use motomini_dik::arm::model::{obstacle_clearance, ArmModel};
+use motomini_dik::arm::scene::Scene;
 use motomini_dik::arm::sphere::Sphere;
+use motomini_dik::datafile::PathPoint;
 use motomini_dik::dik::guard::{Guard, GuardConfig};
 use motomini_dik::dik::law::tracker::Avoidance;
 use motomini_dik::dik::StatusCode;
+use motomini_dik::planner::random::random_scene;
+use motomini_dik::planner::whole_arm::{plan_whole_arm, WholeArmOptions};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -63,13 +70,13 @@ const APPEAR_CLEAR_M: f64 = 0.05;
 
 /// One episode's spheres, all of motion `kind`, each appearing at least [`APPEAR_CLEAR_M`] from
 /// the planned arm.
-fn episode(rng: &mut StdRng, kind: Kind, duration_s: f64, model: &ArmModel) -> Vec<MovingSphere> {
-    let path = whole_arm_path();
+fn episode(rng: &mut StdRng, kind: Kind, path: &[PathPoint], model: &ArmModel) -> Vec<MovingSphere> {
+    let duration_s: f64 = path.iter().map(|p| p.dt_s).sum();
     let n = rng.gen_range(1..=3);
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
-        let s = sphere(rng, kind, duration_s, &path);
-        let q = planned_q(&path, s.appears_s.clamp(0.0, duration_s));
+        let s = sphere(rng, kind, duration_s, path);
+        let q = planned_q(path, s.appears_s.clamp(0.0, duration_s));
         let at = Sphere { center_m: s.center_m, radius_m: s.radius_m };
         if obstacle_clearance(model, &q, &[at], &[]).clearance_m >= APPEAR_CLEAR_M {
             out.push(s);
@@ -79,7 +86,7 @@ fn episode(rng: &mut StdRng, kind: Kind, duration_s: f64, model: &ArmModel) -> V
 }
 
 /// One sphere of motion `kind` near the path.
-fn sphere(rng: &mut StdRng, kind: Kind, duration_s: f64, path: &[motomini_dik::datafile::PathPoint]) -> MovingSphere {
+fn sphere(rng: &mut StdRng, kind: Kind, duration_s: f64, path: &[PathPoint]) -> MovingSphere {
     {
         {
             let radius = rng.gen_range(0.02..0.05);
@@ -175,46 +182,83 @@ fn arg(name: &str, default: u64) -> u64 {
     }
 }
 
-fn main() {
-    let episodes = arg("--episodes", 200);
-    let seed = arg("--seed", 1);
-    let scene = paper_scene();
-    let path = whole_arm_path();
-    let duration_s: f64 = path.iter().map(|p| p.dt_s).sum();
-    let margin = scene.arm.min_clearance_m;
-    let mut rng = StdRng::seed_from_u64(seed);
-    let model = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap().model().clone();
-    let mut tallies: Vec<(String, Tally)> = Vec::new();
-    let mut tally = |label: String, o: &Outcome| {
-        let i = match tallies.iter().position(|(l, _)| *l == label) {
+/// The four controllers of every episode: (label, markers stamped, avoidance).
+fn modes() -> [(&'static str, bool, Avoidance); 4] {
+    [
+        ("damp, velocity known (stamped)", true, Avoidance::damp()),
+        ("scale (MoveIt Servo-style), stamped", true, Avoidance::scale()),
+        ("halt, velocity known (stamped)", true, Avoidance::Halt),
+        ("halt, judged where it is (unstamped)", false, Avoidance::Halt),
+    ]
+}
+
+/// A random scene (`planner::random::random_scene` of the paper scene's parameters) from
+/// `seed` on whose whole-arm plan the spheres move, with that plan; the next seed where none is
+/// planned.
+fn random_planned(mut seed: u64, template: &Scene) -> (Scene, Vec<PathPoint>) {
+    loop {
+        let scene = random_scene(seed, template);
+        if let Ok(plan) = plan_whole_arm(&scene, &WholeArmOptions::default()) {
+            return (scene, plan.path_points());
+        }
+        seed += 1_000_003;
+    }
+}
+
+/// Results per label: each run counted under its mode and motion, its scene kind, and all.
+#[derive(Default)]
+struct Tallies(Vec<(String, Tally)>);
+
+impl Tallies {
+    fn add(&mut self, label: String, o: &Outcome, margin_m: f64) {
+        let i = match self.0.iter().position(|(l, _)| *l == label) {
             Some(i) => i,
             None => {
-                tallies.push((label, Tally::default()));
-                tallies.len() - 1
+                self.0.push((label, Tally::default()));
+                self.0.len() - 1
             }
         };
-        tallies[i].1.add(o, margin);
-    };
-    for e in 0..episodes {
+        self.0[i].1.add(o, margin_m);
+    }
+}
+
+fn main() {
+    let episodes = arg("--episodes", 200);
+    let random_scenes = arg("--random-scenes", episodes);
+    let seed = arg("--seed", 1);
+    let paper = paper_scene();
+    let paper_path = whole_arm_path();
+    let margin = paper.arm.min_clearance_m;
+    let mut rng = StdRng::seed_from_u64(seed);
+    // The random scenes draw from a stream of their own: the paper episodes stay those of
+    // `--seed` whatever `--random-scenes` is.
+    let mut random_rng = StdRng::seed_from_u64(seed ^ 0x5eed_5eed_5eed_5eed);
+    let mut tallies = Tallies::default();
+    for e in 0..episodes + random_scenes {
         let kind = KINDS[(e % 3) as usize];
-        let spheres = episode(&mut rng, kind, duration_s, &model);
-        let modes = [
-            ("damp, velocity known (stamped)", true, Avoidance::damp()),
-            ("scale (MoveIt Servo-style), stamped", true, Avoidance::scale()),
-            ("halt, velocity known (stamped)", true, Avoidance::Halt),
-            ("halt, judged where it is (unstamped)", false, Avoidance::Halt),
-        ];
-        for (mode, stamped, avoidance) in modes {
+        let (scene, path, place, rng) = if e < episodes {
+            (paper.clone(), paper_path.clone(), "paper scene", &mut rng)
+        } else {
+            let (scene, path) = random_planned(random_rng.gen(), &paper);
+            (scene, path, "random scenes", &mut random_rng)
+        };
+        let model = Guard::for_scene(&scene, GuardConfig::for_scene(&scene)).unwrap().model().clone();
+        let spheres = episode(rng, kind, &path, &model);
+        for (mode, stamped, avoidance) in modes() {
             let o = run_among(&scene, &path, &mut spheres.clone(), (stamped, avoidance), DELAY_S, MAX_S);
-            tally(format!("{mode}, {kind:?}"), &o);
-            tally(format!("{mode}, all"), &o);
+            tallies.add(format!("{mode}, {place}, {kind:?}"), &o, margin);
+            tallies.add(format!("{mode}, {place}"), &o, margin);
+            tallies.add(format!("{mode}, all"), &o, margin);
         }
     }
-    println!("moving obstacles: {episodes} episodes, seed {seed}, whole-arm paper run, margin {:.1} mm", margin * 1e3);
-    println!("| mode, motion | runs | success | contacts | min clearance (mm) | median time to goal (s) | step mean / p99 (µs) |");
+    println!(
+        "moving obstacles: {episodes} paper-scene and {random_scenes} random-scene episodes, seed {seed}, whole-arm plans, margin {:.1} mm",
+        margin * 1e3
+    );
+    println!("| mode, scene, motion | runs | success | contacts | min clearance (mm) | median time to goal (s) | step mean / p99 (µs) |");
     println!("|---|---|---|---|---|---|---|");
-    tallies.sort_by(|a, b| a.0.cmp(&b.0));
-    for (label, t) in &mut tallies {
+    tallies.0.sort_by(|a, b| a.0.cmp(&b.0));
+    for (label, t) in &mut tallies.0 {
         t.row(label);
     }
 }
