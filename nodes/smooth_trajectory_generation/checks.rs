@@ -157,8 +157,9 @@ impl Node {
             why
         };
         let started = Instant::now();
+        // The arm of `robot_description` (the guard's model: the tool's volumes included).
         let planned = approach::plan(
-            &self.chain,
+            self.guard.model(),
             &q_arm,
             &path.0[0],
             &start_rotation,

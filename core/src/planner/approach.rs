@@ -25,12 +25,12 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
-use super::whole_arm::{plan_whole_arm, WholeArmError, WholeArmOptions};
+use super::whole_arm::{plan_whole_arm_for, WholeArmError, WholeArmOptions};
 use crate::arm::model::ArmModel;
 use crate::arm::scene::{ArmParams, Scene};
 use crate::arm::validity::Validity;
 use crate::datafile::PathPoint;
-use crate::kinematics::{Chain, JointVector, Pose};
+use crate::kinematics::{JointVector, Pose};
 
 /// Spacing of the straight approach's points (m).
 pub const STRAIGHT_STEP_M: f64 = 0.003;
@@ -103,12 +103,13 @@ pub enum ApproachError {
     Invalid { reason: String },
 }
 
-/// The points of the approach from the arm at `q_arm_rad` to the path's first point `start`
+/// The points of the approach of the arm `model` (its chain and link volumes: the user's
+/// `robot_description`, the tool included) from `q_arm_rad` to the path's first point `start`
 /// (its orientation `start_rotation`), or None when the tool is within the start tolerance
 /// (`tolerance_m`, `tolerance_rad`) of it. `scene`: plan the whole arm against it.
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
-    chain: &Chain,
+    model: &ArmModel,
     q_arm_rad: &JointVector,
     start: &PathPoint,
     start_rotation: &Matrix3<f64>,
@@ -117,7 +118,7 @@ pub fn plan(
     tolerance_m: f64,
     tolerance_rad: f64,
 ) -> Result<Option<Approach>, ApproachError> {
-    let pose = chain.forward(q_arm_rad);
+    let pose = model.chain().forward(q_arm_rad);
     let from = pose.translation.vector;
     let to = start.position_m;
     let r_from = UnitQuaternion::from_rotation_matrix(&pose.rotation);
@@ -132,28 +133,28 @@ pub fn plan(
     }
     let with_rpy = start.rpy_rad.is_some();
     match scene {
-        Some(scene) => around_scene(scene, q_arm_rad, &from, &to, with_rpy).map(Some),
+        Some(scene) => around_scene(scene, model, q_arm_rad, (&from, &to), with_rpy).map(Some),
         None => {
             let line = ToolLine { from, to, r_from, r_to, distance_m, angle_rad };
-            straight(chain, q_arm_rad, &line, with_rpy).map(Some)
+            straight(model, q_arm_rad, &line, with_rpy).map(Some)
         }
     }
 }
 
-/// The approach by the whole-arm planner against `scene`, from the tool at `from` to the
-/// path's start `to` (the path's own first point left out).
+/// The approach of `model` by the whole-arm planner against `scene`, from the tool at `from` to
+/// the path's start `to` (the path's own first point left out).
 fn around_scene(
     scene: &Scene,
+    model: &ArmModel,
     q_arm_rad: &JointVector,
-    from: &Vector3<f64>,
-    to: &Vector3<f64>,
+    (from, to): (&Vector3<f64>, &Vector3<f64>),
     with_rpy: bool,
 ) -> Result<Approach, ApproachError> {
     let mut s = scene.clone();
     s.start_m = *from;
     s.goal_m = *to;
     let options = WholeArmOptions { start_q_rad: Some(*q_arm_rad), ..WholeArmOptions::default() };
-    let plan = plan_whole_arm(&s, &options)?;
+    let plan = plan_whole_arm_for(&s, model.clone(), &options)?;
     let mut points = plan.path_points();
     points.pop(); // the path's own first point follows
     for (p, rpy) in points.iter_mut().zip(&plan.rpy_rad) {
@@ -178,10 +179,11 @@ struct ToolLine {
     angle_rad: f64,
 }
 
-/// The approach on the straight tool line, checked by the tracker's rules before anything
-/// moves, at the straight speeds, in steps of at most [`STRAIGHT_STEP_M`] and 0.01 rad.
+/// The approach on the straight tool line, checked by the tracker's rules (with `model`'s
+/// self-collision) before anything moves, at the straight speeds, in steps of at most
+/// [`STRAIGHT_STEP_M`] and 0.01 rad.
 fn straight(
-    chain: &Chain,
+    model: &ArmModel,
     q_arm_rad: &JointVector,
     line: &ToolLine,
     with_rpy: bool,
@@ -193,9 +195,7 @@ fn straight(
     };
     // The tracker's rules on the tool line itself, before anything moves.
     let arm = ArmParams::default();
-    let model = ArmModel::with_default_radii(chain.base_frame())
-        .map_err(|e| ApproachError::Invalid { reason: format!("arm model: {e}") })?;
-    let validity = Validity::with_tracker_rules(model, Vec::new(), arm.min_clearance_m)
+    let validity = Validity::with_tracker_rules(model.clone(), Vec::new(), arm.min_clearance_m)
         .map_err(|e| ApproachError::Invalid { reason: e.to_string() })?;
     let target = Pose::from_parts(Translation3::from(to), r_to.to_rotation_matrix());
     validity
@@ -235,7 +235,7 @@ mod tests {
     use super::*;
     use crate::arm::feasibility::{check, ArmSetup, FeasibilityOptions};
     use crate::arm::limits::JointLimiter;
-    use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, IkOptions};
+    use crate::kinematics::{ik, tool_down_pose, tool_down_rotation, Chain, IkOptions};
     use crate::reference::Reference;
 
     fn scene() -> Scene {
@@ -244,6 +244,12 @@ mod tests {
 
     fn q_at(chain: &Chain, p: &Vector3<f64>) -> JointVector {
         ik(chain, &tool_down_pose(p), &crate::robot::paper_start_q(), &IkOptions::default()).unwrap().q_rad
+    }
+
+    /// The bundled MotoMINI's capsules with the paper scene's radii.
+    fn bare() -> ArmModel {
+        let sc = scene();
+        ArmModel::for_scene(&sc, sc.arm.base_column_radius_m).unwrap()
     }
 
     fn start_of(p: Vector3<f64>) -> PathPoint {
@@ -256,11 +262,11 @@ mod tests {
         let sc = scene();
         let rd = *tool_down_rotation().matrix();
         let q = q_at(&chain, &sc.start_m);
-        let at = plan(&chain, &q, &start_of(sc.start_m), &rd, None, ApproachMode::Refuse, 1e-3, 0.01).unwrap();
+        let at = plan(&bare(), &q, &start_of(sc.start_m), &rd, None, ApproachMode::Refuse, 1e-3, 0.01).unwrap();
         assert!(at.is_none());
         let q_goal = q_at(&chain, &sc.goal_m);
-        let e =
-            plan(&chain, &q_goal, &start_of(sc.start_m), &rd, Some(&sc), ApproachMode::Refuse, 1e-3, 0.01).unwrap_err();
+        let e = plan(&bare(), &q_goal, &start_of(sc.start_m), &rd, Some(&sc), ApproachMode::Refuse, 1e-3, 0.01)
+            .unwrap_err();
         let d = (sc.goal_m - sc.start_m).norm();
         assert!(e.to_string().starts_with(&format!("the tool is {d:.4} m and")), "{e}");
     }
@@ -272,7 +278,7 @@ mod tests {
         let rd = *tool_down_rotation().matrix();
         let from = sc.start_m + Vector3::new(0.0, 0.0, 0.05);
         let q = q_at(&chain, &from);
-        let a = plan(&chain, &q, &start_of(sc.start_m), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        let a = plan(&bare(), &q, &start_of(sc.start_m), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
         assert!((a.points[0].position_m - from).norm() < 1e-6);
         assert!((a.length_m - 0.05).abs() < 1e-6 && (a.duration_s - 1.0).abs() < 1e-6, "{a}");
         assert_eq!(a.points.len(), 17);
@@ -288,7 +294,7 @@ mod tests {
         let from = Vector3::new(0.14, 0.05, -0.12);
         let to = Vector3::new(0.22, 0.0, 0.0);
         let q = ik(&chain, &tool_down_pose(&from), &JointVector::zeros(), &IkOptions::default()).unwrap().q_rad;
-        let e = plan(&chain, &q, &start_of(to), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap_err();
+        let e = plan(&bare(), &q, &start_of(to), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap_err();
         assert!(matches!(e, ApproachError::Invalid { .. }), "{e}");
         let text = e.to_string();
         assert!(text.contains("singularity") && text.contains("give a scene"), "{text}");
@@ -300,7 +306,7 @@ mod tests {
         // A short straight approach on one side of it is planned, and the tool line lands on
         // the tool-down pose of the start.
         let near = Vector3::new(0.12, -0.05, -0.14);
-        let a = plan(&chain, &q, &start_of(near), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        let a = plan(&bare(), &q, &start_of(near), &rd, None, ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
         assert!((a.length_m - (near - from).norm()).abs() < 1e-6, "{a}");
         let (end, _) = v.check_tool_line(&q, &tool_down_pose(&near)).unwrap();
         assert!((chain.forward(&end).translation.vector - near).norm() < 1e-9);
@@ -315,7 +321,7 @@ mod tests {
         println!("q at the paper goal: {:?}", q_goal.as_slice());
         let path =
             crate::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_whole_arm.txt")).unwrap();
-        let a = plan(&chain, &q_goal, &path[0], &rd, Some(&sc), ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        let a = plan(&bare(), &q_goal, &path[0], &rd, Some(&sc), ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
         println!("{a}");
         assert!(a.clearance_m >= sc.arm.min_clearance_m, "{a}");
         assert!((a.points[0].position_m - sc.goal_m).norm() < 1e-6);
@@ -339,5 +345,38 @@ mod tests {
             lowest * 1e3
         );
         assert!((f.q_rad[0] - q_goal).amax() < 1e-3);
+    }
+
+    #[test]
+    fn the_approach_plans_the_arm_it_is_given_a_gripper_past_the_flange_included() {
+        use crate::arm::link_volumes::{plain_mesh_path, RobotDescription};
+        use crate::arm::model::ArmRadii;
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../urdf/motomini_gripper.urdf");
+        let xml = std::fs::read_to_string(file).unwrap();
+        let description = RobotDescription { urdf_xml: &xml, source_name: file, mesh_path: &plain_mesh_path };
+        let sc = scene();
+        let gripper = ArmModel::from_description(&description, "base", "tool0", &ArmRadii::of(&sc.arm)).unwrap();
+        assert_eq!(gripper.link_name(gripper.capsule_count() - 1), "gripper");
+        let chain = Chain::motomini().unwrap();
+        let rd = *tool_down_rotation().matrix();
+        let q_goal = q_at(&chain, &sc.goal_m);
+        let path =
+            crate::datafile::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/paper_path_whole_arm.txt")).unwrap();
+        let a = plan(&gripper, &q_goal, &path[0], &rd, Some(&sc), ApproachMode::Plan, 1e-3, 0.01).unwrap().unwrap();
+        // The approach's joint path, judged with the gripper's volume against the scene: every
+        // segment certified at the margin (the planner kept the gripper clear, not the flange).
+        let rules = Validity::for_scene(&sc).unwrap().rules().clone();
+        let with_gripper = Validity::new(rules, gripper.clone(), sc.obstacles.clone(), sc.arm.min_clearance_m);
+        let mut q = q_goal;
+        let mut joints = vec![q_goal];
+        for p in &a.points[1..] {
+            let pose = tool_down_pose(&p.position_m);
+            q = ik(gripper.chain(), &pose, &q, &IkOptions::default()).unwrap().q_rad;
+            joints.push(q);
+        }
+        let report = with_gripper
+            .check_path(&joints)
+            .unwrap_or_else(|(i, e)| panic!("segment {i}: {}", with_gripper.explain(&e)));
+        println!("{a}; certified on the gripper model: {report:?}");
     }
 }
