@@ -236,34 +236,39 @@ fn state_port_pushes_feedback_then_status_every_25_ms() {
     rig.server.shutdown();
 }
 
+/// The motion port's 2002 answer to a recv that is no whole message of a known type (§2.5):
+/// INVALID with `subcode`, groupNo -1, sequence -1.
+fn expect_invalid(raw: &mut TcpStream, subcode: i32, what: &str) -> MotionReply {
+    let f = read_raw_frame(raw);
+    let r = reply_of(&Message::decode(&f).unwrap_or_else(|e| panic!("{what}: reply does not decode: {e}")));
+    assert_eq!((r.result, r.subcode), (ResultCode::INVALID, subcode), "{what}: {}", r.describe());
+    assert_eq!((r.robot_id, r.sequence), (-1, -1), "{what}: §2.5 for a short or unknown message");
+    r
+}
+
 #[test]
-fn garbage_and_short_frames_get_invalid_3001_and_the_server_keeps_serving() {
+fn garbage_and_short_frames_get_invalid_3001_or_3003_and_the_server_keeps_serving() {
     let rig = rig();
     let mut raw = TcpStream::connect_timeout(&rig.server.motion_addr(), CONNECT_TIMEOUT).unwrap();
     raw.set_nodelay(true).unwrap();
     raw.set_read_timeout(Some(REPLY_TIMEOUT)).unwrap();
-    let expect_3001 = |raw: &mut TcpStream, what: &str| {
-        let f = read_raw_frame(raw);
-        let r = reply_of(&Message::decode(&f).unwrap_or_else(|e| panic!("{what}: reply does not decode: {e}")));
-        assert_eq!((r.result, r.subcode), (ResultCode::INVALID, 3001), "{what}: {}", r.describe());
-        assert_eq!((r.robot_id, r.sequence), (-1, -1), "{what}: §2.5 for a short message");
-    };
 
-    // Text: its "length prefix" is far beyond 1024.
+    // Text: 34 bytes, sized by its "msg_type" (bytes 4..8, "o, c"): unknown, 3003 (the length
+    // field is never read, MotionServer.c ~352-358).
     raw.write_all(b"hello, controller! are you there?\n").unwrap();
-    expect_3001(&mut raw, "text");
-    // A length prefix below the header size.
+    let r = expect_invalid(&mut raw, 3003, "text");
+    assert_eq!(r.command, i32::from_le_bytes(*b"o, c"), "the received type echoed");
+    // Fewer than the 16 bytes of prefix and header: 3001 (~401-404).
     raw.write_all(&[3, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8]).unwrap();
-    expect_3001(&mut raw, "length 3");
-    // A negative length prefix.
+    expect_invalid(&mut raw, 3001, "12 bytes");
     raw.write_all(&(-20i32).to_le_bytes()).unwrap();
-    expect_3001(&mut raw, "length -20");
-    // A well-framed MOTION_CTRL whose body is 20 bytes instead of 52 (§1.2: fewer bytes -> 3001).
+    expect_invalid(&mut raw, 3001, "4 bytes");
+    // A MOTION_CTRL whose body is 20 bytes instead of 52 (§1.2: fewer bytes -> 3001).
     let mut short = Message::request(Body::MotionCtrl(MotionCtrl::new(Command::CHECK_MOTION_READY))).encode();
     short.truncate(16 + 20);
     short[..4].copy_from_slice(&(12i32 + 20).to_le_bytes());
     raw.write_all(&short).unwrap();
-    expect_3001(&mut raw, "short MOTION_CTRL");
+    expect_invalid(&mut raw, 3001, "short MOTION_CTRL");
 
     // Still serving, in step: a proper request gets its proper reply, on the same socket ...
     raw.write_all(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::CHECK_MOTION_READY))).encode()).unwrap();
@@ -276,6 +281,113 @@ fn garbage_and_short_frames_get_invalid_3001_and_the_server_keeps_serving() {
     let r = reply_of(&Message::decode(&read_raw_frame(&mut io)).unwrap());
     assert_eq!((r.robot_id, r.sequence), (3, 3001));
     rig.server.shutdown();
+}
+
+/// MotoROS takes each recv() as one whole message (MotionServer.c ~328-404): a frame split over
+/// two writes with a pause between them is two messages, its head answered 3001 at once (no
+/// waiting for the rest) and its tail judged by what its bytes 4..8 say; the connection stays
+/// open and in step. The same on the I/O port (IoServer.c ~237-311).
+#[test]
+fn a_frame_split_over_two_writes_with_a_pause_gets_motoros_replies_for_each_piece() {
+    let rig = rig();
+    let mut raw = TcpStream::connect_timeout(&rig.server.motion_addr(), CONNECT_TIMEOUT).unwrap();
+    raw.set_nodelay(true).unwrap();
+    raw.set_read_timeout(Some(REPLY_TIMEOUT)).unwrap();
+    let frame = Message::request(Body::MotionCtrl(MotionCtrl::new(Command::CHECK_MOTION_READY))).encode();
+    assert_eq!(frame.len(), 68);
+    let t0 = Instant::now();
+    raw.write_all(&frame[..30]).unwrap();
+    // The head's reply comes before the tail is sent.
+    let r = expect_invalid(&mut raw, 3001, "the head, 30 of 68 bytes");
+    assert_eq!(r.command, msg_type::MOTION_CTRL, "its type is known: too short");
+    assert!(t0.elapsed() < Duration::from_millis(300), "answered at once, not after a wait: {:?}", t0.elapsed());
+    thread::sleep(Duration::from_millis(100));
+    // The tail, 38 bytes: its "msg_type" is the MOTION_CTRL body's data[1] (0): unknown, 3003.
+    raw.write_all(&frame[30..]).unwrap();
+    let r = expect_invalid(&mut raw, 3003, "the tail, 38 bytes");
+    assert_eq!(r.command, 0);
+    // A tail under 16 bytes: 3001.
+    let ping = Message::request(Body::Ping).encode();
+    raw.write_all(&frame[..60]).unwrap();
+    expect_invalid(&mut raw, 3001, "60 of 68 bytes");
+    thread::sleep(Duration::from_millis(50));
+    raw.write_all(&frame[60..]).unwrap();
+    expect_invalid(&mut raw, 3001, "the last 8 bytes");
+    // In step: two whole messages in one write are two messages, two replies in order.
+    let mut two = ping.clone();
+    two.extend_from_slice(&frame);
+    raw.write_all(&two).unwrap();
+    let first = Message::decode(&read_raw_frame(&mut raw)).unwrap();
+    assert_eq!(first.body, Body::Ping);
+    let r = reply_of(&Message::decode(&read_raw_frame(&mut raw)).unwrap());
+    assert_eq!((r.result, r.subcode, r.command), (ResultCode::FAILURE, 5006, 200101), "{}", r.describe());
+    assert!(silent_for(&mut raw, Duration::from_millis(100)), "one reply per message");
+
+    // The I/O port: a READ_SINGLE_IO (20 bytes) split 10 + 10: two error replies (3001 each).
+    let mut io = TcpStream::connect_timeout(&rig.server.io_addr(), CONNECT_TIMEOUT).unwrap();
+    io.set_nodelay(true).unwrap();
+    io.set_read_timeout(Some(REPLY_TIMEOUT)).unwrap();
+    let read = Message::request(Body::ReadSingleIo(ReadSingleIo { address: 10010 })).encode();
+    assert_eq!(read.len(), 20);
+    for piece in [&read[..10], &read[10..]] {
+        io.write_all(piece).unwrap();
+        let r = reply_of(&Message::decode(&read_raw_frame(&mut io)).unwrap());
+        assert_eq!((r.robot_id, r.sequence), (3, 3001), "I/O error reply: result 3, subcode 3001");
+        thread::sleep(Duration::from_millis(50));
+    }
+    io.write_all(&read).unwrap();
+    let reply = Message::decode(&read_raw_frame(&mut io)).unwrap();
+    assert!(matches!(reply.body, Body::ReadSingleIoReply(_)), "in step after: {reply:?}");
+    rig.server.shutdown();
+}
+
+/// The driver's link (core/src/motoros/driver/client.rs) puts each request on the wire in one
+/// write: a peer that takes each read() as a whole message, as MotoROS does, gets exactly one
+/// frame per read for every kind of request it sends.
+#[test]
+fn the_driver_link_writes_each_frame_in_one_write() {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let peer = thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        s.set_read_timeout(Some(REPLY_TIMEOUT)).unwrap();
+        let mut sizes = Vec::new();
+        let mut buf = [0u8; 1024];
+        loop {
+            let n = match s.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => n,
+            };
+            let length = i32::from_le_bytes([buf[0], buf[1], buf[2], buf[3]]) as usize;
+            sizes.push((n, length + 4));
+            // Slow to read, as a busy controller: the next request cannot merge into this read.
+            thread::sleep(Duration::from_millis(20));
+            let reply = Message::reply(
+                Body::MotionReply(MotionReply::new(0, 0, 0, ResultCode::SUCCESS, 0)),
+                ReplyCode::Success,
+            );
+            s.write_all(&reply.encode()).unwrap();
+        }
+        sizes
+    });
+    let mut link = motion_link(addr);
+    let q = JointVector::from_row_slice(&PAPER_START_Q_RAD);
+    let requests = [
+        Message::request(Body::MotionCtrl(MotionCtrl::new(Command::CHECK_MOTION_READY))),
+        point(0, 0.0, &q, &JointVector::zeros()),
+        point(1, 0.025, &q, &JointVector::zeros()),
+        Message::request(Body::ReadSingleIo(ReadSingleIo { address: 10010 })),
+        Message::request(Body::Ping),
+    ];
+    for m in &requests {
+        link.exchange(m).expect("a reply");
+    }
+    drop(link);
+    let sizes = peer.join().unwrap();
+    assert_eq!(sizes.len(), requests.len(), "one read per request: {sizes:?}");
+    for (k, (read, frame)) in sizes.iter().enumerate() {
+        assert_eq!(read, frame, "request {k}: one read, one whole frame: {sizes:?}");
+    }
 }
 
 #[test]

@@ -87,9 +87,14 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         closed; `cable plug` resumes on the same sockets [1.1]
   comm_type 3           a request with comm_type 3 is processed but not answered (MotionServer.c
                         Ros_MotionServer_WaitForSimpleMsg) [1.4]
-  framing               size by msg_type, length ignored, short -> INVALID 3001, surplus bytes start
-                        the next message (Ros_MotionServer_WaitForSimpleMsg,
-                        Ros_MotionServer_GetExpectedByteSizeForMessageType) [1.2]
+  framing               one recv, one message: sized by msg_type (length ignored); fewer bytes -> INVALID
+                        3001 at once and dropped, nothing waits for the rest (a frame split over two
+                        writes with a pause: 3001 for the head, its tail judged on its own bytes);
+                        an unknown type -> 3003; the connection stays open; bytes past a whole message
+                        start the next one; the I/O port the same (MotionServer.c
+                        Ros_MotionServer_WaitForSimpleMsg ~328-404,
+                        Ros_MotionServer_GetExpectedByteSizeForMessageType ~250-311; IoServer.c
+                        Ros_IoServer_WaitForSimpleMsg ~237-311) [1.2]
   state port            never read; JOINT_FEEDBACK then ROBOT_STATUS every 25 ms (StateServer.c) [4.8]
   dynamics              the queue feeds the interpolation tick directly: each 4 ms increment goes to
                         mpExRcsIncrementMove on the next tick (MotionServer.c

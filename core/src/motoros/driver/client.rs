@@ -3,8 +3,9 @@
 //! (`/work/shared/motoros-simple-message.md`, "fact sheet §n" below).
 //!
 //! - Both set TCP_NODELAY, as industrial_core's client does (§1.1).
-//! - A request goes out with one `write_all` of a frame encoded on the stack (§1.2: the driver
-//!   sends each frame with a single send()); the reply is read by its length prefix into a
+//! - A request goes out in one `write` call of a frame encoded on the stack (§1.2: the driver
+//!   sends each frame with a single send(); MotoROS takes each recv() as a whole message, so a
+//!   frame the socket takes only in part breaks the link, `write_once`); the reply is read by its length prefix into a
 //!   buffer the link owns, so the streaming hot path allocates nothing.
 //! - Connection refused, unreachable or timed out: [`LinkError::Connect`] naming `host:port`.
 //!   No reply within the reply timeout: [`LinkError::Timeout`]. EOF or reset:
@@ -68,6 +69,29 @@ fn connect_stream(host: &str, port: u16, timeout: Duration, peer: &str) -> Resul
 
 fn is_timeout(e: &io::Error) -> bool {
     matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut)
+}
+
+/// The whole frame in one `write` call (one send(), §1.2), retried only when interrupted before
+/// any byte went. MotoROS takes each recv() as one whole message and does not wait for the rest
+/// of a short one (MotionServer.c ~328-404): a frame the socket takes only in part cannot be
+/// completed by a second write, so that is an error (`WriteZero`, naming both counts).
+fn write_once(stream: &mut TcpStream, frame: &[u8]) -> io::Result<()> {
+    loop {
+        match stream.write(frame) {
+            Ok(n) if n == frame.len() => return Ok(()),
+            Ok(n) => {
+                return Err(io::Error::new(
+                    io::ErrorKind::WriteZero,
+                    format!(
+                        "the socket took {n} of the frame's {} bytes in one write; the controller takes each recv as a whole message, so the rest cannot follow",
+                        frame.len()
+                    ),
+                ))
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 fn is_closed(e: &io::Error) -> bool {
@@ -211,7 +235,7 @@ impl MotionLink for TcpMotionLink {
         let n = request.encode_into(&mut out).map_err(|e| LinkError::protocol(&self.peer, &e))?;
         let _ = self.stream.set_write_timeout(Some(timeout));
         let deadline = Instant::now() + timeout;
-        if let Err(e) = self.stream.write_all(&out[..n]) {
+        if let Err(e) = write_once(&mut self.stream, &out[..n]) {
             let err = if is_timeout(&e) {
                 LinkError::Timeout { peer: self.peer.clone(), after_s: timeout.as_secs_f64() }
             } else if is_closed(&e) {

@@ -25,10 +25,8 @@ impl Firmware {
         if frame.len() < PREFIX_LEN + HEADER_LEN {
             return io_error_reply(invalid::MSGSIZE);
         }
-        let expected = match ty {
-            msg_type::READ_SINGLE_IO | msg_type::READ_GROUP_IO | msg_type::READ_MREGISTER => 20,
-            msg_type::WRITE_SINGLE_IO | msg_type::WRITE_GROUP_IO | msg_type::WRITE_MREGISTER => 24,
-            _ => return io_error_reply(invalid::MSGTYPE),
+        let Some(expected) = io_expected_len(ty) else {
+            return io_error_reply(invalid::MSGTYPE);
         };
         if frame.len() < expected {
             return io_error_reply(invalid::MSGSIZE);
@@ -189,3 +187,22 @@ pub fn io_error_reply(subcode: i32) -> Message {
 #[cfg(test)]
 #[path = "io_tests.rs"]
 mod tests;
+
+/// The size of the message at the start of `bytes`, as the I/O port judges it
+/// (`Ros_IoServer_GetExpectedByteSizeForMessageType`, IoServer.c ~133-164): from `msg_type`
+/// alone; None with fewer than the 16 bytes of prefix and header, or for a type the port does
+/// not know (§1.2 table).
+pub fn io_message_len(bytes: &[u8]) -> Option<usize> {
+    if bytes.len() < PREFIX_LEN + HEADER_LEN {
+        return None;
+    }
+    io_expected_len(field_i32(bytes, 4))
+}
+
+fn io_expected_len(ty: i32) -> Option<usize> {
+    match ty {
+        msg_type::READ_SINGLE_IO | msg_type::READ_GROUP_IO | msg_type::READ_MREGISTER => Some(20),
+        msg_type::WRITE_SINGLE_IO | msg_type::WRITE_GROUP_IO | msg_type::WRITE_MREGISTER => Some(24),
+        _ => None,
+    }
+}

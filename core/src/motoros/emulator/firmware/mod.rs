@@ -83,8 +83,8 @@ pub use config::{
     QUEUE_INCREMENTS,
 };
 pub use faults::FeedbackOffsetError;
-pub use io::io_error_reply;
-pub use motion::{MotionOutcome, MOTION_SLOT_HOLD_S};
+pub use io::{io_error_reply, io_message_len};
+pub use motion::{motion_message_len, MotionOutcome, MOTION_SLOT_HOLD_S, RECV_BUFFER_LEN};
 
 use points::MotionPoint;
 use traj_mode::Starting;

@@ -138,8 +138,8 @@ impl Firmware {
     /// - fewer than 16 bytes, or fewer than the type needs: INVALID 3001; an unknown type:
     ///   INVALID 3003; both with groupNo -1, sequence -1, command = the received msg_type
     ///   (§2.5; missing header bytes read as 0);
-    /// - more bytes than the type needs: the surplus is ignored (MotoROS would take it as the
-    ///   start of the next message);
+    /// - more bytes than the type needs: the surplus is ignored here (the server takes it as the
+    ///   start of the next message, as MotoROS does: [`motion_message_len`]);
     /// - 13, 15, 2002, 2017: [`MotionOutcome::Close`];
     /// - the header's comm_type and reply_code are not checked, except that comm_type 3 gets no
     ///   reply ([`MotionOutcome::NoReply`]); the message is still processed;
@@ -309,6 +309,23 @@ impl Firmware {
     }
 }
 
+/// MotoROS' receive buffer (bytes): `sizeof(SimpleMsg)`, the prefix, the header and the largest
+/// body, a JOINT_TRAJ_PT_FULL_EX of `MOT_MAX_GR` 4 groups (8 + 4 x 132 bytes; SimpleMessage.h).
+/// One `mpRecv` takes at most this much, less the bytes kept from the last one
+/// (`Ros_MotionServer_WaitForSimpleMsg`, MotionServer.c ~333-334; IoServer.c ~244-245).
+pub const RECV_BUFFER_LEN: usize = PREFIX_LEN + HEADER_LEN + 8 + 4 * 132;
+
+/// The size of the message at the start of `bytes`, as the motion port judges it
+/// (`Ros_MotionServer_GetExpectedByteSizeForMessageType`, MotionServer.c ~250-311): from
+/// `msg_type` alone (the length field is ignored); None with fewer than the 16 bytes of prefix
+/// and header, or for a type the port does not know (§1.2 table).
+pub fn motion_message_len(bytes: &[u8]) -> Option<usize> {
+    if bytes.len() < PREFIX_LEN + HEADER_LEN {
+        return None;
+    }
+    motion_expected_len(field_i32(bytes, 4), bytes)
+}
+
 /// Bytes MotoROS expects for a type on the motion port (§1.2 table); None: unknown type.
 fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
     let base = PREFIX_LEN + HEADER_LEN;
@@ -320,7 +337,7 @@ fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
         msg_type::MOTION_CTRL => 68,
         msg_type::MOTION_REPLY => 76,
         msg_type::JOINT_TRAJ_PT_FULL_EX => {
-            let full = base + 8 + 4 * 132;
+            let full = RECV_BUFFER_LEN;
             if frame.len() >= base + 4 {
                 let n = field_i32(frame, base);
                 // The full 4-block body is always accepted; otherwise 8 + 132 * N.

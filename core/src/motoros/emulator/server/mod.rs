@@ -7,7 +7,7 @@
 //!
 //! | port (default) | clients | what it does |
 //! |---|---|---|
-//! | motion 50240 | 1 | frames by the length prefix; each whole frame goes to [`Firmware::motion_frame`]; its reply is one write |
+//! | motion 50240 | 1 | each recv() is a message, sized by its type (below); each goes to [`Firmware::motion_frame`]; its reply is one write |
 //! | state 50241 | 4 | every `state_period_s` (25 ms, §4.8): JOINT_FEEDBACK (15) then ROBOT_STATUS (13), each its own write; nothing while [`Firmware::state`] is None (stale state injected) |
 //! | I/O 50242 | 1 | request/reply through [`Firmware::io_frame`] |
 //! | control 50243 | 8 | text commands (below); binds loopback by default like the others |
@@ -33,13 +33,13 @@
 //!   reply of [`Firmware::motion_deferred`].
 //!
 //! ## Framing on the request/reply ports (§1.2)
-//! - A frame is its 4-byte length prefix plus `length` bytes; the firmware gets the whole frame
-//!   (so a frame shorter than its type needs gets INVALID 3001 from the firmware).
-//! - A length prefix below 12 or a frame of 1024 bytes or more is garbage: it is answered as
-//!   MotoROS answers a short message (INVALID 3001 from the firmware, given at most the first
-//!   15 bytes), then everything buffered and already received is discarded, and serving goes on.
-//! - A frame begun but not completed within [`PARTIAL_FRAME_TIMEOUT_S`] is handed over as it
-//!   is (MotoROS takes every recv() as a message: a short one gets 3001), then discarded.
+//! As MotoROS (`Ros_MotionServer_WaitForSimpleMsg`, MotionServer.c ~328-404; IoServer.c
+//! ~237-311): one recv() is one message, sized by its `msg_type` (the length field is ignored).
+//! A recv shorter than its type needs, or than 16 bytes, gets INVALID 3001 from the firmware and
+//! is dropped, at once: nothing waits for the rest, so a frame split over two writes with a
+//! pause between them gets 3001 for its head and its tail is judged as a message of its own
+//! (usually 3001 or 3003); the connection stays open. An unknown type gets 3003 and is dropped.
+//! Bytes past a whole message start the next one.
 //!
 //! ## Control port protocol
 //! One command per line (`\n`, optional `\r`), one reply line each, starting with `ok` or
@@ -104,8 +104,6 @@ use state::state_loop;
 pub const POLL_S: f64 = 0.005;
 /// Read timeout of connection sockets: the longest a connection thread takes to see shutdown.
 const READ_POLL: Duration = Duration::from_millis(20);
-/// A frame whose first bytes arrived this long ago without the rest is handled as it is (s).
-pub const PARTIAL_FRAME_TIMEOUT_S: f64 = 0.5;
 /// Write timeout on every socket: a client that does not read is dropped after this (s).
 pub const WRITE_TIMEOUT_S: f64 = 0.5;
 /// How long a port that is in use is retried at start-up (s).

@@ -1,17 +1,20 @@
-//! One motion or I/O connection (§1.2): frames by the length prefix (garbage and partial
-//! frames as MotoROS takes them), each through the firmware, its reply out in one write, a
-//! deferred START_TRAJ_MODE waited for, and how the connection ended.
+//! One motion or I/O connection (§1.2): each recv() framed as MotoROS frames it (one recv, one
+//! message: sized by its type, a short one answered INVALID 3001 and dropped, a surplus the start
+//! of the next), each message through the firmware, its reply out in one write, a deferred
+//! START_TRAJ_MODE waited for, and how the connection ended.
 
 use std::io::{self, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream};
 use std::sync::atomic::Ordering;
 use std::thread;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use super::shared::Shared;
-use super::{Port, PARTIAL_FRAME_TIMEOUT_S, POLL_S};
-use crate::motoros::emulator::firmware::{MotionOutcome, MOTION_SLOT_HOLD_S};
-use crate::motoros::wire::simple_message::{MAX_FRAME_LEN, PREFIX_LEN};
+use super::{Port, POLL_S};
+use crate::motoros::emulator::firmware::{
+    io_message_len, motion_message_len, MotionOutcome, MOTION_SLOT_HOLD_S, RECV_BUFFER_LEN,
+};
+use crate::motoros::wire::simple_message::{HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN};
 
 /// How a connection ended.
 enum End {
@@ -46,23 +49,21 @@ enum Step {
     End(End),
 }
 
-/// Serves one motion or I/O connection: frames in, firmware, replies out.
+/// Serves one motion or I/O connection: each recv() through MotoROS' framing
+/// ([`take_received`]), the firmware, replies out.
 pub(super) fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port, id: u64, peer: SocketAddr) {
-    let mut buf = [0u8; MAX_FRAME_LEN];
+    // MotoROS' receive buffer; `have` bytes of it are the surplus kept from the last recv.
+    let mut buf = [0u8; RECV_BUFFER_LEN];
     let mut have = 0usize;
-    let mut partial_since: Option<Instant> = None;
     let end = loop {
         if shared.stopping() {
             break End::Shutdown;
         }
         if shared.cable_pulled() {
             // Nothing is read (what the client sends waits in the socket, as TCP retransmits
-            // it after a plug); the partial-frame timer does not run meanwhile.
+            // it after a plug).
             if !shared.wait_for_cable() {
                 break End::Shutdown;
-            }
-            if partial_since.is_some() {
-                partial_since = Some(Instant::now());
             }
             continue;
         }
@@ -70,26 +71,11 @@ pub(super) fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port,
             Ok(0) => break End::Eof,
             Ok(n) => {
                 have += n;
-                match handle_buffered(shared, &mut stream, port, id, &mut buf, &mut have) {
-                    Step::Continue => {}
-                    Step::End(e) => break e,
-                }
-                partial_since = if have > 0 { partial_since.or(Some(Instant::now())) } else { None };
-            }
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) if is_timeout(&e) => {
-                if partial_since.is_some_and(|t| t.elapsed().as_secs_f64() > PARTIAL_FRAME_TIMEOUT_S) {
-                    // MotoROS takes what one recv() gives as the message (§1.2): a short one gets 3001.
-                    let n = have;
-                    have = 0;
-                    partial_since = None;
-                    shared
-                        .log(&format!("{} client {peer}: incomplete frame of {n} bytes handled as it is", port.name()));
-                    if let Step::End(e) = handle_frame(shared, &mut stream, port, id, &buf[..n]) {
-                        break e;
-                    }
+                if let Step::End(e) = take_received(shared, &mut stream, port, id, peer, &mut buf, &mut have) {
+                    break e;
                 }
             }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted || is_timeout(&e) => {}
             Err(e) => break End::Error(e),
         }
     };
@@ -114,61 +100,56 @@ pub(super) fn serve_requests(shared: &Shared, mut stream: TcpStream, port: Port,
     shared.log(&format!("{} client {peer} disconnected: {}{kept}", port.name(), end.describe()));
 }
 
-/// Handles every whole frame at the start of `buf[..have]` and keeps the rest.
-fn handle_buffered(
+/// The bytes of one recv() (after the surplus kept from the last one) as MotoROS takes them
+/// (`Ros_MotionServer_WaitForSimpleMsg`, MotionServer.c ~328-404; `Ros_IoServer_WaitForSimpleMsg`,
+/// IoServer.c ~237-311, the same): the recv is the start of a message, sized by its `msg_type`
+/// ([`motion_message_len`] / [`io_message_len`]; the length field is ignored).
+/// - Fewer bytes than that (or than the 16 of prefix and header), or an unknown type: the
+///   firmware answers them as they are (INVALID 3001 / 3003) and every byte is dropped; the
+///   connection stays open. MotoROS does not wait for the rest: a frame split over two recvs
+///   gets 3001 for its head, and its tail is taken as a message of its own.
+/// - More: the message is handled and the surplus is the start of the next one, handled at once
+///   while it holds a whole message (or 16 bytes of an unknown type), else kept in `buf` for the
+///   next recv to complete. (MotoROS appends that recv at `&receiveMsg + partialMsgByteCount`,
+///   pointer arithmetic in whole messages, ~333: outside its buffer, undefined; the emulator
+///   appends it to the surplus, as the code means to. A driver that waits for each reply, ours
+///   and motoman_driver, never sends a surplus.)
+fn take_received(
     shared: &Shared,
     stream: &mut TcpStream,
     port: Port,
     id: u64,
-    buf: &mut [u8; MAX_FRAME_LEN],
+    peer: SocketAddr,
+    buf: &mut [u8; RECV_BUFFER_LEN],
     have: &mut usize,
 ) -> Step {
-    while *have >= PREFIX_LEN {
-        let length = i32::from_le_bytes([buf[0], buf[1], buf[2], buf[3]]);
-        let frame_len = i64::from(length) + PREFIX_LEN as i64;
-        if length < 12 || frame_len >= MAX_FRAME_LEN as i64 {
-            // Garbage: answered as a short message, then everything received so far dropped.
-            let dropped = *have + drain(stream);
-            let n = (*have).min(15);
-            let step = handle_frame(shared, stream, port, id, &buf[..n]);
+    let message_len = match port {
+        Port::Motion => motion_message_len,
+        _ => io_message_len,
+    };
+    loop {
+        let held = &buf[..*have];
+        let Some(len) = message_len(held).filter(|len| *len <= held.len()) else {
+            // One recv, one message: short or unknown, answered as it is, then dropped.
+            let n = *have;
             *have = 0;
             shared.log(&format!(
-                "{} port: {dropped} bytes without a valid length prefix ({length}): answered as a short message (INVALID 3001), dropped",
+                "{} client {peer}: a recv of {n} bytes is not a whole message of a known type: answered as it is (INVALID 3001 short / 3003 unknown type), dropped",
                 port.name()
             ));
-            return step;
-        }
-        let frame_len = frame_len as usize;
-        if *have < frame_len {
-            break;
-        }
-        if let Step::End(e) = handle_frame(shared, stream, port, id, &buf[..frame_len]) {
+            return handle_frame(shared, stream, port, id, &buf[..n]);
+        };
+        if let Step::End(e) = handle_frame(shared, stream, port, id, &buf[..len]) {
             return Step::End(e);
         }
-        buf.copy_within(frame_len..*have, 0);
-        *have -= frame_len;
-    }
-    Step::Continue
-}
-
-/// Reads and discards what has already arrived on `stream`; the number of bytes.
-fn drain(stream: &mut TcpStream) -> usize {
-    let mut sink = [0u8; MAX_FRAME_LEN];
-    let mut total = 0;
-    if stream.set_nonblocking(true).is_err() {
-        return 0;
-    }
-    // Bounded: at most 1 MiB is discarded at once.
-    for _ in 0..1024 {
-        match stream.read(&mut sink) {
-            Ok(0) => break,
-            Ok(n) => total += n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(_) => break,
+        buf.copy_within(len..*have, 0);
+        *have -= len;
+        let rest = &buf[..*have];
+        let whole_next = rest.len() >= PREFIX_LEN + HEADER_LEN && message_len(rest).is_none_or(|n| n <= rest.len());
+        if !whole_next {
+            return Step::Continue;
         }
     }
-    let _ = stream.set_nonblocking(false);
-    total
 }
 
 /// One frame through the firmware and its reply out (one write).
