@@ -10,6 +10,7 @@
 //! |---|---|
 //! | [`firmware`] | MotoROS on the controller: motion-ready, the per-point checks, BUSY and the 200-increment queue, state, I/O, faults |
 //! | [`plant`] | the simulated arm: the increment queue, the interpolator, measurement noise |
+//! | [`increments`] | how MotoROS cuts a segment into queue entries (the partial entry), and how many are left |
 //! | [`servo`] | the axes after MotoROS: dead time, servo lag, speed and braking limits, position limits |
 //! | [`hermite`], [`noise`] | cubic Hermite segments; Gaussian noise |
 //! | [`sim_link`] | in-process links to the firmware (the mock), through encoded frames |
@@ -20,6 +21,7 @@
 
 pub mod firmware;
 pub mod hermite;
+pub mod increments;
 pub mod noise;
 pub mod plant;
 pub mod server;

@@ -13,6 +13,7 @@ use std::collections::VecDeque;
 use crate::kinematics::{JointLimit, JointVector, DOF};
 
 use super::hermite::hermite;
+use super::increments::SegmentIncrements;
 use super::noise::GaussianNoise;
 use super::servo::{Servo, ServoParams};
 
@@ -151,6 +152,8 @@ struct Segment {
     duration_s: f64,
     /// The segment may not start before this time (its point's arrival).
     earliest_start_s: f64,
+    /// Its entries in MotoROS' increment queue.
+    inc: SegmentIncrements,
 }
 
 #[derive(Clone, Debug)]
@@ -181,6 +184,8 @@ pub struct Plant {
     rejected: Option<IncrementRejection>,
     /// Refuse the next increment fed, whatever it is ([`Plant::reject_next_increment`]).
     reject_next: bool,
+    /// MotoROS' `timeLeftover_ms`: where the next segment's first entry falls ([`SegmentIncrements`]).
+    leftover_ms: i32,
 }
 
 impl Plant {
@@ -210,7 +215,71 @@ impl Plant {
             noise,
             rejected: None,
             reject_next: false,
+            leftover_ms: 0,
         }
+    }
+
+    /// The interpolation period in whole ms, as MotoROS keeps it (`interpolPeriod`).
+    fn period_ms(&self) -> i32 {
+        (self.config.interpolation_period_s * 1000.0).round().max(1.0) as i32
+    }
+
+    /// A trajectory's sequence 0: its first segment's entries start one period after it
+    /// (`timeLeftover_ms = 0`, MotionServer.c ~1210).
+    pub fn start_trajectory(&mut self) {
+        self.leftover_ms = 0;
+    }
+
+    /// Entries of MotoROS' increment queue not yet played: what is left of the running
+    /// segment's and all of the queued segments' ([`SegmentIncrements`]), including segments whose
+    /// point has not been picked up yet.
+    pub fn queued_entries(&self) -> usize {
+        self.entries_where(|_| true)
+    }
+
+    /// [`Plant::queued_entries`] of the segments already picked up (`earliest_start_s` reached):
+    /// what the queue holds (CHECK_QUEUE_CNT, before the `Q_SIZE` cap).
+    pub fn picked_up_entries(&self) -> usize {
+        self.entries_where(|s| s.earliest_start_s <= self.t_s + 1e-9)
+    }
+
+    /// Whether every buffered segment's point has been picked up (`earliest_start_s` reached).
+    pub fn all_picked_up(&self) -> bool {
+        self.queue.back().is_none_or(|s| s.earliest_start_s <= self.t_s + 1e-9)
+    }
+
+    fn entries_where(&self, picked: impl Fn(&Segment) -> bool) -> usize {
+        let p = self.period_ms();
+        let running = self.active.as_ref().map_or(0, |a| a.segment.inc.left_after((self.t_s - a.start_s) * 1000.0, p));
+        running + self.queue.iter().filter(|s| picked(s)).map(|s| s.inc.count()).sum::<usize>()
+    }
+
+    /// Seconds of buffered motion (as [`Plant::queued_motion_s`] counts them) up to and including
+    /// the `keep`-th entry still queued, picked-up segments only: what [`Plant::truncate_motion`]
+    /// keeps so that the queue keeps its first `keep` entries.
+    pub fn entries_keep_s(&self, keep: usize) -> f64 {
+        let p = self.period_ms();
+        let mut left = keep;
+        let mut keep_s = 0.0;
+        if let Some(a) = &self.active {
+            let elapsed_ms = ((self.t_s - a.start_s) * 1000.0).max(0.0);
+            let n = a.segment.inc.left_after(elapsed_ms, p);
+            let rest_s = (a.segment.duration_s - elapsed_ms / 1000.0).max(0.0);
+            if n > left {
+                let k = a.segment.inc.count() - n + left;
+                return (f64::from(a.segment.inc.entry_ms(k, p)) / 1000.0 - elapsed_ms / 1000.0).max(0.0);
+            }
+            left -= n;
+            keep_s += rest_s;
+        }
+        for s in self.queue.iter().take_while(|s| s.earliest_start_s <= self.t_s + 1e-9) {
+            if s.inc.count() > left {
+                return keep_s + if left == 0 { 0.0 } else { f64::from(s.inc.entry_ms(left, p)) / 1000.0 };
+            }
+            left -= s.inc.count();
+            keep_s += s.duration_s;
+        }
+        keep_s
     }
 
     pub fn config(&self) -> &PlantConfig {
@@ -312,9 +381,15 @@ impl Plant {
     pub fn truncate_motion(&mut self, keep_s: f64) -> f64 {
         let mut keep = keep_s.max(0.0);
         let mut dropped = 0.0;
+        let p = self.period_ms();
+        // MotoROS' leftover after what is kept: 0 after a cut at an entry, the dropped first
+        // segment's own leftover when it goes whole.
+        let mut leftover = None;
+        let leftover_before = |s: &Segment| if s.inc.first_ms < p { s.inc.first_ms } else { 0 };
         let cut = |s: &Segment, tau: f64| -> Segment {
             let (q1, qd1) = hermite(&s.q0, &s.qd0, &s.q1, &s.qd1, s.duration_s, tau);
-            Segment { q1, qd1, duration_s: tau, ..s.clone() }
+            let inc = SegmentIncrements::of((tau * 1000.0).round() as i32, leftover_before(s), p);
+            Segment { q1, qd1, duration_s: tau, inc, ..s.clone() }
         };
         if let Some(a) = &mut self.active {
             let elapsed = (self.t_s - a.start_s).max(0.0);
@@ -323,6 +398,7 @@ impl Plant {
                 dropped += left - keep;
                 let tau = elapsed + keep;
                 a.segment = cut(&a.segment, tau);
+                leftover = Some(a.segment.inc.leftover_after_ms);
                 keep = 0.0;
             } else {
                 keep -= left;
@@ -330,11 +406,15 @@ impl Plant {
         }
         let mut kept = VecDeque::with_capacity(self.queue.len());
         for s in self.queue.drain(..) {
-            if keep <= 0.0 {
+            // (what float sums leave of an exact cut is nothing)
+            if keep <= 1e-9 {
+                leftover = leftover.or(Some(leftover_before(&s)));
                 dropped += s.duration_s;
             } else if s.duration_s > keep {
                 dropped += s.duration_s - keep;
-                kept.push_back(cut(&s, keep));
+                let c = cut(&s, keep);
+                leftover = Some(c.inc.leftover_after_ms);
+                kept.push_back(c);
                 keep = 0.0;
             } else {
                 keep -= s.duration_s;
@@ -342,6 +422,9 @@ impl Plant {
             }
         }
         self.queue = kept;
+        if let Some(l) = leftover {
+            self.leftover_ms = l;
+        }
         let last = self.queue.back().or(self.active.as_ref().map(|a| &a.segment));
         match last {
             Some(s) => {
@@ -361,17 +444,26 @@ impl Plant {
         self.stop();
     }
 
-    /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0),
-    /// not starting before `earliest_start_s` (its point's arrival: the dead time comes after the
-    /// queue). Nothing is clamped: an increment past a limit is refused when it is fed.
+    /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0;
+    /// MotoROS' times are whole ms), not starting before `earliest_start_s` (its point's arrival:
+    /// the dead time comes after the queue), cut into MotoROS' queue entries
+    /// ([`SegmentIncrements`]). Picked up on the first tick at or after its arrival; when the
+    /// motion before it has run out by then, its first entry is fed on the tick after that
+    /// (`Ros_MotionServer_AddToIncQueueProcess` polls once a period, MotionServer.c ~1340-1362; the
+    /// IncMove task takes a new entry on its next tick), otherwise it follows on without a pause.
+    /// Nothing is clamped: an increment past a limit is refused when it is fed.
     pub fn push(&mut self, q1: JointVector, qd1: JointVector, duration_s: f64, earliest_start_s: f64) {
+        let duration_ms = (duration_s * 1000.0).round().max(1.0) as i32;
+        let inc = SegmentIncrements::of(duration_ms, self.leftover_ms, self.period_ms());
+        self.leftover_ms = inc.leftover_after_ms;
         self.queue.push_back(Segment {
             q0: self.tail_q,
             qd0: self.tail_qd,
             q1,
             qd1,
-            duration_s: duration_s.max(self.config.interpolation_period_s),
+            duration_s: duration_s.max(1e-3),
             earliest_start_s,
+            inc,
         });
         self.tail_q = q1;
         self.tail_qd = qd1;
@@ -443,7 +535,14 @@ impl Plant {
                 match self.queue.front() {
                     Some(s) if s.earliest_start_s <= t => {
                         let segment = self.queue.pop_front().expect("front exists");
-                        let start_s = self.free_since_s.max(segment.earliest_start_s);
+                        let start_s = if segment.earliest_start_s <= self.free_since_s + 1e-9 {
+                            // Queued in time: on from where the motion before it ended.
+                            self.free_since_s
+                        } else {
+                            // Picked up now, its first entry fed on the next tick.
+                            let dt = self.config.interpolation_period_s;
+                            t + dt - f64::from(segment.inc.first_ms) / 1000.0
+                        };
                         self.active = Some(Active { segment, start_s });
                     }
                     _ => {
@@ -454,6 +553,10 @@ impl Plant {
             }
             let a = self.active.as_ref().expect("active set above");
             let tau = t - a.start_s;
+            if tau <= 1e-9 {
+                // Picked up on this tick (or starting on it): nothing of it fed yet.
+                return;
+            }
             let s = &a.segment;
             if tau >= s.duration_s {
                 self.cmd_q = s.q1;
@@ -712,5 +815,38 @@ mod tests {
         c.push(JointVector::repeat(0.1), JointVector::zeros(), 0.5, 0.0);
         assert_eq!(c.truncate_motion(1.0), 0.0);
         assert!((c.truncate_motion(0.0) - 0.5).abs() < 1e-12);
+    }
+
+    /// MotoROS' entries (increments.rs): a partial entry plays in one tick with the next
+    /// segment's first entry when that one is queued in time (the arm keeps the segments' time),
+    /// and alone when nothing follows; a segment picked up on an empty queue is fed from the tick
+    /// after, its first entry at the leftover.
+    #[test]
+    fn partial_entries_merge_with_the_next_and_play_alone_when_starved() {
+        let (a1, a2) = (JointVector::repeat(0.01), JointVector::repeat(0.02));
+        let mut p = plant(no_lag());
+        p.start_trajectory();
+        p.push(a1, JointVector::repeat(0.4), 0.025, 0.0);
+        p.push(a2, JointVector::zeros(), 0.025, 0.0);
+        assert_eq!(p.queued_entries(), 14);
+        p.advance_to(0.028);
+        // Ticks 4..24 ms: 6 entries; the tick at 28 ms takes the partial one (25) and 28.
+        assert_eq!(p.queued_entries(), 6);
+        let (q, _) = hermite(&a1, &JointVector::repeat(0.4), &a2, &JointVector::zeros(), 0.025, 0.003);
+        assert!((p.commanded_q() - q).amax() < 1e-12, "on at the segments' own time");
+        // Starved: one segment, its partial entry alone on the tick at 28 ms.
+        let mut s = plant(no_lag());
+        s.start_trajectory();
+        s.push(a1, JointVector::zeros(), 0.025, 0.0);
+        s.advance_to(0.028);
+        assert_eq!((s.queued_entries(), s.commanded_q()), (0, a1));
+        // The next picked up on the tick at 32 ms, fed from 36 ms at its first entry (3 ms in).
+        s.push(a2, JointVector::zeros(), 0.025, 0.029);
+        s.advance_to(0.032);
+        assert_eq!((s.queued_entries(), s.commanded_q()), (7, a1));
+        s.advance_to(0.036);
+        let (q, _) = hermite(&a1, &JointVector::zeros(), &a2, &JointVector::zeros(), 0.025, 0.003);
+        assert!((s.commanded_q() - q).amax() < 1e-12);
+        assert_eq!(s.queued_entries(), 6);
     }
 }

@@ -347,20 +347,29 @@ fn busy_while_a_point_is_pending_and_the_200_increment_queue_is_full() {
     let points = smooth_move(&q0(), 0.3, 3.0, 0.1);
     let mut t = 0.1;
     assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    // Each point is pending until the next 4 ms tick picks it up (MotionServer.c ~1340-1362):
+    // BUSY in between, resent every 1 ms, until the queue is full.
     let mut accepted_before_busy = 0;
+    let mut busy_before_pickup = 0;
     let mut k = 1;
     loop {
         t += 0.001;
         let (tp, q, qd) = &points[k];
         let r = send(&mut f, t, point(k as i32, *tp, q, qd));
         if r.result == ResultCode::BUSY {
-            break;
+            if f.queue_count() == QUEUE_INCREMENTS {
+                break;
+            }
+            busy_before_pickup += 1;
+            continue;
         }
         assert_eq!(result(&r), OK);
         accepted_before_busy += 1;
         k += 1;
     }
-    // 0.8 s of queue: 8 segments fit, the 9th is pending (partly decomposed), the 10th is BUSY.
+    assert!(busy_before_pickup >= accepted_before_busy - 1, "BUSY until each pick-up: {busy_before_pickup}");
+    // 25 entries a 0.1 s segment: 8 segments fill the 200 entries, the 9th is pending (partly
+    // decomposed), the 10th is BUSY.
     assert_eq!(accepted_before_busy, 9);
     assert!(f.point_pending());
     let r = ctrl(&mut f, t, Command::CHECK_QUEUE_CNT);
@@ -1005,12 +1014,22 @@ fn the_undecomposed_rest_of_a_pending_point_is_lost_on_close() {
     let points = smooth_move(&q0(), 0.3, 5.0, 0.5);
     let mut t = 0.1;
     assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    // Each point is pending until the next tick picks it up: resent on BUSY until one is
+    // pending past the queue's 200 entries.
     let mut k = 1;
-    while !f.point_pending() {
+    while f.plant().queued_entries() <= QUEUE_INCREMENTS {
         t += 0.001;
-        assert_eq!(result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))), OK);
-        k += 1;
+        match result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))) {
+            (ResultCode::BUSY, 0) => {}
+            r => {
+                assert_eq!(r, OK);
+                k += 1;
+            }
+        }
     }
+    f.state(t + 0.005);
+    t += 0.005;
+    assert!(f.point_pending(), "blocked on the full queue");
     assert!(f.plant().queued_motion_s() > f.config().queue_capacity_s() + 0.1);
     f.motion_connection_closed(t);
     assert!(!f.point_pending(), "hasDataToProcess = FALSE");
@@ -1409,4 +1428,61 @@ fn energy_saving_parameters_are_checked_and_named() {
     let e = eco_config(None, -1.0).validate().unwrap_err();
     assert_eq!(e.to_string(), "energy_saving_wake_s = -1 must be seconds in [0, 60]");
     assert!(eco_config(Some(600.0), 0.0).validate().is_ok());
+}
+
+// ---------------------------------------------------------------------------------------------
+// queue entries as MotoROS counts them (MotionServer.c ~1372-1530, increments.rs)
+
+/// 25 ms points streamed faster than real time: 7 entries a point (6 full, 1 partial), so the
+/// 200-entry queue is full with 28 points and 4 entries, 0.714 s of motion, not 0.8 s; a
+/// connection closed then keeps exactly those 200 entries.
+#[test]
+fn with_25_ms_points_the_full_queue_is_200_entries_and_0_714_s_of_motion() {
+    let mut f = enabled();
+    let points = smooth_move(&q0(), 0.3, 3.0, 0.025);
+    let mut t = 0.1;
+    assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    let mut k = 1;
+    loop {
+        t += 0.001;
+        match result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))) {
+            OK => k += 1,
+            _ if f.queue_count() == QUEUE_INCREMENTS => break,
+            _ => {}
+        }
+    }
+    assert!(f.point_pending(), "blocked on the full queue");
+    assert!(f.plant().queued_entries() > QUEUE_INCREMENTS);
+    let r = ctrl(&mut f, t, Command::CHECK_QUEUE_CNT);
+    assert_eq!(result(&r), (ResultCode::SUCCESS, 200));
+    let queued_s = f.plant().entries_keep_s(QUEUE_INCREMENTS);
+    assert!((queued_s - 200.0 / 7.0 * 0.025).abs() < 0.004, "the queue's motion: {queued_s} s");
+    f.motion_connection_closed(t);
+    assert_eq!(f.queue_count(), QUEUE_INCREMENTS, "the full queue is kept");
+    assert_eq!(f.plant().queued_entries(), QUEUE_INCREMENTS, "the pending point's rest is lost");
+    let kept_s = f.plant().queued_motion_s();
+    assert!((kept_s - queued_s).abs() < 1e-9 && kept_s < 0.72, "kept {kept_s} s");
+}
+
+/// A point that arrives with the queue empty waits for the next tick to be picked up (BUSY for
+/// the next point meanwhile) and its first increment is fed on the tick after that
+/// (`Ros_MotionServer_AddToIncQueueProcess` polls once a period, MotionServer.c ~1340-1362).
+#[test]
+fn a_point_on_an_empty_queue_is_picked_up_on_the_next_tick_and_fed_on_the_one_after() {
+    let mut f = enabled();
+    let start = f.plant().commanded_q();
+    let mut to = start;
+    to[0] += 0.01;
+    assert_eq!(result(&send(&mut f, 0.1001, point(0, 0.0, &start, &zero()))), OK);
+    assert_eq!(result(&send(&mut f, 0.1002, point(1, 0.1, &to, &zero()))), OK);
+    assert!(f.point_pending());
+    assert_eq!(result(&send(&mut f, 0.1003, point(2, 0.2, &to, &zero()))), (ResultCode::BUSY, 0));
+    f.state(0.104);
+    assert!(!f.point_pending(), "picked up on the tick at 0.104");
+    assert_eq!(f.plant().commanded_q(), start, "nothing fed on the pick-up tick");
+    f.state(0.108);
+    let (q, _) = crate::motoros::emulator::hermite::hermite(&start, &zero(), &to, &zero(), 0.1, 0.004);
+    // (positions through the wire's float32)
+    assert!((f.plant().commanded_q() - q).amax() < 1e-7, "the first entry, 4 ms into the segment");
+    assert!(f.plant().commanded_q()[0] > start[0] + 1e-7, "moved");
 }

@@ -280,9 +280,12 @@ impl Firmware {
         }
     }
 
-    /// The pending point is done once the queue holds no more than its capacity (§4.4).
+    /// The pending point is done once it has been picked up and its last entry is in the queue,
+    /// i.e. the queue and the point's rest hold no more than `Q_SIZE` entries (§4.4;
+    /// `Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full, MotionServer.c
+    /// ~1513-1530).
     fn update_pending(&mut self) {
-        if self.pending && self.plant.queued_motion_s() <= self.config.queue_capacity_s() + 1e-9 {
+        if self.pending && self.plant.all_picked_up() && self.plant.queued_entries() <= self.config.queue_increments {
             self.pending = false;
         }
     }

@@ -114,7 +114,9 @@ impl Firmware {
     fn connection_closed(&mut self) {
         if self.pending {
             // The AddToIncQueue task dies mid-decomposition: the queue keeps what it has.
-            let dropped_s = self.plant.truncate_motion(self.config.queue_capacity_s());
+            // Its first `Q_SIZE` entries, or none of it when it was not picked up yet.
+            let keep_s = self.plant.entries_keep_s(self.config.queue_increments);
+            let dropped_s = self.plant.truncate_motion(keep_s);
             self.pending = false;
             if let Some(p) = &mut self.last_point {
                 // jointMotionData is where decomposition stopped.

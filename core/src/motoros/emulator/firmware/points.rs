@@ -69,6 +69,7 @@ impl Firmware {
             }
         }
         self.last_point = Some(point);
+        self.plant.start_trajectory();
         (ResultCode::SUCCESS, 0)
     }
 

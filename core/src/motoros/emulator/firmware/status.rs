@@ -51,10 +51,10 @@ impl Firmware {
         self.plant.is_busy()
     }
 
-    /// CHECK_QUEUE_CNT's count: queued increments, 0..=`queue_increments` (§3.1).
+    /// CHECK_QUEUE_CNT's count: queue entries as MotoROS cuts them (the partial one included,
+    /// [`crate::motoros::emulator::increments`]), 0..=`queue_increments` (§3.1).
     pub fn queue_count(&self) -> usize {
-        let n = (self.plant.queued_motion_s() / self.config.plant.interpolation_period_s - 1e-6).ceil();
-        (n.max(0.0) as usize).min(self.config.queue_increments)
+        self.plant.picked_up_entries().min(self.config.queue_increments)
     }
 
     /// True while a point waits to be decomposed (the next point gets BUSY; §4.4).
