@@ -431,8 +431,10 @@ fn a_client_disconnecting_mid_motion_keeps_trajectory_mode_and_its_queue_plays_o
     thread::sleep(Duration::from_millis(150));
     assert!(rig.fw.lock().unwrap().queue_has_data());
     drop(link);
-    // The server notices the close (EOF) within its read poll; from then on nothing is fed.
+    // The server notices the close (EOF) within its read poll; 50 ms later (the ended
+    // connection's tasks feed on until StopConnection, MotionServer.c ~415-418) nothing is fed.
     wait_until(&rig, Duration::from_secs(1), |fw| !fw.motion_connected());
+    thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S + 0.02));
     let (held, queued) = {
         let fw = rig.fw.lock().unwrap();
         assert!(fw.trajectory_mode() && fw.motion_ready(), "INIT_ROS stays (§1.1)");
@@ -807,7 +809,8 @@ fn tool_mm(chain: &Chain, a: &JointVector, b: &JointVector) -> f64 {
 
 /// Enabled, a 0.3 rad 2 s move of joint 1 streamed in 0.1 s points (BUSY-throttled: the
 /// stream ends with about 0.8 s of queue plus a pending point), closed 0.3 s later. Returns
-/// (rig, the commanded position at the close, the queue kept).
+/// (rig, where the command holds after the close: [`Firmware::rest_q`], which counts the
+/// increments fed in the 50 ms hold; the queue at the close).
 fn closed_mid_stream() -> (Rig, JointVector, usize) {
     let rig = rig();
     let mut raw = Raw::connect(rig.server.motion_addr());
@@ -817,7 +820,7 @@ fn closed_mid_stream() -> (Rig, JointVector, usize) {
     drop(raw);
     wait_until(&rig, Duration::from_secs(1), |fw| !fw.motion_connected());
     let fw = rig.fw.lock().unwrap();
-    let (held, queued) = (fw.plant().commanded_q(), fw.queue_count());
+    let (held, queued) = (fw.rest_q(), fw.queue_count());
     drop(fw);
     (rig, held, queued)
 }
@@ -825,7 +828,13 @@ fn closed_mid_stream() -> (Rig, JointVector, usize) {
 #[test]
 fn a_reconnect_without_stop_motion_replays_the_kept_queue_and_nothing_is_fed_while_disconnected() {
     let chain = Chain::motomini().unwrap();
-    let (rig, held, queued) = closed_mid_stream();
+    let (rig, _, _) = closed_mid_stream();
+    // The ended connection's tasks feed the arm 50 ms more (MotionServer.c ~415-418).
+    thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S + 0.02));
+    let (held, queued) = {
+        let fw = rig.fw.lock().unwrap();
+        (fw.plant().commanded_q(), fw.queue_count())
+    };
     assert!(queued > 50 && queued <= QUEUE_INCREMENTS, "queue kept: {queued} increments");
     // 0.5 s with no connection: the command does not move, the queue is not consumed.
     thread::sleep(Duration::from_millis(500));
@@ -863,7 +872,9 @@ fn a_motion_client_inside_the_50_ms_hold_after_a_close_is_closed_at_once_while_t
     let _ = early.s.write_all(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::STOP_MOTION))).encode());
     let answer = early.recv(REPLY_TIMEOUT);
     assert!(answer.is_err(), "inside the hold ({:?} after the close was seen): no reply", t_close.elapsed());
-    assert_eq!(rig.fw.lock().unwrap().queue_count(), queued, "the refused client changed nothing");
+    // (the hold's own 50 ms of feeding, 12-13 entries, and nothing more)
+    let left = rig.fw.lock().unwrap().queue_count();
+    assert!(left + 14 >= queued && left > 0, "the refused client changed nothing: {queued} -> {left}");
     thread::sleep(Duration::from_secs_f64(MOTION_SLOT_HOLD_S + 0.01));
     let mut raw = Raw::connect(rig.server.motion_addr());
     assert_eq!(raw.ctrl(Command::STOP_MOTION).result, ResultCode::SUCCESS, "served after the hold");

@@ -915,6 +915,15 @@ fn moving() -> (Firmware, f64, Vec<(f64, JointVector, JointVector)>) {
 }
 
 /// Advances in 25 ms state cycles until `until` holds (bounded); the time.
+/// The motion connection closed at `t`, and the firmware on past the 50 ms hold in which the
+/// ended connection's tasks still feed the arm (MotionServer.c ~415-418): the time then.
+fn closed(f: &mut Firmware, t: f64) -> f64 {
+    f.motion_connection_closed(t);
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
+    t
+}
+
 fn run_until(f: &mut Firmware, mut t: f64, until: impl Fn(&Firmware) -> bool) -> f64 {
     let end = t + 30.0;
     while !until(f) {
@@ -928,13 +937,22 @@ fn run_until(f: &mut Firmware, mut t: f64, until: impl Fn(&Firmware) -> bool) ->
 #[test]
 fn a_closed_connection_keeps_the_queue_and_trajectory_mode_and_nothing_moves_until_a_new_one() {
     let (mut f, t, points) = moving();
-    let queued = f.queue_count();
-    assert!(queued > 0 && queued <= QUEUE_INCREMENTS, "queue {queued}");
     f.motion_connection_closed(t);
     assert!(!f.motion_connected());
-    assert!(f.trajectory_mode() && f.motion_ready(), "INIT_ROS and motion-ready stay");
-    assert_eq!(f.queue_count(), queued, "no ClearQ on close");
+    // The ended connection's tasks feed the arm 50 ms more, then StopConnection deletes them
+    // (MotionServer.c ~415-418); the committed rest counts those increments.
+    let (at_close, rest) = (f.plant().commanded_q(), f.rest_q());
+    let queued_at_close = f.queue_count();
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
     let held = f.plant().commanded_q();
+    assert_eq!(held, rest, "rest_q at the close foresaw the hold's increments");
+    assert!(held[0] > at_close[0] + 1e-4, "fed in the hold: {} rad", held[0] - at_close[0]);
+    let fed = queued_at_close - f.queue_count();
+    assert!((12..=13).contains(&fed), "{fed} entries of 4 ms fed in the 50 ms");
+    let queued = f.queue_count();
+    assert!(queued > 0 && queued <= QUEUE_INCREMENTS, "queue {queued}");
+    assert!(f.trajectory_mode() && f.motion_ready(), "INIT_ROS and motion-ready stay");
     // 2 s without a connection: no increment reaches the arm; the queue is still there.
     f.state(t + 2.0);
     assert_eq!(f.plant().commanded_q(), held, "no increment fed while disconnected");
@@ -961,7 +979,7 @@ fn a_closed_connection_keeps_the_queue_and_trajectory_mode_and_nothing_moves_unt
 fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
     let (mut f, t, _) = moving();
     let q_at_close = f.plant().q();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.motion_connection_opened(t + 0.5);
     assert_eq!(result(&ctrl(&mut f, t + 0.5, Command::STOP_MOTION)), OK);
@@ -982,7 +1000,7 @@ fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
 fn start_traj_mode_or_a_stop_condition_also_empties_the_kept_queue() {
     // A stop condition of §4.6 while disconnected.
     let (mut f, t, _) = moving();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.set_hold(t + 0.1, true);
     f.set_hold(t + 0.2, false);
@@ -997,7 +1015,7 @@ fn start_traj_mode_or_a_stop_condition_also_empties_the_kept_queue() {
     assert_eq!(f.queue_count(), 0, "servo off empties the queue (§4.6)");
     // STOP_MOTION then STOP_TRAJ_MODE on a new connection: what a client does to end it all.
     let (mut f, t, _) = moving();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.motion_connection_opened(t + 0.1);
     assert_eq!(result(&ctrl(&mut f, t + 0.1, Command::STOP_MOTION)), OK);
@@ -1032,7 +1050,10 @@ fn the_undecomposed_rest_of_a_pending_point_is_lost_on_close() {
     assert!(f.point_pending(), "blocked on the full queue");
     assert!(f.plant().queued_motion_s() > f.config().queue_capacity_s() + 0.1);
     f.motion_connection_closed(t);
-    assert!(!f.point_pending(), "hasDataToProcess = FALSE");
+    assert!(f.point_pending(), "still decomposed in the 50 ms hold");
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
+    assert!(!f.point_pending(), "hasDataToProcess = FALSE at StopConnection");
     assert_eq!(f.queue_count(), QUEUE_INCREMENTS, "the full queue is kept");
     assert!((f.plant().queued_motion_s() - f.config().queue_capacity_s()).abs() < 1e-9);
     // Played on a new connection: exactly the 0.8 s of the queue, then the arm stops short of
@@ -1067,14 +1088,17 @@ fn the_slot_is_held_50_ms_after_a_close_and_a_connection_then_is_closed_at_once_
     assert!(f.queue_has_data());
     f.motion_connection_closed(t);
     assert!(!f.motion_connected() && f.motion_slot_taken());
-    let (held, queued) = (f.plant().commanded_q(), f.queue_count());
+    let mut twin = f.clone();
     // The driver's reconnect 31 ms after the close: closed at once, nothing changes.
     assert_eq!(f.motion_connection_offered(t + 0.031), None, "inside the hold with data queued");
     assert_eq!(f.motion_connection_offered(t + 0.049), None);
     assert!(!f.motion_connected());
     f.state(t + 0.049);
-    assert_eq!(f.queue_count(), queued, "the refused connections changed nothing");
-    assert_eq!(f.plant().commanded_q(), held, "and started no increment task");
+    twin.state(t + 0.049);
+    assert_eq!(f.queue_count(), twin.queue_count(), "the refused connections changed nothing");
+    assert_eq!(f.plant().commanded_q(), twin.plant().commanded_q(), "and started no increment task");
+    f.state(t + 0.050);
+    let held = f.plant().commanded_q();
     // After the hold: accepted, and its increment tasks play the kept queue.
     assert!(f.motion_connection_offered(t + 0.051).is_some(), "the slot is free 50 ms after the close");
     assert!(f.motion_connected());
@@ -1457,11 +1481,14 @@ fn with_25_ms_points_the_full_queue_is_200_entries_and_0_714_s_of_motion() {
     assert_eq!(result(&r), (ResultCode::SUCCESS, 200));
     let queued_s = f.plant().entries_keep_s(QUEUE_INCREMENTS);
     assert!((queued_s - 200.0 / 7.0 * 0.025).abs() < 0.004, "the queue's motion: {queued_s} s");
-    f.motion_connection_closed(t);
-    assert_eq!(f.queue_count(), QUEUE_INCREMENTS, "the full queue is kept");
-    assert_eq!(f.plant().queued_entries(), QUEUE_INCREMENTS, "the pending point's rest is lost");
+    // The hold's 50 ms feed 12-13 entries, which the pending point refills while it can.
+    let t = closed(&mut f, t);
+    assert!(!f.point_pending());
+    let kept = f.queue_count();
+    assert!((187..=200).contains(&kept), "kept {kept}");
+    assert_eq!(f.plant().queued_entries(), kept, "no undecomposed rest left");
     let kept_s = f.plant().queued_motion_s();
-    assert!((kept_s - queued_s).abs() < 1e-9 && kept_s < 0.72, "kept {kept_s} s");
+    assert!((kept_s - kept as f64 / 7.0 * 0.025).abs() < 0.004, "kept {kept_s} s at {t}");
 }
 
 /// A point that arrives with the queue empty waits for the next tick to be picked up (BUSY for

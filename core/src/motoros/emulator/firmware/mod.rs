@@ -138,6 +138,9 @@ pub struct Firmware {
     /// Until this time (s) the motion slot stays taken after a connection ended
     /// ([`motion::MOTION_SLOT_HOLD_S`]).
     slot_held_until_s: f64,
+    /// When the ended connection's `Ros_MotionServer_StopConnection` runs (s): until then its
+    /// increment tasks still feed the arm and decompose a pending point ([`motion::MOTION_SLOT_HOLD_S`]).
+    stop_connection_at_s: Option<f64>,
     /// Counts motion connections; the current one's number (0: none yet).
     connection_id: u64,
     /// The INIT_ROS job exists on the controller (START_TRAJ_MODE can start it).
@@ -202,6 +205,7 @@ impl Firmware {
             tools,
             motion_connected: false,
             slot_held_until_s: f64::NEG_INFINITY,
+            stop_connection_at_s: None,
             connection_id: 0,
             init_ros_job: true,
             starting: None,
@@ -263,11 +267,33 @@ impl Firmware {
                 self.finish_start_traj_mode();
             }
         }
+        if let Some(at) = self.stop_connection_at_s.filter(|at| *at <= target) {
+            // The ended connection's tasks fed the arm until now, then are deleted.
+            self.t_s = self.t_s.max(at);
+            self.plant.advance_to(self.t_s);
+            self.collect_rejection();
+            self.update_pending();
+            self.stop_connection();
+        }
         self.t_s = target;
         self.plant.advance_to(self.t_s);
         self.collect_rejection();
         self.update_pending();
         self.update_energy_saving();
+    }
+
+    /// Where the axes come to rest if no further point is given (rad): [`Plant::rest_q`], after
+    /// the increments an ended connection's tasks still feed until its StopConnection
+    /// ([`motion::MOTION_SLOT_HOLD_S`]).
+    pub fn rest_q(&self) -> JointVector {
+        match self.stop_connection_at_s {
+            Some(at) => {
+                let mut plant = self.plant.clone();
+                plant.advance_to(at);
+                plant.rest_q()
+            }
+            None => self.plant.rest_q(),
+        }
     }
 
     /// An increment the controller refused (MotionServer.c `Ros_MotionServer_IncMoveLoopStart`:

@@ -74,6 +74,8 @@ impl Firmware {
         if self.motion_connected {
             self.connection_closed();
         }
+        // An ended connection inside its hold: StartNewConnection stops it now (~111-116).
+        self.stop_connection();
         self.connection_id += 1;
         self.motion_connected = true;
         self.plant.set_feeding(true);
@@ -86,9 +88,12 @@ impl Firmware {
     /// point is lost (`hasDataToProcess = FALSE`); the increment queue, trajectory mode,
     /// INIT_ROS and `motion_possible` stay. The reply buffer goes with the connection's task.
     ///
-    /// The slot stays taken for [`MOTION_SLOT_HOLD_S`] from now ([`Firmware::motion_slot_taken`]).
-    /// Not modelled: MotoROS' increment tasks live until the hold ends (they are deleted in
-    /// `Ros_MotionServer_StopConnection`), so up to 12 more increments of the queue would play.
+    /// This happens at the end of the [`MOTION_SLOT_HOLD_S`] hold, when MotoROS'
+    /// `Ros_MotionServer_StopConnection` runs (MotionServer.c ~415-418, ~197-245): until then the
+    /// slot is taken ([`Firmware::motion_slot_taken`]) and the connection's increment tasks live on,
+    /// feeding the arm about 12 more 4 ms entries of the queue and decomposing a pending point
+    /// into it; no message is read any more. A new connection offered meanwhile stops it at once
+    /// ([`Firmware::motion_connection_opened`]). [`Firmware::rest_q`] counts those increments.
     pub fn motion_connection_closed(&mut self, now_s: f64) {
         self.advance(now_s);
         if self.motion_connected {
@@ -104,11 +109,29 @@ impl Firmware {
         }
     }
 
-    /// The connection's task left its receive loop: what closing does, and the slot held
-    /// ([`MOTION_SLOT_HOLD_S`]).
+    /// The connection's task left its receive loop: no more messages (the reply buffer and a
+    /// wanted reply go), the slot held and StopConnection due at the end of the hold
+    /// ([`MOTION_SLOT_HOLD_S`]); the increment tasks feed on until then.
     fn connection_ended(&mut self) {
-        self.connection_closed();
+        self.motion_connected = false;
+        self.forget_replies();
         self.slot_held_until_s = self.t_s + MOTION_SLOT_HOLD_S;
+        self.stop_connection_at_s = Some(self.slot_held_until_s);
+    }
+
+    /// An ended connection's `Ros_MotionServer_StopConnection`, if it is due: its tasks deleted.
+    pub(super) fn stop_connection(&mut self) {
+        if self.stop_connection_at_s.take().is_some() && !self.motion_connected {
+            self.connection_closed();
+        }
+    }
+
+    fn forget_replies(&mut self) {
+        self.last_reply = None;
+        if let Some(s) = &mut self.starting {
+            s.reply_wanted = false;
+        }
+        self.deferred = None;
     }
 
     fn connection_closed(&mut self) {
@@ -128,11 +151,7 @@ impl Firmware {
         }
         self.plant.set_feeding(false);
         self.motion_connected = false;
-        self.last_reply = None;
-        if let Some(s) = &mut self.starting {
-            s.reply_wanted = false;
-        }
-        self.deferred = None;
+        self.forget_replies();
     }
 
     /// One received frame's raw bytes on the motion port, handled as MotoROS does (§1.2, §1.4):

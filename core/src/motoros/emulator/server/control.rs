@@ -322,7 +322,7 @@ rest=[{}] stops={} stop_at=[{}] stop_rest=[{}] energy_saving={} io_api_error={} 
         b(shared.accept_close.load(Ordering::SeqCst)),
         if wire.is_empty() { "none".to_string() } else { wire.join(",") },
         joints(&fw.plant().q()),
-        joints(&fw.plant().rest_q()),
+        joints(&fw.rest_q()),
         stop.count,
         joints(&stop.at_q),
         joints(&stop.rest_q),
