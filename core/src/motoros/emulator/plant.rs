@@ -245,7 +245,7 @@ impl Plant {
 
     /// Whether every buffered segment's point has been picked up (`earliest_start_s` reached).
     pub fn all_picked_up(&self) -> bool {
-        self.queue.back().is_none_or(|s| s.earliest_start_s <= self.t_s + 1e-9)
+        self.queue.back().map_or(true, |s| s.earliest_start_s <= self.t_s + 1e-9)
     }
 
     fn entries_where(&self, picked: impl Fn(&Segment) -> bool) -> usize {

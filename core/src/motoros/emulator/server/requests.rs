@@ -145,7 +145,7 @@ fn take_received(
         buf.copy_within(len..*have, 0);
         *have -= len;
         let rest = &buf[..*have];
-        let whole_next = rest.len() >= PREFIX_LEN + HEADER_LEN && message_len(rest).is_none_or(|n| n <= rest.len());
+        let whole_next = rest.len() >= PREFIX_LEN + HEADER_LEN && message_len(rest).map_or(true, |n| n <= rest.len());
         if !whole_next {
             return Step::Continue;
         }
