@@ -45,7 +45,8 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         13/15/2002/2017 arrives, or `drop`: the increment tasks are deleted, so no
                         increment reaches the arm from now on (it holds); the rest of a pending point
                         not yet decomposed is lost (hasDataToProcess = FALSE); the increment queue
-                        (<= 200 increments, 0.8 s), trajectory mode, INIT_ROS and motion_possible
+                        (<= 200 entries: 0.714 s of 25 ms points, 0.8 s of whole-tick ones),
+                        trajectory mode, INIT_ROS and motion_possible
                         STAY (MotionServer.c Ros_MotionServer_StopConnection: no ClearQ;
                         Ros_MotionServer_WaitForSimpleMsg) [1.1, 6]
   slot hold             the motion slot stays taken 50 ms after a motion connection ends, however it
@@ -56,8 +57,9 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         ~415-418: Ros_Sleep(50) then Ros_MotionServer_StopConnection;
                         Ros_MotionServer_StartNewConnection ~103-110: no free slot and
                         HasDataInQueue, mpClose(sd); ~111-116: else StopConnection(0)) [1.1]; the
-                        increment tasks, which MotoROS deletes only at the end of the hold (up to
-                        12 more increments), stop at the close here
+                        ended connection's increment tasks live until StopConnection at the end of
+                        the hold: they feed the arm 12-13 more 4 ms entries of the queue and go on
+                        decomposing a pending point; status rest= counts them
   reconnect replay      a new motion connection starts the increment tasks again and plays what is
                         left in the queue, with no point sent (MotionServer.c
                         Ros_MotionServer_StartNewConnection, Ros_MotionServer_IncMoveLoopStart: runs
@@ -96,7 +98,20 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         Ros_MotionServer_GetExpectedByteSizeForMessageType ~250-311; IoServer.c
                         Ros_IoServer_WaitForSimpleMsg ~237-311) [1.2]
   state port            never read; JOINT_FEEDBACK then ROBOT_STATUS every 25 ms (StateServer.c) [4.8]
-  dynamics              the queue feeds the interpolation tick directly: each 4 ms increment goes to
+  queue entries         each segment is cut into 4 ms entries from the leftover of the last one, the
+                        entry that reaches the segment's end being the end point (a partial entry
+                        unless it falls on the tick): a 25 ms point is 7 entries, a 10 ms one 3, a
+                        4 ms one 1 (2 off the tick grid), a 1e-4 s one 0 or 1 (whole ms); the queue
+                        holds 200 entries (Q_SIZE), so 0.714 s of 25 ms points; BUSY, CHECK_QUEUE_CNT
+                        and the queue kept on a close count entries; a partial entry plays in one
+                        tick with the next one queued in time, alone when nothing follows; a point
+                        is picked up on the tick after it arrives, and on an empty queue its first
+                        entry is fed on the tick after that (MotionServer.c
+                        Ros_MotionServer_JointTrajDataToIncQueue ~1436-1485,
+                        Ros_MotionServer_AddToIncQueueProcess ~1340-1362,
+                        Ros_MotionServer_AddPulseIncPointToQ ~1513-1530,
+                        Ros_MotionServer_IncMoveLoopStart ~1758-1815; CtrlGroup.h Q_SIZE) [4.3, 4.4]
+  dynamics              the queue feeds the interpolation tick directly: each 4 ms entry goes to
                         mpExRcsIncrementMove on the next tick (MotionServer.c
                         Ros_MotionServer_IncMoveLoopStart); after it, on the controller's side, the
                         dead time (--latency-s, default 0.13 s), the first-order servo lag
