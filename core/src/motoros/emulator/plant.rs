@@ -333,8 +333,8 @@ impl Plant {
 
     /// Seconds of motion still to be interpolated (s): what is left of the running segment plus
     /// the durations of the queued ones (waiting for their `earliest_start_s` not counted).
-    /// The firmware's increment queue holds this much motion (fact sheet §4.4: 200 increments
-    /// of one interpolation period each).
+    /// The firmware's increment queue holds this much motion (its entries:
+    /// [`Plant::queued_entries`]).
     pub fn queued_motion_s(&self) -> f64 {
         let running = self.active.as_ref().map_or(0.0, |a| (a.start_s + a.segment.duration_s - self.t_s).max(0.0));
         running + self.queue.iter().map(|s| s.duration_s).sum::<f64>()

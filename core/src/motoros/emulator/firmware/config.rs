@@ -207,7 +207,8 @@ impl FirmwareConfig {
         Ok(())
     }
 
-    /// Seconds of motion the increment queue holds.
+    /// Seconds of motion the increment queue holds when every entry is a whole period (segments
+    /// of whole periods); 25 ms points hold 0.714 s (partial entries, `emulator::increments`).
     pub fn queue_capacity_s(&self) -> f64 {
         self.queue_increments as f64 * self.plant.interpolation_period_s
     }

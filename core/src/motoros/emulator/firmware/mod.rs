@@ -15,13 +15,15 @@
 //!   controller (E-stop, alarm, error, HOLD, servo off, leaving PLAY) also ends INIT_ROS here, so
 //!   `START_TRAJ_MODE` is needed again. Leaving REMOTE ends it too (an inference: motion-ready
 //!   needs REMOTE, and the queues are emptied, §4.6).
-//! - The 200-increment queue (§4.3, §4.4) is the plant's queued motion: `queue_increments *
-//!   interpolation_period_s` seconds ([`Plant::queued_motion_s`]). An accepted point k > 0 becomes a
-//!   plant segment at once (from point k-1, lasting t_k - t_(k-1), played from the next
-//!   interpolation tick) and stays "pending" (the next point gets BUSY) until the queue
-//!   holds at most its capacity, i.e. until MotoROS would have put the point's last increment
-//!   into the queue (`Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full).
-//!   The up-to-one-period delay before the background task picks a point up is not modelled.
+//! - The 200-entry queue (§4.3, §4.4, `Q_SIZE`) is the plant's queued motion, counted in entries
+//!   as MotoROS cuts each segment ([`crate::motoros::emulator::increments`]: the partial entry at a
+//!   segment's end included, so 7 entries a 25 ms point and 0.714 s of such points in a full
+//!   queue; [`Plant::queued_entries`]). An accepted point k > 0 becomes a plant segment at once
+//!   (from point k-1, lasting t_k - t_(k-1)), picked up on the first tick at or after its arrival
+//!   (`Ros_MotionServer_AddToIncQueueProcess` polls once a period) and stays "pending" (the next
+//!   point gets BUSY) until it is picked up and the queue with it holds at most `Q_SIZE`
+//!   entries, i.e. until MotoROS would have put the point's last entry into the queue
+//!   (`Ros_MotionServer_AddPulseIncPointToQ` blocks while the queue is full).
 //! - `STOP_MOTION`, alarms etc. empty the queue at once ([`Plant::stop`]): MotoROS makes no ramp
 //!   (§4.6). The increments already handed to `mpExRcsIncrementMove` play out: the controller's
 //!   dead time (`transport_latency_s`), the servo lag and the braking limit sit after the queue
@@ -30,13 +32,14 @@
 //!   `Ros_MotionServer_StopConnection` in MotionServer.c): increments are fed to the arm only
 //!   while a motion connection exists (the IncMove and AddToIncQueue tasks live with it). Closing
 //!   it deletes those tasks and sets `hasDataToProcess = FALSE`: the rest of a pending point that
-//!   was not yet decomposed is lost, but the increment queue (at most 200 increments, 0.8 s) is
-//!   kept, and so are trajectory mode, INIT_ROS and `motion_possible` (no `ClearQ` call). The arm
+//!   was not yet decomposed is lost, but the increment queue (at most 200 entries) is kept, and so are trajectory mode, INIT_ROS and `motion_possible` (no `ClearQ` call). The arm
 //!   holds ([`Plant::set_feeding`]). The next connection plays what is left in the queue, unless
 //!   STOP_MOTION, START_TRAJ_MODE or a stop condition of §4.6 empties it first. MotoROS holds its
 //!   one motion slot 50 ms after a close (MotionServer.c ~415, [`MOTION_SLOT_HOLD_S`]): a
 //!   connection offered meanwhile while the queue holds data is closed at once (~103-110,
-//!   [`Firmware::motion_connection_offered`]).
+//!   [`Firmware::motion_connection_offered`]). The tasks are deleted only at the end of that
+//!   hold (StopConnection): until then they feed the arm (12-13 entries) and decompose a
+//!   pending point ([`Firmware::rest_q`] counts it).
 //! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
 //!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
 //!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
