@@ -230,9 +230,8 @@ impl Plant {
         self.leftover_ms = 0;
     }
 
-    /// Entries of MotoROS' increment queue not yet played: what is left of the running
-    /// segment's and all of the queued segments' ([`SegmentIncrements`]), including segments whose
-    /// point has not been picked up yet.
+    /// Entries of MotoROS' queue not yet played ([`SegmentIncrements`]), including segments not
+    /// picked up yet.
     pub fn queued_entries(&self) -> usize {
         self.entries_where(|_| true)
     }
@@ -254,9 +253,8 @@ impl Plant {
         running + self.queue.iter().filter(|s| picked(s)).map(|s| s.inc.count()).sum::<usize>()
     }
 
-    /// Seconds of buffered motion (as [`Plant::queued_motion_s`] counts them) up to and including
-    /// the `keep`-th entry still queued, picked-up segments only: what [`Plant::truncate_motion`]
-    /// keeps so that the queue keeps its first `keep` entries.
+    /// Seconds of buffered motion up to the `keep`-th queued entry (picked-up segments only): what
+    /// [`Plant::truncate_motion`] keeps so that the queue keeps its first `keep` entries.
     pub fn entries_keep_s(&self, keep: usize) -> f64 {
         let p = self.period_ms();
         let mut left = keep;
@@ -444,14 +442,11 @@ impl Plant {
         self.stop();
     }
 
-    /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0;
-    /// MotoROS' times are whole ms), not starting before `earliest_start_s` (its point's arrival:
-    /// the dead time comes after the queue), cut into MotoROS' queue entries
-    /// ([`SegmentIncrements`]). Picked up on the first tick at or after its arrival; when the
-    /// motion before it has run out by then, its first entry is fed on the tick after that
-    /// (`Ros_MotionServer_AddToIncQueueProcess` polls once a period, MotionServer.c ~1340-1362; the
-    /// IncMove task takes a new entry on its next tick), otherwise it follows on without a pause.
-    /// Nothing is clamped: an increment past a limit is refused when it is fed.
+    /// Append a segment from the end of the last one to (`q1`, `qd1`) lasting `duration_s` (> 0,
+    /// whole ms), cut into MotoROS' queue entries ([`SegmentIncrements`]), picked up on the first
+    /// tick at or after `earliest_start_s` (its point's arrival; MotionServer.c ~1340-1362): on an
+    /// empty queue its first entry is fed on the tick after, else it follows on. Nothing is
+    /// clamped: an increment past a limit is refused when it is fed.
     pub fn push(&mut self, q1: JointVector, qd1: JointVector, duration_s: f64, earliest_start_s: f64) {
         let duration_ms = (duration_s * 1000.0).round().max(1.0) as i32;
         let inc = SegmentIncrements::of(duration_ms, self.leftover_ms, self.period_ms());
