@@ -347,20 +347,29 @@ fn busy_while_a_point_is_pending_and_the_200_increment_queue_is_full() {
     let points = smooth_move(&q0(), 0.3, 3.0, 0.1);
     let mut t = 0.1;
     assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    // Each point is pending until the next 4 ms tick picks it up (MotionServer.c ~1340-1362):
+    // BUSY in between, resent every 1 ms, until the queue is full.
     let mut accepted_before_busy = 0;
+    let mut busy_before_pickup = 0;
     let mut k = 1;
     loop {
         t += 0.001;
         let (tp, q, qd) = &points[k];
         let r = send(&mut f, t, point(k as i32, *tp, q, qd));
         if r.result == ResultCode::BUSY {
-            break;
+            if f.queue_count() == QUEUE_INCREMENTS {
+                break;
+            }
+            busy_before_pickup += 1;
+            continue;
         }
         assert_eq!(result(&r), OK);
         accepted_before_busy += 1;
         k += 1;
     }
-    // 0.8 s of queue: 8 segments fit, the 9th is pending (partly decomposed), the 10th is BUSY.
+    assert!(busy_before_pickup >= accepted_before_busy - 1, "BUSY until each pick-up: {busy_before_pickup}");
+    // 25 entries a 0.1 s segment: 8 segments fill the 200 entries, the 9th is pending (partly
+    // decomposed), the 10th is BUSY.
     assert_eq!(accepted_before_busy, 9);
     assert!(f.point_pending());
     let r = ctrl(&mut f, t, Command::CHECK_QUEUE_CNT);
@@ -906,6 +915,15 @@ fn moving() -> (Firmware, f64, Vec<(f64, JointVector, JointVector)>) {
 }
 
 /// Advances in 25 ms state cycles until `until` holds (bounded); the time.
+/// The motion connection closed at `t`, and the firmware on past the 50 ms hold in which the
+/// ended connection's tasks still feed the arm (MotionServer.c ~415-418): the time then.
+fn closed(f: &mut Firmware, t: f64) -> f64 {
+    f.motion_connection_closed(t);
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
+    t
+}
+
 fn run_until(f: &mut Firmware, mut t: f64, until: impl Fn(&Firmware) -> bool) -> f64 {
     let end = t + 30.0;
     while !until(f) {
@@ -919,13 +937,22 @@ fn run_until(f: &mut Firmware, mut t: f64, until: impl Fn(&Firmware) -> bool) ->
 #[test]
 fn a_closed_connection_keeps_the_queue_and_trajectory_mode_and_nothing_moves_until_a_new_one() {
     let (mut f, t, points) = moving();
-    let queued = f.queue_count();
-    assert!(queued > 0 && queued <= QUEUE_INCREMENTS, "queue {queued}");
     f.motion_connection_closed(t);
     assert!(!f.motion_connected());
-    assert!(f.trajectory_mode() && f.motion_ready(), "INIT_ROS and motion-ready stay");
-    assert_eq!(f.queue_count(), queued, "no ClearQ on close");
+    // The ended connection's tasks feed the arm 50 ms more, then StopConnection deletes them
+    // (MotionServer.c ~415-418); the committed rest counts those increments.
+    let (at_close, rest) = (f.plant().commanded_q(), f.rest_q());
+    let queued_at_close = f.queue_count();
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
     let held = f.plant().commanded_q();
+    assert_eq!(held, rest, "rest_q at the close foresaw the hold's increments");
+    assert!(held[0] > at_close[0] + 1e-4, "fed in the hold: {} rad", held[0] - at_close[0]);
+    let fed = queued_at_close - f.queue_count();
+    assert!((12..=13).contains(&fed), "{fed} entries of 4 ms fed in the 50 ms");
+    let queued = f.queue_count();
+    assert!(queued > 0 && queued <= QUEUE_INCREMENTS, "queue {queued}");
+    assert!(f.trajectory_mode() && f.motion_ready(), "INIT_ROS and motion-ready stay");
     // 2 s without a connection: no increment reaches the arm; the queue is still there.
     f.state(t + 2.0);
     assert_eq!(f.plant().commanded_q(), held, "no increment fed while disconnected");
@@ -952,7 +979,7 @@ fn a_closed_connection_keeps_the_queue_and_trajectory_mode_and_nothing_moves_unt
 fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
     let (mut f, t, _) = moving();
     let q_at_close = f.plant().q();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.motion_connection_opened(t + 0.5);
     assert_eq!(result(&ctrl(&mut f, t + 0.5, Command::STOP_MOTION)), OK);
@@ -973,7 +1000,7 @@ fn stop_motion_first_on_a_new_connection_plays_nothing_of_the_kept_queue() {
 fn start_traj_mode_or_a_stop_condition_also_empties_the_kept_queue() {
     // A stop condition of §4.6 while disconnected.
     let (mut f, t, _) = moving();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.set_hold(t + 0.1, true);
     f.set_hold(t + 0.2, false);
@@ -988,7 +1015,7 @@ fn start_traj_mode_or_a_stop_condition_also_empties_the_kept_queue() {
     assert_eq!(f.queue_count(), 0, "servo off empties the queue (§4.6)");
     // STOP_MOTION then STOP_TRAJ_MODE on a new connection: what a client does to end it all.
     let (mut f, t, _) = moving();
-    f.motion_connection_closed(t);
+    let t = closed(&mut f, t);
     let held = f.plant().commanded_q();
     f.motion_connection_opened(t + 0.1);
     assert_eq!(result(&ctrl(&mut f, t + 0.1, Command::STOP_MOTION)), OK);
@@ -1005,15 +1032,28 @@ fn the_undecomposed_rest_of_a_pending_point_is_lost_on_close() {
     let points = smooth_move(&q0(), 0.3, 5.0, 0.5);
     let mut t = 0.1;
     assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    // Each point is pending until the next tick picks it up: resent on BUSY until one is
+    // pending past the queue's 200 entries.
     let mut k = 1;
-    while !f.point_pending() {
+    while f.plant().queued_entries() <= QUEUE_INCREMENTS {
         t += 0.001;
-        assert_eq!(result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))), OK);
-        k += 1;
+        match result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))) {
+            (ResultCode::BUSY, 0) => {}
+            r => {
+                assert_eq!(r, OK);
+                k += 1;
+            }
+        }
     }
+    f.state(t + 0.005);
+    t += 0.005;
+    assert!(f.point_pending(), "blocked on the full queue");
     assert!(f.plant().queued_motion_s() > f.config().queue_capacity_s() + 0.1);
     f.motion_connection_closed(t);
-    assert!(!f.point_pending(), "hasDataToProcess = FALSE");
+    assert!(f.point_pending(), "still decomposed in the 50 ms hold");
+    let t = t + MOTION_SLOT_HOLD_S;
+    f.state(t);
+    assert!(!f.point_pending(), "hasDataToProcess = FALSE at StopConnection");
     assert_eq!(f.queue_count(), QUEUE_INCREMENTS, "the full queue is kept");
     assert!((f.plant().queued_motion_s() - f.config().queue_capacity_s()).abs() < 1e-9);
     // Played on a new connection: exactly the 0.8 s of the queue, then the arm stops short of
@@ -1048,14 +1088,17 @@ fn the_slot_is_held_50_ms_after_a_close_and_a_connection_then_is_closed_at_once_
     assert!(f.queue_has_data());
     f.motion_connection_closed(t);
     assert!(!f.motion_connected() && f.motion_slot_taken());
-    let (held, queued) = (f.plant().commanded_q(), f.queue_count());
+    let mut twin = f.clone();
     // The driver's reconnect 31 ms after the close: closed at once, nothing changes.
     assert_eq!(f.motion_connection_offered(t + 0.031), None, "inside the hold with data queued");
     assert_eq!(f.motion_connection_offered(t + 0.049), None);
     assert!(!f.motion_connected());
     f.state(t + 0.049);
-    assert_eq!(f.queue_count(), queued, "the refused connections changed nothing");
-    assert_eq!(f.plant().commanded_q(), held, "and started no increment task");
+    twin.state(t + 0.049);
+    assert_eq!(f.queue_count(), twin.queue_count(), "the refused connections changed nothing");
+    assert_eq!(f.plant().commanded_q(), twin.plant().commanded_q(), "and started no increment task");
+    f.state(t + 0.050);
+    let held = f.plant().commanded_q();
     // After the hold: accepted, and its increment tasks play the kept queue.
     assert!(f.motion_connection_offered(t + 0.051).is_some(), "the slot is free 50 ms after the close");
     assert!(f.motion_connected());
@@ -1409,4 +1452,64 @@ fn energy_saving_parameters_are_checked_and_named() {
     let e = eco_config(None, -1.0).validate().unwrap_err();
     assert_eq!(e.to_string(), "energy_saving_wake_s = -1 must be seconds in [0, 60]");
     assert!(eco_config(Some(600.0), 0.0).validate().is_ok());
+}
+
+// ---------------------------------------------------------------------------------------------
+// queue entries as MotoROS counts them (MotionServer.c ~1372-1530, increments.rs)
+
+/// 25 ms points streamed faster than real time: 7 entries a point (6 full, 1 partial), so the
+/// 200-entry queue is full with 28 points and 4 entries, 0.714 s of motion, not 0.8 s; a
+/// connection closed then keeps exactly those 200 entries.
+#[test]
+fn with_25_ms_points_the_full_queue_is_200_entries_and_0_714_s_of_motion() {
+    let mut f = enabled();
+    let points = smooth_move(&q0(), 0.3, 3.0, 0.025);
+    let mut t = 0.1;
+    assert_eq!(result(&send(&mut f, t, point(0, 0.0, &points[0].1, &points[0].2))), OK);
+    let mut k = 1;
+    loop {
+        t += 0.001;
+        match result(&send(&mut f, t, point(k as i32, points[k].0, &points[k].1, &points[k].2))) {
+            OK => k += 1,
+            _ if f.queue_count() == QUEUE_INCREMENTS => break,
+            _ => {}
+        }
+    }
+    assert!(f.point_pending(), "blocked on the full queue");
+    assert!(f.plant().queued_entries() > QUEUE_INCREMENTS);
+    let r = ctrl(&mut f, t, Command::CHECK_QUEUE_CNT);
+    assert_eq!(result(&r), (ResultCode::SUCCESS, 200));
+    let queued_s = f.plant().entries_keep_s(QUEUE_INCREMENTS);
+    assert!((queued_s - 200.0 / 7.0 * 0.025).abs() < 0.004, "the queue's motion: {queued_s} s");
+    // The hold's 50 ms feed 12-13 entries, which the pending point refills while it can.
+    let t = closed(&mut f, t);
+    assert!(!f.point_pending());
+    let kept = f.queue_count();
+    assert!((187..=200).contains(&kept), "kept {kept}");
+    assert_eq!(f.plant().queued_entries(), kept, "no undecomposed rest left");
+    let kept_s = f.plant().queued_motion_s();
+    assert!((kept_s - kept as f64 / 7.0 * 0.025).abs() < 0.004, "kept {kept_s} s at {t}");
+}
+
+/// A point that arrives with the queue empty waits for the next tick to be picked up (BUSY for
+/// the next point meanwhile) and its first increment is fed on the tick after that
+/// (`Ros_MotionServer_AddToIncQueueProcess` polls once a period, MotionServer.c ~1340-1362).
+#[test]
+fn a_point_on_an_empty_queue_is_picked_up_on_the_next_tick_and_fed_on_the_one_after() {
+    let mut f = enabled();
+    let start = f.plant().commanded_q();
+    let mut to = start;
+    to[0] += 0.01;
+    assert_eq!(result(&send(&mut f, 0.1001, point(0, 0.0, &start, &zero()))), OK);
+    assert_eq!(result(&send(&mut f, 0.1002, point(1, 0.1, &to, &zero()))), OK);
+    assert!(f.point_pending());
+    assert_eq!(result(&send(&mut f, 0.1003, point(2, 0.2, &to, &zero()))), (ResultCode::BUSY, 0));
+    f.state(0.104);
+    assert!(!f.point_pending(), "picked up on the tick at 0.104");
+    assert_eq!(f.plant().commanded_q(), start, "nothing fed on the pick-up tick");
+    f.state(0.108);
+    let (q, _) = crate::motoros::emulator::hermite::hermite(&start, &zero(), &to, &zero(), 0.1, 0.004);
+    // (positions through the wire's float32)
+    assert!((f.plant().commanded_q() - q).amax() < 1e-7, "the first entry, 4 ms into the segment");
+    assert!(f.plant().commanded_q()[0] > start[0] + 1e-7, "moved");
 }

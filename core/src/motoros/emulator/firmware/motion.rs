@@ -74,6 +74,8 @@ impl Firmware {
         if self.motion_connected {
             self.connection_closed();
         }
+        // An ended connection inside its hold: StartNewConnection stops it now (~111-116).
+        self.stop_connection();
         self.connection_id += 1;
         self.motion_connected = true;
         self.plant.set_feeding(true);
@@ -86,9 +88,12 @@ impl Firmware {
     /// point is lost (`hasDataToProcess = FALSE`); the increment queue, trajectory mode,
     /// INIT_ROS and `motion_possible` stay. The reply buffer goes with the connection's task.
     ///
-    /// The slot stays taken for [`MOTION_SLOT_HOLD_S`] from now ([`Firmware::motion_slot_taken`]).
-    /// Not modelled: MotoROS' increment tasks live until the hold ends (they are deleted in
-    /// `Ros_MotionServer_StopConnection`), so up to 12 more increments of the queue would play.
+    /// This happens at the end of the [`MOTION_SLOT_HOLD_S`] hold, when MotoROS'
+    /// `Ros_MotionServer_StopConnection` runs (MotionServer.c ~415-418, ~197-245): until then the
+    /// slot is taken ([`Firmware::motion_slot_taken`]) and the connection's increment tasks live on,
+    /// feeding the arm about 12 more 4 ms entries of the queue and decomposing a pending point
+    /// into it; no message is read any more. A new connection offered meanwhile stops it at once
+    /// ([`Firmware::motion_connection_opened`]). [`Firmware::rest_q`] counts those increments.
     pub fn motion_connection_closed(&mut self, now_s: f64) {
         self.advance(now_s);
         if self.motion_connected {
@@ -104,17 +109,37 @@ impl Firmware {
         }
     }
 
-    /// The connection's task left its receive loop: what closing does, and the slot held
-    /// ([`MOTION_SLOT_HOLD_S`]).
+    /// The connection's task left its receive loop: no more messages (the reply buffer and a
+    /// wanted reply go), the slot held and StopConnection due at the end of the hold
+    /// ([`MOTION_SLOT_HOLD_S`]); the increment tasks feed on until then.
     fn connection_ended(&mut self) {
-        self.connection_closed();
+        self.motion_connected = false;
+        self.forget_replies();
         self.slot_held_until_s = self.t_s + MOTION_SLOT_HOLD_S;
+        self.stop_connection_at_s = Some(self.slot_held_until_s);
+    }
+
+    /// An ended connection's `Ros_MotionServer_StopConnection`, if it is due: its tasks deleted.
+    pub(super) fn stop_connection(&mut self) {
+        if self.stop_connection_at_s.take().is_some() && !self.motion_connected {
+            self.connection_closed();
+        }
+    }
+
+    fn forget_replies(&mut self) {
+        self.last_reply = None;
+        if let Some(s) = &mut self.starting {
+            s.reply_wanted = false;
+        }
+        self.deferred = None;
     }
 
     fn connection_closed(&mut self) {
         if self.pending {
             // The AddToIncQueue task dies mid-decomposition: the queue keeps what it has.
-            let dropped_s = self.plant.truncate_motion(self.config.queue_capacity_s());
+            // Its first `Q_SIZE` entries, or none of it when it was not picked up yet.
+            let keep_s = self.plant.entries_keep_s(self.config.queue_increments);
+            let dropped_s = self.plant.truncate_motion(keep_s);
             self.pending = false;
             if let Some(p) = &mut self.last_point {
                 // jointMotionData is where decomposition stopped.
@@ -126,11 +151,7 @@ impl Firmware {
         }
         self.plant.set_feeding(false);
         self.motion_connected = false;
-        self.last_reply = None;
-        if let Some(s) = &mut self.starting {
-            s.reply_wanted = false;
-        }
-        self.deferred = None;
+        self.forget_replies();
     }
 
     /// One received frame's raw bytes on the motion port, handled as MotoROS does (§1.2, §1.4):
@@ -138,8 +159,8 @@ impl Firmware {
     /// - fewer than 16 bytes, or fewer than the type needs: INVALID 3001; an unknown type:
     ///   INVALID 3003; both with groupNo -1, sequence -1, command = the received msg_type
     ///   (§2.5; missing header bytes read as 0);
-    /// - more bytes than the type needs: the surplus is ignored (MotoROS would take it as the
-    ///   start of the next message);
+    /// - more bytes than the type needs: the surplus is ignored here (the server takes it as the
+    ///   start of the next message, as MotoROS does: [`motion_message_len`]);
     /// - 13, 15, 2002, 2017: [`MotionOutcome::Close`];
     /// - the header's comm_type and reply_code are not checked, except that comm_type 3 gets no
     ///   reply ([`MotionOutcome::NoReply`]); the message is still processed;
@@ -309,6 +330,23 @@ impl Firmware {
     }
 }
 
+/// MotoROS' receive buffer (bytes): `sizeof(SimpleMsg)`, the prefix, the header and the largest
+/// body, a JOINT_TRAJ_PT_FULL_EX of `MOT_MAX_GR` 4 groups (8 + 4 x 132 bytes; SimpleMessage.h).
+/// One `mpRecv` takes at most this much, less the bytes kept from the last one
+/// (`Ros_MotionServer_WaitForSimpleMsg`, MotionServer.c ~333-334; IoServer.c ~244-245).
+pub const RECV_BUFFER_LEN: usize = PREFIX_LEN + HEADER_LEN + 8 + 4 * 132;
+
+/// The size of the message at the start of `bytes`, as the motion port judges it
+/// (`Ros_MotionServer_GetExpectedByteSizeForMessageType`, MotionServer.c ~250-311): from
+/// `msg_type` alone (the length field is ignored); None with fewer than the 16 bytes of prefix
+/// and header, or for a type the port does not know (§1.2 table).
+pub fn motion_message_len(bytes: &[u8]) -> Option<usize> {
+    if bytes.len() < PREFIX_LEN + HEADER_LEN {
+        return None;
+    }
+    motion_expected_len(field_i32(bytes, 4), bytes)
+}
+
 /// Bytes MotoROS expects for a type on the motion port (§1.2 table); None: unknown type.
 fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
     let base = PREFIX_LEN + HEADER_LEN;
@@ -320,7 +358,7 @@ fn motion_expected_len(ty: i32, frame: &[u8]) -> Option<usize> {
         msg_type::MOTION_CTRL => 68,
         msg_type::MOTION_REPLY => 76,
         msg_type::JOINT_TRAJ_PT_FULL_EX => {
-            let full = base + 8 + 4 * 132;
+            let full = RECV_BUFFER_LEN;
             if frame.len() >= base + 4 {
                 let n = field_i32(frame, base);
                 // The full 4-block body is always accepted; otherwise 8 + 132 * N.
