@@ -52,6 +52,12 @@ velocity_limit_fraction: 0.9
 # far (rad) inside them; status JOINT_BOUND. Margin must be below half of every joint's range.
 brake_accel_rad_s2: 10.0
 joint_limit_margin_rad: 0.01
+# Every command's joint accelerations (all three modes), rad/s^2: one number, or one per joint
+# in chain order ([S, L, U, R, B, T]). The URDF gives none; the braking above uses a joint's own
+# limit when it is lower. Streaming and trajectory: each joint's velocity changes by at most
+# this times the period from one point to the next; position mode: each move lasts long enough
+# for its cubic (peak acceleration 6 |dq| / T^2).
+max_accel_rad_s2: 20.0
 # Singularities, on the smallest singular value sigma of the 6x6 Jacobian:
 #   sigma < singularity_warn: damping k^2 = k0^2 + (1 - (sigma/warn)^2) max_extra^2 (grows
 #     smoothly, the motion slows); status DECELERATE_FOR_APPROACHING_SINGULARITY;

@@ -5,7 +5,7 @@
 //! A default changed in one place and not the other fails here.
 
 use motomini_dik::arm::limits::{
-    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_MAX_ACCEL_RAD_S2, DEFAULT_VELOCITY_FRACTION,
 };
 use motomini_dik::dik::guard::{
     DEFAULT_APPROACH_TIME_S, DEFAULT_CLOUD_MAX_VOLUMES, DEFAULT_CLOUD_MIN_POINTS, DEFAULT_CLOUD_SELF_PADDING_M,
@@ -66,6 +66,7 @@ fn the_trajectory_nodes_yaml_equals_the_library_defaults() {
         ("velocity_limit_fraction", DEFAULT_VELOCITY_FRACTION),
         ("joint_limit_margin_rad", DEFAULT_JOINT_LIMIT_MARGIN_RAD),
         ("brake_accel_rad_s2", DEFAULT_BRAKE_ACCEL_RAD_S2),
+        ("max_accel_rad_s2", DEFAULT_MAX_ACCEL_RAD_S2),
         ("stream_lead_s", DEFAULT_STREAM_LEAD_S),
         ("stream_max_gap_s", DEFAULT_STREAM_MAX_GAP_S),
         ("collision_slow_distance_m", DEFAULT_SLOW_DISTANCE_M),

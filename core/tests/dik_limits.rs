@@ -2,6 +2,10 @@
 //! joint limits included) never make the tracking loop command a joint position outside the
 //! URDF limits or a joint velocity above them. A run the watchdog stops (the arm not following)
 //! ends there: no command follows a fault.
+//!
+//! And the acceleration limit alone (`JointLimiter::limit_smooth`): random reference velocities,
+//! from random positions in the usable range, never move a joint out of that range nor change
+//! its velocity by more than `a_max Δt` in a step.
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::datafile::PathPoint;
@@ -11,6 +15,12 @@ use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::reference::Reference;
 use motomini_dik::sim::DelayedPlant;
 use proptest::prelude::*;
+
+/// A reference joint velocity (rad/s): anywhere up to twice the fastest URDF limit, or at rest.
+fn reference_velocity() -> impl Strategy<Value = JointVector> {
+    let v = || prop_oneof![4 => -22.0f64..22.0, 1 => Just(0.0)];
+    (v(), v(), v(), v(), v(), v()).prop_map(|(a, b, c, d, e, f)| JointVector::new(a, b, c, d, e, f))
+}
 
 /// A joint value: anywhere in the range, or exactly at a limit.
 fn joint(lower: f64, upper: f64) -> impl Strategy<Value = f64> + Clone {
@@ -100,6 +110,43 @@ proptest! {
                 prop_assert!(cycle.q_rad[i] >= limits[i].lower_rad && cycle.q_rad[i] <= limits[i].upper_rad,
                     "step {k} joint {i}: {} outside [{}, {}]", cycle.q_rad[i], limits[i].lower_rad, limits[i].upper_rad);
                 prop_assert!(cycle.q_rad[i].is_finite());
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn accelerations_are_limited_and_the_usable_range_is_kept(
+        start in proptest::collection::vec(0.0f64..=1.0, 6),
+        references in proptest::collection::vec((reference_velocity(), 1usize..40), 1..8),
+        accel in 1.0f64..40.0,
+        dt in prop_oneof![Just(0.004), Just(0.025), 0.001f64..0.1],
+    ) {
+        let chain = Chain::motomini().unwrap();
+        let limiter = JointLimiter::new(&chain, 0.9, 0.01, 10.0).unwrap()
+            .with_max_accel(&JointVector::from_element(accel)).unwrap();
+        let (lo, hi) = limiter.usable_range_rad();
+        let vmax = *limiter.velocity_limits_rad_s();
+        let mut q = JointVector::from_fn(|i, _| lo[i] + start[i] * (hi[i] - lo[i]));
+        let mut qdot = JointVector::zeros();
+        for (n, (reference, steps)) in references.iter().enumerate() {
+            for k in 0..*steps {
+                let out = limiter.limit_smooth(&q, &qdot, reference, dt);
+                for i in 0..6 {
+                    let change = (out.qdot_rad_s[i] - qdot[i]).abs();
+                    prop_assert!(change <= accel * dt * (1.0 + 1e-9) + 1e-12,
+                        "reference {n} step {k} joint {i}: velocity change {change} > {}", accel * dt);
+                    prop_assert!(out.qdot_rad_s[i].abs() <= vmax[i] * (1.0 + 1e-12));
+                }
+                q += out.qdot_rad_s * dt;
+                qdot = out.qdot_rad_s;
+                for i in 0..6 {
+                    prop_assert!(q[i] >= lo[i] - 1e-9 && q[i] <= hi[i] + 1e-9,
+                        "reference {n} step {k} joint {i}: {} outside [{}, {}]", q[i], lo[i], hi[i]);
+                }
             }
         }
     }

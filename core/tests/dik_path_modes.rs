@@ -298,6 +298,7 @@ impl World {
             rotation_desired: &self.rd,
             per_point_orientation: false,
             velocity_limits_rad_s: self.chain.velocity_limits_rad_s() * 0.9,
+            accel_limits_rad_s2: *self.limiter.accel_limits_rad_s2(),
             start_tolerance_rad: PATH_START_TOLERANCE_RAD,
             tolerance_rad: DEFAULT_POSITION_TOLERANCE_RAD,
             timeout_s: 2.0,

@@ -6,7 +6,7 @@
 
 use motomini_dik::arm::limits::JointLimiter;
 use motomini_dik::arm::limits::{
-    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_VELOCITY_FRACTION,
+    DEFAULT_BRAKE_ACCEL_RAD_S2, DEFAULT_JOINT_LIMIT_MARGIN_RAD, DEFAULT_MAX_ACCEL_RAD_S2, DEFAULT_VELOCITY_FRACTION,
 };
 use motomini_dik::arm::scene::{ArmParams, Scene};
 use motomini_dik::arm::singularity::SingularityRule;
@@ -20,10 +20,12 @@ use motomini_dik::dik::law::tracker::TrackerConfigError;
 use motomini_dik::dik::modes::position_mode::{DEFAULT_POSITION_TIMEOUT_S, DEFAULT_POSITION_TOLERANCE_RAD};
 use motomini_dik::dik::modes::session::{OnFault, SessionConfig};
 use motomini_dik::dik::{Gains, LatencyMode, Preset, TrackerConfig};
-use motomini_dik::kinematics::Chain;
+use motomini_dik::kinematics::{Chain, JointVector};
 use motomini_dik::planner::approach::ApproachMode;
 
-use crate::params::{param_bool, param_f64, param_positive, param_string_or as param_string, param_whole};
+use crate::params::{
+    param_bool, param_f64, param_per_joint, param_positive, param_string_or as param_string, param_whole,
+};
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
@@ -41,6 +43,8 @@ pub struct Params {
     pub velocity_fraction: f64,
     pub margin_rad: f64,
     pub brake_accel_rad_s2: f64,
+    /// `~max_accel_rad_s2`: each joint's acceleration limit (rad/s², chain order).
+    pub max_accel_rad_s2: JointVector,
     pub startup_timeout_s: f64,
     pub robot_description: String,
     pub base_frame: String,
@@ -386,6 +390,7 @@ pub fn read_params() -> Result<Params, String> {
     let base_frame = param_string("~base_frame", "base", "the URDF frame the reference and the scene are in")?;
     let (scene, scene_file, mut guard) = read_guard(&base_frame)?;
     let cloud = crate::cloud_input::read_params()?;
+    let max_accel_rad_s2 = read_max_accel()?;
     let marker_spheres = crate::cloud_input::with_cloud_limit(&mut guard, &cloud)?;
     let on_path_collision = match param_string("~on_path_collision", "refuse", "refuse (a path the guard would halt on is refused before anything moves) or guard (start, and let the guard halt)")?.as_str() {
         "refuse" => OnPathCollision::Refuse,
@@ -409,8 +414,9 @@ pub fn read_params() -> Result<Params, String> {
         brake_accel_rad_s2: param_f64(
             "~brake_accel_rad_s2",
             DEFAULT_BRAKE_ACCEL_RAD_S2,
-            "deceleration of the braking before a position limit (rad/s^2)",
+            "deceleration of the braking before a position limit (rad/s^2; a joint's ~max_accel_rad_s2 if lower)",
         )?,
+        max_accel_rad_s2,
         startup_timeout_s: param_positive(
             "~startup_timeout_s",
             60.0,
@@ -459,6 +465,15 @@ pub fn read_params() -> Result<Params, String> {
     })
 }
 
+/// `~max_accel_rad_s2`: one number for every joint or one per joint (the limiter checks the values).
+fn read_max_accel() -> Result<JointVector, String> {
+    param_per_joint(
+        "~max_accel_rad_s2",
+        DEFAULT_MAX_ACCEL_RAD_S2,
+        "joint acceleration limit of every command, all modes (rad/s^2; one number, or one per joint in chain order)",
+    )
+}
+
 /// The loop's joint limits by the limiter's rules (`JointLimiter::new`); a refused value is
 /// named by its parameter: each is tried with the other two at their defaults.
 pub fn limiter(chain: &Chain, p: &Params) -> Result<JointLimiter, String> {
@@ -472,5 +487,7 @@ pub fn limiter(chain: &Chain, p: &Params) -> Result<JointLimiter, String> {
         JointLimiter::new(chain, f, m, b).map_err(|e| format!("parameter ~{name}: {value} refused ({e})"))?;
     }
     JointLimiter::new(chain, p.velocity_fraction, p.margin_rad, p.brake_accel_rad_s2)
-        .map_err(|e| format!("parameters ~velocity_limit_fraction/~joint_limit_margin_rad/~brake_accel_rad_s2: {e}"))
+        .map_err(|e| format!("parameters ~velocity_limit_fraction/~joint_limit_margin_rad/~brake_accel_rad_s2: {e}"))?
+        .with_max_accel(&p.max_accel_rad_s2)
+        .map_err(|e| format!("parameter ~max_accel_rad_s2: {e}"))
 }

@@ -169,6 +169,7 @@ impl Node {
             rotation_desired: &self.rd,
             per_point_orientation: msg.per_point_orientation,
             velocity_limits_rad_s: self.chain.velocity_limits_rad_s() * p.velocity_fraction,
+            accel_limits_rad_s2: *self.limiter.accel_limits_rad_s2(),
             start_tolerance_rad: PATH_START_TOLERANCE_RAD,
             tolerance_rad: p.position_tolerance_rad,
             timeout_s: p.position_timeout_s,

@@ -87,6 +87,35 @@ pub fn param_f64(name: &str, default: f64, meaning: &str) -> Result<f64, String>
     }
 }
 
+/// One number per joint (chain order): a number (the same for every joint) or a list of
+/// `DOF` numbers, or `default` for every joint when not set. Each must be finite; the caller's
+/// library rule checks the values.
+pub fn param_per_joint(
+    name: &str,
+    default: f64,
+    meaning: &str,
+) -> Result<motomini_dik::kinematics::JointVector, String> {
+    use motomini_dik::kinematics::{JointVector, DOF};
+    let kind = format!("number, or list of {DOF} numbers (one per joint)");
+    if describe(name, &kind, &default.to_string(), meaning) {
+        return Ok(JointVector::from_element(default));
+    }
+    if let Ok(v) = param_f64(name, default, meaning) {
+        return Ok(JointVector::from_element(v));
+    }
+    let list = raw::<Vec<f64>>(name)
+        .or_else(|_| raw::<Vec<i32>>(name).map(|v| v.map(|v| v.into_iter().map(f64::from).collect())))
+        .map_err(|_| format!("parameter {name}: expected a number or a list of {DOF} numbers"))?
+        .unwrap_or_else(|| vec![default; DOF]);
+    if list.len() != DOF {
+        return Err(format!("parameter {name}: {} values, expected {DOF} (one per joint)", list.len()));
+    }
+    if let Some((joint, v)) = list.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(format!("parameter {name}: joint {joint}'s value {v} is not finite"));
+    }
+    Ok(JointVector::from_row_slice(&list))
+}
+
 /// A number parameter > 0 (a node's own, no library rule checks it).
 pub fn param_positive(name: &str, default: f64, meaning: &str) -> Result<f64, String> {
     let v = param_f64(name, default, meaning)?;

@@ -4,7 +4,8 @@
 //! The loop is the streaming loop itself ([`Tracker`]: task error eq. 22 against `p_d(t)` and
 //! `R_d(t)` (the reference's orientation track, or the held orientation), task velocity
 //! `f [v_d; ω_d] + K e` (eq. 23 with the feedforward switch), DLS inverse eq. 19 with the singularity
-//! rule, [`JointLimiter`] velocity fraction and joint-limit braking, step eq. 21), closed on an
+//! rule, [`JointLimiter`] velocity fraction, acceleration limit and joint-limit braking, step
+//! eq. 21), closed on an
 //! ideal plant: no latency, no servo lag, no noise, the arm at every commanded point at its
 //! time, i.e. the joint positions integrate the commanded velocity exactly,
 //! `q_{k+1} = q_k + q_dot_k Δt` (eq. 21 on the arm as on the command). So with latency
@@ -22,7 +23,8 @@
 //! (their central difference `(q_{k+1} - q_{k-1}) / 2Δt`). The controller interpolates between
 //! points with a cubic through both points' positions and velocities (`motoros::emulator::hermite`); with
 //! these velocities that cubic is the C¹ spline the points imply, within the limits since each
-//! mean of two limited velocities is. The first and last points have zero velocity.
+//! mean of two limited velocities is; two consecutive points' velocities differ by at most
+//! `a_max Δt` (means of steps that do). The first and last points have zero velocity.
 //!
 //! One allocation for the output (reserved for the reference's length; it grows only if the
 //! approach and hold are longer than a second) and those of building the tracker once
@@ -336,14 +338,30 @@ mod tests {
             ik(&chain, &tool_down_pose(&a), &JointVector::new(0.4, 0.3, -0.2, 0.0, -0.4, 0.4), &IkOptions::default())
                 .unwrap()
                 .q_rad;
-        let limiter = JointLimiter::new(&chain, 0.5, 0.01, 10.0).unwrap();
+        // Accelerations far above what this path needs: the velocity limit is what holds it back.
+        let limiter = JointLimiter::new(&chain, 0.5, 0.01, 10.0)
+            .unwrap()
+            .with_max_accel(&JointVector::from_element(200.0))
+            .unwrap();
         let rd = *tool_down_rotation().matrix();
-        let t =
-            joint_trajectory(&ArmSetup::new(&chain, &rd, &limiter), &reference, &TrackerConfig::default(), &q0, 0.025)
-                .unwrap();
+        let plan = |limiter: &JointLimiter| {
+            joint_trajectory(&ArmSetup::new(&chain, &rd, limiter), &reference, &TrackerConfig::default(), &q0, 0.025)
+                .unwrap()
+        };
+        let t = plan(&limiter);
         let vmax = chain.velocity_limits_rad_s();
         let fraction = t.max_velocity_fraction(&vmax);
         assert!(fraction <= 0.5 + 1e-9 && fraction > 0.45, "velocity fraction {fraction}");
+        // With an acceleration limit of 10 rad/s² the points' velocities change by at most a Δt
+        // from one point to the next, and the path is slower still.
+        let smooth = plan(&limiter.clone().with_max_accel(&JointVector::from_element(10.0)).unwrap());
+        let worst = smooth
+            .samples
+            .windows(2)
+            .map(|w| ((w[1].qdot_rad_s - w[0].qdot_rad_s) / (w[1].time_s - w[0].time_s)).amax())
+            .fold(0.0, f64::max);
+        assert!(worst <= 10.0 + 1e-9 && worst > 5.0, "implied acceleration {worst} rad/s²");
+        assert!(smooth.max_velocity_fraction(&vmax) < fraction);
         assert!(t
             .samples
             .iter()

@@ -15,6 +15,9 @@ pub const FIRST_MOVE_S: f64 = 0.1;
 /// The firmware's cubic has zero velocity at both ends: its peak speed is this many times the
 /// mean, so a move needs `PEAK_TO_MEAN |Δq_j| / v_max,j` at least.
 pub const PEAK_TO_MEAN: f64 = 2.0;
+/// The same cubic's acceleration peaks (at both ends) at this many times `|Δq| / T²`, so a move
+/// needs `sqrt(PEAK_ACCEL_FACTOR |Δq_j| / a_max,j)` at least.
+pub const PEAK_ACCEL_FACTOR: f64 = 6.0;
 /// robot_status must report the arm at rest this long after the move's end (s): it lags the
 /// motion's start, so an earlier "not in motion" may be from before the move.
 pub const STATUS_LAG_S: f64 = 0.05;
@@ -52,15 +55,21 @@ pub fn move_start(
 
 /// Duration of the move `q_start -> q_goal` (s): the planned Δt of the point (`planned_s`, None
 /// for the path's first point), or longer when a joint would exceed `velocity_limits_rad_s`
-/// (the firmware's cubic peaks at [`PEAK_TO_MEAN`] times the mean speed), at least [`MIN_MOVE_S`].
+/// (the firmware's cubic peaks at [`PEAK_TO_MEAN`] times the mean speed) or `accel_limits_rad_s2`
+/// (its acceleration at [`PEAK_ACCEL_FACTOR`] `|Δq| / T²`), at least [`MIN_MOVE_S`].
 pub fn move_duration_s(
     planned_s: Option<f64>,
     q_start: &JointVector,
     q_goal: &JointVector,
     velocity_limits_rad_s: &JointVector,
+    accel_limits_rad_s2: &JointVector,
 ) -> f64 {
-    let needed =
-        (0..DOF).map(|j| PEAK_TO_MEAN * (q_goal[j] - q_start[j]).abs() / velocity_limits_rad_s[j]).fold(0.0, f64::max);
+    let needed = (0..DOF)
+        .map(|j| {
+            let dq = (q_goal[j] - q_start[j]).abs();
+            (PEAK_TO_MEAN * dq / velocity_limits_rad_s[j]).max((PEAK_ACCEL_FACTOR * dq / accel_limits_rad_s2[j]).sqrt())
+        })
+        .fold(0.0, f64::max);
     planned_s.unwrap_or(FIRST_MOVE_S).max(needed).max(MIN_MOVE_S)
 }
 
@@ -113,14 +122,20 @@ mod tests {
     #[test]
     fn the_duration_is_the_planned_one_unless_a_joint_needs_longer() {
         let v = JointVector::from_element(1.0);
+        let acc = JointVector::from_element(10.0);
         let a = JointVector::zeros();
         let small = JointVector::from_element(0.01);
-        assert_eq!(move_duration_s(Some(0.3), &a, &small, &v), 0.3);
+        assert_eq!(move_duration_s(Some(0.3), &a, &small, &v, &acc), 0.3);
         // 0.5 rad at 1 rad/s with the cubic's peak of twice the mean: 1 s.
         let big = JointVector::new(0.0, 0.5, 0.0, 0.0, 0.0, 0.0);
-        assert!((move_duration_s(Some(0.3), &a, &big, &v) - 1.0).abs() < 1e-12);
-        assert_eq!(move_duration_s(None, &a, &a, &v), FIRST_MOVE_S);
-        assert_eq!(move_duration_s(Some(0.0), &a, &a, &v), MIN_MOVE_S);
+        assert!((move_duration_s(Some(0.3), &a, &big, &v, &acc) - 1.0).abs() < 1e-12);
+        // 0.06 rad within 10 rad/s²: the cubic's 6 Δq / T² needs T = 0.19 s (speed: 0.12 s).
+        let quick = JointVector::new(0.0, 0.0, 0.06, 0.0, 0.0, 0.0);
+        let t = move_duration_s(Some(0.1), &a, &quick, &v, &acc);
+        assert!((t - 0.036f64.sqrt()).abs() < 1e-12, "{t}");
+        assert!((PEAK_ACCEL_FACTOR * 0.06 / (t * t) - 10.0).abs() < 1e-9);
+        assert_eq!(move_duration_s(None, &a, &a, &v, &acc), FIRST_MOVE_S);
+        assert_eq!(move_duration_s(Some(0.0), &a, &a, &v, &acc), MIN_MOVE_S);
     }
 
     #[test]

@@ -36,6 +36,8 @@ pub struct PositionRun<'a> {
     pub per_point_orientation: bool,
     /// The joints' speed limits in force (rad/s: the URDF's times `~velocity_limit_fraction`).
     pub velocity_limits_rad_s: JointVector,
+    /// The joints' acceleration limits (rad/s², `~max_accel_rad_s2`: the limiter's).
+    pub accel_limits_rad_s2: JointVector,
     /// The start tolerance of the driver (rad: motoman_driver's, see [`position::move_start`]).
     pub start_tolerance_rad: f64,
     /// `~position_mode_tolerance_rad`, `~position_mode_timeout_s`, `~stale_state_timeout_s`.
@@ -123,7 +125,13 @@ impl PositionRun<'_> {
         let q_start = position::move_start(last_sent, &q_measured, &q_rest, self.start_tolerance_rad);
         // The planned Δt, or longer if a joint would exceed its velocity limit.
         let planned = (i > 0).then(|| self.points[i - 1].dt_s);
-        let duration_s = position::move_duration_s(planned, &q_start, &q_goal, &self.velocity_limits_rad_s);
+        let duration_s = position::move_duration_s(
+            planned,
+            &q_start,
+            &q_goal,
+            &self.velocity_limits_rad_s,
+            &self.accel_limits_rad_s2,
+        );
         Ok(Some(Move { point: i, q_start, q_goal, rotation, duration_s }))
     }
 

@@ -55,6 +55,8 @@ pub struct PointStreamer {
     timeout_s: f64,
     /// time_from_start of the last point received (s).
     last_received_s: f64,
+    /// The last point received and its index in the stream (the start point 0).
+    last_point: Option<(usize, JointPoint)>,
     /// time_from_start of the last point handed to the firmware (s).
     last_sent_s: f64,
     /// Receipt time of the last accepted point (simulated clock, s).
@@ -69,6 +71,7 @@ impl PointStreamer {
             queue_size,
             timeout_s,
             last_received_s: 0.0,
+            last_point: None,
             last_sent_s: 0.0,
             last_rx_s: 0.0,
         }
@@ -77,6 +80,12 @@ impl PointStreamer {
     pub fn state(&self) -> StreamState {
         self.state
     }
+    /// The last point accepted into the stream and its index (the start point 0), while
+    /// streaming: where the controller's motion to the next point starts.
+    pub fn last_point(&self) -> Option<(usize, JointPoint)> {
+        self.last_point.filter(|_| self.state == StreamState::Streaming)
+    }
+
     /// Points waiting in the driver's queue.
     pub fn queued(&self) -> usize {
         self.queue.len()
@@ -87,6 +96,7 @@ impl PointStreamer {
         self.state = StreamState::Streaming;
         self.queue.clear();
         self.last_received_s = start.time_from_start_s;
+        self.last_point = Some((0, *start));
         self.last_sent_s = start.time_from_start_s;
         self.last_rx_s = now_s;
     }
@@ -106,6 +116,7 @@ impl PointStreamer {
             return Err(StreamStop::QueueFull { size: self.queue_size });
         }
         self.last_received_s = point.time_from_start_s;
+        self.last_point = self.last_point.map(|(n, _)| (n + 1, point));
         self.last_rx_s = now_s;
         self.queue.push_back(point);
         Ok(())

@@ -88,6 +88,64 @@ pub fn limit_violation(q: &JointVector, limits: &[JointLimit; DOF]) -> Option<Li
     })
 }
 
+/// A point the controller would not play as sent: its own velocity above the axis' maximum
+/// speed (MotoROS' 3013), or the cubic MotoROS runs from the previous point to it faster than
+/// that maximum, whose increments the controller refuses (5012; the rules:
+/// [`crate::motoros::wire::motion_rules`]). `point` is the point's index (the start point 0),
+/// `joint` 1-based in controller order, speeds in rad/s.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SegmentError {
+    #[error("point {point} joint {joint}: velocity {velocity_rad_s:.5} rad/s above the controller's maximum {max_rad_s:.4} rad/s")]
+    Velocity { point: usize, joint: usize, velocity_rad_s: f64, max_rad_s: f64 },
+    #[error(
+        "point {point} joint {joint}: the motion from point {} (time_from_start {from_s} s -> {to_s} s, whole ms) peaks at {peak_rad_s:.5} rad/s, above the controller's maximum {max_rad_s:.4} rad/s (its increments would be refused, 5012)",
+        .point.saturating_sub(1)
+    )]
+    SpeedBetween { point: usize, joint: usize, peak_rad_s: f64, max_rad_s: f64, from_s: f64, to_s: f64 },
+}
+
+/// Checks point `point` (`to`) after the point before it (`from`), as the controller plays it:
+/// each velocity within the joint's speed limit (`limits`, the controller's maximum speed), and
+/// the cubic between them, over their time difference in MotoROS' whole milliseconds, never
+/// faster (so no increment passes [`max_increment_rad`](crate::motoros::wire::motion_rules::max_increment_rad)).
+/// A time difference of 0 ms gives no motion (MotoROS plays nothing) and is not checked here.
+pub fn check_segment(
+    point: usize,
+    from: &JointPoint,
+    to: &JointPoint,
+    limits: &[JointLimit; DOF],
+) -> Result<(), SegmentError> {
+    use crate::motoros::wire::motion_rules::{cubic_peak_speed_rad_s, max_increment_rad, time_ms};
+    for (j, l) in limits.iter().enumerate() {
+        // The bound on the increment over any period, per second of it.
+        let max_rad_s = max_increment_rad(l.velocity_rad_s, 1.0);
+        if to.qd[j].abs() > max_rad_s {
+            return Err(SegmentError::Velocity { point, joint: j + 1, velocity_rad_s: to.qd[j], max_rad_s });
+        }
+    }
+    let (t0, t1) = (time_ms(from.time_from_start_s as f32), time_ms(to.time_from_start_s as f32));
+    if t1 <= t0 {
+        return Ok(());
+    }
+    let duration_s = f64::from(t1 - t0) / 1000.0;
+    for (j, l) in limits.iter().enumerate() {
+        let max_rad_s = max_increment_rad(l.velocity_rad_s, 1.0);
+        let peak_rad_s = cubic_peak_speed_rad_s(from.q[j], from.qd[j], to.q[j], to.qd[j], duration_s);
+        // Within the f32 rounding of the wire.
+        if peak_rad_s > max_rad_s * (1.0 + 1e-6) {
+            return Err(SegmentError::SpeedBetween {
+                point,
+                joint: j + 1,
+                peak_rad_s,
+                max_rad_s,
+                from_s: f64::from(t0) / 1000.0,
+                to_s: f64::from(t1) / 1000.0,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Why [`validate_path`] refuses a `joint_path_command`: motoman_driver's messages, each
 /// beginning `Validation failed: `; `point` is the trajectory point's index.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -121,10 +179,13 @@ pub enum PathError {
     Empty,
     #[error("Validation failed: Trajectory doesn't start at current position.")]
     StartNotCurrent,
+    /// Not motoman_driver's: the controller would refuse the motion to this point (5012).
+    #[error("Validation failed: {0}")]
+    Segment(#[source] SegmentError),
 }
 
 /// The PC-side driver's validation of a whole `joint_path_command` trajectory (motoman_driver's
-/// messages), against the current position `current_q`. `start_tolerance_rad` is the driver's
+/// messages, and [`check_segment`] between consecutive points), against the current position `current_q`. `start_tolerance_rad` is the driver's
 /// 1e-4 rad. Returns the points in controller order.
 pub fn validate_path(
     traj: &Trajectory,
@@ -161,7 +222,11 @@ pub fn validate_path(
         if let Some(limit) = limit_violation(&q, limits) {
             return Err(PathError::OutsideLimits { point: n, limit });
         }
-        points.push(JointPoint { q, qd, time_from_start_s: p.time_from_start_s });
+        let point = JointPoint { q, qd, time_from_start_s: p.time_from_start_s };
+        if let Some(from) = points.last() {
+            check_segment(n, from, &point, limits).map_err(PathError::Segment)?;
+        }
+        points.push(point);
     }
     let Some(first) = points.first() else {
         return Err(PathError::Empty);
@@ -258,6 +323,36 @@ mod tests {
         t.points[2].positions[1] = 1.6; // L upper limit 1.5707
         check(t, "outside its limits");
         check(traj(vec![]), "Trajectory is empty");
+    }
+
+    #[test]
+    fn a_segment_faster_than_the_controller_plays_is_refused_naming_point_joint_and_speed() {
+        let l = limits();
+        let vmax = l[0].velocity_rad_s;
+        let at = |q: f64, qd: f64, t: f64| JointPoint {
+            q: JointVector::from_element(q),
+            qd: JointVector::from_element(qd),
+            time_from_start_s: t,
+        };
+        // Rest to rest: the cubic peaks at 1.5 times the mean speed.
+        let dq = vmax * 0.1 / 1.5;
+        assert_eq!(check_segment(3, &at(0.0, 0.0, 1.0), &at(dq * 0.99, 0.0, 1.1), &l), Ok(()));
+        let e = check_segment(3, &at(0.0, 0.0, 1.0), &at(dq * 1.01, 0.0, 1.1), &l).unwrap_err();
+        let SegmentError::SpeedBetween { point: 3, joint: 1, peak_rad_s, max_rad_s, .. } = e else { panic!("{e:?}") };
+        assert!((peak_rad_s - 1.01 * vmax).abs() < 1e-6 && max_rad_s == vmax, "{e}");
+        // MotoROS' whole milliseconds: 0.1049 s after is 104 ms, not 104.9 (within the maximum
+        // over 104.9 ms, above it over 104).
+        let e = check_segment(3, &at(0.0, 0.0, 1.0), &at(dq * 1.045, 0.0, 1.1049), &l).unwrap_err();
+        assert!(e.to_string().contains("(time_from_start 1 s -> 1.104 s, whole ms)"), "{e}");
+        // The point's own velocity (MotoROS' 3013).
+        let e = check_segment(1, &at(0.0, 0.0, 0.0), &at(0.0, -vmax * 1.1, 1.0), &l).unwrap_err();
+        assert!(matches!(e, SegmentError::Velocity { point: 1, joint: 1, .. }), "{e:?}");
+        // A path with such a segment is refused by the validation.
+        let names = names();
+        let t = traj(vec![pt(0.0, 0.0, 0.0), pt(0.0, 0.0, 0.05), pt(dq * 2.0, 0.0, 0.1)]);
+        let e = validate_path(&t, &names, &l, &JointVector::zeros(), 1e-4).unwrap_err();
+        assert!(matches!(e, PathError::Segment(SegmentError::SpeedBetween { point: 2, .. })), "{e:?}");
+        assert!(e.to_string().starts_with("Validation failed: point 2 joint 1: the motion from point 1"), "{e}");
     }
 
     #[test]

@@ -429,7 +429,7 @@ impl Plant {
                 });
             }
             let step_rad = (q_rad - prev[joint]).abs();
-            let max_step_rad = l.velocity_rad_s * dt;
+            let max_step_rad = crate::motoros::wire::motion_rules::max_increment_rad(l.velocity_rad_s, dt);
             if step_rad > max_step_rad * (1.0 + 1e-9) {
                 return Some(IncrementRejection::Step { joint, step_rad, max_step_rad });
             }

@@ -24,7 +24,8 @@
 //!    `feedforward_twist`), so that eq. 21 moves the command as the reference moves;
 //! 5. σ_min of `J(q_pred)`, damping from the singularity rule, `q_dot = J* v` (eq. 19, 23);
 //!    halt if σ < halt and the step lowers σ;
-//! 6. joint limits on the commanded position ([`crate::arm::limits`]); `q_cmd += q_dot Δt` (eq. 21).
+//! 6. joint limits on the commanded velocity and position, and the acceleration limit from the
+//!    last command's velocity ([`crate::arm::limits`], `JointLimiter::limit_smooth`); `q_cmd += q_dot Δt` (eq. 21).
 //!
 //! The commanded position is integrated on itself (eq. 21 on `q_cmd`), and the feedback enters
 //! only through `e` on the predicted state: a plant offset is integrated away, and a wrong
@@ -64,6 +65,9 @@ pub struct Tracker {
     config: TrackerConfig,
     estimator: DelayEstimator,
     q_cmd: JointVector,
+    /// The joint velocity of the last command, `(q_cmd - previous q_cmd) / Δt` (rad/s): where
+    /// the acceleration limit starts from (zero at a stream's start).
+    qdot_cmd: JointVector,
     last_cmd_s: f64,
     measurement: Option<(f64, JointVector)>,
     phase: Phase,
@@ -110,6 +114,7 @@ impl Tracker {
             config,
             estimator,
             q_cmd: JointVector::zeros(),
+            qdot_cmd: JointVector::zeros(),
             last_cmd_s: 0.0,
             measurement: None,
             phase: Phase::Idle,
@@ -211,6 +216,7 @@ impl Tracker {
             return Err(TrackerFault::OutsideLimits { q_rad: q.into() }.into());
         }
         self.q_cmd = q;
+        self.qdot_cmd = JointVector::zeros();
         self.last_cmd_s = now_s;
         self.estimator.reset_histories();
         self.estimator.record_command(now_s, &q);
@@ -325,6 +331,7 @@ impl Tracker {
         let twist = task_velocity(&self.config.gains, &v_desired, &error, self.config.max_correction);
         let mut command = self.command(&q_pred, &jacobian, &twist, dt_s)?;
         self.guard_command(&mut command, now_s, dt_s)?;
+        self.qdot_cmd = (command.q_next - self.q_cmd) / dt_s;
         self.q_cmd = command.q_next;
         self.last_cmd_s = now_s;
         self.estimator.record_command(now_s, &self.q_cmd);
@@ -451,7 +458,7 @@ impl Tracker {
                 }
             }
         }
-        let limited = self.limiter.limit(&self.q_cmd, &qdot, dt_s);
+        let limited = self.limiter.limit_smooth(&self.q_cmd, &self.qdot_cmd, &qdot, dt_s);
         let mut limiting_joint = None;
         match limited.active {
             ActiveLimit::Position(i) if limited.scale < 1.0 => {

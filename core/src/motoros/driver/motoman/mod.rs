@@ -10,11 +10,15 @@
 //!   answered within `stop_answer_s` whatever the link does (fact sheet §4.1, §4.6);
 //! - `joint_path_command`: motoman_driver's validation (positions and velocities for every
 //!   point, |velocity| within the URDF limit, increasing time, start within 1e-4 rad of the
-//!   current position), CHECK_MOTION_READY, then every point as JOINT_TRAJ_PT_FULL;
+//!   current position), the motion between points as the controller would play it
+//!   ([`check_segment`](super::trajectory::check_segment)), CHECK_MOTION_READY, then every point
+//!   as JOINT_TRAJ_PT_FULL;
 //! - `joint_command` point streaming with the ROS-side rules of the point-streaming patch
 //!   (motoman PR #215): IDLE until a zero-velocity start point, strictly increasing time, a
 //!   queue of at most 20 points, 3.0 s without a point (queue empty) back to IDLE, an empty
-//!   message stops;
+//!   message stops; a point whose velocity, or the motion to it from the point before, the
+//!   controller would refuse ([`check_segment`](super::trajectory::check_segment)) stops the
+//!   stream before it is sent;
 //! - each point is sent and its 2002 reply awaited; BUSY resends the same point after
 //!   `busy_retry_s` (§4.4, §4.5); any other result than SUCCESS or BUSY stops the stream and
 //!   becomes a [`Refusal`] with the result's and subcode's names (a 3011 from a real

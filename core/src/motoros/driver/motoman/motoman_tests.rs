@@ -203,6 +203,32 @@ fn the_21st_queued_point_stops_streaming_and_the_arm() {
 }
 
 #[test]
+fn a_point_the_controller_would_play_too_fast_stops_the_stream_before_it_is_sent() {
+    let (b, q0) = streaming_bench();
+    let zero = JointVector::zeros();
+    let step = JointVector::new(0.0, 0.0, 0.002, 0.0, 0.0, 0.0);
+    // 2 mrad in 4 ms at rest at both ends: the cubic peaks at 0.75 rad/s, well within joint 3's.
+    assert!(b.stream(&(q0 + step), &zero, 0.004).is_accepted());
+    // 50 mrad more in the next 4 ms: 18.75 rad/s at the cubic's peak, above joint 3's maximum.
+    let o = b.stream(&(q0 + step * 26.0), &zero, 0.008);
+    let Outcome::Stopped(m) = &o else { panic!("{o:?}") };
+    assert!(m.starts_with("point 2 joint 3: the motion from point 1 (time_from_start 0.004 s -> 0.008 s"), "{m}");
+    assert!(m.contains("peaks at 18.75000 rad/s, above the controller's maximum"), "{m}");
+    assert!(!b.driver.is_streaming());
+    // A velocity above the maximum is named as such (a new stream).
+    let q = b.q();
+    assert!(b.stream(&q, &zero, 0.0).is_accepted());
+    let fast = JointVector::new(0.0, 0.0, 0.0, 0.0, 0.0, 99.0);
+    let o = b.stream(&q, &fast, 0.1);
+    assert!(matches!(&o, Outcome::Stopped(m) if m.starts_with("point 1 joint 6: velocity 99.00000 rad/s")), "{o:?}");
+    // Nothing but the accepted points reached the controller: the arm never went past 2 mrad.
+    b.pump_all(1.0);
+    b.advance(0.5);
+    assert!((b.q() - q0).amax() < 0.0021, "{}", b.q() - q0);
+    assert!(b.fw.lock().unwrap().inc_move_error().is_none());
+}
+
+#[test]
 fn three_seconds_without_a_point_return_to_idle() {
     let b = bench();
     assert!(b.driver.enable(b.now()).0);

@@ -6,7 +6,7 @@ use super::{Driver, Outcome, Route};
 use crate::kinematics::{JointVector, DOF};
 use crate::motoros::driver::streaming::StreamState;
 use crate::motoros::driver::trajectory::{
-    joint_order, limit_violation, reorder, JointPoint, Trajectory, TrajectoryPoint,
+    check_segment, joint_order, limit_violation, reorder, JointPoint, Trajectory, TrajectoryPoint,
 };
 
 impl Driver {
@@ -75,6 +75,16 @@ impl Driver {
                 "point streaming started at time_from_start {} s",
                 point.time_from_start_s
             ));
+        }
+        // The motion to this point as the controller would play it: refused before it is sent.
+        if let Some((index, from)) = s.streamer.last_point() {
+            if let Err(e) = check_segment(index + 1, &from, &point, &self.config.limits) {
+                s.streamer.stop();
+                Self::clear_routes(&mut s);
+                drop(s);
+                let _ = self.stop_motion(now_s);
+                return Outcome::Stopped(format!("{e}; streaming stopped"));
+            }
         }
         match s.streamer.push(now_s, point) {
             Ok(()) => Outcome::Accepted(format!("point at time_from_start {} s queued", point.time_from_start_s)),
