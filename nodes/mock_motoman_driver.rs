@@ -311,6 +311,8 @@ fn in_process_node(
         io_peer: "in-process firmware".into(),
         drop_command: Some(drop_command),
         clock: Arc::new(move || t0.elapsed().as_secs_f64()),
+        // The in-process firmware has the arm's group alone.
+        groups: motomini_dik::motoros::driver::groups::GroupMap::arm_only(),
     }
 }
 

@@ -18,7 +18,10 @@
 //! `~state_timeout_s` (0.5: no state message for that long is a lost state link);
 //! `~disable_servos_off` (false: `robot_disable` is STOP_MOTION, STOP_TRAJ_MODE as in
 //! motoman_driver; true adds STOP_SERVOS); `~busy_retry_s` (0.005); `controller_joint_names`;
-//! `robot_description` / `~urdf_file` for the velocity and position limits.
+//! `topic_list` (motoman_driver's list of control groups, each `{name, ns, group, joints}`:
+//! a group other than 0, the arm's, is published on `<ns>/<name>/joint_states`; a JOINT_FEEDBACK
+//! of a group it does not list is named in a throttled warning and published nowhere; unset:
+//! the arm's group alone); `robot_description` / `~urdf_file` for the velocity and position limits.
 //!
 //! Shutdown (SIGINT, SIGTERM, SIGHUP, `rosnode kill`, the parent launch gone): STOP_MOTION then
 //! STOP_TRAJ_MODE, as motoman_driver's destructor, so INIT_ROS does not stay running.
@@ -27,6 +30,7 @@ use std::time::Duration;
 
 use motomini_dik::kinematics::{Chain, DOF};
 use motomini_dik::motoros::driver::client::{TcpMotionLink, TcpStateSource};
+use motomini_dik::motoros::driver::groups::{GroupMap, GroupTopic};
 use motomini_dik::motoros::driver::link::{MotionLink, StateSource};
 use motomini_dik::motoros::driver::motoman::{Driver, DriverConfig};
 use motomini_dik::motoros::wire::simple_message::port;
@@ -43,6 +47,7 @@ struct Settings {
     control_timeout: Duration,
     state_timeout: Duration,
     config: DriverConfig,
+    groups: GroupMap,
 }
 
 fn param_port(name: &str, default: u16, meaning: &str) -> Result<u16, String> {
@@ -152,6 +157,7 @@ fn read_settings() -> Result<Settings, String> {
     let io_port = param_port("~io_port", port::IO, "the controller's I/O port")?;
     let state_timeout =
         param_seconds("~state_timeout_s", 0.5, "no state message for this long is a lost state link (s)")?;
+    let groups = read_groups(&config)?;
     // Required, checked last: `--help` describes every parameter first.
     let host = match host {
         (Some(h), _) | (None, Some(h)) if !h.trim().is_empty() => h.trim().to_string(),
@@ -167,7 +173,23 @@ fn read_settings() -> Result<Settings, String> {
         control_timeout: Duration::from_secs_f64(config.control_reply_timeout_s),
         state_timeout,
         config,
+        groups,
     })
+}
+
+/// `topic_list`, motoman_driver's control groups (each `{name, ns, group, joints}`), checked
+/// ([`GroupMap::new`]); unset: the arm's group alone.
+fn read_groups(config: &DriverConfig) -> Result<GroupMap, String> {
+    let topics = param::<Vec<GroupTopic>>(
+        "topic_list",
+        "list of {name: string, ns: string, group: 0..3, joints: [string]}",
+        "unset: the arm's group 0 alone",
+        "control groups on the state port (as motoman_driver): group 0 is the arm (joint_states); another group's JOINT_FEEDBACK goes to <ns>/<name>/joint_states; an unlisted group's is named (throttled) and not published",
+    )?;
+    match topics {
+        None => Ok(GroupMap::arm_only()),
+        Some(t) => GroupMap::new(&config.joint_names, t).map_err(|e| format!("parameter {e}")),
+    }
 }
 
 const ABOUT: &str = "the native MotoROS 1 driver: connects to a YRC1000micro (or scripts/motoros_sim) over simple_message on TCP and offers motoman_driver's streaming interface (joint_states, feedback_states, robot_status, robot_enable, robot_disable, stop_motion, joint_path_command, joint_command, select_tool, read/write_single_io, read/write_group_io, read/write_mregister) plus motion_refused and ~command_result. Exit status: 0 shut down, 1 a bad parameter or no master.";
@@ -218,6 +240,7 @@ fn run() -> Result<(), String> {
         io_peer: peer(ip),
         drop_command: None,
         clock: driver_node::wall_clock(),
+        groups: s.groups.clone(),
     })?;
     rosrust::ros_info!("motoros_driver: controller {} (motion {}, state {}, I/O {})", s.host, mp, sp, ip);
     watch_parent();

@@ -15,6 +15,7 @@ pub mod trajectory_action;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use motomini_dik::motoros::driver::groups::GroupMap;
 use motomini_dik::motoros::driver::link::{LinkError, MotionLink, StateSource};
 use motomini_dik::motoros::driver::motoman::{Driver, DriverEvent, Outcome, Pump, LINK_FAULT_RESULT};
 use motomini_dik::motoros::driver::streaming::StreamState;
@@ -53,6 +54,8 @@ pub struct DriverNode {
     /// Mock fault injection: true when a command message is to be lost before the driver.
     pub drop_command: Option<DropCommand>,
     pub clock: Clock,
+    /// The control groups on the state port besides the arm's (`topic_list`).
+    pub groups: GroupMap,
 }
 
 /// Keeps the node's subscribers and services alive.
@@ -132,7 +135,7 @@ fn dropped(drop: &Option<DropCommand>) -> bool {
 
 /// Starts the node's threads, topics and services.
 pub fn start(node: DriverNode) -> Result<Running, String> {
-    let DriverNode { driver, state, io, state_peer, io_peer, drop_command, clock } = node;
+    let DriverNode { driver, state, io, state_peer, io_peer, drop_command, clock, groups } = node;
     let mut results =
         rosrust::publish::<StringMsg>("~command_result", 5000).map_err(|x| cannot_create("~command_result", x))?;
     results.set_latching(true);
@@ -140,7 +143,7 @@ pub fn start(node: DriverNode) -> Result<Running, String> {
     let (action, mut subscribers) = trajectory_action::start(driver.clone(), clock.clone(), reporter.clone())?;
     let refused =
         rosrust::publish::<MotionRefused>("motion_refused", 100).map_err(|x| cannot_create("motion_refused", x))?;
-    let state_out = state::StateOut::advertise(driver.config().joint_names.to_vec())?;
+    let state_out = state::StateOut::advertise(driver.config().joint_names.to_vec(), groups)?;
     spawn_diagnostics(&driver, &clock, &state_peer, &state_out.last_status)?;
 
     spawn_sender(driver.clone(), clock.clone(), reporter.clone(), refused)?;

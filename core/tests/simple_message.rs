@@ -271,6 +271,28 @@ fn joint_feedback_frame_header_and_fields() {
     assert_eq!(f.accelerations, [0.0; WIRE_JOINTS]);
 }
 
+#[test]
+fn joint_feedback_ex_frame_header_and_blocks() {
+    // §2.7: groups_number 2, block 0 = the §4.9 JOINT_FEEDBACK body, block 1 = group 1 with
+    // pos[0] = 0.5 (0000003f), blocks 2 and 3 all zero: 4 + 4 * 132 body bytes, 548 in all.
+    let mut frame = hex("20020000 e1070000 01000000 00000000 | 02000000");
+    frame.extend(&joint_feedback_frame()[16..]);
+    frame.extend(hex("01000000 02000000 00000000 0000003f"));
+    frame.extend([0u8; 132 - 16 + 2 * 132]);
+    assert_eq!(frame.len(), 548);
+    let m = decode_and_reencode(&frame);
+    assert_eq!((m.comm_type, m.reply_code), (CommType::Topic, ReplyCode::Unused));
+    let Body::JointFeedbackEx(x) = m.body else { panic!("not a JOINT_FEEDBACK_EX: {m:?}") };
+    assert_eq!(x.groups_number, 2);
+    assert_eq!((x.groups[0].robot_id, x.groups[0].positions[1], x.groups[0].velocities[0]), (0, -1.5, 0.25));
+    assert_eq!((x.groups[1].robot_id, x.groups[1].valid_fields, x.groups[1].positions[0]), (1, 2, 0.5));
+    assert_eq!(x.groups[2..], [JointFeedback::ZERO; 2]);
+    // One byte short of the 4 blocks (the driver requires all 4, §2.7): a size error.
+    let mut short = frame[..547].to_vec();
+    short[..4].copy_from_slice(&(543i32).to_le_bytes());
+    assert_eq!(Message::decode(&short), Err(CodecError::BodySize { msg_type: 2017, expected: 532, got: 531 }));
+}
+
 // ---------------------------------------------------------------------------------------------
 // §2.10 I/O messages and §2.11 PING
 
@@ -380,6 +402,7 @@ fn message_type_ids_and_body_sizes() {
         (msg_type::READ_MREGISTER, 2012, 4),
         (msg_type::WRITE_MREGISTER, 2013, 8),
         (msg_type::SELECT_TOOL, 2018, 12),
+        (msg_type::JOINT_FEEDBACK_EX, 2017, 532),
     ];
     for (constant, id, body) in table {
         assert_eq!(constant, id);
@@ -389,7 +412,7 @@ fn message_type_ids_and_body_sizes() {
     // The M-register replies share their request's id (§2.1): read reply 8, write reply 4.
     assert_eq!((msg_type::reply_body_len(2012), msg_type::reply_body_len(2013)), (Some(8), Some(4)));
     assert_eq!(msg_type::reply_body_len(2003), None);
-    for id in [0, 10, 11, 2011, 2016, 2017, 2020, 9999, -1] {
+    for id in [0, 10, 11, 2011, 2016, 2020, 9999, -1] {
         assert_eq!(msg_type::body_len(id), None, "type {id}");
     }
     assert_eq!(msg_type::name(2016), Some("JOINT_TRAJ_PT_FULL_EX"));
@@ -442,7 +465,7 @@ fn unknown_type_ids_are_errors() {
     assert_eq!(frame.len(), 156);
     assert_eq!(Message::decode(&frame), Err(CodecError::UnknownType { msg_type: 2016 }));
     assert_eq!(peek_msg_type(&frame), Some(2016));
-    for (id, hex_id) in [(9999, "0f270000"), (0, "00000000"), (10, "0a000000"), (2017, "e1070000"), (-1, "ffffffff")] {
+    for (id, hex_id) in [(9999, "0f270000"), (0, "00000000"), (10, "0a000000"), (2020, "e4070000"), (-1, "ffffffff")] {
         let frame = hex(&format!("10000000 {hex_id} 02000000 00000000 | 00000000"));
         assert_eq!(Message::decode(&frame), Err(CodecError::UnknownType { msg_type: id }), "type {id}");
     }

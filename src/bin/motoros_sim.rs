@@ -90,7 +90,22 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
   framing               size by msg_type, length ignored, short -> INVALID 3001, surplus bytes start
                         the next message (Ros_MotionServer_WaitForSimpleMsg,
                         Ros_MotionServer_GetExpectedByteSizeForMessageType) [1.2]
-  state port            never read; JOINT_FEEDBACK then ROBOT_STATUS every 25 ms (StateServer.c) [4.8]
+  state port            never read; every 25 ms a JOINT_FEEDBACK per control group (groupNo = the
+                        group's index), a JOINT_FEEDBACK_EX (2017: groups_number, 4 blocks, each a
+                        copy of that group's JOINT_FEEDBACK, the rest zero) only with 2 or more
+                        groups, then ROBOT_STATUS; each its own send (StateServer.c
+                        Ros_StateServer_SendState ~132-175, ~167 numGroup < 2: no 2017;
+                        SimpleMessage.c Ros_SimpleMsg_JointFeedbackEx_Build ~109) [4.8, 2.7]
+  control groups        one (the arm, group 0); --external-axis M adds group 1, an external axis
+                        (one linear axis, a track's carriage) standing at M metres: its
+                        JOINT_FEEDBACK has valid_fields 6, pos[0] = M, speed 0. A group is valid
+                        when 0 <= groupNo < numGroup (Controller.c Ros_Controller_IsValidGroupNo
+                        ~261): JOINT_TRAJ_PT_FULL / 2016 for any other group -> INVALID 3004
+                        (MotionServer.c ~1114-1121, ~536-549), CHECK_QUEUE_CNT -> FAILURE -1 (~640,
+                        Ros_MotionServer_GetQueueCnt ~1610-1617), SELECT_TOOL -> INVALID 3004 (~2221).
+                        Not modelled: the external axis never moves; its CHECK_QUEUE_CNT is 0 and
+                        its SELECT_TOOL succeeds, but a trajectory point for group 1 is answered
+                        INVALID 3004 too (MotoROS would queue it)
   dynamics              the queue feeds the interpolation tick directly: each 4 ms increment goes to
                         mpExRcsIncrementMove on the next tick (MotionServer.c
                         Ros_MotionServer_IncMoveLoopStart); after it, on the controller's side, the
@@ -128,7 +143,8 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
                         first), 1003 value, 1004 / 1005 a failed mpReadIO / mpWriteIO (`io-api-error
                         on`); reply_code 1 on 0, else 2 (IoServer.c, IoServer.h) [2.10]; group I/O
                         is served on the motion port too
-  SELECT_TOOL           2018 on the motion port: SUCCESS for group 0 (one group) and tool 0..63, the
+  SELECT_TOOL           2018 on the motion port: SUCCESS for a valid group (0; 1 too with
+                        --external-axis) and tool 0..63, the
                         tool kept per group (status tool=); INVALID 3004 a bad group, then 3017 a bad
                         tool (MotionServer.c Ros_MotionServer_SetSelectedTool) [2.8]
   not modelled          SO_KEEPALIVE is not set; an E-stop or alarm cutting the servo power plays
@@ -168,7 +184,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
     version,
     override_usage = "motoros_sim [--address A] [--motion-port P] [--state-port P] [--io-port P] [--control-port P] \
 [--servo-on] [--enable-delay-s S] [--energy-saving-s S] [--energy-saving-wake-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
-[--initial-positions a,b,c,d,e,f] [--urdf FILE]",
+[--initial-positions a,b,c,d,e,f] [--external-axis M] [--urdf FILE]",
     after_help = LINK_BEHAVIOURS
 )]
 struct Args {
@@ -221,6 +237,11 @@ struct Args {
     /// control port).
     #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
     feedback_offset_rad: Option<f64>,
+    /// A second control group (group 1): an external axis, one linear axis standing at M
+    /// metres (finite), reported in its own JOINT_FEEDBACK and in a JOINT_FEEDBACK_EX each
+    /// state cycle (default: the arm's group only).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    external_axis: Option<f64>,
     /// URDF of the arm (default: the bundled MotoMINI), chain base -> tool0.
     #[arg(long, value_name = "FILE")]
     urdf: Option<String>,
@@ -267,6 +288,10 @@ fn firmware_config(args: &Args, chain: &Chain) -> FirmwareConfig {
     config.start_traj_mode_s = args.enable_delay_s;
     config.energy_saving_s = args.energy_saving_s;
     config.energy_saving_wake_s = args.energy_saving_wake_s;
+    if let Some(m) = args.external_axis {
+        config.control_groups = 2;
+        config.external_axis_m = m;
+    }
     config
 }
 
@@ -291,6 +316,9 @@ fn firmware(args: &Args) -> Result<(Firmware, Clock), String> {
         }
         Err(e @ FirmwareError::Config(FirmwareConfigError::EnergySavingWake { .. })) => {
             return Err(format!("--energy-saving-wake-s: {e}"))
+        }
+        Err(e @ FirmwareError::Config(FirmwareConfigError::ExternalAxis { .. })) => {
+            return Err(format!("--external-axis: {e}"))
         }
         Err(e) => return Err(format!("invalid simulation settings: {e}")),
     };
@@ -328,8 +356,12 @@ fn serve_until_signal(args: &Args, server: Server) -> ExitCode {
         return ExitCode::from(1);
     }
     let control = server.control_addr().map(|a| format!(", control {a}")).unwrap_or_default();
+    let groups = match args.external_axis {
+        Some(m) => format!("2 control groups (the arm, an external axis at {m} m)"),
+        None => "1 control group".to_string(),
+    };
     println!(
-        "motoros_sim: emulated YRC1000micro (MotoROS 1.9.12) listening: motion {}, state {}, I/O {}{control}; servos {}; START_TRAJ_MODE takes {} s",
+        "motoros_sim: emulated YRC1000micro (MotoROS 1.9.12) listening: motion {}, state {}, I/O {}{control}; servos {}; START_TRAJ_MODE takes {} s; {groups}",
         server.motion_addr(),
         server.state_addr(),
         server.io_addr(),

@@ -1,15 +1,18 @@
-//! The state reader: JOINT_FEEDBACK -> `joint_states` + `feedback_states`, ROBOT_STATUS ->
+//! The state reader: the arm's JOINT_FEEDBACK -> `joint_states` + `feedback_states`, ROBOT_STATUS ->
 //! `robot_status` (as motoman_driver's robot_state node), over a state connection remade with
-//! the motion link's back-off.
+//! the motion link's back-off. Another control group's JOINT_FEEDBACK goes to its `topic_list`
+//! topic or, unconfigured, nowhere (named, throttled); a JOINT_FEEDBACK_EX is split per group
+//! and checked the same way ([`motomini_dik::motoros::driver::groups`]).
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use motomini_dik::kinematics::JointVector;
+use motomini_dik::motoros::driver::groups::{feedback_ex_blocks, GroupMap, Route, UnconfiguredLog};
 use motomini_dik::motoros::driver::link::{Backoff, LogLimiter, StateSource};
 use motomini_dik::motoros::driver::motoman::Driver;
 use motomini_dik::motoros::wire::simple_message::{
-    robot_mode, valid_fields, Body, JointFeedback, RobotStatus as WireStatus,
+    msg_type, robot_mode, valid_fields, Body, JointFeedback, RobotStatus as WireStatus,
 };
 use rosrust_msg::control_msgs::FollowJointTrajectoryFeedback;
 use rosrust_msg::industrial_msgs::{RobotMode, RobotStatus};
@@ -54,6 +57,10 @@ pub(super) type LastStatus = Arc<Mutex<Option<RobotStatus>>>;
 /// The state topics and the joint names they carry.
 pub(super) struct StateOut {
     names: Vec<String>,
+    /// The control groups besides the arm's and, per [`GroupMap::others`] entry, its
+    /// `<ns>/<name>/joint_states`.
+    groups: GroupMap,
+    group_states: Vec<rosrust::Publisher<JointState>>,
     joint_states: rosrust::Publisher<JointState>,
     feedback_states: rosrust::Publisher<FollowJointTrajectoryFeedback>,
     robot_status: rosrust::Publisher<RobotStatus>,
@@ -61,14 +68,50 @@ pub(super) struct StateOut {
 }
 
 impl StateOut {
-    pub(super) fn advertise(names: Vec<String>) -> Result<StateOut, String> {
+    pub(super) fn advertise(names: Vec<String>, groups: GroupMap) -> Result<StateOut, String> {
         let joint_states =
             rosrust::publish::<JointState>("joint_states", 10).map_err(|x| cannot_create("joint_states", x))?;
         let feedback_states = rosrust::publish::<FollowJointTrajectoryFeedback>("feedback_states", 10)
             .map_err(|x| cannot_create("feedback_states", x))?;
         let robot_status =
             rosrust::publish::<RobotStatus>("robot_status", 10).map_err(|x| cannot_create("robot_status", x))?;
-        Ok(StateOut { names, joint_states, feedback_states, robot_status, last_status: LastStatus::default() })
+        let mut group_states = Vec::with_capacity(groups.others().len());
+        for g in groups.others() {
+            let topic = g.joint_states_topic();
+            group_states.push(rosrust::publish::<JointState>(&topic, 10).map_err(|x| cannot_create(&topic, x))?);
+            rosrust::ros_info!("control group {} ({}): joints {:?} on {}", g.group, g.name, g.joints, topic);
+        }
+        Ok(StateOut {
+            names,
+            groups,
+            group_states,
+            joint_states,
+            feedback_states,
+            robot_status,
+            last_status: LastStatus::default(),
+        })
+    }
+
+    /// Group `others[k]`'s JOINT_FEEDBACK on its own `joint_states`: its joints' positions
+    /// (and velocities when bit 4 is set), in controller order.
+    fn group_feedback(&self, k: usize, fb: &JointFeedback) {
+        let (Some(g), Some(publisher)) = (self.groups.others().get(k), self.group_states.get(k)) else { return };
+        let n = g.joints.len();
+        let velocity = if fb.valid_fields & valid_fields::VELOCITY != 0 {
+            fb.velocities[..n].iter().map(|v| f64::from(*v)).collect()
+        } else {
+            Vec::new()
+        };
+        let js = JointState {
+            header: header(rosrust::now()),
+            name: g.joints.clone(),
+            position: fb.positions[..n].iter().map(|p| f64::from(*p)).collect(),
+            velocity,
+            effort: Vec::new(),
+        };
+        if let Err(r) = publisher.send(js) {
+            rosrust::ros_warn!("publishing {} failed: {}", g.joint_states_topic(), r);
+        }
     }
 
     /// One JOINT_FEEDBACK as `joint_states` and `feedback_states` (`actual` only).
@@ -167,13 +210,35 @@ pub(super) fn spawn_reader(mut r: StateReader) -> Result<(), String> {
 impl StateReader {
     /// Publishes every state message of `source` until it fails (or ROS shuts down).
     fn read_until_lost(&self, mut source: Box<dyn StateSource>, backoff: &mut Backoff, log: &mut LogLimiter) {
+        // One limiter per message type: a group's JOINT_FEEDBACK and its EX block alternate.
+        let (mut fb_log, mut ex_log, mut ex_error_log) =
+            (UnconfiguredLog::new(), UnconfiguredLog::new(), LogLimiter::new());
         while rosrust::is_ok() {
             match source.recv() {
-                Ok(Body::JointFeedback(fb)) => {
-                    let (q, qd) = feedback_vectors(&fb);
-                    self.driver.on_feedback((self.clock)(), q);
-                    self.out.feedback(&q, qd);
-                }
+                Ok(Body::JointFeedback(fb)) => match self.out.groups.route(fb.robot_id) {
+                    Route::Arm => {
+                        let (q, qd) = feedback_vectors(&fb);
+                        self.driver.on_feedback((self.clock)(), q);
+                        self.out.feedback(&q, qd);
+                    }
+                    Route::Other(k) => self.out.group_feedback(k, &fb),
+                    Route::Unconfigured { group } => self.unconfigured(msg_type::JOINT_FEEDBACK, group, &mut fb_log),
+                },
+                // The same cycle's JOINT_FEEDBACK messages carried these blocks: only checked.
+                Ok(Body::JointFeedbackEx(ex)) => match feedback_ex_blocks(&ex) {
+                    Ok(blocks) => {
+                        for b in blocks {
+                            if let Route::Unconfigured { group } = self.out.groups.route(b.robot_id) {
+                                self.unconfigured(msg_type::JOINT_FEEDBACK_EX, group, &mut ex_log);
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        if let Some(line) = ex_error_log.admit((self.clock)(), &e.to_string()) {
+                            rosrust::ros_warn!("state: {}: not published", line);
+                        }
+                    }
+                },
                 Ok(Body::RobotStatus(st)) => {
                     // Values outside the enum: named, rate-limited, streaming ended (the sender
                     // thread publishes the events).
@@ -192,6 +257,20 @@ impl StateReader {
                     return;
                 }
             }
+        }
+    }
+
+    /// A state message of a group `topic_list` does not configure: named (rate-limited),
+    /// published nowhere, never as the arm.
+    fn unconfigured(&self, ty: i32, group: i32, log: &mut UnconfiguredLog) {
+        if let Some(count) = log.admit((self.clock)(), ty, group) {
+            rosrust::ros_warn!(
+                "state: {} groupNo = {} is not a configured control group (configured: {:?}; topic_list sets the others): not published ({} message(s) since the last such line)",
+                msg_type::name(ty).unwrap_or("?"),
+                group,
+                self.out.groups.groups(),
+                count
+            );
         }
     }
 }

@@ -269,8 +269,8 @@ impl MotionLink for TcpMotionLink {
     }
 }
 
-/// The state port (50241): JOINT_FEEDBACK (15) and ROBOT_STATUS (13) as MotoROS pushes them
-/// (§4.8); other types (JOINT_FEEDBACK_EX 2017 on multi-group controllers) are skipped.
+/// The state port (50241): JOINT_FEEDBACK (15), JOINT_FEEDBACK_EX (2017, multi-group
+/// controllers) and ROBOT_STATUS (13) as MotoROS pushes them (§4.8); other types are skipped.
 pub struct TcpStateSource {
     stream: TcpStream,
     peer: String,
@@ -321,7 +321,10 @@ impl StateSource for TcpStateSource {
         let result = loop {
             match self.reader.read(&mut self.stream, None) {
                 Ok(len) => match Message::decode(self.reader.frame(len)) {
-                    Ok(Message { body: body @ (Body::JointFeedback(_) | Body::RobotStatus(_)), .. }) => break Ok(body),
+                    Ok(Message {
+                        body: body @ (Body::JointFeedback(_) | Body::JointFeedbackEx(_) | Body::RobotStatus(_)),
+                        ..
+                    }) => break Ok(body),
                     // Another whole frame (a known or unknown type): skip it, stay in step.
                     Ok(_) | Err(CodecError::UnknownType { .. }) => {}
                     Err(e) => {

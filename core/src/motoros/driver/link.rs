@@ -27,10 +27,12 @@ pub trait MotionLink: Send {
     }
 }
 
-/// The pushed state stream: JOINT_FEEDBACK (15) and ROBOT_STATUS (13) bodies in arrival order.
+/// The pushed state stream: JOINT_FEEDBACK (15), JOINT_FEEDBACK_EX (2017) and ROBOT_STATUS
+/// (13) bodies in arrival order.
 pub trait StateSource: Send {
-    /// Blocks until the next state message (a [`Body::JointFeedback`] or
-    /// [`Body::RobotStatus`]) or an error; other types on the state port are skipped.
+    /// Blocks until the next state message (a [`Body::JointFeedback`],
+    /// [`Body::JointFeedbackEx`] or [`Body::RobotStatus`]) or an error; other types on the
+    /// state port are skipped.
     fn recv(&mut self) -> Result<Body, LinkError>;
     fn peer(&self) -> String;
 }

@@ -8,6 +8,7 @@
 //!
 //! | module | one idea |
 //! |---|---|
+//! | [`groups`] | control groups on the state port: the arm's group, `topic_list`'s other groups, JOINT_FEEDBACK_EX split per group |
 //! | [`link`] | the transport traits under the driver (request/reply link, state source) and their errors |
 //! | [`client`] | those traits over TCP (the motion, state and I/O ports of a controller) |
 //! | [`motoman`] | the PC-side rules: enable/disable/stop, `joint_path_command`, `joint_command` streaming, BUSY resends, refusals, reconnects |
@@ -20,6 +21,7 @@
 //! driver must not know whether a real controller or the stand-in answers.
 
 pub mod client;
+pub mod groups;
 pub mod link;
 pub mod motoman;
 pub mod streaming;

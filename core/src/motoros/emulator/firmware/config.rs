@@ -4,7 +4,7 @@
 
 use crate::kinematics::{Chain, JointLimit, JointVector, DOF};
 use crate::motoros::emulator::plant::{PlantConfig, PlantConfigError};
-use crate::motoros::wire::simple_message::RobotStatus;
+use crate::motoros::wire::simple_message::{RobotStatus, FEEDBACK_EX_GROUPS};
 
 /// Pulses of position error the firmware tolerates between a trajectory's first point and the
 /// commanded position, per axis (else INVALID 3011; §3.5, `START_MAX_PULSE_DEVIATION`).
@@ -145,9 +145,15 @@ pub struct FirmwareConfig {
     /// What a sequence 0 takes when energy saving is on (s, 0..=60;
     /// [`CONTROLLER_ENERGY_SAVING_WAKE_S`]).
     pub energy_saving_wake_s: f64,
-    /// Control groups the controller has (`controller->numRobot`, 1..=[`MAX_CONTROL_GROUPS`]):
-    /// MOTOMAN_SELECT_TOOL accepts groups 0..this (§2.8). The MotoMINI's YRC1000micro: 1.
+    /// Control groups the controller has (`controller->numGroup`, which `Ros_Controller_Init`
+    /// also counts in `numRobot`; 1..=[`MAX_CONTROL_GROUPS`]): MOTOMAN_SELECT_TOOL accepts
+    /// groups 0..this (§2.8), the state port sends one JOINT_FEEDBACK per group and, with 2 or
+    /// more, a JOINT_FEEDBACK_EX (§4.8). Group 0 is the arm; every further group is an
+    /// external axis ([`Self::external_axis_m`]). The MotoMINI's YRC1000micro: 1.
     pub control_groups: usize,
+    /// Where each external axis (control groups 1.., one linear axis each, a track's carriage)
+    /// stands (m, finite): it never moves, so its feedback is this position at speed 0.
+    pub external_axis_m: f64,
     pub plant: PlantConfig,
 }
 
@@ -167,6 +173,7 @@ impl FirmwareConfig {
             energy_saving_s: None,
             energy_saving_wake_s: CONTROLLER_ENERGY_SAVING_WAKE_S,
             control_groups: 1,
+            external_axis_m: 0.0,
             plant: PlantConfig::default(),
         }
     }
@@ -204,6 +211,9 @@ impl FirmwareConfig {
         if !(1..=MAX_CONTROL_GROUPS).contains(&self.control_groups) {
             return Err(FirmwareConfigError::ControlGroups { control_groups: self.control_groups });
         }
+        if !self.external_axis_m.is_finite() {
+            return Err(FirmwareConfigError::ExternalAxis { external_axis_m: self.external_axis_m });
+        }
         Ok(())
     }
 
@@ -223,7 +233,7 @@ pub(super) fn check_start_traj_mode_s(s: f64) -> Result<(), StartTrajModeError> 
 
 /// The most control groups simple_message carries (`MOT_MAX_GR` in SimpleMessage.h: the 4
 /// blocks of JOINT_FEEDBACK_EX, §2.7).
-pub const MAX_CONTROL_GROUPS: usize = 4;
+pub const MAX_CONTROL_GROUPS: usize = FEEDBACK_EX_GROUPS;
 
 /// The largest `queue_increments` accepted.
 const MAX_QUEUE_INCREMENTS: usize = 1_000_000;
@@ -264,6 +274,8 @@ pub enum FirmwareConfigError {
     EnergySavingWake { energy_saving_wake_s: f64 },
     #[error("control_groups = {control_groups} must be in 1..={max}", max = MAX_CONTROL_GROUPS)]
     ControlGroups { control_groups: usize },
+    #[error("external_axis_m = {external_axis_m} must be a finite position (m)")]
+    ExternalAxis { external_axis_m: f64 },
 }
 
 /// What [`Firmware::new`](super::Firmware::new) refuses: the configuration, or the start time or position

@@ -1,4 +1,4 @@
-//! # MotoROS 1.9.12 on a single-group YRC1000micro, controller side, sans-IO
+//! # MotoROS 1.9.12 on a YRC1000micro (one control group, or the arm and an external axis), controller side, sans-IO
 //!
 //! What the controller does with each simple_message it receives on the motion port (50240) and
 //! the I/O port (50242), and what it pushes on the state port (50241), over the simulated arm
@@ -51,6 +51,7 @@
 //! |---|---|
 //! | [`config`] | the firmware's parameters, MotoROS' numbers, the fault-injection modes, their errors |
 //! | [`status`] | controller status: motion-ready, the NOT_READY subcodes, ROBOT_STATUS, the state port |
+//! | [`groups`] | control groups: the arm and its external axes, the state cycle's per-group feedback and JOINT_FEEDBACK_EX |
 //! | [`faults`] | fault injection and operator actions (E-stop, alarm, HOLD, REMOTE, PLAY, servo power, ...) |
 //! | [`motion`] | the motion port: frame sizes and dispatch, replies, the motion connection |
 //! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
@@ -58,6 +59,10 @@
 //! | [`eco`] | energy saving: entered on command or after an idle spell, the slow sequence 0 |
 //! | [`io`] | the I/O port: bits, groups and M registers, by the YRC1000micro's rules ([`io_rules`](crate::motoros::wire::io_rules)) |
 //! | [`wire`] | byte-level helpers: lenient decoding, raw fields, joint vectors to and from the wire |
+
+// A `Message` holds any body inline, JOINT_FEEDBACK_EX's 532 bytes included (no allocation per
+// message): the outcomes that carry one are that large by design.
+#![allow(clippy::large_enum_variant)]
 
 use std::collections::HashMap;
 
@@ -69,6 +74,7 @@ use super::plant::{IncrementRejection, Plant};
 mod config;
 mod eco;
 mod faults;
+mod groups;
 mod io;
 mod motion;
 mod points;
@@ -83,6 +89,7 @@ pub use config::{
     QUEUE_INCREMENTS,
 };
 pub use faults::FeedbackOffsetError;
+pub use groups::StateCycle;
 pub use io::io_error_reply;
 pub use motion::{MotionOutcome, MOTION_SLOT_HOLD_S};
 

@@ -44,7 +44,7 @@ impl Firmware {
                 if c.robot_id == 0 {
                     (R::SUCCESS, self.queue_count() as i32)
                 } else {
-                    (R::FAILURE, -1)
+                    self.external_queue_count(c.robot_id)
                 }
             }
             Command::STOP_MOTION => {

@@ -1,5 +1,7 @@
 //! The state port (§4.8): up to 4 clients (the oldest closed for a fifth, unless the motion
-//! queue holds data), JOINT_FEEDBACK then ROBOT_STATUS to each every period.
+//! queue holds data), each period a JOINT_FEEDBACK per control group, a JOINT_FEEDBACK_EX with
+//! 2 or more groups, then ROBOT_STATUS to each, each message its own write as MotoROS' own
+//! send() per message (StateServer.c ~132-175, [`StateCycle`]).
 
 use std::io::{self, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
@@ -9,7 +11,12 @@ use std::time::{Duration, Instant};
 
 use super::shared::Shared;
 use super::{configure, Port, POLL_S, STATE_CLIENTS};
-use crate::motoros::wire::simple_message::{Body, Message, MAX_FRAME_LEN};
+use crate::motoros::emulator::firmware::{StateCycle, MAX_CONTROL_GROUPS};
+use crate::motoros::wire::simple_message::MAX_FRAME_LEN;
+
+/// Messages of one state cycle at most: a JOINT_FEEDBACK per group, the JOINT_FEEDBACK_EX, the
+/// status.
+const CYCLE_MESSAGES: usize = MAX_CONTROL_GROUPS + 2;
 
 /// One client of the state port.
 struct StateClient {
@@ -18,7 +25,7 @@ struct StateClient {
     stream: TcpStream,
 }
 
-/// The state port: accepts up to 4 clients and pushes JOINT_FEEDBACK then ROBOT_STATUS to
+/// The state port: accepts up to 4 clients and pushes one state cycle ([`StateCycle`]) to
 /// each every period (§4.8).
 pub(super) fn state_loop(shared: Arc<Shared>, listener: TcpListener, period: Duration) {
     let mut clients: Vec<StateClient> = Vec::new();
@@ -35,28 +42,26 @@ pub(super) fn state_loop(shared: Arc<Shared>, listener: TcpListener, period: Dur
         if next < now {
             next = now + period;
         }
-        let state = {
+        let cycle = {
             let mut fw = shared.fw();
             let now_s = shared.clock.now_s();
-            fw.state(now_s)
+            fw.state_cycle(now_s)
         };
-        let Some((feedback, status)) = state else { continue };
+        let Some(cycle) = cycle else { continue };
         // A pulled cable: these cycles never reach anyone (a controller's would pile up in its
         // send buffer; the emulator drops them).
         if clients.is_empty() || shared.cable_pulled() {
             continue;
         }
-        let mut fb = [0u8; MAX_FRAME_LEN];
-        let mut st = [0u8; MAX_FRAME_LEN];
-        let (Ok(nf), Ok(ns)) = (
-            Message::topic(Body::JointFeedback(feedback)).encode_into(&mut fb),
-            Message::topic(Body::RobotStatus(status)).encode_into(&mut st),
-        ) else {
+        let mut frames = [[0u8; MAX_FRAME_LEN]; CYCLE_MESSAGES];
+        let mut lens = [0usize; CYCLE_MESSAGES];
+        if !encode_cycle(&cycle, &mut frames, &mut lens) {
             shared.log("error: state port: cannot encode the state");
             continue;
-        };
+        }
+        let n = cycle.len();
         clients.retain_mut(|c| {
-            let sent = (&c.stream).write_all(&fb[..nf]).and_then(|_| (&c.stream).write_all(&st[..ns]));
+            let sent = frames[..n].iter().zip(&lens[..n]).try_for_each(|(f, len)| (&c.stream).write_all(&f[..*len]));
             match sent {
                 Ok(()) => true,
                 Err(e) => {
@@ -75,6 +80,22 @@ pub(super) fn state_loop(shared: Arc<Shared>, listener: TcpListener, period: Dur
     for c in clients {
         shared.unregister(c.id);
     }
+}
+
+/// Encodes the cycle's messages into `frames` (their lengths into `lens`), in order; false when
+/// one does not fit (never for these sizes).
+fn encode_cycle(
+    cycle: &StateCycle,
+    frames: &mut [[u8; MAX_FRAME_LEN]; CYCLE_MESSAGES],
+    lens: &mut [usize; CYCLE_MESSAGES],
+) -> bool {
+    for (k, (frame, len)) in frames.iter_mut().zip(lens.iter_mut()).enumerate().take(cycle.len()) {
+        match cycle.message(k).map(|m| m.encode_into(frame)) {
+            Some(Ok(n)) => *len = n,
+            _ => return false,
+        }
+    }
+    true
 }
 
 fn accept_state_clients(shared: &Shared, listener: &TcpListener, clients: &mut Vec<StateClient>) {

@@ -1,4 +1,5 @@
-//! The message bodies MotoROS 1.9 exchanges on a single-group controller, one struct per type
+//! The message bodies MotoROS 1.9 exchanges (on a single-group controller, and the
+//! JOINT_FEEDBACK_EX of a multi-group one), one struct per type
 //! (fields as the fact sheet names them), and [`Body`], one variant per type.
 
 use super::{describe_result, msg_type, Command, ResultCode, WIRE_JOINTS};
@@ -25,6 +26,32 @@ pub struct JointFeedback {
     pub positions: [f32; WIRE_JOINTS],
     pub velocities: [f32; WIRE_JOINTS],
     pub accelerations: [f32; WIRE_JOINTS],
+}
+
+/// JOINT_FEEDBACK_EX (2017), controller to PC, body 532 (§2.7): `groups_number`
+/// (`numberOfValidGroups`), then always [`FEEDBACK_EX_GROUPS`] JOINT_FEEDBACK bodies, one per
+/// group slot (those of groups the controller lacks all zero). MotoROS sends it only with 2 or
+/// more control groups, after that cycle's per-group JOINT_FEEDBACK (StateServer.c ~150-171,
+/// SimpleMessage.c ~109: each block a copy of that group's JOINT_FEEDBACK body).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointFeedbackEx {
+    pub groups_number: i32,
+    pub groups: [JointFeedback; FEEDBACK_EX_GROUPS],
+}
+
+/// Group blocks in a JOINT_FEEDBACK_EX body (`MOT_MAX_GR` in SimpleMessage.h, §2.7).
+pub const FEEDBACK_EX_GROUPS: usize = 4;
+
+impl JointFeedback {
+    /// An all-zero body: a JOINT_FEEDBACK_EX block of a group the controller lacks (§2.7).
+    pub const ZERO: JointFeedback = JointFeedback {
+        robot_id: 0,
+        valid_fields: 0,
+        time_s: 0.0,
+        positions: [0.0; WIRE_JOINTS],
+        velocities: [0.0; WIRE_JOINTS],
+        accelerations: [0.0; WIRE_JOINTS],
+    };
 }
 
 /// ROBOT_STATUS (13), controller to PC, body 28 (§2.9, §5): TriStates except `error_code`
@@ -166,13 +193,16 @@ pub struct SelectTool {
     pub sequence: i32,
 }
 
-/// A message body, one variant per type.
+/// A message body, one variant per type. JOINT_FEEDBACK_EX (532 bytes) is held inline, not
+/// boxed: bodies are copied without allocation on the state and streaming paths.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Body {
     Ping,
     RobotStatus(RobotStatus),
     JointTrajPtFull(JointTrajPtFull),
     JointFeedback(JointFeedback),
+    JointFeedbackEx(JointFeedbackEx),
     MotionCtrl(MotionCtrl),
     MotionReply(MotionReply),
     ReadSingleIo(ReadSingleIo),
@@ -197,6 +227,7 @@ impl Body {
             Body::RobotStatus(_) => msg_type::ROBOT_STATUS,
             Body::JointTrajPtFull(_) => msg_type::JOINT_TRAJ_PT_FULL,
             Body::JointFeedback(_) => msg_type::JOINT_FEEDBACK,
+            Body::JointFeedbackEx(_) => msg_type::JOINT_FEEDBACK_EX,
             Body::MotionCtrl(_) => msg_type::MOTION_CTRL,
             Body::MotionReply(_) => msg_type::MOTION_REPLY,
             Body::ReadSingleIo(_) => msg_type::READ_SINGLE_IO,

@@ -2,10 +2,10 @@
 //! panicking, the length prefix checked, and one frame read from a byte stream.
 
 use super::{
-    msg_type, Body, CodecError, CommType, Command, JointFeedback, JointTrajPtFull, MotionCtrl, MotionReply,
-    ReadGroupIo, ReadGroupIoReply, ReadMRegister, ReadMRegisterReply, ReadSingleIo, ReadSingleIoReply, ReplyCode,
-    ResultCode, RobotStatus, SelectTool, WriteGroupIo, WriteGroupIoReply, WriteMRegister, WriteMRegisterReply,
-    WriteSingleIo, WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN, WIRE_JOINTS,
+    msg_type, Body, CodecError, CommType, Command, JointFeedback, JointFeedbackEx, JointTrajPtFull, MotionCtrl,
+    MotionReply, ReadGroupIo, ReadGroupIoReply, ReadMRegister, ReadMRegisterReply, ReadSingleIo, ReadSingleIoReply,
+    ReplyCode, ResultCode, RobotStatus, SelectTool, WriteGroupIo, WriteGroupIoReply, WriteMRegister,
+    WriteMRegisterReply, WriteSingleIo, WriteSingleIoReply, HEADER_LEN, MAX_FRAME_LEN, PREFIX_LEN, WIRE_JOINTS,
 };
 
 /// One whole frame: header fields and body.
@@ -67,13 +67,12 @@ impl Message {
                 w.f32s(&p.velocities);
                 w.f32s(&p.accelerations);
             }
-            Body::JointFeedback(p) => {
-                w.i32(p.robot_id);
-                w.i32(p.valid_fields);
-                w.f32(p.time_s);
-                w.f32s(&p.positions);
-                w.f32s(&p.velocities);
-                w.f32s(&p.accelerations);
+            Body::JointFeedback(p) => w.feedback(p),
+            Body::JointFeedbackEx(x) => {
+                w.i32(x.groups_number);
+                for g in &x.groups {
+                    w.feedback(g);
+                }
             }
             Body::MotionCtrl(c) => {
                 w.i32(c.robot_id);
@@ -209,14 +208,11 @@ fn decode_body(ty: i32, r: &mut Reader<'_>) -> Body {
             velocities: r.f32s(),
             accelerations: r.f32s(),
         }),
-        msg_type::JOINT_FEEDBACK => Body::JointFeedback(JointFeedback {
-            robot_id: r.i32(),
-            valid_fields: r.i32(),
-            time_s: r.f32(),
-            positions: r.f32s(),
-            velocities: r.f32s(),
-            accelerations: r.f32s(),
-        }),
+        msg_type::JOINT_FEEDBACK => Body::JointFeedback(r.feedback()),
+        msg_type::JOINT_FEEDBACK_EX => {
+            let groups_number = r.i32();
+            Body::JointFeedbackEx(JointFeedbackEx { groups_number, groups: std::array::from_fn(|_| r.feedback()) })
+        }
         msg_type::MOTION_CTRL => Body::MotionCtrl(MotionCtrl {
             robot_id: r.i32(),
             sequence: r.i32(),
@@ -293,6 +289,15 @@ impl Writer<'_> {
     fn f32s(&mut self, v: &[f32; WIRE_JOINTS]) {
         v.iter().for_each(|x| self.f32(*x));
     }
+    /// A JOINT_FEEDBACK body (§2.3), alone or as a JOINT_FEEDBACK_EX block (§2.7).
+    fn feedback(&mut self, p: &JointFeedback) {
+        self.i32(p.robot_id);
+        self.i32(p.valid_fields);
+        self.f32(p.time_s);
+        self.f32s(&p.positions);
+        self.f32s(&p.velocities);
+        self.f32s(&p.accelerations);
+    }
 }
 
 /// Reads fields in order; callers check the length first, so reads never run past the end.
@@ -318,6 +323,17 @@ impl Reader<'_> {
     }
     fn f32s(&mut self) -> [f32; WIRE_JOINTS] {
         std::array::from_fn(|_| self.f32())
+    }
+    /// A JOINT_FEEDBACK body (§2.3), alone or as a JOINT_FEEDBACK_EX block (§2.7).
+    fn feedback(&mut self) -> JointFeedback {
+        JointFeedback {
+            robot_id: self.i32(),
+            valid_fields: self.i32(),
+            time_s: self.f32(),
+            positions: self.f32s(),
+            velocities: self.f32s(),
+            accelerations: self.f32s(),
+        }
     }
 }
 

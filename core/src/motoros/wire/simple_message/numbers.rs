@@ -109,6 +109,7 @@ pub mod msg_type {
             ROBOT_STATUS => 28,
             JOINT_TRAJ_PT_FULL => 136,
             JOINT_FEEDBACK => 132,
+            JOINT_FEEDBACK_EX => 4 + 4 * 132,
             MOTION_CTRL => 52,
             MOTION_REPLY => 60,
             READ_SINGLE_IO => 4,
