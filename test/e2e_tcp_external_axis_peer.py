@@ -68,8 +68,10 @@ class ExternalAxis(unittest.TestCase):
         self.assertEqual(len(names), 6)
         axis_m = rospy.get_param("~external_axis_m")
         rec = Recorder(rospy.get_param("~external_axis_topic"))
-        wait_for(lambda: any(s.code == TrackingStatus.DONE for s in rec.snapshot("statuses")), 120, "status DONE")
-        wait_for(lambda: not node_alive(NODE), 10, "the trajectory node to exit by itself")
+        done = lambda: any(s.code == TrackingStatus.DONE for s in rec.snapshot("statuses"))
+        # Until DONE, or until the launch ends early (the required trajectory node exited on a
+        # fault: roslaunch's SIGINT): the joint_states checks come first either way.
+        wait_for(lambda: done() or SIGNALS, 120, "status DONE (or the launch's end)")
         arm, axis = rec.snapshot("arm"), rec.snapshot("axis")
         sys.stderr.write("\nexternal axis: %d joint_states messages, %d on the external axis' topic\n" % (len(arm), len(axis)))
         self.assertGreater(len(arm), 100, "joint_states messages over the run")
@@ -85,11 +87,13 @@ class ExternalAxis(unittest.TestCase):
                 for j in range(6):
                     if abs(m.position[j] - prev.position[j]) > vmax[j] * dt:
                         jumps.append((k, names[j], prev.position[j], m.position[j]))
-        self.assertFalse(bad, "joint_states messages with other names or lengths (index, names, positions, velocities): %s of %d" % (bad[:5], len(bad)))
-        self.assertFalse(jumps, "joint_states jumps faster than the URDF limits (index, joint, from, to): %s of %d" % (jumps[:5], len(jumps)))
+        self.assertFalse(bool(bad), "joint_states messages with other names or lengths (index, names, positions, velocities): %s of %d" % (bad[:5], len(bad)))
+        self.assertFalse(bool(jumps), "joint_states jumps faster than the URDF limits (index, joint, from, to): %s of %d" % (jumps[:5], len(jumps)))
         self.assertGreater(len(axis), 100, "external axis messages over the run")
         off = [m for m in axis if list(m.name) != ["track_joint"] or len(m.position) != 1 or abs(m.position[0] - axis_m) > 1e-6]
-        self.assertFalse(off, "external axis messages: %s" % off[:3])
+        self.assertFalse(bool(off), "external axis messages: %s" % off[:3])
+        self.assertTrue(done(), "status DONE: the run ended early, last statuses %s" % [s.code for s in rec.snapshot("statuses")[-3:]])
+        wait_for(lambda: not node_alive(NODE), 10, "the trajectory node to exit by itself")
 
 
 if __name__ == "__main__":
