@@ -237,6 +237,43 @@ fn state_port_pushes_feedback_then_status_every_25_ms() {
 }
 
 #[test]
+fn with_an_external_axis_each_state_cycle_is_a_feedback_per_group_then_the_ex_then_the_status() {
+    let chain = Chain::motomini().expect("bundled URDF");
+    let config = FirmwareConfig { control_groups: 2, external_axis_m: 1.2, ..FirmwareConfig::motomini(&chain) };
+    let clock = Clock::wall();
+    let fw = Firmware::new(config, JointVector::from_row_slice(&PAPER_START_Q_RAD), clock.now_s()).expect("firmware");
+    let ports =
+        ServerConfig { motion_port: 0, state_port: 0, io_port: 0, control_port: None, ..ServerConfig::default() };
+    let server = Server::start(Arc::new(Mutex::new(fw)), clock, &ports).expect("server starts on loopback");
+    let mut raw = TcpStream::connect_timeout(&server.state_addr(), CONNECT_TIMEOUT).unwrap();
+    raw.set_read_timeout(Some(REPLY_TIMEOUT)).unwrap();
+    // StateServer.c ~132-175: 15 group 0, 15 group 1, 2017, 13; frames 148, 148, 548, 44.
+    for _ in 0..3 {
+        let frames: Vec<Vec<u8>> = (0..4).map(|_| read_raw_frame(&mut raw)).collect();
+        assert_eq!(frames.iter().map(Vec::len).collect::<Vec<_>>(), [148, 148, 548, 44]);
+        let bodies: Vec<Body> = frames.iter().map(|f| Message::decode(f).unwrap().body).collect();
+        let (Body::JointFeedback(arm), Body::JointFeedback(axis), Body::JointFeedbackEx(ex), Body::RobotStatus(_)) =
+            (bodies[0], bodies[1], bodies[2], bodies[3])
+        else {
+            panic!("cycle {bodies:?}")
+        };
+        assert_eq!((arm.robot_id, axis.robot_id, axis.positions[0]), (0, 1, 1.2));
+        assert!((f64::from(arm.positions[1]) - PAPER_START_Q_RAD[1]).abs() < 1e-6);
+        assert_eq!((ex.groups_number, ex.groups[0].robot_id, ex.groups[1]), (2, 0, axis));
+    }
+    // TcpStateSource passes JOINT_FEEDBACK_EX on, in order.
+    let mut source =
+        TcpStateSource::connect("127.0.0.1", server.state_addr().port(), CONNECT_TIMEOUT, REPLY_TIMEOUT).unwrap();
+    let mut kinds = Vec::new();
+    while kinds.len() < 12 {
+        kinds.push(source.recv().unwrap().msg_type());
+    }
+    let start = kinds.iter().position(|t| *t == msg_type::ROBOT_STATUS).unwrap() + 1;
+    assert_eq!(kinds[start..start + 4], [15, 15, 2017, 13], "{kinds:?}");
+    server.shutdown();
+}
+
+#[test]
 fn garbage_and_short_frames_get_invalid_3001_and_the_server_keeps_serving() {
     let rig = rig();
     let mut raw = TcpStream::connect_timeout(&rig.server.motion_addr(), CONNECT_TIMEOUT).unwrap();
