@@ -8,7 +8,9 @@ Checks, over every message received from start to the end of the run:
   empty or six, and no joint moves between consecutive messages faster than its URDF velocity
   limit allows (plus 0.05 s of stamp jitter): a track's feedback published as the arm would
   jump joint 1 from the arm's angle to the track's position and the others to 0;
-- ~external_axis_topic: the track's feedback, one name, its position ~external_axis_m;
+- ~external_axis_topic: the track's feedback, one name, its position ~external_axis_m; or, with
+  ~external_axis_topic empty (no topic_list): the driver names group 1 on /rosout, throttled
+  (at most one JOINT_FEEDBACK line and one JOINT_FEEDBACK_EX line per 10 s, plus one each);
 - the run completes: status DONE, and the trajectory node exits by itself (the launch ends with
   it: roslaunch's SIGINT is noted and the checks finish).
 The counts are printed (rostest --text shows them).
@@ -27,6 +29,7 @@ from peer_common import node_alive, wait_for
 
 import rospy
 import rostest
+from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import JointState
 
 from motomini_dik.msg import TrackingStatus
@@ -41,8 +44,12 @@ class Recorder:
         self.arm = []
         self.axis = []
         self.statuses = []
+        self.logs = []
+        self.t0 = time.time()
         rospy.Subscriber("/joint_states", JointState, self._keep("arm"), queue_size=10000)
-        rospy.Subscriber(axis_topic, JointState, self._keep("axis"), queue_size=10000)
+        if axis_topic:
+            rospy.Subscriber(axis_topic, JointState, self._keep("axis"), queue_size=10000)
+        rospy.Subscriber("/rosout", Log, self._keep("logs"), queue_size=10000)
         rospy.Subscriber(NODE + "/status", TrackingStatus, self._keep("statuses"), queue_size=1000)
 
     def _keep(self, name):
@@ -89,9 +96,17 @@ class ExternalAxis(unittest.TestCase):
                         jumps.append((k, names[j], prev.position[j], m.position[j]))
         self.assertFalse(bool(bad), "joint_states messages with other names or lengths (index, names, positions, velocities): %s of %d" % (bad[:5], len(bad)))
         self.assertFalse(bool(jumps), "joint_states jumps faster than the URDF limits (index, joint, from, to): %s of %d" % (jumps[:5], len(jumps)))
-        self.assertGreater(len(axis), 100, "external axis messages over the run")
-        off = [m for m in axis if list(m.name) != ["track_joint"] or len(m.position) != 1 or abs(m.position[0] - axis_m) > 1e-6]
-        self.assertFalse(bool(off), "external axis messages: %s" % off[:3])
+        if rospy.get_param("~external_axis_topic"):
+            self.assertGreater(len(axis), 100, "external axis messages over the run")
+            off = [m for m in axis if list(m.name) != ["track_joint"] or len(m.position) != 1 or abs(m.position[0] - axis_m) > 1e-6]
+            self.assertFalse(bool(off), "external axis messages: %s" % off[:3])
+        else:
+            named = [m.msg for m in rec.snapshot("logs") if m.name == "/motoros_driver" and "groupNo = 1 is not a configured control group" in m.msg]
+            sys.stderr.write("driver lines naming group 1: %d, first: %s\n" % (len(named), named[:1]))
+            self.assertTrue(any(l.startswith("state: JOINT_FEEDBACK groupNo = 1") for l in named), named[:3])
+            self.assertTrue(any(l.startswith("state: JOINT_FEEDBACK_EX groupNo = 1") for l in named), named[:3])
+            bound = 2 * (2 + int((time.time() - rec.t0) / 10.0))
+            self.assertLessEqual(len(named), bound, "throttled: %d lines in %.0f s" % (len(named), time.time() - rec.t0))
         self.assertTrue(done(), "status DONE: the run ended early, last statuses %s" % [s.code for s in rec.snapshot("statuses")[-3:]])
         wait_for(lambda: not node_alive(NODE), 10, "the trajectory node to exit by itself")
 
