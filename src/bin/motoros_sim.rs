@@ -22,7 +22,7 @@ use clap::Parser;
 use motomini_dik::kinematics::{Chain, JointVector, DOF};
 use motomini_dik::motoros::emulator::firmware::{
     Firmware, FirmwareConfig, FirmwareConfigError, FirmwareError, CONTROLLER_ENERGY_SAVING_WAKE_S,
-    CONTROLLER_START_TRAJ_MODE_S,
+    CONTROLLER_INIT_ROS_PULSE_DELAY_S, CONTROLLER_START_TRAJ_MODE_S, MAX_START_TRAJ_MODE_S,
 };
 use motomini_dik::motoros::emulator::plant::CONTROLLER_DEAD_TIME_S;
 use motomini_dik::motoros::emulator::server::{Server, ServerConfig, CONTROL_PORT};
@@ -68,15 +68,26 @@ LINK BEHAVIOURS (MotoROS 1.9.12; source file and function in motoman_driver/Moto
   STOP_TRAJ_MODE        FAILURE (2) while the queue holds data; else STOP_MOTION and OT#890, INIT_ROS
                         ends (MotionServer.c Ros_MotionServer_StopTrajMode) [3.1]; DISCONNECT: the
                         same, then the socket closes without a reply (Ros_MotionServer_MotionCtrlProcess)
-  START_TRAJ_MODE time  servo on, INIT_ROS started, motion-ready polled: the reply comes after
-                        --enable-delay-s (default 1.5 s, `enable-delay`), the motion port's one
-                        handler busy meanwhile (the servos are on at once, motion_possible 0, NOT_READY
-                        subcode 5009); already ready: SUCCESS at once (MotionServer.c
-                        Ros_MotionServer_StartTrajMode; MotionServer.h MOTION_START_TIMEOUT 5000 ms,
-                        MOTION_START_CHECK_PERIOD 50 ms: up to three 5 s waits) [3.1, 6]
+  START_TRAJ_MODE time  servo on, INIT_ROS started, motion-ready polled (MotionServer.c
+                        Ros_MotionServer_StartTrajMode ~893-1058), the motion port's one handler busy
+                        meanwhile: servos off: on after half of --enable-delay-s (default 1.5 s,
+                        `enable-delay`; subcode 5006 before, ~989), INIT_ROS started at its end (5008
+                        before, mpStartJob ~1034), then 5009 until OT#889 rises (the poll ~1042);
+                        already ready: SUCCESS at once (~915). MotionServer.h MOTION_START_TIMEOUT
+                        5000 ms, MOTION_START_CHECK_PERIOD 50 ms: four 5 s waits in the source (alarm
+                        reset ~951, energy saving off ~2133, servo on ~989, motion-ready ~1042) [3.1, 6]
+  OT#889 pulse          INIT_ROS.JBI: OT#890 off, OT#889 off, TIMER 0.05 s, OT#889 on, WAIT OT#890; it
+                        leaves OT#889 on at its end. bRobotJobReady follows OT#889's edges (Controller.c
+                        Ros_Controller_StatusUpdate ~756-766; a falling edge empties the queue), so a
+                        re-enable (START_TRAJ_MODE after STOP_TRAJ_MODE, an E-stop, ...) answers
+                        SUCCESS as the job starts, and --init-ros-pulse-delay-s later (default 0.02 s;
+                        `off`: no pulse) motion is not ready for 50 ms (5009, CHECK_MOTION_READY
+                        FALSE) and the queue is emptied. The first enable after power-up (OT#889 off,
+                        Controller.c ~111) answers after the pulse instead
   5008                  INIT_ROS job missing (`init-ros missing`): START_TRAJ_MODE switches the servos
-                        on, mpStartJob fails, NOT_READY 5008 NOT_STARTED after the wait (MotionServer.c
-                        Ros_MotionServer_StartTrajMode; Controller.c Ros_Controller_GetNotReadySubcode) [3.4]
+                        on, mpStartJob fails, NOT_READY 5008 NOT_STARTED right after the servo on,
+                        without the motion-ready wait (MotionServer.c ~1035-1039 goto updateStatus;
+                        Controller.c Ros_Controller_GetNotReadySubcode) [3.4]
   stop conditions       an alarm, an error, E-stop, HOLD, servo off, leaving PLAY or REMOTE empty the
                         queue and end INIT_ROS, connected or not (Controller.c
                         Ros_Controller_StatusUpdate: ClearQ_All when REMOTE, operating or OT#889
@@ -167,7 +178,7 @@ CONTROL PORT (text, one command a line, one `ok ...`/`error ...` reply line; --c
     name = "motoros_sim",
     version,
     override_usage = "motoros_sim [--address A] [--motion-port P] [--state-port P] [--io-port P] [--control-port P] \
-[--servo-on] [--enable-delay-s S] [--energy-saving-s S] [--energy-saving-wake-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
+[--servo-on] [--enable-delay-s S] [--init-ros-pulse-delay-s S|off] [--energy-saving-s S] [--energy-saving-wake-s S] [--latency-s S] [--servo-lag-s S] [--brake-accel-rad-s2 A] [--position-noise-rad X] \
 [--initial-positions a,b,c,d,e,f] [--urdf FILE]",
     after_help = LINK_BEHAVIOURS
 )]
@@ -197,6 +208,10 @@ struct Args {
     /// `energy-saving on` on the control port).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     energy_saving_s: Option<f64>,
+    /// From INIT_ROS' start to its OT#889 pulse (s, 0..60; `off`: no pulse, OT#889 on as the
+    /// job starts). The pulse itself lasts the job's TIMER, 0.05 s.
+    #[arg(long, value_name = "S|off", default_value_t = CONTROLLER_INIT_ROS_PULSE_DELAY_S.to_string())]
+    init_ros_pulse_delay_s: String,
     /// What a trajectory's first point takes when it finds energy saving on (s, 0..60).
     #[arg(long, value_name = "S", default_value_t = CONTROLLER_ENERGY_SAVING_WAKE_S, allow_negative_numbers = true)]
     energy_saving_wake_s: f64,
@@ -270,11 +285,23 @@ fn firmware_config(args: &Args, chain: &Chain) -> FirmwareConfig {
     config
 }
 
+/// `--init-ros-pulse-delay-s`: seconds, or `off` (None); Err names the option and the value.
+fn init_ros_pulse_delay_s(arg: &str) -> Result<Option<f64>, String> {
+    if arg.eq_ignore_ascii_case("off") {
+        return Ok(None);
+    }
+    match arg.parse::<f64>() {
+        Ok(d) if d.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&d) => Ok(Some(d)),
+        _ => Err(format!("--init-ros-pulse-delay-s: '{arg}' must be seconds in [0, {MAX_START_TRAJ_MODE_S}] or off")),
+    }
+}
+
 /// The emulated firmware as the command line sets it up (servos, feedback offset) and its wall
 /// clock; the usage error's message when an argument is refused.
 fn firmware(args: &Args) -> Result<(Firmware, Clock), String> {
     let chain = chain_of(args)?;
-    let config = firmware_config(args, &chain);
+    let mut config = firmware_config(args, &chain);
+    config.init_ros_pulse_delay_s = init_ros_pulse_delay_s(&args.init_ros_pulse_delay_s)?;
     let q0 = match &args.initial_positions {
         None => JointVector::from_row_slice(&PAPER_START_Q_RAD),
         Some(v) if v.len() == DOF && v.iter().all(|x| x.is_finite()) => JointVector::from_row_slice(v),

@@ -145,6 +145,11 @@ pub struct FirmwareConfig {
     /// What a sequence 0 takes when energy saving is on (s, 0..=60;
     /// [`CONTROLLER_ENERGY_SAVING_WAKE_S`]).
     pub energy_saving_wake_s: f64,
+    /// From INIT_ROS' start to its `DOUT OT#(889) OFF` (s, 0..=60), after which OT#889 stays off
+    /// for the job's `TIMER T=0.05` ([`INIT_ROS_TIMER_S`](super::INIT_ROS_TIMER_S)); None: the
+    /// pulse is not modelled (OT#889 on as the job starts). `motoros_sim
+    /// --init-ros-pulse-delay-s` ([`CONTROLLER_INIT_ROS_PULSE_DELAY_S`](super::CONTROLLER_INIT_ROS_PULSE_DELAY_S)).
+    pub init_ros_pulse_delay_s: Option<f64>,
     /// Control groups the controller has (`controller->numRobot`, 1..=[`MAX_CONTROL_GROUPS`]):
     /// MOTOMAN_SELECT_TOOL accepts groups 0..this (§2.8). The MotoMINI's YRC1000micro: 1.
     pub control_groups: usize,
@@ -166,6 +171,7 @@ impl FirmwareConfig {
             start_traj_mode_s: 0.0,
             energy_saving_s: None,
             energy_saving_wake_s: CONTROLLER_ENERGY_SAVING_WAKE_S,
+            init_ros_pulse_delay_s: None,
             control_groups: 1,
             plant: PlantConfig::default(),
         }
@@ -200,6 +206,11 @@ impl FirmwareConfig {
         let wake = self.energy_saving_wake_s;
         if !(wake.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(&wake)) {
             return Err(FirmwareConfigError::EnergySavingWake { energy_saving_wake_s: wake });
+        }
+        if let Some(d) =
+            self.init_ros_pulse_delay_s.filter(|d| !(d.is_finite() && (0.0..=MAX_START_TRAJ_MODE_S).contains(d)))
+        {
+            return Err(FirmwareConfigError::InitRosPulseDelay { init_ros_pulse_delay_s: d });
         }
         if !(1..=MAX_CONTROL_GROUPS).contains(&self.control_groups) {
             return Err(FirmwareConfigError::ControlGroups { control_groups: self.control_groups });
@@ -262,6 +273,8 @@ pub enum FirmwareConfigError {
     EnergySaving { energy_saving_s: f64 },
     #[error("energy_saving_wake_s = {energy_saving_wake_s} must be seconds in [0, {max}]", max = MAX_START_TRAJ_MODE_S)]
     EnergySavingWake { energy_saving_wake_s: f64 },
+    #[error("init_ros_pulse_delay_s = {init_ros_pulse_delay_s} must be seconds in [0, {max}]", max = MAX_START_TRAJ_MODE_S)]
+    InitRosPulseDelay { init_ros_pulse_delay_s: f64 },
     #[error("control_groups = {control_groups} must be in 1..={max}", max = MAX_CONTROL_GROUPS)]
     ControlGroups { control_groups: usize },
 }

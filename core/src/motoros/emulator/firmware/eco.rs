@@ -11,7 +11,8 @@
 //!   START_TRAJ_MODE (servos off and on again, `Ros_MotionServer_DisableEcoMode` ~2112), 100 ms,
 //!   inside the point handler: the reply comes after
 //!   [`FirmwareConfig::energy_saving_wake_s`](super::FirmwareConfig::energy_saving_wake_s), the
-//!   motion port reads nothing meanwhile, and motion-ready is false (5009) until it ends;
+//!   motion port reads nothing meanwhile, and motion-ready is false (5008: INIT_ROS ended,
+//!   restarted 100 ms before the reply, ~2241) until it ends;
 //! - START_SERVOS, STOP_SERVOS and a START_TRAJ_MODE that turns the servos on end it
 //!   (`Ros_MotionServer_ServoPower` ~786, `Ros_MotionServer_StartTrajMode` ~976).
 //!
@@ -19,6 +20,10 @@
 //! retries `mpExRcsIncrementMove` for 5 s, ~2028-2040); a client always sends sequence 0 first.
 
 use super::traj_mode::{StartReply, Starting};
+
+/// The pause after the START_TRAJ_MODE of a wake-up before the point's reply (s; MotionServer.c
+/// `Ros_MotionServer_EnsureEcoModeIsDisabled`, `Ros_Sleep(100)` ~2241).
+const ECO_SETTLE_S: f64 = 0.1;
 use super::Firmware;
 use crate::motoros::wire::simple_message::{CommType, Message};
 
@@ -73,9 +78,14 @@ impl Firmware {
         }
         // STOP_TRAJ_MODE (the queue is empty before a sequence 0) then START_TRAJ_MODE.
         self.clear_queue();
-        self.init_ros = false;
+        self.end_init_ros_job(true);
         let ready_at_s = self.t_s + self.config.energy_saving_wake_s;
+        // INIT_ROS restarts 100 ms before the reply (~2241), so its OT#889 pulse (70 ms in
+        // motoros_sim) passes before the reply goes out.
+        let job_at_s = (ready_at_s - ECO_SETTLE_S).max(self.t_s);
         self.starting = Some(Starting {
+            servo_at_s: None,
+            job_at_s: Some(job_at_s).filter(|_| self.init_ros_job),
             ready_at_s,
             connection: self.connection_id,
             reply: StartReply::Point(reply),

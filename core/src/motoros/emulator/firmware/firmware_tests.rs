@@ -1107,12 +1107,15 @@ fn start_traj_mode_takes_its_configured_time_and_the_port_is_busy_meanwhile() {
     let out = f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE));
     assert_eq!(out, MotionOutcome::Deferred { ready_at_s: 1.5 });
     assert!(f.start_in_progress());
-    // The servos come on first; INIT_ROS is not at its WAIT yet (5009).
+    // The servos come on in the first half (5006), then INIT_ROS is started at the end (5008).
     let s = status(&mut f, 0.5);
+    assert_eq!((s.drives_powered, s.motion_possible), (0, 0));
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::SERVO_OFF));
+    let s = status(&mut f, 1.0);
     assert_eq!((s.drives_powered, s.motion_possible), (1, 0));
-    assert_eq!(f.not_ready_subcode(), Some(not_ready::WAITING_ROS));
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::NOT_STARTED));
     // The one handler is busy: nothing else is processed.
-    assert_eq!(f.motion_request(0.6, &ctrl_msg(Command::STOP_SERVOS)), MotionOutcome::Deferred { ready_at_s: 1.5 });
+    assert_eq!(f.motion_request(1.1, &ctrl_msg(Command::STOP_SERVOS)), MotionOutcome::Deferred { ready_at_s: 1.5 });
     assert!(f.servo_on(), "STOP_SERVOS was not processed");
     assert_eq!(f.motion_deferred(1.499), None);
     let r = motion_reply_of(f.motion_deferred(1.5).expect("done at 1.5 s"));
@@ -1152,7 +1155,7 @@ fn a_connection_closed_during_start_traj_mode_gets_no_reply_and_a_new_one_is_ser
     f.motion_connection_closed(0.2);
     f.motion_connection_opened(0.3);
     let r = ctrl(&mut f, 0.4, Command::CHECK_MOTION_READY);
-    assert_eq!(result(&r), (ResultCode::FAILURE, not_ready::WAITING_ROS), "served at once, INIT_ROS on its way");
+    assert_eq!(result(&r), (ResultCode::FAILURE, not_ready::SERVO_OFF), "served at once, the servos on their way");
     f.state(1.5);
     assert!(f.motion_ready(), "the started job reached its WAIT");
     assert_eq!(f.motion_deferred(1.6), Some(MotionOutcome::NoReply), "the closed connection's reply is not sent");
@@ -1176,9 +1179,10 @@ fn with_init_ros_missing_start_traj_mode_switches_the_servos_on_and_answers_5008
         f.set_init_ros_job(false);
         let out = f.motion_request(0.0, &ctrl_msg(Command::START_TRAJ_MODE));
         let r = if delay > 0.0 {
-            assert_eq!(out, MotionOutcome::Deferred { ready_at_s: delay }, "the wait happens all the same");
-            assert_eq!(f.motion_deferred(delay - 0.01), None);
-            motion_reply_of(f.motion_deferred(delay).unwrap())
+            // mpStartJob fails right after the servo on (MotionServer.c ~1035): no motion-ready wait.
+            assert_eq!(out, MotionOutcome::Deferred { ready_at_s: delay / 2.0 }, "answered after the servo on");
+            assert_eq!(f.motion_deferred(delay / 2.0 - 0.01), None);
+            motion_reply_of(f.motion_deferred(delay / 2.0).unwrap())
         } else {
             motion_reply_of(out)
         };
@@ -1350,7 +1354,7 @@ fn energy_saving_cuts_drives_powered_keeps_motion_possible_and_sequence_0_wakes_
     assert_eq!(out, MotionOutcome::Deferred { ready_at_s: 3.5 });
     let s = status(&mut f, 2.5);
     assert_eq!((s.drives_powered, s.motion_possible), (0, 0), "trajectory mode restarting");
-    assert_eq!(f.not_ready_subcode(), Some(not_ready::WAITING_ROS));
+    assert_eq!(f.not_ready_subcode(), Some(not_ready::NOT_STARTED), "INIT_ROS ended, not yet restarted");
     let p1 = point(1, 0.1, &q0(), &zero());
     let busy = f.motion_request(3.0, &Message::request(Body::JointTrajPtFull(p1)));
     assert_eq!(busy, MotionOutcome::Deferred { ready_at_s: 3.5 }, "the handler is busy");
@@ -1410,3 +1414,6 @@ fn energy_saving_parameters_are_checked_and_named() {
     assert_eq!(e.to_string(), "energy_saving_wake_s = -1 must be seconds in [0, 60]");
     assert!(eco_config(Some(600.0), 0.0).validate().is_ok());
 }
+
+#[path = "init_ros_tests.rs"]
+mod init_ros_tests;

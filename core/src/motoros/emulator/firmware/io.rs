@@ -165,7 +165,7 @@ impl Firmware {
         use io_address::*;
         let b = |x: bool| u32::from(x);
         match address {
-            INIT_ROS_WAITING => b(self.init_ros),
+            INIT_ROS_WAITING => b(self.ot889),
             INIT_DONE | SERVER_RUNNING => 1,
             ALARM => b(self.alarm.is_some()),
             ERROR => b(self.error),

@@ -10,8 +10,9 @@
 //!
 //! ## Model
 //! - Controller status (§3.4, §5): servo power, E-stop, HOLD, REMOTE, PLAY, alarm (with its
-//!   code), error, and the INIT_ROS job. `init_ros` true means INIT_ROS runs and waits at its WAIT
-//!   with OT#889 on, which is what motion-ready needs (§3.1). Whatever stops a job on a Yaskawa
+//!   code), error, and the INIT_ROS job. `init_ros` true means INIT_ROS runs ("operating");
+//!   motion-ready also needs `bRobotJobReady`, which OT#889's edges set and clear ([`init_ros`]:
+//!   INIT_ROS pulses OT#889 and leaves it on). Whatever stops a job on a Yaskawa
 //!   controller (E-stop, alarm, error, HOLD, servo off, leaving PLAY) also ends INIT_ROS here, so
 //!   `START_TRAJ_MODE` is needed again. Leaving REMOTE ends it too (an inference: motion-ready
 //!   needs REMOTE, and the queues are emptied, §4.6).
@@ -37,10 +38,12 @@
 //!   one motion slot 50 ms after a close (MotionServer.c ~415, [`MOTION_SLOT_HOLD_S`]): a
 //!   connection offered meanwhile while the queue holds data is closed at once (~103-110,
 //!   [`Firmware::motion_connection_offered`]).
-//! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
-//!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
-//!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
-//!   it ends in NOT_READY 5008.
+//! - START_TRAJ_MODE ([`traj_mode`]): the servo on in the first half of
+//!   [`FirmwareConfig::start_traj_mode_s`] (5006), INIT_ROS started at its end (5008 before),
+//!   then OT#889's pulse (5009) or, on a re-enable, SUCCESS at once and the pulse after it
+//!   ([`init_ros`]); [`MotionOutcome::Deferred`] until the reply, which
+//!   [`Firmware::motion_deferred`] gives. With the INIT_ROS job missing
+//!   ([`Firmware::set_init_ros_job`]) it answers NOT_READY 5008 right after the servo on.
 //! - Energy saving ([`eco`]): `drives_powered` 0 with `motion_possible` 1; the first point of a
 //!   trajectory wakes the servos and its reply is deferred by
 //!   [`FirmwareConfig::energy_saving_wake_s`].
@@ -53,7 +56,8 @@
 //! | [`status`] | controller status: motion-ready, the NOT_READY subcodes, ROBOT_STATUS, the state port |
 //! | [`faults`] | fault injection and operator actions (E-stop, alarm, HOLD, REMOTE, PLAY, servo power, ...) |
 //! | [`motion`] | the motion port: frame sizes and dispatch, replies, the motion connection |
-//! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
+//! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (its phases) and STOP_TRAJ_MODE |
+//! | [`init_ros`] | the INIT_ROS job, OT#889's pulse and `bRobotJobReady` |
 //! | [`points`] | trajectory points: the per-point checks, BUSY, decomposition into the plant's queue |
 //! | [`eco`] | energy saving: entered on command or after an idle spell, the slow sequence 0 |
 //! | [`io`] | the I/O port: bits, groups and M registers, by the YRC1000micro's rules ([`io_rules`](crate::motoros::wire::io_rules)) |
@@ -69,6 +73,7 @@ use super::plant::{IncrementRejection, Plant};
 mod config;
 mod eco;
 mod faults;
+mod init_ros;
 mod io;
 mod motion;
 mod points;
@@ -83,9 +88,11 @@ pub use config::{
     QUEUE_INCREMENTS,
 };
 pub use faults::FeedbackOffsetError;
+pub use init_ros::{CONTROLLER_INIT_ROS_PULSE_DELAY_S, INIT_ROS_TIMER_S};
 pub use io::io_error_reply;
 pub use motion::{MotionOutcome, MOTION_SLOT_HOLD_S};
 
+use init_ros::Pulse;
 use points::MotionPoint;
 use traj_mode::Starting;
 
@@ -118,8 +125,14 @@ pub struct Firmware {
     alarm: Option<i32>,
     /// Active error (input 50014; §3.4 5002).
     error: bool,
-    /// INIT_ROS runs and waits at its WAIT with OT#889 on.
+    /// INIT_ROS runs ("operating", 50070).
     init_ros: bool,
+    /// OT#889 (11120), which INIT_ROS pulses and leaves on ([`init_ros`]).
+    ot889: bool,
+    /// `bRobotJobReady`: OT#889's last edge was a rising one ([`init_ros`]).
+    job_ready: bool,
+    /// INIT_ROS' OT#889 pulse under way.
+    pulse: Option<Pulse>,
     /// The last point interpolation reached (`jointMotionData`); None before any sequence 0.
     last_point: Option<MotionPoint>,
     /// A point is being decomposed into the queue (`hasDataToProcess`): the next gets BUSY.
@@ -193,6 +206,9 @@ impl Firmware {
             alarm: None,
             error: false,
             init_ros: false,
+            ot889: false,
+            job_ready: false,
+            pulse: None,
             last_point: None,
             pending: false,
             last_reply: None,
@@ -253,21 +269,29 @@ impl Firmware {
 
     fn advance(&mut self, now_s: f64) {
         let target = if now_s.is_finite() && now_s > self.t_s { now_s } else { self.t_s };
-        if let Some(s) = self.starting {
-            if s.ready_at_s <= target {
-                // Complete START_TRAJ_MODE at its own time, then go on.
-                self.t_s = self.t_s.max(s.ready_at_s);
-                self.plant.advance_to(self.t_s);
-                self.collect_rejection();
-                self.update_pending();
-                self.finish_start_traj_mode();
-            }
+        // START_TRAJ_MODE's phases and INIT_ROS' OT#889 edges at their own times, then go on.
+        while let Some(at) = self.next_event_s().filter(|at| *at <= target) {
+            self.step_to(at);
+            self.fire_start_phases();
+            self.fire_pulse_edges();
+            self.finish_start_traj_mode_if_due();
         }
-        self.t_s = target;
+        self.step_to(target);
+        self.update_energy_saving();
+    }
+
+    /// The plant and the queue at `t_s` (never backwards).
+    fn step_to(&mut self, t_s: f64) {
+        self.t_s = self.t_s.max(t_s);
         self.plant.advance_to(self.t_s);
         self.collect_rejection();
         self.update_pending();
-        self.update_energy_saving();
+    }
+
+    /// The next START_TRAJ_MODE phase or OT#889 edge (s).
+    fn next_event_s(&self) -> Option<f64> {
+        let start = self.starting.map(|s| s.next_phase_s());
+        [start, self.next_pulse_edge_s()].into_iter().flatten().reduce(f64::min)
     }
 
     /// An increment the controller refused (MotionServer.c `Ros_MotionServer_IncMoveLoopStart`:
@@ -302,7 +326,7 @@ impl Firmware {
     /// being started).
     fn stop_job(&mut self) {
         self.clear_queue();
-        self.init_ros = false;
+        self.end_init_ros_job(false);
         if let Some(s) = &mut self.starting {
             s.job_stopped = true;
         }

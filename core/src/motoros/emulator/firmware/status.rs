@@ -16,7 +16,8 @@ impl Firmware {
     /// 5011 (PFL: collaborative robots only) and 5010 (STOP_MOTION is instantaneous here) never
     /// occur; 5012 after a refused increment (`bMpIncMoveError`, Controller.c
     /// `Ros_Controller_GetNotReadySubcode`, which `Ros_Controller_IsMotionReady` also checks);
-    /// 5009 only while a START_TRAJ_MODE waits for INIT_ROS to reach its WAIT.
+    /// 5008 while INIT_ROS does not run, 5009 while it runs with OT#889 off (its pulse), 5010
+    /// with OT#889 on but `bRobotJobReady` false (~605-615; [`super::init_ros`]).
     pub fn not_ready_subcode(&self) -> Option<i32> {
         use not_ready::*;
         let code = if self.alarm.is_some() {
@@ -36,10 +37,11 @@ impl Firmware {
         } else if self.inc_move_error.is_some() {
             INC_MOVE_ERROR
         } else if !self.init_ros {
-            match self.starting {
-                Some(s) if self.init_ros_job && !s.job_stopped => WAITING_ROS,
-                _ => NOT_STARTED,
-            }
+            NOT_STARTED
+        } else if !self.ot889 {
+            WAITING_ROS
+        } else if !self.job_ready {
+            SKILLSEND
         } else {
             return None;
         };

@@ -14,9 +14,15 @@ pub(super) enum StartReply {
     Point(Message),
 }
 
-/// A START_TRAJ_MODE in progress (§3.1 steps 8-9: INIT_ROS started, motion-ready awaited).
+/// A START_TRAJ_MODE in progress (§3.1 steps 6-9: servo on, INIT_ROS started, motion-ready
+/// awaited), each phase at its time (s; None once passed).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Starting {
+    /// The servos come on (`mpSetServoPower`, MotionServer.c ~984; its wait ~989).
+    pub(super) servo_at_s: Option<f64>,
+    /// INIT_ROS starts (`mpStartJob` ~1034); None also when the job is missing.
+    pub(super) job_at_s: Option<f64>,
+    /// The reply (the motion-ready poll ~1042 succeeds, or gives up).
     pub(super) ready_at_s: f64,
     /// The motion connection whose handler is busy with it.
     pub(super) connection: u64,
@@ -28,6 +34,13 @@ pub(super) struct Starting {
     pub(super) job_stopped: bool,
     /// False once the connection that asked is gone: the reply is not sent.
     pub(super) reply_wanted: bool,
+}
+
+impl Starting {
+    /// The next phase's time (s).
+    pub(super) fn next_phase_s(&self) -> f64 {
+        self.servo_at_s.or(self.job_at_s).unwrap_or(self.ready_at_s).min(self.ready_at_s)
+    }
 }
 
 impl Firmware {
@@ -93,46 +106,96 @@ impl Firmware {
         self.servo_on
     }
 
-    /// START_TRAJ_MODE, the steps of §3.1 (`Ros_MotionServer_StartTrajMode`). Some(time) when
-    /// the reply is due later (steps 8-9 take [`FirmwareConfig::start_traj_mode_s`](super::FirmwareConfig::start_traj_mode_s)); None when
-    /// it is due now ([`Firmware::start_traj_mode_result`]).
+    /// START_TRAJ_MODE, the steps of §3.1 (MotionServer.c `Ros_MotionServer_StartTrajMode`,
+    /// ~893-1058). Some(time) when the reply is due later, None when it is due now
+    /// ([`Firmware::start_traj_mode_result`]). Of the source's four 5 s waits (alarm reset ~951,
+    /// energy saving off ~2133 inside `Ros_MotionServer_DisableEcoMode`, servo on ~989,
+    /// motion-ready ~1042) the emulator times two ([`Firmware::start_phases`]): the alarm reset
+    /// is instant, and energy saving leaves motion-ready true (step 2 answers first).
     fn start_traj_mode(&mut self, request: &MotionCtrl) -> Option<f64> {
         // A refused increment's flag is reset first (`bMpIncMoveError = FALSE`), so a
         // controller whose INIT_ROS still waits answers SUCCESS at once.
         self.inc_move_error = None;
-        // 1-2: already in the proper mode: SUCCESS at once.
+        // 1-2: already in the proper mode: SUCCESS at once (~915).
         if self.motion_ready() {
             return None;
         }
-        // 3: INIT_ROS is the only job here, so "operating but not ready" cannot happen.
-        // 4: conditions that need the operator: NOT_READY at once.
+        // 3: INIT_ROS is the only job here, so "operating but not ready" cannot happen (~920).
+        // 4: conditions that need the operator: NOT_READY at once (~924-927).
         if self.estop || self.hold || !self.remote {
             return None;
         }
-        // 5: cancel the error, reset the alarm.
+        // 5: cancel the error, reset the alarm (~931-965).
         self.error = false;
         self.alarm = None;
-        // 6: servo on (fails in TEACH: the job cannot be started from remote either).
-        if !self.start_servos() {
+        // 6: in TEACH neither the servos nor the job start from remote: NOT_READY 5004.
+        if !self.play {
             return None;
         }
-        // 7: empty the queue and latch the commanded position.
+        // 7: empty the queue and latch the commanded position (~1019-1027).
         self.clear_queue();
-        // 8-9: start INIT_ROS (a missing job fails to start) and wait for motion-ready.
-        if self.config.start_traj_mode_s > 0.0 {
-            let ready_at_s = self.t_s + self.config.start_traj_mode_s;
-            self.starting = Some(Starting {
-                ready_at_s,
-                connection: self.connection_id,
-                reply: StartReply::TrajMode(*request),
-                comm_type: CommType::ServiceRequest as i32,
-                job_stopped: false,
-                reply_wanted: true,
-            });
-            return Some(ready_at_s);
+        let (servo_at_s, job_at_s, ready_at_s) = self.start_phases();
+        if ready_at_s <= self.t_s {
+            self.start_servos();
+            if job_at_s.is_some() {
+                self.start_init_ros_job();
+            }
+            return None;
         }
-        self.init_ros = self.init_ros_job;
-        None
+        self.starting = Some(Starting {
+            servo_at_s,
+            job_at_s,
+            ready_at_s,
+            connection: self.connection_id,
+            reply: StartReply::TrajMode(*request),
+            comm_type: CommType::ServiceRequest as i32,
+            job_stopped: false,
+            reply_wanted: true,
+        });
+        self.fire_start_phases();
+        Some(ready_at_s)
+    }
+
+    /// START_TRAJ_MODE's phase times (s): (servo on, INIT_ROS start, reply). The servos
+    /// take the first half of [`FirmwareConfig::start_traj_mode_s`](super::FirmwareConfig::start_traj_mode_s)
+    /// when off (5006 meanwhile), INIT_ROS starts at its end (5008 before). A missing job
+    /// answers right after the servo on (`mpStartJob` fails, ~1035-1039: `goto updateStatus`).
+    /// Else the reply comes when motion-ready: at the job's start when `bRobotJobReady` is still
+    /// set from an earlier run (the pulse follows the reply), else after OT#889's rising edge.
+    fn start_phases(&self) -> (Option<f64>, Option<f64>, f64) {
+        let t0 = self.t_s;
+        let d = self.config.start_traj_mode_s;
+        let servo_at_s = if self.servo_on { t0 } else { t0 + d / 2.0 };
+        if !self.init_ros_job {
+            return (Some(servo_at_s), None, servo_at_s);
+        }
+        let job_at_s = t0 + d;
+        let ready_at_s = match self.config.init_ros_pulse_delay_s {
+            Some(delay) if !self.job_ready => job_at_s + delay + super::INIT_ROS_TIMER_S,
+            _ => job_at_s,
+        };
+        (Some(servo_at_s), Some(job_at_s), ready_at_s)
+    }
+
+    /// The phases of the START_TRAJ_MODE under way that are due: the servos on, INIT_ROS
+    /// started (unless something stopped the job meanwhile).
+    pub(super) fn fire_start_phases(&mut self) {
+        let Some(mut s) = self.starting else { return };
+        if s.servo_at_s.is_some_and(|t| t <= self.t_s) {
+            s.servo_at_s = None;
+            if !self.start_servos() {
+                s.job_stopped = true;
+            }
+        }
+        if s.servo_at_s.is_none() && s.job_at_s.is_some_and(|t| t <= self.t_s) {
+            s.job_at_s = None;
+            if !s.job_stopped {
+                self.starting = Some(s);
+                self.start_init_ros_job();
+                return;
+            }
+        }
+        self.starting = Some(s);
     }
 
     /// START_TRAJ_MODE's reply: SUCCESS when motion-ready, else NOT_READY and the subcode.
@@ -143,13 +206,11 @@ impl Firmware {
         }
     }
 
-    /// The end of a deferred START_TRAJ_MODE: INIT_ROS at its WAIT unless the job is missing
-    /// or something stopped it meanwhile; the reply kept for [`Firmware::motion_deferred`].
-    pub(super) fn finish_start_traj_mode(&mut self) {
-        let Some(s) = self.starting.take() else { return };
-        if self.init_ros_job && !s.job_stopped {
-            self.init_ros = true;
-        }
+    /// The end of a deferred START_TRAJ_MODE, when due: its reply as the controller then is,
+    /// kept for [`Firmware::motion_deferred`].
+    pub(super) fn finish_start_traj_mode_if_due(&mut self) {
+        let Some(s) = self.starting.filter(|s| s.ready_at_s <= self.t_s) else { return };
+        self.starting = None;
         self.end_energy_saving();
         let reply = match s.reply {
             StartReply::TrajMode(c) => {
@@ -171,7 +232,7 @@ impl Firmware {
             return false;
         }
         self.clear_queue();
-        self.init_ros = false;
+        self.end_init_ros_job(true);
         true
     }
 }
