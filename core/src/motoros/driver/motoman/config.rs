@@ -23,6 +23,10 @@ pub const FIG13_PATH_START_OVERHEAD_S: f64 = 0.5;
 /// [`DriverConfig::stop_answer_s`].
 pub const STOP_ANSWER_S: f64 = 0.9;
 
+/// How often the first point after a `robot_enable` checks motion-ready (s): MotoROS' own
+/// `MOTION_START_CHECK_PERIOD`, 50 ms (MotionServer.h).
+pub const ENABLE_SETTLE_POLL_S: f64 = 0.05;
+
 /// The PC-side rules' numbers; [`DriverConfig::motomini`] gives motoman_driver's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DriverConfig {
@@ -63,10 +67,18 @@ pub struct DriverConfig {
     /// STOP_MOTION, CHECK_MOTION_READY, STOP_TRAJ_MODE reply bound (s): 1.0 (MotoROS waits at
     /// most 20 ms in STOP_MOTION, §4.6).
     pub control_reply_timeout_s: f64,
-    /// START_TRAJ_MODE's reply bound (s): 25. MotoROS resets an alarm (<= 5 s), leaves energy
-    /// saving and turns the servos on (<= 5 s), starts INIT_ROS and polls for motion-ready
-    /// (<= 5 s) before it answers (§3.1).
+    /// START_TRAJ_MODE's reply bound (s): 25. MotoROS resets an alarm (<= 5 s, MotionServer.c
+    /// ~951), leaves energy saving (<= 5 s, ~2133), turns the servos on (<= 5 s, ~989), starts
+    /// INIT_ROS and polls for motion-ready (<= 5 s, ~1042) before it answers (§3.1).
     pub enable_timeout_s: f64,
+    /// After a `robot_enable`, motion-ready must hold on CHECK_MOTION_READY answers this long
+    /// (s, polled every [`ENABLE_SETTLE_POLL_S`]) before the first point goes out: 0.25. A
+    /// re-enable answers SUCCESS before INIT_ROS pulses OT#889, which then empties the queue and
+    /// refuses points (5009) for 50 ms (Controller.c ~756-766, INIT_ROS.JBI `TIMER T=0.05`).
+    pub enable_settle_s: f64,
+    /// The longest the first point after a `robot_enable` waits for that (s): 5; then the
+    /// trajectory is refused, naming this bound.
+    pub enable_settle_timeout_s: f64,
     /// STOP_SERVOS's reply bound (s): 6 (MotoROS waits up to 5 s for servo off, §3.1).
     pub servo_reply_timeout_s: f64,
     /// `stop_motion` answers within this, whatever the link does (s): 0.9.
@@ -95,6 +107,8 @@ impl DriverConfig {
             first_point_reply_timeout_s: FIRST_POINT_REPLY_TIMEOUT_S,
             control_reply_timeout_s: 1.0,
             enable_timeout_s: 25.0,
+            enable_settle_s: 0.25,
+            enable_settle_timeout_s: 5.0,
             servo_reply_timeout_s: 6.0,
             stop_answer_s: STOP_ANSWER_S,
             disable_servos_off: false,
@@ -128,6 +142,8 @@ impl DriverConfig {
             ("first_point_reply_timeout_s", self.first_point_reply_timeout_s),
             ("control_reply_timeout_s", self.control_reply_timeout_s),
             ("enable_timeout_s", self.enable_timeout_s),
+            ("enable_settle_s", self.enable_settle_s),
+            ("enable_settle_timeout_s", self.enable_settle_timeout_s),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s),
             ("stop_answer_s", self.stop_answer_s),
         ];
@@ -145,6 +161,8 @@ impl DriverConfig {
             ("first_point_reply_timeout_s", self.first_point_reply_timeout_s, 60.0),
             ("control_reply_timeout_s", self.control_reply_timeout_s, 10.0),
             ("enable_timeout_s", self.enable_timeout_s, 120.0),
+            ("enable_settle_s", self.enable_settle_s, 5.0),
+            ("enable_settle_timeout_s", self.enable_settle_timeout_s, 60.0),
             ("servo_reply_timeout_s", self.servo_reply_timeout_s, 60.0),
             ("stop_answer_s", self.stop_answer_s, 1.0),
         ] {
@@ -155,6 +173,12 @@ impl DriverConfig {
         if self.enable_timeout_s < MIN_ENABLE_TIMEOUT_S {
             return Err(DriverConfigError::EnableTooShort { enable_timeout_s: self.enable_timeout_s });
         }
+        if self.enable_settle_timeout_s <= self.enable_settle_s {
+            return Err(DriverConfigError::SettleTimeout {
+                enable_settle_s: self.enable_settle_s,
+                enable_settle_timeout_s: self.enable_settle_timeout_s,
+            });
+        }
         if self.stream_queue_size == 0 {
             return Err(DriverConfigError::QueueSize);
         }
@@ -162,7 +186,8 @@ impl DriverConfig {
     }
 }
 
-/// START_TRAJ_MODE's reply bound may not be shorter (s): MotoROS may wait three times 5 s.
+/// START_TRAJ_MODE's reply bound may not be shorter (s): MotoROS may wait four times 5 s
+/// (alarm reset, energy saving off, servo on, motion-ready; the first three only in turn).
 pub const MIN_ENABLE_TIMEOUT_S: f64 = 20.0;
 
 /// A [`DriverConfig`] field [`DriverConfig::validate`] refuses; the message names the field.
@@ -179,10 +204,12 @@ pub enum DriverConfigError {
     #[error("{field} = {value_s} s must be at most {max_s} s")]
     TooLong { field: &'static str, value_s: f64, max_s: f64 },
     #[error(
-        "enable_timeout_s = {enable_timeout_s} s must be at least {min} s (START_TRAJ_MODE may take three 5 s waits on the controller)",
+        "enable_timeout_s = {enable_timeout_s} s must be at least {min} s (START_TRAJ_MODE may take four 5 s waits on the controller)",
         min = MIN_ENABLE_TIMEOUT_S
     )]
     EnableTooShort { enable_timeout_s: f64 },
+    #[error("enable_settle_timeout_s = {enable_settle_timeout_s} s must be longer than enable_settle_s = {enable_settle_s} s")]
+    SettleTimeout { enable_settle_s: f64, enable_settle_timeout_s: f64 },
     #[error("stream_queue_size must be at least 1")]
     QueueSize,
 }

@@ -4,6 +4,7 @@
 
 use std::time::{Duration, Instant};
 
+use super::settle::Settle;
 use super::{ctrl, Driver, DriverEvent, Outcome, Refusal, Request, Route, State};
 use crate::motoros::wire::simple_message::{Body, Command, Message, ResultCode, SelectTool};
 
@@ -13,11 +14,17 @@ use crate::motoros::wire::simple_message::{Body, Command, Message, ResultCode, S
 pub const SHUTDOWN_RETRY_S: f64 = 3.0;
 
 impl Driver {
-    /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_timeout_s`.
+    /// `robot_enable`: START_TRAJ_MODE, its reply awaited up to `enable_timeout_s`; on SUCCESS
+    /// the next trajectory's first point waits for a stable motion-ready ([`super::settle`]).
     /// (success, message naming any NOT_READY subcode).
     pub fn enable(&self, now_s: f64) -> (bool, String) {
+        let asked = Instant::now();
         match self.control(now_s, Command::START_TRAJ_MODE, "START_TRAJ_MODE", self.config.enable_timeout_s) {
-            Ok(r) if r.result == ResultCode::SUCCESS => (true, "Motoman robot was successfully enabled.".into()),
+            Ok(r) if r.result == ResultCode::SUCCESS => {
+                // The reply's time: START_TRAJ_MODE may take seconds.
+                self.state().settle = Some(Settle::new(now_s + asked.elapsed().as_secs_f64()));
+                (true, "Motoman robot was successfully enabled.".into())
+            }
             Ok(r) => {
                 let text = format!("Motoman robot could not be enabled: START_TRAJ_MODE answered {}", r.describe());
                 self.state().events.push(DriverEvent::Refused(Refusal {

@@ -4,7 +4,8 @@
 //! (TCP to a YRC1000micro, the emulator on loopback, or the in-process firmware):
 //!
 //! - `robot_enable` = START_TRAJ_MODE (its reply awaited up to `enable_timeout_s`, 25 s:
-//!   MotoROS may wait three times 5 s), `robot_disable` = STOP_MOTION then STOP_TRAJ_MODE
+//!   MotoROS may wait four times 5 s; the first point after it waits for a stable motion-ready,
+//!   [`settle`]), `robot_disable` = STOP_MOTION then STOP_TRAJ_MODE
 //!   exactly as motoman_driver (STOP_SERVOS only with `disable_servos_off`), shutdown =
 //!   STOP_MOTION then STOP_TRAJ_MODE ([`Driver::shutdown`]), `stop_motion` = STOP_MOTION,
 //!   answered within `stop_answer_s` whatever the link does (fact sheet §4.1, §4.6);
@@ -42,6 +43,7 @@
 //! | [`stream`] | `joint_command`: one point checked and streamed (PR #215) |
 //! | [`path`] | `joint_path_command`: a whole trajectory validated and queued |
 //! | [`pump`] | the sender: the next point, its JOINT_TRAJ_PT_FULL, its reply (SUCCESS, BUSY, refused) |
+//! | [`settle`] | after `robot_enable`, the first point waits for a stable motion-ready (INIT_ROS' OT#889 pulse) |
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
@@ -61,11 +63,12 @@ mod control;
 mod outcome;
 mod path;
 mod pump;
+mod settle;
 mod stream;
 
 pub use config::{
-    DriverConfig, DriverConfigError, FIG13_PATH_START_OVERHEAD_S, FIRST_POINT_REPLY_TIMEOUT_S, MIN_ENABLE_TIMEOUT_S,
-    STOP_ANSWER_S,
+    DriverConfig, DriverConfigError, ENABLE_SETTLE_POLL_S, FIG13_PATH_START_OVERHEAD_S, FIRST_POINT_REPLY_TIMEOUT_S,
+    MIN_ENABLE_TIMEOUT_S, STOP_ANSWER_S,
 };
 pub use control::SHUTDOWN_RETRY_S;
 pub use outcome::{DriverEvent, Outcome, Pump, Refusal, LINK_FAULT_RESULT};
@@ -155,6 +158,8 @@ struct State {
     path_serial: u64,
     /// The latest refusal of a `joint_path_command` point, with its path's serial.
     path_refusal: Option<(u64, Refusal)>,
+    /// After a `robot_enable`: the first point waits for a stable motion-ready ([`settle`]).
+    settle: Option<settle::Settle>,
 }
 
 /// The driver: rules, queue and link. Shared between threads by reference (`Arc<Driver>`).
@@ -201,6 +206,7 @@ impl Driver {
                 events: Vec::new(),
                 path_serial: 0,
                 path_refusal: None,
+                settle: None,
             }),
             config,
             link: Mutex::new(None),
@@ -228,6 +234,12 @@ impl Driver {
     /// True while the motion link is up.
     pub fn is_connected(&self) -> bool {
         self.state().link_up
+    }
+
+    /// True while the next trajectory's first point waits for a stable motion-ready after a
+    /// `robot_enable` ([`settle`]).
+    pub fn is_settling(&self) -> bool {
+        self.state().settle.is_some()
     }
 
     /// True while a stream or a path is being sent.

@@ -59,6 +59,21 @@ impl Bench {
             self.driver.on_feedback(now, q);
         }
     }
+    /// Pumps, advancing time, while the first point waits for a stable motion-ready after
+    /// `robot_enable` (at most its timeout); the pumps' outcomes.
+    fn settle(&self) -> Vec<Pump> {
+        let end = self.now() + self.driver.config().enable_settle_timeout_s + 0.1;
+        let mut seen = Vec::new();
+        while self.driver.is_settling() && self.driver.is_streaming() && self.now() < end {
+            let p = self.driver.pump(self.now());
+            seen.push(p.clone());
+            if p != Pump::Idle {
+                break;
+            }
+            self.advance(0.005);
+        }
+        seen
+    }
     /// Pumps until nothing is left to send (BUSY answered by advancing time), at most `max_s`.
     fn pump_all(&self, max_s: f64) -> Vec<Pump> {
         let end = self.now() + max_s;
@@ -270,6 +285,7 @@ fn stop_motion_ends_the_stream_and_nothing_more_is_sent() {
         let q = q0 + JointVector::new(0.01 * k as f64, 0.0, 0.0, 0.0, 0.0, 0.0);
         assert!(b.stream(&q, &JointVector::new(0.1, 0.0, 0.0, 0.0, 0.0, 0.0), 0.1 * k as f64).is_accepted());
     }
+    b.settle();
     assert_eq!(b.driver.pump(b.now()), Pump::Sent);
     assert!(b.driver.stop_motion(b.now()).is_accepted());
     assert_eq!(b.driver.pump(b.now()), Pump::Idle);
@@ -610,6 +626,7 @@ fn stop_motion_is_the_first_message_on_every_connection_and_answered_before_any_
     let (b, script) = hostile_bench();
     assert!(b.driver.enable(b.now()).0);
     stream_move(&b, 10);
+    b.settle();
     for _ in 0..3 {
         assert_eq!(b.driver.pump(b.now()), Pump::Sent);
     }
@@ -637,6 +654,7 @@ fn a_reconnect_inside_the_controllers_slot_hold_is_retried_and_succeeds_without_
     let b = bench_with(SimMotionLink::offered);
     assert!(b.driver.enable(b.now()).0);
     stream_move(&b, 10);
+    b.settle();
     for _ in 0..5 {
         assert_eq!(b.driver.pump(b.now()), Pump::Sent);
     }
@@ -736,6 +754,7 @@ fn every_bad_reply_to_a_point_is_a_named_link_fault_that_ends_the_stream() {
         let (b, script) = hostile_bench();
         assert!(b.driver.enable(b.now()).0);
         stream_move(&b, 10);
+        b.settle();
         for _ in 0..4 {
             assert_eq!(b.driver.pump(b.now()), Pump::Sent);
         }
@@ -851,6 +870,7 @@ fn status_values_outside_the_enum_end_the_stream_naming_field_and_value() {
     let (b, script) = hostile_bench();
     assert!(b.driver.enable(b.now()).0);
     stream_move(&b, 10);
+    b.settle();
     assert_eq!(b.driver.pump(b.now()), Pump::Sent);
     let ok = RobotStatus {
         drives_powered: 1,
@@ -928,9 +948,15 @@ fn stop_motion_answers_within_a_second_while_the_link_is_busy() {
     assert!(took < Duration::from_secs(1), "stop_motion took {took:?}");
     assert!(matches!(&o, Outcome::Rejected(m) if m.contains("busy with START_TRAJ_MODE")), "{o:?}");
     assert!(enable.join().unwrap().0);
+    // The simulated clock follows the real seconds START_TRAJ_MODE took.
+    b.advance(3.0);
     assert!(b.stream(&b.q(), &JointVector::zeros(), 0.0).is_accepted());
+    b.settle();
     assert_eq!(b.driver.pump(b.now()), Pump::Sent);
-    assert_eq!(requests_of(&script, 1), ["STOP_MOTION", "START_TRAJ_MODE", "STOP_MOTION", "POINT 0"]);
+    let requests = requests_of(&script, 1);
+    let (checks, others): (Vec<_>, Vec<_>) = requests.iter().partition(|r| r.as_str() == "CHECK_MOTION_READY");
+    assert!(checks.len() >= 5, "the first point waited for a stable motion-ready: {requests:?}");
+    assert_eq!(others, ["STOP_MOTION", "START_TRAJ_MODE", "STOP_MOTION", "POINT 0"]);
 }
 
 /// STOP_MOTION gets no reply: stop_motion still answers within 1 s (a fresh connection tried
@@ -1100,6 +1126,10 @@ fn a_first_point_that_wakes_the_controller_from_energy_saving_is_awaited_and_log
     assert_eq!((status.drives_powered, status.motion_possible), (0, 1));
     let q0 = paper_start_q();
     assert!(driver.joint_command(clock.now_s(), &one(&q0, &JointVector::zeros(), 0.0)).is_accepted());
+    while driver.is_settling() {
+        assert_eq!(driver.pump(clock.now_s()), Pump::Idle, "waiting for a stable motion-ready");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
     assert_eq!(driver.pump(clock.now_s()), Pump::Sent, "0.6 s is past the 0.5 s bound of later points");
     let notes: Vec<String> = driver
         .take_events()
@@ -1123,3 +1153,6 @@ fn a_first_point_that_wakes_the_controller_from_energy_saving_is_awaited_and_log
     let long = DriverConfig { first_point_reply_timeout_s: 61.0, ..d };
     assert!(long.validate().unwrap_err().to_string().contains("first_point_reply_timeout_s"));
 }
+
+#[path = "settle_tests.rs"]
+mod settle_tests;

@@ -3,7 +3,7 @@
 
 use super::{Driver, Outcome, Route};
 use crate::motoros::driver::trajectory::{validate_path, Trajectory};
-use crate::motoros::wire::simple_message::{Command, ResultCode};
+use crate::motoros::wire::simple_message::{not_ready, Command, ResultCode};
 
 impl Driver {
     /// A whole trajectory (`joint_path_command` topic or service; the service answers
@@ -41,6 +41,9 @@ impl Driver {
             Ok(p) => p,
             Err(e) => return Outcome::Rejected(e.to_string()),
         };
+        // Right after robot_enable the sender's wait for a stable motion-ready checks instead
+        // (a check now may fall into INIT_ROS' OT#889 pulse, [`super::settle`]).
+        let settling = self.state().settle.is_some();
         match self.control(
             now_s,
             Command::CHECK_MOTION_READY,
@@ -48,6 +51,7 @@ impl Driver {
             self.config.control_reply_timeout_s,
         ) {
             Ok(r) if r.result == ResultCode::SUCCESS => {}
+            Ok(r) if settling && r.subcode == not_ready::WAITING_ROS => {}
             Ok(r) => {
                 return Outcome::Rejected(format!(
                     "Robot is not ready for motion (CHECK_MOTION_READY answered {}): call robot_enable",

@@ -21,6 +21,12 @@ impl Driver {
         if !self.ensure_connected(now_s) {
             return Pump::Disconnected;
         }
+        if self.stream_timed_out(now_s) {
+            return Pump::Idle;
+        }
+        if let Some(pump) = self.settle_step(now_s) {
+            return pump;
+        }
         let next = match self.next_point(now_s) {
             Ok(next) => next,
             Err(pump) => return pump,
@@ -58,10 +64,8 @@ impl Driver {
         self.point_answered(now_s, &mut s, &next, what, &reply)
     }
 
-    /// What goes out next: a BUSY resend when due, the stream's start point, its next queued
-    /// point, or the path's next point once its delay is over. Err: what this pump did instead
-    /// (a stream timed out, a resend not yet due, nothing to send: [`Driver::nothing_to_send`]).
-    fn next_point(&self, now_s: f64) -> Result<NextPoint, Pump> {
+    /// A stream without a point for `stream_timeout_s` goes back to IDLE (true).
+    fn stream_timed_out(&self, now_s: f64) -> bool {
         let mut s = self.state();
         if s.route == Route::Stream && s.streamer.check_timeout(now_s) {
             Self::clear_routes(&mut s);
@@ -69,8 +73,16 @@ impl Driver {
                 "no joint_command point for {} s: point streaming back to IDLE (the next point must again be a zero-velocity start point)",
                 self.config.stream_timeout_s
             )));
-            return Err(Pump::Idle);
+            return true;
         }
+        false
+    }
+
+    /// What goes out next: a BUSY resend when due, the stream's start point, its next queued
+    /// point, or the path's next point once its delay is over. Err: what this pump did instead
+    /// (a resend not yet due, nothing to send: [`Driver::nothing_to_send`]).
+    fn next_point(&self, now_s: f64) -> Result<NextPoint, Pump> {
+        let mut s = self.state();
         let next = if let Some((seq, p, not_before_s)) = s.busy {
             if now_s < not_before_s {
                 return Err(Pump::Busy);
@@ -136,11 +148,7 @@ impl Driver {
                     subcode: reply.subcode,
                     text: describe_result(result, reply.subcode),
                 };
-                Self::clear_routes(s);
-                if route == Route::Path {
-                    s.path_refusal = Some((s.path_serial, refusal.clone()));
-                }
-                s.events.push(DriverEvent::Refused(refusal));
+                Self::end_refused(s, route, refusal);
                 Pump::Refused
             }
         }
