@@ -24,6 +24,12 @@ disable_shutdown
 cable_shutdown
   a pulled cable during a streamed move, SIGTERM to the driver, the cable plugged in 1 s later:
   the driver still sends STOP_MOTION, STOP_TRAJ_MODE once the link is back (trajectory mode off).
+reenable
+  robot_disable then robot_enable, and a streamed move of joint 1 at once, three times: the
+  emulator's INIT_ROS pulses OT#889 0.1 s after the job starts (--init-ros-pulse-delay-s 0.1),
+  after START_TRAJ_MODE's SUCCESS, emptying the queue and refusing points (5009) for 50 ms; the
+  driver's first point waits for a stable motion-ready (CHECK_MOTION_READY polled), so no
+  refusal reaches motion_refused and each move ends at its goal.
 slow_enable
   `enable-delay 14`: robot_enable succeeds after ~14 s (the bound is 25 s), progress logged each
   second; a stop_motion called meanwhile answers within 1 s; `init-ros missing`: NOT_READY 5008
@@ -505,6 +511,40 @@ class Link(unittest.TestCase):
         self.assertIn("INIT_ROS exists on the pendant", r.message)
         self.assertNotIn("robot_enable starts it", r.message)
         self.assertTrue(ctl("init-ros present").startswith("ok"))
+
+    def test_reenable(self):
+        if rospy.get_param("~scenario") != "reenable":
+            return
+        p = self.peer
+        self.wait_first_link()
+        self.enabled()
+        for k in range(3):
+            self.assertTrue(self.disable().success)
+            stops = emulator_state()["stops"]
+            t = time.time()
+            r = p.enable()
+            enable_s = time.time() - t
+            self.assertTrue(r.success, r.message)
+            st = Streamer(p, 0, 0.05 if k % 2 == 0 else -0.05, 1.0)
+            st.start()
+            st.join(10.0)
+            self.assertFalse(st.is_alive(), "the stream hangs")
+            time.sleep(1.0)  # the queue played out, the servos settled
+            at_rest = p.wait_for(lambda: p.status.in_motion.val == TriState.FALSE, 3.0)
+            q = emulator_q()
+            refused = [m for _, m in p.since("refused", t)]
+            sent = [n for _, n in self.proxy.frames(since=t)]
+            first = sent.index("POINT 0") if "POINT 0" in sent else len(sent)
+            checks = sent[:first].count("CHECK_MOTION_READY")
+            state = emulator_state()
+            sys.stderr.write("\nre-enable %d: START_TRAJ_MODE %s in %.3f s; %d CHECK_MOTION_READY before POINT 0; "
+                             "queue emptied %d times (OT#889's falling edge); joint 1 %.4f rad off the goal; refused %s\n"
+                             % (k + 1, r.success, enable_s, checks, state["stops"] - stops, abs(q[0] - st.goal[0]),
+                                [x.text for x in refused]))
+            self.assertEqual([x.text for x in refused], [], "a refusal reached the user")
+            self.assertGreaterEqual(checks, 2, sent[:first + 1])
+            self.assertTrue(at_rest, "still moving")
+            self.assertLess(abs(q[0] - st.goal[0]), 1e-3, "the move did not complete: %s vs %s" % (q, st.goal))
 
     def test_hostile(self):
         if rospy.get_param("~scenario") != "hostile":

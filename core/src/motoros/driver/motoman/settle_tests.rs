@@ -48,9 +48,9 @@ fn a_path_sent_at_once_after_a_re_enable_waits_out_the_ot889_pulse_and_completes
     assert_eq!(pumps.iter().filter(|p| **p == Pump::Sent).count(), 2, "{pumps:?}");
     assert!(refusals(&b.driver).is_empty(), "no refusal reaches the user");
     assert!(!b.driver.is_settling());
-    assert!(b.fw.lock().unwrap().last_stop().count > stops, "the pulse's falling edge emptied the queue");
     b.advance(1.0);
-    assert!((b.q() - target).amax() < 1e-4, "the path ran to its end");
+    assert!((b.q() - target).amax() < 1e-4, "the path ran to its end (not emptied by the pulse)");
+    assert_eq!(b.fw.lock().unwrap().last_stop().count, stops + 1, "the pulse's falling edge came first");
 }
 
 #[test]
