@@ -14,7 +14,10 @@
 //! point's reply, later is a link fault); `~first_point_reply_timeout_s` (16: a trajectory's first
 //! point, which wakes the servos from energy saving first); `~control_reply_timeout_s` (1.0: STOP_MOTION,
 //! CHECK_MOTION_READY, STOP_TRAJ_MODE, and every I/O request); `~enable_timeout_s` (25, at least
-//! 20: START_TRAJ_MODE may wait three times 5 s on the controller; progress logged each second);
+//! 20: START_TRAJ_MODE may wait four times 5 s on the controller; progress logged each second);
+//! `~enable_settle_s` (0.25) and `~enable_settle_timeout_s` (5): after `robot_enable` the first
+//! point waits until CHECK_MOTION_READY has not answered FALSE for that long (INIT_ROS' OT#889
+//! pulse after a re-enable), at most the timeout;
 //! `~state_timeout_s` (0.5: no state message for that long is a lost state link);
 //! `~disable_servos_off` (false: `robot_disable` is STOP_MOTION, STOP_TRAJ_MODE as in
 //! motoman_driver; true adds STOP_SERVOS); `~busy_retry_s` (0.005); `controller_joint_names`;
@@ -96,6 +99,16 @@ fn read_reply_bounds(config: &mut DriverConfig) -> Result<(), String> {
         "~enable_timeout_s",
         config.enable_timeout_s,
         "reply bound of START_TRAJ_MODE (robot_enable), at least 20 (s)",
+    )?;
+    config.enable_settle_s = param_f64(
+        "~enable_settle_s",
+        config.enable_settle_s,
+        "after robot_enable, motion-ready must hold this long on CHECK_MOTION_READY before the first point (s)",
+    )?;
+    config.enable_settle_timeout_s = param_f64(
+        "~enable_settle_timeout_s",
+        config.enable_settle_timeout_s,
+        "the longest the first point after robot_enable waits for a stable motion-ready (s)",
     )?;
     Ok(())
 }

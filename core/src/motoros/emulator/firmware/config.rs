@@ -33,9 +33,10 @@ pub const QUEUE_INCREMENTS: usize = 200;
 /// (§6; servo on, INIT_ROS started, motion-ready polled every 50 ms). The emulator's default
 /// (`motoros_sim --enable-delay-s`); the in-process default is 0 ([`FirmwareConfig::motomini`]).
 pub const CONTROLLER_START_TRAJ_MODE_S: f64 = 1.5;
-/// The longest START_TRAJ_MODE time accepted (s). MotoROS' own worst case is three 5 s waits
-/// (eco mode, servo on, motion-ready; `MOTION_START_TIMEOUT` in MotionServer.h) plus the alarm
-/// reset's; 60 s leaves room to test a client's timeout well past it.
+/// The longest START_TRAJ_MODE time accepted (s). MotoROS' own worst case is four 5 s waits
+/// (alarm reset ~951, eco mode off ~2133, servo on ~989, motion-ready ~1042;
+/// `MOTION_START_TIMEOUT` in MotionServer.h); 60 s leaves room to test a client's timeout well
+/// past it.
 pub const MAX_START_TRAJ_MODE_S: f64 = 60.0;
 /// What sequence 0 takes when it finds energy saving on (s): MotoROS runs STOP_TRAJ_MODE, 100 ms,
 /// START_TRAJ_MODE (servos off and on again, INIT_ROS restarted) and 100 ms more inside the point
