@@ -790,12 +790,15 @@ fn start_traj_mode_takes_the_enable_delay_while_state_flows_and_5008_with_init_r
     let mut raw = Raw::connect(rig.server.motion_addr());
     let t0 = Instant::now();
     raw.send(&Message::request(Body::MotionCtrl(MotionCtrl::new(Command::START_TRAJ_MODE))));
-    // Meanwhile: state at 40 Hz, servos on, not yet motion-ready.
+    // Meanwhile: state at 40 Hz, not yet motion-ready; the servos on after half the delay.
     let mut statuses = 0;
     while t0.elapsed() < Duration::from_millis(600) {
         if let Body::RobotStatus(st) = state.recv().unwrap() {
             statuses += 1;
-            if t0.elapsed() > Duration::from_millis(300) {
+            if t0.elapsed() < Duration::from_millis(350) {
+                assert_eq!((st.drives_powered, st.motion_possible), (0, 0), "{st:?}");
+            }
+            if t0.elapsed() > Duration::from_millis(450) {
                 assert_eq!((st.drives_powered, st.motion_possible), (1, 0), "{st:?}");
             }
         }
@@ -809,7 +812,8 @@ fn start_traj_mode_takes_the_enable_delay_while_state_flows_and_5008_with_init_r
     assert!((0.8..1.1).contains(&took), "replied after {took} s");
     assert!(control(ctl, "status").contains("ready=yes"));
 
-    // INIT_ROS missing: NOT_READY 5008 after the wait, the servos on.
+    // INIT_ROS missing: NOT_READY 5008 right after the servo on (on already: at once), as
+    // mpStartJob fails and the motion-ready wait is skipped (MotionServer.c ~1035-1039).
     assert_eq!(control(ctl, "init-ros missing"), "ok init-ros missing");
     assert_eq!(raw.ctrl(Command::STOP_TRAJ_MODE).result, ResultCode::SUCCESS);
     assert_eq!(control(ctl, "enable-delay 0.3"), "ok enable-delay 0.3");
@@ -817,7 +821,7 @@ fn start_traj_mode_takes_the_enable_delay_while_state_flows_and_5008_with_init_r
     let r = raw.ctrl(Command::START_TRAJ_MODE);
     let took = t0.elapsed().as_secs_f64();
     assert_eq!((r.result, r.subcode), (ResultCode::NOT_READY, 5008), "{}", r.describe());
-    assert!((0.3..0.6).contains(&took), "after {took} s");
+    assert!(took < 0.2, "after {took} s");
     let status = control(ctl, "status");
     assert!(status.contains("servo=on") && status.contains("init_ros=missing"), "{status}");
     assert_eq!(control(ctl, "init-ros present"), "ok init-ros present");
