@@ -10,8 +10,9 @@
 //!
 //! ## Model
 //! - Controller status (§3.4, §5): servo power, E-stop, HOLD, REMOTE, PLAY, alarm (with its
-//!   code), error, and the INIT_ROS job. `init_ros` true means INIT_ROS runs and waits at its WAIT
-//!   with OT#889 on, which is what motion-ready needs (§3.1). Whatever stops a job on a Yaskawa
+//!   code), error, and the INIT_ROS job. `init_ros` true means INIT_ROS runs ("operating");
+//!   motion-ready also needs `bRobotJobReady`, which OT#889's edges set and clear ([`init_ros`]:
+//!   INIT_ROS pulses OT#889 and leaves it on). Whatever stops a job on a Yaskawa
 //!   controller (E-stop, alarm, error, HOLD, servo off, leaving PLAY) also ends INIT_ROS here, so
 //!   `START_TRAJ_MODE` is needed again. Leaving REMOTE ends it too (an inference: motion-ready
 //!   needs REMOTE, and the queues are emptied, §4.6).
@@ -40,10 +41,12 @@
 //!   [`Firmware::motion_connection_offered`]). The tasks are deleted only at the end of that
 //!   hold (StopConnection): until then they feed the arm (12-13 entries) and decompose a
 //!   pending point ([`Firmware::rest_q`] counts it).
-//! - START_TRAJ_MODE takes [`FirmwareConfig::start_traj_mode_s`] (servo on, INIT_ROS start, the
-//!   wait for motion-ready; §3.1): [`MotionOutcome::Deferred`] until then, the reply from
-//!   [`Firmware::motion_deferred`]. With the INIT_ROS job missing ([`Firmware::set_init_ros_job`])
-//!   it ends in NOT_READY 5008.
+//! - START_TRAJ_MODE ([`traj_mode`]): the servo on in the first half of
+//!   [`FirmwareConfig::start_traj_mode_s`] (5006), INIT_ROS started at its end (5008 before),
+//!   then OT#889's pulse (5009) or, on a re-enable, SUCCESS at once and the pulse after it
+//!   ([`init_ros`]); [`MotionOutcome::Deferred`] until the reply, which
+//!   [`Firmware::motion_deferred`] gives. With the INIT_ROS job missing
+//!   ([`Firmware::set_init_ros_job`]) it answers NOT_READY 5008 right after the servo on.
 //! - Energy saving ([`eco`]): `drives_powered` 0 with `motion_possible` 1; the first point of a
 //!   trajectory wakes the servos and its reply is deferred by
 //!   [`FirmwareConfig::energy_saving_wake_s`].
@@ -57,7 +60,8 @@
 //! | [`groups`] | control groups: the arm and its external axes, the state cycle's per-group feedback and JOINT_FEEDBACK_EX |
 //! | [`faults`] | fault injection and operator actions (E-stop, alarm, HOLD, REMOTE, PLAY, servo power, ...) |
 //! | [`motion`] | the motion port: frame sizes and dispatch, replies, the motion connection |
-//! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (deferred) and STOP_TRAJ_MODE |
+//! | [`traj_mode`] | MOTOMAN_MOTION_CTRL: servos, alarms, START_TRAJ_MODE (its phases) and STOP_TRAJ_MODE |
+//! | [`init_ros`] | the INIT_ROS job, OT#889's pulse and `bRobotJobReady` |
 //! | [`points`] | trajectory points: the per-point checks, BUSY, decomposition into the plant's queue |
 //! | [`eco`] | energy saving: entered on command or after an idle spell, the slow sequence 0 |
 //! | [`io`] | the I/O port: bits, groups and M registers, by the YRC1000micro's rules ([`io_rules`](crate::motoros::wire::io_rules)) |
@@ -78,6 +82,7 @@ mod config;
 mod eco;
 mod faults;
 mod groups;
+mod init_ros;
 mod io;
 mod motion;
 mod points;
@@ -93,9 +98,11 @@ pub use config::{
 };
 pub use faults::FeedbackOffsetError;
 pub use groups::StateCycle;
+pub use init_ros::{CONTROLLER_INIT_ROS_PULSE_DELAY_S, INIT_ROS_TIMER_S};
 pub use io::{io_error_reply, io_message_len};
 pub use motion::{motion_message_len, MotionOutcome, MOTION_SLOT_HOLD_S, RECV_BUFFER_LEN};
 
+use init_ros::Pulse;
 use points::MotionPoint;
 use traj_mode::Starting;
 
@@ -128,8 +135,14 @@ pub struct Firmware {
     alarm: Option<i32>,
     /// Active error (input 50014; §3.4 5002).
     error: bool,
-    /// INIT_ROS runs and waits at its WAIT with OT#889 on.
+    /// INIT_ROS runs ("operating", 50070).
     init_ros: bool,
+    /// OT#889 (11120), which INIT_ROS pulses and leaves on ([`init_ros`]).
+    ot889: bool,
+    /// `bRobotJobReady`: OT#889's last edge was a rising one ([`init_ros`]).
+    job_ready: bool,
+    /// INIT_ROS' OT#889 pulse under way.
+    pulse: Option<Pulse>,
     /// The last point interpolation reached (`jointMotionData`); None before any sequence 0.
     last_point: Option<MotionPoint>,
     /// A point is being decomposed into the queue (`hasDataToProcess`): the next gets BUSY.
@@ -206,6 +219,9 @@ impl Firmware {
             alarm: None,
             error: false,
             init_ros: false,
+            ot889: false,
+            job_ready: false,
+            pulse: None,
             last_point: None,
             pending: false,
             last_reply: None,
@@ -267,29 +283,33 @@ impl Firmware {
 
     fn advance(&mut self, now_s: f64) {
         let target = if now_s.is_finite() && now_s > self.t_s { now_s } else { self.t_s };
-        if let Some(s) = self.starting {
-            if s.ready_at_s <= target {
-                // Complete START_TRAJ_MODE at its own time, then go on.
-                self.t_s = self.t_s.max(s.ready_at_s);
-                self.plant.advance_to(self.t_s);
-                self.collect_rejection();
-                self.update_pending();
-                self.finish_start_traj_mode();
+        // START_TRAJ_MODE's phases, INIT_ROS' OT#889 edges and the end of an ended motion
+        // connection's slot hold (its tasks fed the arm until then) at their own times, then go on.
+        while let Some(at) = self.next_event_s().filter(|at| *at <= target) {
+            self.step_to(at);
+            self.fire_start_phases();
+            self.fire_pulse_edges();
+            self.finish_start_traj_mode_if_due();
+            if self.stop_connection_at_s.is_some_and(|at| at <= self.t_s) {
+                self.stop_connection();
             }
         }
-        if let Some(at) = self.stop_connection_at_s.filter(|at| *at <= target) {
-            // The ended connection's tasks fed the arm until now, then are deleted.
-            self.t_s = self.t_s.max(at);
-            self.plant.advance_to(self.t_s);
-            self.collect_rejection();
-            self.update_pending();
-            self.stop_connection();
-        }
-        self.t_s = target;
+        self.step_to(target);
+        self.update_energy_saving();
+    }
+
+    /// The plant and the queue at `t_s` (never backwards).
+    fn step_to(&mut self, t_s: f64) {
+        self.t_s = self.t_s.max(t_s);
         self.plant.advance_to(self.t_s);
         self.collect_rejection();
         self.update_pending();
-        self.update_energy_saving();
+    }
+
+    /// The next START_TRAJ_MODE phase, OT#889 edge or StopConnection (s).
+    fn next_event_s(&self) -> Option<f64> {
+        let start = self.starting.map(|s| s.next_phase_s());
+        [start, self.next_pulse_edge_s(), self.stop_connection_at_s].into_iter().flatten().reduce(f64::min)
     }
 
     /// Where the axes come to rest if no further point is given (rad): [`Plant::rest_q`], after
@@ -341,7 +361,7 @@ impl Firmware {
     /// being started).
     fn stop_job(&mut self) {
         self.clear_queue();
-        self.init_ros = false;
+        self.end_init_ros_job(false);
         if let Some(s) = &mut self.starting {
             s.job_stopped = true;
         }
