@@ -4,6 +4,7 @@
 use super::wire::{field_f32, field_i32, from_wire};
 use super::Firmware;
 use crate::kinematics::{JointVector, DOF};
+use crate::motoros::wire::motion_rules;
 use crate::motoros::wire::simple_message::{
     invalid, msg_type, valid_fields, JointTrajPtFull, MotionReply, ResultCode, HEADER_LEN, MAX_TRAJECTORY_TIME_S,
     PREFIX_LEN,
@@ -41,8 +42,8 @@ impl Firmware {
             return (R::INVALID, invalid::DATA_TIME);
         }
         let point = MotionPoint {
-            // (int)(time * 1000) in float arithmetic, truncated (§4.2 5.2).
-            time_ms: (p.time_s * 1000.0f32) as i32,
+            // (int)(time * 1000) in float arithmetic, truncated (§4.2 5.2): the driver's rule too.
+            time_ms: motion_rules::time_ms(p.time_s),
             q: from_wire(&p.positions),
             qd: from_wire(&p.velocities),
         };
