@@ -471,16 +471,20 @@ class TcpFaults(unittest.TestCase):
         replies = []
         try:
             # At once: the driver notices the takeover within 0.1 s and takes its link back after
-            # its 0.25 s back-off. The short frame is a whole frame by its length prefix (a
-            # JOINT_TRAJ_PT_FULL header with 4 of its 136 body bytes): 3001 at once.
-            for garbage in (b"\xde\xad\xbe\xef" * 8, b"hello MotoROS\r\n", struct.pack("<5i", 16, 14, 2, 0, 0)):
+            # its 0.25 s back-off. One recv is one message (MotionServer.c ~328-404): 32 bytes
+            # whose type field (bytes 4-7) is no known type get 3003; 15 bytes, under the 16 of
+            # prefix and header, 3001; a JOINT_TRAJ_PT_FULL header with 4 of its 136 body bytes
+            # 3001 at once.
+            expected = (3003, 3001, 3001)
+            cases = (b"\xde\xad\xbe\xef" * 8, b"hello MotoROS\r\n", struct.pack("<5i", 16, 14, 2, 0, 0))
+            for garbage, want in zip(cases, expected):
                 s.sendall(garbage)
                 reply = recv_exact(s, 76, 2.0)
                 self.assertEqual(len(reply), 76, "reply to %r: %r" % (garbage, reply))
                 length, msg_type, comm, code, group, seq, command, result, subcode = struct.unpack("<9i", reply[:36])
                 replies.append((msg_type, result, subcode))
                 self.assertEqual((length, msg_type, comm, code), (72, 2002, 3, 1))
-                self.assertEqual((result, subcode), (3, 3001), "garbage %r: result %d subcode %d" % (garbage, result, subcode))
+                self.assertEqual((result, subcode), (3, want), "garbage %r: result %d subcode %d" % (garbage, result, subcode))
         finally:
             s.close()
         self.assert_at_rest(0.3, q0)

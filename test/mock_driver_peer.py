@@ -433,13 +433,14 @@ class MockDriverTest(unittest.TestCase):
         self.assertIsNotNone(r)
         self.assert_refused(marks, 3, "INVALID", 3015, "DATA_INSUFFICIENT", "valid_fields lacks time, position or velocity", 1)
 
-    def test_rule_velocity_limit_3013(self):
+    def test_rule_velocity_limit_refused_before_it_is_sent(self):
+        # A point whose velocity is above the axis' maximum (MotoROS would answer INVALID 3013)
+        # is refused by the driver before it is sent (docs/motoros-driver.md rule 11), naming
+        # the point, the joint and both speeds; the stream is stopped.
         p = self.peer
         q, r = self.start()
-        marks = p.marks()
         r = p.send(p.stream, traj(self.names, [point(q, [0, 0, 7.4, 0, 0, 0], 0.1)]))
-        self.assertEqual(r, "joint_command: ACCEPTED: point at time_from_start 0.1 s queued")
-        self.assert_refused(marks, 3, "INVALID", 3013, "DATA_SPEED", "velocity above the axis' maximum speed", 1)
+        self.assertEqual(r, "joint_command: STOPPED: point 1 joint 3: velocity 7.40000 rad/s above the controller's maximum 7.3304 rad/s; streaming stopped")
         # The refusal ended the stream.
         r = p.send(p.stream, traj(self.names, [point(q, [0.01] + ZERO[1:], 0.2)]))
         self.assertIn("Starting joint point must contain zero velocity", r)

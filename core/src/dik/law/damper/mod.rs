@@ -190,6 +190,31 @@ impl VelocityBox {
         }
         VelocityBox { lo_rad_s, hi_rad_s }
     }
+
+    /// The box narrowed to what `limiter`'s acceleration limits allow from the last command's
+    /// velocity `prev_qdot_rad_s` over `dt_s` ([`JointLimiter::limit_smooth`]'s box): the QP's
+    /// answer is then one the limiter sends unchanged, so its dampers hold for what is sent. A
+    /// joint whose two boxes do not meet keeps the point of its box nearest the reachable speed.
+    pub fn within_acceleration(
+        mut self,
+        limiter: &JointLimiter,
+        prev_qdot_rad_s: &JointVector,
+        dt_s: f64,
+    ) -> VelocityBox {
+        let a = limiter.accel_limits_rad_s2();
+        for i in 0..DOF {
+            let p = if prev_qdot_rad_s[i].is_finite() { prev_qdot_rad_s[i] } else { 0.0 };
+            let h = a[i] * dt_s.max(0.0);
+            let (lo, hi) = ((p - h).max(self.lo_rad_s[i]), (p + h).min(self.hi_rad_s[i]));
+            if lo <= hi {
+                (self.lo_rad_s[i], self.hi_rad_s[i]) = (lo, hi);
+            } else {
+                let v = p.clamp(self.lo_rad_s[i], self.hi_rad_s[i]);
+                (self.lo_rad_s[i], self.hi_rad_s[i]) = (v, v);
+            }
+        }
+        self
+    }
 }
 
 /// The obstacles of one cycle, indexed as the guard indexes them: the spheres, then the shapes

@@ -87,7 +87,11 @@ impl Tracker {
         self.avoiding = None;
         let (Some(dampers), Some(guard)) = (&mut self.dampers, &self.guard) else { return None };
         let task = DamperTask::around(jacobian, damping, qdot);
-        let bounds = VelocityBox::of_limiter(&self.limiter, &self.q_cmd, dt_s);
+        let bounds = VelocityBox::of_limiter(&self.limiter, &self.q_cmd, dt_s).within_acceleration(
+            &self.limiter,
+            &self.qdot_cmd,
+            dt_s,
+        );
         let v = guard.validity();
         let obstacles = DamperObstacles { spheres: v.spheres(), shapes: v.shapes() };
         let solved = dampers

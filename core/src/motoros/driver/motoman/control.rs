@@ -26,6 +26,8 @@ impl Driver {
                 (true, "Motoman robot was successfully enabled.".into())
             }
             Ok(r) => {
+                // No enable to settle after: an earlier one's wait ends with it.
+                self.state().settle = None;
                 let text = format!("Motoman robot could not be enabled: START_TRAJ_MODE answered {}", r.describe());
                 self.state().events.push(DriverEvent::Refused(Refusal {
                     request: "START_TRAJ_MODE".into(),
@@ -36,7 +38,10 @@ impl Driver {
                 }));
                 (false, text)
             }
-            Err(e) => (false, format!("Motoman robot could not be enabled: {e}")),
+            Err(e) => {
+                self.state().settle = None;
+                (false, format!("Motoman robot could not be enabled: {e}"))
+            }
         }
     }
 
@@ -44,6 +49,8 @@ impl Driver {
     /// (INIT_ROS ends; the servos stay on), then STOP_SERVOS only with `disable_servos_off`.
     pub fn disable(&self, now_s: f64) -> (bool, String) {
         self.stop_routes(None);
+        // Disabled: the next point follows a new robot_enable (or is refused by the controller).
+        self.state().settle = None;
         match self.stop_then_end_trajectory_mode(now_s) {
             Ok(()) => {}
             Err(e) => return (false, format!("Motoman robot could not be disabled: {e}")),

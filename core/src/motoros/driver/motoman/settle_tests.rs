@@ -97,3 +97,19 @@ fn a_settle_timeout_not_longer_than_the_settle_is_refused_naming_both() {
     let config = DriverConfig { enable_settle_s: -1.0, ..DriverConfig::motomini(chain.limits().clone()) };
     assert!(config.validate().unwrap_err().to_string().contains("enable_settle_s"));
 }
+
+#[test]
+fn a_disable_or_a_failed_enable_ends_the_wait_after_an_earlier_enable() {
+    let b = pulsing_bench();
+    assert!(b.driver.enable(b.now()).0);
+    assert!(b.driver.is_settling());
+    assert!(b.driver.disable(b.now()).0);
+    assert!(!b.driver.is_settling(), "disabled: no enable to settle after");
+    b.advance(0.5);
+    assert!(b.driver.enable(b.now()).0);
+    assert!(b.driver.is_settling());
+    b.fw.lock().unwrap().set_estop(b.now(), true);
+    b.advance(0.1);
+    assert!(!b.driver.enable(b.now()).0, "refused under the E-stop");
+    assert!(!b.driver.is_settling(), "a failed enable leaves nothing to settle after");
+}
