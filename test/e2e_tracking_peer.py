@@ -301,8 +301,14 @@ class E2E(unittest.TestCase):
         self.assertLess(final, 0.0005, "final error %.4f mm" % (final * 1e3))
         self.assertLess(abs(arrival), 0.5, "arrival %+.3f s from the planned time" % arrival)
         self.assertTrue(est, "a latency estimate was published")
-        # The estimate covers the mock's transport latency plus the stream lead and servo lag.
-        self.assertTrue(transport <= est[-1] <= transport + 0.15, "latency estimate %.3f s vs mock transport %.3f s" % (est[-1], transport))
+        # The estimate covers the plant's transport latency plus the stream lead and servo lag
+        # (up to 0.15 s), and the driver's wait for a stable motion-ready after robot_enable:
+        # a first point sent within ~enable_settle_s of the enable waits out the rest of it
+        # (docs/motoros-driver.md rule 12), and every later point of that stream with it
+        # (0.25 s: DriverConfig::motomini's enable_settle_s, when the launch sets none).
+        settle = rospy.get_param(DRIVER + "/enable_settle_s", 0.25)
+        self.assertTrue(transport <= est[-1] <= transport + 0.15 + settle,
+                        "latency estimate %.3f s vs plant transport %.3f s + 0.15 s + enable_settle_s %.3f s" % (est[-1], transport, settle))
         self.assertEqual(self.check_stream_rules(), 1, "one stream")
         self.check_driver_accepted_everything()
         wait_for(lambda: not node_alive(NODE), 10, "the trajectory node to exit by itself")
