@@ -25,6 +25,7 @@ the result code; success true has an empty message.
 """
 import os
 import sys
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -60,6 +61,19 @@ class Calls(object):
             rospy.wait_for_service(name, timeout=300)  # the wrapper may be rebuilding the node
             setattr(self, name, rospy.ServiceProxy(name, cls))
 
+    def wait_for_links(self, timeout_s=20.0):
+        """Until the driver's motion and I/O links are up: roslaunch starts the driver and the
+        emulator together, and a driver that found no emulator retries with back-off (at most
+        every 4 s). Tool 0 (the controller's default) and input 10010 are harmless to ask for."""
+        end = time.time() + timeout_s
+        while True:
+            tool, bit = self.select_tool(0, 0), self.read_single_io(10010)
+            if tool.success and bit.success:
+                return
+            if time.time() > end:
+                raise AssertionError("driver links not up within %.0f s: %s / %s" % (timeout_s, tool.message, bit.message))
+            time.sleep(0.25)
+
 
 class TcpIo(unittest.TestCase):
     calls = None
@@ -67,6 +81,7 @@ class TcpIo(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.calls = Calls()
+        cls.calls.wait_for_links()
 
     def refused(self, r, *words):
         """A refusal: success false, the message naming each of `words`."""
